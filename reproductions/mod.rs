@@ -1,0 +1,90 @@
+//! The reproductions: one module per section of the chapter, each with the chapter's settings as
+//! a config at its top and a `run` that returns a [`Report`]. [`REGISTRY`] lists them by id.
+
+use crate::report::Report;
+use crate::{Error, Result};
+use std::path::PathBuf;
+
+pub mod s13_05_dynamic_programming;
+
+/// How much work a run does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// The chapter's settings: what `regenerate` writes into `results/`.
+    Full,
+    /// A reduced run for tests (fewer episodes or seeds), where a reproduction has one; the
+    /// same code path, so it exercises everything the full run does.
+    Smoke,
+}
+
+/// What a reproduction is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ctx {
+    /// Base seed; run `i` of a multi-seed experiment uses [`crate::rng::run_seed`]`(seed, i)`.
+    pub seed: u64,
+    /// Number of seeds for multi-seed experiments (`None`: the reproduction's default).
+    pub seeds: Option<usize>,
+    /// Full or smoke scale.
+    pub scale: Scale,
+    /// The results directory the report will be written under (reproductions never write).
+    pub out: PathBuf,
+}
+
+impl Default for Ctx {
+    fn default() -> Self {
+        Ctx {
+            seed: 0,
+            seeds: None,
+            scale: Scale::Full,
+            out: PathBuf::from("results"),
+        }
+    }
+}
+
+impl Ctx {
+    /// The number of seeds to run: the caller's choice, else `default`. Zero is an error.
+    pub fn seed_count(&self, default: usize) -> Result<usize> {
+        match self.seeds {
+            Some(0) => Err(Error::InvalidConfig {
+                field: "seeds",
+                reason: "at least one seed is needed".to_string(),
+            }),
+            Some(n) => Ok(n),
+            None => Ok(default),
+        }
+    }
+}
+
+/// One entry of the registry.
+#[derive(Debug, Clone, Copy)]
+pub struct Reproduction {
+    /// The chapter's section number, e.g. `13.5`, with a suffix where a section holds two
+    /// experiments (`13.8.2-ppo`).
+    pub id: &'static str,
+    /// Short title.
+    pub title: &'static str,
+    /// Runs the reproduction.
+    pub run: fn(&Ctx) -> Result<Report>,
+    /// Whether a full-scale run takes under a few seconds, so tests can run it and compare it
+    /// with the committed `results/` byte for byte.
+    pub cheap: bool,
+}
+
+/// Every reproduction, in chapter order.
+pub static REGISTRY: &[Reproduction] = &[Reproduction {
+    id: "13.5",
+    title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
+    run: s13_05_dynamic_programming::run,
+    cheap: true,
+}];
+
+/// The registry entry for `id`, or an error listing the valid ids.
+pub fn find(id: &str) -> Result<&'static Reproduction> {
+    REGISTRY
+        .iter()
+        .find(|r| r.id == id)
+        .ok_or_else(|| Error::UnknownId {
+            id: id.to_string(),
+            valid: REGISTRY.iter().map(|r| r.id.to_string()).collect(),
+        })
+}

@@ -1,0 +1,329 @@
+//! 13.4/13.5: policy iteration and value iteration on the chapter's 3x3 gridworld.
+//!
+//! The chapter's semantics exactly: in-place (Gauss–Seidel) evaluation sweeps, θ = 1e-4 on the
+//! largest change in a sweep, the value array carried over from one policy-iteration step to the
+//! next, initial policy all "up", argmax ties to the lowest action. Because all of this is
+//! deterministic, our trace must equal the chapter's to every printed digit. Beyond the chapter:
+//! each evaluated policy's V^π solved exactly as (I − γP_π)V = R_π, compared with iterative
+//! evaluation run to θ = 1e-12, and the sweep counts of every step.
+
+use super::Ctx;
+use crate::Result;
+use crate::env::gridworld::{ACTION_NAMES, Gridworld};
+use crate::mdp::{TabularMdp, dp, exact};
+use crate::report::npfmt::{float_array, int_array};
+use crate::report::plot::{self, GridCell, Series};
+use crate::report::{Cell, Report, Table};
+use plotters::style::RGBColor;
+use serde_json::json;
+
+/// The chapter's settings for 13.5.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Discount factor γ.
+    pub gamma: f64,
+    /// Stopping threshold θ on the largest change in one sweep.
+    pub theta: f64,
+    /// θ for the tight iterative evaluation compared with the exact solve.
+    pub tight_theta: f64,
+    /// Agreement asserted between the exact solve and the tight iterative evaluation.
+    pub exact_tolerance: f64,
+}
+
+/// γ = 0.9, θ = 1e-4 (the chapter); θ = 1e-12 and 1e-9 agreement for the exact comparison.
+pub const CONFIG: Config = Config {
+    gamma: 0.9,
+    theta: 1e-4,
+    tight_theta: 1e-12,
+    exact_tolerance: 1e-9,
+};
+
+/// What the chapter's notebook printed, verbatim (NumPy's array formatting included).
+pub const CHAPTER_TRACE: &str = "\
+iteration 0: policy = [0 0 0 0 0 1 0 3 0], V = [-0.0991272  -0.0991272  -0.0991272  -0.09921448  0.         -0.09921448
+ -0.09929303 -1.          0.        ]
+iteration 1: policy = [0 0 1 0 0 1 3 3 0], V = [-0.09929303 -0.09929303 -0.09929303 -0.09936373  0.          1.
+ -0.09942736  1.          0.        ]
+iteration 2: policy = [0 3 1 1 0 1 3 3 0], V = [-0.09942736 -0.09942736  0.89       -0.09948462  0.          1.
+  0.89        1.          0.        ]
+iteration 3: policy = [1 3 1 1 0 1 3 3 0], V = [-0.09953616  0.791       0.89        0.791       0.          1.
+  0.89        1.          0.        ]
+iteration 4: policy = [1 3 1 1 0 1 3 3 0], V = [0.7019 0.791  0.89   0.791  0.     1.     0.89   1.     0.    ]
+Optimal Policy (0=up,1=down,2=left,3=right): [1 3 1 1 0 1 3 3 0]
+Optimal Values: [0.7019 0.791  0.89   0.791  0.     1.     0.89   1.     0.    ]
+";
+
+fn np_values(v: &[f64]) -> String {
+    // The values here never need NumPy's scientific notation; fall back to Debug if they did.
+    float_array(v).unwrap_or_else(|| format!("{v:?}"))
+}
+
+fn np_policy(p: &[usize]) -> String {
+    int_array(&p.iter().map(|&a| a as i64).collect::<Vec<_>>())
+}
+
+/// The trace in the chapter's print format.
+pub fn trace_text(steps: &[dp::PolicyIterationStep]) -> String {
+    let mut out = String::new();
+    for (i, st) in steps.iter().enumerate() {
+        out += &format!(
+            "iteration {i}: policy = {}, V = {}\n",
+            np_policy(&st.policy),
+            np_values(&st.values)
+        );
+    }
+    if let Some(last) = steps.last() {
+        out += &format!(
+            "Optimal Policy (0=up,1=down,2=left,3=right): {}\n",
+            np_policy(&last.policy)
+        );
+        out += &format!("Optimal Values: {}\n", np_values(&last.values));
+    }
+    out
+}
+
+const ARROWS: [(f64, f64); 4] = [(0.0, 1.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 0.0)];
+
+fn grid_figure(world: &Gridworld, policy: &[usize], values: &[f64], title: &str) -> Result<String> {
+    let cells: Vec<GridCell> = (0..world.n_states())
+        .map(|s| {
+            let fill = if s == world.goal {
+                RGBColor(190, 235, 190)
+            } else if world.holes.contains(&s) {
+                RGBColor(245, 190, 185)
+            } else {
+                RGBColor(255, 255, 255)
+            };
+            GridCell {
+                fill,
+                arrow: (!world.is_terminal(s)).then(|| ARROWS[policy[s]]),
+                label: format!("V={:.2}", values[s]),
+            }
+        })
+        .collect();
+    plot::grid(world.rows, world.cols, title, &cells)
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The exact comparison for one evaluated policy.
+struct ExactCheck {
+    exact: Vec<f64>,
+    tight: Vec<f64>,
+    tight_sweeps: usize,
+}
+
+fn exact_check(mdp: &TabularMdp, policy: &[usize], cfg: &Config) -> Result<ExactCheck> {
+    let exact = exact::evaluate_deterministic(mdp, policy, cfg.gamma)?;
+    let mut tight = vec![0.0; mdp.n_states()];
+    let conv = dp::evaluate_policy(
+        mdp,
+        policy,
+        &mut tight,
+        cfg.gamma,
+        cfg.tight_theta,
+        1_000_000,
+    )?;
+    Ok(ExactCheck {
+        exact,
+        tight,
+        tight_sweeps: conv.sweeps,
+    })
+}
+
+/// Runs 13.5 (deterministic: the seed is not used).
+pub fn run(_ctx: &Ctx) -> Result<Report> {
+    let cfg = CONFIG;
+    let world = Gridworld::chapter();
+    let mdp = world.to_mdp()?;
+    let n = mdp.n_states();
+    let mut report = Report::new("13.5", "Dynamic programming on the 3x3 gridworld");
+
+    // Policy iteration, the chapter's loop.
+    let initial = vec![0usize; n];
+    let steps = dp::policy_iteration(&mdp, &initial, cfg.gamma, cfg.theta, 100)?;
+    let trace = trace_text(&steps);
+    let mut pi_table = Table::new(
+        "policy_iteration",
+        &["iteration", "state", "action", "value"],
+    );
+    for (i, st) in steps.iter().enumerate() {
+        for s in 0..n {
+            pi_table.push(vec![
+                Cell::from(i),
+                s.into(),
+                st.policy[s].into(),
+                st.values[s].into(),
+            ]);
+        }
+    }
+
+    // Exact V^π of every policy the loop evaluated (the policy before each improvement).
+    let mut exact_table = Table::new(
+        "exact_evaluation",
+        &[
+            "iteration",
+            "state",
+            "action",
+            "value_theta_1e-4",
+            "value_theta_1e-12",
+            "value_exact",
+        ],
+    );
+    let mut exact_rows = Vec::new();
+    let mut worst_tight: f64 = 0.0;
+    for (i, st) in steps.iter().enumerate() {
+        let evaluated = if i == 0 {
+            &initial
+        } else {
+            &steps[i - 1].policy
+        };
+        let chk = exact_check(&mdp, evaluated, &cfg)?;
+        for s in 0..n {
+            exact_table.push(vec![
+                Cell::from(i),
+                s.into(),
+                evaluated[s].into(),
+                st.values[s].into(),
+                chk.tight[s].into(),
+                chk.exact[s].into(),
+            ]);
+        }
+        let tight_err = max_abs_diff(&chk.exact, &chk.tight);
+        worst_tight = worst_tight.max(tight_err);
+        exact_rows.push(json!({
+            "iteration": i,
+            "policy_evaluated": evaluated,
+            "sweeps_theta_1e-4": st.sweeps,
+            "sweeps_theta_1e-12": chk.tight_sweeps,
+            "max_abs_error_theta_1e-4": max_abs_diff(&chk.exact, &st.values),
+            "max_abs_error_theta_1e-12": tight_err,
+        }));
+    }
+    if worst_tight > cfg.exact_tolerance {
+        return Err(crate::Error::InvalidConfig {
+            field: "exact_tolerance",
+            reason: format!("iterative and exact evaluation differ by {worst_tight:e}"),
+        });
+    }
+
+    // Value iteration (13.5.3) from V = 0 with the same θ.
+    let mut v = vec![0.0; n];
+    let mut vi_table = Table::new("value_iteration", &["sweep", "state", "value"]);
+    let mut vi_deltas = Vec::new();
+    let mut prev = v.clone();
+    let vi = dp::value_iteration(&mdp, &mut v, cfg.gamma, cfg.theta, 10_000, |sweep, vals| {
+        for (s, &x) in vals.iter().enumerate() {
+            vi_table.push(vec![Cell::from(sweep), s.into(), x.into()]);
+        }
+        vi_deltas.push((sweep as f64, max_abs_diff(&prev, vals)));
+        prev.copy_from_slice(vals);
+    })?;
+    let vi_policy = dp::greedy_policy(&mdp, &v, cfg.gamma);
+    let mut vi_policy_table = Table::new("value_iteration_policy", &["state", "action", "value"]);
+    for s in 0..n {
+        vi_policy_table.push(vec![Cell::from(s), vi_policy[s].into(), v[s].into()]);
+    }
+
+    let last = steps
+        .last()
+        .expect("policy iteration ran at least one step");
+    let v_star = exact::evaluate_deterministic(&mdp, &last.policy, cfg.gamma)?;
+    let non_terminal: Vec<usize> = (0..n).filter(|&s| !mdp.is_terminal(s)).collect();
+    let same_policy = non_terminal.iter().all(|&s| vi_policy[s] == last.policy[s]);
+
+    report.scalar("gamma", cfg.gamma);
+    report.scalar("theta", cfg.theta);
+    report.scalar("trace_matches_chapter", trace == CHAPTER_TRACE);
+    report.scalar(
+        "policy_iteration",
+        json!({
+            "steps": steps.len(),
+            "sweeps_per_step": steps.iter().map(|s| s.sweeps).collect::<Vec<_>>(),
+            "policy": last.policy,
+            "policy_names": last.policy.iter().map(|&a| ACTION_NAMES[a]).collect::<Vec<_>>(),
+            "values": last.values,
+        }),
+    );
+    report.scalar(
+        "value_iteration",
+        json!({
+            "sweeps": vi.sweeps,
+            "last_delta": vi.last_delta,
+            "policy": vi_policy,
+            "values": v,
+            "same_policy_as_policy_iteration": same_policy,
+            "max_abs_diff_from_policy_iteration": max_abs_diff(&v, &last.values),
+        }),
+    );
+    report.scalar(
+        "exact",
+        json!({
+            "optimal_values": v_star,
+            "per_step": exact_rows,
+            "max_abs_error_theta_1e-12": worst_tight,
+            "tolerance": cfg.exact_tolerance,
+        }),
+    );
+
+    report.table(pi_table);
+    report.table(exact_table);
+    report.table(vi_table);
+    report.table(vi_policy_table);
+    report.text("trace.txt", trace);
+    report.text("chapter_trace.txt", CHAPTER_TRACE.to_string());
+
+    report.figure(
+        "pi_initial",
+        "The initial policy (all up) with V = 0, before the first evaluation.",
+        grid_figure(
+            &world,
+            &initial,
+            &vec![0.0; n],
+            "Initial policy (all up), V = 0",
+        )?,
+    );
+    for (i, st) in steps.iter().enumerate() {
+        report.figure(
+            &format!("pi_iteration_{i}"),
+            &format!("Policy iteration step {i}: V after evaluation, policy after improvement."),
+            grid_figure(
+                &world,
+                &st.policy,
+                &st.values,
+                &format!("Policy iteration, step {i}"),
+            )?,
+        );
+    }
+    report.figure(
+        "value_iteration",
+        "Value iteration: converged values and the greedy policy extracted from them.",
+        grid_figure(
+            &world,
+            &vi_policy,
+            &v,
+            &format!("Value iteration ({} sweeps)", vi.sweeps),
+        )?,
+    );
+    report.figure(
+        "value_iteration_convergence",
+        "Largest change of V in each value-iteration sweep (log scale); the loop stops below θ.",
+        plot::line_chart(
+            "Value iteration: largest change per sweep",
+            "sweep",
+            "max |ΔV|",
+            &[Series {
+                name: "max |ΔV|".into(),
+                points: vi_deltas,
+                band: None,
+            }],
+            true,
+        )?,
+    );
+    Ok(report)
+}

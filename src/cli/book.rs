@@ -1,0 +1,20 @@
+//! Building the HTML book with mdbook as a library, with math pre-rendered by KaTeX at build
+//! time (no JavaScript, no CDN: the KaTeX stylesheet and fonts ship in `book/theme/katex/`).
+
+use anyhow::{Context, Result, anyhow};
+use mdbook_driver::MDBook;
+use std::path::{Path, PathBuf};
+
+/// Builds the book rooted at `dir` (its `book.toml`); returns the output directory.
+pub fn build(dir: &Path) -> Result<PathBuf> {
+    let mut book = MDBook::load(dir)
+        .map_err(|e| anyhow!("{e:#}"))
+        .with_context(|| format!("loading the book in {}", dir.display()))?;
+    // book.toml declares [preprocessor.katex] (for its options and its ordering after `links`);
+    // registering the library's processor under the same name replaces the external command.
+    book.with_preprocessor(mdbook_katex::preprocess::KatexProcessor);
+    book.build()
+        .map_err(|e| anyhow!("{e:#}"))
+        .with_context(|| format!("building the book in {}", dir.display()))?;
+    Ok(book.build_dir_for("html"))
+}

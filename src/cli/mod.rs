@@ -1,0 +1,206 @@
+//! Command-line interface (clap).
+
+mod book;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use rlbook::report::compare::compare_dirs;
+use rlbook::reproductions::{self, Ctx, REGISTRY, Reproduction, Scale};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "rlbook",
+    version,
+    about = "Seeded reproductions of an RL-foundations chapter"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List every reproduction id and its title.
+    List,
+    /// Run the given reproductions and write their results.
+    Run {
+        /// Reproduction ids, e.g. 13.5.
+        #[arg(required = true)]
+        ids: Vec<String>,
+        /// Results directory.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Number of seeds for multi-seed experiments (default: each reproduction's own).
+        #[arg(long)]
+        seeds: Option<usize>,
+        /// Base seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Run every reproduction at the chapter's scale, write results/, then build the book.
+    Regenerate {
+        /// Results directory.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Skip building the HTML book.
+        #[arg(long)]
+        no_book: bool,
+    },
+    /// Run everything into a temporary directory and compare with results/ (exit 1 on any
+    /// difference).
+    Check {
+        /// The committed results to compare with.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
+        /// Only these ids (default: all).
+        ids: Vec<String>,
+    },
+    /// Build the HTML book from book/ into book/build.
+    Book {
+        /// The book directory.
+        #[arg(long, default_value = "book")]
+        dir: PathBuf,
+    },
+    /// Export a results directory (every CSV) as Parquet files beside the CSVs.
+    #[cfg(feature = "polars")]
+    Export {
+        /// Write Parquet (the only format so far).
+        #[arg(long, required = true)]
+        parquet: bool,
+        /// Results directory.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
+    },
+}
+
+fn run_one(r: &Reproduction, ctx: &Ctx) -> Result<PathBuf> {
+    let report = (r.run)(ctx).with_context(|| format!("reproduction {}", r.id))?;
+    let dir = rlbook::report::write(&report, &ctx.out)
+        .with_context(|| format!("writing results of {}", r.id))?;
+    Ok(dir)
+}
+
+fn selected(ids: &[String]) -> Result<Vec<&'static Reproduction>> {
+    if ids.is_empty() {
+        return Ok(REGISTRY.iter().collect());
+    }
+    ids.iter()
+        .map(|id| reproductions::find(id).map_err(Into::into))
+        .collect()
+}
+
+fn run_all(list: &[&Reproduction], ctx: &Ctx) -> Result<()> {
+    let pb = rlbook::progress::bar(list.len() as u64, "reproductions");
+    for r in list {
+        pb.set_message(r.id.to_string());
+        let t = std::time::Instant::now();
+        let dir = run_one(r, ctx)?;
+        let line = format!(
+            "{:>12}  {:<60} {:>8.2}s  -> {}",
+            r.id,
+            r.title,
+            t.elapsed().as_secs_f64(),
+            dir.display()
+        );
+        pb.suspend(|| println!("{line}"));
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    Ok(())
+}
+
+fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
+    let list = selected(ids)?;
+    if !results.is_dir() {
+        bail!(
+            "{} is not a directory (run `rlbook regenerate` first)",
+            results.display()
+        );
+    }
+    let tmp = tempfile::tempdir().context("creating a temporary results directory")?;
+    let ctx = Ctx {
+        out: tmp.path().to_path_buf(),
+        ..Ctx::default()
+    };
+    for r in &list {
+        let report = (r.run)(&ctx).with_context(|| format!("reproduction {}", r.id))?;
+        rlbook::report::write(&report, tmp.path())?;
+    }
+    let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
+    let diffs = compare_dirs(results, tmp.path(), &ids)?;
+    if diffs.is_empty() {
+        println!(
+            "check: {} reproductions match {} exactly",
+            ids.len(),
+            results.display()
+        );
+        Ok(ExitCode::SUCCESS)
+    } else {
+        for d in &diffs {
+            println!("{d}");
+        }
+        println!(
+            "check: {} differences in {}",
+            diffs.len(),
+            results.display()
+        );
+        Ok(ExitCode::FAILURE)
+    }
+}
+
+/// Parses the command line and runs it.
+pub fn main() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::List => {
+            for r in REGISTRY {
+                println!("{:<12} {}", r.id, r.title);
+            }
+        }
+        Command::Run {
+            ids,
+            out,
+            seeds,
+            seed,
+        } => {
+            let list = selected(&ids)?;
+            let ctx = Ctx {
+                seed,
+                seeds,
+                scale: Scale::Full,
+                out,
+            };
+            ctx.seed_count(1)?;
+            run_all(&list, &ctx)?;
+        }
+        Command::Regenerate { out, no_book } => {
+            let ctx = Ctx {
+                out,
+                ..Ctx::default()
+            };
+            run_all(&selected(&[])?, &ctx)?;
+            if !no_book {
+                let dest = book::build(Path::new("book"))?;
+                println!("book: {}", dest.display());
+            }
+        }
+        Command::Check { results, ids } => return check(&results, &ids),
+        Command::Book { dir } => {
+            let dest = book::build(&dir)?;
+            println!("book: {}", dest.display());
+        }
+        #[cfg(feature = "polars")]
+        Command::Export {
+            parquet: _,
+            results,
+        } => {
+            let written = rlbook::frames::export_parquet(&results)?;
+            for p in written {
+                println!("{}", p.display());
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,140 @@
+//! Deterministic gridworlds with clipped moves, as the chapter's dynamic-programming example
+//! (13.4/13.5) uses: a 3x3 grid, states 0..8 row-major, goal 8 (+1 on entering), hole 4 (−1 on
+//! entering), −0.01 for every other transition, both 4 and 8 terminal. Also generated larger
+//! grids of the same kind, for benchmarks.
+
+use crate::Result;
+use crate::mdp::{TabularMdp, Transition};
+
+/// Action indices of the chapter's gridworld: 0 up, 1 down, 2 left, 3 right.
+pub const ACTION_NAMES: [&str; 4] = ["up", "down", "left", "right"];
+
+/// The chapter's literal `next_state[s, a]` table for the 3x3 grid, which is authoritative.
+pub const CHAPTER_NEXT_STATE: [[usize; 4]; 9] = [
+    [0, 3, 0, 1],
+    [1, 4, 0, 2],
+    [2, 5, 1, 2],
+    [0, 6, 3, 4],
+    [4, 7, 3, 5],
+    [2, 8, 4, 5],
+    [3, 6, 6, 7],
+    [4, 7, 6, 8],
+    [5, 8, 7, 8],
+];
+
+/// A rows × cols grid; moves that would leave the grid leave the agent where it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gridworld {
+    /// Number of rows (row 0 at the top).
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+    /// Goal state (terminal); entering it pays `goal_reward`.
+    pub goal: usize,
+    /// Hole states (terminal); entering one pays `hole_reward`.
+    pub holes: Vec<usize>,
+    /// Reward of every other transition.
+    pub step_reward: f64,
+    /// Reward for entering the goal.
+    pub goal_reward: f64,
+    /// Reward for entering a hole.
+    pub hole_reward: f64,
+}
+
+impl Gridworld {
+    /// The chapter's 3x3 grid (goal 8, hole 4, rewards +1 / −1 / −0.01).
+    pub fn chapter() -> Self {
+        Gridworld {
+            rows: 3,
+            cols: 3,
+            goal: 8,
+            holes: vec![4],
+            step_reward: -0.01,
+            goal_reward: 1.0,
+            hole_reward: -1.0,
+        }
+    }
+
+    /// An n × n grid for benchmarks: goal in the bottom-right corner, a hole every 7th cell on
+    /// the anti-diagonal band so that values are not trivially monotone.
+    pub fn generated(n: usize) -> Self {
+        let holes = (0..n * n)
+            .filter(|&s| s != 0 && s != n * n - 1 && (s / n + s % n) % 7 == 3 && s % 3 == 0)
+            .collect();
+        Gridworld {
+            rows: n,
+            cols: n,
+            goal: n * n - 1,
+            holes,
+            ..Self::chapter()
+        }
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.rows * self.cols
+    }
+
+    /// The state reached by `action` from `state` (clipped at the edges).
+    pub fn next_state(&self, state: usize, action: usize) -> usize {
+        let (r, c) = (state / self.cols, state % self.cols);
+        let (r, c) = match action {
+            0 => (r.saturating_sub(1), c),
+            1 => ((r + 1).min(self.rows - 1), c),
+            2 => (r, c.saturating_sub(1)),
+            _ => (r, (c + 1).min(self.cols - 1)),
+        };
+        r * self.cols + c
+    }
+
+    /// Whether `s` is the goal or a hole.
+    pub fn is_terminal(&self, s: usize) -> bool {
+        s == self.goal || self.holes.contains(&s)
+    }
+
+    /// The reward for a transition into `next` (the chapter's `rewards[s, a]`).
+    pub fn reward_into(&self, next: usize) -> f64 {
+        if next == self.goal {
+            self.goal_reward
+        } else if self.holes.contains(&next) {
+            self.hole_reward
+        } else {
+            self.step_reward
+        }
+    }
+
+    /// The grid as a [`TabularMdp`]: deterministic transitions, terminal goal and holes.
+    pub fn to_mdp(&self) -> Result<TabularMdp> {
+        let n = self.n_states();
+        let mut terminal = vec![false; n];
+        terminal[self.goal] = true;
+        for &h in &self.holes {
+            terminal[h] = true;
+        }
+        let term = terminal.clone();
+        TabularMdp::from_fn(n, 4, terminal, |s, a| {
+            let next = self.next_state(s, a);
+            vec![Transition {
+                prob: 1.0,
+                next,
+                reward: self.reward_into(next),
+                done: term[next],
+            }]
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chapter_grid_matches_the_chapters_table() {
+        let g = Gridworld::chapter();
+        for (s, row) in CHAPTER_NEXT_STATE.iter().enumerate() {
+            for (a, &next) in row.iter().enumerate() {
+                assert_eq!(g.next_state(s, a), next, "state {s} action {a}");
+            }
+        }
+    }
+}

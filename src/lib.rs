@@ -1,0 +1,23 @@
+//! rlbook: seeded, deterministic Rust reproductions of the experiments in a textbook chapter on
+//! reinforcement-learning foundations ("Control IV – Reinforcement Learning Foundations").
+//!
+//! Every experiment is a [`reproductions`] module with the chapter's settings at its top and a
+//! `run` that returns a [`report::Report`]; [`report::write`] turns a report into files under
+//! `results/<id>/`. Randomness comes from [`rng`], transcendental functions from [`math`], so a
+//! run gives the same bits on every machine.
+
+pub mod env;
+pub mod error;
+pub mod math;
+pub mod mdp;
+pub mod progress;
+pub mod report;
+pub mod rng;
+
+#[cfg(feature = "polars")]
+pub mod frames;
+
+#[path = "../reproductions/mod.rs"]
+pub mod reproductions;
+
+pub use error::{Error, Result};

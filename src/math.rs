@@ -1,0 +1,98 @@
+//! The one facade for transcendental functions.
+//!
+//! By default every function here is the pure-Rust `libm` crate, so rlbook gives the same bits on
+//! every platform. With the cargo feature `platform-libm` they call `std` instead, which is the
+//! platform's C library (glibc on Linux): the library NumPy, and hence Gymnasium, uses, so that
+//! build matches Gymnasium bit for bit on the same platform. The two disagree in the last bit on
+//! a few percent of inputs; nothing else differs between the builds.
+//!
+//! Square roots are correctly rounded IEEE operations in both, so `sqrt` needs no facade, and
+//! squares are written as `x * x` (never `powi`), sums without `mul_add`, to keep the order of
+//! operations that Gymnasium's Python expressions have.
+
+macro_rules! facade {
+    ($(#[$doc:meta] $name:ident, $f32name:ident, $libm64:ident, $libm32:ident;)*) => {
+        $(
+            #[$doc]
+            #[inline]
+            pub fn $name(x: f64) -> f64 {
+                #[cfg(feature = "platform-libm")]
+                { x.$name() }
+                #[cfg(not(feature = "platform-libm"))]
+                { libm::$libm64(x) }
+            }
+
+            #[$doc]
+            /// (f32 version.)
+            #[inline]
+            pub fn $f32name(x: f32) -> f32 {
+                #[cfg(feature = "platform-libm")]
+                { x.$name() }
+                #[cfg(not(feature = "platform-libm"))]
+                { libm::$libm32(x) }
+            }
+        )*
+    };
+}
+
+facade! {
+    /// Sine of `x` radians.
+    sin, sinf, sin, sinf;
+    /// Cosine of `x` radians.
+    cos, cosf, cos, cosf;
+    /// Natural exponential e^x.
+    exp, expf, exp, expf;
+    /// Natural logarithm of `x` (NaN below 0, −∞ at 0).
+    ln, lnf, log, logf;
+    /// ln(1 + x), accurate for small `x`.
+    ln_1p, ln_1pf, log1p, log1pf;
+    /// Hyperbolic tangent.
+    tanh, tanhf, tanh, tanhf;
+}
+
+/// `base` raised to `exp` (for non-square powers only; write squares as `x * x`).
+#[inline]
+pub fn pow(base: f64, exp: f64) -> f64 {
+    #[cfg(feature = "platform-libm")]
+    {
+        base.powf(exp)
+    }
+    #[cfg(not(feature = "platform-libm"))]
+    {
+        libm::pow(base, exp)
+    }
+}
+
+/// Four-quadrant arctangent of `y / x`, in radians in [−π, π].
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    #[cfg(feature = "platform-libm")]
+    {
+        y.atan2(x)
+    }
+    #[cfg(not(feature = "platform-libm"))]
+    {
+        libm::atan2(y, x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn facade_agrees_with_std_to_one_ulp() {
+        for i in 0..1000 {
+            let x = (i as f64) * 0.0137 - 6.0;
+            for (a, b) in [
+                (sin(x), x.sin()),
+                (cos(x), x.cos()),
+                (exp(x), x.exp()),
+                (tanh(x), x.tanh()),
+            ] {
+                let ulp = (a.to_bits() as i64 - b.to_bits() as i64).abs();
+                assert!(ulp <= 1, "x = {x}: {a} vs {b}");
+            }
+        }
+    }
+}

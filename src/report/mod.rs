@@ -1,0 +1,230 @@
+//! What a reproduction returns, and how it becomes files.
+//!
+//! A [`Report`] holds named scalars (the summary), tables (written as CSV), text files (such as
+//! the chapter-style trace) and figures (SVG, already rendered). [`write`] puts a report under
+//! `<out>/<id>/` atomically; [`compare`] tells whether two results directories agree.
+
+pub mod compare;
+pub mod npfmt;
+pub mod plot;
+mod write;
+
+pub use write::{write, write_into};
+
+use serde::Serialize;
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+/// One cell of a [`Table`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// An integer (counts, indices, actions).
+    Int(i64),
+    /// A float, written with Rust's shortest round-trip representation (full precision).
+    Float(f64),
+    /// Text.
+    Str(String),
+    /// A flag, written `true`/`false`.
+    Bool(bool),
+}
+
+impl Cell {
+    /// The cell as it appears in the CSV file.
+    pub fn to_csv(&self) -> String {
+        match self {
+            Cell::Int(i) => i.to_string(),
+            Cell::Float(x) => format!("{x:?}"),
+            Cell::Str(s) => s.clone(),
+            Cell::Bool(b) => b.to_string(),
+        }
+    }
+}
+
+impl From<i64> for Cell {
+    fn from(v: i64) -> Self {
+        Cell::Int(v)
+    }
+}
+impl From<usize> for Cell {
+    fn from(v: usize) -> Self {
+        Cell::Int(v as i64)
+    }
+}
+impl From<f64> for Cell {
+    fn from(v: f64) -> Self {
+        Cell::Float(v)
+    }
+}
+impl From<&str> for Cell {
+    fn from(v: &str) -> Self {
+        Cell::Str(v.to_string())
+    }
+}
+impl From<String> for Cell {
+    fn from(v: String) -> Self {
+        Cell::Str(v)
+    }
+}
+impl From<bool> for Cell {
+    fn from(v: bool) -> Self {
+        Cell::Bool(v)
+    }
+}
+
+/// A table written as `<name>.csv` with a header row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// File stem, e.g. `policy_iteration`.
+    pub name: String,
+    /// Column names, in order.
+    pub columns: Vec<String>,
+    /// Rows; each has one cell per column.
+    pub rows: Vec<Vec<Cell>>,
+}
+
+impl Table {
+    /// An empty table with the given columns.
+    pub fn new(name: &str, columns: &[&str]) -> Self {
+        Table {
+            name: name.to_string(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends a row. Panics if its length differs from the number of columns, which is a bug
+    /// in the reproduction that builds the table, not a user error.
+    pub fn push(&mut self, row: Vec<Cell>) {
+        assert_eq!(
+            row.len(),
+            self.columns.len(),
+            "row width of table {}",
+            self.name
+        );
+        self.rows.push(row);
+    }
+}
+
+/// A rendered figure written as `<name>.svg`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File stem.
+    pub name: String,
+    /// One-line caption, listed in the summary.
+    pub caption: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+/// Everything a reproduction produces.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Report {
+    /// The reproduction id (the chapter's section number, e.g. `13.5`).
+    pub id: String,
+    /// Human-readable title.
+    pub title: String,
+    /// Named results, in `summary.json` under `scalars`.
+    pub scalars: BTreeMap<String, Value>,
+    /// Tables, one CSV each.
+    pub tables: Vec<Table>,
+    /// Text files `(file name, contents)`, such as `trace.txt`.
+    pub texts: Vec<(String, String)>,
+    /// Figures, one SVG each.
+    pub figures: Vec<Figure>,
+}
+
+/// The JSON written as `summary.json`.
+#[derive(Debug, Serialize)]
+pub struct Summary<'a> {
+    /// Reproduction id.
+    pub id: &'a str,
+    /// Title.
+    pub title: &'a str,
+    /// Named results.
+    pub scalars: &'a BTreeMap<String, Value>,
+    /// The files the report wrote, in order: CSV tables, text files, figures.
+    pub files: Vec<String>,
+}
+
+impl Report {
+    /// An empty report for `id`.
+    pub fn new(id: &str, title: &str) -> Self {
+        Report {
+            id: id.to_string(),
+            title: title.to_string(),
+            ..Default::default()
+        }
+    }
+
+    /// Records a named scalar (number, string, bool, list or object).
+    pub fn scalar(&mut self, name: &str, value: impl Serialize) {
+        let v = serde_json::to_value(value).expect("scalars are plain data");
+        self.scalars.insert(name.to_string(), v);
+    }
+
+    /// Adds a table.
+    pub fn table(&mut self, table: Table) {
+        self.tables.push(table);
+    }
+
+    /// Adds a text file.
+    pub fn text(&mut self, file: &str, contents: String) {
+        self.texts.push((file.to_string(), contents));
+    }
+
+    /// Adds a figure.
+    pub fn figure(&mut self, name: &str, caption: &str, svg: String) {
+        self.figures.push(Figure {
+            name: name.to_string(),
+            caption: caption.to_string(),
+            svg,
+        });
+    }
+
+    /// The summary that `summary.json` holds.
+    pub fn summary(&self) -> Summary<'_> {
+        let mut files: Vec<String> = self
+            .tables
+            .iter()
+            .map(|t| format!("{}.csv", t.name))
+            .collect();
+        files.extend(self.texts.iter().map(|(f, _)| f.clone()));
+        files.extend(self.figures.iter().map(|f| format!("{}.svg", f.name)));
+        Summary {
+            id: &self.id,
+            title: &self.title,
+            scalars: &self.scalars,
+            files,
+        }
+    }
+
+    /// A JSON view for snapshot tests: the summary with every float rounded to `digits`
+    /// significant digits, so that refactors which move the last bit do not churn snapshots
+    /// (`results/` and `rlbook check` keep full precision).
+    pub fn snapshot_view(&self, digits: usize) -> Value {
+        let v = serde_json::to_value(self.summary()).expect("summary serialises");
+        round_floats(v, digits)
+    }
+}
+
+/// Rounds every float inside `v` to `digits` significant digits.
+pub fn round_floats(v: Value, digits: usize) -> Value {
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            let r: f64 = format!("{x:.*e}", digits.saturating_sub(1))
+                .parse()
+                .unwrap_or(x);
+            serde_json::Number::from_f64(r)
+                .map(Value::Number)
+                .unwrap_or(Value::Null)
+        }
+        Value::Array(a) => Value::Array(a.into_iter().map(|x| round_floats(x, digits)).collect()),
+        Value::Object(o) => Value::Object(
+            o.into_iter()
+                .map(|(k, x)| (k, round_floats(x, digits)))
+                .collect(),
+        ),
+        other => other,
+    }
+}
