@@ -53,6 +53,72 @@ Optimal Policy (0=up,1=down,2=left,3=right): [1 3 1 1 0 1 3 3 0]
 Optimal Values: [0.7019 0.791  0.89   0.791  0.     1.     0.89   1.     0.    ]
 ";
 
+/// One printed iteration of a trace: the policy and the values as printed (text, so that the
+/// number of printed digits is kept).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrintedStep {
+    /// The printed policy.
+    pub policy: Vec<usize>,
+    /// The printed values, as the digits NumPy printed.
+    pub values: Vec<String>,
+}
+
+/// Parses the `iteration k: policy = [...], V = [...]` lines of a trace in the chapter's format.
+pub fn parse_trace(trace: &str) -> Vec<PrintedStep> {
+    let flat = trace.replace('\n', " ");
+    let mut steps = Vec::new();
+    for chunk in flat.split("iteration ").skip(1) {
+        let inside = |from: &str| -> Vec<String> {
+            chunk
+                .split_once(from)
+                .and_then(|(_, rest)| rest.split_once(']'))
+                .map(|(body, _)| body.split_whitespace().map(str::to_string).collect())
+                .unwrap_or_default()
+        };
+        let policy = inside("policy = [").iter().filter_map(|a| a.parse().ok()).collect();
+        steps.push(PrintedStep {
+            policy,
+            values: inside("V = ["),
+        });
+    }
+    steps
+}
+
+/// Whether `ours` rounds to `printed` at the number of decimals printed (NumPy trims trailing
+/// zeros, so `0.89` means 0.89000000 to 8 decimals, and `0.` means 0 to 8 decimals).
+pub fn agrees_to_printed_digits(ours: f64, printed: &str) -> bool {
+    let Ok(p) = printed.parse::<f64>() else {
+        return false;
+    };
+    (ours - p).abs() <= 0.5e-8 + 1e-15
+}
+
+fn comparison_table(ours: &[dp::PolicyIterationStep]) -> (String, bool) {
+    let chapter = parse_trace(CHAPTER_TRACE);
+    let mut all = chapter.len() == ours.len();
+    let mut md = String::from(
+        "| step | policy (chapter) | policy (ours) | V printed by the chapter | V ours (8 decimals) | agree |\n|---|---|---|---|---|---|\n",
+    );
+    for (i, st) in ours.iter().enumerate() {
+        let Some(ch) = chapter.get(i) else { break };
+        let ok = ch.policy == st.policy
+            && ch.values.len() == st.values.len()
+            && ch.values.iter().zip(&st.values).all(|(p, &v)| agrees_to_printed_digits(v, p));
+        all &= ok;
+        let fmt_p = |p: &[usize]| p.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(" ");
+        let ours_v: Vec<String> = st.values.iter().map(|v| format!("{v:.8}")).collect();
+        md += &format!(
+            "| {i} | {} | {} | {} | {} | {} |\n",
+            fmt_p(&ch.policy),
+            fmt_p(&st.policy),
+            ch.values.join(" "),
+            ours_v.join(" "),
+            if ok { "yes" } else { "**no**" }
+        );
+    }
+    (md, all)
+}
+
 fn np_values(v: &[f64]) -> String {
     // The values here never need NumPy's scientific notation; fall back to Debug if they did.
     float_array(v).unwrap_or_else(|| format!("{v:?}"))
@@ -136,6 +202,16 @@ fn exact_check(mdp: &TabularMdp, policy: &[usize], cfg: &Config) -> Result<Exact
     })
 }
 
+fn exact_markdown(rows: &[(usize, usize, usize, f64, f64)]) -> String {
+    let mut md = String::from(
+        "| step | sweeps (θ = 1e-4) | max \\|V − V^π\\| at θ = 1e-4 | sweeps (θ = 1e-12) | max \\|V − V^π\\| at θ = 1e-12 |\n|---|---|---|---|---|\n",
+    );
+    for (i, s4, s12, e4, e12) in rows {
+        md += &format!("| {i} | {s4} | {e4:.3e} | {s12} | {e12:.3e} |\n");
+    }
+    md
+}
+
 /// Runs 13.5 (deterministic: the seed is not used).
 pub fn run(_ctx: &Ctx) -> Result<Report> {
     let cfg = CONFIG;
@@ -177,6 +253,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
     );
     let mut exact_rows = Vec::new();
     let mut worst_tight: f64 = 0.0;
+    let mut exact_rows_md = Vec::new();
     for (i, st) in steps.iter().enumerate() {
         let evaluated = if i == 0 {
             &initial
@@ -195,6 +272,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
             ]);
         }
         let tight_err = max_abs_diff(&chk.exact, &chk.tight);
+        exact_rows_md.push((i, st.sweeps, chk.tight_sweeps, max_abs_diff(&chk.exact, &st.values), tight_err));
         worst_tight = worst_tight.max(tight_err);
         exact_rows.push(json!({
             "iteration": i,
@@ -239,7 +317,9 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
 
     report.scalar("gamma", cfg.gamma);
     report.scalar("theta", cfg.theta);
-    report.scalar("trace_matches_chapter", trace == CHAPTER_TRACE);
+    let (comparison, digits_agree) = comparison_table(&steps);
+    report.scalar("trace_identical_to_chapter", trace == CHAPTER_TRACE);
+    report.scalar("every_printed_number_agrees", digits_agree);
     report.scalar(
         "policy_iteration",
         json!({
@@ -277,6 +357,8 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
     report.table(vi_policy_table);
     report.text("trace.txt", trace);
     report.text("chapter_trace.txt", CHAPTER_TRACE.to_string());
+    report.text("comparison.md", comparison);
+    report.text("exact.md", exact_markdown(&exact_rows_md));
 
     report.figure(
         "pi_initial",

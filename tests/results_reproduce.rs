@@ -1,0 +1,58 @@
+//! The committed `results/` must be exactly what a fresh run writes, and two runs must write
+//! byte-identical trees (for the reproductions cheap enough to run at full scale in a test;
+//! `rlbook check` covers all of them).
+
+use rlbook::report::compare::compare_dirs;
+use rlbook::reproductions::{Ctx, REGISTRY};
+use std::path::Path;
+
+fn run_cheap_into(dir: &Path) -> Vec<&'static str> {
+    let ctx = Ctx {
+        out: dir.to_path_buf(),
+        ..Ctx::default()
+    };
+    let mut ids = Vec::new();
+    for r in REGISTRY.iter().filter(|r| r.cheap) {
+        let report = (r.run)(&ctx).unwrap();
+        rlbook::report::write(&report, dir).unwrap();
+        ids.push(r.id);
+    }
+    ids
+}
+
+#[test]
+fn two_runs_write_byte_identical_results() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let ids = run_cheap_into(a.path());
+    run_cheap_into(b.path());
+    let diffs = compare_dirs(a.path(), b.path(), &ids).unwrap();
+    assert!(diffs.is_empty(), "{diffs:#?}");
+}
+
+#[test]
+fn committed_results_are_what_a_fresh_run_writes() {
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let fresh = tempfile::tempdir().unwrap();
+    let ids = run_cheap_into(fresh.path());
+    let diffs = compare_dirs(&committed, fresh.path(), &ids).unwrap();
+    let listing: Vec<String> = diffs.iter().map(|d| d.to_string()).collect();
+    assert!(diffs.is_empty(), "results/ is stale; run `cargo run --release -- regenerate`:\n{}", listing.join("\n"));
+}
+
+#[test]
+fn rewriting_replaces_the_old_directory_whole() {
+    let out = tempfile::tempdir().unwrap();
+    let stale = out.path().join("13.5").join("stale.csv");
+    std::fs::create_dir_all(stale.parent().unwrap()).unwrap();
+    std::fs::write(&stale, "old").unwrap();
+    let report = (rlbook::reproductions::find("13.5").unwrap().run)(&Ctx::default()).unwrap();
+    rlbook::report::write(&report, out.path()).unwrap();
+    assert!(!stale.exists(), "a rewrite leaves no file of the old run behind");
+    assert!(out.path().join("13.5/summary.json").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(out.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "no staging directories are left behind");
+}

@@ -1,0 +1,18 @@
+//! Snapshot tests: every reproduction's summary at smoke scale, with floats rounded to 10
+//! significant digits, against `tests/snapshots/` (reviewed by hand; see README).
+
+use rlbook::reproductions::{Ctx, REGISTRY, Scale};
+
+#[test]
+fn every_reproduction_summary_matches_its_snapshot() {
+    for r in REGISTRY {
+        let ctx = Ctx {
+            scale: Scale::Smoke,
+            ..Ctx::default()
+        };
+        let report = (r.run)(&ctx).unwrap_or_else(|e| panic!("{}: {e}", r.id));
+        insta::with_settings!({snapshot_path => "snapshots", prepend_module_to_snapshot => false, omit_expression => true}, {
+            insta::assert_json_snapshot!(format!("summary-{}", r.id), report.snapshot_view(10));
+        });
+    }
+}
