@@ -30,9 +30,13 @@ fn value_iteration_sweeps(c: &mut Criterion) {
 }
 
 fn chapter_policy_iteration(c: &mut Criterion) {
-    let mdp = Gridworld::chapter().to_mdp().expect("chapter grid is valid");
+    let mdp = Gridworld::chapter()
+        .to_mdp()
+        .expect("chapter grid is valid");
     c.bench_function("policy_iteration_3x3", |b| {
-        b.iter(|| dp::policy_iteration(&mdp, black_box(&[0; 9]), 0.9, 1e-4, 100).expect("converges"))
+        b.iter(|| {
+            dp::policy_iteration(&mdp, black_box(&[0; 9]), 0.9, 1e-4, 100).expect("converges")
+        })
     });
 }
 

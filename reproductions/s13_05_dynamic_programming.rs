@@ -75,7 +75,10 @@ pub fn parse_trace(trace: &str) -> Vec<PrintedStep> {
                 .map(|(body, _)| body.split_whitespace().map(str::to_string).collect())
                 .unwrap_or_default()
         };
-        let policy = inside("policy = [").iter().filter_map(|a| a.parse().ok()).collect();
+        let policy = inside("policy = [")
+            .iter()
+            .filter_map(|a| a.parse().ok())
+            .collect();
         steps.push(PrintedStep {
             policy,
             values: inside("V = ["),
@@ -97,24 +100,25 @@ fn comparison_table(ours: &[dp::PolicyIterationStep]) -> (String, bool) {
     let chapter = parse_trace(CHAPTER_TRACE);
     let mut all = chapter.len() == ours.len();
     let mut md = String::from(
-        "| step | policy (chapter) | policy (ours) | V printed by the chapter | V ours (8 decimals) | agree |\n|---|---|---|---|---|---|\n",
+        "| step | state | action (chapter) | action (ours) | V printed by the chapter | V ours (full precision) | agree |\n|---|---|---|---|---|---|---|\n",
     );
     for (i, st) in ours.iter().enumerate() {
         let Some(ch) = chapter.get(i) else { break };
-        let ok = ch.policy == st.policy
-            && ch.values.len() == st.values.len()
-            && ch.values.iter().zip(&st.values).all(|(p, &v)| agrees_to_printed_digits(v, p));
-        all &= ok;
-        let fmt_p = |p: &[usize]| p.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(" ");
-        let ours_v: Vec<String> = st.values.iter().map(|v| format!("{v:.8}")).collect();
-        md += &format!(
-            "| {i} | {} | {} | {} | {} | {} |\n",
-            fmt_p(&ch.policy),
-            fmt_p(&st.policy),
-            ch.values.join(" "),
-            ours_v.join(" "),
-            if ok { "yes" } else { "**no**" }
-        );
+        all &= ch.policy.len() == st.policy.len() && ch.values.len() == st.values.len();
+        for s in 0..st.values.len() {
+            let (pa, pv) = (ch.policy.get(s), ch.values.get(s));
+            let ok = pa == Some(&st.policy[s])
+                && pv.is_some_and(|p| agrees_to_printed_digits(st.values[s], p));
+            all &= ok;
+            md += &format!(
+                "| {i} | {s} | {} | {} | {} | {:?} | {} |\n",
+                pa.map_or("–".to_string(), |a| a.to_string()),
+                st.policy[s],
+                pv.map_or("–", |v| v.as_str()),
+                st.values[s],
+                if ok { "yes" } else { "**no**" }
+            );
+        }
     }
     (md, all)
 }
@@ -272,7 +276,13 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
             ]);
         }
         let tight_err = max_abs_diff(&chk.exact, &chk.tight);
-        exact_rows_md.push((i, st.sweeps, chk.tight_sweeps, max_abs_diff(&chk.exact, &st.values), tight_err));
+        exact_rows_md.push((
+            i,
+            st.sweeps,
+            chk.tight_sweeps,
+            max_abs_diff(&chk.exact, &st.values),
+            tight_err,
+        ));
         worst_tight = worst_tight.max(tight_err);
         exact_rows.push(json!({
             "iteration": i,
@@ -394,7 +404,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
     );
     report.figure(
         "value_iteration_convergence",
-        "Largest change of V in each value-iteration sweep (log scale); the loop stops below θ.",
+        "Largest change of V in each value-iteration sweep; the loop stops at the first sweep below θ.",
         plot::line_chart(
             "Value iteration: largest change per sweep",
             "sweep",
@@ -404,7 +414,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
                 points: vi_deltas,
                 band: None,
             }],
-            true,
+            false,
         )?,
     );
     Ok(report)

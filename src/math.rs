@@ -84,14 +84,16 @@ mod tests {
     fn facade_agrees_with_std_to_one_ulp() {
         for i in 0..1000 {
             let x = (i as f64) * 0.0137 - 6.0;
-            for (a, b) in [
-                (sin(x), x.sin()),
-                (cos(x), x.cos()),
-                (exp(x), x.exp()),
-                (tanh(x), x.tanh()),
-            ] {
+            // libm's tanh is documented to within a few ulp, the others within one.
+            let cases = [
+                ("sin", sin(x), x.sin(), 1),
+                ("cos", cos(x), x.cos(), 1),
+                ("exp", exp(x), x.exp(), 1),
+                ("tanh", tanh(x), x.tanh(), 3),
+            ];
+            for (name, a, b, max_ulp) in cases {
                 let ulp = (a.to_bits() as i64 - b.to_bits() as i64).abs();
-                assert!(ulp <= 1, "x = {x}: {a} vs {b}");
+                assert!(ulp <= max_ulp, "{name}({x}): {a} vs {b} ({ulp} ulp)");
             }
         }
     }

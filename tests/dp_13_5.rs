@@ -10,23 +10,65 @@ use rlbook::reproductions::{Ctx, s13_05_dynamic_programming as s13_5};
 const PRINTED: [([usize; 9], [&str; 9]); 5] = [
     (
         [0, 0, 0, 0, 0, 1, 0, 3, 0],
-        ["-0.0991272", "-0.0991272", "-0.0991272", "-0.09921448", "0.", "-0.09921448", "-0.09929303", "-1.", "0."],
+        [
+            "-0.0991272",
+            "-0.0991272",
+            "-0.0991272",
+            "-0.09921448",
+            "0.",
+            "-0.09921448",
+            "-0.09929303",
+            "-1.",
+            "0.",
+        ],
     ),
     (
         [0, 0, 1, 0, 0, 1, 3, 3, 0],
-        ["-0.09929303", "-0.09929303", "-0.09929303", "-0.09936373", "0.", "1.", "-0.09942736", "1.", "0."],
+        [
+            "-0.09929303",
+            "-0.09929303",
+            "-0.09929303",
+            "-0.09936373",
+            "0.",
+            "1.",
+            "-0.09942736",
+            "1.",
+            "0.",
+        ],
     ),
     (
         [0, 3, 1, 1, 0, 1, 3, 3, 0],
-        ["-0.09942736", "-0.09942736", "0.89", "-0.09948462", "0.", "1.", "0.89", "1.", "0."],
+        [
+            "-0.09942736",
+            "-0.09942736",
+            "0.89",
+            "-0.09948462",
+            "0.",
+            "1.",
+            "0.89",
+            "1.",
+            "0.",
+        ],
     ),
     (
         [1, 3, 1, 1, 0, 1, 3, 3, 0],
-        ["-0.09953616", "0.791", "0.89", "0.791", "0.", "1.", "0.89", "1.", "0."],
+        [
+            "-0.09953616",
+            "0.791",
+            "0.89",
+            "0.791",
+            "0.",
+            "1.",
+            "0.89",
+            "1.",
+            "0.",
+        ],
     ),
     (
         [1, 3, 1, 1, 0, 1, 3, 3, 0],
-        ["0.7019", "0.791", "0.89", "0.791", "0.", "1.", "0.89", "1.", "0."],
+        [
+            "0.7019", "0.791", "0.89", "0.791", "0.", "1.", "0.89", "1.", "0.",
+        ],
     ),
 ];
 
@@ -39,19 +81,43 @@ fn rounds_to(ours: f64, printed: &str) -> bool {
 #[test]
 fn every_printed_number_of_the_chapters_trace_matches() {
     let report = s13_5::run(&Ctx::default()).unwrap();
-    let table = report.tables.iter().find(|t| t.name == "policy_iteration").unwrap();
+    let table = report
+        .tables
+        .iter()
+        .find(|t| t.name == "policy_iteration")
+        .unwrap();
     assert_eq!(table.columns, ["iteration", "state", "action", "value"]);
-    assert_eq!(table.rows.len(), PRINTED.len() * 9, "the loop ran as many steps as the chapter printed");
+    assert_eq!(
+        table.rows.len(),
+        PRINTED.len() * 9,
+        "the loop ran as many steps as the chapter printed"
+    );
     for row in &table.rows {
         let [Cell::Int(i), Cell::Int(s), Cell::Int(a), Cell::Float(v)] = row.as_slice() else {
             panic!("unexpected row {row:?}");
         };
         let (policy, values) = &PRINTED[*i as usize];
-        assert_eq!(*a as usize, policy[*s as usize], "iteration {i} state {s}: action");
-        assert!(rounds_to(*v, values[*s as usize]), "iteration {i} state {s}: {v} vs printed {}", values[*s as usize]);
+        assert_eq!(
+            *a as usize, policy[*s as usize],
+            "iteration {i} state {s}: action"
+        );
+        assert!(
+            rounds_to(*v, values[*s as usize]),
+            "iteration {i} state {s}: {v} vs printed {}",
+            values[*s as usize]
+        );
     }
-    let trace = &report.texts.iter().find(|(f, _)| f == "trace.txt").unwrap().1;
-    assert_eq!(trace, s13_5::CHAPTER_TRACE, "the trace reads exactly as the chapter printed it");
+    let trace = &report
+        .texts
+        .iter()
+        .find(|(f, _)| f == "trace.txt")
+        .unwrap()
+        .1;
+    assert_eq!(
+        trace,
+        s13_5::CHAPTER_TRACE,
+        "the trace reads exactly as the chapter printed it"
+    );
     assert_eq!(report.scalars["every_printed_number_agrees"], true);
 }
 
@@ -66,7 +132,12 @@ fn iterative_evaluation_agrees_with_the_exact_linear_solve() {
         let mut v = vec![0.0; 9];
         dp::evaluate_policy(&mdp, p, &mut v, 0.9, 1e-12, 1_000_000).unwrap();
         for s in 0..9 {
-            assert!((exact[s] - v[s]).abs() <= 1e-9, "policy {p:?} state {s}: {} vs {}", exact[s], v[s]);
+            assert!(
+                (exact[s] - v[s]).abs() <= 1e-9,
+                "policy {p:?} state {s}: {} vs {}",
+                exact[s],
+                v[s]
+            );
         }
     }
     // The all-up policy loops in the top row forever: V = −0.01 / (1 − 0.9) = −0.1 exactly,
@@ -82,7 +153,12 @@ fn value_iteration_reaches_the_policy_iteration_optimum() {
     assert_eq!(vi["same_policy_as_policy_iteration"], true);
     assert!(vi["max_abs_diff_from_policy_iteration"].as_f64().unwrap() < 1e-4);
     let optimal = &PRINTED[4].0;
-    let vi_policy: Vec<usize> = vi["policy"].as_array().unwrap().iter().map(|a| a.as_u64().unwrap() as usize).collect();
+    let vi_policy: Vec<usize> = vi["policy"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_u64().unwrap() as usize)
+        .collect();
     for s in [0, 1, 2, 3, 5, 6, 7] {
         assert_eq!(vi_policy[s], optimal[s], "state {s}");
     }

@@ -36,7 +36,11 @@ fn committed_results_are_what_a_fresh_run_writes() {
     let ids = run_cheap_into(fresh.path());
     let diffs = compare_dirs(&committed, fresh.path(), &ids).unwrap();
     let listing: Vec<String> = diffs.iter().map(|d| d.to_string()).collect();
-    assert!(diffs.is_empty(), "results/ is stale; run `cargo run --release -- regenerate`:\n{}", listing.join("\n"));
+    assert!(
+        diffs.is_empty(),
+        "results/ is stale; run `cargo run --release -- regenerate`:\n{}",
+        listing.join("\n")
+    );
 }
 
 #[test]
@@ -47,12 +51,18 @@ fn rewriting_replaces_the_old_directory_whole() {
     std::fs::write(&stale, "old").unwrap();
     let report = (rlbook::reproductions::find("13.5").unwrap().run)(&Ctx::default()).unwrap();
     rlbook::report::write(&report, out.path()).unwrap();
-    assert!(!stale.exists(), "a rewrite leaves no file of the old run behind");
+    assert!(
+        !stale.exists(),
+        "a rewrite leaves no file of the old run behind"
+    );
     assert!(out.path().join("13.5/summary.json").exists());
     let leftovers: Vec<_> = std::fs::read_dir(out.path())
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
         .collect();
-    assert!(leftovers.is_empty(), "no staging directories are left behind");
+    assert!(
+        leftovers.is_empty(),
+        "no staging directories are left behind"
+    );
 }
