@@ -13,6 +13,8 @@ pub mod mdp;
 pub mod progress;
 pub mod report;
 pub mod rng;
+pub mod seeds;
+pub mod stats;
 
 #[cfg(feature = "polars")]
 pub mod frames;
