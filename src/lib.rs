@@ -15,6 +15,7 @@ pub mod report;
 pub mod rng;
 pub mod seeds;
 pub mod stats;
+pub mod tabular;
 
 #[cfg(feature = "polars")]
 pub mod frames;
