@@ -55,11 +55,30 @@ facade! {
 pub fn pow(base: f64, exp: f64) -> f64 {
     #[cfg(feature = "platform-libm")]
     {
-        base.powf(exp)
+        // Opaque exponent: LLVM rewrites `pow(x, 2.0)` as `x * x`, which is not what C `pow`
+        // returns on every input, and matching C `pow` is the point of this build.
+        base.powf(std::hint::black_box(exp))
     }
     #[cfg(not(feature = "platform-libm"))]
     {
         libm::pow(base, exp)
+    }
+}
+
+/// `base` raised to `exp` in float32 (C `powf`). Only where a port must match NumPy, which
+/// evaluates `float32_scalar ** 2` with `powf`: that differs from `x * x` in the last bit on
+/// about 0.06% of inputs.
+#[inline]
+pub fn powf(base: f32, exp: f32) -> f32 {
+    #[cfg(feature = "platform-libm")]
+    {
+        // Opaque exponent: LLVM rewrites `pow(x, 2.0)` as `x * x`, which is not what C `pow`
+        // returns on every input, and matching C `pow` is the point of this build.
+        base.powf(std::hint::black_box(exp))
+    }
+    #[cfg(not(feature = "platform-libm"))]
+    {
+        libm::powf(base, exp)
     }
 }
 

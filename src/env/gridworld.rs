@@ -124,6 +124,244 @@ impl Gridworld {
     }
 }
 
+/// A [`Gridworld`] behind the [`Env`](super::Env) interface: the chapter's 3x3 grid
+/// ([`GridworldEnv::chapter`]) or any other.
+///
+/// - **Actions**: `Discrete(4)`: 0 up (row − 1), 1 down, 2 left, 3 right, clipped at the edges.
+/// - **Observation**: `Discrete(rows·cols)`, `row * cols + col`, row 0 at the top.
+/// - **Reward**: the grid's reward for the entered cell (chapter: +1 goal 8, −1 hole 4, −0.01
+///   otherwise).
+/// - **Start state**: `start` (0 unless set).
+/// - **Termination**: entering the goal or a hole. **Truncation**: none unless a limit is set.
+#[derive(Debug, Clone)]
+pub struct GridworldEnv {
+    /// The grid.
+    pub grid: Gridworld,
+    /// The start state of every episode.
+    pub start: usize,
+    state: usize,
+    limit: super::TimeLimit,
+}
+
+impl GridworldEnv {
+    /// `grid` starting from `start`; fails if `start` is not a cell of the grid.
+    pub fn new(grid: Gridworld, start: usize) -> Result<Self> {
+        if start >= grid.n_states() {
+            return Err(super::env_error(
+                "Gridworld",
+                format!("start {start} outside {} states", grid.n_states()),
+            ));
+        }
+        Ok(GridworldEnv {
+            grid,
+            start,
+            state: start,
+            limit: super::TimeLimit::new(None),
+        })
+    }
+
+    /// The chapter's 3x3 grid, starting in state 0.
+    pub fn chapter() -> Self {
+        GridworldEnv {
+            grid: Gridworld::chapter(),
+            start: 0,
+            state: 0,
+            limit: super::TimeLimit::new(None),
+        }
+    }
+}
+
+impl super::Env for GridworldEnv {
+    type Obs = usize;
+    type Action = usize;
+    type State = usize;
+
+    fn id(&self) -> &'static str {
+        "Gridworld"
+    }
+
+    fn action_space(&self) -> super::Space {
+        super::Space::Discrete { n: 4 }
+    }
+
+    fn observation_space(&self) -> super::Space {
+        super::Space::Discrete {
+            n: self.grid.n_states(),
+        }
+    }
+
+    fn reset(&mut self, _rng: &mut crate::rng::Rng) -> Result<usize> {
+        self.state = self.start;
+        self.limit.restart();
+        Ok(self.state)
+    }
+
+    fn step(&mut self, action: usize) -> Result<super::Step<usize>> {
+        super::check_discrete("Gridworld", action, 4)?;
+        self.limit.check("Gridworld")?;
+        let next = self.grid.next_state(self.state, action);
+        let terminated = self.grid.is_terminal(next);
+        self.state = next;
+        let truncated = self.limit.advance(terminated);
+        Ok(super::Step {
+            obs: next,
+            reward: self.grid.reward_into(next),
+            terminated,
+            truncated,
+        })
+    }
+
+    fn state(&self) -> usize {
+        self.state
+    }
+
+    fn set_state(&mut self, state: usize) -> Result<usize> {
+        if state >= self.grid.n_states() {
+            return Err(super::env_error(
+                "Gridworld",
+                format!("state {state} outside {} states", self.grid.n_states()),
+            ));
+        }
+        self.state = state;
+        self.limit.restart();
+        Ok(state)
+    }
+
+    fn time_limit(&self) -> &super::TimeLimit {
+        &self.limit
+    }
+
+    fn time_limit_mut(&mut self) -> &mut super::TimeLimit {
+        &mut self.limit
+    }
+}
+
+/// The chapter's 5x5 reward-shaping grid (13.9.3), with its own conventions.
+///
+/// - **Actions**: `Discrete(4)`: 0 up (y + 1), 1 down (y − 1), 2 left (x − 1), 3 right (x + 1),
+///   clipped at the edges.
+/// - **Observation**: `Discrete(25)`, `x * 5 + y` (the chapter's `Q[x, y]` layout).
+/// - **Reward**: +1 for reaching the goal (4, 4), −1 for every other step.
+/// - **Start state**: (0, 0). **Termination**: reaching the goal. **Truncation**: none unless set.
+#[derive(Debug, Clone)]
+pub struct ShapingGrid {
+    state: usize,
+    limit: super::TimeLimit,
+}
+
+impl Default for ShapingGrid {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ShapingGrid {
+    /// Side length.
+    pub const SIZE: usize = 5;
+    /// The goal, (4, 4).
+    pub const GOAL: usize = 24;
+
+    /// A new environment; call `reset` before stepping.
+    pub fn new() -> Self {
+        ShapingGrid {
+            state: 0,
+            limit: super::TimeLimit::new(None),
+        }
+    }
+
+    /// The deterministic outcome of `action` from `state`: next state, reward, terminated.
+    pub fn transition(state: usize, action: usize) -> (usize, f64, bool) {
+        let n = Self::SIZE;
+        let (x, y) = (state / n, state % n);
+        let (x, y) = match action {
+            0 => (x, (y + 1).min(n - 1)),
+            1 => (x, y.saturating_sub(1)),
+            2 => (x.saturating_sub(1), y),
+            _ => ((x + 1).min(n - 1), y),
+        };
+        let next = x * n + y;
+        let goal = next == Self::GOAL;
+        (next, if goal { 1.0 } else { -1.0 }, goal)
+    }
+
+    /// The model view: 25 states, 4 actions, the goal terminal.
+    pub fn to_mdp() -> Result<TabularMdp> {
+        let mut terminal = vec![false; 25];
+        terminal[Self::GOAL] = true;
+        TabularMdp::from_fn(25, 4, terminal, |s, a| {
+            let (next, reward, done) = Self::transition(s, a);
+            vec![Transition {
+                prob: 1.0,
+                next,
+                reward,
+                done,
+            }]
+        })
+    }
+}
+
+impl super::Env for ShapingGrid {
+    type Obs = usize;
+    type Action = usize;
+    type State = usize;
+
+    fn id(&self) -> &'static str {
+        "ShapingGrid5x5"
+    }
+
+    fn action_space(&self) -> super::Space {
+        super::Space::Discrete { n: 4 }
+    }
+
+    fn observation_space(&self) -> super::Space {
+        super::Space::Discrete { n: 25 }
+    }
+
+    fn reset(&mut self, _rng: &mut crate::rng::Rng) -> Result<usize> {
+        self.state = 0;
+        self.limit.restart();
+        Ok(0)
+    }
+
+    fn step(&mut self, action: usize) -> Result<super::Step<usize>> {
+        super::check_discrete("ShapingGrid5x5", action, 4)?;
+        self.limit.check("ShapingGrid5x5")?;
+        let (next, reward, terminated) = Self::transition(self.state, action);
+        self.state = next;
+        let truncated = self.limit.advance(terminated);
+        Ok(super::Step {
+            obs: next,
+            reward,
+            terminated,
+            truncated,
+        })
+    }
+
+    fn state(&self) -> usize {
+        self.state
+    }
+
+    fn set_state(&mut self, state: usize) -> Result<usize> {
+        if state >= 25 {
+            return Err(super::env_error(
+                "ShapingGrid5x5",
+                format!("state {state} outside Discrete(25)"),
+            ));
+        }
+        self.state = state;
+        self.limit.restart();
+        Ok(state)
+    }
+
+    fn time_limit(&self) -> &super::TimeLimit {
+        &self.limit
+    }
+
+    fn time_limit_mut(&mut self) -> &mut super::TimeLimit {
+        &mut self.limit
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
