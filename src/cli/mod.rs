@@ -1,6 +1,7 @@
 //! Command-line interface (clap).
 
 mod book;
+mod trace;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
@@ -56,6 +57,12 @@ enum Command {
         results: PathBuf,
         /// Only these ids (default: all).
         ids: Vec<String>,
+    },
+    /// Step a Gymnasium port open-loop from a JSON request (file or stdin) and print the
+    /// trajectory as JSON.
+    Trace {
+        /// The request file (`-` or absent: stdin).
+        request: Option<PathBuf>,
     },
     /// Build the HTML book from book/ into book/build.
     Book {
@@ -187,6 +194,7 @@ pub fn main() -> Result<ExitCode> {
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
+        Command::Trace { request } => trace::run(request.as_deref())?,
         Command::Book { dir } => {
             let dest = book::build(&dir)?;
             println!("book: {}", dest.display());
