@@ -6,6 +6,7 @@ use crate::{Error, Result};
 use std::path::PathBuf;
 
 pub mod s13_05_dynamic_programming;
+pub mod s13_09_1_bandit;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,12 +72,20 @@ pub struct Reproduction {
 }
 
 /// Every reproduction, in chapter order.
-pub static REGISTRY: &[Reproduction] = &[Reproduction {
-    id: "13.5",
-    title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
-    run: s13_05_dynamic_programming::run,
-    cheap: true,
-}];
+pub static REGISTRY: &[Reproduction] = &[
+    Reproduction {
+        id: "13.5",
+        title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
+        run: s13_05_dynamic_programming::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.9.1",
+        title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
+        run: s13_09_1_bandit::run,
+        cheap: false,
+    },
+];
 
 /// The registry entry for `id`, or an error listing the valid ids.
 pub fn find(id: &str) -> Result<&'static Reproduction> {

@@ -6,6 +6,7 @@
 //! `results/<id>/`. Randomness comes from [`rng`], transcendental functions from [`math`], so a
 //! run gives the same bits on every machine.
 
+pub mod bandit;
 pub mod env;
 pub mod error;
 pub mod math;
