@@ -415,15 +415,22 @@ impl BlackjackModel {
             let p = u32::from(o.player_sum);
             if a == 0 {
                 // Stick: the reward distribution over the dealer's outcomes.
+                let outcomes = &dealer[usize::from(o.dealer_showing - 1)];
                 let mut by_reward = [0.0; 3];
-                for (k, &q) in dealer[usize::from(o.dealer_showing - 1)].iter().enumerate() {
-                    let r = match k {
-                        6 => 1.0,
-                        5 => cmp(p, 21),
-                        _ => cmp(p, 17 + k as u32),
-                    };
-                    let r = if natural && k != 5 { 1.0 } else { r };
-                    by_reward[(r + 1.0) as usize] += q;
+                if natural {
+                    // A natural draws with a dealer natural and wins otherwise; the win is the
+                    // complement so that the two sum to 1 without rounding past it.
+                    by_reward[1] = outcomes[5];
+                    by_reward[2] = 1.0 - outcomes[5];
+                } else {
+                    for (k, &q) in outcomes.iter().enumerate() {
+                        let r = match k {
+                            6 => 1.0,
+                            5 => cmp(p, 21),
+                            _ => cmp(p, 17 + k as u32),
+                        };
+                        by_reward[(r + 1.0) as usize] += q;
+                    }
                 }
                 by_reward
                     .iter()
