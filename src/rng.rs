@@ -34,6 +34,17 @@ pub fn run_seed(seed: u64, index: usize) -> u64 {
     seed.wrapping_add(index as u64)
 }
 
+/// One standard normal draw by the Box–Muller transform, through [`crate::math`] so the bits are
+/// the same on every machine (`rand_distr`'s ziggurat would call the platform's `exp`/`ln`).
+/// Uses two uniforms and discards the sine half.
+pub fn standard_normal(rng: &mut Rng) -> f64 {
+    use rand::RngExt;
+    // 1 − U[0, 1) lies in (0, 1], so the logarithm is finite.
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * crate::math::ln(u1)).sqrt() * crate::math::cos(2.0 * std::f64::consts::PI * u2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -61,15 +72,4 @@ mod tests {
         assert_ne!(a, c);
         assert_ne!(a, d);
     }
-}
-
-/// One standard normal draw by the Box–Muller transform, through [`crate::math`] so the bits are
-/// the same on every machine (`rand_distr`'s ziggurat would call the platform's `exp`/`ln`).
-/// Uses two uniforms and discards the sine half.
-pub fn standard_normal(rng: &mut Rng) -> f64 {
-    use rand::RngExt;
-    // 1 − U[0, 1) lies in (0, 1], so the logarithm is finite.
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * crate::math::ln(u1)).sqrt() * crate::math::cos(2.0 * std::f64::consts::PI * u2)
 }

@@ -178,7 +178,7 @@ mod tests {
         q.q_learning_update(0, 1, 2.0, 1, true, 1.0, 0.9).unwrap();
         assert_eq!(q.get(0, 1), 2.0);
         assert_eq!(q.greedy(0), 1);
-        assert!(q.untouched(1) == false && QTable::new(1, 3).untouched(0));
+        assert!(!q.untouched(1) && QTable::new(1, 3).untouched(0));
     }
 
     #[test]
