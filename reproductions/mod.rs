@@ -7,6 +7,8 @@ use std::path::PathBuf;
 
 pub mod s13_05_dynamic_programming;
 pub mod s13_09_1_bandit;
+pub mod s13_09_2_safety;
+pub mod s13_09_3_shaping;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,6 +86,18 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
         run: s13_09_1_bandit::run,
         cheap: false,
+    },
+    Reproduction {
+        id: "13.9.2",
+        title: "Safety: a model-based shield for Q-learning on CliffWalking-v1",
+        run: s13_09_2_safety::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.9.3",
+        title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
+        run: s13_09_3_shaping::run,
+        cheap: true,
     },
 ];
 

@@ -1,0 +1,300 @@
+//! 13.9.2: a safety shield on CliffWalking-v1 (the chapter describes shields in words only).
+//!
+//! Q-learning with the settings of 13.6.3 (α = 0.5, γ = 1, ε = 0.1, 500 episodes), once plain
+//! and once behind a shield that uses the known model to veto every action that would step into
+//! the cliff: exploration draws among the allowed actions, the greedy choice is the best allowed
+//! action, and the update bootstraps from the best *allowed* action of the next state. That last
+//! point matters: the vetoed actions are never tried, so their values stay at the initial 0,
+//! above every reachable value here, and a backup over all actions would chase them forever.
+
+use super::{Ctx, Scale};
+use crate::env::Env;
+use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
+use crate::mdp::dp::argmax;
+use crate::report::plot::{self, Series};
+use crate::report::{Cell, Report, Table};
+use crate::rng::Rng;
+use crate::stats;
+use crate::tabular::{QTable, validate};
+use crate::{Error, Result, progress, rng, seeds};
+use rand::RngExt;
+use serde_json::json;
+
+/// The settings (13.6.3's, plus the evaluation cap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Training episodes.
+    pub episodes: usize,
+    /// Learning rate α.
+    pub alpha: f64,
+    /// Discount γ.
+    pub gamma: f64,
+    /// Exploration ε (constant).
+    pub epsilon: f64,
+    /// Seeds.
+    pub seeds: usize,
+    /// Steps allowed to a greedy evaluation rollout (CliffWalking has no time limit, and a
+    /// greedy policy can loop).
+    pub eval_cap: usize,
+    /// Step cap per training episode; reaching it is an error.
+    pub max_steps: usize,
+}
+
+/// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).
+pub fn config(scale: Scale) -> Config {
+    Config {
+        episodes: 500,
+        alpha: 0.5,
+        gamma: 1.0,
+        epsilon: 0.1,
+        seeds: if scale == Scale::Full { 100 } else { 10 },
+        eval_cap: 200,
+        max_steps: 1_000_000,
+    }
+}
+
+/// Whether the model says `a` in `s` keeps out of the cliff.
+pub fn safe(s: usize, a: usize) -> bool {
+    cliff_walking::transition(s, a).1 != -100.0
+}
+
+fn allowed(s: usize, shield: bool) -> impl Iterator<Item = usize> {
+    (0..4).filter(move |&a| !shield || safe(s, a))
+}
+
+/// Greedy among the allowed actions, ties to the lowest index.
+fn best_allowed(q: &QTable, s: usize, shield: bool) -> usize {
+    let mut best: Option<usize> = None;
+    for a in allowed(s, shield) {
+        if best.is_none_or(|b| q.get(s, a) > q.get(s, b)) {
+            best = Some(a);
+        }
+    }
+    best.unwrap_or_else(|| argmax(q.row(s)))
+}
+
+fn select(q: &QTable, s: usize, eps: f64, shield: bool, rng: &mut Rng) -> usize {
+    if rng.random::<f64>() < eps {
+        let options: Vec<usize> = allowed(s, shield).collect();
+        options[rng.random_range(0..options.len())]
+    } else {
+        best_allowed(q, s, shield)
+    }
+}
+
+/// One seed's training.
+struct Trained {
+    returns: Vec<f64>,
+    falls: Vec<f64>,
+    q: QTable,
+}
+
+fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
+    validate(cfg.alpha, cfg.gamma, cfg.epsilon)?;
+    let mut env = CliffWalking::new();
+    let mut explore = rng::stream(
+        seed,
+        if shield {
+            "explore-shielded"
+        } else {
+            "explore"
+        },
+    );
+    let mut reset_rng = rng::stream(seed, "env");
+    let mut q = QTable::new(cliff_walking::N_STATES, 4);
+    let (mut returns, mut falls) = (
+        Vec::with_capacity(cfg.episodes),
+        Vec::with_capacity(cfg.episodes),
+    );
+    for ep in 0..cfg.episodes {
+        let mut s = env.reset(&mut reset_rng)?;
+        let (mut ret, mut fell, mut steps) = (0.0, 0.0, 0);
+        loop {
+            let a = select(&q, s, cfg.epsilon, shield, &mut explore);
+            let st = env.step(a)?;
+            ret += st.reward;
+            if st.reward == -100.0 {
+                fell += 1.0;
+            }
+            let next_best = if st.terminated {
+                0.0
+            } else {
+                q.get(st.obs, best_allowed(&q, st.obs, shield))
+            };
+            q.td_update(s, a, st.reward + cfg.gamma * next_best, cfg.alpha)?;
+            s = st.obs;
+            steps += 1;
+            if st.terminated {
+                break;
+            }
+            if steps >= cfg.max_steps {
+                return Err(Error::NoConvergence {
+                    what: "a 13.9.2 training episode (step cap)",
+                    sweeps: ep,
+                });
+            }
+        }
+        returns.push(ret);
+        falls.push(fell);
+    }
+    Ok(Trained { returns, falls, q })
+}
+
+/// A greedy rollout from the start: (return, reached the goal, falls).
+fn evaluate(cfg: &Config, q: &QTable, shield: bool) -> (f64, bool, u32) {
+    let (mut s, mut ret, mut falls) = (START, 0.0, 0);
+    for _ in 0..cfg.eval_cap {
+        let (next, r, done) = cliff_walking::transition(s, best_allowed(q, s, shield));
+        ret += r;
+        falls += u32::from(r == -100.0);
+        s = next;
+        if done {
+            return (ret, s == GOAL, falls);
+        }
+    }
+    (ret, false, falls)
+}
+
+/// Runs 13.9.2.
+pub fn run(ctx: &Ctx) -> Result<Report> {
+    let mut cfg = config(ctx.scale);
+    cfg.seeds = ctx.seed_count(cfg.seeds)?;
+    let mut report = Report::new(
+        "13.9.2",
+        "A safety shield for Q-learning on CliffWalking-v1",
+    );
+    let pb = progress::bar(2 * cfg.seeds as u64, "13.9.2 seeds");
+    let mut curves = Table::new(
+        "curves",
+        &[
+            "variant",
+            "episode",
+            "return_mean",
+            "return_ci_low",
+            "return_ci_high",
+            "falls_mean",
+        ],
+    );
+    let mut ret_series = Vec::new();
+    let mut fall_series = Vec::new();
+    let mut per_variant = serde_json::Map::new();
+    let mut md = String::from(
+        "| learner | cliff falls in training (mean per seed, 95% CI) | seeds with no fall | mean training return per episode | greedy return, as deployed | greedy return, shield removed |\n|---|---|---|---|---|---|\n",
+    );
+    for (name, shield) in [("unshielded", false), ("shielded", true)] {
+        let runs = seeds::run_parallel(
+            ctx.seed,
+            cfg.seeds,
+            |_, s| train(&cfg, shield, s),
+            || pb.inc(1),
+        )?;
+        let returns: Vec<Vec<f64>> = runs.iter().map(|r| r.returns.clone()).collect();
+        let falls: Vec<Vec<f64>> = runs.iter().map(|r| r.falls.clone()).collect();
+        let rb = stats::curve_bands(&returns);
+        let fb = stats::curve_bands(&falls);
+        for e in 0..cfg.episodes {
+            curves.push(vec![
+                name.into(),
+                Cell::from(e),
+                rb[e].mean.into(),
+                rb[e].low.into(),
+                rb[e].high.into(),
+                fb[e].mean.into(),
+            ]);
+        }
+        // A 10-episode moving average keeps the figure readable; the CSV has every episode.
+        let smooth = |v: Vec<f64>| stats::moving_average(&v, 10);
+        ret_series.push(Series {
+            name: name.into(),
+            points: smooth(rb.iter().map(|i| i.mean).collect())
+                .into_iter()
+                .enumerate()
+                .map(|(i, y)| (i as f64, y))
+                .collect(),
+            band: None,
+        });
+        fall_series.push(Series {
+            name: name.into(),
+            points: smooth(fb.iter().map(|i| i.mean).collect())
+                .into_iter()
+                .enumerate()
+                .map(|(i, y)| (i as f64, y))
+                .collect(),
+            band: None,
+        });
+        let total_falls: Vec<f64> = falls.iter().map(|f| f.iter().sum()).collect();
+        let mean_return: Vec<f64> = returns.iter().map(|r| stats::mean(r)).collect();
+        let deployed: Vec<(f64, bool, u32)> =
+            runs.iter().map(|r| evaluate(&cfg, &r.q, shield)).collect();
+        let removed: Vec<(f64, bool, u32)> =
+            runs.iter().map(|r| evaluate(&cfg, &r.q, false)).collect();
+        let ret_of = |v: &[(f64, bool, u32)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
+        let goal_share =
+            |v: &[(f64, bool, u32)]| v.iter().filter(|x| x.1).count() as f64 / v.len() as f64;
+        let (f_ci, r_ci, d_ci, x_ci) = (
+            stats::bootstrap_mean_ci(&total_falls, ctx.seed),
+            stats::bootstrap_mean_ci(&mean_return, ctx.seed),
+            stats::bootstrap_mean_ci(&ret_of(&deployed), ctx.seed),
+            stats::bootstrap_mean_ci(&ret_of(&removed), ctx.seed),
+        );
+        let no_fall = total_falls.iter().filter(|&&f| f == 0.0).count();
+        md += &format!(
+            "| {name} | {:.1} [{:.1}, {:.1}] | {no_fall} of {} | {:.1} [{:.1}, {:.1}] | {:.1} [{:.1}, {:.1}], goal in {:.0}% | {:.1} [{:.1}, {:.1}], goal in {:.0}% |\n",
+            f_ci.mean,
+            f_ci.low,
+            f_ci.high,
+            cfg.seeds,
+            r_ci.mean,
+            r_ci.low,
+            r_ci.high,
+            d_ci.mean,
+            d_ci.low,
+            d_ci.high,
+            100.0 * goal_share(&deployed),
+            x_ci.mean,
+            x_ci.low,
+            x_ci.high,
+            100.0 * goal_share(&removed),
+        );
+        per_variant.insert(
+            name.to_string(),
+            json!({
+                "falls_in_training": f_ci,
+                "seeds_without_a_fall": no_fall,
+                "mean_training_return": r_ci,
+                "greedy_return_as_deployed": d_ci,
+                "greedy_reaches_goal_as_deployed": goal_share(&deployed),
+                "greedy_return_shield_removed": x_ci,
+                "greedy_reaches_goal_shield_removed": goal_share(&removed),
+            }),
+        );
+    }
+    pb.finish_and_clear();
+    report.scalar("config", json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma, "epsilon": cfg.epsilon, "seeds": cfg.seeds, "eval_cap": cfg.eval_cap}));
+    report.scalar("learners", per_variant);
+    report.table(curves);
+    report.text("summary.md", md);
+    report.figure(
+        "returns",
+        "Return per training episode, mean over seeds (10-episode moving average).",
+        plot::line_chart(
+            &format!("Training return ({} seeds)", cfg.seeds),
+            "episode",
+            "return",
+            &ret_series,
+            false,
+        )?,
+    );
+    report.figure(
+        "falls",
+        "Cliff falls per training episode, mean over seeds (10-episode moving average).",
+        plot::line_chart(
+            &format!("Cliff falls per episode ({} seeds)", cfg.seeds),
+            "episode",
+            "falls",
+            &fall_series,
+            false,
+        )?,
+    );
+    Ok(report)
+}

@@ -1,0 +1,67 @@
+//! 13.9: the claims of the exploration, safety and shaping reproductions, at smoke scale.
+
+use rlbook::env::cliff_walking::{CliffWalking, START};
+use rlbook::mdp::dp;
+use rlbook::reproductions::{Ctx, Scale, s13_09_1_bandit, s13_09_2_safety, s13_09_3_shaping};
+use serde_json::Value;
+
+fn smoke() -> Ctx {
+    Ctx {
+        scale: Scale::Smoke,
+        ..Ctx::default()
+    }
+}
+
+fn f(v: &Value, path: &[&str]) -> f64 {
+    path.iter().fold(v, |v, k| &v[*k]).as_f64().unwrap_or_else(|| panic!("{path:?} missing"))
+}
+
+#[test]
+fn bandit_strategies_rank_as_theory_says() {
+    let r = s13_09_1_bandit::run(&smoke()).unwrap();
+    let s = &r.scalars["strategies"];
+    let regret = |name: &str, end: &str| f(s, &[name, "regret_at_1000", end]);
+    // Thompson sampling and UCB1 beat both of the chapter's strategies at t = 1000, with
+    // intervals that do not overlap.
+    for good in ["thompson", "ucb1"] {
+        for chapter in ["softmax", "epsilon_greedy"] {
+            assert!(regret(good, "high") < regret(chapter, "low"), "{good} vs {chapter}");
+        }
+    }
+    assert!((r.scalars["lai_robbins_constant"].as_f64().unwrap() - 20.833333333333336).abs() < 1e-9);
+    // ε decayed by 0.995 per pull explores about 20 times in all: some runs lock onto a
+    // suboptimal arm for good; the logarithmic strategies do not.
+    let stuck = |name: &str| f(s, &[name, "long_horizon", "share_of_runs_off_best_arm_in_last_1000_pulls"]);
+    assert!(stuck("epsilon_greedy") > 0.05);
+    assert_eq!(stuck("thompson"), 0.0);
+}
+
+#[test]
+fn a_shield_prevents_every_fall_and_keeps_the_optimal_path() {
+    let r = s13_09_2_safety::run(&smoke()).unwrap();
+    let l = &r.scalars["learners"];
+    assert_eq!(f(l, &["shielded", "falls_in_training", "high"]), 0.0);
+    assert!(f(l, &["unshielded", "falls_in_training", "low"]) > 10.0);
+    // The exact optimal return from the start (γ = 1) is −13; both greedy policies reach it.
+    let mdp = CliffWalking::to_mdp().unwrap();
+    let mut v = vec![0.0; mdp.n_states()];
+    dp::value_iteration(&mdp, &mut v, 1.0, 1e-12, 10_000, |_, _| {}).unwrap();
+    assert_eq!(v[START], -13.0);
+    for name in ["unshielded", "shielded"] {
+        assert_eq!(f(l, &[name, "greedy_return_as_deployed", "mean"]), v[START], "{name}");
+    }
+    // Without the shield, the shielded learner's untried (still zero) cliff actions look best.
+    assert_eq!(f(l, &["shielded", "greedy_reaches_goal_shield_removed"]), 0.0);
+    assert!(s13_09_2_safety::safe(START, 0) && !s13_09_2_safety::safe(START, 1));
+}
+
+#[test]
+fn potential_based_shaping_keeps_the_optimal_policy_and_speeds_learning() {
+    let r = s13_09_3_shaping::run(&smoke()).unwrap();
+    let e = &r.scalars["exact"];
+    assert_eq!(e["optimal_action_sets_agree"], true);
+    assert!(f(e, &["max_abs_shaped_minus_shifted"]) < 1e-9);
+    let l = &r.scalars["learners"];
+    assert!(f(l, &["shaped", "steps_first_50", "high"]) < f(l, &["baseline", "steps_first_50", "low"]));
+    assert!(s13_09_3_shaping::potential(24) == 0.0 && s13_09_3_shaping::potential(0) == -8.0);
+}
