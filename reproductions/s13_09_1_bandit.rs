@@ -58,17 +58,17 @@ pub fn config(scale: Scale) -> Config {
 }
 
 /// One run's record.
-struct RunOut {
+pub struct RunOut {
     /// Cumulative pseudo-regret after each pull, at the recorded pulls.
-    regret: Vec<f64>,
+    pub regret: Vec<f64>,
     /// Share of all pulls on the best arm.
-    best_share: f64,
+    pub best_share: f64,
     /// Share of the last 1000 pulls on the best arm.
-    late_best_share: f64,
+    pub late_best_share: f64,
 }
 
 /// Runs one learner for `pulls` pulls; records the cumulative regret every `every` pulls.
-fn run_one(
+pub fn run_one(
     cfg: &Config,
     strategy: Strategy,
     seed: u64,

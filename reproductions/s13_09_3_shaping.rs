@@ -57,17 +57,19 @@ pub fn potential(s: usize) -> f64 {
 }
 
 /// One learner's episodes.
-struct Learned {
+pub struct Learned {
     /// The chapter's plotted quantity: the sum of the rewards the learner was given.
-    totals: Vec<f64>,
+    pub totals: Vec<f64>,
     /// The environment's own (unshaped) return.
-    returns: Vec<f64>,
+    pub returns: Vec<f64>,
     /// Steps to the goal.
-    steps: Vec<f64>,
-    q: QTable,
+    pub steps: Vec<f64>,
+    /// The final action values.
+    pub q: QTable,
 }
 
-fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
+/// Trains one Q-learner (with the shaping term if `shaped`) on seed `seed`, the chapter's loop.
+pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
     validate(cfg.alpha, cfg.gamma, cfg.epsilon)?;
     let mut env = ShapingGrid::new();
     let mut explore = rng::stream(

@@ -13,7 +13,10 @@ fn smoke() -> Ctx {
 }
 
 fn f(v: &Value, path: &[&str]) -> f64 {
-    path.iter().fold(v, |v, k| &v[*k]).as_f64().unwrap_or_else(|| panic!("{path:?} missing"))
+    path.iter()
+        .fold(v, |v, k| &v[*k])
+        .as_f64()
+        .unwrap_or_else(|| panic!("{path:?} missing"))
 }
 
 #[test]
@@ -25,13 +28,27 @@ fn bandit_strategies_rank_as_theory_says() {
     // intervals that do not overlap.
     for good in ["thompson", "ucb1"] {
         for chapter in ["softmax", "epsilon_greedy"] {
-            assert!(regret(good, "high") < regret(chapter, "low"), "{good} vs {chapter}");
+            assert!(
+                regret(good, "high") < regret(chapter, "low"),
+                "{good} vs {chapter}"
+            );
         }
     }
-    assert!((r.scalars["lai_robbins_constant"].as_f64().unwrap() - 20.833333333333336).abs() < 1e-9);
+    assert!(
+        (r.scalars["lai_robbins_constant"].as_f64().unwrap() - 20.833333333333336).abs() < 1e-9
+    );
     // ε decayed by 0.995 per pull explores about 20 times in all: some runs lock onto a
     // suboptimal arm for good; the logarithmic strategies do not.
-    let stuck = |name: &str| f(s, &[name, "long_horizon", "share_of_runs_off_best_arm_in_last_1000_pulls"]);
+    let stuck = |name: &str| {
+        f(
+            s,
+            &[
+                name,
+                "long_horizon",
+                "share_of_runs_off_best_arm_in_last_1000_pulls",
+            ],
+        )
+    };
     assert!(stuck("epsilon_greedy") > 0.05);
     assert_eq!(stuck("thompson"), 0.0);
 }
@@ -48,10 +65,17 @@ fn a_shield_prevents_every_fall_and_keeps_the_optimal_path() {
     dp::value_iteration(&mdp, &mut v, 1.0, 1e-12, 10_000, |_, _| {}).unwrap();
     assert_eq!(v[START], -13.0);
     for name in ["unshielded", "shielded"] {
-        assert_eq!(f(l, &[name, "greedy_return_as_deployed", "mean"]), v[START], "{name}");
+        assert_eq!(
+            f(l, &[name, "greedy_return_as_deployed", "mean"]),
+            v[START],
+            "{name}"
+        );
     }
     // Without the shield, the shielded learner's untried (still zero) cliff actions look best.
-    assert_eq!(f(l, &["shielded", "greedy_reaches_goal_shield_removed"]), 0.0);
+    assert_eq!(
+        f(l, &["shielded", "greedy_reaches_goal_shield_removed"]),
+        0.0
+    );
     assert!(s13_09_2_safety::safe(START, 0) && !s13_09_2_safety::safe(START, 1));
 }
 
@@ -62,6 +86,8 @@ fn potential_based_shaping_keeps_the_optimal_policy_and_speeds_learning() {
     assert_eq!(e["optimal_action_sets_agree"], true);
     assert!(f(e, &["max_abs_shaped_minus_shifted"]) < 1e-9);
     let l = &r.scalars["learners"];
-    assert!(f(l, &["shaped", "steps_first_50", "high"]) < f(l, &["baseline", "steps_first_50", "low"]));
+    assert!(
+        f(l, &["shaped", "steps_first_50", "high"]) < f(l, &["baseline", "steps_first_50", "low"])
+    );
     assert!(s13_09_3_shaping::potential(24) == 0.0 && s13_09_3_shaping::potential(0) == -8.0);
 }
