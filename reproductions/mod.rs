@@ -5,7 +5,9 @@ use crate::report::Report;
 use crate::{Error, Result};
 use std::path::PathBuf;
 
+pub mod common;
 pub mod s13_05_dynamic_programming;
+pub mod s13_06_4_taxi_q_learning;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,12 +73,20 @@ pub struct Reproduction {
 }
 
 /// Every reproduction, in chapter order.
-pub static REGISTRY: &[Reproduction] = &[Reproduction {
-    id: "13.5",
-    title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
-    run: s13_05_dynamic_programming::run,
-    cheap: true,
-}];
+pub static REGISTRY: &[Reproduction] = &[
+    Reproduction {
+        id: "13.5",
+        title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
+        run: s13_05_dynamic_programming::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.6.4",
+        title: "Q-learning on Taxi-v3, against Q* from value iteration",
+        run: s13_06_4_taxi_q_learning::run,
+        cheap: false,
+    },
+];
 
 /// The registry entry for `id`, or an error listing the valid ids.
 pub fn find(id: &str) -> Result<&'static Reproduction> {

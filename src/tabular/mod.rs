@@ -1,5 +1,11 @@
 //! Tabular model-free learning: an action-value table, ε-greedy selection with the chapter's
-//! tie-breaking, and the one-step TD updates (Q-learning, SARSA).
+//! tie-breaking, and the one-step TD updates (Q-learning, SARSA); the episode loops built on
+//! them ([`control`]), every-visit Monte-Carlo control ([`mc`]) and TD prediction with
+//! eligibility traces on random-walk chains ([`td`]).
+
+pub mod control;
+pub mod mc;
+pub mod td;
 
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -178,7 +184,7 @@ mod tests {
         q.q_learning_update(0, 1, 2.0, 1, true, 1.0, 0.9).unwrap();
         assert_eq!(q.get(0, 1), 2.0);
         assert_eq!(q.greedy(0), 1);
-        assert!(q.untouched(1) == false && QTable::new(1, 3).untouched(0));
+        assert!(!q.untouched(1) && QTable::new(1, 3).untouched(0));
     }
 
     #[test]

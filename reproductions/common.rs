@@ -1,0 +1,73 @@
+//! Helpers shared by the multi-seed tabular reproductions: confidence intervals as JSON,
+//! curves with bands, and small markdown tables.
+
+use crate::report::plot::Series;
+use crate::stats::{self, Interval, bootstrap_mean_ci};
+use serde_json::{Value, json};
+
+/// Mean and 95% percentile-bootstrap interval of `xs` as `{mean, low, high, n}`; `seed` fixes
+/// the resampling stream.
+pub fn ci_json(xs: &[f64], seed: u64) -> Value {
+    let ci = bootstrap_mean_ci(xs, seed);
+    json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len()})
+}
+
+/// The bootstrap interval itself.
+pub fn ci(xs: &[f64], seed: u64) -> Interval {
+    bootstrap_mean_ci(xs, seed)
+}
+
+/// `mean [low, high]` with `digits` decimals, for markdown.
+pub fn fmt_ci(ci: &Interval, digits: usize) -> String {
+    format!(
+        "{:.*} [{:.*}, {:.*}]",
+        digits, ci.mean, digits, ci.low, digits, ci.high
+    )
+}
+
+/// A series of the per-step mean over runs, with a 95% band, at x = `x_of(t)`.
+pub fn band_series(name: &str, runs: &[Vec<f64>], x_of: impl Fn(usize) -> f64) -> Series {
+    let bands = stats::curve_bands(runs);
+    Series {
+        name: name.to_string(),
+        points: bands
+            .iter()
+            .enumerate()
+            .map(|(t, b)| (x_of(t), b.mean))
+            .collect(),
+        band: Some(
+            bands
+                .iter()
+                .enumerate()
+                .map(|(t, b)| (x_of(t), b.low, b.high))
+                .collect(),
+        ),
+    }
+}
+
+/// A plain series without a band.
+pub fn line_series(name: &str, ys: &[f64], x_of: impl Fn(usize) -> f64) -> Series {
+    Series {
+        name: name.to_string(),
+        points: ys.iter().enumerate().map(|(t, &y)| (x_of(t), y)).collect(),
+        band: None,
+    }
+}
+
+/// Averages `xs` over consecutive blocks of `block` values (the last block may be shorter).
+pub fn block_means(xs: &[f64], block: usize) -> Vec<f64> {
+    xs.chunks(block.max(1)).map(stats::mean).collect()
+}
+
+/// A markdown table from a header and rows of already-formatted cells.
+pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut md = format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        "---|".repeat(header.len())
+    );
+    for r in rows {
+        md += &format!("| {} |\n", r.join(" | "));
+    }
+    md
+}

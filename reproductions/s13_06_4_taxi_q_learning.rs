@@ -1,0 +1,552 @@
+//! 13.6.4: tabular Q-learning on `Taxi-v3`, checked against Q* from value iteration.
+//!
+//! `faithful` is the chapter's loop: it reads only `terminated`, so the 200-step time limit that
+//! `gym.make` adds never ends an episode (we switch the limit off, which is what ignoring
+//! `truncated` amounts to: Gymnasium's `TimeLimit` keeps stepping the inner env after it reports
+//! truncation). `corrected` ends an episode on truncation and bootstraps from the cut state.
+//! Beyond the chapter: Q* by value iteration on Taxi's transition table, the share of reachable
+//! states whose learned greedy action is optimal, and the exact returns of the optimal greedy
+//! and ε-greedy policies from the start distribution.
+
+use super::common::{band_series, ci, ci_json, fmt_ci, line_series, markdown_table};
+use super::{Ctx, Scale};
+use crate::env::Env;
+use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
+use crate::mdp::{TabularMdp, dp, exact};
+use crate::report::npfmt::int_array;
+use crate::report::plot;
+use crate::report::{Cell, Report, Table};
+use crate::tabular::QTable;
+use crate::tabular::control::{TdParams, epsilon_soft_probs, q_learning_episode};
+use crate::{Error, Result, rng, seeds, stats};
+use serde_json::json;
+
+/// The chapter's settings for 13.6.4, plus the multi-seed and reference settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Training episodes per run (the chapter: 1000).
+    pub episodes: usize,
+    /// Step size α (0.1).
+    pub alpha: f64,
+    /// Discount γ (0.99).
+    pub gamma: f64,
+    /// Constant exploration ε (0.1).
+    pub epsilon: f64,
+    /// Runs for the multi-seed statistics.
+    pub seeds: usize,
+    /// Value-iteration stopping threshold for Q*.
+    pub vi_theta: f64,
+    /// Two actions count as equally optimal when their Q* differ by less than this.
+    pub tie_tolerance: f64,
+}
+
+/// The chapter's 13.6.4 loop and our references.
+pub const CONFIG: Config = Config {
+    episodes: 1000,
+    alpha: 0.1,
+    gamma: 0.99,
+    epsilon: 0.1,
+    seeds: 100,
+    vi_theta: 1e-13,
+    tie_tolerance: 1e-9,
+};
+
+/// The reduced scale for tests.
+pub const SMOKE: Config = Config {
+    episodes: 150,
+    seeds: 4,
+    ..CONFIG
+};
+
+/// What the chapter printed: `Optimal Policy Snippet (first 10 states): [0 4 4 4 2 0 1 1 0 2]`.
+pub const CHAPTER_SNIPPET: [usize; 10] = [0, 4, 4, 4, 2, 0, 1, 1, 0, 2];
+
+/// The two loops.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// The chapter's: truncation ignored, episodes run to the dropoff.
+    Faithful,
+    /// Episodes cut at 200 steps, bootstrapping from the cut state.
+    Corrected,
+}
+
+impl Variant {
+    /// The name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Faithful => "faithful",
+            Variant::Corrected => "corrected",
+        }
+    }
+}
+
+/// One training run.
+#[derive(Debug, Clone)]
+pub struct TaxiRun {
+    /// The learned table.
+    pub q: QTable,
+    /// Undiscounted return of every episode.
+    pub returns: Vec<f64>,
+    /// Steps of every episode.
+    pub steps: Vec<u64>,
+}
+
+/// Runs the chapter's Q-learning loop for `cfg.episodes` episodes with seed `seed`.
+pub fn train(cfg: &Config, variant: Variant, seed: u64) -> Result<TaxiRun> {
+    if cfg.episodes == 0 {
+        return Err(Error::InvalidConfig {
+            field: "episodes",
+            reason: "at least one episode".into(),
+        });
+    }
+    let params = TdParams {
+        alpha: cfg.alpha,
+        gamma: cfg.gamma,
+        epsilon: cfg.epsilon,
+        honour_truncation: variant == Variant::Corrected,
+        max_steps: 10_000_000,
+    };
+    params.validate()?;
+    let mut env = Taxi::new();
+    if variant == Variant::Faithful {
+        env.set_max_steps(None);
+    }
+    let mut env_rng = rng::stream(seed, "env");
+    let mut policy_rng = rng::stream(seed, "policy");
+    let mut q = QTable::new(N_STATES, N_ACTIONS);
+    let mut returns = Vec::with_capacity(cfg.episodes);
+    let mut steps = Vec::with_capacity(cfg.episodes);
+    for _ in 0..cfg.episodes {
+        let st = q_learning_episode(&mut env, &mut q, &params, &mut env_rng, &mut policy_rng)?;
+        returns.push(st.ret);
+        steps.push(st.steps);
+    }
+    Ok(TaxiRun { q, returns, steps })
+}
+
+/// The exact references: Q*, the optimal action sets and the reachable states.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    /// The model.
+    pub mdp: TabularMdp,
+    /// V* (γ = `cfg.gamma`).
+    pub v: Vec<f64>,
+    /// Q*(s, a), flattened `s * 6 + a`.
+    pub q: Vec<f64>,
+    /// Whether action a is optimal in s (within the tie tolerance), flattened like `q`.
+    pub optimal: Vec<bool>,
+    /// States reachable from a start state under some policy, terminal states excluded.
+    pub reachable: Vec<bool>,
+    /// Value-iteration sweeps.
+    pub sweeps: usize,
+}
+
+/// Value iteration on Taxi's table and the derived sets.
+pub fn reference(cfg: &Config) -> Result<Reference> {
+    let mdp = Taxi::to_mdp()?;
+    let mut v = vec![0.0; N_STATES];
+    let conv = dp::value_iteration(&mdp, &mut v, cfg.gamma, cfg.vi_theta, 100_000, |_, _| {})?;
+    let mut q = vec![0.0; N_STATES * N_ACTIONS];
+    let mut optimal = vec![false; N_STATES * N_ACTIONS];
+    for s in 0..N_STATES {
+        if mdp.is_terminal(s) {
+            continue;
+        }
+        for a in 0..N_ACTIONS {
+            q[s * N_ACTIONS + a] = mdp.q_value(s, a, &v, cfg.gamma);
+        }
+        let best = q[s * N_ACTIONS..(s + 1) * N_ACTIONS]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        for a in 0..N_ACTIONS {
+            optimal[s * N_ACTIONS + a] = best - q[s * N_ACTIONS + a] < cfg.tie_tolerance;
+        }
+    }
+    let mut reachable = vec![false; N_STATES];
+    let mut stack = Taxi::start_states();
+    while let Some(s) = stack.pop() {
+        if reachable[s] || mdp.is_terminal(s) {
+            continue;
+        }
+        reachable[s] = true;
+        for a in 0..N_ACTIONS {
+            for t in mdp.transitions(s, a) {
+                if !t.done && !reachable[t.next] {
+                    stack.push(t.next);
+                }
+            }
+        }
+    }
+    Ok(Reference {
+        mdp,
+        v,
+        q,
+        optimal,
+        reachable,
+        sweeps: conv.sweeps,
+    })
+}
+
+/// The largest Bellman-optimality residual |V*(s) − max_a Q*(s, a)| over non-terminal states,
+/// recomputing Q* from V* (a check of the value-iteration result).
+pub fn bellman_residual(r: &Reference, gamma: f64) -> f64 {
+    (0..N_STATES)
+        .filter(|&s| !r.mdp.is_terminal(s))
+        .map(|s| (r.v[s] - dp::greedy_action(&r.mdp, s, &r.v, gamma).1).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The share of reachable states whose greedy action under `q` is optimal.
+pub fn agreement(q: &QTable, r: &Reference) -> f64 {
+    let states: Vec<usize> = (0..N_STATES).filter(|&s| r.reachable[s]).collect();
+    let good = states
+        .iter()
+        .filter(|&&s| r.optimal[s * N_ACTIONS + q.greedy(s)])
+        .count();
+    good as f64 / states.len() as f64
+}
+
+fn mean_over_starts(v: &[f64]) -> f64 {
+    let starts = Taxi::start_states();
+    starts.iter().map(|&s| v[s]).sum::<f64>() / starts.len() as f64
+}
+
+fn describe(s: usize) -> String {
+    let names = ["R", "G", "Y", "B", "taxi"];
+    match taxi::decode(s) {
+        Ok(d) => format!(
+            "taxi ({}, {}), passenger {}, destination {}",
+            d.row, d.col, names[d.passenger], names[d.destination]
+        ),
+        Err(_) => "?".into(),
+    }
+}
+
+/// Runs 13.6.4.
+pub fn run(ctx: &Ctx) -> Result<Report> {
+    let mut cfg = match ctx.scale {
+        Scale::Full => CONFIG,
+        Scale::Smoke => SMOKE,
+    };
+    cfg.seeds = ctx.seed_count(cfg.seeds)?;
+    let mut report = Report::new("13.6.4", "Q-learning on Taxi-v3");
+    let r = reference(&cfg)?;
+    let residual = bellman_residual(&r, cfg.gamma);
+
+    let variants = [Variant::Faithful, Variant::Corrected];
+    let mut runs: Vec<Vec<TaxiRun>> = Vec::new();
+    for &variant in &variants {
+        let pb = crate::progress::bar(cfg.seeds as u64, variant.name());
+        runs.push(seeds::run_parallel(
+            ctx.seed,
+            cfg.seeds,
+            |_, seed| train(&cfg, variant, seed),
+            || pb.inc(1),
+        )?);
+        pb.finish_and_clear();
+    }
+
+    // Exact references from the start distribution.
+    let opt_policy: Vec<usize> = (0..N_STATES)
+        .map(|s| dp::argmax(&r.q[s * N_ACTIONS..(s + 1) * N_ACTIONS]))
+        .collect();
+    let v_opt_undiscounted = exact::evaluate_deterministic(&r.mdp, &opt_policy, 1.0)?;
+    let eps_probs = epsilon_soft_probs(&opt_policy, N_ACTIONS, cfg.epsilon);
+    let v_eps_undiscounted = exact::evaluate_stochastic(&r.mdp, &eps_probs, 1.0)?;
+    let optimal_return = mean_over_starts(&r.v);
+    let optimal_return_undiscounted = mean_over_starts(&v_opt_undiscounted);
+    let eps_greedy_return = mean_over_starts(&v_eps_undiscounted);
+    let never_visited_first_ten: Vec<usize> = (0..10).filter(|&s| !r.reachable[s]).collect();
+
+    let mut policy = Table::new("policy", &["variant", "state", "action"]);
+    let mut per_seed = Table::new(
+        "per_seed",
+        &[
+            "variant",
+            "seed",
+            "last_100_mean_return",
+            "episodes_over_200_steps",
+            "total_steps",
+            "agreement_with_optimal",
+            "greedy_return_discounted",
+            "first_ten",
+        ],
+    );
+    let mut variant_json = serde_json::Map::new();
+    let mut md_rows = Vec::new();
+    for (vi, &variant) in variants.iter().enumerate() {
+        let vr = &runs[vi];
+        let seed0 = &vr[0];
+        for s in 0..N_STATES {
+            policy.push(vec![
+                variant.name().into(),
+                s.into(),
+                seed0.q.greedy(s).into(),
+            ]);
+        }
+        let mut last100 = Vec::new();
+        let mut long = Vec::new();
+        let mut agree = Vec::new();
+        let mut greedy_ret = Vec::new();
+        let mut snippet_matches = 0usize;
+        let mut stable_prefix = 0usize;
+        for (i, run) in vr.iter().enumerate() {
+            let n = run.returns.len();
+            let l = stats::mean(&run.returns[n.saturating_sub(100)..]);
+            let over = run
+                .steps
+                .iter()
+                .filter(|&&k| k > u64::from(MAX_EPISODE_STEPS))
+                .count();
+            let ag = agreement(&run.q, &r);
+            let greedy = run.q.greedy_policy();
+            // Iterative rather than a 500 × 500 LU per run: a greedy policy that loops needs
+            // ~3000 sweeps at γ = 0.99, still far cheaper than 200 dense factorisations.
+            let mut vg = vec![0.0; N_STATES];
+            dp::evaluate_policy(&r.mdp, &greedy, &mut vg, cfg.gamma, 1e-10, 1_000_000)?;
+            let g = mean_over_starts(&vg);
+            let first_ten: Vec<usize> = greedy[..10].to_vec();
+            if first_ten == CHAPTER_SNIPPET {
+                snippet_matches += 1;
+            }
+            if first_ten[..4] == CHAPTER_SNIPPET[..4] {
+                stable_prefix += 1;
+            }
+            per_seed.push(vec![
+                variant.name().into(),
+                (rng::run_seed(ctx.seed, i) as usize).into(),
+                l.into(),
+                over.into(),
+                (run.steps.iter().sum::<u64>() as usize).into(),
+                ag.into(),
+                g.into(),
+                int_array(&first_ten.iter().map(|&a| a as i64).collect::<Vec<_>>()).into(),
+            ]);
+            last100.push(l);
+            long.push(over as f64);
+            agree.push(ag);
+            greedy_ret.push(g);
+        }
+        let first_ten0: Vec<i64> = seed0.q.greedy_policy()[..10]
+            .iter()
+            .map(|&a| a as i64)
+            .collect();
+        let untouched0: Vec<usize> = (0..10).filter(|&s| seed0.q.untouched(s)).collect();
+        let s0_last = stats::mean(&seed0.returns[seed0.returns.len().saturating_sub(100)..]);
+        let s0_long = seed0
+            .steps
+            .iter()
+            .filter(|&&k| k > u64::from(MAX_EPISODE_STEPS))
+            .count();
+        variant_json.insert(
+            variant.name().into(),
+            json!({
+                "seed0": {
+                    "first_ten": first_ten0,
+                    "first_ten_untouched_states": untouched0,
+                    "last_100_mean_return": s0_last,
+                    "episodes_over_200_steps": s0_long,
+                    "longest_episode_steps": seed0.steps.iter().max(),
+                    "agreement_with_optimal": agreement(&seed0.q, &r),
+                },
+                "over_seeds": {
+                    "last_100_mean_return": ci_json(&last100, ctx.seed),
+                    "episodes_over_200_steps": ci_json(&long, ctx.seed),
+                    "agreement_with_optimal": ci_json(&agree, ctx.seed),
+                    "greedy_return_discounted": ci_json(&greedy_ret, ctx.seed),
+                    "seeds_matching_chapter_snippet": snippet_matches,
+                    "seeds_matching_first_four": stable_prefix,
+                    "last_100_min": last100.iter().copied().fold(f64::INFINITY, f64::min),
+                    "last_100_max": last100.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                },
+            }),
+        );
+        md_rows.push(vec![
+            format!("`{}`", variant.name()),
+            format!("{:.2}", s0_last),
+            fmt_ci(&ci(&last100, ctx.seed), 2),
+            format!("{s0_long}"),
+            fmt_ci(&ci(&long, ctx.seed), 1),
+            fmt_ci(&ci(&agree, ctx.seed), 3),
+            format!("{}", int_array(&first_ten0)),
+        ]);
+    }
+    for s in 0..N_STATES {
+        policy.push(vec!["optimal".into(), s.into(), opt_policy[s].into()]);
+    }
+
+    // Curves: per-episode return, mean over seeds with bands, and seed 0 as the chapter plots.
+    let mut curves = Table::new(
+        "curves",
+        &[
+            "episode",
+            "faithful_seed0",
+            "faithful_mean",
+            "faithful_low",
+            "faithful_high",
+            "corrected_mean",
+            "corrected_low",
+            "corrected_high",
+        ],
+    );
+    let bands: Vec<Vec<stats::Interval>> = runs
+        .iter()
+        .map(|vr| {
+            let rs: Vec<Vec<f64>> = vr.iter().map(|r| r.returns.clone()).collect();
+            stats::curve_bands(&rs)
+        })
+        .collect();
+    for e in 0..cfg.episodes {
+        curves.push(vec![
+            Cell::from(e),
+            runs[0][0].returns[e].into(),
+            bands[0][e].mean.into(),
+            bands[0][e].low.into(),
+            bands[0][e].high.into(),
+            bands[1][e].mean.into(),
+            bands[1][e].low.into(),
+            bands[1][e].high.into(),
+        ]);
+    }
+
+    let first_ten_optimal: Vec<Vec<usize>> = (0..10)
+        .map(|s| {
+            (0..N_ACTIONS)
+                .filter(|&a| r.reachable[s] && r.optimal[s * N_ACTIONS + a])
+                .collect()
+        })
+        .collect();
+    let mut snippet_md = String::from(
+        "| state | decoded | reachable | chapter | ours (seed 0, faithful) | optimal actions (Q*) |\n|---|---|---|---|---|---|\n",
+    );
+    let greedy0 = runs[0][0].q.greedy_policy();
+    for s in 0..10 {
+        snippet_md += &format!(
+            "| {s} | {} | {} | {} | {} | {:?} |\n",
+            describe(s),
+            if r.reachable[s] {
+                "yes"
+            } else {
+                "no (terminal)"
+            },
+            CHAPTER_SNIPPET[s],
+            greedy0[s],
+            first_ten_optimal[s]
+        );
+    }
+
+    report.scalar(
+        "config",
+        json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma,
+               "epsilon": cfg.epsilon, "seeds": cfg.seeds}),
+    );
+    report.scalar("chapter_snippet", CHAPTER_SNIPPET);
+    report.scalar("chapter_claim_last_100", "~8-10 per episode");
+    report.scalar("variants", variant_json);
+    report.scalar(
+        "exact",
+        json!({
+            "value_iteration_sweeps": r.sweeps,
+            "bellman_residual": residual,
+            "optimal_return_from_start_discounted": optimal_return,
+            "optimal_return_from_start_undiscounted": optimal_return_undiscounted,
+            "epsilon_greedy_optimal_return_undiscounted": eps_greedy_return,
+            "reachable_states": r.reachable.iter().filter(|&&x| x).count(),
+            "first_ten_never_visited": never_visited_first_ten,
+            "first_ten_optimal_actions": first_ten_optimal,
+        }),
+    );
+    report.table(policy);
+    report.table(per_seed);
+    report.table(curves);
+    report.text(
+        "results.md",
+        markdown_table(
+            &[
+                "variant",
+                "last-100 mean, seed 0",
+                "last-100 mean over seeds [95% CI]",
+                "episodes > 200 steps, seed 0",
+                "episodes > 200 steps over seeds",
+                "greedy action optimal (share of 400 reachable states)",
+                "first ten states, seed 0",
+            ],
+            &md_rows,
+        ),
+    );
+    report.text("snippet.md", snippet_md);
+    report.text(
+        "exact.md",
+        markdown_table(
+            &["quantity", "value"],
+            &[
+                vec![
+                    "optimal expected discounted return from the start distribution (γ = 0.99)"
+                        .into(),
+                    format!("{optimal_return:.4}"),
+                ],
+                vec![
+                    "optimal expected undiscounted return per episode".into(),
+                    format!("{optimal_return_undiscounted:.4}"),
+                ],
+                vec![
+                    format!(
+                        "expected undiscounted return of the ε-greedy (ε = {}) optimal policy",
+                        cfg.epsilon
+                    ),
+                    format!("{eps_greedy_return:.4}"),
+                ],
+                vec![
+                    "largest Bellman-optimality residual of Q*".into(),
+                    format!("{residual:.1e}"),
+                ],
+                vec!["value-iteration sweeps".into(), r.sweeps.to_string()],
+            ],
+        ),
+    );
+
+    let x = |t: usize| t as f64;
+    let rs = |vi: usize| -> Vec<Vec<f64>> {
+        runs[vi]
+            .iter()
+            .map(|r| stats::moving_average(&r.returns, 20))
+            .collect()
+    };
+    report.figure(
+        "learning_curve_seed0",
+        "Return per episode of the faithful loop on seed 0, as the chapter plots it.",
+        plot::line_chart(
+            "Q-learning on Taxi-v3 (seed 0, faithful)",
+            "episode",
+            "total reward",
+            &[line_series("seed 0", &runs[0][0].returns, x)],
+            false,
+        )?,
+    );
+    report.figure(
+        "learning_curve_seeds",
+        "Return per episode (moving average over 20 episodes), mean over seeds with 95% bands.",
+        plot::line_chart(
+            &format!("Q-learning on Taxi-v3, {} seeds", cfg.seeds),
+            "episode",
+            "total reward (20-episode moving average)",
+            &[
+                band_series("faithful (truncation ignored)", &rs(0), x),
+                band_series("corrected (200-step limit)", &rs(1), x),
+                line_series(
+                    "ε-greedy optimum (exact)",
+                    &vec![eps_greedy_return; cfg.episodes],
+                    x,
+                ),
+                line_series(
+                    "greedy optimum (exact)",
+                    &vec![optimal_return_undiscounted; cfg.episodes],
+                    x,
+                ),
+            ],
+            false,
+        )?,
+    );
+    Ok(report)
+}

@@ -1,0 +1,199 @@
+//! One-episode loops of tabular TD control (Q-learning and SARSA) on environments with
+//! discrete observations and actions, written the way the chapter's notebooks write them.
+
+use super::{QTable, epsilon_greedy};
+use crate::env::Env;
+use crate::rng::Rng;
+use crate::{Error, Result};
+
+/// Hyperparameters of a one-step TD control loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TdParams {
+    /// Step size α, in (0, 1].
+    pub alpha: f64,
+    /// Discount γ, in [0, 1].
+    pub gamma: f64,
+    /// Exploration probability ε, in [0, 1] (constant over the run).
+    pub epsilon: f64,
+    /// Whether the loop ends an episode on `truncated` (and bootstraps from the cut state). The
+    /// chapter's loops read only `terminated`; with this off the caller should switch the
+    /// environment's time limit off too, as the chapter's loop in effect does.
+    pub honour_truncation: bool,
+    /// Safety cap on the steps of one episode: exceeding it is an error, not a hang.
+    pub max_steps: u64,
+}
+
+impl TdParams {
+    /// Checks the ranges of α, γ, ε and that the step cap is positive.
+    pub fn validate(&self) -> Result<()> {
+        super::validate(self.alpha, self.gamma, self.epsilon)?;
+        if self.max_steps == 0 {
+            return Err(Error::InvalidConfig {
+                field: "max_steps",
+                reason: "must be positive".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What one episode did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStats {
+    /// Undiscounted sum of rewards.
+    pub ret: f64,
+    /// Number of steps taken.
+    pub steps: u64,
+    /// Whether it ended in a terminal state (false: cut by the time limit).
+    pub terminated: bool,
+}
+
+fn too_long(what: &str, steps: u64) -> Error {
+    Error::NonFinite {
+        what: format!("{what}: episode exceeded the safety cap on its length"),
+        step: steps,
+    }
+}
+
+/// One Q-learning episode: ε-greedy behaviour, target r + γ max Q(s′, ·) (r alone after a
+/// terminal transition). `env_rng` seeds the reset, `policy_rng` drives exploration.
+pub fn q_learning_episode<E: Env<Obs = usize, Action = usize>>(
+    env: &mut E,
+    q: &mut QTable,
+    p: &TdParams,
+    env_rng: &mut Rng,
+    policy_rng: &mut Rng,
+) -> Result<EpisodeStats> {
+    let mut s = env.reset(env_rng)?;
+    let mut stats = EpisodeStats {
+        ret: 0.0,
+        steps: 0,
+        terminated: false,
+    };
+    loop {
+        let a = epsilon_greedy(q, s, p.epsilon, policy_rng);
+        let st = env.step(a)?;
+        q.q_learning_update(s, a, st.reward, st.obs, st.terminated, p.alpha, p.gamma)
+            .map_err(|_| nonfinite_q("Q-learning", stats.steps))?;
+        stats.ret += st.reward;
+        stats.steps += 1;
+        s = st.obs;
+        if st.terminated || (p.honour_truncation && st.truncated) {
+            stats.terminated = st.terminated;
+            return Ok(stats);
+        }
+        if stats.steps >= p.max_steps {
+            return Err(too_long("Q-learning", stats.steps));
+        }
+    }
+}
+
+fn nonfinite_q(what: &str, step: u64) -> Error {
+    Error::NonFinite {
+        what: format!("{what} Q value"),
+        step,
+    }
+}
+
+/// One SARSA episode as the chapter writes it: the first action is drawn before the loop, the
+/// next action is drawn in the new state (also when it is terminal, so the exploration stream
+/// advances as the chapter's does) and the target is r + γ Q(s′, a′) (r alone after a terminal
+/// transition, which equals the chapter's target because a terminal row is never updated).
+pub fn sarsa_episode<E: Env<Obs = usize, Action = usize>>(
+    env: &mut E,
+    q: &mut QTable,
+    p: &TdParams,
+    env_rng: &mut Rng,
+    policy_rng: &mut Rng,
+) -> Result<EpisodeStats> {
+    let mut s = env.reset(env_rng)?;
+    let mut a = epsilon_greedy(q, s, p.epsilon, policy_rng);
+    let mut stats = EpisodeStats {
+        ret: 0.0,
+        steps: 0,
+        terminated: false,
+    };
+    loop {
+        let st = env.step(a)?;
+        let a2 = epsilon_greedy(q, st.obs, p.epsilon, policy_rng);
+        q.sarsa_update(s, a, st.reward, st.obs, a2, st.terminated, p.alpha, p.gamma)
+            .map_err(|_| nonfinite_q("SARSA", stats.steps))?;
+        stats.ret += st.reward;
+        stats.steps += 1;
+        s = st.obs;
+        a = a2;
+        if st.terminated || (p.honour_truncation && st.truncated) {
+            stats.terminated = st.terminated;
+            return Ok(stats);
+        }
+        if stats.steps >= p.max_steps {
+            return Err(too_long("SARSA", stats.steps));
+        }
+    }
+}
+
+/// The path the greedy policy of `q` takes from `start` under the deterministic `transition`,
+/// until `is_goal` or `max_len` steps (a greedy policy can loop): the visited states, the
+/// start included, and whether the goal was reached.
+pub fn greedy_path(
+    q: &QTable,
+    start: usize,
+    transition: impl Fn(usize, usize) -> (usize, f64, bool),
+    max_len: usize,
+) -> (Vec<usize>, f64, bool) {
+    let mut path = vec![start];
+    let mut s = start;
+    let mut ret = 0.0;
+    for _ in 0..max_len {
+        let (next, r, done) = transition(s, q.greedy(s));
+        ret += r;
+        path.push(next);
+        if done {
+            return (path, ret, true);
+        }
+        s = next;
+    }
+    (path, ret, false)
+}
+
+/// The ε-greedy action probabilities of a deterministic policy: π(a|s) = ε/|A| plus 1 − ε on
+/// `policy[s]`, flattened as `probs[s * n_actions + a]`.
+pub fn epsilon_soft_probs(policy: &[usize], n_actions: usize, epsilon: f64) -> Vec<f64> {
+    let mut probs = vec![epsilon / n_actions as f64; policy.len() * n_actions];
+    for (s, &a) in policy.iter().enumerate() {
+        probs[s * n_actions + a] += 1.0 - epsilon;
+    }
+    probs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::CliffWalking;
+
+    #[test]
+    fn episodes_end_and_are_counted() {
+        let mut env = CliffWalking::new();
+        let mut q = QTable::new(48, 4);
+        let p = TdParams {
+            alpha: 0.5,
+            gamma: 1.0,
+            epsilon: 0.1,
+            honour_truncation: false,
+            max_steps: 1_000_000,
+        };
+        let (mut e, mut pr) = (crate::rng::stream(0, "env"), crate::rng::stream(0, "pol"));
+        for _ in 0..50 {
+            let st = sarsa_episode(&mut env, &mut q, &p, &mut e, &mut pr).unwrap();
+            assert!(st.terminated && st.steps >= 13 && st.ret <= -13.0);
+            let st = q_learning_episode(&mut env, &mut q, &p, &mut e, &mut pr).unwrap();
+            assert!(st.terminated && st.steps >= 13);
+        }
+        let tight = TdParams { max_steps: 3, ..p };
+        let mut fresh = QTable::new(48, 4);
+        assert!(q_learning_episode(&mut env, &mut fresh, &tight, &mut e, &mut pr).is_err());
+        let probs = epsilon_soft_probs(&[1, 0], 4, 0.2);
+        assert_eq!(probs[1], 0.05 + 0.8);
+        assert_eq!(probs[4], 0.85);
+    }
+}

@@ -1,0 +1,1 @@
+//! Every-visit Monte-Carlo control on Blackjack (filled in below).

@@ -1,0 +1,80 @@
+//! Claims of section 13.6 that could fail: the exact references (DP optima, Bellman residuals,
+//! the exact values against Monte-Carlo estimates on the environments themselves) and the
+//! learned policies' agreement with them, over seeds.
+
+use rlbook::env::Env;
+use rlbook::reproductions::s13_06_4_taxi_q_learning as taxi_q;
+use rlbook::stats;
+
+#[test]
+fn taxi_q_star_satisfies_bellman_optimality_and_matches_simulation() {
+    let cfg = taxi_q::CONFIG;
+    let r = taxi_q::reference(&cfg).unwrap();
+    assert!(taxi_q::bellman_residual(&r, cfg.gamma) < 1e-9);
+    // 25 taxi cells × (4 depots + in taxi) × 4 destinations, minus the 100 delivered states.
+    assert_eq!(r.reachable.iter().filter(|&&x| x).count(), 400);
+    assert!(!r.reachable[0] && !r.reachable[5] && (1..5).all(|s| r.reachable[s]));
+    // States 1..=3: taxi on R with the passenger there: pickup is the only optimal action.
+    for s in 1..=3 {
+        assert_eq!(
+            (0..6).filter(|&a| r.optimal[s * 6 + a]).collect::<Vec<_>>(),
+            vec![4]
+        );
+    }
+    // Monte-Carlo return of the optimal greedy policy on the environment itself, against the
+    // exact expected discounted return from the start distribution.
+    let policy: Vec<usize> = (0..500)
+        .map(|s| rlbook::mdp::dp::argmax(&r.q[s * 6..s * 6 + 6]))
+        .collect();
+    let exact = rlbook::env::Taxi::start_states()
+        .iter()
+        .map(|&s| r.v[s])
+        .sum::<f64>()
+        / 300.0;
+    let mut env = rlbook::env::Taxi::new();
+    let mut rng = rlbook::rng::stream(3, "test");
+    let returns: Vec<f64> = (0..20_000)
+        .map(|_| {
+            let mut s = env.reset(&mut rng).unwrap();
+            let (mut g, mut disc) = (0.0, 1.0);
+            loop {
+                let st = env.step(policy[s]).unwrap();
+                g += disc * st.reward;
+                disc *= cfg.gamma;
+                s = st.obs;
+                if st.done() {
+                    assert!(
+                        st.terminated,
+                        "the optimal policy delivers within 200 steps"
+                    );
+                    return g;
+                }
+            }
+        })
+        .collect();
+    let ci = stats::normal_mean_ci(&returns);
+    let half = ci.high - ci.mean;
+    assert!((ci.mean - exact).abs() < 2.0 * half, "{ci:?} vs {exact}");
+}
+
+#[test]
+fn taxi_faithful_learning_lands_where_the_chapter_rerun_did() {
+    let cfg = taxi_q::CONFIG;
+    let r = taxi_q::reference(&cfg).unwrap();
+    let mut last = Vec::new();
+    for seed in 0..8 {
+        let run = taxi_q::train(&cfg, taxi_q::Variant::Faithful, seed).unwrap();
+        last.push(stats::mean(&run.returns[900..]));
+        let ag = taxi_q::agreement(&run.q, &r);
+        assert!((0.5..0.95).contains(&ag), "seed {seed}: agreement {ag}");
+        assert_eq!(&run.q.greedy_policy()[1..4], &[4, 4, 4]);
+        assert!(run.q.untouched(0) && run.q.untouched(5));
+        // Ignoring truncation, some early episodes run far past the 200-step limit.
+        assert!(run.steps.iter().any(|&k| k > 200));
+    }
+    // Far below the chapter's "~8-10": ε = 0.1 exploration alone caps the mean near +2.4.
+    let m = stats::mean(&last);
+    assert!((-8.0..0.0).contains(&m), "{m}");
+    let corrected = taxi_q::train(&cfg, taxi_q::Variant::Corrected, 0).unwrap();
+    assert!(corrected.steps.iter().all(|&k| k <= 200));
+}
