@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 pub mod common;
 pub mod s13_05_dynamic_programming;
+pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
 
 /// How much work a run does.
@@ -78,6 +79,12 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.5",
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.6.3",
+        title: "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum",
+        run: s13_06_3_cliff_sarsa::run,
         cheap: true,
     },
     Reproduction {

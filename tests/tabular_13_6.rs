@@ -78,3 +78,60 @@ fn taxi_faithful_learning_lands_where_the_chapter_rerun_did() {
     let corrected = taxi_q::train(&cfg, taxi_q::Variant::Corrected, 0).unwrap();
     assert!(corrected.steps.iter().all(|&k| k <= 200));
 }
+
+mod cliff {
+    use rlbook::env::cliff_walking::START;
+    use rlbook::reproductions::s13_06_3_cliff_sarsa as cliff;
+
+    #[test]
+    fn exact_references_of_the_cliff() {
+        let cfg = cliff::CONFIG;
+        let r = cliff::reference(&cfg).unwrap();
+        assert_eq!(r.v_opt[START], -13.0);
+        let (path, ret, ok) = cliff::policy_path(&r.opt_policy);
+        assert!(ok && ret == -13.0 && cliff::top_row(&path) == 2);
+        // The best ε-soft policy is worth more under exploration than the optimal one, and is
+        // at most the optimum's value.
+        assert!(r.v_soft[START] > r.v_opt_soft[START] && r.v_soft[START] < -13.0);
+        let (soft, soft_ret, ok) = cliff::policy_path(&r.soft_policy);
+        assert!(ok && soft_ret <= -13.0);
+        assert!(
+            cliff::top_row(&soft) < 2,
+            "the ε-soft optimum keeps away from the edge"
+        );
+    }
+
+    #[test]
+    fn sarsa_keeps_away_from_the_cliff_and_q_learning_walks_its_edge() {
+        let cfg = cliff::CONFIG;
+        let (mut sarsa_safe, mut q_edge) = (0, 0);
+        let (mut sarsa_online, mut q_online) = (0.0, 0.0);
+        for seed in 0..10 {
+            let s = cliff::train(&cfg, cliff::Algo::Sarsa, seed).unwrap();
+            let q = cliff::train(&cfg, cliff::Algo::QLearning, seed).unwrap();
+            let ps = rlbook::tabular::control::greedy_path(
+                &s.q,
+                START,
+                rlbook::env::cliff_walking::transition,
+                100,
+            );
+            let pq = rlbook::tabular::control::greedy_path(
+                &q.q,
+                START,
+                rlbook::env::cliff_walking::transition,
+                100,
+            );
+            sarsa_safe += usize::from(ps.2 && cliff::top_row(&ps.0) < 2);
+            q_edge += usize::from(pq.2 && cliff::top_row(&pq.0) == 2);
+            sarsa_online += rlbook::stats::mean(&s.returns[400..]);
+            q_online += rlbook::stats::mean(&q.returns[400..]);
+        }
+        assert!(sarsa_safe >= 6, "{sarsa_safe}");
+        assert!(q_edge >= 9, "{q_edge}");
+        // The classic result: online, SARSA earns more than Q-learning.
+        assert!(
+            sarsa_online > q_online + 100.0,
+            "{sarsa_online} vs {q_online}"
+        );
+    }
+}

@@ -1,0 +1,569 @@
+//! 13.6.3: SARSA on `CliffWalking-v1` (the chapter's loop), Q-learning beside it, and the exact
+//! references: the optimal return from the start, and the best policy among ε-soft policies,
+//! which is the fixed point that SARSA with a constant ε approaches.
+//!
+//! The best ε-soft policy is found by value iteration on the "ε-soft" MDP in which choosing
+//! action a executes a with probability 1 − ε and a uniformly random action otherwise: a policy
+//! of that MDP is the ε-greedy version of a deterministic policy of the original, with the same
+//! returns, so its optimum is the optimum among ε-greedy policies.
+
+use super::common::{band_series, ci, ci_json, fmt_ci, markdown_table};
+use super::{Ctx, Scale};
+use crate::env::CliffWalking;
+use crate::env::cliff_walking::{self, COLS, GOAL, N_STATES, ROWS, START};
+use crate::mdp::{TabularMdp, Transition, dp, exact};
+use crate::report::plot::{self, GridCell};
+use crate::report::{Cell, Report, Table};
+use crate::tabular::QTable;
+use crate::tabular::control::{
+    TdParams, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
+};
+use crate::{Error, Result, rng, seeds, stats};
+use plotters::style::RGBColor;
+use serde_json::json;
+
+/// The chapter's settings for 13.6.3, plus the multi-seed setting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Episodes per run (500).
+    pub episodes: usize,
+    /// Step size α (0.5).
+    pub alpha: f64,
+    /// Discount γ (1).
+    pub gamma: f64,
+    /// Constant ε (0.1).
+    pub epsilon: f64,
+    /// Runs for the averaged curves and the statistics.
+    pub seeds: usize,
+}
+
+/// The chapter's loop, 100 runs for the averages.
+pub const CONFIG: Config = Config {
+    episodes: 500,
+    alpha: 0.5,
+    gamma: 1.0,
+    epsilon: 0.1,
+    seeds: 100,
+};
+
+/// The reduced scale for tests.
+pub const SMOKE: Config = Config {
+    episodes: 100,
+    seeds: 4,
+    ..CONFIG
+};
+
+/// The two learners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algo {
+    /// On-policy: target r + γ Q(s′, a′) with a′ the next ε-greedy action (the chapter's).
+    Sarsa,
+    /// Off-policy: target r + γ max Q(s′, ·).
+    QLearning,
+}
+
+impl Algo {
+    /// The name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Sarsa => "sarsa",
+            Algo::QLearning => "q_learning",
+        }
+    }
+}
+
+/// One training run.
+#[derive(Debug, Clone)]
+pub struct CliffRun {
+    /// The learned table.
+    pub q: QTable,
+    /// Online (exploring) return of every episode.
+    pub returns: Vec<f64>,
+}
+
+/// Trains `algo` with the chapter's settings on seed `seed`.
+pub fn train(cfg: &Config, algo: Algo, seed: u64) -> Result<CliffRun> {
+    if cfg.episodes == 0 {
+        return Err(Error::InvalidConfig {
+            field: "episodes",
+            reason: "at least one episode".into(),
+        });
+    }
+    let p = TdParams {
+        alpha: cfg.alpha,
+        gamma: cfg.gamma,
+        epsilon: cfg.epsilon,
+        honour_truncation: false,
+        max_steps: 10_000_000,
+    };
+    p.validate()?;
+    let mut env = CliffWalking::new();
+    let mut q = QTable::new(N_STATES, 4);
+    let mut env_rng = rng::stream(seed, "env");
+    let mut pol = rng::stream(seed, "policy");
+    let mut returns = Vec::with_capacity(cfg.episodes);
+    for _ in 0..cfg.episodes {
+        let st = match algo {
+            Algo::Sarsa => sarsa_episode(&mut env, &mut q, &p, &mut env_rng, &mut pol)?,
+            Algo::QLearning => q_learning_episode(&mut env, &mut q, &p, &mut env_rng, &mut pol)?,
+        };
+        returns.push(st.ret);
+    }
+    Ok(CliffRun { q, returns })
+}
+
+/// The ε-soft MDP: action a is executed with probability 1 − ε, a uniform random action with ε.
+pub fn epsilon_soft_mdp(epsilon: f64) -> Result<TabularMdp> {
+    let mut terminal = vec![false; N_STATES];
+    terminal[GOAL] = true;
+    TabularMdp::from_fn(N_STATES, 4, terminal, |s, a| {
+        (0..4)
+            .map(|b| {
+                let (next, reward, done) = cliff_walking::transition(s, b);
+                let prob = epsilon / 4.0 + if a == b { 1.0 - epsilon } else { 0.0 };
+                Transition {
+                    prob,
+                    next,
+                    reward,
+                    done,
+                }
+            })
+            .collect()
+    })
+}
+
+/// The exact references.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    /// V* of the task (γ = 1).
+    pub v_opt: Vec<f64>,
+    /// The optimal greedy policy (lowest index on ties).
+    pub opt_policy: Vec<usize>,
+    /// The best ε-soft policy's greedy actions.
+    pub soft_policy: Vec<usize>,
+    /// The best ε-soft policy's values (its ε-greedy version, evaluated exactly).
+    pub v_soft: Vec<f64>,
+    /// The ε-greedy value of the optimal greedy policy (what "act optimally but explore" earns).
+    pub v_opt_soft: Vec<f64>,
+}
+
+/// Computes the references by value iteration and exact linear solves.
+pub fn reference(cfg: &Config) -> Result<Reference> {
+    let mdp = CliffWalking::to_mdp()?;
+    let mut v_opt = vec![0.0; N_STATES];
+    dp::value_iteration(&mdp, &mut v_opt, cfg.gamma, 1e-12, 100_000, |_, _| {})?;
+    let opt_policy = dp::greedy_policy(&mdp, &v_opt, cfg.gamma);
+    let soft = epsilon_soft_mdp(cfg.epsilon)?;
+    let mut v = vec![0.0; N_STATES];
+    dp::value_iteration(&soft, &mut v, cfg.gamma, 1e-12, 1_000_000, |_, _| {})?;
+    let soft_policy = dp::greedy_policy(&soft, &v, cfg.gamma);
+    let v_soft = exact::evaluate_stochastic(
+        &mdp,
+        &epsilon_soft_probs(&soft_policy, 4, cfg.epsilon),
+        cfg.gamma,
+    )?;
+    let v_opt_soft = exact::evaluate_stochastic(
+        &mdp,
+        &epsilon_soft_probs(&opt_policy, 4, cfg.epsilon),
+        cfg.gamma,
+    )?;
+    Ok(Reference {
+        v_opt,
+        opt_policy,
+        soft_policy,
+        v_soft,
+        v_opt_soft,
+    })
+}
+
+/// The greedy path of a deterministic policy from the start (at most 100 steps).
+pub fn policy_path(policy: &[usize]) -> (Vec<usize>, f64, bool) {
+    let mut q = QTable::new(N_STATES, 4);
+    for (s, &a) in policy.iter().enumerate() {
+        *q.get_mut(s, a) = 1.0;
+    }
+    greedy_path(&q, START, cliff_walking::transition, 100)
+}
+
+/// The highest row (0 = top) a path passes through: which corridor it travels along.
+pub fn top_row(path: &[usize]) -> usize {
+    path.iter().map(|s| s / COLS).min().unwrap_or(ROWS - 1)
+}
+
+const ARROWS: [(f64, f64); 4] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)];
+
+fn fill(s: usize) -> RGBColor {
+    if s == START {
+        RGBColor(190, 235, 190)
+    } else if s == GOAL {
+        RGBColor(250, 225, 120)
+    } else if cliff_walking::is_cliff(s / COLS, s % COLS) {
+        RGBColor(245, 190, 185)
+    } else {
+        RGBColor(255, 255, 255)
+    }
+}
+
+fn is_cliff_state(s: usize) -> bool {
+    cliff_walking::is_cliff(s / COLS, s % COLS)
+}
+
+fn policy_grid(q: &QTable, title: &str) -> Result<String> {
+    let cells: Vec<GridCell> = (0..N_STATES)
+        .map(|s| GridCell {
+            fill: fill(s),
+            arrow: (s != GOAL && !is_cliff_state(s)).then(|| ARROWS[q.greedy(s)]),
+            label: if s == GOAL {
+                "Goal".into()
+            } else {
+                format!("V={:.1}", q.max(s))
+            },
+        })
+        .collect();
+    plot::grid(ROWS, COLS, title, &cells)
+}
+
+fn path_grid(policy: &[usize], values: &[f64], title: &str) -> Result<String> {
+    let (path, _, _) = policy_path(policy);
+    let on_path: Vec<bool> = (0..N_STATES).map(|s| path.contains(&s)).collect();
+    let cells: Vec<GridCell> = (0..N_STATES)
+        .map(|s| GridCell {
+            fill: if on_path[s] && s != START && s != GOAL {
+                RGBColor(200, 220, 250)
+            } else {
+                fill(s)
+            },
+            arrow: (on_path[s] && s != GOAL).then(|| ARROWS[policy[s]]),
+            label: if is_cliff_state(s) {
+                "cliff".into()
+            } else {
+                format!("{:.1}", values[s])
+            },
+        })
+        .collect();
+    plot::grid(ROWS, COLS, title, &cells)
+}
+
+/// Runs 13.6.3.
+pub fn run(ctx: &Ctx) -> Result<Report> {
+    let mut cfg = match ctx.scale {
+        Scale::Full => CONFIG,
+        Scale::Smoke => SMOKE,
+    };
+    cfg.seeds = ctx.seed_count(cfg.seeds)?;
+    let mut report = Report::new("13.6.3", "SARSA and Q-learning on CliffWalking-v1");
+    let r = reference(&cfg)?;
+    let mdp = CliffWalking::to_mdp()?;
+    let algos = [Algo::Sarsa, Algo::QLearning];
+    let mut runs = Vec::new();
+    for &algo in &algos {
+        let pb = crate::progress::bar(cfg.seeds as u64, algo.name());
+        runs.push(seeds::run_parallel(
+            ctx.seed,
+            cfg.seeds,
+            |_, seed| train(&cfg, algo, seed),
+            || pb.inc(1),
+        )?);
+        pb.finish_and_clear();
+    }
+
+    let (soft_path, soft_path_ret, _) = policy_path(&r.soft_policy);
+    let (opt_path, opt_path_ret, _) = policy_path(&r.opt_policy);
+    let mut per_seed = Table::new(
+        "per_seed",
+        &[
+            "algo",
+            "seed",
+            "mean_return_last_100",
+            "greedy_reaches_goal",
+            "greedy_return",
+            "greedy_top_row",
+            "epsilon_greedy_return_exact",
+        ],
+    );
+    let mut algo_json = serde_json::Map::new();
+    let mut md_rows = Vec::new();
+    for (ai, &algo) in algos.iter().enumerate() {
+        let mut last = Vec::new();
+        let mut eps_ret = Vec::new();
+        let mut rows = [0usize; ROWS + 1];
+        let mut greedy_ret = Vec::new();
+        for (i, run) in runs[ai].iter().enumerate() {
+            let n = run.returns.len();
+            let l = stats::mean(&run.returns[n.saturating_sub(100)..]);
+            let (path, ret, ok) = greedy_path(&run.q, START, cliff_walking::transition, 100);
+            let top = top_row(&path);
+            rows[if ok { top } else { ROWS }] += 1;
+            let pol = run.q.greedy_policy();
+            let ve = exact::evaluate_stochastic(
+                &mdp,
+                &epsilon_soft_probs(&pol, 4, cfg.epsilon),
+                cfg.gamma,
+            )?;
+            per_seed.push(vec![
+                algo.name().into(),
+                (rng::run_seed(ctx.seed, i) as usize).into(),
+                l.into(),
+                ok.into(),
+                ret.into(),
+                top.into(),
+                ve[START].into(),
+            ]);
+            last.push(l);
+            eps_ret.push(ve[START]);
+            if ok {
+                greedy_ret.push(ret);
+            }
+        }
+        let s0 = &runs[ai][0];
+        let (p0, ret0, ok0) = greedy_path(&s0.q, START, cliff_walking::transition, 100);
+        algo_json.insert(
+            algo.name().into(),
+            json!({
+                "seed0": {
+                    "greedy_path": p0,
+                    "greedy_return": ret0,
+                    "greedy_reaches_goal": ok0,
+                    "greedy_top_row": top_row(&p0),
+                    "mean_return_last_100": stats::mean(&s0.returns[s0.returns.len().saturating_sub(100)..]),
+                },
+                "over_seeds": {
+                    "mean_return_last_100": ci_json(&last, ctx.seed),
+                    "epsilon_greedy_return_exact": ci_json(&eps_ret, ctx.seed),
+                    "epsilon_greedy_return_exact_median": stats::median(&eps_ret),
+                    "epsilon_greedy_return_exact_iqm": stats::iqm(&eps_ret),
+                    "greedy_return_when_reaching_goal": ci_json(&greedy_ret, ctx.seed),
+                    "greedy_path_top_row_counts": {
+                        "row0": rows[0], "row1": rows[1], "row2": rows[2], "row3": rows[3],
+                        "no_goal": rows[ROWS],
+                    },
+                },
+            }),
+        );
+        md_rows.push(vec![
+            format!("{}", if ai == 0 { "SARSA" } else { "Q-learning" }),
+            format!(
+                "{:.1}",
+                stats::mean(&s0.returns[s0.returns.len() - 100.min(s0.returns.len())..])
+            ),
+            fmt_ci(&ci(&last, ctx.seed), 1),
+            format!(
+                "{:.1} / {:.1}",
+                stats::median(&eps_ret),
+                stats::iqm(&eps_ret)
+            ),
+            format!("{} / {} / {} / {}", rows[0], rows[1], rows[2], rows[ROWS]),
+            format!("{} (row {})", ret0, top_row(&p0)),
+        ]);
+    }
+
+    let mut curves = Table::new(
+        "curves",
+        &[
+            "episode",
+            "sarsa_seed0",
+            "sarsa_mean",
+            "sarsa_low",
+            "sarsa_high",
+            "q_learning_seed0",
+            "q_learning_mean",
+            "q_learning_low",
+            "q_learning_high",
+        ],
+    );
+    let bands: Vec<Vec<stats::Interval>> = runs
+        .iter()
+        .map(|rs| stats::curve_bands(&rs.iter().map(|r| r.returns.clone()).collect::<Vec<_>>()))
+        .collect();
+    for e in 0..cfg.episodes {
+        curves.push(vec![
+            Cell::from(e),
+            runs[0][0].returns[e].into(),
+            bands[0][e].mean.into(),
+            bands[0][e].low.into(),
+            bands[0][e].high.into(),
+            runs[1][0].returns[e].into(),
+            bands[1][e].mean.into(),
+            bands[1][e].low.into(),
+            bands[1][e].high.into(),
+        ]);
+    }
+    let mut policies = Table::new("policy", &["policy", "state", "action", "value"]);
+    for s in 0..N_STATES {
+        policies.push(vec![
+            "sarsa_seed0".into(),
+            s.into(),
+            runs[0][0].q.greedy(s).into(),
+            runs[0][0].q.max(s).into(),
+        ]);
+    }
+    for s in 0..N_STATES {
+        policies.push(vec![
+            "q_learning_seed0".into(),
+            s.into(),
+            runs[1][0].q.greedy(s).into(),
+            runs[1][0].q.max(s).into(),
+        ]);
+    }
+    for s in 0..N_STATES {
+        policies.push(vec![
+            "optimal".into(),
+            s.into(),
+            r.opt_policy[s].into(),
+            r.v_opt[s].into(),
+        ]);
+    }
+    for s in 0..N_STATES {
+        policies.push(vec![
+            "best_epsilon_soft".into(),
+            s.into(),
+            r.soft_policy[s].into(),
+            r.v_soft[s].into(),
+        ]);
+    }
+
+    report.scalar(
+        "config",
+        json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma,
+               "epsilon": cfg.epsilon, "seeds": cfg.seeds}),
+    );
+    report.scalar(
+        "chapter_claim",
+        "learns a safe path along the top, avoiding the cliff",
+    );
+    report.scalar("algorithms", algo_json);
+    report.scalar(
+        "exact",
+        json!({
+            "optimal_return_from_start": r.v_opt[START],
+            "optimal_path": opt_path,
+            "optimal_path_return": opt_path_ret,
+            "optimal_policy_epsilon_greedy_return": r.v_opt_soft[START],
+            "best_epsilon_soft_return": r.v_soft[START],
+            "best_epsilon_soft_path": soft_path,
+            "best_epsilon_soft_path_top_row": top_row(&soft_path),
+            "best_epsilon_soft_greedy_path_return": soft_path_ret,
+        }),
+    );
+    report.table(curves);
+    report.table(per_seed);
+    report.table(policies);
+    report.text(
+        "results.md",
+        markdown_table(
+            &[
+                "learner",
+                "online return, last 100 episodes, seed 0",
+                "same over seeds [95% CI]",
+                "exact ε-greedy return of the learned greedy policy, median / IQM over seeds",
+                "greedy path along row 0 / 1 / 2 / never reaches goal (seeds)",
+                "greedy return, seed 0 (row)",
+            ],
+            &md_rows,
+        ),
+    );
+    report.text(
+        "exact.md",
+        markdown_table(
+            &[
+                "policy",
+                "greedy path along row",
+                "return of the greedy path",
+                "exact expected return with ε = 0.1 exploration",
+            ],
+            &[
+                vec![
+                    "optimal (value iteration)".into(),
+                    top_row(&opt_path).to_string(),
+                    format!("{opt_path_ret}"),
+                    format!("{:.3}", r.v_opt_soft[START]),
+                ],
+                vec![
+                    "best ε-soft policy (value iteration on the ε-soft MDP)".into(),
+                    top_row(&soft_path).to_string(),
+                    format!("{soft_path_ret}"),
+                    format!("{:.3}", r.v_soft[START]),
+                ],
+            ],
+        ),
+    );
+
+    let smooth = |ai: usize| -> Vec<Vec<f64>> {
+        runs[ai]
+            .iter()
+            .map(|r| stats::moving_average(&r.returns, 10))
+            .collect()
+    };
+    let x = |t: usize| t as f64;
+    let mut sarsa = band_series("SARSA", &smooth(0), x);
+    let mut ql = band_series("Q-learning", &smooth(1), x);
+    // The first episodes of a zero table cost thousands; clip to the classic figure's range.
+    for s in [&mut sarsa, &mut ql] {
+        for p in &mut s.points {
+            p.1 = p.1.max(-120.0);
+        }
+        if let Some(b) = &mut s.band {
+            for p in b {
+                p.1 = p.1.max(-120.0);
+                p.2 = p.2.max(-120.0);
+            }
+        }
+    }
+    report.figure(
+        "online_return",
+        "Online return per episode (10-episode moving average), mean over seeds with 95% bands, clipped at -120.",
+        plot::line_chart(
+            &format!("CliffWalking-v1, ε = 0.1, α = 0.5, {} seeds", cfg.seeds),
+            "episode",
+            "sum of rewards during episode",
+            &[
+                sarsa,
+                ql,
+                super::common::line_series("best ε-soft policy (exact)", &vec![r.v_soft[START]; cfg.episodes], x),
+            ],
+            false,
+        )?,
+    );
+    report.figure(
+        "sarsa_policy_seed0",
+        "SARSA on seed 0: greedy action and max Q in every cell (the chapter's figure).",
+        policy_grid(&runs[0][0].q, "SARSA, seed 0: greedy policy and V = max Q")?,
+    );
+    report.figure(
+        "q_learning_policy_seed0",
+        "Q-learning on seed 0: greedy action and max Q in every cell.",
+        policy_grid(
+            &runs[1][0].q,
+            "Q-learning, seed 0: greedy policy and V = max Q",
+        )?,
+    );
+    let pol0: Vec<usize> = runs[0][0].q.greedy_policy();
+    let vals0: Vec<f64> = (0..N_STATES).map(|s| runs[0][0].q.max(s)).collect();
+    report.figure(
+        "sarsa_path_seed0",
+        "SARSA's greedy path on seed 0.",
+        path_grid(&pol0, &vals0, "SARSA, seed 0: greedy path")?,
+    );
+    let pol1: Vec<usize> = runs[1][0].q.greedy_policy();
+    let vals1: Vec<f64> = (0..N_STATES).map(|s| runs[1][0].q.max(s)).collect();
+    report.figure(
+        "q_learning_path_seed0",
+        "Q-learning's greedy path on seed 0.",
+        path_grid(&pol1, &vals1, "Q-learning, seed 0: greedy path")?,
+    );
+    report.figure(
+        "optimal_path",
+        "The optimal path (value iteration) with V*.",
+        path_grid(&r.opt_policy, &r.v_opt, "Optimal policy: path and V*")?,
+    );
+    report.figure(
+        "best_epsilon_soft_path",
+        "The best ε-soft policy's greedy path, with its exact values under ε = 0.1 exploration.",
+        path_grid(
+            &r.soft_policy,
+            &r.v_soft,
+            "Best ε-soft policy (ε = 0.1): path and exact values",
+        )?,
+    );
+    Ok(report)
+}
