@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 pub mod common;
 pub mod s13_05_dynamic_programming;
+pub mod s13_06_1_blackjack_mc;
 pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
 
@@ -80,6 +81,12 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
         cheap: true,
+    },
+    Reproduction {
+        id: "13.6.1",
+        title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
+        run: s13_06_1_blackjack_mc::run,
+        cheap: false,
     },
     Reproduction {
         id: "13.6.3",

@@ -135,3 +135,90 @@ mod cliff {
         );
     }
 }
+
+mod blackjack {
+    use rlbook::env::Env;
+    use rlbook::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs};
+    use rlbook::reproductions::s13_06_1_blackjack_mc as bj;
+    use rlbook::tabular::mc::Indexing;
+
+    fn act(r: &bj::Reference, sum: u8, dealer: u8, ace: bool) -> usize {
+        let o = BlackjackObs {
+            player_sum: sum,
+            dealer_showing: dealer,
+            usable_ace: ace,
+        };
+        r.policy[BlackjackModel::index(o, false).unwrap()]
+    }
+
+    #[test]
+    fn dp_optimum_is_the_known_basic_strategy_and_matches_simulation() {
+        let r = bj::reference().unwrap();
+        for d in 1..=10 {
+            for s in 17..=21 {
+                assert_eq!(act(&r, s, d, false), 0, "stick on hard {s} vs {d}");
+            }
+            for s in 4..=11 {
+                assert_eq!(act(&r, s, d, false), 1, "hit on {s} vs {d}");
+            }
+            assert_eq!(act(&r, 12, d, false), usize::from(!(4..=6).contains(&d)));
+            for s in 13..=16 {
+                assert_eq!(act(&r, s, d, false), usize::from(!(2..=6).contains(&d)));
+            }
+            assert_eq!(act(&r, 18, d, true), usize::from(d == 1 || d >= 9));
+            assert_eq!(act(&r, 17, d, true), 1);
+            assert_eq!(act(&r, 19, d, true), 0);
+        }
+        // Simulate the optimal policy on the environment itself.
+        let mut env = Blackjack::new();
+        let mut rng = rlbook::rng::stream(11, "test");
+        let n = 200_000;
+        let returns: Vec<f64> = (0..n)
+            .map(|_| {
+                let mut o = env.reset(&mut rng).unwrap();
+                loop {
+                    let st = env
+                        .step(act(&r, o.player_sum, o.dealer_showing, o.usable_ace))
+                        .unwrap();
+                    if st.done() {
+                        return st.reward;
+                    }
+                    o = st.obs;
+                }
+            })
+            .collect();
+        let ci = rlbook::stats::normal_mean_ci(&returns);
+        let half = ci.high - ci.mean;
+        assert!(
+            (ci.mean - r.optimal_return).abs() < 1.5 * half,
+            "{ci:?} vs {}",
+            r.optimal_return
+        );
+        assert!((-0.05..-0.035).contains(&r.optimal_return));
+    }
+
+    #[test]
+    fn aliasing_costs_return_and_corrected_learning_gets_close() {
+        let cfg = bj::Config {
+            episodes: 100_000,
+            ..bj::CONFIG
+        };
+        let r = bj::reference().unwrap();
+        for seed in 0..3 {
+            let f = bj::train(&cfg, Indexing::Faithful, seed).unwrap();
+            let c = bj::train(&cfg, Indexing::Corrected, seed).unwrap();
+            let value = |run: &bj::McRun| {
+                let pol = bj::model_policy(&run.mc);
+                bj::start_value(
+                    &rlbook::mdp::exact::evaluate_deterministic(&r.model.mdp, &pol, 1.0).unwrap(),
+                )
+            };
+            let (vf, vc) = (value(&f), value(&c));
+            assert!(vc > vf + 0.03, "seed {seed}: {vc} vs {vf}");
+            assert!(vc < r.optimal_return + 1e-12 && vc > r.optimal_return - 0.04);
+            assert!(f.mc.low_sum_updates > 10_000 && c.mc.low_sum_updates > 10_000);
+            let ag = bj::agreement(&bj::model_policy(&c.mc), &r);
+            assert!((150..=200).contains(&ag), "{ag}");
+        }
+    }
+}

@@ -430,7 +430,9 @@ impl BlackjackModel {
                     .enumerate()
                     .filter(|&(_, &q)| q > 0.0)
                     .map(|(k, &q)| Transition {
-                        prob: q,
+                        // A natural's win probability sums six outcome probabilities and can
+                        // round to 1 + 1 ulp, which the model rejects as a probability.
+                        prob: q.min(1.0),
                         next: TERMINAL,
                         reward: k as f64 - 1.0,
                         done: true,

@@ -207,3 +207,155 @@ pub fn line_chart(
     }
     Ok(svg)
 }
+
+/// One panel of a [`heatmaps`] figure: a grid of coloured cells with optional text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatPanel {
+    /// Panel title.
+    pub title: String,
+    /// Labels of the columns, left to right.
+    pub x_ticks: Vec<String>,
+    /// Labels of the rows, top to bottom.
+    pub y_ticks: Vec<String>,
+    /// Cell values, `values[row][col]`, row 0 at the top; NaN draws a grey cell.
+    pub values: Vec<Vec<f64>>,
+    /// Text in each cell (same shape as `values`, or empty for none).
+    pub labels: Vec<Vec<String>>,
+    /// The value drawn in the first palette colour (blue).
+    pub low: f64,
+    /// The value drawn in the last palette colour (red); values in between blend through white.
+    pub high: f64,
+}
+
+fn diverging(x: f64, low: f64, high: f64) -> RGBColor {
+    if !x.is_finite() {
+        return RGBColor(200, 200, 200);
+    }
+    let t = if high > low {
+        ((x - low) / (high - low)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    let mix = |a: u8, b: u8, u: f64| (f64::from(a) + (f64::from(b) - f64::from(a)) * u) as u8;
+    let (blue, white, red) = (
+        (59u8, 110u8, 180u8),
+        (255u8, 255u8, 255u8),
+        (200u8, 60u8, 50u8),
+    );
+    if t < 0.5 {
+        let u = t * 2.0;
+        RGBColor(
+            mix(blue.0, white.0, u),
+            mix(blue.1, white.1, u),
+            mix(blue.2, white.2, u),
+        )
+    } else {
+        let u = (t - 0.5) * 2.0;
+        RGBColor(
+            mix(white.0, red.0, u),
+            mix(white.1, red.1, u),
+            mix(white.2, red.2, u),
+        )
+    }
+}
+
+/// Panels of heatmaps side by side under one `title`, with axis labels `x_label` (under each
+/// panel) and `y_label` (left of each panel).
+pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel]) -> Result<String> {
+    const CELL: i32 = 30;
+    const TOP: i32 = 60;
+    const LEFT: i32 = 70;
+    const GAP: i32 = 40;
+    let cols = panels.iter().map(|p| p.x_ticks.len()).max().unwrap_or(0) as i32;
+    let rows = panels.iter().map(|p| p.y_ticks.len()).max().unwrap_or(0) as i32;
+    if panels.is_empty() || cols == 0 || rows == 0 {
+        return Err(err(format!("{title}: nothing to plot")));
+    }
+    let panel_w = LEFT + cols * CELL + GAP;
+    let (w, h) = (panel_w * panels.len() as i32 + 10, TOP + rows * CELL + 60);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w as u32, h as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let centre = Pos::new(HPos::Center, VPos::Center);
+        let big = TextStyle::from(("sans-serif", 16).into_font())
+            .color(&BLACK)
+            .pos(centre);
+        let small = TextStyle::from(("sans-serif", 11).into_font())
+            .color(&BLACK)
+            .pos(centre);
+        let mid = TextStyle::from(("sans-serif", 13).into_font())
+            .color(&BLACK)
+            .pos(centre);
+        root.draw(&Text::new(title.to_string(), (w / 2, 16), big))
+            .map_err(err)?;
+        for (k, p) in panels.iter().enumerate() {
+            let x0 = k as i32 * panel_w + LEFT;
+            root.draw(&Text::new(
+                p.title.clone(),
+                (x0 + p.x_ticks.len() as i32 * CELL / 2, TOP - 22),
+                mid.clone(),
+            ))
+            .map_err(err)?;
+            for (r, row) in p.values.iter().enumerate() {
+                for (c, &v) in row.iter().enumerate() {
+                    let (cx, cy) = (x0 + c as i32 * CELL, TOP + r as i32 * CELL);
+                    root.draw(&Rectangle::new(
+                        [(cx, cy), (cx + CELL, cy + CELL)],
+                        diverging(v, p.low, p.high).filled(),
+                    ))
+                    .map_err(err)?;
+                    root.draw(&Rectangle::new(
+                        [(cx, cy), (cx + CELL, cy + CELL)],
+                        RGBColor(120, 120, 120).stroke_width(1),
+                    ))
+                    .map_err(err)?;
+                    if let Some(l) = p.labels.get(r).and_then(|lr| lr.get(c)) {
+                        root.draw(&Text::new(
+                            l.clone(),
+                            (cx + CELL / 2, cy + CELL / 2),
+                            small.clone(),
+                        ))
+                        .map_err(err)?;
+                    }
+                }
+            }
+            for (c, t) in p.x_ticks.iter().enumerate() {
+                root.draw(&Text::new(
+                    t.clone(),
+                    (
+                        x0 + c as i32 * CELL + CELL / 2,
+                        TOP + p.y_ticks.len() as i32 * CELL + 10,
+                    ),
+                    small.clone(),
+                ))
+                .map_err(err)?;
+            }
+            for (r, t) in p.y_ticks.iter().enumerate() {
+                root.draw(&Text::new(
+                    t.clone(),
+                    (x0 - 12, TOP + r as i32 * CELL + CELL / 2),
+                    small.clone(),
+                ))
+                .map_err(err)?;
+            }
+            root.draw(&Text::new(
+                x_label.to_string(),
+                (
+                    x0 + p.x_ticks.len() as i32 * CELL / 2,
+                    TOP + p.y_ticks.len() as i32 * CELL + 32,
+                ),
+                mid.clone(),
+            ))
+            .map_err(err)?;
+            root.draw(&Text::new(
+                y_label.to_string(),
+                (x0 - 45, TOP + p.y_ticks.len() as i32 * CELL / 2),
+                small.clone(),
+            ))
+            .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
