@@ -8,6 +8,7 @@ use std::path::PathBuf;
 pub mod common;
 pub mod s13_05_dynamic_programming;
 pub mod s13_06_1_blackjack_mc;
+pub mod s13_06_2_td;
 pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
 
@@ -87,6 +88,12 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
         run: s13_06_1_blackjack_mc::run,
         cheap: false,
+    },
+    Reproduction {
+        id: "13.6.2",
+        title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
+        run: s13_06_2_td::run,
+        cheap: true,
     },
     Reproduction {
         id: "13.6.3",

@@ -222,3 +222,38 @@ mod blackjack {
         }
     }
 }
+
+mod td {
+    use rlbook::reproductions::s13_06_2_td as td;
+
+    #[test]
+    fn td_beats_mc_on_the_random_walk_and_traces_help() {
+        let cfg = td::Config {
+            runs: 30,
+            ..td::config()
+        };
+        let runs: Vec<_> = (0..30).map(|s| td::compare_run(&cfg, s).unwrap()).collect();
+        let last = |m: usize| {
+            rlbook::stats::mean(
+                &runs
+                    .iter()
+                    .map(|r| *r[m].last().unwrap())
+                    .collect::<Vec<_>>(),
+            )
+        };
+        // Best TD(0) (α = 0.05) below the best constant-α MC after 100 episodes.
+        let best_mc = (3..7).map(last).fold(f64::INFINITY, f64::min);
+        assert!(last(0) < 0.6 * best_mc, "{} vs {best_mc}", last(0));
+        let lam: Vec<_> = (0..30).map(|s| td::lambda_run(&cfg, s).unwrap()).collect();
+        let best = |li: usize| {
+            (0..cfg.lambda_alphas.len())
+                .filter_map(|ai| {
+                    let v: Option<Vec<f64>> = lam.iter().map(|r| r[li][ai]).collect();
+                    v.map(|v| rlbook::stats::mean(&v))
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        // An intermediate λ (0.8) beats both λ = 0 and λ = 1 at their best α.
+        assert!(best(2) < best(0) && best(2) < best(7));
+    }
+}
