@@ -32,7 +32,7 @@ pub struct Walk {
 impl RandomWalk {
     /// Fails unless `n` is odd and at least 1.
     pub fn new(n: usize, left_reward: f64, right_reward: f64) -> Result<Self> {
-        if n == 0 || n % 2 == 0 {
+        if n == 0 || n.is_multiple_of(2) {
             return Err(Error::InvalidConfig {
                 field: "n",
                 reason: format!("{n} states: an odd positive number is needed"),
