@@ -194,6 +194,6 @@ mod tests {
         assert!(q_learning_episode(&mut env, &mut fresh, &tight, &mut e, &mut pr).is_err());
         let probs = epsilon_soft_probs(&[1, 0], 4, 0.2);
         assert_eq!(probs[1], 0.05 + 0.8);
-        assert_eq!(probs[4], 0.85);
+        assert_eq!((probs[4], probs[5]), (0.05 + 0.8, 0.05));
     }
 }
