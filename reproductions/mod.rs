@@ -5,7 +5,12 @@ use crate::report::Report;
 use crate::{Error, Result};
 use std::path::PathBuf;
 
+pub mod common;
 pub mod s13_05_dynamic_programming;
+pub mod s13_06_1_blackjack_mc;
+pub mod s13_06_2_td;
+pub mod s13_06_3_cliff_sarsa;
+pub mod s13_06_4_taxi_q_learning;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
@@ -80,6 +85,30 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
         cheap: true,
+    },
+    Reproduction {
+        id: "13.6.1",
+        title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
+        run: s13_06_1_blackjack_mc::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.6.2",
+        title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
+        run: s13_06_2_td::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.6.3",
+        title: "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum",
+        run: s13_06_3_cliff_sarsa::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.6.4",
+        title: "Q-learning on Taxi-v3, against Q* from value iteration",
+        run: s13_06_4_taxi_q_learning::run,
+        cheap: false,
     },
     Reproduction {
         id: "13.9.1",

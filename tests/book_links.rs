@@ -54,12 +54,19 @@ fn every_link_and_include_resolves() {
         let md = std::fs::read_to_string(&path).unwrap();
         for t in targets(&md) {
             if !src.join(&t).exists() {
-                broken.push(format!("{}: {t}", path.file_name().unwrap().to_string_lossy()));
+                broken.push(format!(
+                    "{}: {t}",
+                    path.file_name().unwrap().to_string_lossy()
+                ));
             }
         }
     }
     assert!(pages >= 2);
-    assert!(broken.is_empty(), "broken links in the book:\n{}", broken.join("\n"));
+    assert!(
+        broken.is_empty(),
+        "broken links in the book:\n{}",
+        broken.join("\n")
+    );
 }
 
 #[test]
@@ -69,7 +76,10 @@ fn every_page_is_in_the_summary() {
     for entry in std::fs::read_dir(&src).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
         if name.ends_with(".md") && name != "SUMMARY.md" {
-            assert!(summary.contains(&format!("({name})")), "{name} is not in SUMMARY.md");
+            assert!(
+                summary.contains(&format!("({name})")),
+                "{name} is not in SUMMARY.md"
+            );
         }
     }
 }

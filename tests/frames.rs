@@ -11,7 +11,11 @@ fn results_load_as_dataframes_and_round_trip_through_parquet() {
     let frames = rlbook::frames::load_results(dir.path()).unwrap();
     let pi = &frames["13.5/policy_iteration"];
     assert_eq!(pi.shape(), (45, 4));
-    let names: Vec<String> = pi.get_column_names().iter().map(|n| n.to_string()).collect();
+    let names: Vec<String> = pi
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
     assert_eq!(names, ["iteration", "state", "action", "value"]);
     let written = rlbook::frames::export_parquet(dir.path()).unwrap();
     assert_eq!(written.len(), report.tables.len());

@@ -1,5 +1,11 @@
 //! Tabular model-free learning: an action-value table, ε-greedy selection with the chapter's
-//! tie-breaking, and the one-step TD updates (Q-learning, SARSA).
+//! tie-breaking, and the one-step TD updates (Q-learning, SARSA); the episode loops built on
+//! them ([`control`]), every-visit Monte-Carlo control ([`mc`]) and TD prediction with
+//! eligibility traces on random-walk chains ([`td`]).
+
+pub mod control;
+pub mod mc;
+pub mod td;
 
 use crate::rng::Rng;
 use crate::{Error, Result};
