@@ -7,6 +7,11 @@ use std::path::{Path, PathBuf};
 
 /// Builds the book rooted at `dir` (its `book.toml`); returns the output directory.
 pub fn build(dir: &Path) -> Result<PathBuf> {
+    // The generated method table lives beside the results the book includes.
+    let results = dir.join("src/results");
+    if results.is_dir() {
+        super::methods::write_method_table(&results)?;
+    }
     let mut book = MDBook::load(dir)
         .map_err(|e| anyhow!("{e:#}"))
         .with_context(|| format!("loading the book in {}", dir.display()))?;

@@ -1,6 +1,7 @@
 //! Command-line interface (clap).
 
 mod book;
+mod methods;
 mod trace;
 
 use anyhow::{Context, Result, bail};
@@ -100,10 +101,12 @@ fn selected(ids: &[String]) -> Result<Vec<&'static Reproduction>> {
 
 fn run_all(list: &[&Reproduction], ctx: &Ctx) -> Result<()> {
     let pb = rlbook::progress::bar(list.len() as u64, "reproductions");
+    let mut times = Vec::new();
     for r in list {
         pb.set_message(r.id.to_string());
         let t = std::time::Instant::now();
         let dir = run_one(r, ctx)?;
+        times.push((r.id, t.elapsed().as_secs_f64()));
         let line = format!(
             "{:>12}  {:<60} {:>8.2}s  -> {}",
             r.id,
@@ -115,6 +118,10 @@ fn run_all(list: &[&Reproduction], ctx: &Ctx) -> Result<()> {
         pb.inc(1);
     }
     pb.finish_and_clear();
+    // Only runs with each reproduction's own settings say something about its cost.
+    if ctx.seeds.is_none() && ctx.scale == Scale::Full {
+        methods::record_timings(&ctx.out, &times)?;
+    }
     Ok(())
 }
 

@@ -1,0 +1,274 @@
+//! The measured method table of 13.10.1, generated from `results/*/summary.json` (and the wall
+//! times `regenerate` records in `results/timings.json`), so that no number in it is typed.
+
+use anyhow::{Context, Result};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One row: where to find the measured number (and the exact reference, if any) in a summary.
+struct Row {
+    id: &'static str,
+    method: &'static str,
+    /// The chapter's qualitative columns: model, gradients, data.
+    kind: [&'static str; 3],
+    metric: &'static str,
+    value: &'static str,
+    reference: Option<&'static str>,
+    reference_label: &'static str,
+}
+
+const ROWS: &[Row] = &[
+    Row {
+        id: "13.5",
+        method: "policy iteration",
+        kind: ["model-based", "none", "—"],
+        metric: "V(0)",
+        value: "/scalars/policy_iteration/values/0",
+        reference: Some("/scalars/exact/optimal_values/0"),
+        reference_label: "exact V*(0)",
+    },
+    Row {
+        id: "13.5",
+        method: "value iteration",
+        kind: ["model-based", "none", "—"],
+        metric: "V(0)",
+        value: "/scalars/value_iteration/values/0",
+        reference: Some("/scalars/exact/optimal_values/0"),
+        reference_label: "exact V*(0)",
+    },
+    Row {
+        id: "13.6.1",
+        method: "MC control (faithful)",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value: "/scalars/variants/faithful/over_seeds/expected_return_exact",
+        reference: Some("/scalars/exact/optimal_return_from_deal"),
+        reference_label: "optimal policy",
+    },
+    Row {
+        id: "13.6.1",
+        method: "MC control (corrected)",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value: "/scalars/variants/corrected/over_seeds/expected_return_exact",
+        reference: Some("/scalars/exact/optimal_return_from_deal"),
+        reference_label: "optimal policy",
+    },
+    Row {
+        id: "13.6.2",
+        method: "TD(0), α = 0.05",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "RMS error after 100 episodes",
+        value: "/scalars/final_rms_5_state/TD(0) α=0.05",
+        reference: None,
+        reference_label: "0 (exact values)",
+    },
+    Row {
+        id: "13.6.2",
+        method: "constant-α MC, α = 0.02",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "RMS error after 100 episodes",
+        value: "/scalars/final_rms_5_state/MC α=0.02",
+        reference: None,
+        reference_label: "0 (exact values)",
+    },
+    Row {
+        id: "13.6.3",
+        method: "SARSA",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "online return, last 100 episodes",
+        value: "/scalars/algorithms/sarsa/over_seeds/mean_return_last_100",
+        reference: Some("/scalars/exact/best_epsilon_soft_return"),
+        reference_label: "best ε-soft policy",
+    },
+    Row {
+        id: "13.6.3",
+        method: "Q-learning",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "online return, last 100 episodes",
+        value: "/scalars/algorithms/q_learning/over_seeds/mean_return_last_100",
+        reference: Some("/scalars/exact/optimal_policy_epsilon_greedy_return"),
+        reference_label: "optimal path played ε-greedily",
+    },
+    Row {
+        id: "13.6.4",
+        method: "Q-learning (faithful)",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value: "/scalars/variants/faithful/over_seeds/last_100_mean_return",
+        reference: Some("/scalars/exact/epsilon_greedy_optimal_return_undiscounted"),
+        reference_label: "optimal policy played ε-greedily",
+    },
+    Row {
+        id: "13.6.4",
+        method: "Q-learning (corrected)",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value: "/scalars/variants/corrected/over_seeds/last_100_mean_return",
+        reference: Some("/scalars/exact/epsilon_greedy_optimal_return_undiscounted"),
+        reference_label: "optimal policy played ε-greedily",
+    },
+    Row {
+        id: "13.9.1",
+        method: "ε-greedy, decaying ε",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "/scalars/strategies/epsilon_greedy/regret_at_1000",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.9.1",
+        method: "softmax, decaying τ",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "/scalars/strategies/softmax/regret_at_1000",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.9.1",
+        method: "UCB1",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "/scalars/strategies/ucb1/regret_at_1000",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.9.1",
+        method: "Thompson sampling",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "/scalars/strategies/thompson/regret_at_1000",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.9.2",
+        method: "Q-learning, unshielded",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "cliff falls during training",
+        value: "/scalars/learners/unshielded/falls_in_training",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.9.2",
+        method: "Q-learning, shielded",
+        kind: ["model for the shield", "none", "off-policy"],
+        metric: "cliff falls during training",
+        value: "/scalars/learners/shielded/falls_in_training",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.9.3",
+        method: "Q-learning",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "steps to goal, first 50 episodes",
+        value: "/scalars/learners/baseline/steps_first_50",
+        reference: None,
+        reference_label: "8 (shortest path)",
+    },
+    Row {
+        id: "13.9.3",
+        method: "Q-learning with shaping",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "steps to goal, first 50 episodes",
+        value: "/scalars/learners/shaped/steps_first_50",
+        reference: None,
+        reference_label: "8 (shortest path)",
+    },
+];
+
+fn fmt_num(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && (a < 1e-3 || a >= 1e5) {
+        format!("{x:.3e}")
+    } else if a >= 100.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+fn fmt_value(v: &Value) -> Option<String> {
+    if let Some(x) = v.as_f64() {
+        return Some(fmt_num(x));
+    }
+    let (m, l, h) = (
+        v.get("mean")?.as_f64()?,
+        v.get("low")?.as_f64()?,
+        v.get("high")?.as_f64()?,
+    );
+    Some(format!("{} [{}, {}]", fmt_num(m), fmt_num(l), fmt_num(h)))
+}
+
+/// Writes `<results>/book/methods.md`: one row per method with the measured number, its 95%
+/// interval where the summary has one, the exact reference where one exists, and the wall time
+/// of the whole reproduction on this machine. Reproductions without results are skipped.
+pub fn write_method_table(results: &Path) -> Result<PathBuf> {
+    let timings: BTreeMap<String, Value> = std::fs::read_to_string(results.join("timings.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let mut md = String::from(
+        "| section | method | model | gradients | data | measured quantity | measured (95% CI over seeds) | exact reference | wall time of the section |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut cache: BTreeMap<&str, Option<Value>> = BTreeMap::new();
+    for row in ROWS {
+        let summary = cache.entry(row.id).or_insert_with(|| {
+            std::fs::read_to_string(results.join(row.id).join("summary.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+        });
+        let Some(summary) = summary else { continue };
+        let value = summary
+            .pointer(&pointer(row.value))
+            .and_then(fmt_value)
+            .unwrap_or_else(|| "–".into());
+        let reference = match row.reference {
+            Some(p) => match summary.pointer(p).and_then(fmt_value) {
+                Some(v) => format!("{v} ({})", row.reference_label),
+                None => "–".into(),
+            },
+            None if !row.reference_label.is_empty() => row.reference_label.to_string(),
+            None => "–".into(),
+        };
+        let wall = timings
+            .get(row.id)
+            .and_then(Value::as_f64)
+            .map_or("–".to_string(), |s| format!("{s:.1} s"));
+        let [model, grads, data] = row.kind;
+        md += &format!(
+            "| [{id}]({id}.md) | {} | {model} | {grads} | {data} | {} | {value} | {reference} | {wall} |\n",
+            row.method,
+            row.metric,
+            id = row.id
+        );
+    }
+    let dir = results.join("book");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = dir.join("methods.md");
+    std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}
+
+/// Records the wall time of each reproduction just run into `<out>/timings.json` (merged with
+/// the times already there), for the method table. Not part of any reproduction's results, so
+/// `rlbook check` does not compare it.
+pub fn record_timings(out: &Path, times: &[(&str, f64)]) -> Result<()> {
+    let path = out.join("timings.json");
+    let mut all: BTreeMap<String, Value> = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    for (id, s) in times {
+        all.insert(id.to_string(), Value::from((s * 10.0).round() / 10.0));
+    }
+    let text = serde_json::to_string_pretty(&all)? + "\n";
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
