@@ -226,7 +226,7 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
         });
         let Some(summary) = summary else { continue };
         let value = summary
-            .pointer(&pointer(row.value))
+            .pointer(row.value)
             .and_then(fmt_value)
             .unwrap_or_else(|| "–".into());
         let reference = match row.reference {
