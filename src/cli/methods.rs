@@ -185,7 +185,7 @@ const ROWS: &[Row] = &[
 
 fn fmt_num(x: f64) -> String {
     let a = x.abs();
-    if a != 0.0 && (a < 1e-3 || a >= 1e5) {
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
         format!("{x:.3e}")
     } else if a >= 100.0 {
         format!("{x:.1}")
