@@ -6,10 +6,12 @@
 //! `results/<id>/`. Randomness comes from [`rng`], transcendental functions from [`math`], so a
 //! run gives the same bits on every machine.
 
+pub mod deep;
 pub mod env;
 pub mod error;
 pub mod math;
 pub mod mdp;
+pub mod nn;
 pub mod progress;
 pub mod report;
 pub mod rng;

@@ -1,0 +1,93 @@
+//! Network-core speed for the chapter's DQN network 4-64-64-2: forward at batch 1 and 64, one
+//! whole DQN training step at batch 64 (target forward, online forward, MSE, backward, Adam),
+//! and the machine's non-FMA f32 peak as this build compiles it, to compare the step with what
+//! its FLOP count allows. Elements per second are FLOP/s.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use rand::RngExt;
+use rlbook::deep::dqn::{Batch, Head, Learner, LearnerConfig, TargetRule};
+use rlbook::nn::{Activation, AdamConfig, Mlp, Tape};
+use rlbook::rng;
+use std::hint::black_box;
+
+/// Multiply-adds of one forward pass of 4-64-64-2 per sample.
+const MACS: u64 = 4 * 64 + 64 * 64 + 64 * 2;
+
+fn forward(c: &mut Criterion) {
+    let net: Mlp<f32> = Mlp::torch_default(
+        &[4, 64, 64, 2],
+        Activation::Relu,
+        Activation::Identity,
+        &mut rng::stream(0, "init"),
+    )
+    .unwrap();
+    let mut group = c.benchmark_group("nn_forward_4_64_64_2");
+    for batch in [1usize, 64] {
+        let mut r = rng::stream(1, "x");
+        let x: Vec<f32> = (0..batch * 4).map(|_| r.random::<f32>() - 0.5).collect();
+        let mut tape = Tape::new();
+        group.throughput(Throughput::Elements(2 * MACS * batch as u64));
+        group.bench_function(format!("batch_{batch}"), |b| {
+            b.iter(|| black_box(net.forward(black_box(&x), batch, &mut tape)[0]))
+        });
+    }
+    group.finish();
+}
+
+fn dqn_step(c: &mut Criterion) {
+    let cfg = LearnerConfig {
+        obs_dim: 4,
+        hidden: vec![64, 64],
+        actions: 2,
+        head: Head::Plain,
+        target: TargetRule::Max,
+        gamma: 0.99,
+        adam: AdamConfig::adam(1e-3),
+    };
+    let mut learner = Learner::new(&cfg, &mut rng::stream(0, "init")).unwrap();
+    let mut r = rng::stream(2, "batch");
+    let mut batch = Batch::default();
+    for _ in 0..64 {
+        for _ in 0..4 {
+            batch.states.push(r.random::<f32>() - 0.5);
+            batch.next_states.push(r.random::<f32>() - 0.5);
+        }
+        batch.actions.push(r.random_range(0..2));
+        batch.rewards.push(1.0);
+        batch.dones.push(0.0);
+    }
+    // Target forward, online forward, weight gradients, input gradients of layers 2 and 3.
+    let flops = 2 * 64 * (3 * MACS + (64 * 64 + 64 * 2));
+    let mut group = c.benchmark_group("dqn_train_step_4_64_64_2");
+    group.throughput(Throughput::Elements(flops));
+    group.bench_function("batch_64_adam", |b| {
+        b.iter(|| black_box(learner.train_step(black_box(&batch)).unwrap()))
+    });
+    group.finish();
+}
+
+/// 8 independent multiply chains and 8 independent add chains of 4-wide SSE registers: the
+/// most non-fused f32 arithmetic per cycle this (baseline x86-64) build can issue.
+fn peak(c: &mut Criterion) {
+    const ITERS: u64 = 10_000;
+    let mut group = c.benchmark_group("f32_peak_no_fma");
+    group.throughput(Throughput::Elements(64 * ITERS));
+    group.bench_function("mul_add_chains", |b| {
+        b.iter(|| {
+            let mut m = [1.0f32; 32];
+            let mut a = [0.0f32; 32];
+            let (f, s) = (black_box(0.999_999f32), black_box(1e-7f32));
+            for _ in 0..ITERS {
+                for j in 0..32 {
+                    m[j] *= f;
+                    a[j] += s;
+                }
+            }
+            black_box((m, a))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, forward, dqn_step, peak);
+criterion_main!(benches);

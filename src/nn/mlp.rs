@@ -1,0 +1,392 @@
+//! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
+//! backward passes over flat parameter and gradient slices.
+
+use super::kernels::{gemm_acc, gemm_dot_acc};
+use super::{Scalar, init};
+use crate::rng::Rng;
+use crate::{Error, Result};
+
+/// The nonlinearity applied after a dense layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Activation {
+    /// y = x (output layers).
+    Identity,
+    /// y = max(x, 0); the derivative at exactly 0 is 0, as in PyTorch.
+    Relu,
+    /// y = tanh(x) through [`crate::math`].
+    Tanh,
+}
+
+impl Activation {
+    #[inline]
+    fn apply<T: Scalar>(self, x: T) -> T {
+        match self {
+            Activation::Identity => x,
+            Activation::Relu => {
+                if x > T::ZERO {
+                    x
+                } else {
+                    T::ZERO
+                }
+            }
+            Activation::Tanh => x.tanh(),
+        }
+    }
+
+    /// dL/dx from dL/dy and the output y (all three activations' derivatives are functions of
+    /// the output, so the tape keeps outputs only).
+    #[inline]
+    fn backward<T: Scalar>(self, y: T, dy: T) -> T {
+        match self {
+            Activation::Identity => dy,
+            Activation::Relu => {
+                if y > T::ZERO {
+                    dy
+                } else {
+                    T::ZERO
+                }
+            }
+            // PyTorch's tanh_backward: dy · (1 − y²).
+            Activation::Tanh => dy * (T::ONE - y * y),
+        }
+    }
+}
+
+/// Shape and parameter offsets of one dense layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layer {
+    /// Input width.
+    pub inputs: usize,
+    /// Output width.
+    pub outputs: usize,
+    /// Activation after the affine map.
+    pub activation: Activation,
+    /// Offset of the weights in the parameter vector; stored input-major (`inputs × outputs`,
+    /// the transpose of PyTorch's `weight`), so that element `[i][o]` is at `w + i·outputs + o`.
+    pub w: usize,
+    /// Offset of the `outputs` biases, directly after the weights.
+    pub b: usize,
+}
+
+/// A multi-layer perceptron whose parameters live in one flat vector (so optimisers and
+/// clipping work on plain slices).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mlp<T: Scalar = f32> {
+    layers: Vec<Layer>,
+    params: Vec<T>,
+}
+
+/// The activations of one forward pass, kept for the backward pass, plus scratch buffers.
+/// Reusing one tape across calls avoids all allocation after the first.
+#[derive(Debug, Clone, Default)]
+pub struct Tape<T: Scalar = f32> {
+    batch: usize,
+    /// `acts[0]` is the input, `acts[l + 1]` the output of layer `l` (after its activation).
+    acts: Vec<Vec<T>>,
+    delta: Vec<T>,
+    delta_prev: Vec<T>,
+}
+
+impl<T: Scalar> Tape<T> {
+    /// An empty tape.
+    pub fn new() -> Self {
+        Tape {
+            batch: 0,
+            acts: Vec::new(),
+            delta: Vec::new(),
+            delta_prev: Vec::new(),
+        }
+    }
+
+    /// The network output of the last forward pass (`batch × outputs`, row-major).
+    pub fn output(&self) -> &[T] {
+        self.acts.last().map(Vec::as_slice).unwrap_or(&[])
+    }
+
+    /// The batch size of the last forward pass.
+    pub fn batch(&self) -> usize {
+        self.batch
+    }
+}
+
+impl<T: Scalar> Mlp<T> {
+    /// A network with layer widths `sizes` (input first, at least two entries, all positive),
+    /// `hidden` after every layer but the last and `output` after the last; parameters zero.
+    pub fn new(sizes: &[usize], hidden: Activation, output: Activation) -> Result<Self> {
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return Err(Error::InvalidConfig {
+                field: "mlp sizes",
+                reason: format!("need at least two positive widths, got {sizes:?}"),
+            });
+        }
+        let mut layers = Vec::with_capacity(sizes.len() - 1);
+        let mut offset = 0;
+        for (l, pair) in sizes.windows(2).enumerate() {
+            let (inputs, outputs) = (pair[0], pair[1]);
+            let activation = if l + 2 == sizes.len() { output } else { hidden };
+            layers.push(Layer {
+                inputs,
+                outputs,
+                activation,
+                w: offset,
+                b: offset + inputs * outputs,
+            });
+            offset += inputs * outputs + outputs;
+        }
+        Ok(Mlp {
+            layers,
+            params: vec![T::ZERO; offset],
+        })
+    }
+
+    /// [`Mlp::new`] with PyTorch's default `nn.Linear` initialisation of every layer, layer by
+    /// layer from `rng` (see [`init::torch_linear`]).
+    pub fn torch_default(
+        sizes: &[usize],
+        hidden: Activation,
+        output: Activation,
+        rng: &mut Rng,
+    ) -> Result<Self> {
+        let mut net = Self::new(sizes, hidden, output)?;
+        for l in 0..net.layers.len() {
+            let Layer {
+                inputs, outputs, ..
+            } = net.layers[l];
+            let (w, b) = init::torch_linear(outputs, inputs, rng);
+            net.set_layer_torch(l, &w, &b)?;
+        }
+        Ok(net)
+    }
+
+    /// [`Mlp::new`] with orthogonal weights (`gains[l]` for layer `l`, see [`init::orthogonal`])
+    /// and zero biases, as stable-baselines3 initialises its policies.
+    pub fn orthogonal(
+        sizes: &[usize],
+        hidden: Activation,
+        output: Activation,
+        gains: &[f64],
+        rng: &mut Rng,
+    ) -> Result<Self> {
+        let mut net = Self::new(sizes, hidden, output)?;
+        if gains.len() != net.layers.len() || gains.iter().any(|g| !g.is_finite()) {
+            return Err(Error::InvalidConfig {
+                field: "orthogonal gains",
+                reason: format!(
+                    "need one finite gain per layer ({}), got {gains:?}",
+                    net.layers.len()
+                ),
+            });
+        }
+        for l in 0..net.layers.len() {
+            let Layer {
+                inputs, outputs, ..
+            } = net.layers[l];
+            let w = init::orthogonal(outputs, inputs, gains[l], rng);
+            net.set_layer_torch(l, &w, &vec![0.0; outputs])?;
+        }
+        Ok(net)
+    }
+
+    /// Sets layer `l` from a PyTorch-layout weight (`outputs × inputs`, row-major) and bias.
+    pub fn set_layer_torch(&mut self, l: usize, weight: &[f64], bias: &[f64]) -> Result<()> {
+        let layer = *self.layers.get(l).ok_or_else(|| Error::InvalidConfig {
+            field: "layer",
+            reason: format!("layer {l} of {}", self.layers.len()),
+        })?;
+        if weight.len() != layer.inputs * layer.outputs || bias.len() != layer.outputs {
+            return Err(Error::InvalidConfig {
+                field: "layer parameters",
+                reason: format!(
+                    "layer {l} is {}x{}: got {} weights and {} biases",
+                    layer.outputs,
+                    layer.inputs,
+                    weight.len(),
+                    bias.len()
+                ),
+            });
+        }
+        for o in 0..layer.outputs {
+            for i in 0..layer.inputs {
+                self.params[layer.w + i * layer.outputs + o] =
+                    T::from_f64(weight[o * layer.inputs + i]);
+            }
+            self.params[layer.b + o] = T::from_f64(bias[o]);
+        }
+        Ok(())
+    }
+
+    /// The layers, input side first.
+    pub fn layers(&self) -> &[Layer] {
+        &self.layers
+    }
+
+    /// Input width.
+    pub fn inputs(&self) -> usize {
+        self.layers[0].inputs
+    }
+
+    /// Output width.
+    pub fn outputs(&self) -> usize {
+        self.layers[self.layers.len() - 1].outputs
+    }
+
+    /// All parameters, layer by layer (weights input-major, then biases).
+    pub fn params(&self) -> &[T] {
+        &self.params
+    }
+
+    /// Mutable parameters (for optimisers).
+    pub fn params_mut(&mut self) -> &mut [T] {
+        &mut self.params
+    }
+
+    /// Number of parameters.
+    pub fn n_params(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Copies all parameters from `other` (a hard target-network update). Fails if the
+    /// architectures differ.
+    pub fn copy_from(&mut self, other: &Mlp<T>) -> Result<()> {
+        if self.layers != other.layers {
+            return Err(Error::InvalidConfig {
+                field: "copy_from",
+                reason: "the networks have different architectures".to_string(),
+            });
+        }
+        self.params.copy_from_slice(&other.params);
+        Ok(())
+    }
+
+    /// Forward pass of `batch` rows of `x` (`batch × inputs`, row-major), recorded on `tape`;
+    /// returns the output (`batch × outputs`).
+    ///
+    /// Each output is `bias + Σ_i x_i·w_io` summed in increasing `i`, then the activation.
+    ///
+    /// # Panics
+    /// If `x.len() != batch · inputs` (a shape bug in the caller).
+    pub fn forward<'t>(&self, x: &[T], batch: usize, tape: &'t mut Tape<T>) -> &'t [T] {
+        assert_eq!(x.len(), batch * self.inputs(), "forward: input shape");
+        tape.batch = batch;
+        tape.acts.resize_with(self.layers.len() + 1, Vec::new);
+        tape.acts[0].clear();
+        tape.acts[0].extend_from_slice(x);
+        for (l, layer) in self.layers.iter().enumerate() {
+            let (before, after) = tape.acts.split_at_mut(l + 1);
+            let input = &before[l];
+            let out = &mut after[0];
+            out.clear();
+            let bias = &self.params[layer.b..layer.b + layer.outputs];
+            for _ in 0..batch {
+                out.extend_from_slice(bias);
+            }
+            let w = &self.params[layer.w..layer.b];
+            gemm_acc(
+                batch,
+                layer.inputs,
+                layer.outputs,
+                input,
+                layer.inputs,
+                1,
+                w,
+                out,
+            );
+            if layer.activation != Activation::Identity {
+                for v in out.iter_mut() {
+                    *v = layer.activation.apply(*v);
+                }
+            }
+        }
+        tape.output()
+    }
+
+    /// Backward pass for the forward pass recorded on `tape`: given `dout` = dL/d(output)
+    /// (`batch × outputs`), **adds** dL/dθ into `grads` (same layout as [`Mlp::params`]) and, if
+    /// `dinput` is given, writes dL/d(input) into it (`batch × inputs`).
+    ///
+    /// Orders: the weight gradient `[i][o]` adds `x_bi·δ_bo` for `b = 0, 1, …` onto its current
+    /// value; the bias gradient likewise; the input gradient is the fixed-order
+    /// [`super::kernels::dot`] of `δ_b` with the weights leaving input `i`.
+    ///
+    /// # Panics
+    /// On shape mismatches (a bug in the caller), or if `tape` holds no forward pass of this
+    /// network.
+    pub fn backward(
+        &self,
+        tape: &mut Tape<T>,
+        dout: &[T],
+        grads: &mut [T],
+        dinput: Option<&mut [T]>,
+    ) {
+        let batch = tape.batch;
+        assert_eq!(tape.acts.len(), self.layers.len() + 1, "backward: no tape");
+        assert_eq!(dout.len(), batch * self.outputs(), "backward: dout shape");
+        assert_eq!(grads.len(), self.params.len(), "backward: grads shape");
+        if let Some(d) = dinput.as_deref() {
+            assert_eq!(d.len(), batch * self.inputs(), "backward: dinput shape");
+        }
+        let mut delta = std::mem::take(&mut tape.delta);
+        let mut prev = std::mem::take(&mut tape.delta_prev);
+        delta.clear();
+        delta.extend_from_slice(dout);
+        for l in (0..self.layers.len()).rev() {
+            let layer = self.layers[l];
+            let y = &tape.acts[l + 1];
+            if layer.activation != Activation::Identity {
+                for (d, &yv) in delta.iter_mut().zip(y.iter()) {
+                    *d = layer.activation.backward(yv, *d);
+                }
+            }
+            let x = &tape.acts[l];
+            let (gw, gb) = grads[layer.w..layer.b + layer.outputs].split_at_mut(layer.b - layer.w);
+            // dW[i][o] += Σ_b x[b][i] δ[b][o]: the forward kernel with x read transposed.
+            gemm_acc(
+                layer.inputs,
+                batch,
+                layer.outputs,
+                x,
+                1,
+                layer.inputs,
+                &delta,
+                gw,
+            );
+            for b in 0..batch {
+                let row = &delta[b * layer.outputs..(b + 1) * layer.outputs];
+                for (g, &d) in gb.iter_mut().zip(row) {
+                    *g += d;
+                }
+            }
+            let need_dx = l > 0 || dinput.is_some();
+            if need_dx {
+                prev.clear();
+                prev.resize(batch * layer.inputs, T::ZERO);
+                let w = &self.params[layer.w..layer.b];
+                gemm_dot_acc(batch, layer.outputs, layer.inputs, &delta, w, &mut prev);
+                std::mem::swap(&mut delta, &mut prev);
+            }
+        }
+        if let Some(d) = dinput {
+            d.copy_from_slice(&delta);
+        }
+        tape.delta = delta;
+        tape.delta_prev = prev;
+    }
+
+    /// Greedy action of one observation: the index of the largest output, the first on ties
+    /// (as `torch.argmax`). Uses `tape` as scratch.
+    pub fn argmax(&self, x: &[T], tape: &mut Tape<T>) -> usize {
+        argmax(self.forward(x, 1, tape))
+    }
+}
+
+/// Index of the largest value, the first among equals (as `torch.argmax`; a NaN is never chosen
+/// over a number, which the callers' finiteness checks make moot).
+pub fn argmax<T: Scalar>(xs: &[T]) -> usize {
+    let mut best = 0;
+    for (i, &v) in xs.iter().enumerate() {
+        if v > xs[best] {
+            best = i;
+        }
+    }
+    best
+}
