@@ -6,6 +6,7 @@ use crate::{Error, Result};
 use std::path::PathBuf;
 
 pub mod s13_05_dynamic_programming;
+pub mod s13_07_dqn;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,12 +72,20 @@ pub struct Reproduction {
 }
 
 /// Every reproduction, in chapter order.
-pub static REGISTRY: &[Reproduction] = &[Reproduction {
-    id: "13.5",
-    title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
-    run: s13_05_dynamic_programming::run,
-    cheap: true,
-}];
+pub static REGISTRY: &[Reproduction] = &[
+    Reproduction {
+        id: "13.5",
+        title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
+        run: s13_05_dynamic_programming::run,
+        cheap: true,
+    },
+    Reproduction {
+        id: "13.7.2",
+        title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
+        run: s13_07_dqn::run,
+        cheap: false,
+    },
+];
 
 /// The registry entry for `id`, or an error listing the valid ids.
 pub fn find(id: &str) -> Result<&'static Reproduction> {

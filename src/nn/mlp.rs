@@ -1,7 +1,7 @@
 //! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
 //! backward passes over flat parameter and gradient slices.
 
-use super::kernels::{gemm_acc, gemm_dot_acc};
+use super::kernels::{gemm_acc, transpose};
 use super::{Scalar, init};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -85,6 +85,8 @@ pub struct Tape<T: Scalar = f32> {
     acts: Vec<Vec<T>>,
     delta: Vec<T>,
     delta_prev: Vec<T>,
+    xt: Vec<T>,
+    wt: Vec<T>,
 }
 
 impl<T: Scalar> Tape<T> {
@@ -95,6 +97,8 @@ impl<T: Scalar> Tape<T> {
             acts: Vec::new(),
             delta: Vec::new(),
             delta_prev: Vec::new(),
+            xt: Vec::new(),
+            wt: Vec::new(),
         }
     }
 
@@ -281,16 +285,7 @@ impl<T: Scalar> Mlp<T> {
                 out.extend_from_slice(bias);
             }
             let w = &self.params[layer.w..layer.b];
-            gemm_acc(
-                batch,
-                layer.inputs,
-                layer.outputs,
-                input,
-                layer.inputs,
-                1,
-                w,
-                out,
-            );
+            gemm_acc(batch, layer.inputs, layer.outputs, input, w, out);
             if layer.activation != Activation::Identity {
                 for v in out.iter_mut() {
                     *v = layer.activation.apply(*v);
@@ -305,8 +300,8 @@ impl<T: Scalar> Mlp<T> {
     /// `dinput` is given, writes dL/d(input) into it (`batch × inputs`).
     ///
     /// Orders: the weight gradient `[i][o]` adds `x_bi·δ_bo` for `b = 0, 1, …` onto its current
-    /// value; the bias gradient likewise; the input gradient is the fixed-order
-    /// [`super::kernels::dot`] of `δ_b` with the weights leaving input `i`.
+    /// value; the bias gradient likewise; the input gradient `[b][i]` sums `δ_bo·w_io` for
+    /// `o = 0, 1, …` from zero.
     ///
     /// # Panics
     /// On shape mismatches (a bug in the caller), or if `tape` holds no forward pass of this
@@ -339,17 +334,10 @@ impl<T: Scalar> Mlp<T> {
             }
             let x = &tape.acts[l];
             let (gw, gb) = grads[layer.w..layer.b + layer.outputs].split_at_mut(layer.b - layer.w);
-            // dW[i][o] += Σ_b x[b][i] δ[b][o]: the forward kernel with x read transposed.
-            gemm_acc(
-                layer.inputs,
-                batch,
-                layer.outputs,
-                x,
-                1,
-                layer.inputs,
-                &delta,
-                gw,
-            );
+            // dW[i][o] += Σ_b x[b][i] δ[b][o]: the forward kernel on xᵀ, so that the sum runs
+            // over b in order and outputs o vectorise.
+            transpose(x, batch, layer.inputs, &mut tape.xt);
+            gemm_acc(layer.inputs, batch, layer.outputs, &tape.xt, &delta, gw);
             for b in 0..batch {
                 let row = &delta[b * layer.outputs..(b + 1) * layer.outputs];
                 for (g, &d) in gb.iter_mut().zip(row) {
@@ -360,8 +348,22 @@ impl<T: Scalar> Mlp<T> {
             if need_dx {
                 prev.clear();
                 prev.resize(batch * layer.inputs, T::ZERO);
-                let w = &self.params[layer.w..layer.b];
-                gemm_dot_acc(batch, layer.outputs, layer.inputs, &delta, w, &mut prev);
+                // dx[b][i] = Σ_o δ[b][o] w[i][o], summed over o in order: the same kernel on
+                // the weights transposed to output-major (PyTorch's layout).
+                transpose(
+                    &self.params[layer.w..layer.b],
+                    layer.inputs,
+                    layer.outputs,
+                    &mut tape.wt,
+                );
+                gemm_acc(
+                    batch,
+                    layer.outputs,
+                    layer.inputs,
+                    &delta,
+                    &tape.wt,
+                    &mut prev,
+                );
                 std::mem::swap(&mut delta, &mut prev);
             }
         }
