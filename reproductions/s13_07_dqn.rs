@@ -354,7 +354,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         &["variant", "seed", "episode", "return", "length"],
     );
     let mut md = String::from(
-        "| variant | last-50 mean return | median first episode at 500 | seeds solved (last-100 mean ≥ 475) | greedy evaluation return | env steps | episodes cut at cap |\n\
+        "| variant | last-50 mean return | median first episode at 500 (seeds never) | seeds solved (last-100 mean ≥ 475) | greedy evaluation return | env steps | episodes > 500 steps (cut at cap) |\n\
          |---|---|---|---|---|---|---|\n",
     );
     let mut summary = serde_json::Map::new();
@@ -404,7 +404,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let eval_ci = stats::bootstrap_mean_ci(&evals, salt + 1);
         let never = first500.iter().filter(|x| x.is_infinite()).count();
         md += &format!(
-            "| {} | {} | {} | {}/{} = {} | {} | {} | {} |\n",
+            "| {} | {} | {} ({never}/{n}) | {}/{} = {} | {} | {} | {} ({}) |\n",
             v.name(),
             fmt_interval(last50_ci, 1),
             fmt_interval(first_ci, 0),
@@ -413,6 +413,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             fmt_interval(solved_ci, 2),
             fmt_interval(eval_ci, 1),
             steps,
+            over500,
             capped
         );
         summary.insert(
