@@ -6,6 +6,7 @@
 //! `results/<id>/`. Randomness comes from [`rng`], transcendental functions from [`math`], so a
 //! run gives the same bits on every machine.
 
+pub mod bandit;
 pub mod deep;
 pub mod env;
 pub mod error;
@@ -17,6 +18,7 @@ pub mod report;
 pub mod rng;
 pub mod seeds;
 pub mod stats;
+pub mod tabular;
 
 #[cfg(feature = "polars")]
 pub mod frames;

@@ -15,22 +15,15 @@ pub fn torch_linear(outputs: usize, inputs: usize, rng: &mut Rng) -> (Vec<f64>, 
     (w, b)
 }
 
-/// A standard normal draw (Box–Muller, one value per pair of uniforms so that the stream
-/// position depends only on the number of draws).
-pub fn standard_normal(rng: &mut Rng) -> f64 {
-    // 1 − U[0, 1) lies in (0, 1], so the logarithm is finite.
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * crate::math::ln(u1)).sqrt() * crate::math::cos(2.0 * std::f64::consts::PI * u2)
-}
-
 /// `nn.init.orthogonal_(w, gain)` for a `rows × cols` weight: a standard-normal matrix (the
 /// transpose if it is wide), its QR factorisation with the signs fixed so that R has a positive
 /// diagonal, Q transposed back if needed, times `gain`. Rows (or columns, whichever are fewer)
 /// are orthonormal up to `gain`. QR here is modified Gram–Schmidt applied twice in f64, which
 /// yields the same unique Q as PyTorch's Householder QR with its sign correction.
 pub fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut Rng) -> Vec<f64> {
-    let flat: Vec<f64> = (0..rows * cols).map(|_| standard_normal(rng)).collect();
+    let flat: Vec<f64> = (0..rows * cols)
+        .map(|_| crate::rng::standard_normal(rng))
+        .collect();
     // Work on a tall p × q matrix stored by columns.
     let wide = rows < cols;
     let (p, q) = if wide { (cols, rows) } else { (rows, cols) };
@@ -117,17 +110,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn normal_draws_have_unit_variance() {
-        let mut r = rng::stream(5, "normal");
-        let xs: Vec<f64> = (0..20000).map(|_| standard_normal(&mut r)).collect();
-        let m = xs.iter().sum::<f64>() / xs.len() as f64;
-        let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / xs.len() as f64;
-        assert!(
-            m.abs() < 0.03 && (v - 1.0).abs() < 0.04,
-            "mean {m}, var {v}"
-        );
     }
 }
