@@ -516,6 +516,24 @@ mod tests {
     }
 
     #[test]
+    fn the_report_does_not_depend_on_the_thread_count() {
+        let ctx = Ctx {
+            scale: Scale::Smoke,
+            ..Ctx::default()
+        };
+        let in_pool = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| run(&ctx).unwrap())
+        };
+        let (one, two) = (in_pool(1), in_pool(2));
+        assert_eq!(one.tables, two.tables, "curves.csv, bit for bit");
+        assert_eq!(one.scalars, two.scalars);
+    }
+
+    #[test]
     fn zero_episodes_is_an_error() {
         let cfg = Config {
             episodes: 0,
