@@ -11,6 +11,7 @@ pub mod s13_06_1_blackjack_mc;
 pub mod s13_06_2_td;
 pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
+pub mod s13_07_dqn;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
@@ -108,6 +109,12 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.6.4",
         title: "Q-learning on Taxi-v3, against Q* from value iteration",
         run: s13_06_4_taxi_q_learning::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.7.2",
+        title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
+        run: s13_07_dqn::run,
         cheap: false,
     },
     Reproduction {

@@ -7,10 +7,12 @@
 //! run gives the same bits on every machine.
 
 pub mod bandit;
+pub mod deep;
 pub mod env;
 pub mod error;
 pub mod math;
 pub mod mdp;
+pub mod nn;
 pub mod progress;
 pub mod report;
 pub mod rng;
