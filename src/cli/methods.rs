@@ -110,6 +110,42 @@ const ROWS: &[Row] = &[
         reference_label: "optimal policy played ε-greedily",
     },
     Row {
+        id: "13.7.2",
+        method: "DQN (faithful loop)",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "/scalars/variants/faithful/greedy_eval_return",
+        reference: None,
+        reference_label: "500 (the time limit)",
+    },
+    Row {
+        id: "13.7.2",
+        method: "DQN (corrected)",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "/scalars/variants/corrected/greedy_eval_return",
+        reference: None,
+        reference_label: "500 (the time limit)",
+    },
+    Row {
+        id: "13.7.2",
+        method: "Double DQN",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "/scalars/variants/double/greedy_eval_return",
+        reference: None,
+        reference_label: "500 (the time limit)",
+    },
+    Row {
+        id: "13.7.2",
+        method: "Dueling DQN",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "/scalars/variants/dueling/greedy_eval_return",
+        reference: None,
+        reference_label: "500 (the time limit)",
+    },
+    Row {
         id: "13.9.1",
         method: "ε-greedy, decaying ε",
         kind: ["model-free", "none", "—"],
@@ -198,11 +234,9 @@ fn fmt_value(v: &Value) -> Option<String> {
     if let Some(x) = v.as_f64() {
         return Some(fmt_num(x));
     }
-    let (m, l, h) = (
-        v.get("mean")?.as_f64()?,
-        v.get("low")?.as_f64()?,
-        v.get("high")?.as_f64()?,
-    );
+    // Intervals are `{mean, low, high}` in most summaries, `{estimate, low, high}` in some.
+    let m = v.get("mean").or_else(|| v.get("estimate"))?.as_f64()?;
+    let (l, h) = (v.get("low")?.as_f64()?, v.get("high")?.as_f64()?);
     Some(format!("{} [{}, {}]", fmt_num(m), fmt_num(l), fmt_num(h)))
 }
 
