@@ -240,6 +240,22 @@ fn fmt_value(v: &Value) -> Option<String> {
     Some(format!("{} [{}, {}]", fmt_num(m), fmt_num(l), fmt_num(h)))
 }
 
+/// The book page of reproduction `id`: `<id>.md` if the book has it, else the page of the
+/// enclosing section (`13.7.2` is told on `13.7.md`).
+fn page_of(results: &Path, id: &str) -> String {
+    let src = results.parent().unwrap_or(results);
+    let mut candidate = id;
+    loop {
+        if src.join(format!("{candidate}.md")).exists() {
+            return format!("{candidate}.md");
+        }
+        match candidate.rfind(['.', '-']) {
+            Some(i) => candidate = &candidate[..i],
+            None => return format!("{id}.md"),
+        }
+    }
+}
+
 /// Writes `<results>/book/methods.md`: one row per method with the measured number, its 95%
 /// interval where the summary has one, the exact reference where one exists, and the wall time
 /// of the whole reproduction on this machine. Reproductions without results are skipped.
@@ -277,10 +293,11 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
             .map_or("–".to_string(), |s| format!("{s:.1} s"));
         let [model, grads, data] = row.kind;
         md += &format!(
-            "| [{id}]({id}.md) | {} | {model} | {grads} | {data} | {} | {value} | {reference} | {wall} |\n",
+            "| [{}]({}) | {} | {model} | {grads} | {data} | {} | {value} | {reference} | {wall} |\n",
+            row.id,
+            page_of(results, row.id),
             row.method,
             row.metric,
-            id = row.id
         );
     }
     let dir = results.join("book");
