@@ -26,10 +26,12 @@
 //!   - [`Mlp::copy_from`] (hard target update), [`argmax`] (first index on ties, as PyTorch).
 //! - Losses and heads ([`loss`]): [`loss::mse`], [`loss::huber`] return the loss (f64) and
 //!   write dL/dprediction; [`loss::dueling_forward`] / [`loss::dueling_backward`] map a
-//!   `[V, A_0..A_k]` head to Q and back. Policy-gradient heads (categorical log-softmax,
-//!   Gaussian with tanh/softplus squashing) follow the same pattern: a function from the
-//!   network output to (log-probabilities, entropy) and one from dL/d(those) to dL/doutput,
-//!   which [`Mlp::backward`] then takes.
+//!   `[V, A_0..A_k]` head to Q and back.
+//! - Policy heads ([`heads`]): [`heads::SquashedGaussian`] (state-dependent 2·tanh mean and
+//!   softplus σ, the chapter's REINFORCE actor), [`heads::DiagGaussian`] (state-independent
+//!   log-std, SB3's PPO) and [`heads::Categorical`] over logits. Each maps a network output row
+//!   to (log-probability, entropy), and back from dL/d(those) to dL/d(row), which
+//!   [`Mlp::backward`] then takes.
 //! - Optimisers ([`optim`]): [`Adam`] with [`AdamConfig::adam`] / [`AdamConfig::adamw`]
 //!   (PyTorch defaults, eps configurable), [`RmsProp`] with [`RmsPropConfig::rmsprop`], all
 //!   behind the [`Optimizer`] trait (`step(&mut params, &grads)`), and
@@ -40,6 +42,7 @@
 //! the operation; bad settings (sizes, learning rates, betas, gains) are [`crate::Error`]s.
 
 pub mod gradcheck;
+pub mod heads;
 pub mod init;
 pub mod kernels;
 pub mod loss;
