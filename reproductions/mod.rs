@@ -7,6 +7,8 @@ use std::path::PathBuf;
 
 pub mod s13_05_dynamic_programming;
 pub mod s13_07_dqn;
+pub mod s13_08_a2c;
+pub mod s13_08_reinforce;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +85,18 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
         run: s13_07_dqn::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.8.2-reinforce",
+        title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
+        run: s13_08_reinforce::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.8.3",
+        title: "A2C on MountainCar-v0 (13.8.3)",
+        run: s13_08_a2c::run,
         cheap: false,
     },
 ];

@@ -2,8 +2,12 @@
 //!
 //! - [`dqn`]: DQN with its Double and Dueling variants;
 //! - [`gae`]: generalised advantage estimation over a rollout with `done` flags;
-//! - [`running_norm`]: the chapter's running mean/variance observation normaliser.
+//! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
+//! - [`reinforce`]: REINFORCE with a learned baseline on Pendulum-v1 (13.8.2);
+//! - [`a2c`]: the chapter's one-episode advantage actor-critic on MountainCar-v0 (13.8.3).
 
+pub mod a2c;
 pub mod dqn;
 pub mod gae;
+pub mod reinforce;
 pub mod running_norm;

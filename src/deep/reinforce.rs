@@ -1,0 +1,392 @@
+//! REINFORCE with a learned baseline on Pendulum-v1, as the chapter's 13.8.2 loop, with its two
+//! defects switchable.
+//!
+//! One update ([`Reinforce::collect`] then [`Reinforce::update`]):
+//! ```text
+//! rollout:    E episodes of T steps (the env's 200-step limit switched off), a ~ N(μ(s), σ(s))
+//!             with μ = 2·tanh(u), σ = softplus(v) + 1e-5 (nn::heads::SquashedGaussian)
+//! returns:    G_t = r_t + γ·G_{t+1}, backwards over the E·T rewards
+//!             faithful: over their concatenation (episode k's returns include episode k+1's
+//!             rewards); per_episode_returns: G restarts at 0 at every episode's end
+//! advantage:  Â = (A − mean A)/(std A + 1e-8) with A = G − V(s) (std with n − 1, as torch)
+//! actor:      L = −Σ log π · Â − β·mean H, grad-norm clip, AdamW
+//!             faithful: the chapter's log-probs have shape [n, 1] and Â shape [n], so the
+//!             product broadcasts to n × n and L = −(Σ_i log π_i)(Σ_j Â_j) − β·mean H; since
+//!             Σ_j Â_j = 0 up to f32 rounding, only the entropy term and rounding noise move
+//!             the policy. per_step_products: the intended Σ_i log π_i·Â_i
+//! critic:     MSE(V(s), G), grad-norm clip, AdamW
+//! ```
+//! Arithmetic as PyTorch's where it matters: returns in f64 (Python floats) then rounded to
+//! f32, advantages in f32, the broadcast sum Σ_j Â_j as an f32 pairwise sum (PyTorch's CPU
+//! reduction is a cascade of partial sums in an order of its own, so the residual's exact value,
+//! though not its size, differs).
+
+use crate::env::{Env, Pendulum};
+use crate::nn::heads::SquashedGaussian;
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, clip_grad_norm, loss};
+use crate::rng::Rng;
+use crate::{Error, Result};
+
+/// Settings of one REINFORCE learner (the chapter's in [`ReinforceConfig::chapter`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReinforceConfig {
+    /// Width of both hidden layers of actor and critic.
+    pub hidden: usize,
+    /// AdamW learning rate of the actor (> 0).
+    pub lr_actor: f64,
+    /// AdamW learning rate of the critic (> 0).
+    pub lr_critic: f64,
+    /// Discount γ in [0, 1].
+    pub gamma: f64,
+    /// Episodes collected per update (≥ 1).
+    pub episodes_per_update: usize,
+    /// Steps per episode (≥ 2; Pendulum never terminates, so every episode has this length).
+    pub steps_per_episode: usize,
+    /// Entropy bonus β (≥ 0).
+    pub entropy_beta: f64,
+    /// Global gradient-norm clip of each network (> 0).
+    pub clip: f64,
+    /// Fix 1: returns restart at every episode boundary.
+    pub per_episode_returns: bool,
+    /// Fix 2: the actor loss multiplies each step's log-probability by its own advantage.
+    pub per_step_products: bool,
+}
+
+impl ReinforceConfig {
+    /// The chapter's settings, both defects kept: 3-128-128, lr 3e-4 / 1e-3, γ 0.99, 4 × 300
+    /// steps, β 0.01, clip 1.0.
+    pub fn chapter() -> Self {
+        ReinforceConfig {
+            hidden: 128,
+            lr_actor: 3e-4,
+            lr_critic: 1e-3,
+            gamma: 0.99,
+            episodes_per_update: 4,
+            steps_per_episode: 300,
+            entropy_beta: 0.01,
+            clip: 1.0,
+            per_episode_returns: false,
+            per_step_products: false,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let bad = |field: &'static str, reason: String| Err(Error::InvalidConfig { field, reason });
+        if self.hidden == 0 || self.episodes_per_update == 0 || self.steps_per_episode < 2 {
+            return bad(
+                "reinforce sizes",
+                format!(
+                    "need hidden > 0, episodes_per_update > 0, steps_per_episode >= 2; got {}, {}, {}",
+                    self.hidden, self.episodes_per_update, self.steps_per_episode
+                ),
+            );
+        }
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return bad("gamma", format!("must be in [0, 1], got {}", self.gamma));
+        }
+        if !(self.entropy_beta >= 0.0 && self.entropy_beta.is_finite()) {
+            return bad(
+                "entropy_beta",
+                format!("must be >= 0, got {}", self.entropy_beta),
+            );
+        }
+        if !(self.clip > 0.0 && self.clip.is_finite()) {
+            return bad("clip", format!("must be > 0, got {}", self.clip));
+        }
+        Ok(())
+    }
+}
+
+/// What one update measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpdateStats {
+    /// Total reward per episode, averaged over the update's episodes (reward units per
+    /// `steps_per_episode` steps; the random policy gets about −1,800 per 300 steps).
+    pub avg_reward: f64,
+    /// Mean entropy of the policy over the update's steps (nats).
+    pub avg_entropy: f64,
+    /// The actor loss as the chapter computes it (including its broadcast when faithful).
+    pub actor_loss: f64,
+    /// The critic's MSE (reward units squared).
+    pub critic_loss: f64,
+    /// Σ_j Â_j in f32: the factor the faithful broadcast multiplies every log-probability by.
+    pub adv_sum: f64,
+}
+
+/// REINFORCE with a baseline: actor, critic, their optimisers and the rollout buffers.
+#[derive(Debug, Clone)]
+pub struct Reinforce {
+    cfg: ReinforceConfig,
+    head: SquashedGaussian,
+    /// The actor 3-h-h-2 (ReLU), whose outputs are the head's `[u, v]`.
+    pub actor: Mlp<f32>,
+    /// The critic 3-h-h-1 (ReLU).
+    pub critic: Mlp<f32>,
+    actor_opt: Adam,
+    critic_opt: Adam,
+    env: Pendulum,
+    obs: Vec<f32>,
+    actions: Vec<f64>,
+    rewards: Vec<f64>,
+    tape: Tape<f32>,
+    critic_tape: Tape<f32>,
+    actor_grads: Vec<f32>,
+    critic_grads: Vec<f32>,
+}
+
+/// Pairwise f32 sum (blocks of 8 summed in order, halves combined recursively).
+fn pairwise_sum(xs: &[f32]) -> f32 {
+    if xs.len() <= 8 {
+        let mut s = 0.0f32;
+        for &x in xs {
+            s += x;
+        }
+        s
+    } else {
+        let (a, b) = xs.split_at(xs.len() / 2);
+        pairwise_sum(a) + pairwise_sum(b)
+    }
+}
+
+impl Reinforce {
+    /// A learner with PyTorch's default init (actor from `actor_rng`, critic from
+    /// `critic_rng`) and AdamW with PyTorch's defaults (weight decay 0.01).
+    pub fn new(cfg: &ReinforceConfig, actor_rng: &mut Rng, critic_rng: &mut Rng) -> Result<Self> {
+        cfg.validate()?;
+        let h = cfg.hidden;
+        let actor = Mlp::torch_default(
+            &[3, h, h, 2],
+            Activation::Relu,
+            Activation::Identity,
+            actor_rng,
+        )?;
+        let critic = Mlp::torch_default(
+            &[3, h, h, 1],
+            Activation::Relu,
+            Activation::Identity,
+            critic_rng,
+        )?;
+        let actor_opt = Adam::new(actor.n_params(), AdamConfig::adamw(cfg.lr_actor))?;
+        let critic_opt = Adam::new(critic.n_params(), AdamConfig::adamw(cfg.lr_critic))?;
+        let mut env = Pendulum::new();
+        // The chapter's loop reads only `terminated`, so Pendulum's 200-step limit never ends
+        // an episode; its own step count does.
+        env.set_max_steps(None);
+        let n = cfg.episodes_per_update * cfg.steps_per_episode;
+        Ok(Reinforce {
+            cfg: cfg.clone(),
+            head: SquashedGaussian::CHAPTER,
+            actor_grads: vec![0.0; actor.n_params()],
+            critic_grads: vec![0.0; critic.n_params()],
+            actor,
+            critic,
+            actor_opt,
+            critic_opt,
+            env,
+            obs: Vec::with_capacity(3 * n),
+            actions: Vec::with_capacity(n),
+            rewards: Vec::with_capacity(n),
+            tape: Tape::new(),
+            critic_tape: Tape::new(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ReinforceConfig {
+        &self.cfg
+    }
+
+    /// Collects the update's episodes: starts from `env_rng`, actions from `policy_rng`.
+    pub fn collect(&mut self, env_rng: &mut Rng, policy_rng: &mut Rng) -> Result<()> {
+        self.obs.clear();
+        self.actions.clear();
+        self.rewards.clear();
+        let mut a = [0.0f64];
+        for _ in 0..self.cfg.episodes_per_update {
+            let mut obs = self.env.reset(env_rng)?;
+            for _ in 0..self.cfg.steps_per_episode {
+                let row = self.actor.forward(&obs, 1, &mut self.tape);
+                self.head.sample(row, policy_rng, &mut a);
+                // `action.item()` of an f32 sample: the log-probability is of the f32 value.
+                let u = a[0] as f32;
+                let step = self.env.step(u)?;
+                self.obs.extend_from_slice(&obs);
+                self.actions.push(f64::from(u));
+                self.rewards.push(step.reward);
+                obs = step.obs;
+            }
+        }
+        Ok(())
+    }
+
+    /// One actor and one critic step on the collected episodes; `update` names the update in
+    /// errors. Fails with [`Error::NonFinite`] if a loss is not finite.
+    pub fn update(&mut self, update: u64) -> Result<UpdateStats> {
+        let cfg = &self.cfg;
+        let n = self.rewards.len();
+        assert!(n > 0, "reinforce: update before collect");
+        // Returns in f64 (the chapter's Python floats), then f32 (`torch.FloatTensor`).
+        let mut returns = vec![0.0f32; n];
+        let mut g = 0.0f64;
+        for t in (0..n).rev() {
+            if cfg.per_episode_returns && (t + 1) % cfg.steps_per_episode == 0 {
+                g = 0.0;
+            }
+            g = self.rewards[t] + cfg.gamma * g;
+            returns[t] = g as f32;
+        }
+        let values = self
+            .critic
+            .forward(&self.obs, n, &mut self.critic_tape)
+            .to_vec();
+        let raw: Vec<f32> = returns.iter().zip(&values).map(|(r, v)| r - v).collect();
+        let mean = raw.iter().map(|&x| f64::from(x)).sum::<f64>() / n as f64;
+        let var = raw
+            .iter()
+            .map(|&x| {
+                let d = f64::from(x) - mean;
+                d * d
+            })
+            .sum::<f64>()
+            / (n as f64 - 1.0);
+        let (mean32, std32) = (mean as f32, var.sqrt() as f32);
+        let adv: Vec<f32> = raw.iter().map(|&x| (x - mean32) / (std32 + 1e-8)).collect();
+        let adv_sum = pairwise_sum(&adv);
+
+        // Actor.
+        let outs = self.actor.forward(&self.obs, n, &mut self.tape).to_vec();
+        let mut dout = vec![0.0f32; 2 * n];
+        let g_ent = -cfg.entropy_beta / n as f64;
+        let (mut sum_lp, mut sum_lp_adv, mut sum_h) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let row = &outs[2 * i..2 * i + 2];
+            let act = &self.actions[i..i + 1];
+            let (lp, h) = self.head.log_prob_entropy(row, act);
+            sum_lp += lp;
+            sum_lp_adv += lp * f64::from(adv[i]);
+            sum_h += h;
+            let g_logp = if cfg.per_step_products {
+                -f64::from(adv[i])
+            } else {
+                -f64::from(adv_sum)
+            };
+            self.head
+                .backward(row, act, g_logp, g_ent, &mut dout[2 * i..2 * i + 2]);
+        }
+        let avg_entropy = sum_h / n as f64;
+        let actor_loss = if cfg.per_step_products {
+            -sum_lp_adv
+        } else {
+            -sum_lp * f64::from(adv_sum)
+        } - cfg.entropy_beta * avg_entropy;
+        if !actor_loss.is_finite() {
+            return Err(Error::NonFinite {
+                what: "13.8.2 REINFORCE actor loss".into(),
+                step: update,
+            });
+        }
+        self.actor_grads.fill(0.0);
+        self.actor
+            .backward(&mut self.tape, &dout, &mut self.actor_grads, None);
+        clip_grad_norm(&mut [&mut self.actor_grads], cfg.clip)?;
+        self.actor_opt
+            .step(self.actor.params_mut(), &self.actor_grads)?;
+
+        // Critic.
+        let mut dv = vec![0.0f32; n];
+        let critic_loss = loss::mse(&values, &returns, &mut dv);
+        if !critic_loss.is_finite() {
+            return Err(Error::NonFinite {
+                what: "13.8.2 REINFORCE critic loss".into(),
+                step: update,
+            });
+        }
+        self.critic_grads.fill(0.0);
+        self.critic
+            .backward(&mut self.critic_tape, &dv, &mut self.critic_grads, None);
+        clip_grad_norm(&mut [&mut self.critic_grads], cfg.clip)?;
+        self.critic_opt
+            .step(self.critic.params_mut(), &self.critic_grads)?;
+
+        let avg_reward = self.rewards.iter().sum::<f64>() / cfg.episodes_per_update as f64;
+        Ok(UpdateStats {
+            avg_reward,
+            avg_entropy,
+            actor_loss,
+            critic_loss,
+            adv_sum: f64::from(adv_sum),
+        })
+    }
+
+    /// The deterministic action μ(s) = 2·tanh(u(s)) (Nm, in (−2, 2)).
+    pub fn mean_action(&mut self, obs: &[f32; 3]) -> f32 {
+        let row = self.actor.forward(obs, 1, &mut self.tape);
+        let (mut m, mut s) = ([0.0], [0.0]);
+        self.head.mean_std(row, &mut m, &mut s);
+        m[0] as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng;
+
+    fn small(per_episode_returns: bool, per_step_products: bool) -> ReinforceConfig {
+        ReinforceConfig {
+            hidden: 8,
+            episodes_per_update: 2,
+            steps_per_episode: 5,
+            per_episode_returns,
+            per_step_products,
+            ..ReinforceConfig::chapter()
+        }
+    }
+
+    fn learner(cfg: &ReinforceConfig) -> Reinforce {
+        Reinforce::new(cfg, &mut rng::stream(1, "a"), &mut rng::stream(1, "c")).unwrap()
+    }
+
+    #[test]
+    fn faithful_broadcast_factor_is_rounding_noise() {
+        let mut f = learner(&small(false, false));
+        f.collect(&mut rng::stream(2, "env"), &mut rng::stream(2, "pi"))
+            .unwrap();
+        let s = f.update(0).unwrap();
+        // The normalised advantages sum to zero up to f32 rounding of ten values.
+        assert!(s.adv_sum.abs() < 1e-5, "{}", s.adv_sum);
+        assert!(s.avg_reward < 0.0 && s.critic_loss > 0.0);
+    }
+
+    #[test]
+    fn per_episode_returns_do_not_leak_across_the_boundary() {
+        // With γ = 1 the first step's concatenated return is the sum of all ten rewards, the
+        // per-episode one the sum of the first five; the critic loss differs accordingly, and
+        // the rollouts (same seeds) are identical.
+        let mut cfgs = [small(false, true), small(true, true)];
+        for c in &mut cfgs {
+            c.gamma = 1.0;
+        }
+        let mut ls: Vec<Reinforce> = cfgs.iter().map(learner).collect();
+        for l in &mut ls {
+            l.collect(&mut rng::stream(2, "env"), &mut rng::stream(2, "pi"))
+                .unwrap();
+        }
+        assert_eq!(ls[0].rewards, ls[1].rewards);
+        let sa = ls[0].update(0).unwrap();
+        let sb = ls[1].update(0).unwrap();
+        assert_ne!(sa.critic_loss, sb.critic_loss);
+        // The per-episode targets are smaller in magnitude (half the rewards at most).
+        assert!(sb.critic_loss < sa.critic_loss);
+    }
+
+    #[test]
+    fn invalid_settings_are_errors() {
+        let mut c = small(true, true);
+        c.gamma = 1.5;
+        assert!(Reinforce::new(&c, &mut rng::stream(1, "a"), &mut rng::stream(1, "c")).is_err());
+        let mut c = small(true, true);
+        c.steps_per_episode = 1;
+        assert!(Reinforce::new(&c, &mut rng::stream(1, "a"), &mut rng::stream(1, "c")).is_err());
+    }
+}
