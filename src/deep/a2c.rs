@@ -14,6 +14,11 @@
 //! false` keeps that (the critic's gradient is exactly zero, as autograd's is); `true` treats R
 //! as a constant, so the critic regresses onto its λ-returns.
 //!
+//! `critic_into_trunk = false` (not the chapter's) stops the critic's gradient at the value
+//! head: with the target detached, the critic's MSE on shaped returns of order −50 has
+//! gradients far larger than the actor's normalised ones, and through the shared trunk it
+//! decides what the features are for.
+//!
 //! Categorical log-probabilities and entropies are [`Categorical::CHAPTER`]'s (log of the
 //! softmax, entropy −Σ p·ln(p + 1e-10)), computed in f64 from the f32 logits; GAE runs in f64
 //! on the f32 values (the chapter's runs in f32).
@@ -48,6 +53,9 @@ pub struct A2cConfig {
     /// Whether the critic's target R = Â + V is a constant (the fix) or keeps V's gradient
     /// (the chapter, which cancels the critic's gradient).
     pub detach_target: bool,
+    /// Whether the critic's gradient flows into the shared trunk (the chapter's graph) or
+    /// stops at the value head, which then fits a linear value on the actor's features.
+    pub critic_into_trunk: bool,
 }
 
 impl A2cConfig {
@@ -64,6 +72,7 @@ impl A2cConfig {
             max_steps: 200,
             velocity_bonus: 10.0,
             detach_target: false,
+            critic_into_trunk: true,
         }
     }
 
@@ -318,8 +327,10 @@ impl A2c {
             &mut self.grads[2],
             Some(&mut dh_v),
         );
-        for (a, b) in dh.iter_mut().zip(&dh_v) {
-            *a += *b;
+        if self.cfg.critic_into_trunk {
+            for (a, b) in dh.iter_mut().zip(&dh_v) {
+                *a += *b;
+            }
         }
         self.trunk
             .backward(&mut self.tapes[0], &dh, &mut self.grads[0], None);
@@ -390,6 +401,27 @@ mod tests {
                 "detach_target = {detach}"
             );
         }
+    }
+
+    #[test]
+    fn a_critic_kept_out_of_the_trunk_leaves_the_trunk_as_the_actor_alone_trains_it() {
+        // After one episode both learners have seen the same rollout with the same initial
+        // values, so the actor's gradients agree; only the value heads differ.
+        let faithful = small(false);
+        let shielded = A2cConfig {
+            critic_into_trunk: false,
+            ..small(true)
+        };
+        let mut ls: Vec<A2c> = [faithful, shielded]
+            .iter()
+            .map(|c| A2c::new(c, &mut rng::stream(6, "init")).unwrap())
+            .collect();
+        for l in &mut ls {
+            l.train_episode(0, &mut rng::stream(6, "env"), &mut rng::stream(6, "pi"))
+                .unwrap();
+        }
+        assert_eq!(ls[0].trunk.params(), ls[1].trunk.params());
+        assert_ne!(ls[0].value.params(), ls[1].value.params());
     }
 
     #[test]
