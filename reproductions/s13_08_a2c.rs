@@ -10,6 +10,10 @@
 //!   attached, which leaves the value head without gradient (its weights are checked to stay
 //!   at their initial values, see `value_head_max_change` in the summary).
 //! - `corrected`: the critic's target detached, so the value head regresses onto λ-returns.
+//! - `shielded-trunk`: `corrected` with the critic's gradient stopped at the value head, so
+//!   the trunk learns from the actor alone (as in `faithful`) while GAE gets a trained
+//!   baseline. It tests whether `corrected` fails because the critic's MSE on shaped returns
+//!   of order −50 swamps the actor's normalised gradient in the shared trunk.
 //!
 //! After training, every run's greedy policy (argmax of the logits, normaliser frozen) drives
 //! [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit.
@@ -42,10 +46,16 @@ pub enum Variant {
     Faithful,
     /// The critic's target detached.
     Corrected,
+    /// The target detached and the critic's gradient kept out of the trunk.
+    ShieldedTrunk,
 }
 
 /// All variants.
-pub const VARIANTS: [Variant; 2] = [Variant::Faithful, Variant::Corrected];
+pub const VARIANTS: [Variant; 3] = [
+    Variant::Faithful,
+    Variant::Corrected,
+    Variant::ShieldedTrunk,
+];
 
 impl Variant {
     /// Name used in files and tables.
@@ -53,12 +63,14 @@ impl Variant {
         match self {
             Variant::Faithful => "faithful",
             Variant::Corrected => "corrected",
+            Variant::ShieldedTrunk => "shielded-trunk",
         }
     }
 
     fn learner_config(self, base: &A2cConfig) -> A2cConfig {
         A2cConfig {
             detach_target: self != Variant::Faithful,
+            critic_into_trunk: self != Variant::ShieldedTrunk,
             ..base.clone()
         }
     }
@@ -82,16 +94,16 @@ pub struct Config {
 }
 
 impl Config {
-    /// `Full`: the chapter's network and settings, 5 seeds per variant, but 1,000 episodes per
+    /// `Full`: the chapter's network and settings, 5 seeds per variant, but 2,000 episodes per
     /// run instead of the chapter's 8,000: one 200-step episode and its update cost ~40 ms of
     /// CPU on the shared 2-core machine these results were made on, where this job got well
-    /// under one core, and 10 runs × 8,000 episodes (~55 CPU-minutes) did not fit the time
+    /// under one core, and 15 runs × 8,000 episodes (~80 CPU-minutes) did not fit the time
     /// box. `run_one` takes any episode count; `Config::episodes` is the only knob. `Smoke`: 2 seeds, 4 episodes of at most 40
     /// steps, a 16-wide trunk, 3 evaluation episodes.
     pub fn for_scale(scale: Scale) -> Self {
         let full = Config {
             learner: A2cConfig::chapter(),
-            episodes: 1000,
+            episodes: 2000,
             seeds: 5,
             eval_episodes: 100,
             tail: 500,
@@ -317,7 +329,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ));
     }
     let mut trace = String::from(
-        "| episode | chapter shaped return | faithful (mean [min, max] over seeds) | corrected |\n|---|---|---|---|\n",
+        "| episode | chapter shaped return | faithful (mean [min, max] over seeds) | corrected | shielded-trunk |\n|---|---|---|---|---|\n",
     );
     for &(e, c) in &CHAPTER_TRACE {
         if e >= cfg.episodes {
@@ -332,7 +344,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             format!("{:.1} [{lo:.1}, {hi:.1}]", stats::mean(&xs))
         };
-        trace += &format!("| {e} | {c:.1} | {} | {} |\n", col(0), col(1));
+        trace += &format!("| {e} | {c:.1} | {} | {} | {} |\n", col(0), col(1), col(2));
     }
     report.scalar("variants", serde_json::Value::Object(summary));
     report.scalar("seeds", n);
