@@ -111,16 +111,15 @@ pub struct Config {
 }
 
 impl Config {
-    /// `Full`: 1,000 updates (the chapter ran 3,000) for `faithful` and `corrected`, 5 seeds
-    /// each, and 300 for `returns-fixed` (its entropy has clearly taken the faithful path by
-    /// then). One update (1,200 steps) costs ~37 ms of CPU on the shared 2-core machine these
-    /// results were made on, where this job got well under one core; the chapter's 3,000
-    /// updates for 15 runs (~20 CPU-minutes) did not fit the time box. `Smoke`: 2 seeds, 3 updates
+    /// `Full`: the chapter's 3,000 updates for `faithful` and `corrected`, 5 seeds each, and
+    /// 300 for `returns-fixed` (its entropy has clearly taken the faithful path by then; one
+    /// update of 1,200 steps costs ~40 ms of CPU, and the machine these results were made on
+    /// was shared, so the budget went to the two variants that matter). `Smoke`: 2 seeds, 3 updates
     /// of 2 × 50 steps, the same code path.
     pub fn for_scale(scale: Scale) -> Self {
         let full = Config {
             learner: ReinforceConfig::chapter(),
-            updates: 1000,
+            updates: 3000,
             updates_returns_fixed: 300,
             seeds: 5,
             eval_episodes: 10,
