@@ -12,6 +12,8 @@ pub mod s13_06_2_td;
 pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
 pub mod s13_07_dqn;
+pub mod s13_08_a2c;
+pub mod s13_08_reinforce;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
@@ -115,6 +117,18 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
         run: s13_07_dqn::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.8.2-reinforce",
+        title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
+        run: s13_08_reinforce::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.8.3",
+        title: "A2C on MountainCar-v0 (13.8.3)",
+        run: s13_08_a2c::run,
         cheap: false,
     },
     Reproduction {
