@@ -29,9 +29,9 @@
 //! the chapter's one-dimensional torque is the same number).
 
 use super::Scalar;
-use super::init::standard_normal;
 use crate::math;
 use crate::rng::Rng;
+use crate::rng::standard_normal;
 use rand::RngExt;
 
 /// ln √(2π): the normal density's constant.
