@@ -95,6 +95,51 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
+/// Hyperbolic tangent in float32 arithmetic only, for the network core's tanh layers: the same
+/// bits on every machine and in both builds (it calls no libm), within 2 ulp of the correctly
+/// rounded value (measured on a dense sweep of [−10, 10], see the tests), and free of branches
+/// so that a layer's activations vectorise. libm's `tanhf` took two thirds of a PPO update.
+///
+/// tanh|x| = m / (m + 2) with m = expm1(2|x|); m = 2^k·expm1(r) + (2^k − 1) with
+/// 2|x| = k·ln 2 + r, |r| ≤ ln 2 / 2 (Cody–Waite split of ln 2, so k·ln2_hi is exact), and
+/// expm1(r) by its Taylor series to r⁸ (truncation below 2e-8 relative); below |x| = 1/8 the
+/// odd Taylor series of tanh itself. |x| is capped at 9,
+/// where tanh already rounds to 1; NaN passes through; the sign is restored last.
+#[inline]
+pub fn tanhf_vec(x: f32) -> f32 {
+    const LOG2E: f32 = std::f32::consts::LOG2_E;
+    // ln 2 split: the high part has 15 significant bits, so k·LN2_HI is exact for k < 512.
+    const LN2_HI: f32 = 0.693_145_75;
+    const LN2_LO: f32 = 1.428_606_8e-6;
+    let a = x.abs().min(9.0);
+    let y = a + a;
+    // k = round(y / ln 2) in 0..=26 by the 1.5·2²³ trick: adding it leaves k in the low
+    // mantissa bits (round to nearest even), with no float-to-int conversion, which would not
+    // vectorise (Rust's `as` saturates).
+    const SHIFT: f32 = 12_582_912.0;
+    let shifted = y * LOG2E + SHIFT;
+    let kf = shifted - SHIFT;
+    let k = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
+    let r = (y - kf * LN2_HI) - kf * LN2_LO;
+    let p = r
+        * (1.0
+            + r * (0.5
+                + r * (1.0 / 6.0
+                    + r * (1.0 / 24.0
+                        + r * (1.0 / 120.0
+                            + r * (1.0 / 720.0 + r * (1.0 / 5040.0 + r * (1.0 / 40320.0))))))));
+    let two_k = f32::from_bits((k + 127) << 23);
+    let m = two_k * p + (two_k - 1.0);
+    // Near 0 the quotient loses a few bits; there the odd Taylor series to x⁹ is exact to
+    // f32 (the next term is below 1e-11 relative at |x| = 1/8).
+    let a2 = a * a;
+    let series = a
+        * (1.0
+            + a2 * (-1.0 / 3.0 + a2 * (2.0 / 15.0 + a2 * (-17.0 / 315.0 + a2 * (62.0 / 2835.0)))));
+    let t = if a < 0.125 { series } else { m / (m + 2.0) };
+    if x.is_nan() { x } else { t.copysign(x) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,5 +160,29 @@ mod tests {
                 assert!(ulp <= max_ulp, "{name}({x}): {a} vs {b} ({ulp} ulp)");
             }
         }
+    }
+
+    #[test]
+    fn tanhf_vec_is_within_two_ulp_everywhere_in_minus_ten_ten() {
+        let mut worst = 0i64;
+        let mut bits = 0u32;
+        // Every 509th float32 from +0 up to 10 (about two million, dense in every binade),
+        // and its negative.
+        while f32::from_bits(bits) <= 10.0 {
+            let x = f32::from_bits(bits);
+            for v in [x, -x] {
+                let want = (f64::from(v)).tanh() as f32;
+                let got = tanhf_vec(v);
+                let ulp = (got.to_bits() as i64 - want.to_bits() as i64).abs();
+                worst = worst.max(ulp);
+                assert!(ulp <= 2, "tanh({v}): {got} vs {want} ({ulp} ulp)");
+            }
+            bits += 509;
+        }
+        assert!(worst >= 1, "suspiciously exact");
+        assert!(tanhf_vec(f32::NAN).is_nan());
+        assert_eq!(tanhf_vec(-0.0).to_bits(), (-0.0f32).to_bits());
+        assert_eq!(tanhf_vec(f32::INFINITY), 1.0);
+        assert_eq!(tanhf_vec(-50.0), -1.0);
     }
 }

@@ -286,10 +286,11 @@ impl<T: Scalar> Mlp<T> {
             }
             let w = &self.params[layer.w..layer.b];
             gemm_acc(batch, layer.inputs, layer.outputs, input, w, out);
-            if layer.activation != Activation::Identity {
-                for v in out.iter_mut() {
-                    *v = layer.activation.apply(*v);
-                }
+            // One loop per activation, so that each vectorises (tanh is branch-free).
+            match layer.activation {
+                Activation::Identity => {}
+                Activation::Relu => out.iter_mut().for_each(|v| *v = Activation::Relu.apply(*v)),
+                Activation::Tanh => out.iter_mut().for_each(|v| *v = v.tanh()),
             }
         }
         tape.output()

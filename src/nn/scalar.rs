@@ -50,7 +50,8 @@ impl Scalar for f32 {
     }
     #[inline]
     fn tanh(self) -> Self {
-        crate::math::tanhf(self)
+        // The branch-free float32 tanh: libm's took most of the time of tanh networks.
+        crate::math::tanhf_vec(self)
     }
     #[inline]
     fn sqrt(self) -> Self {
