@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 pub mod s13_05_dynamic_programming;
 pub mod s13_07_dqn;
+pub mod s13_08_ppo;
 
 /// How much work a run does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +84,12 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
         run: s13_07_dqn::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.8.2-ppo",
+        title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
+        run: s13_08_ppo::run,
         cheap: false,
     },
 ];

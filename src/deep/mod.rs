@@ -2,8 +2,11 @@
 //!
 //! - [`dqn`]: DQN with its Double and Dueling variants;
 //! - [`gae`]: generalised advantage estimation over a rollout with `done` flags;
-//! - [`running_norm`]: the chapter's running mean/variance observation normaliser.
+//! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
+//! - [`ppo`]: PPO with stable-baselines3 2.9.2's semantics (clipped surrogate, GAE with
+//!   timeout bootstrapping, 4 envs in lockstep).
 
 pub mod dqn;
 pub mod gae;
+pub mod ppo;
 pub mod running_norm;

@@ -1,8 +1,10 @@
 //! Statistics over seeds: means, bootstrap confidence intervals, per-step bands for curves,
-//! the interquartile mean, moving averages and a Welford running mean/variance.
+//! the interquartile mean, moving averages, a Welford running mean/variance, and two-sample
+//! tests of means ([`twosample`]: Welch, permutation, bootstrap of the difference).
 
 mod bootstrap;
 mod running;
+pub mod twosample;
 
 pub use bootstrap::{Interval, bootstrap_mean_ci, normal_mean_ci};
 pub use running::Welford;

@@ -1,0 +1,377 @@
+//! 13.8.2 (PPO): stable-baselines3's `PPO("MlpPolicy")` on Pendulum-v1, in the chapter's two
+//! configurations, with rlbook's [`crate::deep::ppo`] (SB3 2.9.2 semantics).
+//!
+//! - Config A: n_steps 2048 × 4 envs, batch 64, 10 epochs, lr 3e-4, 300,000 steps (37 rollouts
+//!   = 303,104 steps, as SB3 rounds up to whole rollouts). Evaluation as the chapter's loop:
+//!   10 rounds of resetting the 4 envs and running one deterministic episode in each; the
+//!   chapter prints `Mean Eval Reward: -146.56026`.
+//! - Config B: batch 128, 20 epochs, lr 1e-3, 500,000 steps (62 rollouts = 507,904 steps).
+//!   Evaluation `evaluate_policy(model, vec_env, n_eval_episodes=10)` (deterministic); the
+//!   chapter prints `Mean Reward: -160.35 +/- 109.37`.
+//!
+//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. At full scale, if
+//! `tools/peers/results/ppo_sb3_eval.csv` (written by `tools/peers/ppo_sb3.py`, SB3 itself) is
+//! present, the summary compares our evaluation rewards with SB3's: Welch's t-test, a
+//! permutation test and a bootstrap interval of the difference of means.
+
+use super::{Ctx, Scale};
+use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
+use crate::env::Pendulum;
+use crate::report::plot::{self, Series};
+use crate::report::{Cell, Report, Table};
+use crate::rng;
+use crate::stats::{self, Interval, twosample};
+use crate::{Error, Result};
+use serde_json::json;
+use std::path::Path;
+
+/// One of the chapter's two configurations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// "A" or "B".
+    pub name: &'static str,
+    /// PPO settings.
+    pub ppo: PpoConfig,
+    /// SB3's `total_timesteps` (training stops after the first rollout that reaches it).
+    pub total_timesteps: u64,
+    /// The chapter's evaluation of this config.
+    pub eval: EvalProtocol,
+    /// The chapter's printed evaluation reward.
+    pub chapter_eval: f64,
+    /// The chapter's last printed ep_rew_mean (≈, read from its log).
+    pub chapter_ep_rew_mean: f64,
+}
+
+/// The settings of 13.8.2 (PPO).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// Seeds per config (unless the caller asks for another number).
+    pub seeds: usize,
+    /// Config A and config B.
+    pub configs: Vec<RunConfig>,
+}
+
+impl Config {
+    /// The chapter's settings (`Full`: 10 seeds) or a seconds-long version of the same code path
+    /// (`Smoke`: 2 seeds, 64 steps per env per rollout, 2 rollouts, 2 epochs, short evaluations).
+    pub fn for_scale(scale: Scale) -> Self {
+        let a = RunConfig {
+            name: "A",
+            ppo: PpoConfig {
+                n_steps: 2048,
+                batch_size: 64,
+                n_epochs: 10,
+                learning_rate: 3e-4,
+                ..PpoConfig::sb3_default()
+            },
+            total_timesteps: 300_000,
+            eval: EvalProtocol::Rounds { rounds: 10 },
+            chapter_eval: -146.56026,
+            chapter_ep_rew_mean: -198.0,
+        };
+        let b = RunConfig {
+            name: "B",
+            ppo: PpoConfig {
+                n_steps: 2048,
+                batch_size: 128,
+                n_epochs: 20,
+                learning_rate: 1e-3,
+                clip_range: 0.2,
+                ..PpoConfig::sb3_default()
+            },
+            total_timesteps: 500_000,
+            eval: EvalProtocol::EvaluatePolicy { episodes: 10 },
+            chapter_eval: -160.35,
+            chapter_ep_rew_mean: -181.0,
+        };
+        match scale {
+            Scale::Full => Config {
+                seeds: 10,
+                configs: vec![a, b],
+            },
+            Scale::Smoke => {
+                let small = |c: RunConfig, eval| RunConfig {
+                    ppo: PpoConfig {
+                        n_steps: 64,
+                        n_epochs: 2,
+                        ..c.ppo
+                    },
+                    total_timesteps: 512,
+                    eval,
+                    ..c
+                };
+                Config {
+                    seeds: 2,
+                    configs: vec![
+                        small(a, EvalProtocol::Rounds { rounds: 1 }),
+                        small(b, EvalProtocol::EvaluatePolicy { episodes: 2 }),
+                    ],
+                }
+            }
+        }
+    }
+}
+
+/// One training run and its evaluation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// (timesteps, ep_rew_mean) after every rollout.
+    pub progress: Vec<(u64, f64)>,
+    /// Evaluation mean reward.
+    pub mean_reward: f64,
+    /// Evaluation std of the protocol's values (population std, as NumPy's default).
+    pub std_reward: f64,
+}
+
+/// Trains and evaluates config `rc` from base seed `seed`; `on_rollout(timesteps, ep_rew_mean)`
+/// is called after every rollout (for a progress bar).
+pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) -> Result<Run> {
+    let envs = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
+    let mut ppo = Ppo::new(rc.ppo.clone(), envs, seed)?;
+    let mut progress = Vec::new();
+    let mut err = None;
+    ppo.learn(rc.total_timesteps, |log| match log.ep_rew_mean {
+        Some(r) => {
+            progress.push((log.timesteps, r));
+            on_rollout(log.timesteps, r);
+        }
+        None => {
+            err.get_or_insert(log.iteration);
+        }
+    })?;
+    if let Some(it) = err {
+        // Pendulum episodes last 200 steps, far fewer than one rollout: every rollout has
+        // finished episodes unless n_steps is tiny.
+        return Err(Error::InvalidConfig {
+            field: "n_steps",
+            reason: format!("rollout {it} finished no episode, so it has no ep_rew_mean"),
+        });
+    }
+    let mut eval_envs: Vec<Pendulum> = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
+    let mut eval_rngs: Vec<_> = (0..rc.ppo.n_envs)
+        .map(|i| rng::stream(seed, &format!("eval-env{i}")))
+        .collect();
+    let (mean_reward, std_reward) =
+        evaluate(&ppo.net, &mut eval_envs, &mut eval_rngs, rc.eval, 1_000_000)?;
+    Ok(Run {
+        progress,
+        mean_reward,
+        std_reward,
+    })
+}
+
+/// SB3's evaluation rewards per config, read from the peer results if they exist.
+fn read_peer(path: &Path) -> Result<Vec<(String, f64)>> {
+    let mut rdr =
+        csv::Reader::from_path(path).map_err(|e| Error::format(path.display().to_string(), e))?;
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::format(path.display().to_string(), e))?
+        .clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::format(path.display().to_string(), format!("no column {name}")))
+    };
+    let (c, m) = (col("config")?, col("mean_reward")?);
+    let mut out = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::format(path.display().to_string(), e))?;
+        let v: f64 = rec[m]
+            .parse()
+            .map_err(|e| Error::format(path.display().to_string(), e))?;
+        out.push((rec[c].to_string(), v));
+    }
+    Ok(out)
+}
+
+fn interval_json(i: Interval) -> serde_json::Value {
+    json!({"estimate": i.mean, "low": i.low, "high": i.high})
+}
+
+fn fmt_interval(i: Interval) -> String {
+    format!("{:.1} [{:.1}, {:.1}]", i.mean, i.low, i.high)
+}
+
+/// Runs 13.8.2 (PPO).
+pub fn run(ctx: &Ctx) -> Result<Report> {
+    let cfg = Config::for_scale(ctx.scale);
+    for rc in &cfg.configs {
+        rc.ppo.validate()?;
+    }
+    let n = ctx.seed_count(cfg.seeds)?;
+    let k = cfg.configs.len();
+    let mut report = Report::new(
+        "13.8.2-ppo",
+        "PPO (stable-baselines3 semantics) on Pendulum-v1",
+    );
+    let group = crate::progress::multi();
+    let overall = group.add(crate::progress::bar((n * k) as u64, "13.8.2-ppo"));
+    // B runs take about three times as long as A runs: start them first so that both cores
+    // stay busy to the end. Results are put back in (config, seed) order.
+    let order: Vec<(usize, usize)> = (0..k)
+        .rev()
+        .flat_map(|c| (0..n).map(move |s| (c, s)))
+        .collect();
+    let done = crate::seeds::run_parallel(
+        ctx.seed,
+        n * k,
+        |job, _| {
+            let (c, s) = order[job];
+            let rc = &cfg.configs[c];
+            let seed = rng::run_seed(ctx.seed, s);
+            let pb = crate::progress::run_bar(
+                &group,
+                rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
+                    * rc.ppo.rollout_size() as u64,
+                &format!("{} seed {seed}", rc.name),
+            );
+            let r = run_one(rc, seed, |t, rew| {
+                pb.set_position(t);
+                pb.set_message(format!("ep_rew_mean {rew:.1}"));
+            });
+            pb.finish_and_clear();
+            r.map(|r| ((c, s), r))
+        },
+        || overall.inc(1),
+    )?;
+    overall.finish_and_clear();
+    let mut runs: Vec<Vec<Option<Run>>> = vec![vec![None; n]; k];
+    for ((c, s), r) in done {
+        runs[c][s] = Some(r);
+    }
+    let runs: Vec<Vec<Run>> = runs
+        .into_iter()
+        .map(|v| v.into_iter().map(|r| r.expect("every job ran")).collect())
+        .collect();
+
+    let peer_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/peers/results/ppo_sb3_eval.csv");
+    let peer = if ctx.scale == Scale::Full && peer_path.exists() {
+        Some(read_peer(&peer_path)?)
+    } else {
+        None
+    };
+
+    let mut progress = Table::new("progress", &["config", "seed", "timesteps", "ep_rew_mean"]);
+    let mut eval = Table::new("eval", &["config", "seed", "mean_reward", "std_reward"]);
+    let mut md = String::from(
+        "| config | steps | final ep_rew_mean (ours, 95% CI) | eval reward (ours, 95% CI) | chapter (ep_rew_mean / eval) | SB3 eval reward (95% CI, seeds) | ours − SB3 (95% CI) | Welch p | permutation p |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut summary = serde_json::Map::new();
+    let mut series = Vec::new();
+    for (c, rc) in cfg.configs.iter().enumerate() {
+        for (s, r) in runs[c].iter().enumerate() {
+            let seed = rng::run_seed(ctx.seed, s) as i64;
+            for &(t, rew) in &r.progress {
+                progress.push(vec![
+                    Cell::Str(rc.name.to_string()),
+                    Cell::from(seed),
+                    Cell::Int(t as i64),
+                    rew.into(),
+                ]);
+            }
+            eval.push(vec![
+                Cell::Str(rc.name.to_string()),
+                Cell::from(seed),
+                r.mean_reward.into(),
+                r.std_reward.into(),
+            ]);
+        }
+        let salt = ctx.seed.wrapping_add(1000 * c as u64);
+        let finals: Vec<f64> = runs[c]
+            .iter()
+            .map(|r| r.progress.last().map_or(f64::NAN, |p| p.1))
+            .collect();
+        let evals: Vec<f64> = runs[c].iter().map(|r| r.mean_reward).collect();
+        let steps = runs[c][0].progress.last().map_or(0, |p| p.0);
+        let final_ci = stats::bootstrap_mean_ci(&finals, salt);
+        let eval_ci = stats::bootstrap_mean_ci(&evals, salt + 1);
+        let mut entry = json!({
+            "timesteps": steps,
+            "final_ep_rew_mean": interval_json(final_ci),
+            "eval_mean_reward": interval_json(eval_ci),
+            "chapter_eval_reward": rc.chapter_eval,
+            "chapter_final_ep_rew_mean_approx": rc.chapter_ep_rew_mean,
+        });
+        let mut sb3_cells = ["not run".to_string(), "–".into(), "–".into(), "–".into()];
+        if let Some(peer) = &peer {
+            let theirs: Vec<f64> = peer
+                .iter()
+                .filter(|(name, _)| name == rc.name)
+                .map(|p| p.1)
+                .collect();
+            if !theirs.is_empty() {
+                let sb3_ci = stats::bootstrap_mean_ci(&theirs, salt + 2);
+                let diff = twosample::bootstrap_diff_ci(&evals, &theirs, salt + 3);
+                let welch = twosample::welch_t_test(&evals, &theirs);
+                let perm = twosample::permutation_test(&evals, &theirs, 20_000, salt + 4);
+                sb3_cells = [
+                    format!("{} (n = {})", fmt_interval(sb3_ci), theirs.len()),
+                    fmt_interval(diff),
+                    welch.map_or("–".into(), |w| {
+                        format!("{:.3} (t = {:.2}, df = {:.1})", w.p, w.t, w.df)
+                    }),
+                    format!("{perm:.3}"),
+                ];
+                entry["sb3"] = json!({
+                    "seeds": theirs.len(),
+                    "eval_mean_reward": interval_json(sb3_ci),
+                    "difference_ours_minus_sb3": interval_json(diff),
+                    "welch": welch,
+                    "permutation_p": perm,
+                    "permutation_resamples": 20_000,
+                });
+            }
+        }
+        md += &format!(
+            "| {} | {} | {} | {} | ≈{:.0} / {} | {} | {} | {} | {} |\n",
+            rc.name,
+            steps,
+            fmt_interval(final_ci),
+            fmt_interval(eval_ci),
+            rc.chapter_ep_rew_mean,
+            rc.chapter_eval,
+            sb3_cells[0],
+            sb3_cells[1],
+            sb3_cells[2],
+            sb3_cells[3],
+        );
+        summary.insert(rc.name.to_string(), entry);
+        let curves: Vec<Vec<f64>> = runs[c]
+            .iter()
+            .map(|r| r.progress.iter().map(|p| p.1).collect())
+            .collect();
+        let bands = stats::curve_bands(&curves);
+        let xs: Vec<f64> = runs[c][0].progress.iter().map(|p| p.0 as f64).collect();
+        series.push(Series {
+            name: format!("config {}", rc.name),
+            points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
+            band: Some(
+                xs.iter()
+                    .zip(&bands)
+                    .map(|(&x, b)| (x, b.low, b.high))
+                    .collect(),
+            ),
+        });
+    }
+    report.scalar("configs", serde_json::Value::Object(summary));
+    report.scalar("seeds", n);
+    report.table(progress);
+    report.table(eval);
+    report.text("summary.md", md);
+    report.figure(
+        "progress",
+        "ep_rew_mean (mean return of the last 100 training episodes) after every rollout, mean over seeds with 95% band",
+        plot::line_chart(
+            "PPO on Pendulum-v1",
+            "timesteps",
+            "ep_rew_mean",
+            &series,
+            false,
+        )?,
+    );
+    Ok(report)
+}
