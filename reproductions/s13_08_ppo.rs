@@ -9,10 +9,11 @@
 //!   Evaluation `evaluate_policy(model, vec_env, n_eval_episodes=10)` (deterministic); the
 //!   chapter prints `Mean Reward: -160.35 +/- 109.37`.
 //!
-//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. At full scale, if
-//! `tools/peers/results/ppo_sb3_eval.csv` (written by `tools/peers/ppo_sb3.py`, SB3 itself) is
-//! present, the summary compares our evaluation rewards with SB3's: Welch's t-test, a
-//! permutation test and a bootstrap interval of the difference of means.
+//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. [`compare_with_sb3`]
+//! sets our `eval.csv` beside SB3's own runs (`tools/peers/ppo_sb3.py`): Welch's t-test, a
+//! permutation test and a bootstrap interval of the difference of means
+//! (`cargo run --release --example ppo_vs_sb3`). It is kept out of [`run`] so that the
+//! reproduction does not depend on how many peer seeds happen to exist.
 
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
@@ -160,32 +161,6 @@ pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) 
     })
 }
 
-/// SB3's evaluation rewards per config, read from the peer results if they exist.
-fn read_peer(path: &Path) -> Result<Vec<(String, f64)>> {
-    let mut rdr =
-        csv::Reader::from_path(path).map_err(|e| Error::format(path.display().to_string(), e))?;
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::format(path.display().to_string(), e))?
-        .clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| Error::format(path.display().to_string(), format!("no column {name}")))
-    };
-    let (c, m) = (col("config")?, col("mean_reward")?);
-    let mut out = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| Error::format(path.display().to_string(), e))?;
-        let v: f64 = rec[m]
-            .parse()
-            .map_err(|e| Error::format(path.display().to_string(), e))?;
-        out.push((rec[c].to_string(), v));
-    }
-    Ok(out)
-}
-
 fn interval_json(i: Interval) -> serde_json::Value {
     json!({"estimate": i.mean, "low": i.low, "high": i.high})
 }
@@ -246,19 +221,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         .map(|v| v.into_iter().map(|r| r.expect("every job ran")).collect())
         .collect();
 
-    let peer_path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/peers/results/ppo_sb3_eval.csv");
-    let peer = if ctx.scale == Scale::Full && peer_path.exists() {
-        Some(read_peer(&peer_path)?)
-    } else {
-        None
-    };
-
     let mut progress = Table::new("progress", &["config", "seed", "timesteps", "ep_rew_mean"]);
     let mut eval = Table::new("eval", &["config", "seed", "mean_reward", "std_reward"]);
     let mut md = String::from(
-        "| config | steps | final ep_rew_mean (ours, 95% CI) | eval reward (ours, 95% CI) | chapter (ep_rew_mean / eval) | SB3 eval reward (95% CI, seeds) | ours − SB3 (95% CI) | Welch p | permutation p |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+        "| config | steps | final ep_rew_mean (95% CI over seeds) | eval reward (95% CI over seeds) | chapter: final ep_rew_mean / eval |\n\
+         |---|---|---|---|---|\n",
     );
     let mut summary = serde_json::Map::new();
     let mut series = Vec::new();
@@ -289,55 +256,21 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let steps = runs[c][0].progress.last().map_or(0, |p| p.0);
         let final_ci = stats::bootstrap_mean_ci(&finals, salt);
         let eval_ci = stats::bootstrap_mean_ci(&evals, salt + 1);
-        let mut entry = json!({
+        let entry = json!({
             "timesteps": steps,
             "final_ep_rew_mean": interval_json(final_ci),
             "eval_mean_reward": interval_json(eval_ci),
             "chapter_eval_reward": rc.chapter_eval,
             "chapter_final_ep_rew_mean_approx": rc.chapter_ep_rew_mean,
         });
-        let mut sb3_cells = ["not run".to_string(), "–".into(), "–".into(), "–".into()];
-        if let Some(peer) = &peer {
-            let theirs: Vec<f64> = peer
-                .iter()
-                .filter(|(name, _)| name == rc.name)
-                .map(|p| p.1)
-                .collect();
-            if !theirs.is_empty() {
-                let sb3_ci = stats::bootstrap_mean_ci(&theirs, salt + 2);
-                let diff = twosample::bootstrap_diff_ci(&evals, &theirs, salt + 3);
-                let welch = twosample::welch_t_test(&evals, &theirs);
-                let perm = twosample::permutation_test(&evals, &theirs, 20_000, salt + 4);
-                sb3_cells = [
-                    format!("{} (n = {})", fmt_interval(sb3_ci), theirs.len()),
-                    fmt_interval(diff),
-                    welch.map_or("–".into(), |w| {
-                        format!("{:.3} (t = {:.2}, df = {:.1})", w.p, w.t, w.df)
-                    }),
-                    format!("{perm:.3}"),
-                ];
-                entry["sb3"] = json!({
-                    "seeds": theirs.len(),
-                    "eval_mean_reward": interval_json(sb3_ci),
-                    "difference_ours_minus_sb3": interval_json(diff),
-                    "welch": welch,
-                    "permutation_p": perm,
-                    "permutation_resamples": 20_000,
-                });
-            }
-        }
         md += &format!(
-            "| {} | {} | {} | {} | ≈{:.0} / {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | ≈{:.0} / {} |\n",
             rc.name,
             steps,
             fmt_interval(final_ci),
             fmt_interval(eval_ci),
             rc.chapter_ep_rew_mean,
             rc.chapter_eval,
-            sb3_cells[0],
-            sb3_cells[1],
-            sb3_cells[2],
-            sb3_cells[3],
         );
         summary.insert(rc.name.to_string(), entry);
         let curves: Vec<Vec<f64>> = runs[c]
@@ -374,4 +307,116 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// Reads `(config, mean_reward)` pairs from an eval CSV with (at least) the columns `config` and
+/// `mean_reward` (ours: `results/13.8.2-ppo/eval.csv`; SB3's: `ppo_sb3_eval.csv`).
+pub fn read_eval_csv(path: &Path) -> Result<Vec<(String, f64)>> {
+    let ctx = || path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
+    let headers = rdr.headers().map_err(|e| Error::format(ctx(), e))?.clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::format(ctx(), format!("no column `{name}`")))
+    };
+    let (c, m) = (col("config")?, col("mean_reward")?);
+    let mut out = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::format(ctx(), e))?;
+        let v: f64 = rec[m].parse().map_err(|e| Error::format(ctx(), e))?;
+        out.push((rec[c].to_string(), v));
+    }
+    Ok(out)
+}
+
+/// A markdown table comparing our evaluation rewards with SB3's per config (seeded, so the
+/// same inputs give the same table): means with 95% bootstrap intervals, the difference of
+/// means with its bootstrap interval, Welch's t-test and a 20,000-relabelling permutation test.
+pub fn compare_with_sb3(ours: &[(String, f64)], sb3: &[(String, f64)]) -> String {
+    let cfg = Config::for_scale(Scale::Full);
+    let mut md = String::from(
+        "| config | ours: eval reward (95% CI) | SB3: eval reward (95% CI) | chapter | ours − SB3 (95% CI) | Welch's t-test p | permutation p |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for (c, rc) in cfg.configs.iter().enumerate() {
+        let pick = |xs: &[(String, f64)]| -> Vec<f64> {
+            xs.iter()
+                .filter(|(n, _)| n == rc.name)
+                .map(|p| p.1)
+                .collect()
+        };
+        let (a, b) = (pick(ours), pick(sb3));
+        if a.is_empty() || b.is_empty() {
+            md += &format!(
+                "| {} | {} seeds | {} seeds | {} | – | – | – |\n",
+                rc.name,
+                a.len(),
+                b.len(),
+                rc.chapter_eval
+            );
+            continue;
+        }
+        let salt = 77 + c as u64;
+        let welch = twosample::welch_t_test(&a, &b);
+        md += &format!(
+            "| {} | {} (n = {}) | {} (n = {}) | {} | {} | {} | {:.3} |\n",
+            rc.name,
+            fmt_interval(stats::bootstrap_mean_ci(&a, salt)),
+            a.len(),
+            fmt_interval(stats::bootstrap_mean_ci(&b, salt + 1)),
+            b.len(),
+            rc.chapter_eval,
+            fmt_interval(twosample::bootstrap_diff_ci(&a, &b, salt + 2)),
+            welch.map_or("– (needs 2 seeds each)".to_string(), |w| format!(
+                "{:.3} (t = {:.2}, df = {:.1})",
+                w.p, w.t, w.df
+            )),
+            twosample::permutation_test(&a, &b, 20_000, salt + 3),
+        );
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comparison_table_has_a_row_per_config_and_flags_a_real_difference() {
+        let ours: Vec<(String, f64)> = (0..6)
+            .flat_map(|i| {
+                [
+                    ("A".to_string(), -150.0 - i as f64),
+                    ("B".to_string(), -160.0 + i as f64),
+                ]
+            })
+            .collect();
+        let sb3: Vec<(String, f64)> = (0..4)
+            .map(|i| ("A".to_string(), -400.0 - i as f64))
+            .collect();
+        let md = compare_with_sb3(&ours, &sb3);
+        let rows: Vec<&str> = md.lines().skip(2).collect();
+        assert_eq!(rows.len(), 2);
+        assert!(
+            rows[0].starts_with("| A |") && rows[0].contains("n = 6") && rows[0].contains("n = 4")
+        );
+        // A gap of 250 with spreads of a few units: the permutation test rejects.
+        let p: f64 = rows[0].rsplit('|').nth(1).unwrap().trim().parse().unwrap();
+        assert!(p < 0.05, "{md}");
+        assert!(rows[1].contains("0 seeds"), "{md}");
+    }
+
+    #[test]
+    fn smoke_run_writes_one_progress_row_per_rollout_and_one_eval_row_per_run() {
+        let cfg = Config::for_scale(Scale::Smoke);
+        let run = run_one(&cfg.configs[0], 5, |_, _| {}).unwrap();
+        // 512 steps in rollouts of 64 × 4 = 256: two rollouts.
+        assert_eq!(
+            run.progress.iter().map(|p| p.0).collect::<Vec<_>>(),
+            vec![256, 512]
+        );
+        assert!(run.mean_reward < 0.0 && run.std_reward >= 0.0);
+    }
 }
