@@ -54,7 +54,7 @@ pub struct Config {
 
 impl Config {
     /// The chapter's settings (`Full`: 10 seeds) or a seconds-long version of the same code path
-    /// (`Smoke`: 2 seeds, 64 steps per env per rollout, 2 rollouts, 2 epochs, short evaluations).
+    /// (`Smoke`: 2 seeds, 256 steps per env per rollout, 2 rollouts, 2 epochs, short evaluations).
     pub fn for_scale(scale: Scale) -> Self {
         let a = RunConfig {
             name: "A",
@@ -93,11 +93,11 @@ impl Config {
             Scale::Smoke => {
                 let small = |c: RunConfig, eval| RunConfig {
                     ppo: PpoConfig {
-                        n_steps: 64,
+                        n_steps: 256,
                         n_epochs: 2,
                         ..c.ppo
                     },
-                    total_timesteps: 512,
+                    total_timesteps: 2048,
                     eval,
                     ..c
                 };
@@ -130,24 +130,13 @@ pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) 
     let envs = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
     let mut ppo = Ppo::new(rc.ppo.clone(), envs, seed)?;
     let mut progress = Vec::new();
-    let mut err = None;
-    ppo.learn(rc.total_timesteps, |log| match log.ep_rew_mean {
-        Some(r) => {
+    // SB3 logs no ep_rew_mean for a rollout before the first finished episode; neither do we.
+    ppo.learn(rc.total_timesteps, |log| {
+        if let Some(r) = log.ep_rew_mean {
             progress.push((log.timesteps, r));
             on_rollout(log.timesteps, r);
         }
-        None => {
-            err.get_or_insert(log.iteration);
-        }
     })?;
-    if let Some(it) = err {
-        // Pendulum episodes last 200 steps, far fewer than one rollout: every rollout has
-        // finished episodes unless n_steps is tiny.
-        return Err(Error::InvalidConfig {
-            field: "n_steps",
-            reason: format!("rollout {it} finished no episode, so it has no ep_rew_mean"),
-        });
-    }
     let mut eval_envs: Vec<Pendulum> = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
     let mut eval_rngs: Vec<_> = (0..rc.ppo.n_envs)
         .map(|i| rng::stream(seed, &format!("eval-env{i}")))
@@ -412,10 +401,10 @@ mod tests {
     fn smoke_run_writes_one_progress_row_per_rollout_and_one_eval_row_per_run() {
         let cfg = Config::for_scale(Scale::Smoke);
         let run = run_one(&cfg.configs[0], 5, |_, _| {}).unwrap();
-        // 512 steps in rollouts of 64 × 4 = 256: two rollouts.
+        // 2048 steps in rollouts of 256 × 4 = 1024: two rollouts, each with finished episodes.
         assert_eq!(
             run.progress.iter().map(|p| p.0).collect::<Vec<_>>(),
-            vec![256, 512]
+            vec![1024, 2048]
         );
         assert!(run.mean_reward < 0.0 && run.std_reward >= 0.0);
     }
