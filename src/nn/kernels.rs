@@ -63,9 +63,28 @@ pub fn gemm_acc<T: Scalar>(m: usize, k: usize, n: usize, a: &[T], b: &[T], c: &m
         }
         j0 += NT;
     }
-    // Remaining columns (fewer than one tile): same order, one output at a time.
+    // Remaining columns (fewer than one tile): same order per output. Eight rows at a time
+    // interleave eight independent sums, so a narrow product (a one-output head, n = 1) is
+    // not bound by the latency of one chain of additions.
     if j0 < n {
-        for r in 0..m {
+        const RT: usize = 8;
+        let mut r0 = 0;
+        while r0 + RT <= m {
+            for j in j0..n {
+                let mut acc: [T; RT] = std::array::from_fn(|i| c[(r0 + i) * n + j]);
+                for (kk, brow) in b.chunks_exact(n).enumerate() {
+                    let bv = brow[j];
+                    for i in 0..RT {
+                        acc[i] += a[(r0 + i) * k + kk] * bv;
+                    }
+                }
+                for i in 0..RT {
+                    c[(r0 + i) * n + j] = acc[i];
+                }
+            }
+            r0 += RT;
+        }
+        for r in r0..m {
             let ar = &a[r * k..(r + 1) * k];
             for j in j0..n {
                 let mut s = c[r * n + j];
@@ -108,8 +127,17 @@ mod tests {
 
     #[test]
     fn gemm_matches_the_sequential_sum_bit_for_bit_on_every_path() {
-        // Sizes that hit the 2-row tile, the odd-row tile and the column remainder.
-        for &(m, k, n) in &[(1, 3, 2), (3, 5, 17), (4, 4, 64), (5, 64, 33), (64, 7, 16)] {
+        // Sizes that hit the 2-row tile, the odd-row tile, the column remainder with its
+        // eight-row blocks and its leftover rows.
+        for &(m, k, n) in &[
+            (1, 3, 2),
+            (3, 5, 17),
+            (4, 4, 64),
+            (5, 64, 33),
+            (64, 7, 16),
+            (64, 64, 1),
+            (19, 5, 18),
+        ] {
             let a: Vec<f64> = (0..m * k)
                 .map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0)
                 .collect();
