@@ -15,6 +15,9 @@ run appends its rows to tools/peers/results/ (written at once, so partial batche
   logs it: steps since learn() started / seconds since learn() started)
 - ppo_sb3_eval.csv: config,seed,mean_reward,std_reward,fps,train_seconds,eval_protocol
 
+fps is wall-clock; on a shared machine compare CPU time instead (`/usr/bin/time -f "user %U s"`
+around a one-seed call, or the process's utime in /proc/<pid>/stat), as book/src/13.8.2-ppo.md does.
+
 Evaluation is the chapter's, on the training VecEnv, deterministic actions:
 - A: 10 rounds of `vec_env.reset()` then step all 4 envs until all are done; a round's value is
   the mean over the 4 envs of their float32-accumulated returns; mean_reward is the mean of the
