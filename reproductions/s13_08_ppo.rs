@@ -320,13 +320,48 @@ pub fn read_eval_csv(path: &Path) -> Result<Vec<(String, f64)>> {
     Ok(out)
 }
 
+/// The final `ep_rew_mean` of every run, as `(config, value)`, from a progress CSV with the
+/// columns `config`, `seed`, `timesteps`, `ep_rew_mean` (the row with the most timesteps of
+/// each (config, seed); ours and SB3's files share these columns).
+pub fn read_final_ep_rew_mean(path: &Path) -> Result<Vec<(String, f64)>> {
+    let ctx = || path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
+    let headers = rdr.headers().map_err(|e| Error::format(ctx(), e))?.clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::format(ctx(), format!("no column `{name}`")))
+    };
+    let (c, s, t, r) = (
+        col("config")?,
+        col("seed")?,
+        col("timesteps")?,
+        col("ep_rew_mean")?,
+    );
+    let mut last: Vec<((String, String), (u64, f64))> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::format(ctx(), e))?;
+        let key = (rec[c].to_string(), rec[s].to_string());
+        let ts: u64 = rec[t].parse().map_err(|e| Error::format(ctx(), e))?;
+        let v: f64 = rec[r].parse().map_err(|e| Error::format(ctx(), e))?;
+        match last.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, cur)) if cur.0 < ts => *cur = (ts, v),
+            Some(_) => {}
+            None => last.push((key, (ts, v))),
+        }
+    }
+    Ok(last.into_iter().map(|((c, _), (_, v))| (c, v)).collect())
+}
+
 /// A markdown table comparing our evaluation rewards with SB3's per config (seeded, so the
 /// same inputs give the same table): means with 95% bootstrap intervals, the difference of
 /// means with its bootstrap interval, Welch's t-test and a 20,000-relabelling permutation test.
-pub fn compare_with_sb3(ours: &[(String, f64)], sb3: &[(String, f64)]) -> String {
+/// `quantity` names the compared number in the header (e.g. "eval reward").
+pub fn compare_with_sb3(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) -> String {
     let cfg = Config::for_scale(Scale::Full);
-    let mut md = String::from(
-        "| config | ours: eval reward (95% CI) | SB3: eval reward (95% CI) | chapter | ours − SB3 (95% CI) | Welch's t-test p | permutation p |\n\
+    let mut md = format!(
+        "| config | ours: {quantity} (95% CI) | SB3: {quantity} (95% CI) | chapter | ours − SB3 (95% CI) | Welch's t-test p | permutation p |\n\
          |---|---|---|---|---|---|---|\n",
     );
     for (c, rc) in cfg.configs.iter().enumerate() {
@@ -347,6 +382,11 @@ pub fn compare_with_sb3(ours: &[(String, f64)], sb3: &[(String, f64)]) -> String
             );
             continue;
         }
+        let chapter = if quantity.contains("ep_rew_mean") {
+            format!("≈{:.0}", rc.chapter_ep_rew_mean)
+        } else {
+            rc.chapter_eval.to_string()
+        };
         let salt = 77 + c as u64;
         let welch = twosample::welch_t_test(&a, &b);
         md += &format!(
@@ -356,7 +396,7 @@ pub fn compare_with_sb3(ours: &[(String, f64)], sb3: &[(String, f64)]) -> String
             a.len(),
             fmt_interval(stats::bootstrap_mean_ci(&b, salt + 1)),
             b.len(),
-            rc.chapter_eval,
+            chapter,
             fmt_interval(twosample::bootstrap_diff_ci(&a, &b, salt + 2)),
             welch.map_or("– (needs 2 seeds each)".to_string(), |w| format!(
                 "{:.3} (t = {:.2}, df = {:.1})",
@@ -385,7 +425,7 @@ mod tests {
         let sb3: Vec<(String, f64)> = (0..4)
             .map(|i| ("A".to_string(), -400.0 - i as f64))
             .collect();
-        let md = compare_with_sb3(&ours, &sb3);
+        let md = compare_with_sb3("eval reward", &ours, &sb3);
         let rows: Vec<&str> = md.lines().skip(2).collect();
         assert_eq!(rows.len(), 2);
         assert!(
