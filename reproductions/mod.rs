@@ -13,6 +13,7 @@ pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
 pub mod s13_07_dqn;
 pub mod s13_08_a2c;
+pub mod s13_08_ppo;
 pub mod s13_08_reinforce;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
@@ -123,6 +124,12 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.8.2-reinforce",
         title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
         run: s13_08_reinforce::run,
+        cheap: false,
+    },
+    Reproduction {
+        id: "13.8.2-ppo",
+        title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
+        run: s13_08_ppo::run,
         cheap: false,
     },
     Reproduction {

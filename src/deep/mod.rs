@@ -5,9 +5,12 @@
 //! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
 //! - [`reinforce`]: REINFORCE with a learned baseline on Pendulum-v1 (13.8.2);
 //! - [`a2c`]: the chapter's one-episode advantage actor-critic on MountainCar-v0 (13.8.3).
+//! - [`ppo`]: PPO with stable-baselines3 2.9.2's semantics (clipped surrogate, GAE with
+//!   timeout bootstrapping, 4 envs in lockstep).
 
 pub mod a2c;
 pub mod dqn;
 pub mod gae;
 pub mod reinforce;
+pub mod ppo;
 pub mod running_norm;
