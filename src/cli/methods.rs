@@ -146,6 +146,60 @@ const ROWS: &[Row] = &[
         reference_label: "500 (the time limit)",
     },
     Row {
+        id: "13.8.2-reinforce",
+        method: "REINFORCE with baseline (faithful)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "/scalars/variants/faithful/eval_return_per_200_steps",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.8.2-reinforce",
+        method: "REINFORCE with baseline (corrected)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "/scalars/variants/corrected/eval_return_per_200_steps",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.8.2-ppo",
+        method: "PPO, config A",
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value: "/scalars/configs/A/eval_mean_reward",
+        reference: Some("/scalars/configs/A/chapter_eval_reward"),
+        reference_label: "the chapter's single run",
+    },
+    Row {
+        id: "13.8.2-ppo",
+        method: "PPO, config B",
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value: "/scalars/configs/B/eval_mean_reward",
+        reference: Some("/scalars/configs/B/chapter_eval_reward"),
+        reference_label: "the chapter's single run",
+    },
+    Row {
+        id: "13.8.3",
+        method: "A2C (faithful)",
+        kind: ["model-free", "actor-critic", "on-policy"],
+        metric: "greedy success rate (pooled)",
+        value: "/scalars/variants/faithful/greedy_success_pooled",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
+        id: "13.8.3",
+        method: "A2C (corrected)",
+        kind: ["model-free", "actor-critic", "on-policy"],
+        metric: "greedy success rate (pooled)",
+        value: "/scalars/variants/corrected/greedy_success_pooled",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
         id: "13.9.1",
         method: "ε-greedy, decaying ε",
         kind: ["model-free", "none", "—"],
@@ -221,6 +275,9 @@ const ROWS: &[Row] = &[
 
 fn fmt_num(x: f64) -> String {
     let a = x.abs();
+    if a < 1e-12 {
+        return "0".to_string();
+    }
     if a != 0.0 && !(1e-3..1e5).contains(&a) {
         format!("{x:.3e}")
     } else if a >= 100.0 {
@@ -265,7 +322,7 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
     let mut md = String::from(
-        "| section | method | model | gradients | data | measured quantity | measured (95% CI over seeds) | exact reference | wall time of the section |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| section | method | model | gradients | data | measured quantity | measured (95% CI over seeds) | reference (exact where the model is known) | wall time of the section |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut cache: BTreeMap<&str, Option<Value>> = BTreeMap::new();
     for row in ROWS {

@@ -11,6 +11,6 @@
 pub mod a2c;
 pub mod dqn;
 pub mod gae;
-pub mod reinforce;
 pub mod ppo;
+pub mod reinforce;
 pub mod running_norm;
