@@ -7,10 +7,12 @@
 //!   backwards; a `done` cuts both the bootstrap and the accumulation, so one rollout may hold
 //!   several episodes. Returns (the critic's targets) are Â_t + V(s_t): [`returns`].
 //!
-//! `done_t` means the episode *terminated* with step t (s_{t+1} is terminal, worth 0). A
-//! time-limit truncation is not a termination: leave `done_t` false and, if the rollout goes
-//! on with a new episode, fold γ·V(final observation) into `r_t` as SB3 does, or end the
-//! rollout there and pass that value as `last_value`.
+//! `done_t` means the episode ended with step t, so nothing after it belongs to the same
+//! episode. For a termination that is all (s_{t+1} is terminal, worth 0). A time-limit
+//! truncation also ends the episode inside the rollout, so it too must set `done_t` (otherwise
+//! the recursion would bootstrap from the *next* episode's first state); its lost future value
+//! goes into the reward instead, r_t + γ·V(final observation), as SB3 does. Only when the
+//! rollout itself ends at the cut may `done` stay false with that value passed as `last_value`.
 
 use crate::{Error, Result};
 
