@@ -29,7 +29,7 @@ pub fn normal_mean_ci(xs: &[f64]) -> Interval {
 /// Number of bootstrap resamples.
 pub const RESAMPLES: usize = 2000;
 
-/// 95% percentile-bootstrap interval of the mean of `xs`, from [`RESAMPLES`] resamples drawn
+/// 95% percentile-bootstrap interval of the mean of `xs`, from 2000 resamples (`RESAMPLES`) drawn
 /// from a ChaCha8 stream seeded by `seed` (so the interval is reproducible).
 pub fn bootstrap_mean_ci(xs: &[f64], seed: u64) -> Interval {
     let n = xs.len();
