@@ -13,7 +13,7 @@ use crate::env::{Env, ShapingGrid};
 use crate::mdp::{TabularMdp, Transition, dp};
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
-use crate::stats::{self, Interval};
+use crate::stats;
 use crate::tabular::{QTable, epsilon_greedy, validate};
 use crate::{Error, Result, progress, rng, seeds};
 use serde_json::json;
@@ -200,25 +200,6 @@ fn policy_figure(q: &QTable, title: &str) -> Result<String> {
     plot::grid(N, N, title, &cells)
 }
 
-fn band_series(name: &str, runs: &[Vec<f64>]) -> (Series, Vec<Interval>) {
-    let b = stats::curve_bands(runs);
-    let s = Series {
-        name: name.into(),
-        points: b
-            .iter()
-            .enumerate()
-            .map(|(i, iv)| (i as f64, iv.mean))
-            .collect(),
-        band: Some(
-            b.iter()
-                .enumerate()
-                .map(|(i, iv)| (i as f64, iv.low, iv.high))
-                .collect(),
-        ),
-    };
-    (s, b)
-}
-
 /// Runs 13.9.3.
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut cfg = config(ctx.scale);
@@ -313,8 +294,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     for (name, runs) in [("baseline", &base), ("shaped", &shaped)] {
         let returns: Vec<Vec<f64>> = runs.iter().map(|l| l.returns.clone()).collect();
         let steps: Vec<Vec<f64>> = runs.iter().map(|l| l.steps.clone()).collect();
-        let (rs, rb) = band_series(name, &returns);
-        let (ss, sb) = band_series(name, &steps);
+        let (rb, sb) = (stats::curve_bands(&returns), stats::curve_bands(&steps));
+        let (rs, ss) = (
+            super::common::band_series(name, &returns, |t| t as f64),
+            super::common::band_series(name, &steps, |t| t as f64),
+        );
         for e in 0..cfg.episodes {
             curves.push(vec![
                 name.into(),
