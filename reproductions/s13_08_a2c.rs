@@ -94,16 +94,13 @@ pub struct Config {
 }
 
 impl Config {
-    /// `Full`: the chapter's network and settings, 5 seeds per variant, but 2,000 episodes per
-    /// run instead of the chapter's 8,000: one 200-step episode and its update cost ~40 ms of
-    /// CPU on the shared 2-core machine these results were made on, where this job got well
-    /// under one core, and 15 runs × 8,000 episodes (~80 CPU-minutes) did not fit the time
-    /// box. `run_one` takes any episode count; `Config::episodes` is the only knob. `Smoke`: 2 seeds, 4 episodes of at most 40
-    /// steps, a 16-wide trunk, 3 evaluation episodes.
+    /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 5 seeds per
+    /// variant. `Smoke`: 2 seeds, 4 episodes of at most 40 steps, a 16-wide trunk, 3 evaluation
+    /// episodes.
     pub fn for_scale(scale: Scale) -> Self {
         let full = Config {
             learner: A2cConfig::chapter(),
-            episodes: 2000,
+            episodes: 8000,
             seeds: 5,
             eval_episodes: 100,
             tail: 500,
@@ -191,26 +188,37 @@ fn fmt_ci(i: Interval, d: usize) -> String {
     format!("{:.d$} [{:.d$}, {:.d$}]", i.mean, i.low, i.high)
 }
 
-fn band(name: &str, runs: &[&Run], f: impl Fn(&EpisodeStats) -> f64, w: usize) -> Series {
+/// Figures plot at most ~2,000 points per series: with 8,000 episodes the SVGs would otherwise
+/// be several times larger for no visible detail (the moving average is 100 episodes wide).
+const MAX_PLOTTED_POINTS: usize = 2000;
+
+/// `bounds` clips the band (not the mean) to a quantity's range: a normal interval over five
+/// seeds of a share can otherwise reach below 0.
+fn band(
+    name: &str,
+    runs: &[&Run],
+    f: impl Fn(&EpisodeStats) -> f64,
+    w: usize,
+    bounds: (f64, f64),
+) -> Series {
     let smooth: Vec<Vec<f64>> = runs
         .iter()
         .map(|r| stats::moving_average(&r.episodes.iter().map(&f).collect::<Vec<_>>(), w))
         .collect();
-    let b = stats::curve_bands(&smooth);
-    Series {
-        name: name.to_string(),
-        points: b
-            .iter()
-            .enumerate()
-            .map(|(e, x)| (e as f64, x.mean))
-            .collect(),
-        band: Some(
-            b.iter()
-                .enumerate()
-                .map(|(e, x)| (e as f64, x.low, x.high))
-                .collect(),
-        ),
+    let len = smooth.first().map_or(0, Vec::len);
+    let stride = len.div_ceil(MAX_PLOTTED_POINTS).max(1);
+    let thinned: Vec<Vec<f64>> = smooth
+        .iter()
+        .map(|xs| xs.iter().copied().step_by(stride).collect())
+        .collect();
+    let mut series = super::common::band_series(name, &thinned, |i| (i * stride) as f64);
+    if let Some(b) = series.band.as_mut() {
+        for (_, lo, hi) in b.iter_mut() {
+            *lo = lo.clamp(bounds.0, bounds.1);
+            *hi = hi.clamp(bounds.0, bounds.1);
+        }
     }
+    series
 }
 
 /// Runs 13.8.3.
@@ -320,12 +328,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "greedy_mean_steps": interval_json(steps_ci),
             }),
         );
-        s_ret.push(band(v.name(), &vr, |e| e.shaped_return, cfg.smooth));
+        s_ret.push(band(
+            v.name(),
+            &vr,
+            |e| e.shaped_return,
+            cfg.smooth,
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ));
         s_goal.push(band(
             v.name(),
             &vr,
             |e| f64::from(u8::from(e.reached_goal)),
             cfg.smooth,
+            (0.0, 1.0),
         ));
     }
     let mut trace = String::from(
