@@ -1,7 +1,9 @@
 //! Network-core speed for the chapter's DQN network 4-64-64-2: forward at batch 1 and 64, one
 //! whole DQN training step at batch 64 (target forward, online forward, MSE, backward, Adam),
 //! and the machine's non-FMA f32 peak as this build compiles it, to compare the step with what
-//! its FLOP count allows. Elements per second are FLOP/s.
+//! its FLOP count allows. Elements per second are FLOP/s, except in `dqn_training`: the
+//! chapter's whole DQN loop (faithful variant, 30 episodes, seed 0), whose elements are
+//! environment steps, to compare with `tools/peers/dqn_torch.py 30`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::RngExt;
@@ -89,5 +91,30 @@ fn peak(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, forward, dqn_step, peak);
+fn dqn_training(c: &mut Criterion) {
+    use rlbook::reproductions::Scale;
+    use rlbook::reproductions::s13_07_dqn::{Config, Variant, run_one};
+    // One greedy evaluation episode only: the peer does no evaluation.
+    let cfg = Config {
+        episodes: 30,
+        eval_episodes: 1,
+        ..Config::for_scale(Scale::Full)
+    };
+    // The run is deterministic, so every iteration takes exactly these steps.
+    let steps: u64 = run_one(Variant::Faithful, 0, &cfg)
+        .expect("DQN run")
+        .lengths
+        .iter()
+        .map(|&l| u64::from(l))
+        .sum();
+    let mut group = c.benchmark_group("dqn_training");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(steps));
+    group.bench_function("faithful_30_episodes", |b| {
+        b.iter(|| black_box(run_one(Variant::Faithful, 0, &cfg).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, forward, dqn_step, peak, dqn_training);
 criterion_main!(benches);

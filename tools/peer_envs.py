@@ -8,10 +8,15 @@ wrappers, as the chapter uses them), uniformly random actions drawn before the t
 reset at the end of each episode. Prints steps per second (best of 5 runs of 20,000 steps).
 """
 
+import os
+import sys
 import time
 
 import gymnasium as gym
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "peers"))
+from record import record  # noqa: E402
 
 STEPS = 20_000
 ENVS = ["CartPole-v1", "MountainCar-v0", "Pendulum-v1", "Taxi-v3", "CliffWalking-v1", "Blackjack-v1"]
@@ -39,10 +44,18 @@ def time_env(env_id):
     return STEPS / best
 
 
+# benches/envs.rs times 10,000 steps per iteration.
+BENCH_STEPS = 10_000
+
+
 def main():
     print(f"gymnasium {gym.__version__}, numpy {np.__version__}")
+    timings = []
     for env_id in ENVS:
-        print(f"{env_id:16} {time_env(env_id):12.0f} steps/s")
+        rate = time_env(env_id)
+        print(f"{env_id:16} {rate:12.0f} steps/s")
+        timings.append((f"env_step/{env_id}", BENCH_STEPS / rate, "10,000 random-action steps"))
+    print("wrote", record("envs", timings))
 
 
 if __name__ == "__main__":

@@ -5,12 +5,18 @@ use anyhow::{Context, Result, anyhow};
 use mdbook_driver::MDBook;
 use std::path::{Path, PathBuf};
 
-/// Builds the book rooted at `dir` (its `book.toml`); returns the output directory.
-pub fn build(dir: &Path) -> Result<PathBuf> {
+/// Builds the book rooted at `dir` (its `book.toml`) into `out` (default: the `build-dir` of
+/// `book.toml`); returns the output directory.
+pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     // The generated method table lives beside the results the book includes.
     let results = dir.join("src/results");
     if results.is_dir() {
         super::methods::write_method_table(&results)?;
+        // The performance page needs collected benchmarks; without them the committed page
+        // stays as it is.
+        if results.join(super::perf::CRITERION_FILE).is_file() {
+            super::perf::write_performance_page(&results, &dir.join("../tools/peers/results"))?;
+        }
     }
     let mut book = MDBook::load(dir)
         .map_err(|e| anyhow!("{e:#}"))
@@ -18,6 +24,10 @@ pub fn build(dir: &Path) -> Result<PathBuf> {
     // book.toml declares [preprocessor.katex] (for its options and its ordering after `links`);
     // registering the library's processor under the same name replaces the external command.
     book.with_preprocessor(mdbook_katex::preprocess::KatexProcessor);
+    if let Some(out) = out {
+        book.config.build.build_dir =
+            std::path::absolute(out).with_context(|| format!("resolving {}", out.display()))?;
+    }
     book.build()
         .map_err(|e| anyhow!("{e:#}"))
         .with_context(|| format!("building the book in {}", dir.display()))?;

@@ -2,6 +2,7 @@
 
 mod book;
 mod methods;
+mod perf;
 mod trace;
 
 use anyhow::{Context, Result, bail};
@@ -70,6 +71,22 @@ enum Command {
         /// The book directory.
         #[arg(long, default_value = "book")]
         dir: PathBuf,
+        /// Where to write the HTML (default: book.toml's build-dir, book/build).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Collect criterion's estimates (after `cargo bench`) into results/perf/criterion.json and
+    /// regenerate the book's performance page from them and the peer timings.
+    Perf {
+        /// criterion's output directory.
+        #[arg(long, default_value = "target/criterion")]
+        criterion: PathBuf,
+        /// Results directory.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
+        /// The Python peers' timing files.
+        #[arg(long, default_value = "tools/peers/results")]
+        peers: PathBuf,
     },
     /// Export a results directory (every CSV) as Parquet files beside the CSVs.
     #[cfg(feature = "polars")]
@@ -196,15 +213,28 @@ pub fn main() -> Result<ExitCode> {
             };
             run_all(&selected(&[])?, &ctx)?;
             if !no_book {
-                let dest = book::build(Path::new("book"))?;
+                let dest = book::build(Path::new("book"), None)?;
                 println!("book: {}", dest.display());
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
         Command::Trace { request } => trace::run(request.as_deref())?,
-        Command::Book { dir } => {
-            let dest = book::build(&dir)?;
+        Command::Book { dir, out } => {
+            let dest = book::build(&dir, out.as_deref())?;
             println!("book: {}", dest.display());
+        }
+        Command::Perf {
+            criterion,
+            results,
+            peers,
+        } => {
+            let file = perf::collect(&criterion, &results.join(perf::CRITERION_FILE))?;
+            println!("{}", file.display());
+            let (page, missing) = perf::write_performance_page(&results, &peers)?;
+            println!("{}", page.display());
+            for m in missing {
+                println!("missing: {m}");
+            }
         }
         #[cfg(feature = "polars")]
         Command::Export {

@@ -115,10 +115,19 @@ impl Gridworld {
         let term = terminal.clone();
         TabularMdp::from_fn(n, 4, terminal, |s, a| {
             let next = self.next_state(s, a);
+            // The same value as `reward_into(next)`, without its linear search of `holes`
+            // (quadratic in the grid's size for the 10^6-state grids of benches/dp.rs).
+            let reward = if next == self.goal {
+                self.goal_reward
+            } else if term[next] {
+                self.hole_reward
+            } else {
+                self.step_reward
+            };
             vec![Transition {
                 prob: 1.0,
                 next,
-                reward: self.reward_into(next),
+                reward,
                 done: term[next],
             }]
         })

@@ -92,6 +92,15 @@ impl TabularMdp {
         self.n_actions
     }
 
+    /// Bytes of the model's arrays (transition offsets, transitions, terminal flags): what one
+    /// full value-iteration sweep must stream from memory besides the value vector, used to
+    /// compare sweep speed with the machine's memory bandwidth.
+    pub fn model_bytes(&self) -> usize {
+        self.offsets.len() * std::mem::size_of::<usize>()
+            + self.transitions.len() * std::mem::size_of::<Transition>()
+            + self.terminal.len() * std::mem::size_of::<bool>()
+    }
+
     /// Whether `s` is an absorbing terminal state.
     pub fn is_terminal(&self, s: usize) -> bool {
         self.terminal[s]

@@ -1,6 +1,7 @@
 """The chapter's 13.6.1 loop (every-visit MC control on Blackjack-v1), timed; no plotting.
 gymnasium==1.2.3. The chapter's sum<12 aliasing is kept (it is the same code)."""
 import sys, time, json
+from record import record
 import gymnasium as gym
 import numpy as np
 
@@ -40,4 +41,6 @@ for episode in range(num_episodes):
         Q[idx + (action,)] += (G - Q[idx + (action,)]) / counts[idx + (action,)]
     if episode % 100 == 0:
         avg_returns.append(np.mean(episode_returns[-100:]) if episode >= 100 else 0)
-print(json.dumps({"section": "13.6.1", "episodes": num_episodes, "seconds": time.perf_counter() - t0}))
+seconds = time.perf_counter() - t0
+print(json.dumps({"section": "13.6.1", "episodes": num_episodes, "seconds": seconds}))
+record("13.6.1", [("blackjack_mc_1000_episodes", seconds * 1000 / num_episodes, "1,000 episodes of MC control")])

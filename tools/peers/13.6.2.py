@@ -1,6 +1,7 @@
 """13.6.2 has no code in the chapter: the same TD(0) / constant-alpha MC comparison on the
 5-state random walk as rlbook's (one run: 100 episodes, 7 methods), in plain NumPy, timed."""
 import sys, time, json
+from record import record
 import numpy as np
 
 runs = int(sys.argv[1]) if len(sys.argv) > 1 else 100
@@ -26,4 +27,6 @@ for _ in range(runs):
                 for st in states[:-1]:
                     V[st] += alpha * (R - V[st])
             errs.append(np.sqrt(np.mean((V[1:6] - truth) ** 2)))
-print(json.dumps({"section": "13.6.2", "runs": runs, "seconds": time.perf_counter() - t0}))
+seconds = time.perf_counter() - t0
+print(json.dumps({"section": "13.6.2", "runs": runs, "seconds": seconds}))
+record("13.6.2", [("random_walk_td0_mc_100_episodes_7_methods", seconds / runs, "one run: 100 episodes x 7 methods")])

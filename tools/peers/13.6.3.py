@@ -1,5 +1,6 @@
 """The chapter's 13.6.3 loop (SARSA on CliffWalking-v1), timed; no plotting. gymnasium==1.2.3."""
 import sys, time, json
+from record import record
 import gymnasium as gym
 import numpy as np
 
@@ -21,5 +22,7 @@ for episode in range(episodes):
         state, action = next_state, next_action
         total_reward += reward
     episode_rewards.append(total_reward)
-print(json.dumps({"section": "13.6.3", "episodes": episodes, "seconds": time.perf_counter() - t0,
+seconds = time.perf_counter() - t0
+record("13.6.3", [("cliff_sarsa_500_episodes", seconds * 500 / episodes, "500 SARSA episodes")])
+print(json.dumps({"section": "13.6.3", "episodes": episodes, "seconds": seconds,
                   "last_100_mean": float(np.mean(episode_rewards[-100:]))}))

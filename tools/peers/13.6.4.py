@@ -1,5 +1,6 @@
 """The chapter's 13.6.4 loop (Q-learning on Taxi-v3), timed; no plotting. gymnasium==1.2.3."""
 import sys, time, json
+from record import record
 import gymnasium as gym
 import numpy as np
 
@@ -20,5 +21,7 @@ for episode in range(episodes):
         state = next_state
         total_reward += reward
     episode_rewards.append(total_reward)
-print(json.dumps({"section": "13.6.4", "episodes": episodes, "seconds": time.perf_counter() - t0,
+seconds = time.perf_counter() - t0
+record("13.6.4", [("taxi_q_learning_1000_episodes", seconds * 1000 / episodes, "1,000 Q-learning episodes")])
+print(json.dumps({"section": "13.6.4", "episodes": episodes, "seconds": seconds,
                   "last_100_mean": float(np.mean(episode_rewards[-100:]))}))

@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
 import torch.optim as optim  # noqa: E402
+from record import record  # noqa: E402
 
 torch.set_num_threads(1)
 episodes = int(sys.argv[1]) if len(sys.argv) > 1 else 100
@@ -103,3 +104,7 @@ print(f"torch {torch.__version__}, gymnasium {gym.__version__}, seed {seed}")
 print(f"episodes {episodes}, env steps {steps}, capped {capped}, wall {wall:.2f} s")
 print(f"per episode {wall / episodes * 1e3:.2f} ms, per step {wall / steps * 1e6:.1f} us")
 print(f"last-10 mean return {np.mean(returns[-10:]):.1f}")
+record(
+    "13.7.2",
+    [(f"dqn_training/faithful_{episodes}_episodes", wall / steps, "one environment step of the chapter's DQN loop", True)],
+)

@@ -14,6 +14,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
+from record import record  # noqa: E402
 
 torch.set_num_threads(1)
 torch.manual_seed(0)
@@ -80,7 +81,16 @@ def step():
     opt.step()
 
 
+f1, f64, st = timeit(fwd1), timeit(fwd64), timeit(step, inner=100)
 print(f"torch {torch.__version__}, threads {torch.get_num_threads()}")
-print(f"forward batch 1:   {timeit(fwd1):8.2f} us")
-print(f"forward batch 64:  {timeit(fwd64):8.2f} us")
-print(f"dqn train step 64: {timeit(step, inner=100):8.2f} us")
+print(f"forward batch 1:   {f1:8.2f} us")
+print(f"forward batch 64:  {f64:8.2f} us")
+print(f"dqn train step 64: {st:8.2f} us")
+record(
+    "nn",
+    [
+        ("nn_forward_4_64_64_2/batch_1", f1 * 1e-6, "forward pass, batch 1"),
+        ("nn_forward_4_64_64_2/batch_64", f64 * 1e-6, "forward pass, batch 64"),
+        ("dqn_train_step_4_64_64_2/batch_64_adam", st * 1e-6, "the chapter's DQN update, batch 64"),
+    ],
+)

@@ -13,10 +13,12 @@ run appends its rows to tools/peers/results/ (written at once, so partial batche
 - ppo_sb3_progress.csv: config,seed,timesteps,ep_rew_mean,fps  (one row per rollout, read
   at the end of each rollout from the same ep_info_buffer SB3's logger averages; fps as SB3
   logs it: steps since learn() started / seconds since learn() started)
-- ppo_sb3_eval.csv: config,seed,mean_reward,std_reward,fps,train_seconds,eval_protocol
+- ppo_sb3_eval.csv: config,seed,mean_reward,std_reward,fps,train_seconds,eval_protocol,cpu_seconds,timesteps
+  (cpu_seconds: this process's CPU time inside learn(); empty for the first runs, made before
+  it was recorded)
 
-fps is wall-clock; on a shared machine compare CPU time instead (`/usr/bin/time -f "user %U s"`
-around a one-seed call, or the process's utime in /proc/<pid>/stat), as book/src/13.8.2-ppo.md does.
+fps is wall-clock; on a shared machine compare CPU time instead (cpu_seconds), as the book's
+performance page does.
 
 Evaluation is the chapter's, on the training VecEnv, deterministic actions:
 - A: 10 rounds of `vec_env.reset()` then step all 4 envs until all are done; a round's value is
@@ -114,9 +116,11 @@ def run(config, seed):
         verbose=0,
     )
     cb = Progress()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=c["total"], callback=cb)
     train_s = time.perf_counter() - t0
+    # CPU seconds of this process: on a shared machine wall time also counts other jobs.
+    cpu_s = time.process_time() - c0
     fps = model.num_timesteps / train_s
     if config == "A":
         mean, std = eval_a(model, vec_env)
@@ -131,8 +135,8 @@ def run(config, seed):
     )
     append(
         "ppo_sb3_eval.csv",
-        ["config", "seed", "mean_reward", "std_reward", "fps", "train_seconds", "eval_protocol"],
-        [(config, seed, mean, std, round(fps, 1), round(train_s, 2), protocol)],
+        ["config", "seed", "mean_reward", "std_reward", "fps", "train_seconds", "eval_protocol", "cpu_seconds", "timesteps"],
+        [(config, seed, mean, std, round(fps, 1), round(train_s, 2), protocol, round(cpu_s, 2), model.num_timesteps)],
     )
     print(
         f"{config} seed {seed}: {model.num_timesteps} steps in {train_s:.1f} s ({fps:.0f} steps/s), "
@@ -143,7 +147,7 @@ def run(config, seed):
 
 def main():
     arg = sys.argv[1] if len(sys.argv) > 1 else "3"
-    seeds = [int(s) for s in arg.split(",")] if "," in arg else list(range(int(arg)))
+    seeds = [int(s) for s in arg.split(",") if s] if "," in arg else list(range(int(arg)))
     configs = (sys.argv[2] if len(sys.argv) > 2 else "A,B").split(",")
     os.makedirs(OUT, exist_ok=True)
     for seed in seeds:

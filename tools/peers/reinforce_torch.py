@@ -20,6 +20,7 @@ import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 import torch.optim as optim  # noqa: E402
+from record import record  # noqa: E402
 from torch.distributions import Normal  # noqa: E402
 
 torch.set_num_threads(1)
@@ -104,3 +105,4 @@ for update in range(updates):
         print(f"update {update}: avg reward {batch_rewards / num_envs:.2f}, entropy {torch.mean(torch.stack(all_h)).item():.2f}")
 elapsed = time.perf_counter() - start
 print(f"{updates} updates in {elapsed:.2f} s: {1000 * elapsed / updates:.1f} ms per update (1200 env steps each)")
+record("13.8.2-reinforce", [("pg/reinforce_update_faithful", elapsed / updates, "one update: 4 x 300 Pendulum steps, actor and critic steps")])

@@ -14,6 +14,7 @@ import statistics
 import time
 
 import numpy as np
+from record import record
 
 MEANS = [0.1, 0.5, 0.9, 0.3, 0.7]
 
@@ -88,3 +89,12 @@ if __name__ == "__main__":
         "shaping_shaped_s_per_run": timed(lambda r: shaping_run(True, r), 5),
     }
     print(json.dumps(result, indent=2))
+    record(
+        "13.9",
+        [
+            ("bandit_1000_pulls/epsilon_greedy", result["bandit_epsilon_greedy_s_per_run"], "one 1,000-pull run"),
+            ("bandit_1000_pulls/softmax", result["bandit_softmax_s_per_run"], "one 1,000-pull run"),
+            ("shaping_500_episodes/baseline", result["shaping_baseline_s_per_run"], "one 500-episode learner"),
+            ("shaping_500_episodes/shaped", result["shaping_shaped_s_per_run"], "one 500-episode learner"),
+        ],
+    )

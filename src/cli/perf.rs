@@ -1,0 +1,759 @@
+//! The book's performance page, generated from measurements only: criterion's estimates
+//! (collected by `rlbook perf` into `results/perf/criterion.json`), the Python peers' timings
+//! (`tools/peers/results/*.json`, written by `tools/peers/record.py`), stable-baselines3's runs
+//! (`tools/peers/results/ppo_sb3_eval.csv`) and the section wall times in
+//! `results/timings.json`. Nothing on the page is typed by hand; a missing measurement shows as
+//! "–" and is listed under the tables.
+
+use anyhow::{Context, Result, anyhow};
+use rlbook::env::gridworld::Gridworld;
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Where `rlbook perf` writes the collected criterion estimates, relative to the results dir.
+pub const CRITERION_FILE: &str = "perf/criterion.json";
+
+/// One criterion benchmark's median time per iteration and its throughput.
+#[derive(Debug, Clone, PartialEq)]
+struct Bench {
+    median_s: f64,
+    /// Elements (or bytes) per iteration, if the benchmark declares a throughput.
+    elements: Option<f64>,
+    bytes: Option<f64>,
+}
+
+/// One peer timing: seconds for the work of one iteration of `bench` (or per element).
+#[derive(Debug, Clone)]
+struct PeerTiming {
+    seconds: f64,
+    per_element: bool,
+}
+
+/// Reads every `<dir>/**/new/{benchmark,estimates}.json` pair under criterion's output
+/// directory and writes them, with a description of the machine, to `out` (atomically).
+pub fn collect(criterion: &Path, out: &Path) -> Result<PathBuf> {
+    let mut benches = BTreeMap::new();
+    walk(criterion, &mut benches)?;
+    if benches.is_empty() {
+        return Err(anyhow!(
+            "no criterion estimates under {} (run `cargo bench` first)",
+            criterion.display()
+        ));
+    }
+    let doc = json!({
+        "machine": machine(),
+        "command": "cargo bench && cargo run --release -- perf",
+        "benches": benches,
+    });
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let tmp = out.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(&doc)? + "\n")
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, out).with_context(|| format!("renaming onto {}", out.display()))?;
+    Ok(out.to_path_buf())
+}
+
+fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
+    let entries =
+        std::fs::read_dir(dir).with_context(|| format!("reading directory {}", dir.display()))?;
+    for entry in entries {
+        let path = entry?.path();
+        if !path.is_dir() {
+            continue;
+        }
+        let (meta, est) = (path.join("benchmark.json"), path.join("estimates.json"));
+        if path.file_name().is_some_and(|n| n == "new") && meta.is_file() && est.is_file() {
+            let meta: Value = read_json(&meta)?;
+            let est: Value = read_json(&est)?;
+            let id = meta["full_id"]
+                .as_str()
+                .ok_or_else(|| anyhow!("{}: no full_id", path.display()))?;
+            let median = &est["median"];
+            let ns = |p: &str| median.pointer(p).and_then(Value::as_f64);
+            let (Some(m), Some(lo), Some(hi)) = (
+                ns("/point_estimate"),
+                ns("/confidence_interval/lower_bound"),
+                ns("/confidence_interval/upper_bound"),
+            ) else {
+                return Err(anyhow!("{}: no median estimate", path.display()));
+            };
+            into.insert(
+                id.to_string(),
+                json!({"median_ns": m, "low_ns": lo, "high_ns": hi, "throughput": meta["throughput"]}),
+            );
+        } else if path.file_name().is_none_or(|n| n != "report") {
+            walk(&path, into)?;
+        }
+    }
+    Ok(())
+}
+
+fn read_json(path: &Path) -> Result<Value> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+fn machine() -> Value {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu = cpuinfo
+        .lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split_once(':'))
+        .map_or("unknown", |(_, v)| v.trim())
+        .to_string();
+    let flags: Vec<&str> = cpuinfo
+        .lines()
+        .find(|l| l.starts_with("flags"))
+        .map(|l| l.split_whitespace().collect())
+        .unwrap_or_default();
+    let simd: Vec<&str> = ["sse4_2", "avx", "avx2", "fma", "avx512f"]
+        .into_iter()
+        .filter(|f| flags.contains(f))
+        .collect();
+    let rustc = std::process::Command::new(std::env::var("RUSTC").unwrap_or("rustc".into()))
+        .arg("--version")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    json!({
+        "cpu": cpu,
+        "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
+        "cache_bytes": caches(),
+        "simd_flags": simd,
+        "rustc": rustc,
+        "collected": today(),
+    })
+}
+
+/// Data/unified cache sizes of cpu0 by level (`{"L1": .., "L2": .., "L3": ..}`), from sysfs.
+fn caches() -> Value {
+    let mut out = serde_json::Map::new();
+    for i in 0..8 {
+        let dir = format!("/sys/devices/system/cpu/cpu0/cache/index{i}");
+        let read = |f: &str| std::fs::read_to_string(format!("{dir}/{f}")).ok();
+        let (Some(level), Some(kind), Some(size)) = (read("level"), read("type"), read("size"))
+        else {
+            continue;
+        };
+        if kind.trim() == "Instruction" {
+            continue;
+        }
+        let size = size.trim();
+        let bytes = match size.strip_suffix('K') {
+            Some(k) => k.parse::<u64>().ok().map(|k| k * 1024),
+            None => size
+                .strip_suffix('M')
+                .and_then(|m| m.parse::<u64>().ok())
+                .map(|m| m << 20),
+        };
+        if let Some(b) = bytes {
+            out.insert(format!("L{}", level.trim()), b.into());
+        }
+    }
+    Value::Object(out)
+}
+
+/// Today's UTC date as YYYY-MM-DD (civil-from-days, so no date crate is needed for one line).
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+fn load_benches(results: &Path) -> Result<(Value, BTreeMap<String, Bench>)> {
+    let doc = read_json(&results.join(CRITERION_FILE))?;
+    let mut out = BTreeMap::new();
+    if let Some(map) = doc["benches"].as_object() {
+        for (id, b) in map {
+            let f = |k: &str| b[k].as_f64().unwrap_or(f64::NAN) * 1e-9;
+            out.insert(
+                id.clone(),
+                Bench {
+                    median_s: f("median_ns"),
+                    elements: b.pointer("/throughput/Elements").and_then(Value::as_f64),
+                    bytes: b.pointer("/throughput/Bytes").and_then(Value::as_f64),
+                },
+            );
+        }
+    }
+    Ok((doc["machine"].clone(), out))
+}
+
+/// Every peer JSON in `peers`, and the timings indexed by benchmark id.
+fn load_peers(peers: &Path) -> Result<(Vec<Value>, BTreeMap<String, PeerTiming>)> {
+    let mut docs = Vec::new();
+    let mut index = BTreeMap::new();
+    let Ok(entries) = std::fs::read_dir(peers) else {
+        return Ok((docs, index));
+    };
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    paths.sort();
+    for p in paths {
+        let doc = read_json(&p)?;
+        let Some(timings) = doc["timings"].as_array() else {
+            continue; // an older file without the shared schema
+        };
+        for t in timings {
+            let (Some(bench), Some(s)) = (t["bench"].as_str(), t["seconds_per_iter"].as_f64())
+            else {
+                return Err(anyhow!(
+                    "{}: a timing without bench or seconds",
+                    p.display()
+                ));
+            };
+            index.insert(
+                bench.to_string(),
+                PeerTiming {
+                    seconds: s,
+                    per_element: t["per_element"].as_bool().unwrap_or(false),
+                },
+            );
+        }
+        docs.push(doc);
+    }
+    Ok((docs, index))
+}
+
+/// Seconds as the shortest readable unit.
+fn fmt_time(s: f64) -> String {
+    if !s.is_finite() {
+        return "–".into();
+    }
+    let (v, unit) = if s >= 1.0 {
+        (s, "s")
+    } else if s >= 1e-3 {
+        (s * 1e3, "ms")
+    } else if s >= 1e-6 {
+        (s * 1e6, "µs")
+    } else {
+        (s * 1e9, "ns")
+    };
+    format!("{} {unit}", sig3(v))
+}
+
+/// Three significant digits, thousands separated, no exponent.
+fn sig3(v: f64) -> String {
+    let digits = if v.abs() >= 100.0 {
+        0
+    } else if v.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    let s = format!("{v:.digits$}");
+    let (int, frac) = s
+        .split_once('.')
+        .map_or((s.as_str(), None), |(a, b)| (a, Some(b)));
+    let (sign, int) = int.strip_prefix('-').map_or(("", int), |i| ("-", i));
+    let mut grouped = String::new();
+    for (i, ch) in int.chars().enumerate() {
+        if i > 0 && (int.len() - i) % 3 == 0 {
+            grouped.push(',');
+        }
+        grouped.push(ch);
+    }
+    match frac {
+        Some(f) => format!("{sign}{grouped}.{f}"),
+        None => format!("{sign}{grouped}"),
+    }
+}
+
+fn fmt_ratio(r: f64) -> String {
+    if r.is_finite() {
+        format!("{}×", sig3(r))
+    } else {
+        "–".into()
+    }
+}
+
+/// A comparison row of the per-section table: our criterion benchmark against the peer timing
+/// recorded under the same id.
+struct SectionRow {
+    section: &'static str,
+    work: &'static str,
+    bench: &'static str,
+}
+
+const SECTION_ROWS: &[SectionRow] = &[
+    SectionRow {
+        section: "13.6.1",
+        work: "Blackjack MC control, 1,000 episodes",
+        bench: "blackjack_mc_1000_episodes",
+    },
+    SectionRow {
+        section: "13.6.2",
+        work: "random walk, one run (100 episodes × 7 methods)",
+        bench: "random_walk_td0_mc_100_episodes_7_methods",
+    },
+    SectionRow {
+        section: "13.6.3",
+        work: "SARSA on CliffWalking, 500 episodes",
+        bench: "cliff_sarsa_500_episodes",
+    },
+    SectionRow {
+        section: "13.6.4",
+        work: "Q-learning on Taxi, 1,000 episodes",
+        bench: "taxi_q_learning_1000_episodes",
+    },
+    SectionRow {
+        section: "13.7.2",
+        work: "DQN on CartPole, per environment step (30 episodes)",
+        bench: "dqn_training/faithful_30_episodes",
+    },
+    SectionRow {
+        section: "13.7.2",
+        work: "one DQN update (batch 64, Adam)",
+        bench: "dqn_train_step_4_64_64_2/batch_64_adam",
+    },
+    SectionRow {
+        section: "13.8.2-reinforce",
+        work: "one REINFORCE update (4 × 300 Pendulum steps)",
+        bench: "pg/reinforce_update_faithful",
+    },
+    SectionRow {
+        section: "13.8.3",
+        work: "one A2C episode on MountainCar and its update",
+        bench: "pg/a2c_episode_update",
+    },
+    SectionRow {
+        section: "13.9.1",
+        work: "ε-greedy bandit, one 1,000-pull run",
+        bench: "bandit_1000_pulls/epsilon_greedy",
+    },
+    SectionRow {
+        section: "13.9.1",
+        work: "softmax bandit, one 1,000-pull run",
+        bench: "bandit_1000_pulls/softmax",
+    },
+    SectionRow {
+        section: "13.9.3",
+        work: "Q-learning on the 5×5 grid, 500 episodes, unshaped",
+        bench: "shaping_500_episodes/baseline",
+    },
+    SectionRow {
+        section: "13.9.3",
+        work: "the same, shaped",
+        bench: "shaping_500_episodes/shaped",
+    },
+];
+
+/// The PPO configs: (name, update benchmark). Both use the same 8,192-step rollout.
+const PPO_CONFIGS: [(&str, &str); 2] = [("A", "ppo_update/config_A"), ("B", "ppo_update/config_B")];
+const PPO_ROLLOUT: &str = "ppo_rollout/n_steps_2048_x_4_envs";
+/// The issue's speed target for PPO against stable-baselines3.
+const PPO_TARGET_RATIO: f64 = 20.0;
+
+/// Our time and the peer's for the same work, or why one is missing.
+fn pair(
+    benches: &BTreeMap<String, Bench>,
+    peers: &BTreeMap<String, PeerTiming>,
+    id: &str,
+) -> Option<(f64, f64)> {
+    let b = benches.get(id)?;
+    let p = peers.get(id)?;
+    if p.per_element {
+        Some((b.median_s / b.elements?, p.seconds))
+    } else {
+        Some((b.median_s, p.seconds))
+    }
+}
+
+/// SB3's steps per CPU-second (mean, min, max, n) for `config`, from the runs that recorded
+/// their CPU time.
+fn sb3_speed(peers: &Path, config: &str) -> Result<Option<(f64, f64, f64, usize)>> {
+    let path = peers.join("ppo_sb3_eval.csv");
+    let Ok(mut rdr) = csv::Reader::from_path(&path) else {
+        return Ok(None);
+    };
+    let headers = rdr.headers()?.clone();
+    let col = |n: &str| headers.iter().position(|h| h == n);
+    let (Some(c), Some(cpu), Some(ts)) = (col("config"), col("cpu_seconds"), col("timesteps"))
+    else {
+        return Ok(None);
+    };
+    let mut rates = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
+        if &rec[c] != config {
+            continue;
+        }
+        if let (Ok(cpu), Ok(ts)) = (rec[cpu].parse::<f64>(), rec[ts].parse::<f64>()) {
+            rates.push(ts / cpu);
+        }
+    }
+    if rates.is_empty() {
+        return Ok(None);
+    }
+    let lo = rates.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = rates.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Ok(Some((rlbook::stats::mean(&rates), lo, hi, rates.len())))
+}
+
+/// Writes `<results>/book/performance.md` from the measurements named in the module docs.
+/// `peers` is `tools/peers/results`. Returns the path and the measurements that were missing.
+pub fn write_performance_page(results: &Path, peers: &Path) -> Result<(PathBuf, Vec<String>)> {
+    let (machine, benches) = load_benches(results)?;
+    let (peer_docs, peer_index) = load_peers(peers)?;
+    let timings: BTreeMap<String, Value> = std::fs::read_to_string(results.join("timings.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default();
+    let mut missing = Vec::new();
+    let mut md = String::new();
+
+    let simd = machine["simd_flags"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(Value::as_str)
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .unwrap_or_default();
+    writeln!(
+        md,
+        "Benchmarks collected on {} from a {} ({} logical cores; SIMD: {simd}), built with {}.\n",
+        machine["collected"].as_str().unwrap_or("?"),
+        machine["cpu"].as_str().unwrap_or("?"),
+        machine["logical_cores"],
+        machine["rustc"].as_str().unwrap_or("?"),
+    )?;
+
+    // Per section.
+    md += "### The chapter's loops against ours\n\n";
+    md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction as `rlbook regenerate` runs it (all seeds and variants, both cores).\n\n";
+    md += "| section | work | chapter's Python | rlbook | speed-up | whole reproduction in rlbook |\n|---|---|---|---|---|---|\n";
+    // Each section's rows also go to `book/perf/<section>.md`, which its own page includes.
+    let mut per_section: BTreeMap<&str, String> = BTreeMap::new();
+    for row in SECTION_ROWS {
+        let (ours, theirs) = match pair(&benches, &peer_index, row.bench) {
+            Some(p) => p,
+            None => {
+                missing.push(format!("`{}` (rlbook or peer)", row.bench));
+                (f64::NAN, f64::NAN)
+            }
+        };
+        let wall = match timings.get(row.section).and_then(Value::as_f64) {
+            None => "–".to_string(),
+            // timings.json keeps tenths of a second.
+            Some(s) if s < 0.05 => "< 0.1 s".to_string(),
+            Some(s) => format!("{s:.1} s"),
+        };
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {wall} |",
+            row.section,
+            row.work,
+            fmt_time(theirs),
+            fmt_time(ours),
+            fmt_ratio(theirs / ours),
+        )?;
+        let sec = per_section.entry(row.section).or_insert_with(|| {
+            "| work (one thread) | chapter's Python | rlbook | speed-up |\n|---|---|---|---|\n"
+                .into()
+        });
+        writeln!(
+            sec,
+            "| {} | {} | {} | {} |",
+            row.work,
+            fmt_time(theirs),
+            fmt_time(ours),
+            fmt_ratio(theirs / ours),
+        )?;
+    }
+
+    // Environments.
+    md += "\n### Environment steps against Gymnasium 1.2.3\n\n";
+    md += "Random actions, resets at episode ends, `gym.make` with its wrappers on the Python side.\n\n";
+    md += "| environment | Gymnasium steps/s | rlbook steps/s | speed-up |\n|---|---|---|---|\n";
+    for (id, b) in benches.range("env_step/".to_string().."env_step0".to_string()) {
+        let name = id.trim_start_matches("env_step/");
+        let Some(p) = peer_index.get(id) else {
+            continue; // our own environments (the chapter's grids, the bandit) have no peer
+        };
+        let (Some(n), false) = (b.elements, p.per_element) else {
+            missing.push(format!("`{id}` throughput"));
+            continue;
+        };
+        writeln!(
+            md,
+            "| {name} | {} | {} | {} |",
+            sig3(n / p.seconds),
+            sig3(n / b.median_s),
+            fmt_ratio(p.seconds / b.median_s),
+        )?;
+    }
+
+    // PPO.
+    md += "\n### PPO against stable-baselines3\n\n";
+    md += "Steps per CPU-second of training (rollout plus update, one thread). stable-baselines3's are the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`; rlbook's are the criterion medians of one 8,192-step rollout plus one update.\n\n";
+    let mut ppo_table = String::from(
+        "| config | stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up | target |\n|---|---|---|---|---|\n",
+    );
+    for (config, update) in PPO_CONFIGS {
+        let ours = match (benches.get(PPO_ROLLOUT), benches.get(update)) {
+            (Some(r), Some(u)) => r.elements.map(|n| n / (r.median_s + u.median_s)),
+            _ => None,
+        };
+        let sb3 = sb3_speed(peers, config)?;
+        if ours.is_none() {
+            missing.push(format!("`{PPO_ROLLOUT}` or `{update}`"));
+        }
+        if sb3.is_none() {
+            missing.push(format!("stable-baselines3 CPU time for config {config}"));
+        }
+        let ours = ours.unwrap_or(f64::NAN);
+        let (sb3_text, ratio) = match sb3 {
+            Some((m, lo, hi, n)) => (
+                format!("{} [{} – {}] ({n})", sig3(m), sig3(lo), sig3(hi)),
+                ours / m,
+            ),
+            None => ("–".into(), f64::NAN),
+        };
+        let verdict = if ratio >= PPO_TARGET_RATIO {
+            "met"
+        } else if ratio.is_finite() {
+            "missed"
+        } else {
+            "–"
+        };
+        writeln!(
+            ppo_table,
+            "| {config} | {sb3_text} | {} | {} | {}× ({verdict}) |",
+            sig3(ours),
+            fmt_ratio(ratio),
+            PPO_TARGET_RATIO
+        )?;
+    }
+    md += &ppo_table;
+    per_section.insert("13.8.2-ppo", ppo_table);
+
+    // DP and memory bandwidth.
+    md += "\n### Value-iteration sweeps against memory bandwidth\n\n";
+    let bw = |id: &str| {
+        benches
+            .get(id)
+            .and_then(|b| b.bytes.map(|n| n / b.median_s))
+    };
+    let (triad, read) = (
+        bw("memory_bandwidth/triad_f64_3x256MiB"),
+        bw("memory_bandwidth/read_f64_256MiB"),
+    );
+    match (triad, read) {
+        (Some(t), Some(r)) => writeln!(
+            md,
+            "Measured bandwidth of one core (arrays of 256 MiB, far beyond the caches): STREAM-style triad {:.1} GB/s, read-only sum {:.1} GB/s.\n",
+            t / 1e9,
+            r / 1e9
+        )?,
+        _ => missing.push("`memory_bandwidth/*`".into()),
+    }
+    md += "One in-place sweep on a generated n × n gridworld reads the whole model (transition offsets, transitions, terminal flags) and reads and writes the value vector; the bytes column counts exactly those arrays, so the bandwidth column is a lower bound on the traffic the sweep causes. \"Fits in\" is the smallest cache level that holds all of them.\n\n";
+    md += "| states | fits in | sweep time | state updates/s | bytes per sweep | GB/s | share of read bandwidth |\n|---|---|---|---|---|---|---|\n";
+    let cache = |level: &str| {
+        machine
+            .pointer(&format!("/cache_bytes/{level}"))
+            .and_then(Value::as_f64)
+    };
+    let mut sweeps: Vec<(usize, &Bench)> = benches
+        .iter()
+        .filter_map(|(id, b)| Some((id.strip_prefix("vi_sweep/")?.parse().ok()?, b)))
+        .collect();
+    sweeps.sort_by_key(|(n, _)| *n);
+    if sweeps.is_empty() {
+        missing.push("`vi_sweep/*`".into());
+    }
+    for (n, b) in sweeps {
+        let side = (n as f64).sqrt().round() as usize;
+        let mdp = Gridworld::generated(side).to_mdp()?;
+        let bytes = (mdp.model_bytes() + 2 * 8 * mdp.n_states()) as f64;
+        let gbs = bytes / b.median_s / 1e9;
+        let share = read.map_or("–".to_string(), |r| {
+            format!("{:.0}%", 100.0 * bytes / b.median_s / r)
+        });
+        let fits = ["L1", "L2", "L3"]
+            .into_iter()
+            .find(|l| cache(l).is_some_and(|c| bytes <= c))
+            .unwrap_or("memory only");
+        writeln!(
+            md,
+            "| {} | {fits} | {} | {} | {} MB | {gbs:.1} | {share} |",
+            sig3(n as f64),
+            fmt_time(b.median_s),
+            sig3(n as f64 / b.median_s),
+            sig3(bytes / 1e6),
+        )?;
+    }
+
+    // Network kernels.
+    md += "\n### Network kernels against PyTorch\n\n";
+    md += "| work | PyTorch (one thread) | rlbook | speed-up |\n|---|---|---|---|\n";
+    for (id, work) in [
+        ("nn_forward_4_64_64_2/batch_1", "forward 4-64-64-2, batch 1"),
+        (
+            "nn_forward_4_64_64_2/batch_64",
+            "forward 4-64-64-2, batch 64",
+        ),
+        (
+            "dqn_train_step_4_64_64_2/batch_64_adam",
+            "DQN training step, batch 64",
+        ),
+    ] {
+        let (ours, theirs) = pair(&benches, &peer_index, id).unwrap_or_else(|| {
+            missing.push(format!("`{id}` (rlbook or peer)"));
+            (f64::NAN, f64::NAN)
+        });
+        writeln!(
+            md,
+            "| {work} | {} | {} | {} |",
+            fmt_time(theirs),
+            fmt_time(ours),
+            fmt_ratio(theirs / ours)
+        )?;
+    }
+    if let (Some(peak), Some(step)) = (
+        benches.get("f32_peak_no_fma/mul_add_chains"),
+        benches.get("dqn_train_step_4_64_64_2/batch_64_adam"),
+    ) && let (Some(pf), Some(sf)) = (peak.elements, step.elements)
+    {
+        writeln!(
+            md,
+            "\nThe DQN step runs at {:.1} GFLOP/s; a loop of independent non-fused multiply and add chains (`f32_peak_no_fma`) reaches {:.1} GFLOP/s in the same build.",
+            sf / step.median_s / 1e9,
+            pf / peak.median_s / 1e9
+        )?;
+    }
+
+    // Provenance.
+    md += "\n### Where the numbers come from\n\n";
+    md += "| peer | command | date | CPU | versions |\n|---|---|---|---|---|\n";
+    for d in &peer_docs {
+        let versions = d["versions"]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .map(|(k, v)| format!("{k} {}", v.as_str().unwrap_or("?")))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default();
+        writeln!(
+            md,
+            "| {} | `{}` | {} | {} | {versions} |",
+            d["peer"].as_str().unwrap_or("?"),
+            d["command"].as_str().unwrap_or("?"),
+            d["date"].as_str().unwrap_or("?"),
+            d["cpu"].as_str().unwrap_or("?"),
+        )?;
+    }
+    if !missing.is_empty() {
+        md += "\nMissing measurements: ";
+        md += &missing.join(", ");
+        md += ".\n";
+    }
+    let dir = results.join("book");
+    let sec_dir = dir.join("perf");
+    std::fs::create_dir_all(&sec_dir).with_context(|| format!("creating {}", sec_dir.display()))?;
+    for (section, table) in per_section {
+        let text = format!(
+            "{table}\nMeasured on {} ({}); how, and the commands: [Performance](performance.md).\n",
+            machine["cpu"].as_str().unwrap_or("?"),
+            machine["collected"].as_str().unwrap_or("?"),
+        );
+        let p = sec_dir.join(format!("{section}.md"));
+        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    let path = dir.join("performance.md");
+    std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
+    Ok((path, missing))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates_are_civil() {
+        let d = today();
+        assert_eq!(d.len(), 10);
+        assert!(d.starts_with("20"), "{d}");
+    }
+
+    #[test]
+    fn numbers_read_well() {
+        assert_eq!(sig3(21_500_000.0), "21,500,000");
+        assert_eq!(sig3(12.34), "12.3");
+        assert_eq!(sig3(1.234), "1.23");
+        assert_eq!(fmt_time(0.000_436), "436 µs");
+        assert_eq!(fmt_time(12.9), "12.9 s");
+        assert_eq!(fmt_ratio(f64::NAN), "–");
+    }
+
+    /// The committed measurements cover every comparison the page makes: a benchmark renamed
+    /// without its peer (or a peer file not re-recorded) shows up here, not as a silent "–".
+    #[test]
+    fn the_committed_measurements_cover_the_page() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let tmp = tempfile::tempdir().unwrap();
+        let results = tmp.path().join("results");
+        std::fs::create_dir_all(results.join("perf")).unwrap();
+        for f in [CRITERION_FILE, "timings.json"] {
+            std::fs::copy(root.join("results").join(f), results.join(f)).unwrap();
+        }
+        let (path, missing) =
+            write_performance_page(&results, &root.join("tools/peers/results")).unwrap();
+        assert!(missing.is_empty(), "missing: {missing:?}");
+        let page = std::fs::read_to_string(path).unwrap();
+        for needle in [
+            "| 13.6.4 |",
+            "| CartPole-v1 |",
+            "| A |",
+            "| B |",
+            "| 1,000,000 |",
+        ] {
+            assert!(page.contains(needle), "no `{needle}` in the page");
+        }
+    }
+
+    #[test]
+    fn collect_reads_criterion_layout() {
+        let tmp = tempfile::tempdir().unwrap();
+        let new = tmp.path().join("crit/grp/fn/new");
+        std::fs::create_dir_all(&new).unwrap();
+        std::fs::write(
+            new.join("benchmark.json"),
+            r#"{"full_id":"grp/fn","throughput":{"Elements":10}}"#,
+        )
+        .unwrap();
+        std::fs::write(
+            new.join("estimates.json"),
+            r#"{"median":{"point_estimate":2000.0,"confidence_interval":{"lower_bound":1900.0,"upper_bound":2100.0}}}"#,
+        )
+        .unwrap();
+        let out = tmp.path().join("results/perf/criterion.json");
+        collect(&tmp.path().join("crit"), &out).unwrap();
+        let (_, b) = load_benches(&tmp.path().join("results")).unwrap();
+        assert!((b["grp/fn"].median_s - 2e-6).abs() < 1e-18);
+        assert_eq!(b["grp/fn"].elements, Some(10.0));
+        assert!(collect(&tmp.path().join("nothing-here"), &out).is_err());
+    }
+}
