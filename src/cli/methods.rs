@@ -1,6 +1,7 @@
 //! The measured method table of 13.10.1, generated from `results/*/summary.json` (and the wall
 //! times `regenerate` records in `results/timings.json`), so that no number in it is typed.
 
+use super::threshold::{Spec, Steps};
 use anyhow::{Context, Result};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -16,6 +17,131 @@ struct Row {
     value: &'static str,
     reference: Option<&'static str>,
     reference_label: &'static str,
+}
+
+/// The learning curve and level behind each row's "experience to threshold" cell. Levels are
+/// round numbers a reader can check against the section's own figure: "the method works", not
+/// "the method is optimal".
+fn threshold_for(id: &str, method: &str) -> Spec {
+    let per_seed = |file, filter, steps, (y, what), window, level| Spec::PerSeed {
+        file,
+        filter,
+        seed: "seed",
+        steps,
+        y,
+        what,
+        window,
+        level,
+        above: true,
+    };
+    let mean = |(y, what), filter, level, above| Spec::MeanCurve {
+        file: "curves.csv",
+        filter,
+        y,
+        what,
+        skip: 0,
+        level,
+        above,
+    };
+    let variant = |v| Some(("variant", v));
+    let pick =
+        |m: &str, yes: &'static str, no: &'static str| if m.contains(yes) { yes } else { no };
+    match (id, method) {
+        ("13.5", _) => Spec::Text("0 (the model is given)"),
+        // The first row (episode 0) is the chapter's placeholder 0, before any 100-episode mean.
+        ("13.6.1", m) => Spec::MeanCurve {
+            file: "curves.csv",
+            filter: None,
+            y: if m.contains("faithful") {
+                "faithful_mean"
+            } else {
+                "corrected_mean"
+            },
+            what: "100-episode mean return",
+            skip: 1,
+            level: -0.15,
+            above: true,
+        },
+        ("13.6.2", m) => Spec::MeanCurve {
+            file: "rms_curves.csv",
+            filter: Some((
+                "method",
+                if m.starts_with("TD") {
+                    "TD(0) α=0.05"
+                } else {
+                    "MC α=0.02"
+                },
+            )),
+            y: "mean",
+            what: "RMS error",
+            skip: 0,
+            level: 0.1,
+            above: false,
+        },
+        ("13.6.3", "SARSA") => mean(("sarsa_mean", "online return"), None, -50.0, true),
+        ("13.6.3", _) => mean(("q_learning_mean", "online return"), None, -50.0, true),
+        ("13.6.4", m) if m.contains("faithful") => {
+            mean(("faithful_mean", "return"), None, -50.0, true)
+        }
+        ("13.6.4", _) => mean(("corrected_mean", "return"), None, -50.0, true),
+        ("13.7.2", m) => per_seed(
+            "curves.csv",
+            variant(if m.contains("faithful") {
+                "faithful"
+            } else if m.contains("corrected") {
+                "corrected"
+            } else if m.starts_with("Double") {
+                "double"
+            } else {
+                "dueling"
+            }),
+            Steps::CumSum("length"),
+            ("return", "return, 20-episode mean"),
+            20,
+            195.0,
+        ),
+        ("13.8.2-reinforce", m) => per_seed(
+            "progress.csv",
+            variant(pick(m, "faithful", "corrected")),
+            Steps::PerRow("update", 1200.0),
+            ("avg_reward", "reward per 300-step episode, 10-update mean"),
+            10,
+            -1000.0,
+        ),
+        ("13.8.2-ppo", m) => per_seed(
+            "progress.csv",
+            Some(("config", if m.ends_with('A') { "A" } else { "B" })),
+            Steps::Column("timesteps"),
+            ("ep_rew_mean", "ep_rew_mean"),
+            1,
+            -400.0,
+        ),
+        ("13.8.3", m) => per_seed(
+            "curves.csv",
+            variant(pick(m, "faithful", "corrected")),
+            Steps::NegCumSum("env_return"),
+            ("reached_goal", "share reaching the flag, 100-episode mean"),
+            100,
+            0.5,
+        ),
+        ("13.9.2", m) => mean(
+            ("return_mean", "training return"),
+            variant(pick(m, "unshielded", "shielded")),
+            -50.0,
+            true,
+        ),
+        ("13.9.3", m) => mean(
+            ("steps_mean", "steps to the goal"),
+            variant(if m.contains("shaping") {
+                "shaped"
+            } else {
+                "baseline"
+            }),
+            10.0,
+            false,
+        ),
+        _ => Spec::Text("– (regret is the measure)"),
+    }
 }
 
 const ROWS: &[Row] = &[
@@ -322,7 +448,7 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();
     let mut md = String::from(
-        "| section | method | model | gradients | data | measured quantity | measured (95% CI over seeds) | reference (exact where the model is known) | wall time of the section |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| section | method | model | gradients | data | measured quantity | measured (95% CI over seeds) | reference (exact where the model is known) | threshold | experience to reach it | wall time of the section |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut cache: BTreeMap<&str, Option<Value>> = BTreeMap::new();
     for row in ROWS {
@@ -349,8 +475,13 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
             .and_then(Value::as_f64)
             .map_or("–".to_string(), |s| format!("{s:.1} s"));
         let [model, grads, data] = row.kind;
+        let spec = threshold_for(row.id, row.method);
+        let reach = spec
+            .measure(&results.join(row.id))
+            .with_context(|| format!("threshold of {} ({})", row.id, row.method))?;
+        let level = spec.describe();
         md += &format!(
-            "| [{}]({}) | {} | {model} | {grads} | {data} | {} | {value} | {reference} | {wall} |\n",
+            "| [{}]({}) | {} | {model} | {grads} | {data} | {} | {value} | {reference} | {level} | {reach} | {wall} |\n",
             row.id,
             page_of(results, row.id),
             row.method,

@@ -3,6 +3,7 @@
 mod book;
 mod methods;
 mod perf;
+mod threshold;
 mod trace;
 
 use anyhow::{Context, Result, bail};
