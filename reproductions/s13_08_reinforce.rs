@@ -12,6 +12,10 @@
 //!   that the leak is not what stops the chapter's agent (run for fewer updates, see
 //!   [`Config::for_scale`]).
 //! - `corrected`: both fixed: per-episode returns and Σ_i log π_i·Â_i.
+//! - `bootstrapped`: `corrected`, and each episode's cut at 300 steps treated as a time limit:
+//!   its last return bootstraps γ·V(s_300) from the critic instead of assuming nothing follows
+//!   (Pendulum never terminates, so with γ = 0.99 the last ~100 returns of every episode are
+//!   otherwise biased towards 0).
 //!
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
@@ -69,10 +73,20 @@ pub enum Variant {
     ReturnsFixed,
     /// Per-episode returns and per-step products.
     Corrected,
+    /// `Corrected`, and each episode's cut at 300 steps bootstrapped from the critic.
+    Bootstrapped,
 }
 
 /// All variants.
-pub const VARIANTS: [Variant; 3] = [Variant::Faithful, Variant::ReturnsFixed, Variant::Corrected];
+///
+/// `Bootstrapped` comes last so that adding it left the other variants' salts, and so their
+/// results, unchanged.
+pub const VARIANTS: [Variant; 4] = [
+    Variant::Faithful,
+    Variant::ReturnsFixed,
+    Variant::Corrected,
+    Variant::Bootstrapped,
+];
 
 impl Variant {
     /// Name used in files and tables.
@@ -81,13 +95,15 @@ impl Variant {
             Variant::Faithful => "faithful",
             Variant::ReturnsFixed => "returns-fixed",
             Variant::Corrected => "corrected",
+            Variant::Bootstrapped => "bootstrapped",
         }
     }
 
     fn learner_config(self, base: &ReinforceConfig) -> ReinforceConfig {
         ReinforceConfig {
             per_episode_returns: self != Variant::Faithful,
-            per_step_products: self == Variant::Corrected,
+            per_step_products: matches!(self, Variant::Corrected | Variant::Bootstrapped),
+            bootstrap_cut: self == Variant::Bootstrapped,
             ..base.clone()
         }
     }
@@ -98,7 +114,7 @@ impl Variant {
 pub struct Config {
     /// The learner (the chapter's, defects per variant).
     pub learner: ReinforceConfig,
-    /// Updates of `faithful` and `corrected`.
+    /// Updates of `faithful`, `corrected` and `bootstrapped`.
     pub updates: usize,
     /// Updates of `returns-fixed`.
     pub updates_returns_fixed: usize,
@@ -111,7 +127,8 @@ pub struct Config {
 }
 
 impl Config {
-    /// `Full`: the chapter's 3,000 updates for `faithful` and `corrected`, 5 seeds each, and
+    /// `Full`: the chapter's 3,000 updates for `faithful`, `corrected` and `bootstrapped`, 5
+    /// seeds each, and
     /// 300 for `returns-fixed` (its entropy has clearly taken the faithful path by then; one
     /// update of 1,200 steps costs ~40 ms of CPU, and the machine these results were made on
     /// was shared, so the budget went to the two variants that matter). `Smoke`: 2 seeds, 3 updates
@@ -464,13 +481,15 @@ mod tests {
     }
 
     #[test]
-    fn variants_differ_only_in_their_two_flags() {
+    fn variants_differ_only_in_their_flags() {
         let base = ReinforceConfig::chapter();
         let f = Variant::Faithful.learner_config(&base);
         assert!(!f.per_episode_returns && !f.per_step_products);
         let r = Variant::ReturnsFixed.learner_config(&base);
         assert!(r.per_episode_returns && !r.per_step_products);
         let c = Variant::Corrected.learner_config(&base);
-        assert!(c.per_episode_returns && c.per_step_products);
+        assert!(c.per_episode_returns && c.per_step_products && !c.bootstrap_cut);
+        let b = Variant::Bootstrapped.learner_config(&base);
+        assert!(b.per_episode_returns && b.per_step_products && b.bootstrap_cut);
     }
 }

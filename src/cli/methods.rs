@@ -102,7 +102,11 @@ fn threshold_for(id: &str, method: &str) -> Spec {
         ),
         ("13.8.2-reinforce", m) => per_seed(
             "progress.csv",
-            variant(pick(m, "faithful", "corrected")),
+            variant(if m.contains("bootstrapped") {
+                "bootstrapped"
+            } else {
+                pick(m, "faithful", "corrected")
+            }),
             Steps::PerRow("update", 1200.0),
             ("avg_reward", "reward per 300-step episode, 10-update mean"),
             10,
@@ -290,6 +294,15 @@ const ROWS: &[Row] = &[
         reference_label: "",
     },
     Row {
+        id: "13.8.2-reinforce",
+        method: "REINFORCE with baseline (corrected, cut bootstrapped)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "/scalars/variants/bootstrapped/eval_return_per_200_steps",
+        reference: None,
+        reference_label: "",
+    },
+    Row {
         id: "13.8.2-ppo",
         method: "PPO, config A",
         kind: ["model-free", "clipped policy gradient", "on-policy"],
@@ -331,8 +344,8 @@ const ROWS: &[Row] = &[
         kind: ["model-free", "none", "—"],
         metric: "regret at t = 1000",
         value: "/scalars/strategies/epsilon_greedy/regret_at_1000",
-        reference: None,
-        reference_label: "",
+        reference: Some("/scalars/lai_robbins_constant"),
+        reference_label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
     },
     Row {
         id: "13.9.1",
@@ -340,8 +353,8 @@ const ROWS: &[Row] = &[
         kind: ["model-free", "none", "—"],
         metric: "regret at t = 1000",
         value: "/scalars/strategies/softmax/regret_at_1000",
-        reference: None,
-        reference_label: "",
+        reference: Some("/scalars/lai_robbins_constant"),
+        reference_label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
     },
     Row {
         id: "13.9.1",
@@ -349,8 +362,8 @@ const ROWS: &[Row] = &[
         kind: ["model-free", "none", "—"],
         metric: "regret at t = 1000",
         value: "/scalars/strategies/ucb1/regret_at_1000",
-        reference: None,
-        reference_label: "",
+        reference: Some("/scalars/lai_robbins_constant"),
+        reference_label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
     },
     Row {
         id: "13.9.1",
@@ -358,8 +371,8 @@ const ROWS: &[Row] = &[
         kind: ["model-free", "none", "—"],
         metric: "regret at t = 1000",
         value: "/scalars/strategies/thompson/regret_at_1000",
-        reference: None,
-        reference_label: "",
+        reference: Some("/scalars/lai_robbins_constant"),
+        reference_label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
     },
     Row {
         id: "13.9.2",
@@ -368,7 +381,7 @@ const ROWS: &[Row] = &[
         metric: "cliff falls during training",
         value: "/scalars/learners/unshielded/falls_in_training",
         reference: None,
-        reference_label: "",
+        reference_label: "0 (none is needed to learn the optimal path)",
     },
     Row {
         id: "13.9.2",
@@ -377,7 +390,7 @@ const ROWS: &[Row] = &[
         metric: "cliff falls during training",
         value: "/scalars/learners/shielded/falls_in_training",
         reference: None,
-        reference_label: "",
+        reference_label: "0 (none is needed to learn the optimal path)",
     },
     Row {
         id: "13.9.3",
@@ -470,10 +483,12 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
             None if !row.reference_label.is_empty() => row.reference_label.to_string(),
             None => "–".into(),
         };
-        let wall = timings
-            .get(row.id)
-            .and_then(Value::as_f64)
-            .map_or("–".to_string(), |s| format!("{s:.1} s"));
+        let wall = match timings.get(row.id).and_then(Value::as_f64) {
+            None => "–".to_string(),
+            // timings.json keeps tenths of a second.
+            Some(s) if s < 0.05 => "< 0.1 s".to_string(),
+            Some(s) => format!("{s:.1} s"),
+        };
         let [model, grads, data] = row.kind;
         let spec = threshold_for(row.id, row.method);
         let reach = spec

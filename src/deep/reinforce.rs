@@ -7,7 +7,9 @@
 //!             with μ = 2·tanh(u), σ = softplus(v) + 1e-5 (nn::heads::SquashedGaussian)
 //! returns:    G_t = r_t + γ·G_{t+1}, backwards over the E·T rewards
 //!             faithful: over their concatenation (episode k's returns include episode k+1's
-//!             rewards); per_episode_returns: G restarts at 0 at every episode's end
+//!             rewards); per_episode_returns: G restarts at 0 at every episode's end;
+//!             bootstrap_cut: G restarts at V(s_T) instead, because the episode was cut by
+//!             the step count, not ended (Pendulum never terminates)
 //! advantage:  Â = (A − mean A)/(std A + 1e-8) with A = G − V(s) (std with n − 1, as torch)
 //! actor:      L = −Σ log π · Â − β·mean H, grad-norm clip, AdamW
 //!             faithful: the chapter's log-probs have shape [n, 1] and Â shape [n], so the
@@ -50,6 +52,9 @@ pub struct ReinforceConfig {
     pub per_episode_returns: bool,
     /// Fix 2: the actor loss multiplies each step's log-probability by its own advantage.
     pub per_step_products: bool,
+    /// Fix 3 (needs fix 1): an episode's last return bootstraps from the critic, G_{T−1} =
+    /// r_{T−1} + γ·V(s_T), since the cut at `steps_per_episode` is a time limit, not an end.
+    pub bootstrap_cut: bool,
 }
 
 impl ReinforceConfig {
@@ -67,6 +72,7 @@ impl ReinforceConfig {
             clip: 1.0,
             per_episode_returns: false,
             per_step_products: false,
+            bootstrap_cut: false,
         }
     }
 
@@ -92,6 +98,12 @@ impl ReinforceConfig {
         }
         if !(self.clip > 0.0 && self.clip.is_finite()) {
             return bad("clip", format!("must be > 0, got {}", self.clip));
+        }
+        if self.bootstrap_cut && !self.per_episode_returns {
+            return bad(
+                "bootstrap_cut",
+                "bootstrapping the cut needs per_episode_returns (the concatenated returns have no cut)".into(),
+            );
         }
         Ok(())
     }
@@ -126,6 +138,8 @@ pub struct Reinforce {
     critic_opt: Adam,
     env: Pendulum,
     obs: Vec<f32>,
+    /// The observation after each episode's last step (what the cut bootstraps from).
+    final_obs: Vec<f32>,
     actions: Vec<f64>,
     rewards: Vec<f64>,
     tape: Tape<f32>,
@@ -184,6 +198,7 @@ impl Reinforce {
             critic_opt,
             env,
             obs: Vec::with_capacity(3 * n),
+            final_obs: Vec::with_capacity(3 * cfg.episodes_per_update),
             actions: Vec::with_capacity(n),
             rewards: Vec::with_capacity(n),
             tape: Tape::new(),
@@ -199,6 +214,7 @@ impl Reinforce {
     /// Collects the update's episodes: starts from `env_rng`, actions from `policy_rng`.
     pub fn collect(&mut self, env_rng: &mut Rng, policy_rng: &mut Rng) -> Result<()> {
         self.obs.clear();
+        self.final_obs.clear();
         self.actions.clear();
         self.rewards.clear();
         let mut a = [0.0f64];
@@ -215,26 +231,55 @@ impl Reinforce {
                 self.rewards.push(step.reward);
                 obs = step.obs;
             }
+            self.final_obs.extend_from_slice(&obs);
         }
         Ok(())
     }
 
-    /// One actor and one critic step on the collected episodes; `update` names the update in
-    /// errors. Fails with [`Error::NonFinite`] if a loss is not finite.
-    pub fn update(&mut self, update: u64) -> Result<UpdateStats> {
+    /// The critic's targets G_t (f32), as the variant's fixes say: over the concatenation, per
+    /// episode, or per episode with the cut bootstrapped from V(s_T).
+    fn returns(&mut self) -> Vec<f32> {
         let cfg = &self.cfg;
         let n = self.rewards.len();
-        assert!(n > 0, "reinforce: update before collect");
+        // V(s_T) of every episode's last observation, before the critic's tape is taken by the
+        // batch below.
+        let cut_values: Vec<f64> = if cfg.bootstrap_cut {
+            self.critic
+                .forward(
+                    &self.final_obs,
+                    cfg.episodes_per_update,
+                    &mut self.critic_tape,
+                )
+                .iter()
+                .map(|&v| f64::from(v))
+                .collect()
+        } else {
+            Vec::new()
+        };
         // Returns in f64 (the chapter's Python floats), then f32 (`torch.FloatTensor`).
         let mut returns = vec![0.0f32; n];
         let mut g = 0.0f64;
         for t in (0..n).rev() {
             if cfg.per_episode_returns && (t + 1) % cfg.steps_per_episode == 0 {
-                g = 0.0;
+                g = if cfg.bootstrap_cut {
+                    cut_values[t / cfg.steps_per_episode]
+                } else {
+                    0.0
+                };
             }
             g = self.rewards[t] + cfg.gamma * g;
             returns[t] = g as f32;
         }
+        returns
+    }
+
+    /// One actor and one critic step on the collected episodes; `update` names the update in
+    /// errors. Fails with [`Error::NonFinite`] if a loss is not finite.
+    pub fn update(&mut self, update: u64) -> Result<UpdateStats> {
+        let n = self.rewards.len();
+        assert!(n > 0, "reinforce: update before collect");
+        let returns = self.returns();
+        let cfg = &self.cfg;
         let values = self
             .critic
             .forward(&self.obs, n, &mut self.critic_tape)
@@ -378,6 +423,53 @@ mod tests {
         assert_ne!(sa.critic_loss, sb.critic_loss);
         // The per-episode targets are smaller in magnitude (half the rewards at most).
         assert!(sb.critic_loss < sa.critic_loss);
+    }
+
+    #[test]
+    fn the_cut_bootstraps_from_the_critic() {
+        // Same rollout; with the bootstrap every return of an episode is shifted by
+        // γ^(T−t)·V(s_T), so the critic targets (and its loss) change, and the last step's
+        // target is exactly r + γ·V(s_T).
+        let mut plain = small(true, true);
+        plain.gamma = 1.0;
+        let boot = ReinforceConfig {
+            bootstrap_cut: true,
+            ..plain.clone()
+        };
+        let mut ls = [learner(&plain), learner(&boot)];
+        for l in &mut ls {
+            l.collect(&mut rng::stream(2, "env"), &mut rng::stream(2, "pi"))
+                .unwrap();
+        }
+        assert_eq!(ls[0].rewards, ls[1].rewards);
+        assert_eq!(ls[1].final_obs.len(), 3 * 2);
+        let v_last = {
+            let l = &mut ls[1];
+            let mut tape = Tape::new();
+            f64::from(l.critic.forward(&l.final_obs[3..6], 1, &mut tape)[0])
+        };
+        assert!(v_last != 0.0);
+        let (ra, rb) = (ls[0].returns(), ls[1].returns());
+        let r_last = *ls[1].rewards.last().unwrap();
+        assert_eq!(ra[9], r_last as f32);
+        assert_eq!(rb[9], (r_last + v_last) as f32);
+        // The first episode's returns shift by V(s_5) of its own cut, not by the second's.
+        let v_first = {
+            let l = &mut ls[1];
+            let mut tape = Tape::new();
+            f64::from(l.critic.forward(&l.final_obs[0..3], 1, &mut tape)[0])
+        };
+        let r4 = ls[1].rewards[4];
+        assert_eq!(rb[4], (r4 + v_first) as f32);
+        let sa = ls[0].update(0).unwrap();
+        let sb = ls[1].update(0).unwrap();
+        assert_ne!(sa.critic_loss, sb.critic_loss);
+        // Bootstrapping without per-episode returns is refused.
+        let bad = ReinforceConfig {
+            per_episode_returns: false,
+            ..boot
+        };
+        assert!(Reinforce::new(&bad, &mut rng::stream(1, "a"), &mut rng::stream(1, "c")).is_err());
     }
 
     #[test]

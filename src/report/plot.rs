@@ -10,13 +10,18 @@ fn err(e: impl std::fmt::Display) -> Error {
 }
 
 /// Colours for successive series, chosen to stay distinguishable in print.
-pub const PALETTE: [RGBColor; 6] = [
+pub const PALETTE: [RGBColor; 9] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    // Appended (not inserted) so that charts with up to six series keep their colours and
+    // bytes; 13.6.2's seven-line charts no longer repeat the first colour.
+    RGBColor(140, 86, 75),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
 ];
 
 /// What to draw in one cell of a grid figure.
