@@ -208,7 +208,7 @@ fn exact_check(mdp: &TabularMdp, policy: &[usize], cfg: &Config) -> Result<Exact
 
 fn exact_markdown(rows: &[(usize, usize, usize, f64, f64)]) -> String {
     let mut md = String::from(
-        "| step | sweeps (θ = 1e-4) | max \\|V − V^π\\| at θ = 1e-4 | sweeps (θ = 1e-12) | max \\|V − V^π\\| at θ = 1e-12 |\n|---|---|---|---|---|\n",
+        "| step | sweeps (θ = 1e-4) | max \\|V − V<sup>π</sup>\\| at θ = 1e-4 | sweeps (θ = 1e-12) | max \\|V − V<sup>π</sup>\\| at θ = 1e-12 |\n|---|---|---|---|---|\n",
     );
     for (i, s4, s12, e4, e12) in rows {
         md += &format!("| {i} | {s4} | {e4:.3e} | {s12} | {e12:.3e} |\n");
