@@ -114,7 +114,54 @@ pub struct Series {
     pub band: Option<Vec<(f64, f64, f64)>>,
 }
 
-/// A line chart of `series` with axis labels (units belong in the labels).
+/// A tick label: at most six significant digits, no trailing zeros ("1000", "0.5", "-0.15"),
+/// so that axes do not read "1000.0".
+pub fn tick_label(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        return format!("{v:e}");
+    }
+    let decimals = (5 - mag).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// Height of one row of the legend strip under a [`line_chart`] (px).
+const LEGEND_ROW: u32 = 22;
+/// Width of the chart (px); the legend wraps at it.
+const CHART_W: u32 = 720;
+/// Height of the plotting part of a [`line_chart`] (px).
+const CHART_H: u32 = 420;
+
+/// Legend entries laid out left to right in rows under the chart: (row, x offset) per entry.
+/// Widths are estimated from the name (about 7 px per character at the 13 px font).
+fn legend_layout(names: &[&str]) -> Vec<(u32, u32)> {
+    let (mut row, mut x) = (0u32, 70u32);
+    names
+        .iter()
+        .map(|n| {
+            let w = 34 + 7 * n.chars().count() as u32 + 18;
+            if x + w > CHART_W - 10 && x > 70 {
+                row += 1;
+                x = 70;
+            }
+            let at = (row, x);
+            x += w;
+            at
+        })
+        .collect()
+}
+
+/// A line chart of `series` with axis labels (units belong in the labels). With more than one
+/// series, the legend is a strip under the chart, so it never covers the data.
 pub fn line_chart(
     title: &str,
     x_label: &str,
@@ -145,14 +192,26 @@ pub fn line_chart(
         y1 += 1.0;
     }
     let pad = if log_y { 0.0 } else { (y1 - y0) * 0.05 };
+    let names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
+    let layout = if series.len() > 1 {
+        legend_layout(&names)
+    } else {
+        Vec::new()
+    };
+    let legend_h = layout
+        .last()
+        .map_or(0, |&(row, _)| (row + 1) * LEGEND_ROW + 8);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut svg, (CHART_W, CHART_H + legend_h)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let mut builder = ChartBuilder::on(&root);
+        let (plot_area, legend_area) = root.split_vertically(CHART_H);
+        let mut builder = ChartBuilder::on(&plot_area);
         builder
             .caption(title, ("sans-serif", 18))
             .margin(12)
+            .margin_right(24)
             .x_label_area_size(40)
             .y_label_area_size(70);
         macro_rules! draw {
@@ -162,6 +221,8 @@ pub fn line_chart(
                     .configure_mesh()
                     .x_desc(x_label)
                     .y_desc(y_label)
+                    .x_label_formatter(&|x| tick_label(*x))
+                    .y_label_formatter(&|y| tick_label(*y))
                     .draw()
                     .map_err(err)?;
                 for (i, s) in series.iter().enumerate() {
@@ -179,18 +240,6 @@ pub fn line_chart(
                     let pts = s.points.iter().copied().filter(|p| !log_y || p.1 > 0.0);
                     chart
                         .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                        .map_err(err)?
-                        .label(s.name.clone())
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                        });
-                }
-                if series.len() > 1 {
-                    chart
-                        .configure_series_labels()
-                        .background_style(WHITE.mix(0.8))
-                        .border_style(BLACK)
-                        .draw()
                         .map_err(err)?;
                 }
             }};
@@ -207,6 +256,22 @@ pub fn line_chart(
                     .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
                     .map_err(err)?
             );
+        }
+        let text = TextStyle::from(("sans-serif", 13).into_font())
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        for (i, &(row, x)) in layout.iter().enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            let (x, y) = (x as i32, (row * LEGEND_ROW + LEGEND_ROW / 2 + 4) as i32);
+            legend_area
+                .draw(&PathElement::new(
+                    vec![(x, y), (x + 26, y)],
+                    color.stroke_width(3),
+                ))
+                .map_err(err)?;
+            legend_area
+                .draw(&Text::new(names[i].to_string(), (x + 32, y), text.clone()))
+                .map_err(err)?;
         }
         root.present().map_err(err)?;
     }
@@ -386,4 +451,41 @@ pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel])
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_are_plain_numbers() {
+        assert_eq!(tick_label(1000.0), "1000");
+        assert_eq!(tick_label(-0.15), "-0.15");
+        assert_eq!(tick_label(0.30000000000000004), "0.3");
+        assert_eq!(tick_label(2.5), "2.5");
+        assert_eq!(tick_label(-0.0), "0");
+        assert_eq!(tick_label(20000.0), "20000");
+        assert_eq!(tick_label(500000.0), "500000");
+        assert_eq!(tick_label(1e-7), "1e-7");
+    }
+
+    #[test]
+    fn legends_wrap_inside_the_chart_and_sit_under_it() {
+        let names = ["a fairly long series name"; 5];
+        let layout = legend_layout(&names);
+        assert!(layout.iter().all(|&(_, x)| x < CHART_W));
+        assert!(
+            layout.last().unwrap().0 >= 1,
+            "five long names need two rows"
+        );
+        let s = Series {
+            name: "x".into(),
+            points: vec![(0.0, 0.0), (1.0, 1.0)],
+            band: None,
+        };
+        let one = line_chart("t", "x", "y", std::slice::from_ref(&s), false).unwrap();
+        let two = line_chart("t", "x", "y", &[s.clone(), s], false).unwrap();
+        assert!(one.contains(&format!("height=\"{CHART_H}\"")));
+        assert!(two.contains(&format!("height=\"{}\"", CHART_H + LEGEND_ROW + 8)));
+    }
 }
