@@ -71,11 +71,15 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
             ))
             .map_err(err)?;
             let (cx, cy) = (x0 + CELL / 2, y0 + CELL / 2);
+            // On dark cells (the low end of the heat colours) black text and blue arrows
+            // vanish: draw them white there. Light cells keep their colours.
+            let dark = is_dark(cell.fill);
+            let ink = if dark { WHITE } else { BLACK };
             if let Some((dx, dy)) = cell.arrow {
                 let len = f64::from(CELL) * 0.3;
                 let (ex, ey) = ((dx * len) as i32, (-dy * len) as i32);
                 let (from, to) = ((cx - ex, cy - 12 - ey), (cx + ex, cy - 12 + ey));
-                let style = PALETTE[0].stroke_width(3);
+                let style = if dark { WHITE } else { PALETTE[0] }.stroke_width(3);
                 root.draw(&PathElement::new(vec![from, to], style))
                     .map_err(err)?;
                 // Arrow head: two short strokes back from the tip, at ±30°.
@@ -94,7 +98,7 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
             root.draw(&Text::new(
                 cell.label.clone(),
                 (cx, ly),
-                label_style.clone(),
+                label_style.clone().color(&ink),
             ))
             .map_err(err)?;
         }
@@ -278,6 +282,12 @@ pub fn line_chart(
     Ok(svg)
 }
 
+/// Whether text on `c` should be light: relative luminance (Rec. 709 weights) below 0.4.
+fn is_dark(c: RGBColor) -> bool {
+    let RGBColor(r, g, b) = c;
+    0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b) < 0.4 * 255.0
+}
+
 /// A perceptually ordered colour for `t` ∈ [0, 1] (dark purple → blue → green → yellow, by
 /// linear interpolation between five anchor colours), for value heatmaps.
 pub fn heat_color(t: f64) -> RGBColor {
@@ -456,6 +466,13 @@ pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel])
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dark_cells_get_light_ink() {
+        assert!(is_dark(heat_color(0.0)));
+        assert!(!is_dark(heat_color(1.0)));
+        assert!(!is_dark(WHITE));
+    }
 
     #[test]
     fn tick_labels_are_plain_numbers() {
