@@ -456,6 +456,13 @@ fn page_of(results: &Path, id: &str) -> String {
 /// interval where the summary has one, the exact reference where one exists, and the wall time
 /// of the whole reproduction on this machine. Reproductions without results are skipped.
 pub fn write_method_table(results: &Path) -> Result<PathBuf> {
+    let path = results.join("book/methods.md");
+    super::perf::write_if_changed(&path, &method_table(results)?)?;
+    Ok(path)
+}
+
+/// The text of `<results>/book/methods.md`.
+pub fn method_table(results: &Path) -> Result<String> {
     let timings: BTreeMap<String, Value> = std::fs::read_to_string(results.join("timings.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
@@ -503,11 +510,7 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
             row.metric,
         );
     }
-    let dir = results.join("book");
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let path = dir.join("methods.md");
-    std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
-    Ok(path)
+    Ok(md)
 }
 
 /// Records the wall time of each reproduction just run into `<out>/timings.json` (merged with
@@ -525,4 +528,22 @@ pub fn record_timings(out: &Path, times: &[(&str, f64)]) -> Result<()> {
     let text = serde_json::to_string_pretty(&all)? + "\n";
     std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed method table is what the committed results give: a reproduction re-run
+    /// without rebuilding the book fails here.
+    #[test]
+    fn the_committed_method_table_is_up_to_date() {
+        // Through the book's symlink, as the book build sees it (page links depend on it).
+        let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("book/src/results");
+        let committed = std::fs::read_to_string(results.join("book/methods.md")).unwrap();
+        assert!(
+            committed == method_table(&results).unwrap(),
+            "results/book/methods.md is stale: run `cargo run --release -- book`"
+        );
+    }
 }

@@ -411,6 +411,34 @@ fn sb3_speed(peers: &Path, config: &str) -> Result<Option<(f64, f64, f64, usize)
 /// Writes `<results>/book/performance.md` from the measurements named in the module docs.
 /// `peers` is `tools/peers/results`. Returns the path and the measurements that were missing.
 pub fn write_performance_page(results: &Path, peers: &Path) -> Result<(PathBuf, Vec<String>)> {
+    let (files, missing) = performance_files(results, peers)?;
+    for (rel, text) in &files {
+        write_if_changed(&results.join("book").join(rel), text)?;
+    }
+    Ok((results.join("book/performance.md"), missing))
+}
+
+/// Writes `text` to `path` unless the file already holds exactly that, so that building the
+/// book from an up-to-date tree (as the tests do) leaves the committed files untouched.
+pub fn write_if_changed(path: &Path, text: &str) -> Result<()> {
+    if std::fs::read_to_string(path).is_ok_and(|old| old == text) {
+        return Ok(());
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// A generated file: its path under `<results>/book` and its text.
+pub type GeneratedFile = (PathBuf, String);
+
+/// The generated performance files, as (path under `<results>/book`, text), and the
+/// measurements that were missing.
+pub fn performance_files(
+    results: &Path,
+    peers: &Path,
+) -> Result<(Vec<GeneratedFile>, Vec<String>)> {
     let (machine, benches) = load_benches(results)?;
     let (peer_docs, peer_index) = load_peers(peers)?;
     let timings: BTreeMap<String, Value> = std::fs::read_to_string(results.join("timings.json"))
@@ -670,21 +698,17 @@ pub fn write_performance_page(results: &Path, peers: &Path) -> Result<(PathBuf, 
         md += &missing.join(", ");
         md += ".\n";
     }
-    let dir = results.join("book");
-    let sec_dir = dir.join("perf");
-    std::fs::create_dir_all(&sec_dir).with_context(|| format!("creating {}", sec_dir.display()))?;
+    let mut files = Vec::new();
     for (section, table) in per_section {
         let text = format!(
             "{table}\nMeasured on {} ({}); how, and the commands: [Performance](performance.md).\n",
             machine["cpu"].as_str().unwrap_or("?"),
             machine["collected"].as_str().unwrap_or("?"),
         );
-        let p = sec_dir.join(format!("{section}.md"));
-        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+        files.push((PathBuf::from(format!("perf/{section}.md")), text));
     }
-    let path = dir.join("performance.md");
-    std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
-    Ok((path, missing))
+    files.push((PathBuf::from("performance.md"), md));
+    Ok((files, missing))
 }
 
 #[cfg(test)]
@@ -731,6 +755,24 @@ mod tests {
             "| 1,000,000 |",
         ] {
             assert!(page.contains(needle), "no `{needle}` in the page");
+        }
+    }
+
+    /// The committed performance page and per-section tables are what the committed
+    /// measurements give: a new peer or benchmark file without `rlbook perf` fails here.
+    #[test]
+    fn the_committed_performance_pages_are_up_to_date() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let (files, _) =
+            performance_files(&root.join("results"), &root.join("tools/peers/results")).unwrap();
+        for (rel, text) in files {
+            let path = root.join("results/book").join(&rel);
+            let committed = std::fs::read_to_string(&path).unwrap_or_default();
+            assert!(
+                committed == text,
+                "{} is stale: run `cargo run --release -- perf` (or `-- book`)",
+                path.display()
+            );
         }
     }
 
