@@ -298,19 +298,30 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     Ok(report)
 }
 
+/// Opens a CSV and finds the positions of `names` among its columns (an error names the file
+/// and the missing column).
+fn open_csv(path: &Path, names: &[&str]) -> Result<(csv::Reader<std::fs::File>, Vec<usize>)> {
+    let ctx = || path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
+    let headers = rdr.headers().map_err(|e| Error::format(ctx(), e))?.clone();
+    let cols = names
+        .iter()
+        .map(|name| {
+            headers
+                .iter()
+                .position(|h| h == *name)
+                .ok_or_else(|| Error::format(ctx(), format!("no column `{name}`")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((rdr, cols))
+}
+
 /// Reads `(config, mean_reward)` pairs from an eval CSV with (at least) the columns `config` and
 /// `mean_reward` (ours: `results/13.8.2-ppo/eval.csv`; SB3's: `ppo_sb3_eval.csv`).
 pub fn read_eval_csv(path: &Path) -> Result<Vec<(String, f64)>> {
     let ctx = || path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
-    let headers = rdr.headers().map_err(|e| Error::format(ctx(), e))?.clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| Error::format(ctx(), format!("no column `{name}`")))
-    };
-    let (c, m) = (col("config")?, col("mean_reward")?);
+    let (mut rdr, cols) = open_csv(path, &["config", "mean_reward"])?;
+    let (c, m) = (cols[0], cols[1]);
     let mut out = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| Error::format(ctx(), e))?;
@@ -325,20 +336,8 @@ pub fn read_eval_csv(path: &Path) -> Result<Vec<(String, f64)>> {
 /// each (config, seed); ours and SB3's files share these columns).
 pub fn read_final_ep_rew_mean(path: &Path) -> Result<Vec<(String, f64)>> {
     let ctx = || path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
-    let headers = rdr.headers().map_err(|e| Error::format(ctx(), e))?.clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| Error::format(ctx(), format!("no column `{name}`")))
-    };
-    let (c, s, t, r) = (
-        col("config")?,
-        col("seed")?,
-        col("timesteps")?,
-        col("ep_rew_mean")?,
-    );
+    let (mut rdr, cols) = open_csv(path, &["config", "seed", "timesteps", "ep_rew_mean"])?;
+    let (c, s, t, r) = (cols[0], cols[1], cols[2], cols[3]);
     let mut last: Vec<((String, String), (u64, f64))> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| Error::format(ctx(), e))?;
