@@ -1,13 +1,15 @@
 //! Network-core speed for the chapter's DQN network 4-64-64-2: forward at batch 1 and 64, one
 //! whole DQN training step at batch 64 (target forward, online forward, MSE, backward, Adam),
 //! and the machine's non-FMA f32 peak as this build compiles it, to compare the step with what
-//! its FLOP count allows. Elements per second are FLOP/s, except in `dqn_training`: the
+//! its FLOP count allows; one 128×64×64 matrix product with separate and with fused
+//! multiply-adds. Elements per second are FLOP/s, except in `dqn_training`: the
 //! chapter's whole DQN loop (faithful variant, 30 episodes, seed 0), whose elements are
 //! environment steps, to compare with `tools/peers/dqn_torch.py 30`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::RngExt;
 use rlbook::deep::dqn::{Batch, Head, Learner, LearnerConfig, TargetRule};
+use rlbook::nn::kernels::{Accumulate, gemm_acc};
 use rlbook::nn::{Activation, AdamConfig, Mlp, Tape};
 use rlbook::rng;
 use std::hint::black_box;
@@ -91,6 +93,30 @@ fn peak(c: &mut Criterion) {
     group.finish();
 }
 
+/// The dominant product of a PPO minibatch (batch 128 through a 64-wide hidden layer) with each
+/// accumulation: separate multiply and add (every network but PPO's) and fused multiply-add
+/// (PPO's). Elements are FLOPs.
+fn matmul(c: &mut Criterion) {
+    let (m, k, n) = (128, 64, 64);
+    let a: Vec<f32> = (0..m * k).map(|i| (i % 7) as f32 * 0.1).collect();
+    let b: Vec<f32> = (0..k * n).map(|i| (i % 5) as f32 * 0.1).collect();
+    let mut out = vec![0.0f32; m * n];
+    let mut group = c.benchmark_group("nn_matmul_128x64x64");
+    group.throughput(Throughput::Elements((2 * m * k * n) as u64));
+    for (name, acc) in [
+        ("separate", Accumulate::Separate),
+        ("fused", Accumulate::Fused),
+    ] {
+        group.bench_function(name, |bench| {
+            bench.iter(|| {
+                gemm_acc(acc, m, k, n, black_box(&a), black_box(&b), &mut out);
+                black_box(&out);
+            })
+        });
+    }
+    group.finish();
+}
+
 fn dqn_training(c: &mut Criterion) {
     use rlbook::reproductions::Scale;
     use rlbook::reproductions::s13_07_dqn::{Config, Variant, run_one};
@@ -116,5 +142,5 @@ fn dqn_training(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, forward, dqn_step, peak, dqn_training);
+criterion_group!(benches, forward, dqn_step, peak, matmul, dqn_training);
 criterion_main!(benches);

@@ -103,41 +103,122 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 /// tanh|x| = m / (m + 2) with m = expm1(2|x|); m = 2^k·expm1(r) + (2^k − 1) with
 /// 2|x| = k·ln 2 + r, |r| ≤ ln 2 / 2 (Cody–Waite split of ln 2, so k·ln2_hi is exact), and
 /// expm1(r) by its Taylor series to r⁸ (truncation below 2e-8 relative); below |x| = 1/8 the
-/// odd Taylor series of tanh itself. |x| is capped at 9,
-/// where tanh already rounds to 1; NaN passes through; the sign is restored last.
+/// odd Taylor series of tanh itself. |x| is capped at 9, where tanh already rounds to 1; NaN
+/// passes through; the sign is restored last. Both polynomials and the scaling by 2^k are
+/// evaluated with fused multiply-adds (one rounding each, the same bits with or without FMA
+/// hardware; without it they are slow).
 #[inline]
 pub fn tanhf_vec(x: f32) -> f32 {
+    let mut v = [x];
+    tanhf_lanes(&mut v);
+    v[0]
+}
+
+/// [`tanhf_vec`] applied in place to every element of `xs`, with the same bits per element.
+///
+/// Sixteen elements go through each step together, so that the long chains of dependent
+/// operations of independent elements interleave; on x86-64 with FMA3 the loop is compiled
+/// for it (chosen at run time).
+pub fn tanhf_in_place(xs: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the features the function is compiled for.
+        unsafe { tanhf_in_place_x86(xs) };
+        return;
+    }
+    tanhf_blocks::<16>(xs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tanhf_in_place_x86(xs: &mut [f32]) {
+    tanhf_blocks::<16>(xs)
+}
+
+#[inline(always)]
+fn tanhf_blocks<const L: usize>(xs: &mut [f32]) {
+    let mut blocks = xs.chunks_exact_mut(L);
+    for block in &mut blocks {
+        let x: &mut [f32; L] = block.try_into().expect("chunk of L");
+        tanhf_lanes(x);
+    }
+    for v in blocks.into_remainder() {
+        tanhf_lanes(std::array::from_mut(v));
+    }
+}
+
+/// The body of [`tanhf_vec`], one step at a time across `L` lanes.
+#[inline(always)]
+fn tanhf_lanes<const L: usize>(x: &mut [f32; L]) {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
     // ln 2 split: the high part has 15 significant bits, so k·LN2_HI is exact for k < 512.
     const LN2_HI: f32 = 0.693_145_75;
     const LN2_LO: f32 = 1.428_606_8e-6;
-    let a = x.abs().min(9.0);
-    let y = a + a;
     // k = round(y / ln 2) in 0..=26 by the 1.5·2²³ trick: adding it leaves k in the low
     // mantissa bits (round to nearest even), with no float-to-int conversion, which would not
     // vectorise (Rust's `as` saturates).
     const SHIFT: f32 = 12_582_912.0;
-    let shifted = y * LOG2E + SHIFT;
-    let kf = shifted - SHIFT;
-    let k = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
-    let r = (y - kf * LN2_HI) - kf * LN2_LO;
-    let p = r
-        * (1.0
-            + r * (0.5
-                + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0
-                        + r * (1.0 / 120.0
-                            + r * (1.0 / 720.0 + r * (1.0 / 5040.0 + r * (1.0 / 40320.0))))))));
-    let two_k = f32::from_bits((k + 127) << 23);
-    let m = two_k * p + (two_k - 1.0);
-    // Near 0 the quotient loses a few bits; there the odd Taylor series to x⁹ is exact to
-    // f32 (the next term is below 1e-11 relative at |x| = 1/8).
-    let a2 = a * a;
-    let series = a
-        * (1.0
-            + a2 * (-1.0 / 3.0 + a2 * (2.0 / 15.0 + a2 * (-17.0 / 315.0 + a2 * (62.0 / 2835.0)))));
-    let t = if a < 0.125 { series } else { m / (m + 2.0) };
-    if x.is_nan() { x } else { t.copysign(x) }
+    let a: [f32; L] = std::array::from_fn(|i| x[i].abs().min(9.0));
+    let y: [f32; L] = std::array::from_fn(|i| a[i] + a[i]);
+    let shifted: [f32; L] = std::array::from_fn(|i| y[i] * LOG2E + SHIFT);
+    let kf: [f32; L] = std::array::from_fn(|i| shifted[i] - SHIFT);
+    let r: [f32; L] = std::array::from_fn(|i| (y[i] - kf[i] * LN2_HI) - kf[i] * LN2_LO);
+    // expm1(r) = r·p(r), p(r) = Σ_{i<8} rⁱ/(i+1)!, by Estrin's scheme (pairs, then pairs of
+    // pairs): three dependent fused steps instead of Horner's seven, so that the latency of a
+    // block is short enough for several blocks to overlap.
+    const C: [f32; 8] = [
+        1.0,
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+    ];
+    let mut p = [0.0; L];
+    for i in 0..L {
+        let (r1, r2) = (r[i], r[i] * r[i]);
+        let r4 = r2 * r2;
+        let e01 = r1.mul_add(C[1], C[0]);
+        let e23 = r1.mul_add(C[3], C[2]);
+        let e45 = r1.mul_add(C[5], C[4]);
+        let e67 = r1.mul_add(C[7], C[6]);
+        let f0 = r2.mul_add(e23, e01);
+        let f1 = r2.mul_add(e67, e45);
+        p[i] = r4.mul_add(f1, f0);
+    }
+    // Plain loops, not `array::from_fn`, around every `mul_add`: an outlined closure would be
+    // compiled without the caller's FMA target feature and call the software `fma`.
+    let mut m = [0.0; L];
+    for i in 0..L {
+        let k = shifted[i].to_bits().wrapping_sub(SHIFT.to_bits());
+        let two_k = f32::from_bits((k + 127) << 23);
+        m[i] = two_k.mul_add(r[i] * p[i], two_k - 1.0);
+    }
+    // Near 0 the quotient loses a few bits; there the odd Taylor series to x¹¹ is exact to
+    // f32 (the next term is below 3e-10 relative at |x| = 1/4).
+    let a2: [f32; L] = std::array::from_fn(|i| a[i] * a[i]);
+    let mut q = [-1382.0 / 155_925.0; L];
+    for c in [62.0 / 2835.0, -17.0 / 315.0, 2.0 / 15.0, -1.0 / 3.0] {
+        for i in 0..L {
+            q[i] = a2[i].mul_add(q[i], c);
+        }
+    }
+    for i in 0..L {
+        // a·(1 + a²·q) = a + a³·q.
+        let series = (a[i] * a2[i]).mul_add(q[i], a[i]);
+        let t = if a[i] < 0.25 {
+            series
+        } else {
+            m[i] / (m[i] + 2.0)
+        };
+        x[i] = if x[i].is_nan() {
+            x[i]
+        } else {
+            t.copysign(x[i])
+        };
+    }
 }
 
 #[cfg(test)]
@@ -159,6 +240,26 @@ mod tests {
                 let ulp = (a.to_bits() as i64 - b.to_bits() as i64).abs();
                 assert!(ulp <= max_ulp, "{name}({x}): {a} vs {b} ({ulp} ulp)");
             }
+        }
+    }
+
+    #[test]
+    fn tanhf_in_place_has_the_bits_of_tanhf_vec() {
+        // tanhf_vec runs the portable code (software fma on x86-64 builds without FMA3),
+        // tanhf_in_place the run-time-chosen FMA3 loop where the CPU has one: the bits must
+        // agree on every element, including the lanes of a partial last block.
+        let xs: Vec<f32> = (0..40_003)
+            .map(|i| f32::from_bits(0x3000_0000 + i * 27_001) * if i % 2 == 0 { 1.0 } else { -1.0 })
+            .chain([0.0, -0.0, 0.125, -0.125, 9.0, 50.0, f32::INFINITY, f32::NAN])
+            .collect();
+        let mut got = xs.clone();
+        tanhf_in_place(&mut got);
+        for (x, g) in xs.iter().zip(&got) {
+            let want = tanhf_vec(*x);
+            assert!(
+                want.to_bits() == g.to_bits() || (want.is_nan() && g.is_nan()),
+                "tanh({x}): {g} vs {want}"
+            );
         }
     }
 

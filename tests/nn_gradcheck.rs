@@ -3,6 +3,7 @@
 
 use rand::RngExt;
 use rlbook::nn::gradcheck::{max_relative_error, norm_relative_error, numeric_gradient};
+use rlbook::nn::kernels::Accumulate;
 use rlbook::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, loss};
 use rlbook::rng;
 
@@ -21,9 +22,16 @@ fn random_vec(n: usize, seed: u64, scale: f64) -> Vec<f64> {
 }
 
 /// L = Σ c ⊙ net(x) for fixed weights c, so that dL/dout = c.
-fn check_net(sizes: &[usize], hidden: Activation, output: Activation, batch: usize) -> (f64, f64) {
-    let mut net: Mlp<f64> =
-        Mlp::torch_default(sizes, hidden, output, &mut rng::stream(11, "init")).unwrap();
+fn check_net(
+    sizes: &[usize],
+    hidden: Activation,
+    output: Activation,
+    batch: usize,
+    accumulate: Accumulate,
+) -> (f64, f64) {
+    let mut net: Mlp<f64> = Mlp::torch_default(sizes, hidden, output, &mut rng::stream(11, "init"))
+        .unwrap()
+        .with_accumulate(accumulate);
     let x = random_vec(batch * sizes[0], 12, 1.5);
     let c = random_vec(batch * net.outputs(), 13, 1.0);
     let mut tape = Tape::new();
@@ -62,13 +70,16 @@ fn dense_layers_with_every_activation_pass_the_f64_gradient_check() {
         (Activation::Relu, Activation::Relu),
         (Activation::Identity, Activation::Identity),
     ] {
-        // Widths above and below the 16-column tile, odd batch: every kernel path.
-        let (pe, ie) = check_net(&[5, 19, 17, 3], hidden, output, 5);
-        println!("{hidden:?}/{output:?}: params {pe:.2e}, inputs {ie:.2e}");
-        assert!(
-            pe < F64_TOL && ie < F64_TOL,
-            "{hidden:?}/{output:?}: {pe:e} {ie:e}"
-        );
+        // Widths above and below the 16-column tile, odd batch: every kernel path, with both
+        // accumulations (the fused one tiles rows by four).
+        for acc in [Accumulate::Separate, Accumulate::Fused] {
+            let (pe, ie) = check_net(&[5, 19, 17, 3], hidden, output, 5, acc);
+            println!("{hidden:?}/{output:?}/{acc:?}: params {pe:.2e}, inputs {ie:.2e}");
+            assert!(
+                pe < F64_TOL && ie < F64_TOL,
+                "{hidden:?}/{output:?}/{acc:?}: {pe:e} {ie:e}"
+            );
+        }
     }
 }
 

@@ -670,6 +670,18 @@ pub fn performance_files(
             pf / peak.median_s / 1e9
         )?;
     }
+    if let (Some(sep), Some(fused)) = (
+        benches.get("nn_matmul_128x64x64/separate"),
+        benches.get("nn_matmul_128x64x64/fused"),
+    ) && let (Some(fs), Some(ff)) = (sep.elements, fused.elements)
+    {
+        writeln!(
+            md,
+            "\nOne 128×64×64 matrix product (`nn_matmul_128x64x64`, PPO's dominant product) runs at {:.1} GFLOP/s with separate multiplies and adds and {:.1} GFLOP/s with fused multiply-adds (PPO's networks).",
+            fs / sep.median_s / 1e9,
+            ff / fused.median_s / 1e9
+        )?;
+    }
 
     // Provenance.
     md += "\n### Where the numbers come from\n\n";

@@ -38,12 +38,14 @@
 //! range) each side gets half the gradient, and `clamp` passes gradient on its closed range.
 //!
 //! What is not SB3's: random streams (ChaCha8 per component: `init`, `env<i>`, `action`,
-//! `minibatch`), the GAE arithmetic (f64 here, f32 in SB3) and our fixed-order f32 kernels; so
-//! runs agree with SB3's in distribution, not bit for bit.
+//! `minibatch`), the GAE arithmetic (f64 here, f32 in SB3) and our fixed-order f32 kernels
+//! (fused multiply-adds in every matrix product, [`Accumulate::Fused`], and our own float32
+//! tanh); so runs agree with SB3's in distribution, not bit for bit.
 
 use crate::deep::gae;
 use crate::env::{Env, Space};
 use crate::nn::heads::DiagGaussian;
+use crate::nn::kernels::Accumulate;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, clip_grad_norm};
 use crate::rng::{self, Rng};
 use crate::{Error, Result};
@@ -231,9 +233,11 @@ impl ActorCritic {
             &gains(1.0),
             rng,
         )?;
+        // Fused multiply-adds in every matrix product: half the instructions of separate ones
+        // where the CPU has FMA (PyTorch's CPU kernels fuse too), the same bits everywhere.
         Ok(ActorCritic {
-            pi,
-            vf,
+            pi: pi.with_accumulate(Accumulate::Fused),
+            vf: vf.with_accumulate(Accumulate::Fused),
             log_std: vec![log_std_init as f32; act_dim],
         })
     }

@@ -2,64 +2,188 @@
 //!
 //! Floating-point addition is not associative, so a result is only reproducible if the order in
 //! which each sum is formed is part of the code. The kernels spell that order out in plain
-//! scalar arithmetic (no `mul_add`, no runtime-dispatched SIMD): whatever the compiler vectorises
-//! (it may process several *independent* outputs at once), each output is the same sequence of
-//! roundings on every machine, for every tile size and remainder path.
+//! scalar arithmetic: whatever the compiler vectorises (it may process several *independent*
+//! outputs at once), each output is the same sequence of roundings on every machine, for every
+//! tile size and remainder path. Two accumulations exist ([`Accumulate`]): separate multiply
+//! and add, and fused multiply-add, whose single rounding is defined by IEEE 754 and so is the
+//! same whether an FMA instruction (picked at run time) or the software `fma` computes it.
 
 use super::Scalar;
 
-/// Columns per register tile of [`gemm_acc`].
+/// Columns per register tile of the products.
 const NT: usize = 16;
 
+/// How each product is added into an output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Accumulate {
+    /// `c ← c + a·b` with two roundings (the product, then the sum): plain IEEE arithmetic,
+    /// the same bits on every machine at the same speed.
+    #[default]
+    Separate,
+    /// `c ← fma(a, b, c)`, one rounding (IEEE 754 fused multiply-add). Fused multiply-add is
+    /// correctly rounded by definition, so the bits are the same on every machine too; where
+    /// the CPU has FMA units (x86-64 with FMA3, every aarch64) it runs at about twice the
+    /// speed of [`Accumulate::Separate`], elsewhere it falls back to the much slower software
+    /// `fma`.
+    Fused,
+}
+
+/// How the left operand `a` of a product is laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Layout {
+    /// Row-major `m × k`.
+    Rows,
+    /// Row-major `k × m` (the transpose of the logical operand).
+    Transposed,
+}
+
 /// `c[r][j] += Σ_k a[r][k] · b[k][j]` for `r < m`, `j < n`, with `a` row-major `m × k`, `b`
-/// row-major `k × n` and `c` row-major `m × n`.
+/// row-major `k × n` and `c` row-major `m × n`, each product added as `acc` says.
 ///
 /// Order: each `c[r][j]` starts from its current value and adds the products for `k = 0, 1, …`
-/// one at a time, on every path (two-row tiles, the odd last row, the columns left over after
-/// the 16-wide tiles). All three products of a dense layer use this one kernel: the forward
-/// pass (`a` = inputs, `b` = weights stored input-major), the weight gradient (`a` = inputs
-/// transposed, `b` = output gradients) and the input gradient (`a` = output gradients, `b` =
-/// weights transposed). Outputs along `j` are independent and vectorise without changing any
-/// sum.
-pub fn gemm_acc<T: Scalar>(m: usize, k: usize, n: usize, a: &[T], b: &[T], c: &mut [T]) {
-    assert!(
-        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
-        "gemm: shapes"
-    );
+/// one at a time, on every path (four- and two-row tiles, the odd last row, the columns left
+/// over after the 16-wide tiles). The forward pass of a dense layer (`a` = inputs, `b` = weights stored
+/// input-major) and its input gradient (`a` = output gradients, `b` = weights transposed) use
+/// this kernel, the weight gradient [`gemm_at_acc`]. Outputs along `j` are independent and
+/// vectorise without changing any sum.
+pub fn gemm_acc<T: Scalar>(
+    acc: Accumulate,
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    b: &[T],
+    c: &mut [T],
+) {
+    assert!(a.len() >= m * k, "gemm: shape of a");
+    gemm_dispatch(acc, m, k, n, a, Layout::Rows, b, c);
+}
+
+/// `c[r][j] += Σ_k a[k][r] · b[k][j]`: [`gemm_acc`] with the left operand given transposed
+/// (`a` row-major `k × m`), in the same order. The weight gradient of a dense layer is this
+/// product with `a` = the layer's inputs (`batch × inputs`) and `b` = its output gradients, so
+/// it needs no transposed copy of the inputs.
+pub fn gemm_at_acc<T: Scalar>(
+    acc: Accumulate,
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    b: &[T],
+    c: &mut [T],
+) {
+    assert!(a.len() >= m * k, "gemm: shape of a");
+    gemm_dispatch(acc, m, k, n, a, Layout::Transposed, b, c);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn gemm_dispatch<T: Scalar>(
+    acc: Accumulate,
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    la: Layout,
+    b: &[T],
+    c: &mut [T],
+) {
+    assert!(b.len() >= k * n && c.len() >= m * n, "gemm: shapes");
+    match acc {
+        Accumulate::Separate => gemm_body::<T, false>(m, k, n, a, la, b, c),
+        Accumulate::Fused => {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("fma")
+                && std::arch::is_x86_feature_detected!("avx2")
+            {
+                // SAFETY: the CPU has the features the function is compiled for.
+                unsafe { gemm_fused_x86(m, k, n, a, la, b, c) };
+                return;
+            }
+            gemm_body::<T, true>(m, k, n, a, la, b, c)
+        }
+    }
+}
+
+/// The fused kernel compiled for FMA3 + AVX2, so that `mul_add` becomes one instruction and
+/// the column loops vectorise with it (the bits are those of any correctly rounded `fma`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn gemm_fused_x86<T: Scalar>(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    la: Layout,
+    b: &[T],
+    c: &mut [T],
+) {
+    gemm_body::<T, true>(m, k, n, a, la, b, c)
+}
+
+/// `acc + x·y`, fused or not.
+#[inline(always)]
+fn mac<T: Scalar, const FUSED: bool>(acc: T, x: T, y: T) -> T {
+    if FUSED {
+        x.mul_add(y, acc)
+    } else {
+        acc + x * y
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gemm_body<T: Scalar, const FUSED: bool>(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    la: Layout,
+    b: &[T],
+    c: &mut [T],
+) {
+    if la == Layout::Rows {
+        gemm_layout::<T, FUSED, false>(m, k, n, a, b, c)
+    } else {
+        gemm_layout::<T, FUSED, true>(m, k, n, a, b, c)
+    }
+}
+
+/// The kernel for `a` row-major `m × k` (`A_T` false) or row-major `k × m` (`A_T` true); one
+/// instance per layout so that each walks `a` with plain iterators.
+#[inline(always)]
+fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    b: &[T],
+    c: &mut [T],
+) {
     let a = &a[..m * k];
     let b = &b[..k * n];
+    // Element (r, kk) of the logical m × k operand.
+    let at = |r: usize, kk: usize| if A_T { a[kk * m + r] } else { a[r * k + kk] };
     let mut j0 = 0;
     while j0 + NT <= n {
+        // Rows in tiles of four when fused (a fused multiply-add has a latency of several
+        // cycles, and four rows of 16 give enough independent sums to cover it), of two when
+        // not (two rows by 16 columns of f32 fill half of the SSE2 register file); then the
+        // rows left over one or two at a time. Every tile adds the same terms in the same
+        // order, so the tiling changes no bits.
         let mut r = 0;
-        // Two rows share every load of `b`; two rows by 16 columns of f32 fill half of the
-        // SSE2 register file and leave room for the loaded `b` values.
-        while r + 2 <= m {
-            let (a0s, a1s) = (&a[r * k..(r + 1) * k], &a[(r + 1) * k..(r + 2) * k]);
-            let mut acc0: [T; NT] = c[r * n + j0..r * n + j0 + NT].try_into().unwrap();
-            let mut acc1: [T; NT] = c[(r + 1) * n + j0..(r + 1) * n + j0 + NT]
-                .try_into()
-                .unwrap();
-            for ((&a0, &a1), brow) in a0s.iter().zip(a1s).zip(b.chunks_exact(n)) {
-                let brow: &[T; NT] = brow[j0..j0 + NT].try_into().unwrap();
-                for j in 0..NT {
-                    acc0[j] += a0 * brow[j];
-                    acc1[j] += a1 * brow[j];
-                }
+        if FUSED {
+            while r + 4 <= m {
+                row_tile::<T, FUSED, A_T, 4>(m, k, n, a, b, c, r, j0);
+                r += 4;
             }
-            c[r * n + j0..r * n + j0 + NT].copy_from_slice(&acc0);
-            c[(r + 1) * n + j0..(r + 1) * n + j0 + NT].copy_from_slice(&acc1);
+        }
+        while r + 2 <= m {
+            row_tile::<T, FUSED, A_T, 2>(m, k, n, a, b, c, r, j0);
             r += 2;
         }
         if r < m {
-            let a0s = &a[r * k..(r + 1) * k];
-            let mut acc: [T; NT] = c[r * n + j0..r * n + j0 + NT].try_into().unwrap();
-            for (&a0, brow) in a0s.iter().zip(b.chunks_exact(n)) {
-                let brow: &[T; NT] = brow[j0..j0 + NT].try_into().unwrap();
-                for j in 0..NT {
-                    acc[j] += a0 * brow[j];
-                }
-            }
-            c[r * n + j0..r * n + j0 + NT].copy_from_slice(&acc);
+            row_tile::<T, FUSED, A_T, 1>(m, k, n, a, b, c, r, j0);
         }
         j0 += NT;
     }
@@ -71,11 +195,14 @@ pub fn gemm_acc<T: Scalar>(m: usize, k: usize, n: usize, a: &[T], b: &[T], c: &m
         let mut r0 = 0;
         while r0 + RT <= m {
             for j in j0..n {
-                let mut acc: [T; RT] = std::array::from_fn(|i| c[(r0 + i) * n + j]);
+                let mut acc = [T::ZERO; RT];
+                for i in 0..RT {
+                    acc[i] = c[(r0 + i) * n + j];
+                }
                 for (kk, brow) in b.chunks_exact(n).enumerate() {
                     let bv = brow[j];
                     for i in 0..RT {
-                        acc[i] += a[(r0 + i) * k + kk] * bv;
+                        acc[i] = mac::<T, FUSED>(acc[i], at(r0 + i, kk), bv);
                     }
                 }
                 for i in 0..RT {
@@ -85,14 +212,77 @@ pub fn gemm_acc<T: Scalar>(m: usize, k: usize, n: usize, a: &[T], b: &[T], c: &m
             r0 += RT;
         }
         for r in r0..m {
-            let ar = &a[r * k..(r + 1) * k];
             for j in j0..n {
                 let mut s = c[r * n + j];
-                for (&av, brow) in ar.iter().zip(b.chunks_exact(n)) {
-                    s += av * brow[j];
+                for (kk, brow) in b.chunks_exact(n).enumerate() {
+                    s = mac::<T, FUSED>(s, at(r, kk), brow[j]);
                 }
                 c[r * n + j] = s;
             }
+        }
+    }
+}
+
+/// Rows `r..r + R`, columns `j0..j0 + NT` of `c`: `c[r + i][j0 + j] += a(r + i, kk)·b[kk][j0 + j]`
+/// for `kk = 0, 1, …` in order, held in registers for the whole sum.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize>(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    b: &[T],
+    c: &mut [T],
+    r: usize,
+    j0: usize,
+) {
+    // Plain loops, not `array::from_fn`, wherever a `mul_add` is involved: an outlined
+    // closure would be compiled without the FMA target feature of the caller.
+    let mut acc: [[T; NT]; R] = std::array::from_fn(|i| {
+        c[(r + i) * n + j0..(r + i) * n + j0 + NT]
+            .try_into()
+            .unwrap()
+    });
+    if A_T {
+        for (col, brow) in a.chunks_exact(m).zip(b.chunks_exact(n)) {
+            let col: &[T; R] = col[r..r + R].try_into().unwrap();
+            tile_step::<T, FUSED, R>(&mut acc, col, brow[j0..j0 + NT].try_into().unwrap());
+        }
+    } else if R == 2 {
+        // The common tile of the separate kernel, spelt out: the general form below compiles
+        // to a slower loop here.
+        let (a0s, a1s) = (&a[r * k..(r + 1) * k], &a[(r + 1) * k..(r + 2) * k]);
+        for ((&a0, &a1), brow) in a0s.iter().zip(a1s).zip(b.chunks_exact(n)) {
+            let brow: &[T; NT] = brow[j0..j0 + NT].try_into().unwrap();
+            for j in 0..NT {
+                acc[0][j] = mac::<T, FUSED>(acc[0][j], a0, brow[j]);
+                acc[1][j] = mac::<T, FUSED>(acc[1][j], a1, brow[j]);
+            }
+        }
+    } else {
+        let rows: [&[T]; R] = std::array::from_fn(|i| &a[(r + i) * k..(r + i + 1) * k]);
+        let mut cols = rows.map(|row| row.iter());
+        for brow in b.chunks_exact(n) {
+            let av: [T; R] = std::array::from_fn(|i| *cols[i].next().unwrap());
+            tile_step::<T, FUSED, R>(&mut acc, &av, brow[j0..j0 + NT].try_into().unwrap());
+        }
+    }
+    for (i, row) in acc.iter().enumerate() {
+        c[(r + i) * n + j0..(r + i) * n + j0 + NT].copy_from_slice(row);
+    }
+}
+
+/// One `kk` of a tile: `acc[i][j] += av[i]·brow[j]`.
+#[inline(always)]
+fn tile_step<T: Scalar, const FUSED: bool, const R: usize>(
+    acc: &mut [[T; NT]; R],
+    av: &[T; R],
+    brow: &[T; NT],
+) {
+    for i in 0..R {
+        for j in 0..NT {
+            acc[i][j] = mac::<T, FUSED>(acc[i][j], av[i], brow[j]);
         }
     }
 }
@@ -113,12 +303,21 @@ pub fn transpose<T: Scalar>(x: &[T], rows: usize, cols: usize, out: &mut Vec<T>)
 mod tests {
     use super::*;
 
-    fn naive(m: usize, k: usize, n: usize, a: &[f64], b: &[f64], c0: &[f64]) -> Vec<f64> {
+    fn naive(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: &[f64],
+        b: &[f64],
+        c0: &[f64],
+        fused: bool,
+    ) -> Vec<f64> {
         let mut c = c0.to_vec();
         for r in 0..m {
             for j in 0..n {
                 for kk in 0..k {
-                    c[r * n + j] += a[r * k + kk] * b[kk * n + j];
+                    let (x, y, s) = (a[r * k + kk], b[kk * n + j], c[r * n + j]);
+                    c[r * n + j] = if fused { x.mul_add(y, s) } else { s + x * y };
                 }
             }
         }
@@ -145,11 +344,57 @@ mod tests {
                 .map(|i| ((i * 53 % 13) as f64 - 6.0) / 7.0)
                 .collect();
             let c0: Vec<f64> = (0..m * n).map(|i| (i % 5) as f64 / 9.0).collect();
-            let mut c = c0.clone();
-            gemm_acc(m, k, n, &a, &b, &mut c);
-            let want = naive(m, k, n, &a, &b, &c0);
-            assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+            for fused in [false, true] {
+                let acc = if fused {
+                    Accumulate::Fused
+                } else {
+                    Accumulate::Separate
+                };
+                let want = naive(m, k, n, &a, &b, &c0, fused);
+                let mut c = c0.clone();
+                gemm_acc(acc, m, k, n, &a, &b, &mut c);
+                assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+                // The same product with `a` handed over transposed.
+                let mut at = Vec::new();
+                transpose(&a, m, k, &mut at);
+                let mut c = c0.clone();
+                gemm_at_acc(acc, m, k, n, &at, &b, &mut c);
+                assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+                // The portable fused path (no FMA3 dispatch) gives the same bits.
+                if fused {
+                    let mut c = c0.clone();
+                    gemm_body::<f64, true>(m, k, n, &a, Layout::Rows, &b, &mut c);
+                    assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+                }
+            }
         }
+    }
+
+    #[test]
+    fn fused_f32_kernel_matches_scalar_fma_and_differs_from_separate() {
+        let (m, k, n) = (6, 64, 33);
+        let a: Vec<f32> = (0..m * k)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) / 31.0)
+            .collect();
+        let b: Vec<f32> = (0..k * n)
+            .map(|i| ((i * 53 % 97) as f32 - 48.0) / 17.0)
+            .collect();
+        let c0: Vec<f32> = (0..m * n).map(|i| (i % 5) as f32 / 9.0).collect();
+        let (mut fused, mut separate) = (c0.clone(), c0.clone());
+        gemm_acc(Accumulate::Fused, m, k, n, &a, &b, &mut fused);
+        gemm_acc(Accumulate::Separate, m, k, n, &a, &b, &mut separate);
+        for r in 0..m {
+            for j in 0..n {
+                let mut s = c0[r * n + j];
+                for kk in 0..k {
+                    s = a[r * k + kk].mul_add(b[kk * n + j], s);
+                }
+                assert_eq!(s.to_bits(), fused[r * n + j].to_bits(), "({r}, {j})");
+            }
+        }
+        // Rounding once instead of twice must show somewhere in 198 sums of 64 terms, or the
+        // fused path is not fused.
+        assert!(fused.iter().zip(&separate).any(|(x, y)| x != y));
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
 //! backward passes over flat parameter and gradient slices.
 
-use super::kernels::{gemm_acc, transpose};
+use super::kernels::{Accumulate, gemm_acc, gemm_at_acc, transpose};
 use super::{Scalar, init};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -74,6 +74,7 @@ pub struct Layer {
 pub struct Mlp<T: Scalar = f32> {
     layers: Vec<Layer>,
     params: Vec<T>,
+    accumulate: Accumulate,
 }
 
 /// The activations of one forward pass, kept for the backward pass, plus scratch buffers.
@@ -85,7 +86,6 @@ pub struct Tape<T: Scalar = f32> {
     acts: Vec<Vec<T>>,
     delta: Vec<T>,
     delta_prev: Vec<T>,
-    xt: Vec<T>,
     wt: Vec<T>,
 }
 
@@ -97,7 +97,6 @@ impl<T: Scalar> Tape<T> {
             acts: Vec::new(),
             delta: Vec::new(),
             delta_prev: Vec::new(),
-            xt: Vec::new(),
             wt: Vec::new(),
         }
     }
@@ -140,7 +139,20 @@ impl<T: Scalar> Mlp<T> {
         Ok(Mlp {
             layers,
             params: vec![T::ZERO; offset],
+            accumulate: Accumulate::Separate,
         })
+    }
+
+    /// The same network with its matrix products accumulated as `accumulate` says (the
+    /// default is [`Accumulate::Separate`]); the forward and backward passes both use it.
+    pub fn with_accumulate(mut self, accumulate: Accumulate) -> Self {
+        self.accumulate = accumulate;
+        self
+    }
+
+    /// How the matrix products of the passes add their terms.
+    pub fn accumulate(&self) -> Accumulate {
+        self.accumulate
     }
 
     /// [`Mlp::new`] with PyTorch's default `nn.Linear` initialisation of every layer, layer by
@@ -285,12 +297,20 @@ impl<T: Scalar> Mlp<T> {
                 out.extend_from_slice(bias);
             }
             let w = &self.params[layer.w..layer.b];
-            gemm_acc(batch, layer.inputs, layer.outputs, input, w, out);
+            gemm_acc(
+                self.accumulate,
+                batch,
+                layer.inputs,
+                layer.outputs,
+                input,
+                w,
+                out,
+            );
             // One loop per activation, so that each vectorises (tanh is branch-free).
             match layer.activation {
                 Activation::Identity => {}
                 Activation::Relu => out.iter_mut().for_each(|v| *v = Activation::Relu.apply(*v)),
-                Activation::Tanh => out.iter_mut().for_each(|v| *v = v.tanh()),
+                Activation::Tanh => T::tanh_in_place(out),
             }
         }
         tape.output()
@@ -335,10 +355,17 @@ impl<T: Scalar> Mlp<T> {
             }
             let x = &tape.acts[l];
             let (gw, gb) = grads[layer.w..layer.b + layer.outputs].split_at_mut(layer.b - layer.w);
-            // dW[i][o] += Σ_b x[b][i] δ[b][o]: the forward kernel on xᵀ, so that the sum runs
+            // dW[i][o] += Σ_b x[b][i] δ[b][o]: the kernel reads x as xᵀ, so that the sum runs
             // over b in order and outputs o vectorise.
-            transpose(x, batch, layer.inputs, &mut tape.xt);
-            gemm_acc(layer.inputs, batch, layer.outputs, &tape.xt, &delta, gw);
+            gemm_at_acc(
+                self.accumulate,
+                layer.inputs,
+                batch,
+                layer.outputs,
+                x,
+                &delta,
+                gw,
+            );
             for b in 0..batch {
                 let row = &delta[b * layer.outputs..(b + 1) * layer.outputs];
                 for (g, &d) in gb.iter_mut().zip(row) {
@@ -358,6 +385,7 @@ impl<T: Scalar> Mlp<T> {
                     &mut tape.wt,
                 );
                 gemm_acc(
+                    self.accumulate,
                     batch,
                     layer.outputs,
                     layer.inputs,

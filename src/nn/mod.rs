@@ -5,7 +5,10 @@
 //! overhead, and choose SIMD kernels at run time (with fused multiply-add on some CPUs and not
 //! others), so their results differ between machines. Here every sum has a fixed order written
 //! in plain scalar code ([`kernels`]); the compiler may vectorise across independent outputs,
-//! which changes no rounding. Transcendentals go through [`crate::math`]. The same seed gives
+//! which changes no rounding. A network may instead accumulate with fused multiply-adds
+//! ([`kernels::Accumulate::Fused`], used by PPO): IEEE 754 defines their single rounding, so the
+//! FMA instruction picked at run time where the CPU has one changes the speed, never the bits.
+//! Transcendentals go through [`crate::math`]. The same seed gives
 //! the same bits on every machine and for any number of threads (networks never share state).
 //!
 //! # API

@@ -31,8 +31,15 @@ pub trait Scalar:
     fn to_f64(self) -> f64;
     /// Hyperbolic tangent through [`crate::math`].
     fn tanh(self) -> Self;
+    /// [`Scalar::tanh`] of every element of `xs`, in place, with the same bits per element
+    /// (a type may override it with a faster loop).
+    fn tanh_in_place(xs: &mut [Self]) {
+        xs.iter_mut().for_each(|v| *v = v.tanh());
+    }
     /// Correctly rounded square root.
     fn sqrt(self) -> Self;
+    /// `self · a + b` with one rounding (IEEE 754 fused multiply-add).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     /// Whether the value is neither NaN nor infinite.
     fn is_finite(self) -> bool;
 }
@@ -54,8 +61,16 @@ impl Scalar for f32 {
         crate::math::tanhf_vec(self)
     }
     #[inline]
+    fn tanh_in_place(xs: &mut [Self]) {
+        crate::math::tanhf_in_place(xs)
+    }
+    #[inline]
     fn sqrt(self) -> Self {
         f32::sqrt(self)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f32::mul_add(self, a, b)
     }
     #[inline]
     fn is_finite(self) -> bool {
@@ -81,6 +96,10 @@ impl Scalar for f64 {
     #[inline]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
     }
     #[inline]
     fn is_finite(self) -> bool {
