@@ -70,28 +70,82 @@ fn dqn_step(c: &mut Criterion) {
     group.finish();
 }
 
-/// 8 independent multiply chains and 8 independent add chains of 4-wide SSE registers: the
-/// most non-fused f32 arithmetic per cycle this (baseline x86-64) build can issue.
+/// The most f32 arithmetic per second one core issues: twelve independent 4-lane accumulators,
+/// each stepped twice per iteration as `acc = acc·m + b` with a separate multiply and add (`f32_peak_no_fma`, the
+/// ceiling of the separate kernel) and with one fused multiply-add (`f32_peak_fma`, the ceiling
+/// of the fused kernel; x86-64 with FMA3 only). Written with explicit SSE/FMA intrinsics so
+/// that the accumulators stay in registers; elements are FLOPs.
+#[cfg(target_arch = "x86_64")]
 fn peak(c: &mut Criterion) {
+    use std::arch::x86_64::*;
     const ITERS: u64 = 10_000;
-    let mut group = c.benchmark_group("f32_peak_no_fma");
-    group.throughput(Throughput::Elements(64 * ITERS));
-    group.bench_function("mul_add_chains", |b| {
-        b.iter(|| {
-            let mut m = [1.0f32; 32];
-            let mut a = [0.0f32; 32];
-            let (f, s) = (black_box(0.999_999f32), black_box(1e-7f32));
+    // Twelve chains cover the latency of a multiply plus an add (or two fused steps) with two
+    // pipes of each kind, and leave registers for the two constants.
+    const ACC: usize = 12;
+
+    fn separate(m: f32, b: f32) -> [f32; 4] {
+        // SAFETY: SSE is part of baseline x86-64.
+        unsafe {
+            let (m, b) = (_mm_set1_ps(m), _mm_set1_ps(b));
+            let mut acc = [_mm_set1_ps(1.0); ACC];
             for _ in 0..ITERS {
-                for j in 0..32 {
-                    m[j] *= f;
-                    a[j] += s;
+                for a in &mut acc {
+                    *a = _mm_add_ps(_mm_mul_ps(*a, m), b);
+                    *a = _mm_add_ps(_mm_mul_ps(*a, m), b);
                 }
             }
-            black_box((m, a))
-        })
+            let mut out = [0.0f32; 4];
+            _mm_storeu_ps(
+                out.as_mut_ptr(),
+                acc.iter().fold(_mm_setzero_ps(), |s, a| _mm_add_ps(s, *a)),
+            );
+            out
+        }
+    }
+
+    #[target_feature(enable = "avx,fma")]
+    fn fused(m: f32, b: f32) -> [f32; 4] {
+        let (m, b) = (_mm_set1_ps(m), _mm_set1_ps(b));
+        let mut acc = [_mm_set1_ps(1.0); ACC];
+        for _ in 0..ITERS {
+            for a in &mut acc {
+                *a = _mm_fmadd_ps(*a, m, b);
+                *a = _mm_fmadd_ps(*a, m, b);
+            }
+        }
+        let mut out = [0.0f32; 4];
+        // SAFETY: `out` holds four f32.
+        unsafe {
+            _mm_storeu_ps(
+                out.as_mut_ptr(),
+                acc.iter().fold(_mm_setzero_ps(), |s, a| _mm_add_ps(s, *a)),
+            )
+        };
+        out
+    }
+
+    // Each accumulator does two multiplies and two adds (or two fused multiply-adds, 4 FLOPs)
+    // per iteration on 4 lanes.
+    let flops = ITERS * ACC as u64 * 4 * 4;
+    let mut group = c.benchmark_group("f32_peak_no_fma");
+    group.throughput(Throughput::Elements(flops));
+    group.bench_function("mul_add_chains", |bench| {
+        bench.iter(|| black_box(separate(black_box(-1e-7), black_box(1e-7))))
     });
     group.finish();
+    if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx") {
+        let mut group = c.benchmark_group("f32_peak_fma");
+        group.throughput(Throughput::Elements(flops));
+        group.bench_function("fma_chains", |bench| {
+            // SAFETY: the CPU has the features `fused` is compiled for.
+            bench.iter(|| black_box(unsafe { fused(black_box(-1e-7), black_box(1e-7)) }))
+        });
+        group.finish();
+    }
 }
+
+#[cfg(not(target_arch = "x86_64"))]
+fn peak(_: &mut Criterion) {}
 
 /// The dominant product of a PPO minibatch (batch 128 through a 64-wide hidden layer) with each
 /// accumulation: separate multiply and add (every network but PPO's) and fused multiply-add

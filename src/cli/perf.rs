@@ -658,28 +658,32 @@ pub fn performance_files(
             fmt_ratio(theirs / ours)
         )?;
     }
-    if let (Some(peak), Some(step)) = (
-        benches.get("f32_peak_no_fma/mul_add_chains"),
-        benches.get("dqn_train_step_4_64_64_2/batch_64_adam"),
-    ) && let (Some(pf), Some(sf)) = (peak.elements, step.elements)
-    {
+    let gflops = |id: &str| {
+        benches
+            .get(id)
+            .and_then(|b| b.elements.map(|e| e / b.median_s / 1e9))
+    };
+    if let (Some(step), Some(peak)) = (
+        gflops("dqn_train_step_4_64_64_2/batch_64_adam"),
+        gflops("f32_peak_no_fma/mul_add_chains"),
+    ) {
         writeln!(
             md,
-            "\nThe DQN step runs at {:.1} GFLOP/s; a loop of independent non-fused multiply and add chains (`f32_peak_no_fma`) reaches {:.1} GFLOP/s in the same build.",
-            sf / step.median_s / 1e9,
-            pf / peak.median_s / 1e9
+            "\nArithmetic rates in the same build: the DQN step {step:.1} GFLOP/s, against {peak:.1} GFLOP/s for independent chains of separate multiplies and adds (`f32_peak_no_fma`, about the most one core issues without fused multiply-add).",
         )?;
     }
     if let (Some(sep), Some(fused)) = (
-        benches.get("nn_matmul_128x64x64/separate"),
-        benches.get("nn_matmul_128x64x64/fused"),
-    ) && let (Some(fs), Some(ff)) = (sep.elements, fused.elements)
-    {
+        gflops("nn_matmul_128x64x64/separate"),
+        gflops("nn_matmul_128x64x64/fused"),
+    ) {
+        let fma_peak = gflops("f32_peak_fma/fma_chains")
+            .map(|p| {
+                format!(", against {p:.1} GFLOP/s for independent fused chains (`f32_peak_fma`)")
+            })
+            .unwrap_or_default();
         writeln!(
             md,
-            "\nOne 128×64×64 matrix product (`nn_matmul_128x64x64`, PPO's dominant product) runs at {:.1} GFLOP/s with separate multiplies and adds and {:.1} GFLOP/s with fused multiply-adds (PPO's networks).",
-            fs / sep.median_s / 1e9,
-            ff / fused.median_s / 1e9
+            "\nOne 128×64×64 matrix product (`nn_matmul_128x64x64`, PPO's dominant product) runs at {sep:.1} GFLOP/s with separate multiplies and adds and {fused:.1} GFLOP/s with fused multiply-adds (PPO's networks){fma_peak}.",
         )?;
     }
 
