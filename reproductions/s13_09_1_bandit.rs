@@ -132,7 +132,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             single.push(vec![s.name().into(), Cell::from(i + 1), r.into()]);
         }
         single_series.push(Series {
-            name: s.name().into(),
+            name: s.label().into(),
             points: out
                 .regret
                 .iter()
@@ -175,7 +175,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ]);
         }
         mean_series.push(Series {
-            name: s.name().into(),
+            name: s.label().into(),
             points: b
                 .iter()
                 .enumerate()
@@ -216,7 +216,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ]);
         }
         long_series.push(Series {
-            name: s.name().into(),
+            name: s.label().into(),
             points: lb
                 .iter()
                 .enumerate()

@@ -49,6 +49,16 @@ impl Strategy {
         }
     }
 
+    /// The name readers know the strategy by, for figure legends.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Strategy::EpsilonGreedy { .. } => "ε-greedy",
+            Strategy::Softmax { .. } => "softmax (Boltzmann)",
+            Strategy::Ucb1 { .. } => "UCB1",
+            Strategy::GaussianThompson { .. } => "Thompson sampling",
+        }
+    }
+
     /// Fails on parameters outside their ranges.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &'static str, reason: String| Err(Error::InvalidConfig { field, reason });
