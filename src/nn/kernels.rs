@@ -55,7 +55,6 @@ pub fn gemm_acc<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    assert!(a.len() >= m * k, "gemm: shape of a");
     gemm_dispatch(acc, m, k, n, a, Layout::Rows, b, c);
 }
 
@@ -72,7 +71,6 @@ pub fn gemm_at_acc<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    assert!(a.len() >= m * k, "gemm: shape of a");
     gemm_dispatch(acc, m, k, n, a, Layout::Transposed, b, c);
 }
 
@@ -87,7 +85,10 @@ fn gemm_dispatch<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    assert!(b.len() >= k * n && c.len() >= m * n, "gemm: shapes");
+    assert!(
+        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
+        "gemm: shapes"
+    );
     match acc {
         Accumulate::Separate => gemm_body::<T, false>(m, k, n, a, la, b, c),
         Accumulate::Fused => {
