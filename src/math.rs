@@ -96,17 +96,21 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 }
 
 /// Hyperbolic tangent in float32 arithmetic only, for the network core's tanh layers: the same
-/// bits on every machine and in both builds (it calls no libm), within 2 ulp of the correctly
-/// rounded value (measured on a dense sweep of [−10, 10], see the tests), and free of branches
-/// so that a layer's activations vectorise. libm's `tanhf` took two thirds of a PPO update.
+/// bits on every machine and in both builds (it calls no libm), within 4 ulp of the correctly
+/// rounded value and within 2 ulp on all but about 0.03% of inputs (measured on a dense sweep
+/// of [−10, 10], see the tests), and free of branches so that a layer's activations vectorise.
+/// libm's `tanhf` took two thirds of a PPO update.
 ///
-/// tanh|x| = m / (m + 2) with m = expm1(2|x|); m = 2^k·expm1(r) + (2^k − 1) with
-/// 2|x| = k·ln 2 + r, |r| ≤ ln 2 / 2 (Cody–Waite split of ln 2, so k·ln2_hi is exact), and
-/// expm1(r) by its Taylor series to r⁸ (truncation below 2e-8 relative); below |x| = 1/8 the
-/// odd Taylor series of tanh itself. |x| is capped at 9, where tanh already rounds to 1; NaN
-/// passes through; the sign is restored last. Both polynomials and the scaling by 2^k are
-/// evaluated with fused multiply-adds (one rounding each, the same bits with or without FMA
-/// hardware; without it they are slow).
+/// tanh|x| = a·P(a²)/Q(a²) with a = min(|x|, 9), P of degree 5 and Q of degree 4: a rational
+/// minimax fit of relative error 1.1e-8 on [0, 9] (`tools/fit/tanh_rational.py`); with its
+/// coefficients rounded to float32 and evaluated exactly it is within 0.34 ulp, the rest of the
+/// error is the float32 evaluation (two Horner chains, a product and a quotient, each rounding
+/// once per step). At 9 tanh is within one ulp of 1; the result is capped at 1; NaN passes
+/// through; the sign is restored last. Both polynomials
+/// are evaluated with fused multiply-adds (one rounding each, the same bits with or without
+/// FMA hardware; without it they are slow). It replaced an exponential-based formula that was
+/// within 2 ulp everywhere but whose range reduction made each value's chain of dependent
+/// operations about twice as long: 8,192 values took 19.5 µs instead of about 12.
 #[inline]
 pub fn tanhf_vec(x: f32) -> f32 {
     let mut v = [x];
@@ -147,76 +151,53 @@ fn tanhf_blocks<const L: usize>(xs: &mut [f32]) {
     }
 }
 
+/// Numerator coefficients of [`tanhf_vec`]'s rational, lowest degree in a² first.
+const TANH_P: [f32; 6] = [
+    1.0,
+    1.365_204_7e-1,
+    3.833_793_5e-3,
+    2.733_456_9e-5,
+    2.906_418e-8,
+    -1.116_451_3e-11,
+];
+/// Denominator coefficients, lowest degree first.
+const TANH_Q: [f32; 5] = [
+    1.0,
+    4.698_537_6e-1,
+    2.711_844_8e-2,
+    3.878_59e-4,
+    1.241_645_1e-6,
+];
+
 /// The body of [`tanhf_vec`], one step at a time across `L` lanes.
 #[inline(always)]
 fn tanhf_lanes<const L: usize>(x: &mut [f32; L]) {
-    const LOG2E: f32 = std::f32::consts::LOG2_E;
-    // ln 2 split: the high part has 15 significant bits, so k·LN2_HI is exact for k < 512.
-    const LN2_HI: f32 = 0.693_145_75;
-    const LN2_LO: f32 = 1.428_606_8e-6;
-    // k = round(y / ln 2) in 0..=26 by the 1.5·2²³ trick: adding it leaves k in the low
-    // mantissa bits (round to nearest even), with no float-to-int conversion, which would not
-    // vectorise (Rust's `as` saturates).
-    const SHIFT: f32 = 12_582_912.0;
-    let a: [f32; L] = std::array::from_fn(|i| x[i].abs().min(9.0));
-    let y: [f32; L] = std::array::from_fn(|i| a[i] + a[i]);
-    let shifted: [f32; L] = std::array::from_fn(|i| y[i] * LOG2E + SHIFT);
-    let kf: [f32; L] = std::array::from_fn(|i| shifted[i] - SHIFT);
-    let r: [f32; L] = std::array::from_fn(|i| (y[i] - kf[i] * LN2_HI) - kf[i] * LN2_LO);
-    // expm1(r) = r·p(r), p(r) = Σ_{i<8} rⁱ/(i+1)!, by Estrin's scheme (pairs, then pairs of
-    // pairs): three dependent fused steps instead of Horner's seven, so that the latency of a
-    // block is short enough for several blocks to overlap.
-    const C: [f32; 8] = [
-        1.0,
-        0.5,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5040.0,
-        1.0 / 40320.0,
-    ];
-    let mut p = [0.0; L];
-    for i in 0..L {
-        let (r1, r2) = (r[i], r[i] * r[i]);
-        let r4 = r2 * r2;
-        let e01 = r1.mul_add(C[1], C[0]);
-        let e23 = r1.mul_add(C[3], C[2]);
-        let e45 = r1.mul_add(C[5], C[4]);
-        let e67 = r1.mul_add(C[7], C[6]);
-        let f0 = r2.mul_add(e23, e01);
-        let f1 = r2.mul_add(e67, e45);
-        p[i] = r4.mul_add(f1, f0);
-    }
     // Plain loops, not `array::from_fn`, around every `mul_add`: an outlined closure would be
     // compiled without the caller's FMA target feature and call the software `fma`.
-    let mut m = [0.0; L];
+    let mut t = [0.0f32; L];
     for i in 0..L {
-        let k = shifted[i].to_bits().wrapping_sub(SHIFT.to_bits());
-        let two_k = f32::from_bits((k + 127) << 23);
-        m[i] = two_k.mul_add(r[i] * p[i], two_k - 1.0);
-    }
-    // Near 0 the quotient loses a few bits; there the odd Taylor series to x¹¹ is exact to
-    // f32 (the next term is below 3e-10 relative at |x| = 1/4).
-    let a2: [f32; L] = std::array::from_fn(|i| a[i] * a[i]);
-    let mut q = [-1382.0 / 155_925.0; L];
-    for c in [62.0 / 2835.0, -17.0 / 315.0, 2.0 / 15.0, -1.0 / 3.0] {
-        for i in 0..L {
-            q[i] = a2[i].mul_add(q[i], c);
+        let a = x[i].abs().min(9.0);
+        let s = a * a;
+        // Horner rather than Estrin: with all lanes in flight the loop is no longer bound by
+        // the chain's length, and Horner rounds fewer large terms (a third as many inputs
+        // above 2 ulp in the sweep).
+        let mut p = TANH_P[5];
+        for c in [TANH_P[4], TANH_P[3], TANH_P[2], TANH_P[1], TANH_P[0]] {
+            p = p.mul_add(s, c);
         }
+        let mut q = TANH_Q[4];
+        for c in [TANH_Q[3], TANH_Q[2], TANH_Q[1], TANH_Q[0]] {
+            q = q.mul_add(s, c);
+        }
+        // The fit overshoots 1 by an ulp near the cap; tanh never does (and 1 − y² must stay
+        // non-negative in the backward pass).
+        t[i] = ((a * p) / q).min(1.0);
     }
     for i in 0..L {
-        // a·(1 + a²·q) = a + a³·q.
-        let series = (a[i] * a2[i]).mul_add(q[i], a[i]);
-        let t = if a[i] < 0.25 {
-            series
-        } else {
-            m[i] / (m[i] + 2.0)
-        };
         x[i] = if x[i].is_nan() {
             x[i]
         } else {
-            t.copysign(x[i])
+            t[i].copysign(x[i])
         };
     }
 }
@@ -264,8 +245,8 @@ mod tests {
     }
 
     #[test]
-    fn tanhf_vec_is_within_two_ulp_everywhere_in_minus_ten_ten() {
-        let mut worst = 0i64;
+    fn tanhf_vec_is_within_four_ulp_and_mostly_two_in_minus_ten_ten() {
+        let (mut worst, mut above_two, mut n) = (0i64, 0usize, 0usize);
         let mut bits = 0u32;
         // Every 509th float32 from +0 up to 10 (about two million, dense in every binade),
         // and its negative.
@@ -276,10 +257,18 @@ mod tests {
                 let got = tanhf_vec(v);
                 let ulp = (got.to_bits() as i64 - want.to_bits() as i64).abs();
                 worst = worst.max(ulp);
-                assert!(ulp <= 2, "tanh({v}): {got} vs {want} ({ulp} ulp)");
+                above_two += usize::from(ulp > 2);
+                n += 1;
+                assert!(ulp <= 4, "tanh({v}): {got} vs {want} ({ulp} ulp)");
+                assert!(got.abs() <= 1.0, "tanh({v}) = {got}");
             }
             bits += 509;
         }
+        // Measured 0.026% when written; the bound leaves room for nothing systematic.
+        assert!(
+            above_two * 1000 < n,
+            "{above_two} of {n} inputs above 2 ulp"
+        );
         assert!(worst >= 1, "suspiciously exact");
         assert!(tanhf_vec(f32::NAN).is_nan());
         assert_eq!(tanhf_vec(-0.0).to_bits(), (-0.0f32).to_bits());

@@ -25,7 +25,8 @@
 //!   if it does not divide). Per minibatch: advantages normalised with the minibatch's mean and
 //!   unbiased std (+1e-8) if it holds more than one sample; ratio `exp(log π − log π_old)`;
 //!   loss = −mean(min(A·ρ, A·clip(ρ, 1±ε))) + ent_coef·(−mean H) + vf_coef·mean((R − V)²) (no
-//!   value clipping); one global gradient-norm clip over all parameters; one Adam step (eps
+//!   value clipping); one global gradient-norm clip over all parameters (its sum of squares in
+//!   eight interleaved f64 partial sums, [`SquareSum::Interleaved`]); one Adam step (eps
 //!   [`PpoConfig::adam_eps`] = 1e-5, constant learning rate).
 //! - **Loop** (`learn`): rollouts until at least `total_timesteps` env steps have been taken
 //!   (so 300,000 becomes 37 rollouts of 8,192 = 303,104 steps), logging after each rollout and
@@ -46,7 +47,7 @@ use crate::deep::gae;
 use crate::env::{Env, Space};
 use crate::nn::heads::DiagGaussian;
 use crate::nn::kernels::Accumulate;
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, clip_grad_norm};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, SquareSum, Tape, clip_grad_norm_by};
 use crate::rng::{self, Rng};
 use crate::{Error, Result};
 use rand::seq::SliceRandom;
@@ -582,9 +583,12 @@ where
             });
         }
         let s = &mut self.scratch;
-        clip_grad_norm(
+        // The interleaved sum of squares: the sequential one is bound by addition latency
+        // and took 3% of an update.
+        clip_grad_norm_by(
             &mut [&mut s.gpi, &mut s.gvf, &mut s.gls],
             self.cfg.max_grad_norm,
+            SquareSum::Interleaved,
         )?;
         self.opt_pi.step(self.net.pi.params_mut(), &s.gpi)?;
         self.opt_vf.step(self.net.vf.params_mut(), &s.gvf)?;

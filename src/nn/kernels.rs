@@ -37,6 +37,18 @@ enum Layout {
     Transposed,
 }
 
+/// What each output of a product starts from before its terms are added.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start<'a, T> {
+    /// Its current value in `c` (accumulate).
+    Current,
+    /// +0, whatever `c` holds: the same bits as zeroing `c` first, without the pass over it.
+    Zero,
+    /// `row[j]` for every row of column `j` (a dense layer's bias, `row.len() == n`): the same
+    /// bits as filling `c` with copies of `row` first.
+    Row(&'a [T]),
+}
+
 /// `c[r][j] += Σ_k a[r][k] · b[k][j]` for `r < m`, `j < n`, with `a` row-major `m × k`, `b`
 /// row-major `k × n` and `c` row-major `m × n`, each product added as `acc` says.
 ///
@@ -55,7 +67,26 @@ pub fn gemm_acc<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    gemm_dispatch(acc, m, k, n, a, Layout::Rows, b, c);
+    gemm_dispatch(acc, Start::Current, m, k, n, a, Layout::Rows, b, c);
+}
+
+/// [`gemm_acc`] with each output starting from `start` instead of from `c`: `c[r][j] =
+/// start + Σ_k a[r][k] · b[k][j]`, in the same order (so [`Start::Current`] is [`gemm_acc`]).
+///
+/// # Panics
+/// If a [`Start::Row`] does not have `n` elements.
+#[allow(clippy::too_many_arguments)]
+pub fn gemm_from<T: Scalar>(
+    acc: Accumulate,
+    start: Start<'_, T>,
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    b: &[T],
+    c: &mut [T],
+) {
+    gemm_dispatch(acc, start, m, k, n, a, Layout::Rows, b, c);
 }
 
 /// `c[r][j] += Σ_k a[k][r] · b[k][j]`: [`gemm_acc`] with the left operand given transposed
@@ -71,12 +102,13 @@ pub fn gemm_at_acc<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    gemm_dispatch(acc, m, k, n, a, Layout::Transposed, b, c);
+    gemm_dispatch(acc, Start::Current, m, k, n, a, Layout::Transposed, b, c);
 }
 
 #[allow(clippy::too_many_arguments)]
 fn gemm_dispatch<T: Scalar>(
     acc: Accumulate,
+    start: Start<'_, T>,
     m: usize,
     k: usize,
     n: usize,
@@ -89,18 +121,21 @@ fn gemm_dispatch<T: Scalar>(
         a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
         "gemm: shapes"
     );
+    if let Start::Row(row) = start {
+        assert_eq!(row.len(), n, "gemm: start row");
+    }
     match acc {
-        Accumulate::Separate => gemm_body::<T, false>(m, k, n, a, la, b, c),
+        Accumulate::Separate => gemm_body::<T, false>(start, m, k, n, a, la, b, c),
         Accumulate::Fused => {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("fma")
                 && std::arch::is_x86_feature_detected!("avx2")
             {
                 // SAFETY: the CPU has the features the function is compiled for.
-                unsafe { gemm_fused_x86(m, k, n, a, la, b, c) };
+                unsafe { gemm_fused_x86(start, m, k, n, a, la, b, c) };
                 return;
             }
-            gemm_body::<T, true>(m, k, n, a, la, b, c)
+            gemm_body::<T, true>(start, m, k, n, a, la, b, c)
         }
     }
 }
@@ -111,6 +146,7 @@ fn gemm_dispatch<T: Scalar>(
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn gemm_fused_x86<T: Scalar>(
+    start: Start<'_, T>,
     m: usize,
     k: usize,
     n: usize,
@@ -119,7 +155,7 @@ unsafe fn gemm_fused_x86<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    gemm_body::<T, true>(m, k, n, a, la, b, c)
+    gemm_body::<T, true>(start, m, k, n, a, la, b, c)
 }
 
 /// `acc + x·y`, fused or not.
@@ -135,6 +171,7 @@ fn mac<T: Scalar, const FUSED: bool>(acc: T, x: T, y: T) -> T {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn gemm_body<T: Scalar, const FUSED: bool>(
+    start: Start<'_, T>,
     m: usize,
     k: usize,
     n: usize,
@@ -144,9 +181,9 @@ fn gemm_body<T: Scalar, const FUSED: bool>(
     c: &mut [T],
 ) {
     if la == Layout::Rows {
-        gemm_layout::<T, FUSED, false>(m, k, n, a, b, c)
+        gemm_layout::<T, FUSED, false>(start, m, k, n, a, b, c)
     } else {
-        gemm_layout::<T, FUSED, true>(m, k, n, a, b, c)
+        gemm_layout::<T, FUSED, true>(start, m, k, n, a, b, c)
     }
 }
 
@@ -154,6 +191,7 @@ fn gemm_body<T: Scalar, const FUSED: bool>(
 /// instance per layout so that each walks `a` with plain iterators.
 #[inline(always)]
 fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
+    start: Start<'_, T>,
     m: usize,
     k: usize,
     n: usize,
@@ -161,8 +199,22 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
     b: &[T],
     c: &mut [T],
 ) {
+    if A_T && n == 1 && !matches!(start, Start::Row(_)) {
+        // c (m × 1) += aᵀ·b with a given k × m is, in memory, the 1 × m row c += bᵀ·a: the
+        // same terms in the same order per output, but through the 16-wide column tiles, where
+        // the outputs vectorise, instead of the narrow path below. (A single-output head's
+        // weight gradient.)
+        gemm_layout::<T, FUSED, false>(start, 1, k, m, b, a, c);
+        return;
+    }
     let a = &a[..m * k];
     let b = &b[..k * n];
+    // The starting value of output (r, j).
+    let init = |c: &[T], r: usize, j: usize| match start {
+        Start::Current => c[r * n + j],
+        Start::Zero => T::ZERO,
+        Start::Row(row) => row[j],
+    };
     // Element (r, kk) of the logical m × k operand.
     let at = |r: usize, kk: usize| if A_T { a[kk * m + r] } else { a[r * k + kk] };
     let mut j0 = 0;
@@ -175,16 +227,16 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
         let mut r = 0;
         if FUSED {
             while r + 4 <= m {
-                row_tile::<T, FUSED, A_T, 4>(m, k, n, a, b, c, r, j0);
+                row_tile::<T, FUSED, A_T, 4>(start, m, k, n, a, b, c, r, j0);
                 r += 4;
             }
         }
         while r + 2 <= m {
-            row_tile::<T, FUSED, A_T, 2>(m, k, n, a, b, c, r, j0);
+            row_tile::<T, FUSED, A_T, 2>(start, m, k, n, a, b, c, r, j0);
             r += 2;
         }
         if r < m {
-            row_tile::<T, FUSED, A_T, 1>(m, k, n, a, b, c, r, j0);
+            row_tile::<T, FUSED, A_T, 1>(start, m, k, n, a, b, c, r, j0);
         }
         j0 += NT;
     }
@@ -198,7 +250,7 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
             for j in j0..n {
                 let mut acc = [T::ZERO; RT];
                 for i in 0..RT {
-                    acc[i] = c[(r0 + i) * n + j];
+                    acc[i] = init(c, r0 + i, j);
                 }
                 for (kk, brow) in b.chunks_exact(n).enumerate() {
                     let bv = brow[j];
@@ -214,7 +266,7 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
         }
         for r in r0..m {
             for j in j0..n {
-                let mut s = c[r * n + j];
+                let mut s = init(c, r, j);
                 for (kk, brow) in b.chunks_exact(n).enumerate() {
                     s = mac::<T, FUSED>(s, at(r, kk), brow[j]);
                 }
@@ -229,6 +281,7 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize>(
+    start: Start<'_, T>,
     m: usize,
     k: usize,
     n: usize,
@@ -240,11 +293,15 @@ fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize>(
 ) {
     // Plain loops, not `array::from_fn`, wherever a `mul_add` is involved: an outlined
     // closure would be compiled without the FMA target feature of the caller.
-    let mut acc: [[T; NT]; R] = std::array::from_fn(|i| {
-        c[(r + i) * n + j0..(r + i) * n + j0 + NT]
-            .try_into()
-            .unwrap()
-    });
+    let mut acc: [[T; NT]; R] = match start {
+        Start::Current => std::array::from_fn(|i| {
+            c[(r + i) * n + j0..(r + i) * n + j0 + NT]
+                .try_into()
+                .unwrap()
+        }),
+        Start::Zero => [[T::ZERO; NT]; R],
+        Start::Row(row) => [row[j0..j0 + NT].try_into().unwrap(); R],
+    };
     if A_T {
         for (col, brow) in a.chunks_exact(m).zip(b.chunks_exact(n)) {
             let col: &[T; R] = col[r..r + R].try_into().unwrap();
@@ -292,10 +349,24 @@ fn tile_step<T: Scalar, const FUSED: bool, const R: usize>(
 pub fn transpose<T: Scalar>(x: &[T], rows: usize, cols: usize, out: &mut Vec<T>) {
     assert_eq!(x.len(), rows * cols, "transpose: shape");
     out.clear();
+    if rows == 1 || cols == 1 {
+        // A vector is its own transpose in memory.
+        out.extend_from_slice(x);
+        return;
+    }
     out.resize(rows * cols, T::ZERO);
-    for (r, row) in x.chunks_exact(cols).enumerate() {
-        for (cidx, &v) in row.iter().enumerate() {
-            out[cidx * rows + r] = v;
+    // Blocks of 4 × 4 (register shuffles for f32 on x86-64, see `Scalar::transpose_4x4`),
+    // then the edges element by element: one store per element was the cost before.
+    let (rb, cb) = (rows / 4 * 4, cols / 4 * 4);
+    for r0 in (0..rb).step_by(4) {
+        for c0 in (0..cb).step_by(4) {
+            T::transpose_4x4(&x[r0 * cols + c0..], cols, &mut out[c0 * rows + r0..], rows);
+        }
+    }
+    for r in 0..rows {
+        let from = if r < rb { cb } else { 0 };
+        for c in from..cols {
+            out[c * rows + r] = x[r * cols + c];
         }
     }
 }
@@ -361,10 +432,22 @@ mod tests {
                 let mut c = c0.clone();
                 gemm_at_acc(acc, m, k, n, &at, &b, &mut c);
                 assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+                // Starting from +0 or from a bias row is starting from a c filled with them,
+                // whatever c held.
+                let bias: Vec<f64> = (0..n).map(|j| j as f64 * 0.3 - 1.0).collect();
+                let filled: Vec<f64> = (0..m * n).map(|i| bias[i % n]).collect();
+                for (start, c_init) in
+                    [(Start::Zero, vec![0.0; m * n]), (Start::Row(&bias), filled)]
+                {
+                    let want = naive(m, k, n, &a, &b, &c_init, fused);
+                    let mut c = vec![f64::NAN; m * n];
+                    gemm_from(acc, start, m, k, n, &a, &b, &mut c);
+                    assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+                }
                 // The portable fused path (no FMA3 dispatch) gives the same bits.
                 if fused {
                     let mut c = c0.clone();
-                    gemm_body::<f64, true>(m, k, n, &a, Layout::Rows, &b, &mut c);
+                    gemm_body::<f64, true>(Start::Current, m, k, n, &a, Layout::Rows, &b, &mut c);
                     assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
                 }
             }
@@ -396,6 +479,23 @@ mod tests {
         // Rounding once instead of twice must show somewhere in 198 sums of 64 terms, or the
         // fused path is not fused.
         assert!(fused.iter().zip(&separate).any(|(x, y)| x != y));
+    }
+
+    #[test]
+    fn transpose_moves_every_element_on_every_shape() {
+        for (rows, cols) in [(1, 1), (4, 4), (5, 7), (8, 3), (3, 64), (64, 64), (66, 9)] {
+            let x: Vec<f64> = (0..rows * cols).map(|v| v as f64).collect();
+            let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+            let (mut t, mut t32) = (Vec::new(), Vec::new());
+            transpose(&x, rows, cols, &mut t);
+            transpose(&x32, rows, cols, &mut t32);
+            for r in 0..rows {
+                for c in 0..cols {
+                    assert_eq!(t[c * rows + r], x[r * cols + c], "{rows}x{cols} ({r}, {c})");
+                    assert_eq!(t32[c * rows + r], x32[r * cols + c], "f32 {rows}x{cols}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
 //! backward passes over flat parameter and gradient slices.
 
-use super::kernels::{Accumulate, gemm_acc, gemm_at_acc, transpose};
+use super::kernels::{Accumulate, Start, gemm_at_acc, gemm_from, transpose};
 use super::{Scalar, init};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -291,14 +291,13 @@ impl<T: Scalar> Mlp<T> {
             let (before, after) = tape.acts.split_at_mut(l + 1);
             let input = &before[l];
             let out = &mut after[0];
-            out.clear();
+            // Every element is overwritten; resizing only writes when the batch grows.
+            out.resize(batch * layer.outputs, T::ZERO);
             let bias = &self.params[layer.b..layer.b + layer.outputs];
-            for _ in 0..batch {
-                out.extend_from_slice(bias);
-            }
             let w = &self.params[layer.w..layer.b];
-            gemm_acc(
+            gemm_from(
                 self.accumulate,
+                Start::Row(bias),
                 batch,
                 layer.inputs,
                 layer.outputs,
@@ -374,7 +373,6 @@ impl<T: Scalar> Mlp<T> {
             }
             let need_dx = l > 0 || dinput.is_some();
             if need_dx {
-                prev.clear();
                 prev.resize(batch * layer.inputs, T::ZERO);
                 // dx[b][i] = Σ_o δ[b][o] w[i][o], summed over o in order: the same kernel on
                 // the weights transposed to output-major (PyTorch's layout).
@@ -384,8 +382,9 @@ impl<T: Scalar> Mlp<T> {
                     layer.outputs,
                     &mut tape.wt,
                 );
-                gemm_acc(
+                gemm_from(
                     self.accumulate,
+                    Start::Zero,
                     batch,
                     layer.outputs,
                     layer.inputs,

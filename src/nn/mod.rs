@@ -38,7 +38,8 @@
 //! - Optimisers ([`optim`]): [`Adam`] with [`AdamConfig::adam`] / [`AdamConfig::adamw`]
 //!   (PyTorch defaults, eps configurable), [`RmsProp`] with [`RmsPropConfig::rmsprop`], all
 //!   behind the [`Optimizer`] trait (`step(&mut params, &grads)`), and
-//!   [`clip_grad_norm`] over any number of gradient slices (one global norm).
+//!   [`clip_grad_norm`] over any number of gradient slices (one global norm; [`clip_grad_norm_by`]
+//!   with the squares summed in eight interleaved partial sums, [`SquareSum::Interleaved`]).
 //! - [`init`]: the initialisers on their own; [`gradcheck`]: central-difference checks.
 //!
 //! Shapes are the caller's contract: a mismatched slice is a bug and panics with the name of
@@ -54,5 +55,8 @@ pub mod optim;
 mod scalar;
 
 pub use mlp::{Activation, Layer, Mlp, Tape, argmax};
-pub use optim::{Adam, AdamConfig, Optimizer, RmsProp, RmsPropConfig, clip_grad_norm};
+pub use optim::{
+    Adam, AdamConfig, Optimizer, RmsProp, RmsPropConfig, SquareSum, clip_grad_norm,
+    clip_grad_norm_by,
+};
 pub use scalar::Scalar;

@@ -316,24 +316,73 @@ impl Optimizer for RmsProp {
     }
 }
 
+/// The order in which [`clip_grad_norm_by`] sums the squared gradients (in f64; squares of
+/// float32 values are exact in f64, only the sums round).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SquareSum {
+    /// One running sum over the slices in order, element after element: the order of
+    /// [`clip_grad_norm`], which REINFORCE and A2C use.
+    #[default]
+    Sequential,
+    /// Eight running sums, element `i` of each slice going to sum `i mod 8` (over the
+    /// concatenation in order), then added pairwise: `((s0+s1)+(s2+s3))+((s4+s5)+(s6+s7))`.
+    /// About four times faster on a few thousand parameters, because one running sum waits
+    /// for each addition to finish before the next; PPO uses it.
+    Interleaved,
+}
+
 /// `torch.nn.utils.clip_grad_norm_(params, max_norm)` over several gradient slices at once:
-/// the global L2 norm over all of them (accumulated in f64), and if it exceeds `max_norm` every
-/// gradient is scaled by `max_norm / (norm + 1e-6)`. Returns the norm before clipping. Fails
-/// on a non-positive or non-finite `max_norm`.
+/// the global L2 norm over all of them (accumulated in f64, [`SquareSum::Sequential`]), and if
+/// it exceeds `max_norm` every gradient is scaled by `max_norm / (norm + 1e-6)`. Returns the
+/// norm before clipping. Fails on a non-positive or non-finite `max_norm`.
 pub fn clip_grad_norm(grads: &mut [&mut [f32]], max_norm: f64) -> Result<f64> {
+    clip_grad_norm_by(grads, max_norm, SquareSum::Sequential)
+}
+
+/// [`clip_grad_norm`] with the squares summed in the order `order`.
+pub fn clip_grad_norm_by(grads: &mut [&mut [f32]], max_norm: f64, order: SquareSum) -> Result<f64> {
     if !(max_norm.is_finite() && max_norm > 0.0) {
         return Err(invalid(
             "max_grad_norm",
             format!("must be finite and > 0, got {max_norm}"),
         ));
     }
-    let mut sq = 0.0f64;
-    for g in grads.iter() {
-        for &x in g.iter() {
-            sq += f64::from(x) * f64::from(x);
+    let norm = match order {
+        SquareSum::Sequential => {
+            let mut sq = 0.0f64;
+            for g in grads.iter() {
+                for &x in g.iter() {
+                    sq += f64::from(x) * f64::from(x);
+                }
+            }
+            sq
+        }
+        SquareSum::Interleaved => {
+            let mut acc = [0.0f64; 8];
+            let mut lane = 0;
+            for g in grads.iter() {
+                // Finish the lanes of the previous slice's partial chunk first, so that lane
+                // numbers run on across slices.
+                let head = ((8 - lane) % 8).min(g.len());
+                for &x in &g[..head] {
+                    acc[lane] += f64::from(x) * f64::from(x);
+                    lane = (lane + 1) % 8;
+                }
+                let mut chunks = g[head..].chunks_exact(8);
+                for c in &mut chunks {
+                    for (a, &x) in acc.iter_mut().zip(c) {
+                        *a += f64::from(x) * f64::from(x);
+                    }
+                }
+                for &x in chunks.remainder() {
+                    acc[lane] += f64::from(x) * f64::from(x);
+                    lane = (lane + 1) % 8;
+                }
+            }
+            ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
         }
     }
-    let norm = sq.sqrt();
+    .sqrt();
     let coef = (max_norm as f32) / (norm as f32 + 1e-6);
     // PyTorch multiplies by the coefficient clamped to 1; multiplying by 1.0 changes nothing.
     if coef < 1.0 {
@@ -349,6 +398,41 @@ pub fn clip_grad_norm(grads: &mut [&mut [f32]], max_norm: f64) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn interleaved_square_sum_follows_its_documented_order() {
+        // Slices of lengths that leave a lane partly filled between them.
+        let a: Vec<f32> = (0..13).map(|i| 0.1 + i as f32 * 0.37).collect();
+        let b: Vec<f32> = (0..6).map(|i| 1e3 - i as f32 * 77.7).collect();
+        let c: Vec<f32> = (0..21).map(|i| 1e-3 * i as f32 - 0.01).collect();
+        let mut acc = [0.0f64; 8];
+        for (i, &x) in a.iter().chain(&b).chain(&c).enumerate() {
+            acc[i % 8] += f64::from(x) * f64::from(x);
+        }
+        let want = (((acc[0] + acc[1]) + (acc[2] + acc[3]))
+            + ((acc[4] + acc[5]) + (acc[6] + acc[7])))
+            .sqrt();
+        let (mut a2, mut b2, mut c2) = (a.clone(), b.clone(), c.clone());
+        let got = clip_grad_norm_by(
+            &mut [&mut a2, &mut b2, &mut c2],
+            1e9,
+            SquareSum::Interleaved,
+        )
+        .unwrap();
+        assert_eq!(got.to_bits(), want.to_bits());
+        let seq = clip_grad_norm(&mut [&mut a2, &mut b2, &mut c2], 1e9).unwrap();
+        assert!((got - seq).abs() <= 1e-12 * seq);
+        // Clipping scales by the same coefficient either way.
+        let (mut x, mut y) = (a.clone(), a.clone());
+        clip_grad_norm_by(&mut [&mut x], 0.5, SquareSum::Interleaved).unwrap();
+        clip_grad_norm(&mut [&mut y], 0.5).unwrap();
+        let n: f64 = x
+            .iter()
+            .map(|&v| f64::from(v) * f64::from(v))
+            .sum::<f64>()
+            .sqrt();
+        assert!((n - 0.5).abs() < 1e-5, "{n}");
+    }
 
     #[test]
     fn adam_first_step_moves_each_parameter_by_lr_against_its_gradient_sign() {
