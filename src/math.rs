@@ -109,8 +109,8 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 /// through; the sign is restored last. Both polynomials
 /// are evaluated with fused multiply-adds (one rounding each, the same bits with or without
 /// FMA hardware; without it they are slow). It replaced an exponential-based formula that was
-/// within 2 ulp everywhere but whose range reduction made each value's chain of dependent
-/// operations about twice as long: 8,192 values took 19.5 µs instead of about 12.
+/// within 2 ulp everywhere but needed a range reduction and about twice the operations per
+/// value: 8,192 values took 19.5 µs, this takes about 9.
 #[inline]
 pub fn tanhf_vec(x: f32) -> f32 {
     let mut v = [x];
@@ -174,9 +174,14 @@ const TANH_Q: [f32; 5] = [
 fn tanhf_lanes<const L: usize>(x: &mut [f32; L]) {
     // Plain loops, not `array::from_fn`, around every `mul_add`: an outlined closure would be
     // compiled without the caller's FMA target feature and call the software `fma`.
-    let mut t = [0.0f32; L];
-    for i in 0..L {
-        let a = x[i].abs().min(9.0);
+    for v in x.iter_mut() {
+        // NaN propagates through the arithmetic: both caps are written as comparisons that
+        // keep NaN (`f32::min` would replace it by the other operand), so no select on
+        // is_nan is needed; a conditional store of the input there compiled to a masked store,
+        // which is slow on some x86 cores (on this machine's EPYC it took a quarter of the
+        // loop's time).
+        let ax = v.abs();
+        let a = if ax > 9.0 { 9.0 } else { ax };
         let s = a * a;
         // Horner rather than Estrin: with all lanes in flight the loop is no longer bound by
         // the chain's length, and Horner rounds fewer large terms (a third as many inputs
@@ -191,14 +196,9 @@ fn tanhf_lanes<const L: usize>(x: &mut [f32; L]) {
         }
         // The fit overshoots 1 by an ulp near the cap; tanh never does (and 1 − y² must stay
         // non-negative in the backward pass).
-        t[i] = ((a * p) / q).min(1.0);
-    }
-    for i in 0..L {
-        x[i] = if x[i].is_nan() {
-            x[i]
-        } else {
-            t[i].copysign(x[i])
-        };
+        let t = (a * p) / q;
+        let t = if t > 1.0 { 1.0 } else { t };
+        *v = t.copysign(*v);
     }
 }
 

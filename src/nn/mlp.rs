@@ -1,7 +1,7 @@
 //! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
 //! backward passes over flat parameter and gradient slices.
 
-use super::kernels::{Accumulate, Start, gemm_at_acc, gemm_from, transpose};
+use super::kernels::{Accumulate, Start, gemm_acc, gemm_at_acc, gemm_from, transpose};
 use super::{Scalar, init};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -87,6 +87,8 @@ pub struct Tape<T: Scalar = f32> {
     delta: Vec<T>,
     delta_prev: Vec<T>,
     wt: Vec<T>,
+    /// `batch` ones: the bias gradient is the product 1ᵀ·δ.
+    ones: Vec<T>,
 }
 
 impl<T: Scalar> Tape<T> {
@@ -98,6 +100,7 @@ impl<T: Scalar> Tape<T> {
             delta: Vec::new(),
             delta_prev: Vec::new(),
             wt: Vec::new(),
+            ones: Vec::new(),
         }
     }
 
@@ -365,12 +368,19 @@ impl<T: Scalar> Mlp<T> {
                 &delta,
                 gw,
             );
-            for b in 0..batch {
-                let row = &delta[b * layer.outputs..(b + 1) * layer.outputs];
-                for (g, &d) in gb.iter_mut().zip(row) {
-                    *g += d;
-                }
-            }
+            // db[o] += Σ_b δ[b][o] as the product 1ᵀ·δ: each term 1·δ is exact, so this is
+            // the plain sum over b in order (fused or not), with the sums held in registers
+            // across the rows instead of stored and reloaded for each row.
+            tape.ones.resize(batch, T::ONE);
+            gemm_acc(
+                self.accumulate,
+                1,
+                batch,
+                layer.outputs,
+                &tape.ones,
+                &delta,
+                gb,
+            );
             let need_dx = l > 0 || dinput.is_some();
             if need_dx {
                 prev.resize(batch * layer.inputs, T::ZERO);
