@@ -138,6 +138,32 @@ pub fn tick_label(v: f64) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
+/// Tick positions for a logarithmic axis over [lo, hi] (both > 0): 1, 2 and 5 times each power
+/// of ten inside the range, or only the powers of ten when that would give more than 12 ticks,
+/// or 1 to 9 times them when it would give fewer than 4. (Plotters' own log axis labels only
+/// the powers of ten and, over less than a decade or two, leaves the lower part unlabelled.)
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
+        return Vec::new();
+    }
+    let in_range = |v: f64| v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9);
+    let ticks = |mantissas: &[f64]| -> Vec<f64> {
+        let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+        (e0..=e1)
+            .flat_map(|e| mantissas.iter().map(move |m| m * 10f64.powi(e)))
+            .filter(|&v| in_range(v))
+            .collect()
+    };
+    let sparse = ticks(&[1.0, 2.0, 5.0]);
+    if sparse.len() > 12 {
+        ticks(&[1.0])
+    } else if sparse.len() < 4 {
+        ticks(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+    } else {
+        sparse
+    }
+}
+
 /// Height of one row of the legend strip under a [`line_chart`] (px).
 const LEGEND_ROW: u32 = 22;
 /// Width of the chart (px); the legend wraps at it.
@@ -251,7 +277,10 @@ pub fn line_chart(
         if log_y {
             draw!(
                 builder
-                    .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                    .build_cartesian_2d(
+                        x0..x1,
+                        (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+                    )
                     .map_err(err)?
             );
         } else {
@@ -466,6 +495,19 @@ pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel])
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_ticks_label_every_decade_in_range() {
+        assert_eq!(
+            log_ticks(8.0, 1100.0),
+            vec![10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0]
+        );
+        // Many decades: powers of ten only.
+        assert_eq!(log_ticks(1e-3, 1e3).len(), 7);
+        // Less than a decade: every integer multiple inside.
+        assert_eq!(log_ticks(120.0, 480.0), vec![200.0, 300.0, 400.0]);
+        assert!(log_ticks(0.0, 1.0).is_empty());
+    }
 
     #[test]
     fn dark_cells_get_light_ink() {
