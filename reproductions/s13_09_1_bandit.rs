@@ -243,7 +243,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             long.iter().filter(|r| r.late_best_share < 0.5).count() as f64 / long.len() as f64;
         md += &format!(
             "| {} | {:.1} [{:.1}, {:.1}] | {:.1} | {:.1}% | {:.0} [{:.0}, {:.0}] | {:.1} | {:.1}% |\n",
-            s.name(),
+            s.label(),
             final_ci.mean,
             final_ci.low,
             final_ci.high,
