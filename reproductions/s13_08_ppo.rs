@@ -53,7 +53,7 @@ pub struct Config {
 }
 
 impl Config {
-    /// The chapter's settings (`Full`: 10 seeds) or a seconds-long version of the same code path
+    /// The chapter's settings (`Full`: 20 seeds) or a seconds-long version of the same code path
     /// (`Smoke`: 2 seeds, 256 steps per env per rollout, 2 rollouts, 2 epochs, short evaluations).
     pub fn for_scale(scale: Scale) -> Self {
         let a = RunConfig {
@@ -87,7 +87,9 @@ impl Config {
         };
         match scale {
             Scale::Full => Config {
-                seeds: 10,
+                // Twice the minimum of 10: a run takes seconds, and the comparison with
+                // SB3 is only as sharp as the smaller sample allows.
+                seeds: 20,
                 configs: vec![a, b],
             },
             Scale::Smoke => {
