@@ -9,7 +9,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::RngExt;
 use rlbook::deep::dqn::{Batch, Head, Learner, LearnerConfig, TargetRule};
-use rlbook::nn::kernels::{Accumulate, gemm_acc};
+use rlbook::nn::kernels::{Accumulate, Start, gemm_from};
 use rlbook::nn::{Activation, AdamConfig, Mlp, Tape};
 use rlbook::rng;
 use std::hint::black_box;
@@ -163,7 +163,16 @@ fn matmul(c: &mut Criterion) {
     ] {
         group.bench_function(name, |bench| {
             bench.iter(|| {
-                gemm_acc(acc, m, k, n, black_box(&a), black_box(&b), &mut out);
+                gemm_from(
+                    acc,
+                    Start::Current,
+                    m,
+                    k,
+                    n,
+                    black_box(&a),
+                    black_box(&b),
+                    &mut out,
+                );
                 black_box(&out);
             })
         });

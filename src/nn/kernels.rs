@@ -49,32 +49,20 @@ pub enum Start<'a, T> {
     Row(&'a [T]),
 }
 
-/// `c[r][j] += Σ_k a[r][k] · b[k][j]` for `r < m`, `j < n`, with `a` row-major `m × k`, `b`
-/// row-major `k × n` and `c` row-major `m × n`, each product added as `acc` says.
+/// `c[r][j] = start + Σ_k a[r][k] · b[k][j]` for `r < m`, `j < n`, with `a` row-major `m × k`,
+/// `b` row-major `k × n` and `c` row-major `m × n`, each product added as `acc` says;
+/// [`Start::Current`] starts from the value in `c`, i.e. `c += a·b`.
 ///
-/// Order: each `c[r][j]` starts from its current value and adds the products for `k = 0, 1, …`
-/// one at a time, on every path (four- and two-row tiles, the odd last row, the columns left
-/// over after the 16-wide tiles). The forward pass of a dense layer (`a` = inputs, `b` = weights stored
-/// input-major) and its input gradient (`a` = output gradients, `b` = weights transposed) use
-/// this kernel, the weight gradient [`gemm_at_acc`]. Outputs along `j` are independent and
-/// vectorise without changing any sum.
-pub fn gemm_acc<T: Scalar>(
-    acc: Accumulate,
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[T],
-    b: &[T],
-    c: &mut [T],
-) {
-    gemm_dispatch(acc, Start::Current, m, k, n, a, Layout::Rows, b, c);
-}
-
-/// [`gemm_acc`] with each output starting from `start` instead of from `c`: `c[r][j] =
-/// start + Σ_k a[r][k] · b[k][j]`, in the same order (so [`Start::Current`] is [`gemm_acc`]).
+/// Order: each `c[r][j]` starts from `start` and adds the products for `k = 0, 1, …` one at a
+/// time, on every path (four- and two-row tiles, the odd last row, the columns left over after
+/// the 16-wide tiles). A dense layer's forward pass (`a` = inputs, `b` = weights stored
+/// input-major, from the bias), its input gradient (`a` = output gradients, `b` = weights
+/// transposed, from zero) and its bias gradient (`a` = a row of ones) use this kernel, its
+/// weight gradient [`gemm_at_acc`]. Outputs along `j` are independent and vectorise without
+/// changing any sum.
 ///
 /// # Panics
-/// If a [`Start::Row`] does not have `n` elements.
+/// If a slice is shorter than its shape, or a [`Start::Row`] does not have `n` elements.
 #[allow(clippy::too_many_arguments)]
 pub fn gemm_from<T: Scalar>(
     acc: Accumulate,
@@ -86,11 +74,20 @@ pub fn gemm_from<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    gemm_dispatch(acc, start, m, k, n, a, Layout::Rows, b, c);
+    let p = Product {
+        start,
+        m,
+        k,
+        n,
+        a,
+        la: Layout::Rows,
+        b,
+    };
+    gemm_dispatch(acc, p, c);
 }
 
-/// `c[r][j] += Σ_k a[k][r] · b[k][j]`: [`gemm_acc`] with the left operand given transposed
-/// (`a` row-major `k × m`), in the same order. The weight gradient of a dense layer is this
+/// `c[r][j] += Σ_k a[k][r] · b[k][j]`: [`gemm_from`] from [`Start::Current`] with the left
+/// operand given transposed (`a` row-major `k × m`), in the same order. The weight gradient of a dense layer is this
 /// product with `a` = the layer's inputs (`batch × inputs`) and `b` = its output gradients, so
 /// it needs no transposed copy of the inputs.
 pub fn gemm_at_acc<T: Scalar>(
@@ -102,40 +99,50 @@ pub fn gemm_at_acc<T: Scalar>(
     b: &[T],
     c: &mut [T],
 ) {
-    gemm_dispatch(acc, Start::Current, m, k, n, a, Layout::Transposed, b, c);
+    let p = Product {
+        start: Start::Current,
+        m,
+        k,
+        n,
+        a,
+        la: Layout::Transposed,
+        b,
+    };
+    gemm_dispatch(acc, p, c);
 }
 
-#[allow(clippy::too_many_arguments)]
-fn gemm_dispatch<T: Scalar>(
-    acc: Accumulate,
-    start: Start<'_, T>,
+/// The operands of one product, handed down the dispatch unchanged.
+#[derive(Clone, Copy)]
+struct Product<'a, T> {
+    start: Start<'a, T>,
     m: usize,
     k: usize,
     n: usize,
-    a: &[T],
+    a: &'a [T],
     la: Layout,
-    b: &[T],
-    c: &mut [T],
-) {
+    b: &'a [T],
+}
+
+fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
     assert!(
-        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
+        p.a.len() >= p.m * p.k && p.b.len() >= p.k * p.n && c.len() >= p.m * p.n,
         "gemm: shapes"
     );
-    if let Start::Row(row) = start {
-        assert_eq!(row.len(), n, "gemm: start row");
+    if let Start::Row(row) = p.start {
+        assert_eq!(row.len(), p.n, "gemm: start row");
     }
     match acc {
-        Accumulate::Separate => gemm_body::<T, false>(start, m, k, n, a, la, b, c),
+        Accumulate::Separate => gemm_body::<T, false>(p, c),
         Accumulate::Fused => {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("fma")
                 && std::arch::is_x86_feature_detected!("avx2")
             {
                 // SAFETY: the CPU has the features the function is compiled for.
-                unsafe { gemm_fused_x86(start, m, k, n, a, la, b, c) };
+                unsafe { gemm_fused_x86(p, c) };
                 return;
             }
-            gemm_body::<T, true>(start, m, k, n, a, la, b, c)
+            gemm_body::<T, true>(p, c)
         }
     }
 }
@@ -144,18 +151,8 @@ fn gemm_dispatch<T: Scalar>(
 /// the column loops vectorise with it (the bits are those of any correctly rounded `fma`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn gemm_fused_x86<T: Scalar>(
-    start: Start<'_, T>,
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[T],
-    la: Layout,
-    b: &[T],
-    c: &mut [T],
-) {
-    gemm_body::<T, true>(start, m, k, n, a, la, b, c)
+unsafe fn gemm_fused_x86<T: Scalar>(p: Product<'_, T>, c: &mut [T]) {
+    gemm_body::<T, true>(p, c)
 }
 
 /// `acc + x·y`, fused or not.
@@ -169,17 +166,16 @@ fn mac<T: Scalar, const FUSED: bool>(acc: T, x: T, y: T) -> T {
 }
 
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn gemm_body<T: Scalar, const FUSED: bool>(
-    start: Start<'_, T>,
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[T],
-    la: Layout,
-    b: &[T],
-    c: &mut [T],
-) {
+fn gemm_body<T: Scalar, const FUSED: bool>(p: Product<'_, T>, c: &mut [T]) {
+    let Product {
+        start,
+        m,
+        k,
+        n,
+        a,
+        la,
+        b,
+    } = p;
     if la == Layout::Rows {
         gemm_layout::<T, FUSED, false>(start, m, k, n, a, b, c)
     } else {
@@ -424,7 +420,7 @@ mod tests {
                 };
                 let want = naive(m, k, n, &a, &b, &c0, fused);
                 let mut c = c0.clone();
-                gemm_acc(acc, m, k, n, &a, &b, &mut c);
+                gemm_from(acc, Start::Current, m, k, n, &a, &b, &mut c);
                 assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
                 // The same product with `a` handed over transposed.
                 let mut at = Vec::new();
@@ -447,7 +443,16 @@ mod tests {
                 // The portable fused path (no FMA3 dispatch) gives the same bits.
                 if fused {
                     let mut c = c0.clone();
-                    gemm_body::<f64, true>(Start::Current, m, k, n, &a, Layout::Rows, &b, &mut c);
+                    let p = Product {
+                        start: Start::Current,
+                        m,
+                        k,
+                        n,
+                        a: &a,
+                        la: Layout::Rows,
+                        b: &b,
+                    };
+                    gemm_body::<f64, true>(p, &mut c);
                     assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
                 }
             }
@@ -465,8 +470,26 @@ mod tests {
             .collect();
         let c0: Vec<f32> = (0..m * n).map(|i| (i % 5) as f32 / 9.0).collect();
         let (mut fused, mut separate) = (c0.clone(), c0.clone());
-        gemm_acc(Accumulate::Fused, m, k, n, &a, &b, &mut fused);
-        gemm_acc(Accumulate::Separate, m, k, n, &a, &b, &mut separate);
+        gemm_from(
+            Accumulate::Fused,
+            Start::Current,
+            m,
+            k,
+            n,
+            &a,
+            &b,
+            &mut fused,
+        );
+        gemm_from(
+            Accumulate::Separate,
+            Start::Current,
+            m,
+            k,
+            n,
+            &a,
+            &b,
+            &mut separate,
+        );
         for r in 0..m {
             for j in 0..n {
                 let mut s = c0[r * n + j];

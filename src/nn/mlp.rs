@@ -1,7 +1,7 @@
 //! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
 //! backward passes over flat parameter and gradient slices.
 
-use super::kernels::{Accumulate, Start, gemm_acc, gemm_at_acc, gemm_from, transpose};
+use super::kernels::{Accumulate, Start, gemm_at_acc, gemm_from, transpose};
 use super::{Scalar, init};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -372,8 +372,9 @@ impl<T: Scalar> Mlp<T> {
             // the plain sum over b in order (fused or not), with the sums held in registers
             // across the rows instead of stored and reloaded for each row.
             tape.ones.resize(batch, T::ONE);
-            gemm_acc(
+            gemm_from(
                 self.accumulate,
+                Start::Current,
                 1,
                 batch,
                 layer.outputs,
