@@ -2,6 +2,7 @@
 //! a config at its top and a `run` that returns a [`Report`]. [`REGISTRY`] lists them by id.
 
 use crate::report::Report;
+use crate::results::{Derived, Section};
 use crate::{Error, Result};
 use std::path::PathBuf;
 
@@ -77,6 +78,9 @@ pub struct Reproduction {
     pub title: &'static str,
     /// Runs the reproduction.
     pub run: fn(&Ctx) -> Result<Report>,
+    /// Derives the values and claims the section's page uses from its results (the run's own
+    /// report, or the committed files: the same view either way).
+    pub derive: fn(&Section) -> Result<Derived>,
     /// Whether a full-scale run takes under a few seconds, so tests can run it and compare it
     /// with the committed `results/` byte for byte.
     pub cheap: bool,
@@ -88,75 +92,106 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.5",
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
+        derive: settings_only,
         cheap: true,
     },
     Reproduction {
         id: "13.6.1",
         title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
         run: s13_06_1_blackjack_mc::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.6.2",
         title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
         run: s13_06_2_td::run,
+        derive: settings_only,
         cheap: true,
     },
     Reproduction {
         id: "13.6.3",
         title: "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum",
         run: s13_06_3_cliff_sarsa::run,
+        derive: settings_only,
         cheap: true,
     },
     Reproduction {
         id: "13.6.4",
         title: "Q-learning on Taxi-v3, against Q* from value iteration",
         run: s13_06_4_taxi_q_learning::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
         run: s13_07_dqn::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.8.2-reinforce",
         title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
         run: s13_08_reinforce::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.8.2-ppo",
         title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
         run: s13_08_ppo::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.8.3",
         title: "A2C on MountainCar-v0 (13.8.3)",
         run: s13_08_a2c::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.9.1",
         title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
         run: s13_09_1_bandit::run,
+        derive: settings_only,
         cheap: false,
     },
     Reproduction {
         id: "13.9.2",
         title: "Safety: a model-based shield for Q-learning on CliffWalking-v1",
         run: s13_09_2_safety::run,
+        derive: settings_only,
         cheap: true,
     },
     Reproduction {
         id: "13.9.3",
         title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
         run: s13_09_3_shaping::run,
+        derive: settings_only,
         cheap: true,
     },
 ];
+
+/// The derivation of a section whose page quotes only its settings.
+pub fn settings_only(s: &Section) -> Result<Derived> {
+    Ok(Derived {
+        values: s.config_values(),
+        claims: Vec::new(),
+    })
+}
+
+impl Reproduction {
+    /// Runs the reproduction and attaches the values and claims derived from its report.
+    pub fn run_and_derive(&self, ctx: &Ctx) -> Result<Report> {
+        let mut report = (self.run)(ctx)?;
+        let derived = (self.derive)(&Section::of(&report))?;
+        report.values = derived.values;
+        report.claims = derived.claims;
+        Ok(report)
+    }
+}
 
 /// The registry entry for `id`, or an error listing the valid ids.
 pub fn find(id: &str) -> Result<&'static Reproduction> {

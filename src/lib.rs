@@ -7,6 +7,7 @@
 //! run gives the same bits on every machine.
 
 pub mod bandit;
+pub mod book;
 pub mod deep;
 pub mod env;
 pub mod error;
@@ -15,6 +16,7 @@ pub mod mdp;
 pub mod nn;
 pub mod progress;
 pub mod report;
+pub mod results;
 pub mod rng;
 pub mod seeds;
 pub mod stats;

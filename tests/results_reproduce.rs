@@ -13,7 +13,7 @@ fn run_cheap_into(dir: &Path) -> Vec<&'static str> {
     };
     let mut ids = Vec::new();
     for r in REGISTRY.iter().filter(|r| r.cheap) {
-        let report = (r.run)(&ctx).unwrap();
+        let report = r.run_and_derive(&ctx).unwrap();
         rlbook::report::write(&report, dir).unwrap();
         ids.push(r.id);
     }

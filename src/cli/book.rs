@@ -21,9 +21,10 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     let mut book = MDBook::load(dir)
         .map_err(|e| anyhow!("{e:#}"))
         .with_context(|| format!("loading the book in {}", dir.display()))?;
-    // book.toml declares [preprocessor.katex] (for its options and its ordering after `links`);
-    // registering the library's processor under the same name replaces the external command.
-    book.with_preprocessor(mdbook_katex::preprocess::KatexProcessor);
+    // book.toml declares [preprocessor.rlbook] as a command (for plain `mdbook build`), with its
+    // ordering after `links`; registering the same processor under that name in process
+    // replaces the command, so both give the same pages.
+    book.with_preprocessor(rlbook::book::Preprocessor);
     if let Some(out) = out {
         book.config.build.build_dir =
             std::path::absolute(out).with_context(|| format!("resolving {}", out.display()))?;

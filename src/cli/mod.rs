@@ -89,6 +89,23 @@ enum Command {
         #[arg(long, default_value = "tools/peers/results")]
         peers: PathBuf,
     },
+    /// The book's mdbook preprocessor (book.toml runs it for plain `mdbook build`): expands the
+    /// value, claim and chapter tags from results/ and pre-renders the math.
+    #[command(hide = true)]
+    Preprocess {
+        /// `supports <renderer>`, as mdbook asks.
+        args: Vec<String>,
+    },
+    /// Derive the values and claims of the given reproductions (default: all) again from their
+    /// committed results, rewrite values.json and claims.json, and report every claim that does
+    /// not hold (exit 1 if any).
+    Claims {
+        /// Results directory.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
+        /// Only these ids (default: all).
+        ids: Vec<String>,
+    },
     /// Export a results directory (every CSV) as Parquet files beside the CSVs.
     #[cfg(feature = "polars")]
     Export {
@@ -102,7 +119,9 @@ enum Command {
 }
 
 fn run_one(r: &Reproduction, ctx: &Ctx) -> Result<PathBuf> {
-    let report = (r.run)(ctx).with_context(|| format!("reproduction {}", r.id))?;
+    let report = r
+        .run_and_derive(ctx)
+        .with_context(|| format!("reproduction {}", r.id))?;
     let dir = rlbook::report::write(&report, &ctx.out)
         .with_context(|| format!("writing results of {}", r.id))?;
     Ok(dir)
@@ -157,12 +176,18 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         ..Ctx::default()
     };
     for r in &list {
-        let report = (r.run)(&ctx).with_context(|| format!("reproduction {}", r.id))?;
+        let report = r
+            .run_and_derive(&ctx)
+            .with_context(|| format!("reproduction {}", r.id))?;
         rlbook::report::write(&report, tmp.path())?;
     }
     let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
     let diffs = compare_dirs(results, tmp.path(), &ids)?;
-    if diffs.is_empty() {
+    let false_claims = failing_claims(results, &ids)?;
+    for f in &false_claims {
+        println!("{f}");
+    }
+    if diffs.is_empty() && false_claims.is_empty() {
         println!(
             "check: {} reproductions match {} exactly",
             ids.len(),
@@ -174,12 +199,56 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
             println!("{d}");
         }
         println!(
-            "check: {} differences in {}",
+            "check: {} differences and {} claims that do not hold in {}",
             diffs.len(),
+            false_claims.len(),
             results.display()
         );
         Ok(ExitCode::FAILURE)
     }
+}
+
+/// Rewrites values.json and claims.json of `ids` from the committed results.
+fn claims(results: &Path, ids: &[String]) -> Result<ExitCode> {
+    let mut failing = 0;
+    for r in selected(ids)? {
+        let section = rlbook::results::Section::load(results, r.id)?;
+        let derived = (r.derive)(&section).with_context(|| format!("deriving {}", r.id))?;
+        rlbook::report::write_derived(&derived, &results.join(r.id))?;
+        let holding = derived.claims.iter().filter(|c| c.holds).count();
+        println!(
+            "{:>16}  {} values, {} of {} claims hold",
+            r.id,
+            derived.values.len(),
+            holding,
+            derived.claims.len()
+        );
+        for c in derived.claims.iter().filter(|c| !c.holds) {
+            println!("    does not hold: {} ({}): {}", c.id, c.test, c.text);
+            failing += 1;
+        }
+    }
+    Ok(if failing == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// The claims under `results` that do not hold, as messages.
+fn failing_claims(results: &Path, ids: &[&str]) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for id in ids {
+        for c in rlbook::results::load_claims(results, id)? {
+            if !c.holds {
+                out.push(format!(
+                    "claim does not hold: {id} {} ({}): {}",
+                    c.id, c.test, c.text
+                ));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Parses the command line and runs it.
@@ -219,6 +288,8 @@ pub fn main() -> Result<ExitCode> {
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
+        Command::Preprocess { args } => return rlbook::book::preprocessor::run_protocol(&args),
+        Command::Claims { results, ids } => return claims(&results, &ids),
         Command::Trace { request } => trace::run(request.as_deref())?,
         Command::Book { dir, out } => {
             let dest = book::build(&dir, out.as_deref())?;

@@ -4,12 +4,14 @@
 //! the chapter-style trace) and figures (SVG, already rendered). [`write`] puts a report under
 //! `<out>/<id>/` atomically; [`compare`] tells whether two results directories agree.
 
+pub mod claims;
 pub mod compare;
 pub mod npfmt;
 pub mod plot;
+pub mod values;
 mod write;
 
-pub use write::{write, write_into};
+pub use write::{write, write_derived, write_into};
 
 use serde::Serialize;
 use serde_json::Value;
@@ -131,6 +133,10 @@ pub struct Report {
     pub texts: Vec<(String, String)>,
     /// Figures, one SVG each.
     pub figures: Vec<Figure>,
+    /// Named values the pages may quote, in `values.json`.
+    pub values: Vec<values::Value>,
+    /// Decided claims the pages may make, in `claims.json`.
+    pub claims: Vec<claims::Claim>,
 }
 
 /// The JSON written as `summary.json`.

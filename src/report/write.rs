@@ -40,6 +40,35 @@ pub fn write(report: &Report, out: &Path) -> Result<PathBuf> {
     Ok(target)
 }
 
+/// Rewrites `values.json` and `claims.json` in the existing results directory `dir`, each file
+/// whole or not at all (a temporary file in the same directory, then a rename).
+pub fn write_derived(derived: &crate::results::Derived, dir: &Path) -> Result<()> {
+    let id = dir
+        .file_name()
+        .map(|f| f.to_string_lossy().to_string())
+        .unwrap_or_default();
+    for (name, bytes) in [
+        (
+            crate::results::VALUES_FILE,
+            pretty_json(&derived.values, &id, "values")?,
+        ),
+        (
+            crate::results::CLAIMS_FILE,
+            pretty_json(&derived.claims, &id, "claims")?,
+        ),
+    ] {
+        let target = dir.join(name);
+        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::io(dir, e))?;
+        std::io::Write::write_all(&mut tmp, &bytes).map_err(|e| Error::io(&target, e))?;
+        tmp.as_file()
+            .sync_all()
+            .map_err(|e| Error::io(&target, e))?;
+        tmp.persist(&target)
+            .map_err(|e| Error::io(&target, e.error))?;
+    }
+    Ok(())
+}
+
 /// Writes the files of `report` into the existing directory `dir` (no atomicity).
 pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
     let put = |name: &str, bytes: &[u8]| {
@@ -50,6 +79,14 @@ pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
         .map_err(|e| Error::format(format!("{}/summary.json", report.id), e))?;
     summary.push('\n');
     put("summary.json", summary.as_bytes())?;
+    put(
+        crate::results::VALUES_FILE,
+        &pretty_json(&report.values, &report.id, "values")?,
+    )?;
+    put(
+        crate::results::CLAIMS_FILE,
+        &pretty_json(&report.claims, &report.id, "claims")?,
+    )?;
     for t in &report.tables {
         let mut w = csv::Writer::from_writer(Vec::new());
         let ctx = || format!("{}/{}.csv", report.id, t.name);
@@ -69,4 +106,11 @@ pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
         put(&format!("{}.svg", f.name), f.svg.as_bytes())?;
     }
     Ok(())
+}
+
+fn pretty_json(v: &impl serde::Serialize, id: &str, what: &str) -> Result<Vec<u8>> {
+    let mut text = serde_json::to_string_pretty(v)
+        .map_err(|e| Error::format(format!("{id}/{what}.json"), e))?;
+    text.push('\n');
+    Ok(text.into_bytes())
 }

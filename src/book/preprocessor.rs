@@ -1,0 +1,98 @@
+//! rlbook as an mdbook preprocessor: tags first ([`super::tags`]), then KaTeX. The same
+//! [`Preprocessor`] runs in process for `rlbook book` and as the command `rlbook preprocess`
+//! for plain `mdbook build`/`mdbook serve`, so the two give the same pages.
+
+use super::tags::{Store, expand_all};
+use anyhow::{Context, anyhow};
+use mdbook_preprocessor::book::{Book, BookItem};
+use mdbook_preprocessor::errors::Result;
+use mdbook_preprocessor::{Preprocessor as MdPreprocessor, PreprocessorContext};
+use std::io::{Read, Write};
+
+/// The name under which book.toml declares the preprocessor (`[preprocessor.rlbook]`).
+pub const NAME: &str = "rlbook";
+
+/// Tags, then KaTeX with the options of `[preprocessor.rlbook.katex]`.
+pub struct Preprocessor;
+
+impl MdPreprocessor for Preprocessor {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
+        let src = ctx.root.join(&ctx.config.book.src);
+        let mut store = Store::new(&src.join("results"));
+        let mut failure = None;
+        book.for_each_mut(|item| {
+            if failure.is_some() {
+                return;
+            }
+            if let BookItem::Chapter(ch) = item {
+                match expand_all(&ch.content, &mut store) {
+                    Ok(text) => ch.content = text,
+                    Err(e) => {
+                        let page = ch
+                            .source_path
+                            .as_ref()
+                            .map(|p| p.display().to_string())
+                            .unwrap_or_else(|| ch.name.clone());
+                        failure = Some(anyhow!("{page}: {e}"));
+                    }
+                }
+            }
+        });
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        // mdbook-katex reads its options from `preprocessor.katex`; ours live under our own
+        // table so that plain mdbook does not look for an `mdbook-katex` command as well.
+        let mut katex_ctx = ctx.clone();
+        let opts: Option<serde_json::Value> = ctx.config.get("preprocessor.rlbook.katex")?;
+        if let Some(opts) = opts {
+            katex_ctx.config.set("preprocessor.katex", opts)?;
+        }
+        mdbook_katex::preprocess::KatexProcessor.run(&katex_ctx, book)
+    }
+
+    fn supports_renderer(&self, renderer: &str) -> Result<bool> {
+        Ok(renderer == "html")
+    }
+}
+
+/// The command-line protocol: `supports <renderer>` answers by exit code; otherwise read
+/// `[context, book]` JSON on stdin and write the processed book as JSON on stdout.
+pub fn run_protocol(args: &[String]) -> anyhow::Result<std::process::ExitCode> {
+    use std::process::ExitCode;
+    if let [cmd, renderer] = args
+        && cmd == "supports"
+    {
+        let yes = Preprocessor.supports_renderer(renderer)?;
+        return Ok(if yes {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        });
+    }
+    if !args.is_empty() {
+        anyhow::bail!("usage: rlbook preprocess [supports <renderer>]");
+    }
+    let mut input = Vec::new();
+    std::io::stdin()
+        .read_to_end(&mut input)
+        .context("reading the book from stdin")?;
+    let out = process_json(&input)?;
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(&out)
+        .context("writing the book to stdout")?;
+    stdout.flush().context("writing the book to stdout")?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// One round of the protocol on bytes: `[context, book]` in, the processed book out.
+pub fn process_json(input: &[u8]) -> anyhow::Result<Vec<u8>> {
+    let (ctx, book) = mdbook_preprocessor::parse_input(input)?;
+    let book = Preprocessor.run(&ctx, book)?;
+    Ok(serde_json::to_vec(&book)?)
+}

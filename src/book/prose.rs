@@ -1,0 +1,177 @@
+//! Finds result-like numbers typed into a page's prose: every number a page states must come
+//! from a `{{#value}}` or `{{#claim}}` tag. Not counted: math (`$…$`, `$$…$$`), code, headings,
+//! tags and includes, link targets and HTML tags, marked chapter quotes (`{{#chapter …}}`),
+//! section numbers (`13.6.3`), environment versions (`CliffWalking-v1`), software versions
+//! (`1.2.3`), and figure and table labels (`Figure 3`).
+
+/// A typed number on a page.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Typed {
+    /// 1-based line number.
+    pub line: usize,
+    /// The number as written.
+    pub number: String,
+    /// The line, for the message.
+    pub context: String,
+}
+
+/// Blanks out (with spaces, keeping line structure) every region that may hold digits.
+fn blank_exempt(page: &str) -> String {
+    let mut out: Vec<char> = page.chars().collect();
+    let n = out.len();
+    let mut i = 0;
+    let starts = |i: usize, pat: &str, s: &[char]| {
+        let p: Vec<char> = pat.chars().collect();
+        i + p.len() <= s.len() && s[i..i + p.len()] == p[..]
+    };
+    let src: Vec<char> = page.chars().collect();
+    let blank = |out: &mut Vec<char>, a: usize, b: usize| {
+        for c in &mut out[a..b.min(n)] {
+            if *c != '\n' {
+                *c = ' ';
+            }
+        }
+    };
+    let find =
+        |from: usize, pat: &str| -> Option<usize> { (from..n).find(|&j| starts(j, pat, &src)) };
+    let mut line_start = true;
+    while i < n {
+        let c = src[i];
+        if line_start {
+            // Headings and fenced code.
+            let mut j = i;
+            while j < n && src[j] == ' ' {
+                j += 1;
+            }
+            if j < n && src[j] == '#' {
+                let end = find(j, "\n").unwrap_or(n);
+                blank(&mut out, i, end);
+                i = end;
+                continue;
+            }
+            if starts(j, "```", &src) {
+                let close = find(j + 3, "\n```").map(|k| k + 4).unwrap_or(n);
+                let end = find(close, "\n").unwrap_or(n);
+                blank(&mut out, i, end);
+                i = end;
+                continue;
+            }
+        }
+        line_start = c == '\n';
+        let region_end = if starts(i, "$$", &src) {
+            find(i + 2, "$$").map(|k| k + 2)
+        } else if c == '$' {
+            // A formula that is only a number (`$-13$`) is a typed result, not an equation.
+            find(i + 1, "$")
+                .filter(|&k| !is_bare_number(&src[i + 1..k].iter().collect::<String>()))
+                .map(|k| k + 1)
+        } else if c == '`' {
+            find(i + 1, "`").map(|k| k + 1)
+        } else if starts(i, "{{", &src) {
+            find(i + 2, "}}").map(|k| k + 2)
+        } else if starts(i, "](", &src) {
+            find(i + 2, ")").map(|k| k + 1)
+        } else if c == '<' && i + 1 < n && (src[i + 1].is_ascii_alphabetic() || src[i + 1] == '/') {
+            find(i + 1, ">").map(|k| k + 1)
+        } else {
+            None
+        };
+        match region_end {
+            Some(end) => {
+                blank(&mut out, i, end);
+                i = end;
+            }
+            None => i += 1,
+        }
+    }
+    out.into_iter().collect()
+}
+
+/// Whether inline math holds nothing but a number, e.g. `-13`, `\approx 45.8`, `10^{4}`.
+fn is_bare_number(math: &str) -> bool {
+    let mut t = math.to_string();
+    for w in [
+        r"\approx", r"\sim", r"\,", r"\!", "{", "}", "^", "-", "+", "−", ".", ",",
+    ] {
+        t = t.replace(w, "");
+    }
+    let t: String = t.chars().filter(|c| !c.is_whitespace()).collect();
+    !t.is_empty() && t.chars().all(|c| c.is_ascii_digit())
+}
+
+/// Words after which a number is a label, not a result.
+const LABELS: [&str; 8] = [
+    "Figure", "Table", "figure", "table", "Section", "section", "Chapter", "chapter",
+];
+
+/// Every result-like number in `page`.
+pub fn typed_numbers(page: &str) -> Vec<Typed> {
+    let text = blank_exempt(page);
+    let mut out = Vec::new();
+    for (ln, (line, orig)) in text.lines().zip(page.lines()).enumerate() {
+        let chars: Vec<char> = line.chars().collect();
+        let mut i = 0;
+        while i < chars.len() {
+            if !chars[i].is_ascii_digit() {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i < chars.len()
+                && (chars[i].is_ascii_digit()
+                    || ((chars[i] == '.' || chars[i] == ',')
+                        && i + 1 < chars.len()
+                        && chars[i + 1].is_ascii_digit()))
+            {
+                i += 1;
+            }
+            let number: String = chars[start..i].iter().collect();
+            let before: String = chars[..start].iter().collect();
+            let prev = before.chars().last();
+            // Identifiers such as CliffWalking-v1, Taxi-v3, x86_64, f32, 3x3.
+            let in_word = prev.is_some_and(|p| p.is_alphanumeric() || p == '_')
+                || before.ends_with("-v")
+                || chars
+                    .get(i)
+                    .is_some_and(|c| c.is_alphabetic() && *c != 'x' && *c != '×');
+            let section = number.starts_with("13.");
+            let version = number.matches('.').count() >= 2;
+            let label = LABELS
+                .iter()
+                .any(|w| before.trim_end().ends_with(w) && before.ends_with(' '));
+            if !(in_word || section || version || label) {
+                out.push(Typed {
+                    line: ln + 1,
+                    number,
+                    context: orig.trim().to_string(),
+                });
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exempt_regions_hide_their_digits() {
+        let page = "# 13.6.3 Heading 5\n\n\
+            Math $\\alpha = 0.5$ and $$x^2$$, code `run 13.5`, a tag {{#value 13.5 a.b}},\n\
+            a [link](results/13.5/x.svg), <img width=\"300\">, CliffWalking-v1, Gymnasium 1.2.3,\n\
+            section 13.6.2, Figure 4, {{#chapter about 8–10}}.\n\
+            ```\nlet x = 42;\n```\n";
+        assert_eq!(typed_numbers(page), vec![]);
+    }
+
+    #[test]
+    fn typed_results_are_found() {
+        let page = "The mean is −28.1 over 100 seeds.\nThree of twenty: 2 of 20.";
+        let found: Vec<String> = typed_numbers(page).into_iter().map(|t| t.number).collect();
+        assert_eq!(found, vec!["28.1", "100", "2", "20"]);
+        assert_eq!(typed_numbers("a 4 × 12 grid")[0].number, "4");
+        assert_eq!(typed_numbers("a return of $-13$ here")[0].number, "13");
+        assert!(typed_numbers("with $\\gamma = 0.9$").is_empty());
+    }
+}

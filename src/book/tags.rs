@@ -1,0 +1,190 @@
+//! The page tags that put results into prose:
+//!
+//! - `{{#value <id> <name>[:part[:digits]]}}` renders a value of `results/<id>/values.json`
+//!   (the part is `full`, `estimate`, `low`, `high`, `n` or `abs`; see [`Part`]);
+//! - `{{#claim <id> <name>}}` renders a claim of `results/<id>/claims.json`, and fails the build
+//!   when the claim does not hold on the committed results;
+//! - `{{#chapter <words>}}` marks a quotation of the chapter (its numbers are the chapter's,
+//!   not ours).
+//!
+//! [`Part`]: crate::report::values::Part
+
+use crate::report::claims::{Claim, render_field};
+use crate::report::values::Value;
+use crate::results;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The opening of every tag this module expands.
+pub const TAG_NAMES: [&str; 3] = ["value", "claim", "chapter"];
+
+/// Values and claims of the sections a page names, read once per build.
+#[derive(Debug, Default)]
+pub struct Store {
+    results: PathBuf,
+    values: BTreeMap<String, Vec<Value>>,
+    claims: BTreeMap<String, Vec<Claim>>,
+}
+
+impl Store {
+    /// A store reading from `results` (the directory holding `<id>/values.json`).
+    pub fn new(results: &Path) -> Store {
+        Store {
+            results: results.to_path_buf(),
+            ..Store::default()
+        }
+    }
+
+    fn values(&mut self, id: &str) -> Result<&[Value], String> {
+        if !self.values.contains_key(id) {
+            let v = results::load_values(&self.results, id).map_err(|e| e.to_string())?;
+            self.values.insert(id.to_string(), v);
+        }
+        Ok(&self.values[id])
+    }
+
+    fn claims(&mut self, id: &str) -> Result<&[Claim], String> {
+        if !self.claims.contains_key(id) {
+            let c = results::load_claims(&self.results, id).map_err(|e| e.to_string())?;
+            self.claims.insert(id.to_string(), c);
+        }
+        Ok(&self.claims[id])
+    }
+
+    /// Expands one tag body (the text between `{{#` and `}}`).
+    pub fn expand(&mut self, body: &str) -> Result<String, String> {
+        let body = body.trim();
+        let (kind, rest) = body.split_once(char::is_whitespace).unwrap_or((body, ""));
+        let rest = rest.trim();
+        match kind {
+            "chapter" => {
+                if rest.is_empty() {
+                    return Err("{{#chapter}} needs the quoted words".into());
+                }
+                Ok(format!(
+                    "<q class=\"chapter-quote\" title=\"the chapter's words\">{rest}</q>"
+                ))
+            }
+            "value" | "claim" => {
+                let mut words = rest.split_whitespace();
+                let (Some(id), Some(name), None) = (words.next(), words.next(), words.next())
+                else {
+                    return Err(format!("{{{{#{kind}}}}} takes <id> <name>, got {rest:?}"));
+                };
+                if kind == "value" {
+                    let values = self.values(id)?;
+                    render_field(name, values).map_err(|e| format!("{id}: {e}"))
+                } else {
+                    let claims = self.claims(id)?;
+                    let c = claims
+                        .iter()
+                        .find(|c| c.id == name)
+                        .ok_or_else(|| format!("{id}: no claim named {name:?}"))?;
+                    if !c.holds {
+                        return Err(format!(
+                            "{id}: claim {name:?} does not hold on the committed results ({}): {}",
+                            c.test, c.text
+                        ));
+                    }
+                    Ok(c.text.clone())
+                }
+            }
+            other => Err(format!("unknown tag {other:?}")),
+        }
+    }
+}
+
+/// The byte ranges of our tags in `text`: `(start, end, body)` with `text[start..end]` the
+/// whole `{{#...}}`.
+pub fn find_tags(text: &str) -> Vec<(usize, usize, &str)> {
+    let mut out = Vec::new();
+    let mut from = 0;
+    while let Some(pos) = text[from..].find("{{#") {
+        let start = from + pos;
+        let Some(len) = text[start..].find("}}") else {
+            break;
+        };
+        let end = start + len + 2;
+        let body = &text[start + 3..end - 2];
+        let kind = body.split_whitespace().next().unwrap_or_default();
+        if TAG_NAMES.contains(&kind) {
+            out.push((start, end, body));
+        }
+        from = end;
+    }
+    out
+}
+
+/// Expands every tag of `text`; the error names the first tag that fails.
+pub fn expand_all(text: &str, store: &mut Store) -> Result<String, String> {
+    let mut out = String::with_capacity(text.len());
+    let mut last = 0;
+    for (start, end, body) in find_tags(text) {
+        out += &text[last..start];
+        out += &store
+            .expand(body)
+            .map_err(|e| format!("in {{{{#{}}}}}: {e}", body.trim()))?;
+        last = end;
+    }
+    out += &text[last..];
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_only_our_tags() {
+        let t = "a {{#include x.md}} b {{#value 13.5 config.gamma}} c {{#chapter ~8–10}}";
+        let tags = find_tags(t);
+        assert_eq!(tags.len(), 2);
+        assert_eq!(tags[0].2, "value 13.5 config.gamma");
+    }
+
+    #[test]
+    fn expands_values_and_refuses_false_claims() {
+        let dir = tempfile::tempdir().unwrap();
+        let sec = dir.path().join("x");
+        std::fs::create_dir_all(&sec).unwrap();
+        let values = vec![Value::number("a.b", -1.26, "", "test", 1)];
+        std::fs::write(
+            sec.join("values.json"),
+            serde_json::to_string(&values).unwrap(),
+        )
+        .unwrap();
+        let claims = vec![
+            Claim {
+                id: "yes".into(),
+                text: "it holds".into(),
+                holds: true,
+                test: "t".into(),
+                values: vec![],
+                numbers: Default::default(),
+            },
+            Claim {
+                id: "no".into(),
+                text: "it fails".into(),
+                holds: false,
+                test: "t".into(),
+                values: vec![],
+                numbers: Default::default(),
+            },
+        ];
+        std::fs::write(
+            sec.join("claims.json"),
+            serde_json::to_string(&claims).unwrap(),
+        )
+        .unwrap();
+        let mut store = Store::new(dir.path());
+        let out = expand_all(
+            "v={{#value x a.b}}, {{#value x a.b:abs:2}}; {{#claim x yes}}.",
+            &mut store,
+        )
+        .unwrap();
+        assert_eq!(out, "v=−1.3, 1.26; it holds.");
+        assert!(expand_all("{{#claim x no}}", &mut store).is_err());
+        assert!(expand_all("{{#value x missing}}", &mut store).is_err());
+        assert!(expand_all("{{#value y a.b}}", &mut store).is_err());
+    }
+}

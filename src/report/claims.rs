@@ -1,0 +1,439 @@
+//! Claims as data: each quantitative or comparative sentence of a page is a [`Claim`], with the
+//! values it uses and the check that decides it. A reproduction builds them with [`Claims`];
+//! they are written to `results/<id>/claims.json`, a claim that does not hold fails `rlbook
+//! check` and the tests, and the book refuses to render it (`{{#claim <id> <name>}}`).
+//!
+//! Sentence templates name values as `{name}` (the whole value with its interval) or
+//! `{name:part}` (`estimate`, `low`, `high`, `n`, `abs`), optionally with decimals,
+//! `{name:estimate:2}`; the rendered text is what the page shows.
+
+use super::values::{Part, Value};
+use crate::stats::onesided::{self, PValue};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The significance level of every ordering claim, after Holm's adjustment within the page.
+pub const ALPHA: f64 = 0.05;
+
+/// A sentence, the values it uses and the check that decides it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// Name, unique within its reproduction, e.g. `sarsa_safer_than_needed`.
+    pub id: String,
+    /// The rendered sentence (markdown), as the page shows it.
+    pub text: String,
+    /// Whether the check decides for the sentence on these results.
+    pub holds: bool,
+    /// The check, e.g. `order: exact permutation test, Holm-adjusted` or `exact within 1e-9`.
+    pub test: String,
+    /// Names of the values the sentence quotes.
+    pub values: Vec<String>,
+    /// The numbers the check used (estimates, references, tolerances, p-values).
+    pub numbers: BTreeMap<String, f64>,
+}
+
+/// How two deterministic numbers relate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rel {
+    /// left < right
+    Less,
+    /// left <= right
+    AtMost,
+    /// left > right
+    Greater,
+    /// left >= right
+    AtLeast,
+    /// left == right (exactly)
+    Equal,
+}
+
+impl Rel {
+    fn holds(self, l: f64, r: f64) -> bool {
+        match self {
+            Rel::Less => l < r,
+            Rel::AtMost => l <= r,
+            Rel::Greater => l > r,
+            Rel::AtLeast => l >= r,
+            Rel::Equal => l == r,
+        }
+    }
+    fn symbol(self) -> &'static str {
+        match self {
+            Rel::Less => "<",
+            Rel::AtMost => "<=",
+            Rel::Greater => ">",
+            Rel::AtLeast => ">=",
+            Rel::Equal => "==",
+        }
+    }
+}
+
+/// What decides a claim.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Check {
+    /// Two deterministic numbers (exact solutions, counts, one seed's figures) in a relation.
+    Compare {
+        /// Left-hand side.
+        left: f64,
+        /// The relation.
+        rel: Rel,
+        /// Right-hand side.
+        right: f64,
+    },
+    /// Agreement with an exact reference: |value − reference| <= tol.
+    Exact {
+        /// The computed number.
+        value: f64,
+        /// The exact reference.
+        reference: f64,
+        /// Absolute tolerance.
+        tol: f64,
+    },
+    /// A count of runs out of n, within an inclusive range.
+    Count {
+        /// Runs with the property.
+        k: u64,
+        /// All runs.
+        n: u64,
+        /// Smallest k for which the sentence holds.
+        at_least: u64,
+        /// Largest k for which the sentence holds.
+        at_most: u64,
+    },
+    /// mean(a) > mean(b) + shift over seeds (one number per seed), one-sided, Holm-adjusted
+    /// within the page. `paired` when the two share seeds or common random numbers.
+    Greater {
+        /// Per-seed numbers of the side claimed larger.
+        a: Vec<f64>,
+        /// Per-seed numbers of the other side.
+        b: Vec<f64>,
+        /// The difference claimed at least.
+        shift: f64,
+        /// Paired by seed.
+        paired: bool,
+    },
+    /// mean(a) > reference over seeds (one-sample, one-sided, Holm-adjusted within the page).
+    Above {
+        /// Per-seed numbers.
+        a: Vec<f64>,
+        /// The reference.
+        reference: f64,
+    },
+    /// mean(a) < reference over seeds (one-sample, one-sided, Holm-adjusted within the page).
+    Below {
+        /// Per-seed numbers.
+        a: Vec<f64>,
+        /// The reference.
+        reference: f64,
+    },
+    /// |mean(a) − mean(b)| < margin, by two one-sided tests (margin fixed before looking).
+    Equivalent {
+        /// One sample.
+        a: Vec<f64>,
+        /// The other.
+        b: Vec<f64>,
+        /// The equivalence margin.
+        margin: f64,
+    },
+}
+
+struct Pending {
+    id: String,
+    template: String,
+    check: Check,
+}
+
+/// Collects a page's claims, decides them, applies Holm's adjustment across the page's tests,
+/// and renders their sentences from the page's values.
+pub struct Claims<'a> {
+    values: &'a [Value],
+    pending: Vec<Pending>,
+}
+
+impl<'a> Claims<'a> {
+    /// A builder whose sentences quote `values`.
+    pub fn new(values: &'a [Value]) -> Self {
+        Claims {
+            values,
+            pending: Vec::new(),
+        }
+    }
+
+    /// Adds a claim: `template` is the sentence (see the module doc for `{name}` fields).
+    pub fn add(&mut self, id: &str, template: &str, check: Check) {
+        self.pending.push(Pending {
+            id: id.to_string(),
+            template: template.to_string(),
+            check,
+        });
+    }
+
+    /// Decides every claim and renders it. Fails on a template naming an unknown value or a
+    /// duplicate claim id (bugs in the reproduction, not in the data).
+    pub fn finish(self) -> crate::Result<Vec<Claim>> {
+        // The raw one-sided p-values of the statistical claims, in order.
+        let mut raw: Vec<(usize, PValue)> = Vec::new();
+        for (i, c) in self.pending.iter().enumerate() {
+            let p = match &c.check {
+                Check::Greater {
+                    a,
+                    b,
+                    shift,
+                    paired,
+                } => Some(if *paired {
+                    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+                    onesided::greater_than(&d, *shift)
+                } else {
+                    onesided::greater(a, b, *shift)
+                }),
+                Check::Above { a, reference } => Some(onesided::greater_than(a, *reference)),
+                Check::Below { a, reference } => {
+                    let neg: Vec<f64> = a.iter().map(|x| -x).collect();
+                    Some(onesided::greater_than(&neg, -reference))
+                }
+                Check::Equivalent { a, b, margin } => Some(onesided::equivalent(a, b, *margin)),
+                _ => None,
+            };
+            if let Some(p) = p {
+                raw.push((i, p));
+            }
+        }
+        let adjusted = onesided::holm(&raw.iter().map(|(_, p)| p.p).collect::<Vec<_>>());
+        let family = raw.len();
+        let mut out = Vec::new();
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, c) in self.pending.into_iter().enumerate() {
+            if !seen.insert(c.id.clone()) {
+                return Err(crate::Error::format(
+                    format!("claim {}", c.id),
+                    "duplicate claim id",
+                ));
+            }
+            let (text, used) = render(&c.template, self.values)
+                .map_err(|e| crate::Error::format(format!("claim {}", c.id), e))?;
+            let mut numbers = BTreeMap::new();
+            let (holds, test) = match &c.check {
+                Check::Compare { left, rel, right } => {
+                    numbers.insert("left".into(), *left);
+                    numbers.insert("right".into(), *right);
+                    (
+                        rel.holds(*left, *right),
+                        format!("compare: left {} right", rel.symbol()),
+                    )
+                }
+                Check::Exact {
+                    value,
+                    reference,
+                    tol,
+                } => {
+                    numbers.insert("value".into(), *value);
+                    numbers.insert("reference".into(), *reference);
+                    numbers.insert("tolerance".into(), *tol);
+                    (
+                        (value - reference).abs() <= *tol,
+                        format!("exact reference within {tol:e}"),
+                    )
+                }
+                Check::Count {
+                    k,
+                    n,
+                    at_least,
+                    at_most,
+                } => {
+                    numbers.insert("k".into(), *k as f64);
+                    numbers.insert("n".into(), *n as f64);
+                    numbers.insert("at_least".into(), *at_least as f64);
+                    numbers.insert("at_most".into(), *at_most as f64);
+                    (
+                        k >= at_least && k <= at_most && k <= n,
+                        format!("count: {at_least} <= k <= {at_most} of n"),
+                    )
+                }
+                check => {
+                    let j = raw
+                        .iter()
+                        .position(|(idx, _)| *idx == i)
+                        .expect("every statistical claim has a p-value");
+                    let p = raw[j].1;
+                    numbers.insert("p".into(), p.p);
+                    numbers.insert("p_holm".into(), adjusted[j]);
+                    numbers.insert("family".into(), family as f64);
+                    let what = match check {
+                        Check::Greater { a, b, shift, .. } => {
+                            numbers.insert("mean_a".into(), crate::stats::mean(a));
+                            numbers.insert("mean_b".into(), crate::stats::mean(b));
+                            numbers.insert("shift".into(), *shift);
+                            numbers.insert("n_a".into(), a.len() as f64);
+                            numbers.insert("n_b".into(), b.len() as f64);
+                            "order"
+                        }
+                        Check::Above { a, reference } | Check::Below { a, reference } => {
+                            numbers.insert("mean".into(), crate::stats::mean(a));
+                            numbers.insert("reference".into(), *reference);
+                            numbers.insert("n".into(), a.len() as f64);
+                            "one-sample order"
+                        }
+                        Check::Equivalent { a, b, margin } => {
+                            numbers.insert("mean_a".into(), crate::stats::mean(a));
+                            numbers.insert("mean_b".into(), crate::stats::mean(b));
+                            numbers.insert("margin".into(), *margin);
+                            "equivalence (TOST)"
+                        }
+                        _ => unreachable!("deterministic checks are handled above"),
+                    };
+                    (
+                        adjusted[j] < ALPHA,
+                        format!(
+                            "{what}: {}, one-sided, Holm-adjusted over {family} tests, alpha {ALPHA}",
+                            p.method.label()
+                        ),
+                    )
+                }
+            };
+            out.push(Claim {
+                id: c.id,
+                text,
+                holds,
+                test,
+                values: used,
+                numbers,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Renders a template's `{name[:part[:digits]]}` fields from `values`; returns the text and the
+/// value names used. `{{` and `}}` stand for literal braces (for TeX).
+pub fn render(template: &str, values: &[Value]) -> Result<(String, Vec<String>), String> {
+    let mut out = String::new();
+    let mut used = Vec::new();
+    let mut rest = template;
+    while let Some(pos) = rest.find(['{', '}']) {
+        out += &rest[..pos];
+        let tail = &rest[pos..];
+        if let Some(after) = tail.strip_prefix("{{") {
+            out.push('{');
+            rest = after;
+            continue;
+        }
+        if let Some(after) = tail.strip_prefix("}}") {
+            out.push('}');
+            rest = after;
+            continue;
+        }
+        if tail.starts_with('}') {
+            return Err(format!("unmatched '}}' in {template:?}"));
+        }
+        let end = tail
+            .find('}')
+            .ok_or_else(|| format!("unclosed field in {template:?}"))?;
+        let field = &tail[1..end];
+        out += &render_field(field, values)?;
+        let name = field.split(':').next().unwrap_or_default().to_string();
+        if !used.contains(&name) {
+            used.push(name);
+        }
+        rest = &tail[end + 1..];
+    }
+    out += rest;
+    Ok((out, used))
+}
+
+/// Renders one `name[:part[:digits]]` field.
+pub fn render_field(field: &str, values: &[Value]) -> Result<String, String> {
+    let mut words = field.split(':');
+    let name = words.next().unwrap_or_default();
+    let part = match words.next() {
+        None | Some("") => Part::Full,
+        Some(w) => Part::parse(w).ok_or_else(|| format!("unknown part {w:?} in {{{field}}}"))?,
+    };
+    let digits = match words.next() {
+        None => None,
+        Some(d) => Some(
+            d.parse::<u8>()
+                .map_err(|_| format!("bad digits {d:?} in {{{field}}}"))?,
+        ),
+    };
+    let v = values
+        .iter()
+        .find(|v| v.name == name)
+        .ok_or_else(|| format!("no value named {name:?}"))?;
+    v.render(part, digits)
+        .ok_or_else(|| format!("value {name:?} has no {part:?}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values() -> Vec<Value> {
+        vec![
+            Value::number("a", 2.5, "", "test", 1),
+            Value::count("k", 7, "seeds", "test"),
+        ]
+    }
+
+    #[test]
+    fn templates_render_values_and_literal_braces() {
+        let (t, used) = render("x {a} and {k} of {{n}}, {a:estimate:3}", &values()).unwrap();
+        assert_eq!(t, "x 2.5 and 7 of {n}, 2.500");
+        assert_eq!(used, vec!["a".to_string(), "k".to_string()]);
+        assert!(render("{missing}", &values()).is_err());
+        assert!(render("{a:bogus}", &values()).is_err());
+    }
+
+    #[test]
+    fn false_claims_are_decided_false_and_holm_applies() {
+        let v = values();
+        let mut c = Claims::new(&v);
+        c.add(
+            "cmp",
+            "{a} is above 3",
+            Check::Compare {
+                left: 2.5,
+                rel: Rel::Greater,
+                right: 3.0,
+            },
+        );
+        c.add(
+            "count",
+            "{k} of 10",
+            Check::Count {
+                k: 7,
+                n: 10,
+                at_least: 7,
+                at_most: 7,
+            },
+        );
+        let big = [10.0, 11.0, 12.0, 13.0, 14.0, 15.0];
+        let small = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        c.add(
+            "order",
+            "bigger",
+            Check::Greater {
+                a: big.to_vec(),
+                b: small.to_vec(),
+                shift: 0.0,
+                paired: false,
+            },
+        );
+        c.add(
+            "wrong_way",
+            "smaller",
+            Check::Greater {
+                a: small.to_vec(),
+                b: big.to_vec(),
+                shift: 0.0,
+                paired: false,
+            },
+        );
+        let out = c.finish().unwrap();
+        assert!(!out[0].holds);
+        assert!(out[1].holds);
+        assert!(out[2].holds, "{:?}", out[2]);
+        assert!(!out[3].holds);
+        // Two tests in the family: the smaller p is doubled.
+        assert_eq!(out[2].numbers["p_holm"], 2.0 * out[2].numbers["p"]);
+    }
+}

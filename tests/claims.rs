@@ -1,0 +1,166 @@
+//! Values and claims: the committed values.json and claims.json of every reproduction are what
+//! its derivation gives from the committed results, every committed claim holds, no page types a
+//! result into its prose, and plain mdbook (running `rlbook preprocess` as a command) builds the
+//! same HTML as `rlbook book`.
+
+use rlbook::book::prose::typed_numbers;
+use rlbook::reproductions::REGISTRY;
+use rlbook::results::{self, Section};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn committed_values_and_claims_are_derived_from_the_committed_results() {
+    let res = root().join("results");
+    for r in REGISTRY {
+        let section = Section::load(&res, r.id).unwrap();
+        let derived = (r.derive)(&section).unwrap_or_else(|e| panic!("{}: {e}", r.id));
+        let values = results::load_values(&res, r.id).unwrap();
+        let claims = results::load_claims(&res, r.id).unwrap();
+        assert_eq!(
+            derived.values, values,
+            "{}: values.json is stale; run `cargo run --release -- claims {}`",
+            r.id, r.id
+        );
+        assert_eq!(
+            derived.claims, claims,
+            "{}: claims.json is stale; run `cargo run --release -- claims {}`",
+            r.id, r.id
+        );
+    }
+}
+
+#[test]
+fn every_committed_claim_holds() {
+    let res = root().join("results");
+    let mut failing = Vec::new();
+    for r in REGISTRY {
+        for c in results::load_claims(&res, r.id).unwrap() {
+            if !c.holds {
+                failing.push(format!("{} {}: {} ({})", r.id, c.id, c.text, c.test));
+            }
+        }
+    }
+    assert!(
+        failing.is_empty(),
+        "claims that do not hold:\n{}",
+        failing.join("\n")
+    );
+}
+
+/// Pages whose prose still types numbers; each is converted to tags in turn. A page leaves
+/// this list as soon as it is clean (the test below fails if a listed page is clean).
+const NOT_YET_TAGGED: &[&str] = &[
+    "13.10.1.md",
+    "13.3.md",
+    "13.4.md",
+    "13.5.md",
+    "13.6.1.md",
+    "13.6.2.md",
+    "13.6.3.md",
+    "13.6.4.md",
+    "13.7.md",
+    "13.8.2-ppo.md",
+    "13.8.2-reinforce.md",
+    "13.8.3.md",
+    "13.9.1.md",
+    "13.9.2.md",
+    "13.9.3.md",
+    "environments.md",
+    "performance.md",
+    "reproducing.md",
+];
+
+fn pages() -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(root().join("book/src"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "md"))
+        .filter(|p| p.file_name().is_some_and(|f| f != "SUMMARY.md"))
+        .collect();
+    out.sort();
+    out
+}
+
+#[test]
+fn no_page_types_a_result_into_its_prose() {
+    let mut problems = Vec::new();
+    for page in pages() {
+        let name = page.file_name().unwrap().to_string_lossy().to_string();
+        let text = std::fs::read_to_string(&page).unwrap();
+        let typed = typed_numbers(&text);
+        let pending = NOT_YET_TAGGED.contains(&name.as_str());
+        if pending && typed.is_empty() {
+            problems.push(format!("{name} is clean: remove it from NOT_YET_TAGGED"));
+        }
+        if !pending {
+            for t in typed {
+                problems.push(format!(
+                    "{name}:{}: {} typed in prose (use a {{{{#value}}}} or {{{{#claim}}}} tag): {}",
+                    t.line, t.number, t.context
+                ));
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+fn files(dir: &Path, base: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files(&p, base, out);
+        } else {
+            out.push(p.strip_prefix(base).unwrap().to_path_buf());
+        }
+    }
+}
+
+#[test]
+fn plain_mdbook_with_the_command_preprocessor_builds_the_same_book() {
+    let tmp = tempfile::tempdir().unwrap();
+    let in_process = tmp.path().join("in-process");
+    let status = Command::new(env!("CARGO_BIN_EXE_rlbook"))
+        .args(["book", "--dir"])
+        .arg(root().join("book"))
+        .arg("--out")
+        .arg(&in_process)
+        .current_dir(root())
+        .output()
+        .expect("running rlbook book");
+    assert!(
+        status.status.success(),
+        "rlbook book failed: {}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    // What plain `mdbook build` does: load book.toml and run [preprocessor.rlbook] as a
+    // command. Only the command's path is changed, to the binary this test was built with
+    // (book.toml's `cargo run` would build another copy).
+    let mut book = mdbook_driver::MDBook::load(root().join("book")).unwrap();
+    book.config
+        .set(
+            "preprocessor.rlbook.command",
+            format!("{} preprocess", env!("CARGO_BIN_EXE_rlbook")),
+        )
+        .unwrap();
+    let command = tmp.path().join("command");
+    book.config.build.build_dir = command.clone();
+    book.build().unwrap();
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    files(&in_process, &in_process, &mut a);
+    files(&command, &command, &mut b);
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "the two builds hold different files");
+    let mut differing = Vec::new();
+    for f in &a {
+        if std::fs::read(in_process.join(f)).unwrap() != std::fs::read(command.join(f)).unwrap() {
+            differing.push(f.display().to_string());
+        }
+    }
+    assert!(differing.is_empty(), "pages differ: {differing:?}");
+}
