@@ -2,12 +2,13 @@
 //! curves with bands, and small markdown tables.
 
 use crate::report::plot::Series;
+use crate::report::values::Value;
 use crate::stats::{self, Interval, bootstrap_mean_ci};
-use serde_json::{Value, json};
+use serde_json::{Value as Json, json};
 
 /// Mean and 95% percentile-bootstrap interval of `xs` as `{mean, low, high, n}`; `seed` fixes
 /// the resampling stream.
-pub fn ci_json(xs: &[f64], seed: u64) -> Value {
+pub fn ci_json(xs: &[f64], seed: u64) -> Json {
     let ci = bootstrap_mean_ci(xs, seed);
     json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len()})
 }
@@ -70,4 +71,26 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
         md += &format!("| {} |\n", r.join(" | "));
     }
     md
+}
+
+/// The mean of one number per seed with its Student-t 95% interval, as a page value.
+pub fn seed_mean(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
+    Value::interval(
+        name,
+        &crate::stats::onesided::t_mean_ci(per_seed),
+        per_seed.len(),
+        unit,
+        "mean over seeds, Student-t 95% interval",
+        digits,
+    )
+}
+
+/// A count of seeds (or runs) out of `n`, as a page value.
+pub fn seed_count(name: &str, k: usize, n: usize, unit: &str) -> Value {
+    Value::count(name, k as u64, unit, "count over seeds").with_n(n)
+}
+
+/// An exact number (a solution of the known model), as a page value.
+pub fn exact(name: &str, x: f64, unit: &str, digits: u8) -> Value {
+    Value::number(name, x, unit, "exact (known model)", digits)
 }

@@ -113,7 +113,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.6.3",
         title: "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum",
         run: s13_06_3_cliff_sarsa::run,
-        derive: settings_only,
+        derive: s13_06_3_cliff_sarsa::derive,
         cheap: true,
     },
     Reproduction {

@@ -7,13 +7,16 @@
 //! of that MDP is the ε-greedy version of a deterministic policy of the original, with the same
 //! returns, so its optimum is the optimum among ε-greedy policies.
 
-use super::common::{band_series, ci, ci_json, fmt_ci, markdown_table};
+use super::common::{
+    band_series, ci, ci_json, exact, fmt_ci, markdown_table, seed_count, seed_mean,
+};
 use super::{Ctx, Scale};
 use crate::env::CliffWalking;
 use crate::env::cliff_walking::{self, COLS, GOAL, N_STATES, ROWS, START};
 use crate::mdp::{TabularMdp, Transition, dp, exact};
 use crate::report::plot::{self, GridCell};
 use crate::report::{Cell, Report, Table};
+use crate::results::{Derived, Section};
 use crate::tabular::QTable;
 use crate::tabular::control::{
     TdParams, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
@@ -189,6 +192,9 @@ pub fn policy_path(policy: &[usize]) -> (Vec<usize>, f64, bool) {
 pub fn top_row(path: &[usize]) -> usize {
     path.iter().map(|s| s / COLS).min().unwrap_or(ROWS - 1)
 }
+
+/// The online-return figure's lower clip: the first episodes of a zero table cost thousands.
+const FIGURE_CLIP: f64 = -120.0;
 
 const ARROWS: [(f64, f64); 4] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)];
 
@@ -500,12 +506,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     // The first episodes of a zero table cost thousands; clip to the classic figure's range.
     for s in [&mut sarsa, &mut ql] {
         for p in &mut s.points {
-            p.1 = p.1.max(-120.0);
+            p.1 = p.1.max(FIGURE_CLIP);
         }
         if let Some(b) = &mut s.band {
             for p in b {
-                p.1 = p.1.max(-120.0);
-                p.2 = p.2.max(-120.0);
+                p.1 = p.1.max(FIGURE_CLIP);
+                p.2 = p.2.max(FIGURE_CLIP);
             }
         }
     }
@@ -566,4 +572,157 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// The values and claims of the 13.6.3 page, from the run's results.
+pub fn derive(s: &Section) -> Result<Derived> {
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let mut values = s.config_values();
+    let env =
+        |name: &str, x: f64| Value::number(name, x, "", "CliffWalking-v1 (Gymnasium 1.2.3)", 0);
+    values.extend([
+        env("env.rows", ROWS as f64),
+        env("env.cols", COLS as f64),
+        env("env.start", START as f64),
+        env("env.goal", GOAL as f64),
+        env("env.cliff_cells", (COLS - 2) as f64),
+        env("env.step_cost", 1.0),
+        env("env.cliff_cost", 100.0),
+        Value::number(
+            "figure.smoothing",
+            10.0,
+            "episodes",
+            "moving-average window of the figure",
+            0,
+        ),
+        Value::number(
+            "figure.clip",
+            FIGURE_CLIP,
+            "",
+            "lower clip of the figure",
+            0,
+        ),
+        Value::number(
+            "window.last",
+            100.0,
+            "episodes",
+            "the closing window of each run",
+            0,
+        ),
+    ]);
+    let exact_num = |p: &str| s.number(&format!("exact.{p}"));
+    let v_opt = exact_num("optimal_return_from_start")?;
+    let opt_path_ret = exact_num("optimal_path_return")?;
+    let edge = exact_num("optimal_policy_epsilon_greedy_return")?;
+    let soft = exact_num("best_epsilon_soft_return")?;
+    let soft_row = exact_num("best_epsilon_soft_path_top_row")?;
+    let soft_path_ret = exact_num("best_epsilon_soft_greedy_path_return")?;
+    values.extend([
+        exact("exact.optimal_return", v_opt, "return", 0),
+        exact("exact.edge_epsilon_return", edge, "return", 1),
+        exact("exact.soft_return", soft, "return", 1),
+        exact("exact.soft_row", soft_row, "row", 0),
+        exact("exact.soft_steps", -soft_path_ret, "steps", 0),
+    ]);
+    let per_seed = s.table("per_seed")?;
+    let pick = |algo: &str| per_seed.filter("algo", algo);
+    let (sarsa, ql) = (pick("sarsa")?, pick("q_learning")?);
+    let n = sarsa.rows.len();
+    let last = |t: &crate::results::CsvTable| t.f64s("mean_return_last_100");
+    let (sarsa_last, ql_last) = (last(&sarsa)?, last(&ql)?);
+    let reaches = |t: &crate::results::CsvTable| t.bools("greedy_reaches_goal");
+    let rows = |t: &crate::results::CsvTable| t.f64s("greedy_top_row");
+    let (s_reach, s_rows, s_ret) = (
+        reaches(&sarsa)?,
+        rows(&sarsa)?,
+        sarsa.f64s("greedy_return")?,
+    );
+    let s_top: Vec<f64> = (0..n)
+        .filter(|&i| s_reach[i] && s_rows[i] == 0.0)
+        .map(|i| -s_ret[i])
+        .collect();
+    let s_eps = sarsa.f64s("epsilon_greedy_return_exact")?;
+    let (q_reach, q_rows, q_ret) = (reaches(&ql)?, rows(&ql)?, ql.f64s("greedy_return")?);
+    let q_edge = (0..ql.rows.len())
+        .filter(|&i| q_reach[i] && q_rows[i] == 2.0 && q_ret[i] == opt_path_ret)
+        .count();
+    let s_no_goal = s_reach.iter().filter(|r| !**r).count();
+    let s_eps_finite = s_eps.iter().filter(|x| x.is_finite()).count();
+    values.extend([
+        seed_mean("sarsa.online_last100", &sarsa_last, "return", 1),
+        seed_mean("q_learning.online_last100", &ql_last, "return", 1),
+        seed_count("sarsa.top_row_seeds", s_top.len(), n, "seeds"),
+        seed_count("sarsa.no_goal_seeds", s_no_goal, n, "seeds"),
+        Value::number(
+            "sarsa.top_row_median_steps",
+            crate::stats::median(&s_top),
+            "steps",
+            "median over the seeds whose greedy path runs along row 0",
+            0,
+        ),
+        seed_count("q_learning.edge_seeds", q_edge, ql.rows.len(), "seeds"),
+        Value::number(
+            "sarsa.gap_to_soft",
+            crate::stats::mean(&sarsa_last) - soft,
+            "return",
+            "mean over seeds minus the exact best ε-soft return",
+            1,
+        ),
+        Value::number(
+            "q_learning.gap_to_edge",
+            crate::stats::mean(&ql_last) - edge,
+            "return",
+            "mean over seeds minus the exact ε-greedy return of the edge path",
+            1,
+        ),
+    ]);
+    let mut c = Claims::new(&values);
+    c.add(
+        "optimum",
+        "Value iteration on the known model gives $V^*(\\text{{start}}) = {exact.optimal_return}$: up one cell, along the edge of the cliff, down into the goal.",
+        Check::Exact { value: v_opt, reference: opt_path_ret, tol: 1e-9 },
+    );
+    c.add(
+        "soft_beats_edge",
+        "Under exploration the edge is the worst corridor, with an exact expected return of {exact.edge_epsilon_return}; the best ε-soft policy goes along row {exact.soft_row} and earns {exact.soft_return}.",
+        Check::Compare { left: soft, rel: Rel::Greater, right: edge },
+    );
+    c.add(
+        "sarsa_top_row",
+        "In {sarsa.top_row_seeds} of {sarsa.top_row_seeds:n} seeds SARSA's greedy path runs along the top row (row 0), a median of {sarsa.top_row_median_steps} steps, keeping away from the cliff as the chapter says.",
+        Check::Count { k: s_top.len() as u64, n: n as u64, at_least: n as u64 / 2 + 1, at_most: n as u64 },
+    );
+    c.add(
+        "sarsa_longer_than_soft",
+        "That is safer than it needs to be: the best ε-soft policy's path along row {exact.soft_row} takes {exact.soft_steps} steps.",
+        Check::Compare { left: -soft_path_ret, rel: Rel::Less, right: crate::stats::median(&s_top) },
+    );
+    c.add(
+        "sarsa_no_goal",
+        "In the other {sarsa.no_goal_seeds} seeds the greedy path never reaches the goal, while the ε-greedy policy SARSA follows still reaches it from the start with probability one (its exact expected return is finite in every seed).",
+        Check::Count { k: s_eps_finite as u64, n: n as u64, at_least: n as u64, at_most: n as u64 },
+    );
+    c.add(
+        "q_learning_edge",
+        "Q-learning learns the optimal path: in {q_learning.edge_seeds} of {q_learning.edge_seeds:n} seeds the greedy path is the {exact.optimal_return} path along the edge.",
+        Check::Count { k: q_edge as u64, n: ql.rows.len() as u64, at_least: ql.rows.len() as u64, at_most: ql.rows.len() as u64 },
+    );
+    c.add(
+        "q_learning_earns_less",
+        "Its online return over the last {window.last} episodes, {q_learning.online_last100}, is lower than SARSA's, {sarsa.online_last100} (the same seeds for both):",
+        Check::Greater { a: sarsa_last.clone(), b: ql_last.clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "q_learning_below_edge",
+        "it is even {q_learning.gap_to_edge:abs} below the exact ε-greedy value of walking the edge, {exact.edge_epsilon_return}.",
+        Check::Below { a: ql_last.clone(), reference: edge },
+    );
+    c.add(
+        "sarsa_below_soft",
+        "SARSA's online return over the last {window.last} episodes is {sarsa.gap_to_soft:abs} below the exact best ε-soft value.",
+        Check::Below { a: sarsa_last.clone(), reference: soft },
+    );
+    let claims = c.finish()?;
+    Ok(Derived { values, claims })
 }

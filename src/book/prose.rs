@@ -2,7 +2,7 @@
 //! from a `{{#value}}` or `{{#claim}}` tag. Not counted: math (`$…$`, `$$…$$`), code, headings,
 //! tags and includes, link targets and HTML tags, marked chapter quotes (`{{#chapter …}}`),
 //! section numbers (`13.6.3`), environment versions (`CliffWalking-v1`), software versions
-//! (`1.2.3`), and figure and table labels (`Figure 3`).
+//! (`1.2.3`), labels (`Figure 3`, `seed 0`) and the nominal level of an interval (`95%`).
 
 /// A typed number on a page.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -100,8 +100,9 @@ fn is_bare_number(math: &str) -> bool {
 }
 
 /// Words after which a number is a label, not a result.
-const LABELS: [&str; 8] = [
-    "Figure", "Table", "figure", "table", "Section", "section", "Chapter", "chapter",
+const LABELS: [&str; 10] = [
+    "Figure", "Table", "figure", "table", "Section", "section", "Chapter", "chapter", "seed",
+    "Seed",
 ];
 
 /// Every result-like number in `page`.
@@ -139,7 +140,9 @@ pub fn typed_numbers(page: &str) -> Vec<Typed> {
             let label = LABELS
                 .iter()
                 .any(|w| before.trim_end().ends_with(w) && before.ends_with(' '));
-            if !(in_word || section || version || label) {
+            // The nominal level of an interval is part of its method, not a result.
+            let level = number == "95" && chars.get(i) == Some(&'%');
+            if !(in_word || section || version || label || level) {
                 out.push(Typed {
                     line: ln + 1,
                     number,

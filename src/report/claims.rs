@@ -259,6 +259,18 @@ impl<'a> Claims<'a> {
                     numbers.insert("p_holm".into(), adjusted[j]);
                     numbers.insert("family".into(), family as f64);
                     let what = match check {
+                        Check::Greater {
+                            a,
+                            b,
+                            shift,
+                            paired: true,
+                        } => {
+                            numbers.insert("mean_a".into(), crate::stats::mean(a));
+                            numbers.insert("mean_b".into(), crate::stats::mean(b));
+                            numbers.insert("shift".into(), *shift);
+                            numbers.insert("n".into(), a.len() as f64);
+                            "paired order (differences by seed)"
+                        }
                         Check::Greater { a, b, shift, .. } => {
                             numbers.insert("mean_a".into(), crate::stats::mean(a));
                             numbers.insert("mean_b".into(), crate::stats::mean(b));

@@ -56,6 +56,43 @@ pub fn t_upper_tail(t: f64, df: f64) -> f64 {
     }
 }
 
+/// The `q` quantile of Student's t with `df` degrees of freedom (q in (0, 1)), by bisection on
+/// [`t_upper_tail`] to 1e-12.
+pub fn t_quantile(q: f64, df: f64) -> f64 {
+    let (mut lo, mut hi) = (-1e4, 1e4);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if 1.0 - t_upper_tail(mid, df) < q {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-12 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The Student-t 95% interval of the mean of `xs` (degenerate for fewer than two values).
+pub fn t_mean_ci(xs: &[f64]) -> super::Interval {
+    let n = xs.len();
+    let m = mean(xs);
+    if n < 2 {
+        return super::Interval {
+            mean: m,
+            low: m,
+            high: m,
+        };
+    }
+    let half = t_quantile(0.975, (n - 1) as f64) * std_dev(xs) / (n as f64).sqrt();
+    super::Interval {
+        mean: m,
+        low: m - half,
+        high: m + half,
+    }
+}
+
 /// Is mean(xs) > mu? Exact sign-flip test of xs − mu when 2^n is small enough, else the
 /// one-sample t-test. A sample with no spread gives p = 0 when every value is above mu (and 1
 /// otherwise) only through the exact test; the t-test needs spread.
@@ -240,6 +277,14 @@ mod tests {
         // t = 2 with 1000 df is close to the normal tail 0.02275.
         assert!((t_upper_tail(2.0, 1000.0) - 0.02291).abs() < 2e-4);
         assert!((t_upper_tail(-2.0, 1000.0) - (1.0 - 0.02291)).abs() < 2e-4);
+    }
+
+    #[test]
+    fn t_quantiles_match_tables() {
+        // Student t 97.5% points: 2.776 (4 df), 2.262 (9 df), 1.984 (99 df).
+        assert!((t_quantile(0.975, 4.0) - 2.776_445).abs() < 1e-5);
+        assert!((t_quantile(0.975, 9.0) - 2.262_157).abs() < 1e-5);
+        assert!((t_quantile(0.975, 99.0) - 1.984_217).abs() < 1e-5);
     }
 
     #[test]
