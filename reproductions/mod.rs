@@ -148,7 +148,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.8.3",
         title: "A2C on MountainCar-v0 (13.8.3)",
         run: s13_08_a2c::run,
-        derive: settings_only,
+        derive: s13_08_a2c::derive,
         cheap: false,
     },
     Reproduction {

@@ -18,10 +18,12 @@
 //! After training, every run's greedy policy (argmax of the logits, normaliser frozen) drives
 //! [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit.
 
+use super::common::{seed_count, seed_mean};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
+use crate::results::{Derived, Section};
 use crate::rng;
 use crate::stats::{self, Interval};
 use crate::{Error, Result};
@@ -410,4 +412,315 @@ mod tests {
         };
         assert!(run_one(Variant::Faithful, 0, &cfg).is_err());
     }
+}
+
+/// The values and claims of the 13.8.3 page, from the run's results (the per-seed summary and
+/// every training episode in curves.csv).
+pub fn derive(s: &Section) -> Result<Derived> {
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let full = Config::for_scale(Scale::Full);
+    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    let episodes = s.number("episodes")?;
+    let tail = s.number("tail_episodes")?;
+    let n_eval = s.number("eval_episodes")?;
+    let mut values = vec![
+        setting("config.episodes", episodes, 0),
+        setting("config.seeds", s.number("seeds")?, 0),
+        setting("config.eval_episodes", n_eval, 0),
+        setting("config.tail_episodes", tail, 0),
+        setting("config.hidden", full.learner.hidden as f64, 0),
+        setting("config.inputs", 2.0, 0),
+        setting("config.max_steps", full.learner.max_steps as f64, 0),
+        setting("config.smooth", full.smooth as f64, 0),
+        setting("chapter.print_every", 100.0, 0),
+        Value::number(
+            "env.step_reward",
+            -1.0,
+            "",
+            "MountainCar-v0 (Gymnasium 1.2.3)",
+            0,
+        ),
+        Value::number(
+            "env.timeout_return",
+            -f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS),
+            "",
+            "MountainCar-v0 (Gymnasium 1.2.3): every step of a full episode costs 1",
+            0,
+        ),
+        Value::number(
+            "config.bonus_max",
+            full.learner.velocity_bonus * crate::env::mountain_car::MAX_SPEED,
+            "",
+            "the shaping coefficient times MountainCar-v0's speed limit",
+            1,
+        ),
+        Value::number(
+            "gae.horizon",
+            1.0 / (1.0 - full.learner.gamma * full.learner.lambda),
+            "steps",
+            "1 / (1 − γλ), the effective horizon of GAE's discounting",
+            0,
+        ),
+    ];
+    let curves = s.table("curves")?;
+    let names = ["faithful", "corrected", "shielded-trunk"];
+    struct PerVariant {
+        tail_share: Vec<f64>,
+        greedy: Vec<f64>,
+        steps: Vec<f64>,
+        head: Vec<f64>,
+        trained_successes: Vec<f64>,
+        first: Vec<Option<usize>>,
+        last: Vec<Option<usize>>,
+    }
+    let mut per = std::collections::BTreeMap::new();
+    for v in names {
+        let rows = s
+            .json(&format!("variants.{v}.per_seed"))?
+            .as_array()
+            .ok_or_else(|| Error::format("13.8.3 summary", format!("{v}.per_seed is no list")))?;
+        let get = |r: &serde_json::Value, path: &[&str]| {
+            let mut x = r;
+            for p in path {
+                x = &x[p];
+            }
+            x.as_f64()
+                .ok_or_else(|| Error::format("13.8.3 summary", format!("{v}: no {path:?}")))
+        };
+        let mut pv = PerVariant {
+            tail_share: Vec::new(),
+            greedy: Vec::new(),
+            steps: Vec::new(),
+            head: Vec::new(),
+            trained_successes: Vec::new(),
+            first: Vec::new(),
+            last: Vec::new(),
+        };
+        let vc = curves.filter("variant", v)?;
+        let seeds = vc.f64s("seed")?;
+        let goal = vc.bools("reached_goal")?;
+        let ep = vc.f64s("episode")?;
+        for r in rows {
+            pv.tail_share
+                .push(get(r, &["tail_goal_share", "estimate"])?);
+            pv.greedy.push(get(r, &["greedy_success", "estimate"])?);
+            pv.steps.push(get(r, &["greedy_mean_steps"])?);
+            pv.head.push(get(r, &["value_head_max_change"])?);
+            pv.trained_successes
+                .push(get(r, &["training_episodes_reaching_goal"])?);
+            let seed = get(r, &["seed"])?;
+            let hits: Vec<usize> = (0..seeds.len())
+                .filter(|&i| seeds[i] == seed && goal[i])
+                .map(|i| ep[i] as usize)
+                .collect();
+            pv.first.push(hits.first().copied());
+            pv.last.push(hits.last().copied());
+        }
+        per.insert(v, pv);
+    }
+    let n_seeds = per["faithful"].tail_share.len();
+    for v in names {
+        let p = &per[v];
+        let key = v.replace('-', "_");
+        let pooled_k: f64 = p.tail_share.iter().map(|x| x * tail).sum::<f64>().round();
+        let pooled_greedy: f64 = p.greedy.iter().map(|x| x * n_eval).sum::<f64>().round();
+        values.extend([
+            seed_mean(
+                &format!("{key}.tail_share"),
+                &p.tail_share,
+                "share of episodes",
+                2,
+            ),
+            Value::number(
+                &format!("{key}.tail_share_pooled"),
+                pooled_k / (tail * n_seeds as f64),
+                "share of episodes",
+                "pooled over the seeds' last episodes (not an interval over seeds)",
+                3,
+            ),
+            seed_mean(
+                &format!("{key}.greedy_success"),
+                &p.greedy,
+                "share of episodes",
+                2,
+            ),
+            Value::count(
+                &format!("{key}.greedy_successes_pooled"),
+                pooled_greedy as u64,
+                "episodes",
+                "greedy evaluation episodes reaching the flag, pooled over seeds",
+            )
+            .with_n((n_eval as usize) * n_seeds),
+            seed_mean(&format!("{key}.greedy_steps"), &p.steps, "steps", 0),
+            Value::number(
+                &format!("{key}.head_change_min"),
+                stats::quantile(&p.head, 0.0),
+                "",
+                "smallest over seeds",
+                2,
+            ),
+            Value::number(
+                &format!("{key}.head_change_max"),
+                stats::quantile(&p.head, 1.0),
+                "",
+                "largest over seeds",
+                2,
+            ),
+        ]);
+        for (i, ((&share, &succ), first)) in p
+            .tail_share
+            .iter()
+            .zip(&p.trained_successes)
+            .zip(&p.first)
+            .enumerate()
+        {
+            values.push(Value::number(
+                &format!("{key}.seed{i}.tail_share"),
+                share,
+                "share of episodes",
+                "one seed",
+                2,
+            ));
+            values.push(Value::count(
+                &format!("{key}.seed{i}.training_successes"),
+                succ as u64,
+                "episodes",
+                "training episodes reaching the flag",
+            ));
+            if let Some(f) = first {
+                values.push(Value::count(
+                    &format!("{key}.seed{i}.first_success"),
+                    *f as u64,
+                    "episode",
+                    "first training episode reaching the flag",
+                ));
+            }
+        }
+    }
+    let f = &per["faithful"];
+    let c0 = &per["corrected"];
+    let sh = &per["shielded-trunk"];
+    let firsts: Vec<f64> = f.first.iter().flatten().map(|&x| x as f64).collect();
+    values.push(Value::count(
+        "faithful.first_success_min",
+        stats::quantile(&firsts, 0.0) as u64,
+        "episode",
+        "earliest first success over seeds",
+    ));
+    values.push(Value::count(
+        "faithful.first_success_max",
+        stats::quantile(&firsts, 1.0) as u64,
+        "episode",
+        "latest first success over seeds",
+    ));
+    let reached = |p: &PerVariant| p.trained_successes.iter().filter(|&&k| k > 0.0).count();
+    let never_greedy = |p: &PerVariant| p.greedy.iter().filter(|&&g| g == 0.0).count();
+    // Corrected seed 0: from its first success on, how many episodes reach the flag.
+    let c0_first = c0.first[0].unwrap_or(episodes as usize);
+    let c0_after = episodes as usize - c0_first;
+    values.extend([
+        seed_count("faithful.seeds_reaching", reached(f), n_seeds, "seeds"),
+        seed_count(
+            "faithful.head_unchanged_seeds",
+            f.head.iter().filter(|&&h| h == 0.0).count(),
+            n_seeds,
+            "seeds",
+        ),
+        seed_count(
+            "corrected.never_greedy_seeds",
+            never_greedy(c0),
+            n_seeds,
+            "seeds",
+        ),
+        Value::count(
+            "corrected.seed0.episodes_from_first",
+            c0_after as u64,
+            "episodes",
+            "episodes from corrected seed 0's first success to the end",
+        ),
+        seed_count(
+            "shielded_trunk.seeds_reaching",
+            reached(sh),
+            n_seeds,
+            "seeds",
+        ),
+        Value::count(
+            "shielded_trunk.training_successes",
+            sh.trained_successes.iter().sum::<f64>() as u64,
+            "episodes",
+            "training episodes reaching the flag, all seeds",
+        ),
+        Value::count(
+            "shielded_trunk.last_success",
+            sh.last.iter().flatten().max().copied().unwrap_or(0) as u64,
+            "episode",
+            "latest training success over seeds",
+        ),
+    ]);
+    let paired_p = |a: &[f64], b: &[f64]| crate::stats::onesided::paired_greater(a, b).p;
+    values.push(Value::number(
+        "compare.tail_share_p",
+        paired_p(&f.tail_share, &c0.tail_share),
+        "",
+        "exact sign-flip test, one-sided, faithful vs corrected by seed",
+        3,
+    ));
+    values.push(Value::number(
+        "compare.greedy_p",
+        paired_p(&f.greedy, &c0.greedy),
+        "",
+        "exact sign-flip test, one-sided, faithful vs corrected by seed",
+        4,
+    ));
+    values.push(Value::number(
+        "compare.min_p",
+        0.5f64.powi(n_seeds as i32),
+        "",
+        "1 / 2^n, the smallest p of an exact sign-flip test over n pairs",
+        3,
+    ));
+    let mut c = Claims::new(&values);
+    c.add(
+        "faithful_every_seed",
+        "**The chapter's agent reaches the flag in every seed** ({faithful.seeds_reaching} of {faithful.seeds_reaching:n}).",
+        Check::Count { k: reached(f) as u64, n: n_seeds as u64, at_least: n_seeds as u64, at_most: n_seeds as u64 },
+    );
+    c.add(
+        "faithful_greedy",
+        "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {config.max_steps}-step cap.",
+        Check::Below { a: f.steps.clone(), reference: full.learner.max_steps as f64 },
+    );
+    c.add(
+        "faithful_head_frozen",
+        "The value head's weights are bit-for-bit their initial values in {faithful.head_unchanged_seeds} of {faithful.head_unchanged_seeds:n} faithful runs, as the PyTorch peer shows for the chapter's own code.",
+        Check::Count { k: f.head.iter().filter(|&&h| h == 0.0).count() as u64, n: n_seeds as u64, at_least: n_seeds as u64, at_most: n_seeds as u64 },
+    );
+    c.add(
+        "corrected_mostly_fails",
+        "With the target detached the critic learns (its head's weights move by {corrected.head_change_min}–{corrected.head_change_max}), and in {corrected.never_greedy_seeds} of the {corrected.never_greedy_seeds:n} seeds the greedy policy never reaches the flag.",
+        Check::Count { k: never_greedy(c0) as u64, n: n_seeds as u64, at_least: n_seeds as u64 / 2 + 1, at_most: n_seeds as u64 },
+    );
+    c.add(
+        "corrected_seed0_late",
+        "Seed 0 finds the flag at episode {corrected.seed0.first_success} and then keeps finding it: its greedy policy reaches the flag as often as the faithful ones, so the corrected learner *can* get there, very late.",
+        Check::Compare { left: c0.greedy[0], rel: Rel::AtLeast, right: stats::quantile(&f.greedy, 0.0) },
+    );
+    c.add(
+        "corrected_not_separable",
+        "But {config.seeds} seeds cannot show that the fix makes the agent worse: paired by seed, the exact sign-flip test of faithful above corrected gives p = {compare.tail_share_p} for the training share and p = {compare.greedy_p} for greedy success, while the smallest p-value {config.seeds} pairs can reach is {compare.min_p}.",
+        Check::Compare { left: paired_p(&f.greedy, &c0.greedy).min(paired_p(&f.tail_share, &c0.tail_share)), rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+    );
+    c.add(
+        "shielded_head_moves_more",
+        "`shielded-trunk` tests that and refutes it: with the critic kept out of the trunk, the value head moves more in every seed than in any corrected seed ({shielded_trunk.head_change_min}–{shielded_trunk.head_change_max}), and the agent reaches the flag in only {shielded_trunk.training_successes} training episodes, in {shielded_trunk.seeds_reaching} seeds, none after episode {shielded_trunk.last_success}.",
+        Check::Compare { left: stats::quantile(&sh.head, 0.0), rel: Rel::Greater, right: stats::quantile(&c0.head, 1.0) },
+    );
+    c.add(
+        "shielded_no_late_success",
+        "After that, none of the {shielded_trunk.seeds_reaching:n} shielded runs reaches the flag again in the remaining training episodes or in any greedy evaluation episode ({shielded_trunk.greedy_successes_pooled} of {shielded_trunk.greedy_successes_pooled:n}).",
+        Check::Count { k: sh.greedy.iter().filter(|&&g| g > 0.0).count() as u64, n: n_seeds as u64, at_least: 0, at_most: 0 },
+    );
+    let claims = c.finish()?;
+    Ok(Derived { values, claims })
 }

@@ -61,10 +61,15 @@ fn blank_exempt(page: &str) -> String {
         let region_end = if starts(i, "$$", &src) {
             find(i + 2, "$$").map(|k| k + 2)
         } else if c == '$' {
-            // A formula that is only a number (`$-13$`) is a typed result, not an equation.
-            find(i + 1, "$")
-                .filter(|&k| !is_bare_number(&src[i + 1..k].iter().collect::<String>()))
-                .map(|k| k + 1)
+            // A formula that is only a number (`$-13$`) is a typed result, not an equation: it
+            // stays visible to the scan, and its closing `$` opens nothing.
+            match find(i + 1, "$") {
+                Some(k) if is_bare_number(&src[i + 1..k].iter().collect::<String>()) => {
+                    i = k + 1;
+                    continue;
+                }
+                other => other.map(|k| k + 1),
+            }
         } else if c == '`' {
             find(i + 1, "`").map(|k| k + 1)
         } else if starts(i, "{{", &src) {
@@ -98,6 +103,9 @@ fn is_bare_number(math: &str) -> bool {
     let t: String = t.chars().filter(|c| !c.is_whitespace()).collect();
     !t.is_empty() && t.chars().all(|c| c.is_ascii_digit())
 }
+
+/// Names after which a number is a software version.
+const SOFTWARE: [&str; 6] = ["PyTorch", "Python", "Gymnasium", "torch", "mdBook", "rustc"];
 
 /// Words after which a number is a label, not a result.
 const LABELS: [&str; 10] = [
@@ -136,7 +144,10 @@ pub fn typed_numbers(page: &str) -> Vec<Typed> {
                     .get(i)
                     .is_some_and(|c| c.is_alphabetic() && *c != 'x' && *c != '×');
             let section = number.starts_with("13.");
-            let version = number.matches('.').count() >= 2;
+            let version = number.matches('.').count() >= 2
+                || SOFTWARE
+                    .iter()
+                    .any(|w| before.trim_end().ends_with(w) && before.ends_with(' '));
             let label = LABELS
                 .iter()
                 .any(|w| before.trim_end().ends_with(w) && before.ends_with(' '));
@@ -175,6 +186,7 @@ mod tests {
         assert_eq!(found, vec!["28.1", "100", "2", "20"]);
         assert_eq!(typed_numbers("a 4 × 12 grid")[0].number, "4");
         assert_eq!(typed_numbers("a return of $-13$ here")[0].number, "13");
+        assert_eq!(typed_numbers("$-1$ and $x = 0.5$, $-2$").len(), 2);
         assert!(typed_numbers("with $\\gamma = 0.9$").is_empty());
     }
 }

@@ -4,8 +4,8 @@
 //!   (the part is `full`, `estimate`, `low`, `high`, `n` or `abs`; see [`Part`]);
 //! - `{{#claim <id> <name>}}` renders a claim of `results/<id>/claims.json`, and fails the build
 //!   when the claim does not hold on the committed results;
-//! - `{{#chapter <words>}}` marks a quotation of the chapter (its numbers are the chapter's,
-//!   not ours).
+//! - `{{#chapter <words>}}` marks the chapter's words or numbers (in quotation marks when
+//!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone.
 //!
 //! [`Part`]: crate::report::values::Part
 
@@ -61,8 +61,10 @@ impl Store {
                 if rest.is_empty() {
                     return Err("{{#chapter}} needs the quoted words".into());
                 }
+                // The author writes the quotation marks (a verbatim quote) or not (the chapter's
+                // numbers, paraphrased); the mark says whose words and numbers they are.
                 Ok(format!(
-                    "<q class=\"chapter-quote\" title=\"the chapter's words\">{rest}</q>"
+                    "<span class=\"chapter-quote\" title=\"from the chapter\">{rest}</span>"
                 ))
             }
             "value" | "claim" => {
