@@ -400,20 +400,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     Ok(report)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_tail_longer_than_training_is_an_error() {
-        let cfg = Config {
-            tail: 10,
-            ..Config::for_scale(Scale::Smoke)
-        };
-        assert!(run_one(Variant::Faithful, 0, &cfg).is_err());
-    }
-}
-
 /// The values and claims of the 13.8.3 page, from the run's results (the per-seed summary and
 /// every training episode in curves.csv).
 pub fn derive(s: &Section) -> Result<Derived> {
@@ -723,4 +709,18 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     let claims = c.finish()?;
     Ok(Derived { values, claims })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tail_longer_than_training_is_an_error() {
+        let cfg = Config {
+            tail: 10,
+            ..Config::for_scale(Scale::Smoke)
+        };
+        assert!(run_one(Variant::Faithful, 0, &cfg).is_err());
+    }
 }
