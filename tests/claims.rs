@@ -162,3 +162,45 @@ fn plain_mdbook_with_the_command_preprocessor_builds_the_same_book() {
     }
     assert!(differing.is_empty(), "pages differ: {differing:?}");
 }
+
+/// The page of `id`: `<id>.md`, else the page of the enclosing section (`13.7.2` → `13.7.md`).
+fn page_of(id: &str) -> Option<String> {
+    let src = root().join("book/src");
+    let mut candidate = id;
+    loop {
+        if src.join(format!("{candidate}.md")).exists() {
+            return Some(format!("{candidate}.md"));
+        }
+        candidate = &candidate[..candidate.rfind(['.', '-'])?];
+    }
+}
+
+#[test]
+fn every_reproduction_has_its_page_summary_entry_snapshot_rows_and_claims() {
+    let summary = std::fs::read_to_string(root().join("book/src/SUMMARY.md")).unwrap();
+    let methods = std::fs::read_to_string(root().join("results/book/methods.md")).unwrap();
+    let mut missing = Vec::new();
+    for r in REGISTRY {
+        match page_of(r.id) {
+            None => missing.push(format!("{}: no page book/src/{}.md", r.id, r.id)),
+            Some(page) => {
+                if !summary.contains(&format!("]({page})")) {
+                    missing.push(format!("{}: {page} is not in SUMMARY.md", r.id));
+                }
+            }
+        }
+        let snap = root().join(format!("tests/snapshots/summary-{}.snap", r.id));
+        if !snap.is_file() {
+            missing.push(format!("{}: no snapshot {}", r.id, snap.display()));
+        }
+        if !methods.contains(&format!("| [{}](", r.id)) {
+            missing.push(format!("{}: no row in the 13.10.1 method table", r.id));
+        }
+        for f in [results::VALUES_FILE, results::CLAIMS_FILE] {
+            if !root().join("results").join(r.id).join(f).is_file() {
+                missing.push(format!("{}: no results/{}/{f}", r.id, r.id));
+            }
+        }
+    }
+    assert!(missing.is_empty(), "{}", missing.join("\n"));
+}
