@@ -25,6 +25,7 @@ use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
+use crate::results::{Derived, Section};
 use crate::rng;
 use crate::stats::{self, Interval};
 use crate::{Error, Result};
@@ -465,6 +466,468 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
     }
     Ok(report)
+}
+
+/// The values and claims of the 13.8.2 REINFORCE page, from every update of every run
+/// (progress.csv, losses.csv), the per-seed summaries and the chapter's printed rows.
+pub fn derive(s: &Section) -> Result<Derived> {
+    use super::common::{seed_count, seed_mean};
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let full = Config::for_scale(Scale::Full);
+    let l = &full.learner;
+    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    let updates = s.number("updates")?;
+    let mut values = vec![
+        setting("config.updates", updates, 0),
+        setting(
+            "config.updates_returns_fixed",
+            s.number("updates_returns_fixed")?,
+            0,
+        ),
+        setting("config.seeds", s.number("seeds")?, 0),
+        setting("config.eval_episodes", s.number("eval_episodes")?, 0),
+        setting("config.steps_per_update", s.number("steps_per_update")?, 0),
+        setting("config.hidden", l.hidden as f64, 0),
+        setting("config.inputs", 3.0, 0),
+        setting(
+            "config.episodes_per_update",
+            l.episodes_per_update as f64,
+            0,
+        ),
+        setting("config.steps_per_episode", l.steps_per_episode as f64, 0),
+        setting("config.smooth", full.smooth as f64, 0),
+        setting("config.clip", l.clip, 0),
+        setting("window.tail", 100.0, 0),
+        Value::number(
+            "env.limit",
+            200.0,
+            "steps",
+            "Pendulum-v1's time limit (Gymnasium 1.2.3)",
+            0,
+        ),
+        setting("chapter.seed", 42.0, 0),
+        setting("chapter.first_entropy", CHAPTER_TRACE[0].2, 2),
+        setting(
+            "chapter.last_entropy",
+            CHAPTER_TRACE[CHAPTER_TRACE.len() - 1].2,
+            2,
+        ),
+    ];
+    let progress = s.table("progress")?;
+    let losses = s.table("losses")?;
+    let names = ["faithful", "returns-fixed", "corrected", "bootstrapped"];
+    // Per variant: per seed (in seed order) the series over updates.
+    type Series = Vec<Vec<f64>>;
+    let by_seed = |t: &crate::results::CsvTable, col: &str| -> Result<Series> {
+        let (seeds, ys) = (t.f64s("seed")?, t.f64s(col)?);
+        let mut out: Vec<(f64, Vec<f64>)> = Vec::new();
+        for (sd, y) in seeds.into_iter().zip(ys) {
+            match out.last_mut() {
+                Some((last, xs)) if *last == sd => xs.push(y),
+                _ => out.push((sd, vec![y])),
+            }
+        }
+        Ok(out.into_iter().map(|(_, xs)| xs).collect())
+    };
+    let mut reward = std::collections::BTreeMap::new();
+    let mut entropy = std::collections::BTreeMap::new();
+    let mut actor = std::collections::BTreeMap::new();
+    let mut critic = std::collections::BTreeMap::new();
+    for v in names {
+        let p = progress.filter("variant", v)?;
+        let q = losses.filter("variant", v)?;
+        reward.insert(v, by_seed(&p, "avg_reward")?);
+        entropy.insert(v, by_seed(&p, "avg_entropy")?);
+        actor.insert(v, by_seed(&q, "actor_loss")?);
+        critic.insert(v, by_seed(&q, "critic_loss")?);
+    }
+    let window =
+        |xs: &[f64], from: usize, to: usize| stats::mean(&xs[from.min(xs.len())..to.min(xs.len())]);
+    let per_seed_window = |m: &Series, from: usize, to: usize| {
+        m.iter().map(|x| window(x, from, to)).collect::<Vec<f64>>()
+    };
+    let tail = |m: &Series| {
+        m.iter()
+            .map(|x| window(x, x.len().saturating_sub(100), x.len()))
+            .collect::<Vec<f64>>()
+    };
+    let eval = |v: &str| -> Result<Vec<f64>> {
+        s.json(&format!("variants.{v}.eval_return_per_seed"))?
+            .as_array()
+            .map(|a| a.iter().filter_map(serde_json::Value::as_f64).collect())
+            .ok_or_else(|| {
+                Error::format(
+                    "13.8.2-reinforce summary",
+                    format!("{v}: eval_return_per_seed"),
+                )
+            })
+    };
+    let n = reward["faithful"].len();
+    for v in names {
+        let key = v.replace('-', "_");
+        values.push(seed_mean(
+            &format!("{key}.tail_reward"),
+            &tail(&reward[v]),
+            "reward per episode",
+            0,
+        ));
+        values.push(seed_mean(
+            &format!("{key}.tail_entropy"),
+            &tail(&entropy[v]),
+            "nats",
+            2,
+        ));
+        values.push(seed_mean(
+            &format!("{key}.eval"),
+            &eval(v)?,
+            "return per 200-step episode",
+            0,
+        ));
+        values.push(seed_mean(
+            &format!("{key}.tail_actor_loss"),
+            &tail(&actor[v]),
+            "",
+            2,
+        ));
+        values.push(Value::number(
+            &format!("{key}.max_abs_adv_sum"),
+            s.number(&format!("variants.{v}.max_abs_adv_sum"))?,
+            "",
+            "largest |Σ Â| over every update of every seed",
+            5,
+        ));
+    }
+    // The chapter's printed rows beside our mean and range over seeds at the same update.
+    let (mut ent_below, mut rew_inside, mut rows) = (0usize, 0usize, 0usize);
+    for &(u, cr, ce) in &CHAPTER_TRACE {
+        if u >= updates as usize {
+            break;
+        }
+        rows += 1;
+        let at = |m: &Series| m.iter().map(|x| x[u]).collect::<Vec<f64>>();
+        let (es, rs) = (at(&entropy["faithful"]), at(&reward["faithful"]));
+        if ce < stats::quantile(&es, 0.0) {
+            ent_below += 1;
+        }
+        if cr >= stats::quantile(&rs, 0.0) && cr <= stats::quantile(&rs, 1.0) {
+            rew_inside += 1;
+        }
+        if [100, 300, 1000, 2900].contains(&u) {
+            values.push(Value::number(
+                &format!("faithful.entropy_at_{u}"),
+                stats::mean(&es),
+                "nats",
+                "mean over seeds at this update",
+                2,
+            ));
+            values.push(Value::number(
+                &format!("chapter.entropy_at_{u}"),
+                ce,
+                "nats",
+                "the chapter's printed row",
+                2,
+            ));
+        }
+    }
+    values.push(seed_count(
+        "chapter.entropy_rows_below",
+        ent_below,
+        rows,
+        "rows",
+    ));
+    values.push(seed_count(
+        "chapter.reward_rows_inside",
+        rew_inside,
+        rows,
+        "rows",
+    ));
+    let f_tail_ent = tail(&entropy["faithful"]);
+    let f_tail_actor = tail(&actor["faithful"]);
+    let beta_h: Vec<f64> = f_tail_ent.iter().map(|h| -l.entropy_beta * h).collect();
+    values.push(Value::number(
+        "faithful.minus_beta_h",
+        stats::mean(&beta_h),
+        "",
+        "−β times the mean entropy, last 100 updates",
+        2,
+    ));
+    // returns-fixed against faithful over the same updates, 200–299.
+    let rf_ent = per_seed_window(&entropy["returns-fixed"], 200, 300);
+    let f_ent_200 = per_seed_window(&entropy["faithful"], 200, 300);
+    values.push(seed_mean(
+        "returns_fixed.entropy_200_299",
+        &rf_ent,
+        "nats",
+        2,
+    ));
+    values.push(seed_mean("faithful.entropy_200_299", &f_ent_200, "nats", 2));
+    // corrected: entropy falls, critic error after 1,000 updates.
+    let c_first = per_seed_window(&entropy["corrected"], 0, 100);
+    let c_last = tail(&entropy["corrected"]);
+    values.push(seed_mean("corrected.first_entropy", &c_first, "nats", 2));
+    let c_critic_1000 = per_seed_window(&critic["corrected"], 1000, 1100);
+    values.push(seed_mean(
+        "corrected.critic_mse_1000",
+        &c_critic_1000,
+        "squared return",
+        0,
+    ));
+    values.push(Value::number(
+        "corrected.critic_rmse_1000",
+        stats::mean(&c_critic_1000).sqrt(),
+        "return",
+        "square root of the mean squared error over updates 1,000–1,099",
+        0,
+    ));
+    let f_tail_reward = tail(&reward["faithful"]);
+    let c_tail_reward = tail(&reward["corrected"]);
+    let below_faithful = c_tail_reward
+        .iter()
+        .filter(|&&r| r < stats::quantile(&f_tail_reward, 0.0))
+        .count();
+    values.push(seed_count(
+        "corrected.seeds_below_faithful",
+        below_faithful,
+        n,
+        "seeds",
+    ));
+    for (i, r) in c_tail_reward.iter().enumerate() {
+        values.push(Value::number(
+            &format!("corrected.seed{i}.tail_reward"),
+            *r,
+            "reward per episode",
+            "one seed, last 100 updates",
+            0,
+        ));
+    }
+    let (f_eval, c_eval, b_eval) = (eval("faithful")?, eval("corrected")?, eval("bootstrapped")?);
+    values.push(Value::number(
+        "corrected.eval_min",
+        stats::quantile(&c_eval, 0.0),
+        "return",
+        "worst seed",
+        0,
+    ));
+    values.push(Value::number(
+        "corrected.eval_max",
+        stats::quantile(&c_eval, 1.0),
+        "return",
+        "best seed",
+        0,
+    ));
+    values.push(Value::number(
+        "bootstrapped.eval_min",
+        stats::quantile(&b_eval, 0.0),
+        "return",
+        "worst seed",
+        0,
+    ));
+    values.push(Value::number(
+        "bootstrapped.eval_max",
+        stats::quantile(&b_eval, 1.0),
+        "return",
+        "best seed",
+        0,
+    ));
+    let b_tail = tail(&reward["bootstrapped"]);
+    let threshold = -1000.0;
+    values.push(Value::number(
+        "threshold",
+        threshold,
+        "reward per episode",
+        "a round level, half way from the faithful level to a swing-up",
+        0,
+    ));
+    let b_pass = b_tail.iter().filter(|&&r| r > threshold).count();
+    values.push(seed_count(
+        "bootstrapped.seeds_above_threshold",
+        b_pass,
+        n,
+        "seeds",
+    ));
+    // The bootstrapped mean curve (smoothed like the figure): its fall and recovery late on.
+    let mean_curve: Vec<f64> = (0..reward["bootstrapped"][0].len())
+        .map(|u| {
+            stats::mean(
+                &reward["bootstrapped"]
+                    .iter()
+                    .map(|x| x[u])
+                    .collect::<Vec<f64>>(),
+            )
+        })
+        .collect();
+    let smooth = stats::moving_average(&mean_curve, full.smooth);
+    let (from, to) = (2000, 2800.min(smooth.len()));
+    let (mut peak, mut drop, mut trough_at) = (f64::NEG_INFINITY, 0.0f64, 0usize);
+    for (u, &y) in smooth.iter().enumerate().take(to).skip(from) {
+        peak = peak.max(y);
+        if peak - y > drop {
+            drop = peak - y;
+            trough_at = u;
+        }
+    }
+    values.push(Value::number(
+        "bootstrapped.late_drop",
+        drop,
+        "reward per episode",
+        "largest fall of the smoothed mean curve between updates 2,000 and 2,800",
+        0,
+    ));
+    values.push(Value::count(
+        "bootstrapped.late_drop_at",
+        trough_at as u64,
+        "update",
+        "where that fall bottoms out",
+    ));
+    let c_crit = per_seed_window(&critic["corrected"], 500, usize::MAX);
+    let b_crit = per_seed_window(&critic["bootstrapped"], 500, usize::MAX);
+    values.push(seed_mean(
+        "corrected.critic_after_500",
+        &c_crit,
+        "squared return",
+        0,
+    ));
+    values.push(seed_mean(
+        "bootstrapped.critic_after_500",
+        &b_crit,
+        "squared return",
+        0,
+    ));
+    // With five seeds an exact paired test cannot reach 5% once a page adjusts for several
+    // comparisons, so the page counts seeds (a statement about these runs) instead of testing.
+    let wins = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x > y).count();
+    let all = |k: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64,
+        at_most: n as u64,
+    };
+    let most = |k: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64 / 2 + 1,
+        at_most: n as u64,
+    };
+    let f_ent_late = per_seed_window(&entropy["faithful"], 2800, 3000);
+    let f_ent_early = per_seed_window(&entropy["faithful"], 0, 100);
+    let counts = [
+        (
+            "faithful.entropy_rising_seeds",
+            wins(&f_ent_late, &f_ent_early),
+        ),
+        (
+            "returns_fixed.entropy_above_seeds",
+            wins(&rf_ent, &f_ent_200),
+        ),
+        ("corrected.entropy_falling_seeds", wins(&c_first, &c_last)),
+        (
+            "corrected.eval_above_faithful_seeds",
+            wins(&c_eval, &f_eval),
+        ),
+        (
+            "bootstrapped.tail_above_corrected_seeds",
+            wins(&b_tail, &c_tail_reward),
+        ),
+        (
+            "bootstrapped.critic_below_corrected_seeds",
+            wins(&c_crit, &b_crit),
+        ),
+    ];
+    for &(name, k) in &counts {
+        values.push(seed_count(name, k, n, "seeds"));
+    }
+    values.push(Value::number(
+        "min_paired_p",
+        0.5f64.powi(n as i32),
+        "",
+        "1 / 2^n: the smallest one-sided p of an exact sign-flip test over n seeds",
+        3,
+    ));
+    let mut c = Claims::new(&values);
+    c.add(
+        "five_seeds_count",
+        "With {config.seeds} seeds per variant, an exact paired test can give no one-sided p below {min_paired_p}, so after adjusting for this page's comparisons none would be significant; the comparisons below count the seeds in which one variant beats the other (the same seeds for every variant).",
+        // Holm's first step multiplies the smallest p by the number of comparisons.
+        Check::Compare { left: 0.5f64.powi(n as i32) * counts.len() as f64, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+    );
+    c.add(
+        "faithful_like_chapter",
+        "**The faithful loop fails the way the chapter's did.** Its reward stays where the chapter's stayed: the chapter's printed reward lies inside the range of our seeds in {chapter.reward_rows_inside} of its {chapter.reward_rows_inside:n} rows, and over the last {window.tail} updates ours averages {faithful.tail_reward} per episode.",
+        Check::Count { k: rew_inside as u64, n: rows as u64, at_least: rows as u64 / 2 + 1, at_most: rows as u64 },
+    );
+    c.add(
+        "faithful_entropy_path",
+        "Its entropy climbs along the chapter's path, in {faithful.entropy_rising_seeds} of {faithful.entropy_rising_seeds:n} seeds: {faithful.entropy_at_100} against the chapter's {chapter.entropy_at_100} at update 100, {faithful.entropy_at_300} against {chapter.entropy_at_300} at 300, {faithful.entropy_at_1000} against {chapter.entropy_at_1000} at 1,000 and {faithful.entropy_at_2900} against {chapter.entropy_at_2900} at 2,900 (means over seeds).",
+        all(wins(&f_ent_late, &f_ent_early)),
+    );
+    c.add(
+        "faithful_faster_than_chapter",
+        "Ours climbs somewhat faster than the chapter's single run: the chapter's entropy lies below all of our seeds in {chapter.entropy_rows_below} of its {chapter.entropy_rows_below:n} printed rows, while its reward lies inside our seeds' range in {chapter.reward_rows_inside} of them.",
+        Check::Count { k: ent_below as u64, n: rows as u64, at_least: rows as u64 / 2 + 1, at_most: rows as u64 },
+    );
+    c.add(
+        "faithful_adv_sum_tiny",
+        "The recorded broadcast factor $\\sum_j \\hat A_j$ never exceeds {faithful.max_abs_adv_sum} in absolute value in any update of any faithful run,",
+        Check::Compare { left: s.number("variants.faithful.max_abs_adv_sum")?, rel: Rel::Less, right: 1e-3 },
+    );
+    c.add(
+        "faithful_actor_loss_is_entropy",
+        "and the actor loss over the last {window.tail} updates, {faithful.tail_actor_loss:estimate}, is the entropy term $-\\beta\\overline H$ ({faithful.minus_beta_h}) to within a hundredth.",
+        Check::Exact { value: stats::mean(&f_tail_actor), reference: stats::mean(&beta_h), tol: 0.01 },
+    );
+    c.add(
+        "returns_fixed_entropy_faster",
+        "`returns-fixed` has the same flat reward ({returns_fixed.tail_reward} over its last {window.tail} updates), and its entropy rises faster: {returns_fixed.entropy_200_299} averaged over updates 200–299, against faithful's {faithful.entropy_200_299} over the same updates, higher in {returns_fixed.entropy_above_seeds} of {returns_fixed.entropy_above_seeds:n} seeds.",
+        all(wins(&rf_ent, &f_ent_200)),
+    );
+    c.add(
+        "corrected_entropy_falls",
+        "The entropy falls instead of rising in {corrected.entropy_falling_seeds} of {corrected.entropy_falling_seeds:n} seeds, from {corrected.first_entropy} over the first {window.tail} updates to {corrected.tail_entropy} over the last {window.tail},",
+        most(wins(&c_first, &c_last)),
+    );
+    c.add(
+        "corrected_mixed_seeds",
+        "but the rewards do not follow in every seed: over the last {window.tail} updates the seeds collect {corrected.seed0.tail_reward}, {corrected.seed1.tail_reward}, {corrected.seed2.tail_reward}, {corrected.seed3.tail_reward} and {corrected.seed4.tail_reward} per 300-step episode, {corrected.seeds_below_faithful} of them below every faithful seed; the mean is {corrected.tail_reward}.",
+        Check::Count { k: below_faithful as u64, n: n as u64, at_least: 1, at_most: n as u64 },
+    );
+    c.add(
+        "corrected_eval_better",
+        "On the standard {env.limit}-step task the deterministic policy earns {corrected.eval} against faithful's {faithful.eval}, better in only {corrected.eval_above_faithful_seeds} of {corrected.eval_above_faithful_seeds:n} seeds (per seed {corrected.eval_min} to {corrected.eval_max}), and far from a swing-up.",
+        most(wins(&c_eval, &f_eval)),
+    );
+    c.add(
+        "corrected_critic_slow",
+        "The critic is the bottleneck we can see: over updates 1,000–1,099 its mean squared error is still {corrected.critic_mse_1000:estimate} (an RMS error of {corrected.critic_rmse_1000} in return units), so the baseline removes little of the variance of $G_t$.",
+        Check::Compare { left: stats::mean(&c_critic_1000).sqrt(), rel: Rel::Greater, right: 100.0 },
+    );
+    c.add(
+        "bootstrapped_eval",
+        "**Bootstrapping the cut is the change that makes it learn.** With everything else as in `corrected`, the deterministic policy earns {bootstrapped.eval} per {env.limit}-step episode (per seed {bootstrapped.eval_min} to {bootstrapped.eval_max}), every seed better than every `corrected` seed,",
+        Check::Compare { left: stats::quantile(&b_eval, 0.0), rel: Rel::Greater, right: stats::quantile(&c_eval, 1.0) },
+    );
+    c.add(
+        "bootstrapped_tail_reward",
+        "and the stochastic policy's reward over the last {window.tail} updates is {bootstrapped.tail_reward} per 300-step episode against `corrected`'s {corrected.tail_reward}, higher in {bootstrapped.tail_above_corrected_seeds} of {bootstrapped.tail_above_corrected_seeds:n} seeds;",
+        all(wins(&b_tail, &c_tail_reward)),
+    );
+    c.add(
+        "bootstrapped_threshold",
+        "{bootstrapped.seeds_above_threshold} of {bootstrapped.seeds_above_threshold:n} seeds end above {threshold}.",
+        Check::Count { k: b_pass as u64, n: n as u64, at_least: 1, at_most: n as u64 },
+    );
+    c.add(
+        "bootstrapped_unstable",
+        "It is unstable: the smoothed mean reward falls back by {bootstrapped.late_drop} late in training, bottoming out at update {bootstrapped.late_drop_at}, before it recovers.",
+        Check::Compare { left: drop, rel: Rel::Greater, right: 300.0 },
+    );
+    c.add(
+        "bootstrapped_critic_better",
+        "With bootstrapped targets the critic's squared error after update 500 averages {bootstrapped.critic_after_500:estimate}, below `corrected`'s {corrected.critic_after_500:estimate} in {bootstrapped.critic_below_corrected_seeds} of {bootstrapped.critic_below_corrected_seeds:n} seeds, so the baseline removes a larger part of the variance.",
+        all(wins(&c_crit, &b_crit)),
+    );
+    let claims = c.finish()?;
+    Ok(Derived { values, claims })
 }
 
 #[cfg(test)]

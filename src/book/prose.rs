@@ -92,11 +92,12 @@ fn blank_exempt(page: &str) -> String {
     out.into_iter().collect()
 }
 
-/// Whether inline math holds nothing but a number, e.g. `-13`, `\approx 45.8`, `10^{4}`.
+/// Whether inline math holds nothing but a number, e.g. `-13`, `\approx 45.8`, `-1{,}800`.
 fn is_bare_number(math: &str) -> bool {
     let mut t = math.to_string();
+    // Exponents (`10^{-3}`) are a setting's notation, not a bare number.
     for w in [
-        r"\approx", r"\sim", r"\,", r"\!", "{", "}", "^", "-", "+", "−", ".", ",",
+        r"\approx", r"\sim", r"\,", r"\!", "{,}", "-", "+", "−", ".", ",",
     ] {
         t = t.replace(w, "");
     }
@@ -187,6 +188,11 @@ mod tests {
         assert_eq!(typed_numbers("a 4 × 12 grid")[0].number, "4");
         assert_eq!(typed_numbers("a return of $-13$ here")[0].number, "13");
         assert_eq!(typed_numbers("$-1$ and $x = 0.5$, $-2$").len(), 2);
+        let found: Vec<String> = typed_numbers("$-1{,}800$ and $10^{-3}$")
+            .into_iter()
+            .map(|t| t.number)
+            .collect();
+        assert_eq!(found, vec!["1", "800"]);
         assert!(typed_numbers("with $\\gamma = 0.9$").is_empty());
     }
 }
