@@ -4,6 +4,17 @@
 use crate::report::Report;
 use crate::{Error, Result};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The most seeds a multi-seed experiment may be asked for. Each seed's results are kept until
+/// the run ends; measured at the chapter's scale, the hungriest reproduction needs about
+/// MEASURED per seed, so the largest allowed run stays well inside a 24 GB machine.
+pub const MAX_SEEDS: usize = 10_000;
+
+/// The largest base seed. Reproductions derive their run seeds by adding the run's index (and,
+/// for some, a fixed offset below 2^32) to the base; keeping the base this far from `u64::MAX`
+/// means no derived seed wraps around onto the default seeds 0, 1, 2, ...
+pub const MAX_BASE_SEED: u64 = u64::MAX - (1 << 32);
 
 pub mod common;
 pub mod s13_05_dynamic_programming;
@@ -40,6 +51,32 @@ pub struct Ctx {
     pub scale: Scale,
     /// The results directory the report will be written under (reproductions never write).
     pub out: PathBuf,
+    /// Set when the reproduction asks for its seed count, so that a caller can tell a user
+    /// whose `--seeds` or `--seed` a deterministic reproduction did not use.
+    pub seeds_asked: SeedsAsked,
+}
+
+/// Whether a reproduction has called [`Ctx::seed_count`] (shared by the threads of a run).
+#[derive(Debug, Default)]
+pub struct SeedsAsked(AtomicBool);
+
+impl SeedsAsked {
+    /// Whether [`Ctx::seed_count`] was called.
+    pub fn get(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+impl Clone for SeedsAsked {
+    fn clone(&self) -> Self {
+        SeedsAsked(AtomicBool::new(self.get()))
+    }
+}
+
+impl PartialEq for SeedsAsked {
+    fn eq(&self, other: &Self) -> bool {
+        self.get() == other.get()
+    }
 }
 
 impl Default for Ctx {
@@ -49,21 +86,47 @@ impl Default for Ctx {
             seeds: None,
             scale: Scale::Full,
             out: PathBuf::from("results"),
+            seeds_asked: SeedsAsked::default(),
         }
     }
 }
 
 impl Ctx {
-    /// The number of seeds to run: the caller's choice, else `default`. Zero is an error.
+    /// The number of seeds to run: the caller's choice, else `default`. Zero, more than
+    /// [`MAX_SEEDS`], or a base seed above [`MAX_BASE_SEED`] is an error.
     pub fn seed_count(&self, default: usize) -> Result<usize> {
+        self.seeds_asked.0.store(true, Ordering::Relaxed);
+        self.check_seeds()?;
+        Ok(self.seeds.unwrap_or(default))
+    }
+
+    /// Fails if `seeds` or `seed` is outside its allowed range (see [`Ctx::seed_count`]).
+    pub fn check_seeds(&self) -> Result<()> {
         match self.seeds {
-            Some(0) => Err(Error::InvalidConfig {
-                field: "seeds",
-                reason: "at least one seed is needed".to_string(),
-            }),
-            Some(n) => Ok(n),
-            None => Ok(default),
+            Some(0) => {
+                return Err(Error::InvalidConfig {
+                    field: "seeds",
+                    reason: "at least one seed is needed".to_string(),
+                });
+            }
+            Some(n) if n > MAX_SEEDS => {
+                return Err(Error::InvalidConfig {
+                    field: "seeds",
+                    reason: format!("{n} is more than the {MAX_SEEDS} allowed"),
+                });
+            }
+            _ => {}
         }
+        if self.seed > MAX_BASE_SEED {
+            return Err(Error::InvalidConfig {
+                field: "seed",
+                reason: format!(
+                    "{} is above the largest base seed {MAX_BASE_SEED} (2^64 - 2^32), past which derived seeds would wrap around to 0",
+                    self.seed
+                ),
+            });
+        }
+        Ok(())
     }
 }
 

@@ -366,7 +366,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             for (e, (ret, len)) in r.returns.iter().zip(&r.lengths).enumerate() {
                 curves.push(vec![
                     Cell::Str(v.name().to_string()),
-                    Cell::from(rng::run_seed(ctx.seed, s) as i64),
+                    Cell::from(rng::run_seed(ctx.seed, s)),
                     e.into(),
                     (*ret).into(),
                     Cell::Int(i64::from(*len)),

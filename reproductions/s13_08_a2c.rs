@@ -266,7 +266,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             for (e, st) in r.episodes.iter().enumerate() {
                 curves.push(vec![
                     Cell::from(v.name()),
-                    Cell::Int(seed as i64),
+                    Cell::from(seed),
                     e.into(),
                     st.shaped_return.into(),
                     st.env_return.into(),

@@ -222,7 +222,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut series = Vec::new();
     for (c, rc) in cfg.configs.iter().enumerate() {
         for (s, r) in runs[c].iter().enumerate() {
-            let seed = rng::run_seed(ctx.seed, s) as i64;
+            let seed = rng::run_seed(ctx.seed, s);
             for &(t, rew) in &r.progress {
                 progress.push(vec![
                     Cell::Str(rc.name.to_string()),

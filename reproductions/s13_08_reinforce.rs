@@ -322,18 +322,18 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     for (vi, v) in VARIANTS.iter().enumerate() {
         let vr: Vec<&Run> = runs[vi * n..(vi + 1) * n].iter().collect();
         for (s, r) in vr.iter().enumerate() {
-            let seed = rng::run_seed(ctx.seed, s) as i64;
+            let seed = rng::run_seed(ctx.seed, s);
             for (u, st) in r.updates.iter().enumerate() {
                 progress.push(vec![
                     Cell::from(v.name()),
-                    Cell::Int(seed),
+                    Cell::from(seed),
                     u.into(),
                     st.avg_reward.into(),
                     st.avg_entropy.into(),
                 ]);
                 losses.push(vec![
                     Cell::from(v.name()),
-                    Cell::Int(seed),
+                    Cell::from(seed),
                     u.into(),
                     st.actor_loss.into(),
                     st.critic_loss.into(),

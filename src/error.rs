@@ -49,12 +49,15 @@ pub enum Error {
         reason: String,
     },
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    ///
+    /// The message includes the operating system's, so the I/O error is not also exposed as
+    /// the error's `source()` (a reporter that prints the chain would print it twice).
+    #[error("{path}: {cause}")]
     Io {
         /// The file or directory involved.
         path: PathBuf,
         /// The underlying I/O error.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Serialising or parsing JSON or CSV failed.
     #[error("{context}: {message}")]
@@ -74,7 +77,7 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause: source,
         }
     }
 

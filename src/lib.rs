@@ -10,6 +10,7 @@ pub mod bandit;
 pub mod deep;
 pub mod env;
 pub mod error;
+pub mod fsx;
 pub mod math;
 pub mod mdp;
 pub mod nn;

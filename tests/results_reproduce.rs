@@ -46,10 +46,10 @@ fn committed_results_are_what_a_fresh_run_writes() {
 #[test]
 fn rewriting_replaces_the_old_directory_whole() {
     let out = tempfile::tempdir().unwrap();
-    let stale = out.path().join("13.5").join("stale.csv");
-    std::fs::create_dir_all(stale.parent().unwrap()).unwrap();
-    std::fs::write(&stale, "old").unwrap();
     let report = (rlbook::reproductions::find("13.5").unwrap().run)(&Ctx::default()).unwrap();
+    rlbook::report::write(&report, out.path()).unwrap();
+    let stale = out.path().join("13.5").join("stale.csv");
+    std::fs::write(&stale, "old").unwrap();
     rlbook::report::write(&report, out.path()).unwrap();
     assert!(
         !stale.exists(),
@@ -65,4 +65,48 @@ fn rewriting_replaces_the_old_directory_whole() {
         leftovers.is_empty(),
         "no staging directories are left behind"
     );
+}
+
+#[test]
+fn a_directory_that_is_not_a_result_of_the_reproduction_is_not_replaced() {
+    let out = tempfile::tempdir().unwrap();
+    let report = (rlbook::reproductions::find("13.5").unwrap().run)(&Ctx::default()).unwrap();
+    let mine = out.path().join("13.5");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("notes.txt"), "mine").unwrap();
+    let err = rlbook::report::write(&report, out.path())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("13.5") && err.contains("summary.json"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(mine.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // A result of another reproduction is not one of 13.5's either.
+    std::fs::remove_file(mine.join("notes.txt")).unwrap();
+    std::fs::write(mine.join("summary.json"), r#"{"id": "13.6.2"}"#).unwrap();
+    assert!(rlbook::report::write(&report, out.path()).is_err());
+    assert!(mine.join("summary.json").exists());
+}
+
+#[test]
+fn leftovers_of_the_earlier_two_rename_writer_are_cleaned_up() {
+    let out = tempfile::tempdir().unwrap();
+    let report = (rlbook::reproductions::find("13.5").unwrap().run)(&Ctx::default()).unwrap();
+    // Killed between its two renames: the old copy aside, the new one staged, no 13.5.
+    rlbook::report::write(&report, out.path()).unwrap();
+    std::fs::rename(out.path().join("13.5"), out.path().join(".old-13.5-4242")).unwrap();
+    std::fs::create_dir(out.path().join(".staging-13.5-AbC123")).unwrap();
+    std::fs::create_dir(out.path().join(".staging-13.5-mine")).unwrap();
+    rlbook::report::write(&report, out.path()).unwrap();
+    let mut names: Vec<String> = std::fs::read_dir(out.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    // What does not have the exact shape of rlbook's old names stays.
+    assert_eq!(names, [".staging-13.5-mine", "13.5"]);
 }

@@ -461,23 +461,33 @@ pub fn write_method_table(results: &Path) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// The summary of the reproduction whose results are in `dir`: `None` if it has none yet, an
+/// error naming the file if it does not parse (a damaged result is not silently left out).
+fn read_summary(dir: &Path) -> Result<Option<Value>> {
+    let path = dir.join("summary.json");
+    match std::fs::read_to_string(&path) {
+        Ok(t) => serde_json::from_str(&t)
+            .map(Some)
+            .with_context(|| format!("{} does not parse", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
+    }
+}
+
 /// The text of `<results>/book/methods.md`.
 pub fn method_table(results: &Path) -> Result<String> {
-    let timings: BTreeMap<String, Value> = std::fs::read_to_string(results.join("timings.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
+    let timings = timings_for_page(results);
     let mut md = String::from(
         "| section | method | model | gradients | data | measured quantity | measured (95% CI over seeds) | reference (exact where the model is known) | threshold | experience to reach it | wall time of the section |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut cache: BTreeMap<&str, Option<Value>> = BTreeMap::new();
     for row in ROWS {
-        let summary = cache.entry(row.id).or_insert_with(|| {
-            std::fs::read_to_string(results.join(row.id).join("summary.json"))
-                .ok()
-                .and_then(|t| serde_json::from_str(&t).ok())
-        });
-        let Some(summary) = summary else { continue };
+        if !cache.contains_key(row.id) {
+            cache.insert(row.id, read_summary(&results.join(row.id))?);
+        }
+        let Some(summary) = &cache[row.id] else {
+            continue;
+        };
         let value = summary
             .pointer(row.value)
             .and_then(fmt_value)
@@ -516,18 +526,58 @@ pub fn method_table(results: &Path) -> Result<String> {
 /// Records the wall time of each reproduction just run into `<out>/timings.json` (merged with
 /// the times already there), for the method table. Not part of any reproduction's results, so
 /// `rlbook check` does not compare it.
+///
+/// The read, merge and write happen under the lock of `<out>`, so concurrent runs add their
+/// entries instead of overwriting each other's; a file that does not parse is moved aside (with
+/// a warning on stderr) rather than replaced.
 pub fn record_timings(out: &Path, times: &[(&str, f64)]) -> Result<()> {
-    let path = out.join("timings.json");
-    let mut all: BTreeMap<String, Value> = std::fs::read_to_string(&path)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
+    let lock = rlbook::fsx::DirLock::acquire(out)?;
+    let path = out.join(TIMINGS);
+    let mut all = match read_timings(&path) {
+        Ok(all) => all,
+        Err(e) => {
+            let aside = lock.set_aside(TIMINGS)?;
+            eprintln!(
+                "warning: {e:#}; kept it as {} and started a new {TIMINGS}",
+                aside.display()
+            );
+            BTreeMap::new()
+        }
+    };
     for (id, s) in times {
         all.insert(id.to_string(), Value::from((s * 10.0).round() / 10.0));
     }
     let text = serde_json::to_string_pretty(&all)? + "\n";
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    lock.write_file(TIMINGS, text.as_bytes())?;
     Ok(())
+}
+
+/// The name of the wall-time file in a results directory.
+pub const TIMINGS: &str = "timings.json";
+
+/// The wall times in `path` by reproduction id: empty if the file does not exist, an error
+/// naming the file if it does not parse as an object of numbers.
+pub fn read_timings(path: &Path) -> Result<BTreeMap<String, Value>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
+        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    };
+    let all: BTreeMap<String, Value> = serde_json::from_str(&text)
+        .with_context(|| format!("{} does not parse", path.display()))?;
+    if let Some((id, _)) = all.iter().find(|(_, v)| !v.is_number()) {
+        anyhow::bail!("{} does not parse: `{id}` is not a number", path.display());
+    }
+    Ok(all)
+}
+
+/// [`read_timings`] for a page that can do without them: a file that does not parse is
+/// reported on stderr and left for the next run to set aside.
+pub fn timings_for_page(results: &Path) -> BTreeMap<String, Value> {
+    read_timings(&results.join(TIMINGS)).unwrap_or_else(|e| {
+        eprintln!("warning: {e:#}; wall times are left out (the next `rlbook run` keeps it aside)");
+        BTreeMap::new()
+    })
 }
 
 #[cfg(test)]

@@ -2,14 +2,16 @@
 
 mod book;
 mod methods;
+pub mod out;
 mod perf;
 mod threshold;
 mod trace;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
+use out::say;
 use rlbook::report::compare::compare_dirs;
-use rlbook::reproductions::{self, Ctx, REGISTRY, Reproduction, Scale};
+use rlbook::reproductions::{self, Ctx, MAX_BASE_SEED, MAX_SEEDS, REGISTRY, Reproduction, Scale};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -36,12 +38,16 @@ enum Command {
         /// Results directory.
         #[arg(long, default_value = "results")]
         out: PathBuf,
-        /// Number of seeds for multi-seed experiments (default: each reproduction's own).
-        #[arg(long)]
-        seeds: Option<usize>,
-        /// Base seed.
-        #[arg(long, default_value_t = 0)]
+        /// Number of seeds for multi-seed experiments (default: each reproduction's own; at
+        /// most 10000, which keeps the largest run within a few GB of memory).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS as u64))]
+        seeds: Option<u64>,
+        /// Base seed (at most 2^64 - 2^32, so that no derived seed wraps around to 0).
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(..=MAX_BASE_SEED))]
         seed: u64,
+        /// Run at the reduced scale of the tests (for comparing machines, not for results).
+        #[arg(long, hide = true)]
+        smoke: bool,
     },
     /// Run every reproduction at the chapter's scale, write results/, then build the book.
     Regenerate {
@@ -89,8 +95,8 @@ enum Command {
         #[arg(long, default_value = "tools/peers/results")]
         peers: PathBuf,
     },
-    /// Export a results directory (every CSV) as Parquet files beside the CSVs.
-    #[cfg(feature = "polars")]
+    /// Export a results directory (every CSV) as Parquet files beside the CSVs (needs a build
+    /// with `--features polars`).
     Export {
         /// Write Parquet (the only format so far).
         #[arg(long, required = true)]
@@ -102,7 +108,17 @@ enum Command {
 }
 
 fn run_one(r: &Reproduction, ctx: &Ctx) -> Result<PathBuf> {
+    let ctx = &Ctx {
+        seeds_asked: Default::default(),
+        ..ctx.clone()
+    };
     let report = (r.run)(ctx).with_context(|| format!("reproduction {}", r.id))?;
+    if !ctx.seeds_asked.get() && (ctx.seeds.is_some() || ctx.seed != 0) {
+        eprintln!(
+            "warning: {} is deterministic and uses no seeds: --seeds and --seed do not change it",
+            r.id
+        );
+    }
     let dir = rlbook::report::write(&report, &ctx.out)
         .with_context(|| format!("writing results of {}", r.id))?;
     Ok(dir)
@@ -132,7 +148,7 @@ fn run_all(list: &[&Reproduction], ctx: &Ctx) -> Result<()> {
             t.elapsed().as_secs_f64(),
             dir.display()
         );
-        pb.suspend(|| println!("{line}"));
+        pb.suspend(|| say!("{line}"));
         pb.inc(1);
     }
     pb.finish_and_clear();
@@ -157,13 +173,12 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         ..Ctx::default()
     };
     for r in &list {
-        let report = (r.run)(&ctx).with_context(|| format!("reproduction {}", r.id))?;
-        rlbook::report::write(&report, tmp.path())?;
+        run_one(r, &ctx)?;
     }
     let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
     let diffs = compare_dirs(results, tmp.path(), &ids)?;
     if diffs.is_empty() {
-        println!(
+        say!(
             "check: {} reproductions match {} exactly",
             ids.len(),
             results.display()
@@ -171,9 +186,9 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         Ok(ExitCode::SUCCESS)
     } else {
         for d in &diffs {
-            println!("{d}");
+            say!("{d}");
         }
-        println!(
+        say!(
             "check: {} differences in {}",
             diffs.len(),
             results.display()
@@ -182,13 +197,36 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
     }
 }
 
-/// Parses the command line and runs it.
+#[cfg(feature = "polars")]
+fn export(results: &Path) -> Result<()> {
+    for p in rlbook::frames::export_parquet(results)? {
+        say!("{}", p.display());
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "polars"))]
+fn export(_: &Path) -> Result<()> {
+    bail!(
+        "`export` needs rlbook built with `--features polars` (for example `cargo run --release --features polars -- export --parquet`)"
+    )
+}
+
+/// Parses the command line and runs it; then reports how writing to stdout went (see
+/// [`out::finish`]).
 pub fn main() -> Result<ExitCode> {
-    let cli = Cli::parse();
-    match cli.command {
+    let code = command(Cli::parse().command);
+    let stdout = out::finish();
+    let code = code?;
+    stdout?;
+    Ok(code)
+}
+
+fn command(command: Command) -> Result<ExitCode> {
+    match command {
         Command::List => {
             for r in REGISTRY {
-                println!("{:<12} {}", r.id, r.title);
+                say!("{:<12} {}", r.id, r.title);
             }
         }
         Command::Run {
@@ -196,15 +234,17 @@ pub fn main() -> Result<ExitCode> {
             out,
             seeds,
             seed,
+            smoke,
         } => {
             let list = selected(&ids)?;
             let ctx = Ctx {
                 seed,
-                seeds,
-                scale: Scale::Full,
+                seeds: seeds.map(|n| n as usize),
+                scale: if smoke { Scale::Smoke } else { Scale::Full },
                 out,
+                ..Ctx::default()
             };
-            ctx.seed_count(1)?;
+            ctx.check_seeds()?;
             run_all(&list, &ctx)?;
         }
         Command::Regenerate { out, no_book } => {
@@ -215,14 +255,14 @@ pub fn main() -> Result<ExitCode> {
             run_all(&selected(&[])?, &ctx)?;
             if !no_book {
                 let dest = book::build(Path::new("book"), None)?;
-                println!("book: {}", dest.display());
+                say!("book: {}", dest.display());
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
         Command::Trace { request } => trace::run(request.as_deref())?,
         Command::Book { dir, out } => {
             let dest = book::build(&dir, out.as_deref())?;
-            println!("book: {}", dest.display());
+            say!("book: {}", dest.display());
         }
         Command::Perf {
             criterion,
@@ -230,23 +270,17 @@ pub fn main() -> Result<ExitCode> {
             peers,
         } => {
             let file = perf::collect(&criterion, &results.join(perf::CRITERION_FILE))?;
-            println!("{}", file.display());
+            say!("{}", file.display());
             let (page, missing) = perf::write_performance_page(&results, &peers)?;
-            println!("{}", page.display());
+            say!("{}", page.display());
             for m in missing {
-                println!("missing: {m}");
+                say!("missing: {m}");
             }
         }
-        #[cfg(feature = "polars")]
         Command::Export {
             parquet: _,
             results,
-        } => {
-            let written = rlbook::frames::export_parquet(&results)?;
-            for p in written {
-                println!("{}", p.display());
-            }
-        }
+        } => export(&results)?,
     }
     Ok(ExitCode::SUCCESS)
 }

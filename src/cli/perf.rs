@@ -47,14 +47,8 @@ pub fn collect(criterion: &Path, out: &Path) -> Result<PathBuf> {
         "command": "cargo bench && cargo run --release -- perf",
         "benches": benches,
     });
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let tmp = out.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&doc)? + "\n")
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, out).with_context(|| format!("renaming onto {}", out.display()))?;
-    Ok(out.to_path_buf())
+    let text = serde_json::to_string_pretty(&doc)? + "\n";
+    Ok(rlbook::fsx::write_file_atomically(out, text.as_bytes())?)
 }
 
 fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
@@ -424,10 +418,8 @@ pub fn write_if_changed(path: &Path, text: &str) -> Result<()> {
     if std::fs::read_to_string(path).is_ok_and(|old| old == text) {
         return Ok(());
     }
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    rlbook::fsx::write_file_atomically(path, text.as_bytes())?;
+    Ok(())
 }
 
 /// A generated file: its path under `<results>/book` and its text.
@@ -441,10 +433,7 @@ pub fn performance_files(
 ) -> Result<(Vec<GeneratedFile>, Vec<String>)> {
     let (machine, benches) = load_benches(results)?;
     let (peer_docs, peer_index) = load_peers(peers)?;
-    let timings: BTreeMap<String, Value> = std::fs::read_to_string(results.join("timings.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
+    let timings = super::methods::timings_for_page(results);
     let mut missing = Vec::new();
     let mut md = String::new();
 

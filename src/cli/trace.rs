@@ -41,7 +41,7 @@ pub fn run(path: Option<&Path>) -> Result<()> {
         }
     };
     let out = trace(&text)?;
-    println!("{out}");
+    super::out::say!("{out}");
     Ok(())
 }
 

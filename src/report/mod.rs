@@ -20,6 +20,9 @@ use std::collections::BTreeMap;
 pub enum Cell {
     /// An integer (counts, indices, actions).
     Int(i64),
+    /// An unsigned integer above `i64::MAX` (seeds use the whole `u64` range); smaller ones
+    /// convert to [`Cell::Int`], which writes the same text.
+    UInt(u64),
     /// A float, written with Rust's shortest round-trip representation (full precision).
     Float(f64),
     /// Text.
@@ -33,6 +36,7 @@ impl Cell {
     pub fn to_csv(&self) -> String {
         match self {
             Cell::Int(i) => i.to_string(),
+            Cell::UInt(u) => u.to_string(),
             Cell::Float(x) => format!("{x:?}"),
             Cell::Str(s) => s.clone(),
             Cell::Bool(b) => b.to_string(),
@@ -45,9 +49,14 @@ impl From<i64> for Cell {
         Cell::Int(v)
     }
 }
+impl From<u64> for Cell {
+    fn from(v: u64) -> Self {
+        i64::try_from(v).map_or(Cell::UInt(v), Cell::Int)
+    }
+}
 impl From<usize> for Cell {
     fn from(v: usize) -> Self {
-        Cell::Int(v as i64)
+        Cell::from(v as u64)
     }
 }
 impl From<f64> for Cell {

@@ -1,51 +1,99 @@
-//! Writing a [`Report`] to disk so that a failed or interrupted run never leaves a half-written
-//! results directory: everything goes into a temporary directory beside the target, which then
-//! replaces the old one by rename.
+//! Writing a [`Report`] to disk so that a failed, interrupted or concurrent run never leaves a
+//! half-written results directory: everything goes into a staging directory beside the target,
+//! which then replaces the old one in one step ([`crate::fsx`]).
 
 use super::Report;
+use crate::fsx::{self, DirLock};
 use crate::{Error, Result};
 use std::fs;
 use std::path::{Path, PathBuf};
 
 /// Writes `report` into `<out>/<report.id>/`, replacing what was there. Returns that directory.
+///
+/// A directory already at `<out>/<id>` is replaced only if it is an earlier result of the same
+/// reproduction (its `summary.json` names the id) or empty; anything else is left alone and
+/// reported as an error.
 pub fn write(report: &Report, out: &Path) -> Result<PathBuf> {
-    fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let lock = DirLock::acquire(out)?;
+    recover_legacy(out, &report.id)?;
     let target = out.join(&report.id);
-    let staging = tempfile::Builder::new()
-        .prefix(&format!(".staging-{}-", report.id))
-        .tempdir_in(out)
-        .map_err(|e| Error::io(out, e))?;
-    write_into(report, staging.path())?;
-    let staged = staging.keep();
-    // Move the old directory aside first: rename cannot replace a non-empty directory. The
-    // window in which neither exists is two renames wide; the old copy is only deleted once the
-    // new one is in place.
-    let old = if target.exists() {
-        let aside = out.join(format!(".old-{}-{}", report.id, std::process::id()));
-        fs::rename(&target, &aside).map_err(|e| Error::io(&target, e))?;
-        Some(aside)
-    } else {
-        None
-    };
-    if let Err(e) = fs::rename(&staged, &target) {
-        if let Some(aside) = &old {
-            let _ = fs::rename(aside, &target);
-        }
-        let _ = fs::remove_dir_all(&staged);
-        return Err(Error::io(&target, e));
-    }
-    if let Some(aside) = old {
-        fs::remove_dir_all(&aside).map_err(|e| Error::io(&aside, e))?;
-    }
-    Ok(target)
+    ensure_replaceable(&target, &report.id)?;
+    let staged = lock.stage_dir(&report.id)?;
+    write_into(report, staged.path())?;
+    lock.replace_dir(staged)
 }
 
-/// Writes the files of `report` into the existing directory `dir` (no atomicity).
-pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
-    let put = |name: &str, bytes: &[u8]| {
-        let p = dir.join(name);
-        fs::write(&p, bytes).map_err(|e| Error::io(p, e))
+/// Fails unless `target` is absent, an empty directory, or an earlier result of `id`.
+fn ensure_replaceable(target: &Path, id: &str) -> Result<()> {
+    let Ok(meta) = fs::symlink_metadata(target) else {
+        return Ok(());
     };
+    let refuse = |why: &str| {
+        Err(Error::io(
+            target,
+            std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                format!(
+                    "{why}; rlbook replaces only its own results (move it away or choose another --out)"
+                ),
+            ),
+        ))
+    };
+    if !meta.is_dir() {
+        return refuse("exists and is not a directory");
+    }
+    let empty = fs::read_dir(target)
+        .map_err(|e| Error::io(target, e))?
+        .next()
+        .is_none();
+    if empty {
+        return Ok(());
+    }
+    let summary = fs::read_to_string(target.join("summary.json")).unwrap_or_default();
+    let ours = serde_json::from_str::<serde_json::Value>(&summary)
+        .ok()
+        .is_some_and(|v| v["id"] == id);
+    if ours {
+        Ok(())
+    } else {
+        refuse(&format!("holds files but no summary.json of {id}"))
+    }
+}
+
+/// Earlier versions of rlbook staged into `.staging-<id>-XXXXXX` and moved the old copy to
+/// `.old-<id>-<pid>`, and a kill left them behind; they are cleaned up here like
+/// [`fsx::DirLock`]'s own leftovers (the old copy goes back if `<id>` is missing).
+fn recover_legacy(out: &Path, id: &str) -> Result<()> {
+    let staging = format!(".staging-{id}-");
+    let old = format!(".old-{id}-");
+    let entries = fs::read_dir(out).map_err(|e| Error::io(out, e))?;
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+        .filter_map(|e| e.file_name().into_string().ok())
+        .collect();
+    names.sort();
+    for n in names {
+        let path = out.join(&n);
+        let is_staging = n
+            .strip_prefix(&staging)
+            .is_some_and(|r| r.len() == 6 && r.chars().all(|c| c.is_ascii_alphanumeric()));
+        let is_old = n
+            .strip_prefix(&old)
+            .is_some_and(|r| !r.is_empty() && r.chars().all(|c| c.is_ascii_digit()));
+        if is_old && !out.join(id).exists() {
+            fs::rename(&path, out.join(id)).map_err(|e| Error::io(&path, e))?;
+        } else if is_staging || is_old {
+            fs::remove_dir_all(&path).map_err(|e| Error::io(&path, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes the files of `report` into the existing directory `dir`, each synced to disk (the
+/// directory as a whole is not atomic: [`write`] stages into one).
+pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
+    let put = |name: &str, bytes: &[u8]| fsx::write_synced(&dir.join(name), bytes);
     let mut summary = serde_json::to_string_pretty(&report.summary())
         .map_err(|e| Error::format(format!("{}/summary.json", report.id), e))?;
     summary.push('\n');

@@ -1,0 +1,447 @@
+//! Crash-safe writes into an output directory: every file appears whole or not at all, a
+//! directory is replaced in one step, one rlbook writer at a time works in a directory, and what
+//! a killed writer left behind is cleaned up by the next one.
+//!
+//! Everything goes through a [`DirLock`] on the directory being written into. While it holds
+//! the lock, a writer creates its temporary files and staging directories under names that
+//! start with `.rlbook-`; since no other writer can be half-way through a write at that moment,
+//! any such name found when the lock is taken is a leftover of an interrupted run, and
+//! [`DirLock::acquire`] removes it (or, for an old copy moved aside, puts it back). Nothing
+//! without that prefix is ever removed.
+//!
+//! A directory is replaced by building the new copy in a sibling staging directory, syncing it,
+//! and exchanging the two names in one `renameat2(RENAME_EXCHANGE)` (Linux); the old copy, now
+//! under the staging name, is deleted afterwards. Where the exchange is not available the old
+//! copy is moved aside first and, if the writer dies between the two renames, moved back by
+//! the next writer.
+//!
+//! The lock is an advisory `flock` held on the directory itself (a lock file on platforms
+//! without one), released by the kernel when the process dies however it dies.
+
+use crate::{Error, Result};
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The prefix of every temporary name rlbook creates in an output directory.
+pub const TEMP_PREFIX: &str = ".rlbook-";
+/// A temporary file: `.rlbook-tmp-<name>-<suffix>`, renamed onto `<name>` when complete.
+const TMP: &str = ".rlbook-tmp-";
+/// A staging directory: `.rlbook-new-<name>-<suffix>`, exchanged with `<name>` when complete
+/// (and so holding the old copy until it is deleted).
+const NEW: &str = ".rlbook-new-";
+/// The old copy of `<name>` moved aside where directories cannot be exchanged:
+/// `.rlbook-old-<name>-<suffix>`.
+const OLD: &str = ".rlbook-old-";
+
+/// An exclusive lock on an output directory, held until dropped.
+#[derive(Debug)]
+pub struct DirLock {
+    dir: PathBuf,
+    _handle: File,
+}
+
+impl DirLock {
+    /// Creates `dir` if needed, waits until no other rlbook process writes into it, and cleans
+    /// up what an interrupted writer left there.
+    pub fn acquire(dir: &Path) -> Result<DirLock> {
+        fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let handle = lock_handle(dir)?;
+        handle.lock().map_err(|e| Error::io(dir, e))?;
+        let lock = DirLock {
+            dir: dir.to_path_buf(),
+            _handle: handle,
+        };
+        lock.recover()?;
+        Ok(lock)
+    }
+
+    /// The locked directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Writes `bytes` to `<dir>/<name>` whole or not at all: a temporary file beside it is
+    /// written, synced and renamed onto it.
+    pub fn write_file(&self, name: &str, bytes: &[u8]) -> Result<PathBuf> {
+        check_name(name)?;
+        let target = self.dir.join(name);
+        let tmp = self.dir.join(format!("{TMP}{name}-{}", suffix()));
+        let result = (|| {
+            write_synced(&tmp, bytes)?;
+            fs::rename(&tmp, &target).map_err(|e| Error::io(&target, e))?;
+            sync_dir(&self.dir)
+        })();
+        if result.is_err() {
+            let _ = fs::remove_file(&tmp);
+        }
+        result.map(|()| target)
+    }
+
+    /// A new, empty staging directory for the next copy of `<dir>/<name>`; fill it, then hand
+    /// it to [`DirLock::replace_dir`]. Dropped unused, it is removed.
+    pub fn stage_dir(&self, name: &str) -> Result<Staged> {
+        check_name(name)?;
+        let path = self.dir.join(format!("{NEW}{name}-{}", suffix()));
+        fs::create_dir(&path).map_err(|e| Error::io(&path, e))?;
+        Ok(Staged {
+            path,
+            name: name.to_string(),
+            done: false,
+        })
+    }
+
+    /// Puts the staged copy in place of `<dir>/<name>` in one step and deletes the old copy.
+    /// Every file in the staging directory is synced first.
+    pub fn replace_dir(&self, mut staged: Staged) -> Result<PathBuf> {
+        let target = self.dir.join(&staged.name);
+        sync_tree(&staged.path)?;
+        if fs::symlink_metadata(&target).is_err() {
+            fs::rename(&staged.path, &target).map_err(|e| Error::io(&target, e))?;
+            staged.done = true;
+            sync_dir(&self.dir)?;
+            return Ok(target);
+        }
+        match exchange(&staged.path, &target) {
+            Ok(()) => {
+                // The staging name now holds the old copy; Staged's drop would also remove it,
+                // but an error deleting it should be reported.
+                sync_dir(&self.dir)?;
+                staged.done = true;
+                remove_any(&staged.path)?;
+            }
+            Err(_) => {
+                let aside = self.dir.join(format!("{OLD}{}-{}", staged.name, suffix()));
+                fs::rename(&target, &aside).map_err(|e| Error::io(&target, e))?;
+                if let Err(e) = fs::rename(&staged.path, &target) {
+                    let _ = fs::rename(&aside, &target);
+                    return Err(Error::io(&target, e));
+                }
+                staged.done = true;
+                sync_dir(&self.dir)?;
+                remove_any(&aside)?;
+            }
+        }
+        Ok(target)
+    }
+
+    /// Moves `<dir>/<name>` aside to `<dir>/<name>.unreadable-<n>` (the first free `n`) and
+    /// returns the new path, for a state file that cannot be parsed: it is kept, never reset.
+    pub fn set_aside(&self, name: &str) -> Result<PathBuf> {
+        check_name(name)?;
+        let from = self.dir.join(name);
+        for n in 1.. {
+            let to = self.dir.join(format!("{name}.unreadable-{n}"));
+            if fs::symlink_metadata(&to).is_ok() {
+                continue;
+            }
+            fs::rename(&from, &to).map_err(|e| Error::io(&from, e))?;
+            sync_dir(&self.dir)?;
+            return Ok(to);
+        }
+        unreachable!("some suffix is free")
+    }
+
+    /// Removes every temporary file and staging directory of an interrupted writer, and puts
+    /// back an old copy that was moved aside when its replacement never arrived.
+    fn recover(&self) -> Result<()> {
+        let entries = fs::read_dir(&self.dir).map_err(|e| Error::io(&self.dir, e))?;
+        let mut names: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .filter_map(|e| e.file_name().into_string().ok())
+            .filter(|n| n.starts_with(TEMP_PREFIX))
+            .collect();
+        names.sort();
+        for n in names {
+            let path = self.dir.join(&n);
+            if n.starts_with(TMP) {
+                remove_any(&path)?;
+            } else if n.starts_with(NEW) {
+                remove_any(&path)?;
+            } else if let Some(rest) = n.strip_prefix(OLD) {
+                let original = rest.rsplit_once('-').map(|(name, _)| name).unwrap_or(rest);
+                let target = self.dir.join(original);
+                if !original.is_empty() && fs::symlink_metadata(&target).is_err() {
+                    fs::rename(&path, &target).map_err(|e| Error::io(&target, e))?;
+                } else {
+                    remove_any(&path)?;
+                }
+            }
+        }
+        sync_dir(&self.dir)
+    }
+}
+
+/// A staging directory from [`DirLock::stage_dir`], removed on drop unless it was put in
+/// place.
+#[derive(Debug)]
+pub struct Staged {
+    path: PathBuf,
+    name: String,
+    done: bool,
+}
+
+impl Staged {
+    /// The staging directory to fill.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = fs::remove_dir_all(&self.path);
+        }
+    }
+}
+
+/// Writes `bytes` to `path` whole or not at all, holding the lock on its directory (see
+/// [`DirLock::write_file`]).
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
+    let (dir, name) = split(path)?;
+    DirLock::acquire(&dir)?.write_file(&name, bytes)
+}
+
+/// Creates `path` (which must not exist) with `bytes` and syncs it to disk: for files inside a
+/// staging directory, which becomes visible only as a whole.
+pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut f = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))?;
+    f.write_all(bytes).map_err(|e| Error::io(path, e))?;
+    f.sync_all().map_err(|e| Error::io(path, e))
+}
+
+/// The directory and file name of `path`, the directory made explicit (`.` for a bare name).
+fn split(path: &Path) -> Result<(PathBuf, String)> {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| Error::io(path, std::io::Error::other("not a file name")))?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok((dir, name.to_string()))
+}
+
+/// A name for [`DirLock`]'s operations must be one plain path component that is not itself
+/// one of the temporary names (which recovery would remove).
+fn check_name(name: &str) -> Result<()> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\\'])
+        && !name.starts_with(TEMP_PREFIX);
+    if plain {
+        Ok(())
+    } else {
+        Err(Error::io(
+            name,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a plain file name"),
+        ))
+    }
+}
+
+/// A suffix no other writer uses at the same time: the process id and a per-process counter
+/// (the lock rules out other writers in the same directory, the counter repeated use).
+fn suffix() -> String {
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    format!(
+        "{:x}.{:x}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+fn remove_any(path: &Path) -> Result<()> {
+    let meta = fs::symlink_metadata(path).map_err(|e| Error::io(path, e))?;
+    let r = if meta.is_dir() {
+        fs::remove_dir_all(path)
+    } else {
+        fs::remove_file(path)
+    };
+    r.map_err(|e| Error::io(path, e))
+}
+
+/// Syncs every file and directory under `dir`, and `dir` itself.
+pub fn sync_tree(dir: &Path) -> Result<()> {
+    for e in fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+        let e = e.map_err(|e| Error::io(dir, e))?;
+        let p = e.path();
+        let kind = e.file_type().map_err(|e| Error::io(&p, e))?;
+        if kind.is_dir() {
+            sync_tree(&p)?;
+        } else if kind.is_file() {
+            File::open(&p)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| Error::io(&p, e))?;
+        }
+    }
+    sync_dir(dir)
+}
+
+/// Makes the names in `dir` durable (a rename is on disk once its directory is synced).
+fn sync_dir(dir: &Path) -> Result<()> {
+    #[cfg(unix)]
+    File::open(dir)
+        .and_then(|f| f.sync_all())
+        .map_err(|e| Error::io(dir, e))?;
+    #[cfg(not(unix))]
+    let _ = dir;
+    Ok(())
+}
+
+/// The handle whose lock guards `dir`: the directory itself where it can be opened as a file.
+fn lock_handle(dir: &Path) -> Result<File> {
+    #[cfg(unix)]
+    let handle = File::open(dir);
+    #[cfg(not(unix))]
+    let handle = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join(".rlbook.lock"));
+    handle.map_err(|e| Error::io(dir, e))
+}
+
+/// Swaps the names `a` and `b` in one step.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use rustix::fs::{CWD, RenameFlags, renameat_with};
+    renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE).map_err(std::io::Error::from)
+}
+
+/// Swaps the names `a` and `b` in one step (not available here: the caller falls back).
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
+    Err(std::io::ErrorKind::Unsupported.into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        v.sort();
+        v
+    }
+
+    fn fill(dir: &Path, tag: &str) {
+        fs::write(dir.join("a.txt"), tag).unwrap();
+        fs::create_dir(dir.join("sub")).unwrap();
+        fs::write(dir.join("sub/b.txt"), tag).unwrap();
+    }
+
+    #[test]
+    fn a_directory_is_replaced_whole_and_nothing_is_left_beside_it() {
+        let tmp = tempfile::tempdir().unwrap();
+        let lock = DirLock::acquire(tmp.path()).unwrap();
+        for tag in ["one", "two"] {
+            let s = lock.stage_dir("r").unwrap();
+            fill(s.path(), tag);
+            lock.replace_dir(s).unwrap();
+            assert_eq!(
+                fs::read_to_string(tmp.path().join("r/sub/b.txt")).unwrap(),
+                tag
+            );
+        }
+        assert_eq!(names(tmp.path()), ["r"]);
+    }
+
+    #[test]
+    fn a_staging_directory_dropped_unused_is_removed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let lock = DirLock::acquire(tmp.path()).unwrap();
+        let s = lock.stage_dir("r").unwrap();
+        fill(s.path(), "x");
+        drop(s);
+        assert!(names(tmp.path()).is_empty());
+    }
+
+    #[test]
+    fn recovery_removes_leftovers_and_restores_an_old_copy_moved_aside() {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path();
+        // What writers killed at each point leave: a temporary file, a staging directory, an
+        // old copy whose replacement is in place, and one whose replacement never arrived.
+        fs::write(d.join(".rlbook-tmp-timings.json-1.0"), "{").unwrap();
+        fs::create_dir(d.join(".rlbook-new-13.5-1.1")).unwrap();
+        fs::create_dir(d.join("13.6.2")).unwrap();
+        fs::create_dir(d.join(".rlbook-old-13.6.2-2.0")).unwrap();
+        fs::create_dir(d.join(".rlbook-old-13.8.2-ppo-3.0")).unwrap();
+        fs::write(d.join(".rlbook-old-13.8.2-ppo-3.0/summary.json"), "old").unwrap();
+        // What rlbook did not write stays.
+        fs::write(d.join(".mine"), "keep").unwrap();
+        fs::create_dir(d.join(".staging-notours")).unwrap();
+        drop(DirLock::acquire(d).unwrap());
+        assert_eq!(
+            names(d),
+            [".mine", ".staging-notours", "13.6.2", "13.8.2-ppo"]
+        );
+        assert_eq!(
+            fs::read_to_string(d.join("13.8.2-ppo/summary.json")).unwrap(),
+            "old"
+        );
+    }
+
+    #[test]
+    fn a_file_is_written_whole_and_replaced() {
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("t.json");
+        write_file_atomically(&p, b"1").unwrap();
+        write_file_atomically(&p, b"22").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"22");
+        assert_eq!(names(tmp.path()), ["t.json"]);
+    }
+
+    #[test]
+    fn an_unreadable_file_is_set_aside_under_a_free_name() {
+        let tmp = tempfile::tempdir().unwrap();
+        let lock = DirLock::acquire(tmp.path()).unwrap();
+        fs::write(tmp.path().join("t.json"), "{").unwrap();
+        fs::write(tmp.path().join("t.json.unreadable-1"), "older").unwrap();
+        let aside = lock.set_aside("t.json").unwrap();
+        assert_eq!(aside, tmp.path().join("t.json.unreadable-2"));
+        assert_eq!(fs::read_to_string(aside).unwrap(), "{");
+        assert!(!tmp.path().join("t.json").exists());
+    }
+
+    #[test]
+    fn names_that_are_not_plain_are_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let lock = DirLock::acquire(tmp.path()).unwrap();
+        for bad in ["", ".", "..", "a/b", ".rlbook-new-x"] {
+            assert!(lock.write_file(bad, b"x").is_err(), "{bad:?}");
+            assert!(lock.stage_dir(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_second_writer_waits_for_the_first() {
+        let tmp = tempfile::tempdir().unwrap();
+        let first = DirLock::acquire(tmp.path()).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let dir = tmp.path().to_path_buf();
+        let t = std::thread::spawn(move || {
+            let _second = DirLock::acquire(&dir).unwrap();
+            tx.send(()).unwrap();
+        });
+        // The second acquisition cannot finish while the first lock is held.
+        assert!(
+            rx.recv_timeout(std::time::Duration::from_millis(200))
+                .is_err()
+        );
+        drop(first);
+        rx.recv_timeout(std::time::Duration::from_secs(10)).unwrap();
+        t.join().unwrap();
+    }
+}
