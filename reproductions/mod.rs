@@ -6,10 +6,14 @@ use crate::{Error, Result};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The most seeds a multi-seed experiment may be asked for. Each seed's results are kept until
-/// the run ends; measured at the chapter's scale, the hungriest reproduction needs about
-/// MEASURED per seed, so the largest allowed run stays well inside a 24 GB machine.
-pub const MAX_SEEDS: usize = 10_000;
+/// The most seeds a multi-seed experiment may be asked for: ten times the largest default.
+///
+/// Each seed's results are kept until the run ends. Measured peak memory grows by at most
+/// 92 KB per seed for the tabular and bandit reproductions at the chapter's scale (13.6.4), and
+/// by about 4 KB per seed for 13.8.3 at smoke scale, whose chapter-scale runs record about 2,100
+/// times as much per seed: about 9 MB per seed, 9 GB at this bound, the most of any
+/// reproduction, which leaves a 24 GB machine room to spare.
+pub const MAX_SEEDS: usize = 1_000;
 
 /// The largest base seed. Reproductions derive their run seeds by adding the run's index (and,
 /// for some, a fixed offset below 2^32) to the base; keeping the base this far from `u64::MAX`

@@ -197,6 +197,99 @@ impl Drop for Staged {
     }
 }
 
+/// The file rlbook writes at the top of a directory it builds as a whole (the HTML book), so
+/// that a later build knows the directory is its own to replace.
+pub const BUILD_MARKER: &str = ".rlbook-build";
+
+/// Builds a directory that rlbook owns as a whole at `dest`: `build` fills a staging directory
+/// beside `dest` (under the lock of `dest`'s parent), which then replaces `dest` in one step.
+///
+/// Nothing of the user's is replaced: `dest` must be absent, an empty directory, or an earlier
+/// build (it holds [`BUILD_MARKER`], or `unmarked_ok` is set, for a default location rlbook
+/// built into before it wrote markers); it must not be, or contain, any of `protected` (such
+/// as the book, the repository or the working directory), nor lie inside any of `sources` (a
+/// build inside the directory it copies would copy itself).
+pub fn build_owned_dir<T, E: From<Error>>(
+    dest: &Path,
+    protected: &[&Path],
+    sources: &[&Path],
+    unmarked_ok: bool,
+    build: impl FnOnce(&Path) -> std::result::Result<T, E>,
+) -> std::result::Result<T, E> {
+    // Resolved first, so that `..`, `.` and symbolic links name the directory they stand for.
+    let dest = &match dest.canonicalize() {
+        Ok(full) => full,
+        Err(_) => {
+            let (parent, name) = split(dest)?;
+            fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+            parent
+                .canonicalize()
+                .map_err(|e| Error::io(&parent, e))?
+                .join(name)
+        }
+    };
+    let (parent, name) = split(dest)?;
+    let refuse = |why: String| -> Error {
+        Error::io(
+            dest,
+            std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                format!("refusing to build here: {why}"),
+            ),
+        )
+    };
+    let full = dest;
+    for p in protected {
+        if let Ok(p) = p.canonicalize()
+            && p.starts_with(full)
+        {
+            return Err(refuse(format!(
+                "it is or contains {}, which the build needs",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    for p in sources {
+        if let Ok(p) = p.canonicalize()
+            && full.starts_with(&p)
+        {
+            return Err(refuse(format!(
+                "it is inside {}, which the build copies",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    match fs::symlink_metadata(dest) {
+        Err(_) => {}
+        Ok(m) if !m.is_dir() => {
+            return Err(refuse("it exists and is not a directory".into()).into());
+        }
+        Ok(_) => {
+            let empty = fs::read_dir(dest)
+                .map_err(|e| Error::io(dest, e))?
+                .next()
+                .is_none();
+            if !empty && !unmarked_ok && !dest.join(BUILD_MARKER).is_file() {
+                return Err(refuse(format!(
+                    "it holds files that rlbook did not build (no {BUILD_MARKER}); choose a new or empty directory"
+                ))
+                .into());
+            }
+        }
+    }
+    let lock = DirLock::acquire(&parent)?;
+    let staged = lock.stage_dir(&name)?;
+    let value = build(staged.path())?;
+    write_synced(
+        &staged.path().join(BUILD_MARKER),
+        b"Built by rlbook, which replaces this directory whole on its next build.\n",
+    )?;
+    lock.replace_dir(staged)?;
+    Ok(value)
+}
+
 /// Writes `bytes` to `path` whole or not at all, holding the lock on its directory (see
 /// [`DirLock::write_file`]).
 pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<PathBuf> {

@@ -24,12 +24,27 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     // book.toml declares [preprocessor.katex] (for its options and its ordering after `links`);
     // registering the library's processor under the same name replaces the external command.
     book.with_preprocessor(mdbook_katex::preprocess::KatexProcessor);
-    if let Some(out) = out {
-        book.config.build.build_dir =
-            std::path::absolute(out).with_context(|| format!("resolving {}", out.display()))?;
+    let dest = match out {
+        Some(out) => std::path::absolute(out),
+        None => std::path::absolute(book.root.join(&book.config.build.build_dir)),
     }
-    book.build()
-        .map_err(|e| anyhow!("{e:#}"))
-        .with_context(|| format!("building the book in {}", dir.display()))?;
-    Ok(book.build_dir_for("html"))
+    .with_context(|| format!("resolving the output directory of {}", dir.display()))?;
+    // Rendered into a staging directory and swapped in: mdbook empties its build directory
+    // first, which must never be a directory of the user's. Before build markers, the default
+    // location held unmarked builds; those are still replaced.
+    let unmarked_ok = out.is_none() && dest.join("index.html").is_file();
+    let cwd = std::env::current_dir().context("reading the working directory")?;
+    let (root, src) = (book.root.clone(), book.source_dir());
+    let protected = [root.as_path(), cwd.as_path()];
+    rlbook::fsx::build_owned_dir(&dest, &protected, &[&src], unmarked_ok, |staging| {
+        book.config.build.build_dir = staging.to_path_buf();
+        book.build()
+            .map_err(|e| anyhow!("{e:#}"))
+            .with_context(|| format!("building the book in {}", dir.display()))?;
+        let html = book.build_dir_for("html");
+        Ok(match html.strip_prefix(staging) {
+            Ok(rel) if !rel.as_os_str().is_empty() => dest.join(rel),
+            _ => dest.clone(),
+        })
+    })
 }

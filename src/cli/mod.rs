@@ -39,7 +39,7 @@ enum Command {
         #[arg(long, default_value = "results")]
         out: PathBuf,
         /// Number of seeds for multi-seed experiments (default: each reproduction's own; at
-        /// most 10000, which keeps the largest run within a few GB of memory).
+        /// most 1000, which keeps the largest run within about 9 GB of memory).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS as u64))]
         seeds: Option<u64>,
         /// Base seed (at most 2^64 - 2^32, so that no derived seed wraps around to 0).
