@@ -1,6 +1,7 @@
 //! The `rlbook` binary's user-facing behaviour.
 
-use std::process::Command;
+use std::io::Write;
+use std::process::{Command, Stdio};
 
 fn rlbook(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_rlbook"))
@@ -66,4 +67,238 @@ fn zero_seeds_is_an_error() {
     ]);
     assert!(!out.status.success());
     assert!(String::from_utf8(out.stderr).unwrap().contains("seeds"));
+}
+
+fn rlbook_to(args: &[&str], stdout: Stdio) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rlbook"))
+        .args(args)
+        .stdout(stdout)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+fn dev_full() -> Stdio {
+    Stdio::from(
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap(),
+    )
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Runs `rlbook args` with a stdout pipe whose reader has gone away before the first write.
+fn rlbook_into_closed_pipe(args: &[&str], stdin: Option<&str>) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rlbook"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut input = child.stdin.take().unwrap();
+    input.write_all(stdin.unwrap_or("").as_bytes()).unwrap();
+    drop(input);
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn a_full_stdout_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let trace_req = dir.path().join("req.json");
+    std::fs::write(
+        &trace_req,
+        r#"{"env": "Taxi-v3", "state": 0, "actions": [0, 1, 2]}"#,
+    )
+    .unwrap();
+    rlbook(&["run", "13.5", "--out", d]);
+    for args in [
+        vec!["list"],
+        vec!["run", "13.5", "--out", d],
+        vec!["check", "--results", d, "13.5"],
+        vec!["trace", trace_req.to_str().unwrap()],
+    ] {
+        let out = rlbook_to(&args, dev_full());
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: writing to stdout: No space left on device"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_run_still_runs_everything() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = rlbook_into_closed_pipe(&["run", "13.5", "13.6.3", "13.9.3", "--out", d], None);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    for id in ["13.5", "13.6.3", "13.9.3"] {
+        assert!(dir.path().join(id).join("summary.json").is_file(), "{id}");
+    }
+    let out = rlbook_into_closed_pipe(&["list"], None);
+    assert!(
+        out.status.success() && out.stderr.is_empty(),
+        "{}",
+        stderr(&out)
+    );
+    // A long trajectory, far beyond a pipe's buffer.
+    let actions = vec!["0"; 20_000].join(",");
+    let req =
+        format!(r#"{{"env": "Taxi-v3", "state": 0, "actions": [{actions}], "time_limit": false}}"#);
+    let out = rlbook_into_closed_pipe(&["trace"], Some(&req));
+    assert!(
+        out.status.success() && out.stderr.is_empty(),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn seeds_above_the_bound_are_refused_with_a_clear_error() {
+    let over = (rlbook::reproductions::MAX_SEEDS + 1).to_string();
+    let out = rlbook(&[
+        "run",
+        "13.9.3",
+        "--seeds",
+        &over,
+        "--out",
+        "/nonexistent-never-written",
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&over) && err.contains("--seeds") && !err.contains("panicked"),
+        "{err}"
+    );
+    // The bound is the one the help text states.
+    let help = String::from_utf8(rlbook(&["run", "--help"]).stdout).unwrap();
+    assert!(
+        help.contains(&format!("at most {}", rlbook::reproductions::MAX_SEEDS)),
+        "{help}"
+    );
+}
+
+#[test]
+fn a_base_seed_whose_runs_would_wrap_to_the_default_seeds_is_refused() {
+    let top = u64::MAX.to_string();
+    let out = rlbook(&[
+        "run",
+        "13.9.1",
+        "--seed",
+        &top,
+        "--out",
+        "/nonexistent-never-written",
+    ]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--seed") && !err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn seeds_at_or_above_2_pow_63_are_written_unsigned() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let base = 1u64 << 63;
+    let out = rlbook(&[
+        "run",
+        "13.6.3",
+        "--seed",
+        &base.to_string(),
+        "--seeds",
+        "2",
+        "--out",
+        d,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.path().join("13.6.3/per_seed.csv")).unwrap();
+    let seeds: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    let (a, b) = (base.to_string(), (base + 1).to_string());
+    assert_eq!(seeds, [&a, &b, &a, &b], "{csv}");
+}
+
+#[test]
+fn seeds_given_to_a_deterministic_reproduction_are_not_silently_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = rlbook(&[
+        "run",
+        "13.5",
+        "--seeds",
+        "3",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    assert!(
+        stderr(&out).contains("warning: 13.5 is deterministic"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn an_os_error_is_printed_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let out = rlbook(&["run", "13.5", "--out", file.to_str().unwrap()]);
+    let err = stderr(&out);
+    assert!(!out.status.success());
+    assert_eq!(err.matches("os error").count(), 1, "{err}");
+}
+
+#[cfg(not(feature = "polars"))]
+#[test]
+fn export_without_polars_says_which_feature_it_needs() {
+    let out = rlbook(&["export", "--parquet"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("--features polars"), "{err}");
+}
+
+#[test]
+fn an_unreadable_timings_file_is_kept_aside_not_reset() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let timings = dir.path().join("timings.json");
+    std::fs::write(&timings, "{\"13.5\": 1.0,").unwrap();
+    let out = rlbook(&["run", "13.5", "--out", d]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("warning:") && err.contains("timings.json.unreadable-1"),
+        "{err}"
+    );
+    let aside = std::fs::read_to_string(dir.path().join("timings.json.unreadable-1")).unwrap();
+    assert_eq!(aside, "{\"13.5\": 1.0,");
+    let now: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&timings).unwrap()).unwrap();
+    assert!(now["13.5"].is_number());
+}
+
+#[test]
+fn trace_says_when_actions_went_unused() {
+    let out = rlbook_into_closed_pipe(
+        &["trace"],
+        Some(r#"{"env": "Blackjack-v1", "cards": [10, 10, 10, 10], "actions": [0, 0, 0]}"#),
+    );
+    assert!(out.status.success());
+    assert!(
+        stderr(&out).contains("the last 2 actions were not run"),
+        "{}",
+        stderr(&out)
+    );
 }

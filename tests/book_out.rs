@@ -1,0 +1,101 @@
+//! `rlbook book --out DIR` never deletes what rlbook did not write: it refuses a directory
+//! holding other files, the book, the repository and the working directory, and replaces only
+//! its own earlier builds (whole, through a staging directory).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn book(out: &Path, cwd: &Path) -> Output {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    Command::new(env!("CARGO_BIN_EXE_rlbook"))
+        .current_dir(cwd)
+        .args(["book", "--dir"])
+        .arg(root.join("book"))
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_directory_holding_other_files_is_refused_and_keeps_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("site");
+    std::fs::create_dir_all(dir.join("sub/deeper")).unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    std::fs::write(dir.join(".hidden"), "mine").unwrap();
+    std::fs::write(dir.join("sub/deeper/x"), "mine").unwrap();
+    let out = book(&dir, tmp.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("refusing to build here"), "{err}");
+    assert_eq!(names(&dir), [".hidden", "notes.txt", "sub"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("sub/deeper/x")).unwrap(),
+        "mine"
+    );
+    // Nothing was left beside it either.
+    assert_eq!(names(tmp.path()), ["site"]);
+}
+
+#[test]
+fn the_repository_the_book_and_the_working_directory_are_refused() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let before = names(root);
+    let empty = tempfile::tempdir().unwrap();
+    for (out, cwd) in [
+        (Path::new("."), root),
+        (root, empty.path()),
+        (&root.join("book"), empty.path()),
+        (root.parent().unwrap(), empty.path()),
+        (&root.join("book/src/html"), empty.path()),
+        (Path::new("."), empty.path()),
+    ] {
+        let o = book(out, cwd);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "{} from {}: {err}",
+            out.display(),
+            cwd.display()
+        );
+        assert!(err.contains("refusing to build here"), "{err}");
+    }
+    assert_eq!(names(root), before);
+    assert!(root.join(".git").exists() && root.join("book/src/SUMMARY.md").is_file());
+    assert!(names(empty.path()).is_empty());
+}
+
+#[test]
+fn an_earlier_build_is_replaced_whole() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("html");
+    std::fs::create_dir(&dir).unwrap();
+    let first = book(&dir, tmp.path());
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert!(dir.join("index.html").is_file() && dir.join(rlbook::fsx::BUILD_MARKER).is_file());
+    // A file left in a build of ours goes with the rest of it when the build is replaced.
+    std::fs::write(dir.join("stale.html"), "old").unwrap();
+    let second = book(&dir, tmp.path());
+    assert!(
+        second.status.success(),
+        "{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
+    assert!(!dir.join("stale.html").exists() && dir.join("index.html").is_file());
+    assert_eq!(names(tmp.path()), ["html"]);
+}
