@@ -64,11 +64,12 @@ pub fn export_parquet(results: &Path) -> Result<Vec<PathBuf>> {
     for p in csv_files(results)? {
         let mut df = read_csv(&p)?;
         let target = p.with_extension("parquet");
-        let file = std::fs::File::create(&target).map_err(|e| Error::io(&target, e))?;
-        ParquetWriter::new(file)
+        // Whole or not at all, like every file rlbook writes.
+        let mut bytes = Vec::new();
+        ParquetWriter::new(&mut bytes)
             .finish(&mut df)
             .map_err(|e| Error::format(target.display().to_string(), e))?;
-        written.push(target);
+        written.push(crate::fsx::write_file_atomically(&target, &bytes)?);
     }
     Ok(written)
 }

@@ -155,9 +155,9 @@ impl DirLock {
         names.sort();
         for n in names {
             let path = self.dir.join(&n);
-            if n.starts_with(TMP) {
-                remove_any(&path)?;
-            } else if n.starts_with(NEW) {
+            // A staging directory holds an incomplete new copy or, after the exchange, the old
+            // one: either way the name it stands for is complete.
+            if n.starts_with(TMP) || n.starts_with(NEW) {
                 remove_any(&path)?;
             } else if let Some(rest) = n.strip_prefix(OLD) {
                 let original = rest.rsplit_once('-').map(|(name, _)| name).unwrap_or(rest);
