@@ -11,6 +11,7 @@ pub mod book;
 pub mod deep;
 pub mod env;
 pub mod error;
+pub mod fsx;
 pub mod math;
 pub mod mdp;
 pub mod nn;

@@ -2,14 +2,16 @@
 
 mod book;
 mod methods;
+pub mod out;
 mod perf;
 mod threshold;
 mod trace;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
+use out::say;
 use rlbook::report::compare::compare_dirs;
-use rlbook::reproductions::{self, Ctx, REGISTRY, Reproduction, Scale};
+use rlbook::reproductions::{self, Ctx, MAX_BASE_SEED, MAX_SEEDS, REGISTRY, Reproduction, Scale};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -36,12 +38,16 @@ enum Command {
         /// Results directory.
         #[arg(long, default_value = "results")]
         out: PathBuf,
-        /// Number of seeds for multi-seed experiments (default: each reproduction's own).
-        #[arg(long)]
-        seeds: Option<usize>,
-        /// Base seed.
-        #[arg(long, default_value_t = 0)]
+        /// Number of seeds for multi-seed experiments (default: each reproduction's own; at
+        /// most 1000, which keeps the largest run within about 9 GB of memory).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS as u64))]
+        seeds: Option<u64>,
+        /// Base seed (at most 2^64 - 2^32, so that no derived seed wraps around to 0).
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(..=MAX_BASE_SEED))]
         seed: u64,
+        /// Run at the reduced scale of the tests (for comparing machines, not for results).
+        #[arg(long, hide = true)]
+        smoke: bool,
     },
     /// Run every reproduction at the chapter's scale, write results/, then build the book.
     Regenerate {
@@ -106,8 +112,8 @@ enum Command {
         /// Only these ids (default: all).
         ids: Vec<String>,
     },
-    /// Export a results directory (every CSV) as Parquet files beside the CSVs.
-    #[cfg(feature = "polars")]
+    /// Export a results directory (every CSV) as Parquet files beside the CSVs (needs a build
+    /// with `--features polars`).
     Export {
         /// Write Parquet (the only format so far).
         #[arg(long, required = true)]
@@ -119,9 +125,17 @@ enum Command {
 }
 
 fn run_one(r: &Reproduction, ctx: &Ctx) -> Result<PathBuf> {
-    let report = r
-        .run_and_derive(ctx)
-        .with_context(|| format!("reproduction {}", r.id))?;
+    let ctx = &Ctx {
+        seeds_asked: Default::default(),
+        ..ctx.clone()
+    };
+    let report = r.run_and_derive(ctx).with_context(|| format!("reproduction {}", r.id))?;
+    if !ctx.seeds_asked.get() && (ctx.seeds.is_some() || ctx.seed != 0) {
+        eprintln!(
+            "warning: {} is deterministic and uses no seeds: --seeds and --seed do not change it",
+            r.id
+        );
+    }
     let dir = rlbook::report::write(&report, &ctx.out)
         .with_context(|| format!("writing results of {}", r.id))?;
     Ok(dir)
@@ -151,7 +165,7 @@ fn run_all(list: &[&Reproduction], ctx: &Ctx) -> Result<()> {
             t.elapsed().as_secs_f64(),
             dir.display()
         );
-        pb.suspend(|| println!("{line}"));
+        pb.suspend(|| say!("{line}"));
         pb.inc(1);
     }
     pb.finish_and_clear();
@@ -176,19 +190,16 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         ..Ctx::default()
     };
     for r in &list {
-        let report = r
-            .run_and_derive(&ctx)
-            .with_context(|| format!("reproduction {}", r.id))?;
-        rlbook::report::write(&report, tmp.path())?;
+        run_one(r, &ctx)?;
     }
     let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
     let diffs = compare_dirs(results, tmp.path(), &ids)?;
     let false_claims = failing_claims(results, &ids)?;
     for f in &false_claims {
-        println!("{f}");
+        say!("{f}");
     }
     if diffs.is_empty() && false_claims.is_empty() {
-        println!(
+        say!(
             "check: {} reproductions match {} exactly",
             ids.len(),
             results.display()
@@ -196,9 +207,9 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         Ok(ExitCode::SUCCESS)
     } else {
         for d in &diffs {
-            println!("{d}");
+            say!("{d}");
         }
-        println!(
+        say!(
             "check: {} differences and {} claims that do not hold in {}",
             diffs.len(),
             false_claims.len(),
@@ -216,7 +227,7 @@ fn claims(results: &Path, ids: &[String]) -> Result<ExitCode> {
         let derived = (r.derive)(&section).with_context(|| format!("deriving {}", r.id))?;
         rlbook::report::write_derived(&derived, &results.join(r.id))?;
         let holding = derived.claims.iter().filter(|c| c.holds).count();
-        println!(
+        say!(
             "{:>16}  {} values, {} of {} claims hold",
             r.id,
             derived.values.len(),
@@ -224,7 +235,7 @@ fn claims(results: &Path, ids: &[String]) -> Result<ExitCode> {
             derived.claims.len()
         );
         for c in derived.claims.iter().filter(|c| !c.holds) {
-            println!("    does not hold: {} ({}): {}", c.id, c.test, c.text);
+            say!("    does not hold: {} ({}): {}", c.id, c.test, c.text);
             failing += 1;
         }
     }
@@ -251,13 +262,36 @@ fn failing_claims(results: &Path, ids: &[&str]) -> Result<Vec<String>> {
     Ok(out)
 }
 
-/// Parses the command line and runs it.
+#[cfg(feature = "polars")]
+fn export(results: &Path) -> Result<()> {
+    for p in rlbook::frames::export_parquet(results)? {
+        say!("{}", p.display());
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "polars"))]
+fn export(_: &Path) -> Result<()> {
+    bail!(
+        "`export` needs rlbook built with `--features polars` (for example `cargo run --release --features polars -- export --parquet`)"
+    )
+}
+
+/// Parses the command line and runs it; then reports how writing to stdout went (see
+/// [`out::finish`]).
 pub fn main() -> Result<ExitCode> {
-    let cli = Cli::parse();
-    match cli.command {
+    let code = command(Cli::parse().command);
+    let stdout = out::finish();
+    let code = code?;
+    stdout?;
+    Ok(code)
+}
+
+fn command(command: Command) -> Result<ExitCode> {
+    match command {
         Command::List => {
             for r in REGISTRY {
-                println!("{:<12} {}", r.id, r.title);
+                say!("{:<12} {}", r.id, r.title);
             }
         }
         Command::Run {
@@ -265,15 +299,17 @@ pub fn main() -> Result<ExitCode> {
             out,
             seeds,
             seed,
+            smoke,
         } => {
             let list = selected(&ids)?;
             let ctx = Ctx {
                 seed,
-                seeds,
-                scale: Scale::Full,
+                seeds: seeds.map(|n| n as usize),
+                scale: if smoke { Scale::Smoke } else { Scale::Full },
                 out,
+                ..Ctx::default()
             };
-            ctx.seed_count(1)?;
+            ctx.check_seeds()?;
             run_all(&list, &ctx)?;
         }
         Command::Regenerate { out, no_book } => {
@@ -284,7 +320,7 @@ pub fn main() -> Result<ExitCode> {
             run_all(&selected(&[])?, &ctx)?;
             if !no_book {
                 let dest = book::build(Path::new("book"), None)?;
-                println!("book: {}", dest.display());
+                say!("book: {}", dest.display());
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
@@ -293,7 +329,7 @@ pub fn main() -> Result<ExitCode> {
         Command::Trace { request } => trace::run(request.as_deref())?,
         Command::Book { dir, out } => {
             let dest = book::build(&dir, out.as_deref())?;
-            println!("book: {}", dest.display());
+            say!("book: {}", dest.display());
         }
         Command::Perf {
             criterion,
@@ -301,23 +337,17 @@ pub fn main() -> Result<ExitCode> {
             peers,
         } => {
             let file = perf::collect(&criterion, &results.join(perf::CRITERION_FILE))?;
-            println!("{}", file.display());
+            say!("{}", file.display());
             let (page, missing) = perf::write_performance_page(&results, &peers)?;
-            println!("{}", page.display());
+            say!("{}", page.display());
             for m in missing {
-                println!("missing: {m}");
+                say!("missing: {m}");
             }
         }
-        #[cfg(feature = "polars")]
         Command::Export {
             parquet: _,
             results,
-        } => {
-            let written = rlbook::frames::export_parquet(&results)?;
-            for p in written {
-                println!("{}", p.display());
-            }
-        }
+        } => export(&results)?,
     }
     Ok(ExitCode::SUCCESS)
 }
