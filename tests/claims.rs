@@ -56,7 +56,6 @@ fn every_committed_claim_holds() {
 /// this list as soon as it is clean (the test below fails if a listed page is clean).
 const NOT_YET_TAGGED: &[&str] = &[
     "13.10.1.md",
-    "13.3.md",
     "13.4.md",
     "13.5.md",
     "13.6.1.md",
@@ -64,7 +63,6 @@ const NOT_YET_TAGGED: &[&str] = &[
     "13.6.4.md",
     "13.7.md",
     "13.8.2-ppo.md",
-    "13.8.2-reinforce.md",
     "13.9.1.md",
     "13.9.2.md",
     "13.9.3.md",

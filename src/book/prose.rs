@@ -139,7 +139,14 @@ pub fn typed_numbers(page: &str) -> Vec<Typed> {
             let before: String = chars[..start].iter().collect();
             let prev = before.chars().last();
             // Identifiers such as CliffWalking-v1, Taxi-v3, x86_64, f32, 3x3.
-            let in_word = prev.is_some_and(|p| p.is_alphanumeric() || p == '_')
+            // Function-like names such as TD(0) are names, not results.
+            let call = before.ends_with('(')
+                && before[..before.len() - 1]
+                    .chars()
+                    .last()
+                    .is_some_and(char::is_alphanumeric);
+            let in_word = call
+                || prev.is_some_and(|p| p.is_alphanumeric() || p == '_')
                 || before.ends_with("-v")
                 || chars
                     .get(i)
@@ -188,6 +195,7 @@ mod tests {
         assert_eq!(typed_numbers("a 4 × 12 grid")[0].number, "4");
         assert_eq!(typed_numbers("a return of $-13$ here")[0].number, "13");
         assert_eq!(typed_numbers("$-1$ and $x = 0.5$, $-2$").len(), 2);
+        assert!(typed_numbers("TD(0) and TD(λ)").is_empty());
         let found: Vec<String> = typed_numbers("$-1{,}800$ and $10^{-3}$")
             .into_iter()
             .map(|t| t.number)
