@@ -1,6 +1,7 @@
 //! Command-line interface (clap).
 
 mod book;
+mod instructions;
 mod methods;
 mod perf;
 mod threshold;
@@ -76,8 +77,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Collect criterion's estimates (after `cargo bench`) into results/perf/criterion.json and
-    /// regenerate the book's performance page from them and the peer timings.
+    /// Collect criterion's estimates (after `cargo bench`) into results/perf/criterion.json,
+    /// append the sitting to results/perf/history.jsonl and regenerate the book's performance
+    /// page from them and the peer timings.
     Perf {
         /// criterion's output directory.
         #[arg(long, default_value = "target/criterion")]
@@ -88,6 +90,31 @@ enum Command {
         /// The Python peers' timing files.
         #[arg(long, default_value = "tools/peers/results")]
         peers: PathBuf,
+        /// Instead of collecting, compare criterion's estimates with the newest record of the
+        /// history (or the record made at commit REV), each time divided by its sitting's
+        /// calibration (the fused multiply-add chains); writes nothing. Exits 1 when a headline
+        /// benchmark is slower by more than its noise band and by more than 25%: these 2-core
+        /// machines are shared with other jobs, so the same commit measured twice moves by tens
+        /// of percent, and the calibration only removes the part that slows all arithmetic
+        /// alike. The deterministic check is `rlbook instructions`.
+        #[arg(long, value_name = "REV", num_args = 0..=1, default_missing_value = "")]
+        compare: Option<String>,
+    },
+    /// Count the instructions of each headline path's fixed small workload under valgrind
+    /// (callgrind, --cache-sim=no) and compare with results/perf/instructions.json: exit 1 when
+    /// a count rose by more than 2% (counts are exact run to run, so 2% only absorbs
+    /// code-layout changes; an extra pass over a workload's data costs far more). A change meant
+    /// to cost more re-records the counts with --update in the same commit.
+    Instructions {
+        /// Re-record the counts instead of comparing with them.
+        #[arg(long)]
+        update: bool,
+        /// Results directory.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
+        /// Run one workload natively (what valgrind runs; internal).
+        #[arg(long, hide = true)]
+        workload: Option<String>,
     },
     /// Export a results directory (every CSV) as Parquet files beside the CSVs.
     #[cfg(feature = "polars")]
@@ -182,6 +209,93 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
     }
 }
 
+fn perf_command(
+    criterion: &Path,
+    results: &Path,
+    peers: &Path,
+    compare: Option<&str>,
+) -> Result<ExitCode> {
+    use perf::history;
+    let fresh = perf::read_criterion(criterion)?;
+    let history_path = results.join(history::HISTORY_FILE);
+    let repo = Path::new(".");
+    let sitting = || -> Result<history::Record> {
+        let (commit, dirty) = history::git_state(repo)?;
+        history::record_of(&fresh, &perf::machine(), commit, dirty)
+    };
+    if let Some(rev) = compare {
+        let record = sitting()?;
+        let records = history::load(&history_path)?;
+        let rev = match rev {
+            "" => None,
+            r => Some(history::resolve(repo, r)?),
+        };
+        let base = history::baseline(&records, &record, rev.as_deref())?;
+        let c = perf::compare::compare(&record, base, &records, perf::compare::THRESHOLD);
+        print!("{}", c.report());
+        return Ok(if c.failed() {
+            ExitCode::FAILURE
+        } else {
+            ExitCode::SUCCESS
+        });
+    }
+    let file = results.join(perf::CRITERION_FILE);
+    let kept = perf::collect(&fresh, &file)?;
+    println!(
+        "{} ({} benchmarks from {}, {kept} kept from before)",
+        file.display(),
+        fresh.len(),
+        criterion.display()
+    );
+    match sitting() {
+        Ok(record) => match history::append(&history_path, &record)? {
+            history::Appended::Added => println!(
+                "{}: recorded {} benchmarks at {} (calibration {:.1} GFLOP/s)",
+                history_path.display(),
+                record.benches.len(),
+                record.short_commit(),
+                record.calibration.gflops
+            ),
+            history::Appended::AlreadyRecorded(at) => println!(
+                "{}: this sitting is recorded already (at {at}); run the benchmarks again for a new record",
+                history_path.display()
+            ),
+        },
+        Err(e) => println!("{}: no record: {e:#}", history_path.display()),
+    }
+    let (page, missing) = perf::write_performance_page(results, peers)?;
+    println!("{}", page.display());
+    for m in missing {
+        println!("missing: {m}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn instructions_command(update: bool, results: &Path, workload: Option<&str>) -> Result<ExitCode> {
+    if let Some(name) = workload {
+        instructions::run_workload(name)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let path = results.join(instructions::COUNTS_FILE);
+    let measured = instructions::measure()?;
+    if update {
+        instructions::save(&measured, &path)?;
+        for (name, n) in &measured.counts {
+            println!("{name:<26} {n:>14}");
+        }
+        println!("{} ({})", path.display(), measured.kernel_path);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let committed = instructions::load(&path)?;
+    let verdict = instructions::judge(&committed, &measured, instructions::TOLERANCE);
+    print!("{}", verdict.report);
+    Ok(if verdict.passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
 /// Parses the command line and runs it.
 pub fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
@@ -228,15 +342,13 @@ pub fn main() -> Result<ExitCode> {
             criterion,
             results,
             peers,
-        } => {
-            let file = perf::collect(&criterion, &results.join(perf::CRITERION_FILE))?;
-            println!("{}", file.display());
-            let (page, missing) = perf::write_performance_page(&results, &peers)?;
-            println!("{}", page.display());
-            for m in missing {
-                println!("missing: {m}");
-            }
-        }
+            compare,
+        } => return perf_command(&criterion, &results, &peers, compare.as_deref()),
+        Command::Instructions {
+            update,
+            results,
+            workload,
+        } => return instructions_command(update, &results, workload.as_deref()),
         #[cfg(feature = "polars")]
         Command::Export {
             parquet: _,
@@ -249,4 +361,25 @@ pub fn main() -> Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// The thresholds the help text states are the ones the code applies.
+    #[test]
+    fn help_states_the_thresholds_in_force() {
+        let mut cmd = Cli::command();
+        let perf = cmd.find_subcommand_mut("perf").unwrap().render_long_help();
+        let pct = format!("{:.0}%", 100.0 * perf::compare::THRESHOLD);
+        assert!(perf.to_string().contains(&pct), "{perf}");
+        let ins = cmd
+            .find_subcommand_mut("instructions")
+            .unwrap()
+            .render_long_help();
+        let pct = format!("{:.0}%", 100.0 * instructions::TOLERANCE);
+        assert!(ins.to_string().contains(&pct), "{ins}");
+    }
 }

@@ -5,6 +5,10 @@
 //! `results/timings.json`. Nothing on the page is typed by hand; a missing measurement shows as
 //! "–" and is listed under the tables.
 
+pub mod compare;
+pub mod history;
+mod trend;
+
 use anyhow::{Context, Result, anyhow};
 use rlbook::env::gridworld::Gridworld;
 use serde_json::{Value, json};
@@ -22,6 +26,21 @@ struct Bench {
     /// Elements (or bytes) per iteration, if the benchmark declares a throughput.
     elements: Option<f64>,
     bytes: Option<f64>,
+    /// The date it was collected on (YYYY-MM-DD), if recorded.
+    collected: Option<String>,
+}
+
+/// "on D" when every benchmark was collected on one date, else "between D1 and D2".
+fn collected_span(benches: &BTreeMap<String, Bench>, default: &str) -> String {
+    let dates: std::collections::BTreeSet<&str> = benches
+        .values()
+        .map(|b| b.collected.as_deref().unwrap_or(default))
+        .collect();
+    match (dates.first(), dates.last()) {
+        (Some(a), Some(b)) if a != b => format!("between {a} and {b}"),
+        (Some(a), _) => format!("on {a}"),
+        _ => format!("on {default}"),
+    }
 }
 
 /// One peer timing: seconds for the work of one iteration of `bench` (or per element).
@@ -31,9 +50,24 @@ struct PeerTiming {
     per_element: bool,
 }
 
-/// Reads every `<dir>/**/new/{benchmark,estimates}.json` pair under criterion's output
-/// directory and writes them, with a description of the machine, to `out` (atomically).
-pub fn collect(criterion: &Path, out: &Path) -> Result<PathBuf> {
+/// One benchmark's estimate as criterion left it under its output directory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fresh {
+    /// Median time per iteration (ns) and its confidence interval.
+    pub median_ns: f64,
+    /// Lower bound of the median's confidence interval (ns).
+    pub low_ns: f64,
+    /// Upper bound of the median's confidence interval (ns).
+    pub high_ns: f64,
+    /// criterion's throughput declaration (`{"Elements": n}`, `{"Bytes": n}` or null).
+    pub throughput: Value,
+    /// When criterion wrote the estimate (seconds since 1970, UTC).
+    pub measured_unix: u64,
+}
+
+/// Every `<dir>/**/new/{benchmark,estimates}.json` pair under criterion's output directory,
+/// by benchmark id.
+pub fn read_criterion(criterion: &Path) -> Result<BTreeMap<String, Fresh>> {
     let mut benches = BTreeMap::new();
     walk(criterion, &mut benches)?;
     if benches.is_empty() {
@@ -42,22 +76,52 @@ pub fn collect(criterion: &Path, out: &Path) -> Result<PathBuf> {
             criterion.display()
         ));
     }
+    Ok(benches)
+}
+
+/// Writes the estimates in `fresh`, with a description of the machine, to `out` (atomically).
+/// Benchmarks that `out` already holds and `fresh` lacks are kept with the date they were
+/// collected on, so that re-measuring a few benchmarks leaves the others on the page. Returns
+/// how many were kept.
+pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<usize> {
+    let mut benches = serde_json::Map::new();
+    if let Ok(old) = read_json(out) {
+        let old_date = old.pointer("/machine/collected").cloned();
+        if let Some(map) = old["benches"].as_object() {
+            for (id, b) in map {
+                let mut b = b.clone();
+                if b.get("collected").is_none()
+                    && let (Some(obj), Some(d)) = (b.as_object_mut(), &old_date)
+                {
+                    obj.insert("collected".into(), d.clone());
+                }
+                benches.insert(id.clone(), b);
+            }
+        }
+    }
+    let kept = benches.keys().filter(|id| !fresh.contains_key(*id)).count();
+    for (id, f) in fresh {
+        benches.insert(
+            id.clone(),
+            json!({
+                "median_ns": f.median_ns,
+                "low_ns": f.low_ns,
+                "high_ns": f.high_ns,
+                "throughput": f.throughput,
+                "collected": date_of(f.measured_unix),
+            }),
+        );
+    }
     let doc = json!({
         "machine": machine(),
         "command": "cargo bench && cargo run --release -- perf",
         "benches": benches,
     });
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let tmp = out.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&doc)? + "\n")
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, out).with_context(|| format!("renaming onto {}", out.display()))?;
-    Ok(out.to_path_buf())
+    write_atomically(out, &(serde_json::to_string_pretty(&doc)? + "\n"))?;
+    Ok(kept)
 }
 
-fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
+fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
     let entries =
         std::fs::read_dir(dir).with_context(|| format!("reading directory {}", dir.display()))?;
     for entry in entries {
@@ -67,6 +131,11 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
         }
         let (meta, est) = (path.join("benchmark.json"), path.join("estimates.json"));
         if path.file_name().is_some_and(|n| n == "new") && meta.is_file() && est.is_file() {
+            let measured_unix = std::fs::metadata(&est)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_secs());
             let meta: Value = read_json(&meta)?;
             let est: Value = read_json(&est)?;
             let id = meta["full_id"]
@@ -83,7 +152,13 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
             };
             into.insert(
                 id.to_string(),
-                json!({"median_ns": m, "low_ns": lo, "high_ns": hi, "throughput": meta["throughput"]}),
+                Fresh {
+                    median_ns: m,
+                    low_ns: lo,
+                    high_ns: hi,
+                    throughput: meta["throughput"].clone(),
+                    measured_unix,
+                },
             );
         } else if path.file_name().is_none_or(|n| n != "report") {
             walk(&path, into)?;
@@ -98,7 +173,8 @@ fn read_json(path: &Path) -> Result<Value> {
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
-fn machine() -> Value {
+/// The machine the benchmarks ran on: CPU, cores, caches, SIMD flags, compiler, date.
+pub fn machine() -> Value {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let cpu = cpuinfo
         .lines()
@@ -115,12 +191,7 @@ fn machine() -> Value {
         .into_iter()
         .filter(|f| flags.contains(f))
         .collect();
-    let rustc = std::process::Command::new(std::env::var("RUSTC").unwrap_or("rustc".into()))
-        .arg("--version")
-        .output()
-        .ok()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_default();
+    let rustc = rustc_version();
     json!({
         "cpu": cpu,
         "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
@@ -129,6 +200,35 @@ fn machine() -> Value {
         "rustc": rustc,
         "collected": today(),
     })
+}
+
+/// `rustc --version` of the toolchain on the path (or `$RUSTC`), empty if there is none.
+pub fn rustc_version() -> String {
+    std::process::Command::new(std::env::var("RUSTC").unwrap_or("rustc".into()))
+        .arg("--version")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default()
+}
+
+/// Writes `text` to `path` whole or not at all: into a temporary file in the same directory,
+/// then renamed over `path` (a rename within one file system is atomic).
+pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{} names no file", path.display()))?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    // Hidden, and named by the process, so that two writers never share one temporary file.
+    let tmp = path.with_file_name(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming onto {}", path.display()))
 }
 
 /// Data/unified cache sizes of cpu0 by level (`{"L1": .., "L2": .., "L3": ..}`), from sysfs.
@@ -159,11 +259,21 @@ fn caches() -> Value {
     Value::Object(out)
 }
 
-/// Today's UTC date as YYYY-MM-DD (civil-from-days, so no date crate is needed for one line).
+/// Today's UTC date as YYYY-MM-DD.
 fn today() -> String {
-    let secs = std::time::SystemTime::now()
+    date_of(now_unix())
+}
+
+/// Seconds since 1970 (UTC), now.
+pub fn now_unix() -> u64 {
+    std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
+        .map_or(0, |d| d.as_secs())
+}
+
+/// The UTC date of `secs` since 1970 as YYYY-MM-DD (civil-from-days, so no date crate is needed
+/// for one line).
+pub fn date_of(secs: u64) -> String {
     let z = (secs / 86_400) as i64 + 719_468;
     let era = z.div_euclid(146_097);
     let doe = z.rem_euclid(146_097);
@@ -188,6 +298,7 @@ fn load_benches(results: &Path) -> Result<(Value, BTreeMap<String, Bench>)> {
                     median_s: f("median_ns"),
                     elements: b.pointer("/throughput/Elements").and_then(Value::as_f64),
                     bytes: b.pointer("/throughput/Bytes").and_then(Value::as_f64),
+                    collected: b["collected"].as_str().map(String::from),
                 },
             );
         }
@@ -459,8 +570,8 @@ pub fn performance_files(
         .unwrap_or_default();
     writeln!(
         md,
-        "Benchmarks collected on {} from a {} ({} logical cores; SIMD: {simd}), built with {}.\n",
-        machine["collected"].as_str().unwrap_or("?"),
+        "Benchmarks collected {} from a {} ({} logical cores; SIMD: {simd}), built with {}.\n",
+        collected_span(&benches, machine["collected"].as_str().unwrap_or("?")),
         machine["cpu"].as_str().unwrap_or("?"),
         machine["logical_cores"],
         machine["rustc"].as_str().unwrap_or("?"),
@@ -687,6 +798,14 @@ pub fn performance_files(
         )?;
     }
 
+    // History of the tracked set.
+    let history = history::load(&results.join(history::HISTORY_FILE))?;
+    let tolerance = super::instructions::TOLERANCE;
+    let counts = super::instructions::load(&results.join(super::instructions::COUNTS_FILE)).ok();
+    let (trend_md, trend_files) =
+        trend::section(&history, counts.as_ref(), compare::THRESHOLD, tolerance)?;
+    md += &trend_md;
+
     // Provenance.
     md += "\n### Where the numbers come from\n\n";
     md += "| peer | command | date | CPU | versions |\n|---|---|---|---|---|\n";
@@ -723,6 +842,7 @@ pub fn performance_files(
         );
         files.push((PathBuf::from(format!("perf/{section}.md")), text));
     }
+    files.extend(trend_files);
     files.push((PathBuf::from("performance.md"), md));
     Ok((files, missing))
 }
@@ -736,6 +856,9 @@ mod tests {
         let d = today();
         assert_eq!(d.len(), 10);
         assert!(d.starts_with("20"), "{d}");
+        assert_eq!(date_of(0), "1970-01-01");
+        assert_eq!(date_of(951_782_400), "2000-02-29");
+        assert_eq!(date_of(1_767_225_599), "2025-12-31");
     }
 
     #[test]
@@ -808,10 +931,35 @@ mod tests {
         )
         .unwrap();
         let out = tmp.path().join("results/perf/criterion.json");
-        collect(&tmp.path().join("crit"), &out).unwrap();
+        // An earlier collection holds a benchmark this sitting did not measure: it is kept.
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        std::fs::write(
+            &out,
+            r#"{"machine":{"collected":"2020-01-02"},"benches":{"old/one":{"median_ns":5.0,"low_ns":4.0,"high_ns":6.0,"throughput":null},"grp/fn":{"median_ns":1.0,"low_ns":1.0,"high_ns":1.0,"throughput":null}}}"#,
+        )
+        .unwrap();
+        let fresh = read_criterion(&tmp.path().join("crit")).unwrap();
+        assert!(fresh["grp/fn"].measured_unix > 1_600_000_000);
+        assert_eq!(collect(&fresh, &out).unwrap(), 1);
         let (_, b) = load_benches(&tmp.path().join("results")).unwrap();
         assert!((b["grp/fn"].median_s - 2e-6).abs() < 1e-18);
         assert_eq!(b["grp/fn"].elements, Some(10.0));
-        assert!(collect(&tmp.path().join("nothing-here"), &out).is_err());
+        assert_eq!(b["grp/fn"].collected.as_deref(), Some(today().as_str()));
+        assert_eq!(b["old/one"].collected.as_deref(), Some("2020-01-02"));
+        assert_eq!(
+            collected_span(&b, "?"),
+            format!("between 2020-01-02 and {}", today())
+        );
+        assert!(read_criterion(&tmp.path().join("nothing-here")).is_err());
+    }
+
+    #[test]
+    fn written_files_are_whole() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("a/b.txt");
+        write_atomically(&path, "one\n").unwrap();
+        write_atomically(&path, "two\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "two\n");
+        assert_eq!(std::fs::read_dir(tmp.path().join("a")).unwrap().count(), 1);
     }
 }

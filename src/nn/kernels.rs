@@ -135,9 +135,7 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
         Accumulate::Separate => gemm_body::<T, false>(p, c),
         Accumulate::Fused => {
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("fma")
-                && std::arch::is_x86_feature_detected!("avx2")
-            {
+            if has_fma3_avx2() {
                 // SAFETY: the CPU has the features the function is compiled for.
                 unsafe { gemm_fused_x86(p, c) };
                 return;
@@ -145,6 +143,23 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
             gemm_body::<T, true>(p, c)
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_fma3_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// The code [`Accumulate::Fused`] products run on this CPU, picked at run time:
+/// `"x86-64 FMA3+AVX2"` or `"portable"` (the compiler's code for the target's baseline, with
+/// the software `fma` where the target has no fused instruction). Instruction counts and
+/// timings are comparable only between runs on the same path.
+pub fn fused_kernel_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if has_fma3_avx2() {
+        return "x86-64 FMA3+AVX2";
+    }
+    "portable"
 }
 
 /// The fused kernel compiled for FMA3 + AVX2, so that `mul_add` becomes one instruction and

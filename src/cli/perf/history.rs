@@ -1,0 +1,487 @@
+//! The committed benchmark history, `results/perf/history.jsonl`: one JSON record per line, one
+//! line per `rlbook perf` collection, each with the commit it measured, the machine, the
+//! calibration figure measured in the same sitting and every benchmark's median and interval.
+//! Timings on a shared machine move with its load; the calibration (a benchmark of pure
+//! arithmetic, [`CALIBRATIONS`]) moves with it, so comparisons divide by it.
+
+use super::Fresh;
+use anyhow::{Context, Result, anyhow, bail};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+/// Where the history lives, relative to the results directory.
+pub const HISTORY_FILE: &str = "perf/history.jsonl";
+
+/// The calibration benchmarks, in order of preference: independent chains of fused
+/// multiply-adds (x86-64 with FMA3 only), else of separate multiplies and adds.
+pub const CALIBRATIONS: [&str; 2] = ["f32_peak_fma/fma_chains", "f32_peak_no_fma/mul_add_chains"];
+
+/// Estimates written more than this long before or after the calibration's are not of the same
+/// sitting and stay out of the record (a whole `cargo bench` takes about ten minutes).
+pub const SITTING_SECONDS: u64 = 3600;
+
+/// A tracked benchmark: its criterion id and the `cargo bench` target that measures it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracked {
+    /// criterion's full id.
+    pub id: &'static str,
+    /// The bench target (`benches/<bench>.rs`).
+    pub bench: &'static str,
+    /// What it measures, for the page.
+    pub what: &'static str,
+}
+
+/// The headline benchmarks: the ones `--compare` fails on and the page charts. One environment
+/// step batch per environment, the DQN update, the PPO updates, a value-iteration sweep, the
+/// REINFORCE update and the A2C episode.
+pub const HEADLINE: &[Tracked] = &[
+    Tracked {
+        id: "env_step/CartPole-v1",
+        bench: "envs",
+        what: "10,000 CartPole steps",
+    },
+    Tracked {
+        id: "env_step/Pendulum-v1",
+        bench: "envs",
+        what: "10,000 Pendulum steps",
+    },
+    Tracked {
+        id: "env_step/MountainCar-v0",
+        bench: "envs",
+        what: "10,000 MountainCar steps",
+    },
+    Tracked {
+        id: "env_step/Taxi-v3",
+        bench: "envs",
+        what: "10,000 Taxi steps",
+    },
+    Tracked {
+        id: "env_step/CliffWalking-v1",
+        bench: "envs",
+        what: "10,000 CliffWalking steps",
+    },
+    Tracked {
+        id: "env_step/Blackjack-v1",
+        bench: "envs",
+        what: "10,000 Blackjack steps",
+    },
+    Tracked {
+        id: "dqn_train_step_4_64_64_2/batch_64_adam",
+        bench: "nn",
+        what: "one DQN update",
+    },
+    Tracked {
+        id: "ppo_update/config_A",
+        bench: "ppo",
+        what: "one PPO update, config A",
+    },
+    Tracked {
+        id: "ppo_update/config_B",
+        bench: "ppo",
+        what: "one PPO update, config B",
+    },
+    Tracked {
+        id: "vi_sweep/10000",
+        bench: "dp",
+        what: "one value-iteration sweep, 10,000 states",
+    },
+    Tracked {
+        id: "pg/reinforce_update_faithful",
+        bench: "pg",
+        what: "one REINFORCE update",
+    },
+    Tracked {
+        id: "pg/a2c_episode_update",
+        bench: "pg",
+        what: "one A2C episode and update",
+    },
+];
+
+/// One benchmark's median time per iteration and its confidence interval (ns).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    /// criterion's median estimate.
+    pub median_ns: f64,
+    /// Lower bound of the median's confidence interval.
+    pub low_ns: f64,
+    /// Upper bound of the median's confidence interval.
+    pub high_ns: f64,
+}
+
+impl Estimate {
+    /// Half the interval's width relative to the median.
+    pub fn relative_half_width(&self) -> f64 {
+        (self.high_ns - self.low_ns) / (2.0 * self.median_ns)
+    }
+}
+
+/// The machine a record was measured on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Machine {
+    /// CPU model name.
+    pub cpu: String,
+    /// Logical cores.
+    pub logical_cores: u64,
+    /// The SIMD flags the kernels care about.
+    pub simd_flags: Vec<String>,
+    /// `rustc --version`.
+    pub rustc: String,
+}
+
+/// The calibration measured in a record's sitting.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Which of [`CALIBRATIONS`].
+    pub bench: String,
+    /// Its arithmetic rate, GFLOP/s (the machine's peak as the sitting saw it).
+    pub gflops: f64,
+    /// Its time per iteration.
+    #[serde(flatten)]
+    pub estimate: Estimate,
+}
+
+/// One collection.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// `git rev-parse HEAD` when the record was made.
+    pub commit: String,
+    /// Whether the measured code (anything tracked outside `results/`) differed from `commit`.
+    pub dirty: bool,
+    /// The sitting's UTC date, YYYY-MM-DD.
+    pub date: String,
+    /// When the calibration was measured (seconds since 1970): identifies the sitting.
+    pub measured_unix: u64,
+    /// Where.
+    pub machine: Machine,
+    /// The sitting's calibration.
+    pub calibration: Calibration,
+    /// Every benchmark measured in the sitting, by criterion id.
+    pub benches: BTreeMap<String, Estimate>,
+}
+
+impl Record {
+    /// Benchmark `id`'s median in units of the calibration's median: the same work measured on
+    /// a busier (or faster) sitting keeps about the same value.
+    pub fn normalised(&self, id: &str) -> Option<f64> {
+        let b = self.benches.get(id)?;
+        Some(b.median_ns / self.calibration.estimate.median_ns)
+    }
+
+    /// The commit's first 10 characters, with `+dirty` when the tree differed.
+    pub fn short_commit(&self) -> String {
+        let c: String = self.commit.chars().take(10).collect();
+        if self.dirty { format!("{c}+dirty") } else { c }
+    }
+
+    /// Whether two records can be compared after normalisation: same calibration benchmark.
+    pub fn comparable(&self, other: &Record) -> bool {
+        self.calibration.bench == other.calibration.bench
+    }
+}
+
+/// The current commit and whether the measured code differs from it.
+pub fn git_state(repo: &Path) -> Result<(String, bool)> {
+    let git = |args: &[&str]| -> Result<String> {
+        let o = Command::new("git")
+            .arg("-C")
+            .arg(repo)
+            .args(args)
+            .output()
+            .context("running git")?;
+        if !o.status.success() {
+            bail!(
+                "git {}: {}",
+                args.join(" "),
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+        }
+        Ok(String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "HEAD"])?;
+    // `rlbook perf` itself writes under results/: only the code (and benches, manifest, ...)
+    // decide whether the measurement is of the commit.
+    let status = git(&[
+        "status",
+        "--porcelain",
+        "--untracked-files=no",
+        "--",
+        ":(top)",
+        ":(top,exclude)results",
+    ])?;
+    Ok((commit, !status.is_empty()))
+}
+
+/// The full hash of revision `rev`.
+pub fn resolve(repo: &Path, rev: &str) -> Result<String> {
+    let o = Command::new("git")
+        .arg("-C")
+        .arg(repo)
+        .args(["rev-parse", "--verify", "--quiet"])
+        .arg(format!("{rev}^{{commit}}"))
+        .output()
+        .context("running git")?;
+    if !o.status.success() {
+        bail!("{rev} is not a commit here");
+    }
+    Ok(String::from_utf8_lossy(&o.stdout).trim().to_string())
+}
+
+/// The record of the sitting in `fresh` (criterion's estimates): the first of [`CALIBRATIONS`]
+/// present, and every benchmark written within [`SITTING_SECONDS`] of it.
+pub fn record_of(
+    fresh: &BTreeMap<String, Fresh>,
+    machine: &serde_json::Value,
+    commit: String,
+    dirty: bool,
+) -> Result<Record> {
+    let (cal_id, cal) = CALIBRATIONS
+        .iter()
+        .find_map(|id| fresh.get(*id).map(|f| (*id, f)))
+        .ok_or_else(|| {
+            anyhow!(
+                "no calibration benchmark ({}) among criterion's estimates: run `cargo bench --bench nn -- f32_peak` in the same sitting",
+                CALIBRATIONS.join(" or ")
+            )
+        })?;
+    let flops = cal
+        .throughput
+        .get("Elements")
+        .and_then(serde_json::Value::as_f64)
+        .ok_or_else(|| anyhow!("{cal_id} declares no FLOP count"))?;
+    let est = |f: &Fresh| Estimate {
+        median_ns: f.median_ns,
+        low_ns: f.low_ns,
+        high_ns: f.high_ns,
+    };
+    let benches = fresh
+        .iter()
+        .filter(|(_, f)| f.measured_unix.abs_diff(cal.measured_unix) <= SITTING_SECONDS)
+        .map(|(id, f)| (id.clone(), est(f)))
+        .collect();
+    let s = |k: &str| machine[k].as_str().unwrap_or("?").to_string();
+    Ok(Record {
+        commit,
+        dirty,
+        date: super::date_of(cal.measured_unix),
+        measured_unix: cal.measured_unix,
+        machine: Machine {
+            cpu: s("cpu"),
+            logical_cores: machine["logical_cores"].as_u64().unwrap_or(0),
+            simd_flags: machine["simd_flags"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|v| v.as_str().map(String::from))
+                        .collect()
+                })
+                .unwrap_or_default(),
+            rustc: s("rustc"),
+        },
+        calibration: Calibration {
+            bench: cal_id.to_string(),
+            gflops: flops / cal.median_ns,
+            estimate: est(cal),
+        },
+        benches,
+    })
+}
+
+/// Every record of the history file, oldest first; no file is an empty history.
+pub fn load(path: &Path) -> Result<Vec<Record>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    };
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l).with_context(|| format!("{}:{}", path.display(), i + 1))
+        })
+        .collect()
+}
+
+/// What [`append`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Appended {
+    /// The record is the file's new last line.
+    Added,
+    /// The file already holds a record of this sitting (made at that commit); nothing changed.
+    AlreadyRecorded(String),
+}
+
+/// Appends `record` to the history at `path`, rewriting the whole file through a temporary file
+/// in the same directory, unless the sitting is recorded already: collecting the same estimates
+/// again (at a later commit, say) is no new measurement.
+pub fn append(path: &Path, record: &Record) -> Result<Appended> {
+    let records = load(path)?;
+    if let Some(r) = records
+        .iter()
+        .find(|r| r.measured_unix == record.measured_unix)
+    {
+        return Ok(Appended::AlreadyRecorded(r.short_commit()));
+    }
+    let mut text = std::fs::read_to_string(path).unwrap_or_default();
+    if !text.is_empty() && !text.ends_with('\n') {
+        text.push('\n');
+    }
+    text += &serde_json::to_string(record)?;
+    text.push('\n');
+    super::write_atomically(path, &text)?;
+    Ok(Appended::Added)
+}
+
+/// The record to compare `fresh` with: the newest of another sitting, or with `rev` the newest
+/// made at that commit.
+pub fn baseline<'a>(
+    history: &'a [Record],
+    fresh: &Record,
+    rev: Option<&str>,
+) -> Result<&'a Record> {
+    let mut candidates = history
+        .iter()
+        .rev()
+        .filter(|r| r.measured_unix != fresh.measured_unix);
+    match rev {
+        None => candidates
+            .next()
+            .ok_or_else(|| anyhow!("the history holds no earlier record to compare with")),
+        Some(hash) => candidates.find(|r| r.commit == hash).ok_or_else(|| {
+            let known: Vec<String> = history.iter().map(Record::short_commit).collect();
+            anyhow!(
+                "no record of commit {hash} in the history (recorded: {})",
+                known.join(", ")
+            )
+        }),
+    }
+}
+
+/// The `cargo bench` commands that measure the tracked set and the calibration, one per bench
+/// target, each with a filter that matches exactly those benchmarks.
+pub fn bench_commands() -> Vec<String> {
+    let mut by_target: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
+    for t in HEADLINE {
+        by_target.entry(t.bench).or_default().push(t.id);
+    }
+    by_target.entry("nn").or_default().push(CALIBRATIONS[0]);
+    by_target
+        .into_iter()
+        .map(|(bench, ids)| format!("cargo bench --bench {bench} -- '^({})$'", ids.join("|")))
+        .collect()
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn fresh(median_ns: f64, measured_unix: u64, flops: Option<u64>) -> Fresh {
+        Fresh {
+            median_ns,
+            low_ns: 0.99 * median_ns,
+            high_ns: 1.01 * median_ns,
+            throughput: flops.map_or(serde_json::Value::Null, |n| json!({ "Elements": n })),
+            measured_unix,
+        }
+    }
+
+    /// A record of one sitting at `t` with the calibration at `cal_ns` and `benches` as
+    /// (id, median ns).
+    pub(crate) fn record(commit: &str, t: u64, cal_ns: f64, benches: &[(&str, f64)]) -> Record {
+        let mut f: BTreeMap<String, Fresh> = benches
+            .iter()
+            .map(|&(id, ns)| (id.to_string(), fresh(ns, t, None)))
+            .collect();
+        f.insert(CALIBRATIONS[0].into(), fresh(cal_ns, t, Some(1000)));
+        let machine = json!({"cpu": "test cpu", "logical_cores": 2, "simd_flags": ["fma"], "rustc": "rustc 1"});
+        record_of(&f, &machine, commit.into(), false).unwrap()
+    }
+
+    #[test]
+    fn a_record_keeps_only_its_sitting() {
+        let mut f = BTreeMap::new();
+        f.insert(CALIBRATIONS[0].to_string(), fresh(10.0, 100_000, Some(480)));
+        f.insert("near".to_string(), fresh(5.0, 100_000 + 600, None));
+        f.insert(
+            "stale".to_string(),
+            fresh(5.0, 100_000 - SITTING_SECONDS - 1, None),
+        );
+        let r = record_of(&f, &json!({}), "abc".into(), true).unwrap();
+        assert!(r.benches.contains_key("near") && !r.benches.contains_key("stale"));
+        assert_eq!(r.calibration.gflops, 48.0);
+        assert_eq!(r.normalised("near"), Some(0.5));
+        assert_eq!(r.short_commit(), "abc+dirty");
+        f.remove(CALIBRATIONS[0]);
+        assert!(record_of(&f, &json!({}), "abc".into(), false).is_err());
+    }
+
+    #[test]
+    fn append_adds_one_line_per_sitting() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("perf/history.jsonl");
+        let a = record("aaa", 1000, 10.0, &[("x", 1.0)]);
+        let b = record("bbb", 9000, 10.0, &[("x", 2.0)]);
+        assert_eq!(append(&path, &a).unwrap(), Appended::Added);
+        assert_eq!(append(&path, &b).unwrap(), Appended::Added);
+        // The same sitting collected again, even at a later commit, is no new record.
+        let again = Record {
+            commit: "ccc".into(),
+            ..b.clone()
+        };
+        assert_eq!(
+            append(&path, &again).unwrap(),
+            Appended::AlreadyRecorded("bbb".into())
+        );
+        let h = load(&path).unwrap();
+        assert_eq!(h, vec![a.clone(), b.clone()]);
+        assert_eq!(std::fs::read_to_string(&path).unwrap().lines().count(), 2);
+        // No temporary file is left beside it.
+        assert_eq!(
+            std::fs::read_dir(path.parent().unwrap()).unwrap().count(),
+            1
+        );
+
+        let fresh = record("ddd", 20_000, 10.0, &[("x", 1.0)]);
+        assert_eq!(baseline(&h, &fresh, None).unwrap().commit, "bbb");
+        assert_eq!(baseline(&h, &fresh, Some("aaa")).unwrap().commit, "aaa");
+        assert!(baseline(&h, &fresh, Some("zzz")).is_err());
+        // The fresh sitting itself, once appended, is not its own baseline.
+        assert_eq!(baseline(&h, &b, None).unwrap().commit, "aaa");
+    }
+
+    #[test]
+    fn bench_commands_cover_the_tracked_set() {
+        let cmds = bench_commands().join("\n");
+        for t in HEADLINE {
+            assert!(cmds.contains(t.id), "{} not measured by {cmds}", t.id);
+        }
+        assert!(cmds.contains("cargo bench --bench nn -- '^(dqn_train_step_4_64_64_2/batch_64_adam|f32_peak_fma/fma_chains)$'"), "{cmds}");
+    }
+
+    /// Every headline benchmark is one that the committed measurements hold, so a renamed
+    /// benchmark cannot silently drop out of the tracked set.
+    #[test]
+    fn headline_benchmarks_exist() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let doc: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(root.join("results").join(super::super::CRITERION_FILE))
+                .unwrap(),
+        )
+        .unwrap();
+        for t in HEADLINE.iter().map(|t| t.id).chain(CALIBRATIONS) {
+            assert!(doc["benches"].get(t).is_some(), "{t} is not a benchmark");
+        }
+        for t in HEADLINE {
+            assert!(
+                root.join("benches")
+                    .join(format!("{}.rs", t.bench))
+                    .is_file(),
+                "{}",
+                t.bench
+            );
+        }
+    }
+}
