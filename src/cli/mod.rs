@@ -240,13 +240,19 @@ fn perf_command(
         });
     }
     let file = results.join(perf::CRITERION_FILE);
-    let kept = perf::collect(&fresh, &file)?;
-    println!(
-        "{} ({} benchmarks from {}, {kept} kept from before)",
-        file.display(),
-        fresh.len(),
-        criterion.display()
-    );
+    match perf::collect(&fresh, &file)? {
+        perf::Collected::Written { kept } => println!(
+            "{} ({} benchmarks from {}, {kept} kept from before)",
+            file.display(),
+            fresh.len(),
+            criterion.display()
+        ),
+        perf::Collected::Unchanged { theirs, ours } => println!(
+            "{} unchanged: its benchmarks ran on {theirs}, this sitting measured only {} of them on {ours} (the whole `cargo bench` replaces it)",
+            file.display(),
+            fresh.len()
+        ),
+    }
     match sitting() {
         Ok(record) => match history::append(&history_path, &record)? {
             history::Appended::Added => println!(

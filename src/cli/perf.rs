@@ -79,24 +79,49 @@ pub fn read_criterion(criterion: &Path) -> Result<BTreeMap<String, Fresh>> {
     Ok(benches)
 }
 
+/// What [`collect`] did with the estimates file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Collected {
+    /// Written, keeping this many benchmarks of the earlier file that the sitting lacks.
+    Written {
+        /// Earlier benchmarks kept.
+        kept: usize,
+    },
+    /// Left as it was: the sitting measured only part of it on another CPU, and the page
+    /// would set this machine's figures beside the other's.
+    Unchanged {
+        /// The file's CPU.
+        theirs: String,
+        /// This machine's CPU.
+        ours: String,
+    },
+}
+
 /// Writes the estimates in `fresh`, with a description of the machine, to `out` (atomically).
 /// Benchmarks that `out` already holds and `fresh` lacks are kept with the date they were
-/// collected on, so that re-measuring a few benchmarks leaves the others on the page. Returns
-/// how many were kept.
-pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<usize> {
+/// collected on, so that re-measuring a few benchmarks leaves the others on the page; but only
+/// on the same CPU: a partial sitting on another CPU leaves `out` unchanged.
+pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<Collected> {
+    let machine = machine();
     let mut benches = serde_json::Map::new();
     if let Ok(old) = read_json(out) {
         let old_date = old.pointer("/machine/collected").cloned();
-        if let Some(map) = old["benches"].as_object() {
-            for (id, b) in map {
-                let mut b = b.clone();
-                if b.get("collected").is_none()
-                    && let (Some(obj), Some(d)) = (b.as_object_mut(), &old_date)
-                {
-                    obj.insert("collected".into(), d.clone());
-                }
-                benches.insert(id.clone(), b);
+        let (theirs, ours) = (&old["machine"]["cpu"], &machine["cpu"]);
+        let map = old["benches"].as_object().cloned().unwrap_or_default();
+        let partial = map.keys().any(|id| !fresh.contains_key(id));
+        if partial && theirs != ours {
+            return Ok(Collected::Unchanged {
+                theirs: theirs.as_str().unwrap_or("?").to_string(),
+                ours: ours.as_str().unwrap_or("?").to_string(),
+            });
+        }
+        for (id, mut b) in map {
+            if b.get("collected").is_none()
+                && let (Some(obj), Some(d)) = (b.as_object_mut(), &old_date)
+            {
+                obj.insert("collected".into(), d.clone());
             }
+            benches.insert(id, b);
         }
     }
     let kept = benches.keys().filter(|id| !fresh.contains_key(*id)).count();
@@ -113,12 +138,12 @@ pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<usize> {
         );
     }
     let doc = json!({
-        "machine": machine(),
+        "machine": machine,
         "command": "cargo bench && cargo run --release -- perf",
         "benches": benches,
     });
     write_atomically(out, &(serde_json::to_string_pretty(&doc)? + "\n"))?;
-    Ok(kept)
+    Ok(Collected::Written { kept })
 }
 
 fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
@@ -933,14 +958,31 @@ mod tests {
         let out = tmp.path().join("results/perf/criterion.json");
         // An earlier collection holds a benchmark this sitting did not measure: it is kept.
         std::fs::create_dir_all(out.parent().unwrap()).unwrap();
-        std::fs::write(
-            &out,
-            r#"{"machine":{"collected":"2020-01-02"},"benches":{"old/one":{"median_ns":5.0,"low_ns":4.0,"high_ns":6.0,"throughput":null},"grp/fn":{"median_ns":1.0,"low_ns":1.0,"high_ns":1.0,"throughput":null}}}"#,
-        )
-        .unwrap();
+        let earlier = |cpu: &Value| {
+            json!({
+                "machine": {"collected": "2020-01-02", "cpu": cpu},
+                "benches": {
+                    "old/one": {"median_ns": 5.0, "low_ns": 4.0, "high_ns": 6.0, "throughput": null},
+                    "grp/fn": {"median_ns": 1.0, "low_ns": 1.0, "high_ns": 1.0, "throughput": null},
+                },
+            })
+            .to_string()
+        };
         let fresh = read_criterion(&tmp.path().join("crit")).unwrap();
         assert!(fresh["grp/fn"].measured_unix > 1_600_000_000);
-        assert_eq!(collect(&fresh, &out).unwrap(), 1);
+        // Measured on another CPU, the earlier file is left alone.
+        let other = earlier(&json!("another CPU"));
+        std::fs::write(&out, &other).unwrap();
+        assert!(matches!(
+            collect(&fresh, &out).unwrap(),
+            Collected::Unchanged { .. }
+        ));
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), other);
+        std::fs::write(&out, earlier(&machine()["cpu"])).unwrap();
+        assert_eq!(
+            collect(&fresh, &out).unwrap(),
+            Collected::Written { kept: 1 }
+        );
         let (_, b) = load_benches(&tmp.path().join("results")).unwrap();
         assert!((b["grp/fn"].median_s - 2e-6).abs() < 1e-18);
         assert_eq!(b["grp/fn"].elements, Some(10.0));

@@ -55,6 +55,8 @@ pub struct Comparison {
     pub unmeasured: Vec<String>,
     /// The threshold applied.
     pub threshold: f64,
+    /// Why the normalised changes say less than usual, if they do (another CPU, say).
+    pub caveat: Option<String>,
 }
 
 impl Comparison {
@@ -99,6 +101,9 @@ impl Comparison {
                 100.0 * r.change,
                 100.0 * r.band,
             );
+        }
+        if let Some(c) = &self.caveat {
+            let _ = writeln!(out, "note: {c}");
         }
         if !self.unmeasured.is_empty() {
             let _ = writeln!(out, "not in both sittings: {}", self.unmeasured.join(", "));
@@ -151,7 +156,7 @@ pub fn compare(fresh: &Record, base: &Record, history: &[Record], threshold: f64
             unmeasured.push(t.id.to_string());
         }
     }
-    let comparable = fresh.comparable(base);
+    let comparable = fresh.same_calibration(base);
     for (id, f) in &fresh.benches {
         let Some(b) = base.benches.get(id) else {
             continue;
@@ -187,6 +192,19 @@ pub fn compare(fresh: &Record, base: &Record, history: &[Record], threshold: f64
         rows,
         unmeasured,
         threshold,
+        caveat: if fresh.machine.cpu != base.machine.cpu {
+            Some(format!(
+                "the baseline ran on {}, this sitting on {}: the changes include the difference between the CPUs",
+                base.machine.cpu, fresh.machine.cpu
+            ))
+        } else if !comparable {
+            Some(format!(
+                "the sittings have different calibrations ({} and {}): changes are raw",
+                base.calibration.bench, fresh.calibration.bench
+            ))
+        } else {
+            None
+        },
     }
 }
 

@@ -175,9 +175,15 @@ impl Record {
         if self.dirty { format!("{c}+dirty") } else { c }
     }
 
-    /// Whether two records can be compared after normalisation: same calibration benchmark.
-    pub fn comparable(&self, other: &Record) -> bool {
+    /// Whether two records were normalised by the same calibration benchmark.
+    pub fn same_calibration(&self, other: &Record) -> bool {
         self.calibration.bench == other.calibration.bench
+    }
+
+    /// Whether two records come from the same CPU with the same calibration: only then does
+    /// the ratio of their normalised times say something about the code alone.
+    pub fn comparable(&self, other: &Record) -> bool {
+        self.same_calibration(other) && self.machine.cpu == other.machine.cpu
     }
 }
 
@@ -334,22 +340,26 @@ pub fn append(path: &Path, record: &Record) -> Result<Appended> {
     Ok(Appended::Added)
 }
 
-/// The record to compare `fresh` with: the newest of another sitting, or with `rev` the newest
-/// made at that commit.
+/// The record to compare `fresh` with: the newest of another sitting (on the same CPU if the
+/// history has one), or with `rev` the newest made at that commit (likewise).
 pub fn baseline<'a>(
     history: &'a [Record],
     fresh: &Record,
     rev: Option<&str>,
 ) -> Result<&'a Record> {
-    let mut candidates = history
-        .iter()
-        .rev()
-        .filter(|r| r.measured_unix != fresh.measured_unix);
+    let candidates = || {
+        history
+            .iter()
+            .rev()
+            .filter(|r| r.measured_unix != fresh.measured_unix)
+            .filter(move |r| rev.is_none_or(|h| r.commit == h))
+    };
+    let pick = candidates()
+        .find(|r| r.comparable(fresh))
+        .or_else(|| candidates().next());
     match rev {
-        None => candidates
-            .next()
-            .ok_or_else(|| anyhow!("the history holds no earlier record to compare with")),
-        Some(hash) => candidates.find(|r| r.commit == hash).ok_or_else(|| {
+        None => pick.ok_or_else(|| anyhow!("the history holds no earlier record to compare with")),
+        Some(hash) => pick.ok_or_else(|| {
             let known: Vec<String> = history.iter().map(Record::short_commit).collect();
             anyhow!(
                 "no record of commit {hash} in the history (recorded: {})",
@@ -450,6 +460,12 @@ pub(crate) mod tests {
         assert!(baseline(&h, &fresh, Some("zzz")).is_err());
         // The fresh sitting itself, once appended, is not its own baseline.
         assert_eq!(baseline(&h, &b, None).unwrap().commit, "aaa");
+        // A newer record from another CPU is passed over for one from this CPU.
+        let mut elsewhere = record("eee", 15_000, 10.0, &[("x", 1.0)]);
+        elsewhere.machine.cpu = "another cpu".into();
+        let h2 = [a.clone(), b.clone(), elsewhere.clone()];
+        assert_eq!(baseline(&h2, &fresh, None).unwrap().commit, "bbb");
+        assert_eq!(baseline(&[elsewhere], &fresh, None).unwrap().commit, "eee");
     }
 
     #[test]

@@ -29,8 +29,8 @@ const CHARTS: [Chart; 2] = [
     ),
 ];
 
-/// Benchmark `id`'s normalised time in each record that has it, relative to the first such
-/// record comparable with the newest: (record number from 1, ratio).
+/// Benchmark `id`'s normalised time in each record that has it and ran on the newest record's
+/// CPU, relative to the first of them: (record number from 1, ratio).
 fn relative(history: &[Record], id: &str) -> Vec<(usize, f64)> {
     let Some(newest) = history.last() else {
         return Vec::new();
@@ -58,7 +58,7 @@ pub fn section(
     let mut files = Vec::new();
     writeln!(
         md,
-        "Every `rlbook perf` adds one record to `results/{HISTORY_FILE}`: the commit, the machine, every benchmark's median and interval, and the calibration measured in the same sitting, `{}` (independent chains of fused multiply-adds, the most arithmetic one core does). A sitting on a busy machine runs the calibration slower too, so each time below is divided by its sitting's calibration time and then by the first record's: 1.00 is the first record's speed, 1.20 is 20% slower.\n",
+        "Every `rlbook perf` adds one record to `results/{HISTORY_FILE}`: the commit, the machine, every benchmark's median and interval, and the calibration measured in the same sitting, `{}` (independent chains of fused multiply-adds, the most arithmetic one core does). A sitting on a busy machine runs the calibration slower too, so each time below is divided by its sitting's calibration time and then by that of the first record: 1.00 is the first record's speed, 1.20 is 20% slower. Only records from the newest record's CPU are set against each other (the others show as –): a different processor changes the ratios too.\n",
         CALIBRATIONS[0]
     )?;
     if history.is_empty() {
