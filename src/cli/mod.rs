@@ -91,12 +91,13 @@ enum Command {
         #[arg(long, default_value = "tools/peers/results")]
         peers: PathBuf,
         /// Instead of collecting, compare criterion's estimates with the newest record of the
-        /// history (or the record made at commit REV), each time divided by its sitting's
-        /// calibration (the fused multiply-add chains); writes nothing. Exits 1 when a headline
-        /// benchmark is slower by more than its noise band and by more than 25%: these 2-core
-        /// machines are shared with other jobs, so the same commit measured twice moves by tens
-        /// of percent, and the calibration only removes the part that slows all arithmetic
-        /// alike. The deterministic check is `rlbook instructions`.
+        /// history from this CPU (or the record made at commit REV): each benchmark's fastest
+        /// sample divided by the sitting's calibration (the fused multiply-add chains), with a
+        /// noise band from criterion's intervals and the history; writes nothing. Exits 1 when a
+        /// headline benchmark is slower by more than its noise band and by more than 25%: these
+        /// 2-core machines are shared with other jobs, so the same code measured twice moves by
+        /// tens of percent in the median and by up to a few percent (some benchmarks far more)
+        /// in the normalised fastest sample. The deterministic check is `rlbook instructions`.
         #[arg(long, value_name = "REV", num_args = 0..=1, default_missing_value = "")]
         compare: Option<String>,
     },

@@ -59,6 +59,10 @@ pub struct Fresh {
     pub low_ns: f64,
     /// Upper bound of the median's confidence interval (ns).
     pub high_ns: f64,
+    /// The fastest sample's time per iteration (ns), from criterion's `sample.json`: load on a
+    /// shared machine only ever adds time, so the fastest sample moves far less between
+    /// sittings than the median.
+    pub fastest_ns: Option<f64>,
     /// criterion's throughput declaration (`{"Elements": n}`, `{"Bytes": n}` or null).
     pub throughput: Value,
     /// When criterion wrote the estimate (seconds since 1970, UTC).
@@ -181,6 +185,7 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
                     median_ns: m,
                     low_ns: lo,
                     high_ns: hi,
+                    fastest_ns: fastest_sample(&path.join("sample.json")),
                     throughput: meta["throughput"].clone(),
                     measured_unix,
                 },
@@ -190,6 +195,18 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The smallest time per iteration among criterion's samples (`times[i] / iters[i]`).
+fn fastest_sample(path: &Path) -> Option<f64> {
+    let s = read_json(path).ok()?;
+    let (times, iters) = (s["times"].as_array()?, s["iters"].as_array()?);
+    times
+        .iter()
+        .zip(iters)
+        .filter_map(|(t, n)| Some(t.as_f64()? / n.as_f64()?))
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .min_by(f64::total_cmp)
 }
 
 fn read_json(path: &Path) -> Result<Value> {
@@ -951,6 +968,11 @@ mod tests {
         )
         .unwrap();
         std::fs::write(
+            new.join("sample.json"),
+            r#"{"sampling_mode":"Linear","iters":[1.0,2.0,3.0],"times":[2100.0,3700.0,6000.0]}"#,
+        )
+        .unwrap();
+        std::fs::write(
             new.join("estimates.json"),
             r#"{"median":{"point_estimate":2000.0,"confidence_interval":{"lower_bound":1900.0,"upper_bound":2100.0}}}"#,
         )
@@ -970,6 +992,7 @@ mod tests {
         };
         let fresh = read_criterion(&tmp.path().join("crit")).unwrap();
         assert!(fresh["grp/fn"].measured_unix > 1_600_000_000);
+        assert_eq!(fresh["grp/fn"].fastest_ns, Some(1850.0));
         // Measured on another CPU, the earlier file is left alone.
         let other = earlier(&json!("another CPU"));
         std::fs::write(&out, &other).unwrap();

@@ -8,10 +8,12 @@ use std::fmt::Write as _;
 
 /// The smallest normalised slow-down of a headline benchmark that fails `--compare`, as a
 /// fraction. On the 2-core machines this project is measured on, which other jobs share, one
-/// benchmark's median moves by tens of percent between sittings; dividing by the calibration
-/// removes the part that slows all arithmetic alike, not the rest (caches and memory bandwidth
-/// shared with the other jobs), so a smaller threshold would flag noise; a change that makes a
-/// kernel 30% slower still shows.
+/// benchmark's median moves by tens of percent between sittings of the same code. The
+/// comparison is therefore on the fastest sample over the calibration's fastest sample (load
+/// only adds time): between two sittings of the same code at a load average of 8 to 9, that
+/// moved by at most 6% for eight of the twelve headline benchmarks and by 28% to 69% for the
+/// other four, which the noise band from the history then covers. 25% is four times the first
+/// figure; a change that makes a kernel 30% slower still shows.
 pub const THRESHOLD: f64 = 0.25;
 
 /// One benchmark's change between the two sittings.
@@ -23,7 +25,8 @@ pub struct Row {
     pub headline: bool,
     /// Raw change of the median, as a fraction (+0.3 = 30% slower).
     pub raw: f64,
-    /// Change of the median divided by the calibration, as a fraction.
+    /// Change of the fastest sample divided by the calibration's fastest sample, as a
+    /// fraction: what the verdict is on.
     pub change: f64,
     /// Noise band of `change`: the larger of the criterion intervals' combined half-width and
     /// the median step between successive records in the history.
@@ -72,14 +75,14 @@ impl Comparison {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "against {}; calibration {:+.1}% (time of the fused multiply-add chains)",
+            "against {}; calibration {:+.1}% (fastest sample of the fused multiply-add chains)",
             self.baseline,
             100.0 * self.calibration
         );
         let _ = writeln!(
             out,
             "{:<44} {:>8} {:>11} {:>8}  verdict",
-            "benchmark", "raw", "normalised", "noise"
+            "benchmark", "median", "normalised", "noise"
         );
         for r in &self.rows {
             let verdict = if r.slower(self.threshold) {
@@ -110,7 +113,7 @@ impl Comparison {
         }
         let _ = writeln!(
             out,
-            "* headline: fails when slower (normalised) by more than its noise band and {:.0}%",
+            "median: raw change of criterion's median; normalised: change of the fastest sample over the calibration's\n* headline: fails when slower (normalised) by more than its noise band and {:.0}%",
             100.0 * self.threshold
         );
         if self.failed() {
@@ -166,9 +169,9 @@ pub fn compare(fresh: &Record, base: &Record, history: &[Record], threshold: f64
         }
         let raw = f.median_ns / b.median_ns - 1.0;
         let change = if comparable {
-            (f.median_ns / cf.median_ns) / (b.median_ns / cb.median_ns) - 1.0
+            (f.typical_ns() / cf.typical_ns()) / (b.typical_ns() / cb.typical_ns()) - 1.0
         } else {
-            raw
+            f.typical_ns() / b.typical_ns() - 1.0
         };
         let ci = [f, b, &cf, &cb]
             .iter()
@@ -188,7 +191,7 @@ pub fn compare(fresh: &Record, base: &Record, history: &[Record], threshold: f64
     rows.sort_by(|a, b| b.headline.cmp(&a.headline).then(a.id.cmp(&b.id)));
     Comparison {
         baseline: format!("{} ({})", base.short_commit(), base.date),
-        calibration: cf.median_ns / cb.median_ns - 1.0,
+        calibration: cf.typical_ns() / cb.typical_ns() - 1.0,
         rows,
         unmeasured,
         threshold,

@@ -108,12 +108,21 @@ pub struct Estimate {
     pub low_ns: f64,
     /// Upper bound of the median's confidence interval.
     pub high_ns: f64,
+    /// The fastest sample's time per iteration ([`Fresh::fastest_ns`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fastest_ns: Option<f64>,
 }
 
 impl Estimate {
     /// Half the interval's width relative to the median.
     pub fn relative_half_width(&self) -> f64 {
         (self.high_ns - self.low_ns) / (2.0 * self.median_ns)
+    }
+
+    /// The time comparisons use: the fastest sample, or the median where no samples were
+    /// kept.
+    pub fn typical_ns(&self) -> f64 {
+        self.fastest_ns.unwrap_or(self.median_ns)
     }
 }
 
@@ -135,7 +144,8 @@ pub struct Machine {
 pub struct Calibration {
     /// Which of [`CALIBRATIONS`].
     pub bench: String,
-    /// Its arithmetic rate, GFLOP/s (the machine's peak as the sitting saw it).
+    /// Its arithmetic rate in the fastest sample, GFLOP/s (the machine's peak as the sitting
+    /// saw it).
     pub gflops: f64,
     /// Its time per iteration.
     #[serde(flatten)]
@@ -162,11 +172,12 @@ pub struct Record {
 }
 
 impl Record {
-    /// Benchmark `id`'s median in units of the calibration's median: the same work measured on
-    /// a busier (or faster) sitting keeps about the same value.
+    /// Benchmark `id`'s fastest sample in units of the calibration's fastest sample
+    /// ([`Estimate::typical_ns`]): the same work measured on a slower-clocked (or faster)
+    /// sitting keeps about the same value.
     pub fn normalised(&self, id: &str) -> Option<f64> {
         let b = self.benches.get(id)?;
-        Some(b.median_ns / self.calibration.estimate.median_ns)
+        Some(b.typical_ns() / self.calibration.estimate.typical_ns())
     }
 
     /// The commit's first 10 characters, with `+dirty` when the tree differed.
@@ -260,6 +271,7 @@ pub fn record_of(
         median_ns: f.median_ns,
         low_ns: f.low_ns,
         high_ns: f.high_ns,
+        fastest_ns: f.fastest_ns,
     };
     let benches = fresh
         .iter()
@@ -287,7 +299,7 @@ pub fn record_of(
         },
         calibration: Calibration {
             bench: cal_id.to_string(),
-            gflops: flops / cal.median_ns,
+            gflops: flops / est(cal).typical_ns(),
             estimate: est(cal),
         },
         benches,
@@ -393,6 +405,7 @@ pub(crate) mod tests {
             median_ns,
             low_ns: 0.99 * median_ns,
             high_ns: 1.01 * median_ns,
+            fastest_ns: Some(median_ns),
             throughput: flops.map_or(serde_json::Value::Null, |n| json!({ "Elements": n })),
             measured_unix,
         }

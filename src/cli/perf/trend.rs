@@ -58,7 +58,7 @@ pub fn section(
     let mut files = Vec::new();
     writeln!(
         md,
-        "Every `rlbook perf` adds one record to `results/{HISTORY_FILE}`: the commit, the machine, every benchmark's median and interval, and the calibration measured in the same sitting, `{}` (independent chains of fused multiply-adds, the most arithmetic one core does). A sitting on a busy machine runs the calibration slower too, so each time below is divided by its sitting's calibration time and then by that of the first record: 1.00 is the first record's speed, 1.20 is 20% slower. Only records from the newest record's CPU are set against each other (the others show as –): a different processor changes the ratios too.\n",
+        "Every `rlbook perf` adds one record to `results/{HISTORY_FILE}`: the commit, the machine, every benchmark's median and interval, and the calibration measured in the same sitting, `{}` (independent chains of fused multiply-adds, the most arithmetic one core does). Load from other jobs only ever adds time, so the figures below use each benchmark's fastest sample (criterion takes 10 to 100), which moves far less between sittings than the median; each is divided by the calibration's fastest sample in the same sitting, which removes a slower-clocked or different sitting, and then by the first record's value: 1.00 is the first record's speed, 1.20 is 20% slower. The latest median column is criterion's median as usual. Only records from the newest record's CPU are set against each other (the others show as –): a different processor changes the ratios too.\n",
         CALIBRATIONS[0]
     )?;
     if history.is_empty() {
@@ -135,7 +135,7 @@ pub fn section(
     }
     writeln!(
         md,
-        "\n**Comparing a change.** `rlbook perf --compare` sets the estimates criterion holds now against the newest record (`--compare REV`: the record made at commit REV), divides both by their calibration, and gives each benchmark's change with its noise band: the larger of the criterion intervals' combined half-width and the median step between successive records. It writes nothing, and exits with failure when a headline benchmark is slower by more than its noise band and by more than {:.0}%. The threshold is that high because these machines have two cores shared with other jobs: the same commit measured twice moves by tens of percent, and dividing by the calibration removes the part that slows all arithmetic alike, not contention for caches and memory. A 30% slower kernel still shows.",
+        "\n**Comparing a change.** `rlbook perf --compare` sets the estimates criterion holds now against the newest record from the same CPU (`--compare REV`: the record made at commit REV), normalised as above, and gives each benchmark's change with its noise band: the larger of the criterion intervals' combined half-width and the median step between successive records of that benchmark. It writes nothing, and exits with failure when a headline benchmark is slower by more than its noise band and by more than {:.0}%. The threshold is that high because these machines have two cores shared with other jobs: the same code measured twice moves by tens of percent in the median, and even the normalised fastest sample moves by a few percent for most benchmarks and by tens of percent for some when the machine is overloaded; those get wide noise bands from the history. A kernel made 30% slower still shows.",
         100.0 * threshold
     )?;
     writeln!(
