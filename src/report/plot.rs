@@ -199,6 +199,28 @@ pub fn line_chart(
     series: &[Series],
     log_y: bool,
 ) -> Result<String> {
+    chart(title, x_label, y_label, series, log_y, false)
+}
+
+/// A [`line_chart`] over a count (record 1, 2, 3, ...): x ticks at whole numbers only, and a
+/// marker at every point, since such charts often have only a few.
+pub fn line_chart_counted(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<String> {
+    chart(title, x_label, y_label, series, false, true)
+}
+
+fn chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    log_y: bool,
+    counted: bool,
+) -> Result<String> {
     let xs = series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))
@@ -247,14 +269,25 @@ pub fn line_chart(
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
-                chart
-                    .configure_mesh()
-                    .x_desc(x_label)
+                let mut mesh = chart.configure_mesh();
+                mesh.x_desc(x_label)
                     .y_desc(y_label)
                     .x_label_formatter(&|x| tick_label(*x))
-                    .y_label_formatter(&|y| tick_label(*y))
-                    .draw()
-                    .map_err(err)?;
+                    .y_label_formatter(&|y| tick_label(*y));
+                if counted {
+                    // One label per whole number (plotters would otherwise put ten between two
+                    // records), no fine grid between them.
+                    mesh.x_labels((x1 - x0).round() as usize + 1)
+                        .x_max_light_lines(0)
+                        .x_label_formatter(&|x| {
+                            if x.fract() == 0.0 {
+                                tick_label(*x)
+                            } else {
+                                String::new()
+                            }
+                        });
+                }
+                mesh.draw().map_err(err)?;
                 for (i, s) in series.iter().enumerate() {
                     let color = PALETTE[i % PALETTE.len()];
                     if let Some(band) = &s.band {
@@ -269,8 +302,13 @@ pub fn line_chart(
                     }
                     let pts = s.points.iter().copied().filter(|p| !log_y || p.1 > 0.0);
                     chart
-                        .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                        .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                         .map_err(err)?;
+                    if counted {
+                        chart
+                            .draw_series(pts.map(|p| Circle::new(p, 3, color.filled())))
+                            .map_err(err)?;
+                    }
                 }
             }};
         }

@@ -7,7 +7,7 @@ use super::{GeneratedFile, fmt_time, sig3};
 use crate::cli::instructions::Counts;
 use crate::cli::instructions::workloads::WORKLOADS;
 use anyhow::Result;
-use rlbook::report::plot::{Series, line_chart};
+use rlbook::report::plot::{Series, line_chart_counted};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -119,12 +119,11 @@ pub fn section(
             if series.is_empty() {
                 continue;
             }
-            let svg = line_chart(
+            let svg = line_chart_counted(
                 &format!("Tracked {title}, normalised"),
                 "record",
-                "time / calibration, relative to the first record",
+                "fastest sample / calibration, relative to record 1",
                 &series,
-                false,
             )?;
             writeln!(
                 md,
@@ -135,7 +134,7 @@ pub fn section(
     }
     writeln!(
         md,
-        "\n**Comparing a change.** `rlbook perf --compare` sets the estimates criterion holds now against the newest record from the same CPU (`--compare REV`: the record made at commit REV), normalised as above, and gives each benchmark's change with its noise band: the larger of the criterion intervals' combined half-width and the median step between successive records of that benchmark. It writes nothing, and exits with failure when a headline benchmark is slower by more than its noise band and by more than {:.0}%. The threshold is that high because these machines have two cores shared with other jobs: the same code measured twice moves by tens of percent in the median, and even the normalised fastest sample moves by a few percent for most benchmarks and by tens of percent for some when the machine is overloaded; those get wide noise bands from the history. A kernel made 30% slower still shows.",
+        "\n**Comparing a change.** `rlbook perf --compare` sets the estimates criterion holds now against the newest record from the same CPU (`--compare REV`: the record made at commit REV), normalised as above, and gives each benchmark's change with its noise band: the larger of the criterion intervals' combined half-width and the median step between successive records of that benchmark. It writes nothing, and exits with failure when a headline benchmark is slower by more than its noise band and by more than {:.0}%. The threshold is that high because these machines have two cores shared with other jobs: the same code measured twice moves by tens of percent in the median, and even the normalised fastest sample moves by a few percent for some benchmarks and by tens of percent for others when the machine is overloaded; those get wide noise bands from the history. A kernel made 30% slower still shows where the noise is small.",
         100.0 * threshold
     )?;
     writeln!(
