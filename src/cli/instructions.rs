@@ -177,7 +177,7 @@ pub fn judge(committed: &Counts, measured: &Counts, tolerance: f64) -> Verdict {
     }
     let _ = writeln!(
         report,
-        "{:<26} {:>14} {:>14} {:>8}",
+        "{:<26} {:>14} {:>14} {:>9}",
         "workload", "committed", "measured", "change"
     );
     let mut cheaper = Vec::new();
@@ -203,7 +203,7 @@ pub fn judge(committed: &Counts, measured: &Counts, tolerance: f64) -> Verdict {
         };
         let _ = writeln!(
             report,
-            "{name:<26} {then:>14} {now:>14} {:>+7.2}%{mark}",
+            "{name:<26} {then:>14} {now:>14} {:>+8.3}%{mark}",
             100.0 * change
         );
     }
