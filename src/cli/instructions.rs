@@ -18,9 +18,11 @@ use std::process::Command;
 pub const COUNTS_FILE: &str = "perf/instructions.json";
 
 /// The largest increase of a workload's count that passes, as a fraction. The counts are exact
-/// for a given binary (the same total on every run, measured twice before each recording), so
-/// the tolerance only has to absorb harmless code-layout changes elsewhere in the binary; an
-/// extra pass over a workload's data costs far more than 2%.
+/// for a given binary (the same total on every run; `--update` counts twice and records nothing
+/// unless both agree), and moving the binary to another directory or changing code outside the
+/// workloads shifted a few of them by at most 0.006%, so 2% is a wide margin for such layout
+/// effects while an extra loop in a hot path costs more (four extra iterations of a trivial
+/// loop in CartPole's step: +3.9%).
 pub const TOLERANCE: f64 = 0.02;
 
 /// How to re-record the counts after a change that is meant to cost more (or less).
@@ -46,12 +48,18 @@ pub struct Counts {
     pub counts: BTreeMap<String, u64>,
 }
 
-/// The profile this binary was built with, as the counts file names it.
-fn profile() -> &'static str {
-    if cfg!(debug_assertions) {
+/// The profile this binary was built with, and the features that change the counted code, as
+/// the counts file names them.
+fn profile() -> String {
+    let base = if cfg!(debug_assertions) {
         "dev (opt-level 2, debug assertions)"
     } else {
         "release"
+    };
+    if cfg!(feature = "platform-libm") {
+        format!("{base}, feature platform-libm")
+    } else {
+        base.to_string()
     }
 }
 
@@ -118,7 +126,7 @@ pub fn measure() -> Result<Counts> {
     Ok(Counts {
         tool: format!("{version} --tool=callgrind --cache-sim=no --toggle-collect={TOGGLE}"),
         rustc: crate::cli::perf::rustc_version(),
-        profile: profile().to_string(),
+        profile: profile(),
         kernel_path: paths.into_keys().next().unwrap_or_default(),
         counts,
     })
@@ -248,7 +256,7 @@ mod tests {
         Counts {
             tool: "valgrind".into(),
             rustc: "rustc 1".into(),
-            profile: profile().into(),
+            profile: profile(),
             kernel_path: "portable".into(),
             counts: pairs.iter().map(|&(k, v)| (k.to_string(), v)).collect(),
         }

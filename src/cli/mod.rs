@@ -286,6 +286,15 @@ fn instructions_command(update: bool, results: &Path, workload: Option<&str>) ->
     let path = results.join(instructions::COUNTS_FILE);
     let measured = instructions::measure()?;
     if update {
+        // Counts that are not exactly repeatable would make every later check a coin toss.
+        let again = instructions::measure()?;
+        if again != measured {
+            bail!(
+                "two counts of the same binary differ, nothing recorded:\n{:?}\n{:?}",
+                measured.counts,
+                again.counts
+            );
+        }
         instructions::save(&measured, &path)?;
         for (name, n) in &measured.counts {
             println!("{name:<26} {n:>14}");
