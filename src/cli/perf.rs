@@ -5,6 +5,10 @@
 //! `results/timings.json`. Nothing on the page is typed by hand; a missing measurement shows as
 //! "–" and is listed under the tables.
 
+pub mod compare;
+pub mod history;
+mod trend;
+
 use anyhow::{Context, Result, anyhow};
 use rlbook::env::gridworld::Gridworld;
 use serde_json::{Value, json};
@@ -22,6 +26,21 @@ struct Bench {
     /// Elements (or bytes) per iteration, if the benchmark declares a throughput.
     elements: Option<f64>,
     bytes: Option<f64>,
+    /// The date it was collected on (YYYY-MM-DD), if recorded.
+    collected: Option<String>,
+}
+
+/// "on D" when every benchmark was collected on one date, else "between D1 and D2".
+fn collected_span(benches: &BTreeMap<String, Bench>, default: &str) -> String {
+    let dates: std::collections::BTreeSet<&str> = benches
+        .values()
+        .map(|b| b.collected.as_deref().unwrap_or(default))
+        .collect();
+    match (dates.first(), dates.last()) {
+        (Some(a), Some(b)) if a != b => format!("between {a} and {b}"),
+        (Some(a), _) => format!("on {a}"),
+        _ => format!("on {default}"),
+    }
 }
 
 /// One peer timing: seconds for the work of one iteration of `bench` (or per element).
@@ -31,9 +50,28 @@ struct PeerTiming {
     per_element: bool,
 }
 
-/// Reads every `<dir>/**/new/{benchmark,estimates}.json` pair under criterion's output
-/// directory and writes them, with a description of the machine, to `out` (atomically).
-pub fn collect(criterion: &Path, out: &Path) -> Result<PathBuf> {
+/// One benchmark's estimate as criterion left it under its output directory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fresh {
+    /// Median time per iteration (ns) and its confidence interval.
+    pub median_ns: f64,
+    /// Lower bound of the median's confidence interval (ns).
+    pub low_ns: f64,
+    /// Upper bound of the median's confidence interval (ns).
+    pub high_ns: f64,
+    /// The fastest sample's time per iteration (ns), from criterion's `sample.json`: load on a
+    /// shared machine only ever adds time, so the fastest sample moves far less between
+    /// sittings than the median.
+    pub fastest_ns: Option<f64>,
+    /// criterion's throughput declaration (`{"Elements": n}`, `{"Bytes": n}` or null).
+    pub throughput: Value,
+    /// When criterion wrote the estimate (seconds since 1970, UTC).
+    pub measured_unix: u64,
+}
+
+/// Every `<dir>/**/new/{benchmark,estimates}.json` pair under criterion's output directory,
+/// by benchmark id.
+pub fn read_criterion(criterion: &Path) -> Result<BTreeMap<String, Fresh>> {
     let mut benches = BTreeMap::new();
     walk(criterion, &mut benches)?;
     if benches.is_empty() {
@@ -42,16 +80,77 @@ pub fn collect(criterion: &Path, out: &Path) -> Result<PathBuf> {
             criterion.display()
         ));
     }
+    Ok(benches)
+}
+
+/// What [`collect`] did with the estimates file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Collected {
+    /// Written, keeping this many benchmarks of the earlier file that the sitting lacks.
+    Written {
+        /// Earlier benchmarks kept.
+        kept: usize,
+    },
+    /// Left as it was: the sitting measured only part of it on another CPU, and the page
+    /// would set this machine's figures beside the other's.
+    Unchanged {
+        /// The file's CPU.
+        theirs: String,
+        /// This machine's CPU.
+        ours: String,
+    },
+}
+
+/// Writes the estimates in `fresh`, with a description of the machine, to `out` (atomically).
+/// Benchmarks that `out` already holds and `fresh` lacks are kept with the date they were
+/// collected on, so that re-measuring a few benchmarks leaves the others on the page; but only
+/// on the same CPU: a partial sitting on another CPU leaves `out` unchanged.
+pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<Collected> {
+    let machine = machine();
+    let mut benches = serde_json::Map::new();
+    if let Ok(old) = read_json(out) {
+        let old_date = old.pointer("/machine/collected").cloned();
+        let (theirs, ours) = (&old["machine"]["cpu"], &machine["cpu"]);
+        let map = old["benches"].as_object().cloned().unwrap_or_default();
+        let partial = map.keys().any(|id| !fresh.contains_key(id));
+        if partial && theirs != ours {
+            return Ok(Collected::Unchanged {
+                theirs: theirs.as_str().unwrap_or("?").to_string(),
+                ours: ours.as_str().unwrap_or("?").to_string(),
+            });
+        }
+        for (id, mut b) in map {
+            if b.get("collected").is_none()
+                && let (Some(obj), Some(d)) = (b.as_object_mut(), &old_date)
+            {
+                obj.insert("collected".into(), d.clone());
+            }
+            benches.insert(id, b);
+        }
+    }
+    let kept = benches.keys().filter(|id| !fresh.contains_key(*id)).count();
+    for (id, f) in fresh {
+        benches.insert(
+            id.clone(),
+            json!({
+                "median_ns": f.median_ns,
+                "low_ns": f.low_ns,
+                "high_ns": f.high_ns,
+                "throughput": f.throughput,
+                "collected": date_of(f.measured_unix),
+            }),
+        );
+    }
     let doc = json!({
-        "machine": machine(),
+        "machine": machine,
         "command": "cargo bench && cargo run --release -- perf",
         "benches": benches,
     });
-    let text = serde_json::to_string_pretty(&doc)? + "\n";
-    Ok(rlbook::fsx::write_file_atomically(out, text.as_bytes())?)
+    write_atomically(out, &(serde_json::to_string_pretty(&doc)? + "\n"))?;
+    Ok(Collected::Written { kept })
 }
 
-fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
+fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
     let entries =
         std::fs::read_dir(dir).with_context(|| format!("reading directory {}", dir.display()))?;
     for entry in entries {
@@ -61,6 +160,11 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
         }
         let (meta, est) = (path.join("benchmark.json"), path.join("estimates.json"));
         if path.file_name().is_some_and(|n| n == "new") && meta.is_file() && est.is_file() {
+            let measured_unix = std::fs::metadata(&est)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_secs());
             let meta: Value = read_json(&meta)?;
             let est: Value = read_json(&est)?;
             let id = meta["full_id"]
@@ -77,7 +181,14 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
             };
             into.insert(
                 id.to_string(),
-                json!({"median_ns": m, "low_ns": lo, "high_ns": hi, "throughput": meta["throughput"]}),
+                Fresh {
+                    median_ns: m,
+                    low_ns: lo,
+                    high_ns: hi,
+                    fastest_ns: fastest_sample(&path.join("sample.json")),
+                    throughput: meta["throughput"].clone(),
+                    measured_unix,
+                },
             );
         } else if path.file_name().is_none_or(|n| n != "report") {
             walk(&path, into)?;
@@ -86,13 +197,26 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Value>) -> Result<()> {
     Ok(())
 }
 
+/// The smallest time per iteration among criterion's samples (`times[i] / iters[i]`).
+fn fastest_sample(path: &Path) -> Option<f64> {
+    let s = read_json(path).ok()?;
+    let (times, iters) = (s["times"].as_array()?, s["iters"].as_array()?);
+    times
+        .iter()
+        .zip(iters)
+        .filter_map(|(t, n)| Some(t.as_f64()? / n.as_f64()?))
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .min_by(f64::total_cmp)
+}
+
 fn read_json(path: &Path) -> Result<Value> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
-fn machine() -> Value {
+/// The machine the benchmarks ran on: CPU, cores, caches, SIMD flags, compiler, date.
+pub fn machine() -> Value {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let cpu = cpuinfo
         .lines()
@@ -109,12 +233,7 @@ fn machine() -> Value {
         .into_iter()
         .filter(|f| flags.contains(f))
         .collect();
-    let rustc = std::process::Command::new(std::env::var("RUSTC").unwrap_or("rustc".into()))
-        .arg("--version")
-        .output()
-        .ok()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_default();
+    let rustc = rustc_version();
     json!({
         "cpu": cpu,
         "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
@@ -123,6 +242,27 @@ fn machine() -> Value {
         "rustc": rustc,
         "collected": today(),
     })
+}
+
+/// `rustc --version` of the toolchain on the path (or `$RUSTC`), empty if there is none.
+pub fn rustc_version() -> String {
+    std::process::Command::new(std::env::var("RUSTC").unwrap_or("rustc".into()))
+        .arg("--version")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default()
+}
+
+/// Writes `text` to `path` whole or not at all: into a temporary file in the same directory,
+/// then renamed over `path` (a rename within one file system is atomic).
+pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    // Synced, renamed and under the directory's lock, like every file rlbook writes.
+    rlbook::fsx::write_file_atomically(path, text.as_bytes())?;
+    Ok(())
 }
 
 /// Data/unified cache sizes of cpu0 by level (`{"L1": .., "L2": .., "L3": ..}`), from sysfs.
@@ -153,11 +293,21 @@ fn caches() -> Value {
     Value::Object(out)
 }
 
-/// Today's UTC date as YYYY-MM-DD (civil-from-days, so no date crate is needed for one line).
+/// Today's UTC date as YYYY-MM-DD.
 fn today() -> String {
-    let secs = std::time::SystemTime::now()
+    date_of(now_unix())
+}
+
+/// Seconds since 1970 (UTC), now.
+pub fn now_unix() -> u64 {
+    std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
+        .map_or(0, |d| d.as_secs())
+}
+
+/// The UTC date of `secs` since 1970 as YYYY-MM-DD (civil-from-days, so no date crate is needed
+/// for one line).
+pub fn date_of(secs: u64) -> String {
     let z = (secs / 86_400) as i64 + 719_468;
     let era = z.div_euclid(146_097);
     let doe = z.rem_euclid(146_097);
@@ -182,6 +332,7 @@ fn load_benches(results: &Path) -> Result<(Value, BTreeMap<String, Bench>)> {
                     median_s: f("median_ns"),
                     elements: b.pointer("/throughput/Elements").and_then(Value::as_f64),
                     bytes: b.pointer("/throughput/Bytes").and_then(Value::as_f64),
+                    collected: b["collected"].as_str().map(String::from),
                 },
             );
         }
@@ -448,8 +599,8 @@ pub fn performance_files(
         .unwrap_or_default();
     writeln!(
         md,
-        "Benchmarks collected on {} from a {} ({} logical cores; SIMD: {simd}), built with {}.\n",
-        machine["collected"].as_str().unwrap_or("?"),
+        "Benchmarks collected {} from a {} ({} logical cores; SIMD: {simd}), built with {}.\n",
+        collected_span(&benches, machine["collected"].as_str().unwrap_or("?")),
         machine["cpu"].as_str().unwrap_or("?"),
         machine["logical_cores"],
         machine["rustc"].as_str().unwrap_or("?"),
@@ -676,6 +827,14 @@ pub fn performance_files(
         )?;
     }
 
+    // History of the tracked set.
+    let history = history::load(&results.join(history::HISTORY_FILE))?;
+    let tolerance = super::instructions::TOLERANCE;
+    let counts = super::instructions::load(&results.join(super::instructions::COUNTS_FILE)).ok();
+    let (trend_md, trend_files) =
+        trend::section(&history, counts.as_ref(), compare::THRESHOLD, tolerance)?;
+    md += &trend_md;
+
     // Provenance.
     md += "\n### Where the numbers come from\n\n";
     md += "| peer | command | date | CPU | versions |\n|---|---|---|---|---|\n";
@@ -712,6 +871,7 @@ pub fn performance_files(
         );
         files.push((PathBuf::from(format!("perf/{section}.md")), text));
     }
+    files.extend(trend_files);
     files.push((PathBuf::from("performance.md"), md));
     Ok((files, missing))
 }
@@ -725,6 +885,9 @@ mod tests {
         let d = today();
         assert_eq!(d.len(), 10);
         assert!(d.starts_with("20"), "{d}");
+        assert_eq!(date_of(0), "1970-01-01");
+        assert_eq!(date_of(951_782_400), "2000-02-29");
+        assert_eq!(date_of(1_767_225_599), "2025-12-31");
     }
 
     #[test]
@@ -792,15 +955,63 @@ mod tests {
         )
         .unwrap();
         std::fs::write(
+            new.join("sample.json"),
+            r#"{"sampling_mode":"Linear","iters":[1.0,2.0,3.0],"times":[2100.0,3700.0,6000.0]}"#,
+        )
+        .unwrap();
+        std::fs::write(
             new.join("estimates.json"),
             r#"{"median":{"point_estimate":2000.0,"confidence_interval":{"lower_bound":1900.0,"upper_bound":2100.0}}}"#,
         )
         .unwrap();
         let out = tmp.path().join("results/perf/criterion.json");
-        collect(&tmp.path().join("crit"), &out).unwrap();
+        // An earlier collection holds a benchmark this sitting did not measure: it is kept.
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        let earlier = |cpu: &Value| {
+            json!({
+                "machine": {"collected": "2020-01-02", "cpu": cpu},
+                "benches": {
+                    "old/one": {"median_ns": 5.0, "low_ns": 4.0, "high_ns": 6.0, "throughput": null},
+                    "grp/fn": {"median_ns": 1.0, "low_ns": 1.0, "high_ns": 1.0, "throughput": null},
+                },
+            })
+            .to_string()
+        };
+        let fresh = read_criterion(&tmp.path().join("crit")).unwrap();
+        assert!(fresh["grp/fn"].measured_unix > 1_600_000_000);
+        assert_eq!(fresh["grp/fn"].fastest_ns, Some(1850.0));
+        // Measured on another CPU, the earlier file is left alone.
+        let other = earlier(&json!("another CPU"));
+        std::fs::write(&out, &other).unwrap();
+        assert!(matches!(
+            collect(&fresh, &out).unwrap(),
+            Collected::Unchanged { .. }
+        ));
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), other);
+        std::fs::write(&out, earlier(&machine()["cpu"])).unwrap();
+        assert_eq!(
+            collect(&fresh, &out).unwrap(),
+            Collected::Written { kept: 1 }
+        );
         let (_, b) = load_benches(&tmp.path().join("results")).unwrap();
         assert!((b["grp/fn"].median_s - 2e-6).abs() < 1e-18);
         assert_eq!(b["grp/fn"].elements, Some(10.0));
-        assert!(collect(&tmp.path().join("nothing-here"), &out).is_err());
+        assert_eq!(b["grp/fn"].collected.as_deref(), Some(today().as_str()));
+        assert_eq!(b["old/one"].collected.as_deref(), Some("2020-01-02"));
+        assert_eq!(
+            collected_span(&b, "?"),
+            format!("between 2020-01-02 and {}", today())
+        );
+        assert!(read_criterion(&tmp.path().join("nothing-here")).is_err());
+    }
+
+    #[test]
+    fn written_files_are_whole() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("a/b.txt");
+        write_atomically(&path, "one\n").unwrap();
+        write_atomically(&path, "two\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "two\n");
+        assert_eq!(std::fs::read_dir(tmp.path().join("a")).unwrap().count(), 1);
     }
 }
