@@ -194,14 +194,14 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
         run: s13_07_dqn::run,
-        derive: settings_only,
+        derive: s13_07_dqn::derive,
         cheap: false,
     },
     Reproduction {
         id: "13.8.2-reinforce",
         title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
         run: s13_08_reinforce::run,
-        derive: settings_only,
+        derive: s13_08_reinforce::derive,
         cheap: false,
     },
     Reproduction {

@@ -25,6 +25,7 @@ use crate::env::{CartPole, Env};
 use crate::nn::AdamConfig;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
+use crate::results::{Derived, Section};
 use crate::rng::{self, Rng};
 use crate::stats::{self, Interval};
 use crate::{Error, Result};
@@ -357,6 +358,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| variant | last-50 mean return | median first episode at 500 (seeds never) | seeds solved (last-100 mean ≥ 475) | greedy evaluation return | env steps | episodes > 500 steps (cut at cap) |\n\
          |---|---|---|---|---|---|---|\n",
     );
+    // One row per run: the greedy evaluation is a per-seed number that comparisons between
+    // variants need (the summary keeps only its interval).
+    let mut per_seed = Table::new(
+        "per_seed",
+        &["variant", "seed", "greedy_eval_return", "episodes_capped"],
+    );
     let mut summary = serde_json::Map::new();
     let mut series = Vec::new();
     let mut length_series = Vec::new();
@@ -372,6 +379,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     Cell::Int(i64::from(*len)),
                 ]);
             }
+        }
+        for (s, r) in vr.iter().enumerate() {
+            per_seed.push(vec![
+                Cell::Str(v.name().to_string()),
+                Cell::from(rng::run_seed(ctx.seed, s) as i64),
+                r.eval.into(),
+                r.capped.into(),
+            ]);
         }
         let tail = |r: &Run, k: usize| stats::mean(&r.returns[r.returns.len().saturating_sub(k)..]);
         let last50: Vec<f64> = vr.iter().map(|r| tail(r, 50)).collect();
@@ -475,6 +490,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.scalar("faithful_cap_steps", cfg.faithful_cap);
     report.scalar("eval_episodes", cfg.eval_episodes);
     report.table(curves);
+    report.table(per_seed);
     report.text("summary.md", md);
     report.figure(
         "curves",
@@ -499,6 +515,311 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// The values and claims of the 13.7 page, from every training episode (curves.csv) and every
+/// run's greedy evaluation (per_seed.csv).
+pub fn derive(s: &Section) -> Result<Derived> {
+    use super::common::{seed_count, seed_mean};
+    use crate::report::claims::{ALPHA, Check, Claims, Rel};
+    use crate::report::values::Value;
+    use crate::stats::onesided::paired_greater;
+    let full = Config::for_scale(Scale::Full);
+    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    let episodes = s.number("episodes")?;
+    let mut values = vec![
+        setting("config.episodes", episodes, 0),
+        setting("config.seeds", s.number("seeds")?, 0),
+        setting("config.eval_episodes", s.number("eval_episodes")?, 0),
+        setting("config.faithful_cap", s.number("faithful_cap_steps")?, 0),
+        setting("config.buffer", full.buffer as f64, 0),
+        setting("config.batch", full.batch as f64, 0),
+        setting("config.target_every", full.target_every as f64, 0),
+        setting("config.solved", full.solved, 0),
+        setting("config.eps_decay", full.eps_decay, 3),
+        setting("config.eps_end", full.eps_end, 2),
+        setting("config.eps_start", full.eps_start, 0),
+        setting("config.hidden", full.hidden[0] as f64, 0),
+        setting("window.tail", 50.0, 0),
+        setting("window.solved", 100.0, 0),
+        Value::number(
+            "env.limit",
+            500.0,
+            "steps",
+            "CartPole-v1's time limit (Gymnasium 1.2.3)",
+            0,
+        ),
+        Value::number(
+            "env.step_reward",
+            1.0,
+            "",
+            "CartPole-v1's reward per step (Gymnasium 1.2.3)",
+            0,
+        ),
+    ];
+    let curves = s.table("curves")?;
+    let per_seed = s.table("per_seed")?;
+    let names = ["faithful", "corrected", "double", "dueling"];
+    // Per variant, per seed (in seed order): the returns of every episode, and the greedy
+    // evaluation return.
+    let mut runs: std::collections::BTreeMap<&str, Vec<Vec<f64>>> = Default::default();
+    let mut evals: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
+    for v in names {
+        let t = curves.filter("variant", v)?;
+        let (seeds, rets) = (t.f64s("seed")?, t.f64s("return")?);
+        let mut by_seed: Vec<(f64, Vec<f64>)> = Vec::new();
+        for (sd, r) in seeds.into_iter().zip(rets) {
+            match by_seed.last_mut() {
+                Some((last, xs)) if *last == sd => xs.push(r),
+                _ => by_seed.push((sd, vec![r])),
+            }
+        }
+        runs.insert(v, by_seed.into_iter().map(|(_, xs)| xs).collect());
+        evals.insert(
+            v,
+            per_seed.filter("variant", v)?.f64s("greedy_eval_return")?,
+        );
+    }
+    let tail = |xs: &[f64], k: usize| stats::mean(&xs[xs.len().saturating_sub(k)..]);
+    let window = |xs: &[f64], from: usize, to: usize| stats::mean(&xs[from..to.min(xs.len())]);
+    let n = runs["corrected"].len();
+    let limit = 500.0;
+    let first_500 = |xs: &[f64]| xs.iter().position(|&x| x >= limit).map(|e| e as f64);
+    let mut last50 = std::collections::BTreeMap::new();
+    for v in names {
+        let l: Vec<f64> = runs[v].iter().map(|r| tail(r, 50)).collect();
+        let key = v;
+        values.push(seed_mean(&format!("{key}.last50"), &l, "return", 0));
+        values.push(seed_mean(&format!("{key}.eval"), &evals[v], "return", 0));
+        let never = runs[v].iter().filter(|r| first_500(r).is_none()).count();
+        values.push(seed_count(
+            &format!("{key}.never_500_seeds"),
+            never,
+            n,
+            "seeds",
+        ));
+        let solved = runs[v]
+            .iter()
+            .filter(|r| tail(r, 100) >= full.solved)
+            .count();
+        values.push(seed_count(
+            &format!("{key}.solved_seeds"),
+            solved,
+            n,
+            "seeds",
+        ));
+        values.push(Value::count(
+            &format!("{key}.env_steps"),
+            s.number(&format!("variants.{v}.env_steps"))? as u64,
+            "steps",
+            "environment steps of all seeds",
+        ));
+        let firsts: Vec<f64> = runs[v]
+            .iter()
+            .map(|r| first_500(r).unwrap_or(episodes))
+            .collect();
+        values.push(Value::number(&format!("{key}.median_first_500"), stats::median(&firsts), "episode", "median over seeds of the first episode reaching 500 (a seed that never does counts as the run's length)", 0));
+        last50.insert(v, l);
+    }
+    let over = s.number("variants.faithful.episodes_over_500_steps")?;
+    let capped = s.number("variants.faithful.episodes_capped")?;
+    values.push(
+        Value::count(
+            "faithful.episodes_over_500",
+            over as u64,
+            "episodes",
+            "faithful episodes longer than 500 steps, all seeds",
+        )
+        .with_n((episodes as usize) * n),
+    );
+    values.push(Value::count(
+        "faithful.episodes_capped",
+        capped as u64,
+        "episodes",
+        "faithful episodes stopped by the cap, all seeds",
+    ));
+    let solved_faithful: Vec<usize> = (0..n)
+        .filter(|&i| tail(&runs["faithful"][i], 100) >= full.solved)
+        .collect();
+    if let Some(&i) = solved_faithful.first() {
+        values.push(Value::count(
+            "faithful.solved_seed",
+            i as u64,
+            "",
+            "the solved faithful seed",
+        ));
+        values.push(Value::number(
+            "faithful.solved_seed_last50",
+            tail(&runs["faithful"][i], 50),
+            "return",
+            "that seed's last-50 mean",
+            0,
+        ));
+    }
+    // Runs that held the pole for the whole limit ten episodes in a row, then fell back.
+    let streak = |xs: &[f64]| {
+        let (mut best, mut cur) = (0, 0);
+        for &x in xs {
+            cur = if x >= limit { cur + 1 } else { 0 };
+            best = best.max(cur);
+        }
+        best
+    };
+    let fell_back = ["corrected", "double", "dueling"]
+        .iter()
+        .flat_map(|v| runs[v].iter())
+        .filter(|r| streak(r) >= 10 && tail(r, 50) < 200.0)
+        .count();
+    values.push(seed_count(
+        "corrected_family.fell_back_runs",
+        fell_back,
+        3 * n,
+        "runs",
+    ));
+    // Seeds that never reach the limit: faithful and corrected take the same path.
+    let never_seeds: Vec<usize> = (0..n)
+        .filter(|&i| first_500(&runs["corrected"][i]).is_none())
+        .collect();
+    let identical = never_seeds
+        .iter()
+        .filter(|&&i| runs["faithful"][i] == runs["corrected"][i])
+        .count();
+    values.push(seed_count(
+        "faithful.identical_seeds",
+        identical,
+        never_seeds.len(),
+        "seeds",
+    ));
+    let two_sided =
+        |a: &[f64], b: &[f64]| (2.0 * paired_greater(a, b).p.min(paired_greater(b, a).p)).min(1.0);
+    let rising: Vec<(&str, Vec<f64>, Vec<f64>)> = ["corrected", "double", "dueling"]
+        .iter()
+        .map(|v| {
+            let late: Vec<f64> = runs[v].iter().map(|r| window(r, 450, 500)).collect();
+            let early: Vec<f64> = runs[v].iter().map(|r| window(r, 400, 450)).collect();
+            (*v, late, early)
+        })
+        .collect();
+    for (v, late, early) in &rising {
+        values.push(seed_mean(
+            &format!("{v}.episodes_400_449"),
+            early,
+            "return",
+            0,
+        ));
+        let k = late.iter().zip(early).filter(|(l, e)| l > e).count();
+        values.push(seed_count(&format!("{v}.rising_seeds"), k, n, "seeds"));
+    }
+    values.push(Value::number(
+        "dueling_vs_corrected.p",
+        two_sided(&last50["dueling"], &last50["corrected"]),
+        "",
+        "exact sign-flip test by seed, two-sided",
+        2,
+    ));
+    values.push(Value::number(
+        "double_vs_corrected.eval_p",
+        two_sided(&evals["double"], &evals["corrected"]),
+        "",
+        "exact sign-flip test by seed, two-sided",
+        2,
+    ));
+    values.push(Value::number(
+        "faithful_vs_corrected.eval_p",
+        two_sided(&evals["faithful"], &evals["corrected"]),
+        "",
+        "exact sign-flip test by seed, two-sided",
+        2,
+    ));
+    let firsts = |v: &str| {
+        runs[v]
+            .iter()
+            .map(|r| first_500(r).unwrap_or(episodes))
+            .collect::<Vec<f64>>()
+    };
+    let mut c = Claims::new(&values);
+    let unsolved = ["corrected", "double", "dueling"]
+        .iter()
+        .map(|v| {
+            runs[v]
+                .iter()
+                .filter(|r| tail(r, 100) >= full.solved)
+                .count()
+        })
+        .sum::<usize>();
+    c.add(
+        "not_solved",
+        "**The chapter's settings do not solve CartPole reliably in {config.episodes} episodes.** No seed of the corrected loop, nor of Double or Dueling, ends with a last-{window.solved} mean of {config.solved} or more.",
+        Check::Count { k: unsolved as u64, n: 3 * n as u64, at_least: 0, at_most: 0 },
+    );
+    let rises: Vec<usize> = rising
+        .iter()
+        .map(|(_, late, early)| late.iter().zip(early).filter(|(l, e)| l > e).count())
+        .collect();
+    c.add(
+        "no_clear_trend",
+        "Nor are they clearly still improving at the end: from episodes 400–449 to 450–499 the mean return rises in {corrected.rising_seeds} of {corrected.rising_seeds:n} seeds of the corrected loop ({corrected.episodes_400_449:estimate} to {corrected.last50:estimate}), {double.rising_seeds} of Double's ({double.episodes_400_449:estimate} to {double.last50:estimate}) and {dueling.rising_seeds} of Dueling's ({dueling.episodes_400_449:estimate} to {dueling.last50:estimate}).",
+        Check::Count { k: rises.iter().filter(|&&k| k == n).count() as u64, n: 3, at_least: 0, at_most: 0 },
+    );
+    c.add(
+        "fell_back",
+        "Single runs are unstable: in {corrected_family.fell_back_runs} of these {corrected_family.fell_back_runs:n} runs the pole stayed up for the full {env.limit} steps in ten or more consecutive episodes, and the run still ended with a last-{window.tail} mean below 200.",
+        Check::Count { k: fell_back as u64, n: 3 * n as u64, at_least: 1, at_most: 3 * n as u64 },
+    );
+    c.add(
+        "double_above_corrected",
+        "**Double DQN is the one clear improvement.** Its last-{window.tail} mean return, {double.last50}, is above the corrected loop's, {corrected.last50} (paired by seed),",
+        Check::Greater { a: last50["double"].clone(), b: last50["corrected"].clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "double_reaches_500",
+        "and only {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reaches a {env.limit}-step episode ({corrected.never_500_seeds} for the corrected loop).",
+        Check::Compare { left: values_of(&values, "double.never_500_seeds"), rel: Rel::Less, right: values_of(&values, "corrected.never_500_seeds") },
+    );
+    c.add(
+        "double_eval_not_separable",
+        "Its greedy evaluation averages {double.eval:estimate} against {corrected.eval:estimate}, a difference that ten seeds do not establish (two-sided p = {double_vs_corrected.eval_p}).",
+        Check::Compare { left: two_sided(&evals["double"], &evals["corrected"]), rel: Rel::AtLeast, right: ALPHA },
+    );
+    c.add(
+        "dueling_first_500",
+        "**Dueling reaches 500 earlier** than Double (median first episode {dueling.median_first_500} against {double.median_first_500}, paired by seed; a seed that never gets there counts as {config.episodes}),",
+        Check::Greater { a: firsts("double"), b: firsts("dueling"), shift: 0.0, paired: true },
+    );
+    c.add(
+        "dueling_like_corrected",
+        "and by the last {window.tail} episodes ({dueling.last50}) it is not distinguishable from the plain corrected loop (two-sided p = {dueling_vs_corrected.p}).",
+        Check::Compare { left: two_sided(&last50["dueling"], &last50["corrected"]), rel: Rel::AtLeast, right: ALPHA },
+    );
+    c.add(
+        "faithful_long_episodes",
+        "**The faithful loop's numbers measure something else.** Its episodes are not cut at {env.limit}: {faithful.episodes_over_500} of its {faithful.episodes_over_500:n} episodes ran past {env.limit} steps and {faithful.episodes_capped} were stopped by our {config.faithful_cap}-step cap, so a single good episode can contribute a return of {config.faithful_cap} to a mean.",
+        Check::Compare { left: over, rel: Rel::Greater, right: 0.0 },
+    );
+    c.add(
+        "faithful_only_solved",
+        "That inflates its last-{window.tail} mean ({faithful.last50}) and gives it the only \"solved\" seed (seed {faithful.solved_seed}, last-{window.tail} mean {faithful.solved_seed_last50}), and its runs take {faithful.env_steps} environment steps against {corrected.env_steps}.",
+        Check::Count { k: solved_faithful.len() as u64, n: n as u64, at_least: 1, at_most: 1 },
+    );
+    c.add(
+        "faithful_eval_like_corrected",
+        "Evaluated on equal terms (greedy, {env.limit}-step limit) it is not distinguishable from the corrected loop: {faithful.eval} against {corrected.eval} (two-sided p = {faithful_vs_corrected.eval_p}).",
+        Check::Compare { left: two_sided(&evals["faithful"], &evals["corrected"]), rel: Rel::AtLeast, right: ALPHA },
+    );
+    c.add(
+        "identical_when_short",
+        "Where a seed never reaches {env.limit} steps ({faithful.identical_seeds:n} seeds), the two loops take the same path: in {faithful.identical_seeds} of them the runs are identical, episode for episode.",
+        Check::Count { k: identical as u64, n: never_seeds.len() as u64, at_least: never_seeds.len() as u64, at_most: never_seeds.len() as u64 },
+    );
+    let claims = c.finish()?;
+    Ok(Derived { values, claims })
+}
+
+fn values_of(values: &[crate::report::values::Value], name: &str) -> f64 {
+    values
+        .iter()
+        .find(|v| v.name == name)
+        .map_or(f64::NAN, |v| v.estimate)
 }
 
 #[cfg(test)]

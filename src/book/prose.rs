@@ -145,7 +145,11 @@ pub fn typed_numbers(page: &str) -> Vec<Typed> {
                     .chars()
                     .last()
                     .is_some_and(char::is_alphanumeric);
+            // An ordered-list marker (`1. `) numbers the text, it does not state a result.
+            let marker = before.trim().is_empty() && chars.get(i) == Some(&'.');
             let in_word = call
+                || marker
+                || before.ends_with("x86-")
                 || prev.is_some_and(|p| p.is_alphanumeric() || p == '_')
                 || before.ends_with("-v")
                 || chars
@@ -196,6 +200,7 @@ mod tests {
         assert_eq!(typed_numbers("a return of $-13$ here")[0].number, "13");
         assert_eq!(typed_numbers("$-1$ and $x = 0.5$, $-2$").len(), 2);
         assert!(typed_numbers("TD(0) and TD(λ)").is_empty());
+        assert!(typed_numbers("1. First, on x86-64.\n  2. Second.").is_empty());
         let found: Vec<String> = typed_numbers("$-1{,}800$ and $10^{-3}$")
             .into_iter()
             .map(|t| t.number)

@@ -157,7 +157,9 @@ fn run_one(r: &Reproduction, ctx: &Ctx) -> Result<PathBuf> {
         seeds_asked: Default::default(),
         ..ctx.clone()
     };
-    let report = r.run_and_derive(ctx).with_context(|| format!("reproduction {}", r.id))?;
+    let report = r
+        .run_and_derive(ctx)
+        .with_context(|| format!("reproduction {}", r.id))?;
     if !ctx.seeds_asked.get() && (ctx.seeds.is_some() || ctx.seed != 0) {
         eprintln!(
             "warning: {} is deterministic and uses no seeds: --seeds and --seed do not change it",
@@ -406,7 +408,6 @@ fn instructions_command(update: bool, results: &Path, workload: Option<&str>) ->
         ExitCode::FAILURE
     })
 }
-
 
 /// Parses the command line and runs it; then reports how writing to stdout went (see
 /// [`out::finish`]).
