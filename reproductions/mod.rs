@@ -141,7 +141,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.8.2-ppo",
         title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
         run: s13_08_ppo::run,
-        derive: settings_only,
+        derive: s13_08_ppo::derive,
         cheap: false,
     },
     Reproduction {

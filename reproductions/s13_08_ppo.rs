@@ -355,6 +355,9 @@ pub fn read_final_ep_rew_mean(path: &Path) -> Result<Vec<(String, f64)>> {
     Ok(last.into_iter().map(|((c, _), (_, v))| (c, v)).collect())
 }
 
+/// Random relabellings of the permutation test in [`compare_with_sb3`].
+pub const PERMUTATIONS: usize = 20_000;
+
 /// A markdown table comparing our evaluation rewards with SB3's per config (seeded, so the
 /// same inputs give the same table): means with 95% bootstrap intervals, the difference of
 /// means with its bootstrap interval, Welch's t-test and a 20,000-relabelling permutation test.
@@ -403,10 +406,648 @@ pub fn compare_with_sb3(quantity: &str, ours: &[(String, f64)], sb3: &[(String, 
                 "{:.3} (t = {:.2}, df = {:.1})",
                 w.p, w.t, w.df
             )),
-            twosample::permutation_test(&a, &b, 20_000, salt + 3),
+            twosample::permutation_test(&a, &b, PERMUTATIONS, salt + 3),
         );
     }
     md
+}
+
+/// Where stable-baselines3's committed runs of this section are, relative to the repository
+/// root (the parent of `results/`): `ppo_sb3_eval.csv` and `ppo_sb3_progress.csv` from
+/// `tools/peers/ppo_sb3.py`.
+pub const SB3_RESULTS: &str = "tools/peers/results";
+
+/// The equivalence margin of the training-reward comparison with SB3 (reward units per
+/// episode): the agreement this page stated for config A before its sentences became claims.
+pub const TRAIN_MARGIN: f64 = 12.0;
+
+/// The equivalence margin of SB3's speed in the two configs, as a fraction of config A's mean.
+pub const SPEED_MARGIN: f64 = 0.1;
+
+/// Reads one of SB3's committed CSV files. The derivation runs from the repository root
+/// (`rlbook claims`, the tests); the checkout this crate was built from is the fallback, so a
+/// run started elsewhere still finds the committed files.
+fn sb3_table(file: &str) -> Result<crate::results::CsvTable> {
+    let candidates = [
+        std::path::PathBuf::from(SB3_RESULTS).join(file),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(SB3_RESULTS)
+            .join(file),
+    ];
+    let path = candidates.iter().find(|p| p.is_file()).ok_or_else(|| {
+        Error::format(
+            format!("{SB3_RESULTS}/{file}"),
+            "stable-baselines3's committed runs are missing (they come from tools/peers/ppo_sb3.py); \
+             13.8.2-ppo's page compares with them",
+        )
+    })?;
+    let ctx = || path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
+    let columns = rdr
+        .headers()
+        .map_err(|e| Error::format(ctx(), e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| Error::format(ctx(), e))?;
+        rows.push(rec.iter().map(str::to_string).collect());
+    }
+    Ok(crate::results::CsvTable {
+        name: file.trim_end_matches(".csv").to_string(),
+        columns,
+        rows,
+    })
+}
+
+/// Per seed of `config`, in order of first appearance: `(seed, last timesteps, ep_rew_mean
+/// at them)` from a progress table (ours and SB3's share the columns).
+fn final_rows(t: &crate::results::CsvTable, config: &str) -> Result<Vec<(String, f64, f64)>> {
+    let t = t.filter("config", config)?;
+    let (seeds, steps, rew) = (
+        t.strs("seed")?,
+        t.f64s("timesteps")?,
+        t.f64s("ep_rew_mean")?,
+    );
+    let mut out: Vec<(String, f64, f64)> = Vec::new();
+    for i in 0..seeds.len() {
+        match out.iter_mut().find(|r| r.0 == seeds[i]) {
+            Some(r) if r.1 < steps[i] => (r.1, r.2) = (steps[i], rew[i]),
+            Some(_) => {}
+            None => out.push((seeds[i].to_string(), steps[i], rew[i])),
+        }
+    }
+    Ok(out)
+}
+
+/// `(seed, mean_reward)` of `config` from an eval table (ours and SB3's share the columns).
+fn eval_rows(t: &crate::results::CsvTable, config: &str) -> Result<Vec<(String, f64)>> {
+    let t = t.filter("config", config)?;
+    Ok(t.strs("seed")?
+        .into_iter()
+        .map(str::to_string)
+        .zip(t.f64s("mean_reward")?)
+        .collect())
+}
+
+/// The difference of means `mean(a) − mean(b)` with its Welch interval at `level` (e.g. 0.95),
+/// and Welch's two-sided p-value.
+fn welch_difference(a: &[f64], b: &[f64], level: f64) -> Result<(Interval, f64)> {
+    let w = twosample::welch_t_test(a, b).ok_or_else(|| {
+        Error::format(
+            "13.8.2-ppo",
+            "Welch's test needs two runs with spread on each side",
+        )
+    })?;
+    let se = (stats::std_dev(a).powi(2) / a.len() as f64
+        + stats::std_dev(b).powi(2) / b.len() as f64)
+        .sqrt();
+    let d = stats::mean(a) - stats::mean(b);
+    let half = stats::onesided::t_quantile(0.5 + level / 2.0, w.df) * se;
+    Ok((
+        Interval {
+            mean: d,
+            low: d - half,
+            high: d + half,
+        },
+        w.p,
+    ))
+}
+
+/// The values and claims of the 13.8.2 (PPO) page: the chapter's settings, our runs, and the
+/// comparison with stable-baselines3's committed runs (read from [`SB3_RESULTS`]).
+pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use super::common::{seed_count, seed_mean};
+    use crate::env::{Env, Space, pendulum};
+    use crate::report::claims::{ALPHA, Check, Claims, Rel};
+    use crate::report::values::Value;
+
+    let cfg = Config::for_scale(Scale::Full);
+    let (a, b) = (&cfg.configs[0], &cfg.configs[1]);
+    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    let mut values = vec![
+        Value::count(
+            "config.seeds",
+            s.number("seeds")? as u64,
+            "seeds",
+            "setting",
+        ),
+        setting("config.n_envs", a.ppo.n_envs as f64, 0),
+        setting("config.gamma", a.ppo.gamma, 2),
+        setting("config.gae_lambda", a.ppo.gae_lambda, 2),
+        setting("config.clip_range", a.ppo.clip_range, 1),
+        setting("config.ent_coef", a.ppo.ent_coef, 0),
+        setting("config.vf_coef", a.ppo.vf_coef, 1),
+        setting("config.max_grad_norm", a.ppo.max_grad_norm, 1),
+        setting("config.log_std_init", a.ppo.log_std_init, 0),
+        setting("config.hidden", a.ppo.hidden[0] as f64, 0),
+        Value::number(
+            "init.sigma",
+            a.ppo.log_std_init.exp(),
+            "",
+            "initial standard deviation, exp(log_std_init)",
+            0,
+        ),
+        Value::number(
+            "init.policy_head_gain",
+            0.01,
+            "",
+            "SB3 2.9.2 ActorCriticPolicy",
+            2,
+        ),
+        Value::number(
+            "init.value_head_gain",
+            1.0,
+            "",
+            "SB3 2.9.2 ActorCriticPolicy",
+            0,
+        ),
+        Value::count(
+            "sb3.ep_info_window",
+            crate::deep::ppo::EP_INFO_WINDOW as u64,
+            "episodes",
+            "SB3 2.9.2 ep_info_buffer (stats_window_size)",
+        ),
+        setting("config.rollout_size", a.ppo.rollout_size() as f64, 0),
+    ];
+    for rc in [a, b] {
+        let p = |field: &str| format!("config.{}.{field}", rc.name);
+        values.extend([
+            setting(&p("n_steps"), rc.ppo.n_steps as f64, 0),
+            setting(&p("batch_size"), rc.ppo.batch_size as f64, 0),
+            setting(&p("n_epochs"), rc.ppo.n_epochs as f64, 0),
+            setting(
+                &p("learning_rate"),
+                rc.ppo.learning_rate,
+                // As many decimals as the setting has: 0.0003, 0.001.
+                format!("{}", rc.ppo.learning_rate)
+                    .split_once('.')
+                    .map_or(0, |(_, f)| f.len()) as u8,
+            ),
+            setting(&p("total_timesteps"), rc.total_timesteps as f64, 0),
+            Value::number(
+                &p("rollouts"),
+                rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64) as f64,
+                "rollouts",
+                "whole rollouts to reach total_timesteps",
+                0,
+            ),
+            Value::number(
+                &p("minibatch_steps"),
+                (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64,
+                "steps",
+                "minibatch gradient steps per rollout: rollout_size / batch_size × n_epochs",
+                0,
+            ),
+            Value::number(
+                &format!("chapter.{}.eval", rc.name),
+                s.number(&format!("configs.{}.chapter_eval_reward", rc.name))?,
+                "return",
+                "the chapter's printed evaluation (one unseeded run)",
+                2,
+            ),
+            Value::number(
+                &format!("chapter.{}.final", rc.name),
+                s.number(&format!(
+                    "configs.{}.chapter_final_ep_rew_mean_approx",
+                    rc.name
+                ))?,
+                "return",
+                "the chapter's last logged ep_rew_mean, read from its log",
+                0,
+            ),
+        ]);
+        let protocol = match rc.eval {
+            EvalProtocol::Rounds { rounds } => ("eval_rounds", rounds),
+            EvalProtocol::EvaluatePolicy { episodes } => ("eval_episodes", episodes),
+        };
+        values.push(setting(&p(protocol.0), protocol.1 as f64, 0));
+    }
+    if let EvalProtocol::EvaluatePolicy { episodes } = b.eval {
+        // SB3's evaluate_policy gives env i (n + i) // n_envs of the n episodes.
+        for i in 0..b.ppo.n_envs {
+            values.push(Value::count(
+                &format!("eval.B.env{i}_episodes"),
+                ((episodes + i) / b.ppo.n_envs) as u64,
+                "episodes",
+                "SB3 2.9.2 evaluate_policy: (n_eval_episodes + i) // n_envs on env i",
+            ));
+        }
+    }
+    let env = Pendulum::new();
+    let dim = |space: Space| match space {
+        Space::Box { low, .. } => low.len() as f64,
+        _ => f64::NAN,
+    };
+    let gym = "Pendulum-v1 (Gymnasium 1.2.3)";
+    let max_torque = f64::from(pendulum::MAX_TORQUE);
+    values.extend([
+        Value::number("env.obs_dim", dim(env.observation_space()), "", gym, 0),
+        Value::number("env.act_dim", dim(env.action_space()), "", gym, 0),
+        Value::number(
+            "env.time_limit",
+            f64::from(pendulum::MAX_EPISODE_STEPS),
+            "steps",
+            gym,
+            0,
+        ),
+        Value::number("env.max_torque", max_torque, "N·m", gym, 0),
+        Value::number(
+            "env.min_reward",
+            -(std::f64::consts::PI.powi(2)
+                + 0.1 * pendulum::MAX_SPEED.powi(2)
+                + 0.001 * max_torque.powi(2)),
+            "reward",
+            "Pendulum-v1 (Gymnasium 1.2.3): −(π² + 0.1·8² + 0.001·2²), the worst state and torque",
+            1,
+        ),
+        Value::number("env.max_reward", 0.0, "reward", gym, 0),
+        Value::number(
+            "rollout.episodes_per_env",
+            a.ppo.n_steps as f64 / f64::from(pendulum::MAX_EPISODE_STEPS),
+            "episodes",
+            "n_steps / time limit",
+            2,
+        ),
+    ]);
+    // Multiply-adds per sample through both networks: the forward product of every layer,
+    // then the input-gradient and weight-gradient products of the backward pass.
+    let mut widths = vec![dim(env.observation_space()) as usize];
+    widths.extend(&a.ppo.hidden);
+    let forward = |out: usize| {
+        let mut w = widths.clone();
+        w.push(out);
+        w.windows(2).map(|p| p[0] * p[1]).sum::<usize>()
+    };
+    values.push(Value::number(
+        "arith.multiply_adds_per_sample",
+        (3 * (forward(dim(env.action_space()) as usize) + forward(1))) as f64,
+        "multiply-adds",
+        "forward, input-gradient and weight-gradient products of the policy and value networks",
+        0,
+    ));
+
+    let ours_progress = s.table("progress")?;
+    let ours_eval = s.table("eval")?;
+    let sb3_progress = sb3_table("ppo_sb3_progress.csv")?;
+    let sb3_eval = sb3_table("ppo_sb3_eval.csv")?;
+    let mut c_values = Vec::new();
+    struct Side {
+        finals: Vec<(String, f64, f64)>,
+        evals: Vec<(String, f64)>,
+    }
+    let side = |progress: &crate::results::CsvTable,
+                eval: &crate::results::CsvTable,
+                config: &str|
+     -> Result<Side> {
+        Ok(Side {
+            finals: final_rows(progress, config)?,
+            evals: eval_rows(eval, config)?,
+        })
+    };
+    let col = |rows: &[(String, f64, f64)]| rows.iter().map(|r| r.2).collect::<Vec<f64>>();
+    let col2 = |rows: &[(String, f64)]| rows.iter().map(|r| r.1).collect::<Vec<f64>>();
+    let mut sides = Vec::new();
+    for rc in [a, b] {
+        let ours = side(ours_progress, ours_eval, rc.name)?;
+        let sb3 = side(&sb3_progress, &sb3_eval, rc.name)?;
+        sides.push((rc.name, ours, sb3));
+    }
+    // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
+    let mut rollout_gap: f64 = 0.0;
+    for ((_, ours, _), rc) in sides.iter().zip([a, b]) {
+        let expected = (rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
+            * rc.ppo.rollout_size() as u64) as f64;
+        let recorded = s.number(&format!("configs.{}.timesteps", rc.name))?;
+        values.push(Value::number(
+            &format!("ours.{}.timesteps", rc.name),
+            recorded,
+            "steps",
+            "steps of every run (summary.json)",
+            0,
+        ));
+        for r in &ours.finals {
+            rollout_gap = rollout_gap.max((r.1 - expected).abs());
+        }
+        rollout_gap = rollout_gap.max((recorded - expected).abs());
+    }
+    let mut diffs = Vec::new();
+    for (name, ours, sb3) in &sides {
+        let (of, sf) = (col(&ours.finals), col(&sb3.finals));
+        let (oe, se) = (col2(&ours.evals), col2(&sb3.evals));
+        let minmax = |xs: &[f64]| {
+            (
+                xs.iter().copied().fold(f64::INFINITY, f64::min),
+                xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            )
+        };
+        for (who, f, e) in [("ours", &of, &oe), ("sb3", &sf, &se)] {
+            let (lo, hi) = minmax(e);
+            let per_seed = "one seed's evaluation: the lowest/highest over seeds";
+            c_values.extend([
+                seed_mean(&format!("{who}.{name}.final"), f, "return", 1),
+                seed_mean(&format!("{who}.{name}.eval"), e, "return", 1),
+                Value::number(&format!("{who}.{name}.eval_min"), lo, "return", per_seed, 0),
+                Value::number(&format!("{who}.{name}.eval_max"), hi, "return", per_seed, 0),
+                Value::number(
+                    &format!("{who}.{name}.final_sd"),
+                    stats::std_dev(f),
+                    "return",
+                    "standard deviation over seeds of the final ep_rew_mean",
+                    0,
+                ),
+            ]);
+        }
+        for (what, x, y) in [("final", &of, &sf), ("eval", &oe, &se)] {
+            let (ci, p) = welch_difference(x, y, 0.95)?;
+            let (ci90, _) = welch_difference(x, y, 0.90)?;
+            c_values.push(Value {
+                n: None,
+                interval: Some(crate::report::values::Bounds {
+                    low: ci90.low,
+                    high: ci90.high,
+                    level: 0.90,
+                }),
+                ..Value::number(
+                    &format!("diff.{name}.{what}90"),
+                    ci90.mean,
+                    "return",
+                    "difference of means over seeds (ours − SB3), Welch 90% interval (the one two one-sided tests at 5% use)",
+                    1,
+                )
+            });
+            c_values.push(Value {
+                n: None,
+                ..Value::interval(
+                    &format!("diff.{name}.{what}"),
+                    &ci,
+                    0,
+                    "return",
+                    "difference of means over seeds (ours − SB3), Welch 95% interval",
+                    1,
+                )
+            });
+            c_values.push(Value::number(
+                &format!("diff.{name}.{what}_p"),
+                p,
+                "",
+                "Welch's t-test, two-sided",
+                2,
+            ));
+            diffs.push(p);
+        }
+    }
+    values.extend(c_values);
+    let holm = stats::onesided::holm(&diffs);
+    values.push(Value::number(
+        "diff.holm_smallest_p",
+        holm.iter().copied().fold(f64::INFINITY, f64::min),
+        "",
+        "the smallest of the four Welch p-values after Holm's adjustment for four tests",
+        2,
+    ));
+    values.push(Value::number(
+        "compare.train_margin",
+        TRAIN_MARGIN,
+        "return",
+        "equivalence margin, fixed before the test",
+        0,
+    ));
+    values.push(Value::number(
+        "compare.alpha",
+        ALPHA,
+        "",
+        "significance level of every claim",
+        2,
+    ));
+    values.push(Value::count(
+        "compare.permutations",
+        PERMUTATIONS as u64,
+        "relabellings",
+        "setting of the comparison table (examples/ppo_vs_sb3.rs)",
+    ));
+
+    // Config B's two SB3 seeds below our lowest final ep_rew_mean.
+    let (_, ours_b, sb3_b) = &sides[1];
+    let ours_b_low = col(&ours_b.finals)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    let mut low: Vec<&(String, f64, f64)> =
+        sb3_b.finals.iter().filter(|r| r.2 < ours_b_low).collect();
+    low.sort_by(|x, y| x.2.total_cmp(&y.2));
+    for (i, r) in low.iter().enumerate() {
+        let eval = sb3_b
+            .evals
+            .iter()
+            .find(|e| e.0 == r.0)
+            .map_or(f64::NAN, |e| e.1);
+        let seed: f64 =
+            r.0.parse()
+                .map_err(|e| Error::format("ppo_sb3_progress.csv seed", e))?;
+        values.extend([
+            Value::number(&format!("sb3.B.low{i}.seed"), seed, "", "seed label", 0),
+            Value::number(
+                &format!("sb3.B.low{i}.final"),
+                r.2,
+                "return",
+                "one SB3 seed's final ep_rew_mean",
+                0,
+            ),
+            Value::number(
+                &format!("sb3.B.low{i}.eval"),
+                eval,
+                "return",
+                "one SB3 seed's evaluation",
+                0,
+            ),
+        ]);
+    }
+    values.push(seed_count(
+        "sb3.B.below_ours",
+        low.len(),
+        sb3_b.finals.len(),
+        "seeds",
+    ));
+    let sb3_b_rest: Vec<f64> = sb3_b
+        .finals
+        .iter()
+        .filter(|r| r.2 >= ours_b_low)
+        .map(|r| r.2)
+        .collect();
+    values.push(Value::number(
+        "sb3.B.final_sd_rest",
+        stats::std_dev(&sb3_b_rest),
+        "return",
+        "standard deviation over SB3's other seeds of the final ep_rew_mean",
+        0,
+    ));
+    values.push(Value::number(
+        "ours.B.final_min",
+        ours_b_low,
+        "return",
+        "the lowest final ep_rew_mean over our seeds",
+        0,
+    ));
+
+    // The chapter's config A evaluation against the seeds.
+    let (_, ours_a, sb3_a) = &sides[0];
+    let ch_a = s.number("configs.A.chapter_eval_reward")?;
+    let ch_b = s.number("configs.B.chapter_eval_reward")?;
+    let above = |rows: &[(String, f64)]| rows.iter().filter(|r| r.1 > ch_a).count();
+    let (ours_above, sb3_above) = (above(&ours_a.evals), above(&sb3_a.evals));
+    values.extend([
+        seed_count(
+            "ours.A.above_chapter",
+            ours_above,
+            ours_a.evals.len(),
+            "seeds",
+        ),
+        seed_count("sb3.A.above_chapter", sb3_above, sb3_a.evals.len(), "seeds"),
+    ]);
+
+    // SB3's recorded CPU time (empty for the first runs, made before it was recorded).
+    let mut sb3_speed = Vec::new();
+    for rc in [a, b] {
+        let t = sb3_eval.filter("config", rc.name)?;
+        let (cpu, steps) = (t.strs("cpu_seconds")?, t.f64s("timesteps")?);
+        let mut secs = Vec::new();
+        let mut per_s = Vec::new();
+        for (c, n) in cpu.iter().zip(&steps) {
+            if c.is_empty() {
+                continue;
+            }
+            let x: f64 = c
+                .parse()
+                .map_err(|e| Error::format("ppo_sb3_eval.csv cpu_seconds", e))?;
+            secs.push(x);
+            per_s.push(n / x);
+        }
+        let lo = secs.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = secs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let p = |f: &str| format!("sb3.{}.{f}", rc.name);
+        let m = "one SB3 run's CPU time inside learn(): the lowest/highest over the recorded runs";
+        values.extend([
+            seed_count(&p("cpu_runs"), secs.len(), t.rows.len(), "runs"),
+            Value::number(&p("cpu_s_min"), lo, "s", m, 0),
+            Value::number(&p("cpu_s_max"), hi, "s", m, 0),
+            Value::number(&p("cpu_min_min"), lo / 60.0, "min", m, 1),
+            Value::number(&p("cpu_min_max"), hi / 60.0, "min", m, 1),
+            seed_mean(&p("steps_per_cpu_s"), &per_s, "steps/CPU-s", 0),
+        ]);
+        sb3_speed.push(per_s);
+    }
+    let speed_margin = SPEED_MARGIN * stats::mean(&sb3_speed[0]);
+    values.push(Value::number(
+        "sb3.speed_margin",
+        speed_margin,
+        "steps/CPU-s",
+        "equivalence margin: a tenth of SB3's mean speed in config A",
+        0,
+    ));
+    values.push(Value::number(
+        "sb3.speed_margin_pct",
+        100.0 * SPEED_MARGIN,
+        "%",
+        "equivalence margin as a share of SB3's mean speed in config A",
+        0,
+    ));
+
+    let get = |n: &str| -> Result<&Value> {
+        values
+            .iter()
+            .find(|v| v.name == n)
+            .ok_or_else(|| Error::format("13.8.2-ppo", format!("no value {n}")))
+    };
+    let ours_b_eval_ci = get("ours.B.eval")?
+        .interval
+        .ok_or_else(|| Error::format("13.8.2-ppo", "ours.B.eval has no interval"))?;
+    let mb = |rc: &RunConfig| (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64;
+
+    let mut c = Claims::new(&values);
+    c.add(
+        "whole_rollouts",
+        "training stops after the first rollout that reaches the step budget, so {config.A.total_timesteps} becomes {config.A.rollouts} × {config.rollout_size} = {ours.A.timesteps} steps and {config.B.total_timesteps} becomes {config.B.rollouts} × {config.rollout_size} = {ours.B.timesteps}.",
+        Check::Exact { value: rollout_gap, reference: 0.0, tol: 0.0 },
+    );
+    c.add(
+        "train_a_agrees",
+        "In A it agrees within ±{compare.train_margin} reward units: ours {ours.A.final}, SB3's {sb3.A.final}, a difference of {diff.A.final90:estimate} with a 90% interval of [{diff.A.final90:low}, {diff.A.final90:high}] (two one-sided tests at the 5% level).",
+        Check::Equivalent { a: col(&sides[0].1.finals), b: col(&sides[0].2.finals), margin: TRAIN_MARGIN },
+    );
+    c.add(
+        "train_b_undecided",
+        "In B the difference, {diff.B.final}, is not significant (Welch p = {diff.B.final_p}): ours {ours.B.final}, SB3's {sb3.B.final}.",
+        Check::Compare { left: diffs[2], rel: Rel::Greater, right: ALPHA },
+    );
+    c.add(
+        "b_low_seeds",
+        "In B, {sb3.B.below_ours} of SB3's {sb3.B.below_ours:n} seeds end below our lowest ({ours.B.final_min}): seed {sb3.B.low0.seed} at an `ep_rew_mean` of {sb3.B.low0.final} (it evaluates at {sb3.B.low0.eval}) and seed {sb3.B.low1.seed} at {sb3.B.low1.final} ({sb3.B.low1.eval}).",
+        Check::Count { k: low.len() as u64, n: sb3_b.finals.len() as u64, at_least: 2, at_most: 2 },
+    );
+    c.add(
+        "b_spread_from_low_seeds",
+        "They make SB3's interval in B wide: without them its standard deviation over seeds falls from {sb3.B.final_sd} to {sb3.B.final_sd_rest}, below ours ({ours.B.final_sd}).",
+        Check::Compare { left: stats::std_dev(&sb3_b_rest), rel: Rel::Less, right: stats::std_dev(&col(&ours_b.finals)) },
+    );
+    c.add(
+        "eval_a_undecided",
+        "A: ours {ours.A.eval}, SB3's {sb3.A.eval}, a difference of {diff.A.eval} (Welch p = {diff.A.eval_p}, not below {compare.alpha}).",
+        Check::Compare { left: diffs[1], rel: Rel::AtLeast, right: ALPHA },
+    );
+    c.add(
+        "eval_b_undecided",
+        "B: ours {ours.B.eval}, SB3's {sb3.B.eval}, a difference of {diff.B.eval} (p = {diff.B.eval_p}).",
+        Check::Compare { left: diffs[3], rel: Rel::AtLeast, right: ALPHA },
+    );
+    c.add(
+        "chapter_b_inside",
+        "The chapter's config B evaluation, {chapter.B.eval}, lies inside the 95% interval of our mean, {ours.B.eval}.",
+        Check::Compare {
+            left: (ch_b - ours_b_eval_ci.low).min(ours_b_eval_ci.high - ch_b),
+            rel: Rel::Greater,
+            right: 0.0,
+        },
+    );
+    c.add(
+        "chapter_a_above_ours",
+        "Its config A evaluation, {chapter.A.eval}, is above the mean of our A seeds, {ours.A.eval},",
+        Check::Below { a: col2(&ours_a.evals), reference: ch_a },
+    );
+    c.add(
+        "chapter_a_above_sb3",
+        "and above SB3's, {sb3.A.eval}.",
+        Check::Below {
+            a: col2(&sb3_a.evals),
+            reference: ch_a,
+        },
+    );
+    c.add(
+        "chapter_a_few_seeds",
+        "our A seeds evaluate between {ours.A.eval_min} and {ours.A.eval_max}, and {ours.A.above_chapter} of our {ours.A.above_chapter:n} are above {chapter.A.eval};",
+        Check::Count { k: ours_above as u64, n: ours_a.evals.len() as u64, at_least: 1, at_most: ours_a.evals.len() as u64 / 2 },
+    );
+    c.add(
+        "chapter_a_no_sb3_seed",
+        "SB3's evaluate between {sb3.A.eval_min} and {sb3.A.eval_max}, none of its {sb3.A.above_chapter:n} above.",
+        Check::Count { k: sb3_above as u64, n: sb3_a.evals.len() as u64, at_least: 0, at_most: 0 },
+    );
+    c.add(
+        "sb3_same_speed",
+        "SB3 trains at about the same speed per environment step in both configs: {sb3.A.steps_per_cpu_s:estimate} steps per CPU-second in A and {sb3.B.steps_per_cpu_s:estimate} in B (means over its {sb3.A.cpu_runs} and {sb3.B.cpu_runs} runs with a recorded CPU time), equal within {sb3.speed_margin_pct}% of A's.",
+        Check::Equivalent { a: sb3_speed[0].clone(), b: sb3_speed[1].clone(), margin: speed_margin },
+    );
+    c.add(
+        "same_minibatch_steps",
+        "Both configs take {config.A.minibatch_steps} minibatch steps per rollout ({config.A.n_epochs} epochs of minibatches of {config.A.batch_size} in A, {config.B.n_epochs} of {config.B.batch_size} in B), while B makes twice as many passes over each sample.",
+        Check::Exact {
+            value: (mb(a) - mb(b)).abs() + (b.ppo.n_epochs as f64 - 2.0 * a.ppo.n_epochs as f64).abs(),
+            reference: 0.0,
+            tol: 0.0,
+        },
+    );
+    let claims = c.finish()?;
+    Ok(crate::results::Derived { values, claims })
 }
 
 #[cfg(test)]
@@ -448,5 +1089,33 @@ mod tests {
             vec![1024, 2048]
         );
         assert!(run.mean_reward < 0.0 && run.std_reward >= 0.0);
+    }
+
+    #[test]
+    fn final_rows_take_each_seeds_last_rollout_and_welch_interval_covers_the_difference() {
+        let cell = |x: &str| x.to_string();
+        let t = crate::results::CsvTable {
+            name: "progress".into(),
+            columns: ["config", "seed", "timesteps", "ep_rew_mean"]
+                .map(cell)
+                .to_vec(),
+            rows: vec![
+                ["A", "1", "16", "-5"].map(cell).to_vec(),
+                ["A", "1", "8", "-9"].map(cell).to_vec(),
+                ["B", "1", "32", "-1"].map(cell).to_vec(),
+                ["A", "0", "8", "-7"].map(cell).to_vec(),
+            ],
+        };
+        let rows = final_rows(&t, "A").unwrap();
+        assert_eq!(
+            rows,
+            vec![("1".to_string(), 16.0, -5.0), ("0".to_string(), 8.0, -7.0)]
+        );
+        let (a, b) = ([1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 1.5, 2.5]);
+        let (ci95, p) = welch_difference(&a, &b, 0.95).unwrap();
+        let (ci90, _) = welch_difference(&a, &b, 0.90).unwrap();
+        assert!((ci95.mean - 1.25).abs() < 1e-12);
+        assert!(ci95.low < ci90.low && ci90.high < ci95.high);
+        assert!(p > 0.0 && p < 1.0);
     }
 }
