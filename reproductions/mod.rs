@@ -162,7 +162,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.9.2",
         title: "Safety: a model-based shield for Q-learning on CliffWalking-v1",
         run: s13_09_2_safety::run,
-        derive: settings_only,
+        derive: s13_09_2_safety::derive,
         cheap: true,
     },
     Reproduction {

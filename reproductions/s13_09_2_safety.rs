@@ -140,6 +140,34 @@ fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
     Ok(Trained { returns, falls, q })
 }
 
+/// Over the cells the agent can stand on (not the cliff, not the goal): the largest |Q| of a
+/// vetoed action and the largest Q of any action. A shielded table's vetoed actions are never
+/// tried, so they keep the initial 0.
+fn vetoed_and_table_max(q: &QTable) -> (f64, f64) {
+    let (mut vetoed, mut table) = (0.0_f64, f64::NEG_INFINITY);
+    for s in 0..cliff_walking::N_STATES {
+        let (row, col) = (s / cliff_walking::COLS, s % cliff_walking::COLS);
+        if cliff_walking::is_cliff(row, col) || s == GOAL {
+            continue;
+        }
+        for a in 0..4 {
+            if !safe(s, a) {
+                vetoed = vetoed.max(q.get(s, a).abs());
+            }
+            table = table.max(q.get(s, a));
+        }
+    }
+    (vetoed, table)
+}
+
+/// V*(start) of the known model, by value iteration.
+fn optimal_return_from_start(gamma: f64) -> Result<f64> {
+    let mdp = CliffWalking::to_mdp()?;
+    let mut v = vec![0.0; cliff_walking::N_STATES];
+    crate::mdp::dp::value_iteration(&mdp, &mut v, gamma, 1e-12, 100_000, |_, _| {})?;
+    Ok(v[START])
+}
+
 /// A greedy rollout from the start: (return, reached the goal, falls).
 fn evaluate(cfg: &Config, q: &QTable, shield: bool) -> (f64, bool, u32) {
     let (mut s, mut ret, mut falls) = (START, 0.0, 0);
@@ -173,6 +201,22 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "return_ci_low",
             "return_ci_high",
             "falls_mean",
+        ],
+    );
+    let mut per_seed = Table::new(
+        "per_seed",
+        &[
+            "variant",
+            "seed",
+            "falls_in_training",
+            "mean_training_return",
+            "greedy_return_deployed",
+            "greedy_reaches_goal_deployed",
+            "greedy_return_removed",
+            "greedy_reaches_goal_removed",
+            "greedy_falls_removed",
+            "vetoed_q_abs_max",
+            "table_q_max",
         ],
     );
     let mut ret_series = Vec::new();
@@ -228,6 +272,22 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             runs.iter().map(|r| evaluate(&cfg, &r.q, shield)).collect();
         let removed: Vec<(f64, bool, u32)> =
             runs.iter().map(|r| evaluate(&cfg, &r.q, false)).collect();
+        for (i, r) in runs.iter().enumerate() {
+            let (vetoed, table) = vetoed_and_table_max(&r.q);
+            per_seed.push(vec![
+                name.into(),
+                (rng::run_seed(ctx.seed, i) as usize).into(),
+                total_falls[i].into(),
+                mean_return[i].into(),
+                deployed[i].0.into(),
+                deployed[i].1.into(),
+                removed[i].0.into(),
+                removed[i].1.into(),
+                Cell::from(removed[i].2 as usize),
+                vetoed.into(),
+                table.into(),
+            ]);
+        }
         let ret_of = |v: &[(f64, bool, u32)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
         let goal_share =
             |v: &[(f64, bool, u32)]| v.iter().filter(|x| x.1).count() as f64 / v.len() as f64;
@@ -272,7 +332,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     pb.finish_and_clear();
     report.scalar("config", json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma, "epsilon": cfg.epsilon, "seeds": cfg.seeds, "eval_cap": cfg.eval_cap}));
     report.scalar("learners", per_variant);
+    report.scalar(
+        "exact",
+        json!({"optimal_return_from_start": optimal_return_from_start(cfg.gamma)?}),
+    );
     report.table(curves);
+    report.table(per_seed);
     report.text("summary.md", md);
     report.figure(
         "returns",
@@ -297,4 +362,167 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// Falls per seed above which the page says the unshielded learner falls "more than a hundred
+/// times".
+pub const MANY_FALLS: f64 = 100.0;
+
+/// The values and claims of the 13.9.2 page, from `per_seed.csv` and the exact optimum.
+pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use super::common::{exact, seed_count, seed_mean};
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+
+    let mut values = s.config_values();
+    let gym = "CliffWalking-v1 (Gymnasium 1.2.3)";
+    let episodes = s.number("config.episodes")?;
+    let cap = s.number("config.eval_cap")?;
+    let v_opt = s.number("exact.optimal_return_from_start")?;
+    values.extend([
+        Value::number("env.step_cost", 1.0, "reward", gym, 0),
+        Value::number("env.cliff_cost", 100.0, "reward", gym, 0),
+        Value::number("init.q", 0.0, "", "initial value of every table entry", 0),
+        Value::number(
+            "figure.smoothing",
+            10.0,
+            "episodes",
+            "moving-average window of the figures",
+            0,
+        ),
+        Value::number(
+            "falls.many",
+            MANY_FALLS,
+            "falls",
+            "threshold of the sentence",
+            0,
+        ),
+        exact("exact.optimal_return", v_opt, "return", 0),
+    ]);
+    let t = s.table("per_seed")?;
+    let (plain, shielded) = (
+        t.filter("variant", "unshielded")?,
+        t.filter("variant", "shielded")?,
+    );
+    let n = plain.rows.len();
+    let (p_falls, s_falls) = (
+        plain.f64s("falls_in_training")?,
+        shielded.f64s("falls_in_training")?,
+    );
+    let (p_ret, s_ret) = (
+        plain.f64s("mean_training_return")?,
+        shielded.f64s("mean_training_return")?,
+    );
+    let many = p_falls.iter().filter(|&&f| f > MANY_FALLS).count();
+    let never = s_falls.iter().filter(|&&f| f == 0.0).count();
+    let fewest = p_falls.iter().copied().fold(f64::INFINITY, f64::min);
+    let at_optimum = |t: &crate::results::CsvTable| -> Result<usize> {
+        let (ret, goal) = (
+            t.f64s("greedy_return_deployed")?,
+            t.bools("greedy_reaches_goal_deployed")?,
+        );
+        Ok((0..ret.len())
+            .filter(|&i| goal[i] && ret[i] == v_opt)
+            .count())
+    };
+    let optimal = at_optimum(&plain)? + at_optimum(&shielded)?;
+    let (vetoed, table_max) = (
+        shielded.f64s("vetoed_q_abs_max")?,
+        shielded.f64s("table_q_max")?,
+    );
+    let zero_max = (0..vetoed.len())
+        .filter(|&i| vetoed[i] == 0.0 && table_max[i] == 0.0)
+        .count();
+    let removed_falls = shielded.f64s("greedy_falls_removed")?;
+    let removed_goal = shielded.bools("greedy_reaches_goal_removed")?;
+    let into_cliff = (0..removed_falls.len())
+        .filter(|&i| removed_falls[i] == cap && !removed_goal[i])
+        .count();
+    // Each fall's penalty, spread over the episodes of its seed.
+    let fall_cost: Vec<f64> = p_falls.iter().map(|f| f * 100.0 / episodes).collect();
+    let gap = stats::mean(&s_ret) - stats::mean(&p_ret);
+    values.extend([
+        seed_mean("unshielded.falls", &p_falls, "falls", 1),
+        Value::number(
+            "unshielded.fewest_falls",
+            fewest,
+            "falls",
+            "the fewest falls of any seed",
+            0,
+        ),
+        seed_count("unshielded.many_falls_seeds", many, n, "seeds"),
+        seed_count(
+            "shielded.no_fall_seeds",
+            never,
+            shielded.rows.len(),
+            "seeds",
+        ),
+        seed_mean("unshielded.return", &p_ret, "return per episode", 2),
+        seed_mean("shielded.return", &s_ret, "return per episode", 2),
+        Value::number(
+            "return_gap",
+            gap,
+            "return per episode",
+            "difference of the means over seeds (shielded − unshielded)",
+            1,
+        ),
+        seed_mean("unshielded.fall_cost", &fall_cost, "return per episode", 1),
+        seed_count("optimal_seeds", optimal, 2 * n, "runs"),
+        seed_count(
+            "shielded.vetoed_zero_max_seeds",
+            zero_max,
+            shielded.rows.len(),
+            "seeds",
+        ),
+        seed_count(
+            "shielded.removed_into_cliff_seeds",
+            into_cliff,
+            shielded.rows.len(),
+            "seeds",
+        ),
+    ]);
+    let all = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64,
+        at_most: n as u64,
+    };
+    let mut c = Claims::new(&values);
+    c.add(
+        "unshielded_falls",
+        "The unshielded learner falls into the cliff more than {falls.many} times in every seed while it learns ({unshielded.many_falls_seeds} of {unshielded.many_falls_seeds:n}; the fewest {unshielded.fewest_falls}, on average {unshielded.falls});",
+        all(many, n),
+    );
+    c.add(
+        "shielded_never_falls",
+        "the shielded one never falls ({shielded.no_fall_seeds} of {shielded.no_fall_seeds:n} seeds without a fall).",
+        all(never, shielded.rows.len()),
+    );
+    c.add(
+        "shielded_return_higher",
+        "The shielded learner's mean training return per episode is higher, {shielded.return} against {unshielded.return},",
+        Check::Greater { a: s_ret.clone(), b: p_ret.clone(), shift: 0.0, paired: false },
+    );
+    c.add(
+        "falls_explain_gap",
+        "and the penalties of the unshielded learner's falls, {unshielded.fall_cost} per episode, are most of the gap of {return_gap}.",
+        Check::Compare { left: stats::mean(&fall_cost), rel: Rel::Greater, right: 0.5 * gap },
+    );
+    c.add(
+        "both_optimal",
+        "Both end with the greedy path along the cliff edge, worth the optimal {exact.optimal_return} that value iteration gives on the model, in all {optimal_seeds} of {optimal_seeds:n} runs: safety during learning cost no final performance here.",
+        all(optimal, 2 * n),
+    );
+    c.add(
+        "vetoed_hold_max",
+        "Its never-tried cliff actions still hold the initial {init.q}, the largest value in the table (in {shielded.vetoed_zero_max_seeds} of {shielded.vetoed_zero_max_seeds:n} seeds),",
+        all(zero_max, vetoed.len()),
+    );
+    c.add(
+        "removed_into_cliff",
+        "so the same greedy policy without the shield walks straight into the cliff from the start, {config.eval_cap} times in a {config.eval_cap}-step evaluation, in every seed ({shielded.removed_into_cliff_seeds} of {shielded.removed_into_cliff_seeds:n}).",
+        all(into_cliff, removed_falls.len()),
+    );
+    let claims = c.finish()?;
+    Ok(crate::results::Derived { values, claims })
 }
