@@ -169,7 +169,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.9.3",
         title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
         run: s13_09_3_shaping::run,
-        derive: settings_only,
+        derive: s13_09_3_shaping::derive,
         cheap: true,
     },
 ];

@@ -270,6 +270,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "steps_ci_high",
         ],
     );
+    let mut per_seed = Table::new(
+        "per_seed",
+        &[
+            "variant",
+            "seed",
+            "return_last_100",
+            "steps_last_100",
+            "steps_first_50",
+            "episodes_until_steps_at_most_10",
+            "optimal_greedy_states",
+            "total_steps",
+        ],
+    );
     let mut ret_series = Vec::new();
     let mut step_series = Vec::new();
     let mut per_variant = serde_json::Map::new();
@@ -337,16 +350,31 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     .map_or(cfg.episodes as f64, |e| e as f64)
             })
             .collect();
-        let optimal_share: Vec<f64> = runs
+        let optimal_states: Vec<usize> = runs
             .iter()
             .map(|l| {
-                let ok = non_terminal
+                non_terminal
                     .iter()
                     .filter(|&&s| optimal_set(&q_base[s], 1e-9).contains(&l.q.greedy(s)))
-                    .count();
-                ok as f64 / non_terminal.len() as f64
+                    .count()
             })
             .collect();
+        let optimal_share: Vec<f64> = optimal_states
+            .iter()
+            .map(|&k| k as f64 / non_terminal.len() as f64)
+            .collect();
+        for (i, l) in runs.iter().enumerate() {
+            per_seed.push(vec![
+                name.into(),
+                (rng::run_seed(ctx.seed, i) as usize).into(),
+                last_ret[i].into(),
+                last_steps[i].into(),
+                first_steps[i].into(),
+                reach[i].into(),
+                optimal_states[i].into(),
+                l.steps.iter().sum::<f64>().into(),
+            ]);
+        }
         let (r_ci, s_ci, f_ci, o_ci) = (
             stats::bootstrap_mean_ci(&last_ret, ctx.seed),
             stats::bootstrap_mean_ci(&last_steps, ctx.seed),
@@ -425,6 +453,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.table(chapter);
     report.table(curves);
     report.table(exact_table);
+    report.table(per_seed);
     report.text("summary.md", md);
     report.figure(
         "returns",
@@ -459,4 +488,310 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         policy_figure(&shaped0.q, "With shaping: greedy policy, max Q")?,
     );
     Ok(report)
+}
+
+/// The equivalence margin of the late-episode comparison (reward units, i.e. a tenth of a
+/// step, since every step costs one).
+pub const LATE_MARGIN: f64 = 0.1;
+
+/// Over the deterministic policies that pick an optimal action (of `q_star`) in every state,
+/// the lowest and highest exact expected unshaped return from the start when each step is
+/// instead a uniform random action with probability `epsilon`: value iteration with min and
+/// max over the optimal actions (γ = 1; the goal is reached with probability one).
+fn epsilon_optimal_return_range(q_star: &[[f64; 4]], epsilon: f64) -> (f64, f64) {
+    let ns = N * N;
+    let optimal: Vec<Vec<usize>> = (0..ns).map(|s| optimal_set(&q_star[s], 1e-9)).collect();
+    let backup = |v: &[f64], s: usize, a: usize| {
+        let (next, r, done) = ShapingGrid::transition(s, a);
+        r + if done { 0.0 } else { v[next] }
+    };
+    let solve = |pick_max: bool| {
+        let mut v = vec![0.0; ns];
+        for _ in 0..100_000 {
+            let mut delta: f64 = 0.0;
+            for s in (0..ns).filter(|&s| s != ShapingGrid::GOAL) {
+                let noise: f64 = (0..4).map(|b| backup(&v, s, b)).sum::<f64>() * epsilon / 4.0;
+                let values = optimal[s]
+                    .iter()
+                    .map(|&a| (1.0 - epsilon) * backup(&v, s, a) + noise);
+                let new = if pick_max {
+                    values.fold(f64::NEG_INFINITY, f64::max)
+                } else {
+                    values.fold(f64::INFINITY, f64::min)
+                };
+                delta = delta.max((new - v[s]).abs());
+                v[s] = new;
+            }
+            if delta < 1e-13 {
+                break;
+            }
+        }
+        v[0]
+    };
+    (solve(false), solve(true))
+}
+
+/// The values and claims of the 13.9.3 page, from `per_seed.csv`, `exact_q.csv` and
+/// `chapter_run.csv`.
+pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use super::common::{exact, seed_count, seed_mean};
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+
+    let mut values = s.config_values();
+    let epsilon = s.number("config.epsilon")?;
+    let gamma = s.number("config.gamma")?;
+    let env = "the chapter's 5x5 gridworld";
+    let shortest = -potential(0);
+    values.extend([
+        Value::number("env.size", N as f64, "cells", env, 0),
+        Value::number("env.goal_reward", 1.0, "reward", env, 0),
+        Value::number("env.step_reward", -1.0, "reward", env, 0),
+        Value::number(
+            "env.shortest_path",
+            shortest,
+            "steps",
+            "Manhattan distance from the start to the goal",
+            0,
+        ),
+        Value::number(
+            "window.first",
+            50.0,
+            "episodes",
+            "the opening window of each run",
+            0,
+        ),
+        Value::number(
+            "window.last",
+            100.0,
+            "episodes",
+            "the closing window of each run",
+            0,
+        ),
+        Value::number(
+            "reach.steps",
+            10.0,
+            "steps",
+            "threshold of the moving average of steps to the goal",
+            0,
+        ),
+        Value::number(
+            "reach.window",
+            10.0,
+            "episodes",
+            "window of that moving average",
+            0,
+        ),
+        Value::number(
+            "compare.late_margin",
+            LATE_MARGIN,
+            "return",
+            "equivalence margin, fixed before the test",
+            1,
+        ),
+    ]);
+
+    // The exact action values, as the run wrote them.
+    let q = s.table("exact_q")?;
+    let (states, actions) = (q.f64s("state")?, q.f64s("action")?);
+    let (q_plain, q_shaped, phi) = (
+        q.f64s("q_star")?,
+        q.f64s("q_star_shaped")?,
+        q.f64s("potential")?,
+    );
+    let mut qs = vec![[0.0; 4]; N * N];
+    let mut qs_shaped = vec![[0.0; 4]; N * N];
+    let mut shift_error: f64 = 0.0;
+    for i in 0..states.len() {
+        let (st, a) = (states[i] as usize, actions[i] as usize);
+        qs[st][a] = q_plain[i];
+        qs_shaped[st][a] = q_shaped[i];
+        if st != ShapingGrid::GOAL {
+            shift_error = shift_error.max((q_shaped[i] - (q_plain[i] - phi[i])).abs());
+        }
+    }
+    let non_terminal: Vec<usize> = (0..N * N).filter(|&s| s != ShapingGrid::GOAL).collect();
+    let agree = non_terminal
+        .iter()
+        .filter(|&&s| optimal_set(&qs[s], 1e-9) == optimal_set(&qs_shaped[s], 1e-9))
+        .count();
+    let (eps_low, eps_high) = epsilon_optimal_return_range(&qs, epsilon);
+    // The shaping terms along a shortest path: follow the lowest-index optimal action.
+    let (mut st, mut direct) = (0usize, 0.0);
+    while st != ShapingGrid::GOAL {
+        let a = optimal_set(&qs[st], 1e-9)[0];
+        let (next, _, _) = ShapingGrid::transition(st, a);
+        direct += gamma * potential(next) - potential(st);
+        st = next;
+    }
+    values.extend([
+        seed_count("exact.agreeing_states", agree, non_terminal.len(), "states"),
+        Value::number(
+            "exact.epsilon_return_low",
+            eps_low,
+            "return",
+            "exact (known model): lowest expected return of an optimal policy under ε-exploration",
+            2,
+        ),
+        Value::number(
+            "exact.epsilon_return_high",
+            eps_high,
+            "return",
+            "exact (known model): highest expected return of an optimal policy under ε-exploration",
+            2,
+        ),
+        exact("shaping.direct_path_total", direct, "reward", 2),
+        exact("shaping.any_path_at_least", shortest, "reward", 0),
+    ]);
+
+    // The chapter's run (our seed 0): the shaped learner's plotted total against its return.
+    let chapter = s.table("chapter_run")?.filter("variant", "shaped")?;
+    let (total, ret) = (chapter.f64s("plotted_total")?, chapter.f64s("return")?);
+    let gaps: Vec<f64> = total.iter().zip(&ret).map(|(t, r)| t - r).collect();
+    let min_gap = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+    let above = gaps.iter().filter(|&&g| g >= shortest - 1e-9).count();
+    values.extend([
+        Value::number(
+            "chapter_run.min_gap",
+            min_gap,
+            "reward",
+            "seed 0, shaped learner: the smallest episode total minus environment return",
+            2,
+        ),
+        seed_count("chapter_run.episodes_above", above, gaps.len(), "episodes"),
+    ]);
+
+    let t = s.table("per_seed")?;
+    let (base, shaped) = (
+        t.filter("variant", "baseline")?,
+        t.filter("variant", "shaped")?,
+    );
+    let n = base.rows.len();
+    let col = |t: &crate::results::CsvTable, c: &str| t.f64s(c);
+    let (b_first, s_first) = (
+        col(&base, "steps_first_50")?,
+        col(&shaped, "steps_first_50")?,
+    );
+    let (b_reach, s_reach) = (
+        col(&base, "episodes_until_steps_at_most_10")?,
+        col(&shaped, "episodes_until_steps_at_most_10")?,
+    );
+    let (b_last, s_last) = (
+        col(&base, "return_last_100")?,
+        col(&shaped, "return_last_100")?,
+    );
+    let (b_steps, s_steps) = (
+        col(&base, "steps_last_100")?,
+        col(&shaped, "steps_last_100")?,
+    );
+    let (b_total, s_total) = (col(&base, "total_steps")?, col(&shaped, "total_steps")?);
+    let (b_opt, s_opt) = (
+        col(&base, "optimal_greedy_states")?,
+        col(&shaped, "optimal_greedy_states")?,
+    );
+    let all = non_terminal.len() as f64;
+    let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
+    let fewest_optimal = b_opt
+        .iter()
+        .chain(&s_opt)
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    values.extend([
+        seed_mean("baseline.first_steps", &b_first, "steps", 2),
+        seed_mean("shaped.first_steps", &s_first, "steps", 2),
+        seed_mean("baseline.reach", &b_reach, "episodes", 1),
+        seed_mean("shaped.reach", &s_reach, "episodes", 1),
+        seed_mean("baseline.last_return", &b_last, "return", 2),
+        seed_mean("shaped.last_return", &s_last, "return", 2),
+        seed_mean("baseline.last_steps", &b_steps, "steps", 2),
+        seed_mean("shaped.last_steps", &s_steps, "steps", 2),
+        seed_mean("baseline.total_steps", &b_total, "steps", 0),
+        seed_mean("shaped.total_steps", &s_total, "steps", 0),
+        seed_count("baseline.all_optimal_seeds", perfect(&b_opt), n, "seeds"),
+        seed_count(
+            "shaped.all_optimal_seeds",
+            perfect(&s_opt),
+            shaped.rows.len(),
+            "seeds",
+        ),
+        Value::number(
+            "greedy.most_missed",
+            all - fewest_optimal,
+            "states",
+            "the most states any seed's greedy policy gets wrong",
+            0,
+        ),
+    ]);
+    let most = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64 / 2 + 1,
+        at_most: n as u64 - 1,
+    };
+    let (lo_mean, hi_mean) = {
+        let (b, s) = (stats::mean(&b_last), stats::mean(&s_last));
+        (b.min(s), b.max(s))
+    };
+    let mut c = Claims::new(&values);
+    c.add(
+        "shaping_inflates_total",
+        "For the shaped learner that total includes the shaping terms, which add up to {shaping.direct_path_total} along a shortest path from the start and to at least {shaping.any_path_at_least} along any path (they telescope to $-\\Phi(s_0)$ plus a non-negative discounting remainder); in the chapter's run, our seed 0, the shaped learner's plotted total exceeds its environment return by {chapter_run.min_gap} or more in every one of its {chapter_run.episodes_above:n} episodes.",
+        Check::Count { k: above as u64, n: gaps.len() as u64, at_least: gaps.len() as u64, at_most: gaps.len() as u64 },
+    );
+    c.add(
+        "early_steps",
+        "Over its first {window.first} episodes the shaped learner needs {shaped.first_steps} steps per episode, close to the shortest path's {env.shortest_path}; the baseline needs {baseline.first_steps}.",
+        Check::Greater { a: b_first.clone(), b: s_first.clone(), shift: 0.0, paired: false },
+    );
+    c.add(
+        "reach_sooner",
+        "A trailing {reach.window}-episode moving average of the steps first falls to {reach.steps} or fewer at episode {shaped.reach} for the shaped learner and at episode {baseline.reach} for the baseline (counting from episode 0; means over seeds).",
+        Check::Greater { a: b_reach.clone(), b: s_reach.clone(), shift: 0.0, paired: false },
+    );
+    c.add(
+        "late_same",
+        "Over the last {window.last} episodes both learners have the same return within {compare.late_margin} (baseline {baseline.last_return}, shaped {shaped.last_return}), and so the same path length ({baseline.last_steps} and {shaped.last_steps} steps).",
+        Check::Equivalent { a: b_last.clone(), b: s_last.clone(), margin: LATE_MARGIN },
+    );
+    c.add(
+        "late_set_by_exploration",
+        "Both lie between {exact.epsilon_return_low} and {exact.epsilon_return_high}, the exact expected returns of the optimal policies when every step explores with probability ε = {config.epsilon} (the range is over the choice among tied optimal actions): what remains is the cost of exploring.",
+        Check::Compare { left: (lo_mean - eps_low).min(eps_high - hi_mean), rel: Rel::AtLeast, right: 0.0 },
+    );
+    c.add(
+        "sets_agree",
+        "the sets of optimal actions agree in all {exact.agreeing_states} of {exact.agreeing_states:n} non-terminal states,",
+        Check::Count { k: agree as u64, n: non_terminal.len() as u64, at_least: non_terminal.len() as u64, at_most: non_terminal.len() as u64 },
+    );
+    c.add(
+        "shift_exact",
+        "and $\\tilde Q^* - (Q^* - \\Phi)$ is zero up to floating-point rounding ($\\max |\\tilde Q^* - (Q^* - \\Phi)| < 10^{{-12}}$ over every state and action).",
+        Check::Exact { value: shift_error, reference: 0.0, tol: 1e-12 },
+    );
+    c.add(
+        "baseline_mostly_optimal",
+        "The learned greedy policy picks an optimal action in every state in {baseline.all_optimal_seeds} of {baseline.all_optimal_seeds:n} baseline seeds",
+        most(perfect(&b_opt), n),
+    );
+    c.add(
+        "shaped_mostly_optimal",
+        "and {shaped.all_optimal_seeds} of {shaped.all_optimal_seeds:n} shaped seeds;",
+        most(perfect(&s_opt), shaped.rows.len()),
+    );
+    c.add(
+        "misses_one_state",
+        "each of the others is wrong in a single state.",
+        Check::Compare {
+            left: all - fewest_optimal,
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "shorter_episodes",
+        "The shaped learner is faster in rlbook because its episodes are shorter: {shaped.total_steps:estimate} steps per run on average against {baseline.total_steps:estimate}.",
+        Check::Greater { a: b_total.clone(), b: s_total.clone(), shift: 0.0, paired: false },
+    );
+    let claims = c.finish()?;
+    Ok(crate::results::Derived { values, claims })
 }

@@ -66,7 +66,6 @@ const NOT_YET_TAGGED: &[&str] = &[
     "13.8.2-reinforce.md",
     "13.8.3.md",
     "13.9.1.md",
-    "13.9.3.md",
     "environments.md",
     "performance.md",
     "reproducing.md",
