@@ -94,3 +94,46 @@ pub fn seed_count(name: &str, k: usize, n: usize, unit: &str) -> Value {
 pub fn exact(name: &str, x: f64, unit: &str, digits: u8) -> Value {
     Value::number(name, x, unit, "exact (known model)", digits)
 }
+
+/// Where the Python peers' committed results are (`tools/peers/*.py` write them), relative to
+/// the repository root, the parent of `results/`.
+pub const PEER_RESULTS: &str = "tools/peers/results";
+
+/// The path of one committed peer result, `what` naming it for the error when it is absent.
+/// The derivations run from the repository root (`rlbook claims`, the tests); the checkout this
+/// crate was built from is the fallback, so a run started elsewhere still finds the files.
+pub fn peer_results_file(file: &str, what: &str) -> crate::Result<std::path::PathBuf> {
+    let candidates = [
+        std::path::Path::new(PEER_RESULTS).join(file),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(PEER_RESULTS)
+            .join(file),
+    ];
+    candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
+        crate::Error::format(format!("{PEER_RESULTS}/{file}"), format!("missing: {what}"))
+    })
+}
+
+/// A whole CSV file as a [`crate::results::CsvTable`] of text cells.
+pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::CsvTable> {
+    let ctx = || path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| crate::Error::format(ctx(), e))?;
+    let columns = rdr
+        .headers()
+        .map_err(|e| crate::Error::format(ctx(), e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| crate::Error::format(ctx(), e))?;
+        rows.push(rec.iter().map(str::to_string).collect());
+    }
+    Ok(crate::results::CsvTable {
+        name: path
+            .file_stem()
+            .map_or_else(String::new, |f| f.to_string_lossy().to_string()),
+        columns,
+        rows,
+    })
+}

@@ -155,7 +155,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.9.1",
         title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
         run: s13_09_1_bandit::run,
-        derive: settings_only,
+        derive: s13_09_1_bandit::derive,
         cheap: false,
     },
     Reproduction {

@@ -415,7 +415,7 @@ pub fn compare_with_sb3(quantity: &str, ours: &[(String, f64)], sb3: &[(String, 
 /// Where stable-baselines3's committed runs of this section are, relative to the repository
 /// root (the parent of `results/`): `ppo_sb3_eval.csv` and `ppo_sb3_progress.csv` from
 /// `tools/peers/ppo_sb3.py`.
-pub const SB3_RESULTS: &str = "tools/peers/results";
+pub const SB3_RESULTS: &str = super::common::PEER_RESULTS;
 
 /// The equivalence margin of the training-reward comparison with SB3 (reward units per
 /// episode): the agreement this page stated for config A before its sentences became claims.
@@ -424,41 +424,14 @@ pub const TRAIN_MARGIN: f64 = 12.0;
 /// The equivalence margin of SB3's speed in the two configs, as a fraction of config A's mean.
 pub const SPEED_MARGIN: f64 = 0.1;
 
-/// Reads one of SB3's committed CSV files. The derivation runs from the repository root
-/// (`rlbook claims`, the tests); the checkout this crate was built from is the fallback, so a
-/// run started elsewhere still finds the committed files.
+/// Reads one of SB3's committed CSV files (under [`SB3_RESULTS`]).
 fn sb3_table(file: &str) -> Result<crate::results::CsvTable> {
-    let candidates = [
-        std::path::PathBuf::from(SB3_RESULTS).join(file),
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join(SB3_RESULTS)
-            .join(file),
-    ];
-    let path = candidates.iter().find(|p| p.is_file()).ok_or_else(|| {
-        Error::format(
-            format!("{SB3_RESULTS}/{file}"),
-            "stable-baselines3's committed runs are missing (they come from tools/peers/ppo_sb3.py); \
-             13.8.2-ppo's page compares with them",
-        )
-    })?;
-    let ctx = || path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
-    let columns = rdr
-        .headers()
-        .map_err(|e| Error::format(ctx(), e))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    let mut rows = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| Error::format(ctx(), e))?;
-        rows.push(rec.iter().map(str::to_string).collect());
-    }
-    Ok(crate::results::CsvTable {
-        name: file.trim_end_matches(".csv").to_string(),
-        columns,
-        rows,
-    })
+    let path = super::common::peer_results_file(
+        file,
+        "stable-baselines3's committed runs (they come from tools/peers/ppo_sb3.py), which \
+         13.8.2-ppo's page compares with",
+    )?;
+    super::common::read_csv_table(&path)
 }
 
 /// Per seed of `config`, in order of first appearance: `(seed, last timesteps, ep_rew_mean

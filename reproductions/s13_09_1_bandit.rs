@@ -65,6 +65,8 @@ pub struct RunOut {
     pub best_share: f64,
     /// Share of the last 1000 pulls on the best arm.
     pub late_best_share: f64,
+    /// The arm pulled most often in the last 1000 pulls (lowest index on ties).
+    pub late_top_arm: usize,
 }
 
 /// Runs one learner for `pulls` pulls; records the cumulative regret every `every` pulls.
@@ -84,12 +86,16 @@ pub fn run_one(
     let best = cfg.means.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let best_arm = crate::mdp::dp::argmax(&cfg.means);
     let (mut cum, mut best_pulls, mut late_best) = (0.0, 0u64, 0u64);
+    let mut late_counts = vec![0.0; cfg.means.len()];
     let mut regret = Vec::with_capacity(pulls / every);
     for t in 1..=pulls {
         let arm = learner.select(t as u64, &mut choice_rng);
         let step = env.step(arm)?;
         learner.update(arm, step.reward);
         cum += best - cfg.means[arm];
+        if t + 1000 > pulls {
+            late_counts[arm] += 1.0;
+        }
         if arm == best_arm {
             best_pulls += 1;
             if t + 1000 > pulls {
@@ -104,6 +110,7 @@ pub fn run_one(
         regret,
         best_share: best_pulls as f64 / pulls as f64,
         late_best_share: late_best as f64 / pulls.min(1000) as f64,
+        late_top_arm: crate::mdp::dp::argmax(&late_counts),
     })
 }
 
@@ -147,6 +154,20 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut long_table = Table::new(
         "long_horizon",
         &["strategy", "t", "mean", "ci_low", "ci_high"],
+    );
+    // One row per run, for statistics over runs (the curves above are means).
+    let mut per_run = Table::new("per_run", &["strategy", "seed", "regret", "best_share"]);
+    let mut long_per_run = Table::new(
+        "long_per_run",
+        &[
+            "strategy",
+            "seed",
+            "regret_quarter",
+            "regret_half",
+            "regret_end",
+            "late_best_share",
+            "late_top_arm",
+        ],
     );
     let mut mean_series = Vec::new();
     let mut long_series = Vec::new();
@@ -193,6 +214,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .map(|r| *r.regret.last().unwrap_or(&0.0))
             .collect();
         let shares: Vec<f64> = runs.iter().map(|r| r.best_share).collect();
+        for (i, r) in runs.iter().enumerate() {
+            per_run.push(vec![
+                s.name().into(),
+                (rng::run_seed(ctx.seed, i) as usize).into(),
+                finals[i].into(),
+                r.best_share.into(),
+            ]);
+        }
         let final_ci = stats::bootstrap_mean_ci(&finals, ctx.seed);
         let share_ci = stats::bootstrap_mean_ci(&shares, ctx.seed);
 
@@ -229,6 +258,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     .collect(),
             ),
         });
+        // The regret at a quarter, half and all of the horizon: the last two doublings.
+        let at = |r: &RunOut, t: usize| r.regret[t / every - 1];
+        for (i, r) in long.iter().enumerate() {
+            long_per_run.push(vec![
+                s.name().into(),
+                (rng::run_seed(long_base, i) as usize).into(),
+                at(r, cfg.long_pulls / 4).into(),
+                at(r, cfg.long_pulls / 2).into(),
+                at(r, cfg.long_pulls).into(),
+                r.late_best_share.into(),
+                r.late_top_arm.into(),
+            ]);
+        }
         let long_finals: Vec<f64> = long
             .iter()
             .map(|r| *r.regret.last().unwrap_or(&0.0))
@@ -301,6 +343,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.table(single);
     report.table(long_table);
     report.table(bound);
+    report.table(per_run);
+    report.table(long_per_run);
     report.text("summary.md", md);
 
     report.figure(
@@ -343,4 +387,459 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// The opening stretch of pulls over which the page measures how much of ε-greedy's
+/// exploration budget is spent ("the first few hundred pulls").
+pub const EARLY_PULLS: usize = 300;
+
+/// Linear regret doubles its increase from one doubling of the horizon to the next and
+/// logarithmic regret keeps it constant; the page's claims split the two at this factor.
+pub const DOUBLING_FACTOR: f64 = 1.5;
+
+/// The values and claims of the 13.9.1 page, from `per_run.csv`, `long_per_run.csv`, the
+/// summary and the Python peer's committed timings (`tools/peers/results/13.9.json`).
+pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use super::common::{seed_count, seed_mean};
+    use crate::Error;
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+
+    let cfg = config(Scale::Full);
+    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    let means: Vec<f64> = s
+        .json("means")?
+        .as_array()
+        .ok_or_else(|| Error::format("summary of 13.9.1", "means is not a list"))?
+        .iter()
+        .filter_map(serde_json::Value::as_f64)
+        .collect();
+    let best_arm = crate::mdp::dp::argmax(&means);
+    let best = means[best_arm];
+    // The second and third largest means: the arms ε-greedy's stuck runs end on.
+    let mut sorted = means.clone();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let (second, third) = (sorted[1], sorted[2]);
+    let gap = means
+        .iter()
+        .filter(|&&m| m < best)
+        .map(|m| best - m)
+        .fold(f64::INFINITY, f64::min);
+    let (pulls, runs, long_runs) = (
+        s.number("pulls")?,
+        s.number("runs")?,
+        s.number("long_runs")?,
+    );
+    let long_pulls = s.number("strategies.epsilon_greedy.long_horizon.pulls")?;
+    let c = s.number("lai_robbins_constant")?;
+    let c_ref: f64 = means
+        .iter()
+        .filter(|&&m| m < best)
+        .map(|m| 2.0 / (best - m))
+        .sum();
+    let (mut eps0, mut decay, mut tau0) = (f64::NAN, f64::NAN, f64::NAN);
+    for st in &cfg.strategies {
+        match *st {
+            Strategy::EpsilonGreedy { epsilon, decay: d } => (eps0, decay) = (epsilon, d),
+            Strategy::Softmax { tau0: t } => tau0 = t,
+            _ => {}
+        }
+    }
+    let budget = |n: f64| eps0 * (1.0 - decay.powf(n)) / (1.0 - decay);
+    let tau_end = tau0 / crate::math::ln(pulls + 1.0);
+    let bound = |t: f64| c * crate::math::ln(t);
+    let total_pulls = cfg.strategies.len() as f64 * (runs * pulls + long_runs * long_pulls);
+    let mut values = vec![
+        Value::count("config.runs", runs as u64, "runs", "setting"),
+        Value::count("config.pulls", pulls as u64, "pulls", "setting"),
+        Value::count("config.long_runs", long_runs as u64, "runs", "setting"),
+        Value::count("config.long_pulls", long_pulls as u64, "pulls", "setting"),
+        Value::count("config.arms", means.len() as u64, "arms", "setting"),
+        setting("config.epsilon", eps0, 1),
+        setting("config.decay", decay, 3),
+        setting("config.tau0", tau0, 0),
+        Value::count(
+            "bandit.best_arm",
+            best_arm as u64,
+            "",
+            "index of the largest mean",
+        ),
+        Value::number("bandit.best_mean", best, "", "setting", 1),
+        Value::number(
+            "bandit.second_mean",
+            second,
+            "",
+            "setting (an arm's mean)",
+            1,
+        ),
+        Value::number("bandit.third_mean", third, "", "setting (an arm's mean)", 1),
+        Value::number(
+            "bandit.gap",
+            gap,
+            "",
+            "the smallest gap between the best mean and another",
+            1,
+        ),
+        Value::number(
+            "lai_robbins.c",
+            c,
+            "",
+            "exact: Σ 2/Δ over the suboptimal arms",
+            2,
+        ),
+        Value::number(
+            "lai_robbins.at_pulls",
+            bound(pulls),
+            "regret",
+            "C ln T at T = pulls",
+            1,
+        ),
+        Value::number(
+            "eps.budget",
+            budget(pulls),
+            "pulls",
+            "expected random pulls over a run, Σ ε₁ decayᵗ⁻¹",
+            1,
+        ),
+        Value::count(
+            "eps.early_pulls",
+            EARLY_PULLS as u64,
+            "pulls",
+            "the opening stretch of the sentence",
+        ),
+        Value::number(
+            "eps.early_share_pct",
+            100.0 * budget(EARLY_PULLS as f64) / budget(pulls),
+            "%",
+            "share of the budget spent in the opening stretch",
+            0,
+        ),
+        Value::number(
+            "eps.left_after",
+            eps0 * decay.powf(pulls) / (1.0 - decay),
+            "pulls",
+            "expected random pulls left after the last pull of a short run, over an unbounded horizon",
+            2,
+        ),
+        Value::number(
+            "softmax.tau_end",
+            tau_end,
+            "",
+            "τ₀ / ln(T + 1) at T = pulls",
+            2,
+        ),
+        Value::number(
+            "softmax.exact_ratio",
+            crate::math::exp(-gap / tau_end),
+            "",
+            "exp(−Δ/τ) at T = pulls with exact estimates: the second-best arm's pull rate relative to the best's",
+            2,
+        ),
+        Value::number(
+            "compare.doubling_factor",
+            DOUBLING_FACTOR,
+            "",
+            "threshold between the growth of one doubling and the next, fixed before the test",
+            1,
+        ),
+        Value::count(
+            "total_pulls_millions",
+            (total_pulls / 1e6) as u64,
+            "million pulls",
+            "runs × pulls, both horizons, every strategy",
+        ),
+    ];
+
+    // Per run, paired across strategies by seed (common random numbers).
+    let short = s.table("per_run")?;
+    let long = s.table("long_per_run")?;
+    let ln2 = std::f64::consts::LN_2;
+    struct Runs {
+        regret: Vec<f64>,
+        share: Vec<f64>,
+        end: Vec<f64>,
+        inc_last: Vec<f64>,
+        inc_prev: Vec<f64>,
+        late_share: Vec<f64>,
+        late_arm: Vec<f64>,
+    }
+    let mut by = std::collections::BTreeMap::new();
+    for st in &cfg.strategies {
+        let name = st.name();
+        let (a, b) = (
+            short.filter("strategy", name)?,
+            long.filter("strategy", name)?,
+        );
+        let (q, h, e) = (
+            b.f64s("regret_quarter")?,
+            b.f64s("regret_half")?,
+            b.f64s("regret_end")?,
+        );
+        by.insert(
+            name,
+            Runs {
+                regret: a.f64s("regret")?,
+                share: a.f64s("best_share")?,
+                inc_last: e.iter().zip(&h).map(|(e, h)| (e - h) / ln2).collect(),
+                inc_prev: h.iter().zip(&q).map(|(h, q)| (h - q) / ln2).collect(),
+                end: e,
+                late_share: b.f64s("late_best_share")?,
+                late_arm: b.f64s("late_top_arm")?,
+            },
+        );
+        let r = &by[name];
+        let stuck = r.late_share.iter().filter(|&&x| x < 0.5).count();
+        values.extend([
+            seed_mean(&format!("{name}.regret"), &r.regret, "regret", 1),
+            Value::number(
+                &format!("{name}.regret_median"),
+                stats::median(&r.regret),
+                "regret",
+                "median over runs",
+                1,
+            ),
+            seed_mean(&format!("{name}.regret_end"), &r.end, "regret", 0),
+            seed_mean(&format!("{name}.slope"), &r.inc_last, "regret per ln t", 1),
+            seed_mean(
+                &format!("{name}.slope_prev"),
+                &r.inc_prev,
+                "regret per ln t",
+                1,
+            ),
+            seed_count(&format!("{name}.stuck"), stuck, r.late_share.len(), "runs"),
+        ]);
+    }
+    let get = |n: &str| &by[n];
+    let (eps, soft, ucb, ts) = (
+        get("epsilon_greedy"),
+        get("softmax"),
+        get("ucb1"),
+        get("thompson"),
+    );
+    // ε-greedy's stuck runs: the arm they end on; its short runs: the regret of the runs with
+    // fewer than half their pulls on the best arm.
+    let arm_of = |m: f64| {
+        means
+            .iter()
+            .position(|&x| x == m)
+            .map_or(f64::NAN, |a| a as f64)
+    };
+    let stuck_on = |arm: f64| {
+        (0..eps.late_share.len())
+            .filter(|&i| eps.late_share[i] < 0.5 && eps.late_arm[i] == arm)
+            .count()
+    };
+    let eps_stuck = eps.late_share.iter().filter(|&&x| x < 0.5).count();
+    let (on_second, on_third) = (stuck_on(arm_of(second)), stuck_on(arm_of(third)));
+    let low: Vec<usize> = (0..eps.share.len())
+        .filter(|&i| eps.share[i] < 0.5)
+        .collect();
+    let low_regret: f64 = low.iter().map(|&i| eps.regret[i]).sum();
+    let low_share = low_regret / eps.regret.iter().sum::<f64>();
+    let soft_rate = (
+        stats::mean(&soft.regret) / pulls,
+        stats::mean(&soft.end) / long_pulls,
+    );
+    values.extend([
+        seed_count("eps.stuck_on_0.7", on_second, eps_stuck, "runs"),
+        seed_count("eps.stuck_on_0.5", on_third, eps_stuck, "runs"),
+        seed_count("eps.low_share_runs", low.len(), eps.share.len(), "runs"),
+        Value::number(
+            "eps.low_share_regret_pct",
+            100.0 * low_share,
+            "%",
+            "share of the summed regret at T = pulls from the runs with under half their pulls on the best arm",
+            0,
+        ),
+        Value::number(
+            "softmax.rate_short",
+            soft_rate.0,
+            "regret per pull",
+            "mean regret at T = pulls, per pull",
+            2,
+        ),
+        Value::number(
+            "softmax.rate_long",
+            soft_rate.1,
+            "regret per pull",
+            "mean regret at the long horizon, per pull",
+            2,
+        ),
+    ]);
+    // The chapter's Python, timed by tools/peers/s13_09_exploration.py.
+    let peer = super::common::peer_results_file(
+        "13.9.json",
+        "the chapter's Python timed by tools/peers/s13_09_exploration.py",
+    )?;
+    let text = std::fs::read_to_string(&peer).map_err(|e| Error::io(&peer, e))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| Error::format(peer.display().to_string(), e))?;
+    let seconds = |bench: &str| -> Result<f64> {
+        json["timings"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|t| t["bench"] == bench)
+            .and_then(|t| t["seconds_per_iter"].as_f64())
+            .ok_or_else(|| Error::format(peer.display().to_string(), format!("no timing {bench}")))
+    };
+    let python_per_run =
+        seconds("bandit_1000_pulls/epsilon_greedy")? + seconds("bandit_1000_pulls/softmax")?;
+    values.push(Value::number(
+        "python.minutes_for_runs",
+        python_per_run * runs / 60.0,
+        "min",
+        "the chapter's two strategies in its Python (tools/peers/results/13.9.json), one run each times the runs",
+        0,
+    ));
+
+    let others_max = |pick: &dyn Fn(&Runs) -> &Vec<f64>| -> Vec<f64> {
+        (0..pick(eps).len())
+            .map(|i| pick(eps)[i].max(pick(ucb)[i]).max(pick(ts)[i]))
+            .collect()
+    };
+    let scaled = |xs: &[f64], k: f64| xs.iter().map(|x| k * x).collect::<Vec<f64>>();
+    let stuck_ucb = ucb.late_share.iter().filter(|&&x| x < 0.5).count();
+    let stuck_ts = ts.late_share.iter().filter(|&&x| x < 0.5).count();
+
+    let mut cl = Claims::new(&values);
+    cl.add(
+        "lai_robbins_exact",
+        "For the chapter's means $C =$ {lai_robbins.c}.",
+        Check::Exact {
+            value: c,
+            reference: c_ref,
+            tol: 1e-12,
+        },
+    );
+    cl.add(
+        "eps_below_bound",
+        "ε-greedy at {epsilon_greedy.regret},",
+        Check::Below {
+            a: eps.regret.clone(),
+            reference: bound(pulls),
+        },
+    );
+    cl.add(
+        "ucb_below_bound",
+        "UCB1 at {ucb1.regret}",
+        Check::Below {
+            a: ucb.regret.clone(),
+            reference: bound(pulls),
+        },
+    );
+    cl.add(
+        "ts_below_bound",
+        "and Thompson sampling at {thompson.regret};",
+        Check::Below {
+            a: ts.regret.clone(),
+            reference: bound(pulls),
+        },
+    );
+    cl.add(
+        "softmax_above_bound",
+        "softmax, at {softmax.regret}, is above it.",
+        Check::Above {
+            a: soft.regret.clone(),
+            reference: bound(pulls),
+        },
+    );
+    cl.add(
+        "ts_slope_below_c",
+        "Thompson sampling's, {thompson.slope}, is still below $C$ at this horizon,",
+        Check::Below {
+            a: ts.inc_last.clone(),
+            reference: c,
+        },
+    );
+    cl.add(
+        "ucb_slope_above_c",
+        "UCB1's, {ucb1.slope}, is above it.",
+        Check::Above {
+            a: ucb.inc_last.clone(),
+            reference: c,
+        },
+    );
+    cl.add(
+        "eps_budget_early",
+        "The total exploration budget is $\\sum_t \\varepsilon_t \\approx$ {eps.budget} random pulls, {eps.early_share_pct}% of them in the first {eps.early_pulls} pulls; after pull {config.pulls} only {eps.left_after} remain, however long the run.",
+        Check::Compare { left: budget(EARLY_PULLS as f64) / budget(pulls), rel: Rel::Greater, right: 0.5 },
+    );
+    cl.add(
+        "eps_mean_above_median",
+        "At *t* = {config.pulls} the median regret, {epsilon_greedy.regret_median}, is less than half the mean, {epsilon_greedy.regret}:",
+        Check::Compare { left: stats::median(&eps.regret), rel: Rel::Less, right: 0.5 * stats::mean(&eps.regret) },
+    );
+    cl.add(
+        "eps_low_runs_carry_mean",
+        "the {eps.low_share_runs} of {eps.low_share_runs:n} runs that spent fewer than half their pulls on the best arm carry {eps.low_share_regret_pct}% of the total regret.",
+        Check::Compare { left: low_share, rel: Rel::Greater, right: 0.5 },
+    );
+    cl.add(
+        "eps_stuck_long",
+        "In the long runs {epsilon_greedy.stuck} of {epsilon_greedy.stuck:n} are still off the best arm over the last {config.pulls} pulls (fewer than half of them on it),",
+        Check::Count { k: eps_stuck as u64, n: eps.late_share.len() as u64, at_least: 1, at_most: eps.late_share.len() as u64 / 2 },
+    );
+    cl.add(
+        "eps_stuck_on_second",
+        "most of them, {eps.stuck_on_0.7}, on the {bandit.second_mean} arm and {eps.stuck_on_0.5} on the {bandit.third_mean} arm: their regret grows by {bandit.gap} or more per pull for good.",
+        Check::Count { k: on_second as u64, n: eps_stuck as u64, at_least: eps_stuck as u64 / 2 + 1, at_most: eps_stuck as u64 },
+    );
+    cl.add(
+        "softmax_tau_above_gap",
+        "At *t* = {config.pulls} the temperature is still {softmax.tau_end}, larger than the gap of {bandit.gap} between the two best arms, so even with exact estimates it would pull the {bandit.second_mean} arm {softmax.exact_ratio} times as often as the {bandit.best_mean} one.",
+        Check::Compare { left: tau_end, rel: Rel::Greater, right: gap },
+    );
+    cl.add(
+        "softmax_nearly_linear",
+        "Its regret per pull falls only from {softmax.rate_short} at *t* = {config.pulls} to {softmax.rate_long} at *t* = {config.long_pulls}.",
+        Check::Compare { left: soft_rate.1, rel: Rel::Greater, right: 0.75 * soft_rate.0 },
+    );
+    cl.add(
+        "softmax_highest_short",
+        "It has the highest regret of the four at both horizons: {softmax.regret} at *t* = {config.pulls}",
+        Check::Greater { a: soft.regret.clone(), b: others_max(&|r: &Runs| &r.regret), shift: 0.0, paired: true },
+    );
+    cl.add(
+        "softmax_highest_long",
+        "and {softmax.regret_end} at *t* = {config.long_pulls}, above the largest of the other three in the same run (paired by seed).",
+        Check::Greater { a: soft.end.clone(), b: others_max(&|r: &Runs| &r.end), shift: 0.0, paired: true },
+    );
+    cl.add(
+        "eps_soft_linear",
+        "Over the last doubling of the long runs the chapter's two strategies still grow nearly linearly (linear growth doubles the increase from one doubling of $t$ to the next, logarithmic growth keeps it constant): ε-greedy adds {epsilon_greedy.slope} per unit of $\\ln t$, more than {compare.doubling_factor} times the {epsilon_greedy.slope_prev} of the doubling before,",
+        Check::Greater { a: eps.inc_last.clone(), b: scaled(&eps.inc_prev, DOUBLING_FACTOR), shift: 0.0, paired: true },
+    );
+    cl.add(
+        "soft_linear",
+        "softmax {softmax.slope} after {softmax.slope_prev}.",
+        Check::Greater {
+            a: soft.inc_last.clone(),
+            b: scaled(&soft.inc_prev, DOUBLING_FACTOR),
+            shift: 0.0,
+            paired: true,
+        },
+    );
+    cl.add(
+        "ucb_log",
+        "UCB1 and Thompson sampling keep exploring just enough: their regret bends over into the logarithmic growth the lower bound allows, with increases per doubling well under {compare.doubling_factor} times the one before: UCB1 adds {ucb1.slope} per unit of $\\ln t$ over the last doubling after {ucb1.slope_prev},",
+        Check::Greater { a: scaled(&ucb.inc_prev, DOUBLING_FACTOR), b: ucb.inc_last.clone(), shift: 0.0, paired: true },
+    );
+    cl.add(
+        "ts_log",
+        "Thompson sampling {thompson.slope} after {thompson.slope_prev};",
+        Check::Greater {
+            a: scaled(&ts.inc_prev, DOUBLING_FACTOR),
+            b: ts.inc_last.clone(),
+            shift: 0.0,
+            paired: true,
+        },
+    );
+    cl.add(
+        "none_stuck",
+        "none of their long runs ends off the best arm ({ucb1.stuck} and {thompson.stuck} of {thompson.stuck:n}).",
+        Check::Count { k: (stuck_ucb + stuck_ts) as u64, n: (ucb.late_share.len() + ts.late_share.len()) as u64, at_least: 0, at_most: 0 },
+    );
+    let claims = cl.finish()?;
+    Ok(crate::results::Derived { values, claims })
 }

@@ -65,7 +65,6 @@ const NOT_YET_TAGGED: &[&str] = &[
     "13.7.md",
     "13.8.2-reinforce.md",
     "13.8.3.md",
-    "13.9.1.md",
     "environments.md",
     "performance.md",
     "reproducing.md",
