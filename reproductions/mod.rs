@@ -208,7 +208,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.8.2-ppo",
         title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
         run: s13_08_ppo::run,
-        derive: settings_only,
+        derive: s13_08_ppo::derive,
         cheap: false,
     },
     Reproduction {
@@ -222,21 +222,21 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.9.1",
         title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
         run: s13_09_1_bandit::run,
-        derive: settings_only,
+        derive: s13_09_1_bandit::derive,
         cheap: false,
     },
     Reproduction {
         id: "13.9.2",
         title: "Safety: a model-based shield for Q-learning on CliffWalking-v1",
         run: s13_09_2_safety::run,
-        derive: settings_only,
+        derive: s13_09_2_safety::derive,
         cheap: true,
     },
     Reproduction {
         id: "13.9.3",
         title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
         run: s13_09_3_shaping::run,
-        derive: settings_only,
+        derive: s13_09_3_shaping::derive,
         cheap: true,
     },
 ];
