@@ -120,7 +120,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.6.4",
         title: "Q-learning on Taxi-v3, against Q* from value iteration",
         run: s13_06_4_taxi_q_learning::run,
-        derive: settings_only,
+        derive: s13_06_4_taxi_q_learning::derive,
         cheap: false,
     },
     Reproduction {

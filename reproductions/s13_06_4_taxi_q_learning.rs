@@ -16,6 +16,7 @@ use crate::mdp::{TabularMdp, dp, exact};
 use crate::report::npfmt::int_array;
 use crate::report::plot;
 use crate::report::{Cell, Report, Table};
+use crate::results::{Derived, Section};
 use crate::tabular::QTable;
 use crate::tabular::control::{TdParams, epsilon_soft_probs, q_learning_episode};
 use crate::{Error, Result, rng, seeds, stats};
@@ -549,4 +550,405 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// The first ten greedy actions of a run, as `per_seed.csv` writes them (`[0 4 4 4 3 0 2 0 0 3]`).
+fn parse_first_ten(cell: &str) -> Result<Vec<usize>> {
+    cell.trim_matches(|c| c == '[' || c == ']')
+        .split_whitespace()
+        .map(|w| {
+            w.parse::<usize>()
+                .map_err(|e| Error::format(format!("first_ten cell {cell:?}"), e))
+        })
+        .collect()
+}
+
+/// A list of indices (states or actions) from the summary.
+fn action_list(j: &serde_json::Value, what: &str) -> Result<Vec<usize>> {
+    let bad = || {
+        Error::format(
+            format!("summary of 13.6.4: {what}"),
+            "not a list of indices",
+        )
+    };
+    j.as_array()
+        .ok_or_else(bad)?
+        .iter()
+        .map(|a| a.as_u64().map(|a| a as usize).ok_or_else(bad))
+        .collect()
+}
+
+/// A list of lists of action indices from the summary (the optimal actions of the first ten
+/// states).
+fn action_sets(j: &serde_json::Value, what: &str) -> Result<Vec<Vec<usize>>> {
+    let bad = || Error::format(format!("summary of 13.6.4: {what}"), "not a list of lists");
+    j.as_array()
+        .ok_or_else(bad)?
+        .iter()
+        .map(|set| action_list(set, what))
+        .collect()
+}
+
+/// How closely the page claims Q* satisfies the Bellman optimality equation.
+const BELLMAN_TOLERANCE: f64 = 1e-9;
+
+/// The values and claims of the 13.6.4 page, from the committed per-seed table and summary.
+pub fn derive(s: &Section) -> Result<Derived> {
+    use super::common::{exact, seed_count, seed_mean};
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let mut values = s.config_values();
+    let env = |name: &str, x: f64| Value::number(name, x, "", "Taxi-v3 (Gymnasium 1.2.3)", 0);
+    // Rewards read off the environment's own transition function: a move, a delivery at G
+    // and a pickup where the passenger is not.
+    let state = |row, col, passenger, destination| taxi::TaxiState {
+        row,
+        col,
+        passenger,
+        destination,
+    };
+    let (g_row, g_col) = taxi::DEPOTS[1];
+    let step_cost = -taxi::transition(state(2, 2, 0, 1), 0).1;
+    let delivery = taxi::transition(state(g_row, g_col, 4, 1), 5).1;
+    let illegal = -taxi::transition(state(2, 2, 0, 1), 4).1;
+    let delivered = (0..N_STATES)
+        .filter(|&i| taxi::decode(i).is_ok_and(|d| d.passenger == d.destination))
+        .count();
+    let claimed_low = 8.0;
+    values.extend([
+        env("env.states", N_STATES as f64),
+        env("env.grid", 5.0),
+        env("env.actions", N_ACTIONS as f64),
+        env("env.step_cost", step_cost),
+        env("env.delivery_reward", delivery),
+        env("env.illegal_cost", illegal),
+        env("env.time_limit", f64::from(MAX_EPISODE_STEPS)),
+        env("env.delivered_states", delivered as f64),
+        Value::number(
+            "chapter.claimed_low",
+            claimed_low,
+            "return",
+            "lower end of the chapter's \"~8-10 per episode\"",
+            0,
+        ),
+        Value::number(
+            "window.last",
+            100.0,
+            "episodes",
+            "the closing window of each run",
+            0,
+        ),
+        Value::number(
+            "settings.vi_theta_log10",
+            CONFIG.vi_theta.log10().round(),
+            "",
+            "value-iteration stopping threshold, as a power of ten",
+            0,
+        ),
+        Value::number(
+            "settings.tie_tolerance_log10",
+            CONFIG.tie_tolerance.log10().round(),
+            "",
+            "tolerance under which two actions count as equally optimal, as a power of ten",
+            0,
+        ),
+        Value::number(
+            "check.bellman_tolerance_log10",
+            BELLMAN_TOLERANCE.log10().round(),
+            "",
+            "tolerance of the Bellman-optimality check, as a power of ten",
+            0,
+        ),
+        Value::number(
+            "figure.smoothing",
+            20.0,
+            "episodes",
+            "moving-average window of the figure",
+            0,
+        ),
+    ]);
+    let ex = |p: &str| s.number(&format!("exact.{p}"));
+    let v_disc = ex("optimal_return_from_start_discounted")?;
+    let v_opt = ex("optimal_return_from_start_undiscounted")?;
+    let v_eps = ex("epsilon_greedy_optimal_return_undiscounted")?;
+    let reachable = ex("reachable_states")?;
+    let residual = ex("bellman_residual")?;
+    values.extend([
+        exact("exact.optimal_return_discounted", v_disc, "return", 2),
+        exact("exact.optimal_return", v_opt, "return", 2),
+        exact("exact.eps_greedy_return", v_eps, "return", 2),
+        exact("exact.reachable_states", reachable, "states", 0),
+        exact("exact.sweeps", ex("value_iteration_sweeps")?, "sweeps", 0),
+    ]);
+
+    let per_seed = s.table("per_seed")?;
+    let (fa, co) = (
+        per_seed.filter("variant", "faithful")?,
+        per_seed.filter("variant", "corrected")?,
+    );
+    let n = fa.rows.len();
+    let col = |t: &crate::results::CsvTable, c: &str| t.f64s(c);
+    let (fa_last, co_last) = (
+        col(&fa, "last_100_mean_return")?,
+        col(&co, "last_100_mean_return")?,
+    );
+    let (fa_steps, co_steps) = (col(&fa, "total_steps")?, col(&co, "total_steps")?);
+    let (fa_agree, co_agree) = (
+        col(&fa, "agreement_with_optimal")?,
+        col(&co, "agreement_with_optimal")?,
+    );
+    let (fa_greedy, co_greedy) = (
+        col(&fa, "greedy_return_discounted")?,
+        col(&co, "greedy_return_discounted")?,
+    );
+    let fa_over = col(&fa, "episodes_over_200_steps")?;
+    let max = |xs: &[f64]| xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let both = |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().chain(b).copied().collect() };
+    let all_last = both(&fa_last, &co_last);
+    let all_greedy = both(&fa_greedy, &co_greedy);
+    let runs = all_last.len();
+
+    // The snippets: every run's first ten greedy actions, against Q*'s optimal sets.
+    let snippets: Vec<Vec<usize>> = fa
+        .strs("first_ten")?
+        .into_iter()
+        .chain(co.strs("first_ten")?)
+        .map(parse_first_ten)
+        .collect::<Result<_>>()?;
+    let optimal = action_sets(
+        s.json("exact.first_ten_optimal_actions")?,
+        "first_ten_optimal_actions",
+    )?;
+    let never = action_list(
+        s.json("exact.first_ten_never_visited")?,
+        "first_ten_never_visited",
+    )?;
+    let chapter = action_list(s.json("chapter_snippet")?, "chapter_snippet")?;
+    let is_optimal = |state: usize, a: usize| optimal[state].contains(&a);
+    let terminal_zero = snippets
+        .iter()
+        .filter(|f| never.iter().all(|&st| f[st] == 0))
+        .count();
+    let first_four = snippets.iter().filter(|f| f[..4] == chapter[..4]).count();
+    let corner = [4, 6, 7, 8, 9];
+    let corner_wrong = snippets
+        .iter()
+        .filter(|f| corner.iter().any(|&st| !is_optimal(st, f[st])))
+        .count();
+    let chapter_matches = snippets.iter().filter(|f| **f == chapter).count();
+    let distinct = snippets
+        .iter()
+        .collect::<std::collections::BTreeSet<_>>()
+        .len();
+    let seed0 = parse_first_ten(fa.strs("first_ten")?[0])?;
+    let indicator = |b: bool| if b { 1.0 } else { 0.0 };
+
+    values.extend([
+        seed_mean("faithful.last100", &fa_last, "return", 2),
+        seed_mean("corrected.last100", &co_last, "return", 2),
+        Value::number(
+            "runs.last100_max",
+            max(&all_last),
+            "return",
+            "largest last-100 mean over the runs of both loops",
+            2,
+        ),
+        seed_mean("faithful.over_200", &fa_over, "episodes", 1),
+        Value::number(
+            "faithful.seed0_longest",
+            s.number("variants.faithful.seed0.longest_episode_steps")?,
+            "steps",
+            "the longest episode of the faithful loop on seed 0",
+            0,
+        ),
+        seed_mean("faithful.total_steps", &fa_steps, "steps", 0),
+        seed_mean("corrected.total_steps", &co_steps, "steps", 0),
+        seed_mean("faithful.agreement", &fa_agree, "share", 3),
+        seed_mean("corrected.agreement", &co_agree, "share", 3),
+        seed_mean("faithful.greedy_return", &fa_greedy, "return", 1),
+        seed_mean("corrected.greedy_return", &co_greedy, "return", 1),
+        seed_count(
+            "runs.last100_negative",
+            all_last.iter().filter(|x| **x < 0.0).count(),
+            runs,
+            "runs",
+        ),
+        seed_count(
+            "runs.greedy_negative",
+            all_greedy.iter().filter(|x| **x < 0.0).count(),
+            runs,
+            "runs",
+        ),
+        seed_count(
+            "faithful.long_seeds",
+            fa_over.iter().filter(|x| **x > 0.0).count(),
+            n,
+            "seeds",
+        ),
+        seed_count("runs.terminal_zero", terminal_zero, runs, "runs"),
+        seed_count("runs.first_four", first_four, runs, "runs"),
+        seed_count("runs.corner_wrong", corner_wrong, runs, "runs"),
+        seed_count("runs.chapter_snippet", chapter_matches, runs, "runs"),
+        Value::count(
+            "runs.distinct_snippets",
+            distinct as u64,
+            "snippets",
+            "distinct first-ten greedy actions over the runs of both loops",
+        )
+        .with_n(runs),
+    ]);
+
+    let mut c = Claims::new(&values);
+    let all = |k: usize, of: usize| Check::Count {
+        k: k as u64,
+        n: of as u64,
+        at_least: of as u64,
+        at_most: of as u64,
+    };
+    c.add(
+        "last100_negative",
+        "In all {runs.last100_negative} runs of the two loops the mean return of the last {window.last} episodes is negative; the best run reaches {runs.last100_max}.",
+        all(all_last.iter().filter(|x| **x < 0.0).count(), runs),
+    );
+    c.add(
+        "optimum_below_chapter",
+        "Even the optimal policy, acting greedily without exploration, expects only {exact.optimal_return} per episode from the start distribution (exact), just below {chapter.claimed_low};",
+        Check::Compare { left: v_opt, rel: Rel::Less, right: claimed_low },
+    );
+    c.add(
+        "eps_optimum",
+        "followed ε-greedily, as the loop follows its table, it expects {exact.eps_greedy_return}, far below.",
+        Check::Compare { left: v_eps, rel: Rel::Less, right: claimed_low },
+    );
+    c.add(
+        "faithful_below_eps_optimum",
+        "The faithful loop's last-{window.last} mean, {faithful.last100}, is below even that,",
+        Check::Below {
+            a: fa_last.clone(),
+            reference: v_eps,
+        },
+    );
+    c.add(
+        "corrected_below_eps_optimum",
+        "and so is the corrected loop's, {corrected.last100}.",
+        Check::Below {
+            a: co_last.clone(),
+            reference: v_eps,
+        },
+    );
+    c.add(
+        "greedy_negative",
+        "Nor would a greedy evaluation of the learned tables come near the chapter's figure: evaluated exactly, their greedy policies have a discounted return ($\\gamma = {config.gamma}$) from the start distribution of {faithful.greedy_return} (faithful) and {corrected.greedy_return} (corrected), negative in all {runs.greedy_negative} runs, where the optimal policy has {exact.optimal_return_discounted}.",
+        all(all_greedy.iter().filter(|x| **x < 0.0).count(), runs),
+    );
+    c.add(
+        "faithful_runs_long",
+        "Every faithful run has episodes longer than the {env.time_limit}-step limit: {faithful.over_200} of its {config.episodes} on average, and on seed 0 the longest runs {faithful.seed0_longest} steps.",
+        all(fa_over.iter().filter(|x| **x > 0.0).count(), n),
+    );
+    c.add(
+        "faithful_more_steps",
+        "Those long episodes are also more training: the faithful loop takes {faithful.total_steps} steps in its {config.episodes} episodes, the corrected loop {corrected.total_steps} (the same seeds for both).",
+        Check::Greater { a: fa_steps.clone(), b: co_steps.clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "faithful_more_optimal",
+        "The faithful loop ends with more optimal greedy actions, in a share of {faithful.agreement} of the reachable states against {corrected.agreement},",
+        Check::Greater { a: fa_agree.clone(), b: co_agree.clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "faithful_better_last100",
+        "and with a higher mean return over its last {window.last} episodes, {faithful.last100} against {corrected.last100}.",
+        Check::Greater { a: fa_last.clone(), b: co_last.clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "terminal_states",
+        "States $s = 0$ and $s = 5$ have the passenger already at the destination: they are the terminal states of a delivery and are never acted in,",
+        Check::Compare { left: indicator(never == [0, 5]), rel: Rel::Equal, right: 1.0 },
+    );
+    c.add(
+        "terminal_prints_zero",
+        "so their row of $Q$ is never updated and `np.argmax` of a row of zeros prints `0`, in the chapter's run and in all {runs.terminal_zero} of ours.",
+        Check::Count {
+            k: (terminal_zero as u64) * u64::from(never.iter().all(|&st| chapter[st] == 0)),
+            n: runs as u64,
+            at_least: runs as u64,
+            at_most: runs as u64,
+        },
+    );
+    c.add(
+        "pickup_states",
+        "States $s = 1$ to $3$ (taxi on R, passenger on R) have a single optimal action, pickup,",
+        Check::Compare {
+            left: indicator((1..=3).all(|st| optimal[st] == [4])),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "first_four_stable",
+        "and every run learns it: the snippet's first four entries are the chapter's in all {runs.first_four} of our runs.",
+        all(first_four, runs),
+    );
+    c.add(
+        "tied_states",
+        "In states $s = 4$, $6$ and $7$ two actions are exactly optimal (south and east tie), in $s = 8$ and $9$ one is (south).",
+        Check::Compare {
+            left: indicator(
+                [4, 6, 7].iter().all(|&st| optimal[st] == [0, 2])
+                    && [8, 9].iter().all(|&st| optimal[st] == [0]),
+            ),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "corner_wrong",
+        "These are states with the taxi in corner R and the passenger waiting elsewhere, and after {config.episodes} episodes their entries are often not optimal at all: in {runs.corner_wrong} of our {runs.corner_wrong:n} runs at least one of the five is not an optimal action.",
+        Check::Count {
+            k: corner_wrong as u64,
+            n: runs as u64,
+            at_least: runs as u64 / 2 + 1,
+            at_most: runs as u64,
+        },
+    );
+    c.add(
+        "seed0_and_chapter_wrong",
+        "On seed 0 the faithful loop picks west (`3`) in states $s = 4$ and $9$, the chapter's run north (`1`) in $s = 6$ and $7$; none of these is optimal.",
+        Check::Compare {
+            left: indicator(
+                seed0[4] == 3
+                    && seed0[9] == 3
+                    && chapter[6] == 1
+                    && chapter[7] == 1
+                    && !is_optimal(4, 3)
+                    && !is_optimal(9, 3)
+                    && !is_optimal(6, 1)
+                    && !is_optimal(7, 1),
+            ),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "snippets_vary",
+        "They change from run to run: our {runs.distinct_snippets:n} runs print {runs.distinct_snippets} different snippets, and just {runs.chapter_snippet} of them prints the chapter's snippet exactly.",
+        Check::Count { k: chapter_matches as u64, n: runs as u64, at_least: 1, at_most: 1 },
+    );
+    c.add(
+        "bellman",
+        "Value iteration stops after {exact.sweeps} sweeps, and the computed $Q^*$ satisfies the Bellman optimality equation to within $10^{{{check.bellman_tolerance_log10}}}$ in every state;",
+        Check::Exact { value: residual, reference: 0.0, tol: BELLMAN_TOLERANCE },
+    );
+    c.add(
+        "reachable",
+        "\"Optimal\" in the results table counts a reachable state ({exact.reachable_states} of the {env.states}: the {env.delivered_states} states with the passenger delivered are never acted in)",
+        Check::Compare {
+            left: reachable,
+            rel: Rel::Equal,
+            right: (N_STATES - delivered) as f64,
+        },
+    );
+    let claims = c.finish()?;
+    Ok(Derived { values, claims })
 }
