@@ -99,7 +99,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.6.1",
         title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
         run: s13_06_1_blackjack_mc::run,
-        derive: settings_only,
+        derive: s13_06_1_blackjack_mc::derive,
         cheap: false,
     },
     Reproduction {

@@ -12,6 +12,7 @@ use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATE
 use crate::mdp::{dp, exact};
 use crate::report::plot::{self, HeatPanel};
 use crate::report::{Cell, Report, Table};
+use crate::results::{CsvTable, Derived, Section};
 use crate::tabular::control::epsilon_soft_probs;
 use crate::tabular::mc::{Indexing, McControl};
 use crate::{Error, Result, rng, seeds, stats};
@@ -530,4 +531,464 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// One row of `policy.csv`: the observation and the action (1 hit, 0 stick).
+fn policy_rows(t: &CsvTable, variant: &str) -> Result<Vec<(BlackjackObs, usize)>> {
+    let t = t.filter("variant", variant)?;
+    let (ace, sum, dealer, action) = (
+        t.f64s("usable_ace")?,
+        t.f64s("player_sum")?,
+        t.f64s("dealer_showing")?,
+        t.f64s("action")?,
+    );
+    Ok((0..t.rows.len())
+        .map(|i| {
+            (
+                BlackjackObs {
+                    player_sum: sum[i] as u8,
+                    dealer_showing: dealer[i] as u8,
+                    usable_ace: ace[i] == 1.0,
+                },
+                action[i] as usize,
+            )
+        })
+        .collect())
+}
+
+/// The optimal action of a decision state from the summary's `optimal_policy_*` tables
+/// (rows player sum 12..=21, columns dealer card 1..=10).
+fn summary_action(s: &Section, ace: bool, sum: u8, dealer: u8) -> Result<usize> {
+    let table = if ace {
+        "exact.optimal_policy_usable_ace"
+    } else {
+        "exact.optimal_policy_no_ace"
+    };
+    s.json(table)?
+        .get(usize::from(sum - 12))
+        .and_then(|row| row.get(usize::from(dealer - 1)))
+        .and_then(serde_json::Value::as_u64)
+        .map(|a| a as usize)
+        .ok_or_else(|| Error::format(format!("summary of 13.6.1: {table}"), "not a 10 × 10 table"))
+}
+
+/// The basic strategy as the page states it (1 hit, 0 stick): with no usable ace, stick on 17
+/// or more, on 13–16 against a dealer 2–6 and on 12 against 4–6; with a usable ace, hit soft 17
+/// or less and stick on soft 18 unless the dealer shows 9, 10 or an ace.
+fn stated_basic_strategy(ace: bool, sum: u8, dealer: u8) -> usize {
+    let stick = if ace {
+        sum >= 19 || (sum == 18 && (2..=8).contains(&dealer))
+    } else {
+        sum >= 17
+            || ((13..=16).contains(&sum) && (2..=6).contains(&dealer))
+            || (sum == 12 && (4..=6).contains(&dealer))
+    };
+    usize::from(!stick)
+}
+
+/// How many cents per unit bet the page allows "near-optimal" to lose beyond the optimum.
+const NEAR_OPTIMAL_CENTS: f64 = 2.0;
+
+/// The values and claims of the 13.6.1 page, from the committed per-seed table, seed 0's
+/// policies and the summary's exact optimum. The action-value gaps of the decision states are
+/// not among the committed files; they come from the exact model (`reference`, a few
+/// milliseconds of dynamic programming), checked against the committed optimum first.
+pub fn derive(s: &Section) -> Result<Derived> {
+    use super::common::{exact as exact_value, seed_count, seed_mean};
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let mut values = s.config_values();
+    let opt = s.number("exact.optimal_return_from_deal")?;
+    let r = reference()?;
+    if (r.optimal_return - opt).abs() > 1e-12 {
+        return Err(Error::format(
+            "results/13.6.1/summary.json",
+            format!(
+                "the committed optimum {opt} is not the model's {}",
+                r.optimal_return
+            ),
+        ));
+    }
+    let env = |name: &str, x: f64| Value::number(name, x, "", "Blackjack-v1 (Gymnasium 1.2.3)", 0);
+    // The aliasing, read off the faithful row function: the sums below the table's first row
+    // and the sums of 12..=21 whose row they share.
+    let faithful_row = |sum: u8| Indexing::Faithful.row(sum);
+    let first_row_sum = (4..=21u8)
+        .find(|&s| faithful_row(s) == 0 && s >= 12)
+        .unwrap_or(12);
+    let low_sums: Vec<u8> = (4..first_row_sum).collect();
+    let alias_of = |sum: u8| (first_row_sum..=21).find(|&t| faithful_row(t) == faithful_row(sum));
+    let aliases: Vec<Option<u8>> = low_sums.iter().map(|&s| alias_of(s)).collect();
+    let example = 8u8;
+    let curves = s.table("curves")?;
+    let episodes_col = curves.f64s("episode")?;
+    let every = episodes_col.get(1).copied().unwrap_or(f64::NAN) - episodes_col[0];
+    values.extend([
+        env("env.min_sum", 4.0),
+        env("env.max_sum", 21.0),
+        env("env.natural_payout", 1.0),
+        Value::number(
+            "table.rows",
+            Indexing::Faithful.rows() as f64,
+            "rows",
+            "player rows of the chapter's table",
+            0,
+        ),
+        Value::number(
+            "table.first_sum",
+            f64::from(first_row_sum),
+            "",
+            "player sum of the chapter's first row (`player_sum - 12` = 0)",
+            0,
+        ),
+        Value::number(
+            "quirk.last_low_sum",
+            f64::from(first_row_sum - 1),
+            "",
+            "largest sum below the table's first row",
+            0,
+        ),
+        Value::number(
+            "quirk.first_alias",
+            aliases
+                .first()
+                .copied()
+                .flatten()
+                .map_or(f64::NAN, f64::from),
+            "",
+            "the row the smallest sum shares under the faithful indexing",
+            0,
+        ),
+        Value::number(
+            "quirk.example_sum",
+            f64::from(example),
+            "",
+            "an example of an aliased sum",
+            0,
+        ),
+        Value::number(
+            "quirk.example_alias",
+            alias_of(example).map_or(f64::NAN, f64::from),
+            "",
+            "the row the example sum shares under the faithful indexing",
+            0,
+        ),
+        Value::number(
+            "curve.every",
+            every,
+            "episodes",
+            "the learning curve's window and interval (curves.csv)",
+            0,
+        ),
+    ]);
+
+    let per_seed = s.table("per_seed")?;
+    let (fa, co) = (
+        per_seed.filter("variant", "faithful")?,
+        per_seed.filter("variant", "corrected")?,
+    );
+    let (fa_ret, co_ret) = (
+        fa.f64s("expected_return_exact")?,
+        co.f64s("expected_return_exact")?,
+    );
+    let (fa_agree, co_agree) = (fa.f64s("agreement_of_200")?, co.f64s("agreement_of_200")?);
+    let fa_low = fa.f64s("low_sum_updates")?;
+    let decisions = decision_states();
+    let n_decisions = decisions.len();
+
+    // Seed 0's policies against the optimum, with the exact gaps between the two actions.
+    let policy = s.table("policy")?;
+    let (fa0, co0) = (
+        policy_rows(policy, "faithful")?,
+        policy_rows(policy, "corrected")?,
+    );
+    let model_index = |o: BlackjackObs| {
+        BlackjackModel::index(o, false)
+            .ok_or_else(|| Error::format("results/13.6.1/policy.csv", format!("{o:?}")))
+    };
+    let decision_rows = |rows: &[(BlackjackObs, usize)]| -> Vec<(BlackjackObs, usize)> {
+        rows.iter()
+            .copied()
+            .filter(|(o, _)| o.player_sum >= first_row_sum)
+            .collect()
+    };
+    let mut wrong_gaps = Vec::new();
+    let mut wrong_ace = 0usize;
+    for &(o, a) in &decision_rows(&co0) {
+        let i = model_index(o)?;
+        if a != summary_action(s, o.usable_ace, o.player_sum, o.dealer_showing)? {
+            wrong_gaps.push(r.gap[i]);
+            wrong_ace += usize::from(o.usable_ace);
+        }
+    }
+    let all_gaps: Vec<f64> = decisions.iter().map(|&(_, i)| r.gap[i]).collect();
+    let (wrong_median, all_median) = (stats::median(&wrong_gaps), stats::median(&all_gaps));
+    let wrong_max = wrong_gaps.iter().copied().fold(0.0, f64::max);
+    // What the chapter prints: the no-ace rows 12..=21.
+    let printed_ok = |rows: &[(BlackjackObs, usize)]| -> Result<usize> {
+        let mut k = 0;
+        for &(o, a) in rows.iter().filter(|(o, _)| !o.usable_ace) {
+            if a == summary_action(s, false, o.player_sum, o.dealer_showing)? {
+                k += 1;
+            }
+        }
+        Ok(k)
+    };
+    let printed = decision_rows(&fa0)
+        .iter()
+        .filter(|(o, _)| !o.usable_ace)
+        .count();
+    let fa_printed_ok = printed_ok(&decision_rows(&fa0))?;
+    // The low hard sums on seed 0 (faithful): where the agent sticks and the optimum hits.
+    let low_hard: Vec<(BlackjackObs, usize)> = fa0
+        .iter()
+        .copied()
+        .filter(|(o, _)| !o.usable_ace && o.player_sum < first_row_sum)
+        .collect();
+    let mut low_stick_vs_hit = 0usize;
+    for &(o, a) in &low_hard {
+        if a == 0 && r.policy[model_index(o)?] == 1 {
+            low_stick_vs_hit += 1;
+        }
+    }
+    let example_rows: Vec<usize> = low_hard
+        .iter()
+        .filter(|(o, _)| o.player_sum == example)
+        .map(|&(_, a)| a)
+        .collect();
+    let mut alias_sticks_right = true;
+    if let Some(t) = alias_of(example) {
+        for d in 1..=10 {
+            alias_sticks_right &= summary_action(s, false, t, d)? == 0;
+        }
+    }
+
+    // The chapter's rule and the stated basic strategy against the exact tables.
+    let mut basic_ok = 0usize;
+    for &(o, _) in &decisions {
+        let exact_a = summary_action(s, o.usable_ace, o.player_sum, o.dealer_showing)?;
+        basic_ok += usize::from(
+            exact_a == stated_basic_strategy(o.usable_ace, o.player_sum, o.dealer_showing),
+        );
+    }
+    let mut rule_cards = Vec::new();
+    for d in 1..=10u8 {
+        let mut all_ok = true;
+        for sum in first_row_sum..=21 {
+            all_ok &= summary_action(s, false, sum, d)? == usize::from(sum < 17);
+        }
+        if all_ok {
+            rule_cards.push(d);
+        }
+    }
+
+    let optimum_loss_cents = -100.0 * opt;
+    let co_mean = stats::mean(&co_ret);
+    values.extend([
+        exact_value("exact.optimal_return", opt, "return", 4),
+        exact_value("exact.optimal_loss_cents", optimum_loss_cents, "cents", 1),
+        exact_value(
+            "exact.eps_greedy_return",
+            s.number("exact.epsilon_greedy_optimal_return")?,
+            "return",
+            4,
+        ),
+        Value::count(
+            "exact.decision_states",
+            n_decisions as u64,
+            "states",
+            "decision states with sums 12 to 21 (Blackjack model)",
+        ),
+        seed_mean("faithful.expected_return", &fa_ret, "return", 4),
+        seed_mean("corrected.expected_return", &co_ret, "return", 4),
+        Value::number(
+            "corrected.gap_cents",
+            100.0 * (opt - co_mean),
+            "cents",
+            "the exact optimum minus the mean over seeds, per unit bet",
+            1,
+        ),
+        Value::number(
+            "margin.near_optimal_cents",
+            NEAR_OPTIMAL_CENTS,
+            "cents",
+            "the margin of \"near-optimal\", fixed before the claim was tested",
+            0,
+        ),
+        seed_mean("faithful.agreement", &fa_agree, "states", 1),
+        seed_mean("corrected.agreement", &co_agree, "states", 1),
+        Value::number(
+            "agreement.difference",
+            stats::mean(&co_agree) - stats::mean(&fa_agree),
+            "states",
+            "corrected minus faithful, mean over seeds",
+            1,
+        ),
+        seed_mean("faithful.low_sum_updates", &fa_low, "updates", 0),
+        Value::number(
+            "faithful.seed0_aliased",
+            s.number("variants.faithful.seed0.low_sum_updates_aliased")?,
+            "updates",
+            "updates of sums below 12 written into another sum's row, seed 0",
+            0,
+        ),
+        seed_count(
+            "corrected.seed0_wrong",
+            wrong_gaps.len(),
+            n_decisions,
+            "states",
+        ),
+        seed_count(
+            "corrected.seed0_wrong_ace",
+            wrong_ace,
+            wrong_gaps.len(),
+            "states",
+        ),
+        Value::number(
+            "corrected.seed0_wrong_gap_median",
+            wrong_median,
+            "return",
+            "median of |Q*(s, stick) − Q*(s, hit)| over the decision states seed 0 gets wrong",
+            2,
+        ),
+        Value::number(
+            "corrected.seed0_wrong_gap_max",
+            wrong_max,
+            "return",
+            "largest |Q*(s, stick) − Q*(s, hit)| over the decision states seed 0 gets wrong",
+            2,
+        ),
+        Value::number(
+            "exact.gap_median",
+            all_median,
+            "return",
+            "median of |Q*(s, stick) − Q*(s, hit)| over all decision states",
+            2,
+        ),
+        seed_count(
+            "faithful.seed0_printed_ok",
+            fa_printed_ok,
+            printed,
+            "entries",
+        ),
+        seed_count(
+            "faithful.seed0_low_sticks",
+            low_stick_vs_hit,
+            low_hard.len(),
+            "states",
+        ),
+    ]);
+
+    let mut c = Claims::new(&values);
+    let indicator = |b: bool| if b { 1.0 } else { 0.0 };
+    c.add(
+        "aliasing",
+        "Blackjack-v1 deals sums from {env.min_sum} up, and NumPy reads a negative index from the end of the axis, so the sums {env.min_sum} to {quirk.last_low_sum} are silently stored in, and read from, the rows of {quirk.first_alias} to {env.max_sum}: a hand of {quirk.example_sum} updates and follows the entries of a hand of {quirk.example_alias}.",
+        Check::Compare {
+            left: indicator(
+                low_sums
+                    .iter()
+                    .zip(&aliases)
+                    .all(|(&s, a)| *a == Some(s + 10)),
+            ),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "basic_strategy",
+        "The result is the textbook basic strategy for this game: with no usable ace, stick on 17 or more always, on 13–16 against a dealer 2–6, and on 12 against 4–6; with a usable ace, hit soft 17 or less, stick on soft 18 unless the dealer shows 9, 10 or an ace (it agrees with the computed optimum in all {exact.decision_states} decision states).",
+        Check::Count {
+            k: basic_ok as u64,
+            n: n_decisions as u64,
+            at_least: n_decisions as u64,
+            at_most: n_decisions as u64,
+        },
+    );
+    c.add(
+        "optimum_loses",
+        "**The optimum is {exact.optimal_return} per hand**: even perfect play loses {exact.optimal_loss_cents} cents per unit bet.",
+        Check::Compare { left: opt, rel: Rel::Less, right: 0.0 },
+    );
+    c.add(
+        "corrected_near_optimal",
+        "**The corrected loop is near-optimal**, as the chapter says: its greedy policy's exact expected return is {corrected.expected_return}, {corrected.gap_cents} cents below the optimum, inside the {margin.near_optimal_cents}-cent margin we set for \"near-optimal\", with {corrected.agreement} of the {exact.decision_states} decision states (sums {table.first_sum} to {env.max_sum}) right.",
+        Check::Above { a: co_ret.clone(), reference: opt - NEAR_OPTIMAL_CENTS / 100.0 },
+    );
+    c.add(
+        "wrong_states_gaps",
+        "On seed 0 it gets {corrected.seed0_wrong} of them wrong, and these lean towards close calls: the exact difference between the two actions' values, $|Q^*(s,\\text{{stick}}) - Q^*(s,\\text{{hit}})|$, has a median of {corrected.seed0_wrong_gap_median} over them, against {exact.gap_median} over all decision states.",
+        Check::Compare { left: wrong_median, rel: Rel::Less, right: all_median },
+    );
+    c.add(
+        "wrong_states_not_all_close",
+        "But they are not all close calls: the largest of their differences, {corrected.seed0_wrong_gap_max}, is above the median of all decision states.",
+        Check::Compare { left: wrong_max, rel: Rel::Greater, right: all_median },
+    );
+    c.add(
+        "wrong_states_ace",
+        "{corrected.seed0_wrong_ace} of those {corrected.seed0_wrong_ace:n} are hands with a usable ace.",
+        Check::Count {
+            k: wrong_ace as u64,
+            n: wrong_gaps.len() as u64,
+            at_least: wrong_gaps.len() as u64 / 2 + 1,
+            at_most: wrong_gaps.len() as u64,
+        },
+    );
+    c.add(
+        "faithful_loses",
+        "**The faithful loop is not.** Its greedy policy's exact expected return is {faithful.expected_return} per hand, a loss more than three times the optimum's.",
+        Check::Below { a: fa_ret.clone(), reference: 3.0 * opt },
+    );
+    c.add(
+        "faithful_aliased_updates",
+        "On seed 0, {faithful.seed0_aliased} updates (every visit to a sum below {table.first_sum}) land in other rows ({faithful.low_sum_updates} per run, mean over seeds);",
+        Check::Compare {
+            left: s.number("variants.faithful.seed0.low_sum_updates_aliased")?,
+            rel: Rel::Equal,
+            right: fa_low[0],
+        },
+    );
+    c.add(
+        "faithful_sticks_low",
+        "worse, a hand of {quirk.example_sum} consults the row of {quirk.example_alias}, where sticking is right, and sticks on {quirk.example_sum} against every dealer card; over all hard sums from {env.min_sum} to {quirk.last_low_sum}, where the optimum always hits, it sticks in {faithful.seed0_low_sticks} of the {faithful.seed0_low_sticks:n} states.",
+        Check::Compare {
+            left: indicator(
+                alias_sticks_right
+                    && example_rows.len() == 10
+                    && example_rows.iter().all(|&a| a == 0)
+                    && low_hard
+                        .iter()
+                        .all(|&(o, _)| model_index(o).is_ok_and(|i| r.policy[i] == 1)),
+            ),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "faithful_agreement",
+        "The rows {table.first_sum} to {env.max_sum} still agree with the optimum in {faithful.agreement} of the {exact.decision_states} states, {agreement.difference} fewer than the corrected loop's {corrected.agreement} (the same seeds for both),",
+        Check::Greater { a: co_agree.clone(), b: fa_agree.clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "faithful_printed",
+        "and on seed 0 the table the chapter prints (rows {table.first_sum} to {env.max_sum}, no ace) is optimal in {faithful.seed0_printed_ok} of its {faithful.seed0_printed_ok:n} entries: it would have *looked* near-optimal while the agent played badly.",
+        Check::Count {
+            k: fa_printed_ok as u64,
+            n: printed as u64,
+            at_least: printed as u64 / 2 + 1,
+            at_most: printed as u64,
+        },
+    );
+    c.add(
+        "chapter_rule",
+        "is right for hard hands only against a strong dealer card (7 to ace); against 2–6 the optimum sticks from 13 (from 12 against 4–6).",
+        Check::Compare {
+            left: indicator(rule_cards == [1, 7, 8, 9, 10] && basic_ok == n_decisions),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    let claims = c.finish()?;
+    Ok(Derived { values, claims })
 }
