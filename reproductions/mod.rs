@@ -92,7 +92,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.5",
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
-        derive: settings_only,
+        derive: s13_05_dynamic_programming::derive,
         cheap: true,
     },
     Reproduction {

@@ -186,6 +186,9 @@ struct ExactCheck {
     exact: Vec<f64>,
     tight: Vec<f64>,
     tight_sweeps: usize,
+    /// Sweeps of the chapter's evaluation (θ) had it started from V = 0 instead of the
+    /// previous step's values: what carrying the values over saves.
+    cold_sweeps: usize,
 }
 
 fn exact_check(mdp: &TabularMdp, policy: &[usize], cfg: &Config) -> Result<ExactCheck> {
@@ -199,10 +202,13 @@ fn exact_check(mdp: &TabularMdp, policy: &[usize], cfg: &Config) -> Result<Exact
         cfg.tight_theta,
         1_000_000,
     )?;
+    let mut cold = vec![0.0; mdp.n_states()];
+    let cold_conv = dp::evaluate_policy(mdp, policy, &mut cold, cfg.gamma, cfg.theta, 1_000_000)?;
     Ok(ExactCheck {
         exact,
         tight,
         tight_sweeps: conv.sweeps,
+        cold_sweeps: cold_conv.sweeps,
     })
 }
 
@@ -289,6 +295,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
             "policy_evaluated": evaluated,
             "sweeps_theta_1e-4": st.sweeps,
             "sweeps_theta_1e-12": chk.tight_sweeps,
+            "sweeps_theta_1e-4_from_zero": chk.cold_sweeps,
             "max_abs_error_theta_1e-4": max_abs_diff(&chk.exact, &st.values),
             "max_abs_error_theta_1e-12": tight_err,
         }));
@@ -418,4 +425,385 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// The cells visited from `start` by following `policy` until a terminal cell (at most one
+/// visit per cell, so a looping policy ends the walk).
+fn route(world: &Gridworld, policy: &[usize], start: usize) -> Vec<usize> {
+    let mut path = vec![start];
+    let mut s = start;
+    while !world.is_terminal(s) && path.len() <= world.n_states() {
+        s = world.next_state(s, policy[s]);
+        path.push(s);
+    }
+    path
+}
+
+/// The greedy action of every non-terminal cell under `v`, ties to the lowest action as
+/// `np.argmax` breaks them; terminal cells get action 0, as the chapter's loop leaves them.
+/// Action values within `TIE` of the best count as ties: the exact values of the first policies
+/// tie in the top row (all −0.1), and rounding in the linear solve must not break those ties.
+fn greedy_of(world: &Gridworld, v: &[f64], gamma: f64) -> Vec<usize> {
+    (0..world.n_states())
+        .map(|s| {
+            if world.is_terminal(s) {
+                return 0;
+            }
+            let q: Vec<f64> = (0..ACTION_NAMES.len())
+                .map(|a| {
+                    let next = world.next_state(s, a);
+                    world.reward_into(next) + gamma * v[next]
+                })
+                .collect();
+            let best = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            q.iter().position(|&x| x >= best - TIE).unwrap_or(0)
+        })
+        .collect()
+}
+
+/// Action values closer than this are equal for [`greedy_of`].
+const TIE: f64 = 1e-12;
+
+/// The values and claims of the 13.5 page, from the committed summary and tables; the grid's
+/// constants are read off [`Gridworld::chapter`].
+pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use super::common::exact as exact_value;
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let world = Gridworld::chapter();
+    let env = |name: &str, x: f64| Value::number(name, x, "", "the chapter's 3x3 gridworld", 0);
+    let gamma = s.number("gamma")?;
+    let theta = s.number("theta")?;
+    let tolerance = s.number("exact.tolerance")?;
+    let log10 = |x: f64| x.log10().round();
+    let mut values = vec![
+        Value::number("config.gamma", gamma, "", "setting", 1),
+        Value::number(
+            "config.theta_log10",
+            log10(theta),
+            "",
+            "the stopping threshold θ, as a power of ten",
+            0,
+        ),
+        Value::number(
+            "config.tight_theta_log10",
+            log10(CONFIG.tight_theta),
+            "",
+            "θ of the tight iterative evaluation, as a power of ten",
+            0,
+        ),
+        Value::number(
+            "config.tolerance_log10",
+            log10(tolerance),
+            "",
+            "the largest disagreement the run accepts between iterative and exact evaluation, as a power of ten",
+            0,
+        ),
+        env("env.last_cell", (world.n_states() - 1) as f64),
+        env("env.goal", world.goal as f64),
+        env("env.hole", world.holes[0] as f64),
+        env("env.goal_reward", world.goal_reward),
+        env("env.hole_reward", world.hole_reward),
+        Value::number(
+            "env.step_cost",
+            -world.step_reward,
+            "",
+            "the chapter's 3x3 gridworld",
+            2,
+        ),
+    ];
+
+    // Policy iteration's steps: the policy after each improvement and the sweeps it took.
+    let pi = s.table("policy_iteration")?;
+    let n = world.n_states();
+    let pi_actions = pi.f64s("action")?;
+    let steps = pi_actions.len() / n;
+    let step_policy = |i: usize| -> Vec<usize> {
+        pi_actions[i * n..(i + 1) * n]
+            .iter()
+            .map(|&a| a as usize)
+            .collect()
+    };
+    let final_policy = step_policy(steps - 1);
+    let per_step_json = s.json("exact.per_step")?;
+    let per_step = |key: &str| -> Result<Vec<f64>> {
+        (0..steps)
+            .map(|i| {
+                per_step_json
+                    .get(i)
+                    .and_then(|row| row.get(key))
+                    .and_then(serde_json::Value::as_f64)
+                    .ok_or_else(|| {
+                        crate::Error::format(
+                            "summary of 13.5",
+                            format!("exact.per_step[{i}] has no number {key}"),
+                        )
+                    })
+            })
+            .collect()
+    };
+    let sweeps = per_step("sweeps_theta_1e-4")?;
+    let cold = per_step("sweeps_theta_1e-4_from_zero")?;
+    let err4 = per_step("max_abs_error_theta_1e-4")?;
+    let later_two = sweeps[1..].iter().filter(|&&k| k == 2.0).count();
+    let later_saved = (1..steps).filter(|&i| sweeps[i] < cold[i]).count();
+
+    // Exact values of each evaluated policy, and whether the improvement would have chosen the
+    // same actions from them.
+    let ex = s.table("exact_evaluation")?;
+    let exact_v = ex.f64s("value_exact")?;
+    let same_decisions = (0..steps)
+        .filter(|&i| greedy_of(&world, &exact_v[i * n..(i + 1) * n], gamma) == step_policy(i))
+        .count();
+    let all_up_top = exact_v[..world.cols].to_vec();
+    let geometric = world.step_reward / (1.0 - gamma);
+    let bound = theta * gamma / (1.0 - gamma);
+    let v_star = s.json("exact.optimal_values")?;
+    let v0 = v_star
+        .get(0)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or(f64::NAN);
+    let route0 = route(&world, &final_policy, 0);
+    let route1 = route(&world, &final_policy, 1);
+    let route0_return: f64 = route0
+        .windows(2)
+        .enumerate()
+        .map(|(t, w)| gamma.powi(t as i32) * world.reward_into(w[1]))
+        .sum();
+    let avoids_hole = |r: &[usize]| !r.iter().any(|c| world.holes.contains(c));
+    let vi_deltas: Vec<f64> = {
+        let vi = s.table("value_iteration")?;
+        let v = vi.f64s("value")?;
+        let mut prev = vec![0.0; n];
+        v.chunks(n)
+            .map(|cur| {
+                let d = cur
+                    .iter()
+                    .zip(&prev)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                prev = cur.to_vec();
+                d
+            })
+            .collect()
+    };
+    let last_change = vi_deltas
+        .iter()
+        .rposition(|&d| d > 0.0)
+        .map_or(0, |i| i + 1);
+    let longest_route = (0..n)
+        .filter(|&c| !world.is_terminal(c))
+        .map(|c| route(&world, &final_policy, c).len() - 1)
+        .max()
+        .unwrap_or(0);
+
+    values.extend([
+        Value::count(
+            "pi.steps",
+            steps as u64,
+            "steps",
+            "policy-iteration steps (policy_iteration.csv)",
+        ),
+        Value::number(
+            "pi.first_sweeps",
+            sweeps[0],
+            "sweeps",
+            "sweeps of the first evaluation",
+            0,
+        ),
+        Value::count(
+            "pi.later_two_sweeps",
+            later_two as u64,
+            "steps",
+            "later evaluations that take two sweeps",
+        )
+        .with_n(steps - 1),
+        Value::number(
+            "pi.later_cold_sweeps_max",
+            cold[1..].iter().copied().fold(0.0, f64::max),
+            "sweeps",
+            "the most sweeps a later evaluation takes from V = 0",
+            0,
+        ),
+        Value::number(
+            "pi.later_cold_sweeps_min",
+            cold[1..].iter().copied().fold(f64::INFINITY, f64::min),
+            "sweeps",
+            "the fewest sweeps a later evaluation takes from V = 0",
+            0,
+        ),
+        exact_value("exact.v0", v0, "return", 4),
+        Value::count(
+            "exact.route0_moves",
+            (route0.len() - 1) as u64,
+            "moves",
+            "moves of the optimal route from cell 0",
+        ),
+        exact_value("exact.all_up_top", geometric, "return", 1),
+        Value::number(
+            "pi.first_value_top",
+            pi.f64s("value")?[0],
+            "return",
+            "the chapter's first evaluation of cell 0 (θ = 1e-4)",
+            4,
+        ),
+        Value::number(
+            "pi.first_error_e4",
+            err4[0] * 1e4,
+            "1e-4",
+            "largest |V − V^π| of the first evaluation, in units of 1e-4",
+            1,
+        ),
+        Value::number(
+            "bound.error_e4",
+            bound * 1e4,
+            "1e-4",
+            "θγ/(1 − γ), in units of 1e-4",
+            0,
+        ),
+        Value::count(
+            "pi.same_decisions",
+            same_decisions as u64,
+            "steps",
+            "steps whose improvement picks the same actions from the exact values",
+        )
+        .with_n(steps),
+        Value::number(
+            "exact.tight_error_e12",
+            s.number("exact.max_abs_error_theta_1e-12")? * 1e12,
+            "1e-12",
+            "largest |V − V^π| of the tight evaluation, in units of 1e-12",
+            1,
+        ),
+        Value::count(
+            "vi.sweeps",
+            s.number("value_iteration.sweeps")? as u64,
+            "sweeps",
+            "value-iteration sweeps until a sweep changes nothing by θ",
+        ),
+        Value::count(
+            "vi.last_change",
+            last_change as u64,
+            "sweeps",
+            "the last value-iteration sweep that changes a value",
+        ),
+        Value::count(
+            "exact.longest_route",
+            longest_route as u64,
+            "moves",
+            "moves of the longest optimal route, over the start cells",
+        ),
+    ]);
+
+    let mut c = Claims::new(&values);
+    let indicator = |b: bool| if b { 1.0 } else { 0.0 };
+    let is_true = |key: &str| -> Result<bool> { Ok(s.json(key)?.as_bool().unwrap_or(false)) };
+    c.add(
+        "later_two_sweeps",
+        "The value array is *not reset* between policy-iteration steps; each evaluation starts from the previous one's result, which is why the later evaluations take only two sweeps each: started from $V = 0$ they would take between {pi.later_cold_sweeps_min} and {pi.later_cold_sweeps_max}.",
+        Check::Count {
+            k: (later_two.min(later_saved)) as u64,
+            n: (steps - 1) as u64,
+            at_least: (steps - 1) as u64,
+            at_most: (steps - 1) as u64,
+        },
+    );
+    c.add(
+        "trace_identical",
+        "Our reproduction keeps all four. Its trace, printed with NumPy's array formatting, is character-for-character the chapter's, and every printed number agrees to its printed digits:",
+        Check::Compare {
+            left: indicator(
+                is_true("trace_identical_to_chapter")? && is_true("every_printed_number_agrees")?,
+            ),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "route_from_0",
+        "From cell 0 the optimal policy goes down the left column and along the bottom row ($0 \\to 3 \\to 6 \\to 7 \\to 8$, {exact.route0_moves} moves);",
+        Check::Compare {
+            left: indicator(route0 == [0, 3, 6, 7, 8] && avoids_hole(&route0)),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "v0_is_route_return",
+        "$V^*(0) = {exact.v0}$ is that route's discounted return, $-{env.step_cost} - {config.gamma} \\cdot {env.step_cost} - {config.gamma}^2 \\cdot {env.step_cost} + {config.gamma}^3 \\cdot {env.goal_reward}$.",
+        Check::Exact { value: v0, reference: route0_return, tol: 1e-12 },
+    );
+    c.add(
+        "route_from_1",
+        "From cell 1 it goes right and down the right-hand column ($1 \\to 2 \\to 5 \\to 8$). Both routes avoid the hole in the centre.",
+        Check::Compare {
+            left: indicator(route1 == [1, 2, 5, 8] && avoids_hole(&route1)),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "all_up_geometric",
+        "The first policy (all up) never leaves the top row, so its exact value there is the geometric sum $-{env.step_cost}/(1-{config.gamma}) = {exact.all_up_top}$;",
+        Check::Count {
+            k: all_up_top
+                .iter()
+                .filter(|&&x| (x - geometric).abs() < 1e-12)
+                .count() as u64,
+            n: world.cols as u64,
+            at_least: world.cols as u64,
+            at_most: world.cols as u64,
+        },
+    );
+    c.add(
+        "first_error_within_bound",
+        "the chapter's first evaluation stops at {pi.first_value_top} there, and its values are up to ${pi.first_error_e4} \\times 10^{{-4}}$ from the exact ones, within the bound $\\theta\\gamma/(1-\\gamma) = {bound.error_e4} \\times 10^{{-4}}$ that a last change below $\\theta$ puts on the remaining error.",
+        Check::Compare {
+            left: err4.iter().copied().fold(0.0, f64::max),
+            rel: Rel::AtMost,
+            right: bound,
+        },
+    );
+    c.add(
+        "same_decisions",
+        "The errors do not change any greedy decision here: in all {pi.same_decisions} steps the improvement picks the same actions from the exact $V^\\pi$ as from the chapter's values (ties, which the exact values have in the top row, going to the lowest action as in `np.argmax`), so policy iteration still ends at the optimum.",
+        Check::Count {
+            k: same_decisions as u64,
+            n: steps as u64,
+            at_least: steps as u64,
+            at_most: steps as u64,
+        },
+    );
+    c.add(
+        "tight_agrees",
+        "At $\\theta = 10^{{{config.tight_theta_log10}}}$ the iterative values agree with the linear solve to ${exact.tight_error_e12} \\times 10^{{-12}}$ (the run fails if they differ by more than $10^{{{config.tolerance_log10}}}$).",
+        Check::Exact {
+            value: s.number("exact.max_abs_error_theta_1e-12")?,
+            reference: 0.0,
+            tol: tolerance,
+        },
+    );
+    c.add(
+        "vi_same",
+        "Value iteration from $V = 0$, with the same in-place sweeps and $\\theta$, reaches the same policy and values",
+        Check::Compare {
+            left: indicator(
+                is_true("value_iteration.same_policy_as_policy_iteration")?
+                    && s.number("value_iteration.max_abs_diff_from_policy_iteration")? == 0.0,
+            ),
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "vi_stops",
+        "in {vi.sweeps} sweeps: the values stop changing after sweep {vi.last_change}, as many sweeps as the longest optimal route has moves (from cell 0).",
+        Check::Compare {
+            left: last_change as f64,
+            rel: Rel::Equal,
+            right: longest_route as f64,
+        },
+    );
+    let claims = c.finish()?;
+    Ok(crate::results::Derived { values, claims })
 }
