@@ -106,7 +106,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.6.2",
         title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
         run: s13_06_2_td::run,
-        derive: settings_only,
+        derive: s13_06_2_td::derive,
         cheap: true,
     },
     Reproduction {

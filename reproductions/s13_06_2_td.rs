@@ -11,6 +11,20 @@ use crate::tabular::td::{self, RandomWalk};
 use crate::{Result, rng, seeds, stats};
 use serde_json::json;
 
+/// The 5-state walk of the TD(0)/MC comparison: (states, reward on the left, on the right).
+pub const WALK_5: (usize, f64, f64) = (5, 0.0, 1.0);
+/// The 19-state walk of the TD(λ) sweep.
+pub const WALK_19: (usize, f64, f64) = (19, -1.0, 1.0);
+/// Initial value of every non-terminal state in the TD(0)/MC comparison.
+pub const V_INIT_5: f64 = 0.5;
+/// The sweep's figure leaves out points with an error above this.
+pub const FIGURE_CLIP: f64 = 0.55;
+/// The episode of the TD(0)/MC comparison at which `per_run.csv` also records the error
+/// (half-way), to show which curves are still falling.
+pub fn half_way(cfg: &Config) -> usize {
+    cfg.episodes / 2
+}
+
 /// Settings of both experiments.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
@@ -58,15 +72,15 @@ pub fn smoke() -> Config {
 
 /// Per run: the RMS error after every episode for each method (TD alphas, then MC alphas).
 pub fn compare_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<f64>>> {
-    let walk = RandomWalk::new(5, 0.0, 1.0)?;
+    let walk = RandomWalk::new(WALK_5.0, WALK_5.1, WALK_5.2)?;
     let truth = walk.true_values();
     let mut rng = rng::stream(seed, "walk");
     let episodes: Vec<td::Walk> = (0..cfg.episodes).map(|_| walk.episode(&mut rng)).collect();
     let mut out = Vec::new();
     for (k, &alpha) in cfg.td_alphas.iter().chain(&cfg.mc_alphas).enumerate() {
         crate::tabular::validate(alpha, 1.0, 0.0)?;
-        let mut v = vec![0.5; 7];
-        (v[0], v[6]) = (0.0, 0.0);
+        let mut v = vec![V_INIT_5; WALK_5.0 + 2];
+        (v[0], v[WALK_5.0 + 1]) = (0.0, 0.0);
         let mut curve = vec![td::rms(&v, &truth)];
         for ep in &episodes {
             if k < cfg.td_alphas.len() {
@@ -83,19 +97,19 @@ pub fn compare_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<f64>>> {
 
 /// Per run: for each (λ, α), the RMS error averaged over the episodes, or `None` if diverged.
 pub fn lambda_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<Option<f64>>>> {
-    let walk = RandomWalk::new(19, -1.0, 1.0)?;
+    let walk = RandomWalk::new(WALK_19.0, WALK_19.1, WALK_19.2)?;
     let truth = walk.true_values();
     let mut rng = rng::stream(seed, "walk19");
     let episodes: Vec<td::Walk> = (0..cfg.lambda_episodes)
         .map(|_| walk.episode(&mut rng))
         .collect();
-    let mut e = vec![0.0; 21];
+    let mut e = vec![0.0; WALK_19.0 + 2];
     let mut out = Vec::new();
     for &lambda in &cfg.lambdas {
         let mut row = Vec::new();
         for &alpha in &cfg.lambda_alphas {
             crate::tabular::validate(alpha, 1.0, 0.0)?;
-            let mut v = vec![0.0; 21];
+            let mut v = vec![0.0; WALK_19.0 + 2];
             let mut sum = 0.0;
             let mut diverged = false;
             for ep in &episodes {
@@ -131,6 +145,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         .chain(cfg.mc_alphas.iter().map(|a| format!("MC α={a}")))
         .collect();
     let mut curves = Table::new("rms_curves", &["method", "episode", "mean", "low", "high"]);
+    // One row per run and method: the numbers the page's claims test, paired by run.
+    let mut per_run = Table::new("per_run", &["method", "run", "rms_half", "rms_final"]);
     let mut series = Vec::new();
     let mut md_rows = Vec::new();
     let mut finals = serde_json::Map::new();
@@ -143,6 +159,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 b.mean.into(),
                 b.low.into(),
                 b.high.into(),
+            ]);
+        }
+        for (i, r) in runs.iter().enumerate() {
+            per_run.push(vec![
+                name.as_str().into(),
+                Cell::from(i),
+                r[half_way(&cfg)].into(),
+                r[r.len() - 1].into(),
             ]);
         }
         let last: Vec<f64> = runs.iter().map(|r| r[r.len() - 1]).collect();
@@ -168,6 +192,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     );
     let mut lam_series: Vec<Series> = Vec::new();
     let mut best = Vec::new();
+    // Every run's error at each λ's best α (best by the mean over runs), paired by run.
+    let mut best_per_run = Table::new("lambda_best_per_run", &["lambda", "alpha", "run", "rms"]);
     for (li, &lambda) in cfg.lambdas.iter().enumerate() {
         let mut pts = Vec::new();
         let mut best_here: Option<(f64, f64)> = None;
@@ -194,7 +220,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 c.high.into(),
                 diverged.into(),
             ]);
-            if diverged == 0 && c.mean < 0.55 {
+            if diverged == 0 && c.mean < FIGURE_CLIP {
                 pts.push((alpha, c.mean));
             }
             if diverged == 0 && best_here.is_none_or(|b| c.mean < b.1) {
@@ -203,6 +229,16 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
         if let Some((a, e)) = best_here {
             best.push(json!({"lambda": lambda, "best_alpha": a, "rms": e}));
+            let ai = cfg
+                .lambda_alphas
+                .iter()
+                .position(|&x| x == a)
+                .expect("the best α is on the grid");
+            for (i, r) in lam.iter().enumerate() {
+                if let Some(x) = r[li][ai] {
+                    best_per_run.push(vec![lambda.into(), a.into(), Cell::from(i), x.into()]);
+                }
+            }
         }
         lam_series.push(Series {
             name: format!("λ={lambda}"),
@@ -222,7 +258,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.scalar("final_rms_5_state", finals);
     report.scalar("best_alpha_per_lambda_19_state", best);
     report.table(curves);
+    report.table(per_run);
     report.table(sweep);
+    report.table(best_per_run);
     report.text(
         "final_rms.md",
         markdown_table(
@@ -269,7 +307,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     );
     report.figure(
         "td_lambda_sweep",
-        "Online TD(λ) with accumulating traces on the 19-state walk: RMS error (first 10 episodes, averaged over runs) against α; points with a diverged run or an error above 0.55 left out.",
+        &format!("Online TD(λ) with accumulating traces on the 19-state walk: RMS error (first 10 episodes, averaged over runs) against α; points with a diverged run or an error above {FIGURE_CLIP} left out."),
         plot::line_chart(
             &format!("19-state random walk, {} runs", cfg.runs),
             "α",
@@ -279,4 +317,236 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// The λ the page singles out as the intermediate one.
+const LAMBDA_MID: f64 = 0.8;
+
+/// Decimals of the shortest text of `x` (0.05 shows two, 0.8 one).
+fn decimals(x: f64) -> u8 {
+    format!("{x}").split_once('.').map_or(0, |(_, f)| f.len()) as u8
+}
+
+/// The values and claims of the 13.6.2 page, from the committed per-run tables and the sweep.
+pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::values::Value;
+    let mut values = s.config_values();
+    let walk = |name: &str, x: f64| Value::number(name, x, "", "random walk (Sutton & Barto)", 0);
+    let cfg = config();
+    values.extend([
+        walk("walk5.states", WALK_5.0 as f64),
+        walk("walk5.left_reward", WALK_5.1),
+        walk("walk5.right_reward", WALK_5.2),
+        Value::number("walk5.v_init", V_INIT_5, "", "setting", 1),
+        walk("walk19.states", WALK_19.0 as f64),
+        walk("walk19.left_reward", WALK_19.1),
+        walk("walk19.right_reward", WALK_19.2),
+        Value::number(
+            "figure.clip",
+            FIGURE_CLIP,
+            "",
+            "upper clip of the sweep's figure",
+            2,
+        ),
+        Value::number(
+            "half_way",
+            half_way(&cfg) as f64,
+            "episodes",
+            "the episode at which per_run.csv also records the error",
+            0,
+        ),
+    ]);
+    let per_run = s.table("per_run")?;
+    let col =
+        |method: &str, c: &str| -> Result<Vec<f64>> { per_run.filter("method", method)?.f64s(c) };
+    // The method names of the run: `TD(0) α=0.05`, `MC α=0.01`, ...
+    let td = |i: usize| format!("TD(0) α={}", cfg.td_alphas[i]);
+    let mc = |i: usize| format!("MC α={}", cfg.mc_alphas[i]);
+    let finals = |m: &str| col(m, "rms_final");
+    let halves = |m: &str| col(m, "rms_half");
+    let (td05, td10, td15) = (finals(&td(0))?, finals(&td(1))?, finals(&td(2))?);
+    let (mc01, mc02) = (finals(&mc(0))?, finals(&mc(1))?);
+    let (td05_half, mc01_half) = (halves(&td(0))?, halves(&mc(0))?);
+    let mean_of = |name: &str, xs: &[f64]| super::common::seed_mean(name, xs, "RMS error", 3);
+    values.extend([
+        mean_of("td0.05.final", &td05),
+        mean_of("td0.1.final", &td10),
+        mean_of("td0.15.final", &td15),
+        mean_of("mc0.01.final", &mc01),
+        mean_of("mc0.02.final", &mc02),
+        mean_of("td0.05.half", &td05_half),
+        mean_of("mc0.01.half", &mc01_half),
+    ]);
+
+    // The λ sweep: each λ's best α, every run's error there, and where runs diverge.
+    let best = s.table("lambda_best_per_run")?;
+    let at_best = |lambda: &str| -> Result<Vec<f64>> { best.filter("lambda", lambda)?.f64s("rms") };
+    let (l0, l08, l1) = (
+        at_best(&format!("{:?}", cfg.lambdas[0]))?,
+        at_best(&format!("{LAMBDA_MID:?}"))?,
+        at_best(&format!("{:?}", cfg.lambdas.last().unwrap_or(&f64::NAN)))?,
+    );
+    // NaN when every run diverged at every α of this λ (no best α).
+    let best_alpha = |lambda: &str| -> Result<f64> {
+        Ok(best
+            .filter("lambda", lambda)?
+            .f64s("alpha")?
+            .first()
+            .copied()
+            .unwrap_or(f64::NAN))
+    };
+    let lambdas: Vec<String> = cfg.lambdas.iter().map(|l| format!("{l:?}")).collect();
+    let best_alphas: Vec<f64> = lambdas
+        .iter()
+        .map(|l| best_alpha(l))
+        .collect::<Result<_>>()?;
+    let sweep = s.table("lambda_sweep")?;
+    let (sl, sa, sd) = (
+        sweep.f64s("lambda")?,
+        sweep.f64s("alpha")?,
+        sweep.f64s("diverged_runs")?,
+    );
+    let smallest_diverging = |lambda: f64| -> Option<f64> {
+        (0..sl.len())
+            .filter(|&i| sl[i] == lambda && sd[i] > 0.0)
+            .map(|i| sa[i])
+            .reduce(f64::min)
+    };
+    let diverging: Vec<Option<f64>> = cfg.lambdas.iter().map(|&l| smallest_diverging(l)).collect();
+    let first_diverging = cfg
+        .lambdas
+        .iter()
+        .position(|&l| smallest_diverging(l).is_some())
+        .unwrap_or(cfg.lambdas.len());
+    let tail: Vec<f64> = diverging[first_diverging..]
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
+    let divergence_pattern = first_diverging > 0
+        && first_diverging < cfg.lambdas.len()
+        && tail.len() == cfg.lambdas.len() - first_diverging
+        && tail.windows(2).all(|w| w[1] < w[0]);
+    let lambda_value =
+        |name: &str, x: f64, what: &str| Value::number(name, x, "", what, decimals(x));
+    let setting = |name: &str, x: f64| Value::number(name, x, "", "setting", decimals(x));
+    values.extend([
+        setting("alpha.td_small", cfg.td_alphas[0]),
+        setting("alpha.td_mid", cfg.td_alphas[1]),
+        setting("alpha.td_large", cfg.td_alphas[2]),
+        setting("alpha.mc_small", cfg.mc_alphas[0]),
+        setting("alpha.mc_next", cfg.mc_alphas[1]),
+        setting("lambda.td0", cfg.lambdas[0]),
+        setting("lambda.mid", LAMBDA_MID),
+        setting("lambda.mc", *cfg.lambdas.last().unwrap_or(&f64::NAN)),
+        super::common::seed_mean("lambda0.at_best", &l0, "RMS error", 3),
+        super::common::seed_mean("lambda0.8.at_best", &l08, "RMS error", 3),
+        super::common::seed_mean("lambda1.at_best", &l1, "RMS error", 3),
+        lambda_value(
+            "lambda0.best_alpha",
+            best_alphas[0],
+            "the best α on the grid at λ = 0",
+        ),
+        lambda_value(
+            "lambda0.8.best_alpha",
+            best_alpha(&format!("{LAMBDA_MID:?}"))?,
+            "the best α on the grid at λ = 0.8",
+        ),
+        lambda_value(
+            "lambda1.best_alpha",
+            *best_alphas.last().unwrap_or(&f64::NAN),
+            "the best α on the grid at λ = 1",
+        ),
+        lambda_value(
+            "lambda.first_diverging",
+            cfg.lambdas
+                .get(first_diverging)
+                .copied()
+                .unwrap_or(f64::NAN),
+            "the smallest λ at which some run diverges at some α",
+        ),
+        lambda_value(
+            "lambda.last_stable",
+            cfg.lambdas[first_diverging.saturating_sub(1)],
+            "the largest λ at which no run diverges at any α",
+        ),
+        lambda_value(
+            "alpha.diverging_first",
+            tail.first().copied().unwrap_or(f64::NAN),
+            "the smallest diverging α at the first λ with divergence",
+        ),
+        lambda_value(
+            "alpha.diverging_last",
+            tail.last().copied().unwrap_or(f64::NAN),
+            "the smallest diverging α at λ = 1",
+        ),
+    ]);
+    let mut c = Claims::new(&values);
+    let paired = |a: &[f64], b: &[f64]| Check::Greater {
+        a: a.to_vec(),
+        b: b.to_vec(),
+        shift: 0.0,
+        paired: true,
+    };
+    c.add(
+        "td_below_mc",
+        "Every TD(0) step size ends below every constant-α MC step size: the largest TD(0) error, {td0.15.final} (α = {alpha.td_large}), is below the smallest MC error, {mc0.02.final} (α = {alpha.mc_next}), on the same episodes.",
+        paired(&mc02, &td15),
+    );
+    c.add(
+        "td_smaller_lower_1",
+        "After {config.episodes} episodes TD(0)'s error is lower the smaller α is: {td0.05.final} at α = {alpha.td_small},",
+        paired(&td10, &td05),
+    );
+    c.add(
+        "td_smaller_lower_2",
+        "{td0.1.final} at α = {alpha.td_mid} and {td0.15.final} at α = {alpha.td_large}.",
+        paired(&td15, &td10),
+    );
+    c.add(
+        "td_smallest_still_falling",
+        "The smallest step sizes are still falling at the end: TD(0) with α = {alpha.td_small} goes from {td0.05.half} at episode {half_way} to {td0.05.final},",
+        paired(&td05_half, &td05),
+    );
+    c.add(
+        "mc_smallest_still_falling",
+        "MC with α = {alpha.mc_small} from {mc0.01.half} to {mc0.01.final},",
+        paired(&mc01_half, &mc01),
+    );
+    c.add(
+        "mc_smallest_not_lowest",
+        "so that after {config.episodes} episodes the smallest MC step size is not yet the best: α = {alpha.mc_small} ends above α = {alpha.mc_next}, {mc0.01.final} against {mc0.02.final}.",
+        paired(&mc01, &mc02),
+    );
+    c.add(
+        "lambda_beats_td0",
+        "Intermediate λ learns fastest: λ = {lambda.mid} at its best α ({lambda0.8.best_alpha}) reaches {lambda0.8.at_best}, below TD(0) (λ = {lambda.td0}) at its best α ({lambda0.best_alpha}), {lambda0.at_best},",
+        paired(&l0, &l08),
+    );
+    c.add(
+        "lambda_beats_mc",
+        "and below λ = {lambda.mc} (Monte Carlo-like) at its best α ({lambda1.best_alpha}), {lambda1.at_best} (the same episodes in each run).",
+        paired(&l1, &l08),
+    );
+    c.add(
+        "best_alpha_falls",
+        "Large λ needs a small α: the best α on the grid never rises as λ grows, from {lambda0.best_alpha} at λ = {lambda.td0} to {lambda1.best_alpha} at λ = {lambda.mc}.",
+        Check::Compare {
+            left: if best_alphas.windows(2).all(|w| w[1] <= w[0]) { 1.0 } else { 0.0 },
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    c.add(
+        "divergence",
+        "No run diverges for λ up to {lambda.last_stable} at any α of the grid; from λ = {lambda.first_diverging} on, runs diverge, and the smallest α at which one does falls with λ, from {alpha.diverging_first} at λ = {lambda.first_diverging} to {alpha.diverging_last} at λ = {lambda.mc}.",
+        Check::Compare {
+            left: if divergence_pattern { 1.0 } else { 0.0 },
+            rel: Rel::Equal,
+            right: 1.0,
+        },
+    );
+    let claims = c.finish()?;
+    Ok(crate::results::Derived { values, claims })
 }
