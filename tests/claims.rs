@@ -57,7 +57,6 @@ fn every_committed_claim_holds() {
 const NOT_YET_TAGGED: &[&str] = &[
     "13.10.1.md",
     "13.3.md",
-    "13.4.md",
     "13.7.md",
     "13.8.2-ppo.md",
     "13.8.2-reinforce.md",
