@@ -904,7 +904,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "corner_wrong",
-        "These are states with the taxi in corner R and the passenger waiting elsewhere, and after {config.episodes} episodes their entries are often not optimal at all: in {runs.corner_wrong} of our {runs.corner_wrong:n} runs at least one of the five is not an optimal action.",
+        "These are states with the taxi in corner R and the passenger waiting elsewhere, and after {config.episodes} episodes their entries are usually not optimal at all: in {runs.corner_wrong} of our {runs.corner_wrong:n} runs at least one of the five is not an optimal action.",
         Check::Count {
             k: corner_wrong as u64,
             n: runs as u64,
