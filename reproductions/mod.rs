@@ -159,21 +159,21 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.5",
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
-        derive: settings_only,
+        derive: s13_05_dynamic_programming::derive,
         cheap: true,
     },
     Reproduction {
         id: "13.6.1",
         title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
         run: s13_06_1_blackjack_mc::run,
-        derive: settings_only,
+        derive: s13_06_1_blackjack_mc::derive,
         cheap: false,
     },
     Reproduction {
         id: "13.6.2",
         title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
         run: s13_06_2_td::run,
-        derive: settings_only,
+        derive: s13_06_2_td::derive,
         cheap: true,
     },
     Reproduction {
@@ -187,7 +187,7 @@ pub static REGISTRY: &[Reproduction] = &[
         id: "13.6.4",
         title: "Q-learning on Taxi-v3, against Q* from value iteration",
         run: s13_06_4_taxi_q_learning::run,
-        derive: settings_only,
+        derive: s13_06_4_taxi_q_learning::derive,
         cheap: false,
     },
     Reproduction {

@@ -56,11 +56,6 @@ fn every_committed_claim_holds() {
 /// this list as soon as it is clean (the test below fails if a listed page is clean).
 const NOT_YET_TAGGED: &[&str] = &[
     "13.10.1.md",
-    "13.4.md",
-    "13.5.md",
-    "13.6.1.md",
-    "13.6.2.md",
-    "13.6.4.md",
     "environments.md",
     "performance.md",
     "reproducing.md",
