@@ -55,7 +55,6 @@ fn every_committed_claim_holds() {
 /// Pages whose prose still types numbers; each is converted to tags in turn. A page leaves
 /// this list as soon as it is clean (the test below fails if a listed page is clean).
 const NOT_YET_TAGGED: &[&str] = &[
-    "13.10.1.md",
     "environments.md",
     "performance.md",
     "reproducing.md",
