@@ -54,11 +54,7 @@ fn every_committed_claim_holds() {
 
 /// Pages whose prose still types numbers; each is converted to tags in turn. A page leaves
 /// this list as soon as it is clean (the test below fails if a listed page is clean).
-const NOT_YET_TAGGED: &[&str] = &[
-    "environments.md",
-    "performance.md",
-    "reproducing.md",
-];
+const NOT_YET_TAGGED: &[&str] = &["environments.md", "performance.md", "reproducing.md"];
 
 fn pages() -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = std::fs::read_dir(root().join("book/src"))
@@ -99,7 +95,12 @@ fn files(dir: &Path, base: &Path, out: &mut Vec<PathBuf>) {
         let p = e.unwrap().path();
         if p.is_dir() {
             files(&p, base, out);
-        } else {
+        } else if !p
+            .file_name()
+            .is_some_and(|f| f.to_string_lossy().starts_with(".rlbook-"))
+        {
+            // `rlbook book` marks its builds (`.rlbook-build`) so that a later --out may replace
+            // them; the pages themselves must agree.
             out.push(p.strip_prefix(base).unwrap().to_path_buf());
         }
     }
