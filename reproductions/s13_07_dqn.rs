@@ -383,7 +383,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         for (s, r) in vr.iter().enumerate() {
             per_seed.push(vec![
                 Cell::Str(v.name().to_string()),
-                Cell::from(rng::run_seed(ctx.seed, s) as i64),
+                Cell::from(rng::run_seed(ctx.seed, s)),
                 r.eval.into(),
                 r.capped.into(),
             ]);
