@@ -626,6 +626,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     values.extend([
         env("env.min_sum", 4.0),
         env("env.max_sum", 21.0),
+        env("env.dealer_stands_on", 17.0),
         env("env.natural_payout", 1.0),
         Value::number(
             "table.rows",

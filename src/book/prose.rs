@@ -106,7 +106,15 @@ fn is_bare_number(math: &str) -> bool {
 }
 
 /// Names after which a number is a software version.
-const SOFTWARE: [&str; 6] = ["PyTorch", "Python", "Gymnasium", "torch", "mdBook", "rustc"];
+const SOFTWARE: [&str; 7] = [
+    "PyTorch",
+    "Python",
+    "Gymnasium",
+    "torch",
+    "mdBook",
+    "rustc",
+    "NumPy",
+];
 
 /// Words after which a number is a label, not a result.
 const LABELS: [&str; 10] = [
