@@ -581,7 +581,9 @@ pub fn derive(s: &Section) -> Result<Derived> {
         );
     }
     let tail = |xs: &[f64], k: usize| stats::mean(&xs[xs.len().saturating_sub(k)..]);
-    let window = |xs: &[f64], from: usize, to: usize| stats::mean(&xs[from..to.min(xs.len())]);
+    // Clamped at both ends: a smoke-scale run is shorter than the windows the page quotes.
+    let window =
+        |xs: &[f64], from: usize, to: usize| stats::mean(&xs[from.min(xs.len())..to.min(xs.len())]);
     let n = runs["corrected"].len();
     let limit = 500.0;
     let first_500 = |xs: &[f64]| xs.iter().position(|&x| x >= limit).map(|e| e as f64);
@@ -641,21 +643,22 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let solved_faithful: Vec<usize> = (0..n)
         .filter(|&i| tail(&runs["faithful"][i], 100) >= full.solved)
         .collect();
-    if let Some(&i) = solved_faithful.first() {
-        values.push(Value::count(
-            "faithful.solved_seed",
-            i as u64,
-            "",
-            "the solved faithful seed",
-        ));
-        values.push(Value::number(
-            "faithful.solved_seed_last50",
-            tail(&runs["faithful"][i], 50),
-            "return",
-            "that seed's last-50 mean",
-            0,
-        ));
-    }
+    // A run without a solved seed (e.g. at smoke scale) quotes NaN; its claim then fails.
+    let solved = solved_faithful.first().copied();
+    values.push(Value::number(
+        "faithful.solved_seed",
+        solved.map_or(f64::NAN, |i| i as f64),
+        "",
+        "the solved faithful seed",
+        0,
+    ));
+    values.push(Value::number(
+        "faithful.solved_seed_last50",
+        solved.map_or(f64::NAN, |i| tail(&runs["faithful"][i], 50)),
+        "return",
+        "that seed's last-50 mean",
+        0,
+    ));
     // Runs that held the pole for the whole limit ten episodes in a row, then fell back.
     let streak = |xs: &[f64]| {
         let (mut best, mut cur) = (0, 0);

@@ -574,14 +574,14 @@ pub fn derive(s: &Section) -> Result<Derived> {
                 "episodes",
                 "training episodes reaching the flag",
             ));
-            if let Some(f) = first {
-                values.push(Value::count(
-                    &format!("{key}.seed{i}.first_success"),
-                    *f as u64,
-                    "episode",
-                    "first training episode reaching the flag",
-                ));
-            }
+            // NaN where the seed never reaches the flag.
+            values.push(Value::number(
+                &format!("{key}.seed{i}.first_success"),
+                first.map_or(f64::NAN, |f| f as f64),
+                "episode",
+                "first training episode reaching the flag",
+                0,
+            ));
         }
     }
     let f = &per["faithful"];

@@ -809,20 +809,27 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     let mut low: Vec<&(String, f64, f64)> =
         sb3_b.finals.iter().filter(|r| r.2 < ours_b_low).collect();
     low.sort_by(|x, y| x.2.total_cmp(&y.2));
-    for (i, r) in low.iter().enumerate() {
-        let eval = sb3_b
-            .evals
-            .iter()
-            .find(|e| e.0 == r.0)
-            .map_or(f64::NAN, |e| e.1);
-        let seed: f64 =
-            r.0.parse()
-                .map_err(|e| Error::format("ppo_sb3_progress.csv seed", e))?;
+    // The page names two such seeds; with fewer (another run, smoke scale) their values are
+    // NaN and the count claim below fails instead of the derivation.
+    for i in 0..low.len().max(2) {
+        let (seed, final_rew, eval) = match low.get(i) {
+            Some(r) => (
+                r.0.parse::<f64>()
+                    .map_err(|e| Error::format("ppo_sb3_progress.csv seed", e))?,
+                r.2,
+                sb3_b
+                    .evals
+                    .iter()
+                    .find(|e| e.0 == r.0)
+                    .map_or(f64::NAN, |e| e.1),
+            ),
+            None => (f64::NAN, f64::NAN, f64::NAN),
+        };
         values.extend([
             Value::number(&format!("sb3.B.low{i}.seed"), seed, "", "seed label", 0),
             Value::number(
                 &format!("sb3.B.low{i}.final"),
-                r.2,
+                final_rew,
                 "return",
                 "one SB3 seed's final ep_rew_mean",
                 0,

@@ -468,6 +468,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     Ok(report)
 }
 
+/// `{<variant>.seed0.<what>}, …, {… seed(n-2) …} and {… seed(n-1) …}`: a template listing every
+/// seed's value, for any number of seeds.
+fn seed_list(variant: &str, what: &str, n: usize) -> String {
+    let fields: Vec<String> = (0..n)
+        .map(|i| format!("{{{variant}.seed{i}.{what}}}"))
+        .collect();
+    match fields.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        Some((last, _)) => last.clone(),
+        None => String::new(),
+    }
+}
+
 /// The values and claims of the 13.8.2 REINFORCE page, from every update of every run
 /// (progress.csv, losses.csv), the per-seed summaries and the chapter's printed rows.
 pub fn derive(s: &Section) -> Result<Derived> {
@@ -600,6 +613,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     }
     // The chapter's printed rows beside our mean and range over seeds at the same update.
     let (mut ent_below, mut rew_inside, mut rows) = (0usize, 0usize, 0usize);
+    const QUOTED_UPDATES: [usize; 4] = [100, 300, 1000, 2900];
+    let mut quoted = std::collections::BTreeMap::new();
     for &(u, cr, ce) in &CHAPTER_TRACE {
         if u >= updates as usize {
             break;
@@ -613,22 +628,27 @@ pub fn derive(s: &Section) -> Result<Derived> {
         if cr >= stats::quantile(&rs, 0.0) && cr <= stats::quantile(&rs, 1.0) {
             rew_inside += 1;
         }
-        if [100, 300, 1000, 2900].contains(&u) {
-            values.push(Value::number(
-                &format!("faithful.entropy_at_{u}"),
-                stats::mean(&es),
-                "nats",
-                "mean over seeds at this update",
-                2,
-            ));
-            values.push(Value::number(
-                &format!("chapter.entropy_at_{u}"),
-                ce,
-                "nats",
-                "the chapter's printed row",
-                2,
-            ));
+        if QUOTED_UPDATES.contains(&u) {
+            quoted.insert(u, (stats::mean(&es), ce));
         }
+    }
+    // A shorter run (smoke scale) has no row at these updates: its values are NaN.
+    for u in QUOTED_UPDATES {
+        let (ours, chapter) = quoted.get(&u).copied().unwrap_or((f64::NAN, f64::NAN));
+        values.push(Value::number(
+            &format!("faithful.entropy_at_{u}"),
+            ours,
+            "nats",
+            "mean over seeds at this update",
+            2,
+        ));
+        values.push(Value::number(
+            &format!("chapter.entropy_at_{u}"),
+            chapter,
+            "nats",
+            "the chapter's printed row",
+            2,
+        ));
     }
     values.push(seed_count(
         "chapter.entropy_rows_below",
@@ -888,7 +908,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "corrected_mixed_seeds",
-        "but the rewards do not follow in every seed: over the last {window.tail} updates the seeds collect {corrected.seed0.tail_reward}, {corrected.seed1.tail_reward}, {corrected.seed2.tail_reward}, {corrected.seed3.tail_reward} and {corrected.seed4.tail_reward} per 300-step episode, {corrected.seeds_below_faithful} of them below every faithful seed; the mean is {corrected.tail_reward}.",
+        &format!("but the rewards do not follow in every seed: over the last {{window.tail}} updates the seeds collect {} per 300-step episode, {{corrected.seeds_below_faithful}} of them below every faithful seed; the mean is {{corrected.tail_reward}}.", seed_list("corrected", "tail_reward", n)),
         Check::Count { k: below_faithful as u64, n: n as u64, at_least: 1, at_most: n as u64 },
     );
     c.add(

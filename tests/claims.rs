@@ -21,10 +21,14 @@ fn committed_values_and_claims_are_derived_from_the_committed_results() {
         let derived = (r.derive)(&section).unwrap_or_else(|e| panic!("{}: {e}", r.id));
         let values = results::load_values(&res, r.id).unwrap();
         let claims = results::load_claims(&res, r.id).unwrap();
+        // Compared as JSON: a value a run could not compute is NaN, which equals nothing.
+        let json = |v: &Vec<rlbook::report::values::Value>| serde_json::to_value(v).unwrap();
         assert_eq!(
-            derived.values, values,
+            json(&derived.values),
+            json(&values),
             "{}: values.json is stale; run `cargo run --release -- claims {}`",
-            r.id, r.id
+            r.id,
+            r.id
         );
         assert_eq!(
             derived.claims, claims,

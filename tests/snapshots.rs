@@ -10,7 +10,11 @@ fn every_reproduction_summary_matches_its_snapshot() {
             scale: Scale::Smoke,
             ..Ctx::default()
         };
-        let report = (r.run)(&ctx).unwrap_or_else(|e| panic!("{}: {e}", r.id));
+        // With values and claims, as `rlbook run` makes them: a derivation must not fail on a
+        // shorter run than the committed one.
+        let report = r
+            .run_and_derive(&ctx)
+            .unwrap_or_else(|e| panic!("{}: {e}", r.id));
         insta::with_settings!({snapshot_path => "snapshots", prepend_module_to_snapshot => false, omit_expression => true}, {
             insta::assert_json_snapshot!(format!("summary-{}", r.id), report.snapshot_view(10));
         });

@@ -75,6 +75,10 @@ impl Store {
                 };
                 if kind == "value" {
                     let values = self.values(id)?;
+                    let base = name.split(':').next().unwrap_or_default();
+                    if values.iter().any(|v| v.name == base && v.estimate.is_nan()) {
+                        return Err(format!("{id}: {base} has no number in these results"));
+                    }
                     render_field(name, values).map_err(|e| format!("{id}: {e}"))
                 } else {
                     let claims = self.claims(id)?;

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 pub struct Value {
     /// Dotted name, unique within its reproduction, e.g. `sarsa.online_last100`.
     pub name: String,
-    /// The number (a mean, a count, an exact solution, a setting).
+    /// The number (a mean, a count, an exact solution, a setting); NaN where a run has none
+    /// (written as `null`).
+    #[serde(with = "nan_as_null")]
     pub estimate: f64,
     /// A confidence interval around `estimate`, if it is a statistic over runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -179,9 +181,35 @@ pub fn fmt_number(x: f64, digits: u8) -> String {
     out
 }
 
+/// JSON has no NaN: a value a run could not compute is written as `null` and read back as NaN.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_nan() {
+            s.serialize_none()
+        } else {
+            s.serialize_f64(*x)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_missing_number_round_trips_as_null() {
+        let v = Value::number("x", f64::NAN, "", "none", 1);
+        let text = serde_json::to_string(&v).unwrap();
+        assert!(text.contains("\"estimate\":null"), "{text}");
+        let back: Value = serde_json::from_str(&text).unwrap();
+        assert!(back.estimate.is_nan());
+    }
 
     #[test]
     fn numbers_render_for_prose() {
