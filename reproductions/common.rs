@@ -85,6 +85,18 @@ pub fn seed_mean(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value 
     )
 }
 
+/// [`seed_mean`] for a share in [0, 1]: the Student-t interval clipped to [0, 1] (clipping
+/// never removes a possible true value, so the coverage is unchanged).
+pub fn seed_share(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
+    let mut v = seed_mean(name, per_seed, unit, digits);
+    if let Some(b) = &mut v.interval {
+        b.low = b.low.max(0.0);
+        b.high = b.high.min(1.0);
+    }
+    v.method = "mean over seeds, Student-t 95% interval clipped to [0, 1]".into();
+    v
+}
+
 /// A count of seeds (or runs) out of `n`, as a page value.
 pub fn seed_count(name: &str, k: usize, n: usize, unit: &str) -> Value {
     Value::count(name, k as u64, unit, "count over seeds").with_n(n)

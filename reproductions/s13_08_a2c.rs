@@ -18,7 +18,7 @@
 //! After training, every run's greedy policy (argmax of the logits, normaliser frozen) drives
 //! [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit.
 
-use super::common::{seed_count, seed_mean};
+use super::common::{seed_count, seed_mean, seed_share};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
 use crate::report::plot::{self, Series};
@@ -96,14 +96,14 @@ pub struct Config {
 }
 
 impl Config {
-    /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 5 seeds per
+    /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 10 seeds per
     /// variant. `Smoke`: 2 seeds, 4 episodes of at most 40 steps, a 16-wide trunk, 3 evaluation
     /// episodes.
     pub fn for_scale(scale: Scale) -> Self {
         let full = Config {
             learner: A2cConfig::chapter(),
             episodes: 8000,
-            seeds: 5,
+            seeds: 10,
             eval_episodes: 100,
             tail: 500,
             smooth: 100,
@@ -512,7 +512,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
         let pooled_k: f64 = p.tail_share.iter().map(|x| x * tail).sum::<f64>().round();
         let pooled_greedy: f64 = p.greedy.iter().map(|x| x * n_eval).sum::<f64>().round();
         values.extend([
-            seed_mean(
+            seed_share(
                 &format!("{key}.tail_share"),
                 &p.tail_share,
                 "share of episodes",
@@ -525,7 +525,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
                 "pooled over the seeds' last episodes (not an interval over seeds)",
                 3,
             ),
-            seed_mean(
+            seed_share(
                 &format!("{key}.greedy_success"),
                 &p.greedy,
                 "share of episodes",
@@ -666,6 +666,48 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "1 / 2^n, the smallest p of an exact sign-flip test over n pairs",
         3,
     ));
+    // Corrected seeds whose greedy policy reaches the flag, and whether each is at least as
+    // reliable as the worst faithful seed after a first success late in training.
+    let corrected_ok: Vec<usize> = (0..n_seeds).filter(|&i| c0.greedy[i] > 0.0).collect();
+    let worst_faithful = stats::quantile(&f.greedy, 0.0);
+    // "Later than every faithful seed's first success".
+    let late = f.first.iter().flatten().max().copied().unwrap_or(0);
+    let late_ok = corrected_ok
+        .iter()
+        .filter(|&&i| c0.greedy[i] >= worst_faithful && c0.first[i].is_some_and(|e| e > late))
+        .count();
+    let late_first = corrected_ok
+        .iter()
+        .filter_map(|&i| c0.first[i])
+        .min()
+        .map_or(f64::NAN, |e| e as f64);
+    values.push(seed_count(
+        "corrected.greedy_seeds",
+        corrected_ok.len(),
+        n_seeds,
+        "seeds",
+    ));
+    values.push(Value::number(
+        "corrected.late_first_success",
+        late_first,
+        "episode",
+        "earliest first training success of the corrected seeds whose greedy policy succeeds",
+        0,
+    ));
+    values.push(Value::number(
+        "faithful.tail_share_min",
+        stats::quantile(&f.tail_share, 0.0),
+        "share of episodes",
+        "lowest seed",
+        2,
+    ));
+    values.push(Value::number(
+        "faithful.tail_share_max",
+        stats::quantile(&f.tail_share, 1.0),
+        "share of episodes",
+        "highest seed",
+        2,
+    ));
     let mut c = Claims::new(&values);
     c.add(
         "faithful_every_seed",
@@ -688,14 +730,19 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Count { k: never_greedy(c0) as u64, n: n_seeds as u64, at_least: n_seeds as u64 / 2 + 1, at_most: n_seeds as u64 },
     );
     c.add(
-        "corrected_seed0_late",
-        "Seed 0 finds the flag at episode {corrected.seed0.first_success} and then keeps finding it: its greedy policy reaches the flag as often as the faithful ones, so the corrected learner *can* get there, very late.",
-        Check::Compare { left: c0.greedy[0], rel: Rel::AtLeast, right: stats::quantile(&f.greedy, 0.0) },
+        "corrected_some_succeed",
+        "The corrected learner *can* get there: in {corrected.greedy_seeds} seeds its greedy policy reaches the flag, each as reliably as the worst faithful seed or better; their first training successes come later than every faithful seed's (the earlier at episode {corrected.late_first_success}, the faithful ones by episode {faithful.first_success_max}).",
+        Check::Count { k: late_ok as u64, n: corrected_ok.len() as u64, at_least: corrected_ok.len() as u64, at_most: corrected_ok.len() as u64 },
     );
     c.add(
-        "corrected_not_separable",
-        "But {config.seeds} seeds cannot show that the fix makes the agent worse: paired by seed, the exact sign-flip test of faithful above corrected gives p = {compare.tail_share_p} for the training share and p = {compare.greedy_p} for greedy success, while the smallest p-value {config.seeds} pairs can reach is {compare.min_p}.",
-        Check::Compare { left: paired_p(&f.greedy, &c0.greedy).min(paired_p(&f.tail_share, &c0.tail_share)), rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+        "fix_worse_greedy",
+        "Paired by seed, the faithful agent's greedy success is higher than the corrected one's ({faithful.greedy_success} against {corrected.greedy_success}, exact sign-flip test),",
+        Check::Greater { a: f.greedy.clone(), b: c0.greedy.clone(), shift: 0.0, paired: true },
+    );
+    c.add(
+        "fix_worse_share",
+        "and so is its share of training episodes at the flag over the last {config.tail_episodes} ({faithful.tail_share} against {corrected.tail_share}).",
+        Check::Greater { a: f.tail_share.clone(), b: c0.tail_share.clone(), shift: 0.0, paired: true },
     );
     c.add(
         "shielded_head_moves_more",
