@@ -52,12 +52,49 @@ impl MdPreprocessor for Preprocessor {
         if let Some(opts) = opts {
             katex_ctx.config.set("preprocessor.katex", opts)?;
         }
-        mdbook_katex::preprocess::KatexProcessor.run(&katex_ctx, book)
+        let mut book = mdbook_katex::preprocess::KatexProcessor.run(&katex_ctx, book)?;
+        book.for_each_mut(|item| {
+            if let BookItem::Chapter(ch) = item {
+                ch.content = escape_tildes(&ch.content);
+            }
+        });
+        Ok(book)
     }
 
     fn supports_renderer(&self, renderer: &str) -> Result<bool> {
         Ok(renderer == "html")
     }
+}
+
+/// Replaces `~` outside code with `&#126;`. Markdown reads two tildes in one paragraph as
+/// strikethrough, and KaTeX's HTML for `\tilde` contains a literal `~`: a sentence with two
+/// such accents (or two "~8" approximations) would otherwise be struck through.
+pub fn escape_tildes(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut in_fence = false;
+    for line in text.split_inclusive('\n') {
+        if line.trim_start().starts_with("```") {
+            in_fence = !in_fence;
+            out += line;
+            continue;
+        }
+        if in_fence {
+            out += line;
+            continue;
+        }
+        let mut in_code = false;
+        for ch in line.chars() {
+            match ch {
+                '`' => {
+                    in_code = !in_code;
+                    out.push(ch);
+                }
+                '~' if !in_code => out += "&#126;",
+                _ => out.push(ch),
+            }
+        }
+    }
+    out
 }
 
 /// The command-line protocol: `supports <renderer>` answers by exit code; otherwise read
@@ -95,4 +132,19 @@ pub fn process_json(input: &[u8]) -> anyhow::Result<Vec<u8>> {
     let (ctx, book) = mdbook_preprocessor::parse_input(input)?;
     let book = Preprocessor.run(&ctx, book)?;
     Ok(serde_json::to_vec(&book)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::escape_tildes;
+
+    #[test]
+    fn tildes_are_escaped_outside_code_only() {
+        assert_eq!(escape_tildes("a ~8 and ~10"), "a &#126;8 and &#126;10");
+        assert_eq!(escape_tildes("`a~b` ~"), "`a~b` &#126;");
+        assert_eq!(
+            escape_tildes("```\nx ~ y\n```\n~"),
+            "```\nx ~ y\n```\n&#126;"
+        );
+    }
 }
