@@ -566,15 +566,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let mut evals: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
     for v in names {
         let t = curves.filter("variant", v)?;
-        let (seeds, rets) = (t.f64s("seed")?, t.f64s("return")?);
-        let mut by_seed: Vec<(f64, Vec<f64>)> = Vec::new();
-        for (sd, r) in seeds.into_iter().zip(rets) {
-            match by_seed.last_mut() {
-                Some((last, xs)) if *last == sd => xs.push(r),
-                _ => by_seed.push((sd, vec![r])),
-            }
-        }
-        runs.insert(v, by_seed.into_iter().map(|(_, xs)| xs).collect());
+        runs.insert(v, t.f64s_by("seed", "return")?);
         evals.insert(
             v,
             per_seed.filter("variant", v)?.f64s("greedy_eval_return")?,

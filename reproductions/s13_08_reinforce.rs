@@ -532,17 +532,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let names = ["faithful", "returns-fixed", "corrected", "bootstrapped"];
     // Per variant: per seed (in seed order) the series over updates.
     type Series = Vec<Vec<f64>>;
-    let by_seed = |t: &crate::results::CsvTable, col: &str| -> Result<Series> {
-        let (seeds, ys) = (t.f64s("seed")?, t.f64s(col)?);
-        let mut out: Vec<(f64, Vec<f64>)> = Vec::new();
-        for (sd, y) in seeds.into_iter().zip(ys) {
-            match out.last_mut() {
-                Some((last, xs)) if *last == sd => xs.push(y),
-                _ => out.push((sd, vec![y])),
-            }
-        }
-        Ok(out.into_iter().map(|(_, xs)| xs).collect())
-    };
+    let by_seed =
+        |t: &crate::results::CsvTable, col: &str| -> Result<Series> { t.f64s_by("seed", col) };
     let mut reward = std::collections::BTreeMap::new();
     let mut entropy = std::collections::BTreeMap::new();
     let mut actor = std::collections::BTreeMap::new();

@@ -75,6 +75,20 @@ impl CsvTable {
         Ok(self.rows.iter().map(|r| r[j].as_str()).collect())
     }
 
+    /// `col` split into runs of consecutive rows with the same `key` (e.g. one series per seed,
+    /// in the table's order).
+    pub fn f64s_by(&self, key: &str, col: &str) -> Result<Vec<Vec<f64>>> {
+        let (keys, ys) = (self.strs(key)?, self.f64s(col)?);
+        let mut out: Vec<(&str, Vec<f64>)> = Vec::new();
+        for (k, y) in keys.into_iter().zip(ys) {
+            match out.last_mut() {
+                Some((last, xs)) if *last == k => xs.push(y),
+                _ => out.push((k, vec![y])),
+            }
+        }
+        Ok(out.into_iter().map(|(_, xs)| xs).collect())
+    }
+
     /// The rows whose `col` equals `value`, as a table of their own.
     pub fn filter(&self, col: &str, value: &str) -> Result<CsvTable> {
         let j = self.column(col)?;
@@ -273,4 +287,24 @@ pub fn load_claims(results: &Path, id: &str) -> Result<Vec<Claim>> {
 fn load_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| Error::format(path.display().to_string(), e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CsvTable;
+
+    #[test]
+    fn columns_split_into_consecutive_runs_of_a_key() {
+        let t = CsvTable {
+            name: "t".into(),
+            columns: vec!["seed".into(), "y".into()],
+            rows: [("0", "1"), ("0", "2"), ("1", "3"), ("0", "4")]
+                .iter()
+                .map(|(a, b)| vec![a.to_string(), b.to_string()])
+                .collect(),
+        };
+        let runs = t.f64s_by("seed", "y").unwrap();
+        assert_eq!(runs, vec![vec![1.0, 2.0], vec![3.0], vec![4.0]]);
+        assert!(t.f64s_by("nope", "y").is_err());
+    }
 }
