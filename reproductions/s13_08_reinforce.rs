@@ -128,7 +128,7 @@ pub struct Config {
 }
 
 impl Config {
-    /// `Full`: the chapter's 3,000 updates for `faithful`, `corrected` and `bootstrapped`, 5
+    /// `Full`: the chapter's 3,000 updates for `faithful`, `corrected` and `bootstrapped`, 10
     /// seeds each, and
     /// 300 for `returns-fixed` (its entropy has clearly taken the faithful path by then; one
     /// update of 1,200 steps costs ~40 ms of CPU, and the machine these results were made on
@@ -139,7 +139,7 @@ impl Config {
             learner: ReinforceConfig::chapter(),
             updates: 3000,
             updates_returns_fixed: 300,
-            seeds: 5,
+            seeds: 10,
             eval_episodes: 10,
             smooth: 20,
         };
@@ -805,19 +805,19 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "squared return",
         0,
     ));
-    // With five seeds an exact paired test cannot reach 5% once a page adjusts for several
-    // comparisons, so the page counts seeds (a statement about these runs) instead of testing.
+    // Between variants: exact paired sign-flip tests (the same seeds for every variant),
+    // Holm-adjusted over the page; the counts of seeds are quoted beside them.
+    let paired = |a: &[f64], b: &[f64]| Check::Greater {
+        a: a.to_vec(),
+        b: b.to_vec(),
+        shift: 0.0,
+        paired: true,
+    };
     let wins = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x > y).count();
     let all = |k: usize| Check::Count {
         k: k as u64,
         n: n as u64,
         at_least: n as u64,
-        at_most: n as u64,
-    };
-    let most = |k: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64 / 2 + 1,
         at_most: n as u64,
     };
     let f_ent_late = per_seed_window(&entropy["faithful"], 2800, 3000);
@@ -837,6 +837,10 @@ pub fn derive(s: &Section) -> Result<Derived> {
             wins(&c_eval, &f_eval),
         ),
         (
+            "bootstrapped.eval_above_corrected_seeds",
+            wins(&b_eval, &c_eval),
+        ),
+        (
             "bootstrapped.tail_above_corrected_seeds",
             wins(&b_tail, &c_tail_reward),
         ),
@@ -849,6 +853,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
         values.push(seed_count(name, k, n, "seeds"));
     }
     values.push(Value::number(
+        "corrected.eval_vs_faithful_p",
+        crate::stats::onesided::paired_greater(&c_eval, &f_eval).p,
+        "",
+        "exact sign-flip test by seed, one-sided",
+        3,
+    ));
+    values.push(Value::number(
         "min_paired_p",
         0.5f64.powi(n as i32),
         "",
@@ -857,10 +868,10 @@ pub fn derive(s: &Section) -> Result<Derived> {
     ));
     let mut c = Claims::new(&values);
     c.add(
-        "five_seeds_count",
-        "With {config.seeds} seeds per variant, an exact paired test can give no one-sided p below {min_paired_p}, so after adjusting for this page's comparisons none would be significant; the comparisons below count the seeds in which one variant beats the other (the same seeds for every variant).",
+        "seeds_can_decide",
+        "With {config.seeds} seeds per variant an exact paired test can reach a one-sided p of {min_paired_p}, small enough to survive Holm's adjustment over this page's comparisons; each comparison between variants below is such a test, on the same seeds for every variant, with the number of seeds that agree beside it.",
         // Holm's first step multiplies the smallest p by the number of comparisons.
-        Check::Compare { left: 0.5f64.powi(n as i32) * counts.len() as f64, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+        Check::Compare { left: 0.5f64.powi(n as i32) * counts.len() as f64, rel: Rel::Less, right: crate::report::claims::ALPHA },
     );
     c.add(
         "faithful_like_chapter",
@@ -890,12 +901,12 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.add(
         "returns_fixed_entropy_faster",
         "`returns-fixed` has the same flat reward ({returns_fixed.tail_reward} over its last {window.tail} updates), and its entropy rises faster: {returns_fixed.entropy_200_299} averaged over updates 200–299, against faithful's {faithful.entropy_200_299} over the same updates, higher in {returns_fixed.entropy_above_seeds} of {returns_fixed.entropy_above_seeds:n} seeds.",
-        all(wins(&rf_ent, &f_ent_200)),
+        paired(&rf_ent, &f_ent_200),
     );
     c.add(
         "corrected_entropy_falls",
         "The entropy falls instead of rising in {corrected.entropy_falling_seeds} of {corrected.entropy_falling_seeds:n} seeds, from {corrected.first_entropy} over the first {window.tail} updates to {corrected.tail_entropy} over the last {window.tail},",
-        most(wins(&c_first, &c_last)),
+        paired(&c_first, &c_last),
     );
     c.add(
         "corrected_mixed_seeds",
@@ -904,8 +915,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "corrected_eval_better",
-        "On the standard {env.limit}-step task the deterministic policy earns {corrected.eval} against faithful's {faithful.eval}, better in only {corrected.eval_above_faithful_seeds} of {corrected.eval_above_faithful_seeds:n} seeds (per seed {corrected.eval_min} to {corrected.eval_max}), and far from a swing-up.",
-        most(wins(&c_eval, &f_eval)),
+        "On the standard {env.limit}-step task the deterministic policy earns {corrected.eval} against faithful's {faithful.eval}, better in only {corrected.eval_above_faithful_seeds} of {corrected.eval_above_faithful_seeds:n} seeds (per seed {corrected.eval_min} to {corrected.eval_max}): a difference these seeds do not establish (paired one-sided p = {corrected.eval_vs_faithful_p}), and far from a swing-up.",
+        Check::Compare { left: crate::stats::onesided::paired_greater(&c_eval, &f_eval).p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
     );
     c.add(
         "corrected_critic_slow",
@@ -914,13 +925,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "bootstrapped_eval",
-        "**Bootstrapping the cut is the change that makes it learn.** With everything else as in `corrected`, the deterministic policy earns {bootstrapped.eval} per {env.limit}-step episode (per seed {bootstrapped.eval_min} to {bootstrapped.eval_max}), every seed better than every `corrected` seed,",
-        Check::Compare { left: stats::quantile(&b_eval, 0.0), rel: Rel::Greater, right: stats::quantile(&c_eval, 1.0) },
+        "**Bootstrapping the cut is the change that makes it learn.** With everything else as in `corrected`, the deterministic policy earns {bootstrapped.eval} per {env.limit}-step episode against `corrected`'s {corrected.eval}, better in {bootstrapped.eval_above_corrected_seeds} of {bootstrapped.eval_above_corrected_seeds:n} seeds (per seed {bootstrapped.eval_min} to {bootstrapped.eval_max}),",
+        paired(&b_eval, &c_eval),
     );
     c.add(
         "bootstrapped_tail_reward",
         "and the stochastic policy's reward over the last {window.tail} updates is {bootstrapped.tail_reward} per 300-step episode against `corrected`'s {corrected.tail_reward}, higher in {bootstrapped.tail_above_corrected_seeds} of {bootstrapped.tail_above_corrected_seeds:n} seeds;",
-        all(wins(&b_tail, &c_tail_reward)),
+        paired(&b_tail, &c_tail_reward),
     );
     c.add(
         "bootstrapped_threshold",
@@ -935,7 +946,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.add(
         "bootstrapped_critic_better",
         "With bootstrapped targets the critic's squared error after update 500 averages {bootstrapped.critic_after_500:estimate}, below `corrected`'s {corrected.critic_after_500:estimate} in {bootstrapped.critic_below_corrected_seeds} of {bootstrapped.critic_below_corrected_seeds:n} seeds, so the baseline removes a larger part of the variance.",
-        all(wins(&c_crit, &b_crit)),
+        paired(&c_crit, &b_crit),
     );
     let claims = c.finish()?;
     Ok(Derived { values, claims })
