@@ -49,17 +49,7 @@ fn dqn_step(c: &mut Criterion) {
         adam: AdamConfig::adam(1e-3),
     };
     let mut learner = Learner::new(&cfg, &mut rng::stream(0, "init")).unwrap();
-    let mut r = rng::stream(2, "batch");
-    let mut batch = Batch::default();
-    for _ in 0..64 {
-        for _ in 0..4 {
-            batch.states.push(r.random::<f32>() - 0.5);
-            batch.next_states.push(r.random::<f32>() - 0.5);
-        }
-        batch.actions.push(r.random_range(0..2));
-        batch.rewards.push(1.0);
-        batch.dones.push(0.0);
-    }
+    let batch = Batch::synthetic(&mut rng::stream(2, "batch"), 64);
     // Target forward, online forward, weight gradients, input gradients of layers 2 and 3.
     let flops = 2 * 64 * (3 * MACS + (64 * 64 + 64 * 2));
     let mut group = c.benchmark_group("dqn_train_step_4_64_64_2");

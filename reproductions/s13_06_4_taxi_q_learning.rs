@@ -688,19 +688,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     let n = fa.rows.len();
     let col = |t: &crate::results::CsvTable, c: &str| t.f64s(c);
-    let (fa_last, co_last) = (
-        col(&fa, "last_100_mean_return")?,
-        col(&co, "last_100_mean_return")?,
-    );
-    let (fa_steps, co_steps) = (col(&fa, "total_steps")?, col(&co, "total_steps")?);
-    let (fa_agree, co_agree) = (
-        col(&fa, "agreement_with_optimal")?,
-        col(&co, "agreement_with_optimal")?,
-    );
-    let (fa_greedy, co_greedy) = (
-        col(&fa, "greedy_return_discounted")?,
-        col(&co, "greedy_return_discounted")?,
-    );
+    let pair = |c: &str| per_seed.f64s_pair("variant", ("faithful", "corrected"), c);
+    let (fa_last, co_last) = pair("last_100_mean_return")?;
+    let (fa_steps, co_steps) = pair("total_steps")?;
+    let (fa_agree, co_agree) = pair("agreement_with_optimal")?;
+    let (fa_greedy, co_greedy) = pair("greedy_return_discounted")?;
     let fa_over = col(&fa, "episodes_over_200_steps")?;
     let max = |xs: &[f64]| xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let both = |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().chain(b).copied().collect() };

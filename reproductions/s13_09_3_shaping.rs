@@ -667,28 +667,13 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         t.filter("variant", "shaped")?,
     );
     let n = base.rows.len();
-    let col = |t: &crate::results::CsvTable, c: &str| t.f64s(c);
-    let (b_first, s_first) = (
-        col(&base, "steps_first_50")?,
-        col(&shaped, "steps_first_50")?,
-    );
-    let (b_reach, s_reach) = (
-        col(&base, "episodes_until_steps_at_most_10")?,
-        col(&shaped, "episodes_until_steps_at_most_10")?,
-    );
-    let (b_last, s_last) = (
-        col(&base, "return_last_100")?,
-        col(&shaped, "return_last_100")?,
-    );
-    let (b_steps, s_steps) = (
-        col(&base, "steps_last_100")?,
-        col(&shaped, "steps_last_100")?,
-    );
-    let (b_total, s_total) = (col(&base, "total_steps")?, col(&shaped, "total_steps")?);
-    let (b_opt, s_opt) = (
-        col(&base, "optimal_greedy_states")?,
-        col(&shaped, "optimal_greedy_states")?,
-    );
+    let pair = |c: &str| t.f64s_pair("variant", ("baseline", "shaped"), c);
+    let (b_first, s_first) = pair("steps_first_50")?;
+    let (b_reach, s_reach) = pair("episodes_until_steps_at_most_10")?;
+    let (b_last, s_last) = pair("return_last_100")?;
+    let (b_steps, s_steps) = pair("steps_last_100")?;
+    let (b_total, s_total) = pair("total_steps")?;
+    let (b_opt, s_opt) = pair("optimal_greedy_states")?;
     let all = non_terminal.len() as f64;
     let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
     let fewest_optimal = b_opt

@@ -89,6 +89,20 @@ impl CsvTable {
         Ok(out.into_iter().map(|(_, xs)| xs).collect())
     }
 
+    /// `col` of the rows whose `key` is `a`, and of those whose `key` is `b`: one per-seed column
+    /// for two variants that a page compares.
+    pub fn f64s_pair(
+        &self,
+        key: &str,
+        (a, b): (&str, &str),
+        col: &str,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        Ok((
+            self.filter(key, a)?.f64s(col)?,
+            self.filter(key, b)?.f64s(col)?,
+        ))
+    }
+
     /// The rows whose `col` equals `value`, as a table of their own.
     pub fn filter(&self, col: &str, value: &str) -> Result<CsvTable> {
         let j = self.column(col)?;
@@ -306,5 +320,7 @@ mod tests {
         let runs = t.f64s_by("seed", "y").unwrap();
         assert_eq!(runs, vec![vec![1.0, 2.0], vec![3.0], vec![4.0]]);
         assert!(t.f64s_by("nope", "y").is_err());
+        let (zeros, ones) = t.f64s_pair("seed", ("0", "1"), "y").unwrap();
+        assert_eq!((zeros, ones), (vec![1.0, 2.0, 4.0], vec![3.0]));
     }
 }

@@ -149,6 +149,23 @@ pub struct Batch {
 }
 
 impl Batch {
+    /// `n` synthetic CartPole-shaped transitions (states and next states uniform in
+    /// [−0.5, 0.5), random actions, reward 1, none terminal), drawn from `rng`: the fixed input
+    /// of the DQN-update benchmark and instruction-count workload.
+    pub fn synthetic(rng: &mut Rng, n: usize) -> Batch {
+        let mut batch = Batch::default();
+        for _ in 0..n {
+            for _ in 0..4 {
+                batch.states.push(rng.random::<f32>() - 0.5);
+                batch.next_states.push(rng.random::<f32>() - 0.5);
+            }
+            batch.actions.push(rng.random_range(0..2));
+            batch.rewards.push(1.0);
+            batch.dones.push(0.0);
+        }
+        batch
+    }
+
     /// Number of transitions.
     pub fn len(&self) -> usize {
         self.actions.len()

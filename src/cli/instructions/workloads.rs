@@ -144,17 +144,7 @@ fn dqn_update() -> Result<()> {
         adam: AdamConfig::adam(1e-3),
     };
     let mut learner = Learner::new(&cfg, &mut rng::stream(0, "init"))?;
-    let mut r = rng::stream(2, "batch");
-    let mut batch = Batch::default();
-    for _ in 0..64 {
-        for _ in 0..4 {
-            batch.states.push(r.random::<f32>() - 0.5);
-            batch.next_states.push(r.random::<f32>() - 0.5);
-        }
-        batch.actions.push(r.random_range(0..2));
-        batch.rewards.push(1.0);
-        batch.dones.push(0.0);
-    }
+    let batch = Batch::synthetic(&mut rng::stream(2, "batch"), 64);
     measured_workload(&mut || {
         black_box(learner.train_step(&batch)?);
         Ok(())
