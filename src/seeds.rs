@@ -7,16 +7,24 @@ use rayon::prelude::*;
 /// Runs `f(index, seed)` for `index` in `0..n` with `seed = rng::run_seed(base, index)`, in
 /// parallel, and returns the results in index order (the first error, by index, if any fails).
 /// `on_done` is called once per finished run (for a progress bar), from any thread.
+///
+/// Every run is its own task, so an idle thread can take any single run that has not started
+/// (rayon would otherwise hand out contiguous blocks and leave a core idle at the tail while
+/// the other works through a block), and the CPU time of every run is charged to the caller's
+/// [`crate::cpu_time`] account.
 pub fn run_parallel<T: Send>(
     base: u64,
     n: usize,
     f: impl Fn(usize, u64) -> Result<T> + Sync,
     on_done: impl Fn() + Sync,
 ) -> Result<Vec<T>> {
+    let account = crate::cpu_time::current();
     let results: Vec<Result<T>> = (0..n)
         .into_par_iter()
+        .with_max_len(1)
         .map(|i| {
-            let r = f(i, crate::rng::run_seed(base, i));
+            let r =
+                crate::cpu_time::charge(account.as_ref(), || f(i, crate::rng::run_seed(base, i)));
             on_done();
             r
         })

@@ -5,6 +5,7 @@ mod instructions;
 mod methods;
 pub mod out;
 mod perf;
+mod schedule;
 mod threshold;
 mod trace;
 
@@ -180,30 +181,46 @@ fn selected(ids: &[String]) -> Result<Vec<&'static Reproduction>> {
         .collect()
 }
 
-fn run_all(list: &[&Reproduction], ctx: &Ctx) -> Result<()> {
+/// Runs `list` on one thread pool at once ([`schedule`]), a line per finished reproduction;
+/// records the times of a full-scale run with each reproduction's own settings.
+fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Finished>> {
     let pb = rlbook::progress::bar(list.len() as u64, "reproductions");
-    let mut times = Vec::new();
-    for r in list {
-        pb.set_message(r.id.to_string());
-        let t = std::time::Instant::now();
-        let dir = run_one(r, ctx)?;
-        times.push((r.id, t.elapsed().as_secs_f64()));
+    let expected = methods::timings_for_page(&ctx.out)
+        .into_iter()
+        .filter_map(|(id, v)| Some((id, v.as_f64()?)))
+        .collect();
+    let start = std::time::Instant::now();
+    let done = schedule::run_scheduled(list, ctx, &expected, None, run_one, |f| {
+        let title = list.iter().find(|r| r.id == f.id).map_or("", |r| r.title);
         let line = format!(
-            "{:>12}  {:<60} {:>8.2}s  -> {}",
-            r.id,
-            r.title,
-            t.elapsed().as_secs_f64(),
-            dir.display()
+            "{:>16}  {:<60} {:>8.2}s wall {:>8.1}s CPU  -> {}",
+            f.id,
+            title,
+            f.wall.as_secs_f64(),
+            f.cpu.as_secs_f64(),
+            f.dir.display()
         );
         pb.suspend(|| say!("{line}"));
         pb.inc(1);
-    }
+    })?;
     pb.finish_and_clear();
+    let wall = start.elapsed();
+    if list.len() > 1 {
+        let cpu: f64 = done.iter().map(|f| f.cpu.as_secs_f64()).sum();
+        say!(
+            "{} reproductions in {:.1}s wall, {:.1}s CPU ({:.2} cores busy on average)",
+            done.len(),
+            wall.as_secs_f64(),
+            cpu,
+            cpu / wall.as_secs_f64().max(1e-9)
+        );
+    }
     // Only runs with each reproduction's own settings say something about its cost.
     if ctx.seeds.is_none() && ctx.scale == Scale::Full {
+        let times: Vec<(&str, f64)> = done.iter().map(|f| (f.id, f.wall.as_secs_f64())).collect();
         methods::record_timings(&ctx.out, &times)?;
     }
-    Ok(())
+    Ok(done)
 }
 
 fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
@@ -219,9 +236,24 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         out: tmp.path().to_path_buf(),
         ..Ctx::default()
     };
-    for r in &list {
-        run_one(r, &ctx)?;
-    }
+    schedule::run_scheduled(
+        &list,
+        &ctx,
+        &methods::timings_for_page(results)
+            .into_iter()
+            .filter_map(|(id, v)| Some((id, v.as_f64()?)))
+            .collect(),
+        None,
+        run_one,
+        |f| {
+            say!(
+                "{:>16}  {:>8.2}s wall {:>8.1}s CPU",
+                f.id,
+                f.wall.as_secs_f64(),
+                f.cpu.as_secs_f64()
+            )
+        },
+    )?;
     let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
     let diffs = compare_dirs(results, tmp.path(), &ids)?;
     let false_claims = failing_claims(results, &ids)?;

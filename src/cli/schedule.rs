@@ -1,0 +1,190 @@
+//! Running several reproductions at once on one thread pool, longest expected first.
+//!
+//! Run one after another, each reproduction leaves a core idle while its last runs finish.
+//! Here every reproduction is started on one rayon pool in order of its expected cost (the
+//! times of the last full run), and its (variant, seed) runs are single tasks of that pool
+//! (`seeds::run_parallel`), so a thread that runs out of work takes the next reproduction or
+//! any unstarted run of another: both cores stay busy until the last run. Each reproduction
+//! still collects its runs in seed order, so its results do not depend on the thread count
+//! or on what else is running.
+//!
+//! Because reproductions overlap, a reproduction's wall time (its start to its finish) says
+//! when its results were ready, not what it cost: the cost is its CPU time, charged to it on
+//! whichever thread did its work (`rlbook::cpu_time`).
+
+use anyhow::{Context, Result};
+use rlbook::cpu_time::{self, Account};
+use rlbook::reproductions::{Ctx, Reproduction};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// What one reproduction of a scheduled run took.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    /// The reproduction.
+    pub id: &'static str,
+    /// Where its results were written.
+    pub dir: PathBuf,
+    /// From its start to its finish (other reproductions ran meanwhile).
+    pub wall: Duration,
+    /// The CPU time of its own work, on every thread.
+    pub cpu: Duration,
+}
+
+/// The order to start `list` in: highest `expected` cost first; a reproduction without an
+/// expected cost first of all, since nothing says it is short.
+pub fn start_order(list: &[&Reproduction], expected: &BTreeMap<String, f64>) -> Vec<usize> {
+    let cost = |i: usize| expected.get(list[i].id).copied().unwrap_or(f64::INFINITY);
+    let mut order: Vec<usize> = (0..list.len()).collect();
+    // Stable: equal costs keep chapter order.
+    order.sort_by(|&a, &b| cost(b).total_cmp(&cost(a)));
+    order
+}
+
+/// Runs every reproduction of `list` with `run` on a pool of `threads` threads (`None`: one
+/// per core), started in [`start_order`]; `on_finish` is called as each one ends, from any
+/// thread. Returns what each took, in `list` order, or the first error in `list` order (after
+/// one fails, reproductions not yet started are skipped).
+pub fn run_scheduled(
+    list: &[&'static Reproduction],
+    ctx: &Ctx,
+    expected: &BTreeMap<String, f64>,
+    threads: Option<usize>,
+    run: impl Fn(&Reproduction, &Ctx) -> Result<PathBuf> + Sync,
+    on_finish: impl Fn(&Finished) + Sync,
+) -> Result<Vec<Finished>> {
+    let mut pool = rayon::ThreadPoolBuilder::new()
+        // A thread waiting for one reproduction's run may take up a whole other reproduction,
+        // so stacks nest a few reproductions deep.
+        .stack_size(64 << 20)
+        .thread_name(|i| format!("rlbook-{i}"));
+    if let Some(n) = threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("starting the thread pool")?;
+    let slots: Vec<Mutex<Option<Result<Finished>>>> =
+        list.iter().map(|_| Mutex::new(None)).collect();
+    let failed = AtomicBool::new(false);
+    let order = start_order(list, expected);
+    pool.scope_fifo(|s| {
+        for &i in &order {
+            let (r, slot, failed, run, on_finish) = (list[i], &slots[i], &failed, &run, &on_finish);
+            s.spawn_fifo(move |_| {
+                if failed.load(Ordering::Relaxed) {
+                    return;
+                }
+                let account = Account::new();
+                let start = Instant::now();
+                let outcome =
+                    cpu_time::charge(Some(&account), || run(r, ctx)).map(|dir| Finished {
+                        id: r.id,
+                        dir,
+                        wall: start.elapsed(),
+                        cpu: account.total(),
+                    });
+                match &outcome {
+                    Ok(f) => on_finish(f),
+                    Err(_) => failed.store(true, Ordering::Relaxed),
+                }
+                *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+            });
+        }
+    });
+    let mut done = Vec::with_capacity(list.len());
+    let mut skipped = None;
+    for (r, slot) in list.iter().zip(slots) {
+        match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(outcome) => done.push(outcome?),
+            None => skipped = skipped.or(Some(r.id)),
+        }
+    }
+    if let Some(id) = skipped {
+        anyhow::bail!("{id} was not run");
+    }
+    Ok(done)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rlbook::reproductions::{REGISTRY, Scale};
+
+    fn ids(list: &[&Reproduction], order: &[usize]) -> Vec<&'static str> {
+        order.iter().map(|&i| list[i].id).collect()
+    }
+
+    #[test]
+    fn longest_expected_starts_first_and_unknown_before_all() {
+        let list: Vec<&Reproduction> = REGISTRY.iter().take(4).collect();
+        let expected: BTreeMap<String, f64> =
+            [(list[0].id, 1.0), (list[1].id, 30.0), (list[3].id, 1.0)]
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect();
+        let order = start_order(&list, &expected);
+        assert_eq!(
+            ids(&list, &order),
+            [list[2].id, list[1].id, list[0].id, list[3].id]
+        );
+    }
+
+    /// Every reproduction at smoke scale, all at once on one thread and on two: the same
+    /// bytes in every results file.
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let list: Vec<&'static Reproduction> = REGISTRY.iter().collect();
+        let run_into = |threads| {
+            let dir = tempfile::tempdir().unwrap();
+            let ctx = Ctx {
+                scale: Scale::Smoke,
+                out: dir.path().to_path_buf(),
+                ..Ctx::default()
+            };
+            let done = run_scheduled(
+                &list,
+                &ctx,
+                &BTreeMap::new(),
+                Some(threads),
+                |r, ctx| {
+                    let report = r.run_and_derive(ctx)?;
+                    Ok(rlbook::report::write(&report, &ctx.out)?)
+                },
+                |_| {},
+            )
+            .unwrap();
+            assert_eq!(done.len(), list.len());
+            for (f, r) in done.iter().zip(&list) {
+                assert_eq!(f.id, r.id);
+                assert!(f.dir.join("summary.json").is_file(), "{}", f.dir.display());
+            }
+            dir
+        };
+        let (one, two) = (run_into(1), run_into(2));
+        let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
+        let diffs = rlbook::report::compare::compare_dirs(one.path(), two.path(), &ids).unwrap();
+        assert!(diffs.is_empty(), "{diffs:?}");
+    }
+
+    #[test]
+    fn a_failure_is_reported_and_later_starts_are_skipped() {
+        let list: Vec<&'static Reproduction> = REGISTRY.iter().take(3).collect();
+        let ran = Mutex::new(Vec::new());
+        let err = run_scheduled(
+            &list,
+            &Ctx::default(),
+            &BTreeMap::new(),
+            Some(1),
+            |r, _| {
+                ran.lock().unwrap().push(r.id);
+                anyhow::bail!("{} broke", r.id)
+            },
+            |_| panic!("nothing finishes"),
+        )
+        .unwrap_err();
+        assert!(format!("{err:#}").contains("broke"), "{err:#}");
+        assert_eq!(ran.into_inner().unwrap().len(), 1);
+    }
+}
