@@ -131,6 +131,17 @@ fn peak(c: &mut Criterion) {
             bench.iter(|| black_box(unsafe { fused(black_box(-1e-7), black_box(1e-7)) }))
         });
         group.finish();
+        // The 256-bit chains `rlbook regenerate` measures as the peak the deep reproductions'
+        // rates are read against (`rlbook::nn::peak`).
+        const ITERS_256: u64 = 10_000;
+        let mut group = c.benchmark_group("f32_peak_fma256");
+        group.throughput(Throughput::Elements(
+            ITERS_256 * rlbook::nn::peak::FLOPS_PER_ITERATION,
+        ));
+        group.bench_function("fma_chains", |bench| {
+            bench.iter(|| black_box(rlbook::nn::peak::fma_flops_per_s(1, black_box(ITERS_256))))
+        });
+        group.finish();
     }
 }
 

@@ -8,7 +8,7 @@
 
 pub mod bandit;
 pub mod book;
-pub mod cpu_time;
+pub mod cost;
 pub mod deep;
 pub mod env;
 pub mod error;

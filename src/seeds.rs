@@ -11,20 +11,19 @@ use rayon::prelude::*;
 /// Every run is its own task, so an idle thread can take any single run that has not started
 /// (rayon would otherwise hand out contiguous blocks and leave a core idle at the tail while
 /// the other works through a block), and the CPU time of every run is charged to the caller's
-/// [`crate::cpu_time`] account.
+/// [`crate::cost`] account.
 pub fn run_parallel<T: Send>(
     base: u64,
     n: usize,
     f: impl Fn(usize, u64) -> Result<T> + Sync,
     on_done: impl Fn() + Sync,
 ) -> Result<Vec<T>> {
-    let account = crate::cpu_time::current();
+    let account = crate::cost::current();
     let results: Vec<Result<T>> = (0..n)
         .into_par_iter()
         .with_max_len(1)
         .map(|i| {
-            let r =
-                crate::cpu_time::charge(account.as_ref(), || f(i, crate::rng::run_seed(base, i)));
+            let r = crate::cost::charge(account.as_ref(), || f(i, crate::rng::run_seed(base, i)));
             on_done();
             r
         })

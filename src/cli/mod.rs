@@ -181,19 +181,39 @@ fn selected(ids: &[String]) -> Result<Vec<&'static Reproduction>> {
         .collect()
 }
 
+/// Each reproduction's expected cost for the start order: its CPU seconds in the last
+/// recorded run, else its wall time in `timings.json` (recorded before CPU times were).
+fn expected_costs(results: &Path) -> std::collections::BTreeMap<String, f64> {
+    let mut costs: std::collections::BTreeMap<String, f64> = methods::timings_for_page(results)
+        .into_iter()
+        .filter_map(|(id, v)| Some((id, v.as_f64()?)))
+        .collect();
+    match perf::sections::load(results) {
+        Ok(c) => costs.extend(c.sections.into_iter().map(|(id, s)| (id, s.cpu_s))),
+        Err(e) => eprintln!("warning: {e:#}; ordering by wall times only"),
+    }
+    costs
+}
+
 /// Runs `list` on one thread pool at once ([`schedule`]), a line per finished reproduction;
 /// records the times of a full-scale run with each reproduction's own settings.
 fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Finished>> {
     let pb = rlbook::progress::bar(list.len() as u64, "reproductions");
-    let expected = methods::timings_for_page(&ctx.out)
-        .into_iter()
-        .filter_map(|(id, v)| Some((id, v.as_f64()?)))
-        .collect();
+    let expected = expected_costs(&ctx.out);
     let start = std::time::Instant::now();
     let done = schedule::run_scheduled(list, ctx, &expected, None, run_one, |f| {
         let title = list.iter().find(|r| r.id == f.id).map_or("", |r| r.title);
+        let flops = (f.flops_fused + f.flops_separate) as f64;
+        let rate = if flops > 0.0 {
+            format!(
+                " {:>6.1} GFLOP/s",
+                flops / f.cpu.as_secs_f64().max(1e-9) / 1e9
+            )
+        } else {
+            String::new()
+        };
         let line = format!(
-            "{:>16}  {:<60} {:>8.2}s wall {:>8.1}s CPU  -> {}",
+            "{:>16}  {:<60} {:>8.2}s wall {:>8.1}s CPU{rate}  -> {}",
             f.id,
             title,
             f.wall.as_secs_f64(),
@@ -205,8 +225,8 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
     })?;
     pb.finish_and_clear();
     let wall = start.elapsed();
+    let cpu: f64 = done.iter().map(|f| f.cpu.as_secs_f64()).sum();
     if list.len() > 1 {
-        let cpu: f64 = done.iter().map(|f| f.cpu.as_secs_f64()).sum();
         say!(
             "{} reproductions in {:.1}s wall, {:.1}s CPU ({:.2} cores busy on average)",
             done.len(),
@@ -219,6 +239,16 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
     if ctx.seeds.is_none() && ctx.scale == Scale::Full {
         let times: Vec<(&str, f64)> = done.iter().map(|f| (f.id, f.wall.as_secs_f64())).collect();
         methods::record_timings(&ctx.out, &times)?;
+        let date = perf::today();
+        let suite = (list.len() == REGISTRY.len()).then(|| perf::sections::Suite {
+            reproductions: list.len(),
+            threads: rayon::current_num_threads(),
+            wall_s: (wall.as_secs_f64() * 1000.0).round() / 1000.0,
+            cpu_s: (cpu * 1000.0).round() / 1000.0,
+            peak_rss_bytes: perf::sections::peak_rss_bytes(),
+            date: date.clone(),
+        });
+        perf::sections::record(&ctx.out, &done, suite, &date)?;
     }
     Ok(done)
 }
@@ -236,24 +266,14 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         out: tmp.path().to_path_buf(),
         ..Ctx::default()
     };
-    schedule::run_scheduled(
-        &list,
-        &ctx,
-        &methods::timings_for_page(results)
-            .into_iter()
-            .filter_map(|(id, v)| Some((id, v.as_f64()?)))
-            .collect(),
-        None,
-        run_one,
-        |f| {
-            say!(
-                "{:>16}  {:>8.2}s wall {:>8.1}s CPU",
-                f.id,
-                f.wall.as_secs_f64(),
-                f.cpu.as_secs_f64()
-            )
-        },
-    )?;
+    schedule::run_scheduled(&list, &ctx, &expected_costs(results), None, run_one, |f| {
+        say!(
+            "{:>16}  {:>8.2}s wall {:>8.1}s CPU",
+            f.id,
+            f.wall.as_secs_f64(),
+            f.cpu.as_secs_f64()
+        )
+    })?;
     let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
     let diffs = compare_dirs(results, tmp.path(), &ids)?;
     let false_claims = failing_claims(results, &ids)?;

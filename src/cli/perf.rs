@@ -7,6 +7,7 @@
 
 pub mod compare;
 pub mod history;
+pub mod sections;
 mod trend;
 
 use anyhow::{Context, Result, anyhow};
@@ -294,7 +295,8 @@ fn caches() -> Value {
 }
 
 /// Today's UTC date as YYYY-MM-DD.
-fn today() -> String {
+/// Today's date (UTC), YYYY-MM-DD.
+pub fn today() -> String {
     date_of(now_unix())
 }
 

@@ -10,10 +10,10 @@
 //!
 //! Because reproductions overlap, a reproduction's wall time (its start to its finish) says
 //! when its results were ready, not what it cost: the cost is its CPU time, charged to it on
-//! whichever thread did its work (`rlbook::cpu_time`).
+//! whichever thread did its work (`rlbook::cost`).
 
 use anyhow::{Context, Result};
-use rlbook::cpu_time::{self, Account};
+use rlbook::cost::{self, Account, Arith};
 use rlbook::reproductions::{Ctx, Reproduction};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -32,6 +32,10 @@ pub struct Finished {
     pub wall: Duration,
     /// The CPU time of its own work, on every thread.
     pub cpu: Duration,
+    /// Its matrix-product FLOPs with fused multiply-adds.
+    pub flops_fused: u64,
+    /// Its matrix-product FLOPs with separate multiplies and adds.
+    pub flops_separate: u64,
 }
 
 /// The order to start `list` in: highest `expected` cost first; a reproduction without an
@@ -78,13 +82,14 @@ pub fn run_scheduled(
                 }
                 let account = Account::new();
                 let start = Instant::now();
-                let outcome =
-                    cpu_time::charge(Some(&account), || run(r, ctx)).map(|dir| Finished {
-                        id: r.id,
-                        dir,
-                        wall: start.elapsed(),
-                        cpu: account.total(),
-                    });
+                let outcome = cost::charge(Some(&account), || run(r, ctx)).map(|dir| Finished {
+                    id: r.id,
+                    dir,
+                    wall: start.elapsed(),
+                    cpu: account.total(),
+                    flops_fused: account.flops(Arith::Fused),
+                    flops_separate: account.flops(Arith::Separate),
+                });
                 match &outcome {
                     Ok(f) => on_finish(f),
                     Err(_) => failed.store(true, Ordering::Relaxed),

@@ -131,6 +131,11 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
     if let Start::Row(row) = p.start {
         assert_eq!(row.len(), p.n, "gemm: start row");
     }
+    let arith = match acc {
+        Accumulate::Separate => crate::cost::Arith::Separate,
+        Accumulate::Fused => crate::cost::Arith::Fused,
+    };
+    crate::cost::add_flops(arith, 2 * (p.m * p.k * p.n) as u64);
     match acc {
         Accumulate::Separate => gemm_body::<T, false>(p, c),
         Accumulate::Fused => {
@@ -405,6 +410,42 @@ mod tests {
             }
         }
         c
+    }
+
+    #[test]
+    fn every_product_counts_two_flops_per_term_of_its_kind() {
+        use crate::cost::{Account, Arith, charge};
+        let (m, k, n) = (5, 3, 7);
+        let (a, b) = (vec![1.0f32; m * k], vec![1.0f32; k * n]);
+        let mut c = vec![0.0f32; m * n];
+        let acct = Account::new();
+        charge(Some(&acct), || {
+            gemm_from(Accumulate::Fused, Start::Zero, m, k, n, &a, &b, &mut c);
+            gemm_at_acc(
+                Accumulate::Separate,
+                k,
+                m,
+                n,
+                &a,
+                &c.clone(),
+                &mut vec![0.0; k * n],
+            );
+            gemm_from(
+                Accumulate::Separate,
+                Start::Current,
+                m,
+                k,
+                n,
+                &a,
+                &b,
+                &mut c,
+            );
+        });
+        assert_eq!(acct.flops(Arith::Fused), (2 * m * k * n) as u64);
+        assert_eq!(
+            acct.flops(Arith::Separate),
+            (2 * k * m * n + 2 * m * k * n) as u64
+        );
     }
 
     #[test]

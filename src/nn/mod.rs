@@ -52,6 +52,7 @@ pub mod kernels;
 pub mod loss;
 mod mlp;
 pub mod optim;
+pub mod peak;
 mod scalar;
 
 pub use mlp::{Activation, Layer, Mlp, Tape, argmax};

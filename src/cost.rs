@@ -1,5 +1,5 @@
-//! CPU time charged to accounts, so that work sharing one thread pool can still say what each
-//! part of it cost.
+//! CPU time and arithmetic charged to accounts, so that work sharing one thread pool can still
+//! say what each part of it cost.
 //!
 //! `rlbook regenerate` runs every reproduction's jobs on one pool at once, so a reproduction's
 //! wall time no longer tells its cost. Each reproduction gets an [`Account`]; whatever a thread
@@ -10,16 +10,35 @@
 //! job returns, so no CPU second is counted twice.
 //!
 //! The clock is the calling thread's CPU clock (`CLOCK_THREAD_CPUTIME_ID`); on systems without
-//! one every account stays at zero.
+//! one every account's time stays at zero. The arithmetic is the matrix products' floating-point
+//! operations, counted exactly from each product's shape by the kernels ([`add_flops`]): a
+//! multiply and an add per term, separate or fused; the element-wise work around them
+//! (activations, losses, optimiser steps, environments) is not counted.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-/// A running total of CPU time, shared by every thread that works for it.
+/// How a matrix product adds its terms (the two have different peak rates).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arith {
+    /// A multiply, then an add (two roundings).
+    Separate,
+    /// One fused multiply-add.
+    Fused,
+}
+
+/// Running totals of CPU time and matrix-product FLOPs, shared by every thread that works for
+/// them.
 #[derive(Debug, Clone, Default)]
-pub struct Account(Arc<AtomicU64>);
+pub struct Account(Arc<Totals>);
+
+#[derive(Debug, Default)]
+struct Totals {
+    nanos: AtomicU64,
+    flops: [AtomicU64; 2],
+}
 
 impl Account {
     /// A new account at zero.
@@ -29,12 +48,29 @@ impl Account {
 
     /// The CPU time charged so far.
     pub fn total(&self) -> Duration {
-        Duration::from_nanos(self.0.load(Ordering::Relaxed))
+        Duration::from_nanos(self.0.nanos.load(Ordering::Relaxed))
     }
 
-    fn add(&self, nanos: u64) {
-        self.0.fetch_add(nanos, Ordering::Relaxed);
+    /// The matrix-product FLOPs of `arith` charged so far.
+    pub fn flops(&self, arith: Arith) -> u64 {
+        self.0.flops[arith as usize].load(Ordering::Relaxed)
     }
+}
+
+thread_local! {
+    /// FLOPs done on this thread since the last settlement, by [`Arith`].
+    static FLOPS: Cell<[u64; 2]> = const { Cell::new([0; 2]) };
+}
+
+/// Counts `n` floating-point operations of `arith` on this thread, for the open charge (the
+/// kernels call it once per product, with `2·m·k·n`).
+#[inline]
+pub fn add_flops(arith: Arith, n: u64) {
+    FLOPS.with(|f| {
+        let mut v = f.get();
+        v[arith as usize] += n;
+        f.set(v);
+    });
 }
 
 /// One open charge on this thread: its account (none: time that belongs to nobody) and the
@@ -60,8 +96,9 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
     let now = thread_clock_nanos();
     OPEN.with(|o| {
         let mut o = o.borrow_mut();
-        if let Some(outer) = o.last_mut() {
-            settle(outer, now);
+        match o.last_mut() {
+            Some(outer) => settle(outer, now),
+            None => FLOPS.with(|f| f.set([0; 2])),
         }
         o.push(Open {
             account: account.cloned(),
@@ -88,9 +125,15 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
     f()
 }
 
+/// Adds the time since `open` last resumed and the FLOPs counted since to its account.
 fn settle(open: &mut Open, now: u64) {
+    let flops = FLOPS.with(|f| f.replace([0; 2]));
     if let Some(a) = &open.account {
-        a.add(now.saturating_sub(open.since));
+        a.0.nanos
+            .fetch_add(now.saturating_sub(open.since), Ordering::Relaxed);
+        for (total, n) in a.0.flops.iter().zip(flops) {
+            total.fetch_add(n, Ordering::Relaxed);
+        }
     }
     open.since = now;
 }
@@ -134,6 +177,23 @@ mod tests {
             o >= Duration::from_millis(40) && o < Duration::from_millis(60),
             "{o:?}"
         );
+    }
+
+    #[test]
+    fn flops_go_to_the_innermost_open_charge_only() {
+        let (outer, inner) = (Account::new(), Account::new());
+        add_flops(Arith::Fused, 1000);
+        charge(Some(&outer), || {
+            add_flops(Arith::Fused, 10);
+            charge(Some(&inner), || add_flops(Arith::Separate, 7));
+            add_flops(Arith::Fused, 5);
+            charge(None, || add_flops(Arith::Fused, 100));
+        });
+        add_flops(Arith::Fused, 1000);
+        assert_eq!(outer.flops(Arith::Fused), 15);
+        assert_eq!(outer.flops(Arith::Separate), 0);
+        assert_eq!(inner.flops(Arith::Separate), 7);
+        assert_eq!(inner.flops(Arith::Fused), 0);
     }
 
     #[test]

@@ -1,0 +1,184 @@
+//! `results/perf/sections.json`: what each reproduction's last full-scale run cost (CPU time,
+//! wall time from its start to its finish, matrix-product FLOPs, peak memory), the last whole
+//! suite (`regenerate`) and the FMA peak of the machine they ran on, measured in the same run.
+//!
+//! A reproduction's peak memory is recorded only when it ran alone in its process (`rlbook run
+//! <id>`): reproductions that share a process share its memory, so `regenerate` records the
+//! suite's peak instead.
+
+use crate::cli::schedule::Finished;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The file, relative to the results directory.
+pub const SECTIONS_FILE: &str = "perf/sections.json";
+
+/// One reproduction's last full-scale run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SectionCost {
+    /// CPU seconds of its own work, on every thread.
+    pub cpu_s: f64,
+    /// Seconds from its start to its finish (other reproductions may have run meanwhile).
+    pub wall_s: f64,
+    /// Matrix-product FLOPs with fused multiply-adds.
+    pub flops_fused: u64,
+    /// Matrix-product FLOPs with separate multiplies and adds.
+    pub flops_separate: u64,
+    /// Peak resident memory of its process, where it ran alone in one (bytes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_rss_bytes: Option<u64>,
+    /// The date of the run (YYYY-MM-DD).
+    pub date: String,
+}
+
+/// The last run of the whole suite.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Suite {
+    /// Reproductions run.
+    pub reproductions: usize,
+    /// Threads of the pool.
+    pub threads: usize,
+    /// Seconds from the first start to the last finish.
+    pub wall_s: f64,
+    /// CPU seconds of all reproductions.
+    pub cpu_s: f64,
+    /// Peak resident memory of the process (bytes), if known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_rss_bytes: Option<u64>,
+    /// The date of the run (YYYY-MM-DD).
+    pub date: String,
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Costs {
+    /// The best rate of 256-bit FMA chains on one core, FLOP/s, measured by the last recording
+    /// run (`rlbook::nn::peak`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fma_peak_flops_per_s: Option<f64>,
+    /// The last whole suite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub suite: Option<Suite>,
+    /// By reproduction id.
+    pub sections: BTreeMap<String, SectionCost>,
+}
+
+/// Reads `<results>/perf/sections.json` (empty if absent).
+pub fn load(results: &Path) -> Result<Costs> {
+    let path = results.join(SECTIONS_FILE);
+    match std::fs::read_to_string(&path) {
+        Ok(t) => {
+            serde_json::from_str(&t).with_context(|| format!("{} does not parse", path.display()))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Costs::default()),
+        Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
+    }
+}
+
+/// This process's peak resident memory so far (`VmHWM`), where the system reports it.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Merges `done` (and `suite`, for a whole-suite run) into `<out>/perf/sections.json`, with a
+/// fresh measurement of the FMA peak, under the directory's lock.
+pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -> Result<()> {
+    let lock = rlbook::fsx::DirLock::acquire(&out.join("perf"))?;
+    let mut costs = load(out)?;
+    // One reproduction alone in the process: the process's peak is its own.
+    let alone = if done.len() == 1 {
+        peak_rss_bytes()
+    } else {
+        None
+    };
+    for f in done {
+        costs.sections.insert(
+            f.id.to_string(),
+            SectionCost {
+                cpu_s: round3(f.cpu.as_secs_f64()),
+                wall_s: round3(f.wall.as_secs_f64()),
+                flops_fused: f.flops_fused,
+                flops_separate: f.flops_separate,
+                peak_rss_bytes: alone,
+                date: date.to_string(),
+            },
+        );
+    }
+    if suite.is_some() {
+        costs.suite = suite;
+    }
+    if let Some(p) = rlbook::nn::peak::fma_flops_per_s(50, 1_000_000) {
+        costs.fma_peak_flops_per_s = Some((p / 1e6).round() * 1e6);
+    }
+    let text = serde_json::to_string_pretty(&costs)? + "\n";
+    lock.write_file("sections.json", text.as_bytes())?;
+    Ok(())
+}
+
+fn round3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn finished(id: &'static str, cpu: u64) -> Finished {
+        Finished {
+            id,
+            dir: id.into(),
+            wall: Duration::from_millis(1500),
+            cpu: Duration::from_millis(cpu),
+            flops_fused: 10,
+            flops_separate: 20,
+        }
+    }
+
+    #[test]
+    fn records_merge_and_keep_earlier_sections() {
+        let dir = tempfile::tempdir().unwrap();
+        record(dir.path(), &[finished("a", 1000)], None, "2026-01-01").unwrap();
+        let suite = Suite {
+            reproductions: 2,
+            threads: 2,
+            wall_s: 2.0,
+            cpu_s: 3.0,
+            peak_rss_bytes: Some(5),
+            date: "2026-01-02".into(),
+        };
+        record(
+            dir.path(),
+            &[finished("b", 2000), finished("c", 3000)],
+            Some(suite.clone()),
+            "2026-01-02",
+        )
+        .unwrap();
+        let c = load(dir.path()).unwrap();
+        assert_eq!(c.sections.len(), 3);
+        assert_eq!(c.sections["a"].cpu_s, 1.0);
+        assert_eq!(c.sections["a"].date, "2026-01-01");
+        assert_eq!(c.sections["c"].flops_separate, 20);
+        // Alone in the process: its peak; sharing it: none.
+        assert_eq!(
+            c.sections["a"].peak_rss_bytes.is_some(),
+            peak_rss_bytes().is_some()
+        );
+        assert_eq!(c.sections["b"].peak_rss_bytes, None);
+        assert_eq!(c.suite, Some(suite));
+    }
+
+    #[test]
+    fn a_missing_file_is_empty_and_a_damaged_one_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(load(dir.path()).unwrap(), Costs::default());
+        std::fs::create_dir_all(dir.path().join("perf")).unwrap();
+        std::fs::write(dir.path().join(SECTIONS_FILE), "{").unwrap();
+        assert!(format!("{:#}", load(dir.path()).unwrap_err()).contains("sections.json"));
+    }
+}
