@@ -58,7 +58,7 @@ fn every_committed_claim_holds() {
 
 /// Pages whose prose still types numbers; each is converted to tags in turn. A page leaves
 /// this list as soon as it is clean (the test below fails if a listed page is clean).
-const NOT_YET_TAGGED: &[&str] = &["performance.md", "reproducing.md"];
+const NOT_YET_TAGGED: &[&str] = &["reproducing.md"];
 
 fn pages() -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = std::fs::read_dir(root().join("book/src"))

@@ -5,7 +5,9 @@
 //! `results/timings.json`. Nothing on the page is typed by hand; a missing measurement shows as
 //! "–" and is listed under the tables.
 
+mod arith;
 pub mod compare;
+mod derive;
 pub mod history;
 pub mod sections;
 mod trend;
@@ -506,8 +508,6 @@ const SECTION_ROWS: &[SectionRow] = &[
 /// The PPO configs: (name, update benchmark). Both use the same 8,192-step rollout.
 const PPO_CONFIGS: [(&str, &str); 2] = [("A", "ppo_update/config_A"), ("B", "ppo_update/config_B")];
 const PPO_ROLLOUT: &str = "ppo_rollout/n_steps_2048_x_4_envs";
-/// The speed target for PPO against stable-baselines3.
-const PPO_TARGET_RATIO: f64 = 20.0;
 
 /// Our time and the peer's for the same work, or why one is missing.
 fn pair(
@@ -608,9 +608,13 @@ pub fn performance_files(
         machine["rustc"].as_str().unwrap_or("?"),
     )?;
 
+    let (arith_md, arith_missing) = arith::section(sections::load_if_present(results)?.as_ref());
+    md += arith_md.trim_start();
+    missing.extend(arith_missing);
+
     // Per section.
-    md += "### The chapter's loops against ours\n\n";
-    md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction as `rlbook regenerate` runs it (all seeds and variants, both cores).\n\n";
+    md += "\n### The chapter's loops against ours\n\n";
+    md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction (all seeds and variants) from its start to its finish as `rlbook regenerate` runs it, at once with the others on both cores.\n\n";
     md += "| section | work | chapter's Python | rlbook | speed-up | whole reproduction in rlbook |\n|---|---|---|---|---|---|\n";
     // Each section's rows also go to `book/perf/<section>.md`, which its own page includes.
     let mut per_section: BTreeMap<&str, String> = BTreeMap::new();
@@ -675,9 +679,9 @@ pub fn performance_files(
 
     // PPO.
     md += "\n### PPO against stable-baselines3\n\n";
-    md += "Steps per CPU-second of training (rollout plus update, one thread). stable-baselines3's are the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`; rlbook's are the criterion medians of one 8,192-step rollout plus one update.\n\n";
+    md += "Steps per CPU-second of training (rollout plus update, one thread). stable-baselines3's are the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`; rlbook's are the criterion medians of one 8,192-step rollout plus one update. The two sides were timed in separate sittings, not alternated in one run, so load on the shared machine may have hit them differently.\n\n";
     let mut ppo_table = String::from(
-        "| config | stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up | target |\n|---|---|---|---|---|\n",
+        "| config | stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|\n",
     );
     for (config, update) in PPO_CONFIGS {
         let ours = match (benches.get(PPO_ROLLOUT), benches.get(update)) {
@@ -699,19 +703,11 @@ pub fn performance_files(
             ),
             None => ("–".into(), f64::NAN),
         };
-        let verdict = if ratio >= PPO_TARGET_RATIO {
-            "met"
-        } else if ratio.is_finite() {
-            "missed"
-        } else {
-            "–"
-        };
         writeln!(
             ppo_table,
-            "| {config} | {sb3_text} | {} | {} | {}× ({verdict}) |",
+            "| {config} | {sb3_text} | {} | {} |",
             sig3(ours),
             fmt_ratio(ratio),
-            PPO_TARGET_RATIO
         )?;
     }
     md += &ppo_table;
@@ -875,6 +871,20 @@ pub fn performance_files(
     }
     files.extend(trend_files);
     files.push((PathBuf::from("performance.md"), md));
+    // The prose's values and claims, beside the measurements they come from (`results/perf`).
+    match derive::derive(&benches, &peer_index, peers)? {
+        Some(d) => {
+            for (name, json) in [
+                ("values.json", serde_json::to_string_pretty(&d.values)?),
+                ("claims.json", serde_json::to_string_pretty(&d.claims)?),
+            ] {
+                files.push((Path::new("../perf").join(name), json + "\n"));
+            }
+        }
+        None => {
+            missing.push("the values the page's prose quotes (`results/perf/values.json`)".into())
+        }
+    }
     Ok((files, missing))
 }
 

@@ -67,12 +67,17 @@ pub struct Costs {
 
 /// Reads `<results>/perf/sections.json` (empty if absent).
 pub fn load(results: &Path) -> Result<Costs> {
+    Ok(load_if_present(results)?.unwrap_or_default())
+}
+
+/// Reads `<results>/perf/sections.json`, `None` if it does not exist.
+pub fn load_if_present(results: &Path) -> Result<Option<Costs>> {
     let path = results.join(SECTIONS_FILE);
     match std::fs::read_to_string(&path) {
-        Ok(t) => {
-            serde_json::from_str(&t).with_context(|| format!("{} does not parse", path.display()))
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Costs::default()),
+        Ok(t) => serde_json::from_str(&t)
+            .map(Some)
+            .with_context(|| format!("{} does not parse", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
     }
 }
