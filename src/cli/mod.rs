@@ -182,15 +182,18 @@ fn selected(ids: &[String]) -> Result<Vec<&'static Reproduction>> {
 }
 
 /// Each reproduction's expected cost for the start order: its CPU seconds in the last
-/// recorded run, else its wall time in `timings.json` (recorded before CPU times were).
+/// recorded run, else its wall time in `timings.json` (recorded before CPU times were). Only
+/// an ordering hint: files that cannot be read are passed over quietly (the commands that
+/// write them report such files).
 fn expected_costs(results: &Path) -> std::collections::BTreeMap<String, f64> {
-    let mut costs: std::collections::BTreeMap<String, f64> = methods::timings_for_page(results)
-        .into_iter()
-        .filter_map(|(id, v)| Some((id, v.as_f64()?)))
-        .collect();
-    match perf::sections::load(results) {
-        Ok(c) => costs.extend(c.sections.into_iter().map(|(id, s)| (id, s.cpu_s))),
-        Err(e) => eprintln!("warning: {e:#}; ordering by wall times only"),
+    let mut costs: std::collections::BTreeMap<String, f64> =
+        methods::read_timings(&results.join(methods::TIMINGS))
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|(id, v)| Some((id, v.as_f64()?)))
+            .collect();
+    if let Ok(c) = perf::sections::load(results) {
+        costs.extend(c.sections.into_iter().map(|(id, s)| (id, s.cpu_s)));
     }
     costs
 }
@@ -199,7 +202,11 @@ fn expected_costs(results: &Path) -> std::collections::BTreeMap<String, f64> {
 /// records the times of a full-scale run with each reproduction's own settings.
 fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Finished>> {
     let pb = rlbook::progress::bar(list.len() as u64, "reproductions");
-    let expected = expected_costs(&ctx.out);
+    let expected = if list.len() > 1 {
+        expected_costs(&ctx.out)
+    } else {
+        Default::default()
+    };
     let start = std::time::Instant::now();
     let done = schedule::run_scheduled(list, ctx, &expected, None, run_one, |f| {
         let title = list.iter().find(|r| r.id == f.id).map_or("", |r| r.title);
