@@ -5,6 +5,7 @@ mod instructions;
 mod methods;
 pub mod out;
 mod perf;
+mod strict_json;
 mod threshold;
 mod trace;
 

@@ -69,7 +69,7 @@ pub struct Traced {
 
 /// The trajectory for a request.
 pub fn trace(request: &str) -> Result<Traced> {
-    let req: Value = serde_json::from_str(request).context("malformed JSON request")?;
+    let req: Value = super::strict_json::parse(request).context("malformed JSON request")?;
     let req = req
         .as_object()
         .ok_or_else(|| anyhow!("the request must be a JSON object"))?;
@@ -482,6 +482,16 @@ mod tests {
             trace(r#"{"env": "CartPole-v1", "state": [3.4e38, 3.4e38, 0, 0], "actions": [0, 0]}"#)
                 .unwrap_err();
         assert!(format!("{e:#}").starts_with("field `actions[0]`"), "{e:#}");
+    }
+
+    #[test]
+    fn a_request_with_a_repeated_key_is_refused_naming_the_key() {
+        let e = trace(
+            r#"{"env": "CartPole-v1", "state": [0, 0, 0, 0], "actions": [0], "actions": [1]}"#,
+        )
+        .unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(msg.contains("duplicate key `actions`"), "{msg}");
     }
 
     #[test]
