@@ -2,6 +2,7 @@
 //! repeated keys silently, so a request such as `{"actions": [0], "actions": [1]}` would run
 //! an input the user may not have meant; naming the key lets them fix it.
 
+use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde_json::{Map, Value};
 use std::fmt;
@@ -16,7 +17,7 @@ pub fn parse(text: &str) -> serde_json::Result<Value> {
 
 struct Strict(Value);
 
-impl<'de> de::Deserialize<'de> for Strict {
+impl<'de> Deserialize<'de> for Strict {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         d.deserialize_any(StrictVisitor)
     }
