@@ -15,11 +15,11 @@ use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
 use crate::stats;
 use crate::tabular::{QTable, epsilon_greedy, validate};
-use crate::{Error, Result, progress, rng, seeds};
+use crate::{Error, Result, rng, seeds};
 use serde_json::json;
 
-/// The chapter's settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The chapter's settings (written into the summary as `config`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Episodes per learner.
     pub episodes: usize,
@@ -33,6 +33,7 @@ pub struct Config {
     pub seeds: usize,
     /// Step cap per episode; reaching it is an error (the chapter's loop has none, and with
     /// ε = 0.1 on this grid no episode comes close).
+    #[serde(skip)]
     pub max_steps: usize,
 }
 
@@ -121,6 +122,60 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
     }
     out.q = q;
     Ok(out)
+}
+
+/// The learners of the many-seed comparison: name, and whether the reward is shaped.
+const VARIANTS: [(&str, bool); 2] = [("baseline", false), ("shaped", true)];
+
+/// One learner's per-seed statistics, computed from its run as it arrives.
+struct SeedSummary {
+    last_ret: f64,
+    last_steps: f64,
+    first_steps: f64,
+    reach: f64,
+    optimal_states: usize,
+    total_steps: f64,
+}
+
+impl SeedSummary {
+    fn of(l: &Learned, cfg: &Config, q_base: &[[f64; 4]], non_terminal: &[usize]) -> Self {
+        let window = |v: &[f64], from: usize, to: usize| stats::mean(&v[from..to]);
+        // The first episode from which a 10-episode moving average of the steps is ≤ 10 (the
+        // shortest path is 8 steps).
+        let reach = stats::moving_average(&l.steps, 10)
+            .iter()
+            .position(|&m| m <= 10.0)
+            .map_or(cfg.episodes as f64, |e| e as f64);
+        SeedSummary {
+            last_ret: window(&l.returns, cfg.episodes - 100, cfg.episodes),
+            last_steps: window(&l.steps, cfg.episodes - 100, cfg.episodes),
+            first_steps: window(&l.steps, 0, 50.min(cfg.episodes)),
+            reach,
+            optimal_states: non_terminal
+                .iter()
+                .filter(|&&s| optimal_set(&q_base[s], 1e-9).contains(&l.q.greedy(s)))
+                .count(),
+            total_steps: l.steps.iter().sum(),
+        }
+    }
+}
+
+/// What one learner keeps over seeds: the per-episode curves (the 95% bands of the curves
+/// table need every seed's value at each episode) and the per-seed statistics. The chapter's
+/// plotted totals and the action values are dropped on arrival.
+#[derive(Default)]
+struct SeedRecords {
+    returns: Vec<Vec<f64>>,
+    steps: Vec<Vec<f64>>,
+    summaries: Vec<SeedSummary>,
+}
+
+impl SeedRecords {
+    fn push(&mut self, l: Learned, summary: SeedSummary) {
+        self.returns.push(l.returns);
+        self.steps.push(l.steps);
+        self.summaries.push(summary);
+    }
 }
 
 /// The grid's model with the reward shaped by γΦ(s′) − Φ(s) (or not).
@@ -241,52 +296,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
 
-    // Many seeds, compared on the unshaped return and the steps to the goal.
-    let pb = progress::bar(2 * cfg.seeds as u64, "13.9.3 seeds");
-    let base = seeds::run_parallel(
-        ctx.seed,
-        cfg.seeds,
-        |_, s| learn(&cfg, false, s),
-        || pb.inc(1),
-    )?;
-    let shaped = seeds::run_parallel(
-        ctx.seed,
-        cfg.seeds,
-        |_, s| learn(&cfg, true, s),
-        || pb.inc(1),
-    )?;
-    pb.finish_and_clear();
-
-    let mut curves = Table::new(
-        "curves",
-        &[
-            "variant",
-            "episode",
-            "return_mean",
-            "return_ci_low",
-            "return_ci_high",
-            "steps_mean",
-            "steps_ci_low",
-            "steps_ci_high",
-        ],
-    );
-    let mut per_seed = Table::new(
-        "per_seed",
-        &[
-            "variant",
-            "seed",
-            "return_last_100",
-            "steps_last_100",
-            "steps_first_50",
-            "episodes_until_steps_at_most_10",
-            "optimal_greedy_states",
-            "total_steps",
-        ],
-    );
-    let mut ret_series = Vec::new();
-    let mut step_series = Vec::new();
-    let mut per_variant = serde_json::Map::new();
-
     // Exact references.
     let q_base = q_star(&model(cfg.gamma, false)?, cfg.gamma)?;
     let q_shaped = q_star(&model(cfg.gamma, true)?, cfg.gamma)?;
@@ -301,16 +310,73 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         .all(|&s| optimal_set(&q_base[s], 1e-9) == optimal_set(&q_shaped[s], 1e-9));
     let optimal_return = q_base[0].iter().copied().fold(f64::NEG_INFINITY, f64::max);
 
+    // Many seeds, compared on the unshaped return and the steps to the goal. Each run is
+    // reduced to its curves and per-seed statistics as it arrives.
+    let mut per_seed = Table::new(
+        "per_seed",
+        &[
+            "variant",
+            "seed",
+            "return_last_100",
+            "steps_last_100",
+            "steps_first_50",
+            "episodes_until_steps_at_most_10",
+            "optimal_greedy_states",
+            "total_steps",
+        ],
+    );
+    let mut kept: [SeedRecords; 2] = Default::default();
+    seeds::Grid {
+        label: "13.9.3 seeds",
+        base: ctx.seed,
+        variants: &VARIANTS,
+        seeds: cfg.seeds,
+    }
+    .run(
+        |&(_, shaped), r| learn(&cfg, shaped, r.seed),
+        |&(name, _), r, l| {
+            let summary = SeedSummary::of(&l, &cfg, &q_base, &non_terminal);
+            per_seed.push(vec![
+                name.into(),
+                (r.seed as usize).into(),
+                summary.last_ret.into(),
+                summary.last_steps.into(),
+                summary.first_steps.into(),
+                summary.reach.into(),
+                summary.optimal_states.into(),
+                summary.total_steps.into(),
+            ]);
+            kept[r.variant].push(l, summary);
+            Ok(())
+        },
+    )?;
+
+    let mut curves = Table::new(
+        "curves",
+        &[
+            "variant",
+            "episode",
+            "return_mean",
+            "return_ci_low",
+            "return_ci_high",
+            "steps_mean",
+            "steps_ci_low",
+            "steps_ci_high",
+        ],
+    );
+    let mut ret_series = Vec::new();
+    let mut step_series = Vec::new();
+    let mut per_variant = serde_json::Map::new();
+
     let mut md = String::from(
         "| learner | return, last 100 episodes (95% CI) | steps to goal, last 100 | steps to goal, first 50 | episodes until 10 steps or fewer (median) | states with an optimal greedy action |\n|---|---|---|---|---|---|\n",
     );
-    for (name, runs) in [("baseline", &base), ("shaped", &shaped)] {
-        let returns: Vec<Vec<f64>> = runs.iter().map(|l| l.returns.clone()).collect();
-        let steps: Vec<Vec<f64>> = runs.iter().map(|l| l.steps.clone()).collect();
-        let (rb, sb) = (stats::curve_bands(&returns), stats::curve_bands(&steps));
+    for (&(name, _), k) in VARIANTS.iter().zip(&kept) {
+        let (returns, steps) = (&k.returns, &k.steps);
+        let (rb, sb) = (stats::curve_bands(returns), stats::curve_bands(steps));
         let (rs, ss) = (
-            super::common::band_series(name, &returns, |t| t as f64),
-            super::common::band_series(name, &steps, |t| t as f64),
+            super::common::band_series(name, returns, |t| t as f64),
+            super::common::band_series(name, steps, |t| t as f64),
         );
         for e in 0..cfg.episodes {
             curves.push(vec![
@@ -326,55 +392,15 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
         ret_series.push(rs);
         step_series.push(ss);
-        let tail = |v: &Vec<f64>, from: usize, to: usize| stats::mean(&v[from..to]);
-        let last_ret: Vec<f64> = returns
-            .iter()
-            .map(|r| tail(r, cfg.episodes - 100, cfg.episodes))
-            .collect();
-        let last_steps: Vec<f64> = steps
-            .iter()
-            .map(|r| tail(r, cfg.episodes - 100, cfg.episodes))
-            .collect();
-        let first_steps: Vec<f64> = steps
-            .iter()
-            .map(|r| tail(r, 0, 50.min(cfg.episodes)))
-            .collect();
-        // The first episode from which a 10-episode moving average of the steps is ≤ 10 (the
-        // shortest path is 8 steps).
-        let reach: Vec<f64> = steps
-            .iter()
-            .map(|r| {
-                let ma = stats::moving_average(r, 10);
-                ma.iter()
-                    .position(|&m| m <= 10.0)
-                    .map_or(cfg.episodes as f64, |e| e as f64)
-            })
-            .collect();
-        let optimal_states: Vec<usize> = runs
-            .iter()
-            .map(|l| {
-                non_terminal
-                    .iter()
-                    .filter(|&&s| optimal_set(&q_base[s], 1e-9).contains(&l.q.greedy(s)))
-                    .count()
-            })
-            .collect();
-        let optimal_share: Vec<f64> = optimal_states
-            .iter()
-            .map(|&k| k as f64 / non_terminal.len() as f64)
-            .collect();
-        for (i, l) in runs.iter().enumerate() {
-            per_seed.push(vec![
-                name.into(),
-                (rng::run_seed(ctx.seed, i) as usize).into(),
-                last_ret[i].into(),
-                last_steps[i].into(),
-                first_steps[i].into(),
-                reach[i].into(),
-                optimal_states[i].into(),
-                l.steps.iter().sum::<f64>().into(),
-            ]);
-        }
+        let column =
+            |f: &dyn Fn(&SeedSummary) -> f64| k.summaries.iter().map(f).collect::<Vec<f64>>();
+        let (last_ret, last_steps, first_steps, reach) = (
+            column(&|x| x.last_ret),
+            column(&|x| x.last_steps),
+            column(&|x| x.first_steps),
+            column(&|x| x.reach),
+        );
+        let optimal_share = column(&|x| x.optimal_states as f64 / non_terminal.len() as f64);
         let (r_ci, s_ci, f_ci, o_ci) = (
             stats::bootstrap_mean_ci(&last_ret, ctx.seed),
             stats::bootstrap_mean_ci(&last_steps, ctx.seed),
@@ -440,7 +466,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
     }
 
-    report.scalar("config", json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma, "epsilon": cfg.epsilon, "seeds": cfg.seeds}));
+    report.scalar("config", cfg);
     report.scalar("learners", per_variant);
     report.scalar(
         "exact",
