@@ -194,26 +194,19 @@ fn fmt_ci(i: Interval, d: usize) -> String {
 /// be several times larger for no visible detail (the moving average is 100 episodes wide).
 const MAX_PLOTTED_POINTS: usize = 2000;
 
-/// `bounds` clips the band (not the mean) to a quantity's range: a normal interval over five
-/// seeds of a share can otherwise reach below 0.
-fn band(
-    name: &str,
-    runs: &[&Run],
-    f: impl Fn(&EpisodeStats) -> f64,
-    w: usize,
-    bounds: (f64, f64),
-) -> Series {
-    let smooth: Vec<Vec<f64>> = runs
-        .iter()
-        .map(|r| stats::moving_average(&r.episodes.iter().map(&f).collect::<Vec<_>>(), w))
-        .collect();
-    let len = smooth.first().map_or(0, Vec::len);
-    let stride = len.div_ceil(MAX_PLOTTED_POINTS).max(1);
-    let thinned: Vec<Vec<f64>> = smooth
-        .iter()
-        .map(|xs| xs.iter().copied().step_by(stride).collect())
-        .collect();
-    let mut series = super::common::band_series(name, &thinned, |i| (i * stride) as f64);
+/// One seed's figure curve: the `w`-episode moving average of `f`, thinned to at most
+/// [`MAX_PLOTTED_POINTS`] points, and the stride between kept episodes.
+fn thinned_curve(r: &Run, f: impl Fn(&EpisodeStats) -> f64, w: usize) -> (Vec<f64>, usize) {
+    let smooth = stats::moving_average(&r.episodes.iter().map(&f).collect::<Vec<_>>(), w);
+    let stride = smooth.len().div_ceil(MAX_PLOTTED_POINTS).max(1);
+    (smooth.into_iter().step_by(stride).collect(), stride)
+}
+
+/// The mean over seeds of thinned curves with its 95% band; `bounds` clips the band (not the
+/// mean) to a quantity's range: a normal interval over five seeds of a share can otherwise
+/// reach below 0.
+fn band(name: &str, thinned: &[Vec<f64>], stride: usize, bounds: (f64, f64)) -> Series {
+    let mut series = super::common::band_series(name, thinned, |i| (i * stride) as f64);
     if let Some(b) = series.band.as_mut() {
         for (_, lo, hi) in b.iter_mut() {
             *lo = lo.clamp(bounds.0, bounds.1);
@@ -223,22 +216,28 @@ fn band(
     series
 }
 
+/// What one variant keeps of its runs once each has been written into the tables: the
+/// per-seed numbers of the summaries and the thinned curves of the figures.
+#[derive(Default)]
+struct Kept {
+    seeds_json: Vec<serde_json::Value>,
+    tail_k: usize,
+    eval_k: usize,
+    rates: Vec<f64>,
+    steps: Vec<f64>,
+    shaped: Vec<Vec<f64>>,
+    goal: Vec<Vec<f64>>,
+    stride: usize,
+    /// The shaped return at each episode of [`CHAPTER_TRACE`] that the run reaches.
+    trace: Vec<Vec<f64>>,
+}
+
 /// Runs 13.8.3.
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let cfg = Config::for_scale(ctx.scale);
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
     let mut report = Report::new("13.8.3", "A2C on MountainCar-v0");
-    let jobs = n * VARIANTS.len();
-    let bar = crate::progress::bar(jobs as u64, "13.8.3");
-    let runs = crate::seeds::run_parallel(
-        ctx.seed,
-        jobs,
-        |j, _| run_one(VARIANTS[j / n], rng::run_seed(ctx.seed, j % n), &cfg),
-        || bar.inc(1),
-    )?;
-    bar.finish_and_clear();
-
     let mut curves = Table::new(
         "curves",
         &[
@@ -253,18 +252,18 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut per_seed = String::from(
         "| variant | seed | goal share, last 500 training episodes | greedy success (100 episodes) | greedy mean steps | value-head max change |\n|---|---|---|---|---|---|\n",
     );
-    let mut pooled = String::from(
-        "| variant | seeds | goal share, last 500 training episodes (pooled, Wilson 95%) | greedy success (pooled, Wilson 95%) | greedy success, mean over seeds (bootstrap 95%) | greedy mean steps (bootstrap 95%) |\n|---|---|---|---|---|---|\n",
-    );
-    let mut summary = serde_json::Map::new();
-    let (mut s_ret, mut s_goal) = (vec![], vec![]);
-    for (vi, v) in VARIANTS.iter().enumerate() {
-        let vr: Vec<&Run> = runs[vi * n..(vi + 1) * n].iter().collect();
-        let mut seeds_json = Vec::new();
-        let (mut tail_k, mut eval_k) = (0usize, 0usize);
-        let (mut rates, mut steps) = (vec![], vec![]);
-        for (s, r) in vr.iter().enumerate() {
-            let seed = rng::run_seed(ctx.seed, s);
+    let mut kept: Vec<Kept> = VARIANTS.iter().map(|_| Kept::default()).collect();
+    crate::seeds::Grid {
+        label: "13.8.3",
+        base: ctx.seed,
+        variants: &VARIANTS,
+        seeds: n,
+    }
+    .run(
+        |&v, r| run_one(v, r.seed, &cfg),
+        |v, at, r| {
+            let seed = at.seed;
+            let k = &mut kept[at.variant];
             for (e, st) in r.episodes.iter().enumerate() {
                 curves.push(vec![
                     Cell::from(v.name()),
@@ -279,10 +278,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             let tk = tail.iter().filter(|e| e.reached_goal).count();
             let ek = r.eval.iter().filter(|e| e.1).count();
             let ms = stats::mean(&r.eval.iter().map(|e| f64::from(e.0)).collect::<Vec<_>>());
-            tail_k += tk;
-            eval_k += ek;
-            rates.push(ek as f64 / r.eval.len() as f64);
-            steps.push(ms);
+            k.tail_k += tk;
+            k.eval_k += ek;
+            k.rates.push(ek as f64 / r.eval.len() as f64);
+            k.steps.push(ms);
             let (tw, ew) = (
                 super::s13_07_dqn::wilson(tk, cfg.tail),
                 super::s13_07_dqn::wilson(ek, r.eval.len()),
@@ -296,7 +295,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 fmt_ci(ew, 2),
                 r.value_head_max_change
             );
-            seeds_json.push(json!({
+            k.seeds_json.push(json!({
                 "seed": seed,
                 "tail_goal_share": interval_json(tw),
                 "training_episodes_reaching_goal": r.episodes.iter().filter(|e| e.reached_goal).count(),
@@ -304,12 +303,34 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "greedy_mean_steps": ms,
                 "value_head_max_change": r.value_head_max_change,
             }));
-        }
+            let (shaped, stride) = thinned_curve(&r, |e| e.shaped_return, cfg.smooth);
+            k.shaped.push(shaped);
+            k.goal
+                .push(thinned_curve(&r, |e| f64::from(u8::from(e.reached_goal)), cfg.smooth).0);
+            k.stride = stride;
+            k.trace.push(
+                CHAPTER_TRACE
+                    .iter()
+                    .take_while(|&&(e, _)| e < cfg.episodes)
+                    .map(|&(e, _)| r.episodes[e].shaped_return)
+                    .collect(),
+            );
+            Ok(())
+        },
+    )?;
+
+    let mut pooled = String::from(
+        "| variant | seeds | goal share, last 500 training episodes (pooled, Wilson 95%) | greedy success (pooled, Wilson 95%) | greedy success, mean over seeds (bootstrap 95%) | greedy mean steps (bootstrap 95%) |\n|---|---|---|---|---|---|\n",
+    );
+    let mut summary = serde_json::Map::new();
+    let (mut s_ret, mut s_goal) = (vec![], vec![]);
+    for (vi, (v, k)) in VARIANTS.iter().zip(&mut kept).enumerate() {
+        let (tail_k, eval_k) = (k.tail_k, k.eval_k);
         let tail_pool = super::s13_07_dqn::wilson(tail_k, cfg.tail * n);
         let eval_pool = super::s13_07_dqn::wilson(eval_k, cfg.eval_episodes * n);
         let salt = ctx.seed.wrapping_add(100 * vi as u64);
-        let rate_ci = stats::bootstrap_mean_ci(&rates, salt);
-        let steps_ci = stats::bootstrap_mean_ci(&steps, salt + 1);
+        let rate_ci = stats::bootstrap_mean_ci(&k.rates, salt);
+        let steps_ci = stats::bootstrap_mean_ci(&k.steps, salt + 1);
         pooled += &format!(
             "| {} | {n} | {tail_k}/{} = {} | {eval_k}/{} = {} | {} | {} |\n",
             v.name(),
@@ -323,7 +344,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         summary.insert(
             v.name().to_string(),
             json!({
-                "per_seed": seeds_json,
+                "per_seed": std::mem::take(&mut k.seeds_json),
                 "tail_goal_share_pooled": interval_json(tail_pool),
                 "greedy_success_pooled": interval_json(eval_pool),
                 "greedy_success_mean_over_seeds": interval_json(rate_ci),
@@ -332,31 +353,21 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
         s_ret.push(band(
             v.name(),
-            &vr,
-            |e| e.shaped_return,
-            cfg.smooth,
+            &k.shaped,
+            k.stride,
             (f64::NEG_INFINITY, f64::INFINITY),
         ));
-        s_goal.push(band(
-            v.name(),
-            &vr,
-            |e| f64::from(u8::from(e.reached_goal)),
-            cfg.smooth,
-            (0.0, 1.0),
-        ));
+        s_goal.push(band(v.name(), &k.goal, k.stride, (0.0, 1.0)));
     }
     let mut trace = String::from(
         "| episode | chapter shaped return | faithful (mean [min, max] over seeds) | corrected | shielded-trunk |\n|---|---|---|---|---|\n",
     );
-    for &(e, c) in &CHAPTER_TRACE {
+    for (t, &(e, c)) in CHAPTER_TRACE.iter().enumerate() {
         if e >= cfg.episodes {
             break;
         }
         let col = |vi: usize| {
-            let xs: Vec<f64> = runs[vi * n..(vi + 1) * n]
-                .iter()
-                .map(|r| r.episodes[e].shaped_return)
-                .collect();
+            let xs: Vec<f64> = kept[vi].trace.iter().map(|r| r[t]).collect();
             let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             format!("{:.1} [{lo:.1}, {hi:.1}]", stats::mean(&xs))
