@@ -247,17 +247,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         (Indexing::Faithful, "faithful"),
         (Indexing::Corrected, "corrected"),
     ];
-    let mut runs = Vec::new();
-    for &(ix, name) in &variants {
-        let pb = crate::progress::bar(cfg.seeds as u64, name);
-        runs.push(seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, s| train(&cfg, ix, s),
-            || pb.inc(1),
-        )?);
-        pb.finish_and_clear();
-    }
+    let runs = seeds::Grid::new("13.6.1", ctx.seed, &variants, cfg.seeds)
+        .collect(|&(ix, _), r| train(&cfg, ix, r.seed))?;
 
     let mut policy_csv = Table::new(
         "policy",

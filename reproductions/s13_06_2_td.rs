@@ -135,8 +135,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     };
     cfg.runs = ctx.seed_count(cfg.runs)?;
     let mut report = Report::new("13.6.2", "TD(0), constant-α MC and TD(λ) on random walks");
-    let cmp = seeds::run_parallel(ctx.seed, cfg.runs, |_, s| compare_run(&cfg, s), || {})?;
-    let lam = seeds::run_parallel(ctx.seed, cfg.runs, |_, s| lambda_run(&cfg, s), || {})?;
+    let over_runs = |label| seeds::Grid::new(label, ctx.seed, &[()], cfg.runs);
+    let cmp = over_runs("13.6.2 5-state")
+        .collect(|_, r| compare_run(&cfg, r.seed))?
+        .remove(0);
+    let lam = over_runs("13.6.2 19-state")
+        .collect(|_, r| lambda_run(&cfg, r.seed))?
+        .remove(0);
 
     let names: Vec<String> = cfg
         .td_alphas

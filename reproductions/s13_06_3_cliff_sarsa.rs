@@ -261,17 +261,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let r = reference(&cfg)?;
     let mdp = CliffWalking::to_mdp()?;
     let algos = [Algo::Sarsa, Algo::QLearning];
-    let mut runs = Vec::new();
-    for &algo in &algos {
-        let pb = crate::progress::bar(cfg.seeds as u64, algo.name());
-        runs.push(seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, seed| train(&cfg, algo, seed),
-            || pb.inc(1),
-        )?);
-        pb.finish_and_clear();
-    }
+    let runs = seeds::Grid::new("13.6.3", ctx.seed, &algos, cfg.seeds)
+        .collect(|&algo, r| train(&cfg, algo, r.seed))?;
 
     let (soft_path, soft_path_ret, _) = policy_path(&r.soft_policy);
     let (opt_path, opt_path_ret, _) = policy_path(&r.opt_policy);

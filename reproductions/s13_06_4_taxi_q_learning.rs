@@ -236,17 +236,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let residual = bellman_residual(&r, cfg.gamma);
 
     let variants = [Variant::Faithful, Variant::Corrected];
-    let mut runs: Vec<Vec<TaxiRun>> = Vec::new();
-    for &variant in &variants {
-        let pb = crate::progress::bar(cfg.seeds as u64, variant.name());
-        runs.push(seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, seed| train(&cfg, variant, seed),
-            || pb.inc(1),
-        )?);
-        pb.finish_and_clear();
-    }
+    let runs: Vec<Vec<TaxiRun>> = seeds::Grid::new("13.6.4", ctx.seed, &variants, cfg.seeds)
+        .collect(|&variant, r| train(&cfg, variant, r.seed))?;
 
     // Exact references from the start distribution.
     let opt_policy: Vec<usize> = (0..N_STATES)

@@ -335,20 +335,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
     let mut report = Report::new("13.7.2", "DQN, Double DQN and Dueling DQN on CartPole-v1");
-    let bar = crate::progress::bar((n * VARIANTS.len()) as u64, "13.7.2");
-    // One parallel map over (variant, seed) pairs keeps both cores busy to the end even though
-    // faithful runs take far longer than the others; results come back in index order.
-    let jobs = n * VARIANTS.len();
-    let runs = crate::seeds::run_parallel(
-        ctx.seed,
-        jobs,
-        |index, _| {
-            let (v, s) = (VARIANTS[index / n], index % n);
-            run_one(v, rng::run_seed(ctx.seed, s), &cfg)
-        },
-        || bar.inc(1),
-    )?;
-    bar.finish_and_clear();
+    // One grid over (variant, seed) pairs keeps both cores busy to the end even though
+    // faithful runs take far longer than the others.
+    let runs: Vec<_> = crate::seeds::Grid::new("13.7.2", ctx.seed, &VARIANTS, n)
+        .collect(|&v, at| run_one(v, at.seed, &cfg))?
+        .into_iter()
+        .flatten()
+        .collect();
 
     let mut curves = Table::new(
         "curves",

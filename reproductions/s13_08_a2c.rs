@@ -253,12 +253,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| variant | seed | goal share, last 500 training episodes | greedy success (100 episodes) | greedy mean steps | value-head max change |\n|---|---|---|---|---|---|\n",
     );
     let mut kept: Vec<Kept> = VARIANTS.iter().map(|_| Kept::default()).collect();
-    crate::seeds::Grid {
-        label: "13.8.3",
-        base: ctx.seed,
-        variants: &VARIANTS,
-        seeds: n,
-    }
+    crate::seeds::Grid::new("13.8.3", ctx.seed, &VARIANTS, n)
     .run(
         |&v, r| run_one(v, r.seed, &cfg),
         |v, at, r| {

@@ -173,44 +173,26 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "PPO (stable-baselines3 semantics) on Pendulum-v1",
     );
     let group = crate::progress::multi();
-    let overall = group.add(crate::progress::bar((n * k) as u64, "13.8.2-ppo"));
     // B runs take about three times as long as A runs: start them first so that both cores
-    // stay busy to the end. Results are put back in (config, seed) order.
-    let order: Vec<(usize, usize)> = (0..k)
-        .rev()
-        .flat_map(|c| (0..n).map(move |s| (c, s)))
-        .collect();
-    let done = crate::seeds::run_parallel(
-        ctx.seed,
-        n * k,
-        |job, _| {
-            let (c, s) = order[job];
-            let rc = &cfg.configs[c];
-            let seed = rng::run_seed(ctx.seed, s);
+    // stay busy to the end.
+    let b_first: Vec<usize> = (0..k).rev().collect();
+    let runs: Vec<Vec<Run>> = crate::seeds::Grid::new("13.8.2-ppo", ctx.seed, &cfg.configs, n)
+        .variant_order(&b_first)
+        .in_group(&group)
+        .collect(|rc, at| {
             let pb = crate::progress::run_bar(
                 &group,
                 rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
                     * rc.ppo.rollout_size() as u64,
-                &format!("{} seed {seed}", rc.name),
+                &format!("{} seed {}", rc.name, at.seed),
             );
-            let r = run_one(rc, seed, |t, rew| {
+            let r = run_one(rc, at.seed, |t, rew| {
                 pb.set_position(t);
                 pb.set_message(format!("ep_rew_mean {rew:.1}"));
             });
             pb.finish_and_clear();
-            r.map(|r| ((c, s), r))
-        },
-        || overall.inc(1),
-    )?;
-    overall.finish_and_clear();
-    let mut runs: Vec<Vec<Option<Run>>> = vec![vec![None; n]; k];
-    for ((c, s), r) in done {
-        runs[c][s] = Some(r);
-    }
-    let runs: Vec<Vec<Run>> = runs
-        .into_iter()
-        .map(|v| v.into_iter().map(|r| r.expect("every job ran")).collect())
-        .collect();
+            r
+        })?;
 
     let mut progress = Table::new("progress", &["config", "seed", "timesteps", "ep_rew_mean"]);
     let mut eval = Table::new("eval", &["config", "seed", "mean_reward", "std_reward"]);

@@ -272,32 +272,17 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "13.8.2-reinforce",
         "REINFORCE with a learned baseline on Pendulum-v1",
     );
-    let jobs = n * VARIANTS.len();
-    let bar = crate::progress::bar(jobs as u64, "13.8.2");
     // Longest jobs first (faithful and corrected), so the short ones fill the gaps at the end.
-    let order: Vec<usize> = {
-        let mut o: Vec<usize> = (0..jobs).collect();
-        o.sort_by_key(|&j| std::cmp::Reverse(cfg.updates_of(VARIANTS[j / n])));
+    let longest_first: Vec<usize> = {
+        let mut o: Vec<usize> = (0..VARIANTS.len()).collect();
+        o.sort_by_key(|&v| std::cmp::Reverse(cfg.updates_of(VARIANTS[v])));
         o
     };
-    let mut runs: Vec<Option<Run>> = vec![None; jobs];
-    let done = crate::seeds::run_parallel(
-        ctx.seed,
-        jobs,
-        |k, _| {
-            let j = order[k];
-            let (v, s) = (VARIANTS[j / n], j % n);
-            run_one(v, rng::run_seed(ctx.seed, s), &cfg).map(|r| (j, r))
-        },
-        || bar.inc(1),
-    )?;
-    bar.finish_and_clear();
-    for (j, r) in done {
-        runs[j] = Some(r);
-    }
-    let runs: Vec<Run> = runs
+    let runs: Vec<Run> = crate::seeds::Grid::new("13.8.2", ctx.seed, &VARIANTS, n)
+        .variant_order(&longest_first)
+        .collect(|&v, at| run_one(v, at.seed, &cfg))?
         .into_iter()
-        .map(|r| r.expect("every job ran"))
+        .flatten()
         .collect();
 
     let mut progress = Table::new(

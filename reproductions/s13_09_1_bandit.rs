@@ -13,7 +13,7 @@ use crate::env::{Env, GaussianBandit};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::stats::{self, Interval};
-use crate::{progress, rng, seeds};
+use crate::{rng, seeds};
 use serde_json::json;
 
 /// The experiment's settings.
@@ -176,15 +176,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| strategy | regret at t = 1000 (95% CI) | median | pulls on the best arm | regret at t = LONG (95% CI) | d regret / d ln t, last doubling | runs stuck off the best arm at the end |\n|---|---|---|---|---|---|---|\n",
     )
     .replace("LONG", &cfg.long_pulls.to_string());
-    let total = (cfg.strategies.len() * (cfg.runs + cfg.long_runs)) as u64;
-    let pb = progress::bar(total, "13.9.1 runs");
     for &s in &cfg.strategies {
-        let runs = seeds::run_parallel(
-            ctx.seed,
-            cfg.runs,
-            |_, seed| run_one(&cfg, s, seed, cfg.pulls, 1),
-            || pb.inc(1),
-        )?;
+        let runs = seeds::Grid::new(s.name(), ctx.seed, &[s], cfg.runs)
+            .collect(|&s, r| run_one(&cfg, s, r.seed, cfg.pulls, 1))?
+            .remove(0);
         let b = bands(&runs);
         for (i, iv) in b.iter().enumerate() {
             regret_table.push(vec![
@@ -228,12 +223,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         // The longer horizon, on seeds disjoint from the short runs.
         let every = 100;
         let long_base = ctx.seed + 1_000_000;
-        let long = seeds::run_parallel(
-            long_base,
-            cfg.long_runs,
-            |_, seed| run_one(&cfg, s, seed, cfg.long_pulls, every),
-            || pb.inc(1),
-        )?;
+        let long = seeds::Grid::new(s.name(), long_base, &[s], cfg.long_runs)
+            .collect(|&s, r| run_one(&cfg, s, r.seed, cfg.long_pulls, every))?
+            .remove(0);
         let lb = bands(&long);
         for (i, iv) in lb.iter().enumerate() {
             long_table.push(vec![
@@ -312,7 +304,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }),
         );
     }
-    pb.finish_and_clear();
 
     let mut bound = Table::new("lai_robbins", &["t", "bound"]);
     let bound_at = |t: f64| c * crate::math::ln(t);

@@ -16,7 +16,7 @@ use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
 use crate::stats;
 use crate::tabular::{QTable, validate};
-use crate::{Error, Result, progress, rng, seeds};
+use crate::{Error, Result, rng, seeds};
 use rand::RngExt;
 use serde_json::json;
 
@@ -191,7 +191,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "13.9.2",
         "A safety shield for Q-learning on CliffWalking-v1",
     );
-    let pb = progress::bar(2 * cfg.seeds as u64, "13.9.2 seeds");
     let mut curves = Table::new(
         "curves",
         &[
@@ -226,12 +225,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| learner | cliff falls in training (mean per seed, 95% CI) | seeds with no fall | mean training return per episode | greedy return, as deployed | greedy return, shield removed |\n|---|---|---|---|---|---|\n",
     );
     for (name, shield) in [("unshielded", false), ("shielded", true)] {
-        let runs = seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, s| train(&cfg, shield, s),
-            || pb.inc(1),
-        )?;
+        let runs = seeds::Grid::new(name, ctx.seed, &[shield], cfg.seeds)
+            .collect(|&shield, r| train(&cfg, shield, r.seed))?
+            .remove(0);
         let returns: Vec<Vec<f64>> = runs.iter().map(|r| r.returns.clone()).collect();
         let falls: Vec<Vec<f64>> = runs.iter().map(|r| r.falls.clone()).collect();
         let rb = stats::curve_bands(&returns);
@@ -329,7 +325,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }),
         );
     }
-    pb.finish_and_clear();
     report.scalar("config", json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma, "epsilon": cfg.epsilon, "seeds": cfg.seeds, "eval_cap": cfg.eval_cap}));
     report.scalar("learners", per_variant);
     report.scalar(

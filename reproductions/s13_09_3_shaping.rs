@@ -326,13 +326,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ],
     );
     let mut kept: [SeedRecords; 2] = Default::default();
-    seeds::Grid {
-        label: "13.9.3 seeds",
-        base: ctx.seed,
-        variants: &VARIANTS,
-        seeds: cfg.seeds,
-    }
-    .run(
+    seeds::Grid::new("13.9.3 seeds", ctx.seed, &VARIANTS, cfg.seeds).run(
         |&(_, shaped), r| learn(&cfg, shaped, r.seed),
         |&(name, _), r, l| {
             let summary = SeedSummary::of(&l, &cfg, &q_base, &non_terminal);

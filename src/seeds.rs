@@ -26,19 +26,50 @@ pub struct Run {
 
 /// A variant × seed grid: `variants` (any labels the job understands), `seeds` seeds per
 /// variant from the base seed `base`, and the progress bar's `label`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Grid<'a, V> {
-    /// The progress bar's label.
-    pub label: &'a str,
-    /// The base seed; seed number `i` is [`crate::rng::run_seed`]`(base, i)`.
-    pub base: u64,
-    /// The variants, run in this order.
-    pub variants: &'a [V],
-    /// Seeds per variant.
-    pub seeds: usize,
+    label: &'a str,
+    base: u64,
+    variants: &'a [V],
+    seeds: usize,
+    order: Vec<usize>,
+    group: Option<&'a indicatif::MultiProgress>,
 }
 
-impl<V: Sync> Grid<'_, V> {
+impl<'a, V: Sync> Grid<'a, V> {
+    /// `seeds` seeds of each of `variants`, seed number `i` being
+    /// [`crate::rng::run_seed`]`(base, i)`, under a progress bar labelled `label`.
+    pub fn new(label: &'a str, base: u64, variants: &'a [V], seeds: usize) -> Self {
+        Grid {
+            label,
+            base,
+            variants,
+            seeds,
+            order: (0..variants.len()).collect(),
+            group: None,
+        }
+    }
+
+    /// Runs the variants in `order` (positions in the variant list), e.g. the longest first so
+    /// that the short runs fill the cores at the end. Results are handed over in this order;
+    /// within a variant, always in seed order.
+    pub fn variant_order(mut self, order: &[usize]) -> Self {
+        let mut sorted = order.to_vec();
+        sorted.sort_unstable();
+        assert!(
+            sorted == (0..self.variants.len()).collect::<Vec<_>>(),
+            "a variant order names every variant once"
+        );
+        self.order = order.to_vec();
+        self
+    }
+
+    /// Draws the grid's bar in `group`, beside bars the jobs add for themselves.
+    pub fn in_group(mut self, group: &'a indicatif::MultiProgress) -> Self {
+        self.group = Some(group);
+        self
+    }
+
     /// The number of runs.
     pub fn len(&self) -> usize {
         self.variants.len() * self.seeds
@@ -53,7 +84,7 @@ impl<V: Sync> Grid<'_, V> {
     fn run_at(&self, j: usize) -> Run {
         let index = j % self.seeds;
         Run {
-            variant: j / self.seeds,
+            variant: self.order[j / self.seeds],
             index,
             seed: crate::rng::run_seed(self.base, index),
         }
@@ -61,14 +92,17 @@ impl<V: Sync> Grid<'_, V> {
 
     /// Runs `job(variant, run)` for every run of the grid on the rayon pool, with one progress
     /// bar, and hands each result to `take(variant, run, result)` in grid order (variant by
-    /// variant, seed by seed), whatever order the runs finish in. The first error in grid
+    /// variant in [`Grid::variant_order`], seed by seed), whatever order the runs finish in. The first error in grid
     /// order, from a job or from `take`, ends the grid; runs after it are not started.
     pub fn run<T: Send>(
         &self,
         job: impl Fn(&V, Run) -> Result<T> + Sync,
         take: impl FnMut(&V, Run, T) -> Result<()> + Send,
     ) -> Result<()> {
-        let bar = crate::progress::bar(self.len() as u64, self.label);
+        let mut bar = crate::progress::bar(self.len() as u64, self.label);
+        if let Some(g) = self.group {
+            bar = g.add(bar);
+        }
         let out = run_ordered(
             self.len(),
             |j| job(&self.variants[self.run_at(j).variant], self.run_at(j)),
@@ -243,12 +277,7 @@ mod tests {
     /// Every (variant, seed) result, in the order `take` saw it.
     fn grid_order(threads: usize) -> Vec<(usize, usize, u64, f64)> {
         let variants = ["a", "b", "c"];
-        let grid = Grid {
-            label: "test",
-            base: 40,
-            variants: &variants,
-            seeds: 7,
-        };
+        let grid = Grid::new("test", 40, &variants, 7).variant_order(&[2, 0, 1]);
         let mut seen = Vec::new();
         pool(threads)
             .install(|| {
@@ -274,7 +303,7 @@ mod tests {
         assert_eq!(one, grid_order(2));
         assert_eq!(one.len(), 21);
         for (k, &(v, i, seed, _)) in one.iter().enumerate() {
-            assert_eq!((v, i, seed), (k / 7, k % 7, 40 + (k % 7) as u64));
+            assert_eq!((v, i, seed), ([2, 0, 1][k / 7], k % 7, 40 + (k % 7) as u64));
         }
     }
 
@@ -285,12 +314,7 @@ mod tests {
         let held = std::sync::atomic::AtomicUsize::new(0);
         let most = std::sync::atomic::AtomicUsize::new(0);
         let started = std::sync::atomic::AtomicUsize::new(0);
-        let grid = Grid {
-            label: "test",
-            base: 0,
-            variants: &[()],
-            seeds: 40,
-        };
+        let grid = Grid::new("test", 0, &[()], 40);
         pool(2)
             .install(|| {
                 grid.run(
@@ -315,12 +339,7 @@ mod tests {
     #[test]
     fn the_first_error_in_grid_order_is_returned_and_later_runs_are_not_started() {
         let started = std::sync::atomic::AtomicUsize::new(0);
-        let grid = Grid {
-            label: "test",
-            base: 0,
-            variants: &[0, 1],
-            seeds: 50,
-        };
+        let grid = Grid::new("test", 0, &[0, 1], 50);
         let mut taken = 0;
         let e = pool(2)
             .install(|| {
