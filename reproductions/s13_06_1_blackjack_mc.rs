@@ -19,7 +19,9 @@ use crate::{Error, Result, rng, seeds, stats};
 use serde_json::json;
 
 /// The chapter's settings for 13.6.1, plus the multi-seed setting.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Episodes per run (100,000).
     pub episodes: usize,
@@ -29,6 +31,7 @@ pub struct Config {
     pub gamma: f64,
     /// The learning curve records the mean return of the last this many episodes, every this
     /// many episodes (100).
+    #[serde(skip)]
     pub every: usize,
     /// Runs for the statistics.
     pub seeds: usize,
@@ -398,10 +401,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ]);
     }
 
-    report.scalar(
-        "config",
-        json!({"episodes": cfg.episodes, "epsilon": cfg.epsilon, "gamma": cfg.gamma, "seeds": cfg.seeds}),
-    );
+    report.scalar("config", &cfg);
     report.scalar(
         "chapter_claim",
         "near-optimal policy (hit below ~17, stick above)",

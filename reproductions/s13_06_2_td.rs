@@ -26,23 +26,30 @@ pub fn half_way(cfg: &Config) -> usize {
 }
 
 /// Settings of both experiments.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Independent runs (each with its own episodes, shared by all methods in the run).
     pub runs: usize,
     /// Episodes per run in the TD(0)/MC comparison.
     pub episodes: usize,
     /// TD(0) step sizes.
+    #[serde(skip)]
     pub td_alphas: Vec<f64>,
     /// Constant-α MC step sizes.
+    #[serde(skip)]
     pub mc_alphas: Vec<f64>,
     /// Episodes per run in the TD(λ) sweep (the error is averaged over them).
     pub lambda_episodes: usize,
     /// The λ values of the sweep.
+    #[serde(skip)]
     pub lambdas: Vec<f64>,
     /// The α grid of the sweep.
+    #[serde(skip)]
     pub lambda_alphas: Vec<f64>,
     /// A run whose |V| exceeds this has diverged (accumulating traces at large α·λ).
+    #[serde(skip)]
     pub divergence: f64,
 }
 
@@ -252,10 +259,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         });
     }
 
-    report.scalar(
-        "config",
-        json!({"runs": cfg.runs, "episodes": cfg.episodes, "lambda_episodes": cfg.lambda_episodes}),
-    );
+    report.scalar("config", &cfg);
     report.scalar(
         "chapter_claim",
         "TD bootstraps: lower variance than MC, some bias; traces propagate credit faster",

@@ -26,7 +26,9 @@ use plotters::style::RGBColor;
 use serde_json::json;
 
 /// The chapter's settings for 13.6.3, plus the multi-seed setting.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Episodes per run (500).
     pub episodes: usize,
@@ -419,11 +421,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ]);
     }
 
-    report.scalar(
-        "config",
-        json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma,
-               "epsilon": cfg.epsilon, "seeds": cfg.seeds}),
-    );
+    report.scalar("config", &cfg);
     report.scalar(
         "chapter_claim",
         "learns a safe path along the top, avoiding the cliff",

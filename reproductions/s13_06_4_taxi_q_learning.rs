@@ -23,7 +23,9 @@ use crate::{Error, Result, rng, seeds, stats};
 use serde_json::json;
 
 /// The chapter's settings for 13.6.4, plus the multi-seed and reference settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Training episodes per run (the chapter: 1000).
     pub episodes: usize,
@@ -36,8 +38,10 @@ pub struct Config {
     /// Runs for the multi-seed statistics.
     pub seeds: usize,
     /// Value-iteration stopping threshold for Q*.
+    #[serde(skip)]
     pub vi_theta: f64,
     /// Two actions count as equally optimal when their Q* differ by less than this.
+    #[serde(skip)]
     pub tie_tolerance: f64,
 }
 
@@ -428,11 +432,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
     }
 
-    report.scalar(
-        "config",
-        json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma,
-               "epsilon": cfg.epsilon, "seeds": cfg.seeds}),
-    );
+    report.scalar("config", &cfg);
     report.scalar("chapter_snippet", CHAPTER_SNIPPET);
     report.scalar("chapter_claim_last_100", "~8-10 per episode");
     report.scalar("variants", variant_json);

@@ -21,7 +21,9 @@ use rand::RngExt;
 use serde_json::json;
 
 /// The settings (13.6.3's, plus the evaluation cap).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Training episodes.
     pub episodes: usize,
@@ -37,6 +39,7 @@ pub struct Config {
     /// greedy policy can loop).
     pub eval_cap: usize,
     /// Step cap per training episode; reaching it is an error.
+    #[serde(skip)]
     pub max_steps: usize,
 }
 
@@ -325,7 +328,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }),
         );
     }
-    report.scalar("config", json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma, "epsilon": cfg.epsilon, "seeds": cfg.seeds, "eval_cap": cfg.eval_cap}));
+    report.scalar("config", &cfg);
     report.scalar("learners", per_variant);
     report.scalar(
         "exact",

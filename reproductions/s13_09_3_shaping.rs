@@ -460,7 +460,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
     }
 
-    report.scalar("config", cfg);
+    report.scalar("config", &cfg);
     report.scalar("learners", per_variant);
     report.scalar(
         "exact",
