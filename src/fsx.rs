@@ -217,17 +217,8 @@ pub fn build_owned_dir<T, E: From<Error>>(
     build: impl FnOnce(&Path) -> std::result::Result<T, E>,
 ) -> std::result::Result<T, E> {
     // Resolved first, so that `..`, `.` and symbolic links name the directory they stand for.
-    let dest = &match dest.canonicalize() {
-        Ok(full) => full,
-        Err(_) => {
-            let (parent, name) = split(dest)?;
-            fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
-            parent
-                .canonicalize()
-                .map_err(|e| Error::io(&parent, e))?
-                .join(name)
-        }
-    };
+    // Nothing is created before every check has passed: a refused build writes nothing.
+    let dest = &resolve_without_creating(dest)?;
     let (parent, name) = split(dest)?;
     let refuse = |why: String| -> Error {
         Error::io(
@@ -279,6 +270,7 @@ pub fn build_owned_dir<T, E: From<Error>>(
             }
         }
     }
+    fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
     let lock = DirLock::acquire(&parent)?;
     let staged = lock.stage_dir(&name)?;
     let value = build(staged.path())?;
@@ -288,6 +280,38 @@ pub fn build_owned_dir<T, E: From<Error>>(
     )?;
     lock.replace_dir(staged)?;
     Ok(value)
+}
+
+/// `path` made absolute with `..`, `.` and symbolic links resolved, for a path that need not
+/// exist: its deepest existing ancestor is resolved and the rest appended.
+fn resolve_without_creating(path: &Path) -> Result<PathBuf> {
+    let abs = std::path::absolute(path).map_err(|e| Error::io(path, e))?;
+    let mut rest = Vec::new();
+    let mut at = abs.as_path();
+    loop {
+        match at.canonicalize() {
+            Ok(full) => {
+                let mut full = full;
+                for part in rest.iter().rev() {
+                    match part {
+                        std::path::Component::ParentDir => {
+                            full.pop();
+                        }
+                        std::path::Component::CurDir => {}
+                        c => full.push(c),
+                    }
+                }
+                return Ok(full);
+            }
+            Err(e) => {
+                let (Some(parent), Some(last)) = (at.parent(), at.components().next_back()) else {
+                    return Err(Error::io(path, e));
+                };
+                rest.push(last);
+                at = parent;
+            }
+        }
+    }
 }
 
 /// Writes `bytes` to `path` whole or not at all, holding the lock on its directory (see

@@ -99,3 +99,46 @@ fn an_earlier_build_is_replaced_whole() {
     assert!(!dir.join("stale.html").exists() && dir.join("index.html").is_file());
     assert_eq!(names(tmp.path()), ["html"]);
 }
+
+/// Every file under `dir` with its modification time.
+fn stamps(dir: &Path) -> Vec<(std::path::PathBuf, std::time::SystemTime)> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let meta = e.metadata().unwrap();
+            if meta.is_dir() {
+                todo.push(e.path());
+            } else {
+                out.push((e.path(), meta.modified().unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn a_refused_build_writes_nothing_anywhere() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let watched = [root.join("book/src"), root.join("results/book")];
+    let before: Vec<_> = watched.iter().map(|d| stamps(d)).collect();
+    // Inside the pages the book copies: refused, and the missing parents are not created.
+    let inside = root.join("book/src/not-yet/deeper");
+    let o = book(&inside, tmp.path());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("refusing to build here"), "{err}");
+    assert!(!root.join("book/src/not-yet").exists());
+    // A directory of the user's: refused before anything is generated.
+    let theirs = tmp.path().join("site");
+    std::fs::create_dir(&theirs).unwrap();
+    std::fs::write(theirs.join("notes.txt"), "mine").unwrap();
+    assert_eq!(book(&theirs, tmp.path()).status.code(), Some(1));
+    let after: Vec<_> = watched.iter().map(|d| stamps(d)).collect();
+    assert_eq!(before, after);
+    assert_eq!(names(tmp.path()), ["site"]);
+    assert_eq!(names(&theirs), ["notes.txt"]);
+}

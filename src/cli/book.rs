@@ -8,16 +8,6 @@ use std::path::{Path, PathBuf};
 /// Builds the book rooted at `dir` (its `book.toml`) into `out` (default: the `build-dir` of
 /// `book.toml`); returns the output directory.
 pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
-    // The generated method table lives beside the results the book includes.
-    let results = dir.join("src/results");
-    if results.is_dir() {
-        super::methods::write_method_table(&results)?;
-        // The performance page needs collected benchmarks; without them the committed page
-        // stays as it is.
-        if results.join(super::perf::CRITERION_FILE).is_file() {
-            super::perf::write_performance_page(&results, &dir.join("../tools/peers/results"))?;
-        }
-    }
     let mut book = MDBook::load(dir)
         .map_err(|e| anyhow!("{e:#}"))
         .with_context(|| format!("loading the book in {}", dir.display()))?;
@@ -38,6 +28,18 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     let (root, src) = (book.root.clone(), book.source_dir());
     let protected = [root.as_path(), cwd.as_path()];
     rlbook::fsx::build_owned_dir(&dest, &protected, &[&src], unmarked_ok, |staging| {
+        // Generated pages are written only once the output directory has been accepted, so a
+        // refused build writes nothing anywhere.
+        let results = dir.join("src/results");
+        if results.is_dir() {
+            // The generated method table lives beside the results the book includes.
+            super::methods::write_method_table(&results)?;
+            // The performance page needs collected benchmarks; without them the committed page
+            // stays as it is.
+            if results.join(super::perf::CRITERION_FILE).is_file() {
+                super::perf::write_performance_page(&results, &dir.join("../tools/peers/results"))?;
+            }
+        }
         book.config.build.build_dir = staging.to_path_buf();
         book.build()
             .map_err(|e| anyhow!("{e:#}"))
