@@ -9,18 +9,28 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The most seeds a multi-seed experiment may be asked for: ten times the largest default.
 ///
-/// Each seed's results are kept until the run ends. Measured peak memory grows by at most
-/// 92 KB per seed for the tabular and bandit reproductions at the chapter's scale (13.6.4), and
-/// by about 4 KB per seed for 13.8.3 at smoke scale, whose chapter-scale runs record about 2,100
-/// times as much per seed: about 9 MB per seed, 9 GB at this bound, the most of any
-/// reproduction, which leaves a 24 GB machine room to spare.
+/// Runs reach their section through [`crate::seeds::Grid`], which hands each over in seed order
+/// as soon as its predecessors are done, and sections reduce them on arrival; what still grows
+/// with the seed count is what a section writes per seed, held until its results directory is
+/// written whole. Measured peak memory (max RSS), smoke scale, 10 against 1,000 seeds: 13.9.3
+/// 19.5 KB per seed (its curves' bands need every seed's per-episode steps and returns; 32.6
+/// KB before the reduction), 13.8.3 about 31 KB per seed, almost all of it its output
+/// (every episode of every seed in curves.csv). At the chapter's scale 13.8.3 writes 2,000 times
+/// as many episodes per seed: [`PEAK_KB_PER_SEED_13_8_3`], the most of any reproduction.
 pub const MAX_SEEDS: usize = 1_000;
+
+/// Peak memory per seed of 13.8.3 at the chapter's scale, in KB: the max RSS of a one-seed
+/// full-scale run (30,468 KB) less that of a one-seed smoke run (about 9,500 KB), measured with
+/// `/usr/bin/time -v` on 2 threads. Most of it is the section's curves table (24,000 episode
+/// rows per seed), which is held until the results directory is written whole.
+pub const PEAK_KB_PER_SEED_13_8_3: f64 = 21_000.0;
 
 /// The largest base seed. Reproductions derive their run seeds by adding the run's index (and,
 /// for some, a fixed offset below 2^32) to the base; keeping the base this far from `u64::MAX`
 /// means no derived seed wraps around onto the default seeds 0, 1, 2, ...
 pub const MAX_BASE_SEED: u64 = u64::MAX - (1 << 32);
 
+pub mod cli;
 pub mod common;
 pub mod s13_05_dynamic_programming;
 pub mod s13_06_1_blackjack_mc;
@@ -126,7 +136,7 @@ impl Ctx {
             return Err(Error::InvalidConfig {
                 field: "seed",
                 reason: format!(
-                    "{} is above the largest base seed {MAX_BASE_SEED} (2^64 - 2^32), past which derived seeds would wrap around to 0",
+                    "{} is above the largest base seed {MAX_BASE_SEED} (2^64 - 1 - 2^32), past which derived seeds would wrap around to 0",
                     self.seed
                 ),
             });
@@ -148,6 +158,8 @@ pub struct Reproduction {
     /// Derives the values and claims the section's page uses from its results (the run's own
     /// report, or the committed files: the same view either way).
     pub derive: fn(&Section) -> Result<Derived>,
+    /// The section's rows of the 13.10.1 method table.
+    pub methods: &'static [crate::pages::methods::MethodRow],
     /// Whether a full-scale run takes under a few seconds, so tests can run it and compare it
     /// with the committed `results/` byte for byte.
     pub cheap: bool,
@@ -160,6 +172,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
         run: s13_05_dynamic_programming::run,
         derive: s13_05_dynamic_programming::derive,
+        methods: s13_05_dynamic_programming::METHODS,
         cheap: true,
     },
     Reproduction {
@@ -167,6 +180,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
         run: s13_06_1_blackjack_mc::run,
         derive: s13_06_1_blackjack_mc::derive,
+        methods: s13_06_1_blackjack_mc::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -174,6 +188,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
         run: s13_06_2_td::run,
         derive: s13_06_2_td::derive,
+        methods: s13_06_2_td::METHODS,
         cheap: true,
     },
     Reproduction {
@@ -181,6 +196,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum",
         run: s13_06_3_cliff_sarsa::run,
         derive: s13_06_3_cliff_sarsa::derive,
+        methods: s13_06_3_cliff_sarsa::METHODS,
         cheap: true,
     },
     Reproduction {
@@ -188,6 +204,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Q-learning on Taxi-v3, against Q* from value iteration",
         run: s13_06_4_taxi_q_learning::run,
         derive: s13_06_4_taxi_q_learning::derive,
+        methods: s13_06_4_taxi_q_learning::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -195,6 +212,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
         run: s13_07_dqn::run,
         derive: s13_07_dqn::derive,
+        methods: s13_07_dqn::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -202,6 +220,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
         run: s13_08_reinforce::run,
         derive: s13_08_reinforce::derive,
+        methods: s13_08_reinforce::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -209,6 +228,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
         run: s13_08_ppo::run,
         derive: s13_08_ppo::derive,
+        methods: s13_08_ppo::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -216,6 +236,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "A2C on MountainCar-v0 (13.8.3)",
         run: s13_08_a2c::run,
         derive: s13_08_a2c::derive,
+        methods: s13_08_a2c::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -223,6 +244,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
         run: s13_09_1_bandit::run,
         derive: s13_09_1_bandit::derive,
+        methods: s13_09_1_bandit::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -230,6 +252,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Safety: a model-based shield for Q-learning on CliffWalking-v1",
         run: s13_09_2_safety::run,
         derive: s13_09_2_safety::derive,
+        methods: s13_09_2_safety::METHODS,
         cheap: true,
     },
     Reproduction {
@@ -237,6 +260,7 @@ pub static REGISTRY: &[Reproduction] = &[
         title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
         run: s13_09_3_shaping::run,
         derive: s13_09_3_shaping::derive,
+        methods: s13_09_3_shaping::METHODS,
         cheap: true,
     },
 ];

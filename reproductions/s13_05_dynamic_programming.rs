@@ -11,6 +11,7 @@ use super::Ctx;
 use crate::Result;
 use crate::env::gridworld::{ACTION_NAMES, Gridworld};
 use crate::mdp::{TabularMdp, dp, exact};
+use crate::pages::{methods, threshold};
 use crate::report::npfmt::{float_array, int_array};
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
@@ -29,6 +30,34 @@ pub struct Config {
     /// Agreement asserted between the exact solve and the tight iterative evaluation.
     pub exact_tolerance: f64,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "policy iteration",
+        kind: ["model-based", "none", "—"],
+        metric: "policy-iteration steps to the optimal policy",
+        value: "pi.steps",
+        over: methods::Over::Exact,
+        reference: methods::Reference::Value {
+            name: "exact.v0",
+            label: "exact V*(0) of that policy",
+        },
+        threshold: threshold::Spec::Text("0 (the model is given)"),
+    },
+    methods::MethodRow {
+        method: "value iteration",
+        kind: ["model-based", "none", "—"],
+        metric: "value-iteration sweeps until a sweep changes nothing",
+        value: "vi.sweeps",
+        over: methods::Over::Exact,
+        reference: methods::Reference::Value {
+            name: "exact.v0",
+            label: "exact V*(0)",
+        },
+        threshold: threshold::Spec::Text("0 (the model is given)"),
+    },
+];
 
 /// γ = 0.9, θ = 1e-4 (the chapter); θ = 1e-12 and 1e-9 agreement for the exact comparison.
 pub const CONFIG: Config = Config {

@@ -10,6 +10,7 @@ use super::common::{band_series, ci, ci_json, fmt_ci, line_series, markdown_tabl
 use super::{Ctx, Scale};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, HeatPanel};
 use crate::report::{Cell, Report, Table};
 use crate::results::{CsvTable, Derived, Section};
@@ -36,6 +37,50 @@ pub struct Config {
     /// Runs for the statistics.
     pub seeds: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "MC control (faithful)",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value: "faithful.expected_return",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.optimal_return",
+            label: "optimal policy",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "faithful_mean",
+            what: "100-episode mean return",
+            skip: 1,
+            level: -0.15,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "MC control (corrected)",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value: "corrected.expected_return",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.optimal_return",
+            label: "optimal policy",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "corrected_mean",
+            what: "100-episode mean return",
+            skip: 1,
+            level: -0.15,
+            above: true,
+        },
+    },
+];
 
 /// The chapter's loop; 100 runs of each variant.
 pub const CONFIG: Config = Config {
@@ -401,7 +446,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ]);
     }
 
-    report.scalar("config", &cfg);
+    report.scalar("config", cfg);
     report.scalar(
         "chapter_claim",
         "near-optimal policy (hit below ~17, stick above)",

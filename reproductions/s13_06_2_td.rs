@@ -5,6 +5,7 @@
 
 use super::common::{band_series, ci, fmt_ci, markdown_table};
 use super::{Ctx, Scale};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::tabular::td::{self, RandomWalk};
@@ -52,6 +53,44 @@ pub struct Config {
     #[serde(skip)]
     pub divergence: f64,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "TD(0), α = 0.05",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "RMS error after 100 episodes",
+        value: "td0.05.final",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Text("0 (exact values)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "rms_curves",
+            filter: Some(("method", "TD(0) α=0.05")),
+            y: "mean",
+            what: "RMS error",
+            skip: 0,
+            level: 0.1,
+            above: false,
+        },
+    },
+    methods::MethodRow {
+        method: "constant-α MC, α = 0.02",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "RMS error after 100 episodes",
+        value: "mc0.02.final",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Text("0 (exact values)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "rms_curves",
+            filter: Some(("method", "MC α=0.02")),
+            y: "mean",
+            what: "RMS error",
+            skip: 0,
+            level: 0.1,
+            above: false,
+        },
+    },
+];
 
 /// The full-scale settings.
 pub fn config() -> Config {

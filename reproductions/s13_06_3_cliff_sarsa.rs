@@ -14,6 +14,7 @@ use super::{Ctx, Scale};
 use crate::env::CliffWalking;
 use crate::env::cliff_walking::{self, COLS, GOAL, N_STATES, ROWS, START};
 use crate::mdp::{TabularMdp, Transition, dp, exact};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, GridCell};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -41,6 +42,50 @@ pub struct Config {
     /// Runs for the averaged curves and the statistics.
     pub seeds: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "SARSA",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "online return, last 100 episodes",
+        value: "sarsa.online_last100",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.soft_return",
+            label: "best ε-soft policy",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "sarsa_mean",
+            what: "online return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Q-learning",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "online return, last 100 episodes",
+        value: "q_learning.online_last100",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.edge_epsilon_return",
+            label: "optimal path played ε-greedily",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "q_learning_mean",
+            what: "online return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+];
 
 /// The chapter's loop, 100 runs for the averages.
 pub const CONFIG: Config = Config {
@@ -421,7 +466,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ]);
     }
 
-    report.scalar("config", &cfg);
+    report.scalar("config", cfg);
     report.scalar(
         "chapter_claim",
         "learns a safe path along the top, avoiding the cliff",

@@ -13,6 +13,7 @@ use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
 use crate::mdp::{TabularMdp, dp, exact};
+use crate::pages::{methods, threshold};
 use crate::report::npfmt::int_array;
 use crate::report::plot;
 use crate::report::{Cell, Report, Table};
@@ -44,6 +45,50 @@ pub struct Config {
     #[serde(skip)]
     pub tie_tolerance: f64,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "Q-learning (faithful)",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value: "faithful.last100",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.eps_greedy_return",
+            label: "optimal policy played ε-greedily",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "faithful_mean",
+            what: "return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Q-learning (corrected)",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value: "corrected.last100",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.eps_greedy_return",
+            label: "optimal policy played ε-greedily",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "corrected_mean",
+            what: "return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+];
 
 /// The chapter's 13.6.4 loop and our references.
 pub const CONFIG: Config = Config {
@@ -432,7 +477,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
     }
 
-    report.scalar("config", &cfg);
+    report.scalar("config", cfg);
     report.scalar("chapter_snippet", CHAPTER_SNIPPET);
     report.scalar("chapter_claim_last_100", "~8-10 per episode");
     report.scalar("variants", variant_json);

@@ -23,6 +23,7 @@ use super::{Ctx, Scale};
 use crate::deep::dqn::{Batch, Head, Learner, LearnerConfig, Replay, TargetRule};
 use crate::env::{CartPole, Env};
 use crate::nn::AdamConfig;
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -64,6 +65,98 @@ pub struct Config {
     /// Return threshold of a solved run: mean of the last 100 episodes at least this.
     pub solved: f64,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "DQN (faithful loop)",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "faithful.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "env.limit",
+            label: "the time limit",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "curves",
+            filter: Some(("variant", "faithful")),
+            seed: "seed",
+            steps: threshold::Steps::CumSum("length"),
+            y: "return",
+            what: "return, 20-episode mean",
+            window: 20,
+            level: 195.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "DQN (corrected)",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "corrected.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "env.limit",
+            label: "the time limit",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "curves",
+            filter: Some(("variant", "corrected")),
+            seed: "seed",
+            steps: threshold::Steps::CumSum("length"),
+            y: "return",
+            what: "return, 20-episode mean",
+            window: 20,
+            level: 195.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Double DQN",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "double.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "env.limit",
+            label: "the time limit",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "curves",
+            filter: Some(("variant", "double")),
+            seed: "seed",
+            steps: threshold::Steps::CumSum("length"),
+            y: "return",
+            what: "return, 20-episode mean",
+            window: 20,
+            level: 195.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Dueling DQN",
+        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
+        metric: "greedy return, 100 evaluation episodes",
+        value: "dueling.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "env.limit",
+            label: "the time limit",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "curves",
+            filter: Some(("variant", "dueling")),
+            seed: "seed",
+            steps: threshold::Steps::CumSum("length"),
+            y: "return",
+            what: "return, 20-episode mean",
+            window: 20,
+            level: 195.0,
+            above: true,
+        },
+    },
+];
 
 impl Config {
     /// The chapter's settings (`Full`) or a few-second version of the same code path

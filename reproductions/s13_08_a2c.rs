@@ -21,6 +21,7 @@
 use super::common::{seed_count, seed_mean, seed_share};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -94,6 +95,48 @@ pub struct Config {
     /// Moving-average window of the figures (episodes).
     pub smooth: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "A2C (faithful)",
+        kind: ["model-free", "actor-critic", "on-policy"],
+        metric: "greedy success rate, 100 evaluation episodes",
+        value: "faithful.greedy_success",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "curves",
+            filter: Some(("variant", "faithful")),
+            seed: "seed",
+            steps: threshold::Steps::NegCumSum("env_return"),
+            y: "reached_goal",
+            what: "share reaching the flag, 100-episode mean",
+            window: 100,
+            level: 0.5,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "A2C (corrected)",
+        kind: ["model-free", "actor-critic", "on-policy"],
+        metric: "greedy success rate, 100 evaluation episodes",
+        value: "corrected.greedy_success",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "curves",
+            filter: Some(("variant", "corrected")),
+            seed: "seed",
+            steps: threshold::Steps::NegCumSum("env_return"),
+            y: "reached_goal",
+            what: "share reaching the flag, 100-episode mean",
+            window: 100,
+            level: 0.5,
+            above: true,
+        },
+    },
+];
 
 impl Config {
     /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 10 seeds per

@@ -18,6 +18,7 @@
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng;
@@ -51,6 +52,54 @@ pub struct Config {
     /// Config A and config B.
     pub configs: Vec<RunConfig>,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "PPO, config A",
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value: "ours.A.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "chapter.A.eval",
+            label: "the chapter's single run",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("config", "A")),
+            seed: "seed",
+            steps: threshold::Steps::Column("timesteps"),
+            y: "ep_rew_mean",
+            what: "ep_rew_mean",
+            window: 1,
+            level: -400.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "PPO, config B",
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value: "ours.B.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "chapter.B.eval",
+            label: "the chapter's single run",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("config", "B")),
+            seed: "seed",
+            steps: threshold::Steps::Column("timesteps"),
+            y: "ep_rew_mean",
+            what: "ep_rew_mean",
+            window: 1,
+            level: -400.0,
+            above: true,
+        },
+    },
+];
 
 impl Config {
     /// The chapter's settings (`Full`: 20 seeds) or a seconds-long version of the same code path

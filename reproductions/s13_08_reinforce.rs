@@ -23,6 +23,7 @@
 use super::{Ctx, Scale};
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -126,6 +127,67 @@ pub struct Config {
     /// Moving-average window of the figures (updates).
     pub smooth: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "REINFORCE with baseline (faithful)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "faithful.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("variant", "faithful")),
+            seed: "seed",
+            steps: threshold::Steps::PerRow("update", 1200.0),
+            y: "avg_reward",
+            what: "reward per 300-step episode, 10-update mean",
+            window: 10,
+            level: -1000.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "REINFORCE with baseline (corrected)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "corrected.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("variant", "corrected")),
+            seed: "seed",
+            steps: threshold::Steps::PerRow("update", 1200.0),
+            y: "avg_reward",
+            what: "reward per 300-step episode, 10-update mean",
+            window: 10,
+            level: -1000.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "REINFORCE with baseline (corrected, cut bootstrapped)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "bootstrapped.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("variant", "bootstrapped")),
+            seed: "seed",
+            steps: threshold::Steps::PerRow("update", 1200.0),
+            y: "avg_reward",
+            what: "reward per 300-step episode, 10-update mean",
+            window: 10,
+            level: -1000.0,
+            above: true,
+        },
+    },
+];
 
 impl Config {
     /// `Full`: the chapter's 3,000 updates for `faithful`, `corrected` and `bootstrapped`, 10

@@ -10,6 +10,7 @@ use super::{Ctx, Scale};
 use crate::Result;
 use crate::bandit::{Learner, Strategy, lai_robbins_constant};
 use crate::env::{Env, GaussianBandit};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::stats::{self, Interval};
@@ -32,6 +33,58 @@ pub struct Config {
     /// The strategies, the chapter's two first.
     pub strategies: Vec<Strategy>,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "ε-greedy, decaying ε",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "epsilon_greedy.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+    methods::MethodRow {
+        method: "softmax, decaying τ",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "softmax.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+    methods::MethodRow {
+        method: "UCB1",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "ucb1.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+    methods::MethodRow {
+        method: "Thompson sampling",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "thompson.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+];
 
 /// The chapter's settings plus our additions, at `scale`.
 pub fn config(scale: Scale) -> Config {

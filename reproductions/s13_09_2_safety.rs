@@ -11,6 +11,7 @@ use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
@@ -42,6 +43,44 @@ pub struct Config {
     #[serde(skip)]
     pub max_steps: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "Q-learning, unshielded",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "cliff falls during training",
+        value: "unshielded.falls",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Text("0 (none is needed to learn the optimal path)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: Some(("variant", "unshielded")),
+            y: "return_mean",
+            what: "training return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Q-learning, shielded",
+        kind: ["model for the shield", "none", "off-policy"],
+        metric: "seeds without a cliff fall in training",
+        value: "shielded.no_fall_seeds",
+        over: methods::Over::Exact,
+        reference: methods::Reference::Text("all seeds (none is needed to learn the optimal path)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: Some(("variant", "shielded")),
+            y: "return_mean",
+            what: "training return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+];
 
 /// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
@@ -328,7 +367,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }),
         );
     }
-    report.scalar("config", &cfg);
+    report.scalar("config", cfg);
     report.scalar("learners", per_variant);
     report.scalar(
         "exact",

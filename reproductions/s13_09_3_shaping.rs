@@ -11,6 +11,7 @@
 use super::{Ctx, Scale};
 use crate::env::{Env, ShapingGrid};
 use crate::mdp::{TabularMdp, Transition, dp};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
 use crate::stats;
@@ -36,6 +37,50 @@ pub struct Config {
     #[serde(skip)]
     pub max_steps: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "Q-learning",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "steps to goal, first 50 episodes",
+        value: "baseline.first_steps",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "env.shortest_path",
+            label: "shortest path",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: Some(("variant", "baseline")),
+            y: "steps_mean",
+            what: "steps to the goal",
+            skip: 0,
+            level: 10.0,
+            above: false,
+        },
+    },
+    methods::MethodRow {
+        method: "Q-learning with shaping",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "steps to goal, first 50 episodes",
+        value: "shaped.first_steps",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "env.shortest_path",
+            label: "shortest path",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: Some(("variant", "shaped")),
+            y: "steps_mean",
+            what: "steps to the goal",
+            skip: 0,
+            level: 10.0,
+            above: false,
+        },
+    },
+];
 
 /// 500 episodes, α = 0.1, γ = 0.99, ε = 0.1; 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
@@ -460,7 +505,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
     }
 
-    report.scalar("config", &cfg);
+    report.scalar("config", cfg);
     report.scalar("learners", per_variant);
     report.scalar(
         "exact",

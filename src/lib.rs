@@ -15,6 +15,7 @@ pub mod fsx;
 pub mod math;
 pub mod mdp;
 pub mod nn;
+pub mod pages;
 pub mod progress;
 pub mod report;
 pub mod results;

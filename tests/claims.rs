@@ -58,7 +58,7 @@ fn every_committed_claim_holds() {
 
 /// Pages whose prose still types numbers; each is converted to tags in turn. A page leaves
 /// this list as soon as it is clean (the test below fails if a listed page is clean).
-const NOT_YET_TAGGED: &[&str] = &["performance.md", "reproducing.md"];
+const NOT_YET_TAGGED: &[&str] = &["performance.md"];
 
 fn pages() -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = std::fs::read_dir(root().join("book/src"))
@@ -170,7 +170,8 @@ fn page_of(id: &str) -> Option<String> {
 #[test]
 fn every_reproduction_has_its_page_summary_entry_snapshot_rows_and_claims() {
     let summary = std::fs::read_to_string(root().join("book/src/SUMMARY.md")).unwrap();
-    let methods = std::fs::read_to_string(root().join("results/book/methods.md")).unwrap();
+    let methods =
+        rlbook::pages::methods::table(&root().join("results"), &root().join("book/src")).unwrap();
     let mut missing = Vec::new();
     for r in REGISTRY {
         match page_of(r.id) {

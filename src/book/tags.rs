@@ -4,6 +4,7 @@
 //!   (the part is `full`, `estimate`, `low`, `high`, `n` or `abs`; see [`Part`]);
 //! - `{{#claim <id> <name>}}` renders a claim of `results/<id>/claims.json`, and fails the build
 //!   when the claim does not hold on the committed results;
+//! - `{{#methods}}` renders the measured method table of 13.10.1 ([`crate::pages::methods`]);
 //! - `{{#chapter <words>}}` marks the chapter's words or numbers (in quotation marks when
 //!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone.
 //!
@@ -16,7 +17,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The opening of every tag this module expands.
-pub const TAG_NAMES: [&str; 3] = ["value", "claim", "chapter"];
+pub const TAG_NAMES: [&str; 4] = ["value", "claim", "chapter", "methods"];
 
 /// Values and claims of the sections a page names, read once per build.
 #[derive(Debug, Default)]
@@ -37,7 +38,12 @@ impl Store {
 
     fn values(&mut self, id: &str) -> Result<&[Value], String> {
         if !self.values.contains_key(id) {
-            let v = results::load_values(&self.results, id).map_err(|e| e.to_string())?;
+            // The command line's own limits come from the code that enforces them.
+            let v = if id == crate::reproductions::cli::SOURCE {
+                crate::reproductions::cli::values()
+            } else {
+                results::load_values(&self.results, id).map_err(|e| e.to_string())?
+            };
             self.values.insert(id.to_string(), v);
         }
         Ok(&self.values[id])
@@ -94,6 +100,14 @@ impl Store {
                     }
                     Ok(c.text.clone())
                 }
+            }
+            "methods" => {
+                if !rest.is_empty() {
+                    return Err(format!("{{{{#methods}}}} takes nothing, got {rest:?}"));
+                }
+                // Links point at the pages beside the results link (`src/results`).
+                let src = self.results.parent().unwrap_or(&self.results);
+                crate::pages::methods::table(&self.results, src).map_err(|e| e.to_string())
             }
             other => Err(format!("unknown tag {other:?}")),
         }

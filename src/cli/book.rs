@@ -30,10 +30,9 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     rlbook::fsx::build_owned_dir(&dest, &protected, &[&src], unmarked_ok, |staging| {
         // Generated pages are written only once the output directory has been accepted, so a
         // refused build writes nothing anywhere.
+        // (The method table of 13.10.1 is rendered by the preprocessor, never written.)
         let results = dir.join("src/results");
         if results.is_dir() {
-            // The generated method table lives beside the results the book includes.
-            super::methods::write_method_table(&results)?;
             // The performance page needs collected benchmarks; without them the committed page
             // stays as it is.
             if results.join(super::perf::CRITERION_FILE).is_file() {

@@ -6,7 +6,6 @@ mod methods;
 pub mod out;
 mod perf;
 mod strict_json;
-mod threshold;
 mod trace;
 
 use anyhow::{Context, Result, bail};
@@ -44,7 +43,7 @@ enum Command {
         /// most 1000, which keeps the largest run within about 9 GB of memory).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS as u64))]
         seeds: Option<u64>,
-        /// Base seed (at most 2^64 - 2^32, so that no derived seed wraps around to 0).
+        /// Base seed (at most 2^64 - 1 - 2^32, so that no derived seed wraps around to 0).
         #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(..=MAX_BASE_SEED))]
         seed: u64,
         /// Run at the reduced scale of the tests (for comparing machines, not for results).

@@ -127,6 +127,9 @@ pub struct Figure {
     pub svg: String,
 }
 
+/// The significant digits floats keep in the snapshot tests (`Report::snapshot_view`).
+pub const SNAPSHOT_DIGITS: usize = 10;
+
 /// Everything a reproduction produces.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Report {

@@ -1,9 +1,9 @@
 //! "How much experience until it works": for the method table of 13.10.1, the environment
 //! steps (or, where only a mean curve over seeds is stored, the episode) at which a method's
-//! learning curve first reaches a stated level, read from the committed results CSVs.
+//! learning curve first reaches a stated level, read from a section's results tables.
 
-use anyhow::{Context, Result, anyhow};
-use std::path::Path;
+use crate::results::{CsvTable, Section};
+use crate::{Error, Result};
 
 /// How the x axis (environment steps so far) of a per-seed curve is read.
 #[derive(Debug, Clone, Copy)]
@@ -25,27 +25,40 @@ pub enum Spec {
     Text(&'static str),
     /// A curve averaged over seeds, one row per episode (column `episode`).
     MeanCurve {
+        /// The table (a CSV file's stem).
         file: &'static str,
+        /// Only the rows whose column (first) holds the value (second).
         filter: Option<(&'static str, &'static str)>,
+        /// The column that must reach the level.
         y: &'static str,
         /// What `y` is, for the reader.
         what: &'static str,
         /// Leading rows to ignore (placeholders written before any data).
         skip: usize,
+        /// The level.
         level: f64,
+        /// Whether reaching means at or above the level (else at or below).
         above: bool,
     },
     /// One curve per seed (column `seed`), smoothed by a trailing mean over `window` rows.
     PerSeed {
+        /// The table (a CSV file's stem).
         file: &'static str,
+        /// Only the rows whose column (first) holds the value (second).
         filter: Option<(&'static str, &'static str)>,
+        /// The seed column.
         seed: &'static str,
+        /// How the steps so far are read.
         steps: Steps,
+        /// The column whose smoothed value must reach the level.
         y: &'static str,
         /// What a smoothed `y` is, for the reader.
         what: &'static str,
+        /// The trailing mean's width (rows).
         window: usize,
+        /// The level.
         level: f64,
+        /// Whether reaching means at or above the level (else at or below).
         above: bool,
     },
 }
@@ -67,7 +80,7 @@ impl Spec {
 
     /// The measured cell: median steps over the seeds that reach the level (and how many do),
     /// or the first episode of the mean curve that does.
-    pub fn measure(&self, dir: &Path) -> Result<String> {
+    pub fn measure(&self, section: &Section) -> Result<String> {
         match *self {
             Spec::Text(t) => Ok(t.to_string()),
             Spec::MeanCurve {
@@ -79,7 +92,7 @@ impl Spec {
                 above,
                 ..
             } => {
-                let rows = read(&dir.join(file), filter)?;
+                let rows = read(section, file, filter)?;
                 let (ix, iy) = (col(&rows, "episode")?, col(&rows, y)?);
                 let n = rows
                     .body
@@ -103,7 +116,7 @@ impl Spec {
                 above,
                 ..
             } => {
-                let rows = read(&dir.join(file), filter)?;
+                let rows = read(section, file, filter)?;
                 let (is, iy) = (col(&rows, seed)?, col(&rows, y)?);
                 let mut seeds: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
                 let mut total = 0.0;
@@ -193,44 +206,32 @@ struct Rows {
     body: Vec<Vec<String>>,
 }
 
-fn read(path: &Path, filter: Option<(&str, &str)>) -> Result<Rows> {
-    let mut rdr =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let header: Vec<String> = rdr.headers()?.iter().map(String::from).collect();
-    let fi = match filter {
-        Some((c, _)) => Some(
-            header
-                .iter()
-                .position(|h| h == c)
-                .ok_or_else(|| anyhow!("{}: no column `{c}`", path.display()))?,
-        ),
-        None => None,
+fn read(section: &Section, table: &str, filter: Option<(&str, &str)>) -> Result<Rows> {
+    let t: &CsvTable = section.table(table)?;
+    let body = match filter {
+        Some((c, v)) => t.filter(c, v)?.rows,
+        None => t.rows.clone(),
     };
-    let mut body = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
-        if let (Some(i), Some((_, v))) = (fi, filter)
-            && &rec[i] != v
-        {
-            continue;
-        }
-        body.push(rec.iter().map(String::from).collect());
-    }
-    Ok(Rows { header, body })
+    Ok(Rows {
+        header: t.columns.clone(),
+        body,
+    })
 }
 
 fn col(rows: &Rows, name: &str) -> Result<usize> {
     rows.header
         .iter()
         .position(|h| h == name)
-        .ok_or_else(|| anyhow!("no column `{name}`"))
+        .ok_or_else(|| Error::format("a threshold's table", format!("no column `{name}`")))
 }
 
 fn num(s: &str) -> Result<f64> {
     match s {
         "true" => Ok(1.0),
         "false" => Ok(0.0),
-        _ => s.parse().with_context(|| format!("`{s}` is not a number")),
+        _ => s
+            .parse()
+            .map_err(|_| Error::format("a threshold's table", format!("`{s}` is not a number"))),
     }
 }
 
@@ -240,17 +241,26 @@ mod tests {
 
     #[test]
     fn per_seed_steps_and_means_are_counted_as_stated() {
-        let tmp = tempfile::tempdir().unwrap();
-        std::fs::write(
-            tmp.path().join("c.csv"),
-            "variant,seed,episode,return,length\n\
-             a,0,0,10,10\na,0,1,30,30\na,0,2,50,50\n\
+        let text = "a,0,0,10,10\na,0,1,30,30\na,0,2,50,50\n\
              a,1,0,10,10\na,1,1,10,10\na,1,2,10,10\n\
-             b,0,0,99,99\n",
-        )
-        .unwrap();
+             b,0,0,99,99";
+        let table = CsvTable {
+            name: "c".into(),
+            columns: ["variant", "seed", "episode", "return", "length"]
+                .map(String::from)
+                .to_vec(),
+            rows: text
+                .lines()
+                .map(|l| l.split(',').map(String::from).collect())
+                .collect(),
+        };
+        let section = Section {
+            id: "test".into(),
+            scalars: Default::default(),
+            tables: [("c".to_string(), table)].into_iter().collect(),
+        };
         let spec = |level| Spec::PerSeed {
-            file: "c.csv",
+            file: "c",
             filter: Some(("variant", "a")),
             seed: "seed",
             steps: Steps::CumSum("length"),
@@ -262,19 +272,19 @@ mod tests {
         };
         // Seed 0: 2-row means 20 (after 40 steps), 40 (after 90); seed 1 stays at 10.
         assert_eq!(
-            spec(40.0).measure(tmp.path()).unwrap(),
+            spec(40.0).measure(&section).unwrap(),
             "90 steps (1/2 seeds)"
         );
         assert_eq!(
-            spec(10.0).measure(tmp.path()).unwrap(),
+            spec(10.0).measure(&section).unwrap(),
             "30 steps (2/2 seeds)"
         );
         assert_eq!(
-            spec(41.0).measure(tmp.path()).unwrap(),
+            spec(41.0).measure(&section).unwrap(),
             "not reached (0/2 seeds)"
         );
         let mean = Spec::MeanCurve {
-            file: "c.csv",
+            file: "c",
             filter: Some(("seed", "0")),
             y: "return",
             what: "return",
@@ -282,6 +292,6 @@ mod tests {
             level: 25.0,
             above: true,
         };
-        assert_eq!(mean.measure(tmp.path()).unwrap(), "episode 1");
+        assert_eq!(mean.measure(&section).unwrap(), "episode 1");
     }
 }
