@@ -10,6 +10,7 @@ use super::common::{band_series, ci, ci_json, fmt_ci, line_series, markdown_tabl
 use super::{Ctx, Scale};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, HeatPanel};
 use crate::report::{Cell, Report, Table};
 use crate::results::{CsvTable, Derived, Section};
@@ -19,7 +20,9 @@ use crate::{Error, Result, rng, seeds, stats};
 use serde_json::json;
 
 /// The chapter's settings for 13.6.1, plus the multi-seed setting.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Episodes per run (100,000).
     pub episodes: usize,
@@ -29,10 +32,55 @@ pub struct Config {
     pub gamma: f64,
     /// The learning curve records the mean return of the last this many episodes, every this
     /// many episodes (100).
+    #[serde(skip)]
     pub every: usize,
     /// Runs for the statistics.
     pub seeds: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "MC control (faithful)",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value: "faithful.expected_return",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.optimal_return",
+            label: "optimal policy",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "faithful_mean",
+            what: "100-episode mean return",
+            skip: 1,
+            level: -0.15,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "MC control (corrected)",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value: "corrected.expected_return",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.optimal_return",
+            label: "optimal policy",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "corrected_mean",
+            what: "100-episode mean return",
+            skip: 1,
+            level: -0.15,
+            above: true,
+        },
+    },
+];
 
 /// The chapter's loop; 100 runs of each variant.
 pub const CONFIG: Config = Config {
@@ -247,17 +295,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         (Indexing::Faithful, "faithful"),
         (Indexing::Corrected, "corrected"),
     ];
-    let mut runs = Vec::new();
-    for &(ix, name) in &variants {
-        let pb = crate::progress::bar(cfg.seeds as u64, name);
-        runs.push(seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, s| train(&cfg, ix, s),
-            || pb.inc(1),
-        )?);
-        pb.finish_and_clear();
-    }
+    let runs = seeds::Grid::new("13.6.1", ctx.seed, &variants, cfg.seeds)
+        .collect(|&(ix, _), r| train(&cfg, ix, r.seed))?;
 
     let mut policy_csv = Table::new(
         "policy",
@@ -407,10 +446,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ]);
     }
 
-    report.scalar(
-        "config",
-        json!({"episodes": cfg.episodes, "epsilon": cfg.epsilon, "gamma": cfg.gamma, "seeds": cfg.seeds}),
-    );
+    report.scalar("config", cfg);
     report.scalar(
         "chapter_claim",
         "near-optimal policy (hit below ~17, stick above)",

@@ -5,6 +5,7 @@
 
 use super::common::{band_series, ci, fmt_ci, markdown_table};
 use super::{Ctx, Scale};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::tabular::td::{self, RandomWalk};
@@ -26,25 +27,70 @@ pub fn half_way(cfg: &Config) -> usize {
 }
 
 /// Settings of both experiments.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Independent runs (each with its own episodes, shared by all methods in the run).
     pub runs: usize,
     /// Episodes per run in the TD(0)/MC comparison.
     pub episodes: usize,
     /// TD(0) step sizes.
+    #[serde(skip)]
     pub td_alphas: Vec<f64>,
     /// Constant-α MC step sizes.
+    #[serde(skip)]
     pub mc_alphas: Vec<f64>,
     /// Episodes per run in the TD(λ) sweep (the error is averaged over them).
     pub lambda_episodes: usize,
     /// The λ values of the sweep.
+    #[serde(skip)]
     pub lambdas: Vec<f64>,
     /// The α grid of the sweep.
+    #[serde(skip)]
     pub lambda_alphas: Vec<f64>,
     /// A run whose |V| exceeds this has diverged (accumulating traces at large α·λ).
+    #[serde(skip)]
     pub divergence: f64,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "TD(0), α = 0.05",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "RMS error after 100 episodes",
+        value: "td0.05.final",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Text("0 (exact values)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "rms_curves",
+            filter: Some(("method", "TD(0) α=0.05")),
+            y: "mean",
+            what: "RMS error",
+            skip: 0,
+            level: 0.1,
+            above: false,
+        },
+    },
+    methods::MethodRow {
+        method: "constant-α MC, α = 0.02",
+        kind: ["model-free", "none", "on-policy"],
+        metric: "RMS error after 100 episodes",
+        value: "mc0.02.final",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Text("0 (exact values)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "rms_curves",
+            filter: Some(("method", "MC α=0.02")),
+            y: "mean",
+            what: "RMS error",
+            skip: 0,
+            level: 0.1,
+            above: false,
+        },
+    },
+];
 
 /// The full-scale settings.
 pub fn config() -> Config {
@@ -135,8 +181,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     };
     cfg.runs = ctx.seed_count(cfg.runs)?;
     let mut report = Report::new("13.6.2", "TD(0), constant-α MC and TD(λ) on random walks");
-    let cmp = seeds::run_parallel(ctx.seed, cfg.runs, |_, s| compare_run(&cfg, s), || {})?;
-    let lam = seeds::run_parallel(ctx.seed, cfg.runs, |_, s| lambda_run(&cfg, s), || {})?;
+    let over_runs = |label| seeds::Grid::new(label, ctx.seed, &[()], cfg.runs);
+    let cmp = over_runs("13.6.2 5-state")
+        .collect(|_, r| compare_run(&cfg, r.seed))?
+        .remove(0);
+    let lam = over_runs("13.6.2 19-state")
+        .collect(|_, r| lambda_run(&cfg, r.seed))?
+        .remove(0);
 
     let names: Vec<String> = cfg
         .td_alphas
@@ -247,10 +298,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         });
     }
 
-    report.scalar(
-        "config",
-        json!({"runs": cfg.runs, "episodes": cfg.episodes, "lambda_episodes": cfg.lambda_episodes}),
-    );
+    report.scalar("config", &cfg);
     report.scalar(
         "chapter_claim",
         "TD bootstraps: lower variance than MC, some bias; traces propagate credit faster",

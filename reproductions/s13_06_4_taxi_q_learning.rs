@@ -13,6 +13,7 @@ use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
 use crate::mdp::{TabularMdp, dp, exact};
+use crate::pages::{methods, threshold};
 use crate::report::npfmt::int_array;
 use crate::report::plot;
 use crate::report::{Cell, Report, Table};
@@ -23,7 +24,9 @@ use crate::{Error, Result, rng, seeds, stats};
 use serde_json::json;
 
 /// The chapter's settings for 13.6.4, plus the multi-seed and reference settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Training episodes per run (the chapter: 1000).
     pub episodes: usize,
@@ -36,10 +39,56 @@ pub struct Config {
     /// Runs for the multi-seed statistics.
     pub seeds: usize,
     /// Value-iteration stopping threshold for Q*.
+    #[serde(skip)]
     pub vi_theta: f64,
     /// Two actions count as equally optimal when their Q* differ by less than this.
+    #[serde(skip)]
     pub tie_tolerance: f64,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "Q-learning (faithful)",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value: "faithful.last100",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.eps_greedy_return",
+            label: "optimal policy played ε-greedily",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "faithful_mean",
+            what: "return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Q-learning (corrected)",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value: "corrected.last100",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.eps_greedy_return",
+            label: "optimal policy played ε-greedily",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y: "corrected_mean",
+            what: "return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+];
 
 /// The chapter's 13.6.4 loop and our references.
 pub const CONFIG: Config = Config {
@@ -236,17 +285,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let residual = bellman_residual(&r, cfg.gamma);
 
     let variants = [Variant::Faithful, Variant::Corrected];
-    let mut runs: Vec<Vec<TaxiRun>> = Vec::new();
-    for &variant in &variants {
-        let pb = crate::progress::bar(cfg.seeds as u64, variant.name());
-        runs.push(seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, seed| train(&cfg, variant, seed),
-            || pb.inc(1),
-        )?);
-        pb.finish_and_clear();
-    }
+    let runs: Vec<Vec<TaxiRun>> = seeds::Grid::new("13.6.4", ctx.seed, &variants, cfg.seeds)
+        .collect(|&variant, r| train(&cfg, variant, r.seed))?;
 
     // Exact references from the start distribution.
     let opt_policy: Vec<usize> = (0..N_STATES)
@@ -437,11 +477,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
     }
 
-    report.scalar(
-        "config",
-        json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma,
-               "epsilon": cfg.epsilon, "seeds": cfg.seeds}),
-    );
+    report.scalar("config", cfg);
     report.scalar("chapter_snippet", CHAPTER_SNIPPET);
     report.scalar("chapter_claim_last_100", "~8-10 per episode");
     report.scalar("variants", variant_json);

@@ -18,6 +18,7 @@
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng;
@@ -51,6 +52,54 @@ pub struct Config {
     /// Config A and config B.
     pub configs: Vec<RunConfig>,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "PPO, config A",
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value: "ours.A.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "chapter.A.eval",
+            label: "the chapter's single run",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("config", "A")),
+            seed: "seed",
+            steps: threshold::Steps::Column("timesteps"),
+            y: "ep_rew_mean",
+            what: "ep_rew_mean",
+            window: 1,
+            level: -400.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "PPO, config B",
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value: "ours.B.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "chapter.B.eval",
+            label: "the chapter's single run",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("config", "B")),
+            seed: "seed",
+            steps: threshold::Steps::Column("timesteps"),
+            y: "ep_rew_mean",
+            what: "ep_rew_mean",
+            window: 1,
+            level: -400.0,
+            above: true,
+        },
+    },
+];
 
 impl Config {
     /// The chapter's settings (`Full`: 20 seeds) or a seconds-long version of the same code path
@@ -173,44 +222,26 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "PPO (stable-baselines3 semantics) on Pendulum-v1",
     );
     let group = crate::progress::multi();
-    let overall = group.add(crate::progress::bar((n * k) as u64, "13.8.2-ppo"));
     // B runs take about three times as long as A runs: start them first so that both cores
-    // stay busy to the end. Results are put back in (config, seed) order.
-    let order: Vec<(usize, usize)> = (0..k)
-        .rev()
-        .flat_map(|c| (0..n).map(move |s| (c, s)))
-        .collect();
-    let done = crate::seeds::run_parallel(
-        ctx.seed,
-        n * k,
-        |job, _| {
-            let (c, s) = order[job];
-            let rc = &cfg.configs[c];
-            let seed = rng::run_seed(ctx.seed, s);
+    // stay busy to the end.
+    let b_first: Vec<usize> = (0..k).rev().collect();
+    let runs: Vec<Vec<Run>> = crate::seeds::Grid::new("13.8.2-ppo", ctx.seed, &cfg.configs, n)
+        .variant_order(&b_first)
+        .in_group(&group)
+        .collect(|rc, at| {
             let pb = crate::progress::run_bar(
                 &group,
                 rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
                     * rc.ppo.rollout_size() as u64,
-                &format!("{} seed {seed}", rc.name),
+                &format!("{} seed {}", rc.name, at.seed),
             );
-            let r = run_one(rc, seed, |t, rew| {
+            let r = run_one(rc, at.seed, |t, rew| {
                 pb.set_position(t);
                 pb.set_message(format!("ep_rew_mean {rew:.1}"));
             });
             pb.finish_and_clear();
-            r.map(|r| ((c, s), r))
-        },
-        || overall.inc(1),
-    )?;
-    overall.finish_and_clear();
-    let mut runs: Vec<Vec<Option<Run>>> = vec![vec![None; n]; k];
-    for ((c, s), r) in done {
-        runs[c][s] = Some(r);
-    }
-    let runs: Vec<Vec<Run>> = runs
-        .into_iter()
-        .map(|v| v.into_iter().map(|r| r.expect("every job ran")).collect())
-        .collect();
+            r
+        })?;
 
     let mut progress = Table::new("progress", &["config", "seed", "timesteps", "ep_rew_mean"]);
     let mut eval = Table::new("eval", &["config", "seed", "mean_reward", "std_reward"]);

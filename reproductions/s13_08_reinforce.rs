@@ -23,6 +23,7 @@
 use super::{Ctx, Scale};
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -126,6 +127,67 @@ pub struct Config {
     /// Moving-average window of the figures (updates).
     pub smooth: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "REINFORCE with baseline (faithful)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "faithful.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("variant", "faithful")),
+            seed: "seed",
+            steps: threshold::Steps::PerRow("update", 1200.0),
+            y: "avg_reward",
+            what: "reward per 300-step episode, 10-update mean",
+            window: 10,
+            level: -1000.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "REINFORCE with baseline (corrected)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "corrected.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("variant", "corrected")),
+            seed: "seed",
+            steps: threshold::Steps::PerRow("update", 1200.0),
+            y: "avg_reward",
+            what: "reward per 300-step episode, 10-update mean",
+            window: 10,
+            level: -1000.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "REINFORCE with baseline (corrected, cut bootstrapped)",
+        kind: ["model-free", "policy gradient", "on-policy"],
+        metric: "deterministic return per 200 steps",
+        value: "bootstrapped.eval",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::None,
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("variant", "bootstrapped")),
+            seed: "seed",
+            steps: threshold::Steps::PerRow("update", 1200.0),
+            y: "avg_reward",
+            what: "reward per 300-step episode, 10-update mean",
+            window: 10,
+            level: -1000.0,
+            above: true,
+        },
+    },
+];
 
 impl Config {
     /// `Full`: the chapter's 3,000 updates for `faithful`, `corrected` and `bootstrapped`, 10
@@ -272,32 +334,17 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "13.8.2-reinforce",
         "REINFORCE with a learned baseline on Pendulum-v1",
     );
-    let jobs = n * VARIANTS.len();
-    let bar = crate::progress::bar(jobs as u64, "13.8.2");
     // Longest jobs first (faithful and corrected), so the short ones fill the gaps at the end.
-    let order: Vec<usize> = {
-        let mut o: Vec<usize> = (0..jobs).collect();
-        o.sort_by_key(|&j| std::cmp::Reverse(cfg.updates_of(VARIANTS[j / n])));
+    let longest_first: Vec<usize> = {
+        let mut o: Vec<usize> = (0..VARIANTS.len()).collect();
+        o.sort_by_key(|&v| std::cmp::Reverse(cfg.updates_of(VARIANTS[v])));
         o
     };
-    let mut runs: Vec<Option<Run>> = vec![None; jobs];
-    let done = crate::seeds::run_parallel(
-        ctx.seed,
-        jobs,
-        |k, _| {
-            let j = order[k];
-            let (v, s) = (VARIANTS[j / n], j % n);
-            run_one(v, rng::run_seed(ctx.seed, s), &cfg).map(|r| (j, r))
-        },
-        || bar.inc(1),
-    )?;
-    bar.finish_and_clear();
-    for (j, r) in done {
-        runs[j] = Some(r);
-    }
-    let runs: Vec<Run> = runs
+    let runs: Vec<Run> = crate::seeds::Grid::new("13.8.2", ctx.seed, &VARIANTS, n)
+        .variant_order(&longest_first)
+        .collect(|&v, at| run_one(v, at.seed, &cfg))?
         .into_iter()
-        .map(|r| r.expect("every job ran"))
+        .flatten()
         .collect();
 
     let mut progress = Table::new(

@@ -10,10 +10,11 @@ use super::{Ctx, Scale};
 use crate::Result;
 use crate::bandit::{Learner, Strategy, lai_robbins_constant};
 use crate::env::{Env, GaussianBandit};
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::stats::{self, Interval};
-use crate::{progress, rng, seeds};
+use crate::{rng, seeds};
 use serde_json::json;
 
 /// The experiment's settings.
@@ -32,6 +33,58 @@ pub struct Config {
     /// The strategies, the chapter's two first.
     pub strategies: Vec<Strategy>,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "ε-greedy, decaying ε",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "epsilon_greedy.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+    methods::MethodRow {
+        method: "softmax, decaying τ",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "softmax.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+    methods::MethodRow {
+        method: "UCB1",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "ucb1.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+    methods::MethodRow {
+        method: "Thompson sampling",
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value: "thompson.regret",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    },
+];
 
 /// The chapter's settings plus our additions, at `scale`.
 pub fn config(scale: Scale) -> Config {
@@ -176,15 +229,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| strategy | regret at t = 1000 (95% CI) | median | pulls on the best arm | regret at t = LONG (95% CI) | d regret / d ln t, last doubling | runs stuck off the best arm at the end |\n|---|---|---|---|---|---|---|\n",
     )
     .replace("LONG", &cfg.long_pulls.to_string());
-    let total = (cfg.strategies.len() * (cfg.runs + cfg.long_runs)) as u64;
-    let pb = progress::bar(total, "13.9.1 runs");
     for &s in &cfg.strategies {
-        let runs = seeds::run_parallel(
-            ctx.seed,
-            cfg.runs,
-            |_, seed| run_one(&cfg, s, seed, cfg.pulls, 1),
-            || pb.inc(1),
-        )?;
+        let runs = seeds::Grid::new(s.name(), ctx.seed, &[s], cfg.runs)
+            .collect(|&s, r| run_one(&cfg, s, r.seed, cfg.pulls, 1))?
+            .remove(0);
         let b = bands(&runs);
         for (i, iv) in b.iter().enumerate() {
             regret_table.push(vec![
@@ -228,12 +276,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         // The longer horizon, on seeds disjoint from the short runs.
         let every = 100;
         let long_base = ctx.seed + 1_000_000;
-        let long = seeds::run_parallel(
-            long_base,
-            cfg.long_runs,
-            |_, seed| run_one(&cfg, s, seed, cfg.long_pulls, every),
-            || pb.inc(1),
-        )?;
+        let long = seeds::Grid::new(s.name(), long_base, &[s], cfg.long_runs)
+            .collect(|&s, r| run_one(&cfg, s, r.seed, cfg.long_pulls, every))?
+            .remove(0);
         let lb = bands(&long);
         for (i, iv) in lb.iter().enumerate() {
             long_table.push(vec![
@@ -312,7 +357,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }),
         );
     }
-    pb.finish_and_clear();
 
     let mut bound = Table::new("lai_robbins", &["t", "bound"]);
     let bound_at = |t: f64| c * crate::math::ln(t);

@@ -11,17 +11,20 @@ use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
+use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
 use crate::stats;
 use crate::tabular::{QTable, validate};
-use crate::{Error, Result, progress, rng, seeds};
+use crate::{Error, Result, rng, seeds};
 use rand::RngExt;
 use serde_json::json;
 
 /// The settings (13.6.3's, plus the evaluation cap).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Training episodes.
     pub episodes: usize,
@@ -37,8 +40,47 @@ pub struct Config {
     /// greedy policy can loop).
     pub eval_cap: usize,
     /// Step cap per training episode; reaching it is an error.
+    #[serde(skip)]
     pub max_steps: usize,
 }
+
+/// This section's rows of the 13.10.1 method table.
+pub const METHODS: &[methods::MethodRow] = &[
+    methods::MethodRow {
+        method: "Q-learning, unshielded",
+        kind: ["model-free", "none", "off-policy"],
+        metric: "cliff falls during training",
+        value: "unshielded.falls",
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Text("0 (none is needed to learn the optimal path)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: Some(("variant", "unshielded")),
+            y: "return_mean",
+            what: "training return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+    methods::MethodRow {
+        method: "Q-learning, shielded",
+        kind: ["model for the shield", "none", "off-policy"],
+        metric: "seeds without a cliff fall in training",
+        value: "shielded.no_fall_seeds",
+        over: methods::Over::Exact,
+        reference: methods::Reference::Text("all seeds (none is needed to learn the optimal path)"),
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: Some(("variant", "shielded")),
+            y: "return_mean",
+            what: "training return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    },
+];
 
 /// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
@@ -191,7 +233,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "13.9.2",
         "A safety shield for Q-learning on CliffWalking-v1",
     );
-    let pb = progress::bar(2 * cfg.seeds as u64, "13.9.2 seeds");
     let mut curves = Table::new(
         "curves",
         &[
@@ -226,12 +267,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| learner | cliff falls in training (mean per seed, 95% CI) | seeds with no fall | mean training return per episode | greedy return, as deployed | greedy return, shield removed |\n|---|---|---|---|---|---|\n",
     );
     for (name, shield) in [("unshielded", false), ("shielded", true)] {
-        let runs = seeds::run_parallel(
-            ctx.seed,
-            cfg.seeds,
-            |_, s| train(&cfg, shield, s),
-            || pb.inc(1),
-        )?;
+        let runs = seeds::Grid::new(name, ctx.seed, &[shield], cfg.seeds)
+            .collect(|&shield, r| train(&cfg, shield, r.seed))?
+            .remove(0);
         let returns: Vec<Vec<f64>> = runs.iter().map(|r| r.returns.clone()).collect();
         let falls: Vec<Vec<f64>> = runs.iter().map(|r| r.falls.clone()).collect();
         let rb = stats::curve_bands(&returns);
@@ -329,8 +367,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }),
         );
     }
-    pb.finish_and_clear();
-    report.scalar("config", json!({"episodes": cfg.episodes, "alpha": cfg.alpha, "gamma": cfg.gamma, "epsilon": cfg.epsilon, "seeds": cfg.seeds, "eval_cap": cfg.eval_cap}));
+    report.scalar("config", cfg);
     report.scalar("learners", per_variant);
     report.scalar(
         "exact",
