@@ -190,7 +190,10 @@ fn panel(
     lo: f64,
     hi: f64,
 ) -> HeatPanel {
-    let sums: Vec<u8> = (12..=21u8).rev().collect();
+    // Without a usable ace the player also acts on sums 4 to 11, where the faithful loop's
+    // indexing aliases rows: the figure shows them. With a usable ace the sum is at least 12.
+    let low = if ace { 12 } else { 4 };
+    let sums: Vec<u8> = (low..=21u8).rev().collect();
     let mut values = Vec::new();
     let mut labels = Vec::new();
     for &s in &sums {

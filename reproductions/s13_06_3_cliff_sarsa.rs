@@ -526,6 +526,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 sarsa,
                 ql,
                 super::common::line_series("best ε-soft policy (exact)", &vec![r.v_soft[START]; cfg.episodes], x),
+                // The page compares the learners with the optimal (edge) path walked under the
+                // same exploration: draw that exact return too.
+                super::common::line_series(
+                    "optimal policy under ε = 0.1 exploration (exact)",
+                    &vec![r.v_opt_soft[START]; cfg.episodes],
+                    x,
+                ),
             ],
             false,
         )?,

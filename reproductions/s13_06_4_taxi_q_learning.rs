@@ -525,6 +525,23 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             false,
         )?,
     );
+    let mut seeds_series = vec![
+        band_series("faithful (truncation ignored)", &rs(0), x),
+        band_series("corrected (200-step limit)", &rs(1), x),
+        line_series(
+            "ε-greedy optimum (exact)",
+            &vec![eps_greedy_return; cfg.episodes],
+            x,
+        ),
+        line_series(
+            "greedy optimum (exact)",
+            &vec![optimal_return_undiscounted; cfg.episodes],
+            x,
+        ),
+    ];
+    // Early episodes lose hundreds; the two exact references differ by a few points. Show the
+    // range where the learners meet them, with the early episodes on the lower edge.
+    plot::clip_below(&mut seeds_series, FIGURE_FLOOR);
     report.figure(
         "learning_curve_seeds",
         "Return per episode (moving average over 20 episodes), mean over seeds with 95% bands.",
@@ -532,20 +549,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             &format!("Q-learning on Taxi-v3, {} seeds", cfg.seeds),
             "episode",
             "total reward (20-episode moving average)",
-            &[
-                band_series("faithful (truncation ignored)", &rs(0), x),
-                band_series("corrected (200-step limit)", &rs(1), x),
-                line_series(
-                    "ε-greedy optimum (exact)",
-                    &vec![eps_greedy_return; cfg.episodes],
-                    x,
-                ),
-                line_series(
-                    "greedy optimum (exact)",
-                    &vec![optimal_return_undiscounted; cfg.episodes],
-                    x,
-                ),
-            ],
+            &seeds_series,
             false,
         )?,
     );
@@ -591,6 +595,10 @@ fn action_sets(j: &serde_json::Value, what: &str) -> Result<Vec<Vec<usize>>> {
 
 /// How closely the page claims Q* satisfies the Bellman optimality equation.
 const BELLMAN_TOLERANCE: f64 = 1e-9;
+
+/// Lower edge of the over-seeds figure (reward units): both exact references and the last
+/// episodes of both loops lie well above it.
+const FIGURE_FLOOR: f64 = -30.0;
 
 /// The values and claims of the 13.6.4 page, from the committed per-seed table and summary.
 pub fn derive(s: &Section) -> Result<Derived> {

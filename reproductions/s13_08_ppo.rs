@@ -281,6 +281,27 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ),
         });
     }
+    // The page is about matching stable-baselines3: its committed curves go on the same axes.
+    let sb3 = sb3_table("ppo_sb3_progress.csv")?;
+    for rc in &cfg.configs {
+        let t = sb3.filter("config", rc.name)?;
+        let curves = t.f64s_by("seed", "ep_rew_mean")?;
+        let steps = t.f64s_by("seed", "timesteps")?;
+        let (Some(xs), false) = (steps.first(), curves.is_empty()) else {
+            continue;
+        };
+        let bands = stats::curve_bands(&curves);
+        series.push(Series {
+            name: format!("stable-baselines3, config {}", rc.name),
+            points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
+            band: Some(
+                xs.iter()
+                    .zip(&bands)
+                    .map(|(&x, b)| (x, b.low, b.high))
+                    .collect(),
+            ),
+        });
+    }
     report.scalar("configs", serde_json::Value::Object(summary));
     report.scalar("seeds", n);
     report.table(progress);

@@ -37,7 +37,9 @@ pub struct GridCell {
 
 /// A rows × cols grid of cells (row 0 at the top) with arrows and labels, under `title`.
 pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result<String> {
-    const CELL: i32 = 110;
+    // 90 px cells keep CliffWalking's 12 columns (1100 px) inside the book's column, so the
+    // labels are shown at their size.
+    const CELL: i32 = 90;
     const TOP: i32 = 40;
     const MARGIN: i32 = 10;
     let (w, h) = (
@@ -49,12 +51,12 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
         let root = SVGBackend::with_string(&mut svg, (w as u32, h as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let centre = Pos::new(HPos::Center, VPos::Center);
-        let title_style = TextStyle::from(("sans-serif", 16).into_font())
+        let title_style = TextStyle::from(("sans-serif", 18).into_font())
             .color(&BLACK)
             .pos(centre);
         root.draw(&Text::new(title.to_string(), (w / 2, TOP / 2), title_style))
             .map_err(err)?;
-        let label_style = TextStyle::from(("sans-serif", 14).into_font())
+        let label_style = TextStyle::from(("sans-serif", AXIS_FONT).into_font())
             .color(&BLACK)
             .pos(centre);
         for (i, cell) in cells.iter().enumerate().take(rows * cols) {
@@ -78,7 +80,7 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
             if let Some((dx, dy)) = cell.arrow {
                 let len = f64::from(CELL) * 0.3;
                 let (ex, ey) = ((dx * len) as i32, (-dy * len) as i32);
-                let (from, to) = ((cx - ex, cy - 12 - ey), (cx + ex, cy - 12 + ey));
+                let (from, to) = ((cx - ex, cy - 10 - ey), (cx + ex, cy - 10 + ey));
                 let style = if dark { WHITE } else { PALETTE[0] }.stroke_width(3);
                 root.draw(&PathElement::new(vec![from, to], style))
                     .map_err(err)?;
@@ -94,7 +96,7 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
                         .map_err(err)?;
                 }
             }
-            let ly = if cell.arrow.is_some() { cy + 28 } else { cy };
+            let ly = if cell.arrow.is_some() { cy + 24 } else { cy };
             root.draw(&Text::new(
                 cell.label.clone(),
                 (cx, ly),
@@ -138,6 +140,15 @@ pub fn tick_label(v: f64) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
+/// A tick label on an axis spanning `span`: a tick within a billionth of the span of zero is
+/// zero (the tick generator's float arithmetic leaves values such as -1.1e-16 there).
+pub fn axis_tick_label(v: f64, span: f64) -> String {
+    if v.abs() <= span.abs() * 1e-9 {
+        return "0".into();
+    }
+    tick_label(v)
+}
+
 /// Tick positions for a logarithmic axis over [lo, hi] (both > 0): 1, 2 and 5 times each power
 /// of ten inside the range, or only the powers of ten when that would give more than 12 ticks,
 /// or 1 to 9 times them when it would give fewer than 4. (Plotters' own log axis labels only
@@ -164,21 +175,27 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     }
 }
 
+/// Font size (plotters' units; the SVG gets 1/1.24 of it in px) of tick labels and legends:
+/// 14 gives 11.3 px, readable at the chart's natural width, which fits the book's column.
+const AXIS_FONT: u32 = 14;
 /// Height of one row of the legend strip under a [`line_chart`] (px).
-const LEGEND_ROW: u32 = 22;
+const LEGEND_ROW: u32 = 24;
+/// Width of the book's text column (px), `--content-max-width` in book/theme/rlbook.css: a
+/// wider figure is shown scaled down to it.
+pub const COLUMN_PX: u32 = 1150;
 /// Width of the chart (px); the legend wraps at it.
 const CHART_W: u32 = 720;
 /// Height of the plotting part of a [`line_chart`] (px).
 const CHART_H: u32 = 420;
 
 /// Legend entries laid out left to right in rows under the chart: (row, x offset) per entry.
-/// Widths are estimated from the name (about 7 px per character at the 13 px font).
+/// Widths are estimated from the name (about 7 px per character at the legend's font).
 fn legend_layout(names: &[&str]) -> Vec<(u32, u32)> {
     let (mut row, mut x) = (0u32, 70u32);
     names
         .iter()
         .map(|n| {
-            let w = 34 + 7 * n.chars().count() as u32 + 18;
+            let w = 34 + 8 * n.chars().count() as u32 + 18;
             if x + w > CHART_W - 10 && x > 70 {
                 row += 1;
                 x = 70;
@@ -266,26 +283,33 @@ fn chart(
             .margin_right(24)
             .x_label_area_size(40)
             .y_label_area_size(70);
+        let x_tick = |x: &f64| axis_tick_label(*x, x1 - x0);
+        let y_tick = |y: &f64| axis_tick_label(*y, y1 - y0);
+        // Over a count, only whole numbers get a label.
+        let x_count_tick = |x: &f64| {
+            if x.fract() == 0.0 {
+                axis_tick_label(*x, x1 - x0)
+            } else {
+                String::new()
+            }
+        };
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
                 let mut mesh = chart.configure_mesh();
                 mesh.x_desc(x_label)
                     .y_desc(y_label)
-                    .x_label_formatter(&|x| tick_label(*x))
-                    .y_label_formatter(&|y| tick_label(*y));
+                    .x_label_style(("sans-serif", AXIS_FONT))
+                    .y_label_style(("sans-serif", AXIS_FONT))
+                    .axis_desc_style(("sans-serif", AXIS_FONT + 1))
+                    .x_label_formatter(&x_tick)
+                    .y_label_formatter(&y_tick);
                 if counted {
                     // One label per whole number (plotters would otherwise put ten between two
                     // records), no fine grid between them.
                     mesh.x_labels((x1 - x0).round() as usize + 1)
                         .x_max_light_lines(0)
-                        .x_label_formatter(&|x| {
-                            if x.fract() == 0.0 {
-                                tick_label(*x)
-                            } else {
-                                String::new()
-                            }
-                        });
+                        .x_label_formatter(&x_count_tick);
                 }
                 mesh.draw().map_err(err)?;
                 for (i, s) in series.iter().enumerate() {
@@ -328,7 +352,7 @@ fn chart(
                     .map_err(err)?
             );
         }
-        let text = TextStyle::from(("sans-serif", 13).into_font())
+        let text = TextStyle::from(("sans-serif", AXIS_FONT).into_font())
             .color(&BLACK)
             .pos(Pos::new(HPos::Left, VPos::Center));
         for (i, &(row, x)) in layout.iter().enumerate() {
@@ -347,6 +371,20 @@ fn chart(
         root.present().map_err(err)?;
     }
     Ok(svg)
+}
+
+/// Clamps every point and band of `series` to at least `floor`, so that a chart's y-range
+/// shows the region the text discusses (early episodes far below it sit on the lower edge).
+pub fn clip_below(series: &mut [Series], floor: f64) {
+    for s in series {
+        for p in &mut s.points {
+            p.1 = p.1.max(floor);
+        }
+        for b in s.band.iter_mut().flatten() {
+            b.1 = b.1.max(floor);
+            b.2 = b.2.max(floor);
+        }
+    }
 }
 
 /// Whether text on `c` should be light: relative luminance (Rec. 709 weights) below 0.4.
@@ -432,10 +470,10 @@ fn diverging(x: f64, low: f64, high: f64) -> RGBColor {
 /// Panels of heatmaps side by side under one `title`, with axis labels `x_label` (under each
 /// panel) and `y_label` (left of each panel).
 pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel]) -> Result<String> {
-    const CELL: i32 = 30;
+    const CELL: i32 = 34;
     const TOP: i32 = 60;
     const LEFT: i32 = 70;
-    const GAP: i32 = 40;
+    const GAP: i32 = 30;
     let cols = panels.iter().map(|p| p.x_ticks.len()).max().unwrap_or(0) as i32;
     let rows = panels.iter().map(|p| p.y_ticks.len()).max().unwrap_or(0) as i32;
     if panels.is_empty() || cols == 0 || rows == 0 {
@@ -443,18 +481,22 @@ pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel])
     }
     let panel_w = LEFT + cols * CELL + GAP;
     let (w, h) = (panel_w * panels.len() as i32 + 10, TOP + rows * CELL + 60);
+    // A figure wider than the book's column is scaled down to it: size the type so that it is
+    // still at least 11 px there.
+    let shrink = (f64::from(w as u32) / f64::from(COLUMN_PX)).max(1.0);
+    let size = |base: f64| (base * shrink).ceil();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w as u32, h as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         let centre = Pos::new(HPos::Center, VPos::Center);
-        let big = TextStyle::from(("sans-serif", 16).into_font())
+        let big = TextStyle::from(("sans-serif", size(18.0)).into_font())
             .color(&BLACK)
             .pos(centre);
-        let small = TextStyle::from(("sans-serif", 11).into_font())
+        let small = TextStyle::from(("sans-serif", size(14.0)).into_font())
             .color(&BLACK)
             .pos(centre);
-        let mid = TextStyle::from(("sans-serif", 13).into_font())
+        let mid = TextStyle::from(("sans-serif", size(15.0)).into_font())
             .color(&BLACK)
             .pos(centre);
         root.draw(&Text::new(title.to_string(), (w / 2, 16), big))
@@ -564,6 +606,9 @@ mod tests {
         assert_eq!(tick_label(20000.0), "20000");
         assert_eq!(tick_label(500000.0), "500000");
         assert_eq!(tick_label(1e-7), "1e-7");
+        // Float noise at zero on an axis from -1 to 1 is zero, a small tick on a tiny axis is not.
+        assert_eq!(axis_tick_label(-1.1102230246251565e-16, 2.0), "0");
+        assert_eq!(axis_tick_label(1e-7, 1e-6), "1e-7");
     }
 
     #[test]
