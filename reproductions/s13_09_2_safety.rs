@@ -53,6 +53,7 @@ pub fn config(scale: Scale) -> Config {
     }
 }
 
+// ANCHOR: shield
 /// Whether the model says `a` in `s` keeps out of the cliff.
 pub fn safe(s: usize, a: usize) -> bool {
     cliff_walking::transition(s, a).1 != -100.0
@@ -81,6 +82,7 @@ fn select(q: &QTable, s: usize, eps: f64, shield: bool, rng: &mut Rng) -> usize 
         best_allowed(q, s, shield)
     }
 }
+// ANCHOR_END: shield
 
 /// One seed's training.
 struct Trained {

@@ -50,11 +50,13 @@ pub fn config(scale: Scale) -> Config {
 
 const N: usize = ShapingGrid::SIZE;
 
+// ANCHOR: potential
 /// Φ(s) = −(|x − 4| + |y − 4|) for s = 5x + y.
 pub fn potential(s: usize) -> f64 {
     let (x, y) = ((s / N) as f64, (s % N) as f64);
     -((x - 4.0).abs() + (y - 4.0).abs())
 }
+// ANCHOR_END: potential
 
 /// One learner's episodes.
 pub struct Learned {
@@ -96,9 +98,11 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
             let st = env.step(a)?;
             let mut r = st.reward;
             ret += st.reward;
+            // ANCHOR: shaping_term
             if shaped {
                 r += cfg.gamma * potential(st.obs) - potential(s);
             }
+            // ANCHOR_END: shaping_term
             // The chapter bootstraps from the goal's row too; it is never updated, so it
             // stays 0 and the update equals the terminal one.
             q.q_learning_update(s, a, r, st.obs, false, cfg.alpha, cfg.gamma)?;

@@ -120,6 +120,7 @@ impl Learner {
         })
     }
 
+    // ANCHOR: bandit_select
     /// The arm to pull at pull number `t` (1-based).
     pub fn select(&mut self, t: u64, rng: &mut Rng) -> usize {
         let k = self.q.len();
@@ -152,6 +153,7 @@ impl Learner {
                 }
                 k - 1
             }
+            // ANCHOR: ucb1
             Strategy::Ucb1 { c } => {
                 if let Some(a) = self.counts.iter().position(|&n| n == 0) {
                     return a;
@@ -162,6 +164,7 @@ impl Learner {
                 }
                 argmax(&self.probs)
             }
+            // ANCHOR_END: ucb1
             Strategy::GaussianThompson { prior_var } => {
                 for a in 0..k {
                     let precision = 1.0 / prior_var + self.counts[a] as f64;
@@ -172,6 +175,7 @@ impl Learner {
             }
         }
     }
+    // ANCHOR_END: bandit_select
 
     /// Records `reward` from `arm` (incremental sample average, as the chapter).
     pub fn update(&mut self, arm: usize, reward: f64) {

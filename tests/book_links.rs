@@ -20,7 +20,10 @@ fn targets(md: &str) -> Vec<String> {
         while let Some(i) = rest.find("{{#include ") {
             let tail = &rest[i + 11..];
             let end = tail.find("}}").unwrap_or(tail.len());
-            out.push(tail[..end].trim().to_string());
+            // `path:anchor` includes a named region of the file (tests/book_listings.rs checks
+            // the anchor); the file must exist.
+            let target = tail[..end].trim();
+            out.push(target.split(':').next().unwrap_or(target).to_string());
             rest = &tail[end..];
         }
         if in_code {

@@ -155,7 +155,7 @@ fn plain_mdbook_with_the_command_preprocessor_builds_the_same_book() {
     assert!(differing.is_empty(), "pages differ: {differing:?}");
 }
 
-/// The page of `id`: `<id>.md`, else the page of the enclosing section (`13.7.2` → `13.7.md`).
+/// The page of `id`: `<id>.md`, else the page of the enclosing section (`13.8.2-ppo` → `13.8.2.md` if it had no page of its own).
 fn page_of(id: &str) -> Option<String> {
     let src = root().join("book/src");
     let mut candidate = id;

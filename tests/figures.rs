@@ -15,7 +15,6 @@ const AWAITING_FULL_RERUN: &[&str] = &[
     "results/13.8.2-ppo",
     "results/13.8.2-reinforce",
     "results/13.8.3",
-    "results/book/perf",
 ];
 
 fn root() -> &'static Path {
@@ -36,7 +35,9 @@ fn svgs(dir: &Path, out: &mut Vec<PathBuf>) {
 /// The text column's width: `--content-max-width` of the book's stylesheet.
 fn column_px() -> f64 {
     let css = std::fs::read_to_string(root().join("book/theme/rlbook.css")).unwrap();
-    let at = css.find("--content-max-width:").expect("the column width is set");
+    let at = css
+        .find("--content-max-width:")
+        .expect("the column width is set");
     let rest = &css[at + "--content-max-width:".len()..];
     let px = rest.trim_start().split("px").next().unwrap().trim();
     px.parse().unwrap()
@@ -128,7 +129,11 @@ fn every_figure_has_plain_tick_labels_and_legible_text() {
     let mut failing = Vec::new();
     let mut pending_clean: Vec<&str> = AWAITING_FULL_RERUN.to_vec();
     for f in &files {
-        let rel = f.strip_prefix(root()).unwrap().to_string_lossy().into_owned();
+        let rel = f
+            .strip_prefix(root())
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
         let dir = rel.rsplit_once('/').unwrap().0.to_string();
         let p = problems(f, column);
         if AWAITING_FULL_RERUN.contains(&dir.as_str()) {

@@ -1,7 +1,9 @@
-//! rlbook as an mdbook preprocessor: tags first ([`super::tags`]), then KaTeX. The same
+//! rlbook as an mdbook preprocessor: figures ([`super::figures`]), then the value tags
+//! ([`super::tags`]) and the version stamp ([`super::stamp`]), then KaTeX. The same
 //! [`Preprocessor`] runs in process for `rlbook book` and as the command `rlbook preprocess`
 //! for plain `mdbook build`/`mdbook serve`, so the two give the same pages.
 
+use super::figures::{self, Figure};
 use super::tags::{Store, expand_all};
 use anyhow::{Context, anyhow};
 use mdbook_preprocessor::book::{Book, BookItem};
@@ -12,7 +14,10 @@ use std::io::{Read, Write};
 /// The name under which book.toml declares the preprocessor (`[preprocessor.rlbook]`).
 pub const NAME: &str = "rlbook";
 
-/// Tags, then KaTeX with the options of `[preprocessor.rlbook.katex]`.
+/// The tag replaced by the list of figures.
+pub const FIGURES_TAG: &str = "{{#figures}}";
+
+/// Figures, tags and the stamp, then KaTeX with the options of `[preprocessor.rlbook.katex]`.
 pub struct Preprocessor;
 
 impl MdPreprocessor for Preprocessor {
@@ -23,14 +28,40 @@ impl MdPreprocessor for Preprocessor {
     fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
         let src = ctx.root.join(&ctx.config.book.src);
         let mut store = Store::new(&src.join("results"));
+        let stamp = super::stamp::stamp(&ctx.root);
         let mut failure = None;
+        // Figures first, over the whole book, so that the list of figures can name them all.
+        let mut all: Vec<Figure> = Vec::new();
+        book.for_each_mut(|item| {
+            if failure.is_some() {
+                return;
+            }
+            if let BookItem::Chapter(ch) = item
+                && let Some(path) = ch.source_path.clone()
+            {
+                let key = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let page = path.to_string_lossy().replace('\\', "/");
+                match figures::expand_page(&ch.content, &key, &page, &src) {
+                    Ok((text, figs)) => {
+                        ch.content = text;
+                        all.extend(figs);
+                    }
+                    Err(e) => failure = Some(anyhow!("{page}: {e}")),
+                }
+            }
+        });
+        let list = figures::list(&all);
         book.for_each_mut(|item| {
             if failure.is_some() {
                 return;
             }
             if let BookItem::Chapter(ch) = item {
+                ch.content = ch.content.replace(FIGURES_TAG, &list);
                 match expand_all(&ch.content, &mut store) {
-                    Ok(text) => ch.content = text,
+                    Ok(text) => ch.content = format!("{text}\n\n{stamp}\n"),
                     Err(e) => {
                         let page = ch
                             .source_path

@@ -5,7 +5,9 @@
 //! - `{{#claim <id> <name>}}` renders a claim of `results/<id>/claims.json`, and fails the build
 //!   when the claim does not hold on the committed results;
 //! - `{{#chapter <words>}}` marks the chapter's words or numbers (in quotation marks when
-//!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone.
+//!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone;
+//! - `{{#cite <key>}}` and `{{#references}}` link to and list the references
+//!   ([`super::references`]).
 //!
 //! [`Part`]: crate::report::values::Part
 
@@ -16,7 +18,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The opening of every tag this module expands.
-pub const TAG_NAMES: [&str; 3] = ["value", "claim", "chapter"];
+pub const TAG_NAMES: [&str; 5] = ["value", "claim", "chapter", "cite", "references"];
 
 /// Values and claims of the sections a page names, read once per build.
 #[derive(Debug, Default)]
@@ -95,6 +97,8 @@ impl Store {
                     Ok(c.text.clone())
                 }
             }
+            "cite" => super::references::cite(rest),
+            "references" => Ok(super::references::list()),
             other => Err(format!("unknown tag {other:?}")),
         }
     }

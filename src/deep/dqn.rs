@@ -378,6 +378,7 @@ impl Learner {
                 &mut self.q_next_online,
             );
         }
+        // ANCHOR: dqn_target
         self.y.clear();
         for i in 0..b {
             let row = &self.q_next[i * k..(i + 1) * k];
@@ -388,6 +389,8 @@ impl Learner {
             self.y
                 .push(batch.rewards[i] + self.gamma * next * (1.0 - batch.dones[i]));
         }
+        // ANCHOR_END: dqn_target
+        // ANCHOR: dqn_loss
         self.online
             .forward(&batch.states, b, &mut self.tape, &mut self.q);
         self.pred.clear();
@@ -395,6 +398,7 @@ impl Learner {
             .extend((0..b).map(|i| self.q[i * k + batch.actions[i]]));
         self.dpred.resize(b, 0.0);
         let l = loss::mse(&self.pred, &self.y, &mut self.dpred);
+        // ANCHOR_END: dqn_loss
         if !l.is_finite() {
             return Err(Error::NonFinite {
                 what: "DQN loss".to_string(),

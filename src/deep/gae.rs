@@ -45,6 +45,7 @@ pub fn gae(
             });
         }
     }
+    // ANCHOR: gae_recursion
     let mut acc = 0.0;
     for t in (0..n).rev() {
         let next_value = if t + 1 == n {
@@ -57,6 +58,7 @@ pub fn gae(
         acc = delta + gamma * lambda * live * acc;
         advantages[t] = acc;
     }
+    // ANCHOR_END: gae_recursion
     Ok(())
 }
 

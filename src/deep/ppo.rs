@@ -654,10 +654,12 @@ where
             vl += err * err;
             s.dvalue[k] = (self.cfg.vf_coef * 2.0 * err * inv_b) as f32;
         }
+        // ANCHOR: ppo_loss
         let policy_loss = pg * inv_b;
         let value_loss = vl * inv_b;
         let entropy = head.entropy(&self.net.log_std);
         let loss = policy_loss - self.cfg.ent_coef * entropy + self.cfg.vf_coef * value_loss;
+        // ANCHOR_END: ppo_loss
         if self.cfg.ent_coef != 0.0 {
             // −ent_coef·mean(H) with H independent of the state: dL/dlog σ_d = −ent_coef.
             for g in &mut s.gls {
@@ -716,6 +718,7 @@ struct MinibatchLog {
     clipped: usize,
 }
 
+// ANCHOR: ppo_clipped_surrogate
 /// The clipped surrogate of one sample, `min(A·ρ, A·clip(ρ, 1 − ε, 1 + ε))`, and its derivative
 /// with respect to ρ as autograd computes it: at a tie (ρ inside [1 − ε, 1 + ε], so both terms
 /// are equal) each side gets half the upstream gradient, and `clamp` passes gradient on its
@@ -739,6 +742,7 @@ pub fn clipped_surrogate(adv: f64, ratio: f64, eps: f64) -> (f64, f64) {
     };
     (l1.min(l2), w1 * adv + w2 * adv * clamp_grad)
 }
+// ANCHOR_END: ppo_clipped_surrogate
 
 /// Deterministic evaluation with SB3's semantics on `envs` stepped in lockstep (a `DummyVecEnv`
 /// freshly reset from `rngs`): actions are the clipped policy mean.

@@ -284,6 +284,7 @@ impl Reinforce {
             .critic
             .forward(&self.obs, n, &mut self.critic_tape)
             .to_vec();
+        // ANCHOR: reinforce_advantage
         let raw: Vec<f32> = returns.iter().zip(&values).map(|(r, v)| r - v).collect();
         let mean = raw.iter().map(|&x| f64::from(x)).sum::<f64>() / n as f64;
         let var = raw
@@ -297,7 +298,9 @@ impl Reinforce {
         let (mean32, std32) = (mean as f32, var.sqrt() as f32);
         let adv: Vec<f32> = raw.iter().map(|&x| (x - mean32) / (std32 + 1e-8)).collect();
         let adv_sum = pairwise_sum(&adv);
+        // ANCHOR_END: reinforce_advantage
 
+        // ANCHOR: reinforce_estimator
         // Actor.
         let outs = self.actor.forward(&self.obs, n, &mut self.tape).to_vec();
         let mut dout = vec![0.0f32; 2 * n];
@@ -324,6 +327,7 @@ impl Reinforce {
         } else {
             -sum_lp * f64::from(adv_sum)
         } - cfg.entropy_beta * avg_entropy;
+        // ANCHOR_END: reinforce_estimator
         if !actor_loss.is_finite() {
             return Err(Error::NonFinite {
                 what: "13.8.2 REINFORCE actor loss".into(),

@@ -55,6 +55,7 @@ pub struct Convergence {
     pub last_delta: f64,
 }
 
+// ANCHOR: policy_evaluation
 /// Iterative policy evaluation of the deterministic `policy`, in place on `v`, until a sweep
 /// changes no value by θ or more. Fails after `max_sweeps` sweeps or on a non-finite value.
 pub fn evaluate_policy(
@@ -89,7 +90,9 @@ pub fn evaluate_policy(
         sweeps: max_sweeps,
     })
 }
+// ANCHOR_END: policy_evaluation
 
+// ANCHOR: policy_improvement
 /// Makes `policy` greedy with respect to `v` in every non-terminal state; returns whether no
 /// action changed (the chapter's `policy_stable`).
 pub fn improve_policy(mdp: &TabularMdp, policy: &mut [usize], v: &[f64], gamma: f64) -> bool {
@@ -106,6 +109,7 @@ pub fn improve_policy(mdp: &TabularMdp, policy: &mut [usize], v: &[f64], gamma: 
     }
     stable
 }
+// ANCHOR_END: policy_improvement
 
 /// The greedy policy under `v` (action 0 in terminal states).
 pub fn greedy_policy(mdp: &TabularMdp, v: &[f64], gamma: f64) -> Vec<usize> {
@@ -165,6 +169,7 @@ pub fn policy_iteration(
     })
 }
 
+// ANCHOR: value_iteration_sweep
 /// One in-place value-iteration sweep V(s) ← max_a Q(s, a) over all non-terminal states;
 /// returns the largest change.
 pub fn value_iteration_sweep(mdp: &TabularMdp, v: &mut [f64], gamma: f64) -> f64 {
@@ -179,6 +184,7 @@ pub fn value_iteration_sweep(mdp: &TabularMdp, v: &mut [f64], gamma: f64) -> f64
     }
     delta
 }
+// ANCHOR_END: value_iteration_sweep
 
 /// In-place value iteration on `v` until a sweep changes no value by θ or more; `on_sweep` sees
 /// the values after every sweep. Fails after `max_sweeps` sweeps or on a non-finite value.

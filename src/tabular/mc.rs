@@ -89,6 +89,7 @@ impl McControl {
         self.q[b].max(self.q[b + 1])
     }
 
+    // ANCHOR: mc_control_episode
     /// One episode: ε-greedy play (a uniform draw below ε explores, as `np.random.rand() <
     /// epsilon`), then every-visit updates backwards with discount γ. Returns the episode's
     /// return (Blackjack pays only at the end).
@@ -135,6 +136,7 @@ impl McControl {
         }
         Ok(ret)
     }
+    // ANCHOR_END: mc_control_episode
 }
 
 #[cfg(test)]

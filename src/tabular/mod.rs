@@ -81,6 +81,7 @@ impl QTable {
         self.row(s).iter().all(|&q| q == 0.0)
     }
 
+    // ANCHOR: q_learning_update
     #[allow(clippy::too_many_arguments)]
     /// Q-learning: Q(s,a) += α [r + γ max_a' Q(s',a') − Q(s,a)], with no bootstrap when the
     /// transition terminated. Fails if the update makes Q non-finite.
@@ -101,7 +102,9 @@ impl QTable {
         };
         self.td_update(s, a, target, alpha)
     }
+    // ANCHOR_END: q_learning_update
 
+    // ANCHOR: sarsa_update
     /// SARSA: Q(s,a) += α [r + γ Q(s',a') − Q(s,a)], with no bootstrap when terminated.
     #[allow(clippy::too_many_arguments)]
     pub fn sarsa_update(
@@ -122,6 +125,7 @@ impl QTable {
         };
         self.td_update(s, a, target, alpha)
     }
+    // ANCHOR_END: sarsa_update
 
     /// Q(s,a) += α (target − Q(s,a)).
     #[inline]
@@ -139,6 +143,7 @@ impl QTable {
     }
 }
 
+// ANCHOR: epsilon_greedy
 /// ε-greedy as the chapter writes it: with probability ε a uniformly random action (which may
 /// be the greedy one), otherwise the greedy action with ties to the lowest index. One uniform
 /// draw decides, a second picks the random action.
@@ -150,6 +155,7 @@ pub fn epsilon_greedy(q: &QTable, s: usize, epsilon: f64, rng: &mut Rng) -> usiz
         q.greedy(s)
     }
 }
+// ANCHOR_END: epsilon_greedy
 
 /// Checks a learning rate α ∈ (0, 1], discount γ ∈ [0, 1] and exploration ε ∈ [0, 1].
 pub fn validate(alpha: f64, gamma: f64, epsilon: f64) -> Result<()> {

@@ -78,6 +78,7 @@ fn reward_of(walk: &Walk, t: usize) -> f64 {
     }
 }
 
+// ANCHOR: td0
 /// TD(0) on one episode: V(s) += α [r + V(s′) − V(s)], V of the terminals fixed at 0.
 /// `v` has n + 2 entries (terminals included).
 pub fn td0(v: &mut [f64], walk: &Walk, alpha: f64) {
@@ -86,7 +87,9 @@ pub fn td0(v: &mut [f64], walk: &Walk, alpha: f64) {
         v[s] += alpha * (reward_of(walk, t) + v[s2] - v[s]);
     }
 }
+// ANCHOR_END: td0
 
+// ANCHOR: constant_alpha_mc
 /// Constant-α every-visit Monte Carlo: V(s) += α [G − V(s)] after the episode (γ = 1, so G is
 /// the final reward for every step).
 pub fn constant_alpha_mc(v: &mut [f64], walk: &Walk, alpha: f64) {
@@ -94,7 +97,9 @@ pub fn constant_alpha_mc(v: &mut [f64], walk: &Walk, alpha: f64) {
         v[s] += alpha * (walk.reward - v[s]);
     }
 }
+// ANCHOR_END: constant_alpha_mc
 
+// ANCHOR: td_lambda
 /// Online TD(λ) with accumulating traces, γ = 1: after every step δ = r + V(s′) − V(s),
 /// e(s) ← e(s) + 1, V ← V + α δ e, e ← λ e. `e` is scratch of the same length as `v`.
 pub fn td_lambda(v: &mut [f64], e: &mut [f64], walk: &Walk, alpha: f64, lambda: f64) {
@@ -110,6 +115,7 @@ pub fn td_lambda(v: &mut [f64], e: &mut [f64], walk: &Walk, alpha: f64, lambda: 
         }
     }
 }
+// ANCHOR_END: td_lambda
 
 /// RMS error of V(1..=n) against the true values.
 pub fn rms(v: &[f64], truth: &[f64]) -> f64 {

@@ -1,0 +1,277 @@
+//! Numbered figures with captions and their sources, the list of figures, and the source line
+//! beside a table:
+//!
+//! - `{{#figure <id> <file.svg> data=<file>[,<file>…] code=<path>}}` … caption … `{{#endfigure}}`
+//!   draws `results/<id>/<file.svg>` as "Figure <page>-<n>" with the caption (Markdown, tags
+//!   allowed) and links to the data it was drawn from and the code that drew it;
+//! - `{{#sources <id> data=<file>[,<file>…] code=<path>}}` is that link line alone, for a table;
+//! - `{{#figures}}` is replaced by the list of every figure of the book.
+//!
+//! A data file without a `/` lives in `results/<id>/`; one with a `/` is a path from the book's
+//! source directory. Code paths are from the repository root and served under `code/` (links in
+//! book/src). Every named file must exist, so a figure cannot point at a stale or missing file.
+
+use std::path::Path;
+
+/// One numbered figure, for the list of figures.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Figure {
+    /// "13.6.1-1": the page's section, then the figure's place on the page.
+    pub number: String,
+    /// The page's source path (`13.6.1.md`), for links.
+    pub page: String,
+    /// The first sentence of the caption (Markdown, tags unexpanded).
+    pub summary: String,
+}
+
+impl Figure {
+    /// The HTML id of the figure on its page.
+    pub fn anchor(&self) -> String {
+        format!("fig-{}", self.number)
+    }
+}
+
+/// The tag that closes a figure's caption.
+pub const END: &str = "{{#endfigure}}";
+
+/// Where a tag's file arguments point.
+struct Sources {
+    data: Vec<String>,
+    code: Option<String>,
+}
+
+/// Parses `data=a,b code=path` and checks every file exists under the book's source `src`.
+fn sources(id: &str, args: &[&str], src: &Path) -> Result<Sources, String> {
+    let mut out = Sources {
+        data: Vec::new(),
+        code: None,
+    };
+    for arg in args {
+        if let Some(list) = arg.strip_prefix("data=") {
+            for f in list.split(',').filter(|f| !f.is_empty()) {
+                let path = if f.contains('/') {
+                    f.to_string()
+                } else {
+                    format!("results/{id}/{f}")
+                };
+                if !src.join(&path).is_file() {
+                    return Err(format!("no data file {path}"));
+                }
+                out.data.push(path);
+            }
+        } else if let Some(code) = arg.strip_prefix("code=") {
+            if !src.join("code").join(code).is_file() {
+                return Err(format!("no source file {code} (served as code/{code})"));
+            }
+            out.code = Some(code.to_string());
+        } else {
+            return Err(format!("unknown argument {arg:?} (data=… or code=…)"));
+        }
+    }
+    if out.data.is_empty() {
+        return Err("name the data it was drawn from (data=…)".into());
+    }
+    if out.code.is_none() {
+        return Err("name the code that made it (code=…)".into());
+    }
+    Ok(out)
+}
+
+fn file_name(path: &str) -> &str {
+    path.rsplit('/').next().unwrap_or(path)
+}
+
+/// The "Data: … · Code: …" line, as inline HTML.
+fn source_line(s: &Sources) -> String {
+    let data: Vec<String> = s
+        .data
+        .iter()
+        .map(|p| format!("<a href=\"{p}\">{}</a>", file_name(p)))
+        .collect();
+    let code = s.code.as_deref().unwrap_or_default();
+    format!(
+        "Data: {} · Code: <a href=\"code/{code}\"><code>{code}</code></a>",
+        data.join(", ")
+    )
+}
+
+/// The first sentence of `caption`: up to the first full stop that ends a sentence outside
+/// math and tags.
+pub fn first_sentence(caption: &str) -> String {
+    let chars: Vec<char> = caption.chars().collect();
+    let (mut in_math, mut depth) = (false, 0usize);
+    let mut i = 0;
+    while i < chars.len() {
+        match chars[i] {
+            '$' => in_math = !in_math,
+            '{' if chars.get(i + 1) == Some(&'{') => {
+                depth += 1;
+                i += 1;
+            }
+            '}' if chars.get(i + 1) == Some(&'}') => {
+                depth = depth.saturating_sub(1);
+                i += 1;
+            }
+            '.' if !in_math && depth == 0 && chars.get(i + 1).is_none_or(|c| c.is_whitespace()) => {
+                return chars[..=i].iter().collect::<String>().trim().to_string();
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    caption.trim().to_string()
+}
+
+/// Numbers the figures of one page (`key` is its section, e.g. `13.6.1`; `page` its source
+/// path) and expands its `{{#figure}}` and `{{#sources}}` tags; `src` is the book's source
+/// directory. Returns the page and its figures in order.
+pub fn expand_page(
+    text: &str,
+    key: &str,
+    page: &str,
+    src: &Path,
+) -> Result<(String, Vec<Figure>), String> {
+    let mut out = String::with_capacity(text.len());
+    let mut figures = Vec::new();
+    let mut rest = text;
+    while let Some(start) = rest.find("{{#") {
+        let Some(len) = rest[start..].find("}}") else {
+            break;
+        };
+        let body = &rest[start + 3..start + len];
+        let mut words = body.split_whitespace();
+        let kind = words.next().unwrap_or_default();
+        if kind != "figure" && kind != "sources" && kind != "endfigure" {
+            out += &rest[..start + len + 2];
+            rest = &rest[start + len + 2..];
+            continue;
+        }
+        if kind == "endfigure" {
+            return Err(format!("{END} without a figure before it"));
+        }
+        out += &rest[..start];
+        let after = &rest[start + len + 2..];
+        let (Some(id), Some(first)) = (words.next(), words.clone().next()) else {
+            return Err(format!("{{{{#{}}}}} takes <id> …", body.trim()));
+        };
+        match kind {
+            "sources" => {
+                let args: Vec<&str> = words.collect();
+                let s =
+                    sources(id, &args, src).map_err(|e| format!("{{{{#sources {id}}}}}: {e}"))?;
+                out += &format!("<p class=\"rlbook-sources\">{}</p>", source_line(&s));
+                rest = after;
+            }
+            "figure" => {
+                let svg = first;
+                let args: Vec<&str> = words.skip(1).collect();
+                let number = format!("{key}-{}", figures.len() + 1);
+                let what = format!("figure {number} ({svg})");
+                let svg_path = format!("results/{id}/{svg}");
+                if !svg.ends_with(".svg") || !src.join(&svg_path).is_file() {
+                    return Err(format!("{what}: no figure {svg_path}"));
+                }
+                let s = sources(id, &args, src).map_err(|e| format!("{what}: {e}"))?;
+                let end = after
+                    .find(END)
+                    .ok_or_else(|| format!("{what}: no {END} after it"))?;
+                let caption = after[..end].trim();
+                if caption.is_empty() {
+                    return Err(format!("{what}: a figure needs a caption"));
+                }
+                let fig = Figure {
+                    number: number.clone(),
+                    page: page.to_string(),
+                    summary: first_sentence(caption),
+                };
+                // Blank lines around the caption let Markdown (and the tags in it) render
+                // inside the HTML block.
+                out += &format!(
+                    "<figure class=\"rlbook-figure\" id=\"{}\">\n<img src=\"{svg_path}\" alt=\"Figure {number}\">\n<figcaption>\n\n**Figure {number}.** {caption}\n\n<span class=\"rlbook-sources\">{}</span>\n\n</figcaption>\n</figure>",
+                    fig.anchor(),
+                    source_line(&s)
+                );
+                figures.push(fig);
+                rest = &after[end + END.len()..];
+            }
+            _ => unreachable!("only figure and sources reach here"),
+        }
+    }
+    out += rest;
+    Ok((out, figures))
+}
+
+/// The Markdown list of every figure, for the `{{#figures}}` tag.
+pub fn list(figures: &[Figure]) -> String {
+    figures
+        .iter()
+        .map(|f| {
+            format!(
+                "- [Figure {}]({}#{}): {}\n",
+                f.number,
+                f.page,
+                f.anchor(),
+                f.summary
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn book() -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        let res = dir.path().join("results/x");
+        std::fs::create_dir_all(&res).unwrap();
+        std::fs::write(res.join("a.svg"), "<svg/>").unwrap();
+        std::fs::write(res.join("a.csv"), "x\n1\n").unwrap();
+        std::fs::create_dir_all(dir.path().join("code/src")).unwrap();
+        std::fs::write(dir.path().join("code/src/p.rs"), "fn main() {}").unwrap();
+        dir
+    }
+
+    #[test]
+    fn figures_are_numbered_in_page_order_with_their_sources() {
+        let dir = book();
+        let page = "A {{#value x v}}.\n\n{{#figure x a.svg data=a.csv code=src/p.rs}}\nLook at \
+                    the dip. Then the rest.\n{{#endfigure}}\n\n{{#figure x a.svg data=a.csv \
+                    code=src/p.rs}}\nSecond $a.b$ one.\n{{#endfigure}}\n{{#sources x data=a.csv \
+                    code=src/p.rs}}";
+        let (out, figs) = expand_page(page, "13.9", "13.9.md", dir.path()).unwrap();
+        assert_eq!(figs.len(), 2);
+        assert_eq!(figs[1].number, "13.9-2");
+        assert_eq!(figs[0].summary, "Look at the dip.");
+        assert_eq!(figs[1].summary, "Second $a.b$ one.");
+        assert!(
+            out.starts_with("A {{#value x v}}."),
+            "other tags stay: {out}"
+        );
+        assert!(out.contains("id=\"fig-13.9-1\""));
+        assert!(out.contains("**Figure 13.9-2.** Second"));
+        assert!(out.contains("<a href=\"results/x/a.csv\">a.csv</a>"));
+        assert!(out.contains("<a href=\"code/src/p.rs\">"));
+        assert!(!out.contains("endfigure"));
+        assert!(list(&figs).contains("[Figure 13.9-1](13.9.md#fig-13.9-1): Look at the dip."));
+    }
+
+    #[test]
+    fn missing_files_captions_and_sources_are_errors() {
+        let dir = book();
+        let d = dir.path();
+        let bad = [
+            "{{#figure x b.svg data=a.csv code=src/p.rs}}c{{#endfigure}}",
+            "{{#figure x a.svg data=b.csv code=src/p.rs}}c{{#endfigure}}",
+            "{{#figure x a.svg data=a.csv code=src/q.rs}}c{{#endfigure}}",
+            "{{#figure x a.svg data=a.csv}}c{{#endfigure}}",
+            "{{#figure x a.svg data=a.csv code=src/p.rs}}\n{{#endfigure}}",
+            "{{#figure x a.svg data=a.csv code=src/p.rs}} no end",
+            "{{#sources x code=src/p.rs}}",
+            "text {{#endfigure}}",
+        ];
+        for page in bad {
+            assert!(expand_page(page, "1", "1.md", d).is_err(), "{page}");
+        }
+    }
+}

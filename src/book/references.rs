@@ -1,0 +1,157 @@
+//! The papers and books each method comes from: `{{#cite <key>}}` on a page renders a link to
+//! the entry on the references page, and `{{#references}}` renders the list there. An unknown
+//! key fails the build, so a page cannot cite a missing entry.
+
+/// One entry of the references page.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reference {
+    /// The key pages cite it by.
+    pub key: &'static str,
+    /// How a citation reads ("Williams 1992").
+    pub short: &'static str,
+    /// The full entry (Markdown).
+    pub full: &'static str,
+}
+
+/// Every entry, in the order of the references page.
+pub const REFERENCES: &[Reference] = &[
+    Reference {
+        key: "bellman1957",
+        short: "Bellman 1957",
+        full: "R. Bellman. *Dynamic Programming.* Princeton University Press, 1957.",
+    },
+    Reference {
+        key: "howard1960",
+        short: "Howard 1960",
+        full: "R. A. Howard. *Dynamic Programming and Markov Processes.* MIT Press, 1960.",
+    },
+    Reference {
+        key: "sutton2018",
+        short: "Sutton and Barto 2018",
+        full: "R. S. Sutton and A. G. Barto. *Reinforcement Learning: An Introduction*, second edition. MIT Press, 2018.",
+    },
+    Reference {
+        key: "sutton1988",
+        short: "Sutton 1988",
+        full: "R. S. Sutton. Learning to predict by the methods of temporal differences. *Machine Learning* 3:9–44, 1988.",
+    },
+    Reference {
+        key: "rummery1994",
+        short: "Rummery and Niranjan 1994",
+        full: "G. A. Rummery and M. Niranjan. On-line Q-learning using connectionist systems. Technical report CUED/F-INFENG/TR 166, Cambridge University Engineering Department, 1994.",
+    },
+    Reference {
+        key: "watkins1992",
+        short: "Watkins and Dayan 1992",
+        full: "C. J. C. H. Watkins and P. Dayan. Q-learning. *Machine Learning* 8:279–292, 1992.",
+    },
+    Reference {
+        key: "mnih2015",
+        short: "Mnih et al. 2015",
+        full: "V. Mnih et al. Human-level control through deep reinforcement learning. *Nature* 518:529–533, 2015.",
+    },
+    Reference {
+        key: "vanhasselt2016",
+        short: "van Hasselt et al. 2016",
+        full: "H. van Hasselt, A. Guez and D. Silver. Deep reinforcement learning with double Q-learning. *AAAI*, 2016.",
+    },
+    Reference {
+        key: "wang2016",
+        short: "Wang et al. 2016",
+        full: "Z. Wang, T. Schaul, M. Hessel, H. van Hasselt, M. Lanctot and N. de Freitas. Dueling network architectures for deep reinforcement learning. *ICML*, 2016.",
+    },
+    Reference {
+        key: "williams1992",
+        short: "Williams 1992",
+        full: "R. J. Williams. Simple statistical gradient-following algorithms for connectionist reinforcement learning. *Machine Learning* 8:229–256, 1992.",
+    },
+    Reference {
+        key: "mnih2016",
+        short: "Mnih et al. 2016",
+        full: "V. Mnih et al. Asynchronous methods for deep reinforcement learning. *ICML*, 2016.",
+    },
+    Reference {
+        key: "schulman2016",
+        short: "Schulman et al. 2016",
+        full: "J. Schulman, P. Moritz, S. Levine, M. Jordan and P. Abbeel. High-dimensional continuous control using generalized advantage estimation. *ICLR*, 2016.",
+    },
+    Reference {
+        key: "schulman2017",
+        short: "Schulman et al. 2017",
+        full: "J. Schulman, F. Wolski, P. Dhariwal, A. Radford and O. Klimov. Proximal policy optimization algorithms. arXiv:1707.06347, 2017.",
+    },
+    Reference {
+        key: "raffin2021",
+        short: "Raffin et al. 2021",
+        full: "A. Raffin, A. Hill, A. Gleave, A. Kanervisto, M. Ernestus and N. Dormann. Stable-Baselines3: reliable reinforcement learning implementations. *Journal of Machine Learning Research* 22(268):1–8, 2021.",
+    },
+    Reference {
+        key: "thompson1933",
+        short: "Thompson 1933",
+        full: "W. R. Thompson. On the likelihood that one unknown probability exceeds another in view of the evidence of two samples. *Biometrika* 25:285–294, 1933.",
+    },
+    Reference {
+        key: "lai1985",
+        short: "Lai and Robbins 1985",
+        full: "T. L. Lai and H. Robbins. Asymptotically efficient adaptive allocation rules. *Advances in Applied Mathematics* 6:4–22, 1985.",
+    },
+    Reference {
+        key: "auer2002",
+        short: "Auer et al. 2002",
+        full: "P. Auer, N. Cesa-Bianchi and P. Fischer. Finite-time analysis of the multiarmed bandit problem. *Machine Learning* 47:235–256, 2002.",
+    },
+    Reference {
+        key: "alshiekh2018",
+        short: "Alshiekh et al. 2018",
+        full: "M. Alshiekh, R. Bloem, R. Ehlers, B. Könighofer, S. Niekum and U. Topcu. Safe reinforcement learning via shielding. *AAAI*, 2018.",
+    },
+    Reference {
+        key: "ng1999",
+        short: "Ng et al. 1999",
+        full: "A. Y. Ng, D. Harada and S. Russell. Policy invariance under reward transformations: theory and application to reward shaping. *ICML*, 1999.",
+    },
+    Reference {
+        key: "towers2024",
+        short: "Towers et al. 2024",
+        full: "M. Towers et al. Gymnasium: a standard interface for reinforcement learning environments. arXiv:2407.17032, 2024.",
+    },
+];
+
+/// The HTML id of an entry on the references page.
+pub fn anchor(key: &str) -> String {
+    format!("ref-{key}")
+}
+
+/// `{{#cite <key>}}`: a link to the entry on the references page.
+pub fn cite(key: &str) -> Result<String, String> {
+    let r = REFERENCES
+        .iter()
+        .find(|r| r.key == key)
+        .ok_or_else(|| format!("no reference {key:?} (see src/book/references.rs)"))?;
+    Ok(format!("[{}](references.md#{})", r.short, anchor(r.key)))
+}
+
+/// `{{#references}}`: the list, one anchored entry per line.
+pub fn list() -> String {
+    REFERENCES
+        .iter()
+        .map(|r| format!("- <span id=\"{}\"></span>{}\n", anchor(r.key), r.full))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn citations_link_to_their_entry_and_unknown_keys_fail() {
+        assert_eq!(
+            cite("williams1992").unwrap(),
+            "[Williams 1992](references.md#ref-williams1992)"
+        );
+        assert!(cite("nobody2000").is_err());
+        let keys: std::collections::BTreeSet<_> = REFERENCES.iter().map(|r| r.key).collect();
+        assert_eq!(keys.len(), REFERENCES.len(), "keys are unique");
+        assert!(list().contains("<span id=\"ref-ng1999\"></span>A. Y. Ng"));
+    }
+}
