@@ -677,6 +677,10 @@ pub fn performance_files(
     let mut ppo_table = String::from(
         "| config | stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up | target |\n|---|---|---|---|---|\n",
     );
+    // The PPO page's copy leaves out the project's target: readers get the measurement.
+    let mut ppo_reader = String::from(
+        "| config | stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|\n",
+    );
     for (config, update) in PPO_CONFIGS {
         let ours = match (benches.get(PPO_ROLLOUT), benches.get(update)) {
             (Some(r), Some(u)) => r.elements.map(|n| n / (r.median_s + u.median_s)),
@@ -711,9 +715,15 @@ pub fn performance_files(
             fmt_ratio(ratio),
             PPO_TARGET_RATIO
         )?;
+        writeln!(
+            ppo_reader,
+            "| {config} | {sb3_text} | {} | {} |",
+            sig3(ours),
+            fmt_ratio(ratio),
+        )?;
     }
     md += &ppo_table;
-    per_section.insert("13.8.2-ppo", ppo_table);
+    per_section.insert("13.8.2-ppo", ppo_reader);
 
     // DP and memory bandwidth.
     md += "\n### Value-iteration sweeps against memory bandwidth\n\n";
