@@ -412,7 +412,8 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
     report.figure(
         "value_iteration_convergence",
         "Largest change of V in each value-iteration sweep; the loop stops at the first sweep below θ.",
-        plot::line_chart(
+        // Sweeps are counted: whole-number ticks and a marker per sweep.
+        plot::line_chart_counted(
             "Value iteration: largest change per sweep",
             "sweep",
             "max |ΔV|",
@@ -421,7 +422,6 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
                 points: vi_deltas,
                 band: None,
             }],
-            false,
         )?,
     );
     Ok(report)

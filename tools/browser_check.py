@@ -27,6 +27,9 @@ import time
 DESKTOP = (1280, 900)
 PHONE = (390, 844)
 PAGE_TIMEOUT_S = 30.0
+TILE_HEIGHT = 1800
+# print.html holds every chapter: its first screens are enough to review.
+MAX_SHOT_HEIGHT = 18000
 
 # What the page itself reports: runs in the page after load and fonts.
 CHECKS_JS = r"""
@@ -226,20 +229,22 @@ def check(book, shots, chromium):
                 found += [f"[{width}px] broken image: {s}" for s in info["brokenImages"]]
                 if info["overflow"] > 1:
                     found.append(f"[{width}px] the page body overflows horizontally by {info['overflow']} px")
-            # The last pass was at the desktop width: keep its full-page screenshot.
+            # The last pass was at the desktop width: keep screenshots of the whole page, in
+            # tiles of one tall screen each (easier to review than one very long image).
             metrics = browser.send("Page.getLayoutMetrics", session=session)
-            size = metrics.get("cssContentSize") or metrics["contentSize"]
-            shot = browser.send(
-                "Page.captureScreenshot",
-                {
-                    "format": "png",
-                    "captureBeyondViewport": True,
-                    "clip": {"x": 0, "y": 0, "width": DESKTOP[0], "height": min(size["height"], 30000), "scale": 1},
-                },
-                session=session,
-            )
-            name = rel.replace("/", "_").removesuffix(".html") + ".png"
-            (shots / name).write_bytes(base64.b64decode(shot["data"]))
+            height = (metrics.get("cssContentSize") or metrics["contentSize"])["height"]
+            stem = rel.replace("/", "_").removesuffix(".html")
+            for k, y in enumerate(range(0, int(min(height, MAX_SHOT_HEIGHT)), TILE_HEIGHT)):
+                shot = browser.send(
+                    "Page.captureScreenshot",
+                    {
+                        "format": "png",
+                        "captureBeyondViewport": True,
+                        "clip": {"x": 0, "y": y, "width": DESKTOP[0], "height": min(TILE_HEIGHT, height - y), "scale": 1},
+                    },
+                    session=session,
+                )
+                (shots / f"{stem}-{k + 1:02d}.png").write_bytes(base64.b64decode(shot["data"]))
             problems += [f"{rel}: {p}" for p in dict.fromkeys(found)]
             lines.append(f"{rel}: {info['formulas']} formulas, {info['figures']} figures, {'ok' if not found else 'PROBLEMS'}")
     finally:

@@ -56,7 +56,8 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
             .pos(centre);
         root.draw(&Text::new(title.to_string(), (w / 2, TOP / 2), title_style))
             .map_err(err)?;
-        let label_style = TextStyle::from(("sans-serif", AXIS_FONT).into_font())
+        // A step above the axes' type: the values are what a grid figure is read for.
+        let label_style = TextStyle::from(("sans-serif", AXIS_FONT + 1).into_font())
             .color(&BLACK)
             .pos(centre);
         for (i, cell) in cells.iter().enumerate().take(rows * cols) {
@@ -78,9 +79,10 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
             let dark = is_dark(cell.fill);
             let ink = if dark { WHITE } else { BLACK };
             if let Some((dx, dy)) = cell.arrow {
-                let len = f64::from(CELL) * 0.3;
+                // The arrow sits in the upper part of the cell, clear of the label under it.
+                let len = f64::from(CELL) * 0.26;
                 let (ex, ey) = ((dx * len) as i32, (-dy * len) as i32);
-                let (from, to) = ((cx - ex, cy - 10 - ey), (cx + ex, cy - 10 + ey));
+                let (from, to) = ((cx - ex, cy - 14 - ey), (cx + ex, cy - 14 + ey));
                 let style = if dark { WHITE } else { PALETTE[0] }.stroke_width(3);
                 root.draw(&PathElement::new(vec![from, to], style))
                     .map_err(err)?;
@@ -96,7 +98,7 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
                         .map_err(err)?;
                 }
             }
-            let ly = if cell.arrow.is_some() { cy + 24 } else { cy };
+            let ly = if cell.arrow.is_some() { cy + 26 } else { cy };
             root.draw(&Text::new(
                 cell.label.clone(),
                 (cx, ly),
@@ -560,10 +562,12 @@ pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel])
                 mid.clone(),
             ))
             .map_err(err)?;
+            // Turned on its side left of the tick labels, so that it never runs into them.
             root.draw(&Text::new(
                 y_label.to_string(),
-                (x0 - 45, TOP + p.y_ticks.len() as i32 * CELL / 2),
-                small.clone(),
+                (x0 - 50, TOP + p.y_ticks.len() as i32 * CELL / 2),
+                mid.clone()
+                    .transform(plotters::style::FontTransform::Rotate270),
             ))
             .map_err(err)?;
         }
