@@ -598,7 +598,7 @@ const BELLMAN_TOLERANCE: f64 = 1e-9;
 
 /// Lower edge of the over-seeds figure (reward units): both exact references and the last
 /// episodes of both loops lie well above it.
-const FIGURE_FLOOR: f64 = -30.0;
+const FIGURE_FLOOR: f64 = -60.0;
 
 /// The values and claims of the 13.6.4 page, from the committed per-seed table and summary.
 pub fn derive(s: &Section) -> Result<Derived> {

@@ -271,7 +271,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let bands = stats::curve_bands(&curves);
         let xs: Vec<f64> = runs[c][0].progress.iter().map(|p| p.0 as f64).collect();
         series.push(Series {
-            name: format!("config {}", rc.name),
+            name: format!("rlbook, config {}", rc.name),
             points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
             band: Some(
                 xs.iter()
