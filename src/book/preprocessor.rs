@@ -59,7 +59,7 @@ impl MdPreprocessor for Preprocessor {
                 return;
             }
             if let BookItem::Chapter(ch) = item {
-                ch.content = ch.content.replace(FIGURES_TAG, &list);
+                ch.content = dedent_rust_blocks(&ch.content.replace(FIGURES_TAG, &list));
                 match expand_all(&ch.content, &mut store) {
                     Ok(text) => ch.content = format!("{text}\n\n{stamp}\n"),
                     Err(e) => {
@@ -95,6 +95,46 @@ impl MdPreprocessor for Preprocessor {
     fn supports_renderer(&self, renderer: &str) -> Result<bool> {
         Ok(renderer == "html")
     }
+}
+
+/// Removes the indentation that every line of a `rust` code block shares: a listing taken from
+/// inside an `impl` or a `match` by an anchored include starts at the left margin.
+pub fn dedent_rust_blocks(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut block: Option<Vec<&str>> = None;
+    for line in text.split_inclusive('\n') {
+        let fence = line.trim_start().starts_with("```");
+        match &mut block {
+            None => {
+                out += line;
+                if fence && line.trim_start()[3..].trim().starts_with("rust") {
+                    block = Some(Vec::new());
+                }
+            }
+            Some(lines) if !fence => lines.push(line),
+            Some(lines) => {
+                let indent = lines
+                    .iter()
+                    .filter(|l| !l.trim().is_empty())
+                    .map(|l| l.len() - l.trim_start_matches(' ').len())
+                    .min()
+                    .unwrap_or(0);
+                for l in lines.iter() {
+                    out += if l.trim().is_empty() {
+                        l.trim_start_matches(' ')
+                    } else {
+                        &l[indent..]
+                    };
+                }
+                out += line;
+                block = None;
+            }
+        }
+    }
+    if let Some(lines) = block {
+        lines.iter().for_each(|l| out += l);
+    }
+    out
 }
 
 /// Replaces `~` outside code with `&#126;`. Markdown reads two tildes in one paragraph as
@@ -168,6 +208,15 @@ pub fn process_json(input: &[u8]) -> anyhow::Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::escape_tildes;
+
+    #[test]
+    fn rust_listings_lose_their_common_indentation_only() {
+        let page = "a\n```rust\n    fn f() {\n\n        x\n    }\n```\n  b\n```text\n  t\n```\n";
+        assert_eq!(
+            super::dedent_rust_blocks(page),
+            "a\n```rust\nfn f() {\n\n    x\n}\n```\n  b\n```text\n  t\n```\n"
+        );
+    }
 
     #[test]
     fn tildes_are_escaped_outside_code_only() {
