@@ -83,7 +83,16 @@ pub fn grid(rows: usize, cols: usize, title: &str, cells: &[GridCell]) -> Result
                 let len = f64::from(CELL) * 0.26;
                 let (ex, ey) = ((dx * len) as i32, (-dy * len) as i32);
                 let (from, to) = ((cx - ex, cy - 14 - ey), (cx + ex, cy - 14 + ey));
-                let style = if dark { WHITE } else { PALETTE[0] }.stroke_width(3);
+                // Blue arrows on white and pastel cells; on the saturated heat colours (teal,
+                // green, yellow) blue has too little contrast, so black there.
+                let ink = if dark {
+                    WHITE
+                } else if is_pastel(cell.fill) {
+                    PALETTE[0]
+                } else {
+                    BLACK
+                };
+                let style = ink.stroke_width(3);
                 root.draw(&PathElement::new(vec![from, to], style))
                     .map_err(err)?;
                 // Arrow head: two short strokes back from the tip, at ±30°.
@@ -389,10 +398,21 @@ pub fn clip_below(series: &mut [Series], floor: f64) {
     }
 }
 
-/// Whether text on `c` should be light: relative luminance (Rec. 709 weights) below 0.4.
-fn is_dark(c: RGBColor) -> bool {
+/// Relative luminance of `c` (Rec. 709 weights), 0 to 255.
+fn luminance(c: RGBColor) -> f64 {
     let RGBColor(r, g, b) = c;
-    0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b) < 0.4 * 255.0
+    0.2126 * f64::from(r) + 0.7152 * f64::from(g) + 0.0722 * f64::from(b)
+}
+
+/// Whether `c` is white or a pale tint (every channel high), on which blue stands out.
+fn is_pastel(c: RGBColor) -> bool {
+    let RGBColor(r, g, b) = c;
+    r.min(g).min(b) > 150
+}
+
+/// Whether text on `c` should be light: relative luminance below 0.4.
+fn is_dark(c: RGBColor) -> bool {
+    luminance(c) < 0.4 * 255.0
 }
 
 /// A perceptually ordered colour for `t` ∈ [0, 1] (dark purple → blue → green → yellow, by
