@@ -51,8 +51,7 @@ fn listings() -> Vec<(String, String, String, String)> {
             let after = lines
                 .iter()
                 .skip(i + 1)
-                .skip_while(|l| l.trim() == "```" || l.trim().is_empty())
-                .next()
+                .find(|l| l.trim() != "```" && !l.trim().is_empty())
                 .copied()
                 .unwrap_or_default();
             out.push((page.clone(), path.into(), anchor.into(), after.to_string()));

@@ -102,7 +102,9 @@ fn problems(path: &Path, column: f64) -> Vec<String> {
             out.push(format!("tick label {text:?}: {why}"));
         }
         let shown = size * scale;
-        if !(shown >= MIN_PX) && small.as_ref().is_none_or(|s| shown < s.0) {
+        // A size that is missing (NaN) counts as too small.
+        let legible = shown >= MIN_PX;
+        if !legible && small.as_ref().is_none_or(|s| shown < s.0) {
             small = Some((shown, text));
         }
     }
