@@ -1,7 +1,9 @@
-//! rlbook as an mdbook preprocessor: tags first ([`super::tags`]), then KaTeX. The same
+//! rlbook as an mdbook preprocessor: figures ([`super::figures`]), then the value tags
+//! ([`super::tags`]) and the version stamp ([`super::stamp`]), then KaTeX. The same
 //! [`Preprocessor`] runs in process for `rlbook book` and as the command `rlbook preprocess`
 //! for plain `mdbook build`/`mdbook serve`, so the two give the same pages.
 
+use super::figures::{self, Figure};
 use super::tags::{Store, expand_all};
 use anyhow::{Context, anyhow};
 use mdbook_preprocessor::book::{Book, BookItem};
@@ -12,7 +14,10 @@ use std::io::{Read, Write};
 /// The name under which book.toml declares the preprocessor (`[preprocessor.rlbook]`).
 pub const NAME: &str = "rlbook";
 
-/// Tags, then KaTeX with the options of `[preprocessor.rlbook.katex]`.
+/// The tag replaced by the list of figures.
+pub const FIGURES_TAG: &str = "{{#figures}}";
+
+/// Figures, tags and the stamp, then KaTeX with the options of `[preprocessor.rlbook.katex]`.
 pub struct Preprocessor;
 
 impl MdPreprocessor for Preprocessor {
@@ -23,14 +28,40 @@ impl MdPreprocessor for Preprocessor {
     fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
         let src = ctx.root.join(&ctx.config.book.src);
         let mut store = Store::new(&src.join("results"));
+        let stamp = super::stamp::stamp(&ctx.root);
         let mut failure = None;
+        // Figures first, over the whole book, so that the list of figures can name them all.
+        let mut all: Vec<Figure> = Vec::new();
+        book.for_each_mut(|item| {
+            if failure.is_some() {
+                return;
+            }
+            if let BookItem::Chapter(ch) = item
+                && let Some(path) = ch.source_path.clone()
+            {
+                let key = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let page = path.to_string_lossy().replace('\\', "/");
+                match figures::expand_page(&ch.content, &key, &page, &src) {
+                    Ok((text, figs)) => {
+                        ch.content = text;
+                        all.extend(figs);
+                    }
+                    Err(e) => failure = Some(anyhow!("{page}: {e}")),
+                }
+            }
+        });
+        let list = figures::list(&all);
         book.for_each_mut(|item| {
             if failure.is_some() {
                 return;
             }
             if let BookItem::Chapter(ch) = item {
+                ch.content = dedent_rust_blocks(&ch.content.replace(FIGURES_TAG, &list));
                 match expand_all(&ch.content, &mut store) {
-                    Ok(text) => ch.content = text,
+                    Ok(text) => ch.content = format!("{text}\n\n{stamp}\n"),
                     Err(e) => {
                         let page = ch
                             .source_path
@@ -64,6 +95,46 @@ impl MdPreprocessor for Preprocessor {
     fn supports_renderer(&self, renderer: &str) -> Result<bool> {
         Ok(renderer == "html")
     }
+}
+
+/// Removes the indentation that every line of a `rust` code block shares: a listing taken from
+/// inside an `impl` or a `match` by an anchored include starts at the left margin.
+pub fn dedent_rust_blocks(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut block: Option<Vec<&str>> = None;
+    for line in text.split_inclusive('\n') {
+        let fence = line.trim_start().starts_with("```");
+        match &mut block {
+            None => {
+                out += line;
+                if fence && line.trim_start()[3..].trim().starts_with("rust") {
+                    block = Some(Vec::new());
+                }
+            }
+            Some(lines) if !fence => lines.push(line),
+            Some(lines) => {
+                let indent = lines
+                    .iter()
+                    .filter(|l| !l.trim().is_empty())
+                    .map(|l| l.len() - l.trim_start_matches(' ').len())
+                    .min()
+                    .unwrap_or(0);
+                for l in lines.iter() {
+                    out += if l.trim().is_empty() {
+                        l.trim_start_matches(' ')
+                    } else {
+                        &l[indent..]
+                    };
+                }
+                out += line;
+                block = None;
+            }
+        }
+    }
+    if let Some(lines) = block {
+        lines.iter().for_each(|l| out += l);
+    }
+    out
 }
 
 /// Replaces `~` outside code with `&#126;`. Markdown reads two tildes in one paragraph as
@@ -137,6 +208,15 @@ pub fn process_json(input: &[u8]) -> anyhow::Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::escape_tildes;
+
+    #[test]
+    fn rust_listings_lose_their_common_indentation_only() {
+        let page = "a\n```rust\n    fn f() {\n\n        x\n    }\n```\n  b\n```text\n  t\n```\n";
+        assert_eq!(
+            super::dedent_rust_blocks(page),
+            "a\n```rust\nfn f() {\n\n    x\n}\n```\n  b\n```text\n  t\n```\n"
+        );
+    }
 
     #[test]
     fn tildes_are_escaped_outside_code_only() {

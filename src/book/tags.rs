@@ -6,7 +6,9 @@
 //!   when the claim does not hold on the committed results;
 //! - `{{#methods}}` renders the measured method table of 13.10.1 ([`crate::pages::methods`]);
 //! - `{{#chapter <words>}}` marks the chapter's words or numbers (in quotation marks when
-//!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone.
+//!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone;
+//! - `{{#cite <key>}}` and `{{#references}}` link to and list the references
+//!   ([`super::references`]).
 //!
 //! [`Part`]: crate::report::values::Part
 
@@ -17,7 +19,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The opening of every tag this module expands.
-pub const TAG_NAMES: [&str; 4] = ["value", "claim", "chapter", "methods"];
+pub const TAG_NAMES: [&str; 6] = ["value", "claim", "chapter", "methods", "cite", "references"];
 
 /// Values and claims of the sections a page names, read once per build.
 #[derive(Debug, Default)]
@@ -105,10 +107,10 @@ impl Store {
                 if !rest.is_empty() {
                     return Err(format!("{{{{#methods}}}} takes nothing, got {rest:?}"));
                 }
-                // Links point at the pages beside the results link (`src/results`).
-                let src = self.results.parent().unwrap_or(&self.results);
-                crate::pages::methods::table(&self.results, src).map_err(|e| e.to_string())
+                crate::pages::methods::table(&self.results).map_err(|e| e.to_string())
             }
+            "cite" => super::references::cite(rest),
+            "references" => Ok(super::references::list()),
             other => Err(format!("unknown tag {other:?}")),
         }
     }

@@ -113,24 +113,15 @@ pub fn section_rows(
     Ok(md)
 }
 
-/// The book page of reproduction `id` among the pages in `src`: `<id>.md` if the book has it,
-/// else the page of the enclosing section (`13.7.2` is told on `13.7.md`).
-fn page_of(src: &Path, id: &str) -> String {
-    let mut candidate = id;
-    loop {
-        if src.join(format!("{candidate}.md")).exists() {
-            return format!("{candidate}.md");
-        }
-        match candidate.rfind(['.', '-']) {
-            Some(i) => candidate = &candidate[..i],
-            None => return format!("{id}.md"),
-        }
-    }
+/// The book page of reproduction `id`: every reproduction has a page named after its id
+/// (tests/claims.rs checks it).
+fn page_of(id: &str) -> String {
+    format!("{id}.md")
 }
 
-/// The whole table from the results in `results` (the directory of `<id>/`), with links to the
-/// pages in `src`. Sections without results are left out; a damaged result is an error.
-pub fn table(results: &Path, src: &Path) -> Result<String> {
+/// The whole table from the results in `results` (the directory of `<id>/`), each row linking
+/// to its section's page. Sections without results are left out; a damaged result is an error.
+pub fn table(results: &Path) -> Result<String> {
     let timings = super::timings::read(&results.join(super::timings::TIMINGS)).unwrap_or_default();
     let mut md = String::from(HEADER);
     for r in REGISTRY.iter().filter(|r| !r.methods.is_empty()) {
@@ -145,7 +136,7 @@ pub fn table(results: &Path, src: &Path) -> Result<String> {
             Some(s) if s < 0.05 => "< 0.1 s".to_string(),
             Some(s) => format!("{s:.1} s"),
         };
-        md += &section_rows(&section, &values, r.methods, &page_of(src, r.id), &wall)?;
+        md += &section_rows(&section, &values, r.methods, &page_of(r.id), &wall)?;
     }
     Ok(md)
 }
@@ -163,7 +154,7 @@ mod tests {
     /// have: the table renders whole from `results/`.
     #[test]
     fn the_table_renders_from_the_committed_results_with_every_section() {
-        let md = table(&root().join("results"), &root().join("book/src")).unwrap();
+        let md = table(&root().join("results")).unwrap();
         for r in REGISTRY {
             assert!(!r.methods.is_empty(), "{} declares no 13.10.1 rows", r.id);
             assert!(
@@ -180,7 +171,7 @@ mod tests {
             assert!(cells[6] != "–" && !cells[6].is_empty(), "{line}");
         }
         // 13.7.2 is told on the page of 13.7.
-        assert!(md.contains("[13.7.2](13.7.md)"));
+        assert!(md.contains("[13.7.2](13.7.2.md)"));
     }
 
     fn section_with(values: &[(&str, f64)]) -> (Section, Vec<Value>) {
