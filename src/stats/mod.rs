@@ -3,6 +3,7 @@
 //! tests of means ([`twosample`]: Welch, permutation, bootstrap of the difference).
 
 mod bootstrap;
+pub mod interval;
 pub mod onesided;
 mod running;
 pub mod twosample;

@@ -1,0 +1,277 @@
+//! Intervals over seeds (one number per seed), chosen by a validity table.
+//!
+//! Which estimator may give a 95% interval at a given number of seeds is not a matter of
+//! taste: at n = 5 or 10 the percentile bootstrap covers far less than 95%, and the Student-t
+//! interval breaks down on success/failure data. [`VALIDITY`] records, per estimator, the
+//! smallest n at which its simulated coverage (`tests/coverage.rs`) lies within 2.5 points of
+//! nominal on skewed, heavy-tailed and two-point data of the kind it is used for. A value is
+//! made through [`seed_interval`], which consults the table and refuses an interval (rather than
+//! print a misleading one) where no estimator is valid.
+
+use super::Interval;
+use super::onesided::t_mean_ci;
+use serde::{Deserialize, Serialize};
+
+/// An interval estimator of the mean of one number per seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Estimator {
+    /// Mean ± t(0.975, n − 1) standard errors.
+    StudentT,
+    /// The 2.5% and 97.5% quantiles of resampled means (the earlier default of this project).
+    PercentileBootstrap,
+    /// Agresti–Coull interval of a share of seeds (each seed a success or a failure): the Wald
+    /// interval after adding z²/2 successes and z²/2 failures.
+    AgrestiCoull,
+}
+
+impl Estimator {
+    /// How a page names the interval.
+    pub fn label(self) -> &'static str {
+        match self {
+            Estimator::StudentT => "Student-t 95% interval",
+            Estimator::PercentileBootstrap => "percentile-bootstrap 95% interval",
+            Estimator::AgrestiCoull => "Agresti–Coull 95% interval over seeds",
+        }
+    }
+}
+
+/// What kind of per-seed numbers an estimator is applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Shape {
+    /// Every seed is 0 or 1 (a success flag): the interval is of the share of seeds.
+    Binary,
+    /// Any other real numbers: a per-seed statistic that is roughly symmetric or bimodal
+    /// (returns of bounded episodes, shares of episodes).
+    Continuous,
+    /// Right-skewed numbers (times to an event, counts of rare events): declared by the
+    /// caller, never inferred; no interval of the mean is valid for them at n ≤ 20.
+    Skewed,
+}
+
+impl Shape {
+    /// The shape of `xs`: binary when every value is exactly 0 or 1, else continuous.
+    pub fn of(xs: &[f64]) -> Shape {
+        if !xs.is_empty() && xs.iter().all(|&x| x == 0.0 || x == 1.0) {
+            Shape::Binary
+        } else {
+            Shape::Continuous
+        }
+    }
+}
+
+/// One row of the validity table: `estimator` may be used on `shape` data from `min_n` seeds
+/// on (`None`: never).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Validity {
+    /// The estimator.
+    pub estimator: Estimator,
+    /// The data it is applied to.
+    pub shape: Shape,
+    /// Smallest number of seeds at which its coverage was measured within 2.5 points of 95%.
+    pub min_n: Option<usize>,
+}
+
+/// The validity table, in order of preference. Measured by `tests/coverage.rs` at n = 5, 10,
+/// 20, which fails when a row allows an estimator where the simulation shows it missing 95% by
+/// more than 2.5 points, and when a row refuses one that the simulation shows valid.
+/// Continuous data are t with 3 df (heavy tails) and success/failure returns with success
+/// probability 0.3 (bimodal); skewed data are lognormal with σ = 0.5 and σ = 1 and Pareto with
+/// shape 3, where no estimator here reaches 92.5% at n ≤ 20 (the Student-t interval covers
+/// 81–92%); binary data are success flags with probability 0.1, 0.3 and 0.5, held to at least
+/// 92.5% (discreteness forces over-coverage at some p).
+pub const VALIDITY: &[Validity] = &[
+    Validity {
+        estimator: Estimator::AgrestiCoull,
+        shape: Shape::Binary,
+        min_n: Some(10),
+    },
+    Validity {
+        estimator: Estimator::StudentT,
+        shape: Shape::Continuous,
+        min_n: Some(10),
+    },
+    Validity {
+        estimator: Estimator::PercentileBootstrap,
+        shape: Shape::Continuous,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::StudentT,
+        shape: Shape::Binary,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::PercentileBootstrap,
+        shape: Shape::Binary,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::StudentT,
+        shape: Shape::Skewed,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::PercentileBootstrap,
+        shape: Shape::Skewed,
+        min_n: None,
+    },
+];
+
+/// Whether the table allows `estimator` on `shape` data at `n` seeds.
+pub fn is_valid(estimator: Estimator, shape: Shape, n: usize) -> bool {
+    VALIDITY
+        .iter()
+        .any(|v| v.estimator == estimator && v.shape == shape && v.min_n.is_some_and(|m| n >= m))
+}
+
+/// An interval over seeds and the estimator that made it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeedInterval {
+    /// The mean and its 95% interval.
+    pub interval: Interval,
+    /// The estimator.
+    pub estimator: Estimator,
+}
+
+/// Why no interval was made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Refused {
+    /// The number of seeds.
+    pub n: usize,
+    /// Their shape.
+    pub shape: Shape,
+}
+
+impl std::fmt::Display for Refused {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "no interval estimator is valid for {:?} data at n = {}",
+            self.shape, self.n
+        )
+    }
+}
+
+/// The 95% interval of the mean of `xs` by the first estimator the validity table allows for
+/// their shape ([`Shape::of`]) and number, or the refusal when none does.
+pub fn seed_interval(xs: &[f64]) -> Result<SeedInterval, Refused> {
+    seed_interval_as(xs, Shape::of(xs))
+}
+
+/// [`seed_interval`] for data the caller declares to be of `shape` (e.g. [`Shape::Skewed`]).
+pub fn seed_interval_as(xs: &[f64], shape: Shape) -> Result<SeedInterval, Refused> {
+    let n = xs.len();
+    VALIDITY
+        .iter()
+        .find(|v| v.shape == shape && v.min_n.is_some_and(|m| n >= m))
+        .map(|v| SeedInterval {
+            interval: estimate(v.estimator, xs),
+            estimator: v.estimator,
+        })
+        .ok_or(Refused { n, shape })
+}
+
+/// The interval `estimator` gives for `xs`, whether or not the table allows it (the coverage
+/// test needs every one). The bootstrap stream is fixed, so the interval depends on the data
+/// alone.
+pub fn estimate(estimator: Estimator, xs: &[f64]) -> Interval {
+    match estimator {
+        Estimator::StudentT => t_mean_ci(xs),
+        Estimator::PercentileBootstrap => super::bootstrap_mean_ci(xs, 0),
+        Estimator::AgrestiCoull => {
+            let k = xs.iter().filter(|&&x| x == 1.0).count();
+            agresti_coull(k, xs.len())
+        }
+    }
+}
+
+/// The two-sided 95% normal quantile.
+const Z: f64 = 1.959_963_984_540_054;
+
+/// Agresti–Coull 95% interval of the proportion `k / n`, clipped to [0, 1]; the estimate is
+/// the plain share k / n.
+pub fn agresti_coull(k: usize, n: usize) -> Interval {
+    if n == 0 {
+        return Interval {
+            mean: f64::NAN,
+            low: 0.0,
+            high: 1.0,
+        };
+    }
+    let nt = n as f64 + Z * Z;
+    let pt = (k as f64 + Z * Z / 2.0) / nt;
+    let half = Z * (pt * (1.0 - pt) / nt).sqrt();
+    Interval {
+        mean: k as f64 / n as f64,
+        low: (pt - half).max(0.0),
+        high: (pt + half).min(1.0),
+    }
+}
+
+/// Wilson score 95% interval of the proportion `k / n` (for pooled episode counts, which are
+/// many; over seeds the table prefers [`agresti_coull`]).
+pub fn wilson(k: usize, n: usize) -> Interval {
+    if n == 0 {
+        return Interval {
+            mean: f64::NAN,
+            low: 0.0,
+            high: 1.0,
+        };
+    }
+    let (nf, p) = (n as f64, k as f64 / n as f64);
+    let denom = 1.0 + Z * Z / nf;
+    let centre = (p + Z * Z / (2.0 * nf)) / denom;
+    let half = Z * (p * (1.0 - p) / nf + Z * Z / (4.0 * nf * nf)).sqrt() / denom;
+    Interval {
+        mean: p,
+        low: (centre - half).max(0.0),
+        high: (centre + half).min(1.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn proportion_intervals_match_hand_computation() {
+        // 7 of 10: Wilson 95% is [0.3968, 0.8922]; Agresti–Coull p̃ = 8.92/13.84 = 0.6445,
+        // half-width 1.96 · √(p̃(1 − p̃)/13.84) = 0.2522.
+        let w = wilson(7, 10);
+        assert!((w.low - 0.396_8).abs() < 1e-4 && (w.high - 0.892_2).abs() < 1e-4);
+        assert_eq!(wilson(0, 10).low, 0.0);
+        let a = agresti_coull(7, 10);
+        assert!(
+            (a.low - 0.392_3).abs() < 1e-3 && (a.high - 0.896_7).abs() < 1e-3,
+            "{a:?}"
+        );
+        assert_eq!(a.mean, 0.7);
+    }
+
+    #[test]
+    fn the_table_refuses_where_nothing_is_valid() {
+        assert_eq!(
+            seed_interval(&[1.0, 2.0, 3.0]),
+            Err(Refused {
+                n: 3,
+                shape: Shape::Continuous
+            })
+        );
+        let ten: Vec<f64> = (0..10).map(f64::from).collect();
+        assert_eq!(seed_interval(&ten).unwrap().estimator, Estimator::StudentT);
+        let flags = [1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        assert_eq!(
+            seed_interval(&flags).unwrap().estimator,
+            Estimator::AgrestiCoull
+        );
+        assert!(seed_interval(&flags[..5]).is_err());
+        assert!(seed_interval_as(&ten, Shape::Skewed).is_err());
+        assert!(!is_valid(
+            Estimator::PercentileBootstrap,
+            Shape::Continuous,
+            20
+        ));
+    }
+}
