@@ -1,25 +1,45 @@
-//! Helpers shared by the multi-seed tabular reproductions: confidence intervals as JSON,
+//! Helpers shared by the multi-seed reproductions: intervals over seeds as JSON and values,
 //! curves with bands, and small markdown tables.
 
 use crate::report::plot::Series;
 use crate::report::values::Value;
-use crate::stats::{self, Interval, bootstrap_mean_ci};
+use crate::stats::interval::seed_interval;
+use crate::stats::{self, Interval};
 use serde_json::{Value as Json, json};
 
-/// Mean and 95% percentile-bootstrap interval of `xs` as `{mean, low, high, n}`; `seed` fixes
-/// the resampling stream.
-pub fn ci_json(xs: &[f64], seed: u64) -> Json {
-    let ci = bootstrap_mean_ci(xs, seed);
-    json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len()})
+/// Mean of one number per seed and its 95% interval as `{mean, low, high, n, method}`, by the
+/// estimator the validity table allows at that n (`low`/`high` null where it allows none).
+pub fn ci_json(xs: &[f64]) -> Json {
+    let (ci, method) = ci_with_method(xs);
+    json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len(), "method": method})
 }
 
-/// The bootstrap interval itself.
-pub fn ci(xs: &[f64], seed: u64) -> Interval {
-    bootstrap_mean_ci(xs, seed)
+/// The 95% interval over seeds that the validity table allows (NaN ends where it allows none).
+pub fn ci(xs: &[f64]) -> Interval {
+    ci_with_method(xs).0
 }
 
-/// `mean [low, high]` with `digits` decimals, for markdown.
+/// [`ci`] and the name of the estimator, or why there is none.
+pub fn ci_with_method(xs: &[f64]) -> (Interval, String) {
+    match seed_interval(xs) {
+        Ok(si) => (si.interval, si.estimator.label().to_string()),
+        Err(refused) => (
+            Interval {
+                mean: stats::mean(xs),
+                low: f64::NAN,
+                high: f64::NAN,
+            },
+            refused.to_string(),
+        ),
+    }
+}
+
+/// `mean [low, high]` with `digits` decimals, for markdown; `mean [no valid interval]` where the
+/// validity table refused one.
 pub fn fmt_ci(ci: &Interval, digits: usize) -> String {
+    if ci.low.is_nan() || ci.high.is_nan() {
+        return format!("{:.*} [no valid interval]", digits, ci.mean);
+    }
     format!(
         "{:.*} [{:.*}, {:.*}]",
         digits, ci.mean, digits, ci.low, digits, ci.high
@@ -73,27 +93,43 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
     md
 }
 
-/// The mean of one number per seed with its Student-t 95% interval, as a page value.
+/// The mean of one number per seed with its 95% interval by the estimator the validity table
+/// allows at that n and shape (Student-t on continuous numbers, Agresti–Coull on success
+/// flags), named in the value's method; a value without an interval where the table allows
+/// none.
 pub fn seed_mean(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
-    Value::interval(
-        name,
-        &crate::stats::onesided::t_mean_ci(per_seed),
-        per_seed.len(),
-        unit,
-        "mean over seeds, Student-t 95% interval",
-        digits,
-    )
+    match seed_interval(per_seed) {
+        Ok(si) => Value::interval(
+            name,
+            &si.interval,
+            per_seed.len(),
+            unit,
+            &format!("mean over seeds, {}", si.estimator.label()),
+            digits,
+        ),
+        Err(refused) => Value::number(
+            name,
+            stats::mean(per_seed),
+            unit,
+            &format!("mean over seeds; {refused}"),
+            digits,
+        )
+        .with_n(per_seed.len()),
+    }
 }
 
-/// [`seed_mean`] for a share in [0, 1]: the Student-t interval clipped to [0, 1] (clipping
-/// never removes a possible true value, so the coverage is unchanged).
+/// [`seed_mean`] for a share in [0, 1]: the interval clipped to [0, 1] (clipping never removes
+/// a possible true value, so the coverage is unchanged).
 pub fn seed_share(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
     let mut v = seed_mean(name, per_seed, unit, digits);
     if let Some(b) = &mut v.interval {
+        if b.low >= 0.0 && b.high <= 1.0 {
+            return v;
+        }
         b.low = b.low.max(0.0);
         b.high = b.high.min(1.0);
+        v.method += " clipped to [0, 1]";
     }
-    v.method = "mean over seeds, Student-t 95% interval clipped to [0, 1]".into();
     v
 }
 

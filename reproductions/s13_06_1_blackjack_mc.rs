@@ -344,25 +344,25 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     "policy_no_ace": (12..=21u8).map(|s| (1..=10u8).map(|d| s0.mc.greedy(BlackjackObs{player_sum: s, dealer_showing: d, usable_ace: false})).collect::<Vec<_>>()).collect::<Vec<_>>(),
                 },
                 "over_seeds": {
-                    "expected_return_exact": ci_json(&rets, ctx.seed),
-                    "agreement_of_200": ci_json(&agrees, ctx.seed),
-                    "low_sum_updates": ci_json(&low, ctx.seed),
-                    "online_return_last_1000_episodes": ci_json(&last, ctx.seed),
+                    "expected_return_exact": ci_json(&rets),
+                    "agreement_of_200": ci_json(&agrees),
+                    "low_sum_updates": ci_json(&low),
+                    "online_return_last_1000_episodes": ci_json(&last),
                 },
             }),
         );
         md_rows.push(vec![
             format!("`{name}`"),
             format!("{:.4}", rets[0]),
-            fmt_ci(&ci(&rets, ctx.seed), 4),
+            fmt_ci(&ci(&rets), 4),
             format!("{}", agrees[0]),
-            fmt_ci(&ci(&agrees, ctx.seed), 1),
+            fmt_ci(&ci(&agrees), 1),
             if vi == 0 {
                 format!("{}", s0.mc.low_sum_updates)
             } else {
                 "0".into()
             },
-            fmt_ci(&ci(&last, ctx.seed), 4),
+            fmt_ci(&ci(&last), 4),
         ]);
         seed0_policies.push(pol0);
     }

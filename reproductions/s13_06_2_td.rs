@@ -49,7 +49,7 @@ pub struct Config {
 /// The full-scale settings.
 pub fn config() -> Config {
     Config {
-        runs: 100,
+        runs: 1000,
         episodes: 100,
         td_alphas: vec![0.05, 0.1, 0.15],
         mc_alphas: vec![0.01, 0.02, 0.03, 0.04],
@@ -170,7 +170,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ]);
         }
         let last: Vec<f64> = runs.iter().map(|r| r[r.len() - 1]).collect();
-        let c = ci(&last, ctx.seed);
+        let c = ci(&last);
         finals.insert(
             name.clone(),
             json!({"mean": c.mean, "low": c.low, "high": c.high}),
@@ -211,7 +211,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 ]);
                 continue;
             }
-            let c = ci(&ok, ctx.seed);
+            let c = ci(&ok);
             sweep.push(vec![
                 lambda.into(),
                 alpha.into(),

@@ -334,11 +334,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     "mean_return_last_100": stats::mean(&s0.returns[s0.returns.len().saturating_sub(100)..]),
                 },
                 "over_seeds": {
-                    "mean_return_last_100": ci_json(&last, ctx.seed),
-                    "epsilon_greedy_return_exact": ci_json(&eps_ret, ctx.seed),
+                    "mean_return_last_100": ci_json(&last),
+                    "epsilon_greedy_return_exact": ci_json(&eps_ret),
                     "epsilon_greedy_return_exact_median": stats::median(&eps_ret),
                     "epsilon_greedy_return_exact_iqm": stats::iqm(&eps_ret),
-                    "greedy_return_when_reaching_goal": ci_json(&greedy_ret, ctx.seed),
+                    "greedy_return_when_reaching_goal": ci_json(&greedy_ret),
                     "greedy_path_top_row_counts": {
                         "row0": rows[0], "row1": rows[1], "row2": rows[2], "row3": rows[3],
                         "no_goal": rows[ROWS],
@@ -352,7 +352,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "{:.1}",
                 stats::mean(&s0.returns[s0.returns.len() - 100.min(s0.returns.len())..])
             ),
-            fmt_ci(&ci(&last, ctx.seed), 1),
+            fmt_ci(&ci(&last), 1),
             format!(
                 "{:.1} / {:.1}",
                 stats::median(&eps_ret),

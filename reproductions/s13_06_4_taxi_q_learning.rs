@@ -352,10 +352,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     "agreement_with_optimal": agreement(&seed0.q, &r),
                 },
                 "over_seeds": {
-                    "last_100_mean_return": ci_json(&last100, ctx.seed),
-                    "episodes_over_200_steps": ci_json(&long, ctx.seed),
-                    "agreement_with_optimal": ci_json(&agree, ctx.seed),
-                    "greedy_return_discounted": ci_json(&greedy_ret, ctx.seed),
+                    "last_100_mean_return": ci_json(&last100),
+                    "episodes_over_200_steps": ci_json(&long),
+                    "agreement_with_optimal": ci_json(&agree),
+                    "greedy_return_discounted": ci_json(&greedy_ret),
                     "seeds_matching_chapter_snippet": snippet_matches,
                     "seeds_matching_first_four": stable_prefix,
                     "last_100_min": last100.iter().copied().fold(f64::INFINITY, f64::min),
@@ -366,10 +366,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         md_rows.push(vec![
             format!("`{}`", variant.name()),
             format!("{:.2}", s0_last),
-            fmt_ci(&ci(&last100, ctx.seed), 2),
+            fmt_ci(&ci(&last100), 2),
             format!("{s0_long}"),
-            fmt_ci(&ci(&long, ctx.seed), 1),
-            fmt_ci(&ci(&agree, ctx.seed), 3),
+            fmt_ci(&ci(&long), 1),
+            fmt_ci(&ci(&agree), 3),
             format!("{}", int_array(&first_ten0)),
         ]);
     }

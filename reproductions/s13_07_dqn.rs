@@ -274,40 +274,17 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     Ok(run)
 }
 
-/// Wilson score interval (95%) of a proportion `k / n`.
-pub fn wilson(k: usize, n: usize) -> Interval {
-    let (k, n) = (k as f64, n as f64);
-    let z = 1.959963984540054;
-    let p = k / n;
-    let denom = 1.0 + z * z / n;
-    let centre = (p + z * z / (2.0 * n)) / denom;
-    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
-    Interval {
-        mean: p,
-        low: (centre - half).max(0.0),
-        high: (centre + half).min(1.0),
-    }
-}
-
-/// Percentile-bootstrap 95% interval of the median (values may be +∞ for "never"), from a
-/// seeded stream. Infinite ends mean the interval is open on that side.
-fn bootstrap_median_ci(xs: &[f64], seed: u64) -> Interval {
-    let n = xs.len();
-    // As many resamples as stats::bootstrap_mean_ci draws.
-    let mut r = rng::stream(seed, "bootstrap-median");
-    let mut meds: Vec<f64> = (0..2000)
-        .map(|_| {
-            let s: Vec<f64> = (0..n).map(|_| xs[r.random_range(0..n)]).collect();
-            stats::median(&s)
-        })
-        .collect();
-    meds.sort_by(f64::total_cmp);
-    let at = |q: f64| meds[((q * (meds.len() - 1) as f64).round()) as usize];
-    Interval {
-        mean: stats::median(xs),
-        low: at(0.025),
-        high: at(0.975),
-    }
+/// The distribution-free interval of the median (`stats::interval::median_ci`), with NaN ends
+/// where there are too few seeds for one.
+fn median_interval(xs: &[f64]) -> Interval {
+    stats::interval::median_ci(xs).map_or(
+        Interval {
+            mean: stats::median(xs),
+            low: f64::NAN,
+            high: f64::NAN,
+        },
+        |(ci, _)| ci,
+    )
 }
 
 fn finite_or_null(x: f64) -> serde_json::Value {
@@ -319,6 +296,9 @@ fn interval_json(i: Interval) -> serde_json::Value {
 }
 
 fn fmt_interval(i: Interval, digits: usize) -> String {
+    if i.low.is_nan() || i.high.is_nan() {
+        return super::common::fmt_ci(&i, digits);
+    }
     let f = |x: f64| {
         if x.is_finite() {
             format!("{x:.digits$}")
@@ -412,11 +392,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .flat_map(|r| &r.lengths)
             .filter(|&&l| l > 500)
             .count();
-        let salt = ctx.seed.wrapping_add(1000 * vi as u64);
-        let last50_ci = stats::bootstrap_mean_ci(&last50, salt);
-        let first_ci = bootstrap_median_ci(&first500, salt);
-        let solved_ci = wilson(solved, n);
-        let eval_ci = stats::bootstrap_mean_ci(&evals, salt + 1);
+        let last50_ci = super::common::ci(&last50);
+        let first_ci = median_interval(&first500);
+        let solved_ci = stats::interval::agresti_coull(solved, n);
+        let eval_ci = super::common::ci(&evals);
         let never = first500.iter().filter(|x| x.is_infinite()).count();
         md += &format!(
             "| {} | {} | {} ({never}/{n}) | {}/{} = {} | {} | {} | {} ({}) |\n",
@@ -820,16 +799,6 @@ fn values_of(values: &[crate::report::values::Value], name: &str) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wilson_interval_brackets_the_proportion() {
-        let w = wilson(7, 10);
-        assert!(w.low < 0.7 && 0.7 < w.high);
-        assert!((w.low - 0.3968).abs() < 1e-3 && (w.high - 0.8922).abs() < 1e-3);
-        let z = wilson(0, 10);
-        assert_eq!(z.low, 0.0);
-        assert!(z.high > 0.25);
-    }
 
     #[test]
     fn the_report_does_not_depend_on_the_thread_count() {

@@ -187,7 +187,7 @@ fn interval_json(i: Interval) -> serde_json::Value {
 }
 
 fn fmt_ci(i: Interval, d: usize) -> String {
-    format!("{:.d$} [{:.d$}, {:.d$}]", i.mean, i.low, i.high)
+    super::common::fmt_ci(&i, d)
 }
 
 /// Figures plot at most ~2,000 points per series: with 8,000 episodes the SVGs would otherwise
@@ -254,7 +254,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "| variant | seed | goal share, last 500 training episodes | greedy success (100 episodes) | greedy mean steps | value-head max change |\n|---|---|---|---|---|---|\n",
     );
     let mut pooled = String::from(
-        "| variant | seeds | goal share, last 500 training episodes (pooled, Wilson 95%) | greedy success (pooled, Wilson 95%) | greedy success, mean over seeds (bootstrap 95%) | greedy mean steps (bootstrap 95%) |\n|---|---|---|---|---|---|\n",
+        "| variant | seeds | goal share, last 500 training episodes (pooled, Wilson 95%) | greedy success (pooled, Wilson 95%) | greedy success, mean over seeds (95% interval over seeds) | greedy mean steps (95% interval over seeds) |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = serde_json::Map::new();
     let (mut s_ret, mut s_goal) = (vec![], vec![]);
@@ -284,8 +284,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             rates.push(ek as f64 / r.eval.len() as f64);
             steps.push(ms);
             let (tw, ew) = (
-                super::s13_07_dqn::wilson(tk, cfg.tail),
-                super::s13_07_dqn::wilson(ek, r.eval.len()),
+                stats::interval::wilson(tk, cfg.tail),
+                stats::interval::wilson(ek, r.eval.len()),
             );
             per_seed += &format!(
                 "| {} | {seed} | {tk}/{} = {} | {ek}/{} = {} | {ms:.1} | {:.3e} |\n",
@@ -305,11 +305,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "value_head_max_change": r.value_head_max_change,
             }));
         }
-        let tail_pool = super::s13_07_dqn::wilson(tail_k, cfg.tail * n);
-        let eval_pool = super::s13_07_dqn::wilson(eval_k, cfg.eval_episodes * n);
-        let salt = ctx.seed.wrapping_add(100 * vi as u64);
-        let rate_ci = stats::bootstrap_mean_ci(&rates, salt);
-        let steps_ci = stats::bootstrap_mean_ci(&steps, salt + 1);
+        let tail_pool = stats::interval::wilson(tail_k, cfg.tail * n);
+        let eval_pool = stats::interval::wilson(eval_k, cfg.eval_episodes * n);
+        let rate_ci = super::common::ci(&rates);
+        let steps_ci = super::common::ci(&steps);
         pooled += &format!(
             "| {} | {n} | {tail_k}/{} = {} | {eval_k}/{} = {} | {} | {} |\n",
             v.name(),

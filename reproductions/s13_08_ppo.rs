@@ -11,7 +11,7 @@
 //!
 //! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. [`compare_with_sb3`]
 //! sets our `eval.csv` beside SB3's own runs (`tools/peers/ppo_sb3.py`): Welch's t-test, a
-//! permutation test and a bootstrap interval of the difference of means
+//! permutation test and a Welch interval of the difference of means
 //! (`cargo run --release --example ppo_vs_sb3`). It is kept out of [`run`] so that the
 //! reproduction does not depend on how many peer seeds happen to exist.
 
@@ -157,7 +157,7 @@ fn interval_json(i: Interval) -> serde_json::Value {
 }
 
 fn fmt_interval(i: Interval) -> String {
-    format!("{:.1} [{:.1}, {:.1}]", i.mean, i.low, i.high)
+    super::common::fmt_ci(&i, 1)
 }
 
 /// Runs 13.8.2 (PPO).
@@ -238,15 +238,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 r.std_reward.into(),
             ]);
         }
-        let salt = ctx.seed.wrapping_add(1000 * c as u64);
         let finals: Vec<f64> = runs[c]
             .iter()
             .map(|r| r.progress.last().map_or(f64::NAN, |p| p.1))
             .collect();
         let evals: Vec<f64> = runs[c].iter().map(|r| r.mean_reward).collect();
         let steps = runs[c][0].progress.last().map_or(0, |p| p.0);
-        let final_ci = stats::bootstrap_mean_ci(&finals, salt);
-        let eval_ci = stats::bootstrap_mean_ci(&evals, salt + 1);
+        let final_ci = super::common::ci(&finals);
+        let eval_ci = super::common::ci(&evals);
         let entry = json!({
             "timesteps": steps,
             "final_ep_rew_mean": interval_json(final_ci),
@@ -359,8 +358,9 @@ pub fn read_final_ep_rew_mean(path: &Path) -> Result<Vec<(String, f64)>> {
 pub const PERMUTATIONS: usize = 20_000;
 
 /// A markdown table comparing our evaluation rewards with SB3's per config (seeded, so the
-/// same inputs give the same table): means with 95% bootstrap intervals, the difference of
-/// means with its bootstrap interval, Welch's t-test and a 20,000-relabelling permutation test.
+/// same inputs give the same table): means with the 95% interval over seeds the validity table
+/// allows, the difference of means with its Welch interval, Welch's t-test and a
+/// 20,000-relabelling permutation test.
 /// `quantity` names the compared number in the header (e.g. "eval reward").
 pub fn compare_with_sb3(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) -> String {
     let cfg = Config::for_scale(Scale::Full);
@@ -396,12 +396,12 @@ pub fn compare_with_sb3(quantity: &str, ours: &[(String, f64)], sb3: &[(String, 
         md += &format!(
             "| {} | {} (n = {}) | {} (n = {}) | {} | {} | {} | {:.3} |\n",
             rc.name,
-            fmt_interval(stats::bootstrap_mean_ci(&a, salt)),
+            fmt_interval(super::common::ci(&a)),
             a.len(),
-            fmt_interval(stats::bootstrap_mean_ci(&b, salt + 1)),
+            fmt_interval(super::common::ci(&b)),
             b.len(),
             chapter,
-            fmt_interval(twosample::bootstrap_diff_ci(&a, &b, salt + 2)),
+            fmt_interval(twosample::welch_diff_ci(&a, &b)),
             welch.map_or("– (needs 2 seeds each)".to_string(), |w| format!(
                 "{:.3} (t = {:.2}, df = {:.1})",
                 w.p, w.t, w.df
@@ -939,9 +939,10 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             .find(|v| v.name == n)
             .ok_or_else(|| Error::format("13.8.2-ppo", format!("no value {n}")))
     };
-    let ours_b_eval_ci = get("ours.B.eval")?
+    // No interval below the validity table's smallest n (smoke scale): the claim then fails.
+    let (b_low, b_high) = get("ours.B.eval")?
         .interval
-        .ok_or_else(|| Error::format("13.8.2-ppo", "ours.B.eval has no interval"))?;
+        .map_or((f64::NAN, f64::NAN), |b| (b.low, b.high));
     let mb = |rc: &RunConfig| (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64;
 
     let mut c = Claims::new(&values);
@@ -984,7 +985,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "chapter_b_inside",
         "The chapter's config B evaluation, {chapter.B.eval}, lies inside the 95% interval of our mean, {ours.B.eval}.",
         Check::Compare {
-            left: (ch_b - ours_b_eval_ci.low).min(ours_b_eval_ci.high - ch_b),
+            left: (ch_b - b_low).min(b_high - ch_b),
             rel: Rel::Greater,
             right: 0.0,
         },

@@ -236,7 +236,7 @@ fn interval_json(i: Interval) -> serde_json::Value {
 }
 
 fn fmt_ci(i: Interval, digits: usize) -> String {
-    format!("{:.d$} [{:.d$}, {:.d$}]", i.mean, i.low, i.high, d = digits)
+    super::common::fmt_ci(&i, digits)
 }
 
 /// Mean over seeds with a 95% band of a per-update quantity, smoothed per seed first.
@@ -351,14 +351,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     .collect::<Vec<_>>(),
             )
         };
-        let salt = ctx.seed.wrapping_add(100 * vi as u64);
         let rew: Vec<f64> = vr.iter().map(|r| tail(r, &|s| s.avg_reward)).collect();
         let ent: Vec<f64> = vr.iter().map(|r| tail(r, &|s| s.avg_entropy)).collect();
         let ev: Vec<f64> = vr.iter().map(|r| r.eval_return).collect();
         let (rew_ci, ent_ci, ev_ci) = (
-            stats::bootstrap_mean_ci(&rew, salt),
-            stats::bootstrap_mean_ci(&ent, salt + 1),
-            stats::bootstrap_mean_ci(&ev, salt + 2),
+            super::common::ci(&rew),
+            super::common::ci(&ent),
+            super::common::ci(&ev),
         );
         md += &format!(
             "| {} | {} | {} | {} | {} | {} |\n",

@@ -222,8 +222,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 r.best_share.into(),
             ]);
         }
-        let final_ci = stats::bootstrap_mean_ci(&finals, ctx.seed);
-        let share_ci = stats::bootstrap_mean_ci(&shares, ctx.seed);
+        let final_ci = super::common::ci(&finals);
+        let share_ci = super::common::ci(&shares);
 
         // The longer horizon, on seeds disjoint from the short runs.
         let every = 100;
@@ -275,7 +275,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .iter()
             .map(|r| *r.regret.last().unwrap_or(&0.0))
             .collect();
-        let long_ci = stats::bootstrap_mean_ci(&long_finals, ctx.seed);
+        let long_ci = super::common::ci(&long_finals);
         // Growth of the mean regret per unit of ln t over the last doubling of the horizon:
         // a logarithmic-regret strategy tends to a constant (at best C), a linear one keeps
         // growing.

@@ -292,10 +292,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let goal_share =
             |v: &[(f64, bool, u32)]| v.iter().filter(|x| x.1).count() as f64 / v.len() as f64;
         let (f_ci, r_ci, d_ci, x_ci) = (
-            stats::bootstrap_mean_ci(&total_falls, ctx.seed),
-            stats::bootstrap_mean_ci(&mean_return, ctx.seed),
-            stats::bootstrap_mean_ci(&ret_of(&deployed), ctx.seed),
-            stats::bootstrap_mean_ci(&ret_of(&removed), ctx.seed),
+            super::common::ci(&total_falls),
+            super::common::ci(&mean_return),
+            super::common::ci(&ret_of(&deployed)),
+            super::common::ci(&ret_of(&removed)),
         );
         let no_fall = total_falls.iter().filter(|&&f| f == 0.0).count();
         md += &format!(

@@ -376,10 +376,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ]);
         }
         let (r_ci, s_ci, f_ci, o_ci) = (
-            stats::bootstrap_mean_ci(&last_ret, ctx.seed),
-            stats::bootstrap_mean_ci(&last_steps, ctx.seed),
-            stats::bootstrap_mean_ci(&first_steps, ctx.seed),
-            stats::bootstrap_mean_ci(&optimal_share, ctx.seed),
+            super::common::ci(&last_ret),
+            super::common::ci(&last_steps),
+            super::common::ci(&first_steps),
+            super::common::ci(&optimal_share),
         );
         md += &format!(
             "| {name} | {:.2} [{:.2}, {:.2}] | {:.2} [{:.2}, {:.2}] | {:.1} [{:.1}, {:.1}] | {:.0} | {:.0}% [{:.0}, {:.0}] |\n",

@@ -231,6 +231,59 @@ pub fn wilson(k: usize, n: usize) -> Interval {
     }
 }
 
+/// Distribution-free interval of the median: the order statistics x(j) and x(n + 1 − j) with
+/// the largest j whose binomial coverage 1 − 2 P(Bin(n, ½) < j) is at least 95%. Exact for
+/// any continuous distribution (so it needs no validity row) and fine with infinite values
+/// ("never happened"); `None` below 6 values, where even [min, max] covers less than 95%.
+/// Returns the interval (estimate: the sample median) and its coverage.
+pub fn median_ci(xs: &[f64]) -> Option<(Interval, f64)> {
+    let n = xs.len();
+    if n < 6 {
+        return None;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    // tail[j] = P(Bin(n, 1/2) < j), built from the binomial probabilities.
+    let half_n = 0.5f64.powi(n as i32);
+    let mut pmf = half_n;
+    let mut below = 0.0;
+    let mut j = 0;
+    for k in 0..n {
+        // below = P(B < k + 1) after adding P(B = k).
+        if k > 0 {
+            pmf *= (n - k + 1) as f64 / k as f64;
+        }
+        below += pmf;
+        if 1.0 - 2.0 * below >= 0.95 {
+            j = k + 1;
+        } else {
+            break;
+        }
+    }
+    let j = j.max(1);
+    let mut tail = 0.0;
+    let mut pk = half_n;
+    for k in 0..j {
+        if k > 0 {
+            pk *= (n - k + 1) as f64 / k as f64;
+        }
+        tail += pk;
+    }
+    let coverage = 1.0 - 2.0 * tail;
+    // j = 1 is [min, max], whose coverage 1 − 2^(1−n) is below 95% for n < 6.
+    if coverage < 0.95 {
+        return None;
+    }
+    Some((
+        Interval {
+            mean: super::median(xs),
+            low: v[j - 1],
+            high: v[n - j],
+        },
+        coverage,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,6 +301,31 @@ mod tests {
             "{a:?}"
         );
         assert_eq!(a.mean, 0.7);
+    }
+
+    #[test]
+    fn median_interval_uses_the_binomial_order_statistics() {
+        // n = 10: P(Bin(10, ½) ≤ 1) = 11/1024, so [x(2), x(9)] covers 1 − 22/1024.
+        let xs: Vec<f64> = (1..=10).map(f64::from).collect();
+        let (ci, cov) = median_ci(&xs).unwrap();
+        assert_eq!((ci.low, ci.high, ci.mean), (2.0, 9.0, 5.5));
+        assert!((cov - (1.0 - 22.0 / 1024.0)).abs() < 1e-12);
+        // n = 6: only [min, max], 1 − 2/64 = 96.9%; n = 5 has none.
+        assert_eq!(median_ci(&xs[..6]).unwrap().0.high, 6.0);
+        assert!(median_ci(&xs[..5]).is_none());
+        let with_never = [
+            3.0,
+            f64::INFINITY,
+            5.0,
+            1.0,
+            f64::INFINITY,
+            2.0,
+            4.0,
+            8.0,
+            9.0,
+            7.0,
+        ];
+        assert_eq!(median_ci(&with_never).unwrap().0.high, f64::INFINITY);
     }
 
     #[test]

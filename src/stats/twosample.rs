@@ -154,6 +154,33 @@ pub fn bootstrap_diff_ci(a: &[f64], b: &[f64], seed: u64) -> Interval {
     }
 }
 
+/// 95% Welch interval of mean(a) − mean(b) for independent samples: the difference ± the
+/// Welch–Satterthwaite t quantile times its standard error (NaN ends with fewer than two values
+/// on a side or no spread).
+pub fn welch_diff_ci(a: &[f64], b: &[f64]) -> Interval {
+    let est = mean(a) - mean(b);
+    let nan = Interval {
+        mean: est,
+        low: f64::NAN,
+        high: f64::NAN,
+    };
+    if a.len() < 2 || b.len() < 2 {
+        return nan;
+    }
+    let (va, vb) = (var(a) / a.len() as f64, var(b) / b.len() as f64);
+    let se2 = va + vb;
+    if se2 <= 0.0 {
+        return nan;
+    }
+    let df = se2 * se2 / (va * va / (a.len() - 1) as f64 + vb * vb / (b.len() - 1) as f64);
+    let half = super::onesided::t_quantile(0.975, df) * se2.sqrt();
+    Interval {
+        mean: est,
+        low: est - half,
+        high: est + half,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,5 +217,7 @@ mod tests {
         assert!(permutation_test(&c, &d, 2000, 1) > 0.3);
         let ci = bootstrap_diff_ci(&a, &b, 2);
         assert!(ci.low < -1.9 && ci.high > -2.1 && ci.high < -1.8);
+        let w = welch_diff_ci(&a, &b);
+        assert!(w.low < -2.0 && w.high > -2.0 && w.high < -1.8, "{w:?}");
     }
 }
