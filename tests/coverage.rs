@@ -61,6 +61,17 @@ impl Family {
         }
     }
 
+    /// The population's interquartile mean (the mean between its 25% and 75% quantiles), for
+    /// the families the IQM interval is checked on.
+    fn iqm(self) -> f64 {
+        match self {
+            Family::T3 => 0.0,
+            // 45% of the middle half at −150, 5% at −20.
+            Family::TwoPoint => (0.45 * -150.0 + 0.05 * -20.0) / 0.5,
+            _ => unreachable!("the IQM interval is checked on the continuous families"),
+        }
+    }
+
     /// The shape a value made from such data has: the strongly skewed families are what a
     /// caller must declare as skewed.
     fn shape(self) -> Shape {
@@ -73,7 +84,11 @@ impl Family {
 
 fn simulated_coverage(est: Estimator, fam: Family, n: usize) -> f64 {
     let mut r = rng::stream(n as u64, &format!("coverage-{fam:?}-{est:?}"));
-    let mu = fam.mean();
+    let mu = if est == Estimator::IqmBootstrap {
+        fam.iqm()
+    } else {
+        fam.mean()
+    };
     let hits = (0..REPS)
         .filter(|_| {
             let xs: Vec<f64> = (0..n).map(|_| fam.draw(&mut r)).collect();
@@ -165,6 +180,22 @@ fn continuous_and_skewed_estimators_cover_where_the_table_allows_them() {
             check(est, shape, &table, covers);
         }
     }
+}
+
+#[test]
+fn the_iqm_interval_covers_where_the_table_allows_it() {
+    let est = Estimator::IqmBootstrap;
+    let table: Vec<(usize, Vec<(String, f64)>)> = SIZES
+        .iter()
+        .map(|&n| {
+            let cells = [Family::T3, Family::TwoPoint]
+                .iter()
+                .map(|&f| (format!("{f:?}"), simulated_coverage(est, f, n)))
+                .collect();
+            (n, cells)
+        })
+        .collect();
+    check(est, Shape::Continuous, &table, covers);
 }
 
 #[test]

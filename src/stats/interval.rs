@@ -23,6 +23,9 @@ pub enum Estimator {
     /// Agresti–Coull interval of a share of seeds (each seed a success or a failure): the Wald
     /// interval after adding z²/2 successes and z²/2 failures.
     AgrestiCoull,
+    /// rliable's interquartile mean with its percentile stratified-bootstrap interval (of the
+    /// population's interquartile mean, not of the mean).
+    IqmBootstrap,
 }
 
 impl Estimator {
@@ -32,6 +35,7 @@ impl Estimator {
             Estimator::StudentT => "Student-t 95% interval",
             Estimator::PercentileBootstrap => "percentile-bootstrap 95% interval",
             Estimator::AgrestiCoull => "Agresti–Coull 95% interval over seeds",
+            Estimator::IqmBootstrap => "stratified-bootstrap 95% interval",
         }
     }
 }
@@ -96,6 +100,11 @@ pub const VALIDITY: &[Validity] = &[
         estimator: Estimator::PercentileBootstrap,
         shape: Shape::Continuous,
         min_n: None,
+    },
+    Validity {
+        estimator: Estimator::IqmBootstrap,
+        shape: Shape::Continuous,
+        min_n: Some(10),
     },
     Validity {
         estimator: Estimator::StudentT,
@@ -165,12 +174,24 @@ pub fn seed_interval_as(xs: &[f64], shape: Shape) -> Result<SeedInterval, Refuse
     let n = xs.len();
     VALIDITY
         .iter()
+        .filter(|v| v.estimator != Estimator::IqmBootstrap)
         .find(|v| v.shape == shape && v.min_n.is_some_and(|m| n >= m))
         .map(|v| SeedInterval {
             interval: estimate(v.estimator, xs),
             estimator: v.estimator,
         })
         .ok_or(Refused { n, shape })
+}
+
+/// The interquartile mean of `xs` with rliable's stratified-bootstrap interval where the
+/// validity table allows it, or the refusal.
+pub fn iqm_interval(xs: &[f64]) -> Result<Interval, Refused> {
+    let shape = Shape::of(xs);
+    if is_valid(Estimator::IqmBootstrap, shape, xs.len()) {
+        Ok(super::rliable::iqm_ci(xs))
+    } else {
+        Err(Refused { n: xs.len(), shape })
+    }
 }
 
 /// The interval `estimator` gives for `xs`, whether or not the table allows it (the coverage
@@ -184,6 +205,7 @@ pub fn estimate(estimator: Estimator, xs: &[f64]) -> Interval {
             let k = xs.iter().filter(|&&x| x == 1.0).count();
             agresti_coull(k, xs.len())
         }
+        Estimator::IqmBootstrap => super::rliable::iqm_ci(xs),
     }
 }
 

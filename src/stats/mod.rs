@@ -5,6 +5,7 @@
 mod bootstrap;
 pub mod interval;
 pub mod onesided;
+pub mod rliable;
 mod running;
 pub mod twosample;
 
