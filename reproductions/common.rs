@@ -185,3 +185,199 @@ pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::C
         rows,
     })
 }
+
+/// One variant's per-seed scores, for [`rliable_values`].
+pub struct Scores<'a> {
+    /// The variant's name in value names (`faithful`, `ours.A`).
+    pub key: &'a str,
+    /// One score per seed.
+    pub per_seed: &'a [f64],
+}
+
+/// rliable's aggregate metrics of a page's variants as values: `rliable.<key>.iqm` (the
+/// interquartile mean with its stratified-bootstrap interval where the validity table allows
+/// one) for every variant, and `rliable.<a>_over_<b>.poi` (the probability that a run of `a`
+/// beats a run of `b`, with its bootstrap interval where both have enough seeds) for every
+/// pair in `pairs`.
+pub fn rliable_values(
+    variants: &[Scores],
+    pairs: &[(&str, &str)],
+    unit: &str,
+    digits: u8,
+) -> Vec<Value> {
+    use crate::stats::interval::{Estimator, Shape, is_valid};
+    use crate::stats::rliable;
+    let mut out = Vec::new();
+    for v in variants {
+        let name = format!("rliable.{}.iqm", v.key);
+        let n = v.per_seed.len();
+        out.push(match crate::stats::interval::iqm_interval(v.per_seed) {
+            Ok(ci) => Value::interval(
+                &name,
+                &ci,
+                n,
+                unit,
+                "interquartile mean over seeds, stratified-bootstrap 95% interval (rliable)",
+                digits,
+            ),
+            Err(refused) => Value::number(
+                &name,
+                stats::iqm(v.per_seed),
+                unit,
+                &format!("interquartile mean over seeds; {refused}"),
+                digits,
+            )
+            .with_n(n),
+        });
+    }
+    let get = |k: &str| variants.iter().find(|v| v.key == k).map(|v| v.per_seed);
+    for (a, b) in pairs {
+        let (Some(x), Some(y)) = (get(a), get(b)) else {
+            continue;
+        };
+        let name = format!("rliable.{a}_over_{b}.poi");
+        let n = x.len().min(y.len());
+        let valid = is_valid(Estimator::PoiBootstrap, Shape::Continuous, n);
+        out.push(if valid {
+            Value::interval(
+                &name,
+                &rliable::probability_of_improvement_ci(x, y),
+                n,
+                "probability",
+                "P(a run of the first beats a run of the second), bootstrap 95% interval (rliable)",
+                2,
+            )
+        } else {
+            Value::number(
+                &name,
+                rliable::probability_of_improvement(x, y),
+                "probability",
+                &format!(
+                    "P(a run of the first beats a run of the second); no interval valid at n = {n}"
+                ),
+                2,
+            )
+            .with_n(n)
+        });
+    }
+    out
+}
+
+/// What a paired comparison of `n` seeds can detect, as values `power.<key>.min_p` (the
+/// smallest one-sided p the exact sign-flip test can give, 2^−n, before Holm's adjustment) and
+/// `power.<key>.mdd` (the difference a one-sided paired t-test at the 5% level detects with 80%
+/// power, given the observed spread of the differences `d`: (t₀.₉₅ + t₀.₈) · s_d / √n).
+pub fn detectable_values(key: &str, d: &[f64], unit: &str, digits: u8) -> Vec<Value> {
+    use crate::stats::onesided::t_quantile;
+    let n = d.len();
+    let df = n.saturating_sub(1).max(1) as f64;
+    let mdd = (t_quantile(0.95, df) + t_quantile(0.8, df)) * stats::std_dev(d) / (n as f64).sqrt();
+    vec![
+        Value::number(
+            &format!("power.{key}.min_p"),
+            0.5f64.powi(n as i32),
+            "",
+            "smallest attainable one-sided p of the exact sign-flip test, 2^-n",
+            4,
+        )
+        .with_n(n),
+        Value::number(
+            &format!("power.{key}.mdd"),
+            mdd,
+            unit,
+            "difference detectable with 80% power by a one-sided paired t-test at 5%, from the observed spread",
+            digits,
+        )
+        .with_n(n),
+    ]
+}
+
+/// [`detectable_values`] for two independent samples (Welch's standard error, the smaller
+/// sample's degrees of freedom less one; the exact permutation test's smallest p is
+/// 1 / C(n_a + n_b, n_a)).
+pub fn detectable_values_unpaired(
+    key: &str,
+    a: &[f64],
+    b: &[f64],
+    unit: &str,
+    digits: u8,
+) -> Vec<Value> {
+    use crate::stats::onesided::t_quantile;
+    let (na, nb) = (a.len(), b.len());
+    let se = (stats::std_dev(a).powi(2) / na as f64 + stats::std_dev(b).powi(2) / nb as f64).sqrt();
+    let df = (na.min(nb).saturating_sub(1)).max(1) as f64;
+    let mdd = (t_quantile(0.95, df) + t_quantile(0.8, df)) * se;
+    let combos: f64 = (0..na).fold(1.0, |c, i| c * (na + nb - i) as f64 / (i + 1) as f64);
+    vec![
+        Value::number(
+            &format!("power.{key}.min_p"),
+            1.0 / combos,
+            "",
+            "smallest attainable one-sided p of the exact permutation test, 1 / C(n_a + n_b, n_a)",
+            6,
+        )
+        .with_n(na.min(nb)),
+        Value::number(
+            &format!("power.{key}.mdd"),
+            mdd,
+            unit,
+            "difference detectable with 80% power by a one-sided Welch test at 5%, from the observed spreads",
+            digits,
+        )
+        .with_n(na.min(nb)),
+    ]
+}
+
+/// The performance profile of every variant (rliable's run-score distribution: the share of
+/// seeds scoring above each threshold, over 101 thresholds from the lowest to the highest score)
+/// as the derived figure `<name>.svg`.
+pub fn profile_figure(
+    name: &str,
+    title: &str,
+    score: &str,
+    variants: &[Scores],
+) -> crate::Result<crate::report::Figure> {
+    use crate::stats::rliable::{performance_profile, profile_thresholds};
+    let groups: Vec<&[f64]> = variants.iter().map(|v| v.per_seed).collect();
+    let taus = profile_thresholds(&groups, 101);
+    let series: Vec<Series> = variants
+        .iter()
+        .map(|v| Series {
+            name: v.key.to_string(),
+            points: taus
+                .iter()
+                .copied()
+                .zip(performance_profile(v.per_seed, &taus))
+                .collect(),
+            band: None,
+        })
+        .collect();
+    Ok(crate::report::Figure {
+        name: name.to_string(),
+        caption: format!(
+            "Performance profile: share of seeds whose {score} is above each threshold"
+        ),
+        svg: crate::report::plot::line_chart(title, score, "share of seeds above", &series, false)?,
+    })
+}
+
+/// The level and power that [`detectable_values`] assume, as the settings `power.alpha_pct`
+/// and `power.power_pct` a page quotes.
+pub fn power_settings() -> Vec<Value> {
+    vec![
+        Value::number(
+            "power.alpha_pct",
+            5.0,
+            "%",
+            "setting: one-sided level of the detectable-difference calculation",
+            0,
+        ),
+        Value::number(
+            "power.power_pct",
+            80.0,
+            "%",
+            "setting: power of the detectable-difference calculation",
+            0,
+        ),
+    ]
+}

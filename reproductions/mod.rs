@@ -246,6 +246,7 @@ pub fn settings_only(s: &Section) -> Result<Derived> {
     Ok(Derived {
         values: s.config_values(),
         claims: Vec::new(),
+        figures: Vec::new(),
     })
 }
 
@@ -256,6 +257,7 @@ impl Reproduction {
         let derived = (self.derive)(&Section::of(&report))?;
         report.values = derived.values;
         report.claims = derived.claims;
+        report.derived_figures = derived.figures;
         Ok(report)
     }
 }

@@ -805,5 +805,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         },
     );
     let claims = c.finish()?;
-    Ok(crate::results::Derived { values, claims })
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

@@ -991,5 +991,9 @@ pub fn derive(s: &Section) -> Result<Derived> {
         },
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
+    Ok(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

@@ -724,5 +724,9 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Below { a: sarsa_last.clone(), reference: soft },
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
+    Ok(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

@@ -705,6 +705,39 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "exact sign-flip test by seed, two-sided",
         2,
     ));
+    // rliable's view of the greedy evaluation (the one measure on equal terms for all four),
+    // and what ten paired seeds can detect in the page's comparisons.
+    let scores: Vec<super::common::Scores> = names
+        .iter()
+        .map(|v| super::common::Scores {
+            key: v,
+            per_seed: &evals[v],
+        })
+        .collect();
+    values.extend(super::common::rliable_values(
+        &scores,
+        &[
+            ("double", "corrected"),
+            ("dueling", "corrected"),
+            ("faithful", "corrected"),
+        ],
+        "return",
+        0,
+    ));
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
+    values.extend(super::common::power_settings());
+    values.extend(super::common::detectable_values(
+        "double_vs_corrected.eval",
+        &diff(&evals["double"], &evals["corrected"]),
+        "return",
+        0,
+    ));
+    values.extend(super::common::detectable_values(
+        "double_vs_corrected.last50",
+        &diff(&last50["double"], &last50["corrected"]),
+        "return",
+        0,
+    ));
     let firsts = |v: &str| {
         runs[v]
             .iter()
@@ -786,7 +819,17 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Count { k: identical as u64, n: never_seeds.len() as u64, at_least: never_seeds.len() as u64, at_most: never_seeds.len() as u64 },
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
+    let figures = vec![super::common::profile_figure(
+        "profile",
+        "DQN variants on CartPole-v1: performance profile of the greedy evaluation",
+        "greedy evaluation return",
+        &scores,
+    )?];
+    Ok(Derived {
+        values,
+        claims,
+        figures,
+    })
 }
 
 fn values_of(values: &[crate::report::values::Value], name: &str) -> f64 {

@@ -754,7 +754,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Count { k: sh.greedy.iter().filter(|&&g| g > 0.0).count() as u64, n: n_seeds as u64, at_least: 0, at_most: 0 },
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
+    Ok(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }
 
 #[cfg(test)]

@@ -948,7 +948,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         paired(&c_crit, &b_crit),
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
+    Ok(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }
 
 #[cfg(test)]

@@ -841,5 +841,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         Check::Count { k: (stuck_ucb + stuck_ts) as u64, n: (ucb.late_share.len() + ts.late_share.len()) as u64, at_least: 0, at_most: 0 },
     );
     let claims = cl.finish()?;
-    Ok(crate::results::Derived { values, claims })
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

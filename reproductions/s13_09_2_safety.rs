@@ -524,5 +524,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         all(into_cliff, removed_falls.len()),
     );
     let claims = c.finish()?;
-    Ok(crate::results::Derived { values, claims })
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

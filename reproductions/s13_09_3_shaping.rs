@@ -778,5 +778,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         Check::Greater { a: b_total.clone(), b: s_total.clone(), shift: 0.0, paired: false },
     );
     let claims = c.finish()?;
-    Ok(crate::results::Derived { values, claims })
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

@@ -278,14 +278,16 @@ fn flatten_config(prefix: &str, map: &serde_json::Map<String, Json>, out: &mut V
     }
 }
 
-/// What a section derives from its results: the values a page may quote and the claims it may
-/// make.
+/// What a section derives from its results: the values a page may quote, the claims it may
+/// make and the figures drawn from them.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Derived {
     /// Named values, settings first.
     pub values: Vec<Value>,
     /// Decided claims.
     pub claims: Vec<Claim>,
+    /// Figures drawn from the results (performance profiles), one `<name>.svg` each.
+    pub figures: Vec<crate::report::Figure>,
 }
 
 /// Reads `<results>/<id>/values.json`.

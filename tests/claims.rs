@@ -35,6 +35,17 @@ fn committed_values_and_claims_are_derived_from_the_committed_results() {
             "{}: claims.json is stale; run `cargo run --release -- claims {}`",
             r.id, r.id
         );
+        for f in &derived.figures {
+            let path = res.join(r.id).join(format!("{}.svg", f.name));
+            let committed = std::fs::read_to_string(&path).unwrap_or_default();
+            assert!(
+                committed == f.svg,
+                "{}: {} is stale; run `cargo run --release -- claims {}`",
+                r.id,
+                path.display(),
+                r.id
+            );
+        }
     }
 }
 

@@ -214,3 +214,55 @@ fn share_of_seeds_intervals_cover_where_the_table_allows_them() {
         check(est, Shape::Binary, &table, covers_at_least);
     }
 }
+
+/// The probability of improvement of X over Y, both of a family (Y shifted by `shift`), with
+/// its bootstrap interval: the population value is estimated from 400,000 pairs.
+fn poi_coverage(fam: Family, shift: f64, n: usize) -> f64 {
+    use rlbook::stats::rliable::{probability_of_improvement, probability_of_improvement_ci};
+    let mut r = rng::stream(n as u64, &format!("poi-{fam:?}"));
+    let mut truth = 0.0;
+    let pairs = 400_000;
+    for _ in 0..pairs {
+        let (x, y) = (fam.draw(&mut r), fam.draw(&mut r) + shift);
+        truth += if x > y {
+            1.0
+        } else if x == y {
+            0.5
+        } else {
+            0.0
+        };
+    }
+    truth /= pairs as f64;
+    let reps = 2000;
+    let hits = (0..reps)
+        .filter(|_| {
+            let x: Vec<f64> = (0..n).map(|_| fam.draw(&mut r)).collect();
+            let y: Vec<f64> = (0..n).map(|_| fam.draw(&mut r) + shift).collect();
+            let ci = probability_of_improvement_ci(&x, &y);
+            assert!((ci.mean - probability_of_improvement(&x, &y)).abs() < 1e-12);
+            ci.low <= truth && truth <= ci.high
+        })
+        .count();
+    hits as f64 / reps as f64
+}
+
+/// 2,000 replications here (standard error 0.49 points): each draws 2,000 resamples of two
+/// samples, and the table's decision is far from the tolerance's edge either way.
+#[test]
+fn the_probability_of_improvement_interval_covers_where_the_table_allows_it() {
+    let est = Estimator::PoiBootstrap;
+    let table: Vec<(usize, Vec<(String, f64)>)> = SIZES
+        .iter()
+        .map(|&n| {
+            let cells = vec![
+                ("T3, shift 1".to_string(), poi_coverage(Family::T3, -1.0, n)),
+                (
+                    "TwoPoint, shift 0".to_string(),
+                    poi_coverage(Family::TwoPoint, 0.0, n),
+                ),
+            ];
+            (n, cells)
+        })
+        .collect();
+    check(est, Shape::Continuous, &table, covers);
+}

@@ -146,6 +146,10 @@ pub struct Report {
     pub values: Vec<values::Value>,
     /// Decided claims the pages may make, in `claims.json`.
     pub claims: Vec<claims::Claim>,
+    /// Figures drawn by the derivation from the results (so `rlbook claims` redraws them from
+    /// the committed files), written beside `values.json` and, like it, not listed in the
+    /// summary.
+    pub derived_figures: Vec<Figure>,
 }
 
 /// The JSON written as `summary.json`.

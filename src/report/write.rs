@@ -23,8 +23,8 @@ pub fn write(report: &Report, out: &Path) -> Result<PathBuf> {
     lock.replace_dir(staged)
 }
 
-/// Rewrites `values.json` and `claims.json` in the existing results directory `dir`, each file
-/// whole or not at all, holding the directory's lock.
+/// Rewrites `values.json`, `claims.json` and the derived figures in the existing results
+/// directory `dir`, each file whole or not at all, holding the directory's lock.
 pub fn write_derived(derived: &crate::results::Derived, dir: &Path) -> Result<()> {
     let id = dir
         .file_name()
@@ -39,6 +39,9 @@ pub fn write_derived(derived: &crate::results::Derived, dir: &Path) -> Result<()
         crate::results::CLAIMS_FILE,
         &pretty_json(&derived.claims, &id, "claims")?,
     )?;
+    for f in &derived.figures {
+        lock.write_file(&format!("{}.svg", f.name), f.svg.as_bytes())?;
+    }
     Ok(())
 }
 
@@ -140,7 +143,7 @@ pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
     for (name, text) in &report.texts {
         put(name, text.as_bytes())?;
     }
-    for f in &report.figures {
+    for f in report.figures.iter().chain(&report.derived_figures) {
         put(&format!("{}.svg", f.name), f.svg.as_bytes())?;
     }
     Ok(())

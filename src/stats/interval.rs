@@ -26,6 +26,9 @@ pub enum Estimator {
     /// rliable's interquartile mean with its percentile stratified-bootstrap interval (of the
     /// population's interquartile mean, not of the mean).
     IqmBootstrap,
+    /// rliable's probability of improvement with its percentile bootstrap interval, each
+    /// variant resampled on its own (two samples: see `rliable::probability_of_improvement_ci`).
+    PoiBootstrap,
 }
 
 impl Estimator {
@@ -36,6 +39,7 @@ impl Estimator {
             Estimator::PercentileBootstrap => "percentile-bootstrap 95% interval",
             Estimator::AgrestiCoull => "Agresti–Coull 95% interval over seeds",
             Estimator::IqmBootstrap => "stratified-bootstrap 95% interval",
+            Estimator::PoiBootstrap => "bootstrap 95% interval of the probability of improvement",
         }
     }
 }
@@ -84,7 +88,9 @@ pub struct Validity {
 /// probability 0.3 (bimodal); skewed data are lognormal with σ = 0.5 and σ = 1 and Pareto with
 /// shape 3, where no estimator here reaches 92.5% at n ≤ 20 (the Student-t interval covers
 /// 81–92%); binary data are success flags with probability 0.1, 0.3 and 0.5, held to at least
-/// 92.5% (discreteness forces over-coverage at some p).
+/// 92.5% (discreteness forces over-coverage at some p). rliable's IQM interval is checked
+/// against the population IQM (valid from 10 runs), its probability-of-improvement interval
+/// against the population P(X > Y) (91–93% at 10 runs per side, valid from 20).
 pub const VALIDITY: &[Validity] = &[
     Validity {
         estimator: Estimator::AgrestiCoull,
@@ -105,6 +111,11 @@ pub const VALIDITY: &[Validity] = &[
         estimator: Estimator::IqmBootstrap,
         shape: Shape::Continuous,
         min_n: Some(10),
+    },
+    Validity {
+        estimator: Estimator::PoiBootstrap,
+        shape: Shape::Continuous,
+        min_n: Some(20),
     },
     Validity {
         estimator: Estimator::StudentT,
@@ -174,7 +185,12 @@ pub fn seed_interval_as(xs: &[f64], shape: Shape) -> Result<SeedInterval, Refuse
     let n = xs.len();
     VALIDITY
         .iter()
-        .filter(|v| v.estimator != Estimator::IqmBootstrap)
+        .filter(|v| {
+            !matches!(
+                v.estimator,
+                Estimator::IqmBootstrap | Estimator::PoiBootstrap
+            )
+        })
         .find(|v| v.shape == shape && v.min_n.is_some_and(|m| n >= m))
         .map(|v| SeedInterval {
             interval: estimate(v.estimator, xs),
@@ -206,6 +222,12 @@ pub fn estimate(estimator: Estimator, xs: &[f64]) -> Interval {
             agresti_coull(k, xs.len())
         }
         Estimator::IqmBootstrap => super::rliable::iqm_ci(xs),
+        // A two-sample estimator has no one-sample interval.
+        Estimator::PoiBootstrap => Interval {
+            mean: f64::NAN,
+            low: f64::NAN,
+            high: f64::NAN,
+        },
     }
 }
 
