@@ -712,6 +712,59 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ));
     }
     let (f_eval, c_eval, b_eval) = (eval("faithful")?, eval("corrected")?, eval("bootstrapped")?);
+    // rliable's view of the deterministic evaluation, and what the paired tests can detect.
+    let scores = [
+        super::common::Scores {
+            key: "faithful",
+            per_seed: &f_eval,
+        },
+        super::common::Scores {
+            key: "corrected",
+            per_seed: &c_eval,
+        },
+        super::common::Scores {
+            key: "bootstrapped",
+            per_seed: &b_eval,
+        },
+    ];
+    values.extend(super::common::rliable_values(
+        &scores,
+        &[("bootstrapped", "corrected"), ("corrected", "faithful")],
+        "return",
+        0,
+    ));
+    values.extend(super::common::power_settings());
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
+    values.extend(super::common::detectable_values(
+        "bootstrapped_vs_corrected.eval",
+        &diff(&b_eval, &c_eval),
+        "return",
+        0,
+    ));
+    values.extend(super::common::detectable_values(
+        "corrected_vs_faithful.eval",
+        &diff(&c_eval, &f_eval),
+        "return",
+        0,
+    ));
+    let cf_gap = stats::mean(&c_eval) - stats::mean(&f_eval);
+    values.push(Value::number(
+        "corrected_vs_faithful.eval_gap",
+        cf_gap,
+        "return",
+        "mean over seeds of corrected − faithful, deterministic evaluation",
+        0,
+    ));
+    let cf_mdd = values
+        .iter()
+        .find(|v| v.name == "power.corrected_vs_faithful.eval.mdd")
+        .map_or(f64::NAN, |v| v.estimate);
+    let profile = super::common::profile_figure(
+        "profile",
+        "REINFORCE variants on Pendulum-v1: performance profile of the deterministic evaluation",
+        "deterministic return per 200-step episode",
+        &scores,
+    )?;
     values.push(Value::number(
         "corrected.eval_min",
         stats::quantile(&c_eval, 0.0),
@@ -873,6 +926,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Compare { left: 0.5f64.powi(n as i32) * counts.len() as f64, rel: Rel::Less, right: crate::report::claims::ALPHA },
     );
     c.add(
+        "corrected_gap_below_mdd",
+        "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is below the first: ten seeds would find a gap of that size less often than four times in five.",
+        Check::Compare { left: cf_gap, rel: Rel::Less, right: cf_mdd },
+    );
+    c.add(
         "faithful_like_chapter",
         "**The faithful loop fails the way the chapter's did.** Its reward stays where the chapter's stayed: the chapter's printed reward lies inside the range of our seeds in {chapter.reward_rows_inside} of its {chapter.reward_rows_inside:n} rows, and over the last {window.tail} updates ours averages {faithful.tail_reward} per episode.",
         Check::Count { k: rew_inside as u64, n: rows as u64, at_least: rows as u64 / 2 + 1, at_most: rows as u64 },
@@ -951,7 +1009,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     Ok(Derived {
         values,
         claims,
-        figures: Vec::new(),
+        figures: vec![profile],
     })
 }
 
