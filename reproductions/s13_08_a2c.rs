@@ -707,6 +707,48 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "highest seed",
         2,
     ));
+    // rliable's view of the goal share over the last training episodes (one number per seed for
+    // every variant), and what the paired tests can detect.
+    let scores = [
+        super::common::Scores {
+            key: "faithful",
+            per_seed: &f.tail_share,
+        },
+        super::common::Scores {
+            key: "corrected",
+            per_seed: &c0.tail_share,
+        },
+        super::common::Scores {
+            key: "shielded_trunk",
+            per_seed: &sh.tail_share,
+        },
+    ];
+    values.extend(super::common::rliable_values(
+        &scores,
+        &[("faithful", "corrected"), ("faithful", "shielded_trunk")],
+        "share of episodes",
+        2,
+    ));
+    values.extend(super::common::power_settings());
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
+    values.extend(super::common::detectable_values(
+        "faithful_vs_corrected.tail_share",
+        &diff(&f.tail_share, &c0.tail_share),
+        "share of episodes",
+        2,
+    ));
+    values.extend(super::common::detectable_values(
+        "faithful_vs_corrected.greedy",
+        &diff(&f.greedy, &c0.greedy),
+        "share of episodes",
+        2,
+    ));
+    let profile = super::common::profile_figure(
+        "profile",
+        "A2C variants on MountainCar-v0: performance profile of the goal share, last training episodes",
+        "share of the last training episodes reaching the flag",
+        &scores,
+    )?;
     let mut c = Claims::new(&values);
     c.add(
         "faithful_every_seed",
@@ -757,7 +799,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     Ok(Derived {
         values,
         claims,
-        figures: Vec::new(),
+        figures: vec![profile],
     })
 }
 
