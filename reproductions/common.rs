@@ -292,9 +292,9 @@ pub fn detectable_values(key: &str, d: &[f64], unit: &str, digits: u8) -> Vec<Va
     ]
 }
 
-/// [`detectable_values`] for two independent samples (Welch's standard error, the smaller
-/// sample's degrees of freedom less one; the exact permutation test's smallest p is
-/// 1 / C(n_a + n_b, n_a)).
+/// [`detectable_values`] for two independent samples: `power.<key>.mdd` only, from Welch's
+/// standard error with the smaller sample's degrees of freedom less one (their relabellings
+/// are too many to enumerate, so the page's tests are Welch tests).
 pub fn detectable_values_unpaired(
     key: &str,
     a: &[f64],
@@ -307,25 +307,14 @@ pub fn detectable_values_unpaired(
     let se = (stats::std_dev(a).powi(2) / na as f64 + stats::std_dev(b).powi(2) / nb as f64).sqrt();
     let df = (na.min(nb).saturating_sub(1)).max(1) as f64;
     let mdd = (t_quantile(0.95, df) + t_quantile(0.8, df)) * se;
-    let combos: f64 = (0..na).fold(1.0, |c, i| c * (na + nb - i) as f64 / (i + 1) as f64);
-    vec![
-        Value::number(
-            &format!("power.{key}.min_p"),
-            1.0 / combos,
-            "",
-            "smallest attainable one-sided p of the exact permutation test, 1 / C(n_a + n_b, n_a)",
-            6,
-        )
-        .with_n(na.min(nb)),
-        Value::number(
-            &format!("power.{key}.mdd"),
-            mdd,
-            unit,
-            "difference detectable with 80% power by a one-sided Welch test at 5%, from the observed spreads",
-            digits,
-        )
-        .with_n(na.min(nb)),
-    ]
+    vec![Value::number(
+        &format!("power.{key}.mdd"),
+        mdd,
+        unit,
+        "difference detectable with 80% power by a one-sided Welch test at 5%, from the observed spreads",
+        digits,
+    )
+    .with_n(na.min(nb))]
 }
 
 /// The performance profile of every variant (rliable's run-score distribution: the share of

@@ -945,6 +945,46 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         .map_or((f64::NAN, f64::NAN), |b| (b.low, b.high));
     let mb = |rc: &RunConfig| (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64;
 
+    // rliable's view of the deterministic evaluation, ours against SB3's runs per config, and
+    // what the (unpaired) comparisons can detect.
+    let evals: Vec<(String, Vec<f64>)> = sides
+        .iter()
+        .flat_map(|(name, ours, sb3)| {
+            [
+                (format!("ours.{name}"), col2(&ours.evals)),
+                (format!("sb3.{name}"), col2(&sb3.evals)),
+            ]
+        })
+        .collect();
+    let scores: Vec<super::common::Scores> = evals
+        .iter()
+        .map(|(k, xs)| super::common::Scores {
+            key: k,
+            per_seed: xs,
+        })
+        .collect();
+    values.extend(super::common::rliable_values(
+        &scores,
+        &[("ours.A", "sb3.A"), ("ours.B", "sb3.B")],
+        "reward",
+        1,
+    ));
+    values.extend(super::common::power_settings());
+    for (name, ours, sb3) in &sides {
+        values.extend(super::common::detectable_values_unpaired(
+            &format!("ours_vs_sb3.{name}.eval"),
+            &col2(&ours.evals),
+            &col2(&sb3.evals),
+            "reward",
+            1,
+        ));
+    }
+    let profile = super::common::profile_figure(
+        "profile",
+        "PPO on Pendulum-v1, ours and stable-baselines3: performance profile of the evaluation",
+        "mean evaluation reward",
+        &scores,
+    )?;
     let mut c = Claims::new(&values);
     c.add(
         "whole_rollouts",
@@ -1031,7 +1071,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     Ok(crate::results::Derived {
         values,
         claims,
-        figures: Vec::new(),
+        figures: vec![profile],
     })
 }
 
