@@ -744,6 +744,22 @@ pub fn derive(s: &Section) -> Result<Derived> {
             .map(|r| first_500(r).unwrap_or(episodes))
             .collect::<Vec<f64>>()
     };
+    // Which seeds never reach 500, paired by seed: the exact sign-flip test of corrected's
+    // flags against Double's.
+    let never = |v: &str| {
+        runs[v]
+            .iter()
+            .map(|r| f64::from(u8::from(first_500(r).is_none())))
+            .collect::<Vec<f64>>()
+    };
+    let never_p = paired_greater(&never("corrected"), &never("double")).p;
+    values.push(Value::number(
+        "double_vs_corrected.never_500_p",
+        never_p,
+        "",
+        "exact sign-flip test by seed, one-sided, before Holm's adjustment: corrected's never-500 flags against Double's",
+        4,
+    ));
     let mut c = Claims::new(&values);
     let unsolved = ["corrected", "double", "dueling"]
         .iter()
@@ -780,8 +796,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "double_reaches_500",
-        "and only {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reaches a {env.limit}-step episode ({corrected.never_500_seeds} for the corrected loop).",
-        Check::Compare { left: values_of(&values, "double.never_500_seeds"), rel: Rel::Less, right: values_of(&values, "corrected.never_500_seeds") },
+        "and {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reaches a {env.limit}-step episode against {corrected.never_500_seeds} for the corrected loop, a difference ten seeds do not establish (exact paired test, one-sided p = {double_vs_corrected.never_500_p}).",
+        Check::Compare { left: never_p, rel: Rel::AtLeast, right: ALPHA },
     );
     c.add(
         "double_eval_not_separable",
@@ -830,13 +846,6 @@ pub fn derive(s: &Section) -> Result<Derived> {
         claims,
         figures,
     })
-}
-
-fn values_of(values: &[crate::report::values::Value], name: &str) -> f64 {
-    values
-        .iter()
-        .find(|v| v.name == name)
-        .map_or(f64::NAN, |v| v.estimate)
 }
 
 #[cfg(test)]
