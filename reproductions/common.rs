@@ -3,25 +3,33 @@
 
 use crate::report::plot::Series;
 use crate::report::values::Value;
-use crate::stats::interval::seed_interval;
+use crate::stats::interval::{Shape, seed_interval};
 use crate::stats::{self, Interval};
 use serde_json::{Value as Json, json};
 
 /// Mean of one number per seed and its 95% interval as `{mean, low, high, n, method}`, by the
 /// estimator the validity table allows at that n (`low`/`high` null where it allows none).
 pub fn ci_json(xs: &[f64]) -> Json {
-    let (ci, method) = ci_with_method(xs);
+    let (ci, method) = ci_with_method(xs, Shape::Continuous);
     json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len(), "method": method})
 }
 
-/// The 95% interval over seeds that the validity table allows (NaN ends where it allows none).
+/// The 95% interval over seeds of a per-seed return, count or rate that the validity table
+/// allows for continuous numbers (NaN ends where it allows none). A count that is zero in every
+/// seed is a count, not a success flag, so the shape is not read from the data here.
 pub fn ci(xs: &[f64]) -> Interval {
-    ci_with_method(xs).0
+    ci_with_method(xs, Shape::Continuous).0
 }
 
-/// [`ci`] and the name of the estimator, or why there is none.
-pub fn ci_with_method(xs: &[f64]) -> (Interval, String) {
-    match seed_interval(xs) {
+/// [`ci`] for a per-seed share in [0, 1]: where every seed's share is 0 or 1 (each seed succeeds
+/// or fails), the interval of the share of seeds.
+pub fn share_ci(xs: &[f64]) -> Interval {
+    ci_with_method(xs, Shape::of(xs)).0
+}
+
+/// The interval for `shape` data and the name of the estimator, or why there is none.
+pub fn ci_with_method(xs: &[f64], shape: Shape) -> (Interval, String) {
+    match crate::stats::interval::seed_interval_as(xs, shape) {
         Ok(si) => (si.interval, si.estimator.label().to_string()),
         Err(refused) => (
             Interval {

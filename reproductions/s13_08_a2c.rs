@@ -307,7 +307,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
         let tail_pool = stats::interval::wilson(tail_k, cfg.tail * n);
         let eval_pool = stats::interval::wilson(eval_k, cfg.eval_episodes * n);
-        let rate_ci = super::common::ci(&rates);
+        let rate_ci = super::common::share_ci(&rates);
         let steps_ci = super::common::ci(&steps);
         pooled += &format!(
             "| {} | {n} | {tail_k}/{} = {} | {eval_k}/{} = {} | {} | {} |\n",
