@@ -1,6 +1,7 @@
-//! Statistics over seeds: means, bootstrap confidence intervals, per-step bands for curves,
-//! the interquartile mean, moving averages, a Welford running mean/variance, and two-sample
-//! tests of means ([`twosample`]: Welch, permutation, bootstrap of the difference).
+//! Statistics over seeds: means, intervals chosen by a validity table ([`interval`]), per-step
+//! bands for curves, the interquartile mean and rliable's aggregate metrics ([`rliable`]),
+//! moving averages, a Welford running mean/variance, one-sided tests for claims
+//! ([`onesided`]) and two-sample comparisons of means ([`twosample`]).
 
 mod bootstrap;
 pub mod interval;
