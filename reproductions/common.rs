@@ -1,25 +1,53 @@
-//! Helpers shared by the multi-seed tabular reproductions: confidence intervals as JSON,
+//! Helpers shared by the multi-seed reproductions: intervals over seeds as JSON and values,
 //! curves with bands, and small markdown tables.
 
 use crate::report::plot::Series;
 use crate::report::values::Value;
-use crate::stats::{self, Interval, bootstrap_mean_ci};
+use crate::stats::interval::{Shape, seed_interval};
+use crate::stats::{self, Interval};
 use serde_json::{Value as Json, json};
 
-/// Mean and 95% percentile-bootstrap interval of `xs` as `{mean, low, high, n}`; `seed` fixes
-/// the resampling stream.
-pub fn ci_json(xs: &[f64], seed: u64) -> Json {
-    let ci = bootstrap_mean_ci(xs, seed);
-    json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len()})
+/// Mean of one number per seed and its 95% interval as `{mean, low, high, n, method}`, by the
+/// estimator the validity table allows at that n (`low`/`high` null where it allows none).
+pub fn ci_json(xs: &[f64]) -> Json {
+    let (ci, method) = ci_with_method(xs, Shape::Continuous);
+    json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len(), "method": method})
 }
 
-/// The bootstrap interval itself.
-pub fn ci(xs: &[f64], seed: u64) -> Interval {
-    bootstrap_mean_ci(xs, seed)
+/// The 95% interval over seeds of a per-seed return, count or rate that the validity table
+/// allows for continuous numbers (NaN ends where it allows none). A count that is zero in every
+/// seed is a count, not a success flag, so the shape is not read from the data here.
+pub fn ci(xs: &[f64]) -> Interval {
+    ci_with_method(xs, Shape::Continuous).0
 }
 
-/// `mean [low, high]` with `digits` decimals, for markdown.
+/// [`ci`] for a per-seed share in [0, 1]: where every seed's share is 0 or 1 (each seed succeeds
+/// or fails), the interval of the share of seeds.
+pub fn share_ci(xs: &[f64]) -> Interval {
+    ci_with_method(xs, Shape::of(xs)).0
+}
+
+/// The interval for `shape` data and the name of the estimator, or why there is none.
+pub fn ci_with_method(xs: &[f64], shape: Shape) -> (Interval, String) {
+    match crate::stats::interval::seed_interval_as(xs, shape) {
+        Ok(si) => (si.interval, si.estimator.label().to_string()),
+        Err(refused) => (
+            Interval {
+                mean: stats::mean(xs),
+                low: f64::NAN,
+                high: f64::NAN,
+            },
+            refused.to_string(),
+        ),
+    }
+}
+
+/// `mean [low, high]` with `digits` decimals, for markdown; `mean [no valid interval]` where the
+/// validity table refused one.
 pub fn fmt_ci(ci: &Interval, digits: usize) -> String {
+    if ci.low.is_nan() || ci.high.is_nan() {
+        return format!("{:.*} [no valid interval]", digits, ci.mean);
+    }
     format!(
         "{:.*} [{:.*}, {:.*}]",
         digits, ci.mean, digits, ci.low, digits, ci.high
@@ -73,27 +101,43 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
     md
 }
 
-/// The mean of one number per seed with its Student-t 95% interval, as a page value.
+/// The mean of one number per seed with its 95% interval by the estimator the validity table
+/// allows at that n and shape (Student-t on continuous numbers, Agresti–Coull on success
+/// flags), named in the value's method; a value without an interval where the table allows
+/// none.
 pub fn seed_mean(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
-    Value::interval(
-        name,
-        &crate::stats::onesided::t_mean_ci(per_seed),
-        per_seed.len(),
-        unit,
-        "mean over seeds, Student-t 95% interval",
-        digits,
-    )
+    match seed_interval(per_seed) {
+        Ok(si) => Value::interval(
+            name,
+            &si.interval,
+            per_seed.len(),
+            unit,
+            &format!("mean over seeds, {}", si.estimator.label()),
+            digits,
+        ),
+        Err(refused) => Value::number(
+            name,
+            stats::mean(per_seed),
+            unit,
+            &format!("mean over seeds; {refused}"),
+            digits,
+        )
+        .with_n(per_seed.len()),
+    }
 }
 
-/// [`seed_mean`] for a share in [0, 1]: the Student-t interval clipped to [0, 1] (clipping
-/// never removes a possible true value, so the coverage is unchanged).
+/// [`seed_mean`] for a share in [0, 1]: the interval clipped to [0, 1] (clipping never removes
+/// a possible true value, so the coverage is unchanged).
 pub fn seed_share(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
     let mut v = seed_mean(name, per_seed, unit, digits);
     if let Some(b) = &mut v.interval {
+        if b.low >= 0.0 && b.high <= 1.0 {
+            return v;
+        }
         b.low = b.low.max(0.0);
         b.high = b.high.min(1.0);
+        v.method += " clipped to [0, 1]";
     }
-    v.method = "mean over seeds, Student-t 95% interval clipped to [0, 1]".into();
     v
 }
 
@@ -148,4 +192,189 @@ pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::C
         columns,
         rows,
     })
+}
+
+/// One variant's per-seed scores, for [`rliable_values`].
+pub struct Scores<'a> {
+    /// The variant's name in value names (`faithful`, `ours.A`).
+    pub key: &'a str,
+    /// One score per seed.
+    pub per_seed: &'a [f64],
+}
+
+/// rliable's aggregate metrics of a page's variants as values: `rliable.<key>.iqm` (the
+/// interquartile mean with its stratified-bootstrap interval where the validity table allows
+/// one) for every variant, and `rliable.<a>_over_<b>.poi` (the probability that a run of `a`
+/// beats a run of `b`, with its bootstrap interval where both have enough seeds) for every
+/// pair in `pairs`.
+pub fn rliable_values(
+    variants: &[Scores],
+    pairs: &[(&str, &str)],
+    unit: &str,
+    digits: u8,
+) -> Vec<Value> {
+    use crate::stats::interval::{Estimator, Shape, is_valid};
+    use crate::stats::rliable;
+    let mut out = Vec::new();
+    for v in variants {
+        let name = format!("rliable.{}.iqm", v.key);
+        let n = v.per_seed.len();
+        out.push(match crate::stats::interval::iqm_interval(v.per_seed) {
+            Ok(ci) => Value::interval(
+                &name,
+                &ci,
+                n,
+                unit,
+                "interquartile mean over seeds, stratified-bootstrap 95% interval (rliable)",
+                digits,
+            ),
+            Err(refused) => Value::number(
+                &name,
+                stats::iqm(v.per_seed),
+                unit,
+                &format!("interquartile mean over seeds; {refused}"),
+                digits,
+            )
+            .with_n(n),
+        });
+    }
+    let get = |k: &str| variants.iter().find(|v| v.key == k).map(|v| v.per_seed);
+    for (a, b) in pairs {
+        let (Some(x), Some(y)) = (get(a), get(b)) else {
+            continue;
+        };
+        let name = format!("rliable.{a}_over_{b}.poi");
+        let n = x.len().min(y.len());
+        let valid = is_valid(Estimator::PoiBootstrap, Shape::Continuous, n);
+        out.push(if valid {
+            Value::interval(
+                &name,
+                &rliable::probability_of_improvement_ci(x, y),
+                n,
+                "probability",
+                "P(a run of the first beats a run of the second), bootstrap 95% interval (rliable)",
+                2,
+            )
+        } else {
+            Value::number(
+                &name,
+                rliable::probability_of_improvement(x, y),
+                "probability",
+                &format!(
+                    "P(a run of the first beats a run of the second); no interval valid at n = {n}"
+                ),
+                2,
+            )
+            .with_n(n)
+        });
+    }
+    out
+}
+
+/// What a paired comparison of `n` seeds can detect, as values `power.<key>.min_p` (the
+/// smallest one-sided p the exact sign-flip test can give, 2^−n, before Holm's adjustment) and
+/// `power.<key>.mdd` (the difference a one-sided paired t-test at the 5% level detects with 80%
+/// power, given the observed spread of the differences `d`: (t₀.₉₅ + t₀.₈) · s_d / √n).
+pub fn detectable_values(key: &str, d: &[f64], unit: &str, digits: u8) -> Vec<Value> {
+    use crate::stats::onesided::t_quantile;
+    let n = d.len();
+    let df = n.saturating_sub(1).max(1) as f64;
+    let mdd = (t_quantile(0.95, df) + t_quantile(0.8, df)) * stats::std_dev(d) / (n as f64).sqrt();
+    vec![
+        Value::number(
+            &format!("power.{key}.min_p"),
+            0.5f64.powi(n as i32),
+            "",
+            "smallest attainable one-sided p of the exact sign-flip test, 2^-n",
+            4,
+        )
+        .with_n(n),
+        Value::number(
+            &format!("power.{key}.mdd"),
+            mdd,
+            unit,
+            "difference detectable with 80% power by a one-sided paired t-test at 5%, from the observed spread",
+            digits,
+        )
+        .with_n(n),
+    ]
+}
+
+/// [`detectable_values`] for two independent samples: `power.<key>.mdd` only, from Welch's
+/// standard error with the smaller sample's degrees of freedom less one (their relabellings
+/// are too many to enumerate, so the page's tests are Welch tests).
+pub fn detectable_values_unpaired(
+    key: &str,
+    a: &[f64],
+    b: &[f64],
+    unit: &str,
+    digits: u8,
+) -> Vec<Value> {
+    use crate::stats::onesided::t_quantile;
+    let (na, nb) = (a.len(), b.len());
+    let se = (stats::std_dev(a).powi(2) / na as f64 + stats::std_dev(b).powi(2) / nb as f64).sqrt();
+    let df = (na.min(nb).saturating_sub(1)).max(1) as f64;
+    let mdd = (t_quantile(0.95, df) + t_quantile(0.8, df)) * se;
+    vec![Value::number(
+        &format!("power.{key}.mdd"),
+        mdd,
+        unit,
+        "difference detectable with 80% power by a one-sided Welch test at 5%, from the observed spreads",
+        digits,
+    )
+    .with_n(na.min(nb))]
+}
+
+/// The performance profile of every variant (rliable's run-score distribution: the share of
+/// seeds scoring above each threshold, over 101 thresholds from the lowest to the highest score)
+/// as the derived figure `<name>.svg`.
+pub fn profile_figure(
+    name: &str,
+    title: &str,
+    score: &str,
+    variants: &[Scores],
+) -> crate::Result<crate::report::Figure> {
+    use crate::stats::rliable::{performance_profile, profile_thresholds};
+    let groups: Vec<&[f64]> = variants.iter().map(|v| v.per_seed).collect();
+    let taus = profile_thresholds(&groups, 101);
+    let series: Vec<Series> = variants
+        .iter()
+        .map(|v| Series {
+            name: v.key.to_string(),
+            points: taus
+                .iter()
+                .copied()
+                .zip(performance_profile(v.per_seed, &taus))
+                .collect(),
+            band: None,
+        })
+        .collect();
+    Ok(crate::report::Figure {
+        name: name.to_string(),
+        caption: format!(
+            "Performance profile: share of seeds whose {score} is above each threshold"
+        ),
+        svg: crate::report::plot::line_chart(title, score, "share of seeds above", &series, false)?,
+    })
+}
+
+/// The level and power that [`detectable_values`] assume, as the settings `power.alpha_pct`
+/// and `power.power_pct` a page quotes.
+pub fn power_settings() -> Vec<Value> {
+    vec![
+        Value::number(
+            "power.alpha_pct",
+            5.0,
+            "%",
+            "setting: one-sided level of the detectable-difference calculation",
+            0,
+        ),
+        Value::number(
+            "power.power_pct",
+            80.0,
+            "%",
+            "setting: power of the detectable-difference calculation",
+            0,
+        ),
+    ]
 }

@@ -367,40 +367,17 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     Ok(run)
 }
 
-/// Wilson score interval (95%) of a proportion `k / n`.
-pub fn wilson(k: usize, n: usize) -> Interval {
-    let (k, n) = (k as f64, n as f64);
-    let z = 1.959963984540054;
-    let p = k / n;
-    let denom = 1.0 + z * z / n;
-    let centre = (p + z * z / (2.0 * n)) / denom;
-    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
-    Interval {
-        mean: p,
-        low: (centre - half).max(0.0),
-        high: (centre + half).min(1.0),
-    }
-}
-
-/// Percentile-bootstrap 95% interval of the median (values may be +∞ for "never"), from a
-/// seeded stream. Infinite ends mean the interval is open on that side.
-fn bootstrap_median_ci(xs: &[f64], seed: u64) -> Interval {
-    let n = xs.len();
-    // As many resamples as stats::bootstrap_mean_ci draws.
-    let mut r = rng::stream(seed, "bootstrap-median");
-    let mut meds: Vec<f64> = (0..2000)
-        .map(|_| {
-            let s: Vec<f64> = (0..n).map(|_| xs[r.random_range(0..n)]).collect();
-            stats::median(&s)
-        })
-        .collect();
-    meds.sort_by(f64::total_cmp);
-    let at = |q: f64| meds[((q * (meds.len() - 1) as f64).round()) as usize];
-    Interval {
-        mean: stats::median(xs),
-        low: at(0.025),
-        high: at(0.975),
-    }
+/// The distribution-free interval of the median (`stats::interval::median_ci`), with NaN ends
+/// where there are too few seeds for one.
+fn median_interval(xs: &[f64]) -> Interval {
+    stats::interval::median_ci(xs).map_or(
+        Interval {
+            mean: stats::median(xs),
+            low: f64::NAN,
+            high: f64::NAN,
+        },
+        |(ci, _)| ci,
+    )
 }
 
 fn finite_or_null(x: f64) -> serde_json::Value {
@@ -412,6 +389,9 @@ fn interval_json(i: Interval) -> serde_json::Value {
 }
 
 fn fmt_interval(i: Interval, digits: usize) -> String {
+    if i.low.is_nan() || i.high.is_nan() {
+        return super::common::fmt_ci(&i, digits);
+    }
     let f = |x: f64| {
         if x.is_finite() {
             format!("{x:.digits$}")
@@ -498,11 +478,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .flat_map(|r| &r.lengths)
             .filter(|&&l| l > 500)
             .count();
-        let salt = ctx.seed.wrapping_add(1000 * vi as u64);
-        let last50_ci = stats::bootstrap_mean_ci(&last50, salt);
-        let first_ci = bootstrap_median_ci(&first500, salt);
-        let solved_ci = wilson(solved, n);
-        let eval_ci = stats::bootstrap_mean_ci(&evals, salt + 1);
+        let last50_ci = super::common::ci(&last50);
+        let first_ci = median_interval(&first500);
+        let solved_ci = stats::interval::agresti_coull(solved, n);
+        let eval_ci = super::common::ci(&evals);
         let never = first500.iter().filter(|x| x.is_infinite()).count();
         md += &format!(
             "| {} | {} | {} ({never}/{n}) | {}/{} = {} | {} | {} | {} ({}) |\n",
@@ -812,12 +791,61 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "exact sign-flip test by seed, two-sided",
         2,
     ));
+    // rliable's view of the greedy evaluation (the one measure on equal terms for all four),
+    // and what ten paired seeds can detect in the page's comparisons.
+    let scores: Vec<super::common::Scores> = names
+        .iter()
+        .map(|v| super::common::Scores {
+            key: v,
+            per_seed: &evals[v],
+        })
+        .collect();
+    values.extend(super::common::rliable_values(
+        &scores,
+        &[
+            ("double", "corrected"),
+            ("dueling", "corrected"),
+            ("faithful", "corrected"),
+        ],
+        "return",
+        0,
+    ));
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
+    values.extend(super::common::power_settings());
+    values.extend(super::common::detectable_values(
+        "double_vs_corrected.eval",
+        &diff(&evals["double"], &evals["corrected"]),
+        "return",
+        0,
+    ));
+    values.extend(super::common::detectable_values(
+        "double_vs_corrected.last50",
+        &diff(&last50["double"], &last50["corrected"]),
+        "return",
+        0,
+    ));
     let firsts = |v: &str| {
         runs[v]
             .iter()
             .map(|r| first_500(r).unwrap_or(episodes))
             .collect::<Vec<f64>>()
     };
+    // Which seeds never reach 500, paired by seed: the exact sign-flip test of corrected's
+    // flags against Double's.
+    let never = |v: &str| {
+        runs[v]
+            .iter()
+            .map(|r| f64::from(u8::from(first_500(r).is_none())))
+            .collect::<Vec<f64>>()
+    };
+    let never_p = paired_greater(&never("corrected"), &never("double")).p;
+    values.push(Value::number(
+        "double_vs_corrected.never_500_p",
+        never_p,
+        "",
+        "exact sign-flip test by seed, one-sided, before Holm's adjustment: corrected's never-500 flags against Double's",
+        4,
+    ));
     let mut c = Claims::new(&values);
     let unsolved = ["corrected", "double", "dueling"]
         .iter()
@@ -854,8 +882,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "double_reaches_500",
-        "and only {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reaches a {env.limit}-step episode ({corrected.never_500_seeds} for the corrected loop).",
-        Check::Compare { left: values_of(&values, "double.never_500_seeds"), rel: Rel::Less, right: values_of(&values, "corrected.never_500_seeds") },
+        "and {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reaches a {env.limit}-step episode against {corrected.never_500_seeds} for the corrected loop, a difference ten seeds do not establish (exact paired test, one-sided p = {double_vs_corrected.never_500_p}).",
+        Check::Compare { left: never_p, rel: Rel::AtLeast, right: ALPHA },
     );
     c.add(
         "double_eval_not_separable",
@@ -893,29 +921,22 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Count { k: identical as u64, n: never_seeds.len() as u64, at_least: never_seeds.len() as u64, at_most: never_seeds.len() as u64 },
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
-}
-
-fn values_of(values: &[crate::report::values::Value], name: &str) -> f64 {
-    values
-        .iter()
-        .find(|v| v.name == name)
-        .map_or(f64::NAN, |v| v.estimate)
+    let figures = vec![super::common::profile_figure(
+        "profile",
+        "DQN variants on CartPole-v1: performance profile of the greedy evaluation",
+        "greedy evaluation return",
+        &scores,
+    )?];
+    Ok(Derived {
+        values,
+        claims,
+        figures,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wilson_interval_brackets_the_proportion() {
-        let w = wilson(7, 10);
-        assert!(w.low < 0.7 && 0.7 < w.high);
-        assert!((w.low - 0.3968).abs() < 1e-3 && (w.high - 0.8922).abs() < 1e-3);
-        let z = wilson(0, 10);
-        assert_eq!(z.low, 0.0);
-        assert!(z.high > 0.25);
-    }
 
     #[test]
     fn the_report_does_not_depend_on_the_thread_count() {

@@ -230,7 +230,7 @@ fn interval_json(i: Interval) -> serde_json::Value {
 }
 
 fn fmt_ci(i: Interval, d: usize) -> String {
-    format!("{:.d$} [{:.d$}, {:.d$}]", i.mean, i.low, i.high)
+    super::common::fmt_ci(&i, d)
 }
 
 /// Figures plot at most ~2,000 points per series: with 8,000 episodes the SVGs would otherwise
@@ -321,8 +321,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             k.rates.push(ek as f64 / r.eval.len() as f64);
             k.steps.push(ms);
             let (tw, ew) = (
-                super::s13_07_dqn::wilson(tk, cfg.tail),
-                super::s13_07_dqn::wilson(ek, r.eval.len()),
+                stats::interval::wilson(tk, cfg.tail),
+                stats::interval::wilson(ek, r.eval.len()),
             );
             per_seed += &format!(
                 "| {} | {seed} | {tk}/{} = {} | {ek}/{} = {} | {ms:.1} | {:.3e} |\n",
@@ -358,17 +358,16 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     )?;
 
     let mut pooled = String::from(
-        "| variant | seeds | goal share, last 500 training episodes (pooled, Wilson 95%) | greedy success (pooled, Wilson 95%) | greedy success, mean over seeds (bootstrap 95%) | greedy mean steps (bootstrap 95%) |\n|---|---|---|---|---|---|\n",
+        "| variant | seeds | goal share, last 500 training episodes (pooled, Wilson 95%) | greedy success (pooled, Wilson 95%) | greedy success, mean over seeds (95% interval over seeds) | greedy mean steps (95% interval over seeds) |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = serde_json::Map::new();
     let (mut s_ret, mut s_goal) = (vec![], vec![]);
-    for (vi, (v, k)) in VARIANTS.iter().zip(&mut kept).enumerate() {
+    for (v, k) in VARIANTS.iter().zip(&mut kept) {
         let (tail_k, eval_k) = (k.tail_k, k.eval_k);
-        let tail_pool = super::s13_07_dqn::wilson(tail_k, cfg.tail * n);
-        let eval_pool = super::s13_07_dqn::wilson(eval_k, cfg.eval_episodes * n);
-        let salt = ctx.seed.wrapping_add(100 * vi as u64);
-        let rate_ci = stats::bootstrap_mean_ci(&k.rates, salt);
-        let steps_ci = stats::bootstrap_mean_ci(&k.steps, salt + 1);
+        let tail_pool = stats::interval::wilson(tail_k, cfg.tail * n);
+        let eval_pool = stats::interval::wilson(eval_k, cfg.eval_episodes * n);
+        let rate_ci = super::common::share_ci(&k.rates);
+        let steps_ci = super::common::ci(&k.steps);
         pooled += &format!(
             "| {} | {n} | {tail_k}/{} = {} | {eval_k}/{} = {} | {} | {} |\n",
             v.name(),
@@ -757,6 +756,48 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "highest seed",
         2,
     ));
+    // rliable's view of the goal share over the last training episodes (one number per seed for
+    // every variant), and what the paired tests can detect.
+    let scores = [
+        super::common::Scores {
+            key: "faithful",
+            per_seed: &f.tail_share,
+        },
+        super::common::Scores {
+            key: "corrected",
+            per_seed: &c0.tail_share,
+        },
+        super::common::Scores {
+            key: "shielded_trunk",
+            per_seed: &sh.tail_share,
+        },
+    ];
+    values.extend(super::common::rliable_values(
+        &scores,
+        &[("faithful", "corrected"), ("faithful", "shielded_trunk")],
+        "share of episodes",
+        2,
+    ));
+    values.extend(super::common::power_settings());
+    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
+    values.extend(super::common::detectable_values(
+        "faithful_vs_corrected.tail_share",
+        &diff(&f.tail_share, &c0.tail_share),
+        "share of episodes",
+        2,
+    ));
+    values.extend(super::common::detectable_values(
+        "faithful_vs_corrected.greedy",
+        &diff(&f.greedy, &c0.greedy),
+        "share of episodes",
+        2,
+    ));
+    let profile = super::common::profile_figure(
+        "profile",
+        "A2C variants on MountainCar-v0: performance profile of the goal share, last training episodes",
+        "share of the last training episodes reaching the flag",
+        &scores,
+    )?;
     let mut c = Claims::new(&values);
     c.add(
         "faithful_every_seed",
@@ -804,7 +845,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Count { k: sh.greedy.iter().filter(|&&g| g > 0.0).count() as u64, n: n_seeds as u64, at_least: 0, at_most: 0 },
     );
     let claims = c.finish()?;
-    Ok(Derived { values, claims })
+    Ok(Derived {
+        values,
+        claims,
+        figures: vec![profile],
+    })
 }
 
 #[cfg(test)]

@@ -270,8 +270,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 r.best_share.into(),
             ]);
         }
-        let final_ci = stats::bootstrap_mean_ci(&finals, ctx.seed);
-        let share_ci = stats::bootstrap_mean_ci(&shares, ctx.seed);
+        let final_ci = super::common::ci(&finals);
+        let share_ci = super::common::ci(&shares);
 
         // The longer horizon, on seeds disjoint from the short runs.
         let every = 100;
@@ -320,7 +320,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .iter()
             .map(|r| *r.regret.last().unwrap_or(&0.0))
             .collect();
-        let long_ci = stats::bootstrap_mean_ci(&long_finals, ctx.seed);
+        let long_ci = super::common::ci(&long_finals);
         // Growth of the mean regret per unit of ln t over the last doubling of the horizon:
         // a logarithmic-regret strategy tends to a constant (at best C), a linear one keeps
         // growing.
@@ -885,5 +885,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         Check::Count { k: (stuck_ucb + stuck_ts) as u64, n: (ucb.late_share.len() + ts.late_share.len()) as u64, at_least: 0, at_most: 0 },
     );
     let claims = cl.finish()?;
-    Ok(crate::results::Derived { values, claims })
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

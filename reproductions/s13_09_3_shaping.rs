@@ -445,10 +445,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
         let optimal_share = column(&|x| x.optimal_states as f64 / non_terminal.len() as f64);
         let (r_ci, s_ci, f_ci, o_ci) = (
-            stats::bootstrap_mean_ci(&last_ret, ctx.seed),
-            stats::bootstrap_mean_ci(&last_steps, ctx.seed),
-            stats::bootstrap_mean_ci(&first_steps, ctx.seed),
-            stats::bootstrap_mean_ci(&optimal_share, ctx.seed),
+            super::common::ci(&last_ret),
+            super::common::ci(&last_steps),
+            super::common::ci(&first_steps),
+            super::common::ci(&optimal_share),
         );
         md += &format!(
             "| {name} | {:.2} [{:.2}, {:.2}] | {:.2} [{:.2}, {:.2}] | {:.1} [{:.1}, {:.1}] | {:.0} | {:.0}% [{:.0}, {:.0}] |\n",
@@ -847,5 +847,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         Check::Greater { a: b_total.clone(), b: s_total.clone(), shift: 0.0, paired: false },
     );
     let claims = c.finish()?;
-    Ok(crate::results::Derived { values, claims })
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
 }

@@ -182,7 +182,11 @@ pub fn derive(
         },
     );
     let claims = claims.finish()?;
-    Ok(Some(Derived { values, claims }))
+    Ok(Some(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    }))
 }
 
 #[cfg(test)]
