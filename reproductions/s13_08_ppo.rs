@@ -517,18 +517,24 @@ fn eval_rows(t: &crate::results::CsvTable, config: &str) -> Result<Vec<(String, 
 }
 
 /// The difference of means `mean(a) − mean(b)` with its Welch interval at `level` (e.g. 0.95),
-/// and Welch's two-sided p-value.
+/// and Welch's two-sided p-value. With fewer than two runs, or no spread, on a side (a
+/// `--seeds 1` run) the interval's ends and the p-value are NaN: the values are written as
+/// `null` and the claims that use them do not hold, instead of the whole run failing.
 fn welch_difference(a: &[f64], b: &[f64], level: f64) -> Result<(Interval, f64)> {
-    let w = twosample::welch_t_test(a, b).ok_or_else(|| {
-        Error::format(
-            "13.8.2-ppo",
-            "Welch's test needs two runs with spread on each side",
-        )
-    })?;
+    let d = stats::mean(a) - stats::mean(b);
+    let Some(w) = twosample::welch_t_test(a, b) else {
+        return Ok((
+            Interval {
+                mean: d,
+                low: f64::NAN,
+                high: f64::NAN,
+            },
+            f64::NAN,
+        ));
+    };
     let se = (stats::std_dev(a).powi(2) / a.len() as f64
         + stats::std_dev(b).powi(2) / b.len() as f64)
         .sqrt();
-    let d = stats::mean(a) - stats::mean(b);
     let half = stats::onesided::t_quantile(0.5 + level / 2.0, w.df) * se;
     Ok((
         Interval {
