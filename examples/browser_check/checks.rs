@@ -1,0 +1,144 @@
+//! What counts as broken on a page: what the page itself reports after load (`checks.js`) and
+//! what the browser recorded while loading it (console errors, exceptions, requests that are
+//! not file://, failed loads).
+
+use serde::Deserialize;
+use serde_json::Value;
+
+/// Runs in the page after load and fonts; returns [`PageReport`] as a JSON string.
+pub const CHECKS_JS: &str = include_str!("checks.js");
+
+/// What [`CHECKS_JS`] found on one page.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PageReport {
+    /// The first KaTeX error messages (at most five).
+    pub katex_errors: Vec<String>,
+    /// Visible text outside code and formulas that looks like TeX.
+    pub raw_tex: Vec<String>,
+    /// Visible text holding a `{{#` tag the preprocessor left unexpanded.
+    pub raw_tags: Vec<String>,
+    /// `src` of every image that did not load.
+    pub broken_images: Vec<Option<String>>,
+    /// How far the page is wider than the viewport, in CSS pixels.
+    pub overflow: f64,
+    /// Numbered figures on the page.
+    pub figures: u64,
+    /// Rendered formulas on the page.
+    pub formulas: u64,
+}
+
+impl PageReport {
+    /// The problems this report shows, each prefixed with `tag` (the viewport width).
+    pub fn problems(&self, tag: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        out.extend(
+            self.katex_errors
+                .iter()
+                .map(|e| format!("{tag} KaTeX error: {e}")),
+        );
+        out.extend(
+            self.raw_tex
+                .iter()
+                .take(3)
+                .map(|t| format!("{tag} raw TeX in the text: {t:?}")),
+        );
+        out.extend(
+            self.raw_tags
+                .iter()
+                .take(3)
+                .map(|t| format!("{tag} unexpanded tag: {t:?}")),
+        );
+        out.extend(
+            self.broken_images
+                .iter()
+                .map(|s| format!("{tag} broken image: {}", s.as_deref().unwrap_or("None"))),
+        );
+        if self.overflow > 1.0 {
+            out.push(format!(
+                "{tag} the page body overflows horizontally by {} px",
+                self.overflow
+            ));
+        }
+        out
+    }
+}
+
+fn str_at<'a>(v: &'a Value, pointer: &str) -> &'a str {
+    v.pointer(pointer).and_then(Value::as_str).unwrap_or("")
+}
+
+fn prefix(s: &str, chars: usize) -> String {
+    s.chars().take(chars).collect()
+}
+
+fn shown(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Console errors, uncaught exceptions, browser errors, requests that are not file:// (the book
+/// must work offline) and failed loads among the DevTools `events` of `session`.
+pub fn event_problems(events: &[Value], session: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in events {
+        if e.get("sessionId").and_then(Value::as_str) != Some(session) {
+            continue;
+        }
+        let null = Value::Null;
+        let p = e.get("params").unwrap_or(&null);
+        match e.get("method").and_then(Value::as_str).unwrap_or("") {
+            "Runtime.consoleAPICalled" if matches!(str_at(p, "/type"), "error" | "assert") => {
+                let args = p.get("args").and_then(Value::as_array).map(Vec::as_slice);
+                let text = args
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|a| {
+                        a.get("value")
+                            .or(a.get("description"))
+                            .map(shown)
+                            .unwrap_or_default()
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                out.push(format!("console error: {}", prefix(&text, 200)));
+            }
+            "Runtime.exceptionThrown" => {
+                let d = p.get("exceptionDetails").unwrap_or(&null);
+                let what = d
+                    .pointer("/exception/description")
+                    .or(d.get("text"))
+                    .map(shown)
+                    .unwrap_or_default();
+                out.push(prefix(&format!("uncaught exception: {what}"), 240));
+            }
+            "Log.entryAdded" if str_at(p, "/entry/level") == "error" => {
+                out.push(format!(
+                    "browser error: {} {}",
+                    prefix(str_at(p, "/entry/text"), 200),
+                    str_at(p, "/entry/url")
+                ));
+            }
+            "Network.requestWillBeSent" => {
+                let url = str_at(p, "/request/url");
+                if !["file://", "data:", "about:"]
+                    .iter()
+                    .any(|s| url.starts_with(s))
+                {
+                    out.push(format!("request that is not file://: {url}"));
+                }
+            }
+            "Network.loadingFailed" if p.get("canceled").and_then(Value::as_bool) != Some(true) => {
+                out.push(format!(
+                    "failed to load: {} ({})",
+                    str_at(p, "/errorText"),
+                    str_at(p, "/type")
+                ));
+            }
+            _ => {}
+        }
+    }
+    out
+}
