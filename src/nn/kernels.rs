@@ -13,6 +13,12 @@ use super::Scalar;
 /// Columns per register tile of the products.
 const NT: usize = 16;
 
+/// Columns per tile of a single-row fused product.
+const WIDE_FUSED: usize = 4 * NT;
+
+/// Columns per tile of a single-row separate product (and of a fused one's last columns).
+const WIDE_SEPARATE: usize = 2 * NT;
+
 /// How each product is added into an output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Accumulate {
@@ -234,6 +240,24 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
     // Element (r, kk) of the logical m × k operand.
     let at = |r: usize, kk: usize| if A_T { a[kk * m + r] } else { a[r * k + kk] };
     let mut j0 = 0;
+    if m == 1 {
+        // A single row (a per-step forward pass, a matrix-vector product) has only one output
+        // row to interleave: 16 columns would be two or four chains of dependent additions,
+        // bound by their latency. Several tiles' worth of columns at once give eight
+        // independent chains (as many as the registers hold: 64 f32 in AVX2 registers when
+        // fused, 32 in SSE2 registers when not); each output still adds its terms in the same
+        // order.
+        if FUSED {
+            while j0 + WIDE_FUSED <= n {
+                row_tile::<T, FUSED, A_T, 1, WIDE_FUSED>(start, m, k, n, a, b, c, 0, j0);
+                j0 += WIDE_FUSED;
+            }
+        }
+        while j0 + WIDE_SEPARATE <= n {
+            row_tile::<T, FUSED, A_T, 1, WIDE_SEPARATE>(start, m, k, n, a, b, c, 0, j0);
+            j0 += WIDE_SEPARATE;
+        }
+    }
     while j0 + NT <= n {
         // Rows in tiles of four when fused (a fused multiply-add has a latency of several
         // cycles, and four rows of 16 give enough independent sums to cover it), of two when
@@ -243,16 +267,16 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
         let mut r = 0;
         if FUSED {
             while r + 4 <= m {
-                row_tile::<T, FUSED, A_T, 4>(start, m, k, n, a, b, c, r, j0);
+                row_tile::<T, FUSED, A_T, 4, NT>(start, m, k, n, a, b, c, r, j0);
                 r += 4;
             }
         }
         while r + 2 <= m {
-            row_tile::<T, FUSED, A_T, 2>(start, m, k, n, a, b, c, r, j0);
+            row_tile::<T, FUSED, A_T, 2, NT>(start, m, k, n, a, b, c, r, j0);
             r += 2;
         }
         if r < m {
-            row_tile::<T, FUSED, A_T, 1>(start, m, k, n, a, b, c, r, j0);
+            row_tile::<T, FUSED, A_T, 1, NT>(start, m, k, n, a, b, c, r, j0);
         }
         j0 += NT;
     }
@@ -292,11 +316,11 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
     }
 }
 
-/// Rows `r..r + R`, columns `j0..j0 + NT` of `c`: `c[r + i][j0 + j] += a(r + i, kk)·b[kk][j0 + j]`
+/// Rows `r..r + R`, columns `j0..j0 + W` of `c`: `c[r + i][j0 + j] += a(r + i, kk)·b[kk][j0 + j]`
 /// for `kk = 0, 1, …` in order, held in registers for the whole sum.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize>(
+fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize, const W: usize>(
     start: Start<'_, T>,
     m: usize,
     k: usize,
@@ -309,27 +333,27 @@ fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize>(
 ) {
     // Plain loops, not `array::from_fn`, wherever a `mul_add` is involved: an outlined
     // closure would be compiled without the FMA target feature of the caller.
-    let mut acc: [[T; NT]; R] = match start {
+    let mut acc: [[T; W]; R] = match start {
         Start::Current => std::array::from_fn(|i| {
-            c[(r + i) * n + j0..(r + i) * n + j0 + NT]
+            c[(r + i) * n + j0..(r + i) * n + j0 + W]
                 .try_into()
                 .unwrap()
         }),
-        Start::Zero => [[T::ZERO; NT]; R],
-        Start::Row(row) => [row[j0..j0 + NT].try_into().unwrap(); R],
+        Start::Zero => [[T::ZERO; W]; R],
+        Start::Row(row) => [row[j0..j0 + W].try_into().unwrap(); R],
     };
     if A_T {
         for (col, brow) in a.chunks_exact(m).zip(b.chunks_exact(n)) {
             let col: &[T; R] = col[r..r + R].try_into().unwrap();
-            tile_step::<T, FUSED, R>(&mut acc, col, brow[j0..j0 + NT].try_into().unwrap());
+            tile_step::<T, FUSED, R, W>(&mut acc, col, brow[j0..j0 + W].try_into().unwrap());
         }
     } else if R == 2 {
         // The common tile of the separate kernel, spelt out: the general form below compiles
         // to a slower loop here.
         let (a0s, a1s) = (&a[r * k..(r + 1) * k], &a[(r + 1) * k..(r + 2) * k]);
         for ((&a0, &a1), brow) in a0s.iter().zip(a1s).zip(b.chunks_exact(n)) {
-            let brow: &[T; NT] = brow[j0..j0 + NT].try_into().unwrap();
-            for j in 0..NT {
+            let brow: &[T; W] = brow[j0..j0 + W].try_into().unwrap();
+            for j in 0..W {
                 acc[0][j] = mac::<T, FUSED>(acc[0][j], a0, brow[j]);
                 acc[1][j] = mac::<T, FUSED>(acc[1][j], a1, brow[j]);
             }
@@ -339,23 +363,23 @@ fn row_tile<T: Scalar, const FUSED: bool, const A_T: bool, const R: usize>(
         let mut cols = rows.map(|row| row.iter());
         for brow in b.chunks_exact(n) {
             let av: [T; R] = std::array::from_fn(|i| *cols[i].next().unwrap());
-            tile_step::<T, FUSED, R>(&mut acc, &av, brow[j0..j0 + NT].try_into().unwrap());
+            tile_step::<T, FUSED, R, W>(&mut acc, &av, brow[j0..j0 + W].try_into().unwrap());
         }
     }
     for (i, row) in acc.iter().enumerate() {
-        c[(r + i) * n + j0..(r + i) * n + j0 + NT].copy_from_slice(row);
+        c[(r + i) * n + j0..(r + i) * n + j0 + W].copy_from_slice(row);
     }
 }
 
 /// One `kk` of a tile: `acc[i][j] += av[i]·brow[j]`.
 #[inline(always)]
-fn tile_step<T: Scalar, const FUSED: bool, const R: usize>(
-    acc: &mut [[T; NT]; R],
+fn tile_step<T: Scalar, const FUSED: bool, const R: usize, const W: usize>(
+    acc: &mut [[T; W]; R],
     av: &[T; R],
-    brow: &[T; NT],
+    brow: &[T; W],
 ) {
     for i in 0..R {
-        for j in 0..NT {
+        for j in 0..W {
             acc[i][j] = mac::<T, FUSED>(acc[i][j], av[i], brow[j]);
         }
     }
@@ -454,6 +478,10 @@ mod tests {
         // eight-row blocks and its leftover rows.
         for &(m, k, n) in &[
             (1, 3, 2),
+            (1, 9, 64),
+            (1, 7, 250),
+            (3, 6, 100),
+            (100, 5, 1),
             (3, 5, 17),
             (4, 4, 64),
             (5, 64, 33),
