@@ -21,12 +21,15 @@
 //!
 //! Categorical log-probabilities and entropies are [`Categorical::CHAPTER`]'s (log of the
 //! softmax, entropy −Σ p·ln(p + 1e-10)), computed in f64 from the f32 logits; GAE runs in f64
-//! on the f32 values (the chapter's runs in f32).
+//! on the f32 values (the chapter's runs in f32). Every matrix product adds its terms with
+//! fused multiply-adds ([`Accumulate::Fused`]): one IEEE rounding per term, so the same bits on
+//! every machine, at about twice the speed of separate multiplies and adds where the CPU has FMA.
 
 use super::gae::gae;
 use super::running_norm::RunningNorm;
 use crate::env::{Env, MountainCar};
 use crate::nn::heads::Categorical;
+use crate::nn::kernels::Accumulate;
 use crate::nn::{Activation, Mlp, Optimizer, RmsProp, RmsPropConfig, Tape, argmax};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -141,19 +144,22 @@ impl A2c {
     pub fn new(cfg: &A2cConfig, init_rng: &mut Rng) -> Result<Self> {
         cfg.validate()?;
         let h = cfg.hidden;
-        let trunk = Mlp::torch_default(&[2, h, h], Activation::Relu, Activation::Relu, init_rng)?;
+        let trunk = Mlp::torch_default(&[2, h, h], Activation::Relu, Activation::Relu, init_rng)?
+            .with_accumulate(Accumulate::Fused);
         let policy = Mlp::torch_default(
             &[h, 3],
             Activation::Identity,
             Activation::Identity,
             init_rng,
-        )?;
+        )?
+        .with_accumulate(Accumulate::Fused);
         let value = Mlp::torch_default(
             &[h, 1],
             Activation::Identity,
             Activation::Identity,
             init_rng,
-        )?;
+        )?
+        .with_accumulate(Accumulate::Fused);
         let opt = |n| RmsProp::new(n, RmsPropConfig::rmsprop(cfg.lr));
         let opts = [
             opt(trunk.n_params())?,

@@ -8,7 +8,10 @@
 //! loss:    L = (1/B) Σ_b (Q_online(s_b, a_b) − y_b)²       then one Adam step on L
 //! ```
 //! in f32 and in this expression order (the chapter's `rewards + gamma * next_q * (1 - dones)`).
+//! The network's matrix products add their terms with fused multiply-adds
+//! ([`Accumulate::Fused`]): one IEEE rounding per term, the same bits on every machine.
 
+use crate::nn::kernels::Accumulate;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, argmax, loss};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -68,7 +71,8 @@ impl QNet {
         sizes.extend_from_slice(hidden);
         sizes.push(outputs);
         Ok(QNet {
-            net: Mlp::torch_default(&sizes, Activation::Relu, Activation::Identity, rng)?,
+            net: Mlp::torch_default(&sizes, Activation::Relu, Activation::Identity, rng)?
+                .with_accumulate(Accumulate::Fused),
             head,
             actions,
         })

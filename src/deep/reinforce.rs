@@ -21,10 +21,12 @@
 //! Arithmetic as PyTorch's where it matters: returns in f64 (Python floats) then rounded to
 //! f32, advantages in f32, the broadcast sum Σ_j Â_j as an f32 pairwise sum (PyTorch's CPU
 //! reduction is a cascade of partial sums in an order of its own, so the residual's exact value,
-//! though not its size, differs).
+//! though not its size, differs). Every matrix product adds its terms with fused multiply-adds
+//! ([`Accumulate::Fused`]): one IEEE rounding per term, the same bits on every machine.
 
 use crate::env::{Env, Pendulum};
 use crate::nn::heads::SquashedGaussian;
+use crate::nn::kernels::Accumulate;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, clip_grad_norm, loss};
 use crate::rng::Rng;
 use crate::{Error, Result};
@@ -173,13 +175,15 @@ impl Reinforce {
             Activation::Relu,
             Activation::Identity,
             actor_rng,
-        )?;
+        )?
+        .with_accumulate(Accumulate::Fused);
         let critic = Mlp::torch_default(
             &[3, h, h, 1],
             Activation::Relu,
             Activation::Identity,
             critic_rng,
-        )?;
+        )?
+        .with_accumulate(Accumulate::Fused);
         let actor_opt = Adam::new(actor.n_params(), AdamConfig::adamw(cfg.lr_actor))?;
         let critic_opt = Adam::new(critic.n_params(), AdamConfig::adamw(cfg.lr_critic))?;
         let mut env = Pendulum::new();
