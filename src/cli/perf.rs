@@ -10,6 +10,7 @@ pub mod compare;
 mod derive;
 pub mod history;
 pub mod sections;
+mod side_by_side;
 mod trend;
 
 use anyhow::{Context, Result, anyhow};
@@ -586,6 +587,7 @@ pub fn performance_files(
 ) -> Result<(Vec<GeneratedFile>, Vec<String>)> {
     let (machine, benches) = load_benches(results)?;
     let (peer_docs, peer_index) = load_peers(peers)?;
+    let pairs = side_by_side::load(peers)?;
     let timings = super::methods::timings_for_page(results);
     let mut missing = Vec::new();
     let mut md = String::new();
@@ -615,7 +617,8 @@ pub fn performance_files(
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";
     md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction (all seeds and variants) from its start to its finish as `rlbook regenerate` runs it, at once with the others on both cores.\n\n";
-    md += "| section | work | chapter's Python | rlbook | speed-up | whole reproduction in rlbook |\n|---|---|---|---|---|---|\n";
+    md += "The speed-up column divides the peer script's timing by criterion's median, taken in separate sittings; the next column is the same section's comparison timed side by side as whole processes (the section below), where one exists.\n\n";
+    md += "| section | work | chapter's Python | rlbook | speed-up | side by side [range] | whole reproduction in rlbook |\n|---|---|---|---|---|---|---|\n";
     // Each section's rows also go to `book/perf/<section>.md`, which its own page includes.
     let mut per_section: BTreeMap<&str, String> = BTreeMap::new();
     for row in SECTION_ROWS {
@@ -632,9 +635,12 @@ pub fn performance_files(
             Some(s) if s < 0.05 => "< 0.1 s".to_string(),
             Some(s) => format!("{s:.1} s"),
         };
+        let together = pairs
+            .get(row.section)
+            .map_or("–".to_string(), side_by_side::Pair::ratio_cell);
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {wall} |",
+            "| {} | {} | {} | {} | {} | {together} | {wall} |",
             row.section,
             row.work,
             fmt_time(theirs),
@@ -679,9 +685,9 @@ pub fn performance_files(
 
     // PPO.
     md += "\n### PPO against stable-baselines3\n\n";
-    md += "Steps per CPU-second of training (rollout plus update, one thread). stable-baselines3's are the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`; rlbook's are the criterion medians of one 8,192-step rollout plus one update. The two sides were timed in separate sittings, not alternated in one run, so load on the shared machine may have hit them differently.\n\n";
+    md += "Two measurements. Side by side: both whole runs (training and the chapter's evaluation, one thread) as processes alternated in one run, the speed-up being stable-baselines3's CPU seconds over ours per round, median and [range] (the section below has the command). Separately: stable-baselines3's steps per CPU-second of training, the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`, against the criterion medians of one 8,192-step rollout plus one update, timed in separate sittings.\n\n";
     let mut ppo_table = String::from(
-        "| config | stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|\n",
+        "| config | side by side: stable-baselines3 CPU time | rlbook CPU time | speed-up [range] (rounds) | separately: stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|---|---|---|\n",
     );
     for (config, update) in PPO_CONFIGS {
         let ours = match (benches.get(PPO_ROLLOUT), benches.get(update)) {
@@ -703,15 +709,26 @@ pub fn performance_files(
             ),
             None => ("–".into(), f64::NAN),
         };
+        let together = match pairs.get(&format!("ppo-{config}")) {
+            Some(p) => format!(
+                "{} s | {} s | {} ({}) ",
+                sig3(derive::median(&p.theirs)),
+                sig3(derive::median(&p.ours)),
+                p.ratio_cell(),
+                p.rounds
+            ),
+            None => "– | – | – ".into(),
+        };
         writeln!(
             ppo_table,
-            "| {config} | {sb3_text} | {} | {} |",
+            "| {config} | {together}| {sb3_text} | {} | {} |",
             sig3(ours),
             fmt_ratio(ratio),
         )?;
     }
     md += &ppo_table;
     per_section.insert("13.8.2-ppo", ppo_table);
+    md += &side_by_side::section(&pairs, &mut missing)?;
 
     // DP and memory bandwidth.
     md += "\n### Value-iteration sweeps against memory bandwidth\n\n";
@@ -872,7 +889,7 @@ pub fn performance_files(
     files.extend(trend_files);
     files.push((PathBuf::from("performance.md"), md));
     // The prose's values and claims, beside the measurements they come from (`results/perf`).
-    match derive::derive(&benches, &peer_index, peers)? {
+    match derive::derive(&benches, &peer_index, peers, &pairs)? {
         Some(d) => {
             for (name, json) in [
                 ("values.json", serde_json::to_string_pretty(&d.values)?),

@@ -100,7 +100,8 @@ def append(name, header, rows):
         w.writerows(rows)
 
 
-def run(config, seed):
+def run(config, seed, save=True):
+    """Trains and evaluates one run; `save` appends its rows to the CSVs."""
     c = CONFIGS[config]
     vec_env = make_vec_env("Pendulum-v1", n_envs=4, seed=seed)
     model = PPO(
@@ -128,6 +129,9 @@ def run(config, seed):
     else:
         mean, std = evaluate_policy(model, vec_env, n_eval_episodes=10)
         protocol = "evaluate_policy 10 episodes"
+    if not save:
+        print(f"{config} seed {seed}: eval {mean:.2f} +/- {std:.2f}", flush=True)
+        return
     append(
         "ppo_sb3_progress.csv",
         ["config", "seed", "timesteps", "ep_rew_mean", "fps"],

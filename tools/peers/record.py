@@ -49,7 +49,12 @@ def _timing(t):
 
 
 def record(name, timings):
-    """timings: list of (criterion bench id, seconds, description of the work[, per_element])."""
+    """timings: list of (criterion bench id, seconds, description of the work[, per_element]).
+
+    With PEERS_NO_RECORD set (tools/peers/workload.py sets it) nothing is written: the run is
+    one side of a side-by-side timing, whose result is its process's CPU time."""
+    if os.environ.get("PEERS_NO_RECORD"):
+        return None
     os.makedirs(RESULTS, exist_ok=True)
     doc = {
         "peer": name,

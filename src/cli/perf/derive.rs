@@ -2,6 +2,7 @@
 //! as `{{#value perf …}}` and `{{#claim perf …}}`), computed from the same measurements as its
 //! tables: criterion's estimates and the peers' timings.
 
+use super::side_by_side::Pair;
 use super::{Bench, PPO_CONFIGS, PPO_ROLLOUT, PeerTiming, SECTION_ROWS, pair, sb3_speed};
 use anyhow::Result;
 use rlbook::report::claims::{Check, Claims, Rel};
@@ -16,7 +17,7 @@ fn is_tabular(section: &str) -> bool {
 }
 
 /// The middle value of `xs` (the mean of the two middle values for an even count).
-fn median(xs: &[f64]) -> f64 {
+pub(super) fn median(xs: &[f64]) -> f64 {
     let mut v = xs.to_vec();
     v.sort_by(f64::total_cmp);
     match v.len() {
@@ -39,6 +40,7 @@ pub fn derive(
     benches: &BTreeMap<String, Bench>,
     peers: &BTreeMap<String, PeerTiming>,
     peers_dir: &Path,
+    pairs: &BTreeMap<String, Pair>,
 ) -> Result<Option<Derived>> {
     let speedup = |id: &str| pair(benches, peers, id).map(|(ours, theirs)| theirs / ours);
     let mut tabular = Vec::new();
@@ -89,6 +91,9 @@ pub fn derive(
         };
         ppo.push((ours, sb3));
     }
+    let (Some(ppo_a), Some(ppo_b)) = (pairs.get("ppo-A"), pairs.get("ppo-B")) else {
+        return Ok(None);
+    };
     let min = |xs: &[f64]| xs.iter().copied().fold(f64::INFINITY, f64::min);
     let max = |xs: &[f64]| xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (tab_median, net_median) = (median(&tabular), median(&networks));
@@ -153,6 +158,29 @@ pub fn derive(
             2,
         ),
     ];
+    let mut values = values;
+    for (config, p) in [("A", ppo_a), ("B", ppo_b)] {
+        let (m, lo, hi) = p.ratio;
+        let what = format!(
+            "stable-baselines3's CPU seconds over rlbook's for config {config}, whole processes alternated, over {} rounds",
+            p.rounds
+        );
+        values.push(ratio(
+            &format!("ppo.side_by_side_{config}"),
+            m,
+            &format!("median of {what}"),
+        ));
+        values.push(ratio(
+            &format!("ppo.side_by_side_{config}_min"),
+            lo,
+            &format!("smallest of {what}"),
+        ));
+        values.push(ratio(
+            &format!("ppo.side_by_side_{config}_max"),
+            hi,
+            &format!("largest of {what}"),
+        ));
+    }
     let mut claims = Claims::new(&values);
     claims.add(
         "tabular_gain_most",
@@ -181,6 +209,23 @@ pub fn derive(
             right: ppo[1].1 / ppo[0].1,
         },
     );
+    // Config B was to run at least 20 times as fast as stable-baselines3; the sentence says
+    // which side of that the side-by-side median fell on, and the check confirms it.
+    let goal = 20.0;
+    let b = ppo_b.ratio.0;
+    if b >= goal {
+        claims.add(
+            "ppo_b_side_by_side",
+            "timed side by side, config B trains and evaluates {ppo.side_by_side_B}× faster than stable-baselines3 in CPU time (from {ppo.side_by_side_B_min}× to {ppo.side_by_side_B_max}× over the rounds), so at least 20 times as fast",
+            Check::Compare { left: b, rel: Rel::AtLeast, right: goal },
+        );
+    } else {
+        claims.add(
+            "ppo_b_side_by_side",
+            "timed side by side, config B trains and evaluates {ppo.side_by_side_B}× faster than stable-baselines3 in CPU time (from {ppo.side_by_side_B_min}× to {ppo.side_by_side_B_max}× over the rounds), so less than 20 times as fast",
+            Check::Compare { left: b, rel: Rel::Less, right: goal },
+        );
+    }
     let claims = claims.finish()?;
     Ok(Some(Derived { values, claims }))
 }

@@ -1,0 +1,43 @@
+"""One named workload of a peer comparison, as a whole process: the Python side of
+`cargo run --release --example peer_workload -- NAME` (examples/peer_workload.rs), the same
+work with the chapter's Python loop or stable-baselines3. Nothing is recorded: the result of a
+run is its process's CPU time, taken by examples/side_by_side.rs.
+
+    OMP_NUM_THREADS=1 tools/.venv/bin/python tools/peers/workload.py 13.6.4
+"""
+
+import os
+import runpy
+import sys
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ["PEERS_NO_RECORD"] = "1"
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+# name -> (peer script, its arguments): the same work as examples/peer_workload.rs's WORKLOADS.
+WORKLOADS = {
+    "13.6.1": ("13.6.1.py", ["10000"]),
+    "13.6.2": ("13.6.2.py", ["100"]),
+    "13.6.3": ("13.6.3.py", ["5000"]),
+    "13.6.4": ("13.6.4.py", ["1000"]),
+}
+PPO = {"ppo-A": "A", "ppo-B": "B"}
+
+
+def main():
+    name = sys.argv[1] if len(sys.argv) > 1 else ""
+    sys.path.insert(0, HERE)
+    if name in PPO:
+        import ppo_sb3
+
+        ppo_sb3.run(PPO[name], 0, save=False)
+    elif name in WORKLOADS:
+        script, args = WORKLOADS[name]
+        sys.argv = [script] + args
+        runpy.run_path(os.path.join(HERE, script), run_name="__main__")
+    else:
+        sys.exit(f"unknown workload {name!r}; valid: {', '.join([*WORKLOADS, *PPO])}")
+
+
+if __name__ == "__main__":
+    main()
