@@ -122,6 +122,46 @@ fn parse_args() -> Result<Args> {
     })
 }
 
+/// One workload's record: the rounds so far on both sides and their ratios.
+fn summary(
+    name: &str,
+    args: &Args,
+    rust: &[Usage],
+    py: &[Usage],
+    load_before: Option<f64>,
+) -> Value {
+    let ratios: Vec<f64> = rust
+        .iter()
+        .zip(py)
+        .map(|(a, b)| b.cpu_s / a.cpu_s)
+        .collect();
+    let side = |u: &[Usage]| {
+        json!({
+            "cpu_s": u.iter().map(|x| x.cpu_s).collect::<Vec<_>>(),
+            "wall_s": u.iter().map(|x| x.wall_s).collect::<Vec<_>>(),
+            "max_rss_kib": u.iter().map(|x| x.max_rss_kib).collect::<Vec<_>>(),
+        })
+    };
+    json!({
+        "rounds": ratios.len(),
+        "rlbook": side(rust),
+        "python": side(py),
+        "ratio": {
+            "median": median(&ratios),
+            "min": ratios.iter().copied().fold(f64::INFINITY, f64::min),
+            "max": ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        },
+        "load_average": [load_before, load_average()],
+        "date": today(),
+        "cpu": cpu_model(),
+        "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
+        "command": format!(
+            "cargo build --release --example peer_workload --example side_by_side && OMP_NUM_THREADS=1 target/release/examples/side_by_side --rounds {} --python {} {name}",
+            args.rounds, args.python
+        ),
+    })
+}
+
 fn main() -> Result<()> {
     let args = parse_args()?;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -136,10 +176,6 @@ fn main() -> Result<()> {
         );
     }
     let out = root.join("tools/peers/results/side_by_side.json");
-    let mut doc: Value = std::fs::read_to_string(&out)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_else(|| json!({"workloads": {}}));
     for name in &args.workloads {
         let (mut rust, mut py) = (Vec::new(), Vec::new());
         let load_before = load_average();
@@ -165,42 +201,20 @@ fn main() -> Result<()> {
             );
             rust.push(a);
             py.push(b);
+            // Written after every round, so that a batch cut short keeps the rounds it
+            // finished (and says how many); the file is read again just before, so that
+            // another batch's workloads written meanwhile are kept.
+            let entry = summary(name, &args, &rust, &py, load_before);
+            let mut doc: Value = std::fs::read_to_string(&out)
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .unwrap_or_else(|| json!({"workloads": {}}));
+            doc["workloads"][name] = entry;
+            rlbook::fsx::write_file_atomically(
+                &out,
+                (serde_json::to_string_pretty(&doc)? + "\n").as_bytes(),
+            )?;
         }
-        let ratios: Vec<f64> = rust
-            .iter()
-            .zip(&py)
-            .map(|(a, b)| b.cpu_s / a.cpu_s)
-            .collect();
-        let side = |u: &[Usage]| {
-            json!({
-                "cpu_s": u.iter().map(|x| x.cpu_s).collect::<Vec<_>>(),
-                "wall_s": u.iter().map(|x| x.wall_s).collect::<Vec<_>>(),
-                "max_rss_kib": u.iter().map(|x| x.max_rss_kib).collect::<Vec<_>>(),
-            })
-        };
-        doc["workloads"][name] = json!({
-            "rounds": args.rounds,
-            "rlbook": side(&rust),
-            "python": side(&py),
-            "ratio": {
-                "median": median(&ratios),
-                "min": ratios.iter().copied().fold(f64::INFINITY, f64::min),
-                "max": ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            },
-            "load_average": [load_before, load_average()],
-            "date": today(),
-            "cpu": cpu_model(),
-            "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
-            "command": format!(
-                "cargo build --release --example peer_workload --example side_by_side && OMP_NUM_THREADS=1 target/release/examples/side_by_side --rounds {} --python tools/.venv/bin/python {name}",
-                args.rounds
-            ),
-        });
-        // Written after every workload, whole, so an interrupted batch keeps what finished.
-        rlbook::fsx::write_file_atomically(
-            &out,
-            (serde_json::to_string_pretty(&doc)? + "\n").as_bytes(),
-        )?;
     }
     Ok(())
 }

@@ -108,10 +108,7 @@ pub fn load(peers: &Path) -> Result<BTreeMap<String, Pair>> {
     Ok(out)
 }
 
-/// Seconds with three significant digits.
-fn secs(s: f64) -> String {
-    format!("{} s", sig3(s))
-}
+use super::fmt_time as secs;
 
 /// The page's section: every pair with its rounds, medians, ratio and range, load and command.
 pub fn section(pairs: &BTreeMap<String, Pair>, missing: &mut Vec<String>) -> Result<String> {
@@ -137,18 +134,24 @@ pub fn section(pairs: &BTreeMap<String, Pair>, missing: &mut Vec<String>) -> Res
             p.date,
         )?;
     }
-    let mut commands: Vec<&str> = WORK
-        .iter()
-        .filter_map(|(n, _)| pairs.get(*n).map(|p| p.command.as_str()))
-        .collect();
-    commands.dedup();
+    // Every command is "build && run"; the build step is shown once.
+    let mut lines: Vec<&str> = Vec::new();
+    for (n, _) in WORK {
+        if let Some(p) = pairs.get(n) {
+            for part in p.command.split(" && ") {
+                if !lines.contains(&part) {
+                    lines.push(part);
+                }
+            }
+        }
+    }
     if let Some(cpu) = pairs.values().next().map(|p| p.cpu.as_str()) {
         writeln!(
             md,
-            "\nMeasured on a {cpu}. The commands, from the repository's root (with stable-baselines3, PyTorch for the CPU and gymnasium 1.2.3 in `tools/.venv`, as `tools/peers/README.md` says):\n"
+            "\nMeasured on: {cpu}. The commands, from the repository's root, with stable-baselines3, PyTorch and gymnasium 1.2.3 in `tools/.venv` (`tools/peers/README.md`):\n"
         )?;
     }
-    for c in commands {
+    for c in lines {
         writeln!(md, "    {c}")?;
     }
     Ok(md)
