@@ -134,6 +134,18 @@ pub fn section(pairs: &BTreeMap<String, Pair>, missing: &mut Vec<String>) -> Res
             p.date,
         )?;
     }
+    let single: Vec<&str> = WORK
+        .iter()
+        .filter(|(n, _)| pairs.get(*n).is_some_and(|p| p.rounds == 1))
+        .map(|(n, _)| *n)
+        .collect();
+    if !single.is_empty() {
+        writeln!(
+            md,
+            "\nTimed in a single round, so without a range: {}.",
+            single.join(", ")
+        )?;
+    }
     // Every command is "build && run"; the build step is shown once.
     let mut lines: Vec<&str> = Vec::new();
     for (n, _) in WORK {
