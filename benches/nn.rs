@@ -183,7 +183,7 @@ fn matmul(c: &mut Criterion) {
 
 fn dqn_training(c: &mut Criterion) {
     use rlbook::reproductions::Scale;
-    use rlbook::reproductions::s13_07_dqn::{Config, Variant, run_one};
+    use rlbook::reproductions::s13_07_2_dqn::{Config, Variant, run_one};
     // One greedy evaluation episode only: the peer does no evaluation.
     let cfg = Config {
         episodes: 30,

@@ -7,7 +7,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rlbook::deep::ppo::Ppo;
 use rlbook::env::Pendulum;
 use rlbook::reproductions::Scale;
-use rlbook::reproductions::s13_08_ppo::Config;
+use rlbook::reproductions::s13_08_2_ppo::Config;
 use std::hint::black_box;
 
 fn learner(config: usize) -> Ppo<Pendulum> {

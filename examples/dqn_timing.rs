@@ -3,7 +3,7 @@
 //! steps and time per episode and per step (one thread; nothing is written).
 
 use rlbook::reproductions::Scale;
-use rlbook::reproductions::s13_07_dqn::{Config, VARIANTS, run_one};
+use rlbook::reproductions::s13_07_2_dqn::{Config, VARIANTS, run_one};
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {

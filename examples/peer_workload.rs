@@ -12,7 +12,7 @@ use rlbook::reproductions::s13_06_1_blackjack_mc as bj;
 use rlbook::reproductions::s13_06_2_td as td;
 use rlbook::reproductions::s13_06_3_cliff_sarsa as cliff;
 use rlbook::reproductions::s13_06_4_taxi_q_learning as taxi;
-use rlbook::reproductions::s13_08_ppo;
+use rlbook::reproductions::s13_08_2_ppo;
 use rlbook::tabular::mc::Indexing;
 
 /// Every workload name with the work it stands for (the Python side's `WORKLOADS` lists the
@@ -61,13 +61,13 @@ fn run(name: &str) -> anyhow::Result<String> {
         }
         "ppo-A" | "ppo-B" => {
             let config = &name[4..];
-            let cfg = s13_08_ppo::Config::for_scale(Scale::Full);
+            let cfg = s13_08_2_ppo::Config::for_scale(Scale::Full);
             let rc = cfg
                 .configs
                 .iter()
                 .find(|c| c.name == config)
                 .ok_or_else(|| anyhow::anyhow!("no PPO config {config}"))?;
-            let run = s13_08_ppo::run_one(rc, 0, |_, _| {})?;
+            let run = s13_08_2_ppo::run_one(rc, 0, |_, _| {})?;
             format!("eval {:.2}", run.mean_reward)
         }
         _ => {

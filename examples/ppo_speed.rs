@@ -7,7 +7,7 @@
 //! steps per second, final ep_rew_mean and the evaluation reward.
 
 use rlbook::reproductions::Scale;
-use rlbook::reproductions::s13_08_ppo::{Config, run_one};
+use rlbook::reproductions::s13_08_2_ppo::{Config, run_one};
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {

@@ -5,7 +5,9 @@
 //!
 //!     cargo run --release --example ppo_vs_sb3
 
-use rlbook::reproductions::s13_08_ppo::{compare_with_sb3, read_eval_csv, read_final_ep_rew_mean};
+use rlbook::reproductions::s13_08_2_ppo::{
+    compare_with_sb3, read_eval_csv, read_final_ep_rew_mean,
+};
 use std::path::Path;
 
 fn main() -> anyhow::Result<()> {

@@ -37,10 +37,10 @@ pub mod s13_06_1_blackjack_mc;
 pub mod s13_06_2_td;
 pub mod s13_06_3_cliff_sarsa;
 pub mod s13_06_4_taxi_q_learning;
-pub mod s13_07_dqn;
-pub mod s13_08_a2c;
-pub mod s13_08_ppo;
-pub mod s13_08_reinforce;
+pub mod s13_07_2_dqn;
+pub mod s13_08_2_ppo;
+pub mod s13_08_2_reinforce;
+pub mod s13_08_3_a2c;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
@@ -210,33 +210,33 @@ pub static REGISTRY: &[Reproduction] = &[
     Reproduction {
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
-        run: s13_07_dqn::run,
-        derive: s13_07_dqn::derive,
-        methods: s13_07_dqn::METHODS,
+        run: s13_07_2_dqn::run,
+        derive: s13_07_2_dqn::derive,
+        methods: s13_07_2_dqn::METHODS,
         cheap: false,
     },
     Reproduction {
         id: "13.8.2-reinforce",
         title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
-        run: s13_08_reinforce::run,
-        derive: s13_08_reinforce::derive,
-        methods: s13_08_reinforce::METHODS,
+        run: s13_08_2_reinforce::run,
+        derive: s13_08_2_reinforce::derive,
+        methods: s13_08_2_reinforce::METHODS,
         cheap: false,
     },
     Reproduction {
         id: "13.8.2-ppo",
         title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
-        run: s13_08_ppo::run,
-        derive: s13_08_ppo::derive,
-        methods: s13_08_ppo::METHODS,
+        run: s13_08_2_ppo::run,
+        derive: s13_08_2_ppo::derive,
+        methods: s13_08_2_ppo::METHODS,
         cheap: false,
     },
     Reproduction {
         id: "13.8.3",
         title: "A2C on MountainCar-v0 (13.8.3)",
-        run: s13_08_a2c::run,
-        derive: s13_08_a2c::derive,
-        methods: s13_08_a2c::METHODS,
+        run: s13_08_3_a2c::run,
+        derive: s13_08_3_a2c::derive,
+        methods: s13_08_3_a2c::METHODS,
         cheap: false,
     },
     Reproduction {
@@ -295,4 +295,59 @@ pub fn find(id: &str) -> Result<&'static Reproduction> {
             id: id.to_string(),
             valid: REGISTRY.iter().map(|r| r.id.to_string()).collect(),
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::REGISTRY;
+
+    /// The file stem a reproduction's module starts with: `s` and the id's numbers, two digits
+    /// each after the chapter's (so files sort in chapter order), then any suffix:
+    /// `13.8.2-ppo` is `s13_08_2_ppo`.
+    fn file_prefix(id: &str) -> String {
+        let (numbers, suffix) = id.split_once('-').unwrap_or((id, ""));
+        let mut parts = numbers.split('.');
+        let mut out = format!("s{}", parts.next().unwrap_or_default());
+        for (i, p) in parts.enumerate() {
+            out += &if i == 0 {
+                format!("_{p:0>2}")
+            } else {
+                format!("_{p}")
+            };
+        }
+        if !suffix.is_empty() {
+            out += &format!("_{suffix}");
+        }
+        out
+    }
+
+    #[test]
+    fn every_reproduction_file_is_named_after_its_id() {
+        assert_eq!(file_prefix("13.8.2-ppo"), "s13_08_2_ppo");
+        assert_eq!(file_prefix("13.5"), "s13_05");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reproductions");
+        let files: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|f| f.starts_with('s') && f.ends_with(".rs"))
+            .collect();
+        for r in REGISTRY {
+            let prefix = file_prefix(r.id);
+            let named: Vec<&String> = files
+                .iter()
+                .filter(|f| f.starts_with(&format!("{prefix}_")) || **f == format!("{prefix}.rs"))
+                .collect();
+            assert_eq!(
+                named.len(),
+                1,
+                "{}: files {named:?} for prefix {prefix}",
+                r.id
+            );
+        }
+        assert_eq!(
+            files.len(),
+            REGISTRY.len(),
+            "a section file without a registry entry"
+        );
+    }
 }

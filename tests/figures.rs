@@ -10,12 +10,7 @@ const MIN_PX: f64 = 11.0;
 /// Figures drawn before the type was enlarged, by reproductions too long to rerun with the
 /// change (the full regeneration redraws them). A directory leaves this list as soon as its
 /// figures pass; the test fails if a listed one already passes.
-const AWAITING_FULL_RERUN: &[&str] = &[
-    "results/13.7.2",
-    "results/13.8.2-ppo",
-    "results/13.8.2-reinforce",
-    "results/13.8.3",
-];
+const AWAITING_FULL_RERUN: &[&str] = &[];
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

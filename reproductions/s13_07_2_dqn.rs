@@ -846,6 +846,26 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "exact sign-flip test by seed, one-sided, before Holm's adjustment: corrected's never-500 flags against Double's",
         4,
     ));
+    for (name, a, b) in [
+        (
+            "double_vs_corrected.last50_p",
+            &last50["double"],
+            &last50["corrected"],
+        ),
+        (
+            "dueling_vs_double.first_500_p",
+            &firsts("double"),
+            &firsts("dueling"),
+        ),
+    ] {
+        values.push(Value::number(
+            name,
+            paired_greater(a, b).p,
+            "",
+            "exact sign-flip test by seed, one-sided",
+            3,
+        ));
+    }
     let mut c = Claims::new(&values);
     let unsolved = ["corrected", "double", "dueling"]
         .iter()
@@ -871,14 +891,9 @@ pub fn derive(s: &Section) -> Result<Derived> {
         Check::Count { k: rises.iter().filter(|&&k| k == n).count() as u64, n: 3, at_least: 0, at_most: 0 },
     );
     c.add(
-        "fell_back",
-        "Single runs are unstable: in {corrected_family.fell_back_runs} of these {corrected_family.fell_back_runs:n} runs the pole stayed up for the full {env.limit} steps in ten or more consecutive episodes, and the run still ended with a last-{window.tail} mean below 200.",
-        Check::Count { k: fell_back as u64, n: 3 * n as u64, at_least: 1, at_most: 3 * n as u64 },
-    );
-    c.add(
         "double_above_corrected",
-        "**Double DQN is the one clear improvement.** Its last-{window.tail} mean return, {double.last50}, is above the corrected loop's, {corrected.last50} (paired by seed),",
-        Check::Greater { a: last50["double"].clone(), b: last50["corrected"].clone(), shift: 0.0, paired: true },
+        "**No variant is a clear improvement on ten seeds.** Double DQN's last-{window.tail} mean return, {double.last50}, is above the corrected loop's, {corrected.last50}, by less than ten seeds establish (paired by seed, one-sided p = {double_vs_corrected.last50_p}),",
+        Check::Compare { left: paired_greater(&last50["double"], &last50["corrected"]).p, rel: Rel::AtLeast, right: ALPHA },
     );
     c.add(
         "double_reaches_500",
@@ -892,8 +907,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "dueling_first_500",
-        "**Dueling reaches 500 earlier** than Double (median first episode {dueling.median_first_500} against {double.median_first_500}, paired by seed; a seed that never gets there counts as {config.episodes}),",
-        Check::Greater { a: firsts("double"), b: firsts("dueling"), shift: 0.0, paired: true },
+        "Dueling's median first {env.limit}-step episode is {dueling.median_first_500} against Double's {double.median_first_500} (a seed that never gets there counts as {config.episodes}), an earlier start that ten paired seeds do not establish (one-sided p = {dueling_vs_double.first_500_p}),",
+        Check::Compare { left: paired_greater(&firsts("double"), &firsts("dueling")).p, rel: Rel::AtLeast, right: ALPHA },
     );
     c.add(
         "dueling_like_corrected",
@@ -907,8 +922,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "faithful_only_solved",
-        "That inflates its last-{window.tail} mean ({faithful.last50}) and gives it the only \"solved\" seed (seed {faithful.solved_seed}, last-{window.tail} mean {faithful.solved_seed_last50}), and its runs take {faithful.env_steps} environment steps against {corrected.env_steps}.",
-        Check::Count { k: solved_faithful.len() as u64, n: n as u64, at_least: 1, at_most: 1 },
+        "That inflates its last-{window.tail} mean ({faithful.last50}), though none of its seeds is \"solved\" either, and its runs take {faithful.env_steps} environment steps against {corrected.env_steps}.",
+        Check::Count { k: solved_faithful.len() as u64, n: n as u64, at_least: 0, at_most: 0 },
     );
     c.add(
         "faithful_eval_like_corrected",

@@ -958,6 +958,18 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "exact sign-flip test by seed, one-sided",
         3,
     ));
+    for (name, a, b) in [
+        ("bootstrapped.eval_vs_corrected_p", &b_eval, &c_eval),
+        ("bootstrapped.tail_vs_corrected_p", &b_tail, &c_tail_reward),
+    ] {
+        values.push(Value::number(
+            name,
+            crate::stats::onesided::paired_greater(a, b).p,
+            "",
+            "exact sign-flip test by seed, one-sided",
+            3,
+        ));
+    }
     values.push(Value::number(
         "min_paired_p",
         0.5f64.powi(n as i32),
@@ -974,8 +986,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "corrected_gap_below_mdd",
-        "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is below the first: ten seeds would find a gap of that size less often than four times in five.",
-        Check::Compare { left: cf_gap, rel: Rel::Less, right: cf_mdd },
+        "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is at least the first: a gap of that size is one that ten seeds find at least four times in five.",
+        Check::Compare { left: cf_gap, rel: Rel::AtLeast, right: cf_mdd },
     );
     c.add(
         "faithful_like_chapter",
@@ -1019,8 +1031,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "corrected_eval_better",
-        "On the standard {env.limit}-step task the deterministic policy earns {corrected.eval} against faithful's {faithful.eval}, better in only {corrected.eval_above_faithful_seeds} of {corrected.eval_above_faithful_seeds:n} seeds (per seed {corrected.eval_min} to {corrected.eval_max}): a difference these seeds do not establish (paired one-sided p = {corrected.eval_vs_faithful_p}), and far from a swing-up.",
-        Check::Compare { left: crate::stats::onesided::paired_greater(&c_eval, &f_eval).p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+        "On the standard {env.limit}-step task the deterministic policy earns {corrected.eval} against faithful's {faithful.eval}, better in {corrected.eval_above_faithful_seeds} of {corrected.eval_above_faithful_seeds:n} seeds (per seed {corrected.eval_min} to {corrected.eval_max}; paired by seed, one-sided p = {corrected.eval_vs_faithful_p}): better, but far from a swing-up.",
+        paired(&c_eval, &f_eval),
     );
     c.add(
         "corrected_critic_slow",
@@ -1029,13 +1041,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "bootstrapped_eval",
-        "**Bootstrapping the cut is the change that makes it learn.** With everything else as in `corrected`, the deterministic policy earns {bootstrapped.eval} per {env.limit}-step episode against `corrected`'s {corrected.eval}, better in {bootstrapped.eval_above_corrected_seeds} of {bootstrapped.eval_above_corrected_seeds:n} seeds (per seed {bootstrapped.eval_min} to {bootstrapped.eval_max}),",
-        paired(&b_eval, &c_eval),
+        "**Bootstrapping the cut helps in most seeds, but ten seeds do not establish it.** With everything else as in `corrected`, the deterministic policy earns {bootstrapped.eval} per {env.limit}-step episode against `corrected`'s {corrected.eval}, better in {bootstrapped.eval_above_corrected_seeds} of {bootstrapped.eval_above_corrected_seeds:n} seeds (per seed {bootstrapped.eval_min} to {bootstrapped.eval_max}; paired one-sided p = {bootstrapped.eval_vs_corrected_p}),",
+        Check::Compare { left: crate::stats::onesided::paired_greater(&b_eval, &c_eval).p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
     );
     c.add(
         "bootstrapped_tail_reward",
-        "and the stochastic policy's reward over the last {window.tail} updates is {bootstrapped.tail_reward} per 300-step episode against `corrected`'s {corrected.tail_reward}, higher in {bootstrapped.tail_above_corrected_seeds} of {bootstrapped.tail_above_corrected_seeds:n} seeds;",
-        paired(&b_tail, &c_tail_reward),
+        "and the stochastic policy's reward over the last {window.tail} updates is {bootstrapped.tail_reward} per 300-step episode against `corrected`'s {corrected.tail_reward}, higher in {bootstrapped.tail_above_corrected_seeds} of {bootstrapped.tail_above_corrected_seeds:n} seeds (p = {bootstrapped.tail_vs_corrected_p}, not established either);",
+        Check::Compare { left: crate::stats::onesided::paired_greater(&b_tail, &c_tail_reward).p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
     );
     c.add(
         "bootstrapped_threshold",
