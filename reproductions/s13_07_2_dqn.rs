@@ -897,7 +897,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "double_reaches_500",
-        "and {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reaches a {env.limit}-step episode against {corrected.never_500_seeds} for the corrected loop, a difference ten seeds do not establish (exact paired test, one-sided p = {double_vs_corrected.never_500_p}).",
+        "and {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reach a {env.limit}-step episode, against {corrected.never_500_seeds} for the corrected loop, a difference ten seeds do not establish (exact paired test, one-sided p = {double_vs_corrected.never_500_p}).",
         Check::Compare { left: never_p, rel: Rel::AtLeast, right: ALPHA },
     );
     c.add(
