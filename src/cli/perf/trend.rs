@@ -125,9 +125,12 @@ pub fn section(
                 "fastest sample / calibration, relative to record 1",
                 &series,
             )?;
+            // A numbered figure with its data and code (the book's `{{#figure}}` tag); `file`
+            // is `perf/<name>.svg` under results/book.
+            let name = file.strip_prefix("perf/").unwrap_or(file);
             writeln!(
                 md,
-                "\n![Tracked {title} over the records](results/book/{file})"
+                "\n{{{{#figure book/perf {name} data=results/perf/history.jsonl code=src/cli/perf/trend.rs}}}}\nTracked {title} over the records, each benchmark's fastest sample over the calibration loop relative to its first record: a line that climbs is a benchmark that got slower.\n{{{{#endfigure}}}}"
             )?;
             files.push((PathBuf::from(file), svg));
         }
