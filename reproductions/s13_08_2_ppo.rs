@@ -9,11 +9,11 @@
 //!   Evaluation `evaluate_policy(model, vec_env, n_eval_episodes=10)` (deterministic); the
 //!   chapter prints `Mean Reward: -160.35 +/- 109.37`.
 //!
-//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. [`compare_with_sb3`]
-//! sets our `eval.csv` beside SB3's own runs (`tools/peers/ppo_sb3.py`): Welch's t-test, a
-//! permutation test and a Welch interval of the difference of means
-//! (`cargo run --release --example ppo_vs_sb3`). It is kept out of [`run`] so that the
-//! reproduction does not depend on how many peer seeds happen to exist.
+//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. The page's comparison
+//! tables ([`crate::pages::ppo_sb3`]) set our `eval.csv` beside SB3's own runs
+//! (`tools/peers/ppo_sb3.py`): Welch's t-test, a permutation test and a Welch interval of the
+//! difference of means. They are kept out of [`run`] so that the reproduction does not depend
+//! on how many peer seeds happen to exist.
 
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
@@ -25,7 +25,6 @@ use crate::rng;
 use crate::stats::{self, Interval, twosample};
 use crate::{Error, Result};
 use serde_json::json;
-use std::path::Path;
 
 /// One of the chapter's two configurations.
 #[derive(Debug, Clone, PartialEq)]
@@ -351,118 +350,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     Ok(report)
 }
 
-/// Opens a CSV and finds the positions of `names` among its columns (an error names the file
-/// and the missing column).
-fn open_csv(path: &Path, names: &[&str]) -> Result<(csv::Reader<std::fs::File>, Vec<usize>)> {
-    let ctx = || path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::format(ctx(), e))?;
-    let headers = rdr.headers().map_err(|e| Error::format(ctx(), e))?.clone();
-    let cols = names
-        .iter()
-        .map(|name| {
-            headers
-                .iter()
-                .position(|h| h == *name)
-                .ok_or_else(|| Error::format(ctx(), format!("no column `{name}`")))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok((rdr, cols))
-}
-
-/// Reads `(config, mean_reward)` pairs from an eval CSV with (at least) the columns `config` and
-/// `mean_reward` (ours: `results/13.8.2-ppo/eval.csv`; SB3's: `ppo_sb3_eval.csv`).
-pub fn read_eval_csv(path: &Path) -> Result<Vec<(String, f64)>> {
-    let ctx = || path.display().to_string();
-    let (mut rdr, cols) = open_csv(path, &["config", "mean_reward"])?;
-    let (c, m) = (cols[0], cols[1]);
-    let mut out = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| Error::format(ctx(), e))?;
-        let v: f64 = rec[m].parse().map_err(|e| Error::format(ctx(), e))?;
-        out.push((rec[c].to_string(), v));
-    }
-    Ok(out)
-}
-
-/// The final `ep_rew_mean` of every run, as `(config, value)`, from a progress CSV with the
-/// columns `config`, `seed`, `timesteps`, `ep_rew_mean` (the row with the most timesteps of
-/// each (config, seed); ours and SB3's files share these columns).
-pub fn read_final_ep_rew_mean(path: &Path) -> Result<Vec<(String, f64)>> {
-    let ctx = || path.display().to_string();
-    let (mut rdr, cols) = open_csv(path, &["config", "seed", "timesteps", "ep_rew_mean"])?;
-    let (c, s, t, r) = (cols[0], cols[1], cols[2], cols[3]);
-    let mut last: Vec<((String, String), (u64, f64))> = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| Error::format(ctx(), e))?;
-        let key = (rec[c].to_string(), rec[s].to_string());
-        let ts: u64 = rec[t].parse().map_err(|e| Error::format(ctx(), e))?;
-        let v: f64 = rec[r].parse().map_err(|e| Error::format(ctx(), e))?;
-        match last.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, cur)) if cur.0 < ts => *cur = (ts, v),
-            Some(_) => {}
-            None => last.push((key, (ts, v))),
-        }
-    }
-    Ok(last.into_iter().map(|((c, _), (_, v))| (c, v)).collect())
-}
-
-/// Random relabellings of the permutation test in [`compare_with_sb3`].
+/// Random relabellings of the permutation test of the comparison with stable-baselines3
+/// ([`crate::pages::ppo_sb3`]).
 pub const PERMUTATIONS: usize = 20_000;
-
-/// A markdown table comparing our evaluation rewards with SB3's per config (seeded, so the
-/// same inputs give the same table): means with the 95% interval over seeds the validity table
-/// allows, the difference of means with its Welch interval, Welch's t-test and a
-/// 20,000-relabelling permutation test.
-/// `quantity` names the compared number in the header (e.g. "eval reward").
-pub fn compare_with_sb3(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) -> String {
-    let cfg = Config::for_scale(Scale::Full);
-    let mut md = format!(
-        "| config | ours: {quantity} (95% CI) | SB3: {quantity} (95% CI) | chapter | ours − SB3 (95% CI) | Welch's t-test p | permutation p |\n\
-         |---|---|---|---|---|---|---|\n",
-    );
-    for (c, rc) in cfg.configs.iter().enumerate() {
-        let pick = |xs: &[(String, f64)]| -> Vec<f64> {
-            xs.iter()
-                .filter(|(n, _)| n == rc.name)
-                .map(|p| p.1)
-                .collect()
-        };
-        let (a, b) = (pick(ours), pick(sb3));
-        if a.is_empty() || b.is_empty() {
-            md += &format!(
-                "| {} | {} seeds | {} seeds | {} | – | – | – |\n",
-                rc.name,
-                a.len(),
-                b.len(),
-                rc.chapter_eval
-            );
-            continue;
-        }
-        let chapter = if quantity.contains("ep_rew_mean") {
-            format!("≈{:.0}", rc.chapter_ep_rew_mean)
-        } else {
-            rc.chapter_eval.to_string()
-        };
-        let salt = 77 + c as u64;
-        let welch = twosample::welch_t_test(&a, &b);
-        md += &format!(
-            "| {} | {} (n = {}) | {} (n = {}) | {} | {} | {} | {:.3} |\n",
-            rc.name,
-            fmt_interval(super::common::ci(&a)),
-            a.len(),
-            fmt_interval(super::common::ci(&b)),
-            b.len(),
-            chapter,
-            fmt_interval(twosample::welch_diff_ci(&a, &b)),
-            welch.map_or("– (needs 2 seeds each)".to_string(), |w| format!(
-                "{:.3} (t = {:.2}, df = {:.1})",
-                w.p, w.t, w.df
-            )),
-            twosample::permutation_test(&a, &b, PERMUTATIONS, salt + 3),
-        );
-    }
-    md
-}
 
 /// Where stable-baselines3's committed runs of this section are, relative to the repository
 /// root (the parent of `results/`): `ppo_sb3_eval.csv` and `ppo_sb3_progress.csv` from
@@ -1136,31 +1026,6 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn comparison_table_has_a_row_per_config_and_flags_a_real_difference() {
-        let ours: Vec<(String, f64)> = (0..6)
-            .flat_map(|i| {
-                [
-                    ("A".to_string(), -150.0 - i as f64),
-                    ("B".to_string(), -160.0 + i as f64),
-                ]
-            })
-            .collect();
-        let sb3: Vec<(String, f64)> = (0..4)
-            .map(|i| ("A".to_string(), -400.0 - i as f64))
-            .collect();
-        let md = compare_with_sb3("eval reward", &ours, &sb3);
-        let rows: Vec<&str> = md.lines().skip(2).collect();
-        assert_eq!(rows.len(), 2);
-        assert!(
-            rows[0].starts_with("| A |") && rows[0].contains("n = 6") && rows[0].contains("n = 4")
-        );
-        // A gap of 250 with spreads of a few units: the permutation test rejects.
-        let p: f64 = rows[0].rsplit('|').nth(1).unwrap().trim().parse().unwrap();
-        assert!(p < 0.05, "{md}");
-        assert!(rows[1].contains("0 seeds"), "{md}");
-    }
 
     #[test]
     fn smoke_run_writes_one_progress_row_per_rollout_and_one_eval_row_per_run() {

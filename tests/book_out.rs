@@ -119,11 +119,37 @@ fn stamps(dir: &Path) -> Vec<(std::path::PathBuf, std::time::SystemTime)> {
     out
 }
 
+/// The source tree a build reads: the pages, the results and the peers' results.
+fn sources(root: &Path) -> [std::path::PathBuf; 3] {
+    [
+        root.join("book/src"),
+        root.join("results"),
+        root.join("tools/peers/results"),
+    ]
+}
+
+/// A build renders every generated page in the preprocessor and writes only its output
+/// directory: nothing in the sources changes.
+#[test]
+fn a_build_writes_nothing_into_the_sources() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let watched = sources(root);
+    let before: Vec<_> = watched.iter().map(|d| stamps(d)).collect();
+    let o = book(&tmp.path().join("html"), tmp.path());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let after: Vec<_> = watched.iter().map(|d| stamps(d)).collect();
+    assert_eq!(before, after);
+    assert_eq!(names(tmp.path()), ["html"]);
+    let page = std::fs::read_to_string(tmp.path().join("html/performance.html")).unwrap();
+    assert!(page.contains("Environment steps against Gymnasium"));
+}
+
 #[test]
 fn a_refused_build_writes_nothing_anywhere() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let tmp = tempfile::tempdir().unwrap();
-    let watched = [root.join("book/src"), root.join("results/book")];
+    let watched = sources(root);
     let before: Vec<_> = watched.iter().map(|d| stamps(d)).collect();
     // Inside the pages the book copies: refused, and the missing parents are not created.
     let inside = root.join("book/src/not-yet/deeper");

@@ -4,7 +4,7 @@
 //! for plain `mdbook build`/`mdbook serve`, so the two give the same pages.
 
 use super::figures::{self, Figure};
-use super::tags::{Store, expand_all};
+use super::tags::{Store, expand_all, expand_pages};
 use anyhow::{Context, anyhow};
 use mdbook_preprocessor::book::{Book, BookItem};
 use mdbook_preprocessor::errors::Result;
@@ -30,7 +30,8 @@ impl MdPreprocessor for Preprocessor {
         let mut store = Store::new(&src.join("results"));
         let stamp = super::stamp::stamp(&ctx.root);
         let mut failure = None;
-        // Figures first, over the whole book, so that the list of figures can name them all.
+        // The generated pages first (they may hold figures), then the figures over the whole
+        // book, so that the list of figures can name them all.
         let mut all: Vec<Figure> = Vec::new();
         book.for_each_mut(|item| {
             if failure.is_some() {
@@ -39,6 +40,13 @@ impl MdPreprocessor for Preprocessor {
             if let BookItem::Chapter(ch) = item
                 && let Some(path) = ch.source_path.clone()
             {
+                match expand_pages(&ch.content, &mut store) {
+                    Ok(text) => ch.content = text,
+                    Err(e) => {
+                        failure = Some(anyhow!("{}: {e}", path.display()));
+                        return;
+                    }
+                }
                 let key = path
                     .file_stem()
                     .map(|s| s.to_string_lossy().into_owned())

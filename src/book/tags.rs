@@ -4,7 +4,9 @@
 //!   (the part is `full`, `estimate`, `low`, `high`, `n` or `abs`; see [`Part`]);
 //! - `{{#claim <id> <name>}}` renders a claim of `results/<id>/claims.json`, and fails the build
 //!   when the claim does not hold on the committed results;
-//! - `{{#methods}}` renders the measured method table of 13.10.1 ([`crate::pages::methods`]);
+//! - `{{#methods}}`, `{{#performance}}`, `{{#speed <id>}}` and `{{#ppo_vs_sb3}}` render the
+//!   generated pages ([`crate::pages`]): the method table of 13.10.1, the performance page, a
+//!   section's speed table and 13.8.2's comparison with stable-baselines3;
 //! - `{{#chapter <words>}}` marks the chapter's words or numbers (in quotation marks when
 //!   verbatim): they are the chapter's, not ours, and the prose scanner leaves them alone;
 //! - `{{#cite <key>}}` and `{{#references}}` link to and list the references
@@ -12,6 +14,7 @@
 //!
 //! [`Part`]: crate::report::values::Part
 
+use crate::pages::Sources;
 use crate::report::claims::{Claim, render_field};
 use crate::report::values::Value;
 use crate::results;
@@ -19,22 +22,40 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The opening of every tag this module expands.
-pub const TAG_NAMES: [&str; 6] = ["value", "claim", "chapter", "methods", "cite", "references"];
+pub const TAG_NAMES: [&str; 9] = [
+    "value",
+    "claim",
+    "chapter",
+    "methods",
+    "performance",
+    "speed",
+    "ppo_vs_sb3",
+    "cite",
+    "references",
+];
 
-/// Values and claims of the sections a page names, read once per build.
-#[derive(Debug, Default)]
+/// Values and claims of the sections a page names, read once per build, and the generated
+/// pages' sources.
+#[derive(Debug)]
 pub struct Store {
     results: PathBuf,
     values: BTreeMap<String, Vec<Value>>,
     claims: BTreeMap<String, Vec<Claim>>,
+    pages: Sources,
 }
 
 impl Store {
-    /// A store reading from `results` (the directory holding `<id>/values.json`).
+    /// A store reading from `results` (the repository's `results/`, holding `<id>/values.json`);
+    /// the peers' committed results are its sibling `tools/peers/results`.
     pub fn new(results: &Path) -> Store {
+        let peers = results
+            .join("..")
+            .join(crate::reproductions::common::PEER_RESULTS);
         Store {
             results: results.to_path_buf(),
-            ..Store::default()
+            values: BTreeMap::new(),
+            claims: BTreeMap::new(),
+            pages: Sources::new(results, &peers),
         }
     }
 
@@ -103,15 +124,12 @@ impl Store {
                     Ok(c.text.clone())
                 }
             }
-            "methods" => {
-                if !rest.is_empty() {
-                    return Err(format!("{{{{#methods}}}} takes nothing, got {rest:?}"));
-                }
-                crate::pages::methods::table(&self.results).map_err(|e| e.to_string())
-            }
             "cite" => super::references::cite(rest),
             "references" => Ok(super::references::list()),
-            other => Err(format!("unknown tag {other:?}")),
+            other => self
+                .pages
+                .render(other, rest)
+                .unwrap_or_else(|| Err(format!("unknown tag {other:?}"))),
         }
     }
 }
@@ -139,9 +157,26 @@ pub fn find_tags(text: &str) -> Vec<(usize, usize, &str)> {
 
 /// Expands every tag of `text`; the error names the first tag that fails.
 pub fn expand_all(text: &str, store: &mut Store) -> Result<String, String> {
+    expand_where(text, store, |_| true)
+}
+
+/// Expands the generated-page tags of `text` only ([`crate::pages::TAGS`]): the preprocessor
+/// does this first, so that figures inside a generated page are numbered with the others.
+pub fn expand_pages(text: &str, store: &mut Store) -> Result<String, String> {
+    expand_where(text, store, |kind| crate::pages::TAGS.contains(&kind))
+}
+
+fn expand_where(
+    text: &str,
+    store: &mut Store,
+    wanted: impl Fn(&str) -> bool,
+) -> Result<String, String> {
     let mut out = String::with_capacity(text.len());
     let mut last = 0;
     for (start, end, body) in find_tags(text) {
+        if !wanted(body.split_whitespace().next().unwrap_or_default()) {
+            continue;
+        }
         out += &text[last..start];
         out += &store
             .expand(body)

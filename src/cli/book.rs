@@ -28,17 +28,8 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     let (root, src) = (book.root.clone(), book.source_dir());
     let protected = [root.as_path(), cwd.as_path()];
     rlbook::fsx::build_owned_dir(&dest, &protected, &[&src], unmarked_ok, |staging| {
-        // Generated pages are written only once the output directory has been accepted, so a
-        // refused build writes nothing anywhere.
-        // (The method table of 13.10.1 is rendered by the preprocessor, never written.)
-        let results = dir.join("src/results");
-        if results.is_dir() {
-            // The performance page needs collected benchmarks; without them the committed page
-            // stays as it is.
-            if results.join(super::perf::CRITERION_FILE).is_file() {
-                super::perf::write_performance_page(&results, &dir.join("../tools/peers/results"))?;
-            }
-        }
+        // The generated pages (13.10.1, the performance page, the speed tables, the PPO
+        // comparison) are rendered by the preprocessor: nothing is written into the sources.
         book.config.build.build_dir = staging.to_path_buf();
         book.build()
             .map_err(|e| anyhow!("{e:#}"))

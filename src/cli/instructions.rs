@@ -23,7 +23,7 @@ pub const COUNTS_FILE: &str = "perf/instructions.json";
 /// workloads shifted a few of them by at most 0.006%, so 2% is a wide margin for such layout
 /// effects while an extra loop in a hot path costs more (four extra iterations of a trivial
 /// loop in CartPole's step: +3.9%).
-pub const TOLERANCE: f64 = 0.02;
+pub const TOLERANCE: f64 = rlbook::pages::perf::INSTRUCTIONS_TOLERANCE;
 
 /// How to re-record the counts after a change that is meant to cost more (or less).
 pub const UPDATE_COMMAND: &str = "cargo run -- instructions --update";

@@ -42,12 +42,3 @@ pub use rlbook::pages::timings::TIMINGS;
 pub fn read_timings(path: &Path) -> Result<BTreeMap<String, Value>> {
     Ok(rlbook::pages::timings::read(path)?)
 }
-
-/// [`read_timings`] for a page that can do without them: a file that does not parse is
-/// reported on stderr and left for the next run to set aside.
-pub fn timings_for_page(results: &Path) -> BTreeMap<String, Value> {
-    read_timings(&results.join(TIMINGS)).unwrap_or_else(|e| {
-        eprintln!("warning: {e:#}; wall times are left out (the next `rlbook run` keeps it aside)");
-        BTreeMap::new()
-    })
-}

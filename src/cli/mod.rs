@@ -85,8 +85,9 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Collect criterion's estimates (after `cargo bench`) into results/perf/criterion.json,
-    /// append the sitting to results/perf/history.jsonl and regenerate the book's performance
-    /// page from them and the peer timings.
+    /// append the sitting to results/perf/history.jsonl, and re-derive the performance page's
+    /// values, claims and history charts (results/perf/) from them and the peer timings; the
+    /// page itself is rendered when the book is built.
     Perf {
         /// criterion's output directory.
         #[arg(long, default_value = "target/criterion")]
@@ -131,13 +132,17 @@ enum Command {
         /// `supports <renderer>`, as mdbook asks.
         args: Vec<String>,
     },
-    /// Derive the values and claims of the given reproductions (default: all) again from their
-    /// committed results, rewrite values.json and claims.json, and report every claim that does
-    /// not hold (exit 1 if any).
+    /// Derive the values and claims of the given reproductions (default: all, and `perf`, the
+    /// performance page's) again from their committed results, rewrite values.json and
+    /// claims.json (for `perf` also its history charts), and report every claim that does not
+    /// hold (exit 1 if any).
     Claims {
         /// Results directory.
         #[arg(long, default_value = "results")]
         results: PathBuf,
+        /// The Python peers' timing files (for `perf`).
+        #[arg(long, default_value = "tools/peers/results")]
+        peers: PathBuf,
         /// Only these ids (default: all).
         ids: Vec<String>,
     },
@@ -308,10 +313,40 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
     }
 }
 
-/// Rewrites values.json and claims.json of `ids` from the committed results.
-fn claims(results: &Path, ids: &[String]) -> Result<ExitCode> {
+/// The id under which `rlbook claims` re-derives the performance page's values and claims.
+const PERF_ID: &str = "perf";
+
+/// Rewrites values.json and claims.json of `ids` (and of the performance page, `perf`) from
+/// the committed results.
+fn claims(results: &Path, peers: &Path, ids: &[String]) -> Result<ExitCode> {
     let mut failing = 0;
-    for r in selected(ids)? {
+    let sections: Vec<String> = ids.iter().filter(|i| *i != PERF_ID).cloned().collect();
+    // With only `perf` asked for, no section is; with nothing asked for, all are.
+    let reproductions = if ids.is_empty() || !sections.is_empty() {
+        selected(&sections)?
+    } else {
+        Vec::new()
+    };
+    if ids.is_empty() || ids.len() != sections.len() {
+        let (written, missing) = perf::write_derived(results, peers)?;
+        let claims = rlbook::results::load_claims(results, PERF_ID).unwrap_or_default();
+        let holding = claims.iter().filter(|c| c.holds).count();
+        say!(
+            "{:>16}  {} files rewritten, {} of {} claims hold",
+            PERF_ID,
+            written.len(),
+            holding,
+            claims.len()
+        );
+        for m in missing {
+            say!("    missing: {m}");
+        }
+        for c in claims.iter().filter(|c| !c.holds) {
+            say!("    does not hold: {} ({}): {}", c.id, c.test, c.text);
+            failing += 1;
+        }
+    }
+    for r in reproductions {
         let section = rlbook::results::Section::load(results, r.id)?;
         let derived = (r.derive)(&section).with_context(|| format!("deriving {}", r.id))?;
         rlbook::report::write_derived(&derived, &results.join(r.id))?;
@@ -426,8 +461,10 @@ fn perf_command(
         },
         Err(e) => say!("{}: no record: {e:#}", history_path.display()),
     }
-    let (page, missing) = perf::write_performance_page(results, peers)?;
-    say!("{}", page.display());
+    let (written, missing) = perf::write_derived(results, peers)?;
+    for p in written {
+        say!("{}", p.display());
+    }
     for m in missing {
         say!("missing: {m}");
     }
@@ -516,7 +553,11 @@ fn command(command: Command) -> Result<ExitCode> {
         }
         Command::Check { results, ids } => return check(&results, &ids),
         Command::Preprocess { args } => return rlbook::book::preprocessor::run_protocol(&args),
-        Command::Claims { results, ids } => return claims(&results, &ids),
+        Command::Claims {
+            results,
+            peers,
+            ids,
+        } => return claims(&results, &peers, &ids),
         Command::Trace { request } => trace::run(request.as_deref())?,
         Command::Book { dir, out } => {
             let dest = book::build(&dir, out.as_deref())?;

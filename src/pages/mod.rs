@@ -1,7 +1,78 @@
-//! Generated pages: tables the book shows that are rendered at build time from the sections'
-//! results (through [`crate::results::Section`] and each section's values), never typed and
-//! never written into the book's sources. The book preprocessor expands their tags.
+//! Generated pages: tables the book shows that are rendered at build time from the committed
+//! results and measurements (through [`crate::results::Section`], each section's values and the
+//! typed readers of [`perf::data`]), never typed and never written into the book's sources. The
+//! book preprocessor expands their tags ([`expand`]) before it numbers the figures, so a
+//! generated page may hold figures of its own.
 
 pub mod methods;
+pub mod perf;
+pub mod ppo_sb3;
 pub mod threshold;
 pub mod timings;
+
+use std::path::{Path, PathBuf};
+
+/// The tags of generated pages: `{{#methods}}` (13.10.1), `{{#performance}}` (the performance
+/// page), `{{#speed <id>}}` (a section's speed table) and `{{#ppo_vs_sb3}}` (13.8.2's
+/// comparison with stable-baselines3).
+pub const TAGS: [&str; 4] = ["methods", "performance", "speed", "ppo_vs_sb3"];
+
+/// Where the generated pages read from, and the measurements read once per build.
+#[derive(Debug)]
+pub struct Sources {
+    /// The repository's `results/`.
+    pub results: PathBuf,
+    /// The peers' committed results, `tools/peers/results`.
+    pub peers: PathBuf,
+    measurements: Option<perf::Measurements>,
+}
+
+impl Sources {
+    /// Pages read from `results` and `peers`.
+    pub fn new(results: &Path, peers: &Path) -> Sources {
+        Sources {
+            results: results.to_path_buf(),
+            peers: peers.to_path_buf(),
+            measurements: None,
+        }
+    }
+
+    fn measurements(&mut self) -> crate::Result<&perf::Measurements> {
+        if self.measurements.is_none() {
+            self.measurements = Some(perf::Measurements::load(&self.results, &self.peers)?);
+        }
+        Ok(self.measurements.as_ref().expect("just loaded"))
+    }
+
+    /// Renders the generated-page tag `kind` with its argument `rest`; `None` when `kind` is
+    /// not one of [`TAGS`].
+    pub fn render(&mut self, kind: &str, rest: &str) -> Option<Result<String, String>> {
+        let no_argument = |out: crate::Result<String>| {
+            if rest.is_empty() {
+                out.map_err(|e| e.to_string())
+            } else {
+                Err(format!("{{{{#{kind}}}}} takes nothing, got {rest:?}"))
+            }
+        };
+        Some(match kind {
+            "methods" => no_argument(methods::table(&self.results)),
+            "ppo_vs_sb3" => no_argument(ppo_sb3::tables(&self.results, &self.peers)),
+            "performance" => no_argument(
+                self.measurements()
+                    .and_then(perf::page)
+                    .map(|(md, _missing)| md),
+            ),
+            "speed" => {
+                let mut words = rest.split_whitespace();
+                match (words.next(), words.next()) {
+                    (Some(id), None) => self
+                        .measurements()
+                        .and_then(|m| perf::speed(m, id))
+                        .map_err(|e| e.to_string()),
+                    _ => Err(format!("{{{{#speed}}}} takes <id>, got {rest:?}")),
+                }
+            }
+            _ => return None,
+        })
+    }
+}

@@ -23,12 +23,11 @@ pub fn measured_workload(work: &mut dyn FnMut() -> Result<()>) -> Result<()> {
     black_box(work())
 }
 
-/// One counted workload: its name in the counts file and how to run it.
+/// One counted workload: its name in the counts file and how to run it (what it runs, for the
+/// performance page, is beside its name in [`rlbook::pages::perf::data::WORKLOADS`]).
 pub struct Workload {
     /// Its key in `results/perf/instructions.json`.
     pub name: &'static str,
-    /// What it runs (one batch of env steps, one update, ...).
-    pub what: &'static str,
     /// Sets up and runs the workload, the counted part inside [`measured_workload`].
     pub run: fn() -> Result<()>,
 }
@@ -41,12 +40,10 @@ const ENV_STEPS: usize = 1000;
 pub const WORKLOADS: &[Workload] = &[
     Workload {
         name: "env_step/CartPole-v1",
-        what: "1,000 random-action steps with resets",
         run: || env_steps(CartPole::new(), discrete(2)),
     },
     Workload {
         name: "env_step/Pendulum-v1",
-        what: "1,000 random-torque steps with resets",
         run: || {
             let mut r = rng::stream(0, "cost-torques");
             let torques = (0..ENV_STEPS)
@@ -57,47 +54,38 @@ pub const WORKLOADS: &[Workload] = &[
     },
     Workload {
         name: "env_step/MountainCar-v0",
-        what: "1,000 random-action steps with resets",
         run: || env_steps(MountainCar::new(), discrete(3)),
     },
     Workload {
         name: "env_step/Taxi-v3",
-        what: "1,000 random-action steps with resets",
         run: || env_steps(Taxi::new(), discrete(6)),
     },
     Workload {
         name: "env_step/CliffWalking-v1",
-        what: "1,000 random-action steps with resets",
         run: || env_steps(CliffWalking::new(), discrete(4)),
     },
     Workload {
         name: "env_step/Blackjack-v1",
-        what: "1,000 random-action steps with resets",
         run: || env_steps(Blackjack::new(), discrete(2)),
     },
     Workload {
         name: "dqn_update",
-        what: "one DQN training step, 4-64-64-2, batch 64, Adam",
         run: dqn_update,
     },
     Workload {
         name: "ppo_minibatch_update",
-        what: "one PPO minibatch update (batch 64, config A's networks)",
         run: ppo_minibatch_update,
     },
     Workload {
         name: "vi_sweep_10000",
-        what: "one in-place value-iteration sweep, generated 100 × 100 grid",
         run: vi_sweep,
     },
     Workload {
         name: "reinforce_update",
-        what: "one REINFORCE update on 4 × 300 collected Pendulum steps (chapter's settings)",
         run: reinforce_update,
     },
     Workload {
         name: "a2c_episode_update",
-        what: "one A2C episode on MountainCar and its update (chapter's settings)",
         run: a2c_episode_update,
     },
 ];
@@ -214,6 +202,17 @@ mod tests {
         assert_eq!(names.len(), WORKLOADS.len());
         assert!(find("dqn_update").is_ok());
         assert!(find("nothing").is_err());
+    }
+
+    /// The performance page lists the same workloads in the same order.
+    #[test]
+    fn the_page_describes_every_workload() {
+        let here: Vec<&str> = WORKLOADS.iter().map(|w| w.name).collect();
+        let page: Vec<&str> = rlbook::pages::perf::data::WORKLOADS
+            .iter()
+            .map(|(n, _)| *n)
+            .collect();
+        assert_eq!(here, page);
     }
 
     /// Every workload runs (natively, unmeasured) without error: a changed API or a config

@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 /// moved by at most 6% for eight of the twelve headline benchmarks and by 28% to 69% for the
 /// other four, which the noise band from the history then covers. 25% is four times the first
 /// figure; a change that makes a kernel 30% slower still shows.
-pub const THRESHOLD: f64 = 0.25;
+pub const THRESHOLD: f64 = rlbook::pages::perf::COMPARE_THRESHOLD;
 
 /// One benchmark's change between the two sittings.
 #[derive(Debug, Clone, PartialEq)]

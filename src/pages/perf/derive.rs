@@ -2,14 +2,11 @@
 //! as `{{#value perf …}}` and `{{#claim perf …}}`), computed from the same measurements as its
 //! tables: criterion's estimates and the peers' timings.
 
-use super::side_by_side::Pair;
-use super::{Bench, PPO_CONFIGS, PPO_ROLLOUT, PeerTiming, SECTION_ROWS, pair, sb3_speed};
-use anyhow::Result;
-use rlbook::report::claims::{Check, Claims, Rel};
-use rlbook::report::values::Value;
-use rlbook::results::Derived;
-use std::collections::BTreeMap;
-use std::path::Path;
+use super::{Measurements, PPO_CONFIGS, SECTION_ROWS};
+use crate::Result;
+use crate::report::claims::{Check, Claims, Rel};
+use crate::report::values::Value;
+use crate::results::Derived;
 
 /// Sections whose loops are tabular or bandit loops (no network).
 fn is_tabular(section: &str) -> bool {
@@ -17,7 +14,7 @@ fn is_tabular(section: &str) -> bool {
 }
 
 /// The middle value of `xs` (the mean of the two middle values for an even count).
-pub(super) fn median(xs: &[f64]) -> f64 {
+pub fn median(xs: &[f64]) -> f64 {
     let mut v = xs.to_vec();
     v.sort_by(f64::total_cmp);
     match v.len() {
@@ -36,13 +33,9 @@ const NET_ROWS: [&str; 3] = [
 
 /// Everything the page's prose quotes; `None` where a measurement is missing (the tables list
 /// it).
-pub fn derive(
-    benches: &BTreeMap<String, Bench>,
-    peers: &BTreeMap<String, PeerTiming>,
-    peers_dir: &Path,
-    pairs: &BTreeMap<String, Pair>,
-) -> Result<Option<Derived>> {
-    let speedup = |id: &str| pair(benches, peers, id).map(|(ours, theirs)| theirs / ours);
+pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
+    let (benches, peers, pairs) = (&m.benches, &m.peers, &m.pairs);
+    let speedup = |id: &str| m.pair(id).map(|(ours, theirs)| theirs / ours);
     let mut tabular = Vec::new();
     let mut networks = Vec::new();
     for row in SECTION_ROWS {
@@ -82,11 +75,9 @@ pub fn derive(
     };
     let mut ppo = Vec::new();
     for (config, update) in PPO_CONFIGS {
-        let ours = match (benches.get(PPO_ROLLOUT), benches.get(update)) {
-            (Some(r), Some(u)) => r.elements.map(|n| n / (r.median_s + u.median_s)),
-            _ => None,
-        };
-        let (Some(ours), Some((sb3, ..))) = (ours, sb3_speed(peers_dir, config)?) else {
+        let (Some(ours), Some((sb3, ..))) =
+            (m.ppo_speed(update), super::data::sb3_speed(&m.sb3, config))
+        else {
             return Ok(None);
         };
         ppo.push((ours, sb3));
@@ -236,6 +227,33 @@ pub fn derive(
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
+    /// The committed `results/perf/values.json` and `claims.json` are what the committed
+    /// measurements give, and every claim holds: a new peer or benchmark file without `rlbook
+    /// perf` (or `rlbook claims perf`) fails here.
+    #[test]
+    fn the_committed_values_and_claims_are_derived_from_the_committed_measurements() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let results = root.join("results");
+        let m = super::Measurements::load(&results, &root.join("tools/peers/results")).unwrap();
+        let d = super::derive(&m)
+            .unwrap()
+            .expect("every measurement is committed");
+        let values = crate::results::load_values(&results, "perf").unwrap();
+        let claims = crate::results::load_claims(&results, "perf").unwrap();
+        assert_eq!(
+            serde_json::to_value(&d.values).unwrap(),
+            serde_json::to_value(&values).unwrap(),
+            "results/perf/values.json is stale: run `cargo run --release -- claims perf`"
+        );
+        assert_eq!(
+            d.claims, claims,
+            "results/perf/claims.json is stale: run `cargo run --release -- claims perf`"
+        );
+        assert!(d.claims.iter().all(|c| c.holds), "{:?}", d.claims);
+    }
+
     #[test]
     fn median_of_odd_and_even_counts() {
         assert_eq!(super::median(&[3.0, 1.0, 2.0]), 2.0);

@@ -4,9 +4,9 @@
 //! with its range.
 
 use super::derive::median;
-use super::{read_json, sig3};
-use anyhow::{Result, anyhow};
-use serde_json::Value;
+use super::sig3;
+use crate::{Error, Result};
+use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -63,45 +63,73 @@ impl Pair {
     }
 }
 
+/// One side's rounds in the file.
+#[derive(Debug, Clone, Default, Deserialize)]
+struct Side {
+    /// CPU seconds of each round's process.
+    #[serde(default)]
+    cpu_s: Vec<f64>,
+}
+
+/// One workload as `examples/side_by_side.rs` writes it (its own summary of the ratio is
+/// ignored: the page recomputes it from the rounds).
+#[derive(Debug, Clone, Deserialize)]
+struct Workload {
+    #[serde(default)]
+    rlbook: Side,
+    #[serde(default)]
+    python: Side,
+    #[serde(default)]
+    load_average: Vec<Option<f64>>,
+    #[serde(default)]
+    date: Option<String>,
+    #[serde(default)]
+    cpu: Option<String>,
+    #[serde(default)]
+    command: Option<String>,
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize)]
+struct File {
+    workloads: BTreeMap<String, Workload>,
+}
+
 /// Every workload in `peers/side_by_side.json`, by name; empty when the file is absent.
 pub fn load(peers: &Path) -> Result<BTreeMap<String, Pair>> {
     let path = peers.join(FILE);
-    if !path.is_file() {
+    let Some(doc) = super::data::read_json_if_present::<File>(&path)? else {
         return Ok(BTreeMap::new());
-    }
-    let doc = read_json(&path)?;
-    let mut out = BTreeMap::new();
-    let Some(map) = doc["workloads"].as_object() else {
-        return Err(anyhow!("{}: no workloads", path.display()));
     };
-    for (name, w) in map {
-        let cpu = |side: &str| -> Vec<f64> {
-            w[side]["cpu_s"]
-                .as_array()
-                .map(|a| a.iter().filter_map(Value::as_f64).collect())
-                .unwrap_or_default()
-        };
-        let (ours, theirs) = (cpu("rlbook"), cpu("python"));
+    let mut out = BTreeMap::new();
+    for (name, w) in doc.workloads {
+        let (ours, theirs) = (w.rlbook.cpu_s, w.python.cpu_s);
         if ours.is_empty() || ours.len() != theirs.len() {
-            return Err(anyhow!("{}: {name} has no paired rounds", path.display()));
+            return Err(Error::format(
+                path.display().to_string(),
+                format!("{name} has no paired rounds"),
+            ));
         }
         // The ratio is recomputed from the rounds, so the page never quotes a summary that
         // disagrees with the times it summarises.
         let ratios: Vec<f64> = ours.iter().zip(&theirs).map(|(a, b)| b / a).collect();
         let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let text = |k: &str| w[k].as_str().unwrap_or("?").to_string();
+        let text = |k: Option<String>| k.unwrap_or_else(|| "?".to_string());
         out.insert(
-            name.clone(),
+            name,
             Pair {
                 rounds: ours.len(),
                 ratio: (median(&ratios), lo, hi),
                 ours,
                 theirs,
-                load: (w["load_average"][0].as_f64(), w["load_average"][1].as_f64()),
-                date: text("date"),
-                cpu: text("cpu"),
-                command: text("command"),
+                load: (
+                    w.load_average.first().copied().flatten(),
+                    w.load_average.get(1).copied().flatten(),
+                ),
+                date: text(w.date),
+                cpu: text(w.cpu),
+                command: text(w.command),
             },
         );
     }
@@ -111,7 +139,10 @@ pub fn load(peers: &Path) -> Result<BTreeMap<String, Pair>> {
 use super::fmt_time as secs;
 
 /// The page's section: every pair with its rounds, medians, ratio and range, load and command.
-pub fn section(pairs: &BTreeMap<String, Pair>, missing: &mut Vec<String>) -> Result<String> {
+pub fn section(
+    pairs: &BTreeMap<String, Pair>,
+    missing: &mut Vec<String>,
+) -> std::result::Result<String, std::fmt::Error> {
     let mut md = String::from("\n### Side by side, whole processes\n\n");
     md += "Each pair was timed in one run: rlbook's `peer_workload NAME` (an example program) and the Python peer's `tools/peers/workload.py NAME`, both doing the work in the second column as whole processes (start-up included), one thread each (`OMP_NUM_THREADS=1`), alternated (ours, theirs, ours, theirs, …) for the rounds shown. Each process's CPU seconds (user plus system) are the kernel's account of the finished process; the speed-up is the Python side's CPU seconds over ours in each round, given as the median over the rounds with the smallest and largest in brackets. The machine is shared with other jobs (the load column is its one-minute load average before and after the rounds): alternating makes that load fall on both sides, and the bracket shows how much it moved the ratio.\n\n";
     md += "| workload | work | rounds | Python CPU time (median) | rlbook CPU time (median) | speed-up [range] | load average | date |\n|---|---|---|---|---|---|---|---|\n";

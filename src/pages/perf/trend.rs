@@ -1,33 +1,70 @@
 //! The performance page's history section: each headline benchmark's normalised time over the
 //! recorded sittings, as a table and two line charts (environments, learners), and how the
-//! tracked set is checked and extended.
+//! tracked set is checked and extended. The charts are drawn by [`charts`] into
+//! `results/perf/` when the history grows (`rlbook perf`, `rlbook claims`); the page names
+//! them as numbered figures.
 
+use super::data::{Counts, WORKLOADS};
 use super::history::{CALIBRATIONS, HEADLINE, HISTORY_FILE, Record, bench_commands};
-use super::{GeneratedFile, fmt_time, sig3};
-use crate::cli::instructions::Counts;
-use crate::cli::instructions::workloads::WORKLOADS;
-use anyhow::Result;
-use rlbook::report::plot::{Series, line_chart_counted};
+use super::{fmt_time, sig3};
+use crate::report::plot::{Series, line_chart_counted};
 use std::fmt::Write as _;
-use std::path::PathBuf;
+
+/// A result of this module's formatting (writing into a `String` cannot fail otherwise).
+type Fmt<T> = std::result::Result<T, std::fmt::Error>;
 
 /// Records shown in the table (the newest ones); the charts show all.
 const TABLE_RECORDS: usize = 8;
 
-/// A chart of the section: its file under `<results>/book`, its title, which ids it shows.
+/// A chart of the section: its file under `results/perf/`, its title, which ids it shows.
 type Chart = (&'static str, &'static str, fn(&str) -> bool);
 
 /// The section's charts.
 const CHARTS: [Chart; 2] = [
-    ("perf/history_envs.svg", "environment steps", |id: &str| {
+    ("history_envs.svg", "environment steps", |id: &str| {
         id.starts_with("env_step/")
     }),
-    (
-        "perf/history_learners.svg",
-        "updates and sweeps",
-        |id: &str| !id.starts_with("env_step/"),
-    ),
+    ("history_learners.svg", "updates and sweeps", |id: &str| {
+        !id.starts_with("env_step/")
+    }),
 ];
+
+/// The series of one chart: each tracked benchmark it shows that has points.
+fn series(history: &[Record], member: fn(&str) -> bool) -> Vec<Series> {
+    HEADLINE
+        .iter()
+        .filter(|t| member(t.id))
+        .map(|t| Series {
+            name: t.id.to_string(),
+            points: relative(history, t.id)
+                .into_iter()
+                .map(|(i, x)| (i as f64, x))
+                .collect(),
+            band: None,
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect()
+}
+
+/// The charts of the history, as (file name under `results/perf/`, SVG); a chart without
+/// points is left out.
+pub fn charts(history: &[Record]) -> crate::Result<Vec<(&'static str, String)>> {
+    let mut out = Vec::new();
+    for (file, title, member) in CHARTS {
+        let series = series(history, member);
+        if history.is_empty() || series.is_empty() {
+            continue;
+        }
+        let svg = line_chart_counted(
+            &format!("Tracked {title}, normalised"),
+            "record",
+            "fastest sample / calibration, relative to record 1",
+            &series,
+        )?;
+        out.push((file, svg));
+    }
+    Ok(out)
+}
 
 /// Benchmark `id`'s normalised time in each record that has it and ran on the newest record's
 /// CPU, relative to the first of them: (record number from 1, ratio).
@@ -47,15 +84,14 @@ fn relative(history: &[Record], id: &str) -> Vec<(usize, f64)> {
     pts.into_iter().map(|(i, x)| (i, x / first)).collect()
 }
 
-/// The markdown of the section and its chart files.
+/// The markdown of the section (the charts it names are [`charts`]).
 pub fn section(
     history: &[Record],
     counts: Option<&Counts>,
     threshold: f64,
     tolerance: f64,
-) -> Result<(String, Vec<GeneratedFile>)> {
+) -> Fmt<String> {
     let mut md = String::from("\n### Tracked benchmarks over time\n\n");
-    let mut files = Vec::new();
     writeln!(
         md,
         "Every `rlbook perf` adds one record to `results/{HISTORY_FILE}`: the commit, the machine, every benchmark's median and interval, and the calibration measured in the same sitting, `{}` (independent chains of fused multiply-adds, the most arithmetic one core does). Load from other jobs only ever adds time, so the figures below use each benchmark's fastest sample (criterion takes 10 to 100), which moves far less between sittings than the median; each is divided by the calibration's fastest sample in the same sitting, which removes a slower-clocked or different sitting, and then by the first record's value: 1.00 is the first record's speed, 1.20 is 20% slower. The latest median column is criterion's median as usual. Only records from the newest record's CPU are set against each other (the others show as –): a different processor changes the ratios too.\n",
@@ -103,36 +139,14 @@ pub fn section(
             md += "\n";
         }
         for (file, title, member) in CHARTS {
-            let series: Vec<Series> = HEADLINE
-                .iter()
-                .filter(|t| member(t.id))
-                .map(|t| Series {
-                    name: t.id.to_string(),
-                    points: relative(history, t.id)
-                        .into_iter()
-                        .map(|(i, x)| (i as f64, x))
-                        .collect(),
-                    band: None,
-                })
-                .filter(|s| !s.points.is_empty())
-                .collect();
-            if series.is_empty() {
+            if series(history, member).is_empty() {
                 continue;
             }
-            let svg = line_chart_counted(
-                &format!("Tracked {title}, normalised"),
-                "record",
-                "fastest sample / calibration, relative to record 1",
-                &series,
-            )?;
-            // A numbered figure with its data and code (the book's `{{#figure}}` tag); `file`
-            // is `perf/<name>.svg` under results/book.
-            let name = file.strip_prefix("perf/").unwrap_or(file);
+            // A numbered figure with its data and code (the book's `{{#figure}}` tag).
             writeln!(
                 md,
-                "\n{{{{#figure book/perf {name} data=results/perf/history.jsonl code=src/cli/perf/trend.rs}}}}\nTracked {title} over the records, each benchmark's fastest sample over the calibration loop relative to its first record: a line that climbs is a benchmark that got slower.\n{{{{#endfigure}}}}"
+                "\n{{{{#figure perf {file} data=results/perf/history.jsonl code=src/pages/perf/trend.rs}}}}\nTracked {title} over the records, each benchmark's fastest sample over the calibration loop relative to its first record: a line that climbs is a benchmark that got slower.\n{{{{#endfigure}}}}"
             )?;
-            files.push((PathBuf::from(file), svg));
         }
     }
     writeln!(
@@ -152,12 +166,12 @@ pub fn section(
             c.rustc, c.profile, c.kernel_path
         )?;
         md += "| workload | work | instructions |\n|---|---|---|\n";
-        for w in WORKLOADS {
+        for (name, what) in WORKLOADS {
             let n = c
                 .counts
-                .get(w.name)
+                .get(*name)
                 .map_or("–".to_string(), |&n| sig3(n as f64));
-            writeln!(md, "| `{}` | {} | {n} |", w.name, w.what)?;
+            writeln!(md, "| `{name}` | {what} | {n} |")?;
         }
     }
     md += "\n**Re-measuring the tracked set** (a few minutes instead of the whole `cargo bench`), then recording it:\n\n```sh\n";
@@ -166,14 +180,45 @@ pub fn section(
         md += "\n";
     }
     md += "cargo run --release -- perf\n```\n";
-    md += "\n**Adding a benchmark to the tracked set:** add its criterion id and bench target to `HEADLINE` in `src/cli/perf/history.rs` (the commands above and the table follow), and a workload of the same path to `WORKLOADS` in `src/cli/instructions/workloads.rs`, then `cargo run -- instructions --update`. Every benchmark of a sitting is recorded whether tracked or not, so a newly tracked one has its history from the records that measured it.\n";
-    Ok((md, files))
+    md += "\n**Adding a benchmark to the tracked set:** add its criterion id and bench target to `HEADLINE` in `src/pages/perf/history.rs` (the commands above and the table follow), and a workload of the same path to `WORKLOADS` in `src/cli/instructions/workloads.rs` (with its description in `src/pages/perf/data.rs`), then `cargo run -- instructions --update`. Every benchmark of a sitting is recorded whether tracked or not, so a newly tracked one has its history from the records that measured it.\n";
+    Ok(md)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::history::tests::record;
+    use super::super::history::{Calibration, Estimate, Machine};
     use super::*;
+
+    /// A record of one sitting with the calibration at `cal_ns` and `benches` as (id, ns).
+    fn record(commit: &str, t: u64, cal_ns: f64, benches: &[(&str, f64)]) -> Record {
+        let est = |ns: f64| Estimate {
+            median_ns: ns,
+            low_ns: ns,
+            high_ns: ns,
+            fastest_ns: Some(ns),
+        };
+        Record {
+            commit: commit.into(),
+            dirty: false,
+            date: "2026-01-01".into(),
+            measured_unix: t,
+            machine: Machine {
+                cpu: "test cpu".into(),
+                logical_cores: 2,
+                simd_flags: vec![],
+                rustc: "rustc 1".into(),
+            },
+            calibration: Calibration {
+                bench: CALIBRATIONS[0].into(),
+                gflops: 1000.0 / cal_ns,
+                estimate: est(cal_ns),
+            },
+            benches: benches
+                .iter()
+                .map(|&(id, ns)| (id.into(), est(ns)))
+                .collect(),
+        }
+    }
 
     #[test]
     fn the_section_charts_each_tracked_benchmark_relative_to_its_first_record() {
@@ -191,12 +236,34 @@ mod tests {
         let rel = relative(&h, id);
         assert_eq!(rel.len(), 2);
         assert!((rel[1].1 - 1.1).abs() < 1e-12);
-        let (md, files) = section(&h, None, 0.25, 0.02).unwrap();
+        let md = section(&h, None, 0.25, 0.02).unwrap();
         assert!(md.contains("| 1.00 | 1.10 |"), "{md}");
         assert!(md.contains("25%") && md.contains("2%"));
+        assert_eq!(md.matches("{{#figure perf history_").count(), 2, "{md}");
+        let files = charts(&h).unwrap();
         assert_eq!(files.len(), 2);
         assert!(files[0].1.contains("<svg"));
-        let (empty, none) = section(&[], None, 0.25, 0.02).unwrap();
-        assert!(empty.contains("No records yet") && none.is_empty());
+        let empty = section(&[], None, 0.25, 0.02).unwrap();
+        assert!(empty.contains("No records yet") && !empty.contains("{{#figure"));
+        assert!(charts(&[]).unwrap().is_empty());
+    }
+
+    /// The committed charts are what the committed history gives: a record added without
+    /// `rlbook perf` (or `rlbook claims`) fails here.
+    #[test]
+    fn the_committed_charts_are_drawn_from_the_committed_history() {
+        let results = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+        let history = super::super::history::load(&results.join(HISTORY_FILE)).unwrap();
+        let files = charts(&history).unwrap();
+        assert_eq!(files.len(), CHARTS.len());
+        for (name, svg) in files {
+            let path = results.join("perf").join(name);
+            let committed = std::fs::read_to_string(&path).unwrap_or_default();
+            assert!(
+                committed == svg,
+                "{} is stale: run `cargo run --release -- claims perf`",
+                path.display()
+            );
+        }
     }
 }

@@ -1,7 +1,7 @@
 //! The performance page's table of the deep reproductions against the arithmetic limit, from
-//! `results/perf/sections.json` (see [`super::sections`]).
+//! `results/perf/sections.json` ([`super::data::Costs`]).
 
-use super::sections::Costs;
+use super::data::Costs;
 use super::{fmt_time, sig3};
 use std::fmt::Write as _;
 
@@ -31,7 +31,7 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
     if peak.is_none() {
         missing.push("the FMA peak (`results/perf/sections.json`)".to_string());
     }
-    md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | wall, start to finish | peak memory, run alone | run on |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | wall, start to finish | peak memory, run alone | peak heap | run on |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     if deep.is_empty() {
         missing.push("FLOP counts of the deep reproductions (`results/perf/sections.json`)".into());
     }
@@ -47,13 +47,14 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         };
         let _ = writeln!(
             md,
-            "| {id} | {} | {:.0}% | {} | {} | {share} | {bound} | {} | {} | {} |",
+            "| {id} | {} | {:.0}% | {} | {} | {share} | {bound} | {} | {} | {} | {} |",
             sci(flops),
             100.0 * s.flops_fused as f64 / flops,
             fmt_time(s.cpu_s),
             sig3(rate / 1e9),
             fmt_time(s.wall_s),
             s.peak_rss_bytes.map_or("–".into(), mib),
+            s.peak_heap_bytes.map_or("–".into(), mib),
             s.date,
         );
     }
@@ -101,7 +102,7 @@ fn mib(bytes: u64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::sections::{SectionCost, Suite};
+    use super::super::data::{SectionCost, Suite};
     use super::*;
 
     fn costs() -> Costs {
@@ -125,6 +126,7 @@ mod tests {
                 flops_fused: 0,
                 flops_separate: 2_000_000_000_000,
                 peak_rss_bytes: None,
+                peak_heap_bytes: Some(5 << 20),
                 date: "2026-01-02".into(),
             },
         );
@@ -136,6 +138,7 @@ mod tests {
                 flops_fused: 0,
                 flops_separate: 0,
                 peak_rss_bytes: Some(1 << 20),
+                peak_heap_bytes: None,
                 date: "2026-01-02".into(),
             },
         );
@@ -149,6 +152,11 @@ mod tests {
         // 2e12 FLOPs in 40 CPU-s: 50 GFLOP/s, half the peak; 10 s on two cores at the peak.
         assert!(
             md.contains("| 13.8.3 | 2.00 × 10<sup>12</sup> | 0% | 40.0 s | 50.0 | 50% | 10.0 s |"),
+            "{md}"
+        );
+        // Peak heap where recorded; the memory of a shared process is not one section's.
+        assert!(
+            md.contains("| 25.0 s | – | 5.00 MiB | 2026-01-02 |"),
             "{md}"
         );
         // Sections without products have no row.

@@ -1,0 +1,664 @@
+//! The performance page and each section's speed table, rendered at build time from
+//! measurements only ([`data`]): criterion's estimates (collected by `rlbook perf`), the Python
+//! peers' timings, stable-baselines3's runs, the side-by-side rounds, the section costs, the
+//! benchmark history and the instruction counts. Nothing is typed by hand; a missing
+//! measurement shows as "–" and is listed under the tables. The book's tags are
+//! `{{#performance}}` (the page's tables) and `{{#speed <id>}}` (one section's rows).
+//!
+//! The page's prose values and claims (`results/perf/values.json`, `claims.json`) and the
+//! history charts (`results/perf/history_*.svg`) are written by `rlbook perf` and `rlbook
+//! claims` from [`derive::derive`] and [`trend::charts`]; tests check the committed ones are
+//! what the committed measurements give.
+
+mod arith;
+pub mod data;
+pub mod derive;
+pub mod history;
+pub mod side_by_side;
+pub mod trend;
+
+use crate::env::gridworld::Gridworld;
+use crate::{Error, Result};
+use data::{Bench, CriterionFile, PeerFile, PeerTiming, Sb3Run};
+use side_by_side::Pair;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Everything the page is made from, read once.
+#[derive(Debug, Clone)]
+pub struct Measurements {
+    /// criterion's collected estimates and the machine, `None` before any `rlbook perf`.
+    pub criterion: Option<CriterionFile>,
+    /// The same benchmarks in seconds, by id.
+    pub benches: BTreeMap<String, Bench>,
+    /// The peer files with timings.
+    pub peer_docs: Vec<PeerFile>,
+    /// The peers' timings by benchmark id.
+    pub peers: BTreeMap<String, PeerTiming>,
+    /// The side-by-side workloads by name.
+    pub pairs: BTreeMap<String, Pair>,
+    /// stable-baselines3's recorded runs.
+    pub sb3: Vec<Sb3Run>,
+    /// The section costs.
+    pub costs: Option<data::Costs>,
+    /// The reproductions' wall times (`results/timings.json`), by id.
+    pub timings: BTreeMap<String, f64>,
+    /// The benchmark history, oldest first.
+    pub history: Vec<history::Record>,
+    /// The committed instruction counts.
+    pub counts: Option<data::Counts>,
+}
+
+impl Measurements {
+    /// Reads every measurement under `results` (the repository's `results/`) and `peers`
+    /// (`tools/peers/results`).
+    pub fn load(results: &Path, peers: &Path) -> Result<Measurements> {
+        let criterion = CriterionFile::load(results)?;
+        let benches = criterion
+            .as_ref()
+            .map(CriterionFile::benches)
+            .unwrap_or_default();
+        let (peer_docs, peer_index) = data::load_peers(peers)?;
+        let timings = super::timings::read(&results.join(super::timings::TIMINGS))?
+            .into_iter()
+            .filter_map(|(id, v)| Some((id, v.as_f64()?)))
+            .collect();
+        Ok(Measurements {
+            criterion,
+            benches,
+            peer_docs,
+            peers: peer_index,
+            pairs: side_by_side::load(peers)?,
+            sb3: data::load_sb3_runs(peers)?,
+            costs: data::Costs::load(results)?,
+            timings,
+            history: history::load(&results.join(history::HISTORY_FILE))?,
+            counts: data::Counts::load(results)?,
+        })
+    }
+
+    /// Our time and the peer's for the same work: a per-element peer timing is set against
+    /// our time per element.
+    fn pair(&self, id: &str) -> Option<(f64, f64)> {
+        let b = self.benches.get(id)?;
+        let p = self.peers.get(id)?;
+        if p.per_element {
+            Some((b.median_s / b.elements?, p.seconds))
+        } else {
+            Some((b.median_s, p.seconds))
+        }
+    }
+
+    /// Our PPO steps per second for one config: one rollout plus one update.
+    fn ppo_speed(&self, update: &str) -> Option<f64> {
+        let (r, u) = (self.benches.get(PPO_ROLLOUT)?, self.benches.get(update)?);
+        r.elements.map(|n| n / (r.median_s + u.median_s))
+    }
+
+    /// A section's wall-time cell (timings.json keeps tenths of a second).
+    fn wall(&self, id: &str) -> String {
+        match self.timings.get(id) {
+            None => "–".to_string(),
+            Some(s) if *s < 0.05 => "< 0.1 s".to_string(),
+            Some(s) => format!("{s:.1} s"),
+        }
+    }
+}
+
+/// A comparison row of the per-section table: our criterion benchmark against the peer timing
+/// recorded under the same id.
+pub struct SectionRow {
+    /// The reproduction id.
+    pub section: &'static str,
+    /// The work, for the reader.
+    pub work: &'static str,
+    /// The criterion id (and the peer timing's).
+    pub bench: &'static str,
+}
+
+/// Every section's speed rows, in page order.
+pub const SECTION_ROWS: &[SectionRow] = &[
+    SectionRow {
+        section: "13.6.1",
+        work: "Blackjack MC control, 1,000 episodes",
+        bench: "blackjack_mc_1000_episodes",
+    },
+    SectionRow {
+        section: "13.6.2",
+        work: "random walk, one run (100 episodes × 7 methods)",
+        bench: "random_walk_td0_mc_100_episodes_7_methods",
+    },
+    SectionRow {
+        section: "13.6.3",
+        work: "SARSA on CliffWalking, 500 episodes",
+        bench: "cliff_sarsa_500_episodes",
+    },
+    SectionRow {
+        section: "13.6.4",
+        work: "Q-learning on Taxi, 1,000 episodes",
+        bench: "taxi_q_learning_1000_episodes",
+    },
+    SectionRow {
+        section: "13.7.2",
+        work: "DQN on CartPole, per environment step (30 episodes)",
+        bench: "dqn_training/faithful_30_episodes",
+    },
+    SectionRow {
+        section: "13.7.2",
+        work: "one DQN update (batch 64, Adam)",
+        bench: "dqn_train_step_4_64_64_2/batch_64_adam",
+    },
+    SectionRow {
+        section: "13.8.2-reinforce",
+        work: "one REINFORCE update (4 × 300 Pendulum steps)",
+        bench: "pg/reinforce_update_faithful",
+    },
+    SectionRow {
+        section: "13.8.3",
+        work: "one A2C episode on MountainCar and its update",
+        bench: "pg/a2c_episode_update",
+    },
+    SectionRow {
+        section: "13.9.1",
+        work: "ε-greedy bandit, one 1,000-pull run",
+        bench: "bandit_1000_pulls/epsilon_greedy",
+    },
+    SectionRow {
+        section: "13.9.1",
+        work: "softmax bandit, one 1,000-pull run",
+        bench: "bandit_1000_pulls/softmax",
+    },
+    SectionRow {
+        section: "13.9.3",
+        work: "Q-learning on the 5×5 grid, 500 episodes, unshaped",
+        bench: "shaping_500_episodes/baseline",
+    },
+    SectionRow {
+        section: "13.9.3",
+        work: "the same, shaped",
+        bench: "shaping_500_episodes/shaped",
+    },
+];
+
+/// The PPO configs: (name, update benchmark). Both use the same 8,192-step rollout.
+pub const PPO_CONFIGS: [(&str, &str); 2] =
+    [("A", "ppo_update/config_A"), ("B", "ppo_update/config_B")];
+
+/// The rollout benchmark both PPO configs share.
+pub const PPO_ROLLOUT: &str = "ppo_rollout/n_steps_2048_x_4_envs";
+
+/// The section that has a PPO speed table of its own.
+const PPO_SECTION: &str = "13.8.2-ppo";
+
+/// Seconds as the shortest readable unit.
+pub fn fmt_time(s: f64) -> String {
+    if !s.is_finite() {
+        return "–".into();
+    }
+    let (v, unit) = if s >= 1.0 {
+        (s, "s")
+    } else if s >= 1e-3 {
+        (s * 1e3, "ms")
+    } else if s >= 1e-6 {
+        (s * 1e6, "µs")
+    } else {
+        (s * 1e9, "ns")
+    };
+    format!("{} {unit}", sig3(v))
+}
+
+/// Three significant digits, thousands separated, no exponent.
+pub fn sig3(v: f64) -> String {
+    let digits = if v.abs() >= 100.0 {
+        0
+    } else if v.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    let s = format!("{v:.digits$}");
+    let (int, frac) = s
+        .split_once('.')
+        .map_or((s.as_str(), None), |(a, b)| (a, Some(b)));
+    let (sign, int) = int.strip_prefix('-').map_or(("", int), |i| ("-", i));
+    let mut grouped = String::new();
+    for (i, ch) in int.chars().enumerate() {
+        if i > 0 && (int.len() - i) % 3 == 0 {
+            grouped.push(',');
+        }
+        grouped.push(ch);
+    }
+    match frac {
+        Some(f) => format!("{sign}{grouped}.{f}"),
+        None => format!("{sign}{grouped}"),
+    }
+}
+
+/// A ratio as "12.3×", "–" when it is not a number.
+pub fn fmt_ratio(r: f64) -> String {
+    if r.is_finite() {
+        format!("{}×", sig3(r))
+    } else {
+        "–".into()
+    }
+}
+
+/// "on D" when every benchmark was collected on one date, else "between D1 and D2".
+pub fn collected_span(benches: &BTreeMap<String, Bench>, default: &str) -> String {
+    let dates: std::collections::BTreeSet<&str> = benches
+        .values()
+        .map(|b| b.collected.as_deref().unwrap_or(default))
+        .collect();
+    match (dates.first(), dates.last()) {
+        (Some(a), Some(b)) if a != b => format!("between {a} and {b}"),
+        (Some(a), _) => format!("on {a}"),
+        _ => format!("on {default}"),
+    }
+}
+
+fn or_q(s: &Option<String>) -> &str {
+    s.as_deref().unwrap_or("?")
+}
+
+/// The PPO comparison table (the performance page's and 13.8.2-ppo's), and what it lacked.
+fn ppo_table(m: &Measurements, missing: &mut Vec<String>) -> String {
+    let mut table = String::from(
+        "| config | side by side: stable-baselines3 CPU time | rlbook CPU time | speed-up [range] (rounds) | separately: stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (config, update) in PPO_CONFIGS {
+        let ours = m.ppo_speed(update);
+        let sb3 = data::sb3_speed(&m.sb3, config);
+        if ours.is_none() {
+            missing.push(format!("`{PPO_ROLLOUT}` or `{update}`"));
+        }
+        if sb3.is_none() {
+            missing.push(format!("stable-baselines3 CPU time for config {config}"));
+        }
+        let ours = ours.unwrap_or(f64::NAN);
+        let (sb3_text, ratio) = match sb3 {
+            Some((mean, lo, hi, n)) => (
+                format!("{} [{} – {}] ({n})", sig3(mean), sig3(lo), sig3(hi)),
+                ours / mean,
+            ),
+            None => ("–".into(), f64::NAN),
+        };
+        let together = match m.pairs.get(&format!("ppo-{config}")) {
+            Some(p) => format!(
+                "{} s | {} s | {} ({}) ",
+                sig3(derive::median(&p.theirs)),
+                sig3(derive::median(&p.ours)),
+                p.ratio_cell(),
+                p.rounds
+            ),
+            None => "– | – | – ".into(),
+        };
+        let _ = writeln!(
+            table,
+            "| {config} | {together}| {sb3_text} | {} | {} |",
+            sig3(ours),
+            fmt_ratio(ratio),
+        );
+    }
+    table
+}
+
+/// Section `id`'s rows of the chapter's loops against ours, and what they lacked.
+fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Option<String> {
+    if id == PPO_SECTION {
+        return Some(ppo_table(m, missing));
+    }
+    let rows: Vec<&SectionRow> = SECTION_ROWS.iter().filter(|r| r.section == id).collect();
+    if rows.is_empty() {
+        return None;
+    }
+    let mut table = String::from(
+        "| work (one thread) | chapter's Python | rlbook | speed-up |\n|---|---|---|---|\n",
+    );
+    for row in rows {
+        let (ours, theirs) = m.pair(row.bench).unwrap_or_else(|| {
+            missing.push(format!("`{}` (rlbook or peer)", row.bench));
+            (f64::NAN, f64::NAN)
+        });
+        let _ = writeln!(
+            table,
+            "| {} | {} | {} | {} |",
+            row.work,
+            fmt_time(theirs),
+            fmt_time(ours),
+            fmt_ratio(theirs / ours),
+        );
+    }
+    Some(table)
+}
+
+/// The tag `{{#speed <id>}}`: section `id`'s speed table with the machine it was measured on
+/// and a link to the performance page. An id without speed rows is an error.
+pub fn speed(m: &Measurements, id: &str) -> Result<String> {
+    let mut missing = Vec::new();
+    let table = section_table(m, id, &mut missing).ok_or_else(|| {
+        Error::format(
+            format!("{{{{#speed {id}}}}}"),
+            "no speed rows for this section (SECTION_ROWS in src/pages/perf/mod.rs)",
+        )
+    })?;
+    let machine = m
+        .criterion
+        .as_ref()
+        .map(|c| c.machine.clone())
+        .unwrap_or_default();
+    Ok(format!(
+        "{table}\nMeasured on {} ({}); how, and the commands: [Performance](performance.md).\n",
+        or_q(&machine.cpu),
+        or_q(&machine.collected),
+    ))
+}
+
+/// The tag `{{#performance}}`: the performance page's tables and the measurements it lacked.
+pub fn page(m: &Measurements) -> Result<(String, Vec<String>)> {
+    body(m).map_err(|e| Error::format("the performance page", e))
+}
+
+fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt::Error> {
+    let Some(criterion) = &m.criterion else {
+        return Ok((
+            format!(
+                "No benchmarks have been collected yet: `cargo bench`, then `cargo run --release -- perf`, writes `results/{}`.\n",
+                data::CRITERION_FILE
+            ),
+            vec![format!("`results/{}`", data::CRITERION_FILE)],
+        ));
+    };
+    let machine = &criterion.machine;
+    let benches = &m.benches;
+    let mut missing = Vec::new();
+    let mut md = String::new();
+
+    writeln!(
+        md,
+        "Benchmarks collected {} from a {} ({} logical cores; SIMD: {}), built with {}.\n",
+        collected_span(benches, or_q(&machine.collected)),
+        or_q(&machine.cpu),
+        machine.logical_cores,
+        machine.simd_flags.join(", "),
+        or_q(&machine.rustc),
+    )?;
+
+    let (arith_md, arith_missing) = arith::section(m.costs.as_ref());
+    md += arith_md.trim_start();
+    missing.extend(arith_missing);
+
+    // Per section.
+    md += "\n### The chapter's loops against ours\n\n";
+    md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction (all seeds and variants) from its start to its finish as `rlbook regenerate` runs it, at once with the others on both cores.\n\n";
+    md += "The speed-up column divides the peer script's timing by criterion's median, taken in separate sittings; the next column is the same section's comparison timed side by side as whole processes (the section below), where one exists.\n\n";
+    md += "| section | work | chapter's Python | rlbook | speed-up | side by side [range] | whole reproduction in rlbook |\n|---|---|---|---|---|---|---|\n";
+    for row in SECTION_ROWS {
+        let (ours, theirs) = m.pair(row.bench).unwrap_or_else(|| {
+            missing.push(format!("`{}` (rlbook or peer)", row.bench));
+            (f64::NAN, f64::NAN)
+        });
+        let together = m
+            .pairs
+            .get(row.section)
+            .map_or("–".to_string(), side_by_side::Pair::ratio_cell);
+        writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {together} | {} |",
+            row.section,
+            row.work,
+            fmt_time(theirs),
+            fmt_time(ours),
+            fmt_ratio(theirs / ours),
+            m.wall(row.section),
+        )?;
+    }
+
+    // Environments.
+    md += "\n### Environment steps against Gymnasium 1.2.3\n\n";
+    md += "Random actions, resets at episode ends, `gym.make` with its wrappers on the Python side.\n\n";
+    md += "| environment | Gymnasium steps/s | rlbook steps/s | speed-up |\n|---|---|---|---|\n";
+    for (id, b) in benches.range("env_step/".to_string().."env_step0".to_string()) {
+        let name = id.trim_start_matches("env_step/");
+        let Some(p) = m.peers.get(id) else {
+            continue; // our own environments (the chapter's grids, the bandit) have no peer
+        };
+        let (Some(n), false) = (b.elements, p.per_element) else {
+            missing.push(format!("`{id}` throughput"));
+            continue;
+        };
+        writeln!(
+            md,
+            "| {name} | {} | {} | {} |",
+            sig3(n / p.seconds),
+            sig3(n / b.median_s),
+            fmt_ratio(p.seconds / b.median_s),
+        )?;
+    }
+
+    // PPO.
+    md += "\n### PPO against stable-baselines3\n\n";
+    md += "Two measurements. Side by side: both whole runs (training and the chapter's evaluation, one thread) as processes alternated in one run, the speed-up being stable-baselines3's CPU seconds over ours per round, median and [range] (the section below has the command). Separately: stable-baselines3's steps per CPU-second of training, the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`, against the criterion medians of one 8,192-step rollout plus one update, timed in separate sittings.\n\n";
+    md += &ppo_table(m, &mut missing);
+    md += &side_by_side::section(&m.pairs, &mut missing)?;
+
+    // DP and memory bandwidth.
+    md += "\n### Value-iteration sweeps against memory bandwidth\n\n";
+    let bw = |id: &str| {
+        benches
+            .get(id)
+            .and_then(|b| b.bytes.map(|n| n / b.median_s))
+    };
+    let (triad, read) = (
+        bw("memory_bandwidth/triad_f64_3x256MiB"),
+        bw("memory_bandwidth/read_f64_256MiB"),
+    );
+    match (triad, read) {
+        (Some(t), Some(r)) => writeln!(
+            md,
+            "Measured bandwidth of one core (arrays of 256 MiB, far beyond the caches): STREAM-style triad {:.1} GB/s, read-only sum {:.1} GB/s.\n",
+            t / 1e9,
+            r / 1e9
+        )?,
+        _ => missing.push("`memory_bandwidth/*`".into()),
+    }
+    md += "One in-place sweep on a generated n × n gridworld reads the whole model (transition offsets, transitions, terminal flags) and reads and writes the value vector; the bytes column counts exactly those arrays, so the bandwidth column is a lower bound on the traffic the sweep causes. \"Fits in\" is the smallest cache level that holds all of them.\n\n";
+    md += "| states | fits in | sweep time | state updates/s | bytes per sweep | GB/s | share of read bandwidth |\n|---|---|---|---|---|---|---|\n";
+    let mut sweeps: Vec<(usize, &Bench)> = benches
+        .iter()
+        .filter_map(|(id, b)| Some((id.strip_prefix("vi_sweep/")?.parse().ok()?, b)))
+        .collect();
+    sweeps.sort_by_key(|(n, _)| *n);
+    if sweeps.is_empty() {
+        missing.push("`vi_sweep/*`".into());
+    }
+    for (n, b) in sweeps {
+        let side = (n as f64).sqrt().round() as usize;
+        // The generated grid is the benchmark's own model; it only fails for a zero side.
+        let Ok(mdp) = Gridworld::generated(side).to_mdp() else {
+            missing.push(format!("the model of `vi_sweep/{n}`"));
+            continue;
+        };
+        let bytes = (mdp.model_bytes() + 2 * 8 * mdp.n_states()) as f64;
+        let gbs = bytes / b.median_s / 1e9;
+        let share = read.map_or("–".to_string(), |r| {
+            format!("{:.0}%", 100.0 * bytes / b.median_s / r)
+        });
+        let fits = ["L1", "L2", "L3"]
+            .into_iter()
+            .find(|l| machine.cache_bytes.get(*l).is_some_and(|c| bytes <= *c))
+            .unwrap_or("memory only");
+        writeln!(
+            md,
+            "| {} | {fits} | {} | {} | {} MB | {gbs:.1} | {share} |",
+            sig3(n as f64),
+            fmt_time(b.median_s),
+            sig3(n as f64 / b.median_s),
+            sig3(bytes / 1e6),
+        )?;
+    }
+
+    // Network kernels.
+    md += "\n### Network kernels against PyTorch\n\n";
+    md += "| work | PyTorch (one thread) | rlbook | speed-up |\n|---|---|---|---|\n";
+    for (id, work) in [
+        ("nn_forward_4_64_64_2/batch_1", "forward 4-64-64-2, batch 1"),
+        (
+            "nn_forward_4_64_64_2/batch_64",
+            "forward 4-64-64-2, batch 64",
+        ),
+        (
+            "dqn_train_step_4_64_64_2/batch_64_adam",
+            "DQN training step, batch 64",
+        ),
+    ] {
+        let (ours, theirs) = m.pair(id).unwrap_or_else(|| {
+            missing.push(format!("`{id}` (rlbook or peer)"));
+            (f64::NAN, f64::NAN)
+        });
+        writeln!(
+            md,
+            "| {work} | {} | {} | {} |",
+            fmt_time(theirs),
+            fmt_time(ours),
+            fmt_ratio(theirs / ours)
+        )?;
+    }
+    let gflops = |id: &str| {
+        benches
+            .get(id)
+            .and_then(|b| b.elements.map(|e| e / b.median_s / 1e9))
+    };
+    if let (Some(step), Some(peak)) = (
+        gflops("dqn_train_step_4_64_64_2/batch_64_adam"),
+        gflops("f32_peak_no_fma/mul_add_chains"),
+    ) {
+        writeln!(
+            md,
+            "\nArithmetic rates in the same build: the DQN step {step:.1} GFLOP/s, against {peak:.1} GFLOP/s for independent chains of separate multiplies and adds (`f32_peak_no_fma`, about the most one core issues without fused multiply-add).",
+        )?;
+    }
+    if let (Some(sep), Some(fused)) = (
+        gflops("nn_matmul_128x64x64/separate"),
+        gflops("nn_matmul_128x64x64/fused"),
+    ) {
+        let fma_peak = gflops("f32_peak_fma/fma_chains")
+            .map(|p| {
+                format!(", against {p:.1} GFLOP/s for independent fused chains (`f32_peak_fma`)")
+            })
+            .unwrap_or_default();
+        writeln!(
+            md,
+            "\nOne 128×64×64 matrix product (`nn_matmul_128x64x64`, PPO's dominant product) runs at {sep:.1} GFLOP/s with separate multiplies and adds and {fused:.1} GFLOP/s with fused multiply-adds (PPO's networks){fma_peak}.",
+        )?;
+    }
+
+    // History of the tracked set.
+    md += &trend::section(
+        &m.history,
+        m.counts.as_ref(),
+        COMPARE_THRESHOLD,
+        INSTRUCTIONS_TOLERANCE,
+    )?;
+
+    // Provenance.
+    md += "\n### Where the numbers come from\n\n";
+    md += "| peer | command | date | CPU | versions |\n|---|---|---|---|---|\n";
+    for d in &m.peer_docs {
+        let versions = d
+            .versions
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        writeln!(
+            md,
+            "| {} | `{}` | {} | {} | {versions} |",
+            or_q(&d.peer),
+            or_q(&d.command),
+            or_q(&d.date),
+            or_q(&d.cpu),
+        )?;
+    }
+    if !missing.is_empty() {
+        md += "\nMissing measurements: ";
+        md += &missing.join(", ");
+        md += ".\n";
+    }
+    if !matches!(derive::derive(m), Ok(Some(_))) {
+        missing.push("the values the page's prose quotes (`results/perf/values.json`)".into());
+    }
+    Ok((md, missing))
+}
+
+/// The smallest normalised slow-down of a headline benchmark that fails `rlbook perf
+/// --compare`, as a fraction (the reasoning is at `src/cli/perf/compare.rs`, which uses it).
+pub const COMPARE_THRESHOLD: f64 = 0.25;
+
+/// The largest increase of an instruction count that `rlbook instructions` passes, as a
+/// fraction (the reasoning is at `src/cli/instructions.rs`, which uses it).
+pub const INSTRUCTIONS_TOLERANCE: f64 = 0.02;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> &'static Path {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+    }
+
+    fn committed() -> Measurements {
+        Measurements::load(&root().join("results"), &root().join("tools/peers/results")).unwrap()
+    }
+
+    #[test]
+    fn numbers_read_well() {
+        assert_eq!(sig3(21_500_000.0), "21,500,000");
+        assert_eq!(sig3(12.34), "12.3");
+        assert_eq!(sig3(1.234), "1.23");
+        assert_eq!(fmt_time(0.000_436), "436 µs");
+        assert_eq!(fmt_time(12.9), "12.9 s");
+        assert_eq!(fmt_ratio(f64::NAN), "–");
+    }
+
+    /// The committed measurements cover every comparison the page makes: a benchmark renamed
+    /// without its peer (or a peer file not re-recorded) shows up here, not as a silent "–".
+    #[test]
+    fn the_committed_measurements_cover_the_page() {
+        let m = committed();
+        let (page, missing) = page(&m).unwrap();
+        assert!(missing.is_empty(), "missing: {missing:?}");
+        for needle in [
+            "| 13.6.4 |",
+            "| CartPole-v1 |",
+            "| A |",
+            "| B |",
+            "| 1,000,000 |",
+        ] {
+            assert!(page.contains(needle), "no `{needle}` in the page");
+        }
+        // Every section with speed rows has its table, with a number in every row.
+        let mut ids: Vec<&str> = SECTION_ROWS.iter().map(|r| r.section).collect();
+        ids.push(PPO_SECTION);
+        ids.dedup();
+        for id in ids {
+            let t = speed(&m, id).unwrap();
+            assert!(
+                t.contains("×") && t.contains("[Performance](performance.md)"),
+                "{id}: {t}"
+            );
+        }
+        assert!(speed(&m, "13.5").is_err());
+    }
+
+    /// Without collected benchmarks the page says how to collect them rather than failing.
+    #[test]
+    fn a_tree_without_benchmarks_gets_a_note() {
+        let tmp = tempfile::tempdir().unwrap();
+        let m = Measurements::load(tmp.path(), &tmp.path().join("peers")).unwrap();
+        let (md, missing) = page(&m).unwrap();
+        assert!(md.contains("cargo bench") && missing.len() == 1, "{md}");
+        let t = speed(&m, "13.6.1").unwrap();
+        assert!(t.contains("| – | – | – |"), "{t}");
+    }
+}
