@@ -30,7 +30,9 @@ fn evals(t: &CsvTable) -> Result<Vec<(String, f64)>> {
 fn finals(t: &CsvTable) -> Result<Vec<(String, f64)>> {
     let (c, s) = (t.strs("config")?, t.strs("seed")?);
     let (ts, r) = (t.f64s("timesteps")?, t.f64s("ep_rew_mean")?);
-    let mut last: Vec<((&str, &str), (f64, f64))> = Vec::new();
+    // ((config, seed), (timesteps, ep_rew_mean)) of the latest row seen per run.
+    type Run<'a> = ((&'a str, &'a str), (f64, f64));
+    let mut last: Vec<Run> = Vec::new();
     for i in 0..c.len() {
         let key = (c[i], s[i]);
         match last.iter_mut().find(|(k, _)| *k == key) {

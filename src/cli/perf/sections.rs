@@ -176,6 +176,13 @@ mod tests {
         );
         assert_eq!(c.sections["b"].peak_rss_bytes, None);
         assert_eq!(c.suite, Some(suite));
+        // The performance page reads the same file through its own reader.
+        let page = rlbook::pages::perf::data::Costs::load(dir.path())
+            .unwrap()
+            .unwrap();
+        assert_eq!(page.sections.len(), 3);
+        assert_eq!(page.sections["c"].flops_separate, 20);
+        assert_eq!(page.suite.unwrap().peak_rss_bytes, Some(5));
     }
 
     #[test]
