@@ -3,7 +3,7 @@
 
 use crate::report::plot::Series;
 use crate::report::values::Value;
-use crate::stats::interval::{Shape, seed_interval};
+use crate::stats::interval::Shape;
 use crate::stats::{self, Interval};
 use serde_json::{Value as Json, json};
 
@@ -106,7 +106,13 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
 /// flags), named in the value's method; a value without an interval where the table allows
 /// none.
 pub fn seed_mean(name: &str, per_seed: &[f64], unit: &str, digits: u8) -> Value {
-    match seed_interval(per_seed) {
+    seed_mean_as(name, per_seed, Shape::of(per_seed), unit, digits)
+}
+
+/// [`seed_mean`] for numbers whose shape the section declares (a time to an event is
+/// [`Shape::Skewed`] however its seeds happen to fall).
+pub fn seed_mean_as(name: &str, per_seed: &[f64], shape: Shape, unit: &str, digits: u8) -> Value {
+    match crate::stats::interval::seed_interval_as(per_seed, shape) {
         Ok(si) => Value::interval(
             name,
             &si.interval,
@@ -213,7 +219,6 @@ pub fn rliable_values(
     unit: &str,
     digits: u8,
 ) -> Vec<Value> {
-    use crate::stats::interval::{Estimator, Shape, is_valid};
     use crate::stats::rliable;
     let mut out = Vec::new();
     for v in variants {
@@ -245,27 +250,26 @@ pub fn rliable_values(
         };
         let name = format!("rliable.{a}_over_{b}.poi");
         let n = x.len().min(y.len());
-        let valid = is_valid(Estimator::PoiBootstrap, Shape::Continuous, n);
-        out.push(if valid {
-            Value::interval(
+        out.push(match crate::stats::interval::poi_interval(x, y) {
+            Ok(si) => Value::interval(
                 &name,
-                &rliable::probability_of_improvement_ci(x, y),
+                &si.interval,
                 n,
                 "probability",
-                "P(a run of the first beats a run of the second), bootstrap 95% interval (rliable)",
+                &format!(
+                    "P(a run of the first beats a run of the second, ties counted half), {}",
+                    si.estimator.label()
+                ),
                 2,
-            )
-        } else {
-            Value::number(
+            ),
+            Err(refused) => Value::number(
                 &name,
                 rliable::probability_of_improvement(x, y),
                 "probability",
-                &format!(
-                    "P(a run of the first beats a run of the second); no interval valid at n = {n}"
-                ),
+                &format!("P(a run of the first beats a run of the second); {refused}"),
                 2,
             )
-            .with_n(n)
+            .with_n(n),
         });
     }
     out
@@ -300,6 +304,26 @@ pub fn detectable_values(key: &str, d: &[f64], unit: &str, digits: u8) -> Vec<Va
     ]
 }
 
+/// The chance that a one-sided paired t-test at 5% on a new set of as many seeds finds a
+/// difference as large as the mean of `d` (the per-seed differences), if their spread is the
+/// observed one: P(T > t₀.₉₅ − mean / (s_d / √n)) with n − 1 degrees of freedom (the
+/// approximation [`detectable_values`] uses), as the value `power.<key>.at_gap`. Both the gap
+/// and the spread are themselves estimates from these seeds.
+pub fn power_at_gap(key: &str, d: &[f64]) -> Value {
+    use crate::stats::onesided::{t_quantile, t_upper_tail};
+    let n = d.len();
+    let df = n.saturating_sub(1).max(1) as f64;
+    let shift = stats::mean(d) / (stats::std_dev(d) / (n as f64).sqrt());
+    Value::number(
+        &format!("power.{key}.at_gap"),
+        t_upper_tail(t_quantile(0.95, df) - shift, df),
+        "probability",
+        "chance that a one-sided paired t-test at 5% on new seeds finds the observed mean difference, at the observed spread",
+        2,
+    )
+    .with_n(n)
+}
+
 /// [`detectable_values`] for two independent samples: `power.<key>.mdd` only, from Welch's
 /// standard error with the smaller sample's degrees of freedom less one (their relabellings
 /// are too many to enumerate, so the page's tests are Welch tests).
@@ -323,6 +347,27 @@ pub fn detectable_values_unpaired(
         digits,
     )
     .with_n(na.min(nb))]
+}
+
+/// The difference between `a` and `b` (one number per seed each, `paired` when they share
+/// seeds) that the page's one-sided test at 5% detects with 80% power, as the value
+/// `power.<key>.mdd`: [`detectable_values`] on the per-seed differences when paired, else
+/// [`detectable_values_unpaired`]. At 100 seeds and more the exact tests behave as the t-test,
+/// so the smallest attainable p is not quoted.
+pub fn detectable_difference(
+    key: &str,
+    a: &[f64],
+    b: &[f64],
+    paired: bool,
+    unit: &str,
+    digits: u8,
+) -> Value {
+    if paired {
+        let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+        detectable_values(key, &d, unit, digits).swap_remove(1)
+    } else {
+        detectable_values_unpaired(key, a, b, unit, digits).swap_remove(0)
+    }
 }
 
 /// The performance profile of every variant (rliable's run-score distribution: the share of

@@ -919,6 +919,15 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ),
     ]);
 
+    values.push(super::common::detectable_difference(
+        "corrected_vs_faithful.agreement",
+        &co_agree,
+        &fa_agree,
+        true,
+        "states",
+        1,
+    ));
+    values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     let indicator = |b: bool| if b { 1.0 } else { 0.0 };
     c.add(

@@ -530,6 +530,23 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             "the smallest diverging α at λ = 1",
         ),
     ]);
+    values.push(super::common::detectable_difference(
+        "mc0.02_vs_td0.15.final",
+        &mc02,
+        &td15,
+        true,
+        "RMS error",
+        4,
+    ));
+    values.push(super::common::detectable_difference(
+        "td0.1_vs_td0.05.final",
+        &td10,
+        &td05,
+        true,
+        "RMS error",
+        4,
+    ));
+    values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     let paired = |a: &[f64], b: &[f64]| Check::Greater {
         a: a.to_vec(),

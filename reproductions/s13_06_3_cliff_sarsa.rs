@@ -718,6 +718,15 @@ pub fn derive(s: &Section) -> Result<Derived> {
             1,
         ),
     ]);
+    values.push(super::common::detectable_difference(
+        "sarsa_vs_q_learning.last100",
+        &sarsa_last,
+        &ql_last,
+        true,
+        "return",
+        1,
+    ));
+    values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     c.add(
         "optimum",

@@ -834,6 +834,33 @@ pub fn derive(s: &Section) -> Result<Derived> {
         .with_n(runs),
     ]);
 
+    values.extend([
+        super::common::detectable_difference(
+            "faithful_vs_corrected.total_steps",
+            &fa_steps,
+            &co_steps,
+            true,
+            "steps",
+            0,
+        ),
+        super::common::detectable_difference(
+            "faithful_vs_corrected.agreement",
+            &fa_agree,
+            &co_agree,
+            true,
+            "share",
+            3,
+        ),
+        super::common::detectable_difference(
+            "faithful_vs_corrected.last100",
+            &fa_last,
+            &co_last,
+            true,
+            "return",
+            2,
+        ),
+    ]);
+    values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     let all = |k: usize, of: usize| Check::Count {
         k: k as u64,

@@ -824,6 +824,22 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "return",
         0,
     ));
+    let dc_last50 = diff(&last50["double"], &last50["corrected"]);
+    let dc_gap = stats::mean(&dc_last50);
+    values.extend([
+        Value::number(
+            "double_vs_corrected.last50_gap",
+            dc_gap,
+            "return",
+            "mean over seeds of Double − corrected, last-50 mean return",
+            0,
+        ),
+        super::common::power_at_gap("double_vs_corrected.last50", &dc_last50),
+    ]);
+    let dc_mdd = values
+        .iter()
+        .find(|v| v.name == "power.double_vs_corrected.last50.mdd")
+        .map_or(f64::NAN, |v| v.estimate);
     let firsts = |v: &str| {
         runs[v]
             .iter()
@@ -880,6 +896,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "not_solved",
         "**The chapter's settings do not solve CartPole reliably in {config.episodes} episodes.** No seed of the corrected loop, nor of Double or Dueling, ends with a last-{window.solved} mean of {config.solved} or more.",
         Check::Count { k: unsolved as u64, n: 3 * n as u64, at_least: 0, at_most: 0 },
+    );
+    c.add(
+        "double_gap_below_mdd",
+        "Double's gain over the corrected loop in last-{window.tail} mean return, {double_vs_corrected.last50_gap}, is less than half the difference ten paired seeds detect reliably; at that gain and spread a new set of ten seeds would establish it with probability about {power.double_vs_corrected.last50.at_gap}.",
+        Check::Compare { left: dc_gap, rel: Rel::Less, right: 0.5 * dc_mdd },
     );
     let rises: Vec<usize> = rising
         .iter()

@@ -802,6 +802,22 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "mean over seeds of corrected − faithful, deterministic evaluation",
         0,
     ));
+    let bc_gap = stats::mean(&b_eval) - stats::mean(&c_eval);
+    values.extend([
+        Value::number(
+            "bootstrapped_vs_corrected.eval_gap",
+            bc_gap,
+            "return",
+            "mean over seeds of bootstrapped − corrected, deterministic evaluation",
+            0,
+        ),
+        super::common::power_at_gap("bootstrapped_vs_corrected.eval", &diff(&b_eval, &c_eval)),
+        super::common::power_at_gap("corrected_vs_faithful.eval", &diff(&c_eval, &f_eval)),
+    ]);
+    let bc_mdd = values
+        .iter()
+        .find(|v| v.name == "power.bootstrapped_vs_corrected.eval.mdd")
+        .map_or(f64::NAN, |v| v.estimate);
     let cf_mdd = values
         .iter()
         .find(|v| v.name == "power.corrected_vs_faithful.eval.mdd")
@@ -988,6 +1004,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "corrected_gap_below_mdd",
         "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is at least the first: a gap of that size is one that ten seeds find at least four times in five.",
         Check::Compare { left: cf_gap, rel: Rel::AtLeast, right: cf_mdd },
+    );
+    c.add(
+        "bootstrapped_gap_below_mdd",
+        "The gap between `bootstrapped` and `corrected`, {bootstrapped_vs_corrected.eval_gap}, is less than half the second; at that gap and spread a new set of ten seeds would establish it with probability about {power.bootstrapped_vs_corrected.eval.at_gap}, and the larger gap between `corrected` and `faithful` with probability about {power.corrected_vs_faithful.eval.at_gap}.",
+        Check::Compare { left: bc_gap, rel: Rel::Less, right: 0.5 * bc_mdd },
     );
     c.add(
         "faithful_like_chapter",

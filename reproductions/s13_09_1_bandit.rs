@@ -746,6 +746,25 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     let stuck_ucb = ucb.late_share.iter().filter(|&&x| x < 0.5).count();
     let stuck_ts = ts.late_share.iter().filter(|&&x| x < 0.5).count();
 
+    values.extend([
+        super::common::detectable_difference(
+            "softmax_vs_others.regret",
+            &soft.regret,
+            &others_max(&|r: &Runs| &r.regret),
+            true,
+            "regret",
+            1,
+        ),
+        super::common::detectable_difference(
+            "softmax_vs_others.regret_end",
+            &soft.end,
+            &others_max(&|r: &Runs| &r.end),
+            true,
+            "regret",
+            0,
+        ),
+    ]);
+    values.extend(super::common::power_settings());
     let mut cl = Claims::new(&values);
     cl.add(
         "lai_robbins_exact",

@@ -526,6 +526,15 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         at_least: n as u64,
         at_most: n as u64,
     };
+    values.push(super::common::detectable_difference(
+        "shielded_vs_unshielded.return",
+        &s_ret,
+        &p_ret,
+        false,
+        "return per episode",
+        2,
+    ));
+    values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     c.add(
         "unshielded_falls",

@@ -786,6 +786,33 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         let (b, s) = (stats::mean(&b_last), stats::mean(&s_last));
         (b.min(s), b.max(s))
     };
+    values.extend([
+        super::common::detectable_difference(
+            "baseline_vs_shaped.first_steps",
+            &b_first,
+            &s_first,
+            false,
+            "steps",
+            2,
+        ),
+        super::common::detectable_difference(
+            "baseline_vs_shaped.reach",
+            &b_reach,
+            &s_reach,
+            false,
+            "episodes",
+            1,
+        ),
+        super::common::detectable_difference(
+            "baseline_vs_shaped.total_steps",
+            &b_total,
+            &s_total,
+            false,
+            "steps",
+            0,
+        ),
+    ]);
+    values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     c.add(
         "shaping_inflates_total",

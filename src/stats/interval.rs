@@ -29,6 +29,12 @@ pub enum Estimator {
     /// rliable's probability of improvement with its percentile bootstrap interval, each
     /// variant resampled on its own (two samples: see `rliable::probability_of_improvement_ci`).
     PoiBootstrap,
+    /// Newcombe's score-type interval of the probability of improvement (Hanley–McNeil
+    /// variance with his small-sample N*; `rliable::probability_of_improvement_newcombe`).
+    PoiNewcombe,
+    /// DeLong's variance of the probability of improvement, Wald on the logit scale with a t
+    /// quantile (`rliable::probability_of_improvement_delong`).
+    PoiDeLong,
 }
 
 impl Estimator {
@@ -40,16 +46,28 @@ impl Estimator {
             Estimator::AgrestiCoull => "Agresti–Coull 95% interval over seeds",
             Estimator::IqmBootstrap => "stratified-bootstrap 95% interval",
             Estimator::PoiBootstrap => "bootstrap 95% interval of the probability of improvement",
+            Estimator::PoiNewcombe => "Newcombe's 95% interval of the probability of improvement",
+            Estimator::PoiDeLong => "DeLong logit 95% interval of the probability of improvement",
         }
     }
 }
 
-/// What kind of per-seed numbers an estimator is applied to.
+/// What kind of per-seed numbers an estimator is applied to. [`Shape::of`] reads the first
+/// three from the data; a section declares the others where it knows them (a time to an event
+/// is skewed however its ten values happen to fall).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Shape {
     /// Every seed is 0 or 1 (a success flag): the interval is of the share of seeds.
     Binary,
+    /// Exactly two distinct values that are not 0 and 1 (a success or a failure read as a
+    /// return): an interval needs the outcome declared as a success flag, since from the numbers
+    /// alone a seed set without a single success cannot be told from a constant.
+    TwoPoint,
+    /// A rare outcome: at least half the seeds sit at the smallest (or the largest) value and the
+    /// rest are spread (a share of goal episodes that is zero in most seeds), or every seed has
+    /// the same value that is not a flag. No interval of the mean is valid for them at n ≤ 100.
+    PointMass,
     /// Any other real numbers: a per-seed statistic that is roughly symmetric or bimodal
     /// (returns of bounded episodes, shares of episodes).
     Continuous,
@@ -59,12 +77,51 @@ pub enum Shape {
 }
 
 impl Shape {
-    /// The shape of `xs`: binary when every value is exactly 0 or 1, else continuous.
+    /// The shape of `xs` as far as the data show it: binary when every value is exactly 0 or 1;
+    /// two-point with exactly two distinct values; a point mass when the most frequent value is
+    /// the smallest or the largest and holds at least half the seeds (or every seed); else
+    /// continuous. Skewness is not inferred (ten values cannot show it reliably).
     pub fn of(xs: &[f64]) -> Shape {
-        if !xs.is_empty() && xs.iter().all(|&x| x == 0.0 || x == 1.0) {
-            Shape::Binary
-        } else {
-            Shape::Continuous
+        if xs.is_empty() {
+            return Shape::Continuous;
+        }
+        if xs.iter().all(|&x| x == 0.0 || x == 1.0) {
+            return Shape::Binary;
+        }
+        let mut v = xs.to_vec();
+        v.sort_by(f64::total_cmp);
+        let (lo, hi) = (v[0], v[v.len() - 1]);
+        let mut distinct = 1;
+        for w in v.windows(2) {
+            if w[0] != w[1] {
+                distinct += 1;
+            }
+        }
+        if distinct == 2 {
+            return Shape::TwoPoint;
+        }
+        let at = |x: f64| v.iter().filter(|&&y| y == x).count();
+        if 2 * at(lo).max(at(hi)) >= v.len() {
+            return Shape::PointMass;
+        }
+        Shape::Continuous
+    }
+
+    /// Why a value of this shape has no interval, for its method text.
+    pub fn why_no_interval(self) -> &'static str {
+        match self {
+            Shape::Binary | Shape::Continuous => {
+                "too few seeds for an interval whose simulated coverage is within 2.5 points of 95%"
+            }
+            Shape::TwoPoint => {
+                "the seeds take only two values; an interval of the mean of a two-valued outcome misses 95% by more than 2.5 points when one outcome is rare (simulated)"
+            }
+            Shape::PointMass => {
+                "at least half the seeds sit at one extreme value (a rare outcome); no interval of the mean covered within 2.5 points of 95% on such data in simulation at 5 to 100 seeds"
+            }
+            Shape::Skewed => {
+                "the per-seed numbers are strongly skewed; no interval of the mean covered within 2.5 points of 95% on such data in simulation at 5 to 100 seeds"
+            }
         }
     }
 }
@@ -84,13 +141,20 @@ pub struct Validity {
 /// The validity table, in order of preference. Measured by `tests/coverage.rs` at n = 5, 10,
 /// 20, which fails when a row allows an estimator where the simulation shows it missing 95% by
 /// more than 2.5 points, and when a row refuses one that the simulation shows valid.
-/// Continuous data are t with 3 df (heavy tails) and success/failure returns with success
-/// probability 0.3 (bimodal); skewed data are lognormal with σ = 0.5 and σ = 1 and Pareto with
-/// shape 3, where no estimator here reaches 92.5% at n ≤ 20 (the Student-t interval covers
-/// 81–92%); binary data are success flags with probability 0.1, 0.3 and 0.5, held to at least
-/// 92.5% (discreteness forces over-coverage at some p). rliable's IQM interval is checked
-/// against the population IQM (valid from 10 runs), its probability-of-improvement interval
-/// against the population P(X > Y) (91–93% at 10 runs per side, valid from 20).
+/// Continuous data are t with 3 df (heavy tails) and a bimodal normal mixture (30% of seeds
+/// near one return, 70% near another); two-point data are success/failure returns with success
+/// probability 0.3, 0.1 and 0.05; point-mass data are rare successes (a seed is 0 with
+/// probability 0.9 or 0.95, else uniform on [0.2, 1]); skewed data are lognormal with σ = 0.5,
+/// 1 and 1.5 and Pareto with shape 3. On the last three shapes no interval of the mean reaches
+/// 92.5% at n ≤ 20, nor the Student-t interval at n = 100 (88–92%). Binary data are success flags with probability 0.05, 0.1, 0.3 and 0.5, held
+/// to at least 92.5% (discreteness forces over-coverage at some p). rliable's IQM interval is
+/// checked against the population IQM: valid from 10 runs on continuous and skewed data, and
+/// refused on two-point and point-mass data, where its interval is often a single point and
+/// covers 100% or misses. The probability of improvement is checked against the population
+/// P(X > Y) on heavy tails shifted by 1 and 2 and on tied success/failure scores: rliable's
+/// percentile bootstrap covers 74–94% (refused at every n), DeLong's logit interval over-covers
+/// (98–99.9%), Newcombe's score interval covers 93.8–94.8% on the continuous cases (at least
+/// 97% with ties) from 5 runs a side.
 pub const VALIDITY: &[Validity] = &[
     Validity {
         estimator: Estimator::AgrestiCoull,
@@ -103,19 +167,39 @@ pub const VALIDITY: &[Validity] = &[
         min_n: Some(10),
     },
     Validity {
-        estimator: Estimator::PercentileBootstrap,
-        shape: Shape::Continuous,
-        min_n: None,
-    },
-    Validity {
         estimator: Estimator::IqmBootstrap,
         shape: Shape::Continuous,
         min_n: Some(10),
     },
     Validity {
+        estimator: Estimator::IqmBootstrap,
+        shape: Shape::TwoPoint,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::IqmBootstrap,
+        shape: Shape::PointMass,
+        min_n: None,
+    },
+    Validity {
         estimator: Estimator::PoiBootstrap,
         shape: Shape::Continuous,
-        min_n: Some(20),
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::PoiNewcombe,
+        shape: Shape::Continuous,
+        min_n: Some(5),
+    },
+    Validity {
+        estimator: Estimator::PoiDeLong,
+        shape: Shape::Continuous,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::PercentileBootstrap,
+        shape: Shape::Continuous,
+        min_n: None,
     },
     Validity {
         estimator: Estimator::StudentT,
@@ -129,6 +213,26 @@ pub const VALIDITY: &[Validity] = &[
     },
     Validity {
         estimator: Estimator::StudentT,
+        shape: Shape::TwoPoint,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::PercentileBootstrap,
+        shape: Shape::TwoPoint,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::StudentT,
+        shape: Shape::PointMass,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::PercentileBootstrap,
+        shape: Shape::PointMass,
+        min_n: None,
+    },
+    Validity {
+        estimator: Estimator::StudentT,
         shape: Shape::Skewed,
         min_n: None,
     },
@@ -136,6 +240,11 @@ pub const VALIDITY: &[Validity] = &[
         estimator: Estimator::PercentileBootstrap,
         shape: Shape::Skewed,
         min_n: None,
+    },
+    Validity {
+        estimator: Estimator::IqmBootstrap,
+        shape: Shape::Skewed,
+        min_n: Some(10),
     },
 ];
 
@@ -168,8 +277,9 @@ impl std::fmt::Display for Refused {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "no interval estimator is valid for {:?} data at n = {}",
-            self.shape, self.n
+            "no interval at n = {}: {}",
+            self.n,
+            self.shape.why_no_interval()
         )
     }
 }
@@ -188,7 +298,10 @@ pub fn seed_interval_as(xs: &[f64], shape: Shape) -> Result<SeedInterval, Refuse
         .filter(|v| {
             !matches!(
                 v.estimator,
-                Estimator::IqmBootstrap | Estimator::PoiBootstrap
+                Estimator::IqmBootstrap
+                    | Estimator::PoiBootstrap
+                    | Estimator::PoiNewcombe
+                    | Estimator::PoiDeLong
             )
         })
         .find(|v| v.shape == shape && v.min_n.is_some_and(|m| n >= m))
@@ -210,6 +323,39 @@ pub fn iqm_interval(xs: &[f64]) -> Result<Interval, Refused> {
     }
 }
 
+/// The probability that a run of `x` beats a run of `y` with the first interval the validity
+/// table allows at the smaller sample's size, or the refusal. The statistic is one of ranks, so
+/// its rows are under [`Shape::Continuous`] whatever the scores look like; the coverage test's
+/// cases include heavy tails and success/failure scores that tie in most pairs.
+pub fn poi_interval(x: &[f64], y: &[f64]) -> Result<SeedInterval, Refused> {
+    use super::rliable::{
+        probability_of_improvement_ci, probability_of_improvement_delong,
+        probability_of_improvement_newcombe,
+    };
+    let n = x.len().min(y.len());
+    VALIDITY
+        .iter()
+        .filter(|v| {
+            matches!(
+                v.estimator,
+                Estimator::PoiBootstrap | Estimator::PoiNewcombe | Estimator::PoiDeLong
+            )
+        })
+        .find(|v| v.min_n.is_some_and(|m| n >= m))
+        .map(|v| SeedInterval {
+            interval: match v.estimator {
+                Estimator::PoiNewcombe => probability_of_improvement_newcombe(x, y),
+                Estimator::PoiDeLong => probability_of_improvement_delong(x, y),
+                _ => probability_of_improvement_ci(x, y),
+            },
+            estimator: v.estimator,
+        })
+        .ok_or(Refused {
+            n,
+            shape: Shape::Continuous,
+        })
+}
+
 /// The interval `estimator` gives for `xs`, whether or not the table allows it (the coverage
 /// test needs every one). The bootstrap stream is fixed, so the interval depends on the data
 /// alone.
@@ -223,7 +369,7 @@ pub fn estimate(estimator: Estimator, xs: &[f64]) -> Interval {
         }
         Estimator::IqmBootstrap => super::rliable::iqm_ci(xs),
         // A two-sample estimator has no one-sample interval.
-        Estimator::PoiBootstrap => Interval {
+        Estimator::PoiBootstrap | Estimator::PoiNewcombe | Estimator::PoiDeLong => Interval {
             mean: f64::NAN,
             low: f64::NAN,
             high: f64::NAN,

@@ -94,6 +94,106 @@ pub fn probability_of_improvement_ci(x: &[f64], y: &[f64]) -> Interval {
     }
 }
 
+/// ψ(a, b): 1 when a beats b, ½ on a tie, 0 otherwise (the kernel of the Mann–Whitney U).
+fn kernel(a: f64, b: f64) -> f64 {
+    if a > b {
+        1.0
+    } else if a == b {
+        0.5
+    } else {
+        0.0
+    }
+}
+
+/// DeLong's variance of [`probability_of_improvement`]: the variances of each run's placement
+/// (its share of wins against the other variant), over that variant's runs, divided by their
+/// number and summed. Ties are counted half, as in the estimate.
+pub fn probability_of_improvement_variance(x: &[f64], y: &[f64]) -> f64 {
+    let (nx, ny) = (x.len(), y.len());
+    if nx < 2 || ny < 2 {
+        return f64::NAN;
+    }
+    let vx: Vec<f64> = x
+        .iter()
+        .map(|&a| y.iter().map(|&b| kernel(a, b)).sum::<f64>() / ny as f64)
+        .collect();
+    let vy: Vec<f64> = y
+        .iter()
+        .map(|&b| x.iter().map(|&a| kernel(a, b)).sum::<f64>() / nx as f64)
+        .collect();
+    super::std_dev(&vx).powi(2) / nx as f64 + super::std_dev(&vy).powi(2) / ny as f64
+}
+
+/// Newcombe's score-type 95% interval of [`probability_of_improvement`] (his method 5,
+/// Statistics in Medicine 2006): the θ whose Hanley–McNeil variance with N* = (m + n)/2 − 1,
+/// θ(1 − θ)/(mn) · [1 + (N* − 1)((1 − θ)/(2 − θ) + θ/(1 + θ))], puts the estimate within 1.96
+/// of its standard deviations. Solved by bisection on each side, so it stays inside [0, 1]
+/// and is not degenerate when every pair is won.
+pub fn probability_of_improvement_newcombe(x: &[f64], y: &[f64]) -> Interval {
+    let est = probability_of_improvement(x, y);
+    let (m, n) = (x.len() as f64, y.len() as f64);
+    if x.len() < 2 || y.len() < 2 {
+        return Interval {
+            mean: est,
+            low: f64::NAN,
+            high: f64::NAN,
+        };
+    }
+    let n_star = (m + n) / 2.0 - 1.0;
+    let var = |t: f64| {
+        t * (1.0 - t) / (m * n) * (1.0 + (n_star - 1.0) * ((1.0 - t) / (2.0 - t) + t / (1.0 + t)))
+    };
+    const Z: f64 = 1.959_963_984_540_054;
+    // g(θ) = (est − θ)² − z² var(θ) is negative inside the interval; find where it turns.
+    let inside = |t: f64| (est - t).powi(2) <= Z * Z * var(t);
+    let edge = |mut a: f64, mut b: f64| {
+        // `a` is inside, `b` outside (or the boundary).
+        for _ in 0..100 {
+            let mid = 0.5 * (a + b);
+            if inside(mid) {
+                a = mid;
+            } else {
+                b = mid;
+            }
+        }
+        0.5 * (a + b)
+    };
+    let low = if inside(0.0) { 0.0 } else { edge(est, 0.0) };
+    let high = if inside(1.0) { 1.0 } else { edge(est, 1.0) };
+    Interval {
+        mean: est,
+        low,
+        high,
+    }
+}
+
+/// DeLong's Wald interval of [`probability_of_improvement`] on the logit scale, with a t
+/// quantile on `min(m, n) − 1` degrees of freedom; an estimate of 0 or 1 is moved half a pair
+/// inwards before the transform.
+pub fn probability_of_improvement_delong(x: &[f64], y: &[f64]) -> Interval {
+    let est = probability_of_improvement(x, y);
+    let var = probability_of_improvement_variance(x, y);
+    if !var.is_finite() {
+        return Interval {
+            mean: est,
+            low: f64::NAN,
+            high: f64::NAN,
+        };
+    }
+    let pairs = (x.len() * y.len()) as f64;
+    let t = (est * pairs + 0.5) / (pairs + 1.0);
+    let se = var.max(0.25 / (pairs * pairs)).sqrt() / (t * (1.0 - t));
+    let df = (x.len().min(y.len()) - 1) as f64;
+    let q = super::onesided::t_quantile(0.975, df);
+    let l = (t / (1.0 - t)).ln();
+    let inv = |z: f64| 1.0 / (1.0 + (-z).exp());
+    Interval {
+        mean: est,
+        low: inv(l - q * se),
+        high: inv(l + q * se),
+    }
+}
+
 /// The performance profile of `xs` at each threshold: the share of runs whose score is above
 /// it (rliable's run-score distribution).
 pub fn performance_profile(xs: &[f64], taus: &[f64]) -> Vec<f64> {
