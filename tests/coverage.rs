@@ -217,6 +217,9 @@ fn check(
     }
 }
 
+/// Per number of seeds, each case's name and simulated coverage.
+type CoverageTable = Vec<(usize, Vec<(String, f64)>)>;
+
 fn coverage_table(
     est: Estimator,
     shape: Shape,
@@ -415,7 +418,7 @@ fn poi_ok(cells: &[(String, f64)]) -> bool {
 /// before any is asserted, so a failure shows them all.
 #[test]
 fn the_probability_of_improvement_intervals_cover_where_the_table_allows_them() {
-    let tables: Vec<(Estimator, Vec<(usize, Vec<(String, f64)>)>)> = [
+    let tables: Vec<(Estimator, CoverageTable)> = [
         (Estimator::PoiNewcombe, REPS),
         (Estimator::PoiDeLong, REPS),
         (Estimator::PoiBootstrap, 2000),
