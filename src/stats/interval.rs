@@ -153,7 +153,7 @@ pub struct Validity {
 /// covers 100% or misses. The probability of improvement is checked against the population
 /// P(X > Y) on heavy tails shifted by 1 and 2 and on tied success/failure scores: rliable's
 /// percentile bootstrap covers 74–94% (refused at every n), DeLong's logit interval over-covers
-/// (98–99.9%), Newcombe's score interval covers 93.8–94.8% on the continuous cases (at least
+/// at 5 and 10 runs (98–99.9%; within tolerance from 20), Newcombe's score interval covers 93.8–94.8% on the continuous cases (at least
 /// 97% with ties) from 5 runs a side.
 pub const VALIDITY: &[Validity] = &[
     Validity {
@@ -194,7 +194,7 @@ pub const VALIDITY: &[Validity] = &[
     Validity {
         estimator: Estimator::PoiDeLong,
         shape: Shape::Continuous,
-        min_n: None,
+        min_n: Some(20),
     },
     Validity {
         estimator: Estimator::PercentileBootstrap,
