@@ -56,7 +56,12 @@ pub fn fmt_ci(ci: &Interval, digits: usize) -> String {
 
 /// A series of the per-step mean over runs, with a 95% band, at x = `x_of(t)`.
 pub fn band_series(name: &str, runs: &[Vec<f64>], x_of: impl Fn(usize) -> f64) -> Series {
-    let bands = stats::curve_bands(runs);
+    bands_series(name, &stats::curve_bands(runs), x_of)
+}
+
+/// A series of per-step means with their 95% band (from [`stats::curve_bands`] or
+/// [`stats::CurveBands`]), at x = `x_of(t)`.
+pub fn bands_series(name: &str, bands: &[stats::Interval], x_of: impl Fn(usize) -> f64) -> Series {
     Series {
         name: name.to_string(),
         points: bands
@@ -185,13 +190,13 @@ pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::C
         let rec = rec.map_err(|e| crate::Error::format(ctx(), e))?;
         rows.push(rec.iter().map(str::to_string).collect());
     }
-    Ok(crate::results::CsvTable {
-        name: path
+    Ok(crate::results::CsvTable::new(
+        &path
             .file_stem()
             .map_or_else(String::new, |f| f.to_string_lossy().to_string()),
         columns,
         rows,
-    })
+    ))
 }
 
 /// One variant's per-seed scores, for [`rliable_values`].

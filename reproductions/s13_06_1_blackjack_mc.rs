@@ -6,7 +6,7 @@
 //! programming over Blackjack's model (infinite deck, `sab=True`), each learned policy's
 //! expected return evaluated exactly, and its agreement with the optimum state by state.
 
-use super::common::{band_series, ci, ci_json, fmt_ci, line_series, markdown_table};
+use super::common::{bands_series, ci, ci_json, fmt_ci, line_series, markdown_table};
 use super::{Ctx, Scale};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
@@ -278,6 +278,30 @@ fn action_cell(a: usize) -> (f64, String) {
     )
 }
 
+/// What one indexing keeps of its runs as they arrive: the per-seed numbers of the summary,
+/// the learning curves folded into their bands, and seed 0's run.
+struct Kept {
+    rets: Vec<f64>,
+    agrees: Vec<f64>,
+    low: Vec<f64>,
+    last: Vec<f64>,
+    bands: stats::CurveBands,
+    seed0: Option<McRun>,
+}
+
+impl Kept {
+    fn new() -> Result<Kept> {
+        Ok(Kept {
+            rets: Vec::new(),
+            agrees: Vec::new(),
+            low: Vec::new(),
+            last: Vec::new(),
+            bands: stats::CurveBands::new()?,
+            seed0: None,
+        })
+    }
+}
+
 /// Runs 13.6.1.
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut cfg = match ctx.scale {
@@ -298,8 +322,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         (Indexing::Faithful, "faithful"),
         (Indexing::Corrected, "corrected"),
     ];
-    let runs = seeds::Grid::new("13.6.1", ctx.seed, &variants, cfg.seeds)
-        .collect(|&(ix, _), r| train(&cfg, ix, r.seed))?;
 
     let mut policy_csv = Table::new(
         "policy",
@@ -345,15 +367,16 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "last_curve_point",
         ],
     );
-    let mut vjson = serde_json::Map::new();
-    let mut md_rows = Vec::new();
-    let mut seed0_policies = Vec::new();
-    for (vi, &(_, name)) in variants.iter().enumerate() {
-        let mut rets = Vec::new();
-        let mut agrees = Vec::new();
-        let mut low = Vec::new();
-        let mut last = Vec::new();
-        for (i, run) in runs[vi].iter().enumerate() {
+    // Each run is reduced to its per-seed numbers and folded into the curve's bands as it
+    // arrives; only seed 0's run is kept whole (its policy and curve are drawn).
+    let mut kept: Vec<Kept> = variants
+        .iter()
+        .map(|_| Kept::new())
+        .collect::<Result<_>>()?;
+    seeds::Grid::new("13.6.1", ctx.seed, &variants, cfg.seeds).run(
+        |&(ix, _), r| train(&cfg, ix, r.seed),
+        |&(_, name), at, run| {
+            let k = &mut kept[at.variant];
             let pol = model_policy(&run.mc);
             let v = exact::evaluate_deterministic(&r.model.mdp, &pol, 1.0)?;
             let ret = start_value(&v);
@@ -361,18 +384,42 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             let tail = stats::mean(&run.curve[run.curve.len().saturating_sub(10)..]);
             per_seed.push(vec![
                 name.into(),
-                (rng::run_seed(ctx.seed, i) as usize).into(),
+                (at.seed as usize).into(),
                 ret.into(),
                 ag.into(),
                 (run.mc.low_sum_updates as usize).into(),
                 (*run.curve.last().unwrap_or(&0.0)).into(),
             ]);
-            rets.push(ret);
-            agrees.push(ag as f64);
-            low.push(run.mc.low_sum_updates as f64);
-            last.push(tail);
-        }
-        let s0 = &runs[vi][0];
+            k.rets.push(ret);
+            k.agrees.push(ag as f64);
+            k.low.push(run.mc.low_sum_updates as f64);
+            k.last.push(tail);
+            k.bands.push(&run.curve)?;
+            if k.seed0.is_none() {
+                k.seed0 = Some(run);
+            }
+            Ok(())
+        },
+    )?;
+    let mut vjson = serde_json::Map::new();
+    let mut md_rows = Vec::new();
+    let mut seed0_policies = Vec::new();
+    let mut bands = Vec::new();
+    let mut seed0_runs: Vec<McRun> = Vec::new();
+    for (vi, (&(_, name), k)) in variants.iter().zip(kept).enumerate() {
+        let Kept {
+            rets,
+            agrees,
+            low,
+            last,
+            bands: b,
+            seed0,
+        } = k;
+        bands.push(b.finish()?);
+        let s0 = seed0.ok_or_else(|| Error::InvalidConfig {
+            field: "seeds",
+            reason: "at least one seed is needed".into(),
+        })?;
         let pol0 = model_policy(&s0.mc);
         write_policy(&mut policy_csv, name, &|_, i| pol0[i]);
         vjson.insert(
@@ -407,6 +454,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             fmt_ci(&ci(&last), 4),
         ]);
         seed0_policies.push(pol0);
+        seed0_runs.push(s0);
     }
     write_policy(&mut policy_csv, "optimal", &|_, i| r.policy[i]);
     md_rows.push(vec![
@@ -432,14 +480,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "corrected_high",
         ],
     );
-    let bands: Vec<Vec<stats::Interval>> = runs
-        .iter()
-        .map(|rs| stats::curve_bands(&rs.iter().map(|r| r.curve.clone()).collect::<Vec<_>>()))
-        .collect();
     for k in 0..bands[0].len() {
         curves.push(vec![
             Cell::from(k * cfg.every),
-            runs[0][0].curve[k].into(),
+            seed0_runs[0].curve[k].into(),
             bands[0][k].mean.into(),
             bands[0][k].low.into(),
             bands[0][k].high.into(),
@@ -491,14 +535,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             panel(
                 "faithful (seed 0)",
                 ace,
-                |o| action_cell(runs[0][0].mc.greedy(o)),
+                |o| action_cell(seed0_runs[0].mc.greedy(o)),
                 0.0,
                 1.0,
             ),
             panel(
                 "corrected (seed 0)",
                 ace,
-                |o| action_cell(runs[1][0].mc.greedy(o)),
+                |o| action_cell(seed0_runs[1].mc.greedy(o)),
                 0.0,
                 1.0,
             ),
@@ -520,7 +564,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "corrected, max Q (seed 0)",
                 ace,
                 |o| {
-                    let v = runs[1][0].mc.value(o);
+                    let v = seed0_runs[1].mc.value(o);
                     (v, format!("{v:.2}"))
                 },
                 -1.0,
@@ -548,8 +592,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             )?,
         );
     }
-    let skip_first =
-        |rs: &[McRun]| -> Vec<Vec<f64>> { rs.iter().map(|r| r.curve[1..].to_vec()).collect() };
+    // The bands past the chapter's placeholder at episode 0 (each step's band depends on that
+    // step's values only, so these are the bands of the curves without their first point).
+    let skip_first = |b: &[stats::Interval]| b[1.min(b.len())..].to_vec();
     let x1 = |k: usize| ((k + 1) * cfg.every) as f64;
     let n_points = bands[0].len().saturating_sub(1);
     report.figure(
@@ -560,9 +605,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "episode",
             "average return (last 100 episodes)",
             &[
-                line_series("faithful, seed 0", &runs[0][0].curve[1..], x1),
-                band_series("faithful, mean", &skip_first(&runs[0]), x1),
-                band_series("corrected, mean", &skip_first(&runs[1]), x1),
+                line_series("faithful, seed 0", &seed0_runs[0].curve[1..], x1),
+                bands_series("faithful, mean", &skip_first(&bands[0]), x1),
+                bands_series("corrected, mean", &skip_first(&bands[1]), x1),
                 line_series("ε-greedy optimum (exact)", &vec![eps_optimal_return; n_points], x1),
                 line_series("greedy optimum (exact)", &vec![r.optimal_return; n_points], x1),
             ],

@@ -8,7 +8,7 @@
 //! returns, so its optimum is the optimum among ε-greedy policies.
 
 use super::common::{
-    band_series, ci, ci_json, exact, fmt_ci, markdown_table, seed_count, seed_mean,
+    bands_series, ci, ci_json, exact, fmt_ci, markdown_table, seed_count, seed_mean,
 };
 use super::{Ctx, Scale};
 use crate::env::CliffWalking;
@@ -297,6 +297,34 @@ fn path_grid(policy: &[usize], values: &[f64], title: &str) -> Result<String> {
     plot::grid(ROWS, COLS, title, &cells)
 }
 
+/// What one learner keeps of its runs as they arrive: the per-seed numbers of the summary,
+/// the online returns folded into the curve's bands, and seed 0's run.
+struct Kept {
+    last: Vec<f64>,
+    eps_ret: Vec<f64>,
+    /// Greedy paths along each row, and (last) those that never reach the goal.
+    rows: [usize; ROWS + 1],
+    greedy_ret: Vec<f64>,
+    bands: stats::CurveBands,
+    /// The same, after a 10-episode moving average (the figure).
+    smooth: stats::CurveBands,
+    seed0: Option<CliffRun>,
+}
+
+impl Kept {
+    fn new() -> Result<Kept> {
+        Ok(Kept {
+            last: Vec::new(),
+            eps_ret: Vec::new(),
+            rows: [0; ROWS + 1],
+            greedy_ret: Vec::new(),
+            bands: stats::CurveBands::new()?,
+            smooth: stats::CurveBands::new()?,
+            seed0: None,
+        })
+    }
+}
+
 /// Runs 13.6.3.
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut cfg = match ctx.scale {
@@ -308,11 +336,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let r = reference(&cfg)?;
     let mdp = CliffWalking::to_mdp()?;
     let algos = [Algo::Sarsa, Algo::QLearning];
-    let runs = seeds::Grid::new("13.6.3", ctx.seed, &algos, cfg.seeds)
-        .collect(|&algo, r| train(&cfg, algo, r.seed))?;
-
-    let (soft_path, soft_path_ret, _) = policy_path(&r.soft_policy);
-    let (opt_path, opt_path_ret, _) = policy_path(&r.opt_policy);
     let mut per_seed = Table::new(
         "per_seed",
         &[
@@ -325,19 +348,18 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "epsilon_greedy_return_exact",
         ],
     );
-    let mut algo_json = serde_json::Map::new();
-    let mut md_rows = Vec::new();
-    for (ai, &algo) in algos.iter().enumerate() {
-        let mut last = Vec::new();
-        let mut eps_ret = Vec::new();
-        let mut rows = [0usize; ROWS + 1];
-        let mut greedy_ret = Vec::new();
-        for (i, run) in runs[ai].iter().enumerate() {
+    // Each run is reduced to its per-seed numbers and folded into the curve's bands as it
+    // arrives; only seed 0's run is kept whole (its policy and curve are drawn).
+    let mut kept: Vec<Kept> = algos.iter().map(|_| Kept::new()).collect::<Result<_>>()?;
+    seeds::Grid::new("13.6.3", ctx.seed, &algos, cfg.seeds).run(
+        |&algo, r| train(&cfg, algo, r.seed),
+        |&algo, at, run| {
+            let k = &mut kept[at.variant];
             let n = run.returns.len();
             let l = stats::mean(&run.returns[n.saturating_sub(100)..]);
             let (path, ret, ok) = greedy_path(&run.q, START, cliff_walking::transition, 100);
             let top = top_row(&path);
-            rows[if ok { top } else { ROWS }] += 1;
+            k.rows[if ok { top } else { ROWS }] += 1;
             let pol = run.q.greedy_policy();
             let ve = exact::evaluate_stochastic(
                 &mdp,
@@ -346,20 +368,50 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             )?;
             per_seed.push(vec![
                 algo.name().into(),
-                (rng::run_seed(ctx.seed, i) as usize).into(),
+                (at.seed as usize).into(),
                 l.into(),
                 ok.into(),
                 ret.into(),
                 top.into(),
                 ve[START].into(),
             ]);
-            last.push(l);
-            eps_ret.push(ve[START]);
+            k.last.push(l);
+            k.eps_ret.push(ve[START]);
             if ok {
-                greedy_ret.push(ret);
+                k.greedy_ret.push(ret);
             }
-        }
-        let s0 = &runs[ai][0];
+            k.bands.push(&run.returns)?;
+            k.smooth.push(&stats::moving_average(&run.returns, 10))?;
+            if k.seed0.is_none() {
+                k.seed0 = Some(run);
+            }
+            Ok(())
+        },
+    )?;
+
+    let (soft_path, soft_path_ret, _) = policy_path(&r.soft_policy);
+    let (opt_path, opt_path_ret, _) = policy_path(&r.opt_policy);
+    let mut algo_json = serde_json::Map::new();
+    let mut md_rows = Vec::new();
+    let mut bands = Vec::new();
+    let mut seed0 = Vec::new();
+    let mut smooth_bands = Vec::new();
+    for (ai, (&algo, k)) in algos.iter().zip(kept).enumerate() {
+        let Kept {
+            last,
+            eps_ret,
+            rows,
+            greedy_ret,
+            bands: b,
+            smooth,
+            seed0: s0,
+        } = k;
+        smooth_bands.push(smooth.finish()?);
+        let s0 = s0.ok_or_else(|| Error::InvalidConfig {
+            field: "seeds",
+            reason: "at least one seed is needed".into(),
+        })?;
+        bands.push(b.finish()?);
         let (p0, ret0, ok0) = greedy_path(&s0.q, START, cliff_walking::transition, 100);
         algo_json.insert(
             algo.name().into(),
@@ -399,6 +451,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             format!("{} / {} / {} / {}", rows[0], rows[1], rows[2], rows[ROWS]),
             format!("{} (row {})", ret0, top_row(&p0)),
         ]);
+        seed0.push(s0);
     }
 
     let mut curves = Table::new(
@@ -415,18 +468,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "q_learning_high",
         ],
     );
-    let bands: Vec<Vec<stats::Interval>> = runs
-        .iter()
-        .map(|rs| stats::curve_bands(&rs.iter().map(|r| r.returns.clone()).collect::<Vec<_>>()))
-        .collect();
     for e in 0..cfg.episodes {
         curves.push(vec![
             Cell::from(e),
-            runs[0][0].returns[e].into(),
+            seed0[0].returns[e].into(),
             bands[0][e].mean.into(),
             bands[0][e].low.into(),
             bands[0][e].high.into(),
-            runs[1][0].returns[e].into(),
+            seed0[1].returns[e].into(),
             bands[1][e].mean.into(),
             bands[1][e].low.into(),
             bands[1][e].high.into(),
@@ -437,16 +486,16 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         policies.push(vec![
             "sarsa_seed0".into(),
             s.into(),
-            runs[0][0].q.greedy(s).into(),
-            runs[0][0].q.max(s).into(),
+            seed0[0].q.greedy(s).into(),
+            seed0[0].q.max(s).into(),
         ]);
     }
     for s in 0..N_STATES {
         policies.push(vec![
             "q_learning_seed0".into(),
             s.into(),
-            runs[1][0].q.greedy(s).into(),
-            runs[1][0].q.max(s).into(),
+            seed0[1].q.greedy(s).into(),
+            seed0[1].q.max(s).into(),
         ]);
     }
     for s in 0..N_STATES {
@@ -528,15 +577,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ),
     );
 
-    let smooth = |ai: usize| -> Vec<Vec<f64>> {
-        runs[ai]
-            .iter()
-            .map(|r| stats::moving_average(&r.returns, 10))
-            .collect()
-    };
     let x = |t: usize| t as f64;
-    let mut sarsa = band_series("SARSA", &smooth(0), x);
-    let mut ql = band_series("Q-learning", &smooth(1), x);
+    let mut sarsa = bands_series("SARSA", &smooth_bands[0], x);
+    let mut ql = bands_series("Q-learning", &smooth_bands[1], x);
     // The first episodes of a zero table cost thousands; clip to the classic figure's range.
     for s in [&mut sarsa, &mut ql] {
         for p in &mut s.points {
@@ -574,25 +617,25 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.figure(
         "sarsa_policy_seed0",
         "SARSA on seed 0: greedy action and max Q in every cell (the chapter's figure).",
-        policy_grid(&runs[0][0].q, "SARSA, seed 0: greedy policy and V = max Q")?,
+        policy_grid(&seed0[0].q, "SARSA, seed 0: greedy policy and V = max Q")?,
     );
     report.figure(
         "q_learning_policy_seed0",
         "Q-learning on seed 0: greedy action and max Q in every cell.",
         policy_grid(
-            &runs[1][0].q,
+            &seed0[1].q,
             "Q-learning, seed 0: greedy policy and V = max Q",
         )?,
     );
-    let pol0: Vec<usize> = runs[0][0].q.greedy_policy();
-    let vals0: Vec<f64> = (0..N_STATES).map(|s| runs[0][0].q.max(s)).collect();
+    let pol0: Vec<usize> = seed0[0].q.greedy_policy();
+    let vals0: Vec<f64> = (0..N_STATES).map(|s| seed0[0].q.max(s)).collect();
     report.figure(
         "sarsa_path_seed0",
         "SARSA's greedy path on seed 0.",
         path_grid(&pol0, &vals0, "SARSA, seed 0: greedy path")?,
     );
-    let pol1: Vec<usize> = runs[1][0].q.greedy_policy();
-    let vals1: Vec<f64> = (0..N_STATES).map(|s| runs[1][0].q.max(s)).collect();
+    let pol1: Vec<usize> = seed0[1].q.greedy_policy();
+    let vals1: Vec<f64> = (0..N_STATES).map(|s| seed0[1].q.max(s)).collect();
     report.figure(
         "q_learning_path_seed0",
         "Q-learning's greedy path on seed 0.",

@@ -402,24 +402,74 @@ fn fmt_interval(i: Interval, digits: usize) -> String {
     format!("{} [{}, {}]", f(i.mean), f(i.low), f(i.high))
 }
 
+/// What one variant keeps of its runs once each is in the tables: the per-seed numbers of the
+/// summary, the totals, and the figures' curves folded into their bands (spooled, see
+/// [`stats::CurveBands`]).
+struct Kept {
+    last50: Vec<f64>,
+    /// The first episode reaching 500, infinite for a seed that never does.
+    first500: Vec<f64>,
+    solved: usize,
+    evals: Vec<f64>,
+    steps: u64,
+    capped: usize,
+    over500: usize,
+    /// The 10-episode moving average of the return, clipped at 500.
+    smooth: stats::CurveBands,
+    lens: stats::CurveBands,
+}
+
+impl Kept {
+    fn new() -> Result<Kept> {
+        Ok(Kept {
+            last50: Vec::new(),
+            first500: Vec::new(),
+            solved: 0,
+            evals: Vec::new(),
+            steps: 0,
+            capped: 0,
+            over500: 0,
+            smooth: stats::CurveBands::new()?,
+            lens: stats::CurveBands::new()?,
+        })
+    }
+
+    fn push(&mut self, r: &Run, solved_at: f64) -> Result<()> {
+        let tail = |k: usize| stats::mean(&r.returns[r.returns.len().saturating_sub(k)..]);
+        self.last50.push(tail(50));
+        self.first500.push(
+            r.returns
+                .iter()
+                .position(|&x| x >= 500.0)
+                .map_or(f64::INFINITY, |e| e as f64),
+        );
+        if tail(100) >= solved_at {
+            self.solved += 1;
+        }
+        self.evals.push(r.eval);
+        self.steps += r.lengths.iter().map(|&l| u64::from(l)).sum::<u64>();
+        self.capped += r.capped;
+        self.over500 += r.lengths.iter().filter(|&&l| l > 500).count();
+        // Figure: 10-episode moving average per seed, then mean and band across seeds;
+        // faithful returns above 500 drawn as 500 so all four share one scale.
+        let clipped: Vec<f64> = r.returns.iter().map(|x| x.min(500.0)).collect();
+        self.smooth.push(&stats::moving_average(&clipped, 10))?;
+        let lens: Vec<f64> = r.lengths.iter().map(|&l| f64::from(l)).collect();
+        self.lens.push(&lens)
+    }
+}
+
 /// Runs 13.7.2.
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let cfg = Config::for_scale(ctx.scale);
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
     let mut report = Report::new("13.7.2", "DQN, Double DQN and Dueling DQN on CartPole-v1");
-    // One grid over (variant, seed) pairs keeps both cores busy to the end even though
-    // faithful runs take far longer than the others.
-    let runs: Vec<_> = crate::seeds::Grid::new("13.7.2", ctx.seed, &VARIANTS, n)
-        .collect(|&v, at| run_one(v, at.seed, &cfg))?
-        .into_iter()
-        .flatten()
-        .collect();
-
-    let mut curves = Table::new(
+    // Every episode of every seed: spooled, so that memory does not grow with the seeds.
+    let mut curves = Table::spooled(
         "curves",
         &["variant", "seed", "episode", "return", "length"],
-    );
+    )?;
     let mut md = String::from(
         "| variant | last-50 mean return | median first episode at 500 (seeds never) | seeds solved (last-100 mean ≥ 475) | greedy evaluation return | env steps | episodes > 500 steps (cut at cap) |\n\
          |---|---|---|---|---|---|---|\n",
@@ -430,54 +480,48 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         "per_seed",
         &["variant", "seed", "greedy_eval_return", "episodes_capped"],
     );
-    let mut summary = serde_json::Map::new();
-    let mut series = Vec::new();
-    let mut length_series = Vec::new();
-    for (vi, v) in VARIANTS.iter().enumerate() {
-        let vr = &runs[vi * n..(vi + 1) * n];
-        for (s, r) in vr.iter().enumerate() {
+    let mut kept: Vec<Kept> = VARIANTS
+        .iter()
+        .map(|_| Kept::new())
+        .collect::<Result<_>>()?;
+    // One grid over (variant, seed) pairs keeps both cores busy to the end even though
+    // faithful runs take far longer than the others; each run is reduced as it arrives.
+    crate::seeds::Grid::new("13.7.2", ctx.seed, &VARIANTS, n).run(
+        |&v, at| run_one(v, at.seed, &cfg),
+        |v, at, r| {
             for (e, (ret, len)) in r.returns.iter().zip(&r.lengths).enumerate() {
                 curves.push(vec![
                     Cell::Str(v.name().to_string()),
-                    Cell::from(rng::run_seed(ctx.seed, s)),
+                    Cell::from(at.seed),
                     e.into(),
                     (*ret).into(),
                     Cell::Int(i64::from(*len)),
                 ]);
             }
-        }
-        for (s, r) in vr.iter().enumerate() {
             per_seed.push(vec![
                 Cell::Str(v.name().to_string()),
-                Cell::from(rng::run_seed(ctx.seed, s)),
+                Cell::from(at.seed),
                 r.eval.into(),
                 r.capped.into(),
             ]);
-        }
-        let tail = |r: &Run, k: usize| stats::mean(&r.returns[r.returns.len().saturating_sub(k)..]);
-        let last50: Vec<f64> = vr.iter().map(|r| tail(r, 50)).collect();
-        let first500: Vec<f64> = vr
-            .iter()
-            .map(|r| {
-                r.returns
-                    .iter()
-                    .position(|&x| x >= 500.0)
-                    .map_or(f64::INFINITY, |e| e as f64)
-            })
-            .collect();
-        let solved = vr.iter().filter(|r| tail(r, 100) >= cfg.solved).count();
-        let evals: Vec<f64> = vr.iter().map(|r| r.eval).collect();
-        let steps: u64 = vr
-            .iter()
-            .flat_map(|r| &r.lengths)
-            .map(|&l| u64::from(l))
-            .sum();
-        let capped: usize = vr.iter().map(|r| r.capped).sum();
-        let over500: usize = vr
-            .iter()
-            .flat_map(|r| &r.lengths)
-            .filter(|&&l| l > 500)
-            .count();
+            kept[at.variant].push(&r, cfg.solved)
+        },
+    )?;
+    let mut summary = serde_json::Map::new();
+    let mut series = Vec::new();
+    let mut length_series = Vec::new();
+    for (v, k) in VARIANTS.iter().zip(kept) {
+        let Kept {
+            last50,
+            first500,
+            solved,
+            evals,
+            steps,
+            capped,
+            over500,
+            smooth,
+            lens,
+        } = k;
         let last50_ci = super::common::ci(&last50);
         let first_ci = median_interval(&first500);
         let solved_ci = stats::interval::agresti_coull(solved, n);
@@ -509,16 +553,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "episodes_over_500_steps": over500,
             }),
         );
-        // Figure: 10-episode moving average per seed, then mean and band across seeds;
-        // faithful returns above 500 drawn as 500 so all four share one scale.
-        let smooth: Vec<Vec<f64>> = vr
-            .iter()
-            .map(|r| {
-                let clipped: Vec<f64> = r.returns.iter().map(|x| x.min(500.0)).collect();
-                stats::moving_average(&clipped, 10)
-            })
-            .collect();
-        let bands = stats::curve_bands(&smooth);
+        let bands = smooth.finish()?;
         series.push(Series {
             name: v.name().to_string(),
             points: bands
@@ -534,11 +569,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     .collect(),
             ),
         });
-        let lens: Vec<Vec<f64>> = vr
-            .iter()
-            .map(|r| r.lengths.iter().map(|&l| f64::from(l)).collect())
-            .collect();
-        let lb = stats::curve_bands(&lens);
+        let lb = lens.finish()?;
         length_series.push(Series {
             name: v.name().to_string(),
             points: lb

@@ -209,6 +209,46 @@ fn fmt_interval(i: Interval) -> String {
     super::common::fmt_ci(&i, 1)
 }
 
+/// What one config keeps of its runs as they arrive: its parts of the progress (spooled) and
+/// eval tables, the per-seed final and evaluation rewards, the first seed's progress (the
+/// curve's steps), and the progress curves folded into their bands.
+struct Kept {
+    progress: Table,
+    eval: Table,
+    finals: Vec<f64>,
+    evals: Vec<f64>,
+    first_progress: Option<Vec<(u64, f64)>>,
+    bands: stats::CurveBands,
+}
+
+impl Kept {
+    fn push(&mut self, name: &str, seed: u64, r: Run) -> Result<()> {
+        for &(t, rew) in &r.progress {
+            self.progress.push(vec![
+                Cell::Str(name.to_string()),
+                Cell::from(seed),
+                Cell::Int(t as i64),
+                rew.into(),
+            ]);
+        }
+        self.eval.push(vec![
+            Cell::Str(name.to_string()),
+            Cell::from(seed),
+            r.mean_reward.into(),
+            r.std_reward.into(),
+        ]);
+        self.finals
+            .push(r.progress.last().map_or(f64::NAN, |p| p.1));
+        self.evals.push(r.mean_reward);
+        self.bands
+            .push(&r.progress.iter().map(|p| p.1).collect::<Vec<_>>())?;
+        if self.first_progress.is_none() {
+            self.first_progress = Some(r.progress);
+        }
+        Ok(())
+    }
+}
+
 /// Runs 13.8.2 (PPO).
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let cfg = Config::for_scale(ctx.scale);
@@ -225,56 +265,69 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     // B runs take about three times as long as A runs: start them first so that both cores
     // stay busy to the end.
     let b_first: Vec<usize> = (0..k).rev().collect();
-    let runs: Vec<Vec<Run>> = crate::seeds::Grid::new("13.8.2-ppo", ctx.seed, &cfg.configs, n)
+    // Each run is reduced as it arrives: its progress rows go to its config's part of the
+    // table (spooled; the grid hands the configs over B first), its curve into the bands.
+    let progress_columns = ["config", "seed", "timesteps", "ep_rew_mean"];
+    let eval_columns = ["config", "seed", "mean_reward", "std_reward"];
+    let mut kept: Vec<Kept> = cfg
+        .configs
+        .iter()
+        .map(|_| {
+            Ok(Kept {
+                progress: Table::spooled("progress", &progress_columns)?,
+                eval: Table::new("eval", &eval_columns),
+                finals: Vec::new(),
+                evals: Vec::new(),
+                first_progress: None,
+                bands: stats::CurveBands::new()?,
+            })
+        })
+        .collect::<Result<_>>()?;
+    crate::seeds::Grid::new("13.8.2-ppo", ctx.seed, &cfg.configs, n)
         .variant_order(&b_first)
         .in_group(&group)
-        .collect(|rc, at| {
-            let pb = crate::progress::run_bar(
-                &group,
-                rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
-                    * rc.ppo.rollout_size() as u64,
-                &format!("{} seed {}", rc.name, at.seed),
-            );
-            let r = run_one(rc, at.seed, |t, rew| {
-                pb.set_position(t);
-                pb.set_message(format!("ep_rew_mean {rew:.1}"));
-            });
-            pb.finish_and_clear();
-            r
-        })?;
+        .run(
+            |rc, at| {
+                let pb = crate::progress::run_bar(
+                    &group,
+                    rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
+                        * rc.ppo.rollout_size() as u64,
+                    &format!("{} seed {}", rc.name, at.seed),
+                );
+                let r = run_one(rc, at.seed, |t, rew| {
+                    pb.set_position(t);
+                    pb.set_message(format!("ep_rew_mean {rew:.1}"));
+                });
+                pb.finish_and_clear();
+                r
+            },
+            |rc, at, r| kept[at.variant].push(rc.name, at.seed, r),
+        )?;
 
-    let mut progress = Table::new("progress", &["config", "seed", "timesteps", "ep_rew_mean"]);
-    let mut eval = Table::new("eval", &["config", "seed", "mean_reward", "std_reward"]);
+    // The tables in config order.
+    let mut progress = Table::spooled("progress", &progress_columns)?;
+    let mut eval = Table::new("eval", &eval_columns);
+    for k in &mut kept {
+        progress.append(std::mem::replace(
+            &mut k.progress,
+            Table::new("progress", &progress_columns),
+        ))?;
+        eval.append(std::mem::replace(
+            &mut k.eval,
+            Table::new("eval", &eval_columns),
+        ))?;
+    }
     let mut md = String::from(
         "| config | steps | final ep_rew_mean (95% CI over seeds) | eval reward (95% CI over seeds) | chapter: final ep_rew_mean / eval |\n\
          |---|---|---|---|---|\n",
     );
     let mut summary = serde_json::Map::new();
     let mut series = Vec::new();
-    for (c, rc) in cfg.configs.iter().enumerate() {
-        for (s, r) in runs[c].iter().enumerate() {
-            let seed = rng::run_seed(ctx.seed, s);
-            for &(t, rew) in &r.progress {
-                progress.push(vec![
-                    Cell::Str(rc.name.to_string()),
-                    Cell::from(seed),
-                    Cell::Int(t as i64),
-                    rew.into(),
-                ]);
-            }
-            eval.push(vec![
-                Cell::Str(rc.name.to_string()),
-                Cell::from(seed),
-                r.mean_reward.into(),
-                r.std_reward.into(),
-            ]);
-        }
-        let finals: Vec<f64> = runs[c]
-            .iter()
-            .map(|r| r.progress.last().map_or(f64::NAN, |p| p.1))
-            .collect();
-        let evals: Vec<f64> = runs[c].iter().map(|r| r.mean_reward).collect();
-        let steps = runs[c][0].progress.last().map_or(0, |p| p.0);
+    for (rc, k) in cfg.configs.iter().zip(kept) {
+        let (finals, evals) = (k.finals, k.evals);
+        // The first seed's rollouts give the steps and the curve's x positions.
+        let first = k.first_progress.unwrap_or_default();
+        let steps = first.last().map_or(0, |p| p.0);
         let final_ci = super::common::ci(&finals);
         let eval_ci = super::common::ci(&evals);
         let entry = json!({
@@ -294,12 +347,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             rc.chapter_eval,
         );
         summary.insert(rc.name.to_string(), entry);
-        let curves: Vec<Vec<f64>> = runs[c]
-            .iter()
-            .map(|r| r.progress.iter().map(|p| p.1).collect())
-            .collect();
-        let bands = stats::curve_bands(&curves);
-        let xs: Vec<f64> = runs[c][0].progress.iter().map(|p| p.0 as f64).collect();
+        let bands = k.bands.finish()?;
+        let xs: Vec<f64> = first.iter().map(|p| p.0 as f64).collect();
         series.push(Series {
             name: format!("rlbook, config {}", rc.name),
             points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
@@ -1177,18 +1226,18 @@ mod tests {
     #[test]
     fn final_rows_take_each_seeds_last_rollout_and_welch_interval_covers_the_difference() {
         let cell = |x: &str| x.to_string();
-        let t = crate::results::CsvTable {
-            name: "progress".into(),
-            columns: ["config", "seed", "timesteps", "ep_rew_mean"]
+        let t = crate::results::CsvTable::new(
+            "progress",
+            ["config", "seed", "timesteps", "ep_rew_mean"]
                 .map(cell)
                 .to_vec(),
-            rows: vec![
+            vec![
                 ["A", "1", "16", "-5"].map(cell).to_vec(),
                 ["A", "1", "8", "-9"].map(cell).to_vec(),
                 ["B", "1", "32", "-1"].map(cell).to_vec(),
                 ["A", "0", "8", "-7"].map(cell).to_vec(),
             ],
-        };
+        );
         let rows = final_rows(&t, "A").unwrap();
         assert_eq!(
             rows,

@@ -302,13 +302,9 @@ fn fmt_ci(i: Interval, digits: usize) -> String {
 }
 
 /// Mean over seeds with a 95% band of a per-update quantity, smoothed per seed first.
-fn band_series(name: &str, runs: &[&Run], f: impl Fn(&UpdateStats) -> f64, w: usize) -> Series {
-    let smooth: Vec<Vec<f64>> = runs
-        .iter()
-        .map(|r| stats::moving_average(&r.updates.iter().map(&f).collect::<Vec<_>>(), w))
-        .collect();
-    let bands = stats::curve_bands(&smooth);
-    Series {
+fn band_series(name: &str, smooth: stats::CurveBands) -> Result<Series> {
+    let bands = smooth.finish()?;
+    Ok(Series {
         name: name.to_string(),
         points: bands
             .iter()
@@ -322,6 +318,77 @@ fn band_series(name: &str, runs: &[&Run], f: impl Fn(&UpdateStats) -> f64, w: us
                 .map(|(e, b)| (e as f64, b.low, b.high))
                 .collect(),
         ),
+    })
+}
+
+/// What one variant keeps of its runs as they arrive: its part of the progress and losses
+/// tables (spooled), the per-seed numbers of the summary, the figures' smoothed curves folded
+/// into their bands (reward, entropy, actor loss, critic loss), and each seed's reward and
+/// entropy at the updates of [`CHAPTER_TRACE`] (`None` past its last update).
+struct Kept {
+    progress: Table,
+    losses: Table,
+    rew: Vec<f64>,
+    ent: Vec<f64>,
+    ev: Vec<f64>,
+    max_abs_adv_sum: f64,
+    bands: [stats::CurveBands; 4],
+    trace: Vec<Vec<Option<(f64, f64)>>>,
+}
+
+impl Kept {
+    fn push(&mut self, v: Variant, seed: u64, r: &Run, w: usize, traced: &[usize]) -> Result<()> {
+        for (u, st) in r.updates.iter().enumerate() {
+            self.progress.push(vec![
+                Cell::from(v.name()),
+                Cell::from(seed),
+                u.into(),
+                st.avg_reward.into(),
+                st.avg_entropy.into(),
+            ]);
+            self.losses.push(vec![
+                Cell::from(v.name()),
+                Cell::from(seed),
+                u.into(),
+                st.actor_loss.into(),
+                st.critic_loss.into(),
+                st.adv_sum.into(),
+            ]);
+        }
+        let tail = |f: &dyn Fn(&UpdateStats) -> f64| {
+            let k = r.updates.len().min(100);
+            stats::mean(
+                &r.updates[r.updates.len() - k..]
+                    .iter()
+                    .map(f)
+                    .collect::<Vec<_>>(),
+            )
+        };
+        self.rew.push(tail(&|s| s.avg_reward));
+        self.ent.push(tail(&|s| s.avg_entropy));
+        self.ev.push(r.eval_return);
+        self.max_abs_adv_sum = r
+            .updates
+            .iter()
+            .map(|s| s.adv_sum.abs())
+            .fold(self.max_abs_adv_sum, f64::max);
+        let quantities: [fn(&UpdateStats) -> f64; 4] = [
+            |s| s.avg_reward,
+            |s| s.avg_entropy,
+            |s| s.actor_loss,
+            |s| s.critic_loss,
+        ];
+        for (b, f) in self.bands.iter_mut().zip(quantities) {
+            let smooth = stats::moving_average(&r.updates.iter().map(f).collect::<Vec<_>>(), w);
+            b.push(&smooth)?;
+        }
+        self.trace.push(
+            traced
+                .iter()
+                .map(|&u| r.updates.get(u).map(|s| (s.avg_reward, s.avg_entropy)))
+                .collect(),
+        );
+        Ok(())
     }
 }
 
@@ -340,67 +407,67 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         o.sort_by_key(|&v| std::cmp::Reverse(cfg.updates_of(VARIANTS[v])));
         o
     };
-    let runs: Vec<Run> = crate::seeds::Grid::new("13.8.2", ctx.seed, &VARIANTS, n)
-        .variant_order(&longest_first)
-        .collect(|&v, at| run_one(v, at.seed, &cfg))?
-        .into_iter()
-        .flatten()
+    // Every update of every seed, spooled so that memory does not grow with the seeds; one
+    // part per variant, since the grid hands the variants over longest first.
+    let progress_columns = ["variant", "seed", "update", "avg_reward", "avg_entropy"];
+    let losses_columns = [
+        "variant",
+        "seed",
+        "update",
+        "actor_loss",
+        "critic_loss",
+        "adv_sum",
+    ];
+    let mut kept: Vec<Kept> = VARIANTS
+        .iter()
+        .map(|_| {
+            Ok(Kept {
+                progress: Table::spooled("progress", &progress_columns)?,
+                losses: Table::spooled("losses", &losses_columns)?,
+                rew: Vec::new(),
+                ent: Vec::new(),
+                ev: Vec::new(),
+                max_abs_adv_sum: 0.0,
+                bands: [
+                    stats::CurveBands::new()?,
+                    stats::CurveBands::new()?,
+                    stats::CurveBands::new()?,
+                    stats::CurveBands::new()?,
+                ],
+                trace: Vec::new(),
+            })
+        })
+        .collect::<Result<_>>()?;
+    let traced: Vec<usize> = CHAPTER_TRACE
+        .iter()
+        .map(|&(u, _, _)| u)
+        .take_while(|&u| u < cfg.updates)
         .collect();
+    crate::seeds::Grid::new("13.8.2", ctx.seed, &VARIANTS, n)
+        .variant_order(&longest_first)
+        .run(
+            |&v, at| run_one(v, at.seed, &cfg),
+            |v, at, r| kept[at.variant].push(*v, at.seed, &r, cfg.smooth, &traced),
+        )?;
 
-    let mut progress = Table::new(
-        "progress",
-        &["variant", "seed", "update", "avg_reward", "avg_entropy"],
-    );
-    let mut losses = Table::new(
-        "losses",
-        &[
-            "variant",
-            "seed",
-            "update",
-            "actor_loss",
-            "critic_loss",
-            "adv_sum",
-        ],
-    );
     let mut summary = serde_json::Map::new();
     let mut md = String::from(
         "| variant | updates | seeds | mean reward per 300-step episode, last 100 updates | mean entropy (nats), last 100 updates | deterministic policy, return per 200-step episode |\n|---|---|---|---|---|---|\n",
     );
     let (mut s_rew, mut s_ent, mut s_act, mut s_cri) = (vec![], vec![], vec![], vec![]);
-    for (vi, v) in VARIANTS.iter().enumerate() {
-        let vr: Vec<&Run> = runs[vi * n..(vi + 1) * n].iter().collect();
-        for (s, r) in vr.iter().enumerate() {
-            let seed = rng::run_seed(ctx.seed, s);
-            for (u, st) in r.updates.iter().enumerate() {
-                progress.push(vec![
-                    Cell::from(v.name()),
-                    Cell::from(seed),
-                    u.into(),
-                    st.avg_reward.into(),
-                    st.avg_entropy.into(),
-                ]);
-                losses.push(vec![
-                    Cell::from(v.name()),
-                    Cell::from(seed),
-                    u.into(),
-                    st.actor_loss.into(),
-                    st.critic_loss.into(),
-                    st.adv_sum.into(),
-                ]);
-            }
-        }
-        let tail = |r: &Run, f: &dyn Fn(&UpdateStats) -> f64| {
-            let k = r.updates.len().min(100);
-            stats::mean(
-                &r.updates[r.updates.len() - k..]
-                    .iter()
-                    .map(f)
-                    .collect::<Vec<_>>(),
-            )
-        };
-        let rew: Vec<f64> = vr.iter().map(|r| tail(r, &|s| s.avg_reward)).collect();
-        let ent: Vec<f64> = vr.iter().map(|r| tail(r, &|s| s.avg_entropy)).collect();
-        let ev: Vec<f64> = vr.iter().map(|r| r.eval_return).collect();
+    // The tables in variant order: the first variant's parts, then the others' appended.
+    let (mut progress, mut losses) = (
+        Table::spooled("progress", &progress_columns)?,
+        Table::spooled("losses", &losses_columns)?,
+    );
+    for k in &mut kept {
+        let empty = |columns: &[&str]| Table::new("", columns);
+        progress.append(std::mem::replace(&mut k.progress, empty(&progress_columns)))?;
+        losses.append(std::mem::replace(&mut k.losses, empty(&losses_columns)))?;
+    }
+    let mut traces = Vec::new();
+    for (v, k) in VARIANTS.iter().zip(kept) {
+        let (rew, ent, ev) = (k.rew, k.ent, k.ev);
         let (rew_ci, ent_ci, ev_ci) = (
             super::common::ci(&rew),
             super::common::ci(&ent),
@@ -424,21 +491,23 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "eval_return_per_200_steps": interval_json(ev_ci),
                 "eval_return_per_seed": ev,
                 "last100_avg_reward_per_seed": rew,
-                "max_abs_adv_sum": vr.iter().flat_map(|r| r.updates.iter().map(|s| s.adv_sum.abs())).fold(0.0, f64::max),
+                "max_abs_adv_sum": k.max_abs_adv_sum,
             }),
         );
-        let w = cfg.smooth;
-        s_rew.push(band_series(v.name(), &vr, |s| s.avg_reward, w));
-        s_ent.push(band_series(v.name(), &vr, |s| s.avg_entropy, w));
-        s_act.push(band_series(v.name(), &vr, |s| s.actor_loss, w));
-        s_cri.push(band_series(v.name(), &vr, |s| s.critic_loss, w));
+        let [b_rew, b_ent, b_act, b_cri] = k.bands;
+        s_rew.push(band_series(v.name(), b_rew)?);
+        s_ent.push(band_series(v.name(), b_ent)?);
+        s_act.push(band_series(v.name(), b_act)?);
+        s_cri.push(band_series(v.name(), b_cri)?);
+        traces.push(k.trace);
     }
 
     // The chapter's printed rows beside ours (mean over seeds of the same update; range).
-    let pick = |vi: usize, u: usize, f: &dyn Fn(&UpdateStats) -> f64| -> Option<(f64, f64, f64)> {
-        let xs: Vec<f64> = runs[vi * n..(vi + 1) * n]
+    let pick = |vi: usize, u: usize, f: &dyn Fn(&(f64, f64)) -> f64| -> Option<(f64, f64, f64)> {
+        let t = traced.iter().position(|&x| x == u)?;
+        let xs: Vec<f64> = traces[vi]
             .iter()
-            .filter_map(|r| r.updates.get(u).map(f))
+            .filter_map(|r: &Vec<Option<(f64, f64)>>| r[t].as_ref().map(f))
             .collect();
         (xs.len() == n).then(|| {
             let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
@@ -459,10 +528,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         }
         trace += &format!(
             "| {u} | {cr:.2} | {} | {} | {ce:.2} | {} | {} |\n",
-            cell(pick(0, u, &|s| s.avg_reward), 1),
-            cell(pick(2, u, &|s| s.avg_reward), 1),
-            cell(pick(0, u, &|s| s.avg_entropy), 2),
-            cell(pick(2, u, &|s| s.avg_entropy), 2),
+            cell(pick(0, u, &|s| s.0), 1),
+            cell(pick(2, u, &|s| s.0), 1),
+            cell(pick(0, u, &|s| s.1), 2),
+            cell(pick(2, u, &|s| s.1), 2),
         );
     }
 

@@ -248,28 +248,34 @@ fn thinned_curve(r: &Run, f: impl Fn(&EpisodeStats) -> f64, w: usize) -> (Vec<f6
 /// The mean over seeds of thinned curves with its 95% band; `bounds` clips the band (not the
 /// mean) to a quantity's range: a normal interval over five seeds of a share can otherwise
 /// reach below 0.
-fn band(name: &str, thinned: &[Vec<f64>], stride: usize, bounds: (f64, f64)) -> Series {
-    let mut series = super::common::band_series(name, thinned, |i| (i * stride) as f64);
+fn band(
+    name: &str,
+    thinned: stats::CurveBands,
+    stride: usize,
+    bounds: (f64, f64),
+) -> Result<Series> {
+    let bands = thinned.finish()?;
+    let mut series = super::common::bands_series(name, &bands, |i| (i * stride) as f64);
     if let Some(b) = series.band.as_mut() {
         for (_, lo, hi) in b.iter_mut() {
             *lo = lo.clamp(bounds.0, bounds.1);
             *hi = hi.clamp(bounds.0, bounds.1);
         }
     }
-    series
+    Ok(series)
 }
 
 /// What one variant keeps of its runs once each has been written into the tables: the
-/// per-seed numbers of the summaries and the thinned curves of the figures.
-#[derive(Default)]
+/// per-seed numbers of the summaries, and the figures' thinned curves folded into their bands
+/// (spooled, see [`stats::CurveBands`]).
 struct Kept {
     seeds_json: Vec<serde_json::Value>,
     tail_k: usize,
     eval_k: usize,
     rates: Vec<f64>,
     steps: Vec<f64>,
-    shaped: Vec<Vec<f64>>,
-    goal: Vec<Vec<f64>>,
+    shaped: stats::CurveBands,
+    goal: stats::CurveBands,
     stride: usize,
     /// The shaped return at each episode of [`CHAPTER_TRACE`] that the run reaches.
     trace: Vec<Vec<f64>>,
@@ -281,7 +287,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
     let mut report = Report::new("13.8.3", "A2C on MountainCar-v0");
-    let mut curves = Table::new(
+    // Every episode of every seed: spooled, so that memory does not grow with the seeds.
+    let mut curves = Table::spooled(
         "curves",
         &[
             "variant",
@@ -291,11 +298,26 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "env_return",
             "reached_goal",
         ],
-    );
+    )?;
     let mut per_seed = String::from(
         "| variant | seed | goal share, last 500 training episodes | greedy success (100 episodes) | greedy mean steps | value-head max change |\n|---|---|---|---|---|---|\n",
     );
-    let mut kept: Vec<Kept> = VARIANTS.iter().map(|_| Kept::default()).collect();
+    let mut kept: Vec<Kept> = VARIANTS
+        .iter()
+        .map(|_| {
+            Ok(Kept {
+                seeds_json: Vec::new(),
+                tail_k: 0,
+                eval_k: 0,
+                rates: Vec::new(),
+                steps: Vec::new(),
+                shaped: stats::CurveBands::new()?,
+                goal: stats::CurveBands::new()?,
+                stride: 0,
+                trace: Vec::new(),
+            })
+        })
+        .collect::<Result<_>>()?;
     crate::seeds::Grid::new("13.8.3", ctx.seed, &VARIANTS, n)
     .run(
         |&v, r| run_one(v, r.seed, &cfg),
@@ -342,9 +364,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "value_head_max_change": r.value_head_max_change,
             }));
             let (shaped, stride) = thinned_curve(&r, |e| e.shaped_return, cfg.smooth);
-            k.shaped.push(shaped);
+            k.shaped.push(&shaped)?;
             k.goal
-                .push(thinned_curve(&r, |e| f64::from(u8::from(e.reached_goal)), cfg.smooth).0);
+                .push(&thinned_curve(&r, |e| f64::from(u8::from(e.reached_goal)), cfg.smooth).0)?;
             k.stride = stride;
             k.trace.push(
                 CHAPTER_TRACE
@@ -362,7 +384,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     );
     let mut summary = serde_json::Map::new();
     let (mut s_ret, mut s_goal) = (vec![], vec![]);
-    for (v, k) in VARIANTS.iter().zip(&mut kept) {
+    let mut traces = Vec::new();
+    for (v, k) in VARIANTS.iter().zip(kept) {
         let (tail_k, eval_k) = (k.tail_k, k.eval_k);
         let tail_pool = stats::interval::wilson(tail_k, cfg.tail * n);
         let eval_pool = stats::interval::wilson(eval_k, cfg.eval_episodes * n);
@@ -381,7 +404,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         summary.insert(
             v.name().to_string(),
             json!({
-                "per_seed": std::mem::take(&mut k.seeds_json),
+                "per_seed": k.seeds_json,
                 "tail_goal_share_pooled": interval_json(tail_pool),
                 "greedy_success_pooled": interval_json(eval_pool),
                 "greedy_success_mean_over_seeds": interval_json(rate_ci),
@@ -390,11 +413,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         );
         s_ret.push(band(
             v.name(),
-            &k.shaped,
+            k.shaped,
             k.stride,
             (f64::NEG_INFINITY, f64::INFINITY),
-        ));
-        s_goal.push(band(v.name(), &k.goal, k.stride, (0.0, 1.0)));
+        )?);
+        s_goal.push(band(v.name(), k.goal, k.stride, (0.0, 1.0))?);
+        traces.push(k.trace);
     }
     let mut trace = String::from(
         "| episode | chapter shaped return | faithful (mean [min, max] over seeds) | corrected | shielded-trunk |\n|---|---|---|---|---|\n",
@@ -404,7 +428,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             break;
         }
         let col = |vi: usize| {
-            let xs: Vec<f64> = kept[vi].trace.iter().map(|r| r[t]).collect();
+            let xs: Vec<f64> = traces[vi].iter().map(|r| r[t]).collect();
             let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             format!("{:.1} [{lo:.1}, {hi:.1}]", stats::mean(&xs))

@@ -209,21 +209,30 @@ impl SeedSummary {
     }
 }
 
-/// What one learner keeps over seeds: the per-episode curves (the 95% bands of the curves
-/// table need every seed's value at each episode) and the per-seed statistics. The chapter's
-/// plotted totals and the action values are dropped on arrival.
-#[derive(Default)]
+/// What one learner keeps over seeds: the per-episode curves folded into their 95% bands
+/// (which need every seed's value at each episode, so the curves are spooled to a file, see
+/// [`stats::CurveBands`]) and the per-seed statistics. The chapter's plotted totals and the
+/// action values are dropped on arrival.
 struct SeedRecords {
-    returns: Vec<Vec<f64>>,
-    steps: Vec<Vec<f64>>,
+    returns: stats::CurveBands,
+    steps: stats::CurveBands,
     summaries: Vec<SeedSummary>,
 }
 
 impl SeedRecords {
-    fn push(&mut self, l: Learned, summary: SeedSummary) {
-        self.returns.push(l.returns);
-        self.steps.push(l.steps);
+    fn new() -> Result<Self> {
+        Ok(SeedRecords {
+            returns: stats::CurveBands::new()?,
+            steps: stats::CurveBands::new()?,
+            summaries: Vec::new(),
+        })
+    }
+
+    fn push(&mut self, l: Learned, summary: SeedSummary) -> Result<()> {
+        self.returns.push(&l.returns)?;
+        self.steps.push(&l.steps)?;
         self.summaries.push(summary);
+        Ok(())
     }
 }
 
@@ -374,7 +383,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "total_steps",
         ],
     );
-    let mut kept: [SeedRecords; 2] = Default::default();
+    let mut kept = [SeedRecords::new()?, SeedRecords::new()?];
     seeds::Grid::new("13.9.3 seeds", ctx.seed, &VARIANTS, cfg.seeds).run(
         |&(_, shaped), r| learn(&cfg, shaped, r.seed),
         |&(name, _), r, l| {
@@ -389,8 +398,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 summary.optimal_states.into(),
                 summary.total_steps.into(),
             ]);
-            kept[r.variant].push(l, summary);
-            Ok(())
+            kept[r.variant].push(l, summary)
         },
     )?;
 
@@ -414,12 +422,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut md = String::from(
         "| learner | return, last 100 episodes (95% CI) | steps to goal, last 100 | steps to goal, first 50 | episodes until 10 steps or fewer (median) | states with an optimal greedy action |\n|---|---|---|---|---|---|\n",
     );
-    for (&(name, _), k) in VARIANTS.iter().zip(&kept) {
-        let (returns, steps) = (&k.returns, &k.steps);
-        let (rb, sb) = (stats::curve_bands(returns), stats::curve_bands(steps));
+    for (&(name, _), k) in VARIANTS.iter().zip(kept) {
+        let (rb, sb) = (k.returns.finish()?, k.steps.finish()?);
         let (rs, ss) = (
-            super::common::band_series(name, returns, |t| t as f64),
-            super::common::band_series(name, steps, |t| t as f64),
+            super::common::bands_series(name, &rb, |t| t as f64),
+            super::common::bands_series(name, &sb, |t| t as f64),
         );
         for e in 0..cfg.episodes {
             curves.push(vec![

@@ -333,6 +333,18 @@ pub fn write_synced(path: &Path, bytes: &[u8]) -> Result<()> {
     f.sync_all().map_err(|e| Error::io(path, e))
 }
 
+/// Creates `path` (which must not exist) with everything `from` reads and syncs it to disk, as
+/// [`write_synced`] does for bytes in memory.
+pub fn write_synced_from(path: &Path, mut from: impl std::io::Read) -> Result<()> {
+    let mut f = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))?;
+    std::io::copy(&mut from, &mut f).map_err(|e| Error::io(path, e))?;
+    f.sync_all().map_err(|e| Error::io(path, e))
+}
+
 /// The directory and file name of `path`, the directory made explicit (`.` for a bare name).
 fn split(path: &Path) -> Result<(PathBuf, String)> {
     let name = path

@@ -6,11 +6,13 @@
 
 use crate::report::Report;
 use crate::report::claims::Claim;
+use crate::report::spool::CsvSpool;
 use crate::report::values::Value;
 use crate::{Error, Result};
 use serde_json::Value as Json;
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::{Arc, OnceLock};
 
 /// File name of a reproduction's values.
 pub const VALUES_FILE: &str = "values.json";
@@ -18,17 +20,73 @@ pub const VALUES_FILE: &str = "values.json";
 pub const CLAIMS_FILE: &str = "claims.json";
 
 /// One CSV table as text cells, with typed column accessors.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// A table read from disk, or from an in-memory table of a report, holds its rows in
+/// [`CsvTable::rows`]. The view of a spooled table of a report (see [`crate::report::spool`])
+/// holds none: its accessors read the spool's file each time, so a derivation holds only the
+/// columns it asks for. Use [`CsvTable::len`] rather than `rows.len()` for a table that may be
+/// spooled.
+#[derive(Debug, Clone)]
 pub struct CsvTable {
     /// File stem.
     pub name: String,
     /// Header.
     pub columns: Vec<String>,
-    /// Rows of cells as written in the CSV.
+    /// Rows of cells as written in the CSV (none for the view of a spooled table).
     pub rows: Vec<Vec<String>>,
+    spooled: Option<Spooled>,
+}
+
+/// The rows of a spooled table that a view keeps: those whose cell in column `.0` is `.1` for
+/// every filter, and the text columns [`CsvTable::strs`] has read.
+#[derive(Debug, Clone)]
+struct Spooled {
+    spool: Arc<CsvSpool>,
+    keep: Vec<(usize, String)>,
+    text: Vec<OnceLock<std::result::Result<Vec<String>, String>>>,
+}
+
+/// The cells of one row, however the table holds it.
+enum Row<'a> {
+    Held(&'a [String]),
+    Read(&'a csv::StringRecord),
+}
+
+impl Row<'_> {
+    fn get(&self, j: usize) -> &str {
+        match self {
+            Row::Held(r) => r[j].as_str(),
+            Row::Read(r) => r.get(j).unwrap_or_default(),
+        }
+    }
 }
 
 impl CsvTable {
+    /// A table holding `rows`.
+    pub fn new(name: &str, columns: Vec<String>, rows: Vec<Vec<String>>) -> CsvTable {
+        CsvTable {
+            name: name.to_string(),
+            columns,
+            rows,
+            spooled: None,
+        }
+    }
+
+    /// The view of a spooled table.
+    fn of_spool(name: &str, columns: Vec<String>, spool: Arc<CsvSpool>) -> CsvTable {
+        let text = columns.iter().map(|_| OnceLock::new()).collect();
+        CsvTable {
+            name: name.to_string(),
+            columns,
+            rows: Vec::new(),
+            spooled: Some(Spooled {
+                spool,
+                keep: Vec::new(),
+                text,
+            }),
+        }
+    }
+
     fn column(&self, col: &str) -> Result<usize> {
         self.columns.iter().position(|c| c == col).ok_or_else(|| {
             Error::format(
@@ -38,55 +96,141 @@ impl CsvTable {
         })
     }
 
+    /// Calls `f(i, row)` for every row in order, `i` counting from 0.
+    fn scan(&self, mut f: impl FnMut(usize, Row<'_>) -> Result<()>) -> Result<()> {
+        let Some(sp) = &self.spooled else {
+            for (i, r) in self.rows.iter().enumerate() {
+                f(i, Row::Held(r))?;
+            }
+            return Ok(());
+        };
+        let mut reader = sp.spool.records()?;
+        let mut rec = csv::StringRecord::new();
+        let mut i = 0;
+        let ctx = || format!("{}.csv", self.name);
+        while reader
+            .read_record(&mut rec)
+            .map_err(|e| Error::format(ctx(), e))?
+        {
+            if sp.keep.iter().all(|(j, v)| rec.get(*j) == Some(v.as_str())) {
+                f(i, Row::Read(&rec))?;
+                i += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        match &self.spooled {
+            None => self.rows.len(),
+            Some(sp) if sp.keep.is_empty() => sp.spool.rows(),
+            Some(_) => {
+                let mut n = 0;
+                // A spool that cannot be read has no rows to count; every accessor reports
+                // the error.
+                let _ = self.scan(|_, _| {
+                    n += 1;
+                    Ok(())
+                });
+                n
+            }
+        }
+    }
+
+    /// Whether the table has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every row as text cells (read into memory for a spooled table).
+    pub fn all_rows(&self) -> Result<Vec<Vec<String>>> {
+        if self.spooled.is_none() {
+            return Ok(self.rows.clone());
+        }
+        let mut out = Vec::new();
+        let width = self.columns.len();
+        self.scan(|_, r| {
+            out.push((0..width).map(|j| r.get(j).to_string()).collect());
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
     /// Every cell of `col` as f64.
     pub fn f64s(&self, col: &str) -> Result<Vec<f64>> {
         let j = self.column(col)?;
-        self.rows
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                r[j].parse::<f64>().map_err(|e| {
-                    Error::format(format!("{}.csv row {} column {col}", self.name, i + 1), e)
-                })
-            })
-            .collect()
+        let mut out = Vec::new();
+        self.scan(|i, r| {
+            out.push(r.get(j).parse::<f64>().map_err(|e| {
+                Error::format(format!("{}.csv row {} column {col}", self.name, i + 1), e)
+            })?);
+            Ok(())
+        })?;
+        Ok(out)
     }
 
     /// Every cell of `col` as a flag (`true`/`false`).
     pub fn bools(&self, col: &str) -> Result<Vec<bool>> {
         let j = self.column(col)?;
-        self.rows
-            .iter()
-            .enumerate()
-            .map(|(i, r)| match r[j].as_str() {
-                "true" => Ok(true),
-                "false" => Ok(false),
-                other => Err(Error::format(
-                    format!("{}.csv row {} column {col}", self.name, i + 1),
-                    format!("{other:?} is not a flag"),
-                )),
-            })
-            .collect()
+        let mut out = Vec::new();
+        self.scan(|i, r| {
+            out.push(match r.get(j) {
+                "true" => true,
+                "false" => false,
+                other => {
+                    return Err(Error::format(
+                        format!("{}.csv row {} column {col}", self.name, i + 1),
+                        format!("{other:?} is not a flag"),
+                    ));
+                }
+            });
+            Ok(())
+        })?;
+        Ok(out)
     }
 
-    /// Every cell of `col` as text.
+    /// Every cell of `col` as text (a spooled table's column is read once and kept).
     pub fn strs(&self, col: &str) -> Result<Vec<&str>> {
         let j = self.column(col)?;
-        Ok(self.rows.iter().map(|r| r[j].as_str()).collect())
+        let Some(sp) = &self.spooled else {
+            return Ok(self.rows.iter().map(|r| r[j].as_str()).collect());
+        };
+        let cells = sp.text[j].get_or_init(|| {
+            let mut out = Vec::new();
+            self.scan(|_, r| {
+                out.push(r.get(j).to_string());
+                Ok(())
+            })
+            .map(|()| out)
+            .map_err(|e| e.to_string())
+        });
+        match cells {
+            Ok(v) => Ok(v.iter().map(String::as_str).collect()),
+            Err(why) => Err(Error::format(format!("{}.csv", self.name), why)),
+        }
     }
 
     /// `col` split into runs of consecutive rows with the same `key` (e.g. one series per seed,
     /// in the table's order).
     pub fn f64s_by(&self, key: &str, col: &str) -> Result<Vec<Vec<f64>>> {
-        let (keys, ys) = (self.strs(key)?, self.f64s(col)?);
-        let mut out: Vec<(&str, Vec<f64>)> = Vec::new();
-        for (k, y) in keys.into_iter().zip(ys) {
-            match out.last_mut() {
-                Some((last, xs)) if *last == k => xs.push(y),
-                _ => out.push((k, vec![y])),
+        let (k, j) = (self.column(key)?, self.column(col)?);
+        let mut out: Vec<Vec<f64>> = Vec::new();
+        let mut last: Option<String> = None;
+        self.scan(|i, r| {
+            let y = r.get(j).parse::<f64>().map_err(|e| {
+                Error::format(format!("{}.csv row {} column {col}", self.name, i + 1), e)
+            })?;
+            match (&last, out.last_mut()) {
+                (Some(l), Some(xs)) if l == r.get(k) => xs.push(y),
+                _ => {
+                    last = Some(r.get(k).to_string());
+                    out.push(vec![y]);
+                }
             }
-        }
-        Ok(out.into_iter().map(|(_, xs)| xs).collect())
+            Ok(())
+        })?;
+        Ok(out)
     }
 
     /// `col` of the rows whose `key` is `a`, and of those whose `key` is `b`: one per-seed column
@@ -106,16 +250,31 @@ impl CsvTable {
     /// The rows whose `col` equals `value`, as a table of their own.
     pub fn filter(&self, col: &str, value: &str) -> Result<CsvTable> {
         let j = self.column(col)?;
-        Ok(CsvTable {
-            name: self.name.clone(),
-            columns: self.columns.clone(),
-            rows: self
-                .rows
+        if let Some(sp) = &self.spooled {
+            let mut view = CsvTable::of_spool(&self.name, self.columns.clone(), sp.spool.clone());
+            if let Some(v) = view.spooled.as_mut() {
+                v.keep = sp.keep.clone();
+                v.keep.push((j, value.to_string()));
+            }
+            return Ok(view);
+        }
+        Ok(CsvTable::new(
+            &self.name,
+            self.columns.clone(),
+            self.rows
                 .iter()
                 .filter(|r| r[j] == value)
                 .cloned()
                 .collect(),
-        })
+        ))
+    }
+}
+
+/// Two tables are equal when they have the same name, columns and rows, however held.
+impl PartialEq for CsvTable {
+    fn eq(&self, other: &Self) -> bool {
+        (&self.name, &self.columns) == (&other.name, &other.columns)
+            && matches!((self.all_rows(), other.all_rows()), (Ok(a), Ok(b)) if a == b)
     }
 }
 
@@ -137,18 +296,18 @@ impl Section {
             .tables
             .iter()
             .map(|t| {
-                (
-                    t.name.clone(),
-                    CsvTable {
-                        name: t.name.clone(),
-                        columns: t.columns.clone(),
-                        rows: t
-                            .rows
+                let view = match t.spool() {
+                    Some(spool) => CsvTable::of_spool(&t.name, t.columns.clone(), spool.clone()),
+                    None => CsvTable::new(
+                        &t.name,
+                        t.columns.clone(),
+                        t.rows
                             .iter()
                             .map(|r| r.iter().map(|c| c.to_csv()).collect())
                             .collect(),
-                    },
-                )
+                    ),
+                };
+                (t.name.clone(), view)
             })
             .collect();
         Section {
@@ -194,14 +353,7 @@ impl Section {
                 rows.push(rec.iter().map(str::to_string).collect());
             }
             let name = file.trim_end_matches(".csv").to_string();
-            tables.insert(
-                name.clone(),
-                CsvTable {
-                    name,
-                    columns,
-                    rows,
-                },
-            );
+            tables.insert(name.clone(), CsvTable::new(&name, columns, rows));
         }
         Ok(Section {
             id: id.to_string(),
@@ -311,14 +463,14 @@ mod tests {
 
     #[test]
     fn columns_split_into_consecutive_runs_of_a_key() {
-        let t = CsvTable {
-            name: "t".into(),
-            columns: vec!["seed".into(), "y".into()],
-            rows: [("0", "1"), ("0", "2"), ("1", "3"), ("0", "4")]
+        let t = CsvTable::new(
+            "t",
+            vec!["seed".into(), "y".into()],
+            [("0", "1"), ("0", "2"), ("1", "3"), ("0", "4")]
                 .iter()
                 .map(|(a, b)| vec![a.to_string(), b.to_string()])
                 .collect(),
-        };
+        );
         let runs = t.f64s_by("seed", "y").unwrap();
         assert_eq!(runs, vec![vec![1.0, 2.0], vec![3.0], vec![4.0]]);
         assert!(t.f64s_by("nope", "y").is_err());

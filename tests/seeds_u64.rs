@@ -14,12 +14,13 @@ fn every_seed_column_holds_the_unsigned_seed() {
     let mut checked = 0;
     for r in REGISTRY {
         let report = (r.run)(&ctx).unwrap_or_else(|e| panic!("{}: {e}", r.id));
-        for t in &report.tables {
-            let Some(col) = t.columns.iter().position(|c| c == "seed") else {
+        // The typed reader's view, which reads spooled tables back from their files too.
+        let section = rlbook::results::Section::of(&report);
+        for t in section.tables.values() {
+            if !t.columns.iter().any(|c| c == "seed") {
                 continue;
-            };
-            for row in &t.rows {
-                let text = row[col].to_csv();
+            }
+            for text in t.strs("seed").unwrap() {
                 let seed: u64 = text
                     .parse()
                     .unwrap_or_else(|_| panic!("{}/{}: seed {text}", r.id, t.name));

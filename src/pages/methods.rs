@@ -180,11 +180,11 @@ mod tests {
             scalars: Default::default(),
             tables: [(
                 "curve".to_string(),
-                CsvTable {
-                    name: "curve".into(),
-                    columns: vec!["episode".into(), "y".into()],
-                    rows: vec![vec!["0".into(), "1".into()], vec!["1".into(), "5".into()]],
-                },
+                CsvTable::new(
+                    "curve",
+                    vec!["episode".into(), "y".into()],
+                    vec![vec!["0".into(), "1".into()], vec!["1".into(), "5".into()]],
+                ),
             )]
             .into_iter()
             .collect(),

@@ -209,8 +209,8 @@ struct Rows {
 fn read(section: &Section, table: &str, filter: Option<(&str, &str)>) -> Result<Rows> {
     let t: &CsvTable = section.table(table)?;
     let body = match filter {
-        Some((c, v)) => t.filter(c, v)?.rows,
-        None => t.rows.clone(),
+        Some((c, v)) => t.filter(c, v)?.all_rows()?,
+        None => t.all_rows()?,
     };
     Ok(Rows {
         header: t.columns.clone(),
@@ -244,16 +244,15 @@ mod tests {
         let text = "a,0,0,10,10\na,0,1,30,30\na,0,2,50,50\n\
              a,1,0,10,10\na,1,1,10,10\na,1,2,10,10\n\
              b,0,0,99,99";
-        let table = CsvTable {
-            name: "c".into(),
-            columns: ["variant", "seed", "episode", "return", "length"]
+        let table = CsvTable::new(
+            "c",
+            ["variant", "seed", "episode", "return", "length"]
                 .map(String::from)
                 .to_vec(),
-            rows: text
-                .lines()
+            text.lines()
                 .map(|l| l.split(',').map(String::from).collect())
                 .collect(),
-        };
+        );
         let section = Section {
             id: "test".into(),
             scalars: Default::default(),

@@ -8,6 +8,7 @@ pub mod claims;
 pub mod compare;
 pub mod npfmt;
 pub mod plot;
+pub mod spool;
 pub mod values;
 mod write;
 
@@ -83,14 +84,20 @@ impl From<bool> for Cell {
 }
 
 /// A table written as `<name>.csv` with a header row.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// An in-memory table ([`Table::new`]) holds its rows in [`Table::rows`]; a spooled one
+/// ([`Table::spooled`]), for rows that grow with the number of seeds, appends each row to a
+/// temporary file as CSV text and holds none in memory. Both write the same bytes.
+#[derive(Debug)]
 pub struct Table {
     /// File stem, e.g. `policy_iteration`.
     pub name: String,
     /// Column names, in order.
     pub columns: Vec<String>,
-    /// Rows; each has one cell per column.
+    /// The rows held in memory, each with one cell per column: all of an in-memory table's,
+    /// none of a spooled table's (read those with [`Table::csv_rows`]).
     pub rows: Vec<Vec<Cell>>,
+    spool: Option<std::sync::Arc<spool::CsvSpool>>,
 }
 
 impl Table {
@@ -100,7 +107,16 @@ impl Table {
             name: name.to_string(),
             columns: columns.iter().map(|c| c.to_string()).collect(),
             rows: Vec::new(),
+            spool: None,
         }
+    }
+
+    /// An empty table whose rows go to a temporary file as they are pushed, so that memory
+    /// does not grow with them (see [`spool`]).
+    pub fn spooled(name: &str, columns: &[&str]) -> crate::Result<Self> {
+        let mut t = Table::new(name, columns);
+        t.spool = Some(std::sync::Arc::new(spool::CsvSpool::new(&t.columns)?));
+        Ok(t)
     }
 
     /// Appends a row. Panics if its length differs from the number of columns, which is a bug
@@ -112,7 +128,71 @@ impl Table {
             "row width of table {}",
             self.name
         );
-        self.rows.push(row);
+        match &mut self.spool {
+            Some(s) => s.push(row.iter().map(Cell::to_csv)),
+            None => self.rows.push(row),
+        }
+    }
+
+    /// Appends the rows of `part`, a table with the same columns (both spooled, or both in
+    /// memory), after this table's rows: for a table whose parts arrive in another order than
+    /// the one it is written in.
+    pub fn append(&mut self, part: Table) -> crate::Result<()> {
+        assert_eq!(self.columns, part.columns, "columns of table {}", self.name);
+        match (&self.spool, &part.spool) {
+            (Some(a), Some(b)) => a.append_rows_of(b),
+            (None, None) => {
+                self.rows.extend(part.rows);
+                Ok(())
+            }
+            _ => panic!("table {}: a spooled and an in-memory part", self.name),
+        }
+    }
+
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        self.spool.as_ref().map_or(self.rows.len(), |s| s.rows())
+    }
+
+    /// Whether the table has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The spool of a spooled table (shared with the results views made of it).
+    pub fn spool(&self) -> Option<&std::sync::Arc<spool::CsvSpool>> {
+        self.spool.as_ref()
+    }
+
+    /// Every row as the text of its CSV cells (read back from the file for a spooled table).
+    pub fn csv_rows(&self) -> crate::Result<Vec<Vec<String>>> {
+        match &self.spool {
+            None => Ok(self
+                .rows
+                .iter()
+                .map(|r| r.iter().map(Cell::to_csv).collect())
+                .collect()),
+            Some(s) => s
+                .records()?
+                .records()
+                .map(|r| {
+                    r.map(|r| r.iter().map(str::to_string).collect())
+                        .map_err(|e| crate::Error::format(format!("{}.csv", self.name), e))
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Two tables are equal when they have the same name, columns and CSV text, however held.
+impl PartialEq for Table {
+    fn eq(&self, other: &Self) -> bool {
+        if self.spool.is_none() && other.spool.is_none() {
+            return (&self.name, &self.columns, &self.rows)
+                == (&other.name, &other.columns, &other.rows);
+        }
+        (&self.name, &self.columns) == (&other.name, &other.columns)
+            && matches!((self.csv_rows(), other.csv_rows()), (Ok(a), Ok(b)) if a == b)
     }
 }
 
@@ -131,7 +211,7 @@ pub struct Figure {
 pub const SNAPSHOT_DIGITS: usize = 10;
 
 /// Everything a reproduction produces.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct Report {
     /// The reproduction id (the chapter's section number, e.g. `13.5`).
     pub id: String,

@@ -129,6 +129,11 @@ pub fn write_into(report: &Report, dir: &Path) -> Result<()> {
         &pretty_json(&report.claims, &report.id, "claims")?,
     )?;
     for t in &report.tables {
+        if let Some(spool) = t.spool() {
+            // The spool already holds the file's text, header first.
+            fsx::write_synced_from(&dir.join(format!("{}.csv", t.name)), spool.reader()?)?;
+            continue;
+        }
         let mut w = csv::Writer::from_writer(Vec::new());
         let ctx = || format!("{}/{}.csv", report.id, t.name);
         w.write_record(&t.columns)

@@ -3,6 +3,7 @@
 //! moving averages, a Welford running mean/variance, one-sided tests for claims
 //! ([`onesided`]) and two-sample comparisons of means ([`twosample`]).
 
+mod bands;
 mod bootstrap;
 pub mod interval;
 pub mod onesided;
@@ -10,6 +11,7 @@ pub mod rliable;
 mod running;
 pub mod twosample;
 
+pub use bands::CurveBands;
 pub use bootstrap::{Interval, bootstrap_mean_ci, normal_mean_ci};
 pub use running::Welford;
 
