@@ -25,11 +25,12 @@ pub fn values() -> Vec<Value> {
             "",
             "how far the largest --seed lies below 2^64 - 1 (u64::MAX - reproductions::MAX_BASE_SEED)",
         ),
-        limit(
-            "memory_at_max_seeds_gb",
-            super::PEAK_KB_PER_SEED_13_8_3 * super::MAX_SEEDS as f64 / 1e6,
+        Value::number(
+            "disk_at_max_seeds_gb",
+            2.0 * super::CURVES_KB_PER_SEED_13_8_3 * super::MAX_SEEDS as f64 / 1e6,
             "GB",
-            "measured peak memory per seed of 13.8.3 at the chapter's scale, times MAX_SEEDS",
+            "13.8.3's curves.csv per seed (committed results) times MAX_SEEDS, twice: the spool and the results file",
+            1,
         ),
         limit(
             "snapshot_digits",

@@ -10,21 +10,19 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// The most seeds a multi-seed experiment may be asked for: ten times the largest default.
 ///
 /// Runs reach their section through [`crate::seeds::Grid`], which hands each over in seed order
-/// as soon as its predecessors are done, and sections reduce them on arrival; what still grows
-/// with the seed count is what a section writes per seed, held until its results directory is
-/// written whole. Measured peak memory (max RSS), smoke scale, 10 against 1,000 seeds: 13.9.3
-/// 19.5 KB per seed (its curves' bands need every seed's per-episode steps and returns; 32.6
-/// KB before the reduction), 13.8.3 about 31 KB per seed, almost all of it its output
-/// (every episode of every seed in curves.csv). At the chapter's scale 13.8.3 writes 2,000 times
-/// as many episodes per seed: [`PEAK_KB_PER_SEED_13_8_3`], the most of any reproduction.
+/// as soon as its predecessors are done, and sections reduce them on arrival: a table with a row
+/// per episode, update or rollout of every seed (13.7.2's and 13.8.3's curves, 13.8.2's
+/// progress) is spooled to an anonymous file in the system temporary directory
+/// ([`crate::report::Table::spooled`]), and per-seed curves are folded into their bands as they
+/// arrive ([`crate::stats::CurveBands`], which spools them for its second pass). What stays in
+/// memory per seed is the per-seed summary (`tests/memory.rs` checks it with a counting
+/// allocator). What grows is disk: 13.8.3, the largest, writes [`CURVES_KB_PER_SEED_13_8_3`]
+/// per seed into its spool and again into its results directory.
 pub const MAX_SEEDS: usize = 1_000;
 
-/// Peak memory per seed of 13.8.3 at the chapter's scale, in KB: the max RSS of a one-seed
-/// full-scale run (30,468 KB) less that of a one-seed smoke run (about 9,500 KB), measured with
-/// `/usr/bin/time -v` on 2 threads. Most of it is the section's curves table (24,000 episode
-/// rows per seed), which is held until the results directory is written whole.
-pub const PEAK_KB_PER_SEED_13_8_3: f64 = 21_000.0;
-
+/// The size of 13.8.3's curves.csv per seed at the chapter's scale, in KB: the committed file
+/// (12,160,500 bytes) over its 10 seeds.
+pub const CURVES_KB_PER_SEED_13_8_3: f64 = 1_216.05;
 /// The largest base seed. Reproductions derive their run seeds by adding the run's index (and,
 /// for some, a fixed offset below 2^32) to the base; keeping the base this far from `u64::MAX`
 /// means no derived seed wraps around onto the default seeds 0, 1, 2, ...

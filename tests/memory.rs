@@ -73,10 +73,11 @@ fn peak_bytes(id: &str, seeds: usize) -> usize {
 #[test]
 fn peak_memory_per_added_seed_stays_within_a_per_seed_summary() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    // (section, bytes per added seed allowed). Holding the episodes costs more per seed than
-    // this even at smoke scale: 13.9.3 kept two 500-episode curves for each of its two
-    // learners (16 KB), 13.6.3 and 13.6.1 every run's curve and table.
-    let budgets = [("13.9.3", 5_000), ("13.6.3", 5_000), ("13.6.1", 5_000)];
+    // (section, bytes per added seed allowed). Holding every run's curves costs more per seed
+    // than this even at smoke scale, where the runs are short: measured before the runs were
+    // reduced on arrival, 13.9.3 took 3,848 bytes per added seed, 13.6.3 4,245 and 13.6.1
+    // 19,332 (every run's curve and table); reduced, 2,689, 2,431 and 925.
+    let budgets = [("13.9.3", 3_300), ("13.6.3", 3_300), ("13.6.1", 3_000)];
     let (few, many) = (4, 44);
     let mut seen = Vec::new();
     for (id, budget) in budgets {

@@ -41,7 +41,7 @@ enum Command {
         #[arg(long, default_value = "results")]
         out: PathBuf,
         /// Number of seeds for multi-seed experiments (default: each reproduction's own; at
-        /// most 1000, which keeps the largest run within about 9 GB of memory).
+        /// most 1000).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS as u64))]
         seeds: Option<u64>,
         /// Base seed (at most 2^64 - 1 - 2^32, so that no derived seed wraps around to 0).
