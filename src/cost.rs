@@ -13,7 +13,13 @@
 //! one every account's time stays at zero. The arithmetic is the matrix products' floating-point
 //! operations, counted exactly from each product's shape by the kernels ([`add_flops`]): a
 //! multiply and an add per term, separate or fused; the element-wise work around them
-//! (activations, losses, optimiser steps, environments) is not counted.
+//! (activations, losses, optimiser steps, environments) is not counted. The heap is the bytes
+//! allocated and freed while a charge is open, with their peak, counted by the [`Counting`]
+//! allocator where the program installs it (see [`heap`]).
+
+mod heap;
+
+pub use heap::Counting;
 
 use std::cell::{Cell, RefCell};
 use std::sync::Arc;
@@ -38,6 +44,7 @@ pub struct Account(Arc<Totals>);
 struct Totals {
     nanos: AtomicU64,
     flops: [AtomicU64; 2],
+    heap: heap::Heap,
 }
 
 impl Account {
@@ -54,6 +61,22 @@ impl Account {
     /// The matrix-product FLOPs of `arith` charged so far.
     pub fn flops(&self, arith: Arith) -> u64 {
         self.0.flops[arith as usize].load(Ordering::Relaxed)
+    }
+
+    /// The most heap bytes live at once under this account (0 where the [`Counting`]
+    /// allocator is not installed).
+    pub fn heap_peak_bytes(&self) -> u64 {
+        self.0.heap.peak()
+    }
+
+    /// Heap bytes allocated minus freed under this account so far (negative if it freed
+    /// blocks allocated under another account).
+    pub fn heap_live_bytes(&self) -> i64 {
+        self.0.heap.live()
+    }
+
+    fn heap_ptr(account: Option<&Account>) -> *const heap::Heap {
+        account.map_or(std::ptr::null(), |a| &a.0.heap as *const heap::Heap)
     }
 }
 
@@ -104,6 +127,8 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
             account: account.cloned(),
             since: now,
         });
+        // The open charge holds the account, so its heap outlives the pointer.
+        heap::set_current(Account::heap_ptr(account));
     });
     // The charge closes even when `f` unwinds, so an outer account is not paused for good.
     struct Close;
@@ -112,11 +137,16 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
             let now = thread_clock_nanos();
             OPEN.with(|o| {
                 let mut o = o.borrow_mut();
-                if let Some(mut inner) = o.pop() {
-                    settle(&mut inner, now);
-                }
+                let inner = o.pop();
+                // Back to the outer heap before the inner account can be dropped (and its
+                // own block freed).
+                heap::set_current(Account::heap_ptr(o.last().and_then(|c| c.account.as_ref())));
                 if let Some(outer) = o.last_mut() {
                     outer.since = now;
+                }
+                drop(o);
+                if let Some(mut inner) = inner {
+                    settle(&mut inner, now);
                 }
             });
         }
@@ -194,6 +224,79 @@ mod tests {
         assert_eq!(outer.flops(Arith::Separate), 0);
         assert_eq!(inner.flops(Arith::Separate), 7);
         assert_eq!(inner.flops(Arith::Fused), 0);
+    }
+
+    /// Calls the allocator directly (the library's tests do not install it globally).
+    fn alloc(bytes: usize) -> (*mut u8, std::alloc::Layout) {
+        use std::alloc::GlobalAlloc;
+        let layout = std::alloc::Layout::from_size_align(bytes, 8).unwrap();
+        // SAFETY: a non-zero size.
+        let p = unsafe { Counting.alloc(layout) };
+        assert!(!p.is_null());
+        (p, layout)
+    }
+
+    fn free((p, layout): (*mut u8, std::alloc::Layout)) {
+        use std::alloc::GlobalAlloc;
+        // SAFETY: allocated by `alloc` with this layout.
+        unsafe { Counting.dealloc(p, layout) }
+    }
+
+    #[test]
+    fn heap_bytes_go_to_the_innermost_open_charge_with_their_peak() {
+        let (outer, inner) = (Account::new(), Account::new());
+        let nobody = alloc(1 << 20);
+        charge(Some(&outer), || {
+            let a = alloc(1000);
+            charge(Some(&inner), || {
+                let b = alloc(5000);
+                let c = alloc(3000);
+                free(b);
+                free(c);
+                let d = alloc(2000);
+                free(d);
+            });
+            let e = alloc(500);
+            free(a);
+            free(e);
+            // Freed under no charge: nobody's.
+            charge(None, || free(alloc(7)));
+        });
+        free(nobody);
+        assert_eq!(
+            (outer.heap_peak_bytes(), outer.heap_live_bytes()),
+            (1500, 0)
+        );
+        assert_eq!(
+            (inner.heap_peak_bytes(), inner.heap_live_bytes()),
+            (8000, 0)
+        );
+    }
+
+    #[test]
+    fn heap_of_other_threads_and_reallocations_is_counted() {
+        use std::alloc::GlobalAlloc;
+        let a = Account::new();
+        charge(Some(&a), || {
+            let held = alloc(2000);
+            let acc = current();
+            std::thread::scope(|s| {
+                s.spawn(|| charge(acc.as_ref(), || free(alloc(3000))));
+            });
+            // Growing 100 to 400 bytes counts 400 live; shrinking to 50 leaves 50.
+            let (p, layout) = alloc(100);
+            // SAFETY: `p` is live with `layout`; the new sizes are non-zero.
+            let p = unsafe { Counting.realloc(p, layout, 400) };
+            assert_eq!(a.heap_live_bytes(), 2400);
+            let grown = std::alloc::Layout::from_size_align(400, 8).unwrap();
+            // SAFETY: as above.
+            let p = unsafe { Counting.realloc(p, grown, 50) };
+            assert_eq!(a.heap_live_bytes(), 2050);
+            free((p, std::alloc::Layout::from_size_align(50, 8).unwrap()));
+            free(held);
+        });
+        assert_eq!(a.heap_peak_bytes(), 5000);
+        assert_eq!(a.heap_live_bytes(), 0);
     }
 
     #[test]

@@ -2,6 +2,11 @@
 
 mod cli;
 
+/// Every heap block counted to the reproduction that allocates it, for its peak memory in a
+/// shared-pool run (`rlbook::cost`).
+#[global_allocator]
+static HEAP: rlbook::cost::Counting = rlbook::cost::Counting;
+
 fn main() -> std::process::ExitCode {
     match cli::main() {
         Ok(code) => code,

@@ -36,6 +36,8 @@ pub struct Finished {
     pub flops_fused: u64,
     /// Its matrix-product FLOPs with separate multiplies and adds.
     pub flops_separate: u64,
+    /// The most heap bytes its own work held at once, on every thread (`rlbook::cost::heap`).
+    pub peak_heap_bytes: u64,
 }
 
 /// The order to start `list` in: highest `expected` cost first; a reproduction without an
@@ -89,6 +91,7 @@ pub fn run_scheduled(
                     cpu: account.total(),
                     flops_fused: account.flops(Arith::Fused),
                     flops_separate: account.flops(Arith::Separate),
+                    peak_heap_bytes: account.heap_peak_bytes(),
                 });
                 match &outcome {
                     Ok(f) => on_finish(f),
@@ -171,6 +174,40 @@ mod tests {
         let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
         let diffs = rlbook::report::compare::compare_dirs(one.path(), two.path(), &ids).unwrap();
         assert!(diffs.is_empty(), "{diffs:?}");
+    }
+
+    /// The binary installs the counting allocator, so its tests see it: each reproduction's
+    /// peak is its own largest allocation, whatever the other held meanwhile.
+    #[test]
+    fn each_reproduction_has_its_own_heap_peak() {
+        let list: Vec<&'static Reproduction> = REGISTRY.iter().take(2).collect();
+        let mb = |id: &str| if id == list[0].id { 8 } else { 24 };
+        let done = run_scheduled(
+            &list,
+            &Ctx::default(),
+            &BTreeMap::new(),
+            Some(2),
+            |r, _| {
+                let block = vec![1u8; mb(r.id) << 20];
+                std::thread::sleep(Duration::from_millis(50));
+                Ok(PathBuf::from(format!(
+                    "{}",
+                    block.iter().map(|&b| b as usize).sum::<usize>()
+                )))
+            },
+            |_| {},
+        )
+        .unwrap();
+        for f in &done {
+            let want = (mb(f.id) << 20) as u64;
+            // The block, plus whatever else the closure and the pool allocated for it.
+            assert!(
+                f.peak_heap_bytes >= want && f.peak_heap_bytes < want + (1 << 20),
+                "{}: {}",
+                f.id,
+                f.peak_heap_bytes
+            );
+        }
     }
 
     #[test]

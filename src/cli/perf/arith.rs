@@ -125,6 +125,7 @@ mod tests {
                 flops_fused: 0,
                 flops_separate: 2_000_000_000_000,
                 peak_rss_bytes: None,
+                peak_heap_bytes: None,
                 date: "2026-01-02".into(),
             },
         );
@@ -136,6 +137,7 @@ mod tests {
                 flops_fused: 0,
                 flops_separate: 0,
                 peak_rss_bytes: Some(1 << 20),
+                peak_heap_bytes: None,
                 date: "2026-01-02".into(),
             },
         );

@@ -2,9 +2,10 @@
 //! wall time from its start to its finish, matrix-product FLOPs, peak memory), the last whole
 //! suite (`regenerate`) and the FMA peak of the machine they ran on, measured in the same run.
 //!
-//! A reproduction's peak memory is recorded only when it ran alone in its process (`rlbook run
-//! <id>`): reproductions that share a process share its memory, so `regenerate` records the
-//! suite's peak instead.
+//! Reproductions that share a process share its resident memory, so a reproduction's peak
+//! resident memory is recorded only when it ran alone in its process (`rlbook run <id>`);
+//! its peak heap, counted per reproduction by the binary's allocator (`rlbook::cost`), is
+//! recorded for every run, in `regenerate` too.
 
 use crate::cli::schedule::Finished;
 use anyhow::{Context, Result};
@@ -29,6 +30,10 @@ pub struct SectionCost {
     /// Peak resident memory of its process, where it ran alone in one (bytes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_rss_bytes: Option<u64>,
+    /// The most heap bytes its own work held at once, on every thread (absent in records
+    /// made before it was counted).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_heap_bytes: Option<u64>,
     /// The date of the run (YYYY-MM-DD).
     pub date: String,
 }
@@ -110,6 +115,7 @@ pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -
                 flops_fused: f.flops_fused,
                 flops_separate: f.flops_separate,
                 peak_rss_bytes: alone,
+                peak_heap_bytes: Some(f.peak_heap_bytes),
                 date: date.to_string(),
             },
         );
@@ -142,6 +148,7 @@ mod tests {
             cpu: Duration::from_millis(cpu),
             flops_fused: 10,
             flops_separate: 20,
+            peak_heap_bytes: cpu * 7,
         }
     }
 
@@ -169,6 +176,7 @@ mod tests {
         assert_eq!(c.sections["a"].cpu_s, 1.0);
         assert_eq!(c.sections["a"].date, "2026-01-01");
         assert_eq!(c.sections["c"].flops_separate, 20);
+        assert_eq!(c.sections["c"].peak_heap_bytes, Some(21000));
         // Alone in the process: its peak; sharing it: none.
         assert_eq!(
             c.sections["a"].peak_rss_bytes.is_some(),
