@@ -2,9 +2,10 @@
 //! whole DQN training step at batch 64 (target forward, online forward, MSE, backward, Adam),
 //! and the machine's non-FMA f32 peak as this build compiles it, to compare the step with what
 //! its FLOP count allows; one 128×64×64 matrix product with separate and with fused
-//! multiply-adds. Elements per second are FLOP/s, except in `dqn_training`: the
-//! chapter's whole DQN loop (faithful variant, 30 episodes, seed 0), whose elements are
-//! environment steps, to compare with `tools/peers/dqn_torch.py 30`.
+//! multiply-adds; the narrow output layers of A2C and DQN. Elements per second are FLOP/s,
+//! except in `dqn_training`: the chapter's whole DQN loop (faithful variant, 30 episodes,
+//! seed 0), whose elements are environment steps, to compare with
+//! `tools/peers/dqn_torch.py 30`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::RngExt;
@@ -181,6 +182,44 @@ fn matmul(c: &mut Criterion) {
     group.finish();
 }
 
+/// Narrow output layers (fused, from a bias row): A2C's per-step policy and value heads on its
+/// 256-wide trunk (batch 1) and over an episode (batch 200), and DQN's two Q-values at batch
+/// 64. Elements are FLOPs.
+fn narrow(c: &mut Criterion) {
+    let mut group = c.benchmark_group("nn_matmul_narrow");
+    group.warm_up_time(std::time::Duration::from_secs(1));
+    group.measurement_time(std::time::Duration::from_secs(2));
+    for (m, k, n) in [
+        (1, 256, 3),
+        (1, 256, 1),
+        (200, 256, 3),
+        (200, 256, 1),
+        (64, 64, 2),
+    ] {
+        let a: Vec<f32> = (0..m * k).map(|i| (i % 7) as f32 * 0.1).collect();
+        let b: Vec<f32> = (0..k * n).map(|i| (i % 5) as f32 * 0.1).collect();
+        let bias: Vec<f32> = (0..n).map(|j| j as f32).collect();
+        let mut out = vec![0.0f32; m * n];
+        group.throughput(Throughput::Elements((2 * m * k * n) as u64));
+        group.bench_function(format!("{m}x{k}x{n}"), |bench| {
+            bench.iter(|| {
+                gemm_from(
+                    Accumulate::Fused,
+                    Start::Row(&bias),
+                    m,
+                    k,
+                    n,
+                    black_box(&a),
+                    black_box(&b),
+                    &mut out,
+                );
+                black_box(&out);
+            })
+        });
+    }
+    group.finish();
+}
+
 fn dqn_training(c: &mut Criterion) {
     use rlbook::reproductions::Scale;
     use rlbook::reproductions::s13_07_2_dqn::{Config, Variant, run_one};
@@ -206,5 +245,13 @@ fn dqn_training(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, forward, dqn_step, peak, matmul, dqn_training);
+criterion_group!(
+    benches,
+    forward,
+    dqn_step,
+    peak,
+    matmul,
+    narrow,
+    dqn_training
+);
 criterion_main!(benches);

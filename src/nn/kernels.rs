@@ -10,6 +10,8 @@
 
 use super::Scalar;
 
+mod narrow;
+
 /// Columns per register tile of the products.
 const NT: usize = 16;
 
@@ -59,9 +61,12 @@ pub enum Start<'a, T> {
 /// `b` row-major `k × n` and `c` row-major `m × n`, each product added as `acc` says;
 /// [`Start::Current`] starts from the value in `c`, i.e. `c += a·b`.
 ///
-/// Order: each `c[r][j]` starts from `start` and adds the products for `k = 0, 1, …` one at a
-/// time, on every path (four- and two-row tiles, the odd last row, the columns left over after
-/// the 16-wide tiles). A dense layer's forward pass (`a` = inputs, `b` = weights stored
+/// Order, fixed by the shape and the same on every path: with more than one column (or
+/// `k > 512`), each `c[r][j]` starts from `start` and adds the products for `k = 0, 1, …` one
+/// at a time (four- and two-row tiles, the odd last row, the columns left over after the
+/// 16-wide tiles); with one column (a one-output layer), the products are summed in eight
+/// interleaved partial sums, `k mod 8`, added pairwise and then to `start` (see
+/// `kernels::narrow`), so that the output is not one chain of dependent additions. A dense layer's forward pass (`a` = inputs, `b` = weights stored
 /// input-major, from the bias), its input gradient (`a` = output gradients, `b` = weights
 /// transposed, from zero) and its bias gradient (`a` = a row of ones) use this kernel, its
 /// weight gradient [`gemm_at_acc`]. Outputs along `j` are independent and vectorise without
@@ -93,7 +98,9 @@ pub fn gemm_from<T: Scalar>(
 }
 
 /// `c[r][j] += Σ_k a[k][r] · b[k][j]`: [`gemm_from`] from [`Start::Current`] with the left
-/// operand given transposed (`a` row-major `k × m`), in the same order. The weight gradient of a dense layer is this
+/// operand given transposed (`a` row-major `k × m`), every output adding its terms one at a
+/// time in increasing `k` whatever its shape (the outputs along `r` are many and contiguous
+/// in `a`, so they vectorise as they are). The weight gradient of a dense layer is this
 /// product with `a` = the layer's inputs (`batch × inputs`) and `b` = its output gradients, so
 /// it needs no transposed copy of the inputs.
 pub fn gemm_at_acc<T: Scalar>(
@@ -209,10 +216,30 @@ fn gemm_body<T: Scalar, const FUSED: bool>(p: Product<'_, T>, c: &mut [T]) {
     }
 }
 
-/// The kernel for `a` row-major `m × k` (`A_T` false) or row-major `k × m` (`A_T` true); one
-/// instance per layout so that each walks `a` with plain iterators.
+/// The kernel for `a` row-major `m × k` (`A_T` false) or row-major `k × m` (`A_T` true): a
+/// row-major product of [`narrow::MAX_N`] column in the split order of [`narrow`],
+/// every other product in sequence ([`gemm_sequential`]).
 #[inline(always)]
 fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
+    start: Start<'_, T>,
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[T],
+    b: &[T],
+    c: &mut [T],
+) {
+    if !A_T && narrow::takes(k, n) {
+        narrow::gemm::<T, FUSED>(start, m, k, n, &a[..m * k], &b[..k * n], c);
+    } else {
+        gemm_sequential::<T, FUSED, A_T>(start, m, k, n, a, b, c)
+    }
+}
+
+/// Every output summed one term after another, in increasing `k`; one instance per layout so
+/// that each walks `a` with plain iterators.
+#[inline(always)]
+fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool>(
     start: Start<'_, T>,
     m: usize,
     k: usize,
@@ -226,7 +253,7 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
         // same terms in the same order per output, but through the 16-wide column tiles, where
         // the outputs vectorise, instead of the narrow path below. (A single-output head's
         // weight gradient.)
-        gemm_layout::<T, FUSED, false>(start, 1, k, m, b, a, c);
+        gemm_sequential::<T, FUSED, false>(start, 1, k, m, b, a, c);
         return;
     }
     let a = &a[..m * k];
@@ -436,6 +463,31 @@ mod tests {
         c
     }
 
+    /// The order [`gemm_from`] promises: [`naive`] for wide products, the split sums of
+    /// [`narrow`] for narrow ones.
+    fn rows_reference(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: &[f64],
+        b: &[f64],
+        c0: &[f64],
+        fused: bool,
+    ) -> Vec<f64> {
+        if !narrow::takes(k, n) {
+            return naive(m, k, n, a, b, c0, fused);
+        }
+        let mut c = c0.to_vec();
+        for r in 0..m {
+            for j in 0..n {
+                let col: Vec<f64> = (0..k).map(|kk| b[kk * n + j]).collect();
+                c[r * n + j] =
+                    narrow::reference(&a[r * k..(r + 1) * k], &col, c0[r * n + j], fused);
+            }
+        }
+        c
+    }
+
     #[test]
     fn every_product_counts_two_flops_per_term_of_its_kind() {
         use crate::cost::{Account, Arith, charge};
@@ -473,10 +525,18 @@ mod tests {
     }
 
     #[test]
-    fn gemm_matches_the_sequential_sum_bit_for_bit_on_every_path() {
+    fn gemm_matches_its_order_bit_for_bit_on_every_path() {
         // Sizes that hit the 2-row tile, the odd-row tile, the column remainder with its
-        // eight-row blocks and its leftover rows.
+        // eight-row blocks and its leftover rows; the narrow products' row blocks, single
+        // rows and remainders of k; a narrow product too long for the narrow path.
         for &(m, k, n) in &[
+            (7, 67, 3),
+            (5, 13, 4),
+            (64, 64, 2),
+            (9, 8, 1),
+            (2, 3, 1),
+            (3, 600, 2),
+            (6, 17, 5),
             (1, 3, 2),
             (1, 9, 64),
             (1, 7, 250),
@@ -502,16 +562,22 @@ mod tests {
                 } else {
                     Accumulate::Separate
                 };
-                let want = naive(m, k, n, &a, &b, &c0, fused);
+                let want = rows_reference(m, k, n, &a, &b, &c0, fused);
                 let mut c = c0.clone();
                 gemm_from(acc, Start::Current, m, k, n, &a, &b, &mut c);
                 assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
-                // The same product with `a` handed over transposed.
+                // The same product with `a` handed over transposed: in sequence, whatever
+                // the shape.
                 let mut at = Vec::new();
                 transpose(&a, m, k, &mut at);
                 let mut c = c0.clone();
                 gemm_at_acc(acc, m, k, n, &at, &b, &mut c);
-                assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
+                let sequential = naive(m, k, n, &a, &b, &c0, fused);
+                assert!(
+                    c.iter()
+                        .zip(&sequential)
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+                );
                 // Starting from +0 or from a bias row is starting from a c filled with them,
                 // whatever c held.
                 let bias: Vec<f64> = (0..n).map(|j| j as f64 * 0.3 - 1.0).collect();
@@ -519,7 +585,7 @@ mod tests {
                 for (start, c_init) in
                     [(Start::Zero, vec![0.0; m * n]), (Start::Row(&bias), filled)]
                 {
-                    let want = naive(m, k, n, &a, &b, &c_init, fused);
+                    let want = rows_reference(m, k, n, &a, &b, &c_init, fused);
                     let mut c = vec![f64::NAN; m * n];
                     gemm_from(acc, start, m, k, n, &a, &b, &mut c);
                     assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
@@ -540,6 +606,54 @@ mod tests {
                     assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
                 }
             }
+        }
+    }
+
+    #[test]
+    fn narrow_f32_products_are_split_sums_on_the_dispatched_path() {
+        // A value head's shape over a batch and at one step, and a remainder of k.
+        for (m, k, n) in [(64, 256, 1), (1, 64, 1), (13, 61, 1)] {
+            let a: Vec<f32> = (0..m * k)
+                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 31.0)
+                .collect();
+            let b: Vec<f32> = (0..k * n)
+                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 17.0)
+                .collect();
+            let bias: Vec<f32> = (0..n).map(|j| j as f32 * 0.3 - 1.0).collect();
+            let mut c = vec![f32::NAN; m * n];
+            gemm_from(
+                Accumulate::Fused,
+                Start::Row(&bias),
+                m,
+                k,
+                n,
+                &a,
+                &b,
+                &mut c,
+            );
+            let mut differs = false;
+            for r in 0..m {
+                for j in 0..n {
+                    let mut s = [0.0f32; narrow::LANES];
+                    let mut one_by_one = bias[j];
+                    for kk in 0..k {
+                        let (x, y) = (a[r * k + kk], b[kk * n + j]);
+                        s[kk % narrow::LANES] = x.mul_add(y, s[kk % narrow::LANES]);
+                        one_by_one = x.mul_add(y, one_by_one);
+                    }
+                    let want = bias[j]
+                        + (((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])));
+                    assert_eq!(
+                        c[r * n + j].to_bits(),
+                        want.to_bits(),
+                        "{m}x{k}x{n} ({r}, {j})"
+                    );
+                    differs |= want != one_by_one;
+                }
+            }
+            // Sums of 61 to 256 terms in another order round differently somewhere, or this
+            // is not the split order.
+            assert!(differs || m < 3, "{m}x{k}x{n}");
         }
     }
 

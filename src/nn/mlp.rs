@@ -280,7 +280,9 @@ impl<T: Scalar> Mlp<T> {
     /// Forward pass of `batch` rows of `x` (`batch × inputs`, row-major), recorded on `tape`;
     /// returns the output (`batch × outputs`).
     ///
-    /// Each output is `bias + Σ_i x_i·w_io` summed in increasing `i`, then the activation.
+    /// Each output is `bias + Σ_i x_i·w_io`, then the activation; the sum runs in increasing
+    /// `i`, or for a layer of one output in eight interleaved partial sums
+    /// ([`gemm_from`]'s order).
     ///
     /// # Panics
     /// If `x.len() != batch · inputs` (a shape bug in the caller).
@@ -323,8 +325,9 @@ impl<T: Scalar> Mlp<T> {
     /// `dinput` is given, writes dL/d(input) into it (`batch × inputs`).
     ///
     /// Orders: the weight gradient `[i][o]` adds `x_bi·δ_bo` for `b = 0, 1, …` onto its current
-    /// value; the bias gradient likewise; the input gradient `[b][i]` sums `δ_bo·w_io` for
-    /// `o = 0, 1, …` from zero.
+    /// value; the bias gradient likewise, except that a layer of one output sums
+    /// over `b` in [`gemm_from`]'s eight partial sums; the input gradient `[b][i]` sums
+    /// `δ_bo·w_io` for `o = 0, 1, …` from zero (in the partial sums, for one input).
     ///
     /// # Panics
     /// On shape mismatches (a bug in the caller), or if `tape` holds no forward pass of this
@@ -369,8 +372,8 @@ impl<T: Scalar> Mlp<T> {
                 gw,
             );
             // db[o] += Σ_b δ[b][o] as the product 1ᵀ·δ: each term 1·δ is exact, so this is
-            // the plain sum over b in order (fused or not), with the sums held in registers
-            // across the rows instead of stored and reloaded for each row.
+            // a plain sum over b (fused or not) in the product's order, with the sums held in
+            // registers across the rows instead of stored and reloaded for each row.
             tape.ones.resize(batch, T::ONE);
             gemm_from(
                 self.accumulate,
@@ -385,8 +388,8 @@ impl<T: Scalar> Mlp<T> {
             let need_dx = l > 0 || dinput.is_some();
             if need_dx {
                 prev.resize(batch * layer.inputs, T::ZERO);
-                // dx[b][i] = Σ_o δ[b][o] w[i][o], summed over o in order: the same kernel on
-                // the weights transposed to output-major (PyTorch's layout).
+                // dx[b][i] = Σ_o δ[b][o] w[i][o], summed over o in the product's order: the
+                // same kernel on the weights transposed to output-major (PyTorch's layout).
                 transpose(
                     &self.params[layer.w..layer.b],
                     layer.inputs,
