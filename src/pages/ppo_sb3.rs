@@ -154,12 +154,12 @@ mod tests {
 
     #[test]
     fn a_final_value_is_the_last_logged_one_of_each_run() {
-        let t = CsvTable {
-            name: "progress".into(),
-            columns: ["config", "seed", "timesteps", "ep_rew_mean"]
+        let t = CsvTable::new(
+            "progress",
+            ["config", "seed", "timesteps", "ep_rew_mean"]
                 .map(String::from)
                 .to_vec(),
-            rows: [
+            [
                 ["A", "0", "10", "1"],
                 ["A", "0", "20", "2"],
                 ["A", "1", "20", "5"],
@@ -168,7 +168,7 @@ mod tests {
             .iter()
             .map(|r| r.map(String::from).to_vec())
             .collect(),
-        };
+        );
         assert_eq!(
             finals(&t).unwrap(),
             vec![("A".to_string(), 2.0), ("A".to_string(), 5.0)]
