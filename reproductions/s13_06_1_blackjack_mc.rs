@@ -231,6 +231,43 @@ pub fn agreement(policy: &[usize], r: &Reference) -> usize {
         .count()
 }
 
+/// The numbers the two value heat maps draw, one row per state the player acts in (sums 4 to 21
+/// without a usable ace, 12 to 21 with one): the corrected loop's `max_a Q` on seed 0 and the
+/// exact `V*` of the same state.
+fn seed0_values(corrected: &McRun, r: &Reference) -> Table {
+    let mut table = Table::new(
+        "seed0_values",
+        &[
+            "usable_ace",
+            "player_sum",
+            "dealer_showing",
+            "corrected_max_q",
+            "optimal_v",
+        ],
+    );
+    for ace in [false, true] {
+        let lo = if ace { 12 } else { 4 };
+        for s in lo..=21u8 {
+            for d in 1..=10u8 {
+                let o = BlackjackObs {
+                    player_sum: s,
+                    dealer_showing: d,
+                    usable_ace: ace,
+                };
+                let optimal = BlackjackModel::index(o, false).map_or(0.0, |i| r.v[i]);
+                table.push(vec![
+                    usize::from(ace).into(),
+                    usize::from(s).into(),
+                    usize::from(d).into(),
+                    corrected.mc.value(o).into(),
+                    optimal.into(),
+                ]);
+            }
+        }
+    }
+    table
+}
+
 fn panel(
     title: &str,
     ace: bool,
@@ -512,6 +549,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.table(policy_csv);
     report.table(per_seed);
     report.table(curves);
+    report.table(seed0_values(&seed0_runs[1], &r));
     report.text(
         "results.md",
         markdown_table(

@@ -313,6 +313,32 @@ fn policy_figure(q: &QTable, title: &str) -> Result<String> {
     plot::grid(N, N, title, &cells)
 }
 
+/// The learned Q tables of seed 0 that the two policy figures draw, one row per (learner,
+/// state, action), with the state's coordinates as in `exact_q.csv` and whether the action is
+/// the one the figure's arrow shows (the greedy choice, ties to the lowest action).
+fn seed0_q_table(baseline: &QTable, shaped: &QTable) -> Table {
+    let mut table = Table::new(
+        "seed0_q",
+        &["learner", "state", "x", "y", "action", "q", "greedy"],
+    );
+    for (learner, q) in [("baseline", baseline), ("shaped", shaped)] {
+        for s in 0..N * N {
+            for a in 0..4 {
+                table.push(vec![
+                    learner.into(),
+                    Cell::from(s),
+                    (s / N).into(),
+                    (s % N).into(),
+                    a.into(),
+                    q.get(s, a).into(),
+                    (q.greedy(s) == a).into(),
+                ]);
+            }
+        }
+    }
+    table
+}
+
 /// Runs 13.9.3.
 pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut cfg = config(ctx.scale);
@@ -530,6 +556,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.table(curves);
     report.table(exact_table);
     report.table(per_seed);
+    report.table(seed0_q_table(&base0.q, &shaped0.q));
     report.text("summary.md", md);
     report.figure(
         "returns",
