@@ -988,26 +988,58 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "training stops after the first rollout that reaches the step budget, so {config.A.total_timesteps} becomes {config.A.rollouts} × {config.rollout_size} = {ours.A.timesteps} steps and {config.B.total_timesteps} becomes {config.B.rollouts} × {config.rollout_size} = {ours.B.timesteps}.",
         Check::Exact { value: rollout_gap, reference: 0.0, tol: 0.0 },
     );
-    c.add(
-        "train_a_agrees",
-        "In A it agrees within ±{compare.train_margin} reward units: ours {ours.A.final}, SB3's {sb3.A.final}, a difference of {diff.A.final90:estimate} with a 90% interval of [{diff.A.final90:low}, {diff.A.final90:high}] (two one-sided tests at the 5% level).",
-        Check::Equivalent { a: col(&sides[0].1.finals), b: col(&sides[0].2.finals), margin: TRAIN_MARGIN },
-    );
+    // Which sentence holds depends on the draw of seeds: agreement within the margin when the
+    // Welch 90% interval of the difference lies inside it (what two one-sided tests at 5% need),
+    // otherwise the statement that the interval reaches past it.
+    let a_final90 = welch_difference(&col(&sides[0].1.finals), &col(&sides[0].2.finals), 0.90)?.0;
+    let a_reach = a_final90.low.abs().max(a_final90.high.abs());
+    if a_reach < TRAIN_MARGIN {
+        c.add(
+            "train_a_agrees",
+            "In A it agrees within ±{compare.train_margin} reward units: ours {ours.A.final}, SB3's {sb3.A.final}, a difference of {diff.A.final90:estimate} with a 90% interval of [{diff.A.final90:low}, {diff.A.final90:high}] (two one-sided tests at the 5% level).",
+            Check::Equivalent { a: col(&sides[0].1.finals), b: col(&sides[0].2.finals), margin: TRAIN_MARGIN },
+        );
+    } else {
+        c.add(
+            "train_a_agrees",
+            "In A the difference is {diff.A.final90:estimate} (ours {ours.A.final}, SB3's {sb3.A.final}), but its 90% interval, [{diff.A.final90:low}, {diff.A.final90:high}], reaches past ±{compare.train_margin} reward units, so these seeds do not establish agreement within that margin (two one-sided tests at the 5% level would need the interval inside it).",
+            Check::Compare { left: a_reach, rel: Rel::AtLeast, right: TRAIN_MARGIN },
+        );
+    }
     c.add(
         "train_b_undecided",
         "In B the difference, {diff.B.final}, is not significant (Welch p = {diff.B.final_p}): ours {ours.B.final}, SB3's {sb3.B.final}.",
         Check::Compare { left: diffs[2], rel: Rel::Greater, right: ALPHA },
     );
-    c.add(
-        "b_low_seeds",
-        "In B, {sb3.B.below_ours} of SB3's {sb3.B.below_ours:n} seeds end below our lowest ({ours.B.final_min}): seed {sb3.B.low0.seed} at an `ep_rew_mean` of {sb3.B.low0.final} (it evaluates at {sb3.B.low0.eval}) and seed {sb3.B.low1.seed} at {sb3.B.low1.final} ({sb3.B.low1.eval}).",
-        Check::Count { k: low.len() as u64, n: sb3_b.finals.len() as u64, at_least: 2, at_most: 2 },
-    );
-    c.add(
-        "b_spread_from_low_seeds",
-        "They make SB3's interval in B wide: without them its standard deviation over seeds falls from {sb3.B.final_sd} to {sb3.B.final_sd_rest}, below ours ({ours.B.final_sd}).",
-        Check::Compare { left: stats::std_dev(&sb3_b_rest), rel: Rel::Less, right: stats::std_dev(&col(&ours_b.finals)) },
-    );
+    let sb3_b_sd = stats::std_dev(&col(&sb3_b.finals));
+    let spread = Check::Compare {
+        left: stats::std_dev(&sb3_b_rest),
+        rel: Rel::Less,
+        right: 0.5 * sb3_b_sd,
+    };
+    if low.len() == 1 {
+        c.add(
+            "b_low_seeds",
+            "In B, {sb3.B.below_ours} of SB3's {sb3.B.below_ours:n} seeds ends below our lowest ({ours.B.final_min}): seed {sb3.B.low0.seed}, at an `ep_rew_mean` of {sb3.B.low0.final} (it evaluates at {sb3.B.low0.eval}).",
+            Check::Count { k: low.len() as u64, n: sb3_b.finals.len() as u64, at_least: 1, at_most: 1 },
+        );
+        c.add(
+            "b_spread_from_low_seeds",
+            "That seed alone makes SB3's interval in B wide: without it the standard deviation over SB3's seeds falls from {sb3.B.final_sd} to {sb3.B.final_sd_rest}, less than half (ours: {ours.B.final_sd}).",
+            spread,
+        );
+    } else {
+        c.add(
+            "b_low_seeds",
+            "In B, {sb3.B.below_ours} of SB3's {sb3.B.below_ours:n} seeds end below our lowest ({ours.B.final_min}): seed {sb3.B.low0.seed} at an `ep_rew_mean` of {sb3.B.low0.final} (it evaluates at {sb3.B.low0.eval}) and seed {sb3.B.low1.seed} at {sb3.B.low1.final} ({sb3.B.low1.eval}).",
+            Check::Count { k: low.len() as u64, n: sb3_b.finals.len() as u64, at_least: 2, at_most: 2 },
+        );
+        c.add(
+            "b_spread_from_low_seeds",
+            "They make SB3's interval in B wide: without them the standard deviation over SB3's seeds falls from {sb3.B.final_sd} to {sb3.B.final_sd_rest}, less than half (ours: {ours.B.final_sd}).",
+            spread,
+        );
+    }
     c.add(
         "eval_a_undecided",
         "A: ours {ours.A.eval}, SB3's {sb3.A.eval}, a difference of {diff.A.eval} (Welch p = {diff.A.eval_p}, not below {compare.alpha}).",

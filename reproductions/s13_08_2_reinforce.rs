@@ -1069,15 +1069,25 @@ pub fn derive(s: &Section) -> Result<Derived> {
         // Holm's first step multiplies the smallest p by the number of comparisons.
         Check::Compare { left: 0.5f64.powi(n as i32) * counts.len() as f64, rel: Rel::Less, right: crate::report::claims::ALPHA },
     );
-    c.add(
-        "corrected_gap_below_mdd",
-        "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is at least the first: a gap of that size is one that ten seeds find at least four times in five.",
-        Check::Compare { left: cf_gap, rel: Rel::AtLeast, right: cf_mdd },
-    );
+    // The two sentences state where the observed gaps fall against what ten seeds detect; which
+    // side they fall on depends on the draw of seeds, so the sentence follows the data.
+    if cf_gap >= cf_mdd {
+        c.add(
+            "corrected_gap_below_mdd",
+            "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is at least the first: a gap of that size is one that ten seeds find at least four times in five.",
+            Check::Compare { left: cf_gap, rel: Rel::AtLeast, right: cf_mdd },
+        );
+    } else {
+        c.add(
+            "corrected_gap_below_mdd",
+            "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is below the first: ten seeds find a gap of that size less often than four times in five.",
+            Check::Compare { left: cf_gap, rel: Rel::Less, right: cf_mdd },
+        );
+    }
     c.add(
         "bootstrapped_gap_below_mdd",
-        "The gap between `bootstrapped` and `corrected`, {bootstrapped_vs_corrected.eval_gap}, is less than half the second; at that gap and spread a new set of ten seeds would establish it with probability about {power.bootstrapped_vs_corrected.eval.at_gap}, and the larger gap between `corrected` and `faithful` with probability about {power.corrected_vs_faithful.eval.at_gap}.",
-        Check::Compare { left: bc_gap, rel: Rel::Less, right: 0.5 * bc_mdd },
+        "The gap between `bootstrapped` and `corrected`, {bootstrapped_vs_corrected.eval_gap}, is below the second; at that gap and spread a new set of ten seeds would establish it with probability about {power.bootstrapped_vs_corrected.eval.at_gap}, and the gap between `corrected` and `faithful` with probability about {power.corrected_vs_faithful.eval.at_gap}.",
+        Check::Compare { left: bc_gap, rel: Rel::Less, right: bc_mdd },
     );
     c.add(
         "faithful_like_chapter",

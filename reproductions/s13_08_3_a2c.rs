@@ -853,11 +853,23 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "Paired by seed, the faithful agent's greedy success is higher than the corrected one's ({faithful.greedy_success} against {corrected.greedy_success}, exact sign-flip test),",
         Check::Greater { a: f.greedy.clone(), b: c0.greedy.clone(), shift: 0.0, paired: true },
     );
-    c.add(
-        "fix_worse_share",
-        "and so is its share of training episodes at the flag over the last {config.tail_episodes} ({faithful.tail_share} against {corrected.tail_share}).",
-        Check::Greater { a: f.tail_share.clone(), b: c0.tail_share.clone(), shift: 0.0, paired: true },
-    );
+    // Whether ten paired seeds establish the second order depends on the draw; the sentence
+    // says which (the unadjusted one-sided p decides "not established", which Holm's
+    // adjustment could only raise).
+    let share_p = crate::stats::onesided::paired_greater(&f.tail_share, &c0.tail_share).p;
+    if share_p < crate::report::claims::ALPHA {
+        c.add(
+            "fix_worse_share",
+            "and so is its share of training episodes at the flag over the last {config.tail_episodes} ({faithful.tail_share} against {corrected.tail_share}).",
+            Check::Greater { a: f.tail_share.clone(), b: c0.tail_share.clone(), shift: 0.0, paired: true },
+        );
+    } else {
+        c.add(
+            "fix_worse_share",
+            "and its share of training episodes at the flag over the last {config.tail_episodes} is higher on average too ({faithful.tail_share} against {corrected.tail_share}), though ten paired seeds do not establish that order.",
+            Check::Compare { left: share_p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+        );
+    }
     c.add(
         "shielded_head_moves_more",
         "`shielded-trunk` tests that and refutes it: with the critic kept out of the trunk, the value head moves more in every seed than in any corrected seed ({shielded_trunk.head_change_min}–{shielded_trunk.head_change_max}), and the agent reaches the flag in only {shielded_trunk.training_successes} training episodes, in {shielded_trunk.seeds_reaching} seeds, none after episode {shielded_trunk.last_success}.",
