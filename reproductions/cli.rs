@@ -52,6 +52,15 @@ pub fn values() -> Vec<Value> {
 mod tests {
     use super::*;
 
+    /// "Reproducing this book" says the bound on `--seeds` is 13.6.2's default number of runs,
+    /// and that 13.9.1's default is more than the bound.
+    #[test]
+    fn the_seed_bound_against_the_defaults_the_book_names() {
+        use super::super::{MAX_SEEDS, Scale, s13_06_2_td, s13_09_1_bandit};
+        assert_eq!(MAX_SEEDS, s13_06_2_td::config().runs);
+        assert!(s13_09_1_bandit::config(Scale::Full).runs > MAX_SEEDS);
+    }
+
     #[test]
     fn every_value_is_a_number_and_the_seed_bound_is_exact() {
         let vs = values();
