@@ -313,7 +313,7 @@ fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Optio
         return None;
     }
     let mut table = String::from(
-        "| work (one thread) | chapter's Python | rlbook | speed-up |\n|---|---|---|---|\n",
+        "| work (one thread) | chapter's Python | rlbook | speed-up (separate sittings) |\n|---|---|---|---|\n",
     );
     for row in rows {
         let (ours, theirs) = m.pair(row.bench).unwrap_or_else(|| {
@@ -327,6 +327,17 @@ fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Optio
             fmt_time(theirs),
             fmt_time(ours),
             fmt_ratio(theirs / ours),
+        );
+    }
+    // The two timings above come from different sittings (criterion's median against the peer
+    // script's own timer); where the section's loops were also timed as whole processes in one
+    // alternating run, that is the comparison to trust, so the page states it beside them.
+    if let Some(p) = m.pairs.get(id) {
+        let _ = writeln!(
+            table,
+            "\nTimed side by side as whole processes in one run ({} alternating rounds, CPU time, one thread each): {}, the median ratio with its range.",
+            p.rounds,
+            p.ratio_cell(),
         );
     }
     Some(table)
