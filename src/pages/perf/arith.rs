@@ -22,7 +22,7 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         .collect();
     let _ = write!(
         md,
-        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent 256-bit fused multiply-add chains on one core (`rlbook::nn::peak`), measured by the same run: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound is the time both cores would need at the peak. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
+        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent 256-bit fused multiply-add chains on one core (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound is the time both cores would need at the peak. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
         peak.map_or("–".into(), |p| format!(
             "{} GFLOP/s per core",
             sig3(p / 1e9)
@@ -173,7 +173,7 @@ mod tests {
     fn absent_measurements_are_listed() {
         let (md, missing) = section(Some(&Costs::default()));
         assert_eq!(missing.len(), 3, "{missing:?}");
-        assert!(md.contains("measured by the same run: –"), "{md}");
+        assert!(md.contains("`rlbook regenerate`: –"), "{md}");
         let (md, missing) = section(None);
         assert!(
             missing.is_empty() && md.contains("`rlbook regenerate`"),

@@ -335,8 +335,10 @@ fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Optio
     if let Some(p) = m.pairs.get(id) {
         let _ = writeln!(
             table,
-            "\nTimed side by side as whole processes in one run ({} alternating rounds, CPU time, one thread each): {}, the median ratio with its range.",
+            "\nTimed side by side as whole processes in one run ({} alternating rounds, CPU time, one thread each, on {} on {}): {}, the median ratio with its range.",
             p.rounds,
+            p.cpu,
+            p.date,
             p.ratio_cell(),
         );
     }
