@@ -230,10 +230,22 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     )
     .replace("LONG", &cfg.long_pulls.to_string());
     for &s in &cfg.strategies {
-        let runs = seeds::Grid::new(s.name(), ctx.seed, &[s], cfg.runs)
-            .collect(|&s, r| run_one(&cfg, s, r.seed, cfg.pulls, 1))?
-            .remove(0);
-        let b = bands(&runs);
+        // Each short run is folded into the bands as it arrives and kept only as its final
+        // regret and best-arm share: its regret curve (one number per pull) goes to the bands'
+        // spool, so memory does not grow with the number of runs.
+        let mut short_bands = stats::CurveBands::new()?;
+        let mut finals: Vec<f64> = Vec::with_capacity(cfg.runs);
+        let mut shares: Vec<f64> = Vec::with_capacity(cfg.runs);
+        seeds::Grid::new(s.name(), ctx.seed, &[s], cfg.runs).run(
+            |&s, r| run_one(&cfg, s, r.seed, cfg.pulls, 1),
+            |_, _, run| {
+                short_bands.push(&run.regret)?;
+                finals.push(*run.regret.last().unwrap_or(&0.0));
+                shares.push(run.best_share);
+                Ok(())
+            },
+        )?;
+        let b = short_bands.finish()?;
         for (i, iv) in b.iter().enumerate() {
             regret_table.push(vec![
                 s.name().into(),
@@ -257,17 +269,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     .collect(),
             ),
         });
-        let finals: Vec<f64> = runs
-            .iter()
-            .map(|r| *r.regret.last().unwrap_or(&0.0))
-            .collect();
-        let shares: Vec<f64> = runs.iter().map(|r| r.best_share).collect();
-        for (i, r) in runs.iter().enumerate() {
+        for (i, (&regret, &share)) in finals.iter().zip(&shares).enumerate() {
             per_run.push(vec![
                 s.name().into(),
                 (rng::run_seed(ctx.seed, i) as usize).into(),
-                finals[i].into(),
-                r.best_share.into(),
+                regret.into(),
+                share.into(),
             ]);
         }
         let final_ci = super::common::ci(&finals);
