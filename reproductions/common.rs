@@ -8,17 +8,29 @@ use crate::stats::{self, Interval};
 use serde_json::{Value as Json, json};
 
 /// Mean of one number per seed and its 95% interval as `{mean, low, high, n, method}`, by the
-/// estimator the validity table allows at that n (`low`/`high` null where it allows none).
+/// estimator the validity table allows at that n for the shape of the numbers
+/// ([`number_shape`]; `low`/`high` null where it allows none).
 pub fn ci_json(xs: &[f64]) -> Json {
-    let (ci, method) = ci_with_method(xs, Shape::Continuous);
+    let (ci, method) = ci_with_method(xs, number_shape(xs));
     json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len(), "method": method})
 }
 
 /// The 95% interval over seeds of a per-seed return, count or rate that the validity table
-/// allows for continuous numbers (NaN ends where it allows none). A count that is zero in every
-/// seed is a count, not a success flag, so the shape is not read from the data here.
+/// allows for the shape of the numbers ([`number_shape`]; NaN ends where it allows none).
 pub fn ci(xs: &[f64]) -> Interval {
-    ci_with_method(xs, Shape::Continuous).0
+    ci_with_method(xs, number_shape(xs)).0
+}
+
+/// The shape of per-seed returns, counts or rates as the data show it ([`Shape::of`]), except
+/// that numbers that happen to be 0 or 1 are not read as success flags: a count that is zero in
+/// every seed is one value (a point mass), and counts of 0 and 1 are two values (two-point).
+/// Success flags take [`share_ci`] instead.
+pub fn number_shape(xs: &[f64]) -> Shape {
+    match Shape::of(xs) {
+        Shape::Binary if xs.iter().all(|&x| x == xs[0]) => Shape::PointMass,
+        Shape::Binary => Shape::TwoPoint,
+        shape => shape,
+    }
 }
 
 /// [`ci`] for a per-seed share in [0, 1]: where every seed's share is 0 or 1 (each seed succeeds
@@ -427,4 +439,39 @@ pub fn power_settings() -> Vec<Value> {
             0,
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_of_zero_and_one_are_not_success_flags() {
+        assert_eq!(number_shape(&[0.0; 10]), Shape::PointMass);
+        assert_eq!(number_shape(&[-13.0; 10]), Shape::PointMass);
+        let zero_or_one: Vec<f64> = (0..10).map(|i| f64::from(i % 3 == 0)).collect();
+        assert_eq!(number_shape(&zero_or_one), Shape::TwoPoint);
+        let returns: Vec<f64> = (0..10).map(|i| -20.0 + f64::from(i) * 1.5).collect();
+        assert_eq!(number_shape(&returns), Shape::Continuous);
+    }
+
+    #[test]
+    fn summaries_refuse_intervals_where_the_values_would() {
+        // A constant or two-valued column used to get a Student-t interval of zero width or one
+        // reaching past the values' range; now both are refused and say why.
+        for xs in [vec![0.0; 20], [vec![1.0; 19], vec![0.99]].concat()] {
+            let i = ci(&xs);
+            assert!(i.low.is_nan() && i.high.is_nan(), "{xs:?} -> {i:?}");
+            let j = ci_json(&xs);
+            assert!(j["low"].is_null(), "{j}");
+            assert!(
+                j["method"].as_str().unwrap().starts_with("no interval"),
+                "{j}"
+            );
+        }
+        let returns: Vec<f64> = (0..20).map(|i| -20.0 + f64::from(i) * 1.5).collect();
+        let i = ci(&returns);
+        assert!(i.low < i.mean && i.mean < i.high);
+        assert_eq!(ci_json(&returns)["method"], "Student-t 95% interval");
+    }
 }

@@ -338,33 +338,26 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             super::common::ci(&ret_of(&removed)),
         );
         let no_fall = total_falls.iter().filter(|&&f| f == 0.0).count();
+        let fmt = |ci: &stats::Interval| super::common::fmt_ci(ci, 1);
         md += &format!(
-            "| {name} | {:.1} [{:.1}, {:.1}] | {no_fall} of {} | {:.1} [{:.1}, {:.1}] | {:.1} [{:.1}, {:.1}], goal in {:.0}% | {:.1} [{:.1}, {:.1}], goal in {:.0}% |\n",
-            f_ci.mean,
-            f_ci.low,
-            f_ci.high,
+            "| {name} | {} | {no_fall} of {} | {} | {}, goal in {:.0}% | {}, goal in {:.0}% |\n",
+            fmt(&f_ci),
             cfg.seeds,
-            r_ci.mean,
-            r_ci.low,
-            r_ci.high,
-            d_ci.mean,
-            d_ci.low,
-            d_ci.high,
+            fmt(&r_ci),
+            fmt(&d_ci),
             100.0 * goal_share(&deployed),
-            x_ci.mean,
-            x_ci.low,
-            x_ci.high,
+            fmt(&x_ci),
             100.0 * goal_share(&removed),
         );
         per_variant.insert(
             name.to_string(),
             json!({
-                "falls_in_training": f_ci,
+                "falls_in_training": super::common::ci_json(&total_falls),
                 "seeds_without_a_fall": no_fall,
-                "mean_training_return": r_ci,
-                "greedy_return_as_deployed": d_ci,
+                "mean_training_return": super::common::ci_json(&mean_return),
+                "greedy_return_as_deployed": super::common::ci_json(&ret_of(&deployed)),
                 "greedy_reaches_goal_as_deployed": goal_share(&deployed),
-                "greedy_return_shield_removed": x_ci,
+                "greedy_return_shield_removed": super::common::ci_json(&ret_of(&removed)),
                 "greedy_reaches_goal_shield_removed": goal_share(&removed),
             }),
         );

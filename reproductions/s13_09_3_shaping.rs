@@ -483,30 +483,31 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             super::common::ci(&first_steps),
             super::common::ci(&optimal_share),
         );
+        let percent = if o_ci.low.is_nan() {
+            format!("{:.0}% [no valid interval]", 100.0 * o_ci.mean)
+        } else {
+            format!(
+                "{:.0}% [{:.0}, {:.0}]",
+                100.0 * o_ci.mean,
+                100.0 * o_ci.low,
+                100.0 * o_ci.high
+            )
+        };
         md += &format!(
-            "| {name} | {:.2} [{:.2}, {:.2}] | {:.2} [{:.2}, {:.2}] | {:.1} [{:.1}, {:.1}] | {:.0} | {:.0}% [{:.0}, {:.0}] |\n",
-            r_ci.mean,
-            r_ci.low,
-            r_ci.high,
-            s_ci.mean,
-            s_ci.low,
-            s_ci.high,
-            f_ci.mean,
-            f_ci.low,
-            f_ci.high,
+            "| {name} | {} | {} | {} | {:.0} | {percent} |\n",
+            super::common::fmt_ci(&r_ci, 2),
+            super::common::fmt_ci(&s_ci, 2),
+            super::common::fmt_ci(&f_ci, 1),
             stats::median(&reach),
-            100.0 * o_ci.mean,
-            100.0 * o_ci.low,
-            100.0 * o_ci.high
         );
         per_variant.insert(
             name.to_string(),
             json!({
-                "return_last_100": r_ci,
-                "steps_last_100": s_ci,
-                "steps_first_50": f_ci,
+                "return_last_100": super::common::ci_json(&last_ret),
+                "steps_last_100": super::common::ci_json(&last_steps),
+                "steps_first_50": super::common::ci_json(&first_steps),
                 "episodes_until_moving_average_steps_at_most_10_median": stats::median(&reach),
-                "share_of_states_with_optimal_greedy_action": o_ci,
+                "share_of_states_with_optimal_greedy_action": super::common::ci_json(&optimal_share),
             }),
         );
     }
