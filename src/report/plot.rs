@@ -323,11 +323,18 @@ fn chart(
                         .x_label_formatter(&x_count_tick);
                 }
                 mesh.draw().map_err(err)?;
+                // Every band first, then every line, so that no band hides a line; lines go
+                // from the longest series to the shortest, so that a variant that ran fewer
+                // steps is drawn over the ones it overlaps.
                 for (i, s) in series.iter().enumerate() {
                     let color = PALETTE[i % PALETTE.len()];
                     if let Some(band) = &s.band {
-                        let mut poly: Vec<(f64, f64)> = band.iter().map(|b| (b.0, b.2)).collect();
-                        poly.extend(band.iter().rev().map(|b| (b.0, b.1)));
+                        // On a log axis, an end at or below zero has no place: it is drawn on
+                        // the axis floor (the smallest positive value plotted).
+                        let end = |y: f64| if log_y { y.max(y0) } else { y };
+                        let mut poly: Vec<(f64, f64)> =
+                            band.iter().map(|b| (b.0, end(b.2))).collect();
+                        poly.extend(band.iter().rev().map(|b| (b.0, end(b.1))));
                         chart
                             .draw_series(std::iter::once(Polygon::new(
                                 poly,
@@ -335,6 +342,12 @@ fn chart(
                             )))
                             .map_err(err)?;
                     }
+                }
+                let mut by_length: Vec<usize> = (0..series.len()).collect();
+                by_length.sort_by_key(|&i| std::cmp::Reverse(series[i].points.len()));
+                for i in by_length {
+                    let s = &series[i];
+                    let color = PALETTE[i % PALETTE.len()];
                     let pts = s.points.iter().copied().filter(|p| !log_y || p.1 > 0.0);
                     chart
                         .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
@@ -599,6 +612,64 @@ pub fn heatmaps(title: &str, x_label: &str, y_label: &str, panels: &[HeatPanel])
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn banded(name: &str, n: usize, level: f64, low: f64) -> Series {
+        Series {
+            name: name.to_string(),
+            points: (0..n).map(|t| (t as f64, level)).collect(),
+            band: Some((0..n).map(|t| (t as f64, low, 2.0 * level)).collect()),
+        }
+    }
+
+    #[test]
+    fn bands_never_cover_lines_and_short_series_are_drawn_last() {
+        let series = [
+            banded("long", 40, 100.0, 50.0),
+            banded("short", 10, 80.0, 40.0),
+        ];
+        let svg = line_chart("t", "x", "y", &series, false).unwrap();
+        // Series lines are the polylines of stroke width 2 (axes and ticks are thinner).
+        let lines: Vec<(usize, usize)> = svg
+            .match_indices("<polyline")
+            .filter_map(|(i, _)| {
+                let element = &svg[i..i + svg[i..].find("/>").unwrap()];
+                element
+                    .contains("stroke-width=\"2\"")
+                    .then(|| (i, element.matches(',').count()))
+            })
+            .collect();
+        let last_band = svg.rfind("<polygon").unwrap();
+        assert!(last_band < lines[0].0, "a band is drawn over a line");
+        // The short series' line (10 points) comes after the long one's (40 points).
+        let lengths: Vec<usize> = lines.iter().map(|l| l.1).collect();
+        assert_eq!(lengths, vec![40, 10]);
+    }
+
+    #[test]
+    fn a_band_reaching_zero_on_a_log_axis_is_drawn_to_the_floor() {
+        let series = [
+            banded("loss", 20, 1000.0, -500.0),
+            banded("other", 20, 300.0, 200.0),
+        ];
+        let svg = line_chart("t", "x", "y", &series, true).unwrap();
+        let (bottom, _) = svg
+            .match_indices("<polygon")
+            .map(|(i, _)| &svg[i..i + svg[i..].find("/>").unwrap()])
+            .flat_map(|p| {
+                let pts = &p[p.find("points=\"").unwrap() + 8..];
+                let pts = &pts[..pts.find('"').unwrap()];
+                pts.split(' ')
+                    .filter(|xy| !xy.is_empty())
+                    .map(|xy| xy.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .fold((f64::NEG_INFINITY, 0), |(m, k), y| (m.max(y), k + 1));
+        // Every band vertex is a finite pixel row inside the chart (no stroke to -∞).
+        assert!(
+            bottom.is_finite() && bottom <= f64::from(CHART_H),
+            "{bottom}"
+        );
+    }
 
     #[test]
     fn log_ticks_label_every_decade_in_range() {
