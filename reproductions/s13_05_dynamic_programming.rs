@@ -19,7 +19,9 @@ use plotters::style::RGBColor;
 use serde_json::json;
 
 /// The chapter's settings for 13.5.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Discount factor γ.
     pub gamma: f64,
@@ -361,6 +363,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
     let non_terminal: Vec<usize> = (0..n).filter(|&s| !mdp.is_terminal(s)).collect();
     let same_policy = non_terminal.iter().all(|&s| vi_policy[s] == last.policy[s]);
 
+    report.scalar("config", cfg);
     report.scalar("gamma", cfg.gamma);
     report.scalar("theta", cfg.theta);
     let (comparison, digits_agree) = comparison_table(&steps);

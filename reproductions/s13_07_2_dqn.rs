@@ -34,7 +34,9 @@ use rand::RngExt;
 use serde_json::json;
 
 /// The settings of 13.7.2.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Episodes per run.
     pub episodes: usize,
@@ -461,9 +463,10 @@ impl Kept {
 
 /// Runs 13.7.2.
 pub fn run(ctx: &Ctx) -> Result<Report> {
-    let cfg = Config::for_scale(ctx.scale);
+    let mut cfg = Config::for_scale(ctx.scale);
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
+    cfg.seeds = n;
     let mut report = Report::new("13.7.2", "DQN, Double DQN and Dueling DQN on CartPole-v1");
     // Every episode of every seed: spooled, so that memory does not grow with the seeds.
     let mut curves = Table::spooled(
@@ -581,6 +584,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         });
     }
     report.scalar("variants", serde_json::Value::Object(summary));
+    report.scalar("config", &cfg);
     report.scalar("seeds", n);
     report.scalar("episodes", cfg.episodes);
     report.scalar("faithful_cap_steps", cfg.faithful_cap);

@@ -27,7 +27,9 @@ use crate::{Error, Result};
 use serde_json::json;
 
 /// One of the chapter's two configurations.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as an entry of the summary's `config.configs`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunConfig {
     /// "A" or "B".
     pub name: &'static str,
@@ -44,7 +46,9 @@ pub struct RunConfig {
 }
 
 /// The settings of 13.8.2 (PPO).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Seeds per config (unless the caller asks for another number).
     pub seeds: usize,
@@ -250,11 +254,12 @@ impl Kept {
 
 /// Runs 13.8.2 (PPO).
 pub fn run(ctx: &Ctx) -> Result<Report> {
-    let cfg = Config::for_scale(ctx.scale);
+    let mut cfg = Config::for_scale(ctx.scale);
     for rc in &cfg.configs {
         rc.ppo.validate()?;
     }
     let n = ctx.seed_count(cfg.seeds)?;
+    cfg.seeds = n;
     let k = cfg.configs.len();
     let mut report = Report::new(
         "13.8.2-ppo",
@@ -381,6 +386,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         });
     }
     report.scalar("configs", serde_json::Value::Object(summary));
+    report.scalar("config", &cfg);
     report.scalar("seeds", n);
     report.table(progress);
     report.table(eval);

@@ -112,7 +112,9 @@ impl Variant {
 }
 
 /// The settings of 13.8.2.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// The learner (the chapter's, defects per variant).
     pub learner: ReinforceConfig,
@@ -394,9 +396,10 @@ impl Kept {
 
 /// Runs 13.8.2.
 pub fn run(ctx: &Ctx) -> Result<Report> {
-    let cfg = Config::for_scale(ctx.scale);
+    let mut cfg = Config::for_scale(ctx.scale);
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
+    cfg.seeds = n;
     let mut report = Report::new(
         "13.8.2-reinforce",
         "REINFORCE with a learned baseline on Pendulum-v1",
@@ -536,6 +539,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     }
 
     report.scalar("variants", serde_json::Value::Object(summary));
+    report.scalar("config", &cfg);
     report.scalar("seeds", n);
     report.scalar("updates", cfg.updates);
     report.scalar("updates_returns_fixed", cfg.updates_returns_fixed);

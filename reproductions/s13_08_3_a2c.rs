@@ -80,7 +80,9 @@ impl Variant {
 }
 
 /// The settings of 13.8.3.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// The learner (the chapter's; the variant sets the target's detachment).
     pub learner: A2cConfig,
@@ -283,9 +285,10 @@ struct Kept {
 
 /// Runs 13.8.3.
 pub fn run(ctx: &Ctx) -> Result<Report> {
-    let cfg = Config::for_scale(ctx.scale);
+    let mut cfg = Config::for_scale(ctx.scale);
     cfg.validate()?;
     let n = ctx.seed_count(cfg.seeds)?;
+    cfg.seeds = n;
     let mut report = Report::new("13.8.3", "A2C on MountainCar-v0");
     // Every episode of every seed: spooled, so that memory does not grow with the seeds.
     let mut curves = Table::spooled(
@@ -436,6 +439,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         trace += &format!("| {e} | {c:.1} | {} | {} | {} |\n", col(0), col(1), col(2));
     }
     report.scalar("variants", serde_json::Value::Object(summary));
+    report.scalar("config", &cfg);
     report.scalar("seeds", n);
     report.scalar("episodes", cfg.episodes);
     report.scalar("eval_episodes", cfg.eval_episodes);

@@ -18,7 +18,9 @@ use crate::{rng, seeds};
 use serde_json::json;
 
 /// The experiment's settings.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Arm means (rewards are N(μ, 1)).
     pub means: Vec<f64>,
@@ -384,6 +386,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         bound_at(cfg.long_pulls as f64)
     );
 
+    report.scalar("config", &cfg);
     report.scalar("means", &cfg.means);
     report.scalar("pulls", cfg.pulls);
     report.scalar("runs", cfg.runs);

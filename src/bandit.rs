@@ -9,10 +9,14 @@ use crate::{Error, Result};
 use rand::RngExt;
 
 /// Which strategy, with its parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Serialized as `{"strategy": <name>, <parameters>...}`, with the [`Strategy::name`] names.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "strategy")]
 pub enum Strategy {
     /// ε-greedy starting at `epsilon`, multiplied by `decay` after every pull (the chapter:
     /// 0.1 and 0.995).
+    #[serde(rename = "epsilon_greedy")]
     EpsilonGreedy {
         /// Initial ε ∈ [0, 1].
         epsilon: f64,
@@ -21,17 +25,20 @@ pub enum Strategy {
     },
     /// Softmax over the estimates with τ_t = `tau0` / ln(t + 1) at pull t = 1, 2, … (the
     /// chapter: τ₀ = 5).
+    #[serde(rename = "softmax")]
     Softmax {
         /// Initial temperature scale τ₀ > 0.
         tau0: f64,
     },
     /// UCB1: every arm once, then argmax Q + c·sqrt(2 ln t / N).
+    #[serde(rename = "ucb1")]
     Ucb1 {
         /// Exploration scale c > 0 (1 is Auer et al.'s UCB1).
         c: f64,
     },
     /// Thompson sampling for unit-variance Gaussian arms with a N(0, `prior_var`) prior on each
     /// mean: sample each posterior, pull the argmax.
+    #[serde(rename = "thompson")]
     GaussianThompson {
         /// Prior variance of each arm's mean, > 0.
         prior_var: f64,

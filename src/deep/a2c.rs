@@ -35,7 +35,9 @@ use crate::rng::Rng;
 use crate::{Error, Result};
 
 /// Settings of one A2C learner (the chapter's in [`A2cConfig::chapter`]).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized inside the `config` of the sections that train it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct A2cConfig {
     /// Width of both trunk layers.
     pub hidden: usize,

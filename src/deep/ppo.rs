@@ -57,7 +57,9 @@ use std::collections::VecDeque;
 pub const EP_INFO_WINDOW: usize = 100;
 
 /// PPO's settings (SB3's names and defaults where SB3 has them).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized (with SB3's names) inside the `config` of the sections that train PPO.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PpoConfig {
     /// Environments stepped in lockstep (≥ 1).
     pub n_envs: usize,
@@ -746,7 +748,10 @@ pub fn clipped_surrogate(adv: f64, ratio: f64, eps: f64) -> (f64, f64) {
 
 /// Deterministic evaluation with SB3's semantics on `envs` stepped in lockstep (a `DummyVecEnv`
 /// freshly reset from `rngs`): actions are the clipped policy mean.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+///
+/// Serialized as `{"protocol": "rounds" | "evaluate_policy", <its count>}`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "protocol", rename_all = "snake_case")]
 pub enum EvalProtocol {
     /// The chapter's config-A loop, `rounds` times: reset all envs, step until every env is
     /// done on the same step, a round's value = mean over envs of their f32-accumulated returns.

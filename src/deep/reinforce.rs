@@ -32,7 +32,9 @@ use crate::rng::Rng;
 use crate::{Error, Result};
 
 /// Settings of one REINFORCE learner (the chapter's in [`ReinforceConfig::chapter`]).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Serialized inside the `config` of the sections that train it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ReinforceConfig {
     /// Width of both hidden layers of actor and critic.
     pub hidden: usize,
