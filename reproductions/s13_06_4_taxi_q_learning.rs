@@ -133,6 +133,8 @@ impl Variant {
 /// One training run.
 #[derive(Debug, Clone)]
 pub struct TaxiRun {
+    /// The seed it ran with (the per-seed table's `seed`).
+    pub seed: u64,
     /// The learned table.
     pub q: QTable,
     /// Undiscounted return of every episode.
@@ -171,7 +173,12 @@ pub fn train(cfg: &Config, variant: Variant, seed: u64) -> Result<TaxiRun> {
         returns.push(st.ret);
         steps.push(st.steps);
     }
-    Ok(TaxiRun { q, returns, steps })
+    Ok(TaxiRun {
+        seed,
+        q,
+        returns,
+        steps,
+    })
 }
 
 /// The exact references: Q*, the optimal action sets and the reachable states.
@@ -332,7 +339,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let mut greedy_ret = Vec::new();
         let mut snippet_matches = 0usize;
         let mut stable_prefix = 0usize;
-        for (i, run) in vr.iter().enumerate() {
+        for run in vr {
             let n = run.returns.len();
             let l = stats::mean(&run.returns[n.saturating_sub(100)..]);
             let over = run
@@ -356,7 +363,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             }
             per_seed.push(vec![
                 variant.name().into(),
-                (rng::run_seed(ctx.seed, i) as usize).into(),
+                (run.seed as usize).into(),
                 l.into(),
                 over.into(),
                 (run.steps.iter().sum::<u64>() as usize).into(),

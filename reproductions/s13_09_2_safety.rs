@@ -128,6 +128,8 @@ fn select(q: &QTable, s: usize, eps: f64, shield: bool, rng: &mut Rng) -> usize 
 
 /// One seed's training.
 struct Trained {
+    /// The seed it ran with, as the per-seed table records it.
+    seed: u64,
     returns: Vec<f64>,
     falls: Vec<f64>,
     q: QTable,
@@ -181,7 +183,12 @@ fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
         returns.push(ret);
         falls.push(fell);
     }
-    Ok(Trained { returns, falls, q })
+    Ok(Trained {
+        seed,
+        returns,
+        falls,
+        q,
+    })
 }
 
 /// Over the cells the agent can stand on (not the cliff, not the goal): the largest |Q| of a
@@ -316,7 +323,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             let (vetoed, table) = vetoed_and_table_max(&r.q);
             per_seed.push(vec![
                 name.into(),
-                (rng::run_seed(ctx.seed, i) as usize).into(),
+                (r.seed as usize).into(),
                 total_falls[i].into(),
                 mean_return[i].into(),
                 deployed[i].0.into(),
