@@ -1,6 +1,7 @@
 //! Helpers shared by the multi-seed reproductions: intervals over seeds as JSON and values,
 //! curves with bands, and small markdown tables.
 
+use crate::report::Cell;
 use crate::report::plot::Series;
 use crate::report::values::Value;
 use crate::stats::interval::Shape;
@@ -64,6 +65,47 @@ pub fn fmt_ci(ci: &Interval, digits: usize) -> String {
         "{:.*} [{:.*}, {:.*}]",
         digits, ci.mean, digits, ci.low, digits, ci.high
     )
+}
+
+/// One number per seed summarised once for all its renderings: the summary's JSON, a markdown
+/// cell and a CSV row's mean and interval ends show the same interval, by the estimator of
+/// [`ci_json`] (the shape of the numbers, [`number_shape`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeedStat {
+    /// The mean over seeds and its 95% interval (NaN ends where the validity table allows none).
+    pub ci: Interval,
+    /// The number of seeds.
+    pub n: usize,
+    /// The estimator's name, or why there is no interval.
+    pub method: String,
+}
+
+impl SeedStat {
+    /// The statistic of `xs`, one number per seed.
+    pub fn of(xs: &[f64]) -> Self {
+        let (ci, method) = ci_with_method(xs, number_shape(xs));
+        SeedStat {
+            ci,
+            n: xs.len(),
+            method,
+        }
+    }
+
+    /// `{mean, low, high, n, method}`, the same object as [`ci_json`] of the seeds.
+    pub fn json(&self) -> Json {
+        let c = &self.ci;
+        json!({"mean": c.mean, "low": c.low, "high": c.high, "n": self.n, "method": self.method})
+    }
+
+    /// `mean [low, high]` with `digits` decimals, as [`fmt_ci`].
+    pub fn md(&self, digits: usize) -> String {
+        fmt_ci(&self.ci, digits)
+    }
+
+    /// The mean and the interval's ends, as three cells of a CSV row.
+    pub fn cells(&self) -> [Cell; 3] {
+        [self.ci.mean.into(), self.ci.low.into(), self.ci.high.into()]
+    }
 }
 
 /// A series of the per-step mean over runs, with a 95% band, at x = `x_of(t)`.
@@ -473,5 +515,23 @@ mod tests {
         let i = ci(&returns);
         assert!(i.low < i.mean && i.mean < i.high);
         assert_eq!(ci_json(&returns)["method"], "Student-t 95% interval");
+    }
+
+    #[test]
+    fn a_seed_stat_renders_as_the_json_and_markdown_of_its_seeds() {
+        // Ten seeds get a Student-t interval; one seed gets none (NaN ends, null in JSON).
+        let ten = vec![1.0, 2.5, 0.5, 4.0, 3.25, 1.0, 2.5, 0.5, 4.0, 3.25];
+        for xs in [ten.clone(), vec![7.0]] {
+            let s = SeedStat::of(&xs);
+            assert_eq!(s.json(), ci_json(&xs));
+            assert_eq!(s.md(3), fmt_ci(&ci(&xs), 3));
+            let c = ci(&xs);
+            let want: [Cell; 3] = [c.mean.into(), c.low.into(), c.high.into()];
+            assert_eq!(format!("{:?}", s.cells()), format!("{want:?}"));
+        }
+        assert!(SeedStat::of(&[7.0]).ci.low.is_nan());
+        let s = SeedStat::of(&ten);
+        assert_eq!((s.ci.mean, s.n), (2.25, 10));
+        assert!(s.ci.low < 2.25 && s.ci.high > 2.25, "{s:?}");
     }
 }

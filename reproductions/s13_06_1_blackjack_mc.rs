@@ -6,7 +6,7 @@
 //! programming over Blackjack's model (infinite deck, `sab=True`), each learned policy's
 //! expected return evaluated exactly, and its agreement with the optimum state by state.
 
-use super::common::{bands_series, ci, ci_json, fmt_ci, line_series, markdown_table};
+use super::common::{SeedStat, bands_series, ci_json, line_series, markdown_table};
 use super::{Ctx, Scale};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
@@ -459,6 +459,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         })?;
         let pol0 = model_policy(&s0.mc);
         write_policy(&mut policy_csv, name, &|_, i| pol0[i]);
+        let (rets_s, agrees_s, last_s) = (
+            SeedStat::of(&rets),
+            SeedStat::of(&agrees),
+            SeedStat::of(&last),
+        );
         vjson.insert(
             name.into(),
             json!({
@@ -470,25 +475,25 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     "policy_no_ace": (12..=21u8).map(|s| (1..=10u8).map(|d| s0.mc.greedy(BlackjackObs{player_sum: s, dealer_showing: d, usable_ace: false})).collect::<Vec<_>>()).collect::<Vec<_>>(),
                 },
                 "over_seeds": {
-                    "expected_return_exact": ci_json(&rets),
-                    "agreement_of_200": ci_json(&agrees),
+                    "expected_return_exact": rets_s.json(),
+                    "agreement_of_200": agrees_s.json(),
                     "low_sum_updates": ci_json(&low),
-                    "online_return_last_1000_episodes": ci_json(&last),
+                    "online_return_last_1000_episodes": last_s.json(),
                 },
             }),
         );
         md_rows.push(vec![
             format!("`{name}`"),
             format!("{:.4}", rets[0]),
-            fmt_ci(&ci(&rets), 4),
+            rets_s.md(4),
             format!("{}", agrees[0]),
-            fmt_ci(&ci(&agrees), 1),
+            agrees_s.md(1),
             if vi == 0 {
                 format!("{}", s0.mc.low_sum_updates)
             } else {
                 "0".into()
             },
-            fmt_ci(&ci(&last), 4),
+            last_s.md(4),
         ]);
         seed0_policies.push(pol0);
         seed0_runs.push(s0);

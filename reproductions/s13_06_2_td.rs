@@ -3,7 +3,7 @@
 //! 19-state walk, both against the exact values (the settings of Sutton & Barto's figures 6.2
 //! and 12.3, which the chapter's description follows).
 
-use super::common::{band_series, ci, fmt_ci, markdown_table};
+use super::common::{SeedStat, band_series, markdown_table};
 use super::{Ctx, Scale};
 use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
@@ -221,12 +221,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ]);
         }
         let last: Vec<f64> = runs.iter().map(|r| r[r.len() - 1]).collect();
-        let c = ci(&last);
+        let s = SeedStat::of(&last);
+        let c = &s.ci;
         finals.insert(
             name.clone(),
             json!({"mean": c.mean, "low": c.low, "high": c.high}),
         );
-        md_rows.push(vec![name.clone(), fmt_ci(&c, 4)]);
+        md_rows.push(vec![name.clone(), s.md(4)]);
         series.push(band_series(name, &runs, |t| t as f64));
     }
 
@@ -262,15 +263,17 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 ]);
                 continue;
             }
-            let c = ci(&ok);
+            let s = SeedStat::of(&ok);
+            let [mean, low, high] = s.cells();
             sweep.push(vec![
                 lambda.into(),
                 alpha.into(),
-                c.mean.into(),
-                c.low.into(),
-                c.high.into(),
+                mean,
+                low,
+                high,
                 diverged.into(),
             ]);
+            let c = s.ci;
             if diverged == 0 && c.mean < FIGURE_CLIP {
                 pts.push((alpha, c.mean));
             }

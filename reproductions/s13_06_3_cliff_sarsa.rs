@@ -8,7 +8,7 @@
 //! returns, so its optimum is the optimum among ε-greedy policies.
 
 use super::common::{
-    bands_series, ci, ci_json, exact, fmt_ci, markdown_table, seed_count, seed_mean,
+    SeedStat, bands_series, ci_json, exact, markdown_table, seed_count, seed_mean,
 };
 use super::{Ctx, Scale};
 use crate::env::CliffWalking;
@@ -413,6 +413,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         })?;
         bands.push(b.finish()?);
         let (p0, ret0, ok0) = greedy_path(&s0.q, START, cliff_walking::transition, 100);
+        let last_s = SeedStat::of(&last);
         algo_json.insert(
             algo.name().into(),
             json!({
@@ -424,7 +425,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     "mean_return_last_100": stats::mean(&s0.returns[s0.returns.len().saturating_sub(100)..]),
                 },
                 "over_seeds": {
-                    "mean_return_last_100": ci_json(&last),
+                    "mean_return_last_100": last_s.json(),
                     "epsilon_greedy_return_exact": ci_json(&eps_ret),
                     "epsilon_greedy_return_exact_median": stats::median(&eps_ret),
                     "epsilon_greedy_return_exact_iqm": stats::iqm(&eps_ret),
@@ -442,7 +443,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "{:.1}",
                 stats::mean(&s0.returns[s0.returns.len() - 100.min(s0.returns.len())..])
             ),
-            fmt_ci(&ci(&last), 1),
+            last_s.md(1),
             format!(
                 "{:.1} / {:.1}",
                 stats::median(&eps_ret),

@@ -8,7 +8,7 @@
 //! states whose learned greedy action is optimal, and the exact returns of the optimal greedy
 //! and ε-greedy policies from the start distribution.
 
-use super::common::{band_series, ci, ci_json, fmt_ci, line_series, markdown_table};
+use super::common::{SeedStat, band_series, ci_json, line_series, markdown_table};
 use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
@@ -387,6 +387,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .iter()
             .filter(|&&k| k > u64::from(MAX_EPISODE_STEPS))
             .count();
+        let (last100_s, long_s, agree_s) = (
+            SeedStat::of(&last100),
+            SeedStat::of(&long),
+            SeedStat::of(&agree),
+        );
         variant_json.insert(
             variant.name().into(),
             json!({
@@ -399,9 +404,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                     "agreement_with_optimal": agreement(&seed0.q, &r),
                 },
                 "over_seeds": {
-                    "last_100_mean_return": ci_json(&last100),
-                    "episodes_over_200_steps": ci_json(&long),
-                    "agreement_with_optimal": ci_json(&agree),
+                    "last_100_mean_return": last100_s.json(),
+                    "episodes_over_200_steps": long_s.json(),
+                    "agreement_with_optimal": agree_s.json(),
                     "greedy_return_discounted": ci_json(&greedy_ret),
                     "seeds_matching_chapter_snippet": snippet_matches,
                     "seeds_matching_first_four": stable_prefix,
@@ -413,10 +418,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         md_rows.push(vec![
             format!("`{}`", variant.name()),
             format!("{:.2}", s0_last),
-            fmt_ci(&ci(&last100), 2),
+            last100_s.md(2),
             format!("{s0_long}"),
-            fmt_ci(&ci(&long), 1),
-            fmt_ci(&ci(&agree), 3),
+            long_s.md(1),
+            agree_s.md(3),
             format!("{}", int_array(&first_ten0)),
         ]);
     }

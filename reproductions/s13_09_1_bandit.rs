@@ -6,6 +6,7 @@
 //! chapter's text), average over many runs with 95% intervals, draw the Lai–Robbins asymptotic
 //! rate C·ln t, and continue to a longer horizon to show where each strategy's regret goes.
 
+use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::Result;
 use crate::bandit::{Learner, Strategy, lai_robbins_constant};
@@ -279,8 +280,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 share.into(),
             ]);
         }
-        let final_ci = super::common::ci(&finals);
-        let share_ci = super::common::ci(&shares);
+        let final_s = SeedStat::of(&finals);
+        let (final_ci, share_ci) = (final_s.ci, super::common::ci(&shares));
 
         // The longer horizon, on seeds disjoint from the short runs.
         let every = 100;
@@ -329,7 +330,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .iter()
             .map(|r| *r.regret.last().unwrap_or(&0.0))
             .collect();
-        let long_ci = super::common::ci(&long_finals);
+        let long_s = SeedStat::of(&long_finals);
+        let long_ci = long_s.ci;
         // Growth of the mean regret per unit of ln t over the last doubling of the horizon:
         // a logarithmic-regret strategy tends to a constant (at best C), a linear one keeps
         // growing.
@@ -338,16 +340,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let stuck =
             long.iter().filter(|r| r.late_best_share < 0.5).count() as f64 / long.len() as f64;
         md += &format!(
-            "| {} | {:.1} [{:.1}, {:.1}] | {:.1} | {:.1}% | {:.0} [{:.0}, {:.0}] | {:.1} | {:.1}% |\n",
+            "| {} | {} | {:.1} | {:.1}% | {} | {:.1} | {:.1}% |\n",
             s.label(),
-            final_ci.mean,
-            final_ci.low,
-            final_ci.high,
+            final_s.md(1),
             stats::median(&finals),
             100.0 * share_ci.mean,
-            long_ci.mean,
-            long_ci.low,
-            long_ci.high,
+            long_s.md(0),
             slope,
             100.0 * stuck
         );

@@ -7,6 +7,7 @@
 //! point matters: the vetoed actions are never tried, so their values stay at the initial 0,
 //! above every reachable value here, and a backup over all actions would chase them forever.
 
+use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
@@ -338,33 +339,32 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let ret_of = |v: &[(f64, bool, u32)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
         let goal_share =
             |v: &[(f64, bool, u32)]| v.iter().filter(|x| x.1).count() as f64 / v.len() as f64;
-        let (f_ci, r_ci, d_ci, x_ci) = (
-            super::common::ci(&total_falls),
-            super::common::ci(&mean_return),
-            super::common::ci(&ret_of(&deployed)),
-            super::common::ci(&ret_of(&removed)),
+        let (falls_s, ret_s, dep_s, rem_s) = (
+            SeedStat::of(&total_falls),
+            SeedStat::of(&mean_return),
+            SeedStat::of(&ret_of(&deployed)),
+            SeedStat::of(&ret_of(&removed)),
         );
         let no_fall = total_falls.iter().filter(|&&f| f == 0.0).count();
-        let fmt = |ci: &stats::Interval| super::common::fmt_ci(ci, 1);
         md += &format!(
             "| {name} | {} | {no_fall} of {} | {} | {}, goal in {:.0}% | {}, goal in {:.0}% |\n",
-            fmt(&f_ci),
+            falls_s.md(1),
             cfg.seeds,
-            fmt(&r_ci),
-            fmt(&d_ci),
+            ret_s.md(1),
+            dep_s.md(1),
             100.0 * goal_share(&deployed),
-            fmt(&x_ci),
+            rem_s.md(1),
             100.0 * goal_share(&removed),
         );
         per_variant.insert(
             name.to_string(),
             json!({
-                "falls_in_training": super::common::ci_json(&total_falls),
+                "falls_in_training": falls_s.json(),
                 "seeds_without_a_fall": no_fall,
-                "mean_training_return": super::common::ci_json(&mean_return),
-                "greedy_return_as_deployed": super::common::ci_json(&ret_of(&deployed)),
+                "mean_training_return": ret_s.json(),
+                "greedy_return_as_deployed": dep_s.json(),
                 "greedy_reaches_goal_as_deployed": goal_share(&deployed),
-                "greedy_return_shield_removed": super::common::ci_json(&ret_of(&removed)),
+                "greedy_return_shield_removed": rem_s.json(),
                 "greedy_reaches_goal_shield_removed": goal_share(&removed),
             }),
         );

@@ -8,6 +8,7 @@
 //! optimal action values under both rewards show that the optimal policies agree and that
 //! Q̃* = Q* − Φ (Ng, Harada & Russell, 1999).
 
+use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::env::{Env, ShapingGrid};
 use crate::mdp::{TabularMdp, Transition, dp};
@@ -477,12 +478,13 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             column(&|x| x.reach),
         );
         let optimal_share = column(&|x| x.optimal_states as f64 / non_terminal.len() as f64);
-        let (r_ci, s_ci, f_ci, o_ci) = (
-            super::common::ci(&last_ret),
-            super::common::ci(&last_steps),
-            super::common::ci(&first_steps),
-            super::common::ci(&optimal_share),
+        let (ret_s, steps_s, first_s, share_s) = (
+            SeedStat::of(&last_ret),
+            SeedStat::of(&last_steps),
+            SeedStat::of(&first_steps),
+            SeedStat::of(&optimal_share),
         );
+        let o_ci = &share_s.ci;
         let percent = if o_ci.low.is_nan() {
             format!("{:.0}% [no valid interval]", 100.0 * o_ci.mean)
         } else {
@@ -495,19 +497,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         };
         md += &format!(
             "| {name} | {} | {} | {} | {:.0} | {percent} |\n",
-            super::common::fmt_ci(&r_ci, 2),
-            super::common::fmt_ci(&s_ci, 2),
-            super::common::fmt_ci(&f_ci, 1),
+            ret_s.md(2),
+            steps_s.md(2),
+            first_s.md(1),
             stats::median(&reach),
         );
         per_variant.insert(
             name.to_string(),
             json!({
-                "return_last_100": super::common::ci_json(&last_ret),
-                "steps_last_100": super::common::ci_json(&last_steps),
-                "steps_first_50": super::common::ci_json(&first_steps),
+                "return_last_100": ret_s.json(),
+                "steps_last_100": steps_s.json(),
+                "steps_first_50": first_s.json(),
                 "episodes_until_moving_average_steps_at_most_10_median": stats::median(&reach),
-                "share_of_states_with_optimal_greedy_action": super::common::ci_json(&optimal_share),
+                "share_of_states_with_optimal_greedy_action": share_s.json(),
             }),
         );
     }
