@@ -209,6 +209,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_strategy_serializes_under_its_file_name() {
+        let all = [
+            Strategy::EpsilonGreedy {
+                epsilon: 0.1,
+                decay: 0.995,
+            },
+            Strategy::Softmax { tau0: 5.0 },
+            Strategy::Ucb1 { c: 1.0 },
+            Strategy::GaussianThompson { prior_var: 1.0 },
+        ];
+        for s in all {
+            let v = serde_json::to_value(s).unwrap();
+            assert_eq!(v["strategy"], s.name(), "{v}");
+        }
+    }
+
+    #[test]
     fn lai_robbins_constant_of_the_chapters_arms() {
         let c = lai_robbins_constant(&[0.1, 0.5, 0.9, 0.3, 0.7]);
         assert!((c - (2.0 / 0.8 + 2.0 / 0.4 + 2.0 / 0.6 + 2.0 / 0.2)).abs() < 1e-12);
