@@ -57,7 +57,9 @@ fn bandit_strategies_rank_as_theory_says() {
 fn a_shield_prevents_every_fall_and_keeps_the_optimal_path() {
     let r = s13_09_2_safety::run(&smoke()).unwrap();
     let l = &r.scalars["learners"];
-    assert_eq!(f(l, &["shielded", "falls_in_training", "high"]), 0.0);
+    // Falls are counts, so a mean of zero means that no seed fell (the summary refuses an
+    // interval of a column that is all zeros).
+    assert_eq!(f(l, &["shielded", "falls_in_training", "mean"]), 0.0);
     assert!(f(l, &["unshielded", "falls_in_training", "low"]) > 10.0);
     // The exact optimal return from the start (γ = 1) is −13; both greedy policies reach it.
     let mdp = CliffWalking::to_mdp().unwrap();
