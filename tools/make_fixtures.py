@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Record Gymnasium 1.2.3 trajectories into tests/fixtures/*.json for tests/env_fidelity.rs.
+"""Record Gymnasium 1.2.3 trajectories into tests/fixtures/*.json for tests/suite/env_fidelity.rs.
 
 Setup (the venv is gitignored):
 

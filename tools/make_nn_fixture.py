@@ -1,5 +1,5 @@
 """Records tests/fixtures/nn_torch.json: a small MLP trained for a few steps in PyTorch with each
-optimiser rlbook implements, so that tests/nn_torch.rs can check forward, backward, MSE and the
+optimiser rlbook implements, so that tests/suite/nn_torch.rs can check forward, backward, MSE and the
 optimisers' update rules against PyTorch itself.
 
     tools/.venv/bin/python tools/make_nn_fixture.py

@@ -32,7 +32,7 @@
 //! platform's C library (glibc on Linux), which disagrees with `libm` by one ulp on a few percent
 //! of sin/cos/exp inputs, so Gymnasium's own numbers differ between platforms. With the cargo
 //! feature `platform-libm` the facade calls std (the platform libm): built that way on Linux, these
-//! ports reproduce Gymnasium 1.2.3 bit for bit (checked by `tests/env_fidelity.rs` against traces
+//! ports reproduce Gymnasium 1.2.3 bit for bit (checked by `tests/suite/env_fidelity.rs` against traces
 //! recorded by `tools/make_fixtures.py`), which shows that every difference left in the default
 //! build comes from the last bit of a transcendental and from nothing else.
 

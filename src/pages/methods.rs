@@ -114,7 +114,7 @@ pub fn section_rows(
 }
 
 /// The book page of reproduction `id`: every reproduction has a page named after its id
-/// (tests/claims.rs checks it).
+/// (tests/suite/claims.rs checks it).
 fn page_of(id: &str) -> String {
     format!("{id}.md")
 }

@@ -3,7 +3,7 @@
 //! Which estimator may give a 95% interval at a given number of seeds is not a matter of
 //! taste: at n = 5 or 10 the percentile bootstrap covers far less than 95%, and the Student-t
 //! interval breaks down on success/failure data. [`VALIDITY`] records, per estimator, the
-//! smallest n at which its simulated coverage (`tests/coverage.rs`) lies within 2.5 points of
+//! smallest n at which its simulated coverage (`tests/suite/coverage.rs`) lies within 2.5 points of
 //! nominal on skewed, heavy-tailed and two-point data of the kind it is used for. A value is
 //! made through [`seed_interval`], which consults the table and refuses an interval (rather than
 //! print a misleading one) where no estimator is valid.
@@ -138,7 +138,7 @@ pub struct Validity {
     pub min_n: Option<usize>,
 }
 
-/// The validity table, in order of preference. Measured by `tests/coverage.rs` at n = 5, 10,
+/// The validity table, in order of preference. Measured by `tests/suite/coverage.rs` at n = 5, 10,
 /// 20, which fails when a row allows an estimator where the simulation shows it missing 95% by
 /// more than 2.5 points, and when a row refuses one that the simulation shows valid.
 /// Continuous data are t with 3 df (heavy tails) and a bimodal normal mixture (30% of seeds

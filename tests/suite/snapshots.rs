@@ -15,7 +15,7 @@ fn every_reproduction_summary_matches_its_snapshot() {
         let report = r
             .run_and_derive(&ctx)
             .unwrap_or_else(|e| panic!("{}: {e}", r.id));
-        insta::with_settings!({snapshot_path => "snapshots", prepend_module_to_snapshot => false, omit_expression => true}, {
+        insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false, omit_expression => true}, {
             insta::assert_json_snapshot!(format!("summary-{}", r.id), report.snapshot_view(rlbook::report::SNAPSHOT_DIGITS));
         });
     }

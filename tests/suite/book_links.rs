@@ -20,7 +20,7 @@ fn targets(md: &str) -> Vec<String> {
         while let Some(i) = rest.find("{{#include ") {
             let tail = &rest[i + 11..];
             let end = tail.find("}}").unwrap_or(tail.len());
-            // `path:anchor` includes a named region of the file (tests/book_listings.rs checks
+            // `path:anchor` includes a named region of the file (tests/suite/book_listings.rs checks
             // the anchor); the file must exist.
             let target = tail[..end].trim();
             out.push(target.split(':').next().unwrap_or(target).to_string());
