@@ -5,12 +5,16 @@
 //! page.
 
 pub mod compare;
+mod criterion_files;
 pub mod history;
 pub mod sections;
 
 use anyhow::{Context, Result, anyhow};
+pub use criterion_files::Throughput;
+use criterion_files::{BenchmarkJson, EstimatesJson, SampleJson};
 use rlbook::pages::perf::Measurements;
-use serde_json::{Value, json};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -30,10 +34,70 @@ pub struct Fresh {
     /// shared machine only ever adds time, so the fastest sample moves far less between
     /// sittings than the median.
     pub fastest_ns: Option<f64>,
-    /// criterion's throughput declaration (`{"Elements": n}`, `{"Bytes": n}` or null).
-    pub throughput: Value,
+    /// criterion's throughput declaration, if the benchmark makes one.
+    pub throughput: Option<Throughput>,
     /// When criterion wrote the estimate (seconds since 1970, UTC).
     pub measured_unix: u64,
+}
+
+/// The machine the benchmarks ran on, as `results/perf/criterion.json` records it. The fields
+/// are in the order of their names, the order the file has always had its keys in.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Machine {
+    /// Data/unified cache sizes of cpu0 by level ("L1", "L2", "L3"), bytes.
+    pub cache_bytes: BTreeMap<String, u64>,
+    /// The date of the collection (UTC, YYYY-MM-DD).
+    pub collected: String,
+    /// CPU model name ("unknown" when /proc/cpuinfo does not say).
+    pub cpu: String,
+    /// Logical cores the process could use (0 when unknown).
+    pub logical_cores: usize,
+    /// `rustc --version` of the toolchain on the path, empty if there is none.
+    pub rustc: String,
+    /// The SIMD flags the kernels care about that the CPU has.
+    pub simd_flags: Vec<String>,
+}
+
+/// One benchmark in `results/perf/criterion.json` (ns per iteration), fields in the order of
+/// their names like the file's keys.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CollectedEntry {
+    /// The date it was collected on (YYYY-MM-DD); absent in entries of old files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    collected: Option<String>,
+    high_ns: f64,
+    low_ns: f64,
+    median_ns: f64,
+    /// criterion's declaration, null when there is none.
+    #[serde(default)]
+    throughput: Option<Throughput>,
+}
+
+/// `results/perf/criterion.json` as [`collect`] writes it (keys in the order of their names).
+#[derive(Debug, Serialize)]
+struct CollectedFile<'a> {
+    benches: BTreeMap<String, CollectedEntry>,
+    command: &'a str,
+    machine: &'a Machine,
+}
+
+/// What [`collect`] reads of an earlier `results/perf/criterion.json`: its benchmarks, its CPU
+/// and its date (files from before a field was written lack it).
+#[derive(Debug, Deserialize)]
+struct EarlierFile {
+    #[serde(default)]
+    machine: EarlierMachine,
+    #[serde(default)]
+    benches: BTreeMap<String, CollectedEntry>,
+}
+
+/// The earlier file's CPU and collection date.
+#[derive(Debug, Default, Deserialize)]
+struct EarlierMachine {
+    #[serde(default)]
+    cpu: Option<String>,
+    #[serde(default)]
+    collected: Option<String>,
 }
 
 /// Every `<dir>/**/new/{benchmark,estimates}.json` pair under criterion's output directory,
@@ -74,23 +138,21 @@ pub enum Collected {
 /// on the same CPU: a partial sitting on another CPU leaves `out` unchanged.
 pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<Collected> {
     let machine = machine();
-    let mut benches = serde_json::Map::new();
-    if let Ok(old) = read_json(out) {
-        let old_date = old.pointer("/machine/collected").cloned();
-        let (theirs, ours) = (&old["machine"]["cpu"], &machine["cpu"]);
-        let map = old["benches"].as_object().cloned().unwrap_or_default();
-        let partial = map.keys().any(|id| !fresh.contains_key(id));
-        if partial && theirs != ours {
+    let mut benches = BTreeMap::new();
+    // An earlier file that does not parse is replaced, as one that is not there.
+    if let Ok(old) = read_json::<EarlierFile>(out) {
+        let theirs = old.machine.cpu;
+        let partial = old.benches.keys().any(|id| !fresh.contains_key(id));
+        if partial && theirs.as_deref() != Some(machine.cpu.as_str()) {
             return Ok(Collected::Unchanged {
-                theirs: theirs.as_str().unwrap_or("?").to_string(),
-                ours: ours.as_str().unwrap_or("?").to_string(),
+                theirs: theirs.unwrap_or_else(|| "?".into()),
+                ours: machine.cpu,
             });
         }
-        for (id, mut b) in map {
-            if b.get("collected").is_none()
-                && let (Some(obj), Some(d)) = (b.as_object_mut(), &old_date)
-            {
-                obj.insert("collected".into(), d.clone());
+        for (id, mut b) in old.benches {
+            // An entry from before entries were dated was collected with the whole file.
+            if b.collected.is_none() {
+                b.collected.clone_from(&old.machine.collected);
             }
             benches.insert(id, b);
         }
@@ -99,20 +161,20 @@ pub fn collect(fresh: &BTreeMap<String, Fresh>, out: &Path) -> Result<Collected>
     for (id, f) in fresh {
         benches.insert(
             id.clone(),
-            json!({
-                "median_ns": f.median_ns,
-                "low_ns": f.low_ns,
-                "high_ns": f.high_ns,
-                "throughput": f.throughput,
-                "collected": date_of(f.measured_unix),
-            }),
+            CollectedEntry {
+                collected: Some(date_of(f.measured_unix)),
+                high_ns: f.high_ns,
+                low_ns: f.low_ns,
+                median_ns: f.median_ns,
+                throughput: f.throughput,
+            },
         );
     }
-    let doc = json!({
-        "machine": machine,
-        "command": "cargo bench && cargo run --release -- perf",
-        "benches": benches,
-    });
+    let doc = CollectedFile {
+        benches,
+        command: "cargo bench && cargo run --release -- perf",
+        machine: &machine,
+    };
     write_atomically(out, &(serde_json::to_string_pretty(&doc)? + "\n"))?;
     Ok(Collected::Written { kept })
 }
@@ -132,28 +194,16 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
                 .ok()
                 .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
                 .map_or(0, |d| d.as_secs());
-            let meta: Value = read_json(&meta)?;
-            let est: Value = read_json(&est)?;
-            let id = meta["full_id"]
-                .as_str()
-                .ok_or_else(|| anyhow!("{}: no full_id", path.display()))?;
-            let median = &est["median"];
-            let ns = |p: &str| median.pointer(p).and_then(Value::as_f64);
-            let (Some(m), Some(lo), Some(hi)) = (
-                ns("/point_estimate"),
-                ns("/confidence_interval/lower_bound"),
-                ns("/confidence_interval/upper_bound"),
-            ) else {
-                return Err(anyhow!("{}: no median estimate", path.display()));
-            };
+            let meta: BenchmarkJson = read_json(&meta)?;
+            let median = read_json::<EstimatesJson>(&est)?.median;
             into.insert(
-                id.to_string(),
+                meta.full_id,
                 Fresh {
-                    median_ns: m,
-                    low_ns: lo,
-                    high_ns: hi,
+                    median_ns: median.point_estimate,
+                    low_ns: median.confidence_interval.lower_bound,
+                    high_ns: median.confidence_interval.upper_bound,
                     fastest_ns: fastest_sample(&path.join("sample.json")),
-                    throughput: meta["throughput"].clone(),
+                    throughput: meta.throughput,
                     measured_unix,
                 },
             );
@@ -166,24 +216,23 @@ fn walk(dir: &Path, into: &mut BTreeMap<String, Fresh>) -> Result<()> {
 
 /// The smallest time per iteration among criterion's samples (`times[i] / iters[i]`).
 fn fastest_sample(path: &Path) -> Option<f64> {
-    let s = read_json(path).ok()?;
-    let (times, iters) = (s["times"].as_array()?, s["iters"].as_array()?);
-    times
+    let s: SampleJson = read_json(path).ok()?;
+    s.times
         .iter()
-        .zip(iters)
-        .filter_map(|(t, n)| Some(t.as_f64()? / n.as_f64()?))
+        .zip(&s.iters)
+        .map(|(t, n)| t / n)
         .filter(|x| x.is_finite() && *x > 0.0)
         .min_by(f64::total_cmp)
 }
 
-fn read_json(path: &Path) -> Result<Value> {
+fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
 /// The machine the benchmarks ran on: CPU, cores, caches, SIMD flags, compiler, date.
-pub fn machine() -> Value {
+pub fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let cpu = cpuinfo
         .lines()
@@ -196,19 +245,19 @@ pub fn machine() -> Value {
         .find(|l| l.starts_with("flags"))
         .map(|l| l.split_whitespace().collect())
         .unwrap_or_default();
-    let simd: Vec<&str> = ["sse4_2", "avx", "avx2", "fma", "avx512f"]
+    let simd_flags = ["sse4_2", "avx", "avx2", "fma", "avx512f"]
         .into_iter()
         .filter(|f| flags.contains(f))
+        .map(String::from)
         .collect();
-    let rustc = rustc_version();
-    json!({
-        "cpu": cpu,
-        "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
-        "cache_bytes": caches(),
-        "simd_flags": simd,
-        "rustc": rustc,
-        "collected": today(),
-    })
+    Machine {
+        cache_bytes: caches(),
+        collected: today(),
+        cpu,
+        logical_cores: std::thread::available_parallelism().map_or(0, usize::from),
+        rustc: rustc_version(),
+        simd_flags,
+    }
 }
 
 /// `rustc --version` of the toolchain on the path (or `$RUSTC`), empty if there is none.
@@ -233,8 +282,8 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
 }
 
 /// Data/unified cache sizes of cpu0 by level (`{"L1": .., "L2": .., "L3": ..}`), from sysfs.
-fn caches() -> Value {
-    let mut out = serde_json::Map::new();
+fn caches() -> BTreeMap<String, u64> {
+    let mut out = BTreeMap::new();
     for i in 0..8 {
         let dir = format!("/sys/devices/system/cpu/cpu0/cache/index{i}");
         let read = |f: &str| std::fs::read_to_string(format!("{dir}/{f}")).ok();
@@ -254,10 +303,10 @@ fn caches() -> Value {
                 .map(|m| m << 20),
         };
         if let Some(b) = bytes {
-            out.insert(format!("L{}", level.trim()), b.into());
+            out.insert(format!("L{}", level.trim()), b);
         }
     }
-    Value::Object(out)
+    out
 }
 
 /// Today's UTC date as YYYY-MM-DD.
@@ -329,6 +378,7 @@ pub fn write_derived(results: &Path, peers: &Path) -> Result<(Vec<PathBuf>, Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::{Value, json};
 
     #[test]
     fn dates_are_civil() {
@@ -415,7 +465,7 @@ mod tests {
             Collected::Unchanged { .. }
         ));
         assert_eq!(std::fs::read_to_string(&out).unwrap(), other);
-        std::fs::write(&out, earlier(&machine()["cpu"])).unwrap();
+        std::fs::write(&out, earlier(&json!(machine().cpu))).unwrap();
         assert_eq!(
             collect(&fresh, &out).unwrap(),
             Collected::Written { kept: 1 }

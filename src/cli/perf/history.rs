@@ -6,7 +6,7 @@
 //! and the reader live in the pages layer ([`rlbook::pages::perf::history`]); this module makes
 //! and appends the records.
 
-use super::Fresh;
+use super::{Fresh, Machine as ThisMachine};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -71,7 +71,7 @@ pub fn resolve(repo: &Path, rev: &str) -> Result<String> {
 /// present, and every benchmark written within [`SITTING_SECONDS`] of it.
 pub fn record_of(
     fresh: &BTreeMap<String, Fresh>,
-    machine: &serde_json::Value,
+    machine: &ThisMachine,
     commit: String,
     dirty: bool,
 ) -> Result<Record> {
@@ -86,9 +86,8 @@ pub fn record_of(
         })?;
     let flops = cal
         .throughput
-        .get("Elements")
-        .and_then(serde_json::Value::as_f64)
-        .ok_or_else(|| anyhow!("{cal_id} declares no FLOP count"))?;
+        .and_then(super::Throughput::elements)
+        .ok_or_else(|| anyhow!("{cal_id} declares no FLOP count"))? as f64;
     let est = |f: &Fresh| Estimate {
         median_ns: f.median_ns,
         low_ns: f.low_ns,
@@ -100,24 +99,16 @@ pub fn record_of(
         .filter(|(_, f)| f.measured_unix.abs_diff(cal.measured_unix) <= SITTING_SECONDS)
         .map(|(id, f)| (id.clone(), est(f)))
         .collect();
-    let s = |k: &str| machine[k].as_str().unwrap_or("?").to_string();
     Ok(Record {
         commit,
         dirty,
         date: super::date_of(cal.measured_unix),
         measured_unix: cal.measured_unix,
         machine: Machine {
-            cpu: s("cpu"),
-            logical_cores: machine["logical_cores"].as_u64().unwrap_or(0),
-            simd_flags: machine["simd_flags"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|v| v.as_str().map(String::from))
-                        .collect()
-                })
-                .unwrap_or_default(),
-            rustc: s("rustc"),
+            cpu: machine.cpu.clone(),
+            logical_cores: machine.logical_cores as u64,
+            simd_flags: machine.simd_flags.clone(),
+            rustc: machine.rustc.clone(),
         },
         calibration: Calibration {
             bench: cal_id.to_string(),
@@ -195,7 +186,6 @@ pub fn baseline<'a>(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use serde_json::json;
 
     fn fresh(median_ns: f64, measured_unix: u64, flops: Option<u64>) -> Fresh {
         Fresh {
@@ -203,7 +193,7 @@ pub(crate) mod tests {
             low_ns: 0.99 * median_ns,
             high_ns: 1.01 * median_ns,
             fastest_ns: Some(median_ns),
-            throughput: flops.map_or(serde_json::Value::Null, |n| json!({ "Elements": n })),
+            throughput: flops.map(super::super::Throughput::Elements),
             measured_unix,
         }
     }
@@ -216,8 +206,18 @@ pub(crate) mod tests {
             .map(|&(id, ns)| (id.to_string(), fresh(ns, t, None)))
             .collect();
         f.insert(CALIBRATIONS[0].into(), fresh(cal_ns, t, Some(1000)));
-        let machine = json!({"cpu": "test cpu", "logical_cores": 2, "simd_flags": ["fma"], "rustc": "rustc 1"});
-        record_of(&f, &machine, commit.into(), false).unwrap()
+        record_of(&f, &test_machine(), commit.into(), false).unwrap()
+    }
+
+    fn test_machine() -> ThisMachine {
+        ThisMachine {
+            cache_bytes: BTreeMap::new(),
+            collected: "2020-01-01".into(),
+            cpu: "test cpu".into(),
+            logical_cores: 2,
+            rustc: "rustc 1".into(),
+            simd_flags: vec!["fma".into()],
+        }
     }
 
     #[test]
@@ -229,13 +229,13 @@ pub(crate) mod tests {
             "stale".to_string(),
             fresh(5.0, 100_000 - SITTING_SECONDS - 1, None),
         );
-        let r = record_of(&f, &json!({}), "abc".into(), true).unwrap();
+        let r = record_of(&f, &test_machine(), "abc".into(), true).unwrap();
         assert!(r.benches.contains_key("near") && !r.benches.contains_key("stale"));
         assert_eq!(r.calibration.gflops, 48.0);
         assert_eq!(r.normalised("near"), Some(0.5));
         assert_eq!(r.short_commit(), "abc+dirty");
         f.remove(CALIBRATIONS[0]);
-        assert!(record_of(&f, &json!({}), "abc".into(), false).is_err());
+        assert!(record_of(&f, &test_machine(), "abc".into(), false).is_err());
     }
 
     #[test]
