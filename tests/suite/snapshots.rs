@@ -24,7 +24,7 @@ fn every_reproduction_summary_matches_its_snapshot() {
             "{}: summary.json has no non-empty `config` object",
             r.id
         );
-        insta::with_settings!({snapshot_path => "snapshots", prepend_module_to_snapshot => false, omit_expression => true}, {
+        insta::with_settings!({snapshot_path => "../snapshots", prepend_module_to_snapshot => false, omit_expression => true}, {
             insta::assert_json_snapshot!(format!("summary-{}", r.id), report.snapshot_view(rlbook::report::SNAPSHOT_DIGITS));
         });
     }
