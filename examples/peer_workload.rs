@@ -7,17 +7,22 @@
 //! Names: see [`WORKLOADS`]. One thread; prints one line saying what was done (the work's
 //! result is printed so that it cannot be optimised away).
 
+use rlbook::deep::a2c::{A2c, A2cConfig};
+use rlbook::deep::reinforce::{Reinforce, ReinforceConfig};
 use rlbook::reproductions::Scale;
 use rlbook::reproductions::s13_06_1_blackjack_mc as bj;
 use rlbook::reproductions::s13_06_2_td as td;
 use rlbook::reproductions::s13_06_3_cliff_sarsa as cliff;
 use rlbook::reproductions::s13_06_4_taxi_q_learning as taxi;
 use rlbook::reproductions::s13_08_2_ppo;
+use rlbook::reproductions::s13_09_1_bandit as bandit;
+use rlbook::reproductions::s13_09_3_shaping as shaping;
+use rlbook::rng;
 use rlbook::tabular::mc::Indexing;
 
 /// Every workload name with the work it stands for (the Python side's `WORKLOADS` lists the
 /// same names with the same work).
-const WORKLOADS: [(&str, &str); 6] = [
+const WORKLOADS: [(&str, &str); 12] = [
     ("13.6.1", "Blackjack MC control, 10,000 episodes"),
     (
         "13.6.2",
@@ -25,6 +30,27 @@ const WORKLOADS: [(&str, &str); 6] = [
     ),
     ("13.6.3", "SARSA on CliffWalking, 5,000 episodes"),
     ("13.6.4", "Q-learning on Taxi, 1,000 episodes"),
+    (
+        "13.8.2-reinforce",
+        "REINFORCE on Pendulum, 5 updates of 4 x 300 steps",
+    ),
+    (
+        "13.8.3",
+        "A2C on MountainCar, 20 episodes and their updates",
+    ),
+    (
+        "13.9.1-epsilon_greedy",
+        "epsilon-greedy bandit, 200 runs of 1,000 pulls",
+    ),
+    ("13.9.1-softmax", "softmax bandit, 50 runs of 1,000 pulls"),
+    (
+        "13.9.3-baseline",
+        "Q-learning on the 5x5 grid, 20 learners of 500 episodes",
+    ),
+    (
+        "13.9.3-shaped",
+        "the same, shaped, 10 learners of 500 episodes",
+    ),
     ("ppo-A", "PPO config A on Pendulum, trained and evaluated"),
     ("ppo-B", "PPO config B on Pendulum, trained and evaluated"),
 ];
@@ -58,6 +84,58 @@ fn run(name: &str) -> anyhow::Result<String> {
         "13.6.4" => {
             let run = taxi::train(&taxi::CONFIG, taxi::Variant::Faithful, 0)?;
             format!("{} episodes", run.returns.len())
+        }
+        // The chapter's REINFORCE as the peer runs it: every episode is cut at 300 steps and
+        // Pendulum never ends earlier, so both sides do exactly 5 x 1,200 steps.
+        "13.8.2-reinforce" => {
+            let cfg = ReinforceConfig::chapter();
+            let mut l = Reinforce::new(&cfg, &mut rng::stream(0, "a"), &mut rng::stream(0, "c"))?;
+            let (mut e, mut p) = (rng::stream(0, "env"), rng::stream(0, "pi"));
+            let mut loss = 0.0;
+            for u in 1..=5 {
+                l.collect(&mut e, &mut p)?;
+                loss += l.update(u)?.actor_loss;
+            }
+            format!("actor loss sum {loss:.3}")
+        }
+        // MountainCar ends early only at the goal, which an untrained policy seldom reaches
+        // in 200 steps, so both sides do close to 20 x 200 steps.
+        "13.8.3" => {
+            let mut l = A2c::new(&A2cConfig::chapter(), &mut rng::stream(0, "init"))?;
+            let (mut e, mut p) = (rng::stream(0, "env"), rng::stream(0, "pi"));
+            let mut steps = 0.0;
+            for ep in 1..=20 {
+                steps -= l.train_episode(ep, &mut e, &mut p)?.env_return;
+            }
+            format!("{steps} steps")
+        }
+        "13.9.1-epsilon_greedy" | "13.9.1-softmax" => {
+            let cfg = bandit::config(Scale::Full);
+            let want = &name["13.9.1-".len()..];
+            let s = *cfg.strategies[..2]
+                .iter()
+                .find(|s| s.name() == want)
+                .ok_or_else(|| anyhow::anyhow!("no bandit strategy {want}"))?;
+            // Runs are counted so that the Python side takes a few seconds (a softmax pull
+            // costs it about seven times an epsilon-greedy one).
+            let runs = if want == "softmax" { 50 } else { 200 };
+            let mut regret = 0.0;
+            for seed in 0..runs {
+                let run = bandit::run_one(&cfg, s, seed, 1000, 1000)?;
+                regret += run.regret.last().copied().unwrap_or(0.0);
+            }
+            format!("mean regret {:.2}", regret / runs as f64)
+        }
+        "13.9.3-baseline" | "13.9.3-shaped" => {
+            let cfg = shaping::config(Scale::Full);
+            let shaped = name.ends_with("shaped");
+            // The shaped learner costs the Python side about twice as much per run.
+            let runs = if shaped { 10 } else { 20 };
+            let mut n = 0;
+            for seed in 0..runs {
+                n += shaping::learn(&cfg, shaped, seed)?.steps.len();
+            }
+            format!("{n} episodes")
         }
         "ppo-A" | "ppo-B" => {
             let config = &name[4..];

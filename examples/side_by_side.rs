@@ -122,14 +122,9 @@ fn parse_args() -> Result<Args> {
     })
 }
 
-/// One workload's record: the rounds so far on both sides and their ratios.
-fn summary(
-    name: &str,
-    args: &Args,
-    rust: &[Usage],
-    py: &[Usage],
-    load_before: Option<f64>,
-) -> Value {
+/// One workload's record: the rounds so far on both sides and their ratios, with the whole
+/// command that measured it (every workload it named, so that rerunning it repeats the batch).
+fn summary(args: &Args, rust: &[Usage], py: &[Usage], load_before: Option<f64>) -> Value {
     let ratios: Vec<f64> = rust
         .iter()
         .zip(py)
@@ -156,8 +151,8 @@ fn summary(
         "cpu": cpu_model(),
         "logical_cores": std::thread::available_parallelism().map_or(0, usize::from),
         "command": format!(
-            "cargo build --release --example peer_workload --example side_by_side && OMP_NUM_THREADS=1 target/release/examples/side_by_side --rounds {} --python {} {name}",
-            args.rounds, args.python
+            "cargo build --release --example peer_workload --example side_by_side && OMP_NUM_THREADS=1 target/release/examples/side_by_side --rounds {} --python {} {}",
+            args.rounds, args.python, args.workloads.join(" ")
         ),
     })
 }
@@ -204,7 +199,7 @@ fn main() -> Result<()> {
             // Written after every round, so that a batch cut short keeps the rounds it
             // finished (and says how many); the file is read again just before, so that
             // another batch's workloads written meanwhile are kept.
-            let entry = summary(name, &args, &rust, &py, load_before);
+            let entry = summary(&args, &rust, &py, load_before);
             let mut doc: Value = std::fs::read_to_string(&out)
                 .ok()
                 .and_then(|t| serde_json::from_str(&t).ok())

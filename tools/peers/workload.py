@@ -20,6 +20,16 @@ WORKLOADS = {
     "13.6.2": ("13.6.2.py", ["100"]),
     "13.6.3": ("13.6.3.py", ["5000"]),
     "13.6.4": ("13.6.4.py", ["1000"]),
+    "13.8.2-reinforce": ("reinforce_torch.py", ["5", "42"]),
+    "13.8.3": ("a2c_torch.py", ["20", "0"]),
+}
+# name -> (runs, one run given its seed): the 13.9 loops of s13_09_exploration.py, each called
+# for the same number of runs as examples/peer_workload.rs makes.
+EXPLORATION = {
+    "13.9.1-epsilon_greedy": (200, lambda x, rng: x.bandit_run("epsilon_greedy", rng)),
+    "13.9.1-softmax": (50, lambda x, rng: x.bandit_run("softmax", rng)),
+    "13.9.3-baseline": (20, lambda x, rng: x.shaping_run(False, rng)),
+    "13.9.3-shaped": (10, lambda x, rng: x.shaping_run(True, rng)),
 }
 PPO = {"ppo-A": "A", "ppo-B": "B"}
 
@@ -31,12 +41,19 @@ def main():
         import ppo_sb3
 
         ppo_sb3.run(PPO[name], 0, save=False)
+    elif name in EXPLORATION:
+        import numpy as np
+        import s13_09_exploration
+
+        runs, one = EXPLORATION[name]
+        for seed in range(runs):
+            one(s13_09_exploration, np.random.default_rng(seed))
     elif name in WORKLOADS:
         script, args = WORKLOADS[name]
         sys.argv = [script] + args
         runpy.run_path(os.path.join(HERE, script), run_name="__main__")
     else:
-        sys.exit(f"unknown workload {name!r}; valid: {', '.join([*WORKLOADS, *PPO])}")
+        sys.exit(f"unknown workload {name!r}; valid: {', '.join([*WORKLOADS, *EXPLORATION, *PPO])}")
 
 
 if __name__ == "__main__":

@@ -115,6 +115,9 @@ pub struct SectionRow {
     pub work: &'static str,
     /// The criterion id (and the peer timing's).
     pub bench: &'static str,
+    /// The side-by-side workload doing the same kind of work (`side_by_side::WORK`), where
+    /// one exists.
+    pub pair: Option<&'static str>,
 }
 
 /// Every section's speed rows, in page order.
@@ -123,61 +126,73 @@ pub const SECTION_ROWS: &[SectionRow] = &[
         section: "13.6.1",
         work: "Blackjack MC control, 1,000 episodes",
         bench: "blackjack_mc_1000_episodes",
+        pair: Some("13.6.1"),
     },
     SectionRow {
         section: "13.6.2",
         work: "random walk, one run (100 episodes × 7 methods)",
         bench: "random_walk_td0_mc_100_episodes_7_methods",
+        pair: Some("13.6.2"),
     },
     SectionRow {
         section: "13.6.3",
         work: "SARSA on CliffWalking, 500 episodes",
         bench: "cliff_sarsa_500_episodes",
+        pair: Some("13.6.3"),
     },
     SectionRow {
         section: "13.6.4",
         work: "Q-learning on Taxi, 1,000 episodes",
         bench: "taxi_q_learning_1000_episodes",
+        pair: Some("13.6.4"),
     },
     SectionRow {
         section: "13.7.2",
         work: "DQN on CartPole, per environment step (30 episodes)",
         bench: "dqn_training/faithful_30_episodes",
+        pair: None,
     },
     SectionRow {
         section: "13.7.2",
         work: "one DQN update (batch 64, Adam)",
         bench: "dqn_train_step_4_64_64_2/batch_64_adam",
+        pair: None,
     },
     SectionRow {
         section: "13.8.2-reinforce",
         work: "one REINFORCE update (4 × 300 Pendulum steps)",
         bench: "pg/reinforce_update_faithful",
+        pair: Some("13.8.2-reinforce"),
     },
     SectionRow {
         section: "13.8.3",
         work: "one A2C episode on MountainCar and its update",
         bench: "pg/a2c_episode_update",
+        pair: Some("13.8.3"),
     },
     SectionRow {
         section: "13.9.1",
         work: "ε-greedy bandit, one 1,000-pull run",
         bench: "bandit_1000_pulls/epsilon_greedy",
+        pair: Some("13.9.1-epsilon_greedy"),
     },
     SectionRow {
         section: "13.9.1",
         work: "softmax bandit, one 1,000-pull run",
         bench: "bandit_1000_pulls/softmax",
+        pair: Some("13.9.1-softmax"),
     },
     SectionRow {
         section: "13.9.3",
         work: "Q-learning on the 5×5 grid, 500 episodes, unshaped",
         bench: "shaping_500_episodes/baseline",
+        pair: Some("13.9.3-baseline"),
     },
     SectionRow {
         section: "13.9.3",
         work: "the same, shaped",
         bench: "shaping_500_episodes/shaped",
+        pair: Some("13.9.3-shaped"),
     },
 ];
 
@@ -313,33 +328,43 @@ fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Optio
         return None;
     }
     let mut table = String::from(
-        "| work (one thread) | chapter's Python | rlbook | speed-up (separate sittings) |\n|---|---|---|---|\n",
+        "| work (one thread) | chapter's Python | rlbook | speed-up (separate sittings) | side by side [range] |\n|---|---|---|---|---|\n",
     );
+    // The first three timings come from different sittings (criterion's median against the
+    // peer script's own timer); where the row's kind of work was also timed as whole processes
+    // in one alternating run, that is the comparison to trust, so it stands beside them.
+    let mut timed_together: Vec<String> = Vec::new();
     for row in rows {
         let (ours, theirs) = m.pair(row.bench).unwrap_or_else(|| {
             missing.push(format!("`{}` (rlbook or peer)", row.bench));
             (f64::NAN, f64::NAN)
         });
+        let together = match row.pair.and_then(|w| m.pairs.get(w)) {
+            Some(p) => {
+                let how = format!("{} alternating rounds on {} on {}", p.rounds, p.cpu, p.date);
+                if !timed_together.contains(&how) {
+                    timed_together.push(how);
+                }
+                p.ratio_cell()
+            }
+            None => "–".to_string(),
+        };
         let _ = writeln!(
             table,
-            "| {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {together} |",
             row.work,
             fmt_time(theirs),
             fmt_time(ours),
             fmt_ratio(theirs / ours),
         );
     }
-    // The two timings above come from different sittings (criterion's median against the peer
-    // script's own timer); where the section's loops were also timed as whole processes in one
-    // alternating run, that is the comparison to trust, so the page states it beside them.
-    if let Some(p) = m.pairs.get(id) {
+    if timed_together.is_empty() {
+        table += "\nThe speed-up divides timings from separate sittings; this section's loops have not been timed side by side.\n";
+    } else {
         let _ = writeln!(
             table,
-            "\nTimed side by side as whole processes in one run ({} alternating rounds, CPU time, one thread each, on {} on {}): {}, the median ratio with its range.",
-            p.rounds,
-            p.cpu,
-            p.date,
-            p.ratio_cell(),
+            "\nThe last column was timed side by side as whole processes in one run ({}; CPU time, one thread each, start-up included), the median ratio with its range; the work of each run is in the side-by-side table of the performance page.",
+            timed_together.join("; "),
         );
     }
     Some(table)
@@ -404,16 +429,16 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";
     md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction (all seeds and variants) from its start to its finish as `rlbook regenerate` runs it, at once with the others on both cores.\n\n";
-    md += "The speed-up column divides the peer script's timing by criterion's median, taken in separate sittings; the next column is the same section's comparison timed side by side as whole processes (the section below), where one exists.\n\n";
-    md += "| section | work | chapter's Python | rlbook | speed-up | side by side [range] | whole reproduction in rlbook |\n|---|---|---|---|---|---|---|\n";
+    md += "The speed-up column divides the peer script's timing by criterion's median, taken in separate sittings; the next column is the same kind of work timed side by side as whole processes (the section below has the work and the commands), where one exists.\n\n";
+    md += "| section | work | chapter's Python | rlbook | speed-up (separate sittings) | side by side [range] | whole reproduction in rlbook |\n|---|---|---|---|---|---|---|\n";
     for row in SECTION_ROWS {
         let (ours, theirs) = m.pair(row.bench).unwrap_or_else(|| {
             missing.push(format!("`{}` (rlbook or peer)", row.bench));
             (f64::NAN, f64::NAN)
         });
-        let together = m
-            .pairs
-            .get(row.section)
+        let together = row
+            .pair
+            .and_then(|w| m.pairs.get(w))
             .map_or("–".to_string(), side_by_side::Pair::ratio_cell);
         writeln!(
             md,
@@ -430,7 +455,8 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     // Environments.
     md += "\n### Environment steps against Gymnasium 1.2.3\n\n";
     md += "Random actions, resets at episode ends, `gym.make` with its wrappers on the Python side.\n\n";
-    md += "| environment | Gymnasium steps/s | rlbook steps/s | speed-up |\n|---|---|---|---|\n";
+    md += "Both rates are from separate sittings (the peer script's own timer, criterion's median); none of these was timed side by side.\n\n";
+    md += "| environment | Gymnasium steps/s | rlbook steps/s | speed-up (separate sittings) |\n|---|---|---|---|\n";
     for (id, b) in benches.range("env_step/".to_string().."env_step0".to_string()) {
         let name = id.trim_start_matches("env_step/");
         let Some(p) = m.peers.get(id) else {
@@ -513,7 +539,8 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
 
     // Network kernels.
     md += "\n### Network kernels against PyTorch\n\n";
-    md += "| work | PyTorch (one thread) | rlbook | speed-up |\n|---|---|---|---|\n";
+    md += "The PyTorch timings are the peer script's own, the rlbook ones criterion's medians, from separate sittings; none of these was timed side by side.\n\n";
+    md += "| work | PyTorch (one thread) | rlbook | speed-up (separate sittings) |\n|---|---|---|---|\n";
     for (id, work) in [
         ("nn_forward_4_64_64_2/batch_1", "forward 4-64-64-2, batch 1"),
         (
@@ -662,6 +689,33 @@ mod tests {
             );
         }
         assert!(speed(&m, "13.5").is_err());
+    }
+
+    /// A row's side-by-side workload is one the side-by-side tools run, and each row's cell is
+    /// its own workload's ratio: two rows of one section (13.9.1's two strategies) do not share
+    /// one, and a row without a workload says so with "–" rather than borrowing its section's.
+    #[test]
+    fn each_row_shows_its_own_side_by_side_ratio() {
+        let known: Vec<&str> = side_by_side::WORK.iter().map(|(n, _)| *n).collect();
+        for row in SECTION_ROWS {
+            if let Some(w) = row.pair {
+                assert!(known.contains(&w), "{}: unknown workload {w}", row.bench);
+            }
+        }
+        let m = committed();
+        let t = speed(&m, "13.9.1").unwrap();
+        for w in ["13.9.1-epsilon_greedy", "13.9.1-softmax"] {
+            let cell = m.pairs[w].ratio_cell();
+            assert!(
+                t.contains(&format!("| {cell} |")),
+                "{w} ({cell}) not in {t}"
+            );
+        }
+        let t = speed(&m, "13.7.2").unwrap();
+        assert!(
+            t.contains("not been timed side by side") && !t.contains("alternating rounds"),
+            "{t}"
+        );
     }
 
     /// Without collected benchmarks the page says how to collect them rather than failing.

@@ -16,7 +16,7 @@ pub const FILE: &str = "side_by_side.json";
 
 /// What each workload is; `examples/peer_workload.rs` and `tools/peers/workload.py` do the
 /// same work under the same names.
-pub const WORK: [(&str, &str); 6] = [
+pub const WORK: [(&str, &str); 12] = [
     ("13.6.1", "Blackjack MC control, 10,000 episodes"),
     (
         "13.6.2",
@@ -24,6 +24,24 @@ pub const WORK: [(&str, &str); 6] = [
     ),
     ("13.6.3", "SARSA on CliffWalking, 5,000 episodes"),
     ("13.6.4", "Q-learning on Taxi, 1,000 episodes"),
+    (
+        "13.8.2-reinforce",
+        "REINFORCE on Pendulum, 5 updates of 4 × 300 steps",
+    ),
+    (
+        "13.8.3",
+        "A2C on MountainCar, 20 episodes (up to 200 steps) and their updates",
+    ),
+    (
+        "13.9.1-epsilon_greedy",
+        "ε-greedy bandit, 200 runs of 1,000 pulls",
+    ),
+    ("13.9.1-softmax", "softmax bandit, 50 runs of 1,000 pulls"),
+    (
+        "13.9.3-baseline",
+        "Q-learning on the 5×5 grid, 20 learners of 500 episodes, unshaped",
+    ),
+    ("13.9.3-shaped", "the same, shaped, 10 learners"),
     (
         "ppo-A",
         "PPO config A on Pendulum (300,000 steps), trained and evaluated",
@@ -145,7 +163,7 @@ pub fn section(
 ) -> std::result::Result<String, std::fmt::Error> {
     let mut md = String::from("\n### Side by side, whole processes\n\n");
     md += "Each pair was timed in one run: rlbook's `peer_workload NAME` (an example program) and the Python peer's `tools/peers/workload.py NAME`, both doing the work in the second column as whole processes (start-up included), one thread each (`OMP_NUM_THREADS=1`), alternated (ours, theirs, ours, theirs, …) for the rounds shown. Each process's CPU seconds (user plus system) are the kernel's account of the finished process; the speed-up is the Python side's CPU seconds over ours in each round, given as the median over the rounds with the smallest and largest in brackets. The machine is shared with other jobs (the load column is its one-minute load average before and after the rounds): alternating makes that load fall on both sides, and the bracket shows how much it moved the ratio.\n\n";
-    md += "| workload | work | rounds | Python CPU time (median) | rlbook CPU time (median) | speed-up [range] | load average | date |\n|---|---|---|---|---|---|---|---|\n";
+    md += "| workload | work | rounds | Python CPU time (median) | rlbook CPU time (median) | speed-up [range] | load average | date | processor |\n|---|---|---|---|---|---|---|---|---|\n";
     for (name, work) in WORK {
         let Some(p) = pairs.get(name) else {
             missing.push(format!("side-by-side timing of `{name}` (`{FILE}`)"));
@@ -157,12 +175,13 @@ pub fn section(
         };
         writeln!(
             md,
-            "| {name} | {work} | {} | {} | {} | {} | {load} | {} |",
+            "| {name} | {work} | {} | {} | {} | {} | {load} | {} | {} |",
             p.rounds,
             secs(median(&p.theirs)),
             secs(median(&p.ours)),
             p.ratio_cell(),
             p.date,
+            p.cpu,
         )?;
     }
     let single: Vec<&str> = WORK
@@ -188,11 +207,8 @@ pub fn section(
             }
         }
     }
-    if let Some(cpu) = pairs.values().next().map(|p| p.cpu.as_str()) {
-        writeln!(
-            md,
-            "\nMeasured on: {cpu}. The commands, from the repository's root, with stable-baselines3, PyTorch and gymnasium 1.2.3 in `tools/.venv` (`tools/peers/README.md`):\n"
-        )?;
+    if !lines.is_empty() {
+        md += "\nThe commands, from the repository's root, with stable-baselines3, PyTorch and gymnasium 1.2.3 in `tools/.venv` (`tools/peers/README.md`):\n\n";
     }
     for c in lines {
         writeln!(md, "    {c}")?;
