@@ -12,8 +12,7 @@ use serde_json::{Value as Json, json};
 /// estimator the validity table allows at that n for the shape of the numbers
 /// ([`number_shape`]; `low`/`high` null where it allows none).
 pub fn ci_json(xs: &[f64]) -> Json {
-    let (ci, method) = ci_with_method(xs, number_shape(xs));
-    json!({"mean": ci.mean, "low": ci.low, "high": ci.high, "n": xs.len(), "method": method})
+    SeedStat::of(xs).json()
 }
 
 /// The 95% interval over seeds of a per-seed return, count or rate that the validity table

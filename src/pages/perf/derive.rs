@@ -204,19 +204,24 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
     // which side of that the side-by-side median fell on, and the check confirms it.
     let goal = 20.0;
     let b = ppo_b.ratio.0;
-    if b >= goal {
-        claims.add(
-            "ppo_b_side_by_side",
-            "timed side by side, config B trains and evaluates {ppo.side_by_side_B}× faster than stable-baselines3 in CPU time (from {ppo.side_by_side_B_min}× to {ppo.side_by_side_B_max}× over the rounds), so at least 20 times as fast",
-            Check::Compare { left: b, rel: Rel::AtLeast, right: goal },
-        );
+    // A range needs at least two rounds; one round is said as one.
+    let spread = if ppo_b.rounds > 1 {
+        "(from {ppo.side_by_side_B_min}× to {ppo.side_by_side_B_max}× over the rounds)"
     } else {
-        claims.add(
-            "ppo_b_side_by_side",
-            "timed side by side, config B trains and evaluates {ppo.side_by_side_B}× faster than stable-baselines3 in CPU time (from {ppo.side_by_side_B_min}× to {ppo.side_by_side_B_max}× over the rounds), so less than 20 times as fast",
-            Check::Compare { left: b, rel: Rel::Less, right: goal },
-        );
-    }
+        "(in a single round, so without a range)"
+    };
+    let (side, rel) = if b >= goal {
+        ("at least", Rel::AtLeast)
+    } else {
+        ("less than", Rel::Less)
+    };
+    claims.add(
+        "ppo_b_side_by_side",
+        &format!(
+            "timed side by side, config B trains and evaluates {{ppo.side_by_side_B}}× faster than stable-baselines3 in CPU time {spread}, so {side} 20 times as fast"
+        ),
+        Check::Compare { left: b, rel, right: goal },
+    );
     let claims = claims.finish()?;
     Ok(Some(Derived {
         values,
