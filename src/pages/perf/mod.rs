@@ -299,12 +299,17 @@ fn ppo_table(m: &Measurements, missing: &mut Vec<String>) -> String {
             None => ("–".into(), f64::NAN),
         };
         let together = match m.pairs.get(&format!("ppo-{config}")) {
+            // A single round's cell says so itself.
             Some(p) => format!(
-                "{} s | {} s | {} ({}) ",
+                "{} s | {} s | {}{} ",
                 sig3(derive::median(&p.theirs)),
                 sig3(derive::median(&p.ours)),
                 p.ratio_cell(),
-                p.rounds
+                if p.rounds > 1 {
+                    format!(" ({})", p.rounds)
+                } else {
+                    String::new()
+                }
             ),
             None => "– | – | – ".into(),
         };

@@ -74,9 +74,12 @@ pub struct Pair {
 }
 
 impl Pair {
-    /// "median× [min – max]".
+    /// "median× [min – max]", or "ratio× (one round)" where a single round gives no range.
     pub fn ratio_cell(&self) -> String {
         let (m, lo, hi) = self.ratio;
+        if self.rounds < 2 {
+            return format!("{}× (one round)", sig3(m));
+        }
         format!("{}× [{} – {}]", sig3(m), sig3(lo), sig3(hi))
     }
 }
@@ -236,6 +239,12 @@ mod tests {
         assert_eq!(p.rounds, 3);
         assert_eq!(p.ratio, (400.0, 200.0, 500.0));
         assert_eq!(p.ratio_cell(), "400× [200 – 500]");
+        let single = Pair {
+            rounds: 1,
+            ratio: (26.6, 26.6, 26.6),
+            ..p.clone()
+        };
+        assert_eq!(single.ratio_cell(), "26.6× (one round)");
         let mut missing = Vec::new();
         let md = section(&pairs, &mut missing).unwrap();
         assert!(
