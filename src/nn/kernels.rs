@@ -10,6 +10,8 @@
 
 use super::Scalar;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 mod narrow;
 
 /// Columns per register tile of the products.
@@ -150,7 +152,7 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
     };
     crate::cost::add_flops(arith, 2 * (p.m * p.k * p.n) as u64);
     match acc {
-        Accumulate::Separate => gemm_body::<T, false>(p, c),
+        Accumulate::Separate => gemm_body::<T, false, false>(p, c),
         Accumulate::Fused => {
             #[cfg(target_arch = "x86_64")]
             if has_fma3_avx2() {
@@ -158,7 +160,7 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
                 unsafe { gemm_fused_x86(p, c) };
                 return;
             }
-            gemm_body::<T, true>(p, c)
+            gemm_body::<T, true, false>(p, c)
         }
     }
 }
@@ -181,11 +183,33 @@ pub fn fused_kernel_path() -> &'static str {
 }
 
 /// The fused kernel compiled for FMA3 + AVX2, so that `mul_add` becomes one instruction and
-/// the column loops vectorise with it (the bits are those of any correctly rounded `fma`).
+/// the column loops vectorise with it, with the f32 column tiles of [`avx2`] (the bits are
+/// those of any correctly rounded `fma`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gemm_fused_x86<T: Scalar>(p: Product<'_, T>, c: &mut [T]) {
-    gemm_body::<T, true>(p, c)
+    gemm_body::<T, true, true>(p, c)
+}
+
+/// `s` as f32 elements when `T` is f32.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn as_f32<T: Scalar>(s: &[T]) -> Option<&[f32]> {
+    (std::any::TypeId::of::<T>() == std::any::TypeId::of::<f32>()).then(|| {
+        // SAFETY: T is f32, so the slice is a slice of f32 of the same length.
+        unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<f32>(), s.len()) }
+    })
+}
+
+/// `s` as mutable f32 elements when `T` is f32.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn as_f32_mut<T: Scalar>(s: &mut [T]) -> Option<&mut [f32]> {
+    (std::any::TypeId::of::<T>() == std::any::TypeId::of::<f32>()).then(|| {
+        // SAFETY: T is f32, so the slice is a slice of f32 of the same length, borrowed
+        // exclusively for as long as `s` is.
+        unsafe { std::slice::from_raw_parts_mut(s.as_mut_ptr().cast::<f32>(), s.len()) }
+    })
 }
 
 /// `acc + x·y`, fused or not.
@@ -198,8 +222,10 @@ fn mac<T: Scalar, const FUSED: bool>(acc: T, x: T, y: T) -> T {
     }
 }
 
+/// The product on the portable tiles, or with `X86` (only ever set inside
+/// [`gemm_fused_x86`], after the CPU's features were detected) on the f32 tiles of [`avx2`].
 #[inline(always)]
-fn gemm_body<T: Scalar, const FUSED: bool>(p: Product<'_, T>, c: &mut [T]) {
+fn gemm_body<T: Scalar, const FUSED: bool, const X86: bool>(p: Product<'_, T>, c: &mut [T]) {
     let Product {
         start,
         m,
@@ -210,9 +236,9 @@ fn gemm_body<T: Scalar, const FUSED: bool>(p: Product<'_, T>, c: &mut [T]) {
         b,
     } = p;
     if la == Layout::Rows {
-        gemm_layout::<T, FUSED, false>(start, m, k, n, a, b, c)
+        gemm_layout::<T, FUSED, false, X86>(start, m, k, n, a, b, c)
     } else {
-        gemm_layout::<T, FUSED, true>(start, m, k, n, a, b, c)
+        gemm_layout::<T, FUSED, true, X86>(start, m, k, n, a, b, c)
     }
 }
 
@@ -220,7 +246,7 @@ fn gemm_body<T: Scalar, const FUSED: bool>(p: Product<'_, T>, c: &mut [T]) {
 /// row-major product of [`narrow::MAX_N`] column in the split order of [`narrow`],
 /// every other product in sequence ([`gemm_sequential`]).
 #[inline(always)]
-fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
+fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool, const X86: bool>(
     start: Start<'_, T>,
     m: usize,
     k: usize,
@@ -232,14 +258,14 @@ fn gemm_layout<T: Scalar, const FUSED: bool, const A_T: bool>(
     if !A_T && narrow::takes(k, n) {
         narrow::gemm::<T, FUSED>(start, m, k, n, &a[..m * k], &b[..k * n], c);
     } else {
-        gemm_sequential::<T, FUSED, A_T>(start, m, k, n, a, b, c)
+        gemm_sequential::<T, FUSED, A_T, X86>(start, m, k, n, a, b, c)
     }
 }
 
 /// Every output summed one term after another, in increasing `k`; one instance per layout so
 /// that each walks `a` with plain iterators.
 #[inline(always)]
-fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool>(
+fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool, const X86: bool>(
     start: Start<'_, T>,
     m: usize,
     k: usize,
@@ -253,7 +279,7 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool>(
         // same terms in the same order per output, but through the 16-wide column tiles, where
         // the outputs vectorise, instead of the narrow path below. (A single-output head's
         // weight gradient.)
-        gemm_sequential::<T, FUSED, false>(start, 1, k, m, b, a, c);
+        gemm_sequential::<T, FUSED, false, X86>(start, 1, k, m, b, a, c);
         return;
     }
     let a = &a[..m * k];
@@ -267,6 +293,19 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool>(
     // Element (r, kk) of the logical m × k operand.
     let at = |r: usize, kk: usize| if A_T { a[kk * m + r] } else { a[r * k + kk] };
     let mut j0 = 0;
+    #[cfg(target_arch = "x86_64")]
+    if X86 && FUSED {
+        if let (Some(a32), Some(b32), Some(c32)) = (as_f32(a), as_f32(b), as_f32_mut(c)) {
+            let start32 = match start {
+                Start::Current => Start::Current,
+                Start::Zero => Start::Zero,
+                Start::Row(row) => Start::Row(as_f32(row).expect("T is f32")),
+            };
+            // SAFETY: X86 is set only inside `gemm_fused_x86`, which runs after detecting
+            // AVX2 and FMA; `gemm_dispatch` asserted the shapes (and `a`, `b` are cut to them).
+            j0 = unsafe { avx2::column_tiles(start32, m, k, n, a32, A_T, b32, c32) };
+        }
+    }
     if m == 1 {
         // A single row (a per-step forward pass, a matrix-vector product) has only one output
         // row to interleave: 16 columns would be two or four chains of dependent additions,
@@ -602,7 +641,7 @@ mod tests {
                         la: Layout::Rows,
                         b: &b,
                     };
-                    gemm_body::<f64, true>(p, &mut c);
+                    gemm_body::<f64, true, false>(p, &mut c);
                     assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
                 }
             }
@@ -700,6 +739,76 @@ mod tests {
         // Rounding once instead of twice must show somewhere in 198 sums of 64 terms, or the
         // fused path is not fused.
         assert!(fused.iter().zip(&separate).any(|(x, y)| x != y));
+    }
+
+    #[test]
+    fn fused_f32_tiles_add_every_term_in_order_on_every_shape() {
+        // On FMA3 + AVX2 CPUs these run the register tiles of `avx2`: the six-row tiles and
+        // every leftover row count (1 to 5), the single-row 64-wide tiles and their leftover
+        // 16-wide tiles, the columns after the tiles, sums cut into passes of 256 steps, both
+        // layouts of `a` and every start.
+        let shapes = [
+            (1, 3, 128),
+            (1, 130, 80),
+            (1, 5, 16),
+            (1, 7, 66),
+            (6, 3, 16),
+            (7, 9, 32),
+            (8, 13, 48),
+            (9, 2, 17),
+            (10, 21, 64),
+            (11, 128, 16),
+            (13, 5, 130),
+            (17, 1, 35),
+            (12, 40, 2),
+            (1, 520, 64),
+            (7, 600, 32),
+            (13, 300, 17),
+        ];
+        for (m, k, n) in shapes {
+            let a: Vec<f32> = (0..m * k)
+                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 31.0)
+                .collect();
+            let b: Vec<f32> = (0..k * n)
+                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 17.0)
+                .collect();
+            let c0: Vec<f32> = (0..m * n).map(|i| (i % 7) as f32 / 9.0 - 0.3).collect();
+            let bias: Vec<f32> = (0..n).map(|j| j as f32 * 0.3 - 1.0).collect();
+            let mut at = Vec::new();
+            transpose(&a, m, k, &mut at);
+            let from = |start: Start<'_, f32>, r: usize, j: usize| match start {
+                Start::Current => c0[r * n + j],
+                Start::Zero => 0.0,
+                Start::Row(row) => row[j],
+            };
+            for start in [Start::Current, Start::Zero, Start::Row(&bias)] {
+                let mut c = c0.clone();
+                gemm_from(Accumulate::Fused, start, m, k, n, &a, &b, &mut c);
+                let mut ct = c0.clone();
+                let transposed = start == Start::Current;
+                if transposed {
+                    gemm_at_acc(Accumulate::Fused, m, k, n, &at, &b, &mut ct);
+                }
+                for r in 0..m {
+                    for j in 0..n {
+                        let mut s = from(start, r, j);
+                        for kk in 0..k {
+                            s = a[r * k + kk].mul_add(b[kk * n + j], s);
+                        }
+                        let got = c[r * n + j];
+                        assert_eq!(
+                            got.to_bits(),
+                            s.to_bits(),
+                            "{m}x{k}x{n} {start:?} ({r}, {j})"
+                        );
+                        if transposed {
+                            let got = ct[r * n + j];
+                            assert_eq!(got.to_bits(), s.to_bits(), "aᵀ {m}x{k}x{n} ({r}, {j})");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
