@@ -129,12 +129,17 @@ pub struct A2c {
     /// The state normaliser (updated after every training episode).
     pub norm: RunningNorm,
     env: MountainCar,
-    xs: Vec<f32>,
     actions: Vec<usize>,
     rewards: Vec<f64>,
     values: Vec<f64>,
     raw_states: Vec<f64>,
+    /// Trunk, policy and value: the tapes of one step's forward passes.
     tapes: [Tape<f32>; 3],
+    /// The same networks' per-step forward passes over the episode, row after row: the
+    /// update's forward passes (the same bits, [`Tape::append`]), taken instead of
+    /// recomputed, since neither the parameters nor the inputs (normalised before the
+    /// normaliser merges the episode) change in between.
+    rollout_tapes: [Tape<f32>; 3],
     grads: [Vec<f32>; 3],
 }
 
@@ -183,12 +188,12 @@ impl A2c {
             opts,
             norm: RunningNorm::new(2),
             env,
-            xs: Vec::new(),
             actions: Vec::new(),
             rewards: Vec::new(),
             values: Vec::new(),
             raw_states: Vec::new(),
             tapes: [Tape::new(), Tape::new(), Tape::new()],
+            rollout_tapes: [Tape::new(), Tape::new(), Tape::new()],
             grads,
         })
     }
@@ -216,11 +221,11 @@ impl A2c {
         env_rng: &mut Rng,
         policy_rng: &mut Rng,
     ) -> Result<EpisodeStats> {
-        self.xs.clear();
         self.actions.clear();
         self.rewards.clear();
         self.values.clear();
         self.raw_states.clear();
+        self.rollout_tapes.iter_mut().for_each(Tape::clear);
         let mut obs = self.env.reset(env_rng)?;
         self.raw_states
             .extend([f64::from(obs[0]), f64::from(obs[1])]);
@@ -228,11 +233,13 @@ impl A2c {
         let terminated = loop {
             let x = self.normalized(&obs);
             let (logits, v) = self.eval_one(&x);
+            for (rows, step) in self.rollout_tapes.iter_mut().zip(&self.tapes) {
+                rows.append(step);
+            }
             let a = HEAD.sample(&logits, policy_rng);
             let step = self.env.step(a)?;
             env_return += step.reward;
             let shaped = step.reward + self.cfg.velocity_bonus * f64::from(step.obs[1]).abs();
-            self.xs.extend_from_slice(&x);
             self.actions.push(a);
             self.rewards.push(shaped);
             self.values.push(f64::from(v));
@@ -283,9 +290,13 @@ impl A2c {
         };
         let norm_adv: Vec<f64> = adv.iter().map(|a| (a - mean) / (std + 1e-8)).collect();
 
-        let h = self.trunk.forward(&self.xs, n, &mut self.tapes[0]).to_vec();
-        let logits = self.policy.forward(&h, n, &mut self.tapes[1]).to_vec();
-        let values = self.value.forward(&h, n, &mut self.tapes[2]).to_vec();
+        // The forward passes over the episode's inputs are the rows recorded while acting.
+        assert!(
+            self.rollout_tapes.iter().all(|t| t.batch() == n),
+            "a2c: one recorded row per step"
+        );
+        let logits = self.rollout_tapes[1].output().to_vec();
+        let values = self.rollout_tapes[2].output().to_vec();
         let mut dlogits = vec![0.0f32; 3 * n];
         let (mut actor, mut ent, mut critic) = (0.0, 0.0, 0.0);
         let inv = 1.0 / n as f64;
@@ -324,13 +335,13 @@ impl A2c {
         let mut dh = vec![0.0f32; n * self.cfg.hidden];
         let mut dh_v = vec![0.0f32; n * self.cfg.hidden];
         self.policy.backward(
-            &mut self.tapes[1],
+            &mut self.rollout_tapes[1],
             &dlogits,
             &mut self.grads[1],
             Some(&mut dh),
         );
         self.value.backward(
-            &mut self.tapes[2],
+            &mut self.rollout_tapes[2],
             &dvalues,
             &mut self.grads[2],
             Some(&mut dh_v),
@@ -341,7 +352,7 @@ impl A2c {
             }
         }
         self.trunk
-            .backward(&mut self.tapes[0], &dh, &mut self.grads[0], None);
+            .backward(&mut self.rollout_tapes[0], &dh, &mut self.grads[0], None);
         self.opts[0].step(self.trunk.params_mut(), &self.grads[0])?;
         self.opts[1].step(self.policy.params_mut(), &self.grads[1])?;
         self.opts[2].step(self.value.params_mut(), &self.grads[2])?;

@@ -147,6 +147,10 @@ pub struct Reinforce {
     actions: Vec<f64>,
     rewards: Vec<f64>,
     tape: Tape<f32>,
+    /// The actor's per-step forward passes of the collected episodes, row after row: the
+    /// update's forward pass over them, which `update` takes instead of recomputing it (the
+    /// parameters have not moved since). Empty once an update has used it.
+    rollout_tape: Tape<f32>,
     critic_tape: Tape<f32>,
     actor_grads: Vec<f32>,
     critic_grads: Vec<f32>,
@@ -208,6 +212,7 @@ impl Reinforce {
             actions: Vec::with_capacity(n),
             rewards: Vec::with_capacity(n),
             tape: Tape::new(),
+            rollout_tape: Tape::new(),
             critic_tape: Tape::new(),
         })
     }
@@ -223,6 +228,7 @@ impl Reinforce {
         self.final_obs.clear();
         self.actions.clear();
         self.rewards.clear();
+        self.rollout_tape.clear();
         let mut a = [0.0f64];
         for _ in 0..self.cfg.episodes_per_update {
             let mut obs = self.env.reset(env_rng)?;
@@ -231,6 +237,7 @@ impl Reinforce {
                 self.head.sample(row, policy_rng, &mut a);
                 // `action.item()` of an f32 sample: the log-probability is of the f32 value.
                 let u = a[0] as f32;
+                self.rollout_tape.append(&self.tape);
                 let step = self.env.step(u)?;
                 self.obs.extend_from_slice(&obs);
                 self.actions.push(f64::from(u));
@@ -307,8 +314,12 @@ impl Reinforce {
         // ANCHOR_END: reinforce_advantage
 
         // ANCHOR: reinforce_estimator
-        // Actor.
-        let outs = self.actor.forward(&self.obs, n, &mut self.tape).to_vec();
+        // Actor: the forward pass over the collected rows is the one `collect` recorded (the
+        // same bits, Tape::append), unless an update has already used it.
+        if self.rollout_tape.batch() != n {
+            self.actor.forward(&self.obs, n, &mut self.rollout_tape);
+        }
+        let outs = self.rollout_tape.output().to_vec();
         let mut dout = vec![0.0f32; 2 * n];
         let g_ent = -cfg.entropy_beta / n as f64;
         let (mut sum_lp, mut sum_lp_adv, mut sum_h) = (0.0, 0.0, 0.0);
@@ -342,7 +353,9 @@ impl Reinforce {
         }
         self.actor_grads.fill(0.0);
         self.actor
-            .backward(&mut self.tape, &dout, &mut self.actor_grads, None);
+            .backward(&mut self.rollout_tape, &dout, &mut self.actor_grads, None);
+        // The parameters move below: a second update on the same rollout recomputes.
+        self.rollout_tape.clear();
         clip_grad_norm(&mut [&mut self.actor_grads], cfg.clip)?;
         self.actor_opt
             .step(self.actor.params_mut(), &self.actor_grads)?;
@@ -480,6 +493,29 @@ mod tests {
             ..boot
         };
         assert!(Reinforce::new(&bad, &mut rng::stream(1, "a"), &mut rng::stream(1, "c")).is_err());
+    }
+
+    #[test]
+    fn the_update_reuses_the_rollouts_forward_pass_bit_for_bit() {
+        // Widths with register tiles and leftover columns; one learner recomputes the actor's
+        // forward pass (its recorded rows dropped), the other takes the rollout's.
+        let cfg = ReinforceConfig {
+            hidden: 40,
+            ..small(false, true)
+        };
+        let mut kept = learner(&cfg);
+        kept.collect(&mut rng::stream(2, "env"), &mut rng::stream(2, "pi"))
+            .unwrap();
+        let mut recomputed = kept.clone();
+        recomputed.rollout_tape.clear();
+        let (a, b) = (kept.update(0).unwrap(), recomputed.update(0).unwrap());
+        assert_eq!(a, b);
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(kept.actor.params()), bits(recomputed.actor.params()));
+        // A second update on the same rollout sees the moved parameters.
+        let (a, b) = (kept.update(1).unwrap(), recomputed.update(1).unwrap());
+        assert_eq!(a, b);
+        assert_eq!(bits(kept.actor.params()), bits(recomputed.actor.params()));
     }
 
     #[test]

@@ -113,6 +113,36 @@ impl<T: Scalar> Tape<T> {
     pub fn batch(&self) -> usize {
         self.batch
     }
+
+    /// Forgets the recorded rows (keeping the buffers), so that [`Tape::append`] starts a new
+    /// batch.
+    pub fn clear(&mut self) {
+        self.batch = 0;
+        self.acts.iter_mut().for_each(Vec::clear);
+    }
+
+    /// Appends the rows of the forward pass recorded on `other` (by the same network, with
+    /// the same parameters) after this tape's rows, so that [`Mlp::backward`] sees one batch.
+    ///
+    /// The result has the same bits as one [`Mlp::forward`] over all the rows: each output of
+    /// a product is summed in an order fixed by the layer's shape, never by the batch size
+    /// (see [`gemm_from`]), and the activations act element by element. A rollout that runs
+    /// the network one step at a time can so keep its activations for the update instead of
+    /// recomputing them.
+    ///
+    /// # Panics
+    /// If the tapes hold forward passes of networks with different numbers of layers.
+    pub fn append(&mut self, other: &Tape<T>) {
+        if self.batch == 0 {
+            self.acts.resize_with(other.acts.len(), Vec::new);
+            self.acts.iter_mut().for_each(Vec::clear);
+        }
+        assert_eq!(self.acts.len(), other.acts.len(), "append: another network");
+        for (mine, theirs) in self.acts.iter_mut().zip(&other.acts) {
+            mine.extend_from_slice(theirs);
+        }
+        self.batch += other.batch;
+    }
 }
 
 impl<T: Scalar> Mlp<T> {
@@ -433,4 +463,53 @@ pub fn argmax<T: Scalar>(xs: &[T]) -> usize {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::kernels::Accumulate;
+    use crate::rng;
+
+    #[test]
+    fn rows_appended_one_at_a_time_are_the_batch_forward_pass() {
+        // Widths that take the register tiles, the columns after them and the narrow one-output
+        // sums; both accumulations and all three activations.
+        let nets = [
+            (&[3, 40, 40, 2][..], Activation::Relu, Activation::Identity),
+            (&[2, 33, 1][..], Activation::Tanh, Activation::Identity),
+            (&[5, 16, 3][..], Activation::Relu, Activation::Tanh),
+        ];
+        for (sizes, hidden, output) in nets {
+            for acc in [Accumulate::Fused, Accumulate::Separate] {
+                let net =
+                    Mlp::<f32>::torch_default(sizes, hidden, output, &mut rng::stream(3, "w"))
+                        .unwrap()
+                        .with_accumulate(acc);
+                let batch = 17;
+                let x: Vec<f32> = (0..batch * sizes[0])
+                    .map(|i| ((i * 29 % 23) as f32 - 11.0) / 7.0)
+                    .collect();
+                let (mut whole, mut step, mut rows) = (Tape::new(), Tape::new(), Tape::new());
+                let want = net.forward(&x, batch, &mut whole).to_vec();
+                // A stale batch first: `clear` must forget it.
+                net.forward(&x[..2 * sizes[0]], 2, &mut rows);
+                rows.clear();
+                for row in x.chunks_exact(sizes[0]) {
+                    net.forward(row, 1, &mut step);
+                    rows.append(&step);
+                }
+                assert_eq!(rows.batch(), batch);
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(rows.output()), bits(&want), "{sizes:?} {acc:?}");
+                let dout: Vec<f32> = (0..want.len()).map(|i| (i % 5) as f32 - 2.0).collect();
+                let (mut g_whole, mut g_rows) =
+                    (vec![0.0; net.n_params()], vec![0.0; net.n_params()]);
+                net.backward(&mut whole, &dout, &mut g_whole, None);
+                net.backward(&mut rows, &dout, &mut g_rows, None);
+                assert_eq!(bits(&g_rows), bits(&g_whole), "{sizes:?} {acc:?}");
+                assert!(g_whole.iter().any(|&g| g != 0.0));
+            }
+        }
+    }
 }
