@@ -294,17 +294,18 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool, const X86: boo
     let at = |r: usize, kk: usize| if A_T { a[kk * m + r] } else { a[r * k + kk] };
     let mut j0 = 0;
     #[cfg(target_arch = "x86_64")]
-    if X86 && FUSED {
-        if let (Some(a32), Some(b32), Some(c32)) = (as_f32(a), as_f32(b), as_f32_mut(c)) {
-            let start32 = match start {
-                Start::Current => Start::Current,
-                Start::Zero => Start::Zero,
-                Start::Row(row) => Start::Row(as_f32(row).expect("T is f32")),
-            };
-            // SAFETY: X86 is set only inside `gemm_fused_x86`, which runs after detecting
-            // AVX2 and FMA; `gemm_dispatch` asserted the shapes (and `a`, `b` are cut to them).
-            j0 = unsafe { avx2::column_tiles(start32, m, k, n, a32, A_T, b32, c32) };
-        }
+    if X86
+        && FUSED
+        && let (Some(a32), Some(b32), Some(c32)) = (as_f32(a), as_f32(b), as_f32_mut(c))
+    {
+        let start32 = match start {
+            Start::Current => Start::Current,
+            Start::Zero => Start::Zero,
+            Start::Row(row) => Start::Row(as_f32(row).expect("T is f32")),
+        };
+        // SAFETY: X86 is set only inside `gemm_fused_x86`, which runs after detecting AVX2
+        // and FMA; `gemm_dispatch` asserted the shapes (and `a`, `b` are cut to them).
+        j0 = unsafe { avx2::column_tiles(start32, m, k, n, a32, A_T, b32, c32) };
     }
     if m == 1 {
         // A single row (a per-step forward pass, a matrix-vector product) has only one output
