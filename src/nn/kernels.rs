@@ -5,9 +5,10 @@
 //! scalar arithmetic: whatever the compiler vectorises (it may process several *independent*
 //! outputs at once), each output is the same sequence of roundings on every machine, for every
 //! tile size and remainder path (the f32 register tiles of `avx2`, written with intrinsics for
-//! FMA3 + AVX2 CPUs, keep that same sequence per output). Two accumulations exist ([`Accumulate`]): separate multiply
-//! and add, and fused multiply-add, whose single rounding is defined by IEEE 754 and so is the
-//! same whether an FMA instruction (picked at run time) or the software `fma` computes it.
+//! FMA3 + AVX2 CPUs, keep that same sequence per output). Two accumulations exist
+//! ([`Accumulate`]): separate multiply and add, and fused multiply-add, whose single rounding is
+//! defined by IEEE 754 and so is the same whether an FMA instruction (picked at run time) or
+//! the software `fma` computes it.
 
 use super::Scalar;
 
