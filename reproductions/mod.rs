@@ -30,6 +30,7 @@ pub const MAX_BASE_SEED: u64 = u64::MAX - (1 << 32);
 
 pub mod cli;
 pub mod common;
+pub mod run_config;
 pub mod s13_05_dynamic_programming;
 pub mod s13_06_1_blackjack_mc;
 pub mod s13_06_2_td;

@@ -373,13 +373,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
 /// The λ the page singles out as the intermediate one.
 const LAMBDA_MID: f64 = 0.8;
 
-/// Decimals of the shortest text of `x` (0.05 shows two, 0.8 one).
-fn decimals(x: f64) -> u8 {
-    format!("{x}").split_once('.').map_or(0, |(_, f)| f.len()) as u8
-}
-
 /// The values and claims of the 13.6.2 page, from the committed per-run tables and the sweep.
 pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+    use super::run_config::decimals;
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
     let mut values = s.config_values();

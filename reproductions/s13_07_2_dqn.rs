@@ -624,22 +624,23 @@ pub fn derive(s: &Section) -> Result<Derived> {
     use crate::report::claims::{ALPHA, Check, Claims, Rel};
     use crate::report::values::Value;
     use crate::stats::onesided::paired_greater;
-    let full = Config::for_scale(Scale::Full);
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let episodes = s.number("episodes")?;
+    let cfg = super::run_config::RunConfig::of(s)?;
+    let episodes = cfg.number("episodes")?;
+    let solved_at = cfg.number("solved")?;
     let mut values = vec![
-        setting("config.episodes", episodes, 0),
-        setting("config.seeds", s.number("seeds")?, 0),
-        setting("config.eval_episodes", s.number("eval_episodes")?, 0),
-        setting("config.faithful_cap", s.number("faithful_cap_steps")?, 0),
-        setting("config.buffer", full.buffer as f64, 0),
-        setting("config.batch", full.batch as f64, 0),
-        setting("config.target_every", full.target_every as f64, 0),
-        setting("config.solved", full.solved, 0),
-        setting("config.eps_decay", full.eps_decay, 3),
-        setting("config.eps_end", full.eps_end, 2),
-        setting("config.eps_start", full.eps_start, 0),
-        setting("config.hidden", full.hidden[0] as f64, 0),
+        cfg.setting("config.episodes", "episodes")?,
+        cfg.setting("config.seeds", "seeds")?,
+        cfg.setting("config.eval_episodes", "eval_episodes")?,
+        cfg.setting("config.faithful_cap", "faithful_cap")?,
+        cfg.setting("config.buffer", "buffer")?,
+        cfg.setting("config.batch", "batch")?,
+        cfg.setting("config.target_every", "target_every")?,
+        cfg.setting("config.solved", "solved")?,
+        cfg.setting("config.eps_decay", "eps_decay")?,
+        cfg.setting("config.eps_end", "eps_end")?,
+        cfg.setting("config.eps_start", "eps_start")?,
+        cfg.setting("config.hidden", "hidden.0")?,
         setting("window.tail", 50.0, 0),
         setting("window.solved", 100.0, 0),
         Value::number(
@@ -692,10 +693,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
             n,
             "seeds",
         ));
-        let solved = runs[v]
-            .iter()
-            .filter(|r| tail(r, 100) >= full.solved)
-            .count();
+        let solved = runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count();
         values.push(seed_count(
             &format!("{key}.solved_seeds"),
             solved,
@@ -733,7 +731,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "faithful episodes stopped by the cap, all seeds",
     ));
     let solved_faithful: Vec<usize> = (0..n)
-        .filter(|&i| tail(&runs["faithful"][i], 100) >= full.solved)
+        .filter(|&i| tail(&runs["faithful"][i], 100) >= solved_at)
         .collect();
     // A run without a solved seed (e.g. at smoke scale) quotes NaN; its claim then fails.
     let solved = solved_faithful.first().copied();
@@ -920,12 +918,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let mut c = Claims::new(&values);
     let unsolved = ["corrected", "double", "dueling"]
         .iter()
-        .map(|v| {
-            runs[v]
-                .iter()
-                .filter(|r| tail(r, 100) >= full.solved)
-                .count()
-        })
+        .map(|v| runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count())
         .sum::<usize>();
     c.add(
         "not_solved",

@@ -491,6 +491,63 @@ fn welch_difference(a: &[f64], b: &[f64], level: f64) -> Result<(Interval, f64)>
     ))
 }
 
+/// One of the two configs as its run recorded it (an entry of summary.json's `config.configs`):
+/// the page's settings are read from this record, so they are the settings that ran.
+struct Recorded<'a> {
+    /// "A" or "B".
+    name: &'a str,
+    n_envs: usize,
+    n_steps: usize,
+    batch_size: usize,
+    n_epochs: usize,
+    total_timesteps: u64,
+    /// Widths of the hidden layers.
+    hidden: Vec<usize>,
+    eval: EvalProtocol,
+    /// The whole entry, for the settings quoted as they are.
+    json: super::run_config::RunConfig<'a>,
+}
+
+impl<'a> Recorded<'a> {
+    fn read(json: super::run_config::RunConfig<'a>) -> Result<Self> {
+        let count = |path: &str| json.number(path).map(|x| x as usize);
+        let mut hidden = Vec::new();
+        while let Ok(w) = count(&format!("ppo.hidden.{}", hidden.len())) {
+            hidden.push(w);
+        }
+        let eval = match json.text("eval.protocol")? {
+            "rounds" => EvalProtocol::Rounds {
+                rounds: count("eval.rounds")?,
+            },
+            "evaluate_policy" => EvalProtocol::EvaluatePolicy {
+                episodes: count("eval.episodes")?,
+            },
+            other => {
+                return Err(Error::format(
+                    "13.8.2-ppo config",
+                    format!("unknown evaluation protocol {other}"),
+                ));
+            }
+        };
+        Ok(Recorded {
+            name: json.text("name")?,
+            n_envs: count("ppo.n_envs")?,
+            n_steps: count("ppo.n_steps")?,
+            batch_size: count("ppo.batch_size")?,
+            n_epochs: count("ppo.n_epochs")?,
+            total_timesteps: json.number("total_timesteps")? as u64,
+            hidden,
+            eval,
+            json,
+        })
+    }
+
+    /// Steps per rollout over all environments, as [`PpoConfig::rollout_size`].
+    fn rollout_size(&self) -> usize {
+        self.n_steps * self.n_envs
+    }
+}
+
 /// The values and claims of the 13.8.2 (PPO) page: the chapter's settings, our runs, and the
 /// comparison with stable-baselines3's committed runs (read from [`SB3_RESULTS`]).
 pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
@@ -499,28 +556,33 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     use crate::report::claims::{ALPHA, Check, Claims, Rel};
     use crate::report::values::Value;
 
-    let cfg = Config::for_scale(Scale::Full);
-    let (a, b) = (&cfg.configs[0], &cfg.configs[1]);
+    let recorded = super::run_config::RunConfig::of(s)?;
+    let (a, b) = (
+        Recorded::read(recorded.at("configs.0")?)?,
+        Recorded::read(recorded.at("configs.1")?)?,
+    );
+    let (a, b) = (&a, &b);
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    let ppo = a.json.at("ppo")?;
     let mut values = vec![
         Value::count(
             "config.seeds",
-            s.number("seeds")? as u64,
+            recorded.number("seeds")? as u64,
             "seeds",
             "setting",
         ),
-        setting("config.n_envs", a.ppo.n_envs as f64, 0),
-        setting("config.gamma", a.ppo.gamma, 2),
-        setting("config.gae_lambda", a.ppo.gae_lambda, 2),
-        setting("config.clip_range", a.ppo.clip_range, 1),
-        setting("config.ent_coef", a.ppo.ent_coef, 0),
-        setting("config.vf_coef", a.ppo.vf_coef, 1),
-        setting("config.max_grad_norm", a.ppo.max_grad_norm, 1),
-        setting("config.log_std_init", a.ppo.log_std_init, 0),
-        setting("config.hidden", a.ppo.hidden[0] as f64, 0),
+        ppo.setting("config.n_envs", "n_envs")?,
+        ppo.setting("config.gamma", "gamma")?,
+        ppo.setting("config.gae_lambda", "gae_lambda")?,
+        ppo.setting("config.clip_range", "clip_range")?,
+        ppo.setting("config.ent_coef", "ent_coef")?,
+        ppo.setting("config.vf_coef", "vf_coef")?,
+        ppo.setting("config.max_grad_norm", "max_grad_norm")?,
+        ppo.setting("config.log_std_init", "log_std_init")?,
+        ppo.setting("config.hidden", "hidden.0")?,
         Value::number(
             "init.sigma",
-            a.ppo.log_std_init.exp(),
+            ppo.number("log_std_init")?.exp(),
             "",
             "initial standard deviation, exp(log_std_init)",
             0,
@@ -545,33 +607,26 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             "episodes",
             "SB3 2.9.2 ep_info_buffer (stats_window_size)",
         ),
-        setting("config.rollout_size", a.ppo.rollout_size() as f64, 0),
+        setting("config.rollout_size", a.rollout_size() as f64, 0),
     ];
     for rc in [a, b] {
         let p = |field: &str| format!("config.{}.{field}", rc.name);
         values.extend([
-            setting(&p("n_steps"), rc.ppo.n_steps as f64, 0),
-            setting(&p("batch_size"), rc.ppo.batch_size as f64, 0),
-            setting(&p("n_epochs"), rc.ppo.n_epochs as f64, 0),
-            setting(
-                &p("learning_rate"),
-                rc.ppo.learning_rate,
-                // As many decimals as the setting has: 0.0003, 0.001.
-                format!("{}", rc.ppo.learning_rate)
-                    .split_once('.')
-                    .map_or(0, |(_, f)| f.len()) as u8,
-            ),
-            setting(&p("total_timesteps"), rc.total_timesteps as f64, 0),
+            rc.json.setting(&p("n_steps"), "ppo.n_steps")?,
+            rc.json.setting(&p("batch_size"), "ppo.batch_size")?,
+            rc.json.setting(&p("n_epochs"), "ppo.n_epochs")?,
+            rc.json.setting(&p("learning_rate"), "ppo.learning_rate")?,
+            rc.json.setting(&p("total_timesteps"), "total_timesteps")?,
             Value::number(
                 &p("rollouts"),
-                rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64) as f64,
+                rc.total_timesteps.div_ceil(rc.rollout_size() as u64) as f64,
                 "rollouts",
                 "whole rollouts to reach total_timesteps",
                 0,
             ),
             Value::number(
                 &p("minibatch_steps"),
-                (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64,
+                (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64,
                 "steps",
                 "minibatch gradient steps per rollout: rollout_size / batch_size × n_epochs",
                 0,
@@ -602,10 +657,10 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     }
     if let EvalProtocol::EvaluatePolicy { episodes } = b.eval {
         // SB3's evaluate_policy gives env i (n + i) // n_envs of the n episodes.
-        for i in 0..b.ppo.n_envs {
+        for i in 0..b.n_envs {
             values.push(Value::count(
                 &format!("eval.B.env{i}_episodes"),
-                ((episodes + i) / b.ppo.n_envs) as u64,
+                ((episodes + i) / b.n_envs) as u64,
                 "episodes",
                 "SB3 2.9.2 evaluate_policy: (n_eval_episodes + i) // n_envs on env i",
             ));
@@ -641,7 +696,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         Value::number("env.max_reward", 0.0, "reward", gym, 0),
         Value::number(
             "rollout.episodes_per_env",
-            a.ppo.n_steps as f64 / f64::from(pendulum::MAX_EPISODE_STEPS),
+            a.n_steps as f64 / f64::from(pendulum::MAX_EPISODE_STEPS),
             "episodes",
             "n_steps / time limit",
             2,
@@ -650,7 +705,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     // Multiply-adds per sample through both networks: the forward product of every layer,
     // then the input-gradient and weight-gradient products of the backward pass.
     let mut widths = vec![dim(env.observation_space()) as usize];
-    widths.extend(&a.ppo.hidden);
+    widths.extend(&a.hidden);
     let forward = |out: usize| {
         let mut w = widths.clone();
         w.push(out);
@@ -693,8 +748,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
     let mut rollout_gap: f64 = 0.0;
     for ((_, ours, _), rc) in sides.iter().zip([a, b]) {
-        let expected = (rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
-            * rc.ppo.rollout_size() as u64) as f64;
+        let expected = (rc.total_timesteps.div_ceil(rc.rollout_size() as u64)
+            * rc.rollout_size() as u64) as f64;
         let recorded = s.number(&format!("configs.{}.timesteps", rc.name))?;
         values.push(Value::number(
             &format!("ours.{}.timesteps", rc.name),
@@ -946,7 +1001,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     let (b_low, b_high) = get("ours.B.eval")?
         .interval
         .map_or((f64::NAN, f64::NAN), |b| (b.low, b.high));
-    let mb = |rc: &RunConfig| (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64;
+    let mb = |rc: &Recorded| (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64;
 
     // rliable's view of the deterministic evaluation, ours against SB3's runs per config, and
     // what the (unpaired) comparisons can detect.
@@ -1097,7 +1152,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "same_minibatch_steps",
         "Both configs take {config.A.minibatch_steps} minibatch steps per rollout ({config.A.n_epochs} epochs of minibatches of {config.A.batch_size} in A, {config.B.n_epochs} of {config.B.batch_size} in B), while B makes twice as many passes over each sample.",
         Check::Exact {
-            value: (mb(a) - mb(b)).abs() + (b.ppo.n_epochs as f64 - 2.0 * a.ppo.n_epochs as f64).abs(),
+            value: (mb(a) - mb(b)).abs() + (b.n_epochs as f64 - 2.0 * a.n_epochs as f64).abs(),
             reference: 0.0,
             tol: 0.0,
         },

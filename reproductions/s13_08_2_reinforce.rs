@@ -606,30 +606,29 @@ pub fn derive(s: &Section) -> Result<Derived> {
     use super::common::{seed_count, seed_mean};
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
-    let full = Config::for_scale(Scale::Full);
-    let l = &full.learner;
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let updates = s.number("updates")?;
+    let cfg = super::run_config::RunConfig::of(s)?;
+    let l = cfg.at("learner")?;
+    let updates = cfg.number("updates")?;
+    let entropy_beta = l.number("entropy_beta")?;
+    let smooth_window = cfg.number("smooth")? as usize;
     let mut values = vec![
-        setting("config.updates", updates, 0),
+        cfg.setting("config.updates", "updates")?,
+        cfg.setting("config.updates_returns_fixed", "updates_returns_fixed")?,
+        cfg.setting("config.seeds", "seeds")?,
+        cfg.setting("config.eval_episodes", "eval_episodes")?,
         setting(
-            "config.updates_returns_fixed",
-            s.number("updates_returns_fixed")?,
+            "config.steps_per_update",
+            l.number("episodes_per_update")? * l.number("steps_per_episode")?,
             0,
         ),
-        setting("config.seeds", s.number("seeds")?, 0),
-        setting("config.eval_episodes", s.number("eval_episodes")?, 0),
-        setting("config.steps_per_update", s.number("steps_per_update")?, 0),
-        setting("config.hidden", l.hidden as f64, 0),
+        l.setting("config.hidden", "hidden")?,
+        // Pendulum-v1's observation (cos θ, sin θ, angular velocity).
         setting("config.inputs", 3.0, 0),
-        setting(
-            "config.episodes_per_update",
-            l.episodes_per_update as f64,
-            0,
-        ),
-        setting("config.steps_per_episode", l.steps_per_episode as f64, 0),
-        setting("config.smooth", full.smooth as f64, 0),
-        setting("config.clip", l.clip, 0),
+        l.setting("config.episodes_per_update", "episodes_per_update")?,
+        l.setting("config.steps_per_episode", "steps_per_episode")?,
+        cfg.setting("config.smooth", "smooth")?,
+        l.setting("config.clip", "clip")?,
         setting("window.tail", 100.0, 0),
         Value::number(
             "env.limit",
@@ -774,7 +773,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     ));
     let f_tail_ent = tail(&entropy["faithful"]);
     let f_tail_actor = tail(&actor["faithful"]);
-    let beta_h: Vec<f64> = f_tail_ent.iter().map(|h| -l.entropy_beta * h).collect();
+    let beta_h: Vec<f64> = f_tail_ent.iter().map(|h| -entropy_beta * h).collect();
     values.push(Value::number(
         "faithful.minus_beta_h",
         stats::mean(&beta_h),
@@ -956,7 +955,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
             )
         })
         .collect();
-    let smooth = stats::moving_average(&mean_curve, full.smooth);
+    let smooth = stats::moving_average(&mean_curve, smooth_window);
     let (from, to) = (2000, 2800.min(smooth.len()));
     let (mut peak, mut drop, mut trough_at) = (f64::NEG_INFINITY, 0.0f64, 0usize);
     for (u, &y) in smooth.iter().enumerate().take(to).skip(from) {

@@ -481,20 +481,23 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
 pub fn derive(s: &Section) -> Result<Derived> {
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
-    let full = Config::for_scale(Scale::Full);
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let episodes = s.number("episodes")?;
-    let tail = s.number("tail_episodes")?;
-    let n_eval = s.number("eval_episodes")?;
+    let cfg = super::run_config::RunConfig::of(s)?;
+    let learner = cfg.at("learner")?;
+    let episodes = cfg.number("episodes")?;
+    let tail = cfg.number("tail")?;
+    let n_eval = cfg.number("eval_episodes")?;
+    let max_steps = learner.number("max_steps")?;
     let mut values = vec![
-        setting("config.episodes", episodes, 0),
-        setting("config.seeds", s.number("seeds")?, 0),
-        setting("config.eval_episodes", n_eval, 0),
-        setting("config.tail_episodes", tail, 0),
-        setting("config.hidden", full.learner.hidden as f64, 0),
+        cfg.setting("config.episodes", "episodes")?,
+        cfg.setting("config.seeds", "seeds")?,
+        cfg.setting("config.eval_episodes", "eval_episodes")?,
+        cfg.setting("config.tail_episodes", "tail")?,
+        learner.setting("config.hidden", "hidden")?,
+        // MountainCar-v0's observation (position, velocity).
         setting("config.inputs", 2.0, 0),
-        setting("config.max_steps", full.learner.max_steps as f64, 0),
-        setting("config.smooth", full.smooth as f64, 0),
+        learner.setting("config.max_steps", "max_steps")?,
+        cfg.setting("config.smooth", "smooth")?,
         setting("chapter.print_every", 100.0, 0),
         Value::number(
             "env.step_reward",
@@ -512,14 +515,14 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ),
         Value::number(
             "config.bonus_max",
-            full.learner.velocity_bonus * crate::env::mountain_car::MAX_SPEED,
+            learner.number("velocity_bonus")? * crate::env::mountain_car::MAX_SPEED,
             "",
             "the shaping coefficient times MountainCar-v0's speed limit",
             1,
         ),
         Value::number(
             "gae.horizon",
-            1.0 / (1.0 - full.learner.gamma * full.learner.lambda),
+            1.0 / (1.0 - learner.number("gamma")? * learner.number("lambda")?),
             "steps",
             "1 / (1 − γλ), the effective horizon of GAE's discounting",
             0,
@@ -835,7 +838,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.add(
         "faithful_greedy",
         "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {config.max_steps}-step cap.",
-        Check::Below { a: f.steps.clone(), reference: full.learner.max_steps as f64 },
+        Check::Below { a: f.steps.clone(), reference: max_steps },
     );
     c.add(
         "faithful_head_frozen",

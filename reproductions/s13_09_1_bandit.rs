@@ -457,7 +457,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
 
-    let cfg = config(Scale::Full);
+    let recorded = super::run_config::RunConfig::of(s)?;
+    let strategies = recorded.items("strategies")?;
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
     let means: Vec<f64> = s
         .json("means")?
@@ -490,17 +491,17 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         .map(|m| 2.0 / (best - m))
         .sum();
     let (mut eps0, mut decay, mut tau0) = (f64::NAN, f64::NAN, f64::NAN);
-    for st in &cfg.strategies {
-        match *st {
-            Strategy::EpsilonGreedy { epsilon, decay: d } => (eps0, decay) = (epsilon, d),
-            Strategy::Softmax { tau0: t } => tau0 = t,
+    for st in &strategies {
+        match st.text("strategy")? {
+            "epsilon_greedy" => (eps0, decay) = (st.number("epsilon")?, st.number("decay")?),
+            "softmax" => tau0 = st.number("tau0")?,
             _ => {}
         }
     }
     let budget = |n: f64| eps0 * (1.0 - decay.powf(n)) / (1.0 - decay);
     let tau_end = tau0 / crate::math::ln(pulls + 1.0);
     let bound = |t: f64| c * crate::math::ln(t);
-    let total_pulls = cfg.strategies.len() as f64 * (runs * pulls + long_runs * long_pulls);
+    let total_pulls = strategies.len() as f64 * (runs * pulls + long_runs * long_pulls);
     let mut values = vec![
         Value::count("config.runs", runs as u64, "runs", "setting"),
         Value::count("config.pulls", pulls as u64, "pulls", "setting"),
@@ -616,8 +617,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         late_arm: Vec<f64>,
     }
     let mut by = std::collections::BTreeMap::new();
-    for st in &cfg.strategies {
-        let name = st.name();
+    for st in &strategies {
+        let name = st.text("strategy")?;
         let (a, b) = (
             short.filter("strategy", name)?,
             long.filter("strategy", name)?,
