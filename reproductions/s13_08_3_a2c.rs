@@ -487,7 +487,6 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let episodes = cfg.number("episodes")?;
     let tail = cfg.number("tail")?;
     let n_eval = cfg.number("eval_episodes")?;
-    let max_steps = learner.number("max_steps")?;
     let mut values = vec![
         cfg.setting("config.episodes", "episodes")?,
         cfg.setting("config.seeds", "seeds")?,
@@ -504,6 +503,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
             -1.0,
             "",
             "MountainCar-v0 (Gymnasium 1.2.3)",
+            0,
+        ),
+        Value::number(
+            "env.limit",
+            f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS),
+            "steps",
+            "MountainCar-v0's time limit (Gymnasium 1.2.3), which the greedy evaluation keeps",
             0,
         ),
         Value::number(
@@ -837,8 +843,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "faithful_greedy",
-        "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {config.max_steps}-step cap.",
-        Check::Below { a: f.steps.clone(), reference: max_steps },
+        "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {env.limit}-step cap.",
+        Check::Below {
+            a: f.steps.clone(),
+            reference: f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS),
+        },
     );
     c.add(
         "faithful_head_frozen",
