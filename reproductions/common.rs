@@ -101,10 +101,27 @@ impl SeedStat {
         fmt_ci(&self.ci, digits)
     }
 
-    /// The mean and the interval's ends, as three cells of a CSV row.
+    /// The mean and the interval's ends, as three cells of a CSV row ([`interval_cells`]).
     pub fn cells(&self) -> [Cell; 3] {
-        [self.ci.mean.into(), self.ci.low.into(), self.ci.high.into()]
+        interval_cells(&self.ci)
     }
+
+    /// `{estimate, low, high}`, the deep sections' summary form ([`interval_json`]).
+    pub fn estimate_json(&self) -> Json {
+        interval_json(&self.ci)
+    }
+}
+
+/// An interval's mean and ends as three cells of a CSV row: a per-seed statistic's, or one
+/// step of a curve band (`mean, low, high` columns).
+pub fn interval_cells(i: &Interval) -> [Cell; 3] {
+    [i.mean.into(), i.low.into(), i.high.into()]
+}
+
+/// An interval as `{estimate, low, high}` (an end that is NaN or infinite is null), the form of
+/// the deep sections' summaries for intervals over seeds and pooled intervals alike.
+pub fn interval_json(i: &Interval) -> Json {
+    json!({"estimate": i.mean, "low": i.low, "high": i.high})
 }
 
 /// A series of the per-step mean over runs, with a 95% band, at x = `x_of(t)`.
@@ -532,5 +549,23 @@ mod tests {
         let s = SeedStat::of(&ten);
         assert_eq!((s.ci.mean, s.n), (2.25, 10));
         assert!(s.ci.low < 2.25 && s.ci.high > 2.25, "{s:?}");
+    }
+
+    #[test]
+    fn the_deep_summary_form_keeps_the_estimate_and_writes_missing_ends_as_null() {
+        let s = SeedStat::of(&[7.0]);
+        let j = s.estimate_json();
+        assert_eq!(j["estimate"], 7.0);
+        assert!(j["low"].is_null() && j["high"].is_null(), "{j}");
+        // A median that never happened (13.7.2's first episode at 500) is infinite: null too.
+        let never = Interval {
+            mean: f64::INFINITY,
+            low: 3.0,
+            high: f64::INFINITY,
+        };
+        let j = interval_json(&never);
+        assert!(j["estimate"].is_null() && j["high"].is_null(), "{j}");
+        assert_eq!(j["low"], 3.0);
+        assert_eq!(j.as_object().unwrap().len(), 3);
     }
 }

@@ -6,7 +6,7 @@
 //! programming over Blackjack's model (infinite deck, `sab=True`), each learned policy's
 //! expected return evaluated exactly, and its agreement with the optimum state by state.
 
-use super::common::{SeedStat, bands_series, ci_json, line_series, markdown_table};
+use super::common::{SeedStat, bands_series, ci_json, interval_cells, line_series, markdown_table};
 use super::{Ctx, Scale};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
@@ -523,16 +523,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ],
     );
     for k in 0..bands[0].len() {
-        curves.push(vec![
-            Cell::from(k * cfg.every),
-            seed0_runs[0].curve[k].into(),
-            bands[0][k].mean.into(),
-            bands[0][k].low.into(),
-            bands[0][k].high.into(),
-            bands[1][k].mean.into(),
-            bands[1][k].low.into(),
-            bands[1][k].high.into(),
-        ]);
+        let mut row = vec![Cell::from(k * cfg.every), seed0_runs[0].curve[k].into()];
+        row.extend(interval_cells(&bands[0][k]));
+        row.extend(interval_cells(&bands[1][k]));
+        curves.push(row);
     }
 
     report.scalar("config", cfg);

@@ -204,13 +204,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     for (m, name) in names.iter().enumerate() {
         let runs: Vec<Vec<f64>> = cmp.iter().map(|r| r[m].clone()).collect();
         for (t, b) in stats::curve_bands(&runs).iter().enumerate() {
-            curves.push(vec![
-                name.as_str().into(),
-                Cell::from(t),
-                b.mean.into(),
-                b.low.into(),
-                b.high.into(),
-            ]);
+            let mut row = vec![name.as_str().into(), Cell::from(t)];
+            row.extend(super::common::interval_cells(b));
+            curves.push(row);
         }
         for (i, r) in runs.iter().enumerate() {
             per_run.push(vec![

@@ -8,7 +8,7 @@
 //! returns, so its optimum is the optimum among ε-greedy policies.
 
 use super::common::{
-    SeedStat, bands_series, ci_json, exact, markdown_table, seed_count, seed_mean,
+    SeedStat, bands_series, ci_json, exact, interval_cells, markdown_table, seed_count, seed_mean,
 };
 use super::{Ctx, Scale};
 use crate::env::CliffWalking;
@@ -470,17 +470,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ],
     );
     for e in 0..cfg.episodes {
-        curves.push(vec![
-            Cell::from(e),
-            seed0[0].returns[e].into(),
-            bands[0][e].mean.into(),
-            bands[0][e].low.into(),
-            bands[0][e].high.into(),
-            seed0[1].returns[e].into(),
-            bands[1][e].mean.into(),
-            bands[1][e].low.into(),
-            bands[1][e].high.into(),
-        ]);
+        let mut row = vec![Cell::from(e), seed0[0].returns[e].into()];
+        row.extend(interval_cells(&bands[0][e]));
+        row.push(seed0[1].returns[e].into());
+        row.extend(interval_cells(&bands[1][e]));
+        curves.push(row);
     }
     let mut policies = Table::new("policy", &["policy", "state", "action", "value"]);
     for s in 0..N_STATES {

@@ -8,7 +8,7 @@
 //! states whose learned greedy action is optimal, and the exact returns of the optimal greedy
 //! and ε-greedy policies from the start distribution.
 
-use super::common::{SeedStat, band_series, ci_json, line_series, markdown_table};
+use super::common::{SeedStat, band_series, ci_json, interval_cells, line_series, markdown_table};
 use super::{Ctx, Scale};
 use crate::env::Env;
 use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
@@ -451,16 +451,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         })
         .collect();
     for e in 0..cfg.episodes {
-        curves.push(vec![
-            Cell::from(e),
-            runs[0][0].returns[e].into(),
-            bands[0][e].mean.into(),
-            bands[0][e].low.into(),
-            bands[0][e].high.into(),
-            bands[1][e].mean.into(),
-            bands[1][e].low.into(),
-            bands[1][e].high.into(),
-        ]);
+        let mut row = vec![Cell::from(e), runs[0][0].returns[e].into()];
+        row.extend(interval_cells(&bands[0][e]));
+        row.extend(interval_cells(&bands[1][e]));
+        curves.push(row);
     }
 
     let first_ten_optimal: Vec<Vec<usize>> = (0..10)

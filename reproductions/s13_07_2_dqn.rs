@@ -19,6 +19,7 @@
 //! Every run is also evaluated greedily (ε = 0) for [`Config::eval_episodes`] episodes of
 //! CartPole-v1 with its 500-step limit, from its own environment stream.
 
+use super::common::{SeedStat, interval_json};
 use super::{Ctx, Scale};
 use crate::deep::dqn::{Batch, Head, Learner, LearnerConfig, Replay, TargetRule};
 use crate::env::{CartPole, Env};
@@ -382,14 +383,6 @@ fn median_interval(xs: &[f64]) -> Interval {
     )
 }
 
-fn finite_or_null(x: f64) -> serde_json::Value {
-    if x.is_finite() { json!(x) } else { json!(null) }
-}
-
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": finite_or_null(i.mean), "low": finite_or_null(i.low), "high": finite_or_null(i.high)})
-}
-
 fn fmt_interval(i: Interval, digits: usize) -> String {
     if i.low.is_nan() || i.high.is_nan() {
         return super::common::fmt_ci(&i, digits);
@@ -525,20 +518,20 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             smooth,
             lens,
         } = k;
-        let last50_ci = super::common::ci(&last50);
+        let last50_ci = SeedStat::of(&last50);
         let first_ci = median_interval(&first500);
         let solved_ci = stats::interval::agresti_coull(solved, n);
-        let eval_ci = super::common::ci(&evals);
+        let eval_ci = SeedStat::of(&evals);
         let never = first500.iter().filter(|x| x.is_infinite()).count();
         md += &format!(
             "| {} | {} | {} ({never}/{n}) | {}/{} = {} | {} | {} | {} ({}) |\n",
             v.name(),
-            fmt_interval(last50_ci, 1),
+            last50_ci.md(1),
             fmt_interval(first_ci, 0),
             solved,
             n,
             fmt_interval(solved_ci, 2),
-            fmt_interval(eval_ci, 1),
+            eval_ci.md(1),
             steps,
             over500,
             capped
@@ -546,11 +539,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         summary.insert(
             v.name().to_string(),
             json!({
-                "last50_mean_return": interval_json(last50_ci),
-                "median_first_episode_500": interval_json(first_ci),
+                "last50_mean_return": last50_ci.estimate_json(),
+                "median_first_episode_500": interval_json(&first_ci),
                 "seeds_never_500": never,
-                "share_solved": interval_json(solved_ci),
-                "greedy_eval_return": interval_json(eval_ci),
+                "share_solved": interval_json(&solved_ci),
+                "greedy_eval_return": eval_ci.estimate_json(),
                 "env_steps": steps,
                 "episodes_capped": capped,
                 "episodes_over_500_steps": over500,

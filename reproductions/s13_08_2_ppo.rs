@@ -15,6 +15,7 @@
 //! difference of means. They are kept out of [`run`] so that the reproduction does not depend
 //! on how many peer seeds happen to exist.
 
+use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
@@ -204,14 +205,6 @@ pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) 
     })
 }
 
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": i.mean, "low": i.low, "high": i.high})
-}
-
-fn fmt_interval(i: Interval) -> String {
-    super::common::fmt_ci(&i, 1)
-}
-
 /// What one config keeps of its runs as they arrive: its parts of the progress (spooled) and
 /// eval tables, the per-seed final and evaluation rewards, the first seed's progress (the
 /// curve's steps), and the progress curves folded into their bands.
@@ -332,12 +325,12 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         // The first seed's rollouts give the steps and the curve's x positions.
         let first = k.first_progress.unwrap_or_default();
         let steps = first.last().map_or(0, |p| p.0);
-        let final_ci = super::common::ci(&finals);
-        let eval_ci = super::common::ci(&evals);
+        let final_ci = SeedStat::of(&finals);
+        let eval_ci = SeedStat::of(&evals);
         let entry = json!({
             "timesteps": steps,
-            "final_ep_rew_mean": interval_json(final_ci),
-            "eval_mean_reward": interval_json(eval_ci),
+            "final_ep_rew_mean": final_ci.estimate_json(),
+            "eval_mean_reward": eval_ci.estimate_json(),
             "chapter_eval_reward": rc.chapter_eval,
             "chapter_final_ep_rew_mean_approx": rc.chapter_ep_rew_mean,
         });
@@ -345,8 +338,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "| {} | {} | {} | {} | ≈{:.0} / {} |\n",
             rc.name,
             steps,
-            fmt_interval(final_ci),
-            fmt_interval(eval_ci),
+            final_ci.md(1),
+            eval_ci.md(1),
             rc.chapter_ep_rew_mean,
             rc.chapter_eval,
         );

@@ -20,6 +20,7 @@
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
 
+use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
@@ -28,7 +29,7 @@ use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
 use crate::rng;
-use crate::stats::{self, Interval};
+use crate::stats;
 use crate::{Error, Result};
 use serde_json::json;
 
@@ -295,14 +296,6 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     })
 }
 
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": i.mean, "low": i.low, "high": i.high})
-}
-
-fn fmt_ci(i: Interval, digits: usize) -> String {
-    super::common::fmt_ci(&i, digits)
-}
-
 /// Mean over seeds with a 95% band of a per-update quantity, smoothed per seed first.
 fn band_series(name: &str, smooth: stats::CurveBands) -> Result<Series> {
     let bands = smooth.finish()?;
@@ -471,27 +464,23 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut traces = Vec::new();
     for (v, k) in VARIANTS.iter().zip(kept) {
         let (rew, ent, ev) = (k.rew, k.ent, k.ev);
-        let (rew_ci, ent_ci, ev_ci) = (
-            super::common::ci(&rew),
-            super::common::ci(&ent),
-            super::common::ci(&ev),
-        );
+        let (rew_ci, ent_ci, ev_ci) = (SeedStat::of(&rew), SeedStat::of(&ent), SeedStat::of(&ev));
         md += &format!(
             "| {} | {} | {} | {} | {} | {} |\n",
             v.name(),
             cfg.updates_of(*v),
             n,
-            fmt_ci(rew_ci, 1),
-            fmt_ci(ent_ci, 2),
-            fmt_ci(ev_ci, 1)
+            rew_ci.md(1),
+            ent_ci.md(2),
+            ev_ci.md(1)
         );
         summary.insert(
             v.name().to_string(),
             json!({
                 "updates": cfg.updates_of(*v),
-                "last100_avg_reward": interval_json(rew_ci),
-                "last100_avg_entropy": interval_json(ent_ci),
-                "eval_return_per_200_steps": interval_json(ev_ci),
+                "last100_avg_reward": rew_ci.estimate_json(),
+                "last100_avg_entropy": ent_ci.estimate_json(),
+                "eval_return_per_200_steps": ev_ci.estimate_json(),
                 "eval_return_per_seed": ev,
                 "last100_avg_reward_per_seed": rew,
                 "max_abs_adv_sum": k.max_abs_adv_sum,

@@ -18,7 +18,7 @@
 //! After training, every run's greedy policy (argmax of the logits, normaliser frozen) drives
 //! [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit.
 
-use super::common::{seed_count, seed_mean, seed_share};
+use super::common::{SeedStat, fmt_ci, interval_json, seed_count, seed_mean, seed_share};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
 use crate::pages::{methods, threshold};
@@ -26,7 +26,7 @@ use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
 use crate::rng;
-use crate::stats::{self, Interval};
+use crate::stats;
 use crate::{Error, Result};
 use serde_json::json;
 
@@ -227,14 +227,6 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     })
 }
 
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": i.mean, "low": i.low, "high": i.high})
-}
-
-fn fmt_ci(i: Interval, d: usize) -> String {
-    super::common::fmt_ci(&i, d)
-}
-
 /// Figures plot at most ~2,000 points per series: with 8,000 episodes the SVGs would otherwise
 /// be several times larger for no visible detail (the moving average is 100 episodes wide).
 const MAX_PLOTTED_POINTS: usize = 2000;
@@ -353,16 +345,16 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "| {} | {seed} | {tk}/{} = {} | {ek}/{} = {} | {ms:.1} | {:.3e} |\n",
                 v.name(),
                 cfg.tail,
-                fmt_ci(tw, 3),
+                fmt_ci(&tw, 3),
                 r.eval.len(),
-                fmt_ci(ew, 2),
+                fmt_ci(&ew, 2),
                 r.value_head_max_change
             );
             k.seeds_json.push(json!({
                 "seed": seed,
-                "tail_goal_share": interval_json(tw),
+                "tail_goal_share": interval_json(&tw),
                 "training_episodes_reaching_goal": r.episodes.iter().filter(|e| e.reached_goal).count(),
-                "greedy_success": interval_json(ew),
+                "greedy_success": interval_json(&ew),
                 "greedy_mean_steps": ms,
                 "value_head_max_change": r.value_head_max_change,
             }));
@@ -393,25 +385,25 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let tail_pool = stats::interval::wilson(tail_k, cfg.tail * n);
         let eval_pool = stats::interval::wilson(eval_k, cfg.eval_episodes * n);
         let rate_ci = super::common::share_ci(&k.rates);
-        let steps_ci = super::common::ci(&k.steps);
+        let steps_ci = SeedStat::of(&k.steps);
         pooled += &format!(
             "| {} | {n} | {tail_k}/{} = {} | {eval_k}/{} = {} | {} | {} |\n",
             v.name(),
             cfg.tail * n,
-            fmt_ci(tail_pool, 3),
+            fmt_ci(&tail_pool, 3),
             cfg.eval_episodes * n,
-            fmt_ci(eval_pool, 3),
-            fmt_ci(rate_ci, 3),
-            fmt_ci(steps_ci, 1)
+            fmt_ci(&eval_pool, 3),
+            fmt_ci(&rate_ci, 3),
+            steps_ci.md(1)
         );
         summary.insert(
             v.name().to_string(),
             json!({
                 "per_seed": k.seeds_json,
-                "tail_goal_share_pooled": interval_json(tail_pool),
-                "greedy_success_pooled": interval_json(eval_pool),
-                "greedy_success_mean_over_seeds": interval_json(rate_ci),
-                "greedy_mean_steps": interval_json(steps_ci),
+                "tail_goal_share_pooled": interval_json(&tail_pool),
+                "greedy_success_pooled": interval_json(&eval_pool),
+                "greedy_success_mean_over_seeds": interval_json(&rate_ci),
+                "greedy_mean_steps": steps_ci.estimate_json(),
             }),
         );
         s_ret.push(band(
