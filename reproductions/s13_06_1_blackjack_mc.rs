@@ -203,24 +203,28 @@ pub fn model_policy(mc: &McControl) -> Vec<usize> {
         .collect()
 }
 
+/// Every state the player acts in, in the order of the tables: without a usable ace (sums 4 to
+/// 21) then with one (12 to 21, the least a soft hand can be), each sum against dealer cards 1
+/// to 10.
+fn acting_states() -> impl Iterator<Item = BlackjackObs> {
+    [false, true].into_iter().flat_map(|ace| {
+        let lo = if ace { 12 } else { 4 };
+        (lo..=21u8).flat_map(move |s| {
+            (1..=10u8).map(move |d| BlackjackObs {
+                player_sum: s,
+                dealer_showing: d,
+                usable_ace: ace,
+            })
+        })
+    })
+}
+
 /// The 200 decision states with sums 12..=21 (not the natural split), as (obs, model index).
 pub fn decision_states() -> Vec<(BlackjackObs, usize)> {
-    let mut out = Vec::new();
-    for ace in [false, true] {
-        for s in 12..=21u8 {
-            for d in 1..=10u8 {
-                let o = BlackjackObs {
-                    player_sum: s,
-                    dealer_showing: d,
-                    usable_ace: ace,
-                };
-                if let Some(i) = BlackjackModel::index(o, false) {
-                    out.push((o, i));
-                }
-            }
-        }
-    }
-    out
+    acting_states()
+        .filter(|o| o.player_sum >= 12)
+        .filter_map(|o| BlackjackModel::index(o, false).map(|i| (o, i)))
+        .collect()
 }
 
 /// How many of the 200 decision states a policy gets right (a tie counts either way).
@@ -245,25 +249,15 @@ fn seed0_values(corrected: &McRun, r: &Reference) -> Table {
             "optimal_v",
         ],
     );
-    for ace in [false, true] {
-        let lo = if ace { 12 } else { 4 };
-        for s in lo..=21u8 {
-            for d in 1..=10u8 {
-                let o = BlackjackObs {
-                    player_sum: s,
-                    dealer_showing: d,
-                    usable_ace: ace,
-                };
-                let optimal = BlackjackModel::index(o, false).map_or(0.0, |i| r.v[i]);
-                table.push(vec![
-                    usize::from(ace).into(),
-                    usize::from(s).into(),
-                    usize::from(d).into(),
-                    corrected.mc.value(o).into(),
-                    optimal.into(),
-                ]);
-            }
-        }
+    for o in acting_states() {
+        let optimal = BlackjackModel::index(o, false).map_or(0.0, |i| r.v[i]);
+        table.push(vec![
+            usize::from(o.usable_ace).into(),
+            usize::from(o.player_sum).into(),
+            usize::from(o.dealer_showing).into(),
+            corrected.mc.value(o).into(),
+            optimal.into(),
+        ]);
     }
     table
 }
@@ -371,25 +365,15 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         ],
     );
     let write_policy = |t: &mut Table, name: &str, act: &dyn Fn(BlackjackObs, usize) -> usize| {
-        for ace in [false, true] {
-            let lo = if ace { 12 } else { 4 };
-            for s in lo..=21u8 {
-                for d in 1..=10u8 {
-                    let o = BlackjackObs {
-                        player_sum: s,
-                        dealer_showing: d,
-                        usable_ace: ace,
-                    };
-                    if let Some(i) = BlackjackModel::index(o, false) {
-                        t.push(vec![
-                            name.into(),
-                            usize::from(ace).into(),
-                            usize::from(s).into(),
-                            usize::from(d).into(),
-                            act(o, i).into(),
-                        ]);
-                    }
-                }
+        for o in acting_states() {
+            if let Some(i) = BlackjackModel::index(o, false) {
+                t.push(vec![
+                    name.into(),
+                    usize::from(o.usable_ace).into(),
+                    usize::from(o.player_sum).into(),
+                    usize::from(o.dealer_showing).into(),
+                    act(o, i).into(),
+                ]);
             }
         }
     };

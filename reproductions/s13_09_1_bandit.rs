@@ -101,15 +101,7 @@ pub fn config(scale: Scale) -> Config {
         runs,
         long_pulls,
         long_runs,
-        strategies: vec![
-            Strategy::EpsilonGreedy {
-                epsilon: 0.1,
-                decay: 0.995,
-            },
-            Strategy::Softmax { tau0: 5.0 },
-            Strategy::Ucb1 { c: 1.0 },
-            Strategy::GaussianThompson { prior_var: 1.0 },
-        ],
+        strategies: Strategy::chapter().to_vec(),
     }
 }
 

@@ -46,6 +46,21 @@ pub enum Strategy {
 }
 
 impl Strategy {
+    /// The four strategies of 13.9.1 at their settings, the chapter's two first: ε-greedy (ε 0.1
+    /// decayed by 0.995 per pull) and softmax (τ₀ 5), then UCB1 (c 1) and Gaussian Thompson
+    /// sampling (prior variance 1).
+    pub fn chapter() -> [Strategy; 4] {
+        [
+            Strategy::EpsilonGreedy {
+                epsilon: 0.1,
+                decay: 0.995,
+            },
+            Strategy::Softmax { tau0: 5.0 },
+            Strategy::Ucb1 { c: 1.0 },
+            Strategy::GaussianThompson { prior_var: 1.0 },
+        ]
+    }
+
     /// A short name for files and legends.
     pub fn name(&self) -> &'static str {
         match self {
@@ -210,19 +225,16 @@ mod tests {
 
     #[test]
     fn a_strategy_serializes_under_its_file_name() {
-        let all = [
-            Strategy::EpsilonGreedy {
-                epsilon: 0.1,
-                decay: 0.995,
-            },
-            Strategy::Softmax { tau0: 5.0 },
-            Strategy::Ucb1 { c: 1.0 },
-            Strategy::GaussianThompson { prior_var: 1.0 },
-        ];
+        let all = Strategy::chapter();
         for s in all {
             let v = serde_json::to_value(s).unwrap();
             assert_eq!(v["strategy"], s.name(), "{v}");
         }
+        // Four different strategies, so every name is one file's.
+        let mut names: Vec<&str> = all.iter().map(Strategy::name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), 4);
     }
 
     #[test]
