@@ -182,12 +182,17 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     cfg.runs = ctx.seed_count(cfg.runs)?;
     let mut report = Report::new("13.6.2", "TD(0), constant-α MC and TD(λ) on random walks");
     let over_runs = |label| seeds::Grid::new(label, ctx.seed, &[()], cfg.runs);
-    let cmp = over_runs("13.6.2 5-state")
-        .collect(|_, r| compare_run(&cfg, r.seed))?
-        .remove(0);
-    let lam = over_runs("13.6.2 19-state")
-        .collect(|_, r| lambda_run(&cfg, r.seed))?
-        .remove(0);
+    // Each run's result beside the seed the runner gave it, which the per-run tables record.
+    let (cmp_seeds, cmp): (Vec<u64>, Vec<_>) = over_runs("13.6.2 5-state")
+        .collect(|_, r| Ok((r.seed, compare_run(&cfg, r.seed)?)))?
+        .remove(0)
+        .into_iter()
+        .unzip();
+    let (lam_seeds, lam): (Vec<u64>, Vec<_>) = over_runs("13.6.2 19-state")
+        .collect(|_, r| Ok((r.seed, lambda_run(&cfg, r.seed)?)))?
+        .remove(0)
+        .into_iter()
+        .unzip();
 
     let names: Vec<String> = cfg
         .td_alphas
@@ -197,7 +202,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         .collect();
     let mut curves = Table::new("rms_curves", &["method", "episode", "mean", "low", "high"]);
     // One row per run and method: the numbers the page's claims test, paired by run.
-    let mut per_run = Table::new("per_run", &["method", "run", "rms_half", "rms_final"]);
+    let mut per_run = Table::new("per_run", &["method", "seed", "rms_half", "rms_final"]);
     let mut series = Vec::new();
     let mut md_rows = Vec::new();
     let mut finals = serde_json::Map::new();
@@ -208,10 +213,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             row.extend(super::common::interval_cells(b));
             curves.push(row);
         }
-        for (i, r) in runs.iter().enumerate() {
+        for (&seed, r) in cmp_seeds.iter().zip(&runs) {
             per_run.push(vec![
                 name.as_str().into(),
-                Cell::from(i),
+                Cell::from(seed),
                 r[half_way(&cfg)].into(),
                 r[r.len() - 1].into(),
             ]);
@@ -241,7 +246,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut lam_series: Vec<Series> = Vec::new();
     let mut best = Vec::new();
     // Every run's error at each λ's best α (best by the mean over runs), paired by run.
-    let mut best_per_run = Table::new("lambda_best_per_run", &["lambda", "alpha", "run", "rms"]);
+    let mut best_per_run = Table::new("lambda_best_per_run", &["lambda", "alpha", "seed", "rms"]);
     for (li, &lambda) in cfg.lambdas.iter().enumerate() {
         let mut pts = Vec::new();
         let mut best_here: Option<(f64, f64)> = None;
@@ -284,9 +289,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 .iter()
                 .position(|&x| x == a)
                 .expect("the best α is on the grid");
-            for (i, r) in lam.iter().enumerate() {
+            for (&seed, r) in lam_seeds.iter().zip(&lam) {
                 if let Some(x) = r[li][ai] {
-                    best_per_run.push(vec![lambda.into(), a.into(), Cell::from(i), x.into()]);
+                    best_per_run.push(vec![lambda.into(), a.into(), Cell::from(seed), x.into()]);
                 }
             }
         }

@@ -17,6 +17,13 @@ fn every_seed_column_holds_the_unsigned_seed() {
         // The typed reader's view, which reads spooled tables back from their files too.
         let section = rlbook::results::Section::of(&report);
         for t in section.tables.values() {
+            // A per-run row names its run by the seed it ran with, not by its position.
+            assert!(
+                !t.columns.iter().any(|c| c == "run"),
+                "{}/{}: a `run` column; record the run's seed",
+                r.id,
+                t.name
+            );
             if !t.columns.iter().any(|c| c == "seed") {
                 continue;
             }
