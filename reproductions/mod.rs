@@ -7,7 +7,8 @@ use crate::{Error, Result};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The most seeds a multi-seed experiment may be asked for: ten times the largest default.
+/// The most seeds a multi-seed experiment may be asked for with `--seeds`. It equals 13.6.2's
+/// default of 1,000 runs and is below 13.9.1's 10,000 (a test in `cli` checks both).
 ///
 /// Runs reach their section through [`crate::seeds::Grid`], which hands each over in seed order
 /// as soon as its predecessors are done, and sections reduce them on arrival: a table with a row
