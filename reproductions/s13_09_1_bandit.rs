@@ -242,13 +242,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?;
         let b = short_bands.finish()?;
         for (i, iv) in b.iter().enumerate() {
-            regret_table.push(vec![
-                s.name().into(),
-                Cell::from(i + 1),
-                iv.mean.into(),
-                iv.low.into(),
-                iv.high.into(),
-            ]);
+            let mut row = vec![s.name().into(), Cell::from(i + 1)];
+            row.extend(super::common::interval_cells(iv));
+            regret_table.push(row);
         }
         mean_series.push(Series {
             name: s.label().into(),
@@ -283,13 +279,9 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             .remove(0);
         let lb = bands(&long);
         for (i, iv) in lb.iter().enumerate() {
-            long_table.push(vec![
-                s.name().into(),
-                Cell::from((i + 1) * every),
-                iv.mean.into(),
-                iv.low.into(),
-                iv.high.into(),
-            ]);
+            let mut row = vec![s.name().into(), Cell::from((i + 1) * every)];
+            row.extend(super::common::interval_cells(iv));
+            long_table.push(row);
         }
         long_series.push(Series {
             name: s.label().into(),

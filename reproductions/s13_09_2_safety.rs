@@ -285,14 +285,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let rb = stats::curve_bands(&returns);
         let fb = stats::curve_bands(&falls);
         for e in 0..cfg.episodes {
-            curves.push(vec![
-                name.into(),
-                Cell::from(e),
-                rb[e].mean.into(),
-                rb[e].low.into(),
-                rb[e].high.into(),
-                fb[e].mean.into(),
-            ]);
+            let mut row = vec![name.into(), Cell::from(e)];
+            row.extend(super::common::interval_cells(&rb[e]));
+            row.push(fb[e].mean.into());
+            curves.push(row);
         }
         // A 10-episode moving average keeps the figure readable; the CSV has every episode.
         let smooth = |v: Vec<f64>| stats::moving_average(&v, 10);

@@ -456,16 +456,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             super::common::bands_series(name, &sb, |t| t as f64),
         );
         for e in 0..cfg.episodes {
-            curves.push(vec![
-                name.into(),
-                Cell::from(e),
-                rb[e].mean.into(),
-                rb[e].low.into(),
-                rb[e].high.into(),
-                sb[e].mean.into(),
-                sb[e].low.into(),
-                sb[e].high.into(),
-            ]);
+            let mut row = vec![name.into(), Cell::from(e)];
+            row.extend(super::common::interval_cells(&rb[e]));
+            row.extend(super::common::interval_cells(&sb[e]));
+            curves.push(row);
         }
         ret_series.push(rs);
         step_series.push(ss);
