@@ -19,6 +19,7 @@
 //! Every run is also evaluated greedily (ε = 0) for [`Config::eval_episodes`] episodes of
 //! CartPole-v1 with its 500-step limit, from its own environment stream.
 
+use super::common::{SeedStat, interval_json};
 use super::{Ctx, Scale};
 use crate::deep::dqn::{Batch, Head, Learner, LearnerConfig, Replay, TargetRule};
 use crate::env::{CartPole, Env};
@@ -382,14 +383,6 @@ fn median_interval(xs: &[f64]) -> Interval {
     )
 }
 
-fn finite_or_null(x: f64) -> serde_json::Value {
-    if x.is_finite() { json!(x) } else { json!(null) }
-}
-
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": finite_or_null(i.mean), "low": finite_or_null(i.low), "high": finite_or_null(i.high)})
-}
-
 fn fmt_interval(i: Interval, digits: usize) -> String {
     if i.low.is_nan() || i.high.is_nan() {
         return super::common::fmt_ci(&i, digits);
@@ -525,20 +518,20 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             smooth,
             lens,
         } = k;
-        let last50_ci = super::common::ci(&last50);
+        let last50_ci = SeedStat::of(&last50);
         let first_ci = median_interval(&first500);
         let solved_ci = stats::interval::agresti_coull(solved, n);
-        let eval_ci = super::common::ci(&evals);
+        let eval_ci = SeedStat::of(&evals);
         let never = first500.iter().filter(|x| x.is_infinite()).count();
         md += &format!(
             "| {} | {} | {} ({never}/{n}) | {}/{} = {} | {} | {} | {} ({}) |\n",
             v.name(),
-            fmt_interval(last50_ci, 1),
+            last50_ci.md(1),
             fmt_interval(first_ci, 0),
             solved,
             n,
             fmt_interval(solved_ci, 2),
-            fmt_interval(eval_ci, 1),
+            eval_ci.md(1),
             steps,
             over500,
             capped
@@ -546,11 +539,11 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         summary.insert(
             v.name().to_string(),
             json!({
-                "last50_mean_return": interval_json(last50_ci),
-                "median_first_episode_500": interval_json(first_ci),
+                "last50_mean_return": last50_ci.estimate_json(),
+                "median_first_episode_500": interval_json(&first_ci),
                 "seeds_never_500": never,
-                "share_solved": interval_json(solved_ci),
-                "greedy_eval_return": interval_json(eval_ci),
+                "share_solved": interval_json(&solved_ci),
+                "greedy_eval_return": eval_ci.estimate_json(),
                 "env_steps": steps,
                 "episodes_capped": capped,
                 "episodes_over_500_steps": over500,
@@ -624,22 +617,23 @@ pub fn derive(s: &Section) -> Result<Derived> {
     use crate::report::claims::{ALPHA, Check, Claims, Rel};
     use crate::report::values::Value;
     use crate::stats::onesided::paired_greater;
-    let full = Config::for_scale(Scale::Full);
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let episodes = s.number("episodes")?;
+    let cfg = super::run_config::RunConfig::of(s)?;
+    let episodes = cfg.number("episodes")?;
+    let solved_at = cfg.number("solved")?;
     let mut values = vec![
-        setting("config.episodes", episodes, 0),
-        setting("config.seeds", s.number("seeds")?, 0),
-        setting("config.eval_episodes", s.number("eval_episodes")?, 0),
-        setting("config.faithful_cap", s.number("faithful_cap_steps")?, 0),
-        setting("config.buffer", full.buffer as f64, 0),
-        setting("config.batch", full.batch as f64, 0),
-        setting("config.target_every", full.target_every as f64, 0),
-        setting("config.solved", full.solved, 0),
-        setting("config.eps_decay", full.eps_decay, 3),
-        setting("config.eps_end", full.eps_end, 2),
-        setting("config.eps_start", full.eps_start, 0),
-        setting("config.hidden", full.hidden[0] as f64, 0),
+        cfg.setting("config.episodes", "episodes")?,
+        cfg.setting("config.seeds", "seeds")?,
+        cfg.setting("config.eval_episodes", "eval_episodes")?,
+        cfg.setting("config.faithful_cap", "faithful_cap")?,
+        cfg.setting("config.buffer", "buffer")?,
+        cfg.setting("config.batch", "batch")?,
+        cfg.setting("config.target_every", "target_every")?,
+        cfg.setting("config.solved", "solved")?,
+        cfg.setting("config.eps_decay", "eps_decay")?,
+        cfg.setting("config.eps_end", "eps_end")?,
+        cfg.setting("config.eps_start", "eps_start")?,
+        cfg.setting("config.hidden", "hidden.0")?,
         setting("window.tail", 50.0, 0),
         setting("window.solved", 100.0, 0),
         Value::number(
@@ -692,10 +686,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
             n,
             "seeds",
         ));
-        let solved = runs[v]
-            .iter()
-            .filter(|r| tail(r, 100) >= full.solved)
-            .count();
+        let solved = runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count();
         values.push(seed_count(
             &format!("{key}.solved_seeds"),
             solved,
@@ -733,7 +724,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "faithful episodes stopped by the cap, all seeds",
     ));
     let solved_faithful: Vec<usize> = (0..n)
-        .filter(|&i| tail(&runs["faithful"][i], 100) >= full.solved)
+        .filter(|&i| tail(&runs["faithful"][i], 100) >= solved_at)
         .collect();
     // A run without a solved seed (e.g. at smoke scale) quotes NaN; its claim then fails.
     let solved = solved_faithful.first().copied();
@@ -920,12 +911,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let mut c = Claims::new(&values);
     let unsolved = ["corrected", "double", "dueling"]
         .iter()
-        .map(|v| {
-            runs[v]
-                .iter()
-                .filter(|r| tail(r, 100) >= full.solved)
-                .count()
-        })
+        .map(|v| runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count())
         .sum::<usize>();
     c.add(
         "not_solved",

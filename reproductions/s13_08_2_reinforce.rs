@@ -20,6 +20,7 @@
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
 
+use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
@@ -28,7 +29,7 @@ use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
 use crate::rng;
-use crate::stats::{self, Interval};
+use crate::stats;
 use crate::{Error, Result};
 use serde_json::json;
 
@@ -295,14 +296,6 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     })
 }
 
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": i.mean, "low": i.low, "high": i.high})
-}
-
-fn fmt_ci(i: Interval, digits: usize) -> String {
-    super::common::fmt_ci(&i, digits)
-}
-
 /// Mean over seeds with a 95% band of a per-update quantity, smoothed per seed first.
 fn band_series(name: &str, smooth: stats::CurveBands) -> Result<Series> {
     let bands = smooth.finish()?;
@@ -471,27 +464,23 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     let mut traces = Vec::new();
     for (v, k) in VARIANTS.iter().zip(kept) {
         let (rew, ent, ev) = (k.rew, k.ent, k.ev);
-        let (rew_ci, ent_ci, ev_ci) = (
-            super::common::ci(&rew),
-            super::common::ci(&ent),
-            super::common::ci(&ev),
-        );
+        let (rew_ci, ent_ci, ev_ci) = (SeedStat::of(&rew), SeedStat::of(&ent), SeedStat::of(&ev));
         md += &format!(
             "| {} | {} | {} | {} | {} | {} |\n",
             v.name(),
             cfg.updates_of(*v),
             n,
-            fmt_ci(rew_ci, 1),
-            fmt_ci(ent_ci, 2),
-            fmt_ci(ev_ci, 1)
+            rew_ci.md(1),
+            ent_ci.md(2),
+            ev_ci.md(1)
         );
         summary.insert(
             v.name().to_string(),
             json!({
                 "updates": cfg.updates_of(*v),
-                "last100_avg_reward": interval_json(rew_ci),
-                "last100_avg_entropy": interval_json(ent_ci),
-                "eval_return_per_200_steps": interval_json(ev_ci),
+                "last100_avg_reward": rew_ci.estimate_json(),
+                "last100_avg_entropy": ent_ci.estimate_json(),
+                "eval_return_per_200_steps": ev_ci.estimate_json(),
                 "eval_return_per_seed": ev,
                 "last100_avg_reward_per_seed": rew,
                 "max_abs_adv_sum": k.max_abs_adv_sum,
@@ -606,30 +595,29 @@ pub fn derive(s: &Section) -> Result<Derived> {
     use super::common::{seed_count, seed_mean};
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
-    let full = Config::for_scale(Scale::Full);
-    let l = &full.learner;
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let updates = s.number("updates")?;
+    let cfg = super::run_config::RunConfig::of(s)?;
+    let l = cfg.at("learner")?;
+    let updates = cfg.number("updates")?;
+    let entropy_beta = l.number("entropy_beta")?;
+    let smooth_window = cfg.number("smooth")? as usize;
     let mut values = vec![
-        setting("config.updates", updates, 0),
+        cfg.setting("config.updates", "updates")?,
+        cfg.setting("config.updates_returns_fixed", "updates_returns_fixed")?,
+        cfg.setting("config.seeds", "seeds")?,
+        cfg.setting("config.eval_episodes", "eval_episodes")?,
         setting(
-            "config.updates_returns_fixed",
-            s.number("updates_returns_fixed")?,
+            "config.steps_per_update",
+            l.number("episodes_per_update")? * l.number("steps_per_episode")?,
             0,
         ),
-        setting("config.seeds", s.number("seeds")?, 0),
-        setting("config.eval_episodes", s.number("eval_episodes")?, 0),
-        setting("config.steps_per_update", s.number("steps_per_update")?, 0),
-        setting("config.hidden", l.hidden as f64, 0),
+        l.setting("config.hidden", "hidden")?,
+        // Pendulum-v1's observation (cos θ, sin θ, angular velocity).
         setting("config.inputs", 3.0, 0),
-        setting(
-            "config.episodes_per_update",
-            l.episodes_per_update as f64,
-            0,
-        ),
-        setting("config.steps_per_episode", l.steps_per_episode as f64, 0),
-        setting("config.smooth", full.smooth as f64, 0),
-        setting("config.clip", l.clip, 0),
+        l.setting("config.episodes_per_update", "episodes_per_update")?,
+        l.setting("config.steps_per_episode", "steps_per_episode")?,
+        cfg.setting("config.smooth", "smooth")?,
+        l.setting("config.clip", "clip")?,
         setting("window.tail", 100.0, 0),
         Value::number(
             "env.limit",
@@ -774,7 +762,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     ));
     let f_tail_ent = tail(&entropy["faithful"]);
     let f_tail_actor = tail(&actor["faithful"]);
-    let beta_h: Vec<f64> = f_tail_ent.iter().map(|h| -l.entropy_beta * h).collect();
+    let beta_h: Vec<f64> = f_tail_ent.iter().map(|h| -entropy_beta * h).collect();
     values.push(Value::number(
         "faithful.minus_beta_h",
         stats::mean(&beta_h),
@@ -956,7 +944,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
             )
         })
         .collect();
-    let smooth = stats::moving_average(&mean_curve, full.smooth);
+    let smooth = stats::moving_average(&mean_curve, smooth_window);
     let (from, to) = (2000, 2800.min(smooth.len()));
     let (mut peak, mut drop, mut trough_at) = (f64::NEG_INFINITY, 0.0f64, 0usize);
     for (u, &y) in smooth.iter().enumerate().take(to).skip(from) {

@@ -18,7 +18,7 @@
 //! After training, every run's greedy policy (argmax of the logits, normaliser frozen) drives
 //! [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit.
 
-use super::common::{seed_count, seed_mean, seed_share};
+use super::common::{SeedStat, fmt_ci, interval_json, seed_count, seed_mean, seed_share};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
 use crate::pages::{methods, threshold};
@@ -26,7 +26,7 @@ use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
 use crate::rng;
-use crate::stats::{self, Interval};
+use crate::stats;
 use crate::{Error, Result};
 use serde_json::json;
 
@@ -227,14 +227,6 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     })
 }
 
-fn interval_json(i: Interval) -> serde_json::Value {
-    json!({"estimate": i.mean, "low": i.low, "high": i.high})
-}
-
-fn fmt_ci(i: Interval, d: usize) -> String {
-    super::common::fmt_ci(&i, d)
-}
-
 /// Figures plot at most ~2,000 points per series: with 8,000 episodes the SVGs would otherwise
 /// be several times larger for no visible detail (the moving average is 100 episodes wide).
 const MAX_PLOTTED_POINTS: usize = 2000;
@@ -353,16 +345,16 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
                 "| {} | {seed} | {tk}/{} = {} | {ek}/{} = {} | {ms:.1} | {:.3e} |\n",
                 v.name(),
                 cfg.tail,
-                fmt_ci(tw, 3),
+                fmt_ci(&tw, 3),
                 r.eval.len(),
-                fmt_ci(ew, 2),
+                fmt_ci(&ew, 2),
                 r.value_head_max_change
             );
             k.seeds_json.push(json!({
                 "seed": seed,
-                "tail_goal_share": interval_json(tw),
+                "tail_goal_share": interval_json(&tw),
                 "training_episodes_reaching_goal": r.episodes.iter().filter(|e| e.reached_goal).count(),
-                "greedy_success": interval_json(ew),
+                "greedy_success": interval_json(&ew),
                 "greedy_mean_steps": ms,
                 "value_head_max_change": r.value_head_max_change,
             }));
@@ -393,25 +385,25 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         let tail_pool = stats::interval::wilson(tail_k, cfg.tail * n);
         let eval_pool = stats::interval::wilson(eval_k, cfg.eval_episodes * n);
         let rate_ci = super::common::share_ci(&k.rates);
-        let steps_ci = super::common::ci(&k.steps);
+        let steps_ci = SeedStat::of(&k.steps);
         pooled += &format!(
             "| {} | {n} | {tail_k}/{} = {} | {eval_k}/{} = {} | {} | {} |\n",
             v.name(),
             cfg.tail * n,
-            fmt_ci(tail_pool, 3),
+            fmt_ci(&tail_pool, 3),
             cfg.eval_episodes * n,
-            fmt_ci(eval_pool, 3),
-            fmt_ci(rate_ci, 3),
-            fmt_ci(steps_ci, 1)
+            fmt_ci(&eval_pool, 3),
+            fmt_ci(&rate_ci, 3),
+            steps_ci.md(1)
         );
         summary.insert(
             v.name().to_string(),
             json!({
                 "per_seed": k.seeds_json,
-                "tail_goal_share_pooled": interval_json(tail_pool),
-                "greedy_success_pooled": interval_json(eval_pool),
-                "greedy_success_mean_over_seeds": interval_json(rate_ci),
-                "greedy_mean_steps": interval_json(steps_ci),
+                "tail_goal_share_pooled": interval_json(&tail_pool),
+                "greedy_success_pooled": interval_json(&eval_pool),
+                "greedy_success_mean_over_seeds": interval_json(&rate_ci),
+                "greedy_mean_steps": steps_ci.estimate_json(),
             }),
         );
         s_ret.push(band(
@@ -481,26 +473,35 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
 pub fn derive(s: &Section) -> Result<Derived> {
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
-    let full = Config::for_scale(Scale::Full);
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let episodes = s.number("episodes")?;
-    let tail = s.number("tail_episodes")?;
-    let n_eval = s.number("eval_episodes")?;
+    let cfg = super::run_config::RunConfig::of(s)?;
+    let learner = cfg.at("learner")?;
+    let episodes = cfg.number("episodes")?;
+    let tail = cfg.number("tail")?;
+    let n_eval = cfg.number("eval_episodes")?;
     let mut values = vec![
-        setting("config.episodes", episodes, 0),
-        setting("config.seeds", s.number("seeds")?, 0),
-        setting("config.eval_episodes", n_eval, 0),
-        setting("config.tail_episodes", tail, 0),
-        setting("config.hidden", full.learner.hidden as f64, 0),
+        cfg.setting("config.episodes", "episodes")?,
+        cfg.setting("config.seeds", "seeds")?,
+        cfg.setting("config.eval_episodes", "eval_episodes")?,
+        cfg.setting("config.tail_episodes", "tail")?,
+        learner.setting("config.hidden", "hidden")?,
+        // MountainCar-v0's observation (position, velocity).
         setting("config.inputs", 2.0, 0),
-        setting("config.max_steps", full.learner.max_steps as f64, 0),
-        setting("config.smooth", full.smooth as f64, 0),
+        learner.setting("config.max_steps", "max_steps")?,
+        cfg.setting("config.smooth", "smooth")?,
         setting("chapter.print_every", 100.0, 0),
         Value::number(
             "env.step_reward",
             -1.0,
             "",
             "MountainCar-v0 (Gymnasium 1.2.3)",
+            0,
+        ),
+        Value::number(
+            "env.limit",
+            f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS),
+            "steps",
+            "MountainCar-v0's time limit (Gymnasium 1.2.3), which the greedy evaluation keeps",
             0,
         ),
         Value::number(
@@ -512,14 +513,14 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ),
         Value::number(
             "config.bonus_max",
-            full.learner.velocity_bonus * crate::env::mountain_car::MAX_SPEED,
+            learner.number("velocity_bonus")? * crate::env::mountain_car::MAX_SPEED,
             "",
             "the shaping coefficient times MountainCar-v0's speed limit",
             1,
         ),
         Value::number(
             "gae.horizon",
-            1.0 / (1.0 - full.learner.gamma * full.learner.lambda),
+            1.0 / (1.0 - learner.number("gamma")? * learner.number("lambda")?),
             "steps",
             "1 / (1 − γλ), the effective horizon of GAE's discounting",
             0,
@@ -834,8 +835,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
     );
     c.add(
         "faithful_greedy",
-        "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {config.max_steps}-step cap.",
-        Check::Below { a: f.steps.clone(), reference: full.learner.max_steps as f64 },
+        "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {env.limit}-step cap.",
+        Check::Below {
+            a: f.steps.clone(),
+            reference: f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS),
+        },
     );
     c.add(
         "faithful_head_frozen",
