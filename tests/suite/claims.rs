@@ -204,6 +204,15 @@ fn every_reproduction_has_its_page_summary_entry_snapshot_rows_and_claims() {
                 missing.push(format!("{}: no results/{}/{f}", r.id, r.id));
             }
         }
+        // A page with no checked sentence would pass every claim test vacuously.
+        match results::load_claims(&root().join("results"), r.id) {
+            Ok(claims) if claims.is_empty() => missing.push(format!(
+                "{}: results/{}/claims.json has no claim",
+                r.id, r.id
+            )),
+            Ok(_) => {}
+            Err(e) => missing.push(format!("{}: claims.json unreadable: {e}", r.id)),
+        }
     }
     assert!(missing.is_empty(), "{}", missing.join("\n"));
 }
