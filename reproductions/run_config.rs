@@ -65,6 +65,19 @@ impl<'a> RunConfig<'a> {
             .ok_or_else(|| self.missing(path, "not a number"))
     }
 
+    /// The numbers of the list at `path`, in order (13.6.2's step sizes and λ grid).
+    pub fn numbers(&self, path: &str) -> Result<Vec<f64>> {
+        let list = self.json(path)?;
+        list.as_array()
+            .ok_or_else(|| self.missing(path, "not a list"))?
+            .iter()
+            .map(|x| {
+                x.as_f64()
+                    .ok_or_else(|| self.missing(path, "not a list of numbers"))
+            })
+            .collect()
+    }
+
     /// The text at `path` (see [`RunConfig::json`]), e.g. a variant's or protocol's name.
     pub fn text(&self, path: &str) -> Result<&'a str> {
         self.json(path)?
@@ -126,6 +139,9 @@ mod tests {
         assert_eq!(names, ["A"]);
         assert_eq!(c.items("hidden").unwrap().len(), 2);
         assert!(c.items("learner").is_err());
+        assert_eq!(c.numbers("hidden").unwrap(), [64.0, 32.0]);
+        assert!(c.numbers("configs").is_err());
+        assert!(c.numbers("learner.lr").is_err());
     }
 
     #[test]

@@ -22,13 +22,13 @@ pub const V_INIT_5: f64 = 0.5;
 pub const FIGURE_CLIP: f64 = 0.55;
 /// The episode of the TD(0)/MC comparison at which `per_run.csv` also records the error
 /// (half-way), to show which curves are still falling.
-pub fn half_way(cfg: &Config) -> usize {
-    cfg.episodes / 2
+pub fn half_way(episodes: usize) -> usize {
+    episodes / 2
 }
 
 /// Settings of both experiments.
 ///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+/// Serialized whole as the summary's `config`, which the page's settings values are read from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Config {
     /// Independent runs (each with its own episodes, shared by all methods in the run).
@@ -36,21 +36,16 @@ pub struct Config {
     /// Episodes per run in the TD(0)/MC comparison.
     pub episodes: usize,
     /// TD(0) step sizes.
-    #[serde(skip)]
     pub td_alphas: Vec<f64>,
     /// Constant-α MC step sizes.
-    #[serde(skip)]
     pub mc_alphas: Vec<f64>,
     /// Episodes per run in the TD(λ) sweep (the error is averaged over them).
     pub lambda_episodes: usize,
     /// The λ values of the sweep.
-    #[serde(skip)]
     pub lambdas: Vec<f64>,
     /// The α grid of the sweep.
-    #[serde(skip)]
     pub lambda_alphas: Vec<f64>,
     /// A run whose |V| exceeds this has diverged (accumulating traces at large α·λ).
-    #[serde(skip)]
     pub divergence: f64,
 }
 
@@ -217,7 +212,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             per_run.push(vec![
                 name.as_str().into(),
                 Cell::from(seed),
-                r[half_way(&cfg)].into(),
+                r[half_way(cfg.episodes)].into(),
                 r[r.len() - 1].into(),
             ]);
         }
@@ -380,8 +375,12 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
     let mut values = s.config_values();
+    // The settings this run recorded, not `config()`: a smoke-scale run has other episodes.
+    let rc = super::run_config::RunConfig::of(s)?;
+    let (td_alphas, mc_alphas) = (rc.numbers("td_alphas")?, rc.numbers("mc_alphas")?);
+    let lambda_grid = rc.numbers("lambdas")?;
+    let episodes = rc.number("episodes")? as usize;
     let walk = |name: &str, x: f64| Value::number(name, x, "", "random walk (Sutton & Barto)", 0);
-    let cfg = config();
     values.extend([
         walk("walk5.states", WALK_5.0 as f64),
         walk("walk5.left_reward", WALK_5.1),
@@ -399,7 +398,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
         Value::number(
             "half_way",
-            half_way(&cfg) as f64,
+            half_way(episodes) as f64,
             "episodes",
             "the episode at which per_run.csv also records the error",
             0,
@@ -409,8 +408,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     let col =
         |method: &str, c: &str| -> Result<Vec<f64>> { per_run.filter("method", method)?.f64s(c) };
     // The method names of the run: `TD(0) α=0.05`, `MC α=0.01`, ...
-    let td = |i: usize| format!("TD(0) α={}", cfg.td_alphas[i]);
-    let mc = |i: usize| format!("MC α={}", cfg.mc_alphas[i]);
+    let td = |i: usize| format!("TD(0) α={}", td_alphas[i]);
+    let mc = |i: usize| format!("MC α={}", mc_alphas[i]);
     let finals = |m: &str| col(m, "rms_final");
     let halves = |m: &str| col(m, "rms_half");
     let (td05, td10, td15) = (finals(&td(0))?, finals(&td(1))?, finals(&td(2))?);
@@ -431,9 +430,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     let best = s.table("lambda_best_per_run")?;
     let at_best = |lambda: &str| -> Result<Vec<f64>> { best.filter("lambda", lambda)?.f64s("rms") };
     let (l0, l08, l1) = (
-        at_best(&format!("{:?}", cfg.lambdas[0]))?,
+        at_best(&format!("{:?}", lambda_grid[0]))?,
         at_best(&format!("{LAMBDA_MID:?}"))?,
-        at_best(&format!("{:?}", cfg.lambdas.last().unwrap_or(&f64::NAN)))?,
+        at_best(&format!("{:?}", lambda_grid.last().unwrap_or(&f64::NAN)))?,
     );
     // NaN when every run diverged at every α of this λ (no best α).
     let best_alpha = |lambda: &str| -> Result<f64> {
@@ -444,8 +443,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             .copied()
             .unwrap_or(f64::NAN))
     };
-    let lambdas: Vec<String> = cfg.lambdas.iter().map(|l| format!("{l:?}")).collect();
-    let best_alphas: Vec<f64> = lambdas
+    let lambda_names: Vec<String> = lambda_grid.iter().map(|l| format!("{l:?}")).collect();
+    let best_alphas: Vec<f64> = lambda_names
         .iter()
         .map(|l| best_alpha(l))
         .collect::<Result<_>>()?;
@@ -461,33 +460,32 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             .map(|i| sa[i])
             .reduce(f64::min)
     };
-    let diverging: Vec<Option<f64>> = cfg.lambdas.iter().map(|&l| smallest_diverging(l)).collect();
-    let first_diverging = cfg
-        .lambdas
+    let diverging: Vec<Option<f64>> = lambda_grid.iter().map(|&l| smallest_diverging(l)).collect();
+    let first_diverging = lambda_grid
         .iter()
         .position(|&l| smallest_diverging(l).is_some())
-        .unwrap_or(cfg.lambdas.len());
+        .unwrap_or(lambda_grid.len());
     let tail: Vec<f64> = diverging[first_diverging..]
         .iter()
         .flatten()
         .copied()
         .collect();
     let divergence_pattern = first_diverging > 0
-        && first_diverging < cfg.lambdas.len()
-        && tail.len() == cfg.lambdas.len() - first_diverging
+        && first_diverging < lambda_grid.len()
+        && tail.len() == lambda_grid.len() - first_diverging
         && tail.windows(2).all(|w| w[1] < w[0]);
     let lambda_value =
         |name: &str, x: f64, what: &str| Value::number(name, x, "", what, decimals(x));
     let setting = |name: &str, x: f64| Value::number(name, x, "", "setting", decimals(x));
     values.extend([
-        setting("alpha.td_small", cfg.td_alphas[0]),
-        setting("alpha.td_mid", cfg.td_alphas[1]),
-        setting("alpha.td_large", cfg.td_alphas[2]),
-        setting("alpha.mc_small", cfg.mc_alphas[0]),
-        setting("alpha.mc_next", cfg.mc_alphas[1]),
-        setting("lambda.td0", cfg.lambdas[0]),
+        setting("alpha.td_small", td_alphas[0]),
+        setting("alpha.td_mid", td_alphas[1]),
+        setting("alpha.td_large", td_alphas[2]),
+        setting("alpha.mc_small", mc_alphas[0]),
+        setting("alpha.mc_next", mc_alphas[1]),
+        setting("lambda.td0", lambda_grid[0]),
         setting("lambda.mid", LAMBDA_MID),
-        setting("lambda.mc", *cfg.lambdas.last().unwrap_or(&f64::NAN)),
+        setting("lambda.mc", *lambda_grid.last().unwrap_or(&f64::NAN)),
         super::common::seed_mean("lambda0.at_best", &l0, "RMS error", 3),
         super::common::seed_mean("lambda0.8.at_best", &l08, "RMS error", 3),
         super::common::seed_mean("lambda1.at_best", &l1, "RMS error", 3),
@@ -508,7 +506,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
         lambda_value(
             "lambda.first_diverging",
-            cfg.lambdas
+            lambda_grid
                 .get(first_diverging)
                 .copied()
                 .unwrap_or(f64::NAN),
@@ -516,7 +514,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
         lambda_value(
             "lambda.last_stable",
-            cfg.lambdas[first_diverging.saturating_sub(1)],
+            lambda_grid[first_diverging.saturating_sub(1)],
             "the largest λ at which no run diverges at any α",
         ),
         lambda_value(
