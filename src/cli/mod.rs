@@ -208,7 +208,12 @@ fn expected_costs(results: &Path) -> std::collections::BTreeMap<String, f64> {
 fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Finished>> {
     let pb = rlbook::progress::bar(list.len() as u64, "reproductions");
     let expected = if list.len() > 1 {
-        expected_costs(&ctx.out)
+        let own = expected_costs(&ctx.out);
+        if own.is_empty() {
+            expected_costs(&Ctx::default().out)
+        } else {
+            own
+        }
     } else {
         Default::default()
     };

@@ -2,11 +2,15 @@
 //!
 //! Run one after another, each reproduction leaves a core idle while its last runs finish.
 //! Here every reproduction is started on one rayon pool in order of its expected cost (the
-//! times of the last full run), and its (variant, seed) runs are single tasks of that pool
+//! CPU times of the last full run, read from the output directory, or from `results/` when
+//! it has none), and its (variant, seed) runs are single tasks of that pool
 //! (`seeds::run_parallel`), so a thread that runs out of work takes the next reproduction or
-//! any unstarted run of another: both cores stay busy until the last run. Each reproduction
-//! still collects its runs in seed order, so its results do not depend on the thread count
-//! or on what else is running.
+//! any unstarted run of another: both cores stay busy until the last run. The reproductions
+//! are spawned from outside the pool, so they wait in its shared queue, which a rayon thread
+//! reads only after finding no unstarted run of a started reproduction to take (in its own
+//! queue, then in the other threads'): the runs of the reproductions already begun, which are
+//! the longest, go first. Each reproduction still collects its runs in seed order, so its
+//! results do not depend on the thread count or on what else is running.
 //!
 //! Because reproductions overlap, a reproduction's wall time (its start to its finish) says
 //! when its results were ready, not what it cost: the cost is its CPU time, charged to it on
@@ -75,7 +79,7 @@ pub fn run_scheduled(
         list.iter().map(|_| Mutex::new(None)).collect();
     let failed = AtomicBool::new(false);
     let order = start_order(list, expected);
-    pool.scope_fifo(|s| {
+    pool.in_place_scope_fifo(|s| {
         for &i in &order {
             let (r, slot, failed, run, on_finish) = (list[i], &slots[i], &failed, &run, &on_finish);
             s.spawn_fifo(move |_| {
@@ -208,6 +212,52 @@ mod tests {
                 f.peak_heap_bytes
             );
         }
+    }
+
+    /// The first reproduction's runs are one long and several short; a thread that finishes
+    /// the second reproduction takes the first's unstarted runs before it starts the third, so
+    /// no core idles at the end beside a reproduction that still has runs to give away.
+    #[test]
+    fn an_idle_thread_takes_started_runs_before_new_reproductions() {
+        let list: Vec<&'static Reproduction> = REGISTRY.iter().take(3).collect();
+        let expected: BTreeMap<String, f64> = list
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.id.to_string(), 10.0 - i as f64))
+            .collect();
+        let log = Mutex::new(Vec::new());
+        let note = |what: String| log.lock().unwrap().push(what);
+        run_scheduled(
+            &list,
+            &Ctx::default(),
+            &expected,
+            Some(2),
+            |r, _| {
+                if r.id == list[0].id {
+                    rlbook::seeds::run_parallel(
+                        0,
+                        6,
+                        |i, _| {
+                            note(format!("first {i}"));
+                            let ms = if i == 0 { 300 } else { 10 };
+                            std::thread::sleep(Duration::from_millis(ms));
+                            Ok(())
+                        },
+                        || {},
+                    )?;
+                } else {
+                    note(r.id.to_string());
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                Ok(PathBuf::from(r.id))
+            },
+            |_| {},
+        )
+        .unwrap();
+        let log = log.into_inner().unwrap();
+        let third = log.iter().position(|s| s == list[2].id).unwrap();
+        let last_run = log.iter().position(|s| s == "first 5").unwrap();
+        assert!(last_run < third, "{log:?}");
     }
 
     #[test]
