@@ -374,15 +374,62 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool, const X86: boo
             r0 += RT;
         }
         for r in r0..m {
-            for j in j0..n {
-                let mut s = init(c, r, j);
-                for (kk, brow) in b.chunks_exact(n).enumerate() {
-                    s = mac::<T, FUSED>(s, at(r, kk), brow[j]);
+            // The row's last columns all at once: one after another, a single row (a
+            // per-step policy head, two or three outputs) waits out its chains' latencies one
+            // by one.
+            let row: &mut [T] = &mut c[r * n..(r + 1) * n];
+            let at_r = |kk: usize| at(r, kk);
+            match n - j0 {
+                1 => last_columns::<T, FUSED, 1>(start, n, j0, b, at_r, row),
+                2 => last_columns::<T, FUSED, 2>(start, n, j0, b, at_r, row),
+                3 => last_columns::<T, FUSED, 3>(start, n, j0, b, at_r, row),
+                4 => last_columns::<T, FUSED, 4>(start, n, j0, b, at_r, row),
+                5 => last_columns::<T, FUSED, 5>(start, n, j0, b, at_r, row),
+                6 => last_columns::<T, FUSED, 6>(start, n, j0, b, at_r, row),
+                7 => last_columns::<T, FUSED, 7>(start, n, j0, b, at_r, row),
+                w => {
+                    for j in j0..n {
+                        let mut s = init(row, 0, j);
+                        for (kk, brow) in b.chunks_exact(n).enumerate() {
+                            s = mac::<T, FUSED>(s, at_r(kk), brow[j]);
+                        }
+                        row[j] = s;
+                    }
+                    debug_assert!(w < NT);
                 }
-                c[r * n + j] = s;
             }
         }
     }
+}
+
+/// Columns `j0..j0 + W` (the last of the row, `j0 + W = n`) of one output row `row` of
+/// `start + a·b`: `W` independent sums stepped together, each adding its terms
+/// `a(kk)·b[kk][j]` in increasing `kk`, as [`gemm_sequential`] adds them one column at a time.
+#[inline(always)]
+fn last_columns<T: Scalar, const FUSED: bool, const W: usize>(
+    start: Start<'_, T>,
+    n: usize,
+    j0: usize,
+    b: &[T],
+    a: impl Fn(usize) -> T,
+    row: &mut [T],
+) {
+    let mut acc = [T::ZERO; W];
+    for j in 0..W {
+        acc[j] = match start {
+            Start::Current => row[j0 + j],
+            Start::Zero => T::ZERO,
+            Start::Row(r) => r[j0 + j],
+        };
+    }
+    for (kk, brow) in b.chunks_exact(n).enumerate() {
+        let x = a(kk);
+        let bv: &[T; W] = brow[j0..j0 + W].try_into().unwrap();
+        for j in 0..W {
+            acc[j] = mac::<T, FUSED>(acc[j], x, bv[j]);
+        }
+    }
+    row[j0..j0 + W].copy_from_slice(&acc);
 }
 
 /// Rows `r..r + R`, columns `j0..j0 + W` of `c`: `c[r + i][j0 + j] += a(r + i, kk)·b[kk][j0 + j]`
@@ -569,7 +616,8 @@ mod tests {
     #[test]
     fn gemm_matches_its_order_bit_for_bit_on_every_path() {
         // Sizes that hit the 2-row tile, the odd-row tile, the column remainder with its
-        // eight-row blocks and its leftover rows; the narrow products' row blocks, single
+        // eight-row blocks and its leftover rows (one to seven columns stepped together, more
+        // one by one); the narrow products' row blocks, single
         // rows and remainders of k; a narrow product too long for the narrow path.
         for &(m, k, n) in &[
             (7, 67, 3),
@@ -590,6 +638,10 @@ mod tests {
             (64, 7, 16),
             (64, 64, 1),
             (19, 5, 18),
+            (1, 256, 3),
+            (3, 40, 23),
+            (2, 11, 24),
+            (1, 5, 15),
         ] {
             let a: Vec<f64> = (0..m * k)
                 .map(|i| ((i * 37 % 11) as f64 - 5.0) / 3.0)
@@ -748,7 +800,8 @@ mod tests {
     fn fused_f32_tiles_add_every_term_in_order_on_every_shape() {
         // On FMA3 + AVX2 CPUs these run the register tiles of `avx2`: the six-row tiles and
         // every leftover row count (1 to 5), the single-row 64-wide tiles and their leftover
-        // 16-wide tiles, the columns after the tiles, sums cut into passes of 256 steps, both
+        // 16-wide tiles, the columns after the tiles (1 to 7 stepped together, 8 or more one
+        // by one), sums cut into passes of 256 steps, both
         // layouts of `a` and every start.
         let shapes = [
             (1, 3, 128),
@@ -767,6 +820,10 @@ mod tests {
             (1, 520, 64),
             (7, 600, 32),
             (13, 300, 17),
+            (1, 256, 3),
+            (3, 40, 23),
+            (2, 11, 24),
+            (1, 5, 15),
         ];
         for (m, k, n) in shapes {
             let a: Vec<f32> = (0..m * k)
