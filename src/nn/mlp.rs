@@ -1,6 +1,7 @@
 //! Multi-layer perceptrons: dense layers with an activation each, batched forward and explicit
 //! backward passes over flat parameter and gradient slices.
 
+use super::aligned::Aligned;
 use super::kernels::{Accumulate, Start, gemm_at_acc, gemm_from, transpose};
 use super::{Scalar, init};
 use crate::rng::Rng;
@@ -73,7 +74,9 @@ pub struct Layer {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mlp<T: Scalar = f32> {
     layers: Vec<Layer>,
-    params: Vec<T>,
+    /// On a cache-line boundary ([`super::aligned`]): the per-step forward passes stream the
+    /// weights in vector loads.
+    params: Aligned<T>,
     accumulate: Accumulate,
 }
 
@@ -171,7 +174,7 @@ impl<T: Scalar> Mlp<T> {
         }
         Ok(Mlp {
             layers,
-            params: vec![T::ZERO; offset],
+            params: Aligned::filled(T::ZERO, offset),
             accumulate: Accumulate::Separate,
         })
     }

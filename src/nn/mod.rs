@@ -15,7 +15,8 @@
 //!
 //! - [`Mlp<T>`] (`T` = `f32` for training, `f64` for gradient checks; see [`Scalar`]): a stack
 //!   of dense layers ([`Layer`]) with an [`Activation`] (`Identity`, `Relu`, `Tanh`) each.
-//!   All parameters live in one flat `Vec<T>` ([`Mlp::params`]); a gradient is a slice of the
+//!   All parameters live in one flat buffer, its first weight on a cache-line boundary
+//!   ([`Mlp::params`], [`aligned`]); a gradient is a slice of the
 //!   same length, owned by the caller, so optimisers and clipping work on plain slices and
 //!   several networks (actor and critic, trunk and heads) are just several slices.
 //!   - constructors: [`Mlp::new`] (zeros), [`Mlp::torch_default`] (`nn.Linear`'s init),
@@ -45,6 +46,7 @@
 //! Shapes are the caller's contract: a mismatched slice is a bug and panics with the name of
 //! the operation; bad settings (sizes, learning rates, betas, gains) are [`crate::Error`]s.
 
+pub mod aligned;
 pub mod gradcheck;
 pub mod heads;
 pub mod init;
