@@ -7,6 +7,9 @@
 //! 64-byte boundary. `Vec<f32>` promises only 4-byte alignment, so the buffer over-allocates
 //! by one cache line and starts where the line starts. The layouts of the chapter's networks
 //! then put every weight matrix on a boundary too (their widths are multiples of 16 floats).
+//! The backward pass's scratch rows (the layer's error signal and the transposed weights) are
+//! the right operands of its products and sit on boundaries too: from a 16-byte offset the
+//! weight gradient 128 × 1,200 × 128 measured 52–54 GFLOP/s, aligned 66.
 
 use std::ops::{Deref, DerefMut};
 
@@ -36,6 +39,37 @@ impl<T: Copy> Aligned<T> {
         Aligned { buf, off, len }
     }
 
+    /// Sets the length to `len`, like `Vec::resize`: elements past the old length become `x`,
+    /// the first `min(len, old length)` keep their values. Reallocates (aligned, with room to
+    /// double) only when `len` exceeds the room of the allocation.
+    pub fn resize(&mut self, len: usize, x: T) {
+        if self.off + len > self.buf.len() {
+            let mut grown = Self::filled(x, len.max(2 * self.len));
+            grown[..self.len].copy_from_slice(self);
+            grown.len = len;
+            *self = grown;
+        } else {
+            if len > self.len {
+                self.buf[self.off + self.len..self.off + len].fill(x);
+            }
+            self.len = len;
+        }
+    }
+
+    /// Appends a copy of `xs`.
+    pub fn extend_from_slice(&mut self, xs: &[T]) {
+        if let Some(&x) = xs.first() {
+            let old = self.len;
+            self.resize(old + xs.len(), x);
+            self[old..].copy_from_slice(xs);
+        }
+    }
+
+    /// Sets the length to zero, keeping the allocation.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
     /// A copy of `xs`.
     pub fn from_slice(xs: &[T]) -> Self {
         let mut out = match xs.first() {
@@ -50,6 +84,17 @@ impl<T: Copy> Aligned<T> {
         };
         out.copy_from_slice(xs);
         out
+    }
+}
+
+impl<T> Default for Aligned<T> {
+    /// Empty, without an allocation.
+    fn default() -> Self {
+        Aligned {
+            buf: Vec::new(),
+            off: 0,
+            len: 0,
+        }
     }
 }
 
@@ -106,6 +151,30 @@ mod tests {
                 assert_eq!(b.as_ptr() as usize % ALIGN, 0, "clone of len {len}");
                 assert_eq!(b[len - 1], (len - 1) as f32);
             }
+            // Grown past its room, shrunk, grown within it: the values of Vec::resize, and
+            // aligned throughout.
+            let mut g = Aligned::default();
+            let mut v = Vec::new();
+            for (n, x) in [
+                (len, 0.5f32),
+                (3 * len + 5, 2.0),
+                (1, 3.0),
+                (len + 2, 4.0),
+                (0, 5.0),
+            ] {
+                g.resize(n, x);
+                v.resize(n, x);
+                assert_eq!(&g[..], &v[..]);
+                if n > 0 {
+                    assert_eq!(g.as_ptr() as usize % ALIGN, 0, "resized to {n}");
+                }
+            }
+            g.extend_from_slice(&[1.0, 2.0]);
+            g.extend_from_slice(&[]);
+            g.extend_from_slice(&[3.0]);
+            assert_eq!(&g[..], &[1.0, 2.0, 3.0]);
+            g.clear();
+            assert!(g.is_empty());
             let d = Aligned::from_slice(&[2.0f64, 3.0, 4.0]);
             assert_eq!(&d[..], &[2.0, 3.0, 4.0]);
             assert_eq!(d.as_ptr() as usize % ALIGN, 0);

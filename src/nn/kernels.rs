@@ -501,16 +501,16 @@ fn tile_step<T: Scalar, const FUSED: bool, const R: usize, const W: usize>(
     }
 }
 
-/// Writes the transpose of the row-major `rows × cols` matrix `x` into `out` (`cols × rows`).
-pub fn transpose<T: Scalar>(x: &[T], rows: usize, cols: usize, out: &mut Vec<T>) {
+/// Writes the transpose of the row-major `rows × cols` matrix `x` into `out` (`cols × rows`,
+/// `rows · cols` elements).
+pub fn transpose<T: Scalar>(x: &[T], rows: usize, cols: usize, out: &mut [T]) {
     assert_eq!(x.len(), rows * cols, "transpose: shape");
-    out.clear();
+    assert_eq!(out.len(), rows * cols, "transpose: output shape");
     if rows == 1 || cols == 1 {
         // A vector is its own transpose in memory.
-        out.extend_from_slice(x);
+        out.copy_from_slice(x);
         return;
     }
-    out.resize(rows * cols, T::ZERO);
     // Blocks of 4 × 4 (register shuffles for f32 on x86-64, see `Scalar::transpose_4x4`),
     // then the edges element by element: one store per element was the cost before.
     let (rb, cb) = (rows / 4 * 4, cols / 4 * 4);
@@ -662,7 +662,7 @@ mod tests {
                 assert!(c.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()));
                 // The same product with `a` handed over transposed: in sequence, whatever
                 // the shape.
-                let mut at = Vec::new();
+                let mut at = vec![0.0; m * k];
                 transpose(&a, m, k, &mut at);
                 let mut c = c0.clone();
                 gemm_at_acc(acc, m, k, n, &at, &b, &mut c);
@@ -834,7 +834,7 @@ mod tests {
                 .collect();
             let c0: Vec<f32> = (0..m * n).map(|i| (i % 7) as f32 / 9.0 - 0.3).collect();
             let bias: Vec<f32> = (0..n).map(|j| j as f32 * 0.3 - 1.0).collect();
-            let mut at = Vec::new();
+            let mut at = vec![0.0; m * k];
             transpose(&a, m, k, &mut at);
             let from = |start: Start<'_, f32>, r: usize, j: usize| match start {
                 Start::Current => c0[r * n + j],
@@ -876,7 +876,7 @@ mod tests {
         for (rows, cols) in [(1, 1), (4, 4), (5, 7), (8, 3), (3, 64), (64, 64), (66, 9)] {
             let x: Vec<f64> = (0..rows * cols).map(|v| v as f64).collect();
             let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
-            let (mut t, mut t32) = (Vec::new(), Vec::new());
+            let (mut t, mut t32) = (vec![0.0; rows * cols], vec![0.0; rows * cols]);
             transpose(&x, rows, cols, &mut t);
             transpose(&x32, rows, cols, &mut t32);
             for r in 0..rows {
@@ -891,7 +891,7 @@ mod tests {
     #[test]
     fn transpose_round_trips() {
         let x: Vec<f64> = (0..12).map(f64::from).collect();
-        let (mut t, mut back) = (Vec::new(), Vec::new());
+        let (mut t, mut back) = (vec![0.0; 12], vec![0.0; 12]);
         transpose(&x, 3, 4, &mut t);
         assert_eq!(t[1], x[4]);
         transpose(&t, 4, 3, &mut back);

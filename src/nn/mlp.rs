@@ -87,9 +87,11 @@ pub struct Tape<T: Scalar = f32> {
     batch: usize,
     /// `acts[0]` is the input, `acts[l + 1]` the output of layer `l` (after its activation).
     acts: Vec<Vec<T>>,
-    delta: Vec<T>,
-    delta_prev: Vec<T>,
-    wt: Vec<T>,
+    /// The backward pass's error signal and its next layer's, and the weights transposed:
+    /// right operands of its products, on cache-line boundaries ([`super::aligned`]).
+    delta: Aligned<T>,
+    delta_prev: Aligned<T>,
+    wt: Aligned<T>,
     /// `batch` ones: the bias gradient is the product 1ᵀ·δ.
     ones: Vec<T>,
 }
@@ -100,9 +102,9 @@ impl<T: Scalar> Tape<T> {
         Tape {
             batch: 0,
             acts: Vec::new(),
-            delta: Vec::new(),
-            delta_prev: Vec::new(),
-            wt: Vec::new(),
+            delta: Aligned::default(),
+            delta_prev: Aligned::default(),
+            wt: Aligned::default(),
             ones: Vec::new(),
         }
     }
@@ -423,6 +425,7 @@ impl<T: Scalar> Mlp<T> {
                 prev.resize(batch * layer.inputs, T::ZERO);
                 // dx[b][i] = Σ_o δ[b][o] w[i][o], summed over o in the product's order: the
                 // same kernel on the weights transposed to output-major (PyTorch's layout).
+                tape.wt.resize(layer.inputs * layer.outputs, T::ZERO);
                 transpose(
                     &self.params[layer.w..layer.b],
                     layer.inputs,
