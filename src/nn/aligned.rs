@@ -56,6 +56,18 @@ impl<T: Copy> Aligned<T> {
         }
     }
 
+    /// Sets the length to `len` for a caller that overwrites every element: within the
+    /// allocation's room the elements keep whatever values they held (never uninitialised,
+    /// since the whole allocation was filled when made), so no pass over memory is spent on a
+    /// fill; beyond it, as [`Aligned::resize`] with `x`.
+    pub fn resize_to_overwrite(&mut self, len: usize, x: T) {
+        if self.off + len > self.buf.len() {
+            self.resize(len, x);
+        } else {
+            self.len = len;
+        }
+    }
+
     /// Appends a copy of `xs`.
     pub fn extend_from_slice(&mut self, xs: &[T]) {
         if let Some(&x) = xs.first() {
@@ -169,6 +181,10 @@ mod tests {
                     assert_eq!(g.as_ptr() as usize % ALIGN, 0, "resized to {n}");
                 }
             }
+            g.resize_to_overwrite(len + 1, 9.0);
+            assert_eq!(g.len(), len + 1);
+            assert_eq!(g.as_ptr() as usize % ALIGN, 0);
+            g.clear();
             g.extend_from_slice(&[1.0, 2.0]);
             g.extend_from_slice(&[]);
             g.extend_from_slice(&[3.0]);

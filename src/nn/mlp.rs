@@ -422,10 +422,12 @@ impl<T: Scalar> Mlp<T> {
             );
             let need_dx = l > 0 || dinput.is_some();
             if need_dx {
-                prev.resize(batch * layer.inputs, T::ZERO);
+                // Both are overwritten whole below (the product starts from zero).
+                prev.resize_to_overwrite(batch * layer.inputs, T::ZERO);
                 // dx[b][i] = Σ_o δ[b][o] w[i][o], summed over o in the product's order: the
                 // same kernel on the weights transposed to output-major (PyTorch's layout).
-                tape.wt.resize(layer.inputs * layer.outputs, T::ZERO);
+                tape.wt
+                    .resize_to_overwrite(layer.inputs * layer.outputs, T::ZERO);
                 transpose(
                     &self.params[layer.w..layer.b],
                     layer.inputs,
