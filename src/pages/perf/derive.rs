@@ -66,10 +66,11 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
             .get(id)
             .and_then(|b| b.elements.map(|e| e / b.median_s / 1e9))
     };
-    let (Some(step), Some(matmul), Some(no_fma)) = (
+    let (Some(step), Some(matmul), Some(no_fma), Some(fma256)) = (
         gflops("dqn_train_step_4_64_64_2/batch_64_adam"),
         gflops("nn_matmul_128x64x64/separate"),
         gflops("f32_peak_no_fma/mul_add_chains"),
+        gflops("f32_peak_fma256/fma_chains"),
     ) else {
         return Ok(None);
     };
@@ -121,10 +122,10 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
             "criterion median against PyTorch",
         ),
         Value::number(
-            "dqn_step.share_of_separate_peak",
-            100.0 * step / no_fma,
+            "dqn_step.share_of_fused_peak",
+            100.0 * step / fma256,
             "%",
-            "matrix-product GFLOP/s of the step over f32_peak_no_fma",
+            "matrix-product GFLOP/s of the step (fused multiply-adds) over f32_peak_fma256",
             0,
         ),
         Value::number(

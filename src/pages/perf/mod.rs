@@ -576,20 +576,22 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     };
     if let (Some(step), Some(peak)) = (
         gflops("dqn_train_step_4_64_64_2/batch_64_adam"),
-        gflops("f32_peak_no_fma/mul_add_chains"),
+        gflops("f32_peak_fma256/fma_chains"),
     ) {
         writeln!(
             md,
-            "\nArithmetic rates in the same build: the DQN step {step:.1} GFLOP/s, against {peak:.1} GFLOP/s for independent chains of separate multiplies and adds (`f32_peak_no_fma`, about the most one core issues without fused multiply-add).",
+            "\nArithmetic rates in the same build: the DQN step (fused multiply-adds) {step:.1} GFLOP/s, against {peak:.1} GFLOP/s for independent 256-bit fused chains (`f32_peak_fma256`, the peak the deep reproductions' rates are read against).",
         )?;
     }
     if let (Some(sep), Some(fused)) = (
         gflops("nn_matmul_128x64x64/separate"),
         gflops("nn_matmul_128x64x64/fused"),
     ) {
-        let fma_peak = gflops("f32_peak_fma/fma_chains")
+        let fma_peak = gflops("f32_peak_fma256/fma_chains")
             .map(|p| {
-                format!(", against {p:.1} GFLOP/s for independent fused chains (`f32_peak_fma`)")
+                format!(
+                    ", against {p:.1} GFLOP/s for independent 256-bit fused chains (`f32_peak_fma256`)"
+                )
             })
             .unwrap_or_default();
         writeln!(
