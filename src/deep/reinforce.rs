@@ -28,7 +28,7 @@ use crate::env::{Env, Pendulum};
 use crate::nn::heads::SquashedGaussian;
 use crate::nn::kernels::Accumulate;
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, clip_grad_norm, loss};
-use crate::rng::Rng;
+use crate::rng::{Rng, standard_normal};
 use crate::{Error, Result};
 
 /// Settings of one REINFORCE learner (the chapter's in [`ReinforceConfig::chapter`]).
@@ -140,7 +140,10 @@ pub struct Reinforce {
     pub critic: Mlp<f32>,
     actor_opt: Adam,
     critic_opt: Adam,
-    env: Pendulum,
+    /// One environment per episode of an update, stepped together.
+    envs: Vec<Pendulum>,
+    /// The rollout's normal draws, episode after episode.
+    noise: Vec<f64>,
     obs: Vec<f32>,
     /// The observation after each episode's last step (what the cut bootstraps from).
     final_obs: Vec<f32>,
@@ -206,7 +209,8 @@ impl Reinforce {
             critic,
             actor_opt,
             critic_opt,
-            env,
+            envs: vec![env; cfg.episodes_per_update],
+            noise: Vec::with_capacity(n),
             obs: Vec::with_capacity(3 * n),
             final_obs: Vec::with_capacity(3 * cfg.episodes_per_update),
             actions: Vec::with_capacity(n),
@@ -224,28 +228,54 @@ impl Reinforce {
 
     /// Collects the update's episodes: starts from `env_rng`, actions from `policy_rng`.
     pub fn collect(&mut self, env_rng: &mut Rng, policy_rng: &mut Rng) -> Result<()> {
+        let (episodes, steps) = (self.cfg.episodes_per_update, self.cfg.steps_per_episode);
+        let n = episodes * steps;
+        // The chapter plays its episodes one after another with one policy; here they step
+        // together, one forward pass of `episodes` rows per step, which reads the weights once
+        // for all of them. Every random draw is the one the chapter's order makes: the starts
+        // come from `env_rng` alone (the steps are deterministic) and the actions' normal
+        // draws from `policy_rng` alone, so both are drawn up front in that order, and each
+        // row of a product is summed in the same order whatever the batch (Tape::put_row).
+        let mut states = std::mem::take(&mut self.final_obs);
+        states.clear();
+        for env in &mut self.envs {
+            states.extend_from_slice(&env.reset(env_rng)?);
+        }
+        self.noise.clear();
+        self.noise
+            .extend((0..n).map(|_| standard_normal(policy_rng)));
+        // Laid out episode after episode, as the chapter's buffers are.
+        let at = |episode: usize, step: usize| episode * steps + step;
         self.obs.clear();
-        self.final_obs.clear();
+        self.obs.resize(3 * n, 0.0);
         self.actions.clear();
+        self.actions.resize(n, 0.0);
         self.rewards.clear();
-        self.rollout_tape.clear();
+        self.rewards.resize(n, 0.0);
         let mut a = [0.0f64];
-        for _ in 0..self.cfg.episodes_per_update {
-            let mut obs = self.env.reset(env_rng)?;
-            for _ in 0..self.cfg.steps_per_episode {
-                let row = self.actor.forward(&obs, 1, &mut self.tape);
-                self.head.sample(row, policy_rng, &mut a);
+        for t in 0..steps {
+            let rows = self.actor.forward(&states, episodes, &mut self.tape);
+            for (e, env) in self.envs.iter_mut().enumerate() {
+                let i = at(e, t);
+                self.head
+                    .sample_given(&rows[2 * e..2 * e + 2], &self.noise[i..i + 1], &mut a);
                 // `action.item()` of an f32 sample: the log-probability is of the f32 value.
                 let u = a[0] as f32;
-                self.rollout_tape.append(&self.tape);
-                let step = self.env.step(u)?;
-                self.obs.extend_from_slice(&obs);
-                self.actions.push(f64::from(u));
-                self.rewards.push(step.reward);
-                obs = step.obs;
+                let step = env.step(u)?;
+                let state = &mut states[3 * e..3 * e + 3];
+                self.obs[3 * i..3 * i + 3].copy_from_slice(state);
+                self.actions[i] = f64::from(u);
+                self.rewards[i] = step.reward;
+                state.copy_from_slice(&step.obs);
             }
-            self.final_obs.extend_from_slice(&obs);
+            if t == 0 {
+                self.rollout_tape.zeroed_like(&self.tape, n);
+            }
+            for e in 0..episodes {
+                self.rollout_tape.put_row(at(e, t), &self.tape, e);
+            }
         }
+        self.final_obs = states;
         Ok(())
     }
 
@@ -516,6 +546,53 @@ mod tests {
         let (a, b) = (kept.update(1).unwrap(), recomputed.update(1).unwrap());
         assert_eq!(a, b);
         assert_eq!(bits(kept.actor.params()), bits(recomputed.actor.params()));
+    }
+
+    #[test]
+    fn episodes_stepped_together_are_the_episodes_played_one_after_another() {
+        // The chapter's order, written out: each episode from its own reset to its end, one
+        // single-row forward pass and one normal draw per step. Widths with register tiles
+        // and leftover columns, three episodes.
+        let cfg = ReinforceConfig {
+            hidden: 40,
+            episodes_per_update: 3,
+            ..small(false, true)
+        };
+        let mut l = learner(&cfg);
+        l.collect(&mut rng::stream(2, "env"), &mut rng::stream(2, "pi"))
+            .unwrap();
+        let (mut env_rng, mut pi_rng) = (rng::stream(2, "env"), rng::stream(2, "pi"));
+        let mut env = l.envs[0].clone();
+        let (mut tape, mut rows) = (Tape::new(), Tape::new());
+        let (mut obs, mut actions, mut rewards, mut finals) = (vec![], vec![], vec![], vec![]);
+        for _ in 0..cfg.episodes_per_update {
+            let mut o = env.reset(&mut env_rng).unwrap();
+            for _ in 0..cfg.steps_per_episode {
+                let mut a = [0.0];
+                let row = l.actor.forward(&o, 1, &mut tape);
+                l.head.sample(row, &mut pi_rng, &mut a);
+                rows.append(&tape);
+                let u = a[0] as f32;
+                let step = env.step(u).unwrap();
+                obs.extend_from_slice(&o);
+                actions.push(f64::from(u));
+                rewards.push(step.reward);
+                o = step.obs;
+            }
+            finals.extend_from_slice(&o);
+        }
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&l.obs), bits(&obs));
+        assert_eq!(l.actions, actions);
+        assert_eq!(l.rewards, rewards);
+        assert_eq!(bits(&l.final_obs), bits(&finals));
+        assert_eq!(l.rollout_tape.batch(), rows.batch());
+        assert_eq!(bits(l.rollout_tape.output()), bits(rows.output()));
+        // The episodes differ (their starts and draws do), so the layout is tested.
+        assert_ne!(
+            bits(&obs[..3]),
+            bits(&obs[3 * cfg.steps_per_episode..][..3])
+        );
     }
 
     #[test]

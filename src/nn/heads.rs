@@ -118,10 +118,29 @@ impl SquashedGaussian {
         let d = Self::dim(row);
         assert_eq!(action.len(), d, "squashed gaussian: action shape");
         for (i, a) in action.iter_mut().enumerate() {
-            let mu = self.mean_scale * math::tanh(row[i].to_f64());
-            let sigma = softplus(row[d + i].to_f64()) + self.min_std;
-            *a = mu + sigma * standard_normal(rng);
+            *a = self.action_at(row, i, standard_normal(rng));
         }
+    }
+
+    /// The action [`SquashedGaussian::sample`] draws when its normal draws are `z` (one per
+    /// dimension): the same bits, for a caller that draws its noise ahead of the forward passes.
+    pub fn sample_given<T: Scalar>(&self, row: &[T], z: &[f64], action: &mut [f64]) {
+        let d = Self::dim(row);
+        assert!(
+            action.len() == d && z.len() == d,
+            "squashed gaussian: action shape"
+        );
+        for (i, a) in action.iter_mut().enumerate() {
+            *a = self.action_at(row, i, z[i]);
+        }
+    }
+
+    /// μ + σ·z in dimension `i`.
+    fn action_at<T: Scalar>(&self, row: &[T], i: usize, z: f64) -> f64 {
+        let d = Self::dim(row);
+        let mu = self.mean_scale * math::tanh(row[i].to_f64());
+        let sigma = softplus(row[d + i].to_f64()) + self.min_std;
+        mu + sigma * z
     }
 
     /// (log π(a|s), H(π(·|s))) in nats, each summed over the action's dimensions.

@@ -284,6 +284,20 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool, const X86: boo
         gemm_sequential::<T, FUSED, false, X86>(start, 1, k, m, b, a, c);
         return;
     }
+    if A_T && n < NT && m >= NT && !matches!(start, Start::Row(_)) {
+        // A few columns and many rows (a narrow head's weight gradient, 128 × 2 over a batch
+        // of 1,200): below, each column would be one pass over all of `a` with a single
+        // chain of additions per eight rows. Its transpose cᵀ (n × m) += bᵀ·a, with b read as
+        // the transposed left operand, has the rows along the 16-wide column tiles instead:
+        // the same terms, fma(a, b, s) = fma(b, a, s), in the same order per output.
+        let mut ct = vec![T::ZERO; n * m];
+        if matches!(start, Start::Current) {
+            transpose(&c[..m * n], m, n, &mut ct);
+        }
+        gemm_sequential::<T, FUSED, true, X86>(start, n, k, m, b, a, &mut ct);
+        transpose(&ct, n, m, &mut c[..m * n]);
+        return;
+    }
     let a = &a[..m * k];
     let b = &b[..k * n];
     // The starting value of output (r, j).
@@ -640,6 +654,7 @@ mod tests {
             (19, 5, 18),
             (1, 256, 3),
             (3, 40, 23),
+            (20, 9, 3),
             (2, 11, 24),
             (1, 5, 15),
         ] {
@@ -802,7 +817,8 @@ mod tests {
         // every leftover row count (1 to 5), the single-row 64-wide tiles and their leftover
         // 16-wide tiles, the columns after the tiles (1 to 7 stepped together, 8 or more one
         // by one), sums cut into passes of 256 steps, both
-        // layouts of `a` and every start.
+        // layouts of `a` (and a transposed `a` with many rows and few columns, which runs
+        // as its transpose) and every start.
         let shapes = [
             (1, 3, 128),
             (1, 130, 80),
@@ -824,6 +840,9 @@ mod tests {
             (3, 40, 23),
             (2, 11, 24),
             (1, 5, 15),
+            (128, 300, 2),
+            (40, 33, 3),
+            (16, 5, 15),
         ];
         for (m, k, n) in shapes {
             let a: Vec<f32> = (0..m * k)

@@ -148,6 +148,42 @@ impl<T: Scalar> Tape<T> {
         }
         self.batch += other.batch;
     }
+
+    /// Makes this tape hold `rows` rows of the network whose forward pass `like` recorded,
+    /// every value zero, for [`Tape::put_row`] to fill in any order.
+    ///
+    /// # Panics
+    /// If `like` holds no rows.
+    pub fn zeroed_like(&mut self, like: &Tape<T>, rows: usize) {
+        assert!(like.batch > 0, "zeroed_like: an empty tape");
+        self.acts.resize_with(like.acts.len(), Vec::new);
+        for (mine, theirs) in self.acts.iter_mut().zip(&like.acts) {
+            mine.clear();
+            mine.resize(rows * (theirs.len() / like.batch), T::ZERO);
+        }
+        self.batch = rows;
+    }
+
+    /// Copies row `from` of the forward pass recorded on `other` into row `to` of this tape,
+    /// which [`Tape::zeroed_like`] shaped. Like [`Tape::append`], the rows so gathered have the
+    /// bits of one forward pass over them in their new order: a rollout that steps several
+    /// episodes together can lay its rows out episode after episode.
+    ///
+    /// # Panics
+    /// If either row is out of range or the tapes are of different networks.
+    pub fn put_row(&mut self, to: usize, other: &Tape<T>, from: usize) {
+        assert!(
+            to < self.batch && from < other.batch && self.acts.len() == other.acts.len(),
+            "put_row: row {to} of {} from row {from} of {}",
+            self.batch,
+            other.batch
+        );
+        for (mine, theirs) in self.acts.iter_mut().zip(&other.acts) {
+            let w = theirs.len() / other.batch;
+            assert_eq!(mine.len(), self.batch * w, "put_row: another network");
+            mine[to * w..(to + 1) * w].copy_from_slice(&theirs[from * w..(from + 1) * w]);
+        }
+    }
 }
 
 impl<T: Scalar> Mlp<T> {
