@@ -298,6 +298,31 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool, const X86: boo
         transpose(&ct, n, m, &mut c[..m * n]);
         return;
     }
+    if !A_T && n > 1 && n < NT && m >= NT {
+        // The same shape with `a` row-major (a narrow head's forward pass over a batch,
+        // 64 × 64 × 2 in DQN's update): with `a` transposed first, the transposed product
+        // above, from the start values laid out as cᵀ (a start row is a start value per
+        // column of c, i.e. per row of cᵀ).
+        let mut at = vec![T::ZERO; m * k];
+        transpose(&a[..m * k], m, k, &mut at);
+        let mut ct = vec![T::ZERO; n * m];
+        let from = match start {
+            Start::Current => {
+                transpose(&c[..m * n], m, n, &mut ct);
+                Start::Current
+            }
+            Start::Zero => Start::Zero,
+            Start::Row(row) => {
+                for (col, &v) in ct.chunks_exact_mut(m).zip(row) {
+                    col.fill(v);
+                }
+                Start::Current
+            }
+        };
+        gemm_sequential::<T, FUSED, true, X86>(from, n, k, m, b, &at, &mut ct);
+        transpose(&ct, n, m, &mut c[..m * n]);
+        return;
+    }
     let a = &a[..m * k];
     let b = &b[..k * n];
     // The starting value of output (r, j).
@@ -843,6 +868,8 @@ mod tests {
             (128, 300, 2),
             (40, 33, 3),
             (16, 5, 15),
+            (64, 64, 2),
+            (17, 3, 9),
         ];
         for (m, k, n) in shapes {
             let a: Vec<f32> = (0..m * k)
