@@ -841,7 +841,7 @@ mod tests {
         // On FMA3 + AVX2 CPUs these run the register tiles of `avx2`: the six-row tiles and
         // every leftover row count (1 to 5), the single-row 64-wide tiles and their leftover
         // 16-wide tiles, the columns after the tiles (1 to 7 stepped together, 8 or more one
-        // by one), sums cut into passes of 256 steps, both
+        // by one), sums cut into passes (256 steps, 32 with `a` transposed), both
         // layouts of `a` (and a transposed `a` with many rows and few columns, which runs
         // as its transpose) and every start.
         let shapes = [

@@ -76,9 +76,10 @@ pub(super) unsafe fn column_tiles(
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tiles<const A_T: bool>(g: &Geometry<'_>, tiles_end: usize) {
     let m = g.m;
+    let kc = if A_T { KC_TRANSPOSED } else { KC };
     let mut ks = Steps {
         k0: 0,
-        len: g.k.min(KC),
+        len: g.k.min(kc),
     };
     // SAFETY (every call below): rows r..r + R < m, columns j0..j0 + V·8 ≤ tiles_end ≤ n and
     // steps k0..k0 + len ≤ k, so each tile reads and writes inside the shapes the caller
@@ -112,7 +113,7 @@ unsafe fn tiles<const A_T: bool>(g: &Geometry<'_>, tiles_end: usize) {
             if ks.k0 >= g.k {
                 break;
             }
-            ks.len = (g.k - ks.k0).min(KC);
+            ks.len = (g.k - ks.k0).min(kc);
         }
     }
 }
@@ -121,6 +122,12 @@ unsafe fn tiles<const A_T: bool>(g: &Geometry<'_>, tiles_end: usize) {
 /// is cut into passes whose rows of `a` and `b` stay in the L2 cache. Between passes each sum
 /// is stored to `c` and loaded back, which rounds nothing.
 const KC: usize = 256;
+
+/// Steps of `k` per pass when `a` is given transposed (a weight gradient): a tile's `a`
+/// elements then lie one cache line apart per step, and 32 steps of a 128-row `a` (16 KB)
+/// stay in the L1 cache beside `b`'s across the tiles of a pass. 128 × 1,200 × 128 ran about
+/// 30% faster than with 256 steps; the products with fewer rows were no slower.
+const KC_TRANSPOSED: usize = 32;
 
 /// The steps `k0..k0 + len` of one pass.
 #[derive(Clone, Copy)]
