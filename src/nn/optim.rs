@@ -159,31 +159,78 @@ impl Optimizer for Adam {
         let eps = c.eps as f32;
         let wd = c.weight_decay as f32;
         let shrink = (1.0 - c.lr * c.weight_decay) as f32;
-        let decay = c.weight_decay != 0.0;
-        for (((p, &g0), m), v) in params
-            .iter_mut()
-            .zip(grads)
-            .zip(self.m.iter_mut())
-            .zip(self.v.iter_mut())
-        {
-            let mut g = g0;
-            if decay {
-                if c.decoupled {
-                    *p *= shrink;
-                } else {
-                    g += wd * *p;
-                }
-            }
-            *m += w1 * (g - *m);
-            *v = *v * b2 + w2 * g * g;
-            let denom = v.sqrt() / bc2_sqrt + eps;
-            *p += neg_step * (*m / denom);
+        let k = AdamStep {
+            neg_step,
+            bc2_sqrt,
+            w1,
+            b2,
+            w2,
+            eps,
+            wd,
+            shrink,
+            decay: c.weight_decay != 0.0,
+            decoupled: c.decoupled,
+        };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the feature the function is compiled for.
+            unsafe { adam_update_x86(&k, params, grads, &mut self.m, &mut self.v) };
+            return Ok(());
         }
+        adam_update(&k, params, grads, &mut self.m, &mut self.v);
         Ok(())
     }
 
     fn steps(&self) -> u64 {
         self.t
+    }
+}
+
+/// The f32 constants of one [`Adam`] step.
+struct AdamStep {
+    neg_step: f32,
+    bc2_sqrt: f32,
+    w1: f32,
+    b2: f32,
+    w2: f32,
+    eps: f32,
+    wd: f32,
+    shrink: f32,
+    decay: bool,
+    decoupled: bool,
+}
+
+/// [`adam_update`] compiled for AVX2: eight lanes per instruction instead of SSE2's four. The
+/// same IEEE operations per element in the same order (Rust never contracts `a·b + c` into a
+/// fused multiply-add), so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn adam_update_x86(
+    k: &AdamStep,
+    params: &mut [f32],
+    grads: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+) {
+    adam_update(k, params, grads, m, v)
+}
+
+/// One Adam step over every parameter, in PyTorch's expression order.
+#[inline(always)]
+fn adam_update(k: &AdamStep, params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]) {
+    for (((p, &g0), m), v) in params.iter_mut().zip(grads).zip(m).zip(v) {
+        let mut g = g0;
+        if k.decay {
+            if k.decoupled {
+                *p *= k.shrink;
+            } else {
+                g += k.wd * *p;
+            }
+        }
+        *m += k.w1 * (g - *m);
+        *v = *v * k.b2 + k.w2 * g * g;
+        let denom = v.sqrt() / k.bc2_sqrt + k.eps;
+        *p += k.neg_step * (*m / denom);
     }
 }
 
