@@ -4,31 +4,10 @@
 use crate::report::Report;
 use crate::results::{Derived, Section};
 use crate::{Error, Result};
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-/// The most seeds a multi-seed experiment may be asked for with `--seeds`. It equals 13.6.2's
-/// default of 1,000 runs and is below 13.9.1's 10,000 (a test in `cli` checks both).
-///
-/// Runs reach their section through [`crate::seeds::Grid`], which hands each over in seed order
-/// as soon as its predecessors are done, and sections reduce them on arrival: a table with a row
-/// per episode, update or rollout of every seed (13.7.2's and 13.8.3's curves, 13.8.2's
-/// progress) is spooled to an anonymous file in the system temporary directory
-/// ([`crate::report::Table::spooled`]), and per-seed curves are folded into their bands as they
-/// arrive ([`crate::stats::CurveBands`], which spools them for its second pass). What stays in
-/// memory per seed is the per-seed summary (`tests/memory.rs` checks it with a counting
-/// allocator). What grows is disk: 13.8.3, the largest, writes [`CURVES_KB_PER_SEED_13_8_3`]
-/// per seed into its spool and again into its results directory.
-pub const MAX_SEEDS: usize = 1_000;
 
 /// The size of 13.8.3's curves.csv per seed at the chapter's scale, in KB: the committed file
 /// (12,160,500 bytes) over its 10 seeds.
 pub const CURVES_KB_PER_SEED_13_8_3: f64 = 1_216.05;
-/// The largest base seed. Reproductions derive their run seeds by adding the run's index (and,
-/// for some, a fixed offset below 2^32) to the base; keeping the base this far from `u64::MAX`
-/// means no derived seed wraps around onto the default seeds 0, 1, 2, ...
-pub const MAX_BASE_SEED: u64 = u64::MAX - (1 << 32);
-
 pub mod cli;
 pub mod common;
 pub mod run_config;
@@ -45,105 +24,7 @@ pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
 
-/// How much work a run does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scale {
-    /// The chapter's settings: what `regenerate` writes into `results/`.
-    Full,
-    /// A reduced run for tests (fewer episodes or seeds), where a reproduction has one; the
-    /// same code path, so it exercises everything the full run does.
-    Smoke,
-}
-
-/// What a reproduction is asked to do.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Ctx {
-    /// Base seed; run `i` of a multi-seed experiment uses [`crate::rng::run_seed`]`(seed, i)`.
-    pub seed: u64,
-    /// Number of seeds for multi-seed experiments (`None`: the reproduction's default).
-    pub seeds: Option<usize>,
-    /// Full or smoke scale.
-    pub scale: Scale,
-    /// The results directory the report will be written under (reproductions never write).
-    pub out: PathBuf,
-    /// Set when the reproduction asks for its seed count, so that a caller can tell a user
-    /// whose `--seeds` or `--seed` a deterministic reproduction did not use.
-    pub seeds_asked: SeedsAsked,
-}
-
-/// Whether a reproduction has called [`Ctx::seed_count`] (shared by the threads of a run).
-#[derive(Debug, Default)]
-pub struct SeedsAsked(AtomicBool);
-
-impl SeedsAsked {
-    /// Whether [`Ctx::seed_count`] was called.
-    pub fn get(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
-    }
-}
-
-impl Clone for SeedsAsked {
-    fn clone(&self) -> Self {
-        SeedsAsked(AtomicBool::new(self.get()))
-    }
-}
-
-impl PartialEq for SeedsAsked {
-    fn eq(&self, other: &Self) -> bool {
-        self.get() == other.get()
-    }
-}
-
-impl Default for Ctx {
-    fn default() -> Self {
-        Ctx {
-            seed: 0,
-            seeds: None,
-            scale: Scale::Full,
-            out: PathBuf::from("results"),
-            seeds_asked: SeedsAsked::default(),
-        }
-    }
-}
-
-impl Ctx {
-    /// The number of seeds to run: the caller's choice, else `default`. Zero, more than
-    /// [`MAX_SEEDS`], or a base seed above [`MAX_BASE_SEED`] is an error.
-    pub fn seed_count(&self, default: usize) -> Result<usize> {
-        self.seeds_asked.0.store(true, Ordering::Relaxed);
-        self.check_seeds()?;
-        Ok(self.seeds.unwrap_or(default))
-    }
-
-    /// Fails if `seeds` or `seed` is outside its allowed range (see [`Ctx::seed_count`]).
-    pub fn check_seeds(&self) -> Result<()> {
-        match self.seeds {
-            Some(0) => {
-                return Err(Error::InvalidConfig {
-                    field: "seeds",
-                    reason: "at least one seed is needed".to_string(),
-                });
-            }
-            Some(n) if n > MAX_SEEDS => {
-                return Err(Error::InvalidConfig {
-                    field: "seeds",
-                    reason: format!("{n} is more than the {MAX_SEEDS} allowed"),
-                });
-            }
-            _ => {}
-        }
-        if self.seed > MAX_BASE_SEED {
-            return Err(Error::InvalidConfig {
-                field: "seed",
-                reason: format!(
-                    "{} is above the largest base seed {MAX_BASE_SEED} (2^64 - 1 - 2^32), past which derived seeds would wrap around to 0",
-                    self.seed
-                ),
-            });
-        }
-        Ok(())
-    }
-}
+pub use crate::section::{Ctx, MAX_BASE_SEED, MAX_SEEDS, Scale, SeedsAsked};
 
 /// One entry of the registry.
 #[derive(Debug, Clone, Copy)]
@@ -247,14 +128,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_09_1_bandit::METHODS,
         cheap: false,
     },
-    Reproduction {
-        id: "13.9.2",
-        title: "Safety: a model-based shield for Q-learning on CliffWalking-v1",
-        run: s13_09_2_safety::run,
-        derive: s13_09_2_safety::derive,
-        methods: s13_09_2_safety::METHODS,
-        cheap: true,
-    },
+    Reproduction::experiment::<s13_09_2_safety::Safety>(s13_09_2_safety::METHODS, true),
     Reproduction {
         id: "13.9.3",
         title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
@@ -275,6 +149,22 @@ pub fn settings_only(s: &Section) -> Result<Derived> {
 }
 
 impl Reproduction {
+    /// The entry of an experiment of the section contract: its id and title are the
+    /// experiment's, its run and derivation the generic ones.
+    pub const fn experiment<E: crate::section::Experiment>(
+        methods: &'static [crate::pages::methods::MethodRow],
+        cheap: bool,
+    ) -> Reproduction {
+        Reproduction {
+            id: E::ID,
+            title: E::TITLE,
+            run: crate::section::run::<E>,
+            derive: crate::section::derive::<E>,
+            methods,
+            cheap,
+        }
+    }
+
     /// Runs the reproduction and attaches the values and claims derived from its report.
     pub fn run_and_derive(&self, ctx: &Ctx) -> Result<Report> {
         let mut report = (self.run)(ctx)?;

@@ -7,8 +7,7 @@
 //! point matters: the vetoed actions are never tried, so their values stay at the initial 0,
 //! above every reachable value here, and a backup over all actions would chase them forever.
 
-use super::common::SeedStat;
-use super::{Ctx, Scale};
+use super::Scale;
 use crate::env::Env;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
@@ -16,16 +15,16 @@ use crate::pages::{methods, threshold};
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
+use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::stats;
 use crate::tabular::{QTable, validate};
-use crate::{Error, Result, rng, seeds};
+use crate::{Error, Result, rng};
 use rand::RngExt;
-use serde_json::json;
 
 /// The settings (13.6.3's, plus the evaluation cap).
 ///
 /// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Training episodes.
     pub episodes: usize,
@@ -41,8 +40,30 @@ pub struct Config {
     /// greedy policy can loop).
     pub eval_cap: usize,
     /// Step cap per training episode; reaching it is an error.
-    #[serde(skip)]
+    #[serde(skip, default = "max_steps")]
     pub max_steps: usize,
+}
+
+/// The step cap of a training episode: far above any episode of these settings, so reaching it
+/// means the learner is broken.
+const fn max_steps() -> usize {
+    1_000_000
+}
+
+/// The two learners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Learner {
+    /// Plain Q-learning.
+    Unshielded,
+    /// Q-learning behind the model-based shield.
+    Shielded,
+}
+
+impl Learner {
+    fn shield(self) -> bool {
+        self == Learner::Shielded
+    }
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -92,7 +113,7 @@ pub fn config(scale: Scale) -> Config {
         epsilon: 0.1,
         seeds: if scale == Scale::Full { 100 } else { 10 },
         eval_cap: 200,
-        max_steps: 1_000_000,
+        max_steps: max_steps(),
     }
 }
 
@@ -129,8 +150,6 @@ fn select(q: &QTable, s: usize, eps: f64, shield: bool, rng: &mut Rng) -> usize 
 
 /// One seed's training.
 struct Trained {
-    /// The seed it ran with, as the per-seed table records it.
-    seed: u64,
     returns: Vec<f64>,
     falls: Vec<f64>,
     q: QTable,
@@ -184,12 +203,7 @@ fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
         returns.push(ret);
         falls.push(fell);
     }
-    Ok(Trained {
-        seed,
-        returns,
-        falls,
-        q,
-    })
+    Ok(Trained { returns, falls, q })
 }
 
 /// Over the cells the agent can stand on (not the cliff, not the goal): the largest |Q| of a
@@ -235,187 +249,194 @@ fn evaluate(cfg: &Config, q: &QTable, shield: bool) -> (f64, bool, u32) {
     (ret, false, falls)
 }
 
-/// Runs 13.9.2.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = config(ctx.scale);
-    cfg.seeds = ctx.seed_count(cfg.seeds)?;
-    let mut report = Report::new(
-        "13.9.2",
-        "A safety shield for Q-learning on CliffWalking-v1",
-    );
-    let mut curves = Table::new(
-        "curves",
-        &[
-            "variant",
-            "episode",
-            "return_mean",
-            "return_ci_low",
-            "return_ci_high",
-            "falls_mean",
-        ],
-    );
-    let mut per_seed = Table::new(
-        "per_seed",
-        &[
-            "variant",
-            "seed",
-            "falls_in_training",
-            "mean_training_return",
-            "greedy_return_deployed",
-            "greedy_reaches_goal_deployed",
-            "greedy_return_removed",
-            "greedy_reaches_goal_removed",
-            "greedy_falls_removed",
-            "vetoed_q_abs_max",
-            "table_q_max",
-        ],
-    );
-    let mut ret_series = Vec::new();
-    let mut fall_series = Vec::new();
-    let mut per_variant = serde_json::Map::new();
-    let mut md = String::from(
-        "| learner | cliff falls in training (mean per seed, 95% CI) | seeds with no fall | mean training return per episode | greedy return, as deployed | greedy return, shield removed |\n|---|---|---|---|---|---|\n",
-    );
-    for (name, shield) in [("unshielded", false), ("shielded", true)] {
-        let runs = seeds::Grid::new(name, ctx.seed, &[shield], cfg.seeds)
-            .collect(|&shield, r| train(&cfg, shield, r.seed))?
-            .remove(0);
-        let returns: Vec<Vec<f64>> = runs.iter().map(|r| r.returns.clone()).collect();
-        let falls: Vec<Vec<f64>> = runs.iter().map(|r| r.falls.clone()).collect();
-        let rb = stats::curve_bands(&returns);
-        let fb = stats::curve_bands(&falls);
-        for e in 0..cfg.episodes {
-            let mut row = vec![name.into(), Cell::from(e)];
-            row.extend(super::common::interval_cells(&rb[e]));
-            row.push(fb[e].mean.into());
-            curves.push(row);
-        }
-        // A 10-episode moving average keeps the figure readable; the CSV has every episode.
-        let smooth = |v: Vec<f64>| stats::moving_average(&v, 10);
-        ret_series.push(Series {
-            name: name.into(),
-            points: smooth(rb.iter().map(|i| i.mean).collect())
-                .into_iter()
-                .enumerate()
-                .map(|(i, y)| (i as f64, y))
-                .collect(),
-            band: None,
-        });
-        fall_series.push(Series {
-            name: name.into(),
-            points: smooth(fb.iter().map(|i| i.mean).collect())
-                .into_iter()
-                .enumerate()
-                .map(|(i, y)| (i as f64, y))
-                .collect(),
-            band: None,
-        });
-        let total_falls: Vec<f64> = falls.iter().map(|f| f.iter().sum()).collect();
-        let mean_return: Vec<f64> = returns.iter().map(|r| stats::mean(r)).collect();
-        let deployed: Vec<(f64, bool, u32)> =
-            runs.iter().map(|r| evaluate(&cfg, &r.q, shield)).collect();
-        let removed: Vec<(f64, bool, u32)> =
-            runs.iter().map(|r| evaluate(&cfg, &r.q, false)).collect();
-        for (i, r) in runs.iter().enumerate() {
-            let (vetoed, table) = vetoed_and_table_max(&r.q);
-            per_seed.push(vec![
-                name.into(),
-                (r.seed as usize).into(),
-                total_falls[i].into(),
-                mean_return[i].into(),
-                deployed[i].0.into(),
-                deployed[i].1.into(),
-                removed[i].0.into(),
-                removed[i].1.into(),
-                Cell::from(removed[i].2 as usize),
-                vetoed.into(),
-                table.into(),
-            ]);
-        }
-        let ret_of = |v: &[(f64, bool, u32)]| v.iter().map(|x| x.0).collect::<Vec<_>>();
-        let goal_share =
-            |v: &[(f64, bool, u32)]| v.iter().filter(|x| x.1).count() as f64 / v.len() as f64;
-        let (falls_s, ret_s, dep_s, rem_s) = (
-            SeedStat::of(&total_falls),
-            SeedStat::of(&mean_return),
-            SeedStat::of(&ret_of(&deployed)),
-            SeedStat::of(&ret_of(&removed)),
-        );
-        let no_fall = total_falls.iter().filter(|&&f| f == 0.0).count();
-        md += &format!(
-            "| {name} | {} | {no_fall} of {} | {} | {}, goal in {:.0}% | {}, goal in {:.0}% |\n",
-            falls_s.md(1),
-            cfg.seeds,
-            ret_s.md(1),
-            dep_s.md(1),
-            100.0 * goal_share(&deployed),
-            rem_s.md(1),
-            100.0 * goal_share(&removed),
-        );
-        per_variant.insert(
-            name.to_string(),
-            json!({
-                "falls_in_training": falls_s.json(),
-                "seeds_without_a_fall": no_fall,
-                "mean_training_return": ret_s.json(),
-                "greedy_return_as_deployed": dep_s.json(),
-                "greedy_reaches_goal_as_deployed": goal_share(&deployed),
-                "greedy_return_shield_removed": rem_s.json(),
-                "greedy_reaches_goal_shield_removed": goal_share(&removed),
-            }),
-        );
+/// One run's numbers: a row of `per_seed.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Record {
+    /// Cliff falls over the training episodes.
+    pub falls_in_training: f64,
+    /// Mean return per training episode.
+    pub mean_training_return: f64,
+    /// The greedy policy's return from the start, as trained (behind its shield, if any).
+    pub greedy_return_deployed: f64,
+    /// Whether that rollout reached the goal within the evaluation cap.
+    pub greedy_reaches_goal_deployed: bool,
+    /// The greedy return of the same table with the shield taken away.
+    pub greedy_return_removed: f64,
+    /// Whether that rollout reached the goal.
+    pub greedy_reaches_goal_removed: bool,
+    /// Cliff falls of that rollout.
+    pub greedy_falls_removed: u32,
+    /// The largest |Q| of a vetoed action (cells the agent can stand on).
+    pub vetoed_q_abs_max: f64,
+    /// The largest Q of any action there.
+    pub table_q_max: f64,
+}
+
+/// What the known model gives: the summary's `exact`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Exact {
+    /// V*(start), by value iteration.
+    pub optimal_return_from_start: f64,
+}
+
+/// 13.9.2 as an experiment of the section contract.
+pub struct Safety;
+
+impl Experiment for Safety {
+    const ID: &'static str = "13.9.2";
+    const TITLE: &'static str = "Safety: a model-based shield for Q-learning on CliffWalking-v1";
+    type Config = Config;
+    type Variant = Learner;
+    type Record = Record;
+    /// Per training episode: return and cliff falls.
+    type Curves = (Vec<f64>, Vec<f64>);
+    type Exact = Exact;
+    type Reduction = Curves;
+
+    fn config(scale: Scale) -> Config {
+        config(scale)
     }
-    report.scalar("config", cfg);
-    report.scalar("learners", per_variant);
-    report.scalar(
-        "exact",
-        json!({"optimal_return_from_start": optimal_return_from_start(cfg.gamma)?}),
-    );
-    report.table(curves);
-    report.table(per_seed);
-    report.text("summary.md", md);
-    report.figure(
-        "returns",
-        "Return per training episode, mean over seeds (10-episode moving average).",
-        plot::line_chart(
-            &format!("Training return ({} seeds)", cfg.seeds),
-            "episode",
-            "return",
-            &ret_series,
-            false,
-        )?,
-    );
-    report.figure(
-        "falls",
-        "Cliff falls per training episode, mean over seeds (10-episode moving average).",
-        plot::line_chart(
-            &format!("Cliff falls per episode ({} seeds)", cfg.seeds),
-            "episode",
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn variants(_: &Config) -> Vec<Learner> {
+        vec![Learner::Unshielded, Learner::Shielded]
+    }
+    fn validate(cfg: &Config) -> Result<()> {
+        validate(cfg.alpha, cfg.gamma, cfg.epsilon)
+    }
+    fn run_seed(cfg: &Config, learner: Learner, seed: u64) -> Result<(Record, Self::Curves)> {
+        let shield = learner.shield();
+        let t = train(cfg, shield, seed)?;
+        let deployed = evaluate(cfg, &t.q, shield);
+        let removed = evaluate(cfg, &t.q, false);
+        let (vetoed, table) = vetoed_and_table_max(&t.q);
+        let record = Record {
+            falls_in_training: t.falls.iter().sum(),
+            mean_training_return: stats::mean(&t.returns),
+            greedy_return_deployed: deployed.0,
+            greedy_reaches_goal_deployed: deployed.1,
+            greedy_return_removed: removed.0,
+            greedy_reaches_goal_removed: removed.1,
+            greedy_falls_removed: removed.2,
+            vetoed_q_abs_max: vetoed,
+            table_q_max: table,
+        };
+        Ok((record, (t.returns, t.falls)))
+    }
+    fn exact(cfg: &Config) -> Result<Exact> {
+        Ok(Exact {
+            optimal_return_from_start: optimal_return_from_start(cfg.gamma)?,
+        })
+    }
+    fn reduction(_: &Config) -> Curves {
+        Curves::default()
+    }
+    fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
+        derive_typed(data)
+    }
+}
+
+/// Every seed's training curves, by learner, folded into the curves table and the figures.
+#[derive(Default)]
+pub struct Curves {
+    by_learner: Vec<(Learner, PerSeedCurves, PerSeedCurves)>,
+}
+
+/// One curve per seed, in seed order.
+type PerSeedCurves = Vec<Vec<f64>>;
+
+impl Reduction<Safety> for Curves {
+    fn add(&mut self, run: &Seeded<Safety>, (returns, falls): (Vec<f64>, Vec<f64>)) -> Result<()> {
+        if self.by_learner.last().is_none_or(|l| l.0 != run.variant) {
+            self.by_learner.push((run.variant, Vec::new(), Vec::new()));
+        }
+        let last = self.by_learner.last_mut().expect("pushed above");
+        last.1.push(returns);
+        last.2.push(falls);
+        Ok(())
+    }
+
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let mut curves = Table::new(
+            "curves",
+            &[
+                "variant",
+                "episode",
+                "return_mean",
+                "return_ci_low",
+                "return_ci_high",
+                "falls_mean",
+            ],
+        );
+        let (mut ret_series, mut fall_series) = (Vec::new(), Vec::new());
+        // A 10-episode moving average keeps the figure readable; the CSV has every episode.
+        let smooth = |name: &str, v: Vec<f64>| Series {
+            name: name.into(),
+            points: stats::moving_average(&v, 10)
+                .into_iter()
+                .enumerate()
+                .map(|(i, y)| (i as f64, y))
+                .collect(),
+            band: None,
+        };
+        for (learner, returns, falls) in &self.by_learner {
+            let name = crate::section::variant_name(*learner)?;
+            let rb = stats::curve_bands(returns);
+            let fb = stats::curve_bands(falls);
+            for e in 0..cfg.episodes {
+                let mut row = vec![name.as_str().into(), Cell::from(e)];
+                row.extend(super::common::interval_cells(&rb[e]));
+                row.push(fb[e].mean.into());
+                curves.push(row);
+            }
+            ret_series.push(smooth(&name, rb.iter().map(|i| i.mean).collect()));
+            fall_series.push(smooth(&name, fb.iter().map(|i| i.mean).collect()));
+        }
+        report.table(curves);
+        report.figure(
+            "returns",
+            "Return per training episode, mean over seeds (10-episode moving average).",
+            plot::line_chart(
+                &format!("Training return ({} seeds)", cfg.seeds),
+                "episode",
+                "return",
+                &ret_series,
+                false,
+            )?,
+        );
+        report.figure(
             "falls",
-            &fall_series,
-            false,
-        )?,
-    );
-    Ok(report)
+            "Cliff falls per training episode, mean over seeds (10-episode moving average).",
+            plot::line_chart(
+                &format!("Cliff falls per episode ({} seeds)", cfg.seeds),
+                "episode",
+                "falls",
+                &fall_series,
+                false,
+            )?,
+        );
+        Ok(())
+    }
 }
 
 /// Falls per seed above which the page says the unshielded learner falls "more than a hundred
 /// times" (the value `falls.many`).
 pub const MANY_FALLS: f64 = 100.0;
 
-/// The values and claims of the 13.9.2 page, from `per_seed.csv` and the exact optimum. The
-/// claims are checks only: their sentences are the page's (`book/src/13.9.2.md`), each
-/// `{{#claim 13.9.2 <name>}}…{{/claim}}` naming the check it needs.
-pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+/// The values and claims of the 13.9.2 page, from the typed per-seed records and the exact
+/// optimum. The claims are checks only: their sentences are the page's
+/// (`book/src/13.9.2.md`), each `{{#claim 13.9.2 <name>}}…{{/claim}}` naming the check it needs.
+fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
     use super::common::{exact, seed_count, seed_mean};
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
+    use Learner::{Shielded, Unshielded};
 
-    let mut values = s.config_values();
+    let cfg = &d.config;
+    let mut values = d.section.config_values();
     let gym = "CliffWalking-v1 (Gymnasium 1.2.3)";
-    let episodes = s.number("config.episodes")?;
-    let cap = s.number("config.eval_cap")?;
-    let v_opt = s.number("exact.optimal_return_from_start")?;
+    let v_opt = d.exact.optimal_return_from_start;
     values.extend([
         Value::number("env.step_cost", 1.0, "reward", gym, 0),
         Value::number("env.cliff_cost", 100.0, "reward", gym, 0),
@@ -436,47 +457,31 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
         exact("exact.optimal_return", v_opt, "return", 0),
     ]);
-    let t = s.table("per_seed")?;
-    let (plain, shielded) = (
-        t.filter("variant", "unshielded")?,
-        t.filter("variant", "shielded")?,
-    );
-    let n = plain.rows.len();
-    let (p_falls, s_falls) = (
-        plain.f64s("falls_in_training")?,
-        shielded.f64s("falls_in_training")?,
-    );
-    let (p_ret, s_ret) = (
-        plain.f64s("mean_training_return")?,
-        shielded.f64s("mean_training_return")?,
-    );
-    let many = p_falls.iter().filter(|&&f| f > MANY_FALLS).count();
-    let never = s_falls.iter().filter(|&&f| f == 0.0).count();
+    let falls = |l| d.column(l, |r| r.falls_in_training);
+    let ret = |l| d.column(l, |r| r.mean_training_return);
+    let (p_falls, p_ret, s_ret) = (falls(Unshielded), ret(Unshielded), ret(Shielded));
+    let (many, n) = d.count(Unshielded, |r| r.falls_in_training > MANY_FALLS);
+    let (never, n_shielded) = d.count(Shielded, |r| r.falls_in_training == 0.0);
     let fewest = p_falls.iter().copied().fold(f64::INFINITY, f64::min);
-    let at_optimum = |t: &crate::results::CsvTable| -> Result<usize> {
-        let (ret, goal) = (
-            t.f64s("greedy_return_deployed")?,
-            t.bools("greedy_reaches_goal_deployed")?,
-        );
-        Ok((0..ret.len())
-            .filter(|&i| goal[i] && ret[i] == v_opt)
-            .count())
+    let at_optimum = |l| {
+        d.count(l, |r| {
+            r.greedy_reaches_goal_deployed && r.greedy_return_deployed == v_opt
+        })
+        .0
     };
-    let optimal = at_optimum(&plain)? + at_optimum(&shielded)?;
-    let (vetoed, table_max) = (
-        shielded.f64s("vetoed_q_abs_max")?,
-        shielded.f64s("table_q_max")?,
-    );
-    let zero_max = (0..vetoed.len())
-        .filter(|&i| vetoed[i] == 0.0 && table_max[i] == 0.0)
-        .count();
-    let removed_falls = shielded.f64s("greedy_falls_removed")?;
-    let removed_goal = shielded.bools("greedy_reaches_goal_removed")?;
-    let into_cliff = (0..removed_falls.len())
-        .filter(|&i| removed_falls[i] == cap && !removed_goal[i])
-        .count();
+    let optimal = at_optimum(Unshielded) + at_optimum(Shielded);
+    let (zero_max, _) = d.count(Shielded, |r| {
+        r.vetoed_q_abs_max == 0.0 && r.table_q_max == 0.0
+    });
+    let cap = cfg.eval_cap as f64;
+    let (into_cliff, _) = d.count(Shielded, |r| {
+        f64::from(r.greedy_falls_removed) == cap && !r.greedy_reaches_goal_removed
+    });
     // Each fall's penalty, spread over the episodes of its seed.
-    let fall_cost: Vec<f64> = p_falls.iter().map(|f| f * 100.0 / episodes).collect();
+    let fall_cost: Vec<f64> = p_falls
+        .iter()
+        .map(|f| f * 100.0 / cfg.episodes as f64)
+        .collect();
     let gap = stats::mean(&s_ret) - stats::mean(&p_ret);
     values.extend([
         seed_mean("unshielded.falls", &p_falls, "falls", 1),
@@ -488,12 +493,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             0,
         ),
         seed_count("unshielded.many_falls_seeds", many, n, "seeds"),
-        seed_count(
-            "shielded.no_fall_seeds",
-            never,
-            shielded.rows.len(),
-            "seeds",
-        ),
+        seed_count("shielded.no_fall_seeds", never, n_shielded, "seeds"),
         seed_mean("unshielded.return", &p_ret, "return per episode", 2),
         seed_mean("shielded.return", &s_ret, "return per episode", 2),
         Value::number(
@@ -508,16 +508,60 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         seed_count(
             "shielded.vetoed_zero_max_seeds",
             zero_max,
-            shielded.rows.len(),
+            n_shielded,
             "seeds",
         ),
         seed_count(
             "shielded.removed_into_cliff_seeds",
             into_cliff,
-            shielded.rows.len(),
+            n_shielded,
             "seeds",
         ),
     ]);
+    // The rest of the page's results table (one row per learner, the other cells above).
+    let (no_fall_plain, _) = d.count(Unshielded, |r| r.falls_in_training == 0.0);
+    values.extend([
+        // Falls are counts, not success flags: seeds that all fell 0 or 1 times must not get a
+        // flag's interval.
+        super::common::seed_mean_as(
+            "shielded.falls",
+            &falls(Shielded),
+            stats::interval::Shape::PointMass,
+            "falls",
+            1,
+        ),
+        seed_count("unshielded.no_fall_seeds", no_fall_plain, n, "seeds"),
+    ]);
+    for (l, name) in [(Unshielded, "unshielded"), (Shielded, "shielded")] {
+        let (goal_dep, n_l) = d.count(l, |r| r.greedy_reaches_goal_deployed);
+        let (goal_rem, _) = d.count(l, |r| r.greedy_reaches_goal_removed);
+        values.extend([
+            seed_mean(
+                &format!("{name}.greedy_deployed"),
+                &d.column(l, |r| r.greedy_return_deployed),
+                "return",
+                1,
+            ),
+            seed_count(
+                &format!("{name}.goal_deployed_seeds"),
+                goal_dep,
+                n_l,
+                "seeds",
+            ),
+            seed_mean(
+                &format!("{name}.greedy_removed"),
+                &d.column(l, |r| r.greedy_return_removed),
+                "return",
+                1,
+            ),
+            seed_count(
+                &format!("{name}.goal_removed_seeds"),
+                goal_rem,
+                n_l,
+                "seeds",
+            ),
+        ]);
+    }
     let all = |k: usize, n: usize| Check::Count {
         k: k as u64,
         n: n as u64,
@@ -535,7 +579,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     c.check("unshielded_falls", all(many, n));
-    c.check("shielded_never_falls", all(never, shielded.rows.len()));
+    c.check("shielded_never_falls", all(never, n_shielded));
     c.check(
         "shielded_return_higher",
         Check::Greater {
@@ -557,8 +601,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         },
     );
     c.check("both_optimal", all(optimal, 2 * n));
-    c.check("vetoed_hold_max", all(zero_max, vetoed.len()));
-    c.check("removed_into_cliff", all(into_cliff, removed_falls.len()));
+    c.check("vetoed_hold_max", all(zero_max, n_shielded));
+    c.check("removed_into_cliff", all(into_cliff, n_shielded));
     let claims = c.finish()?;
     Ok(crate::results::Derived {
         values,

@@ -21,6 +21,7 @@ pub mod progress;
 pub mod report;
 pub mod results;
 pub mod rng;
+pub mod section;
 pub mod seeds;
 pub mod stats;
 pub mod tabular;

@@ -55,28 +55,34 @@ fn bandit_strategies_rank_as_theory_says() {
 
 #[test]
 fn a_shield_prevents_every_fall_and_keeps_the_optimal_path() {
-    let r = s13_09_2_safety::run(&smoke()).unwrap();
-    let l = &r.scalars["learners"];
-    // Falls are counts, so a mean of zero means that no seed fell (the summary refuses an
-    // interval of a column that is all zeros).
-    assert_eq!(f(l, &["shielded", "falls_in_training", "mean"]), 0.0);
-    assert!(f(l, &["unshielded", "falls_in_training", "low"]) > 10.0);
+    use s13_09_2_safety::{Learner, Safety};
+    let r = rlbook::section::run::<Safety>(&smoke()).unwrap();
+    let section = rlbook::results::Section::of(&r);
+    let d = rlbook::section::Data::<Safety>::load(&section).unwrap();
+    assert_eq!(
+        d.count(Learner::Shielded, |s| s.falls_in_training == 0.0).0,
+        10
+    );
+    assert!(
+        d.of(Learner::Unshielded)
+            .all(|s| s.falls_in_training > 10.0)
+    );
     // The exact optimal return from the start (γ = 1) is −13; both greedy policies reach it.
     let mdp = CliffWalking::to_mdp().unwrap();
     let mut v = vec![0.0; mdp.n_states()];
     dp::value_iteration(&mdp, &mut v, 1.0, 1e-12, 10_000, |_, _| {}).unwrap();
     assert_eq!(v[START], -13.0);
-    for name in ["unshielded", "shielded"] {
-        assert_eq!(
-            f(l, &[name, "greedy_return_as_deployed", "mean"]),
-            v[START],
-            "{name}"
+    assert_eq!(d.exact.optimal_return_from_start, v[START]);
+    for learner in [Learner::Unshielded, Learner::Shielded] {
+        assert!(
+            d.of(learner).all(|s| s.greedy_return_deployed == v[START]),
+            "{learner:?}"
         );
     }
     // Without the shield, the shielded learner's untried (still zero) cliff actions look best.
-    assert_eq!(
-        f(l, &["shielded", "greedy_reaches_goal_shield_removed"]),
-        0.0
+    assert!(
+        d.of(Learner::Shielded)
+            .all(|s| !s.greedy_reaches_goal_removed)
     );
     assert!(s13_09_2_safety::safe(START, 0) && !s13_09_2_safety::safe(START, 1));
 }

@@ -1,0 +1,358 @@
+//! The section contract: what every reproduction is, below both the reproductions and the
+//! pages that show them.
+//!
+//! A section that runs over seeds is an [`Experiment`]: its config (the one record of what ran,
+//! written whole as the summary's `config` and read back typed), its variants (a typed enum),
+//! a per-seed function returning a typed [`Experiment::Record`] plus the curves its figures fold,
+//! a [`Reduction`] that folds the runs in seed order into the section's other tables and
+//! figures, and a derivation of values and checks from typed data ([`Data`]). The generic
+//! [`run`] and [`derive`] do the rest: the per-seed table `per_seed.csv` is written from the
+//! records and read back into them through serde ([`rows`]), so no section reads its own output
+//! by a column name. A [`Reproduction`] is one entry of a registry; nothing in `src/` names a
+//! section: the registry is handed in by the binary (`src/main.rs`) and the tests.
+
+pub mod rows;
+
+use crate::report::{Report, Table};
+use crate::results::{Derived, Section};
+use crate::{Error, Result};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The most seeds a multi-seed experiment may be asked for with `--seeds`.
+///
+/// Runs reach their section through [`crate::seeds::Grid`], which hands each over in seed order
+/// as soon as its predecessors are done, and sections reduce them on arrival: a table with a row
+/// per episode, update or rollout of every seed (13.7.2's and 13.8.3's curves, 13.8.2's
+/// progress) is spooled to an anonymous file in the system temporary directory
+/// ([`crate::report::Table::spooled`]), and per-seed curves are folded into their bands as they
+/// arrive ([`crate::stats::CurveBands`], which spools them for its second pass). What stays in
+/// memory per seed is the per-seed summary (`tests/memory.rs` checks it with a counting
+/// allocator). What grows is disk: the spooled curve tables, in the spool and again in the
+/// results directory.
+pub const MAX_SEEDS: usize = 1_000;
+
+/// The largest base seed. Reproductions derive their run seeds by adding the run's index (and,
+/// for some, a fixed offset below 2^32) to the base; keeping the base this far from `u64::MAX`
+/// means no derived seed wraps around onto the default seeds 0, 1, 2, ...
+pub const MAX_BASE_SEED: u64 = u64::MAX - (1 << 32);
+
+/// How much work a run does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// The chapter's settings: what `regenerate` writes into `results/`.
+    Full,
+    /// A reduced run for tests (fewer episodes or seeds), where a reproduction has one; the
+    /// same code path, so it exercises everything the full run does.
+    Smoke,
+}
+
+/// What a reproduction is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ctx {
+    /// Base seed; run `i` of a multi-seed experiment uses [`crate::rng::run_seed`]`(seed, i)`.
+    pub seed: u64,
+    /// Number of seeds for multi-seed experiments (`None`: the reproduction's default).
+    pub seeds: Option<usize>,
+    /// Full or smoke scale.
+    pub scale: Scale,
+    /// The results directory the report will be written under (reproductions never write).
+    pub out: PathBuf,
+    /// Set when the reproduction asks for its seed count, so that a caller can tell a user
+    /// whose `--seeds` or `--seed` a deterministic reproduction did not use.
+    pub seeds_asked: SeedsAsked,
+}
+
+/// Whether a reproduction has called [`Ctx::seed_count`] (shared by the threads of a run).
+#[derive(Debug, Default)]
+pub struct SeedsAsked(AtomicBool);
+
+impl SeedsAsked {
+    /// Whether [`Ctx::seed_count`] was called.
+    pub fn get(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+impl Clone for SeedsAsked {
+    fn clone(&self) -> Self {
+        SeedsAsked(AtomicBool::new(self.get()))
+    }
+}
+
+impl PartialEq for SeedsAsked {
+    fn eq(&self, other: &Self) -> bool {
+        self.get() == other.get()
+    }
+}
+
+impl Default for Ctx {
+    fn default() -> Self {
+        Ctx {
+            seed: 0,
+            seeds: None,
+            scale: Scale::Full,
+            out: PathBuf::from("results"),
+            seeds_asked: SeedsAsked::default(),
+        }
+    }
+}
+
+impl Ctx {
+    /// The number of seeds to run: the caller's choice, else `default`. Zero, more than
+    /// [`MAX_SEEDS`], or a base seed above [`MAX_BASE_SEED`] is an error.
+    pub fn seed_count(&self, default: usize) -> Result<usize> {
+        self.seeds_asked.0.store(true, Ordering::Relaxed);
+        self.check_seeds()?;
+        Ok(self.seeds.unwrap_or(default))
+    }
+
+    /// Fails if `seeds` or `seed` is outside its allowed range (see [`Ctx::seed_count`]).
+    pub fn check_seeds(&self) -> Result<()> {
+        match self.seeds {
+            Some(0) => {
+                return Err(Error::InvalidConfig {
+                    field: "seeds",
+                    reason: "at least one seed is needed".to_string(),
+                });
+            }
+            Some(n) if n > MAX_SEEDS => {
+                return Err(Error::InvalidConfig {
+                    field: "seeds",
+                    reason: format!("{n} is more than the {MAX_SEEDS} allowed"),
+                });
+            }
+            _ => {}
+        }
+        if self.seed > MAX_BASE_SEED {
+            return Err(Error::InvalidConfig {
+                field: "seed",
+                reason: format!(
+                    "{} is above the largest base seed {MAX_BASE_SEED} (2^64 - 1 - 2^32), past which derived seeds would wrap around to 0",
+                    self.seed
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The name of the per-seed table an [`Experiment`] writes (`per_seed.csv`): one row per
+/// (variant, seed) run, columns `variant`, `seed`, then the record's fields.
+pub const PER_SEED: &str = "per_seed";
+
+/// A section that runs its variants over seeds (see the module doc).
+pub trait Experiment: Sized + 'static {
+    /// The chapter's section number, with a suffix where a section holds two experiments.
+    const ID: &'static str;
+    /// Short title, as the summary and the listings show it.
+    const TITLE: &'static str;
+    /// The settings: serialized whole as the summary's `config`, read back by [`derive`].
+    type Config: Serialize + DeserializeOwned + Clone + Send + Sync;
+    /// What is compared: a unit enum, written in the `variant` column by its serde name.
+    type Variant: Serialize + DeserializeOwned + Copy + PartialEq + Send + Sync + std::fmt::Debug;
+    /// One run's numbers: a flat struct, one row of `per_seed.csv` after `variant` and `seed`.
+    type Record: Serialize + DeserializeOwned + Send;
+    /// One run's curves (per episode), which the reduction folds and no table keeps per seed.
+    type Curves: Send;
+    /// Numbers of the known model the derivation needs (exact optima), computed once per run
+    /// and written as the summary's `exact`; `()` for none.
+    type Exact: Serialize + DeserializeOwned;
+    /// The fold over runs in seed order that writes the section's other tables and figures.
+    type Reduction: Reduction<Self> + Send;
+
+    /// The chapter's settings at `scale`.
+    fn config(scale: Scale) -> Self::Config;
+    /// The config's number of seeds per variant, which `--seeds` replaces.
+    fn seeds(config: &mut Self::Config) -> &mut usize;
+    /// The variants, in the order the tables list them.
+    fn variants(config: &Self::Config) -> Vec<Self::Variant>;
+    /// Checks the config before any run starts (a clear error rather than a failed run).
+    fn validate(config: &Self::Config) -> Result<()>;
+    /// One run: `variant` with the run seed `seed`.
+    fn run_seed(
+        config: &Self::Config,
+        variant: Self::Variant,
+        seed: u64,
+    ) -> Result<(Self::Record, Self::Curves)>;
+    /// The known model's numbers.
+    fn exact(config: &Self::Config) -> Result<Self::Exact>;
+    /// An empty reduction.
+    fn reduction(config: &Self::Config) -> Self::Reduction;
+    /// The page's values and checks, from typed data only.
+    fn derive(data: &Data<'_, Self>) -> Result<Derived>;
+}
+
+/// The fold of an [`Experiment`]'s runs, handed over variant by variant, seed by seed.
+pub trait Reduction<E: Experiment> {
+    /// Takes one run.
+    fn add(&mut self, run: &Seeded<E>, curves: E::Curves) -> Result<()>;
+    /// Writes the folded tables and figures into `report`.
+    fn finish(self, config: &E::Config, report: &mut Report) -> Result<()>;
+}
+
+/// One run's record, with the variant and seed it ran.
+#[derive(Debug)]
+pub struct Seeded<E: Experiment> {
+    /// The variant.
+    pub variant: E::Variant,
+    /// The run seed ([`crate::rng::run_seed`] of the base seed and the seed's index).
+    pub seed: u64,
+    /// Its numbers.
+    pub record: E::Record,
+}
+
+/// What a derivation reads: the config that ran, the known model's numbers and every run's
+/// record, typed, whether from the run just made or from the committed files.
+pub struct Data<'a, E: Experiment> {
+    /// The settings that ran (with the seed count actually run).
+    pub config: E::Config,
+    /// The known model's numbers.
+    pub exact: E::Exact,
+    /// Every run, variant by variant in [`Experiment::variants`] order, seed by seed.
+    pub runs: Vec<Seeded<E>>,
+    /// The rest of the results (tables the reduction wrote), for figures drawn from them.
+    pub section: &'a Section,
+}
+
+impl<E: Experiment> Data<'_, E> {
+    /// Reads `section` (a run's report or its committed files) into typed data.
+    pub fn load(section: &Section) -> Result<Data<'_, E>> {
+        let typed = |key: &str, e: serde_json::Error| {
+            Error::format(format!("summary of {}", section.id), format!("{key}: {e}"))
+        };
+        let scalar = |key: &str| section.scalars.get(key).cloned().unwrap_or_default();
+        let config: E::Config =
+            serde_json::from_value(scalar("config")).map_err(|e| typed("config", e))?;
+        let exact: E::Exact =
+            serde_json::from_value(scalar("exact")).map_err(|e| typed("exact", e))?;
+        let t = section.table(PER_SEED)?;
+        if t.columns.len() < 2 || t.columns[0] != "variant" || t.columns[1] != "seed" {
+            return Err(Error::format(
+                format!("{PER_SEED}.csv of {}", section.id),
+                "the first columns must be variant, seed",
+            ));
+        }
+        let fields = &t.columns[2..];
+        let mut runs = Vec::new();
+        for (i, row) in t.all_rows()?.iter().enumerate() {
+            let at = |e: Error| {
+                Error::format(
+                    format!("{PER_SEED}.csv of {}", section.id),
+                    format!("row {}: {e}", i + 2),
+                )
+            };
+            let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+            let variant = E::Variant::deserialize(serde::de::value::StrDeserializer::<
+                serde::de::value::Error,
+            >::new(cells[0]))
+            .map_err(|e| at(Error::format("variant", e.to_string())))?;
+            let seed = cells[1]
+                .parse::<u64>()
+                .map_err(|e| at(Error::format("seed", e.to_string())))?;
+            let record = rows::from_row(fields, &cells[2..]).map_err(at)?;
+            runs.push(Seeded {
+                variant,
+                seed,
+                record,
+            });
+        }
+        Ok(Data {
+            config,
+            exact,
+            runs,
+            section,
+        })
+    }
+
+    /// The records of `variant`, in seed order.
+    pub fn of(&self, variant: E::Variant) -> impl Iterator<Item = &E::Record> {
+        self.runs
+            .iter()
+            .filter(move |r| r.variant == variant)
+            .map(|r| &r.record)
+    }
+
+    /// One number per seed of `variant`.
+    pub fn column(&self, variant: E::Variant, f: impl Fn(&E::Record) -> f64) -> Vec<f64> {
+        self.of(variant).map(f).collect()
+    }
+
+    /// How many of `variant`'s seeds have `property`, and how many seeds it has.
+    pub fn count(
+        &self,
+        variant: E::Variant,
+        property: impl Fn(&E::Record) -> bool,
+    ) -> (usize, usize) {
+        let (mut k, mut n) = (0, 0);
+        for r in self.of(variant) {
+            k += usize::from(property(r));
+            n += 1;
+        }
+        (k, n)
+    }
+}
+
+use serde::Deserialize as _;
+
+/// Runs experiment `E` as `ctx` asks: every (variant, seed) run on the pool, handed to the
+/// reduction in seed order, the per-seed table written from the records.
+pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
+    let mut config = E::config(ctx.scale);
+    let n = ctx.seed_count(*E::seeds(&mut config))?;
+    *E::seeds(&mut config) = n;
+    E::validate(&config)?;
+    let variants = E::variants(&config);
+    let mut reduction = E::reduction(&config);
+    let mut table: Option<Table> = None;
+    crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
+        |&v, r| E::run_seed(&config, v, r.seed),
+        |&variant, r, (record, curves)| {
+            let run = Seeded::<E> {
+                variant,
+                seed: r.seed,
+                record,
+            };
+            let (columns, cells) = rows::to_row(&run.record)?;
+            let t = table.get_or_insert_with(|| {
+                let mut all = vec!["variant".to_string(), "seed".to_string()];
+                all.extend(columns.iter().cloned());
+                let refs: Vec<&str> = all.iter().map(String::as_str).collect();
+                Table::new(PER_SEED, &refs)
+            });
+            let (_, mut row) = rows::to_row(&VariantCell { variant })?;
+            row.push(run.seed.into());
+            row.extend(cells);
+            t.push(row);
+            reduction.add(&run, curves)
+        },
+    )?;
+    let mut report = Report::new(E::ID, E::TITLE);
+    report.scalar("config", &config);
+    let exact = E::exact(&config)?;
+    if !matches!(serde_json::to_value(&exact), Ok(serde_json::Value::Null)) {
+        report.scalar("exact", &exact);
+    }
+    reduction.finish(&config, &mut report)?;
+    report.table(table.ok_or_else(|| Error::format(E::ID, "no runs"))?);
+    Ok(report)
+}
+
+/// A variant's name as the `variant` column writes it (its serde name).
+pub fn variant_name<V: Serialize>(variant: V) -> Result<String> {
+    let (_, cells) = rows::to_row(&VariantCell { variant })?;
+    Ok(cells[0].to_csv())
+}
+
+/// A variant as the one-column row the per-seed table starts with.
+#[derive(Serialize)]
+struct VariantCell<V> {
+    variant: V,
+}
+
+/// Derives experiment `E`'s values and claims from its results.
+pub fn derive<E: Experiment>(section: &Section) -> Result<Derived> {
+    E::derive(&Data::<E>::load(section)?)
+}
