@@ -8,8 +8,10 @@ use std::path::Path;
 
 fn main() -> anyhow::Result<()> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let md =
-        rlbook::pages::ppo_sb3::tables(&root.join("results"), &root.join("tools/peers/results"))?;
+    let md = rlbook::reproductions::ppo_sb3_page::tables(
+        &root.join("results"),
+        &root.join("tools/peers/results"),
+    )?;
     print!("{md}");
     Ok(())
 }

@@ -1,15 +1,15 @@
 //! The reproductions: one module per section of the chapter, each with the chapter's settings as
 //! a config at its top and a `run` that returns a [`Report`]. [`REGISTRY`] lists them by id.
 
-use crate::report::Report;
+use crate::Result;
 use crate::results::{Derived, Section};
-use crate::{Error, Result};
 
 /// The size of 13.8.3's curves.csv per seed at the chapter's scale, in KB: the committed file
 /// (12,160,500 bytes) over its 10 seeds.
 pub const CURVES_KB_PER_SEED_13_8_3: f64 = 1_216.05;
 pub mod cli;
 pub mod common;
+pub mod ppo_sb3_page;
 pub mod run_config;
 pub mod s13_05_dynamic_programming;
 pub mod s13_06_1_blackjack_mc;
@@ -24,27 +24,9 @@ pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
 
-pub use crate::section::{Ctx, MAX_BASE_SEED, MAX_SEEDS, Scale, SeedsAsked};
-
-/// One entry of the registry.
-#[derive(Debug, Clone, Copy)]
-pub struct Reproduction {
-    /// The chapter's section number, e.g. `13.5`, with a suffix where a section holds two
-    /// experiments (`13.8.2-ppo`).
-    pub id: &'static str,
-    /// Short title.
-    pub title: &'static str,
-    /// Runs the reproduction.
-    pub run: fn(&Ctx) -> Result<Report>,
-    /// Derives the values and claims the section's page uses from its results (the run's own
-    /// report, or the committed files: the same view either way).
-    pub derive: fn(&Section) -> Result<Derived>,
-    /// The section's rows of the 13.10.1 method table.
-    pub methods: &'static [crate::pages::methods::MethodRow],
-    /// Whether a full-scale run takes under a few seconds, so tests can run it and compare it
-    /// with the committed `results/` byte for byte.
-    pub cheap: bool,
-}
+pub use crate::section::{
+    Ctx, GeneratedPage, MAX_BASE_SEED, MAX_SEEDS, Registry, Reproduction, Scale, SeedsAsked,
+};
 
 /// Every reproduction, in chapter order.
 pub static REGISTRY: &[Reproduction] = &[
@@ -148,44 +130,18 @@ pub fn settings_only(s: &Section) -> Result<Derived> {
     })
 }
 
-impl Reproduction {
-    /// The entry of an experiment of the section contract: its id and title are the
-    /// experiment's, its run and derivation the generic ones.
-    pub const fn experiment<E: crate::section::Experiment>(
-        methods: &'static [crate::pages::methods::MethodRow],
-        cheap: bool,
-    ) -> Reproduction {
-        Reproduction {
-            id: E::ID,
-            title: E::TITLE,
-            run: crate::section::run::<E>,
-            derive: crate::section::derive::<E>,
-            methods,
-            cheap,
-        }
-    }
-
-    /// Runs the reproduction and attaches the values and claims derived from its report.
-    pub fn run_and_derive(&self, ctx: &Ctx) -> Result<Report> {
-        let mut report = (self.run)(ctx)?;
-        let derived = (self.derive)(&Section::of(&report))?;
-        report.values = derived.values;
-        report.claims = derived.claims;
-        report.derived_figures = derived.figures;
-        Ok(report)
-    }
-}
-
 /// The registry entry for `id`, or an error listing the valid ids.
 pub fn find(id: &str) -> Result<&'static Reproduction> {
-    REGISTRY
-        .iter()
-        .find(|r| r.id == id)
-        .ok_or_else(|| Error::UnknownId {
-            id: id.to_string(),
-            valid: REGISTRY.iter().map(|r| r.id.to_string()).collect(),
-        })
+    BOOK.find(id)
 }
+
+/// What the binary and the book are handed: every section, the values that are not a
+/// section's (the command line's limits) and the generated pages a section adds.
+pub static BOOK: Registry = Registry {
+    sections: REGISTRY,
+    sources: &[(cli::SOURCE, cli::values)],
+    pages: &[ppo_sb3_page::PAGE],
+};
 
 #[cfg(test)]
 mod tests {

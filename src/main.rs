@@ -8,7 +8,7 @@ mod cli;
 static HEAP: rlbook::cost::Counting = rlbook::cost::Counting;
 
 fn main() -> std::process::ExitCode {
-    match cli::main() {
+    match cli::main(&rlbook::reproductions::BOOK) {
         Ok(code) => code,
         Err(e) => {
             // Not eprintln!, which panics when stderr itself cannot be written.

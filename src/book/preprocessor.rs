@@ -20,7 +20,10 @@ pub const NAME: &str = "rlbook";
 pub const FIGURES_TAG: &str = "{{#figures}}";
 
 /// Figures, tags and the stamp, then KaTeX with the options of `[preprocessor.rlbook.katex]`.
-pub struct Preprocessor;
+pub struct Preprocessor {
+    /// The sections whose results, pages and values the book shows.
+    pub registry: &'static crate::section::Registry,
+}
 
 impl MdPreprocessor for Preprocessor {
     fn name(&self) -> &str {
@@ -34,7 +37,7 @@ impl MdPreprocessor for Preprocessor {
         // same shared lock around its build, and two shared locks do not wait for each other).
         let _generation = crate::fsx::ReadLock::acquire(&src.join("results"))
             .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let mut store = Store::new(&src.join("results"));
+        let mut store = Store::new(&src.join("results"), self.registry);
         let stamp = super::stamp::stamp(&ctx.root);
         let mut failure = None;
         // The generated pages first (they may hold figures), then the figures over the whole
@@ -197,12 +200,15 @@ pub fn escape_tildes(text: &str) -> String {
 
 /// The command-line protocol: `supports <renderer>` answers by exit code; otherwise read
 /// `[context, book]` JSON on stdin and write the processed book as JSON on stdout.
-pub fn run_protocol(args: &[String]) -> anyhow::Result<std::process::ExitCode> {
+pub fn run_protocol(
+    args: &[String],
+    registry: &'static crate::section::Registry,
+) -> anyhow::Result<std::process::ExitCode> {
     use std::process::ExitCode;
     if let [cmd, renderer] = args
         && cmd == "supports"
     {
-        let yes = Preprocessor.supports_renderer(renderer)?;
+        let yes = Preprocessor { registry }.supports_renderer(renderer)?;
         return Ok(if yes {
             ExitCode::SUCCESS
         } else {
@@ -216,7 +222,7 @@ pub fn run_protocol(args: &[String]) -> anyhow::Result<std::process::ExitCode> {
     std::io::stdin()
         .read_to_end(&mut input)
         .context("reading the book from stdin")?;
-    let out = process_json(&input)?;
+    let out = process_json(&input, registry)?;
     let mut stdout = std::io::stdout().lock();
     stdout
         .write_all(&out)
@@ -226,9 +232,12 @@ pub fn run_protocol(args: &[String]) -> anyhow::Result<std::process::ExitCode> {
 }
 
 /// One round of the protocol on bytes: `[context, book]` in, the processed book out.
-pub fn process_json(input: &[u8]) -> anyhow::Result<Vec<u8>> {
+pub fn process_json(
+    input: &[u8],
+    registry: &'static crate::section::Registry,
+) -> anyhow::Result<Vec<u8>> {
     let (ctx, book) = mdbook_preprocessor::parse_input(input)?;
-    let book = Preprocessor.run(&ctx, book)?;
+    let book = Preprocessor { registry }.run(&ctx, book)?;
     Ok(serde_json::to_vec(&book)?)
 }
 

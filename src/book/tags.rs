@@ -33,14 +33,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The opening of every tag this module expands.
-pub const TAG_NAMES: [&str; 9] = [
+/// (Sections add the tags of their generated pages, [`crate::section::Registry::pages`].)
+pub const TAG_NAMES: [&str; 8] = [
     "value",
     "claim",
     "chapter",
     "methods",
     "performance",
     "speed",
-    "ppo_vs_sb3",
     "cite",
     "references",
 ];
@@ -61,6 +61,7 @@ pub fn inside_results(id: &str) -> Result<(), String> {
 #[derive(Debug)]
 pub struct Store {
     results: PathBuf,
+    registry: &'static crate::section::Registry,
     values: BTreeMap<String, Vec<Value>>,
     claims: BTreeMap<String, Vec<Claim>>,
     pages: Sources,
@@ -70,17 +71,17 @@ pub struct Store {
 }
 
 impl Store {
-    /// A store reading from `results` (the repository's `results/`, holding `<id>/values.json`);
-    /// the peers' committed results are its sibling `tools/peers/results`.
-    pub fn new(results: &Path) -> Store {
-        let peers = results
-            .join("..")
-            .join(crate::reproductions::common::PEER_RESULTS);
+    /// A store reading from `results` (the repository's `results/`, holding `<id>/values.json`)
+    /// for the sections of `registry`; the peers' committed results are its sibling
+    /// `tools/peers/results`.
+    pub fn new(results: &Path, registry: &'static crate::section::Registry) -> Store {
+        let peers = results.join("..").join(crate::pages::PEER_RESULTS);
         Store {
+            registry,
             results: results.to_path_buf(),
             values: BTreeMap::new(),
             claims: BTreeMap::new(),
-            pages: Sources::new(results, &peers),
+            pages: Sources::new(results, &peers, registry),
             anchors: BTreeMap::new(),
         }
     }
@@ -89,10 +90,9 @@ impl Store {
         inside_results(id)?;
         if !self.values.contains_key(id) {
             // The command line's own limits come from the code that enforces them.
-            let v = if id == crate::reproductions::cli::SOURCE {
-                crate::reproductions::cli::values()
-            } else {
-                results::load_values(&self.results, id).map_err(|e| e.to_string())?
+            let v = match self.registry.source(id) {
+                Some(v) => v,
+                None => results::load_values(&self.results, id).map_err(|e| e.to_string())?,
             };
             self.values.insert(id.to_string(), v);
         }
@@ -195,7 +195,12 @@ pub fn expand_all(text: &str, store: &mut Store) -> Result<String, TagError> {
 /// does this first, so that figures inside a generated page are numbered with the others.
 /// Other tags are left for [`expand_all`].
 pub fn expand_pages(text: &str, store: &mut Store) -> Result<String, TagError> {
-    Expander::new(store).walk(text, false, &|kind| crate::pages::TAGS.contains(&kind))
+    let tags: Vec<&'static str> = crate::pages::TAGS
+        .iter()
+        .copied()
+        .chain(store.registry.pages.iter().map(|p| p.tag))
+        .collect();
+    Expander::new(store).walk(text, false, &|kind| tags.contains(&kind))
 }
 
 /// One page's expansion.
@@ -224,7 +229,8 @@ impl<'s> Expander<'s> {
         while i < tags.len() {
             let t = tags[i];
             let fail = |m: String| TagError::new(text, t.start, t.end, m);
-            let ours = !t.close && TAG_NAMES.contains(&t.kind);
+            let ours = !t.close
+                && (TAG_NAMES.contains(&t.kind) || self.store.registry.page(t.kind).is_some());
             if t.in_code || !strict {
                 // Inside a listing (or before the last pass) a tag is expanded only when it is
                 // one of ours, alone; anything else is the listing's own text.
@@ -450,7 +456,7 @@ mod tests {
             serde_json::to_string(&c.finish().unwrap()).unwrap(),
         )
         .unwrap();
-        let store = Store::new(dir.path());
+        let store = Store::new(dir.path(), &crate::reproductions::BOOK);
         (dir, store)
     }
 

@@ -14,7 +14,9 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     // book.toml declares [preprocessor.rlbook] as a command (for plain `mdbook build`), with its
     // ordering after `links`; registering the same processor under that name in process
     // replaces the command, so both give the same pages.
-    book.with_preprocessor(rlbook::book::Preprocessor);
+    book.with_preprocessor(rlbook::book::Preprocessor {
+        registry: super::registry(),
+    });
     let dest = match out {
         Some(out) => std::path::absolute(out),
         None => std::path::absolute(book.root.join(&book.config.build.build_dir)),

@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use out::say;
 use rlbook::report::compare::compare_dirs;
-use rlbook::reproductions::{self, Ctx, MAX_BASE_SEED, MAX_SEEDS, REGISTRY, Reproduction, Scale};
+use rlbook::section::{Ctx, MAX_BASE_SEED, MAX_SEEDS, Registry, Reproduction, Scale};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -183,10 +183,10 @@ fn run_one(r: &Reproduction, ctx: &Ctx) -> Result<PathBuf> {
 
 fn selected(ids: &[String]) -> Result<Vec<&'static Reproduction>> {
     if ids.is_empty() {
-        return Ok(REGISTRY.iter().collect());
+        return Ok(registry().sections.iter().collect());
     }
     ids.iter()
-        .map(|id| reproductions::find(id).map_err(Into::into))
+        .map(|id| registry().find(id).map_err(Into::into))
         .collect()
 }
 
@@ -272,7 +272,7 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
         let times: Vec<(&str, f64)> = done.iter().map(|f| (f.id, f.wall.as_secs_f64())).collect();
         methods::record_timings(&ctx.out, &times)?;
         let date = perf::today();
-        let suite = (list.len() == REGISTRY.len()).then(|| perf::sections::Suite {
+        let suite = (list.len() == registry().sections.len()).then(|| perf::sections::Suite {
             reproductions: list.len(),
             threads: rayon::current_num_threads(),
             wall_s: (wall.as_secs_f64() * 1000.0).round() / 1000.0,
@@ -541,9 +541,20 @@ fn instructions_command(update: bool, results: &Path, workload: Option<&str>) ->
     })
 }
 
-/// Parses the command line and runs it; then reports how writing to stdout went (see
-/// [`out::finish`]).
-pub fn main() -> Result<ExitCode> {
+/// The sections this binary was built with, handed in by `main` ([`main`]'s argument).
+static SECTIONS: std::sync::OnceLock<&'static Registry> = std::sync::OnceLock::new();
+
+/// The registry `main` was given.
+fn registry() -> &'static Registry {
+    SECTIONS
+        .get()
+        .expect("cli::main sets the registry before any command runs")
+}
+
+/// Parses the command line and runs its command over the sections of `registry`; then reports
+/// how writing to stdout went (see [`out::finish`]).
+pub fn main(registry: &'static Registry) -> Result<ExitCode> {
+    let _ = SECTIONS.set(registry);
     let code = command(Cli::parse().command);
     let stdout = out::finish();
     let code = code?;
@@ -554,7 +565,7 @@ pub fn main() -> Result<ExitCode> {
 fn command(command: Command) -> Result<ExitCode> {
     match command {
         Command::List => {
-            for r in REGISTRY {
+            for r in registry().sections {
                 say!("{:<12} {}", r.id, r.title);
             }
         }
@@ -608,7 +619,9 @@ fn command(command: Command) -> Result<ExitCode> {
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
-        Command::Preprocess { args } => return rlbook::book::preprocessor::run_protocol(&args),
+        Command::Preprocess { args } => {
+            return rlbook::book::preprocessor::run_protocol(&args, registry());
+        }
         Command::Claims {
             results,
             peers,

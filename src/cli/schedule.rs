@@ -18,7 +18,7 @@
 
 use anyhow::{Context, Result};
 use rlbook::cost::{self, Account, Arith};
-use rlbook::reproductions::{Ctx, Reproduction};
+use rlbook::section::{Ctx, Reproduction};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Mutex;

@@ -9,7 +9,7 @@
 
 use rlbook::report::claims::Claim;
 use rlbook::report::values::{Part, Value};
-use rlbook::reproductions::Reproduction;
+use rlbook::section::Reproduction;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;

@@ -1,10 +1,9 @@
 //! The measured method table of 13.10.1: one row per method, declared by its section beside
-//! its config ([`crate::reproductions::Reproduction::methods`]), each cell naming one of the
+//! its config ([`crate::section::Reproduction::methods`]), each cell naming one of the
 //! section's values, rendered from the committed results at build time.
 
 use super::threshold::Spec;
 use crate::report::values::{Part, Value};
-use crate::reproductions::REGISTRY;
 use crate::results::{self, Section};
 use crate::{Error, Result};
 use std::path::Path;
@@ -190,13 +189,13 @@ fn page_of(id: &str) -> String {
     format!("{id}.html")
 }
 
-/// The whole table from the results in `results` (the directory of `<id>/`), as HTML
-/// ([`html`]), each row linking to its section's page. Sections without results are left out;
-/// a damaged result is an error.
-pub fn table(results: &Path) -> Result<String> {
+/// The whole table of `sections` from the results in `results` (the directory of `<id>/`), as
+/// HTML ([`html`]), each row linking to its section's page. Sections without results are left
+/// out; a damaged result is an error.
+pub fn table(results: &Path, sections: &[crate::section::Reproduction]) -> Result<String> {
     let timings = super::timings::read(&results.join(super::timings::TIMINGS)).unwrap_or_default();
     let mut rows = Vec::new();
-    for r in REGISTRY.iter().filter(|r| !r.methods.is_empty()) {
+    for r in sections.iter().filter(|r| !r.methods.is_empty()) {
         if !results.join(r.id).join("summary.json").is_file() {
             continue;
         }
@@ -216,6 +215,7 @@ pub fn table(results: &Path) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reproductions::REGISTRY;
     use crate::results::CsvTable;
 
     fn root() -> &'static Path {
@@ -226,7 +226,7 @@ mod tests {
     /// have: the table renders whole from `results/`.
     #[test]
     fn the_table_renders_from_the_committed_results_with_every_section() {
-        let html = table(&root().join("results")).unwrap();
+        let html = table(&root().join("results"), REGISTRY).unwrap();
         for r in REGISTRY {
             assert!(!r.methods.is_empty(), "{} declares no 13.10.1 rows", r.id);
             assert!(

@@ -6,16 +6,19 @@
 
 pub mod methods;
 pub mod perf;
-pub mod ppo_sb3;
 pub mod threshold;
 pub mod timings;
 
 use std::path::{Path, PathBuf};
 
-/// The tags of generated pages: `{{#methods}}` (13.10.1), `{{#performance}}` (the performance
-/// page), `{{#speed <id>}}` (a section's speed table) and `{{#ppo_vs_sb3}}` (13.8.2's
-/// comparison with stable-baselines3).
-pub const TAGS: [&str; 4] = ["methods", "performance", "speed", "ppo_vs_sb3"];
+/// The tags of the generated pages every book has: `{{#methods}}` (13.10.1),
+/// `{{#performance}}` (the performance page) and `{{#speed <id>}}` (a section's speed table).
+/// Sections add their own ([`crate::section::Registry::pages`]).
+pub const TAGS: [&str; 3] = ["methods", "performance", "speed"];
+
+/// Where the Python peers' committed results are (`tools/peers/*.py` write them), relative to
+/// the repository root, the parent of `results/`.
+pub const PEER_RESULTS: &str = "tools/peers/results";
 
 /// Where the generated pages read from, and the measurements read once per build.
 #[derive(Debug)]
@@ -24,17 +27,28 @@ pub struct Sources {
     pub results: PathBuf,
     /// The peers' committed results, `tools/peers/results`.
     pub peers: PathBuf,
+    registry: &'static crate::section::Registry,
     measurements: Option<perf::Measurements>,
 }
 
 impl Sources {
-    /// Pages read from `results` and `peers`.
-    pub fn new(results: &Path, peers: &Path) -> Sources {
+    /// Pages read from `results` and `peers`, for the sections of `registry`.
+    pub fn new(
+        results: &Path,
+        peers: &Path,
+        registry: &'static crate::section::Registry,
+    ) -> Sources {
         Sources {
             results: results.to_path_buf(),
             peers: peers.to_path_buf(),
+            registry,
             measurements: None,
         }
+    }
+
+    /// Whether `kind` is the tag of a generated page (the book's own or a section's).
+    pub fn is_page(&self, kind: &str) -> bool {
+        TAGS.contains(&kind) || self.registry.page(kind).is_some()
     }
 
     fn measurements(&mut self) -> crate::Result<&perf::Measurements> {
@@ -45,7 +59,7 @@ impl Sources {
     }
 
     /// Renders the generated-page tag `kind` with its argument `rest`; `None` when `kind` is
-    /// not one of [`TAGS`].
+    /// not a generated page's tag ([`Sources::is_page`]).
     pub fn render(&mut self, kind: &str, rest: &str) -> Option<Result<String, String>> {
         let no_argument = |out: crate::Result<String>| {
             if rest.is_empty() {
@@ -55,8 +69,7 @@ impl Sources {
             }
         };
         Some(match kind {
-            "methods" => no_argument(methods::table(&self.results)),
-            "ppo_vs_sb3" => no_argument(ppo_sb3::tables(&self.results, &self.peers)),
+            "methods" => no_argument(methods::table(&self.results, self.registry.sections)),
             "performance" => no_argument(
                 self.measurements()
                     .and_then(perf::page)
@@ -72,7 +85,10 @@ impl Sources {
                     _ => Err(format!("{{{{#speed}}}} takes <id>, got {rest:?}")),
                 }
             }
-            _ => return None,
+            _ => {
+                let page = self.registry.page(kind)?;
+                no_argument((page.render)(&self.results, &self.peers))
+            }
         })
     }
 }

@@ -11,7 +11,11 @@
 //! by a column name. A [`Reproduction`] is one entry of a registry; nothing in `src/` names a
 //! section: the registry is handed in by the binary (`src/main.rs`) and the tests.
 
+pub mod registry;
 pub mod rows;
+pub mod values;
+
+pub use registry::{GeneratedPage, Registry, Reproduction};
 
 use crate::report::{Report, Table};
 use crate::results::{Derived, Section};
@@ -170,7 +174,9 @@ pub trait Experiment: Sized + 'static {
     /// The variants, in the order the tables list them.
     fn variants(config: &Self::Config) -> Vec<Self::Variant>;
     /// Checks the config before any run starts (a clear error rather than a failed run).
-    fn validate(config: &Self::Config) -> Result<()>;
+    fn validate(_config: &Self::Config) -> Result<()> {
+        Ok(())
+    }
     /// One run: `variant` with the run seed `seed`.
     fn run_seed(
         config: &Self::Config,
@@ -191,6 +197,16 @@ pub trait Reduction<E: Experiment> {
     fn add(&mut self, run: &Seeded<E>, curves: E::Curves) -> Result<()>;
     /// Writes the folded tables and figures into `report`.
     fn finish(self, config: &E::Config, report: &mut Report) -> Result<()>;
+}
+
+/// An experiment without curves folds nothing: its only table is the per-seed one.
+impl<E: Experiment<Curves = ()>> Reduction<E> for () {
+    fn add(&mut self, _: &Seeded<E>, _: ()) -> Result<()> {
+        Ok(())
+    }
+    fn finish(self, _: &E::Config, _: &mut Report) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// One run's record, with the variant and seed it ran.

@@ -198,7 +198,9 @@ fn page_of(id: &str) -> Option<String> {
 #[test]
 fn every_reproduction_has_its_page_summary_entry_snapshot_rows_and_claims() {
     let summary = std::fs::read_to_string(root().join("book/src/SUMMARY.md")).unwrap();
-    let methods = rlbook::pages::methods::table(&root().join("results")).unwrap();
+    let methods =
+        rlbook::pages::methods::table(&root().join("results"), rlbook::reproductions::REGISTRY)
+            .unwrap();
     let mut missing = Vec::new();
     for r in REGISTRY {
         match page_of(r.id) {

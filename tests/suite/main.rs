@@ -5,6 +5,7 @@
 //!
 //! Test names carry their module (`cargo test --test suite env_fidelity::` runs one file's tests).
 
+mod architecture;
 mod book_html;
 mod book_links;
 mod book_listings;
@@ -32,3 +33,4 @@ mod seeds_u64;
 mod snapshots;
 mod streams;
 mod tabular_13_6;
+mod trivial_section;

@@ -4,10 +4,10 @@
 //! `tools/peers/ppo_sb3.py`), per config: each side's mean with its 95% interval over seeds, the
 //! difference of means with its Welch interval, Welch's t-test and a seeded permutation test.
 
+use super::Scale;
+use super::common::{ci, fmt_ci, read_csv_table};
+use super::s13_08_2_ppo::{Config, PERMUTATIONS};
 use crate::Result;
-use crate::reproductions::Scale;
-use crate::reproductions::common::{ci, fmt_ci, read_csv_table};
-use crate::reproductions::s13_08_2_ppo::{Config, PERMUTATIONS};
 use crate::results::{CsvTable, Section};
 use crate::stats::twosample;
 use std::path::Path;
@@ -104,7 +104,7 @@ pub fn compare(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) ->
 /// stable-baselines3's runs under `peers` (`tools/peers/results`).
 pub fn tables(results: &Path, peers: &Path) -> Result<String> {
     let ours = Section::load(results, SECTION)?;
-    let sb3_eval = read_csv_table(&peers.join(super::perf::data::SB3_EVAL_FILE))?;
+    let sb3_eval = read_csv_table(&peers.join(crate::pages::perf::data::SB3_EVAL_FILE))?;
     let sb3_progress = read_csv_table(&peers.join(SB3_PROGRESS_FILE))?;
     let eval = compare(
         "eval reward",
@@ -122,6 +122,12 @@ pub fn tables(results: &Path, peers: &Path) -> Result<String> {
         crate::deep::ppo::EP_INFO_WINDOW
     ))
 }
+
+/// The generated page `{{#ppo_vs_sb3}}` as the registry lists it.
+pub const PAGE: crate::section::GeneratedPage = crate::section::GeneratedPage {
+    tag: "ppo_vs_sb3",
+    render: tables,
+};
 
 #[cfg(test)]
 mod tests {

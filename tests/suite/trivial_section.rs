@@ -1,0 +1,97 @@
+//! The smallest section of the contract, as CONTRIBUTING.md shows it: the test runs it,
+//! derives its page values and claims from typed data, re-derives them from its own written
+//! files, and checks that CONTRIBUTING quotes this code exactly.
+
+/// Compact on purpose: CONTRIBUTING.md quotes it whole.
+#[rustfmt::skip]
+mod coin {
+    // ANCHOR: coin
+    use rand::RngExt;
+    use rlbook::report::claims::{Check, Claims};
+    use rlbook::results::Derived;
+    use rlbook::section::{Data, Experiment, Scale, values::seed_mean};
+
+    /// How often a coin shows heads in `flips` flips, fair against loaded.
+    pub struct Coin;
+
+    #[derive(Clone, serde::Serialize, serde::Deserialize)]
+    pub struct Config { flips: usize, seeds: usize }
+
+    #[derive(Clone, Copy, PartialEq, Debug, serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub enum Coins { Fair, Loaded }
+
+    #[derive(serde::Serialize, serde::Deserialize)]
+    pub struct Record { heads: f64 }
+
+    impl Experiment for Coin {
+        const ID: &'static str = "0.1";
+        const TITLE: &'static str = "Coin flips";
+        type Config = Config;
+        type Variant = Coins;
+        type Record = Record;
+        type Curves = ();
+        type Exact = ();
+        type Reduction = ();
+        fn config(_: Scale) -> Config { Config { flips: 100, seeds: 10 } }
+        fn seeds(c: &mut Config) -> &mut usize { &mut c.seeds }
+        fn variants(_: &Config) -> Vec<Coins> { vec![Coins::Fair, Coins::Loaded] }
+        fn run_seed(c: &Config, coin: Coins, seed: u64) -> rlbook::Result<(Record, ())> {
+            let p = if coin == Coins::Fair { 0.5 } else { 0.7 };
+            let mut rng = rlbook::rng::stream(seed, "flips");
+            let heads = (0..c.flips).filter(|_| rng.random::<f64>() < p).count();
+            Ok((Record { heads: heads as f64 / c.flips as f64 }, ()))
+        }
+        fn exact(_: &Config) -> rlbook::Result<()> { Ok(()) }
+        fn reduction(_: &Config) {}
+        fn derive(d: &Data<'_, Self>) -> rlbook::Result<Derived> {
+            let fair = d.column(Coins::Fair, |r| r.heads);
+            let loaded = d.column(Coins::Loaded, |r| r.heads);
+            let values = vec![seed_mean("fair.heads", &fair, "", 2),
+                              seed_mean("loaded.heads", &loaded, "", 2)];
+            let mut c = Claims::new(&values);
+            // The page writes the sentence: {{#claim 0.1 loaded_more_heads}}…{{/claim}}.
+            c.check("loaded_more_heads",
+                    Check::Greater { a: loaded, b: fair, shift: 0.0, paired: false });
+            let claims = c.finish()?;
+            Ok(Derived { values, claims, figures: Vec::new() })
+        }
+    }
+    // ANCHOR_END: coin
+}
+use coin::Coin;
+
+#[test]
+fn the_trivial_section_runs_derives_and_rereads_its_own_files() {
+    let ctx = rlbook::section::Ctx::default();
+    let entry = rlbook::section::Reproduction::experiment::<Coin>(&[], true);
+    let report = entry.run_and_derive(&ctx).unwrap();
+    assert_eq!(report.tables.len(), 1, "only per_seed.csv");
+    let claim = &report.claims[0];
+    assert!(claim.holds, "{claim:?}");
+    // The derivation from the written files is the one from the run.
+    let dir = tempfile::tempdir().unwrap();
+    rlbook::report::write(&report, dir.path()).unwrap();
+    let again =
+        (entry.derive)(&rlbook::results::Section::load(dir.path(), "0.1").unwrap()).unwrap();
+    assert_eq!(again.values, report.values);
+    assert_eq!(again.claims, report.claims);
+}
+
+#[test]
+fn contributing_shows_the_trivial_section_as_it_is_tested() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let this = std::fs::read_to_string(root.join("tests/suite/trivial_section.rs")).unwrap();
+    let (_, rest) = this.split_once("// ANCHOR: coin\n").unwrap();
+    let (code, _) = rest.split_once("    // ANCHOR_END: coin").unwrap();
+    let code: String = code
+        .lines()
+        .map(|l| format!("{}\n", l.strip_prefix("    ").unwrap_or(l)))
+        .collect();
+    let guide = std::fs::read_to_string(root.join("CONTRIBUTING.md")).unwrap();
+    assert!(
+        guide.contains(&code),
+        "CONTRIBUTING.md's trivial section differs from this test's"
+    );
+    assert!(code.lines().count() <= 60, "{} lines", code.lines().count());
+}
