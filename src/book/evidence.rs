@@ -78,6 +78,17 @@ fn check_words(claim: &Claim) -> String {
             n(claim, "tolerance")
         ),
         Some(Decided::Count) => count_words(claim),
+        Some(Decided::Pairs) => format!(
+            "every member of one group below every member of the other: of the {} pairs of \
+             its {} and their {} members, {} have the first below the second, and the \
+             sentence needs all {}.",
+            n(claim, "n"),
+            n(claim, "n_a"),
+            n(claim, "n_b"),
+            n(claim, "k"),
+            n(claim, "n")
+        ),
+        Some(Decided::Trend { shape, .. }) => trend_words(claim, shape),
         Some(Decided::Test { what, .. }) => test_subject(claim, what),
         None => format!("{}.", escape(&claim.test)),
     }
@@ -100,6 +111,26 @@ fn count_words(claim: &Claim) -> String {
         _ => "?".into(),
     };
     format!("a count over runs: {k} of {total} have the property, and the sentence needs {needs}.")
+}
+
+fn trend_words(claim: &Claim, shape: &str) -> String {
+    let claimed = match shape {
+        "falls" => "below zero (the curves fall)".to_string(),
+        "rises" => "above zero (the curves rise)".to_string(),
+        "flat" => format!(
+            "within ±{} (the curves are level; a margin fixed in the section's code)",
+            n(claim, "margin")
+        ),
+        other => escape(other),
+    };
+    format!(
+        "a trend over {} seeds' curves from point {} to point {}: each seed's least-squares \
+         change over that window, whose mean, {}, is claimed {claimed}.",
+        n(claim, "n"),
+        n(claim, "from"),
+        n(claim, "to"),
+        n(claim, "change")
+    )
 }
 
 fn test_subject(claim: &Claim, what: &str) -> String {
@@ -128,10 +159,14 @@ fn test_subject(claim: &Claim, what: &str) -> String {
             n(claim, "reference")
         ),
         "equivalence (TOST)" => format!(
-            "equivalence: the means {} and {} are claimed within ±{} of each other (a margin fixed before the test).",
+            "equivalence: the means {} and {} are claimed within ±{} of each other ({}).",
             n(claim, "mean_a"),
             n(claim, "mean_b"),
-            n(claim, "margin")
+            n(claim, "margin"),
+            match claim.margin_basis() {
+                Some(basis) => format!("the margin: {}", escape(basis)),
+                None => "a margin fixed in the section's code, which names no source for it".into(),
+            }
         ),
         other => format!("{}.", escape(other)),
     }
@@ -139,8 +174,9 @@ fn test_subject(claim: &Claim, what: &str) -> String {
 
 /// The statistical test and its p-values, for a check that is one.
 fn test_words(claim: &Claim) -> Option<String> {
-    let Some(Decided::Test { method, .. }) = claim.decided_by() else {
-        return None;
+    let method = match claim.decided_by() {
+        Some(Decided::Test { method, .. } | Decided::Trend { method, .. }) => method,
+        _ => return None,
     };
     let family = number(claim, "family").unwrap_or(f64::NAN);
     let tests = if family == 1.0 { "test" } else { "tests" };
@@ -200,7 +236,7 @@ fn escape(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::claims::{Check, Claims, Rel, Shape};
 
     fn claims() -> Vec<Claim> {
         let mut c = Claims::new(&[]);
@@ -236,6 +272,34 @@ mod tests {
                 left: 1.0,
                 rel: Rel::AtLeast,
                 right: 2.0,
+            },
+        );
+        c.finish().unwrap()
+    }
+
+    fn new_kinds() -> Vec<Claim> {
+        let mut c = Claims::new(&[]);
+        c.check("pairs", Check::every_below(&[1.0, 2.0], &[3.0, 4.0, 5.0]));
+        c.check(
+            "trend",
+            Check::Trend {
+                curves: vec![
+                    vec![3.0, 2.0, 1.0],
+                    vec![3.5, 2.0, 1.5],
+                    vec![3.0, 2.5, 1.0],
+                ],
+                from: 0,
+                to: 2,
+                shape: Shape::Falls,
+            },
+        );
+        c.check(
+            "same",
+            Check::Indistinguishable {
+                a: vec![1.0, 1.1, 0.9],
+                b: vec![1.0, 1.05, 0.95],
+                margin: 0.5,
+                basis: "half a step".into(),
             },
         );
         c.finish().unwrap()
@@ -278,6 +342,25 @@ mod tests {
         assert!(order.contains("below α = 0.05"));
         let pair = render("x", &c[3], "S", "a");
         assert!(pair.contains("second of its two sentences"));
+        let c = new_kinds();
+        let pairs = render("x", &c[0], "S", "a");
+        assert!(
+            pairs.contains("of the 6 pairs of its 2 and their 3 members, 6 have the first below"),
+            "{pairs}"
+        );
+        assert!(!pairs.contains("Test:"));
+        let trend = render("x", &c[1], "S", "a");
+        assert!(
+            trend.contains("a trend over 3 seeds' curves from point 0 to point 2"),
+            "{trend}"
+        );
+        assert!(trend.contains("is claimed below zero (the curves fall)"));
+        assert!(trend.contains("Test:</strong> exact sign-flip"), "{trend}");
+        let same = render("x", &c[2], "S", "a");
+        assert!(
+            same.contains("within ±0.5 of each other (the margin: half a step)"),
+            "{same}"
+        );
         // Inline HTML only: a block element would end the sentence's paragraph.
         for block in ["<div", "<p", "<details", "<table", "<ul"] {
             assert!(!count.contains(block) && !order.contains(block));

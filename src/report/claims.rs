@@ -61,6 +61,12 @@ fn numbers_with_null<'de, D: serde::Deserializer<'de>>(
 }
 
 impl Claim {
+    /// Where the margin of an equivalence check comes from, as the section declared it
+    /// ([`Check::Indistinguishable`]); `None` for a check that names no source.
+    pub fn margin_basis(&self) -> Option<&str> {
+        self.test.split_once(MARGIN_FROM).map(|(_, basis)| basis)
+    }
+
     /// Whether the page holds this claim's sentence (`{{#claim}}…{{/claim}}`) rather than the
     /// code.
     pub fn in_page(&self) -> bool {
@@ -83,6 +89,14 @@ impl Claim {
         if t.starts_with("count: ") {
             return Some(Decided::Count);
         }
+        if t.starts_with(PAIRS_TEST) {
+            return Some(Decided::Pairs);
+        }
+        if let Some(rest) = t.strip_prefix("trend (") {
+            let (shape, rest) = rest.split_once("): ")?;
+            let method = rest.split(", one-sided").next()?;
+            return Some(Decided::Trend { shape, method });
+        }
         let (what, rest) = t.split_once(": ")?;
         let method = rest.split(", one-sided").next()?;
         Some(Decided::Test { what, method })
@@ -102,6 +116,17 @@ pub enum Decided<'a> {
     Exact,
     /// A count `k` of `n` within `at_least..=at_most`.
     Count,
+    /// Every member of one group below every member of another: `k` of the `n` pairs are
+    /// ([`Check::EveryBelow`]).
+    Pairs,
+    /// A trend over a window of per-seed curves, tested over seeds and Holm-adjusted within
+    /// the page ([`Check::Trend`]; `change`, `from`, `to`, `n`, `p`, `p_holm`, `family`).
+    Trend {
+        /// `falls`, `rises` or `flat` ([`Shape::word`]).
+        shape: &'a str,
+        /// The test over seeds.
+        method: &'a str,
+    },
     /// A one-sided test over seeds, Holm-adjusted within the page (`p`, `p_holm`, `family`).
     Test {
         /// What is compared: `order`, `paired order (differences by seed)`, `one-sample
@@ -248,6 +273,148 @@ pub enum Check {
         /// The equivalence margin.
         margin: f64,
     },
+    /// [`Check::Equivalent`] ("indistinguishable", "no better than") with the margin's source
+    /// said: the same test, and the evidence names where the margin comes from.
+    Indistinguishable {
+        /// One sample.
+        a: Vec<f64>,
+        /// The other.
+        b: Vec<f64>,
+        /// The equivalence margin.
+        margin: f64,
+        /// Where the margin comes from (the chapter, a published spread, an exact bound), in
+        /// words, e.g. `a tenth of a step, whose cost is one reward unit`.
+        basis: String,
+    },
+    /// "Every a in A below every b in B": the pairs (a_i, b_j) with a_i < b_j, counted out of
+    /// |A|·|B|; it holds when every pair is. Build it with [`Check::every_below`].
+    EveryBelow {
+        /// The members claimed below.
+        a: Vec<f64>,
+        /// The members claimed above.
+        b: Vec<f64>,
+    },
+    /// A trend over a window of per-seed curves: each seed's least-squares change over points
+    /// `from..=to` of its curve (slope times the window's length), tested over seeds:
+    /// "falls" / "still falling at the end" (mean change below zero), "rises", or "levels
+    /// off" / "no trend" (mean change within ±margin, two one-sided tests). One-sided,
+    /// Holm-adjusted within the page like the other tests.
+    Trend {
+        /// One curve per seed, all at least `to + 1` long.
+        curves: Vec<Vec<f64>>,
+        /// First point of the window.
+        from: usize,
+        /// Last point of the window (inclusive).
+        to: usize,
+        /// What the sentence says the curves do over the window.
+        shape: Shape,
+    },
+}
+
+/// What a [`Check::Trend`] claims its curves do over the window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// They fall: the mean change over the window is below zero.
+    Falls,
+    /// They rise: the mean change over the window is above zero.
+    Rises,
+    /// They level off: the mean change over the window is within ±margin.
+    Flat {
+        /// The largest change over the whole window that still counts as level.
+        margin: f64,
+    },
+}
+
+impl Shape {
+    /// The word stored in the claim's test, `trend (<word>)`.
+    pub fn word(self) -> &'static str {
+        match self {
+            Shape::Falls => "falls",
+            Shape::Rises => "rises",
+            Shape::Flat { .. } => "flat",
+        }
+    }
+}
+
+/// The opening of the stored test of a [`Check::EveryBelow`].
+const PAIRS_TEST: &str = "count of pairs: ";
+
+/// What separates an equivalence test from its margin's source in the stored test.
+const MARGIN_FROM: &str = "; margin from: ";
+
+impl Check {
+    /// "Every a in `a` below every b in `b`" ([`Check::EveryBelow`]).
+    pub fn every_below(a: &[f64], b: &[f64]) -> Check {
+        Check::EveryBelow {
+            a: a.to_vec(),
+            b: b.to_vec(),
+        }
+    }
+
+    /// "All n", "every", "each", "always": `k` of `n` have the property, and all must.
+    pub fn all(k: usize, n: usize) -> Check {
+        Check::Count {
+            k: k as u64,
+            n: n as u64,
+            at_least: n as u64,
+            at_most: n as u64,
+        }
+    }
+
+    /// "None", "never", "no …": `k` of `n` have the property, and none may.
+    pub fn none(k: usize, n: usize) -> Check {
+        Check::Count {
+            k: k as u64,
+            n: n as u64,
+            at_least: 0,
+            at_most: 0,
+        }
+    }
+}
+
+/// Each curve's least-squares change over points `from..=to`: its slope per point times
+/// `to − from`. NaN for a curve too short for the window or a window of one point.
+pub fn window_changes(curves: &[Vec<f64>], from: usize, to: usize) -> Vec<f64> {
+    curves
+        .iter()
+        .map(|c| {
+            if to <= from || c.len() <= to {
+                return f64::NAN;
+            }
+            let ys = &c[from..=to];
+            let m = ys.len() as f64;
+            let x_mean = (m - 1.0) / 2.0;
+            let y_mean = ys.iter().sum::<f64>() / m;
+            let (mut sxy, mut sxx) = (0.0, 0.0);
+            for (i, y) in ys.iter().enumerate() {
+                let dx = i as f64 - x_mean;
+                sxy += dx * (y - y_mean);
+                sxx += dx * dx;
+            }
+            sxy / sxx * (to - from) as f64
+        })
+        .collect()
+}
+
+/// The one-sided p-value of a trend: a test over seeds of the per-seed changes.
+fn trend_p(changes: &[f64], shape: Shape) -> PValue {
+    if changes.iter().any(|d| d.is_nan()) {
+        // A window the curves do not cover supports nothing.
+        let mut p = onesided::greater_than(&[0.0, 0.0], 0.0);
+        p.p = 1.0;
+        return p;
+    }
+    let neg: Vec<f64> = changes.iter().map(|x| -x).collect();
+    match shape {
+        Shape::Falls => onesided::greater_than(&neg, 0.0),
+        Shape::Rises => onesided::greater_than(changes, 0.0),
+        Shape::Flat { margin } => {
+            // mean > −margin and mean < margin: the larger of the two one-sided p-values.
+            let lower = onesided::greater_than(changes, -margin);
+            let upper = onesided::greater_than(&neg, -margin);
+            if lower.p >= upper.p { lower } else { upper }
+        }
+    }
 }
 
 /// Where a pending claim's sentence is.
@@ -337,7 +504,16 @@ impl<'a> Claims<'a> {
                     let neg: Vec<f64> = a.iter().map(|x| -x).collect();
                     Some(onesided::greater_than(&neg, -reference))
                 }
-                Check::Equivalent { a, b, margin } => Some(onesided::equivalent(a, b, *margin)),
+                Check::Equivalent { a, b, margin }
+                | Check::Indistinguishable { a, b, margin, .. } => {
+                    Some(onesided::equivalent(a, b, *margin))
+                }
+                Check::Trend {
+                    curves,
+                    from,
+                    to,
+                    shape,
+                } => Some(trend_p(&window_changes(curves, *from, *to), *shape)),
                 _ => None,
             };
             if let Some(p) = p {
@@ -398,6 +574,23 @@ impl<'a> Claims<'a> {
                         format!("count: {at_least} <= k <= {at_most} of n"),
                     )
                 }
+                Check::EveryBelow { a, b } => {
+                    let k = a
+                        .iter()
+                        .map(|x| b.iter().filter(|y| x < *y).count())
+                        .sum::<usize>();
+                    let n = a.len() * b.len();
+                    numbers.insert("k".into(), k as f64);
+                    numbers.insert("n".into(), n as f64);
+                    numbers.insert("at_least".into(), n as f64);
+                    numbers.insert("at_most".into(), n as f64);
+                    numbers.insert("n_a".into(), a.len() as f64);
+                    numbers.insert("n_b".into(), b.len() as f64);
+                    (
+                        n > 0 && k == n,
+                        format!("{PAIRS_TEST}every a below every b, all n pairs"),
+                    )
+                }
                 check => {
                     let j = raw
                         .iter()
@@ -418,7 +611,7 @@ impl<'a> Claims<'a> {
                             numbers.insert("mean_b".into(), crate::stats::mean(b));
                             numbers.insert("shift".into(), *shift);
                             numbers.insert("n".into(), a.len() as f64);
-                            "paired order (differences by seed)"
+                            "paired order (differences by seed)".to_string()
                         }
                         Check::Greater { a, b, shift, .. } => {
                             numbers.insert("mean_a".into(), crate::stats::mean(a));
@@ -426,26 +619,47 @@ impl<'a> Claims<'a> {
                             numbers.insert("shift".into(), *shift);
                             numbers.insert("n_a".into(), a.len() as f64);
                             numbers.insert("n_b".into(), b.len() as f64);
-                            "order"
+                            "order".to_string()
                         }
                         Check::Above { a, reference } | Check::Below { a, reference } => {
                             numbers.insert("mean".into(), crate::stats::mean(a));
                             numbers.insert("reference".into(), *reference);
                             numbers.insert("n".into(), a.len() as f64);
-                            "one-sample order"
+                            "one-sample order".to_string()
                         }
-                        Check::Equivalent { a, b, margin } => {
+                        Check::Equivalent { a, b, margin }
+                        | Check::Indistinguishable { a, b, margin, .. } => {
                             numbers.insert("mean_a".into(), crate::stats::mean(a));
                             numbers.insert("mean_b".into(), crate::stats::mean(b));
                             numbers.insert("margin".into(), *margin);
-                            "equivalence (TOST)"
+                            "equivalence (TOST)".to_string()
+                        }
+                        Check::Trend {
+                            curves,
+                            from,
+                            to,
+                            shape,
+                        } => {
+                            let changes = window_changes(curves, *from, *to);
+                            numbers.insert("change".into(), crate::stats::mean(&changes));
+                            numbers.insert("from".into(), *from as f64);
+                            numbers.insert("to".into(), *to as f64);
+                            numbers.insert("n".into(), curves.len() as f64);
+                            if let Shape::Flat { margin } = shape {
+                                numbers.insert("margin".into(), *margin);
+                            }
+                            format!("trend ({})", shape.word())
                         }
                         _ => unreachable!("deterministic checks are handled above"),
+                    };
+                    let basis = match check {
+                        Check::Indistinguishable { basis, .. } => format!("{MARGIN_FROM}{basis}"),
+                        _ => String::new(),
                     };
                     (
                         adjusted[j] < ALPHA,
                         format!(
-                            "{what}: {}, one-sided, Holm-adjusted over {family} tests, alpha {ALPHA}",
+                            "{what}: {}, one-sided, Holm-adjusted over {family} tests, alpha {ALPHA}{basis}",
                             p.method.label()
                         ),
                     )
@@ -718,5 +932,113 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn every_below_counts_every_pair() {
+        let mut c = Claims::new(&[]);
+        c.check("all", Check::every_below(&[1.0, 2.0, 3.0], &[4.0, 5.0]));
+        // Only the largest of A against the smallest of B fails: one pair of six.
+        c.check(
+            "one_pair",
+            Check::every_below(&[1.0, 2.0, 4.5], &[4.0, 5.0]),
+        );
+        c.check("empty", Check::every_below(&[], &[4.0]));
+        let out = c.finish().unwrap();
+        assert!(out[0].holds);
+        assert_eq!((out[0].numbers["k"], out[0].numbers["n"]), (6.0, 6.0));
+        assert!(!out[1].holds);
+        assert_eq!(out[1].numbers["k"], 5.0);
+        assert!(!out[2].holds, "no pairs is no evidence");
+        assert_eq!(out[0].decided_by(), Some(Decided::Pairs));
+    }
+
+    #[test]
+    fn quantifier_constructors_demand_all_or_none() {
+        assert_eq!(
+            Check::all(3, 4),
+            Check::Count {
+                k: 3,
+                n: 4,
+                at_least: 4,
+                at_most: 4
+            }
+        );
+        assert_eq!(
+            Check::none(0, 4),
+            Check::Count {
+                k: 0,
+                n: 4,
+                at_least: 0,
+                at_most: 0
+            }
+        );
+    }
+
+    #[test]
+    fn a_trend_is_tested_over_seeds_on_its_window() {
+        // Ten seeds falling until point 5, then flat with a little noise.
+        let curves: Vec<Vec<f64>> = (0..10)
+            .map(|s| {
+                (0..10)
+                    .map(|t| {
+                        let wiggle = 0.001 * (((s * 7 + t * 3) % 5) as f64 - 2.0);
+                        (5.0 - t.min(5) as f64) + wiggle
+                    })
+                    .collect()
+            })
+            .collect();
+        let changes = window_changes(&curves, 0, 5);
+        assert!(
+            changes.iter().all(|d| (d + 5.0).abs() < 0.01),
+            "{changes:?}"
+        );
+        let trend = |from, to, shape| Check::Trend {
+            curves: curves.clone(),
+            from,
+            to,
+            shape,
+        };
+        let mut c = Claims::new(&[]);
+        c.check("falls_early", trend(0, 5, Shape::Falls));
+        c.check("still_falling", trend(5, 9, Shape::Falls));
+        c.check("levels_off", trend(5, 9, Shape::Flat { margin: 0.1 }));
+        c.check("rises", trend(0, 9, Shape::Rises));
+        c.check("too_long", trend(5, 10, Shape::Falls));
+        let out = c.finish().unwrap();
+        assert!(out[0].holds, "{:?}", out[0]);
+        assert!(!out[1].holds, "flat at the end is not still falling");
+        assert!(out[2].holds, "{:?}", out[2]);
+        assert!(!out[3].holds);
+        assert!(!out[4].holds, "a window past the curves decides nothing");
+        assert_eq!(out[0].numbers["family"], 5.0);
+        match out[2].decided_by() {
+            Some(Decided::Trend { shape, method }) => {
+                assert_eq!(shape, "flat");
+                assert!(!method.is_empty() && !method.contains("one-sided"));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_equivalence_keeps_where_its_margin_comes_from() {
+        let (a, b) = (vec![1.0, 1.1, 0.9, 1.0], vec![1.0, 1.05, 0.95, 1.0]);
+        let mut c = Claims::new(&[]);
+        c.check(
+            "said",
+            Check::Indistinguishable {
+                a: a.clone(),
+                b: b.clone(),
+                margin: 0.5,
+                basis: "the chapter's tolerance".into(),
+            },
+        );
+        c.check("unsaid", Check::Equivalent { a, b, margin: 0.5 });
+        let out = c.finish().unwrap();
+        assert_eq!(out[0].margin_basis(), Some("the chapter's tolerance"));
+        assert_eq!(out[1].margin_basis(), None);
+        assert_eq!(out[0].numbers["p"], out[1].numbers["p"]);
+        assert_eq!(out[0].decided_by(), out[1].decided_by());
     }
 }
