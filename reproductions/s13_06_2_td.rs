@@ -385,7 +385,7 @@ const LAMBDA_MID: f64 = 0.8;
 /// The values and claims of the 13.6.2 page, from the committed per-run tables and the sweep.
 pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     use super::run_config::decimals;
-    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::claims::{Check, Claims};
     use crate::report::values::Value;
     let mut values = s.config_values();
     // The settings this run recorded, not `config()`: a smoke-scale run has other episodes.
@@ -483,10 +483,6 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         .flatten()
         .copied()
         .collect();
-    let divergence_pattern = first_diverging > 0
-        && first_diverging < lambda_grid.len()
-        && tail.len() == lambda_grid.len() - first_diverging
-        && tail.windows(2).all(|w| w[1] < w[0]);
     let lambda_value =
         |name: &str, x: f64, what: &str| Value::number(name, x, "", what, decimals(x));
     let setting = |name: &str, x: f64| Value::number(name, x, "", "setting", decimals(x));
@@ -565,63 +561,69 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         shift: 0.0,
         paired: true,
     };
-    c.add(
-        "td_below_mc",
-        "Every TD(0) step size ends below every constant-α MC step size: the largest TD(0) error, {td0.15.final} (α = {alpha.td_large}), is below the smallest MC error, {mc0.02.final} (α = {alpha.mc_next}), on the same episodes.",
-        paired(&mc02, &td15),
+    // "Every TD(0) step size ends below every constant-α MC step size": every pair of mean
+    // final errors, and, over the runs, the closest pair (the largest TD mean, the smallest MC).
+    let td_all: Vec<Vec<f64>> = (0..td_alphas.len())
+        .map(|i| finals(&td(i)))
+        .collect::<Result<_>>()?;
+    let mc_all: Vec<Vec<f64>> = (0..mc_alphas.len())
+        .map(|i| finals(&mc(i)))
+        .collect::<Result<_>>()?;
+    let means = |xs: &[Vec<f64>]| -> Vec<f64> { xs.iter().map(|x| stats::mean(x)).collect() };
+    let (td_means, mc_means) = (means(&td_all), means(&mc_all));
+    let extreme = |m: &[f64], largest: bool| {
+        (0..m.len())
+            .reduce(|i, j| if (m[j] > m[i]) == largest { j } else { i })
+            .unwrap_or(0)
+    };
+    let (td_worst, mc_best) = (extreme(&td_means, true), extreme(&mc_means, false));
+    c.check("td_below_mc", Check::every_below(&td_means, &mc_means));
+    c.check(
+        "td_below_mc_closest",
+        paired(&mc_all[mc_best], &td_all[td_worst]),
     );
-    c.add(
-        "td_smaller_lower_1",
-        "After {config.episodes} episodes TD(0)'s error is lower the smaller α is: {td0.05.final} at α = {alpha.td_small},",
-        paired(&td10, &td05),
-    );
-    c.add(
-        "td_smaller_lower_2",
-        "{td0.1.final} at α = {alpha.td_mid} and {td0.15.final} at α = {alpha.td_large}.",
-        paired(&td15, &td10),
-    );
-    c.add(
-        "td_smallest_lower_at_end",
-        "The smallest step sizes end lower than they were half way: TD(0) with α = {alpha.td_small} goes from {td0.05.half} at episode {half_way} to {td0.05.final},",
-        paired(&td05_half, &td05),
-    );
-    c.add(
-        "mc_smallest_lower_at_end",
-        "MC with α = {alpha.mc_small} from {mc0.01.half} to {mc0.01.final},",
-        paired(&mc01_half, &mc01),
-    );
-    c.add(
-        "mc_smallest_not_lowest",
-        "so that after {config.episodes} episodes the smallest MC step size is not yet the best: α = {alpha.mc_small} ends above α = {alpha.mc_next}, {mc0.01.final} against {mc0.02.final}.",
-        paired(&mc01, &mc02),
-    );
-    c.add(
-        "lambda_beats_td0",
-        "Intermediate λ learns fastest: λ = {lambda.mid} at its best α ({lambda0.8.best_alpha}) reaches {lambda0.8.at_best}, below TD(0) (λ = {lambda.td0}) at its best α ({lambda0.best_alpha}), {lambda0.at_best},",
-        paired(&l0, &l08),
-    );
-    c.add(
-        "lambda_beats_mc",
-        "and below λ = {lambda.mc} (Monte Carlo-like) at its best α ({lambda1.best_alpha}), {lambda1.at_best} (the same episodes in each run).",
-        paired(&l1, &l08),
-    );
-    c.add(
+    c.check("td_smaller_lower_1", paired(&td10, &td05));
+    c.check("td_smaller_lower_2", paired(&td15, &td10));
+    c.check("td_smallest_lower_at_end", paired(&td05_half, &td05));
+    c.check("mc_smallest_lower_at_end", paired(&mc01_half, &mc01));
+    c.check("mc_smallest_not_lowest", paired(&mc01, &mc02));
+    c.check("lambda_beats_td0", paired(&l0, &l08));
+    c.check("lambda_beats_mc", paired(&l1, &l08));
+    // "never rises as λ grows": no step of the λ grid at which the best α goes up (a λ without
+    // a best α, every run diverged, counts as a rise).
+    let rises = best_alphas.windows(2).filter(|w| !(w[1] <= w[0])).count();
+    c.check(
         "best_alpha_falls",
-        "Large λ needs a small α: the best α on the grid never rises as λ grows, from {lambda0.best_alpha} at λ = {lambda.td0} to {lambda1.best_alpha} at λ = {lambda.mc}.",
-        Check::Compare {
-            left: if best_alphas.windows(2).all(|w| w[1] <= w[0]) { 1.0 } else { 0.0 },
-            rel: Rel::Equal,
-            right: 1.0,
-        },
+        Check::none(rises, best_alphas.len().saturating_sub(1)),
     );
-    c.add(
-        "divergence",
-        "No run diverges for λ up to {lambda.last_stable} at any α of the grid; from λ = {lambda.first_diverging} on, runs diverge, and the smallest α at which one does falls with λ, from {alpha.diverging_first} at λ = {lambda.first_diverging} to {alpha.diverging_last} at λ = {lambda.mc}.",
-        Check::Compare {
-            left: if divergence_pattern { 1.0 } else { 0.0 },
-            rel: Rel::Equal,
-            right: 1.0,
-        },
+    // The divergence boundary is the intermediate λ the page singles out, fixed before the
+    // run: no (λ, α) cell up to it has a diverged run, every larger λ has one, and there the
+    // smallest diverging α falls at every step of λ.
+    let cells_to_mid: Vec<usize> = (0..sl.len()).filter(|&i| sl[i] <= LAMBDA_MID).collect();
+    c.check(
+        "no_divergence_to_mid",
+        Check::none(
+            cells_to_mid.iter().filter(|&&i| sd[i] > 0.0).count(),
+            cells_to_mid.len(),
+        ),
+    );
+    let beyond: Vec<Option<f64>> = lambda_grid
+        .iter()
+        .zip(&diverging)
+        .filter(|(l, _)| **l > LAMBDA_MID)
+        .map(|(_, d)| *d)
+        .collect();
+    c.check(
+        "divergence_beyond_mid",
+        Check::all(beyond.iter().flatten().count(), beyond.len()),
+    );
+    let falls = beyond
+        .windows(2)
+        .filter(|w| matches!((w[0], w[1]), (Some(a), Some(b)) if b < a))
+        .count();
+    c.check(
+        "diverging_alpha_falls",
+        Check::all(falls, beyond.len().saturating_sub(1)),
     );
     let claims = c.finish()?;
     Ok(crate::results::Derived {

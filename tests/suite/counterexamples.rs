@@ -362,8 +362,207 @@ const S13_6_3: &[Counterexample] = &[
     },
 ];
 
+/// Rewrites column `col` of table `table`'s rows whose `key` cell is `value` (compared as text,
+/// or as numbers when both read as one): `f` gets the row's rank among those rows and its cell.
+fn rewrite_where(
+    s: &mut Section,
+    table: &str,
+    (key, value): (&str, &str),
+    col: &str,
+    f: impl Fn(usize, &str) -> String,
+) {
+    let t = s.tables.get_mut(table).expect("the table");
+    let (k, j) = (
+        t.columns.iter().position(|c| c == key).expect("the key"),
+        t.columns.iter().position(|c| c == col).expect("the column"),
+    );
+    let same = |cell: &str| {
+        cell == value
+            || matches!((cell.parse::<f64>(), value.parse::<f64>()), (Ok(a), Ok(b)) if a == b)
+    };
+    let rows: Vec<&mut Vec<String>> = t.rows.iter_mut().filter(|r| same(&r[k])).collect();
+    assert!(!rows.is_empty(), "{table}: no row with {key} = {value}");
+    for (rank, row) in rows.into_iter().enumerate() {
+        row[j] = f(rank, &row[j]);
+    }
+}
+
+/// Exchanges 13.6.2's `rms_final` of two methods, run by run.
+fn swap_finals(s: &mut Section, a: &str, b: &str) {
+    let t = &s.tables["per_run"];
+    let cells = |m: &str| -> Vec<String> {
+        t.filter("method", m)
+            .unwrap()
+            .strs("rms_final")
+            .unwrap()
+            .into_iter()
+            .map(str::to_string)
+            .collect()
+    };
+    let (xa, xb) = (cells(a), cells(b));
+    rewrite_where(s, "per_run", ("method", a), "rms_final", |i, _| {
+        xb[i].clone()
+    });
+    rewrite_where(s, "per_run", ("method", b), "rms_final", |i, _| {
+        xa[i].clone()
+    });
+}
+
+/// The 13.6.2 counterexamples (TD(0), constant-α MC and TD(λ) on random walks).
+const S13_6_2: &[Counterexample] = &[
+    // "Every TD(0) step size ends below every constant-α MC step size": MC with α = 0.04 ends
+    // at 0.05 in every run, below TD(0) with α = 0.1 and 0.15, so two of the twelve pairs are
+    // the wrong way round.
+    Counterexample {
+        section: "13.6.2",
+        claim: "td_below_mc",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "per_run",
+                ("method", "MC α=0.04"),
+                "rms_final",
+                |_, _| "0.05".into(),
+            )
+        },
+    },
+    // "even the largest TD(0) error … is below the smallest MC error": the two exchanged.
+    Counterexample {
+        section: "13.6.2",
+        claim: "td_below_mc_closest",
+        perturb: |s| swap_finals(s, "TD(0) α=0.15", "MC α=0.02"),
+    },
+    // "lower the smaller α is: … at α = 0.05": α = 0.05 and 0.1 exchanged.
+    Counterexample {
+        section: "13.6.2",
+        claim: "td_smaller_lower_1",
+        perturb: |s| swap_finals(s, "TD(0) α=0.05", "TD(0) α=0.1"),
+    },
+    // "… at α = 0.1 and … at α = 0.15": the two exchanged.
+    Counterexample {
+        section: "13.6.2",
+        claim: "td_smaller_lower_2",
+        perturb: |s| swap_finals(s, "TD(0) α=0.1", "TD(0) α=0.15"),
+    },
+    // "TD(0) with α = 0.05 goes from … half way to …": half way at zero error in every run.
+    Counterexample {
+        section: "13.6.2",
+        claim: "td_smallest_lower_at_end",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "per_run",
+                ("method", "TD(0) α=0.05"),
+                "rms_half",
+                |_, _| "0.0".into(),
+            )
+        },
+    },
+    // "MC with α = 0.01 from … to …": the same for MC.
+    Counterexample {
+        section: "13.6.2",
+        claim: "mc_smallest_lower_at_end",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "per_run",
+                ("method", "MC α=0.01"),
+                "rms_half",
+                |_, _| "0.0".into(),
+            )
+        },
+    },
+    // "α = 0.01 ends above α = 0.02": the two exchanged.
+    Counterexample {
+        section: "13.6.2",
+        claim: "mc_smallest_not_lowest",
+        perturb: |s| swap_finals(s, "MC α=0.01", "MC α=0.02"),
+    },
+    // "λ = 0.8 … below TD(0) (λ = 0)": λ = 0 at 0.1 in every run.
+    Counterexample {
+        section: "13.6.2",
+        claim: "lambda_beats_td0",
+        perturb: |s| {
+            rewrite_where(s, "lambda_best_per_run", ("lambda", "0"), "rms", |_, _| {
+                "0.1".into()
+            })
+        },
+    },
+    // "and below λ = 1": λ = 1 at 0.1 in every run.
+    Counterexample {
+        section: "13.6.2",
+        claim: "lambda_beats_mc",
+        perturb: |s| {
+            rewrite_where(s, "lambda_best_per_run", ("lambda", "1"), "rms", |_, _| {
+                "0.1".into()
+            })
+        },
+    },
+    // "the best α on the grid never rises as λ grows": λ = 1's best α at 0.9.
+    Counterexample {
+        section: "13.6.2",
+        claim: "best_alpha_falls",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "lambda_best_per_run",
+                ("lambda", "1"),
+                "alpha",
+                |_, _| "0.9".into(),
+            )
+        },
+    },
+    // "No run diverges for λ up to 0.8 at any α": one run diverged at λ = 0.4, α = 1.
+    Counterexample {
+        section: "13.6.2",
+        claim: "no_divergence_to_mid",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "lambda_sweep",
+                ("lambda", "0.4"),
+                "diverged_runs",
+                |i, x| {
+                    if i == 19 { "1".into() } else { x.into() }
+                },
+            )
+        },
+    },
+    // "from λ = 0.9 on, some run diverges at every λ": none diverges at λ = 0.95.
+    Counterexample {
+        section: "13.6.2",
+        claim: "divergence_beyond_mid",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "lambda_sweep",
+                ("lambda", "0.95"),
+                "diverged_runs",
+                |_, _| "0".into(),
+            )
+        },
+    },
+    // "the smallest α at which one does falls at every step of λ": at λ = 1 runs diverge only
+    // from α = 0.9 on, above λ = 0.99's smallest.
+    Counterexample {
+        section: "13.6.2",
+        claim: "diverging_alpha_falls",
+        perturb: |s| {
+            rewrite_where(
+                s,
+                "lambda_sweep",
+                ("lambda", "1"),
+                "diverged_runs",
+                |i, _| {
+                    if i >= 17 { "1".into() } else { "0".into() }
+                },
+            )
+        },
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_6_2];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
