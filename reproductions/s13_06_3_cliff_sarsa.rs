@@ -797,13 +797,17 @@ pub fn derive(s: &Section) -> Result<Derived> {
             tol: 1e-9,
         },
     );
+    // "the edge is the worst corridor … every SARSA policy along the top row earns at least …":
+    // the best ε-soft policy and each top-row SARSA policy, every one above the edge.
+    let corridors: Vec<f64> = std::iter::once(soft)
+        .chain((0..n).filter(|&i| s_is_top[i]).map(|i| s_eps[i]))
+        .collect();
     c.check(
         "soft_beats_edge",
-        Check::Compare {
-            left: soft.min(top_row_worst),
-            rel: Rel::Greater,
-            right: edge,
-        },
+        all_of(
+            corridors.iter().filter(|&&x| x > edge).count(),
+            corridors.len(),
+        ),
     );
     c.check(
         "sarsa_top_row",

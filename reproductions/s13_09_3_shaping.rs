@@ -882,19 +882,15 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     );
     // "and so the same path length": every episode that reaches the goal returns the goal's
     // reward less one per other step, 2 - steps, so each seed's late means obey it exactly.
-    let off_identity = b_last
+    let obeying = b_last
         .iter()
         .zip(&b_steps)
         .chain(s_last.iter().zip(&s_steps))
-        .map(|(r, k)| (r + k - 2.0).abs())
-        .fold(0.0, f64::max);
+        .filter(|(r, k)| (*r + *k - 2.0).abs() <= 1e-9)
+        .count();
     c.check(
         "late_steps_follow",
-        Check::Exact {
-            value: off_identity,
-            reference: 0.0,
-            tol: 1e-9,
-        },
+        all_of(obeying, b_last.len() + s_last.len()),
     );
     c.check(
         "late_set_by_exploration",
@@ -918,13 +914,20 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "shaped_mostly_optimal",
         most(perfect(&s_opt), shaped.rows.len()),
     );
+    // "each of the others is wrong in a single state": every seed of either learner that is
+    // not optimal everywhere misses exactly one state.
+    let imperfect: Vec<f64> = b_opt
+        .iter()
+        .chain(&s_opt)
+        .copied()
+        .filter(|&k| k != all)
+        .collect();
     c.check(
         "misses_one_state",
-        Check::Compare {
-            left: all - fewest_optimal,
-            rel: Rel::Equal,
-            right: 1.0,
-        },
+        Check::all(
+            imperfect.iter().filter(|&&k| k == all - 1.0).count(),
+            imperfect.len(),
+        ),
     );
     c.check(
         "shorter_episodes",
