@@ -12,5 +12,6 @@ pub mod references;
 pub mod scan;
 pub mod stamp;
 pub mod tags;
+pub mod wording;
 
 pub use preprocessor::Preprocessor;

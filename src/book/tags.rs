@@ -8,7 +8,8 @@
 //!   followed by its evidence ([`super::evidence`]). A claim with a sentence for either verdict
 //!   writes both, `{{#claim <id> <name>}}…{{#else}}…{{/claim}}`, and its check's verdict picks
 //!   one. A block stays within its paragraph. `{{#claim <id> <name>}}` alone renders the
-//!   sentence of a claim still written in code (the sections not yet moved);
+//!   sentence of a claim still written in code (the sections not yet moved). Every claim's
+//!   sentence passes the quantifier lint ([`super::wording`]) or the page fails;
 //! - `{{#methods}}`, `{{#performance}}`, `{{#speed <id>}}` and `{{#ppo_vs_sb3}}` render the
 //!   generated pages ([`crate::pages`]): the method table of 13.10.1, the performance page, a
 //!   section's speed table and 13.8.2's comparison with stable-baselines3;
@@ -150,6 +151,7 @@ impl Store {
                     ));
                 }
                 refuse_unless_holds(id, &c)?;
+                super::wording::check(id, &c, &c.text)?;
                 Ok(c.text)
             }
             "cite" => super::references::cite(rest),
@@ -253,6 +255,7 @@ impl<'s> Expander<'s> {
                     let claim = self.store.claim(id, name).map_err(fail)?;
                     if !claim.in_page() {
                         refuse_unless_holds(id, &claim).map_err(fail)?;
+                        super::wording::check(id, &claim, &claim.text).map_err(fail)?;
                         out += &claim.text;
                         last = t.end;
                         i += 1;
@@ -316,6 +319,7 @@ impl<'s> Expander<'s> {
         let mut sentences = Vec::new();
         for (from, to) in parts {
             let raw = &text[from..to];
+            super::wording::check(id, claim, raw).map_err(fail)?;
             let lead = raw.len() - raw.trim_start().len();
             let sentence = self
                 .walk(raw.trim(), true, &|_| true)

@@ -233,3 +233,72 @@ fn every_reproduction_has_its_page_summary_entry_snapshot_rows_and_claims() {
     }
     assert!(missing.is_empty(), "{}", missing.join("\n"));
 }
+
+/// Every claim's sentence with its stored claim: `(section, sentence, claim)`, the sentence
+/// from the code (`text`) or from every page block that writes it (each of a pair's two).
+fn claim_sentences() -> Vec<(String, String, rlbook::report::claims::Claim)> {
+    let res = root().join("results");
+    let mut out = Vec::new();
+    let text: String = pages()
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    for r in REGISTRY {
+        for c in results::load_claims(&res, r.id).unwrap() {
+            if !c.in_page() {
+                out.push((r.id.to_string(), c.text.clone(), c));
+                continue;
+            }
+            let open = format!("{{{{#claim {} {}}}}}", r.id, c.id);
+            for (at, _) in text.match_indices(&open) {
+                let body = &text[at + open.len()..];
+                let end = body.find("{{/claim}}").expect("a closed claim block");
+                for sentence in body[..end].split("{{#else}}") {
+                    out.push((r.id.to_string(), sentence.to_string(), c.clone()));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_claim_sentence_passes_the_quantifier_lint() {
+    use rlbook::book::wording;
+    let refused: Vec<String> = claim_sentences()
+        .iter()
+        .filter(|(section, _, c)| !wording::excepted(section, &c.id))
+        .filter_map(|(section, sentence, c)| {
+            wording::lint(sentence, c)
+                .err()
+                .map(|r| format!("{section} {}: {r}", c.id))
+        })
+        .collect();
+    assert!(refused.is_empty(), "{}", refused.join("\n"));
+}
+
+#[test]
+fn known_lint_exceptions_are_still_refused() {
+    use rlbook::book::wording::{self, KNOWN_EXCEPTIONS};
+    let sentences = claim_sentences();
+    let mut stale = Vec::new();
+    println!(
+        "known exceptions to the quantifier lint ({}):",
+        KNOWN_EXCEPTIONS.len()
+    );
+    for &(section, claim) in KNOWN_EXCEPTIONS {
+        let refusals: Vec<String> = sentences
+            .iter()
+            .filter(|(s, _, c)| s == section && c.id == claim)
+            .filter_map(|(_, sentence, c)| wording::lint(sentence, c).err())
+            .map(|r| r.to_string())
+            .collect();
+        match refusals.first() {
+            Some(r) => println!("  {section} {claim}: {r}"),
+            None => stale.push(format!(
+                "{section} {claim}: no longer refused (or gone): remove it from KNOWN_EXCEPTIONS"
+            )),
+        }
+    }
+    assert!(stale.is_empty(), "{}", stale.join("\n"));
+}
