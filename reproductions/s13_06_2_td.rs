@@ -591,7 +591,10 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     c.check("lambda_beats_mc", paired(&l1, &l08));
     // "never rises as λ grows": no step of the λ grid at which the best α goes up (a λ without
     // a best α, every run diverged, counts as a rise).
-    let rises = best_alphas.windows(2).filter(|w| !(w[1] <= w[0])).count();
+    let rises = best_alphas
+        .windows(2)
+        .filter(|w| w[1].partial_cmp(&w[0]).is_none_or(|o| o.is_gt()))
+        .count();
     c.check(
         "best_alpha_falls",
         Check::none(rises, best_alphas.len().saturating_sub(1)),

@@ -79,13 +79,12 @@ fn check_words(claim: &Claim) -> String {
         ),
         Some(Decided::Count) => count_words(claim),
         Some(Decided::Pairs) => format!(
-            "every member of one group below every member of the other: of the {} pairs of \
-             its {} and their {} members, {} have the first below the second, and the \
-             sentence needs all {}.",
-            n(claim, "n"),
+            "every member of one group ({}) below every member of the other ({}): in {} of \
+             the {} pairs the first is below the second, and the sentence needs all {}.",
             n(claim, "n_a"),
             n(claim, "n_b"),
             n(claim, "k"),
+            n(claim, "n"),
             n(claim, "n")
         ),
         Some(Decided::Trend { shape, .. }) => trend_words(claim, shape),
@@ -110,7 +109,8 @@ fn count_words(claim: &Claim) -> String {
         (Some(a), Some(b)) => format!("between {} and {}", fmt(a), fmt(b)),
         _ => "?".into(),
     };
-    format!("a count over runs: {k} of {total} have the property, and the sentence needs {needs}.")
+    // A count may be of seeds, states, pairs or steps of a grid; the sentence says which.
+    format!("a count: {k} of {total} have the property, and the sentence needs {needs}.")
 }
 
 fn trend_words(claim: &Claim, shape: &str) -> String {
@@ -345,7 +345,7 @@ mod tests {
         let c = new_kinds();
         let pairs = render("x", &c[0], "S", "a");
         assert!(
-            pairs.contains("of the 6 pairs of its 2 and their 3 members, 6 have the first below"),
+            pairs.contains("group (2) below every member of the other (3): in 6 of the 6 pairs"),
             "{pairs}"
         );
         assert!(!pairs.contains("Test:"));
