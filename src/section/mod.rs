@@ -252,7 +252,8 @@ impl<E: Experiment> Data<'_, E> {
             ));
         }
         let fields = &t.columns[2..];
-        let mut runs = Vec::new();
+        let mut runs: Vec<Seeded<E>> = Vec::new();
+        let mut seen = std::collections::BTreeSet::new();
         for (i, row) in t.all_rows()?.iter().enumerate() {
             let at = |e: Error| {
                 Error::format(
@@ -269,6 +270,13 @@ impl<E: Experiment> Data<'_, E> {
                 .parse::<u64>()
                 .map_err(|e| at(Error::format("seed", e.to_string())))?;
             let record = rows::from_row(fields, &cells[2..]).map_err(at)?;
+            // A run listed twice would be counted twice by every statistic over seeds.
+            if !seen.insert((cells[0].to_string(), seed)) {
+                return Err(at(Error::format(
+                    "seed",
+                    format!("{} seed {seed} is listed twice", cells[0]),
+                )));
+            }
             runs.push(Seeded {
                 variant,
                 seed,

@@ -95,3 +95,19 @@ fn contributing_shows_the_trivial_section_as_it_is_tested() {
     );
     assert!(code.lines().count() <= 60, "{} lines", code.lines().count());
 }
+
+#[test]
+fn a_run_listed_twice_in_the_per_seed_table_is_refused_with_its_row() {
+    let report = rlbook::section::run::<Coin>(&rlbook::section::Ctx::default()).unwrap();
+    let mut section = rlbook::results::Section::of(&report);
+    let t = section.tables.get_mut("per_seed").unwrap();
+    let first = t.rows[0].clone();
+    t.rows.push(first);
+    let e = (rlbook::section::derive::<Coin>)(&section)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("row 22") && e.contains("fair seed 0 is listed twice"),
+        "{e}"
+    );
+}
