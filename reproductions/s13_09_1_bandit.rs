@@ -677,6 +677,9 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         stats::mean(&soft.regret) / pulls,
         stats::mean(&soft.end) / long_pulls,
     );
+    // The long horizon's regret per pull if the regret grew like C ln t from the short one.
+    let soft_rate_if_log =
+        soft_rate.0 * (crate::math::ln(long_pulls) / crate::math::ln(pulls)) * (pulls / long_pulls);
     values.extend([
         seed_count("eps.stuck_on_0.7", on_second, eps_stuck, "runs"),
         seed_count("eps.stuck_on_0.5", on_third, eps_stuck, "runs"),
@@ -701,6 +704,13 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             "regret per pull",
             "mean regret at the long horizon, per pull",
             2,
+        ),
+        Value::number(
+            "softmax.rate_long_if_log",
+            soft_rate_if_log,
+            "regret per pull",
+            "the long horizon's regret per pull if the regret grew like C ln t from the short horizon's: the short rate × (ln long / ln short) × (short / long)",
+            3,
         ),
     ]);
     // The chapter's Python, timed by tools/peers/s13_09_exploration.py.
@@ -759,142 +769,173 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     ]);
     values.extend(super::common::power_settings());
     let mut cl = Claims::new(&values);
-    cl.add(
+    cl.check(
         "lai_robbins_exact",
-        "For the chapter's means $C =$ {lai_robbins.c}.",
         Check::Exact {
             value: c,
             reference: c_ref,
             tol: 1e-12,
         },
     );
-    cl.add(
-        "eps_below_bound",
-        "ε-greedy at {epsilon_greedy.regret},",
-        Check::Below {
-            a: eps.regret.clone(),
-            reference: bound(pulls),
-        },
-    );
-    cl.add(
-        "ucb_below_bound",
-        "UCB1 at {ucb1.regret}",
-        Check::Below {
-            a: ucb.regret.clone(),
-            reference: bound(pulls),
-        },
-    );
-    cl.add(
-        "ts_below_bound",
-        "and Thompson sampling at {thompson.regret};",
-        Check::Below {
-            a: ts.regret.clone(),
-            reference: bound(pulls),
-        },
-    );
-    cl.add(
+    for (name, runs) in [
+        ("eps_below_bound", eps),
+        ("ucb_below_bound", ucb),
+        ("ts_below_bound", ts),
+    ] {
+        cl.check(
+            name,
+            Check::Below {
+                a: runs.regret.clone(),
+                reference: bound(pulls),
+            },
+        );
+    }
+    cl.check(
         "softmax_above_bound",
-        "softmax, at {softmax.regret}, is above it.",
         Check::Above {
             a: soft.regret.clone(),
             reference: bound(pulls),
         },
     );
-    cl.add(
+    cl.check(
         "ts_slope_below_c",
-        "Thompson sampling's, {thompson.slope}, is still below $C$ at this horizon,",
         Check::Below {
             a: ts.inc_last.clone(),
             reference: c,
         },
     );
-    cl.add(
+    cl.check(
         "ucb_slope_above_c",
-        "UCB1's, {ucb1.slope}, is above it.",
         Check::Above {
             a: ucb.inc_last.clone(),
             reference: c,
         },
     );
-    cl.add(
+    // "most of them in the first stretch": more than half of the budget.
+    cl.check(
         "eps_budget_early",
-        "The total exploration budget is $\\sum_t \\varepsilon_t \\approx$ {eps.budget} random pulls, {eps.early_share_pct}% of them in the first {eps.early_pulls} pulls; after pull {config.pulls} only {eps.left_after} remain, however long the run.",
-        Check::Compare { left: budget(EARLY_PULLS as f64) / budget(pulls), rel: Rel::Greater, right: 0.5 },
+        Check::Compare {
+            left: budget(EARLY_PULLS as f64) / budget(pulls),
+            rel: Rel::Greater,
+            right: 0.5,
+        },
     );
-    cl.add(
+    // "fewer than one [random pull] remains": the whole tail of the budget below one pull.
+    cl.check(
+        "eps_budget_left",
+        Check::Compare {
+            left: eps0 * decay.powf(pulls) / (1.0 - decay),
+            rel: Rel::Less,
+            right: 1.0,
+        },
+    );
+    cl.check(
         "eps_mean_above_median",
-        "At *t* = {config.pulls} the median regret, {epsilon_greedy.regret_median}, is less than half the mean, {epsilon_greedy.regret}:",
-        Check::Compare { left: stats::median(&eps.regret), rel: Rel::Less, right: 0.5 * stats::mean(&eps.regret) },
+        Check::Compare {
+            left: stats::median(&eps.regret),
+            rel: Rel::Less,
+            right: 0.5 * stats::mean(&eps.regret),
+        },
     );
-    cl.add(
+    // "carry most of the total regret": more than half of it.
+    cl.check(
         "eps_low_runs_carry_mean",
-        "the {eps.low_share_runs} of {eps.low_share_runs:n} runs that spent fewer than half their pulls on the best arm carry {eps.low_share_regret_pct}% of the total regret.",
-        Check::Compare { left: low_share, rel: Rel::Greater, right: 0.5 },
+        Check::Compare {
+            left: low_share,
+            rel: Rel::Greater,
+            right: 0.5,
+        },
     );
-    cl.add(
+    // "some of the long runs, though fewer than half": at least one, and under half of them.
+    let long_n = eps.late_share.len() as u64;
+    cl.check(
         "eps_stuck_long",
-        "In the long runs {epsilon_greedy.stuck} of {epsilon_greedy.stuck:n} are still off the best arm over the last {config.pulls} pulls (fewer than half of them on it),",
-        Check::Count { k: eps_stuck as u64, n: eps.late_share.len() as u64, at_least: 1, at_most: eps.late_share.len() as u64 / 2 },
+        Check::Count {
+            k: eps_stuck as u64,
+            n: long_n,
+            at_least: 1,
+            at_most: long_n.saturating_sub(1) / 2,
+        },
     );
-    cl.add(
+    // "most of them on the second-best arm": more than half of the stuck runs.
+    cl.check(
         "eps_stuck_on_second",
-        "most of them, {eps.stuck_on_0.7}, on the {bandit.second_mean} arm and {eps.stuck_on_0.5} on the {bandit.third_mean} arm: their regret grows by {bandit.gap} or more per pull for good.",
-        Check::Count { k: on_second as u64, n: eps_stuck as u64, at_least: eps_stuck as u64 / 2 + 1, at_most: eps_stuck as u64 },
+        Check::Count {
+            k: on_second as u64,
+            n: eps_stuck as u64,
+            at_least: eps_stuck as u64 / 2 + 1,
+            at_most: eps_stuck as u64,
+        },
     );
-    cl.add(
+    cl.check(
         "softmax_tau_above_gap",
-        "At *t* = {config.pulls} the temperature is still {softmax.tau_end}, larger than the gap of {bandit.gap} between the two best arms, so even with exact estimates it would pull the {bandit.second_mean} arm {softmax.exact_ratio} times as often as the {bandit.best_mean} one.",
-        Check::Compare { left: tau_end, rel: Rel::Greater, right: gap },
+        Check::Compare {
+            left: tau_end,
+            rel: Rel::Greater,
+            right: gap,
+        },
     );
-    cl.add(
+    // "falls only from r1 to r2, where logarithmic growth would bring it to r_log": the rate
+    // falls (r2 < r1) and stays above the logarithmic one (r2 > r_log), so the margin is the
+    // nearer of the two bounds.
+    cl.check(
         "softmax_nearly_linear",
-        "Its regret per pull falls only from {softmax.rate_short} at *t* = {config.pulls} to {softmax.rate_long} at *t* = {config.long_pulls}.",
-        Check::Compare { left: soft_rate.1, rel: Rel::Greater, right: 0.75 * soft_rate.0 },
+        Check::Compare {
+            left: (soft_rate.0 - soft_rate.1).min(soft_rate.1 - soft_rate_if_log),
+            rel: Rel::Greater,
+            right: 0.0,
+        },
     );
-    cl.add(
+    cl.check(
         "softmax_highest_short",
-        "It has the highest regret of the four at both horizons: {softmax.regret} at *t* = {config.pulls}",
-        Check::Greater { a: soft.regret.clone(), b: others_max(&|r: &Runs| &r.regret), shift: 0.0, paired: true },
+        Check::Greater {
+            a: soft.regret.clone(),
+            b: others_max(&|r: &Runs| &r.regret),
+            shift: 0.0,
+            paired: true,
+        },
     );
-    cl.add(
+    cl.check(
         "softmax_highest_long",
-        "and {softmax.regret_end} at *t* = {config.long_pulls}, above the largest of the other three in the same run (paired by seed).",
-        Check::Greater { a: soft.end.clone(), b: others_max(&|r: &Runs| &r.end), shift: 0.0, paired: true },
-    );
-    cl.add(
-        "eps_soft_linear",
-        "Over the last doubling of the long runs the chapter's two strategies still grow nearly linearly (linear growth doubles the increase from one doubling of $t$ to the next, logarithmic growth keeps it constant): ε-greedy adds {epsilon_greedy.slope} per unit of $\\ln t$, more than {compare.doubling_factor} times the {epsilon_greedy.slope_prev} of the doubling before,",
-        Check::Greater { a: eps.inc_last.clone(), b: scaled(&eps.inc_prev, DOUBLING_FACTOR), shift: 0.0, paired: true },
-    );
-    cl.add(
-        "soft_linear",
-        "softmax {softmax.slope} after {softmax.slope_prev}.",
         Check::Greater {
-            a: soft.inc_last.clone(),
-            b: scaled(&soft.inc_prev, DOUBLING_FACTOR),
+            a: soft.end.clone(),
+            b: others_max(&|r: &Runs| &r.end),
             shift: 0.0,
             paired: true,
         },
     );
-    cl.add(
-        "ucb_log",
-        "UCB1 and Thompson sampling keep exploring just enough: their regret bends over into the logarithmic growth the lower bound allows, with increases per doubling well under {compare.doubling_factor} times the one before: UCB1 adds {ucb1.slope} per unit of $\\ln t$ over the last doubling after {ucb1.slope_prev},",
-        Check::Greater { a: scaled(&ucb.inc_prev, DOUBLING_FACTOR), b: ucb.inc_last.clone(), shift: 0.0, paired: true },
-    );
-    cl.add(
-        "ts_log",
-        "Thompson sampling {thompson.slope} after {thompson.slope_prev};",
-        Check::Greater {
-            a: scaled(&ts.inc_prev, DOUBLING_FACTOR),
-            b: ts.inc_last.clone(),
-            shift: 0.0,
-            paired: true,
-        },
-    );
-    cl.add(
+    // Closer to linear than to logarithmic growth: the last doubling's increase above
+    // DOUBLING_FACTOR times the one before (and, for the two below, under it).
+    for (name, runs) in [("eps_soft_linear", eps), ("soft_linear", soft)] {
+        cl.check(
+            name,
+            Check::Greater {
+                a: runs.inc_last.clone(),
+                b: scaled(&runs.inc_prev, DOUBLING_FACTOR),
+                shift: 0.0,
+                paired: true,
+            },
+        );
+    }
+    for (name, runs) in [("ucb_log", ucb), ("ts_log", ts)] {
+        cl.check(
+            name,
+            Check::Greater {
+                a: scaled(&runs.inc_prev, DOUBLING_FACTOR),
+                b: runs.inc_last.clone(),
+                shift: 0.0,
+                paired: true,
+            },
+        );
+    }
+    cl.check(
         "none_stuck",
-        "none of their long runs ends off the best arm ({ucb1.stuck} and {thompson.stuck} of {thompson.stuck:n}).",
-        Check::Count { k: (stuck_ucb + stuck_ts) as u64, n: (ucb.late_share.len() + ts.late_share.len()) as u64, at_least: 0, at_most: 0 },
+        Check::Count {
+            k: (stuck_ucb + stuck_ts) as u64,
+            n: (ucb.late_share.len() + ts.late_share.len()) as u64,
+            at_least: 0,
+            at_most: 0,
+        },
     );
     let claims = cl.finish()?;
     Ok(crate::results::Derived {

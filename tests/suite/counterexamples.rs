@@ -362,8 +362,284 @@ const S13_6_3: &[Counterexample] = &[
     },
 ];
 
+/// Rewrites the rows of table `table` whose `key` column is `value`: `f` gets the table's
+/// columns, the row's rank among those rows and the row.
+fn edit_rows(
+    s: &mut Section,
+    table: &str,
+    key: &str,
+    value: &str,
+    f: impl Fn(&[String], usize, &mut Vec<String>),
+) {
+    let t = s.tables.get_mut(table).expect("the table");
+    let k = t.columns.iter().position(|c| c == key).expect("the key");
+    let columns = t.columns.clone();
+    for (rank, row) in t.rows.iter_mut().filter(|r| r[k] == value).enumerate() {
+        f(&columns, rank, row);
+    }
+}
+
+/// A row's cell in column `col`, as a number.
+fn cell(columns: &[String], row: &[String], col: &str) -> f64 {
+    let j = columns.iter().position(|c| c == col).expect("the column");
+    row[j].parse().expect("a number")
+}
+
+/// Sets a row's cell in column `col`.
+fn set(columns: &[String], row: &mut [String], col: &str, x: impl ToString) {
+    let j = columns.iter().position(|c| c == col).expect("the column");
+    row[j] = x.to_string();
+}
+
+/// Adds `by` to column `col` of every row of 13.9.1's strategy `strategy` in `table`.
+fn shift_strategy(s: &mut Section, table: &str, strategy: &str, col: &str, by: f64) {
+    edit_rows(s, table, "strategy", strategy, |c, _, r| {
+        let x = cell(c, r, col) + by;
+        set(c, r, col, x)
+    });
+}
+
+/// Exchanges column `col` of `table` between 13.9.1's strategies `a` and `b` (their rows in
+/// seed order).
+fn swap_strategies(s: &mut Section, table: &str, col: &str, a: &str, b: &str) {
+    let t = &s.tables[table];
+    let cells = |v: &str| -> Vec<String> {
+        t.filter("strategy", v)
+            .unwrap()
+            .strs(col)
+            .unwrap()
+            .into_iter()
+            .map(str::to_string)
+            .collect()
+    };
+    let (xa, xb) = (cells(a), cells(b));
+    edit_rows(s, table, "strategy", a, |c, i, r| set(c, r, col, &xb[i]));
+    edit_rows(s, table, "strategy", b, |c, i, r| set(c, r, col, &xa[i]));
+}
+
+/// Sets 13.9.1's long runs of `strategy` to add `factor` times the increase of the doubling
+/// before over the last doubling (2 is linear growth, 1 logarithmic).
+fn last_doubling(s: &mut Section, strategy: &str, factor: f64) {
+    edit_rows(s, "long_per_run", "strategy", strategy, |c, _, r| {
+        let (q, h) = (cell(c, r, "regret_quarter"), cell(c, r, "regret_half"));
+        set(c, r, "regret_end", h + factor * (h - q))
+    });
+}
+
+/// Sets the setting `name` of 13.9.1's strategy `strategy` in the recorded config.
+fn set_strategy_setting(s: &mut Section, strategy: &str, name: &str, x: f64) {
+    let list = s.scalars.get_mut("config").expect("the config")["strategies"]
+        .as_array_mut()
+        .expect("the strategies");
+    let st = list
+        .iter_mut()
+        .find(|st| st["strategy"] == strategy)
+        .expect("the strategy");
+    st[name] = serde_json::json!(x);
+}
+
+/// The 13.9.1 counterexamples (exploration on a five-armed bandit).
+const S13_9_1: &[Counterexample] = &[
+    // "For the chapter's means C = 20.83": a recorded constant of 21.
+    Counterexample {
+        section: "13.9.1",
+        claim: "lai_robbins_exact",
+        perturb: |s| set_scalar(s, "lai_robbins_constant", 21.0),
+    },
+    // "sit below C ln T = 143.9: ε-greedy at 99.8": every run 100 higher.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_below_bound",
+        perturb: |s| shift_strategy(s, "per_run", "epsilon_greedy", "regret", 100.0),
+    },
+    // "UCB1 at 74.7": every run 100 higher.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ucb_below_bound",
+        perturb: |s| shift_strategy(s, "per_run", "ucb1", "regret", 100.0),
+    },
+    // "and Thompson sampling at 59.1": every run 100 higher.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ts_below_bound",
+        perturb: |s| shift_strategy(s, "per_run", "thompson", "regret", 100.0),
+    },
+    // "softmax, at 307.5, is above it": every run 200 lower.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_above_bound",
+        perturb: |s| shift_strategy(s, "per_run", "softmax", "regret", -200.0),
+    },
+    // "Thompson sampling's [slope], 15.8, is below C": 10 more regret at the end of every long
+    // run, 14.4 more per unit of ln t.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ts_slope_below_c",
+        perturb: |s| shift_strategy(s, "long_per_run", "thompson", "regret_end", 10.0),
+    },
+    // "UCB1's, 30.3, is above it": the last doubling's increase halved in every long run.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ucb_slope_above_c",
+        perturb: |s| {
+            edit_rows(s, "long_per_run", "strategy", "ucb1", |c, _, r| {
+                let (h, e) = (cell(c, r, "regret_half"), cell(c, r, "regret_end"));
+                set(c, r, "regret_end", h + 0.5 * (e - h))
+            })
+        },
+    },
+    // "most of them [random pulls] in the first 300 pulls": a decay of 0.9999 per pull, which
+    // spends under a third of the budget there.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_budget_early",
+        perturb: |s| set_strategy_setting(s, "epsilon_greedy", "decay", 0.9999),
+    },
+    // "after pull 1,000 fewer than one remains": ε starting at 1, which leaves 1.33.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_budget_left",
+        perturb: |s| set_strategy_setting(s, "epsilon_greedy", "epsilon", 1.0),
+    },
+    // "the median regret is less than half the mean": every run 100 higher (median 135.4, half
+    // the mean 99.9).
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_mean_above_median",
+        perturb: |s| shift_strategy(s, "per_run", "epsilon_greedy", "regret", 100.0),
+    },
+    // "the runs that spent fewer than half their pulls on the best arm carry most of the total
+    // regret": every run 1000 higher, which leaves them about a third of it.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_low_runs_carry_mean",
+        perturb: |s| shift_strategy(s, "per_run", "epsilon_greedy", "regret", 1000.0),
+    },
+    // "Some of the long runs ... are off the best arm": every long run on it.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_stuck_long",
+        perturb: |s| {
+            edit_rows(
+                s,
+                "long_per_run",
+                "strategy",
+                "epsilon_greedy",
+                |c, _, r| set(c, r, "late_best_share", "1.0"),
+            )
+        },
+    },
+    // "... though fewer than half": 600 of the 1,000 off it.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_stuck_long",
+        perturb: |s| {
+            edit_rows(
+                s,
+                "long_per_run",
+                "strategy",
+                "epsilon_greedy",
+                |c, i, r| {
+                    if i < 600 {
+                        set(c, r, "late_best_share", "0.0")
+                    }
+                },
+            )
+        },
+    },
+    // "most of them on the 0.7 arm": every long run ending on the 0.5 arm (index 1).
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_stuck_on_second",
+        perturb: |s| {
+            edit_rows(
+                s,
+                "long_per_run",
+                "strategy",
+                "epsilon_greedy",
+                |c, _, r| set(c, r, "late_top_arm", "1"),
+            )
+        },
+    },
+    // "the temperature is 0.72, larger than the gap of 0.2": τ₀ = 0.1, which leaves 0.014.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_tau_above_gap",
+        perturb: |s| set_strategy_setting(s, "softmax", "tau0", 0.1),
+    },
+    // "falls only from 0.31 to 0.26, where ln t growth would bring it to 0.022": no regret
+    // after the first 300 in any long run (0.015 per pull).
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_nearly_linear",
+        perturb: |s| {
+            edit_rows(s, "long_per_run", "strategy", "softmax", |c, _, r| {
+                for col in ["regret_quarter", "regret_half", "regret_end"] {
+                    set(c, r, col, "300.0")
+                }
+            })
+        },
+    },
+    // ... and "falls": 2,000 more regret at the end of every long run (0.36 per pull).
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_nearly_linear",
+        perturb: |s| shift_strategy(s, "long_per_run", "softmax", "regret_end", 2000.0),
+    },
+    // "the highest regret of the four ... at t = 1,000": softmax's and ε-greedy's exchanged.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_highest_short",
+        perturb: |s| swap_strategies(s, "per_run", "regret", "softmax", "epsilon_greedy"),
+    },
+    // "... and at t = 20,000": the two exchanged in the long runs.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_highest_long",
+        perturb: |s| swap_strategies(s, "long_per_run", "regret_end", "softmax", "epsilon_greedy"),
+    },
+    // "ε-greedy grows closer to linearly than logarithmically": the same increase over both
+    // doublings in every long run.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_soft_linear",
+        perturb: |s| last_doubling(s, "epsilon_greedy", 1.0),
+    },
+    // "softmax [grows closer to linearly] 3,684.8 after 1,908.2": the same.
+    Counterexample {
+        section: "13.9.1",
+        claim: "soft_linear",
+        perturb: |s| last_doubling(s, "softmax", 1.0),
+    },
+    // "UCB1's regret grows closer to logarithmically": twice the increase over the last
+    // doubling, as linear growth gives.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ucb_log",
+        perturb: |s| last_doubling(s, "ucb1", 2.0),
+    },
+    // "and so does Thompson sampling's": the same.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ts_log",
+        perturb: |s| last_doubling(s, "thompson", 2.0),
+    },
+    // "none of their long runs ends off the best arm": one UCB1 run that does.
+    Counterexample {
+        section: "13.9.1",
+        claim: "none_stuck",
+        perturb: |s| {
+            edit_rows(s, "long_per_run", "strategy", "ucb1", |c, i, r| {
+                if i == 0 {
+                    set(c, r, "late_best_share", "0.1")
+                }
+            })
+        },
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_9_1];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
