@@ -471,7 +471,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
 /// The values and claims of the 13.8.3 page, from the run's results (the per-seed summary and
 /// every training episode in curves.csv).
 pub fn derive(s: &Section) -> Result<Derived> {
-    use crate::report::claims::{Check, Claims, Rel};
+    use crate::report::claims::{Check, Claims};
     use crate::report::values::Value;
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
     let cfg = super::run_config::RunConfig::of(s)?;
@@ -743,16 +743,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "1 / 2^n, the smallest p of an exact sign-flip test over n pairs",
         3,
     ));
-    // Corrected seeds whose greedy policy reaches the flag, and whether each is at least as
-    // reliable as the worst faithful seed after a first success late in training.
+    // Corrected seeds whose greedy policy reaches the flag.
     let corrected_ok: Vec<usize> = (0..n_seeds).filter(|&i| c0.greedy[i] > 0.0).collect();
-    let worst_faithful = stats::quantile(&f.greedy, 0.0);
-    // "Later than every faithful seed's first success".
-    let late = f.first.iter().flatten().max().copied().unwrap_or(0);
-    let late_ok = corrected_ok
-        .iter()
-        .filter(|&&i| c0.greedy[i] >= worst_faithful && c0.first[i].is_some_and(|e| e > late))
-        .count();
     let late_first = corrected_ok
         .iter()
         .filter_map(|&i| c0.first[i])
@@ -827,66 +819,112 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "share of the last training episodes reaching the flag",
         &scores,
     )?;
+    let all = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64,
+        at_most: n as u64,
+    };
+    // "every a in A above every b in B": the pairs (a_i, b_j) in that order, and |A|·|B|.
+    let pairs = |a: &[f64], b: &[f64], above: fn(f64, f64) -> bool| {
+        let k = a
+            .iter()
+            .map(|&x| b.iter().filter(|&&y| above(x, y)).count())
+            .sum::<usize>();
+        (k, a.len() * b.len())
+    };
     let mut c = Claims::new(&values);
-    c.add(
-        "faithful_every_seed",
-        "**The chapter's agent reaches the flag in every seed** ({faithful.seeds_reaching} of {faithful.seeds_reaching:n}).",
-        Check::Count { k: reached(f) as u64, n: n_seeds as u64, at_least: n_seeds as u64, at_most: n_seeds as u64 },
-    );
-    c.add(
+    c.check("faithful_every_seed", all(reached(f), n_seeds));
+    c.check(
         "faithful_greedy",
-        "Its greedy policy reaches the flag in {faithful.greedy_successes_pooled} of {faithful.greedy_successes_pooled:n} evaluation episodes, in {faithful.greedy_steps:estimate} steps on average against the {env.limit}-step cap.",
         Check::Below {
             a: f.steps.clone(),
             reference: f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS),
         },
     );
-    c.add(
+    c.check(
         "faithful_head_frozen",
-        "The value head's weights are bit-for-bit their initial values in {faithful.head_unchanged_seeds} of {faithful.head_unchanged_seeds:n} faithful runs, as the PyTorch peer shows for the chapter's own code.",
-        Check::Count { k: f.head.iter().filter(|&&h| h == 0.0).count() as u64, n: n_seeds as u64, at_least: n_seeds as u64, at_most: n_seeds as u64 },
+        all(f.head.iter().filter(|&&h| h == 0.0).count(), n_seeds),
     );
-    c.add(
+    c.check(
+        "corrected_critic_learns",
+        all(c0.head.iter().filter(|&&h| h > 0.0).count(), n_seeds),
+    );
+    // "in most seeds": more than half of them.
+    c.check(
         "corrected_mostly_fails",
-        "With the target detached the critic learns (its head's weights move by {corrected.head_change_min}–{corrected.head_change_max}), and in {corrected.never_greedy_seeds} of the {corrected.never_greedy_seeds:n} seeds the greedy policy never reaches the flag.",
-        Check::Count { k: never_greedy(c0) as u64, n: n_seeds as u64, at_least: n_seeds as u64 / 2 + 1, at_most: n_seeds as u64 },
+        Check::Count {
+            k: never_greedy(c0) as u64,
+            n: n_seeds as u64,
+            at_least: n_seeds as u64 / 2 + 1,
+            at_most: n_seeds as u64,
+        },
     );
-    c.add(
+    // "can get there ... each as reliably as the best faithful seed": at least one corrected
+    // seed whose greedy policy succeeds, and every such seed at the best faithful rate.
+    let best_faithful = stats::quantile(&f.greedy, 1.0);
+    let ok = corrected_ok.len();
+    c.check(
         "corrected_some_succeed",
-        "The corrected learner *can* get there: in {corrected.greedy_seeds} seeds its greedy policy reaches the flag, each as reliably as the worst faithful seed or better; their first training successes come later than every faithful seed's (the earlier at episode {corrected.late_first_success}, the faithful ones by episode {faithful.first_success_max}).",
-        Check::Count { k: late_ok as u64, n: corrected_ok.len() as u64, at_least: corrected_ok.len() as u64, at_most: corrected_ok.len() as u64 },
+        Check::Count {
+            k: corrected_ok
+                .iter()
+                .filter(|&&i| c0.greedy[i] >= best_faithful)
+                .count() as u64,
+            n: ok as u64,
+            at_least: ok.max(1) as u64,
+            at_most: ok as u64,
+        },
     );
-    c.add(
+    // "their first training successes come later than every faithful seed's": the pairs
+    // (corrected seed, faithful seed with a success); a corrected seed with no training
+    // success is later than none.
+    let late_firsts: Vec<f64> = corrected_ok
+        .iter()
+        .map(|&i| c0.first[i].map_or(f64::NEG_INFINITY, |e| e as f64))
+        .collect();
+    let (k, n) = pairs(&late_firsts, &firsts, |a, b| a > b);
+    c.check(
+        "corrected_late",
+        Check::Count {
+            k: k as u64,
+            n: n as u64,
+            at_least: n.max(1) as u64,
+            at_most: n as u64,
+        },
+    );
+    c.check(
         "fix_worse_greedy",
-        "Paired by seed, the faithful agent's greedy success is higher than the corrected one's ({faithful.greedy_success} against {corrected.greedy_success}, exact sign-flip test),",
-        Check::Greater { a: f.greedy.clone(), b: c0.greedy.clone(), shift: 0.0, paired: true },
+        Check::Greater {
+            a: f.greedy.clone(),
+            b: c0.greedy.clone(),
+            shift: 0.0,
+            paired: true,
+        },
     );
-    // Whether ten paired seeds establish the second order depends on the draw; the sentence
-    // says which (the unadjusted one-sided p decides "not established", which Holm's
-    // adjustment could only raise).
-    let share_p = crate::stats::onesided::paired_greater(&f.tail_share, &c0.tail_share).p;
-    if share_p < crate::report::claims::ALPHA {
-        c.add(
-            "fix_worse_share",
-            "and so is its share of training episodes at the flag over the last {config.tail_episodes} ({faithful.tail_share} against {corrected.tail_share}).",
-            Check::Greater { a: f.tail_share.clone(), b: c0.tail_share.clone(), shift: 0.0, paired: true },
-        );
-    } else {
-        c.add(
-            "fix_worse_share",
-            "and its share of training episodes at the flag over the last {config.tail_episodes} is higher on average too ({faithful.tail_share} against {corrected.tail_share}), though ten paired seeds do not establish that order.",
-            Check::Compare { left: share_p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
-        );
-    }
-    c.add(
-        "shielded_head_moves_more",
-        "`shielded-trunk` tests that and refutes it: with the critic kept out of the trunk, the value head moves more in every seed than in any corrected seed ({shielded_trunk.head_change_min}–{shielded_trunk.head_change_max}), and the agent reaches the flag in only {shielded_trunk.training_successes} training episodes, in {shielded_trunk.seeds_reaching} seeds, none after episode {shielded_trunk.last_success}.",
-        Check::Compare { left: stats::quantile(&sh.head, 0.0), rel: Rel::Greater, right: stats::quantile(&c0.head, 1.0) },
+    // Whether ten paired seeds establish the second order depends on the draw; the page says
+    // which.
+    c.either(
+        "fix_worse_share",
+        Check::Greater {
+            a: f.tail_share.clone(),
+            b: c0.tail_share.clone(),
+            shift: 0.0,
+            paired: true,
+        },
     );
-    c.add(
+    let (k, n) = pairs(&sh.head, &c0.head, |a, b| a > b);
+    c.check("shielded_head_moves_more", all(k, n));
+    let (k, n) = pairs(&sh.trained_successes, &f.trained_successes, |a, b| a < b);
+    c.check("shielded_fails", all(k, n));
+    c.check(
         "shielded_no_late_success",
-        "After that, none of the {shielded_trunk.seeds_reaching:n} shielded runs reaches the flag again in the remaining training episodes or in any greedy evaluation episode ({shielded_trunk.greedy_successes_pooled} of {shielded_trunk.greedy_successes_pooled:n}).",
-        Check::Count { k: sh.greedy.iter().filter(|&&g| g > 0.0).count() as u64, n: n_seeds as u64, at_least: 0, at_most: 0 },
+        Check::Count {
+            k: sh.greedy.iter().filter(|&&g| g > 0.0).count() as u64,
+            n: n_seeds as u64,
+            at_least: 0,
+            at_most: 0,
+        },
     );
     let claims = c.finish()?;
     Ok(Derived {

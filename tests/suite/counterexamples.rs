@@ -638,8 +638,155 @@ const S13_9_1: &[Counterexample] = &[
     },
 ];
 
+/// Sets the number at `path` (dot-separated) of seed `seed`'s record of 13.8.3's variant
+/// `variant` in the summary.
+fn a2c_seed(s: &mut Section, variant: &str, seed: usize, path: &str, x: f64) {
+    let mut v =
+        &mut s.scalars.get_mut("variants").expect("the variants")[variant]["per_seed"][seed];
+    for k in path.split('.') {
+        v = &mut v[k];
+    }
+    assert!(
+        v.is_number(),
+        "13.8.3 {variant} seed {seed}: no number at {path}"
+    );
+    *v = serde_json::json!(x);
+}
+
+/// The 13.8.3 counterexamples (advantage actor-critic on MountainCar).
+const S13_8_3: &[Counterexample] = &[
+    // "The chapter's agent reaches the flag in every seed": one faithful seed that never does.
+    Counterexample {
+        section: "13.8.3",
+        claim: "faithful_every_seed",
+        perturb: |s| a2c_seed(s, "faithful", 0, "training_episodes_reaching_goal", 0.0),
+    },
+    // "in 160 steps on average, below the 200-step cap": every greedy episode at the cap.
+    Counterexample {
+        section: "13.8.3",
+        claim: "faithful_greedy",
+        perturb: |s| {
+            for i in 0..10 {
+                a2c_seed(s, "faithful", i, "greedy_mean_steps", 200.0)
+            }
+        },
+    },
+    // "bit-for-bit their initial values in every faithful run": one head that moved by 1e-7.
+    Counterexample {
+        section: "13.8.3",
+        claim: "faithful_head_frozen",
+        perturb: |s| a2c_seed(s, "faithful", 0, "value_head_max_change", 1e-7),
+    },
+    // "the critic learns in every seed": one corrected head that did not move.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_critic_learns",
+        perturb: |s| a2c_seed(s, "corrected", 0, "value_head_max_change", 0.0),
+    },
+    // "in most seeds, 8 of the 10, the greedy policy never reaches the flag": three of them
+    // reaching it half of the time, which leaves 5.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_mostly_fails",
+        perturb: |s| {
+            for i in 0..3 {
+                a2c_seed(s, "corrected", i, "greedy_success.estimate", 0.5)
+            }
+        },
+    },
+    // "The corrected learner can get there": neither of its two greedy successes.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_some_succeed",
+        perturb: |s| {
+            for i in [3, 9] {
+                a2c_seed(s, "corrected", i, "greedy_success.estimate", 0.0)
+            }
+        },
+    },
+    // "... each as reliably as the best faithful seed": one of them at 0.9, below the faithful
+    // seeds' 1.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_some_succeed",
+        perturb: |s| a2c_seed(s, "corrected", 3, "greedy_success.estimate", 0.9),
+    },
+    // "their first training successes come later than every faithful seed's": corrected seed 3
+    // at the flag in episode 500, before most faithful seeds' first.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_late",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "corrected", |c, _, r| {
+                if cell(c, r, "seed") == 3.0 && cell(c, r, "episode") == 500.0 {
+                    set(c, r, "reached_goal", "true")
+                }
+            })
+        },
+    },
+    // "the faithful agent's greedy success is higher than the corrected one's": the two
+    // exchanged.
+    Counterexample {
+        section: "13.8.3",
+        claim: "fix_worse_greedy",
+        perturb: |s| {
+            let path = |v: &str, i: usize| {
+                s.scalars["variants"][v]["per_seed"][i]["greedy_success"]["estimate"]
+                    .as_f64()
+                    .unwrap()
+            };
+            let (f, c): (Vec<f64>, Vec<f64>) = (0..10)
+                .map(|i| (path("faithful", i), path("corrected", i)))
+                .unzip();
+            for i in 0..10 {
+                a2c_seed(s, "faithful", i, "greedy_success.estimate", c[i]);
+                a2c_seed(s, "corrected", i, "greedy_success.estimate", f[i]);
+            }
+        },
+    },
+    // "these ten paired seeds do not show that its share ... is higher": every faithful seed at
+    // the flag in all of its last episodes, which they would show.
+    Counterexample {
+        section: "13.8.3",
+        claim: "fix_worse_share",
+        perturb: |s| {
+            for i in 0..10 {
+                a2c_seed(s, "faithful", i, "tail_goal_share.estimate", 1.0)
+            }
+        },
+    },
+    // "the value head moves more in every seed than in any corrected seed": one shielded head
+    // that moved by 0.5, less than corrected seed 3's 0.58.
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_head_moves_more",
+        perturb: |s| a2c_seed(s, "shielded-trunk", 0, "value_head_max_change", 0.5),
+    },
+    // "fewer [training episodes at the flag] in every shielded seed than in any faithful one":
+    // one shielded seed with 3,000, more than faithful seed 4's 2,602.
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_fails",
+        perturb: |s| {
+            a2c_seed(
+                s,
+                "shielded-trunk",
+                0,
+                "training_episodes_reaching_goal",
+                3000.0,
+            )
+        },
+    },
+    // "Its greedy policy reaches the flag in none of the 10 shielded runs": one that does once.
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_no_late_success",
+        perturb: |s| a2c_seed(s, "shielded-trunk", 0, "greedy_success.estimate", 0.01),
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_9_1];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_9_1, S13_8_3];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
@@ -655,12 +802,21 @@ fn derive(section: &Section) -> Vec<Claim> {
         .claims
 }
 
-fn holds(claims: &[Claim], section: &str, name: &str) -> bool {
+fn claim<'a>(claims: &'a [Claim], section: &str, name: &str) -> &'a Claim {
     claims
         .iter()
         .find(|c| c.id == name)
         .unwrap_or_else(|| panic!("{section}: no claim {name}"))
-        .holds
+}
+
+fn holds(claims: &[Claim], section: &str, name: &str) -> bool {
+    claim(claims, section, name).holds
+}
+
+/// The sentence the page shows for a claim: the one sentence (`None`), or, for a claim with a
+/// sentence for either verdict, which of the two (`Some(verdict)`).
+fn shown(claims: &[Claim], section: &str, name: &str) -> Option<bool> {
+    claim(claims, section, name).verdict
 }
 
 #[test]
@@ -675,6 +831,7 @@ fn every_counterexample_makes_its_check_fail() {
             x.section,
             x.claim
         );
+        let shown_before = shown(&derive(&s), x.section, x.claim);
         let before = s.clone();
         (x.perturb)(&mut s);
         assert!(
@@ -683,7 +840,14 @@ fn every_counterexample_makes_its_check_fail() {
             x.section,
             x.claim
         );
-        if holds(&derive(&s), x.section, x.claim) {
+        let after = derive(&s);
+        // A claim with a sentence for either verdict always holds; the change must make the
+        // sentence shown on the committed data false, so the check must give the other verdict.
+        let still = match shown_before {
+            Some(v) => shown(&after, x.section, x.claim) == Some(v),
+            None => holds(&after, x.section, x.claim),
+        };
+        if still {
             wrong.push(format!(
                 "{} {}: still holds on data that makes its sentence false",
                 x.section, x.claim
