@@ -778,11 +778,27 @@ pub fn derive(s: &Section) -> Result<Derived> {
     ));
     let two_sided =
         |a: &[f64], b: &[f64]| (2.0 * paired_greater(a, b).p.min(paired_greater(b, a).p)).min(1.0);
+    // The last two stretches of fifty episodes (episode indices, the end exclusive).
+    let (early_w, late_w) = ((400, 450), (450, 500));
+    for (name, x) in [
+        ("window.early_first", early_w.0),
+        ("window.early_last", early_w.1 - 1),
+        ("window.late_first", late_w.0),
+        ("window.late_last", late_w.1 - 1),
+    ] {
+        values.push(setting(name, x as f64, 0));
+    }
     let rising: Vec<(&str, Vec<f64>, Vec<f64>)> = ["corrected", "double", "dueling"]
         .iter()
         .map(|v| {
-            let late: Vec<f64> = runs[v].iter().map(|r| window(r, 450, 500)).collect();
-            let early: Vec<f64> = runs[v].iter().map(|r| window(r, 400, 450)).collect();
+            let late: Vec<f64> = runs[v]
+                .iter()
+                .map(|r| window(r, late_w.0, late_w.1))
+                .collect();
+            let early: Vec<f64> = runs[v]
+                .iter()
+                .map(|r| window(r, early_w.0, early_w.1))
+                .collect();
             (*v, late, early)
         })
         .collect();
@@ -795,6 +811,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ));
         let k = late.iter().zip(early).filter(|(l, e)| l > e).count();
         values.push(seed_count(&format!("{v}.rising_seeds"), k, n, "seeds"));
+        values.push(Value::number(
+            &format!("{v}.rise_p"),
+            paired_greater(late, early).p,
+            "",
+            "exact sign-flip test by seed, one-sided, before Holm's adjustment: episodes 450–499 against 400–449",
+            2,
+        ));
     }
     values.push(Value::number(
         "dueling_vs_corrected.p",
@@ -881,6 +904,15 @@ pub fn derive(s: &Section) -> Result<Derived> {
             .collect::<Vec<f64>>()
     };
     let never_p = paired_greater(&never("corrected"), &never("double")).p;
+    // The direction the page's difference has: Double's seeds failing to reach 500 more often.
+    let never_more_p = paired_greater(&never("double"), &never("corrected")).p;
+    values.push(Value::number(
+        "double_vs_corrected.never_500_more_p",
+        never_more_p,
+        "",
+        "exact sign-flip test by seed, one-sided, before Holm's adjustment: Double's never-500 flags against corrected's",
+        4,
+    ));
     values.push(Value::number(
         "double_vs_corrected.never_500_p",
         never_p,
@@ -908,74 +940,117 @@ pub fn derive(s: &Section) -> Result<Derived> {
             3,
         ));
     }
+    let one_sided = |a: &[f64], b: &[f64]| paired_greater(a, b).p;
+    // A sentence that ten seeds "do not establish" or "do not distinguish" an order: the
+    // test's p before Holm's adjustment is at least the level (adjustment only raises it).
+    let not_shown = |p: f64| Check::Compare {
+        left: p,
+        rel: Rel::AtLeast,
+        right: ALPHA,
+    };
     let mut c = Claims::new(&values);
     let unsolved = ["corrected", "double", "dueling"]
         .iter()
         .map(|v| runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count())
         .sum::<usize>();
-    c.add(
+    c.check(
         "not_solved",
-        "**The chapter's settings do not solve CartPole reliably in {config.episodes} episodes.** No seed of the corrected loop, nor of Double or Dueling, ends with a last-{window.solved} mean of {config.solved} or more.",
-        Check::Count { k: unsolved as u64, n: 3 * n as u64, at_least: 0, at_most: 0 },
+        Check::Count {
+            k: unsolved as u64,
+            n: 3 * n as u64,
+            at_least: 0,
+            at_most: 0,
+        },
     );
-    c.add(
+    c.check(
         "double_gap_below_mdd",
-        "Double's gain over the corrected loop in last-{window.tail} mean return, {double_vs_corrected.last50_gap}, is less than half the difference ten paired seeds detect reliably; at that gain and spread a new set of ten seeds would establish it with probability about {power.double_vs_corrected.last50.at_gap}.",
-        Check::Compare { left: dc_gap, rel: Rel::Less, right: 0.5 * dc_mdd },
+        Check::Compare {
+            left: dc_gap,
+            rel: Rel::Less,
+            right: 0.5 * dc_mdd,
+        },
     );
-    let rises: Vec<usize> = rising
+    // "for none of the three is the rise established": the variants whose late episodes are
+    // above their earlier ones by a one-sided paired test at the level, before adjustment.
+    let rises_shown = rising
         .iter()
-        .map(|(_, late, early)| late.iter().zip(early).filter(|(l, e)| l > e).count())
-        .collect();
-    c.add(
+        .filter(|(_, late, early)| one_sided(late, early) < ALPHA)
+        .count();
+    c.check(
         "no_clear_trend",
-        "Nor are they clearly still improving at the end: from episodes 400–449 to 450–499 the mean return rises in {corrected.rising_seeds} of {corrected.rising_seeds:n} seeds of the corrected loop ({corrected.episodes_400_449:estimate} to {corrected.last50:estimate}), {double.rising_seeds} of Double's ({double.episodes_400_449:estimate} to {double.last50:estimate}) and {dueling.rising_seeds} of Dueling's ({dueling.episodes_400_449:estimate} to {dueling.last50:estimate}).",
-        Check::Count { k: rises.iter().filter(|&&k| k == n).count() as u64, n: 3, at_least: 0, at_most: 0 },
+        Check::Count {
+            k: rises_shown as u64,
+            n: rising.len() as u64,
+            at_least: 0,
+            at_most: 0,
+        },
     );
-    c.add(
+    // "Neither Double nor Dueling is a clear improvement": no one-sided paired test of either
+    // against the corrected loop, on the last-50 mean or the greedy evaluation, at the level.
+    let improvements = ["double", "dueling"]
+        .iter()
+        .flat_map(|v| {
+            [
+                one_sided(&last50[v], &last50["corrected"]),
+                one_sided(&evals[v], &evals["corrected"]),
+            ]
+        })
+        .collect::<Vec<f64>>();
+    c.check(
+        "no_clear_improvement",
+        Check::Count {
+            k: improvements.iter().filter(|&&p| p < ALPHA).count() as u64,
+            n: improvements.len() as u64,
+            at_least: 0,
+            at_most: 0,
+        },
+    );
+    c.check(
         "double_above_corrected",
-        "**No variant is a clear improvement on ten seeds.** Double DQN's last-{window.tail} mean return, {double.last50}, is above the corrected loop's, {corrected.last50}, by less than ten seeds establish (paired by seed, one-sided p = {double_vs_corrected.last50_p}),",
-        Check::Compare { left: paired_greater(&last50["double"], &last50["corrected"]).p, rel: Rel::AtLeast, right: ALPHA },
+        not_shown(one_sided(&last50["double"], &last50["corrected"])),
     );
-    c.add(
-        "double_reaches_500",
-        "and {double.never_500_seeds} of its {double.never_500_seeds:n} seeds never reach a {env.limit}-step episode, against {corrected.never_500_seeds} for the corrected loop, a difference ten seeds do not establish (exact paired test, one-sided p = {double_vs_corrected.never_500_p}).",
-        Check::Compare { left: never_p, rel: Rel::AtLeast, right: ALPHA },
-    );
-    c.add(
+    c.check("double_reaches_500", not_shown(never_more_p));
+    c.check(
         "double_eval_not_separable",
-        "Its greedy evaluation averages {double.eval:estimate} against {corrected.eval:estimate}, a difference that ten seeds do not establish (two-sided p = {double_vs_corrected.eval_p}).",
-        Check::Compare { left: two_sided(&evals["double"], &evals["corrected"]), rel: Rel::AtLeast, right: ALPHA },
+        not_shown(two_sided(&evals["double"], &evals["corrected"])),
     );
-    c.add(
+    c.check(
         "dueling_first_500",
-        "Dueling's median first {env.limit}-step episode is {dueling.median_first_500} against Double's {double.median_first_500} (a seed that never gets there counts as {config.episodes}), an earlier start that ten paired seeds do not establish (one-sided p = {dueling_vs_double.first_500_p}),",
-        Check::Compare { left: paired_greater(&firsts("double"), &firsts("dueling")).p, rel: Rel::AtLeast, right: ALPHA },
+        not_shown(one_sided(&firsts("double"), &firsts("dueling"))),
     );
-    c.add(
+    c.check(
         "dueling_like_corrected",
-        "and by the last {window.tail} episodes ({dueling.last50}) it is not distinguishable from the plain corrected loop (two-sided p = {dueling_vs_corrected.p}).",
-        Check::Compare { left: two_sided(&last50["dueling"], &last50["corrected"]), rel: Rel::AtLeast, right: ALPHA },
+        not_shown(two_sided(&last50["dueling"], &last50["corrected"])),
     );
-    c.add(
+    c.check(
         "faithful_long_episodes",
-        "**The faithful loop's numbers measure something else.** Its episodes are not cut at {env.limit}: {faithful.episodes_over_500} of its {faithful.episodes_over_500:n} episodes ran past {env.limit} steps and {faithful.episodes_capped} were stopped by our {config.faithful_cap}-step cap, so a single good episode can contribute a return of {config.faithful_cap} to a mean.",
-        Check::Compare { left: over, rel: Rel::Greater, right: 0.0 },
+        Check::Compare {
+            left: over,
+            rel: Rel::Greater,
+            right: 0.0,
+        },
     );
-    c.add(
+    c.check(
         "faithful_only_solved",
-        "That inflates its last-{window.tail} mean ({faithful.last50}), though none of its seeds is \"solved\" either, and its runs take {faithful.env_steps} environment steps against {corrected.env_steps}.",
-        Check::Count { k: solved_faithful.len() as u64, n: n as u64, at_least: 0, at_most: 0 },
+        Check::Count {
+            k: solved_faithful.len() as u64,
+            n: n as u64,
+            at_least: 0,
+            at_most: 0,
+        },
     );
-    c.add(
+    c.check(
         "faithful_eval_like_corrected",
-        "Evaluated on equal terms (greedy, {env.limit}-step limit) it is not distinguishable from the corrected loop: {faithful.eval} against {corrected.eval} (two-sided p = {faithful_vs_corrected.eval_p}).",
-        Check::Compare { left: two_sided(&evals["faithful"], &evals["corrected"]), rel: Rel::AtLeast, right: ALPHA },
+        not_shown(two_sided(&evals["faithful"], &evals["corrected"])),
     );
-    c.add(
+    c.check(
         "identical_when_short",
-        "Where a seed never reaches {env.limit} steps ({faithful.identical_seeds:n} seeds), the two loops take the same path: in {faithful.identical_seeds} of them the runs are identical, episode for episode.",
-        Check::Count { k: identical as u64, n: never_seeds.len() as u64, at_least: never_seeds.len() as u64, at_most: never_seeds.len() as u64 },
+        Check::Count {
+            k: identical as u64,
+            n: never_seeds.len() as u64,
+            at_least: never_seeds.len() as u64,
+            at_most: never_seeds.len() as u64,
+        },
     );
     let claims = c.finish()?;
     let figures = vec![super::common::profile_figure(

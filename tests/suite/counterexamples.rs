@@ -785,8 +785,156 @@ const S13_8_3: &[Counterexample] = &[
     },
 ];
 
+/// Adds `by` to the return of every episode from `from` on of 13.7.2's variant `variant`, in
+/// every seed.
+fn dqn_late_returns(s: &mut Section, variant: &str, from: f64, by: f64) {
+    edit_rows(s, "curves", "variant", variant, |c, _, r| {
+        if cell(c, r, "episode") >= from {
+            let x = cell(c, r, "return") + by;
+            set(c, r, "return", x)
+        }
+    });
+}
+
+/// Adds `by` to the greedy evaluation return of every seed of 13.7.2's variant `variant`.
+fn dqn_eval(s: &mut Section, variant: &str, by: f64) {
+    edit_rows(s, "per_seed", "variant", variant, |c, _, r| {
+        let x = cell(c, r, "greedy_eval_return") + by;
+        set(c, r, "greedy_eval_return", x)
+    });
+}
+
+/// Sets the returns of 13.7.2's variant `variant`, seed `seed`, from episode `from` on to the
+/// time limit, 500.
+fn dqn_holds_from(s: &mut Section, variant: &str, seed: f64, from: f64) {
+    edit_rows(s, "curves", "variant", variant, |c, _, r| {
+        if cell(c, r, "seed") == seed && cell(c, r, "episode") >= from {
+            set(c, r, "return", "500.0")
+        }
+    });
+}
+
+/// The 13.7.2 counterexamples (DQN and its variants on CartPole).
+const S13_7_2: &[Counterexample] = &[
+    // "No seed of the corrected loop, nor of Double or Dueling, ends with a last-100 mean of
+    // 475 or more": corrected seed 0 holding the pole for its last 100 episodes.
+    Counterexample {
+        section: "13.7.2",
+        claim: "not_solved",
+        perturb: |s| dqn_holds_from(s, "corrected", 0.0, 400.0),
+    },
+    // "Double's gain ... 11, is less than half the difference ten paired seeds detect": Double
+    // 100 higher over the last 50 episodes of every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_gap_below_mdd",
+        perturb: |s| dqn_late_returns(s, "double", 450.0, 100.0),
+    },
+    // "a rise that ten paired seeds establish for none of the three": the corrected loop 100
+    // higher over episodes 450–499 in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "no_clear_trend",
+        perturb: |s| dqn_late_returns(s, "corrected", 450.0, 100.0),
+    },
+    // "no paired test of either against the corrected loop ... establishes that it is better":
+    // Dueling's greedy evaluation 300 higher in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "no_clear_improvement",
+        perturb: |s| dqn_eval(s, "dueling", 300.0),
+    },
+    // "which ten paired seeds do not establish as higher": Double 100 higher over the last 50
+    // episodes of every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_above_corrected",
+        perturb: |s| dqn_late_returns(s, "double", 450.0, 100.0),
+    },
+    // "7 of its 10 seeds never reach a 500-step episode, against 3 ..., a difference ten seeds
+    // do not establish": no Double seed ever reaching 500, where 7 corrected seeds do.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_reaches_500",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "double", |c, _, r| {
+                if cell(c, r, "return") >= 500.0 {
+                    set(c, r, "return", "499.0")
+                }
+            })
+        },
+    },
+    // "Its greedy evaluation averages 205 against 200, a difference that ten seeds do not
+    // establish": Double 300 higher in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_eval_not_separable",
+        perturb: |s| dqn_eval(s, "double", 300.0),
+    },
+    // "an earlier start that ten paired seeds do not establish": every Dueling seed at the
+    // limit in episode 10.
+    Counterexample {
+        section: "13.7.2",
+        claim: "dueling_first_500",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "dueling", |c, _, r| {
+                if cell(c, r, "episode") == 10.0 {
+                    set(c, r, "return", "500.0")
+                }
+            })
+        },
+    },
+    // "ten paired seeds do not distinguish it from the plain corrected loop": Dueling 300
+    // higher over the last 50 episodes of every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "dueling_like_corrected",
+        perturb: |s| dqn_late_returns(s, "dueling", 450.0, 300.0),
+    },
+    // "Its episodes are not cut at 500: 53 ... ran past 500 steps": none that did.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_long_episodes",
+        perturb: |s| set_scalar(s, "variants.faithful.episodes_over_500_steps", 0.0),
+    },
+    // "none of its seeds is 'solved' either": faithful seed 0 holding the pole for its last
+    // 100 episodes.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_only_solved",
+        perturb: |s| dqn_holds_from(s, "faithful", 0.0, 400.0),
+    },
+    // "ten paired seeds do not distinguish it from the corrected loop": the faithful loop's
+    // greedy evaluation 300 higher in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_eval_like_corrected",
+        perturb: |s| dqn_eval(s, "faithful", 300.0),
+    },
+    // "in each of them the runs are identical, episode for episode": the first episode of the
+    // faithful run one step longer in the first seed whose corrected run never reaches 500.
+    Counterexample {
+        section: "13.7.2",
+        claim: "identical_when_short",
+        perturb: |s| {
+            let t = s.tables["curves"].filter("variant", "corrected").unwrap();
+            let (seeds, returns) = (t.f64s("seed").unwrap(), t.f64s("return").unwrap());
+            let short = (0..10)
+                .map(f64::from)
+                .find(|&k| (0..seeds.len()).all(|i| seeds[i] != k || returns[i] < 500.0))
+                .expect("a corrected seed that never reaches 500");
+            edit_rows(s, "curves", "variant", "faithful", |c, _, r| {
+                if cell(c, r, "seed") == short && cell(c, r, "episode") == 0.0 {
+                    let x = cell(c, r, "return") + 1.0;
+                    set(c, r, "return", x)
+                }
+            })
+        },
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_9_1, S13_8_3];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_9_1, S13_8_3, S13_7_2];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
