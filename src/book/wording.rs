@@ -122,14 +122,9 @@ pub const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
     ("13.6.4", "reachable"),
     ("13.6.4", "seed0_and_chapter_wrong"),
     ("13.6.4", "terminal_states"),
-    // 13.7.2: "no variant", "never reach", "not distinguishable" (a comparison of p-values,
-    // not an equivalence test), "still improving" (a count, not a trend over the window).
-    ("13.7.2", "double_above_corrected"),
+    // 13.7.2: "never reach", "first to reach", checked by an order test over seeds.
     ("13.7.2", "double_reaches_500"),
     ("13.7.2", "dueling_first_500"),
-    ("13.7.2", "dueling_like_corrected"),
-    ("13.7.2", "faithful_eval_like_corrected"),
-    ("13.7.2", "no_clear_trend"),
     // 13.8.2 (PPO): "each" beside an exact count of steps.
     ("13.8.2-ppo", "same_minibatch_steps"),
     // 13.8.2 (REINFORCE): "rising", "flat" (paired orders, not trends), "every", "all",
@@ -140,11 +135,8 @@ pub const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
     ("13.8.2-reinforce", "faithful_faster_than_chapter"),
     ("13.8.2-reinforce", "returns_fixed_entropy_faster"),
     ("13.8.2-reinforce", "seeds_can_decide"),
-    // 13.8.3: "never reaches" in a count of most seeds, "in every seed" beside a comparison.
+    // 13.8.3: "never reaches" in a count of most seeds.
     ("13.8.3", "corrected_mostly_fails"),
-    ("13.8.3", "shielded_head_moves_more"),
-    // 13.9.1: "still grow nearly linearly", a paired order of two increases, not a trend.
-    ("13.9.1", "eps_soft_linear"),
 ];
 
 /// What structure a sentence's words need of its check.

@@ -561,8 +561,581 @@ const S13_6_2: &[Counterexample] = &[
     },
 ];
 
+/// Rewrites the rows of table `table` whose `key` column is `value`: `f` gets the table's
+/// columns, the row's rank among those rows and the row.
+fn edit_rows(
+    s: &mut Section,
+    table: &str,
+    key: &str,
+    value: &str,
+    f: impl Fn(&[String], usize, &mut Vec<String>),
+) {
+    let t = s.tables.get_mut(table).expect("the table");
+    let k = t.columns.iter().position(|c| c == key).expect("the key");
+    let columns = t.columns.clone();
+    for (rank, row) in t.rows.iter_mut().filter(|r| r[k] == value).enumerate() {
+        f(&columns, rank, row);
+    }
+}
+
+/// A row's cell in column `col`, as a number.
+fn cell(columns: &[String], row: &[String], col: &str) -> f64 {
+    let j = columns.iter().position(|c| c == col).expect("the column");
+    row[j].parse().expect("a number")
+}
+
+/// Sets a row's cell in column `col`.
+fn set(columns: &[String], row: &mut [String], col: &str, x: impl ToString) {
+    let j = columns.iter().position(|c| c == col).expect("the column");
+    row[j] = x.to_string();
+}
+
+/// Adds `by` to column `col` of every row of 13.9.1's strategy `strategy` in `table`.
+fn shift_strategy(s: &mut Section, table: &str, strategy: &str, col: &str, by: f64) {
+    edit_rows(s, table, "strategy", strategy, |c, _, r| {
+        let x = cell(c, r, col) + by;
+        set(c, r, col, x)
+    });
+}
+
+/// Exchanges column `col` of `table` between 13.9.1's strategies `a` and `b` (their rows in
+/// seed order).
+fn swap_strategies(s: &mut Section, table: &str, col: &str, a: &str, b: &str) {
+    let t = &s.tables[table];
+    let cells = |v: &str| -> Vec<String> {
+        t.filter("strategy", v)
+            .unwrap()
+            .strs(col)
+            .unwrap()
+            .into_iter()
+            .map(str::to_string)
+            .collect()
+    };
+    let (xa, xb) = (cells(a), cells(b));
+    edit_rows(s, table, "strategy", a, |c, i, r| set(c, r, col, &xb[i]));
+    edit_rows(s, table, "strategy", b, |c, i, r| set(c, r, col, &xa[i]));
+}
+
+/// Sets 13.9.1's long runs of `strategy` to add `factor` times the increase of the doubling
+/// before over the last doubling (2 is linear growth, 1 logarithmic).
+fn last_doubling(s: &mut Section, strategy: &str, factor: f64) {
+    edit_rows(s, "long_per_run", "strategy", strategy, |c, _, r| {
+        let (q, h) = (cell(c, r, "regret_quarter"), cell(c, r, "regret_half"));
+        set(c, r, "regret_end", h + factor * (h - q))
+    });
+}
+
+/// Sets the setting `name` of 13.9.1's strategy `strategy` in the recorded config.
+fn set_strategy_setting(s: &mut Section, strategy: &str, name: &str, x: f64) {
+    let list = s.scalars.get_mut("config").expect("the config")["strategies"]
+        .as_array_mut()
+        .expect("the strategies");
+    let st = list
+        .iter_mut()
+        .find(|st| st["strategy"] == strategy)
+        .expect("the strategy");
+    st[name] = serde_json::json!(x);
+}
+
+/// The 13.9.1 counterexamples (exploration on a five-armed bandit).
+const S13_9_1: &[Counterexample] = &[
+    // "For the chapter's means C = 20.83": a recorded constant of 21.
+    Counterexample {
+        section: "13.9.1",
+        claim: "lai_robbins_exact",
+        perturb: |s| set_scalar(s, "lai_robbins_constant", 21.0),
+    },
+    // "sit below C ln T = 143.9: ε-greedy at 99.8": every run 100 higher.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_below_bound",
+        perturb: |s| shift_strategy(s, "per_run", "epsilon_greedy", "regret", 100.0),
+    },
+    // "UCB1 at 74.7": every run 100 higher.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ucb_below_bound",
+        perturb: |s| shift_strategy(s, "per_run", "ucb1", "regret", 100.0),
+    },
+    // "and Thompson sampling at 59.1": every run 100 higher.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ts_below_bound",
+        perturb: |s| shift_strategy(s, "per_run", "thompson", "regret", 100.0),
+    },
+    // "softmax, at 307.5, is above it": every run 200 lower.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_above_bound",
+        perturb: |s| shift_strategy(s, "per_run", "softmax", "regret", -200.0),
+    },
+    // "Thompson sampling's [slope], 15.8, is below C": 10 more regret at the end of every long
+    // run, 14.4 more per unit of ln t.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ts_slope_below_c",
+        perturb: |s| shift_strategy(s, "long_per_run", "thompson", "regret_end", 10.0),
+    },
+    // "UCB1's, 30.3, is above it": the last doubling's increase halved in every long run.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ucb_slope_above_c",
+        perturb: |s| {
+            edit_rows(s, "long_per_run", "strategy", "ucb1", |c, _, r| {
+                let (h, e) = (cell(c, r, "regret_half"), cell(c, r, "regret_end"));
+                set(c, r, "regret_end", h + 0.5 * (e - h))
+            })
+        },
+    },
+    // "most of them [random pulls] in the first 300 pulls": a decay of 0.9999 per pull, which
+    // spends under a third of the budget there.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_budget_early",
+        perturb: |s| set_strategy_setting(s, "epsilon_greedy", "decay", 0.9999),
+    },
+    // "after pull 1,000 fewer than one remains": ε starting at 1, which leaves 1.33.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_budget_left",
+        perturb: |s| set_strategy_setting(s, "epsilon_greedy", "epsilon", 1.0),
+    },
+    // "the median regret is less than half the mean": every run 100 higher (median 135.4, half
+    // the mean 99.9).
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_mean_above_median",
+        perturb: |s| shift_strategy(s, "per_run", "epsilon_greedy", "regret", 100.0),
+    },
+    // "the runs that spent fewer than half their pulls on the best arm carry most of the total
+    // regret": every run 1000 higher, which leaves them about a third of it.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_low_runs_carry_mean",
+        perturb: |s| shift_strategy(s, "per_run", "epsilon_greedy", "regret", 1000.0),
+    },
+    // "Some of the long runs ... are off the best arm": every long run on it.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_stuck_long",
+        perturb: |s| {
+            edit_rows(
+                s,
+                "long_per_run",
+                "strategy",
+                "epsilon_greedy",
+                |c, _, r| set(c, r, "late_best_share", "1.0"),
+            )
+        },
+    },
+    // "... though fewer than half": 600 of the 1,000 off it.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_stuck_long",
+        perturb: |s| {
+            edit_rows(
+                s,
+                "long_per_run",
+                "strategy",
+                "epsilon_greedy",
+                |c, i, r| {
+                    if i < 600 {
+                        set(c, r, "late_best_share", "0.0")
+                    }
+                },
+            )
+        },
+    },
+    // "most of them on the 0.7 arm": every long run ending on the 0.5 arm (index 1).
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_stuck_on_second",
+        perturb: |s| {
+            edit_rows(
+                s,
+                "long_per_run",
+                "strategy",
+                "epsilon_greedy",
+                |c, _, r| set(c, r, "late_top_arm", "1"),
+            )
+        },
+    },
+    // "the temperature is 0.72, larger than the gap of 0.2": τ₀ = 0.1, which leaves 0.014.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_tau_above_gap",
+        perturb: |s| set_strategy_setting(s, "softmax", "tau0", 0.1),
+    },
+    // "falls only from 0.31 to 0.26, where ln t growth would bring it to 0.022": no regret
+    // after the first 300 in any long run (0.015 per pull).
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_nearly_linear",
+        perturb: |s| {
+            edit_rows(s, "long_per_run", "strategy", "softmax", |c, _, r| {
+                for col in ["regret_quarter", "regret_half", "regret_end"] {
+                    set(c, r, col, "300.0")
+                }
+            })
+        },
+    },
+    // ... and "falls": 2,000 more regret at the end of every long run (0.36 per pull).
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_nearly_linear",
+        perturb: |s| shift_strategy(s, "long_per_run", "softmax", "regret_end", 2000.0),
+    },
+    // "the highest regret of the four ... at t = 1,000": softmax's and ε-greedy's exchanged.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_highest_short",
+        perturb: |s| swap_strategies(s, "per_run", "regret", "softmax", "epsilon_greedy"),
+    },
+    // "... and at t = 20,000": the two exchanged in the long runs.
+    Counterexample {
+        section: "13.9.1",
+        claim: "softmax_highest_long",
+        perturb: |s| swap_strategies(s, "long_per_run", "regret_end", "softmax", "epsilon_greedy"),
+    },
+    // "ε-greedy grows closer to linearly than logarithmically": the same increase over both
+    // doublings in every long run.
+    Counterexample {
+        section: "13.9.1",
+        claim: "eps_soft_linear",
+        perturb: |s| last_doubling(s, "epsilon_greedy", 1.0),
+    },
+    // "softmax [grows closer to linearly] 3,684.8 after 1,908.2": the same.
+    Counterexample {
+        section: "13.9.1",
+        claim: "soft_linear",
+        perturb: |s| last_doubling(s, "softmax", 1.0),
+    },
+    // "UCB1's regret grows closer to logarithmically": twice the increase over the last
+    // doubling, as linear growth gives.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ucb_log",
+        perturb: |s| last_doubling(s, "ucb1", 2.0),
+    },
+    // "and so does Thompson sampling's": the same.
+    Counterexample {
+        section: "13.9.1",
+        claim: "ts_log",
+        perturb: |s| last_doubling(s, "thompson", 2.0),
+    },
+    // "none of their long runs ends off the best arm": one UCB1 run that does.
+    Counterexample {
+        section: "13.9.1",
+        claim: "none_stuck",
+        perturb: |s| {
+            edit_rows(s, "long_per_run", "strategy", "ucb1", |c, i, r| {
+                if i == 0 {
+                    set(c, r, "late_best_share", "0.1")
+                }
+            })
+        },
+    },
+];
+
+/// Sets the number at `path` (dot-separated) of seed `seed`'s record of 13.8.3's variant
+/// `variant` in the summary.
+fn a2c_seed(s: &mut Section, variant: &str, seed: usize, path: &str, x: f64) {
+    let mut v =
+        &mut s.scalars.get_mut("variants").expect("the variants")[variant]["per_seed"][seed];
+    for k in path.split('.') {
+        v = &mut v[k];
+    }
+    assert!(
+        v.is_number(),
+        "13.8.3 {variant} seed {seed}: no number at {path}"
+    );
+    *v = serde_json::json!(x);
+}
+
+/// The 13.8.3 counterexamples (advantage actor-critic on MountainCar).
+const S13_8_3: &[Counterexample] = &[
+    // "The chapter's agent reaches the flag in every seed": one faithful seed that never does.
+    Counterexample {
+        section: "13.8.3",
+        claim: "faithful_every_seed",
+        perturb: |s| a2c_seed(s, "faithful", 0, "training_episodes_reaching_goal", 0.0),
+    },
+    // "in 160 steps on average, below the 200-step cap": every greedy episode at the cap.
+    Counterexample {
+        section: "13.8.3",
+        claim: "faithful_greedy",
+        perturb: |s| {
+            for i in 0..10 {
+                a2c_seed(s, "faithful", i, "greedy_mean_steps", 200.0)
+            }
+        },
+    },
+    // "bit-for-bit their initial values in every faithful run": one head that moved by 1e-7.
+    Counterexample {
+        section: "13.8.3",
+        claim: "faithful_head_frozen",
+        perturb: |s| a2c_seed(s, "faithful", 0, "value_head_max_change", 1e-7),
+    },
+    // "the critic learns in every seed": one corrected head that did not move.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_critic_learns",
+        perturb: |s| a2c_seed(s, "corrected", 0, "value_head_max_change", 0.0),
+    },
+    // "in most seeds, 8 of the 10, the greedy policy never reaches the flag": three of them
+    // reaching it half of the time, which leaves 5.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_mostly_fails",
+        perturb: |s| {
+            for i in 0..3 {
+                a2c_seed(s, "corrected", i, "greedy_success.estimate", 0.5)
+            }
+        },
+    },
+    // "The corrected learner can get there": neither of its two greedy successes.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_some_succeed",
+        perturb: |s| {
+            for i in [3, 9] {
+                a2c_seed(s, "corrected", i, "greedy_success.estimate", 0.0)
+            }
+        },
+    },
+    // "... each as reliably as the best faithful seed": one of them at 0.9, below the faithful
+    // seeds' 1.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_some_succeed",
+        perturb: |s| a2c_seed(s, "corrected", 3, "greedy_success.estimate", 0.9),
+    },
+    // "their first training successes come later than every faithful seed's": corrected seed 3
+    // at the flag in episode 500, before most faithful seeds' first.
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_late",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "corrected", |c, _, r| {
+                if cell(c, r, "seed") == 3.0 && cell(c, r, "episode") == 500.0 {
+                    set(c, r, "reached_goal", "true")
+                }
+            })
+        },
+    },
+    // "the faithful agent's greedy success is higher than the corrected one's": the two
+    // exchanged.
+    Counterexample {
+        section: "13.8.3",
+        claim: "fix_worse_greedy",
+        perturb: |s| {
+            let path = |v: &str, i: usize| {
+                s.scalars["variants"][v]["per_seed"][i]["greedy_success"]["estimate"]
+                    .as_f64()
+                    .unwrap()
+            };
+            let (f, c): (Vec<f64>, Vec<f64>) = (0..10)
+                .map(|i| (path("faithful", i), path("corrected", i)))
+                .unzip();
+            for i in 0..10 {
+                a2c_seed(s, "faithful", i, "greedy_success.estimate", c[i]);
+                a2c_seed(s, "corrected", i, "greedy_success.estimate", f[i]);
+            }
+        },
+    },
+    // "these ten paired seeds do not show that its share ... is higher": every faithful seed at
+    // the flag in all of its last episodes, which they would show.
+    Counterexample {
+        section: "13.8.3",
+        claim: "fix_worse_share",
+        perturb: |s| {
+            for i in 0..10 {
+                a2c_seed(s, "faithful", i, "tail_goal_share.estimate", 1.0)
+            }
+        },
+    },
+    // "the value head moves more in every seed than in any corrected seed": one shielded head
+    // that moved by 0.5, less than corrected seed 3's 0.58.
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_head_moves_more",
+        perturb: |s| a2c_seed(s, "shielded-trunk", 0, "value_head_max_change", 0.5),
+    },
+    // "fewer [training episodes at the flag] in every shielded seed than in any faithful one":
+    // one shielded seed with 3,000, more than faithful seed 4's 2,602.
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_fails",
+        perturb: |s| {
+            a2c_seed(
+                s,
+                "shielded-trunk",
+                0,
+                "training_episodes_reaching_goal",
+                3000.0,
+            )
+        },
+    },
+    // "Its greedy policy reaches the flag in none of the 10 shielded runs": one that does once.
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_no_late_success",
+        perturb: |s| a2c_seed(s, "shielded-trunk", 0, "greedy_success.estimate", 0.01),
+    },
+];
+
+/// Adds `by` to the return of every episode from `from` on of 13.7.2's variant `variant`, in
+/// every seed.
+fn dqn_late_returns(s: &mut Section, variant: &str, from: f64, by: f64) {
+    edit_rows(s, "curves", "variant", variant, |c, _, r| {
+        if cell(c, r, "episode") >= from {
+            let x = cell(c, r, "return") + by;
+            set(c, r, "return", x)
+        }
+    });
+}
+
+/// Adds `by` to the greedy evaluation return of every seed of 13.7.2's variant `variant`.
+fn dqn_eval(s: &mut Section, variant: &str, by: f64) {
+    edit_rows(s, "per_seed", "variant", variant, |c, _, r| {
+        let x = cell(c, r, "greedy_eval_return") + by;
+        set(c, r, "greedy_eval_return", x)
+    });
+}
+
+/// Sets the returns of 13.7.2's variant `variant`, seed `seed`, from episode `from` on to the
+/// time limit, 500.
+fn dqn_holds_from(s: &mut Section, variant: &str, seed: f64, from: f64) {
+    edit_rows(s, "curves", "variant", variant, |c, _, r| {
+        if cell(c, r, "seed") == seed && cell(c, r, "episode") >= from {
+            set(c, r, "return", "500.0")
+        }
+    });
+}
+
+/// The 13.7.2 counterexamples (DQN and its variants on CartPole).
+const S13_7_2: &[Counterexample] = &[
+    // "No seed of the corrected loop, nor of Double or Dueling, ends with a last-100 mean of
+    // 475 or more": corrected seed 0 holding the pole for its last 100 episodes.
+    Counterexample {
+        section: "13.7.2",
+        claim: "not_solved",
+        perturb: |s| dqn_holds_from(s, "corrected", 0.0, 400.0),
+    },
+    // "Double's gain ... 11, is less than half the difference ten paired seeds detect": Double
+    // 100 higher over the last 50 episodes of every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_gap_below_mdd",
+        perturb: |s| dqn_late_returns(s, "double", 450.0, 100.0),
+    },
+    // "a rise that ten paired seeds establish for none of the three": the corrected loop 100
+    // higher over episodes 450–499 in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "no_clear_trend",
+        perturb: |s| dqn_late_returns(s, "corrected", 450.0, 100.0),
+    },
+    // "no paired test of either against the corrected loop ... establishes that it is better":
+    // Dueling's greedy evaluation 300 higher in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "no_clear_improvement",
+        perturb: |s| dqn_eval(s, "dueling", 300.0),
+    },
+    // "which ten paired seeds do not establish as higher": Double 100 higher over the last 50
+    // episodes of every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_above_corrected",
+        perturb: |s| dqn_late_returns(s, "double", 450.0, 100.0),
+    },
+    // "7 of its 10 seeds never reach a 500-step episode, against 3 ..., a difference ten seeds
+    // do not establish": no Double seed ever reaching 500, where 7 corrected seeds do.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_reaches_500",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "double", |c, _, r| {
+                if cell(c, r, "return") >= 500.0 {
+                    set(c, r, "return", "499.0")
+                }
+            })
+        },
+    },
+    // "Its greedy evaluation averages 205 against 200, a difference that ten seeds do not
+    // establish": Double 300 higher in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_eval_not_separable",
+        perturb: |s| dqn_eval(s, "double", 300.0),
+    },
+    // "an earlier start that ten paired seeds do not establish": every Dueling seed at the
+    // limit in episode 10.
+    Counterexample {
+        section: "13.7.2",
+        claim: "dueling_first_500",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "dueling", |c, _, r| {
+                if cell(c, r, "episode") == 10.0 {
+                    set(c, r, "return", "500.0")
+                }
+            })
+        },
+    },
+    // "ten paired seeds do not distinguish it from the plain corrected loop": Dueling 300
+    // higher over the last 50 episodes of every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "dueling_like_corrected",
+        perturb: |s| dqn_late_returns(s, "dueling", 450.0, 300.0),
+    },
+    // "Its episodes are not cut at 500: 53 ... ran past 500 steps": none that did.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_long_episodes",
+        perturb: |s| set_scalar(s, "variants.faithful.episodes_over_500_steps", 0.0),
+    },
+    // "none of its seeds is 'solved' either": faithful seed 0 holding the pole for its last
+    // 100 episodes.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_only_solved",
+        perturb: |s| dqn_holds_from(s, "faithful", 0.0, 400.0),
+    },
+    // "ten paired seeds do not distinguish it from the corrected loop": the faithful loop's
+    // greedy evaluation 300 higher in every seed.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_eval_like_corrected",
+        perturb: |s| dqn_eval(s, "faithful", 300.0),
+    },
+    // "in each of them the runs are identical, episode for episode": the first episode of the
+    // faithful run one step longer in the first seed whose corrected run never reaches 500.
+    Counterexample {
+        section: "13.7.2",
+        claim: "identical_when_short",
+        perturb: |s| {
+            let t = s.tables["curves"].filter("variant", "corrected").unwrap();
+            let (seeds, returns) = (t.f64s("seed").unwrap(), t.f64s("return").unwrap());
+            let short = (0..10)
+                .map(f64::from)
+                .find(|&k| (0..seeds.len()).all(|i| seeds[i] != k || returns[i] < 500.0))
+                .expect("a corrected seed that never reaches 500");
+            edit_rows(s, "curves", "variant", "faithful", |c, _, r| {
+                if cell(c, r, "seed") == short && cell(c, r, "episode") == 0.0 {
+                    let x = cell(c, r, "return") + 1.0;
+                    set(c, r, "return", x)
+                }
+            })
+        },
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_6_2];
+const ALL: &[&[Counterexample]] = &[
+    S13_9_2, S13_9_3, S13_6_3, S13_6_2, S13_9_1, S13_8_3, S13_7_2,
+];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
@@ -578,12 +1151,21 @@ fn derive(section: &Section) -> Vec<Claim> {
         .claims
 }
 
-fn holds(claims: &[Claim], section: &str, name: &str) -> bool {
+fn claim<'a>(claims: &'a [Claim], section: &str, name: &str) -> &'a Claim {
     claims
         .iter()
         .find(|c| c.id == name)
         .unwrap_or_else(|| panic!("{section}: no claim {name}"))
-        .holds
+}
+
+fn holds(claims: &[Claim], section: &str, name: &str) -> bool {
+    claim(claims, section, name).holds
+}
+
+/// The sentence the page shows for a claim: the one sentence (`None`), or, for a claim with a
+/// sentence for either verdict, which of the two (`Some(verdict)`).
+fn shown(claims: &[Claim], section: &str, name: &str) -> Option<bool> {
+    claim(claims, section, name).verdict
 }
 
 #[test]
@@ -598,6 +1180,7 @@ fn every_counterexample_makes_its_check_fail() {
             x.section,
             x.claim
         );
+        let shown_before = shown(&derive(&s), x.section, x.claim);
         let before = s.clone();
         (x.perturb)(&mut s);
         assert!(
@@ -606,7 +1189,14 @@ fn every_counterexample_makes_its_check_fail() {
             x.section,
             x.claim
         );
-        if holds(&derive(&s), x.section, x.claim) {
+        let after = derive(&s);
+        // A claim with a sentence for either verdict always holds; the change must make the
+        // sentence shown on the committed data false, so the check must give the other verdict.
+        let still = match shown_before {
+            Some(v) => shown(&after, x.section, x.claim) == Some(v),
+            None => holds(&after, x.section, x.claim),
+        };
+        if still {
             wrong.push(format!(
                 "{} {}: still holds on data that makes its sentence false",
                 x.section, x.claim
