@@ -127,6 +127,64 @@ pub fn agrees_to_printed_digits(ours: f64, printed: &str) -> bool {
     (ours - p).abs() <= 0.5e-8 + 1e-15
 }
 
+/// How many lines of `ours` are identical to the line of `chapter` at the same place (each with
+/// its line break), and how many lines the longer of the two has.
+pub fn trace_lines(ours: &str, chapter: &str) -> (usize, usize) {
+    let (a, b): (Vec<&str>, Vec<&str>) = (
+        ours.split_inclusive('\n').collect(),
+        chapter.split_inclusive('\n').collect(),
+    );
+    let same = a.iter().zip(&b).filter(|(x, y)| x == y).count();
+    (same, a.len().max(b.len()))
+}
+
+/// The `Optimal Policy` and `Optimal Values` lines that end a trace, as one printed step.
+fn printed_final(trace: &str) -> Option<PrintedStep> {
+    let body = |from: &str| -> Option<Vec<String>> {
+        let rest = trace.split_once(from)?.1.split_once('[')?.1;
+        let (inside, _) = rest.split_once(']')?;
+        Some(inside.split_whitespace().map(str::to_string).collect())
+    };
+    let policy = body("Optimal Policy")?
+        .iter()
+        .map(|a| a.parse().ok())
+        .collect::<Option<Vec<usize>>>()?;
+    Some(PrintedStep {
+        policy,
+        values: body("Optimal Values")?,
+    })
+}
+
+/// How many of the numbers `chapter` prints (every step's policy and values, then the final
+/// policy and values) `ours` agree with, an action exactly and a value to its printed digits,
+/// and how many numbers it prints.
+pub fn printed_numbers(ours: &[dp::PolicyIterationStep], chapter: &str) -> (usize, usize) {
+    let mut printed = parse_trace(chapter);
+    let mut mine: Vec<&dp::PolicyIterationStep> = ours.iter().collect();
+    if let (Some(last), Some(fin)) = (ours.last(), printed_final(chapter)) {
+        printed.push(fin);
+        mine.push(last);
+    }
+    let (mut agree, mut total) = (0, 0);
+    for (i, p) in printed.iter().enumerate() {
+        total += p.policy.len() + p.values.len();
+        let Some(st) = mine.get(i) else { continue };
+        agree += p
+            .policy
+            .iter()
+            .zip(&st.policy)
+            .filter(|(a, b)| a == b)
+            .count();
+        agree += p
+            .values
+            .iter()
+            .zip(&st.values)
+            .filter(|(pv, v)| agrees_to_printed_digits(**v, pv))
+            .count();
+    }
+    (agree, total)
+}
+
 fn comparison_table(ours: &[dp::PolicyIterationStep]) -> (String, bool) {
     let chapter = parse_trace(CHAPTER_TRACE);
     let mut all = chapter.len() == ours.len();
@@ -576,14 +634,19 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     };
     let sweeps = per_step("sweeps_theta_1e-4")?;
     let cold = per_step("sweeps_theta_1e-4_from_zero")?;
-    let err4 = per_step("max_abs_error_theta_1e-4")?;
     let later_two = sweeps[1..].iter().filter(|&&k| k == 2.0).count();
-    let later_saved = (1..steps).filter(|&i| sweeps[i] < cold[i]).count();
 
     // Exact values of each evaluated policy, and whether the improvement would have chosen the
     // same actions from them.
     let ex = s.table("exact_evaluation")?;
     let exact_v = ex.f64s("value_exact")?;
+    // The largest distance of each iterative evaluation from the exact one.
+    let (ex4, ex12) = (ex.f64s("value_theta_1e-4")?, ex.f64s("value_theta_1e-12")?);
+    let step_error = |iterative: &[f64], i: usize| {
+        max_abs_diff(&iterative[i * n..(i + 1) * n], &exact_v[i * n..(i + 1) * n])
+    };
+    let err4: Vec<f64> = (0..steps).map(|i| step_error(&ex4, i)).collect();
+    let tight_error = (0..steps).map(|i| step_error(&ex12, i)).fold(0.0, f64::max);
     let same_decisions = (0..steps)
         .filter(|&i| greedy_of(&world, &exact_v[i * n..(i + 1) * n], gamma) == step_policy(i))
         .count();
@@ -702,7 +765,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         .with_n(steps),
         Value::number(
             "exact.tight_error_e12",
-            s.number("exact.max_abs_error_theta_1e-12")? * 1e12,
+            tight_error * 1e12,
             "1e-12",
             "largest |V − V^π| of the tight evaluation, in units of 1e-12",
             1,
@@ -727,115 +790,225 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
     ]);
 
+    // The trace the page shows, rebuilt from the table it was printed from, against the
+    // chapter's: line by line, and number by number at the digits the chapter printed.
+    let pi_values = pi.f64s("value")?;
+    let printed_steps: Vec<dp::PolicyIterationStep> = (0..steps)
+        .map(|i| dp::PolicyIterationStep {
+            values: pi_values[i * n..(i + 1) * n].to_vec(),
+            policy: step_policy(i),
+            sweeps: sweeps[i] as usize,
+            stable: i + 1 == steps,
+        })
+        .collect();
+    let lines = trace_lines(&trace_text(&printed_steps), CHAPTER_TRACE);
+    let digits = printed_numbers(&printed_steps, CHAPTER_TRACE);
+
+    // Later evaluations: each as short as the others and shorter than from V = 0.
+    let later_sweeps = sweeps[1..].iter().copied().fold(0.0, f64::max);
+    let later_short = (1..steps)
+        .filter(|&i| sweeps[i] == later_sweeps && sweeps[i] < cold[i])
+        .count();
+
+    // The first policy (the one the first step evaluated) and its walks from the top row.
+    let ex_actions = ex.f64s("action")?;
+    let first_policy: Vec<usize> = ex_actions[..n].iter().map(|&a| a as usize).collect();
+    let non_terminal: Vec<usize> = (0..n).filter(|&c| !world.is_terminal(c)).collect();
+    let up_cells = non_terminal
+        .iter()
+        .filter(|&&c| first_policy[c] == 0)
+        .count();
+    let top_row: Vec<usize> = (0..world.cols).collect();
+    let leaves_top = top_row
+        .iter()
+        .filter(|&&c| {
+            route(&world, &first_policy, c)
+                .iter()
+                .any(|x| x / world.cols != 0)
+        })
+        .count();
+    let geometric_cells = all_up_top
+        .iter()
+        .filter(|&&x| (x - geometric).abs() < 1e-12)
+        .count();
+
+    let within_bound = err4.iter().filter(|&&e| e <= bound).count();
+
+    // The optimal routes, against the grid's geometry: down the left column then along the
+    // bottom row from the top-left corner, along the top row then down the right-hand column
+    // from its neighbour.
+    let (rows, cols) = (world.rows, world.cols);
+    let left_then_bottom: Vec<usize> = (0..rows)
+        .map(|r| r * cols)
+        .chain((1..cols).map(|c| (rows - 1) * cols + c))
+        .collect();
+    let top_then_right: Vec<usize> = (1..cols)
+        .chain((1..rows).map(|r| r * cols + cols - 1))
+        .collect();
+    let routes_clear = [&route0, &route1].iter().filter(|r| avoids_hole(r)).count();
+    let others: Vec<usize> = non_terminal
+        .iter()
+        .copied()
+        .filter(|&c| c != route0[0])
+        .collect();
+    let others_shorter = others
+        .iter()
+        .filter(|&&c| route(&world, &final_policy, c).len() < route0.len())
+        .count();
+
+    // Value iteration's last sweep against policy iteration's last step, cell by cell.
+    let vi_final = s.table("value_iteration_policy")?;
+    let (vi_actions, vi_values) = (vi_final.f64s("action")?, vi_final.f64s("value")?);
+    let pi_last = &pi_values[(steps - 1) * n..steps * n];
+    let vi_same_cells = (0..n)
+        .filter(|&c| {
+            vi_values[c] == pi_last[c]
+                && (world.is_terminal(c) || vi_actions[c] as usize == final_policy[c])
+        })
+        .count();
+
+    let route_values = |name: &str, r: &[usize]| -> Vec<Value> {
+        r.iter()
+            .enumerate()
+            .map(|(k, &cell)| {
+                Value::number(
+                    &format!("{name}.cell{k}"),
+                    cell as f64,
+                    "",
+                    "a cell of the optimal route, in order (policy_iteration.csv, last step)",
+                    0,
+                )
+            })
+            .collect()
+    };
+    values.extend(route_values("exact.route0", &route0));
+    values.extend(route_values("exact.route1", &route1));
+    values.extend([
+        Value::count(
+            "trace.identical_lines",
+            lines.0 as u64,
+            "lines",
+            "lines of our trace (rebuilt from policy_iteration.csv) identical to the chapter's",
+        )
+        .with_n(lines.1),
+        Value::count(
+            "trace.agreeing_numbers",
+            digits.0 as u64,
+            "numbers",
+            "numbers of the chapter's trace that ours agree with to their printed digits",
+        )
+        .with_n(digits.1),
+        Value::number(
+            "pi.later_sweeps",
+            later_sweeps,
+            "sweeps",
+            "sweeps of the longest later evaluation",
+            0,
+        ),
+        Value::count(
+            "pi.first_policy_up",
+            up_cells as u64,
+            "cells",
+            "non-terminal cells whose action is up in the first evaluated policy (exact_evaluation.csv)",
+        )
+        .with_n(non_terminal.len()),
+        Value::count(
+            "exact.geometric_cells",
+            geometric_cells as u64,
+            "cells",
+            "top-row cells whose exact value under the first policy is the geometric sum",
+        )
+        .with_n(world.cols),
+        Value::count(
+            "pi.within_bound",
+            within_bound as u64,
+            "steps",
+            "evaluations whose largest |V − V^π| is within θγ/(1 − γ)",
+        )
+        .with_n(steps),
+        Value::count(
+            "vi.same_cells",
+            vi_same_cells as u64,
+            "cells",
+            "cells where value iteration ends with policy iteration's value and action",
+        )
+        .with_n(n),
+    ]);
+
     let mut c = Claims::new(&values);
     let indicator = |b: bool| if b { 1.0 } else { 0.0 };
-    let is_true = |key: &str| -> Result<bool> { Ok(s.json(key)?.as_bool().unwrap_or(false)) };
-    c.add(
-        "later_two_sweeps",
-        "The value array is *not reset* between policy-iteration steps; each evaluation starts from the previous one's result, which is why the later evaluations take only two sweeps each: started from $V = 0$ they would take between {pi.later_cold_sweeps_min} and {pi.later_cold_sweeps_max}.",
-        Check::Count {
-            k: (later_two.min(later_saved)) as u64,
-            n: (steps - 1) as u64,
-            at_least: (steps - 1) as u64,
-            at_most: (steps - 1) as u64,
-        },
-    );
-    c.add(
-        "trace_identical",
-        "Our reproduction keeps all four. Its trace, printed with NumPy's array formatting, is character-for-character the chapter's, and every printed number agrees to its printed digits:",
-        Check::Compare {
-            left: indicator(
-                is_true("trace_identical_to_chapter")? && is_true("every_printed_number_agrees")?,
-            ),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
-    );
-    c.add(
+    let all_of = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64,
+        at_most: n as u64,
+    };
+    let none_of = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: 0,
+        at_most: 0,
+    };
+    c.check("later_two_sweeps", all_of(later_short, steps - 1));
+    c.check("trace_identical", all_of(lines.0, lines.1));
+    c.check("printed_digits", all_of(digits.0, digits.1));
+    c.check(
         "route_from_0",
-        "From cell 0 the optimal policy goes down the left column and along the bottom row ($0 \\to 3 \\to 6 \\to 7 \\to 8$, {exact.route0_moves} moves);",
         Check::Compare {
-            left: indicator(route0 == [0, 3, 6, 7, 8] && avoids_hole(&route0)),
+            left: indicator(route0 == left_then_bottom),
             rel: Rel::Equal,
             right: 1.0,
         },
     );
-    c.add(
+    c.check(
         "v0_is_route_return",
-        "$V^*(0) = {exact.v0}$ is that route's discounted return, $-{env.step_cost} - {config.gamma} \\cdot {env.step_cost} - {config.gamma}^2 \\cdot {env.step_cost} + {config.gamma}^3 \\cdot {env.goal_reward}$.",
-        Check::Exact { value: v0, reference: route0_return, tol: 1e-12 },
+        Check::Exact {
+            value: v0,
+            reference: route0_return,
+            tol: 1e-12,
+        },
     );
-    c.add(
+    c.check(
         "route_from_1",
-        "From cell 1 it goes right and down the right-hand column ($1 \\to 2 \\to 5 \\to 8$). Both routes avoid the hole in the centre.",
         Check::Compare {
-            left: indicator(route1 == [1, 2, 5, 8] && avoids_hole(&route1)),
+            left: indicator(route1 == top_then_right),
             rel: Rel::Equal,
             right: 1.0,
         },
     );
-    c.add(
-        "all_up_geometric",
-        "The first policy (all up) never leaves the top row, so its exact value there is the geometric sum $-{env.step_cost}/(1-{config.gamma}) = {exact.all_up_top}$;",
+    c.check(
+        "routes_avoid_hole",
         Check::Count {
-            k: all_up_top
-                .iter()
-                .filter(|&&x| (x - geometric).abs() < 1e-12)
-                .count() as u64,
-            n: world.cols as u64,
-            at_least: world.cols as u64,
-            at_most: world.cols as u64,
+            k: routes_clear as u64,
+            n: 2,
+            at_least: 2,
+            at_most: 2,
         },
     );
-    c.add(
-        "first_error_within_bound",
-        "the chapter's first evaluation stops at {pi.first_value_top} there, and its values are up to ${pi.first_error_e4} \\times 10^{{-4}}$ from the exact ones, within the bound $\\theta\\gamma/(1-\\gamma) = {bound.error_e4} \\times 10^{{-4}}$ that a last change below $\\theta$ puts on the remaining error.",
-        Check::Compare {
-            left: err4.iter().copied().fold(0.0, f64::max),
-            rel: Rel::AtMost,
-            right: bound,
-        },
-    );
-    c.add(
-        "same_decisions",
-        "The errors do not change any greedy decision here: in all {pi.same_decisions} steps the improvement picks the same actions from the exact $V^\\pi$ as from the chapter's values (ties, which the exact values have in the top row, going to the lowest action as in `np.argmax`), so policy iteration still ends at the optimum.",
-        Check::Count {
-            k: same_decisions as u64,
-            n: steps as u64,
-            at_least: steps as u64,
-            at_most: steps as u64,
-        },
-    );
-    c.add(
+    c.check("first_policy_up", all_of(up_cells, non_terminal.len()));
+    c.check("all_up_stays_top", none_of(leaves_top, top_row.len()));
+    c.check("all_up_geometric", all_of(geometric_cells, world.cols));
+    c.check("first_error_within_bound", all_of(within_bound, steps));
+    c.check("same_decisions", all_of(same_decisions, steps));
+    // 1e-9 is the run's own acceptance (`Config::exact_tolerance`), set before it ran.
+    c.check(
         "tight_agrees",
-        "At $\\theta = 10^{{{config.tight_theta_log10}}}$ the iterative values agree with the linear solve to ${exact.tight_error_e12} \\times 10^{{-12}}$ (the run fails if they differ by more than $10^{{{config.tolerance_log10}}}$).",
         Check::Exact {
-            value: s.number("exact.max_abs_error_theta_1e-12")?,
+            value: tight_error,
             reference: 0.0,
             tol: tolerance,
         },
     );
-    c.add(
-        "vi_same",
-        "Value iteration from $V = 0$, with the same in-place sweeps and $\\theta$, reaches the same policy and values",
-        Check::Compare {
-            left: indicator(
-                is_true("value_iteration.same_policy_as_policy_iteration")?
-                    && s.number("value_iteration.max_abs_diff_from_policy_iteration")? == 0.0,
-            ),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
-    );
-    c.add(
+    c.check("vi_same", all_of(vi_same_cells, n));
+    c.check(
         "vi_stops",
-        "in {vi.sweeps} sweeps: the values stop changing after sweep {vi.last_change}, as many sweeps as the longest optimal route has moves (from cell 0).",
         Check::Compare {
             left: last_change as f64,
             rel: Rel::Equal,
             right: longest_route as f64,
         },
     );
+    c.check("longest_from_0", all_of(others_shorter, others.len()));
     let claims = c.finish()?;
     Ok(crate::results::Derived {
         values,

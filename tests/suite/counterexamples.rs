@@ -362,8 +362,147 @@ const S13_6_3: &[Counterexample] = &[
     },
 ];
 
+/// Sets entry `key` of step `step` of 13.5's `exact.per_step` summary.
+fn set_step(s: &mut Section, step: usize, key: &str, x: f64) {
+    s.scalars.get_mut("exact").expect("the exact results")["per_step"][step][key] =
+        serde_json::json!(x);
+}
+
+/// Adds `by` to column `col` of row `row` of table `table`.
+fn nudge(s: &mut Section, table: &str, row: usize, col: &str, by: f64) {
+    let t = &s.tables[table];
+    let j = t.columns.iter().position(|c| c == col).expect("the column");
+    let moved = t.rows[row][j].parse::<f64>().unwrap() + by;
+    set_cell(s, table, row, col, &moved.to_string());
+}
+
+/// The 13.5 counterexamples (policy and value iteration on the chapter's 3x3 gridworld). Its
+/// tables hold nine rows (cells 0 to 8) per step; policy iteration's last step is step 4.
+const S13_5: &[Counterexample] = &[
+    // "each of the 4 later evaluations takes only 2 sweeps": the third one takes 3.
+    Counterexample {
+        section: "13.5",
+        claim: "later_two_sweeps",
+        perturb: |s| set_step(s, 2, "sweeps_theta_1e-4", 3.0),
+    },
+    // "... where from V = 0 each would take more": the second one would take 2 from zero too.
+    Counterexample {
+        section: "13.5",
+        claim: "later_two_sweeps",
+        perturb: |s| set_step(s, 1, "sweeps_theta_1e-4_from_zero", 2.0),
+    },
+    // "its trace is the chapter's character for character": step 0's value of cell 0 one
+    // printed digit lower, so its first line reads -0.0991273.
+    Counterexample {
+        section: "13.5",
+        claim: "trace_identical",
+        perturb: |s| nudge(s, "policy_iteration", 0, "value", -1e-7),
+    },
+    // "each of the 108 numbers the chapter prints agrees with ours": the final value of cell 6
+    // (printed 0.89) off by 6e-9, past its eighth decimal.
+    Counterexample {
+        section: "13.5",
+        claim: "printed_digits",
+        perturb: |s| nudge(s, "policy_iteration", 4 * 9 + 6, "value", 6e-9),
+    },
+    // "From cell 0 the optimal policy goes down the left column": its last policy moves right
+    // from cell 0, along the top row.
+    Counterexample {
+        section: "13.5",
+        claim: "route_from_0",
+        perturb: |s| set_cell(s, "policy_iteration", 4 * 9, "action", "3"),
+    },
+    // "V*(0) = 0.7019 is that route's discounted return": a V*(0) of 0.8.
+    Counterexample {
+        section: "13.5",
+        claim: "v0_is_route_return",
+        perturb: |s| {
+            s.scalars.get_mut("exact").unwrap()["optimal_values"][0] = serde_json::json!(0.8)
+        },
+    },
+    // "From cell 1 it goes right and down the right-hand column": it moves down from cell 1.
+    Counterexample {
+        section: "13.5",
+        claim: "route_from_1",
+        perturb: |s| set_cell(s, "policy_iteration", 4 * 9 + 1, "action", "1"),
+    },
+    // "Both routes avoid the hole": the route from cell 1 moves down into it.
+    Counterexample {
+        section: "13.5",
+        claim: "routes_avoid_hole",
+        perturb: |s| set_cell(s, "policy_iteration", 4 * 9 + 1, "action", "1"),
+    },
+    // "The first policy moves up in all 7 non-terminal cells": it moves right in cell 3.
+    Counterexample {
+        section: "13.5",
+        claim: "first_policy_up",
+        perturb: |s| set_cell(s, "exact_evaluation", 3, "action", "3"),
+    },
+    // "a walk that starts in the top row never leaves it": the first policy moves down from
+    // cell 2.
+    Counterexample {
+        section: "13.5",
+        claim: "all_up_stays_top",
+        perturb: |s| set_cell(s, "exact_evaluation", 2, "action", "1"),
+    },
+    // "its exact value in each of the 3 top-row cells is the geometric sum": cell 1's is -0.2.
+    Counterexample {
+        section: "13.5",
+        claim: "all_up_geometric",
+        perturb: |s| set_cell(s, "exact_evaluation", 1, "value_exact", "-0.2"),
+    },
+    // "... as are the values of every later evaluation": step 1's value of cell 0 1e-2 off.
+    Counterexample {
+        section: "13.5",
+        claim: "first_error_within_bound",
+        perturb: |s| nudge(s, "exact_evaluation", 9, "value_theta_1e-4", 1e-2),
+    },
+    // "in all 5 steps the improvement picks the same actions from the exact V^π": at the last
+    // step, an exact value of 10 in cell 1 that would turn cell 0 right.
+    Counterexample {
+        section: "13.5",
+        claim: "same_decisions",
+        perturb: |s| set_cell(s, "exact_evaluation", 4 * 9 + 1, "value_exact", "10.0"),
+    },
+    // "the iterative values agree with the linear solve to 8.6e-12, well within 1e-9": one
+    // tight value 1e-6 off.
+    Counterexample {
+        section: "13.5",
+        claim: "tight_agrees",
+        perturb: |s| nudge(s, "exact_evaluation", 0, "value_theta_1e-12", 1e-6),
+    },
+    // "reaches the same values ... in all 9 cells": value iteration's V(0) 1e-6 higher.
+    Counterexample {
+        section: "13.5",
+        claim: "vi_same",
+        perturb: |s| nudge(s, "value_iteration_policy", 0, "value", 1e-6),
+    },
+    // "... and greedy actions": value iteration's greedy action in cell 0 is right.
+    Counterexample {
+        section: "13.5",
+        claim: "vi_same",
+        perturb: |s| set_cell(s, "value_iteration_policy", 0, "action", "3"),
+    },
+    // "the values stop changing after sweep 4": the last sweep changes V(0) too.
+    Counterexample {
+        section: "13.5",
+        claim: "vi_stops",
+        perturb: |s| {
+            let last = s.tables["value_iteration"].rows.len() - 9;
+            nudge(s, "value_iteration", last, "value", 1e-6)
+        },
+    },
+    // "the one from cell 0 (every other start is closer to the goal)": cell 2's last action
+    // moves left, so its route runs 2 -> 1 -> 2 -> ... and never arrives.
+    Counterexample {
+        section: "13.5",
+        claim: "longest_from_0",
+        perturb: |s| set_cell(s, "policy_iteration", 4 * 9 + 2, "action", "2"),
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_5];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
@@ -460,10 +599,13 @@ fn the_coverage_test_names_a_claim_without_a_counterexample() {
         uncovered("13.9.2", &claims, &all()),
         vec!["13.9.2 a_new_claim: no counterexample".to_string()]
     );
-    // A section whose sentences are all in code is not asked (yet).
-    let unmigrated = results::load_claims(&results_dir(), "13.5").unwrap();
-    assert!(unmigrated.iter().all(|c| !c.in_page()));
-    assert!(uncovered("13.5", &unmigrated, &all()).is_empty());
+    // A section whose sentences are all in code is not asked (yet): the same claims, each
+    // with its sentence in code.
+    let mut unmigrated = claims;
+    for c in &mut unmigrated {
+        c.text = "a sentence in code".into();
+    }
+    assert!(uncovered("13.9.2", &unmigrated, &all()).is_empty());
 }
 
 #[test]

@@ -163,3 +163,38 @@ fn value_iteration_reaches_the_policy_iteration_optimum() {
         assert_eq!(vi_policy[s], optimal[s], "state {s}");
     }
 }
+
+/// The trace the page shows (results/13.5/trace.txt) is the one the claims compare: the trace
+/// rebuilt from the committed policy_iteration.csv, character for character.
+#[test]
+fn the_trace_the_page_shows_is_the_one_the_claims_compare() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let shown = std::fs::read_to_string(dir.join("13.5/trace.txt")).unwrap();
+    let s = rlbook::results::Section::load(&dir, "13.5").unwrap();
+    let t = s.table("policy_iteration").unwrap();
+    let (actions, values) = (t.f64s("action").unwrap(), t.f64s("value").unwrap());
+    let steps: Vec<dp::PolicyIterationStep> = actions
+        .chunks(9)
+        .zip(values.chunks(9))
+        .map(|(a, v)| dp::PolicyIterationStep {
+            values: v.to_vec(),
+            policy: a.iter().map(|&x| x as usize).collect(),
+            sweeps: 0,
+            stable: false,
+        })
+        .collect();
+    assert_eq!(s13_5::trace_text(&steps), shown);
+    assert_eq!(s13_5::trace_lines(&shown, s13_5::CHAPTER_TRACE), (11, 11));
+    assert_eq!(
+        s13_5::printed_numbers(&steps, s13_5::CHAPTER_TRACE),
+        (108, 108)
+    );
+    // One line changed, one missing, one action off: each is counted.
+    let changed = shown.replacen("0.7019", "0.7018", 1);
+    assert_eq!(s13_5::trace_lines(&changed, s13_5::CHAPTER_TRACE).0, 10);
+    let short = shown.split_inclusive('\n').take(10).collect::<String>();
+    assert_eq!(s13_5::trace_lines(&short, s13_5::CHAPTER_TRACE), (10, 11));
+    let mut off = steps.clone();
+    off[0].policy[5] = 0;
+    assert_eq!(s13_5::printed_numbers(&off, s13_5::CHAPTER_TRACE).0, 107);
+}
