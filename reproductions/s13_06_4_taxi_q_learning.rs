@@ -783,7 +783,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
         .collect::<std::collections::BTreeSet<_>>()
         .len();
     let seed0 = parse_first_ten(fa.strs("first_ten")?[0])?;
-    let indicator = |b: bool| if b { 1.0 } else { 0.0 };
+    let snippet_states = chapter.len();
 
     values.extend([
         seed_mean("faithful.last100", &fa_last, "return", 2),
@@ -867,6 +867,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ),
     ]);
     values.extend(super::common::power_settings());
+    values.push(Value::number(
+        "exact.bellman_residual",
+        residual,
+        "",
+        "largest |Q* − T Q*| over the states and actions (summary.json)",
+        0,
+    ));
     let mut c = Claims::new(&values);
     let all = |k: usize, of: usize| Check::Count {
         k: k as u64,
@@ -874,106 +881,127 @@ pub fn derive(s: &Section) -> Result<Derived> {
         at_least: of as u64,
         at_most: of as u64,
     };
-    c.add(
+    let none = |k: usize, of: usize| Check::Count {
+        k: k as u64,
+        n: of as u64,
+        at_least: 0,
+        at_most: 0,
+    };
+    // The page names the snippet's states by number; these are the ones it names.
+    const TERMINAL: [usize; 2] = [0, 5];
+    const PICKUP: [usize; 3] = [1, 2, 3];
+    const TIED: [usize; 3] = [4, 6, 7];
+    const SOUTH_ONLY: [usize; 2] = [8, 9];
+    let (south, east, west, north, pickup) = (0, 2, 3, 1, 4);
+    c.check(
         "last100_negative",
-        "In all {runs.last100_negative} runs of the two loops the mean return of the last {window.last} episodes is negative; the best run reaches {runs.last100_max}.",
         all(all_last.iter().filter(|x| **x < 0.0).count(), runs),
     );
-    c.add(
+    // The chapter's "~8-10 per episode" is the threshold (chapter.claimed_low).
+    c.check(
         "optimum_below_chapter",
-        "Even the optimal policy, acting greedily without exploration, expects only {exact.optimal_return} per episode from the start distribution (exact), just below {chapter.claimed_low};",
-        Check::Compare { left: v_opt, rel: Rel::Less, right: claimed_low },
+        Check::Compare {
+            left: v_opt,
+            rel: Rel::Less,
+            right: claimed_low,
+        },
     );
-    c.add(
+    c.check(
         "eps_optimum",
-        "followed ε-greedily, as the loop follows its table, it expects {exact.eps_greedy_return}, far below.",
-        Check::Compare { left: v_eps, rel: Rel::Less, right: claimed_low },
+        Check::Compare {
+            left: v_eps,
+            rel: Rel::Less,
+            right: claimed_low,
+        },
     );
-    c.add(
+    c.check(
         "faithful_below_eps_optimum",
-        "The faithful loop's last-{window.last} mean, {faithful.last100}, is below even that,",
         Check::Below {
             a: fa_last.clone(),
             reference: v_eps,
         },
     );
-    c.add(
+    c.check(
         "corrected_below_eps_optimum",
-        "and so is the corrected loop's, {corrected.last100}.",
         Check::Below {
             a: co_last.clone(),
             reference: v_eps,
         },
     );
-    c.add(
+    c.check(
         "greedy_negative",
-        "Nor would a greedy evaluation of the learned tables come near the chapter's figure: evaluated exactly, their greedy policies have a discounted return ($\\gamma = {config.gamma}$) from the start distribution of {faithful.greedy_return} (faithful) and {corrected.greedy_return} (corrected), negative in all {runs.greedy_negative} runs, where the optimal policy has {exact.optimal_return_discounted}.",
         all(all_greedy.iter().filter(|x| **x < 0.0).count(), runs),
     );
-    c.add(
+    c.check(
         "faithful_runs_long",
-        "Every faithful run has episodes longer than the {env.time_limit}-step limit: {faithful.over_200} of its {config.episodes} on average, and on seed 0 the longest runs {faithful.seed0_longest} steps.",
         all(fa_over.iter().filter(|x| **x > 0.0).count(), n),
     );
-    c.add(
+    c.check(
         "faithful_more_steps",
-        "Those long episodes are also more training: the faithful loop takes {faithful.total_steps} steps in its {config.episodes} episodes, the corrected loop {corrected.total_steps} (the same seeds for both).",
-        Check::Greater { a: fa_steps.clone(), b: co_steps.clone(), shift: 0.0, paired: true },
+        Check::Greater {
+            a: fa_steps.clone(),
+            b: co_steps.clone(),
+            shift: 0.0,
+            paired: true,
+        },
     );
-    c.add(
+    c.check(
         "faithful_more_optimal",
-        "The faithful loop ends with more optimal greedy actions, in a share of {faithful.agreement} of the reachable states against {corrected.agreement},",
-        Check::Greater { a: fa_agree.clone(), b: co_agree.clone(), shift: 0.0, paired: true },
+        Check::Greater {
+            a: fa_agree.clone(),
+            b: co_agree.clone(),
+            shift: 0.0,
+            paired: true,
+        },
     );
-    c.add(
+    c.check(
         "faithful_better_last100",
-        "and with a higher mean return over its last {window.last} episodes, {faithful.last100} against {corrected.last100}.",
-        Check::Greater { a: fa_last.clone(), b: co_last.clone(), shift: 0.0, paired: true },
+        Check::Greater {
+            a: fa_last.clone(),
+            b: co_last.clone(),
+            shift: 0.0,
+            paired: true,
+        },
     );
-    c.add(
-        "terminal_states",
-        "States $s = 0$ and $s = 5$ have the passenger already at the destination: they are the terminal states of a delivery and are never acted in,",
-        Check::Compare { left: indicator(never == [0, 5]), rel: Rel::Equal, right: 1.0 },
-    );
-    c.add(
+    // A state of the first ten the sentence gets wrong: named as terminal but with the
+    // passenger not delivered or reachable, or not named but delivered or unreachable.
+    let misnamed = (0..snippet_states)
+        .filter(|st| {
+            let named = TERMINAL.contains(st);
+            let delivered = taxi::decode(*st).is_ok_and(|d| d.passenger == d.destination);
+            named != delivered || named != never.contains(st)
+        })
+        .count();
+    c.check("terminal_states", none(misnamed, snippet_states));
+    let chapter_zero = usize::from(TERMINAL.iter().all(|&st| chapter[st] == 0));
+    c.check(
         "terminal_prints_zero",
-        "so their row of $Q$ is never updated and `np.argmax` of a row of zeros prints `0`, in the chapter's run and in all {runs.terminal_zero} of ours.",
-        Check::Count {
-            k: (terminal_zero as u64) * u64::from(never.iter().all(|&st| chapter[st] == 0)),
-            n: runs as u64,
-            at_least: runs as u64,
-            at_most: runs as u64,
-        },
+        all(terminal_zero + chapter_zero, runs + 1),
     );
-    c.add(
+    c.check(
         "pickup_states",
-        "States $s = 1$ to $3$ (taxi on R, passenger on R) have a single optimal action, pickup,",
-        Check::Compare {
-            left: indicator((1..=3).all(|st| optimal[st] == [4])),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
+        all(
+            PICKUP.iter().filter(|&&st| optimal[st] == [pickup]).count(),
+            PICKUP.len(),
+        ),
     );
-    c.add(
-        "first_four_stable",
-        "and every run learns it: the snippet's first four entries are the chapter's in all {runs.first_four} of our runs.",
-        all(first_four, runs),
-    );
-    c.add(
+    c.check("first_four_stable", all(first_four, runs));
+    c.check(
         "tied_states",
-        "In states $s = 4$, $6$ and $7$ two actions are exactly optimal (south and east tie), in $s = 8$ and $9$ one is (south).",
-        Check::Compare {
-            left: indicator(
-                [4, 6, 7].iter().all(|&st| optimal[st] == [0, 2])
-                    && [8, 9].iter().all(|&st| optimal[st] == [0]),
-            ),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
+        all(
+            TIED.iter()
+                .filter(|&&st| optimal[st] == [south, east])
+                .count()
+                + SOUTH_ONLY
+                    .iter()
+                    .filter(|&&st| optimal[st] == [south])
+                    .count(),
+            TIED.len() + SOUTH_ONLY.len(),
+        ),
     );
-    c.add(
+    // "usually": more than half of the runs.
+    c.check(
         "corner_wrong",
-        "These are states with the taxi in corner R and the passenger waiting elsewhere, and after {config.episodes} episodes their entries are usually not optimal at all: in {runs.corner_wrong} of our {runs.corner_wrong:n} runs at least one of the five is not an optimal action.",
         Check::Count {
             k: corner_wrong as u64,
             n: runs as u64,
@@ -981,37 +1009,57 @@ pub fn derive(s: &Section) -> Result<Derived> {
             at_most: runs as u64,
         },
     );
-    c.add(
+    // The four picks the page names: (run's snippet, state, action).
+    let picks = [
+        (&seed0, 4, west),
+        (&seed0, 9, west),
+        (&chapter, 6, north),
+        (&chapter, 7, north),
+    ];
+    c.check(
+        "seed0_and_chapter_picks",
+        all(
+            picks.iter().filter(|(f, st, a)| f[*st] == *a).count(),
+            picks.len(),
+        ),
+    );
+    c.check(
         "seed0_and_chapter_wrong",
-        "On seed 0 the faithful loop picks west (`3`) in states $s = 4$ and $9$, the chapter's run north (`1`) in $s = 6$ and $7$; none of these is optimal.",
+        none(
+            picks
+                .iter()
+                .filter(|(_, st, a)| is_optimal(*st, *a))
+                .count(),
+            picks.len(),
+        ),
+    );
+    c.check(
+        "snippets_differ",
         Check::Compare {
-            left: indicator(
-                seed0[4] == 3
-                    && seed0[9] == 3
-                    && chapter[6] == 1
-                    && chapter[7] == 1
-                    && !is_optimal(4, 3)
-                    && !is_optimal(9, 3)
-                    && !is_optimal(6, 1)
-                    && !is_optimal(7, 1),
-            ),
-            rel: Rel::Equal,
+            left: distinct as f64,
+            rel: Rel::Greater,
             right: 1.0,
         },
     );
-    c.add(
+    c.check(
         "snippets_vary",
-        "They change from run to run: our {runs.distinct_snippets:n} runs print {runs.distinct_snippets} different snippets, and just {runs.chapter_snippet} of them prints the chapter's snippet exactly.",
-        Check::Count { k: chapter_matches as u64, n: runs as u64, at_least: 1, at_most: 1 },
+        Check::Count {
+            k: chapter_matches as u64,
+            n: runs as u64,
+            at_least: 1,
+            at_most: 1,
+        },
     );
-    c.add(
+    c.check(
         "bellman",
-        "Value iteration stops after {exact.sweeps} sweeps, and the computed $Q^*$ satisfies the Bellman optimality equation to within $10^{{{check.bellman_tolerance_log10}}}$ in every state;",
-        Check::Exact { value: residual, reference: 0.0, tol: BELLMAN_TOLERANCE },
+        Check::Exact {
+            value: residual,
+            reference: 0.0,
+            tol: BELLMAN_TOLERANCE,
+        },
     );
-    c.add(
+    c.check(
         "reachable",
-        "\"Optimal\" in the results table counts a reachable state ({exact.reachable_states} of the {env.states}: the {env.delivered_states} states with the passenger delivered are never acted in)",
         Check::Compare {
             left: reachable,
             rel: Rel::Equal,

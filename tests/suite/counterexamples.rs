@@ -501,8 +501,188 @@ const S13_5: &[Counterexample] = &[
     },
 ];
 
+/// Sets 13.6.4's exact optimal action set of snippet state `state` to `set`.
+fn set_optimal(s: &mut Section, state: usize, set: &[u64]) {
+    s.scalars.get_mut("exact").expect("the exact results")["first_ten_optimal_actions"][state] =
+        serde_json::json!(set);
+}
+
+/// The 13.6.4 counterexamples (Q-learning on Taxi-v3, the faithful and the corrected loop).
+const S13_6_4: &[Counterexample] = &[
+    // "In all 200 runs ... the mean return of the last 100 episodes is negative": one is 0.5.
+    Counterexample {
+        section: "13.6.4",
+        claim: "last100_negative",
+        perturb: |s| first_seed(s, "corrected", "last_100_mean_return", "0.5"),
+    },
+    // "the optimal policy ... expects only 7.93 ..., just below 8": an optimum of 8.5.
+    Counterexample {
+        section: "13.6.4",
+        claim: "optimum_below_chapter",
+        perturb: |s| set_scalar(s, "exact.optimal_return_from_start_undiscounted", 8.5),
+    },
+    // "followed ε-greedily ... it expects 2.41, far below [8]": 9 instead.
+    Counterexample {
+        section: "13.6.4",
+        claim: "eps_optimum",
+        perturb: |s| set_scalar(s, "exact.epsilon_greedy_optimal_return_undiscounted", 9.0),
+    },
+    // "The faithful loop's last-100 mean ... is below even that": 10 higher in every seed.
+    Counterexample {
+        section: "13.6.4",
+        claim: "faithful_below_eps_optimum",
+        perturb: |s| shift(s, "faithful", "last_100_mean_return", 10.0),
+    },
+    // "and so is the corrected loop's": 20 higher in every seed.
+    Counterexample {
+        section: "13.6.4",
+        claim: "corrected_below_eps_optimum",
+        perturb: |s| shift(s, "corrected", "last_100_mean_return", 20.0),
+    },
+    // "negative in all 200 runs": one greedy policy earning 1.
+    Counterexample {
+        section: "13.6.4",
+        claim: "greedy_negative",
+        perturb: |s| first_seed(s, "faithful", "greedy_return_discounted", "1.0"),
+    },
+    // "Every faithful run has episodes longer than the 200-step limit": one without.
+    Counterexample {
+        section: "13.6.4",
+        claim: "faithful_runs_long",
+        perturb: |s| first_seed(s, "faithful", "episodes_over_200_steps", "0"),
+    },
+    // "the faithful loop takes [more] steps": the two loops' steps exchanged.
+    Counterexample {
+        section: "13.6.4",
+        claim: "faithful_more_steps",
+        perturb: |s| swap(s, "per_seed", "total_steps", "faithful", "corrected"),
+    },
+    // "The faithful loop ends with more optimal greedy actions": the shares exchanged.
+    Counterexample {
+        section: "13.6.4",
+        claim: "faithful_more_optimal",
+        perturb: |s| {
+            swap(
+                s,
+                "per_seed",
+                "agreement_with_optimal",
+                "faithful",
+                "corrected",
+            )
+        },
+    },
+    // "and with a higher mean return over its last 100 episodes": the returns exchanged.
+    Counterexample {
+        section: "13.6.4",
+        claim: "faithful_better_last100",
+        perturb: |s| {
+            swap(
+                s,
+                "per_seed",
+                "last_100_mean_return",
+                "faithful",
+                "corrected",
+            )
+        },
+    },
+    // "s = 0 and s = 5 are ... the ones no episode reaches": state 5 reachable.
+    Counterexample {
+        section: "13.6.4",
+        claim: "terminal_states",
+        perturb: |s| {
+            s.scalars.get_mut("exact").unwrap()["first_ten_never_visited"] = serde_json::json!([0])
+        },
+    },
+    // "`np.argmax` of a row of zeros prints `0` ... in all 200 of ours": one run prints 5 in
+    // state 0.
+    Counterexample {
+        section: "13.6.4",
+        claim: "terminal_prints_zero",
+        perturb: |s| first_seed(s, "faithful", "first_ten", "[5 4 4 4 3 0 2 0 0 3]"),
+    },
+    // "States s = 1 to 3 ... have a single optimal action, pickup": north ties in state 2.
+    Counterexample {
+        section: "13.6.4",
+        claim: "pickup_states",
+        perturb: |s| set_optimal(s, 2, &[1, 4]),
+    },
+    // "the snippet's first four entries are the chapter's in all 200 of our runs": one run
+    // moves north in state 3.
+    Counterexample {
+        section: "13.6.4",
+        claim: "first_four_stable",
+        perturb: |s| first_seed(s, "corrected", "first_ten", "[0 4 4 1 0 0 0 0 0 0]"),
+    },
+    // "in s = 8 and 9 one is (south)": east ties with south in state 8.
+    Counterexample {
+        section: "13.6.4",
+        claim: "tied_states",
+        perturb: |s| set_optimal(s, 8, &[0, 2]),
+    },
+    // "their entries are usually not optimal": every faithful run optimal in all five.
+    Counterexample {
+        section: "13.6.4",
+        claim: "corner_wrong",
+        perturb: |s| {
+            rewrite(s, "per_seed", "faithful", "first_ten", |_, _| {
+                "[0 4 4 4 0 0 0 0 0 0]".into()
+            })
+        },
+    },
+    // "On seed 0 the faithful loop picks west (`3`) in states s = 4 and 9": south in 4.
+    Counterexample {
+        section: "13.6.4",
+        claim: "seed0_and_chapter_picks",
+        perturb: |s| first_seed(s, "faithful", "first_ten", "[0 4 4 4 0 0 2 0 0 3]"),
+    },
+    // "none of these four is optimal": west optimal in state 9 too.
+    Counterexample {
+        section: "13.6.4",
+        claim: "seed0_and_chapter_wrong",
+        perturb: |s| set_optimal(s, 9, &[0, 3]),
+    },
+    // "The snippets change from run to run": every run prints the same one.
+    Counterexample {
+        section: "13.6.4",
+        claim: "snippets_differ",
+        perturb: |s| {
+            for v in ["faithful", "corrected"] {
+                rewrite(s, "per_seed", v, "first_ten", |_, _| {
+                    "[0 4 4 4 3 0 2 0 0 3]".into()
+                })
+            }
+        },
+    },
+    // "just 1 of the 200 is the chapter's snippet exactly": a second run prints it.
+    Counterexample {
+        section: "13.6.4",
+        claim: "snippets_vary",
+        perturb: |s| {
+            rewrite(s, "per_seed", "faithful", "first_ten", |i, x| {
+                if i < 2 {
+                    "[0 4 4 4 2 0 1 1 0 2]".into()
+                } else {
+                    x.into()
+                }
+            })
+        },
+    },
+    // "satisfies the Bellman optimality equation to within 1e-9": a residual of 1e-6.
+    Counterexample {
+        section: "13.6.4",
+        claim: "bellman",
+        perturb: |s| set_scalar(s, "exact.bellman_residual", 1e-6),
+    },
+    // "400 of the 500: as many as have the passenger not yet delivered": 399 reachable.
+    Counterexample {
+        section: "13.6.4",
+        claim: "reachable",
+        perturb: |s| set_scalar(s, "exact.reachable_states", 399.0),
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_5];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_5, S13_6_4];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
