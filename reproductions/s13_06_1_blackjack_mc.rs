@@ -694,6 +694,14 @@ fn stated_basic_strategy(ace: bool, sum: u8, dealer: u8) -> usize {
 /// How many cents per unit bet the page allows "near-optimal" to lose beyond the optimum.
 const NEAR_OPTIMAL_CENTS: f64 = 2.0;
 
+/// The multiple of the optimum's loss that the page says the faithful loop's loss exceeds.
+const LOSS_MULTIPLE: f64 = 3.0;
+
+/// How closely the committed optimum must match a fresh solve of the model: the solve is
+/// exact dynamic programming on an acyclic game, so only floating-point rounding separates
+/// the two.
+const OPTIMUM_TOLERANCE: f64 = 1e-12;
+
 /// The values and claims of the 13.6.1 page, from the committed per-seed table, seed 0's
 /// policies and the summary's exact optimum. The action-value gaps of the decision states are
 /// not among the committed files; they come from the exact model (`reference`, a few
@@ -704,16 +712,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
     use crate::report::values::Value;
     let mut values = s.config_values();
     let opt = s.number("exact.optimal_return_from_deal")?;
+    // The committed optimum must be the model's: a claim (optimum_recomputed) checks it.
     let r = reference()?;
-    if (r.optimal_return - opt).abs() > 1e-12 {
-        return Err(Error::format(
-            "results/13.6.1/summary.json",
-            format!(
-                "the committed optimum {opt} is not the model's {}",
-                r.optimal_return
-            ),
-        ));
-    }
     let env = |name: &str, x: f64| Value::number(name, x, "", "Blackjack-v1 (Gymnasium 1.2.3)", 0);
     // The aliasing, read off the faithful row function: the sums below the table's first row
     // and the sums of 12..=21 whose row they share.
@@ -857,18 +857,6 @@ pub fn derive(s: &Section) -> Result<Derived> {
             low_stick_vs_hit += 1;
         }
     }
-    let example_rows: Vec<usize> = low_hard
-        .iter()
-        .filter(|(o, _)| o.player_sum == example)
-        .map(|&(_, a)| a)
-        .collect();
-    let mut alias_sticks_right = true;
-    if let Some(t) = alias_of(example) {
-        for d in 1..=10 {
-            alias_sticks_right &= summary_action(s, false, t, d)? == 0;
-        }
-    }
-
     // The chapter's rule and the stated basic strategy against the exact tables.
     let mut basic_ok = 0usize;
     for &(o, _) in &decisions {
@@ -994,116 +982,177 @@ pub fn derive(s: &Section) -> Result<Derived> {
         1,
     ));
     values.extend(super::common::power_settings());
+    // Seed 0's policies and the optimum as policy.csv holds them, by (usable ace, sum, card).
+    let optimal0 = policy_rows(policy, "optimal")?;
+    let lookup =
+        |rows: &[(BlackjackObs, usize)]| -> std::collections::BTreeMap<(bool, u8, u8), usize> {
+            rows.iter()
+                .map(|&(o, a)| ((o.usable_ace, o.player_sum, o.dealer_showing), a))
+                .collect()
+        };
+    let (fa_at, op_at) = (lookup(&fa0), lookup(&optimal0));
+    let hard = |m: &std::collections::BTreeMap<(bool, u8, u8), usize>, sum: u8, d: u8| {
+        m.get(&(false, sum, d)).copied()
+    };
+    let cards = 1..=10u8;
+    // Every hard low-sum state whose faithful action is that of the row it is stored in.
+    let low_states: Vec<(u8, u8)> = low_sums
+        .iter()
+        .flat_map(|&sum| cards.clone().map(move |d| (sum, d)))
+        .collect();
+    let follows_alias = low_states
+        .iter()
+        .filter(|&&(sum, d)| {
+            alias_of(sum) == Some(sum + 10)
+                && hard(&fa_at, sum, d).is_some()
+                && hard(&fa_at, sum, d) == hard(&fa_at, sum + 10, d)
+        })
+        .count();
+    let optimum_hits_low = low_states
+        .iter()
+        .filter(|&&(sum, d)| hard(&op_at, sum, d) == Some(1))
+        .count();
+    let example_alias = alias_of(example).unwrap_or(example);
+    let example_sticks = cards
+        .clone()
+        .filter(|&d| {
+            hard(&fa_at, example, d) == Some(0) && hard(&op_at, example_alias, d) == Some(0)
+        })
+        .count();
+    // The chapter's rule (hit below 17) against the optimum, dealer card by dealer card, and
+    // the optimum's hard sticking sums against a weak dealer card.
+    let strong = |d: u8| d == 1 || d >= 7;
+    let rule_where_strong = cards
+        .clone()
+        .filter(|&d| rule_cards.contains(&d) == strong(d))
+        .count();
+    let mut weak_ok = 0usize;
+    let weak: Vec<(u8, u8)> = (first_row_sum..=21)
+        .flat_map(|sum| (2..=6u8).map(move |d| (sum, d)))
+        .collect();
+    for &(sum, d) in &weak {
+        let sticks = sum >= 13 || (sum == 12 && (4..=6).contains(&d));
+        weak_ok += usize::from(summary_action(s, false, sum, d)? == usize::from(!sticks));
+    }
+    let aliased0 = s.number("variants.faithful.seed0.low_sum_updates_aliased")?;
+    values.extend([
+        seed_count(
+            "faithful.seed0_follows_alias",
+            follows_alias,
+            low_states.len(),
+            "states",
+        ),
+        seed_count(
+            "exact.low_hits",
+            optimum_hits_low,
+            low_states.len(),
+            "states",
+        ),
+        Value::number(
+            "threshold.loss_multiple",
+            LOSS_MULTIPLE,
+            "",
+            "the multiple of the optimum's loss the faithful loop's is said to exceed",
+            0,
+        ),
+        Value::number(
+            "check.optimum_tolerance_log10",
+            OPTIMUM_TOLERANCE.log10().round(),
+            "",
+            "agreement asked between the committed optimum and a fresh solve of the model, as a power of ten",
+            0,
+        ),
+    ]);
+
     let mut c = Claims::new(&values);
-    let indicator = |b: bool| if b { 1.0 } else { 0.0 };
-    c.add(
-        "aliasing",
-        "Blackjack-v1 deals sums from {env.min_sum} up, and NumPy reads a negative index from the end of the axis, so the sums {env.min_sum} to {quirk.last_low_sum} are silently stored in, and read from, the rows of {quirk.first_alias} to {env.max_sum}: a hand of {quirk.example_sum} updates and follows the entries of a hand of {quirk.example_alias}.",
-        Check::Compare {
-            left: indicator(
-                low_sums
-                    .iter()
-                    .zip(&aliases)
-                    .all(|(&s, a)| *a == Some(s + 10)),
-            ),
-            rel: Rel::Equal,
-            right: 1.0,
+    let all = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64,
+        at_most: n as u64,
+    };
+    let most = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64 / 2 + 1,
+        at_most: n as u64,
+    };
+    c.check("aliasing", all(follows_alias, low_states.len()));
+    c.check("basic_strategy", all(basic_ok, n_decisions));
+    c.check(
+        "optimum_recomputed",
+        Check::Exact {
+            value: opt,
+            reference: r.optimal_return,
+            tol: OPTIMUM_TOLERANCE,
         },
     );
-    c.add(
-        "basic_strategy",
-        "The result is the textbook basic strategy for this game: with no usable ace, stick on 17 or more always, on 13–16 against a dealer 2–6, and on 12 against 4–6; with a usable ace, hit soft 17 or less, stick on soft 18 unless the dealer shows 9, 10 or an ace (it agrees with the computed optimum in all {exact.decision_states} decision states).",
-        Check::Count {
-            k: basic_ok as u64,
-            n: n_decisions as u64,
-            at_least: n_decisions as u64,
-            at_most: n_decisions as u64,
-        },
-    );
-    c.add(
+    c.check(
         "optimum_loses",
-        "**The optimum is {exact.optimal_return} per hand**: even perfect play loses {exact.optimal_loss_cents} cents per unit bet.",
-        Check::Compare { left: opt, rel: Rel::Less, right: 0.0 },
+        Check::Compare {
+            left: opt,
+            rel: Rel::Less,
+            right: 0.0,
+        },
     );
-    c.add(
+    c.check(
         "corrected_near_optimal",
-        "**The corrected loop is near-optimal**, as the chapter says: its greedy policy's exact expected return is {corrected.expected_return}, {corrected.gap_cents} cents below the optimum, inside the {margin.near_optimal_cents}-cent margin we set for \"near-optimal\", with {corrected.agreement} of the {exact.decision_states} decision states (sums {table.first_sum} to {env.max_sum}) right.",
-        Check::Above { a: co_ret.clone(), reference: opt - NEAR_OPTIMAL_CENTS / 100.0 },
+        Check::Above {
+            a: co_ret.clone(),
+            reference: opt - NEAR_OPTIMAL_CENTS / 100.0,
+        },
     );
-    c.add(
+    c.check(
         "wrong_states_gaps",
-        "On seed 0 it gets {corrected.seed0_wrong} of them wrong, and these lean towards close calls: the exact difference between the two actions' values, $|Q^*(s,\\text{{stick}}) - Q^*(s,\\text{{hit}})|$, has a median of {corrected.seed0_wrong_gap_median} over them, against {exact.gap_median} over all decision states.",
-        Check::Compare { left: wrong_median, rel: Rel::Less, right: all_median },
+        Check::Compare {
+            left: wrong_median,
+            rel: Rel::Less,
+            right: all_median,
+        },
     );
-    c.add(
+    c.check(
         "wrong_states_not_all_close",
-        "But they are not all close calls: the largest of their differences, {corrected.seed0_wrong_gap_max}, is above the median of all decision states.",
-        Check::Compare { left: wrong_max, rel: Rel::Greater, right: all_median },
-    );
-    c.add(
-        "wrong_states_ace",
-        "{corrected.seed0_wrong_ace} of those {corrected.seed0_wrong_ace:n} are hands with a usable ace.",
-        Check::Count {
-            k: wrong_ace as u64,
-            n: wrong_gaps.len() as u64,
-            at_least: wrong_gaps.len() as u64 / 2 + 1,
-            at_most: wrong_gaps.len() as u64,
+        Check::Compare {
+            left: wrong_max,
+            rel: Rel::Greater,
+            right: all_median,
         },
     );
-    c.add(
+    c.check("wrong_states_ace", most(wrong_ace, wrong_gaps.len()));
+    c.check(
         "faithful_loses",
-        "**The faithful loop is not.** Its greedy policy's exact expected return is {faithful.expected_return} per hand, a loss more than three times the optimum's.",
-        Check::Below { a: fa_ret.clone(), reference: 3.0 * opt },
+        Check::Below {
+            a: fa_ret.clone(),
+            reference: LOSS_MULTIPLE * opt,
+        },
     );
-    c.add(
+    c.check(
         "faithful_aliased_updates",
-        "On seed 0, {faithful.seed0_aliased} updates (every visit to a sum below {table.first_sum}) land in other rows ({faithful.low_sum_updates} per run, mean over seeds);",
-        Check::Compare {
-            left: s.number("variants.faithful.seed0.low_sum_updates_aliased")?,
-            rel: Rel::Equal,
-            right: fa_low[0],
-        },
-    );
-    c.add(
-        "faithful_sticks_low",
-        "worse, a hand of {quirk.example_sum} consults the row of {quirk.example_alias}, where sticking is right, and sticks on {quirk.example_sum} against every dealer card; over all hard sums from {env.min_sum} to {quirk.last_low_sum}, where the optimum always hits, it sticks in {faithful.seed0_low_sticks} of the {faithful.seed0_low_sticks:n} states.",
-        Check::Compare {
-            left: indicator(
-                alias_sticks_right
-                    && example_rows.len() == 10
-                    && example_rows.iter().all(|&a| a == 0)
-                    && low_hard
-                        .iter()
-                        .all(|&(o, _)| model_index(o).is_ok_and(|i| r.policy[i] == 1)),
-            ),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
-    );
-    c.add(
-        "faithful_agreement",
-        "The rows {table.first_sum} to {env.max_sum} still agree with the optimum in {faithful.agreement} of the {exact.decision_states} states, {agreement.difference} fewer than the corrected loop's {corrected.agreement} (the same seeds for both),",
-        Check::Greater { a: co_agree.clone(), b: fa_agree.clone(), shift: 0.0, paired: true },
-    );
-    c.add(
-        "faithful_printed",
-        "and on seed 0 the table the chapter prints (rows {table.first_sum} to {env.max_sum}, no ace) is optimal in {faithful.seed0_printed_ok} of its {faithful.seed0_printed_ok:n} entries: it would have *looked* near-optimal while the agent played badly.",
         Check::Count {
-            k: fa_printed_ok as u64,
-            n: printed as u64,
-            at_least: printed as u64 / 2 + 1,
-            at_most: printed as u64,
+            k: aliased0 as u64,
+            n: fa_low[0] as u64,
+            at_least: fa_low[0] as u64,
+            at_most: fa_low[0] as u64,
         },
     );
-    c.add(
-        "chapter_rule",
-        "is right for hard hands only against a strong dealer card (7 to ace); against 2–6 the optimum sticks from 13 (from 12 against 4–6).",
-        Check::Compare {
-            left: indicator(rule_cards == [1, 7, 8, 9, 10] && basic_ok == n_decisions),
-            rel: Rel::Equal,
-            right: 1.0,
+    c.check(
+        "faithful_sticks_low",
+        all(example_sticks, cards.clone().count()),
+    );
+    c.check("optimum_hits_low", all(optimum_hits_low, low_states.len()));
+    c.check(
+        "faithful_agreement",
+        Check::Greater {
+            a: co_agree.clone(),
+            b: fa_agree.clone(),
+            shift: 0.0,
+            paired: true,
         },
     );
+    // "would have looked near-optimal": most of the printed entries optimal.
+    c.check("faithful_printed", most(fa_printed_ok, printed));
+    c.check("chapter_rule", all(rule_where_strong, cards.count()));
+    c.check("weak_dealer_sticks", all(weak_ok, weak.len()));
     let claims = c.finish()?;
     Ok(Derived {
         values,

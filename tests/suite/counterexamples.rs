@@ -681,8 +681,198 @@ const S13_6_4: &[Counterexample] = &[
     },
 ];
 
+/// Sets 13.6.1's `policy` action of `variant` in the state (usable ace, sum, dealer card).
+fn set_policy(s: &mut Section, variant: &str, state: (u8, u8, u8), action: &str) {
+    let t = s.tables.get_mut("policy").expect("the policy table");
+    let col = |c: &str| t.columns.iter().position(|x| x == c).expect("the column");
+    let (v, ace, sum, d, a) = (
+        col("variant"),
+        col("usable_ace"),
+        col("player_sum"),
+        col("dealer_showing"),
+        col("action"),
+    );
+    let (u, p, c) = (
+        state.0.to_string(),
+        state.1.to_string(),
+        state.2.to_string(),
+    );
+    let row = t
+        .rows
+        .iter_mut()
+        .find(|r| r[v] == variant && r[ace] == u && r[sum] == p && r[d] == c)
+        .expect("the state");
+    row[a] = action.to_string();
+}
+
+/// Copies the optimum's actions of `policy` onto `variant`'s rows whose usable-ace flag is
+/// `ace` (both variants list the same states in the same order).
+fn play_optimally(s: &mut Section, variant: &str, ace: &str) {
+    let t = &s.tables["policy"];
+    let col = |c: &str| t.columns.iter().position(|x| x == c).unwrap();
+    let (v, u, a) = (col("variant"), col("usable_ace"), col("action"));
+    let best: Vec<String> = t
+        .rows
+        .iter()
+        .filter(|r| r[v] == "optimal" && r[u] == ace)
+        .map(|r| r[a].clone())
+        .collect();
+    let t = s.tables.get_mut("policy").unwrap();
+    for (row, b) in t
+        .rows
+        .iter_mut()
+        .filter(|r| r[v] == variant && r[u] == ace)
+        .zip(best)
+    {
+        row[a] = b;
+    }
+}
+
+/// Sets the summary's exact optimal action (0 stick, 1 hit) without a usable ace.
+fn set_optimum_no_ace(s: &mut Section, sum: usize, card: usize, action: u64) {
+    s.scalars.get_mut("exact").expect("the exact results")["optimal_policy_no_ace"][sum - 12]
+        [card - 1] = serde_json::json!(action);
+}
+
+/// The 13.6.1 counterexamples (every-visit Monte-Carlo control on Blackjack-v1).
+const S13_6_1: &[Counterexample] = &[
+    // "the faithful loop's action in each of the 80 hard states with sums 4 to 11 is its
+    // action for the sum whose row it shares": a hand of 8 against a 5 that hits while 18
+    // sticks.
+    Counterexample {
+        section: "13.6.1",
+        claim: "aliasing",
+        perturb: |s| set_policy(s, "faithful", (0, 8, 5), "1"),
+    },
+    // "stick on s >= 17 always": an optimum that hits 17 against an ace.
+    Counterexample {
+        section: "13.6.1",
+        claim: "basic_strategy",
+        perturb: |s| set_optimum_no_ace(s, 17, 1, 1),
+    },
+    // "it gives the committed optimum": a committed optimum of -0.05.
+    Counterexample {
+        section: "13.6.1",
+        claim: "optimum_recomputed",
+        perturb: |s| set_scalar(s, "exact.optimal_return_from_deal", -0.05),
+    },
+    // "even perfect play loses": an optimum that wins 0.01 a hand.
+    Counterexample {
+        section: "13.6.1",
+        claim: "optimum_loses",
+        perturb: |s| set_scalar(s, "exact.optimal_return_from_deal", 0.01),
+    },
+    // "inside the 2-cent margin": the corrected loop 3 cents a hand worse in every seed.
+    Counterexample {
+        section: "13.6.1",
+        claim: "corrected_near_optimal",
+        perturb: |s| shift(s, "corrected", "expected_return_exact", -0.03),
+    },
+    // "these lean towards close calls": seed 0 also wrong on every hard 20 and 21, far from
+    // close, which moves the median of its wrong states above that of all.
+    Counterexample {
+        section: "13.6.1",
+        claim: "wrong_states_gaps",
+        perturb: |s| {
+            for sum in [20, 21] {
+                for d in 1..=10 {
+                    set_policy(s, "corrected", (0, sum, d), "1");
+                }
+            }
+        },
+    },
+    // "But some are far from close": seed 0 right everywhere, so none is.
+    Counterexample {
+        section: "13.6.1",
+        claim: "wrong_states_not_all_close",
+        perturb: |s| {
+            play_optimally(s, "corrected", "0");
+            play_optimally(s, "corrected", "1");
+        },
+    },
+    // "Most of them ... are hands with a usable ace": seed 0 right in every ace hand.
+    Counterexample {
+        section: "13.6.1",
+        claim: "wrong_states_ace",
+        perturb: |s| play_optimally(s, "corrected", "1"),
+    },
+    // "a loss more than 3 times the optimum's": the faithful loop 5 cents a hand better.
+    Counterexample {
+        section: "13.6.1",
+        claim: "faithful_loses",
+        perturb: |s| shift(s, "faithful", "expected_return_exact", 0.05),
+    },
+    // "(every visit to a sum below 12) land in other rows": only 21,000 of seed 0's do.
+    Counterexample {
+        section: "13.6.1",
+        claim: "faithful_aliased_updates",
+        perturb: |s| {
+            set_scalar(
+                s,
+                "variants.faithful.seed0.low_sum_updates_aliased",
+                21000.0,
+            )
+        },
+    },
+    // "sticks on 8 against every dealer card": it hits 8 against a 10.
+    Counterexample {
+        section: "13.6.1",
+        claim: "faithful_sticks_low",
+        perturb: |s| set_policy(s, "faithful", (0, 8, 10), "1"),
+    },
+    // "where the optimum hits in all 80 of 80 states": it sticks on 11 against a 6.
+    Counterexample {
+        section: "13.6.1",
+        claim: "optimum_hits_low",
+        perturb: |s| set_policy(s, "optimal", (0, 11, 6), "0"),
+    },
+    // "fewer than the corrected loop's": the two loops' agreements exchanged.
+    Counterexample {
+        section: "13.6.1",
+        claim: "faithful_agreement",
+        perturb: |s| swap(s, "per_seed", "agreement_of_200", "faithful", "corrected"),
+    },
+    // "optimal in 90 of its 100 entries, most of them": every printed entry flipped.
+    Counterexample {
+        section: "13.6.1",
+        claim: "faithful_printed",
+        perturb: |s| {
+            for sum in 12..=21 {
+                for d in 1..=10 {
+                    let t = &s.tables["policy"];
+                    let row = t
+                        .rows
+                        .iter()
+                        .find(|r| {
+                            r[0] == "faithful"
+                                && r[1] == "0"
+                                && r[2] == sum.to_string()
+                                && r[3] == d.to_string()
+                        })
+                        .unwrap();
+                    let flipped = if row[4] == "0" { "1" } else { "0" };
+                    set_policy(s, "faithful", (0, sum, d), flipped);
+                }
+            }
+        },
+    },
+    // "is right for hard hands only against a strong dealer card, d >= 7 or an ace": an
+    // optimum that sticks on 16 against a 7.
+    Counterexample {
+        section: "13.6.1",
+        claim: "chapter_rule",
+        perturb: |s| set_optimum_no_ace(s, 16, 7, 0),
+    },
+    // "against 2 <= d <= 6 the optimum sticks from s = 13": it hits 13 against a 2.
+    Counterexample {
+        section: "13.6.1",
+        claim: "weak_dealer_sticks",
+        perturb: |s| set_optimum_no_ace(s, 13, 2, 1),
+    },
+];
+
 /// Every counterexample, of every migrated section.
-const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_5, S13_6_4];
+const ALL: &[&[Counterexample]] = &[S13_9_2, S13_9_3, S13_6_3, S13_5, S13_6_4, S13_6_1];
 
 fn all() -> Vec<&'static Counterexample> {
     ALL.iter().flat_map(|s| s.iter()).collect()
