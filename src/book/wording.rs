@@ -108,20 +108,6 @@ pub const EQUIVALENCES: &[&[&str]] = &[
 /// once an entry is no longer refused, so that the entry is removed. The comment above each
 /// group says the word and what its check lacks.
 pub const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
-    // 13.5: "keeps all four" beside an exact comparison of the trace.
-    ("13.5", "trace_identical"),
-    // 13.6.1: "every visit", "no ace", "against every dealer card", "over all decision states",
-    // "not all close calls", each checked by one comparison or a count between bounds.
-    ("13.6.1", "faithful_aliased_updates"),
-    ("13.6.1", "faithful_printed"),
-    ("13.6.1", "faithful_sticks_low"),
-    ("13.6.1", "wrong_states_gaps"),
-    ("13.6.1", "wrong_states_not_all_close"),
-    // 13.6.4: "in every state" (an exact maximum), "never acted in", "none of these".
-    ("13.6.4", "bellman"),
-    ("13.6.4", "reachable"),
-    ("13.6.4", "seed0_and_chapter_wrong"),
-    ("13.6.4", "terminal_states"),
     // 13.7.2: "never reach", "first to reach", checked by an order test over seeds.
     ("13.7.2", "double_reaches_500"),
     ("13.7.2", "dueling_first_500"),
