@@ -428,35 +428,15 @@ pub const MANY_FALLS: f64 = 100.0;
 /// optimum. The claims are checks only: their sentences are the page's
 /// (`book/src/13.9.2.md`), each `{{#claim 13.9.2 <name>}}…{{/claim}}` naming the check it needs.
 fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
-    use super::common::{exact, seed_count, seed_mean};
+    use super::common::{seed_count, seed_mean};
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
     use Learner::{Shielded, Unshielded};
 
     let cfg = &d.config;
     let mut values = d.section.config_values();
-    let gym = "CliffWalking-v1 (Gymnasium 1.2.3)";
     let v_opt = d.exact.optimal_return_from_start;
-    values.extend([
-        Value::number("env.step_cost", 1.0, "reward", gym, 0),
-        Value::number("env.cliff_cost", 100.0, "reward", gym, 0),
-        Value::number("init.q", 0.0, "", "initial value of every table entry", 0),
-        Value::number(
-            "figure.smoothing",
-            10.0,
-            "episodes",
-            "moving-average window of the figures",
-            0,
-        ),
-        Value::number(
-            "falls.many",
-            MANY_FALLS,
-            "falls",
-            "threshold of the sentence",
-            0,
-        ),
-        exact("exact.optimal_return", v_opt, "return", 0),
-    ]);
+    values.extend(constants(v_opt));
     let falls = |l| d.column(l, |r| r.falls_in_training);
     let ret = |l| d.column(l, |r| r.mean_training_return);
     let (p_falls, p_ret, s_ret) = (falls(Unshielded), ret(Unshielded), ret(Shielded));
@@ -518,50 +498,7 @@ fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
             "seeds",
         ),
     ]);
-    // The rest of the page's results table (one row per learner, the other cells above).
-    let (no_fall_plain, _) = d.count(Unshielded, |r| r.falls_in_training == 0.0);
-    values.extend([
-        // Falls are counts, not success flags: seeds that all fell 0 or 1 times must not get a
-        // flag's interval.
-        super::common::seed_mean_as(
-            "shielded.falls",
-            &falls(Shielded),
-            stats::interval::Shape::PointMass,
-            "falls",
-            1,
-        ),
-        seed_count("unshielded.no_fall_seeds", no_fall_plain, n, "seeds"),
-    ]);
-    for (l, name) in [(Unshielded, "unshielded"), (Shielded, "shielded")] {
-        let (goal_dep, n_l) = d.count(l, |r| r.greedy_reaches_goal_deployed);
-        let (goal_rem, _) = d.count(l, |r| r.greedy_reaches_goal_removed);
-        values.extend([
-            seed_mean(
-                &format!("{name}.greedy_deployed"),
-                &d.column(l, |r| r.greedy_return_deployed),
-                "return",
-                1,
-            ),
-            seed_count(
-                &format!("{name}.goal_deployed_seeds"),
-                goal_dep,
-                n_l,
-                "seeds",
-            ),
-            seed_mean(
-                &format!("{name}.greedy_removed"),
-                &d.column(l, |r| r.greedy_return_removed),
-                "return",
-                1,
-            ),
-            seed_count(
-                &format!("{name}.goal_removed_seeds"),
-                goal_rem,
-                n_l,
-                "seeds",
-            ),
-        ]);
-    }
+    values.extend(table_values(d));
     let all = |k: usize, n: usize| Check::Count {
         k: k as u64,
         n: n as u64,
@@ -609,4 +546,81 @@ fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
         claims,
         figures: Vec::new(),
     })
+}
+
+/// The cells of the page's results table that no sentence quotes: one row per learner.
+fn table_values(d: &Data<'_, Safety>) -> Vec<crate::report::values::Value> {
+    use super::common::{seed_count, seed_mean};
+    use Learner::{Shielded, Unshielded};
+    let falls = |l| d.column(l, |r| r.falls_in_training);
+    let (no_fall_plain, n) = d.count(Unshielded, |r| r.falls_in_training == 0.0);
+    let mut values = vec![
+        // Falls are counts, not success flags: seeds that all fell 0 or 1 times must not get a
+        // flag's interval.
+        super::common::seed_mean_as(
+            "shielded.falls",
+            &falls(Shielded),
+            stats::interval::Shape::PointMass,
+            "falls",
+            1,
+        ),
+        seed_count("unshielded.no_fall_seeds", no_fall_plain, n, "seeds"),
+    ];
+    for (l, name) in [(Unshielded, "unshielded"), (Shielded, "shielded")] {
+        let (goal_dep, n_l) = d.count(l, |r| r.greedy_reaches_goal_deployed);
+        let (goal_rem, _) = d.count(l, |r| r.greedy_reaches_goal_removed);
+        values.extend([
+            seed_mean(
+                &format!("{name}.greedy_deployed"),
+                &d.column(l, |r| r.greedy_return_deployed),
+                "return",
+                1,
+            ),
+            seed_count(
+                &format!("{name}.goal_deployed_seeds"),
+                goal_dep,
+                n_l,
+                "seeds",
+            ),
+            seed_mean(
+                &format!("{name}.greedy_removed"),
+                &d.column(l, |r| r.greedy_return_removed),
+                "return",
+                1,
+            ),
+            seed_count(
+                &format!("{name}.goal_removed_seeds"),
+                goal_rem,
+                n_l,
+                "seeds",
+            ),
+        ]);
+    }
+    values
+}
+
+/// The environment's constants and the exact optimum the page quotes.
+fn constants(v_opt: f64) -> Vec<crate::report::values::Value> {
+    use crate::report::values::Value;
+    let gym = "CliffWalking-v1 (Gymnasium 1.2.3)";
+    vec![
+        Value::number("env.step_cost", 1.0, "reward", gym, 0),
+        Value::number("env.cliff_cost", 100.0, "reward", gym, 0),
+        Value::number("init.q", 0.0, "", "initial value of every table entry", 0),
+        Value::number(
+            "figure.smoothing",
+            10.0,
+            "episodes",
+            "moving-average window of the figures",
+            0,
+        ),
+        Value::number(
+            "falls.many",
+            MANY_FALLS,
+            "falls",
+            "threshold of the sentence",
+            0,
+        ),
+        super::common::exact("exact.optimal_return", v_opt, "return", 0),
+    ]
 }
