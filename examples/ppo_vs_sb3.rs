@@ -1,6 +1,6 @@
 //! Prints the comparison of our 13.8.2 PPO runs with stable-baselines3's own runs, the tables
 //! the 13.8.2-ppo page renders at build time from the committed results
-//! ([`rlbook::pages::ppo_sb3`]): evaluation rewards and final ep_rew_mean. Writes nothing.
+//! ([`rlbook::reproductions::ppo_sb3_page`]): evaluation rewards and final ep_rew_mean. Writes nothing.
 //!
 //!     cargo run --release --example ppo_vs_sb3
 
