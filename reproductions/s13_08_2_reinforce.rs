@@ -576,19 +576,6 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     Ok(report)
 }
 
-/// `{<variant>.seed0.<what>}, …, {… seed(n-2) …} and {… seed(n-1) …}`: a template listing every
-/// seed's value, for any number of seeds.
-fn seed_list(variant: &str, what: &str, n: usize) -> String {
-    let fields: Vec<String> = (0..n)
-        .map(|i| format!("{{{variant}.seed{i}.{what}}}"))
-        .collect();
-    match fields.split_last() {
-        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
-        Some((last, _)) => last.clone(),
-        None => String::new(),
-    }
-}
-
 /// The values and claims of the 13.8.2 REINFORCE page, from every update of every run
 /// (progress.csv, losses.csv), the per-seed summaries and the chapter's printed rows.
 pub fn derive(s: &Section) -> Result<Derived> {
@@ -990,12 +977,6 @@ pub fn derive(s: &Section) -> Result<Derived> {
         paired: true,
     };
     let wins = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x > y).count();
-    let all = |k: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64,
-        at_most: n as u64,
-    };
     let f_ent_late = per_seed_window(&entropy["faithful"], 2800, 3000);
     let f_ent_early = per_seed_window(&entropy["faithful"], 0, 100);
     let counts = [
@@ -1054,108 +1035,146 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "1 / 2^n: the smallest one-sided p of an exact sign-flip test over n seeds",
         3,
     ));
+    // "never exceeds a thousandth in any update": the broadcast factor of every update of
+    // every faithful run against a bound of 1e-3, a round bound fixed before reading the data
+    // (the advantages it sums are of order 100, an RMS critic error, so a sum below 1e-3 is
+    // cancellation, not small advantages).
+    let adv_bound = 1e-3;
+    let f_adv = losses.filter("variant", "faithful")?.f64s("adv_sum")?;
+    let adv_over = f_adv.iter().filter(|x| x.abs() >= adv_bound).count();
+    values.push(Value::number(
+        "faithful.adv_sum_bound",
+        adv_bound,
+        "",
+        "a round bound on |Σ Â|, fixed before reading the data",
+        3,
+    ));
+    values.push(
+        Value::count(
+            "faithful.adv_sum_over_bound",
+            adv_over as u64,
+            "updates",
+            "count over every update of every faithful seed",
+        )
+        .with_n(f_adv.len()),
+    );
     let mut c = Claims::new(&values);
-    c.add(
+    // Holm's first step multiplies the smallest p by the number of comparisons.
+    c.check(
         "seeds_can_decide",
-        "With {config.seeds} seeds per variant an exact paired test can reach a one-sided p of {min_paired_p}, small enough to survive Holm's adjustment over this page's comparisons; each comparison between variants below is such a test, on the same seeds for every variant, with the number of seeds that agree beside it.",
-        // Holm's first step multiplies the smallest p by the number of comparisons.
-        Check::Compare { left: 0.5f64.powi(n as i32) * counts.len() as f64, rel: Rel::Less, right: crate::report::claims::ALPHA },
+        Check::Compare {
+            left: 0.5f64.powi(n as i32) * counts.len() as f64,
+            rel: Rel::Less,
+            right: crate::report::claims::ALPHA,
+        },
     );
-    // The two sentences state where the observed gaps fall against what ten seeds detect; which
-    // side they fall on depends on the draw of seeds, so the sentence follows the data.
-    if cf_gap >= cf_mdd {
-        c.add(
-            "corrected_gap_below_mdd",
-            "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is at least the first: a gap of that size is one that ten seeds find at least four times in five.",
-            Check::Compare { left: cf_gap, rel: Rel::AtLeast, right: cf_mdd },
-        );
-    } else {
-        c.add(
-            "corrected_gap_below_mdd",
-            "The observed gap between `corrected` and `faithful`, {corrected_vs_faithful.eval_gap}, is below the first: ten seeds find a gap of that size less often than four times in five.",
-            Check::Compare { left: cf_gap, rel: Rel::Less, right: cf_mdd },
-        );
-    }
-    c.add(
+    // Where the observed gaps fall against what ten seeds detect depends on the draw of seeds:
+    // the page writes a sentence for either side.
+    c.either(
+        "corrected_gap_below_mdd",
+        Check::Compare {
+            left: cf_gap,
+            rel: Rel::Less,
+            right: cf_mdd,
+        },
+    );
+    c.check(
         "bootstrapped_gap_below_mdd",
-        "The gap between `bootstrapped` and `corrected`, {bootstrapped_vs_corrected.eval_gap}, is below the second; at that gap and spread a new set of ten seeds would establish it with probability about {power.bootstrapped_vs_corrected.eval.at_gap}, and the gap between `corrected` and `faithful` with probability about {power.corrected_vs_faithful.eval.at_gap}.",
-        Check::Compare { left: bc_gap, rel: Rel::Less, right: bc_mdd },
+        Check::Compare {
+            left: bc_gap,
+            rel: Rel::Less,
+            right: bc_mdd,
+        },
     );
-    c.add(
+    // A majority of the printed rows: "fails the way the chapter's did".
+    c.check(
         "faithful_like_chapter",
-        "**The faithful loop fails the way the chapter's did.** Its reward stays where the chapter's stayed: the chapter's printed reward lies inside the range of our seeds in {chapter.reward_rows_inside} of its {chapter.reward_rows_inside:n} rows, and over the last {window.tail} updates ours averages {faithful.tail_reward} per episode.",
-        Check::Count { k: rew_inside as u64, n: rows as u64, at_least: rows as u64 / 2 + 1, at_most: rows as u64 },
+        Check::Count {
+            k: rew_inside as u64,
+            n: rows as u64,
+            at_least: rows as u64 / 2 + 1,
+            at_most: rows as u64,
+        },
     );
-    c.add(
+    c.check(
         "faithful_entropy_path",
-        "Its entropy climbs along the chapter's path, in {faithful.entropy_rising_seeds} of {faithful.entropy_rising_seeds:n} seeds: {faithful.entropy_at_100} against the chapter's {chapter.entropy_at_100} at update 100, {faithful.entropy_at_300} against {chapter.entropy_at_300} at 300, {faithful.entropy_at_1000} against {chapter.entropy_at_1000} at 1,000 and {faithful.entropy_at_2900} against {chapter.entropy_at_2900} at 2,900 (means over seeds).",
-        all(wins(&f_ent_late, &f_ent_early)),
+        Check::all(wins(&f_ent_late, &f_ent_early), n),
     );
-    c.add(
+    c.check(
         "faithful_faster_than_chapter",
-        "Ours climbs somewhat faster than the chapter's single run: the chapter's entropy lies below all of our seeds in {chapter.entropy_rows_below} of its {chapter.entropy_rows_below:n} printed rows, while its reward lies inside our seeds' range in {chapter.reward_rows_inside} of them.",
-        Check::Count { k: ent_below as u64, n: rows as u64, at_least: rows as u64 / 2 + 1, at_most: rows as u64 },
+        Check::Count {
+            k: ent_below as u64,
+            n: rows as u64,
+            at_least: rows as u64 / 2 + 1,
+            at_most: rows as u64,
+        },
     );
-    c.add(
-        "faithful_adv_sum_tiny",
-        "The recorded broadcast factor $\\sum_j \\hat A_j$ never exceeds {faithful.max_abs_adv_sum} in absolute value in any update of any faithful run,",
-        Check::Compare { left: s.number("variants.faithful.max_abs_adv_sum")?, rel: Rel::Less, right: 1e-3 },
-    );
-    c.add(
+    c.check("faithful_adv_sum_tiny", Check::none(adv_over, f_adv.len()));
+    c.check(
         "faithful_actor_loss_is_entropy",
-        "and the actor loss over the last {window.tail} updates, {faithful.tail_actor_loss:estimate}, is the entropy term $-\\beta\\overline H$ ({faithful.minus_beta_h}) to within a hundredth.",
-        Check::Exact { value: stats::mean(&f_tail_actor), reference: stats::mean(&beta_h), tol: 0.01 },
+        Check::Exact {
+            value: stats::mean(&f_tail_actor),
+            reference: stats::mean(&beta_h),
+            tol: 0.01,
+        },
     );
-    c.add(
-        "returns_fixed_entropy_faster",
-        "`returns-fixed` has the same flat reward ({returns_fixed.tail_reward} over its last {window.tail} updates), and its entropy rises faster: {returns_fixed.entropy_200_299} averaged over updates 200–299, against faithful's {faithful.entropy_200_299} over the same updates, higher in {returns_fixed.entropy_above_seeds} of {returns_fixed.entropy_above_seeds:n} seeds.",
-        paired(&rf_ent, &f_ent_200),
-    );
-    c.add(
-        "corrected_entropy_falls",
-        "The entropy falls instead of rising in {corrected.entropy_falling_seeds} of {corrected.entropy_falling_seeds:n} seeds, from {corrected.first_entropy} over the first {window.tail} updates to {corrected.tail_entropy} over the last {window.tail},",
-        paired(&c_first, &c_last),
-    );
-    c.add(
+    c.check("returns_fixed_entropy_faster", paired(&rf_ent, &f_ent_200));
+    c.check("corrected_entropy_falls", paired(&c_first, &c_last));
+    // "below the lowest faithful seed" in some seeds: at least one.
+    c.check(
         "corrected_mixed_seeds",
-        &format!("but the rewards do not follow in every seed: over the last {{window.tail}} updates the seeds collect {} per 300-step episode, {{corrected.seeds_below_faithful}} of them below every faithful seed; the mean is {{corrected.tail_reward}}.", seed_list("corrected", "tail_reward", n)),
-        Check::Count { k: below_faithful as u64, n: n as u64, at_least: 1, at_most: n as u64 },
+        Check::Count {
+            k: below_faithful as u64,
+            n: n as u64,
+            at_least: 1,
+            at_most: n as u64,
+        },
     );
-    c.add(
-        "corrected_eval_better",
-        "On the standard {env.limit}-step task the deterministic policy earns {corrected.eval} against faithful's {faithful.eval}, better in {corrected.eval_above_faithful_seeds} of {corrected.eval_above_faithful_seeds:n} seeds (per seed {corrected.eval_min} to {corrected.eval_max}; paired by seed, one-sided p = {corrected.eval_vs_faithful_p}): better, but far from a swing-up.",
-        paired(&c_eval, &f_eval),
-    );
-    c.add(
+    c.check("corrected_eval_better", paired(&c_eval, &f_eval));
+    // An RMS error above 100 in return units: the scale of the returns' spread between
+    // seeds, the chapter's "far from a swing-up" of several hundred.
+    c.check(
         "corrected_critic_slow",
-        "The critic is the bottleneck we can see: over updates 1,000–1,099 its mean squared error is still {corrected.critic_mse_1000:estimate} (an RMS error of {corrected.critic_rmse_1000} in return units), so the baseline removes little of the variance of $G_t$.",
-        Check::Compare { left: stats::mean(&c_critic_1000).sqrt(), rel: Rel::Greater, right: 100.0 },
+        Check::Compare {
+            left: stats::mean(&c_critic_1000).sqrt(),
+            rel: Rel::Greater,
+            right: 100.0,
+        },
     );
-    c.add(
+    c.check(
         "bootstrapped_eval",
-        "**Bootstrapping the cut helps in most seeds, but ten seeds do not establish it.** With everything else as in `corrected`, the deterministic policy earns {bootstrapped.eval} per {env.limit}-step episode against `corrected`'s {corrected.eval}, better in {bootstrapped.eval_above_corrected_seeds} of {bootstrapped.eval_above_corrected_seeds:n} seeds (per seed {bootstrapped.eval_min} to {bootstrapped.eval_max}; paired one-sided p = {bootstrapped.eval_vs_corrected_p}),",
-        Check::Compare { left: crate::stats::onesided::paired_greater(&b_eval, &c_eval).p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+        Check::Compare {
+            left: crate::stats::onesided::paired_greater(&b_eval, &c_eval).p,
+            rel: Rel::AtLeast,
+            right: crate::report::claims::ALPHA,
+        },
     );
-    c.add(
+    c.check(
         "bootstrapped_tail_reward",
-        "and the stochastic policy's reward over the last {window.tail} updates is {bootstrapped.tail_reward} per 300-step episode against `corrected`'s {corrected.tail_reward}, higher in {bootstrapped.tail_above_corrected_seeds} of {bootstrapped.tail_above_corrected_seeds:n} seeds (p = {bootstrapped.tail_vs_corrected_p}, not established either);",
-        Check::Compare { left: crate::stats::onesided::paired_greater(&b_tail, &c_tail_reward).p, rel: Rel::AtLeast, right: crate::report::claims::ALPHA },
+        Check::Compare {
+            left: crate::stats::onesided::paired_greater(&b_tail, &c_tail_reward).p,
+            rel: Rel::AtLeast,
+            right: crate::report::claims::ALPHA,
+        },
     );
-    c.add(
+    c.check(
         "bootstrapped_threshold",
-        "{bootstrapped.seeds_above_threshold} of {bootstrapped.seeds_above_threshold:n} seeds end above {threshold}.",
-        Check::Count { k: b_pass as u64, n: n as u64, at_least: 1, at_most: n as u64 },
+        Check::Count {
+            k: b_pass as u64,
+            n: n as u64,
+            at_least: 1,
+            at_most: n as u64,
+        },
     );
-    c.add(
+    c.check(
         "bootstrapped_unstable",
-        "It is unstable: the smoothed mean reward falls back by {bootstrapped.late_drop} late in training, bottoming out at update {bootstrapped.late_drop_at}, before it recovers.",
-        Check::Compare { left: drop, rel: Rel::Greater, right: 300.0 },
+        Check::Compare {
+            left: drop,
+            rel: Rel::Greater,
+            right: 300.0,
+        },
     );
-    c.add(
-        "bootstrapped_critic_better",
-        "With bootstrapped targets the critic's squared error after update 500 averages {bootstrapped.critic_after_500:estimate}, below `corrected`'s {corrected.critic_after_500:estimate} in {bootstrapped.critic_below_corrected_seeds} of {bootstrapped.critic_below_corrected_seeds:n} seeds, so the baseline removes a larger part of the variance.",
-        paired(&c_crit, &b_crit),
-    );
+    c.check("bootstrapped_critic_better", paired(&c_crit, &b_crit));
     let claims = c.finish()?;
     Ok(Derived {
         values,

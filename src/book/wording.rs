@@ -113,14 +113,6 @@ pub const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
     ("13.7.2", "dueling_first_500"),
     // 13.8.2 (PPO): "each" beside an exact count of steps.
     ("13.8.2-ppo", "same_minibatch_steps"),
-    // 13.8.2 (REINFORCE): "rising", "flat" (paired orders, not trends), "every", "all",
-    // "each", "never" (comparisons and counts between bounds).
-    ("13.8.2-reinforce", "corrected_entropy_falls"),
-    ("13.8.2-reinforce", "corrected_mixed_seeds"),
-    ("13.8.2-reinforce", "faithful_adv_sum_tiny"),
-    ("13.8.2-reinforce", "faithful_faster_than_chapter"),
-    ("13.8.2-reinforce", "returns_fixed_entropy_faster"),
-    ("13.8.2-reinforce", "seeds_can_decide"),
     // 13.8.3: "never reaches" in a count of most seeds.
     ("13.8.3", "corrected_mostly_fails"),
 ];

@@ -1641,9 +1641,245 @@ const S13_6_1: &[Counterexample] = &[
     },
 ];
 
+/// Rewrites column `col` of 13.8.2 REINFORCE's per-update table `table` (`progress` or
+/// `losses`) in the rows of `variant`: `f` gets the row's seed, its update and the cell.
+fn pg_rewrite(
+    s: &mut Section,
+    table: &str,
+    variant: &str,
+    col: &str,
+    f: impl Fn(f64, f64, f64) -> f64,
+) {
+    edit_rows(s, table, "variant", variant, |c, _, r| {
+        let x = f(cell(c, r, "seed"), cell(c, r, "update"), cell(c, r, col));
+        set(c, r, col, x)
+    });
+}
+
+/// Rewrites the deterministic evaluation return of every seed of 13.8.2 REINFORCE's
+/// `variant` in the summary: `f` gets the seed's index and its return.
+fn pg_eval(s: &mut Section, variant: &str, f: impl Fn(usize, f64) -> f64) {
+    let a = s.scalars.get_mut("variants").expect("the variants")[variant]["eval_return_per_seed"]
+        .as_array_mut()
+        .expect("the returns");
+    for (i, x) in a.iter_mut().enumerate() {
+        *x = serde_json::json!(f(i, x.as_f64().expect("a return")));
+    }
+}
+
+/// The 13.8.2 REINFORCE counterexamples (REINFORCE with a baseline on Pendulum-v1).
+const S13_8_2_REINFORCE: &[Counterexample] = &[
+    // "With 10 seeds ... can reach a one-sided p ... small enough to survive Holm's
+    // adjustment": five seeds, whose smallest p (1/32) times the page's comparisons does not.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "seeds_can_decide",
+        perturb: |s| {
+            for t in ["progress", "losses"] {
+                let t = s.tables.get_mut(t).expect("the table");
+                let j = t.columns.iter().position(|c| c == "seed").expect("seed");
+                t.rows.retain(|r| r[j].parse::<f64>().unwrap() < 5.0);
+            }
+            for v in ["faithful", "returns-fixed", "corrected", "bootstrapped"] {
+                let a = s.scalars.get_mut("variants").unwrap()[v]["eval_return_per_seed"]
+                    .as_array_mut()
+                    .unwrap();
+                a.truncate(5);
+            }
+        },
+    },
+    // "The observed gap ... is below the first": corrected 100 higher in every seed, a gap of
+    // 254 with the same spread of differences, above the detectable 215.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_gap_below_mdd",
+        perturb: |s| pg_eval(s, "corrected", |_, x| x + 100.0),
+    },
+    // "The gap between `bootstrapped` and `corrected` ... is below the second": bootstrapped
+    // 300 higher in every seed, a gap of 547 above the detectable 451.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_gap_below_mdd",
+        perturb: |s| pg_eval(s, "bootstrapped", |_, x| x + 300.0),
+    },
+    // "the chapter's printed reward lies inside the range of our seeds in 24 of its 30 rows":
+    // every faithful reward 1,000 higher, above every printed row.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_like_chapter",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "faithful", "avg_reward", |_, _, x| {
+                x + 1000.0
+            })
+        },
+    },
+    // "higher at the end than at the start in 10 of 10 seeds": seed 0's entropy at 0 over its
+    // last 200 updates.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_entropy_path",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "faithful", "avg_entropy", |seed, u, x| {
+                if seed == 0.0 && u >= 2800.0 { 0.0 } else { x }
+            })
+        },
+    },
+    // "the chapter's entropy lies below our lowest seed in 27 of its 30 printed rows": every
+    // faithful entropy 5 nats lower.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_faster_than_chapter",
+        perturb: |s| pg_rewrite(s, "progress", "faithful", "avg_entropy", |_, _, x| x - 5.0),
+    },
+    // "never reaches 0.001 in absolute value in any of the updates": one update at 0.01.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_adv_sum_tiny",
+        perturb: |s| {
+            pg_rewrite(s, "losses", "faithful", "adv_sum", |seed, u, x| {
+                if seed == 3.0 && u == 1500.0 { 0.01 } else { x }
+            })
+        },
+    },
+    // "the actor loss ... is the entropy term to within a hundredth": the loss 0.05 higher.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_actor_loss_is_entropy",
+        perturb: |s| pg_rewrite(s, "losses", "faithful", "actor_loss", |_, _, x| x + 0.05),
+    },
+    // "its entropy rises faster ... higher in 10 of 10 seeds": returns-fixed's entropy 1 nat
+    // lower, below faithful's.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "returns_fixed_entropy_faster",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "returns-fixed", "avg_entropy", |_, _, x| {
+                x - 1.0
+            })
+        },
+    },
+    // "The entropy goes down ... from 0.98 over the first 100 updates to -0.66 over the last
+    // 100": the last 100 updates 5 nats higher.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_entropy_falls",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "corrected", "avg_entropy", |_, u, x| {
+                if u >= 2900.0 { x + 5.0 } else { x }
+            })
+        },
+    },
+    // "7 of them below the lowest faithful seed": every corrected reward 2,000 higher.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_mixed_seeds",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "corrected", "avg_reward", |_, _, x| {
+                x + 2000.0
+            })
+        },
+    },
+    // "the deterministic policy earns ... against faithful's ...: better": the two exchanged.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_eval_better",
+        perturb: |s| {
+            let get = |s: &Section, v: &str| -> Vec<f64> {
+                s.scalars["variants"][v]["eval_return_per_seed"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect()
+            };
+            let (f, c) = (get(s, "faithful"), get(s, "corrected"));
+            pg_eval(s, "faithful", |i, _| c[i]);
+            pg_eval(s, "corrected", |i, _| f[i]);
+        },
+    },
+    // "an RMS error of 164 in return units, so the baseline removes little": a squared error
+    // of 100 over updates 1,000-1,099, an RMS error of 10.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_critic_slow",
+        perturb: |s| {
+            pg_rewrite(s, "losses", "corrected", "critic_loss", |_, u, x| {
+                if (1000.0..1100.0).contains(&u) {
+                    100.0
+                } else {
+                    x
+                }
+            })
+        },
+    },
+    // "ten seeds do not establish it": bootstrapped 500 higher in every seed, which they do.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_eval",
+        perturb: |s| pg_eval(s, "bootstrapped", |_, x| x + 500.0),
+    },
+    // "higher in 7 of 10 seeds (... not established either)": bootstrapped's reward 2,000
+    // higher in every update, which ten seeds establish.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_tail_reward",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "bootstrapped", "avg_reward", |_, _, x| {
+                x + 2000.0
+            })
+        },
+    },
+    // "2 of 10 seeds end above -1,000": every bootstrapped reward 2,000 lower.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_threshold",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "bootstrapped", "avg_reward", |_, _, x| {
+                x - 2000.0
+            })
+        },
+    },
+    // "the smoothed mean reward falls back by 435 late in training": a constant reward from
+    // update 1,900 to 2,900.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_unstable",
+        perturb: |s| {
+            pg_rewrite(s, "progress", "bootstrapped", "avg_reward", |_, u, x| {
+                if (1900.0..2900.0).contains(&u) {
+                    -1000.0
+                } else {
+                    x
+                }
+            })
+        },
+    },
+    // "the critic's squared error after update 500 ... below `corrected`'s": bootstrapped's
+    // 100,000 higher in every update.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_critic_better",
+        perturb: |s| {
+            pg_rewrite(s, "losses", "bootstrapped", "critic_loss", |_, _, x| {
+                x + 100000.0
+            })
+        },
+    },
+];
+
 /// Every counterexample, of every migrated section.
 const ALL: &[&[Counterexample]] = &[
-    S13_9_2, S13_9_3, S13_6_3, S13_6_2, S13_9_1, S13_8_3, S13_7_2, S13_5, S13_6_4, S13_6_1,
+    S13_9_2,
+    S13_9_3,
+    S13_6_3,
+    S13_6_2,
+    S13_9_1,
+    S13_8_3,
+    S13_7_2,
+    S13_5,
+    S13_6_4,
+    S13_6_1,
+    S13_8_2_REINFORCE,
 ];
 
 fn all() -> Vec<&'static Counterexample> {
