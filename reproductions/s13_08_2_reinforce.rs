@@ -719,6 +719,12 @@ pub fn derive(s: &Section) -> Result<Derived> {
     }
     // A shorter run (smoke scale) has no row at these updates: its values are NaN.
     for u in QUOTED_UPDATES {
+        values.push(Value::count(
+            &format!("window.quoted_{u}"),
+            u as u64,
+            "update",
+            "a row of the chapter's printed trace quoted beside ours",
+        ));
         let (ours, chapter) = quoted.get(&u).copied().unwrap_or((f64::NAN, f64::NAN));
         values.push(Value::number(
             &format!("faithful.entropy_at_{u}"),
@@ -758,8 +764,12 @@ pub fn derive(s: &Section) -> Result<Derived> {
         2,
     ));
     // returns-fixed against faithful over the same updates, 200–299.
-    let rf_ent = per_seed_window(&entropy["returns-fixed"], 200, 300);
-    let f_ent_200 = per_seed_window(&entropy["faithful"], 200, 300);
+    // The last hundred updates returns-fixed ran, the end of its shorter run.
+    let (rf_from, rf_to) = (200, 300);
+    let rf_ent = per_seed_window(&entropy["returns-fixed"], rf_from, rf_to);
+    let f_ent_200 = per_seed_window(&entropy["faithful"], rf_from, rf_to);
+    values.push(setting("window.returns_fixed_from", rf_from as f64, 0));
+    values.push(setting("window.returns_fixed_to", (rf_to - 1) as f64, 0));
     values.push(seed_mean(
         "returns_fixed.entropy_200_299",
         &rf_ent,
@@ -771,7 +781,10 @@ pub fn derive(s: &Section) -> Result<Derived> {
     let c_first = per_seed_window(&entropy["corrected"], 0, 100);
     let c_last = tail(&entropy["corrected"]);
     values.push(seed_mean("corrected.first_entropy", &c_first, "nats", 2));
-    let c_critic_1000 = per_seed_window(&critic["corrected"], 1000, 1100);
+    let (critic_from, critic_to) = (1000, 1100);
+    let c_critic_1000 = per_seed_window(&critic["corrected"], critic_from, critic_to);
+    values.push(setting("window.critic_from", critic_from as f64, 0));
+    values.push(setting("window.critic_to", (critic_to - 1) as f64, 0));
     values.push(seed_mean(
         "corrected.critic_mse_1000",
         &c_critic_1000,
@@ -954,8 +967,11 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "update",
         "where that fall bottoms out",
     ));
-    let c_crit = per_seed_window(&critic["corrected"], 500, usize::MAX);
-    let b_crit = per_seed_window(&critic["bootstrapped"], 500, usize::MAX);
+    // After the first few hundred updates, where the figure shows both critics settled.
+    let critic_after = 500;
+    let c_crit = per_seed_window(&critic["corrected"], critic_after, usize::MAX);
+    let b_crit = per_seed_window(&critic["bootstrapped"], critic_after, usize::MAX);
+    values.push(setting("window.critic_after", critic_after as f64, 0));
     values.push(seed_mean(
         "corrected.critic_after_500",
         &c_crit,
