@@ -1051,10 +1051,10 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "1 / 2^n: the smallest one-sided p of an exact sign-flip test over n seeds",
         3,
     ));
-    // "never exceeds a thousandth in any update": the broadcast factor of every update of
-    // every faithful run against a bound of 1e-3, a round bound fixed before reading the data
-    // (the advantages it sums are of order 100, an RMS critic error, so a sum below 1e-3 is
-    // cancellation, not small advantages).
+    // "never reaches a thousandth in any update": the broadcast factor of every update of
+    // every faithful run against 1e-3. The advantages are normalised to unit spread, so their
+    // sum is zero but for rounding; 1e-3 is a thousandth of one advantage's spread, the bound
+    // this claim used before it moved to the page.
     let adv_bound = 1e-3;
     let f_adv = losses.filter("variant", "faithful")?.f64s("adv_sum")?;
     let adv_over = f_adv.iter().filter(|x| x.abs() >= adv_bound).count();
@@ -1062,7 +1062,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
         "faithful.adv_sum_bound",
         adv_bound,
         "",
-        "a round bound on |Σ Â|, fixed before reading the data",
+        "a thousandth of one normalised advantage's spread",
         3,
     ));
     values.push(
@@ -1147,8 +1147,8 @@ pub fn derive(s: &Section) -> Result<Derived> {
         },
     );
     c.check("corrected_eval_better", paired(&c_eval, &f_eval));
-    // An RMS error above 100 in return units: the scale of the returns' spread between
-    // seeds, the chapter's "far from a swing-up" of several hundred.
+    // An RMS error above 100 in return units; the bound is the one this claim had before it
+    // moved to the page, and no outside source for it is recorded.
     c.check(
         "corrected_critic_slow",
         Check::Compare {
