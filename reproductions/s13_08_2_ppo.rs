@@ -10,7 +10,7 @@
 //!   chapter prints `Mean Reward: -160.35 +/- 109.37`.
 //!
 //! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. The page's comparison
-//! tables ([`crate::pages::ppo_sb3`]) set our `eval.csv` beside SB3's own runs
+//! tables ([`super::ppo_sb3_page`]) set our `eval.csv` beside SB3's own runs
 //! (`tools/peers/ppo_sb3.py`): Welch's t-test, a permutation test and a Welch interval of the
 //! difference of means. They are kept out of [`run`] so that the reproduction does not depend
 //! on how many peer seeds happen to exist.
@@ -399,7 +399,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
 }
 
 /// Random relabellings of the permutation test of the comparison with stable-baselines3
-/// ([`crate::pages::ppo_sb3`]).
+/// ([`super::ppo_sb3_page`]).
 pub const PERMUTATIONS: usize = 20_000;
 
 /// Where stable-baselines3's committed runs of this section are, relative to the repository
