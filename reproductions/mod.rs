@@ -111,14 +111,7 @@ pub static REGISTRY: &[Reproduction] = &[
         cheap: false,
     },
     Reproduction::experiment::<s13_09_2_safety::Safety>(s13_09_2_safety::METHODS, true),
-    Reproduction {
-        id: "13.9.3",
-        title: "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld",
-        run: s13_09_3_shaping::run,
-        derive: s13_09_3_shaping::derive,
-        methods: s13_09_3_shaping::METHODS,
-        cheap: true,
-    },
+    Reproduction::experiment::<s13_09_3_shaping::Shaping>(s13_09_3_shaping::METHODS, true),
 ];
 
 /// The derivation of a section whose page quotes only its settings.

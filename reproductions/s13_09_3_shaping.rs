@@ -8,20 +8,21 @@
 //! optimal action values under both rewards show that the optimal policies agree and that
 //! Q̃* = Q* − Φ (Ng, Harada & Russell, 1999).
 
-use super::common::SeedStat;
-use super::{Ctx, Scale};
+use super::Scale;
 use crate::env::{Env, ShapingGrid};
 use crate::mdp::{TabularMdp, Transition, dp};
 use crate::pages::{methods, threshold};
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
+use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::stats;
 use crate::tabular::{QTable, epsilon_greedy, validate};
-use crate::{Error, Result, rng, seeds};
-use serde_json::json;
+use crate::{Error, Result, rng};
 
-/// The chapter's settings (written into the summary as `config`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// The chapter's settings.
+///
+/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Episodes per learner.
     pub episodes: usize,
@@ -35,8 +36,14 @@ pub struct Config {
     pub seeds: usize,
     /// Step cap per episode; reaching it is an error (the chapter's loop has none, and with
     /// ε = 0.1 on this grid no episode comes close).
-    #[serde(skip)]
+    #[serde(skip, default = "max_steps")]
     pub max_steps: usize,
+}
+
+/// The step cap of an episode: far above any episode of these settings, so reaching it means
+/// the learner is broken.
+const fn max_steps() -> usize {
+    1_000_000
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -91,7 +98,7 @@ pub fn config(scale: Scale) -> Config {
         gamma: 0.99,
         epsilon: 0.1,
         seeds: if scale == Scale::Full { 100 } else { 10 },
-        max_steps: 1_000_000,
+        max_steps: max_steps(),
     }
 }
 
@@ -174,67 +181,75 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
     Ok(out)
 }
 
-/// The learners of the many-seed comparison: name, and whether the reward is shaped.
-const VARIANTS: [(&str, bool); 2] = [("baseline", false), ("shaped", true)];
-
-/// One learner's per-seed statistics, computed from its run as it arrives.
-struct SeedSummary {
-    last_ret: f64,
-    last_steps: f64,
-    first_steps: f64,
-    reach: f64,
-    optimal_states: usize,
-    total_steps: f64,
+/// The two learners of the many-seed comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Learner {
+    /// Q-learning on the plain reward.
+    Baseline,
+    /// Q-learning with the shaping term γΦ(s′) − Φ(s) added to every reward.
+    Shaped,
 }
 
-impl SeedSummary {
-    fn of(l: &Learned, cfg: &Config, q_base: &[[f64; 4]], non_terminal: &[usize]) -> Self {
+impl Learner {
+    fn shaped(self) -> bool {
+        self == Learner::Shaped
+    }
+}
+
+/// One run's numbers: a row of `per_seed.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Record {
+    /// Mean unshaped return over the last 100 episodes.
+    pub return_last_100: f64,
+    /// Mean steps to the goal over the last 100 episodes.
+    pub steps_last_100: f64,
+    /// Mean steps to the goal over the first 50 episodes.
+    pub steps_first_50: f64,
+    /// The first episode from which a 10-episode moving average of the steps is at most 10
+    /// (the number of episodes if it never is).
+    pub episodes_until_steps_at_most_10: f64,
+    /// Non-terminal states whose greedy action is optimal for the plain reward.
+    pub optimal_greedy_states: usize,
+    /// Steps over the whole run.
+    pub total_steps: f64,
+}
+
+impl Record {
+    fn of(l: &Learned, cfg: &Config, q_base: &[[f64; 4]]) -> Self {
         let window = |v: &[f64], from: usize, to: usize| stats::mean(&v[from..to]);
-        // The first episode from which a 10-episode moving average of the steps is ≤ 10 (the
-        // shortest path is 8 steps).
+        // The shortest path is 8 steps; 10 leaves room for one detour.
         let reach = stats::moving_average(&l.steps, 10)
             .iter()
             .position(|&m| m <= 10.0)
             .map_or(cfg.episodes as f64, |e| e as f64);
-        SeedSummary {
-            last_ret: window(&l.returns, cfg.episodes - 100, cfg.episodes),
-            last_steps: window(&l.steps, cfg.episodes - 100, cfg.episodes),
-            first_steps: window(&l.steps, 0, 50.min(cfg.episodes)),
-            reach,
-            optimal_states: non_terminal
-                .iter()
-                .filter(|&&s| optimal_set(&q_base[s], 1e-9).contains(&l.q.greedy(s)))
+        Record {
+            return_last_100: window(&l.returns, cfg.episodes - 100, cfg.episodes),
+            steps_last_100: window(&l.steps, cfg.episodes - 100, cfg.episodes),
+            steps_first_50: window(&l.steps, 0, 50.min(cfg.episodes)),
+            episodes_until_steps_at_most_10: reach,
+            optimal_greedy_states: non_terminal()
+                .filter(|&s| optimal_set(&q_base[s], 1e-9).contains(&l.q.greedy(s)))
                 .count(),
             total_steps: l.steps.iter().sum(),
         }
     }
 }
 
-/// What one learner keeps over seeds: the per-episode curves folded into their 95% bands
-/// (which need every seed's value at each episode, so the curves are spooled to a file, see
-/// [`stats::CurveBands`]) and the per-seed statistics. The chapter's plotted totals and the
-/// action values are dropped on arrival.
-struct SeedRecords {
-    returns: stats::CurveBands,
-    steps: stats::CurveBands,
-    summaries: Vec<SeedSummary>,
+/// The states other than the goal.
+fn non_terminal() -> impl Iterator<Item = usize> {
+    (0..N * N).filter(|&s| s != ShapingGrid::GOAL)
 }
 
-impl SeedRecords {
-    fn new() -> Result<Self> {
-        Ok(SeedRecords {
-            returns: stats::CurveBands::new()?,
-            steps: stats::CurveBands::new()?,
-            summaries: Vec::new(),
-        })
-    }
-
-    fn push(&mut self, l: Learned, summary: SeedSummary) -> Result<()> {
-        self.returns.push(&l.returns)?;
-        self.steps.push(&l.steps)?;
-        self.summaries.push(summary);
-        Ok(())
-    }
+/// What the known model gives: the summary's `exact`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Exact {
+    /// V*(start) of the plain reward (γ = `config.gamma`).
+    pub optimal_discounted_value_from_start: f64,
+    /// Whether the optimal action sets of both rewards agree in every non-terminal state.
+    pub optimal_action_sets_agree: bool,
+    /// The largest |Q̃*(s, a) − (Q*(s, a) − Φ(s))| over non-terminal states and actions.
+    pub max_abs_shaped_minus_shifted: f64,
 }
 
 /// The grid's model with the reward shaped by γΦ(s′) − Φ(s) (or not).
@@ -340,20 +355,211 @@ fn seed0_q_table(baseline: &QTable, shaped: &QTable) -> Table {
     table
 }
 
-/// Runs 13.9.3.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = config(ctx.scale);
-    cfg.seeds = ctx.seed_count(cfg.seeds)?;
-    let mut report = Report::new("13.9.3", "Reward shaping on a 5x5 gridworld");
+/// Q(s, ·) for every state.
+type ActionValues = Vec<[f64; 4]>;
 
-    // The chapter's run (our seed 0) and its plot.
-    let base0 = learn(&cfg, false, ctx.seed)?;
-    let shaped0 = learn(&cfg, true, ctx.seed)?;
+/// The exact action values of both rewards: (Q*, Q̃*).
+fn exact_q(gamma: f64) -> Result<(ActionValues, ActionValues)> {
+    Ok((
+        q_star(&model(gamma, false)?, gamma)?,
+        q_star(&model(gamma, true)?, gamma)?,
+    ))
+}
+
+/// 13.9.3 as an experiment of the section contract.
+pub struct Shaping;
+
+impl Experiment for Shaping {
+    const ID: &'static str = "13.9.3";
+    const TITLE: &'static str =
+        "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld";
+    type Config = Config;
+    type Variant = Learner;
+    type Record = Record;
+    /// The whole run: the reduction folds every seed's curves and keeps seed 0's run, which is
+    /// the chapter's.
+    type Curves = Learned;
+    type Exact = Exact;
+    type Reduction = Curves;
+
+    fn config(scale: Scale) -> Config {
+        config(scale)
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn variants(_: &Config) -> Vec<Learner> {
+        vec![Learner::Baseline, Learner::Shaped]
+    }
+    fn validate(cfg: &Config) -> Result<()> {
+        validate(cfg.alpha, cfg.gamma, cfg.epsilon)
+    }
+    fn run_seed(cfg: &Config, learner: Learner, seed: u64) -> Result<(Record, Learned)> {
+        let l = learn(cfg, learner.shaped(), seed)?;
+        // Solving the 25-state model again for every run costs far less than the run itself.
+        let (q_base, _) = exact_q(cfg.gamma)?;
+        Ok((Record::of(&l, cfg, &q_base), l))
+    }
+    fn exact(cfg: &Config) -> Result<Exact> {
+        let (q_base, q_shaped) = exact_q(cfg.gamma)?;
+        let max_abs_shaped_minus_shifted = non_terminal()
+            .flat_map(|s| (0..4).map(move |a| (s, a)))
+            .map(|(s, a)| (q_shaped[s][a] - (q_base[s][a] - potential(s))).abs())
+            .fold(0.0, f64::max);
+        Ok(Exact {
+            optimal_discounted_value_from_start: q_base[0]
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max),
+            optimal_action_sets_agree: non_terminal()
+                .all(|s| optimal_set(&q_base[s], 1e-9) == optimal_set(&q_shaped[s], 1e-9)),
+            max_abs_shaped_minus_shifted,
+        })
+    }
+    fn reduction(_: &Config) -> Curves {
+        Curves::default()
+    }
+    fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
+        derive_typed(data)
+    }
+}
+
+/// What one learner keeps over seeds: the per-episode curves folded into their 95% bands
+/// (which need every seed's value at each episode, so the curves are spooled to a file, see
+/// [`stats::CurveBands`]) and its first run, seed 0's, which is the chapter's run. The other
+/// runs' plotted totals and action values are dropped on arrival.
+struct Kept {
+    learner: Learner,
+    first: Learned,
+    returns: stats::CurveBands,
+    steps: stats::CurveBands,
+}
+
+/// The fold of 13.9.3's runs into its curves, the chapter's run and seed 0's Q tables.
+#[derive(Default)]
+pub struct Curves {
+    by_learner: Vec<Kept>,
+}
+
+impl Reduction<Shaping> for Curves {
+    fn add(&mut self, run: &Seeded<Shaping>, l: Learned) -> Result<()> {
+        match self.by_learner.last_mut() {
+            Some(k) if k.learner == run.variant => {
+                k.returns.push(&l.returns)?;
+                k.steps.push(&l.steps)?;
+            }
+            _ => {
+                let (mut returns, mut steps) =
+                    (stats::CurveBands::new()?, stats::CurveBands::new()?);
+                returns.push(&l.returns)?;
+                steps.push(&l.steps)?;
+                self.by_learner.push(Kept {
+                    learner: run.variant,
+                    first: l,
+                    returns,
+                    steps,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let first = |learner: Learner| {
+            self.by_learner
+                .iter()
+                .find(|k| k.learner == learner)
+                .map(|k| &k.first)
+                .ok_or_else(|| Error::format("13.9.3", "a learner has no runs"))
+        };
+        let (base0, shaped0) = (first(Learner::Baseline)?, first(Learner::Shaped)?);
+        chapter_run(cfg, base0, shaped0, report)?;
+        let seed0_q = seed0_q_table(&base0.q, &shaped0.q);
+
+        let mut curves = Table::new(
+            "curves",
+            &[
+                "variant",
+                "episode",
+                "return_mean",
+                "return_ci_low",
+                "return_ci_high",
+                "steps_mean",
+                "steps_ci_low",
+                "steps_ci_high",
+            ],
+        );
+        let (mut ret_series, mut step_series) = (Vec::new(), Vec::new());
+        let mut policies = Vec::new();
+        for k in self.by_learner {
+            let name = crate::section::variant_name(k.learner)?;
+            let (rb, sb) = (k.returns.finish()?, k.steps.finish()?);
+            for e in 0..cfg.episodes {
+                let mut row = vec![name.as_str().into(), Cell::from(e)];
+                row.extend(super::common::interval_cells(&rb[e]));
+                row.extend(super::common::interval_cells(&sb[e]));
+                curves.push(row);
+            }
+            ret_series.push(super::common::bands_series(&name, &rb, |t| t as f64));
+            step_series.push(super::common::bands_series(&name, &sb, |t| t as f64));
+            policies.push((k.learner, k.first.q));
+        }
+        report.table(curves);
+        report.figure(
+            "returns",
+            "Unshaped return per episode, mean over seeds with 95% bands.",
+            plot::line_chart(
+                &format!("Unshaped return per episode ({} seeds)", cfg.seeds),
+                "episode",
+                "return (environment reward)",
+                &ret_series,
+                false,
+            )?,
+        );
+        report.figure(
+            "steps",
+            "Steps to the goal per episode, mean over seeds with 95% bands (the shortest path is 8).",
+            plot::line_chart(
+                &format!("Steps to the goal ({} seeds)", cfg.seeds),
+                "episode",
+                "steps",
+                &step_series,
+                false,
+            )?,
+        );
+        exact_table(cfg, report)?;
+        report.table(seed0_q);
+        for (learner, q) in &policies {
+            let (name, caption, title) = match learner {
+                Learner::Baseline => (
+                    "policy_baseline",
+                    "Seed 0, baseline learner: greedy actions and max_a Q.",
+                    "Baseline: greedy policy, max Q",
+                ),
+                Learner::Shaped => (
+                    "policy_shaped",
+                    "Seed 0, shaped learner: greedy actions and max_a Q (on the shaped scale).",
+                    "With shaping: greedy policy, max Q",
+                ),
+            };
+            report.figure(name, caption, policy_figure(q, title)?);
+        }
+        Ok(())
+    }
+}
+
+/// The chapter's run (our seed 0) as a table, and its plot.
+fn chapter_run(
+    cfg: &Config,
+    base0: &Learned,
+    shaped0: &Learned,
+    report: &mut Report,
+) -> Result<()> {
     let mut chapter = Table::new(
         "chapter_run",
         &["variant", "episode", "plotted_total", "return", "steps"],
     );
-    for (name, l) in [("baseline", &base0), ("shaped", &shaped0)] {
+    for (name, l) in [("baseline", base0), ("shaped", shaped0)] {
         for e in 0..cfg.episodes {
             chapter.push(vec![
                 name.into(),
@@ -380,140 +586,14 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             false,
         )?,
     );
+    report.table(chapter);
+    Ok(())
+}
 
-    // Exact references.
-    let q_base = q_star(&model(cfg.gamma, false)?, cfg.gamma)?;
-    let q_shaped = q_star(&model(cfg.gamma, true)?, cfg.gamma)?;
-    let non_terminal: Vec<usize> = (0..N * N).filter(|&s| s != ShapingGrid::GOAL).collect();
-    let max_shift_error = non_terminal
-        .iter()
-        .flat_map(|&s| (0..4).map(move |a| (s, a)))
-        .map(|(s, a)| (q_shaped[s][a] - (q_base[s][a] - potential(s))).abs())
-        .fold(0.0, f64::max);
-    let sets_agree = non_terminal
-        .iter()
-        .all(|&s| optimal_set(&q_base[s], 1e-9) == optimal_set(&q_shaped[s], 1e-9));
-    let optimal_return = q_base[0].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-
-    // Many seeds, compared on the unshaped return and the steps to the goal. Each run is
-    // reduced to its curves and per-seed statistics as it arrives.
-    let mut per_seed = Table::new(
-        "per_seed",
-        &[
-            "variant",
-            "seed",
-            "return_last_100",
-            "steps_last_100",
-            "steps_first_50",
-            "episodes_until_steps_at_most_10",
-            "optimal_greedy_states",
-            "total_steps",
-        ],
-    );
-    let mut kept = [SeedRecords::new()?, SeedRecords::new()?];
-    seeds::Grid::new("13.9.3 seeds", ctx.seed, &VARIANTS, cfg.seeds).run(
-        |&(_, shaped), r| learn(&cfg, shaped, r.seed),
-        |&(name, _), r, l| {
-            let summary = SeedSummary::of(&l, &cfg, &q_base, &non_terminal);
-            per_seed.push(vec![
-                name.into(),
-                (r.seed as usize).into(),
-                summary.last_ret.into(),
-                summary.last_steps.into(),
-                summary.first_steps.into(),
-                summary.reach.into(),
-                summary.optimal_states.into(),
-                summary.total_steps.into(),
-            ]);
-            kept[r.variant].push(l, summary)
-        },
-    )?;
-
-    let mut curves = Table::new(
-        "curves",
-        &[
-            "variant",
-            "episode",
-            "return_mean",
-            "return_ci_low",
-            "return_ci_high",
-            "steps_mean",
-            "steps_ci_low",
-            "steps_ci_high",
-        ],
-    );
-    let mut ret_series = Vec::new();
-    let mut step_series = Vec::new();
-    let mut per_variant = serde_json::Map::new();
-
-    let mut md = String::from(
-        "| learner | return, last 100 episodes (95% CI) | steps to goal, last 100 | steps to goal, first 50 | episodes until 10 steps or fewer (median) | states with an optimal greedy action |\n|---|---|---|---|---|---|\n",
-    );
-    for (&(name, _), k) in VARIANTS.iter().zip(kept) {
-        let (rb, sb) = (k.returns.finish()?, k.steps.finish()?);
-        let (rs, ss) = (
-            super::common::bands_series(name, &rb, |t| t as f64),
-            super::common::bands_series(name, &sb, |t| t as f64),
-        );
-        for e in 0..cfg.episodes {
-            let mut row = vec![name.into(), Cell::from(e)];
-            row.extend(super::common::interval_cells(&rb[e]));
-            row.extend(super::common::interval_cells(&sb[e]));
-            curves.push(row);
-        }
-        ret_series.push(rs);
-        step_series.push(ss);
-        let column =
-            |f: &dyn Fn(&SeedSummary) -> f64| k.summaries.iter().map(f).collect::<Vec<f64>>();
-        let (last_ret, last_steps, first_steps, reach) = (
-            column(&|x| x.last_ret),
-            column(&|x| x.last_steps),
-            column(&|x| x.first_steps),
-            column(&|x| x.reach),
-        );
-        let optimal_share = column(&|x| x.optimal_states as f64 / non_terminal.len() as f64);
-        let (ret_s, steps_s, first_s, share_s) = (
-            SeedStat::of(&last_ret),
-            SeedStat::of(&last_steps),
-            SeedStat::of(&first_steps),
-            SeedStat::of(&optimal_share),
-        );
-        let o_ci = &share_s.ci;
-        let percent = if o_ci.low.is_nan() {
-            format!("{:.0}% [no valid interval]", 100.0 * o_ci.mean)
-        } else {
-            format!(
-                "{:.0}% [{:.0}, {:.0}]",
-                100.0 * o_ci.mean,
-                100.0 * o_ci.low,
-                100.0 * o_ci.high
-            )
-        };
-        md += &format!(
-            "| {name} | {} | {} | {} | {:.0} | {percent} |\n",
-            ret_s.md(2),
-            steps_s.md(2),
-            first_s.md(1),
-            stats::median(&reach),
-        );
-        per_variant.insert(
-            name.to_string(),
-            json!({
-                "return_last_100": ret_s.json(),
-                "steps_last_100": steps_s.json(),
-                "steps_first_50": first_s.json(),
-                "episodes_until_moving_average_steps_at_most_10_median": stats::median(&reach),
-                "share_of_states_with_optimal_greedy_action": share_s.json(),
-            }),
-        );
-    }
-    md += &format!(
-        "\nExact: V*(start) = {optimal_return:.6} (γ = 0.99; the shortest path takes 8 steps, an undiscounted return of −6); optimal action sets agree in all {} non-terminal states: {}; max |Q̃* − (Q* − Φ)| = {max_shift_error:.2e}.\n",
-        non_terminal.len(),
-        if sets_agree { "yes" } else { "**no**" }
-    );
-
-    let mut exact_table = Table::new(
+/// The exact action values of both rewards and the potential, one row per (state, action).
+fn exact_table(cfg: &Config, report: &mut Report) -> Result<()> {
+    let (q_base, q_shaped) = exact_q(cfg.gamma)?;
+    let mut table = Table::new(
         "exact_q",
         &[
             "state",
@@ -527,7 +607,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     );
     for s in 0..N * N {
         for a in 0..4 {
-            exact_table.push(vec![
+            table.push(vec![
                 Cell::from(s),
                 (s / N).into(),
                 (s % N).into(),
@@ -538,56 +618,8 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             ]);
         }
     }
-
-    report.scalar("config", cfg);
-    report.scalar("learners", per_variant);
-    report.scalar(
-        "exact",
-        json!({
-            "optimal_discounted_value_from_start": optimal_return,
-            "optimal_action_sets_agree": sets_agree,
-            "max_abs_shaped_minus_shifted": max_shift_error,
-        }),
-    );
-    report.table(chapter);
-    report.table(curves);
-    report.table(exact_table);
-    report.table(per_seed);
-    report.table(seed0_q_table(&base0.q, &shaped0.q));
-    report.text("summary.md", md);
-    report.figure(
-        "returns",
-        "Unshaped return per episode, mean over seeds with 95% bands.",
-        plot::line_chart(
-            &format!("Unshaped return per episode ({} seeds)", cfg.seeds),
-            "episode",
-            "return (environment reward)",
-            &ret_series,
-            false,
-        )?,
-    );
-    report.figure(
-        "steps",
-        "Steps to the goal per episode, mean over seeds with 95% bands (the shortest path is 8).",
-        plot::line_chart(
-            &format!("Steps to the goal ({} seeds)", cfg.seeds),
-            "episode",
-            "steps",
-            &step_series,
-            false,
-        )?,
-    );
-    report.figure(
-        "policy_baseline",
-        "Seed 0, baseline learner: greedy actions and max_a Q.",
-        policy_figure(&base0.q, "Baseline: greedy policy, max Q")?,
-    );
-    report.figure(
-        "policy_shaped",
-        "Seed 0, shaped learner: greedy actions and max_a Q (on the shaped scale).",
-        policy_figure(&shaped0.q, "With shaping: greedy policy, max Q")?,
-    );
-    Ok(report)
+    report.table(table);
+    Ok(())
 }
 
 /// The equivalence margin of the late-episode comparison (reward units, i.e. a tenth of a
@@ -631,18 +663,20 @@ fn epsilon_optimal_return_range(q_star: &[[f64; 4]], epsilon: f64) -> (f64, f64)
     (solve(false), solve(true))
 }
 
-/// The values and claims of the 13.9.3 page, from `per_seed.csv`, `exact_q.csv` and
-/// `chapter_run.csv`. The claims are checks only: their sentences are the page's
-/// (`book/src/13.9.3.md`, and three quoted on 13.10.1), each `{{#claim 13.9.3 <name>}}…{{/claim}}`
-/// naming the check it needs.
-pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
+/// The values and claims of the 13.9.3 page, from the typed per-seed records and the tables
+/// `exact_q.csv` and `chapter_run.csv`. The claims are checks only: their sentences are the
+/// page's (`book/src/13.9.3.md`, and three quoted on 13.10.1), each
+/// `{{#claim 13.9.3 <name>}}…{{/claim}}` naming the check it needs.
+fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
     use super::common::{exact, seed_count, seed_mean};
     use crate::report::claims::{Check, Claims, Rel};
     use crate::report::values::Value;
 
+    use Learner::{Baseline, Shaped};
+
+    let s = d.section;
     let mut values = s.config_values();
-    let epsilon = s.number("config.epsilon")?;
-    let gamma = s.number("config.gamma")?;
+    let (epsilon, gamma) = (d.config.epsilon, d.config.gamma);
     let env = "the chapter's 5x5 gridworld";
     let shortest = -potential(0);
     values.extend([
@@ -763,19 +797,14 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         seed_count("chapter_run.episodes_above", above, gaps.len(), "episodes"),
     ]);
 
-    let t = s.table("per_seed")?;
-    let (base, shaped) = (
-        t.filter("variant", "baseline")?,
-        t.filter("variant", "shaped")?,
-    );
-    let n = base.rows.len();
-    let pair = |c: &str| t.f64s_pair("variant", ("baseline", "shaped"), c);
-    let (b_first, s_first) = pair("steps_first_50")?;
-    let (b_reach, s_reach) = pair("episodes_until_steps_at_most_10")?;
-    let (b_last, s_last) = pair("return_last_100")?;
-    let (b_steps, s_steps) = pair("steps_last_100")?;
-    let (b_total, s_total) = pair("total_steps")?;
-    let (b_opt, s_opt) = pair("optimal_greedy_states")?;
+    let pair = |f: fn(&Record) -> f64| (d.column(Baseline, f), d.column(Shaped, f));
+    let (b_first, s_first) = pair(|r| r.steps_first_50);
+    let (b_reach, s_reach) = pair(|r| r.episodes_until_steps_at_most_10);
+    let (b_last, s_last) = pair(|r| r.return_last_100);
+    let (b_steps, s_steps) = pair(|r| r.steps_last_100);
+    let (b_total, s_total) = pair(|r| r.total_steps);
+    let (b_opt, s_opt) = pair(|r| r.optimal_greedy_states as f64);
+    let (n, n_shaped) = (b_opt.len(), s_opt.len());
     let all = non_terminal.len() as f64;
     let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
     let fewest_optimal = b_opt
@@ -798,7 +827,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         seed_count(
             "shaped.all_optimal_seeds",
             perfect(&s_opt),
-            shaped.rows.len(),
+            n_shaped,
             "seeds",
         ),
         Value::number(
@@ -845,6 +874,25 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             0,
         ),
     ]);
+    // The rest of the page's results table (one row per learner, the other cells above).
+    for (name, reach, opt) in [("baseline", &b_reach, &b_opt), ("shaped", &s_reach, &s_opt)] {
+        values.extend([
+            Value::number(
+                &format!("{name}.reach_median"),
+                stats::median(reach),
+                "episodes",
+                "median over seeds",
+                0,
+            ),
+            seed_mean(&format!("{name}.optimal_states"), opt, "states", 2),
+        ]);
+    }
+    values.push(exact(
+        "exact.optimal_value",
+        d.exact.optimal_discounted_value_from_start,
+        "return",
+        4,
+    ));
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     let all_of = |k: usize, n: usize| Check::Count {
@@ -910,10 +958,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         },
     );
     c.check("baseline_mostly_optimal", most(perfect(&b_opt), n));
-    c.check(
-        "shaped_mostly_optimal",
-        most(perfect(&s_opt), shaped.rows.len()),
-    );
+    c.check("shaped_mostly_optimal", most(perfect(&s_opt), n_shaped));
     // "each of the others is wrong in a single state": every seed of either learner that is
     // not optimal everywhere misses exactly one state.
     let imperfect: Vec<f64> = b_opt

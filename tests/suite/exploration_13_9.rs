@@ -89,13 +89,18 @@ fn a_shield_prevents_every_fall_and_keeps_the_optimal_path() {
 
 #[test]
 fn potential_based_shaping_keeps_the_optimal_policy_and_speeds_learning() {
-    let r = s13_09_3_shaping::run(&smoke()).unwrap();
-    let e = &r.scalars["exact"];
-    assert_eq!(e["optimal_action_sets_agree"], true);
-    assert!(f(e, &["max_abs_shaped_minus_shifted"]) < 1e-9);
-    let l = &r.scalars["learners"];
-    assert!(
-        f(l, &["shaped", "steps_first_50", "high"]) < f(l, &["baseline", "steps_first_50", "low"])
-    );
+    use s13_09_3_shaping::{Learner, Shaping};
+    let r = rlbook::section::run::<Shaping>(&smoke()).unwrap();
+    let section = rlbook::results::Section::of(&r);
+    let d = rlbook::section::Data::<Shaping>::load(&section).unwrap();
+    assert!(d.exact.optimal_action_sets_agree);
+    assert!(d.exact.max_abs_shaped_minus_shifted < 1e-9);
+    // Early on, every shaped seed walks to the goal in fewer steps than any baseline seed.
+    let early = |l| d.column(l, |s| s.steps_first_50);
+    let fewest_baseline = early(Learner::Baseline)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    let (shaped, n) = d.count(Learner::Shaped, |s| s.steps_first_50 < fewest_baseline);
+    assert_eq!((shaped, n), (10, 10));
     assert!(s13_09_3_shaping::potential(24) == 0.0 && s13_09_3_shaping::potential(0) == -8.0);
 }
