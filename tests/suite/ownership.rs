@@ -43,7 +43,8 @@ fn files_added_to_a_results_directory_are_kept_and_named() {
     let first = run(out, "13.9.3", 1);
     assert!(first.status.success(), "{}", stderr(&first));
     let dir = out.join("13.9.3");
-    let before = std::fs::read(dir.join("summary.json")).unwrap();
+    // The per-seed table holds the seed; the summary (config and exact model) does not.
+    let before = std::fs::read(dir.join("per_seed.csv")).unwrap();
     for added in [["notes.txt", ""], [".mine", ""], ["folder", "inside.txt"]] {
         let extra = dir.join(added[0]);
         if added[1].is_empty() {
@@ -59,7 +60,7 @@ fn files_added_to_a_results_directory_are_kept_and_named() {
         assert!(!err.contains("panicked"), "{err}");
         // Kept, and the results are the earlier run's, untouched.
         assert!(extra.exists(), "{}", added[0]);
-        assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), before);
+        assert_eq!(std::fs::read(dir.join("per_seed.csv")).unwrap(), before);
         if added[1].is_empty() {
             std::fs::remove_file(&extra).unwrap();
         } else {
@@ -69,7 +70,7 @@ fn files_added_to_a_results_directory_are_kept_and_named() {
     // With them moved away, rlbook's own files are replaced as before.
     let again = run(out, "13.9.3", 2);
     assert!(again.status.success(), "{}", stderr(&again));
-    assert_ne!(std::fs::read(dir.join("summary.json")).unwrap(), before);
+    assert_ne!(std::fs::read(dir.join("per_seed.csv")).unwrap(), before);
     assert!(dir.join(".rlbook-manifest").is_file());
 }
 

@@ -55,7 +55,8 @@ fn claims_racing_a_run_never_mix_two_runs() {
             assert!(run(d.path(), seed).status().unwrap().success());
             let s = d.path().join("13.9.3");
             (
-                read(&s.join("summary.json")),
+                // The per-seed table holds the seed; the summary does not.
+                read(&s.join("per_seed.csv")),
                 read(&s.join("values.json")),
                 read(&s.join("claims.json")),
             )
@@ -79,11 +80,11 @@ fn claims_racing_a_run_never_mix_two_runs() {
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         }
         let dir = out.join("13.9.3");
-        let summary = read(&dir.join("summary.json"));
+        let per_seed = read(&dir.join("per_seed.csv"));
         let generation = expected
             .iter()
-            .find(|e| e.0 == summary)
-            .expect("summary.json is one run's");
+            .find(|e| e.0 == per_seed)
+            .expect("per_seed.csv is one run's");
         assert!(
             read(&dir.join("values.json")) == generation.1
                 && read(&dir.join("claims.json")) == generation.2,
