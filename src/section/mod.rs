@@ -227,6 +227,8 @@ pub struct Data<'a, E: Experiment> {
     pub config: E::Config,
     /// The known model's numbers.
     pub exact: E::Exact,
+    /// The base seed the run's seeds were derived from (`--seed`).
+    pub base_seed: u64,
     /// Every run, variant by variant in [`Experiment::variants`] order, seed by seed.
     pub runs: Vec<Seeded<E>>,
     /// The rest of the results (tables the reduction wrote), for figures drawn from them.
@@ -244,6 +246,7 @@ impl<E: Experiment> Data<'_, E> {
             serde_json::from_value(scalar("config")).map_err(|e| typed("config", e))?;
         let exact: E::Exact =
             serde_json::from_value(scalar("exact")).map_err(|e| typed("exact", e))?;
+        let run: RunRecord = serde_json::from_value(scalar(RUN)).map_err(|e| typed(RUN, e))?;
         let t = section.table(PER_SEED)?;
         if t.columns.len() < 2 || t.columns[0] != "variant" || t.columns[1] != "seed" {
             return Err(Error::format(
@@ -286,6 +289,7 @@ impl<E: Experiment> Data<'_, E> {
         Ok(Data {
             config,
             exact,
+            base_seed: run.base_seed,
             runs,
             section,
         })
@@ -355,6 +359,12 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
     )?;
     let mut report = Report::new(E::ID, E::TITLE);
     report.scalar("config", &config);
+    report.scalar(
+        RUN,
+        RunRecord {
+            base_seed: ctx.seed,
+        },
+    );
     let exact = E::exact(&config)?;
     if !matches!(serde_json::to_value(&exact), Ok(serde_json::Value::Null)) {
         report.scalar("exact", &exact);
@@ -362,6 +372,16 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
     reduction.finish(&config, &mut report)?;
     report.table(table.ok_or_else(|| Error::format(E::ID, "no runs"))?);
     Ok(report)
+}
+
+/// The summary's key for how the run was asked for ([`RunRecord`]).
+pub const RUN: &str = "run";
+
+/// How a run was asked for, beside its config: what a reader needs to run it again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct RunRecord {
+    /// The base seed (`--seed`); run `i` used [`crate::rng::run_seed`]`(base_seed, i)`.
+    pub base_seed: u64,
 }
 
 /// A variant's name as the `variant` column writes it (its serde name).

@@ -79,6 +79,23 @@ fn the_trivial_section_runs_derives_and_rereads_its_own_files() {
 }
 
 #[test]
+fn the_base_seed_is_recorded_and_every_run_seed_follows_from_it() {
+    let ctx = rlbook::section::Ctx {
+        seed: 7,
+        seeds: Some(3),
+        ..Default::default()
+    };
+    let report = rlbook::section::run::<Coin>(&ctx).unwrap();
+    let section = rlbook::results::Section::of(&report);
+    let d = rlbook::section::Data::<Coin>::load(&section).unwrap();
+    assert_eq!(d.base_seed, 7);
+    assert_eq!(section.scalars["config"]["seeds"], 3);
+    let seeds: Vec<u64> = d.runs.iter().map(|r| r.seed).collect();
+    let expected: Vec<u64> = (0..3).map(|i| rlbook::rng::run_seed(7, i)).collect();
+    assert_eq!(seeds, [expected.clone(), expected].concat());
+}
+
+#[test]
 fn contributing_shows_the_trivial_section_as_it_is_tested() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let this = std::fs::read_to_string(root.join("tests/suite/trivial_section.rs")).unwrap();
