@@ -147,8 +147,10 @@ fn an_earlier_result_without_a_list_is_replaced_only_if_it_holds_nothing_else() 
 /// is removed by the next check, and nothing else in the temporary directory is touched.
 #[test]
 fn an_interrupted_checks_scratch_directory_is_removed_by_the_next() {
+    // 13.6.2's check takes about a second, so the interrupt lands while it runs; 13.9.3's took
+    // 50 ms, and on an idle machine it could finish before the signal was sent.
     let results = tempfile::tempdir().unwrap();
-    assert!(run(results.path(), "13.9.3", 0).status.success());
+    assert!(run(results.path(), "13.6.2", 0).status.success());
     let scratch = tempfile::tempdir().unwrap();
     std::fs::write(scratch.path().join("theirs.txt"), "mine").unwrap();
     let check = || {
@@ -156,7 +158,7 @@ fn an_interrupted_checks_scratch_directory_is_removed_by_the_next() {
         c.env("TMPDIR", scratch.path())
             .args(["check", "--results"])
             .arg(results.path())
-            .arg("13.9.3")
+            .arg("13.6.2")
             .stdout(Stdio::null())
             .stderr(Stdio::null());
         c
