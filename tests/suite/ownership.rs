@@ -147,14 +147,24 @@ fn an_earlier_result_without_a_list_is_replaced_only_if_it_holds_nothing_else() 
 /// is removed by the next check, and nothing else in the temporary directory is touched.
 #[test]
 fn an_interrupted_checks_scratch_directory_is_removed_by_the_next() {
-    // 13.6.2's check takes about a second, so the interrupt lands while it runs; 13.9.3's took
-    // 50 ms, and on an idle machine it could finish before the signal was sent.
+    // 13.6.2's check takes about a second (13.9.3's 50 ms), so the interrupt lands while it
+    // runs.
     let results = tempfile::tempdir().unwrap();
     assert!(run(results.path(), "13.6.2", 0).status.success());
     let scratch = tempfile::tempdir().unwrap();
     std::fs::write(scratch.path().join("theirs.txt"), "mine").unwrap();
     let check = || {
         let mut c = Command::new(bin());
+        // A shell without job control starts background jobs with SIGINT ignored, and the
+        // child inherits that (a `.ci/run` started with `&` did): give the check the default
+        // disposition, so that the interrupt below interrupts it wherever the tests run.
+        // SAFETY: signal() is async-signal-safe, which is all pre_exec asks.
+        unsafe {
+            std::os::unix::process::CommandExt::pre_exec(&mut c, || {
+                libc::signal(libc::SIGINT, libc::SIG_DFL);
+                Ok(())
+            });
+        }
         c.env("TMPDIR", scratch.path())
             .args(["check", "--results"])
             .arg(results.path())
