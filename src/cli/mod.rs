@@ -5,6 +5,7 @@ mod instructions;
 mod methods;
 pub mod out;
 mod perf;
+mod recorded;
 mod schedule;
 mod summary;
 mod trace;
@@ -301,7 +302,9 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         out: tmp.path().to_path_buf(),
         ..Ctx::default()
     };
-    schedule::run_scheduled(&list, &ctx, &expected_costs(results), None, run_one, |f| {
+    // Each section is rerun with the seeds its results record, not the defaults.
+    let rerun = |r: &Reproduction, ctx: &Ctx| run_one(r, &recorded::ctx_for(results, r.id, ctx)?);
+    schedule::run_scheduled(&list, &ctx, &expected_costs(results), None, rerun, |f| {
         say!(
             "{:>16}  {:>8.2}s wall {:>8.1}s CPU",
             f.id,

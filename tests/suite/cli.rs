@@ -56,6 +56,26 @@ fn run_writes_results_and_check_compares_them() {
 }
 
 #[test]
+fn check_reruns_a_section_with_the_seeds_its_results_record() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let run = rlbook(&["run", "13.9.2", "--seed", "7", "--seeds", "3", "--out", d]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    // Three seeds are too few for some of 13.9.2's claims, so check may still fail, but on
+    // claims only: the rerun must reproduce every file.
+    let check = rlbook(&["check", "--results", d, "13.9.2"]);
+    let said = String::from_utf8_lossy(&check.stdout);
+    assert!(
+        said.contains("check: 0 differences") || check.status.success(),
+        "check reran 13.9.2 with other seeds than it recorded:\n{said}"
+    );
+}
+
+#[test]
 fn zero_seeds_is_an_error() {
     let out = rlbook(&[
         "run",
