@@ -1,25 +1,24 @@
-//! Collecting one rollout from the vectorised environments and its advantages (stable-baselines3's
-//! `collect_rollouts` and `RolloutBuffer`).
+//! Collecting one rollout from the vectorised environments (stable-baselines3's
+//! `collect_rollouts` over a `DummyVecEnv`).
 
-use super::*;
+use super::learner::Ppo;
 use crate::Result;
-use crate::deep::gae;
 use crate::env::Env;
 use crate::nn::Tape;
 use crate::nn::heads::DiagGaussian;
 
-/// One rollout's storage, step-major (`[step][env]`), as SB3's `RolloutBuffer` before it
-/// flattens.
-#[derive(Debug, Clone, Default)]
-pub(super) struct Buffer {
-    pub(super) obs: Vec<f32>,
-    pub(super) actions: Vec<f32>,
-    pub(super) rewards: Vec<f32>,
-    pub(super) dones: Vec<bool>,
-    pub(super) values: Vec<f32>,
-    pub(super) log_probs: Vec<f64>,
-    pub(super) advantages: Vec<f64>,
-    pub(super) returns: Vec<f64>,
+/// What is logged after each rollout (before its update), like SB3's `rollout/` and `time/`
+/// keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RolloutLog {
+    /// Rollouts collected so far (SB3's `iterations`), from 1.
+    pub iteration: usize,
+    /// Env steps so far, summed over envs (SB3's `total_timesteps`).
+    pub timesteps: u64,
+    /// Mean undiscounted return of the last ≤ 100 finished episodes; `None` before the first.
+    pub ep_rew_mean: Option<f64>,
+    /// Episodes finished so far.
+    pub episodes: u64,
 }
 
 impl<E> Ppo<E>
@@ -33,12 +32,7 @@ where
         let (n, m, od) = (self.cfg.n_steps, self.cfg.n_envs, self.obs_dim);
         let gamma = self.cfg.gamma as f32;
         let b = &mut self.buf;
-        b.obs.clear();
-        b.actions.clear();
-        b.rewards.clear();
-        b.dones.clear();
-        b.values.clear();
-        b.log_probs.clear();
+        b.clear();
         let mut pi_tape = Tape::new();
         let mut vf_tape = Tape::new();
         let mut one_tape = Tape::new();
@@ -64,7 +58,7 @@ where
                 let clipped = a.clamp(self.low[0], self.high[0]);
                 let step = self.envs[e].step(clipped)?;
                 let mut reward = step.reward as f32;
-                self.ep_return[e] += step.reward;
+                self.monitor.reward(e, step.reward);
                 let done = step.done();
                 if done {
                     if step.truncated && !step.terminated {
@@ -72,12 +66,7 @@ where
                         let v = self.net.value(step.obs.as_ref(), &mut one_tape);
                         reward += gamma * v;
                     }
-                    self.ep_info.push_back(round6(self.ep_return[e]));
-                    if self.ep_info.len() > EP_INFO_WINDOW {
-                        self.ep_info.pop_front();
-                    }
-                    self.ep_return[e] = 0.0;
-                    self.episodes += 1;
+                    self.monitor.episode_end(e);
                     let obs = self.envs[e].reset(&mut self.env_rngs[e])?;
                     self.last_obs[e * od..(e + 1) * od].copy_from_slice(obs.as_ref());
                 } else {
@@ -93,43 +82,13 @@ where
             .vf
             .forward(&self.last_obs, m, &mut vf_tape)
             .to_vec();
-        // GAE per env over its column of the step-major buffer. A timeout is a done here: its
-        // bootstrap is already in the reward, and the next stored value belongs to a new
-        // episode.
-        b.advantages.resize(n * m, 0.0);
-        b.returns.resize(n * m, 0.0);
-        let (mut r, mut v, mut d, mut a) =
-            (vec![0.0; n], vec![0.0; n], vec![false; n], vec![0.0; n]);
-        for e in 0..m {
-            for t in 0..n {
-                r[t] = f64::from(b.rewards[t * m + e]);
-                v[t] = f64::from(b.values[t * m + e]);
-                d[t] = b.dones[t * m + e];
-            }
-            gae::gae(
-                &r,
-                &v,
-                &d,
-                f64::from(last_values[e]),
-                self.cfg.gamma,
-                self.cfg.gae_lambda,
-                &mut a,
-            )?;
-            for t in 0..n {
-                b.advantages[t * m + e] = a[t];
-                b.returns[t * m + e] = a[t] + v[t];
-            }
-        }
+        b.compute_returns_and_advantage(n, m, &last_values, self.cfg.gamma, self.cfg.gae_lambda)?;
         self.iterations += 1;
         Ok(RolloutLog {
             iteration: self.iterations,
             timesteps: self.timesteps,
-            ep_rew_mean: if self.ep_info.is_empty() {
-                None
-            } else {
-                Some(self.ep_info.iter().sum::<f64>() / self.ep_info.len() as f64)
-            },
-            episodes: self.episodes,
+            ep_rew_mean: self.monitor.ep_rew_mean(),
+            episodes: self.monitor.episodes(),
         })
     }
 }

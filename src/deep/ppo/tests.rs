@@ -1,7 +1,9 @@
 //! Tests of the PPO learner against stable-baselines3's semantics.
 
 use super::*;
-use crate::env::{Pendulum, Step, TimeLimit};
+use crate::env::{Env, Pendulum, Space, Step, TimeLimit};
+use crate::rng::{self, Rng};
+use crate::{Error, Result};
 
 /// Observation = steps into the episode / 10, reward 1, truncated after 3 steps.
 #[derive(Debug, Clone)]

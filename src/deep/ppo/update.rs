@@ -1,12 +1,27 @@
 //! One PPO update on a collected rollout: the clipped surrogate, the value loss, the gradient
 //! clip and the Adam steps (stable-baselines3's `PPO.train`).
 
-use super::*;
+use super::learner::Ppo;
 use crate::env::Env;
 use crate::nn::heads::DiagGaussian;
 use crate::nn::{Optimizer, SquareSum, Tape, clip_grad_norm_by};
 use crate::{Error, Result};
 use rand::seq::SliceRandom;
+
+/// Means over one update's minibatches (SB3's `train/` keys).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct UpdateLog {
+    /// Clipped-surrogate loss (−mean min(A·ρ, A·clip ρ)), mean over all minibatches.
+    pub policy_loss: f64,
+    /// Value MSE, mean over all minibatches.
+    pub value_loss: f64,
+    /// Approximate KL(old ‖ new), mean over the last epoch's minibatches (nats).
+    pub approx_kl: f64,
+    /// Share of samples with |ρ − 1| > ε, over all minibatches, in [0, 1].
+    pub clip_fraction: f64,
+    /// exp(log-std) of the first action dimension after the update.
+    pub std: f64,
+}
 
 /// Scratch space of the training pass, reused across minibatches.
 #[derive(Debug, Clone, Default)]
