@@ -54,14 +54,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_06_2_td::METHODS,
         cheap: true,
     },
-    Reproduction {
-        id: "13.6.3",
-        title: "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum",
-        run: s13_06_3_cliff_sarsa::run,
-        derive: s13_06_3_cliff_sarsa::derive,
-        methods: s13_06_3_cliff_sarsa::METHODS,
-        cheap: true,
-    },
+    Reproduction::experiment::<s13_06_3_cliff_sarsa::Cliff>(s13_06_3_cliff_sarsa::METHODS, true),
     Reproduction {
         id: "13.6.4",
         title: "Q-learning on Taxi-v3, against Q* from value iteration",

@@ -7,29 +7,27 @@
 //! of that MDP is the ε-greedy version of a deterministic policy of the original, with the same
 //! returns, so its optimum is the optimum among ε-greedy policies.
 
-use super::common::{
-    SeedStat, bands_series, ci_json, exact, interval_cells, markdown_table, seed_count, seed_mean,
-};
-use super::{Ctx, Scale};
+use super::Scale;
+use super::common::{bands_series, exact, interval_cells, line_series, seed_count, seed_mean};
 use crate::env::CliffWalking;
 use crate::env::cliff_walking::{self, COLS, GOAL, N_STATES, ROWS, START};
 use crate::mdp::{TabularMdp, Transition, dp, exact};
 use crate::pages::{methods, threshold};
 use crate::report::plot::{self, GridCell};
+use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
-use crate::results::{Derived, Section};
+use crate::results::Derived;
+use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{
     TdParams, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
 };
-use crate::{Error, Result, rng, seeds, stats};
+use crate::{Error, Result, rng, stats};
 use plotters::style::RGBColor;
-use serde_json::json;
+use serde::{Deserialize, Serialize};
 
-/// The chapter's settings for 13.6.3, plus the multi-seed setting.
-///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// The chapter's settings for 13.6.3, plus the multi-seed setting: the summary's `config`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Config {
     /// Episodes per run (500).
     pub episodes: usize,
@@ -45,47 +43,47 @@ pub struct Config {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "SARSA",
-        kind: ["model-free", "none", "on-policy"],
-        metric: "online return, last 100 episodes",
-        value: "sarsa.online_last100",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.soft_return",
-            label: "best ε-soft policy",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y: "sarsa_mean",
-            what: "online return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "Q-learning",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "online return, last 100 episodes",
-        value: "q_learning.online_last100",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.edge_epsilon_return",
-            label: "optimal path played ε-greedily",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y: "q_learning_mean",
-            what: "online return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
+    method_row(
+        ("SARSA", "on-policy"),
+        ("sarsa.online_last100", "sarsa_mean"),
+        ("exact.soft_return", "best ε-soft policy"),
+    ),
+    method_row(
+        ("Q-learning", "off-policy"),
+        ("q_learning.online_last100", "q_learning_mean"),
+        (
+            "exact.edge_epsilon_return",
+            "optimal path played ε-greedily",
+        ),
+    ),
 ];
+
+/// A learner's row of the method table (its name and kind of data; its value and mean-curve
+/// column; its exact reference and label): the online return over the last 100 episodes, and
+/// the episodes its mean curve takes to reach −50.
+const fn method_row(
+    (method, data): (&'static str, &'static str),
+    (value, y): (&'static str, &'static str),
+    (name, label): (&'static str, &'static str),
+) -> methods::MethodRow {
+    methods::MethodRow {
+        method,
+        kind: ["model-free", "none", data],
+        metric: "online return, last 100 episodes",
+        value,
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value { name, label },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y,
+            what: "online return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    }
+}
 
 /// The chapter's loop, 100 runs for the averages.
 pub const CONFIG: Config = Config {
@@ -103,23 +101,14 @@ pub const SMOKE: Config = Config {
     ..CONFIG
 };
 
-/// The two learners.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The two learners, written in the `algo` column by their snake-case names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Algo {
     /// On-policy: target r + γ Q(s′, a′) with a′ the next ε-greedy action (the chapter's).
     Sarsa,
     /// Off-policy: target r + γ max Q(s′, ·).
     QLearning,
-}
-
-impl Algo {
-    /// The name used in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algo::Sarsa => "sarsa",
-            Algo::QLearning => "q_learning",
-        }
-    }
 }
 
 /// One training run.
@@ -297,296 +286,279 @@ fn path_grid(policy: &[usize], values: &[f64], title: &str) -> Result<String> {
     plot::grid(ROWS, COLS, title, &cells)
 }
 
-/// What one learner keeps of its runs as they arrive: the per-seed numbers of the summary,
-/// the online returns folded into the curve's bands, and seed 0's run.
-struct Kept {
-    last: Vec<f64>,
-    eps_ret: Vec<f64>,
-    /// Greedy paths along each row, and (last) those that never reach the goal.
-    rows: [usize; ROWS + 1],
-    greedy_ret: Vec<f64>,
-    bands: stats::CurveBands,
-    /// The same, after a 10-episode moving average (the figure).
-    smooth: stats::CurveBands,
-    seed0: Option<CliffRun>,
+/// One run's numbers: a row of `per_seed.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Mean online return over the last 100 episodes.
+    pub mean_return_last_100: f64,
+    /// Whether the greedy path from the start reaches the goal (within 100 steps).
+    pub greedy_reaches_goal: bool,
+    /// The greedy path's return.
+    pub greedy_return: f64,
+    /// The highest row the greedy path passes through (0 = top).
+    pub greedy_top_row: usize,
+    /// The exact expected return from the start of the learned greedy policy played ε-greedily.
+    pub epsilon_greedy_return_exact: f64,
 }
 
-impl Kept {
-    fn new() -> Result<Kept> {
-        Ok(Kept {
-            last: Vec::new(),
-            eps_ret: Vec::new(),
-            rows: [0; ROWS + 1],
-            greedy_ret: Vec::new(),
-            bands: stats::CurveBands::new()?,
-            smooth: stats::CurveBands::new()?,
-            seed0: None,
+impl Record {
+    fn of(run: &CliffRun, cfg: &Config, mdp: &TabularMdp) -> Result<Record> {
+        let n = run.returns.len();
+        let (path, greedy_return, greedy_reaches_goal) =
+            greedy_path(&run.q, START, cliff_walking::transition, 100);
+        let probs = epsilon_soft_probs(&run.q.greedy_policy(), 4, cfg.epsilon);
+        Ok(Record {
+            mean_return_last_100: stats::mean(&run.returns[n.saturating_sub(100)..]),
+            greedy_reaches_goal,
+            greedy_return,
+            greedy_top_row: top_row(&path),
+            epsilon_greedy_return_exact: exact::evaluate_stochastic(mdp, &probs, cfg.gamma)?[START],
         })
     }
 }
 
-/// Runs 13.6.3.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = match ctx.scale {
-        Scale::Full => CONFIG,
-        Scale::Smoke => SMOKE,
-    };
-    cfg.seeds = ctx.seed_count(cfg.seeds)?;
-    let mut report = Report::new("13.6.3", "SARSA and Q-learning on CliffWalking-v1");
-    let r = reference(&cfg)?;
-    let mdp = CliffWalking::to_mdp()?;
-    let algos = [Algo::Sarsa, Algo::QLearning];
-    let mut per_seed = Table::new(
-        "per_seed",
-        &[
-            "algo",
-            "seed",
-            "mean_return_last_100",
-            "greedy_reaches_goal",
-            "greedy_return",
-            "greedy_top_row",
-            "epsilon_greedy_return_exact",
-        ],
-    );
-    // Each run is reduced to its per-seed numbers and folded into the curve's bands as it
-    // arrives; only seed 0's run is kept whole (its policy and curve are drawn).
-    let mut kept: Vec<Kept> = algos.iter().map(|_| Kept::new()).collect::<Result<_>>()?;
-    seeds::Grid::new("13.6.3", ctx.seed, &algos, cfg.seeds).run(
-        |&algo, r| train(&cfg, algo, r.seed),
-        |&algo, at, run| {
-            let k = &mut kept[at.variant];
-            let n = run.returns.len();
-            let l = stats::mean(&run.returns[n.saturating_sub(100)..]);
-            let (path, ret, ok) = greedy_path(&run.q, START, cliff_walking::transition, 100);
-            let top = top_row(&path);
-            k.rows[if ok { top } else { ROWS }] += 1;
-            let pol = run.q.greedy_policy();
-            let ve = exact::evaluate_stochastic(
-                &mdp,
-                &epsilon_soft_probs(&pol, 4, cfg.epsilon),
-                cfg.gamma,
-            )?;
-            per_seed.push(vec![
-                algo.name().into(),
-                (at.seed as usize).into(),
-                l.into(),
-                ok.into(),
-                ret.into(),
-                top.into(),
-                ve[START].into(),
-            ]);
-            k.last.push(l);
-            k.eps_ret.push(ve[START]);
-            if ok {
-                k.greedy_ret.push(ret);
-            }
-            k.bands.push(&run.returns)?;
-            k.smooth.push(&stats::moving_average(&run.returns, 10))?;
-            if k.seed0.is_none() {
-                k.seed0 = Some(run);
-            }
-            Ok(())
-        },
-    )?;
+/// The exact references from the start: the summary's `exact`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exact {
+    /// The return of the best ε-soft policy's greedy path (no exploration).
+    pub best_epsilon_soft_greedy_path_return: f64,
+    /// The best ε-soft policy's greedy path.
+    pub best_epsilon_soft_path: Vec<usize>,
+    /// The highest row that path passes through.
+    pub best_epsilon_soft_path_top_row: usize,
+    /// The best ε-soft policy's exact return, played ε-greedily.
+    pub best_epsilon_soft_return: f64,
+    /// The optimal policy's greedy path.
+    pub optimal_path: Vec<usize>,
+    /// That path's return.
+    pub optimal_path_return: f64,
+    /// The optimal policy's exact return, played ε-greedily.
+    pub optimal_policy_epsilon_greedy_return: f64,
+    /// V*(start).
+    pub optimal_return_from_start: f64,
+}
 
-    let (soft_path, soft_path_ret, _) = policy_path(&r.soft_policy);
-    let (opt_path, opt_path_ret, _) = policy_path(&r.opt_policy);
-    let mut algo_json = serde_json::Map::new();
-    let mut md_rows = Vec::new();
-    let mut bands = Vec::new();
-    let mut seed0 = Vec::new();
-    let mut smooth_bands = Vec::new();
-    for (ai, (&algo, k)) in algos.iter().zip(kept).enumerate() {
-        let Kept {
-            last,
-            eps_ret,
-            rows,
-            greedy_ret,
-            bands: b,
-            smooth,
-            seed0: s0,
-        } = k;
-        smooth_bands.push(smooth.finish()?);
-        let s0 = s0.ok_or_else(|| Error::InvalidConfig {
-            field: "seeds",
-            reason: "at least one seed is needed".into(),
-        })?;
-        bands.push(b.finish()?);
-        let (p0, ret0, ok0) = greedy_path(&s0.q, START, cliff_walking::transition, 100);
-        let last_s = SeedStat::of(&last);
-        algo_json.insert(
-            algo.name().into(),
-            json!({
-                "seed0": {
-                    "greedy_path": p0,
-                    "greedy_return": ret0,
-                    "greedy_reaches_goal": ok0,
-                    "greedy_top_row": top_row(&p0),
-                    "mean_return_last_100": stats::mean(&s0.returns[s0.returns.len().saturating_sub(100)..]),
-                },
-                "over_seeds": {
-                    "mean_return_last_100": last_s.json(),
-                    "epsilon_greedy_return_exact": ci_json(&eps_ret),
-                    "epsilon_greedy_return_exact_median": stats::median(&eps_ret),
-                    "epsilon_greedy_return_exact_iqm": stats::iqm(&eps_ret),
-                    "greedy_return_when_reaching_goal": ci_json(&greedy_ret),
-                    "greedy_path_top_row_counts": {
-                        "row0": rows[0], "row1": rows[1], "row2": rows[2], "row3": rows[3],
-                        "no_goal": rows[ROWS],
-                    },
-                },
-            }),
+/// 13.6.3 as an experiment of the section contract.
+pub struct Cliff;
+
+impl Experiment for Cliff {
+    const ID: &'static str = "13.6.3";
+    const TITLE: &'static str =
+        "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum";
+    const VARIANT_COLUMN: &'static str = "algo";
+    type Config = Config;
+    type Variant = Algo;
+    type Record = Record;
+    /// The whole run: the reduction folds every seed's returns and keeps seed 0's run.
+    type Curves = CliffRun;
+    type Exact = Exact;
+    type Reduction = Curves;
+
+    fn config(scale: Scale) -> Config {
+        match scale {
+            Scale::Full => CONFIG,
+            Scale::Smoke => SMOKE,
+        }
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn variants(_: &Config) -> Vec<Algo> {
+        vec![Algo::Sarsa, Algo::QLearning]
+    }
+    fn run_seed(cfg: &Config, algo: Algo, seed: u64) -> Result<(Record, CliffRun)> {
+        let run = train(cfg, algo, seed)?;
+        Ok((Record::of(&run, cfg, &CliffWalking::to_mdp()?)?, run))
+    }
+    fn exact(cfg: &Config) -> Result<Exact> {
+        let r = reference(cfg)?;
+        let (soft_path, soft_ret, _) = policy_path(&r.soft_policy);
+        let (opt_path, opt_ret, _) = policy_path(&r.opt_policy);
+        Ok(Exact {
+            best_epsilon_soft_greedy_path_return: soft_ret,
+            best_epsilon_soft_path_top_row: top_row(&soft_path),
+            best_epsilon_soft_path: soft_path,
+            best_epsilon_soft_return: r.v_soft[START],
+            optimal_path: opt_path,
+            optimal_path_return: opt_ret,
+            optimal_policy_epsilon_greedy_return: r.v_opt_soft[START],
+            optimal_return_from_start: r.v_opt[START],
+        })
+    }
+    fn reduction(_: &Config) -> Curves {
+        Curves::default()
+    }
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        let values = values(d);
+        let claims = claims(d, &values)?;
+        Ok(Derived {
+            values,
+            claims,
+            figures: Vec::new(),
+        })
+    }
+}
+
+/// What one learner keeps of its runs: the online returns folded into the curve's bands (raw
+/// for `curves.csv`, after a 10-episode moving average for the figure) and its first run,
+/// seed 0's, whose policy and curve are drawn.
+struct Kept {
+    algo: Algo,
+    first: Option<CliffRun>,
+    bands: stats::CurveBands,
+    smooth: stats::CurveBands,
+}
+
+/// The fold of 13.6.3's runs into its curves, seed 0's policies and the figures.
+#[derive(Default)]
+pub struct Curves {
+    by_algo: Vec<Kept>,
+}
+
+impl Reduction<Cliff> for Curves {
+    fn add(&mut self, run: &Seeded<Cliff>, r: CliffRun) -> Result<()> {
+        if self.by_algo.last().is_none_or(|k| k.algo != run.variant) {
+            self.by_algo.push(Kept {
+                algo: run.variant,
+                first: None,
+                bands: stats::CurveBands::new()?,
+                smooth: stats::CurveBands::new()?,
+            });
+        }
+        let k = self.by_algo.last_mut().expect("pushed above");
+        k.bands.push(&r.returns)?;
+        k.smooth.push(&stats::moving_average(&r.returns, 10))?;
+        k.first.get_or_insert(r);
+        Ok(())
+    }
+
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let mut seed0 = Vec::new();
+        let (mut bands, mut smooth) = (Vec::new(), Vec::new());
+        for k in self.by_algo {
+            seed0.push(k.first.ok_or_else(|| Error::format("13.6.3", "no runs"))?);
+            bands.push(k.bands.finish()?);
+            smooth.push(k.smooth.finish()?);
+        }
+        let [sarsa, ql] = &seed0[..] else {
+            return Err(Error::format("13.6.3", "a learner has no runs"));
+        };
+        let mut columns = vec!["episode".to_string()];
+        for a in ["sarsa", "q_learning"] {
+            columns.extend(["seed0", "mean", "low", "high"].map(|c| format!("{a}_{c}")));
+        }
+        let mut curves = Table::new(
+            "curves",
+            &columns.iter().map(String::as_str).collect::<Vec<_>>(),
         );
-        md_rows.push(vec![
-            format!("{}", if ai == 0 { "SARSA" } else { "Q-learning" }),
-            format!(
-                "{:.1}",
-                stats::mean(&s0.returns[s0.returns.len() - 100.min(s0.returns.len())..])
+        for e in 0..cfg.episodes {
+            let mut row = vec![Cell::from(e), sarsa.returns[e].into()];
+            row.extend(interval_cells(&bands[0][e]));
+            row.push(ql.returns[e].into());
+            row.extend(interval_cells(&bands[1][e]));
+            curves.push(row);
+        }
+        report.table(curves);
+        let r = reference(cfg)?;
+        let max = |q: &QTable| (0..N_STATES).map(|s| q.max(s)).collect::<Vec<f64>>();
+        let policies = [
+            ("sarsa_seed0", sarsa.q.greedy_policy(), max(&sarsa.q)),
+            ("q_learning_seed0", ql.q.greedy_policy(), max(&ql.q)),
+            ("optimal", r.opt_policy.clone(), r.v_opt.clone()),
+            ("best_epsilon_soft", r.soft_policy.clone(), r.v_soft.clone()),
+        ];
+        let mut policy = Table::new("policy", &["policy", "state", "action", "value"]);
+        for (name, actions, values) in &policies {
+            for s in 0..N_STATES {
+                policy.push(vec![
+                    (*name).into(),
+                    s.into(),
+                    actions[s].into(),
+                    values[s].into(),
+                ]);
+            }
+        }
+        report.table(policy);
+        online_return_figure(cfg, &r, &smooth, report)?;
+        let titles = [("sarsa", "SARSA"), ("q_learning", "Q-learning")];
+        for ((name, label), run) in titles.iter().zip(&seed0) {
+            let caption = if *name == "sarsa" {
+                "SARSA on seed 0: greedy action and max Q in every cell (the chapter's figure)."
+            } else {
+                "Q-learning on seed 0: greedy action and max Q in every cell."
+            };
+            let title = format!("{label}, seed 0: greedy policy and V = max Q");
+            report.figure(
+                &format!("{name}_policy_seed0"),
+                caption,
+                policy_grid(&run.q, &title)?,
+            );
+        }
+        let paths = [
+            (
+                "sarsa_path_seed0",
+                "SARSA's greedy path on seed 0.",
+                "SARSA, seed 0: greedy path",
             ),
-            last_s.md(1),
-            format!(
-                "{:.1} / {:.1}",
-                stats::median(&eps_ret),
-                stats::iqm(&eps_ret)
+            (
+                "q_learning_path_seed0",
+                "Q-learning's greedy path on seed 0.",
+                "Q-learning, seed 0: greedy path",
             ),
-            format!("{} / {} / {} / {}", rows[0], rows[1], rows[2], rows[ROWS]),
-            format!("{} (row {})", ret0, top_row(&p0)),
-        ]);
-        seed0.push(s0);
+            (
+                "optimal_path",
+                "The optimal path (value iteration) with V*.",
+                "Optimal policy: path and V*",
+            ),
+            (
+                "best_epsilon_soft_path",
+                "The best ε-soft policy's greedy path, with its exact values under ε = 0.1 exploration.",
+                "Best ε-soft policy (ε = 0.1): path and exact values",
+            ),
+        ];
+        for ((name, caption, title), (_, actions, values)) in paths.iter().zip(&policies) {
+            report.figure(name, caption, path_grid(actions, values, title)?);
+        }
+        Ok(())
     }
+}
 
-    let mut curves = Table::new(
-        "curves",
-        &[
-            "episode",
-            "sarsa_seed0",
-            "sarsa_mean",
-            "sarsa_low",
-            "sarsa_high",
-            "q_learning_seed0",
-            "q_learning_mean",
-            "q_learning_low",
-            "q_learning_high",
-        ],
-    );
-    for e in 0..cfg.episodes {
-        let mut row = vec![Cell::from(e), seed0[0].returns[e].into()];
-        row.extend(interval_cells(&bands[0][e]));
-        row.push(seed0[1].returns[e].into());
-        row.extend(interval_cells(&bands[1][e]));
-        curves.push(row);
-    }
-    let mut policies = Table::new("policy", &["policy", "state", "action", "value"]);
-    for s in 0..N_STATES {
-        policies.push(vec![
-            "sarsa_seed0".into(),
-            s.into(),
-            seed0[0].q.greedy(s).into(),
-            seed0[0].q.max(s).into(),
-        ]);
-    }
-    for s in 0..N_STATES {
-        policies.push(vec![
-            "q_learning_seed0".into(),
-            s.into(),
-            seed0[1].q.greedy(s).into(),
-            seed0[1].q.max(s).into(),
-        ]);
-    }
-    for s in 0..N_STATES {
-        policies.push(vec![
-            "optimal".into(),
-            s.into(),
-            r.opt_policy[s].into(),
-            r.v_opt[s].into(),
-        ]);
-    }
-    for s in 0..N_STATES {
-        policies.push(vec![
-            "best_epsilon_soft".into(),
-            s.into(),
-            r.soft_policy[s].into(),
-            r.v_soft[s].into(),
-        ]);
-    }
-
-    report.scalar("config", cfg);
-    report.scalar(
-        "chapter_claim",
-        "learns a safe path along the top, avoiding the cliff",
-    );
-    report.scalar("algorithms", algo_json);
-    report.scalar(
-        "exact",
-        json!({
-            "optimal_return_from_start": r.v_opt[START],
-            "optimal_path": opt_path,
-            "optimal_path_return": opt_path_ret,
-            "optimal_policy_epsilon_greedy_return": r.v_opt_soft[START],
-            "best_epsilon_soft_return": r.v_soft[START],
-            "best_epsilon_soft_path": soft_path,
-            "best_epsilon_soft_path_top_row": top_row(&soft_path),
-            "best_epsilon_soft_greedy_path_return": soft_path_ret,
-        }),
-    );
-    report.table(curves);
-    report.table(per_seed);
-    report.table(policies);
-    report.text(
-        "results.md",
-        markdown_table(
-            &[
-                "learner",
-                "online return, last 100 episodes, seed 0",
-                "same over seeds [95% CI]",
-                "exact ε-greedy return of the learned greedy policy, median / IQM over seeds",
-                "greedy path along row 0 / 1 / 2 / never reaches goal (seeds)",
-                "greedy return, seed 0 (row)",
-            ],
-            &md_rows,
-        ),
-    );
-    report.text(
-        "exact.md",
-        markdown_table(
-            &[
-                "policy",
-                "greedy path along row",
-                "return of the greedy path",
-                "exact expected return with ε = 0.1 exploration",
-            ],
-            &[
-                vec![
-                    "optimal (value iteration)".into(),
-                    top_row(&opt_path).to_string(),
-                    format!("{opt_path_ret}"),
-                    format!("{:.3}", r.v_opt_soft[START]),
-                ],
-                vec![
-                    "best ε-soft policy (value iteration on the ε-soft MDP)".into(),
-                    top_row(&soft_path).to_string(),
-                    format!("{soft_path_ret}"),
-                    format!("{:.3}", r.v_soft[START]),
-                ],
-            ],
-        ),
-    );
-
+/// The online returns of both learners (smoothed, clipped at [`FIGURE_CLIP`]) with the two
+/// exact references.
+fn online_return_figure(
+    cfg: &Config,
+    r: &Reference,
+    smooth: &[Vec<stats::Interval>],
+    report: &mut Report,
+) -> Result<()> {
     let x = |t: usize| t as f64;
-    let mut sarsa = bands_series("SARSA", &smooth_bands[0], x);
-    let mut ql = bands_series("Q-learning", &smooth_bands[1], x);
+    let mut series = vec![
+        bands_series("SARSA", &smooth[0], x),
+        bands_series("Q-learning", &smooth[1], x),
+    ];
     // The first episodes of a zero table cost thousands; clip to the classic figure's range.
-    for s in [&mut sarsa, &mut ql] {
+    for s in &mut series {
         for p in &mut s.points {
             p.1 = p.1.max(FIGURE_CLIP);
         }
-        if let Some(b) = &mut s.band {
-            for p in b {
-                p.1 = p.1.max(FIGURE_CLIP);
-                p.2 = p.2.max(FIGURE_CLIP);
-            }
+        for p in s.band.iter_mut().flatten() {
+            p.1 = p.1.max(FIGURE_CLIP);
+            p.2 = p.2.max(FIGURE_CLIP);
         }
     }
+    let flat = |y: f64| vec![y; cfg.episodes];
+    series.push(line_series(
+        "best ε-soft policy (exact)",
+        &flat(r.v_soft[START]),
+        x,
+    ));
+    // The page compares the learners with the optimal (edge) path walked under the same
+    // exploration: draw that exact return too.
+    series.push(line_series(
+        "optimal policy under ε = 0.1 exploration (exact)",
+        &flat(r.v_opt_soft[START]),
+        x,
+    ));
     report.figure(
         "online_return",
         "Online return per episode (10-episode moving average), mean over seeds with 95% bands, clipped at -120.",
@@ -594,246 +566,277 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             &format!("CliffWalking-v1, ε = 0.1, α = 0.5, {} seeds", cfg.seeds),
             "episode",
             "sum of rewards during episode",
-            &[
-                sarsa,
-                ql,
-                super::common::line_series("best ε-soft policy (exact)", &vec![r.v_soft[START]; cfg.episodes], x),
-                // The page compares the learners with the optimal (edge) path walked under the
-                // same exploration: draw that exact return too.
-                super::common::line_series(
-                    "optimal policy under ε = 0.1 exploration (exact)",
-                    &vec![r.v_opt_soft[START]; cfg.episodes],
-                    x,
-                ),
-            ],
+            &series,
             false,
         )?,
     );
-    report.figure(
-        "sarsa_policy_seed0",
-        "SARSA on seed 0: greedy action and max Q in every cell (the chapter's figure).",
-        policy_grid(&seed0[0].q, "SARSA, seed 0: greedy policy and V = max Q")?,
-    );
-    report.figure(
-        "q_learning_policy_seed0",
-        "Q-learning on seed 0: greedy action and max Q in every cell.",
-        policy_grid(
-            &seed0[1].q,
-            "Q-learning, seed 0: greedy policy and V = max Q",
-        )?,
-    );
-    let pol0: Vec<usize> = seed0[0].q.greedy_policy();
-    let vals0: Vec<f64> = (0..N_STATES).map(|s| seed0[0].q.max(s)).collect();
-    report.figure(
-        "sarsa_path_seed0",
-        "SARSA's greedy path on seed 0.",
-        path_grid(&pol0, &vals0, "SARSA, seed 0: greedy path")?,
-    );
-    let pol1: Vec<usize> = seed0[1].q.greedy_policy();
-    let vals1: Vec<f64> = (0..N_STATES).map(|s| seed0[1].q.max(s)).collect();
-    report.figure(
-        "q_learning_path_seed0",
-        "Q-learning's greedy path on seed 0.",
-        path_grid(&pol1, &vals1, "Q-learning, seed 0: greedy path")?,
-    );
-    report.figure(
-        "optimal_path",
-        "The optimal path (value iteration) with V*.",
-        path_grid(&r.opt_policy, &r.v_opt, "Optimal policy: path and V*")?,
-    );
-    report.figure(
-        "best_epsilon_soft_path",
-        "The best ε-soft policy's greedy path, with its exact values under ε = 0.1 exploration.",
-        path_grid(
-            &r.soft_policy,
-            &r.v_soft,
-            "Best ε-soft policy (ε = 0.1): path and exact values",
-        )?,
-    );
-    Ok(report)
+    Ok(())
 }
 
-/// The values and claims of the 13.6.3 page, from the run's results. The claims are checks
-/// only: their sentences are the page's (`book/src/13.6.3.md`, and `sarsa_top_row` quoted on
-/// 13.10.1), each `{{#claim 13.6.3 <name>}}…{{/claim}}` naming the check it needs.
-pub fn derive(s: &Section) -> Result<Derived> {
-    use crate::report::claims::{Check, Claims, Rel};
-    use crate::report::values::Value;
-    let mut values = s.config_values();
-    let env =
-        |name: &str, x: f64| Value::number(name, x, "", "CliffWalking-v1 (Gymnasium 1.2.3)", 0);
-    values.extend([
-        env("env.rows", ROWS as f64),
-        env("env.cols", COLS as f64),
-        env("env.start", START as f64),
-        env("env.goal", GOAL as f64),
-        env("env.cliff_cells", (COLS - 2) as f64),
-        // Rows count from the top, as the exact table's "greedy path along row" does.
-        env("env.top_row", 0.0),
-        env("env.step_cost", 1.0),
-        env("env.cliff_cost", 100.0),
-        Value::number(
-            "figure.smoothing",
-            10.0,
-            "episodes",
-            "moving-average window of the figure",
-            0,
-        ),
-        Value::number(
-            "figure.clip",
-            FIGURE_CLIP,
-            "",
-            "lower clip of the figure",
-            0,
-        ),
-        Value::number(
-            "window.last",
-            100.0,
-            "episodes",
-            "the closing window of each run",
-            0,
-        ),
-    ]);
-    let exact_num = |p: &str| s.number(&format!("exact.{p}"));
-    let v_opt = exact_num("optimal_return_from_start")?;
-    let opt_path_ret = exact_num("optimal_path_return")?;
-    let edge = exact_num("optimal_policy_epsilon_greedy_return")?;
-    let soft = exact_num("best_epsilon_soft_return")?;
-    let soft_row = exact_num("best_epsilon_soft_path_top_row")?;
-    let soft_path_ret = exact_num("best_epsilon_soft_greedy_path_return")?;
-    // The return of the path up one cell, along the edge and down into the goal: COLS + 1
-    // steps at one cost each, from the grid's geometry rather than the run.
-    let gamma = s.number("config.gamma")?;
-    let edge_path_ret = -(0..=COLS).map(|t| gamma.powi(t as i32)).sum::<f64>();
-    values.extend([
-        exact("exact.optimal_return", v_opt, "return", 0),
-        exact("exact.edge_epsilon_return", edge, "return", 1),
-        exact("exact.soft_return", soft, "return", 1),
-        exact("exact.soft_row", soft_row, "row", 0),
-        exact("exact.soft_steps", -soft_path_ret, "steps", 0),
-    ]);
-    let per_seed = s.table("per_seed")?;
-    let pick = |algo: &str| per_seed.filter("algo", algo);
-    let (sarsa, ql) = (pick("sarsa")?, pick("q_learning")?);
-    let n = sarsa.rows.len();
-    let last = |t: &crate::results::CsvTable| t.f64s("mean_return_last_100");
-    let (sarsa_last, ql_last) = (last(&sarsa)?, last(&ql)?);
-    let reaches = |t: &crate::results::CsvTable| t.bools("greedy_reaches_goal");
-    let rows = |t: &crate::results::CsvTable| t.f64s("greedy_top_row");
-    let (s_reach, s_rows, s_ret) = (
-        reaches(&sarsa)?,
-        rows(&sarsa)?,
-        sarsa.f64s("greedy_return")?,
+/// The page's constants: the grid, the figure and the closing window.
+fn constants() -> Vec<Value> {
+    let env = |(name, x): (&str, usize)| {
+        Value::number(name, x as f64, "", "CliffWalking-v1 (Gymnasium 1.2.3)", 0)
+    };
+    // Rows count from the top, as the exact table's "greedy path along row" does.
+    let grid = [
+        ("env.rows", ROWS),
+        ("env.cols", COLS),
+        ("env.start", START),
+        ("env.goal", GOAL),
+        ("env.cliff_cells", COLS - 2),
+        ("env.top_row", 0),
+        ("env.step_cost", 1),
+        ("env.cliff_cost", 100),
+    ];
+    let mut values: Vec<Value> = grid.into_iter().map(env).collect();
+    values.extend(
+        [
+            (
+                "figure.smoothing",
+                10.0,
+                "episodes",
+                "moving-average window of the figure",
+            ),
+            ("figure.clip", FIGURE_CLIP, "", "lower clip of the figure"),
+            (
+                "window.last",
+                100.0,
+                "episodes",
+                "the closing window of each run",
+            ),
+        ]
+        .map(|(name, x, unit, method)| Value::number(name, x, unit, method, 0)),
     );
-    let s_is_top: Vec<bool> = (0..n).map(|i| s_reach[i] && s_rows[i] == 0.0).collect();
-    let s_top: Vec<f64> = (0..n).filter(|&i| s_is_top[i]).map(|i| -s_ret[i]).collect();
-    let s_eps = sarsa.f64s("epsilon_greedy_return_exact")?;
-    // The top row's corridor, as SARSA's policies along it earn under exploration.
-    let top_row_worst = (0..n)
-        .filter(|&i| s_is_top[i])
-        .map(|i| s_eps[i])
-        .fold(f64::INFINITY, f64::min);
-    let (q_reach, q_rows, q_ret) = (reaches(&ql)?, rows(&ql)?, ql.f64s("greedy_return")?);
-    let q_edge = (0..ql.rows.len())
-        .filter(|&i| q_reach[i] && q_rows[i] == 2.0 && q_ret[i] == opt_path_ret)
-        .count();
-    let s_no_goal = s_reach.iter().filter(|r| !**r).count();
+    values
+}
+
+/// Whether a SARSA run's greedy path reaches the goal along the top row.
+fn on_top_row(r: &Record) -> bool {
+    r.greedy_reaches_goal && r.greedy_top_row == 0
+}
+
+/// Whether a Q-learning run's greedy path is the optimal one along the edge.
+fn on_edge(r: &Record, e: &Exact) -> bool {
+    r.greedy_reaches_goal && r.greedy_top_row == 2 && r.greedy_return == e.optimal_path_return
+}
+
+/// SARSA's top-row paths, and their exact returns under exploration.
+fn top_row_seeds(d: &Data<'_, Cliff>) -> (Vec<f64>, Vec<f64>) {
+    d.of(Algo::Sarsa)
+        .filter(|r| on_top_row(r))
+        .map(|r| (-r.greedy_return, r.epsilon_greedy_return_exact))
+        .unzip()
+}
+
+/// The page's values, from typed data.
+fn values(d: &Data<'_, Cliff>) -> Vec<Value> {
+    use Algo::{QLearning, Sarsa};
+    let mut values = d.section.config_values();
+    values.extend(constants());
+    let x = &d.exact;
+    let exacts = |list: [(&str, f64, &str, u8); 3]| list.map(|(n, v, u, k)| exact(n, v, u, k));
+    let (soft_ret, soft_row) = (
+        x.best_epsilon_soft_greedy_path_return,
+        x.best_epsilon_soft_path_top_row as f64,
+    );
+    values.extend(exacts([
+        (
+            "exact.optimal_return",
+            x.optimal_return_from_start,
+            "return",
+            0,
+        ),
+        (
+            "exact.edge_epsilon_return",
+            x.optimal_policy_epsilon_greedy_return,
+            "return",
+            1,
+        ),
+        ("exact.soft_return", x.best_epsilon_soft_return, "return", 1),
+    ]));
+    values.extend([
+        exact("exact.soft_row", soft_row, "row", 0),
+        exact("exact.soft_steps", -soft_ret, "steps", 0),
+    ]);
+    let last = |a| d.column(a, |r| r.mean_return_last_100);
+    let (sarsa_last, ql_last) = (last(Sarsa), last(QLearning));
+    let (steps, eps) = top_row_seeds(d);
+    let ql_n = ql_last.len();
+    let (edge, _) = d.count(QLearning, |r| on_edge(r, x));
     values.extend([
         seed_mean("sarsa.online_last100", &sarsa_last, "return", 1),
         seed_mean("q_learning.online_last100", &ql_last, "return", 1),
-        seed_count("sarsa.top_row_seeds", s_top.len(), n, "seeds"),
-        seed_count("sarsa.no_goal_seeds", s_no_goal, n, "seeds"),
         Value::number(
             "sarsa.top_row_median_steps",
-            crate::stats::median(&s_top),
+            stats::median(&steps),
             "steps",
             "median over the seeds whose greedy path runs along row 0",
             0,
         ),
-        seed_count("q_learning.edge_seeds", q_edge, ql.rows.len(), "seeds"),
+        seed_count("q_learning.edge_seeds", edge, ql_n, "seeds"),
         Value::number(
             "sarsa.top_row_worst_epsilon_return",
-            top_row_worst,
+            eps.iter().copied().fold(f64::INFINITY, f64::min),
             "return",
             "exact expected return under ε-exploration, lowest over the seeds whose SARSA greedy path runs along row 0",
             1,
         ),
         Value::number(
             "sarsa.gap_to_soft",
-            crate::stats::mean(&sarsa_last) - soft,
+            stats::mean(&sarsa_last) - x.best_epsilon_soft_return,
             "return",
             "mean over seeds minus the exact best ε-soft return",
             1,
         ),
         Value::number(
             "q_learning.gap_to_edge",
-            crate::stats::mean(&ql_last) - edge,
+            stats::mean(&ql_last) - x.optimal_policy_epsilon_greedy_return,
             "return",
             "mean over seeds minus the exact ε-greedy return of the edge path",
             1,
         ),
+        super::common::detectable_difference(
+            "sarsa_vs_q_learning.last100",
+            &sarsa_last,
+            &ql_last,
+            true,
+            "return",
+            1,
+        ),
     ]);
-    values.push(super::common::detectable_difference(
-        "sarsa_vs_q_learning.last100",
-        &sarsa_last,
-        &ql_last,
-        true,
-        "return",
-        1,
-    ));
     values.extend(super::common::power_settings());
-    let mut c = Claims::new(&values);
-    let all_of = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64,
-        at_most: n as u64,
+    values.extend(table_values(d, Sarsa, "sarsa"));
+    values.extend(table_values(d, QLearning, "q_learning"));
+    values.extend(exacts([
+        (
+            "exact.optimal_path_row",
+            top_row(&x.optimal_path) as f64,
+            "row",
+            0,
+        ),
+        (
+            "exact.optimal_path_return",
+            x.optimal_path_return,
+            "return",
+            0,
+        ),
+        ("exact.soft_path_return", soft_ret, "return", 0),
+    ]));
+    values
+}
+
+/// One learner's row of the page's results table: seed 0's run, the exact ε-greedy returns'
+/// median and IQM over seeds, and how many seeds' greedy paths run along each row.
+fn table_values(d: &Data<'_, Cliff>, algo: Algo, name: &str) -> Vec<Value> {
+    let eps = d.column(algo, |r| r.epsilon_greedy_return_exact);
+    let first = d.of(algo).next();
+    let seed0 = |field: &str, f: fn(&Record) -> f64, unit: &str, digits: u8| {
+        Value::number(
+            &format!("{name}.seed0_{field}"),
+            first.map_or(f64::NAN, f),
+            unit,
+            "seed 0",
+            digits,
+        )
     };
+    let along = |row: usize| d.count(algo, |r| r.greedy_reaches_goal && r.greedy_top_row == row);
+    let count = |what: &str, (k, n): (usize, usize)| {
+        seed_count(&format!("{name}.{what}_seeds"), k, n, "seeds")
+    };
+    vec![
+        seed0("last100", |r| r.mean_return_last_100, "return", 1),
+        seed0("greedy_return", |r| r.greedy_return, "return", 0),
+        seed0("top_row", |r| r.greedy_top_row as f64, "row", 0),
+        Value::number(
+            &format!("{name}.epsilon_return_median"),
+            stats::median(&eps),
+            "return",
+            "exact ε-greedy return of the learned greedy policy, median over seeds",
+            1,
+        ),
+        Value::number(
+            &format!("{name}.epsilon_return_iqm"),
+            stats::iqm(&eps),
+            "return",
+            "exact ε-greedy return of the learned greedy policy, interquartile mean over seeds",
+            1,
+        ),
+        count("top_row", along(0)),
+        count("row1", along(1)),
+        count("row2", along(2)),
+        count("no_goal", d.count(algo, |r| !r.greedy_reaches_goal)),
+    ]
+}
+
+/// The page's claims: checks only, their sentences are the page's (`book/src/13.6.3.md`, and
+/// `sarsa_top_row` quoted on 13.10.1), each `{{#claim 13.6.3 <name>}}…{{/claim}}` naming the
+/// check it needs.
+fn claims(d: &Data<'_, Cliff>, values: &[Value]) -> Result<Vec<crate::report::claims::Claim>> {
+    use crate::report::claims::{Check, Claims, Rel};
+    use Algo::{QLearning, Sarsa};
+    let x = &d.exact;
+    let (soft, edge) = (
+        x.best_epsilon_soft_return,
+        x.optimal_policy_epsilon_greedy_return,
+    );
+    let last = |a| d.column(a, |r| r.mean_return_last_100);
+    let (sarsa_last, ql_last) = (last(Sarsa), last(QLearning));
+    let (steps, eps) = top_row_seeds(d);
+    let all = |(k, n): (usize, usize)| Check::all(k, n);
+    let mut c = Claims::new(values);
+    // The return of the path up one cell, along the edge and down into the goal: COLS + 1
+    // steps at one cost each, from the grid's geometry rather than the run.
+    let gamma = d.config.gamma;
     c.check(
         "optimum",
         Check::Exact {
-            value: v_opt,
-            reference: edge_path_ret,
+            value: x.optimal_return_from_start,
+            reference: -(0..=COLS).map(|t| gamma.powi(t as i32)).sum::<f64>(),
             tol: 1e-9,
         },
     );
     // "the edge is the worst corridor … every SARSA policy along the top row earns at least …":
     // the best ε-soft policy and each top-row SARSA policy, every one above the edge.
-    let corridors: Vec<f64> = std::iter::once(soft)
-        .chain((0..n).filter(|&i| s_is_top[i]).map(|i| s_eps[i]))
-        .collect();
+    let corridors: Vec<f64> = std::iter::once(soft).chain(eps).collect();
     c.check(
         "soft_beats_edge",
-        all_of(
-            corridors.iter().filter(|&&x| x > edge).count(),
+        all((
+            corridors.iter().filter(|&&v| v > edge).count(),
             corridors.len(),
-        ),
+        )),
     );
+    let n = sarsa_last.len() as u64;
     c.check(
         "sarsa_top_row",
         Check::Count {
-            k: s_top.len() as u64,
-            n: n as u64,
-            at_least: n as u64 / 2 + 1,
-            at_most: n as u64,
+            k: steps.len() as u64,
+            n,
+            at_least: n / 2 + 1,
+            at_most: n,
         },
     );
     c.check(
         "sarsa_longer_than_soft",
         Check::Compare {
-            left: -soft_path_ret,
+            left: -x.best_epsilon_soft_greedy_path_return,
             rel: Rel::Less,
-            right: s_top.iter().copied().fold(f64::INFINITY, f64::min),
+            right: steps.iter().copied().fold(f64::INFINITY, f64::min),
         },
     );
     // "In the other seeds … never reaches the goal, while … finite in every seed": each seed
     // is a top-row seed or one whose greedy path misses the goal, and its ε-greedy return is
     // finite.
-    let others_as_said = (0..n)
-        .filter(|&i| (s_is_top[i] || !s_reach[i]) && s_eps[i].is_finite())
-        .count();
-    c.check("sarsa_no_goal", all_of(others_as_said, n));
-    c.check("q_learning_edge", all_of(q_edge, ql.rows.len()));
+    c.check(
+        "sarsa_no_goal",
+        all(d.count(Sarsa, |r| {
+            (on_top_row(r) || !r.greedy_reaches_goal) && r.epsilon_greedy_return_exact.is_finite()
+        })),
+    );
+    c.check(
+        "q_learning_edge",
+        all(d.count(QLearning, |r| on_edge(r, x))),
+    );
     c.check(
         "q_learning_earns_less",
         Check::Greater {
@@ -846,21 +849,16 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.check(
         "q_learning_below_edge",
         Check::Below {
-            a: ql_last.clone(),
+            a: ql_last,
             reference: edge,
         },
     );
     c.check(
         "sarsa_below_soft",
         Check::Below {
-            a: sarsa_last.clone(),
+            a: sarsa_last,
             reference: soft,
         },
     );
-    let claims = c.finish()?;
-    Ok(Derived {
-        values,
-        claims,
-        figures: Vec::new(),
-    })
+    c.finish()
 }

@@ -166,6 +166,10 @@ pub trait Experiment: Sized + 'static {
     type Exact: Serialize + DeserializeOwned;
     /// The fold over runs in seed order that writes the section's other tables and figures.
     type Reduction: Reduction<Self> + Send;
+    /// The name of the per-seed table's first column, which holds the variant: `variant`,
+    /// unless the section's committed table names it otherwise (`algo`, say), so that
+    /// moving a section onto the contract leaves its file byte-identical.
+    const VARIANT_COLUMN: &'static str = "variant";
 
     /// The chapter's settings at `scale`.
     fn config(scale: Scale) -> Self::Config;
@@ -248,10 +252,10 @@ impl<E: Experiment> Data<'_, E> {
             serde_json::from_value(scalar("exact")).map_err(|e| typed("exact", e))?;
         let run: RunRecord = serde_json::from_value(scalar(RUN)).map_err(|e| typed(RUN, e))?;
         let t = section.table(PER_SEED)?;
-        if t.columns.len() < 2 || t.columns[0] != "variant" || t.columns[1] != "seed" {
+        if t.columns.len() < 2 || t.columns[0] != E::VARIANT_COLUMN || t.columns[1] != "seed" {
             return Err(Error::format(
                 format!("{PER_SEED}.csv of {}", section.id),
-                "the first columns must be variant, seed",
+                format!("the first columns must be {}, seed", E::VARIANT_COLUMN),
             ));
         }
         let fields = &t.columns[2..];
@@ -345,7 +349,7 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
             };
             let (columns, cells) = rows::to_row(&run.record)?;
             let t = table.get_or_insert_with(|| {
-                let mut all = vec!["variant".to_string(), "seed".to_string()];
+                let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
                 all.extend(columns.iter().cloned());
                 let refs: Vec<&str> = all.iter().map(String::as_str).collect();
                 Table::new(PER_SEED, &refs)
