@@ -128,3 +128,58 @@ fn a_run_listed_twice_in_the_per_seed_table_is_refused_with_its_row() {
         "{e}"
     );
 }
+
+/// The coin again, with its per-seed table's variant column named `algo`, as a section whose
+/// committed table names it so keeps its file byte-identical.
+struct AlgoCoin;
+
+impl rlbook::section::Experiment for AlgoCoin {
+    const ID: &'static str = "0.2";
+    const TITLE: &'static str = "Coin flips, variant column `algo`";
+    const VARIANT_COLUMN: &'static str = "algo";
+    type Config = coin::Config;
+    type Variant = coin::Coins;
+    type Record = coin::Record;
+    type Curves = ();
+    type Exact = ();
+    type Reduction = ();
+    fn config(scale: rlbook::section::Scale) -> coin::Config {
+        <Coin as rlbook::section::Experiment>::config(scale)
+    }
+    fn seeds(c: &mut coin::Config) -> &mut usize {
+        <Coin as rlbook::section::Experiment>::seeds(c)
+    }
+    fn variants(c: &coin::Config) -> Vec<coin::Coins> {
+        <Coin as rlbook::section::Experiment>::variants(c)
+    }
+    fn run_seed(c: &coin::Config, v: coin::Coins, seed: u64) -> rlbook::Result<(coin::Record, ())> {
+        <Coin as rlbook::section::Experiment>::run_seed(c, v, seed)
+    }
+    fn exact(_: &coin::Config) -> rlbook::Result<()> {
+        Ok(())
+    }
+    fn reduction(_: &coin::Config) {}
+    fn derive(_: &rlbook::section::Data<'_, Self>) -> rlbook::Result<rlbook::results::Derived> {
+        Ok(rlbook::results::Derived {
+            values: Vec::new(),
+            claims: Vec::new(),
+            figures: Vec::new(),
+        })
+    }
+}
+
+#[test]
+fn the_variant_column_is_named_by_the_experiment_and_read_back_under_that_name() {
+    let report = rlbook::section::run::<AlgoCoin>(&rlbook::section::Ctx::default()).unwrap();
+    let mut section = rlbook::results::Section::of(&report);
+    assert_eq!(section.tables["per_seed"].columns[..2], ["algo", "seed"]);
+    let d = rlbook::section::Data::<AlgoCoin>::load(&section).unwrap();
+    assert_eq!(d.runs.len(), 20);
+    assert_eq!(d.runs[10].variant, coin::Coins::Loaded);
+    // A table that names the column otherwise is not this experiment's.
+    section.tables.get_mut("per_seed").unwrap().columns[0] = "variant".into();
+    let err = rlbook::section::Data::<AlgoCoin>::load(&section)
+        .err()
+        .unwrap();
+    assert!(err.to_string().contains("must be algo, seed"), "{err}");
+}
