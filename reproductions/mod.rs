@@ -62,14 +62,10 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_06_3_cliff_sarsa::METHODS,
         cheap: true,
     },
-    Reproduction {
-        id: "13.6.4",
-        title: "Q-learning on Taxi-v3, against Q* from value iteration",
-        run: s13_06_4_taxi_q_learning::run,
-        derive: s13_06_4_taxi_q_learning::derive,
-        methods: s13_06_4_taxi_q_learning::METHODS,
-        cheap: false,
-    },
+    Reproduction::experiment::<s13_06_4_taxi_q_learning::TaxiQ>(
+        s13_06_4_taxi_q_learning::METHODS,
+        false,
+    ),
     Reproduction {
         id: "13.7.2",
         title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",

@@ -8,25 +8,26 @@
 //! states whose learned greedy action is optimal, and the exact returns of the optimal greedy
 //! and ε-greedy policies from the start distribution.
 
-use super::common::{SeedStat, band_series, ci_json, interval_cells, line_series, markdown_table};
-use super::{Ctx, Scale};
+use super::Scale;
+use super::common::{bands_series, interval_cells, line_series};
 use crate::env::Env;
 use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
 use crate::mdp::{TabularMdp, dp, exact};
 use crate::pages::{methods, threshold};
 use crate::report::npfmt::int_array;
-use crate::report::plot;
-use crate::report::{Cell, Report, Table};
-use crate::results::{Derived, Section};
+use crate::report::values::Value;
+use crate::report::{Cell, Report, Table, plot};
+use crate::results::Derived;
+use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{TdParams, epsilon_soft_probs, q_learning_episode};
-use crate::{Error, Result, rng, seeds, stats};
-use serde_json::json;
+use crate::{Error, Result, rng, stats};
+use serde::{Deserialize, Serialize};
 
 /// The chapter's settings for 13.6.4, plus the multi-seed and reference settings.
 ///
 /// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Config {
     /// Training episodes per run (the chapter: 1000).
     pub episodes: usize,
@@ -39,55 +40,58 @@ pub struct Config {
     /// Runs for the multi-seed statistics.
     pub seeds: usize,
     /// Value-iteration stopping threshold for Q*.
-    #[serde(skip)]
+    #[serde(skip, default = "vi_theta")]
     pub vi_theta: f64,
     /// Two actions count as equally optimal when their Q* differ by less than this.
-    #[serde(skip)]
+    #[serde(skip, default = "tie_tolerance")]
     pub tie_tolerance: f64,
+}
+
+const fn vi_theta() -> f64 {
+    1e-13
+}
+
+const fn tie_tolerance() -> f64 {
+    1e-9
+}
+
+/// One row of the 13.10.1 method table: Q-learning with `loop_`'s handling of truncation,
+/// judged by its mean curve `y`.
+const fn method_row(
+    method: &'static str,
+    value: &'static str,
+    y: &'static str,
+) -> methods::MethodRow {
+    methods::MethodRow {
+        method,
+        kind: ["model-free", "none", "off-policy"],
+        metric: "return, last 100 episodes",
+        value,
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.eps_greedy_return",
+            label: "optimal policy played ε-greedily",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y,
+            what: "return",
+            skip: 0,
+            level: -50.0,
+            above: true,
+        },
+    }
 }
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "Q-learning (faithful)",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "return, last 100 episodes",
-        value: "faithful.last100",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.eps_greedy_return",
-            label: "optimal policy played ε-greedily",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y: "faithful_mean",
-            what: "return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "Q-learning (corrected)",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "return, last 100 episodes",
-        value: "corrected.last100",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.eps_greedy_return",
-            label: "optimal policy played ε-greedily",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y: "corrected_mean",
-            what: "return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
+    method_row("Q-learning (faithful)", "faithful.last100", "faithful_mean"),
+    method_row(
+        "Q-learning (corrected)",
+        "corrected.last100",
+        "corrected_mean",
+    ),
 ];
 
 /// The chapter's 13.6.4 loop and our references.
@@ -97,8 +101,8 @@ pub const CONFIG: Config = Config {
     gamma: 0.99,
     epsilon: 0.1,
     seeds: 100,
-    vi_theta: 1e-13,
-    tie_tolerance: 1e-9,
+    vi_theta: vi_theta(),
+    tie_tolerance: tie_tolerance(),
 };
 
 /// The reduced scale for tests.
@@ -112,22 +116,13 @@ pub const SMOKE: Config = Config {
 pub const CHAPTER_SNIPPET: [usize; 10] = [0, 4, 4, 4, 2, 0, 1, 1, 0, 2];
 
 /// The two loops.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Variant {
     /// The chapter's: truncation ignored, episodes run to the dropoff.
     Faithful,
     /// Episodes cut at 200 steps, bootstrapping from the cut state.
     Corrected,
-}
-
-impl Variant {
-    /// The name used in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Variant::Faithful => "faithful",
-            Variant::Corrected => "corrected",
-        }
-    }
 }
 
 /// One training run.
@@ -205,19 +200,14 @@ pub fn reference(cfg: &Config) -> Result<Reference> {
     let conv = dp::value_iteration(&mdp, &mut v, cfg.gamma, cfg.vi_theta, 100_000, |_, _| {})?;
     let mut q = vec![0.0; N_STATES * N_ACTIONS];
     let mut optimal = vec![false; N_STATES * N_ACTIONS];
-    for s in 0..N_STATES {
-        if mdp.is_terminal(s) {
-            continue;
+    for s in (0..N_STATES).filter(|&s| !mdp.is_terminal(s)) {
+        let row = &mut q[s * N_ACTIONS..(s + 1) * N_ACTIONS];
+        for (a, x) in row.iter_mut().enumerate() {
+            *x = mdp.q_value(s, a, &v, cfg.gamma);
         }
+        let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         for a in 0..N_ACTIONS {
-            q[s * N_ACTIONS + a] = mdp.q_value(s, a, &v, cfg.gamma);
-        }
-        let best = q[s * N_ACTIONS..(s + 1) * N_ACTIONS]
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        for a in 0..N_ACTIONS {
-            optimal[s * N_ACTIONS + a] = best - q[s * N_ACTIONS + a] < cfg.tie_tolerance;
+            optimal[s * N_ACTIONS + a] = best - row[a] < cfg.tie_tolerance;
         }
     }
     let mut reachable = vec![false; N_STATES];
@@ -245,6 +235,15 @@ pub fn reference(cfg: &Config) -> Result<Reference> {
     })
 }
 
+impl Reference {
+    /// Q*'s greedy policy (ties to the lowest action).
+    fn policy(&self) -> Vec<usize> {
+        (0..N_STATES)
+            .map(|s| dp::argmax(&self.q[s * N_ACTIONS..(s + 1) * N_ACTIONS]))
+            .collect()
+    }
+}
+
 /// The largest Bellman-optimality residual |V*(s) − max_a Q*(s, a)| over non-terminal states,
 /// recomputing Q* from V* (a check of the value-iteration result).
 pub fn bellman_residual(r: &Reference, gamma: f64) -> f64 {
@@ -269,293 +268,290 @@ fn mean_over_starts(v: &[f64]) -> f64 {
     starts.iter().map(|&s| v[s]).sum::<f64>() / starts.len() as f64
 }
 
-fn describe(s: usize) -> String {
-    let names = ["R", "G", "Y", "B", "taxi"];
-    match taxi::decode(s) {
-        Ok(d) => format!(
-            "taxi ({}, {}), passenger {}, destination {}",
-            d.row, d.col, names[d.passenger], names[d.destination]
-        ),
-        Err(_) => "?".into(),
+/// The greedy actions of the first ten states, as the chapter prints them and as
+/// `per_seed.csv` writes them (`[0 4 4 4 3 0 2 0 0 3]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Snippet(pub [usize; 10]);
+
+impl Serialize for Snippet {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&int_array(&self.0.map(|a| a as i64)))
     }
 }
 
-/// Runs 13.6.4.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = match ctx.scale {
-        Scale::Full => CONFIG,
-        Scale::Smoke => SMOKE,
-    };
-    cfg.seeds = ctx.seed_count(cfg.seeds)?;
-    let mut report = Report::new("13.6.4", "Q-learning on Taxi-v3");
-    let r = reference(&cfg)?;
-    let residual = bellman_residual(&r, cfg.gamma);
+impl<'de> Deserialize<'de> for Snippet {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let cell = String::deserialize(d)?;
+        let actions = cell
+            .trim_matches(|c| c == '[' || c == ']')
+            .split_whitespace()
+            .map(str::parse::<usize>)
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .map_err(|e| D::Error::custom(format!("first_ten {cell:?}: {e}")))?;
+        actions
+            .try_into()
+            .map(Snippet)
+            .map_err(|_| D::Error::custom(format!("first_ten {cell:?}: not ten actions")))
+    }
+}
 
-    let variants = [Variant::Faithful, Variant::Corrected];
-    let runs: Vec<Vec<TaxiRun>> = seeds::Grid::new("13.6.4", ctx.seed, &variants, cfg.seeds)
-        .collect(|&variant, r| train(&cfg, variant, r.seed))?;
+/// One run's numbers: a row of `per_seed.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Mean return of the last 100 episodes.
+    pub last_100_mean_return: f64,
+    /// Episodes longer than the 200-step limit.
+    pub episodes_over_200_steps: usize,
+    /// Steps over the whole run.
+    pub total_steps: u64,
+    /// Share of reachable states whose greedy action is optimal.
+    pub agreement_with_optimal: f64,
+    /// Exact discounted return (γ = `config.gamma`) of the learned greedy policy from the
+    /// start distribution.
+    pub greedy_return_discounted: f64,
+    /// The greedy actions of the first ten states.
+    pub first_ten: Snippet,
+}
 
-    // Exact references from the start distribution.
-    let opt_policy: Vec<usize> = (0..N_STATES)
-        .map(|s| dp::argmax(&r.q[s * N_ACTIONS..(s + 1) * N_ACTIONS]))
-        .collect();
-    let v_opt_undiscounted = exact::evaluate_deterministic(&r.mdp, &opt_policy, 1.0)?;
-    let eps_probs = epsilon_soft_probs(&opt_policy, N_ACTIONS, cfg.epsilon);
-    let v_eps_undiscounted = exact::evaluate_stochastic(&r.mdp, &eps_probs, 1.0)?;
-    let optimal_return = mean_over_starts(&r.v);
-    let optimal_return_undiscounted = mean_over_starts(&v_opt_undiscounted);
-    let eps_greedy_return = mean_over_starts(&v_eps_undiscounted);
-    let never_visited_first_ten: Vec<usize> = (0..10).filter(|&s| !r.reachable[s]).collect();
+/// The mean of the last 100 returns of a run.
+fn last_100(returns: &[f64]) -> f64 {
+    stats::mean(&returns[returns.len().saturating_sub(100)..])
+}
 
-    let mut policy = Table::new("policy", &["variant", "state", "action"]);
-    let mut per_seed = Table::new(
-        "per_seed",
-        &[
-            "variant",
-            "seed",
-            "last_100_mean_return",
-            "episodes_over_200_steps",
-            "total_steps",
-            "agreement_with_optimal",
-            "greedy_return_discounted",
-            "first_ten",
-        ],
-    );
-    let mut variant_json = serde_json::Map::new();
-    let mut md_rows = Vec::new();
-    for (vi, &variant) in variants.iter().enumerate() {
-        let vr = &runs[vi];
-        let seed0 = &vr[0];
-        for s in 0..N_STATES {
-            policy.push(vec![
-                variant.name().into(),
-                s.into(),
-                seed0.q.greedy(s).into(),
-            ]);
-        }
-        let mut last100 = Vec::new();
-        let mut long = Vec::new();
-        let mut agree = Vec::new();
-        let mut greedy_ret = Vec::new();
-        let mut snippet_matches = 0usize;
-        let mut stable_prefix = 0usize;
-        for run in vr {
-            let n = run.returns.len();
-            let l = stats::mean(&run.returns[n.saturating_sub(100)..]);
-            let over = run
+impl Record {
+    fn of(run: &TaxiRun, cfg: &Config, r: &Reference) -> Result<Record> {
+        let greedy = run.q.greedy_policy();
+        // Iterative rather than a 500 × 500 LU per run: a greedy policy that loops needs
+        // ~3000 sweeps at γ = 0.99, still far cheaper than 200 dense factorisations.
+        let mut vg = vec![0.0; N_STATES];
+        dp::evaluate_policy(&r.mdp, &greedy, &mut vg, cfg.gamma, 1e-10, 1_000_000)?;
+        let mut first_ten = [0; 10];
+        first_ten.copy_from_slice(&greedy[..10]);
+        Ok(Record {
+            last_100_mean_return: last_100(&run.returns),
+            episodes_over_200_steps: run
                 .steps
                 .iter()
                 .filter(|&&k| k > u64::from(MAX_EPISODE_STEPS))
-                .count();
-            let ag = agreement(&run.q, &r);
-            let greedy = run.q.greedy_policy();
-            // Iterative rather than a 500 × 500 LU per run: a greedy policy that loops needs
-            // ~3000 sweeps at γ = 0.99, still far cheaper than 200 dense factorisations.
-            let mut vg = vec![0.0; N_STATES];
-            dp::evaluate_policy(&r.mdp, &greedy, &mut vg, cfg.gamma, 1e-10, 1_000_000)?;
-            let g = mean_over_starts(&vg);
-            let first_ten: Vec<usize> = greedy[..10].to_vec();
-            if first_ten == CHAPTER_SNIPPET {
-                snippet_matches += 1;
-            }
-            if first_ten[..4] == CHAPTER_SNIPPET[..4] {
-                stable_prefix += 1;
-            }
-            per_seed.push(vec![
-                variant.name().into(),
-                (run.seed as usize).into(),
-                l.into(),
-                over.into(),
-                (run.steps.iter().sum::<u64>() as usize).into(),
-                ag.into(),
-                g.into(),
-                int_array(&first_ten.iter().map(|&a| a as i64).collect::<Vec<_>>()).into(),
-            ]);
-            last100.push(l);
-            long.push(over as f64);
-            agree.push(ag);
-            greedy_ret.push(g);
+                .count(),
+            total_steps: run.steps.iter().sum(),
+            agreement_with_optimal: agreement(&run.q, r),
+            greedy_return_discounted: mean_over_starts(&vg),
+            first_ten: Snippet(first_ten),
+        })
+    }
+}
+
+/// What the known model gives: the summary's `exact`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exact {
+    /// Value-iteration sweeps until no change above `vi_theta`.
+    pub value_iteration_sweeps: usize,
+    /// [`bellman_residual`] of the computed Q*.
+    pub bellman_residual: f64,
+    /// V* averaged over the start distribution (γ = `config.gamma`).
+    pub optimal_return_from_start_discounted: f64,
+    /// The optimal greedy policy's expected undiscounted return from the start distribution.
+    pub optimal_return_from_start_undiscounted: f64,
+    /// The same policy's, followed ε-greedily (ε = `config.epsilon`).
+    pub epsilon_greedy_optimal_return_undiscounted: f64,
+    /// States reachable from a start state, terminal states excluded.
+    pub reachable_states: usize,
+    /// The states of the first ten that no episode reaches.
+    pub first_ten_never_visited: Vec<usize>,
+    /// The optimal actions of each of the first ten states (none where unreachable).
+    pub first_ten_optimal_actions: Vec<Vec<usize>>,
+}
+
+impl Exact {
+    fn of(cfg: &Config, r: &Reference) -> Result<Exact> {
+        let policy = r.policy();
+        let v_opt = exact::evaluate_deterministic(&r.mdp, &policy, 1.0)?;
+        let eps_probs = epsilon_soft_probs(&policy, N_ACTIONS, cfg.epsilon);
+        let v_eps = exact::evaluate_stochastic(&r.mdp, &eps_probs, 1.0)?;
+        Ok(Exact {
+            value_iteration_sweeps: r.sweeps,
+            bellman_residual: bellman_residual(r, cfg.gamma),
+            optimal_return_from_start_discounted: mean_over_starts(&r.v),
+            optimal_return_from_start_undiscounted: mean_over_starts(&v_opt),
+            epsilon_greedy_optimal_return_undiscounted: mean_over_starts(&v_eps),
+            reachable_states: r.reachable.iter().filter(|&&x| x).count(),
+            first_ten_never_visited: (0..10).filter(|&s| !r.reachable[s]).collect(),
+            first_ten_optimal_actions: (0..10)
+                .map(|s| {
+                    (0..N_ACTIONS)
+                        .filter(|&a| r.reachable[s] && r.optimal[s * N_ACTIONS + a])
+                        .collect()
+                })
+                .collect(),
+        })
+    }
+}
+
+/// 13.6.4 as an experiment of the section contract.
+pub struct TaxiQ;
+
+impl Experiment for TaxiQ {
+    const ID: &'static str = "13.6.4";
+    const TITLE: &'static str = "Q-learning on Taxi-v3, against Q* from value iteration";
+    type Config = Config;
+    type Variant = Variant;
+    type Record = Record;
+    /// The whole run: the reduction folds every seed's returns and keeps seed 0's run.
+    type Curves = TaxiRun;
+    type Exact = Exact;
+    type Reduction = Curves;
+
+    fn config(scale: Scale) -> Config {
+        match scale {
+            Scale::Full => CONFIG,
+            Scale::Smoke => SMOKE,
         }
-        let first_ten0: Vec<i64> = seed0.q.greedy_policy()[..10]
-            .iter()
-            .map(|&a| a as i64)
-            .collect();
-        let untouched0: Vec<usize> = (0..10).filter(|&s| seed0.q.untouched(s)).collect();
-        let s0_last = stats::mean(&seed0.returns[seed0.returns.len().saturating_sub(100)..]);
-        let s0_long = seed0
-            .steps
-            .iter()
-            .filter(|&&k| k > u64::from(MAX_EPISODE_STEPS))
-            .count();
-        let (last100_s, long_s, agree_s) = (
-            SeedStat::of(&last100),
-            SeedStat::of(&long),
-            SeedStat::of(&agree),
-        );
-        variant_json.insert(
-            variant.name().into(),
-            json!({
-                "seed0": {
-                    "first_ten": first_ten0,
-                    "first_ten_untouched_states": untouched0,
-                    "last_100_mean_return": s0_last,
-                    "episodes_over_200_steps": s0_long,
-                    "longest_episode_steps": seed0.steps.iter().max(),
-                    "agreement_with_optimal": agreement(&seed0.q, &r),
-                },
-                "over_seeds": {
-                    "last_100_mean_return": last100_s.json(),
-                    "episodes_over_200_steps": long_s.json(),
-                    "agreement_with_optimal": agree_s.json(),
-                    "greedy_return_discounted": ci_json(&greedy_ret),
-                    "seeds_matching_chapter_snippet": snippet_matches,
-                    "seeds_matching_first_four": stable_prefix,
-                    "last_100_min": last100.iter().copied().fold(f64::INFINITY, f64::min),
-                    "last_100_max": last100.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                },
-            }),
-        );
-        md_rows.push(vec![
-            format!("`{}`", variant.name()),
-            format!("{:.2}", s0_last),
-            last100_s.md(2),
-            format!("{s0_long}"),
-            long_s.md(1),
-            agree_s.md(3),
-            format!("{}", int_array(&first_ten0)),
-        ]);
     }
-    for s in 0..N_STATES {
-        policy.push(vec!["optimal".into(), s.into(), opt_policy[s].into()]);
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn variants(_: &Config) -> Vec<Variant> {
+        vec![Variant::Faithful, Variant::Corrected]
+    }
+    fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, TaxiRun)> {
+        let run = train(cfg, variant, seed)?;
+        // Value iteration on the 500 states takes a few sweeps, far less than the run.
+        let r = reference(cfg)?;
+        Ok((Record::of(&run, cfg, &r)?, run))
+    }
+    fn exact(cfg: &Config) -> Result<Exact> {
+        Exact::of(cfg, &reference(cfg)?)
+    }
+    fn reduction(_: &Config) -> Curves {
+        Curves::default()
+    }
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        derive_typed(d)
+    }
+}
+
+/// The moving-average window of the over-seeds figure.
+const SMOOTHING: usize = 20;
+
+/// Lower edge of the over-seeds figure (reward units): both exact references and the last
+/// episodes of both loops lie well above it.
+const FIGURE_FLOOR: f64 = -60.0;
+
+/// What one loop keeps over seeds: its returns folded into 95% bands, raw (the curves table)
+/// and as a moving average (the figure), and its first run, seed 0's (`run_seed(base, 0)` is
+/// the base seed).
+struct Kept {
+    variant: Variant,
+    first: Option<TaxiRun>,
+    raw: stats::CurveBands,
+    smoothed: stats::CurveBands,
+}
+
+/// The fold of 13.6.4's runs into its curves, seed 0's policies and the figures.
+#[derive(Default)]
+pub struct Curves {
+    by_variant: Vec<Kept>,
+}
+
+/// Seed 0's run as the summary's `seed0`: what the page quotes of it that no per-seed column
+/// holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Seed0 {
+    /// The longest episode of the faithful loop on seed 0, in steps.
+    pub faithful_longest_episode_steps: u64,
+}
+
+/// The summary's key of [`Seed0`].
+const SEED0: &str = "seed0";
+
+impl Reduction<TaxiQ> for Curves {
+    fn add(&mut self, run: &Seeded<TaxiQ>, r: TaxiRun) -> Result<()> {
+        if !matches!(self.by_variant.last(), Some(k) if k.variant == run.variant) {
+            self.by_variant.push(Kept {
+                variant: run.variant,
+                first: None,
+                raw: stats::CurveBands::new()?,
+                smoothed: stats::CurveBands::new()?,
+            });
+        }
+        let k = self.by_variant.last_mut().expect("a loop was just added");
+        k.raw.push(&r.returns)?;
+        k.smoothed
+            .push(&stats::moving_average(&r.returns, SMOOTHING))?;
+        k.first.get_or_insert(r);
+        Ok(())
     }
 
-    // Curves: per-episode return, mean over seeds with bands, and seed 0 as the chapter plots.
-    let mut curves = Table::new(
-        "curves",
-        &[
-            "episode",
-            "faithful_seed0",
-            "faithful_mean",
-            "faithful_low",
-            "faithful_high",
-            "corrected_mean",
-            "corrected_low",
-            "corrected_high",
-        ],
-    );
-    let bands: Vec<Vec<stats::Interval>> = runs
-        .iter()
-        .map(|vr| {
-            let rs: Vec<Vec<f64>> = vr.iter().map(|r| r.returns.clone()).collect();
-            stats::curve_bands(&rs)
-        })
-        .collect();
-    for e in 0..cfg.episodes {
-        let mut row = vec![Cell::from(e), runs[0][0].returns[e].into()];
-        row.extend(interval_cells(&bands[0][e]));
-        row.extend(interval_cells(&bands[1][e]));
-        curves.push(row);
-    }
-
-    let first_ten_optimal: Vec<Vec<usize>> = (0..10)
-        .map(|s| {
-            (0..N_ACTIONS)
-                .filter(|&a| r.reachable[s] && r.optimal[s * N_ACTIONS + a])
-                .collect()
-        })
-        .collect();
-    let mut snippet_md = String::from(
-        "| state | decoded | reachable | chapter | ours (seed 0, faithful) | optimal actions (Q*) |\n|---|---|---|---|---|---|\n",
-    );
-    let greedy0 = runs[0][0].q.greedy_policy();
-    for s in 0..10 {
-        snippet_md += &format!(
-            "| {s} | {} | {} | {} | {} | {:?} |\n",
-            describe(s),
-            if r.reachable[s] {
-                "yes"
-            } else {
-                "no (terminal)"
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let r = reference(cfg)?;
+        let ex = Exact::of(cfg, &r)?;
+        let mut policy = Table::new("policy", &["variant", "state", "action"]);
+        let mut kept = Vec::new();
+        for k in self.by_variant {
+            let name = crate::section::variant_name(k.variant)?;
+            let first = k
+                .first
+                .ok_or_else(|| Error::format("13.6.4", "a loop has no runs"))?;
+            for s in 0..N_STATES {
+                policy.push(vec![
+                    name.as_str().into(),
+                    s.into(),
+                    first.q.greedy(s).into(),
+                ]);
+            }
+            kept.push((k.variant, first, k.raw.finish()?, k.smoothed.finish()?));
+        }
+        for (s, a) in r.policy().into_iter().enumerate() {
+            policy.push(vec!["optimal".into(), s.into(), a.into()]);
+        }
+        let of = |v: Variant| {
+            kept.iter()
+                .find(|k| k.0 == v)
+                .ok_or_else(|| Error::format("13.6.4", "a loop has no runs"))
+        };
+        let (fa, co) = (of(Variant::Faithful)?, of(Variant::Corrected)?);
+        let mut curves = Table::new(
+            "curves",
+            &[
+                "episode",
+                "faithful_seed0",
+                "faithful_mean",
+                "faithful_low",
+                "faithful_high",
+                "corrected_mean",
+                "corrected_low",
+                "corrected_high",
+            ],
+        );
+        for e in 0..cfg.episodes {
+            let mut row = vec![Cell::from(e), fa.1.returns[e].into()];
+            row.extend(interval_cells(&fa.2[e]));
+            row.extend(interval_cells(&co.2[e]));
+            curves.push(row);
+        }
+        report.scalar(
+            SEED0,
+            Seed0 {
+                faithful_longest_episode_steps: fa.1.steps.iter().copied().max().unwrap_or(0),
             },
-            CHAPTER_SNIPPET[s],
-            greedy0[s],
-            first_ten_optimal[s]
         );
+        report.table(policy);
+        report.table(curves);
+        figures(cfg, &ex, &fa.1.returns, [&fa.3, &co.3], report)
     }
+}
 
-    report.scalar("config", cfg);
-    report.scalar("chapter_snippet", CHAPTER_SNIPPET);
-    report.scalar("chapter_claim_last_100", "~8-10 per episode");
-    report.scalar("variants", variant_json);
-    report.scalar(
-        "exact",
-        json!({
-            "value_iteration_sweeps": r.sweeps,
-            "bellman_residual": residual,
-            "optimal_return_from_start_discounted": optimal_return,
-            "optimal_return_from_start_undiscounted": optimal_return_undiscounted,
-            "epsilon_greedy_optimal_return_undiscounted": eps_greedy_return,
-            "reachable_states": r.reachable.iter().filter(|&&x| x).count(),
-            "first_ten_never_visited": never_visited_first_ten,
-            "first_ten_optimal_actions": first_ten_optimal,
-        }),
-    );
-    report.table(policy);
-    report.table(per_seed);
-    report.table(curves);
-    report.text(
-        "results.md",
-        markdown_table(
-            &[
-                "variant",
-                "last-100 mean, seed 0",
-                "last-100 mean over seeds [95% CI]",
-                "episodes > 200 steps, seed 0",
-                "episodes > 200 steps over seeds",
-                "greedy action optimal (share of 400 reachable states)",
-                "first ten states, seed 0",
-            ],
-            &md_rows,
-        ),
-    );
-    report.text("snippet.md", snippet_md);
-    report.text(
-        "exact.md",
-        markdown_table(
-            &["quantity", "value"],
-            &[
-                vec![
-                    "optimal expected discounted return from the start distribution (γ = 0.99)"
-                        .into(),
-                    format!("{optimal_return:.4}"),
-                ],
-                vec![
-                    "optimal expected undiscounted return per episode".into(),
-                    format!("{optimal_return_undiscounted:.4}"),
-                ],
-                vec![
-                    format!(
-                        "expected undiscounted return of the ε-greedy (ε = {}) optimal policy",
-                        cfg.epsilon
-                    ),
-                    format!("{eps_greedy_return:.4}"),
-                ],
-                vec![
-                    "largest Bellman-optimality residual of Q*".into(),
-                    format!("{residual:.1e}"),
-                ],
-                vec!["value-iteration sweeps".into(), r.sweeps.to_string()],
-            ],
-        ),
-    );
-
+/// The chapter's plot of seed 0 and the over-seeds figure with the two exact references.
+fn figures(
+    cfg: &Config,
+    ex: &Exact,
+    seed0: &[f64],
+    smoothed: [&[stats::Interval]; 2],
+    report: &mut Report,
+) -> Result<()> {
     let x = |t: usize| t as f64;
-    let rs = |vi: usize| -> Vec<Vec<f64>> {
-        runs[vi]
-            .iter()
-            .map(|r| stats::moving_average(&r.returns, 20))
-            .collect()
-    };
     report.figure(
         "learning_curve_seed0",
         "Return per episode of the faithful loop on seed 0, as the chapter plots it.",
@@ -563,27 +559,28 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "Q-learning on Taxi-v3 (seed 0, faithful)",
             "episode",
             "total reward",
-            &[line_series("seed 0", &runs[0][0].returns, x)],
+            &[line_series("seed 0", seed0, x)],
             false,
         )?,
     );
-    let mut seeds_series = vec![
-        band_series("faithful (truncation ignored)", &rs(0), x),
-        band_series("corrected (200-step limit)", &rs(1), x),
+    let flat = |y: f64| vec![y; cfg.episodes];
+    let mut series = vec![
+        bands_series("faithful (truncation ignored)", smoothed[0], x),
+        bands_series("corrected (200-step limit)", smoothed[1], x),
         line_series(
             "ε-greedy optimum (exact)",
-            &vec![eps_greedy_return; cfg.episodes],
+            &flat(ex.epsilon_greedy_optimal_return_undiscounted),
             x,
         ),
         line_series(
             "greedy optimum (exact)",
-            &vec![optimal_return_undiscounted; cfg.episodes],
+            &flat(ex.optimal_return_from_start_undiscounted),
             x,
         ),
     ];
     // Early episodes lose hundreds; the two exact references differ by a few points. Show the
     // range where the learners meet them, with the early episodes on the lower edge.
-    plot::clip_below(&mut seeds_series, FIGURE_FLOOR);
+    plot::clip_below(&mut series, FIGURE_FLOOR);
     report.figure(
         "learning_curve_seeds",
         "Return per episode (moving average over 20 episodes), mean over seeds with 95% bands.",
@@ -591,66 +588,30 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             &format!("Q-learning on Taxi-v3, {} seeds", cfg.seeds),
             "episode",
             "total reward (20-episode moving average)",
-            &seeds_series,
+            &series,
             false,
         )?,
     );
-    Ok(report)
-}
-
-/// The first ten greedy actions of a run, as `per_seed.csv` writes them (`[0 4 4 4 3 0 2 0 0 3]`).
-fn parse_first_ten(cell: &str) -> Result<Vec<usize>> {
-    cell.trim_matches(|c| c == '[' || c == ']')
-        .split_whitespace()
-        .map(|w| {
-            w.parse::<usize>()
-                .map_err(|e| Error::format(format!("first_ten cell {cell:?}"), e))
-        })
-        .collect()
-}
-
-/// A list of indices (states or actions) from the summary.
-fn action_list(j: &serde_json::Value, what: &str) -> Result<Vec<usize>> {
-    let bad = || {
-        Error::format(
-            format!("summary of 13.6.4: {what}"),
-            "not a list of indices",
-        )
-    };
-    j.as_array()
-        .ok_or_else(bad)?
-        .iter()
-        .map(|a| a.as_u64().map(|a| a as usize).ok_or_else(bad))
-        .collect()
-}
-
-/// A list of lists of action indices from the summary (the optimal actions of the first ten
-/// states).
-fn action_sets(j: &serde_json::Value, what: &str) -> Result<Vec<Vec<usize>>> {
-    let bad = || Error::format(format!("summary of 13.6.4: {what}"), "not a list of lists");
-    j.as_array()
-        .ok_or_else(bad)?
-        .iter()
-        .map(|set| action_list(set, what))
-        .collect()
+    Ok(())
 }
 
 /// How closely the page claims Q* satisfies the Bellman optimality equation.
 const BELLMAN_TOLERANCE: f64 = 1e-9;
 
-/// Lower edge of the over-seeds figure (reward units): both exact references and the last
-/// episodes of both loops lie well above it.
-const FIGURE_FLOOR: f64 = -60.0;
+/// The lower end of the chapter's "~8-10 per episode", the threshold its claim is judged by.
+const CLAIMED_LOW: f64 = 8.0;
 
-/// The values and claims of the 13.6.4 page, from the committed per-seed table and summary.
-pub fn derive(s: &Section) -> Result<Derived> {
-    use super::common::{exact, seed_count, seed_mean};
-    use crate::report::claims::{Check, Claims, Rel};
-    use crate::report::values::Value;
-    let mut values = s.config_values();
+/// The states of the first ten whose greedy action the snippet shows.
+const SNIPPET_STATES: usize = CHAPTER_SNIPPET.len();
+
+/// The states with the passenger at the destination (delivered: terminal).
+fn delivered(s: usize) -> bool {
+    taxi::decode(s).is_ok_and(|d| d.passenger == d.destination)
+}
+
+/// The environment's constants, read off its own transition function, and the page's settings.
+fn setting_values() -> Vec<Value> {
     let env = |name: &str, x: f64| Value::number(name, x, "", "Taxi-v3 (Gymnasium 1.2.3)", 0);
-    // Rewards read off the environment's own transition function: a move, a delivery at G
-    // and a pickup where the passenger is not.
     let state = |row, col, passenger, destination| taxi::TaxiState {
         row,
         col,
@@ -658,139 +619,160 @@ pub fn derive(s: &Section) -> Result<Derived> {
         destination,
     };
     let (g_row, g_col) = taxi::DEPOTS[1];
-    let step_cost = -taxi::transition(state(2, 2, 0, 1), 0).1;
-    let delivery = taxi::transition(state(g_row, g_col, 4, 1), 5).1;
-    let illegal = -taxi::transition(state(2, 2, 0, 1), 4).1;
-    let delivered = (0..N_STATES)
-        .filter(|&i| taxi::decode(i).is_ok_and(|d| d.passenger == d.destination))
-        .count();
-    let claimed_low = 8.0;
-    values.extend([
+    let setting =
+        |name: &str, x: f64, unit: &str, what: &str| Value::number(name, x, unit, what, 0);
+    let power_of_ten = |x: f64| x.log10().round();
+    vec![
         env("env.states", N_STATES as f64),
         env("env.grid", 5.0),
         env("env.actions", N_ACTIONS as f64),
-        env("env.step_cost", step_cost),
-        env("env.delivery_reward", delivery),
-        env("env.illegal_cost", illegal),
+        // A move, a delivery at G and a pickup where the passenger is not.
+        env("env.step_cost", -taxi::transition(state(2, 2, 0, 1), 0).1),
+        env(
+            "env.delivery_reward",
+            taxi::transition(state(g_row, g_col, 4, 1), 5).1,
+        ),
+        env(
+            "env.illegal_cost",
+            -taxi::transition(state(2, 2, 0, 1), 4).1,
+        ),
         env("env.time_limit", f64::from(MAX_EPISODE_STEPS)),
-        env("env.delivered_states", delivered as f64),
-        Value::number(
+        env(
+            "env.delivered_states",
+            (0..N_STATES).filter(|&s| delivered(s)).count() as f64,
+        ),
+        setting(
             "chapter.claimed_low",
-            claimed_low,
+            CLAIMED_LOW,
             "return",
             "lower end of the chapter's \"~8-10 per episode\"",
-            0,
         ),
-        Value::number(
+        setting(
             "window.last",
             100.0,
             "episodes",
             "the closing window of each run",
-            0,
         ),
-        Value::number(
+        setting(
             "settings.vi_theta_log10",
-            CONFIG.vi_theta.log10().round(),
+            power_of_ten(CONFIG.vi_theta),
             "",
             "value-iteration stopping threshold, as a power of ten",
-            0,
         ),
-        Value::number(
+        setting(
             "settings.tie_tolerance_log10",
-            CONFIG.tie_tolerance.log10().round(),
+            power_of_ten(CONFIG.tie_tolerance),
             "",
             "tolerance under which two actions count as equally optimal, as a power of ten",
-            0,
         ),
-        Value::number(
+        setting(
             "check.bellman_tolerance_log10",
-            BELLMAN_TOLERANCE.log10().round(),
+            power_of_ten(BELLMAN_TOLERANCE),
             "",
             "tolerance of the Bellman-optimality check, as a power of ten",
-            0,
         ),
-        Value::number(
+        setting(
             "figure.smoothing",
-            20.0,
+            SMOOTHING as f64,
             "episodes",
             "moving-average window of the figure",
+        ),
+    ]
+}
+
+/// The known model's numbers as page values.
+fn exact_values(ex: &Exact) -> Vec<Value> {
+    use super::common::exact;
+    vec![
+        exact(
+            "exact.optimal_return_discounted",
+            ex.optimal_return_from_start_discounted,
+            "return",
+            2,
+        ),
+        exact(
+            "exact.optimal_return",
+            ex.optimal_return_from_start_undiscounted,
+            "return",
+            2,
+        ),
+        exact(
+            "exact.eps_greedy_return",
+            ex.epsilon_greedy_optimal_return_undiscounted,
+            "return",
+            2,
+        ),
+        exact(
+            "exact.reachable_states",
+            ex.reachable_states as f64,
+            "states",
             0,
         ),
-    ]);
-    let ex = |p: &str| s.number(&format!("exact.{p}"));
-    let v_disc = ex("optimal_return_from_start_discounted")?;
-    let v_opt = ex("optimal_return_from_start_undiscounted")?;
-    let v_eps = ex("epsilon_greedy_optimal_return_undiscounted")?;
-    let reachable = ex("reachable_states")?;
-    let residual = ex("bellman_residual")?;
-    values.extend([
-        exact("exact.optimal_return_discounted", v_disc, "return", 2),
-        exact("exact.optimal_return", v_opt, "return", 2),
-        exact("exact.eps_greedy_return", v_eps, "return", 2),
-        exact("exact.reachable_states", reachable, "states", 0),
-        exact("exact.sweeps", ex("value_iteration_sweeps")?, "sweeps", 0),
-    ]);
+        exact(
+            "exact.sweeps",
+            ex.value_iteration_sweeps as f64,
+            "sweeps",
+            0,
+        ),
+    ]
+}
 
-    let per_seed = s.table("per_seed")?;
-    let (fa, co) = (
-        per_seed.filter("variant", "faithful")?,
-        per_seed.filter("variant", "corrected")?,
-    );
-    let n = fa.rows.len();
-    let col = |t: &crate::results::CsvTable, c: &str| t.f64s(c);
-    let pair = |c: &str| per_seed.f64s_pair("variant", ("faithful", "corrected"), c);
-    let (fa_last, co_last) = pair("last_100_mean_return")?;
-    let (fa_steps, co_steps) = pair("total_steps")?;
-    let (fa_agree, co_agree) = pair("agreement_with_optimal")?;
-    let (fa_greedy, co_greedy) = pair("greedy_return_discounted")?;
-    let fa_over = col(&fa, "episodes_over_200_steps")?;
-    let max = |xs: &[f64]| xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let both = |a: &[f64], b: &[f64]| -> Vec<f64> { a.iter().chain(b).copied().collect() };
-    let all_last = both(&fa_last, &co_last);
-    let all_greedy = both(&fa_greedy, &co_greedy);
-    let runs = all_last.len();
+/// Every run's snippet against Q*'s optimal sets, counted the ways the page counts them.
+struct Snippets {
+    /// Runs whose never-visited states print `0`.
+    terminal_zero: usize,
+    /// Runs whose first four entries are the chapter's.
+    first_four: usize,
+    /// Runs with a non-optimal entry in one of the corner-R states.
+    corner_wrong: usize,
+    /// Runs that print the chapter's snippet exactly.
+    chapter: usize,
+    /// Distinct snippets.
+    distinct: usize,
+    /// Runs of both loops.
+    runs: usize,
+}
 
-    // The snippets: every run's first ten greedy actions, against Q*'s optimal sets.
-    let snippets: Vec<Vec<usize>> = fa
-        .strs("first_ten")?
-        .into_iter()
-        .chain(co.strs("first_ten")?)
-        .map(parse_first_ten)
-        .collect::<Result<_>>()?;
-    let optimal = action_sets(
-        s.json("exact.first_ten_optimal_actions")?,
-        "first_ten_optimal_actions",
-    )?;
-    let never = action_list(
-        s.json("exact.first_ten_never_visited")?,
-        "first_ten_never_visited",
-    )?;
-    let chapter = action_list(s.json("chapter_snippet")?, "chapter_snippet")?;
-    let is_optimal = |state: usize, a: usize| optimal[state].contains(&a);
-    let terminal_zero = snippets
-        .iter()
-        .filter(|f| never.iter().all(|&st| f[st] == 0))
-        .count();
-    let first_four = snippets.iter().filter(|f| f[..4] == chapter[..4]).count();
-    let corner = [4, 6, 7, 8, 9];
-    let corner_wrong = snippets
-        .iter()
-        .filter(|f| corner.iter().any(|&st| !is_optimal(st, f[st])))
-        .count();
-    let chapter_matches = snippets.iter().filter(|f| **f == chapter).count();
-    let distinct = snippets
-        .iter()
-        .collect::<std::collections::BTreeSet<_>>()
-        .len();
-    let seed0 = parse_first_ten(fa.strs("first_ten")?[0])?;
-    let snippet_states = chapter.len();
+/// The states with the taxi in corner R and the passenger waiting elsewhere.
+const CORNER: [usize; 5] = [4, 6, 7, 8, 9];
 
-    values.extend([
-        seed_mean("faithful.last100", &fa_last, "return", 2),
-        seed_mean("corrected.last100", &co_last, "return", 2),
+impl Snippets {
+    fn of(d: &Data<'_, TaxiQ>) -> Snippets {
+        let all: Vec<[usize; 10]> = d.runs.iter().map(|r| r.record.first_ten.0).collect();
+        let optimal = &d.exact.first_ten_optimal_actions;
+        let chapter = CHAPTER_SNIPPET;
+        let count = |f: &dyn Fn(&[usize; 10]) -> bool| all.iter().filter(|s| f(s)).count();
+        Snippets {
+            terminal_zero: count(&|f| d.exact.first_ten_never_visited.iter().all(|&s| f[s] == 0)),
+            first_four: count(&|f| f[..4] == chapter[..4]),
+            corner_wrong: count(&|f| CORNER.iter().any(|&s| !optimal[s].contains(&f[s]))),
+            chapter: count(&|f| *f == chapter),
+            distinct: all.iter().collect::<std::collections::BTreeSet<_>>().len(),
+            runs: all.len(),
+        }
+    }
+}
+
+/// The per-seed statistics the page quotes.
+fn seed_values(d: &Data<'_, TaxiQ>, seed0: &Seed0, sn: &Snippets) -> Vec<Value> {
+    use super::common::{seed_count, seed_mean};
+    use Variant::{Corrected, Faithful};
+    let both =
+        |f: fn(&Record) -> f64| -> Vec<f64> { d.runs.iter().map(|r| f(&r.record)).collect() };
+    let all_last = both(|r| r.last_100_mean_return);
+    let all_greedy = both(|r| r.greedy_return_discounted);
+    let (fa_over, n) = (d.column(Faithful, over_200), d.count(Faithful, |_| true).1);
+    let runs = sn.runs;
+    let mean = |name: &str, v, f: fn(&Record) -> f64, unit, digits| {
+        seed_mean(name, &d.column(v, f), unit, digits)
+    };
+    let negative = |xs: &[f64]| xs.iter().filter(|x| **x < 0.0).count();
+    vec![
+        mean("faithful.last100", Faithful, last100, "return", 2),
+        mean("corrected.last100", Corrected, last100, "return", 2),
         Value::number(
             "runs.last100_max",
-            max(&all_last),
+            all_last.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             "return",
             "largest last-100 mean over the runs of both loops",
             2,
@@ -798,204 +780,284 @@ pub fn derive(s: &Section) -> Result<Derived> {
         seed_mean("faithful.over_200", &fa_over, "episodes", 1),
         Value::number(
             "faithful.seed0_longest",
-            s.number("variants.faithful.seed0.longest_episode_steps")?,
+            seed0.faithful_longest_episode_steps as f64,
             "steps",
             "the longest episode of the faithful loop on seed 0",
             0,
         ),
-        seed_mean("faithful.total_steps", &fa_steps, "steps", 0),
-        seed_mean("corrected.total_steps", &co_steps, "steps", 0),
-        seed_mean("faithful.agreement", &fa_agree, "share", 3),
-        seed_mean("corrected.agreement", &co_agree, "share", 3),
-        seed_mean("faithful.greedy_return", &fa_greedy, "return", 1),
-        seed_mean("corrected.greedy_return", &co_greedy, "return", 1),
-        seed_count(
-            "runs.last100_negative",
-            all_last.iter().filter(|x| **x < 0.0).count(),
-            runs,
-            "runs",
-        ),
-        seed_count(
-            "runs.greedy_negative",
-            all_greedy.iter().filter(|x| **x < 0.0).count(),
-            runs,
-            "runs",
-        ),
+        mean("faithful.total_steps", Faithful, total_steps, "steps", 0),
+        mean("corrected.total_steps", Corrected, total_steps, "steps", 0),
+        mean("faithful.agreement", Faithful, agreement_of, "share", 3),
+        mean("corrected.agreement", Corrected, agreement_of, "share", 3),
+        mean("faithful.greedy_return", Faithful, greedy_of, "return", 1),
+        mean("corrected.greedy_return", Corrected, greedy_of, "return", 1),
+        seed_count("runs.last100_negative", negative(&all_last), runs, "runs"),
+        seed_count("runs.greedy_negative", negative(&all_greedy), runs, "runs"),
         seed_count(
             "faithful.long_seeds",
             fa_over.iter().filter(|x| **x > 0.0).count(),
             n,
             "seeds",
         ),
-        seed_count("runs.terminal_zero", terminal_zero, runs, "runs"),
-        seed_count("runs.first_four", first_four, runs, "runs"),
-        seed_count("runs.corner_wrong", corner_wrong, runs, "runs"),
-        seed_count("runs.chapter_snippet", chapter_matches, runs, "runs"),
+        seed_count("runs.terminal_zero", sn.terminal_zero, runs, "runs"),
+        seed_count("runs.first_four", sn.first_four, runs, "runs"),
+        seed_count("runs.corner_wrong", sn.corner_wrong, runs, "runs"),
+        seed_count("runs.chapter_snippet", sn.chapter, runs, "runs"),
         Value::count(
             "runs.distinct_snippets",
-            distinct as u64,
+            sn.distinct as u64,
             "snippets",
             "distinct first-ten greedy actions over the runs of both loops",
         )
         .with_n(runs),
-    ]);
+    ]
+}
 
-    values.extend([
-        super::common::detectable_difference(
-            "faithful_vs_corrected.total_steps",
-            &fa_steps,
-            &co_steps,
-            true,
-            "steps",
-            0,
-        ),
-        super::common::detectable_difference(
-            "faithful_vs_corrected.agreement",
-            &fa_agree,
-            &co_agree,
-            true,
-            "share",
-            3,
-        ),
-        super::common::detectable_difference(
-            "faithful_vs_corrected.last100",
-            &fa_last,
-            &co_last,
-            true,
-            "return",
-            2,
-        ),
-    ]);
+fn last100(r: &Record) -> f64 {
+    r.last_100_mean_return
+}
+fn over_200(r: &Record) -> f64 {
+    r.episodes_over_200_steps as f64
+}
+fn total_steps(r: &Record) -> f64 {
+    r.total_steps as f64
+}
+fn agreement_of(r: &Record) -> f64 {
+    r.agreement_with_optimal
+}
+fn greedy_of(r: &Record) -> f64 {
+    r.greedy_return_discounted
+}
+
+/// How large a faithful-minus-corrected difference the seeds can see, and the residual of Q*.
+fn power_values(d: &Data<'_, TaxiQ>) -> Vec<Value> {
+    use Variant::{Corrected, Faithful};
+    let mdd = |key: &str, f: fn(&Record) -> f64, unit: &str, digits| {
+        let (a, b) = (d.column(Faithful, f), d.column(Corrected, f));
+        super::common::detectable_difference(key, &a, &b, true, unit, digits)
+    };
+    let mut values = vec![
+        mdd("faithful_vs_corrected.total_steps", total_steps, "steps", 0),
+        mdd("faithful_vs_corrected.agreement", agreement_of, "share", 3),
+        mdd("faithful_vs_corrected.last100", last100, "return", 2),
+    ];
     values.extend(super::common::power_settings());
     values.push(Value::number(
         "exact.bellman_residual",
-        residual,
+        d.exact.bellman_residual,
         "",
         "largest |Q* − T Q*| over the states and actions (summary.json)",
         0,
     ));
-    let mut c = Claims::new(&values);
-    let all = |k: usize, of: usize| Check::Count {
+    values
+}
+
+/// The cells of the page's tables that no sentence quotes: seed 0's numbers of each loop, and
+/// the snippet table's actions (the chapter's, seed 0's of each loop, Q*'s optimal ones).
+fn table_values(d: &Data<'_, TaxiQ>) -> Vec<Value> {
+    use super::common::{exact, seed_mean};
+    let mut values = vec![seed_mean(
+        "corrected.over_200",
+        &d.column(Variant::Corrected, over_200),
+        "episodes",
+        1,
+    )];
+    let action =
+        |name: String, a: usize, method: &str| Value::number(&name, a as f64, "action", method, 0);
+    for (i, a) in CHAPTER_SNIPPET.iter().enumerate() {
+        values.push(action(
+            format!("snippet.chapter.s{i}"),
+            *a,
+            "printed in the chapter",
+        ));
+    }
+    for v in [Variant::Faithful, Variant::Corrected] {
+        let name = crate::section::variant_name(v).unwrap_or_default();
+        if let Some(r) = d.of(v).next() {
+            let seed0 = |what: &str| format!("the {name} loop on seed 0: {what}");
+            values.push(Value::number(
+                &format!("{name}.seed0.last100"),
+                r.last_100_mean_return,
+                "return",
+                &seed0("mean return of the last 100 episodes"),
+                2,
+            ));
+            values.push(Value::count(
+                &format!("{name}.seed0.over_200"),
+                r.episodes_over_200_steps as u64,
+                "episodes",
+                &seed0("episodes longer than the time limit"),
+            ));
+            for (i, a) in r.first_ten.0.iter().enumerate() {
+                values.push(action(
+                    format!("snippet.{name}.s{i}"),
+                    *a,
+                    &seed0("greedy action"),
+                ));
+            }
+        }
+    }
+    for (i, set) in d.exact.first_ten_optimal_actions.iter().enumerate() {
+        for (k, a) in set.iter().enumerate() {
+            values.push(exact(
+                &format!("snippet.optimal.s{i}.{k}"),
+                *a as f64,
+                "action",
+                0,
+            ));
+        }
+    }
+    values
+}
+
+/// The values and claims of the 13.6.4 page, from typed data: the per-seed records, the
+/// known model's numbers and seed 0's longest episode. The claims are checks only: their
+/// sentences are the page's (`book/src/13.6.4.md`).
+fn derive_typed(d: &Data<'_, TaxiQ>) -> Result<Derived> {
+    let seed0: Seed0 = d.scalar(SEED0)?;
+    let sn = Snippets::of(d);
+    let mut values = d.section.config_values();
+    values.extend(setting_values());
+    values.extend(exact_values(&d.exact));
+    values.extend(seed_values(d, &seed0, &sn));
+    values.extend(power_values(d));
+    values.extend(table_values(d));
+    let claims = claims(d, &sn, &values)?;
+    Ok(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
+}
+
+/// The checks of the page's claims.
+fn claims(
+    d: &Data<'_, TaxiQ>,
+    sn: &Snippets,
+    values: &[Value],
+) -> Result<Vec<crate::report::claims::Claim>> {
+    use crate::report::claims::{Check, Claims, Rel};
+    use Variant::{Corrected, Faithful};
+    let count = |k: usize, of: usize, at_least: usize, at_most: usize| Check::Count {
         k: k as u64,
         n: of as u64,
-        at_least: of as u64,
-        at_most: of as u64,
+        at_least: at_least as u64,
+        at_most: at_most as u64,
     };
-    let none = |k: usize, of: usize| Check::Count {
-        k: k as u64,
-        n: of as u64,
-        at_least: 0,
-        at_most: 0,
+    let all = |k: usize, of: usize| count(k, of, of, of);
+    let none = |k: usize, of: usize| count(k, of, 0, 0);
+    let below = |left: f64| Check::Compare {
+        left,
+        rel: Rel::Less,
+        right: CLAIMED_LOW,
     };
+    let greater = |f: fn(&Record) -> f64| Check::Greater {
+        a: d.column(Faithful, f),
+        b: d.column(Corrected, f),
+        shift: 0.0,
+        paired: true,
+    };
+    let ex = &d.exact;
+    let runs = sn.runs;
+    let (negative_last, _) = count_runs(d, |r| r.last_100_mean_return < 0.0);
+    let (negative_greedy, _) = count_runs(d, |r| r.greedy_return_discounted < 0.0);
+    let (long, n) = d.count(Faithful, |r| r.episodes_over_200_steps > 0);
+    let mut c = Claims::new(values);
+    c.check("last100_negative", all(negative_last, runs));
+    // The chapter's "~8-10 per episode" is the threshold (chapter.claimed_low).
+    c.check(
+        "optimum_below_chapter",
+        below(ex.optimal_return_from_start_undiscounted),
+    );
+    c.check(
+        "eps_optimum",
+        below(ex.epsilon_greedy_optimal_return_undiscounted),
+    );
+    for (claim, v) in [
+        ("faithful_below_eps_optimum", Faithful),
+        ("corrected_below_eps_optimum", Corrected),
+    ] {
+        c.check(
+            claim,
+            Check::Below {
+                a: d.column(v, last100),
+                reference: ex.epsilon_greedy_optimal_return_undiscounted,
+            },
+        );
+    }
+    c.check("greedy_negative", all(negative_greedy, runs));
+    c.check("faithful_runs_long", all(long, n));
+    c.check("faithful_more_steps", greater(total_steps));
+    c.check("faithful_more_optimal", greater(agreement_of));
+    c.check("faithful_better_last100", greater(last100));
+    snippet_claims(d, sn, &mut c, all, none);
+    c.check(
+        "bellman",
+        Check::Exact {
+            value: ex.bellman_residual,
+            reference: 0.0,
+            tol: BELLMAN_TOLERANCE,
+        },
+    );
+    c.check(
+        "reachable",
+        Check::Compare {
+            left: ex.reachable_states as f64,
+            rel: Rel::Equal,
+            right: (0..N_STATES).filter(|&s| !delivered(s)).count() as f64,
+        },
+    );
+    c.finish()
+}
+
+/// How many runs of both loops have `property`, and how many runs there are.
+fn count_runs(d: &Data<'_, TaxiQ>, property: impl Fn(&Record) -> bool) -> (usize, usize) {
+    let (a, n) = d.count(Variant::Faithful, &property);
+    let (b, m) = d.count(Variant::Corrected, &property);
+    (a + b, n + m)
+}
+
+/// The checks of the sentences about the snippet of the first ten states.
+fn snippet_claims(
+    d: &Data<'_, TaxiQ>,
+    sn: &Snippets,
+    c: &mut crate::report::claims::Claims,
+    all: impl Fn(usize, usize) -> crate::report::claims::Check,
+    none: impl Fn(usize, usize) -> crate::report::claims::Check,
+) {
+    use crate::report::claims::{Check, Rel};
     // The page names the snippet's states by number; these are the ones it names.
     const TERMINAL: [usize; 2] = [0, 5];
     const PICKUP: [usize; 3] = [1, 2, 3];
     const TIED: [usize; 3] = [4, 6, 7];
     const SOUTH_ONLY: [usize; 2] = [8, 9];
     let (south, east, west, north, pickup) = (0, 2, 3, 1, 4);
-    c.check(
-        "last100_negative",
-        all(all_last.iter().filter(|x| **x < 0.0).count(), runs),
-    );
-    // The chapter's "~8-10 per episode" is the threshold (chapter.claimed_low).
-    c.check(
-        "optimum_below_chapter",
-        Check::Compare {
-            left: v_opt,
-            rel: Rel::Less,
-            right: claimed_low,
-        },
-    );
-    c.check(
-        "eps_optimum",
-        Check::Compare {
-            left: v_eps,
-            rel: Rel::Less,
-            right: claimed_low,
-        },
-    );
-    c.check(
-        "faithful_below_eps_optimum",
-        Check::Below {
-            a: fa_last.clone(),
-            reference: v_eps,
-        },
-    );
-    c.check(
-        "corrected_below_eps_optimum",
-        Check::Below {
-            a: co_last.clone(),
-            reference: v_eps,
-        },
-    );
-    c.check(
-        "greedy_negative",
-        all(all_greedy.iter().filter(|x| **x < 0.0).count(), runs),
-    );
-    c.check(
-        "faithful_runs_long",
-        all(fa_over.iter().filter(|x| **x > 0.0).count(), n),
-    );
-    c.check(
-        "faithful_more_steps",
-        Check::Greater {
-            a: fa_steps.clone(),
-            b: co_steps.clone(),
-            shift: 0.0,
-            paired: true,
-        },
-    );
-    c.check(
-        "faithful_more_optimal",
-        Check::Greater {
-            a: fa_agree.clone(),
-            b: co_agree.clone(),
-            shift: 0.0,
-            paired: true,
-        },
-    );
-    c.check(
-        "faithful_better_last100",
-        Check::Greater {
-            a: fa_last.clone(),
-            b: co_last.clone(),
-            shift: 0.0,
-            paired: true,
-        },
-    );
+    let optimal = &d.exact.first_ten_optimal_actions;
+    let never = &d.exact.first_ten_never_visited;
+    let chapter = CHAPTER_SNIPPET;
+    let runs = sn.runs;
     // A state of the first ten the sentence gets wrong: named as terminal but with the
     // passenger not delivered or reachable, or not named but delivered or unreachable.
-    let misnamed = (0..snippet_states)
+    let misnamed = (0..SNIPPET_STATES)
         .filter(|st| {
             let named = TERMINAL.contains(st);
-            let delivered = taxi::decode(*st).is_ok_and(|d| d.passenger == d.destination);
-            named != delivered || named != never.contains(st)
+            named != delivered(*st) || named != never.contains(st)
         })
         .count();
-    c.check("terminal_states", none(misnamed, snippet_states));
+    c.check("terminal_states", none(misnamed, SNIPPET_STATES));
     let chapter_zero = usize::from(TERMINAL.iter().all(|&st| chapter[st] == 0));
     c.check(
         "terminal_prints_zero",
-        all(terminal_zero + chapter_zero, runs + 1),
+        all(sn.terminal_zero + chapter_zero, runs + 1),
     );
-    c.check(
-        "pickup_states",
-        all(
-            PICKUP.iter().filter(|&&st| optimal[st] == [pickup]).count(),
-            PICKUP.len(),
-        ),
-    );
-    c.check("first_four_stable", all(first_four, runs));
+    let has =
+        |states: &[usize], set: &[usize]| states.iter().filter(|&&s| optimal[s] == set).count();
+    c.check("pickup_states", all(has(&PICKUP, &[pickup]), PICKUP.len()));
+    c.check("first_four_stable", all(sn.first_four, runs));
     c.check(
         "tied_states",
         all(
-            TIED.iter()
-                .filter(|&&st| optimal[st] == [south, east])
-                .count()
-                + SOUTH_ONLY
-                    .iter()
-                    .filter(|&&st| optimal[st] == [south])
-                    .count(),
+            has(&TIED, &[south, east]) + has(&SOUTH_ONLY, &[south]),
             TIED.len() + SOUTH_ONLY.len(),
         ),
     );
@@ -1003,18 +1065,23 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.check(
         "corner_wrong",
         Check::Count {
-            k: corner_wrong as u64,
+            k: sn.corner_wrong as u64,
             n: runs as u64,
             at_least: runs as u64 / 2 + 1,
             at_most: runs as u64,
         },
     );
-    // The four picks the page names: (run's snippet, state, action).
+    // The four picks the page names: (run's snippet, state, action); seed 0's is the faithful
+    // loop's first run.
+    let seed0 = d
+        .of(Variant::Faithful)
+        .next()
+        .map_or([usize::MAX; 10], |r| r.first_ten.0);
     let picks = [
-        (&seed0, 4, west),
-        (&seed0, 9, west),
-        (&chapter, 6, north),
-        (&chapter, 7, north),
+        (seed0, 4, west),
+        (seed0, 9, west),
+        (chapter, 6, north),
+        (chapter, 7, north),
     ];
     c.check(
         "seed0_and_chapter_picks",
@@ -1028,7 +1095,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
         none(
             picks
                 .iter()
-                .filter(|(_, st, a)| is_optimal(*st, *a))
+                .filter(|(_, st, a)| optimal[*st].contains(a))
                 .count(),
             picks.len(),
         ),
@@ -1036,7 +1103,7 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.check(
         "snippets_differ",
         Check::Compare {
-            left: distinct as f64,
+            left: sn.distinct as f64,
             rel: Rel::Greater,
             right: 1.0,
         },
@@ -1044,32 +1111,10 @@ pub fn derive(s: &Section) -> Result<Derived> {
     c.check(
         "snippets_vary",
         Check::Count {
-            k: chapter_matches as u64,
+            k: sn.chapter as u64,
             n: runs as u64,
             at_least: 1,
             at_most: 1,
         },
     );
-    c.check(
-        "bellman",
-        Check::Exact {
-            value: residual,
-            reference: 0.0,
-            tol: BELLMAN_TOLERANCE,
-        },
-    );
-    c.check(
-        "reachable",
-        Check::Compare {
-            left: reachable,
-            rel: Rel::Equal,
-            right: (N_STATES - delivered) as f64,
-        },
-    );
-    let claims = c.finish()?;
-    Ok(Derived {
-        values,
-        claims,
-        figures: Vec::new(),
-    })
 }

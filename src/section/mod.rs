@@ -295,6 +295,18 @@ impl<E: Experiment> Data<'_, E> {
         })
     }
 
+    /// A scalar of the summary that the reduction wrote with [`Report::scalar`] under `key`,
+    /// read back typed: what a page quotes of one run (seed 0's) that no per-seed column holds.
+    pub fn scalar<T: DeserializeOwned>(&self, key: &str) -> Result<T> {
+        let j = self.section.scalars.get(key).cloned().unwrap_or_default();
+        serde_json::from_value(j).map_err(|e| {
+            Error::format(
+                format!("summary of {}", self.section.id),
+                format!("{key}: {e}"),
+            )
+        })
+    }
+
     /// The records of `variant`, in seed order.
     pub fn of(&self, variant: E::Variant) -> impl Iterator<Item = &E::Record> {
         self.runs

@@ -1447,7 +1447,10 @@ const S13_6_4: &[Counterexample] = &[
     Counterexample {
         section: "13.6.4",
         claim: "reachable",
-        perturb: |s| set_scalar(s, "exact.reachable_states", 399.0),
+        // A count of states: the typed summary reads it as an integer.
+        perturb: |s| {
+            s.scalars.get_mut("exact").unwrap()["reachable_states"] = serde_json::json!(399)
+        },
     },
 ];
 
