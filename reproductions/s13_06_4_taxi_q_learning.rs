@@ -198,33 +198,8 @@ pub fn reference(cfg: &Config) -> Result<Reference> {
     let mdp = Taxi::to_mdp()?;
     let mut v = vec![0.0; N_STATES];
     let conv = dp::value_iteration(&mdp, &mut v, cfg.gamma, cfg.vi_theta, 100_000, |_, _| {})?;
-    let mut q = vec![0.0; N_STATES * N_ACTIONS];
-    let mut optimal = vec![false; N_STATES * N_ACTIONS];
-    for s in (0..N_STATES).filter(|&s| !mdp.is_terminal(s)) {
-        let row = &mut q[s * N_ACTIONS..(s + 1) * N_ACTIONS];
-        for (a, x) in row.iter_mut().enumerate() {
-            *x = mdp.q_value(s, a, &v, cfg.gamma);
-        }
-        let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        for a in 0..N_ACTIONS {
-            optimal[s * N_ACTIONS + a] = best - row[a] < cfg.tie_tolerance;
-        }
-    }
-    let mut reachable = vec![false; N_STATES];
-    let mut stack = Taxi::start_states();
-    while let Some(s) = stack.pop() {
-        if reachable[s] || mdp.is_terminal(s) {
-            continue;
-        }
-        reachable[s] = true;
-        for a in 0..N_ACTIONS {
-            for t in mdp.transitions(s, a) {
-                if !t.done && !reachable[t.next] {
-                    stack.push(t.next);
-                }
-            }
-        }
-    }
+    let (q, optimal) = dp::optimal_actions(&mdp, &v, cfg.gamma, cfg.tie_tolerance);
+    let reachable = mdp.reachable(Taxi::start_states());
     Ok(Reference {
         mdp,
         v,
@@ -611,7 +586,6 @@ fn delivered(s: usize) -> bool {
 
 /// The environment's constants, read off its own transition function, and the page's settings.
 fn setting_values() -> Vec<Value> {
-    let env = |name: &str, x: f64| Value::number(name, x, "", "Taxi-v3 (Gymnasium 1.2.3)", 0);
     let state = |row, col, passenger, destination| taxi::TaxiState {
         row,
         col,
@@ -619,102 +593,89 @@ fn setting_values() -> Vec<Value> {
         destination,
     };
     let (g_row, g_col) = taxi::DEPOTS[1];
-    let setting =
-        |name: &str, x: f64, unit: &str, what: &str| Value::number(name, x, unit, what, 0);
-    let power_of_ten = |x: f64| x.log10().round();
-    vec![
-        env("env.states", N_STATES as f64),
-        env("env.grid", 5.0),
-        env("env.actions", N_ACTIONS as f64),
-        // A move, a delivery at G and a pickup where the passenger is not.
-        env("env.step_cost", -taxi::transition(state(2, 2, 0, 1), 0).1),
-        env(
-            "env.delivery_reward",
-            taxi::transition(state(g_row, g_col, 4, 1), 5).1,
-        ),
-        env(
-            "env.illegal_cost",
-            -taxi::transition(state(2, 2, 0, 1), 4).1,
-        ),
-        env("env.time_limit", f64::from(MAX_EPISODE_STEPS)),
-        env(
-            "env.delivered_states",
-            (0..N_STATES).filter(|&s| delivered(s)).count() as f64,
-        ),
-        setting(
+    let move_cost = -taxi::transition(state(2, 2, 0, 1), 0).1;
+    let delivery = taxi::transition(state(g_row, g_col, 4, 1), 5).1;
+    let illegal = -taxi::transition(state(2, 2, 0, 1), 4).1;
+    let delivered_states = (0..N_STATES).filter(|&s| delivered(s)).count() as f64;
+    // A move, a delivery at G and a pickup where the passenger is not.
+    let env = [
+        ("env.states", N_STATES as f64),
+        ("env.grid", 5.0),
+        ("env.actions", N_ACTIONS as f64),
+        ("env.step_cost", move_cost),
+        ("env.delivery_reward", delivery),
+        ("env.illegal_cost", illegal),
+        ("env.time_limit", f64::from(MAX_EPISODE_STEPS)),
+        ("env.delivered_states", delivered_states),
+    ];
+    let gym = "Taxi-v3 (Gymnasium 1.2.3)";
+    let mut values: Vec<Value> = env
+        .iter()
+        .map(|&(name, x)| Value::number(name, x, "", gym, 0))
+        .collect();
+    let pow10 = |name: &str, x: f64, what: &str| {
+        let what = format!("{what}, as a power of ten");
+        Value::number(name, x.log10().round(), "", &what, 0)
+    };
+    values.extend([
+        Value::number(
             "chapter.claimed_low",
             CLAIMED_LOW,
             "return",
             "lower end of the chapter's \"~8-10 per episode\"",
+            0,
         ),
-        setting(
+        Value::number(
             "window.last",
             100.0,
             "episodes",
             "the closing window of each run",
+            0,
         ),
-        setting(
+        pow10(
             "settings.vi_theta_log10",
-            power_of_ten(CONFIG.vi_theta),
-            "",
-            "value-iteration stopping threshold, as a power of ten",
+            CONFIG.vi_theta,
+            "value-iteration stopping threshold",
         ),
-        setting(
+        pow10(
             "settings.tie_tolerance_log10",
-            power_of_ten(CONFIG.tie_tolerance),
-            "",
-            "tolerance under which two actions count as equally optimal, as a power of ten",
+            CONFIG.tie_tolerance,
+            "tolerance under which two actions count as equally optimal",
         ),
-        setting(
+        pow10(
             "check.bellman_tolerance_log10",
-            power_of_ten(BELLMAN_TOLERANCE),
-            "",
-            "tolerance of the Bellman-optimality check, as a power of ten",
+            BELLMAN_TOLERANCE,
+            "tolerance of the Bellman-optimality check",
         ),
-        setting(
+        Value::number(
             "figure.smoothing",
             SMOOTHING as f64,
             "episodes",
             "moving-average window of the figure",
+            0,
         ),
-    ]
+    ]);
+    values
 }
 
 /// The known model's numbers as page values.
 fn exact_values(ex: &Exact) -> Vec<Value> {
-    use super::common::exact;
-    vec![
-        exact(
-            "exact.optimal_return_discounted",
-            ex.optimal_return_from_start_discounted,
-            "return",
-            2,
-        ),
-        exact(
-            "exact.optimal_return",
-            ex.optimal_return_from_start_undiscounted,
-            "return",
-            2,
-        ),
-        exact(
-            "exact.eps_greedy_return",
-            ex.epsilon_greedy_optimal_return_undiscounted,
-            "return",
-            2,
-        ),
-        exact(
-            "exact.reachable_states",
-            ex.reachable_states as f64,
-            "states",
-            0,
-        ),
-        exact(
-            "exact.sweeps",
-            ex.value_iteration_sweeps as f64,
-            "sweeps",
-            0,
-        ),
+    let (disc, greedy) = (
+        ex.optimal_return_from_start_discounted,
+        ex.optimal_return_from_start_undiscounted,
+    );
+    let eps = ex.epsilon_greedy_optimal_return_undiscounted;
+    let (reachable, sweeps) = (ex.reachable_states as f64, ex.value_iteration_sweeps as f64);
+    [
+        ("exact.optimal_return_discounted", disc, "return", 2),
+        ("exact.optimal_return", greedy, "return", 2),
+        ("exact.eps_greedy_return", eps, "return", 2),
+        ("exact.reachable_states", reachable, "states", 0),
+        ("exact.sweeps", sweeps, "sweeps", 0),
     ]
+    .iter()
+    .map(|&(name, x, unit, digits)| super::common::exact(name, x, unit, digits))
+    .collect()
 }
 
 /// Every run's snippet against Q*'s optimal sets, counted the ways the page counts them.

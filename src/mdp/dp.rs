@@ -214,6 +214,26 @@ pub fn value_iteration(
     })
 }
 
+/// Q(s, a) from `v` for every state and action, flattened `s * n_actions + a` (0 in terminal
+/// states), and whether each action is within `tol` of its state's best (never in a terminal
+/// state).
+pub fn optimal_actions(mdp: &TabularMdp, v: &[f64], gamma: f64, tol: f64) -> (Vec<f64>, Vec<bool>) {
+    let na = mdp.n_actions();
+    let mut q = vec![0.0; mdp.n_states() * na];
+    let mut optimal = vec![false; q.len()];
+    for s in (0..mdp.n_states()).filter(|&s| !mdp.is_terminal(s)) {
+        let row = &mut q[s * na..(s + 1) * na];
+        for (a, x) in row.iter_mut().enumerate() {
+            *x = mdp.q_value(s, a, v, gamma);
+        }
+        let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        for a in 0..na {
+            optimal[s * na + a] = best - row[a] < tol;
+        }
+    }
+    (q, optimal)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

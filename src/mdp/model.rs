@@ -129,4 +129,25 @@ impl TabularMdp {
         }
         q
     }
+
+    /// The non-terminal states some policy reaches from `starts` (the starts included unless
+    /// terminal), by any transition that does not end the episode.
+    pub fn reachable(&self, starts: Vec<usize>) -> Vec<bool> {
+        let mut seen = vec![false; self.n_states];
+        let mut stack = starts;
+        while let Some(s) = stack.pop() {
+            if seen[s] || self.is_terminal(s) {
+                continue;
+            }
+            seen[s] = true;
+            for a in 0..self.n_actions {
+                for t in self.transitions(s, a) {
+                    if !t.done && !seen[t.next] {
+                        stack.push(t.next);
+                    }
+                }
+            }
+        }
+        seen
+    }
 }
