@@ -8,7 +8,6 @@
 //! above every reachable value here, and a backup over all actions would chase them forever.
 
 use super::Scale;
-use crate::env::Env;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
 use crate::pages::{methods, threshold};
@@ -18,7 +17,7 @@ use crate::rng::Rng;
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::stats;
 use crate::tabular::{QTable, validate};
-use crate::{Error, Result, rng};
+use crate::{Result, rng};
 use rand::RngExt;
 
 /// The settings (13.6.3's, plus the evaluation cap).
@@ -156,52 +155,72 @@ struct Trained {
 }
 
 fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
-    validate(cfg.alpha, cfg.gamma, cfg.epsilon)?;
+    use crate::tabular::control::{QHooks, TdParams, q_learning_episode_with};
+    /// The shield picks the action and the bootstrap; a fall costs −100.
+    struct Shield {
+        on: bool,
+        falls: f64,
+    }
+    impl QHooks for Shield {
+        fn act(&mut self, q: &QTable, s: usize, eps: f64, rng: &mut Rng) -> usize {
+            select(q, s, eps, self.on, rng)
+        }
+        fn target(
+            &self,
+            q: &QTable,
+            r: f64,
+            st: &crate::env::Step<usize>,
+            gamma: f64,
+        ) -> Option<f64> {
+            let next_best = if st.terminated {
+                0.0
+            } else {
+                q.get(st.obs, best_allowed(q, st.obs, self.on))
+            };
+            Some(r + gamma * next_best)
+        }
+        fn observe(&mut self, _: f64, st: &crate::env::Step<usize>) {
+            if st.reward == -100.0 {
+                self.falls += 1.0;
+            }
+        }
+    }
+    let p = TdParams {
+        alpha: cfg.alpha,
+        gamma: cfg.gamma,
+        epsilon: cfg.epsilon,
+        honour_truncation: false,
+        max_steps: cfg.max_steps as u64,
+    };
+    p.validate()?;
     let mut env = CliffWalking::new();
-    let mut explore = rng::stream(
-        seed,
-        if shield {
-            "explore-shielded"
-        } else {
-            "explore"
-        },
-    );
+    let stream = if shield {
+        "explore-shielded"
+    } else {
+        "explore"
+    };
+    let mut explore = rng::stream(seed, stream);
     let mut reset_rng = rng::stream(seed, "env");
     let mut q = QTable::new(cliff_walking::N_STATES, 4);
     let (mut returns, mut falls) = (
         Vec::with_capacity(cfg.episodes),
         Vec::with_capacity(cfg.episodes),
     );
-    for ep in 0..cfg.episodes {
-        let mut s = env.reset(&mut reset_rng)?;
-        let (mut ret, mut fell, mut steps) = (0.0, 0.0, 0);
-        loop {
-            let a = select(&q, s, cfg.epsilon, shield, &mut explore);
-            let st = env.step(a)?;
-            ret += st.reward;
-            if st.reward == -100.0 {
-                fell += 1.0;
-            }
-            let next_best = if st.terminated {
-                0.0
-            } else {
-                q.get(st.obs, best_allowed(&q, st.obs, shield))
-            };
-            q.td_update(s, a, st.reward + cfg.gamma * next_best, cfg.alpha)?;
-            s = st.obs;
-            steps += 1;
-            if st.terminated {
-                break;
-            }
-            if steps >= cfg.max_steps {
-                return Err(Error::NoConvergence {
-                    what: "a 13.9.2 training episode (step cap)",
-                    sweeps: ep,
-                });
-            }
-        }
-        returns.push(ret);
-        falls.push(fell);
+    for _ in 0..cfg.episodes {
+        let mut hooks = Shield {
+            on: shield,
+            falls: 0.0,
+        };
+        let st = q_learning_episode_with(
+            &mut env,
+            &mut q,
+            &p,
+            &mut reset_rng,
+            &mut explore,
+            &mut hooks,
+        )?;
+        returns.push(st.ret);
+        falls.push(hooks.falls);
     }
     Ok(Trained { returns, falls, q })
 }

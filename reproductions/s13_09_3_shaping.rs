@@ -9,14 +9,14 @@
 //! Q̃* = Q* − Φ (Ng, Harada & Russell, 1999).
 
 use super::Scale;
-use crate::env::{Env, ShapingGrid};
+use crate::env::ShapingGrid;
 use crate::mdp::{TabularMdp, Transition, dp};
 use crate::pages::{methods, threshold};
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::stats;
-use crate::tabular::{QTable, epsilon_greedy, validate};
+use crate::tabular::{QTable, validate};
 use crate::{Error, Result, rng};
 
 /// The chapter's settings.
@@ -126,16 +126,48 @@ pub struct Learned {
 
 /// Trains one Q-learner (with the shaping term if `shaped`) on seed `seed`, the chapter's loop.
 pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
-    validate(cfg.alpha, cfg.gamma, cfg.epsilon)?;
+    use crate::env::Step;
+    use crate::tabular::control::{QHooks, TdParams, q_learning_episode_with};
+    /// The shaping term and the plotted total of the rewards the learner is given.
+    struct Shaping {
+        on: bool,
+        gamma: f64,
+        total: f64,
+    }
+    impl QHooks for Shaping {
+        fn reward(&mut self, s: usize, st: &Step<usize>) -> f64 {
+            let mut r = st.reward;
+            // ANCHOR: shaping_term
+            if self.on {
+                r += self.gamma * potential(st.obs) - potential(s);
+            }
+            // ANCHOR_END: shaping_term
+            r
+        }
+        // The chapter bootstraps from the goal's row too; it is never updated, so it stays 0
+        // and the update equals the terminal one.
+        fn target(&self, q: &QTable, r: f64, st: &Step<usize>, gamma: f64) -> Option<f64> {
+            Some(r + gamma * q.max(st.obs))
+        }
+        fn observe(&mut self, given: f64, _: &Step<usize>) {
+            self.total += given;
+        }
+    }
+    let p = TdParams {
+        alpha: cfg.alpha,
+        gamma: cfg.gamma,
+        epsilon: cfg.epsilon,
+        honour_truncation: false,
+        max_steps: cfg.max_steps as u64,
+    };
+    p.validate()?;
     let mut env = ShapingGrid::new();
-    let mut explore = rng::stream(
-        seed,
-        if shaped {
-            "explore-shaped"
-        } else {
-            "explore-base"
-        },
-    );
+    let stream = if shaped {
+        "explore-shaped"
+    } else {
+        "explore-base"
+    };
+    let mut explore = rng::stream(seed, stream);
     let mut reset_rng = rng::stream(seed, "env");
     let mut q = QTable::new(N * N, 4);
     let mut out = Learned {
@@ -144,38 +176,23 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
         steps: Vec::with_capacity(cfg.episodes),
         q: QTable::new(0, 4),
     };
-    for ep in 0..cfg.episodes {
-        let mut s = env.reset(&mut reset_rng)?;
-        let (mut total, mut ret, mut steps) = (0.0, 0.0, 0usize);
-        loop {
-            let a = epsilon_greedy(&q, s, cfg.epsilon, &mut explore);
-            let st = env.step(a)?;
-            let mut r = st.reward;
-            ret += st.reward;
-            // ANCHOR: shaping_term
-            if shaped {
-                r += cfg.gamma * potential(st.obs) - potential(s);
-            }
-            // ANCHOR_END: shaping_term
-            // The chapter bootstraps from the goal's row too; it is never updated, so it
-            // stays 0 and the update equals the terminal one.
-            q.q_learning_update(s, a, r, st.obs, false, cfg.alpha, cfg.gamma)?;
-            total += r;
-            steps += 1;
-            s = st.obs;
-            if st.terminated {
-                break;
-            }
-            if steps >= cfg.max_steps {
-                return Err(Error::NoConvergence {
-                    what: "a 13.9.3 episode (step cap)",
-                    sweeps: ep,
-                });
-            }
-        }
-        out.totals.push(total);
-        out.returns.push(ret);
-        out.steps.push(steps as f64);
+    for _ in 0..cfg.episodes {
+        let mut hooks = Shaping {
+            on: shaped,
+            gamma: cfg.gamma,
+            total: 0.0,
+        };
+        let st = q_learning_episode_with(
+            &mut env,
+            &mut q,
+            &p,
+            &mut reset_rng,
+            &mut explore,
+            &mut hooks,
+        )?;
+        out.totals.push(hooks.total);
+        out.returns.push(st.ret);
+        out.steps.push(st.steps as f64);
     }
     out.q = q;
     Ok(out)

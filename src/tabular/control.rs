@@ -2,7 +2,7 @@
 //! discrete observations and actions, written the way the chapter's notebooks write them.
 
 use super::{QTable, epsilon_greedy};
-use crate::env::Env;
+use crate::env::{Env, Step};
 use crate::rng::Rng;
 use crate::{Error, Result};
 
@@ -55,6 +55,34 @@ fn too_long(what: &str, steps: u64) -> Error {
     }
 }
 
+/// What a Q-learning loop may change about the chapter's, each with the chapter's behaviour as
+/// its default: the action it takes (a shield restricts it), the reward it learns from
+/// (shaping adds to it), the update's target (a shield bootstraps from the best allowed
+/// action), and what it records of each step.
+pub trait QHooks {
+    /// The action in `s`: ε-greedy on `q` by default.
+    fn act(&mut self, q: &QTable, s: usize, epsilon: f64, rng: &mut Rng) -> usize {
+        epsilon_greedy(q, s, epsilon, rng)
+    }
+    /// The reward the learner is given for `step` from `s`: the environment's by default.
+    fn reward(&mut self, _s: usize, step: &Step<usize>) -> f64 {
+        step.reward
+    }
+    /// The update's target for reward `r` and `step`, or `None` for the chapter's
+    /// [`QTable::q_learning_update`] (r + γ max Q(s′, ·), r alone after a terminal step).
+    fn target(&self, _q: &QTable, _r: f64, _step: &Step<usize>, _gamma: f64) -> Option<f64> {
+        None
+    }
+    /// Sees each step after its update, with the reward the learner was given.
+    fn observe(&mut self, _given: f64, _step: &Step<usize>) {}
+}
+
+/// The chapter's loop, unchanged.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Chapter;
+
+impl QHooks for Chapter {}
+
 /// One Q-learning episode: ε-greedy behaviour, target r + γ max Q(s′, ·) (r alone after a
 /// terminal transition). `env_rng` seeds the reset, `policy_rng` drives exploration.
 pub fn q_learning_episode<E: Env<Obs = usize, Action = usize>>(
@@ -64,6 +92,19 @@ pub fn q_learning_episode<E: Env<Obs = usize, Action = usize>>(
     env_rng: &mut Rng,
     policy_rng: &mut Rng,
 ) -> Result<EpisodeStats> {
+    q_learning_episode_with(env, q, p, env_rng, policy_rng, &mut Chapter)
+}
+
+/// One Q-learning episode with `hooks` changing what [`QHooks`] lets them change; the return in
+/// the stats is the environment's reward, whatever the learner was given.
+pub fn q_learning_episode_with<E: Env<Obs = usize, Action = usize>, H: QHooks>(
+    env: &mut E,
+    q: &mut QTable,
+    p: &TdParams,
+    env_rng: &mut Rng,
+    policy_rng: &mut Rng,
+    hooks: &mut H,
+) -> Result<EpisodeStats> {
     let mut s = env.reset(env_rng)?;
     let mut stats = EpisodeStats {
         ret: 0.0,
@@ -71,10 +112,15 @@ pub fn q_learning_episode<E: Env<Obs = usize, Action = usize>>(
         terminated: false,
     };
     loop {
-        let a = epsilon_greedy(q, s, p.epsilon, policy_rng);
+        let a = hooks.act(q, s, p.epsilon, policy_rng);
         let st = env.step(a)?;
-        q.q_learning_update(s, a, st.reward, st.obs, st.terminated, p.alpha, p.gamma)
-            .map_err(|_| nonfinite_q("Q-learning", stats.steps))?;
+        let r = hooks.reward(s, &st);
+        match hooks.target(q, r, &st, p.gamma) {
+            None => q.q_learning_update(s, a, r, st.obs, st.terminated, p.alpha, p.gamma),
+            Some(target) => q.td_update(s, a, target, p.alpha),
+        }
+        .map_err(|_| nonfinite_q("Q-learning", stats.steps))?;
+        hooks.observe(r, &st);
         stats.ret += st.reward;
         stats.steps += 1;
         s = st.obs;
@@ -195,5 +241,62 @@ mod tests {
         let probs = epsilon_soft_probs(&[1, 0], 4, 0.2);
         assert_eq!(probs[1], 0.05 + 0.8);
         assert_eq!((probs[4], probs[5]), (0.05 + 0.8, 0.05));
+    }
+
+    /// Hooks that take only action 3, left (a shield that allows nothing else), learn from a
+    /// reward shifted by 1, and count the steps they see.
+    struct OnlyLeft {
+        seen: u64,
+        given: f64,
+    }
+
+    impl QHooks for OnlyLeft {
+        fn act(&mut self, _: &QTable, _: usize, _: f64, _: &mut Rng) -> usize {
+            3
+        }
+        fn reward(&mut self, _: usize, step: &Step<usize>) -> f64 {
+            step.reward + 1.0
+        }
+        fn observe(&mut self, given: f64, _: &Step<usize>) {
+            self.seen += 1;
+            self.given += given;
+        }
+    }
+
+    #[test]
+    fn hooks_choose_the_action_and_reward_and_see_every_step() {
+        let mut env = CliffWalking::new();
+        let p = TdParams {
+            alpha: 0.5,
+            gamma: 1.0,
+            epsilon: 0.1,
+            honour_truncation: false,
+            max_steps: 1_000_000,
+        };
+        let (mut e, mut pr) = (crate::rng::stream(0, "env"), crate::rng::stream(0, "pol"));
+        // The chapter's hooks are the plain loop, draw for draw.
+        let (mut a, mut b) = (QTable::new(48, 4), QTable::new(48, 4));
+        let (mut e2, mut pr2) = (crate::rng::stream(0, "env"), crate::rng::stream(0, "pol"));
+        for _ in 0..20 {
+            let x = q_learning_episode(&mut env, &mut a, &p, &mut e, &mut pr).unwrap();
+            let y = q_learning_episode_with(&mut env, &mut b, &p, &mut e2, &mut pr2, &mut Chapter)
+                .unwrap();
+            assert_eq!(x, y);
+        }
+        assert_eq!(a.row(36), b.row(36));
+        // Moving left from the start (column 0) hits the wall: the episode never ends, so the
+        // step cap ends it.
+        let mut q = QTable::new(48, 4);
+        let mut hooks = OnlyLeft {
+            seen: 0,
+            given: 0.0,
+        };
+        let tight = TdParams { max_steps: 5, ..p };
+        let err = q_learning_episode_with(&mut env, &mut q, &tight, &mut e, &mut pr, &mut hooks);
+        assert!(err.is_err());
+        assert_eq!(hooks.seen, 5);
+        // Each step costs -1, learnt as 0, so the one action tried stays at 0.
+        assert_eq!(hooks.given, 0.0);
+        assert_eq!(q.row(36), &[0.0, 0.0, 0.0, 0.0]);
     }
 }
