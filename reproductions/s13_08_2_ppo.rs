@@ -407,12 +407,24 @@ pub const PERMUTATIONS: usize = 20_000;
 /// `tools/peers/ppo_sb3.py`.
 pub const SB3_RESULTS: &str = super::common::PEER_RESULTS;
 
-/// The equivalence margin of the training-reward comparison with SB3 (reward units per
-/// episode): the agreement this page stated for config A before its sentences became claims.
-pub const TRAIN_MARGIN: f64 = 12.0;
+/// The spread of one evaluation episode's return that rl-baselines3-zoo publishes for its
+/// trained PPO agent on Pendulum-v1: `std_reward` 104.159 over 750 deterministic episodes
+/// (benchmark.md of DLR-RM/rl-baselines3-zoo, row `ppo | Pendulum-v1`).
+pub const ZOO_PPO_PENDULUM_STD: f64 = 104.159;
 
-/// The equivalence margin of SB3's speed in the two configs, as a fraction of config A's mean.
-pub const SPEED_MARGIN: f64 = 0.1;
+/// The equivalence margin of the training-reward comparison with SB3 (reward units per
+/// episode): the standard error of one `ep_rew_mean`, a mean over SB3's window of
+/// [`crate::deep::ppo::EP_INFO_WINDOW`] episodes, when one episode's return spreads as
+/// rl-baselines3-zoo's published [`ZOO_PPO_PENDULUM_STD`]. A difference of means within it
+/// is smaller than the noise of the logged number itself; it comes from outside these runs.
+pub fn train_margin() -> f64 {
+    ZOO_PPO_PENDULUM_STD / (crate::deep::ppo::EP_INFO_WINDOW as f64).sqrt()
+}
+
+/// Where [`train_margin`] comes from, as the claim's evidence says it.
+const TRAIN_MARGIN_BASIS: &str = "rl-baselines3-zoo's published spread of one PPO episode on \
+    Pendulum-v1 (std_reward 104.159, benchmark.md), divided by the square root of the 100 \
+    episodes an ep_rew_mean averages";
 
 /// Reads one of SB3's committed CSV files (under [`SB3_RESULTS`]).
 fn sb3_table(file: &str) -> Result<crate::results::CsvTable> {
@@ -833,10 +845,24 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     ));
     values.push(Value::number(
         "compare.train_margin",
-        TRAIN_MARGIN,
+        train_margin(),
         "return",
-        "equivalence margin, fixed before the test",
+        "equivalence margin: rl-baselines3-zoo's published std_reward of PPO on Pendulum-v1 over the square root of the ep_rew_mean window",
+        1,
+    ));
+    values.push(Value::number(
+        "compare.tost_level_pct",
+        100.0 * (1.0 - 2.0 * ALPHA),
+        "%",
+        "level of the interval whose inclusion in the margin two one-sided tests at alpha decide",
         0,
+    ));
+    values.push(Value::number(
+        "zoo.ppo_pendulum_std",
+        ZOO_PPO_PENDULUM_STD,
+        "return",
+        "rl-baselines3-zoo benchmark.md: std_reward of its PPO agent on Pendulum-v1 over 750 episodes",
+        1,
     ));
     values.push(Value::number(
         "compare.alpha",
@@ -968,32 +994,58 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ]);
         sb3_speed.push(per_s);
     }
-    let speed_margin = SPEED_MARGIN * stats::mean(&sb3_speed[0]);
-    values.push(Value::number(
-        "sb3.speed_margin",
-        speed_margin,
-        "steps/CPU-s",
-        "equivalence margin: a tenth of SB3's mean speed in config A",
-        0,
-    ));
-    values.push(Value::number(
-        "sb3.speed_margin_pct",
-        100.0 * SPEED_MARGIN,
-        "%",
-        "equivalence margin as a share of SB3's mean speed in config A",
-        0,
-    ));
+    // B repeats A's update arithmetic `epochs_ratio` times per rollout: if that arithmetic alone
+    // set the pace, B's speed would be A's divided by it; with the same speed as A's, per
+    // minibatch overhead would. The midpoint of the two is the bound the claim tests.
+    let epochs_ratio = b.n_epochs as f64 / a.n_epochs as f64;
+    let speed_arith = stats::mean(&sb3_speed[0]) / epochs_ratio;
+    let speed_mid = (stats::mean(&sb3_speed[0]) + speed_arith) / 2.0;
+    values.extend([
+        Value::number(
+            "config.epochs_ratio",
+            epochs_ratio,
+            "",
+            "config B's epochs per rollout over config A's: passes over each rollout's samples",
+            0,
+        ),
+        Value::number(
+            "sb3.speed_arith",
+            speed_arith,
+            "steps/CPU-s",
+            "SB3's mean speed in config A divided by config.epochs_ratio: B's speed if the updates' arithmetic alone set the pace",
+            0,
+        ),
+        Value::number(
+            "sb3.speed_midpoint",
+            speed_mid,
+            "steps/CPU-s",
+            "midway between SB3's mean speed in config A and sb3.speed_arith",
+            0,
+        ),
+    ]);
 
-    let get = |n: &str| -> Result<&Value> {
-        values
-            .iter()
-            .find(|v| v.name == n)
-            .ok_or_else(|| Error::format("13.8.2-ppo", format!("no value {n}")))
+    // The chapter's B evaluation is one run: it is judged against where one run of ours falls
+    // (a Student-t prediction interval, mean ± t·s·√(1 + 1/n)), not against our mean's
+    // interval. NaN below two seeds (smoke scale): the claim then fails.
+    let ours_b_evals = col2(&sides[1].1.evals);
+    let b_pred = {
+        let n = ours_b_evals.len() as f64;
+        let half = stats::onesided::t_quantile(0.975, n - 1.0)
+            * stats::std_dev(&ours_b_evals)
+            * (1.0 + 1.0 / n).sqrt();
+        let m = stats::mean(&ours_b_evals);
+        if n < 2.0 {
+            (f64::NAN, f64::NAN)
+        } else {
+            (m - half, m + half)
+        }
     };
-    // No interval below the validity table's smallest n (smoke scale): the claim then fails.
-    let (b_low, b_high) = get("ours.B.eval")?
-        .interval
-        .map_or((f64::NAN, f64::NAN), |b| (b.low, b.high));
+    let one_run =
+        "95% Student-t prediction interval for one run from our seeds, mean ± t·s·√(1 + 1/n)";
+    values.extend([
+        Value::number("ours.B.eval_one_run_low", b_pred.0, "return", one_run, 1),
+        Value::number("ours.B.eval_one_run_high", b_pred.1, "return", one_run, 1),
+    ]);
     let mb = |rc: &Recorded| (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64;
 
     // rliable's view of the deterministic evaluation, ours against SB3's runs per config, and
@@ -1037,115 +1089,119 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         &scores,
     )?;
     let mut c = Claims::new(&values);
-    c.add(
+    c.check(
         "whole_rollouts",
-        "training stops after the first rollout that reaches the step budget, so {config.A.total_timesteps} becomes {config.A.rollouts} × {config.rollout_size} = {ours.A.timesteps} steps and {config.B.total_timesteps} becomes {config.B.rollouts} × {config.rollout_size} = {ours.B.timesteps}.",
-        Check::Exact { value: rollout_gap, reference: 0.0, tol: 0.0 },
+        Check::Exact {
+            value: rollout_gap,
+            reference: 0.0,
+            tol: 0.0,
+        },
     );
-    // Which sentence holds depends on the draw of seeds: agreement within the margin when the
-    // Welch 90% interval of the difference lies inside it (what two one-sided tests at 5% need),
-    // otherwise the statement that the interval reaches past it.
-    let a_final90 = welch_difference(&col(&sides[0].1.finals), &col(&sides[0].2.finals), 0.90)?.0;
-    let a_reach = a_final90.low.abs().max(a_final90.high.abs());
-    if a_reach < TRAIN_MARGIN {
-        c.add(
-            "train_a_agrees",
-            "In A it agrees within ±{compare.train_margin} reward units: ours {ours.A.final}, SB3's {sb3.A.final}, a difference of {diff.A.final90:estimate} with a 90% interval of [{diff.A.final90:low}, {diff.A.final90:high}] (two one-sided tests at the 5% level).",
-            Check::Equivalent { a: col(&sides[0].1.finals), b: col(&sides[0].2.finals), margin: TRAIN_MARGIN },
-        );
-    } else {
-        c.add(
-            "train_a_agrees",
-            "In A the difference is {diff.A.final90:estimate} (ours {ours.A.final}, SB3's {sb3.A.final}), but its 90% interval, [{diff.A.final90:low}, {diff.A.final90:high}], reaches past ±{compare.train_margin} reward units, so these seeds do not establish agreement within that margin (two one-sided tests at the 5% level would need the interval inside it).",
-            Check::Compare { left: a_reach, rel: Rel::AtLeast, right: TRAIN_MARGIN },
-        );
-    }
-    c.add(
+    // Agreement within the margin, or not established: two one-sided tests decide which of the
+    // page's two sentences is shown.
+    c.either(
+        "train_a_agrees",
+        Check::Indistinguishable {
+            a: col(&sides[0].1.finals),
+            b: col(&sides[0].2.finals),
+            margin: train_margin(),
+            basis: TRAIN_MARGIN_BASIS.to_string(),
+        },
+    );
+    c.check(
         "train_b_undecided",
-        "In B the difference, {diff.B.final}, is not significant (Welch p = {diff.B.final_p}): ours {ours.B.final}, SB3's {sb3.B.final}.",
-        Check::Compare { left: diffs[2], rel: Rel::Greater, right: ALPHA },
-    );
-    let sb3_b_sd = stats::std_dev(&col(&sb3_b.finals));
-    let spread = Check::Compare {
-        left: stats::std_dev(&sb3_b_rest),
-        rel: Rel::Less,
-        right: 0.5 * sb3_b_sd,
-    };
-    if low.len() == 1 {
-        c.add(
-            "b_low_seeds",
-            "In B, {sb3.B.below_ours} of SB3's {sb3.B.below_ours:n} seeds ends below our lowest ({ours.B.final_min}): seed {sb3.B.low0.seed}, at an `ep_rew_mean` of {sb3.B.low0.final} (it evaluates at {sb3.B.low0.eval}).",
-            Check::Count { k: low.len() as u64, n: sb3_b.finals.len() as u64, at_least: 1, at_most: 1 },
-        );
-        c.add(
-            "b_spread_from_low_seeds",
-            "That seed alone makes SB3's interval in B wide: without it the standard deviation over SB3's seeds falls from {sb3.B.final_sd} to {sb3.B.final_sd_rest}, less than half (ours: {ours.B.final_sd}).",
-            spread,
-        );
-    } else {
-        c.add(
-            "b_low_seeds",
-            "In B, {sb3.B.below_ours} of SB3's {sb3.B.below_ours:n} seeds end below our lowest ({ours.B.final_min}): seed {sb3.B.low0.seed} at an `ep_rew_mean` of {sb3.B.low0.final} (it evaluates at {sb3.B.low0.eval}) and seed {sb3.B.low1.seed} at {sb3.B.low1.final} ({sb3.B.low1.eval}).",
-            Check::Count { k: low.len() as u64, n: sb3_b.finals.len() as u64, at_least: 2, at_most: 2 },
-        );
-        c.add(
-            "b_spread_from_low_seeds",
-            "They make SB3's interval in B wide: without them the standard deviation over SB3's seeds falls from {sb3.B.final_sd} to {sb3.B.final_sd_rest}, less than half (ours: {ours.B.final_sd}).",
-            spread,
-        );
-    }
-    c.add(
-        "eval_a_undecided",
-        "A: ours {ours.A.eval}, SB3's {sb3.A.eval}, a difference of {diff.A.eval} (Welch p = {diff.A.eval_p}, not below {compare.alpha}).",
-        Check::Compare { left: diffs[1], rel: Rel::AtLeast, right: ALPHA },
-    );
-    c.add(
-        "eval_b_undecided",
-        "B: ours {ours.B.eval}, SB3's {sb3.B.eval}, a difference of {diff.B.eval} (p = {diff.B.eval_p}).",
-        Check::Compare { left: diffs[3], rel: Rel::AtLeast, right: ALPHA },
-    );
-    c.add(
-        "chapter_b_inside",
-        "The chapter's config B evaluation, {chapter.B.eval}, lies inside the 95% interval of our mean, {ours.B.eval}.",
         Check::Compare {
-            left: (ch_b - b_low).min(b_high - ch_b),
+            left: diffs[2],
+            rel: Rel::Greater,
+            right: ALPHA,
+        },
+    );
+    c.check(
+        "b_low_seeds",
+        Check::Count {
+            k: low.len() as u64,
+            n: sb3_b.finals.len() as u64,
+            at_least: 1,
+            at_most: 1,
+        },
+    );
+    c.check(
+        "b_spread_from_low_seeds",
+        Check::Compare {
+            left: stats::std_dev(&sb3_b_rest),
+            rel: Rel::Less,
+            right: 0.5 * stats::std_dev(&col(&sb3_b.finals)),
+        },
+    );
+    c.check(
+        "eval_a_undecided",
+        Check::Compare {
+            left: diffs[1],
+            rel: Rel::AtLeast,
+            right: ALPHA,
+        },
+    );
+    c.check(
+        "eval_b_undecided",
+        Check::Compare {
+            left: diffs[3],
+            rel: Rel::AtLeast,
+            right: ALPHA,
+        },
+    );
+    c.check(
+        "chapter_b_inside",
+        Check::Compare {
+            left: (ch_b - b_pred.0).min(b_pred.1 - ch_b),
             rel: Rel::Greater,
             right: 0.0,
         },
     );
-    c.add(
+    c.check(
         "chapter_a_above_ours",
-        "Its config A evaluation, {chapter.A.eval}, is above the mean of our A seeds, {ours.A.eval},",
-        Check::Below { a: col2(&ours_a.evals), reference: ch_a },
+        Check::Below {
+            a: col2(&ours_a.evals),
+            reference: ch_a,
+        },
     );
-    c.add(
+    c.check(
         "chapter_a_above_sb3",
-        "and above SB3's, {sb3.A.eval}.",
         Check::Below {
             a: col2(&sb3_a.evals),
             reference: ch_a,
         },
     );
-    c.add(
+    // "Some, but fewer than half".
+    c.check(
         "chapter_a_few_seeds",
-        "our A seeds evaluate between {ours.A.eval_min} and {ours.A.eval_max}, and {ours.A.above_chapter} of our {ours.A.above_chapter:n} are above {chapter.A.eval};",
-        Check::Count { k: ours_above as u64, n: ours_a.evals.len() as u64, at_least: 1, at_most: ours_a.evals.len() as u64 / 2 },
+        Check::Count {
+            k: ours_above as u64,
+            n: ours_a.evals.len() as u64,
+            at_least: 1,
+            at_most: (ours_a.evals.len() as u64).saturating_sub(1) / 2,
+        },
     );
-    c.add(
+    c.check(
         "chapter_a_no_sb3_seed",
-        "SB3's evaluate between {sb3.A.eval_min} and {sb3.A.eval_max}, none of its {sb3.A.above_chapter:n} above.",
-        Check::Count { k: sb3_above as u64, n: sb3_a.evals.len() as u64, at_least: 0, at_most: 0 },
+        Check::none(sb3_above, sb3_a.evals.len()),
     );
-    c.add(
-        "sb3_same_speed",
-        "SB3 trains at about the same speed per environment step in both configs: {sb3.A.steps_per_cpu_s:estimate} steps per CPU-second in A and {sb3.B.steps_per_cpu_s:estimate} in B (means over its {sb3.A.cpu_runs} and {sb3.B.cpu_runs} runs with a recorded CPU time), equal within {sb3.speed_margin_pct}% of A's.",
-        Check::Equivalent { a: sb3_speed[0].clone(), b: sb3_speed[1].clone(), margin: speed_margin },
+    let arith = sb3_speed[0]
+        .iter()
+        .map(|x| x * (1.0 + 1.0 / epochs_ratio) / 2.0)
+        .collect();
+    c.check(
+        "sb3_b_speed_nearer_a",
+        Check::Greater {
+            a: sb3_speed[1].clone(),
+            b: arith,
+            shift: 0.0,
+            paired: false,
+        },
     );
-    c.add(
+    c.check(
         "same_minibatch_steps",
-        "Both configs take {config.A.minibatch_steps} minibatch steps per rollout ({config.A.n_epochs} epochs of minibatches of {config.A.batch_size} in A, {config.B.n_epochs} of {config.B.batch_size} in B), while B makes twice as many passes over each sample.",
         Check::Exact {
-            value: (mb(a) - mb(b)).abs() + (b.n_epochs as f64 - 2.0 * a.n_epochs as f64).abs(),
+            value: (mb(a) - mb(b)).abs(),
             reference: 0.0,
             tol: 0.0,
         },

@@ -111,8 +111,6 @@ pub const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
     // 13.7.2: "never reach", "first to reach", checked by an order test over seeds.
     ("13.7.2", "double_reaches_500"),
     ("13.7.2", "dueling_first_500"),
-    // 13.8.2 (PPO): "each" beside an exact count of steps.
-    ("13.8.2-ppo", "same_minibatch_steps"),
     // 13.8.3: "never reaches" in a count of most seeds.
     ("13.8.3", "corrected_mostly_fails"),
 ];

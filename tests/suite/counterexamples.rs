@@ -1867,6 +1867,136 @@ const S13_8_2_REINFORCE: &[Counterexample] = &[
     },
 ];
 
+/// Adds `by` to column `col` of every row of 13.8.2 PPO's config `config` in `table`
+/// (`progress` or `eval`).
+fn ppo_shift(s: &mut Section, table: &str, config: &str, col: &str, by: f64) {
+    edit_rows(s, table, "config", config, |c, _, r| {
+        let x = cell(c, r, col) + by;
+        set(c, r, col, x)
+    });
+}
+
+/// Sets the setting at `path` (slash-separated, e.g. `ppo/n_epochs`) of 13.8.2 PPO's config
+/// number `config` (0 is A, 1 is B) in the recorded config.
+fn ppo_setting(s: &mut Section, config: usize, path: &str, x: f64) {
+    let v = s
+        .scalars
+        .get_mut("config")
+        .expect("the config")
+        .pointer_mut(&format!("/configs/{config}/{path}"))
+        .expect("the setting");
+    *v = serde_json::json!(x);
+}
+
+/// The 13.8.2 PPO counterexamples (PPO on Pendulum-v1, against stable-baselines3's runs).
+/// SB3's runs are committed with the peer, not with the section, so a sentence about them
+/// alone is falsified through what the section records beside them: the chapter's numbers and
+/// the configs.
+const S13_8_2_PPO: &[Counterexample] = &[
+    // "so 300,000 becomes 37 × 8,192 = 303,104 steps": the runs of A recorded at 300,000.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "whole_rollouts",
+        perturb: |s| set_scalar(s, "configs.A.timesteps", 300_000.0),
+    },
+    // "two one-sided tests do not establish ... that the two agree": our A seeds end at SB3's
+    // mean, give or take a tenth, which they establish.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "train_a_agrees",
+        perturb: |s| {
+            edit_rows(s, "progress", "config", "A", |c, _, r| {
+                if cell(c, r, "timesteps") == 303_104.0 {
+                    let wiggle = 0.1 * (cell(c, r, "seed") % 3.0 - 1.0);
+                    set(c, r, "ep_rew_mean", -192.4 + wiggle)
+                }
+            })
+        },
+    },
+    // "In B the difference ... is not significant": our B training rewards 150 higher.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "train_b_undecided",
+        perturb: |s| ppo_shift(s, "progress", "B", "ep_rew_mean", 150.0),
+    },
+    // "1 of SB3's 14 seeds ends below our lowest": our B training rewards 300 lower, below
+    // every SB3 seed.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "b_low_seeds",
+        perturb: |s| ppo_shift(s, "progress", "B", "ep_rew_mean", -300.0),
+    },
+    // "without it the standard deviation ... falls ... to less than half": the same change
+    // leaves no SB3 seed below ours to set aside.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "b_spread_from_low_seeds",
+        perturb: |s| ppo_shift(s, "progress", "B", "ep_rew_mean", -300.0),
+    },
+    // "A: ... (Welch p ..., not below 0.05)": our A evaluations 40 higher.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "eval_a_undecided",
+        perturb: |s| ppo_shift(s, "eval", "A", "mean_reward", 40.0),
+    },
+    // "B: ... not below 0.05 either": our B evaluations 150 lower.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "eval_b_undecided",
+        perturb: |s| ppo_shift(s, "eval", "B", "mean_reward", -150.0),
+    },
+    // "The chapter's config B evaluation ... lies inside the 95% prediction interval for one
+    // run of ours": a chapter evaluation of -400, below it.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_b_inside",
+        perturb: |s| set_scalar(s, "configs.B.chapter_eval_reward", -400.0),
+    },
+    // "Its config A evaluation ... is above the mean of our A seeds": ours 50 higher.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_a_above_ours",
+        perturb: |s| ppo_shift(s, "eval", "A", "mean_reward", 50.0),
+    },
+    // "and above SB3's": a chapter evaluation of -250, below SB3's every seed.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_a_above_sb3",
+        perturb: |s| set_scalar(s, "configs.A.chapter_eval_reward", -250.0),
+    },
+    // "4 of our 20 are above ..., some but fewer than half": ours 100 higher, all above.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_a_few_seeds",
+        perturb: |s| ppo_shift(s, "eval", "A", "mean_reward", 100.0),
+    },
+    // ... and none: ours 100 lower, none above.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_a_few_seeds",
+        perturb: |s| ppo_shift(s, "eval", "A", "mean_reward", -100.0),
+    },
+    // "SB3's evaluate between ..., none of its 16 above": a chapter evaluation of -250.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_a_no_sb3_seed",
+        perturb: |s| set_scalar(s, "configs.A.chapter_eval_reward", -250.0),
+    },
+    // "closer to its speed in A than to the speed the update arithmetic alone would give it":
+    // config B with A's 10 epochs, where that speed is A's own, above B's.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "sb3_b_speed_nearer_a",
+        perturb: |s| ppo_setting(s, 1, "ppo/n_epochs", 10.0),
+    },
+    // "Both configs take 1,280 minibatch steps per rollout": config B with minibatches of 64.
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "same_minibatch_steps",
+        perturb: |s| ppo_setting(s, 1, "ppo/batch_size", 64.0),
+    },
+];
+
 /// Every counterexample, of every migrated section.
 const ALL: &[&[Counterexample]] = &[
     S13_9_2,
@@ -1880,6 +2010,7 @@ const ALL: &[&[Counterexample]] = &[
     S13_6_4,
     S13_6_1,
     S13_8_2_REINFORCE,
+    S13_8_2_PPO,
 ];
 
 fn all() -> Vec<&'static Counterexample> {
