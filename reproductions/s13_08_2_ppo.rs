@@ -15,12 +15,14 @@
 //! difference of means. They are kept out of [`run`] so that the reproduction does not depend
 //! on how many peer seeds happen to exist.
 
-use super::common::SeedStat;
+use super::common::{SeedStat, seed_count, seed_mean};
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
 use crate::pages::{methods, threshold};
+use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::plot::{self, Series};
+use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::rng;
 use crate::stats::{self, Interval, twosample};
@@ -59,51 +61,41 @@ pub struct Config {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "PPO, config A",
-        kind: ["model-free", "clipped policy gradient", "on-policy"],
-        metric: "mean eval reward",
-        value: "ours.A.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "chapter.A.eval",
-            label: "the chapter's single run",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("config", "A")),
-            seed: "seed",
-            steps: threshold::Steps::Column("timesteps"),
-            y: "ep_rew_mean",
-            what: "ep_rew_mean",
-            window: 1,
-            level: -400.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "PPO, config B",
-        kind: ["model-free", "clipped policy gradient", "on-policy"],
-        metric: "mean eval reward",
-        value: "ours.B.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "chapter.B.eval",
-            label: "the chapter's single run",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("config", "B")),
-            seed: "seed",
-            steps: threshold::Steps::Column("timesteps"),
-            y: "ep_rew_mean",
-            what: "ep_rew_mean",
-            window: 1,
-            level: -400.0,
-            above: true,
-        },
-    },
+    method_row("PPO, config A", "A", "ours.A.eval", "chapter.A.eval"),
+    method_row("PPO, config B", "B", "ours.B.eval", "chapter.B.eval"),
 ];
+
+/// The method-table row of config `config`: our mean evaluation against the chapter's single
+/// run, with the table's threshold on each seed's `ep_rew_mean` (−400).
+const fn method_row(
+    method: &'static str,
+    config: &'static str,
+    value: &'static str,
+    chapter: &'static str,
+) -> methods::MethodRow {
+    methods::MethodRow {
+        method,
+        kind: ["model-free", "clipped policy gradient", "on-policy"],
+        metric: "mean eval reward",
+        value,
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: chapter,
+            label: "the chapter's single run",
+        },
+        threshold: threshold::Spec::PerSeed {
+            file: "progress",
+            filter: Some(("config", config)),
+            seed: "seed",
+            steps: threshold::Steps::Column("timesteps"),
+            y: "ep_rew_mean",
+            what: "ep_rew_mean",
+            window: 1,
+            level: -400.0,
+            above: true,
+        },
+    }
+}
 
 impl Config {
     /// The chapter's settings (`Full`: 20 seeds) or a seconds-long version of the same code path
@@ -358,26 +350,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         });
     }
     // The page is about matching stable-baselines3: its committed curves go on the same axes.
-    let sb3 = sb3_table("ppo_sb3_progress.csv")?;
-    for rc in &cfg.configs {
-        let t = sb3.filter("config", rc.name)?;
-        let curves = t.f64s_by("seed", "ep_rew_mean")?;
-        let steps = t.f64s_by("seed", "timesteps")?;
-        let (Some(xs), false) = (steps.first(), curves.is_empty()) else {
-            continue;
-        };
-        let bands = stats::curve_bands(&curves);
-        series.push(Series {
-            name: format!("stable-baselines3, config {}", rc.name),
-            points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
-            band: Some(
-                xs.iter()
-                    .zip(&bands)
-                    .map(|(&x, b)| (x, b.low, b.high))
-                    .collect(),
-            ),
-        });
-    }
+    series.extend(sb3_series(&cfg.configs)?);
     report.scalar("configs", serde_json::Value::Object(summary));
     report.scalar("config", &cfg);
     report.scalar("seeds", n);
@@ -396,6 +369,33 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
         )?,
     );
     Ok(report)
+}
+
+/// stable-baselines3's committed `ep_rew_mean` curves of `configs`, mean over its seeds with
+/// 95% bands (a config without SB3 runs has none).
+fn sb3_series(configs: &[RunConfig]) -> Result<Vec<Series>> {
+    let mut series = Vec::new();
+    let sb3 = sb3_table("ppo_sb3_progress.csv")?;
+    for rc in configs {
+        let t = sb3.filter("config", rc.name)?;
+        let curves = t.f64s_by("seed", "ep_rew_mean")?;
+        let steps = t.f64s_by("seed", "timesteps")?;
+        let (Some(xs), false) = (steps.first(), curves.is_empty()) else {
+            continue;
+        };
+        let bands = stats::curve_bands(&curves);
+        series.push(Series {
+            name: format!("stable-baselines3, config {}", rc.name),
+            points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
+            band: Some(
+                xs.iter()
+                    .zip(&bands)
+                    .map(|(&x, b)| (x, b.low, b.high))
+                    .collect(),
+            ),
+        });
+    }
+    Ok(series)
 }
 
 /// Random relabellings of the permutation test of the comparison with stable-baselines3
@@ -553,20 +553,141 @@ impl<'a> Recorded<'a> {
     }
 }
 
+/// One side's per-seed numbers in one config, in seed order: `(seed, last timesteps, final
+/// ep_rew_mean)` and `(seed, evaluation)`.
+struct Side {
+    finals: Vec<(String, f64, f64)>,
+    evals: Vec<(String, f64)>,
+}
+
+impl Side {
+    /// Config `config`'s rows of a progress and an eval table (ours and SB3's share columns).
+    fn read(
+        progress: &crate::results::CsvTable,
+        eval: &crate::results::CsvTable,
+        config: &str,
+    ) -> Result<Side> {
+        Ok(Side {
+            finals: final_rows(progress, config)?,
+            evals: eval_rows(eval, config)?,
+        })
+    }
+
+    /// The final ep_rew_mean of every seed.
+    fn final_rewards(&self) -> Vec<f64> {
+        self.finals.iter().map(|r| r.2).collect()
+    }
+
+    /// The evaluation of every seed.
+    fn eval_rewards(&self) -> Vec<f64> {
+        self.evals.iter().map(|r| r.1).collect()
+    }
+}
+
+/// Each config's name with our side and SB3's.
+type Sides<'a> = [(&'a str, Side, Side)];
+
 /// The values and claims of the 13.8.2 (PPO) page: the chapter's settings, our runs, and the
 /// comparison with stable-baselines3's committed runs (read from [`SB3_RESULTS`]).
 pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
-    use super::common::{seed_count, seed_mean};
-    use crate::env::{Env, Space, pendulum};
-    use crate::report::claims::{ALPHA, Check, Claims, Rel};
-    use crate::report::values::Value;
-
     let recorded = super::run_config::RunConfig::of(s)?;
     let (a, b) = (
         Recorded::read(recorded.at("configs.0")?)?,
         Recorded::read(recorded.at("configs.1")?)?,
     );
     let (a, b) = (&a, &b);
+    let mut values = setting_values(s, &recorded, a, b)?;
+    values.extend(env_values(a));
+    let sb3_eval = sb3_table("ppo_sb3_eval.csv")?;
+    let sb3_progress = sb3_table("ppo_sb3_progress.csv")?;
+    let mut sides = Vec::new();
+    for rc in [a, b] {
+        let ours = Side::read(s.table("progress")?, s.table("eval")?, rc.name)?;
+        let sb3 = Side::read(&sb3_progress, &sb3_eval, rc.name)?;
+        sides.push((rc.name, ours, sb3));
+    }
+    // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
+    let mut rollout_gap: f64 = 0.0;
+    for ((_, ours, _), rc) in sides.iter().zip([a, b]) {
+        let expected = (rc.total_timesteps.div_ceil(rc.rollout_size() as u64)
+            * rc.rollout_size() as u64) as f64;
+        let recorded = s.number(&format!("configs.{}.timesteps", rc.name))?;
+        values.push(Value::number(
+            &format!("ours.{}.timesteps", rc.name),
+            recorded,
+            "steps",
+            "steps of every run (summary.json)",
+            0,
+        ));
+        for r in &ours.finals {
+            rollout_gap = rollout_gap.max((r.1 - expected).abs());
+        }
+        rollout_gap = rollout_gap.max((recorded - expected).abs());
+    }
+    let (compared, diffs) = comparison_values(&sides)?;
+    values.extend(compared);
+    let (low_values, low, sb3_b_rest) = low_seed_values(&sides)?;
+    values.extend(low_values);
+
+    // The chapter's config A evaluation against the seeds.
+    let (_, ours_a, sb3_a) = &sides[0];
+    let ch_a = s.number("configs.A.chapter_eval_reward")?;
+    let above = |rows: &[(String, f64)]| rows.iter().filter(|r| r.1 > ch_a).count();
+    let (ours_above, sb3_above) = (above(&ours_a.evals), above(&sb3_a.evals));
+    values.extend([
+        seed_count(
+            "ours.A.above_chapter",
+            ours_above,
+            ours_a.evals.len(),
+            "seeds",
+        ),
+        seed_count("sb3.A.above_chapter", sb3_above, sb3_a.evals.len(), "seeds"),
+    ]);
+    let (speed_values, sb3_speed) = sb3_speed_values(a, b, &sb3_eval)?;
+    values.extend(speed_values);
+
+    // The chapter's B evaluation is one run: it is judged against where one run of ours falls,
+    // not against our mean's interval.
+    let b_pred = one_run_interval(&sides[1].1.eval_rewards());
+    let one_run =
+        "95% Student-t prediction interval for one run from our seeds, mean ± t·s·√(1 + 1/n)";
+    values.extend([
+        Value::number("ours.B.eval_one_run_low", b_pred.0, "return", one_run, 1),
+        Value::number("ours.B.eval_one_run_high", b_pred.1, "return", one_run, 1),
+    ]);
+    let (rliable, profile) = rliable_values(&sides)?;
+    values.extend(rliable);
+    let facts = Facts {
+        a,
+        b,
+        sides: &sides,
+        rollout_gap,
+        diffs,
+        low,
+        sb3_b_rest,
+        b_pred,
+        ch_a,
+        ch_b: s.number("configs.B.chapter_eval_reward")?,
+        ours_above,
+        sb3_above,
+        sb3_speed,
+    };
+    let claims = claims(&values, &facts)?;
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: vec![profile],
+    })
+}
+
+/// The page's settings: the two configs as their runs recorded them, and what follows from
+/// them (rollouts, minibatch steps, evaluation episodes per env).
+fn setting_values(
+    s: &crate::results::Section,
+    recorded: &super::run_config::RunConfig<'_>,
+    a: &Recorded,
+    b: &Recorded,
+) -> Result<Vec<Value>> {
     let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
     let ppo = a.json.at("ppo")?;
     let mut values = vec![
@@ -671,6 +792,13 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             ));
         }
     }
+    Ok(values)
+}
+
+/// Pendulum-v1's dimensions and bounds, and the arithmetic per sample of config A's networks.
+fn env_values(a: &Recorded) -> Vec<Value> {
+    use crate::env::{Env, Space, pendulum};
+    let mut values = Vec::new();
     let env = Pendulum::new();
     let dim = |space: Space| match space {
         Space::Box { low, .. } => low.len() as f64,
@@ -724,54 +852,18 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         0,
     ));
 
-    let ours_progress = s.table("progress")?;
-    let ours_eval = s.table("eval")?;
-    let sb3_progress = sb3_table("ppo_sb3_progress.csv")?;
-    let sb3_eval = sb3_table("ppo_sb3_eval.csv")?;
-    let mut c_values = Vec::new();
-    struct Side {
-        finals: Vec<(String, f64, f64)>,
-        evals: Vec<(String, f64)>,
-    }
-    let side = |progress: &crate::results::CsvTable,
-                eval: &crate::results::CsvTable,
-                config: &str|
-     -> Result<Side> {
-        Ok(Side {
-            finals: final_rows(progress, config)?,
-            evals: eval_rows(eval, config)?,
-        })
-    };
-    let col = |rows: &[(String, f64, f64)]| rows.iter().map(|r| r.2).collect::<Vec<f64>>();
-    let col2 = |rows: &[(String, f64)]| rows.iter().map(|r| r.1).collect::<Vec<f64>>();
-    let mut sides = Vec::new();
-    for rc in [a, b] {
-        let ours = side(ours_progress, ours_eval, rc.name)?;
-        let sb3 = side(&sb3_progress, &sb3_eval, rc.name)?;
-        sides.push((rc.name, ours, sb3));
-    }
-    // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
-    let mut rollout_gap: f64 = 0.0;
-    for ((_, ours, _), rc) in sides.iter().zip([a, b]) {
-        let expected = (rc.total_timesteps.div_ceil(rc.rollout_size() as u64)
-            * rc.rollout_size() as u64) as f64;
-        let recorded = s.number(&format!("configs.{}.timesteps", rc.name))?;
-        values.push(Value::number(
-            &format!("ours.{}.timesteps", rc.name),
-            recorded,
-            "steps",
-            "steps of every run (summary.json)",
-            0,
-        ));
-        for r in &ours.finals {
-            rollout_gap = rollout_gap.max((r.1 - expected).abs());
-        }
-        rollout_gap = rollout_gap.max((recorded - expected).abs());
-    }
+    values
+}
+
+/// Ours against SB3 per config: means, spreads and Welch differences of the final training
+/// reward and the evaluation, with the comparison's settings; and the four Welch p-values
+/// (A final, A eval, B final, B eval).
+fn comparison_values(sides: &Sides) -> Result<(Vec<Value>, Vec<f64>)> {
+    let mut values = Vec::new();
     let mut diffs = Vec::new();
-    for (name, ours, sb3) in &sides {
-        let (of, sf) = (col(&ours.finals), col(&sb3.finals));
-        let (oe, se) = (col2(&ours.evals), col2(&sb3.evals));
+    for (name, ours, sb3) in sides {
+        let (of, sf) = (ours.final_rewards(), sb3.final_rewards());
+        let (oe, se) = (ours.eval_rewards(), sb3.eval_rewards());
         let minmax = |xs: &[f64]| {
             (
                 xs.iter().copied().fold(f64::INFINITY, f64::min),
@@ -781,7 +873,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         for (who, f, e) in [("ours", &of, &oe), ("sb3", &sf, &se)] {
             let (lo, hi) = minmax(e);
             let per_seed = "one seed's evaluation: the lowest/highest over seeds";
-            c_values.extend([
+            values.extend([
                 seed_mean(&format!("{who}.{name}.final"), f, "return", 1),
                 seed_mean(&format!("{who}.{name}.eval"), e, "return", 1),
                 Value::number(&format!("{who}.{name}.eval_min"), lo, "return", per_seed, 0),
@@ -798,7 +890,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         for (what, x, y) in [("final", &of, &sf), ("eval", &oe, &se)] {
             let (ci, p) = welch_difference(x, y, 0.95)?;
             let (ci90, _) = welch_difference(x, y, 0.90)?;
-            c_values.push(Value {
+            values.push(Value {
                 n: None,
                 interval: Some(crate::report::values::Bounds {
                     low: ci90.low,
@@ -813,7 +905,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
                     1,
                 )
             });
-            c_values.push(Value {
+            values.push(Value {
                 n: None,
                 ..Value::interval(
                     &format!("diff.{name}.{what}"),
@@ -824,7 +916,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
                     1,
                 )
             });
-            c_values.push(Value::number(
+            values.push(Value::number(
                 &format!("diff.{name}.{what}_p"),
                 p,
                 "",
@@ -834,7 +926,6 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             diffs.push(p);
         }
     }
-    values.extend(c_values);
     let holm = stats::onesided::holm(&diffs);
     values.push(Value::number(
         "diff.holm_smallest_p",
@@ -878,9 +969,17 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "setting of the comparison table (examples/ppo_vs_sb3.rs)",
     ));
 
+    Ok((values, diffs))
+}
+
+/// Config B's SB3 seeds that end below our lowest final ep_rew_mean: their values, how many
+/// there are, and the final ep_rew_mean of SB3's other seeds.
+fn low_seed_values(sides: &Sides) -> Result<(Vec<Value>, usize, Vec<f64>)> {
+    let mut values = Vec::new();
     // Config B's two SB3 seeds below our lowest final ep_rew_mean.
     let (_, ours_b, sb3_b) = &sides[1];
-    let ours_b_low = col(&ours_b.finals)
+    let ours_b_low = ours_b
+        .final_rewards()
         .into_iter()
         .fold(f64::INFINITY, f64::min);
     let mut low: Vec<&(String, f64, f64)> =
@@ -947,23 +1046,18 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         0,
     ));
 
-    // The chapter's config A evaluation against the seeds.
-    let (_, ours_a, sb3_a) = &sides[0];
-    let ch_a = s.number("configs.A.chapter_eval_reward")?;
-    let ch_b = s.number("configs.B.chapter_eval_reward")?;
-    let above = |rows: &[(String, f64)]| rows.iter().filter(|r| r.1 > ch_a).count();
-    let (ours_above, sb3_above) = (above(&ours_a.evals), above(&sb3_a.evals));
-    values.extend([
-        seed_count(
-            "ours.A.above_chapter",
-            ours_above,
-            ours_a.evals.len(),
-            "seeds",
-        ),
-        seed_count("sb3.A.above_chapter", sb3_above, sb3_a.evals.len(), "seeds"),
-    ]);
+    Ok((values, low.len(), sb3_b_rest))
+}
 
+/// SB3's speed per CPU-second from its recorded CPU times, per config, with the speed the
+/// update arithmetic alone would give config B; and the per-run speeds (A, B).
+fn sb3_speed_values(
+    a: &Recorded,
+    b: &Recorded,
+    sb3_eval: &crate::results::CsvTable,
+) -> Result<(Vec<Value>, Vec<Vec<f64>>)> {
     // SB3's recorded CPU time (empty for the first runs, made before it was recorded).
+    let mut values = Vec::new();
     let mut sb3_speed = Vec::new();
     for rc in [a, b] {
         let t = sb3_eval.filter("config", rc.name)?;
@@ -1024,38 +1118,35 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
     ]);
 
-    // The chapter's B evaluation is one run: it is judged against where one run of ours falls
-    // (a Student-t prediction interval, mean ± t·s·√(1 + 1/n)), not against our mean's
-    // interval. NaN below two seeds (smoke scale): the claim then fails.
-    let ours_b_evals = col2(&sides[1].1.evals);
-    let b_pred = {
-        let n = ours_b_evals.len() as f64;
-        let half = stats::onesided::t_quantile(0.975, n - 1.0)
-            * stats::std_dev(&ours_b_evals)
-            * (1.0 + 1.0 / n).sqrt();
-        let m = stats::mean(&ours_b_evals);
-        if n < 2.0 {
-            (f64::NAN, f64::NAN)
-        } else {
-            (m - half, m + half)
-        }
-    };
-    let one_run =
-        "95% Student-t prediction interval for one run from our seeds, mean ± t·s·√(1 + 1/n)";
-    values.extend([
-        Value::number("ours.B.eval_one_run_low", b_pred.0, "return", one_run, 1),
-        Value::number("ours.B.eval_one_run_high", b_pred.1, "return", one_run, 1),
-    ]);
-    let mb = |rc: &Recorded| (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64;
+    Ok((values, sb3_speed))
+}
 
+/// A 95% Student-t prediction interval for one more run, mean ± t·s·√(1 + 1/n), from one
+/// number per seed; NaN below two seeds (smoke scale), where the claim using it fails.
+fn one_run_interval(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let half =
+        stats::onesided::t_quantile(0.975, n - 1.0) * stats::std_dev(xs) * (1.0 + 1.0 / n).sqrt();
+    let m = stats::mean(xs);
+    if n < 2.0 {
+        (f64::NAN, f64::NAN)
+    } else {
+        (m - half, m + half)
+    }
+}
+
+/// rliable's view of the deterministic evaluation, ours against SB3's runs per config, what
+/// the (unpaired) comparisons can detect, and the performance profile.
+fn rliable_values(sides: &Sides) -> Result<(Vec<Value>, crate::report::Figure)> {
+    let mut values = Vec::new();
     // rliable's view of the deterministic evaluation, ours against SB3's runs per config, and
     // what the (unpaired) comparisons can detect.
     let evals: Vec<(String, Vec<f64>)> = sides
         .iter()
         .flat_map(|(name, ours, sb3)| {
             [
-                (format!("ours.{name}"), col2(&ours.evals)),
-                (format!("sb3.{name}"), col2(&sb3.evals)),
+                (format!("ours.{name}"), ours.eval_rewards()),
+                (format!("sb3.{name}"), sb3.eval_rewards()),
             ]
         })
         .collect();
@@ -1073,11 +1164,11 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         1,
     ));
     values.extend(super::common::power_settings());
-    for (name, ours, sb3) in &sides {
+    for (name, ours, sb3) in sides {
         values.extend(super::common::detectable_values_unpaired(
             &format!("ours_vs_sb3.{name}.eval"),
-            &col2(&ours.evals),
-            &col2(&sb3.evals),
+            &ours.eval_rewards(),
+            &sb3.eval_rewards(),
             "reward",
             1,
         ));
@@ -1088,38 +1179,68 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "mean evaluation reward",
         &scores,
     )?;
-    let mut c = Claims::new(&values);
-    c.check(
-        "whole_rollouts",
-        Check::Exact {
-            value: rollout_gap,
-            reference: 0.0,
-            tol: 0.0,
-        },
-    );
+    Ok((values, profile))
+}
+
+/// What the page's claims are decided on, gathered by [`derive`].
+struct Facts<'a> {
+    a: &'a Recorded<'a>,
+    b: &'a Recorded<'a>,
+    sides: &'a Sides<'a>,
+    /// The largest distance of a run's steps from whole rollouts.
+    rollout_gap: f64,
+    /// The four Welch p-values (A final, A eval, B final, B eval).
+    diffs: Vec<f64>,
+    /// SB3's B seeds below our lowest final ep_rew_mean.
+    low: usize,
+    /// The final ep_rew_mean of SB3's other B seeds.
+    sb3_b_rest: Vec<f64>,
+    /// The prediction interval for one run of ours in B.
+    b_pred: (f64, f64),
+    /// The chapter's A evaluation.
+    ch_a: f64,
+    /// The chapter's B evaluation.
+    ch_b: f64,
+    /// Our seeds whose A evaluation is above the chapter's.
+    ours_above: usize,
+    /// SB3's seeds whose A evaluation is above the chapter's.
+    sb3_above: usize,
+    /// SB3's per-run speeds, A and B.
+    sb3_speed: Vec<Vec<f64>>,
+}
+
+/// The checks of the page's sentences (the sentences are in book/src/13.8.2-ppo.md).
+fn claims(values: &[Value], f: &Facts) -> Result<Vec<Claim>> {
+    let (a, b) = (f.a, f.b);
+    let (ours_a, sb3_a) = (&f.sides[0].1, &f.sides[0].2);
+    let sb3_b = &f.sides[1].2;
+    let epochs_ratio = b.n_epochs as f64 / a.n_epochs as f64;
+    let mb = |rc: &Recorded| (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64;
+    let cmp = |left, rel, right| Check::Compare { left, rel, right };
+    // Exactly zero: the distance of a quantity from the value the sentence gives it.
+    let zero = |value| Check::Exact {
+        value,
+        reference: 0.0,
+        tol: 0.0,
+    };
+    let mut c = Claims::new(values);
+    c.check("whole_rollouts", zero(f.rollout_gap));
     // Agreement within the margin, or not established: two one-sided tests decide which of the
     // page's two sentences is shown.
     c.either(
         "train_a_agrees",
         Check::Indistinguishable {
-            a: col(&sides[0].1.finals),
-            b: col(&sides[0].2.finals),
+            a: ours_a.final_rewards(),
+            b: sb3_a.final_rewards(),
             margin: train_margin(),
             basis: TRAIN_MARGIN_BASIS.to_string(),
         },
     );
-    c.check(
-        "train_b_undecided",
-        Check::Compare {
-            left: diffs[2],
-            rel: Rel::Greater,
-            right: ALPHA,
-        },
-    );
+    c.check("train_b_undecided", cmp(f.diffs[2], Rel::Greater, ALPHA));
     c.check(
         "b_low_seeds",
         Check::Count {
-            k: low.len() as u64,
+            k: f.low as u64,
             n: sb3_b.finals.len() as u64,
             at_least: 1,
             at_most: 1,
@@ -1127,55 +1248,41 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     );
     c.check(
         "b_spread_from_low_seeds",
-        Check::Compare {
-            left: stats::std_dev(&sb3_b_rest),
-            rel: Rel::Less,
-            right: 0.5 * stats::std_dev(&col(&sb3_b.finals)),
-        },
+        cmp(
+            stats::std_dev(&f.sb3_b_rest),
+            Rel::Less,
+            0.5 * stats::std_dev(&sb3_b.final_rewards()),
+        ),
     );
-    c.check(
-        "eval_a_undecided",
-        Check::Compare {
-            left: diffs[1],
-            rel: Rel::AtLeast,
-            right: ALPHA,
-        },
-    );
-    c.check(
-        "eval_b_undecided",
-        Check::Compare {
-            left: diffs[3],
-            rel: Rel::AtLeast,
-            right: ALPHA,
-        },
-    );
+    c.check("eval_a_undecided", cmp(f.diffs[1], Rel::AtLeast, ALPHA));
+    c.check("eval_b_undecided", cmp(f.diffs[3], Rel::AtLeast, ALPHA));
     c.check(
         "chapter_b_inside",
-        Check::Compare {
-            left: (ch_b - b_pred.0).min(b_pred.1 - ch_b),
-            rel: Rel::Greater,
-            right: 0.0,
-        },
+        cmp(
+            (f.ch_b - f.b_pred.0).min(f.b_pred.1 - f.ch_b),
+            Rel::Greater,
+            0.0,
+        ),
     );
     c.check(
         "chapter_a_above_ours",
         Check::Below {
-            a: col2(&ours_a.evals),
-            reference: ch_a,
+            a: ours_a.eval_rewards(),
+            reference: f.ch_a,
         },
     );
     c.check(
         "chapter_a_above_sb3",
         Check::Below {
-            a: col2(&sb3_a.evals),
-            reference: ch_a,
+            a: sb3_a.eval_rewards(),
+            reference: f.ch_a,
         },
     );
     // "Some, but fewer than half".
     c.check(
         "chapter_a_few_seeds",
         Check::Count {
-            k: ours_above as u64,
+            k: f.ours_above as u64,
             n: ours_a.evals.len() as u64,
             at_least: 1,
             at_most: (ours_a.evals.len() as u64).saturating_sub(1) / 2,
@@ -1183,35 +1290,23 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     );
     c.check(
         "chapter_a_no_sb3_seed",
-        Check::none(sb3_above, sb3_a.evals.len()),
+        Check::none(f.sb3_above, sb3_a.evals.len()),
     );
-    let arith = sb3_speed[0]
+    let arith = f.sb3_speed[0]
         .iter()
         .map(|x| x * (1.0 + 1.0 / epochs_ratio) / 2.0)
         .collect();
     c.check(
         "sb3_b_speed_nearer_a",
         Check::Greater {
-            a: sb3_speed[1].clone(),
+            a: f.sb3_speed[1].clone(),
             b: arith,
             shift: 0.0,
             paired: false,
         },
     );
-    c.check(
-        "same_minibatch_steps",
-        Check::Exact {
-            value: (mb(a) - mb(b)).abs(),
-            reference: 0.0,
-            tol: 0.0,
-        },
-    );
-    let claims = c.finish()?;
-    Ok(crate::results::Derived {
-        values,
-        claims,
-        figures: vec![profile],
-    })
+    c.check("same_minibatch_steps", zero((mb(a) - mb(b)).abs()));
+    c.finish()
 }
 
 #[cfg(test)]
