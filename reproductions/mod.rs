@@ -102,14 +102,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_08_3_a2c::METHODS,
         cheap: false,
     },
-    Reproduction {
-        id: "13.9.1",
-        title: "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit",
-        run: s13_09_1_bandit::run,
-        derive: s13_09_1_bandit::derive,
-        methods: s13_09_1_bandit::METHODS,
-        cheap: false,
-    },
+    Reproduction::experiment::<s13_09_1_bandit::Bandit>(s13_09_1_bandit::METHODS, false),
     Reproduction::experiment::<s13_09_2_safety::Safety>(s13_09_2_safety::METHODS, true),
     Reproduction::experiment::<s13_09_3_shaping::Shaping>(s13_09_3_shaping::METHODS, true),
 ];

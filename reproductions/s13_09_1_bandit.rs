@@ -5,23 +5,26 @@
 //! estimates. We run exactly those two, add UCB1 and Gaussian Thompson sampling (named in the
 //! chapter's text), average over many runs with 95% intervals, draw the Lai–Robbins asymptotic
 //! rate C·ln t, and continue to a longer horizon to show where each strategy's regret goes.
+//!
+//! The short runs are the per-seed experiment (`per_run.csv`, its names from before the section
+//! contract); the long runs, on seeds of their own, are run by the reduction once the short ones
+//! are in and written as a second typed table (`long_per_run.csv`).
 
-use super::common::SeedStat;
-use super::{Ctx, Scale};
-use crate::Result;
+use super::Scale;
+use super::common::{bands_series, interval_cells, line_series, seed_count, seed_mean};
 use crate::bandit::{Learner, Strategy, lai_robbins_constant};
 use crate::env::{Env, GaussianBandit};
 use crate::pages::{methods, threshold};
+use crate::report::claims::{Check, Claims, Rel};
 use crate::report::plot::{self, Series};
+use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
-use crate::stats::{self, Interval};
-use crate::{rng, seeds};
-use serde_json::json;
+use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::stats::{self, CurveBands, Interval};
+use crate::{Error, Result, rng, seeds};
 
-/// The experiment's settings.
-///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// The experiment's settings: serialized whole as the summary's `config`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Arm means (rewards are N(μ, 1)).
     pub means: Vec<f64>,
@@ -33,60 +36,67 @@ pub struct Config {
     pub long_pulls: usize,
     /// Runs at the longer horizon.
     pub long_runs: usize,
-    /// The strategies, the chapter's two first.
+    /// The strategies with their settings, the chapter's two first.
     pub strategies: Vec<Strategy>,
+}
+
+/// The strategies compared, by the names the tables write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// ε-greedy with ε decayed after every pull.
+    EpsilonGreedy,
+    /// Softmax with τ_t = τ₀ / ln(t + 1).
+    Softmax,
+    /// UCB1.
+    Ucb1,
+    /// Gaussian Thompson sampling.
+    Thompson,
+}
+
+impl Method {
+    /// Which method a strategy is.
+    pub fn of(s: &Strategy) -> Method {
+        match s {
+            Strategy::EpsilonGreedy { .. } => Method::EpsilonGreedy,
+            Strategy::Softmax { .. } => Method::Softmax,
+            Strategy::Ucb1 { .. } => Method::Ucb1,
+            Strategy::GaussianThompson { .. } => Method::Thompson,
+        }
+    }
+
+    /// The method's strategy with its settings in `cfg`.
+    fn strategy(self, cfg: &Config) -> Result<Strategy> {
+        cfg.strategies
+            .iter()
+            .copied()
+            .find(|s| Method::of(s) == self)
+            .ok_or_else(|| Error::format("config of 13.9.1", format!("no strategy {self:?}")))
+    }
+}
+
+/// One of this section's rows of the 13.10.1 method table.
+const fn method_row(method: &'static str, value: &'static str) -> methods::MethodRow {
+    methods::MethodRow {
+        method,
+        kind: ["model-free", "none", "—"],
+        metric: "regret at t = 1000",
+        value,
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "lai_robbins.c",
+            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
+        },
+        threshold: threshold::Spec::Text("– (regret is the measure)"),
+    }
 }
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "ε-greedy, decaying ε",
-        kind: ["model-free", "none", "—"],
-        metric: "regret at t = 1000",
-        value: "epsilon_greedy.regret",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "lai_robbins.c",
-            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
-        },
-        threshold: threshold::Spec::Text("– (regret is the measure)"),
-    },
-    methods::MethodRow {
-        method: "softmax, decaying τ",
-        kind: ["model-free", "none", "—"],
-        metric: "regret at t = 1000",
-        value: "softmax.regret",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "lai_robbins.c",
-            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
-        },
-        threshold: threshold::Spec::Text("– (regret is the measure)"),
-    },
-    methods::MethodRow {
-        method: "UCB1",
-        kind: ["model-free", "none", "—"],
-        metric: "regret at t = 1000",
-        value: "ucb1.regret",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "lai_robbins.c",
-            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
-        },
-        threshold: threshold::Spec::Text("– (regret is the measure)"),
-    },
-    methods::MethodRow {
-        method: "Thompson sampling",
-        kind: ["model-free", "none", "—"],
-        metric: "regret at t = 1000",
-        value: "thompson.regret",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "lai_robbins.c",
-            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
-        },
-        threshold: threshold::Spec::Text("– (regret is the measure)"),
-    },
+    method_row("ε-greedy, decaying ε", "epsilon_greedy.regret"),
+    method_row("softmax, decaying τ", "softmax.regret"),
+    method_row("UCB1", "ucb1.regret"),
+    method_row("Thompson sampling", "thompson.regret"),
 ];
 
 /// The chapter's settings plus our additions, at `scale`.
@@ -162,267 +172,243 @@ pub fn run_one(
     })
 }
 
-/// Mean and 95% normal interval per recorded pull, from runs reduced in seed order.
-fn bands(runs: &[RunOut]) -> Vec<Interval> {
-    let curves: Vec<Vec<f64>> = runs.iter().map(|r| r.regret.clone()).collect();
-    stats::curve_bands(&curves)
+/// One short run's numbers: a row of `per_run.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Record {
+    /// Cumulative regret at the end of the run.
+    pub regret: f64,
+    /// Share of its pulls on the best arm.
+    pub best_share: f64,
 }
 
-/// Runs 13.9.1.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = config(ctx.scale);
-    cfg.runs = ctx.seed_count(cfg.runs)?;
-    let mut report = Report::new(
-        "13.9.1",
-        "Exploration strategies on a 5-armed Gaussian bandit",
-    );
-    let c = lai_robbins_constant(&cfg.means);
+/// One long run's numbers: a row of `long_per_run.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LongRecord {
+    /// The strategy.
+    pub strategy: Method,
+    /// The run seed (the short run's of the same index plus [`LONG_SEED_OFFSET`]).
+    pub seed: u64,
+    /// Regret at a quarter of the long horizon.
+    pub regret_quarter: f64,
+    /// At half of it.
+    pub regret_half: f64,
+    /// At its end.
+    pub regret_end: f64,
+    /// Share of the last 1000 pulls on the best arm.
+    pub late_best_share: f64,
+    /// The arm pulled most often in the last 1000 pulls.
+    pub late_top_arm: usize,
+}
 
-    // The chapter's single run, seed 0 of ours.
-    let mut single = Table::new("single_run", &["strategy", "t", "cumulative_regret"]);
-    let mut single_series = Vec::new();
-    for &s in &cfg.strategies[..2] {
-        let out = run_one(&cfg, s, ctx.seed, cfg.pulls, 1)?;
-        for (i, &r) in out.regret.iter().enumerate() {
-            single.push(vec![s.name().into(), Cell::from(i + 1), r.into()]);
+/// What the known model gives: the summary's `exact`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Exact {
+    /// C = Σ 2/Δ over the suboptimal arms.
+    pub lai_robbins_constant: f64,
+}
+
+/// The offset from the base seed of the long runs' base seed, which keeps them disjoint from
+/// the short runs.
+pub const LONG_SEED_OFFSET: u64 = 1_000_000;
+
+/// Pulls between two recorded points of a long run.
+const LONG_EVERY: usize = 100;
+
+/// The name of the long runs' table.
+pub const LONG_PER_RUN: &str = "long_per_run";
+
+/// 13.9.1 as an experiment of the section contract.
+pub struct Bandit;
+
+impl Experiment for Bandit {
+    const ID: &'static str = "13.9.1";
+    const TITLE: &'static str =
+        "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit";
+    const PER_SEED_TABLE: &'static str = "per_run";
+    const VARIANT_COLUMN: &'static str = "strategy";
+    type Config = Config;
+    type Variant = Method;
+    type Record = Record;
+    /// The cumulative regret after every pull.
+    type Curves = Vec<f64>;
+    type Exact = Exact;
+    type Reduction = Folds;
+
+    fn config(scale: Scale) -> Config {
+        config(scale)
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.runs
+    }
+    fn variants(cfg: &Config) -> Vec<Method> {
+        cfg.strategies.iter().map(Method::of).collect()
+    }
+    fn validate(cfg: &Config) -> Result<()> {
+        cfg.strategies.iter().try_for_each(Strategy::validate)
+    }
+    fn run_seed(cfg: &Config, m: Method, seed: u64) -> Result<(Record, Vec<f64>)> {
+        let out = run_one(cfg, m.strategy(cfg)?, seed, cfg.pulls, 1)?;
+        let record = Record {
+            regret: *out.regret.last().unwrap_or(&0.0),
+            best_share: out.best_share,
+        };
+        Ok((record, out.regret))
+    }
+    fn exact(cfg: &Config) -> Result<Exact> {
+        Ok(Exact {
+            lai_robbins_constant: lai_robbins_constant(&cfg.means),
+        })
+    }
+    fn reduction(_: &Config) -> Folds {
+        Folds::default()
+    }
+    fn derive(d: &Data<'_, Self>) -> Result<crate::results::Derived> {
+        derive(d)
+    }
+}
+
+/// Each strategy's short runs folded into their bands, its first run (seed 0: the chapter's
+/// single run) kept whole.
+#[derive(Default)]
+pub struct Folds {
+    by: Vec<Fold>,
+}
+
+struct Fold {
+    method: Method,
+    first_seed: u64,
+    first: Vec<f64>,
+    bands: CurveBands,
+}
+
+impl Reduction<Bandit> for Folds {
+    fn add(&mut self, run: &Seeded<Bandit>, regret: Vec<f64>) -> Result<()> {
+        if self.by.last().is_none_or(|f| f.method != run.variant) {
+            self.by.push(Fold {
+                method: run.variant,
+                first_seed: run.seed,
+                first: regret.clone(),
+                bands: CurveBands::new()?,
+            });
         }
-        single_series.push(Series {
-            name: s.label().into(),
-            points: out
-                .regret
-                .iter()
-                .enumerate()
-                .map(|(i, &r)| ((i + 1) as f64, r))
-                .collect(),
-            band: None,
-        });
+        self.by
+            .last_mut()
+            .expect("pushed above")
+            .bands
+            .push(&regret)
     }
 
-    let mut regret_table = Table::new("regret", &["strategy", "t", "mean", "ci_low", "ci_high"]);
-    let mut long_table = Table::new(
-        "long_horizon",
-        &["strategy", "t", "mean", "ci_low", "ci_high"],
-    );
-    // One row per run, for statistics over runs (the curves above are means).
-    let mut per_run = Table::new("per_run", &["strategy", "seed", "regret", "best_share"]);
-    let mut long_per_run = Table::new(
-        "long_per_run",
-        &[
-            "strategy",
-            "seed",
-            "regret_quarter",
-            "regret_half",
-            "regret_end",
-            "late_best_share",
-            "late_top_arm",
-        ],
-    );
-    let mut mean_series = Vec::new();
-    let mut long_series = Vec::new();
-    let mut per_strategy = serde_json::Map::new();
-    let mut md = String::from(
-        "| strategy | regret at t = 1000 (95% CI) | median | pulls on the best arm | regret at t = LONG (95% CI) | d regret / d ln t, last doubling | runs stuck off the best arm at the end |\n|---|---|---|---|---|---|---|\n",
-    )
-    .replace("LONG", &cfg.long_pulls.to_string());
-    for &s in &cfg.strategies {
-        // Each short run is folded into the bands as it arrives and kept only as its final
-        // regret and best-arm share: its regret curve (one number per pull) goes to the bands'
-        // spool, so memory does not grow with the number of runs.
-        let mut short_bands = stats::CurveBands::new()?;
-        let mut finals: Vec<f64> = Vec::with_capacity(cfg.runs);
-        let mut shares: Vec<f64> = Vec::with_capacity(cfg.runs);
-        seeds::Grid::new(s.name(), ctx.seed, &[s], cfg.runs).run(
-            |&s, r| run_one(&cfg, s, r.seed, cfg.pulls, 1),
-            |_, _, run| {
-                short_bands.push(&run.regret)?;
-                finals.push(*run.regret.last().unwrap_or(&0.0));
-                shares.push(run.best_share);
-                Ok(())
-            },
-        )?;
-        let b = short_bands.finish()?;
-        for (i, iv) in b.iter().enumerate() {
-            let mut row = vec![s.name().into(), Cell::from(i + 1)];
-            row.extend(super::common::interval_cells(iv));
-            regret_table.push(row);
-        }
-        mean_series.push(Series {
-            name: s.label().into(),
-            points: b
-                .iter()
-                .enumerate()
-                .map(|(i, iv)| ((i + 1) as f64, iv.mean))
-                .collect(),
-            band: Some(
-                b.iter()
-                    .enumerate()
-                    .map(|(i, iv)| ((i + 1) as f64, iv.low, iv.high))
-                    .collect(),
-            ),
-        });
-        for (i, (&regret, &share)) in finals.iter().zip(&shares).enumerate() {
-            per_run.push(vec![
-                s.name().into(),
-                (rng::run_seed(ctx.seed, i) as usize).into(),
-                regret.into(),
-                share.into(),
-            ]);
-        }
-        let final_s = SeedStat::of(&finals);
-        let (final_ci, share_ci) = (final_s.ci, super::common::ci(&shares));
-
-        // The longer horizon, on seeds disjoint from the short runs.
-        let every = 100;
-        let long_base = ctx.seed + 1_000_000;
-        let long = seeds::Grid::new(s.name(), long_base, &[s], cfg.long_runs)
-            .collect(|&s, r| run_one(&cfg, s, r.seed, cfg.long_pulls, every))?
-            .remove(0);
-        let lb = bands(&long);
-        for (i, iv) in lb.iter().enumerate() {
-            let mut row = vec![s.name().into(), Cell::from((i + 1) * every)];
-            row.extend(super::common::interval_cells(iv));
-            long_table.push(row);
-        }
-        long_series.push(Series {
-            name: s.label().into(),
-            points: lb
-                .iter()
-                .enumerate()
-                .map(|(i, iv)| (((i + 1) * every) as f64, iv.mean))
-                .collect(),
-            band: Some(
-                lb.iter()
-                    .enumerate()
-                    .map(|(i, iv)| (((i + 1) * every) as f64, iv.low, iv.high))
-                    .collect(),
-            ),
-        });
-        // The regret at a quarter, half and all of the horizon: the last two doublings.
-        let at = |r: &RunOut, t: usize| r.regret[t / every - 1];
-        for (i, r) in long.iter().enumerate() {
-            long_per_run.push(vec![
-                s.name().into(),
-                (rng::run_seed(long_base, i) as usize).into(),
-                at(r, cfg.long_pulls / 4).into(),
-                at(r, cfg.long_pulls / 2).into(),
-                at(r, cfg.long_pulls).into(),
-                r.late_best_share.into(),
-                r.late_top_arm.into(),
-            ]);
-        }
-        let long_finals: Vec<f64> = long
-            .iter()
-            .map(|r| *r.regret.last().unwrap_or(&0.0))
-            .collect();
-        let long_s = SeedStat::of(&long_finals);
-        let long_ci = long_s.ci;
-        // Growth of the mean regret per unit of ln t over the last doubling of the horizon:
-        // a logarithmic-regret strategy tends to a constant (at best C), a linear one keeps
-        // growing.
-        let half = lb.len() / 2;
-        let slope = (lb[lb.len() - 1].mean - lb[half - 1].mean) / std::f64::consts::LN_2;
-        let stuck =
-            long.iter().filter(|r| r.late_best_share < 0.5).count() as f64 / long.len() as f64;
-        md += &format!(
-            "| {} | {} | {:.1} | {:.1}% | {} | {:.1} | {:.1}% |\n",
-            s.label(),
-            final_s.md(1),
-            stats::median(&finals),
-            100.0 * share_ci.mean,
-            long_s.md(0),
-            slope,
-            100.0 * stuck
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let c = lai_robbins_constant(&cfg.means);
+        let bound_at = |t: f64| c * crate::math::ln(t);
+        let bound_series = |upto: usize, step: usize| {
+            let ys: Vec<f64> = (1..=upto / step)
+                .map(|i| bound_at((i * step) as f64))
+                .collect();
+            line_series("Lai–Robbins C·ln t", &ys, |i| ((i + 1) * step) as f64)
+        };
+        let mut single = Table::new("single_run", &["strategy", "t", "cumulative_regret"]);
+        let mut single_series = Vec::new();
+        let band_columns = ["strategy", "t", "mean", "ci_low", "ci_high"];
+        let (mut short, mut long) = (
+            Table::new("regret", &band_columns),
+            Table::new("long_horizon", &band_columns),
         );
-        per_strategy.insert(
-            s.name().to_string(),
-            json!({
-                "regret_at_1000": final_ci,
-                "regret_at_1000_median": stats::median(&finals),
-                "best_arm_share": share_ci,
-                "long_horizon": {
-                    "pulls": cfg.long_pulls,
-                    "regret": long_ci,
-                    "regret_per_ln_t_last_doubling": slope,
-                    "share_of_runs_off_best_arm_in_last_1000_pulls": stuck,
-                },
-            }),
-        );
+        let (mut short_series, mut long_series) = (Vec::new(), Vec::new());
+        let mut long_records = Vec::new();
+        for (k, fold) in self.by.into_iter().enumerate() {
+            let s = fold.method.strategy(cfg)?;
+            if k < 2 {
+                for (i, &r) in fold.first.iter().enumerate() {
+                    single.push(vec![s.name().into(), Cell::from(i + 1), r.into()]);
+                }
+                single_series.push(line_series(s.label(), &fold.first, |i| (i + 1) as f64));
+            }
+            let b = fold.bands.finish()?;
+            short_series.push(band_rows(&mut short, s, &b, 1));
+            let base = fold.first_seed + LONG_SEED_OFFSET;
+            let (lb, records) = long_runs(cfg, s, base)?;
+            long_series.push(band_rows(&mut long, s, &lb, LONG_EVERY));
+            long_records.extend(records);
+        }
+        let mut bound = Table::new("lai_robbins", &["t", "bound"]);
+        for t in 1..=cfg.pulls {
+            bound.push(vec![Cell::from(t), bound_at(t as f64).into()]);
+        }
+        short_series.push(bound_series(cfg.pulls, 10));
+        long_series.push(bound_series(cfg.long_pulls, LONG_EVERY));
+        for t in [short, single, long, bound] {
+            report.table(t);
+        }
+        report.table(tables::write(LONG_PER_RUN, &long_records)?);
+        figures(cfg, report, [single_series, short_series, long_series])
     }
+}
 
-    let mut bound = Table::new("lai_robbins", &["t", "bound"]);
-    let bound_at = |t: f64| c * crate::math::ln(t);
-    for t in 1..=cfg.pulls {
-        bound.push(vec![Cell::from(t), bound_at(t as f64).into()]);
+/// Writes `bands` (one per recorded pull, every `every` pulls) as rows of `table`, and returns
+/// them as a figure's series.
+fn band_rows(table: &mut Table, s: Strategy, bands: &[Interval], every: usize) -> Series {
+    for (i, iv) in bands.iter().enumerate() {
+        let mut row = vec![s.name().into(), Cell::from((i + 1) * every)];
+        row.extend(interval_cells(iv));
+        table.push(row);
     }
-    let bound_series = |upto: usize, step: usize| Series {
-        name: "Lai–Robbins C·ln t".into(),
-        points: (1..=upto / step)
-            .map(|i| ((i * step) as f64, bound_at((i * step) as f64)))
-            .collect(),
-        band: None,
+    bands_series(s.label(), bands, |i| ((i + 1) * every) as f64)
+}
+
+/// `strategy`'s long runs from base seed `base`: their bands and records.
+fn long_runs(cfg: &Config, s: Strategy, base: u64) -> Result<(Vec<Interval>, Vec<LongRecord>)> {
+    let runs = seeds::Grid::new(s.name(), base, &[s], cfg.long_runs)
+        .collect(|&s, r| run_one(cfg, s, r.seed, cfg.long_pulls, LONG_EVERY))?
+        .remove(0);
+    let curves: Vec<Vec<f64>> = runs.iter().map(|r| r.regret.clone()).collect();
+    // The regret at a quarter, half and all of the horizon: the last two doublings.
+    let at = |r: &RunOut, t: usize| r.regret[t / LONG_EVERY - 1];
+    let records = runs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| LongRecord {
+            strategy: Method::of(&s),
+            seed: rng::run_seed(base, i),
+            regret_quarter: at(r, cfg.long_pulls / 4),
+            regret_half: at(r, cfg.long_pulls / 2),
+            regret_end: at(r, cfg.long_pulls),
+            late_best_share: r.late_best_share,
+            late_top_arm: r.late_top_arm,
+        })
+        .collect();
+    Ok((stats::curve_bands(&curves), records))
+}
+
+/// The three figures: the chapter's single run, the mean regret and the long horizon.
+fn figures(cfg: &Config, report: &mut Report, series: [Vec<Series>; 3]) -> Result<()> {
+    let [single, short, long] = series;
+    let chart = |title: &str, s: &[Series]| {
+        plot::line_chart(title, "pull t", "cumulative regret", s, false)
     };
-    md += &format!(
-        "\nLai–Robbins constant C = Σ 2/Δ = {c:.2}: C·ln 1000 = {:.1}, C·ln {} = {:.1}.\n",
-        bound_at(1000.0),
-        cfg.long_pulls,
-        bound_at(cfg.long_pulls as f64)
-    );
-
-    report.scalar("config", &cfg);
-    report.scalar("means", &cfg.means);
-    report.scalar("pulls", cfg.pulls);
-    report.scalar("runs", cfg.runs);
-    report.scalar("long_runs", cfg.long_runs);
-    report.scalar("lai_robbins_constant", c);
-    report.scalar("strategies", per_strategy);
-    report.table(regret_table);
-    report.table(single);
-    report.table(long_table);
-    report.table(bound);
-    report.table(per_run);
-    report.table(long_per_run);
-    report.text("summary.md", md);
-
     report.figure(
         "single_run",
         "One run of each of the chapter's two strategies (seed 0), as the chapter plots it.",
-        plot::line_chart(
-            "One run of 1000 pulls (the chapter's plot)",
-            "pull t",
-            "cumulative regret",
-            &single_series,
-            false,
-        )?,
+        chart("One run of 1000 pulls (the chapter's plot)", &single)?,
     );
-    let mut with_bound = mean_series;
-    with_bound.push(bound_series(cfg.pulls, 10));
     report.figure(
         "mean_regret",
         "Expected cumulative regret over runs, 95% bands, with the Lai–Robbins asymptotic rate.",
-        plot::line_chart(
+        chart(
             &format!("Mean cumulative regret over {} runs", cfg.runs),
-            "pull t",
-            "cumulative regret",
-            &with_bound,
-            false,
+            &short,
         )?,
     );
-    long_series.push(bound_series(cfg.long_pulls, 100));
+    let title = format!(
+        "Mean cumulative regret to t = {} ({} runs)",
+        cfg.long_pulls, cfg.long_runs
+    );
     report.figure(
         "long_horizon",
         "The same strategies continued to the longer horizon: which regret keeps growing linearly.",
-        plot::line_chart(
-            &format!(
-                "Mean cumulative regret to t = {} ({} runs)",
-                cfg.long_pulls, cfg.long_runs
-            ),
-            "pull t",
-            "cumulative regret",
-            &long_series,
-            false,
-        )?,
+        chart(&title, &long)?,
     );
-    Ok(report)
+    Ok(())
 }
 
 /// The opening stretch of pulls over which the page measures how much of ε-greedy's
@@ -433,514 +419,477 @@ pub const EARLY_PULLS: usize = 300;
 /// logarithmic regret keeps it constant; the page's claims split the two at this factor.
 pub const DOUBLING_FACTOR: f64 = 1.5;
 
-/// The values and claims of the 13.9.1 page, from `per_run.csv`, `long_per_run.csv`, the
-/// summary and the Python peer's committed timings (`tools/peers/results/13.9.json`).
-pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
-    use super::common::{seed_count, seed_mean};
-    use crate::Error;
-    use crate::report::claims::{Check, Claims, Rel};
-    use crate::report::values::Value;
+/// One strategy's numbers per run: the short runs' in seed order, then the long runs'.
+struct Runs {
+    regret: Vec<f64>,
+    share: Vec<f64>,
+    end: Vec<f64>,
+    /// Regret added per unit of ln t over the last doubling of the long horizon.
+    inc_last: Vec<f64>,
+    /// Over the doubling before.
+    inc_prev: Vec<f64>,
+    late_share: Vec<f64>,
+    late_arm: Vec<usize>,
+}
 
-    let recorded = super::run_config::RunConfig::of(s)?;
-    let strategies = recorded.items("strategies")?;
-    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let means: Vec<f64> = s
-        .json("means")?
-        .as_array()
-        .ok_or_else(|| Error::format("summary of 13.9.1", "means is not a list"))?
-        .iter()
-        .filter_map(serde_json::Value::as_f64)
-        .collect();
-    let best_arm = crate::mdp::dp::argmax(&means);
-    let best = means[best_arm];
-    // The second and third largest means: the arms ε-greedy's stuck runs end on.
-    let mut sorted = means.clone();
-    sorted.sort_by(|a, b| b.total_cmp(a));
-    let (second, third) = (sorted[1], sorted[2]);
-    let gap = means
-        .iter()
-        .filter(|&&m| m < best)
-        .map(|m| best - m)
-        .fold(f64::INFINITY, f64::min);
-    let (pulls, runs, long_runs) = (
-        s.number("pulls")?,
-        s.number("runs")?,
-        s.number("long_runs")?,
-    );
-    let long_pulls = s.number("strategies.epsilon_greedy.long_horizon.pulls")?;
-    let c = s.number("lai_robbins_constant")?;
-    let c_ref: f64 = means
-        .iter()
-        .filter(|&&m| m < best)
-        .map(|m| 2.0 / (best - m))
-        .sum();
-    let (mut eps0, mut decay, mut tau0) = (f64::NAN, f64::NAN, f64::NAN);
-    for st in &strategies {
-        match st.text("strategy")? {
-            "epsilon_greedy" => (eps0, decay) = (st.number("epsilon")?, st.number("decay")?),
-            "softmax" => tau0 = st.number("tau0")?,
-            _ => {}
+impl Runs {
+    fn of(d: &Data<'_, Bandit>, long: &[LongRecord], m: Method) -> Runs {
+        let long: Vec<&LongRecord> = long.iter().filter(|r| r.strategy == m).collect();
+        let each = |f: fn(&LongRecord) -> f64| long.iter().map(|r| f(r)).collect();
+        Runs {
+            regret: d.column(m, |r| r.regret),
+            share: d.column(m, |r| r.best_share),
+            end: each(|r| r.regret_end),
+            inc_last: each(|r| (r.regret_end - r.regret_half) / std::f64::consts::LN_2),
+            inc_prev: each(|r| (r.regret_half - r.regret_quarter) / std::f64::consts::LN_2),
+            late_share: each(|r| r.late_best_share),
+            late_arm: long.iter().map(|r| r.late_top_arm).collect(),
         }
     }
-    let budget = |n: f64| eps0 * (1.0 - decay.powf(n)) / (1.0 - decay);
-    let tau_end = tau0 / crate::math::ln(pulls + 1.0);
-    let bound = |t: f64| c * crate::math::ln(t);
-    let total_pulls = strategies.len() as f64 * (runs * pulls + long_runs * long_pulls);
-    let mut values = vec![
-        Value::count("config.runs", runs as u64, "runs", "setting"),
-        Value::count("config.pulls", pulls as u64, "pulls", "setting"),
-        Value::count("config.long_runs", long_runs as u64, "runs", "setting"),
-        Value::count("config.long_pulls", long_pulls as u64, "pulls", "setting"),
-        Value::count("config.arms", means.len() as u64, "arms", "setting"),
-        setting("config.epsilon", eps0, 1),
-        setting("config.decay", decay, 3),
-        setting("config.tau0", tau0, 0),
-        Value::count(
-            "bandit.best_arm",
-            best_arm as u64,
-            "",
-            "index of the largest mean",
-        ),
-        Value::number("bandit.best_mean", best, "", "setting", 1),
-        Value::number(
-            "bandit.second_mean",
-            second,
-            "",
-            "setting (an arm's mean)",
-            1,
-        ),
-        Value::number("bandit.third_mean", third, "", "setting (an arm's mean)", 1),
-        Value::number(
+
+    /// The long runs off the best arm over their last 1000 pulls (under half of them on it).
+    fn stuck(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.late_share.len()).filter(|&i| self.late_share[i] < 0.5)
+    }
+
+    /// The page's values of this strategy.
+    fn values(&self, name: &str) -> Vec<Value> {
+        let key = |k: &str| format!("{name}.{k}");
+        let mean = |k: &str, xs: &[f64], unit: &str, digits| seed_mean(&key(k), xs, unit, digits);
+        let (median, share) = (stats::median(&self.regret), stats::mean(&self.share));
+        let slope = "regret per ln t";
+        vec![
+            mean("regret", &self.regret, "regret", 1),
+            num(
+                &key("regret_median"),
+                median,
+                "regret",
+                "median over runs",
+                1,
+            ),
+            mean("regret_end", &self.end, "regret", 0),
+            mean("slope", &self.inc_last, slope, 1),
+            mean("slope_prev", &self.inc_prev, slope, 1),
+            seed_count(&key("stuck"), self.stuck().count(), self.end.len(), "runs"),
+            num(&key("best_share_pct"), 100.0 * share, "%", SHARE, 1),
+        ]
+    }
+}
+
+/// How the share of pulls on the best arm is summarized.
+const SHARE: &str = "mean over runs of the share of the pulls on the best arm";
+
+fn num(name: &str, x: f64, unit: &str, method: &str, digits: u8) -> Value {
+    Value::number(name, x, unit, method, digits)
+}
+
+impl Config {
+    /// The largest, second and third largest arm means.
+    fn ranked(&self) -> [f64; 3] {
+        let mut sorted = self.means.clone();
+        sorted.sort_by(|a, b| b.total_cmp(a));
+        [sorted[0], sorted[1], sorted[2]]
+    }
+
+    /// The smallest gap between the best mean and another.
+    fn gap(&self) -> f64 {
+        let best = self.ranked()[0];
+        let gaps = self.means.iter().filter(|&&m| m < best).map(|m| best - m);
+        gaps.fold(f64::INFINITY, f64::min)
+    }
+
+    /// ε-greedy's ε₁ and decay (NaN if it is not run).
+    fn eps(&self) -> (f64, f64) {
+        self.strategies
+            .iter()
+            .find_map(|s| match *s {
+                Strategy::EpsilonGreedy { epsilon, decay } => Some((epsilon, decay)),
+                _ => None,
+            })
+            .unwrap_or((f64::NAN, f64::NAN))
+    }
+
+    /// Softmax's τ₀ (NaN if it is not run).
+    fn tau0(&self) -> f64 {
+        let tau0 = self.strategies.iter().find_map(|s| match *s {
+            Strategy::Softmax { tau0 } => Some(tau0),
+            _ => None,
+        });
+        tau0.unwrap_or(f64::NAN)
+    }
+
+    /// Softmax's τ at the last pull of a short run, τ₀ / ln(T + 1).
+    fn tau_end(&self) -> f64 {
+        self.tau0() / crate::math::ln(self.pulls as f64 + 1.0)
+    }
+
+    /// ε-greedy's expected random pulls over the first `n` pulls, Σ ε₁ decayᵗ⁻¹.
+    fn budget(&self, n: f64) -> f64 {
+        let (eps0, decay) = self.eps();
+        eps0 * (1.0 - decay.powf(n)) / (1.0 - decay)
+    }
+
+    /// ε-greedy's expected random pulls after the last pull of a short run, over an unbounded
+    /// horizon.
+    fn eps_left_after(&self) -> f64 {
+        let (eps0, decay) = self.eps();
+        eps0 * decay.powf(self.pulls as f64) / (1.0 - decay)
+    }
+}
+
+/// The settings, the bandit's and the exploration budget's numbers the page quotes.
+fn setting_values(cfg: &Config, c: f64) -> Vec<Value> {
+    let (pulls, long_pulls) = (cfg.pulls as f64, cfg.long_pulls as f64);
+    let ([best, second, third], (eps0, decay)) = (cfg.ranked(), cfg.eps());
+    let total_pulls =
+        cfg.strategies.len() as f64 * (cfg.runs as f64 * pulls + cfg.long_runs as f64 * long_pulls);
+    let count =
+        |name: &str, k: usize, unit: &str, method: &str| Value::count(name, k as u64, unit, method);
+    let arm = |name: &str, x: f64| num(name, x, "", "setting (an arm's mean)", 1);
+    let early_pct = 100.0 * cfg.budget(EARLY_PULLS as f64) / cfg.budget(pulls);
+    let best_arm = crate::mdp::dp::argmax(&cfg.means);
+    let ratio = crate::math::exp(-cfg.gap() / cfg.tau_end());
+    vec![
+        count("config.runs", cfg.runs, "runs", "setting"),
+        count("config.pulls", cfg.pulls, "pulls", "setting"),
+        count("config.long_runs", cfg.long_runs, "runs", "setting"),
+        count("config.long_pulls", cfg.long_pulls, "pulls", "setting"),
+        count("config.arms", cfg.means.len(), "arms", "setting"),
+        num("config.epsilon", eps0, "", "setting", 1),
+        num("config.decay", decay, "", "setting", 3),
+        num("config.tau0", cfg.tau0(), "", "setting", 0),
+        count("bandit.best_arm", best_arm, "", "index of the largest mean"),
+        num("bandit.best_mean", best, "", "setting", 1),
+        arm("bandit.second_mean", second),
+        arm("bandit.third_mean", third),
+        num(
             "bandit.gap",
-            gap,
+            cfg.gap(),
             "",
             "the smallest gap between the best mean and another",
             1,
         ),
-        Value::number(
+        num(
             "lai_robbins.c",
             c,
             "",
             "exact: Σ 2/Δ over the suboptimal arms",
             2,
         ),
-        Value::number(
+        num(
             "lai_robbins.at_pulls",
-            bound(pulls),
+            c * crate::math::ln(pulls),
             "regret",
             "C ln T at T = pulls",
             1,
         ),
-        Value::number(
+        num(
             "eps.budget",
-            budget(pulls),
+            cfg.budget(pulls),
             "pulls",
             "expected random pulls over a run, Σ ε₁ decayᵗ⁻¹",
             1,
         ),
-        Value::count(
+        count(
             "eps.early_pulls",
-            EARLY_PULLS as u64,
+            EARLY_PULLS,
             "pulls",
             "the opening stretch of the sentence",
         ),
-        Value::number(
+        num(
             "eps.early_share_pct",
-            100.0 * budget(EARLY_PULLS as f64) / budget(pulls),
+            early_pct,
             "%",
             "share of the budget spent in the opening stretch",
             0,
         ),
-        Value::number(
+        num(
             "eps.left_after",
-            eps0 * decay.powf(pulls) / (1.0 - decay),
+            cfg.eps_left_after(),
             "pulls",
             "expected random pulls left after the last pull of a short run, over an unbounded horizon",
             2,
         ),
-        Value::number(
+        num(
             "softmax.tau_end",
-            tau_end,
+            cfg.tau_end(),
             "",
             "τ₀ / ln(T + 1) at T = pulls",
             2,
         ),
-        Value::number(
+        num(
             "softmax.exact_ratio",
-            crate::math::exp(-gap / tau_end),
+            ratio,
             "",
             "exp(−Δ/τ) at T = pulls with exact estimates: the second-best arm's pull rate relative to the best's",
             2,
         ),
-        Value::number(
+        num(
             "compare.doubling_factor",
             DOUBLING_FACTOR,
             "",
             "threshold between the growth of one doubling and the next, fixed before the test",
             1,
         ),
-        Value::count(
+        count(
             "total_pulls_millions",
-            (total_pulls / 1e6) as u64,
+            (total_pulls / 1e6) as usize,
             "million pulls",
             "runs × pulls, both horizons, every strategy",
         ),
-    ];
+    ]
+}
 
-    // Per run, paired across strategies by seed (common random numbers).
-    let short = s.table("per_run")?;
-    let long = s.table("long_per_run")?;
-    let ln2 = std::f64::consts::LN_2;
-    struct Runs {
-        regret: Vec<f64>,
-        share: Vec<f64>,
-        end: Vec<f64>,
-        inc_last: Vec<f64>,
-        inc_prev: Vec<f64>,
-        late_share: Vec<f64>,
-        late_arm: Vec<f64>,
-    }
-    let mut by = std::collections::BTreeMap::new();
-    for st in &strategies {
-        let name = st.text("strategy")?;
-        let (a, b) = (
-            short.filter("strategy", name)?,
-            long.filter("strategy", name)?,
-        );
-        let (q, h, e) = (
-            b.f64s("regret_quarter")?,
-            b.f64s("regret_half")?,
-            b.f64s("regret_end")?,
-        );
-        by.insert(
-            name,
-            Runs {
-                regret: a.f64s("regret")?,
-                share: a.f64s("best_share")?,
-                inc_last: e.iter().zip(&h).map(|(e, h)| (e - h) / ln2).collect(),
-                inc_prev: h.iter().zip(&q).map(|(h, q)| (h - q) / ln2).collect(),
-                end: e,
-                late_share: b.f64s("late_best_share")?,
-                late_arm: b.f64s("late_top_arm")?,
-            },
-        );
-        let r = &by[name];
-        let stuck = r.late_share.iter().filter(|&&x| x < 0.5).count();
-        values.extend([
-            seed_mean(&format!("{name}.regret"), &r.regret, "regret", 1),
-            Value::number(
-                &format!("{name}.regret_median"),
-                stats::median(&r.regret),
-                "regret",
-                "median over runs",
-                1,
-            ),
-            seed_mean(&format!("{name}.regret_end"), &r.end, "regret", 0),
-            seed_mean(&format!("{name}.slope"), &r.inc_last, "regret per ln t", 1),
-            seed_mean(
-                &format!("{name}.slope_prev"),
-                &r.inc_prev,
-                "regret per ln t",
-                1,
-            ),
-            seed_count(&format!("{name}.stuck"), stuck, r.late_share.len(), "runs"),
-        ]);
-    }
-    let get = |n: &str| &by[n];
-    let (eps, soft, ucb, ts) = (
-        get("epsilon_greedy"),
-        get("softmax"),
-        get("ucb1"),
-        get("thompson"),
-    );
-    // ε-greedy's stuck runs: the arm they end on; its short runs: the regret of the runs with
-    // fewer than half their pulls on the best arm.
-    let arm_of = |m: f64| {
-        means
-            .iter()
-            .position(|&x| x == m)
-            .map_or(f64::NAN, |a| a as f64)
+/// The time of one run of each of the chapter's two strategies in its Python, timed by
+/// tools/peers/s13_09_exploration.py.
+fn python_seconds_per_run() -> Result<f64> {
+    use crate::pages::perf::data::{PeerFile, read_json};
+    let peer = super::common::peer_results_file(
+        "13.9.json",
+        "the chapter's Python timed by tools/peers/s13_09_exploration.py",
+    )?;
+    let file: PeerFile = read_json(&peer)?;
+    let timings = file.timings.unwrap_or_default();
+    let seconds = |bench: &str| {
+        let t = timings.iter().find(|t| t.bench == bench);
+        let missing = || Error::format(peer.display().to_string(), format!("no timing {bench}"));
+        t.map(|t| t.seconds_per_iter).ok_or_else(missing)
     };
-    let stuck_on = |arm: f64| {
-        (0..eps.late_share.len())
-            .filter(|&i| eps.late_share[i] < 0.5 && eps.late_arm[i] == arm)
-            .count()
-    };
-    let eps_stuck = eps.late_share.iter().filter(|&&x| x < 0.5).count();
-    let (on_second, on_third) = (stuck_on(arm_of(second)), stuck_on(arm_of(third)));
+    Ok(seconds("bandit_1000_pulls/epsilon_greedy")? + seconds("bandit_1000_pulls/softmax")?)
+}
+
+/// Per run, the largest of ε-greedy's, UCB1's and Thompson sampling's `pick` (paired by seed).
+fn others_max(runs: [&Runs; 4], pick: fn(&Runs) -> &Vec<f64>) -> Vec<f64> {
+    let [eps, _, ucb, ts] = runs.map(pick);
+    (0..eps.len())
+        .map(|i| eps[i].max(ucb[i]).max(ts[i]))
+        .collect()
+}
+
+/// The share of ε-greedy's summed regret at T = pulls from its runs with under half their
+/// pulls on the best arm, and how many they are.
+fn low_share(eps: &Runs) -> (f64, usize) {
     let low: Vec<usize> = (0..eps.share.len())
         .filter(|&i| eps.share[i] < 0.5)
         .collect();
-    let low_regret: f64 = low.iter().map(|&i| eps.regret[i]).sum();
-    let low_share = low_regret / eps.regret.iter().sum::<f64>();
-    let soft_rate = (
-        stats::mean(&soft.regret) / pulls,
-        stats::mean(&soft.end) / long_pulls,
-    );
-    // The long horizon's regret per pull if the regret grew like C ln t from the short one.
-    let soft_rate_if_log =
-        soft_rate.0 * (crate::math::ln(long_pulls) / crate::math::ln(pulls)) * (pulls / long_pulls);
+    let sum = low.iter().map(|&i| eps.regret[i]).sum::<f64>();
+    (sum / eps.regret.iter().sum::<f64>(), low.len())
+}
+
+/// Softmax's mean regret per pull at T = pulls and at the long horizon, and the long horizon's
+/// if the regret grew like C ln t from the short one.
+fn softmax_rates(cfg: &Config, soft: &Runs) -> [f64; 3] {
+    let (pulls, long_pulls) = (cfg.pulls as f64, cfg.long_pulls as f64);
+    let short = stats::mean(&soft.regret) / pulls;
+    let if_log =
+        short * (crate::math::ln(long_pulls) / crate::math::ln(pulls)) * (pulls / long_pulls);
+    [short, stats::mean(&soft.end) / long_pulls, if_log]
+}
+
+/// ε-greedy's long runs off the best arm that end on the arm of mean `m`.
+fn stuck_on(cfg: &Config, eps: &Runs, m: f64) -> usize {
+    let arm = cfg.means.iter().position(|&x| x == m);
+    eps.stuck()
+        .filter(|&i| Some(eps.late_arm[i]) == arm)
+        .count()
+}
+
+/// The values and claims of the 13.9.1 page, from the typed short and long runs, the config,
+/// the exact Lai–Robbins constant and the Python peer's committed timings
+/// (`tools/peers/results/13.9.json`). The claims are checks only: their sentences are the
+/// page's (`book/src/13.9.1.md`).
+fn derive(d: &Data<'_, Bandit>) -> Result<crate::results::Derived> {
+    let cfg = &d.config;
+    let c = d.exact.lai_robbins_constant;
+    let mut values = setting_values(cfg, c);
+    let long: Vec<LongRecord> = tables::read(d.section, LONG_PER_RUN)?;
+    let order = [
+        Method::EpsilonGreedy,
+        Method::Softmax,
+        Method::Ucb1,
+        Method::Thompson,
+    ];
+    let by = order.map(|m| Runs::of(d, &long, m));
+    for m in Bandit::variants(cfg) {
+        let i = order
+            .iter()
+            .position(|&o| o == m)
+            .expect("every method is in the order");
+        values.extend(by[i].values(&crate::section::variant_name(m)?));
+    }
+    let runs = [&by[0], &by[1], &by[2], &by[3]];
+    let [eps, soft, _, _] = runs;
+    let [_, second, third] = cfg.ranked();
+    let eps_stuck = eps.stuck().count();
+    let (low_share, low_n) = low_share(eps);
+    let [short_rate, long_rate, if_log] = softmax_rates(cfg, soft);
+    let per_pull = "regret per pull";
+    let detectable = |key: &str, a: &[f64], pick, digits| {
+        super::common::detectable_difference(
+            key,
+            a,
+            &others_max(runs, pick),
+            true,
+            "regret",
+            digits,
+        )
+    };
     values.extend([
-        seed_count("eps.stuck_on_0.7", on_second, eps_stuck, "runs"),
-        seed_count("eps.stuck_on_0.5", on_third, eps_stuck, "runs"),
-        seed_count("eps.low_share_runs", low.len(), eps.share.len(), "runs"),
-        Value::number(
+        seed_count("eps.stuck_on_0.7", stuck_on(cfg, eps, second), eps_stuck, "runs"),
+        seed_count("eps.stuck_on_0.5", stuck_on(cfg, eps, third), eps_stuck, "runs"),
+        seed_count("eps.low_share_runs", low_n, eps.share.len(), "runs"),
+        num(
             "eps.low_share_regret_pct",
             100.0 * low_share,
             "%",
             "share of the summed regret at T = pulls from the runs with under half their pulls on the best arm",
             0,
         ),
-        Value::number(
-            "softmax.rate_short",
-            soft_rate.0,
-            "regret per pull",
-            "mean regret at T = pulls, per pull",
-            2,
-        ),
-        Value::number(
-            "softmax.rate_long",
-            soft_rate.1,
-            "regret per pull",
-            "mean regret at the long horizon, per pull",
-            2,
-        ),
-        Value::number(
+        num("softmax.rate_short", short_rate, per_pull, "mean regret at T = pulls, per pull", 2),
+        num("softmax.rate_long", long_rate, per_pull, "mean regret at the long horizon, per pull", 2),
+        num(
             "softmax.rate_long_if_log",
-            soft_rate_if_log,
-            "regret per pull",
+            if_log,
+            per_pull,
             "the long horizon's regret per pull if the regret grew like C ln t from the short horizon's: the short rate × (ln long / ln short) × (short / long)",
             3,
         ),
-    ]);
-    // The chapter's Python, timed by tools/peers/s13_09_exploration.py.
-    let peer = super::common::peer_results_file(
-        "13.9.json",
-        "the chapter's Python timed by tools/peers/s13_09_exploration.py",
-    )?;
-    let text = std::fs::read_to_string(&peer).map_err(|e| Error::io(&peer, e))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| Error::format(peer.display().to_string(), e))?;
-    let seconds = |bench: &str| -> Result<f64> {
-        json["timings"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .find(|t| t["bench"] == bench)
-            .and_then(|t| t["seconds_per_iter"].as_f64())
-            .ok_or_else(|| Error::format(peer.display().to_string(), format!("no timing {bench}")))
-    };
-    let python_per_run =
-        seconds("bandit_1000_pulls/epsilon_greedy")? + seconds("bandit_1000_pulls/softmax")?;
-    values.push(Value::number(
-        "python.minutes_for_runs",
-        python_per_run * runs / 60.0,
-        "min",
-        "the chapter's two strategies in its Python (tools/peers/results/13.9.json), one run each times the runs",
-        0,
-    ));
-
-    let others_max = |pick: &dyn Fn(&Runs) -> &Vec<f64>| -> Vec<f64> {
-        (0..pick(eps).len())
-            .map(|i| pick(eps)[i].max(pick(ucb)[i]).max(pick(ts)[i]))
-            .collect()
-    };
-    let scaled = |xs: &[f64], k: f64| xs.iter().map(|x| k * x).collect::<Vec<f64>>();
-    let stuck_ucb = ucb.late_share.iter().filter(|&&x| x < 0.5).count();
-    let stuck_ts = ts.late_share.iter().filter(|&&x| x < 0.5).count();
-
-    values.extend([
-        super::common::detectable_difference(
-            "softmax_vs_others.regret",
-            &soft.regret,
-            &others_max(&|r: &Runs| &r.regret),
-            true,
-            "regret",
-            1,
-        ),
-        super::common::detectable_difference(
-            "softmax_vs_others.regret_end",
-            &soft.end,
-            &others_max(&|r: &Runs| &r.end),
-            true,
-            "regret",
+        num(
+            "python.minutes_for_runs",
+            python_seconds_per_run()? * cfg.runs as f64 / 60.0,
+            "min",
+            "the chapter's two strategies in its Python (tools/peers/results/13.9.json), one run each times the runs",
             0,
         ),
+        detectable("softmax_vs_others.regret", &soft.regret, |r| &r.regret, 1),
+        detectable("softmax_vs_others.regret_end", &soft.end, |r| &r.end, 0),
     ]);
     values.extend(super::common::power_settings());
+    let at_long = c * crate::math::ln(cfg.long_pulls as f64);
+    values.push(num(
+        "lai_robbins.at_long_pulls",
+        at_long,
+        "regret",
+        "C ln T at T = the long horizon",
+        1,
+    ));
     let mut cl = Claims::new(&values);
-    cl.check(
-        "lai_robbins_exact",
-        Check::Exact {
-            value: c,
-            reference: c_ref,
-            tol: 1e-12,
-        },
-    );
-    for (name, runs) in [
-        ("eps_below_bound", eps),
-        ("ucb_below_bound", ucb),
-        ("ts_below_bound", ts),
-    ] {
-        cl.check(
-            name,
-            Check::Below {
-                a: runs.regret.clone(),
-                reference: bound(pulls),
-            },
-        );
-    }
-    cl.check(
-        "softmax_above_bound",
-        Check::Above {
-            a: soft.regret.clone(),
-            reference: bound(pulls),
-        },
-    );
-    cl.check(
-        "ts_slope_below_c",
-        Check::Below {
-            a: ts.inc_last.clone(),
-            reference: c,
-        },
-    );
-    cl.check(
-        "ucb_slope_above_c",
-        Check::Above {
-            a: ucb.inc_last.clone(),
-            reference: c,
-        },
-    );
-    // "most of them in the first stretch": more than half of the budget.
-    cl.check(
-        "eps_budget_early",
-        Check::Compare {
-            left: budget(EARLY_PULLS as f64) / budget(pulls),
-            rel: Rel::Greater,
-            right: 0.5,
-        },
-    );
-    // "fewer than one [random pull] remains": the whole tail of the budget below one pull.
-    cl.check(
-        "eps_budget_left",
-        Check::Compare {
-            left: eps0 * decay.powf(pulls) / (1.0 - decay),
-            rel: Rel::Less,
-            right: 1.0,
-        },
-    );
-    cl.check(
-        "eps_mean_above_median",
-        Check::Compare {
-            left: stats::median(&eps.regret),
-            rel: Rel::Less,
-            right: 0.5 * stats::mean(&eps.regret),
-        },
-    );
-    // "carry most of the total regret": more than half of it.
-    cl.check(
-        "eps_low_runs_carry_mean",
-        Check::Compare {
-            left: low_share,
-            rel: Rel::Greater,
-            right: 0.5,
-        },
-    );
-    // "some of the long runs, though fewer than half": at least one, and under half of them.
-    let long_n = eps.late_share.len() as u64;
-    cl.check(
-        "eps_stuck_long",
-        Check::Count {
-            k: eps_stuck as u64,
-            n: long_n,
-            at_least: 1,
-            at_most: long_n.saturating_sub(1) / 2,
-        },
-    );
-    // "most of them on the second-best arm": more than half of the stuck runs.
-    cl.check(
-        "eps_stuck_on_second",
-        Check::Count {
-            k: on_second as u64,
-            n: eps_stuck as u64,
-            at_least: eps_stuck as u64 / 2 + 1,
-            at_most: eps_stuck as u64,
-        },
-    );
-    cl.check(
-        "softmax_tau_above_gap",
-        Check::Compare {
-            left: tau_end,
-            rel: Rel::Greater,
-            right: gap,
-        },
-    );
-    // "falls only from r1 to r2, where logarithmic growth would bring it to r_log": the rate
-    // falls (r2 < r1) and stays above the logarithmic one (r2 > r_log), so the margin is the
-    // nearer of the two bounds.
-    cl.check(
-        "softmax_nearly_linear",
-        Check::Compare {
-            left: (soft_rate.0 - soft_rate.1).min(soft_rate.1 - soft_rate_if_log),
-            rel: Rel::Greater,
-            right: 0.0,
-        },
-    );
-    cl.check(
-        "softmax_highest_short",
-        Check::Greater {
-            a: soft.regret.clone(),
-            b: others_max(&|r: &Runs| &r.regret),
-            shift: 0.0,
-            paired: true,
-        },
-    );
-    cl.check(
-        "softmax_highest_long",
-        Check::Greater {
-            a: soft.end.clone(),
-            b: others_max(&|r: &Runs| &r.end),
-            shift: 0.0,
-            paired: true,
-        },
-    );
-    // Closer to linear than to logarithmic growth: the last doubling's increase above
-    // DOUBLING_FACTOR times the one before (and, for the two below, under it).
-    for (name, runs) in [("eps_soft_linear", eps), ("soft_linear", soft)] {
-        cl.check(
-            name,
-            Check::Greater {
-                a: runs.inc_last.clone(),
-                b: scaled(&runs.inc_prev, DOUBLING_FACTOR),
-                shift: 0.0,
-                paired: true,
-            },
-        );
-    }
-    for (name, runs) in [("ucb_log", ucb), ("ts_log", ts)] {
-        cl.check(
-            name,
-            Check::Greater {
-                a: scaled(&runs.inc_prev, DOUBLING_FACTOR),
-                b: runs.inc_last.clone(),
-                shift: 0.0,
-                paired: true,
-            },
-        );
-    }
-    cl.check(
-        "none_stuck",
-        Check::Count {
-            k: (stuck_ucb + stuck_ts) as u64,
-            n: (ucb.late_share.len() + ts.late_share.len()) as u64,
-            at_least: 0,
-            at_most: 0,
-        },
-    );
+    claims(&mut cl, cfg, c, runs);
     let claims = cl.finish()?;
     Ok(crate::results::Derived {
         values,
         claims,
         figures: Vec::new(),
     })
+}
+
+/// The page's checks (its sentences are in `book/src/13.9.1.md`).
+fn claims(cl: &mut Claims, cfg: &Config, c: f64, runs: [&Runs; 4]) {
+    let [eps, soft, ucb, ts] = runs;
+    let bound = c * crate::math::ln(cfg.pulls as f64);
+    let below = |a: &[f64], reference| Check::Below {
+        a: a.to_vec(),
+        reference,
+    };
+    let above = |a: &[f64], reference| Check::Above {
+        a: a.to_vec(),
+        reference,
+    };
+    let compare = |left, rel, right| Check::Compare { left, rel, right };
+    let greater = |a: Vec<f64>, b: Vec<f64>| Check::Greater {
+        a,
+        b,
+        shift: 0.0,
+        paired: true,
+    };
+    let scaled = |xs: &[f64]| xs.iter().map(|x| DOUBLING_FACTOR * x).collect::<Vec<f64>>();
+    let count = |k: usize, n: usize, at_least: usize, at_most: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: at_least as u64,
+        at_most: at_most as u64,
+    };
+    let reference = lai_robbins_constant(&cfg.means);
+    cl.check(
+        "lai_robbins_exact",
+        Check::Exact {
+            value: c,
+            reference,
+            tol: 1e-12,
+        },
+    );
+    for (name, r) in [
+        ("eps_below_bound", eps),
+        ("ucb_below_bound", ucb),
+        ("ts_below_bound", ts),
+    ] {
+        cl.check(name, below(&r.regret, bound));
+    }
+    cl.check("softmax_above_bound", above(&soft.regret, bound));
+    cl.check("ts_slope_below_c", below(&ts.inc_last, c));
+    cl.check("ucb_slope_above_c", above(&ucb.inc_last, c));
+    // "most of them in the first stretch": more than half of the budget.
+    let early = cfg.budget(EARLY_PULLS as f64) / cfg.budget(cfg.pulls as f64);
+    cl.check("eps_budget_early", compare(early, Rel::Greater, 0.5));
+    // "fewer than one [random pull] remains": the whole tail of the budget below one pull.
+    cl.check(
+        "eps_budget_left",
+        compare(cfg.eps_left_after(), Rel::Less, 1.0),
+    );
+    let (median, half_mean) = (stats::median(&eps.regret), 0.5 * stats::mean(&eps.regret));
+    cl.check(
+        "eps_mean_above_median",
+        compare(median, Rel::Less, half_mean),
+    );
+    // "carry most of the total regret": more than half of it.
+    cl.check(
+        "eps_low_runs_carry_mean",
+        compare(low_share(eps).0, Rel::Greater, 0.5),
+    );
+    // "some of the long runs, though fewer than half": at least one, and under half of them.
+    let (stuck, long_n) = (eps.stuck().count(), eps.late_share.len());
+    cl.check(
+        "eps_stuck_long",
+        count(stuck, long_n, 1, long_n.saturating_sub(1) / 2),
+    );
+    // "most of them on the second-best arm": more than half of the stuck runs.
+    let on_second = stuck_on(cfg, eps, cfg.ranked()[1]);
+    cl.check(
+        "eps_stuck_on_second",
+        count(on_second, stuck, stuck / 2 + 1, stuck),
+    );
+    cl.check(
+        "softmax_tau_above_gap",
+        compare(cfg.tau_end(), Rel::Greater, cfg.gap()),
+    );
+    // "falls only from r1 to r2, where logarithmic growth would bring it to r_log": the rate
+    // falls (r2 < r1) and stays above the logarithmic one (r2 > r_log), so the margin is the
+    // nearer of the two bounds.
+    let [r1, r2, r_log] = softmax_rates(cfg, soft);
+    cl.check(
+        "softmax_nearly_linear",
+        compare((r1 - r2).min(r2 - r_log), Rel::Greater, 0.0),
+    );
+    let others = |pick| others_max(runs, pick);
+    cl.check(
+        "softmax_highest_short",
+        greater(soft.regret.clone(), others(|r| &r.regret)),
+    );
+    cl.check(
+        "softmax_highest_long",
+        greater(soft.end.clone(), others(|r| &r.end)),
+    );
+    // Closer to linear than to logarithmic growth: the last doubling's increase above
+    // DOUBLING_FACTOR times the one before (and, for the two below, under it).
+    for (name, r) in [("eps_soft_linear", eps), ("soft_linear", soft)] {
+        cl.check(name, greater(r.inc_last.clone(), scaled(&r.inc_prev)));
+    }
+    for (name, r) in [("ucb_log", ucb), ("ts_log", ts)] {
+        cl.check(name, greater(scaled(&r.inc_prev), r.inc_last.clone()));
+    }
+    let none = ucb.stuck().count() + ts.stuck().count();
+    cl.check(
+        "none_stuck",
+        Check::none(none, ucb.late_share.len() + ts.late_share.len()),
+    );
 }

@@ -11,7 +11,7 @@ use rand::RngExt;
 /// Which strategy, with its parameters.
 ///
 /// Serialized as `{"strategy": <name>, <parameters>...}`, with the [`Strategy::name`] names.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "strategy")]
 pub enum Strategy {
     /// ε-greedy starting at `epsilon`, multiplied by `decay` after every pull (the chapter:

@@ -13,6 +13,7 @@
 
 pub mod registry;
 pub mod rows;
+pub mod tables;
 pub mod values;
 
 pub use registry::{GeneratedPage, Registry, Reproduction};
@@ -166,6 +167,12 @@ pub trait Experiment: Sized + 'static {
     type Exact: Serialize + DeserializeOwned;
     /// The fold over runs in seed order that writes the section's other tables and figures.
     type Reduction: Reduction<Self> + Send;
+    /// The per-seed table's name: [`PER_SEED`], unless the section's committed files named it
+    /// otherwise before the contract (they stay byte-identical).
+    const PER_SEED_TABLE: &'static str = PER_SEED;
+    /// The per-seed table's first column, which names the variant: `variant`, unless the
+    /// section's committed files named it otherwise before the contract.
+    const VARIANT_COLUMN: &'static str = "variant";
 
     /// The chapter's settings at `scale`.
     fn config(scale: Scale) -> Self::Config;
@@ -247,23 +254,19 @@ impl<E: Experiment> Data<'_, E> {
         let exact: E::Exact =
             serde_json::from_value(scalar("exact")).map_err(|e| typed("exact", e))?;
         let run: RunRecord = serde_json::from_value(scalar(RUN)).map_err(|e| typed(RUN, e))?;
-        let t = section.table(PER_SEED)?;
-        if t.columns.len() < 2 || t.columns[0] != "variant" || t.columns[1] != "seed" {
+        let t = section.table(E::PER_SEED_TABLE)?;
+        let table = format!("{}.csv of {}", E::PER_SEED_TABLE, section.id);
+        if t.columns.len() < 2 || t.columns[0] != E::VARIANT_COLUMN || t.columns[1] != "seed" {
             return Err(Error::format(
-                format!("{PER_SEED}.csv of {}", section.id),
-                "the first columns must be variant, seed",
+                table,
+                format!("the first columns must be {}, seed", E::VARIANT_COLUMN),
             ));
         }
         let fields = &t.columns[2..];
         let mut runs: Vec<Seeded<E>> = Vec::new();
         let mut seen = std::collections::BTreeSet::new();
         for (i, row) in t.all_rows()?.iter().enumerate() {
-            let at = |e: Error| {
-                Error::format(
-                    format!("{PER_SEED}.csv of {}", section.id),
-                    format!("row {}: {e}", i + 2),
-                )
-            };
+            let at = |e: Error| Error::format(&table, format!("row {}: {e}", i + 2));
             let cells: Vec<&str> = row.iter().map(String::as_str).collect();
             let variant = E::Variant::deserialize(serde::de::value::StrDeserializer::<
                 serde::de::value::Error,
@@ -345,10 +348,10 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
             };
             let (columns, cells) = rows::to_row(&run.record)?;
             let t = table.get_or_insert_with(|| {
-                let mut all = vec!["variant".to_string(), "seed".to_string()];
+                let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
                 all.extend(columns.iter().cloned());
                 let refs: Vec<&str> = all.iter().map(String::as_str).collect();
-                Table::new(PER_SEED, &refs)
+                Table::new(E::PER_SEED_TABLE, &refs)
             });
             let (_, mut row) = rows::to_row(&VariantCell { variant })?;
             row.push(run.seed.into());

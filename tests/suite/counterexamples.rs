@@ -643,7 +643,7 @@ const S13_9_1: &[Counterexample] = &[
     Counterexample {
         section: "13.9.1",
         claim: "lai_robbins_exact",
-        perturb: |s| set_scalar(s, "lai_robbins_constant", 21.0),
+        perturb: |s| set_scalar(s, "exact.lai_robbins_constant", 21.0),
     },
     // "sit below C ln T = 143.9: ε-greedy at 99.8": every run 100 higher.
     Counterexample {

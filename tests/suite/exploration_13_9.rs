@@ -3,7 +3,6 @@
 use rlbook::env::cliff_walking::{CliffWalking, START};
 use rlbook::mdp::dp;
 use rlbook::reproductions::{Ctx, Scale, s13_09_1_bandit, s13_09_2_safety, s13_09_3_shaping};
-use serde_json::Value;
 
 fn smoke() -> Ctx {
     Ctx {
@@ -12,45 +11,34 @@ fn smoke() -> Ctx {
     }
 }
 
-fn f(v: &Value, path: &[&str]) -> f64 {
-    path.iter()
-        .fold(v, |v, k| &v[*k])
-        .as_f64()
-        .unwrap_or_else(|| panic!("{path:?} missing"))
-}
-
 #[test]
 fn bandit_strategies_rank_as_theory_says() {
-    let r = s13_09_1_bandit::run(&smoke()).unwrap();
-    let s = &r.scalars["strategies"];
-    let regret = |name: &str, end: &str| f(s, &[name, "regret_at_1000", end]);
+    use s13_09_1_bandit::{Bandit, LONG_PER_RUN, LongRecord, Method};
+    let r = rlbook::section::run::<Bandit>(&smoke()).unwrap();
+    let section = rlbook::results::Section::of(&r);
+    let d = rlbook::section::Data::<Bandit>::load(&section).unwrap();
+    let regret = |m| rlbook::reproductions::common::ci(&d.column(m, |s| s.regret));
     // Thompson sampling and UCB1 beat both of the chapter's strategies at t = 1000, with
     // intervals that do not overlap.
-    for good in ["thompson", "ucb1"] {
-        for chapter in ["softmax", "epsilon_greedy"] {
+    for good in [Method::Thompson, Method::Ucb1] {
+        for chapter in [Method::Softmax, Method::EpsilonGreedy] {
             assert!(
-                regret(good, "high") < regret(chapter, "low"),
-                "{good} vs {chapter}"
+                regret(good).high < regret(chapter).low,
+                "{good:?} vs {chapter:?}"
             );
         }
     }
-    assert!(
-        (r.scalars["lai_robbins_constant"].as_f64().unwrap() - 20.833333333333336).abs() < 1e-9
-    );
+    assert!((d.exact.lai_robbins_constant - 20.833333333333336).abs() < 1e-9);
     // ε decayed by 0.995 per pull explores about 20 times in all: some runs lock onto a
     // suboptimal arm for good; the logarithmic strategies do not.
-    let stuck = |name: &str| {
-        f(
-            s,
-            &[
-                name,
-                "long_horizon",
-                "share_of_runs_off_best_arm_in_last_1000_pulls",
-            ],
-        )
+    let long: Vec<LongRecord> = rlbook::section::tables::read(&section, LONG_PER_RUN).unwrap();
+    let stuck = |m| {
+        let runs: Vec<&LongRecord> = long.iter().filter(|r| r.strategy == m).collect();
+        assert_eq!(runs.len(), 50);
+        runs.iter().filter(|r| r.late_best_share < 0.5).count() as f64 / runs.len() as f64
     };
-    assert!(stuck("epsilon_greedy") > 0.05);
-    assert_eq!(stuck("thompson"), 0.0);
+    assert!(stuck(Method::EpsilonGreedy) > 0.05);
+    assert_eq!(stuck(Method::Thompson), 0.0);
 }
 
 #[test]
