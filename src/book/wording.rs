@@ -108,13 +108,8 @@ pub const EQUIVALENCES: &[&[&str]] = &[
 /// once an entry is no longer refused, so that the entry is removed. The comment above each
 /// group says the word and what its check lacks.
 pub const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
-    // 13.7.2: "never reach", "first to reach", checked by an order test over seeds.
-    ("13.7.2", "double_reaches_500"),
-    ("13.7.2", "dueling_first_500"),
     // 13.8.2 (PPO): "each" beside an exact count of steps.
     ("13.8.2-ppo", "same_minibatch_steps"),
-    // 13.8.3: "never reaches" in a count of most seeds.
-    ("13.8.3", "corrected_mostly_fails"),
 ];
 
 /// What structure a sentence's words need of its check.
@@ -171,6 +166,18 @@ impl fmt::Display for Refusal {
 /// The words of a sentence as the reader reads them, lower case: tags (whose values are numbers
 /// and whose chapter quotes are the chapter's words), math, inline code and HTML left out.
 pub fn words(sentence: &str) -> Vec<String> {
+    tokens(sentence, false)
+}
+
+/// What a `{{#value …}}` tag becomes among [`tokens`] that keep them: not a word of any page.
+const VALUE: &str = "value\u{b7}tag";
+
+/// What the end of a clause (`.`, `;`, `:`) becomes among [`tokens`] that keep value tags.
+const BREAK: &str = "clause\u{b7}break";
+
+/// [`words`], with each `{{#value …}}` tag kept as the token [`VALUE`] and each end of a clause
+/// as [`BREAK`] when `values` is set.
+fn tokens(sentence: &str, values: bool) -> Vec<String> {
     let mut prose = String::with_capacity(sentence.len());
     let mut rest = sentence;
     while let Some(c) = rest.chars().next() {
@@ -195,7 +202,17 @@ pub fn words(sentence: &str) -> Vec<String> {
         match skipped {
             Some(n) => {
                 prose.push(' ');
+                if values && rest.starts_with("{{#value ") {
+                    prose.push_str(VALUE);
+                    prose.push(' ');
+                }
                 rest = &rest[n..];
+            }
+            None if values && matches!(c, '.' | ';' | ':') => {
+                prose.push(' ');
+                prose.push_str(BREAK);
+                prose.push(' ');
+                rest = &rest[c.len_utf8()..];
             }
             None => {
                 prose.push(c);
@@ -204,7 +221,7 @@ pub fn words(sentence: &str) -> Vec<String> {
         }
     }
     prose
-        .split(|c: char| !(c.is_alphanumeric() || c == '\'' || c == '’'))
+        .split(|c: char| !(c.is_alphanumeric() || c == '\'' || c == '’' || c == '\u{b7}'))
         .filter(|w| !w.is_empty())
         .map(|w| w.replace('’', "'").to_lowercase())
         .collect()
@@ -225,14 +242,56 @@ fn find_phrase(words: &[String], phrase: &[&str]) -> Option<usize> {
     })
 }
 
-/// The first quantifier of `words`, if any.
-fn quantifier(words: &[String]) -> Option<String> {
-    words.iter().enumerate().find_map(|(i, w)| {
-        if !QUANTIFIERS.contains(&w.as_str()) {
+/// Words that may stand between "of" and the total of a count ("3 of the 10", "3 of its 10").
+const COUNT_ARTICLES: &[&str] = &["the", "its", "their"];
+
+/// The most words between a count's total and a quantifier that describes what it counts
+/// ("3 of 10 seeds never …", "3 of the 10, the greedy policy never …").
+const COUNTED_REACH: usize = 4;
+
+/// Whether the quantifier at `i` of `tokens` (words with [`VALUE`] tokens) describes the members
+/// a count of value tags counts, "k of [the] n seeds never reach …": the count is a value
+/// computed from those members, so the quantifier is its definition, not a statement about the
+/// whole group that the claim's check must decide.
+fn counted(tokens: &[String], i: usize) -> bool {
+    let is = |j: usize, w: &str| tokens.get(j).is_some_and(|t| t == w);
+    (i.saturating_sub(COUNTED_REACH + 1)..i).any(|n| {
+        let between = &tokens[n + 1..i];
+        let of = if n >= 1 && is(n - 1, "of") {
+            Some(n - 1)
+        } else if n >= 2 && is(n - 2, "of") && COUNT_ARTICLES.contains(&tokens[n - 1].as_str()) {
+            Some(n - 2)
+        } else {
+            None
+        };
+        is(n, VALUE)
+            && of.is_some_and(|of| of >= 1 && is(of - 1, VALUE))
+            && !between
+                .iter()
+                .any(|t| t == VALUE || t == BREAK || QUANTIFIERS.contains(&t.as_str()))
+    })
+}
+
+/// The first quantifier of `tokens` (words with [`VALUE`] tokens) that does not describe what a
+/// count counts ([`counted`]), if any.
+fn quantifier(tokens: &[String]) -> Option<String> {
+    let words: Vec<&str> = tokens
+        .iter()
+        .map(String::as_str)
+        .filter(|t| *t != VALUE && *t != BREAK)
+        .collect();
+    let mut at = 0usize;
+    tokens.iter().enumerate().find_map(|(k, w)| {
+        if w == VALUE || w == BREAK {
             return None;
         }
-        let before = i.checked_sub(1).map(|j| words[j].as_str());
-        let after = words.get(i + 1).map(String::as_str);
+        let i = at;
+        at += 1;
+        if !QUANTIFIERS.contains(&w.as_str()) || counted(tokens, k) {
+            return None;
+        }
+        let before = i.checked_sub(1).map(|j| words[j]);
+        let after = words.get(i + 1).copied();
         match w.as_str() {
             "all" if before.is_some_and(|b| ALL_IDIOMS_AFTER.contains(&b)) => None,
             "no" if after.is_none_or(|a| NOT_QUANTIFYING_AFTER_NO.contains(&a)) => None,
@@ -273,7 +332,7 @@ pub fn lint(sentence: &str, claim: &Claim) -> Result<(), Refusal> {
     let found = [
         (first_phrase(&words, EQUIVALENCES), Needs::Equivalence),
         (first_phrase(&words, TRENDS), Needs::Trend),
-        (quantifier(&words), Needs::Quantifier),
+        (quantifier(&tokens(sentence, true)), Needs::Quantifier),
     ];
     for (word, needs) in found {
         if let Some(word) = word
@@ -361,6 +420,43 @@ mod tests {
             lint("No run diverges", &compare()).unwrap_err().word,
             "no run"
         );
+    }
+
+    #[test]
+    fn a_quantifier_that_says_what_a_count_counts_needs_no_count_of_all() {
+        // "k of n seeds never reach …": "never" defines the seeds the value k counts.
+        for s in [
+            "{{#value s a}} of its {{#value s a:n}} seeds never reach a 500-step episode",
+            "in most seeds, {{#value s k}} of the {{#value s k:n}}, the greedy policy never \
+             reaches the flag",
+            "{{#value s k}} of {{#value s n}} runs have no fall",
+        ] {
+            assert!(
+                lint(s, &compare()).is_ok(),
+                "{s}: {:?}",
+                lint(s, &compare())
+            );
+        }
+        // Not a count of value tags, the quantifier before it or too far from it: still refused.
+        for (s, word) in [
+            ("{{#value s k}} seeds never reach it", "never"),
+            ("3 of 10 seeds never reach it", "never"),
+            (
+                "every one of {{#value s k}} of {{#value s n}} seeds",
+                "every",
+            ),
+            (
+                "{{#value s k}} of {{#value s n}} seeds reach it in training but the policy \
+                 never does",
+                "never",
+            ),
+            (
+                "{{#value s k}} of {{#value s n}} seeds do; all others",
+                "all",
+            ),
+        ] {
+            assert_eq!(lint(s, &compare()).unwrap_err().word, word, "{s}");
+        }
     }
 
     #[test]
