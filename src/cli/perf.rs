@@ -370,7 +370,8 @@ pub fn measurements(results: &Path, peers: &Path) -> Result<Measurements> {
 /// Re-derives the performance page's values and claims (`<results>/perf/values.json`,
 /// `claims.json`) and redraws its history charts (`<results>/perf/history_*.svg`) from the
 /// committed measurements, each file written whole and only when it changed, in the directory
-/// `lock` holds. Returns the files written and the measurements the page lacks.
+/// `lock` holds, removing a history chart the history no longer draws. Returns the files
+/// written or removed and the measurements the page lacks.
 pub fn write_derived(
     results: &Path,
     peers: &Path,
@@ -390,10 +391,20 @@ pub fn write_derived(
             serde_json::to_string_pretty(&d.claims)? + "\n",
         ));
     }
-    for (name, svg) in rlbook::pages::perf::trend::charts(&m.history)? {
+    let charts = rlbook::pages::perf::trend::charts(&m.history)?;
+    let mut written = Vec::new();
+    // A chart the history no longer draws (one sitting on the newest CPU) would be a stale
+    // figure beside a page that does not show it; these files are rlbook's own.
+    for name in rlbook::pages::perf::trend::chart_files() {
+        let path = dir.join(name);
+        if charts.iter().all(|(f, _)| *f != name) && path.is_file() {
+            std::fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
+            written.push(path);
+        }
+    }
+    for (name, svg) in charts {
         files.push((dir.join(name), svg));
     }
-    let mut written = Vec::new();
     for (path, text) in files {
         if rlbook::fsx::read_regular(&path).is_ok_and(|old| old == text) {
             continue;
@@ -435,10 +446,15 @@ mod tests {
             "perf/instructions.json",
             "perf/values.json",
             "perf/claims.json",
-            "perf/history_envs.svg",
-            "perf/history_learners.svg",
         ] {
             std::fs::copy(root.join("results").join(f), results.join(f)).unwrap();
+        }
+        // The charts the committed history draws (none from a single sitting).
+        for name in rlbook::pages::perf::trend::chart_files() {
+            let from = root.join("results/perf").join(name);
+            if from.is_file() {
+                std::fs::copy(from, results.join("perf").join(name)).unwrap();
+            }
         }
         let peers = root.join("tools/peers/results");
         let lock = lock(&results).unwrap();

@@ -16,6 +16,24 @@ type Fmt<T> = std::result::Result<T, std::fmt::Error>;
 /// Records shown in the table (the newest ones); the charts show all.
 const TABLE_RECORDS: usize = 8;
 
+/// The fewest sittings on one CPU a chart is drawn from: a single sitting is one point, which
+/// says nothing about a trend, so it is shown as a table instead.
+const MIN_SITTINGS: usize = 2;
+
+/// The records the charts set against each other, those from the newest record's CPU with its
+/// calibration, as (record number from 1, record).
+fn sittings(history: &[Record]) -> Vec<(usize, &Record)> {
+    let Some(newest) = history.last() else {
+        return Vec::new();
+    };
+    history
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.comparable(newest))
+        .map(|(i, r)| (i + 1, r))
+        .collect()
+}
+
 /// A chart of the section: its file under `results/perf/`, its title, which ids it shows.
 type Chart = (&'static str, &'static str, fn(&str) -> bool);
 
@@ -46,13 +64,23 @@ fn series(history: &[Record], member: fn(&str) -> bool) -> Vec<Series> {
         .collect()
 }
 
-/// The charts of the history, as (file name under `results/perf/`, SVG); a chart without
-/// points is left out.
+/// Every file [`charts`] can draw, under `results/perf/`: those it does not draw for a history
+/// are not part of the page (`rlbook claims perf` removes them).
+pub fn chart_files() -> impl Iterator<Item = &'static str> {
+    CHARTS.iter().map(|(file, _, _)| *file)
+}
+
+/// The charts of the history, as (file name under `results/perf/`, SVG), each with a marker at
+/// every point; a chart without points, or from fewer than [`MIN_SITTINGS`] sittings on the
+/// newest record's CPU, is left out.
 pub fn charts(history: &[Record]) -> crate::Result<Vec<(&'static str, String)>> {
     let mut out = Vec::new();
+    if sittings(history).len() < MIN_SITTINGS {
+        return Ok(out);
+    }
     for (file, title, member) in CHARTS {
         let series = series(history, member);
-        if history.is_empty() || series.is_empty() {
+        if series.is_empty() {
             continue;
         }
         let svg = line_chart_counted(
@@ -138,16 +166,7 @@ pub fn section(
             }
             md += "\n";
         }
-        for (file, title, member) in CHARTS {
-            if series(history, member).is_empty() {
-                continue;
-            }
-            // A numbered figure with its data and code (the book's `{{#figure}}` tag).
-            writeln!(
-                md,
-                "\n{{{{#figure perf {file} data=results/perf/history.jsonl code=src/pages/perf/trend.rs}}}}\nTracked {title} over the records, each benchmark's fastest sample over the calibration loop relative to its first record: a line that climbs is a benchmark that got slower.\n{{{{#endfigure}}}}"
-            )?;
-        }
+        md += &over_time(history)?;
     }
     writeln!(
         md,
@@ -181,6 +200,59 @@ pub fn section(
     }
     md += "cargo run --release -- perf\n```\n";
     md += "\n**Adding a benchmark to the tracked set:** add its criterion id and bench target to `HEADLINE` in `src/pages/perf/history.rs` (the commands above and the table follow), and a workload of the same path to `WORKLOADS` in `src/cli/instructions/workloads.rs` (with its description in `src/pages/perf/data.rs`), then `cargo run -- instructions --update`. Every benchmark of a sitting is recorded whether tracked or not, so a newly tracked one has its history from the records that measured it.\n";
+    Ok(md)
+}
+
+/// The charts' part of the section: the figures when the newest record's CPU has at least
+/// [`MIN_SITTINGS`] sittings, else a table of its one sitting and why it has no chart.
+fn over_time(history: &[Record]) -> Fmt<String> {
+    let mut md = String::new();
+    let sittings = sittings(history);
+    let Some(&(n, newest)) = sittings.last() else {
+        return Ok(md);
+    };
+    let cpu = &newest.machine.cpu;
+    if sittings.len() < MIN_SITTINGS {
+        writeln!(
+            md,
+            "\nOne sitting is not a history: {cpu}, the newest record's CPU, has only record {n}, so there is no line to draw yet, only the values a chart would start from. A second `rlbook perf` on this CPU adds the charts.\n"
+        )?;
+        md += "| record | date | commit | CPU | calibration fastest sample |\n|---|---|---|---|---|\n";
+        writeln!(
+            md,
+            "| {n} | {} | `{}` | {cpu} | {} |",
+            newest.date,
+            newest.short_commit(),
+            fmt_time(newest.calibration.estimate.typical_ns() * 1e-9)
+        )?;
+        md += "\n| benchmark | fastest sample | over the calibration's |\n|---|---|---|\n";
+        for t in HEADLINE {
+            let (Some(b), Some(x)) = (newest.benches.get(t.id), newest.normalised(t.id)) else {
+                continue;
+            };
+            writeln!(
+                md,
+                "| `{}` ({}) | {} | {x:.2} |",
+                t.id,
+                t.what,
+                fmt_time(b.typical_ns() * 1e-9)
+            )?;
+        }
+        return Ok(md);
+    }
+    let numbers: Vec<String> = sittings.iter().map(|(i, _)| i.to_string()).collect();
+    for (file, title, member) in CHARTS {
+        if series(history, member).is_empty() {
+            continue;
+        }
+        // A numbered figure with its data and code (the book's `{{#figure}}` tag).
+        writeln!(
+            md,
+            "\n{{{{#figure perf {file} data=results/perf/history.jsonl code=src/pages/perf/trend.rs}}}}\nTracked {title} at the {} sittings recorded on {cpu} (records {}), a marker at each: every benchmark's fastest sample over the calibration loop, relative to its first of these records (1.00; above it is slower, below it is faster).\n{{{{#endfigure}}}}",
+            sittings.len(),
+            numbers.join(", ")
+        )?;
+    }
     Ok(md)
 }
 
@@ -248,6 +320,54 @@ mod tests {
         assert!(charts(&[]).unwrap().is_empty());
     }
 
+    /// One sitting on the newest CPU is a point, not a history: the page shows that sitting's
+    /// figures as a table and draws no chart; from two sittings on, the charts are drawn with a
+    /// marker at every point and a caption that claims no direction.
+    #[test]
+    fn one_sitting_is_a_table_and_two_are_a_chart_with_markers() {
+        let id = "env_step/CartPole-v1";
+        let other_cpu = |mut r: Record| {
+            r.machine.cpu = "other cpu".into();
+            r
+        };
+        // Two sittings on another CPU, then the newest CPU's only one.
+        let one = [
+            other_cpu(record("a", 10, 100.0, &[(id, 1000.0)])),
+            other_cpu(record("b", 20, 100.0, &[(id, 1100.0)])),
+            record("c0ffee1234567", 30, 50.0, &[(id, 400.0)]),
+        ];
+        assert!(charts(&one).unwrap().is_empty());
+        let md = section(&one, None, 0.25, 0.02).unwrap();
+        assert!(!md.contains("{{#figure"), "{md}");
+        assert!(md.contains("One sitting is not a history"), "{md}");
+        // The sitting's date, commit and the ratio a chart would plot (400 / 50).
+        assert!(
+            md.contains("| 3 | 2026-01-01 | `c0ffee1234` | test cpu |"),
+            "{md}"
+        );
+        assert!(md.contains("| 8.00 |"), "{md}");
+
+        let two = [
+            record("a", 10, 100.0, &[(id, 1000.0)]),
+            record(
+                "b",
+                20,
+                100.0,
+                &[(id, 1200.0), ("pg/a2c_episode_update", 3.0)],
+            ),
+        ];
+        let files = charts(&two).unwrap();
+        assert_eq!(files.len(), 2);
+        // CartPole has two points; the learner series has only the second record's one.
+        assert!(files[0].1.matches("<circle").count() >= 2, "{}", files[0].1);
+        assert!(files[1].1.matches("<circle").count() >= 1, "{}", files[1].1);
+        let md = section(&two, None, 0.25, 0.02).unwrap();
+        assert_eq!(md.matches("{{#figure perf history_").count(), 2, "{md}");
+        assert!(!md.contains("One sitting is not a history"), "{md}");
+        assert!(!md.contains("climbs"), "{md}");
+        assert!(md.contains("the 2 sittings recorded on test cpu"), "{md}");
+    }
+
     /// The committed charts are what the committed history gives: a record added without
     /// `rlbook perf` (or `rlbook claims`) fails here.
     #[test]
@@ -255,13 +375,13 @@ mod tests {
         let results = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
         let history = super::super::history::load(&results.join(HISTORY_FILE)).unwrap();
         let files = charts(&history).unwrap();
-        assert_eq!(files.len(), CHARTS.len());
-        for (name, svg) in files {
+        for name in chart_files() {
             let path = results.join("perf").join(name);
-            let committed = std::fs::read_to_string(&path).unwrap_or_default();
+            let committed = std::fs::read_to_string(&path).ok();
+            let drawn = files.iter().find(|(f, _)| *f == name).map(|(_, svg)| svg);
             assert!(
-                committed == svg,
-                "{} is stale: run `cargo run --release -- claims perf`",
+                committed.as_ref() == drawn,
+                "{} is stale: run `cargo run -- claims perf`",
                 path.display()
             );
         }
