@@ -38,14 +38,10 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_05_dynamic_programming::METHODS,
         cheap: true,
     },
-    Reproduction {
-        id: "13.6.1",
-        title: "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum",
-        run: s13_06_1_blackjack_mc::run,
-        derive: s13_06_1_blackjack_mc::derive,
-        methods: s13_06_1_blackjack_mc::METHODS,
-        cheap: false,
-    },
+    Reproduction::experiment::<s13_06_1_blackjack_mc::BlackjackMc>(
+        s13_06_1_blackjack_mc::METHODS,
+        false,
+    ),
     Reproduction {
         id: "13.6.2",
         title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",

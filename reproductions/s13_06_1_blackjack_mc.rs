@@ -6,23 +6,28 @@
 //! programming over Blackjack's model (infinite deck, `sab=True`), each learned policy's
 //! expected return evaluated exactly, and its agreement with the optimum state by state.
 
-use super::common::{SeedStat, bands_series, ci_json, interval_cells, line_series, markdown_table};
-use super::{Ctx, Scale};
+use super::Scale;
+use super::common::{bands_series, exact as exact_value, interval_cells, line_series};
+use super::common::{seed_count, seed_mean};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
 use crate::pages::{methods, threshold};
+use crate::report::claims::{Check, Claims, Rel};
 use crate::report::plot::{self, HeatPanel};
+use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
-use crate::results::{CsvTable, Derived, Section};
+use crate::results::Derived;
+use crate::section::{Data, Experiment, Reduction, Seeded, rows};
 use crate::tabular::control::epsilon_soft_probs;
 use crate::tabular::mc::{Indexing, McControl};
-use crate::{Error, Result, rng, seeds, stats};
-use serde_json::json;
+use crate::{Error, Result, rng, stats};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The chapter's settings for 13.6.1, plus the multi-seed setting.
 ///
 /// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Config {
     /// Episodes per run (100,000).
     pub episodes: usize,
@@ -32,55 +37,59 @@ pub struct Config {
     pub gamma: f64,
     /// The learning curve records the mean return of the last this many episodes, every this
     /// many episodes (100).
-    #[serde(skip)]
+    #[serde(skip, default = "chapter_every")]
     pub every: usize,
     /// Runs for the statistics.
     pub seeds: usize,
 }
 
+/// The chapter's curve interval, which the summary's `config` does not record.
+fn chapter_every() -> usize {
+    CONFIG.every
+}
+
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "MC control (faithful)",
-        kind: ["model-free", "none", "on-policy"],
-        metric: "expected return of the learned policy",
-        value: "faithful.expected_return",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.optimal_return",
-            label: "optimal policy",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y: "faithful_mean",
-            what: "100-episode mean return",
-            skip: 1,
-            level: -0.15,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "MC control (corrected)",
-        kind: ["model-free", "none", "on-policy"],
-        metric: "expected return of the learned policy",
-        value: "corrected.expected_return",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.optimal_return",
-            label: "optimal policy",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y: "corrected_mean",
-            what: "100-episode mean return",
-            skip: 1,
-            level: -0.15,
-            above: true,
-        },
-    },
+    method_row(
+        "MC control (faithful)",
+        "faithful.expected_return",
+        "faithful_mean",
+    ),
+    method_row(
+        "MC control (corrected)",
+        "corrected.expected_return",
+        "corrected_mean",
+    ),
 ];
+
+/// A variant's row of the method table: the learned policy's exact expected return against the
+/// optimum, and the episodes its mean curve takes to reach −0.15.
+const fn method_row(
+    method: &'static str,
+    value: &'static str,
+    y: &'static str,
+) -> methods::MethodRow {
+    methods::MethodRow {
+        method,
+        kind: ["model-free", "none", "on-policy"],
+        metric: "expected return of the learned policy",
+        value,
+        over: methods::Over::Seeds,
+        reference: methods::Reference::Value {
+            name: "exact.optimal_return",
+            label: "optimal policy",
+        },
+        threshold: threshold::Spec::MeanCurve {
+            file: "curves",
+            filter: None,
+            y,
+            what: "100-episode mean return",
+            skip: 1,
+            level: -0.15,
+            above: true,
+        },
+    }
+}
 
 /// The chapter's loop; 100 runs of each variant.
 pub const CONFIG: Config = Config {
@@ -98,6 +107,25 @@ pub const SMOKE: Config = Config {
     ..CONFIG
 };
 
+/// The two loops, written in the `variant` column by their snake-case names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    /// The chapter's `player_sum - 12` rows, aliasing the sums below 12.
+    Faithful,
+    /// A row for every sum.
+    Corrected,
+}
+
+impl Variant {
+    /// The table indexing the variant trains with.
+    pub fn indexing(self) -> Indexing {
+        match self {
+            Variant::Faithful => Indexing::Faithful,
+            Variant::Corrected => Indexing::Corrected,
+        }
+    }
+}
 /// One training run.
 #[derive(Debug, Clone)]
 pub struct McRun {
@@ -309,246 +337,288 @@ fn action_cell(a: usize) -> (f64, String) {
     )
 }
 
-/// What one indexing keeps of its runs as they arrive: the per-seed numbers of the summary,
-/// the learning curves folded into their bands, and seed 0's run.
-struct Kept {
-    rets: Vec<f64>,
-    agrees: Vec<f64>,
-    low: Vec<f64>,
-    last: Vec<f64>,
-    bands: stats::CurveBands,
-    seed0: Option<McRun>,
+/// One run's numbers: a row of `per_seed.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// The learned greedy policy's exact expected return from the initial deal.
+    pub expected_return_exact: f64,
+    /// Decision states (of 200) where it acts as the optimum does.
+    pub agreement_of_200: usize,
+    /// Updates of sums below 12 (under the faithful indexing, written into other sums' rows).
+    pub low_sum_updates: usize,
+    /// The learning curve's last point.
+    pub last_curve_point: f64,
 }
 
-impl Kept {
-    fn new() -> Result<Kept> {
-        Ok(Kept {
-            rets: Vec::new(),
-            agrees: Vec::new(),
-            low: Vec::new(),
-            last: Vec::new(),
-            bands: stats::CurveBands::new()?,
-            seed0: None,
+/// The exact optimum of Blackjack's model: the summary's `exact`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exact {
+    /// Decision states whose two actions are worth the same.
+    pub decision_states_with_tied_actions: usize,
+    /// The optimal policy's exact return from the deal, played ε-greedily.
+    pub epsilon_greedy_optimal_return: f64,
+    /// The optimal action (1 hit) without a usable ace: rows sums 12..=21, columns cards 1..=10.
+    pub optimal_policy_no_ace: Vec<Vec<usize>>,
+    /// The same with a usable ace.
+    pub optimal_policy_usable_ace: Vec<Vec<usize>>,
+    /// V* from the initial deal.
+    pub optimal_return_from_deal: f64,
+}
+
+impl Exact {
+    /// The optimal action of a decision state (sum 12..=21, card 1..=10).
+    fn action(&self, ace: bool, sum: u8, dealer: u8) -> Result<usize> {
+        let table = if ace {
+            &self.optimal_policy_usable_ace
+        } else {
+            &self.optimal_policy_no_ace
+        };
+        usize::from(sum)
+            .checked_sub(12)
+            .and_then(|r| table.get(r))
+            .and_then(|row| row.get(usize::from(dealer).wrapping_sub(1)))
+            .copied()
+            .ok_or_else(|| Error::format("summary of 13.6.1: exact", "not a 10 × 10 table"))
+    }
+}
+
+/// The curve points the online tail averages (10 points of 100 episodes: the last 1000).
+const TAIL_POINTS: usize = 10;
+
+/// The summary's key for [`Online`].
+const ONLINE: &str = "online_return_last_1000_episodes";
+
+/// Each seed's online return over its last 1000 episodes (the mean of the curve's last ten
+/// points), by variant: not a column of `per_seed.csv`, so the reduction writes it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Online {
+    /// The faithful loop's seeds.
+    pub faithful: Vec<f64>,
+    /// The corrected loop's seeds.
+    pub corrected: Vec<f64>,
+}
+
+/// One row of `policy.csv`: a policy's action (1 hit, 0 stick) in a state the player acts in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PolicyRow {
+    variant: String,
+    usable_ace: usize,
+    player_sum: usize,
+    dealer_showing: usize,
+    action: usize,
+}
+
+/// 13.6.1 as an experiment of the section contract.
+pub struct BlackjackMc;
+
+impl Experiment for BlackjackMc {
+    const ID: &'static str = "13.6.1";
+    const TITLE: &'static str =
+        "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum";
+    type Config = Config;
+    type Variant = Variant;
+    type Record = Record;
+    /// The whole run: the reduction folds every seed's curve and keeps seed 0's run.
+    type Curves = McRun;
+    type Exact = Exact;
+    type Reduction = Fold;
+
+    fn config(scale: Scale) -> Config {
+        match scale {
+            Scale::Full => CONFIG,
+            Scale::Smoke => SMOKE,
+        }
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn variants(_: &Config) -> Vec<Variant> {
+        vec![Variant::Faithful, Variant::Corrected]
+    }
+    fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, McRun)> {
+        let run = train(cfg, variant.indexing(), seed)?;
+        let r = reference()?;
+        let pol = model_policy(&run.mc);
+        let v = exact::evaluate_deterministic(&r.model.mdp, &pol, 1.0)?;
+        let record = Record {
+            expected_return_exact: start_value(&v),
+            agreement_of_200: agreement(&pol, &r),
+            low_sum_updates: run.mc.low_sum_updates as usize,
+            last_curve_point: *run.curve.last().unwrap_or(&0.0),
+        };
+        Ok((record, run))
+    }
+    fn exact(cfg: &Config) -> Result<Exact> {
+        let r = reference()?;
+        let eps = exact::evaluate_stochastic(
+            &r.model.mdp,
+            &epsilon_soft_probs(&r.policy, 2, cfg.epsilon),
+            1.0,
+        )?;
+        let table = |ace: bool| -> Vec<Vec<usize>> {
+            (12..=21u8)
+                .map(|s| {
+                    (1..=10u8)
+                        .map(|d| {
+                            let o = BlackjackObs {
+                                player_sum: s,
+                                dealer_showing: d,
+                                usable_ace: ace,
+                            };
+                            r.policy[BlackjackModel::index(o, false).unwrap_or(0)]
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        Ok(Exact {
+            decision_states_with_tied_actions: decision_states()
+                .iter()
+                .filter(|&&(_, i)| r.gap[i] < 1e-12)
+                .count(),
+            epsilon_greedy_optimal_return: start_value(&eps),
+            optimal_policy_no_ace: table(false),
+            optimal_policy_usable_ace: table(true),
+            optimal_return_from_deal: r.optimal_return,
+        })
+    }
+    fn reduction(_: &Config) -> Fold {
+        Fold::default()
+    }
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        let r = reference()?;
+        let policies = Policies::load(d)?;
+        let mut values = setting_values(d)?;
+        let facts = Facts::of(d, &r, &policies)?;
+        values.extend(facts.values(d)?);
+        let claims = facts.claims(d, &r, &values)?;
+        Ok(Derived {
+            values,
+            claims,
+            figures: Vec::new(),
         })
     }
 }
 
-/// Runs 13.6.1.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = match ctx.scale {
-        Scale::Full => CONFIG,
-        Scale::Smoke => SMOKE,
-    };
-    cfg.seeds = ctx.seed_count(cfg.seeds)?;
-    let mut report = Report::new("13.6.1", "Monte-Carlo control on Blackjack-v1");
-    let r = reference()?;
-    let eps_opt = exact::evaluate_stochastic(
-        &r.model.mdp,
-        &epsilon_soft_probs(&r.policy, 2, cfg.epsilon),
-        1.0,
-    )?;
-    let eps_optimal_return = start_value(&eps_opt);
+/// What one variant keeps of its runs: the curves folded into their bands, each seed's online
+/// tail, and seed 0's run, whose policy and curve are drawn.
+struct Kept {
+    variant: Variant,
+    bands: stats::CurveBands,
+    tails: Vec<f64>,
+    first: Option<McRun>,
+}
 
-    let variants = [
-        (Indexing::Faithful, "faithful"),
-        (Indexing::Corrected, "corrected"),
-    ];
+/// The fold of 13.6.1's runs into its curves, seed 0's policies and values, and the figures.
+#[derive(Default)]
+pub struct Fold {
+    by_variant: Vec<Kept>,
+}
 
-    let mut policy_csv = Table::new(
-        "policy",
-        &[
-            "variant",
-            "usable_ace",
-            "player_sum",
-            "dealer_showing",
-            "action",
-        ],
-    );
-    let write_policy = |t: &mut Table, name: &str, act: &dyn Fn(BlackjackObs, usize) -> usize| {
-        for o in acting_states() {
-            if let Some(i) = BlackjackModel::index(o, false) {
-                t.push(vec![
-                    name.into(),
-                    usize::from(o.usable_ace).into(),
-                    usize::from(o.player_sum).into(),
-                    usize::from(o.dealer_showing).into(),
-                    act(o, i).into(),
-                ]);
+impl Reduction<BlackjackMc> for Fold {
+    fn add(&mut self, run: &Seeded<BlackjackMc>, r: McRun) -> Result<()> {
+        if self
+            .by_variant
+            .last()
+            .is_none_or(|k| k.variant != run.variant)
+        {
+            self.by_variant.push(Kept {
+                variant: run.variant,
+                bands: stats::CurveBands::new()?,
+                tails: Vec::new(),
+                first: None,
+            });
+        }
+        let k = self.by_variant.last_mut().expect("pushed above");
+        k.tails.push(stats::mean(
+            &r.curve[r.curve.len().saturating_sub(TAIL_POINTS)..],
+        ));
+        k.bands.push(&r.curve)?;
+        k.first.get_or_insert(r);
+        Ok(())
+    }
+
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let r = reference()?;
+        let (mut seed0, mut bands, mut tails) = (Vec::new(), Vec::new(), Vec::new());
+        for k in self.by_variant {
+            seed0.push(k.first.ok_or_else(|| Error::InvalidConfig {
+                field: "seeds",
+                reason: "at least one seed is needed".into(),
+            })?);
+            bands.push(k.bands.finish()?);
+            tails.push(k.tails);
+        }
+        let ([fa, co], [fa_b, co_b], [fa_t, co_t]) = (&seed0[..], &bands[..], &tails[..]) else {
+            return Err(Error::format("13.6.1", "a variant has no runs"));
+        };
+        let mut policy = Table::new(
+            "policy",
+            &[
+                "variant",
+                "usable_ace",
+                "player_sum",
+                "dealer_showing",
+                "action",
+            ],
+        );
+        let (pf, pc) = (model_policy(&fa.mc), model_policy(&co.mc));
+        for (name, pol) in [
+            ("faithful", &pf),
+            ("corrected", &pc),
+            ("optimal", &r.policy),
+        ] {
+            for o in acting_states() {
+                if let Some(i) = BlackjackModel::index(o, false) {
+                    let (_, cells) = rows::to_row(&PolicyRow {
+                        variant: name.into(),
+                        usable_ace: usize::from(o.usable_ace),
+                        player_sum: usize::from(o.player_sum),
+                        dealer_showing: usize::from(o.dealer_showing),
+                        action: pol[i],
+                    })?;
+                    policy.push(cells);
+                }
             }
         }
-    };
-    let mut per_seed = Table::new(
-        "per_seed",
-        &[
-            "variant",
-            "seed",
-            "expected_return_exact",
-            "agreement_of_200",
-            "low_sum_updates",
-            "last_curve_point",
-        ],
-    );
-    // Each run is reduced to its per-seed numbers and folded into the curve's bands as it
-    // arrives; only seed 0's run is kept whole (its policy and curve are drawn).
-    let mut kept: Vec<Kept> = variants
-        .iter()
-        .map(|_| Kept::new())
-        .collect::<Result<_>>()?;
-    seeds::Grid::new("13.6.1", ctx.seed, &variants, cfg.seeds).run(
-        |&(ix, _), r| train(&cfg, ix, r.seed),
-        |&(_, name), at, run| {
-            let k = &mut kept[at.variant];
-            let pol = model_policy(&run.mc);
-            let v = exact::evaluate_deterministic(&r.model.mdp, &pol, 1.0)?;
-            let ret = start_value(&v);
-            let ag = agreement(&pol, &r);
-            let tail = stats::mean(&run.curve[run.curve.len().saturating_sub(10)..]);
-            per_seed.push(vec![
-                name.into(),
-                (at.seed as usize).into(),
-                ret.into(),
-                ag.into(),
-                (run.mc.low_sum_updates as usize).into(),
-                (*run.curve.last().unwrap_or(&0.0)).into(),
-            ]);
-            k.rets.push(ret);
-            k.agrees.push(ag as f64);
-            k.low.push(run.mc.low_sum_updates as f64);
-            k.last.push(tail);
-            k.bands.push(&run.curve)?;
-            if k.seed0.is_none() {
-                k.seed0 = Some(run);
-            }
-            Ok(())
-        },
-    )?;
-    let mut vjson = serde_json::Map::new();
-    let mut md_rows = Vec::new();
-    let mut seed0_policies = Vec::new();
-    let mut bands = Vec::new();
-    let mut seed0_runs: Vec<McRun> = Vec::new();
-    for (vi, (&(_, name), k)) in variants.iter().zip(kept).enumerate() {
-        let Kept {
-            rets,
-            agrees,
-            low,
-            last,
-            bands: b,
-            seed0,
-        } = k;
-        bands.push(b.finish()?);
-        let s0 = seed0.ok_or_else(|| Error::InvalidConfig {
-            field: "seeds",
-            reason: "at least one seed is needed".into(),
-        })?;
-        let pol0 = model_policy(&s0.mc);
-        write_policy(&mut policy_csv, name, &|_, i| pol0[i]);
-        let (rets_s, agrees_s, last_s) = (
-            SeedStat::of(&rets),
-            SeedStat::of(&agrees),
-            SeedStat::of(&last),
-        );
-        vjson.insert(
-            name.into(),
-            json!({
-                "seed0": {
-                    "expected_return_exact": rets[0],
-                    "agreement_of_200": agrees[0],
-                    "low_sum_updates": s0.mc.low_sum_updates,
-                    "low_sum_updates_aliased": if vi == 0 { s0.mc.low_sum_updates } else { 0 },
-                    "policy_no_ace": (12..=21u8).map(|s| (1..=10u8).map(|d| s0.mc.greedy(BlackjackObs{player_sum: s, dealer_showing: d, usable_ace: false})).collect::<Vec<_>>()).collect::<Vec<_>>(),
-                },
-                "over_seeds": {
-                    "expected_return_exact": rets_s.json(),
-                    "agreement_of_200": agrees_s.json(),
-                    "low_sum_updates": ci_json(&low),
-                    "online_return_last_1000_episodes": last_s.json(),
-                },
-            }),
-        );
-        md_rows.push(vec![
-            format!("`{name}`"),
-            format!("{:.4}", rets[0]),
-            rets_s.md(4),
-            format!("{}", agrees[0]),
-            agrees_s.md(1),
-            if vi == 0 {
-                format!("{}", s0.mc.low_sum_updates)
-            } else {
-                "0".into()
-            },
-            last_s.md(4),
-        ]);
-        seed0_policies.push(pol0);
-        seed0_runs.push(s0);
-    }
-    write_policy(&mut policy_csv, "optimal", &|_, i| r.policy[i]);
-    md_rows.push(vec![
-        "optimal (DP)".into(),
-        format!("{:.4}", r.optimal_return),
-        "exact".into(),
-        "200".into(),
-        "".into(),
-        "".into(),
-        format!("{eps_optimal_return:.4} (exact, ε-greedy)"),
-    ]);
-
-    let mut curves = Table::new(
-        "curves",
-        &[
-            "episode",
-            "faithful_seed0",
-            "faithful_mean",
-            "faithful_low",
-            "faithful_high",
-            "corrected_mean",
-            "corrected_low",
-            "corrected_high",
-        ],
-    );
-    for k in 0..bands[0].len() {
-        let mut row = vec![Cell::from(k * cfg.every), seed0_runs[0].curve[k].into()];
-        row.extend(interval_cells(&bands[0][k]));
-        row.extend(interval_cells(&bands[1][k]));
-        curves.push(row);
-    }
-
-    report.scalar("config", cfg);
-    report.scalar(
-        "chapter_claim",
-        "near-optimal policy (hit below ~17, stick above)",
-    );
-    report.scalar("variants", vjson);
-    report.scalar(
-        "exact",
-        json!({
-            "optimal_return_from_deal": r.optimal_return,
-            "epsilon_greedy_optimal_return": eps_optimal_return,
-            "optimal_policy_no_ace": (12..=21u8).map(|s| (1..=10u8).map(|d| r.policy[BlackjackModel::index(BlackjackObs{player_sum: s, dealer_showing: d, usable_ace: false}, false).unwrap_or(0)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            "optimal_policy_usable_ace": (12..=21u8).map(|s| (1..=10u8).map(|d| r.policy[BlackjackModel::index(BlackjackObs{player_sum: s, dealer_showing: d, usable_ace: true}, false).unwrap_or(0)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            "decision_states_with_tied_actions": decision_states().iter().filter(|&&(_, i)| r.gap[i] < 1e-12).count(),
-        }),
-    );
-    report.table(policy_csv);
-    report.table(per_seed);
-    report.table(curves);
-    report.table(seed0_values(&seed0_runs[1], &r));
-    report.text(
-        "results.md",
-        markdown_table(
+        report.table(policy);
+        let mut curves = Table::new(
+            "curves",
             &[
-                "policy",
-                "exact expected return, seed 0",
-                "over seeds [95% CI]",
-                "agrees with the optimum (of 200 states), seed 0",
-                "over seeds",
-                "updates aliased into other rows, seed 0",
-                "online return, last 1000 episodes [95% CI]",
+                "episode",
+                "faithful_seed0",
+                "faithful_mean",
+                "faithful_low",
+                "faithful_high",
+                "corrected_mean",
+                "corrected_low",
+                "corrected_high",
             ],
-            &md_rows,
-        ),
-    );
+        );
+        for k in 0..fa_b.len() {
+            let mut row = vec![Cell::from(k * cfg.every), fa.curve[k].into()];
+            row.extend(interval_cells(&fa_b[k]));
+            row.extend(interval_cells(&co_b[k]));
+            curves.push(row);
+        }
+        report.table(curves);
+        report.table(seed0_values(co, &r));
+        report.scalar(
+            ONLINE,
+            Online {
+                faithful: fa_t.clone(),
+                corrected: co_t.clone(),
+            },
+        );
+        policy_figures(fa, co, &r, report)?;
+        let eps_return = BlackjackMc::exact(cfg)?.epsilon_greedy_optimal_return;
+        learning_curve(cfg, fa, &bands, eps_return, r.optimal_return, report)
+    }
+}
 
+/// The policy and value heat maps, without and with a usable ace.
+fn policy_figures(fa: &McRun, co: &McRun, r: &Reference, report: &mut Report) -> Result<()> {
+    let optimal = |o: BlackjackObs| BlackjackModel::index(o, false);
     for ace in [false, true] {
         let tag = if ace { "usable_ace" } else { "no_ace" };
         let ace_name = if ace { "usable ace" } else { "no usable ace" };
@@ -556,21 +626,21 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             panel(
                 "faithful (seed 0)",
                 ace,
-                |o| action_cell(seed0_runs[0].mc.greedy(o)),
+                |o| action_cell(fa.mc.greedy(o)),
                 0.0,
                 1.0,
             ),
             panel(
                 "corrected (seed 0)",
                 ace,
-                |o| action_cell(seed0_runs[1].mc.greedy(o)),
+                |o| action_cell(co.mc.greedy(o)),
                 0.0,
                 1.0,
             ),
             panel(
                 "optimal (DP)",
                 ace,
-                |o| action_cell(BlackjackModel::index(o, false).map_or(0, |i| r.policy[i])),
+                |o| action_cell(optimal(o).map_or(0, |i| r.policy[i])),
                 0.0,
                 1.0,
             ),
@@ -580,24 +650,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             &format!("Greedy policies with {ace_name}: H hit, S stick; rows player sum, columns dealer card."),
             plot::heatmaps(&format!("Blackjack policy, {ace_name}"), "dealer showing", "player sum", &panels)?,
         );
+        let shown = |v: f64| (v, format!("{v:.2}"));
         let vpanels = vec![
             panel(
                 "corrected, max Q (seed 0)",
                 ace,
-                |o| {
-                    let v = seed0_runs[1].mc.value(o);
-                    (v, format!("{v:.2}"))
-                },
+                |o| shown(co.mc.value(o)),
                 -1.0,
                 1.0,
             ),
             panel(
                 "optimal V* (DP)",
                 ace,
-                |o| {
-                    let v = BlackjackModel::index(o, false).map_or(0.0, |i| r.v[i]);
-                    (v, format!("{v:.2}"))
-                },
+                |o| shown(optimal(o).map_or(0.0, |i| r.v[i])),
                 -1.0,
                 1.0,
             ),
@@ -613,6 +678,19 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             )?,
         );
     }
+    Ok(())
+}
+
+/// Seed 0's faithful curve and both variants' mean curves with their bands, beside the two
+/// exact optima.
+fn learning_curve(
+    cfg: &Config,
+    fa: &McRun,
+    bands: &[Vec<stats::Interval>],
+    eps_return: f64,
+    optimal_return: f64,
+    report: &mut Report,
+) -> Result<()> {
     // The bands past the chapter's placeholder at episode 0 (each step's band depends on that
     // step's values only, so these are the bands of the curves without their first point).
     let skip_first = |b: &[stats::Interval]| b[1.min(b.len())..].to_vec();
@@ -626,55 +704,550 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "episode",
             "average return (last 100 episodes)",
             &[
-                line_series("faithful, seed 0", &seed0_runs[0].curve[1..], x1),
+                line_series("faithful, seed 0", &fa.curve[1..], x1),
                 bands_series("faithful, mean", &skip_first(&bands[0]), x1),
                 bands_series("corrected, mean", &skip_first(&bands[1]), x1),
-                line_series("ε-greedy optimum (exact)", &vec![eps_optimal_return; n_points], x1),
-                line_series("greedy optimum (exact)", &vec![r.optimal_return; n_points], x1),
+                line_series("ε-greedy optimum (exact)", &vec![eps_return; n_points], x1),
+                line_series("greedy optimum (exact)", &vec![optimal_return; n_points], x1),
             ],
             false,
         )?,
     );
-    Ok(report)
+    Ok(())
 }
 
-/// One row of `policy.csv`: the observation and the action (1 hit, 0 stick).
-fn policy_rows(t: &CsvTable, variant: &str) -> Result<Vec<(BlackjackObs, usize)>> {
-    let t = t.filter("variant", variant)?;
-    let (ace, sum, dealer, action) = (
-        t.f64s("usable_ace")?,
-        t.f64s("player_sum")?,
-        t.f64s("dealer_showing")?,
-        t.f64s("action")?,
-    );
-    Ok((0..t.rows.len())
-        .map(|i| {
-            (
-                BlackjackObs {
-                    player_sum: sum[i] as u8,
-                    dealer_showing: dealer[i] as u8,
-                    usable_ace: ace[i] == 1.0,
-                },
-                action[i] as usize,
-            )
+/// A policy by state (usable ace, sum, dealer card): its action, 1 hit, 0 stick.
+type PolicyMap = BTreeMap<(bool, u8, u8), usize>;
+
+/// Seed 0's policies and the optimum as `policy.csv` holds them.
+struct Policies {
+    faithful: PolicyMap,
+    corrected: PolicyMap,
+    optimal: PolicyMap,
+}
+
+impl Policies {
+    fn load(d: &Data<'_, BlackjackMc>) -> Result<Policies> {
+        let t = d.section.table("policy")?;
+        let mut by: BTreeMap<String, PolicyMap> = BTreeMap::new();
+        for row in t.all_rows()? {
+            let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+            let p: PolicyRow = rows::from_row(&t.columns, &cells)?;
+            let key = (
+                p.usable_ace == 1,
+                p.player_sum as u8,
+                p.dealer_showing as u8,
+            );
+            by.entry(p.variant).or_default().insert(key, p.action);
+        }
+        let mut take = |v: &str| {
+            by.remove(v)
+                .ok_or_else(|| Error::format("results/13.6.1/policy.csv", format!("no {v} rows")))
+        };
+        Ok(Policies {
+            faithful: take("faithful")?,
+            corrected: take("corrected")?,
+            optimal: take("optimal")?,
         })
-        .collect())
+    }
 }
 
-/// The optimal action of a decision state from the summary's `optimal_policy_*` tables
-/// (rows player sum 12..=21, columns dealer card 1..=10).
-fn summary_action(s: &Section, ace: bool, sum: u8, dealer: u8) -> Result<usize> {
-    let table = if ace {
-        "exact.optimal_policy_usable_ace"
-    } else {
-        "exact.optimal_policy_no_ace"
+/// How many cents per unit bet the page allows "near-optimal" to lose beyond the optimum.
+const NEAR_OPTIMAL_CENTS: f64 = 2.0;
+
+/// The multiple of the optimum's loss that the page says the faithful loop's loss exceeds.
+const LOSS_MULTIPLE: f64 = 3.0;
+
+/// How closely the committed optimum must match a fresh solve of the model: the solve is
+/// exact dynamic programming on an acyclic game, so only floating-point rounding separates
+/// the two.
+const OPTIMUM_TOLERANCE: f64 = 1e-12;
+
+/// The sum the chapter's first row holds (`player_sum - 12` = 0), read off the row function.
+fn first_row_sum() -> u8 {
+    (4..=21u8)
+        .find(|&s| Indexing::Faithful.row(s) == 0 && s >= 12)
+        .unwrap_or(12)
+}
+
+/// The sum of the table's rows whose row a sum shares under the faithful indexing.
+fn alias_of(sum: u8) -> Option<u8> {
+    (first_row_sum()..=21).find(|&t| Indexing::Faithful.row(t) == Indexing::Faithful.row(sum))
+}
+
+/// The example of an aliased sum the page names.
+const EXAMPLE_SUM: u8 = 8;
+
+/// The settings, the game's rules and the aliasing of the chapter's table.
+fn setting_values(d: &Data<'_, BlackjackMc>) -> Result<Vec<Value>> {
+    let mut values = d.section.config_values();
+    let env = |name: &str, x: f64| Value::number(name, x, "", "Blackjack-v1 (Gymnasium 1.2.3)", 0);
+    let first = first_row_sum();
+    let sum = |name: &str, x: Option<u8>, what: &str| {
+        Value::number(name, x.map_or(f64::NAN, f64::from), "", what, 0)
     };
-    s.json(table)?
-        .get(usize::from(sum - 12))
-        .and_then(|row| row.get(usize::from(dealer - 1)))
-        .and_then(serde_json::Value::as_u64)
-        .map(|a| a as usize)
-        .ok_or_else(|| Error::format(format!("summary of 13.6.1: {table}"), "not a 10 × 10 table"))
+    values.extend([
+        env("env.min_sum", 4.0),
+        env("env.max_sum", 21.0),
+        env("env.dealer_stands_on", 17.0),
+        env("env.natural_payout", 1.0),
+        Value::number(
+            "table.rows",
+            Indexing::Faithful.rows() as f64,
+            "rows",
+            "player rows of the chapter's table",
+            0,
+        ),
+        sum(
+            "table.first_sum",
+            Some(first),
+            "player sum of the chapter's first row (`player_sum - 12` = 0)",
+        ),
+        sum(
+            "quirk.last_low_sum",
+            Some(first - 1),
+            "largest sum below the table's first row",
+        ),
+        sum(
+            "quirk.first_alias",
+            if first > 4 { alias_of(4) } else { None },
+            "the row the smallest sum shares under the faithful indexing",
+        ),
+        sum(
+            "quirk.example_sum",
+            Some(EXAMPLE_SUM),
+            "an example of an aliased sum",
+        ),
+        sum(
+            "quirk.example_alias",
+            alias_of(EXAMPLE_SUM),
+            "the row the example sum shares under the faithful indexing",
+        ),
+        Value::number(
+            "curve.every",
+            d.config.every as f64,
+            "episodes",
+            "the learning curve's window and interval (curves.csv)",
+            0,
+        ),
+        Value::number(
+            "online.window",
+            (TAIL_POINTS * d.config.every) as f64,
+            "episodes",
+            "the episodes the online return of the results table averages",
+            0,
+        ),
+    ]);
+    Ok(values)
+}
+
+/// What the page's claims count, from the records, seed 0's policies and the exact optimum.
+struct Facts {
+    fa_ret: Vec<f64>,
+    co_ret: Vec<f64>,
+    fa_agree: Vec<f64>,
+    co_agree: Vec<f64>,
+    fa_low: Vec<f64>,
+    /// |Q*(s, stick) − Q*(s, hit)| of the decision states seed 0's corrected loop gets wrong.
+    wrong_gaps: Vec<f64>,
+    wrong_ace: usize,
+    all_median: f64,
+    /// The faithful loop's printed (no-ace, 12..=21) entries on seed 0, and how many are optimal.
+    printed: (usize, usize),
+    /// Hard low-sum states where the faithful loop sticks and the optimum hits, of how many.
+    low_sticks: (usize, usize),
+    follows_alias: usize,
+    optimum_hits_low: usize,
+    n_low: usize,
+    example_sticks: usize,
+    basic_ok: usize,
+    rule_where_strong: usize,
+    weak: (usize, usize),
+}
+
+impl Facts {
+    fn of(d: &Data<'_, BlackjackMc>, r: &Reference, p: &Policies) -> Result<Facts> {
+        let e = &d.exact;
+        let first = first_row_sum();
+        let col = |v, f: fn(&Record) -> f64| d.column(v, f);
+        let (mut wrong_gaps, mut wrong_ace) = (Vec::new(), 0);
+        let (mut basic_ok, mut printed) = (0, (0, 0));
+        let decisions = decision_states();
+        for &(o, i) in &decisions {
+            let key = (o.usable_ace, o.player_sum, o.dealer_showing);
+            let best = e.action(o.usable_ace, o.player_sum, o.dealer_showing)?;
+            if p.corrected.get(&key).is_some_and(|&a| a != best) {
+                wrong_gaps.push(r.gap[i]);
+                wrong_ace += usize::from(o.usable_ace);
+            }
+            if !o.usable_ace && p.faithful.contains_key(&key) {
+                printed.0 += 1;
+                printed.1 += usize::from(p.faithful[&key] == best);
+            }
+            basic_ok += usize::from(
+                best == stated_basic_strategy(o.usable_ace, o.player_sum, o.dealer_showing),
+            );
+        }
+        let all_gaps: Vec<f64> = decisions.iter().map(|&(_, i)| r.gap[i]).collect();
+        let hard = |m: &PolicyMap, sum: u8, c: u8| m.get(&(false, sum, c)).copied();
+        let low: Vec<(u8, u8)> = (4..first)
+            .flat_map(|s| (1..=10u8).map(move |c| (s, c)))
+            .collect();
+        let mut low_sticks = (0, 0);
+        for &(s, c) in &low {
+            let o = BlackjackObs {
+                player_sum: s,
+                dealer_showing: c,
+                usable_ace: false,
+            };
+            if let (Some(a), Some(i)) = (hard(&p.faithful, s, c), BlackjackModel::index(o, false)) {
+                low_sticks.0 += usize::from(a == 0 && r.policy[i] == 1);
+                low_sticks.1 += 1;
+            }
+        }
+        let follows_alias = low
+            .iter()
+            .filter(|&&(s, c)| {
+                alias_of(s) == Some(s + 10)
+                    && hard(&p.faithful, s, c).is_some()
+                    && hard(&p.faithful, s, c) == hard(&p.faithful, s + 10, c)
+            })
+            .count();
+        let alias = alias_of(EXAMPLE_SUM).unwrap_or(EXAMPLE_SUM);
+        let example_sticks = (1..=10u8)
+            .filter(|&c| {
+                hard(&p.faithful, EXAMPLE_SUM, c) == Some(0)
+                    && hard(&p.optimal, alias, c) == Some(0)
+            })
+            .count();
+        // The chapter's rule (hit below 17) against the optimum, card by card, and the
+        // optimum's hard sticking sums against a weak dealer card.
+        let mut rule_where_strong = 0;
+        for c in 1..=10u8 {
+            let mut rule = true;
+            for s in first..=21 {
+                rule &= e.action(false, s, c)? == usize::from(s < 17);
+            }
+            rule_where_strong += usize::from(rule == (c == 1 || c >= 7));
+        }
+        let mut weak = (0, 0);
+        for s in first..=21 {
+            for c in 2..=6u8 {
+                let sticks = s >= 13 || (s == 12 && (4..=6).contains(&c));
+                weak.0 += usize::from(e.action(false, s, c)? == usize::from(!sticks));
+                weak.1 += 1;
+            }
+        }
+        Ok(Facts {
+            fa_ret: col(Variant::Faithful, |r| r.expected_return_exact),
+            co_ret: col(Variant::Corrected, |r| r.expected_return_exact),
+            fa_agree: col(Variant::Faithful, |r| r.agreement_of_200 as f64),
+            co_agree: col(Variant::Corrected, |r| r.agreement_of_200 as f64),
+            fa_low: col(Variant::Faithful, |r| r.low_sum_updates as f64),
+            wrong_gaps,
+            wrong_ace,
+            all_median: stats::median(&all_gaps),
+            printed,
+            low_sticks,
+            follows_alias,
+            optimum_hits_low: low
+                .iter()
+                .filter(|&&(s, c)| hard(&p.optimal, s, c) == Some(1))
+                .count(),
+            n_low: low.len(),
+            example_sticks,
+            basic_ok,
+            rule_where_strong,
+            weak,
+        })
+    }
+
+    /// The page's numbers: the optimum, the loops over seeds and seed 0's policies.
+    fn values(&self, d: &Data<'_, BlackjackMc>) -> Result<Vec<Value>> {
+        let (opt, fa, co) = (
+            d.exact.optimal_return_from_deal,
+            Variant::Faithful,
+            Variant::Corrected,
+        );
+        let online: Online =
+            serde_json::from_value(d.section.scalars.get(ONLINE).cloned().unwrap_or_default())
+                .map_err(|e| Error::format("summary of 13.6.1", format!("{ONLINE}: {e}")))?;
+        let seed0 = |v| {
+            d.of(v)
+                .next()
+                .ok_or_else(|| Error::format("13.6.1", "no runs"))
+        };
+        let (fa0, co0) = (seed0(fa)?, seed0(co)?);
+        let n_wrong = self.wrong_gaps.len();
+        let mut values = vec![
+            exact_value("exact.optimal_return", opt, "return", 4),
+            exact_value("exact.optimal_loss_cents", -100.0 * opt, "cents", 1),
+            exact_value(
+                "exact.eps_greedy_return",
+                d.exact.epsilon_greedy_optimal_return,
+                "return",
+                4,
+            ),
+            Value::count(
+                "exact.decision_states",
+                decision_states().len() as u64,
+                "states",
+                "decision states with sums 12 to 21 (Blackjack model)",
+            ),
+            seed_mean("faithful.expected_return", &self.fa_ret, "return", 4),
+            seed_mean("corrected.expected_return", &self.co_ret, "return", 4),
+            Value::number(
+                "corrected.gap_cents",
+                100.0 * (opt - stats::mean(&self.co_ret)),
+                "cents",
+                "the exact optimum minus the mean over seeds, per unit bet",
+                1,
+            ),
+            Value::number(
+                "margin.near_optimal_cents",
+                NEAR_OPTIMAL_CENTS,
+                "cents",
+                "the margin of \"near-optimal\", fixed before the claim was tested",
+                0,
+            ),
+            seed_mean("faithful.agreement", &self.fa_agree, "states", 1),
+            seed_mean("corrected.agreement", &self.co_agree, "states", 1),
+            Value::number(
+                "agreement.difference",
+                stats::mean(&self.co_agree) - stats::mean(&self.fa_agree),
+                "states",
+                "corrected minus faithful, mean over seeds",
+                1,
+            ),
+            seed_mean("faithful.low_sum_updates", &self.fa_low, "updates", 0),
+            Value::number(
+                "faithful.seed0_aliased",
+                self.aliased(fa0),
+                "updates",
+                "updates of sums below 12 written into another sum's row, seed 0",
+                0,
+            ),
+            seed_count(
+                "corrected.seed0_wrong",
+                n_wrong,
+                decision_states().len(),
+                "states",
+            ),
+            seed_count(
+                "corrected.seed0_wrong_ace",
+                self.wrong_ace,
+                n_wrong,
+                "states",
+            ),
+            Value::number(
+                "corrected.seed0_wrong_gap_median",
+                stats::median(&self.wrong_gaps),
+                "return",
+                "median of |Q*(s, stick) − Q*(s, hit)| over the decision states seed 0 gets wrong",
+                2,
+            ),
+            Value::number(
+                "corrected.seed0_wrong_gap_max",
+                self.wrong_max(),
+                "return",
+                "largest |Q*(s, stick) − Q*(s, hit)| over the decision states seed 0 gets wrong",
+                2,
+            ),
+            Value::number(
+                "exact.gap_median",
+                self.all_median,
+                "return",
+                "median of |Q*(s, stick) − Q*(s, hit)| over all decision states",
+                2,
+            ),
+            seed_count(
+                "faithful.seed0_printed_ok",
+                self.printed.1,
+                self.printed.0,
+                "entries",
+            ),
+            seed_count(
+                "faithful.seed0_low_sticks",
+                self.low_sticks.0,
+                self.low_sticks.1,
+                "states",
+            ),
+            super::common::detectable_difference(
+                "corrected_vs_faithful.agreement",
+                &self.co_agree,
+                &self.fa_agree,
+                true,
+                "states",
+                1,
+            ),
+        ];
+        values.extend(super::common::power_settings());
+        values.extend([
+            seed_count("faithful.seed0_follows_alias", self.follows_alias, self.n_low, "states"),
+            seed_count("exact.low_hits", self.optimum_hits_low, self.n_low, "states"),
+            Value::number(
+                "threshold.loss_multiple",
+                LOSS_MULTIPLE,
+                "",
+                "the multiple of the optimum's loss the faithful loop's is said to exceed",
+                0,
+            ),
+            Value::number(
+                "check.optimum_tolerance_log10",
+                OPTIMUM_TOLERANCE.log10().round(),
+                "",
+                "agreement asked between the committed optimum and a fresh solve of the model, as a power of ten",
+                0,
+            ),
+        ]);
+        // The page's results table, cell by cell.
+        for (name, v, rec, tails) in [
+            ("faithful", fa, fa0, &online.faithful),
+            ("corrected", co, co0, &online.corrected),
+        ] {
+            values.extend([
+                Value::number(
+                    &format!("{name}.seed0_return"),
+                    rec.expected_return_exact,
+                    "return",
+                    "exact expected return of seed 0's greedy policy",
+                    4,
+                ),
+                Value::number(
+                    &format!("{name}.seed0_agreement"),
+                    rec.agreement_of_200 as f64,
+                    "states",
+                    "decision states where seed 0's greedy policy acts optimally",
+                    0,
+                ),
+                seed_mean(&format!("{name}.online_last1000"), tails, "return", 4),
+            ]);
+            if v == co {
+                values.push(Value::number(
+                    "corrected.seed0_aliased",
+                    self.aliased_as(rec, Indexing::Corrected),
+                    "updates",
+                    "updates of sums below 12 written into another sum's row, seed 0",
+                    0,
+                ));
+            }
+        }
+        Ok(values)
+    }
+
+    /// The largest action-value gap among the states seed 0's corrected loop gets wrong.
+    fn wrong_max(&self) -> f64 {
+        self.wrong_gaps.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// A faithful run's updates of low sums that land in another sum's row.
+    fn aliased(&self, rec: &Record) -> f64 {
+        self.aliased_as(rec, Indexing::Faithful)
+    }
+
+    /// A run's updates of low sums that land in another sum's row under `indexing`: all of
+    /// them if every sum below the first row shares a row with a sum of the table.
+    fn aliased_as(&self, rec: &Record, indexing: Indexing) -> f64 {
+        let first = first_row_sum();
+        let shares = (4..first).all(|s| (first..=21).any(|t| indexing.row(t) == indexing.row(s)));
+        if shares {
+            rec.low_sum_updates as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// The page's claims, checked.
+    fn claims(
+        &self,
+        d: &Data<'_, BlackjackMc>,
+        r: &Reference,
+        values: &[Value],
+    ) -> Result<Vec<crate::report::claims::Claim>> {
+        let opt = d.exact.optimal_return_from_deal;
+        let mut c = Claims::new(values);
+        let all = |k: usize, n: usize| Check::Count {
+            k: k as u64,
+            n: n as u64,
+            at_least: n as u64,
+            at_most: n as u64,
+        };
+        let most = |k: usize, n: usize| Check::Count {
+            k: k as u64,
+            n: n as u64,
+            at_least: n as u64 / 2 + 1,
+            at_most: n as u64,
+        };
+        let cmp = |left: f64, rel: Rel, right: f64| Check::Compare { left, rel, right };
+        let median = stats::median(&self.wrong_gaps);
+        let fa0 = d.of(Variant::Faithful).next();
+        let (aliased0, low0) = fa0.map_or((0, 0), |rec| {
+            (self.aliased(rec) as usize, rec.low_sum_updates)
+        });
+        c.check("aliasing", all(self.follows_alias, self.n_low));
+        c.check(
+            "basic_strategy",
+            all(self.basic_ok, decision_states().len()),
+        );
+        c.check(
+            "optimum_recomputed",
+            Check::Exact {
+                value: opt,
+                reference: r.optimal_return,
+                tol: OPTIMUM_TOLERANCE,
+            },
+        );
+        c.check("optimum_loses", cmp(opt, Rel::Less, 0.0));
+        c.check(
+            "corrected_near_optimal",
+            Check::Above {
+                a: self.co_ret.clone(),
+                reference: opt - NEAR_OPTIMAL_CENTS / 100.0,
+            },
+        );
+        c.check("wrong_states_gaps", cmp(median, Rel::Less, self.all_median));
+        c.check(
+            "wrong_states_not_all_close",
+            cmp(self.wrong_max(), Rel::Greater, self.all_median),
+        );
+        c.check(
+            "wrong_states_ace",
+            most(self.wrong_ace, self.wrong_gaps.len()),
+        );
+        c.check(
+            "faithful_loses",
+            Check::Below {
+                a: self.fa_ret.clone(),
+                reference: LOSS_MULTIPLE * opt,
+            },
+        );
+        // At least one update: "every visit lands in other rows" says nothing of a run without.
+        c.check(
+            "faithful_aliased_updates",
+            Check::Count {
+                k: aliased0 as u64,
+                n: low0 as u64,
+                at_least: low0.max(1) as u64,
+                at_most: low0 as u64,
+            },
+        );
+        c.check("faithful_sticks_low", all(self.example_sticks, 10));
+        c.check("optimum_hits_low", all(self.optimum_hits_low, self.n_low));
+        c.check(
+            "faithful_agreement",
+            Check::Greater {
+                a: self.co_agree.clone(),
+                b: self.fa_agree.clone(),
+                shift: 0.0,
+                paired: true,
+            },
+        );
+        // "would have looked near-optimal": most of the printed entries optimal.
+        c.check("faithful_printed", most(self.printed.1, self.printed.0));
+        c.check("chapter_rule", all(self.rule_where_strong, 10));
+        c.check("weak_dealer_sticks", all(self.weak.0, self.weak.1));
+        c.finish()
+    }
 }
 
 /// The basic strategy as the page states it (1 hit, 0 stick): with no usable ace, stick on 17
@@ -689,474 +1262,4 @@ fn stated_basic_strategy(ace: bool, sum: u8, dealer: u8) -> usize {
             || (sum == 12 && (4..=6).contains(&dealer))
     };
     usize::from(!stick)
-}
-
-/// How many cents per unit bet the page allows "near-optimal" to lose beyond the optimum.
-const NEAR_OPTIMAL_CENTS: f64 = 2.0;
-
-/// The multiple of the optimum's loss that the page says the faithful loop's loss exceeds.
-const LOSS_MULTIPLE: f64 = 3.0;
-
-/// How closely the committed optimum must match a fresh solve of the model: the solve is
-/// exact dynamic programming on an acyclic game, so only floating-point rounding separates
-/// the two.
-const OPTIMUM_TOLERANCE: f64 = 1e-12;
-
-/// The values and claims of the 13.6.1 page, from the committed per-seed table, seed 0's
-/// policies and the summary's exact optimum. The action-value gaps of the decision states are
-/// not among the committed files; they come from the exact model (`reference`, a few
-/// milliseconds of dynamic programming), checked against the committed optimum first.
-pub fn derive(s: &Section) -> Result<Derived> {
-    use super::common::{exact as exact_value, seed_count, seed_mean};
-    use crate::report::claims::{Check, Claims, Rel};
-    use crate::report::values::Value;
-    let mut values = s.config_values();
-    let opt = s.number("exact.optimal_return_from_deal")?;
-    // The committed optimum must be the model's: a claim (optimum_recomputed) checks it.
-    let r = reference()?;
-    let env = |name: &str, x: f64| Value::number(name, x, "", "Blackjack-v1 (Gymnasium 1.2.3)", 0);
-    // The aliasing, read off the faithful row function: the sums below the table's first row
-    // and the sums of 12..=21 whose row they share.
-    let faithful_row = |sum: u8| Indexing::Faithful.row(sum);
-    let first_row_sum = (4..=21u8)
-        .find(|&s| faithful_row(s) == 0 && s >= 12)
-        .unwrap_or(12);
-    let low_sums: Vec<u8> = (4..first_row_sum).collect();
-    let alias_of = |sum: u8| (first_row_sum..=21).find(|&t| faithful_row(t) == faithful_row(sum));
-    let aliases: Vec<Option<u8>> = low_sums.iter().map(|&s| alias_of(s)).collect();
-    let example = 8u8;
-    let curves = s.table("curves")?;
-    let episodes_col = curves.f64s("episode")?;
-    let every = episodes_col.get(1).copied().unwrap_or(f64::NAN) - episodes_col[0];
-    values.extend([
-        env("env.min_sum", 4.0),
-        env("env.max_sum", 21.0),
-        env("env.dealer_stands_on", 17.0),
-        env("env.natural_payout", 1.0),
-        Value::number(
-            "table.rows",
-            Indexing::Faithful.rows() as f64,
-            "rows",
-            "player rows of the chapter's table",
-            0,
-        ),
-        Value::number(
-            "table.first_sum",
-            f64::from(first_row_sum),
-            "",
-            "player sum of the chapter's first row (`player_sum - 12` = 0)",
-            0,
-        ),
-        Value::number(
-            "quirk.last_low_sum",
-            f64::from(first_row_sum - 1),
-            "",
-            "largest sum below the table's first row",
-            0,
-        ),
-        Value::number(
-            "quirk.first_alias",
-            aliases
-                .first()
-                .copied()
-                .flatten()
-                .map_or(f64::NAN, f64::from),
-            "",
-            "the row the smallest sum shares under the faithful indexing",
-            0,
-        ),
-        Value::number(
-            "quirk.example_sum",
-            f64::from(example),
-            "",
-            "an example of an aliased sum",
-            0,
-        ),
-        Value::number(
-            "quirk.example_alias",
-            alias_of(example).map_or(f64::NAN, f64::from),
-            "",
-            "the row the example sum shares under the faithful indexing",
-            0,
-        ),
-        Value::number(
-            "curve.every",
-            every,
-            "episodes",
-            "the learning curve's window and interval (curves.csv)",
-            0,
-        ),
-    ]);
-
-    let per_seed = s.table("per_seed")?;
-    let (fa, co) = (
-        per_seed.filter("variant", "faithful")?,
-        per_seed.filter("variant", "corrected")?,
-    );
-    let (fa_ret, co_ret) = (
-        fa.f64s("expected_return_exact")?,
-        co.f64s("expected_return_exact")?,
-    );
-    let (fa_agree, co_agree) = (fa.f64s("agreement_of_200")?, co.f64s("agreement_of_200")?);
-    let fa_low = fa.f64s("low_sum_updates")?;
-    let decisions = decision_states();
-    let n_decisions = decisions.len();
-
-    // Seed 0's policies against the optimum, with the exact gaps between the two actions.
-    let policy = s.table("policy")?;
-    let (fa0, co0) = (
-        policy_rows(policy, "faithful")?,
-        policy_rows(policy, "corrected")?,
-    );
-    let model_index = |o: BlackjackObs| {
-        BlackjackModel::index(o, false)
-            .ok_or_else(|| Error::format("results/13.6.1/policy.csv", format!("{o:?}")))
-    };
-    let decision_rows = |rows: &[(BlackjackObs, usize)]| -> Vec<(BlackjackObs, usize)> {
-        rows.iter()
-            .copied()
-            .filter(|(o, _)| o.player_sum >= first_row_sum)
-            .collect()
-    };
-    let mut wrong_gaps = Vec::new();
-    let mut wrong_ace = 0usize;
-    for &(o, a) in &decision_rows(&co0) {
-        let i = model_index(o)?;
-        if a != summary_action(s, o.usable_ace, o.player_sum, o.dealer_showing)? {
-            wrong_gaps.push(r.gap[i]);
-            wrong_ace += usize::from(o.usable_ace);
-        }
-    }
-    let all_gaps: Vec<f64> = decisions.iter().map(|&(_, i)| r.gap[i]).collect();
-    let (wrong_median, all_median) = (stats::median(&wrong_gaps), stats::median(&all_gaps));
-    let wrong_max = wrong_gaps.iter().copied().fold(0.0, f64::max);
-    // What the chapter prints: the no-ace rows 12..=21.
-    let printed_ok = |rows: &[(BlackjackObs, usize)]| -> Result<usize> {
-        let mut k = 0;
-        for &(o, a) in rows.iter().filter(|(o, _)| !o.usable_ace) {
-            if a == summary_action(s, false, o.player_sum, o.dealer_showing)? {
-                k += 1;
-            }
-        }
-        Ok(k)
-    };
-    let printed = decision_rows(&fa0)
-        .iter()
-        .filter(|(o, _)| !o.usable_ace)
-        .count();
-    let fa_printed_ok = printed_ok(&decision_rows(&fa0))?;
-    // The low hard sums on seed 0 (faithful): where the agent sticks and the optimum hits.
-    let low_hard: Vec<(BlackjackObs, usize)> = fa0
-        .iter()
-        .copied()
-        .filter(|(o, _)| !o.usable_ace && o.player_sum < first_row_sum)
-        .collect();
-    let mut low_stick_vs_hit = 0usize;
-    for &(o, a) in &low_hard {
-        if a == 0 && r.policy[model_index(o)?] == 1 {
-            low_stick_vs_hit += 1;
-        }
-    }
-    // The chapter's rule and the stated basic strategy against the exact tables.
-    let mut basic_ok = 0usize;
-    for &(o, _) in &decisions {
-        let exact_a = summary_action(s, o.usable_ace, o.player_sum, o.dealer_showing)?;
-        basic_ok += usize::from(
-            exact_a == stated_basic_strategy(o.usable_ace, o.player_sum, o.dealer_showing),
-        );
-    }
-    let mut rule_cards = Vec::new();
-    for d in 1..=10u8 {
-        let mut all_ok = true;
-        for sum in first_row_sum..=21 {
-            all_ok &= summary_action(s, false, sum, d)? == usize::from(sum < 17);
-        }
-        if all_ok {
-            rule_cards.push(d);
-        }
-    }
-
-    let optimum_loss_cents = -100.0 * opt;
-    let co_mean = stats::mean(&co_ret);
-    values.extend([
-        exact_value("exact.optimal_return", opt, "return", 4),
-        exact_value("exact.optimal_loss_cents", optimum_loss_cents, "cents", 1),
-        exact_value(
-            "exact.eps_greedy_return",
-            s.number("exact.epsilon_greedy_optimal_return")?,
-            "return",
-            4,
-        ),
-        Value::count(
-            "exact.decision_states",
-            n_decisions as u64,
-            "states",
-            "decision states with sums 12 to 21 (Blackjack model)",
-        ),
-        seed_mean("faithful.expected_return", &fa_ret, "return", 4),
-        seed_mean("corrected.expected_return", &co_ret, "return", 4),
-        Value::number(
-            "corrected.gap_cents",
-            100.0 * (opt - co_mean),
-            "cents",
-            "the exact optimum minus the mean over seeds, per unit bet",
-            1,
-        ),
-        Value::number(
-            "margin.near_optimal_cents",
-            NEAR_OPTIMAL_CENTS,
-            "cents",
-            "the margin of \"near-optimal\", fixed before the claim was tested",
-            0,
-        ),
-        seed_mean("faithful.agreement", &fa_agree, "states", 1),
-        seed_mean("corrected.agreement", &co_agree, "states", 1),
-        Value::number(
-            "agreement.difference",
-            stats::mean(&co_agree) - stats::mean(&fa_agree),
-            "states",
-            "corrected minus faithful, mean over seeds",
-            1,
-        ),
-        seed_mean("faithful.low_sum_updates", &fa_low, "updates", 0),
-        Value::number(
-            "faithful.seed0_aliased",
-            s.number("variants.faithful.seed0.low_sum_updates_aliased")?,
-            "updates",
-            "updates of sums below 12 written into another sum's row, seed 0",
-            0,
-        ),
-        seed_count(
-            "corrected.seed0_wrong",
-            wrong_gaps.len(),
-            n_decisions,
-            "states",
-        ),
-        seed_count(
-            "corrected.seed0_wrong_ace",
-            wrong_ace,
-            wrong_gaps.len(),
-            "states",
-        ),
-        Value::number(
-            "corrected.seed0_wrong_gap_median",
-            wrong_median,
-            "return",
-            "median of |Q*(s, stick) − Q*(s, hit)| over the decision states seed 0 gets wrong",
-            2,
-        ),
-        Value::number(
-            "corrected.seed0_wrong_gap_max",
-            wrong_max,
-            "return",
-            "largest |Q*(s, stick) − Q*(s, hit)| over the decision states seed 0 gets wrong",
-            2,
-        ),
-        Value::number(
-            "exact.gap_median",
-            all_median,
-            "return",
-            "median of |Q*(s, stick) − Q*(s, hit)| over all decision states",
-            2,
-        ),
-        seed_count(
-            "faithful.seed0_printed_ok",
-            fa_printed_ok,
-            printed,
-            "entries",
-        ),
-        seed_count(
-            "faithful.seed0_low_sticks",
-            low_stick_vs_hit,
-            low_hard.len(),
-            "states",
-        ),
-    ]);
-
-    values.push(super::common::detectable_difference(
-        "corrected_vs_faithful.agreement",
-        &co_agree,
-        &fa_agree,
-        true,
-        "states",
-        1,
-    ));
-    values.extend(super::common::power_settings());
-    // Seed 0's policies and the optimum as policy.csv holds them, by (usable ace, sum, card).
-    let optimal0 = policy_rows(policy, "optimal")?;
-    let lookup =
-        |rows: &[(BlackjackObs, usize)]| -> std::collections::BTreeMap<(bool, u8, u8), usize> {
-            rows.iter()
-                .map(|&(o, a)| ((o.usable_ace, o.player_sum, o.dealer_showing), a))
-                .collect()
-        };
-    let (fa_at, op_at) = (lookup(&fa0), lookup(&optimal0));
-    let hard = |m: &std::collections::BTreeMap<(bool, u8, u8), usize>, sum: u8, d: u8| {
-        m.get(&(false, sum, d)).copied()
-    };
-    let cards = 1..=10u8;
-    // Every hard low-sum state whose faithful action is that of the row it is stored in.
-    let low_states: Vec<(u8, u8)> = low_sums
-        .iter()
-        .flat_map(|&sum| cards.clone().map(move |d| (sum, d)))
-        .collect();
-    let follows_alias = low_states
-        .iter()
-        .filter(|&&(sum, d)| {
-            alias_of(sum) == Some(sum + 10)
-                && hard(&fa_at, sum, d).is_some()
-                && hard(&fa_at, sum, d) == hard(&fa_at, sum + 10, d)
-        })
-        .count();
-    let optimum_hits_low = low_states
-        .iter()
-        .filter(|&&(sum, d)| hard(&op_at, sum, d) == Some(1))
-        .count();
-    let example_alias = alias_of(example).unwrap_or(example);
-    let example_sticks = cards
-        .clone()
-        .filter(|&d| {
-            hard(&fa_at, example, d) == Some(0) && hard(&op_at, example_alias, d) == Some(0)
-        })
-        .count();
-    // The chapter's rule (hit below 17) against the optimum, dealer card by dealer card, and
-    // the optimum's hard sticking sums against a weak dealer card.
-    let strong = |d: u8| d == 1 || d >= 7;
-    let rule_where_strong = cards
-        .clone()
-        .filter(|&d| rule_cards.contains(&d) == strong(d))
-        .count();
-    let mut weak_ok = 0usize;
-    let weak: Vec<(u8, u8)> = (first_row_sum..=21)
-        .flat_map(|sum| (2..=6u8).map(move |d| (sum, d)))
-        .collect();
-    for &(sum, d) in &weak {
-        let sticks = sum >= 13 || (sum == 12 && (4..=6).contains(&d));
-        weak_ok += usize::from(summary_action(s, false, sum, d)? == usize::from(!sticks));
-    }
-    let aliased0 = s.number("variants.faithful.seed0.low_sum_updates_aliased")?;
-    values.extend([
-        seed_count(
-            "faithful.seed0_follows_alias",
-            follows_alias,
-            low_states.len(),
-            "states",
-        ),
-        seed_count(
-            "exact.low_hits",
-            optimum_hits_low,
-            low_states.len(),
-            "states",
-        ),
-        Value::number(
-            "threshold.loss_multiple",
-            LOSS_MULTIPLE,
-            "",
-            "the multiple of the optimum's loss the faithful loop's is said to exceed",
-            0,
-        ),
-        Value::number(
-            "check.optimum_tolerance_log10",
-            OPTIMUM_TOLERANCE.log10().round(),
-            "",
-            "agreement asked between the committed optimum and a fresh solve of the model, as a power of ten",
-            0,
-        ),
-    ]);
-
-    let mut c = Claims::new(&values);
-    let all = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64,
-        at_most: n as u64,
-    };
-    let most = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64 / 2 + 1,
-        at_most: n as u64,
-    };
-    c.check("aliasing", all(follows_alias, low_states.len()));
-    c.check("basic_strategy", all(basic_ok, n_decisions));
-    c.check(
-        "optimum_recomputed",
-        Check::Exact {
-            value: opt,
-            reference: r.optimal_return,
-            tol: OPTIMUM_TOLERANCE,
-        },
-    );
-    c.check(
-        "optimum_loses",
-        Check::Compare {
-            left: opt,
-            rel: Rel::Less,
-            right: 0.0,
-        },
-    );
-    c.check(
-        "corrected_near_optimal",
-        Check::Above {
-            a: co_ret.clone(),
-            reference: opt - NEAR_OPTIMAL_CENTS / 100.0,
-        },
-    );
-    c.check(
-        "wrong_states_gaps",
-        Check::Compare {
-            left: wrong_median,
-            rel: Rel::Less,
-            right: all_median,
-        },
-    );
-    c.check(
-        "wrong_states_not_all_close",
-        Check::Compare {
-            left: wrong_max,
-            rel: Rel::Greater,
-            right: all_median,
-        },
-    );
-    c.check("wrong_states_ace", most(wrong_ace, wrong_gaps.len()));
-    c.check(
-        "faithful_loses",
-        Check::Below {
-            a: fa_ret.clone(),
-            reference: LOSS_MULTIPLE * opt,
-        },
-    );
-    c.check(
-        "faithful_aliased_updates",
-        Check::Count {
-            k: aliased0 as u64,
-            n: fa_low[0] as u64,
-            at_least: fa_low[0] as u64,
-            at_most: fa_low[0] as u64,
-        },
-    );
-    c.check(
-        "faithful_sticks_low",
-        all(example_sticks, cards.clone().count()),
-    );
-    c.check("optimum_hits_low", all(optimum_hits_low, low_states.len()));
-    c.check(
-        "faithful_agreement",
-        Check::Greater {
-            a: co_agree.clone(),
-            b: fa_agree.clone(),
-            shift: 0.0,
-            paired: true,
-        },
-    );
-    // "would have looked near-optimal": most of the printed entries optimal.
-    c.check("faithful_printed", most(fa_printed_ok, printed));
-    c.check("chapter_rule", all(rule_where_strong, cards.count()));
-    c.check("weak_dealer_sticks", all(weak_ok, weak.len()));
-    let claims = c.finish()?;
-    Ok(Derived {
-        values,
-        claims,
-        figures: Vec::new(),
-    })
 }

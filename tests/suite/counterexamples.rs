@@ -1575,17 +1575,12 @@ const S13_6_1: &[Counterexample] = &[
         claim: "faithful_loses",
         perturb: |s| shift(s, "faithful", "expected_return_exact", 0.05),
     },
-    // "(every visit to a sum below 12) land in other rows": only 21,000 of seed 0's do.
+    // "(every visit to a sum below 12) land in other rows": seed 0 made no such visit, so
+    // nothing shows that they do.
     Counterexample {
         section: "13.6.1",
         claim: "faithful_aliased_updates",
-        perturb: |s| {
-            set_scalar(
-                s,
-                "variants.faithful.seed0.low_sum_updates_aliased",
-                21000.0,
-            )
-        },
+        perturb: |s| set_cell(s, "per_seed", 0, "low_sum_updates", "0"),
     },
     // "sticks on 8 against every dealer card": it hits 8 against a 10.
     Counterexample {
