@@ -109,7 +109,10 @@ fn source_line(id: &str, s: &Sources) -> String {
     let data: Vec<String> = s
         .data
         .iter()
-        .map(|p| format!("<a href=\"{p}\">{}</a>", data_label(id, p)))
+        .map(|p| {
+            let target = super::data_pages::view_link(p).unwrap_or_else(|| p.clone());
+            format!("<a href=\"{target}\">{}</a>", data_label(id, p))
+        })
         .collect();
     let code = s.code.as_deref().unwrap_or_default();
     format!(

@@ -3,6 +3,7 @@
 //! [`Preprocessor`] runs in process for `rlbook book` and as the command `rlbook preprocess`
 //! for plain `mdbook build`/`mdbook serve`, so the two give the same pages.
 
+use super::data_pages;
 use super::figures::{self, Figure};
 use super::scan::{TagError, line_of};
 use super::tags::{Store, expand_all, expand_pages};
@@ -72,11 +73,18 @@ impl MdPreprocessor for Preprocessor {
             }
         });
         let list = figures::list(&all);
+        let ids: Vec<&str> = self.registry.sections.iter().map(|r| r.id).collect();
+        let data_list = data_pages::list(&src.join("results"), &ids);
+        let mut data_page = None;
         book.for_each_mut(|item| {
             if failure.is_some() {
                 return;
             }
             if let BookItem::Chapter(ch) = item {
+                if ch.content.contains(data_pages::TAG) {
+                    ch.content = ch.content.replace(data_pages::TAG, &data_list);
+                    data_page = ch.path.clone();
+                }
                 ch.content = dedent_rust_blocks(&ch.content.replace(FIGURES_TAG, &list));
                 match expand_all(&ch.content, &mut store) {
                     Ok(text) => ch.content = format!("{text}\n\n{stamp}\n"),
@@ -106,6 +114,12 @@ impl MdPreprocessor for Preprocessor {
                 ch.content = escape_tildes(&ch.content);
             }
         });
+        // The data files' pages are tables of plain cells, escaped for Markdown: they need
+        // none of the passes above, and the math pass must not read a cell's `$`.
+        if let Some(path) = data_page {
+            data_pages::attach(&mut book.items, &path, &src.join("results"), &ids, &stamp)
+                .map_err(|e| anyhow!("{e}"))?;
+        }
         Ok(book)
     }
 

@@ -112,6 +112,42 @@ fn every_internal_link_of_the_built_book_resolves() {
         }
     }
     assert!(checked > 500, "only {checked} links checked");
+    // Every CSV of a section opens as a page of the book, and the pages link to those views
+    // rather than to the raw files (a download in most browsers); only the view itself offers
+    // the download.
+    let mut views = 0;
+    for dir in std::fs::read_dir(root.join("results")).unwrap() {
+        let dir = dir.unwrap().path();
+        let id = dir.file_name().unwrap().to_string_lossy().into_owned();
+        if !dir.join("summary.json").is_file() {
+            continue;
+        }
+        for f in std::fs::read_dir(&dir).unwrap() {
+            let name = f.unwrap().file_name().to_string_lossy().into_owned();
+            if name.ends_with(".csv") {
+                let view = out.join("data").join(&id).join(format!("{name}.html"));
+                assert!(view.is_file(), "no page for results/{id}/{name}");
+                views += 1;
+            }
+        }
+    }
+    assert!(views > 20, "only {views} data pages");
+    for page in &pages {
+        let rel = page.strip_prefix(&out).unwrap();
+        if rel.starts_with("data") || rel == Path::new("print.html") {
+            continue;
+        }
+        let html = std::fs::read_to_string(page).unwrap();
+        let raw: Vec<&str> = attr_values(&html, "href")
+            .into_iter()
+            .filter(|t| t.starts_with("results/") && t.ends_with(".csv"))
+            .collect();
+        assert!(
+            raw.is_empty(),
+            "{}: links raw CSV files {raw:?}",
+            rel.display()
+        );
+    }
     assert!(
         broken.is_empty(),
         "{} broken links:\n{}",

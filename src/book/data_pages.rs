@@ -1,0 +1,222 @@
+//! The results' CSV files as pages of the book: one generated page per file, at
+//! `data/<id>/<file>.csv.html`, showing its columns and first rows as a table with a link to
+//! download the whole file; and the list of them, which replaces [`TAG`] on the "Data files"
+//! page. A figure's "Data:" link opens the file's page ([`view_link`]), so a reader sees the
+//! numbers in the browser instead of a download.
+
+use mdbook_preprocessor::book::{BookItem, Chapter};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The tag replaced by the list of data files; the page holding it gets the files' pages as
+/// its sub-chapters.
+pub const TAG: &str = "{{#data-files}}";
+
+/// How many rows a file's page shows; the rest are in the download.
+pub const PREVIEW_ROWS: usize = 100;
+
+/// The page of the results file `path` (`results/<id>/<file>.csv`, as figures name their data),
+/// as a link from a page at the book's root; `None` for a file that is not a CSV of a section.
+pub fn view_link(path: &str) -> Option<String> {
+    let rest = path.strip_prefix("results/")?;
+    let (id, file) = rest.split_once('/')?;
+    (!file.contains('/') && file.ends_with(".csv")).then(|| format!("data/{id}/{file}.html"))
+}
+
+/// One CSV file of the results, as the list and its page name it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct DataFile {
+    id: String,
+    file: String,
+}
+
+/// Every `results/<id>/*.csv` of the sections `ids`, in the ids' order, files by name.
+fn data_files(results: &Path, ids: &[&str]) -> Vec<DataFile> {
+    let mut out = Vec::new();
+    for id in ids {
+        let Ok(entries) = std::fs::read_dir(results.join(id)) else {
+            continue;
+        };
+        let mut files: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|f| f.ends_with(".csv"))
+            .collect();
+        files.sort();
+        out.extend(files.into_iter().map(|file| DataFile {
+            id: id.to_string(),
+            file,
+        }));
+    }
+    out
+}
+
+/// The list that replaces [`TAG`]: a line per section, its files linked to their pages.
+pub fn list(results: &Path, ids: &[&str]) -> String {
+    let files = data_files(results, ids);
+    let mut out = String::new();
+    for id in ids {
+        let links: Vec<String> = files
+            .iter()
+            .filter(|f| f.id == *id)
+            .map(|f| format!("[`{}`](data/{id}/{}.md)", f.file, f.file))
+            .collect();
+        if !links.is_empty() {
+            let _ = writeln!(out, "- **{id}**: {}", links.join(", "));
+        }
+    }
+    out
+}
+
+/// A CSV cell as a Markdown table cell: the characters that would end the cell or start markup
+/// escaped.
+fn cell(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '|' => out += "\\|",
+            '<' => out += "&lt;",
+            '>' => out += "&gt;",
+            '&' => out += "&amp;",
+            '*' | '_' | '`' | '$' | '~' | '[' | ']' | '\\' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '\n' | '\r' => out.push(' '),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// The page of one CSV file: where it is, how many rows it has, and its first
+/// [`PREVIEW_ROWS`] rows as a table.
+fn page(results: &Path, f: &DataFile) -> Result<String, String> {
+    let path = results.join(&f.id).join(&f.file);
+    let fail = |e: &dyn std::fmt::Display| format!("results/{}/{}: {e}", f.id, f.file);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_path(&path)
+        .map_err(|e| fail(&e))?;
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| fail(&e))?
+        .iter()
+        .map(cell)
+        .collect();
+    let mut rows = Vec::new();
+    let mut total = 0usize;
+    for record in reader.records() {
+        let record = record.map_err(|e| fail(&e))?;
+        if rows.len() < PREVIEW_ROWS {
+            rows.push(record.iter().map(cell).collect::<Vec<_>>());
+        }
+        total += 1;
+    }
+    let mut out = format!("# {} of {}\n\n", f.file, f.id);
+    let shown = if total > rows.len() {
+        format!("the first {} of its {total} rows", rows.len())
+    } else {
+        format!("all {total} rows")
+    };
+    let _ = writeln!(
+        out,
+        "Section [{id}](../../{id}.md) wrote this file into `results/{id}/`. Below are its \
+         {} columns and {shown}. [Download the whole file](../../results/{id}/{file}) \
+         (CSV, {} bytes).\n",
+        header.len(),
+        std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0),
+        id = f.id,
+        file = f.file,
+    );
+    let _ = writeln!(out, "| {} |", header.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(header.len()));
+    for row in rows {
+        let _ = writeln!(out, "| {} |", row.join(" | "));
+    }
+    Ok(out)
+}
+
+/// Gives the chapter at `path` (the one that held [`TAG`]) a generated page per data file of
+/// the sections `ids`, each ending with the build's `stamp` like every other page.
+pub fn attach(
+    items: &mut [BookItem],
+    path: &Path,
+    results: &Path,
+    ids: &[&str],
+    stamp: &str,
+) -> Result<(), String> {
+    for item in items {
+        let BookItem::Chapter(ch) = item else {
+            continue;
+        };
+        if ch.path.as_deref() == Some(path) {
+            let mut parents = ch.parent_names.clone();
+            parents.push(ch.name.clone());
+            for f in data_files(results, ids) {
+                let mut sub = Chapter::new(
+                    &format!("{} {}", f.id, f.file),
+                    format!("{}\n{stamp}\n", page(results, &f)?),
+                    PathBuf::from(format!("data/{}/{}.md", f.id, f.file)),
+                    parents.clone(),
+                );
+                // Generated, not read from a file of the book's sources.
+                sub.source_path = None;
+                ch.sub_items.push(BookItem::Chapter(sub));
+            }
+            return Ok(());
+        }
+        attach(&mut ch.sub_items, path, results, ids, stamp)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sections_csv_links_to_its_page_and_nothing_else_does() {
+        assert_eq!(
+            view_link("results/13.6.3/curves.csv").as_deref(),
+            Some("data/13.6.3/curves.csv.html")
+        );
+        assert_eq!(view_link("results/13.6.3/values.json"), None);
+        assert_eq!(view_link("results/perf/x/y.csv"), None);
+        assert_eq!(view_link("peers/a.csv"), None);
+    }
+
+    #[test]
+    fn a_page_shows_the_first_rows_and_counts_them_all() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("9.9")).unwrap();
+        let mut text = String::from("a,b|c\n");
+        for i in 0..PREVIEW_ROWS + 5 {
+            text += &format!("{i},\"x*{i}\"\n");
+        }
+        std::fs::write(dir.path().join("9.9/t.csv"), &text).unwrap();
+        std::fs::write(dir.path().join("9.9/values.json"), "[]").unwrap();
+        let files = data_files(dir.path(), &["9.9", "none"]);
+        assert_eq!(
+            files,
+            vec![DataFile {
+                id: "9.9".into(),
+                file: "t.csv".into()
+            }]
+        );
+        let p = page(dir.path(), &files[0]).unwrap();
+        assert!(p.contains(&format!(
+            "the first {PREVIEW_ROWS} of its {} rows",
+            PREVIEW_ROWS + 5
+        )));
+        assert!(p.contains("| a | b\\|c |"), "{p}");
+        assert!(p.contains("| 0 | x\\*0 |"));
+        assert!(!p.contains(&format!("| {PREVIEW_ROWS} |")));
+        assert!(p.contains("(../../results/9.9/t.csv)"));
+        assert_eq!(
+            list(dir.path(), &["9.9"]),
+            "- **9.9**: [`t.csv`](data/9.9/t.csv.md)\n"
+        );
+    }
+}
