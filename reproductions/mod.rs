@@ -42,14 +42,7 @@ pub static REGISTRY: &[Reproduction] = &[
         s13_06_1_blackjack_mc::METHODS,
         false,
     ),
-    Reproduction {
-        id: "13.6.2",
-        title: "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks",
-        run: s13_06_2_td::run,
-        derive: s13_06_2_td::derive,
-        methods: s13_06_2_td::METHODS,
-        cheap: true,
-    },
+    Reproduction::experiment::<s13_06_2_td::TdMc>(s13_06_2_td::METHODS, true),
     Reproduction::experiment::<s13_06_3_cliff_sarsa::Cliff>(s13_06_3_cliff_sarsa::METHODS, true),
     Reproduction::experiment::<s13_06_4_taxi_q_learning::TaxiQ>(
         s13_06_4_taxi_q_learning::METHODS,

@@ -2,15 +2,25 @@
 //! the 5-state random walk, and online TD(λ) with accumulating eligibility traces on the
 //! 19-state walk, both against the exact values (the settings of Sutton & Barto's figures 6.2
 //! and 12.3, which the chapter's description follows).
+//!
+//! The comparison is the section's [`Experiment`]: a variant is a rule with its step size, a
+//! record one run's error half way and at the end (`per_run.csv`). The λ sweep is a second set
+//! of runs on the same seeds that the reduction makes once the comparison is folded (as 13.9.1's
+//! long horizon): its tables are folds over runs (each λ's best α is chosen by the mean over
+//! runs), so it has no per-seed table of its own for a second experiment to write.
 
-use super::common::{SeedStat, band_series, markdown_table};
-use super::{Ctx, Scale};
+use super::Scale;
+use super::common::{bands_series, interval_cells, seed_mean};
+use super::run_config::decimals;
 use crate::pages::{methods, threshold};
+use crate::report::claims::{Check, Claims};
 use crate::report::plot::{self, Series};
+use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
+use crate::results::Derived;
+use crate::section::{Data, Experiment, Reduction, Seeded, tables};
 use crate::tabular::td::{self, RandomWalk};
-use crate::{Result, rng, seeds, stats};
-use serde_json::json;
+use crate::{Error, Result, rng, seeds, stats};
 
 /// The 5-state walk of the TD(0)/MC comparison: (states, reward on the left, on the right).
 pub const WALK_5: (usize, f64, f64) = (5, 0.0, 1.0);
@@ -30,7 +40,7 @@ pub fn half_way(episodes: usize) -> usize {
 /// Settings of both experiments.
 ///
 /// Serialized whole as the summary's `config`, which the page's settings values are read from.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Independent runs (each with its own episodes, shared by all methods in the run).
     pub runs: usize,
@@ -112,29 +122,113 @@ pub fn smoke() -> Config {
     }
 }
 
-/// Per run: the RMS error after every episode for each method (TD alphas, then MC alphas).
-pub fn compare_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<f64>>> {
-    let walk = RandomWalk::new(WALK_5.0, WALK_5.1, WALK_5.2)?;
-    let truth = walk.true_values();
-    let mut rng = rng::stream(seed, "walk");
-    let episodes: Vec<td::Walk> = (0..cfg.episodes).map(|_| walk.episode(&mut rng)).collect();
-    let mut out = Vec::new();
-    for (k, &alpha) in cfg.td_alphas.iter().chain(&cfg.mc_alphas).enumerate() {
-        crate::tabular::validate(alpha, 1.0, 0.0)?;
-        let mut v = vec![V_INIT_5; WALK_5.0 + 2];
-        (v[0], v[WALK_5.0 + 1]) = (0.0, 0.0);
-        let mut curve = vec![td::rms(&v, &truth)];
-        for ep in &episodes {
-            if k < cfg.td_alphas.len() {
-                td::td0(&mut v, ep, alpha);
-            } else {
-                td::constant_alpha_mc(&mut v, ep, alpha);
-            }
-            curve.push(td::rms(&v, &truth));
+/// The prediction rule of a method of the 5-state comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
+    /// One-step TD, bootstrapping from the next state's estimate.
+    Td0,
+    /// Constant-α Monte Carlo, moving toward the episode's return.
+    Mc,
+}
+
+impl Rule {
+    /// The rule as the `method` column names it, before its step size.
+    fn label(self) -> &'static str {
+        match self {
+            Rule::Td0 => "TD(0)",
+            Rule::Mc => "MC",
         }
-        out.push(curve);
+    }
+}
+
+/// A method of the 5-state comparison: a rule with its constant step size, written in the
+/// `method` column as `TD(0) α=0.05` or `MC α=0.01` (the step size as Rust prints it, which
+/// reads back to the same number).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Method {
+    /// The prediction rule.
+    pub rule: Rule,
+    /// Its step size α.
+    pub alpha: f64,
+}
+
+impl Method {
+    /// The name the tables write.
+    pub fn name(self) -> String {
+        format!("{} α={}", self.rule.label(), self.alpha)
+    }
+
+    /// The prefix of the method's page values: `td0.05`, `mc0.01`.
+    fn key(self) -> String {
+        let rule = if self.rule == Rule::Td0 { "td" } else { "mc" };
+        format!("{rule}{}", self.alpha)
+    }
+}
+
+impl serde::Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Method {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        [Rule::Td0, Rule::Mc]
+            .into_iter()
+            .find_map(|rule| {
+                let alpha = name.strip_prefix(rule.label())?.strip_prefix(" α=")?;
+                Some(Method {
+                    rule,
+                    alpha: alpha.parse().ok()?,
+                })
+            })
+            .ok_or_else(|| serde::de::Error::custom(format!("not a method: {name}")))
+    }
+}
+
+/// One run of one method: a row of `per_run.csv` after `method` and `seed`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Record {
+    /// The RMS error after [`half_way`] episodes.
+    pub rms_half: f64,
+    /// The RMS error after the last episode.
+    pub rms_final: f64,
+}
+
+/// A run's episodes of the 5-state walk (drawn from `seed`, the same for every method) and the
+/// exact values they are judged against.
+fn walk5(cfg: &Config, seed: u64) -> Result<(Vec<td::Walk>, Vec<f64>)> {
+    let walk = RandomWalk::new(WALK_5.0, WALK_5.1, WALK_5.2)?;
+    let mut rng = rng::stream(seed, "walk");
+    let episodes = (0..cfg.episodes).map(|_| walk.episode(&mut rng)).collect();
+    Ok((episodes, walk.true_values()))
+}
+
+/// `m`'s RMS error before and after every one of `episodes`.
+fn curve(m: Method, episodes: &[td::Walk], truth: &[f64]) -> Result<Vec<f64>> {
+    crate::tabular::validate(m.alpha, 1.0, 0.0)?;
+    let mut v = vec![V_INIT_5; WALK_5.0 + 2];
+    (v[0], v[WALK_5.0 + 1]) = (0.0, 0.0);
+    let mut out = vec![td::rms(&v, truth)];
+    for ep in episodes {
+        match m.rule {
+            Rule::Td0 => td::td0(&mut v, ep, m.alpha),
+            Rule::Mc => td::constant_alpha_mc(&mut v, ep, m.alpha),
+        }
+        out.push(td::rms(&v, truth));
     }
     Ok(out)
+}
+
+/// Per run: the RMS error after every episode for each method (TD alphas, then MC alphas), all
+/// on the run's one set of episodes (what `benches/tabular.rs` times).
+pub fn compare_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<f64>>> {
+    let (episodes, truth) = walk5(cfg, seed)?;
+    TdMc::variants(cfg)
+        .into_iter()
+        .map(|m| curve(m, &episodes, &truth))
+        .collect()
 }
 
 /// Per run: for each (λ, α), the RMS error averaged over the episodes, or `None` if diverged.
@@ -169,232 +263,234 @@ pub fn lambda_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<Option<f64>>>> {
     Ok(out)
 }
 
-/// Runs 13.6.2.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = match ctx.scale {
-        Scale::Full => config(),
-        Scale::Smoke => smoke(),
-    };
-    cfg.runs = ctx.seed_count(cfg.runs)?;
-    let mut report = Report::new("13.6.2", "TD(0), constant-α MC and TD(λ) on random walks");
-    let over_runs = |label| seeds::Grid::new(label, ctx.seed, &[()], cfg.runs);
-    // Each run's result beside the seed the runner gave it, which the per-run tables record.
-    let (cmp_seeds, cmp): (Vec<u64>, Vec<_>) = over_runs("13.6.2 5-state")
-        .collect(|_, r| Ok((r.seed, compare_run(&cfg, r.seed)?)))?
-        .remove(0)
-        .into_iter()
-        .unzip();
-    let (lam_seeds, lam): (Vec<u64>, Vec<_>) = over_runs("13.6.2 19-state")
-        .collect(|_, r| Ok((r.seed, lambda_run(&cfg, r.seed)?)))?
-        .remove(0)
-        .into_iter()
-        .unzip();
+/// 13.6.2 as an experiment of the section contract.
+pub struct TdMc;
 
-    let names: Vec<String> = cfg
-        .td_alphas
-        .iter()
-        .map(|a| format!("TD(0) α={a}"))
-        .chain(cfg.mc_alphas.iter().map(|a| format!("MC α={a}")))
-        .collect();
-    let mut curves = Table::new("rms_curves", &["method", "episode", "mean", "low", "high"]);
-    // One row per run and method: the numbers the page's claims test, paired by run.
-    let mut per_run = Table::new("per_run", &["method", "seed", "rms_half", "rms_final"]);
-    let mut series = Vec::new();
-    let mut md_rows = Vec::new();
-    let mut finals = serde_json::Map::new();
-    for (m, name) in names.iter().enumerate() {
-        let runs: Vec<Vec<f64>> = cmp.iter().map(|r| r[m].clone()).collect();
-        for (t, b) in stats::curve_bands(&runs).iter().enumerate() {
-            let mut row = vec![name.as_str().into(), Cell::from(t)];
-            row.extend(super::common::interval_cells(b));
-            curves.push(row);
+impl Experiment for TdMc {
+    const ID: &'static str = "13.6.2";
+    const TITLE: &'static str =
+        "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks";
+    type Config = Config;
+    type Variant = Method;
+    type Record = Record;
+    /// The RMS error after every episode.
+    type Curves = Vec<f64>;
+    type Exact = ();
+    type Reduction = Folds;
+    const PER_SEED_TABLE: &'static str = "per_run";
+    const VARIANT_COLUMN: &'static str = "method";
+
+    fn config(scale: Scale) -> Config {
+        match scale {
+            Scale::Full => config(),
+            Scale::Smoke => smoke(),
         }
-        for (&seed, r) in cmp_seeds.iter().zip(&runs) {
-            per_run.push(vec![
-                name.as_str().into(),
-                Cell::from(seed),
-                r[half_way(cfg.episodes)].into(),
-                r[r.len() - 1].into(),
-            ]);
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.runs
+    }
+    fn variants(cfg: &Config) -> Vec<Method> {
+        let of = |rule, alphas: &[f64]| -> Vec<Method> {
+            alphas.iter().map(|&alpha| Method { rule, alpha }).collect()
+        };
+        [of(Rule::Td0, &cfg.td_alphas), of(Rule::Mc, &cfg.mc_alphas)].concat()
+    }
+    fn run_seed(cfg: &Config, m: Method, seed: u64) -> Result<(Record, Vec<f64>)> {
+        let (episodes, truth) = walk5(cfg, seed)?;
+        let c = curve(m, &episodes, &truth)?;
+        let record = Record {
+            rms_half: c[half_way(cfg.episodes)],
+            rms_final: c[c.len() - 1],
+        };
+        Ok((record, c))
+    }
+    fn exact(_: &Config) -> Result<()> {
+        Ok(())
+    }
+    fn reduction(_: &Config) -> Folds {
+        Folds::default()
+    }
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        derive(d)
+    }
+}
+
+/// The fold of the comparison's runs: every run's curve, method by method (the bands need
+/// every run's value at each episode), and the base seed, from which the reduction runs the λ
+/// sweep on the same seeds.
+#[derive(Default)]
+pub struct Folds {
+    base_seed: Option<u64>,
+    by: Vec<(Method, Vec<Vec<f64>>)>,
+}
+
+impl Reduction<TdMc> for Folds {
+    fn add(&mut self, run: &Seeded<TdMc>, curve: Vec<f64>) -> Result<()> {
+        self.base_seed.get_or_insert(run.seed);
+        match self.by.last_mut() {
+            Some((m, runs)) if *m == run.variant => runs.push(curve),
+            _ => self.by.push((run.variant, vec![curve])),
         }
-        let last: Vec<f64> = runs.iter().map(|r| r[r.len() - 1]).collect();
-        let s = SeedStat::of(&last);
-        let c = &s.ci;
-        finals.insert(
-            name.clone(),
-            json!({"mean": c.mean, "low": c.low, "high": c.high}),
-        );
-        md_rows.push(vec![name.clone(), s.md(4)]);
-        series.push(band_series(name, &runs, |t| t as f64));
+        Ok(())
     }
 
-    let mut sweep = Table::new(
-        "lambda_sweep",
-        &[
-            "lambda",
-            "alpha",
-            "mean_rms",
-            "low",
-            "high",
-            "diverged_runs",
-        ],
-    );
-    let mut lam_series: Vec<Series> = Vec::new();
-    let mut best = Vec::new();
-    // Every run's error at each λ's best α (best by the mean over runs), paired by run.
-    let mut best_per_run = Table::new("lambda_best_per_run", &["lambda", "alpha", "seed", "rms"]);
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        let mut curves = Table::new("rms_curves", &["method", "episode", "mean", "low", "high"]);
+        let mut series = Vec::new();
+        for (m, runs) in &self.by {
+            let name = m.name();
+            let bands = stats::curve_bands(runs);
+            for (t, b) in bands.iter().enumerate() {
+                let mut row = vec![name.as_str().into(), Cell::from(t)];
+                row.extend(interval_cells(b));
+                curves.push(row);
+            }
+            series.push(bands_series(&name, &bands, |t| t as f64));
+        }
+        report.table(curves);
+        let base = self
+            .base_seed
+            .ok_or_else(|| Error::format(TdMc::ID, "no runs"))?;
+        let lam_series = lambda_sweep(cfg, base, report)?;
+        report.figure(
+            "td_vs_mc",
+            "RMS error over the five states against the episode, averaged over runs with 95% bands.",
+            plot::line_chart_with(
+                &format!("5-state random walk, {} runs", cfg.runs),
+                "episode",
+                "RMS error",
+                &series,
+                false,
+                // TD(0)'s step sizes one family (solid blues), MC's the other (dashed reds).
+                &plot::Look {
+                    markers: false,
+                    families: self.by.iter().map(|(m, _)| usize::from(m.rule == Rule::Mc)).collect(),
+                },
+            )?,
+        );
+        report.figure(
+            "td_lambda_sweep",
+            &format!("Online TD(λ) with accumulating traces on the 19-state walk: RMS error (first 10 episodes, averaged over runs) against α; points with a diverged run or an error above {FIGURE_CLIP} left out."),
+            plot::line_chart_with(
+                &format!("19-state random walk, {} runs", cfg.runs),
+                "α",
+                "average RMS error over the first 10 episodes",
+                &lam_series,
+                false,
+                // The largest λ keep only their smallest step sizes, one or two points each.
+                &plot::Look {
+                    markers: true,
+                    families: Vec::new(),
+                },
+            )?,
+        );
+        Ok(())
+    }
+}
+
+/// The table of the sweep's (λ, α) cells over runs.
+const SWEEP: &str = "lambda_sweep";
+/// The table of every run's error at each λ's best α.
+const BEST: &str = "lambda_best_per_run";
+
+/// One run's error at its λ's best α (best by the mean over runs): a row of
+/// `lambda_best_per_run.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AtBest {
+    /// λ.
+    pub lambda: f64,
+    /// λ's best α on the grid.
+    pub alpha: f64,
+    /// The run seed.
+    pub seed: u64,
+    /// The run's RMS error there, averaged over the sweep's episodes.
+    pub rms: f64,
+}
+
+/// The columns of a `lambda_sweep.csv` row the derivation reads (the row also has the mean and
+/// interval of the error, empty where every run diverged).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct SweepCell {
+    /// λ.
+    pub lambda: f64,
+    /// α.
+    pub alpha: f64,
+    /// How many runs diverged at this (λ, α).
+    pub diverged_runs: usize,
+}
+
+/// Runs the λ sweep on the comparison's seeds from `base`, writes its two tables and returns
+/// the figure's series (one per λ with a point left).
+fn lambda_sweep(cfg: &Config, base: u64, report: &mut Report) -> Result<Vec<Series>> {
+    let (seeds, lam): (Vec<u64>, Vec<_>) =
+        seeds::Grid::new("13.6.2 19-state", base, &[()], cfg.runs)
+            .collect(|_, r| Ok((r.seed, lambda_run(cfg, r.seed)?)))?
+            .remove(0)
+            .into_iter()
+            .unzip();
+    let columns = [
+        "lambda",
+        "alpha",
+        "mean_rms",
+        "low",
+        "high",
+        "diverged_runs",
+    ];
+    let mut sweep = Table::new(SWEEP, &columns);
+    let (mut series, mut at_best) = (Vec::new(), Vec::new());
     for (li, &lambda) in cfg.lambdas.iter().enumerate() {
-        let mut pts = Vec::new();
-        let mut best_here: Option<(f64, f64)> = None;
+        let mut points = Vec::new();
+        let mut best: Option<(usize, f64)> = None;
         for (ai, &alpha) in cfg.lambda_alphas.iter().enumerate() {
             let ok: Vec<f64> = lam.iter().filter_map(|r| r[li][ai]).collect();
             let diverged = cfg.runs - ok.len();
+            let mut row = vec![lambda.into(), alpha.into()];
             if ok.is_empty() {
-                sweep.push(vec![
-                    lambda.into(),
-                    alpha.into(),
-                    "".into(),
-                    "".into(),
-                    "".into(),
-                    diverged.into(),
-                ]);
-                continue;
-            }
-            let s = SeedStat::of(&ok);
-            let [mean, low, high] = s.cells();
-            sweep.push(vec![
-                lambda.into(),
-                alpha.into(),
-                mean,
-                low,
-                high,
-                diverged.into(),
-            ]);
-            let c = s.ci;
-            if diverged == 0 && c.mean < FIGURE_CLIP {
-                pts.push((alpha, c.mean));
-            }
-            if diverged == 0 && best_here.is_none_or(|b| c.mean < b.1) {
-                best_here = Some((alpha, c.mean));
-            }
-        }
-        if let Some((a, e)) = best_here {
-            best.push(json!({"lambda": lambda, "best_alpha": a, "rms": e}));
-            let ai = cfg
-                .lambda_alphas
-                .iter()
-                .position(|&x| x == a)
-                .expect("the best α is on the grid");
-            for (&seed, r) in lam_seeds.iter().zip(&lam) {
-                if let Some(x) = r[li][ai] {
-                    best_per_run.push(vec![lambda.into(), a.into(), Cell::from(seed), x.into()]);
+                row.extend(["".into(), "".into(), "".into()]);
+            } else {
+                let c = super::common::SeedStat::of(&ok).ci;
+                row.extend(interval_cells(&c));
+                if diverged == 0 && c.mean < FIGURE_CLIP {
+                    points.push((alpha, c.mean));
+                }
+                if diverged == 0 && best.is_none_or(|b| c.mean < b.1) {
+                    best = Some((ai, c.mean));
                 }
             }
+            row.push(diverged.into());
+            sweep.push(row);
         }
-        lam_series.push(Series {
-            name: format!("λ={lambda}"),
-            points: pts,
-            band: None,
-        });
+        if let Some((ai, _)) = best {
+            let alpha = cfg.lambda_alphas[ai];
+            at_best.extend(seeds.iter().zip(&lam).filter_map(|(&seed, r)| {
+                r[li][ai].map(|rms| AtBest {
+                    lambda,
+                    alpha,
+                    seed,
+                    rms,
+                })
+            }));
+        }
+        if !points.is_empty() {
+            series.push(Series {
+                name: format!("λ={lambda}"),
+                points,
+                band: None,
+            });
+        }
     }
-
-    report.scalar("config", &cfg);
-    report.scalar(
-        "chapter_claim",
-        "TD bootstraps: lower variance than MC, some bias; traces propagate credit faster",
-    );
-    report.scalar("final_rms_5_state", finals);
-    report.scalar("best_alpha_per_lambda_19_state", best);
-    report.table(curves);
-    report.table(per_run);
     report.table(sweep);
-    report.table(best_per_run);
-    report.text(
-        "final_rms.md",
-        markdown_table(
-            &[
-                "method",
-                &format!("RMS error after {} episodes [95% CI]", cfg.episodes),
-            ],
-            &md_rows,
-        ),
-    );
-    let mut best_md = Vec::new();
-    for b in report.scalars["best_alpha_per_lambda_19_state"]
-        .as_array()
-        .cloned()
-        .unwrap_or_default()
-    {
-        best_md.push(vec![
-            format!("{}", b["lambda"]),
-            format!("{}", b["best_alpha"]),
-            format!("{:.4}", b["rms"].as_f64().unwrap_or(f64::NAN)),
-        ]);
-    }
-    report.text(
-        "best_lambda.md",
-        markdown_table(
-            &[
-                "λ",
-                "best α on the grid",
-                "RMS error (mean of the first 10 episodes)",
-            ],
-            &best_md,
-        ),
-    );
-    report.figure(
-        "td_vs_mc",
-        "RMS error over the five states against the episode, averaged over runs with 95% bands.",
-        plot::line_chart_with(
-            &format!("5-state random walk, {} runs", cfg.runs),
-            "episode",
-            "RMS error",
-            &series,
-            false,
-            // TD(0)'s step sizes one family (solid blues), MC's the other (dashed reds).
-            &plot::Look {
-                markers: false,
-                families: (cfg.td_alphas.iter().map(|_| 0))
-                    .chain(cfg.mc_alphas.iter().map(|_| 1))
-                    .collect(),
-            },
-        )?,
-    );
-    report.figure(
-        "td_lambda_sweep",
-        &format!("Online TD(λ) with accumulating traces on the 19-state walk: RMS error (first 10 episodes, averaged over runs) against α; points with a diverged run or an error above {FIGURE_CLIP} left out."),
-        plot::line_chart_with(
-            &format!("19-state random walk, {} runs", cfg.runs),
-            "α",
-            "average RMS error over the first 10 episodes",
-            &lam_series.into_iter().filter(|s| !s.points.is_empty()).collect::<Vec<_>>(),
-            false,
-            // The largest λ keep only their smallest step sizes, one or two points each.
-            &plot::Look {
-                markers: true,
-                families: Vec::new(),
-            },
-        )?,
-    );
-    Ok(report)
+    report.table(tables::write(BEST, &at_best)?);
+    Ok(series)
 }
 
 /// The λ the page singles out as the intermediate one.
 const LAMBDA_MID: f64 = 0.8;
 
-/// The values and claims of the 13.6.2 page, from the committed per-run tables and the sweep.
-pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
-    use super::run_config::decimals;
-    use crate::report::claims::{Check, Claims};
-    use crate::report::values::Value;
-    let mut values = s.config_values();
-    // The settings this run recorded, not `config()`: a smoke-scale run has other episodes.
-    let rc = super::run_config::RunConfig::of(s)?;
-    let (td_alphas, mc_alphas) = (rc.numbers("td_alphas")?, rc.numbers("mc_alphas")?);
-    let lambda_grid = rc.numbers("lambdas")?;
-    let episodes = rc.number("episodes")? as usize;
+/// The walks' settings and the figure's clip.
+fn setting_values(cfg: &Config) -> Vec<Value> {
     let walk = |name: &str, x: f64| Value::number(name, x, "", "random walk (Sutton & Barto)", 0);
-    values.extend([
+    vec![
         walk("walk5.states", WALK_5.0 as f64),
         walk("walk5.left_reward", WALK_5.1),
         walk("walk5.right_reward", WALK_5.2),
@@ -411,74 +507,91 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         ),
         Value::number(
             "half_way",
-            half_way(episodes) as f64,
+            half_way(cfg.episodes) as f64,
             "episodes",
             "the episode at which per_run.csv also records the error",
             0,
         ),
-    ]);
-    let per_run = s.table("per_run")?;
-    let col =
-        |method: &str, c: &str| -> Result<Vec<f64>> { per_run.filter("method", method)?.f64s(c) };
-    // The method names of the run: `TD(0) α=0.05`, `MC α=0.01`, ...
-    let td = |i: usize| format!("TD(0) α={}", td_alphas[i]);
-    let mc = |i: usize| format!("MC α={}", mc_alphas[i]);
-    let finals = |m: &str| col(m, "rms_final");
-    let halves = |m: &str| col(m, "rms_half");
-    let (td05, td10, td15) = (finals(&td(0))?, finals(&td(1))?, finals(&td(2))?);
-    let (mc01, mc02) = (finals(&mc(0))?, finals(&mc(1))?);
-    let (td05_half, mc01_half) = (halves(&td(0))?, halves(&mc(0))?);
-    let mean_of = |name: &str, xs: &[f64]| super::common::seed_mean(name, xs, "RMS error", 3);
-    values.extend([
-        mean_of("td0.05.final", &td05),
-        mean_of("td0.1.final", &td10),
-        mean_of("td0.15.final", &td15),
-        mean_of("mc0.01.final", &mc01),
-        mean_of("mc0.02.final", &mc02),
-        mean_of("td0.05.half", &td05_half),
-        mean_of("mc0.01.half", &mc01_half),
-    ]);
+    ]
+}
 
-    // The λ sweep: each λ's best α, every run's error there, and where runs diverge.
-    let best = s.table("lambda_best_per_run")?;
-    let at_best = |lambda: &str| -> Result<Vec<f64>> { best.filter("lambda", lambda)?.f64s("rms") };
-    let (l0, l08, l1) = (
-        at_best(&format!("{:?}", lambda_grid[0]))?,
-        at_best(&format!("{LAMBDA_MID:?}"))?,
-        at_best(&format!("{:?}", lambda_grid.last().unwrap_or(&f64::NAN)))?,
-    );
-    // NaN when every run diverged at every α of this λ (no best α).
-    let best_alpha = |lambda: &str| -> Result<f64> {
-        Ok(best
-            .filter("lambda", lambda)?
-            .f64s("alpha")?
-            .first()
-            .copied()
-            .unwrap_or(f64::NAN))
+/// What the sweep's tables say, per λ of the grid: every run's error at the best α (empty
+/// where every run diverged at every α), the best α (NaN there) and the smallest α at which
+/// some run diverged.
+struct Sweep {
+    at_best: Vec<Vec<f64>>,
+    best_alpha: Vec<f64>,
+    diverging: Vec<Option<f64>>,
+    /// Every (λ, α) cell.
+    cells: Vec<SweepCell>,
+}
+
+impl Sweep {
+    fn read(d: &Data<'_, TdMc>) -> Result<Sweep> {
+        let best: Vec<AtBest> = tables::read(d.section, BEST)?;
+        let cells: Vec<SweepCell> = tables::read(d.section, SWEEP)?;
+        let of = |l: f64| best.iter().filter(move |b| b.lambda == l);
+        let lambdas = &d.config.lambdas;
+        Ok(Sweep {
+            at_best: lambdas
+                .iter()
+                .map(|&l| of(l).map(|b| b.rms).collect())
+                .collect(),
+            best_alpha: lambdas
+                .iter()
+                .map(|&l| of(l).next().map_or(f64::NAN, |b| b.alpha))
+                .collect(),
+            diverging: lambdas
+                .iter()
+                .map(|&l| {
+                    cells
+                        .iter()
+                        .filter(|c| c.lambda == l && c.diverged_runs > 0)
+                        .map(|c| c.alpha)
+                        .reduce(f64::min)
+                })
+                .collect(),
+            cells,
+        })
+    }
+}
+
+/// The values and claims of the 13.6.2 page, from the per-run records and the sweep's tables.
+fn derive(d: &Data<'_, TdMc>) -> Result<Derived> {
+    let cfg = &d.config;
+    let mut values = d.section.config_values();
+    values.extend(setting_values(cfg));
+    let td = |i: usize| Method {
+        rule: Rule::Td0,
+        alpha: cfg.td_alphas[i],
     };
-    let lambda_names: Vec<String> = lambda_grid.iter().map(|l| format!("{l:?}")).collect();
-    let best_alphas: Vec<f64> = lambda_names
-        .iter()
-        .map(|l| best_alpha(l))
-        .collect::<Result<_>>()?;
-    let sweep = s.table("lambda_sweep")?;
-    let (sl, sa, sd) = (
-        sweep.f64s("lambda")?,
-        sweep.f64s("alpha")?,
-        sweep.f64s("diverged_runs")?,
-    );
-    let smallest_diverging = |lambda: f64| -> Option<f64> {
-        (0..sl.len())
-            .filter(|&i| sl[i] == lambda && sd[i] > 0.0)
-            .map(|i| sa[i])
-            .reduce(f64::min)
+    let mc = |i: usize| Method {
+        rule: Rule::Mc,
+        alpha: cfg.mc_alphas[i],
     };
-    let diverging: Vec<Option<f64>> = lambda_grid.iter().map(|&l| smallest_diverging(l)).collect();
-    let first_diverging = lambda_grid
+    let finals = |m: Method| d.column(m, |r| r.rms_final);
+    let halves = |m: Method| d.column(m, |r| r.rms_half);
+    let mean_of = |name: &str, xs: &[f64]| seed_mean(name, xs, "RMS error", 3);
+    let variants = TdMc::variants(cfg);
+    for &m in &variants {
+        values.push(mean_of(&format!("{}.final", m.key()), &finals(m)));
+    }
+    for m in [td(0), mc(0)] {
+        values.push(mean_of(&format!("{}.half", m.key()), &halves(m)));
+    }
+    let sw = Sweep::read(d)?;
+    let lambdas = &cfg.lambdas;
+    let last = lambdas.len() - 1;
+    let mid = lambdas
         .iter()
-        .position(|&l| smallest_diverging(l).is_some())
-        .unwrap_or(lambda_grid.len());
-    let tail: Vec<f64> = diverging[first_diverging..]
+        .position(|&l| l == LAMBDA_MID)
+        .ok_or_else(|| Error::format(TdMc::ID, "λ = 0.8 is not on the sweep's grid"))?;
+    let first_diverging = sw
+        .diverging
+        .iter()
+        .position(Option::is_some)
+        .unwrap_or(lambdas.len());
+    let tail: Vec<f64> = sw.diverging[first_diverging..]
         .iter()
         .flatten()
         .copied()
@@ -487,43 +600,31 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         |name: &str, x: f64, what: &str| Value::number(name, x, "", what, decimals(x));
     let setting = |name: &str, x: f64| Value::number(name, x, "", "setting", decimals(x));
     values.extend([
-        setting("alpha.td_small", td_alphas[0]),
-        setting("alpha.td_mid", td_alphas[1]),
-        setting("alpha.td_large", td_alphas[2]),
-        setting("alpha.mc_small", mc_alphas[0]),
-        setting("alpha.mc_next", mc_alphas[1]),
-        setting("lambda.td0", lambda_grid[0]),
+        setting("alpha.td_small", td(0).alpha),
+        setting("alpha.td_mid", td(1).alpha),
+        setting("alpha.td_large", td(2).alpha),
+        setting("alpha.mc_small", mc(0).alpha),
+        setting("alpha.mc_next", mc(1).alpha),
+        setting("lambda.td0", lambdas[0]),
         setting("lambda.mid", LAMBDA_MID),
-        setting("lambda.mc", *lambda_grid.last().unwrap_or(&f64::NAN)),
-        super::common::seed_mean("lambda0.at_best", &l0, "RMS error", 3),
-        super::common::seed_mean("lambda0.8.at_best", &l08, "RMS error", 3),
-        super::common::seed_mean("lambda1.at_best", &l1, "RMS error", 3),
-        lambda_value(
-            "lambda0.best_alpha",
-            best_alphas[0],
-            "the best α on the grid at λ = 0",
-        ),
-        lambda_value(
-            "lambda0.8.best_alpha",
-            best_alpha(&format!("{LAMBDA_MID:?}"))?,
-            "the best α on the grid at λ = 0.8",
-        ),
-        lambda_value(
-            "lambda1.best_alpha",
-            *best_alphas.last().unwrap_or(&f64::NAN),
-            "the best α on the grid at λ = 1",
-        ),
+        setting("lambda.mc", lambdas[last]),
+    ]);
+    for (l, xs) in lambdas.iter().zip(&sw.at_best) {
+        values.push(mean_of(&format!("lambda{l}.at_best"), xs));
+    }
+    for (l, &a) in lambdas.iter().zip(&sw.best_alpha) {
+        let what = format!("the best α on the grid at λ = {l}");
+        values.push(lambda_value(&format!("lambda{l}.best_alpha"), a, &what));
+    }
+    values.extend([
         lambda_value(
             "lambda.first_diverging",
-            lambda_grid
-                .get(first_diverging)
-                .copied()
-                .unwrap_or(f64::NAN),
+            lambdas.get(first_diverging).copied().unwrap_or(f64::NAN),
             "the smallest λ at which some run diverges at some α",
         ),
         lambda_value(
             "lambda.last_stable",
-            lambda_grid[first_diverging.saturating_sub(1)],
+            lambdas[first_diverging.saturating_sub(1)],
             "the largest λ at which no run diverges at any α",
         ),
         lambda_value(
@@ -537,22 +638,13 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
             "the smallest diverging α at λ = 1",
         ),
     ]);
-    values.push(super::common::detectable_difference(
-        "mc0.02_vs_td0.15.final",
-        &mc02,
-        &td15,
-        true,
-        "RMS error",
-        4,
-    ));
-    values.push(super::common::detectable_difference(
-        "td0.1_vs_td0.05.final",
-        &td10,
-        &td05,
-        true,
-        "RMS error",
-        4,
-    ));
+    let (td05, td10, td15) = (finals(td(0)), finals(td(1)), finals(td(2)));
+    let (mc01, mc02) = (finals(mc(0)), finals(mc(1)));
+    let power = |name: &str, a: &[f64], b: &[f64]| {
+        super::common::detectable_difference(name, a, b, true, "RMS error", 4)
+    };
+    values.push(power("mc0.02_vs_td0.15.final", &mc02, &td15));
+    values.push(power("td0.1_vs_td0.05.final", &td10, &td05));
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
     let paired = |a: &[f64], b: &[f64]| Check::Greater {
@@ -563,12 +655,14 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     };
     // "Every TD(0) step size ends below every constant-α MC step size": every pair of mean
     // final errors, and, over the runs, the closest pair (the largest TD mean, the smallest MC).
-    let td_all: Vec<Vec<f64>> = (0..td_alphas.len())
-        .map(|i| finals(&td(i)))
-        .collect::<Result<_>>()?;
-    let mc_all: Vec<Vec<f64>> = (0..mc_alphas.len())
-        .map(|i| finals(&mc(i)))
-        .collect::<Result<_>>()?;
+    let of_rule = |rule: Rule| -> Vec<Vec<f64>> {
+        variants
+            .iter()
+            .filter(|m| m.rule == rule)
+            .map(|&m| finals(m))
+            .collect()
+    };
+    let (td_all, mc_all) = (of_rule(Rule::Td0), of_rule(Rule::Mc));
     let means = |xs: &[Vec<f64>]| -> Vec<f64> { xs.iter().map(|x| stats::mean(x)).collect() };
     let (td_means, mc_means) = (means(&td_all), means(&mc_all));
     let extreme = |m: &[f64], largest: bool| {
@@ -584,35 +678,50 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     );
     c.check("td_smaller_lower_1", paired(&td10, &td05));
     c.check("td_smaller_lower_2", paired(&td15, &td10));
-    c.check("td_smallest_lower_at_end", paired(&td05_half, &td05));
-    c.check("mc_smallest_lower_at_end", paired(&mc01_half, &mc01));
+    c.check("td_smallest_lower_at_end", paired(&halves(td(0)), &td05));
+    c.check("mc_smallest_lower_at_end", paired(&halves(mc(0)), &mc01));
     c.check("mc_smallest_not_lowest", paired(&mc01, &mc02));
-    c.check("lambda_beats_td0", paired(&l0, &l08));
-    c.check("lambda_beats_mc", paired(&l1, &l08));
+    c.check("lambda_beats_td0", paired(&sw.at_best[0], &sw.at_best[mid]));
+    c.check(
+        "lambda_beats_mc",
+        paired(&sw.at_best[last], &sw.at_best[mid]),
+    );
+    divergence_checks(&mut c, lambdas, &sw);
+    let claims = c.finish()?;
+    Ok(Derived {
+        values,
+        claims,
+        figures: Vec::new(),
+    })
+}
+
+/// The sweep's claims about the best α and where runs diverge.
+fn divergence_checks(c: &mut Claims, lambdas: &[f64], sw: &Sweep) {
     // "never rises as λ grows": no step of the λ grid at which the best α goes up (a λ without
     // a best α, every run diverged, counts as a rise).
-    let rises = best_alphas
+    let rises = sw
+        .best_alpha
         .windows(2)
         .filter(|w| w[1].partial_cmp(&w[0]).is_none_or(|o| o.is_gt()))
         .count();
     c.check(
         "best_alpha_falls",
-        Check::none(rises, best_alphas.len().saturating_sub(1)),
+        Check::none(rises, sw.best_alpha.len().saturating_sub(1)),
     );
     // The divergence boundary is the intermediate λ the page singles out, fixed before the
     // run: no (λ, α) cell up to it has a diverged run, every larger λ has one, and there the
     // smallest diverging α falls at every step of λ.
-    let cells_to_mid: Vec<usize> = (0..sl.len()).filter(|&i| sl[i] <= LAMBDA_MID).collect();
+    let to_mid: Vec<&SweepCell> = sw.cells.iter().filter(|s| s.lambda <= LAMBDA_MID).collect();
     c.check(
         "no_divergence_to_mid",
         Check::none(
-            cells_to_mid.iter().filter(|&&i| sd[i] > 0.0).count(),
-            cells_to_mid.len(),
+            to_mid.iter().filter(|s| s.diverged_runs > 0).count(),
+            to_mid.len(),
         ),
     );
-    let beyond: Vec<Option<f64>> = lambda_grid
+    let beyond: Vec<Option<f64>> = lambdas
         .iter()
-        .zip(&diverging)
+        .zip(&sw.diverging)
         .filter(|(l, _)| **l > LAMBDA_MID)
         .map(|(_, d)| *d)
         .collect();
@@ -628,10 +737,36 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         "diverging_alpha_falls",
         Check::all(falls, beyond.len().saturating_sub(1)),
     );
-    let claims = c.finish()?;
-    Ok(crate::results::Derived {
-        values,
-        claims,
-        figures: Vec::new(),
-    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_method_is_its_column_cell_and_back() {
+        for m in TdMc::variants(&config()) {
+            let name = crate::section::variant_name(m).unwrap();
+            assert_eq!(name, m.name());
+            let back: Method = serde_json::from_value(serde_json::json!(name)).unwrap();
+            assert_eq!(back, m);
+        }
+        assert_eq!(
+            Method {
+                rule: Rule::Td0,
+                alpha: 0.05
+            }
+            .name(),
+            "TD(0) α=0.05"
+        );
+        assert_eq!(
+            Method {
+                rule: Rule::Mc,
+                alpha: 0.1
+            }
+            .name(),
+            "MC α=0.1"
+        );
+        assert!(serde_json::from_value::<Method>(serde_json::json!("TD(1) α=0.05")).is_err());
+    }
 }
