@@ -30,14 +30,10 @@ pub use crate::section::{
 
 /// Every reproduction, in chapter order.
 pub static REGISTRY: &[Reproduction] = &[
-    Reproduction {
-        id: "13.5",
-        title: "Dynamic programming: policy and value iteration on the 3x3 gridworld",
-        run: s13_05_dynamic_programming::run,
-        derive: s13_05_dynamic_programming::derive,
-        methods: s13_05_dynamic_programming::METHODS,
-        cheap: true,
-    },
+    Reproduction::solve::<s13_05_dynamic_programming::DynamicProgramming>(
+        s13_05_dynamic_programming::METHODS,
+        true,
+    ),
     Reproduction::experiment::<s13_06_1_blackjack_mc::BlackjackMc>(
         s13_06_1_blackjack_mc::METHODS,
         false,

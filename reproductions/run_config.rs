@@ -114,6 +114,7 @@ mod tests {
             id: "t".into(),
             scalars: [("config".to_string(), config)].into_iter().collect(),
             tables: Default::default(),
+            texts: Default::default(),
         }
     }
 
@@ -157,6 +158,7 @@ mod tests {
             id: "t".into(),
             scalars: Default::default(),
             tables: Default::default(),
+            texts: Default::default(),
         };
         assert!(RunConfig::of(&none).is_err());
     }

@@ -7,21 +7,26 @@
 //! each evaluated policy's V^π solved exactly as (I − γP_π)V = R_π, compared with iterative
 //! evaluation run to θ = 1e-12, and the sweep counts of every step.
 
-use super::Ctx;
+use super::common::exact as exact_value;
 use crate::Result;
 use crate::env::gridworld::{ACTION_NAMES, Gridworld};
-use crate::mdp::{TabularMdp, dp, exact};
+use crate::mdp::{dp, exact};
 use crate::pages::{methods, threshold};
+use crate::report::Report;
+use crate::report::claims::{Check, Rel};
 use crate::report::npfmt::{float_array, int_array};
 use crate::report::plot::{self, GridCell, Series};
-use crate::report::{Cell, Report, Table};
+use crate::results::Derived;
+use crate::section::page::Page;
+use crate::section::solve::{Solve, Solved};
+use crate::section::tables;
 use plotters::style::RGBColor;
-use serde_json::json;
+use serde::{Deserialize, Serialize};
 
 /// The chapter's settings for 13.5.
 ///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// Serialized whole as the summary's `config` and read back by the derivation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Config {
     /// Discount factor γ.
     pub gamma: f64,
@@ -84,6 +89,97 @@ Optimal Policy (0=up,1=down,2=left,3=right): [1 3 1 1 0 1 3 3 0]
 Optimal Values: [0.7019 0.791  0.89   0.791  0.     1.     0.89   1.     0.    ]
 ";
 
+/// The section: the chapter's policy iteration and value iteration, solved once.
+pub struct DynamicProgramming;
+
+impl Solve for DynamicProgramming {
+    const ID: &'static str = "13.5";
+    const TITLE: &'static str = "Dynamic programming on the 3x3 gridworld";
+    type Config = Config;
+    type Solution = Solution;
+
+    fn config() -> Config {
+        CONFIG
+    }
+    fn solve(config: &Config, report: &mut Report) -> Result<Solution> {
+        solve(config, report)
+    }
+    fn derive(data: &Solved<'_, Self>) -> Result<Derived> {
+        derive(data)
+    }
+}
+
+/// The tables the run writes, by name.
+const PI: &str = "policy_iteration";
+const EXACT: &str = "exact_evaluation";
+const VI: &str = "value_iteration";
+const VI_POLICY: &str = "value_iteration_policy";
+/// The trace the page shows, in the chapter's print format.
+const TRACE: &str = "trace.txt";
+
+/// A row of `policy_iteration.csv`: a cell's action after a step's improvement and its value
+/// after the step's evaluation.
+#[derive(Serialize, Deserialize)]
+struct PiRow {
+    iteration: usize,
+    state: usize,
+    action: usize,
+    value: f64,
+}
+
+/// A row of `exact_evaluation.csv`: a cell's action in the policy a step evaluated and its
+/// value three ways: the chapter's evaluation, the tight one and the linear solve.
+#[derive(Serialize, Deserialize)]
+struct ExactRow {
+    iteration: usize,
+    state: usize,
+    action: usize,
+    #[serde(rename = "value_theta_1e-4")]
+    chapter: f64,
+    #[serde(rename = "value_theta_1e-12")]
+    tight: f64,
+    #[serde(rename = "value_exact")]
+    exact: f64,
+}
+
+/// A row of `value_iteration.csv`: a cell's value after a sweep (from 1).
+#[derive(Serialize, Deserialize)]
+struct SweepRow {
+    sweep: usize,
+    state: usize,
+    value: f64,
+}
+
+/// A row of `value_iteration_policy.csv`: a cell's greedy action and value at the end.
+#[derive(Serialize, Deserialize)]
+struct GreedyRow {
+    state: usize,
+    action: usize,
+    value: f64,
+}
+
+/// The sweeps one policy-iteration step's policy takes to evaluate, three ways.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StepSweeps {
+    /// The chapter's evaluation (θ, from the previous step's values).
+    pub sweeps: usize,
+    /// The tight evaluation (θ = 1e-12, from V = 0).
+    pub tight_sweeps: usize,
+    /// The chapter's θ from V = 0: what carrying the values over saves.
+    pub cold_sweeps: usize,
+}
+
+/// The numbers of the run that no table row holds (the summary's `solution`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Solution {
+    /// Per policy-iteration step, its sweeps.
+    pub steps: Vec<StepSweeps>,
+    /// Value iteration's sweeps until one changed nothing by θ.
+    pub vi_sweeps: usize,
+    /// The exact V* of policy iteration's final policy.
+    pub optimal_values: Vec<f64>,
+}
+
 /// One printed iteration of a trace: the policy and the values as printed (text, so that the
 /// number of printed digits is kept).
 #[derive(Debug, Clone, PartialEq)]
@@ -94,28 +190,22 @@ pub struct PrintedStep {
     pub values: Vec<String>,
 }
 
-/// Parses the `iteration k: policy = [...], V = [...]` lines of a trace in the chapter's format.
-pub fn parse_trace(trace: &str) -> Vec<PrintedStep> {
-    let flat = trace.replace('\n', " ");
-    let mut steps = Vec::new();
-    for chunk in flat.split("iteration ").skip(1) {
-        let inside = |from: &str| -> Vec<String> {
-            chunk
-                .split_once(from)
-                .and_then(|(_, rest)| rest.split_once(']'))
-                .map(|(body, _)| body.split_whitespace().map(str::to_string).collect())
-                .unwrap_or_default()
-        };
-        let policy = inside("policy = [")
-            .iter()
-            .filter_map(|a| a.parse().ok())
-            .collect();
-        steps.push(PrintedStep {
-            policy,
-            values: inside("V = ["),
-        });
-    }
-    steps
+/// The printed steps of a trace in the chapter's format: its bracketed arrays in pairs, a
+/// policy and its values, every iteration's and then the final ones.
+pub fn printed_steps(trace: &str) -> Vec<PrintedStep> {
+    let arrays: Vec<Vec<String>> = trace
+        .split('[')
+        .skip(1)
+        .filter_map(|rest| rest.split_once(']'))
+        .map(|(body, _)| body.split_whitespace().map(str::to_string).collect())
+        .collect();
+    arrays
+        .chunks(2)
+        .map(|pair| PrintedStep {
+            policy: pair[0].iter().filter_map(|a| a.parse().ok()).collect(),
+            values: pair.get(1).cloned().unwrap_or_default(),
+        })
+        .collect()
 }
 
 /// Whether `ours` rounds to `printed` at the number of decimals printed (NumPy trims trailing
@@ -138,78 +228,23 @@ pub fn trace_lines(ours: &str, chapter: &str) -> (usize, usize) {
     (same, a.len().max(b.len()))
 }
 
-/// The `Optimal Policy` and `Optimal Values` lines that end a trace, as one printed step.
-fn printed_final(trace: &str) -> Option<PrintedStep> {
-    let body = |from: &str| -> Option<Vec<String>> {
-        let rest = trace.split_once(from)?.1.split_once('[')?.1;
-        let (inside, _) = rest.split_once(']')?;
-        Some(inside.split_whitespace().map(str::to_string).collect())
-    };
-    let policy = body("Optimal Policy")?
-        .iter()
-        .map(|a| a.parse().ok())
-        .collect::<Option<Vec<usize>>>()?;
-    Some(PrintedStep {
-        policy,
-        values: body("Optimal Values")?,
-    })
-}
-
 /// How many of the numbers `chapter` prints (every step's policy and values, then the final
 /// policy and values) `ours` agree with, an action exactly and a value to its printed digits,
 /// and how many numbers it prints.
 pub fn printed_numbers(ours: &[dp::PolicyIterationStep], chapter: &str) -> (usize, usize) {
-    let mut printed = parse_trace(chapter);
-    let mut mine: Vec<&dp::PolicyIterationStep> = ours.iter().collect();
-    if let (Some(last), Some(fin)) = (ours.last(), printed_final(chapter)) {
-        printed.push(fin);
-        mine.push(last);
-    }
+    let mine: Vec<&dp::PolicyIterationStep> = ours.iter().chain(ours.last()).collect();
     let (mut agree, mut total) = (0, 0);
-    for (i, p) in printed.iter().enumerate() {
+    for (i, p) in printed_steps(chapter).iter().enumerate() {
         total += p.policy.len() + p.values.len();
         let Some(st) = mine.get(i) else { continue };
-        agree += p
-            .policy
-            .iter()
-            .zip(&st.policy)
-            .filter(|(a, b)| a == b)
-            .count();
-        agree += p
-            .values
-            .iter()
-            .zip(&st.values)
-            .filter(|(pv, v)| agrees_to_printed_digits(**v, pv))
-            .count();
+        let actions = p.policy.iter().zip(&st.policy).filter(|(a, b)| a == b);
+        let values = p.values.iter().zip(&st.values);
+        agree += actions.count()
+            + values
+                .filter(|(pv, v)| agrees_to_printed_digits(**v, pv))
+                .count();
     }
     (agree, total)
-}
-
-fn comparison_table(ours: &[dp::PolicyIterationStep]) -> (String, bool) {
-    let chapter = parse_trace(CHAPTER_TRACE);
-    let mut all = chapter.len() == ours.len();
-    let mut md = String::from(
-        "| step | state | action (chapter) | action (ours) | V printed by the chapter | V ours (full precision) | agree |\n|---|---|---|---|---|---|---|\n",
-    );
-    for (i, st) in ours.iter().enumerate() {
-        let Some(ch) = chapter.get(i) else { break };
-        all &= ch.policy.len() == st.policy.len() && ch.values.len() == st.values.len();
-        for s in 0..st.values.len() {
-            let (pa, pv) = (ch.policy.get(s), ch.values.get(s));
-            let ok = pa == Some(&st.policy[s])
-                && pv.is_some_and(|p| agrees_to_printed_digits(st.values[s], p));
-            all &= ok;
-            md += &format!(
-                "| {i} | {s} | {} | {} | {} | {:?} | {} |\n",
-                pa.map_or("–".to_string(), |a| a.to_string()),
-                st.policy[s],
-                pv.map_or("–", |v| v.as_str()),
-                st.values[s],
-                if ok { "yes" } else { "**no**" }
-            );
-        }
-    }
-    (md, all)
 }
 
 fn np_values(v: &[f64]) -> String {
@@ -270,124 +305,54 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The exact comparison for one evaluated policy.
-struct ExactCheck {
-    exact: Vec<f64>,
-    tight: Vec<f64>,
-    tight_sweeps: usize,
-    /// Sweeps of the chapter's evaluation (θ) had it started from V = 0 instead of the
-    /// previous step's values: what carrying the values over saves.
-    cold_sweeps: usize,
-}
-
-fn exact_check(mdp: &TabularMdp, policy: &[usize], cfg: &Config) -> Result<ExactCheck> {
-    let exact = exact::evaluate_deterministic(mdp, policy, cfg.gamma)?;
-    let mut tight = vec![0.0; mdp.n_states()];
-    let conv = dp::evaluate_policy(
-        mdp,
-        policy,
-        &mut tight,
-        cfg.gamma,
-        cfg.tight_theta,
-        1_000_000,
-    )?;
-    let mut cold = vec![0.0; mdp.n_states()];
-    let cold_conv = dp::evaluate_policy(mdp, policy, &mut cold, cfg.gamma, cfg.theta, 1_000_000)?;
-    Ok(ExactCheck {
-        exact,
-        tight,
-        tight_sweeps: conv.sweeps,
-        cold_sweeps: cold_conv.sweeps,
-    })
-}
-
-fn exact_markdown(rows: &[(usize, usize, usize, f64, f64)]) -> String {
-    let mut md = String::from(
-        "| step | sweeps (θ = 1e-4) | max \\|V − V<sup>π</sup>\\| at θ = 1e-4 | sweeps (θ = 1e-12) | max \\|V − V<sup>π</sup>\\| at θ = 1e-12 |\n|---|---|---|---|---|\n",
-    );
-    for (i, s4, s12, e4, e12) in rows {
-        md += &format!("| {i} | {s4} | {e4:.3e} | {s12} | {e12:.3e} |\n");
-    }
-    md
-}
-
-/// Runs 13.5 (deterministic: the seed is not used).
-pub fn run(_ctx: &Ctx) -> Result<Report> {
-    let cfg = CONFIG;
+/// Policy iteration as the chapter runs it, each evaluated policy solved exactly and evaluated
+/// tightly and from zero, and value iteration from V = 0; writes the tables, the trace and the
+/// figures.
+fn solve(cfg: &Config, report: &mut Report) -> Result<Solution> {
     let world = Gridworld::chapter();
     let mdp = world.to_mdp()?;
     let n = mdp.n_states();
-    let mut report = Report::new("13.5", "Dynamic programming on the 3x3 gridworld");
-
-    // Policy iteration, the chapter's loop.
     let initial = vec![0usize; n];
     let steps = dp::policy_iteration(&mdp, &initial, cfg.gamma, cfg.theta, 100)?;
-    let trace = trace_text(&steps);
-    let mut pi_table = Table::new(
-        "policy_iteration",
-        &["iteration", "state", "action", "value"],
-    );
-    for (i, st) in steps.iter().enumerate() {
-        for s in 0..n {
-            pi_table.push(vec![
-                Cell::from(i),
-                s.into(),
-                st.policy[s].into(),
-                st.values[s].into(),
-            ]);
-        }
-    }
-
-    // Exact V^π of every policy the loop evaluated (the policy before each improvement).
-    let mut exact_table = Table::new(
-        "exact_evaluation",
-        &[
-            "iteration",
-            "state",
-            "action",
-            "value_theta_1e-4",
-            "value_theta_1e-12",
-            "value_exact",
-        ],
-    );
-    let mut exact_rows = Vec::new();
+    let (mut pi_rows, mut exact_rows, mut sweeps) = (Vec::new(), Vec::new(), Vec::new());
     let mut worst_tight: f64 = 0.0;
-    let mut exact_rows_md = Vec::new();
     for (i, st) in steps.iter().enumerate() {
+        // The policy this step evaluated: the one before its improvement.
         let evaluated = if i == 0 {
             &initial
         } else {
             &steps[i - 1].policy
         };
-        let chk = exact_check(&mdp, evaluated, &cfg)?;
+        let exact = exact::evaluate_deterministic(&mdp, evaluated, cfg.gamma)?;
+        let evaluate = |theta: f64| -> Result<(Vec<f64>, usize)> {
+            let mut v = vec![0.0; n];
+            let c = dp::evaluate_policy(&mdp, evaluated, &mut v, cfg.gamma, theta, 1_000_000)?;
+            Ok((v, c.sweeps))
+        };
+        let ((tight, tight_sweeps), (_, cold_sweeps)) =
+            (evaluate(cfg.tight_theta)?, evaluate(cfg.theta)?);
         for s in 0..n {
-            exact_table.push(vec![
-                Cell::from(i),
-                s.into(),
-                evaluated[s].into(),
-                st.values[s].into(),
-                chk.tight[s].into(),
-                chk.exact[s].into(),
-            ]);
+            pi_rows.push(PiRow {
+                iteration: i,
+                state: s,
+                action: st.policy[s],
+                value: st.values[s],
+            });
+            exact_rows.push(ExactRow {
+                iteration: i,
+                state: s,
+                action: evaluated[s],
+                chapter: st.values[s],
+                tight: tight[s],
+                exact: exact[s],
+            });
         }
-        let tight_err = max_abs_diff(&chk.exact, &chk.tight);
-        exact_rows_md.push((
-            i,
-            st.sweeps,
-            chk.tight_sweeps,
-            max_abs_diff(&chk.exact, &st.values),
-            tight_err,
-        ));
-        worst_tight = worst_tight.max(tight_err);
-        exact_rows.push(json!({
-            "iteration": i,
-            "policy_evaluated": evaluated,
-            "sweeps_theta_1e-4": st.sweeps,
-            "sweeps_theta_1e-12": chk.tight_sweeps,
-            "sweeps_theta_1e-4_from_zero": chk.cold_sweeps,
-            "max_abs_error_theta_1e-4": max_abs_diff(&chk.exact, &st.values),
-            "max_abs_error_theta_1e-12": tight_err,
-        }));
+        worst_tight = worst_tight.max(max_abs_diff(&exact, &tight));
+        sweeps.push(StepSweeps {
+            sweeps: st.sweeps,
+            tight_sweeps,
+            cold_sweeps,
+        });
     }
     if worst_tight > cfg.exact_tolerance {
         return Err(crate::Error::InvalidConfig {
@@ -398,81 +363,58 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
 
     // Value iteration (13.5.3) from V = 0 with the same θ.
     let mut v = vec![0.0; n];
-    let mut vi_table = Table::new("value_iteration", &["sweep", "state", "value"]);
-    let mut vi_deltas = Vec::new();
-    let mut prev = v.clone();
+    let (mut vi_rows, mut deltas, mut prev) = (Vec::new(), Vec::new(), v.clone());
     let vi = dp::value_iteration(&mdp, &mut v, cfg.gamma, cfg.theta, 10_000, |sweep, vals| {
-        for (s, &x) in vals.iter().enumerate() {
-            vi_table.push(vec![Cell::from(sweep), s.into(), x.into()]);
-        }
-        vi_deltas.push((sweep as f64, max_abs_diff(&prev, vals)));
+        vi_rows.extend(vals.iter().enumerate().map(|(state, &value)| SweepRow {
+            sweep,
+            state,
+            value,
+        }));
+        deltas.push((sweep as f64, max_abs_diff(&prev, vals)));
         prev.copy_from_slice(vals);
     })?;
     let vi_policy = dp::greedy_policy(&mdp, &v, cfg.gamma);
-    let mut vi_policy_table = Table::new("value_iteration_policy", &["state", "action", "value"]);
-    for s in 0..n {
-        vi_policy_table.push(vec![Cell::from(s), vi_policy[s].into(), v[s].into()]);
-    }
-
+    let greedy: Vec<GreedyRow> = (0..n)
+        .map(|s| GreedyRow {
+            state: s,
+            action: vi_policy[s],
+            value: v[s],
+        })
+        .collect();
     let last = steps
         .last()
         .expect("policy iteration ran at least one step");
-    let v_star = exact::evaluate_deterministic(&mdp, &last.policy, cfg.gamma)?;
-    let non_terminal: Vec<usize> = (0..n).filter(|&s| !mdp.is_terminal(s)).collect();
-    let same_policy = non_terminal.iter().all(|&s| vi_policy[s] == last.policy[s]);
+    let optimal_values = exact::evaluate_deterministic(&mdp, &last.policy, cfg.gamma)?;
 
-    report.scalar("config", cfg);
-    report.scalar("gamma", cfg.gamma);
-    report.scalar("theta", cfg.theta);
-    let (comparison, digits_agree) = comparison_table(&steps);
-    report.scalar("trace_identical_to_chapter", trace == CHAPTER_TRACE);
-    report.scalar("every_printed_number_agrees", digits_agree);
-    report.scalar(
-        "policy_iteration",
-        json!({
-            "steps": steps.len(),
-            "sweeps_per_step": steps.iter().map(|s| s.sweeps).collect::<Vec<_>>(),
-            "policy": last.policy,
-            "policy_names": last.policy.iter().map(|&a| ACTION_NAMES[a]).collect::<Vec<_>>(),
-            "values": last.values,
-        }),
-    );
-    report.scalar(
-        "value_iteration",
-        json!({
-            "sweeps": vi.sweeps,
-            "last_delta": vi.last_delta,
-            "policy": vi_policy,
-            "values": v,
-            "same_policy_as_policy_iteration": same_policy,
-            "max_abs_diff_from_policy_iteration": max_abs_diff(&v, &last.values),
-        }),
-    );
-    report.scalar(
-        "exact",
-        json!({
-            "optimal_values": v_star,
-            "per_step": exact_rows,
-            "max_abs_error_theta_1e-12": worst_tight,
-            "tolerance": cfg.exact_tolerance,
-        }),
-    );
-
-    report.table(pi_table);
-    report.table(exact_table);
-    report.table(vi_table);
-    report.table(vi_policy_table);
-    report.text("trace.txt", trace);
+    report.table(tables::write(PI, &pi_rows)?);
+    report.table(tables::write(EXACT, &exact_rows)?);
+    report.table(tables::write(VI, &vi_rows)?);
+    report.table(tables::write(VI_POLICY, &greedy)?);
+    report.text(TRACE, trace_text(&steps));
     report.text("chapter_trace.txt", CHAPTER_TRACE.to_string());
-    report.text("comparison.md", comparison);
-    report.text("exact.md", exact_markdown(&exact_rows_md));
+    figures(report, &world, &steps, (&vi_policy, &v, vi.sweeps), deltas)?;
+    Ok(Solution {
+        steps: sweeps,
+        vi_sweeps: vi.sweeps,
+        optimal_values,
+    })
+}
 
+/// The policy grids of every step and of value iteration, and value iteration's convergence.
+fn figures(
+    report: &mut Report,
+    world: &Gridworld,
+    steps: &[dp::PolicyIterationStep],
+    (vi_policy, vi_values, vi_sweeps): (&[usize], &[f64], usize),
+    deltas: Vec<(f64, f64)>,
+) -> Result<()> {
+    let n = world.n_states();
     report.figure(
         "pi_initial",
         "The initial policy (all up) with V = 0, before the first evaluation.",
         grid_figure(
-            &world,
-            &initial,
+            world,
+            &vec![0; n],
             &vec![0.0; n],
             "Initial policy (all up), V = 0",
         )?,
@@ -482,7 +424,7 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
             &format!("pi_iteration_{i}"),
             &format!("Policy iteration step {i}: V after evaluation, policy after improvement."),
             grid_figure(
-                &world,
+                world,
                 &st.policy,
                 &st.values,
                 &format!("Policy iteration, step {i}"),
@@ -493,10 +435,10 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
         "value_iteration",
         "Value iteration: converged values and the greedy policy extracted from them.",
         grid_figure(
-            &world,
-            &vi_policy,
-            &v,
-            &format!("Value iteration ({} sweeps)", vi.sweeps),
+            world,
+            vi_policy,
+            vi_values,
+            &format!("Value iteration ({vi_sweeps} sweeps)"),
         )?,
     );
     report.figure(
@@ -509,12 +451,12 @@ pub fn run(_ctx: &Ctx) -> Result<Report> {
             "max |ΔV|",
             &[Series {
                 name: "max |ΔV|".into(),
-                points: vi_deltas,
+                points: deltas,
                 band: None,
             }],
         )?,
     );
-    Ok(report)
+    Ok(())
 }
 
 /// The cells visited from `start` by following `policy` until a terminal cell (at most one
@@ -554,289 +496,231 @@ fn greedy_of(world: &Gridworld, v: &[f64], gamma: f64) -> Vec<usize> {
 /// Action values closer than this are equal for [`greedy_of`].
 const TIE: f64 = 1e-12;
 
-/// The values and claims of the 13.5 page, from the committed summary and tables; the grid's
-/// constants are read off [`Gridworld::chapter`].
-pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
-    use super::common::exact as exact_value;
-    use crate::report::claims::{Check, Claims, Rel};
-    use crate::report::values::Value;
+/// The values and claims of the 13.5 page, from the typed tables, the solution and the trace
+/// file the page shows; the grid's constants are read off [`Gridworld::chapter`].
+fn derive(d: &Solved<'_, DynamicProgramming>) -> Result<Derived> {
     let world = Gridworld::chapter();
-    let env = |name: &str, x: f64| Value::number(name, x, "", "the chapter's 3x3 gridworld", 0);
-    let gamma = s.number("gamma")?;
-    let theta = s.number("theta")?;
-    let tolerance = s.number("exact.tolerance")?;
-    let log10 = |x: f64| x.log10().round();
-    let mut values = vec![
-        Value::number("config.gamma", gamma, "", "setting", 1),
-        Value::number(
-            "config.theta_log10",
-            log10(theta),
-            "",
-            "the stopping threshold θ, as a power of ten",
-            0,
-        ),
-        Value::number(
-            "config.tight_theta_log10",
-            log10(CONFIG.tight_theta),
-            "",
-            "θ of the tight iterative evaluation, as a power of ten",
-            0,
-        ),
-        Value::number(
-            "config.tolerance_log10",
-            log10(tolerance),
-            "",
-            "the largest disagreement the run accepts between iterative and exact evaluation, as a power of ten",
-            0,
-        ),
-        env("env.last_cell", (world.n_states() - 1) as f64),
-        env("env.goal", world.goal as f64),
-        env("env.hole", world.holes[0] as f64),
-        env("env.goal_reward", world.goal_reward),
-        env("env.hole_reward", world.hole_reward),
-        Value::number(
-            "env.step_cost",
-            -world.step_reward,
-            "",
-            "the chapter's 3x3 gridworld",
-            2,
-        ),
-    ];
-
-    // Policy iteration's steps: the policy after each improvement and the sweeps it took.
-    let pi = s.table("policy_iteration")?;
     let n = world.n_states();
-    let pi_actions = pi.f64s("action")?;
-    let steps = pi_actions.len() / n;
-    let step_policy = |i: usize| -> Vec<usize> {
-        pi_actions[i * n..(i + 1) * n]
-            .iter()
-            .map(|&a| a as usize)
-            .collect()
-    };
-    let final_policy = step_policy(steps - 1);
-    let per_step_json = s.json("exact.per_step")?;
-    let per_step = |key: &str| -> Result<Vec<f64>> {
-        (0..steps)
-            .map(|i| {
-                per_step_json
-                    .get(i)
-                    .and_then(|row| row.get(key))
-                    .and_then(serde_json::Value::as_f64)
-                    .ok_or_else(|| {
-                        crate::Error::format(
-                            "summary of 13.5",
-                            format!("exact.per_step[{i}] has no number {key}"),
-                        )
-                    })
-            })
-            .collect()
-    };
-    let sweeps = per_step("sweeps_theta_1e-4")?;
-    let cold = per_step("sweeps_theta_1e-4_from_zero")?;
-    let later_two = sweeps[1..].iter().filter(|&&k| k == 2.0).count();
-
-    // Exact values of each evaluated policy, and whether the improvement would have chosen the
-    // same actions from them.
-    let ex = s.table("exact_evaluation")?;
-    let exact_v = ex.f64s("value_exact")?;
-    // The largest distance of each iterative evaluation from the exact one.
-    let (ex4, ex12) = (ex.f64s("value_theta_1e-4")?, ex.f64s("value_theta_1e-12")?);
-    let step_error = |iterative: &[f64], i: usize| {
-        max_abs_diff(&iterative[i * n..(i + 1) * n], &exact_v[i * n..(i + 1) * n])
-    };
-    let err4: Vec<f64> = (0..steps).map(|i| step_error(&ex4, i)).collect();
-    let tight_error = (0..steps).map(|i| step_error(&ex12, i)).fold(0.0, f64::max);
-    let same_decisions = (0..steps)
-        .filter(|&i| greedy_of(&world, &exact_v[i * n..(i + 1) * n], gamma) == step_policy(i))
-        .count();
-    let all_up_top = exact_v[..world.cols].to_vec();
-    let geometric = world.step_reward / (1.0 - gamma);
-    let bound = theta * gamma / (1.0 - gamma);
-    let v_star = s.json("exact.optimal_values")?;
-    let v0 = v_star
-        .get(0)
-        .and_then(serde_json::Value::as_f64)
-        .unwrap_or(f64::NAN);
-    let route0 = route(&world, &final_policy, 0);
-    let route1 = route(&world, &final_policy, 1);
-    let route0_return: f64 = route0
-        .windows(2)
+    let pi: Vec<PiRow> = d.table(PI)?;
+    let ex: Vec<ExactRow> = d.table(EXACT)?;
+    let sweeps = |i: usize| d.solution.steps.get(i).map_or(0, |s| s.sweeps);
+    let steps: Vec<dp::PolicyIterationStep> = pi
+        .chunks(n)
         .enumerate()
-        .map(|(t, w)| gamma.powi(t as i32) * world.reward_into(w[1]))
-        .sum();
-    let avoids_hole = |r: &[usize]| !r.iter().any(|c| world.holes.contains(c));
-    let vi_deltas: Vec<f64> = {
-        let vi = s.table("value_iteration")?;
-        let v = vi.f64s("value")?;
-        let mut prev = vec![0.0; n];
-        v.chunks(n)
-            .map(|cur| {
-                let d = cur
-                    .iter()
-                    .zip(&prev)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
-                prev = cur.to_vec();
-                d
-            })
-            .collect()
-    };
-    let last_change = vi_deltas
-        .iter()
-        .rposition(|&d| d > 0.0)
-        .map_or(0, |i| i + 1);
-    let longest_route = (0..n)
-        .filter(|&c| !world.is_terminal(c))
-        .map(|c| route(&world, &final_policy, c).len() - 1)
-        .max()
-        .unwrap_or(0);
-
-    values.extend([
-        Value::count(
-            "pi.steps",
-            steps as u64,
-            "steps",
-            "policy-iteration steps (policy_iteration.csv)",
-        ),
-        Value::number(
-            "pi.first_sweeps",
-            sweeps[0],
-            "sweeps",
-            "sweeps of the first evaluation",
-            0,
-        ),
-        Value::count(
-            "pi.later_two_sweeps",
-            later_two as u64,
-            "steps",
-            "later evaluations that take two sweeps",
-        )
-        .with_n(steps - 1),
-        Value::number(
-            "pi.later_cold_sweeps_max",
-            cold[1..].iter().copied().fold(0.0, f64::max),
-            "sweeps",
-            "the most sweeps a later evaluation takes from V = 0",
-            0,
-        ),
-        Value::number(
-            "pi.later_cold_sweeps_min",
-            cold[1..].iter().copied().fold(f64::INFINITY, f64::min),
-            "sweeps",
-            "the fewest sweeps a later evaluation takes from V = 0",
-            0,
-        ),
-        exact_value("exact.v0", v0, "return", 4),
-        Value::count(
-            "exact.route0_moves",
-            (route0.len() - 1) as u64,
-            "moves",
-            "moves of the optimal route from cell 0",
-        ),
-        exact_value("exact.all_up_top", geometric, "return", 1),
-        Value::number(
-            "pi.first_value_top",
-            pi.f64s("value")?[0],
-            "return",
-            "the chapter's first evaluation of cell 0 (θ = 1e-4)",
-            4,
-        ),
-        Value::number(
-            "pi.first_error_e4",
-            err4[0] * 1e4,
-            "1e-4",
-            "largest |V − V^π| of the first evaluation, in units of 1e-4",
-            1,
-        ),
-        Value::number(
-            "bound.error_e4",
-            bound * 1e4,
-            "1e-4",
-            "θγ/(1 − γ), in units of 1e-4",
-            0,
-        ),
-        Value::count(
-            "pi.same_decisions",
-            same_decisions as u64,
-            "steps",
-            "steps whose improvement picks the same actions from the exact values",
-        )
-        .with_n(steps),
-        Value::number(
-            "exact.tight_error_e12",
-            tight_error * 1e12,
-            "1e-12",
-            "largest |V − V^π| of the tight evaluation, in units of 1e-12",
-            1,
-        ),
-        Value::count(
-            "vi.sweeps",
-            s.number("value_iteration.sweeps")? as u64,
-            "sweeps",
-            "value-iteration sweeps until a sweep changes nothing by θ",
-        ),
-        Value::count(
-            "vi.last_change",
-            last_change as u64,
-            "sweeps",
-            "the last value-iteration sweep that changes a value",
-        ),
-        Value::count(
-            "exact.longest_route",
-            longest_route as u64,
-            "moves",
-            "moves of the longest optimal route, over the start cells",
-        ),
-    ]);
-
-    // The trace the page shows, rebuilt from the table it was printed from, against the
-    // chapter's: line by line, and number by number at the digits the chapter printed.
-    let pi_values = pi.f64s("value")?;
-    let printed_steps: Vec<dp::PolicyIterationStep> = (0..steps)
-        .map(|i| dp::PolicyIterationStep {
-            values: pi_values[i * n..(i + 1) * n].to_vec(),
-            policy: step_policy(i),
-            sweeps: sweeps[i] as usize,
-            stable: i + 1 == steps,
+        .map(|(i, rows)| dp::PolicyIterationStep {
+            values: rows.iter().map(|r| r.value).collect(),
+            policy: rows.iter().map(|r| r.action).collect(),
+            sweeps: sweeps(i),
+            stable: (i + 1) * n == pi.len(),
         })
         .collect();
-    let lines = trace_lines(&trace_text(&printed_steps), CHAPTER_TRACE);
-    let digits = printed_numbers(&printed_steps, CHAPTER_TRACE);
+    let evaluated: Vec<&[ExactRow]> = ex.chunks(n).collect();
+    let mut page = Page::default();
+    settings(&mut page, &d.config, &world);
+    step_sweeps(&mut page, &d.solution.steps);
+    trace(&mut page, d.text(TRACE)?, &steps);
+    routes(
+        &mut page,
+        &world,
+        &steps,
+        &d.solution.optimal_values,
+        d.config.gamma,
+    );
+    evaluations(&mut page, &world, &evaluated, &steps, &d.config);
+    value_iteration(&mut page, &world, &steps, d)?;
+    page.finish()
+}
 
-    // Later evaluations: each as short as the others and shorter than from V = 0.
-    let later_sweeps = sweeps[1..].iter().copied().fold(0.0, f64::max);
-    let later_short = (1..steps)
-        .filter(|&i| sweeps[i] == later_sweeps && sweeps[i] < cold[i])
-        .count();
+/// The settings and the grid's constants.
+fn settings(page: &mut Page, cfg: &Config, world: &Gridworld) {
+    let log10 = |x: f64| x.log10().round();
+    page.number("config.gamma", cfg.gamma, "", "setting", 1);
+    for (name, x, what) in [
+        ("theta_log10", cfg.theta, "the stopping threshold θ"),
+        (
+            "tight_theta_log10",
+            cfg.tight_theta,
+            "θ of the tight iterative evaluation",
+        ),
+        (
+            "tolerance_log10",
+            cfg.exact_tolerance,
+            "the largest disagreement the run accepts between iterative and exact evaluation",
+        ),
+    ] {
+        let method = format!("{what}, as a power of ten");
+        page.number(&format!("config.{name}"), log10(x), "", &method, 0);
+    }
+    let grid = "the chapter's 3x3 gridworld";
+    for (name, x) in [
+        ("last_cell", (world.n_states() - 1) as f64),
+        ("goal", world.goal as f64),
+        ("hole", world.holes[0] as f64),
+        ("goal_reward", world.goal_reward),
+        ("hole_reward", world.hole_reward),
+    ] {
+        page.number(&format!("env.{name}"), x, "", grid, 0);
+    }
+    page.number("env.step_cost", -world.step_reward, "", grid, 2);
+}
 
-    // The first policy (the one the first step evaluated) and its walks from the top row.
-    let ex_actions = ex.f64s("action")?;
-    let first_policy: Vec<usize> = ex_actions[..n].iter().map(|&a| a as usize).collect();
-    let non_terminal: Vec<usize> = (0..n).filter(|&c| !world.is_terminal(c)).collect();
-    let up_cells = non_terminal
+/// The sweeps of every evaluation: the chapter's, from zero and tight.
+fn step_sweeps(page: &mut Page, sweeps: &[StepSweeps]) {
+    let later = sweeps.get(1..).unwrap_or_default();
+    let cold = later.iter().map(|s| s.cold_sweeps);
+    let longest = later.iter().map(|s| s.sweeps).max().unwrap_or(0);
+    let (steps, method) = ("steps", "policy-iteration steps (policy_iteration.csv)");
+    page.count("pi.steps", sweeps.len(), None, steps, method);
+    let first = sweeps.first().map_or(0, |s| s.sweeps);
+    let two = later.iter().filter(|s| s.sweeps == 2).count();
+    let method = "later evaluations that take two sweeps";
+    let (most, fewest) = (cold.clone().max().unwrap_or(0), cold.min().unwrap_or(0));
+    for (name, k, method) in [
+        ("first_sweeps", first, "sweeps of the first evaluation"),
+        ("later_two_sweeps", two, method),
+        (
+            "later_cold_sweeps_max",
+            most,
+            "the most sweeps a later evaluation takes from V = 0",
+        ),
+        (
+            "later_cold_sweeps_min",
+            fewest,
+            "the fewest sweeps a later evaluation takes from V = 0",
+        ),
+        (
+            "later_sweeps",
+            longest,
+            "sweeps of the longest later evaluation",
+        ),
+    ] {
+        let (n, unit) = if name == "later_two_sweeps" {
+            (Some(later.len()), steps)
+        } else {
+            (None, "sweeps")
+        };
+        page.count(&format!("pi.{name}"), k, n, unit, method);
+    }
+    // Each later evaluation as short as the longest of them and shorter than from V = 0.
+    let short = later
         .iter()
-        .filter(|&&c| first_policy[c] == 0)
+        .filter(|s| s.sweeps == longest && s.sweeps < s.cold_sweeps)
         .count();
-    let top_row: Vec<usize> = (0..world.cols).collect();
-    let leaves_top = top_row
-        .iter()
-        .filter(|&&c| {
-            route(&world, &first_policy, c)
-                .iter()
-                .any(|x| x / world.cols != 0)
-        })
-        .count();
-    let geometric_cells = all_up_top
-        .iter()
-        .filter(|&&x| (x - geometric).abs() < 1e-12)
-        .count();
+    page.all("later_two_sweeps", short, later.len());
+    for (i, s) in sweeps.iter().enumerate() {
+        let method = format!("step {i}'s number, from 0");
+        page.count(&format!("step{i}.index"), i, None, "", &method);
+        let method = |how: &str| format!("sweeps of step {i}'s evaluation{how}");
+        let name = |what: &str| format!("step{i}.{what}");
+        page.count(
+            &name("sweeps"),
+            s.sweeps,
+            None,
+            "sweeps",
+            &method(", θ = 1e-4"),
+        );
+        let tight = method(" from V = 0, θ = 1e-12");
+        page.count(
+            &name("tight_sweeps"),
+            s.tight_sweeps,
+            None,
+            "sweeps",
+            &tight,
+        );
+    }
+}
 
-    let within_bound = err4.iter().filter(|&&e| e <= bound).count();
+/// The decimals `printed` shows (`0.89`: 2; `0.`: 0).
+fn printed_decimals(printed: &str) -> u8 {
+    printed.split_once('.').map_or(0, |(_, f)| f.len() as u8)
+}
 
-    // The optimal routes, against the grid's geometry: down the left column then along the
-    // bottom row from the top-left corner, along the top row then down the right-hand column
-    // from its neighbour.
+/// The fewest decimals that show `x` exactly as the tables write it (shortest round trip).
+fn shortest_decimals(x: f64) -> u8 {
+    (0..17u8)
+        .find(|&d| format!("{x:.*}", d as usize).parse::<f64>() == Ok(x))
+        .unwrap_or(17)
+}
+
+/// The trace the page shows against the chapter's, line by line, and our steps' numbers
+/// against the ones the chapter prints, with the step-by-step table of both.
+fn trace(page: &mut Page, shown: &str, steps: &[dp::PolicyIterationStep]) {
+    let lines = trace_lines(shown, CHAPTER_TRACE);
+    let digits = printed_numbers(steps, CHAPTER_TRACE);
+    let method = "lines of the trace the page shows (trace.txt) identical to the chapter's";
+    let (name, n) = ("trace.identical_lines", Some(lines.1));
+    page.count(name, lines.0, n, "lines", method);
+    let method = "numbers of the chapter's trace that ours agree with to their printed digits";
+    let (name, n) = ("trace.agreeing_numbers", Some(digits.1));
+    page.count(name, digits.0, n, "numbers", method);
+    page.all("trace_identical", lines.0, lines.1);
+    page.all("printed_digits", digits.0, digits.1);
+    let cells = steps.first().map_or(0, |st| st.policy.len());
+    for c in 0..cells {
+        let method = "the cell's number, row by row from 0";
+        page.count(&format!("cell{c}.index"), c, None, "", method);
+    }
+    let printed = printed_steps(CHAPTER_TRACE);
+    for ((i, printed), ours) in printed.iter().enumerate().zip(steps) {
+        for (s, (&action, &value)) in ours.policy.iter().zip(&ours.values).enumerate() {
+            let name = |what: &str| format!("step{i}.cell{s}.{what}");
+            if let (Some(&a), Some(v)) = (printed.policy.get(s), printed.values.get(s)) {
+                let method = "the chapter's printed action";
+                page.count(&name("chapter_action"), a, None, "", method);
+                let (x, digits) = (v.parse().unwrap_or(f64::NAN), printed_decimals(v));
+                let method = "the chapter's printed value, to its printed digits";
+                page.number(&name("chapter_value"), x, "return", method, digits);
+            }
+            let method = "our action after the step (policy_iteration.csv)";
+            page.count(&name("action"), action, None, "", method);
+            let method = "our value after the step, every digit (policy_iteration.csv)";
+            let digits = shortest_decimals(value);
+            page.number(&name("value"), value, "return", method, digits);
+        }
+    }
+}
+
+/// Moves of the longest route `policy` takes to a terminal cell, over the start cells.
+fn longest_route(world: &Gridworld, policy: &[usize]) -> usize {
+    (0..world.n_states())
+        .filter(|&c| !world.is_terminal(c))
+        .map(|c| route(world, policy, c).len() - 1)
+        .max()
+        .unwrap_or(0)
+}
+
+/// The optimal routes from cells 0 and 1, against the grid's geometry and against V*(0).
+fn routes(
+    page: &mut Page,
+    world: &Gridworld,
+    steps: &[dp::PolicyIterationStep],
+    optimal_values: &[f64],
+    gamma: f64,
+) {
+    let Some(last) = steps.last() else { return };
+    let policy = &last.policy;
+    let (route0, route1) = (route(world, policy, 0), route(world, policy, 1));
+    let v0 = optimal_values.first().copied().unwrap_or(f64::NAN);
+    page.values.push(exact_value("exact.v0", v0, "return", 4));
+    let method = "moves of the optimal route from cell 0";
+    page.count(
+        "exact.route0_moves",
+        route0.len() - 1,
+        None,
+        "moves",
+        method,
+    );
+    let method = "moves of the longest optimal route, over the start cells";
+    let longest = longest_route(world, policy);
+    page.count("exact.longest_route", longest, None, "moves", method);
+    let method = "a cell of the optimal route, in order (policy_iteration.csv, last step)";
+    for (name, r) in [("exact.route0", &route0), ("exact.route1", &route1)] {
+        for (k, &cell) in r.iter().enumerate() {
+            page.number(&format!("{name}.cell{k}"), cell as f64, "", method, 0);
+        }
+    }
+    // Down the left column then along the bottom row from the top-left corner; along the top
+    // row then down the right-hand column from its neighbour.
     let (rows, cols) = (world.rows, world.cols);
     let left_then_bottom: Vec<usize> = (0..rows)
         .map(|r| r * cols)
@@ -845,174 +729,215 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     let top_then_right: Vec<usize> = (1..cols)
         .chain((1..rows).map(|r| r * cols + cols - 1))
         .collect();
-    let routes_clear = [&route0, &route1].iter().filter(|r| avoids_hole(r)).count();
-    let others: Vec<usize> = non_terminal
+    page.holds("route_from_0", route0 == left_then_bottom);
+    let route_return: f64 = route0
+        .windows(2)
+        .enumerate()
+        .map(|(t, w)| gamma.powi(t as i32) * world.reward_into(w[1]))
+        .sum();
+    let check = Check::Exact {
+        value: v0,
+        reference: route_return,
+        tol: 1e-12,
+    };
+    page.check("v0_is_route_return", check);
+    page.holds("route_from_1", route1 == top_then_right);
+    let clear = [&route0, &route1]
         .iter()
-        .copied()
-        .filter(|&c| c != route0[0])
-        .collect();
-    let others_shorter = others
-        .iter()
-        .filter(|&&c| route(&world, &final_policy, c).len() < route0.len())
+        .filter(|r| !r.iter().any(|c| world.holes.contains(c)))
         .count();
+    page.all("routes_avoid_hole", clear, 2);
+}
 
-    // Value iteration's last sweep against policy iteration's last step, cell by cell.
-    let vi_final = s.table("value_iteration_policy")?;
-    let (vi_actions, vi_values) = (vi_final.f64s("action")?, vi_final.f64s("value")?);
-    let pi_last = &pi_values[(steps - 1) * n..steps * n];
-    let vi_same_cells = (0..n)
+/// Every evaluated policy's values, the chapter's and the tight ones, against its exact ones.
+fn evaluations(
+    page: &mut Page,
+    world: &Gridworld,
+    evaluated: &[&[ExactRow]],
+    steps: &[dp::PolicyIterationStep],
+    cfg: &Config,
+) {
+    let Some(first) = evaluated.first() else {
+        return;
+    };
+    let col = |rows: &[ExactRow], f: fn(&ExactRow) -> f64| rows.iter().map(f).collect::<Vec<_>>();
+    let error = |rows: &&[ExactRow], f: fn(&ExactRow) -> f64| {
+        max_abs_diff(&col(rows, f), &col(rows, |r| r.exact))
+    };
+    let err4: Vec<f64> = evaluated.iter().map(|r| error(r, |r| r.chapter)).collect();
+    let err12: Vec<f64> = evaluated.iter().map(|r| error(r, |r| r.tight)).collect();
+    let tight_error = err12.iter().copied().fold(0.0, f64::max);
+    let same = evaluated
+        .iter()
+        .zip(steps)
+        .filter(|(rows, st)| greedy_of(world, &col(rows, |r| r.exact), cfg.gamma) == st.policy)
+        .count();
+    let geometric = world.step_reward / (1.0 - cfg.gamma);
+    let bound = cfg.theta * cfg.gamma / (1.0 - cfg.gamma);
+    let within = err4.iter().filter(|&&e| e <= bound).count();
+    // The first policy, the one the first step evaluated, and its walks from the top row.
+    let first_policy: Vec<usize> = first.iter().map(|r| r.action).collect();
+    let non_terminal = (0..world.n_states()).filter(|&c| !world.is_terminal(c));
+    let up = non_terminal
+        .clone()
+        .filter(|&c| first_policy[c] == 0)
+        .count();
+    let leaves_top = (0..world.cols)
         .filter(|&c| {
-            vi_values[c] == pi_last[c]
-                && (world.is_terminal(c) || vi_actions[c] as usize == final_policy[c])
+            route(world, &first_policy, c)
+                .iter()
+                .any(|x| x / world.cols != 0)
         })
         .count();
-
-    let route_values = |name: &str, r: &[usize]| -> Vec<Value> {
-        r.iter()
-            .enumerate()
-            .map(|(k, &cell)| {
-                Value::number(
-                    &format!("{name}.cell{k}"),
-                    cell as f64,
-                    "",
-                    "a cell of the optimal route, in order (policy_iteration.csv, last step)",
-                    0,
-                )
-            })
-            .collect()
-    };
-    values.extend(route_values("exact.route0", &route0));
-    values.extend(route_values("exact.route1", &route1));
-    values.extend([
-        Value::count(
-            "trace.identical_lines",
-            lines.0 as u64,
-            "lines",
-            "lines of our trace (rebuilt from policy_iteration.csv) identical to the chapter's",
-        )
-        .with_n(lines.1),
-        Value::count(
-            "trace.agreeing_numbers",
-            digits.0 as u64,
-            "numbers",
-            "numbers of the chapter's trace that ours agree with to their printed digits",
-        )
-        .with_n(digits.1),
-        Value::number(
-            "pi.later_sweeps",
-            later_sweeps,
-            "sweeps",
-            "sweeps of the longest later evaluation",
+    let geometric_cells = first[..world.cols]
+        .iter()
+        .filter(|r| (r.exact - geometric).abs() < 1e-12)
+        .count();
+    let n_steps = steps.len();
+    page.values
+        .push(exact_value("exact.all_up_top", geometric, "return", 1));
+    let first_value = steps.first().map_or(f64::NAN, |st| st.values[0]);
+    let e4 = |x: f64| x * 1e4;
+    for (name, x, unit, method, digits) in [
+        (
+            "pi.first_value_top",
+            first_value,
+            "return",
+            "the chapter's first evaluation of cell 0 (θ = 1e-4)",
+            4,
+        ),
+        (
+            "pi.first_error_e4",
+            e4(err4[0]),
+            "1e-4",
+            "largest |V − V^π| of the first evaluation, in units of 1e-4",
+            1,
+        ),
+        (
+            "bound.error_e4",
+            e4(bound),
+            "1e-4",
+            "θγ/(1 − γ), in units of 1e-4",
             0,
         ),
-        Value::count(
+        (
+            "exact.tight_error_e12",
+            tight_error * 1e12,
+            "1e-12",
+            "largest |V − V^π| of the tight evaluation, in units of 1e-12",
+            1,
+        ),
+    ] {
+        page.number(name, x, unit, method, digits);
+    }
+    let n_cells = non_terminal.clone().count();
+    for (name, k, n, unit, method) in [
+        (
+            "pi.same_decisions",
+            same,
+            n_steps,
+            "steps",
+            "steps whose improvement picks the same actions from the exact values",
+        ),
+        (
             "pi.first_policy_up",
-            up_cells as u64,
+            up,
+            n_cells,
             "cells",
             "non-terminal cells whose action is up in the first evaluated policy (exact_evaluation.csv)",
-        )
-        .with_n(non_terminal.len()),
-        Value::count(
+        ),
+        (
             "exact.geometric_cells",
-            geometric_cells as u64,
+            geometric_cells,
+            world.cols,
             "cells",
             "top-row cells whose exact value under the first policy is the geometric sum",
-        )
-        .with_n(world.cols),
-        Value::count(
+        ),
+        (
             "pi.within_bound",
-            within_bound as u64,
+            within,
+            n_steps,
             "steps",
             "evaluations whose largest |V − V^π| is within θγ/(1 − γ)",
-        )
-        .with_n(steps),
-        Value::count(
-            "vi.same_cells",
-            vi_same_cells as u64,
-            "cells",
-            "cells where value iteration ends with policy iteration's value and action",
-        )
-        .with_n(n),
-    ]);
+        ),
+    ] {
+        page.count(name, k, Some(n), unit, method);
+    }
+    for (i, (e4, e12)) in err4.iter().zip(&err12).enumerate() {
+        let method = |how: &str| format!("largest |V − V^π| of step {i}'s evaluation, {how}");
+        let (name, how) = (format!("step{i}.error_e4"), "θ = 1e-4, in units of 1e-4");
+        page.number(&name, e4 * 1e4, "1e-4", &method(how), 3);
+        let (name, how) = (
+            format!("step{i}.tight_error_e12"),
+            "θ = 1e-12, in units of 1e-12",
+        );
+        page.number(&name, e12 * 1e12, "1e-12", &method(how), 3);
+    }
+    page.all("first_policy_up", up, non_terminal.count());
+    page.check("all_up_stays_top", Check::none(leaves_top, world.cols));
+    page.all("all_up_geometric", geometric_cells, world.cols);
+    page.all("first_error_within_bound", within, n_steps);
+    page.all("same_decisions", same, n_steps);
+    // The tolerance is the run's own acceptance (`Config::exact_tolerance`), set before it ran.
+    let check = Check::Exact {
+        value: tight_error,
+        reference: 0.0,
+        tol: cfg.exact_tolerance,
+    };
+    page.check("tight_agrees", check);
+}
 
-    let mut c = Claims::new(&values);
-    let indicator = |b: bool| if b { 1.0 } else { 0.0 };
-    let all_of = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64,
-        at_most: n as u64,
+/// Value iteration's sweeps and final values and actions, against policy iteration's.
+fn value_iteration(
+    page: &mut Page,
+    world: &Gridworld,
+    steps: &[dp::PolicyIterationStep],
+    d: &Solved<'_, DynamicProgramming>,
+) -> Result<()> {
+    let n = world.n_states();
+    let (sweeps, greedy): (Vec<SweepRow>, Vec<GreedyRow>) = (d.table(VI)?, d.table(VI_POLICY)?);
+    let mut prev = vec![0.0; n];
+    let deltas: Vec<f64> = sweeps
+        .chunks(n)
+        .map(|rows| {
+            let cur: Vec<f64> = rows.iter().map(|r| r.value).collect();
+            let delta = max_abs_diff(&cur, &prev);
+            prev = cur;
+            delta
+        })
+        .collect();
+    let last_change = deltas.iter().rposition(|&x| x > 0.0).map_or(0, |i| i + 1);
+    let Some(last) = steps.last() else {
+        return Ok(());
     };
-    let none_of = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: 0,
-        at_most: 0,
+    let same = greedy
+        .iter()
+        .enumerate()
+        .filter(|&(c, g)| {
+            last.values.get(c) == Some(&g.value)
+                && (world.is_terminal(c) || last.policy.get(c) == Some(&g.action))
+        })
+        .count();
+    let method = "value-iteration sweeps until a sweep changes nothing by θ";
+    page.count("vi.sweeps", d.solution.vi_sweeps, None, "sweeps", method);
+    let method = "the last value-iteration sweep that changes a value";
+    page.count("vi.last_change", last_change, None, "sweeps", method);
+    let method = "cells where value iteration ends with policy iteration's value and action";
+    page.count("vi.same_cells", same, Some(n), "cells", method);
+    page.all("vi_same", same, n);
+    let check = Check::Compare {
+        left: last_change as f64,
+        rel: Rel::Equal,
+        right: longest_route(world, &last.policy) as f64,
     };
-    c.check("later_two_sweeps", all_of(later_short, steps - 1));
-    c.check("trace_identical", all_of(lines.0, lines.1));
-    c.check("printed_digits", all_of(digits.0, digits.1));
-    c.check(
-        "route_from_0",
-        Check::Compare {
-            left: indicator(route0 == left_then_bottom),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
-    );
-    c.check(
-        "v0_is_route_return",
-        Check::Exact {
-            value: v0,
-            reference: route0_return,
-            tol: 1e-12,
-        },
-    );
-    c.check(
-        "route_from_1",
-        Check::Compare {
-            left: indicator(route1 == top_then_right),
-            rel: Rel::Equal,
-            right: 1.0,
-        },
-    );
-    c.check(
-        "routes_avoid_hole",
-        Check::Count {
-            k: routes_clear as u64,
-            n: 2,
-            at_least: 2,
-            at_most: 2,
-        },
-    );
-    c.check("first_policy_up", all_of(up_cells, non_terminal.len()));
-    c.check("all_up_stays_top", none_of(leaves_top, top_row.len()));
-    c.check("all_up_geometric", all_of(geometric_cells, world.cols));
-    c.check("first_error_within_bound", all_of(within_bound, steps));
-    c.check("same_decisions", all_of(same_decisions, steps));
-    // 1e-9 is the run's own acceptance (`Config::exact_tolerance`), set before it ran.
-    c.check(
-        "tight_agrees",
-        Check::Exact {
-            value: tight_error,
-            reference: 0.0,
-            tol: tolerance,
-        },
-    );
-    c.check("vi_same", all_of(vi_same_cells, n));
-    c.check(
-        "vi_stops",
-        Check::Compare {
-            left: last_change as f64,
-            rel: Rel::Equal,
-            right: longest_route as f64,
-        },
-    );
-    c.check("longest_from_0", all_of(others_shorter, others.len()));
-    let claims = c.finish()?;
-    Ok(crate::results::Derived {
-        values,
-        claims,
-        figures: Vec::new(),
-    })
+    page.check("vi_stops", check);
+    // The longest route is the one from cell 0: every other start is closer to the goal.
+    let from0 = route(world, &last.policy, 0).len();
+    let others: Vec<usize> = (1..n).filter(|&c| !world.is_terminal(c)).collect();
+    let shorter = others
+        .iter()
+        .filter(|&&c| route(world, &last.policy, c).len() < from0)
+        .count();
+    page.all("longest_from_0", shorter, others.len());
+    Ok(())
 }

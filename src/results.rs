@@ -278,7 +278,11 @@ impl PartialEq for CsvTable {
     }
 }
 
-/// One reproduction's results: the summary's named results and every CSV table.
+/// The ending of the text files a [`Section`] holds.
+const TEXT: &str = ".txt";
+
+/// One reproduction's results: the summary's named results, every CSV table and every text
+/// file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Section {
     /// The reproduction id.
@@ -287,6 +291,9 @@ pub struct Section {
     pub scalars: BTreeMap<String, Json>,
     /// Tables by file stem.
     pub tables: BTreeMap<String, CsvTable>,
+    /// Text files by file name (`trace.txt`): those of the files ending in `.txt`, what a
+    /// page includes verbatim and a derivation may check as shown.
+    pub texts: BTreeMap<String, String>,
 }
 
 impl Section {
@@ -310,10 +317,17 @@ impl Section {
                 (t.name.clone(), view)
             })
             .collect();
+        let texts = report
+            .texts
+            .iter()
+            .filter(|(f, _)| f.ends_with(TEXT))
+            .cloned()
+            .collect();
         Section {
             id: report.id.clone(),
             scalars: report.scalars.clone(),
             tables,
+            texts,
         }
     }
 
@@ -333,13 +347,14 @@ impl Section {
             .map(|m| m.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
             .unwrap_or_default();
         let mut tables = BTreeMap::new();
+        let mut texts = BTreeMap::new();
         for file in summary
             .get("files")
             .and_then(Json::as_array)
             .into_iter()
             .flatten()
             .filter_map(Json::as_str)
-            .filter(|f| f.ends_with(".csv"))
+            .filter(|f| f.ends_with(".csv") || f.ends_with(TEXT))
         {
             let p = dir.join(file);
             // A name from the data must stay inside the section's directory.
@@ -355,6 +370,10 @@ impl Section {
                 ));
             }
             let text = crate::fsx::read_regular(&p).map_err(|e| Error::io(&p, e))?;
+            if file.ends_with(TEXT) {
+                texts.insert(file.to_string(), text);
+                continue;
+            }
             let mut r = csv::Reader::from_reader(text.as_bytes());
             let columns: Vec<String> = r
                 .headers()
@@ -374,6 +393,17 @@ impl Section {
             id: id.to_string(),
             scalars,
             tables,
+            texts,
+        })
+    }
+
+    /// The text file `file` (one ending in `.txt`), as written.
+    pub fn text(&self, file: &str) -> Result<&str> {
+        self.texts.get(file).map(String::as_str).ok_or_else(|| {
+            Error::format(
+                format!("results of {}", self.id),
+                format!("no text file {file}"),
+            )
         })
     }
 

@@ -266,6 +266,7 @@ mod tests {
             )]
             .into_iter()
             .collect(),
+            texts: Default::default(),
         };
         let values = values
             .iter()

@@ -257,6 +257,7 @@ mod tests {
             id: "test".into(),
             scalars: Default::default(),
             tables: [("c".to_string(), table)].into_iter().collect(),
+            texts: Default::default(),
         };
         let spec = |level| Spec::PerSeed {
             file: "c",

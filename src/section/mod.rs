@@ -11,8 +11,10 @@
 //! by a column name. A [`Reproduction`] is one entry of a registry; nothing in `src/` names a
 //! section: the registry is handed in by the binary (`src/main.rs`) and the tests.
 
+pub mod page;
 pub mod registry;
 pub mod rows;
+pub mod solve;
 pub mod tables;
 pub mod values;
 

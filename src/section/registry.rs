@@ -45,6 +45,22 @@ impl Reproduction {
         }
     }
 
+    /// The entry of a deterministic section of the section contract ([`super::solve`]): its
+    /// id and title are the section's, its run and derivation the generic ones.
+    pub const fn solve<S: super::solve::Solve>(
+        methods: &'static [crate::pages::methods::MethodRow],
+        cheap: bool,
+    ) -> Reproduction {
+        Reproduction {
+            id: S::ID,
+            title: S::TITLE,
+            run: super::solve::run::<S>,
+            derive: super::solve::derive::<S>,
+            methods,
+            cheap,
+        }
+    }
+
     /// Runs the reproduction and attaches the values and claims derived from its report.
     pub fn run_and_derive(&self, ctx: &Ctx) -> Result<Report> {
         let mut report = (self.run)(ctx)?;

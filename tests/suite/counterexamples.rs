@@ -1132,10 +1132,9 @@ const S13_7_2: &[Counterexample] = &[
     },
 ];
 
-/// Sets entry `key` of step `step` of 13.5's `exact.per_step` summary.
-fn set_step(s: &mut Section, step: usize, key: &str, x: f64) {
-    s.scalars.get_mut("exact").expect("the exact results")["per_step"][step][key] =
-        serde_json::json!(x);
+/// Sets field `key` of step `step`'s sweeps in 13.5's typed `solution`.
+fn set_step(s: &mut Section, step: usize, key: &str, x: u64) {
+    s.scalars.get_mut("solution").expect("the solution")["steps"][step][key] = serde_json::json!(x);
 }
 
 /// Adds `by` to column `col` of row `row` of table `table`.
@@ -1153,20 +1152,26 @@ const S13_5: &[Counterexample] = &[
     Counterexample {
         section: "13.5",
         claim: "later_two_sweeps",
-        perturb: |s| set_step(s, 2, "sweeps_theta_1e-4", 3.0),
+        perturb: |s| set_step(s, 2, "sweeps", 3),
     },
     // "... where from V = 0 each would take more": the second one would take 2 from zero too.
     Counterexample {
         section: "13.5",
         claim: "later_two_sweeps",
-        perturb: |s| set_step(s, 1, "sweeps_theta_1e-4_from_zero", 2.0),
+        perturb: |s| set_step(s, 1, "cold_sweeps", 2),
     },
-    // "its trace is the chapter's character for character": step 0's value of cell 0 one
-    // printed digit lower, so its first line reads -0.0991273.
+    // "its trace is the chapter's character for character": the trace the page shows has
+    // step 0's value of cell 0 one printed digit lower, -0.0991273.
     Counterexample {
         section: "13.5",
         claim: "trace_identical",
-        perturb: |s| nudge(s, "policy_iteration", 0, "value", -1e-7),
+        perturb: |s| {
+            let t = s
+                .texts
+                .get_mut("trace.txt")
+                .expect("the trace the page shows");
+            *t = t.replacen("-0.0991272", "-0.0991273", 1);
+        },
     },
     // "each of the 108 numbers the chapter prints agrees with ours": the final value of cell 6
     // (printed 0.89) off by 6e-9, past its eighth decimal.
@@ -1187,7 +1192,7 @@ const S13_5: &[Counterexample] = &[
         section: "13.5",
         claim: "v0_is_route_return",
         perturb: |s| {
-            s.scalars.get_mut("exact").unwrap()["optimal_values"][0] = serde_json::json!(0.8)
+            s.scalars.get_mut("solution").unwrap()["optimal_values"][0] = serde_json::json!(0.8)
         },
     },
     // "From cell 1 it goes right and down the right-hand column": it moves down from cell 1.

@@ -3,7 +3,16 @@
 use rlbook::env::gridworld::Gridworld;
 use rlbook::mdp::{dp, exact};
 use rlbook::report::Cell;
-use rlbook::reproductions::{Ctx, s13_05_dynamic_programming as s13_5};
+use rlbook::reproductions::{Ctx, find, s13_05_dynamic_programming as s13_5};
+use rlbook::results::Section;
+
+/// 13.5's run at the chapter's settings, with its values and claims.
+fn run() -> rlbook::report::Report {
+    find("13.5")
+        .unwrap()
+        .run_and_derive(&Ctx::default())
+        .unwrap()
+}
 
 /// The chapter's printed policies and values (TARGETS.md, 13.4/13.5), typed in independently of
 /// the reproduction's own copy of the trace.
@@ -80,7 +89,7 @@ fn rounds_to(ours: f64, printed: &str) -> bool {
 
 #[test]
 fn every_printed_number_of_the_chapters_trace_matches() {
-    let report = s13_5::run(&Ctx::default()).unwrap();
+    let report = run();
     let table = report
         .tables
         .iter()
@@ -118,7 +127,10 @@ fn every_printed_number_of_the_chapters_trace_matches() {
         s13_5::CHAPTER_TRACE,
         "the trace reads exactly as the chapter printed it"
     );
-    assert_eq!(report.scalars["every_printed_number_agrees"], true);
+    for claim in ["trace_identical", "printed_digits"] {
+        let c = report.claims.iter().find(|c| c.id == claim).unwrap();
+        assert!(c.holds, "{claim}: {c:?}");
+    }
 }
 
 #[test]
@@ -148,19 +160,17 @@ fn iterative_evaluation_agrees_with_the_exact_linear_solve() {
 
 #[test]
 fn value_iteration_reaches_the_policy_iteration_optimum() {
-    let report = s13_5::run(&Ctx::default()).unwrap();
-    let vi = &report.scalars["value_iteration"];
-    assert_eq!(vi["same_policy_as_policy_iteration"], true);
-    assert!(vi["max_abs_diff_from_policy_iteration"].as_f64().unwrap() < 1e-4);
+    let report = run();
+    let s = Section::of(&report);
+    let vi = s.table("value_iteration_policy").unwrap();
+    let (vi_policy, vi_values) = (vi.f64s("action").unwrap(), vi.f64s("value").unwrap());
+    let pi = s.table("policy_iteration").unwrap();
+    let pi_values = pi.f64s("value").unwrap();
+    let last = &pi_values[pi_values.len() - 9..];
     let optimal = &PRINTED[4].0;
-    let vi_policy: Vec<usize> = vi["policy"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|a| a.as_u64().unwrap() as usize)
-        .collect();
     for s in [0, 1, 2, 3, 5, 6, 7] {
-        assert_eq!(vi_policy[s], optimal[s], "state {s}");
+        assert_eq!(vi_policy[s] as usize, optimal[s], "state {s}");
+        assert!((vi_values[s] - last[s]).abs() < 1e-4, "state {s}");
     }
 }
 
@@ -170,7 +180,9 @@ fn value_iteration_reaches_the_policy_iteration_optimum() {
 fn the_trace_the_page_shows_is_the_one_the_claims_compare() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
     let shown = std::fs::read_to_string(dir.join("13.5/trace.txt")).unwrap();
-    let s = rlbook::results::Section::load(&dir, "13.5").unwrap();
+    let s = Section::load(&dir, "13.5").unwrap();
+    // The derivation reads the same file as the page includes.
+    assert_eq!(s.text("trace.txt").unwrap(), shown);
     let t = s.table("policy_iteration").unwrap();
     let (actions, values) = (t.f64s("action").unwrap(), t.f64s("value").unwrap());
     let steps: Vec<dp::PolicyIterationStep> = actions
