@@ -37,6 +37,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_05_dynamic_programming::derive,
         methods: s13_05_dynamic_programming::METHODS,
         cheap: true,
+        records: None,
     },
     Reproduction::experiment::<s13_06_1_blackjack_mc::BlackjackMc>(
         s13_06_1_blackjack_mc::METHODS,
@@ -49,6 +50,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_06_2_td::derive,
         methods: s13_06_2_td::METHODS,
         cheap: true,
+        records: None,
     },
     Reproduction::experiment::<s13_06_3_cliff_sarsa::Cliff>(s13_06_3_cliff_sarsa::METHODS, true),
     Reproduction::experiment::<s13_06_4_taxi_q_learning::TaxiQ>(
@@ -62,6 +64,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_07_2_dqn::derive,
         methods: s13_07_2_dqn::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction {
         id: "13.8.2-reinforce",
@@ -70,6 +73,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_08_2_reinforce::derive,
         methods: s13_08_2_reinforce::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction {
         id: "13.8.2-ppo",
@@ -78,6 +82,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_08_2_ppo::derive,
         methods: s13_08_2_ppo::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction {
         id: "13.8.3",
@@ -86,6 +91,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_08_3_a2c::derive,
         methods: s13_08_3_a2c::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction::experiment::<s13_09_1_bandit::Bandit>(s13_09_1_bandit::METHODS, false),
     Reproduction::experiment::<s13_09_2_safety::Safety>(s13_09_2_safety::METHODS, true),

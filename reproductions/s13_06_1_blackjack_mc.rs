@@ -127,7 +127,7 @@ impl Variant {
     }
 }
 /// One training run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct McRun {
     /// The learned table.
     pub mc: McControl,

@@ -112,7 +112,7 @@ pub enum Algo {
 }
 
 /// One training run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CliffRun {
     /// The learned table.
     pub q: QTable,

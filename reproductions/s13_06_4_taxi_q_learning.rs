@@ -126,7 +126,7 @@ pub enum Variant {
 }
 
 /// One training run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TaxiRun {
     /// The seed it ran with (the per-seed table's `seed`).
     pub seed: u64,

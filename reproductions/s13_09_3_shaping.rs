@@ -113,6 +113,7 @@ pub fn potential(s: usize) -> f64 {
 // ANCHOR_END: potential
 
 /// One learner's episodes.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Learned {
     /// The chapter's plotted quantity: the sum of the rewards the learner was given.
     pub totals: Vec<f64>,

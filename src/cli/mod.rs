@@ -2,6 +2,8 @@
 
 mod book;
 mod instructions;
+mod kept;
+mod merge;
 mod methods;
 pub mod out;
 mod perf;
@@ -14,6 +16,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use out::say;
 use rlbook::report::compare::compare_dirs;
+use rlbook::section::shard::{Plan, Slice};
 use rlbook::section::{Ctx, MAX_BASE_SEED, MAX_SEEDS, Registry, Reproduction, Scale};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -55,6 +58,37 @@ enum Command {
         /// summary on stderr names them either way).
         #[arg(long)]
         strict: bool,
+        /// Run only shard K of M (K from 0 to M - 1) of each reproduction's (variant, seed)
+        /// runs, keeping each run's record in <out>/<id>.runs for `rlbook merge` (sections of
+        /// the section contract only). A shard started again reuses the runs it kept.
+        #[arg(long, value_name = "K/M", conflicts_with = "shard_from_env")]
+        shard: Option<String>,
+        /// Take the shard from the scheduler's environment: SLURM_ARRAY_TASK_ID and
+        /// SLURM_ARRAY_TASK_COUNT (a Slurm job array), or JOB_COMPLETION_INDEX with
+        /// --shard-count (a Kubernetes Indexed Job).
+        #[arg(long)]
+        shard_from_env: bool,
+        /// The number of shards, with --shard-from-env.
+        #[arg(long, value_name = "M", requires = "shard_from_env")]
+        shard_count: Option<usize>,
+        /// Keep each finished run's record in <out>/<id>.runs and reuse those already there: a
+        /// run started with --resume and killed part way, started again with --resume into the
+        /// same directory, runs only the missing seeds and writes the same bytes as an
+        /// uninterrupted run (sections of the section contract only).
+        #[arg(long, conflicts_with_all = ["shard", "shard_from_env"])]
+        resume: bool,
+    },
+    /// Merge the shards that `rlbook run --shard` wrote into the directories DIR... into the
+    /// results one `rlbook run` with the same settings writes, byte for byte. Refuses, writing
+    /// nothing, shards of different configs, commits or build flags, overlapping seeds and
+    /// missing seeds.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        /// Results directory.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Run every reproduction at the chapter's scale, write results/, then build the book.
     Regenerate {
@@ -579,6 +613,10 @@ fn command(command: Command) -> Result<ExitCode> {
             seed,
             smoke,
             strict,
+            shard,
+            shard_from_env,
+            shard_count,
+            resume,
         } => {
             let list = selected(&ids)?;
             let ctx = Ctx {
@@ -589,6 +627,20 @@ fn command(command: Command) -> Result<ExitCode> {
                 ..Ctx::default()
             };
             ctx.check_seeds()?;
+            let plan = match (shard, shard_from_env, resume) {
+                (Some(s), _, _) => Some(Plan::Shard(Slice::parse(&s)?)),
+                (None, true, _) => Some(Plan::Shard(kept::slice_from_env(shard_count, |k| {
+                    std::env::var(k).ok()
+                })?)),
+                (None, false, true) => Some(Plan::Resume),
+                (None, false, false) => None,
+            };
+            if let Some(plan) = plan {
+                let flag = if resume { "--resume" } else { "--shard" };
+                kept::ensure_contract(&list, registry().sections, flag)?;
+                kept::run(&list, &ctx, &plan)?;
+                return Ok(ExitCode::SUCCESS);
+            }
             // Read before the run, which may replace them (a run into results/ itself).
             let committed = Ctx::default().out;
             let before: Vec<Option<summary::Snapshot>> = list
@@ -622,6 +674,7 @@ fn command(command: Command) -> Result<ExitCode> {
             }
         }
         Command::Check { results, ids } => return check(&results, &ids),
+        Command::Merge { dirs, out } => merge::merge(registry(), &dirs, &out)?,
         Command::Preprocess { args } => {
             return rlbook::book::preprocessor::run_protocol(&args, registry());
         }

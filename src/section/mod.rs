@@ -13,6 +13,7 @@
 
 pub mod registry;
 pub mod rows;
+pub mod shard;
 pub mod tables;
 pub mod values;
 
@@ -161,7 +162,9 @@ pub trait Experiment: Sized + 'static {
     /// One run's numbers: a flat struct, one row of `per_seed.csv` after `variant` and `seed`.
     type Record: Serialize + DeserializeOwned + Send;
     /// One run's curves (per episode), which the reduction folds and no table keeps per seed.
-    type Curves: Send;
+    /// Typed through serde so that a run kept on disk ([`shard`]: a shard of a cluster job, a
+    /// resumable run) can be folded later, by another process, into the same bytes.
+    type Curves: Serialize + DeserializeOwned + Send;
     /// Numbers of the known model the derivation needs (exact optima), computed once per run
     /// and written as the summary's `exact`; `()` for none.
     type Exact: Serialize + DeserializeOwned;
@@ -343,13 +346,11 @@ use serde::Deserialize as _;
 /// Runs experiment `E` as `ctx` asks: every (variant, seed) run on the pool, handed to the
 /// reduction in seed order, the per-seed table written from the records.
 pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
-    let mut config = E::config(ctx.scale);
-    let n = ctx.seed_count(*E::seeds(&mut config))?;
-    *E::seeds(&mut config) = n;
-    E::validate(&config)?;
+    let config = configured::<E>(ctx)?;
+    let n = *E::seeds(&mut config.clone());
     let variants = E::variants(&config);
     let mut reduction = E::reduction(&config);
-    let mut table: Option<Table> = None;
+    let mut per_seed = PerSeed::<E>::default();
     crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
         |&v, r| E::run_seed(&config, v, r.seed),
         |&variant, r, (record, curves)| {
@@ -358,34 +359,78 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
                 seed: r.seed,
                 record,
             };
-            let (columns, cells) = rows::to_row(&run.record)?;
-            let t = table.get_or_insert_with(|| {
-                let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
-                all.extend(columns.iter().cloned());
-                let refs: Vec<&str> = all.iter().map(String::as_str).collect();
-                Table::new(E::PER_SEED_TABLE, &refs)
-            });
-            let (_, mut row) = rows::to_row(&VariantCell { variant })?;
-            row.push(run.seed.into());
-            row.extend(cells);
-            t.push(row);
+            per_seed.push(&run)?;
             reduction.add(&run, curves)
         },
     )?;
+    report::<E>(&config, ctx.seed, reduction, per_seed)
+}
+
+/// The config `ctx` asks for: the chapter's at its scale with `--seeds` applied, validated.
+pub(crate) fn configured<E: Experiment>(ctx: &Ctx) -> Result<E::Config> {
+    let mut config = E::config(ctx.scale);
+    let n = ctx.seed_count(*E::seeds(&mut config))?;
+    *E::seeds(&mut config) = n;
+    E::validate(&config)?;
+    Ok(config)
+}
+
+/// The per-seed table, built from the records as they are handed over in seed order.
+pub(crate) struct PerSeed<E: Experiment> {
+    table: Option<Table>,
+    of: std::marker::PhantomData<fn() -> E>,
+}
+
+impl<E: Experiment> Default for PerSeed<E> {
+    fn default() -> Self {
+        PerSeed {
+            table: None,
+            of: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<E: Experiment> PerSeed<E> {
+    /// Appends `run`'s row (its columns name the table on the first run).
+    pub(crate) fn push(&mut self, run: &Seeded<E>) -> Result<()> {
+        let (columns, cells) = rows::to_row(&run.record)?;
+        let t = self.table.get_or_insert_with(|| {
+            let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
+            all.extend(columns.iter().cloned());
+            let refs: Vec<&str> = all.iter().map(String::as_str).collect();
+            Table::new(E::PER_SEED_TABLE, &refs)
+        });
+        let (_, mut row) = rows::to_row(&VariantCell {
+            variant: run.variant,
+        })?;
+        row.push(run.seed.into());
+        row.extend(cells);
+        t.push(row);
+        Ok(())
+    }
+}
+
+/// The report of a finished fold: the config and how the run was asked for, the known
+/// model's numbers, the reduction's tables and figures, and the per-seed table.
+pub(crate) fn report<E: Experiment>(
+    config: &E::Config,
+    base_seed: u64,
+    reduction: E::Reduction,
+    per_seed: PerSeed<E>,
+) -> Result<Report> {
     let mut report = Report::new(E::ID, E::TITLE);
-    report.scalar("config", &config);
-    report.scalar(
-        RUN,
-        RunRecord {
-            base_seed: ctx.seed,
-        },
-    );
-    let exact = E::exact(&config)?;
+    report.scalar("config", config);
+    report.scalar(RUN, RunRecord { base_seed });
+    let exact = E::exact(config)?;
     if !matches!(serde_json::to_value(&exact), Ok(serde_json::Value::Null)) {
         report.scalar("exact", &exact);
     }
-    reduction.finish(&config, &mut report)?;
-    report.table(table.ok_or_else(|| Error::format(E::ID, "no runs"))?);
+    reduction.finish(config, &mut report)?;
+    report.table(
+        per_seed
+            .table
+            .ok_or_else(|| Error::format(E::ID, "no runs"))?,
+    );
     Ok(report)
 }
 

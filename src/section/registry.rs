@@ -26,6 +26,9 @@ pub struct Reproduction {
     /// Whether a full-scale run takes under a few seconds, so tests can run it and compare it
     /// with the committed `results/` byte for byte.
     pub cheap: bool,
+    /// For a section of the contract: runs it as a shard, a resumable run or a merge of
+    /// shards ([`super::shard`]); none for a section whose runs are not kept as records.
+    pub records: Option<fn(&Ctx, &super::shard::Plan) -> Result<super::shard::Outcome>>,
 }
 
 impl Reproduction {
@@ -42,12 +45,17 @@ impl Reproduction {
             derive: super::derive::<E>,
             methods,
             cheap,
+            records: Some(super::shard::execute::<E>),
         }
     }
 
     /// Runs the reproduction and attaches the values and claims derived from its report.
     pub fn run_and_derive(&self, ctx: &Ctx) -> Result<Report> {
-        let mut report = (self.run)(ctx)?;
+        self.with_derived((self.run)(ctx)?)
+    }
+
+    /// `report` (a run's, or a merge's) with the values and claims derived from it attached.
+    pub fn with_derived(&self, mut report: Report) -> Result<Report> {
         let derived = (self.derive)(&Section::of(&report))?;
         report.values = derived.values;
         report.claims = derived.claims;

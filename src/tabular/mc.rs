@@ -14,7 +14,7 @@ use crate::{Error, Result};
 use rand::RngExt;
 
 /// How a player sum finds its row of the table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Indexing {
     /// The chapter's `player_sum - 12` into 10 rows with NumPy's wrap-around: 4..=11 alias
     /// 14..=21.
@@ -44,7 +44,7 @@ impl Indexing {
 }
 
 /// The Monte-Carlo control state: action values and visit counts.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct McControl {
     /// Row layout.
     pub indexing: Indexing,

@@ -12,7 +12,7 @@ use crate::{Error, Result};
 use rand::RngExt;
 
 /// Action values Q(s, a) for `n_states` × `n_actions`, stored row by row, initialised to 0.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct QTable {
     n_actions: usize,
     values: Vec<f64>,

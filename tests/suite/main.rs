@@ -30,6 +30,7 @@ mod readers;
 mod results_reproduce;
 mod run_summary;
 mod seeds_u64;
+mod shards;
 mod snapshots;
 mod streams;
 mod tabular_13_6;

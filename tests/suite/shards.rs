@@ -1,0 +1,270 @@
+//! Sharded and resumable runs (`rlbook run --shard`, `rlbook merge`, `rlbook run --resume`):
+//! the merged or resumed results are byte for byte those of one uninterrupted run, and a merge
+//! of shards that do not make one experiment is refused, naming what is wrong, with nothing
+//! written.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_rlbook");
+
+fn rlbook(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().unwrap()
+}
+
+fn ok(args: &[&str]) -> Output {
+    let out = rlbook(args);
+    assert!(
+        out.status.success(),
+        "rlbook {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn refused(args: &[&str]) -> String {
+    let out = rlbook(args);
+    assert!(!out.status.success(), "rlbook {args:?} succeeded");
+    String::from_utf8(out.stderr).unwrap()
+}
+
+/// Every file under `dir`, by relative path, with its bytes.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, into: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, into);
+            } else {
+                into.insert(
+                    p.strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    let mut t = BTreeMap::new();
+    walk(dir, dir, &mut t);
+    t
+}
+
+/// Asserts that the two trees hold the same files with the same bytes, naming the first that
+/// differs.
+fn assert_same_tree(a: &Path, b: &Path) {
+    let (ta, tb) = (tree(a), tree(b));
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "{} and {} hold different files",
+        a.display(),
+        b.display()
+    );
+    for (name, bytes) in &ta {
+        assert!(bytes == &tb[name], "{} differs", name.display());
+    }
+    assert!(
+        ta.len() > 5,
+        "{} holds only {} files",
+        a.display(),
+        ta.len()
+    );
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const ID: &str = "13.6.3";
+
+/// Runs the four shards of 13.6.3 at 7 seeds (base seed 3) into `root/s0` ... `root/s3`.
+fn four_shards(root: &Path) -> Vec<PathBuf> {
+    (0..4)
+        .map(|k| {
+            let d = root.join(format!("s{k}"));
+            ok(&[
+                "run",
+                ID,
+                "--seeds",
+                "7",
+                "--seed",
+                "3",
+                "--shard",
+                &format!("{k}/4"),
+                "--out",
+                s(&d),
+            ]);
+            d
+        })
+        .collect()
+}
+
+fn merge(dirs: &[&Path], out: &Path) -> Output {
+    let mut args = vec!["merge"];
+    args.extend(dirs.iter().map(|d| s(d)));
+    args.extend(["--out", s(out)]);
+    rlbook(&args)
+}
+
+/// Edits one field of a shard's manifest, as a shard of another build would have it.
+fn edit_manifest(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let path = dir.join(format!("{ID}.runs/shard.json"));
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    edit(&mut m);
+    std::fs::write(&path, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+}
+
+#[test]
+fn four_shards_merged_are_the_bytes_of_one_run() {
+    let root = tempfile::tempdir().unwrap();
+    let single = root.path().join("single");
+    ok(&[
+        "run",
+        ID,
+        "--seeds",
+        "7",
+        "--seed",
+        "3",
+        "--out",
+        s(&single),
+    ]);
+    let shards = four_shards(root.path());
+    // Each shard holds its slice and no results.
+    for d in &shards {
+        assert!(d.join(format!("{ID}.runs/shard.json")).is_file());
+        assert!(d.join(format!("{ID}.runs/config.json")).is_file());
+        assert!(!d.join(ID).exists());
+    }
+    let merged = root.path().join("merged");
+    let dirs: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();
+    let out = merge(&dirs, &merged);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_same_tree(&single, &merged);
+    // The order the shards are named in does not matter.
+    let again = root.path().join("again");
+    let reversed: Vec<&Path> = dirs.iter().rev().copied().collect();
+    assert!(merge(&reversed, &again).status.success());
+    assert_same_tree(&single, &again);
+}
+
+#[test]
+fn a_merge_refuses_shards_that_are_not_one_experiment_and_writes_nothing() {
+    let root = tempfile::tempdir().unwrap();
+    let shards = four_shards(root.path());
+    let d: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();
+    let out = root.path().join("out");
+    let refuse = |dirs: &[&Path], names: &[&str]| {
+        let o = merge(dirs, &out);
+        assert!(!o.status.success());
+        let err = String::from_utf8(o.stderr).unwrap();
+        for n in names {
+            assert!(err.contains(n), "`{n}` not in: {err}");
+        }
+        assert!(!out.exists(), "a refused merge wrote {}", out.display());
+    };
+    // Missing seeds: shard 2 of 4 holds q_learning's first seeds (7 seeds, 14 runs).
+    refuse(
+        &[d[0], d[1], d[3]],
+        &["missing seeds", "q_learning seed indices 0-2"],
+    );
+    // Overlapping seeds: the same shard twice.
+    refuse(
+        &[d[0], d[1], d[1], d[2], d[3]],
+        &["overlapping seeds", "sarsa seed indices 3-6"],
+    );
+    // Another config: a shard of an 8-seed run.
+    let other = root.path().join("other");
+    ok(&[
+        "run",
+        ID,
+        "--seeds",
+        "8",
+        "--seed",
+        "3",
+        "--shard",
+        "3/4",
+        "--out",
+        s(&other),
+    ]);
+    refuse(
+        &[d[0], d[1], d[2], &other],
+        &["different configs", "seeds: 7 vs 8"],
+    );
+    // Another base seed.
+    let base = root.path().join("base");
+    ok(&[
+        "run",
+        ID,
+        "--seeds",
+        "7",
+        "--seed",
+        "4",
+        "--shard",
+        "3/4",
+        "--out",
+        s(&base),
+    ]);
+    refuse(
+        &[d[0], d[1], d[2], &base],
+        &["different base seeds", "3", "4"],
+    );
+    // Another commit, other build flags.
+    let copy = root.path().join("copy");
+    copy_tree(d[3], &copy);
+    edit_manifest(&copy, |m| m["build"]["commit"] = "0123abc".into());
+    refuse(
+        &[d[0], d[1], d[2], &copy],
+        &["different commits", "0123abc"],
+    );
+    edit_manifest(&copy, |m| {
+        m["build"] = serde_json::from_str::<serde_json::Value>(
+            &std::fs::read_to_string(d[0].join(format!("{ID}.runs/shard.json"))).unwrap(),
+        )
+        .unwrap()["build"]
+            .clone();
+        m["build"]["flags"][0] = "profile=release".into();
+    });
+    refuse(
+        &[d[0], d[1], d[2], &copy],
+        &["different build flags", "profile=release"],
+    );
+    // A directory with no shard in it.
+    let empty = root.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    refuse(&[d[0], &empty], &["holds no shards", "empty"]);
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_tree(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_section_off_the_contract_refuses_shards_and_resumes_by_name() {
+    let out = tempfile::tempdir().unwrap();
+    for flag in [&["--shard", "0/2"][..], &["--resume"][..]] {
+        let mut args = vec!["run", "13.5", "--out", s(out.path())];
+        args.extend(flag);
+        let err = refused(&args);
+        assert!(
+            err.contains("13.5 is not on the section contract") && err.contains(ID),
+            "{err}"
+        );
+    }
+    assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0);
+    let err = refused(&["run", ID, "--shard", "4/4", "--out", s(out.path())]);
+    assert!(err.contains("shard 4 of 4"), "{err}");
+}
