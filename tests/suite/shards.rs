@@ -268,3 +268,81 @@ fn a_section_off_the_contract_refuses_shards_and_resumes_by_name() {
     let err = refused(&["run", ID, "--shard", "4/4", "--out", s(out.path())]);
     assert!(err.contains("shard 4 of 4"), "{err}");
 }
+
+/// The whole run files kept in `store`'s runs directory (every one must parse: a run file is
+/// written whole or not at all).
+fn kept_runs(store: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(store.join("runs")) else {
+        return 0;
+    };
+    let mut n = 0;
+    for e in entries {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        if name.starts_with('.') {
+            continue;
+        }
+        // A file seen between its rename and the listing is whole; a temporary one is hidden.
+        if let Ok(text) = std::fs::read_to_string(&p) {
+            serde_json::from_str::<serde_json::Value>(&text)
+                .unwrap_or_else(|e| panic!("{name} is not whole: {e}"));
+            n += 1;
+        }
+    }
+    n
+}
+
+#[test]
+fn a_resumed_run_killed_at_several_points_writes_the_bytes_of_an_uninterrupted_one() {
+    const TAXI: &str = "13.6.4";
+    let root = tempfile::tempdir().unwrap();
+    let whole = root.path().join("whole");
+    ok(&["run", TAXI, "--seeds", "20", "--out", s(&whole)]);
+    let out = root.path().join("resumed");
+    let store = out.join(format!("{TAXI}.runs"));
+    let args = ["run", TAXI, "--seeds", "20", "--resume", "--out", s(&out)];
+    // Killed (SIGKILL) once at least 2, 12 and 25 of the 40 runs are kept: each time the
+    // records already kept stay whole and are not lost.
+    let mut before = 0;
+    for at in [2, 12, 25] {
+        let mut child = Command::new(BIN)
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        while kept_runs(&store) < at {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "the run ended before {at} runs were kept"
+            );
+            assert!(started.elapsed().as_secs() < 300, "no progress");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let now = kept_runs(&store);
+        assert!(
+            now >= before && now < 40,
+            "{now} runs kept after a kill at {at}"
+        );
+        before = now;
+        assert!(!out.join(TAXI).exists(), "a killed run wrote results");
+    }
+    let done = ok(&args);
+    let said = String::from_utf8(done.stdout).unwrap();
+    assert!(
+        said.contains(&format!("40 of 40 runs done ({before} kept from before")),
+        "{said}"
+    );
+    assert_same_tree(&whole, &out);
+    assert!(
+        !store.exists(),
+        "the records were not removed after the results were written"
+    );
+}
