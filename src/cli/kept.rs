@@ -30,6 +30,35 @@ pub fn ensure_contract(list: &[&Reproduction], all: &[Reproduction], what: &str)
     Ok(())
 }
 
+/// `NAME=VALUE` pairs of `--set`.
+pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>> {
+    sets.iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(n, v)| (n.trim().to_string(), v.to_string()))
+                .with_context(|| format!("--set {s}: expected NAME=VALUE"))
+        })
+        .collect()
+}
+
+/// Refuses `out` when it is the committed results directory: its results are the chapter's
+/// settings, and a changed setting belongs in a reader's own directory.
+pub fn ensure_not_committed(out: &std::path::Path) -> Result<()> {
+    let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let same = out == std::path::Path::new("results")
+        || std::fs::canonicalize(out)
+            .ok()
+            .zip(std::fs::canonicalize(&committed).ok())
+            .is_some_and(|(a, b)| a == b);
+    if same {
+        bail!(
+            "--set is refused for the committed results directory {}: give another --out",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 /// Shard K of M from the environment a scheduler sets: a Slurm job array's
 /// `SLURM_ARRAY_TASK_ID` (less `SLURM_ARRAY_TASK_MIN`, so `--array=1-4` works too) and
 /// `SLURM_ARRAY_TASK_COUNT`, or a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` with the

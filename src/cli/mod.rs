@@ -77,6 +77,12 @@ enum Command {
         /// uninterrupted run (sections of the section contract only).
         #[arg(long, conflicts_with_all = ["shard", "shard_from_env"])]
         resume: bool,
+        /// Override one field of each section's config, NAME=VALUE, typed through the config's
+        /// schema (an unknown name or a bad value is refused, naming the valid fields) and
+        /// recorded in the results' config; repeatable. Refused for the committed results/
+        /// directory (sections of the section contract only).
+        #[arg(long, value_name = "NAME=VALUE")]
+        set: Vec<String>,
     },
     /// Merge the shards that `rlbook run --shard` wrote into the directories DIR... into the
     /// results one `rlbook run` with the same settings writes, byte for byte. Refuses, writing
@@ -251,7 +257,8 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
         rlbook::report::ensure_writable(&ctx.out, r.id)
             .with_context(|| format!("writing results of {}", r.id))?;
     }
-    let records = ctx.seeds.is_none() && ctx.scale == Scale::Full;
+    // A run with a setting of its own says nothing about the section's cost at the chapter's.
+    let records = ctx.seeds.is_none() && ctx.scale == Scale::Full && ctx.sets.is_empty();
     if records {
         methods::read_timings(&ctx.out.join(methods::TIMINGS))?;
         perf::sections::load(&ctx.out)?;
@@ -617,13 +624,20 @@ fn command(command: Command) -> Result<ExitCode> {
             shard_from_env,
             shard_count,
             resume,
+            set,
         } => {
             let list = selected(&ids)?;
+            let sets = kept::parse_sets(&set)?;
+            if !sets.is_empty() {
+                kept::ensure_contract(&list, registry().sections, "--set")?;
+                kept::ensure_not_committed(&out)?;
+            }
             let ctx = Ctx {
                 seed,
                 seeds: seeds.map(|n| n as usize),
                 scale: if smoke { Scale::Smoke } else { Scale::Full },
                 out,
+                sets,
                 ..Ctx::default()
             };
             ctx.check_seeds()?;

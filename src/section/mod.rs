@@ -69,6 +69,9 @@ pub struct Ctx {
     /// Set when the reproduction asks for its seed count, so that a caller can tell a user
     /// whose `--seeds` or `--seed` a deterministic reproduction did not use.
     pub seeds_asked: SeedsAsked,
+    /// Config fields to override (`--set NAME=VALUE`), applied in order through the config's
+    /// serde schema by sections of the contract ([`configured`]).
+    pub sets: Vec<(String, String)>,
 }
 
 /// Whether a reproduction has called [`Ctx::seed_count`] (shared by the threads of a run).
@@ -102,6 +105,7 @@ impl Default for Ctx {
             scale: Scale::Full,
             out: PathBuf::from("results"),
             seeds_asked: SeedsAsked::default(),
+            sets: Vec::new(),
         }
     }
 }
@@ -369,10 +373,42 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
 /// The config `ctx` asks for: the chapter's at its scale with `--seeds` applied, validated.
 pub(crate) fn configured<E: Experiment>(ctx: &Ctx) -> Result<E::Config> {
     let mut config = E::config(ctx.scale);
+    if !ctx.sets.is_empty() {
+        config = with_sets(&config, &ctx.sets)?;
+    }
     let n = ctx.seed_count(*E::seeds(&mut config))?;
     *E::seeds(&mut config) = n;
     E::validate(&config)?;
     Ok(config)
+}
+
+/// `config` with each `(name, value)` of `sets` replacing its top-level field `name`: the value
+/// is read as JSON (a number, a flag, a list), else taken as text, and the whole config is read
+/// back through its serde schema, so an unknown name or a value of the wrong type is refused,
+/// naming the valid fields.
+pub fn with_sets<C: Serialize + DeserializeOwned>(
+    config: &C,
+    sets: &[(String, String)],
+) -> Result<C> {
+    let mut value = serde_json::to_value(config).map_err(|e| Error::format("config", e))?;
+    let fields = value
+        .as_object_mut()
+        .ok_or_else(|| Error::format("config", "is not a struct of fields"))?;
+    let valid = fields.keys().cloned().collect::<Vec<_>>().join(", ");
+    for (name, text) in sets {
+        let Some(slot) = fields.get_mut(name) else {
+            return Err(Error::InvalidConfig {
+                field: "set",
+                reason: format!("`{name}` is not a field of the config; valid fields: {valid}"),
+            });
+        };
+        *slot =
+            serde_json::from_str(text).unwrap_or_else(|_| serde_json::Value::String(text.clone()));
+    }
+    serde_json::from_value(value).map_err(|e| Error::InvalidConfig {
+        field: "set",
+        reason: format!("{e} (valid fields: {valid})"),
+    })
 }
 
 /// The per-seed table, built from the records as they are handed over in seed order.

@@ -346,3 +346,35 @@ fn a_resumed_run_killed_at_several_points_writes_the_bytes_of_an_uninterrupted_o
         "the records were not removed after the results were written"
     );
 }
+
+#[test]
+fn a_setting_from_the_command_line_is_typed_recorded_and_refused_where_it_must_be() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("set");
+    ok(&[
+        "run",
+        ID,
+        "--seeds",
+        "2",
+        "--set",
+        "episodes=60",
+        "--out",
+        s(&out),
+    ]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join(ID).join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["scalars"]["config"]["episodes"], 60);
+    let other = root.path().join("other");
+    for bad in ["nope=1", "episodes=many"] {
+        let err = refused(&["run", ID, "--set", bad, "--out", s(&other)]);
+        assert!(
+            err.contains("valid fields") && err.contains("episodes"),
+            "{err}"
+        );
+    }
+    let err = refused(&["run", ID, "--set", "episodes=60", "--out", "results"]);
+    assert!(err.contains("committed results directory"), "{err}");
+    let err = refused(&["run", "13.5", "--set", "x=1", "--out", s(&other)]);
+    assert!(err.contains("13.5 is not on the section contract"), "{err}");
+}
