@@ -51,6 +51,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_07_2_dqn::derive,
         methods: s13_07_2_dqn::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction {
         id: "13.8.2-reinforce",
@@ -59,6 +60,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_08_2_reinforce::derive,
         methods: s13_08_2_reinforce::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction {
         id: "13.8.2-ppo",
@@ -67,6 +69,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_08_2_ppo::derive,
         methods: s13_08_2_ppo::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction {
         id: "13.8.3",
@@ -75,6 +78,7 @@ pub static REGISTRY: &[Reproduction] = &[
         derive: s13_08_3_a2c::derive,
         methods: s13_08_3_a2c::METHODS,
         cheap: false,
+        records: None,
     },
     Reproduction::experiment::<s13_09_1_bandit::Bandit>(s13_09_1_bandit::METHODS, false),
     Reproduction::experiment::<s13_09_2_safety::Safety>(s13_09_2_safety::METHODS, true),

@@ -15,6 +15,7 @@ pub mod page;
 pub mod registry;
 pub mod rows;
 pub mod solve;
+pub mod shard;
 pub mod tables;
 pub mod values;
 
@@ -70,6 +71,9 @@ pub struct Ctx {
     /// Set when the reproduction asks for its seed count, so that a caller can tell a user
     /// whose `--seeds` or `--seed` a deterministic reproduction did not use.
     pub seeds_asked: SeedsAsked,
+    /// Config fields to override (`--set NAME=VALUE`), applied in order through the config's
+    /// serde schema by sections of the contract ([`configured`]).
+    pub sets: Vec<(String, String)>,
 }
 
 /// Whether a reproduction has called [`Ctx::seed_count`] (shared by the threads of a run).
@@ -103,6 +107,7 @@ impl Default for Ctx {
             scale: Scale::Full,
             out: PathBuf::from("results"),
             seeds_asked: SeedsAsked::default(),
+            sets: Vec::new(),
         }
     }
 }
@@ -163,7 +168,9 @@ pub trait Experiment: Sized + 'static {
     /// One run's numbers: a flat struct, one row of `per_seed.csv` after `variant` and `seed`.
     type Record: Serialize + DeserializeOwned + Send;
     /// One run's curves (per episode), which the reduction folds and no table keeps per seed.
-    type Curves: Send;
+    /// Typed through serde so that a run kept on disk ([`shard`]: a shard of a cluster job, a
+    /// resumable run) can be folded later, by another process, into the same bytes.
+    type Curves: Serialize + DeserializeOwned + Send;
     /// Numbers of the known model the derivation needs (exact optima), computed once per run
     /// and written as the summary's `exact`; `()` for none.
     type Exact: Serialize + DeserializeOwned;
@@ -345,13 +352,11 @@ use serde::Deserialize as _;
 /// Runs experiment `E` as `ctx` asks: every (variant, seed) run on the pool, handed to the
 /// reduction in seed order, the per-seed table written from the records.
 pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
-    let mut config = E::config(ctx.scale);
-    let n = ctx.seed_count(*E::seeds(&mut config))?;
-    *E::seeds(&mut config) = n;
-    E::validate(&config)?;
+    let config = configured::<E>(ctx)?;
+    let n = *E::seeds(&mut config.clone());
     let variants = E::variants(&config);
     let mut reduction = E::reduction(&config);
-    let mut table: Option<Table> = None;
+    let mut per_seed = PerSeed::<E>::default();
     crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
         |&v, r| E::run_seed(&config, v, r.seed),
         |&variant, r, (record, curves)| {
@@ -360,34 +365,110 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
                 seed: r.seed,
                 record,
             };
-            let (columns, cells) = rows::to_row(&run.record)?;
-            let t = table.get_or_insert_with(|| {
-                let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
-                all.extend(columns.iter().cloned());
-                let refs: Vec<&str> = all.iter().map(String::as_str).collect();
-                Table::new(E::PER_SEED_TABLE, &refs)
-            });
-            let (_, mut row) = rows::to_row(&VariantCell { variant })?;
-            row.push(run.seed.into());
-            row.extend(cells);
-            t.push(row);
+            per_seed.push(&run)?;
             reduction.add(&run, curves)
         },
     )?;
+    report::<E>(&config, ctx.seed, reduction, per_seed)
+}
+
+/// The config `ctx` asks for: the chapter's at its scale with `--seeds` applied, validated.
+pub(crate) fn configured<E: Experiment>(ctx: &Ctx) -> Result<E::Config> {
+    let mut config = E::config(ctx.scale);
+    if !ctx.sets.is_empty() {
+        config = with_sets(&config, &ctx.sets)?;
+    }
+    let n = ctx.seed_count(*E::seeds(&mut config))?;
+    *E::seeds(&mut config) = n;
+    E::validate(&config)?;
+    Ok(config)
+}
+
+/// `config` with each `(name, value)` of `sets` replacing its top-level field `name`: the value
+/// is read as JSON (a number, a flag, a list), else taken as text, and the whole config is read
+/// back through its serde schema, so an unknown name or a value of the wrong type is refused,
+/// naming the valid fields.
+pub fn with_sets<C: Serialize + DeserializeOwned>(
+    config: &C,
+    sets: &[(String, String)],
+) -> Result<C> {
+    let mut value = serde_json::to_value(config).map_err(|e| Error::format("config", e))?;
+    let fields = value
+        .as_object_mut()
+        .ok_or_else(|| Error::format("config", "is not a struct of fields"))?;
+    let valid = fields.keys().cloned().collect::<Vec<_>>().join(", ");
+    for (name, text) in sets {
+        let Some(slot) = fields.get_mut(name) else {
+            return Err(Error::InvalidConfig {
+                field: "set",
+                reason: format!("`{name}` is not a field of the config; valid fields: {valid}"),
+            });
+        };
+        *slot =
+            serde_json::from_str(text).unwrap_or_else(|_| serde_json::Value::String(text.clone()));
+    }
+    serde_json::from_value(value).map_err(|e| Error::InvalidConfig {
+        field: "set",
+        reason: format!("{e} (valid fields: {valid})"),
+    })
+}
+
+/// The per-seed table, built from the records as they are handed over in seed order.
+pub(crate) struct PerSeed<E: Experiment> {
+    table: Option<Table>,
+    of: std::marker::PhantomData<fn() -> E>,
+}
+
+impl<E: Experiment> Default for PerSeed<E> {
+    fn default() -> Self {
+        PerSeed {
+            table: None,
+            of: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<E: Experiment> PerSeed<E> {
+    /// Appends `run`'s row (its columns name the table on the first run).
+    pub(crate) fn push(&mut self, run: &Seeded<E>) -> Result<()> {
+        let (columns, cells) = rows::to_row(&run.record)?;
+        let t = self.table.get_or_insert_with(|| {
+            let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
+            all.extend(columns.iter().cloned());
+            let refs: Vec<&str> = all.iter().map(String::as_str).collect();
+            Table::new(E::PER_SEED_TABLE, &refs)
+        });
+        let (_, mut row) = rows::to_row(&VariantCell {
+            variant: run.variant,
+        })?;
+        row.push(run.seed.into());
+        row.extend(cells);
+        t.push(row);
+        Ok(())
+    }
+}
+
+/// The report of a finished fold: the config and how the run was asked for, the known
+/// model's numbers, the reduction's tables and figures, and the per-seed table.
+pub(crate) fn report<E: Experiment>(
+    config: &E::Config,
+    base_seed: u64,
+    reduction: E::Reduction,
+    per_seed: PerSeed<E>,
+) -> Result<Report> {
     let mut report = Report::new(E::ID, E::TITLE);
-    report.scalar("config", &config);
-    report.scalar(
-        RUN,
-        RunRecord {
-            base_seed: ctx.seed,
-        },
-    );
-    let exact = E::exact(&config)?;
+    report.scalar("config", config);
+    report.scalar(RUN, RunRecord { base_seed });
+    let exact = E::exact(config)?;
     if !matches!(serde_json::to_value(&exact), Ok(serde_json::Value::Null)) {
         report.scalar("exact", &exact);
     }
-    reduction.finish(&config, &mut report)?;
-    report.table(table.ok_or_else(|| Error::format(E::ID, "no runs"))?);
+    reduction.finish(config, &mut report)?;
+    report.table(
+        per_seed
+            .table
+            .ok_or_else(|| Error::format(E::ID, "no runs"))?,
+    );
     Ok(report)
 }
 
