@@ -584,6 +584,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.scalar("eval_episodes", cfg.eval_episodes);
     report.table(curves);
     report.table(per_seed);
+    report.table(baselines(
+        &cfg,
+        &crate::deep::baselines::run_seeds(ctx.seed, n),
+    )?);
     report.text("summary.md", md);
     report.figure(
         "curves",
@@ -666,6 +670,13 @@ pub fn derive(s: &Section) -> Result<Derived> {
             per_seed.filter("variant", v)?.f64s("greedy_eval_return")?,
         );
     }
+    // The trivial baselines under the same greedy evaluation, on the same seeds.
+    let trivial = super::baselines::Baselines::read(
+        s.table("baselines")?,
+        "greedy_eval_return",
+        &per_seed.filter("variant", "corrected")?.strs("seed")?,
+    )?;
+    values.extend(trivial.values("eval", "return", 1));
     let tail = |xs: &[f64], k: usize| stats::mean(&xs[xs.len().saturating_sub(k)..]);
     // Clamped at both ends: a smoke-scale run is shorter than the windows the page quotes.
     let window =
@@ -1052,6 +1063,14 @@ pub fn derive(s: &Section) -> Result<Derived> {
             at_most: never_seeds.len() as u64,
         },
     );
+    // Whether each variant's greedy policy beats the best trivial policy: the page has a
+    // sentence for either verdict.
+    for v in names {
+        c.either(
+            &format!("{v}_vs_baseline"),
+            super::baselines::beats(&evals[v], &trivial),
+        );
+    }
     let claims = c.finish()?;
     let figures = vec![super::common::profile_figure(
         "profile",
@@ -1064,6 +1083,23 @@ pub fn derive(s: &Section) -> Result<Derived> {
         claims,
         figures,
     })
+}
+
+/// The trivial baselines under this page's greedy evaluation (`baselines.csv`): the uniformly
+/// random policy and each constant action, on every seed's own evaluation stream, for
+/// [`Config::eval_episodes`] episodes of CartPole-v1 with its 500-step limit.
+pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
+    let mut t = Table::new("baselines", &["policy", "seed", "greedy_eval_return"]);
+    for e in
+        crate::deep::baselines::evaluate_all(CartPole::new, seeds, "eval-env", cfg.eval_episodes)?
+    {
+        t.push(vec![
+            Cell::Str(e.policy.clone()),
+            Cell::from(e.seed),
+            e.mean_return().into(),
+        ]);
+    }
+    Ok(t)
 }
 
 #[cfg(test)]

@@ -356,6 +356,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.scalar("seeds", n);
     report.table(progress);
     report.table(eval);
+    report.table(baselines(
+        &cfg,
+        &crate::deep::baselines::run_seeds(ctx.seed, n),
+    )?);
     report.text("summary.md", md);
     report.figure(
         "progress",
@@ -657,6 +661,8 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
     ]);
     let (rliable, profile) = rliable_values(&sides)?;
     values.extend(rliable);
+    let (trivial, extra) = trivial_and_chapter_range(s, &sides)?;
+    values.extend(trivial);
     let facts = Facts {
         a,
         b,
@@ -672,7 +678,7 @@ pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
         sb3_above,
         sb3_speed,
     };
-    let claims = claims(&values, &facts)?;
+    let claims = claims(&values, &facts, extra)?;
     Ok(crate::results::Derived {
         values,
         claims,
@@ -1210,7 +1216,7 @@ struct Facts<'a> {
 }
 
 /// The checks of the page's sentences (the sentences are in book/src/13.8.2-ppo.md).
-fn claims(values: &[Value], f: &Facts) -> Result<Vec<Claim>> {
+fn claims(values: &[Value], f: &Facts, extra: Vec<Extra>) -> Result<Vec<Claim>> {
     let (a, b) = (f.a, f.b);
     let (ours_a, sb3_a) = (&f.sides[0].1, &f.sides[0].2);
     let sb3_b = &f.sides[1].2;
@@ -1306,7 +1312,126 @@ fn claims(values: &[Value], f: &Facts) -> Result<Vec<Claim>> {
         },
     );
     c.check("same_minibatch_steps", zero((mb(a) - mb(b)).abs()));
+    for x in extra {
+        if x.either {
+            c.either(&x.id, x.check);
+        } else {
+            c.check(&x.id, x.check);
+        }
+    }
     c.finish()
+}
+
+/// The chapter's sentence after config B's log: "rewards improving from ~ -1500 to ~ -100".
+pub const CHAPTER_RANGE: (f64, f64) = (-1500.0, -100.0);
+
+/// A check [`claims`] adds to the page's family: its claim's id, and whether the page has a
+/// sentence for either verdict.
+struct Extra {
+    id: String,
+    check: Check,
+    either: bool,
+}
+
+/// Per config: the trivial baselines under the config's own evaluation (baselines.csv), with
+/// whether our trained policy beats the best of them; and the chapter's "from about −1500 to
+/// about −100", its start against our first logged `ep_rew_mean` and its end against our last.
+fn trivial_and_chapter_range(
+    s: &crate::results::Section,
+    sides: &Sides,
+) -> Result<(Vec<Value>, Vec<Extra>)> {
+    let said =
+        "the chapter's sentence after config B's log: rewards improving \"from ~ -1500 to ~ -100\"";
+    let mut values = vec![
+        Value::number("chapter.start", CHAPTER_RANGE.0, "return", said, 0),
+        Value::number("chapter.end", CHAPTER_RANGE.1, "return", said, 0),
+    ];
+    let mut extra = Vec::new();
+    let (baselines, progress) = (s.table("baselines")?, s.table("progress")?);
+    for (name, ours, _) in sides {
+        let lower = name.to_lowercase();
+        let seeds: Vec<&str> = ours.evals.iter().map(|r| r.0.as_str()).collect();
+        let trivial = super::baselines::Baselines::read(
+            &baselines.filter("config", name)?,
+            "mean_reward",
+            &seeds,
+        )?;
+        values.extend(trivial.values(&format!("{name}.eval"), "return", 1));
+        extra.push(Extra {
+            id: format!("ours_{lower}_vs_baseline"),
+            check: super::baselines::beats(&ours.eval_rewards(), &trivial),
+            either: true,
+        });
+        let firsts: Vec<f64> = progress
+            .filter("config", name)?
+            .f64s_by("seed", "ep_rew_mean")?
+            .iter()
+            .map(|curve| curve[0])
+            .collect();
+        values.push(seed_mean(
+            &format!("ours.{name}.first"),
+            &firsts,
+            "return",
+            0,
+        ));
+        extra.push(Extra {
+            id: format!("chapter_start_{lower}"),
+            check: Check::Above {
+                a: firsts,
+                reference: CHAPTER_RANGE.0,
+            },
+            either: false,
+        });
+        extra.push(Extra {
+            id: format!("chapter_end_{lower}"),
+            check: Check::Below {
+                a: ours.final_rewards(),
+                reference: CHAPTER_RANGE.1,
+            },
+            either: false,
+        });
+    }
+    Ok((values, extra))
+}
+
+/// The trivial baselines under each config's own evaluation (`baselines.csv`, columns as
+/// `eval.csv` with the policy added): the uniformly random policy and zero torque, on the
+/// config's `n_envs` evaluation envs reset from every seed's `eval-env{i}` streams, as
+/// [`run_one`] evaluates a trained policy.
+pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
+    use crate::deep::baselines::{Actor, policies};
+    use crate::deep::ppo::evaluate_with;
+    let mut t = Table::new(
+        "baselines",
+        &["config", "policy", "seed", "mean_reward", "std_reward"],
+    );
+    let space = crate::env::Env::action_space(&Pendulum::new());
+    for rc in &cfg.configs {
+        for p in policies::<f32>(&space)? {
+            for &seed in seeds {
+                let mut envs: Vec<Pendulum> = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
+                let mut rngs: Vec<_> = (0..rc.ppo.n_envs)
+                    .map(|i| rng::stream(seed, &format!("eval-env{i}")))
+                    .collect();
+                let mut actor = Actor::new(p.policy, space.clone(), seed);
+                let (mean, std) = evaluate_with(
+                    |_: &[f32]| -> Result<f32> { actor.act() },
+                    &mut envs,
+                    &mut rngs,
+                    rc.eval,
+                    1_000_000,
+                )?;
+                t.push(vec![
+                    Cell::Str(rc.name.to_string()),
+                    Cell::Str(p.name.clone()),
+                    Cell::from(seed),
+                    mean.into(),
+                    std.into(),
+                ]);
+            }
+        }
+    }
+    Ok(t)
 }
 
 #[cfg(test)]

@@ -1,5 +1,7 @@
 //! Deep reinforcement-learning agents and their building blocks, on [`crate::nn`]:
 //!
+//! - [`baselines`]: trivial policies (uniformly random, each constant action) evaluated under
+//!   a section's own protocol;
 //! - [`dqn`]: DQN with its Double and Dueling variants;
 //! - [`gae`]: generalised advantage estimation over a rollout with `done` flags;
 //! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
@@ -9,6 +11,7 @@
 //!   timeout bootstrapping, 4 envs in lockstep).
 
 pub mod a2c;
+pub mod baselines;
 pub mod dqn;
 pub mod gae;
 pub mod ppo;

@@ -1996,6 +1996,76 @@ const S13_8_2_PPO: &[Counterexample] = &[
 ];
 
 /// Every counterexample, of every migrated section.
+/// The DQN and PPO pages' trivial-baseline claims ("beats the best trivial baseline", each with a
+/// sentence for either verdict) and 13.8.2 PPO's check of the chapter's "from about −1500 to
+/// about −100": a start below −1500 (every ep_rew_mean 1000 lower) or an end above −100 (300
+/// higher) falsifies its half.
+const BASELINES: &[Counterexample] = &[
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_vs_baseline",
+        perturb: |s| flip_baselines(s, "faithful_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.7.2",
+        claim: "corrected_vs_baseline",
+        perturb: |s| flip_baselines(s, "corrected_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.7.2",
+        claim: "double_vs_baseline",
+        perturb: |s| flip_baselines(s, "double_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.7.2",
+        claim: "dueling_vs_baseline",
+        perturb: |s| flip_baselines(s, "dueling_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "ours_a_vs_baseline",
+        perturb: |s| flip_baselines(s, "ours_a_vs_baseline", "mean_reward"),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_start_a",
+        perturb: |s| ppo_shift(s, "progress", "A", "ep_rew_mean", -1000.0),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_end_a",
+        perturb: |s| ppo_shift(s, "progress", "A", "ep_rew_mean", 300.0),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "ours_b_vs_baseline",
+        perturb: |s| flip_baselines(s, "ours_b_vs_baseline", "mean_reward"),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_start_b",
+        perturb: |s| ppo_shift(s, "progress", "B", "ep_rew_mean", -1000.0),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "chapter_end_b",
+        perturb: |s| ppo_shift(s, "progress", "B", "ep_rew_mean", 300.0),
+    },
+];
+
+/// Moves every trivial baseline of `section` (column `col` of `baselines.csv`) far past the
+/// learner named by the either-claim `claim`, in the direction that reverses the verdict the
+/// committed data gives: far above it where the learner beats them, far below where it does not.
+fn flip_baselines(s: &mut Section, claim: &str, col: &str) {
+    let beats = shown(&derive(s), &s.id.clone(), claim).expect("a claim with two sentences");
+    let to = if beats { 1e6 } else { -1e6 };
+    let t = s.tables.get_mut("baselines").expect("the baselines");
+    let j = t.columns.iter().position(|c| c == col).expect("the column");
+    for row in &mut t.rows {
+        row[j] = format!("{to:?}");
+    }
+}
+
 const ALL: &[&[Counterexample]] = &[
     S13_9_2,
     S13_9_3,
@@ -2009,6 +2079,7 @@ const ALL: &[&[Counterexample]] = &[
     S13_6_1,
     S13_8_2_REINFORCE,
     S13_8_2_PPO,
+    BASELINES,
 ];
 
 fn all() -> Vec<&'static Counterexample> {

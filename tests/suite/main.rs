@@ -33,4 +33,5 @@ mod seeds_u64;
 mod snapshots;
 mod streams;
 mod tabular_13_6;
+mod trivial_baselines;
 mod trivial_section;

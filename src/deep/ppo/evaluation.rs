@@ -43,6 +43,31 @@ where
     E: Env<Action = f32>,
     E::Obs: AsRef<[f32]>,
 {
+    let mut tape = Tape::new();
+    evaluate_with(
+        |obs: &[f32]| Ok(net.mean_action(obs, &mut tape)[0]),
+        envs,
+        rngs,
+        protocol,
+        max_steps,
+    )
+}
+
+/// [`evaluate`] with any policy in place of the network's mean: `act(observation)` is the
+/// action before clipping (a trivial baseline's, see [`crate::deep::baselines`]). Called in
+/// env order at every lockstep step, as the network would be.
+pub fn evaluate_with<E, P>(
+    mut act: P,
+    envs: &mut [E],
+    rngs: &mut [Rng],
+    protocol: EvalProtocol,
+    max_steps: usize,
+) -> Result<(f64, f64)>
+where
+    E: Env<Action = f32>,
+    E::Obs: AsRef<[f32]>,
+    P: FnMut(&[f32]) -> Result<f32>,
+{
     let m = envs.len();
     if m == 0 || rngs.len() != m {
         return Err(Error::InvalidConfig {
@@ -60,9 +85,9 @@ where
         }
     };
     let values = match protocol {
-        EvalProtocol::Rounds { rounds: n } => rounds(net, envs, rngs, bounds, n, max_steps)?,
+        EvalProtocol::Rounds { rounds: n } => rounds(&mut act, envs, rngs, bounds, n, max_steps)?,
         EvalProtocol::EvaluatePolicy { episodes } => {
-            evaluate_policy(net, envs, rngs, bounds, episodes, max_steps)?
+            evaluate_policy(&mut act, envs, rngs, bounds, episodes, max_steps)?
         }
     };
     if values.is_empty() {
@@ -78,8 +103,8 @@ where
 }
 
 /// [`EvalProtocol::Rounds`]: one value per round, the mean over envs of their returns.
-fn rounds<E>(
-    net: &ActorCritic,
+fn rounds<E, P>(
+    act: &mut P,
     envs: &mut [E],
     rngs: &mut [Rng],
     (low, high): (f32, f32),
@@ -89,9 +114,9 @@ fn rounds<E>(
 where
     E: Env<Action = f32>,
     E::Obs: AsRef<[f32]>,
+    P: FnMut(&[f32]) -> Result<f32>,
 {
     let m = envs.len();
-    let mut tape = Tape::new();
     let mut obs = Vec::with_capacity(m);
     let mut values = Vec::new();
     for _ in 0..rounds {
@@ -101,7 +126,7 @@ where
         loop {
             let mut all_done = true;
             for e in 0..m {
-                let a = net.mean_action(&obs[e], &mut tape)[0].clamp(low, high);
+                let a = act(&obs[e])?.clamp(low, high);
                 let step = envs[e].step(a)?;
                 // The chapter adds float32 rewards into `[0] * num_envs`: f32 sums.
                 totals[e] += step.reward as f32;
@@ -127,8 +152,8 @@ where
 
 /// [`EvalProtocol::EvaluatePolicy`]: the first `(episodes + i) / n_envs` episodes of env i,
 /// one value per episode (its Monitor return).
-fn evaluate_policy<E>(
-    net: &ActorCritic,
+fn evaluate_policy<E, P>(
+    act: &mut P,
     envs: &mut [E],
     rngs: &mut [Rng],
     (low, high): (f32, f32),
@@ -138,9 +163,9 @@ fn evaluate_policy<E>(
 where
     E: Env<Action = f32>,
     E::Obs: AsRef<[f32]>,
+    P: FnMut(&[f32]) -> Result<f32>,
 {
     let m = envs.len();
-    let mut tape = Tape::new();
     let mut obs = Vec::with_capacity(m);
     let mut values = Vec::new();
     reset_all(envs, rngs, &mut obs)?;
@@ -150,7 +175,7 @@ where
     let mut steps = 0;
     while counts.iter().zip(&targets).any(|(c, t)| c < t) {
         for e in 0..m {
-            let a = net.mean_action(&obs[e], &mut tape)[0].clamp(low, high);
+            let a = act(&obs[e])?.clamp(low, high);
             let step = envs[e].step(a)?;
             current[e] += step.reward;
             if step.done() {

@@ -57,7 +57,7 @@
 //!   the algorithm's `ep_info_buffer`);
 //! - `update`: the clipped-objective epochs, [`UpdateLog`] and [`clipped_surrogate`]
 //!   (`PPO.train`);
-//! - `evaluation`: [`EvalProtocol`] and [`evaluate`], the deterministic evaluation
+//! - `evaluation`: [`EvalProtocol`], [`evaluate`] and [`evaluate_with`] (any policy), the deterministic evaluation
 //!   (`common/evaluation.py`, and the chapter's own loop).
 //!
 //! [`SquareSum::Interleaved`]: crate::nn::SquareSum::Interleaved
@@ -73,7 +73,7 @@ mod rollout;
 mod update;
 
 pub use config::{EP_INFO_WINDOW, PpoConfig};
-pub use evaluation::{EvalProtocol, evaluate};
+pub use evaluation::{EvalProtocol, evaluate, evaluate_with};
 pub use learner::Ppo;
 pub use policy::ActorCritic;
 pub use rollout::RolloutLog;

@@ -1,0 +1,156 @@
+//! The deep pages' trivial baselines as their `derive`s read them (`baselines.csv`, written by
+//! each section's `run` through [`crate::deep::baselines`]): one number per policy and seed,
+//! the page values of every policy and of the best one, and the check of "this learner beats
+//! the best trivial baseline".
+
+use super::common::seed_mean;
+use crate::report::claims::Check;
+use crate::report::values::Value;
+use crate::results::CsvTable;
+use crate::stats;
+use crate::{Error, Result};
+
+/// One column of a page's baselines table: the per-seed numbers of every trivial policy, in
+/// the table's order, each in the seed order of the page's variants.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baselines {
+    /// (policy, one number per seed).
+    pub policies: Vec<(String, Vec<f64>)>,
+}
+
+impl Baselines {
+    /// Column `col` of `table` per policy; every policy must have been evaluated on `seeds`
+    /// (the variants' seed column, in order), since the page's tests pair by seed.
+    pub fn read(table: &CsvTable, col: &str, seeds: &[impl AsRef<str>]) -> Result<Self> {
+        let mut names: Vec<String> = Vec::new();
+        for p in table.strs("policy")? {
+            if !names.iter().any(|n| n == p) {
+                names.push(p.to_string());
+            }
+        }
+        if names.is_empty() {
+            return Err(Error::format("baselines.csv", "no trivial policy"));
+        }
+        let mut policies = Vec::with_capacity(names.len());
+        for name in names {
+            let rows = table.filter("policy", &name)?;
+            if !rows
+                .strs("seed")?
+                .into_iter()
+                .eq(seeds.iter().map(AsRef::as_ref))
+            {
+                return Err(Error::format(
+                    "baselines.csv",
+                    format!("{name}: its seeds are not the variants' seeds"),
+                ));
+            }
+            let xs = rows.f64s(col)?;
+            policies.push((name, xs));
+        }
+        Ok(Baselines { policies })
+    }
+
+    /// The policy with the largest mean over seeds (the first of equals).
+    pub fn best(&self) -> (&str, &[f64]) {
+        let mut best = &self.policies[0];
+        for p in &self.policies[1..] {
+            if stats::mean(&p.1) > stats::mean(&best.1) {
+                best = p;
+            }
+        }
+        (best.0.as_str(), best.1.as_slice())
+    }
+
+    /// `baseline.<policy>.<key>` for every policy: means over seeds with the interval the
+    /// validity table allows (for a column where more is not better, such as steps to the flag).
+    pub fn each(&self, key: &str, unit: &str, digits: u8) -> Vec<Value> {
+        self.policies
+            .iter()
+            .map(|(name, xs)| seed_mean(&format!("baseline.{name}.{key}"), xs, unit, digits))
+            .collect()
+    }
+
+    /// [`Baselines::each`] and `baseline.best.<key>` for the best one:
+    /// means over seeds with the interval the validity table allows.
+    pub fn values(&self, key: &str, unit: &str, digits: u8) -> Vec<Value> {
+        let mut out = self.each(key, unit, digits);
+        let (name, xs) = self.best();
+        let mut best = seed_mean(&format!("baseline.best.{key}"), xs, unit, digits);
+        best.method = format!(
+            "the trivial policy with the largest mean ({}): {}",
+            name.replace('_', " "),
+            best.method
+        );
+        out.push(best);
+        out
+    }
+}
+
+/// The distinct cells of `table`'s `seed` column in order of first appearance: the seed order
+/// of one variant's rows.
+pub fn seed_order(table: &CsvTable) -> Result<Vec<String>> {
+    let mut out: Vec<String> = Vec::new();
+    for s in table.strs("seed")? {
+        if !out.iter().any(|x| x == s) {
+            out.push(s.to_string());
+        }
+    }
+    Ok(out)
+}
+
+/// "`per_seed` beats the best trivial baseline": its mean over seeds above the best policy's,
+/// paired by seed (the baselines ran on the same evaluation streams).
+pub fn beats(per_seed: &[f64], b: &Baselines) -> Check {
+    Check::Greater {
+        a: per_seed.to_vec(),
+        b: b.best().1.to_vec(),
+        shift: 0.0,
+        paired: true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(rows: &[(&str, &str, &str)]) -> CsvTable {
+        CsvTable::new(
+            "baselines",
+            vec!["policy".into(), "seed".into(), "r".into()],
+            rows.iter()
+                .map(|(p, s, r)| vec![p.to_string(), s.to_string(), r.to_string()])
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn the_best_is_the_largest_mean_and_seeds_must_match() {
+        let t = table(&[
+            ("random", "0", "-3"),
+            ("random", "1", "-1"),
+            ("zero", "0", "-2"),
+            ("zero", "1", "-1"),
+        ]);
+        let b = Baselines::read(&t, "r", &["0", "1"]).unwrap();
+        assert_eq!(b.best(), ("zero", &[-2.0, -1.0][..]));
+        let names: Vec<String> = b
+            .values("eval", "", 1)
+            .into_iter()
+            .map(|v| v.name)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "baseline.random.eval",
+                "baseline.zero.eval",
+                "baseline.best.eval"
+            ]
+        );
+        assert!(Baselines::read(&t, "r", &["0", "2"]).is_err());
+        assert_eq!(seed_order(&t).unwrap(), ["0", "1"]);
+        assert!(matches!(
+            beats(&[0.0, 0.0], &b),
+            Check::Greater { paired: true, .. }
+        ));
+    }
+}
