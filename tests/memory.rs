@@ -101,8 +101,9 @@ fn peak_memory_per_added_seed_stays_within_a_per_seed_summary() {
 #[test]
 fn tables_with_many_rows_per_seed_hold_no_rows_in_memory() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    // A per-seed table has one row per variant (its first column) and seed; a table with
-    // several holds episodes, updates or rollouts of every seed, and grows with them.
+    // A per-seed table has one row per variant (its first column, with the trivial policy
+    // where a baselines table has one beside a config) and seed; a table with several holds
+    // episodes, updates or rollouts of every seed, and grows with them.
     let mut spooled = Vec::new();
     for r in REGISTRY {
         let report = (r.run)(&smoke(3)).unwrap();
@@ -113,7 +114,16 @@ fn tables_with_many_rows_per_seed_hold_no_rows_in_memory() {
                 continue;
             }
             let (first, seed) = (v.strs(&t.columns[0]).unwrap(), v.strs("seed").unwrap());
-            let mut keys: Vec<(&str, &str)> = first.into_iter().zip(seed).collect();
+            let policy = match t.columns.iter().any(|c| c == "policy") {
+                true => v.strs("policy").unwrap(),
+                false => vec![""; seed.len()],
+            };
+            let mut keys: Vec<(&str, &str, &str)> = first
+                .into_iter()
+                .zip(policy)
+                .zip(seed)
+                .map(|((f, p), s)| (f, p, s))
+                .collect();
             let rows = keys.len();
             keys.sort_unstable();
             keys.dedup();
