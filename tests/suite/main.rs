@@ -34,4 +34,5 @@ mod shards;
 mod snapshots;
 mod streams;
 mod tabular_13_6;
+mod trivial_baselines;
 mod trivial_section;
