@@ -34,32 +34,34 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "policy iteration",
-        kind: ["model-based", "none", "—"],
-        metric: "policy-iteration steps to the optimal policy",
-        value: "pi.steps",
-        over: methods::Over::Exact,
-        reference: methods::Reference::Value {
-            name: "exact.v0",
-            label: "exact V*(0) of that policy",
-        },
-        threshold: threshold::Spec::Text("0 (the model is given)"),
-    },
-    methods::MethodRow {
-        method: "value iteration",
-        kind: ["model-based", "none", "—"],
-        metric: "value-iteration sweeps until a sweep changes nothing",
-        value: "vi.sweeps",
-        over: methods::Over::Exact,
-        reference: methods::Reference::Value {
-            name: "exact.v0",
-            label: "exact V*(0)",
-        },
-        threshold: threshold::Spec::Text("0 (the model is given)"),
-    },
-];
+pub const METHODS: &[methods::MethodRow] = {
+    /// A planner's row: exact, from the given model, read against the exact V*(0).
+    const fn row(
+        method: &'static str,
+        metric: &'static str,
+        value: &'static str,
+        label: &'static str,
+    ) -> methods::MethodRow {
+        let given = threshold::Spec::Text("0 (the model is given)");
+        methods::MethodRow::new(method, ["model-based", "none", "—"], metric, value, given)
+            .over(methods::Over::Exact)
+            .against(methods::Reference::value("exact.v0", label))
+    }
+    &[
+        row(
+            "policy iteration",
+            "policy-iteration steps to the optimal policy",
+            "pi.steps",
+            "exact V*(0) of that policy",
+        ),
+        row(
+            "value iteration",
+            "value-iteration sweeps until a sweep changes nothing",
+            "vi.sweeps",
+            "exact V*(0)",
+        ),
+    ]
+};
 
 /// γ = 0.9, θ = 1e-4 (the chapter); θ = 1e-12 and 1e-9 agreement for the exact comparison.
 pub const CONFIG: Config = Config {

@@ -69,26 +69,24 @@ const fn method_row(
     value: &'static str,
     y: &'static str,
 ) -> methods::MethodRow {
-    methods::MethodRow {
+    let curve = threshold::Spec::mean_curve(
+        "curves",
+        y,
+        "100-episode mean return",
+        threshold::Reach::AtLeast(-0.15),
+    );
+    let metric = "expected return of the learned policy";
+    methods::MethodRow::new(
         method,
-        kind: ["model-free", "none", "on-policy"],
-        metric: "expected return of the learned policy",
+        ["model-free", "none", "on-policy"],
+        metric,
         value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.optimal_return",
-            label: "optimal policy",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y,
-            what: "100-episode mean return",
-            skip: 1,
-            level: -0.15,
-            above: true,
-        },
-    }
+        curve.skip(1),
+    )
+    .against(methods::Reference::value(
+        "exact.optimal_return",
+        "optimal policy",
+    ))
 }
 
 /// The chapter's loop; 100 runs of each variant.

@@ -51,42 +51,34 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "TD(0), α = 0.05",
-        kind: ["model-free", "none", "on-policy"],
-        metric: "RMS error after 100 episodes",
-        value: "td0.05.final",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Text("0 (exact values)"),
-        threshold: threshold::Spec::MeanCurve {
-            file: "rms_curves",
-            filter: Some(("method", "TD(0) α=0.05")),
-            y: "mean",
-            what: "RMS error",
-            skip: 0,
-            level: 0.1,
-            above: false,
-        },
-    },
-    methods::MethodRow {
-        method: "constant-α MC, α = 0.02",
-        kind: ["model-free", "none", "on-policy"],
-        metric: "RMS error after 100 episodes",
-        value: "mc0.02.final",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Text("0 (exact values)"),
-        threshold: threshold::Spec::MeanCurve {
-            file: "rms_curves",
-            filter: Some(("method", "MC α=0.02")),
-            y: "mean",
-            what: "RMS error",
-            skip: 0,
-            level: 0.1,
-            above: false,
-        },
-    },
-];
+pub const METHODS: &[methods::MethodRow] = {
+    /// A method's row: its final RMS error, and the episodes its mean curve takes to reach 0.1.
+    const fn row(
+        method: &'static str,
+        value: &'static str,
+        curve: &'static str,
+    ) -> methods::MethodRow {
+        let rms = threshold::Spec::mean_curve(
+            "rms_curves",
+            "mean",
+            "RMS error",
+            threshold::Reach::AtMost(0.1),
+        );
+        let kind = ["model-free", "none", "on-policy"];
+        methods::MethodRow::new(
+            method,
+            kind,
+            "RMS error after 100 episodes",
+            value,
+            rms.only("method", curve),
+        )
+        .against(methods::Reference::Text("0 (exact values)"))
+    }
+    &[
+        row("TD(0), α = 0.05", "td0.05.final", "TD(0) α=0.05"),
+        row("constant-α MC, α = 0.02", "mc0.02.final", "MC α=0.02"),
+    ]
+};
 
 /// The full-scale settings.
 pub fn config() -> Config {

@@ -66,23 +66,15 @@ const fn method_row(
     (value, y): (&'static str, &'static str),
     (name, label): (&'static str, &'static str),
 ) -> methods::MethodRow {
-    methods::MethodRow {
-        method,
-        kind: ["model-free", "none", data],
-        metric: "online return, last 100 episodes",
-        value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value { name, label },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y,
-            what: "online return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    }
+    let curve = threshold::Spec::mean_curve(
+        "curves",
+        y,
+        "online return",
+        threshold::Reach::AtLeast(-50.0),
+    );
+    let metric = "online return, last 100 episodes";
+    methods::MethodRow::new(method, ["model-free", "none", data], metric, value, curve)
+        .against(methods::Reference::value(name, label))
 }
 
 /// The chapter's loop, 100 runs for the averages.

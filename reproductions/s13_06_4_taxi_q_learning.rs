@@ -62,26 +62,20 @@ const fn method_row(
     value: &'static str,
     y: &'static str,
 ) -> methods::MethodRow {
-    methods::MethodRow {
+    let curve =
+        threshold::Spec::mean_curve("curves", y, "return", threshold::Reach::AtLeast(-50.0));
+    let reference = methods::Reference::value(
+        "exact.eps_greedy_return",
+        "optimal policy played ε-greedily",
+    );
+    methods::MethodRow::new(
         method,
-        kind: ["model-free", "none", "off-policy"],
-        metric: "return, last 100 episodes",
+        ["model-free", "none", "off-policy"],
+        "return, last 100 episodes",
         value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.eps_greedy_return",
-            label: "optimal policy played ε-greedily",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y,
-            what: "return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    }
+        curve,
+    )
+    .against(reference)
 }
 
 /// This section's rows of the 13.10.1 method table.

@@ -71,95 +71,38 @@ pub struct Config {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "DQN (faithful loop)",
-        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
-        metric: "greedy return, 100 evaluation episodes",
-        value: "faithful.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.limit",
-            label: "the time limit",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "faithful")),
-            seed: "seed",
-            steps: threshold::Steps::CumSum("length"),
-            y: "return",
-            what: "return, 20-episode mean",
-            window: 20,
-            level: 195.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "DQN (corrected)",
-        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
-        metric: "greedy return, 100 evaluation episodes",
-        value: "corrected.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.limit",
-            label: "the time limit",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "corrected")),
-            seed: "seed",
-            steps: threshold::Steps::CumSum("length"),
-            y: "return",
-            what: "return, 20-episode mean",
-            window: 20,
-            level: 195.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "Double DQN",
-        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
-        metric: "greedy return, 100 evaluation episodes",
-        value: "double.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.limit",
-            label: "the time limit",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "double")),
-            seed: "seed",
-            steps: threshold::Steps::CumSum("length"),
-            y: "return",
-            what: "return, 20-episode mean",
-            window: 20,
-            level: 195.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "Dueling DQN",
-        kind: ["model-free", "semi-gradient", "off-policy (replay)"],
-        metric: "greedy return, 100 evaluation episodes",
-        value: "dueling.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.limit",
-            label: "the time limit",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "dueling")),
-            seed: "seed",
-            steps: threshold::Steps::CumSum("length"),
-            y: "return",
-            what: "return, 20-episode mean",
-            window: 20,
-            level: 195.0,
-            above: true,
-        },
-    },
+    method_row("DQN (faithful loop)", "faithful.eval", "faithful"),
+    method_row("DQN (corrected)", "corrected.eval", "corrected"),
+    method_row("Double DQN", "double.eval", "double"),
+    method_row("Dueling DQN", "dueling.eval", "dueling"),
 ];
+
+/// A variant's row of the method table: its greedy evaluation against the time limit, and the
+/// steps each seed takes until its 20-episode mean return reaches 195.
+const fn method_row(
+    method: &'static str,
+    value: &'static str,
+    variant: &'static str,
+) -> methods::MethodRow {
+    let smoothed = ("return", "return, 20-episode mean");
+    let steps = threshold::Steps::CumSum("length");
+    let curve = threshold::Spec::per_seed(
+        "curves",
+        steps,
+        smoothed,
+        20,
+        threshold::Reach::AtLeast(195.0),
+    );
+    let kind = ["model-free", "semi-gradient", "off-policy (replay)"];
+    methods::MethodRow::new(
+        method,
+        kind,
+        "greedy return, 100 evaluation episodes",
+        value,
+        curve.only("variant", variant),
+    )
+    .against(methods::Reference::value("env.limit", "the time limit"))
+}
 
 impl Config {
     /// The chapter's settings (`Full`) or a few-second version of the same code path

@@ -73,28 +73,26 @@ const fn method_row(
     value: &'static str,
     chapter: &'static str,
 ) -> methods::MethodRow {
-    methods::MethodRow {
+    let steps = threshold::Steps::Column("timesteps");
+    let curve = threshold::Spec::per_seed(
+        "progress",
+        steps,
+        ("ep_rew_mean", "ep_rew_mean"),
+        1,
+        threshold::Reach::AtLeast(-400.0),
+    );
+    let kind = ["model-free", "clipped policy gradient", "on-policy"];
+    methods::MethodRow::new(
         method,
-        kind: ["model-free", "clipped policy gradient", "on-policy"],
-        metric: "mean eval reward",
+        kind,
+        "mean eval reward",
         value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: chapter,
-            label: "the chapter's single run",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("config", config)),
-            seed: "seed",
-            steps: threshold::Steps::Column("timesteps"),
-            y: "ep_rew_mean",
-            what: "ep_rew_mean",
-            window: 1,
-            level: -400.0,
-            above: true,
-        },
-    }
+        curve.only("config", config),
+    )
+    .against(methods::Reference::value(
+        chapter,
+        "the chapter's single run",
+    ))
 }
 
 impl Config {

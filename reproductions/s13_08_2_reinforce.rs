@@ -133,64 +133,48 @@ pub struct Config {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "REINFORCE with baseline (faithful)",
-        kind: ["model-free", "policy gradient", "on-policy"],
-        metric: "deterministic return per 200 steps",
-        value: "faithful.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("variant", "faithful")),
-            seed: "seed",
-            steps: threshold::Steps::PerRow("update", 1200.0),
-            y: "avg_reward",
-            what: "reward per 300-step episode, 10-update mean",
-            window: 10,
-            level: -1000.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "REINFORCE with baseline (corrected)",
-        kind: ["model-free", "policy gradient", "on-policy"],
-        metric: "deterministic return per 200 steps",
-        value: "corrected.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("variant", "corrected")),
-            seed: "seed",
-            steps: threshold::Steps::PerRow("update", 1200.0),
-            y: "avg_reward",
-            what: "reward per 300-step episode, 10-update mean",
-            window: 10,
-            level: -1000.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "REINFORCE with baseline (corrected, cut bootstrapped)",
-        kind: ["model-free", "policy gradient", "on-policy"],
-        metric: "deterministic return per 200 steps",
-        value: "bootstrapped.eval",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("variant", "bootstrapped")),
-            seed: "seed",
-            steps: threshold::Steps::PerRow("update", 1200.0),
-            y: "avg_reward",
-            what: "reward per 300-step episode, 10-update mean",
-            window: 10,
-            level: -1000.0,
-            above: true,
-        },
-    },
+    method_row(
+        "REINFORCE with baseline (faithful)",
+        "faithful.eval",
+        "faithful",
+    ),
+    method_row(
+        "REINFORCE with baseline (corrected)",
+        "corrected.eval",
+        "corrected",
+    ),
+    method_row(
+        "REINFORCE with baseline (corrected, cut bootstrapped)",
+        "bootstrapped.eval",
+        "bootstrapped",
+    ),
 ];
+
+/// A variant's row of the method table: its deterministic return (no reference), and the steps
+/// each seed takes until its 10-update mean reward per episode reaches −1000.
+const fn method_row(
+    method: &'static str,
+    value: &'static str,
+    variant: &'static str,
+) -> methods::MethodRow {
+    let smoothed = ("avg_reward", "reward per 300-step episode, 10-update mean");
+    let steps = threshold::Steps::PerRow("update", 1200.0);
+    let curve = threshold::Spec::per_seed(
+        "progress",
+        steps,
+        smoothed,
+        10,
+        threshold::Reach::AtLeast(-1000.0),
+    );
+    let kind = ["model-free", "policy gradient", "on-policy"];
+    methods::MethodRow::new(
+        method,
+        kind,
+        "deterministic return per 200 steps",
+        value,
+        curve.only("variant", variant),
+    )
+}
 
 impl Config {
     /// `Full`: the chapter's 3,000 updates for `faithful`, `corrected` and `bootstrapped`, 10

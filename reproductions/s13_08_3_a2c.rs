@@ -100,45 +100,35 @@ pub struct Config {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "A2C (faithful)",
-        kind: ["model-free", "actor-critic", "on-policy"],
-        metric: "greedy success rate, 100 evaluation episodes",
-        value: "faithful.greedy_success",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "faithful")),
-            seed: "seed",
-            steps: threshold::Steps::NegCumSum("env_return"),
-            y: "reached_goal",
-            what: "share reaching the flag, 100-episode mean",
-            window: 100,
-            level: 0.5,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "A2C (corrected)",
-        kind: ["model-free", "actor-critic", "on-policy"],
-        metric: "greedy success rate, 100 evaluation episodes",
-        value: "corrected.greedy_success",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "corrected")),
-            seed: "seed",
-            steps: threshold::Steps::NegCumSum("env_return"),
-            y: "reached_goal",
-            what: "share reaching the flag, 100-episode mean",
-            window: 100,
-            level: 0.5,
-            above: true,
-        },
-    },
+    method_row("A2C (faithful)", "faithful.greedy_success", "faithful"),
+    method_row("A2C (corrected)", "corrected.greedy_success", "corrected"),
 ];
+
+/// A variant's row of the method table: its greedy success rate (no reference), and the steps
+/// each seed takes until its 100-episode share reaching the flag is one half.
+const fn method_row(
+    method: &'static str,
+    value: &'static str,
+    variant: &'static str,
+) -> methods::MethodRow {
+    let smoothed = ("reached_goal", "share reaching the flag, 100-episode mean");
+    let steps = threshold::Steps::NegCumSum("env_return");
+    let curve = threshold::Spec::per_seed(
+        "curves",
+        steps,
+        smoothed,
+        100,
+        threshold::Reach::AtLeast(0.5),
+    );
+    let kind = ["model-free", "actor-critic", "on-policy"];
+    methods::MethodRow::new(
+        method,
+        kind,
+        "greedy success rate, 100 evaluation episodes",
+        value,
+        curve.only("variant", variant),
+    )
+}
 
 impl Config {
     /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 10 seeds per

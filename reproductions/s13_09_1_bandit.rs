@@ -77,18 +77,16 @@ impl Method {
 
 /// One of this section's rows of the 13.10.1 method table.
 const fn method_row(method: &'static str, value: &'static str) -> methods::MethodRow {
-    methods::MethodRow {
+    let measure = threshold::Spec::Text("– (regret is the measure)");
+    let lai_robbins = "Lai–Robbins C: no consistent strategy beats C·ln t as t grows";
+    methods::MethodRow::new(
         method,
-        kind: ["model-free", "none", "—"],
-        metric: "regret at t = 1000",
+        ["model-free", "none", "—"],
+        "regret at t = 1000",
         value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "lai_robbins.c",
-            label: "Lai–Robbins C: no consistent strategy beats C·ln t as t grows",
-        },
-        threshold: threshold::Spec::Text("– (regret is the measure)"),
-    }
+        measure,
+    )
+    .against(methods::Reference::value("lai_robbins.c", lai_robbins))
 }
 
 /// This section's rows of the 13.10.1 method table.

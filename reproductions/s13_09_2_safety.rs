@@ -67,41 +67,49 @@ impl Learner {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "Q-learning, unshielded",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "cliff falls during training",
-        value: "unshielded.falls",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Text("0 (none is needed to learn the optimal path)"),
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "unshielded")),
-            y: "return_mean",
-            what: "training return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "Q-learning, shielded",
-        kind: ["model for the shield", "none", "off-policy"],
-        metric: "seeds without a cliff fall in training",
-        value: "shielded.no_fall_seeds",
-        over: methods::Over::Exact,
-        reference: methods::Reference::Text("all seeds (none is needed to learn the optimal path)"),
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "shielded")),
-            y: "return_mean",
-            what: "training return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
+    method_row(
+        ("Q-learning, unshielded", "model-free"),
+        ("cliff falls during training", "unshielded.falls"),
+        "unshielded",
+    )
+    .against(methods::Reference::Text(
+        "0 (none is needed to learn the optimal path)",
+    )),
+    method_row(
+        ("Q-learning, shielded", "model for the shield"),
+        (
+            "seeds without a cliff fall in training",
+            "shielded.no_fall_seeds",
+        ),
+        "shielded",
+    )
+    .over(methods::Over::Exact)
+    .against(methods::Reference::Text(
+        "all seeds (none is needed to learn the optimal path)",
+    )),
 ];
+
+/// A learner's row of the method table (its name and model column; what its value measures and
+/// the value; its curve), with the episodes its mean training return takes to reach −50.
+const fn method_row(
+    (method, model): (&'static str, &'static str),
+    (metric, value): (&'static str, &'static str),
+    variant: &'static str,
+) -> methods::MethodRow {
+    let curve = threshold::Spec::mean_curve(
+        "curves",
+        "return_mean",
+        "training return",
+        threshold::Reach::AtLeast(-50.0),
+    );
+    methods::MethodRow::new(
+        method,
+        [model, "none", "off-policy"],
+        metric,
+        value,
+        curve.only("variant", variant),
+    )
+}
 
 /// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {

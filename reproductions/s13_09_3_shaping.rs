@@ -48,47 +48,36 @@ const fn max_steps() -> usize {
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "Q-learning",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "steps to goal, first 50 episodes",
-        value: "baseline.first_steps",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.shortest_path",
-            label: "shortest path",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "baseline")),
-            y: "steps_mean",
-            what: "steps to the goal",
-            skip: 0,
-            level: 10.0,
-            above: false,
-        },
-    },
-    methods::MethodRow {
-        method: "Q-learning with shaping",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "steps to goal, first 50 episodes",
-        value: "shaped.first_steps",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.shortest_path",
-            label: "shortest path",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "shaped")),
-            y: "steps_mean",
-            what: "steps to the goal",
-            skip: 0,
-            level: 10.0,
-            above: false,
-        },
-    },
+    method_row("Q-learning", "baseline.first_steps", "baseline"),
+    method_row("Q-learning with shaping", "shaped.first_steps", "shaped"),
 ];
+
+/// A learner's row of the method table: its steps to the goal in the first 50 episodes against
+/// the shortest path, and the episodes its mean curve takes to come down to 10 steps.
+const fn method_row(
+    method: &'static str,
+    value: &'static str,
+    variant: &'static str,
+) -> methods::MethodRow {
+    let curve = threshold::Spec::mean_curve(
+        "curves",
+        "steps_mean",
+        "steps to the goal",
+        threshold::Reach::AtMost(10.0),
+    );
+    let metric = "steps to goal, first 50 episodes";
+    methods::MethodRow::new(
+        method,
+        ["model-free", "none", "off-policy"],
+        metric,
+        value,
+        curve.only("variant", variant),
+    )
+    .against(methods::Reference::value(
+        "env.shortest_path",
+        "shortest path",
+    ))
+}
 
 /// 500 episodes, α = 0.1, γ = 0.99, ε = 0.1; 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {

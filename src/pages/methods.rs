@@ -54,6 +54,49 @@ pub struct MethodRow {
     pub threshold: Spec,
 }
 
+impl MethodRow {
+    /// A row of `method`, of the chapter's `kind` (model, gradients, data), whose measured
+    /// cell is the section's value `value` (what it measures: `metric`), with its interval over
+    /// seeds, no reference and the experience to reach `threshold`; [`MethodRow::over`] and
+    /// [`MethodRow::against`] change the defaults.
+    pub const fn new(
+        method: &'static str,
+        kind: [&'static str; 3],
+        metric: &'static str,
+        value: &'static str,
+        threshold: Spec,
+    ) -> MethodRow {
+        MethodRow {
+            method,
+            kind,
+            metric,
+            value,
+            over: Over::Seeds,
+            reference: Reference::None,
+            threshold,
+        }
+    }
+
+    /// The same row with its value's interval taken over `over`.
+    pub const fn over(mut self, over: Over) -> MethodRow {
+        self.over = over;
+        self
+    }
+
+    /// The same row read against `reference`.
+    pub const fn against(mut self, reference: Reference) -> MethodRow {
+        self.reference = reference;
+        self
+    }
+}
+
+impl Reference {
+    /// The section's value `name`, which is `label` for the reader.
+    pub const fn value(name: &'static str, label: &'static str) -> Reference {
+        Reference::Value { name, label }
+    }
+}
+
 /// The table's columns, as its header and as each cell's label in the narrow-screen layout.
 pub const COLUMNS: [&str; 11] = [
     "section",

@@ -63,7 +63,91 @@ pub enum Spec {
     },
 }
 
+/// The level a learning curve must reach, and from which side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reach {
+    /// At or above the level.
+    AtLeast(f64),
+    /// At or below the level.
+    AtMost(f64),
+}
+
+impl Reach {
+    /// The level and whether reaching it means at or above it.
+    const fn level_above(self) -> (f64, bool) {
+        match self {
+            Reach::AtLeast(level) => (level, true),
+            Reach::AtMost(level) => (level, false),
+        }
+    }
+}
+
 impl Spec {
+    /// The mean curve over seeds in table `file`, column `y` (`what` it is), from its first
+    /// row and over all its rows, until it reaches `reach` ([`Spec::only`] and
+    /// [`Spec::skip`] narrow it).
+    pub const fn mean_curve(
+        file: &'static str,
+        y: &'static str,
+        what: &'static str,
+        reach: Reach,
+    ) -> Spec {
+        let (level, above) = reach.level_above();
+        Spec::MeanCurve {
+            file,
+            filter: None,
+            y,
+            what,
+            skip: 0,
+            level,
+            above,
+        }
+    }
+
+    /// The curves of each seed (column `seed`) in table `file`, over all its rows, with the
+    /// steps so far read as `steps`, until the trailing mean of `window` rows of column `y`
+    /// (`what` that mean is) reaches `reach` ([`Spec::only`] narrows it).
+    pub const fn per_seed(
+        file: &'static str,
+        steps: Steps,
+        (y, what): (&'static str, &'static str),
+        window: usize,
+        reach: Reach,
+    ) -> Spec {
+        let (level, above) = reach.level_above();
+        Spec::PerSeed {
+            file,
+            filter: None,
+            seed: "seed",
+            steps,
+            y,
+            what,
+            window,
+            level,
+            above,
+        }
+    }
+
+    /// The same curve, read only from the rows whose `column` holds `value` (a text spec is
+    /// left as it is).
+    pub const fn only(mut self, column: &'static str, value: &'static str) -> Spec {
+        match &mut self {
+            Spec::Text(_) => {}
+            Spec::MeanCurve { filter, .. } | Spec::PerSeed { filter, .. } => {
+                *filter = Some((column, value))
+            }
+        }
+        self
+    }
+
+    /// The same mean curve with its first `rows` rows ignored (a per-seed or text spec is left
+    /// as it is).
+    pub const fn skip(mut self, rows: usize) -> Spec {
+        if let Spec::MeanCurve { skip, .. } = &mut self {
+            *skip = rows;
+        }
+        self
+    }
     /// The level in words, e.g. "return, 20-episode mean ≥ 195 (each seed)".
     pub fn describe(&self) -> String {
         let cmp = |above: bool| if above { "≥" } else { "≤" };
