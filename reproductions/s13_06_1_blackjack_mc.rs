@@ -17,6 +17,7 @@ use crate::report::plot::{self, HeatPanel};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
+use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded, rows};
 use crate::tabular::control::epsilon_soft_probs;
 use crate::tabular::mc::{Indexing, McControl};
@@ -420,18 +421,13 @@ impl Experiment for BlackjackMc {
     type Curves = McRun;
     type Exact = Exact;
     type Reduction = Fold;
+    const VARIANTS: &'static [Variant] = &[Variant::Faithful, Variant::Corrected];
 
     fn config(scale: Scale) -> Config {
-        match scale {
-            Scale::Full => CONFIG,
-            Scale::Smoke => SMOKE,
-        }
+        scale.pick(CONFIG, SMOKE)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Variant> {
-        vec![Variant::Faithful, Variant::Corrected]
     }
     fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, McRun)> {
         let run = train(cfg, variant.indexing(), seed)?;
@@ -498,54 +494,30 @@ impl Experiment for BlackjackMc {
     }
 }
 
-/// What one variant keeps of its runs: the curves folded into their bands, each seed's online
-/// tail, and seed 0's run, whose policy and curve are drawn.
-struct Kept {
-    variant: Variant,
-    bands: stats::CurveBands,
-    tails: Vec<f64>,
-    first: Option<McRun>,
-}
-
-/// The fold of 13.6.1's runs into its curves, seed 0's policies and values, and the figures.
+/// The fold of 13.6.1's runs into its curves, seed 0's policies and values, and the figures:
+/// each variant's curves folded into their bands, each seed's online tail, and seed 0's run,
+/// whose policy and curve are drawn.
 #[derive(Default)]
-pub struct Fold {
-    by_variant: Vec<Kept>,
-}
+pub struct Fold(ByVariant<Variant, McRun, (stats::CurveBands, Vec<f64>)>);
 
 impl Reduction<BlackjackMc> for Fold {
     fn add(&mut self, run: &Seeded<BlackjackMc>, r: McRun) -> Result<()> {
-        if self
-            .by_variant
-            .last()
-            .is_none_or(|k| k.variant != run.variant)
-        {
-            self.by_variant.push(Kept {
-                variant: run.variant,
-                bands: stats::CurveBands::new()?,
-                tails: Vec::new(),
-                first: None,
-            });
-        }
-        let k = self.by_variant.last_mut().expect("pushed above");
-        k.tails.push(stats::mean(
-            &r.curve[r.curve.len().saturating_sub(TAIL_POINTS)..],
-        ));
-        k.bands.push(&r.curve)?;
-        k.first.get_or_insert(r);
-        Ok(())
+        let start = || Ok((stats::CurveBands::new()?, Vec::new()));
+        self.0.add(run.variant, r, start, |(bands, tails), r| {
+            tails.push(stats::mean(
+                &r.curve[r.curve.len().saturating_sub(TAIL_POINTS)..],
+            ));
+            bands.push(&r.curve)
+        })
     }
 
     fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
         let r = reference()?;
         let (mut seed0, mut bands, mut tails) = (Vec::new(), Vec::new(), Vec::new());
-        for k in self.by_variant {
-            seed0.push(k.first.ok_or_else(|| Error::InvalidConfig {
-                field: "seeds",
-                reason: "at least one seed is needed".into(),
-            })?);
-            bands.push(k.bands.finish()?);
-            tails.push(k.tails);
+        for Kept { first, fold, .. } in self.0.finish() {
+            seed0.push(first);
+            bands.push(fold.0.finish()?);
+            tails.push(fold.1);
         }
         let ([fa, co], [fa_b, co_b], [fa_t, co_t]) = (&seed0[..], &bands[..], &tails[..]) else {
             return Err(Error::format("13.6.1", "a variant has no runs"));

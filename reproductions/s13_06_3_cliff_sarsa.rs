@@ -17,6 +17,7 @@ use crate::report::plot::{self, GridCell};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
+use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{
@@ -345,18 +346,13 @@ impl Experiment for Cliff {
     type Curves = CliffRun;
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Algo] = &[Algo::Sarsa, Algo::QLearning];
 
     fn config(scale: Scale) -> Config {
-        match scale {
-            Scale::Full => CONFIG,
-            Scale::Smoke => SMOKE,
-        }
+        scale.pick(CONFIG, SMOKE)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Algo> {
-        vec![Algo::Sarsa, Algo::QLearning]
     }
     fn run_seed(cfg: &Config, algo: Algo, seed: u64) -> Result<(Record, CliffRun)> {
         let run = train(cfg, algo, seed)?;
@@ -391,46 +387,30 @@ impl Experiment for Cliff {
     }
 }
 
-/// What one learner keeps of its runs: the online returns folded into the curve's bands (raw
-/// for `curves.csv`, after a 10-episode moving average for the figure) and its first run,
-/// seed 0's, whose policy and curve are drawn.
-struct Kept {
-    algo: Algo,
-    first: Option<CliffRun>,
-    bands: stats::CurveBands,
-    smooth: stats::CurveBands,
-}
-
-/// The fold of 13.6.3's runs into its curves, seed 0's policies and the figures.
+/// The fold of 13.6.3's runs into its curves, seed 0's policies and the figures: each
+/// learner's online returns folded into the curve's bands (raw for `curves.csv`, after a
+/// 10-episode moving average for the figure), and its first run, seed 0's, whose policy and
+/// curve are drawn.
 #[derive(Default)]
-pub struct Curves {
-    by_algo: Vec<Kept>,
-}
+pub struct Curves(ByVariant<Algo, CliffRun, [stats::CurveBands; 2]>);
 
 impl Reduction<Cliff> for Curves {
     fn add(&mut self, run: &Seeded<Cliff>, r: CliffRun) -> Result<()> {
-        if self.by_algo.last().is_none_or(|k| k.algo != run.variant) {
-            self.by_algo.push(Kept {
-                algo: run.variant,
-                first: None,
-                bands: stats::CurveBands::new()?,
-                smooth: stats::CurveBands::new()?,
-            });
-        }
-        let k = self.by_algo.last_mut().expect("pushed above");
-        k.bands.push(&r.returns)?;
-        k.smooth.push(&stats::moving_average(&r.returns, 10))?;
-        k.first.get_or_insert(r);
-        Ok(())
+        let start = || Ok([stats::CurveBands::new()?, stats::CurveBands::new()?]);
+        self.0.add(run.variant, r, start, |[bands, smooth], r| {
+            bands.push(&r.returns)?;
+            smooth.push(&stats::moving_average(&r.returns, 10))
+        })
     }
 
     fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
         let mut seed0 = Vec::new();
         let (mut bands, mut smooth) = (Vec::new(), Vec::new());
-        for k in self.by_algo {
-            seed0.push(k.first.ok_or_else(|| Error::format("13.6.3", "no runs"))?);
-            bands.push(k.bands.finish()?);
-            smooth.push(k.smooth.finish()?);
+        for Kept { first, fold, .. } in self.0.finish() {
+            let [b, s] = fold;
+            seed0.push(first);
+            bands.push(b.finish()?);
+            smooth.push(s.finish()?);
         }
         let [sarsa, ql] = &seed0[..] else {
             return Err(Error::format("13.6.3", "a learner has no runs"));

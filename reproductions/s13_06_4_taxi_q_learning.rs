@@ -18,6 +18,7 @@ use crate::report::npfmt::int_array;
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table, plot};
 use crate::results::Derived;
+use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{TdParams, epsilon_soft_probs, q_learning_episode};
@@ -371,18 +372,13 @@ impl Experiment for TaxiQ {
     type Curves = TaxiRun;
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Variant] = &[Variant::Faithful, Variant::Corrected];
 
     fn config(scale: Scale) -> Config {
-        match scale {
-            Scale::Full => CONFIG,
-            Scale::Smoke => SMOKE,
-        }
+        scale.pick(CONFIG, SMOKE)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Variant> {
-        vec![Variant::Faithful, Variant::Corrected]
     }
     fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, TaxiRun)> {
         let run = train(cfg, variant, seed)?;
@@ -408,21 +404,11 @@ const SMOOTHING: usize = 20;
 /// episodes of both loops lie well above it.
 const FIGURE_FLOOR: f64 = -60.0;
 
-/// What one loop keeps over seeds: its returns folded into 95% bands, raw (the curves table)
-/// and as a moving average (the figure), and its first run, seed 0's (`run_seed(base, 0)` is
-/// the base seed).
-struct Kept {
-    variant: Variant,
-    first: Option<TaxiRun>,
-    raw: stats::CurveBands,
-    smoothed: stats::CurveBands,
-}
-
-/// The fold of 13.6.4's runs into its curves, seed 0's policies and the figures.
+/// The fold of 13.6.4's runs into its curves, seed 0's policies and the figures: each loop's
+/// returns folded into 95% bands, raw (the curves table) and as a moving average (the
+/// figure), and its first run, seed 0's (`run_seed(base, 0)` is the base seed).
 #[derive(Default)]
-pub struct Curves {
-    by_variant: Vec<Kept>,
-}
+pub struct Curves(ByVariant<Variant, TaxiRun, [stats::CurveBands; 2]>);
 
 /// Seed 0's run as the summary's `seed0`: what the page quotes of it that no per-seed column
 /// holds.
@@ -437,20 +423,11 @@ const SEED0: &str = "seed0";
 
 impl Reduction<TaxiQ> for Curves {
     fn add(&mut self, run: &Seeded<TaxiQ>, r: TaxiRun) -> Result<()> {
-        if !matches!(self.by_variant.last(), Some(k) if k.variant == run.variant) {
-            self.by_variant.push(Kept {
-                variant: run.variant,
-                first: None,
-                raw: stats::CurveBands::new()?,
-                smoothed: stats::CurveBands::new()?,
-            });
-        }
-        let k = self.by_variant.last_mut().expect("a loop was just added");
-        k.raw.push(&r.returns)?;
-        k.smoothed
-            .push(&stats::moving_average(&r.returns, SMOOTHING))?;
-        k.first.get_or_insert(r);
-        Ok(())
+        let start = || Ok([stats::CurveBands::new()?, stats::CurveBands::new()?]);
+        self.0.add(run.variant, r, start, |[raw, smoothed], r| {
+            raw.push(&r.returns)?;
+            smoothed.push(&stats::moving_average(&r.returns, SMOOTHING))
+        })
     }
 
     fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
@@ -458,11 +435,13 @@ impl Reduction<TaxiQ> for Curves {
         let ex = Exact::of(cfg, &r)?;
         let mut policy = Table::new("policy", &["variant", "state", "action"]);
         let mut kept = Vec::new();
-        for k in self.by_variant {
-            let name = crate::section::variant_name(k.variant)?;
-            let first = k
-                .first
-                .ok_or_else(|| Error::format("13.6.4", "a loop has no runs"))?;
+        for Kept {
+            variant,
+            first,
+            fold: [raw, smoothed],
+        } in self.0.finish()
+        {
+            let name = crate::section::variant_name(variant)?;
             for s in 0..N_STATES {
                 policy.push(vec![
                     name.as_str().into(),
@@ -470,7 +449,7 @@ impl Reduction<TaxiQ> for Curves {
                     first.q.greedy(s).into(),
                 ]);
             }
-            kept.push((k.variant, first, k.raw.finish()?, k.smoothed.finish()?));
+            kept.push((variant, first, raw.finish()?, smoothed.finish()?));
         }
         for (s, a) in r.policy().into_iter().enumerate() {
             policy.push(vec!["optimal".into(), s.into(), a.into()]);

@@ -99,10 +99,7 @@ pub const METHODS: &[methods::MethodRow] = &[
 
 /// The chapter's settings plus our additions, at `scale`.
 pub fn config(scale: Scale) -> Config {
-    let (runs, long_pulls, long_runs) = match scale {
-        Scale::Full => (10_000, 20_000, 1_000),
-        Scale::Smoke => (200, 2_000, 50),
-    };
+    let (runs, long_pulls, long_runs) = scale.pick((10_000, 20_000, 1_000), (200, 2_000, 50));
     Config {
         means: crate::env::bandit::CHAPTER_MEANS.to_vec(),
         pulls: 1000,

@@ -118,7 +118,7 @@ pub fn config(scale: Scale) -> Config {
         alpha: 0.5,
         gamma: 1.0,
         epsilon: 0.1,
-        seeds: if scale == Scale::Full { 100 } else { 10 },
+        seeds: scale.pick(100, 10),
         eval_cap: 200,
         max_steps: max_steps(),
     }
@@ -319,15 +319,13 @@ impl Experiment for Safety {
     type Curves = (Vec<f64>, Vec<f64>);
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Learner] = &[Learner::Unshielded, Learner::Shielded];
 
     fn config(scale: Scale) -> Config {
         config(scale)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Learner> {
-        vec![Learner::Unshielded, Learner::Shielded]
     }
     fn validate(cfg: &Config) -> Result<()> {
         validate(cfg.alpha, cfg.gamma, cfg.epsilon)

@@ -86,7 +86,7 @@ pub fn config(scale: Scale) -> Config {
         alpha: 0.1,
         gamma: 0.99,
         epsilon: 0.1,
-        seeds: if scale == Scale::Full { 100 } else { 10 },
+        seeds: scale.pick(100, 10),
         max_steps: max_steps(),
     }
 }
@@ -387,15 +387,13 @@ impl Experiment for Shaping {
     type Curves = Learned;
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Learner] = &[Learner::Baseline, Learner::Shaped];
 
     fn config(scale: Scale) -> Config {
         config(scale)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Learner> {
-        vec![Learner::Baseline, Learner::Shaped]
     }
     fn validate(cfg: &Config) -> Result<()> {
         validate(cfg.alpha, cfg.gamma, cfg.epsilon)

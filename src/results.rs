@@ -496,6 +496,48 @@ fn load_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     serde_json::from_value(value).map_err(ctx)
 }
 
+/// The path of one committed peer result, `what` naming it for the error when it is absent.
+/// The derivations run from the repository root (`rlbook claims`, the tests); the checkout this
+/// crate was built from is the fallback, so a run started elsewhere still finds the files.
+pub fn peer_results_file(file: &str, what: &str) -> crate::Result<std::path::PathBuf> {
+    let candidates = [
+        std::path::Path::new(crate::pages::PEER_RESULTS).join(file),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(crate::pages::PEER_RESULTS)
+            .join(file),
+    ];
+    candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
+        crate::Error::format(
+            format!("{}/{file}", crate::pages::PEER_RESULTS),
+            format!("missing: {what}"),
+        )
+    })
+}
+
+/// A whole CSV file as a [`crate::results::CsvTable`] of text cells.
+pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::CsvTable> {
+    let ctx = || path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| crate::Error::format(ctx(), e))?;
+    let columns = rdr
+        .headers()
+        .map_err(|e| crate::Error::format(ctx(), e))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| crate::Error::format(ctx(), e))?;
+        rows.push(rec.iter().map(str::to_string).collect());
+    }
+    Ok(crate::results::CsvTable::new(
+        &path
+            .file_stem()
+            .map_or_else(String::new, |f| f.to_string_lossy().to_string()),
+        columns,
+        rows,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::CsvTable;

@@ -4,10 +4,12 @@
 //! the chapter-style trace) and figures (SVG, already rendered). [`write`] puts a report under
 //! `<out>/<id>/` atomically; [`compare`] tells whether two results directories agree.
 
+pub mod cells;
 pub mod claims;
 pub mod compare;
 pub mod npfmt;
 pub mod plot;
+pub mod series;
 pub mod spool;
 pub mod strict_json;
 pub mod values;

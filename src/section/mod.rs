@@ -11,6 +11,8 @@
 //! by a column name. A [`Reproduction`] is one entry of a registry; nothing in `src/` names a
 //! section: the registry is handed in by the binary (`src/main.rs`) and the tests.
 
+pub mod compare;
+pub mod fold;
 pub mod registry;
 pub mod rows;
 pub mod tables;
@@ -52,6 +54,17 @@ pub enum Scale {
     /// A reduced run for tests (fewer episodes or seeds), where a reproduction has one; the
     /// same code path, so it exercises everything the full run does.
     Smoke,
+}
+
+impl Scale {
+    /// `full` at the chapter's scale, `smoke` at the smoke scale: how a section's config
+    /// chooses between its two settings.
+    pub fn pick<T>(self, full: T, smoke: T) -> T {
+        match self {
+            Scale::Full => full,
+            Scale::Smoke => smoke,
+        }
+    }
 }
 
 /// What a reproduction is asked to do.
@@ -178,8 +191,15 @@ pub trait Experiment: Sized + 'static {
     fn config(scale: Scale) -> Self::Config;
     /// The config's number of seeds per variant, which `--seeds` replaces.
     fn seeds(config: &mut Self::Config) -> &mut usize;
-    /// The variants, in the order the tables list them.
-    fn variants(config: &Self::Config) -> Vec<Self::Variant>;
+    /// The variants, in the order the tables list them, where the config does not choose
+    /// them: what the provided [`Experiment::variants`] returns.
+    const VARIANTS: &'static [Self::Variant] = &[];
+
+    /// The variants, in the order the tables list them: [`Experiment::VARIANTS`], unless the
+    /// config chooses them.
+    fn variants(_config: &Self::Config) -> Vec<Self::Variant> {
+        Self::VARIANTS.to_vec()
+    }
     /// Checks the config before any run starts (a clear error rather than a failed run).
     fn validate(_config: &Self::Config) -> Result<()> {
         Ok(())

@@ -9,6 +9,7 @@ pub mod interval;
 pub mod onesided;
 pub mod rliable;
 mod running;
+pub mod seeds;
 pub mod twosample;
 
 pub use bands::CurveBands;

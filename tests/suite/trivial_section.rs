@@ -33,9 +33,9 @@ mod coin {
         type Curves = ();
         type Exact = ();
         type Reduction = ();
+        const VARIANTS: &'static [Coins] = &[Coins::Fair, Coins::Loaded];
         fn config(_: Scale) -> Config { Config { flips: 100, seeds: 10 } }
         fn seeds(c: &mut Config) -> &mut usize { &mut c.seeds }
-        fn variants(_: &Config) -> Vec<Coins> { vec![Coins::Fair, Coins::Loaded] }
         fn run_seed(c: &Config, coin: Coins, seed: u64) -> rlbook::Result<(Record, ())> {
             let p = if coin == Coins::Fair { 0.5 } else { 0.7 };
             let mut rng = rlbook::rng::stream(seed, "flips");
