@@ -36,16 +36,13 @@ pub struct Config {
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = {
     /// A planner's row: exact, from the given model, read against the exact V*(0).
+    #[rustfmt::skip]
     const fn row(
-        method: &'static str,
-        metric: &'static str,
-        value: &'static str,
-        label: &'static str,
+        method: &'static str, metric: &'static str, value: &'static str, label: &'static str,
     ) -> methods::MethodRow {
         let given = threshold::Spec::Text("0 (the model is given)");
         methods::MethodRow::new(method, ["model-based", "none", "—"], metric, value, given)
-            .over(methods::Over::Exact)
-            .against(methods::Reference::value("exact.v0", label))
+            .over(methods::Over::Exact).against(methods::Reference::value("exact.v0", label))
     }
     &[
         row(

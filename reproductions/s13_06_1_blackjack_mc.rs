@@ -11,7 +11,8 @@ use super::common::{bands_series, exact as exact_value, interval_cells, line_ser
 use super::common::{seed_count, seed_mean};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::claims::{Check, Claims, Rel};
 use crate::report::plot::{self, HeatPanel};
 use crate::report::values::Value;
@@ -50,13 +51,13 @@ fn chapter_every() -> usize {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row(
         "MC control (faithful)",
         "faithful.expected_return",
         "faithful_mean",
     ),
-    method_row(
+    row(
         "MC control (corrected)",
         "corrected.expected_return",
         "corrected_mean",
@@ -65,29 +66,13 @@ pub const METHODS: &[methods::MethodRow] = &[
 
 /// A variant's row of the method table: the learned policy's exact expected return against the
 /// optimum, and the episodes its mean curve takes to reach −0.15.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    y: &'static str,
-) -> methods::MethodRow {
-    let curve = threshold::Spec::mean_curve(
-        "curves",
-        y,
-        "100-episode mean return",
-        threshold::Reach::AtLeast(-0.15),
-    );
-    let metric = "expected return of the learned policy";
-    methods::MethodRow::new(
-        method,
-        ["model-free", "none", "on-policy"],
-        metric,
-        value,
-        curve.skip(1),
-    )
-    .against(methods::Reference::value(
-        "exact.optimal_return",
-        "optimal policy",
-    ))
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, y: &'static str) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", y, "100-episode mean return",
+        threshold::Reach::AtLeast(-0.15));
+    MethodRow::new(method, ["model-free", "none", "on-policy"],
+        "expected return of the learned policy", value, curve.skip(1))
+        .against(methods::Reference::value("exact.optimal_return", "optimal policy"))
 }
 
 /// The chapter's loop; 100 runs of each variant.

@@ -53,26 +53,15 @@ pub struct Config {
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[methods::MethodRow] = {
     /// A method's row: its final RMS error, and the episodes its mean curve takes to reach 0.1.
+    #[rustfmt::skip]
     const fn row(
-        method: &'static str,
-        value: &'static str,
-        curve: &'static str,
+        method: &'static str, value: &'static str, curve: &'static str,
     ) -> methods::MethodRow {
-        let rms = threshold::Spec::mean_curve(
-            "rms_curves",
-            "mean",
-            "RMS error",
-            threshold::Reach::AtMost(0.1),
-        );
-        let kind = ["model-free", "none", "on-policy"];
-        methods::MethodRow::new(
-            method,
-            kind,
-            "RMS error after 100 episodes",
-            value,
-            rms.only("method", curve),
-        )
-        .against(methods::Reference::Text("0 (exact values)"))
+        let rms = threshold::Spec::mean_curve("rms_curves", "mean", "RMS error",
+            threshold::Reach::AtMost(0.1)).only("method", curve);
+        methods::MethodRow::new(method, ["model-free", "none", "on-policy"],
+            "RMS error after 100 episodes", value, rms)
+            .against(methods::Reference::Text("0 (exact values)"))
     }
     &[
         row("TD(0), α = 0.05", "td0.05.final", "TD(0) α=0.05"),

@@ -12,7 +12,8 @@ use super::common::{bands_series, exact, interval_cells, line_series, seed_count
 use crate::env::CliffWalking;
 use crate::env::cliff_walking::{self, COLS, GOAL, N_STATES, ROWS, START};
 use crate::mdp::{TabularMdp, Transition, dp, exact};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, GridCell};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
@@ -43,13 +44,13 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row(
         ("SARSA", "on-policy"),
         ("sarsa.online_last100", "sarsa_mean"),
         ("exact.soft_return", "best ε-soft policy"),
     ),
-    method_row(
+    row(
         ("Q-learning", "off-policy"),
         ("q_learning.online_last100", "q_learning_mean"),
         (
@@ -62,19 +63,16 @@ pub const METHODS: &[methods::MethodRow] = &[
 /// A learner's row of the method table (its name and kind of data; its value and mean-curve
 /// column; its exact reference and label): the online return over the last 100 episodes, and
 /// the episodes its mean curve takes to reach −50.
-const fn method_row(
+#[rustfmt::skip]
+const fn row(
     (method, data): (&'static str, &'static str),
     (value, y): (&'static str, &'static str),
     (name, label): (&'static str, &'static str),
-) -> methods::MethodRow {
-    let curve = threshold::Spec::mean_curve(
-        "curves",
-        y,
-        "online return",
-        threshold::Reach::AtLeast(-50.0),
-    );
-    let metric = "online return, last 100 episodes";
-    methods::MethodRow::new(method, ["model-free", "none", data], metric, value, curve)
+) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", y, "online return",
+        threshold::Reach::AtLeast(-50.0));
+    MethodRow::new(method, ["model-free", "none", data],
+        "online return, last 100 episodes", value, curve)
         .against(methods::Reference::value(name, label))
 }
 

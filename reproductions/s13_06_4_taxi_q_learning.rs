@@ -13,7 +13,8 @@ use super::common::{bands_series, interval_cells, line_series};
 use crate::env::Env;
 use crate::env::taxi::{self, MAX_EPISODE_STEPS, N_ACTIONS, N_STATES, Taxi};
 use crate::mdp::{TabularMdp, dp, exact};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::npfmt::int_array;
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table, plot};
@@ -58,31 +59,20 @@ const fn tie_tolerance() -> f64 {
 
 /// One row of the 13.10.1 method table: Q-learning with `loop_`'s handling of truncation,
 /// judged by its mean curve `y`.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    y: &'static str,
-) -> methods::MethodRow {
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, y: &'static str) -> MethodRow {
     let curve =
         threshold::Spec::mean_curve("curves", y, "return", threshold::Reach::AtLeast(-50.0));
-    let reference = methods::Reference::value(
-        "exact.eps_greedy_return",
-        "optimal policy played ε-greedily",
-    );
-    methods::MethodRow::new(
-        method,
-        ["model-free", "none", "off-policy"],
-        "return, last 100 episodes",
-        value,
-        curve,
-    )
-    .against(reference)
+    let reference = methods::Reference::value("exact.eps_greedy_return",
+        "optimal policy played ε-greedily");
+    MethodRow::new(method, ["model-free", "none", "off-policy"],
+        "return, last 100 episodes", value, curve).against(reference)
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("Q-learning (faithful)", "faithful.last100", "faithful_mean"),
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row("Q-learning (faithful)", "faithful.last100", "faithful_mean"),
+    row(
         "Q-learning (corrected)",
         "corrected.last100",
         "corrected_mean",

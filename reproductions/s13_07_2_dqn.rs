@@ -24,7 +24,8 @@ use super::{Ctx, Scale};
 use crate::deep::dqn::{Batch, Head, Learner, LearnerConfig, Replay, TargetRule};
 use crate::env::{CartPole, Env};
 use crate::nn::AdamConfig;
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -70,38 +71,22 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("DQN (faithful loop)", "faithful.eval", "faithful"),
-    method_row("DQN (corrected)", "corrected.eval", "corrected"),
-    method_row("Double DQN", "double.eval", "double"),
-    method_row("Dueling DQN", "dueling.eval", "dueling"),
+pub const METHODS: &[MethodRow] = &[
+    row("DQN (faithful loop)", "faithful.eval", "faithful"),
+    row("DQN (corrected)", "corrected.eval", "corrected"),
+    row("Double DQN", "double.eval", "double"),
+    row("Dueling DQN", "dueling.eval", "dueling"),
 ];
 
 /// A variant's row of the method table: its greedy evaluation against the time limit, and the
 /// steps each seed takes until its 20-episode mean return reaches 195.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    variant: &'static str,
-) -> methods::MethodRow {
-    let smoothed = ("return", "return, 20-episode mean");
-    let steps = threshold::Steps::CumSum("length");
-    let curve = threshold::Spec::per_seed(
-        "curves",
-        steps,
-        smoothed,
-        20,
-        threshold::Reach::AtLeast(195.0),
-    );
-    let kind = ["model-free", "semi-gradient", "off-policy (replay)"];
-    methods::MethodRow::new(
-        method,
-        kind,
-        "greedy return, 100 evaluation episodes",
-        value,
-        curve.only("variant", variant),
-    )
-    .against(methods::Reference::value("env.limit", "the time limit"))
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, variant: &'static str) -> MethodRow {
+    let curve = threshold::Spec::per_seed("curves", threshold::Steps::CumSum("length"),
+        ("return", "return, 20-episode mean"), 20, threshold::Reach::AtLeast(195.0));
+    MethodRow::new(method, ["model-free", "semi-gradient", "off-policy (replay)"],
+        "greedy return, 100 evaluation episodes", value, curve.only("variant", variant))
+        .against(methods::Reference::value("env.limit", "the time limit"))
 }
 
 impl Config {

@@ -19,7 +19,8 @@ use super::common::{SeedStat, seed_count, seed_mean};
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::plot::{self, Series};
 use crate::report::values::Value;
@@ -60,39 +61,23 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("PPO, config A", "A", "ours.A.eval", "chapter.A.eval"),
-    method_row("PPO, config B", "B", "ours.B.eval", "chapter.B.eval"),
+pub const METHODS: &[MethodRow] = &[
+    row("PPO, config A", "A", "ours.A.eval", "chapter.A.eval"),
+    row("PPO, config B", "B", "ours.B.eval", "chapter.B.eval"),
 ];
 
 /// The method-table row of config `config`: our mean evaluation against the chapter's single
 /// run, with the table's threshold on each seed's `ep_rew_mean` (−400).
-const fn method_row(
-    method: &'static str,
-    config: &'static str,
-    value: &'static str,
-    chapter: &'static str,
-) -> methods::MethodRow {
-    let steps = threshold::Steps::Column("timesteps");
-    let curve = threshold::Spec::per_seed(
-        "progress",
-        steps,
-        ("ep_rew_mean", "ep_rew_mean"),
-        1,
-        threshold::Reach::AtLeast(-400.0),
-    );
+#[rustfmt::skip]
+const fn row(
+    method: &'static str, config: &'static str, value: &'static str, chapter: &'static str,
+) -> MethodRow {
+    let curve = threshold::Spec::per_seed("progress", threshold::Steps::Column("timesteps"),
+        ("ep_rew_mean", "ep_rew_mean"), 1, threshold::Reach::AtLeast(-400.0));
     let kind = ["model-free", "clipped policy gradient", "on-policy"];
-    methods::MethodRow::new(
-        method,
-        kind,
-        "mean eval reward",
-        value,
-        curve.only("config", config),
-    )
-    .against(methods::Reference::value(
-        chapter,
-        "the chapter's single run",
-    ))
+    let reference = methods::Reference::value(chapter, "the chapter's single run");
+    MethodRow::new(method, kind, "mean eval reward", value, curve.only("config", config))
+        .against(reference)
 }
 
 impl Config {

@@ -24,7 +24,8 @@ use super::common::SeedStat;
 use super::{Ctx, Scale};
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::MethodRow;
+use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -132,18 +133,18 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row(
         "REINFORCE with baseline (faithful)",
         "faithful.eval",
         "faithful",
     ),
-    method_row(
+    row(
         "REINFORCE with baseline (corrected)",
         "corrected.eval",
         "corrected",
     ),
-    method_row(
+    row(
         "REINFORCE with baseline (corrected, cut bootstrapped)",
         "bootstrapped.eval",
         "bootstrapped",
@@ -152,28 +153,14 @@ pub const METHODS: &[methods::MethodRow] = &[
 
 /// A variant's row of the method table: its deterministic return (no reference), and the steps
 /// each seed takes until its 10-update mean reward per episode reaches −1000.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    variant: &'static str,
-) -> methods::MethodRow {
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, variant: &'static str) -> MethodRow {
     let smoothed = ("avg_reward", "reward per 300-step episode, 10-update mean");
     let steps = threshold::Steps::PerRow("update", 1200.0);
-    let curve = threshold::Spec::per_seed(
-        "progress",
-        steps,
-        smoothed,
-        10,
-        threshold::Reach::AtLeast(-1000.0),
-    );
+    let curve = threshold::Spec::per_seed("progress", steps, smoothed, 10,
+        threshold::Reach::AtLeast(-1000.0)).only("variant", variant);
     let kind = ["model-free", "policy gradient", "on-policy"];
-    methods::MethodRow::new(
-        method,
-        kind,
-        "deterministic return per 200 steps",
-        value,
-        curve.only("variant", variant),
-    )
+    MethodRow::new(method, kind, "deterministic return per 200 steps", value, curve)
 }
 
 impl Config {

@@ -21,7 +21,8 @@
 use super::common::{SeedStat, fmt_ci, interval_json, seed_count, seed_mean, seed_share};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::MethodRow;
+use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -99,35 +100,20 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("A2C (faithful)", "faithful.greedy_success", "faithful"),
-    method_row("A2C (corrected)", "corrected.greedy_success", "corrected"),
+pub const METHODS: &[MethodRow] = &[
+    row("A2C (faithful)", "faithful.greedy_success", "faithful"),
+    row("A2C (corrected)", "corrected.greedy_success", "corrected"),
 ];
 
 /// A variant's row of the method table: its greedy success rate (no reference), and the steps
 /// each seed takes until its 100-episode share reaching the flag is one half.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    variant: &'static str,
-) -> methods::MethodRow {
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, variant: &'static str) -> MethodRow {
     let smoothed = ("reached_goal", "share reaching the flag, 100-episode mean");
-    let steps = threshold::Steps::NegCumSum("env_return");
-    let curve = threshold::Spec::per_seed(
-        "curves",
-        steps,
-        smoothed,
-        100,
-        threshold::Reach::AtLeast(0.5),
-    );
-    let kind = ["model-free", "actor-critic", "on-policy"];
-    methods::MethodRow::new(
-        method,
-        kind,
-        "greedy success rate, 100 evaluation episodes",
-        value,
-        curve.only("variant", variant),
-    )
+    let curve = threshold::Spec::per_seed("curves", threshold::Steps::NegCumSum("env_return"),
+        smoothed, 100, threshold::Reach::AtLeast(0.5));
+    MethodRow::new(method, ["model-free", "actor-critic", "on-policy"],
+        "greedy success rate, 100 evaluation episodes", value, curve.only("variant", variant))
 }
 
 impl Config {

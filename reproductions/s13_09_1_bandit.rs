@@ -14,7 +14,8 @@ use super::Scale;
 use super::common::{bands_series, interval_cells, line_series, seed_count, seed_mean};
 use crate::bandit::{Learner, Strategy, lai_robbins_constant};
 use crate::env::{Env, GaussianBandit};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::claims::{Check, Claims, Rel};
 use crate::report::plot::{self, Series};
 use crate::report::values::Value;
@@ -76,25 +77,20 @@ impl Method {
 }
 
 /// One of this section's rows of the 13.10.1 method table.
-const fn method_row(method: &'static str, value: &'static str) -> methods::MethodRow {
-    let measure = threshold::Spec::Text("– (regret is the measure)");
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str) -> MethodRow {
     let lai_robbins = "Lai–Robbins C: no consistent strategy beats C·ln t as t grows";
-    methods::MethodRow::new(
-        method,
-        ["model-free", "none", "—"],
-        "regret at t = 1000",
-        value,
-        measure,
-    )
-    .against(methods::Reference::value("lai_robbins.c", lai_robbins))
+    MethodRow::new(method, ["model-free", "none", "—"], "regret at t = 1000", value,
+        threshold::Spec::Text("– (regret is the measure)"))
+        .against(methods::Reference::value("lai_robbins.c", lai_robbins))
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("ε-greedy, decaying ε", "epsilon_greedy.regret"),
-    method_row("softmax, decaying τ", "softmax.regret"),
-    method_row("UCB1", "ucb1.regret"),
-    method_row("Thompson sampling", "thompson.regret"),
+pub const METHODS: &[MethodRow] = &[
+    row("ε-greedy, decaying ε", "epsilon_greedy.regret"),
+    row("softmax, decaying τ", "softmax.regret"),
+    row("UCB1", "ucb1.regret"),
+    row("Thompson sampling", "thompson.regret"),
 ];
 
 /// The chapter's settings plus our additions, at `scale`.

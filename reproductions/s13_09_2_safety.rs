@@ -10,7 +10,8 @@
 use super::Scale;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
@@ -66,8 +67,8 @@ impl Learner {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row(
         ("Q-learning, unshielded", "model-free"),
         ("cliff falls during training", "unshielded.falls"),
         "unshielded",
@@ -75,7 +76,7 @@ pub const METHODS: &[methods::MethodRow] = &[
     .against(methods::Reference::Text(
         "0 (none is needed to learn the optimal path)",
     )),
-    method_row(
+    row(
         ("Q-learning, shielded", "model for the shield"),
         (
             "seeds without a cliff fall in training",
@@ -91,24 +92,16 @@ pub const METHODS: &[methods::MethodRow] = &[
 
 /// A learner's row of the method table (its name and model column; what its value measures and
 /// the value; its curve), with the episodes its mean training return takes to reach −50.
-const fn method_row(
+#[rustfmt::skip]
+const fn row(
     (method, model): (&'static str, &'static str),
     (metric, value): (&'static str, &'static str),
     variant: &'static str,
-) -> methods::MethodRow {
-    let curve = threshold::Spec::mean_curve(
-        "curves",
-        "return_mean",
-        "training return",
-        threshold::Reach::AtLeast(-50.0),
-    );
-    methods::MethodRow::new(
-        method,
-        [model, "none", "off-policy"],
-        metric,
-        value,
-        curve.only("variant", variant),
-    )
+) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", "return_mean", "training return",
+        threshold::Reach::AtLeast(-50.0));
+    MethodRow::new(method, [model, "none", "off-policy"], metric, value,
+        curve.only("variant", variant))
 }
 
 /// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).

@@ -11,7 +11,8 @@
 use super::Scale;
 use crate::env::ShapingGrid;
 use crate::mdp::{TabularMdp, Transition, dp};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
 use crate::section::{Data, Experiment, Reduction, Seeded};
@@ -47,36 +48,20 @@ const fn max_steps() -> usize {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("Q-learning", "baseline.first_steps", "baseline"),
-    method_row("Q-learning with shaping", "shaped.first_steps", "shaped"),
+pub const METHODS: &[MethodRow] = &[
+    row("Q-learning", "baseline.first_steps", "baseline"),
+    row("Q-learning with shaping", "shaped.first_steps", "shaped"),
 ];
 
 /// A learner's row of the method table: its steps to the goal in the first 50 episodes against
 /// the shortest path, and the episodes its mean curve takes to come down to 10 steps.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    variant: &'static str,
-) -> methods::MethodRow {
-    let curve = threshold::Spec::mean_curve(
-        "curves",
-        "steps_mean",
-        "steps to the goal",
-        threshold::Reach::AtMost(10.0),
-    );
-    let metric = "steps to goal, first 50 episodes";
-    methods::MethodRow::new(
-        method,
-        ["model-free", "none", "off-policy"],
-        metric,
-        value,
-        curve.only("variant", variant),
-    )
-    .against(methods::Reference::value(
-        "env.shortest_path",
-        "shortest path",
-    ))
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, variant: &'static str) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", "steps_mean", "steps to the goal",
+        threshold::Reach::AtMost(10.0));
+    MethodRow::new(method, ["model-free", "none", "off-policy"],
+        "steps to goal, first 50 episodes", value, curve.only("variant", variant))
+        .against(methods::Reference::value("env.shortest_path", "shortest path"))
 }
 
 /// 500 episodes, α = 0.1, γ = 0.99, ε = 0.1; 100 seeds (10 at smoke scale).
