@@ -10,7 +10,7 @@ pub const CURVES_KB_PER_SEED_13_8_3: f64 = 1_216.05;
 pub mod cli;
 pub mod common;
 pub mod ppo_sb3_page;
-pub mod run_config;
+pub use crate::section::run_config;
 pub mod s13_05_dynamic_programming;
 pub mod s13_06_1_blackjack_mc;
 pub mod s13_06_2_td;

@@ -119,14 +119,7 @@ pub fn train(cfg: &Config, algo: Algo, seed: u64) -> Result<CliffRun> {
             reason: "at least one episode".into(),
         });
     }
-    let p = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: false,
-        max_steps: 10_000_000,
-    };
-    p.validate()?;
+    let p = TdParams::checked((cfg.alpha, cfg.gamma, cfg.epsilon), false, 10_000_000)?;
     let mut env = CliffWalking::new();
     let mut q = QTable::new(N_STATES, 4);
     let mut env_rng = rng::stream(seed, "env");

@@ -131,14 +131,11 @@ pub fn train(cfg: &Config, variant: Variant, seed: u64) -> Result<TaxiRun> {
             reason: "at least one episode".into(),
         });
     }
-    let params = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: variant == Variant::Corrected,
-        max_steps: 10_000_000,
-    };
-    params.validate()?;
+    let params = TdParams::checked(
+        (cfg.alpha, cfg.gamma, cfg.epsilon),
+        variant == Variant::Corrected,
+        10_000_000,
+    )?;
     let mut env = Taxi::new();
     if variant == Variant::Faithful {
         env.set_max_steps(None);

@@ -186,14 +186,11 @@ fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
             }
         }
     }
-    let p = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: false,
-        max_steps: cfg.max_steps as u64,
-    };
-    p.validate()?;
+    let p = TdParams::checked(
+        (cfg.alpha, cfg.gamma, cfg.epsilon),
+        false,
+        cfg.max_steps as u64,
+    )?;
     let mut env = CliffWalking::new();
     let stream = if shield {
         "explore-shielded"

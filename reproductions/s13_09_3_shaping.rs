@@ -127,14 +127,11 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
             self.total += given;
         }
     }
-    let p = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: false,
-        max_steps: cfg.max_steps as u64,
-    };
-    p.validate()?;
+    let p = TdParams::checked(
+        (cfg.alpha, cfg.gamma, cfg.epsilon),
+        false,
+        cfg.max_steps as u64,
+    )?;
     let mut env = ShapingGrid::new();
     let stream = if shaped {
         "explore-shaped"

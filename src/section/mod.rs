@@ -15,6 +15,7 @@ pub mod compare;
 pub mod fold;
 pub mod registry;
 pub mod rows;
+pub mod run_config;
 pub mod tables;
 pub mod values;
 

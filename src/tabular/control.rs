@@ -24,6 +24,25 @@ pub struct TdParams {
 }
 
 impl TdParams {
+    /// The parameters of a loop with step size `alpha`, discount `gamma`, constant exploration
+    /// `epsilon` and step cap `max_steps`, ending an episode on `truncated` only where
+    /// `honour_truncation`; an error where [`TdParams::validate`] refuses them.
+    pub fn checked(
+        (alpha, gamma, epsilon): (f64, f64, f64),
+        honour_truncation: bool,
+        max_steps: u64,
+    ) -> Result<TdParams> {
+        let p = TdParams {
+            alpha,
+            gamma,
+            epsilon,
+            honour_truncation,
+            max_steps,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
     /// Checks the ranges of α, γ, ε and that the step cap is positive.
     pub fn validate(&self) -> Result<()> {
         super::validate(self.alpha, self.gamma, self.epsilon)?;
@@ -215,6 +234,18 @@ pub fn epsilon_soft_probs(policy: &[usize], n_actions: usize, epsilon: f64) -> V
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn checked_parameters_are_the_fields_and_refuse_what_validate_refuses() {
+        let p = TdParams::checked((0.5, 1.0, 0.1), false, 7).unwrap();
+        assert_eq!(
+            (p.alpha, p.gamma, p.epsilon, p.max_steps),
+            (0.5, 1.0, 0.1, 7)
+        );
+        assert!(!p.honour_truncation);
+        assert!(TdParams::checked((0.5, 1.0, 0.1), true, 0).is_err());
+        assert!(TdParams::checked((1.5, 1.0, 0.1), true, 7).is_err());
+    }
     use crate::env::CliffWalking;
 
     #[test]

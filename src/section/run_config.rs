@@ -8,11 +8,11 @@ use crate::results::Section;
 use crate::{Error, Result};
 use serde_json::Value as Json;
 
-/// The run's recorded config, or a part of it (one of 13.8.2's PPO configs).
+/// The run's recorded config, or a part of it (one entry of a list of configs).
 #[derive(Debug, Clone, Copy)]
 pub struct RunConfig<'a> {
     json: &'a Json,
-    /// Where this part sits, for errors: `13.8.2-ppo config.configs.0`.
+    /// Where this part sits, for errors: `<id> config.configs.0`.
     id: &'a str,
 }
 
@@ -46,7 +46,7 @@ impl<'a> RunConfig<'a> {
         })
     }
 
-    /// The entries of the list at `path`, in order (13.9.1's strategies, 13.8.2's two configs).
+    /// The entries of the list at `path`, in order (a list of strategies or of configs).
     pub fn items(&self, path: &str) -> Result<Vec<RunConfig<'a>>> {
         let list = self.json(path)?;
         let items = list
@@ -65,7 +65,7 @@ impl<'a> RunConfig<'a> {
             .ok_or_else(|| self.missing(path, "not a number"))
     }
 
-    /// The numbers of the list at `path`, in order (13.6.2's step sizes and λ grid).
+    /// The numbers of the list at `path`, in order (a grid of step sizes).
     pub fn numbers(&self, path: &str) -> Result<Vec<f64>> {
         let list = self.json(path)?;
         list.as_array()
