@@ -11,7 +11,7 @@ pub mod baselines;
 pub mod cli;
 pub mod common;
 pub mod ppo_sb3_page;
-pub mod run_config;
+pub use crate::section::run_config;
 pub mod s13_05_dynamic_programming;
 pub mod s13_06_1_blackjack_mc;
 pub mod s13_06_2_td;

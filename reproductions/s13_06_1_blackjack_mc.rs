@@ -11,12 +11,14 @@ use super::common::{bands_series, exact as exact_value, interval_cells, line_ser
 use super::common::{seed_count, seed_mean};
 use crate::env::blackjack::{Blackjack, BlackjackModel, BlackjackObs, MODEL_STATES};
 use crate::mdp::{dp, exact};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::claims::{Check, Claims, Rel};
 use crate::report::plot::{self, HeatPanel};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
+use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded, rows};
 use crate::tabular::control::epsilon_soft_probs;
 use crate::tabular::mc::{Indexing, McControl};
@@ -49,13 +51,13 @@ fn chapter_every() -> usize {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row(
         "MC control (faithful)",
         "faithful.expected_return",
         "faithful_mean",
     ),
-    method_row(
+    row(
         "MC control (corrected)",
         "corrected.expected_return",
         "corrected_mean",
@@ -64,31 +66,13 @@ pub const METHODS: &[methods::MethodRow] = &[
 
 /// A variant's row of the method table: the learned policy's exact expected return against the
 /// optimum, and the episodes its mean curve takes to reach −0.15.
-const fn method_row(
-    method: &'static str,
-    value: &'static str,
-    y: &'static str,
-) -> methods::MethodRow {
-    methods::MethodRow {
-        method,
-        kind: ["model-free", "none", "on-policy"],
-        metric: "expected return of the learned policy",
-        value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "exact.optimal_return",
-            label: "optimal policy",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y,
-            what: "100-episode mean return",
-            skip: 1,
-            level: -0.15,
-            above: true,
-        },
-    }
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, y: &'static str) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", y, "100-episode mean return",
+        threshold::Reach::AtLeast(-0.15));
+    MethodRow::new(method, ["model-free", "none", "on-policy"],
+        "expected return of the learned policy", value, curve.skip(1))
+        .against(methods::Reference::value("exact.optimal_return", "optimal policy"))
 }
 
 /// The chapter's loop; 100 runs of each variant.
@@ -422,18 +406,13 @@ impl Experiment for BlackjackMc {
     type Curves = McRun;
     type Exact = Exact;
     type Reduction = Fold;
+    const VARIANTS: &'static [Variant] = &[Variant::Faithful, Variant::Corrected];
 
     fn config(scale: Scale) -> Config {
-        match scale {
-            Scale::Full => CONFIG,
-            Scale::Smoke => SMOKE,
-        }
+        scale.pick(CONFIG, SMOKE)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Variant> {
-        vec![Variant::Faithful, Variant::Corrected]
     }
     fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, McRun)> {
         let run = train(cfg, variant.indexing(), seed)?;
@@ -500,54 +479,30 @@ impl Experiment for BlackjackMc {
     }
 }
 
-/// What one variant keeps of its runs: the curves folded into their bands, each seed's online
-/// tail, and seed 0's run, whose policy and curve are drawn.
-struct Kept {
-    variant: Variant,
-    bands: stats::CurveBands,
-    tails: Vec<f64>,
-    first: Option<McRun>,
-}
-
-/// The fold of 13.6.1's runs into its curves, seed 0's policies and values, and the figures.
+/// The fold of 13.6.1's runs into its curves, seed 0's policies and values, and the figures:
+/// each variant's curves folded into their bands, each seed's online tail, and seed 0's run,
+/// whose policy and curve are drawn.
 #[derive(Default)]
-pub struct Fold {
-    by_variant: Vec<Kept>,
-}
+pub struct Fold(ByVariant<Variant, McRun, (stats::CurveBands, Vec<f64>)>);
 
 impl Reduction<BlackjackMc> for Fold {
     fn add(&mut self, run: &Seeded<BlackjackMc>, r: McRun) -> Result<()> {
-        if self
-            .by_variant
-            .last()
-            .is_none_or(|k| k.variant != run.variant)
-        {
-            self.by_variant.push(Kept {
-                variant: run.variant,
-                bands: stats::CurveBands::new()?,
-                tails: Vec::new(),
-                first: None,
-            });
-        }
-        let k = self.by_variant.last_mut().expect("pushed above");
-        k.tails.push(stats::mean(
-            &r.curve[r.curve.len().saturating_sub(TAIL_POINTS)..],
-        ));
-        k.bands.push(&r.curve)?;
-        k.first.get_or_insert(r);
-        Ok(())
+        let start = || Ok((stats::CurveBands::new()?, Vec::new()));
+        self.0.add(run.variant, r, start, |(bands, tails), r| {
+            tails.push(stats::mean(
+                &r.curve[r.curve.len().saturating_sub(TAIL_POINTS)..],
+            ));
+            bands.push(&r.curve)
+        })
     }
 
     fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
         let r = reference()?;
         let (mut seed0, mut bands, mut tails) = (Vec::new(), Vec::new(), Vec::new());
-        for k in self.by_variant {
-            seed0.push(k.first.ok_or_else(|| Error::InvalidConfig {
-                field: "seeds",
-                reason: "at least one seed is needed".into(),
-            })?);
-            bands.push(k.bands.finish()?);
-            tails.push(k.tails);
+        for Kept { first, fold, .. } in self.0.finish() {
+            seed0.push(first);
+            bands.push(fold.0.finish()?);
+            tails.push(fold.1);
         }
         let ([fa, co], [fa_b, co_b], [fa_t, co_t]) = (&seed0[..], &bands[..], &tails[..]) else {
             return Err(Error::format("13.6.1", "a variant has no runs"));

@@ -12,11 +12,13 @@ use super::common::{bands_series, exact, interval_cells, line_series, seed_count
 use crate::env::CliffWalking;
 use crate::env::cliff_walking::{self, COLS, GOAL, N_STATES, ROWS, START};
 use crate::mdp::{TabularMdp, Transition, dp, exact};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, GridCell};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
+use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{
@@ -42,13 +44,13 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row(
+pub const METHODS: &[MethodRow] = &[
+    row(
         ("SARSA", "on-policy"),
         ("sarsa.online_last100", "sarsa_mean"),
         ("exact.soft_return", "best ε-soft policy"),
     ),
-    method_row(
+    row(
         ("Q-learning", "off-policy"),
         ("q_learning.online_last100", "q_learning_mean"),
         (
@@ -61,28 +63,17 @@ pub const METHODS: &[methods::MethodRow] = &[
 /// A learner's row of the method table (its name and kind of data; its value and mean-curve
 /// column; its exact reference and label): the online return over the last 100 episodes, and
 /// the episodes its mean curve takes to reach −50.
-const fn method_row(
+#[rustfmt::skip]
+const fn row(
     (method, data): (&'static str, &'static str),
     (value, y): (&'static str, &'static str),
     (name, label): (&'static str, &'static str),
-) -> methods::MethodRow {
-    methods::MethodRow {
-        method,
-        kind: ["model-free", "none", data],
-        metric: "online return, last 100 episodes",
-        value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value { name, label },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: None,
-            y,
-            what: "online return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    }
+) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", y, "online return",
+        threshold::Reach::AtLeast(-50.0));
+    MethodRow::new(method, ["model-free", "none", data],
+        "online return, last 100 episodes", value, curve)
+        .against(methods::Reference::value(name, label))
 }
 
 /// The chapter's loop, 100 runs for the averages.
@@ -128,14 +119,7 @@ pub fn train(cfg: &Config, algo: Algo, seed: u64) -> Result<CliffRun> {
             reason: "at least one episode".into(),
         });
     }
-    let p = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: false,
-        max_steps: 10_000_000,
-    };
-    p.validate()?;
+    let p = TdParams::checked((cfg.alpha, cfg.gamma, cfg.epsilon), false, 10_000_000)?;
     let mut env = CliffWalking::new();
     let mut q = QTable::new(N_STATES, 4);
     let mut env_rng = rng::stream(seed, "env");
@@ -353,18 +337,13 @@ impl Experiment for Cliff {
     type Curves = CliffRun;
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Algo] = &[Algo::Sarsa, Algo::QLearning];
 
     fn config(scale: Scale) -> Config {
-        match scale {
-            Scale::Full => CONFIG,
-            Scale::Smoke => SMOKE,
-        }
+        scale.pick(CONFIG, SMOKE)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Algo> {
-        vec![Algo::Sarsa, Algo::QLearning]
     }
     fn run_seed(cfg: &Config, algo: Algo, seed: u64) -> Result<(Record, CliffRun)> {
         let run = train(cfg, algo, seed)?;
@@ -399,46 +378,30 @@ impl Experiment for Cliff {
     }
 }
 
-/// What one learner keeps of its runs: the online returns folded into the curve's bands (raw
-/// for `curves.csv`, after a 10-episode moving average for the figure) and its first run,
-/// seed 0's, whose policy and curve are drawn.
-struct Kept {
-    algo: Algo,
-    first: Option<CliffRun>,
-    bands: stats::CurveBands,
-    smooth: stats::CurveBands,
-}
-
-/// The fold of 13.6.3's runs into its curves, seed 0's policies and the figures.
+/// The fold of 13.6.3's runs into its curves, seed 0's policies and the figures: each
+/// learner's online returns folded into the curve's bands (raw for `curves.csv`, after a
+/// 10-episode moving average for the figure), and its first run, seed 0's, whose policy and
+/// curve are drawn.
 #[derive(Default)]
-pub struct Curves {
-    by_algo: Vec<Kept>,
-}
+pub struct Curves(ByVariant<Algo, CliffRun, [stats::CurveBands; 2]>);
 
 impl Reduction<Cliff> for Curves {
     fn add(&mut self, run: &Seeded<Cliff>, r: CliffRun) -> Result<()> {
-        if self.by_algo.last().is_none_or(|k| k.algo != run.variant) {
-            self.by_algo.push(Kept {
-                algo: run.variant,
-                first: None,
-                bands: stats::CurveBands::new()?,
-                smooth: stats::CurveBands::new()?,
-            });
-        }
-        let k = self.by_algo.last_mut().expect("pushed above");
-        k.bands.push(&r.returns)?;
-        k.smooth.push(&stats::moving_average(&r.returns, 10))?;
-        k.first.get_or_insert(r);
-        Ok(())
+        let start = || Ok([stats::CurveBands::new()?, stats::CurveBands::new()?]);
+        self.0.add(run.variant, r, start, |[bands, smooth], r| {
+            bands.push(&r.returns)?;
+            smooth.push(&stats::moving_average(&r.returns, 10))
+        })
     }
 
     fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
         let mut seed0 = Vec::new();
         let (mut bands, mut smooth) = (Vec::new(), Vec::new());
-        for k in self.by_algo {
-            seed0.push(k.first.ok_or_else(|| Error::format("13.6.3", "no runs"))?);
-            bands.push(k.bands.finish()?);
-            smooth.push(k.smooth.finish()?);
+        for Kept { first, fold, .. } in self.0.finish() {
+            let [b, s] = fold;
+            seed0.push(first);
+            bands.push(b.finish()?);
+            smooth.push(s.finish()?);
         }
         let [sarsa, ql] = &seed0[..] else {
             return Err(Error::format("13.6.3", "a learner has no runs"));

@@ -19,7 +19,8 @@ use super::common::{SeedStat, seed_count, seed_mean};
 use super::{Ctx, Scale};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::plot::{self, Series};
 use crate::report::values::Value;
@@ -60,41 +61,23 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    method_row("PPO, config A", "A", "ours.A.eval", "chapter.A.eval"),
-    method_row("PPO, config B", "B", "ours.B.eval", "chapter.B.eval"),
+pub const METHODS: &[MethodRow] = &[
+    row("PPO, config A", "A", "ours.A.eval", "chapter.A.eval"),
+    row("PPO, config B", "B", "ours.B.eval", "chapter.B.eval"),
 ];
 
 /// The method-table row of config `config`: our mean evaluation against the chapter's single
 /// run, with the table's threshold on each seed's `ep_rew_mean` (−400).
-const fn method_row(
-    method: &'static str,
-    config: &'static str,
-    value: &'static str,
-    chapter: &'static str,
-) -> methods::MethodRow {
-    methods::MethodRow {
-        method,
-        kind: ["model-free", "clipped policy gradient", "on-policy"],
-        metric: "mean eval reward",
-        value,
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: chapter,
-            label: "the chapter's single run",
-        },
-        threshold: threshold::Spec::PerSeed {
-            file: "progress",
-            filter: Some(("config", config)),
-            seed: "seed",
-            steps: threshold::Steps::Column("timesteps"),
-            y: "ep_rew_mean",
-            what: "ep_rew_mean",
-            window: 1,
-            level: -400.0,
-            above: true,
-        },
-    }
+#[rustfmt::skip]
+const fn row(
+    method: &'static str, config: &'static str, value: &'static str, chapter: &'static str,
+) -> MethodRow {
+    let curve = threshold::Spec::per_seed("progress", threshold::Steps::Column("timesteps"),
+        ("ep_rew_mean", "ep_rew_mean"), 1, threshold::Reach::AtLeast(-400.0));
+    let kind = ["model-free", "clipped policy gradient", "on-policy"];
+    let reference = methods::Reference::value(chapter, "the chapter's single run");
+    MethodRow::new(method, kind, "mean eval reward", value, curve.only("config", config))
+        .against(reference)
 }
 
 impl Config {

@@ -21,7 +21,8 @@
 use super::common::{SeedStat, fmt_ci, interval_json, seed_count, seed_mean, seed_share};
 use super::{Ctx, Scale};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::MethodRow;
+use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::results::{Derived, Section};
@@ -99,46 +100,21 @@ pub struct Config {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "A2C (faithful)",
-        kind: ["model-free", "actor-critic", "on-policy"],
-        metric: "greedy success rate, 100 evaluation episodes",
-        value: "faithful.greedy_success",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "faithful")),
-            seed: "seed",
-            steps: threshold::Steps::NegCumSum("env_return"),
-            y: "reached_goal",
-            what: "share reaching the flag, 100-episode mean",
-            window: 100,
-            level: 0.5,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "A2C (corrected)",
-        kind: ["model-free", "actor-critic", "on-policy"],
-        metric: "greedy success rate, 100 evaluation episodes",
-        value: "corrected.greedy_success",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::None,
-        threshold: threshold::Spec::PerSeed {
-            file: "curves",
-            filter: Some(("variant", "corrected")),
-            seed: "seed",
-            steps: threshold::Steps::NegCumSum("env_return"),
-            y: "reached_goal",
-            what: "share reaching the flag, 100-episode mean",
-            window: 100,
-            level: 0.5,
-            above: true,
-        },
-    },
+pub const METHODS: &[MethodRow] = &[
+    row("A2C (faithful)", "faithful.greedy_success", "faithful"),
+    row("A2C (corrected)", "corrected.greedy_success", "corrected"),
 ];
+
+/// A variant's row of the method table: its greedy success rate (no reference), and the steps
+/// each seed takes until its 100-episode share reaching the flag is one half.
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, variant: &'static str) -> MethodRow {
+    let smoothed = ("reached_goal", "share reaching the flag, 100-episode mean");
+    let curve = threshold::Spec::per_seed("curves", threshold::Steps::NegCumSum("env_return"),
+        smoothed, 100, threshold::Reach::AtLeast(0.5));
+    MethodRow::new(method, ["model-free", "actor-critic", "on-policy"],
+        "greedy success rate, 100 evaluation episodes", value, curve.only("variant", variant))
+}
 
 impl Config {
     /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 10 seeds per

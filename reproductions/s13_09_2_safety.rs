@@ -10,7 +10,8 @@
 use super::Scale;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
@@ -66,42 +67,42 @@ impl Learner {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "Q-learning, unshielded",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "cliff falls during training",
-        value: "unshielded.falls",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Text("0 (none is needed to learn the optimal path)"),
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "unshielded")),
-            y: "return_mean",
-            what: "training return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
-    methods::MethodRow {
-        method: "Q-learning, shielded",
-        kind: ["model for the shield", "none", "off-policy"],
-        metric: "seeds without a cliff fall in training",
-        value: "shielded.no_fall_seeds",
-        over: methods::Over::Exact,
-        reference: methods::Reference::Text("all seeds (none is needed to learn the optimal path)"),
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "shielded")),
-            y: "return_mean",
-            what: "training return",
-            skip: 0,
-            level: -50.0,
-            above: true,
-        },
-    },
+pub const METHODS: &[MethodRow] = &[
+    row(
+        ("Q-learning, unshielded", "model-free"),
+        ("cliff falls during training", "unshielded.falls"),
+        "unshielded",
+    )
+    .against(methods::Reference::Text(
+        "0 (none is needed to learn the optimal path)",
+    )),
+    row(
+        ("Q-learning, shielded", "model for the shield"),
+        (
+            "seeds without a cliff fall in training",
+            "shielded.no_fall_seeds",
+        ),
+        "shielded",
+    )
+    .over(methods::Over::Exact)
+    .against(methods::Reference::Text(
+        "all seeds (none is needed to learn the optimal path)",
+    )),
 ];
+
+/// A learner's row of the method table (its name and model column; what its value measures and
+/// the value; its curve), with the episodes its mean training return takes to reach −50.
+#[rustfmt::skip]
+const fn row(
+    (method, model): (&'static str, &'static str),
+    (metric, value): (&'static str, &'static str),
+    variant: &'static str,
+) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", "return_mean", "training return",
+        threshold::Reach::AtLeast(-50.0));
+    MethodRow::new(method, [model, "none", "off-policy"], metric, value,
+        curve.only("variant", variant))
+}
 
 /// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
@@ -110,7 +111,7 @@ pub fn config(scale: Scale) -> Config {
         alpha: 0.5,
         gamma: 1.0,
         epsilon: 0.1,
-        seeds: if scale == Scale::Full { 100 } else { 10 },
+        seeds: scale.pick(100, 10),
         eval_cap: 200,
         max_steps: max_steps(),
     }
@@ -185,14 +186,11 @@ fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
             }
         }
     }
-    let p = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: false,
-        max_steps: cfg.max_steps as u64,
-    };
-    p.validate()?;
+    let p = TdParams::checked(
+        (cfg.alpha, cfg.gamma, cfg.epsilon),
+        false,
+        cfg.max_steps as u64,
+    )?;
     let mut env = CliffWalking::new();
     let stream = if shield {
         "explore-shielded"
@@ -311,15 +309,13 @@ impl Experiment for Safety {
     type Curves = (Vec<f64>, Vec<f64>);
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Learner] = &[Learner::Unshielded, Learner::Shielded];
 
     fn config(scale: Scale) -> Config {
         config(scale)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Learner> {
-        vec![Learner::Unshielded, Learner::Shielded]
     }
     fn validate(cfg: &Config) -> Result<()> {
         validate(cfg.alpha, cfg.gamma, cfg.epsilon)

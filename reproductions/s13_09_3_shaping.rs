@@ -11,7 +11,8 @@
 use super::Scale;
 use crate::env::ShapingGrid;
 use crate::mdp::{TabularMdp, Transition, dp};
-use crate::pages::{methods, threshold};
+use crate::pages::methods::{self, MethodRow};
+use crate::pages::threshold;
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
 use crate::section::{Data, Experiment, Reduction, Seeded};
@@ -47,48 +48,21 @@ const fn max_steps() -> usize {
 }
 
 /// This section's rows of the 13.10.1 method table.
-pub const METHODS: &[methods::MethodRow] = &[
-    methods::MethodRow {
-        method: "Q-learning",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "steps to goal, first 50 episodes",
-        value: "baseline.first_steps",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.shortest_path",
-            label: "shortest path",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "baseline")),
-            y: "steps_mean",
-            what: "steps to the goal",
-            skip: 0,
-            level: 10.0,
-            above: false,
-        },
-    },
-    methods::MethodRow {
-        method: "Q-learning with shaping",
-        kind: ["model-free", "none", "off-policy"],
-        metric: "steps to goal, first 50 episodes",
-        value: "shaped.first_steps",
-        over: methods::Over::Seeds,
-        reference: methods::Reference::Value {
-            name: "env.shortest_path",
-            label: "shortest path",
-        },
-        threshold: threshold::Spec::MeanCurve {
-            file: "curves",
-            filter: Some(("variant", "shaped")),
-            y: "steps_mean",
-            what: "steps to the goal",
-            skip: 0,
-            level: 10.0,
-            above: false,
-        },
-    },
+pub const METHODS: &[MethodRow] = &[
+    row("Q-learning", "baseline.first_steps", "baseline"),
+    row("Q-learning with shaping", "shaped.first_steps", "shaped"),
 ];
+
+/// A learner's row of the method table: its steps to the goal in the first 50 episodes against
+/// the shortest path, and the episodes its mean curve takes to come down to 10 steps.
+#[rustfmt::skip]
+const fn row(method: &'static str, value: &'static str, variant: &'static str) -> MethodRow {
+    let curve = threshold::Spec::mean_curve("curves", "steps_mean", "steps to the goal",
+        threshold::Reach::AtMost(10.0));
+    MethodRow::new(method, ["model-free", "none", "off-policy"],
+        "steps to goal, first 50 episodes", value, curve.only("variant", variant))
+        .against(methods::Reference::value("env.shortest_path", "shortest path"))
+}
 
 /// 500 episodes, α = 0.1, γ = 0.99, ε = 0.1; 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
@@ -97,7 +71,7 @@ pub fn config(scale: Scale) -> Config {
         alpha: 0.1,
         gamma: 0.99,
         epsilon: 0.1,
-        seeds: if scale == Scale::Full { 100 } else { 10 },
+        seeds: scale.pick(100, 10),
         max_steps: max_steps(),
     }
 }
@@ -154,14 +128,11 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
             self.total += given;
         }
     }
-    let p = TdParams {
-        alpha: cfg.alpha,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        honour_truncation: false,
-        max_steps: cfg.max_steps as u64,
-    };
-    p.validate()?;
+    let p = TdParams::checked(
+        (cfg.alpha, cfg.gamma, cfg.epsilon),
+        false,
+        cfg.max_steps as u64,
+    )?;
     let mut env = ShapingGrid::new();
     let stream = if shaped {
         "explore-shaped"
@@ -399,15 +370,13 @@ impl Experiment for Shaping {
     type Curves = Learned;
     type Exact = Exact;
     type Reduction = Curves;
+    const VARIANTS: &'static [Learner] = &[Learner::Baseline, Learner::Shaped];
 
     fn config(scale: Scale) -> Config {
         config(scale)
     }
     fn seeds(config: &mut Config) -> &mut usize {
         &mut config.seeds
-    }
-    fn variants(_: &Config) -> Vec<Learner> {
-        vec![Learner::Baseline, Learner::Shaped]
     }
     fn validate(cfg: &Config) -> Result<()> {
         validate(cfg.alpha, cfg.gamma, cfg.epsilon)
