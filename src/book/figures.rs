@@ -396,7 +396,8 @@ mod tests {
         );
         assert!(out.contains("id=\"fig-13.9-1\""));
         assert!(out.contains("**Figure 13.9-2.** Second"));
-        assert!(out.contains("<a href=\"results/x/a.csv\">a.csv</a>"));
+        // A CSV links to its page in the book, not to the raw file.
+        assert!(out.contains("<a href=\"data/x/a.csv.html\">a.csv</a>"));
         assert!(out.contains("<a href=\"code/src/p.rs\">"));
         assert!(!out.contains("endfigure"));
         assert!(list(&figs).contains("[Figure 13.9-1](13.9.md#fig-13.9-1): Look at the dip."));
