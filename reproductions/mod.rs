@@ -53,6 +53,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_07_2_dqn::METHODS,
         cheap: false,
         records: None,
+        seed_count: None,
     },
     Reproduction {
         id: "13.8.2-reinforce",
@@ -62,6 +63,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_08_2_reinforce::METHODS,
         cheap: false,
         records: None,
+        seed_count: None,
     },
     Reproduction {
         id: "13.8.2-ppo",
@@ -71,6 +73,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_08_2_ppo::METHODS,
         cheap: false,
         records: None,
+        seed_count: None,
     },
     Reproduction {
         id: "13.8.3",
@@ -80,6 +83,7 @@ pub static REGISTRY: &[Reproduction] = &[
         methods: s13_08_3_a2c::METHODS,
         cheap: false,
         records: None,
+        seed_count: None,
     },
     Reproduction::experiment::<s13_09_1_bandit::Bandit>(s13_09_1_bandit::METHODS, false),
     Reproduction::experiment::<s13_09_2_safety::Safety>(s13_09_2_safety::METHODS, true),

@@ -344,7 +344,7 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         ..Ctx::default()
     };
     // Each section is rerun with the seeds its results record, not the defaults.
-    let rerun = |r: &Reproduction, ctx: &Ctx| run_one(r, &recorded::ctx_for(results, r.id, ctx)?);
+    let rerun = |r: &Reproduction, ctx: &Ctx| run_one(r, &recorded::ctx_for(results, r, ctx)?);
     schedule::run_scheduled(&list, &ctx, &expected_costs(results), None, rerun, |f| {
         say!(
             "{:>16}  {:>8.2}s wall {:>8.1}s CPU",

@@ -2,14 +2,15 @@
 //! section as it was run rather than at the defaults.
 
 use anyhow::{Context, Result};
-use rlbook::section::Ctx;
+use rlbook::section::{Ctx, Reproduction};
 use std::path::Path;
 
 /// `ctx` with the base seed and seed count that `<results>/<id>/summary.json` records (its
-/// `run.base_seed` and `config.seeds`). A section whose summary records no base seed (one
-/// not yet on the section contract) was run at the defaults, and keeps `ctx` as it is.
-pub fn ctx_for(results: &Path, id: &str, ctx: &Ctx) -> Result<Ctx> {
-    let path = results.join(id).join("summary.json");
+/// `run.base_seed`, and the seed count of its `config` as the section's typed config reads it:
+/// [`rlbook::section::Reproduction::seed_count`]). A section whose summary records no base seed
+/// (one not on the section contract) was run at the defaults, and keeps `ctx` as it is.
+pub fn ctx_for(results: &Path, r: &Reproduction, ctx: &Ctx) -> Result<Ctx> {
+    let path = results.join(r.id).join("summary.json");
     let text =
         rlbook::fsx::read_regular(&path).with_context(|| format!("reading {}", path.display()))?;
     let summary = rlbook::report::strict_json::parse(&text)
@@ -18,11 +19,11 @@ pub fn ctx_for(results: &Path, id: &str, ctx: &Ctx) -> Result<Ctx> {
     let Some(base_seed) = scalars["run"]["base_seed"].as_u64() else {
         return Ok(ctx.clone());
     };
-    let seeds = scalars["config"]["seeds"]
-        .as_u64()
-        .map(usize::try_from)
+    let seeds = r
+        .seed_count
+        .map(|count| count(&scalars["config"]))
         .transpose()
-        .with_context(|| format!("{}: config.seeds is out of range", path.display()))?;
+        .with_context(|| format!("{}: reading its config's seed count", path.display()))?;
     Ok(Ctx {
         seed: base_seed,
         seeds: seeds.or(ctx.seeds),

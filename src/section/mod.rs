@@ -515,6 +515,13 @@ struct VariantCell<V> {
     variant: V,
 }
 
+/// The number of seeds per variant that `config` (a summary's recorded `config`) ran.
+pub fn recorded_seed_count<E: Experiment>(config: &serde_json::Value) -> Result<usize> {
+    let mut c: E::Config = serde_json::from_value(config.clone())
+        .map_err(|e| Error::format(format!("config of {}", E::ID), e.to_string()))?;
+    Ok(*E::seeds(&mut c))
+}
+
 /// Derives experiment `E`'s values and claims from its results.
 pub fn derive<E: Experiment>(section: &Section) -> Result<Derived> {
     E::derive(&Data::<E>::load(section)?)

@@ -29,6 +29,10 @@ pub struct Reproduction {
     /// For a section of the contract: runs it as a shard, a resumable run or a merge of
     /// shards ([`super::shard`]); none for a section whose runs are not kept as records.
     pub records: Option<fn(&Ctx, &super::shard::Plan) -> Result<super::shard::Outcome>>,
+    /// For a section of the contract: the number of seeds a recorded config (a summary's
+    /// `config`) ran, read through the section's typed config, whatever its field is named
+    /// (`seeds`, `runs`); none for a section without one.
+    pub seed_count: Option<fn(&serde_json::Value) -> Result<usize>>,
 }
 
 impl Reproduction {
@@ -46,6 +50,7 @@ impl Reproduction {
             methods,
             cheap,
             records: Some(super::shard::execute::<E>),
+            seed_count: Some(super::recorded_seed_count::<E>),
         }
     }
 
@@ -62,8 +67,9 @@ impl Reproduction {
             derive: super::solve::derive::<S>,
             methods,
             cheap,
-            // A deterministic section has no seeds to shard or resume.
+            // A deterministic section has no seeds to shard, resume or count.
             records: None,
+            seed_count: None,
         }
     }
 

@@ -76,6 +76,26 @@ fn check_reruns_a_section_with_the_seeds_its_results_record() {
 }
 
 #[test]
+fn check_reruns_a_section_whose_seed_count_is_not_named_seeds() {
+    // 13.6.2 counts its seeds as `runs` in its config: check must still rerun it with the
+    // count it recorded, not the default 1,000.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let run = rlbook(&["run", "13.6.2", "--seeds", "3", "--out", d]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let check = rlbook(&["check", "--results", d, "13.6.2"]);
+    let said = String::from_utf8_lossy(&check.stdout);
+    assert!(
+        said.contains("check: 0 differences") || check.status.success(),
+        "check reran 13.6.2 with other seeds than it recorded:\n{said}"
+    );
+}
+
+#[test]
 fn zero_seeds_is_an_error() {
     let out = rlbook(&[
         "run",
