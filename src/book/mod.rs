@@ -10,6 +10,7 @@ pub mod figures;
 pub mod preprocessor;
 pub mod prose;
 pub mod references;
+pub mod regenerate;
 pub mod scan;
 pub mod stamp;
 pub mod tags;

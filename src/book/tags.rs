@@ -35,8 +35,9 @@ use std::path::{Path, PathBuf};
 
 /// The opening of every tag this module expands.
 /// (Sections add the tags of their generated pages, [`crate::section::Registry::pages`].)
-pub const TAG_NAMES: [&str; 8] = [
+pub const TAG_NAMES: [&str; 9] = [
     "value",
+    "regenerate",
     "claim",
     "chapter",
     "methods",
@@ -153,6 +154,11 @@ impl Store {
                 refuse_unless_holds(id, &c)?;
                 super::wording::check(id, &c, &c.text)?;
                 Ok(c.text)
+            }
+            "regenerate" => {
+                inside_results(rest)?;
+                let r = self.registry.find(rest).map_err(|e| e.to_string())?;
+                super::regenerate::command(&self.results, r)
             }
             "cite" => super::references::cite(rest),
             "references" => Ok(super::references::list()),

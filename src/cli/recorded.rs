@@ -21,7 +21,7 @@ pub fn ctx_for(results: &Path, r: &Reproduction, ctx: &Ctx) -> Result<Ctx> {
     };
     let seeds = r
         .seed_count
-        .map(|count| count(&scalars["config"]))
+        .map(|count| (count.recorded)(&scalars["config"]))
         .transpose()
         .with_context(|| format!("{}: reading its config's seed count", path.display()))?;
     Ok(Ctx {

@@ -22,7 +22,7 @@ pub mod solve;
 pub mod tables;
 pub mod values;
 
-pub use registry::{GeneratedPage, Registry, Reproduction};
+pub use registry::{GeneratedPage, Registry, Reproduction, SeedCounts};
 
 use crate::report::{Report, Table};
 use crate::results::{Derived, Section};
@@ -520,6 +520,11 @@ pub fn recorded_seed_count<E: Experiment>(config: &serde_json::Value) -> Result<
     let mut c: E::Config = serde_json::from_value(config.clone())
         .map_err(|e| Error::format(format!("config of {}", E::ID), e.to_string()))?;
     Ok(*E::seeds(&mut c))
+}
+
+/// The number of seeds per variant of `E`'s chapter settings.
+pub fn default_seed_count<E: Experiment>() -> usize {
+    *E::seeds(&mut E::config(Scale::Full))
 }
 
 /// Derives experiment `E`'s values and claims from its results.

@@ -29,10 +29,18 @@ pub struct Reproduction {
     /// For a section of the contract: runs it as a shard, a resumable run or a merge of
     /// shards ([`super::shard`]); none for a section whose runs are not kept as records.
     pub records: Option<fn(&Ctx, &super::shard::Plan) -> Result<super::shard::Outcome>>,
-    /// For a section of the contract: the number of seeds a recorded config (a summary's
-    /// `config`) ran, read through the section's typed config, whatever its field is named
-    /// (`seeds`, `runs`); none for a section without one.
-    pub seed_count: Option<fn(&serde_json::Value) -> Result<usize>>,
+    /// For a section of the contract: its seed counts, read through its typed config whatever
+    /// the field is named (`seeds`, `runs`); none for a section without one.
+    pub seed_count: Option<SeedCounts>,
+}
+
+/// How many seeds per variant a section of the contract runs.
+#[derive(Debug, Clone, Copy)]
+pub struct SeedCounts {
+    /// The count a recorded config (a summary's `config`) ran.
+    pub recorded: fn(&serde_json::Value) -> Result<usize>,
+    /// The count of the chapter's settings (what `run` does without `--seeds`).
+    pub default: fn() -> usize,
 }
 
 impl Reproduction {
@@ -50,7 +58,10 @@ impl Reproduction {
             methods,
             cheap,
             records: Some(super::shard::execute::<E>),
-            seed_count: Some(super::recorded_seed_count::<E>),
+            seed_count: Some(SeedCounts {
+                recorded: super::recorded_seed_count::<E>,
+                default: super::default_seed_count::<E>,
+            }),
         }
     }
 
