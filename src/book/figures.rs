@@ -116,8 +116,9 @@ fn source_line(id: &str, s: &Sources) -> String {
         .collect();
     let code = s.code.as_deref().unwrap_or_default();
     format!(
-        "Data: {} · Code: <a href=\"code/{code}\"><code>{code}</code></a>",
-        data.join(", ")
+        "Data: {} · Code: <a href=\"{}\"><code>{code}</code></a>",
+        data.join(", "),
+        super::code_pages::view_link(code)
     )
 }
 
@@ -398,7 +399,7 @@ mod tests {
         assert!(out.contains("**Figure 13.9-2.** Second"));
         // A CSV links to its page in the book, not to the raw file.
         assert!(out.contains("<a href=\"data/x/a.csv.html\">a.csv</a>"));
-        assert!(out.contains("<a href=\"code/src/p.rs\">"));
+        assert!(out.contains("<a href=\"source/src/p.rs.html\">"));
         assert!(!out.contains("endfigure"));
         assert!(list(&figs).contains("[Figure 13.9-1](13.9.md#fig-13.9-1): Look at the dip."));
     }

@@ -4,6 +4,7 @@
 //! process; plain `mdbook build book` runs it as the command `rlbook preprocess` (book.toml), so
 //! both give the same pages.
 
+pub mod code_pages;
 pub mod data_pages;
 pub mod evidence;
 pub mod figures;

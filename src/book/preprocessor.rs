@@ -3,10 +3,10 @@
 //! [`Preprocessor`] runs in process for `rlbook book` and as the command `rlbook preprocess`
 //! for plain `mdbook build`/`mdbook serve`, so the two give the same pages.
 
-use super::data_pages;
 use super::figures::{self, Figure};
 use super::scan::{TagError, line_of};
 use super::tags::{Store, expand_all, expand_pages};
+use super::{code_pages, data_pages};
 use anyhow::{Context, anyhow};
 use mdbook_preprocessor::book::{Book, BookItem};
 use mdbook_preprocessor::errors::Result;
@@ -76,6 +76,7 @@ impl MdPreprocessor for Preprocessor {
         let ids: Vec<&str> = self.registry.sections.iter().map(|r| r.id).collect();
         let data_list = data_pages::list(&src.join("results"), &ids);
         let mut data_page = None;
+        let mut code_page = None;
         book.for_each_mut(|item| {
             if failure.is_some() {
                 return;
@@ -84,6 +85,11 @@ impl MdPreprocessor for Preprocessor {
                 if ch.content.contains(data_pages::TAG) {
                     ch.content = ch.content.replace(data_pages::TAG, &data_list);
                     data_page = ch.path.clone();
+                }
+                if ch.content.contains(code_pages::TAG) {
+                    // Filled in once every page is expanded, from the links they hold.
+                    ch.content = ch.content.replace(code_pages::TAG, code_pages::PLACEHOLDER);
+                    code_page = ch.path.clone();
                 }
                 ch.content = dedent_rust_blocks(&ch.content.replace(FIGURES_TAG, &list));
                 match expand_all(&ch.content, &mut store) {
@@ -118,6 +124,26 @@ impl MdPreprocessor for Preprocessor {
         // none of the passes above, and the math pass must not read a cell's `$`.
         if let Some(path) = data_page {
             data_pages::attach(&mut book.items, &path, &src.join("results"), &ids, &stamp)
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        // The source pages, likewise: the files the chapters link to, as highlighted code.
+        if let Some(path) = code_page {
+            let mut contents = Vec::new();
+            book.for_each_mut(|item| {
+                if let BookItem::Chapter(ch) = item {
+                    contents.push(ch.content.clone());
+                }
+            });
+            let files = code_pages::linked_files(contents.iter().map(String::as_str));
+            let list = code_pages::list(&files);
+            book.for_each_mut(|item| {
+                if let BookItem::Chapter(ch) = item
+                    && ch.path.as_deref() == Some(path.as_path())
+                {
+                    ch.content = ch.content.replace(code_pages::PLACEHOLDER, &list);
+                }
+            });
+            code_pages::attach(&mut book.items, &path, &src.join("code"), &files, &stamp)
                 .map_err(|e| anyhow!("{e}"))?;
         }
         Ok(book)

@@ -43,6 +43,15 @@ fn targets(md: &str) -> Vec<String> {
         .collect()
 }
 
+/// Whether `target` is the generated page of a source file (`source/<path>.md` for the file
+/// `code/<path>`; src/book/code_pages.rs makes one for every file a page links to this way).
+fn generated_source_page(src: &Path, target: &str) -> bool {
+    target
+        .strip_prefix("source/")
+        .and_then(|t| t.strip_suffix(".md"))
+        .is_some_and(|path| src.join("code").join(path).is_file())
+}
+
 #[test]
 fn every_link_and_include_resolves() {
     let src = book_src();
@@ -56,7 +65,7 @@ fn every_link_and_include_resolves() {
         pages += 1;
         let md = std::fs::read_to_string(&path).unwrap();
         for t in targets(&md) {
-            if !src.join(&t).exists() {
+            if !src.join(&t).exists() && !generated_source_page(&src, &t) {
                 broken.push(format!(
                     "{}: {t}",
                     path.file_name().unwrap().to_string_lossy()
