@@ -654,7 +654,7 @@ fn learning_curve(
     report.figure(
         "learning_curve",
         "Mean return of the last 100 episodes, every 100 episodes: seed 0 (faithful) and the mean over seeds with 95% bands.",
-        plot::line_chart(
+        plot::line_chart_with(
             &format!("MC control on Blackjack-v1, {} seeds", cfg.seeds),
             "episode",
             "average return (last 100 episodes)",
@@ -666,6 +666,12 @@ fn learning_curve(
                 line_series("greedy optimum (exact)", &vec![optimal_return; n_points], x1),
             ],
             false,
+            // One seed's curve swings over the whole range; drawn faint, it leaves the means
+            // and their bands readable.
+            &plot::Look {
+                faint: vec![0],
+                ..Default::default()
+            },
         )?,
     );
     Ok(())

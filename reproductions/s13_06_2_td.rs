@@ -346,6 +346,7 @@ impl Reduction<TdMc> for Folds {
                 &plot::Look {
                     markers: false,
                     families: self.by.iter().map(|(m, _)| usize::from(m.rule == Rule::Mc)).collect(),
+                    ..Default::default()
                 },
             )?,
         );
@@ -362,6 +363,7 @@ impl Reduction<TdMc> for Folds {
                 &plot::Look {
                     markers: true,
                     families: Vec::new(),
+                    ..Default::default()
                 },
             )?,
         );

@@ -249,6 +249,20 @@ pub struct Look {
     /// dark to light, and one dash pattern (solid, dashed, dotted, then again). Empty: every
     /// series its own colour of [`PALETTE`], all solid.
     pub families: Vec<usize>,
+    /// The series drawn as a faint trace (thin, 35% opaque) under the others: a single seed's
+    /// noisy curve beside means over seeds, which at full strength would hide them.
+    pub faint: Vec<usize>,
+}
+
+/// The line style of series `i` under `look`: `width` px wide (at least 2), a faint series 1 px
+/// thinner.
+fn series_style(i: usize, look: &Look, width: u32) -> ShapeStyle {
+    let color = series_color(i, look);
+    if look.faint.contains(&i) {
+        color.mix(0.35).stroke_width(width - 1)
+    } else {
+        color.stroke_width(width)
+    }
 }
 
 /// A [`line_chart`] drawn with `look`.
@@ -421,22 +435,23 @@ fn chart(
                     }
                 }
                 let mut by_length: Vec<usize> = (0..series.len()).collect();
-                by_length.sort_by_key(|&i| std::cmp::Reverse(series[i].points.len()));
+                by_length.sort_by_key(|&i| {
+                    (
+                        !look.faint.contains(&i),
+                        std::cmp::Reverse(series[i].points.len()),
+                    )
+                });
                 for i in by_length {
                     let s = &series[i];
                     let color = series_color(i, look);
                     let pts = s.points.iter().copied().filter(|p| !log_y || p.1 > 0.0);
+                    let style = series_style(i, look, 2);
                     match series_dash(i, look) {
                         None => chart
-                            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                            .draw_series(LineSeries::new(pts.clone(), style))
                             .map_err(err)?,
                         Some((dash, gap)) => chart
-                            .draw_series(DashedLineSeries::new(
-                                pts.clone(),
-                                dash,
-                                gap,
-                                color.stroke_width(2),
-                            ))
+                            .draw_series(DashedLineSeries::new(pts.clone(), dash, gap, style))
                             .map_err(err)?,
                     };
                     if counted || look.markers {
@@ -477,7 +492,7 @@ fn chart(
                 legend_area
                     .draw(&PathElement::new(
                         vec![(x0, y), (x1, y)],
-                        color.stroke_width(3),
+                        series_style(i, look, 3),
                     ))
                     .map_err(err)?;
                 x0 = x1 + gap.max(1);
@@ -717,6 +732,7 @@ mod tests {
         let look = Look {
             markers: false,
             families: vec![0, 0, 0, 1, 1],
+            ..Default::default()
         };
         assert_eq!(series_color(0, &look), PALETTE[0]);
         assert_eq!(series_color(3, &look), PALETTE[1]);
@@ -748,6 +764,7 @@ mod tests {
             &Look {
                 markers: true,
                 families: Vec::new(),
+                ..Default::default()
             },
         )
         .unwrap();
@@ -793,6 +810,25 @@ mod tests {
         // The short series' line (10 points) comes after the long one's (40 points).
         let lengths: Vec<usize> = lines.iter().map(|l| l.1).collect();
         assert_eq!(lengths, vec![40, 10]);
+    }
+
+    #[test]
+    fn a_faint_series_is_thin_translucent_and_under_the_others() {
+        let series = [
+            banded("mean", 10, 80.0, 40.0),
+            banded("seed 0", 40, 100.0, 50.0),
+        ];
+        let look = Look {
+            faint: vec![1],
+            ..Default::default()
+        };
+        let svg = line_chart_with("t", "x", "y", &series, false, &look).unwrap();
+        let faint = svg.find("opacity=\"0.35\" stroke=\"#D62728\" stroke-width=\"1\"");
+        let mean = svg.find("opacity=\"1\" stroke=\"#1F77B4\" stroke-width=\"2\"");
+        // Longer, but faint: drawn before the mean, so the mean lies on top.
+        assert!(faint.unwrap() < mean.unwrap(), "{svg}");
+        let plain = line_chart("t", "x", "y", &series, false).unwrap();
+        assert!(!plain.contains("opacity=\"0.35\" stroke=\"#D62728\""));
     }
 
     #[test]

@@ -225,6 +225,7 @@ pub fn profile_figure(
             &crate::report::plot::Look {
                 markers: false,
                 families: sides(variants),
+                ..Default::default()
             },
         )?,
     })
