@@ -376,21 +376,12 @@ pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
     let config = configured::<E>(ctx)?;
     let n = *E::seeds(&mut config.clone());
     let variants = E::variants(&config);
-    let mut reduction = E::reduction(&config);
-    let mut per_seed = PerSeed::<E>::default();
+    let mut folding = Folding::<E>::new(&config);
     crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
         |&v, r| E::run_seed(&config, v, r.seed),
-        |&variant, r, (record, curves)| {
-            let run = Seeded::<E> {
-                variant,
-                seed: r.seed,
-                record,
-            };
-            per_seed.push(&run)?;
-            reduction.add(&run, curves)
-        },
+        |&variant, r, run| folding.add(variant, r.seed, run),
     )?;
-    report::<E>(&config, ctx.seed, reduction, per_seed)
+    folding.finish(&config, ctx.seed)
 }
 
 /// The config `ctx` asks for: the chapter's at its scale with `--seeds` applied, validated.
@@ -435,7 +426,7 @@ pub fn with_sets<C: Serialize + DeserializeOwned>(
 }
 
 /// The per-seed table, built from the records as they are handed over in seed order.
-pub(crate) struct PerSeed<E: Experiment> {
+struct PerSeed<E: Experiment> {
     table: Option<Table>,
     of: std::marker::PhantomData<fn() -> E>,
 }
@@ -451,7 +442,7 @@ impl<E: Experiment> Default for PerSeed<E> {
 
 impl<E: Experiment> PerSeed<E> {
     /// Appends `run`'s row (its columns name the table on the first run).
-    pub(crate) fn push(&mut self, run: &Seeded<E>) -> Result<()> {
+    fn push(&mut self, run: &Seeded<E>) -> Result<()> {
         let (columns, cells) = rows::to_row(&run.record)?;
         let t = self.table.get_or_insert_with(|| {
             let mut all = vec![E::VARIANT_COLUMN.to_string(), "seed".to_string()];
@@ -469,9 +460,48 @@ impl<E: Experiment> PerSeed<E> {
     }
 }
 
+/// The fold of an experiment's runs as they are handed over in seed order: each run goes to
+/// the per-seed table and to the reduction, the one path of a run just made, a run resumed
+/// and a merge of shards, so that all three write the same bytes.
+pub(crate) struct Folding<E: Experiment> {
+    reduction: E::Reduction,
+    per_seed: PerSeed<E>,
+}
+
+impl<E: Experiment> Folding<E> {
+    /// An empty fold for `config`.
+    pub(crate) fn new(config: &E::Config) -> Self {
+        Folding {
+            reduction: E::reduction(config),
+            per_seed: PerSeed::default(),
+        }
+    }
+
+    /// Takes the run of `variant` with run seed `seed`.
+    pub(crate) fn add(
+        &mut self,
+        variant: E::Variant,
+        seed: u64,
+        (record, curves): (E::Record, E::Curves),
+    ) -> Result<()> {
+        let run = Seeded::<E> {
+            variant,
+            seed,
+            record,
+        };
+        self.per_seed.push(&run)?;
+        self.reduction.add(&run, curves)
+    }
+
+    /// The report of the finished fold ([`report`]).
+    pub(crate) fn finish(self, config: &E::Config, base_seed: u64) -> Result<Report> {
+        report::<E>(config, base_seed, self.reduction, self.per_seed)
+    }
+}
+
 /// The report of a finished fold: the config and how the run was asked for, the known
 /// model's numbers, the reduction's tables and figures, and the per-seed table.
-pub(crate) fn report<E: Experiment>(
+fn report<E: Experiment>(
     config: &E::Config,
     base_seed: u64,
     reduction: E::Reduction,

@@ -18,7 +18,7 @@
 //! after refusing stores that disagree on config, build or seeds. Curves pass through JSON with
 //! round-trip floats, so a folded record is bit for bit the one that was run.
 
-use super::{Ctx, Experiment, PerSeed, Reduction, Seeded, variant_name};
+use super::{Ctx, Experiment, Folding, variant_name};
 use crate::fsx::{self, DirLock};
 use crate::report::Report;
 use crate::{Error, Result};
@@ -411,8 +411,7 @@ fn keep<E: Experiment>(ctx: &Ctx, slice: Option<Slice>) -> Result<Outcome> {
         .filter(|j| have.contains(&(j / n, j % n)))
         .count();
     let fold = slice.is_none();
-    let mut reduction = E::reduction(&config);
-    let mut per_seed = PerSeed::<E>::default();
+    let mut folding = Folding::<E>::new(&config);
     crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
         |&v, r| {
             let j = r.variant * n + r.index;
@@ -439,21 +438,13 @@ fn keep<E: Experiment>(ctx: &Ctx, slice: Option<Slice>) -> Result<Outcome> {
             runs.write_file(&name, &bytes)?;
             Ok(fold.then_some((record, curves)))
         },
-        |&variant, r, got| {
-            let Some((record, curves)) = got else {
-                return Ok(());
-            };
-            let run = Seeded::<E> {
-                variant,
-                seed: r.seed,
-                record,
-            };
-            per_seed.push(&run)?;
-            reduction.add(&run, curves)
+        |&variant, r, got| match got {
+            Some(run) => folding.add(variant, r.seed, run),
+            None => Ok(()),
         },
     )?;
     let report = if fold {
-        Some(super::report::<E>(&config, ctx.seed, reduction, per_seed)?)
+        Some(folding.finish(&config, ctx.seed)?)
     } else {
         None
     };
@@ -556,8 +547,7 @@ fn merge<E: Experiment>(dirs: &[PathBuf]) -> Result<Outcome> {
         .collect::<Result<Vec<_>>>()?;
     let owner = check_sources::<E>(&sources, &names, n)?;
     let base = first.manifest.base_seed;
-    let mut reduction = E::reduction(&config);
-    let mut per_seed = PerSeed::<E>::default();
+    let mut folding = Folding::<E>::new(&config);
     crate::seeds::Grid::new(E::ID, base, &variants, n).run(
         |&v, r| {
             let store = &sources[owner[&(r.variant, r.index)]].store;
@@ -566,18 +556,10 @@ fn merge<E: Experiment>(dirs: &[PathBuf]) -> Result<Outcome> {
                 .join(run_file_name(&names[r.variant], r.index));
             load_run::<E>(&path, v, r.index, r.seed)
         },
-        |&variant, r, (record, curves)| {
-            let run = Seeded::<E> {
-                variant,
-                seed: r.seed,
-                record,
-            };
-            per_seed.push(&run)?;
-            reduction.add(&run, curves)
-        },
+        |&variant, r, run| folding.add(variant, r.seed, run),
     )?;
     Ok(Outcome {
-        report: Some(super::report::<E>(&config, base, reduction, per_seed)?),
+        report: Some(folding.finish(&config, base)?),
         asked: variants.len() * n,
         kept: variants.len() * n,
         store: first.store.clone(),
