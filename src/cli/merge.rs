@@ -22,21 +22,102 @@ fn ids_in(dir: &Path) -> Result<Vec<String>> {
     Ok(ids)
 }
 
-/// Merges the shards in `dirs` into `out`: every experiment found is folded first, and only
-/// when all of them are sound is anything written.
-pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let mut ids = Vec::new();
+/// The merges that `dirs` ask for: `(setting, shard directories)`, one with no setting when
+/// the directories hold shards themselves; for the directories of a sweep's tasks (which hold
+/// one directory per setting, `NAME=V`, see `rlbook run --set`), one per setting found in any
+/// of them, with the tasks' directories of that setting that exist (a task that never ran a
+/// setting leaves its seeds missing, and the merge of that setting names them).
+fn groups(dirs: &[PathBuf]) -> Result<Vec<(Option<String>, Vec<PathBuf>)>> {
+    let mut flat = Vec::new();
+    let mut settings = std::collections::BTreeSet::new();
     for d in dirs {
-        let found = ids_in(d)?;
-        if found.is_empty() {
+        if !ids_in(d)?.is_empty() {
+            flat.push(d);
+            continue;
+        }
+        let mut found = false;
+        for e in std::fs::read_dir(d).with_context(|| format!("reading {}", d.display()))? {
+            let e = e.with_context(|| format!("reading {}", d.display()))?;
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.contains('=') && e.path().is_dir() && !ids_in(&e.path())?.is_empty() {
+                settings.insert(name);
+                found = true;
+            }
+        }
+        if !found {
             bail!(
-                "{} holds no shards (no <id>{}/{} in it); nothing written",
+                "{} holds no shards (no <id>{}/{} in it, nor in a setting's directory NAME=V of a sweep); nothing written",
                 d.display(),
                 shard::STORE_SUFFIX,
                 shard::MANIFEST_FILE
             );
         }
-        ids.extend(found);
+    }
+    if !flat.is_empty() && !settings.is_empty() {
+        bail!(
+            "{} holds shards of one setting and {} those of a sweep: merge them separately; nothing written",
+            flat[0].display(),
+            dirs.iter()
+                .find(|d| !flat.contains(d))
+                .map_or(String::new(), |d| d.display().to_string())
+        );
+    }
+    if settings.is_empty() {
+        return Ok(vec![(None, dirs.to_vec())]);
+    }
+    Ok(settings
+        .into_iter()
+        .map(|name| {
+            let of: Vec<PathBuf> = dirs
+                .iter()
+                .map(|d| d.join(&name))
+                .filter(|d| d.is_dir())
+                .collect();
+            (Some(name), of)
+        })
+        .collect())
+}
+
+/// Merges the shards in `dirs` into `out` (for a sweep's tasks, each setting into
+/// `out/NAME=V`): every experiment of every setting is folded first, and only when all of them
+/// are sound is anything written.
+pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let mut folded = Vec::new();
+    for (setting, dirs) in groups(dirs)? {
+        let into = match &setting {
+            Some(name) => out.join(name),
+            None => out.to_path_buf(),
+        };
+        let reports = match &setting {
+            Some(name) => {
+                fold(registry, &dirs, &into).with_context(|| format!("setting {name}"))?
+            }
+            None => fold(registry, &dirs, &into)?,
+        };
+        folded.push((into, dirs.len(), reports));
+    }
+    for (into, shards, reports) in folded {
+        for (id, runs, report) in reports {
+            let dir = rlbook::report::write(&report, &into)
+                .with_context(|| format!("writing results of {id}"))?;
+            say!(
+                "{id:>16}  {runs} runs from {shards} shards -> {}",
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The reports of every experiment whose shards `dirs` hold, to be written into `out`.
+fn fold(
+    registry: &Registry,
+    dirs: &[PathBuf],
+    out: &Path,
+) -> Result<Vec<(&'static str, usize, rlbook::report::Report)>> {
+    let mut ids = Vec::new();
+    for d in dirs {
+        ids.extend(ids_in(d)?);
     }
     let mut list = Vec::new();
     for r in registry.sections {
@@ -64,14 +145,5 @@ pub fn merge(registry: &Registry, dirs: &[PathBuf], out: &Path) -> Result<()> {
             .with_context(|| format!("reproduction {}", r.id))?;
         reports.push((r.id, outcome.asked, report));
     }
-    for (id, runs, report) in reports {
-        let dir = rlbook::report::write(&report, out)
-            .with_context(|| format!("writing results of {id}"))?;
-        say!(
-            "{id:>16}  {runs} runs from {} shards -> {}",
-            dirs.len(),
-            dir.display()
-        );
-    }
-    Ok(())
+    Ok(reports)
 }

@@ -10,6 +10,7 @@ mod perf;
 mod recorded;
 mod schedule;
 mod summary;
+mod sweep;
 mod trace;
 
 use anyhow::{Context, Result, bail};
@@ -81,6 +82,14 @@ enum Command {
         /// schema (an unknown name or a bad value is refused, naming the valid fields) and
         /// recorded in the results' config; repeatable. Refused for the committed results/
         /// directory (sections of the section contract only).
+        ///
+        /// A sweep: NAME=V1,V2,... runs the section once per value, each into its own
+        /// directory <out>/NAME=V1/<id>, <out>/NAME=V2/<id>, ...; several such --set make every
+        /// combination, named <out>/A=1,B=x/<id>. Commas inside a JSON list, object or string
+        /// do not split: NAME=[1,2] is one value, NAME=[1,2],[3] two. With --shard K/M, each
+        /// setting's (variant, seed) runs are split K/M, so every task runs its slice of every
+        /// setting into <out>/NAME=V/<id>.runs, and `rlbook merge` of the tasks' directories
+        /// writes each setting's directory; --resume resumes each setting.
         #[arg(long, value_name = "NAME=VALUE")]
         set: Vec<String>,
     },
@@ -325,6 +334,32 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
         perf::sections::record(&ctx.out, &done, suite, &date)?;
     }
     Ok(done)
+}
+
+/// `rlbook run` of `list` with one setting: as `plan` says (a shard or a resumable run), else
+/// on the pool with a summary of what changed; returns how many claims do not hold.
+fn run_setting(list: &[&'static Reproduction], ctx: &Ctx, plan: Option<&Plan>) -> Result<usize> {
+    if let Some(plan) = plan {
+        kept::run(list, ctx, plan)?;
+        return Ok(0);
+    }
+    // Read before the run, which may replace them (a run into results/ itself).
+    let committed = Ctx::default().out;
+    let before: Vec<Option<summary::Snapshot>> = list
+        .iter()
+        .map(|r| summary::Snapshot::read(&committed, r.id))
+        .collect();
+    run_all(list, ctx)?;
+    let mut failing = 0;
+    for (r, old) in list.iter().zip(&before) {
+        // What the run just wrote must read back; a failure is an error, not "nothing moved".
+        let new = summary::Snapshot::load(&ctx.out, r.id)
+            .with_context(|| format!("reading back the results of {}", r.id))?;
+        let change = summary::change(r, old.as_ref(), &new);
+        failing += change.failing.len();
+        summary::tell(&change.lines());
+    }
+    Ok(failing)
 }
 
 fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
@@ -632,12 +667,12 @@ fn command(command: Command) -> Result<ExitCode> {
                 kept::ensure_contract(&list, registry().sections, "--set")?;
                 kept::ensure_not_committed(&out)?;
             }
+            let settings = sweep::settings(&sets)?;
             let ctx = Ctx {
                 seed,
                 seeds: seeds.map(|n| n as usize),
                 scale: if smoke { Scale::Smoke } else { Scale::Full },
                 out,
-                sets,
                 ..Ctx::default()
             };
             ctx.check_seeds()?;
@@ -649,28 +684,24 @@ fn command(command: Command) -> Result<ExitCode> {
                 (None, false, true) => Some(Plan::Resume),
                 (None, false, false) => None,
             };
-            if let Some(plan) = plan {
+            if plan.is_some() {
                 let flag = if resume { "--resume" } else { "--shard" };
                 kept::ensure_contract(&list, registry().sections, flag)?;
-                kept::run(&list, &ctx, &plan)?;
-                return Ok(ExitCode::SUCCESS);
             }
-            // Read before the run, which may replace them (a run into results/ itself).
-            let committed = Ctx::default().out;
-            let before: Vec<Option<summary::Snapshot>> = list
-                .iter()
-                .map(|r| summary::Snapshot::read(&committed, r.id))
-                .collect();
-            run_all(&list, &ctx)?;
             let mut failing = 0;
-            for (r, old) in list.iter().zip(&before) {
-                // What the run just wrote must read back; a failure is an error, not "nothing
-                // moved".
-                let new = summary::Snapshot::load(&ctx.out, r.id)
-                    .with_context(|| format!("reading back the results of {}", r.id))?;
-                let change = summary::change(r, old.as_ref(), &new);
-                failing += change.failing.len();
-                summary::tell(&change.lines());
+            for setting in &settings {
+                let ctx = Ctx {
+                    out: match &setting.dir {
+                        Some(d) => ctx.out.join(d),
+                        None => ctx.out.clone(),
+                    },
+                    sets: setting.sets.clone(),
+                    ..ctx.clone()
+                };
+                if let Some(d) = &setting.dir {
+                    say!("setting {d} -> {}", ctx.out.display());
+                }
+                failing += run_setting(&list, &ctx, plan.as_ref())?;
             }
             if strict && failing > 0 {
                 return Ok(ExitCode::FAILURE);

@@ -378,3 +378,73 @@ fn a_setting_from_the_command_line_is_typed_recorded_and_refused_where_it_must_b
     let err = refused(&["run", "13.5", "--set", "x=1", "--out", s(&other)]);
     assert!(err.contains("13.5 is not on the section contract"), "{err}");
 }
+
+#[test]
+fn a_sweep_runs_each_setting_into_its_own_directory_and_its_shards_merge_to_its_bytes() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = ["--seeds", "3", "--seed", "2", "--set", "episodes=40,60"];
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["run", ID];
+        args.extend(sweep);
+        args.extend(extra);
+        args.extend(["--out", s(out)]);
+        ok(&args);
+    };
+    let single = root.path().join("single");
+    run(&single, &[]);
+    // Each setting's directory holds what a run of that one setting writes.
+    for episodes in ["40", "60"] {
+        let alone = root.path().join(format!("alone-{episodes}"));
+        let set = format!("episodes={episodes}");
+        ok(&[
+            "run",
+            ID,
+            "--seeds",
+            "3",
+            "--seed",
+            "2",
+            "--set",
+            &set,
+            "--out",
+            s(&alone),
+        ]);
+        assert_same_tree(&alone, &single.join(&set));
+    }
+    assert_eq!(
+        std::fs::read_dir(&single).unwrap().count(),
+        2,
+        "a sweep of two settings writes two directories"
+    );
+    // Three tasks, each its slice of every setting, merged: the sweep's bytes, setting by
+    // setting.
+    let tasks: Vec<PathBuf> = (0..3)
+        .map(|k| {
+            let d = root.path().join(format!("task{k}"));
+            run(&d, &["--shard", &format!("{k}/3")]);
+            d
+        })
+        .collect();
+    let t: Vec<&Path> = tasks.iter().map(PathBuf::as_path).collect();
+    let merged = root.path().join("merged");
+    let out = merge(&t, &merged);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_same_tree(&single, &merged);
+    // A task that lost one setting's runs: the merge names the setting and its missing seeds,
+    // and writes no setting.
+    std::fs::remove_dir_all(tasks[1].join("episodes=60")).unwrap();
+    let refused_out = root.path().join("refused");
+    let out = merge(&t, &refused_out);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("setting episodes=60") && err.contains("missing seeds"),
+        "{err}"
+    );
+    assert!(!refused_out.exists(), "a refused merge wrote {err}");
+    let err = refused(&["run", ID, "--set", "episodes=40,60", "--out", "results"]);
+    assert!(err.contains("committed results directory"), "{err}");
+}

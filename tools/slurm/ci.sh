@@ -2,8 +2,9 @@
 # A real single-node Slurm cluster on localhost (Debian's slurm-wlm and munge), started for the
 # CI and stopped again: runs a tabular section as a 4-task job array plus its merge job
 # (tools/slurm/submit.sh), diffs the merged results byte for byte with a single-process run,
-# then runs an array with one task cancelled, whose merge job never starts (afterok) and whose
-# merge by hand fails naming the missing seeds. Stops the daemons it started, however it ends.
+# does the same for a sweep of two settings (--set episodes=40,60) as a 2-task array, then runs
+# an array with one task cancelled, whose merge job never starts (afterok) and whose merge by
+# hand fails naming the missing seeds. Stops the daemons it started, however it ends.
 #
 #   tools/slurm/ci.sh [path/to/rlbook]      (default target/debug/rlbook; needs root)
 set -euo pipefail
@@ -99,6 +100,21 @@ state "$array"
 state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$d/ok/logs/merge.log"; exit 1; }
 diff -r "$d/single/$id" "$d/ok/results/$id"
 echo "merged results are byte-identical to the single-process run ($(find "$d/ok/results/$id" -type f | wc -l) files)"
+
+echo "--- a sweep of two settings of $id as a 2-task array and its merge, against one process"
+sweep=(--set episodes=40,60)
+"$bin" run "$id" --seeds "$seeds" "${sweep[@]}" --out "$d/sweep-single" >/dev/null
+read -r array merge < <("$root/tools/slurm/submit.sh" --id "$id" --seeds "$seeds" --shards 2 \
+    "${sweep[@]}" --work "$d/sweep" --bin "$bin")
+wait_gone "$array" 300
+wait_gone "$merge" 300
+state "$array"
+state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$d/sweep/logs/merge.log"; exit 1; }
+for setting in episodes=40 episodes=60; do
+    [ -d "$d/sweep/results/$setting/$id" ] || { echo "the sweep's merge wrote no $setting/$id"; exit 1; }
+done
+diff -r "$d/sweep-single" "$d/sweep/results"
+echo "merged sweep is byte-identical to the single-process sweep ($(find "$d/sweep/results" -type f | wc -l) files in $(ls "$d/sweep/results" | wc -l) settings)"
 
 echo "--- the same array with task 2 cancelled: the merge must not start, and fails by hand"
 read -r array merge < <("$root/tools/slurm/submit.sh" --id "$id" --seeds "$seeds" --shards 4 \

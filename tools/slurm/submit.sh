@@ -5,17 +5,20 @@
 #
 #   tools/slurm/submit.sh --id 13.6.4 --seeds 100 --shards 8 --work /scratch/rlbook/taxi \
 #       [--out /scratch/rlbook/taxi/results] [--seed 0] [--bin target/release/rlbook] \
-#       [--dry-run] [-- extra sbatch options, e.g. --partition=cpu --account=lab]
+#       [--set NAME=VALUE]... [--dry-run] [-- extra sbatch options, e.g. --partition=cpu]
 #
 # Each task runs `rlbook run <id> --seeds N --shard-from-env --out <work>/shard-<task>` (its
 # slice of the (variant, seed) runs, kept as records); the merge job runs `rlbook merge
 # <work>/shard-* --out <out>`. A task that is preempted or resubmitted reuses the runs it kept.
+# Each --set is passed to every task; a sweep (--set NAME=V1,V2) runs each task's slice of every
+# setting, and the merge writes <out>/NAME=V1/<id>, <out>/NAME=V2/<id>, ... (the time asked for
+# is then that of all the settings' slices).
 # The time and memory asked for come from results/perf/sections.json (the section's CPU seconds
 # and peak heap at its default seed count, measured on the machine that last regenerated the
 # book) scaled to this task's share of the seeds, with a margin. Prints the two job ids.
 set -euo pipefail
 
-id="" seeds="" shards="" work="" out="" seed=0 dry=no
+id="" seeds="" shards="" work="" out="" seed=0 dry=no sets="" nsettings=1
 bin="${RLBOOK_BIN:-}"
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 while [ $# -gt 0 ]; do
@@ -27,6 +30,20 @@ while [ $# -gt 0 ]; do
         --out) out="$2"; shift 2 ;;
         --seed) seed="$2"; shift 2 ;;
         --bin) bin="$2"; shift 2 ;;
+        --set)
+            case "$2" in *"'"*) echo "submit.sh: a --set value cannot hold a single quote" >&2; exit 2 ;; esac
+            sets="$sets --set '$2'"
+            # Settings a task runs: the product of the lists' lengths (commas outside JSON).
+            n=$(python3 -c 'import sys
+v, d, n, q = sys.argv[1].split("=", 1)[-1], 0, 1, False
+for c in v:
+    if q: q = c != "\""
+    elif c == "\"": q = True
+    elif c in "[{": d += 1
+    elif c in "]}": d -= 1
+    elif c == "," and d == 0: n += 1
+print(n)' "$2")
+            nsettings=$(( nsettings * n )); shift 2 ;;
         --dry-run) dry=yes; shift ;;
         --) shift; break ;;
         *) echo "submit.sh: unknown option $1" >&2; exit 2 ;;
@@ -45,7 +62,7 @@ fi
 work="$(mkdir -p "$work/logs" && cd "$work" && pwd)"
 
 # CPU minutes and megabytes per task, from the recorded cost of the section's default run.
-read -r minutes megabytes < <(python3 - "$root/results" "$id" "$seeds" "$shards" <<'PY'
+read -r minutes megabytes < <(python3 - "$root/results" "$id" "$seeds" "$shards" "$nsettings" <<'PY'
 import json, math, sys
 results, sid, seeds, shards = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 cost = json.load(open(f"{results}/perf/sections.json"))["sections"].get(sid)
@@ -55,7 +72,7 @@ if cost is None:
     print(60, 2048)
     sys.exit()
 per_seed_cpu_s = cost["cpu_s"] / default_seeds
-task_seeds = math.ceil(seeds / shards)
+task_seeds = math.ceil(seeds / shards) * int(sys.argv[5])
 # A task runs on one core; three times the measured time, at least ten minutes.
 minutes = max(10, math.ceil(3 * per_seed_cpu_s * task_seeds / 60))
 # The section's peak heap at its default seeds bounds a task's, plus the binary and its pool.
@@ -64,7 +81,7 @@ print(minutes, megabytes)
 PY
 )
 
-array_cmd="exec '$bin' run '$id' --seeds '$seeds' --seed '$seed' --shard-from-env --out '$work'/shard-\$SLURM_ARRAY_TASK_ID"
+array_cmd="exec '$bin' run '$id' --seeds '$seeds' --seed '$seed' $sets --shard-from-env --out '$work'/shard-\$SLURM_ARRAY_TASK_ID"
 merge_cmd="exec '$bin' merge '$work'/shard-* --out '$out'"
 sbatch_array=(sbatch --parsable --job-name="rlbook-$id" --array="0-$((shards - 1))"
     --cpus-per-task=1 --time="$minutes" --mem="${megabytes}M"
