@@ -24,6 +24,13 @@ pub const FIGURES_TAG: &str = "{{#figures}}";
 pub struct Preprocessor {
     /// The sections whose results, pages and values the book shows.
     pub registry: &'static crate::section::Registry,
+    /// The directory inside the repository whose commit the stamp names, when the book is
+    /// built from a staged copy of its sources outside it (`rlbook book --results`); none: the
+    /// book's own root.
+    pub stamp_root: Option<std::path::PathBuf>,
+    /// The sections shown from a reader's own results (`rlbook book --results`), whose claims
+    /// are shown, marked, where they do not hold.
+    pub own: Vec<String>,
 }
 
 impl MdPreprocessor for Preprocessor {
@@ -38,8 +45,8 @@ impl MdPreprocessor for Preprocessor {
         // same shared lock around its build, and two shared locks do not wait for each other).
         let _generation = crate::fsx::ReadLock::acquire(&src.join("results"))
             .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let mut store = Store::new(&src.join("results"), self.registry);
-        let stamp = super::stamp::stamp(&ctx.root);
+        let mut store = Store::new(&src.join("results"), self.registry).with_own(self.own.clone());
+        let stamp = super::stamp::stamp(self.stamp_root.as_deref().unwrap_or(&ctx.root));
         let mut failure = None;
         // The generated pages first (they may hold figures), then the figures over the whole
         // book, so that the list of figures can name them all.
@@ -222,7 +229,12 @@ pub fn run_protocol(
     if let [cmd, renderer] = args
         && cmd == "supports"
     {
-        let yes = Preprocessor { registry }.supports_renderer(renderer)?;
+        let yes = Preprocessor {
+            registry,
+            stamp_root: None,
+            own: Vec::new(),
+        }
+        .supports_renderer(renderer)?;
         return Ok(if yes {
             ExitCode::SUCCESS
         } else {
@@ -251,7 +263,12 @@ pub fn process_json(
     registry: &'static crate::section::Registry,
 ) -> anyhow::Result<Vec<u8>> {
     let (ctx, book) = mdbook_preprocessor::parse_input(input)?;
-    let book = Preprocessor { registry }.run(&ctx, book)?;
+    let book = Preprocessor {
+        registry,
+        stamp_root: None,
+        own: Vec::new(),
+    }
+    .run(&ctx, book)?;
     Ok(serde_json::to_vec(&book)?)
 }
 

@@ -70,7 +70,14 @@ pub struct Store {
     /// How often each evidence anchor has been used in this build: a claim quoted on two pages
     /// keeps distinct ids in the print page, which holds every page.
     anchors: BTreeMap<String, usize>,
+    /// The sections read from a reader's own results (`rlbook book --results`): their claims
+    /// are shown whether or not they hold there, marked when they do not.
+    own: Vec<String>,
 }
+
+/// What follows the sentence of a claim that does not hold on a reader's own results.
+pub const FAILS_MARK: &str =
+    " <span class=\"claim-fails\"><strong>(does not hold on these results)</strong></span>";
 
 impl Store {
     /// A store reading from `results` (the repository's `results/`, holding `<id>/values.json`)
@@ -85,6 +92,24 @@ impl Store {
             claims: BTreeMap::new(),
             pages: Sources::new(results, &peers, registry),
             anchors: BTreeMap::new(),
+            own: Vec::new(),
+        }
+    }
+
+    /// The store with the sections `own` read from a reader's own results: a claim of theirs
+    /// that does not hold is shown with [`FAILS_MARK`] instead of failing the build.
+    pub fn with_own(mut self, own: Vec<String>) -> Store {
+        self.own = own;
+        self
+    }
+
+    /// What follows claim `c` of section `id`: nothing when it holds, [`FAILS_MARK`] when it
+    /// does not on a reader's results, else the refusal.
+    fn mark(&self, id: &str, c: &Claim) -> Result<&'static str, String> {
+        match refuse_unless_holds(id, c) {
+            Ok(()) => Ok(""),
+            Err(_) if self.own.iter().any(|o| o == id) => Ok(FAILS_MARK),
+            Err(e) => Err(e),
         }
     }
 
@@ -151,9 +176,9 @@ impl Store {
                          {{{{#claim {id} {name}}}}}…{{{{/claim}}}}"
                     ));
                 }
-                refuse_unless_holds(id, &c)?;
+                let mark = self.mark(id, &c)?;
                 super::wording::check(id, &c, &c.text)?;
-                Ok(c.text)
+                Ok(format!("{}{mark}", c.text))
             }
             "regenerate" => {
                 inside_results(rest)?;
@@ -266,9 +291,10 @@ impl<'s> Expander<'s> {
                     let (id, name) = id_and_name("claim", t.args).map_err(fail)?;
                     let claim = self.store.claim(id, name).map_err(fail)?;
                     if !claim.in_page() {
-                        refuse_unless_holds(id, &claim).map_err(fail)?;
+                        let mark = self.store.mark(id, &claim).map_err(fail)?;
                         super::wording::check(id, &claim, &claim.text).map_err(fail)?;
                         out += &claim.text;
+                        out += mark;
                         last = t.end;
                         i += 1;
                         continue;
@@ -322,7 +348,7 @@ impl<'s> Expander<'s> {
             }
             _ => {}
         }
-        refuse_unless_holds(id, claim).map_err(fail)?;
+        let mark = self.store.mark(id, claim).map_err(fail)?;
         let parts = match b.split {
             Some((a, z)) => vec![(open.end, a), (z, b.close_start)],
             None => vec![(open.end, b.close_start)],
@@ -355,7 +381,10 @@ impl<'s> Expander<'s> {
         if *seen > 1 {
             anchor = format!("{anchor}-{seen}");
         }
-        Ok(evidence::render(id, claim, shown, &anchor))
+        Ok(format!(
+            "{}{mark}",
+            evidence::render(id, claim, shown, &anchor)
+        ))
     }
 }
 

@@ -1,13 +1,51 @@
 //! Building the HTML book with mdbook as a library, with math pre-rendered by KaTeX at build
 //! time (no JavaScript, no CDN: the KaTeX stylesheet and fonts ship in `book/theme/katex/`).
 
+mod own_results;
+
 use anyhow::{Context, Result, anyhow};
 use mdbook_driver::MDBook;
 use std::path::{Path, PathBuf};
 
 /// Builds the book rooted at `dir` (its `book.toml`) into `out` (default: the `build-dir` of
-/// `book.toml`); returns the output directory.
-pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
+/// `book.toml`); returns the output directory. With `results`, a reader's own results directory
+/// (a `run --out` or a `merge --out`), every section it holds is shown from it and the others
+/// from the book's own results ([`own_results`]); `out` must then be given.
+pub fn build(dir: &Path, out: Option<&Path>, results: Option<&Path>) -> Result<PathBuf> {
+    let Some(results) = results else {
+        return build_from(dir, out, None, Vec::new(), &[]);
+    };
+    let out = out.context("--results needs --out: the book built from your results is yours")?;
+    let staged = own_results::Staged::new(dir, results, &super::registry().sections)?;
+    super::out::note!(
+        "book: sections {} from {}; every other section from {}",
+        staged.own.join(", "),
+        results.display(),
+        dir.join("src/results").display()
+    );
+    // One generation of each: no run replaces a section of either while the pages quote it.
+    let _own = rlbook::fsx::ReadLock::acquire(results)?;
+    let _committed = rlbook::fsx::ReadLock::acquire(&dir.join("src/results"))?;
+    let sources = [staged.results_dir.as_path(), staged.committed.as_path()];
+    build_from(
+        &staged.book,
+        Some(out),
+        Some(dir),
+        staged.own.clone(),
+        &sources,
+    )
+}
+
+/// Builds the book rooted at `dir` into `out`; the stamp names the commit of `stamp_root` (the
+/// repository's book when `dir` is a staged copy), the claims of the sections `own` are shown
+/// marked where they do not hold, and `out` may lie inside none of `sources`.
+fn build_from(
+    dir: &Path,
+    out: Option<&Path>,
+    stamp_root: Option<&Path>,
+    own: Vec<String>,
+    sources: &[&Path],
+) -> Result<PathBuf> {
     let mut book = MDBook::load(dir)
         .map_err(|e| anyhow!("{e:#}"))
         .with_context(|| format!("loading the book in {}", dir.display()))?;
@@ -16,6 +54,8 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     // replaces the command, so both give the same pages.
     book.with_preprocessor(rlbook::book::Preprocessor {
         registry: super::registry(),
+        stamp_root: stamp_root.map(Path::to_path_buf),
+        own,
     });
     let dest = match out {
         Some(out) => std::path::absolute(out),
@@ -35,7 +75,9 @@ pub fn build(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
     // while holding this one) is refused, as the build copies them.
     let results = src.join("results");
     let _one_generation = rlbook::fsx::ReadLock::acquire(&results)?;
-    rlbook::fsx::build_owned_dir(&dest, &protected, &[&src, &results], legacy_ok, |staging| {
+    let mut inside = vec![src.as_path(), results.as_path()];
+    inside.extend(sources);
+    rlbook::fsx::build_owned_dir(&dest, &protected, &inside, legacy_ok, |staging| {
         // The generated pages (13.10.1, the performance page, the speed tables, the PPO
         // comparison) are rendered by the preprocessor: nothing is written into the sources.
         book.config.build.build_dir = staging.to_path_buf();

@@ -137,6 +137,13 @@ enum Command {
         /// Where to write the HTML (default: book.toml's build-dir, book/build).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Build the book from your own results directory (what `rlbook run --out DIR` or
+        /// `rlbook merge --out DIR` wrote; for a sweep, one setting's DIR/NAME=V): every value,
+        /// claim, figure, data page and download of a section that DIR holds reads DIR, and the
+        /// sections DIR does not hold are shown from the book's own results/ (the build names
+        /// both). Needs --out.
+        #[arg(long, value_name = "DIR", requires = "out")]
+        results: Option<PathBuf>,
     },
     /// Collect criterion's estimates (after `cargo bench`) into results/perf/criterion.json,
     /// append the sitting to results/perf/history.jsonl, and re-derive the performance page's
@@ -714,7 +721,7 @@ fn command(command: Command) -> Result<ExitCode> {
             };
             run_all(&selected(&[])?, &ctx)?;
             if !no_book {
-                let dest = book::build(Path::new("book"), None)?;
+                let dest = book::build(Path::new("book"), None, None)?;
                 say!("book: {}", dest.display());
             }
         }
@@ -729,8 +736,8 @@ fn command(command: Command) -> Result<ExitCode> {
             ids,
         } => return claims(&results, &peers, &ids),
         Command::Trace { request } => trace::run(request.as_deref())?,
-        Command::Book { dir, out } => {
-            let dest = book::build(&dir, out.as_deref())?;
+        Command::Book { dir, out, results } => {
+            let dest = book::build(&dir, out.as_deref(), results.as_deref())?;
             say!("book: {}", dest.display());
         }
         Command::Perf {

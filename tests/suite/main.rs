@@ -10,6 +10,7 @@ mod book_html;
 mod book_links;
 mod book_listings;
 mod book_out;
+mod book_results;
 mod book_tags;
 mod claims;
 mod cli;
