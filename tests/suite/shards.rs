@@ -448,3 +448,27 @@ fn a_sweep_runs_each_setting_into_its_own_directory_and_its_shards_merge_to_its_
     let err = refused(&["run", ID, "--set", "episodes=40,60", "--out", "results"]);
     assert!(err.contains("committed results directory"), "{err}");
 }
+
+#[test]
+fn check_reruns_a_directory_written_with_settings_at_those_settings() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("set");
+    ok(&[
+        "run",
+        ID,
+        "--seeds",
+        "2",
+        "--set",
+        "episodes=60",
+        "--out",
+        s(&dir),
+    ]);
+    // Claims may not hold at two seeds of 60 episodes; what matters is that the rerun writes
+    // the same files, which it does only at the recorded episodes.
+    let out = rlbook(&["check", "--results", s(&dir), ID]);
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains("check: 0 differences") || said.contains("match"),
+        "{said}"
+    );
+}
