@@ -16,7 +16,7 @@ pub fn build(dir: &Path, out: Option<&Path>, results: Option<&Path>) -> Result<P
         return build_from(dir, out, None, Vec::new(), &[]);
     };
     let out = out.context("--results needs --out: the book built from your results is yours")?;
-    let staged = own_results::Staged::new(dir, results, &super::registry().sections)?;
+    let staged = own_results::Staged::new(dir, results, super::registry().sections)?;
     super::out::note!(
         "book: sections {} from {}; every other section from {}",
         staged.own.join(", "),
