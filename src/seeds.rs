@@ -34,6 +34,17 @@ pub struct Grid<'a, V> {
     seeds: usize,
     order: Vec<usize>,
     group: Option<&'a indicatif::MultiProgress>,
+    asked: Option<Asked<'a>>,
+}
+
+/// Which runs a [`Grid`]'s bar counts ([`Grid::counting`]).
+#[derive(Clone, Copy)]
+struct Asked<'a>(&'a (dyn Fn(Run) -> bool + Sync));
+
+impl std::fmt::Debug for Asked<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Asked(..)")
+    }
 }
 
 impl<'a, V: Sync> Grid<'a, V> {
@@ -47,6 +58,7 @@ impl<'a, V: Sync> Grid<'a, V> {
             seeds,
             order: (0..variants.len()).collect(),
             group: None,
+            asked: None,
         }
     }
 
@@ -68,6 +80,21 @@ impl<'a, V: Sync> Grid<'a, V> {
     pub fn in_group(mut self, group: &'a indicatif::MultiProgress) -> Self {
         self.group = Some(group);
         self
+    }
+
+    /// Counts on the bar only the runs that `asked` names (a shard's slice, reused runs
+    /// included): the bar shows the runs done of the runs asked for, not of the whole grid.
+    pub fn counting(mut self, asked: &'a (dyn Fn(Run) -> bool + Sync)) -> Self {
+        self.asked = Some(Asked(asked));
+        self
+    }
+
+    /// The number of runs the bar counts: those [`Grid::counting`] names, else all.
+    pub fn counted(&self) -> usize {
+        match self.asked {
+            Some(Asked(asked)) => (0..self.len()).filter(|&j| asked(self.run_at(j))).count(),
+            None => self.len(),
+        }
     }
 
     /// The number of runs.
@@ -99,7 +126,7 @@ impl<'a, V: Sync> Grid<'a, V> {
         job: impl Fn(&V, Run) -> Result<T> + Sync,
         take: impl FnMut(&V, Run, T) -> Result<()> + Send,
     ) -> Result<()> {
-        let mut bar = crate::progress::bar(self.len() as u64, self.label);
+        let mut bar = crate::progress::bar(self.counted() as u64, self.label);
         if let Some(g) = self.group {
             bar = g.add(bar);
         }
@@ -110,7 +137,11 @@ impl<'a, V: Sync> Grid<'a, V> {
                 let mut take = take;
                 move |j, t| take(&self.variants[self.run_at(j).variant], self.run_at(j), t)
             },
-            || bar.inc(1),
+            |j| {
+                if self.asked.is_none_or(|Asked(asked)| asked(self.run_at(j))) {
+                    bar.inc(1);
+                }
+            },
         );
         bar.finish_and_clear();
         out
@@ -145,14 +176,14 @@ struct Ordered<T, C> {
 }
 
 /// Runs `job(j)` for `j` in `0..n` on the rayon pool and calls `take(j, result)` in order of
-/// `j`. Each worker claims the lowest position not yet started, and does not start a position
+/// `j`, and `on_done(j)` as each job ends (for a progress bar). Each worker claims the lowest position not yet started, and does not start a position
 /// more than one worker's count ahead of the next to hand over, so at most that many results
 /// are ever held, however uneven the runs.
 fn run_ordered<T: Send, C: FnMut(usize, T) -> Result<()> + Send>(
     n: usize,
     job: impl Fn(usize) -> Result<T> + Sync,
     take: C,
-    on_done: impl Fn() + Sync,
+    on_done: impl Fn(usize) + Sync,
 ) -> Result<()> {
     let next_job = AtomicUsize::new(0);
     // Positions above the first failure are not started.
@@ -182,7 +213,7 @@ fn run_ordered<T: Send, C: FnMut(usize, T) -> Result<()> + Send>(
                 }
             }
             let r = job(j);
-            on_done();
+            on_done(j);
             let mut s = state.lock().expect("a job panicked");
             s.waiting.insert(j, r);
             while let Some(r) = {
@@ -243,7 +274,7 @@ pub fn run_parallel<T: Send>(
             out.push(t);
             Ok(())
         },
-        on_done,
+        |_| on_done(),
     )?;
     Ok(out)
 }
@@ -269,6 +300,29 @@ mod tests {
             .num_threads(threads)
             .build()
             .unwrap()
+    }
+
+    #[test]
+    fn the_bar_counts_the_runs_asked_for_only() {
+        let variants = [0u8, 1];
+        let all = Grid::new("t", 0, &variants, 5);
+        assert_eq!(all.counted(), 10);
+        // A shard's slice: the last three seeds of the first variant, the first of the second.
+        let slice = |r: Run| (3..7).contains(&(r.variant * 5 + r.index));
+        let shard = Grid::new("t", 0, &variants, 5).counting(&slice);
+        assert_eq!(shard.counted(), 4);
+        let mut taken = 0;
+        shard
+            .run(
+                |_, _| Ok(()),
+                |_, _, ()| {
+                    taken += 1;
+                    Ok(())
+                },
+            )
+            .unwrap();
+        // Every run still reaches the consumer (a resumed run folds them all).
+        assert_eq!(taken, 10);
     }
 
     #[test]

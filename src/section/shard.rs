@@ -412,37 +412,42 @@ fn keep<E: Experiment>(ctx: &Ctx, slice: Option<Slice>) -> Result<Outcome> {
         .count();
     let fold = slice.is_none();
     let mut folding = Folding::<E>::new(&config);
-    crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
-        |&v, r| {
-            let j = r.variant * n + r.index;
-            if !range.contains(&j) {
-                return Ok(None);
-            }
-            let name = run_file_name(&names[r.variant], r.index);
-            if have.contains(&(r.variant, r.index)) {
-                return if fold {
-                    load_run::<E>(&runs.dir().join(&name), v, r.index, r.seed).map(Some)
-                } else {
-                    Ok(None)
+    // The bar shows the runs done of the runs asked for (this shard's, or all), kept ones
+    // counted as done when they are read back or passed over.
+    let asked = |r: crate::seeds::Run| range.contains(&(r.variant * n + r.index));
+    crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n)
+        .counting(&asked)
+        .run(
+            |&v, r| {
+                let j = r.variant * n + r.index;
+                if !range.contains(&j) {
+                    return Ok(None);
+                }
+                let name = run_file_name(&names[r.variant], r.index);
+                if have.contains(&(r.variant, r.index)) {
+                    return if fold {
+                        load_run::<E>(&runs.dir().join(&name), v, r.index, r.seed).map(Some)
+                    } else {
+                        Ok(None)
+                    };
+                }
+                let (record, curves) = E::run_seed(&config, v, r.seed)?;
+                let file = RunFileRef {
+                    variant: v,
+                    index: r.index,
+                    seed: r.seed,
+                    record: &record,
+                    curves: &curves,
                 };
-            }
-            let (record, curves) = E::run_seed(&config, v, r.seed)?;
-            let file = RunFileRef {
-                variant: v,
-                index: r.index,
-                seed: r.seed,
-                record: &record,
-                curves: &curves,
-            };
-            let bytes = serde_json::to_vec(&file).map_err(|e| Error::format(&name, e))?;
-            runs.write_file(&name, &bytes)?;
-            Ok(fold.then_some((record, curves)))
-        },
-        |&variant, r, got| match got {
-            Some(run) => folding.add(variant, r.seed, run),
-            None => Ok(()),
-        },
-    )?;
+                let bytes = serde_json::to_vec(&file).map_err(|e| Error::format(&name, e))?;
+                runs.write_file(&name, &bytes)?;
+                Ok(fold.then_some((record, curves)))
+            },
+            |&variant, r, got| match got {
+                Some(run) => folding.add(variant, r.seed, run),
+                None => Ok(()),
+            },
+        )?;
     let report = if fold {
         Some(folding.finish(&config, ctx.seed)?)
     } else {
