@@ -18,7 +18,7 @@
 //! after refusing stores that disagree on config, build or seeds. Curves pass through JSON with
 //! round-trip floats, so a folded record is bit for bit the one that was run.
 
-use super::{Ctx, Experiment, PerSeed, Reduction, Seeded, variant_name};
+use super::{Ctx, Experiment, Folding, variant_name};
 use crate::fsx::{self, DirLock};
 use crate::report::Report;
 use crate::{Error, Result};
@@ -411,49 +411,45 @@ fn keep<E: Experiment>(ctx: &Ctx, slice: Option<Slice>) -> Result<Outcome> {
         .filter(|j| have.contains(&(j / n, j % n)))
         .count();
     let fold = slice.is_none();
-    let mut reduction = E::reduction(&config);
-    let mut per_seed = PerSeed::<E>::default();
-    crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
-        |&v, r| {
-            let j = r.variant * n + r.index;
-            if !range.contains(&j) {
-                return Ok(None);
-            }
-            let name = run_file_name(&names[r.variant], r.index);
-            if have.contains(&(r.variant, r.index)) {
-                return if fold {
-                    load_run::<E>(&runs.dir().join(&name), v, r.index, r.seed).map(Some)
-                } else {
-                    Ok(None)
+    let mut folding = Folding::<E>::new(&config);
+    // The bar shows the runs done of the runs asked for (this shard's, or all), kept ones
+    // counted as done when they are read back or passed over.
+    let asked = |r: crate::seeds::Run| range.contains(&(r.variant * n + r.index));
+    crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n)
+        .counting(&asked)
+        .run(
+            |&v, r| {
+                let j = r.variant * n + r.index;
+                if !range.contains(&j) {
+                    return Ok(None);
+                }
+                let name = run_file_name(&names[r.variant], r.index);
+                if have.contains(&(r.variant, r.index)) {
+                    return if fold {
+                        load_run::<E>(&runs.dir().join(&name), v, r.index, r.seed).map(Some)
+                    } else {
+                        Ok(None)
+                    };
+                }
+                let (record, curves) = E::run_seed(&config, v, r.seed)?;
+                let file = RunFileRef {
+                    variant: v,
+                    index: r.index,
+                    seed: r.seed,
+                    record: &record,
+                    curves: &curves,
                 };
-            }
-            let (record, curves) = E::run_seed(&config, v, r.seed)?;
-            let file = RunFileRef {
-                variant: v,
-                index: r.index,
-                seed: r.seed,
-                record: &record,
-                curves: &curves,
-            };
-            let bytes = serde_json::to_vec(&file).map_err(|e| Error::format(&name, e))?;
-            runs.write_file(&name, &bytes)?;
-            Ok(fold.then_some((record, curves)))
-        },
-        |&variant, r, got| {
-            let Some((record, curves)) = got else {
-                return Ok(());
-            };
-            let run = Seeded::<E> {
-                variant,
-                seed: r.seed,
-                record,
-            };
-            per_seed.push(&run)?;
-            reduction.add(&run, curves)
-        },
-    )?;
+                let bytes = serde_json::to_vec(&file).map_err(|e| Error::format(&name, e))?;
+                runs.write_file(&name, &bytes)?;
+                Ok(fold.then_some((record, curves)))
+            },
+            |&variant, r, got| match got {
+                Some(run) => folding.add(variant, r.seed, run),
+                None => Ok(()),
+            },
+        )?;
     let report = if fold {
-        Some(super::report::<E>(&config, ctx.seed, reduction, per_seed)?)
+        Some(folding.finish(&config, ctx.seed)?)
     } else {
         None
     };
@@ -556,8 +552,7 @@ fn merge<E: Experiment>(dirs: &[PathBuf]) -> Result<Outcome> {
         .collect::<Result<Vec<_>>>()?;
     let owner = check_sources::<E>(&sources, &names, n)?;
     let base = first.manifest.base_seed;
-    let mut reduction = E::reduction(&config);
-    let mut per_seed = PerSeed::<E>::default();
+    let mut folding = Folding::<E>::new(&config);
     crate::seeds::Grid::new(E::ID, base, &variants, n).run(
         |&v, r| {
             let store = &sources[owner[&(r.variant, r.index)]].store;
@@ -566,18 +561,10 @@ fn merge<E: Experiment>(dirs: &[PathBuf]) -> Result<Outcome> {
                 .join(run_file_name(&names[r.variant], r.index));
             load_run::<E>(&path, v, r.index, r.seed)
         },
-        |&variant, r, (record, curves)| {
-            let run = Seeded::<E> {
-                variant,
-                seed: r.seed,
-                record,
-            };
-            per_seed.push(&run)?;
-            reduction.add(&run, curves)
-        },
+        |&variant, r, run| folding.add(variant, r.seed, run),
     )?;
     Ok(Outcome {
-        report: Some(super::report::<E>(&config, base, reduction, per_seed)?),
+        report: Some(folding.finish(&config, base)?),
         asked: variants.len() * n,
         kept: variants.len() * n,
         store: first.store.clone(),
