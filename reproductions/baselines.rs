@@ -50,6 +50,35 @@ impl Baselines {
         Ok(Baselines { policies })
     }
 
+    /// The baselines of typed rows `(policy, seed, number)` in table order (a section's
+    /// `baselines.csv` read back through serde); every policy must have been evaluated on
+    /// `seeds`, in order, since the page's tests pair by seed.
+    pub fn of_rows<'a>(
+        rows: impl IntoIterator<Item = (&'a str, u64, f64)>,
+        seeds: &[u64],
+    ) -> Result<Self> {
+        let mut policies: Vec<(String, Vec<u64>, Vec<f64>)> = Vec::new();
+        for (policy, seed, x) in rows {
+            match policies.iter_mut().find(|p| p.0 == policy) {
+                Some(p) => {
+                    p.1.push(seed);
+                    p.2.push(x);
+                }
+                None => policies.push((policy.to_string(), vec![seed], vec![x])),
+            }
+        }
+        if policies.is_empty() {
+            return Err(Error::format("baselines.csv", "no trivial policy"));
+        }
+        if let Some(p) = policies.iter().find(|p| p.1 != seeds) {
+            let why = format!("{}: its seeds are not the variants' seeds", p.0);
+            return Err(Error::format("baselines.csv", why));
+        }
+        Ok(Baselines {
+            policies: policies.into_iter().map(|(p, _, xs)| (p, xs)).collect(),
+        })
+    }
+
     /// The policy with the largest mean over seeds (the first of equals).
     pub fn best(&self) -> (&str, &[f64]) {
         let mut best = &self.policies[0];

@@ -45,16 +45,7 @@ pub static REGISTRY: &[Reproduction] = &[
         s13_06_4_taxi_q_learning::METHODS,
         false,
     ),
-    Reproduction {
-        id: "13.7.2",
-        title: "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)",
-        run: s13_07_2_dqn::run,
-        derive: s13_07_2_dqn::derive,
-        methods: s13_07_2_dqn::METHODS,
-        cheap: false,
-        records: None,
-        seed_count: None,
-    },
+    Reproduction::experiment::<s13_07_2_dqn::Dqn>(s13_07_2_dqn::METHODS, false),
     Reproduction {
         id: "13.8.2-reinforce",
         title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",

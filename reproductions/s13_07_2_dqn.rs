@@ -18,50 +18,40 @@
 //!
 //! Every run is also evaluated greedily (ε = 0) for [`Config::eval_episodes`] episodes of
 //! CartPole-v1 with its 500-step limit, from its own environment stream.
+//!
+//! The section is an [`Experiment`]: a run's record is its greedy evaluation and its count of
+//! capped episodes (`per_seed.csv`); its episodes are the curves, which the reduction writes
+//! whole (`curves.csv`) and the derivation reads back typed ([`Episode`]).
 
-use super::common::{SeedStat, interval_json};
-use super::{Ctx, Scale};
-use crate::deep::dqn::{Batch, Head, Learner, LearnerConfig, Replay, TargetRule};
-use crate::env::{CartPole, Env};
-use crate::nn::AdamConfig;
+use super::Scale;
+use crate::deep::dqn::{Head, TargetRule};
+pub use crate::deep::dqn_loop::{Ending, Hyper, Run, Spec};
+use crate::deep::dqn_loop::{invalid, train};
+use crate::env::CartPole;
 use crate::pages::methods::{self, MethodRow};
 use crate::pages::threshold;
 use crate::report::plot::{self, Series};
-use crate::report::{Cell, Report, Table};
-use crate::results::{Derived, Section};
-use crate::rng::{self, Rng};
-use crate::stats::{self, Interval};
-use crate::{Error, Result};
-use rand::RngExt;
-use serde_json::json;
+use crate::report::values::Value;
+use crate::report::{Report, Table};
+use crate::results::Derived;
+use crate::section::fold::ByVariant;
+use crate::section::spooled::Spooled;
+use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::{Error, Result, stats};
+use serde::{Deserialize, Serialize};
 
 /// The settings of 13.7.2.
 ///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// Serialized whole as the summary's `config` (the learner's settings flattened into it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Config {
     /// Episodes per run.
     pub episodes: usize,
     /// Seeds per variant (unless the caller asks for another number).
     pub seeds: usize,
-    /// Hidden widths.
-    pub hidden: Vec<usize>,
-    /// Adam learning rate.
-    pub lr: f64,
-    /// Discount γ.
-    pub gamma: f64,
-    /// Replay capacity (transitions).
-    pub buffer: usize,
-    /// Minibatch size; training starts once the buffer holds more than this.
-    pub batch: usize,
-    /// ε at the first episode.
-    pub eps_start: f64,
-    /// Lower bound of ε.
-    pub eps_end: f64,
-    /// ε multiplier after every episode.
-    pub eps_decay: f64,
-    /// The target network is copied after every episode whose index is a multiple of this.
-    pub target_every: usize,
+    /// The chapter's learner and loop settings, which all four variants train with.
+    #[serde(flatten)]
+    pub chapter: Hyper,
     /// Steps after which a `faithful` episode is cut (the chapter has no such cap).
     pub faithful_cap: u32,
     /// Greedy evaluation episodes per run.
@@ -96,52 +86,38 @@ impl Config {
         let full = Config {
             episodes: 500,
             seeds: 10,
-            hidden: vec![64, 64],
-            lr: 1e-3,
-            gamma: 0.99,
-            buffer: 10_000,
-            batch: 64,
-            eps_start: 1.0,
-            eps_end: 0.01,
-            eps_decay: 0.995,
-            target_every: 10,
+            chapter: Hyper {
+                hidden: vec![64, 64],
+                lr: 1e-3,
+                gamma: 0.99,
+                buffer: 10_000,
+                batch: 64,
+                eps_start: 1.0,
+                eps_end: 0.01,
+                eps_decay: 0.995,
+                target_every: 10,
+            },
             faithful_cap: 10_000,
             eval_episodes: 100,
             solved: 475.0,
         };
-        match scale {
-            Scale::Full => full,
-            Scale::Smoke => Config {
-                episodes: 15,
-                seeds: 2,
-                faithful_cap: 1_000,
-                eval_episodes: 3,
-                ..full
-            },
-        }
+        let smoke = Config {
+            episodes: 15,
+            seeds: 2,
+            faithful_cap: 1_000,
+            eval_episodes: 3,
+            ..full.clone()
+        };
+        scale.pick(full, smoke)
     }
 
     fn validate(&self) -> Result<()> {
-        let bad = |field: &'static str, reason: &str| {
-            Err(Error::InvalidConfig {
-                field,
-                reason: reason.to_string(),
-            })
-        };
         if self.episodes == 0 {
-            return bad("episodes", "at least one episode is needed");
+            return invalid("episodes", "at least one episode is needed");
         }
-        if self.batch == 0 || self.buffer < self.batch {
-            return bad("batch", "need 0 < batch <= buffer");
-        }
-        if !(0.0..=1.0).contains(&self.eps_start) || !(0.0..=1.0).contains(&self.eps_end) {
-            return bad("epsilon", "ε must be in [0, 1]");
-        }
-        if !(0.0..=1.0).contains(&self.eps_decay) {
-            return bad("eps_decay", "must be in [0, 1]");
-        }
-        if self.target_every == 0 || self.faithful_cap == 0 || self.eval_episodes == 0 {
-            return bad(
+        self.chapter.validate()?;
+        if self.faithful_cap == 0 || self.eval_episodes == 0 {
+            return invalid(
                 "target_every",
                 "target_every, faithful_cap, eval_episodes must be > 0",
             );
@@ -150,8 +126,9 @@ impl Config {
     }
 }
 
-/// The four variants, in report order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The four variants, in report order; the serde name is the `variant` column's cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Variant {
     /// The chapter's loop (ignores truncation; episodes cut at the cap).
     Faithful,
@@ -172,7 +149,7 @@ pub const VARIANTS: [Variant; 4] = [
 ];
 
 impl Variant {
-    /// Name used in files and tables.
+    /// Name used in files, tables and value names (the serde name).
     pub fn name(self) -> &'static str {
         match self {
             Variant::Faithful => "faithful",
@@ -182,341 +159,173 @@ impl Variant {
         }
     }
 
-    fn head(self) -> Head {
-        if self == Variant::Dueling {
-            Head::Dueling
-        } else {
-            Head::Plain
-        }
+    /// The settings this variant trains with: the chapter's, for all four.
+    pub fn hyper(self, cfg: &Config) -> &Hyper {
+        &cfg.chapter
     }
 
-    fn rule(self) -> TargetRule {
-        if self == Variant::Double {
-            TargetRule::Double
-        } else {
-            TargetRule::Max
+    /// One run of this variant under `cfg`.
+    pub fn spec(self, cfg: &Config) -> Spec<'_> {
+        Spec {
+            hyper: self.hyper(cfg),
+            head: match self {
+                Variant::Dueling => Head::Dueling,
+                _ => Head::Plain,
+            },
+            target: match self {
+                Variant::Double => TargetRule::Double,
+                _ => TargetRule::Max,
+            },
+            episodes: cfg.episodes,
+            ending: match self {
+                Variant::Faithful => Ending::Cap(cfg.faithful_cap),
+                _ => Ending::TimeLimit,
+            },
+            eval_episodes: cfg.eval_episodes,
         }
     }
-}
-
-/// One training run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Run {
-    /// Return of every episode.
-    pub returns: Vec<f64>,
-    /// Length (steps) of every episode.
-    pub lengths: Vec<u32>,
-    /// Episodes cut at the faithful cap.
-    pub capped: usize,
-    /// Mean return of the greedy evaluation episodes.
-    pub eval: f64,
-}
-
-fn greedy_eval(learner: &mut Learner, episodes: usize, rng: &mut Rng) -> Result<f64> {
-    let mut env = CartPole::new();
-    let mut total = 0.0;
-    for _ in 0..episodes {
-        let mut obs = env.reset(rng)?;
-        loop {
-            let step = env.step(learner.greedy(&obs))?;
-            total += step.reward;
-            obs = step.obs;
-            if step.done() {
-                break;
-            }
-        }
-    }
-    Ok(total / episodes as f64)
 }
 
 /// Trains one run of `variant` from base seed `seed`.
 pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     cfg.validate()?;
-    let mut env_rng = rng::stream(seed, "env");
-    let mut explore = rng::stream(seed, "explore");
-    let mut replay_rng = rng::stream(seed, "replay");
-    let mut eval_rng = rng::stream(seed, "eval-env");
-    let mut learner = Learner::new(
-        &LearnerConfig {
-            obs_dim: 4,
-            hidden: cfg.hidden.clone(),
-            actions: 2,
-            head: variant.head(),
-            target: variant.rule(),
-            gamma: cfg.gamma,
-            adam: AdamConfig::adam(cfg.lr),
-        },
-        &mut rng::stream(seed, "init"),
-    )?;
-    let mut env = CartPole::new();
-    if variant == Variant::Faithful {
-        env.set_max_steps(None);
+    train(&variant.spec(cfg), seed)
+}
+
+/// One run's numbers: a row of `per_seed.csv` after `variant` and `seed`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Mean return of the greedy evaluation episodes.
+    pub greedy_eval_return: f64,
+    /// Episodes cut at the faithful cap.
+    pub episodes_capped: usize,
+}
+
+/// 13.7.2 as an experiment of the section contract.
+pub struct Dqn;
+
+impl Experiment for Dqn {
+    const ID: &'static str = "13.7.2";
+    const TITLE: &'static str = "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)";
+    type Config = Config;
+    type Variant = Variant;
+    type Record = Record;
+    /// The whole run: the reduction writes every episode and folds the figures' bands.
+    type Curves = Run;
+    type Exact = ();
+    type Reduction = Folds;
+    const VARIANTS: &'static [Variant] = &VARIANTS;
+
+    fn config(scale: Scale) -> Config {
+        Config::for_scale(scale)
     }
-    let mut replay = Replay::new(cfg.buffer, 4)?;
-    let mut batch = Batch::default();
-    let mut eps = cfg.eps_start;
-    let mut run = Run {
-        returns: Vec::with_capacity(cfg.episodes),
-        lengths: Vec::with_capacity(cfg.episodes),
-        capped: 0,
-        eval: 0.0,
-    };
-    for episode in 0..cfg.episodes {
-        let mut obs = env.reset(&mut env_rng)?;
-        let (mut total, mut length) = (0.0, 0u32);
-        loop {
-            let action = if explore.random::<f64>() < eps {
-                explore.random_range(0..2usize)
-            } else {
-                learner.greedy(&obs)
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn validate(config: &Config) -> Result<()> {
+        config.validate()
+    }
+    fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, Run)> {
+        let run = run_one(variant, seed, cfg)?;
+        let record = Record {
+            greedy_eval_return: run.eval,
+            episodes_capped: run.capped,
+        };
+        Ok((record, run))
+    }
+    fn exact(_: &Config) -> Result<()> {
+        Ok(())
+    }
+    fn reduction(_: &Config) -> Folds {
+        Folds {
+            curves: Spooled::new(CURVES),
+            first: None,
+            seeds: Vec::new(),
+            bands: ByVariant::default(),
+        }
+    }
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        derive(d)
+    }
+}
+
+/// One episode of one run: a row of `curves.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Episode {
+    /// The variant.
+    pub variant: Variant,
+    /// The run seed.
+    pub seed: u64,
+    /// The episode's index, from 0.
+    pub episode: usize,
+    /// Its return.
+    #[serde(rename = "return")]
+    pub ret: f64,
+    /// Its length in steps.
+    pub length: u32,
+}
+
+/// The table of every episode of every run.
+const CURVES: &str = "curves";
+
+/// The fold of 13.7.2's runs: every episode into the curves table, each variant's
+/// moving-average return and episode length into their bands, and the seeds the trivial
+/// baselines are evaluated on.
+pub struct Folds {
+    curves: Spooled,
+    first: Option<Variant>,
+    seeds: Vec<u64>,
+    bands: ByVariant<Variant, (), [stats::CurveBands; 2]>,
+}
+
+impl Reduction<Dqn> for Folds {
+    fn add(&mut self, run: &Seeded<Dqn>, r: Run) -> Result<()> {
+        for (e, (&ret, &length)) in r.returns.iter().zip(&r.lengths).enumerate() {
+            let (variant, seed) = (run.variant, run.seed);
+            let row = Episode {
+                variant,
+                seed,
+                episode: e,
+                ret,
+                length,
             };
-            let step = env.step(action)?;
-            total += step.reward;
-            length += 1;
-            replay.push(&obs, action, step.reward as f32, &step.obs, step.terminated);
-            obs = step.obs;
-            if replay.len() > cfg.batch {
-                replay.sample(cfg.batch, &mut replay_rng, &mut batch)?;
-                learner.train_step(&batch)?;
-            }
-            if step.terminated || step.truncated {
-                break;
-            }
-            if variant == Variant::Faithful && length >= cfg.faithful_cap {
-                run.capped += 1;
-                break;
-            }
+            self.curves.push(&row)?;
         }
-        run.returns.push(total);
-        run.lengths.push(length);
-        eps = cfg.eps_end.max(eps * cfg.eps_decay);
-        if episode % cfg.target_every == 0 {
-            learner.sync_target();
+        // The seeds of the first variant are every variant's seeds.
+        if *self.first.get_or_insert(run.variant) == run.variant {
+            self.seeds.push(run.seed);
         }
-    }
-    run.eval = greedy_eval(&mut learner, cfg.eval_episodes, &mut eval_rng)?;
-    Ok(run)
-}
-
-/// The distribution-free interval of the median (`stats::interval::median_ci`), with NaN ends
-/// where there are too few seeds for one.
-fn median_interval(xs: &[f64]) -> Interval {
-    stats::interval::median_ci(xs).map_or(
-        Interval {
-            mean: stats::median(xs),
-            low: f64::NAN,
-            high: f64::NAN,
-        },
-        |(ci, _)| ci,
-    )
-}
-
-fn fmt_interval(i: Interval, digits: usize) -> String {
-    if i.low.is_nan() || i.high.is_nan() {
-        return super::common::fmt_ci(&i, digits);
-    }
-    let f = |x: f64| {
-        if x.is_finite() {
-            format!("{x:.digits$}")
-        } else {
-            "never".to_string()
-        }
-    };
-    format!("{} [{}, {}]", f(i.mean), f(i.low), f(i.high))
-}
-
-/// What one variant keeps of its runs once each is in the tables: the per-seed numbers of the
-/// summary, the totals, and the figures' curves folded into their bands (spooled, see
-/// [`stats::CurveBands`]).
-struct Kept {
-    last50: Vec<f64>,
-    /// The first episode reaching 500, infinite for a seed that never does.
-    first500: Vec<f64>,
-    solved: usize,
-    evals: Vec<f64>,
-    steps: u64,
-    capped: usize,
-    over500: usize,
-    /// The 10-episode moving average of the return, clipped at 500.
-    smooth: stats::CurveBands,
-    lens: stats::CurveBands,
-}
-
-impl Kept {
-    fn new() -> Result<Kept> {
-        Ok(Kept {
-            last50: Vec::new(),
-            first500: Vec::new(),
-            solved: 0,
-            evals: Vec::new(),
-            steps: 0,
-            capped: 0,
-            over500: 0,
-            smooth: stats::CurveBands::new()?,
-            lens: stats::CurveBands::new()?,
+        let start = || Ok([stats::CurveBands::new()?, stats::CurveBands::new()?]);
+        self.bands.add(run.variant, (), start, |[smooth, lens], _| {
+            // 10-episode moving average per seed, then mean and band across seeds; faithful
+            // returns above 500 drawn as 500 so all four share one scale.
+            let clipped: Vec<f64> = r.returns.iter().map(|x| x.min(500.0)).collect();
+            smooth.push(&stats::moving_average(&clipped, 10))?;
+            let lengths: Vec<f64> = r.lengths.iter().map(|&l| f64::from(l)).collect();
+            lens.push(&lengths)
         })
     }
 
-    fn push(&mut self, r: &Run, solved_at: f64) -> Result<()> {
-        let tail = |k: usize| stats::mean(&r.returns[r.returns.len().saturating_sub(k)..]);
-        self.last50.push(tail(50));
-        self.first500.push(
-            r.returns
-                .iter()
-                .position(|&x| x >= 500.0)
-                .map_or(f64::INFINITY, |e| e as f64),
-        );
-        if tail(100) >= solved_at {
-            self.solved += 1;
+    fn finish(self, cfg: &Config, report: &mut Report) -> Result<()> {
+        report.table(self.curves.finish()?);
+        report.table(baselines(cfg, &self.seeds)?);
+        let (mut returns, mut lengths) = (Vec::new(), Vec::new());
+        let x = |e: usize| e as f64;
+        for k in self.bands.finish() {
+            let ([smooth, lens], name) = (k.fold, k.variant.name());
+            let mut s = super::common::bands_series(name, &smooth.finish()?, x);
+            let floor = |b: Vec<_>| b.into_iter().map(|(x, lo, hi)| (x, f64::max(lo, 0.0), hi));
+            s.band = s.band.map(|b| floor(b).collect());
+            returns.push(s);
+            let means: Vec<f64> = lens.finish()?.iter().map(|b| b.mean).collect();
+            lengths.push(super::common::line_series(name, &means, x));
         }
-        self.evals.push(r.eval);
-        self.steps += r.lengths.iter().map(|&l| u64::from(l)).sum::<u64>();
-        self.capped += r.capped;
-        self.over500 += r.lengths.iter().filter(|&&l| l > 500).count();
-        // Figure: 10-episode moving average per seed, then mean and band across seeds;
-        // faithful returns above 500 drawn as 500 so all four share one scale.
-        let clipped: Vec<f64> = r.returns.iter().map(|x| x.min(500.0)).collect();
-        self.smooth.push(&stats::moving_average(&clipped, 10))?;
-        let lens: Vec<f64> = r.lengths.iter().map(|&l| f64::from(l)).collect();
-        self.lens.push(&lens)
+        figures(&returns, &lengths, report)
     }
 }
 
-/// Runs 13.7.2.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = Config::for_scale(ctx.scale);
-    cfg.validate()?;
-    let n = ctx.seed_count(cfg.seeds)?;
-    cfg.seeds = n;
-    let mut report = Report::new("13.7.2", "DQN, Double DQN and Dueling DQN on CartPole-v1");
-    // Every episode of every seed: spooled, so that memory does not grow with the seeds.
-    let mut curves = Table::spooled(
-        "curves",
-        &["variant", "seed", "episode", "return", "length"],
-    )?;
-    let mut md = String::from(
-        "| variant | last-50 mean return | median first episode at 500 (seeds never) | seeds solved (last-100 mean ≥ 475) | greedy evaluation return | env steps | episodes > 500 steps (cut at cap) |\n\
-         |---|---|---|---|---|---|---|\n",
-    );
-    // One row per run: the greedy evaluation is a per-seed number that comparisons between
-    // variants need (the summary keeps only its interval).
-    let mut per_seed = Table::new(
-        "per_seed",
-        &["variant", "seed", "greedy_eval_return", "episodes_capped"],
-    );
-    let mut kept: Vec<Kept> = VARIANTS
-        .iter()
-        .map(|_| Kept::new())
-        .collect::<Result<_>>()?;
-    // One grid over (variant, seed) pairs keeps both cores busy to the end even though
-    // faithful runs take far longer than the others; each run is reduced as it arrives.
-    crate::seeds::Grid::new("13.7.2", ctx.seed, &VARIANTS, n).run(
-        |&v, at| run_one(v, at.seed, &cfg),
-        |v, at, r| {
-            for (e, (ret, len)) in r.returns.iter().zip(&r.lengths).enumerate() {
-                curves.push(vec![
-                    Cell::Str(v.name().to_string()),
-                    Cell::from(at.seed),
-                    e.into(),
-                    (*ret).into(),
-                    Cell::Int(i64::from(*len)),
-                ]);
-            }
-            per_seed.push(vec![
-                Cell::Str(v.name().to_string()),
-                Cell::from(at.seed),
-                r.eval.into(),
-                r.capped.into(),
-            ]);
-            kept[at.variant].push(&r, cfg.solved)
-        },
-    )?;
-    let mut summary = serde_json::Map::new();
-    let mut series = Vec::new();
-    let mut length_series = Vec::new();
-    for (v, k) in VARIANTS.iter().zip(kept) {
-        let Kept {
-            last50,
-            first500,
-            solved,
-            evals,
-            steps,
-            capped,
-            over500,
-            smooth,
-            lens,
-        } = k;
-        let last50_ci = SeedStat::of(&last50);
-        let first_ci = median_interval(&first500);
-        let solved_ci = stats::interval::agresti_coull(solved, n);
-        let eval_ci = SeedStat::of(&evals);
-        let never = first500.iter().filter(|x| x.is_infinite()).count();
-        md += &format!(
-            "| {} | {} | {} ({never}/{n}) | {}/{} = {} | {} | {} | {} ({}) |\n",
-            v.name(),
-            last50_ci.md(1),
-            fmt_interval(first_ci, 0),
-            solved,
-            n,
-            fmt_interval(solved_ci, 2),
-            eval_ci.md(1),
-            steps,
-            over500,
-            capped
-        );
-        summary.insert(
-            v.name().to_string(),
-            json!({
-                "last50_mean_return": last50_ci.estimate_json(),
-                "median_first_episode_500": interval_json(&first_ci),
-                "seeds_never_500": never,
-                "share_solved": interval_json(&solved_ci),
-                "greedy_eval_return": eval_ci.estimate_json(),
-                "env_steps": steps,
-                "episodes_capped": capped,
-                "episodes_over_500_steps": over500,
-            }),
-        );
-        let bands = smooth.finish()?;
-        series.push(Series {
-            name: v.name().to_string(),
-            points: bands
-                .iter()
-                .enumerate()
-                .map(|(e, b)| (e as f64, b.mean))
-                .collect(),
-            band: Some(
-                bands
-                    .iter()
-                    .enumerate()
-                    .map(|(e, b)| (e as f64, b.low.max(0.0), b.high))
-                    .collect(),
-            ),
-        });
-        let lb = lens.finish()?;
-        length_series.push(Series {
-            name: v.name().to_string(),
-            points: lb
-                .iter()
-                .enumerate()
-                .map(|(e, b)| (e as f64, b.mean))
-                .collect(),
-            band: None,
-        });
-    }
-    report.scalar("variants", serde_json::Value::Object(summary));
-    report.scalar("config", &cfg);
-    report.scalar("seeds", n);
-    report.scalar("episodes", cfg.episodes);
-    report.scalar("faithful_cap_steps", cfg.faithful_cap);
-    report.scalar("eval_episodes", cfg.eval_episodes);
-    report.table(curves);
-    report.table(per_seed);
-    report.table(baselines(
-        &cfg,
-        &crate::deep::baselines::run_seeds(ctx.seed, n),
-    )?);
-    report.text("summary.md", md);
+/// The training-return and episode-length figures.
+fn figures(returns: &[Series], lengths: &[Series], report: &mut Report) -> Result<()> {
     report.figure(
         "curves",
         "Return per episode (10-episode moving average), mean over seeds with 95% band",
@@ -524,7 +333,7 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "DQN variants on CartPole-v1",
             "episode",
             "return (10-episode moving average; faithful clipped at 500)",
-            &series,
+            returns,
             false,
         )?,
     );
@@ -535,477 +344,214 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
             "Episode length",
             "episode",
             "steps (mean over seeds)",
-            &length_series,
+            lengths,
             true,
         )?,
     );
-    Ok(report)
+    Ok(())
 }
 
-/// The values and claims of the 13.7 page, from every training episode (curves.csv) and every
-/// run's greedy evaluation (per_seed.csv).
-pub fn derive(s: &Section) -> Result<Derived> {
-    use super::common::{seed_count, seed_mean};
-    use crate::report::claims::{ALPHA, Check, Claims, Rel};
-    use crate::report::values::Value;
-    use crate::stats::onesided::paired_greater;
-    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let cfg = super::run_config::RunConfig::of(s)?;
-    let episodes = cfg.number("episodes")?;
-    let solved_at = cfg.number("solved")?;
-    let mut values = vec![
-        cfg.setting("config.episodes", "episodes")?,
-        cfg.setting("config.seeds", "seeds")?,
-        cfg.setting("config.eval_episodes", "eval_episodes")?,
-        cfg.setting("config.faithful_cap", "faithful_cap")?,
-        cfg.setting("config.buffer", "buffer")?,
-        cfg.setting("config.batch", "batch")?,
-        cfg.setting("config.target_every", "target_every")?,
-        cfg.setting("config.solved", "solved")?,
-        cfg.setting("config.eps_decay", "eps_decay")?,
-        cfg.setting("config.eps_end", "eps_end")?,
-        cfg.setting("config.eps_start", "eps_start")?,
-        cfg.setting("config.hidden", "hidden.0")?,
-        setting("window.tail", 50.0, 0),
-        setting("window.solved", 100.0, 0),
-        Value::number(
-            "env.limit",
-            500.0,
-            "steps",
-            "CartPole-v1's time limit (Gymnasium 1.2.3)",
-            0,
-        ),
-        Value::number(
-            "env.step_reward",
-            1.0,
-            "",
-            "CartPole-v1's reward per step (Gymnasium 1.2.3)",
-            0,
-        ),
-    ];
-    let curves = s.table("curves")?;
-    let per_seed = s.table("per_seed")?;
-    let names = ["faithful", "corrected", "double", "dueling"];
-    // Per variant, per seed (in seed order): the returns of every episode, and the greedy
-    // evaluation return.
-    let mut runs: std::collections::BTreeMap<&str, Vec<Vec<f64>>> = Default::default();
-    let mut evals: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
-    for v in names {
-        let t = curves.filter("variant", v)?;
-        runs.insert(v, t.f64s_by("seed", "return")?);
-        evals.insert(
-            v,
-            per_seed.filter("variant", v)?.f64s("greedy_eval_return")?,
-        );
-    }
-    // The trivial baselines under the same greedy evaluation, on the same seeds.
-    let trivial = super::baselines::Baselines::read(
-        s.table("baselines")?,
-        "greedy_eval_return",
-        &per_seed.filter("variant", "corrected")?.strs("seed")?,
-    )?;
-    values.extend(trivial.values("eval", "return", 1));
-    let tail = |xs: &[f64], k: usize| stats::mean(&xs[xs.len().saturating_sub(k)..]);
-    // Clamped at both ends: a smoke-scale run is shorter than the windows the page quotes.
-    let window =
-        |xs: &[f64], from: usize, to: usize| stats::mean(&xs[from.min(xs.len())..to.min(xs.len())]);
-    let n = runs["corrected"].len();
-    let limit = 500.0;
-    let first_500 = |xs: &[f64]| xs.iter().position(|&x| x >= limit).map(|e| e as f64);
-    let mut last50 = std::collections::BTreeMap::new();
-    for v in names {
-        let l: Vec<f64> = runs[v].iter().map(|r| tail(r, 50)).collect();
-        let key = v;
-        values.push(seed_mean(&format!("{key}.last50"), &l, "return", 0));
-        values.push(seed_mean(&format!("{key}.eval"), &evals[v], "return", 0));
-        let never = runs[v].iter().filter(|r| first_500(r).is_none()).count();
-        values.push(seed_count(
-            &format!("{key}.never_500_seeds"),
-            never,
-            n,
-            "seeds",
-        ));
-        let solved = runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count();
-        values.push(seed_count(
-            &format!("{key}.solved_seeds"),
-            solved,
-            n,
-            "seeds",
-        ));
-        values.push(Value::count(
-            &format!("{key}.env_steps"),
-            s.number(&format!("variants.{v}.env_steps"))? as u64,
-            "steps",
-            "environment steps of all seeds",
-        ));
-        let firsts: Vec<f64> = runs[v]
-            .iter()
-            .map(|r| first_500(r).unwrap_or(episodes))
+/// One trivial policy's greedy evaluation on one seed: a row of `baselines.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Baseline {
+    /// The policy's name.
+    pub policy: String,
+    /// The run seed whose evaluation stream it played.
+    pub seed: u64,
+    /// Its mean return over the evaluation episodes.
+    pub greedy_eval_return: f64,
+}
+
+/// The table of the trivial baselines.
+const BASELINES: &str = "baselines";
+
+/// The trivial baselines under this page's greedy evaluation (`baselines.csv`): the uniformly
+/// random policy and each constant action, on every seed's own evaluation stream, for
+/// [`Config::eval_episodes`] episodes of CartPole-v1 with its 500-step limit.
+pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
+    let rows: Vec<Baseline> =
+        crate::deep::baselines::evaluate_all(CartPole::new, seeds, "eval-env", cfg.eval_episodes)?
+            .into_iter()
+            .map(|e| Baseline {
+                greedy_eval_return: e.mean_return(),
+                policy: e.policy,
+                seed: e.seed,
+            })
             .collect();
-        values.push(Value::number(&format!("{key}.median_first_500"), stats::median(&firsts), "episode", "median over seeds of the first episode reaching 500 (a seed that never does counts as the run's length)", 0));
-        last50.insert(v, l);
-    }
-    let over = s.number("variants.faithful.episodes_over_500_steps")?;
-    let capped = s.number("variants.faithful.episodes_capped")?;
-    values.push(
-        Value::count(
-            "faithful.episodes_over_500",
-            over as u64,
-            "episodes",
-            "faithful episodes longer than 500 steps, all seeds",
-        )
-        .with_n((episodes as usize) * n),
-    );
-    values.push(Value::count(
-        "faithful.episodes_capped",
-        capped as u64,
-        "episodes",
-        "faithful episodes stopped by the cap, all seeds",
-    ));
-    let solved_faithful: Vec<usize> = (0..n)
-        .filter(|&i| tail(&runs["faithful"][i], 100) >= solved_at)
-        .collect();
-    // A run without a solved seed (e.g. at smoke scale) quotes NaN; its claim then fails.
-    let solved = solved_faithful.first().copied();
-    values.push(Value::number(
-        "faithful.solved_seed",
-        solved.map_or(f64::NAN, |i| i as f64),
-        "",
-        "the solved faithful seed",
-        0,
-    ));
-    values.push(Value::number(
-        "faithful.solved_seed_last50",
-        solved.map_or(f64::NAN, |i| tail(&runs["faithful"][i], 50)),
-        "return",
-        "that seed's last-50 mean",
-        0,
-    ));
-    // Runs that held the pole for the whole limit ten episodes in a row, then fell back.
-    let streak = |xs: &[f64]| {
-        let (mut best, mut cur) = (0, 0);
-        for &x in xs {
-            cur = if x >= limit { cur + 1 } else { 0 };
-            best = best.max(cur);
+    tables::write(BASELINES, &rows)
+}
+
+/// CartPole-v1's time limit, and so the largest return of an episode that honours it.
+const LIMIT: f64 = 500.0;
+
+/// The mean of the last `k` of `xs`.
+fn tail(xs: &[f64], k: usize) -> f64 {
+    stats::mean(&xs[xs.len().saturating_sub(k)..])
+}
+
+/// The first episode whose return reaches the limit.
+fn first_500(xs: &[f64]) -> Option<f64> {
+    xs.iter().position(|&x| x >= LIMIT).map(|e| e as f64)
+}
+
+/// The last two stretches of fifty episodes (episode indices, the end exclusive).
+const EARLY: (usize, usize) = (400, 450);
+const LATE: (usize, usize) = (450, 500);
+
+/// The variants that honour the time limit.
+const LIMITED: [Variant; 3] = [Variant::Corrected, Variant::Double, Variant::Dueling];
+
+/// Every run as the derivation reads it, per variant (in [`VARIANTS`] order) and seed (in seed
+/// order): its episodes from `curves.csv`, its record from `per_seed.csv`.
+struct Seeds {
+    runs: Vec<Vec<Run>>,
+    /// Seeds per variant.
+    n: usize,
+    /// Episodes per run.
+    episodes: usize,
+    /// The return threshold of a solved run.
+    solved_at: f64,
+}
+
+impl Seeds {
+    fn read(d: &Data<'_, Dqn>) -> Result<Seeds> {
+        let mut runs: Vec<Vec<(u64, Run)>> = vec![Vec::new(); VARIANTS.len()];
+        for e in tables::read::<Episode>(d.section, CURVES)? {
+            let of = &mut runs[e.variant as usize];
+            if of.last().is_none_or(|r| r.0 != e.seed) {
+                of.push((e.seed, Run::default()));
+            }
+            if let Some((_, r)) = of.last_mut() {
+                r.returns.push(e.ret);
+                r.lengths.push(e.length);
+            }
         }
-        best
-    };
-    let fell_back = ["corrected", "double", "dueling"]
-        .iter()
-        .flat_map(|v| runs[v].iter())
-        .filter(|r| streak(r) >= 10 && tail(r, 50) < 200.0)
-        .count();
-    values.push(seed_count(
-        "corrected_family.fell_back_runs",
-        fell_back,
-        3 * n,
-        "runs",
-    ));
-    // Seeds that never reach the limit: faithful and corrected take the same path.
-    let never_seeds: Vec<usize> = (0..n)
-        .filter(|&i| first_500(&runs["corrected"][i]).is_none())
-        .collect();
-    let identical = never_seeds
-        .iter()
-        .filter(|&&i| runs["faithful"][i] == runs["corrected"][i])
-        .count();
-    values.push(seed_count(
-        "faithful.identical_seeds",
-        identical,
-        never_seeds.len(),
-        "seeds",
-    ));
-    let two_sided =
-        |a: &[f64], b: &[f64]| (2.0 * paired_greater(a, b).p.min(paired_greater(b, a).p)).min(1.0);
-    // The last two stretches of fifty episodes (episode indices, the end exclusive).
-    let (early_w, late_w) = ((400, 450), (450, 500));
-    for (name, x) in [
-        ("window.early_first", early_w.0),
-        ("window.early_last", early_w.1 - 1),
-        ("window.late_first", late_w.0),
-        ("window.late_last", late_w.1 - 1),
-    ] {
-        values.push(setting(name, x as f64, 0));
-    }
-    let rising: Vec<(&str, Vec<f64>, Vec<f64>)> = ["corrected", "double", "dueling"]
-        .iter()
-        .map(|v| {
-            let late: Vec<f64> = runs[v]
-                .iter()
-                .map(|r| window(r, late_w.0, late_w.1))
-                .collect();
-            let early: Vec<f64> = runs[v]
-                .iter()
-                .map(|r| window(r, early_w.0, early_w.1))
-                .collect();
-            (*v, late, early)
+        let mut by = Vec::new();
+        for (v, of) in VARIANTS.iter().zip(runs) {
+            let records: Vec<&Seeded<Dqn>> = d.runs.iter().filter(|r| r.variant == *v).collect();
+            if !records.iter().map(|r| r.seed).eq(of.iter().map(|r| r.0)) {
+                let why = format!("{}: its seeds are not those of per_seed.csv", v.name());
+                return Err(Error::format("curves.csv of 13.7.2", why));
+            }
+            let with = |(r, (_, run)): (&&Seeded<Dqn>, (u64, Run))| Run {
+                capped: r.record.episodes_capped,
+                eval: r.record.greedy_eval_return,
+                ..run
+            };
+            by.push(records.iter().zip(of).map(with).collect());
+        }
+        let n = d.count(Variant::Corrected, |_| true).1;
+        let (episodes, solved_at) = (d.config.episodes, d.config.solved);
+        Ok(Seeds {
+            runs: by,
+            n,
+            episodes,
+            solved_at,
         })
-        .collect();
-    for (v, late, early) in &rising {
-        values.push(seed_mean(
-            &format!("{v}.episodes_400_449"),
-            early,
-            "return",
-            0,
-        ));
-        let k = late.iter().zip(early).filter(|(l, e)| l > e).count();
-        values.push(seed_count(&format!("{v}.rising_seeds"), k, n, "seeds"));
-        values.push(Value::number(
-            &format!("{v}.rise_p"),
-            paired_greater(late, early).p,
-            "",
-            "exact sign-flip test by seed, one-sided, before Holm's adjustment: episodes 450–499 against 400–449",
-            2,
-        ));
     }
-    values.push(Value::number(
-        "dueling_vs_corrected.p",
-        two_sided(&last50["dueling"], &last50["corrected"]),
-        "",
-        "exact sign-flip test by seed, two-sided",
-        2,
-    ));
-    values.push(Value::number(
-        "double_vs_corrected.eval_p",
-        two_sided(&evals["double"], &evals["corrected"]),
-        "",
-        "exact sign-flip test by seed, two-sided",
-        2,
-    ));
-    values.push(Value::number(
-        "faithful_vs_corrected.eval_p",
-        two_sided(&evals["faithful"], &evals["corrected"]),
-        "",
-        "exact sign-flip test by seed, two-sided",
-        2,
-    ));
-    // rliable's view of the greedy evaluation (the one measure on equal terms for all four),
-    // and what ten paired seeds can detect in the page's comparisons.
-    let scores: Vec<super::common::Scores> = names
-        .iter()
-        .map(|v| super::common::Scores {
-            key: v,
-            per_seed: &evals[v],
-        })
-        .collect();
-    values.extend(super::common::rliable_values(
-        &scores,
-        &[
-            ("double", "corrected"),
-            ("dueling", "corrected"),
-            ("faithful", "corrected"),
-        ],
-        "return",
-        0,
-    ));
-    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
-    values.extend(super::common::power_settings());
-    values.extend(super::common::detectable_values(
-        "double_vs_corrected.eval",
-        &diff(&evals["double"], &evals["corrected"]),
-        "return",
-        0,
-    ));
-    values.extend(super::common::detectable_values(
-        "double_vs_corrected.last50",
-        &diff(&last50["double"], &last50["corrected"]),
-        "return",
-        0,
-    ));
-    let dc_last50 = diff(&last50["double"], &last50["corrected"]);
-    let dc_gap = stats::mean(&dc_last50);
-    values.extend([
-        Value::number(
-            "double_vs_corrected.last50_gap",
-            dc_gap,
-            "return",
-            "mean over seeds of Double − corrected, last-50 mean return",
-            0,
-        ),
-        super::common::power_at_gap("double_vs_corrected.last50", &dc_last50),
-    ]);
-    let dc_mdd = values
-        .iter()
-        .find(|v| v.name == "power.double_vs_corrected.last50.mdd")
-        .map_or(f64::NAN, |v| v.estimate);
-    let firsts = |v: &str| {
-        runs[v]
-            .iter()
-            .map(|r| first_500(r).unwrap_or(episodes))
-            .collect::<Vec<f64>>()
-    };
-    // Which seeds never reach 500, paired by seed: the exact sign-flip test of corrected's
-    // flags against Double's.
-    let never = |v: &str| {
-        runs[v]
-            .iter()
-            .map(|r| f64::from(u8::from(first_500(r).is_none())))
-            .collect::<Vec<f64>>()
-    };
-    let never_p = paired_greater(&never("corrected"), &never("double")).p;
-    // The direction the page's difference has: Double's seeds failing to reach 500 more often.
-    let never_more_p = paired_greater(&never("double"), &never("corrected")).p;
-    values.push(Value::number(
-        "double_vs_corrected.never_500_more_p",
-        never_more_p,
-        "",
-        "exact sign-flip test by seed, one-sided, before Holm's adjustment: Double's never-500 flags against corrected's",
-        4,
-    ));
-    values.push(Value::number(
-        "double_vs_corrected.never_500_p",
-        never_p,
-        "",
-        "exact sign-flip test by seed, one-sided, before Holm's adjustment: corrected's never-500 flags against Double's",
-        4,
-    ));
-    for (name, a, b) in [
+
+    /// One number per seed of `v`.
+    fn per_seed(&self, v: Variant, f: impl Fn(&Run) -> f64) -> Vec<f64> {
+        self.runs[v as usize].iter().map(f).collect()
+    }
+    fn evals(&self, v: Variant) -> Vec<f64> {
+        self.per_seed(v, |r| r.eval)
+    }
+    fn last50(&self, v: Variant) -> Vec<f64> {
+        self.per_seed(v, |r| tail(&r.returns, 50))
+    }
+    /// The first episode at the limit per seed, the run's length for a seed that never gets
+    /// there.
+    fn firsts(&self, v: Variant) -> Vec<f64> {
+        let never = self.episodes as f64;
+        self.per_seed(v, |r| first_500(&r.returns).unwrap_or(never))
+    }
+    /// Per seed, 1 where it never reaches the limit.
+    fn never(&self, v: Variant) -> Vec<f64> {
+        self.per_seed(v, |r| f64::from(u8::from(first_500(&r.returns).is_none())))
+    }
+    /// How many of `v`'s seeds have `property`.
+    fn seeds_with(&self, v: Variant, property: impl Fn(&Run) -> bool) -> usize {
+        self.runs[v as usize].iter().filter(|r| property(r)).count()
+    }
+    fn solved(&self, v: Variant) -> usize {
+        self.seeds_with(v, |r| tail(&r.returns, 100) >= self.solved_at)
+    }
+    /// Per seed, the mean return over the late and the early window (clamped at both ends: a
+    /// smoke-scale run is shorter than the windows).
+    fn windows(&self, v: Variant) -> (Vec<f64>, Vec<f64>) {
+        let of = |(from, to): (usize, usize)| {
+            self.per_seed(v, |r| {
+                let k = r.returns.len();
+                stats::mean(&r.returns[from.min(k)..to.min(k)])
+            })
+        };
+        (of(LATE), of(EARLY))
+    }
+    /// `v`'s episodes longer than the limit, and those stopped by the cap, all seeds.
+    fn long(&self, v: Variant) -> (usize, usize) {
+        let runs = &self.runs[v as usize];
+        let over = |r: &Run| r.lengths.iter().filter(|&&l| f64::from(l) > LIMIT).count();
         (
-            "double_vs_corrected.last50_p",
-            &last50["double"],
-            &last50["corrected"],
-        ),
-        (
-            "dueling_vs_double.first_500_p",
-            &firsts("double"),
-            &firsts("dueling"),
-        ),
-    ] {
-        values.push(Value::number(
-            name,
-            paired_greater(a, b).p,
-            "",
-            "exact sign-flip test by seed, one-sided",
-            3,
-        ));
+            runs.iter().map(over).sum(),
+            runs.iter().map(|r| r.capped).sum(),
+        )
     }
-    let one_sided = |a: &[f64], b: &[f64]| paired_greater(a, b).p;
-    // A sentence that ten seeds "do not establish" or "do not distinguish" an order: the
-    // test's p before Holm's adjustment is at least the level (adjustment only raises it).
-    let not_shown = |p: f64| Check::Compare {
-        left: p,
-        rel: Rel::AtLeast,
-        right: ALPHA,
-    };
-    let mut c = Claims::new(&values);
-    let unsolved = ["corrected", "double", "dueling"]
-        .iter()
-        .map(|v| runs[v].iter().filter(|r| tail(r, 100) >= solved_at).count())
-        .sum::<usize>();
-    c.check(
-        "not_solved",
-        Check::Count {
-            k: unsolved as u64,
-            n: 3 * n as u64,
-            at_least: 0,
-            at_most: 0,
-        },
-    );
-    c.check(
-        "double_gap_below_mdd",
-        Check::Compare {
-            left: dc_gap,
-            rel: Rel::Less,
-            right: 0.5 * dc_mdd,
-        },
-    );
-    // "for none of the three is the rise established": the variants whose late episodes are
-    // above their earlier ones by a one-sided paired test at the level, before adjustment.
-    let rises_shown = rising
-        .iter()
-        .filter(|(_, late, early)| one_sided(late, early) < ALPHA)
-        .count();
-    c.check(
-        "no_clear_trend",
-        Check::Count {
-            k: rises_shown as u64,
-            n: rising.len() as u64,
-            at_least: 0,
-            at_most: 0,
-        },
-    );
-    // "Neither Double nor Dueling is a clear improvement": no one-sided paired test of either
-    // against the corrected loop, on the last-50 mean or the greedy evaluation, at the level.
-    let improvements = ["double", "dueling"]
-        .iter()
-        .flat_map(|v| {
-            [
-                one_sided(&last50[v], &last50["corrected"]),
-                one_sided(&evals[v], &evals["corrected"]),
-            ]
-        })
-        .collect::<Vec<f64>>();
-    c.check(
-        "no_clear_improvement",
-        Check::Count {
-            k: improvements.iter().filter(|&&p| p < ALPHA).count() as u64,
-            n: improvements.len() as u64,
-            at_least: 0,
-            at_most: 0,
-        },
-    );
-    c.check(
-        "double_above_corrected",
-        not_shown(one_sided(&last50["double"], &last50["corrected"])),
-    );
-    c.check("double_reaches_500", not_shown(never_more_p));
-    c.check(
-        "double_eval_not_separable",
-        not_shown(two_sided(&evals["double"], &evals["corrected"])),
-    );
-    c.check(
-        "dueling_first_500",
-        not_shown(one_sided(&firsts("double"), &firsts("dueling"))),
-    );
-    c.check(
-        "dueling_like_corrected",
-        not_shown(two_sided(&last50["dueling"], &last50["corrected"])),
-    );
-    c.check(
-        "faithful_long_episodes",
-        Check::Compare {
-            left: over,
-            rel: Rel::Greater,
-            right: 0.0,
-        },
-    );
-    c.check(
-        "faithful_only_solved",
-        Check::Count {
-            k: solved_faithful.len() as u64,
-            n: n as u64,
-            at_least: 0,
-            at_most: 0,
-        },
-    );
-    c.check(
-        "faithful_eval_like_corrected",
-        not_shown(two_sided(&evals["faithful"], &evals["corrected"])),
-    );
-    c.check(
-        "identical_when_short",
-        Check::Count {
-            k: identical as u64,
-            n: never_seeds.len() as u64,
-            at_least: never_seeds.len() as u64,
-            at_most: never_seeds.len() as u64,
-        },
-    );
-    // Whether each variant's greedy policy beats the best trivial policy: the page has a
-    // sentence for either verdict.
-    for v in names {
-        c.either(
-            &format!("{v}_vs_baseline"),
-            super::baselines::beats(&evals[v], &trivial),
-        );
+    /// The seeds whose corrected run never reaches the limit, and how many of them the two
+    /// loops run identically, episode for episode.
+    fn identical(&self) -> (usize, usize) {
+        let (f, c) = (&self.runs[0], &self.runs[1]);
+        let short: Vec<usize> = (0..self.n)
+            .filter(|&i| first_500(&c[i].returns).is_none())
+            .collect();
+        let same = short.iter().filter(|&&i| f[i].returns == c[i].returns);
+        (same.count(), short.len())
     }
-    let claims = c.finish()?;
+}
+
+/// The exact sign-flip test by seed of `a` above `b`, one-sided.
+fn one_sided(a: &[f64], b: &[f64]) -> f64 {
+    crate::stats::onesided::paired_greater(a, b).p
+}
+
+/// The two-sided exact sign-flip test by seed.
+fn two_sided(a: &[f64], b: &[f64]) -> f64 {
+    (2.0 * one_sided(a, b).min(one_sided(b, a))).min(1.0)
+}
+
+/// Paired differences `a - b`.
+fn diff(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
+}
+
+/// The values and claims of the 13.7 page, from every training episode (`curves.csv`), every
+/// run's record (`per_seed.csv`) and the trivial baselines (`baselines.csv`).
+fn derive(d: &Data<'_, Dqn>) -> Result<Derived> {
+    let s = Seeds::read(d)?;
+    // The trivial baselines under the same greedy evaluation, on the same seeds.
+    let rows: Vec<Baseline> = tables::read(d.section, BASELINES)?;
+    let seeds = d.runs.iter().filter(|r| r.variant == Variant::Corrected);
+    let trivial = super::baselines::Baselines::of_rows(
+        rows.iter()
+            .map(|r| (r.policy.as_str(), r.seed, r.greedy_eval_return)),
+        &seeds.map(|r| r.seed).collect::<Vec<_>>(),
+    )?;
+    let mut out = Out(setting_values(&d.config));
+    out.0.extend(trivial.values("eval", "return", 1));
+    variant_values(&s, &mut out);
+    faithful_values(&s, &mut out);
+    trend_values(&s, &mut out);
+    comparison_values(&s, &mut out);
+    table_values(&s, &mut out);
+    let claims = claims(&s, &trivial, &out.0)?;
+    let evals: Vec<Vec<f64>> = VARIANTS.iter().map(|&v| s.evals(v)).collect();
     let figures = vec![super::common::profile_figure(
         "profile",
         "DQN variants on CartPole-v1: performance profile of the greedy evaluation",
         "greedy evaluation return",
-        &scores,
+        &scores(&evals),
     )?];
+    let values = out.0;
     Ok(Derived {
         values,
         claims,
@@ -1013,26 +559,324 @@ pub fn derive(s: &Section) -> Result<Derived> {
     })
 }
 
-/// The trivial baselines under this page's greedy evaluation (`baselines.csv`): the uniformly
-/// random policy and each constant action, on every seed's own evaluation stream, for
-/// [`Config::eval_episodes`] episodes of CartPole-v1 with its 500-step limit.
-pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
-    let mut t = Table::new("baselines", &["policy", "seed", "greedy_eval_return"]);
-    for e in
-        crate::deep::baselines::evaluate_all(CartPole::new, seeds, "eval-env", cfg.eval_episodes)?
-    {
-        t.push(vec![
-            Cell::Str(e.policy.clone()),
-            Cell::from(e.seed),
-            e.mean_return().into(),
-        ]);
+/// The page's values so far, with the shorthands its parts use.
+struct Out(Vec<Value>);
+
+impl Out {
+    fn number(&mut self, name: &str, x: f64, unit: &str, method: &str, digits: u8) {
+        self.0.push(Value::number(name, x, unit, method, digits));
     }
-    Ok(t)
+    /// A p-value.
+    fn p(&mut self, name: &str, p: f64, method: &str, digits: u8) {
+        self.number(name, p, "", method, digits);
+    }
+    fn mean(&mut self, name: &str, per_seed: &[f64], unit: &str) {
+        let v = super::common::seed_mean(name, per_seed, unit, 0);
+        self.0.push(v);
+    }
+    fn seeds(&mut self, name: &str, k: usize, n: usize, unit: &str) {
+        self.0.push(super::common::seed_count(name, k, n, unit));
+    }
+}
+
+/// The settings the page quotes, from the config that ran, and CartPole-v1's constants.
+fn setting_values(cfg: &Config) -> Vec<Value> {
+    let h = &cfg.chapter;
+    let hidden = h.hidden.first().map_or(f64::NAN, |&w| w as f64);
+    let mut values: Vec<Value> = [
+        ("config.episodes", cfg.episodes as f64),
+        ("config.seeds", cfg.seeds as f64),
+        ("config.eval_episodes", cfg.eval_episodes as f64),
+        ("config.faithful_cap", f64::from(cfg.faithful_cap)),
+        ("config.buffer", h.buffer as f64),
+        ("config.batch", h.batch as f64),
+        ("config.target_every", h.target_every as f64),
+        ("config.solved", cfg.solved),
+        ("config.eps_decay", h.eps_decay),
+        ("config.eps_end", h.eps_end),
+        ("config.eps_start", h.eps_start),
+        ("config.hidden", hidden),
+        ("window.tail", 50.0),
+        ("window.solved", 100.0),
+    ]
+    .iter()
+    .map(|&(name, x)| {
+        let digits = crate::section::run_config::decimals(x);
+        Value::number(name, x, "", "setting", digits)
+    })
+    .collect();
+    let gym = |what: &str| format!("CartPole-v1's {what} (Gymnasium 1.2.3)");
+    let (limit, reward) = (gym("time limit"), gym("reward per step"));
+    values.push(Value::number("env.limit", LIMIT, "steps", &limit, 0));
+    values.push(Value::number("env.step_reward", 1.0, "", &reward, 0));
+    values
+}
+
+/// Each variant's statistics over seeds.
+fn variant_values(s: &Seeds, out: &mut Out) {
+    let first = "median over seeds of the first episode reaching 500 (a seed that never does \
+                 counts as the run's length)";
+    for v in VARIANTS {
+        let k = |what: &str| format!("{}.{what}", v.name());
+        out.mean(&k("last50"), &s.last50(v), "return");
+        out.mean(&k("eval"), &s.evals(v), "return");
+        let never = s.seeds_with(v, |r| first_500(&r.returns).is_none());
+        out.seeds(&k("never_500_seeds"), never, s.n, "seeds");
+        out.seeds(&k("solved_seeds"), s.solved(v), s.n, "seeds");
+        let runs = &s.runs[v as usize];
+        let steps = runs.iter().flat_map(|r| &r.lengths).map(|&l| u64::from(l));
+        let what = "environment steps of all seeds";
+        out.0
+            .push(Value::count(&k("env_steps"), steps.sum(), "steps", what));
+        let median = stats::median(&s.firsts(v));
+        out.number(&k("median_first_500"), median, "episode", first, 0);
+    }
+}
+
+/// `v`'s episodes longer than the limit and those stopped by the cap, all seeds.
+fn long_episodes(s: &Seeds, v: Variant, out: &mut Out) {
+    let (key, (over, capped)) = (v.name(), s.long(v));
+    let (k, all) = (|what: &str| format!("{key}.{what}"), s.episodes * s.n);
+    let what = format!("{key} episodes longer than 500 steps, all seeds");
+    let over = Value::count(&k("episodes_over_500"), over as u64, "episodes", &what);
+    out.0.push(over.with_n(all));
+    let what = format!("{key} episodes stopped by the cap, all seeds");
+    let capped = Value::count(&k("episodes_capped"), capped as u64, "episodes", &what);
+    out.0.push(capped);
+}
+
+/// What sets the faithful loop apart: its long episodes, its solved seed if any, and the seeds
+/// on which it runs as the corrected loop does.
+fn faithful_values(s: &Seeds, out: &mut Out) {
+    let f = &s.runs[Variant::Faithful as usize];
+    long_episodes(s, Variant::Faithful, out);
+    // A run without a solved seed (e.g. at smoke scale) quotes NaN; its claim then fails.
+    let solved = (0..s.n).find(|&i| tail(&f[i].returns, 100) >= s.solved_at);
+    let seed = solved.map_or(f64::NAN, |i| i as f64);
+    let what = "the solved faithful seed";
+    out.number("faithful.solved_seed", seed, "", what, 0);
+    let last50 = solved.map_or(f64::NAN, |i| tail(&f[i].returns, 50));
+    let what = "that seed's last-50 mean";
+    out.number("faithful.solved_seed_last50", last50, "return", what, 0);
+    // Runs that held the pole for the whole limit ten episodes in a row, then fell back.
+    let streak = |xs: &[f64]| {
+        let (mut best, mut cur) = (0, 0);
+        for &x in xs {
+            cur = if x >= LIMIT { cur + 1 } else { 0 };
+            best = best.max(cur);
+        }
+        best
+    };
+    let fell = |r: &Run| streak(&r.returns) >= 10 && tail(&r.returns, 50) < 200.0;
+    let fell_back = LIMITED.iter().map(|&v| s.seeds_with(v, fell)).sum();
+    out.seeds(
+        "corrected_family.fell_back_runs",
+        fell_back,
+        3 * s.n,
+        "runs",
+    );
+    // Seeds that never reach the limit: faithful and corrected take the same path.
+    let (same, short) = s.identical();
+    out.seeds("faithful.identical_seeds", same, short, "seeds");
+}
+
+/// Whether the limited variants are still improving: the windows, and per variant the early
+/// mean, the seeds that rise and the test of the rise.
+fn trend_values(s: &Seeds, out: &mut Out) {
+    let (early, late) = (EARLY, LATE);
+    for (name, x) in [
+        ("window.early_first", early.0),
+        ("window.early_last", early.1 - 1),
+        ("window.late_first", late.0),
+        ("window.late_last", late.1 - 1),
+    ] {
+        out.number(name, x as f64, "", "setting", 0);
+    }
+    let test = "exact sign-flip test by seed, one-sided, before Holm's adjustment: episodes \
+                450–499 against 400–449";
+    for v in LIMITED {
+        let key = v.name();
+        let (late, early) = s.windows(v);
+        out.mean(&format!("{key}.episodes_400_449"), &early, "return");
+        let k = late.iter().zip(&early).filter(|(l, e)| l > e).count();
+        out.seeds(&format!("{key}.rising_seeds"), k, s.n, "seeds");
+        out.p(&format!("{key}.rise_p"), one_sided(&late, &early), test, 2);
+    }
+}
+
+/// The greedy evaluations as rliable's scores, in [`VARIANTS`] order.
+fn scores(evals: &[Vec<f64>]) -> Vec<super::common::Scores<'_>> {
+    VARIANTS
+        .iter()
+        .zip(evals)
+        .map(|(v, e)| super::common::Scores {
+            key: v.name(),
+            per_seed: e,
+        })
+        .collect()
+}
+
+/// The paired comparisons between variants, rliable's view of the greedy evaluation (the one
+/// measure on equal terms for all four), and what ten paired seeds can detect.
+fn comparison_values(s: &Seeds, out: &mut Out) {
+    use super::common::{detectable_values, power_at_gap, power_settings, rliable_values};
+    use Variant::{Corrected, Double, Dueling, Faithful};
+    let one = "exact sign-flip test by seed, one-sided";
+    let two = "exact sign-flip test by seed, two-sided";
+    let (l_du, l_co, l_db) = (s.last50(Dueling), s.last50(Corrected), s.last50(Double));
+    let (e_fa, e_co, e_db) = (s.evals(Faithful), s.evals(Corrected), s.evals(Double));
+    for (name, p) in [
+        ("dueling_vs_corrected.p", two_sided(&l_du, &l_co)),
+        ("double_vs_corrected.eval_p", two_sided(&e_db, &e_co)),
+        ("faithful_vs_corrected.eval_p", two_sided(&e_fa, &e_co)),
+    ] {
+        out.number(name, p, "", two, 2);
+    }
+    let evals: Vec<Vec<f64>> = VARIANTS.iter().map(|&v| s.evals(v)).collect();
+    let pairs = ["double", "dueling", "faithful"].map(|v| (v, "corrected"));
+    out.0
+        .extend(rliable_values(&scores(&evals), &pairs, "return", 0));
+    out.0.extend(power_settings());
+    let (dc_eval, dc_last50) = (diff(&e_db, &e_co), diff(&l_db, &l_co));
+    for (key, d) in [("eval", &dc_eval), ("last50", &dc_last50)] {
+        let key = format!("double_vs_corrected.{key}");
+        out.0.extend(detectable_values(&key, d, "return", 0));
+    }
+    let what = "mean over seeds of Double − corrected, last-50 mean return";
+    let gap = stats::mean(&dc_last50);
+    out.number("double_vs_corrected.last50_gap", gap, "return", what, 0);
+    out.0
+        .push(power_at_gap("double_vs_corrected.last50", &dc_last50));
+    // Which seeds never reach 500, paired by seed; the page's direction first: Double's seeds
+    // failing to reach 500 more often.
+    let (n_db, n_co) = (s.never(Double), s.never(Corrected));
+    let flags = |a: &str, b: &str| {
+        format!("{one}, before Holm's adjustment: {a}'s never-500 flags against {b}'s")
+    };
+    let first_p = one_sided(&s.firsts(Double), &s.firsts(Dueling));
+    for (name, p, method, digits) in [
+        (
+            "never_500_more_p",
+            one_sided(&n_db, &n_co),
+            flags("Double", "corrected"),
+            4,
+        ),
+        (
+            "never_500_p",
+            one_sided(&n_co, &n_db),
+            flags("corrected", "Double"),
+            4,
+        ),
+        ("last50_p", one_sided(&l_db, &l_co), one.to_string(), 3),
+    ] {
+        out.number(
+            &format!("double_vs_corrected.{name}"),
+            p,
+            "",
+            &method,
+            digits,
+        );
+    }
+    out.number("dueling_vs_double.first_500_p", first_p, "", one, 3);
+}
+
+/// The cells of the page's results table that no sentence quotes.
+fn table_values(s: &Seeds, out: &mut Out) {
+    for v in VARIANTS {
+        let ci = stats::interval::agresti_coull(s.solved(v), s.n);
+        let what = "share of seeds solved, Agresti–Coull 95% interval";
+        let name = format!("{}.solved_share", v.name());
+        out.0
+            .push(Value::interval(&name, &ci, s.n, "share", what, 2));
+    }
+    for v in LIMITED {
+        long_episodes(s, v, out);
+    }
+}
+
+/// The page's claims, decided on the per-seed numbers.
+fn claims(
+    s: &Seeds,
+    trivial: &super::baselines::Baselines,
+    values: &[Value],
+) -> Result<Vec<crate::report::claims::Claim>> {
+    use crate::report::claims::{ALPHA, Check, Claims, Rel};
+    use Variant::{Corrected, Double, Dueling, Faithful};
+    let compare = |left: f64, rel: Rel, right: f64| Check::Compare { left, rel, right };
+    // A sentence that ten seeds "do not establish" or "do not distinguish" an order: the
+    // test's p before Holm's adjustment is at least the level (adjustment only raises it).
+    let not_shown = |p: f64| compare(p, Rel::AtLeast, ALPHA);
+    let (l_co, l_db, l_du) = (s.last50(Corrected), s.last50(Double), s.last50(Dueling));
+    let (e_co, e_db, e_fa) = (s.evals(Corrected), s.evals(Double), s.evals(Faithful));
+    let mdd = values
+        .iter()
+        .find(|v| v.name == "power.double_vs_corrected.last50.mdd")
+        .map_or(f64::NAN, |v| v.estimate);
+    let gap = stats::mean(&diff(&l_db, &l_co));
+    let unsolved: usize = LIMITED.iter().map(|&v| s.solved(v)).sum();
+    // "for none of the three is the rise established": the variants whose late episodes are
+    // above their earlier ones by a one-sided paired test at the level, before adjustment.
+    let rises = LIMITED.map(|v| s.windows(v));
+    let rises_shown = rises
+        .iter()
+        .filter(|(l, e)| one_sided(l, e) < ALPHA)
+        .count();
+    // "Neither Double nor Dueling is a clear improvement": no one-sided paired test of either
+    // against the corrected loop, on the last-50 mean or the greedy evaluation, at the level.
+    let better: Vec<f64> = [Double, Dueling]
+        .iter()
+        .flat_map(|&v| {
+            [
+                one_sided(&s.last50(v), &l_co),
+                one_sided(&s.evals(v), &e_co),
+            ]
+        })
+        .collect();
+    let better_shown = better.iter().filter(|&&p| p < ALPHA).count();
+    let never_more_p = one_sided(&s.never(Double), &s.never(Corrected));
+    let first_p = one_sided(&s.firsts(Double), &s.firsts(Dueling));
+    let over = s.long(Faithful).0 as f64;
+    let (same, short) = s.identical();
+    let mut c = Claims::new(values);
+    for (claim, check) in [
+        ("not_solved", Check::none(unsolved, 3 * s.n)),
+        ("double_gap_below_mdd", compare(gap, Rel::Less, 0.5 * mdd)),
+        ("no_clear_trend", Check::none(rises_shown, LIMITED.len())),
+        (
+            "no_clear_improvement",
+            Check::none(better_shown, better.len()),
+        ),
+        ("double_above_corrected", not_shown(one_sided(&l_db, &l_co))),
+        ("double_reaches_500", not_shown(never_more_p)),
+        (
+            "double_eval_not_separable",
+            not_shown(two_sided(&e_db, &e_co)),
+        ),
+        ("dueling_first_500", not_shown(first_p)),
+        ("dueling_like_corrected", not_shown(two_sided(&l_du, &l_co))),
+        ("faithful_long_episodes", compare(over, Rel::Greater, 0.0)),
+        ("faithful_only_solved", Check::none(s.solved(Faithful), s.n)),
+        (
+            "faithful_eval_like_corrected",
+            not_shown(two_sided(&e_fa, &e_co)),
+        ),
+        ("identical_when_short", Check::all(same, short)),
+    ] {
+        c.check(claim, check);
+    }
+    // Whether each variant's greedy policy beats the best trivial policy: the page has a
+    // sentence for either verdict.
+    for v in VARIANTS {
+        let check = super::baselines::beats(&s.evals(v), trivial);
+        c.either(&format!("{}_vs_baseline", v.name()), check);
+    }
+    c.finish()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::section::Ctx;
 
     #[test]
     fn the_report_does_not_depend_on_the_thread_count() {
@@ -1045,7 +889,7 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap()
-                .install(|| run(&ctx).unwrap())
+                .install(|| crate::section::run::<Dqn>(&ctx).unwrap())
         };
         let (one, two) = (in_pool(1), in_pool(2));
         assert_eq!(one.tables, two.tables, "curves.csv, bit for bit");
@@ -1059,6 +903,18 @@ mod tests {
             ..Config::for_scale(Scale::Smoke)
         };
         assert!(run_one(Variant::Corrected, 0, &cfg).is_err());
+    }
+
+    #[test]
+    fn the_config_reads_back_flat_and_a_variant_is_its_column_cell() {
+        let cfg = Config::for_scale(Scale::Full);
+        let json = serde_json::to_value(&cfg).unwrap();
+        assert_eq!(json["lr"], serde_json::json!(0.001));
+        assert_eq!(json["hidden"], serde_json::json!([64, 64]));
+        assert_eq!(serde_json::from_value::<Config>(json).unwrap(), cfg);
+        for v in VARIANTS {
+            assert_eq!(crate::section::variant_name(v).unwrap(), v.name());
+        }
     }
 
     #[test]

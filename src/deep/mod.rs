@@ -3,6 +3,7 @@
 //! - [`baselines`]: trivial policies (uniformly random, each constant action) evaluated under
 //!   a section's own protocol;
 //! - [`dqn`]: DQN with its Double and Dueling variants;
+//! - [`dqn_loop`]: the chapter's DQN training loop on CartPole-v1 and its greedy evaluation;
 //! - [`gae`]: generalised advantage estimation over a rollout with `done` flags;
 //! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
 //! - [`reinforce`]: REINFORCE with a learned baseline on Pendulum-v1 (13.8.2);
@@ -13,6 +14,7 @@
 pub mod a2c;
 pub mod baselines;
 pub mod dqn;
+pub mod dqn_loop;
 pub mod gae;
 pub mod ppo;
 pub mod reinforce;

@@ -19,6 +19,7 @@ pub mod rows;
 pub mod run_config;
 pub mod shard;
 pub mod solve;
+pub mod spooled;
 pub mod tables;
 pub mod values;
 

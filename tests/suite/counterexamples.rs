@@ -1094,7 +1094,13 @@ const S13_7_2: &[Counterexample] = &[
     Counterexample {
         section: "13.7.2",
         claim: "faithful_long_episodes",
-        perturb: |s| set_scalar(s, "variants.faithful.episodes_over_500_steps", 0.0),
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "faithful", |c, _, r| {
+                if cell(c, r, "length") > 500.0 {
+                    set(c, r, "length", 500)
+                }
+            })
+        },
     },
     // "none of its seeds is 'solved' either": faithful seed 0 holding the pole for its last
     // 100 episodes.

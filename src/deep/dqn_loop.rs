@@ -1,0 +1,198 @@
+//! The chapter's DQN training loop on CartPole-v1 (13.7's code): ε-greedy steps into a uniform
+//! replay, one gradient step per environment step once the replay holds more than a minibatch,
+//! ε decayed per episode, a hard target copy every few episodes, then a greedy evaluation of the
+//! final network with the time limit.
+
+use super::dqn::{Batch, Head, Learner, LearnerConfig, Replay, TargetRule};
+use crate::env::{CartPole, Env};
+use crate::nn::AdamConfig;
+use crate::rng::{self, Rng};
+use crate::{Error, Result};
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+/// The settings a run trains with: the network, the optimiser, the replay and the exploration
+/// schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Hyper {
+    /// Hidden widths.
+    pub hidden: Vec<usize>,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Discount γ.
+    pub gamma: f64,
+    /// Replay capacity (transitions).
+    pub buffer: usize,
+    /// Minibatch size; training starts once the buffer holds more than this.
+    pub batch: usize,
+    /// ε at the first episode.
+    pub eps_start: f64,
+    /// Lower bound of ε.
+    pub eps_end: f64,
+    /// ε multiplier after every episode.
+    pub eps_decay: f64,
+    /// The target network is copied after every episode whose index is a multiple of this.
+    pub target_every: usize,
+}
+
+/// An invalid setting.
+pub fn invalid(field: &'static str, reason: &str) -> Result<()> {
+    Err(Error::InvalidConfig {
+        field,
+        reason: reason.to_string(),
+    })
+}
+
+impl Hyper {
+    /// Fails on settings the loop cannot run with.
+    pub fn validate(&self) -> Result<()> {
+        if self.batch == 0 || self.buffer < self.batch {
+            return invalid("batch", "need 0 < batch <= buffer");
+        }
+        if !(0.0..=1.0).contains(&self.eps_start) || !(0.0..=1.0).contains(&self.eps_end) {
+            return invalid("epsilon", "ε must be in [0, 1]");
+        }
+        if !(0.0..=1.0).contains(&self.eps_decay) {
+            return invalid("eps_decay", "must be in [0, 1]");
+        }
+        if self.target_every == 0 {
+            return invalid(
+                "target_every",
+                "target_every, faithful_cap, eval_episodes must be > 0",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// How a training episode ends besides the pole falling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// At CartPole-v1's time limit (`terminated or truncated`).
+    TimeLimit,
+    /// The time limit ignored, as a loop reading only `terminated` does; the episode is cut
+    /// after this many steps so that the loop ends at all.
+    Cap(u32),
+}
+
+/// One run: what it trains with and for how long.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec<'a> {
+    /// The settings.
+    pub hyper: &'a Hyper,
+    /// Plain or dueling head.
+    pub head: Head,
+    /// Plain (max) or Double targets.
+    pub target: TargetRule,
+    /// Training episodes.
+    pub episodes: usize,
+    /// How an episode ends.
+    pub ending: Ending,
+    /// Greedy evaluation episodes (ε = 0, with the time limit) after training.
+    pub eval_episodes: usize,
+}
+
+/// One training run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Run {
+    /// Return of every episode.
+    pub returns: Vec<f64>,
+    /// Length (steps) of every episode.
+    pub lengths: Vec<u32>,
+    /// Episodes cut at the cap ([`Ending::Cap`]).
+    pub capped: usize,
+    /// Mean return of the greedy evaluation episodes.
+    pub eval: f64,
+}
+
+fn greedy_eval(learner: &mut Learner, episodes: usize, rng: &mut Rng) -> Result<f64> {
+    let mut env = CartPole::new();
+    let mut total = 0.0;
+    for _ in 0..episodes {
+        let mut obs = env.reset(rng)?;
+        loop {
+            let step = env.step(learner.greedy(&obs))?;
+            total += step.reward;
+            obs = step.obs;
+            if step.done() {
+                break;
+            }
+        }
+    }
+    Ok(total / episodes as f64)
+}
+
+/// Trains one run of `spec` from seed `seed`: its own streams for the environment,
+/// exploration, replay sampling, initial weights and the evaluation's environment.
+pub fn train(spec: &Spec<'_>, seed: u64) -> Result<Run> {
+    let h = spec.hyper;
+    h.validate()?;
+    let mut env_rng = rng::stream(seed, "env");
+    let mut explore = rng::stream(seed, "explore");
+    let mut replay_rng = rng::stream(seed, "replay");
+    let mut eval_rng = rng::stream(seed, "eval-env");
+    let mut learner = Learner::new(
+        &LearnerConfig {
+            obs_dim: 4,
+            hidden: h.hidden.clone(),
+            actions: 2,
+            head: spec.head,
+            target: spec.target,
+            gamma: h.gamma,
+            adam: AdamConfig::adam(h.lr),
+        },
+        &mut rng::stream(seed, "init"),
+    )?;
+    let mut env = CartPole::new();
+    let cap = match spec.ending {
+        Ending::TimeLimit => None,
+        Ending::Cap(cap) => {
+            env.set_max_steps(None);
+            Some(cap)
+        }
+    };
+    let mut replay = Replay::new(h.buffer, 4)?;
+    let mut batch = Batch::default();
+    let mut eps = h.eps_start;
+    let mut run = Run {
+        returns: Vec::with_capacity(spec.episodes),
+        lengths: Vec::with_capacity(spec.episodes),
+        capped: 0,
+        eval: 0.0,
+    };
+    for episode in 0..spec.episodes {
+        let mut obs = env.reset(&mut env_rng)?;
+        let (mut total, mut length) = (0.0, 0u32);
+        loop {
+            let action = if explore.random::<f64>() < eps {
+                explore.random_range(0..2usize)
+            } else {
+                learner.greedy(&obs)
+            };
+            let step = env.step(action)?;
+            total += step.reward;
+            length += 1;
+            replay.push(&obs, action, step.reward as f32, &step.obs, step.terminated);
+            obs = step.obs;
+            if replay.len() > h.batch {
+                replay.sample(h.batch, &mut replay_rng, &mut batch)?;
+                learner.train_step(&batch)?;
+            }
+            if step.terminated || step.truncated {
+                break;
+            }
+            if cap.is_some_and(|c| length >= c) {
+                run.capped += 1;
+                break;
+            }
+        }
+        run.returns.push(total);
+        run.lengths.push(length);
+        eps = h.eps_end.max(eps * h.eps_decay);
+        if episode % h.target_every == 0 {
+            learner.sync_target();
+        }
+    }
+    run.eval = greedy_eval(&mut learner, spec.eval_episodes, &mut eval_rng)?;
+    Ok(run)
+}
