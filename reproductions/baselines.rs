@@ -3,8 +3,8 @@
 //! the page values of every policy and of the best one, and the check of "this learner beats
 //! the best trivial baseline".
 
-use super::common::seed_mean;
-use crate::report::claims::Check;
+use super::common::{seed_mean, seed_share};
+use crate::report::claims::{ALPHA, Check, Rel};
 use crate::report::values::Value;
 use crate::results::CsvTable;
 use crate::stats;
@@ -86,6 +86,67 @@ impl Baselines {
     }
 }
 
+impl Baselines {
+    /// [`Baselines::values`] for a share in [0, 1] (a success rate per seed): the intervals
+    /// clipped to [0, 1] as [`seed_share`] does.
+    pub fn share_values(&self, key: &str, unit: &str, digits: u8) -> Vec<Value> {
+        let mut out: Vec<Value> = self
+            .policies
+            .iter()
+            .map(|(name, xs)| seed_share(&format!("baseline.{name}.{key}"), xs, unit, digits))
+            .collect();
+        let (name, xs) = self.best();
+        let mut best = seed_share(&format!("baseline.best.{key}"), xs, unit, digits);
+        best.method = format!(
+            "the trivial policy with the largest mean ({}): {}",
+            name.replace('_', " "),
+            best.method
+        );
+        out.push(best);
+        out
+    }
+}
+
+/// "Each of `learners` beats the best trivial baseline", tested as a family of its own: per
+/// learner the paired one-sided p of its per-seed numbers over the best policy's (exact
+/// sign-flip test by seed), Holm-adjusted over these comparisons only, as the value
+/// `<name>_vs_baseline.p`, and the check "that p is below [`ALPHA`]" for the claim
+/// `<name>_vs_baseline`.
+///
+/// For a page whose own family of tests is already decided: adding these tests to the page's
+/// Holm family would change the verdicts of the comparisons the page made before the
+/// baselines existed. The page says that these comparisons form their own family.
+pub fn beats_each(
+    learners: &[(&str, &[f64])],
+    b: &Baselines,
+) -> (Vec<Value>, Vec<(String, Check)>) {
+    let best = b.best().1;
+    let raw: Vec<f64> = learners
+        .iter()
+        .map(|(_, xs)| stats::onesided::paired_greater(xs, best).p)
+        .collect();
+    let adjusted = stats::onesided::holm(&raw);
+    let method = format!(
+        "exact sign-flip test, one-sided, paired by seed, Holm-adjusted over the {} comparisons with the best trivial baseline",
+        learners.len()
+    );
+    let mut values = Vec::with_capacity(learners.len());
+    let mut checks = Vec::with_capacity(learners.len());
+    for ((name, _), p) in learners.iter().zip(adjusted) {
+        let id = format!("{name}_vs_baseline");
+        values.push(Value::number(&format!("{id}.p"), p, "", &method, 3));
+        checks.push((
+            id,
+            Check::Compare {
+                left: p,
+                rel: Rel::Less,
+                right: ALPHA,
+            },
+        ));
+    }
+    (values, checks)
+}
+
 /// The distinct cells of `table`'s `seed` column in order of first appearance: the seed order
 /// of one variant's rows.
 pub fn seed_order(table: &CsvTable) -> Result<Vec<String>> {
@@ -152,5 +213,68 @@ mod tests {
             beats(&[0.0, 0.0], &b),
             Check::Greater { paired: true, .. }
         ));
+    }
+
+    #[test]
+    fn beats_each_is_its_own_holm_family_against_the_best_policy() {
+        let rows: Vec<(String, String, String)> = (0..6)
+            .flat_map(|i| {
+                [
+                    ("random".to_string(), i.to_string(), "-10".to_string()),
+                    (
+                        "zero".to_string(),
+                        i.to_string(),
+                        format!("{}", -(i as i32)),
+                    ),
+                ]
+            })
+            .collect();
+        let t = CsvTable::new(
+            "baselines",
+            vec!["policy".into(), "seed".into(), "r".into()],
+            rows.iter()
+                .map(|(p, s, r)| vec![p.clone(), s.clone(), r.clone()])
+                .collect(),
+        );
+        let seeds: Vec<String> = (0..6).map(|i| i.to_string()).collect();
+        let b = Baselines::read(&t, "r", &seeds).unwrap();
+        // Above `zero` in every seed: p = 1/64 raw, 2/64 after Holm over two; below it: 1.
+        let above = [1.0; 6];
+        let below = [-20.0; 6];
+        let (values, checks) = beats_each(&[("a", &above), ("b", &below)], &b);
+        assert_eq!(values[0].name, "a_vs_baseline.p");
+        assert_eq!(values[0].estimate, 2.0 / 64.0);
+        assert_eq!(values[1].estimate, 1.0);
+        assert_eq!(checks[0].0, "a_vs_baseline");
+        let verdict = |c: &Check| match c {
+            Check::Compare { left, rel, right } => *rel == Rel::Less && left < right,
+            _ => panic!("a comparison of p with alpha"),
+        };
+        assert!(verdict(&checks[0].1));
+        assert!(!verdict(&checks[1].1));
+        // Above `random` in every seed but not above `zero`: the best policy is the one used.
+        let middling = [-5.0; 6];
+        let (_, checks) = beats_each(&[("c", &middling)], &b);
+        assert!(!verdict(&checks[0].1));
+    }
+
+    #[test]
+    fn share_values_clip_to_the_unit_interval() {
+        let t = table(&[
+            ("random", "0", "0"),
+            ("random", "1", "0"),
+            ("random", "2", "0.9"),
+            ("left", "0", "0"),
+            ("left", "1", "0"),
+            ("left", "2", "0"),
+        ]);
+        let b = Baselines::read(&t, "r", &["0", "1", "2"]).unwrap();
+        let v = b.share_values("s", "", 2);
+        assert_eq!(v.last().unwrap().name, "baseline.best.s");
+        for x in &v {
+            if let Some(i) = &x.interval {
+                assert!(i.low >= 0.0 && i.high <= 1.0, "{}: {i:?}", x.name);
+            }
+        }
     }
 }

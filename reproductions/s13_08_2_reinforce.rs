@@ -510,6 +510,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.scalar("eval_episodes", cfg.eval_episodes);
     report.table(progress);
     report.table(losses);
+    report.table(baselines(
+        &cfg,
+        &crate::deep::baselines::run_seeds(ctx.seed, n),
+    )?);
     report.text("summary.md", md);
     report.text("trace.md", trace);
     let w = cfg.smooth;
@@ -791,6 +795,26 @@ pub fn derive(s: &Section) -> Result<Derived> {
         ));
     }
     let (f_eval, c_eval, b_eval) = (eval("faithful")?, eval("corrected")?, eval("bootstrapped")?);
+    // The trivial baselines under the same evaluation, on the same seeds (baselines.csv), and
+    // each variant against the best of them: a family of tests of its own (see
+    // `super::baselines::beats_each`), so the page's comparisons between variants keep theirs.
+    let trivial = super::baselines::Baselines::read(
+        s.table("baselines")?,
+        "eval_return",
+        &super::baselines::seed_order(&progress.filter("variant", "corrected")?)?,
+    )?;
+    values.extend(trivial.values("eval", "return per 200-step episode", 0));
+    let rf_eval = eval("returns-fixed")?;
+    let (vs_values, vs_checks) = super::baselines::beats_each(
+        &[
+            ("faithful", &f_eval),
+            ("returns_fixed", &rf_eval),
+            ("corrected", &c_eval),
+            ("bootstrapped", &b_eval),
+        ],
+        &trivial,
+    );
+    values.extend(vs_values);
     // rliable's view of the deterministic evaluation, and what the paired tests can detect.
     let scores = [
         super::common::Scores {
@@ -1162,12 +1186,35 @@ pub fn derive(s: &Section) -> Result<Derived> {
         },
     );
     c.check("bootstrapped_critic_better", paired(&c_crit, &b_crit));
+    // Whether each variant beats the best trivial baseline: the page has a sentence for either
+    // verdict.
+    for (id, check) in vs_checks {
+        c.either(&id, check);
+    }
     let claims = c.finish()?;
     Ok(Derived {
         values,
         claims,
         figures: vec![profile],
     })
+}
+
+/// The trivial baselines under this page's deterministic evaluation (`baselines.csv`): the
+/// uniformly random torque and zero torque, each reset from every seed's own `eval-env`
+/// stream for [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit, as
+/// [`run_one`] evaluates a trained policy; one mean return per episode per policy and seed.
+pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
+    let mut t = Table::new("baselines", &["policy", "seed", "eval_return"]);
+    for e in
+        crate::deep::baselines::evaluate_all(Pendulum::new, seeds, "eval-env", cfg.eval_episodes)?
+    {
+        t.push(vec![
+            Cell::Str(e.policy.clone()),
+            Cell::from(e.seed),
+            e.mean_return().into(),
+        ]);
+    }
+    Ok(t)
 }
 
 #[cfg(test)]

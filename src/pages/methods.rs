@@ -98,7 +98,7 @@ impl Reference {
 }
 
 /// The table's columns, as its header and as each cell's label in the narrow-screen layout.
-pub const COLUMNS: [&str; 11] = [
+pub const COLUMNS: [&str; 12] = [
     "section",
     "method",
     "model",
@@ -106,6 +106,7 @@ pub const COLUMNS: [&str; 11] = [
     "data",
     "measured quantity",
     "measured (95% CI over seeds unless pooled)",
+    "best trivial baseline, same evaluation",
     "reference (exact where the model is known)",
     "threshold",
     "experience to reach it",
@@ -113,9 +114,9 @@ pub const COLUMNS: [&str; 11] = [
 ];
 
 /// The columns whose text, when a row repeats the row above it of the same section, is shown
-/// as "as above": the section's shared reference, threshold and experience would otherwise
-/// fill a phone's screen four times over (13.9.1's four strategies).
-const DITTO: [usize; 3] = [7, 8, 9];
+/// as "as above": the section's shared baseline, reference, threshold and experience would
+/// otherwise fill a phone's screen four times over (13.9.1's four strategies).
+const DITTO: [usize; 4] = [7, 8, 9, 10];
 
 /// Cells longer than this are shortened to "as above" when they repeat (see [`DITTO`]).
 const DITTO_MIN_CHARS: usize = 24;
@@ -128,6 +129,15 @@ fn value<'a>(values: &'a [Value], id: &str, name: &str) -> Result<&'a Value> {
             format!("no value named {name:?} in its values.json"),
         )
     })
+}
+
+/// The name of the best trivial baseline beside a row's value `value`: a deep section writes
+/// a variant's number as `<variant>.<key>` (`faithful.eval`, `ours.A.eval`) and the best of
+/// its trivial policies under the same evaluation as `baseline.best.<key>`
+/// (`crate::reproductions::baselines`), so the key is what follows the first dot.
+pub fn baseline_of(value: &str) -> Option<String> {
+    let (_, key) = value.split_once('.')?;
+    Some(format!("baseline.best.{key}"))
 }
 
 /// A value as the table shows it: with its interval, and a count with what it counts out of.
@@ -146,7 +156,7 @@ pub fn section_rows(
     values: &[Value],
     rows: &[MethodRow],
     wall: &str,
-) -> Result<Vec<[String; 11]>> {
+) -> Result<Vec<[String; 12]>> {
     let id = section.id.as_str();
     let mut out = Vec::new();
     for row in rows {
@@ -161,6 +171,10 @@ pub fn section_rows(
                 format!("{} ({label})", render(value(values, id, name)?))
             }
         };
+        // A section without trivial baselines (a tabular one, an exact model) shows none.
+        let baseline = baseline_of(row.value)
+            .and_then(|name| values.iter().find(|v| v.name == name))
+            .map_or_else(|| "–".to_string(), render);
         let reach = row.threshold.measure(section).map_err(|e| {
             Error::format(format!("threshold of {id} ({})", row.method), e.to_string())
         })?;
@@ -173,6 +187,7 @@ pub fn section_rows(
             data.to_string(),
             row.metric.to_string(),
             measured,
+            baseline,
             reference,
             row.threshold.describe(),
             reach,
@@ -191,8 +206,8 @@ fn escape(text: &str) -> String {
 
 /// The table as HTML: a header row of [`COLUMNS`], then one row per method, each cell labelled
 /// with its column (`data-label`), so that on a narrow screen the stylesheet can show every
-/// method as a card of labelled lines instead of eleven columns of which a phone shows four.
-pub fn html(rows: &[[String; 11]]) -> String {
+/// method as a card of labelled lines instead of twelve columns of which a phone shows four.
+pub fn html(rows: &[[String; 12]]) -> String {
     let mut out = String::from("<div class=\"rlbook-methods\">\n<table>\n<thead><tr>");
     for c in COLUMNS {
         out += &format!("<th>{}</th>", escape(c));
@@ -353,6 +368,7 @@ mod tests {
                 "on-policy",
                 "share",
                 "0.25",
+                "–",
                 "0.50 (exact)",
                 "y ≥ 4 (mean curve over seeds)",
                 "episode 1",
@@ -370,17 +386,47 @@ mod tests {
     #[test]
     fn a_repeated_long_cell_of_one_section_reads_as_above_and_cells_are_escaped() {
         let long = "a reference text longer than the ditto limit".to_string();
-        let row = |id: &str, method: &str| -> [String; 11] {
-            let mut r: [String; 11] = Default::default();
+        let row = |id: &str, method: &str| -> [String; 12] {
+            let mut r: [String; 12] = Default::default();
             r[0] = id.into();
             r[1] = method.into();
-            r[7] = long.clone();
+            r[8] = long.clone();
             r
         };
         let html = html(&[row("1.1", "a<b"), row("1.1", "c"), row("1.2", "d")]);
         assert_eq!(html.matches("as above").count(), 1, "{html}");
         assert_eq!(html.matches(long.as_str()).count(), 2, "{html}");
         assert!(html.contains(">a&lt;b<"), "{html}");
+    }
+
+    #[test]
+    fn a_row_shows_its_sections_best_trivial_baseline_beside_its_value() {
+        let (s, v) = section_with(&[
+            ("m.share", 0.25),
+            ("exact.share", 0.5),
+            ("baseline.best.share", 0.125),
+        ]);
+        let rows = section_rows(&s, &v, &[ROW], "–").unwrap();
+        assert_eq!(rows[0][6], "0.25");
+        assert_eq!(rows[0][7], "0.12");
+        assert_eq!(baseline_of("ours.A.eval").unwrap(), "baseline.best.A.eval");
+        assert_eq!(baseline_of("eval"), None);
+    }
+
+    /// The deep sections with trivial baselines show the best of them in every row, from the
+    /// committed results.
+    #[test]
+    fn every_deep_row_has_its_baseline_in_the_committed_results() {
+        for r in REGISTRY
+            .iter()
+            .filter(|r| ["13.7.2", "13.8.2-reinforce", "13.8.2-ppo"].contains(&r.id))
+        {
+            let s = Section::load(&root().join("results"), r.id).unwrap();
+            let values = results::load_values(&root().join("results"), r.id).unwrap();
+            for row in section_rows(&s, &values, r.methods, "–").unwrap() {
+                assert_ne!(row[7], "–", "{} {}: no baseline", r.id, row[1]);
+            }
+        }
     }
 
     #[test]

@@ -2000,8 +2000,7 @@ const S13_8_2_PPO: &[Counterexample] = &[
     },
 ];
 
-/// Every counterexample, of every migrated section.
-/// The DQN and PPO pages' trivial-baseline claims ("beats the best trivial baseline", each with a
+/// The deep pages' trivial-baseline claims ("beats the best trivial baseline", each with a
 /// sentence for either verdict) and 13.8.2 PPO's check of the chapter's "from about −1500 to
 /// about −100": a start below −1500 (every ep_rew_mean 1000 lower) or an end above −100 (300
 /// higher) falsifies its half.
@@ -2025,6 +2024,26 @@ const BASELINES: &[Counterexample] = &[
         section: "13.7.2",
         claim: "dueling_vs_baseline",
         perturb: |s| flip_baselines(s, "dueling_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_vs_baseline",
+        perturb: |s| flip_baselines(s, "faithful_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "returns_fixed_vs_baseline",
+        perturb: |s| flip_baselines(s, "returns_fixed_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_vs_baseline",
+        perturb: |s| flip_baselines(s, "corrected_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_vs_baseline",
+        perturb: |s| flip_baselines(s, "bootstrapped_vs_baseline", "eval_return"),
     },
     Counterexample {
         section: "13.8.2-ppo",
@@ -2071,6 +2090,7 @@ fn flip_baselines(s: &mut Section, claim: &str, col: &str) {
     }
 }
 
+/// Every counterexample, of every migrated section.
 const ALL: &[&[Counterexample]] = &[
     S13_9_2,
     S13_9_3,

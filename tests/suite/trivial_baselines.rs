@@ -1,8 +1,8 @@
-//! The committed trivial baselines of 13.7.2 and 13.8.2-ppo (`results/<id>/baselines.csv`) are
-//! what a fresh evaluation of the trivial policies gives on the seeds of the committed runs:
+//! The deep sections' committed trivial baselines (`results/<id>/baselines.csv`: 13.7.2,
+//! 13.8.2-reinforce and 13.8.2-ppo) are what a fresh evaluation of the trivial policies gives on the seeds of the committed runs:
 //! the policies need no training, so this is checked without rerunning a section.
 
-use rlbook::reproductions::{Scale, s13_07_2_dqn, s13_08_2_ppo};
+use rlbook::reproductions::{Scale, s13_07_2_dqn, s13_08_2_ppo, s13_08_2_reinforce};
 use rlbook::results::Section;
 use std::path::Path;
 
@@ -41,6 +41,27 @@ fn dqn_baselines_are_a_fresh_evaluation() {
     let cfg = s13_07_2_dqn::Config::for_scale(Scale::Full);
     let t = s13_07_2_dqn::baselines(&cfg, &seeds).unwrap();
     assert_eq!(t.csv_rows().unwrap(), committed(&s));
+}
+
+#[test]
+fn reinforce_baselines_are_a_fresh_evaluation() {
+    let s = section("13.8.2-reinforce");
+    let seeds = seeds(&s, "progress", "variant", "corrected");
+    let cfg = s13_08_2_reinforce::Config::for_scale(Scale::Full);
+    let t = s13_08_2_reinforce::baselines(&cfg, &seeds).unwrap();
+    assert_eq!(t.csv_rows().unwrap(), committed(&s));
+}
+
+#[test]
+fn a_reinforce_baseline_on_other_seeds_is_caught() {
+    let s = section("13.8.2-reinforce");
+    let other: Vec<u64> = seeds(&s, "progress", "variant", "corrected")
+        .iter()
+        .map(|x| x + 1)
+        .collect();
+    let cfg = s13_08_2_reinforce::Config::for_scale(Scale::Full);
+    let t = s13_08_2_reinforce::baselines(&cfg, &other).unwrap();
+    assert_ne!(t.csv_rows().unwrap(), committed(&s));
 }
 
 #[test]
