@@ -134,7 +134,7 @@ fn value<'a>(values: &'a [Value], id: &str, name: &str) -> Result<&'a Value> {
 /// The name of the best trivial baseline beside a row's value `value`: a deep section writes
 /// a variant's number as `<variant>.<key>` (`faithful.eval`, `ours.A.eval`) and the best of
 /// its trivial policies under the same evaluation as `baseline.best.<key>`
-/// (`crate::reproductions::baselines`), so the key is what follows the first dot.
+/// (the reproductions' trivial baselines), so the key is what follows the first dot.
 pub fn baseline_of(value: &str) -> Option<String> {
     let (_, key) = value.split_once('.')?;
     Some(format!("baseline.best.{key}"))

@@ -1678,7 +1678,8 @@ const S13_8_2_REINFORCE: &[Counterexample] = &[
         section: "13.8.2-reinforce",
         claim: "seeds_can_decide",
         perturb: |s| {
-            for t in ["progress", "losses"] {
+            // The trivial baselines are paired with the variants by seed: the same five.
+            for t in ["progress", "losses", "baselines"] {
                 let t = s.tables.get_mut(t).expect("the table");
                 let j = t.columns.iter().position(|c| c == "seed").expect("seed");
                 t.rows.retain(|r| r[j].parse::<f64>().unwrap() < 5.0);
