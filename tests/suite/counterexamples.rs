@@ -1684,7 +1684,8 @@ const S13_8_2_REINFORCE: &[Counterexample] = &[
         section: "13.8.2-reinforce",
         claim: "seeds_can_decide",
         perturb: |s| {
-            for t in ["progress", "losses"] {
+            // The trivial baselines are paired with the variants by seed: the same five.
+            for t in ["progress", "losses", "baselines"] {
                 let t = s.tables.get_mut(t).expect("the table");
                 let j = t.columns.iter().position(|c| c == "seed").expect("seed");
                 t.rows.retain(|r| r[j].parse::<f64>().unwrap() < 5.0);
@@ -2006,8 +2007,7 @@ const S13_8_2_PPO: &[Counterexample] = &[
     },
 ];
 
-/// Every counterexample, of every migrated section.
-/// The DQN and PPO pages' trivial-baseline claims ("beats the best trivial baseline", each with a
+/// The deep pages' trivial-baseline claims ("beats the best trivial baseline", each with a
 /// sentence for either verdict) and 13.8.2 PPO's check of the chapter's "from about −1500 to
 /// about −100": a start below −1500 (every ep_rew_mean 1000 lower) or an end above −100 (300
 /// higher) falsifies its half.
@@ -2031,6 +2031,26 @@ const BASELINES: &[Counterexample] = &[
         section: "13.7.2",
         claim: "dueling_vs_baseline",
         perturb: |s| flip_baselines(s, "dueling_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_vs_baseline",
+        perturb: |s| flip_baselines(s, "faithful_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "returns_fixed_vs_baseline",
+        perturb: |s| flip_baselines(s, "returns_fixed_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_vs_baseline",
+        perturb: |s| flip_baselines(s, "corrected_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_vs_baseline",
+        perturb: |s| flip_baselines(s, "bootstrapped_vs_baseline", "eval_return"),
     },
     Counterexample {
         section: "13.8.2-ppo",
@@ -2077,6 +2097,7 @@ fn flip_baselines(s: &mut Section, claim: &str, col: &str) {
     }
 }
 
+/// Every counterexample, of every migrated section.
 const ALL: &[&[Counterexample]] = &[
     S13_9_2,
     S13_9_3,
