@@ -18,6 +18,7 @@ pub mod mdp;
 pub mod nn;
 pub mod pages;
 pub mod progress;
+pub mod quiet;
 pub mod report;
 pub mod results;
 pub mod rng;
