@@ -2,15 +2,19 @@
 //! as `{{#value perf …}}` and `{{#claim perf …}}`), computed from the same measurements as its
 //! tables: criterion's estimates and the peers' timings.
 
-use super::{Measurements, PPO_CONFIGS, SECTION_ROWS};
+use super::Measurements;
+use super::side_by_side::WORK;
 use crate::Result;
+use crate::quiet::MIN_QUIET_ROUNDS;
 use crate::report::claims::{Check, Claims, Rel};
 use crate::report::values::Value;
 use crate::results::Derived;
 
-/// Sections whose loops are tabular or bandit loops (no network).
-fn is_tabular(section: &str) -> bool {
-    !(section.starts_with("13.7") || section.starts_with("13.8"))
+/// Side-by-side workloads with a network (the rest are tabular or bandit loops).
+fn has_network(workload: &str) -> bool {
+    ["13.7", "13.8", "ppo-"]
+        .iter()
+        .any(|p| workload.starts_with(p))
 }
 
 /// The middle value of `xs` (the mean of the two middle values for an even count).
@@ -24,43 +28,12 @@ pub fn median(xs: &[f64]) -> f64 {
     }
 }
 
-/// The network rows of the kernel table (batch of one, batched, a whole DQN step).
-const NET_ROWS: [&str; 3] = [
-    "nn_forward_4_64_64_2/batch_1",
-    "nn_forward_4_64_64_2/batch_64",
-    "dqn_train_step_4_64_64_2/batch_64_adam",
-];
-
 /// Everything the page's prose quotes; `None` where a measurement is missing (the tables list
-/// it).
+/// it). Every speed-up against a peer comes from quiet side-by-side rounds only
+/// (`m.pairs`); a sentence whose ratios have too few quiet rounds says that they are not
+/// measured, and its check is the count of quiet rounds that makes it so.
 pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
-    let (benches, peers, pairs) = (&m.benches, &m.peers, &m.pairs);
-    let speedup = |id: &str| m.pair(id).map(|(ours, theirs)| theirs / ours);
-    let mut tabular = Vec::new();
-    let mut networks = Vec::new();
-    for row in SECTION_ROWS {
-        let Some(s) = speedup(row.bench) else {
-            return Ok(None);
-        };
-        if is_tabular(row.section) {
-            tabular.push(s);
-        } else {
-            networks.push(s);
-        }
-    }
-    for (id, b) in benches.range("env_step/".to_string().."env_step0".to_string()) {
-        if let (Some(p), Some(_)) = (peers.get(id), b.elements) {
-            tabular.push(p.seconds / b.median_s);
-        }
-    }
-    let mut net = Vec::new();
-    for id in NET_ROWS {
-        let Some(s) = speedup(id) else {
-            return Ok(None);
-        };
-        net.push(s);
-    }
-    networks.extend(&net);
+    let benches = &m.benches;
     let gflops = |id: &str| {
         benches
             .get(id)
@@ -74,53 +47,12 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
     ) else {
         return Ok(None);
     };
-    let mut ppo = Vec::new();
-    for (config, update) in PPO_CONFIGS {
-        let (Some(ours), Some((sb3, ..))) =
-            (m.ppo_speed(update), super::data::sb3_speed(&m.sb3, config))
-        else {
-            return Ok(None);
-        };
-        ppo.push((ours, sb3));
-    }
-    let (Some(ppo_a), Some(ppo_b)) = (pairs.get("ppo-A"), pairs.get("ppo-B")) else {
-        return Ok(None);
-    };
-    let min = |xs: &[f64]| xs.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = |xs: &[f64]| xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (tab_median, net_median) = (median(&tabular), median(&networks));
+    let need = MIN_QUIET_ROUNDS as u64;
+    let names: Vec<&str> = WORK.iter().map(|(n, _)| *n).collect();
+    let measured = names.iter().filter(|n| m.pairs.contains_key(**n)).count();
     let ratio = |name: &str, x: f64, method: &str| Value::number(name, x, "×", method, 0);
-    let values = vec![
-        ratio(
-            "speedup.tabular_min",
-            min(&tabular),
-            "smallest speed-up of the tabular and bandit loops and the environment steps",
-        ),
-        ratio(
-            "speedup.tabular_max",
-            max(&tabular),
-            "largest speed-up of the tabular and bandit loops and the environment steps",
-        ),
-        ratio(
-            "speedup.tabular_median",
-            tab_median,
-            "median speed-up of the tabular and bandit loops and the environment steps",
-        ),
-        ratio(
-            "speedup.networks_median",
-            net_median,
-            "median speed-up of the workloads with a network",
-        ),
-        ratio(
-            "speedup.forward_batch_1",
-            net[0],
-            "criterion median against PyTorch",
-        ),
-        ratio(
-            "speedup.forward_batch_64",
-            net[1],
-            "criterion median against PyTorch",
-        ),
+    let count = |name: &str, x: usize, method: &str| Value::number(name, x as f64, "", method, 0);
+    let mut values = vec![
         Value::number(
             "dqn_step.share_of_fused_peak",
             100.0 * step / fma256,
@@ -135,94 +67,146 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
             "GFLOP/s of nn_matmul_128x64x64/separate over f32_peak_no_fma",
             0,
         ),
-        Value::number(
-            "ppo.ours_b_over_a",
-            ppo[1].0 / ppo[0].0,
-            "",
-            "rlbook's steps/s of config B over config A",
-            2,
+        count(
+            "quiet.min_rounds",
+            MIN_QUIET_ROUNDS,
+            "quiet rounds on one processor model a side-by-side ratio needs (rlbook::quiet::MIN_QUIET_ROUNDS)",
         ),
-        Value::number(
-            "ppo.sb3_b_over_a",
-            ppo[1].1 / ppo[0].1,
-            "",
-            "stable-baselines3's steps/CPU-s of config B over config A",
-            2,
+        count("quiet.workloads", names.len(), "side-by-side workloads"),
+        count(
+            "quiet.workloads_measured",
+            measured,
+            "side-by-side workloads with enough quiet rounds on the page's processor",
         ),
     ];
-    let mut values = values;
-    for (config, p) in [("A", ppo_a), ("B", ppo_b)] {
-        let (m, lo, hi) = p.ratio;
-        let what = format!(
-            "stable-baselines3's CPU seconds over rlbook's for config {config}, whole processes alternated, over {} rounds",
-            p.rounds
-        );
-        values.push(ratio(
-            &format!("ppo.side_by_side_{config}"),
-            m,
-            &format!("median of {what}"),
-        ));
-        values.push(ratio(
-            &format!("ppo.side_by_side_{config}_min"),
-            lo,
-            &format!("smallest of {what}"),
-        ));
-        values.push(ratio(
-            &format!("ppo.side_by_side_{config}_max"),
-            hi,
-            &format!("largest of {what}"),
+    for config in ["A", "B"] {
+        let w = format!("ppo-{config}");
+        values.push(count(
+            &format!("ppo.quiet_rounds_{config}"),
+            m.side_by_side.quiet_rounds(&w),
+            &format!("quiet side-by-side rounds of {w} on the page's processor"),
         ));
     }
-    let mut claims = Claims::new(&values);
-    claims.add(
-        "tabular_gain_most",
-        "the tabular and bandit loops and the environment steps gain the most: their median speed-up is {speedup.tabular_median}× (from {speedup.tabular_min}× to {speedup.tabular_max}×), against {speedup.networks_median}× for the workloads with a network",
-        Check::Compare {
-            left: tab_median,
-            rel: Rel::Greater,
-            right: net_median,
-        },
+    let mut add_later: Vec<(&str, String, Check)> = Vec::new();
+
+    // The tabular loops against the networks, from the quiet ratios alone.
+    let (tab, net): (Vec<&str>, Vec<&str>) = names.iter().partition(|n| !has_network(n));
+    let ratios = |ws: &[&str]| -> Option<Vec<f64>> {
+        ws.iter()
+            .map(|w| m.pairs.get(*w).map(|p| p.ratio.0))
+            .collect()
+    };
+    match (ratios(&tab), ratios(&net)) {
+        (Some(t), Some(n)) => {
+            let min = t.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (tm, nm) = (median(&t), median(&n));
+            let what = "of the quiet side-by-side medians of the tabular and bandit workloads";
+            values.push(ratio("speedup.tabular_min", min, &format!("smallest {what}")));
+            values.push(ratio("speedup.tabular_max", max, &format!("largest {what}")));
+            values.push(ratio("speedup.tabular_median", tm, &format!("median {what}")));
+            values.push(ratio(
+                "speedup.networks_median",
+                nm,
+                "median of the quiet side-by-side medians of the workloads with a network",
+            ));
+            add_later.push((
+                "tabular_gain_most",
+                "timed side by side on a quiet machine, the tabular and bandit loops gain the most: their median speed-up is {speedup.tabular_median}× (from {speedup.tabular_min}× to {speedup.tabular_max}×), against {speedup.networks_median}× for the workloads with a network".into(),
+                Check::Compare { left: tm, rel: Rel::Greater, right: nm },
+            ));
+        }
+        _ => add_later.push((
+            "tabular_gain_most",
+            "whether the tabular and bandit loops gain more than the workloads with a network is not measured yet: {quiet.workloads_measured} of the {quiet.workloads} side-by-side workloads have the {quiet.min_rounds} quiet rounds a ratio needs".into(),
+            Check::Count {
+                k: measured as u64,
+                n: names.len() as u64,
+                at_least: 0,
+                at_most: names.len() as u64 - 1,
+            },
+        )),
+    }
+
+    // PPO: what config B costs each side relative to A, and B's speed-up.
+    let (rounds_a, rounds_b) = (
+        m.side_by_side.quiet_rounds("ppo-A"),
+        m.side_by_side.quiet_rounds("ppo-B"),
     );
-    claims.add(
-        "batching_narrows_the_gap",
-        "the forward pass gains {speedup.forward_batch_1}× at a batch of one state and only {speedup.forward_batch_64}× on a batch",
-        Check::Compare {
-            left: net[0],
-            rel: Rel::Greater,
-            right: net[1],
-        },
-    );
-    claims.add(
-        "ppo_b_costs_us_more_than_sb3",
-        "config B takes ours to {ppo.ours_b_over_a} times config A's steps per second and stable-baselines3 to {ppo.sb3_b_over_a} times, so B costs ours relatively more",
-        Check::Compare {
-            left: ppo[1].0 / ppo[0].0,
-            rel: Rel::Less,
-            right: ppo[1].1 / ppo[0].1,
-        },
-    );
+    match (m.pairs.get("ppo-A"), m.pairs.get("ppo-B")) {
+        (Some(a), Some(b)) => {
+            let ours = median(&b.ours) / median(&a.ours);
+            let sb3 = median(&b.theirs) / median(&a.theirs);
+            values.push(Value::number(
+                "ppo.ours_b_over_a",
+                ours,
+                "",
+                "rlbook's median CPU seconds of config B over config A, quiet side-by-side rounds",
+                2,
+            ));
+            values.push(Value::number(
+                "ppo.sb3_b_over_a",
+                sb3,
+                "",
+                "stable-baselines3's median CPU seconds of config B over config A, quiet side-by-side rounds",
+                2,
+            ));
+            add_later.push((
+                "ppo_b_costs_us_more_than_sb3",
+                "timed side by side on a quiet machine, config B takes ours {ppo.ours_b_over_a} times config A's CPU time and stable-baselines3 {ppo.sb3_b_over_a} times, so B costs ours relatively more".into(),
+                Check::Compare { left: ours, rel: Rel::Greater, right: sb3 },
+            ));
+        }
+        _ => add_later.push((
+            "ppo_b_costs_us_more_than_sb3",
+            "what config B costs each side relative to config A is not measured yet: configs A and B have {ppo.quiet_rounds_A} and {ppo.quiet_rounds_B} of the {quiet.min_rounds} quiet side-by-side rounds a ratio needs".into(),
+            Check::Count {
+                k: rounds_a.min(rounds_b) as u64,
+                n: need,
+                at_least: 0,
+                at_most: need - 1,
+            },
+        )),
+    }
     // Config B was to run at least 20 times as fast as stable-baselines3; the sentence says
-    // which side of that the side-by-side median fell on, and the check confirms it.
+    // which side of that the quiet median fell on, or that it is not measured.
     let goal = 20.0;
-    let b = ppo_b.ratio.0;
-    // A range needs at least two rounds; one round is said as one.
-    let spread = if ppo_b.rounds > 1 {
-        "(from {ppo.side_by_side_B_min}× to {ppo.side_by_side_B_max}× over the rounds)"
-    } else {
-        "(in a single round, so without a range)"
-    };
-    let (side, rel) = if b >= goal {
-        ("at least", Rel::AtLeast)
-    } else {
-        ("less than", Rel::Less)
-    };
-    claims.add(
-        "ppo_b_side_by_side",
-        &format!(
-            "timed side by side, config B trains and evaluates {{ppo.side_by_side_B}}× faster than stable-baselines3 in CPU time {spread}, so {side} 20 times as fast"
-        ),
-        Check::Compare { left: b, rel, right: goal },
-    );
+    match m.pairs.get("ppo-B") {
+        Some(p) => {
+            let (b, lo, hi) = p.ratio;
+            let what = format!(
+                "stable-baselines3's CPU seconds over rlbook's for config B, whole processes alternated, over {} quiet rounds on {}",
+                p.rounds, p.cpu
+            );
+            values.push(ratio("ppo.side_by_side_B", b, &format!("median of {what}")));
+            values.push(ratio("ppo.side_by_side_B_min", lo, &format!("smallest of {what}")));
+            values.push(ratio("ppo.side_by_side_B_max", hi, &format!("largest of {what}")));
+            let (side, rel) = if b >= goal {
+                ("at least", Rel::AtLeast)
+            } else {
+                ("less than", Rel::Less)
+            };
+            add_later.push((
+                "ppo_b_side_by_side",
+                format!("timed side by side on a quiet machine, config B trains and evaluates {{ppo.side_by_side_B}}× faster than stable-baselines3 in CPU time (from {{ppo.side_by_side_B_min}}× to {{ppo.side_by_side_B_max}}× over the rounds), so {side} 20 times as fast"),
+                Check::Compare { left: b, rel, right: goal },
+            ));
+        }
+        None => add_later.push((
+            "ppo_b_side_by_side",
+            "config B's speed against stable-baselines3 is not measured yet: it has {ppo.quiet_rounds_B} of the {quiet.min_rounds} quiet side-by-side rounds a ratio needs, so whether it runs at least 20 times as fast is open".into(),
+            Check::Count {
+                k: rounds_b as u64,
+                n: need,
+                at_least: 0,
+                at_most: need - 1,
+            },
+        )),
+    }
+    let mut claims = Claims::new(&values);
+    for (id, template, check) in add_later {
+        claims.add(id, &template, check);
+    }
     let claims = claims.finish()?;
     Ok(Some(Derived {
         values,
@@ -258,6 +242,74 @@ mod tests {
             "results/perf/claims.json is stale: run `cargo run --release -- claims perf`"
         );
         assert!(d.claims.iter().all(|c| c.holds), "{:?}", d.claims);
+    }
+
+    /// With three quiet rounds of every workload on one processor, every speed sentence is
+    /// asserted from them; with two quiet rounds of config B, its sentence says it is not
+    /// measured instead and its check counts the rounds.
+    #[test]
+    fn quiet_rounds_make_the_speed_sentences() {
+        use crate::quiet::record::{Round, Side};
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut m =
+            super::Measurements::load(&root.join("results"), &root.join("tools/peers/results"))
+                .unwrap();
+        let side = |cpu_s: f64| Side {
+            cpu_s,
+            wall_s: cpu_s,
+            max_rss_kib: 1,
+            window_s: 2.0,
+            other_share: 0.0,
+        };
+        let rounds_of = |b_rounds: usize| {
+            let mut rounds = Vec::new();
+            for (w, _) in super::WORK {
+                let (ours, theirs) = match w {
+                    "ppo-A" => (4.0, 160.0),
+                    "ppo-B" => (10.0, 250.0),
+                    w if super::has_network(w) => (1.0, 30.0),
+                    _ => (0.01, 3.0),
+                };
+                let n = if w == "ppo-B" { b_rounds } else { 3 };
+                for i in 0..n {
+                    let when = format!("2026-12-30 0{i}:00");
+                    rounds.push(Round::new(
+                        w,
+                        side(ours),
+                        Some(side(theirs)),
+                        ("EPYC", &when, 2),
+                        "c",
+                    ));
+                }
+            }
+            rounds
+        };
+        let with = |m: &mut super::Measurements, rounds: &[Round]| {
+            let by_cpu = crate::pages::perf::side_by_side::gather(rounds);
+            m.side_by_side = crate::pages::perf::side_by_side::SideBySide {
+                cpu: Some("EPYC".into()),
+                by_cpu,
+                unknown_load: Vec::new(),
+            };
+            m.pairs = m.side_by_side.pairs();
+            super::derive(m).unwrap().unwrap()
+        };
+        let d = with(&mut m, &rounds_of(3));
+        let text = |d: &crate::results::Derived, id: &str| {
+            let c = d.claims.iter().find(|c| c.id == id).unwrap();
+            assert!(c.holds, "{c:?}");
+            c.text.clone()
+        };
+        assert!(text(&d, "tabular_gain_most").contains("300× (from 300× to 300×), against 30×"));
+        assert!(text(&d, "ppo_b_side_by_side").contains("25× faster"));
+        assert!(text(&d, "ppo_b_side_by_side").contains("so at least 20 times as fast"));
+        assert!(
+            text(&d, "ppo_b_costs_us_more_than_sb3")
+                .contains("2.50 times config A's CPU time and stable-baselines3 1.56 times")
+        );
+        let d = with(&mut m, &rounds_of(2));
+        assert!(text(&d, "ppo_b_side_by_side").contains("it has 2 of the 3 quiet"));
+        assert!(text(&d, "tabular_gain_most").contains("11 of the 12"));
     }
 
     #[test]

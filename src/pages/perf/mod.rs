@@ -20,7 +20,7 @@ pub mod trend;
 use crate::env::gridworld::Gridworld;
 use crate::{Error, Result};
 use data::{Bench, CriterionFile, PeerFile, PeerTiming, Sb3Run};
-use side_by_side::Pair;
+use side_by_side::{NOT_MEASURED_SEPARATELY, Pair, SideBySide};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -36,8 +36,10 @@ pub struct Measurements {
     pub peer_docs: Vec<PeerFile>,
     /// The peers' timings by benchmark id.
     pub peers: BTreeMap<String, PeerTiming>,
-    /// The side-by-side workloads by name.
+    /// The side-by-side workloads with enough quiet rounds on the page's processor, by name.
     pub pairs: BTreeMap<String, Pair>,
+    /// Every side-by-side round and record, by processor.
+    pub side_by_side: SideBySide,
     /// stable-baselines3's recorded runs.
     pub sb3: Vec<Sb3Run>,
     /// The section costs.
@@ -64,12 +66,14 @@ impl Measurements {
             .into_iter()
             .filter_map(|(id, v)| Some((id, v.as_f64()?)))
             .collect();
+        let side_by_side = side_by_side::load(peers)?;
         Ok(Measurements {
             criterion,
             benches,
             peer_docs,
             peers: peer_index,
-            pairs: side_by_side::load(peers)?,
+            pairs: side_by_side.pairs(),
+            side_by_side,
             sb3: data::load_sb3_runs(peers)?,
             costs: data::Costs::load(results)?,
             timings,
@@ -94,6 +98,18 @@ impl Measurements {
     fn ppo_speed(&self, update: &str) -> Option<f64> {
         let (r, u) = (self.benches.get(PPO_ROLLOUT)?, self.benches.get(update)?);
         r.elements.map(|n| n / (r.median_s + u.median_s))
+    }
+
+    /// A row's side-by-side cell: the quiet ratio of its workload, or that it is not
+    /// measured (how many quiet rounds it has), or that the work is not timed side by side.
+    fn side_cell(&self, workload: Option<&str>) -> String {
+        match workload {
+            None => "not timed side by side".into(),
+            Some(w) => self.pairs.get(w).map_or_else(
+                || side_by_side::not_measured(self.side_by_side.quiet_rounds(w)),
+                Pair::ratio_cell,
+            ),
+        }
     }
 
     /// A section's wall-time cell (timings.json keeps tenths of a second).
@@ -279,7 +295,7 @@ fn or_q(s: &Option<String>) -> &str {
 /// The PPO comparison table (the performance page's and 13.8.2-ppo's), and what it lacked.
 fn ppo_table(m: &Measurements, missing: &mut Vec<String>) -> String {
     let mut table = String::from(
-        "| config | side by side: stable-baselines3 CPU time | rlbook CPU time | speed-up [range] (rounds) | separately: stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|---|---|---|\n",
+        "| config | side by side: stable-baselines3 CPU time | rlbook CPU time | speed-up [range] (quiet rounds) | separately: stable-baselines3 steps/CPU-s (runs) | rlbook steps/s | speed-up |\n|---|---|---|---|---|---|---|\n",
     );
     for (config, update) in PPO_CONFIGS {
         let ours = m.ppo_speed(update);
@@ -291,33 +307,27 @@ fn ppo_table(m: &Measurements, missing: &mut Vec<String>) -> String {
             missing.push(format!("stable-baselines3 CPU time for config {config}"));
         }
         let ours = ours.unwrap_or(f64::NAN);
-        let (sb3_text, ratio) = match sb3 {
-            Some((mean, lo, hi, n)) => (
-                format!("{} [{} – {}] ({n})", sig3(mean), sig3(lo), sig3(hi)),
-                ours / mean,
-            ),
-            None => ("–".into(), f64::NAN),
+        let sb3_text = match sb3 {
+            Some((mean, lo, hi, n)) => {
+                format!("{} [{} – {}] ({n})", sig3(mean), sig3(lo), sig3(hi))
+            }
+            None => "–".into(),
         };
-        let together = match m.pairs.get(&format!("ppo-{config}")) {
-            // A single round's cell says so itself.
+        let name = format!("ppo-{config}");
+        let together = match m.pairs.get(&name) {
             Some(p) => format!(
-                "{} s | {} s | {}{} ",
+                "{} s | {} s | {} ",
                 sig3(derive::median(&p.theirs)),
                 sig3(derive::median(&p.ours)),
                 p.ratio_cell(),
-                if p.rounds > 1 {
-                    format!(" ({})", p.rounds)
-                } else {
-                    String::new()
-                }
             ),
-            None => "– | – | – ".into(),
+            None => format!("– | – | {} ", m.side_cell(Some(&name))),
         };
+        // The separate sittings were timed at unknown load, so they give no ratio.
         let _ = writeln!(
             table,
-            "| {config} | {together}| {sb3_text} | {} | {} |",
+            "| {config} | {together}| {sb3_text} | {} | {NOT_MEASURED_SEPARATELY} |",
             sig3(ours),
-            fmt_ratio(ratio),
         );
     }
     table
@@ -333,7 +343,7 @@ fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Optio
         return None;
     }
     let mut table = String::from(
-        "| work (one thread) | chapter's Python | rlbook | speed-up (separate sittings) | side by side [range] |\n|---|---|---|---|---|\n",
+        "| work (one thread) | chapter's Python (unknown load) | rlbook (unknown load) | speed-up (separate sittings) | side by side, quiet [range] |\n|---|---|---|---|---|\n",
     );
     // The first three timings come from different sittings (criterion's median against the
     // peer script's own timer); where the row's kind of work was also timed as whole processes
@@ -344,35 +354,42 @@ fn section_table(m: &Measurements, id: &str, missing: &mut Vec<String>) -> Optio
             missing.push(format!("`{}` (rlbook or peer)", row.bench));
             (f64::NAN, f64::NAN)
         });
-        let together = match row.pair.and_then(|w| m.pairs.get(w)) {
-            Some(p) => {
-                let how = format!("{} alternating rounds on {} on {}", p.rounds, p.cpu, p.date);
-                if !timed_together.contains(&how) {
-                    timed_together.push(how);
-                }
-                p.ratio_cell()
+        if let Some(p) = row.pair.and_then(|w| m.pairs.get(w)) {
+            let how = format!("{} quiet rounds on {}, {}", p.rounds, p.cpu, p.date_span());
+            if !timed_together.contains(&how) {
+                timed_together.push(how);
             }
-            None => "–".to_string(),
-        };
+        }
         let _ = writeln!(
             table,
-            "| {} | {} | {} | {} | {together} |",
+            "| {} | {} | {} | {NOT_MEASURED_SEPARATELY} | {} |",
             row.work,
             fmt_time(theirs),
             fmt_time(ours),
-            fmt_ratio(theirs / ours),
+            m.side_cell(row.pair),
         );
     }
-    if timed_together.is_empty() {
-        table += "\nThe speed-up divides timings from separate sittings; this section's loops have not been timed side by side.\n";
+    table += "\nThe two times come from separate sittings (the peer script's own timer, criterion's median) on a machine shared with other jobs, at a load that was not measured, so no speed-up is quoted from them.";
+    if row_pairs_none(id) {
+        table += " This section's loops are not timed side by side.\n";
+    } else if timed_together.is_empty() {
+        table += " The last column is timed side by side as whole processes, and only rounds on a quiet machine count; none has been measured yet (the commands are on the performance page).\n";
     } else {
         let _ = writeln!(
             table,
-            "\nThe last column was timed side by side as whole processes in one run ({}; CPU time, one thread each, start-up included), the median ratio with its range; the work of each run is in the side-by-side table of the performance page.",
+            " The last column was timed side by side as whole processes on a quiet machine ({}; CPU time, one thread each, start-up included), the median ratio with its range; the work of each run is in the side-by-side table of the performance page.",
             timed_together.join("; "),
         );
     }
     Some(table)
+}
+
+/// Whether no speed row of section `id` has a side-by-side workload.
+fn row_pairs_none(id: &str) -> bool {
+    SECTION_ROWS
+        .iter()
+        .filter(|r| r.section == id)
+        .all(|r| r.pair.is_none())
 }
 
 /// The tag `{{#speed <id>}}`: section `id`'s speed table with the machine it was measured on
@@ -434,25 +451,21 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";
     md += "The same work in one thread: the chapter's Python (or PyTorch) loop timed by its peer script, and rlbook's criterion median. The last column is the wall time of the whole reproduction (all seeds and variants) from its start to its finish as `rlbook regenerate` runs it, at once with the others on both cores.\n\n";
-    md += "The speed-up column divides the peer script's timing by criterion's median, taken in separate sittings; the next column is the same kind of work timed side by side as whole processes (the section below has the work and the commands), where one exists.\n\n";
-    md += "| section | work | chapter's Python | rlbook | speed-up (separate sittings) | side by side [range] | whole reproduction in rlbook |\n|---|---|---|---|---|---|---|\n";
+    md += "The two times were taken in separate sittings on a machine shared with other jobs, at a load that was not measured, so the speed-up column quotes no ratio from them; the next column is the same kind of work timed side by side as whole processes on a quiet machine (the section below has the work, the rules and the commands), where it has been measured.\n\n";
+    md += "| section | work | chapter's Python (unknown load) | rlbook (unknown load) | speed-up (separate sittings) | side by side, quiet [range] | whole reproduction in rlbook |\n|---|---|---|---|---|---|---|\n";
     for row in SECTION_ROWS {
         let (ours, theirs) = m.pair(row.bench).unwrap_or_else(|| {
             missing.push(format!("`{}` (rlbook or peer)", row.bench));
             (f64::NAN, f64::NAN)
         });
-        let together = row
-            .pair
-            .and_then(|w| m.pairs.get(w))
-            .map_or("–".to_string(), side_by_side::Pair::ratio_cell);
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {together} | {} |",
+            "| {} | {} | {} | {} | {NOT_MEASURED_SEPARATELY} | {} | {} |",
             row.section,
             row.work,
             fmt_time(theirs),
             fmt_time(ours),
-            fmt_ratio(theirs / ours),
+            m.side_cell(row.pair),
             m.wall(row.section),
         )?;
     }
@@ -460,8 +473,8 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     // Environments.
     md += "\n### Environment steps against Gymnasium 1.2.3\n\n";
     md += "Random actions, resets at episode ends, `gym.make` with its wrappers on the Python side.\n\n";
-    md += "Both rates are from separate sittings (the peer script's own timer, criterion's median); none of these was timed side by side.\n\n";
-    md += "| environment | Gymnasium steps/s | rlbook steps/s | speed-up (separate sittings) |\n|---|---|---|---|\n";
+    md += "Both rates are from separate sittings (the peer script's own timer, criterion's median) at a load that was not measured, and none of these is timed side by side, so no speed-up is quoted.\n\n";
+    md += "| environment | Gymnasium steps/s (unknown load) | rlbook steps/s (unknown load) | speed-up (separate sittings) |\n|---|---|---|---|\n";
     for (id, b) in benches.range("env_step/".to_string().."env_step0".to_string()) {
         let name = id.trim_start_matches("env_step/");
         let Some(p) = m.peers.get(id) else {
@@ -473,18 +486,17 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
         };
         writeln!(
             md,
-            "| {name} | {} | {} | {} |",
+            "| {name} | {} | {} | {NOT_MEASURED_SEPARATELY} |",
             sig3(n / p.seconds),
             sig3(n / b.median_s),
-            fmt_ratio(p.seconds / b.median_s),
         )?;
     }
 
     // PPO.
     md += "\n### PPO against stable-baselines3\n\n";
-    md += "Two measurements. Side by side: both whole runs (training and the chapter's evaluation, one thread) as processes alternated in one run, the speed-up being stable-baselines3's CPU seconds over ours per round, median and [range] (the section below has the command). Separately: stable-baselines3's steps per CPU-second of training, the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`, against the criterion medians of one 8,192-step rollout plus one update, timed in separate sittings.\n\n";
+    md += "Two measurements. Side by side: both whole runs (training and the chapter's evaluation, one thread) as processes alternated, the speed-up being stable-baselines3's CPU seconds over ours per quiet round, median and [range] (the section below has the rules and the command). Separately: stable-baselines3's steps per CPU-second of training, the mean (and range) over its recorded runs of `tools/peers/ppo_sb3.py`, and the criterion medians of one 8,192-step rollout plus one update, timed in separate sittings at a load that was not measured, so no speed-up is quoted from them.\n\n";
     md += &ppo_table(m, &mut missing);
-    md += &side_by_side::section(&m.pairs, &mut missing)?;
+    md += &side_by_side::section(&m.side_by_side)?;
 
     // DP and memory bandwidth.
     md += "\n### Value-iteration sweeps against memory bandwidth\n\n";
@@ -544,8 +556,8 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
 
     // Network kernels.
     md += "\n### Network kernels against PyTorch\n\n";
-    md += "The PyTorch timings are the peer script's own, the rlbook ones criterion's medians, from separate sittings; none of these was timed side by side.\n\n";
-    md += "| work | PyTorch (one thread) | rlbook | speed-up (separate sittings) |\n|---|---|---|---|\n";
+    md += "The PyTorch timings are the peer script's own, the rlbook ones criterion's medians, from separate sittings at a load that was not measured; these are too short to time as whole processes side by side, so no speed-up is quoted.\n\n";
+    md += "| work | PyTorch (one thread, unknown load) | rlbook (unknown load) | speed-up (separate sittings) |\n|---|---|---|---|\n";
     for (id, work) in [
         ("nn_forward_4_64_64_2/batch_1", "forward 4-64-64-2, batch 1"),
         (
@@ -563,10 +575,9 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
         });
         writeln!(
             md,
-            "| {work} | {} | {} | {} |",
+            "| {work} | {} | {} | {NOT_MEASURED_SEPARATELY} |",
             fmt_time(theirs),
             fmt_time(ours),
-            fmt_ratio(theirs / ours)
         )?;
     }
     let gflops = |id: &str| {
@@ -691,9 +702,11 @@ mod tests {
         for id in ids {
             let t = speed(&m, id).unwrap();
             assert!(
-                t.contains("×") && t.contains("[Performance](performance.md)"),
+                t.contains(NOT_MEASURED_SEPARATELY) && t.contains("[Performance](performance.md)"),
                 "{id}: {t}"
             );
+            // No quiet round is committed yet, so no side-by-side ratio may be quoted.
+            assert!(!t.contains("× ["), "{id}: {t}");
         }
         assert!(speed(&m, "13.5").is_err());
     }
@@ -712,7 +725,7 @@ mod tests {
         let m = committed();
         let t = speed(&m, "13.9.1").unwrap();
         for w in ["13.9.1-epsilon_greedy", "13.9.1-softmax"] {
-            let cell = m.pairs[w].ratio_cell();
+            let cell = m.side_cell(Some(w));
             assert!(
                 t.contains(&format!("| {cell} |")),
                 "{w} ({cell}) not in {t}"
@@ -720,7 +733,7 @@ mod tests {
         }
         let t = speed(&m, "13.7.2").unwrap();
         assert!(
-            t.contains("not been timed side by side") && !t.contains("alternating rounds"),
+            t.contains("not timed side by side") && !t.contains("quiet rounds on"),
             "{t}"
         );
     }
@@ -733,6 +746,6 @@ mod tests {
         let (md, missing) = page(&m).unwrap();
         assert!(md.contains("cargo bench") && missing.len() == 1, "{md}");
         let t = speed(&m, "13.6.1").unwrap();
-        assert!(t.contains("| – | – | – |"), "{t}");
+        assert!(t.contains("| – | – | not measured"), "{t}");
     }
 }

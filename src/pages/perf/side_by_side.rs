@@ -1,10 +1,16 @@
 //! The peer comparisons timed side by side (`tools/peers/results/side_by_side.json`, written
 //! by `examples/side_by_side.rs`): rlbook's and the Python peer's process for the same named
 //! workload, alternated for several rounds, each round's ratio of CPU seconds, and the median
-//! with its range.
+//! with its range. Only quiet rounds count ([`crate::quiet`]): a workload's ratio is quoted
+//! from at least [`MIN_QUIET_ROUNDS`] quiet rounds on one processor model, the model of the
+//! latest quiet round, and rounds of another model are shown apart, never beside it. The
+//! records written before the gate existed (`workloads` in the file) are of unknown load and
+//! are only counted.
 
 use super::derive::median;
 use super::sig3;
+use crate::quiet::record::Round;
+use crate::quiet::{MAX_OTHER_SHARE, MIN_QUIET_ROUNDS};
 use crate::{Error, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -52,48 +58,131 @@ pub const WORK: [(&str, &str); 12] = [
     ),
 ];
 
-/// One workload timed side by side.
+/// One workload's quiet rounds on one processor model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pair {
-    /// Rounds (one process of each side per round).
+    /// Quiet rounds (one process of each side per round).
     pub rounds: usize,
-    /// rlbook's CPU seconds per round.
+    /// rlbook's CPU seconds per quiet round.
     pub ours: Vec<f64>,
-    /// The Python side's CPU seconds per round.
+    /// The Python side's CPU seconds per quiet round.
     pub theirs: Vec<f64>,
-    /// Median, smallest and largest ratio theirs/ours over the rounds.
+    /// Median, smallest and largest ratio theirs/ours over the quiet rounds.
     pub ratio: (f64, f64, f64),
-    /// The machine's one-minute load average before and after the rounds.
-    pub load: (Option<f64>, Option<f64>),
-    /// When and where it was measured.
-    pub date: String,
-    /// The processor.
+    /// Rounds of this workload on this processor that were refused as not quiet.
+    pub refused: usize,
+    /// The first and last quiet round's date.
+    pub dates: (String, String),
+    /// The processor model.
     pub cpu: String,
-    /// The command that measured it.
+    /// The command of the latest quiet round.
     pub command: String,
 }
 
 impl Pair {
-    /// "median× [min – max]", or "ratio× (one round)" where a single round gives no range.
+    /// Whether there are enough quiet rounds to quote the ratio ([`MIN_QUIET_ROUNDS`]).
+    pub fn measured(&self) -> bool {
+        self.rounds >= MIN_QUIET_ROUNDS
+    }
+
+    /// "median× [min – max] (n quiet rounds)", or, with too few quiet rounds, that the ratio
+    /// is not measured.
     pub fn ratio_cell(&self) -> String {
-        let (m, lo, hi) = self.ratio;
-        if self.rounds < 2 {
-            return format!("{}× (one round)", sig3(m));
+        if !self.measured() {
+            return not_measured(self.rounds);
         }
-        format!("{}× [{} – {}]", sig3(m), sig3(lo), sig3(hi))
+        let (m, lo, hi) = self.ratio;
+        format!(
+            "{}× [{} – {}] ({} quiet rounds)",
+            sig3(m),
+            sig3(lo),
+            sig3(hi),
+            self.rounds
+        )
+    }
+
+    /// "D" or "D1 to D2".
+    pub fn date_span(&self) -> String {
+        let (a, b) = &self.dates;
+        if a == b {
+            a.clone()
+        } else {
+            format!("{a} to {b}")
+        }
     }
 }
 
-/// One side's rounds in the file.
+/// The cell of a ratio that has `quiet` quiet rounds, fewer than a ratio needs.
+pub fn not_measured(quiet: usize) -> String {
+    match quiet {
+        0 => "not measured on a quiet machine".to_string(),
+        n => format!(
+            "not measured on a quiet machine ({n} of the {MIN_QUIET_ROUNDS} quiet rounds needed)"
+        ),
+    }
+}
+
+/// The cell of a speed-up whose two timings came from separate sittings at unknown load: no
+/// quiet measurement exists for it, so no ratio is quoted.
+pub const NOT_MEASURED_SEPARATELY: &str = "not measured on a quiet machine";
+
+/// A record written before the quiet gate: how many rounds, when, where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnknownLoad {
+    /// The workload.
+    pub workload: String,
+    /// Its rounds.
+    pub rounds: usize,
+    /// Its date.
+    pub date: String,
+    /// Its processor.
+    pub cpu: String,
+}
+
+/// Everything the file says, sorted for the page.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SideBySide {
+    /// The processor model the page's ratios come from: the latest quiet round's.
+    pub cpu: Option<String>,
+    /// Every workload with rounds on each processor model (quiet or refused), by model and
+    /// name; `pairs` is the entry of `cpu`.
+    pub by_cpu: BTreeMap<String, BTreeMap<String, Pair>>,
+    /// The records of unknown load, kept in the file and never quoted as a ratio.
+    pub unknown_load: Vec<UnknownLoad>,
+}
+
+impl SideBySide {
+    /// The workloads of the page's processor model with enough quiet rounds, by name.
+    pub fn pairs(&self) -> BTreeMap<String, Pair> {
+        self.cpu
+            .as_ref()
+            .and_then(|c| self.by_cpu.get(c))
+            .map(|m| {
+                m.iter()
+                    .filter(|(_, p)| p.measured())
+                    .map(|(k, p)| (k.clone(), p.clone()))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// Quiet rounds of `workload` on the page's processor model (0 when none).
+    pub fn quiet_rounds(&self, workload: &str) -> usize {
+        self.cpu
+            .as_ref()
+            .and_then(|c| self.by_cpu.get(c)?.get(workload))
+            .map_or(0, |p| p.rounds)
+    }
+}
+
+/// One side's rounds in a record of unknown load.
 #[derive(Debug, Clone, Default, Deserialize)]
 struct Side {
-    /// CPU seconds of each round's process.
     #[serde(default)]
     cpu_s: Vec<f64>,
 }
 
-/// One workload as `examples/side_by_side.rs` writes it (its own summary of the ratio is
-/// ignored: the page recomputes it from the rounds).
+/// A workload as `examples/side_by_side.rs` wrote it before the quiet gate.
 #[derive(Debug, Clone, Deserialize)]
 struct Workload {
     #[serde(default)]
@@ -101,28 +190,92 @@ struct Workload {
     #[serde(default)]
     python: Side,
     #[serde(default)]
-    load_average: Vec<Option<f64>>,
-    #[serde(default)]
     date: Option<String>,
     #[serde(default)]
     cpu: Option<String>,
-    #[serde(default)]
-    command: Option<String>,
 }
 
 /// The whole file.
 #[derive(Debug, Clone, Deserialize)]
 struct File {
+    #[serde(default)]
     workloads: BTreeMap<String, Workload>,
+    #[serde(default)]
+    rounds: Vec<Round>,
 }
 
-/// Every workload in `peers/side_by_side.json`, by name; empty when the file is absent.
-pub fn load(peers: &Path) -> Result<BTreeMap<String, Pair>> {
+/// Gathers `rounds` by processor model and workload: the quiet ones into each pair's times and
+/// ratio (recomputed from the times, so the page never quotes a summary that disagrees with
+/// them), the refused ones counted.
+pub fn gather(rounds: &[Round]) -> BTreeMap<String, BTreeMap<String, Pair>> {
+    let mut out: BTreeMap<String, BTreeMap<String, Pair>> = BTreeMap::new();
+    for r in rounds {
+        let p = out
+            .entry(r.cpu.clone())
+            .or_default()
+            .entry(r.workload.clone())
+            .or_insert_with(|| Pair {
+                rounds: 0,
+                ours: Vec::new(),
+                theirs: Vec::new(),
+                ratio: (f64::NAN, f64::NAN, f64::NAN),
+                refused: 0,
+                dates: (String::new(), String::new()),
+                cpu: r.cpu.clone(),
+                command: String::new(),
+            });
+        // A round marked quiet must also pass today's threshold and have both sides.
+        let quiet = r.quiet
+            && crate::quiet::is_quiet(r.rlbook.other_share)
+            && r.python
+                .is_some_and(|s| crate::quiet::is_quiet(s.other_share));
+        match (quiet, r.python) {
+            (true, Some(py)) => {
+                p.rounds += 1;
+                p.ours.push(r.rlbook.cpu_s);
+                p.theirs.push(py.cpu_s);
+                if p.dates.0.is_empty() || r.date < p.dates.0 {
+                    p.dates.0 = r.date.clone();
+                }
+                if r.date >= p.dates.1 {
+                    p.dates.1 = r.date.clone();
+                    p.command = r.command.clone();
+                }
+            }
+            _ => p.refused += 1,
+        }
+    }
+    for p in out.values_mut().flat_map(|m| m.values_mut()) {
+        if p.rounds > 0 {
+            let ratios: Vec<f64> = p.ours.iter().zip(&p.theirs).map(|(a, b)| b / a).collect();
+            let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            p.ratio = (median(&ratios), lo, hi);
+        }
+    }
+    out
+}
+
+/// The processor model of the latest quiet round, if any round was quiet.
+fn latest_quiet_cpu(by_cpu: &BTreeMap<String, BTreeMap<String, Pair>>) -> Option<String> {
+    by_cpu
+        .iter()
+        .flat_map(|(c, m)| {
+            m.values()
+                .filter(|p| p.rounds > 0)
+                .map(move |p| (&p.dates.1, c))
+        })
+        .max()
+        .map(|(_, c)| c.clone())
+}
+
+/// Everything in `peers/side_by_side.json`; empty when the file is absent.
+pub fn load(peers: &Path) -> Result<SideBySide> {
     let path = peers.join(FILE);
     let Some(doc) = super::data::read_json_if_present::<File>(&path)? else {
-        return Ok(BTreeMap::new());
+        return Ok(SideBySide::default());
     };
-    let mut out = BTreeMap::new();
+    let mut unknown_load = Vec::new();
     for (name, w) in doc.workloads {
         let (ours, theirs) = (w.rlbook.cpu_s, w.python.cpu_s);
         if ours.is_empty() || ours.len() != theirs.len() {
@@ -131,89 +284,117 @@ pub fn load(peers: &Path) -> Result<BTreeMap<String, Pair>> {
                 format!("{name} has no paired rounds"),
             ));
         }
-        // The ratio is recomputed from the rounds, so the page never quotes a summary that
-        // disagrees with the times it summarises.
-        let ratios: Vec<f64> = ours.iter().zip(&theirs).map(|(a, b)| b / a).collect();
-        let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let text = |k: Option<String>| k.unwrap_or_else(|| "?".to_string());
-        out.insert(
-            name,
-            Pair {
-                rounds: ours.len(),
-                ratio: (median(&ratios), lo, hi),
-                ours,
-                theirs,
-                load: (
-                    w.load_average.first().copied().flatten(),
-                    w.load_average.get(1).copied().flatten(),
-                ),
-                date: text(w.date),
-                cpu: text(w.cpu),
-                command: text(w.command),
-            },
-        );
+        unknown_load.push(UnknownLoad {
+            workload: name,
+            rounds: ours.len(),
+            date: w.date.unwrap_or_else(|| "?".into()),
+            cpu: w.cpu.unwrap_or_else(|| "?".into()),
+        });
     }
-    Ok(out)
+    let by_cpu = gather(&doc.rounds);
+    Ok(SideBySide {
+        cpu: latest_quiet_cpu(&by_cpu),
+        by_cpu,
+        unknown_load,
+    })
 }
 
 use super::fmt_time as secs;
 
-/// The page's section: every pair with its rounds, medians, ratio and range, load and command.
-pub fn section(
-    pairs: &BTreeMap<String, Pair>,
-    missing: &mut Vec<String>,
-) -> std::result::Result<String, std::fmt::Error> {
-    let mut md = String::from("\n### Side by side, whole processes\n\n");
-    md += "Each pair was timed in one run: rlbook's `peer_workload NAME` (an example program) and the Python peer's `tools/peers/workload.py NAME`, both doing the work in the second column as whole processes (start-up included), one thread each (`OMP_NUM_THREADS=1`), alternated (ours, theirs, ours, theirs, …) for the rounds shown. Each process's CPU seconds (user plus system) are the kernel's account of the finished process; the speed-up is the Python side's CPU seconds over ours in each round, given as the median over the rounds with the smallest and largest in brackets. The machine is shared with other jobs (the load column is its one-minute load average before and after the rounds): alternating makes that load fall on both sides, and the bracket shows how much it moved the ratio.\n\n";
-    md += "| workload | work | rounds | Python CPU time (median) | rlbook CPU time (median) | speed-up [range] | load average | date | processor |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (name, work) in WORK {
-        let Some(p) = pairs.get(name) else {
-            missing.push(format!("side-by-side timing of `{name}` (`{FILE}`)"));
-            continue;
-        };
-        let load = match p.load {
-            (Some(a), Some(b)) => format!("{a:.1} → {b:.1}"),
-            _ => "–".into(),
-        };
-        writeln!(
-            md,
-            "| {name} | {work} | {} | {} | {} | {} | {load} | {} | {} |",
-            p.rounds,
-            secs(median(&p.theirs)),
-            secs(median(&p.ours)),
-            p.ratio_cell(),
-            p.date,
-            p.cpu,
-        )?;
-    }
-    let single: Vec<&str> = WORK
+/// The commands that measure every side-by-side workload on a quiet machine, from the
+/// repository's root, and then re-derive the page's sentences.
+pub fn commands() -> Vec<String> {
+    let run = "OMP_NUM_THREADS=1 target/release/examples/side_by_side --rounds 3 --python tools/.venv/bin/python";
+    let (ppo, rest): (Vec<&str>, Vec<&str>) = WORK
         .iter()
-        .filter(|(n, _)| pairs.get(*n).is_some_and(|p| p.rounds == 1))
         .map(|(n, _)| *n)
-        .collect();
-    if !single.is_empty() {
-        writeln!(
-            md,
-            "\nTimed in a single round, so without a range: {}.",
-            single.join(", ")
-        )?;
-    }
-    // Every command is "build && run"; the build step is shown once.
-    let mut lines: Vec<&str> = Vec::new();
-    for (n, _) in WORK {
-        if let Some(p) = pairs.get(n) {
-            for part in p.command.split(" && ") {
-                if !lines.contains(&part) {
-                    lines.push(part);
-                }
-            }
+        .partition(|n| n.starts_with("ppo-"));
+    vec![
+        "python3 -m venv tools/.venv && tools/.venv/bin/pip install gymnasium==1.2.3 numpy stable-baselines3==2.9.2 torch==2.15.0".into(),
+        "cargo build --release --example peer_workload --example side_by_side".into(),
+        format!("{run} {}", rest.join(" ")),
+        format!("{run} {}", ppo.join(" ")),
+        "cargo run --release -- claims perf".into(),
+    ]
+}
+
+/// The page's section: how a round is judged quiet, the quiet ratios of each processor model
+/// in a table of its own, the refused rounds, the records of unknown load, and the commands.
+pub fn section(sbs: &SideBySide) -> std::result::Result<String, std::fmt::Error> {
+    let mut md = String::from("\n### Side by side, whole processes\n\n");
+    writeln!(
+        md,
+        "Each pair is timed as whole processes: rlbook's `peer_workload NAME` (an example program) and the Python peer's `tools/peers/workload.py NAME`, both doing the work in the second column (start-up included), one thread each (`OMP_NUM_THREADS=1`), alternated (ours, theirs, ours, theirs, …). Each process's CPU seconds (user plus system) are the kernel's account of the finished process; the speed-up is the Python side's CPU seconds over ours in each round, given as the median over the rounds with the smallest and largest in brackets.\n\n\
+         A round counts only when the machine was quiet: during each of its two processes, every other process together may use at most {:.0}% of one core (the machine's busy time from `/proc/stat` over the process's run, at least {:.0} s, less the process's own CPU time). Other work on the same cores slows the timed processes through shared caches and memory, and not equally on both sides, so a loaded round moves the ratio itself. A refused round is recorded as refused and not used. A ratio is quoted from at least {MIN_QUIET_ROUNDS} quiet rounds on one processor model, and only rounds of the same model are compared.\n",
+        100.0 * MAX_OTHER_SHARE,
+        crate::quiet::MIN_WINDOW_S,
+    )?;
+    let mut cpus: Vec<&String> = sbs.by_cpu.keys().collect();
+    // The page's processor first.
+    cpus.sort_by_key(|c| Some(*c) != sbs.cpu.as_ref());
+    for cpu in cpus {
+        let pairs = &sbs.by_cpu[cpu];
+        let which = if Some(cpu) == sbs.cpu.as_ref() {
+            "the ratios the page quotes"
+        } else {
+            "not set beside the other processor's"
+        };
+        writeln!(md, "\nOn {cpu} ({which}):\n")?;
+        md += "| workload | work | quiet rounds | refused rounds | Python CPU time (median) | rlbook CPU time (median) | speed-up [range] | dates |\n|---|---|---|---|---|---|---|---|\n";
+        for (name, work) in WORK {
+            let Some(p) = pairs.get(name) else {
+                writeln!(
+                    md,
+                    "| {name} | {work} | 0 | 0 | – | – | {} | – |",
+                    not_measured(0)
+                )?;
+                continue;
+            };
+            let (theirs, ours) = if p.measured() {
+                (secs(median(&p.theirs)), secs(median(&p.ours)))
+            } else {
+                ("–".into(), "–".into())
+            };
+            let dates = if p.rounds > 0 {
+                p.date_span()
+            } else {
+                "–".into()
+            };
+            writeln!(
+                md,
+                "| {name} | {work} | {} | {} | {theirs} | {ours} | {} | {dates} |",
+                p.rounds,
+                p.refused,
+                p.ratio_cell(),
+            )?;
         }
     }
-    if !lines.is_empty() {
-        md += "\nThe commands, from the repository's root, with stable-baselines3, PyTorch and gymnasium 1.2.3 in `tools/.venv` (`tools/peers/README.md`):\n\n";
+    if sbs.by_cpu.is_empty() {
+        md += "\nNo round has yet been timed on a quiet machine, so every side-by-side speed-up on this page is not measured.\n";
     }
-    for c in lines {
+    if !sbs.unknown_load.is_empty() {
+        let mut seen: Vec<String> = Vec::new();
+        for u in &sbs.unknown_load {
+            let s = format!("{} on {}", u.cpu, u.date);
+            if !seen.contains(&s) {
+                seen.push(s);
+            }
+        }
+        let rounds: usize = sbs.unknown_load.iter().map(|u| u.rounds).sum();
+        writeln!(
+            md,
+            "\nThe file also keeps {rounds} earlier rounds of {} {} ({}), timed before rounds were judged quiet: how busy the machine was during them was not measured, so they are not quoted.",
+            sbs.unknown_load.len(),
+            if sbs.unknown_load.len() == 1 {
+                "workload"
+            } else {
+                "workloads"
+            },
+            seen.join("; "),
+        )?;
+    }
+    md += "\n#### How to measure\n\nOn a machine with nothing else running, from the repository's root (the Python side in `tools/.venv`, `tools/peers/README.md`; the PPO pair takes several minutes of CPU time per round). Each command runs a workload's rounds until three were quiet or ten were refused, says on stderr why each refused round was refused, and records every round, refused or not; the last command re-derives this page's sentences from the rounds.\n\n";
+    for c in commands() {
         writeln!(md, "    {c}")?;
     }
     Ok(md)
@@ -222,37 +403,122 @@ pub fn section(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::quiet::record::Side as Proc;
 
-    /// The ratio and its range come from the rounds, whatever summary the file carries.
+    fn proc(cpu_s: f64, other_share: f64) -> Proc {
+        Proc {
+            cpu_s,
+            wall_s: cpu_s,
+            max_rss_kib: 1,
+            window_s: 2.0,
+            other_share,
+        }
+    }
+
+    fn round(w: &str, cpu: &str, date: &str, ours: f64, theirs: f64, share: f64) -> Round {
+        Round::new(
+            w,
+            proc(ours, 0.0),
+            Some(proc(theirs, share)),
+            (cpu, date, 2),
+            "run it",
+        )
+    }
+
+    /// Quiet rounds give the ratio, recomputed from the times; refused rounds are counted and
+    /// never enter it; with fewer than three quiet rounds the cell says the ratio is not
+    /// measured.
     #[test]
-    fn ratios_are_recomputed_from_the_rounds() {
+    fn only_quiet_rounds_make_a_ratio() {
+        let rounds = vec![
+            round("13.6.4", "EPYC", "2026-12-24 01:00", 0.01, 4.0, 0.0),
+            round("13.6.4", "EPYC", "2026-12-24 01:01", 0.02, 4.0, 0.01),
+            round("13.6.4", "EPYC", "2026-12-24 01:02", 0.01, 99.0, 0.5),
+            round("13.6.4", "EPYC", "2026-12-24 01:03", 0.01, 5.0, 0.05),
+            round("ppo-B", "EPYC", "2026-12-24 01:04", 10.0, 200.0, 0.0),
+        ];
+        let by = gather(&rounds);
+        let p = &by["EPYC"]["13.6.4"];
+        assert_eq!((p.rounds, p.refused), (3, 1));
+        assert_eq!(p.ratio, (400.0, 200.0, 500.0));
+        assert_eq!(p.ratio_cell(), "400× [200 – 500] (3 quiet rounds)");
+        assert_eq!(p.date_span(), "2026-12-24 01:00 to 2026-12-24 01:03");
+        let b = &by["EPYC"]["ppo-B"];
+        assert!(!b.measured());
+        assert_eq!(
+            b.ratio_cell(),
+            "not measured on a quiet machine (1 of the 3 quiet rounds needed)"
+        );
+    }
+
+    /// A ratio belongs to its processor model: the page's model is the latest quiet round's,
+    /// its pairs are that model's only, and the other model's rounds get a table of their own.
+    #[test]
+    fn rounds_of_two_processors_are_never_pooled() {
+        let mut rounds = Vec::new();
+        for i in 0..3 {
+            rounds.push(round(
+                "13.6.4",
+                "Xeon",
+                &format!("2026-12-20 0{i}:00"),
+                0.01,
+                4.0,
+                0.0,
+            ));
+            rounds.push(round(
+                "13.6.4",
+                "EPYC",
+                &format!("2026-12-21 0{i}:00"),
+                0.01,
+                2.0,
+                0.0,
+            ));
+        }
+        let tmp = tempfile::tempdir().unwrap();
+        let doc = serde_json::json!({"rounds": rounds});
+        std::fs::write(tmp.path().join(FILE), doc.to_string()).unwrap();
+        let sbs = load(tmp.path()).unwrap();
+        assert_eq!(sbs.cpu.as_deref(), Some("EPYC"));
+        let pairs = sbs.pairs();
+        assert_eq!(pairs["13.6.4"].ratio.0, 200.0);
+        assert_eq!(pairs["13.6.4"].rounds, 3);
+        let md = section(&sbs).unwrap();
+        let (epyc, xeon) = (md.find("On EPYC").unwrap(), md.find("On Xeon").unwrap());
+        assert!(epyc < xeon, "{md}");
+        assert!(md.contains("400× [400 – 400] (3 quiet rounds)"), "{md}");
+    }
+
+    /// The records written before the gate are kept and counted, never quoted as a ratio;
+    /// with no quiet round the page says every side-by-side speed-up is not measured and
+    /// gives the commands that measure them.
+    #[test]
+    fn records_of_unknown_load_are_not_quoted() {
         let tmp = tempfile::tempdir().unwrap();
         let doc = serde_json::json!({"workloads": {"13.6.4": {
             "rlbook": {"cpu_s": [0.01, 0.02, 0.01]},
             "python": {"cpu_s": [4.0, 4.0, 5.0]},
-            "ratio": {"median": 1.0, "min": 1.0, "max": 1.0},
             "load_average": [6.5, 7.0], "date": "2026-12-15", "cpu": "X", "command": "run it",
         }}});
         std::fs::write(tmp.path().join(FILE), doc.to_string()).unwrap();
-        let pairs = load(tmp.path()).unwrap();
-        let p = &pairs["13.6.4"];
-        assert_eq!(p.rounds, 3);
-        assert_eq!(p.ratio, (400.0, 200.0, 500.0));
-        assert_eq!(p.ratio_cell(), "400× [200 – 500]");
-        let single = Pair {
-            rounds: 1,
-            ratio: (26.6, 26.6, 26.6),
-            ..p.clone()
-        };
-        assert_eq!(single.ratio_cell(), "26.6× (one round)");
-        let mut missing = Vec::new();
-        let md = section(&pairs, &mut missing).unwrap();
+        let sbs = load(tmp.path()).unwrap();
+        assert!(sbs.pairs().is_empty() && sbs.cpu.is_none());
+        let md = section(&sbs).unwrap();
+        assert!(!md.contains("400"), "{md}");
         assert!(
-            md.contains("| 13.6.4 |") && md.contains("    run it"),
+            md.contains("3 earlier rounds of 1 workload (X on 2026-12-15)"),
             "{md}"
         );
-        assert!(md.contains("6.5 → 7.0"), "{md}");
-        assert!(missing.iter().any(|m| m.contains("ppo-B")), "{missing:?}");
+        assert!(
+            md.contains("every side-by-side speed-up on this page is not measured"),
+            "{md}"
+        );
+        assert!(
+            md.contains("    cargo build --release --example peer_workload --example side_by_side")
+        );
+        assert!(
+            md.contains("side_by_side --rounds 3 --python tools/.venv/bin/python ppo-A ppo-B"),
+            "{md}"
+        );
     }
 
     /// Rounds without a partner are refused rather than paired up wrongly.
@@ -264,6 +530,9 @@ mod tests {
         }}});
         std::fs::write(tmp.path().join(FILE), doc.to_string()).unwrap();
         assert!(load(tmp.path()).is_err());
-        assert!(load(&tmp.path().join("absent")).unwrap().is_empty());
+        assert_eq!(
+            load(&tmp.path().join("absent")).unwrap(),
+            SideBySide::default()
+        );
     }
 }
