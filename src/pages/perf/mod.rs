@@ -14,6 +14,7 @@ mod arith;
 pub mod data;
 pub mod derive;
 pub mod history;
+pub mod roofline;
 pub mod side_by_side;
 pub mod trend;
 
@@ -447,6 +448,7 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     let (arith_md, arith_missing) = arith::section(m.costs.as_ref());
     md += arith_md.trim_start();
     missing.extend(arith_missing);
+    md += &roofline::note(&machine.cache_bytes);
 
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";

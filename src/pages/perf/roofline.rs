@@ -1,0 +1,271 @@
+//! The roofline bound of a matrix product: the larger of the time its FLOPs need at the fused
+//! multiply-add peak and the time its operand bytes need at the read bandwidth of the cache
+//! level they live in. A product at batch 1 (a forward pass of one state) does two FLOPs per
+//! weight it reads, so it is bound by the bytes; a batched product reuses each weight across
+//! the batch and is bound by the FLOPs. The levels' bandwidths are measured once per sitting
+//! on arrays sized from the machine's own caches ([`probe_bytes`]); until a quiet sitting has
+//! measured them, the page says the bound is not measured.
+
+use std::collections::BTreeMap;
+
+/// An `m × k` by `k × n` product of f32 matrices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shape {
+    /// Rows of the left operand (the batch).
+    pub m: u64,
+    /// The shared dimension (inputs).
+    pub k: u64,
+    /// Columns of the right operand (outputs).
+    pub n: u64,
+}
+
+impl Shape {
+    /// A multiply and an add per term: 2·m·k·n.
+    pub fn flops(&self) -> f64 {
+        2.0 * (self.m * self.k * self.n) as f64
+    }
+
+    /// Bytes of the three operands, each read or written once (f32): 4·(m·k + k·n + m·n).
+    pub fn operand_bytes(&self) -> f64 {
+        4.0 * (self.m * self.k + self.k * self.n + self.m * self.n) as f64
+    }
+}
+
+/// The cache levels in order, then main memory.
+pub const LEVELS: [&str; 4] = ["L1", "L2", "L3", "memory"];
+
+/// The smallest level of `caches` (bytes of one core's data or unified cache by "L1", "L2",
+/// "L3") that holds `bytes`; "memory" when none does.
+pub fn home_level(bytes: f64, caches: &BTreeMap<String, f64>) -> &'static str {
+    LEVELS[..3]
+        .iter()
+        .find(|l| caches.get(**l).is_some_and(|c| bytes <= *c))
+        .copied()
+        .unwrap_or("memory")
+}
+
+/// The array each level's read-bandwidth probe sums over: half the level's capacity (so that
+/// it stays resident beside the probe's own stack and code), and for memory eight times the
+/// last level or 256 MiB, whichever is larger (so that no cache holds it). Levels the machine
+/// does not report are left out.
+pub fn probe_bytes(caches: &BTreeMap<String, f64>) -> Vec<(&'static str, f64)> {
+    let mut out: Vec<(&'static str, f64)> = LEVELS[..3]
+        .iter()
+        .filter_map(|l| caches.get(*l).map(|c| (*l, c / 2.0)))
+        .collect();
+    let last = LEVELS[..3]
+        .iter()
+        .filter_map(|l| caches.get(*l))
+        .copied()
+        .fold(0.0, f64::max);
+    out.push(("memory", (8.0 * last).max(256.0 * 1024.0 * 1024.0)));
+    out
+}
+
+/// The bound of one product and what sets it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    /// Seconds its FLOPs need at the peak.
+    pub flop_s: f64,
+    /// Seconds its operand bytes need at its level's bandwidth.
+    pub byte_s: f64,
+    /// The level the operands live in.
+    pub level: &'static str,
+}
+
+impl Bound {
+    /// The roofline bound: the larger of the two.
+    pub fn seconds(&self) -> f64 {
+        self.flop_s.max(self.byte_s)
+    }
+
+    /// Whether the bytes, not the FLOPs, set the bound.
+    pub fn memory_bound(&self) -> bool {
+        self.byte_s > self.flop_s
+    }
+}
+
+/// The bound of `calls` products of `shape` at `peak` FLOP/s, with `bandwidth` (bytes/s by
+/// level name) and `caches` placing the operands; `None` when the operands' level has no
+/// measured bandwidth.
+pub fn bound(
+    shape: Shape,
+    calls: f64,
+    peak: f64,
+    caches: &BTreeMap<String, f64>,
+    bandwidth: &BTreeMap<String, f64>,
+) -> Option<Bound> {
+    let level = home_level(shape.operand_bytes(), caches);
+    let bw = *bandwidth.get(level)?;
+    Some(Bound {
+        flop_s: calls * shape.flops() / peak,
+        byte_s: calls * shape.operand_bytes() / bw,
+        level,
+    })
+}
+
+/// A section's bound: the sum of its products' bounds; `None` when one of them has none.
+pub fn section_bound(
+    products: &[(Shape, f64)],
+    peak: f64,
+    caches: &BTreeMap<String, f64>,
+    bandwidth: &BTreeMap<String, f64>,
+) -> Option<f64> {
+    products
+        .iter()
+        .map(|(s, calls)| bound(*s, *calls, peak, caches, bandwidth).map(|b| b.seconds()))
+        .sum()
+}
+
+/// Bytes as the shortest readable binary unit ("16 KiB").
+fn fmt_bytes(b: f64) -> String {
+    let (v, unit) = if b >= 1024.0 * 1024.0 * 1024.0 {
+        (b / (1024.0 * 1024.0 * 1024.0), "GiB")
+    } else if b >= 1024.0 * 1024.0 {
+        (b / (1024.0 * 1024.0), "MiB")
+    } else if b >= 1024.0 {
+        (b / 1024.0, "KiB")
+    } else {
+        (b, "B")
+    };
+    // A power-of-two size reads as a whole number ("16 KiB", not "16.0 KiB").
+    if v.fract() == 0.0 {
+        format!("{v:.0} {unit}")
+    } else {
+        format!("{} {unit}", super::sig3(v))
+    }
+}
+
+/// The page's paragraph on the roofline bound: what it is, the probe sizes this processor's
+/// caches give, and that the levels' bandwidths are not measured yet, so that the sections'
+/// times stand against their FLOP bound only.
+pub fn note(caches: &BTreeMap<String, f64>) -> String {
+    let sizes: Vec<String> = probe_bytes(caches)
+        .into_iter()
+        .map(|(l, b)| format!("{l} {}", fmt_bytes(b)))
+        .collect();
+    format!(
+        "\n**Memory traffic.** A matrix product cannot run faster than the larger of two times: its FLOPs at the fused multiply-add peak, and its operands' bytes at the read bandwidth of the cache level they fit in (the roofline bound). A forward pass of one state does two FLOPs per weight it reads, so its bytes set the bound; a batched product reuses each weight across the batch, so its FLOPs do. The bound needs the read bandwidth of each level, measured on arrays sized from the processor's caches ({}). Those bandwidths have not been measured on a quiet machine yet, so each section's time above stands against its FLOP bound only; the distance from the roofline bound is not measured.\n",
+        sizes.join(", ")
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// This machine's kind: 32 KiB L1, 512 KiB L2, 32 MiB L3.
+    fn caches() -> BTreeMap<String, f64> {
+        [("L1", 32768.0), ("L2", 524_288.0), ("L3", 33_554_432.0)]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect()
+    }
+
+    fn bandwidths() -> BTreeMap<String, f64> {
+        [("L1", 200e9), ("L2", 100e9), ("L3", 50e9), ("memory", 10e9)]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect()
+    }
+
+    /// A2C's 256×256 layer at batch 1: 131,072 FLOPs on 264,192 bytes, which live in L2;
+    /// at 100 GFLOP/s and 100 GB/s the bytes take twice the FLOPs' time, so they set the bound.
+    #[test]
+    fn a_batch_of_one_is_bound_by_its_bytes() {
+        let s = Shape {
+            m: 1,
+            k: 256,
+            n: 256,
+        };
+        assert_eq!(s.flops(), 131_072.0);
+        assert_eq!(s.operand_bytes(), 264_192.0);
+        let b = bound(s, 1.0, 100e9, &caches(), &bandwidths()).unwrap();
+        assert_eq!(b.level, "L2");
+        assert!((b.flop_s - 1.31072e-6).abs() < 1e-15, "{b:?}");
+        assert!((b.byte_s - 2.64192e-6).abs() < 1e-15, "{b:?}");
+        assert!(b.memory_bound() && b.seconds() == b.byte_s);
+    }
+
+    /// PPO's 128×64×64 product reuses each weight 128 times: its operands (81,920 bytes) live
+    /// in L2 and the FLOPs set the bound.
+    #[test]
+    fn a_batched_product_is_bound_by_its_flops() {
+        let s = Shape {
+            m: 128,
+            k: 64,
+            n: 64,
+        };
+        let b = bound(s, 10.0, 100e9, &caches(), &bandwidths()).unwrap();
+        assert_eq!(b.level, "L2");
+        assert!(!b.memory_bound());
+        assert!((b.seconds() - 10.0 * 1_048_576.0 / 100e9).abs() < 1e-15);
+        let sum = section_bound(
+            &[
+                (s, 10.0),
+                (
+                    Shape {
+                        m: 1,
+                        k: 256,
+                        n: 256,
+                    },
+                    1.0,
+                ),
+            ],
+            100e9,
+            &caches(),
+            &bandwidths(),
+        )
+        .unwrap();
+        assert!((sum - (b.seconds() + 2.64192e-6)).abs() < 1e-15);
+    }
+
+    /// Without a measured bandwidth for the operands' level there is no bound, rather than
+    /// one from the FLOPs alone.
+    #[test]
+    fn an_unmeasured_level_gives_no_bound() {
+        let mut bw = bandwidths();
+        bw.remove("L2");
+        assert!(
+            bound(
+                Shape {
+                    m: 1,
+                    k: 256,
+                    n: 256
+                },
+                1.0,
+                100e9,
+                &caches(),
+                &bw
+            )
+            .is_none()
+        );
+        assert_eq!(home_level(1e9, &caches()), "memory");
+        assert_eq!(home_level(100.0, &caches()), "L1");
+    }
+
+    /// Each level's probe array is half the level; memory's is beyond every cache.
+    #[test]
+    fn probe_sizes_follow_the_caches() {
+        let p = probe_bytes(&caches());
+        assert_eq!(
+            p,
+            vec![
+                ("L1", 16384.0),
+                ("L2", 262_144.0),
+                ("L3", 16_777_216.0),
+                ("memory", 268_435_456.0)
+            ]
+        );
+        assert_eq!(
+            probe_bytes(&BTreeMap::new()),
+            vec![("memory", 268_435_456.0)]
+        );
+        let n = note(&caches());
+        assert!(
+            n.contains("(L1 16 KiB, L2 256 KiB, L3 16 MiB, memory 256 MiB)")
+                && n.contains("not measured"),
+            "{n}"
+        );
+    }
+}
