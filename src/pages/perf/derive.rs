@@ -159,7 +159,7 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
         }
         _ => add_later.push((
             "ppo_b_costs_us_more_than_sb3",
-            "what config B costs each side relative to config A is not measured yet: configs A and B have {ppo.quiet_rounds_A} and {ppo.quiet_rounds_B} of the {quiet.min_rounds} quiet side-by-side rounds a ratio needs".into(),
+            "what config B costs ours and stable-baselines3 relative to config A is not measured yet: configs A and B have {ppo.quiet_rounds_A} and {ppo.quiet_rounds_B} of the {quiet.min_rounds} quiet side-by-side rounds a ratio needs".into(),
             Check::Count {
                 k: rounds_a.min(rounds_b) as u64,
                 n: need,
