@@ -250,11 +250,7 @@ mod tests {
             .flat_map(|i| {
                 [
                     ("random".to_string(), i.to_string(), "-10".to_string()),
-                    (
-                        "zero".to_string(),
-                        i.to_string(),
-                        format!("{}", -(i as i32)),
-                    ),
+                    ("zero".to_string(), i.to_string(), format!("{}", -i)),
                 ]
             })
             .collect();
