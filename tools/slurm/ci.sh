@@ -2,7 +2,8 @@
 # A real single-node Slurm cluster on localhost (Debian's slurm-wlm and munge), started for the
 # CI and stopped again: runs a tabular section as a 4-task job array plus its merge job
 # (tools/slurm/submit.sh), diffs the merged results byte for byte with a single-process run,
-# does the same for a sweep of two settings (--set episodes=40,60) as a 2-task array, then runs
+# does the same for a sweep of two settings (--set episodes=40,60) as a 2-task array and for a
+# deep section (13.7.2) at smoke scale as a 2-task array, then runs
 # an array with one task cancelled, whose merge job never starts (afterok) and whose merge by
 # hand fails naming the missing seeds. Stops the daemons it started, however it ends.
 #
@@ -115,6 +116,18 @@ for setting in episodes=40 episodes=60; do
 done
 diff -r "$d/sweep-single" "$d/sweep/results"
 echo "merged sweep is byte-identical to the single-process sweep ($(find "$d/sweep/results" -type f | wc -l) files in $(ls "$d/sweep/results" | wc -l) settings)"
+
+deep=13.7.2
+echo "--- $deep (a deep section) at smoke scale, 3 seeds: a 2-task array and its merge, against one process"
+"$bin" run "$deep" --smoke --seeds 3 --out "$d/deep-single" >/dev/null 2>&1
+read -r array merge < <("$root/tools/slurm/submit.sh" --id "$deep" --seeds 3 --shards 2 --smoke \
+    --work "$d/deep" --bin "$bin")
+wait_gone "$array" 300
+wait_gone "$merge" 300
+state "$array"
+state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$d/deep/logs/merge.log"; exit 1; }
+diff -r "$d/deep-single/$deep" "$d/deep/results/$deep"
+echo "merged $deep is byte-identical to the single-process run ($(find "$d/deep/results/$deep" -type f | wc -l) files)"
 
 echo "--- the same array with task 2 cancelled: the merge must not start, and fails by hand"
 read -r array merge < <("$root/tools/slurm/submit.sh" --id "$id" --seeds "$seeds" --shards 4 \

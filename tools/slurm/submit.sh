@@ -5,20 +5,21 @@
 #
 #   tools/slurm/submit.sh --id 13.6.4 --seeds 100 --shards 8 --work /scratch/rlbook/taxi \
 #       [--out /scratch/rlbook/taxi/results] [--seed 0] [--bin target/release/rlbook] \
-#       [--set NAME=VALUE]... [--dry-run] [-- extra sbatch options, e.g. --partition=cpu]
+#       [--set NAME=VALUE]... [--smoke] [--dry-run] [-- extra sbatch options, e.g. --partition=cpu]
 #
 # Each task runs `rlbook run <id> --seeds N --shard-from-env --out <work>/shard-<task>` (its
 # slice of the (variant, seed) runs, kept as records); the merge job runs `rlbook merge
 # <work>/shard-* --out <out>`. A task that is preempted or resubmitted reuses the runs it kept.
 # Each --set is passed to every task; a sweep (--set NAME=V1,V2) runs each task's slice of every
 # setting, and the merge writes <out>/NAME=V1/<id>, <out>/NAME=V2/<id>, ... (the time asked for
-# is then that of all the settings' slices).
+# is then that of all the settings' slices). --smoke runs the tests' reduced scale, to check a
+# cluster quickly (not for results).
 # The time and memory asked for come from results/perf/sections.json (the section's CPU seconds
 # and peak heap at its default seed count, measured on the machine that last regenerated the
 # book) scaled to this task's share of the seeds, with a margin. Prints the two job ids.
 set -euo pipefail
 
-id="" seeds="" shards="" work="" out="" seed=0 dry=no sets="" nsettings=1
+id="" seeds="" shards="" work="" out="" seed=0 dry=no sets="" nsettings=1 smoke=""
 bin="${RLBOOK_BIN:-}"
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 while [ $# -gt 0 ]; do
@@ -44,13 +45,14 @@ for c in v:
     elif c == "," and d == 0: n += 1
 print(n)' "$2")
             nsettings=$(( nsettings * n )); shift 2 ;;
+        --smoke) smoke=" --smoke"; shift ;;
         --dry-run) dry=yes; shift ;;
         --) shift; break ;;
         *) echo "submit.sh: unknown option $1" >&2; exit 2 ;;
     esac
 done
 if [ -z "$id" ] || [ -z "$seeds" ] || [ -z "$shards" ] || [ -z "$work" ]; then
-    echo "usage: submit.sh --id ID --seeds N --shards M --work DIR [--out DIR] [--seed S] [--bin PATH] [--dry-run] [-- sbatch options]" >&2
+    echo "usage: submit.sh --id ID --seeds N --shards M --work DIR [--out DIR] [--seed S] [--bin PATH] [--set NAME=VALUE]... [--smoke] [--dry-run] [-- sbatch options]" >&2
     exit 2
 fi
 out="${out:-$work/results}"
@@ -81,7 +83,7 @@ print(minutes, megabytes)
 PY
 )
 
-array_cmd="exec '$bin' run '$id' --seeds '$seeds' --seed '$seed' $sets --shard-from-env --out '$work'/shard-\$SLURM_ARRAY_TASK_ID"
+array_cmd="exec '$bin' run '$id' --seeds '$seeds' --seed '$seed'$smoke $sets --shard-from-env --out '$work'/shard-\$SLURM_ARRAY_TASK_ID"
 merge_cmd="exec '$bin' merge '$work'/shard-* --out '$out'"
 sbatch_array=(sbatch --parsable --job-name="rlbook-$id" --array="0-$((shards - 1))"
     --cpus-per-task=1 --time="$minutes" --mem="${megabytes}M"
