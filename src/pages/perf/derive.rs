@@ -112,7 +112,7 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
             ));
             add_later.push((
                 "tabular_gain_most",
-                "timed side by side on a quiet machine, the tabular and bandit loops gain the most: their median speed-up is {speedup.tabular_median}× (from {speedup.tabular_min}× to {speedup.tabular_max}×), against {speedup.networks_median}× for the workloads with a network".into(),
+                "timed side by side on a quiet machine, the tabular and bandit loops gain more than the workloads with a network: their median speed-up is {speedup.tabular_median}× (from {speedup.tabular_min}× to {speedup.tabular_max}×), against {speedup.networks_median}× for the workloads with a network".into(),
                 Check::Compare { left: tm, rel: Rel::Greater, right: nm },
             ));
         }
@@ -181,15 +181,24 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
             values.push(ratio("ppo.side_by_side_B", b, &format!("median of {what}")));
             values.push(ratio("ppo.side_by_side_B_min", lo, &format!("smallest of {what}")));
             values.push(ratio("ppo.side_by_side_B_max", hi, &format!("largest of {what}")));
-            let (side, rel) = if b >= goal {
-                ("at least", Rel::AtLeast)
+            // "At least" and "less than" must hold in every quiet round, not just the median.
+            let per_round: Vec<f64> = p.theirs.iter().zip(&p.ours).map(|(t, o)| t / o).collect();
+            let fast = per_round.iter().filter(|r| **r >= goal).count();
+            let n = per_round.len();
+            let (side, check) = if lo >= goal {
+                ("at least 20 times as fast in every round", Check::all(fast, n))
+            } else if hi < goal {
+                ("less than 20 times as fast in every round", Check::none(fast, n))
             } else {
-                ("less than", Rel::Less)
+                (
+                    "20 times as fast or not, depending on the round",
+                    Check::Count { k: fast as u64, n: n as u64, at_least: 1, at_most: n as u64 - 1 },
+                )
             };
             add_later.push((
                 "ppo_b_side_by_side",
-                format!("timed side by side on a quiet machine, config B trains and evaluates {{ppo.side_by_side_B}}× faster than stable-baselines3 in CPU time (from {{ppo.side_by_side_B_min}}× to {{ppo.side_by_side_B_max}}× over the rounds), so {side} 20 times as fast"),
-                Check::Compare { left: b, rel, right: goal },
+                format!("timed side by side on a quiet machine, config B trains and evaluates {{ppo.side_by_side_B}}× faster than stable-baselines3 in CPU time (from {{ppo.side_by_side_B_min}}× to {{ppo.side_by_side_B_max}}× over the rounds), so {side}"),
+                check,
             ));
         }
         None => add_later.push((
@@ -261,17 +270,18 @@ mod tests {
             window_s: 2.0,
             other_share: 0.0,
         };
-        let rounds_of = |b_rounds: usize| {
+        // Config B's rounds take SB3 the given CPU seconds each (ours 10 s each).
+        let rounds_of_b = |b_theirs: &[f64]| {
             let mut rounds = Vec::new();
             for (w, _) in super::WORK {
-                let (ours, theirs) = match w {
-                    "ppo-A" => (4.0, 160.0),
-                    "ppo-B" => (10.0, 250.0),
-                    w if super::has_network(w) => (1.0, 30.0),
-                    _ => (0.01, 3.0),
-                };
-                let n = if w == "ppo-B" { b_rounds } else { 3 };
+                let n = if w == "ppo-B" { b_theirs.len() } else { 3 };
                 for i in 0..n {
+                    let (ours, theirs) = match w {
+                        "ppo-A" => (4.0, 160.0),
+                        "ppo-B" => (10.0, b_theirs[i]),
+                        w if super::has_network(w) => (1.0, 30.0),
+                        _ => (0.01, 3.0),
+                    };
                     let when = format!("2026-12-30 0{i}:00");
                     rounds.push(Round::new(
                         w,
@@ -294,6 +304,7 @@ mod tests {
             m.pairs = m.side_by_side.pairs();
             super::derive(m).unwrap().unwrap()
         };
+        let rounds_of = |b_rounds: usize| rounds_of_b(&vec![250.0; b_rounds]);
         let d = with(&mut m, &rounds_of(3));
         let text = |d: &crate::results::Derived, id: &str| {
             let c = d.claims.iter().find(|c| c.id == id).unwrap();
@@ -302,7 +313,13 @@ mod tests {
         };
         assert!(text(&d, "tabular_gain_most").contains("300× (from 300× to 300×), against 30×"));
         assert!(text(&d, "ppo_b_side_by_side").contains("25× faster"));
-        assert!(text(&d, "ppo_b_side_by_side").contains("so at least 20 times as fast"));
+        assert!(
+            text(&d, "ppo_b_side_by_side").contains("so at least 20 times as fast in every round")
+        );
+        // A median above 20× with one round below it claims neither side.
+        let d = with(&mut m, &rounds_of_b(&[150.0, 250.0, 300.0]));
+        assert!(text(&d, "ppo_b_side_by_side").contains("25× faster"));
+        assert!(text(&d, "ppo_b_side_by_side").contains("depending on the round"));
         assert!(
             text(&d, "ppo_b_costs_us_more_than_sb3")
                 .contains("2.50 times config A's CPU time and stable-baselines3 1.56 times")

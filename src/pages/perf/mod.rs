@@ -707,8 +707,12 @@ mod tests {
                 t.contains(NOT_MEASURED_SEPARATELY) && t.contains("[Performance](performance.md)"),
                 "{id}: {t}"
             );
-            // No quiet round is committed yet, so no side-by-side ratio may be quoted.
-            assert!(!t.contains("× ["), "{id}: {t}");
+            // A ratio is quoted only from quiet rounds, and says how many there were.
+            assert_eq!(
+                t.matches("× [").count(),
+                t.matches(" quiet rounds)").count(),
+                "{id}: {t}"
+            );
         }
         assert!(speed(&m, "13.5").is_err());
     }
