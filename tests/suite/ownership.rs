@@ -124,12 +124,47 @@ fn names_that_look_like_staging_names_are_not_rlbooks() {
     assert!(out.join(".old-13.9.3-42/keep.txt").is_file());
 }
 
+/// The committed results carry their lists: a file of the user's put beside them stops a run
+/// into `results/` before anything runs, and without it the run replaces them with the same
+/// bytes, list included.
+#[test]
+fn a_file_added_to_the_committed_results_is_kept_and_named_before_anything_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path();
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/13.9.2");
+    let dir = out.join("13.9.2");
+    std::fs::create_dir(&dir).unwrap();
+    for f in names(&committed) {
+        std::fs::copy(committed.join(&f), dir.join(&f)).unwrap();
+    }
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let o = Command::new(bin())
+        .args(["run", "13.5", "13.9.2", "--out"])
+        .arg(out)
+        .stdout(Stdio::null())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
+    assert!(!out.join("13.5").exists(), "a reproduction ran");
+    assert_eq!(std::fs::read(dir.join("notes.txt")).unwrap(), b"mine");
+    std::fs::remove_file(dir.join("notes.txt")).unwrap();
+    let o = run(out, "13.9.2", 0);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(names(&dir), names(&committed));
+    for f in names(&committed) {
+        let same =
+            std::fs::read(dir.join(&f)).unwrap() == std::fs::read(committed.join(&f)).unwrap();
+        assert!(same, "{f} differs from the committed one");
+    }
+}
+
 #[test]
 fn an_earlier_result_without_a_list_is_replaced_only_if_it_holds_nothing_else() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path();
     assert!(run(out, "13.9.3", 1).status.success());
-    // As the committed results are: written before the lists.
+    // As an rlbook older than the lists wrote them.
     let dir = out.join("13.9.3");
     let _ = std::fs::remove_file(dir.join(".rlbook-manifest"));
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();

@@ -2,6 +2,7 @@
 //! byte-identical trees (for the reproductions cheap enough to run at full scale in a test;
 //! `rlbook check` covers all of them).
 
+use rlbook::fsx::manifest::{Found, MANIFEST, Manifest};
 use rlbook::report::compare::compare_dirs;
 use rlbook::reproductions::{Ctx, REGISTRY};
 use std::path::Path;
@@ -41,6 +42,34 @@ fn committed_results_are_what_a_fresh_run_writes() {
         "results/ is stale; run `cargo run --release -- regenerate`:\n{}",
         listing.join("\n")
     );
+    // The comparison above skips dot-files; the list of what rlbook wrote is compared here.
+    for id in ids {
+        let list = |d: &Path| std::fs::read(d.join(id).join(MANIFEST)).unwrap_or_default();
+        assert!(
+            list(&committed) == list(fresh.path()),
+            "results/{id}/{MANIFEST} is not the list a fresh run writes"
+        );
+    }
+}
+
+/// Every committed results directory carries rlbook's list of its files, naming exactly the
+/// files beside it: a run into `results/` then replaces them and refuses, before it starts,
+/// anything else found there.
+#[test]
+fn every_committed_result_lists_exactly_its_files() {
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    for r in REGISTRY {
+        let dir = committed.join(r.id);
+        let Found::Listed(list) = Manifest::read(&dir, MANIFEST).unwrap() else {
+            panic!("results/{}/ has no {MANIFEST}", r.id);
+        };
+        assert_eq!(
+            list,
+            Manifest::of(&dir, MANIFEST).unwrap(),
+            "results/{}/{MANIFEST} does not name exactly the files beside it",
+            r.id
+        );
+    }
 }
 
 #[test]
@@ -51,10 +80,7 @@ fn rewriting_replaces_the_old_directory_whole() {
     // A file an earlier run wrote (and listed) that this run does not write.
     let stale = out.path().join("13.5").join("stale.csv");
     std::fs::write(&stale, "old").unwrap();
-    let list = out
-        .path()
-        .join("13.5")
-        .join(rlbook::fsx::manifest::MANIFEST);
+    let list = out.path().join("13.5").join(MANIFEST);
     let mut text = std::fs::read_to_string(&list).unwrap();
     text.push_str("stale.csv\n");
     std::fs::write(&list, text).unwrap();
