@@ -14,6 +14,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
+mod runs;
+
 /// File name of a reproduction's values.
 pub const VALUES_FILE: &str = "values.json";
 /// File name of a reproduction's claims.
@@ -341,6 +343,7 @@ impl Section {
         let text = crate::fsx::read_regular(&path).map_err(|e| Error::io(&path, e))?;
         let summary: Json = crate::report::strict_json::parse(&text)
             .map_err(|e| Error::format(path.display().to_string(), e))?;
+        runs::each_seed_once(&path.display().to_string(), &summary)?;
         let scalars: BTreeMap<String, Json> = summary
             .get("scalars")
             .and_then(Json::as_object)
@@ -381,11 +384,12 @@ impl Section {
                 .iter()
                 .map(str::to_string)
                 .collect();
-            let mut rows = Vec::new();
+            let mut rows: Vec<Vec<String>> = Vec::new();
             for rec in r.records() {
                 let rec = rec.map_err(|e| Error::format(p.display().to_string(), e))?;
                 rows.push(rec.iter().map(str::to_string).collect());
             }
+            runs::each_row_once(&p.display().to_string(), &columns, &rows)?;
             let name = file.trim_end_matches(".csv").to_string();
             tables.insert(name.clone(), CsvTable::new(&name, columns, rows));
         }
@@ -548,17 +552,18 @@ pub fn peer_results_file(file: &str, what: &str) -> crate::Result<std::path::Pat
 pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::CsvTable> {
     let ctx = || path.display().to_string();
     let mut rdr = csv::Reader::from_path(path).map_err(|e| crate::Error::format(ctx(), e))?;
-    let columns = rdr
+    let columns: Vec<String> = rdr
         .headers()
         .map_err(|e| crate::Error::format(ctx(), e))?
         .iter()
         .map(str::to_string)
         .collect();
-    let mut rows = Vec::new();
+    let mut rows: Vec<Vec<String>> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| crate::Error::format(ctx(), e))?;
         rows.push(rec.iter().map(str::to_string).collect());
     }
+    runs::each_row_once(&ctx(), &columns, &rows)?;
     Ok(crate::results::CsvTable::new(
         &path
             .file_stem()
@@ -588,6 +593,41 @@ mod tests {
             e.to_string().contains("value `a` appears more than once"),
             "{e}"
         );
+    }
+
+    /// A summary's list of its tables is data: a name in it that leaves the section's
+    /// directory (`..`, an absolute path, a subdirectory) is refused, not read.
+    #[test]
+    fn a_summary_naming_a_file_outside_its_directory_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("results/x");
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let table = "seed,y\n0,1\n";
+        for f in [
+            "outside.csv",
+            "results/x/sub/inner.csv",
+            "results/x/mine.csv",
+        ] {
+            std::fs::write(tmp.path().join(f), table).unwrap();
+        }
+        let outside = tmp.path().join("outside.csv");
+        let results = tmp.path().join("results");
+        for name in [
+            "../../outside.csv",
+            outside.to_str().unwrap(),
+            "sub/inner.csv",
+        ] {
+            let summary = serde_json::json!({"id": "x", "files": ["mine.csv", name]});
+            std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
+            let e = super::Section::load(&results, "x").unwrap_err().to_string();
+            assert!(
+                e.contains("which is not a file of this directory"),
+                "{name}: {e}"
+            );
+        }
+        let summary = serde_json::json!({"id": "x", "files": ["mine.csv"]});
+        std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
+        assert!(super::Section::load(&results, "x").is_ok());
     }
 
     #[test]

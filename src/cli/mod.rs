@@ -377,6 +377,10 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
             results.display()
         );
     }
+    // One generation of the committed side, from the read of the settings each section is
+    // rerun with to the comparison with the rerun: a run that replaced a section in between
+    // would have its files compared with another run's rerun. Runs into `results` wait.
+    let one_generation = rlbook::fsx::ReadLock::acquire(results)?;
     // rlbook's own scratch directory: one left by a check that was interrupted or killed is
     // removed by the next.
     let tmp = rlbook::fsx::Scratch::create(&std::env::temp_dir())
@@ -396,8 +400,6 @@ fn check(results: &Path, ids: &[String]) -> Result<ExitCode> {
         )
     })?;
     let ids: Vec<&str> = list.iter().map(|r| r.id).collect();
-    // The committed side is read whole, as one generation of every section.
-    let one_generation = rlbook::fsx::ReadLock::acquire(results)?;
     let diffs = compare_dirs(results, tmp.path(), &ids)?;
     let false_claims = failing_claims(results, &ids)?;
     drop(one_generation);

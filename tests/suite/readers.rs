@@ -140,3 +140,137 @@ fn repeated_keys_and_ids_in_results_are_refused() {
         "{err}"
     );
 }
+
+/// The committed results of `id` copied into `<into>/<id>`.
+fn committed_copy(into: &Path, id: &str) -> std::path::PathBuf {
+    let from = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("results")
+        .join(id);
+    let dir = into.join(id);
+    std::fs::create_dir_all(&dir).unwrap();
+    for e in std::fs::read_dir(&from).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    dir
+}
+
+/// A run given twice in the results of the sections whose readers are their own (not the
+/// section contract's, which refuses one itself): a per-seed or per-step row copied into a
+/// table, or a seed's entry copied into the summary's per-seed list, is refused when the
+/// results are read, naming where, instead of being counted twice or looked up as the first.
+#[test]
+fn a_run_listed_twice_is_refused_by_every_sections_reader() {
+    use rlbook::results::Section;
+    let tables = [
+        ("13.8.2-reinforce", "progress.csv"),
+        ("13.8.2-reinforce", "losses.csv"),
+        ("13.8.2-reinforce", "baselines.csv"),
+        ("13.8.2-ppo", "eval.csv"),
+        ("13.8.2-ppo", "progress.csv"),
+        ("13.8.2-ppo", "baselines.csv"),
+        ("13.8.3", "curves.csv"),
+    ];
+    let refused = |tmp: &Path, id: &str, what: &str| {
+        let e = match Section::load(tmp, id) {
+            Err(e) => e.to_string(),
+            Ok(s) => {
+                let r = rlbook::reproductions::find(id).unwrap();
+                panic!(
+                    "{id} {what}: read; derive then {}",
+                    match (r.derive)(&s) {
+                        Ok(_) => "succeeds".to_string(),
+                        Err(e) => format!("fails: {e}"),
+                    }
+                )
+            }
+        };
+        assert!(e.contains("twice"), "{e}");
+        e
+    };
+    for (id, file) in tables {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = committed_copy(tmp.path(), id);
+        let text = std::fs::read_to_string(dir.join(file)).unwrap();
+        let first = text.lines().nth(1).unwrap();
+        std::fs::write(dir.join(file), format!("{text}{first}\n")).unwrap();
+        let e = refused(tmp.path(), id, file);
+        let rows = text.lines().count() + 1;
+        assert!(
+            e.contains(file) && e.contains(&format!("row {rows}:")),
+            "{id} {file}: {e}"
+        );
+    }
+    // 13.8.3 keeps its per-seed evaluations in the summary.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = committed_copy(tmp.path(), "13.8.3");
+    let mut summary: serde_json::Value =
+        serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
+    let list = summary["scalars"]["variants"]["faithful"]["per_seed"]
+        .as_array_mut()
+        .unwrap();
+    list.push(list[0].clone());
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary).unwrap(),
+    )
+    .unwrap();
+    let e = refused(tmp.path(), "13.8.3", "summary.json");
+    assert!(e.contains("variants.faithful.per_seed"), "{e}");
+}
+
+/// `rlbook check`, its renames held up (strace) for 0.7 s each: its own scratch directory's
+/// before it reads the settings the results record, and its rerun's after.
+fn check(out: &Path) -> Command {
+    let mut c = Command::new("strace");
+    c.args(["-f", "-qq", "-o", "/dev/null", "-e"])
+        .arg("trace=rename,renameat,renameat2")
+        .arg("-e")
+        .arg("inject=rename,renameat,renameat2:delay_enter=700000")
+        .arg(bin())
+        .args(["check", "--results"])
+        .arg(out)
+        .arg("13.9.3")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// `rlbook check` reruns a section with the settings its results record and compares the
+/// rerun with those results: a run that replaced the section in between would have check
+/// compare one run's rerun with another run's files, and report a difference that neither
+/// run has.
+#[test]
+fn check_racing_a_run_compares_the_results_with_their_own_rerun() {
+    let strace = Command::new("strace")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !strace {
+        assert!(std::env::var_os("CI").is_none(), "CI needs strace");
+        eprintln!("strace not found: check's race is not tested");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let out = &tmp.path().canonicalize().unwrap();
+    assert!(run(out, 1).status().unwrap().success());
+    for round in 0..3u64 {
+        let seed = 1 + (round + 1) % 2;
+        let checker = check(out).spawn().unwrap();
+        // The run starts once check has read the recorded settings, and ends before check
+        // compares.
+        std::thread::sleep(std::time::Duration::from_millis(900 + 150 * round));
+        let writer = run(out, seed).spawn().unwrap();
+        let (c, w) = (
+            checker.wait_with_output().unwrap(),
+            writer.wait_with_output().unwrap(),
+        );
+        assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
+        assert!(
+            c.status.success(),
+            "round {round}: check compared a rerun of one run with another run's results:\n{}{}",
+            String::from_utf8_lossy(&c.stdout),
+            String::from_utf8_lossy(&c.stderr)
+        );
+    }
+}
