@@ -497,6 +497,11 @@ pub fn read_regular(path: &Path) -> std::io::Result<String> {
         use std::os::unix::fs::OpenOptionsExt;
         opts.custom_flags(rustix::fs::OFlags::NONBLOCK.bits() as i32);
     }
+    // Told by what it is before it is opened: a socket cannot be opened at all, and opening
+    // a device can act on it. The open file is checked again, in case the name was replaced.
+    if !fs::metadata(path)?.is_file() {
+        return Err(manifest::not_regular());
+    }
     let mut f = opts.open(path)?;
     if !f.metadata()?.is_file() {
         return Err(manifest::not_regular());
@@ -731,6 +736,24 @@ mod tests {
             read_regular(&tmp.path().join("absent")).unwrap_err().kind(),
             std::io::ErrorKind::NotFound
         );
+    }
+
+    /// A socket cannot even be opened (the open fails with "no such device or address"), and
+    /// opening a device can act on it: both are refused by what they are, before any open.
+    #[cfg(unix)]
+    #[test]
+    fn a_socket_a_device_and_a_directory_are_refused_as_not_regular() {
+        let tmp = tempfile::tempdir().unwrap();
+        let socket = tmp.path().join("s.json");
+        let _listener = std::os::unix::net::UnixListener::bind(&socket).unwrap();
+        for p in [socket.as_path(), Path::new("/dev/null"), tmp.path()] {
+            let e = read_regular(p).unwrap_err();
+            assert!(
+                e.to_string().contains("not a regular file"),
+                "{}: {e}",
+                p.display()
+            );
+        }
     }
 
     #[cfg(unix)]
