@@ -27,6 +27,7 @@ mod nn_gradcheck;
 mod nn_torch;
 mod ownership;
 mod perf_files;
+mod preprocessor_lock;
 mod readers;
 mod results_reproduce;
 mod run_summary;
