@@ -1,4 +1,5 @@
-//! The performance files (`results/perf/criterion.json`, `history.jsonl`, `sections.json`):
+//! The performance files (`results/perf/criterion.json`, `history.jsonl`, `sections.json`,
+//! `instructions.json`, and `results/timings.json`):
 //! `rlbook perf` refuses, before writing anything, when one of them does not parse, naming it
 //! and where it stopped; and two sittings collected at once both land in the history.
 
@@ -119,15 +120,18 @@ fn text(o: &Output) -> String {
 #[test]
 fn an_unparsable_performance_file_stops_perf_before_it_writes_anything() {
     let at = SystemTime::now() - Duration::from_secs(3600);
-    for (file, broken) in [
-        ("criterion.json", "{\"benches\": {\n  \"a\": 1,"),
-        ("history.jsonl", "{\"commit\": \"abc\"\nnot json\n"),
-        ("sections.json", "{\"sections\": [1, 2"),
+    for (path, broken) in [
+        ("perf/criterion.json", "{\"benches\": {\n  \"a\": 1,"),
+        ("perf/history.jsonl", "{\"commit\": \"abc\"\nnot json\n"),
+        ("perf/sections.json", "{\"sections\": [1, 2"),
+        ("perf/instructions.json", "{\"workloads\": \n"),
+        ("timings.json", "{\"13.5\": {\"wall\""),
     ] {
+        let file = Path::new(path).file_name().unwrap().to_str().unwrap();
         let tmp = tempfile::tempdir().unwrap();
         let results = results_copy(tmp.path());
         let crit = criterion_dir(tmp.path(), at);
-        std::fs::write(results.join("perf").join(file), broken).unwrap();
+        std::fs::write(results.join(path), broken).unwrap();
         let before = (files(&results.join("perf")), files(&results));
         let o = perf(&results, &crit, false).output().unwrap();
         let out = text(&o);
