@@ -9,6 +9,7 @@ pub mod out;
 mod perf;
 mod recorded;
 mod schedule;
+mod slurm;
 mod summary;
 mod sweep;
 mod trace;
@@ -185,6 +186,32 @@ enum Command {
         /// Run one workload natively (what valgrind runs; internal).
         #[arg(long, hide = true)]
         workload: Option<String>,
+    },
+    /// What one task of `tools/slurm/submit.sh` asks the scheduler for (internal): prints the
+    /// minutes and megabytes of a task that runs its shard of `rlbook run <ID> --seeds N`, from
+    /// the section's recorded cost, after refusing the settings as every task would.
+    #[command(hide = true)]
+    SlurmTask {
+        /// The reproduction id.
+        id: String,
+        /// Seeds per variant.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS as u64))]
+        seeds: u64,
+        /// Base seed.
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(..=MAX_BASE_SEED))]
+        seed: u64,
+        /// The number of tasks.
+        #[arg(long)]
+        shards: usize,
+        /// The tasks' `--set` options.
+        #[arg(long, value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// The tasks run at smoke scale.
+        #[arg(long)]
+        smoke: bool,
+        /// The results directory whose perf/sections.json holds the costs.
+        #[arg(long, default_value = "results")]
+        results: PathBuf,
     },
     /// The book's mdbook preprocessor (book.toml runs it for plain `mdbook build`): expands the
     /// value, claim and chapter tags from results/ and pre-renders the math.
@@ -683,6 +710,7 @@ fn command(command: Command) -> Result<ExitCode> {
                 ..Ctx::default()
             };
             ctx.check_seeds()?;
+            sweep::check_all(&list, &settings, &ctx)?;
             let plan = match (shard, shard_from_env, resume) {
                 (Some(s), _, _) => Some(Plan::Shard(Slice::parse(&s)?)),
                 (None, true, _) => Some(Plan::Shard(kept::slice_from_env(shard_count, |k| {
@@ -727,6 +755,26 @@ fn command(command: Command) -> Result<ExitCode> {
         }
         Command::Check { results, ids } => return check(&results, &ids),
         Command::Merge { dirs, out } => merge::merge(registry(), &dirs, &out)?,
+        Command::SlurmTask {
+            id,
+            seeds,
+            seed,
+            shards,
+            set,
+            smoke,
+            results,
+        } => {
+            let task = slurm::Task {
+                id: &id,
+                seeds: seeds as usize,
+                seed,
+                shards,
+                sets: &set,
+                smoke,
+            };
+            let ask = slurm::task_ask(registry(), &task, &results)?;
+            say!("{} {}", ask.minutes, ask.megabytes);
+        }
         Command::Preprocess { args } => {
             return rlbook::book::preprocessor::run_protocol(&args, registry());
         }

@@ -7,7 +7,8 @@
 //! a combination names each swept field: `<out>/a=1,b=x`. A `--set` with one value applies to
 //! every setting and is not part of the name.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
+use rlbook::section::{Ctx, Reproduction};
 
 /// One setting of a sweep: the directory under `--out` it is written into (none when nothing
 /// is swept, so the results go into `--out` itself) and the `--set` pairs it runs with.
@@ -106,6 +107,31 @@ pub fn settings(sets: &[(String, String)]) -> Result<Vec<Setting>> {
         out = next;
     }
     Ok(out)
+}
+
+/// Refuses, before anything runs or is written, settings of which one makes a config that a
+/// section of `list` refuses (an unknown field, a value of the wrong type, a config its
+/// section's checks reject), naming the setting: a bad value late in a sweep must not stop it
+/// after the settings before it have run. `ctx` is the run's context without its `--set`s.
+pub fn check_all(list: &[&Reproduction], settings: &[Setting], ctx: &Ctx) -> Result<()> {
+    for setting in settings {
+        let ctx = Ctx {
+            sets: setting.sets.clone(),
+            ..ctx.clone()
+        };
+        for r in list {
+            // Sections off the contract take no --set (refused before this by name).
+            let Some(counts) = r.seed_count else {
+                continue;
+            };
+            let checked = (counts.check)(&ctx).with_context(|| format!("reproduction {}", r.id));
+            match &setting.dir {
+                Some(d) => checked.with_context(|| format!("setting {d}; nothing was run"))?,
+                None => checked?,
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

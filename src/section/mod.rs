@@ -17,6 +17,7 @@ pub mod page;
 pub mod registry;
 pub mod rows;
 pub mod run_config;
+pub mod settings;
 pub mod shard;
 pub mod solve;
 pub mod spooled;

@@ -30,17 +30,28 @@ pub struct Reproduction {
     /// shards ([`super::shard`]); none for a section whose runs are not kept as records.
     pub records: Option<fn(&Ctx, &super::shard::Plan) -> Result<super::shard::Outcome>>,
     /// For a section of the contract: its seed counts, read through its typed config whatever
-    /// the field is named (`seeds`, `runs`); none for a section without one.
+    /// the field is named (`seeds`, `runs`), and the settings of its config as the command line
+    /// gives them; none for a section without one.
     pub seed_count: Option<SeedCounts>,
 }
 
-/// How many seeds per variant a section of the contract runs.
+/// What the command line needs of a contract section's typed config: how many seeds per
+/// variant it runs, whether the settings asked for make a config it accepts, and which
+/// settings a recorded config changed.
 #[derive(Debug, Clone, Copy)]
 pub struct SeedCounts {
     /// The count a recorded config (a summary's `config`) ran.
     pub recorded: fn(&serde_json::Value) -> Result<usize>,
     /// The count of the chapter's settings (what `run` does without `--seeds`).
     pub default: fn() -> usize,
+    /// Refuses, as the run would, the config that a context asks for (its `--seeds` and its
+    /// `--set` pairs), without running anything: a sweep checks every setting before its
+    /// first run.
+    pub check: fn(&Ctx) -> Result<()>,
+    /// The fields in which a recorded config differs from the chapter's settings, the seed
+    /// count aside, as the `--set NAME=VALUE` pairs that make it again
+    /// ([`super::settings::changed`]).
+    pub changed: fn(&serde_json::Value) -> Result<super::settings::Sets>,
 }
 
 impl Reproduction {
@@ -61,6 +72,8 @@ impl Reproduction {
             seed_count: Some(SeedCounts {
                 recorded: super::recorded_seed_count::<E>,
                 default: super::default_seed_count::<E>,
+                check: check_config::<E>,
+                changed: super::settings::changed::<E>,
             }),
         }
     }
@@ -97,6 +110,11 @@ impl Reproduction {
         report.derived_figures = derived.figures;
         Ok(report)
     }
+}
+
+/// Refuses the config `ctx` asks of `E` as a run of it would ([`super::configured`]).
+fn check_config<E: Experiment>(ctx: &Ctx) -> Result<()> {
+    super::configured::<E>(ctx).map(|_| ())
 }
 
 /// A page a section adds to the book, rendered at build time from a tag `{{#<tag>}}` (no

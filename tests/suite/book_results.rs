@@ -21,7 +21,17 @@ fn the_book_from_a_readers_results_shows_their_numbers_and_files() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let tmp = tempfile::tempdir().unwrap();
     let mine = tmp.path().join("mine");
-    let run = rlbook(&["run", "13.6.3", "--seeds", "5", "--out", s(&mine)]);
+    // A setting of the reader's own, which the page's Regenerate line must show.
+    let run = rlbook(&[
+        "run",
+        "13.6.3",
+        "--seeds",
+        "5",
+        "--set",
+        "epsilon=0.2",
+        "--out",
+        s(&mine),
+    ]);
     assert!(
         run.status.success(),
         "{}",
@@ -51,8 +61,8 @@ fn the_book_from_a_readers_results_shows_their_numbers_and_files() {
     assert!(err.contains("sections 13.6.3 from"), "{err}");
     let page = std::fs::read_to_string(html.join("13.6.3.html")).unwrap();
     assert!(
-        page.contains("--seeds 5</code> (5 seeds of each"),
-        "the page does not quote the reader's seed count"
+        page.contains("run 13.6.3 --seeds 5 --set epsilon=0.2</code> (5 seeds of each"),
+        "the page's Regenerate line is not the command that made the reader's results"
     );
     // The files the page links (its figures, its data and downloads) are the reader's.
     let figure = std::fs::read_dir(mine.join("13.6.3"))

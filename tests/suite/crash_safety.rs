@@ -50,7 +50,8 @@ fn leftovers(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-fn strace_available() -> bool {
+/// Whether strace is installed (in CI it must be); without it the fault-injection tests are skipped.
+pub fn strace_available() -> bool {
     let ok = Command::new("strace")
         .arg("-V")
         .output()

@@ -32,6 +32,7 @@ mod results_reproduce;
 mod run_summary;
 mod seeds_u64;
 mod shards;
+mod slurm_script;
 mod snapshots;
 mod streams;
 mod tabular_13_6;

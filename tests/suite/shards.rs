@@ -7,10 +7,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_rlbook");
+/// The binary under test (`RLBOOK_TEST_BIN` runs these against another, e.g. an older one).
+fn bin() -> PathBuf {
+    super::ownership::bin()
+}
 
 fn rlbook(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
+    Command::new(bin()).args(args).output().unwrap()
 }
 
 fn ok(args: &[&str]) -> Output {
@@ -305,7 +308,7 @@ fn a_resumed_run_killed_at_several_points_writes_the_bytes_of_an_uninterrupted_o
     // records already kept stay whole and are not lost.
     let mut before = 0;
     for at in [2, 12, 25] {
-        let mut child = Command::new(BIN)
+        let mut child = Command::new(bin())
             .args(args)
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
@@ -471,4 +474,124 @@ fn check_reruns_a_directory_written_with_settings_at_those_settings() {
         said.contains("check: 0 differences") || said.contains("match"),
         "{said}"
     );
+}
+
+#[test]
+fn a_sweep_with_a_bad_value_in_any_setting_is_refused_before_anything_runs_or_is_written() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("sweep");
+    let bad: [&[&str]; 3] = [
+        // The second setting of a sweep.
+        &["--set", "episodes=60,many"],
+        // The second field's second value.
+        &["--set", "episodes=40,60", "--set", "alpha=0.1,fast"],
+        // The same, each task running its slice of every setting.
+        &["--set", "episodes=60,many", "--shard", "0/2"],
+    ];
+    for flags in bad {
+        let mut args = vec!["run", ID, "--seeds", "2", "--out", s(&out)];
+        args.extend(flags);
+        let err = refused(&args);
+        assert!(
+            err.contains("nothing was run") && err.contains("valid fields"),
+            "{flags:?}: {err}"
+        );
+        assert!(
+            err.contains("episodes=many") || err.contains("alpha=fast"),
+            "{flags:?}: the refusal does not name the setting: {err}"
+        );
+        assert!(
+            !out.exists(),
+            "{flags:?}: a refused sweep wrote {}",
+            out.display()
+        );
+    }
+}
+
+/// `rlbook run 13.6.4 --seeds 20 --resume --out <out>`, the resumable run of the tests below.
+fn taxi_resume(out: &Path) -> Vec<String> {
+    ["run", "13.6.4", "--seeds", "20", "--resume", "--out"]
+        .iter()
+        .map(|a| a.to_string())
+        .chain([s(out).to_string()])
+        .collect()
+}
+
+#[test]
+fn a_resumed_run_stopped_by_sigint_or_a_full_disk_keeps_whole_records_and_ends_the_same() {
+    use std::os::unix::process::CommandExt;
+    const TAXI: &str = "13.6.4";
+    let root = tempfile::tempdir().unwrap();
+    let whole = root.path().join("whole");
+    ok(&["run", TAXI, "--seeds", "20", "--out", s(&whole)]);
+
+    // SIGINT (Ctrl-C) once at least 10 of the 40 runs are kept.
+    let out = root.path().join("interrupted");
+    let store = out.join(format!("{TAXI}.runs"));
+    let mut cmd = Command::new(bin());
+    cmd.args(taxi_resume(&out))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    // A shell without job control starts its background jobs with SIGINT ignored, and the
+    // child would inherit that.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().unwrap();
+    let started = std::time::Instant::now();
+    while kept_runs(&store) < 10 {
+        assert!(child.try_wait().unwrap().is_none(), "ended before 10 runs");
+        assert!(started.elapsed().as_secs() < 300, "no progress");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "the interrupted run succeeded");
+    let kept = kept_runs(&store);
+    assert!((10..40).contains(&kept), "{kept} runs kept after SIGINT");
+    assert!(!out.join(TAXI).exists(), "an interrupted run wrote results");
+    let args = taxi_resume(&out);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let said = String::from_utf8(ok(&args).stdout).unwrap();
+    assert!(
+        said.contains(&format!("({kept} kept from before")),
+        "{said}"
+    );
+    assert_same_tree(&whole, &out);
+
+    // A full disk: two writes part way through the runs fail with ENOSPC (the error itself,
+    // written later, reaches stderr).
+    if !super::crash_safety::strace_available() {
+        return;
+    }
+    let out = root.path().join("full");
+    let store = out.join(format!("{TAXI}.runs"));
+    let o = Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null", "-e"])
+        .arg("inject=write:error=ENOSPC:when=15..16")
+        .arg(bin())
+        .args(taxi_resume(&out))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "a run on a full disk succeeded");
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let kept = kept_runs(&store);
+    assert!((1..40).contains(&kept), "{kept} runs kept on a full disk");
+    assert!(
+        !out.join(TAXI).exists(),
+        "a run on a full disk wrote results"
+    );
+    let args = taxi_resume(&out);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let said = String::from_utf8(ok(&args).stdout).unwrap();
+    assert!(
+        said.contains(&format!("({kept} kept from before")),
+        "{said}"
+    );
+    assert_same_tree(&whole, &out);
 }

@@ -16,10 +16,13 @@
 # cluster quickly (not for results).
 # The time and memory asked for come from results/perf/sections.json (the section's CPU seconds
 # and peak heap at its default seed count, measured on the machine that last regenerated the
-# book) scaled to this task's share of the seeds, with a margin. Prints the two job ids.
+# book) scaled to this task's share of the seeds, with a margin (`rlbook slurm-task` works them
+# out, and refuses a section off the contract or a bad setting before anything is submitted).
+# Prints the two job ids.
 set -euo pipefail
 
-id="" seeds="" shards="" work="" out="" seed=0 dry=no sets="" nsettings=1 smoke=""
+id="" seeds="" shards="" work="" out="" seed=0 dry=no sets="" smoke=""
+set_args=()
 bin="${RLBOOK_BIN:-}"
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 while [ $# -gt 0 ]; do
@@ -34,17 +37,7 @@ while [ $# -gt 0 ]; do
         --set)
             case "$2" in *"'"*) echo "submit.sh: a --set value cannot hold a single quote" >&2; exit 2 ;; esac
             sets="$sets --set '$2'"
-            # Settings a task runs: the product of the lists' lengths (commas outside JSON).
-            n=$(python3 -c 'import sys
-v, d, n, q = sys.argv[1].split("=", 1)[-1], 0, 1, False
-for c in v:
-    if q: q = c != "\""
-    elif c == "\"": q = True
-    elif c in "[{": d += 1
-    elif c in "]}": d -= 1
-    elif c == "," and d == 0: n += 1
-print(n)' "$2")
-            nsettings=$(( nsettings * n )); shift 2 ;;
+            set_args+=(--set "$2"); shift 2 ;;
         --smoke) smoke=" --smoke"; shift ;;
         --dry-run) dry=yes; shift ;;
         --) shift; break ;;
@@ -61,28 +54,13 @@ if [ ! -x "$bin" ]; then
     echo "submit.sh: $bin is not an rlbook binary (build it with cargo build --release, or give --bin)" >&2
     exit 2
 fi
+
+# Minutes and megabytes per task, from the recorded cost of the section's default run; the
+# settings are refused here, before anything is submitted, as every task would refuse them.
+ask=$("$bin" slurm-task "$id" --seeds "$seeds" --seed "$seed" --shards "$shards" --results "$root/results" \
+    ${smoke:+--smoke} ${set_args[@]+"${set_args[@]}"})
+read -r minutes megabytes <<<"$ask"
 work="$(mkdir -p "$work/logs" && cd "$work" && pwd)"
-
-# CPU minutes and megabytes per task, from the recorded cost of the section's default run.
-read -r minutes megabytes < <(python3 - "$root/results" "$id" "$seeds" "$shards" "$nsettings" <<'PY'
-import json, math, sys
-results, sid, seeds, shards = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
-cost = json.load(open(f"{results}/perf/sections.json"))["sections"].get(sid)
-summary = json.load(open(f"{results}/{sid}/summary.json"))
-default_seeds = summary["scalars"].get("config", {}).get("seeds") or 1
-if cost is None:
-    print(60, 2048)
-    sys.exit()
-per_seed_cpu_s = cost["cpu_s"] / default_seeds
-task_seeds = math.ceil(seeds / shards) * int(sys.argv[5])
-# A task runs on one core; three times the measured time, at least ten minutes.
-minutes = max(10, math.ceil(3 * per_seed_cpu_s * task_seeds / 60))
-# The section's peak heap at its default seeds bounds a task's, plus the binary and its pool.
-megabytes = max(512, math.ceil(2 * cost["peak_heap_bytes"] / 2**20) + 256)
-print(minutes, megabytes)
-PY
-)
-
 array_cmd="exec '$bin' run '$id' --seeds '$seeds' --seed '$seed'$smoke $sets --shard-from-env --out '$work'/shard-\$SLURM_ARRAY_TASK_ID"
 merge_cmd="exec '$bin' merge '$work'/shard-* --out '$out'"
 sbatch_array=(sbatch --parsable --job-name="rlbook-$id" --array="0-$((shards - 1))"
