@@ -413,6 +413,10 @@ pub fn run(ctx: &Ctx) -> Result<Report> {
     report.scalar("eval_episodes", cfg.eval_episodes);
     report.scalar("tail_episodes", cfg.tail);
     report.table(curves);
+    report.table(baselines(
+        &cfg,
+        &crate::deep::baselines::run_seeds(ctx.seed, n),
+    )?);
     report.text("per_seed.md", per_seed);
     report.text("summary.md", pooled);
     report.text("trace.md", trace);
@@ -809,6 +813,41 @@ pub fn derive(s: &Section) -> Result<Derived> {
             .sum::<usize>();
         (k, a.len() * b.len())
     };
+    // The trivial baselines under the same greedy evaluation, on the same seeds
+    // (baselines.csv), and each variant's greedy success against the best of them: a family
+    // of tests of its own (see `super::baselines::beats_each`), so the page's comparisons
+    // between variants keep theirs.
+    let variant_seeds: Vec<String> = s
+        .json("variants.faithful.per_seed")?
+        .as_array()
+        .ok_or_else(|| Error::format("13.8.3 summary", "faithful.per_seed is no list"))?
+        .iter()
+        .map(|r| {
+            r["seed"]
+                .as_u64()
+                .map(|x| x.to_string())
+                .ok_or_else(|| Error::format("13.8.3 summary", "a per-seed row has no seed"))
+        })
+        .collect::<Result<_>>()?;
+    let table = s.table("baselines")?;
+    let trivial = super::baselines::Baselines::read(table, "greedy_success", &variant_seeds)?;
+    values.extend(trivial.share_values("greedy_success", "share of episodes", 2));
+    values.extend(
+        super::baselines::Baselines::read(table, "greedy_mean_steps", &variant_seeds)?.each(
+            "greedy_steps",
+            "steps",
+            0,
+        ),
+    );
+    let (vs_values, vs_checks) = super::baselines::beats_each(
+        &[
+            ("faithful", &f.greedy),
+            ("corrected", &c0.greedy),
+            ("shielded_trunk", &sh.greedy),
+        ],
+        &trivial,
+    );
+    values.extend(vs_values);
     let mut c = Claims::new(&values);
     c.check("faithful_every_seed", all(reached(f), n_seeds));
     c.check(
@@ -902,12 +941,45 @@ pub fn derive(s: &Section) -> Result<Derived> {
             at_most: 0,
         },
     );
+    // Whether each variant's greedy policy reaches the flag more often than the best trivial
+    // policy: the page has a sentence for either verdict.
+    for (id, check) in vs_checks {
+        c.either(&id, check);
+    }
     let claims = c.finish()?;
     Ok(Derived {
         values,
         claims,
         figures: vec![profile],
     })
+}
+
+/// The trivial baselines under this page's greedy evaluation (`baselines.csv`): the uniformly
+/// random action and each constant action, each reset from every seed's own `eval-env` stream
+/// for [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit, as
+/// [`run_one`] evaluates a trained policy; per policy and seed the share of episodes reaching
+/// the flag and the mean steps, the two numbers a trained policy is scored by.
+pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
+    let mut t = Table::new(
+        "baselines",
+        &["policy", "seed", "greedy_success", "greedy_mean_steps"],
+    );
+    let all = crate::deep::baselines::evaluate_all(
+        crate::env::MountainCar::new,
+        seeds,
+        "eval-env",
+        cfg.eval_episodes,
+    )?;
+    for e in all {
+        let steps: Vec<f64> = e.episodes.iter().map(|x| f64::from(x.steps)).collect();
+        t.push(vec![
+            Cell::Str(e.policy.clone()),
+            Cell::from(e.seed),
+            e.terminated_share().into(),
+            stats::mean(&steps).into(),
+        ]);
+    }
+    Ok(t)
 }
 
 #[cfg(test)]

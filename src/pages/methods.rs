@@ -419,7 +419,7 @@ mod tests {
     fn every_deep_row_has_its_baseline_in_the_committed_results() {
         for r in REGISTRY
             .iter()
-            .filter(|r| ["13.7.2", "13.8.2-reinforce", "13.8.2-ppo"].contains(&r.id))
+            .filter(|r| ["13.7.2", "13.8.2-reinforce", "13.8.2-ppo", "13.8.3"].contains(&r.id))
         {
             let s = Section::load(&root().join("results"), r.id).unwrap();
             let values = results::load_values(&root().join("results"), r.id).unwrap();

@@ -2053,6 +2053,21 @@ const BASELINES: &[Counterexample] = &[
         perturb: |s| flip_baselines(s, "bootstrapped_vs_baseline", "eval_return"),
     },
     Counterexample {
+        section: "13.8.3",
+        claim: "faithful_vs_baseline",
+        perturb: |s| flip_baselines(s, "faithful_vs_baseline", "greedy_success"),
+    },
+    Counterexample {
+        section: "13.8.3",
+        claim: "corrected_vs_baseline",
+        perturb: |s| flip_baselines(s, "corrected_vs_baseline", "greedy_success"),
+    },
+    Counterexample {
+        section: "13.8.3",
+        claim: "shielded_trunk_vs_baseline",
+        perturb: |s| flip_baselines(s, "shielded_trunk_vs_baseline", "greedy_success"),
+    },
+    Counterexample {
         section: "13.8.2-ppo",
         claim: "ours_a_vs_baseline",
         perturb: |s| flip_baselines(s, "ours_a_vs_baseline", "mean_reward"),

@@ -1,8 +1,8 @@
 //! The deep sections' committed trivial baselines (`results/<id>/baselines.csv`: 13.7.2,
-//! 13.8.2-reinforce and 13.8.2-ppo) are what a fresh evaluation of the trivial policies gives on the seeds of the committed runs:
+//! 13.8.2-reinforce, 13.8.2-ppo and 13.8.3) are what a fresh evaluation of the trivial policies gives on the seeds of the committed runs:
 //! the policies need no training, so this is checked without rerunning a section.
 
-use rlbook::reproductions::{Scale, s13_07_2_dqn, s13_08_2_ppo, s13_08_2_reinforce};
+use rlbook::reproductions::{Scale, s13_07_2_dqn, s13_08_2_ppo, s13_08_2_reinforce, s13_08_3_a2c};
 use rlbook::results::Section;
 use std::path::Path;
 
@@ -49,6 +49,15 @@ fn reinforce_baselines_are_a_fresh_evaluation() {
     let seeds = seeds(&s, "progress", "variant", "corrected");
     let cfg = s13_08_2_reinforce::Config::for_scale(Scale::Full);
     let t = s13_08_2_reinforce::baselines(&cfg, &seeds).unwrap();
+    assert_eq!(t.csv_rows().unwrap(), committed(&s));
+}
+
+#[test]
+fn a2c_baselines_are_a_fresh_evaluation() {
+    let s = section("13.8.3");
+    let seeds = seeds(&s, "curves", "variant", "faithful");
+    let cfg = s13_08_3_a2c::Config::for_scale(Scale::Full);
+    let t = s13_08_3_a2c::baselines(&cfg, &seeds).unwrap();
     assert_eq!(t.csv_rows().unwrap(), committed(&s));
 }
 
