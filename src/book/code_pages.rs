@@ -8,7 +8,8 @@
 //! so `source/src/mdp/dp.rs.html#policy_evaluation` opens the region a listing shows) and its
 //! top-level items in rustdoc's style (`fn.policy_iteration`, `struct.Config`).
 
-use mdbook_preprocessor::book::{BookItem, Chapter};
+use super::generated::Page;
+use mdbook_preprocessor::book::BookItem;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -208,28 +209,17 @@ pub fn attach(
     files: &BTreeSet<String>,
     stamp: &str,
 ) -> Result<(), String> {
-    for item in items {
-        let BookItem::Chapter(ch) = item else {
-            continue;
-        };
-        if ch.path.as_deref() == Some(path) {
-            let mut parents = ch.parent_names.clone();
-            parents.push(ch.name.clone());
-            for f in files {
-                let mut sub = Chapter::new(
-                    f,
-                    format!("{}\n{stamp}\n", page(code, f)?),
-                    PathBuf::from(format!("{DIR}/{f}.md")),
-                    parents.clone(),
-                );
-                // Generated, not read from a file of the book's sources.
-                sub.source_path = None;
-                ch.sub_items.push(BookItem::Chapter(sub));
-            }
-            return Ok(());
-        }
-        attach(&mut ch.sub_items, path, code, files, stamp)?;
-    }
+    let pages = files
+        .iter()
+        .map(|f| {
+            Ok(Page {
+                name: f.clone(),
+                content: format!("{}\n{stamp}\n", page(code, f)?),
+                path: PathBuf::from(format!("{DIR}/{f}.md")),
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    super::generated::attach(items, path, pages);
     Ok(())
 }
 

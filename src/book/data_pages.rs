@@ -4,7 +4,8 @@
 //! page. A figure's "Data:" link opens the file's page ([`view_link`]), so a reader sees the
 //! numbers in the browser instead of a download.
 
-use mdbook_preprocessor::book::{BookItem, Chapter};
+use super::generated::Page;
+use mdbook_preprocessor::book::BookItem;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -147,34 +148,24 @@ pub fn attach(
     ids: &[&str],
     stamp: &str,
 ) -> Result<(), String> {
-    for item in items {
-        let BookItem::Chapter(ch) = item else {
-            continue;
-        };
-        if ch.path.as_deref() == Some(path) {
-            let mut parents = ch.parent_names.clone();
-            parents.push(ch.name.clone());
-            for f in data_files(results, ids) {
-                let mut sub = Chapter::new(
-                    &format!("{} {}", f.id, f.file),
-                    format!("{}\n{stamp}\n", page(results, &f)?),
-                    PathBuf::from(format!("data/{}/{}.md", f.id, f.file)),
-                    parents.clone(),
-                );
-                // Generated, not read from a file of the book's sources.
-                sub.source_path = None;
-                ch.sub_items.push(BookItem::Chapter(sub));
-            }
-            return Ok(());
-        }
-        attach(&mut ch.sub_items, path, results, ids, stamp)?;
-    }
+    let pages = data_files(results, ids)
+        .into_iter()
+        .map(|f| {
+            Ok(Page {
+                name: format!("{} {}", f.id, f.file),
+                content: format!("{}\n{stamp}\n", page(results, &f)?),
+                path: PathBuf::from(format!("data/{}/{}.md", f.id, f.file)),
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    super::generated::attach(items, path, pages);
     Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mdbook_preprocessor::book::Chapter;
 
     #[test]
     fn a_sections_csv_links_to_its_page_and_nothing_else_does() {
@@ -218,5 +209,29 @@ mod tests {
             list(dir.path(), &["9.9"]),
             "- **9.9**: [`t.csv`](data/9.9/t.csv.md)\n"
         );
+    }
+
+    #[test]
+    fn the_pages_nest_under_the_data_page_so_the_sidebar_folds_them() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("9.9")).unwrap();
+        std::fs::write(dir.path().join("9.9/t.csv"), "a\n1\n").unwrap();
+        std::fs::write(dir.path().join("9.9/values.json"), "[]").unwrap();
+        let mut data = Chapter::new("Data files", String::new(), "data.md", Vec::new());
+        data.number = Some(mdbook_preprocessor::book::SectionNumber::new(vec![24]));
+        let mut items = vec![BookItem::Chapter(data)];
+        attach(&mut items, Path::new("data.md"), dir.path(), &["9.9"], "").unwrap();
+        let BookItem::Chapter(data) = &items[0] else {
+            unreachable!()
+        };
+        let BookItem::Chapter(page) = &data.sub_items[0] else {
+            panic!("no page attached")
+        };
+        // mdBook nests (and folds) a sidebar entry by its number's depth alone.
+        assert_eq!(
+            page.number.as_ref().map(ToString::to_string).as_deref(),
+            Some("24.1.")
+        );
+        assert_eq!(page.path.as_deref(), Some(Path::new("data/9.9/t.csv.md")));
     }
 }

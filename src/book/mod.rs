@@ -8,6 +8,7 @@ pub mod code_pages;
 pub mod data_pages;
 pub mod evidence;
 pub mod figures;
+pub mod generated;
 pub mod preprocessor;
 pub mod prose;
 pub mod references;
