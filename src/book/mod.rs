@@ -9,6 +9,7 @@ pub mod data_pages;
 pub mod evidence;
 pub mod figures;
 pub mod generated;
+pub mod math;
 pub mod preprocessor;
 pub mod prose;
 pub mod references;

@@ -1,7 +1,9 @@
 //! The page tags that put results into prose:
 //!
 //! - `{{#value <id> <name>[:part[:digits]]}}` renders a value of `results/<id>/values.json`
-//!   (the part is `full`, `estimate`, `low`, `high`, `n` or `abs`; see [`Part`]);
+//!   (the part is `full`, `estimate`, `low`, `high`, `n` or `abs`; see [`Part`]). Inside math
+//!   it is written for TeX, and there the part `sci` writes it as a power of ten
+//!   ([`Store::expand_at`]), so a setting shown in a formula comes from a tag too;
 //! - `{{#claim <id> <name>}}…{{/claim}}` is a claim whose sentence is the page's text between
 //!   the tags (with its own tags expanded); claim `<name>` of `results/<id>/claims.json` is its
 //!   check, and the build fails when the check does not hold or there is none. The sentence is
@@ -144,8 +146,17 @@ impl Store {
             .ok_or_else(|| format!("{id}: no claim named {name:?} (no check by that name)"))
     }
 
-    /// Expands one tag, `{{#<kind> <args>}}`; a claim here is one whose sentence is in code.
+    /// Expands one tag, `{{#<kind> <args>}}`, in prose; a claim here is one whose sentence is
+    /// in code.
     pub fn expand(&mut self, kind: &str, args: &str) -> Result<String, String> {
+        self.expand_at(kind, args, false)
+    }
+
+    /// Expands one tag, `{{#<kind> <args>}}`, inside math (`in_math`) or in prose. In math a
+    /// value is written for TeX ([`super::math::number_in_math`]), and the part `sci` writes
+    /// it as a power of ten (`{{#value <id> <name>:sci[:digits]}}`: `3 \cdot 10^{−4}`), which
+    /// only math can show.
+    pub fn expand_at(&mut self, kind: &str, args: &str, in_math: bool) -> Result<String, String> {
         let rest = args.trim();
         match kind {
             "chapter" => {
@@ -161,11 +172,37 @@ impl Store {
             "value" => {
                 let (id, name) = id_and_name(kind, rest)?;
                 let values = self.values(id)?;
-                let base = name.split(':').next().unwrap_or_default();
+                let mut words = name.split(':');
+                let base = words.next().unwrap_or_default();
                 if values.iter().any(|v| v.name == base && v.estimate.is_nan()) {
                     return Err(format!("{id}: {base} has no number in these results"));
                 }
-                render_field(name, values).map_err(|e| format!("{id}: {e}"))
+                if words.next() == Some("sci") {
+                    if !in_math {
+                        return Err(format!(
+                            "{id}: {name} writes TeX (a power of ten): put the tag inside math"
+                        ));
+                    }
+                    let digits = match words.next() {
+                        None => None,
+                        Some(d) => Some(
+                            d.parse::<u8>()
+                                .map_err(|_| format!("{id}: bad digits {d:?} in {name}"))?,
+                        ),
+                    };
+                    let v = values
+                        .iter()
+                        .find(|v| v.name == base)
+                        .ok_or_else(|| format!("{id}: no value named {base:?}"))?;
+                    return super::math::power_of_ten(v.estimate, digits)
+                        .map_err(|e| format!("{id}: {base}: {e}"));
+                }
+                let prose = render_field(name, values).map_err(|e| format!("{id}: {e}"))?;
+                Ok(if in_math {
+                    super::math::number_in_math(&prose)
+                } else {
+                    prose
+                })
             }
             "claim" => {
                 let (id, name) = id_and_name(kind, rest)?;
@@ -256,6 +293,7 @@ impl<'s> Expander<'s> {
         wanted: &dyn Fn(&str) -> bool,
     ) -> Result<String, TagError> {
         let tags = scan::tags(text)?;
+        let math = super::math::spans(text);
         let mut out = String::with_capacity(text.len());
         let mut last = 0;
         let mut i = 0;
@@ -269,7 +307,11 @@ impl<'s> Expander<'s> {
                 // one of ours, alone; anything else is the listing's own text.
                 if ours && wanted(t.kind) {
                     out += &text[last..t.start];
-                    out += &self.store.expand(t.kind, t.args).map_err(fail)?;
+                    let in_math = super::math::inside(&math, t.start);
+                    out += &self
+                        .store
+                        .expand_at(t.kind, t.args, in_math)
+                        .map_err(fail)?;
                     last = t.end;
                 }
                 i += 1;
@@ -306,7 +348,8 @@ impl<'s> Expander<'s> {
                     continue;
                 }
                 (false, kind) if ours => {
-                    out += &self.store.expand(kind, t.args).map_err(fail)?;
+                    let in_math = super::math::inside(&math, t.start);
+                    out += &self.store.expand_at(kind, t.args, in_math).map_err(fail)?;
                 }
                 (false, other) => return Err(fail(format!("unknown tag {other:?}"))),
             }
@@ -468,7 +511,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let sec = dir.path().join("x");
         std::fs::create_dir_all(&sec).unwrap();
-        let values = vec![Value::number("a.b", -1.26, "", "test", 1)];
+        let values = vec![
+            Value::number("a.b", -1.26, "", "test", 1),
+            Value::number("big", 1234.0, "", "test", 0),
+            Value::number("lr", 0.0003, "", "test", 4),
+        ];
         std::fs::write(
             sec.join("values.json"),
             serde_json::to_string(&values).unwrap(),
@@ -517,6 +564,27 @@ mod tests {
         assert!(expand_all("{{#claim x no}}", &mut store).is_err());
         assert!(expand_all("{{#value x missing}}", &mut store).is_err());
         assert!(expand_all("{{#value y a.b}}", &mut store).is_err());
+    }
+
+    #[test]
+    fn values_inside_math_are_written_for_tex() {
+        let (_dir, mut store) = store();
+        let out = expand_all(
+            "$n = {{#value x big}}$ of {{#value x big}}, $$\\eta = {{#value x lr:sci}}$$ \
+             ({{#value x lr}}), `$code$ {{#value x big}}` and $x {{#value x lr:sci:1}}$",
+            &mut store,
+        )
+        .unwrap();
+        assert_eq!(
+            out,
+            "$n = 1{,}234$ of 1,234, $$\\eta = 3 \\cdot 10^{−4}$$ (0.0003), \
+             `$code$ 1,234` and $x 3.0 \\cdot 10^{−4}$"
+        );
+        // A power of ten is TeX: in prose it would show as its source.
+        let (_, message) = error("The rate {{#value x lr:sci}}.");
+        assert!(message.contains("put the tag inside math"), "{message}");
+        let (_, message) = error("$ {{#value x lr:sci:k}} $");
+        assert!(message.contains("bad digits"), "{message}");
     }
 
     #[test]
