@@ -583,6 +583,7 @@ impl Out {
 fn setting_values(cfg: &Config) -> Vec<Value> {
     let h = &cfg.chapter;
     let hidden = h.hidden.first().map_or(f64::NAN, |&w| w as f64);
+    let hidden2 = h.hidden.get(1).map_or(f64::NAN, |&w| w as f64);
     let mut values: Vec<Value> = [
         ("config.episodes", cfg.episodes as f64),
         ("config.seeds", cfg.seeds as f64),
@@ -596,6 +597,11 @@ fn setting_values(cfg: &Config) -> Vec<Value> {
         ("config.eps_end", h.eps_end),
         ("config.eps_start", h.eps_start),
         ("config.hidden", hidden),
+        ("config.hidden2", hidden2),
+        ("config.lr", h.lr),
+        ("config.gamma", h.gamma),
+        ("env.obs_dim", crate::deep::dqn_loop::OBS_DIM as f64),
+        ("env.actions", crate::deep::dqn_loop::ACTIONS as f64),
         ("window.tail", 50.0),
         ("window.solved", 100.0),
     ]

@@ -580,6 +580,10 @@ pub fn derive(s: &Section) -> Result<Derived> {
         l.setting("config.steps_per_episode", "steps_per_episode")?,
         cfg.setting("config.smooth", "smooth")?,
         l.setting("config.clip", "clip")?,
+        l.setting("config.gamma", "gamma")?,
+        l.setting("config.lr_actor", "lr_actor")?,
+        l.setting("config.lr_critic", "lr_critic")?,
+        l.setting("config.entropy_beta", "entropy_beta")?,
         setting("window.tail", 100.0, 0),
         Value::number(
             "env.limit",

@@ -540,7 +540,12 @@ fn setting_values(cfg: &Config, c: f64) -> Vec<Value> {
     let early_pct = 100.0 * cfg.budget(EARLY_PULLS as f64) / cfg.budget(pulls);
     let best_arm = crate::mdp::dp::argmax(&cfg.means);
     let ratio = crate::math::exp(-cfg.gap() / cfg.tau_end());
-    vec![
+    let means = cfg
+        .means
+        .iter()
+        .enumerate()
+        .map(|(k, &m)| arm(&format!("bandit.mean{k}"), m));
+    let mut out = vec![
         count("config.runs", cfg.runs, "runs", "setting"),
         count("config.pulls", cfg.pulls, "pulls", "setting"),
         count("config.long_runs", cfg.long_runs, "runs", "setting"),
@@ -628,7 +633,9 @@ fn setting_values(cfg: &Config, c: f64) -> Vec<Value> {
             "million pulls",
             "runs × pulls, both horizons, every strategy",
         ),
-    ]
+    ];
+    out.extend(means);
+    out
 }
 
 /// The time of one run of each of the chapter's two strategies in its Python, timed by

@@ -78,6 +78,13 @@ pub fn config(scale: Scale) -> Config {
 
 const N: usize = ShapingGrid::SIZE;
 
+/// Where the exact solves stop: no state's value changed by more than this in a sweep.
+const VI_THETA: f64 = 1e-13;
+
+/// How far from zero the shaped optimum may be from the shifted unshaped one, anywhere
+/// (floating-point rounding of the two solves).
+const SHIFT_TOLERANCE: f64 = 1e-12;
+
 // ANCHOR: potential
 /// Φ(s) = −(|x − 4| + |y − 4|) for s = 5x + y.
 pub fn potential(s: usize) -> f64 {
@@ -264,7 +271,7 @@ fn model(gamma: f64, shaped: bool) -> Result<TabularMdp> {
 /// Q*(s, ·) from V* for every state (0 in the terminal goal).
 fn q_star(mdp: &TabularMdp, gamma: f64) -> Result<Vec<[f64; 4]>> {
     let mut v = vec![0.0; mdp.n_states()];
-    dp::value_iteration(mdp, &mut v, gamma, 1e-13, 100_000, |_, _| {})?;
+    dp::value_iteration(mdp, &mut v, gamma, VI_THETA, 100_000, |_, _| {})?;
     Ok((0..mdp.n_states())
         .map(|s| {
             let mut row = [0.0; 4];
@@ -641,7 +648,7 @@ fn epsilon_optimal_return_range(q_star: &[[f64; 4]], epsilon: f64) -> (f64, f64)
                 delta = delta.max((new - v[s]).abs());
                 v[s] = new;
             }
-            if delta < 1e-13 {
+            if delta < VI_THETA {
                 break;
             }
         }
@@ -668,6 +675,27 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
     let shortest = -potential(0);
     values.extend([
         Value::number("env.size", N as f64, "cells", env, 0),
+        Value::number(
+            "env.last",
+            (N - 1) as f64,
+            "",
+            "the last row's and column's index",
+            0,
+        ),
+        Value::number(
+            "check.vi_theta",
+            VI_THETA,
+            "",
+            "setting of the exact solves",
+            13,
+        ),
+        Value::number(
+            "check.shift_tolerance",
+            SHIFT_TOLERANCE,
+            "",
+            "tolerance of the exact check",
+            12,
+        ),
         Value::number("env.goal_reward", 1.0, "reward", env, 0),
         Value::number("env.step_reward", -1.0, "reward", env, 0),
         Value::number(
@@ -941,7 +969,7 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         Check::Exact {
             value: shift_error,
             reference: 0.0,
-            tol: 1e-12,
+            tol: SHIFT_TOLERANCE,
         },
     );
     c.check("baseline_mostly_optimal", most(perfect(&b_opt), n));

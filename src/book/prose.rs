@@ -3,6 +3,7 @@
 //! tags and includes, link targets and HTML tags, marked chapter quotes (`{{#chapter …}}`),
 //! section numbers (`13.6.3`), environment versions (`CliffWalking-v1`), software versions
 //! (`1.2.3`), labels (`Figure 3`, `seed 0`) and the nominal level of an interval (`95%`).
+//! Math is read by its own rule, [`typed_settings`]: the settings a formula types.
 
 /// A typed number on a page.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -185,9 +186,189 @@ pub fn typed_numbers(page: &str) -> Vec<Typed> {
     out
 }
 
+/// The symbols the chapter's settings go by in formulas: a discount, step sizes, exploration
+/// rates, trace decay, coefficients, thresholds, temperatures and a bandit's means.
+const SETTING_SYMBOLS: [&str; 11] = [
+    r"\gamma",
+    r"\mu",
+    r"\alpha",
+    r"\lambda",
+    r"\varepsilon",
+    r"\epsilon",
+    r"\beta",
+    r"\theta",
+    r"\eta",
+    r"\tau_0",
+    r"\tau_{0}",
+];
+
+/// Settings typed into a page's math instead of coming from a `{{#value}}` tag: a setting's
+/// symbol set to a number (`$\gamma = 0.99$`), a layer width of a network (`$4 \to 64$`) and
+/// a formula that is only a power of ten (`$10^{-3}$`, `$3\cdot10^{-4}$`), the way a
+/// learning rate or a tolerance is written. A tag inside the formula is not typed.
+pub fn typed_settings(page: &str) -> Vec<Typed> {
+    let mut out = Vec::new();
+    for (a, b) in super::math::spans(page) {
+        let math = without_tags(&page[a..b]);
+        let inner = math.trim_matches('$');
+        let mut found = Vec::new();
+        for sym in SETTING_SYMBOLS {
+            let mut from = 0;
+            while let Some(k) = inner[from..].find(sym).map(|k| from + k) {
+                from = k + sym.len();
+                if inner[from..].starts_with(|c: char| c.is_ascii_alphabetic()) {
+                    continue;
+                }
+                let rest = inner[from..].trim_start();
+                // A list of settings, `\mu = (0.1, 0.5, …)`, counts by its first.
+                if let Some(value) = rest.strip_prefix('=').map(str::trim_start)
+                    && let Some(lit) = literal(value.strip_prefix('(').unwrap_or(value))
+                {
+                    found.push(format!("{sym} = {lit}"));
+                }
+            }
+        }
+        let mut from = 0;
+        while let Some(k) = inner[from..].find(r"\to").map(|k| from + k) {
+            from = k + 3;
+            if let Some(lit) = literal(inner[from..].trim_start())
+                && !inner[from..].starts_with(|c: char| c.is_ascii_alphabetic())
+            {
+                found.push(format!(r"\to {lit}"));
+            }
+        }
+        if is_power_of_ten(inner) {
+            found.push(inner.trim().to_string());
+        }
+        let line = line_of(page, a);
+        for number in found {
+            out.push(Typed {
+                line,
+                number,
+                context: page
+                    .lines()
+                    .nth(line - 1)
+                    .unwrap_or_default()
+                    .trim()
+                    .to_string(),
+            });
+        }
+    }
+    out
+}
+
+fn line_of(text: &str, pos: usize) -> usize {
+    text[..pos].matches('\n').count() + 1
+}
+
+/// The formula with every tag replaced by `\tag`, which no rule reads as a number.
+fn without_tags(math: &str) -> String {
+    let mut out = String::with_capacity(math.len());
+    let mut rest = math;
+    while let Some(k) = rest.find("{{") {
+        out += &rest[..k];
+        match rest[k..].find("}}") {
+            Some(e) => {
+                out += r"\tag ";
+                rest = &rest[k + e + 2..];
+            }
+            None => {
+                rest = &rest[k..];
+                break;
+            }
+        }
+    }
+    out + rest
+}
+
+/// The number a formula's text starts with (`0.99`, `-2`, `1{,}000`, `10^{-3}`), if it does.
+fn literal(text: &str) -> Option<String> {
+    let t = text.strip_prefix(['-', '−']).unwrap_or(text);
+    if !t.starts_with(|c: char| c.is_ascii_digit()) {
+        return None;
+    }
+    let sign = text.len() - t.len();
+    let end = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '{' || c == '}' || c == ','))
+        .map_or(text.len(), |e| sign + e);
+    // A power of ten continues past the digits: `10^{-3}`; one whose exponent is a tag is not
+    // typed.
+    if text[end..].starts_with('^') {
+        let close = text[end..].find('}').map_or(text.len(), |c| end + c + 1);
+        let exponent = text[end + 1..close].trim_matches(['{', '}', ' ']);
+        let digits = exponent.trim_start_matches(['-', '−']);
+        if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) {
+            return None;
+        }
+        return Some(text[..close].to_string());
+    }
+    Some(text[..end].trim_end_matches([',', '.']).to_string())
+}
+
+/// Whether a formula is only a number in power-of-ten notation, `10^{-3}` or `3 \cdot 10^{-4}`.
+fn is_power_of_ten(math: &str) -> bool {
+    let t: String = math.chars().filter(|c| !c.is_whitespace()).collect();
+    let Some(k) = t.find("10^") else {
+        return false;
+    };
+    let (mantissa, exponent) = (&t[..k], &t[k + 3..]);
+    let mantissa = mantissa
+        .strip_suffix(r"\cdot")
+        .or_else(|| mantissa.strip_suffix(r"\times"))
+        .unwrap_or(mantissa);
+    let exponent = exponent.trim_start_matches('{').trim_end_matches('}');
+    let number = |s: &str, sign: bool| {
+        let s = if sign {
+            s.trim_start_matches(['-', '−'])
+        } else {
+            s
+        };
+        !s.is_empty() && s.chars().all(|c| c.is_ascii_digit() || c == '.')
+    };
+    (mantissa.is_empty() || number(mantissa, false)) && number(exponent, true)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn settings_typed_into_math_are_found_and_tags_are_not() {
+        let found = |page: &str| -> Vec<String> {
+            typed_settings(page).into_iter().map(|t| t.number).collect()
+        };
+        assert_eq!(found("with $\\gamma = 0.99$ and"), vec!["\\gamma = 0.99"]);
+        assert_eq!(
+            found("a\nrate $10^{-3}$, $3\\cdot10^{-4}$ and $5 \\times 10^{-7}$"),
+            vec!["10^{-3}", "3\\cdot10^{-4}", "5 \\times 10^{-7}"]
+        );
+        assert_eq!(typed_settings("a\nrate $10^{-3}$")[0].line, 2);
+        assert_eq!(
+            found("$4 \\to 64 \\to {{#value x h}} \\to 2$"),
+            vec!["\\to 64", "\\to 2"]
+        );
+        assert_eq!(
+            found("$\\theta = 10^{-13}$, $\\varepsilon = -1{,}000$, $\\mu = (0.1, 0.5)$"),
+            vec![
+                "\\theta = 10^{-13}",
+                "\\varepsilon = -1{,}000",
+                "\\mu = 0.1"
+            ]
+        );
+        // From tags, symbols without a number, and numbers that are not settings.
+        for clean in [
+            "$\\gamma = {{#value x g}}$",
+            "$\\theta = 10^{ {{#value x t}} }$",
+            "$\\eta = {{#value x lr:sci}}$",
+            "$\\gamma\\lambda e(s) + 1$ and $\\lambda$ and $\\gamma < 1$",
+            "$\\alphabet = 3$ and $\\betax = 1$ and $d = 1$ and $V(s) = 1/6$",
+            "`$\\gamma = 0.99$` and $x \\times 10^{-4}$, $2^{32}$",
+            "$\\tau_0/\\ln(t+1)$ and $\\tau_0 = $ {{#value x t}}",
+            "$\\mu(s) = 2\\tanh(u)$ and $\\mu^* = \\max_a \\mu_a$ and $\\mu = (\\tag, \\tag)$",
+        ] {
+            assert_eq!(found(clean), Vec::<String>::new(), "{clean}");
+        }
+    }
 
     #[test]
     fn exempt_regions_hide_their_digits() {

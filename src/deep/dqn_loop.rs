@@ -122,6 +122,13 @@ fn greedy_eval(learner: &mut Learner, episodes: usize, rng: &mut Rng) -> Result<
     Ok(total / episodes as f64)
 }
 
+/// CartPole-v1's observation width (cart position and velocity, pole angle and angular
+/// velocity): the network's inputs.
+pub const OBS_DIM: usize = 4;
+
+/// CartPole-v1's actions (push left, push right): the network's outputs.
+pub const ACTIONS: usize = 2;
+
 /// Trains one run of `spec` from seed `seed`: its own streams for the environment,
 /// exploration, replay sampling, initial weights and the evaluation's environment.
 pub fn train(spec: &Spec<'_>, seed: u64) -> Result<Run> {
@@ -133,9 +140,9 @@ pub fn train(spec: &Spec<'_>, seed: u64) -> Result<Run> {
     let mut eval_rng = rng::stream(seed, "eval-env");
     let mut learner = Learner::new(
         &LearnerConfig {
-            obs_dim: 4,
+            obs_dim: OBS_DIM,
             hidden: h.hidden.clone(),
-            actions: 2,
+            actions: ACTIONS,
             head: spec.head,
             target: spec.target,
             gamma: h.gamma,

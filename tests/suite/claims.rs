@@ -105,6 +105,96 @@ fn no_page_types_a_result_into_its_prose() {
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
+/// Pages whose math still types settings, left to the branches that are moving their sections
+/// onto the section contract: the test fails once a listed page is clean.
+const SETTINGS_NOT_YET_TAGGED: &[&str] = &["13.8.2-ppo.md", "13.8.3.md"];
+
+/// Numbers in the reproduction pages' math that the settings check reads as settings but that
+/// are none of a run's: (page, the formula's number as the check reports it, why).
+const NOT_SETTINGS: &[(&str, &str, &str)] = &[
+    (
+        "13.5.md",
+        "10^{-4}",
+        "a unit: the table quotes errors in units of 10^-4",
+    ),
+    (
+        "13.5.md",
+        "10^{-12}",
+        "a unit: the table quotes errors in units of 10^-12",
+    ),
+    (
+        "13.6.2.md",
+        r"\gamma = 1",
+        "the random walks' TD and MC updates are undiscounted by construction (src/tabular/td.rs \
+         has no discount)",
+    ),
+    (
+        "13.7.2.md",
+        r"3 \times 10^{-7}",
+        "a tolerance of tests/suite/nn_gradcheck.rs, not of the section",
+    ),
+    (
+        "13.7.2.md",
+        r"5 \times 10^{-7}",
+        "a tolerance of the PyTorch comparison in tests/suite/nn_torch.rs, not of the section",
+    ),
+    (
+        "13.8.2-reinforce.md",
+        "10^{-5}",
+        "the order of a measured rounding residual, not a setting",
+    ),
+];
+
+#[test]
+fn no_page_types_a_setting_into_its_math() {
+    let mut problems = Vec::new();
+    let mut allowed_seen = vec![false; NOT_SETTINGS.len()];
+    for page in pages() {
+        let name = page.file_name().unwrap().to_string_lossy().to_string();
+        // The chapter's theory pages write symbols, not a run's settings.
+        let is_section = REGISTRY
+            .iter()
+            .any(|r| page_of(r.id).as_deref() == Some(&name));
+        if !is_section {
+            continue;
+        }
+        let text = std::fs::read_to_string(&page).unwrap();
+        let mut typed = rlbook::book::prose::typed_settings(&text);
+        typed.retain(|t| {
+            let known = NOT_SETTINGS
+                .iter()
+                .position(|(p, n, _)| *p == name && *n == t.number);
+            if let Some(k) = known {
+                allowed_seen[k] = true;
+            }
+            known.is_none()
+        });
+        let pending = SETTINGS_NOT_YET_TAGGED.contains(&name.as_str());
+        if pending && typed.is_empty() {
+            problems.push(format!(
+                "{name} is clean: remove it from SETTINGS_NOT_YET_TAGGED"
+            ));
+        }
+        if !pending {
+            for t in typed {
+                problems.push(format!(
+                    "{name}:{}: the setting {} is typed into the math (use a {{{{#value}}}} \
+                     tag; `:sci` writes a power of ten): {}",
+                    t.line, t.number, t.context
+                ));
+            }
+        }
+    }
+    for ((page, number, _), seen) in NOT_SETTINGS.iter().zip(allowed_seen) {
+        if !seen {
+            problems.push(format!(
+                "{page}: {number} is no longer on the page: remove it from NOT_SETTINGS"
+            ));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
 fn files(dir: &Path, base: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
