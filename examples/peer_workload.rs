@@ -143,7 +143,7 @@ fn run(name: &str) -> anyhow::Result<String> {
             let rc = cfg
                 .configs
                 .iter()
-                .find(|c| c.name == config)
+                .find(|c| c.name.name() == config)
                 .ok_or_else(|| anyhow::anyhow!("no PPO config {config}"))?;
             let run = s13_08_2_ppo::run_one(rc, 0, |_, _| {})?;
             format!("eval {:.2}", run.mean_reward)

@@ -18,7 +18,7 @@ fn main() -> anyhow::Result<()> {
     let rc = cfg
         .configs
         .iter()
-        .find(|c| c.name == name)
+        .find(|c| c.name.name() == name)
         .ok_or_else(|| anyhow::anyhow!("unknown config {name}; valid: A, B"))?;
     let t0 = Instant::now();
     let run = run_one(rc, seed, |_, _| {})?;

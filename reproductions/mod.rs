@@ -56,16 +56,7 @@ pub static REGISTRY: &[Reproduction] = &[
         records: None,
         seed_count: None,
     },
-    Reproduction {
-        id: "13.8.2-ppo",
-        title: "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B",
-        run: s13_08_2_ppo::run,
-        derive: s13_08_2_ppo::derive,
-        methods: s13_08_2_ppo::METHODS,
-        cheap: false,
-        records: None,
-        seed_count: None,
-    },
+    Reproduction::experiment::<s13_08_2_ppo::PpoPendulum>(s13_08_2_ppo::METHODS, false),
     Reproduction {
         id: "13.8.3",
         title: "A2C on MountainCar-v0 (13.8.3)",

@@ -47,6 +47,32 @@ fn finals(t: &CsvTable) -> Result<Vec<(String, f64)>> {
         .collect())
 }
 
+/// `(config, number)` per run, in file order.
+type Runs = Vec<(String, f64)>;
+
+/// Our `(config, mean_reward)` per run and `(config, ep_rew_mean)` at each run's last logged
+/// timestep, read typed from our results, in the order of [`evals`] and [`finals`].
+fn ours_runs(ours: &Section) -> Result<(Runs, Runs)> {
+    use super::s13_08_2_ppo::{Logged, PpoPendulum};
+    let data = crate::section::Data::<PpoPendulum>::load(ours)?;
+    let evals = (data.runs.iter())
+        .map(|r| (r.variant.name().to_string(), r.record.mean_reward))
+        .collect();
+    let progress: Vec<Logged> = crate::section::tables::read(ours, "progress")?;
+    let mut finals = Vec::new();
+    for rc in &data.config.configs {
+        let rows = progress.iter().filter(|r| r.config == rc.name);
+        let ends = crate::section::peer::ends(
+            rows.map(|r| (r.seed.to_string(), r.timesteps as f64, r.ep_rew_mean)),
+        );
+        finals.extend(
+            ends.into_iter()
+                .map(|e| (rc.name.name().to_string(), e.last)),
+        );
+    }
+    Ok((evals, finals))
+}
+
 /// A markdown table comparing `ours` with `sb3` per config (seeded, so the same inputs give the
 /// same table). `quantity` names the compared number in the header (e.g. "eval reward").
 pub fn compare(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) -> String {
@@ -58,7 +84,7 @@ pub fn compare(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) ->
     for (c, rc) in cfg.configs.iter().enumerate() {
         let pick = |xs: &[(String, f64)]| -> Vec<f64> {
             xs.iter()
-                .filter(|(n, _)| n == rc.name)
+                .filter(|(n, _)| n == rc.name.name())
                 .map(|p| p.1)
                 .collect()
         };
@@ -66,7 +92,7 @@ pub fn compare(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) ->
         if a.is_empty() || b.is_empty() {
             md += &format!(
                 "| {} | {} seeds | {} seeds | {} | – | – | – |\n",
-                rc.name,
+                rc.name.name(),
                 a.len(),
                 b.len(),
                 rc.chapter_eval
@@ -83,7 +109,7 @@ pub fn compare(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) ->
         let welch = twosample::welch_t_test(&a, &b);
         md += &format!(
             "| {} | {} (n = {}) | {} (n = {}) | {} | {} | {} | {:.3} |\n",
-            rc.name,
+            rc.name.name(),
             fmt_ci(&ci(&a), 1),
             a.len(),
             fmt_ci(&ci(&b), 1),
@@ -106,16 +132,9 @@ pub fn tables(results: &Path, peers: &Path) -> Result<String> {
     let ours = Section::load(results, SECTION)?;
     let sb3_eval = read_csv_table(&peers.join(crate::pages::perf::data::SB3_EVAL_FILE))?;
     let sb3_progress = read_csv_table(&peers.join(SB3_PROGRESS_FILE))?;
-    let eval = compare(
-        "eval reward",
-        &evals(ours.table("eval")?)?,
-        &evals(&sb3_eval)?,
-    );
-    let train = compare(
-        "final ep_rew_mean",
-        &finals(ours.table("progress")?)?,
-        &finals(&sb3_progress)?,
-    );
+    let (ours_evals, ours_finals) = ours_runs(&ours)?;
+    let eval = compare("eval reward", &ours_evals, &evals(&sb3_eval)?);
+    let train = compare("final ep_rew_mean", &ours_finals, &finals(&sb3_progress)?);
     Ok(format!(
         "Evaluation reward (deterministic actions, the chapter's protocol per config):\n\n{eval}\n\
          Final training ep_rew_mean (last {} episodes at the last rollout):\n\n{train}",

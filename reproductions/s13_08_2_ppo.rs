@@ -9,14 +9,16 @@
 //!   Evaluation `evaluate_policy(model, vec_env, n_eval_episodes=10)` (deterministic); the
 //!   chapter prints `Mean Reward: -160.35 +/- 109.37`.
 //!
-//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does. The page's comparison
-//! tables ([`super::ppo_sb3_page`]) set our `eval.csv` beside SB3's own runs
+//! Every run logs `ep_rew_mean` after each rollout, as SB3's logger does (`progress.csv`); its
+//! evaluation is its row of the per-seed table `eval.csv`. The page's comparison tables
+//! ([`super::ppo_sb3_page`]) set our `eval.csv` beside SB3's own runs
 //! (`tools/peers/ppo_sb3.py`): Welch's t-test, a permutation test and a Welch interval of the
-//! difference of means. They are kept out of [`run`] so that the reproduction does not depend
+//! difference of means. They are kept out of the run so that the reproduction does not depend
 //! on how many peer seeds happen to exist.
 
-use super::common::{SeedStat, seed_count, seed_mean};
-use super::{Ctx, Scale};
+use super::Scale;
+use super::baselines::Baselines;
+use super::common::{seed_count, seed_mean};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
 use crate::pages::methods::{self, MethodRow};
@@ -24,19 +26,45 @@ use crate::pages::threshold;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::plot::{self, Series};
 use crate::report::values::Value;
-use crate::report::{Cell, Report, Table};
+use crate::report::{Report, Table};
+use crate::results::CsvTable;
 use crate::rng;
-use crate::stats::{self, Interval, twosample};
+use crate::section::fold::ByVariant;
+use crate::section::peer::{Ends, difference_values, ends, min_max, one_run_interval};
+use crate::section::{Data, Experiment, Reduction, Seeded, rows, tables};
+use crate::stats;
 use crate::{Error, Result};
-use serde_json::json;
+
+/// The chapter's configurations, written in the `config` column by their serde names.
+///
+/// A variant's settings are its [`RunConfig`] in the section's [`Config`], so a variant with
+/// settings of its own (published tuned ones, say) is one more name here and one more entry
+/// there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Variant {
+    /// Config A: SB3's defaults with 300,000 steps, the chapter's evaluation loop.
+    A,
+    /// Config B: batch 128, 20 epochs, lr 1e-3, 500,000 steps, `evaluate_policy`.
+    B,
+}
+
+impl Variant {
+    /// The name the tables write ("A", "B"), as the peer's files write it too.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::A => "A",
+            Variant::B => "B",
+        }
+    }
+}
 
 /// One of the chapter's two configurations.
 ///
 /// Serialized as an entry of the summary's `config.configs`.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunConfig {
-    /// "A" or "B".
-    pub name: &'static str,
+    /// Which configuration.
+    pub name: Variant,
     /// PPO settings.
     pub ppo: PpoConfig,
     /// SB3's `total_timesteps` (training stops after the first rollout that reaches it).
@@ -49,15 +77,33 @@ pub struct RunConfig {
     pub chapter_ep_rew_mean: f64,
 }
 
+impl RunConfig {
+    /// The steps a run takes: whole rollouts up to the first that reaches `total_timesteps`.
+    pub fn whole_rollouts(&self) -> u64 {
+        let size = self.ppo.rollout_size() as u64;
+        self.total_timesteps.div_ceil(size) * size
+    }
+}
+
 /// The settings of 13.8.2 (PPO).
 ///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// Serialized as the summary's `config`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Seeds per config (unless the caller asks for another number).
     pub seeds: usize,
-    /// Config A and config B.
+    /// The configurations, in the order the tables list them: A and B.
     pub configs: Vec<RunConfig>,
+}
+
+impl Config {
+    /// The settings of `variant`.
+    pub fn get(&self, variant: Variant) -> Result<&RunConfig> {
+        self.configs
+            .iter()
+            .find(|c| c.name == variant)
+            .ok_or_else(|| Error::format("13.8.2-ppo config", format!("no config {variant:?}")))
+    }
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -85,7 +131,7 @@ impl Config {
     /// (`Smoke`: 2 seeds, 256 steps per env per rollout, 2 rollouts, 2 epochs, short evaluations).
     pub fn for_scale(scale: Scale) -> Self {
         let a = RunConfig {
-            name: "A",
+            name: Variant::A,
             ppo: PpoConfig {
                 n_steps: 2048,
                 batch_size: 64,
@@ -99,7 +145,7 @@ impl Config {
             chapter_ep_rew_mean: -198.0,
         };
         let b = RunConfig {
-            name: "B",
+            name: Variant::B,
             ppo: PpoConfig {
                 n_steps: 2048,
                 batch_size: 128,
@@ -167,10 +213,7 @@ pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) 
             on_rollout(log.timesteps, r);
         }
     })?;
-    let mut eval_envs: Vec<Pendulum> = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
-    let mut eval_rngs: Vec<_> = (0..rc.ppo.n_envs)
-        .map(|i| rng::stream(seed, &format!("eval-env{i}")))
-        .collect();
+    let (mut eval_envs, mut eval_rngs) = eval_envs(rc, seed);
     let (mean_reward, std_reward) =
         evaluate(&ppo.net, &mut eval_envs, &mut eval_rngs, rc.eval, 1_000_000)?;
     Ok(Run {
@@ -180,182 +223,211 @@ pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) 
     })
 }
 
-/// What one config keeps of its runs as they arrive: its parts of the progress (spooled) and
-/// eval tables, the per-seed final and evaluation rewards, the first seed's progress (the
-/// curve's steps), and the progress curves folded into their bands.
-struct Kept {
-    progress: Table,
-    eval: Table,
-    finals: Vec<f64>,
-    evals: Vec<f64>,
-    first_progress: Option<Vec<(u64, f64)>>,
-    bands: stats::CurveBands,
+/// Config `rc`'s evaluation envs with their reset streams for run seed `seed`: what a trained
+/// policy and the trivial baselines are evaluated on.
+fn eval_envs(rc: &RunConfig, seed: u64) -> (Vec<Pendulum>, Vec<rng::Rng>) {
+    let envs = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
+    let rngs = (0..rc.ppo.n_envs)
+        .map(|i| rng::stream(seed, &format!("eval-env{i}")))
+        .collect();
+    (envs, rngs)
 }
 
-impl Kept {
-    fn push(&mut self, name: &str, seed: u64, r: Run) -> Result<()> {
-        for &(t, rew) in &r.progress {
-            self.progress.push(vec![
-                Cell::Str(name.to_string()),
-                Cell::from(seed),
-                Cell::Int(t as i64),
-                rew.into(),
-            ]);
+/// One run's evaluation: its row of the per-seed table `eval.csv` after `config` and `seed`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Record {
+    /// Evaluation mean reward under the config's protocol.
+    pub mean_reward: f64,
+    /// Evaluation std of the protocol's values (population std, as NumPy's default).
+    pub std_reward: f64,
+}
+
+/// One logged rollout of one run: a row of `progress.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Logged {
+    /// The run's config.
+    pub config: Variant,
+    /// The run seed.
+    pub seed: u64,
+    /// Steps taken so far, over all envs.
+    pub timesteps: u64,
+    /// The mean return of the last [`crate::deep::ppo::EP_INFO_WINDOW`] training episodes.
+    pub ep_rew_mean: f64,
+}
+
+/// One trivial policy's evaluation under one config's protocol: a row of `baselines.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Baseline {
+    /// The config whose evaluation it ran.
+    pub config: Variant,
+    /// The trivial policy ([`crate::deep::baselines::policies`]).
+    pub policy: String,
+    /// The run seed whose evaluation streams it used.
+    pub seed: u64,
+    /// Evaluation mean reward.
+    pub mean_reward: f64,
+    /// Evaluation std of the protocol's values.
+    pub std_reward: f64,
+}
+
+/// 13.8.2 (PPO) as an experiment of the section contract.
+pub struct PpoPendulum;
+
+impl Experiment for PpoPendulum {
+    const ID: &'static str = "13.8.2-ppo";
+    const TITLE: &'static str =
+        "PPO with stable-baselines3's semantics on Pendulum-v1, configs A and B";
+    type Config = Config;
+    type Variant = Variant;
+    type Record = Record;
+    /// (timesteps, ep_rew_mean) after every rollout.
+    type Curves = Vec<(u64, f64)>;
+    type Exact = ();
+    type Reduction = Fold;
+    const PER_SEED_TABLE: &'static str = "eval";
+    const VARIANT_COLUMN: &'static str = "config";
+
+    fn config(scale: Scale) -> Config {
+        Config::for_scale(scale)
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn variants(config: &Config) -> Vec<Variant> {
+        config.configs.iter().map(|c| c.name).collect()
+    }
+    fn validate(config: &Config) -> Result<()> {
+        config.configs.iter().try_for_each(|c| c.ppo.validate())
+    }
+    fn run_seed(config: &Config, variant: Variant, seed: u64) -> Result<(Record, Self::Curves)> {
+        let r = run_one(config.get(variant)?, seed, |_, _| {})?;
+        let record = Record {
+            mean_reward: r.mean_reward,
+            std_reward: r.std_reward,
+        };
+        Ok((record, r.progress))
+    }
+    fn exact(_: &Config) -> Result<()> {
+        Ok(())
+    }
+    fn reduction(_: &Config) -> Fold {
+        Fold::default()
+    }
+    fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
+        derive(data)
+    }
+}
+
+/// The fold of the runs: every logged rollout into `progress.csv` (spooled, one row per
+/// rollout of every run), each config's curves into their bands beside its first seed's curve
+/// (the x positions), and the first config's seeds, on which the trivial baselines run.
+#[derive(Default)]
+pub struct Fold {
+    progress: Option<Table>,
+    bands: ByVariant<Variant, Vec<(u64, f64)>, stats::CurveBands>,
+    seeds: Vec<u64>,
+    first: Option<Variant>,
+}
+
+impl Reduction<PpoPendulum> for Fold {
+    fn add(&mut self, run: &Seeded<PpoPendulum>, curve: Vec<(u64, f64)>) -> Result<()> {
+        let progress = match &mut self.progress {
+            Some(t) => t,
+            None => self.progress.insert(Table::spooled(
+                "progress",
+                &["config", "seed", "timesteps", "ep_rew_mean"],
+            )?),
+        };
+        for &(timesteps, ep_rew_mean) in &curve {
+            let logged = Logged {
+                config: run.variant,
+                seed: run.seed,
+                timesteps,
+                ep_rew_mean,
+            };
+            progress.push(rows::to_row(&logged)?.1);
         }
-        self.eval.push(vec![
-            Cell::Str(name.to_string()),
-            Cell::from(seed),
-            r.mean_reward.into(),
-            r.std_reward.into(),
-        ]);
-        self.finals
-            .push(r.progress.last().map_or(f64::NAN, |p| p.1));
-        self.evals.push(r.mean_reward);
+        if *self.first.get_or_insert(run.variant) == run.variant {
+            self.seeds.push(run.seed);
+        }
+        let push = |b: &mut stats::CurveBands, c: &Vec<(u64, f64)>| {
+            b.push(&c.iter().map(|p| p.1).collect::<Vec<_>>())
+        };
         self.bands
-            .push(&r.progress.iter().map(|p| p.1).collect::<Vec<_>>())?;
-        if self.first_progress.is_none() {
-            self.first_progress = Some(r.progress);
+            .add(run.variant, curve, stats::CurveBands::new, push)
+    }
+
+    fn finish(self, config: &Config, report: &mut Report) -> Result<()> {
+        let progress = self
+            .progress
+            .ok_or_else(|| Error::format("13.8.2-ppo", "no runs"))?;
+        report.table(progress);
+        let mut series = Vec::new();
+        for k in self.bands.finish() {
+            let xs: Vec<f64> = k.first.iter().map(|p| p.0 as f64).collect();
+            let name = format!("rlbook, config {}", k.variant.name());
+            series.push(banded(name, &xs, &k.fold.finish()?));
         }
+        // The page is about matching stable-baselines3: its committed curves go on the same axes.
+        series.extend(sb3_series(&config.configs)?);
+        report.table(baselines(config, &self.seeds)?);
+        report.figure(
+            "progress",
+            "ep_rew_mean (mean return of the last 100 training episodes) after every rollout, mean over seeds with 95% band",
+            plot::line_chart(
+                "PPO on Pendulum-v1",
+                "timesteps",
+                "ep_rew_mean",
+                &series,
+                false,
+            )?,
+        );
         Ok(())
     }
 }
 
-/// Runs 13.8.2 (PPO).
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = Config::for_scale(ctx.scale);
-    for rc in &cfg.configs {
-        rc.ppo.validate()?;
+/// A curve through `bands` (a mean with its 95% band) at `xs`.
+fn banded(name: String, xs: &[f64], bands: &[stats::Interval]) -> Series {
+    Series {
+        name,
+        points: xs.iter().zip(bands).map(|(&x, b)| (x, b.mean)).collect(),
+        band: Some(
+            xs.iter()
+                .zip(bands)
+                .map(|(&x, b)| (x, b.low, b.high))
+                .collect(),
+        ),
     }
-    let n = ctx.seed_count(cfg.seeds)?;
-    cfg.seeds = n;
-    let k = cfg.configs.len();
-    let mut report = Report::new(
-        "13.8.2-ppo",
-        "PPO (stable-baselines3 semantics) on Pendulum-v1",
-    );
-    let group = crate::progress::multi();
-    // B runs take about three times as long as A runs: start them first so that both cores
-    // stay busy to the end.
-    let b_first: Vec<usize> = (0..k).rev().collect();
-    // Each run is reduced as it arrives: its progress rows go to its config's part of the
-    // table (spooled; the grid hands the configs over B first), its curve into the bands.
-    let progress_columns = ["config", "seed", "timesteps", "ep_rew_mean"];
-    let eval_columns = ["config", "seed", "mean_reward", "std_reward"];
-    let mut kept: Vec<Kept> = cfg
-        .configs
-        .iter()
-        .map(|_| {
-            Ok(Kept {
-                progress: Table::spooled("progress", &progress_columns)?,
-                eval: Table::new("eval", &eval_columns),
-                finals: Vec::new(),
-                evals: Vec::new(),
-                first_progress: None,
-                bands: stats::CurveBands::new()?,
-            })
-        })
-        .collect::<Result<_>>()?;
-    crate::seeds::Grid::new("13.8.2-ppo", ctx.seed, &cfg.configs, n)
-        .variant_order(&b_first)
-        .in_group(&group)
-        .run(
-            |rc, at| {
-                let pb = crate::progress::run_bar(
-                    &group,
-                    rc.total_timesteps.div_ceil(rc.ppo.rollout_size() as u64)
-                        * rc.ppo.rollout_size() as u64,
-                    &format!("{} seed {}", rc.name, at.seed),
-                );
-                let r = run_one(rc, at.seed, |t, rew| {
-                    pb.set_position(t);
-                    pb.set_message(format!("ep_rew_mean {rew:.1}"));
-                });
-                pb.finish_and_clear();
-                r
-            },
-            |rc, at, r| kept[at.variant].push(rc.name, at.seed, r),
-        )?;
+}
 
-    // The tables in config order.
-    let mut progress = Table::spooled("progress", &progress_columns)?;
-    let mut eval = Table::new("eval", &eval_columns);
-    for k in &mut kept {
-        progress.append(std::mem::replace(
-            &mut k.progress,
-            Table::new("progress", &progress_columns),
-        ))?;
-        eval.append(std::mem::replace(
-            &mut k.eval,
-            Table::new("eval", &eval_columns),
-        ))?;
+/// The trivial baselines under each config's own evaluation (`baselines.csv`, columns as
+/// `eval.csv` with the policy added): the uniformly random policy and zero torque, on the
+/// config's `n_envs` evaluation envs reset from every seed's `eval-env{i}` streams, as
+/// [`run_one`] evaluates a trained policy.
+pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
+    use crate::deep::baselines::{Actor, policies};
+    use crate::deep::ppo::evaluate_with;
+    let space = crate::env::Env::action_space(&Pendulum::new());
+    let mut rows = Vec::new();
+    for rc in &cfg.configs {
+        for p in policies::<f32>(&space)? {
+            for &seed in seeds {
+                let (mut envs, mut rngs) = eval_envs(rc, seed);
+                let mut actor = Actor::new(p.policy, space.clone(), seed);
+                let act = |_: &[f32]| -> Result<f32> { actor.act() };
+                let (mean_reward, std_reward) =
+                    evaluate_with(act, &mut envs, &mut rngs, rc.eval, 1_000_000)?;
+                rows.push(Baseline {
+                    config: rc.name,
+                    policy: p.name.clone(),
+                    seed,
+                    mean_reward,
+                    std_reward,
+                });
+            }
+        }
     }
-    let mut md = String::from(
-        "| config | steps | final ep_rew_mean (95% CI over seeds) | eval reward (95% CI over seeds) | chapter: final ep_rew_mean / eval |\n\
-         |---|---|---|---|---|\n",
-    );
-    let mut summary = serde_json::Map::new();
-    let mut series = Vec::new();
-    for (rc, k) in cfg.configs.iter().zip(kept) {
-        let (finals, evals) = (k.finals, k.evals);
-        // The first seed's rollouts give the steps and the curve's x positions.
-        let first = k.first_progress.unwrap_or_default();
-        let steps = first.last().map_or(0, |p| p.0);
-        let final_ci = SeedStat::of(&finals);
-        let eval_ci = SeedStat::of(&evals);
-        let entry = json!({
-            "timesteps": steps,
-            "final_ep_rew_mean": final_ci.estimate_json(),
-            "eval_mean_reward": eval_ci.estimate_json(),
-            "chapter_eval_reward": rc.chapter_eval,
-            "chapter_final_ep_rew_mean_approx": rc.chapter_ep_rew_mean,
-        });
-        md += &format!(
-            "| {} | {} | {} | {} | ≈{:.0} / {} |\n",
-            rc.name,
-            steps,
-            final_ci.md(1),
-            eval_ci.md(1),
-            rc.chapter_ep_rew_mean,
-            rc.chapter_eval,
-        );
-        summary.insert(rc.name.to_string(), entry);
-        let bands = k.bands.finish()?;
-        let xs: Vec<f64> = first.iter().map(|p| p.0 as f64).collect();
-        series.push(Series {
-            name: format!("rlbook, config {}", rc.name),
-            points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
-            band: Some(
-                xs.iter()
-                    .zip(&bands)
-                    .map(|(&x, b)| (x, b.low, b.high))
-                    .collect(),
-            ),
-        });
-    }
-    // The page is about matching stable-baselines3: its committed curves go on the same axes.
-    series.extend(sb3_series(&cfg.configs)?);
-    report.scalar("configs", serde_json::Value::Object(summary));
-    report.scalar("config", &cfg);
-    report.scalar("seeds", n);
-    report.table(progress);
-    report.table(eval);
-    report.table(baselines(
-        &cfg,
-        &crate::deep::baselines::run_seeds(ctx.seed, n),
-    )?);
-    report.text("summary.md", md);
-    report.figure(
-        "progress",
-        "ep_rew_mean (mean return of the last 100 training episodes) after every rollout, mean over seeds with 95% band",
-        plot::line_chart(
-            "PPO on Pendulum-v1",
-            "timesteps",
-            "ep_rew_mean",
-            &series,
-            false,
-        )?,
-    );
-    Ok(report)
+    tables::write("baselines", &rows)
 }
 
 /// stable-baselines3's committed `ep_rew_mean` curves of `configs`, mean over its seeds with
@@ -364,25 +436,251 @@ fn sb3_series(configs: &[RunConfig]) -> Result<Vec<Series>> {
     let mut series = Vec::new();
     let sb3 = sb3_table("ppo_sb3_progress.csv")?;
     for rc in configs {
-        let t = sb3.filter("config", rc.name)?;
+        let t = sb3.filter("config", rc.name.name())?;
         let curves = t.f64s_by("seed", "ep_rew_mean")?;
         let steps = t.f64s_by("seed", "timesteps")?;
         let (Some(xs), false) = (steps.first(), curves.is_empty()) else {
             continue;
         };
-        let bands = stats::curve_bands(&curves);
-        series.push(Series {
-            name: format!("stable-baselines3, config {}", rc.name),
-            points: xs.iter().zip(&bands).map(|(&x, b)| (x, b.mean)).collect(),
-            band: Some(
-                xs.iter()
-                    .zip(&bands)
-                    .map(|(&x, b)| (x, b.low, b.high))
-                    .collect(),
-            ),
-        });
+        let name = format!("stable-baselines3, config {}", rc.name.name());
+        series.push(banded(name, xs, &stats::curve_bands(&curves)));
     }
     Ok(series)
+}
+
+/// One side's per-seed numbers in one config, in seed order: each run's ends of training and
+/// `(seed, evaluation)`.
+struct Side {
+    finals: Vec<Ends>,
+    evals: Vec<(String, f64)>,
+}
+
+impl Side {
+    /// Ours in `variant`: the typed rows of `progress.csv` and the per-seed records.
+    fn ours(d: &Data<'_, PpoPendulum>, progress: &[Logged], variant: Variant) -> Side {
+        let logged = progress.iter().filter(|r| r.config == variant);
+        Side {
+            finals: ends(logged.map(|r| (r.seed.to_string(), r.timesteps as f64, r.ep_rew_mean))),
+            evals: (d.runs.iter().filter(|r| r.variant == variant))
+                .map(|r| (r.seed.to_string(), r.record.mean_reward))
+                .collect(),
+        }
+    }
+
+    /// SB3's in config `config`: its committed progress and eval tables (peer files, read by
+    /// their columns).
+    fn sb3(progress: &CsvTable, eval: &CsvTable, config: &str) -> Result<Side> {
+        let t = progress.filter("config", config)?;
+        let (seeds, steps, rew) = (
+            t.strs("seed")?,
+            t.f64s("timesteps")?,
+            t.f64s("ep_rew_mean")?,
+        );
+        let rows = (0..seeds.len()).map(|i| (seeds[i].to_string(), steps[i], rew[i]));
+        let e = eval.filter("config", config)?;
+        let evals = e.strs("seed")?.into_iter().map(str::to_string);
+        Ok(Side {
+            finals: ends(rows),
+            evals: evals.zip(e.f64s("mean_reward")?).collect(),
+        })
+    }
+
+    /// The final ep_rew_mean of every seed.
+    fn final_rewards(&self) -> Vec<f64> {
+        self.finals.iter().map(|r| r.last).collect()
+    }
+
+    /// The evaluation of every seed.
+    fn eval_rewards(&self) -> Vec<f64> {
+        self.evals.iter().map(|r| r.1).collect()
+    }
+}
+
+/// Each config's name with our side and SB3's.
+type Sides<'a> = [(&'a str, Side, Side)];
+
+/// The values and claims of the 13.8.2 (PPO) page: the chapter's settings, our runs, and the
+/// comparison with stable-baselines3's committed runs (read from [`SB3_RESULTS`]).
+fn derive(d: &Data<'_, PpoPendulum>) -> Result<crate::results::Derived> {
+    let (a, b) = (d.config.get(Variant::A)?, d.config.get(Variant::B)?);
+    let mut values = setting_values(&d.config, a, b);
+    values.extend(env_values(a));
+    let progress: Vec<Logged> = tables::read(d.section, "progress")?;
+    let sb3_eval = sb3_table("ppo_sb3_eval.csv")?;
+    let sb3_progress = sb3_table("ppo_sb3_progress.csv")?;
+    let mut sides = Vec::new();
+    // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
+    let mut rollout_gap: f64 = 0.0;
+    for rc in [a, b] {
+        let name = rc.name.name();
+        let ours = Side::ours(d, &progress, rc.name);
+        let expected = rc.whole_rollouts() as f64;
+        let first = ours.finals.first().map_or(0.0, |r| r.steps);
+        values.push(Value::number(
+            &format!("ours.{name}.timesteps"),
+            first,
+            "steps",
+            "steps of the first seed's run (progress.csv)",
+            0,
+        ));
+        for r in &ours.finals {
+            rollout_gap = rollout_gap.max((r.steps - expected).abs());
+        }
+        rollout_gap = rollout_gap.max((first - expected).abs());
+        sides.push((name, ours, Side::sb3(&sb3_progress, &sb3_eval, name)?));
+    }
+    let (compared, diffs) = comparison_values(&sides);
+    values.extend(compared);
+    let (low_values, low, sb3_b_rest) = low_seed_values(&sides)?;
+    values.extend(low_values);
+
+    // The chapter's config A evaluation against the seeds.
+    let (_, ours_a, sb3_a) = &sides[0];
+    let above = |rows: &[(String, f64)]| rows.iter().filter(|r| r.1 > a.chapter_eval).count();
+    let (ours_above, sb3_above) = (above(&ours_a.evals), above(&sb3_a.evals));
+    values.extend([
+        seed_count(
+            "ours.A.above_chapter",
+            ours_above,
+            ours_a.evals.len(),
+            "seeds",
+        ),
+        seed_count("sb3.A.above_chapter", sb3_above, sb3_a.evals.len(), "seeds"),
+    ]);
+    let (speed_values, sb3_speed) = sb3_speed_values(a, b, &sb3_eval)?;
+    values.extend(speed_values);
+
+    // The chapter's B evaluation is one run: it is judged against where one run of ours falls,
+    // not against our mean's interval.
+    let b_pred = one_run_interval(&sides[1].1.eval_rewards());
+    let one_run =
+        "95% Student-t prediction interval for one run from our seeds, mean ± t·s·√(1 + 1/n)";
+    values.extend([
+        Value::number("ours.B.eval_one_run_low", b_pred.0, "return", one_run, 1),
+        Value::number("ours.B.eval_one_run_high", b_pred.1, "return", one_run, 1),
+    ]);
+    let (rliable, profile) = rliable_values(&sides)?;
+    values.extend(rliable);
+    let baselines: Vec<Baseline> = tables::read(d.section, "baselines")?;
+    let (trivial, extra) = trivial_and_chapter_range(&baselines, &sides)?;
+    values.extend(trivial);
+    let facts = Facts {
+        a,
+        b,
+        sides: &sides,
+        rollout_gap,
+        diffs,
+        low,
+        sb3_b_rest,
+        b_pred,
+        ours_above,
+        sb3_above,
+        sb3_speed,
+    };
+    let claims = claims(&values, &facts, extra)?;
+    Ok(crate::results::Derived {
+        values,
+        claims,
+        figures: vec![profile],
+    })
+}
+
+/// The page's settings: the two configs as their runs recorded them, and what follows from
+/// them (rollouts, minibatch steps, evaluation episodes per env).
+fn setting_values(config: &Config, a: &RunConfig, b: &RunConfig) -> Vec<Value> {
+    use crate::section::run_config::decimals;
+    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
+    // A recorded setting, shown with as many decimals as its shortest text has.
+    let recorded = |name: &str, x: f64| setting(name, x, decimals(x));
+    let ppo = &a.ppo;
+    let sb3 = "SB3 2.9.2 ActorCriticPolicy";
+    let mut values = vec![
+        Value::count("config.seeds", config.seeds as u64, "seeds", "setting"),
+        recorded("config.n_envs", ppo.n_envs as f64),
+        recorded("config.gamma", ppo.gamma),
+        recorded("config.gae_lambda", ppo.gae_lambda),
+        recorded("config.clip_range", ppo.clip_range),
+        recorded("config.ent_coef", ppo.ent_coef),
+        recorded("config.vf_coef", ppo.vf_coef),
+        recorded("config.max_grad_norm", ppo.max_grad_norm),
+        recorded("config.log_std_init", ppo.log_std_init),
+        recorded(
+            "config.hidden",
+            ppo.hidden.first().map_or(f64::NAN, |&w| w as f64),
+        ),
+        Value::number(
+            "init.sigma",
+            ppo.log_std_init.exp(),
+            "",
+            "initial standard deviation, exp(log_std_init)",
+            0,
+        ),
+        Value::number("init.policy_head_gain", 0.01, "", sb3, 2),
+        Value::number("init.value_head_gain", 1.0, "", sb3, 0),
+        Value::count(
+            "sb3.ep_info_window",
+            crate::deep::ppo::EP_INFO_WINDOW as u64,
+            "episodes",
+            "SB3 2.9.2 ep_info_buffer (stats_window_size)",
+        ),
+        setting("config.rollout_size", ppo.rollout_size() as f64, 0),
+    ];
+    for rc in [a, b] {
+        let p = |field: &str| format!("config.{}.{field}", rc.name.name());
+        let size = rc.ppo.rollout_size();
+        values.extend([
+            recorded(&p("n_steps"), rc.ppo.n_steps as f64),
+            recorded(&p("batch_size"), rc.ppo.batch_size as f64),
+            recorded(&p("n_epochs"), rc.ppo.n_epochs as f64),
+            recorded(&p("learning_rate"), rc.ppo.learning_rate),
+            recorded(&p("total_timesteps"), rc.total_timesteps as f64),
+            Value::number(
+                &p("rollouts"),
+                rc.total_timesteps.div_ceil(size as u64) as f64,
+                "rollouts",
+                "whole rollouts to reach total_timesteps",
+                0,
+            ),
+            Value::number(
+                &p("minibatch_steps"),
+                (size / rc.ppo.batch_size * rc.ppo.n_epochs) as f64,
+                "steps",
+                "minibatch gradient steps per rollout: rollout_size / batch_size × n_epochs",
+                0,
+            ),
+            Value::number(
+                &format!("chapter.{}.eval", rc.name.name()),
+                rc.chapter_eval,
+                "return",
+                "the chapter's printed evaluation (one unseeded run)",
+                2,
+            ),
+            Value::number(
+                &format!("chapter.{}.final", rc.name.name()),
+                rc.chapter_ep_rew_mean,
+                "return",
+                "the chapter's last logged ep_rew_mean, read from its log",
+                0,
+            ),
+        ]);
+        let protocol = match rc.eval {
+            EvalProtocol::Rounds { rounds } => ("eval_rounds", rounds),
+            EvalProtocol::EvaluatePolicy { episodes } => ("eval_episodes", episodes),
+        };
+        values.push(setting(&p(protocol.0), protocol.1 as f64, 0));
+    }
+    if let EvalProtocol::EvaluatePolicy { episodes } = b.eval {
+        // SB3's evaluate_policy gives env i (n + i) // n_envs of the n episodes.
+        for i in 0..b.ppo.n_envs {
+            values.push(Value::count(
+                &format!("eval.B.env{i}_episodes"),
+                ((episodes + i) / b.ppo.n_envs) as u64,
+                "episodes",
+                "SB3 2.9.2 evaluate_policy: (n_eval_episodes + i) // n_envs on env i",
+            ));
+        }
+    }
+    values
 }
 
 /// Random relabellings of the permutation test of the comparison with stable-baselines3
@@ -423,649 +721,196 @@ fn sb3_table(file: &str) -> Result<crate::results::CsvTable> {
     super::common::read_csv_table(&path)
 }
 
-/// Per seed of `config`, in order of first appearance: `(seed, last timesteps, ep_rew_mean
-/// at them)` from a progress table (ours and SB3's share the columns).
-fn final_rows(t: &crate::results::CsvTable, config: &str) -> Result<Vec<(String, f64, f64)>> {
-    let t = t.filter("config", config)?;
-    let (seeds, steps, rew) = (
-        t.strs("seed")?,
-        t.f64s("timesteps")?,
-        t.f64s("ep_rew_mean")?,
-    );
-    let mut out: Vec<(String, f64, f64)> = Vec::new();
-    for i in 0..seeds.len() {
-        match out.iter_mut().find(|r| r.0 == seeds[i]) {
-            Some(r) if r.1 < steps[i] => (r.1, r.2) = (steps[i], rew[i]),
-            Some(_) => {}
-            None => out.push((seeds[i].to_string(), steps[i], rew[i])),
-        }
-    }
-    Ok(out)
-}
-
-/// `(seed, mean_reward)` of `config` from an eval table (ours and SB3's share the columns).
-fn eval_rows(t: &crate::results::CsvTable, config: &str) -> Result<Vec<(String, f64)>> {
-    let t = t.filter("config", config)?;
-    Ok(t.strs("seed")?
-        .into_iter()
-        .map(str::to_string)
-        .zip(t.f64s("mean_reward")?)
-        .collect())
-}
-
-/// The difference of means `mean(a) − mean(b)` with its Welch interval at `level` (e.g. 0.95),
-/// and Welch's two-sided p-value. With fewer than two runs, or no spread, on a side (a
-/// `--seeds 1` run) the interval's ends and the p-value are NaN: the values are written as
-/// `null` and the claims that use them do not hold, instead of the whole run failing.
-fn welch_difference(a: &[f64], b: &[f64], level: f64) -> Result<(Interval, f64)> {
-    let d = stats::mean(a) - stats::mean(b);
-    let Some(w) = twosample::welch_t_test(a, b) else {
-        return Ok((
-            Interval {
-                mean: d,
-                low: f64::NAN,
-                high: f64::NAN,
-            },
-            f64::NAN,
-        ));
-    };
-    let se = (stats::std_dev(a).powi(2) / a.len() as f64
-        + stats::std_dev(b).powi(2) / b.len() as f64)
-        .sqrt();
-    let half = stats::onesided::t_quantile(0.5 + level / 2.0, w.df) * se;
-    Ok((
-        Interval {
-            mean: d,
-            low: d - half,
-            high: d + half,
-        },
-        w.p,
-    ))
-}
-
-/// One of the two configs as its run recorded it (an entry of summary.json's `config.configs`):
-/// the page's settings are read from this record, so they are the settings that ran.
-struct Recorded<'a> {
-    /// "A" or "B".
-    name: &'a str,
-    n_envs: usize,
-    n_steps: usize,
-    batch_size: usize,
-    n_epochs: usize,
-    total_timesteps: u64,
-    /// Widths of the hidden layers.
-    hidden: Vec<usize>,
-    eval: EvalProtocol,
-    /// The whole entry, for the settings quoted as they are.
-    json: super::run_config::RunConfig<'a>,
-}
-
-impl<'a> Recorded<'a> {
-    fn read(json: super::run_config::RunConfig<'a>) -> Result<Self> {
-        let count = |path: &str| json.number(path).map(|x| x as usize);
-        let mut hidden = Vec::new();
-        while let Ok(w) = count(&format!("ppo.hidden.{}", hidden.len())) {
-            hidden.push(w);
-        }
-        let eval = match json.text("eval.protocol")? {
-            "rounds" => EvalProtocol::Rounds {
-                rounds: count("eval.rounds")?,
-            },
-            "evaluate_policy" => EvalProtocol::EvaluatePolicy {
-                episodes: count("eval.episodes")?,
-            },
-            other => {
-                return Err(Error::format(
-                    "13.8.2-ppo config",
-                    format!("unknown evaluation protocol {other}"),
-                ));
-            }
-        };
-        Ok(Recorded {
-            name: json.text("name")?,
-            n_envs: count("ppo.n_envs")?,
-            n_steps: count("ppo.n_steps")?,
-            batch_size: count("ppo.batch_size")?,
-            n_epochs: count("ppo.n_epochs")?,
-            total_timesteps: json.number("total_timesteps")? as u64,
-            hidden,
-            eval,
-            json,
-        })
-    }
-
-    /// Steps per rollout over all environments, as [`PpoConfig::rollout_size`].
-    fn rollout_size(&self) -> usize {
-        self.n_steps * self.n_envs
-    }
-}
-
-/// One side's per-seed numbers in one config, in seed order: `(seed, last timesteps, final
-/// ep_rew_mean)` and `(seed, evaluation)`.
-struct Side {
-    finals: Vec<(String, f64, f64)>,
-    evals: Vec<(String, f64)>,
-}
-
-impl Side {
-    /// Config `config`'s rows of a progress and an eval table (ours and SB3's share columns).
-    fn read(
-        progress: &crate::results::CsvTable,
-        eval: &crate::results::CsvTable,
-        config: &str,
-    ) -> Result<Side> {
-        Ok(Side {
-            finals: final_rows(progress, config)?,
-            evals: eval_rows(eval, config)?,
-        })
-    }
-
-    /// The final ep_rew_mean of every seed.
-    fn final_rewards(&self) -> Vec<f64> {
-        self.finals.iter().map(|r| r.2).collect()
-    }
-
-    /// The evaluation of every seed.
-    fn eval_rewards(&self) -> Vec<f64> {
-        self.evals.iter().map(|r| r.1).collect()
-    }
-}
-
-/// Each config's name with our side and SB3's.
-type Sides<'a> = [(&'a str, Side, Side)];
-
-/// The values and claims of the 13.8.2 (PPO) page: the chapter's settings, our runs, and the
-/// comparison with stable-baselines3's committed runs (read from [`SB3_RESULTS`]).
-pub fn derive(s: &crate::results::Section) -> Result<crate::results::Derived> {
-    let recorded = super::run_config::RunConfig::of(s)?;
-    let (a, b) = (
-        Recorded::read(recorded.at("configs.0")?)?,
-        Recorded::read(recorded.at("configs.1")?)?,
-    );
-    let (a, b) = (&a, &b);
-    let mut values = setting_values(s, &recorded, a, b)?;
-    values.extend(env_values(a));
-    let sb3_eval = sb3_table("ppo_sb3_eval.csv")?;
-    let sb3_progress = sb3_table("ppo_sb3_progress.csv")?;
-    let mut sides = Vec::new();
-    for rc in [a, b] {
-        let ours = Side::read(s.table("progress")?, s.table("eval")?, rc.name)?;
-        let sb3 = Side::read(&sb3_progress, &sb3_eval, rc.name)?;
-        sides.push((rc.name, ours, sb3));
-    }
-    // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
-    let mut rollout_gap: f64 = 0.0;
-    for ((_, ours, _), rc) in sides.iter().zip([a, b]) {
-        let expected = (rc.total_timesteps.div_ceil(rc.rollout_size() as u64)
-            * rc.rollout_size() as u64) as f64;
-        let recorded = s.number(&format!("configs.{}.timesteps", rc.name))?;
-        values.push(Value::number(
-            &format!("ours.{}.timesteps", rc.name),
-            recorded,
-            "steps",
-            "steps of every run (summary.json)",
-            0,
-        ));
-        for r in &ours.finals {
-            rollout_gap = rollout_gap.max((r.1 - expected).abs());
-        }
-        rollout_gap = rollout_gap.max((recorded - expected).abs());
-    }
-    let (compared, diffs) = comparison_values(&sides)?;
-    values.extend(compared);
-    let (low_values, low, sb3_b_rest) = low_seed_values(&sides)?;
-    values.extend(low_values);
-
-    // The chapter's config A evaluation against the seeds.
-    let (_, ours_a, sb3_a) = &sides[0];
-    let ch_a = s.number("configs.A.chapter_eval_reward")?;
-    let above = |rows: &[(String, f64)]| rows.iter().filter(|r| r.1 > ch_a).count();
-    let (ours_above, sb3_above) = (above(&ours_a.evals), above(&sb3_a.evals));
-    values.extend([
-        seed_count(
-            "ours.A.above_chapter",
-            ours_above,
-            ours_a.evals.len(),
-            "seeds",
-        ),
-        seed_count("sb3.A.above_chapter", sb3_above, sb3_a.evals.len(), "seeds"),
-    ]);
-    let (speed_values, sb3_speed) = sb3_speed_values(a, b, &sb3_eval)?;
-    values.extend(speed_values);
-
-    // The chapter's B evaluation is one run: it is judged against where one run of ours falls,
-    // not against our mean's interval.
-    let b_pred = one_run_interval(&sides[1].1.eval_rewards());
-    let one_run =
-        "95% Student-t prediction interval for one run from our seeds, mean ± t·s·√(1 + 1/n)";
-    values.extend([
-        Value::number("ours.B.eval_one_run_low", b_pred.0, "return", one_run, 1),
-        Value::number("ours.B.eval_one_run_high", b_pred.1, "return", one_run, 1),
-    ]);
-    let (rliable, profile) = rliable_values(&sides)?;
-    values.extend(rliable);
-    let (trivial, extra) = trivial_and_chapter_range(s, &sides)?;
-    values.extend(trivial);
-    let facts = Facts {
-        a,
-        b,
-        sides: &sides,
-        rollout_gap,
-        diffs,
-        low,
-        sb3_b_rest,
-        b_pred,
-        ch_a,
-        ch_b: s.number("configs.B.chapter_eval_reward")?,
-        ours_above,
-        sb3_above,
-        sb3_speed,
-    };
-    let claims = claims(&values, &facts, extra)?;
-    Ok(crate::results::Derived {
-        values,
-        claims,
-        figures: vec![profile],
-    })
-}
-
-/// The page's settings: the two configs as their runs recorded them, and what follows from
-/// them (rollouts, minibatch steps, evaluation episodes per env).
-fn setting_values(
-    s: &crate::results::Section,
-    recorded: &super::run_config::RunConfig<'_>,
-    a: &Recorded,
-    b: &Recorded,
-) -> Result<Vec<Value>> {
-    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let ppo = a.json.at("ppo")?;
-    let mut values = vec![
-        Value::count(
-            "config.seeds",
-            recorded.number("seeds")? as u64,
-            "seeds",
-            "setting",
-        ),
-        ppo.setting("config.n_envs", "n_envs")?,
-        ppo.setting("config.gamma", "gamma")?,
-        ppo.setting("config.gae_lambda", "gae_lambda")?,
-        ppo.setting("config.clip_range", "clip_range")?,
-        ppo.setting("config.ent_coef", "ent_coef")?,
-        ppo.setting("config.vf_coef", "vf_coef")?,
-        ppo.setting("config.max_grad_norm", "max_grad_norm")?,
-        ppo.setting("config.log_std_init", "log_std_init")?,
-        ppo.setting("config.hidden", "hidden.0")?,
-        Value::number(
-            "init.sigma",
-            ppo.number("log_std_init")?.exp(),
-            "",
-            "initial standard deviation, exp(log_std_init)",
-            0,
-        ),
-        Value::number(
-            "init.policy_head_gain",
-            0.01,
-            "",
-            "SB3 2.9.2 ActorCriticPolicy",
-            2,
-        ),
-        Value::number(
-            "init.value_head_gain",
-            1.0,
-            "",
-            "SB3 2.9.2 ActorCriticPolicy",
-            0,
-        ),
-        Value::count(
-            "sb3.ep_info_window",
-            crate::deep::ppo::EP_INFO_WINDOW as u64,
-            "episodes",
-            "SB3 2.9.2 ep_info_buffer (stats_window_size)",
-        ),
-        setting("config.rollout_size", a.rollout_size() as f64, 0),
-    ];
-    for rc in [a, b] {
-        let p = |field: &str| format!("config.{}.{field}", rc.name);
-        values.extend([
-            rc.json.setting(&p("n_steps"), "ppo.n_steps")?,
-            rc.json.setting(&p("batch_size"), "ppo.batch_size")?,
-            rc.json.setting(&p("n_epochs"), "ppo.n_epochs")?,
-            rc.json.setting(&p("learning_rate"), "ppo.learning_rate")?,
-            rc.json.setting(&p("total_timesteps"), "total_timesteps")?,
-            Value::number(
-                &p("rollouts"),
-                rc.total_timesteps.div_ceil(rc.rollout_size() as u64) as f64,
-                "rollouts",
-                "whole rollouts to reach total_timesteps",
-                0,
-            ),
-            Value::number(
-                &p("minibatch_steps"),
-                (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64,
-                "steps",
-                "minibatch gradient steps per rollout: rollout_size / batch_size × n_epochs",
-                0,
-            ),
-            Value::number(
-                &format!("chapter.{}.eval", rc.name),
-                s.number(&format!("configs.{}.chapter_eval_reward", rc.name))?,
-                "return",
-                "the chapter's printed evaluation (one unseeded run)",
-                2,
-            ),
-            Value::number(
-                &format!("chapter.{}.final", rc.name),
-                s.number(&format!(
-                    "configs.{}.chapter_final_ep_rew_mean_approx",
-                    rc.name
-                ))?,
-                "return",
-                "the chapter's last logged ep_rew_mean, read from its log",
-                0,
-            ),
-        ]);
-        let protocol = match rc.eval {
-            EvalProtocol::Rounds { rounds } => ("eval_rounds", rounds),
-            EvalProtocol::EvaluatePolicy { episodes } => ("eval_episodes", episodes),
-        };
-        values.push(setting(&p(protocol.0), protocol.1 as f64, 0));
-    }
-    if let EvalProtocol::EvaluatePolicy { episodes } = b.eval {
-        // SB3's evaluate_policy gives env i (n + i) // n_envs of the n episodes.
-        for i in 0..b.n_envs {
-            values.push(Value::count(
-                &format!("eval.B.env{i}_episodes"),
-                ((episodes + i) / b.n_envs) as u64,
-                "episodes",
-                "SB3 2.9.2 evaluate_policy: (n_eval_episodes + i) // n_envs on env i",
-            ));
-        }
-    }
-    Ok(values)
-}
-
 /// Pendulum-v1's dimensions and bounds, and the arithmetic per sample of config A's networks.
-fn env_values(a: &Recorded) -> Vec<Value> {
+fn env_values(a: &RunConfig) -> Vec<Value> {
     use crate::env::{Env, Space, pendulum};
-    let mut values = Vec::new();
     let env = Pendulum::new();
     let dim = |space: Space| match space {
-        Space::Box { low, .. } => low.len() as f64,
-        _ => f64::NAN,
+        Space::Box { low, .. } => low.len(),
+        _ => 0,
     };
+    let (obs, act) = (dim(env.observation_space()), dim(env.action_space()));
     let gym = "Pendulum-v1 (Gymnasium 1.2.3)";
     let max_torque = f64::from(pendulum::MAX_TORQUE);
-    values.extend([
-        Value::number("env.obs_dim", dim(env.observation_space()), "", gym, 0),
-        Value::number("env.act_dim", dim(env.action_space()), "", gym, 0),
-        Value::number(
-            "env.time_limit",
-            f64::from(pendulum::MAX_EPISODE_STEPS),
-            "steps",
-            gym,
-            0,
-        ),
+    let steps = f64::from(pendulum::MAX_EPISODE_STEPS);
+    let worst = -(std::f64::consts::PI.powi(2)
+        + 0.1 * pendulum::MAX_SPEED.powi(2)
+        + 0.001 * max_torque.powi(2));
+    let worst_is =
+        "Pendulum-v1 (Gymnasium 1.2.3): −(π² + 0.1·8² + 0.001·2²), the worst state and torque";
+    let per_env = a.ppo.n_steps as f64 / steps;
+    let products =
+        "forward, input-gradient and weight-gradient products of the policy and value networks";
+    let multiply_adds = a.ppo.multiply_adds_per_sample(obs, act) as f64;
+    vec![
+        Value::number("env.obs_dim", obs as f64, "", gym, 0),
+        Value::number("env.act_dim", act as f64, "", gym, 0),
+        Value::number("env.time_limit", steps, "steps", gym, 0),
         Value::number("env.max_torque", max_torque, "N·m", gym, 0),
-        Value::number(
-            "env.min_reward",
-            -(std::f64::consts::PI.powi(2)
-                + 0.1 * pendulum::MAX_SPEED.powi(2)
-                + 0.001 * max_torque.powi(2)),
-            "reward",
-            "Pendulum-v1 (Gymnasium 1.2.3): −(π² + 0.1·8² + 0.001·2²), the worst state and torque",
-            1,
-        ),
+        Value::number("env.min_reward", worst, "reward", worst_is, 1),
         Value::number("env.max_reward", 0.0, "reward", gym, 0),
         Value::number(
             "rollout.episodes_per_env",
-            a.n_steps as f64 / f64::from(pendulum::MAX_EPISODE_STEPS),
+            per_env,
             "episodes",
             "n_steps / time limit",
             2,
         ),
-    ]);
-    // Multiply-adds per sample through both networks: the forward product of every layer,
-    // then the input-gradient and weight-gradient products of the backward pass.
-    let mut widths = vec![dim(env.observation_space()) as usize];
-    widths.extend(&a.hidden);
-    let forward = |out: usize| {
-        let mut w = widths.clone();
-        w.push(out);
-        w.windows(2).map(|p| p[0] * p[1]).sum::<usize>()
-    };
-    values.push(Value::number(
-        "arith.multiply_adds_per_sample",
-        (3 * (forward(dim(env.action_space()) as usize) + forward(1))) as f64,
-        "multiply-adds",
-        "forward, input-gradient and weight-gradient products of the policy and value networks",
-        0,
-    ));
-
-    values
+        Value::number(
+            "arith.multiply_adds_per_sample",
+            multiply_adds,
+            "multiply-adds",
+            products,
+            0,
+        ),
+    ]
 }
 
 /// Ours against SB3 per config: means, spreads and Welch differences of the final training
 /// reward and the evaluation, with the comparison's settings; and the four Welch p-values
 /// (A final, A eval, B final, B eval).
-fn comparison_values(sides: &Sides) -> Result<(Vec<Value>, Vec<f64>)> {
+fn comparison_values(sides: &Sides) -> (Vec<Value>, Vec<f64>) {
     let mut values = Vec::new();
     let mut diffs = Vec::new();
     for (name, ours, sb3) in sides {
         let (of, sf) = (ours.final_rewards(), sb3.final_rewards());
         let (oe, se) = (ours.eval_rewards(), sb3.eval_rewards());
-        let minmax = |xs: &[f64]| {
-            (
-                xs.iter().copied().fold(f64::INFINITY, f64::min),
-                xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            )
-        };
         for (who, f, e) in [("ours", &of, &oe), ("sb3", &sf, &se)] {
-            let (lo, hi) = minmax(e);
+            let (lo, hi) = min_max(e);
             let per_seed = "one seed's evaluation: the lowest/highest over seeds";
+            let sd = "standard deviation over seeds of the final ep_rew_mean";
+            let key = |what: &str| format!("{who}.{name}.{what}");
             values.extend([
-                seed_mean(&format!("{who}.{name}.final"), f, "return", 1),
-                seed_mean(&format!("{who}.{name}.eval"), e, "return", 1),
-                Value::number(&format!("{who}.{name}.eval_min"), lo, "return", per_seed, 0),
-                Value::number(&format!("{who}.{name}.eval_max"), hi, "return", per_seed, 0),
-                Value::number(
-                    &format!("{who}.{name}.final_sd"),
-                    stats::std_dev(f),
-                    "return",
-                    "standard deviation over seeds of the final ep_rew_mean",
-                    0,
-                ),
+                seed_mean(&key("final"), f, "return", 1),
+                seed_mean(&key("eval"), e, "return", 1),
+                Value::number(&key("eval_min"), lo, "return", per_seed, 0),
+                Value::number(&key("eval_max"), hi, "return", per_seed, 0),
+                Value::number(&key("final_sd"), stats::std_dev(f), "return", sd, 0),
             ]);
         }
         for (what, x, y) in [("final", &of, &sf), ("eval", &oe, &se)] {
-            let (ci, p) = welch_difference(x, y, 0.95)?;
-            let (ci90, _) = welch_difference(x, y, 0.90)?;
-            values.push(Value {
-                n: None,
-                interval: Some(crate::report::values::Bounds {
-                    low: ci90.low,
-                    high: ci90.high,
-                    level: 0.90,
-                }),
-                ..Value::number(
-                    &format!("diff.{name}.{what}90"),
-                    ci90.mean,
-                    "return",
-                    "difference of means over seeds (ours − SB3), Welch 90% interval (the one two one-sided tests at 5% use)",
-                    1,
-                )
-            });
-            values.push(Value {
-                n: None,
-                ..Value::interval(
-                    &format!("diff.{name}.{what}"),
-                    &ci,
-                    0,
-                    "return",
-                    "difference of means over seeds (ours − SB3), Welch 95% interval",
-                    1,
-                )
-            });
-            values.push(Value::number(
-                &format!("diff.{name}.{what}_p"),
-                p,
-                "",
-                "Welch's t-test, two-sided",
-                2,
-            ));
+            let (v, p) = difference_values(&format!("diff.{name}.{what}"), x, y, "SB3", "return");
+            values.extend(v);
             diffs.push(p);
         }
     }
     let holm = stats::onesided::holm(&diffs);
-    values.push(Value::number(
-        "diff.holm_smallest_p",
-        holm.iter().copied().fold(f64::INFINITY, f64::min),
-        "",
-        "the smallest of the four Welch p-values after Holm's adjustment for four tests",
-        2,
-    ));
-    values.push(Value::number(
-        "compare.train_margin",
-        train_margin(),
-        "return",
-        "equivalence margin: rl-baselines3-zoo's published std_reward of PPO on Pendulum-v1 over the square root of the ep_rew_mean window",
-        1,
-    ));
-    values.push(Value::number(
-        "compare.tost_level_pct",
-        100.0 * (1.0 - 2.0 * ALPHA),
-        "%",
-        "level of the interval whose inclusion in the margin two one-sided tests at alpha decide",
-        0,
-    ));
-    values.push(Value::number(
-        "zoo.ppo_pendulum_std",
-        ZOO_PPO_PENDULUM_STD,
-        "return",
-        "rl-baselines3-zoo benchmark.md: std_reward of its PPO agent on Pendulum-v1 over 750 episodes",
-        1,
-    ));
-    values.push(Value::number(
-        "compare.alpha",
-        ALPHA,
-        "",
-        "significance level of every claim",
-        2,
-    ));
-    values.push(Value::count(
-        "compare.permutations",
-        PERMUTATIONS as u64,
-        "relabellings",
-        "setting of the comparison table (examples/ppo_vs_sb3.rs)",
-    ));
-
-    Ok((values, diffs))
+    let holm_min = holm.iter().copied().fold(f64::INFINITY, f64::min);
+    let zoo = "rl-baselines3-zoo benchmark.md: std_reward of its PPO agent on Pendulum-v1 over 750 episodes";
+    values.extend([
+        Value::number(
+            "diff.holm_smallest_p",
+            holm_min,
+            "",
+            "the smallest of the four Welch p-values after Holm's adjustment for four tests",
+            2,
+        ),
+        Value::number(
+            "compare.train_margin",
+            train_margin(),
+            "return",
+            "equivalence margin: rl-baselines3-zoo's published std_reward of PPO on Pendulum-v1 over the square root of the ep_rew_mean window",
+            1,
+        ),
+        Value::number(
+            "compare.tost_level_pct",
+            100.0 * (1.0 - 2.0 * ALPHA),
+            "%",
+            "level of the interval whose inclusion in the margin two one-sided tests at alpha decide",
+            0,
+        ),
+        Value::number("zoo.ppo_pendulum_std", ZOO_PPO_PENDULUM_STD, "return", zoo, 1),
+        Value::number("compare.alpha", ALPHA, "", "significance level of every claim", 2),
+        Value::count(
+            "compare.permutations",
+            PERMUTATIONS as u64,
+            "relabellings",
+            "setting of the comparison table (examples/ppo_vs_sb3.rs)",
+        ),
+    ]);
+    (values, diffs)
 }
 
 /// Config B's SB3 seeds that end below our lowest final ep_rew_mean: their values, how many
 /// there are, and the final ep_rew_mean of SB3's other seeds.
 fn low_seed_values(sides: &Sides) -> Result<(Vec<Value>, usize, Vec<f64>)> {
     let mut values = Vec::new();
-    // Config B's two SB3 seeds below our lowest final ep_rew_mean.
     let (_, ours_b, sb3_b) = &sides[1];
-    let ours_b_low = ours_b
-        .final_rewards()
-        .into_iter()
-        .fold(f64::INFINITY, f64::min);
-    let mut low: Vec<&(String, f64, f64)> =
-        sb3_b.finals.iter().filter(|r| r.2 < ours_b_low).collect();
-    low.sort_by(|x, y| x.2.total_cmp(&y.2));
+    let ours_b_low = min_max(&ours_b.final_rewards()).0;
+    let mut low: Vec<&Ends> = sb3_b
+        .finals
+        .iter()
+        .filter(|r| r.last < ours_b_low)
+        .collect();
+    low.sort_by(|x, y| x.last.total_cmp(&y.last));
     // The page names two such seeds; with fewer (another run, smoke scale) their values are
     // NaN and the count claim below fails instead of the derivation.
     for i in 0..low.len().max(2) {
         let (seed, final_rew, eval) = match low.get(i) {
             Some(r) => (
-                r.0.parse::<f64>()
+                (r.seed.parse::<f64>())
                     .map_err(|e| Error::format("ppo_sb3_progress.csv seed", e))?,
-                r.2,
-                sb3_b
-                    .evals
-                    .iter()
-                    .find(|e| e.0 == r.0)
-                    .map_or(f64::NAN, |e| e.1),
+                r.last,
+                (sb3_b.evals.iter().find(|e| e.0 == r.seed)).map_or(f64::NAN, |e| e.1),
             ),
             None => (f64::NAN, f64::NAN, f64::NAN),
         };
+        let key = |what: &str| format!("sb3.B.low{i}.{what}");
         values.extend([
-            Value::number(&format!("sb3.B.low{i}.seed"), seed, "", "seed label", 0),
+            Value::number(&key("seed"), seed, "", "seed label", 0),
             Value::number(
-                &format!("sb3.B.low{i}.final"),
+                &key("final"),
                 final_rew,
                 "return",
                 "one SB3 seed's final ep_rew_mean",
                 0,
             ),
-            Value::number(
-                &format!("sb3.B.low{i}.eval"),
-                eval,
-                "return",
-                "one SB3 seed's evaluation",
-                0,
-            ),
+            Value::number(&key("eval"), eval, "return", "one SB3 seed's evaluation", 0),
         ]);
     }
-    values.push(seed_count(
-        "sb3.B.below_ours",
-        low.len(),
-        sb3_b.finals.len(),
-        "seeds",
-    ));
-    let sb3_b_rest: Vec<f64> = sb3_b
-        .finals
-        .iter()
-        .filter(|r| r.2 >= ours_b_low)
-        .map(|r| r.2)
+    let n = sb3_b.finals.len();
+    let rest: Vec<f64> = (sb3_b.finals.iter().map(|r| r.last))
+        .filter(|&x| x >= ours_b_low)
         .collect();
-    values.push(Value::number(
-        "sb3.B.final_sd_rest",
-        stats::std_dev(&sb3_b_rest),
-        "return",
-        "standard deviation over SB3's other seeds of the final ep_rew_mean",
-        0,
-    ));
-    values.push(Value::number(
-        "ours.B.final_min",
-        ours_b_low,
-        "return",
-        "the lowest final ep_rew_mean over our seeds",
-        0,
-    ));
-
-    Ok((values, low.len(), sb3_b_rest))
+    let rest_sd = "standard deviation over SB3's other seeds of the final ep_rew_mean";
+    let lowest = "the lowest final ep_rew_mean over our seeds";
+    values.extend([
+        seed_count("sb3.B.below_ours", low.len(), n, "seeds"),
+        Value::number(
+            "sb3.B.final_sd_rest",
+            stats::std_dev(&rest),
+            "return",
+            rest_sd,
+            0,
+        ),
+        Value::number("ours.B.final_min", ours_b_low, "return", lowest, 0),
+    ]);
+    Ok((values, low.len(), rest))
 }
 
 /// SB3's speed per CPU-second from its recorded CPU times, per config, with the speed the
 /// update arithmetic alone would give config B; and the per-run speeds (A, B).
 fn sb3_speed_values(
-    a: &Recorded,
-    b: &Recorded,
+    a: &RunConfig,
+    b: &RunConfig,
     sb3_eval: &crate::results::CsvTable,
 ) -> Result<(Vec<Value>, Vec<Vec<f64>>)> {
     // SB3's recorded CPU time (empty for the first runs, made before it was recorded).
     let mut values = Vec::new();
     let mut sb3_speed = Vec::new();
     for rc in [a, b] {
-        let t = sb3_eval.filter("config", rc.name)?;
+        let t = sb3_eval.filter("config", rc.name.name())?;
         let (cpu, steps) = (t.strs("cpu_seconds")?, t.f64s("timesteps")?);
         let mut secs = Vec::new();
         let mut per_s = Vec::new();
-        for (c, n) in cpu.iter().zip(&steps) {
-            if c.is_empty() {
-                continue;
-            }
-            let x: f64 = c
-                .parse()
-                .map_err(|e| Error::format("ppo_sb3_eval.csv cpu_seconds", e))?;
+        for (c, n) in cpu.iter().zip(&steps).filter(|(c, _)| !c.is_empty()) {
+            let x: f64 =
+                (c.parse()).map_err(|e| Error::format("ppo_sb3_eval.csv cpu_seconds", e))?;
             secs.push(x);
             per_s.push(n / x);
         }
-        let lo = secs.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = secs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let p = |f: &str| format!("sb3.{}.{f}", rc.name);
+        let (lo, hi) = min_max(&secs);
+        let p = |f: &str| format!("sb3.{}.{f}", rc.name.name());
         let m = "one SB3 run's CPU time inside learn(): the lowest/highest over the recorded runs";
         values.extend([
             seed_count(&p("cpu_runs"), secs.len(), t.rows.len(), "runs"),
@@ -1080,7 +925,7 @@ fn sb3_speed_values(
     // B repeats A's update arithmetic `epochs_ratio` times per rollout: if that arithmetic alone
     // set the pace, B's speed would be A's divided by it; with the same speed as A's, per
     // minibatch overhead would. The midpoint of the two is the bound the claim tests.
-    let epochs_ratio = b.n_epochs as f64 / a.n_epochs as f64;
+    let epochs_ratio = b.ppo.n_epochs as f64 / a.ppo.n_epochs as f64;
     let speed_arith = stats::mean(&sb3_speed[0]) / epochs_ratio;
     let speed_mid = (stats::mean(&sb3_speed[0]) + speed_arith) / 2.0;
     values.extend([
@@ -1109,29 +954,13 @@ fn sb3_speed_values(
 
     Ok((values, sb3_speed))
 }
-
-/// A 95% Student-t prediction interval for one more run, mean ± t·s·√(1 + 1/n), from one
-/// number per seed; NaN below two seeds (smoke scale), where the claim using it fails.
-fn one_run_interval(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let half =
-        stats::onesided::t_quantile(0.975, n - 1.0) * stats::std_dev(xs) * (1.0 + 1.0 / n).sqrt();
-    let m = stats::mean(xs);
-    if n < 2.0 {
-        (f64::NAN, f64::NAN)
-    } else {
-        (m - half, m + half)
-    }
-}
-
 /// rliable's view of the deterministic evaluation, ours against SB3's runs per config, what
 /// the (unpaired) comparisons can detect, and the performance profile.
 fn rliable_values(sides: &Sides) -> Result<(Vec<Value>, crate::report::Figure)> {
     let mut values = Vec::new();
     // rliable's view of the deterministic evaluation, ours against SB3's runs per config, and
     // what the (unpaired) comparisons can detect.
-    let evals: Vec<(String, Vec<f64>)> = sides
-        .iter()
+    let evals: Vec<(String, Vec<f64>)> = (sides.iter())
         .flat_map(|(name, ours, sb3)| {
             [
                 (format!("ours.{name}"), ours.eval_rewards()),
@@ -1139,12 +968,8 @@ fn rliable_values(sides: &Sides) -> Result<(Vec<Value>, crate::report::Figure)> 
             ]
         })
         .collect();
-    let scores: Vec<super::common::Scores> = evals
-        .iter()
-        .map(|(k, xs)| super::common::Scores {
-            key: k,
-            per_seed: xs,
-        })
+    let scores: Vec<super::common::Scores> = (evals.iter())
+        .map(|(key, per_seed)| super::common::Scores { key, per_seed })
         .collect();
     values.extend(super::common::rliable_values(
         &scores,
@@ -1173,8 +998,8 @@ fn rliable_values(sides: &Sides) -> Result<(Vec<Value>, crate::report::Figure)> 
 
 /// What the page's claims are decided on, gathered by [`derive`].
 struct Facts<'a> {
-    a: &'a Recorded<'a>,
-    b: &'a Recorded<'a>,
+    a: &'a RunConfig,
+    b: &'a RunConfig,
     sides: &'a Sides<'a>,
     /// The largest distance of a run's steps from whole rollouts.
     rollout_gap: f64,
@@ -1186,10 +1011,6 @@ struct Facts<'a> {
     sb3_b_rest: Vec<f64>,
     /// The prediction interval for one run of ours in B.
     b_pred: (f64, f64),
-    /// The chapter's A evaluation.
-    ch_a: f64,
-    /// The chapter's B evaluation.
-    ch_b: f64,
     /// Our seeds whose A evaluation is above the chapter's.
     ours_above: usize,
     /// SB3's seeds whose A evaluation is above the chapter's.
@@ -1203,8 +1024,8 @@ fn claims(values: &[Value], f: &Facts, extra: Vec<Extra>) -> Result<Vec<Claim>> 
     let (a, b) = (f.a, f.b);
     let (ours_a, sb3_a) = (&f.sides[0].1, &f.sides[0].2);
     let sb3_b = &f.sides[1].2;
-    let epochs_ratio = b.n_epochs as f64 / a.n_epochs as f64;
-    let mb = |rc: &Recorded| (rc.rollout_size() / rc.batch_size * rc.n_epochs) as f64;
+    let epochs_ratio = b.ppo.n_epochs as f64 / a.ppo.n_epochs as f64;
+    let mb = |rc: &RunConfig| (rc.ppo.rollout_size() / rc.ppo.batch_size * rc.ppo.n_epochs) as f64;
     let cmp = |left, rel, right| Check::Compare { left, rel, right };
     // Exactly zero: the distance of a quantity from the value the sentence gives it.
     let zero = |value| Check::Exact {
@@ -1226,74 +1047,50 @@ fn claims(values: &[Value], f: &Facts, extra: Vec<Extra>) -> Result<Vec<Claim>> 
         },
     );
     c.check("train_b_undecided", cmp(f.diffs[2], Rel::Greater, ALPHA));
-    c.check(
-        "b_low_seeds",
-        Check::Count {
-            k: f.low as u64,
-            n: sb3_b.finals.len() as u64,
-            at_least: 1,
-            at_most: 1,
-        },
-    );
+    let count = |k: usize, n: usize, at_least, at_most| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least,
+        at_most,
+    };
+    let below = |a, reference| Check::Below { a, reference };
+    c.check("b_low_seeds", count(f.low, sb3_b.finals.len(), 1, 1));
+    let sd_all = stats::std_dev(&sb3_b.final_rewards());
+    let sd_rest = stats::std_dev(&f.sb3_b_rest);
     c.check(
         "b_spread_from_low_seeds",
-        cmp(
-            stats::std_dev(&f.sb3_b_rest),
-            Rel::Less,
-            0.5 * stats::std_dev(&sb3_b.final_rewards()),
-        ),
+        cmp(sd_rest, Rel::Less, 0.5 * sd_all),
     );
     c.check("eval_a_undecided", cmp(f.diffs[1], Rel::AtLeast, ALPHA));
     c.check("eval_b_undecided", cmp(f.diffs[3], Rel::AtLeast, ALPHA));
-    c.check(
-        "chapter_b_inside",
-        cmp(
-            (f.ch_b - f.b_pred.0).min(f.b_pred.1 - f.ch_b),
-            Rel::Greater,
-            0.0,
-        ),
-    );
+    let inside = (b.chapter_eval - f.b_pred.0).min(f.b_pred.1 - b.chapter_eval);
+    c.check("chapter_b_inside", cmp(inside, Rel::Greater, 0.0));
     c.check(
         "chapter_a_above_ours",
-        Check::Below {
-            a: ours_a.eval_rewards(),
-            reference: f.ch_a,
-        },
+        below(ours_a.eval_rewards(), a.chapter_eval),
     );
     c.check(
         "chapter_a_above_sb3",
-        Check::Below {
-            a: sb3_a.eval_rewards(),
-            reference: f.ch_a,
-        },
+        below(sb3_a.eval_rewards(), a.chapter_eval),
     );
     // "Some, but fewer than half".
-    c.check(
-        "chapter_a_few_seeds",
-        Check::Count {
-            k: f.ours_above as u64,
-            n: ours_a.evals.len() as u64,
-            at_least: 1,
-            at_most: (ours_a.evals.len() as u64).saturating_sub(1) / 2,
-        },
-    );
+    let n = ours_a.evals.len();
+    let few = count(f.ours_above, n, 1, (n as u64).saturating_sub(1) / 2);
+    c.check("chapter_a_few_seeds", few);
     c.check(
         "chapter_a_no_sb3_seed",
         Check::none(f.sb3_above, sb3_a.evals.len()),
     );
-    let arith = f.sb3_speed[0]
-        .iter()
+    let arith = (f.sb3_speed[0].iter())
         .map(|x| x * (1.0 + 1.0 / epochs_ratio) / 2.0)
         .collect();
-    c.check(
-        "sb3_b_speed_nearer_a",
-        Check::Greater {
-            a: f.sb3_speed[1].clone(),
-            b: arith,
-            shift: 0.0,
-            paired: false,
-        },
-    );
+    let nearer_a = Check::Greater {
+        a: f.sb3_speed[1].clone(),
+        b: arith,
+        shift: 0.0,
+        paired: false,
+    };
+    c.check("sb3_b_speed_nearer_a", nearer_a);
     c.check("same_minibatch_steps", zero((mb(a) - mb(b)).abs()));
     for x in extra {
         if x.either {
@@ -1316,11 +1113,11 @@ struct Extra {
     either: bool,
 }
 
-/// Per config: the trivial baselines under the config's own evaluation (baselines.csv), with
+/// Per config: the trivial baselines under the config's own evaluation (`baselines.csv`), with
 /// whether our trained policy beats the best of them; and the chapter's "from about −1500 to
 /// about −100", its start against our first logged `ep_rew_mean` and its end against our last.
 fn trivial_and_chapter_range(
-    s: &crate::results::Section,
+    baselines: &[Baseline],
     sides: &Sides,
 ) -> Result<(Vec<Value>, Vec<Extra>)> {
     let said =
@@ -1330,27 +1127,16 @@ fn trivial_and_chapter_range(
         Value::number("chapter.end", CHAPTER_RANGE.1, "return", said, 0),
     ];
     let mut extra = Vec::new();
-    let (baselines, progress) = (s.table("baselines")?, s.table("progress")?);
     for (name, ours, _) in sides {
         let lower = name.to_lowercase();
-        let seeds: Vec<&str> = ours.evals.iter().map(|r| r.0.as_str()).collect();
-        let trivial = super::baselines::Baselines::read(
-            &baselines.filter("config", name)?,
-            "mean_reward",
-            &seeds,
-        )?;
+        let trivial = trivial(baselines, name, ours)?;
         values.extend(trivial.values(&format!("{name}.eval"), "return", 1));
         extra.push(Extra {
             id: format!("ours_{lower}_vs_baseline"),
             check: super::baselines::beats(&ours.eval_rewards(), &trivial),
             either: true,
         });
-        let firsts: Vec<f64> = progress
-            .filter("config", name)?
-            .f64s_by("seed", "ep_rew_mean")?
-            .iter()
-            .map(|curve| curve[0])
-            .collect();
+        let firsts: Vec<f64> = ours.finals.iter().map(|r| r.first).collect();
         values.push(seed_mean(
             &format!("ours.{name}.first"),
             &firsts,
@@ -1377,44 +1163,32 @@ fn trivial_and_chapter_range(
     Ok((values, extra))
 }
 
-/// The trivial baselines under each config's own evaluation (`baselines.csv`, columns as
-/// `eval.csv` with the policy added): the uniformly random policy and zero torque, on the
-/// config's `n_envs` evaluation envs reset from every seed's `eval-env{i}` streams, as
-/// [`run_one`] evaluates a trained policy.
-pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
-    use crate::deep::baselines::{Actor, policies};
-    use crate::deep::ppo::evaluate_with;
-    let mut t = Table::new(
-        "baselines",
-        &["config", "policy", "seed", "mean_reward", "std_reward"],
-    );
-    let space = crate::env::Env::action_space(&Pendulum::new());
-    for rc in &cfg.configs {
-        for p in policies::<f32>(&space)? {
-            for &seed in seeds {
-                let mut envs: Vec<Pendulum> = (0..rc.ppo.n_envs).map(|_| Pendulum::new()).collect();
-                let mut rngs: Vec<_> = (0..rc.ppo.n_envs)
-                    .map(|i| rng::stream(seed, &format!("eval-env{i}")))
-                    .collect();
-                let mut actor = Actor::new(p.policy, space.clone(), seed);
-                let (mean, std) = evaluate_with(
-                    |_: &[f32]| -> Result<f32> { actor.act() },
-                    &mut envs,
-                    &mut rngs,
-                    rc.eval,
-                    1_000_000,
-                )?;
-                t.push(vec![
-                    Cell::Str(rc.name.to_string()),
-                    Cell::Str(p.name.clone()),
-                    Cell::from(seed),
-                    mean.into(),
-                    std.into(),
-                ]);
-            }
+/// Config `name`'s trivial policies, each evaluated on our seeds of that config in their order
+/// (the page's tests pair by seed).
+fn trivial(rows: &[Baseline], name: &str, ours: &Side) -> Result<Baselines> {
+    let mut policies: Vec<(String, Vec<(String, f64)>)> = Vec::new();
+    for r in rows.iter().filter(|r| r.config.name() == name) {
+        let run = (r.seed.to_string(), r.mean_reward);
+        match policies.iter_mut().find(|p| p.0 == r.policy) {
+            Some(p) => p.1.push(run),
+            None => policies.push((r.policy.clone(), vec![run])),
         }
     }
-    Ok(t)
+    if policies.is_empty() {
+        return Err(Error::format("baselines.csv", "no trivial policy"));
+    }
+    let seeds = ours.evals.iter().map(|e| &e.0);
+    let mut out = Vec::new();
+    for (policy, runs) in policies {
+        if !runs.iter().map(|r| &r.0).eq(seeds.clone()) {
+            return Err(Error::format(
+                "baselines.csv",
+                format!("{policy}: its seeds are not the variants' seeds"),
+            ));
+        }
+        out.push((policy, runs.into_iter().map(|r| r.1).collect()));
+    }
+    Ok(Baselines { policies: out })
 }
 
 #[cfg(test)]
@@ -1434,30 +1208,9 @@ mod tests {
     }
 
     #[test]
-    fn final_rows_take_each_seeds_last_rollout_and_welch_interval_covers_the_difference() {
-        let cell = |x: &str| x.to_string();
-        let t = crate::results::CsvTable::new(
-            "progress",
-            ["config", "seed", "timesteps", "ep_rew_mean"]
-                .map(cell)
-                .to_vec(),
-            vec![
-                ["A", "1", "16", "-5"].map(cell).to_vec(),
-                ["A", "1", "8", "-9"].map(cell).to_vec(),
-                ["B", "1", "32", "-1"].map(cell).to_vec(),
-                ["A", "0", "8", "-7"].map(cell).to_vec(),
-            ],
-        );
-        let rows = final_rows(&t, "A").unwrap();
-        assert_eq!(
-            rows,
-            vec![("1".to_string(), 16.0, -5.0), ("0".to_string(), 8.0, -7.0)]
-        );
-        let (a, b) = ([1.0, 2.0, 3.0, 4.0], [0.0, 1.0, 1.5, 2.5]);
-        let (ci95, p) = welch_difference(&a, &b, 0.95).unwrap();
-        let (ci90, _) = welch_difference(&a, &b, 0.90).unwrap();
-        assert!((ci95.mean - 1.25).abs() < 1e-12);
-        assert!(ci95.low < ci90.low && ci90.high < ci95.high);
-        assert!(p > 0.0 && p < 1.0);
+    fn a_variants_name_is_its_cell() {
+        for v in [Variant::A, Variant::B] {
+            assert_eq!(crate::section::variant_name(v).unwrap(), v.name());
+        }
     }
 }

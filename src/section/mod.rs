@@ -14,6 +14,7 @@
 pub mod compare;
 pub mod fold;
 pub mod page;
+pub mod peer;
 pub mod registry;
 pub mod rows;
 pub mod run_config;

@@ -1895,7 +1895,12 @@ fn ppo_setting(s: &mut Section, config: usize, path: &str, x: f64) {
         .expect("the config")
         .pointer_mut(&format!("/configs/{config}/{path}"))
         .expect("the setting");
-    *v = serde_json::json!(x);
+    // A whole number as an integer, so that a count setting still reads back typed.
+    *v = if x.fract() == 0.0 {
+        serde_json::json!(x as i64)
+    } else {
+        serde_json::json!(x)
+    };
 }
 
 /// The 13.8.2 PPO counterexamples (PPO on Pendulum-v1, against stable-baselines3's runs).
@@ -1903,11 +1908,17 @@ fn ppo_setting(s: &mut Section, config: usize, path: &str, x: f64) {
 /// alone is falsified through what the section records beside them: the chapter's numbers and
 /// the configs.
 const S13_8_2_PPO: &[Counterexample] = &[
-    // "so 300,000 becomes 37 × 8,192 = 303,104 steps": the runs of A recorded at 300,000.
+    // "so 300,000 becomes 37 × 8,192 = 303,104 steps": the runs of A logged last at 300,000.
     Counterexample {
         section: "13.8.2-ppo",
         claim: "whole_rollouts",
-        perturb: |s| set_scalar(s, "configs.A.timesteps", 300_000.0),
+        perturb: |s| {
+            edit_rows(s, "progress", "config", "A", |c, _, r| {
+                if cell(c, r, "timesteps") == 303_104.0 {
+                    set(c, r, "timesteps", 300_000)
+                }
+            })
+        },
     },
     // "two one-sided tests do not establish ... that the two agree": our A seeds end at SB3's
     // mean, give or take a tenth, which they establish.
@@ -1960,7 +1971,7 @@ const S13_8_2_PPO: &[Counterexample] = &[
     Counterexample {
         section: "13.8.2-ppo",
         claim: "chapter_b_inside",
-        perturb: |s| set_scalar(s, "configs.B.chapter_eval_reward", -400.0),
+        perturb: |s| ppo_setting(s, 1, "chapter_eval", -400.0),
     },
     // "Its config A evaluation ... is above the mean of our A seeds": ours 50 higher.
     Counterexample {
@@ -1972,7 +1983,7 @@ const S13_8_2_PPO: &[Counterexample] = &[
     Counterexample {
         section: "13.8.2-ppo",
         claim: "chapter_a_above_sb3",
-        perturb: |s| set_scalar(s, "configs.A.chapter_eval_reward", -250.0),
+        perturb: |s| ppo_setting(s, 0, "chapter_eval", -250.0),
     },
     // "4 of our 20 are above ..., some but fewer than half": ours 100 higher, all above.
     Counterexample {
@@ -1990,7 +2001,7 @@ const S13_8_2_PPO: &[Counterexample] = &[
     Counterexample {
         section: "13.8.2-ppo",
         claim: "chapter_a_no_sb3_seed",
-        perturb: |s| set_scalar(s, "configs.A.chapter_eval_reward", -250.0),
+        perturb: |s| ppo_setting(s, 0, "chapter_eval", -250.0),
     },
     // "closer to its speed in A than to the speed the update arithmetic alone would give it":
     // config B with A's 10 epochs, where that speed is A's own, above B's.

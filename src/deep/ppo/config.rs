@@ -8,7 +8,7 @@ pub const EP_INFO_WINDOW: usize = 100;
 /// PPO's settings (SB3's names and defaults where SB3 has them).
 ///
 /// Serialized (with SB3's names) inside the `config` of the sections that train PPO.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PpoConfig {
     /// Environments stepped in lockstep (≥ 1).
     pub n_envs: usize,
@@ -43,6 +43,18 @@ pub struct PpoConfig {
 }
 
 impl PpoConfig {
+    /// Multiply-adds per sample through both networks, on `obs_dim` inputs and `act_dim`
+    /// action means: the forward product of every layer, then the input-gradient and
+    /// weight-gradient products of the backward pass (three products per layer).
+    pub fn multiply_adds_per_sample(&self, obs_dim: usize, act_dim: usize) -> usize {
+        let forward = |out: usize| {
+            let mut w = vec![obs_dim];
+            w.extend(&self.hidden);
+            w.push(out);
+            w.windows(2).map(|p| p[0] * p[1]).sum::<usize>()
+        };
+        3 * (forward(act_dim) + forward(1))
+    }
     /// SB3 2.9.2's `PPO("MlpPolicy", env)` defaults with 4 envs: n_steps 2048, batch 64,
     /// 10 epochs, lr 3e-4, γ 0.99, λ 0.95, clip 0.2, ent 0, vf 0.5, max grad norm 0.5.
     pub fn sb3_default() -> Self {

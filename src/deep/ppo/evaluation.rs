@@ -11,7 +11,7 @@ use crate::{Error, Result};
 /// freshly reset from `rngs`): actions are the clipped policy mean.
 ///
 /// Serialized as `{"protocol": "rounds" | "evaluate_policy", <its count>}`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "protocol", rename_all = "snake_case")]
 pub enum EvalProtocol {
     /// The chapter's config-A loop, `rounds` times: reset all envs, step until every env is
