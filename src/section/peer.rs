@@ -152,10 +152,17 @@ mod tests {
 
     #[test]
     fn one_run_is_expected_wider_than_the_mean() {
+        // Set beside the Student-t interval of the mean on the same numbers, not the validity
+        // table's choice: the table rules on intervals of the mean (it refuses one on 4 values),
+        // and a prediction interval for one run is not one. Same centre and t quantile, so the
+        // half-widths differ by √(1 + 1/n) / √(1/n) = √(n + 1) exactly.
         let xs = [1.0, 2.0, 3.0, 4.0];
         let (lo, hi) = one_run_interval(&xs);
-        let ci = stats::interval::seed_interval_as(&xs, stats::interval::Shape::of(&xs)).unwrap();
-        assert!(lo < ci.interval.low && ci.interval.high < hi);
+        let mean = stats::onesided::t_mean_ci(&xs);
+        assert!(lo < mean.low && mean.high < hi);
+        assert!(((lo + hi) / 2.0 - mean.mean).abs() < 1e-12);
+        let ratio = (hi - lo) / (mean.high - mean.low);
+        assert!((ratio - 5f64.sqrt()).abs() < 1e-12, "ratio {ratio}");
         assert!(one_run_interval(&[1.0]).0.is_nan());
     }
 }
