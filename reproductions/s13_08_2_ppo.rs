@@ -31,7 +31,8 @@ use crate::results::CsvTable;
 use crate::rng;
 use crate::section::fold::ByVariant;
 use crate::section::peer::{Ends, difference_values, ends, min_max, one_run_interval};
-use crate::section::{Data, Experiment, Reduction, Seeded, rows, tables};
+use crate::section::spooled::Spooled;
+use crate::section::{Data, Experiment, Reduction, Seeded, tables};
 use crate::stats;
 use crate::{Error, Result};
 
@@ -311,7 +312,12 @@ impl Experiment for PpoPendulum {
         Ok(())
     }
     fn reduction(_: &Config) -> Fold {
-        Fold::default()
+        Fold {
+            progress: Spooled::new("progress"),
+            bands: ByVariant::default(),
+            seeds: Vec::new(),
+            first: None,
+        }
     }
     fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
         derive(data)
@@ -321,9 +327,8 @@ impl Experiment for PpoPendulum {
 /// The fold of the runs: every logged rollout into `progress.csv` (spooled, one row per
 /// rollout of every run), each config's curves into their bands beside its first seed's curve
 /// (the x positions), and the first config's seeds, on which the trivial baselines run.
-#[derive(Default)]
 pub struct Fold {
-    progress: Option<Table>,
+    progress: Spooled,
     bands: ByVariant<Variant, Vec<(u64, f64)>, stats::CurveBands>,
     seeds: Vec<u64>,
     first: Option<Variant>,
@@ -331,13 +336,6 @@ pub struct Fold {
 
 impl Reduction<PpoPendulum> for Fold {
     fn add(&mut self, run: &Seeded<PpoPendulum>, curve: Vec<(u64, f64)>) -> Result<()> {
-        let progress = match &mut self.progress {
-            Some(t) => t,
-            None => self.progress.insert(Table::spooled(
-                "progress",
-                &["config", "seed", "timesteps", "ep_rew_mean"],
-            )?),
-        };
         for &(timesteps, ep_rew_mean) in &curve {
             let logged = Logged {
                 config: run.variant,
@@ -345,7 +343,7 @@ impl Reduction<PpoPendulum> for Fold {
                 timesteps,
                 ep_rew_mean,
             };
-            progress.push(rows::to_row(&logged)?.1);
+            self.progress.push(&logged)?;
         }
         if *self.first.get_or_insert(run.variant) == run.variant {
             self.seeds.push(run.seed);
@@ -358,15 +356,12 @@ impl Reduction<PpoPendulum> for Fold {
     }
 
     fn finish(self, config: &Config, report: &mut Report) -> Result<()> {
-        let progress = self
-            .progress
-            .ok_or_else(|| Error::format("13.8.2-ppo", "no runs"))?;
-        report.table(progress);
+        report.table(self.progress.finish()?);
         let mut series = Vec::new();
         for k in self.bands.finish() {
             let xs: Vec<f64> = k.first.iter().map(|p| p.0 as f64).collect();
             let name = format!("rlbook, config {}", k.variant.name());
-            series.push(banded(name, &xs, &k.fold.finish()?));
+            series.push(banded(&name, &xs, &k.fold.finish()?));
         }
         // The page is about matching stable-baselines3: its committed curves go on the same axes.
         series.extend(sb3_series(&config.configs)?);
@@ -386,18 +381,10 @@ impl Reduction<PpoPendulum> for Fold {
     }
 }
 
-/// A curve through `bands` (a mean with its 95% band) at `xs`.
-fn banded(name: String, xs: &[f64], bands: &[stats::Interval]) -> Series {
-    Series {
-        name,
-        points: xs.iter().zip(bands).map(|(&x, b)| (x, b.mean)).collect(),
-        band: Some(
-            xs.iter()
-                .zip(bands)
-                .map(|(&x, b)| (x, b.low, b.high))
-                .collect(),
-        ),
-    }
+/// A curve through `bands` (a mean with its 95% band) at `xs`, as far as both go.
+fn banded(name: &str, xs: &[f64], bands: &[stats::Interval]) -> Series {
+    let n = xs.len().min(bands.len());
+    super::common::bands_series(name, &bands[..n], |t| xs[t])
 }
 
 /// The trivial baselines under each config's own evaluation (`baselines.csv`, columns as
@@ -443,7 +430,7 @@ fn sb3_series(configs: &[RunConfig]) -> Result<Vec<Series>> {
             continue;
         };
         let name = format!("stable-baselines3, config {}", rc.name.name());
-        series.push(banded(name, xs, &stats::curve_bands(&curves)));
+        series.push(banded(&name, xs, &stats::curve_bands(&curves)));
     }
     Ok(series)
 }
