@@ -489,6 +489,17 @@ pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
 /// is opened without blocking, so a FIFO with no writer cannot hang a reader that holds a lock.
 /// A missing file is the `NotFound` error, as from [`fs::read_to_string`].
 pub fn read_regular(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(read_regular_bytes(path)?).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        )
+    })
+}
+
+/// The bytes of the regular file `path`, refusing anything else as [`read_regular`] does: for
+/// readers that compare files byte for byte, whatever their encoding.
+pub fn read_regular_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let mut opts = OpenOptions::new();
     opts.read(true);
@@ -506,9 +517,9 @@ pub fn read_regular(path: &Path) -> std::io::Result<String> {
     if !f.metadata()?.is_file() {
         return Err(manifest::not_regular());
     }
-    let mut text = String::new();
-    f.read_to_string(&mut text)?;
-    Ok(text)
+    let mut bytes = Vec::new();
+    f.read_to_end(&mut bytes)?;
+    Ok(bytes)
 }
 
 /// Creates `path` (which must not exist) with `bytes` and syncs it to disk: for files inside a

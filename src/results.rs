@@ -551,7 +551,9 @@ pub fn peer_results_file(file: &str, what: &str) -> crate::Result<std::path::Pat
 /// A whole CSV file as a [`crate::results::CsvTable`] of text cells.
 pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::CsvTable> {
     let ctx = || path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| crate::Error::format(ctx(), e))?;
+    // Through the regular-file check: csv's `from_path` would wait forever on a FIFO.
+    let text = crate::fsx::read_regular(path).map_err(|e| crate::Error::io(path, e))?;
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let columns: Vec<String> = rdr
         .headers()
         .map_err(|e| crate::Error::format(ctx(), e))?
@@ -576,6 +578,27 @@ pub fn read_csv_table(path: &std::path::Path) -> crate::Result<crate::results::C
 #[cfg(test)]
 mod tests {
     use super::CsvTable;
+
+    /// The peers' CSVs (read by the PPO page) go through the regular-file check: a FIFO there
+    /// is refused at once, where csv's own open waited for a writer forever.
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_where_a_csv_table_belongs_is_refused_at_once() {
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("t.csv");
+        rustix::fs::mkfifoat(rustix::fs::CWD, &p, rustix::fs::Mode::from_raw_mode(0o600)).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let q = p.clone();
+        std::thread::spawn(move || tx.send(super::read_csv_table(&q).map(|_| ())));
+        let got = rx
+            .recv_timeout(std::time::Duration::from_secs(10))
+            .expect("read_csv_table still waiting on a FIFO after 10 s");
+        let e = got.unwrap_err().to_string();
+        assert!(
+            e.contains("t.csv") && e.contains("not a regular file"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn a_value_name_given_twice_is_refused() {

@@ -40,7 +40,9 @@ fn data_files(results: &Path, ids: &[&str]) -> Vec<DataFile> {
         };
         let mut files: Vec<String> = entries
             .filter_map(|e| e.ok())
-            .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+            // Anything but a directory is listed, so a FIFO or a socket named like a CSV is
+            // refused by its page, naming it, rather than left out of the book unsaid.
+            .filter(|e| e.file_type().is_ok_and(|t| !t.is_dir()))
             .map(|e| e.file_name().to_string_lossy().into_owned())
             .filter(|f| f.ends_with(".csv"))
             .collect();
@@ -96,10 +98,11 @@ fn cell(text: &str) -> String {
 fn page(results: &Path, f: &DataFile) -> Result<String, String> {
     let path = results.join(&f.id).join(&f.file);
     let fail = |e: &dyn std::fmt::Display| format!("results/{}/{}: {e}", f.id, f.file);
+    // Read through the regular-file check: csv's `from_path` would wait forever on a FIFO.
+    let text = crate::fsx::read_regular(&path).map_err(|e| fail(&e))?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
-        .from_path(&path)
-        .map_err(|e| fail(&e))?;
+        .from_reader(text.as_bytes());
     let header: Vec<String> = reader
         .headers()
         .map_err(|e| fail(&e))?

@@ -148,7 +148,7 @@ fn callgrind_total(text: &str) -> Result<u64> {
 /// Reads the committed counts.
 pub fn load(path: &Path) -> Result<Counts> {
     let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        rlbook::fsx::read_regular(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 

@@ -628,8 +628,8 @@ fn instructions_command(update: bool, results: &Path, workload: Option<&str>) ->
         return Ok(ExitCode::SUCCESS);
     }
     let path = results.join(instructions::COUNTS_FILE);
-    let measured = instructions::measure()?;
     if update {
+        let measured = instructions::measure()?;
         // Counts that are not exactly repeatable would make every later check a coin toss.
         let again = instructions::measure()?;
         if again != measured {
@@ -646,7 +646,10 @@ fn instructions_command(update: bool, results: &Path, workload: Option<&str>) ->
         say!("{} ({})", path.display(), measured.kernel_path);
         return Ok(ExitCode::SUCCESS);
     }
+    // The committed counts are read before minutes of valgrind, so a file that cannot be
+    // compared with is refused at once.
     let committed = instructions::load(&path)?;
+    let measured = instructions::measure()?;
     let verdict = instructions::judge(&committed, &measured, instructions::TOLERANCE);
     say!("{}", verdict.report.trim_end());
     Ok(if verdict.passed {

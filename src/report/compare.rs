@@ -131,8 +131,9 @@ pub fn compare_dirs(expected: &Path, actual: &Path, ids: &[&str]) -> Result<Vec<
         }
         for f in e_files.intersection(&a_files) {
             let (ep, ap) = (e_root.join(f), a_root.join(f));
-            let eb = fs::read(&ep).map_err(|e| Error::io(&ep, e))?;
-            let ab = fs::read(&ap).map_err(|e| Error::io(&ap, e))?;
+            // A FIFO on either side would block the read forever, under check's lock.
+            let eb = crate::fsx::read_regular_bytes(&ep).map_err(|e| Error::io(&ep, e))?;
+            let ab = crate::fsx::read_regular_bytes(&ap).map_err(|e| Error::io(&ap, e))?;
             if eb != ab {
                 let details = describe_change(
                     f,

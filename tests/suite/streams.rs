@@ -184,3 +184,102 @@ fn trace_memory_does_not_grow_with_the_steps() {
         "peak {few} kB at 20,000 steps, {many} kB at 200,000: {per_step:.0} bytes per step"
     );
 }
+
+/// A copy of the committed `results/perf` and `tools/peers/results` under `root`, for a
+/// command that reads them but must not touch the repository's own.
+fn copy_perf_files(root: &Path) {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (from, to) in [
+        ("results/perf", "results/perf"),
+        ("tools/peers/results", "peers"),
+    ] {
+        std::fs::create_dir_all(root.join(to)).unwrap();
+        for e in std::fs::read_dir(repo.join(from)).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_file() {
+                std::fs::copy(e.path(), root.join(to).join(e.file_name())).unwrap();
+            }
+        }
+    }
+}
+
+/// Runs `cmd` (bounded) and asserts it failed at once naming `file` as not a regular file.
+fn refused_naming(cmd: Command, file: &str) {
+    let o = bounded(cmd, file);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{file}: {err}");
+    assert!(
+        err.contains(file) && err.contains("not a regular file"),
+        "{file}: {err}"
+    );
+}
+
+#[test]
+fn a_fifo_among_the_committed_results_is_refused_by_checks_comparison() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = Command::new(bin())
+        .args(["run", "13.9.3", "--out"])
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The chart is read by the comparison alone (not by the claims or the summary).
+    let svg = tmp.path().join("13.9.3/chapter_plot.svg");
+    std::fs::remove_file(&svg).unwrap();
+    mkfifo(&svg);
+    let mut cmd = Command::new(bin());
+    cmd.args(["check", "--results"])
+        .arg(tmp.path())
+        .arg("13.9.3");
+    refused_naming(cmd, "chapter_plot.svg");
+}
+
+#[test]
+fn a_fifo_among_a_sections_csvs_is_refused_by_the_books_data_pages() {
+    let tmp = tempfile::tempdir().unwrap();
+    let results = tmp.path().join("mine");
+    let o = Command::new(bin())
+        .args(["run", "13.9.3", "--out"])
+        .arg(&results)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A CSV no figure or summary names: only the data pages list it.
+    mkfifo(&results.join("13.9.3/extra.csv"));
+    let mut cmd = Command::new(bin());
+    cmd.args(["book", "--dir"])
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("book"))
+        .arg("--results")
+        .arg(&results)
+        .arg("--out")
+        .arg(tmp.path().join("html"));
+    refused_naming(cmd, "extra.csv");
+}
+
+#[test]
+fn a_fifo_at_the_committed_instruction_counts_is_refused_before_anything_is_counted() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("perf")).unwrap();
+    mkfifo(&tmp.path().join("perf/instructions.json"));
+    let mut cmd = Command::new(bin());
+    cmd.args(["instructions", "--results"]).arg(tmp.path());
+    refused_naming(cmd, "instructions.json");
+}
+
+#[test]
+fn a_fifo_among_the_peers_results_is_refused_by_the_performance_page() {
+    for file in ["ppo_sb3_eval.csv", "nn.json"] {
+        let tmp = tempfile::tempdir().unwrap();
+        copy_perf_files(tmp.path());
+        let fifo = tmp.path().join("peers").join(file);
+        std::fs::remove_file(&fifo).unwrap();
+        mkfifo(&fifo);
+        let mut cmd = Command::new(bin());
+        cmd.args(["claims", "--results"])
+            .arg(tmp.path().join("results"))
+            .arg("--peers")
+            .arg(tmp.path().join("peers"))
+            .arg("perf");
+        refused_naming(cmd, file);
+    }
+}

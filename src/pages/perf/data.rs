@@ -368,11 +368,14 @@ pub struct Sb3Run {
 /// Every run in `<peers>/ppo_sb3_eval.csv`, in file order; empty when the file is absent.
 pub fn load_sb3_runs(peers: &Path) -> Result<Vec<Sb3Run>> {
     let path = peers.join(SB3_EVAL_FILE);
-    if !path.is_file() {
+    // Absent is empty; anything there that is not a regular file (a FIFO would block the
+    // read forever) is refused by read_regular.
+    if !path.exists() {
         return Ok(Vec::new());
     }
+    let text = crate::fsx::read_regular(&path).map_err(|e| Error::io(&path, e))?;
     let bad = |e: csv::Error| Error::format(path.display().to_string(), e);
-    let mut rdr = csv::Reader::from_path(&path).map_err(bad)?;
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
     rdr.deserialize().map(|r| r.map_err(bad)).collect()
 }
 
