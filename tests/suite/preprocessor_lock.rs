@@ -15,7 +15,7 @@ fn root() -> &'static Path {
 
 /// A one-page book at `dir` whose results are its own `src/results` (a directory, not a link,
 /// so that strace's path filter below sees the paths the preprocessor opens).
-fn book(dir: &Path, page: &str) -> PathBuf {
+pub(super) fn book(dir: &Path, page: &str) -> PathBuf {
     let src = dir.join("src");
     std::fs::create_dir_all(src.join("results")).unwrap();
     std::fs::write(src.join("SUMMARY.md"), "# Summary\n\n- [Page](page.md)\n").unwrap();
@@ -66,7 +66,7 @@ fn slow_command(results: &Path) -> String {
 
 /// The claim blocks of the section's own page whose tags are all the section's values:
 /// `(claim id, block)`.
-fn blocks() -> Vec<(String, String)> {
+pub(super) fn blocks() -> Vec<(String, String)> {
     let page = std::fs::read_to_string(root().join(format!("book/src/{ID}.md"))).unwrap();
     let open = format!("{{{{#claim {ID} ");
     let mut out = Vec::new();

@@ -93,6 +93,96 @@ fn claims_racing_a_run_never_mix_two_runs() {
     }
 }
 
+/// `rlbook book` holds the results for the whole build, not only while the preprocessor reads
+/// them: a run racing it never leaves a page quoting one run beside the copies of another
+/// run's files that the book offers for download. The build is held up (strace) at every open
+/// of the section's per-seed table, which the book copies after the pages are preprocessed.
+#[test]
+fn the_book_racing_a_run_never_mixes_two_runs() {
+    use super::preprocessor_lock as pl;
+    if !Command::new("strace")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success())
+    {
+        assert!(std::env::var_os("CI").is_none(), "CI needs strace");
+        eprintln!("strace not found: rlbook book's race is not tested");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().canonicalize().unwrap().join("book");
+    let page: Vec<String> = pl::blocks().into_iter().map(|(_, b)| b).collect();
+    let results = pl::book(&dir, &page.join("\n\n"));
+    std::fs::write(
+        dir.join("book.toml"),
+        "[book]\ntitle = \"t\"\nsrc = \"src\"\n\n[preprocessor.rlbook]\ncommand = \"false\"\n",
+    )
+    .unwrap();
+    let table = results.join("13.9.3/per_seed.csv");
+    // The page and the copies of the section's files in the built book.
+    let build = |out: &Path, slow: bool| {
+        let mut c = if slow {
+            let mut c = Command::new("strace");
+            c.args(["-f", "-qq", "-o", "/dev/null", "-P"])
+                .arg(&table)
+                .args([
+                    "-e",
+                    "trace=openat",
+                    "-e",
+                    "inject=openat:delay_enter=1500000",
+                ])
+                .arg(bin());
+            c
+        } else {
+            Command::new(bin())
+        };
+        let o = c
+            .args(["book", "--dir"])
+            .arg(&dir)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let copy = out.join("results/13.9.3");
+        [
+            read(&out.join("page.html")),
+            read(&copy.join("per_seed.csv")),
+            read(&copy.join("values.json")),
+            read(&copy.join("claims.json")),
+        ]
+    };
+    // What the book is after a run of each seed alone.
+    let alone: Vec<[Vec<u8>; 4]> = (1..=2)
+        .map(|seed| {
+            assert!(run(&results, seed).status().unwrap().success());
+            build(&tmp.path().join(format!("alone-{seed}")), false)
+        })
+        .collect();
+    assert_ne!(
+        alone[0][0], alone[1][0],
+        "the page must tell the runs apart"
+    );
+    for round in 0..3u64 {
+        let seed = 1 + round % 2;
+        let writer = {
+            let results = results.clone();
+            std::thread::spawn(move || {
+                // The run starts once the build has begun.
+                std::thread::sleep(std::time::Duration::from_millis(300 + 100 * round));
+                run(&results, seed).output().unwrap()
+            })
+        };
+        let built = build(&tmp.path().join(format!("raced-{round}")), true);
+        let o = writer.join().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            alone.contains(&built),
+            "round {round}: the page and the book's copies of the files are not one run's"
+        );
+    }
+}
+
 /// A section's results read back must say each thing once: a repeated JSON key, claim id or
 /// value name is refused, naming it, instead of one of them silently winning.
 #[test]
