@@ -173,3 +173,225 @@ fn the_checks_catch_noise_and_small_type() {
     .unwrap();
     assert!(problems(&f, 1150.0).is_empty());
 }
+
+/// One drawing element of a figure: its tag name, its opening tag and, for `<text>`, the text.
+struct Element<'a> {
+    kind: &'a str,
+    tag: &'a str,
+    text: String,
+}
+
+fn elements(svg: &str) -> Vec<Element<'_>> {
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(i) = rest.find('<') {
+        let tail = &rest[i + 1..];
+        let end = tail.find('>').unwrap();
+        let tag = &tail[..end];
+        let kind = tag.split([' ', '/']).next().unwrap_or("");
+        let text = if kind == "text" {
+            let close = tail.find("</text>").unwrap();
+            tail[end + 1..close].trim().to_string()
+        } else {
+            String::new()
+        };
+        out.push(Element { kind, tag, text });
+        rest = &tail[end..];
+    }
+    out
+}
+
+/// The distinct points of a polyline.
+fn points(tag: &str) -> Vec<(i64, i64)> {
+    let mut p: Vec<(i64, i64)> = attr(tag, "points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|xy| {
+            let (x, y) = xy.split_once(',')?;
+            Some((x.parse::<f64>().ok()? as i64, y.parse::<f64>().ok()? as i64))
+        })
+        .collect();
+    p.dedup();
+    p
+}
+
+/// Why a legend label reads as a program's name rather than a reader's: snake_case, or a
+/// dotted identifier such as `ours.A`.
+fn raw_identifier(label: &str) -> Option<&'static str> {
+    let words = label.split(|c: char| c.is_whitespace() || "()[],;:=".contains(c));
+    for w in words {
+        let parts: Vec<&str> = w.split('_').collect();
+        if parts.len() > 1 && parts.iter().all(|p| !p.is_empty()) {
+            return Some("snake_case");
+        }
+        let dotted: Vec<&str> = w.split('.').collect();
+        if dotted.len() > 1
+            && dotted
+                .iter()
+                .all(|p| p.chars().next().is_some_and(char::is_alphabetic))
+        {
+            return Some("a dotted identifier");
+        }
+    }
+    None
+}
+
+/// Problems of one figure's legend and series: a legend entry whose colour draws nothing in
+/// the chart, a legend label that is an identifier, and a chart whose series are all single
+/// points without a marker (which draw nothing visible).
+fn series_problems(svg: &str) -> Vec<String> {
+    let els = elements(svg);
+    let mut legend: Vec<(String, String)> = Vec::new();
+    let mut sample = vec![false; els.len()];
+    for (i, e) in els.iter().enumerate() {
+        if e.kind != "text" || attr(e.tag, "text-anchor") != Some("start") {
+            continue;
+        }
+        let y = attr(e.tag, "y")
+            .and_then(|y| y.parse::<f64>().ok())
+            .map(|y| y as i64);
+        // The legend's sample: the horizontal strokes (and marker) just before its label.
+        let mut colour = None;
+        let mut j = i;
+        while j > 0 {
+            let p = &els[j - 1];
+            let on_row = match p.kind {
+                "polyline" => {
+                    let pts = points(p.tag);
+                    pts.len() == 2 && pts.iter().all(|q| Some(q.1) == y)
+                }
+                "circle" => {
+                    attr(p.tag, "cy")
+                        .and_then(|c| c.parse::<f64>().ok())
+                        .map(|c| c as i64)
+                        == y
+                }
+                _ => false,
+            };
+            if !on_row {
+                break;
+            }
+            if p.kind == "polyline" {
+                colour = attr(p.tag, "stroke").map(str::to_string);
+            }
+            sample[j - 1] = true;
+            j -= 1;
+        }
+        if let Some(c) = colour {
+            legend.push((e.text.clone(), c));
+        }
+    }
+    let mut out = Vec::new();
+    // Colours that draw something in the chart itself, and whether anything is more than a
+    // single unmarked point.
+    let mut drawn = std::collections::BTreeSet::new();
+    let mut visible_series = false;
+    let mut series = false;
+    for (e, is_sample) in els.iter().zip(&sample) {
+        if *is_sample {
+            continue;
+        }
+        match e.kind {
+            "polyline" => {
+                series = true;
+                if points(e.tag).len() > 1 {
+                    visible_series = true;
+                    drawn.extend(attr(e.tag, "stroke").map(str::to_string));
+                }
+            }
+            "circle" | "polygon" | "path" => {
+                visible_series = true;
+                drawn.extend(attr(e.tag, "fill").map(str::to_string));
+                drawn.extend(attr(e.tag, "stroke").map(str::to_string));
+            }
+            _ => {}
+        }
+    }
+    for (label, colour) in &legend {
+        if !drawn.contains(colour) {
+            out.push(format!(
+                "legend entry {label:?} ({colour}) draws nothing in the chart"
+            ));
+        }
+        if let Some(why) = raw_identifier(label) {
+            out.push(format!("legend entry {label:?} is {why}, not words"));
+        }
+    }
+    if series && !visible_series {
+        out.push("every series is a single point without a marker".to_string());
+    }
+    out
+}
+
+#[test]
+fn every_legend_entry_draws_a_series_named_in_words() {
+    let mut files = Vec::new();
+    svgs(&root().join("results"), &mut files);
+    files.sort();
+    let mut failing = Vec::new();
+    let mut entries = 0;
+    for f in &files {
+        let svg = std::fs::read_to_string(f).unwrap();
+        entries += svg.matches("text-anchor=\"start\"").count();
+        let rel = f.strip_prefix(root()).unwrap().display().to_string();
+        failing.extend(
+            series_problems(&svg)
+                .into_iter()
+                .map(|m| format!("{rel}: {m}")),
+        );
+    }
+    assert!(
+        entries > 30,
+        "only {entries} legend-like labels in {} figures",
+        files.len()
+    );
+    assert!(failing.is_empty(), "{}", failing.join("\n"));
+}
+
+/// The check fails on doctored figures: a legend entry whose series is gone, a label that is
+/// an identifier, and a chart of single unmarked points.
+#[test]
+fn the_series_check_catches_an_empty_legend_entry_an_identifier_and_lone_points() {
+    let entry = |colour: &str, label: &str| {
+        format!(
+            "<polyline fill=\"none\" stroke=\"{colour}\" points=\"70,436 96,436 \"/>\n\
+             <text x=\"102\" y=\"436\" dy=\"0.5ex\" text-anchor=\"start\" font-size=\"11.3\">\n{label}\n</text>\n"
+        )
+    };
+    let line = |colour: &str, pts: &str| {
+        format!("<polyline fill=\"none\" stroke=\"{colour}\" points=\"{pts}\"/>\n")
+    };
+    let svg = |body: String| format!("<svg width=\"720\" height=\"476\">\n{body}</svg>");
+    let good = svg(line("#1F77B4", "10,10 20,30 ") + &entry("#1F77B4", "λ=0.9"));
+    assert!(
+        series_problems(&good).is_empty(),
+        "{:?}",
+        series_problems(&good)
+    );
+    let gone = svg(line("#1F77B4", "10,10 20,30 ")
+        + &entry("#1F77B4", "λ=0.9")
+        + &entry("#FF7F0E", "λ=1"));
+    assert_eq!(
+        series_problems(&gone).len(),
+        1,
+        "{:?}",
+        series_problems(&gone)
+    );
+    for raw in ["ours.A", "td_lambda", "mean (ours.B)"] {
+        let named = svg(line("#1F77B4", "10,10 20,30 ") + &entry("#1F77B4", raw));
+        assert_eq!(series_problems(&named).len(), 1, "{raw}");
+    }
+    let lone = svg(line("#1F77B4", "10,10 ") + &line("#FF7F0E", "40,12 "));
+    assert_eq!(
+        series_problems(&lone).len(),
+        1,
+        "{:?}",
+        series_problems(&lone)
+    );
+    let marked = lone.replace(
+        "</svg>",
+        "<circle cx=\"10\" cy=\"10\" r=\"3\" fill=\"#1F77B4\"/>\n</svg>",
+    );
+    assert!(series_problems(&marked).is_empty());
+    assert!(raw_identifier("λ=0.975").is_none() && raw_identifier("Q-learning, α=0.5").is_none());
+}
