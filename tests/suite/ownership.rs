@@ -80,16 +80,21 @@ fn a_results_directory_of_the_user_is_refused_before_anything_runs() {
     let out = tmp.path();
     assert!(run(out, "13.9.3", 1).status.success());
     std::fs::write(out.join("13.9.3/notes.txt"), "mine").unwrap();
-    // Several ids at once: the refused one stops the run before the others are written.
+    refused_for_the_notes(out, "13.9.3");
+}
+
+/// `rlbook run 13.5 <id> --out <out>` with the user's notes.txt in `<out>/<id>`: refused,
+/// naming the file, and (several ids at once) before 13.5 is written.
+fn refused_for_the_notes(out: &Path, id: &str) {
     let o = Command::new(bin())
-        .args(["run", "13.5", "13.9.3", "--out"])
+        .args(["run", "13.5", id, "--out"])
         .arg(out)
         .stdout(Stdio::null())
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
-    assert!(!out.join("13.5").exists());
+    assert!(!out.join("13.5").exists(), "a reproduction ran");
 }
 
 #[test]
@@ -138,15 +143,7 @@ fn a_file_added_to_the_committed_results_is_kept_and_named_before_anything_runs(
         std::fs::copy(committed.join(&f), dir.join(&f)).unwrap();
     }
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
-    let o = Command::new(bin())
-        .args(["run", "13.5", "13.9.2", "--out"])
-        .arg(out)
-        .stdout(Stdio::null())
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
-    assert!(!out.join("13.5").exists(), "a reproduction ran");
+    refused_for_the_notes(out, "13.9.2");
     assert_eq!(std::fs::read(dir.join("notes.txt")).unwrap(), b"mine");
     std::fs::remove_file(dir.join("notes.txt")).unwrap();
     let o = run(out, "13.9.2", 0);

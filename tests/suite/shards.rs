@@ -295,34 +295,61 @@ fn kept_runs(store: &Path) -> usize {
     n
 }
 
+/// The resumable section of the tests below (Taxi: 40 runs at 20 seeds).
+const TAXI: &str = "13.6.4";
+
+/// The uninterrupted run, at `root/whole`, that each resumed run must end equal to.
+fn taxi_whole(root: &Path) -> PathBuf {
+    let whole = root.join("whole");
+    ok(&["run", TAXI, "--seeds", "20", "--out", s(&whole)]);
+    whole
+}
+
+/// Waits until `child` has kept at least `at` runs in `store`; fails if it ends first or
+/// makes no progress for five minutes.
+fn wait_until_kept(child: &mut std::process::Child, store: &Path, at: usize) {
+    let started = std::time::Instant::now();
+    while kept_runs(store) < at {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before {at} runs were kept"
+        );
+        assert!(started.elapsed().as_secs() < 300, "no progress");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
+/// Resumes the stopped run at `out` to its end: it says it kept `kept` runs from before, and
+/// its results are the bytes of `whole`. Returns what it said.
+fn resume_to_the_end(out: &Path, whole: &Path, kept: usize) -> String {
+    let args = taxi_resume(out);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let said = String::from_utf8(ok(&args).stdout).unwrap();
+    assert!(
+        said.contains(&format!("({kept} kept from before")),
+        "{said}"
+    );
+    assert_same_tree(whole, out);
+    said
+}
+
 #[test]
 fn a_resumed_run_killed_at_several_points_writes_the_bytes_of_an_uninterrupted_one() {
-    const TAXI: &str = "13.6.4";
     let root = tempfile::tempdir().unwrap();
-    let whole = root.path().join("whole");
-    ok(&["run", TAXI, "--seeds", "20", "--out", s(&whole)]);
+    let whole = taxi_whole(root.path());
     let out = root.path().join("resumed");
     let store = out.join(format!("{TAXI}.runs"));
-    let args = ["run", TAXI, "--seeds", "20", "--resume", "--out", s(&out)];
     // Killed (SIGKILL) once at least 2, 12 and 25 of the 40 runs are kept: each time the
     // records already kept stay whole and are not lost.
     let mut before = 0;
     for at in [2, 12, 25] {
         let mut child = Command::new(bin())
-            .args(args)
+            .args(taxi_resume(&out))
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        let started = std::time::Instant::now();
-        while kept_runs(&store) < at {
-            assert!(
-                child.try_wait().unwrap().is_none(),
-                "the run ended before {at} runs were kept"
-            );
-            assert!(started.elapsed().as_secs() < 300, "no progress");
-            std::thread::sleep(std::time::Duration::from_millis(1));
-        }
+        wait_until_kept(&mut child, &store, at);
         assert!(
             child.try_wait().unwrap().is_none(),
             "finished before the kill"
@@ -337,23 +364,19 @@ fn a_resumed_run_killed_at_several_points_writes_the_bytes_of_an_uninterrupted_o
         before = now;
         assert!(!out.join(TAXI).exists(), "a killed run wrote results");
     }
-    let done = ok(&args);
-    let said = String::from_utf8(done.stdout).unwrap();
+    let said = resume_to_the_end(&out, &whole, before);
     assert!(
         said.contains(&format!("40 of 40 runs done ({before} kept from before")),
         "{said}"
     );
-    assert_same_tree(&whole, &out);
     assert!(
         !store.exists(),
         "the records were not removed after the results were written"
     );
 }
 
-#[test]
-fn a_setting_from_the_command_line_is_typed_recorded_and_refused_where_it_must_be() {
-    let root = tempfile::tempdir().unwrap();
-    let out = root.path().join("set");
+/// `rlbook run <ID> --seeds 2 --set episodes=60 --out <out>`, which must succeed.
+fn run_at_60_episodes(out: &Path) {
     ok(&[
         "run",
         ID,
@@ -362,8 +385,15 @@ fn a_setting_from_the_command_line_is_typed_recorded_and_refused_where_it_must_b
         "--set",
         "episodes=60",
         "--out",
-        s(&out),
+        s(out),
     ]);
+}
+
+#[test]
+fn a_setting_from_the_command_line_is_typed_recorded_and_refused_where_it_must_be() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("set");
+    run_at_60_episodes(&out);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join(ID).join("summary.json")).unwrap())
             .unwrap();
@@ -456,16 +486,7 @@ fn a_sweep_runs_each_setting_into_its_own_directory_and_its_shards_merge_to_its_
 fn check_reruns_a_directory_written_with_settings_at_those_settings() {
     let root = tempfile::tempdir().unwrap();
     let dir = root.path().join("set");
-    ok(&[
-        "run",
-        ID,
-        "--seeds",
-        "2",
-        "--set",
-        "episodes=60",
-        "--out",
-        s(&dir),
-    ]);
+    run_at_60_episodes(&dir);
     // Claims may not hold at two seeds of 60 episodes; what matters is that the rerun writes
     // the same files, which it does only at the recorded episodes.
     let out = rlbook(&["check", "--results", s(&dir), ID]);
@@ -520,10 +541,8 @@ fn taxi_resume(out: &Path) -> Vec<String> {
 #[test]
 fn a_resumed_run_stopped_by_sigint_or_a_full_disk_keeps_whole_records_and_ends_the_same() {
     use std::os::unix::process::CommandExt;
-    const TAXI: &str = "13.6.4";
     let root = tempfile::tempdir().unwrap();
-    let whole = root.path().join("whole");
-    ok(&["run", TAXI, "--seeds", "20", "--out", s(&whole)]);
+    let whole = taxi_whole(root.path());
 
     // SIGINT (Ctrl-C) once at least 10 of the 40 runs are kept.
     let out = root.path().join("interrupted");
@@ -541,26 +560,14 @@ fn a_resumed_run_stopped_by_sigint_or_a_full_disk_keeps_whole_records_and_ends_t
         });
     }
     let mut child = cmd.spawn().unwrap();
-    let started = std::time::Instant::now();
-    while kept_runs(&store) < 10 {
-        assert!(child.try_wait().unwrap().is_none(), "ended before 10 runs");
-        assert!(started.elapsed().as_secs() < 300, "no progress");
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
+    wait_until_kept(&mut child, &store, 10);
     assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
     let status = child.wait().unwrap();
     assert!(!status.success(), "the interrupted run succeeded");
     let kept = kept_runs(&store);
     assert!((10..40).contains(&kept), "{kept} runs kept after SIGINT");
     assert!(!out.join(TAXI).exists(), "an interrupted run wrote results");
-    let args = taxi_resume(&out);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let said = String::from_utf8(ok(&args).stdout).unwrap();
-    assert!(
-        said.contains(&format!("({kept} kept from before")),
-        "{said}"
-    );
-    assert_same_tree(&whole, &out);
+    resume_to_the_end(&out, &whole, kept);
 
     // A full disk: two writes part way through the runs fail with ENOSPC (the error itself,
     // written later, reaches stderr).
@@ -586,12 +593,5 @@ fn a_resumed_run_stopped_by_sigint_or_a_full_disk_keeps_whole_records_and_ends_t
         !out.join(TAXI).exists(),
         "a run on a full disk wrote results"
     );
-    let args = taxi_resume(&out);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let said = String::from_utf8(ok(&args).stdout).unwrap();
-    assert!(
-        said.contains(&format!("({kept} kept from before")),
-        "{said}"
-    );
-    assert_same_tree(&whole, &out);
+    resume_to_the_end(&out, &whole, kept);
 }

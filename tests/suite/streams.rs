@@ -34,6 +34,16 @@ fn bounded(mut cmd: Command, what: &str) -> Output {
     }
 }
 
+/// `rlbook run 13.9.3 --out <out>`, which must succeed.
+fn run_13_9_3(out: &Path) {
+    let o = Command::new(bin())
+        .args(["run", "13.9.3", "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 fn mkfifo(path: &Path) {
     let ok = Command::new("mkfifo").arg(path).status().unwrap();
     assert!(ok.success());
@@ -93,12 +103,7 @@ fn a_fifo_where_a_record_file_belongs_is_refused_at_once() {
 #[test]
 fn a_fifo_among_a_sections_results_is_refused_by_its_readers() {
     let tmp = tempfile::tempdir().unwrap();
-    let o = Command::new(bin())
-        .args(["run", "13.9.3", "--out"])
-        .arg(tmp.path())
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_13_9_3(tmp.path());
     let dir = tmp.path().join("13.9.3");
     let csv = std::fs::read_dir(&dir)
         .unwrap()
@@ -217,12 +222,7 @@ fn refused_naming(cmd: Command, file: &str) {
 #[test]
 fn a_fifo_among_the_committed_results_is_refused_by_checks_comparison() {
     let tmp = tempfile::tempdir().unwrap();
-    let o = Command::new(bin())
-        .args(["run", "13.9.3", "--out"])
-        .arg(tmp.path())
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_13_9_3(tmp.path());
     // The chart is read by the comparison alone (not by the claims or the summary).
     let svg = tmp.path().join("13.9.3/chapter_plot.svg");
     std::fs::remove_file(&svg).unwrap();
@@ -238,12 +238,7 @@ fn a_fifo_among_the_committed_results_is_refused_by_checks_comparison() {
 fn a_fifo_among_a_sections_csvs_is_refused_by_the_books_data_pages() {
     let tmp = tempfile::tempdir().unwrap();
     let results = tmp.path().join("mine");
-    let o = Command::new(bin())
-        .args(["run", "13.9.3", "--out"])
-        .arg(&results)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_13_9_3(&results);
     // A CSV no figure or summary names: only the data pages list it.
     mkfifo(&results.join("13.9.3/extra.csv"));
     let mut cmd = Command::new(bin());

@@ -91,26 +91,30 @@ wait_gone() {
 }
 state() { scontrol show job "$1" | grep -o 'JobState=[A-Z_]*' | sort | uniq -c | tr -s ' '; }
 
+# Submits an array of section $2 in $3 tasks into the work directory $1 (submit.sh's other
+# options follow), waits until it and its merge job have left the queue, and fails (showing
+# the merge's log) unless the merge completed.
+array_and_merge() {
+    local work="$1" section="$2" shards="$3"
+    shift 3
+    read -r array merge < <("$root/tools/slurm/submit.sh" --id "$section" --shards "$shards" \
+        --work "$work" --bin "$bin" "$@")
+    wait_gone "$array" 300
+    wait_gone "$merge" 300
+    state "$array"
+    state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$work/logs/merge.log"; exit 1; }
+}
+
 echo "--- $id at $seeds seeds: a 4-task array and its merge, against one process"
 "$bin" run "$id" --seeds "$seeds" --out "$d/single" >/dev/null
-read -r array merge < <("$root/tools/slurm/submit.sh" --id "$id" --seeds "$seeds" --shards 4 \
-    --work "$d/ok" --bin "$bin")
-wait_gone "$array" 300
-wait_gone "$merge" 300
-state "$array"
-state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$d/ok/logs/merge.log"; exit 1; }
+array_and_merge "$d/ok" "$id" 4 --seeds "$seeds"
 diff -r "$d/single/$id" "$d/ok/results/$id"
 echo "merged results are byte-identical to the single-process run ($(find "$d/ok/results/$id" -type f | wc -l) files)"
 
 echo "--- a sweep of two settings of $id as a 2-task array and its merge, against one process"
 sweep=(--set episodes=40,60)
 "$bin" run "$id" --seeds "$seeds" "${sweep[@]}" --out "$d/sweep-single" >/dev/null
-read -r array merge < <("$root/tools/slurm/submit.sh" --id "$id" --seeds "$seeds" --shards 2 \
-    "${sweep[@]}" --work "$d/sweep" --bin "$bin")
-wait_gone "$array" 300
-wait_gone "$merge" 300
-state "$array"
-state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$d/sweep/logs/merge.log"; exit 1; }
+array_and_merge "$d/sweep" "$id" 2 --seeds "$seeds" "${sweep[@]}"
 for setting in episodes=40 episodes=60; do
     [ -d "$d/sweep/results/$setting/$id" ] || { echo "the sweep's merge wrote no $setting/$id"; exit 1; }
 done
@@ -120,12 +124,7 @@ echo "merged sweep is byte-identical to the single-process sweep ($(find "$d/swe
 deep=13.7.2
 echo "--- $deep (a deep section) at smoke scale, 3 seeds: a 2-task array and its merge, against one process"
 "$bin" run "$deep" --smoke --seeds 3 --out "$d/deep-single" >/dev/null 2>&1
-read -r array merge < <("$root/tools/slurm/submit.sh" --id "$deep" --seeds 3 --shards 2 --smoke \
-    --work "$d/deep" --bin "$bin")
-wait_gone "$array" 300
-wait_gone "$merge" 300
-state "$array"
-state "$merge" | grep -q COMPLETED || { echo "merge job: $(state "$merge")"; cat "$d/deep/logs/merge.log"; exit 1; }
+array_and_merge "$d/deep" "$deep" 2 --seeds 3 --smoke
 diff -r "$d/deep-single/$deep" "$d/deep/results/$deep"
 echo "merged $deep is byte-identical to the single-process run ($(find "$d/deep/results/$deep" -type f | wc -l) files)"
 
