@@ -36,8 +36,11 @@ use crate::{Error, Result};
 
 /// Settings of one A2C learner (the chapter's in [`A2cConfig::chapter`]).
 ///
-/// Serialized inside the `config` of the sections that train it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// Serialized inside the `config` of the sections that train it, without the critic's graph
+/// (`detach_target`, `critic_into_trunk`): a section's variants choose that, so a recorded
+/// config does not state one variant's graph as if every variant ran it; read back, the graph
+/// is the chapter's.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct A2cConfig {
     /// Width of both trunk layers.
     pub hidden: usize,
@@ -57,10 +60,17 @@ pub struct A2cConfig {
     pub velocity_bonus: f64,
     /// Whether the critic's target R = Â + V is a constant (the fix) or keeps V's gradient
     /// (the chapter, which cancels the critic's gradient).
+    #[serde(skip)]
     pub detach_target: bool,
     /// Whether the critic's gradient flows into the shared trunk (the chapter's graph) or
     /// stops at the value head, which then fits a linear value on the actor's features.
+    #[serde(skip, default = "chapter_graph")]
     pub critic_into_trunk: bool,
+}
+
+/// The chapter's `critic_into_trunk`: the critic's gradient flows into the shared trunk.
+fn chapter_graph() -> bool {
+    true
 }
 
 impl A2cConfig {
@@ -102,8 +112,8 @@ impl A2cConfig {
     }
 }
 
-/// What one training episode measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What one training episode measured (serialized: a section's curves, kept with its runs).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeStats {
     /// Sum of the shaped rewards (what the chapter prints).
     pub shaped_return: f64,

@@ -837,19 +837,15 @@ const S13_9_1: &[Counterexample] = &[
     },
 ];
 
-/// Sets the number at `path` (dot-separated) of seed `seed`'s record of 13.8.3's variant
-/// `variant` in the summary.
-fn a2c_seed(s: &mut Section, variant: &str, seed: usize, path: &str, x: f64) {
-    let mut v =
-        &mut s.scalars.get_mut("variants").expect("the variants")[variant]["per_seed"][seed];
-    for k in path.split('.') {
-        v = &mut v[k];
-    }
-    assert!(
-        v.is_number(),
-        "13.8.3 {variant} seed {seed}: no number at {path}"
-    );
-    *v = serde_json::json!(x);
+/// Sets column `col` of seed `seed`'s row of 13.8.3's variant `variant` in `per_seed.csv`.
+fn a2c_seed(s: &mut Section, variant: &str, seed: usize, col: &str, x: f64) {
+    rewrite(s, "per_seed", variant, col, |i, old| {
+        if i == seed {
+            format!("{x}")
+        } else {
+            old.to_string()
+        }
+    });
 }
 
 /// The 13.8.3 counterexamples (advantage actor-critic on MountainCar).
@@ -889,7 +885,7 @@ const S13_8_3: &[Counterexample] = &[
         claim: "corrected_mostly_fails",
         perturb: |s| {
             for i in 0..3 {
-                a2c_seed(s, "corrected", i, "greedy_success.estimate", 0.5)
+                a2c_seed(s, "corrected", i, "greedy_successes", 50.0)
             }
         },
     },
@@ -899,7 +895,7 @@ const S13_8_3: &[Counterexample] = &[
         claim: "corrected_some_succeed",
         perturb: |s| {
             for i in [3, 9] {
-                a2c_seed(s, "corrected", i, "greedy_success.estimate", 0.0)
+                a2c_seed(s, "corrected", i, "greedy_successes", 0.0)
             }
         },
     },
@@ -908,7 +904,7 @@ const S13_8_3: &[Counterexample] = &[
     Counterexample {
         section: "13.8.3",
         claim: "corrected_some_succeed",
-        perturb: |s| a2c_seed(s, "corrected", 3, "greedy_success.estimate", 0.9),
+        perturb: |s| a2c_seed(s, "corrected", 3, "greedy_successes", 90.0),
     },
     // "their first training successes come later than every faithful seed's": corrected seed 3
     // at the flag in episode 500, before most faithful seeds' first.
@@ -928,20 +924,7 @@ const S13_8_3: &[Counterexample] = &[
     Counterexample {
         section: "13.8.3",
         claim: "fix_worse_greedy",
-        perturb: |s| {
-            let path = |v: &str, i: usize| {
-                s.scalars["variants"][v]["per_seed"][i]["greedy_success"]["estimate"]
-                    .as_f64()
-                    .unwrap()
-            };
-            let (f, c): (Vec<f64>, Vec<f64>) = (0..10)
-                .map(|i| (path("faithful", i), path("corrected", i)))
-                .unzip();
-            for i in 0..10 {
-                a2c_seed(s, "faithful", i, "greedy_success.estimate", c[i]);
-                a2c_seed(s, "corrected", i, "greedy_success.estimate", f[i]);
-            }
-        },
+        perturb: |s| swap(s, "per_seed", "greedy_successes", "faithful", "corrected"),
     },
     // "these ten paired seeds do not show that its share ... is higher": every faithful seed at
     // the flag in all of its last episodes, which they would show.
@@ -950,7 +933,7 @@ const S13_8_3: &[Counterexample] = &[
         claim: "fix_worse_share",
         perturb: |s| {
             for i in 0..10 {
-                a2c_seed(s, "faithful", i, "tail_goal_share.estimate", 1.0)
+                a2c_seed(s, "faithful", i, "tail_goal_episodes", 500.0)
             }
         },
     },
@@ -980,7 +963,7 @@ const S13_8_3: &[Counterexample] = &[
     Counterexample {
         section: "13.8.3",
         claim: "shielded_no_late_success",
-        perturb: |s| a2c_seed(s, "shielded-trunk", 0, "greedy_success.estimate", 0.01),
+        perturb: |s| a2c_seed(s, "shielded-trunk", 0, "greedy_successes", 1.0),
     },
 ];
 

@@ -155,10 +155,9 @@ fn committed_copy(into: &Path, id: &str) -> std::path::PathBuf {
     dir
 }
 
-/// A run given twice in the results of the sections whose readers are their own (not the
-/// section contract's, which refuses one itself): a per-seed or per-step row copied into a
-/// table, or a seed's entry copied into the summary's per-seed list, is refused when the
-/// results are read, naming where, instead of being counted twice or looked up as the first.
+/// A run given twice in the results of the deep sections: a per-seed or per-step row copied
+/// into a table is refused when the results are read, naming where, instead of being counted
+/// twice or looked up as the first.
 #[test]
 fn a_run_listed_twice_is_refused_by_every_sections_reader() {
     use rlbook::results::Section;
@@ -169,6 +168,7 @@ fn a_run_listed_twice_is_refused_by_every_sections_reader() {
         ("13.8.2-ppo", "eval.csv"),
         ("13.8.2-ppo", "progress.csv"),
         ("13.8.2-ppo", "baselines.csv"),
+        ("13.8.3", "per_seed.csv"),
         ("13.8.3", "curves.csv"),
     ];
     let refused = |tmp: &Path, id: &str, what: &str| {
@@ -201,22 +201,6 @@ fn a_run_listed_twice_is_refused_by_every_sections_reader() {
             "{id} {file}: {e}"
         );
     }
-    // 13.8.3 keeps its per-seed evaluations in the summary.
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = committed_copy(tmp.path(), "13.8.3");
-    let mut summary: serde_json::Value =
-        serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
-    let list = summary["scalars"]["variants"]["faithful"]["per_seed"]
-        .as_array_mut()
-        .unwrap();
-    list.push(list[0].clone());
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary).unwrap(),
-    )
-    .unwrap();
-    let e = refused(tmp.path(), "13.8.3", "summary.json");
-    assert!(e.contains("variants.faithful.per_seed"), "{e}");
 }
 
 /// `rlbook check`, its renames held up (strace) for 0.7 s each: its own scratch directory's

@@ -55,7 +55,7 @@ fn reinforce_baselines_are_a_fresh_evaluation() {
 #[test]
 fn a2c_baselines_are_a_fresh_evaluation() {
     let s = section("13.8.3");
-    let seeds = seeds(&s, "curves", "variant", "faithful");
+    let seeds = seeds(&s, "per_seed", "variant", "faithful");
     let cfg = s13_08_3_a2c::Config::for_scale(Scale::Full);
     let t = s13_08_3_a2c::baselines(&cfg, &seeds).unwrap();
     assert_eq!(t.csv_rows().unwrap(), committed(&s));
