@@ -8,14 +8,38 @@
 //! loss:    L = (1/B) Σ_b (Q_online(s_b, a_b) − y_b)²       then one Adam step on L
 //! ```
 //! in f32 and in this expression order (the chapter's `rewards + gamma * next_q * (1 - dones)`).
+//! A learner can instead fit the Huber loss (PyTorch's `smooth_l1_loss`, δ = 1) and clip the
+//! gradient by its global norm before the Adam step ([`Learner::with_objective`]), as
+//! stable-baselines3's DQN does.
 //! The network's matrix products add their terms with fused multiply-adds
 //! ([`Accumulate::Fused`]): one IEEE rounding per term, the same bits on every machine.
 
 use crate::nn::kernels::Accumulate;
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, argmax, loss};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Optimizer, Tape, argmax, clip_grad_norm, loss};
 use crate::rng::Rng;
 use crate::{Error, Result};
 use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+/// The loss a learner fits its predictions Q(s, a) to the targets y with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TdLoss {
+    /// Mean squared error (`F.mse_loss`): the chapter's loss and CleanRL's.
+    Mse,
+    /// Huber with δ = 1 (`F.smooth_l1_loss`): stable-baselines3's DQN loss.
+    Huber,
+}
+
+impl TdLoss {
+    /// The loss of `pred` against `target` (mean over the batch), with dL/dpred in `grad`.
+    pub fn apply(self, pred: &[f32], target: &[f32], grad: &mut [f32]) -> f64 {
+        match self {
+            TdLoss::Mse => loss::mse(pred, target, grad),
+            TdLoss::Huber => loss::huber(pred, target, 1.0, grad),
+        }
+    }
+}
 
 /// How the network's last layer becomes Q-values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -261,6 +285,37 @@ impl Replay {
     }
 }
 
+impl Replay {
+    /// Fills `out` with `k ≥ 1` transitions drawn uniformly and independently (with
+    /// replacement), as stable-baselines3's `ReplayBuffer.sample` does: exactly k draws from
+    /// `rng`. Fails on an empty buffer.
+    pub fn sample_with_replacement(&self, k: usize, rng: &mut Rng, out: &mut Batch) -> Result<()> {
+        if k == 0 || self.len == 0 {
+            return Err(Error::InvalidConfig {
+                field: "batch_size",
+                reason: format!("cannot sample {k} of {} transitions", self.len),
+            });
+        }
+        let d = self.obs_dim;
+        out.states.clear();
+        out.next_states.clear();
+        out.actions.clear();
+        out.rewards.clear();
+        out.dones.clear();
+        for _ in 0..k {
+            let i = rng.random_range(0..self.len);
+            out.states
+                .extend_from_slice(&self.states[i * d..(i + 1) * d]);
+            out.next_states
+                .extend_from_slice(&self.next_states[i * d..(i + 1) * d]);
+            out.actions.push(self.actions[i]);
+            out.rewards.push(self.rewards[i]);
+            out.dones.push(self.dones[i]);
+        }
+        Ok(())
+    }
+}
+
 /// Settings of a [`Learner`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnerConfig {
@@ -302,6 +357,8 @@ pub struct Learner {
     dq: Vec<f32>,
     scratch: Vec<f32>,
     updates: u64,
+    loss: TdLoss,
+    max_grad_norm: Option<f64>,
 }
 
 impl Learner {
@@ -341,7 +398,31 @@ impl Learner {
             dq: Vec::new(),
             scratch: Vec::new(),
             updates: 0,
+            loss: TdLoss::Mse,
+            max_grad_norm: None,
         })
+    }
+
+    /// The same learner fitting `loss` and, with `Some(m)`, scaling the gradient down to global
+    /// L2 norm `m` before each Adam step (`clip_grad_norm_`). A new learner fits the MSE and
+    /// does not clip. Fails on a non-positive or non-finite `m`.
+    pub fn with_objective(mut self, loss: TdLoss, max_grad_norm: Option<f64>) -> Result<Self> {
+        if let Some(m) = max_grad_norm
+            && !(m.is_finite() && m > 0.0)
+        {
+            return Err(Error::InvalidConfig {
+                field: "max_grad_norm",
+                reason: format!("must be finite and > 0, got {m}"),
+            });
+        }
+        self.loss = loss;
+        self.max_grad_norm = max_grad_norm;
+        Ok(self)
+    }
+
+    /// The gradient of the last step (after any clipping), in the network's parameter order.
+    pub fn grads(&self) -> &[f32] {
+        &self.grads
     }
 
     /// The greedy action of the online network for one observation.
@@ -365,6 +446,14 @@ impl Learner {
     /// One gradient step on `batch` (see the module docs); returns the loss. A non-finite loss
     /// is an error naming the update number (1-based), and the networks are left unchanged.
     pub fn train_step(&mut self, batch: &Batch) -> Result<f64> {
+        let l = self.gradient(batch)?;
+        self.opt.step(self.online.net.params_mut(), &self.grads)?;
+        Ok(l)
+    }
+
+    /// The loss on `batch` and its gradient (clipped if the learner clips), left in
+    /// [`Learner::grads`] without a step: [`Learner::train_step`] before the optimiser.
+    pub fn gradient(&mut self, batch: &Batch) -> Result<f64> {
         let b = batch.len();
         let k = self.online.actions;
         self.updates += 1;
@@ -401,7 +490,7 @@ impl Learner {
         self.pred
             .extend((0..b).map(|i| self.q[i * k + batch.actions[i]]));
         self.dpred.resize(b, 0.0);
-        let l = loss::mse(&self.pred, &self.y, &mut self.dpred);
+        let l = self.loss.apply(&self.pred, &self.y, &mut self.dpred);
         // ANCHOR_END: dqn_loss
         if !l.is_finite() {
             return Err(Error::NonFinite {
@@ -417,7 +506,9 @@ impl Learner {
         self.grads.fill(0.0);
         self.online
             .backward(&mut self.tape, &self.dq, &mut self.grads, &mut self.scratch);
-        self.opt.step(self.online.net.params_mut(), &self.grads)?;
+        if let Some(m) = self.max_grad_norm {
+            clip_grad_norm(&mut [&mut self.grads], m)?;
+        }
         Ok(l)
     }
 }

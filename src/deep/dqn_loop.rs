@@ -105,7 +105,9 @@ pub struct Run {
     pub eval: f64,
 }
 
-fn greedy_eval(learner: &mut Learner, episodes: usize, rng: &mut Rng) -> Result<f64> {
+/// The mean return of `episodes` greedy (ε = 0) episodes of CartPole-v1 with its time limit,
+/// from `rng`: every run's evaluation.
+pub fn greedy_eval(learner: &mut Learner, episodes: usize, rng: &mut Rng) -> Result<f64> {
     let mut env = CartPole::new();
     let mut total = 0.0;
     for _ in 0..episodes {

@@ -4,6 +4,8 @@
 //!   a section's own protocol;
 //! - [`dqn`]: DQN with its Double and Dueling variants;
 //! - [`dqn_loop`]: the chapter's DQN training loop on CartPole-v1 and its greedy evaluation;
+//! - [`dqn_steps`]: a DQN loop counted in environment steps, in the published implementations'
+//!   shape (stable-baselines3's rollouts, CleanRL's per-step training);
 //! - [`gae`]: generalised advantage estimation over a rollout with `done` flags;
 //! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
 //! - [`reinforce`]: REINFORCE with a learned baseline on Pendulum-v1 (13.8.2);
@@ -15,6 +17,7 @@ pub mod a2c;
 pub mod baselines;
 pub mod dqn;
 pub mod dqn_loop;
+pub mod dqn_steps;
 pub mod gae;
 pub mod ppo;
 pub mod reinforce;
