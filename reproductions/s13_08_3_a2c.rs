@@ -448,7 +448,7 @@ impl<'a> Per<'a> {
             }
             let hits = || eps.iter().filter(|e| e.reached_goal).map(|e| e.episode);
             p.first.push(hits().next());
-            p.last.push(hits().last());
+            p.last.push(hits().next_back());
             let shown = CHAPTER_TRACE.iter().take_while(|t| t.0 < cfg.episodes);
             p.trace
                 .push(shown.map(|t| eps[t.0].shaped_return).collect());
