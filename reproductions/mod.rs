@@ -46,16 +46,10 @@ pub static REGISTRY: &[Reproduction] = &[
         false,
     ),
     Reproduction::experiment::<s13_07_2_dqn::Dqn>(s13_07_2_dqn::METHODS, false),
-    Reproduction {
-        id: "13.8.2-reinforce",
-        title: "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)",
-        run: s13_08_2_reinforce::run,
-        derive: s13_08_2_reinforce::derive,
-        methods: s13_08_2_reinforce::METHODS,
-        cheap: false,
-        records: None,
-        seed_count: None,
-    },
+    Reproduction::experiment::<s13_08_2_reinforce::ReinforcePendulum>(
+        s13_08_2_reinforce::METHODS,
+        false,
+    ),
     Reproduction::experiment::<s13_08_2_ppo::PpoPendulum>(s13_08_2_ppo::METHODS, false),
     Reproduction {
         id: "13.8.3",

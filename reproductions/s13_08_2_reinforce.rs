@@ -20,19 +20,27 @@
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
 
-use super::common::SeedStat;
-use super::{Ctx, Scale};
+use super::Scale;
+use super::baselines::{Baselines, beats_each};
+use super::common::{Scores, bands_series, seed_count, seed_mean};
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::{Env, Pendulum};
 use crate::pages::methods::MethodRow;
 use crate::pages::threshold;
+use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::plot::{self, Series};
-use crate::report::{Cell, Report, Table};
-use crate::results::{Derived, Section};
+use crate::report::values::Value;
+use crate::report::{Report, Table};
+use crate::results::Derived;
 use crate::rng;
+use crate::section::fold::ByVariant;
+use crate::section::per_seed::{PerSeed, at, by_seed, diff, tails, windows, wins};
+use crate::section::run_config::decimals;
+use crate::section::spooled::Spooled;
+use crate::section::{Data, Experiment, Reduction, Seeded, tables};
 use crate::stats;
+use crate::stats::onesided::paired_greater;
 use crate::{Error, Result};
-use serde_json::json;
 
 /// The chapter's printed trace: (update, average reward per 300-step episode, entropy).
 pub const CHAPTER_TRACE: [(usize, f64, f64); 30] = [
@@ -68,8 +76,13 @@ pub const CHAPTER_TRACE: [(usize, f64, f64); 30] = [
     (2900, -1802.42, 8.42),
 ];
 
-/// The variants, in report order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The variants, in report order, written in the `variant` column by their serde names.
+///
+/// A variant's learner is [`Variant::learner`] of the config: a variant with settings of its
+/// own (a published tuned setting, say) is one more name here and its settings one more field
+/// of [`Config`], which `learner` and `updates` read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Variant {
     /// The chapter's loop.
     Faithful,
@@ -103,20 +116,38 @@ impl Variant {
         }
     }
 
-    fn learner_config(self, base: &ReinforceConfig) -> ReinforceConfig {
+    /// The prefix of its values on the page (`returns_fixed` for `returns-fixed`).
+    fn key(self) -> &'static str {
+        match self {
+            Variant::ReturnsFixed => "returns_fixed",
+            v => v.name(),
+        }
+    }
+
+    /// The learner it trains: the config's, with the chapter's defects kept or fixed.
+    pub fn learner(self, cfg: &Config) -> ReinforceConfig {
         ReinforceConfig {
             per_episode_returns: self != Variant::Faithful,
             per_step_products: matches!(self, Variant::Corrected | Variant::Bootstrapped),
             bootstrap_cut: self == Variant::Bootstrapped,
-            ..base.clone()
+            ..cfg.learner.clone()
+        }
+    }
+
+    /// The updates it trains for.
+    pub fn updates(self, cfg: &Config) -> usize {
+        if self == Variant::ReturnsFixed {
+            cfg.updates_returns_fixed
+        } else {
+            cfg.updates
         }
     }
 }
 
 /// The settings of 13.8.2.
 ///
-/// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// Serialized as the summary's `config`, and read back typed by the derivation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// The learner (the chapter's, defects per variant).
     pub learner: ReinforceConfig,
@@ -179,29 +210,19 @@ impl Config {
             eval_episodes: 10,
             smooth: 20,
         };
-        match scale {
-            Scale::Full => full,
-            Scale::Smoke => Config {
-                learner: ReinforceConfig {
-                    episodes_per_update: 2,
-                    steps_per_episode: 50,
-                    ..ReinforceConfig::chapter()
-                },
-                updates: 3,
-                updates_returns_fixed: 2,
-                seeds: 2,
-                eval_episodes: 1,
-                smooth: 2,
+        let smoke = Config {
+            learner: ReinforceConfig {
+                episodes_per_update: 2,
+                steps_per_episode: 50,
+                ..ReinforceConfig::chapter()
             },
-        }
-    }
-
-    fn updates_of(&self, v: Variant) -> usize {
-        if v == Variant::ReturnsFixed {
-            self.updates_returns_fixed
-        } else {
-            self.updates
-        }
+            updates: 3,
+            updates_returns_fixed: 2,
+            seeds: 2,
+            eval_episodes: 1,
+            smooth: 2,
+        };
+        scale.pick(full, smoke)
     }
 
     fn validate(&self) -> Result<()> {
@@ -221,19 +242,11 @@ impl Config {
     }
 }
 
-/// One training run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Run {
-    /// Statistics of every update.
-    pub updates: Vec<UpdateStats>,
-    /// Mean return per 200-step episode of the deterministic policy after training.
-    pub eval_return: f64,
-}
-
-/// Trains one run of `variant` from base seed `seed`.
-pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
+/// Trains one run of `variant` from run seed `seed`: its record (the deterministic
+/// evaluation after training) and every update's statistics.
+pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<(Record, Vec<UpdateStats>)> {
     cfg.validate()?;
-    let lc = variant.learner_config(&cfg.learner);
+    let lc = variant.learner(cfg);
     let mut learner = Reinforce::new(
         &lc,
         &mut rng::stream(seed, "actor-init"),
@@ -241,7 +254,7 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     )?;
     let mut env_rng = rng::stream(seed, "env");
     let mut policy_rng = rng::stream(seed, "policy");
-    let n = cfg.updates_of(variant);
+    let n = variant.updates(cfg);
     let mut updates = Vec::with_capacity(n);
     for u in 0..n {
         learner.collect(&mut env_rng, &mut policy_rng)?;
@@ -261,946 +274,195 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
             }
         }
     }
-    Ok(Run {
-        updates,
-        eval_return: total / cfg.eval_episodes as f64,
-    })
+    let eval_return = total / cfg.eval_episodes as f64;
+    Ok((Record { eval_return }, updates))
 }
 
-/// Mean over seeds with a 95% band of a per-update quantity, smoothed per seed first.
-fn band_series(name: &str, smooth: stats::CurveBands) -> Result<Series> {
-    let bands = smooth.finish()?;
-    Ok(Series {
-        name: name.to_string(),
-        points: bands
-            .iter()
-            .enumerate()
-            .map(|(e, b)| (e as f64, b.mean))
-            .collect(),
-        band: Some(
-            bands
-                .iter()
-                .enumerate()
-                .map(|(e, b)| (e as f64, b.low, b.high))
-                .collect(),
-        ),
-    })
+/// One run's record: its row of `per_seed.csv` after `variant` and `seed`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Record {
+    /// Mean return per 200-step episode of the deterministic policy after training.
+    pub eval_return: f64,
 }
 
-/// What one variant keeps of its runs as they arrive: its part of the progress and losses
-/// tables (spooled), the per-seed numbers of the summary, the figures' smoothed curves folded
-/// into their bands (reward, entropy, actor loss, critic loss), and each seed's reward and
-/// entropy at the updates of [`CHAPTER_TRACE`] (`None` past its last update).
-struct Kept {
-    progress: Table,
-    losses: Table,
-    rew: Vec<f64>,
-    ent: Vec<f64>,
-    ev: Vec<f64>,
-    max_abs_adv_sum: f64,
-    bands: [stats::CurveBands; 4],
-    trace: Vec<Vec<Option<(f64, f64)>>>,
+/// One update of one run: a row of `progress.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Progress {
+    /// The run's variant.
+    pub variant: Variant,
+    /// The run seed.
+    pub seed: u64,
+    /// The update, from 0.
+    pub update: usize,
+    /// Total reward per episode, averaged over the update's episodes.
+    pub avg_reward: f64,
+    /// Mean entropy of the policy over the update's steps (nats).
+    pub avg_entropy: f64,
 }
 
-impl Kept {
-    fn push(&mut self, v: Variant, seed: u64, r: &Run, w: usize, traced: &[usize]) -> Result<()> {
-        for (u, st) in r.updates.iter().enumerate() {
-            self.progress.push(vec![
-                Cell::from(v.name()),
-                Cell::from(seed),
-                u.into(),
-                st.avg_reward.into(),
-                st.avg_entropy.into(),
-            ]);
-            self.losses.push(vec![
-                Cell::from(v.name()),
-                Cell::from(seed),
-                u.into(),
-                st.actor_loss.into(),
-                st.critic_loss.into(),
-                st.adv_sum.into(),
-            ]);
-        }
-        let tail = |f: &dyn Fn(&UpdateStats) -> f64| {
-            let k = r.updates.len().min(100);
-            stats::mean(
-                &r.updates[r.updates.len() - k..]
-                    .iter()
-                    .map(f)
-                    .collect::<Vec<_>>(),
-            )
-        };
-        self.rew.push(tail(&|s| s.avg_reward));
-        self.ent.push(tail(&|s| s.avg_entropy));
-        self.ev.push(r.eval_return);
-        self.max_abs_adv_sum = r
-            .updates
-            .iter()
-            .map(|s| s.adv_sum.abs())
-            .fold(self.max_abs_adv_sum, f64::max);
-        let quantities: [fn(&UpdateStats) -> f64; 4] = [
-            |s| s.avg_reward,
-            |s| s.avg_entropy,
-            |s| s.actor_loss,
-            |s| s.critic_loss,
-        ];
-        for (b, f) in self.bands.iter_mut().zip(quantities) {
-            let smooth = stats::moving_average(&r.updates.iter().map(f).collect::<Vec<_>>(), w);
-            b.push(&smooth)?;
-        }
-        self.trace.push(
-            traced
-                .iter()
-                .map(|&u| r.updates.get(u).map(|s| (s.avg_reward, s.avg_entropy)))
-                .collect(),
-        );
+/// One update of one run: a row of `losses.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Losses {
+    /// The run's variant.
+    pub variant: Variant,
+    /// The run seed.
+    pub seed: u64,
+    /// The update, from 0.
+    pub update: usize,
+    /// The actor loss as the chapter computes it.
+    pub actor_loss: f64,
+    /// The critic's MSE.
+    pub critic_loss: f64,
+    /// Σ_j Â_j: the factor the faithful broadcast multiplies every log-probability by.
+    pub adv_sum: f64,
+}
+
+/// One trivial policy's deterministic evaluation on one seed: a row of `baselines.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Baseline {
+    /// The trivial policy ([`crate::deep::baselines::policies`]).
+    pub policy: String,
+    /// The run seed whose `eval-env` stream it used.
+    pub seed: u64,
+    /// Mean return per 200-step episode.
+    pub eval_return: f64,
+}
+
+/// 13.8.2 (REINFORCE) as an experiment of the section contract.
+pub struct ReinforcePendulum;
+
+impl Experiment for ReinforcePendulum {
+    const ID: &'static str = "13.8.2-reinforce";
+    const TITLE: &'static str = "REINFORCE with a learned baseline on Pendulum-v1 (13.8.2)";
+    type Config = Config;
+    type Variant = Variant;
+    type Record = Record;
+    /// Every update's statistics.
+    type Curves = Vec<UpdateStats>;
+    type Exact = ();
+    type Reduction = Fold;
+    const VARIANTS: &'static [Variant] = &VARIANTS;
+
+    fn config(scale: Scale) -> Config {
+        Config::for_scale(scale)
+    }
+    fn seeds(config: &mut Config) -> &mut usize {
+        &mut config.seeds
+    }
+    fn validate(config: &Config) -> Result<()> {
+        config.validate()
+    }
+    fn run_seed(config: &Config, variant: Variant, seed: u64) -> Result<(Record, Self::Curves)> {
+        run_one(variant, seed, config)
+    }
+    fn exact(_: &Config) -> Result<()> {
         Ok(())
     }
+    fn reduction(config: &Config) -> Fold {
+        Fold {
+            progress: Spooled::new("progress"),
+            losses: Spooled::new("losses"),
+            bands: ByVariant::default(),
+            smooth: config.smooth,
+            seeds: Vec::new(),
+            first: None,
+        }
+    }
+    fn derive(data: &Data<'_, Self>) -> Result<Derived> {
+        derive(data)
+    }
 }
 
-/// Runs 13.8.2.
-pub fn run(ctx: &Ctx) -> Result<Report> {
-    let mut cfg = Config::for_scale(ctx.scale);
-    cfg.validate()?;
-    let n = ctx.seed_count(cfg.seeds)?;
-    cfg.seeds = n;
-    let mut report = Report::new(
-        "13.8.2-reinforce",
-        "REINFORCE with a learned baseline on Pendulum-v1",
-    );
-    // Longest jobs first (faithful and corrected), so the short ones fill the gaps at the end.
-    let longest_first: Vec<usize> = {
-        let mut o: Vec<usize> = (0..VARIANTS.len()).collect();
-        o.sort_by_key(|&v| std::cmp::Reverse(cfg.updates_of(VARIANTS[v])));
-        o
-    };
-    // Every update of every seed, spooled so that memory does not grow with the seeds; one
-    // part per variant, since the grid hands the variants over longest first.
-    let progress_columns = ["variant", "seed", "update", "avg_reward", "avg_entropy"];
-    let losses_columns = [
-        "variant",
-        "seed",
-        "update",
-        "actor_loss",
-        "critic_loss",
-        "adv_sum",
-    ];
-    let mut kept: Vec<Kept> = VARIANTS
-        .iter()
-        .map(|_| {
-            Ok(Kept {
-                progress: Table::spooled("progress", &progress_columns)?,
-                losses: Table::spooled("losses", &losses_columns)?,
-                rew: Vec::new(),
-                ent: Vec::new(),
-                ev: Vec::new(),
-                max_abs_adv_sum: 0.0,
-                bands: [
-                    stats::CurveBands::new()?,
-                    stats::CurveBands::new()?,
-                    stats::CurveBands::new()?,
-                    stats::CurveBands::new()?,
-                ],
-                trace: Vec::new(),
-            })
-        })
-        .collect::<Result<_>>()?;
-    let traced: Vec<usize> = CHAPTER_TRACE
-        .iter()
-        .map(|&(u, _, _)| u)
-        .take_while(|&u| u < cfg.updates)
-        .collect();
-    crate::seeds::Grid::new("13.8.2", ctx.seed, &VARIANTS, n)
-        .variant_order(&longest_first)
-        .run(
-            |&v, at| run_one(v, at.seed, &cfg),
-            |v, at, r| kept[at.variant].push(*v, at.seed, &r, cfg.smooth, &traced),
-        )?;
+/// A figure: its file name, title, y label, whether its y axis is logarithmic, and the
+/// quantity it draws.
+type Panel = (
+    &'static str,
+    &'static str,
+    &'static str,
+    bool,
+    fn(&UpdateStats) -> f64,
+);
 
-    let mut summary = serde_json::Map::new();
-    let mut md = String::from(
-        "| variant | updates | seeds | mean reward per 300-step episode, last 100 updates | mean entropy (nats), last 100 updates | deterministic policy, return per 200-step episode |\n|---|---|---|---|---|---|\n",
-    );
-    let (mut s_rew, mut s_ent, mut s_act, mut s_cri) = (vec![], vec![], vec![], vec![]);
-    // The tables in variant order: the first variant's parts, then the others' appended.
-    let (mut progress, mut losses) = (
-        Table::spooled("progress", &progress_columns)?,
-        Table::spooled("losses", &losses_columns)?,
-    );
-    for k in &mut kept {
-        let empty = |columns: &[&str]| Table::new("", columns);
-        progress.append(std::mem::replace(&mut k.progress, empty(&progress_columns)))?;
-        losses.append(std::mem::replace(&mut k.losses, empty(&losses_columns)))?;
-    }
-    let mut traces = Vec::new();
-    for (v, k) in VARIANTS.iter().zip(kept) {
-        let (rew, ent, ev) = (k.rew, k.ent, k.ev);
-        let (rew_ci, ent_ci, ev_ci) = (SeedStat::of(&rew), SeedStat::of(&ent), SeedStat::of(&ev));
-        md += &format!(
-            "| {} | {} | {} | {} | {} | {} |\n",
-            v.name(),
-            cfg.updates_of(*v),
-            n,
-            rew_ci.md(1),
-            ent_ci.md(2),
-            ev_ci.md(1)
-        );
-        summary.insert(
-            v.name().to_string(),
-            json!({
-                "updates": cfg.updates_of(*v),
-                "last100_avg_reward": rew_ci.estimate_json(),
-                "last100_avg_entropy": ent_ci.estimate_json(),
-                "eval_return_per_200_steps": ev_ci.estimate_json(),
-                "eval_return_per_seed": ev,
-                "last100_avg_reward_per_seed": rew,
-                "max_abs_adv_sum": k.max_abs_adv_sum,
-            }),
-        );
-        let [b_rew, b_ent, b_act, b_cri] = k.bands;
-        s_rew.push(band_series(v.name(), b_rew)?);
-        s_ent.push(band_series(v.name(), b_ent)?);
-        s_act.push(band_series(v.name(), b_act)?);
-        s_cri.push(band_series(v.name(), b_cri)?);
-        traces.push(k.trace);
-    }
+/// The per-update quantities the figures draw, in panel order: reward, entropy, actor loss,
+/// critic loss.
+#[rustfmt::skip]
+const PANELS: [Panel; 4] = [
+    ("reward", "Average reward per episode", "reward per 300-step episode", false, |s| s.avg_reward),
+    ("entropy", "Average policy entropy", "entropy (nats)", false, |s| s.avg_entropy),
+    ("actor_loss", "Actor loss", "actor loss", false, |s| s.actor_loss),
+    ("critic_loss", "Critic loss (MSE)", "MSE, log scale", true, |s| s.critic_loss),
+];
 
-    // The chapter's printed rows beside ours (mean over seeds of the same update; range).
-    let pick = |vi: usize, u: usize, f: &dyn Fn(&(f64, f64)) -> f64| -> Option<(f64, f64, f64)> {
-        let t = traced.iter().position(|&x| x == u)?;
-        let xs: Vec<f64> = traces[vi]
-            .iter()
-            .filter_map(|r: &Vec<Option<(f64, f64)>>| r[t].as_ref().map(f))
-            .collect();
-        (xs.len() == n).then(|| {
-            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (stats::mean(&xs), lo, hi)
-        })
-    };
-    let cell = |x: Option<(f64, f64, f64)>, d: usize| match x {
-        Some((m, lo, hi)) => format!("{m:.d$} [{lo:.d$}, {hi:.d$}]"),
-        None => "–".to_string(),
-    };
-    let mut trace = String::from(
-        "| update | chapter reward | faithful reward | corrected reward | chapter entropy | faithful entropy | corrected entropy |\n|---|---|---|---|---|---|---|\n",
-    );
-    for &(u, cr, ce) in &CHAPTER_TRACE {
-        if u >= cfg.updates {
-            break;
-        }
-        trace += &format!(
-            "| {u} | {cr:.2} | {} | {} | {ce:.2} | {} | {} |\n",
-            cell(pick(0, u, &|s| s.0), 1),
-            cell(pick(2, u, &|s| s.0), 1),
-            cell(pick(0, u, &|s| s.1), 2),
-            cell(pick(2, u, &|s| s.1), 2),
-        );
-    }
-
-    report.scalar("variants", serde_json::Value::Object(summary));
-    report.scalar("config", &cfg);
-    report.scalar("seeds", n);
-    report.scalar("updates", cfg.updates);
-    report.scalar("updates_returns_fixed", cfg.updates_returns_fixed);
-    report.scalar(
-        "steps_per_update",
-        cfg.learner.episodes_per_update * cfg.learner.steps_per_episode,
-    );
-    report.scalar("eval_episodes", cfg.eval_episodes);
-    report.table(progress);
-    report.table(losses);
-    report.table(baselines(
-        &cfg,
-        &crate::deep::baselines::run_seeds(ctx.seed, n),
-    )?);
-    report.text("summary.md", md);
-    report.text("trace.md", trace);
-    let w = cfg.smooth;
-    let panels = [
-        (
-            "reward",
-            "Average reward per episode",
-            "reward per 300-step episode",
-            s_rew,
-            false,
-        ),
-        (
-            "entropy",
-            "Average policy entropy",
-            "entropy (nats)",
-            s_ent,
-            false,
-        ),
-        ("actor_loss", "Actor loss", "actor loss", s_act, false),
-        (
-            "critic_loss",
-            "Critic loss (MSE)",
-            "MSE, log scale",
-            s_cri,
-            true,
-        ),
-    ];
-    for (name, title, ylabel, series, log) in panels {
-        report.figure(
-            name,
-            &format!("{title}: {w}-update moving average, mean over seeds with 95% band"),
-            plot::line_chart(title, "update", ylabel, &series, log)?,
-        );
-    }
-    Ok(report)
+/// The fold of the runs: every update into `progress.csv` and `losses.csv` (spooled), each
+/// variant's curves, smoothed per seed, into the figures' bands, and the first variant's
+/// seeds, on which the trivial baselines run.
+pub struct Fold {
+    progress: Spooled,
+    losses: Spooled,
+    bands: ByVariant<Variant, (), [stats::CurveBands; 4]>,
+    smooth: usize,
+    seeds: Vec<u64>,
+    first: Option<Variant>,
 }
 
-/// The values and claims of the 13.8.2 REINFORCE page, from every update of every run
-/// (progress.csv, losses.csv), the per-seed summaries and the chapter's printed rows.
-pub fn derive(s: &Section) -> Result<Derived> {
-    use super::common::{seed_count, seed_mean};
-    use crate::report::claims::{Check, Claims, Rel};
-    use crate::report::values::Value;
-    let setting = |name: &str, x: f64, digits: u8| Value::number(name, x, "", "setting", digits);
-    let cfg = super::run_config::RunConfig::of(s)?;
-    let l = cfg.at("learner")?;
-    let updates = cfg.number("updates")?;
-    let entropy_beta = l.number("entropy_beta")?;
-    let smooth_window = cfg.number("smooth")? as usize;
-    let mut values = vec![
-        cfg.setting("config.updates", "updates")?,
-        cfg.setting("config.updates_returns_fixed", "updates_returns_fixed")?,
-        cfg.setting("config.seeds", "seeds")?,
-        cfg.setting("config.eval_episodes", "eval_episodes")?,
-        setting(
-            "config.steps_per_update",
-            l.number("episodes_per_update")? * l.number("steps_per_episode")?,
-            0,
-        ),
-        l.setting("config.hidden", "hidden")?,
-        // Pendulum-v1's observation (cos θ, sin θ, angular velocity).
-        setting("config.inputs", 3.0, 0),
-        l.setting("config.episodes_per_update", "episodes_per_update")?,
-        l.setting("config.steps_per_episode", "steps_per_episode")?,
-        cfg.setting("config.smooth", "smooth")?,
-        l.setting("config.clip", "clip")?,
-        l.setting("config.gamma", "gamma")?,
-        l.setting("config.lr_actor", "lr_actor")?,
-        l.setting("config.lr_critic", "lr_critic")?,
-        l.setting("config.entropy_beta", "entropy_beta")?,
-        setting("window.tail", 100.0, 0),
-        Value::number(
-            "env.limit",
-            200.0,
-            "steps",
-            "Pendulum-v1's time limit (Gymnasium 1.2.3)",
-            0,
-        ),
-        setting("chapter.seed", 42.0, 0),
-        setting("chapter.first_entropy", CHAPTER_TRACE[0].2, 2),
-        setting(
-            "chapter.last_entropy",
-            CHAPTER_TRACE[CHAPTER_TRACE.len() - 1].2,
-            2,
-        ),
-    ];
-    let progress = s.table("progress")?;
-    let losses = s.table("losses")?;
-    let names = ["faithful", "returns-fixed", "corrected", "bootstrapped"];
-    // Per variant: per seed (in seed order) the series over updates.
-    type Series = Vec<Vec<f64>>;
-    let by_seed =
-        |t: &crate::results::CsvTable, col: &str| -> Result<Series> { t.f64s_by("seed", col) };
-    let mut reward = std::collections::BTreeMap::new();
-    let mut entropy = std::collections::BTreeMap::new();
-    let mut actor = std::collections::BTreeMap::new();
-    let mut critic = std::collections::BTreeMap::new();
-    for v in names {
-        let p = progress.filter("variant", v)?;
-        let q = losses.filter("variant", v)?;
-        reward.insert(v, by_seed(&p, "avg_reward")?);
-        entropy.insert(v, by_seed(&p, "avg_entropy")?);
-        actor.insert(v, by_seed(&q, "actor_loss")?);
-        critic.insert(v, by_seed(&q, "critic_loss")?);
-    }
-    let window =
-        |xs: &[f64], from: usize, to: usize| stats::mean(&xs[from.min(xs.len())..to.min(xs.len())]);
-    let per_seed_window = |m: &Series, from: usize, to: usize| {
-        m.iter().map(|x| window(x, from, to)).collect::<Vec<f64>>()
-    };
-    let tail = |m: &Series| {
-        m.iter()
-            .map(|x| window(x, x.len().saturating_sub(100), x.len()))
-            .collect::<Vec<f64>>()
-    };
-    let eval = |v: &str| -> Result<Vec<f64>> {
-        s.json(&format!("variants.{v}.eval_return_per_seed"))?
-            .as_array()
-            .map(|a| a.iter().filter_map(serde_json::Value::as_f64).collect())
-            .ok_or_else(|| {
-                Error::format(
-                    "13.8.2-reinforce summary",
-                    format!("{v}: eval_return_per_seed"),
-                )
-            })
-    };
-    let n = reward["faithful"].len();
-    for v in names {
-        let key = v.replace('-', "_");
-        values.push(seed_mean(
-            &format!("{key}.tail_reward"),
-            &tail(&reward[v]),
-            "reward per episode",
-            0,
-        ));
-        values.push(seed_mean(
-            &format!("{key}.tail_entropy"),
-            &tail(&entropy[v]),
-            "nats",
-            2,
-        ));
-        values.push(seed_mean(
-            &format!("{key}.eval"),
-            &eval(v)?,
-            "return per 200-step episode",
-            0,
-        ));
-        values.push(seed_mean(
-            &format!("{key}.tail_actor_loss"),
-            &tail(&actor[v]),
-            "",
-            2,
-        ));
-        values.push(Value::number(
-            &format!("{key}.max_abs_adv_sum"),
-            s.number(&format!("variants.{v}.max_abs_adv_sum"))?,
-            "",
-            "largest |Σ Â| over every update of every seed",
-            5,
-        ));
-    }
-    // The chapter's printed rows beside our mean and range over seeds at the same update.
-    let (mut ent_below, mut rew_inside, mut rows) = (0usize, 0usize, 0usize);
-    const QUOTED_UPDATES: [usize; 4] = [100, 300, 1000, 2900];
-    let mut quoted = std::collections::BTreeMap::new();
-    for &(u, cr, ce) in &CHAPTER_TRACE {
-        if u >= updates as usize {
-            break;
+impl Reduction<ReinforcePendulum> for Fold {
+    fn add(&mut self, run: &Seeded<ReinforcePendulum>, curves: Vec<UpdateStats>) -> Result<()> {
+        let (variant, seed) = (run.variant, run.seed);
+        for (update, s) in curves.iter().enumerate() {
+            self.progress.push(&Progress {
+                variant,
+                seed,
+                update,
+                avg_reward: s.avg_reward,
+                avg_entropy: s.avg_entropy,
+            })?;
+            self.losses.push(&Losses {
+                variant,
+                seed,
+                update,
+                actor_loss: s.actor_loss,
+                critic_loss: s.critic_loss,
+                adv_sum: s.adv_sum,
+            })?;
         }
-        rows += 1;
-        let at = |m: &Series| m.iter().map(|x| x[u]).collect::<Vec<f64>>();
-        let (es, rs) = (at(&entropy["faithful"]), at(&reward["faithful"]));
-        if ce < stats::quantile(&es, 0.0) {
-            ent_below += 1;
+        if *self.first.get_or_insert(variant) == variant {
+            self.seeds.push(seed);
         }
-        if cr >= stats::quantile(&rs, 0.0) && cr <= stats::quantile(&rs, 1.0) {
-            rew_inside += 1;
+        let w = self.smooth;
+        let start = || {
+            let b = stats::CurveBands::new;
+            Ok([b()?, b()?, b()?, b()?])
+        };
+        let fold = |bands: &mut [stats::CurveBands; 4], _: &()| {
+            for (b, panel) in bands.iter_mut().zip(PANELS) {
+                let ys: Vec<f64> = curves.iter().map(panel.4).collect();
+                b.push(&stats::moving_average(&ys, w))?;
+            }
+            Ok(())
+        };
+        self.bands.add(variant, (), start, fold)
+    }
+
+    fn finish(self, config: &Config, report: &mut Report) -> Result<()> {
+        report.table(self.progress.finish()?);
+        report.table(self.losses.finish()?);
+        report.table(baselines(config, &self.seeds)?);
+        let mut series: [Vec<Series>; 4] = Default::default();
+        for k in self.bands.finish() {
+            for (s, b) in series.iter_mut().zip(k.fold) {
+                s.push(bands_series(k.variant.name(), &b.finish()?, |t| t as f64));
+            }
         }
-        if QUOTED_UPDATES.contains(&u) {
-            quoted.insert(u, (stats::mean(&es), ce));
+        let w = config.smooth;
+        for ((name, title, ylabel, log, _), s) in PANELS.into_iter().zip(series) {
+            report.figure(
+                name,
+                &format!("{title}: {w}-update moving average, mean over seeds with 95% band"),
+                plot::line_chart(title, "update", ylabel, &s, log)?,
+            );
         }
+        Ok(())
     }
-    // A shorter run (smoke scale) has no row at these updates: its values are NaN.
-    for u in QUOTED_UPDATES {
-        values.push(Value::count(
-            &format!("window.quoted_{u}"),
-            u as u64,
-            "update",
-            "a row of the chapter's printed trace quoted beside ours",
-        ));
-        let (ours, chapter) = quoted.get(&u).copied().unwrap_or((f64::NAN, f64::NAN));
-        values.push(Value::number(
-            &format!("faithful.entropy_at_{u}"),
-            ours,
-            "nats",
-            "mean over seeds at this update",
-            2,
-        ));
-        values.push(Value::number(
-            &format!("chapter.entropy_at_{u}"),
-            chapter,
-            "nats",
-            "the chapter's printed row",
-            2,
-        ));
-    }
-    values.push(seed_count(
-        "chapter.entropy_rows_below",
-        ent_below,
-        rows,
-        "rows",
-    ));
-    values.push(seed_count(
-        "chapter.reward_rows_inside",
-        rew_inside,
-        rows,
-        "rows",
-    ));
-    let f_tail_ent = tail(&entropy["faithful"]);
-    let f_tail_actor = tail(&actor["faithful"]);
-    let beta_h: Vec<f64> = f_tail_ent.iter().map(|h| -entropy_beta * h).collect();
-    values.push(Value::number(
-        "faithful.minus_beta_h",
-        stats::mean(&beta_h),
-        "",
-        "−β times the mean entropy, last 100 updates",
-        2,
-    ));
-    // returns-fixed against faithful over the same updates, 200–299.
-    // The last hundred updates returns-fixed ran, the end of its shorter run.
-    let (rf_from, rf_to) = (200, 300);
-    let rf_ent = per_seed_window(&entropy["returns-fixed"], rf_from, rf_to);
-    let f_ent_200 = per_seed_window(&entropy["faithful"], rf_from, rf_to);
-    values.push(setting("window.returns_fixed_from", rf_from as f64, 0));
-    values.push(setting("window.returns_fixed_to", (rf_to - 1) as f64, 0));
-    values.push(seed_mean(
-        "returns_fixed.entropy_200_299",
-        &rf_ent,
-        "nats",
-        2,
-    ));
-    values.push(seed_mean("faithful.entropy_200_299", &f_ent_200, "nats", 2));
-    // corrected: entropy falls, critic error after 1,000 updates.
-    let c_first = per_seed_window(&entropy["corrected"], 0, 100);
-    let c_last = tail(&entropy["corrected"]);
-    values.push(seed_mean("corrected.first_entropy", &c_first, "nats", 2));
-    let (critic_from, critic_to) = (1000, 1100);
-    let c_critic_1000 = per_seed_window(&critic["corrected"], critic_from, critic_to);
-    values.push(setting("window.critic_from", critic_from as f64, 0));
-    values.push(setting("window.critic_to", (critic_to - 1) as f64, 0));
-    values.push(seed_mean(
-        "corrected.critic_mse_1000",
-        &c_critic_1000,
-        "squared return",
-        0,
-    ));
-    values.push(Value::number(
-        "corrected.critic_rmse_1000",
-        stats::mean(&c_critic_1000).sqrt(),
-        "return",
-        "square root of the mean squared error over updates 1,000–1,099",
-        0,
-    ));
-    let f_tail_reward = tail(&reward["faithful"]);
-    let c_tail_reward = tail(&reward["corrected"]);
-    let below_faithful = c_tail_reward
-        .iter()
-        .filter(|&&r| r < stats::quantile(&f_tail_reward, 0.0))
-        .count();
-    values.push(seed_count(
-        "corrected.seeds_below_faithful",
-        below_faithful,
-        n,
-        "seeds",
-    ));
-    for (i, r) in c_tail_reward.iter().enumerate() {
-        values.push(Value::number(
-            &format!("corrected.seed{i}.tail_reward"),
-            *r,
-            "reward per episode",
-            "one seed, last 100 updates",
-            0,
-        ));
-    }
-    let (f_eval, c_eval, b_eval) = (eval("faithful")?, eval("corrected")?, eval("bootstrapped")?);
-    // The trivial baselines under the same evaluation, on the same seeds (baselines.csv), and
-    // each variant against the best of them: a family of tests of its own (see
-    // `super::baselines::beats_each`), so the page's comparisons between variants keep theirs.
-    let trivial = super::baselines::Baselines::read(
-        s.table("baselines")?,
-        "eval_return",
-        &super::baselines::seed_order(&progress.filter("variant", "corrected")?)?,
-    )?;
-    values.extend(trivial.values("eval", "return per 200-step episode", 0));
-    let rf_eval = eval("returns-fixed")?;
-    let (vs_values, vs_checks) = super::baselines::beats_each(
-        &[
-            ("faithful", &f_eval),
-            ("returns_fixed", &rf_eval),
-            ("corrected", &c_eval),
-            ("bootstrapped", &b_eval),
-        ],
-        &trivial,
-    );
-    values.extend(vs_values);
-    // rliable's view of the deterministic evaluation, and what the paired tests can detect.
-    let scores = [
-        super::common::Scores {
-            key: "faithful",
-            per_seed: &f_eval,
-        },
-        super::common::Scores {
-            key: "corrected",
-            per_seed: &c_eval,
-        },
-        super::common::Scores {
-            key: "bootstrapped",
-            per_seed: &b_eval,
-        },
-    ];
-    values.extend(super::common::rliable_values(
-        &scores,
-        &[("bootstrapped", "corrected"), ("corrected", "faithful")],
-        "return",
-        0,
-    ));
-    values.extend(super::common::power_settings());
-    let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f64>>();
-    values.extend(super::common::detectable_values(
-        "bootstrapped_vs_corrected.eval",
-        &diff(&b_eval, &c_eval),
-        "return",
-        0,
-    ));
-    values.extend(super::common::detectable_values(
-        "corrected_vs_faithful.eval",
-        &diff(&c_eval, &f_eval),
-        "return",
-        0,
-    ));
-    let cf_gap = stats::mean(&c_eval) - stats::mean(&f_eval);
-    values.push(Value::number(
-        "corrected_vs_faithful.eval_gap",
-        cf_gap,
-        "return",
-        "mean over seeds of corrected − faithful, deterministic evaluation",
-        0,
-    ));
-    let bc_gap = stats::mean(&b_eval) - stats::mean(&c_eval);
-    values.extend([
-        Value::number(
-            "bootstrapped_vs_corrected.eval_gap",
-            bc_gap,
-            "return",
-            "mean over seeds of bootstrapped − corrected, deterministic evaluation",
-            0,
-        ),
-        super::common::power_at_gap("bootstrapped_vs_corrected.eval", &diff(&b_eval, &c_eval)),
-        super::common::power_at_gap("corrected_vs_faithful.eval", &diff(&c_eval, &f_eval)),
-    ]);
-    let bc_mdd = values
-        .iter()
-        .find(|v| v.name == "power.bootstrapped_vs_corrected.eval.mdd")
-        .map_or(f64::NAN, |v| v.estimate);
-    let cf_mdd = values
-        .iter()
-        .find(|v| v.name == "power.corrected_vs_faithful.eval.mdd")
-        .map_or(f64::NAN, |v| v.estimate);
-    let profile = super::common::profile_figure(
-        "profile",
-        "REINFORCE variants on Pendulum-v1: performance profile of the deterministic evaluation",
-        "deterministic return per 200-step episode",
-        &scores,
-    )?;
-    values.push(Value::number(
-        "corrected.eval_min",
-        stats::quantile(&c_eval, 0.0),
-        "return",
-        "worst seed",
-        0,
-    ));
-    values.push(Value::number(
-        "corrected.eval_max",
-        stats::quantile(&c_eval, 1.0),
-        "return",
-        "best seed",
-        0,
-    ));
-    values.push(Value::number(
-        "bootstrapped.eval_min",
-        stats::quantile(&b_eval, 0.0),
-        "return",
-        "worst seed",
-        0,
-    ));
-    values.push(Value::number(
-        "bootstrapped.eval_max",
-        stats::quantile(&b_eval, 1.0),
-        "return",
-        "best seed",
-        0,
-    ));
-    let b_tail = tail(&reward["bootstrapped"]);
-    let threshold = -1000.0;
-    values.push(Value::number(
-        "threshold",
-        threshold,
-        "reward per episode",
-        "a round level, half way from the faithful level to a swing-up",
-        0,
-    ));
-    let b_pass = b_tail.iter().filter(|&&r| r > threshold).count();
-    values.push(seed_count(
-        "bootstrapped.seeds_above_threshold",
-        b_pass,
-        n,
-        "seeds",
-    ));
-    // The bootstrapped mean curve (smoothed like the figure): its fall and recovery late on.
-    let mean_curve: Vec<f64> = (0..reward["bootstrapped"][0].len())
-        .map(|u| {
-            stats::mean(
-                &reward["bootstrapped"]
-                    .iter()
-                    .map(|x| x[u])
-                    .collect::<Vec<f64>>(),
-            )
-        })
-        .collect();
-    let smooth = stats::moving_average(&mean_curve, smooth_window);
-    let (from, to) = (2000, 2800.min(smooth.len()));
-    let (mut peak, mut drop, mut trough_at) = (f64::NEG_INFINITY, 0.0f64, 0usize);
-    for (u, &y) in smooth.iter().enumerate().take(to).skip(from) {
-        peak = peak.max(y);
-        if peak - y > drop {
-            drop = peak - y;
-            trough_at = u;
-        }
-    }
-    values.push(Value::number(
-        "bootstrapped.late_drop",
-        drop,
-        "reward per episode",
-        "largest fall of the smoothed mean curve between updates 2,000 and 2,800",
-        0,
-    ));
-    values.push(Value::count(
-        "bootstrapped.late_drop_at",
-        trough_at as u64,
-        "update",
-        "where that fall bottoms out",
-    ));
-    // After the first few hundred updates, where the figure shows both critics settled.
-    let critic_after = 500;
-    let c_crit = per_seed_window(&critic["corrected"], critic_after, usize::MAX);
-    let b_crit = per_seed_window(&critic["bootstrapped"], critic_after, usize::MAX);
-    values.push(setting("window.critic_after", critic_after as f64, 0));
-    values.push(seed_mean(
-        "corrected.critic_after_500",
-        &c_crit,
-        "squared return",
-        0,
-    ));
-    values.push(seed_mean(
-        "bootstrapped.critic_after_500",
-        &b_crit,
-        "squared return",
-        0,
-    ));
-    // Between variants: exact paired sign-flip tests (the same seeds for every variant),
-    // Holm-adjusted over the page; the counts of seeds are quoted beside them.
-    let paired = |a: &[f64], b: &[f64]| Check::Greater {
-        a: a.to_vec(),
-        b: b.to_vec(),
-        shift: 0.0,
-        paired: true,
-    };
-    let wins = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x > y).count();
-    let f_ent_late = per_seed_window(&entropy["faithful"], 2800, 3000);
-    let f_ent_early = per_seed_window(&entropy["faithful"], 0, 100);
-    let counts = [
-        (
-            "faithful.entropy_rising_seeds",
-            wins(&f_ent_late, &f_ent_early),
-        ),
-        (
-            "returns_fixed.entropy_above_seeds",
-            wins(&rf_ent, &f_ent_200),
-        ),
-        ("corrected.entropy_falling_seeds", wins(&c_first, &c_last)),
-        (
-            "corrected.eval_above_faithful_seeds",
-            wins(&c_eval, &f_eval),
-        ),
-        (
-            "bootstrapped.eval_above_corrected_seeds",
-            wins(&b_eval, &c_eval),
-        ),
-        (
-            "bootstrapped.tail_above_corrected_seeds",
-            wins(&b_tail, &c_tail_reward),
-        ),
-        (
-            "bootstrapped.critic_below_corrected_seeds",
-            wins(&c_crit, &b_crit),
-        ),
-    ];
-    for &(name, k) in &counts {
-        values.push(seed_count(name, k, n, "seeds"));
-    }
-    values.push(Value::number(
-        "corrected.eval_vs_faithful_p",
-        crate::stats::onesided::paired_greater(&c_eval, &f_eval).p,
-        "",
-        "exact sign-flip test by seed, one-sided",
-        3,
-    ));
-    for (name, a, b) in [
-        ("bootstrapped.eval_vs_corrected_p", &b_eval, &c_eval),
-        ("bootstrapped.tail_vs_corrected_p", &b_tail, &c_tail_reward),
-    ] {
-        values.push(Value::number(
-            name,
-            crate::stats::onesided::paired_greater(a, b).p,
-            "",
-            "exact sign-flip test by seed, one-sided",
-            3,
-        ));
-    }
-    values.push(Value::number(
-        "min_paired_p",
-        0.5f64.powi(n as i32),
-        "",
-        "1 / 2^n: the smallest one-sided p of an exact sign-flip test over n seeds",
-        3,
-    ));
-    // "never reaches a thousandth in any update": the broadcast factor of every update of
-    // every faithful run against 1e-3. The advantages are normalised to unit spread, so their
-    // sum is zero but for rounding; 1e-3 is a thousandth of one advantage's spread, the bound
-    // this claim used before it moved to the page.
-    let adv_bound = 1e-3;
-    let f_adv = losses.filter("variant", "faithful")?.f64s("adv_sum")?;
-    let adv_over = f_adv.iter().filter(|x| x.abs() >= adv_bound).count();
-    values.push(Value::number(
-        "faithful.adv_sum_bound",
-        adv_bound,
-        "",
-        "a thousandth of one normalised advantage's spread",
-        3,
-    ));
-    values.push(
-        Value::count(
-            "faithful.adv_sum_over_bound",
-            adv_over as u64,
-            "updates",
-            "count over every update of every faithful seed",
-        )
-        .with_n(f_adv.len()),
-    );
-    let mut c = Claims::new(&values);
-    // Holm's first step multiplies the smallest p by the number of comparisons.
-    c.check(
-        "seeds_can_decide",
-        Check::Compare {
-            left: 0.5f64.powi(n as i32) * counts.len() as f64,
-            rel: Rel::Less,
-            right: crate::report::claims::ALPHA,
-        },
-    );
-    // Where the observed gaps fall against what ten seeds detect depends on the draw of seeds:
-    // the page writes a sentence for either side.
-    c.either(
-        "corrected_gap_below_mdd",
-        Check::Compare {
-            left: cf_gap,
-            rel: Rel::Less,
-            right: cf_mdd,
-        },
-    );
-    c.check(
-        "bootstrapped_gap_below_mdd",
-        Check::Compare {
-            left: bc_gap,
-            rel: Rel::Less,
-            right: bc_mdd,
-        },
-    );
-    // A majority of the printed rows: "fails the way the chapter's did".
-    c.check(
-        "faithful_like_chapter",
-        Check::Count {
-            k: rew_inside as u64,
-            n: rows as u64,
-            at_least: rows as u64 / 2 + 1,
-            at_most: rows as u64,
-        },
-    );
-    c.check(
-        "faithful_entropy_path",
-        Check::all(wins(&f_ent_late, &f_ent_early), n),
-    );
-    c.check(
-        "faithful_faster_than_chapter",
-        Check::Count {
-            k: ent_below as u64,
-            n: rows as u64,
-            at_least: rows as u64 / 2 + 1,
-            at_most: rows as u64,
-        },
-    );
-    c.check("faithful_adv_sum_tiny", Check::none(adv_over, f_adv.len()));
-    c.check(
-        "faithful_actor_loss_is_entropy",
-        Check::Exact {
-            value: stats::mean(&f_tail_actor),
-            reference: stats::mean(&beta_h),
-            tol: 0.01,
-        },
-    );
-    c.check("returns_fixed_entropy_faster", paired(&rf_ent, &f_ent_200));
-    c.check("corrected_entropy_falls", paired(&c_first, &c_last));
-    // "below the lowest faithful seed" in some seeds: at least one.
-    c.check(
-        "corrected_mixed_seeds",
-        Check::Count {
-            k: below_faithful as u64,
-            n: n as u64,
-            at_least: 1,
-            at_most: n as u64,
-        },
-    );
-    c.check("corrected_eval_better", paired(&c_eval, &f_eval));
-    // An RMS error above 100 in return units; the bound is the one this claim had before it
-    // moved to the page, and no outside source for it is recorded.
-    c.check(
-        "corrected_critic_slow",
-        Check::Compare {
-            left: stats::mean(&c_critic_1000).sqrt(),
-            rel: Rel::Greater,
-            right: 100.0,
-        },
-    );
-    c.check(
-        "bootstrapped_eval",
-        Check::Compare {
-            left: crate::stats::onesided::paired_greater(&b_eval, &c_eval).p,
-            rel: Rel::AtLeast,
-            right: crate::report::claims::ALPHA,
-        },
-    );
-    c.check(
-        "bootstrapped_tail_reward",
-        Check::Compare {
-            left: crate::stats::onesided::paired_greater(&b_tail, &c_tail_reward).p,
-            rel: Rel::AtLeast,
-            right: crate::report::claims::ALPHA,
-        },
-    );
-    c.check(
-        "bootstrapped_threshold",
-        Check::Count {
-            k: b_pass as u64,
-            n: n as u64,
-            at_least: 1,
-            at_most: n as u64,
-        },
-    );
-    c.check(
-        "bootstrapped_unstable",
-        Check::Compare {
-            left: drop,
-            rel: Rel::Greater,
-            right: 300.0,
-        },
-    );
-    c.check("bootstrapped_critic_better", paired(&c_crit, &b_crit));
-    // Whether each variant beats the best trivial baseline: the page has a sentence for either
-    // verdict.
-    for (id, check) in vs_checks {
-        c.either(&id, check);
-    }
-    let claims = c.finish()?;
-    Ok(Derived {
-        values,
-        claims,
-        figures: vec![profile],
-    })
 }
 
 /// The trivial baselines under this page's deterministic evaluation (`baselines.csv`): the
@@ -1208,17 +470,740 @@ pub fn derive(s: &Section) -> Result<Derived> {
 /// stream for [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit, as
 /// [`run_one`] evaluates a trained policy; one mean return per episode per policy and seed.
 pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
-    let mut t = Table::new("baselines", &["policy", "seed", "eval_return"]);
-    for e in
-        crate::deep::baselines::evaluate_all(Pendulum::new, seeds, "eval-env", cfg.eval_episodes)?
-    {
-        t.push(vec![
-            Cell::Str(e.policy.clone()),
-            Cell::from(e.seed),
-            e.mean_return().into(),
+    let evaluated =
+        crate::deep::baselines::evaluate_all(Pendulum::new, seeds, "eval-env", cfg.eval_episodes)?;
+    let rows: Vec<Baseline> = evaluated
+        .iter()
+        .map(|e| Baseline {
+            policy: e.policy.clone(),
+            seed: e.seed,
+            eval_return: e.mean_return(),
+        })
+        .collect();
+    tables::write("baselines", &rows)
+}
+
+/// One variant's runs read back typed: every update's numbers per seed, every update's
+/// broadcast factor Σ Â (all seeds, in table order) and each seed's evaluation.
+struct Runs {
+    reward: PerSeed,
+    entropy: PerSeed,
+    actor: PerSeed,
+    critic: PerSeed,
+    adv_sum: Vec<f64>,
+    eval: Vec<f64>,
+}
+
+/// Every variant's runs, in [`VARIANTS`] order, from `progress.csv`, `losses.csv` and the
+/// per-seed records.
+fn read_runs(d: &Data<'_, ReinforcePendulum>) -> Result<Vec<Runs>> {
+    let progress: Vec<Progress> = tables::read(d.section, "progress")?;
+    let losses: Vec<Losses> = tables::read(d.section, "losses")?;
+    let runs = VARIANTS.map(|v| {
+        let p = || progress.iter().filter(move |r| r.variant == v);
+        let q = || losses.iter().filter(move |r| r.variant == v);
+        Runs {
+            reward: by_seed(p(), |r| r.seed, |r| r.avg_reward),
+            entropy: by_seed(p(), |r| r.seed, |r| r.avg_entropy),
+            actor: by_seed(q(), |r| r.seed, |r| r.actor_loss),
+            critic: by_seed(q(), |r| r.seed, |r| r.critic_loss),
+            adv_sum: q().map(|r| r.adv_sum).collect(),
+            eval: d.column(v, |r| r.eval_return),
+        }
+    });
+    Ok(runs.into())
+}
+
+/// Every seed's mean over its last 100 updates (the page's "last 100 updates").
+fn tail(m: &PerSeed) -> Vec<f64> {
+    tails(m, 100)
+}
+
+/// The rows of the chapter's printed trace that the page quotes beside ours.
+const QUOTED_UPDATES: [usize; 4] = [100, 300, 1000, 2900];
+/// Updates 200–299: the last hundred updates `returns-fixed` ran, against `faithful`'s.
+const RETURNS_FIXED_WINDOW: (usize, usize) = (200, 300);
+/// Updates 1,000–1,099: where the page reads `corrected`'s critic error.
+const CRITIC_WINDOW: (usize, usize) = (1000, 1100);
+/// After the first few hundred updates, where the figure shows both critics settled.
+const CRITIC_AFTER: usize = 500;
+/// A round level, half way from the faithful level to a swing-up.
+const THRESHOLD: f64 = -1000.0;
+/// "never reaches a thousandth in any update": the advantages are normalised to unit spread,
+/// so their sum is zero but for rounding; 1e-3 is a thousandth of one advantage's spread, the
+/// bound this claim used before it moved to the page.
+const ADV_BOUND: f64 = 1e-3;
+
+/// The numbers the page's values and checks are made of, one per seed where a `Vec`.
+struct Numbers {
+    /// Seeds per variant.
+    n: usize,
+    /// Each variant's evaluation, in [`VARIANTS`] order.
+    eval: [Vec<f64>; 4],
+    /// The chapter's rows before our last update, those below our lowest faithful entropy,
+    /// and those whose reward lies inside our faithful seeds' range.
+    rows: usize,
+    ent_below: usize,
+    rew_inside: usize,
+    /// At each of [`QUOTED_UPDATES`]: our faithful mean entropy and the chapter's.
+    quoted: Vec<(f64, f64)>,
+    /// −β times faithful's entropy, and its actor loss, over the last 100 updates.
+    beta_h: Vec<f64>,
+    f_tail_actor: Vec<f64>,
+    /// Entropy of returns-fixed and faithful over [`RETURNS_FIXED_WINDOW`].
+    rf_ent: Vec<f64>,
+    f_ent_200: Vec<f64>,
+    /// Corrected's entropy over its first and last 100 updates, critic error in
+    /// [`CRITIC_WINDOW`], reward over its last 100, and how many of those are below every
+    /// faithful seed's.
+    c_first: Vec<f64>,
+    c_last: Vec<f64>,
+    c_critic_1000: Vec<f64>,
+    c_tail_reward: Vec<f64>,
+    below_faithful: usize,
+    /// Bootstrapped's reward over its last 100 updates, and its late fall ([`late_drop`]).
+    b_tail: Vec<f64>,
+    drop: f64,
+    trough_at: usize,
+    /// The critics' error after [`CRITIC_AFTER`].
+    c_crit: Vec<f64>,
+    b_crit: Vec<f64>,
+    /// Faithful's entropy over updates 2,800–2,999 and 0–99.
+    f_ent_late: Vec<f64>,
+    f_ent_early: Vec<f64>,
+    /// Faithful's updates with |Σ Â| at or above [`ADV_BOUND`], and all its updates.
+    adv_over: usize,
+    adv_n: usize,
+}
+
+impl Numbers {
+    fn of(cfg: &Config, runs: &[Runs]) -> Numbers {
+        let [f, rf, c, b] = [&runs[0], &runs[1], &runs[2], &runs[3]];
+        let (mut ent_below, mut rew_inside, mut rows) = (0, 0, 0);
+        let mut quoted = vec![(f64::NAN, f64::NAN); QUOTED_UPDATES.len()];
+        for &(u, cr, ce) in CHAPTER_TRACE.iter().take_while(|r| r.0 < cfg.updates) {
+            rows += 1;
+            let (es, rs) = (
+                at(&f.entropy, u).unwrap_or_default(),
+                at(&f.reward, u).unwrap_or_default(),
+            );
+            ent_below += usize::from(ce < stats::quantile(&es, 0.0));
+            rew_inside +=
+                usize::from(cr >= stats::quantile(&rs, 0.0) && cr <= stats::quantile(&rs, 1.0));
+            if let Some(q) = QUOTED_UPDATES.iter().position(|&x| x == u) {
+                quoted[q] = (stats::mean(&es), ce);
+            }
+        }
+        let beta = cfg.learner.entropy_beta;
+        let (rf_from, rf_to) = RETURNS_FIXED_WINDOW;
+        let (c_tail_reward, lowest) = (tail(&c.reward), stats::quantile(&tail(&f.reward), 0.0));
+        let (drop, trough_at) = late_drop(&b.reward, cfg.smooth);
+        Numbers {
+            n: f.reward.len(),
+            eval: [&f.eval, &rf.eval, &c.eval, &b.eval].map(Clone::clone),
+            rows,
+            ent_below,
+            rew_inside,
+            quoted,
+            beta_h: tail(&f.entropy).iter().map(|h| -beta * h).collect(),
+            f_tail_actor: tail(&f.actor),
+            rf_ent: windows(&rf.entropy, rf_from, rf_to),
+            f_ent_200: windows(&f.entropy, rf_from, rf_to),
+            c_first: windows(&c.entropy, 0, 100),
+            c_last: tail(&c.entropy),
+            c_critic_1000: windows(&c.critic, CRITIC_WINDOW.0, CRITIC_WINDOW.1),
+            below_faithful: c_tail_reward.iter().filter(|&&r| r < lowest).count(),
+            c_tail_reward,
+            b_tail: tail(&b.reward),
+            drop,
+            trough_at,
+            c_crit: windows(&c.critic, CRITIC_AFTER, usize::MAX),
+            b_crit: windows(&b.critic, CRITIC_AFTER, usize::MAX),
+            f_ent_late: windows(&f.entropy, 2800, 3000),
+            f_ent_early: windows(&f.entropy, 0, 100),
+            adv_over: f.adv_sum.iter().filter(|x| x.abs() >= ADV_BOUND).count(),
+            adv_n: f.adv_sum.len(),
+        }
+    }
+
+    /// The evaluation of `v`, one number per seed.
+    fn eval(&self, v: Variant) -> &[f64] {
+        &self.eval[VARIANTS.iter().position(|&x| x == v).unwrap_or(0)]
+    }
+
+    /// The seed counts the page quotes beside its paired tests.
+    fn counts(&self) -> [(&'static str, usize); 7] {
+        let [f, _, c, b] = &self.eval;
+        [
+            (
+                "faithful.entropy_rising_seeds",
+                wins(&self.f_ent_late, &self.f_ent_early),
+            ),
+            (
+                "returns_fixed.entropy_above_seeds",
+                wins(&self.rf_ent, &self.f_ent_200),
+            ),
+            (
+                "corrected.entropy_falling_seeds",
+                wins(&self.c_first, &self.c_last),
+            ),
+            ("corrected.eval_above_faithful_seeds", wins(c, f)),
+            ("bootstrapped.eval_above_corrected_seeds", wins(b, c)),
+            (
+                "bootstrapped.tail_above_corrected_seeds",
+                wins(&self.b_tail, &self.c_tail_reward),
+            ),
+            (
+                "bootstrapped.critic_below_corrected_seeds",
+                wins(&self.c_crit, &self.b_crit),
+            ),
+        ]
+    }
+}
+
+/// The largest fall of the mean reward curve over seeds (smoothed like the figure) between
+/// updates 2,000 and 2,800, and the update where it bottoms out.
+fn late_drop(reward: &PerSeed, smooth: usize) -> (f64, usize) {
+    let len = reward.first().map_or(0, Vec::len);
+    let mean_curve: Vec<f64> = (0..len)
+        .map(|u| stats::mean(&at(reward, u).unwrap_or_default()))
+        .collect();
+    let smooth = stats::moving_average(&mean_curve, smooth);
+    let (mut peak, mut drop, mut trough_at) = (f64::NEG_INFINITY, 0.0f64, 0usize);
+    for (u, &y) in smooth.iter().enumerate().take(2800).skip(2000) {
+        peak = peak.max(y);
+        if peak - y > drop {
+            drop = peak - y;
+            trough_at = u;
+        }
+    }
+    (drop, trough_at)
+}
+
+/// Plain numbers, each `(name, number, unit, how it was computed, digits)`.
+fn plain<const N: usize>(rows: [(&str, f64, &str, &str, u8); N]) -> [Value; N] {
+    rows.map(|(name, x, unit, method, digits)| Value::number(name, x, unit, method, digits))
+}
+
+/// Settings, each `(name, number)`, shown with the decimals of their shortest text.
+fn settings<const N: usize>(rows: [(&str, f64); N]) -> [Value; N] {
+    rows.map(|(name, x)| Value::number(name, x, "", "setting", decimals(x)))
+}
+
+/// The settings the page quotes, from the recorded config.
+fn setting_values(cfg: &Config) -> Vec<Value> {
+    let (l, n) = (&cfg.learner, |x: usize| x as f64);
+    let mut values = settings([
+        ("config.updates", n(cfg.updates)),
+        ("config.updates_returns_fixed", n(cfg.updates_returns_fixed)),
+        ("config.seeds", n(cfg.seeds)),
+        ("config.eval_episodes", n(cfg.eval_episodes)),
+        (
+            "config.steps_per_update",
+            n(l.episodes_per_update * l.steps_per_episode),
+        ),
+        ("config.hidden", n(l.hidden)),
+        // Pendulum-v1's observation (cos θ, sin θ, angular velocity).
+        ("config.inputs", 3.0),
+        ("config.episodes_per_update", n(l.episodes_per_update)),
+        ("config.steps_per_episode", n(l.steps_per_episode)),
+        ("config.smooth", n(cfg.smooth)),
+        ("config.clip", l.clip),
+        ("config.gamma", l.gamma),
+        ("config.lr_actor", l.lr_actor),
+        ("config.lr_critic", l.lr_critic),
+        ("config.entropy_beta", l.entropy_beta),
+        ("window.tail", 100.0),
+    ])
+    .to_vec();
+    let limit = "Pendulum-v1's time limit (Gymnasium 1.2.3)";
+    values.push(Value::number("env.limit", 200.0, "steps", limit, 0));
+    values.extend(settings([("chapter.seed", 42.0)]));
+    let (first, last) = (CHAPTER_TRACE[0].2, CHAPTER_TRACE[CHAPTER_TRACE.len() - 1].2);
+    values.extend(plain([
+        ("chapter.first_entropy", first, "", "setting", 2),
+        ("chapter.last_entropy", last, "", "setting", 2),
+    ]));
+    values
+}
+
+/// Each variant's means over seeds: reward, entropy and actor loss over its last 100
+/// updates, its evaluation, and the largest broadcast factor of any of its updates.
+fn variant_values(runs: &[Runs], values: &mut Vec<Value>) {
+    for (v, r) in VARIANTS.iter().zip(runs) {
+        let name = |what: &str| format!("{}.{what}", v.key());
+        let largest = r.adv_sum.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        let method = "largest |Σ Â| over every update of every seed";
+        values.extend([
+            seed_mean(
+                &name("tail_reward"),
+                &tail(&r.reward),
+                "reward per episode",
+                0,
+            ),
+            seed_mean(&name("tail_entropy"), &tail(&r.entropy), "nats", 2),
+            seed_mean(&name("eval"), &r.eval, "return per 200-step episode", 0),
+            seed_mean(&name("tail_actor_loss"), &tail(&r.actor), "", 2),
+            Value::number(&name("max_abs_adv_sum"), largest, "", method, 5),
         ]);
     }
-    Ok(t)
+}
+
+/// The chapter's printed rows the page quotes beside ours (NaN where a shorter run, at smoke
+/// scale, has no such row), and how many rows agree.
+fn chapter_values(x: &Numbers, values: &mut Vec<Value>) {
+    for (&u, &(ours, chapter)) in QUOTED_UPDATES.iter().zip(&x.quoted) {
+        let quoted = "a row of the chapter's printed trace quoted beside ours";
+        values.push(Value::count(
+            &format!("window.quoted_{u}"),
+            u as u64,
+            "update",
+            quoted,
+        ));
+        values.extend(plain([
+            (
+                &format!("faithful.entropy_at_{u}"),
+                ours,
+                "nats",
+                "mean over seeds at this update",
+                2,
+            ),
+            (
+                &format!("chapter.entropy_at_{u}"),
+                chapter,
+                "nats",
+                "the chapter's printed row",
+                2,
+            ),
+        ]));
+    }
+    values.extend([
+        seed_count("chapter.entropy_rows_below", x.ent_below, x.rows, "rows"),
+        seed_count("chapter.reward_rows_inside", x.rew_inside, x.rows, "rows"),
+    ]);
+}
+
+/// The windows the page reads the variants' curves in, and what it reads there.
+fn window_values(x: &Numbers, values: &mut Vec<Value>) {
+    let ((rf_from, rf_to), (critic_from, critic_to)) = (RETURNS_FIXED_WINDOW, CRITIC_WINDOW);
+    let minus_beta_h = "−β times the mean entropy, last 100 updates";
+    let rmse = "square root of the mean squared error over updates 1,000–1,099";
+    values.push(Value::number(
+        "faithful.minus_beta_h",
+        stats::mean(&x.beta_h),
+        "",
+        minus_beta_h,
+        2,
+    ));
+    values.extend(settings([
+        ("window.returns_fixed_from", rf_from as f64),
+        ("window.returns_fixed_to", (rf_to - 1) as f64),
+    ]));
+    values.extend([
+        seed_mean("returns_fixed.entropy_200_299", &x.rf_ent, "nats", 2),
+        seed_mean("faithful.entropy_200_299", &x.f_ent_200, "nats", 2),
+        seed_mean("corrected.first_entropy", &x.c_first, "nats", 2),
+    ]);
+    values.extend(settings([
+        ("window.critic_from", critic_from as f64),
+        ("window.critic_to", (critic_to - 1) as f64),
+    ]));
+    values.extend([
+        seed_mean(
+            "corrected.critic_mse_1000",
+            &x.c_critic_1000,
+            "squared return",
+            0,
+        ),
+        Value::number(
+            "corrected.critic_rmse_1000",
+            stats::mean(&x.c_critic_1000).sqrt(),
+            "return",
+            rmse,
+            0,
+        ),
+        seed_count(
+            "corrected.seeds_below_faithful",
+            x.below_faithful,
+            x.n,
+            "seeds",
+        ),
+    ]);
+    for (i, &r) in x.c_tail_reward.iter().enumerate() {
+        let name = format!("corrected.seed{i}.tail_reward");
+        values.push(Value::number(
+            &name,
+            r,
+            "reward per episode",
+            "one seed, last 100 updates",
+            0,
+        ));
+    }
+}
+
+/// The evaluation against the trivial baselines and between variants: rliable's view, what
+/// the paired tests can detect and the observed gaps; returns the checks against the
+/// baselines.
+fn comparison_values(
+    x: &Numbers,
+    trivial: &Baselines,
+    values: &mut Vec<Value>,
+) -> Vec<(String, Check)> {
+    use super::common::{detectable_values, power_at_gap, power_settings, rliable_values};
+    let [f, rf, c, b] = &x.eval;
+    values.extend(trivial.values("eval", "return per 200-step episode", 0));
+    // Each variant against the best trivial baseline: a family of tests of its own (see
+    // `super::baselines::beats_each`), so the page's comparisons between variants keep theirs.
+    let each = [
+        ("faithful", &f[..]),
+        ("returns_fixed", &rf[..]),
+        ("corrected", &c[..]),
+        ("bootstrapped", &b[..]),
+    ];
+    let (vs_values, vs_checks) = beats_each(&each, trivial);
+    values.extend(vs_values);
+    let pairs = [("bootstrapped", "corrected"), ("corrected", "faithful")];
+    values.extend(rliable_values(&scores(x), &pairs, "return", 0));
+    values.extend(power_settings());
+    let (bc, cf) = (
+        "bootstrapped_vs_corrected.eval",
+        "corrected_vs_faithful.eval",
+    );
+    values.extend(detectable_values(bc, &diff(b, c), "return", 0));
+    values.extend(detectable_values(cf, &diff(c, f), "return", 0));
+    let gap = |a: &str, b: &str| format!("mean over seeds of {a} − {b}, deterministic evaluation");
+    values.extend(plain([
+        (
+            &format!("{cf}_gap"),
+            stats::mean(c) - stats::mean(f),
+            "return",
+            &gap("corrected", "faithful"),
+            0,
+        ),
+        (
+            &format!("{bc}_gap"),
+            stats::mean(b) - stats::mean(c),
+            "return",
+            &gap("bootstrapped", "corrected"),
+            0,
+        ),
+    ]));
+    values.extend([power_at_gap(bc, &diff(b, c)), power_at_gap(cf, &diff(c, f))]);
+    vs_checks
+}
+
+/// The deterministic evaluation of the three variants the performance profile compares.
+fn scores(x: &Numbers) -> [Scores<'_>; 3] {
+    [Variant::Faithful, Variant::Corrected, Variant::Bootstrapped].map(|v| Scores {
+        key: v.key(),
+        per_seed: x.eval(v),
+    })
+}
+
+/// The seeds' spread, the threshold, the late fall of `bootstrapped`, the critics' error and
+/// the paired tests' seed counts and p-values.
+fn seed_values(x: &Numbers, values: &mut Vec<Value>) {
+    let [f, _, c, b] = &x.eval;
+    let q = stats::quantile;
+    let above = x.b_tail.iter().filter(|&&r| r > THRESHOLD).count();
+    values.extend(plain([
+        ("corrected.eval_min", q(c, 0.0), "return", "worst seed", 0),
+        ("corrected.eval_max", q(c, 1.0), "return", "best seed", 0),
+        (
+            "bootstrapped.eval_min",
+            q(b, 0.0),
+            "return",
+            "worst seed",
+            0,
+        ),
+        ("bootstrapped.eval_max", q(b, 1.0), "return", "best seed", 0),
+        (
+            "threshold",
+            THRESHOLD,
+            "reward per episode",
+            "a round level, half way from the faithful level to a swing-up",
+            0,
+        ),
+    ]));
+    values.push(seed_count(
+        "bootstrapped.seeds_above_threshold",
+        above,
+        x.n,
+        "seeds",
+    ));
+    let fall = "largest fall of the smoothed mean curve between updates 2,000 and 2,800";
+    values.extend([
+        Value::number(
+            "bootstrapped.late_drop",
+            x.drop,
+            "reward per episode",
+            fall,
+            0,
+        ),
+        Value::count(
+            "bootstrapped.late_drop_at",
+            x.trough_at as u64,
+            "update",
+            "where that fall bottoms out",
+        ),
+    ]);
+    values.extend(settings([("window.critic_after", CRITIC_AFTER as f64)]));
+    values.extend([
+        seed_mean("corrected.critic_after_500", &x.c_crit, "squared return", 0),
+        seed_mean(
+            "bootstrapped.critic_after_500",
+            &x.b_crit,
+            "squared return",
+            0,
+        ),
+    ]);
+    values.extend(
+        x.counts()
+            .map(|(name, k)| seed_count(name, k, x.n, "seeds")),
+    );
+    let (p, sign_flip) = (
+        |a, b| paired_greater(a, b).p,
+        "exact sign-flip test by seed, one-sided",
+    );
+    let min_p = "1 / 2^n: the smallest one-sided p of an exact sign-flip test over n seeds";
+    values.extend(plain([
+        ("corrected.eval_vs_faithful_p", p(c, f), "", sign_flip, 3),
+        (
+            "bootstrapped.eval_vs_corrected_p",
+            p(b, c),
+            "",
+            sign_flip,
+            3,
+        ),
+        (
+            "bootstrapped.tail_vs_corrected_p",
+            p(&x.b_tail, &x.c_tail_reward),
+            "",
+            sign_flip,
+            3,
+        ),
+        ("min_paired_p", 0.5f64.powi(x.n as i32), "", min_p, 3),
+        (
+            "faithful.adv_sum_bound",
+            ADV_BOUND,
+            "",
+            "a thousandth of one normalised advantage's spread",
+            3,
+        ),
+    ]));
+    let over = "count over every update of every faithful seed";
+    values.push(
+        Value::count(
+            "faithful.adv_sum_over_bound",
+            x.adv_over as u64,
+            "updates",
+            over,
+        )
+        .with_n(x.adv_n),
+    );
+}
+
+/// The values the page's tables show: each variant's updates, and the chapter's printed
+/// trace beside our faithful and corrected seeds (mean, lowest and highest at that update;
+/// NaN past a shorter run's last update).
+fn table_values(cfg: &Config, runs: &[Runs], values: &mut Vec<Value>) {
+    for v in VARIANTS {
+        let name = format!("{}.updates", v.key());
+        values.push(Value::count(
+            &name,
+            v.updates(cfg) as u64,
+            "updates",
+            "setting",
+        ));
+    }
+    let printed = "the chapter's printed row";
+    for &(u, cr, ce) in &CHAPTER_TRACE {
+        let row = |name: &str| format!("trace.{u}.{name}");
+        values.push(Value::count(&row("update"), u as u64, "update", printed));
+        values.extend(plain([
+            (&row("chapter_reward"), cr, "reward per episode", printed, 2),
+            (&row("chapter_entropy"), ce, "nats", printed, 2),
+        ]));
+        for (v, r) in [
+            (Variant::Faithful, &runs[0]),
+            (Variant::Corrected, &runs[2]),
+        ] {
+            for (what, m, unit, d) in [
+                ("reward", &r.reward, "reward per episode", 1),
+                ("entropy", &r.entropy, "nats", 2),
+            ] {
+                let xs = at(m, u).filter(|xs| !xs.is_empty());
+                let (mean, lo, hi) = xs.map_or((f64::NAN, f64::NAN, f64::NAN), |xs| {
+                    (
+                        stats::mean(&xs),
+                        stats::quantile(&xs, 0.0),
+                        stats::quantile(&xs, 1.0),
+                    )
+                });
+                let name = |end: &str| row(&format!("{}.{what}{end}", v.key()));
+                values.extend(plain([
+                    (&name(""), mean, unit, "mean over seeds at this update", d),
+                    (&name("_min"), lo, unit, "lowest seed at this update", d),
+                    (&name("_max"), hi, unit, "highest seed at this update", d),
+                ]));
+            }
+        }
+    }
+}
+
+/// The value of `name` among `values` (NaN if none).
+fn estimate(values: &[Value], name: &str) -> f64 {
+    values
+        .iter()
+        .find(|v| v.name == name)
+        .map_or(f64::NAN, |v| v.estimate)
+}
+
+/// Between `at_least` and all of `n`.
+fn count(k: usize, n: usize, at_least: usize) -> Check {
+    let (k, n, at_least) = (k as u64, n as u64, at_least as u64);
+    Check::Count {
+        k,
+        n,
+        at_least,
+        at_most: n,
+    }
+}
+
+/// `left rel right`.
+fn compare(left: f64, rel: Rel, right: f64) -> Check {
+    Check::Compare { left, rel, right }
+}
+
+/// `a` above `b` by an exact paired sign-flip test (the same seeds for every variant),
+/// Holm-adjusted over the page; the counts of seeds are quoted beside them.
+fn paired(a: &[f64], b: &[f64]) -> Check {
+    Check::Greater {
+        a: a.to_vec(),
+        b: b.to_vec(),
+        shift: 0.0,
+        paired: true,
+    }
+}
+
+/// The page's checks, in the order the page states them.
+fn claims(x: &Numbers, values: &[Value], vs_checks: Vec<(String, Check)>) -> Result<Vec<Claim>> {
+    let ([f, _, c, b], n) = (&x.eval, x.n);
+    let mut cl = Claims::new(values);
+    // Holm's first step multiplies the smallest p by the number of comparisons.
+    let smallest = 0.5f64.powi(n as i32) * x.counts().len() as f64;
+    cl.check("seeds_can_decide", compare(smallest, Rel::Less, ALPHA));
+    // Where the observed gaps fall against what ten seeds detect depends on the draw of seeds:
+    // the page writes a sentence for either side.
+    let below_mdd = |pair: &str| {
+        let mdd = estimate(values, &format!("power.{pair}.eval.mdd"));
+        compare(
+            estimate(values, &format!("{pair}.eval_gap")),
+            Rel::Less,
+            mdd,
+        )
+    };
+    cl.either(
+        "corrected_gap_below_mdd",
+        below_mdd("corrected_vs_faithful"),
+    );
+    cl.check(
+        "bootstrapped_gap_below_mdd",
+        below_mdd("bootstrapped_vs_corrected"),
+    );
+    // A majority of the printed rows: "fails the way the chapter's did".
+    cl.check(
+        "faithful_like_chapter",
+        count(x.rew_inside, x.rows, x.rows / 2 + 1),
+    );
+    let rising = wins(&x.f_ent_late, &x.f_ent_early);
+    cl.check("faithful_entropy_path", Check::all(rising, n));
+    cl.check(
+        "faithful_faster_than_chapter",
+        count(x.ent_below, x.rows, x.rows / 2 + 1),
+    );
+    cl.check("faithful_adv_sum_tiny", Check::none(x.adv_over, x.adv_n));
+    let (value, reference) = (stats::mean(&x.f_tail_actor), stats::mean(&x.beta_h));
+    cl.check(
+        "faithful_actor_loss_is_entropy",
+        Check::Exact {
+            value,
+            reference,
+            tol: 0.01,
+        },
+    );
+    cl.check(
+        "returns_fixed_entropy_faster",
+        paired(&x.rf_ent, &x.f_ent_200),
+    );
+    cl.check("corrected_entropy_falls", paired(&x.c_first, &x.c_last));
+    // "below the lowest faithful seed" in some seeds: at least one.
+    cl.check("corrected_mixed_seeds", count(x.below_faithful, n, 1));
+    cl.check("corrected_eval_better", paired(c, f));
+    // An RMS error above 100 in return units; the bound is the one this claim had before it
+    // moved to the page, and no outside source for it is recorded.
+    let rmse = stats::mean(&x.c_critic_1000).sqrt();
+    cl.check("corrected_critic_slow", compare(rmse, Rel::Greater, 100.0));
+    let p = |a, b| paired_greater(a, b).p;
+    cl.check("bootstrapped_eval", compare(p(b, c), Rel::AtLeast, ALPHA));
+    let tail_p = p(&x.b_tail, &x.c_tail_reward);
+    cl.check(
+        "bootstrapped_tail_reward",
+        compare(tail_p, Rel::AtLeast, ALPHA),
+    );
+    let passed = x.b_tail.iter().filter(|&&r| r > THRESHOLD).count();
+    cl.check("bootstrapped_threshold", count(passed, n, 1));
+    cl.check(
+        "bootstrapped_unstable",
+        compare(x.drop, Rel::Greater, 300.0),
+    );
+    cl.check("bootstrapped_critic_better", paired(&x.c_crit, &x.b_crit));
+    // Whether each variant beats the best trivial baseline: the page has a sentence for either
+    // verdict.
+    for (id, check) in vs_checks {
+        cl.either(&id, check);
+    }
+    cl.finish()
+}
+
+/// The values and claims of the 13.8.2 REINFORCE page, from every update of every run
+/// (`progress.csv`, `losses.csv`), the per-seed records, the trivial baselines
+/// (`baselines.csv`) and the chapter's printed rows.
+fn derive(d: &Data<'_, ReinforcePendulum>) -> Result<Derived> {
+    let runs = read_runs(d)?;
+    let x = Numbers::of(&d.config, &runs);
+    // The trivial baselines under the same evaluation, on the same seeds.
+    let rows: Vec<Baseline> = tables::read(d.section, "baselines")?;
+    let seeds: Vec<u64> = d
+        .runs
+        .iter()
+        .filter(|r| r.variant == Variant::Corrected)
+        .map(|r| r.seed)
+        .collect();
+    let trivial = Baselines::of_rows(
+        rows.iter()
+            .map(|r| (r.policy.as_str(), r.seed, r.eval_return)),
+        &seeds,
+    )?;
+    let mut values = setting_values(&d.config);
+    variant_values(&runs, &mut values);
+    chapter_values(&x, &mut values);
+    window_values(&x, &mut values);
+    let vs_checks = comparison_values(&x, &trivial, &mut values);
+    seed_values(&x, &mut values);
+    table_values(&d.config, &runs, &mut values);
+    let profile = super::common::profile_figure(
+        "profile",
+        "REINFORCE variants on Pendulum-v1: performance profile of the deterministic evaluation",
+        "deterministic return per 200-step episode",
+        &scores(&x),
+    )?;
+    let claims = claims(&x, &values, vs_checks)?;
+    Ok(Derived {
+        values,
+        claims,
+        figures: vec![profile],
+    })
 }
 
 #[cfg(test)]
@@ -1236,14 +1221,21 @@ mod tests {
 
     #[test]
     fn variants_differ_only_in_their_flags() {
-        let base = ReinforceConfig::chapter();
-        let f = Variant::Faithful.learner_config(&base);
+        let cfg = Config::for_scale(Scale::Full);
+        let f = Variant::Faithful.learner(&cfg);
         assert!(!f.per_episode_returns && !f.per_step_products);
-        let r = Variant::ReturnsFixed.learner_config(&base);
+        let r = Variant::ReturnsFixed.learner(&cfg);
         assert!(r.per_episode_returns && !r.per_step_products);
-        let c = Variant::Corrected.learner_config(&base);
+        let c = Variant::Corrected.learner(&cfg);
         assert!(c.per_episode_returns && c.per_step_products && !c.bootstrap_cut);
-        let b = Variant::Bootstrapped.learner_config(&base);
+        let b = Variant::Bootstrapped.learner(&cfg);
         assert!(b.per_episode_returns && b.per_step_products && b.bootstrap_cut);
+    }
+
+    #[test]
+    fn the_variant_column_keeps_its_names() {
+        for v in VARIANTS {
+            assert_eq!(crate::section::variant_name(v).unwrap(), v.name());
+        }
     }
 }

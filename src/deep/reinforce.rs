@@ -34,7 +34,7 @@ use crate::{Error, Result};
 /// Settings of one REINFORCE learner (the chapter's in [`ReinforceConfig::chapter`]).
 ///
 /// Serialized inside the `config` of the sections that train it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReinforceConfig {
     /// Width of both hidden layers of actor and critic.
     pub hidden: usize,
@@ -114,7 +114,7 @@ impl ReinforceConfig {
 }
 
 /// What one update measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct UpdateStats {
     /// Total reward per episode, averaged over the update's episodes (reward units per
     /// `steps_per_episode` steps; the random policy gets about −1,800 per 300 steps).

@@ -15,6 +15,7 @@ pub mod compare;
 pub mod fold;
 pub mod page;
 pub mod peer;
+pub mod per_seed;
 pub mod registry;
 pub mod rows;
 pub mod run_config;

@@ -1666,14 +1666,11 @@ fn pg_rewrite(
 }
 
 /// Rewrites the deterministic evaluation return of every seed of 13.8.2 REINFORCE's
-/// `variant` in the summary: `f` gets the seed's index and its return.
+/// `variant` in its per-seed table: `f` gets the seed's index and its return.
 fn pg_eval(s: &mut Section, variant: &str, f: impl Fn(usize, f64) -> f64) {
-    let a = s.scalars.get_mut("variants").expect("the variants")[variant]["eval_return_per_seed"]
-        .as_array_mut()
-        .expect("the returns");
-    for (i, x) in a.iter_mut().enumerate() {
-        *x = serde_json::json!(f(i, x.as_f64().expect("a return")));
-    }
+    rewrite(s, "per_seed", variant, "eval_return", |i, x| {
+        format!("{:?}", f(i, x.parse::<f64>().expect("a return")))
+    });
 }
 
 /// The 13.8.2 REINFORCE counterexamples (REINFORCE with a baseline on Pendulum-v1).
@@ -1685,16 +1682,10 @@ const S13_8_2_REINFORCE: &[Counterexample] = &[
         claim: "seeds_can_decide",
         perturb: |s| {
             // The trivial baselines are paired with the variants by seed: the same five.
-            for t in ["progress", "losses", "baselines"] {
+            for t in ["progress", "losses", "baselines", "per_seed"] {
                 let t = s.tables.get_mut(t).expect("the table");
                 let j = t.columns.iter().position(|c| c == "seed").expect("seed");
                 t.rows.retain(|r| r[j].parse::<f64>().unwrap() < 5.0);
-            }
-            for v in ["faithful", "returns-fixed", "corrected", "bootstrapped"] {
-                let a = s.scalars.get_mut("variants").unwrap()[v]["eval_return_per_seed"]
-                    .as_array_mut()
-                    .unwrap();
-                a.truncate(5);
             }
         },
     },
@@ -1793,19 +1784,7 @@ const S13_8_2_REINFORCE: &[Counterexample] = &[
     Counterexample {
         section: "13.8.2-reinforce",
         claim: "corrected_eval_better",
-        perturb: |s| {
-            let get = |s: &Section, v: &str| -> Vec<f64> {
-                s.scalars["variants"][v]["eval_return_per_seed"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|x| x.as_f64().unwrap())
-                    .collect()
-            };
-            let (f, c) = (get(s, "faithful"), get(s, "corrected"));
-            pg_eval(s, "faithful", |i, _| c[i]);
-            pg_eval(s, "corrected", |i, _| f[i]);
-        },
+        perturb: |s| swap(s, "per_seed", "eval_return", "faithful", "corrected"),
     },
     // "an RMS error of 164 in return units, so the baseline removes little": a squared error
     // of 100 over updates 1,000-1,099, an RMS error of 10.
