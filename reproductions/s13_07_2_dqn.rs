@@ -16,6 +16,12 @@
 //! - `dueling`: `corrected` with a dueling head: the last layer gives V and A (two linear
 //!   streams on the shared 64 features) and Q = V + (A − mean A).
 //!
+//! - `cleanrl`: a solving reference, not the chapter's loop: CleanRL's `dqn.py` defaults
+//!   (500,000 environment steps, MLP 4-120-84-2, Adam lr 2.5e-4, batch 128 sampled with
+//!   replacement from 10,000 transitions, one update every 10 steps after the first 10,000, a
+//!   target copy every 500 steps, ε linear from 1 to 0.05 over half the steps, MSE, truncation
+//!   bootstrapped), trained by [`crate::deep::dqn_steps`].
+//!
 //! Every run is also evaluated greedily (ε = 0) for [`Config::eval_episodes`] episodes of
 //! CartPole-v1 with its 500-step limit, from its own environment stream.
 //!
@@ -24,9 +30,10 @@
 //! whole (`curves.csv`) and the derivation reads back typed ([`Episode`]).
 
 use super::Scale;
-use crate::deep::dqn::{Head, TargetRule};
+use crate::deep::dqn::{Head, TargetRule, TdLoss};
 pub use crate::deep::dqn_loop::{Ending, Hyper, Run, Spec};
 use crate::deep::dqn_loop::{invalid, train};
+use crate::deep::dqn_steps::{self, StepSettings, Timing};
 use crate::env::CartPole;
 use crate::pages::methods::{self, MethodRow};
 use crate::pages::threshold;
@@ -56,8 +63,11 @@ pub struct Config {
     pub faithful_cap: u32,
     /// Greedy evaluation episodes per run.
     pub eval_episodes: usize,
-    /// Return threshold of a solved run: mean of the last 100 episodes at least this.
+    /// Return threshold of a solved run: mean of the last 100 episodes at least this (for the
+    /// reference, its greedy evaluation return).
     pub solved: f64,
+    /// The `cleanrl` reference's settings: CleanRL's `dqn.py` defaults.
+    pub cleanrl: StepSettings,
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -66,6 +76,11 @@ pub const METHODS: &[MethodRow] = &[
     row("DQN (corrected)", "corrected.eval", "corrected"),
     row("Double DQN", "double.eval", "double"),
     row("Dueling DQN", "dueling.eval", "dueling"),
+    row(
+        "DQN, CleanRL's settings (reference)",
+        "cleanrl.eval",
+        "cleanrl",
+    ),
 ];
 
 /// A variant's row of the method table: its greedy evaluation against the time limit, and the
@@ -100,12 +115,35 @@ impl Config {
             faithful_cap: 10_000,
             eval_episodes: 100,
             solved: 475.0,
+            cleanrl: StepSettings {
+                steps: 500_000,
+                timing: Timing::PerStep,
+                lr: 2.5e-4,
+                gamma: 0.99,
+                batch: 128,
+                buffer: 10_000,
+                learning_starts: 10_000,
+                train_freq: 10,
+                gradient_steps: 1,
+                target_every: 500,
+                eps_start: 1.0,
+                eps_end: 0.05,
+                eps_fraction: 0.5,
+                hidden: vec![120, 84],
+                loss: TdLoss::Mse,
+                max_grad_norm: None,
+            },
         };
         let smoke = Config {
             episodes: 15,
             seeds: 2,
             faithful_cap: 1_000,
             eval_episodes: 3,
+            cleanrl: StepSettings {
+                steps: 3_000,
+                learning_starts: 1_000,
+                ..full.cleanrl.clone()
+            },
             ..full.clone()
         };
         scale.pick(full, smoke)
@@ -116,6 +154,7 @@ impl Config {
             return invalid("episodes", "at least one episode is needed");
         }
         self.chapter.validate()?;
+        self.cleanrl.validate()?;
         if self.faithful_cap == 0 || self.eval_episodes == 0 {
             return invalid(
                 "target_every",
@@ -126,7 +165,8 @@ impl Config {
     }
 }
 
-/// The four variants, in report order; the serde name is the `variant` column's cell.
+/// The variants, in report order (the chapter's four, then the reference); the serde name is
+/// the `variant` column's cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Variant {
@@ -138,14 +178,25 @@ pub enum Variant {
     Double,
     /// `Corrected` with a dueling head.
     Dueling,
+    /// The solving reference: CleanRL's `dqn.py` defaults, counted in environment steps.
+    Cleanrl,
 }
 
-/// All variants.
+/// The chapter's variants.
 pub const VARIANTS: [Variant; 4] = [
     Variant::Faithful,
     Variant::Corrected,
     Variant::Double,
     Variant::Dueling,
+];
+
+/// Every variant the section runs: the chapter's, then the reference.
+pub const ALL: [Variant; 5] = [
+    Variant::Faithful,
+    Variant::Corrected,
+    Variant::Double,
+    Variant::Dueling,
+    Variant::Cleanrl,
 ];
 
 impl Variant {
@@ -156,15 +207,18 @@ impl Variant {
             Variant::Corrected => "corrected",
             Variant::Double => "double",
             Variant::Dueling => "dueling",
+            Variant::Cleanrl => "cleanrl",
         }
     }
 
-    /// The settings this variant trains with: the chapter's, for all four.
+    /// The chapter's settings, which its four variants train with (the reference has its own,
+    /// [`Config::cleanrl`]).
     pub fn hyper(self, cfg: &Config) -> &Hyper {
         &cfg.chapter
     }
 
-    /// One run of this variant under `cfg`.
+    /// One run of the chapter's loop under `cfg` as this variant trains it (`Cleanrl` does not
+    /// use it: [`run_one`] trains it with [`dqn_steps::train`]).
     pub fn spec(self, cfg: &Config) -> Spec<'_> {
         Spec {
             hyper: self.hyper(cfg),
@@ -189,7 +243,10 @@ impl Variant {
 /// Trains one run of `variant` from base seed `seed`.
 pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     cfg.validate()?;
-    train(&variant.spec(cfg), seed)
+    match variant {
+        Variant::Cleanrl => Ok(dqn_steps::train(&cfg.cleanrl, seed, cfg.eval_episodes)?.run),
+        _ => train(&variant.spec(cfg), seed),
+    }
 }
 
 /// One run's numbers: a row of `per_seed.csv` after `variant` and `seed`.
@@ -214,7 +271,7 @@ impl Experiment for Dqn {
     type Curves = Run;
     type Exact = ();
     type Reduction = Folds;
-    const VARIANTS: &'static [Variant] = &VARIANTS;
+    const VARIANTS: &'static [Variant] = &ALL;
 
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
@@ -236,12 +293,14 @@ impl Experiment for Dqn {
     fn exact(_: &Config) -> Result<()> {
         Ok(())
     }
-    fn reduction(_: &Config) -> Folds {
+    fn reduction(cfg: &Config) -> Folds {
         Folds {
             curves: Spooled::new(CURVES),
             first: None,
             seeds: Vec::new(),
             bands: ByVariant::default(),
+            reference: ByVariant::default(),
+            budget: cfg.cleanrl.steps,
         }
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
@@ -268,14 +327,46 @@ pub struct Episode {
 /// The table of every episode of every run.
 const CURVES: &str = "curves";
 
-/// The fold of 13.7.2's runs: every episode into the curves table, each variant's
-/// moving-average return and episode length into their bands, and the seeds the trivial
-/// baselines are evaluated on.
+/// The fold of 13.7.2's runs: every episode into the curves table, each chapter variant's
+/// moving-average return and episode length into their bands, the reference's return by
+/// environment step into its band, and the seeds the trivial baselines are evaluated on.
 pub struct Folds {
     curves: Spooled,
     first: Option<Variant>,
     seeds: Vec<u64>,
     bands: ByVariant<Variant, (), [stats::CurveBands; 2]>,
+    reference: ByVariant<Variant, (), stats::CurveBands>,
+    /// The reference's step budget.
+    budget: usize,
+}
+
+/// Points of the reference's return-by-step curve: at every fiftieth of its budget.
+const STEP_POINTS: usize = 50;
+
+/// Episodes averaged at each point of the reference's curve.
+const STEP_WINDOW: usize = 10;
+
+/// The mean return of the last [`STEP_WINDOW`] episodes finished by each of [`STEP_POINTS`]
+/// evenly spaced steps of a `budget`-step run (0 before its first episode ends).
+fn by_step(r: &Run, budget: usize) -> Vec<f64> {
+    let mut ends = Vec::with_capacity(r.lengths.len());
+    let mut at = 0u64;
+    for &l in &r.lengths {
+        at += u64::from(l);
+        ends.push(at);
+    }
+    (1..=STEP_POINTS)
+        .map(|k| {
+            let point = (k * budget / STEP_POINTS) as u64;
+            let done = ends.partition_point(|&e| e <= point);
+            let from = done.saturating_sub(STEP_WINDOW);
+            if done == 0 {
+                0.0
+            } else {
+                stats::mean(&r.returns[from..done])
+            }
+        })
+        .collect()
 }
 
 impl Reduction<Dqn> for Folds {
@@ -294,6 +385,14 @@ impl Reduction<Dqn> for Folds {
         // The seeds of the first variant are every variant's seeds.
         if *self.first.get_or_insert(run.variant) == run.variant {
             self.seeds.push(run.seed);
+        }
+        if run.variant == Variant::Cleanrl {
+            let budget = self.budget;
+            return self
+                .reference
+                .add(run.variant, (), stats::CurveBands::new, |band, _| {
+                    band.push(&by_step(&r, budget))
+                });
         }
         let start = || Ok([stats::CurveBands::new()?, stats::CurveBands::new()?]);
         self.bands.add(run.variant, (), start, |[smooth, lens], _| {
@@ -320,7 +419,29 @@ impl Reduction<Dqn> for Folds {
             let means: Vec<f64> = lens.finish()?.iter().map(|b| b.mean).collect();
             lengths.push(super::common::line_series(name, &means, x));
         }
-        figures(&returns, &lengths, report)
+        figures(&returns, &lengths, report)?;
+        let budget = self.budget;
+        let mut reference = Vec::new();
+        for k in self.reference.finish() {
+            let x = |i: usize| ((i + 1) * budget / STEP_POINTS) as f64;
+            let mut s = super::common::bands_series(k.variant.name(), &k.fold.finish()?, x);
+            let floor = |b: Vec<_>| b.into_iter().map(|(x, lo, hi)| (x, f64::max(lo, 0.0), hi));
+            s.band = s.band.map(|b| floor(b).collect());
+            reference.push(s);
+        }
+        report.figure(
+            "reference",
+            "The reference (CleanRL's settings): return by environment step (mean of the last 10 \
+             episodes), mean over seeds with 95% band",
+            plot::line_chart(
+                "DQN with CleanRL's settings on CartPole-v1",
+                "environment step",
+                "return (mean of the last 10 episodes)",
+                &reference,
+                false,
+            )?,
+        );
+        Ok(())
     }
 }
 
@@ -401,7 +522,7 @@ const LATE: (usize, usize) = (450, 500);
 /// The variants that honour the time limit.
 const LIMITED: [Variant; 3] = [Variant::Corrected, Variant::Double, Variant::Dueling];
 
-/// Every run as the derivation reads it, per variant (in [`VARIANTS`] order) and seed (in seed
+/// Every run as the derivation reads it, per variant (in [`ALL`] order) and seed (in seed
 /// order): its episodes from `curves.csv`, its record from `per_seed.csv`.
 struct Seeds {
     runs: Vec<Vec<Run>>,
@@ -415,7 +536,7 @@ struct Seeds {
 
 impl Seeds {
     fn read(d: &Data<'_, Dqn>) -> Result<Seeds> {
-        let mut runs: Vec<Vec<(u64, Run)>> = vec![Vec::new(); VARIANTS.len()];
+        let mut runs: Vec<Vec<(u64, Run)>> = vec![Vec::new(); ALL.len()];
         for e in tables::read::<Episode>(d.section, CURVES)? {
             let of = &mut runs[e.variant as usize];
             if of.last().is_none_or(|r| r.0 != e.seed) {
@@ -427,7 +548,7 @@ impl Seeds {
             }
         }
         let mut by = Vec::new();
-        for (v, of) in VARIANTS.iter().zip(runs) {
+        for (v, of) in ALL.iter().zip(runs) {
             let records: Vec<&Seeded<Dqn>> = d.runs.iter().filter(|r| r.variant == *v).collect();
             if !records.iter().map(|r| r.seed).eq(of.iter().map(|r| r.0)) {
                 let why = format!("{}: its seeds are not those of per_seed.csv", v.name());
@@ -543,7 +664,9 @@ fn derive(d: &Data<'_, Dqn>) -> Result<Derived> {
     trend_values(&s, &mut out);
     comparison_values(&s, &mut out);
     table_values(&s, &mut out);
-    let claims = claims(&s, &trivial, &out.0)?;
+    reference_values(&s, d, &mut out);
+    let mut claims = claims(&s, &trivial, &out.0)?;
+    claims.extend(reference_claims(&s, &d.config, &out.0)?);
     let evals: Vec<Vec<f64>> = VARIANTS.iter().map(|&v| s.evals(v)).collect();
     let figures = vec![super::common::profile_figure(
         "profile",
@@ -798,6 +921,132 @@ fn table_values(s: &Seeds, out: &mut Out) {
     for v in LIMITED {
         long_episodes(s, v, out);
     }
+}
+
+/// CleanRL's published figure for its `dqn.py` defaults on CartPole-v1: the mean and standard
+/// deviation over its seeds of the episodic return at the end of training (its benchmark page).
+const CLEANRL_PUBLISHED: (f64, f64, usize) = (488.69, 16.11, 3);
+
+/// The reference's greedy evaluation per seed, and how many seeds solve the task with it.
+fn reference_solved(s: &Seeds) -> (Vec<f64>, usize) {
+    let evals = s.evals(Variant::Cleanrl);
+    let k = evals.iter().filter(|&&x| x >= s.solved_at).count();
+    (evals, k)
+}
+
+/// The mean environment steps of a corrected run.
+fn corrected_steps(s: &Seeds) -> f64 {
+    stats::mean(&s.per_seed(Variant::Corrected, |r| {
+        r.lengths.iter().map(|&l| f64::from(l)).sum()
+    }))
+}
+
+/// The settings in which the reference differs from the chapter's loop, and those it shares,
+/// each as (chapter's, reference's).
+fn setting_pairs(cfg: &Config) -> ([(f64, f64); 5], [(f64, f64); 2]) {
+    let (h, r) = (&cfg.chapter, &cfg.cleanrl);
+    let width = |w: &[usize], i: usize| w.get(i).map_or(f64::NAN, |&x| x as f64);
+    let differ = [
+        (h.lr, r.lr),
+        (h.batch as f64, r.batch as f64),
+        (width(&h.hidden, 0), width(&r.hidden, 0)),
+        (width(&h.hidden, 1), width(&r.hidden, 1)),
+        (h.eps_end, r.eps_end),
+    ];
+    let shared = [(h.buffer as f64, r.buffer as f64), (h.gamma, r.gamma)];
+    (differ, shared)
+}
+
+/// The reference's values: its settings as the run recorded them, its greedy evaluation over
+/// seeds, its solve rate, its budget against the chapter's loop, and CleanRL's published figure.
+fn reference_values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) {
+    let r = &d.config.cleanrl;
+    let recorded = d.section.config_values().into_iter();
+    out.0
+        .extend(recorded.filter(|v| v.name.starts_with("config.cleanrl.")));
+    for (i, w) in r.hidden.iter().enumerate() {
+        let name = format!("config.cleanrl.hidden{}", i + 1);
+        out.number(&name, *w as f64, "", "setting", 0);
+    }
+    let (evals, solved) = reference_solved(s);
+    out.mean("cleanrl.eval", &evals, "return");
+    out.seeds("cleanrl.eval_solved_seeds", solved, s.n, "seeds");
+    let ci = stats::interval::agresti_coull(solved, s.n);
+    let what = "share of seeds whose greedy evaluation return is at least the threshold, \
+                Agresti–Coull 95% interval";
+    let share = Value::interval("cleanrl.eval_solved_share", &ci, s.n, "share", what, 2);
+    out.0.push(share);
+    let (mean, sd, seeds) = CLEANRL_PUBLISHED;
+    let cite = "CleanRL's published figure for dqn.py on CartPole-v1";
+    out.number("cleanrl.published_mean", mean, "return", cite, 2);
+    out.number("cleanrl.published_sd", sd, "return", cite, 2);
+    out.number("cleanrl.published_seeds", seeds as f64, "seeds", cite, 0);
+    let what = "mean over seeds of a corrected run's environment steps";
+    out.number(
+        "corrected.mean_env_steps",
+        corrected_steps(s),
+        "steps",
+        what,
+        0,
+    );
+    let ratio = r.steps as f64 / corrected_steps(s);
+    let what = "the reference's step budget over a corrected run's mean steps";
+    out.number("cleanrl.steps_ratio", ratio, "", what, 0);
+    let (differ, shared) = setting_pairs(&d.config);
+    let k = differ.iter().filter(|(a, b)| a != b).count();
+    out.seeds("cleanrl.settings_differ", k, differ.len(), "settings");
+    let k = shared.iter().filter(|(a, b)| a == b).count();
+    out.seeds("cleanrl.settings_shared", k, shared.len(), "settings");
+}
+
+/// The reference's claims: whether it solves the task, in most seeds, whether CleanRL's
+/// published mean is inside our interval, and which settings set it apart. None of them is a
+/// test over seeds, so the page's Holm family stays the chapter's.
+fn reference_claims(
+    s: &Seeds,
+    cfg: &Config,
+    values: &[Value],
+) -> Result<Vec<crate::report::claims::Claim>> {
+    use crate::report::claims::{Check, Claims, Rel};
+    let (evals, solved) = reference_solved(s);
+    let mean = stats::mean(&evals);
+    let half = values
+        .iter()
+        .find(|v| v.name == "cleanrl.eval")
+        .and_then(|v| v.interval.as_ref())
+        .map_or(0.0, |i| (i.high - i.low) / 2.0);
+    let (differ, shared) = setting_pairs(cfg);
+    let mut c = Claims::new(values);
+    let solves = Check::Compare {
+        left: mean,
+        rel: Rel::AtLeast,
+        right: s.solved_at,
+    };
+    c.either("cleanrl_solves", solves);
+    let most = Check::Count {
+        k: solved as u64,
+        n: s.n as u64,
+        at_least: (s.n / 2 + 1) as u64,
+        at_most: s.n as u64,
+    };
+    c.either("cleanrl_solves_most_seeds", most);
+    let published = Check::Exact {
+        value: CLEANRL_PUBLISHED.0,
+        reference: mean,
+        tol: half,
+    };
+    c.either("cleanrl_published_within", published);
+    let k = differ.iter().filter(|(a, b)| a != b).count();
+    c.check("cleanrl_settings_differ", Check::all(k, differ.len()));
+    let k = shared.iter().filter(|(a, b)| a == b).count();
+    c.check("cleanrl_settings_shared", Check::all(k, shared.len()));
+    let longer = Check::Compare {
+        left: cfg.cleanrl.steps as f64,
+        rel: Rel::Greater,
+        right: corrected_steps(s),
+    };
+    c.check("cleanrl_trains_longer", longer);
+    c.finish()
 }
 
 /// The page's claims, decided on the per-seed numbers.

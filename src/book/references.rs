@@ -97,6 +97,12 @@ pub const REFERENCES: &[Reference] = &[
         link: "https://arxiv.org/abs/1707.06347",
     },
     Reference {
+        key: "huang2022",
+        short: "Huang et al. 2022",
+        full: "S. Huang, R. F. J. Dossa, C. Ye, J. Braga, D. Chakraborty, K. Mehta and J. G. M. Araújo. CleanRL: high-quality single-file implementations of deep reinforcement learning algorithms. *Journal of Machine Learning Research* 23(274):1–18, 2022.",
+        link: "https://jmlr.org/papers/v23/21-1342.html",
+    },
+    Reference {
         key: "raffin2021",
         short: "Raffin et al. 2021",
         full: "A. Raffin, A. Hill, A. Gleave, A. Kanervisto, M. Ernestus and N. Dormann. Stable-Baselines3: reliable reinforcement learning implementations. *Journal of Machine Learning Research* 22(268):1–8, 2021.",

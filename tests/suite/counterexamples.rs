@@ -1121,6 +1121,76 @@ const S13_7_2: &[Counterexample] = &[
     },
 ];
 
+/// Sets the setting `key` of 13.7.2's `cleanrl` reference in the recorded config.
+fn dqn_reference_setting(s: &mut Section, key: &str, x: f64) {
+    s.scalars.get_mut("config").expect("the config")["cleanrl"][key] = serde_json::json!(x);
+}
+
+/// Sets the greedy evaluation return of every seed of 13.7.2's reference to `f(i)`, the seed's
+/// place in order.
+fn dqn_reference_evals(s: &mut Section, f: impl Fn(usize) -> f64) {
+    edit_rows(s, "per_seed", "variant", "cleanrl", |c, i, r| {
+        set(c, r, "greedy_eval_return", format!("{:?}", f(i)))
+    });
+}
+
+/// 13.7.2's reference claims, each with a sentence for either verdict where the data decides:
+/// the changes move the greedy evaluations to the other side of the sentence shown.
+const S13_7_2_REFERENCE: &[Counterexample] = &[
+    // "solves CartPole-v1: the mean greedy return is at least 475" (or "does not"): every seed
+    // at 100 where it solves, at 500 where it does not.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_solves",
+        perturb: |s| {
+            let solves = shown(&derive(s), "13.7.2", "cleanrl_solves") == Some(true);
+            dqn_reference_evals(s, |_| if solves { 100.0 } else { 500.0 });
+        },
+    },
+    // "Most seeds solve it on their own" (or "not most"): the same change.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_solves_most_seeds",
+        perturb: |s| {
+            let most = shown(&derive(s), "13.7.2", "cleanrl_solves_most_seeds") == Some(true);
+            dqn_reference_evals(s, |_| if most { 100.0 } else { 500.0 });
+        },
+    },
+    // "that mean lies within the interval of ours" (or "outside"): every seed 200 lower where
+    // it is within; seeds spread evenly about CleanRL's mean where it is outside.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_published_within",
+        perturb: |s| {
+            let within = shown(&derive(s), "13.7.2", "cleanrl_published_within") == Some(true);
+            if within {
+                dqn_eval(s, "cleanrl", -200.0);
+            } else {
+                dqn_reference_evals(s, |i| if i % 2 == 0 { 468.69 } else { 508.69 });
+            }
+        },
+    },
+    // "the learning rate, the minibatch, the hidden widths and the floor of ε differ": the
+    // reference with the chapter's learning rate.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_settings_differ",
+        perturb: |s| dqn_reference_setting(s, "lr", 1e-3),
+    },
+    // "the replay's size and γ are the same in both": a reference replay of 20,000.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_settings_shared",
+        perturb: |s| dqn_reference_setting(s, "buffer", 20_000.0),
+    },
+    // "the reference trains far longer": a budget of 1,000 steps.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_trains_longer",
+        perturb: |s| dqn_reference_setting(s, "steps", 1_000.0),
+    },
+];
+
 /// Sets field `key` of step `step`'s sweeps in 13.5's typed `solution`.
 fn set_step(s: &mut Section, step: usize, key: &str, x: u64) {
     s.scalars.get_mut("solution").expect("the solution")["steps"][step][key] = serde_json::json!(x);
@@ -2094,6 +2164,7 @@ const ALL: &[&[Counterexample]] = &[
     S13_9_1,
     S13_8_3,
     S13_7_2,
+    S13_7_2_REFERENCE,
     S13_5,
     S13_6_4,
     S13_6_1,
