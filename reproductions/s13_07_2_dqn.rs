@@ -981,6 +981,8 @@ fn reference_values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) {
     out.number("cleanrl.published_mean", mean, "return", cite, 2);
     out.number("cleanrl.published_sd", sd, "return", cite, 2);
     out.number("cleanrl.published_seeds", seeds as f64, "seeds", cite, 0);
+    let above = evals.iter().filter(|&&x| x > mean).count();
+    out.seeds("cleanrl.above_published_seeds", above, s.n, "seeds");
     let what = "mean over seeds of a corrected run's environment steps";
     out.number(
         "corrected.mean_env_steps",
@@ -999,8 +1001,8 @@ fn reference_values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) {
     out.seeds("cleanrl.settings_shared", k, shared.len(), "settings");
 }
 
-/// The reference's claims: whether it solves the task, in most seeds, whether CleanRL's
-/// published mean is inside our interval, and which settings set it apart. None of them is a
+/// The reference's claims: whether it solves the task, in most seeds, whether every seed of ours
+/// scores above CleanRL's published mean, and which settings set it apart. None of them is a
 /// test over seeds, so the page's Holm family stays the chapter's.
 fn reference_claims(
     s: &Seeds,
@@ -1010,11 +1012,6 @@ fn reference_claims(
     use crate::report::claims::{Check, Claims, Rel};
     let (evals, solved) = reference_solved(s);
     let mean = stats::mean(&evals);
-    let half = values
-        .iter()
-        .find(|v| v.name == "cleanrl.eval")
-        .and_then(|v| v.interval.as_ref())
-        .map_or(0.0, |i| (i.high - i.low) / 2.0);
     let (differ, shared) = setting_pairs(cfg);
     let mut c = Claims::new(values);
     let solves = Check::Compare {
@@ -1030,12 +1027,10 @@ fn reference_claims(
         at_most: s.n as u64,
     };
     c.either("cleanrl_solves_most_seeds", most);
-    let published = Check::Exact {
-        value: CLEANRL_PUBLISHED.0,
-        reference: mean,
-        tol: half,
-    };
-    c.either("cleanrl_published_within", published);
+    // Ten seeds with most of them at the 500-step limit admit no valid interval of the mean,
+    // so CleanRL's figure is set against each seed instead.
+    let above = evals.iter().filter(|&&x| x > CLEANRL_PUBLISHED.0).count();
+    c.either("cleanrl_every_seed_above_published", Check::all(above, evals.len()));
     let k = differ.iter().filter(|(a, b)| a != b).count();
     c.check("cleanrl_settings_differ", Check::all(k, differ.len()));
     let k = shared.iter().filter(|(a, b)| a == b).count();

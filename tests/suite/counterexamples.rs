@@ -1156,17 +1156,17 @@ const S13_7_2_REFERENCE: &[Counterexample] = &[
             dqn_reference_evals(s, |_| if most { 100.0 } else { 500.0 });
         },
     },
-    // "that mean lies within the interval of ours" (or "outside"): every seed 200 lower where
-    // it is within; seeds spread evenly about CleanRL's mean where it is outside.
+    // "Each of our seeds scores above that mean" (or "only k of n"): one seed 10 below CleanRL's
+    // 488.69 where each is above; every seed at 500 where some are not.
     Counterexample {
         section: "13.7.2",
-        claim: "cleanrl_published_within",
+        claim: "cleanrl_every_seed_above_published",
         perturb: |s| {
-            let within = shown(&derive(s), "13.7.2", "cleanrl_published_within") == Some(true);
-            if within {
-                dqn_eval(s, "cleanrl", -200.0);
+            let each = shown(&derive(s), "13.7.2", "cleanrl_every_seed_above_published");
+            if each == Some(true) {
+                dqn_reference_evals(s, |i| if i == 0 { 478.69 } else { 500.0 });
             } else {
-                dqn_reference_evals(s, |i| if i % 2 == 0 { 468.69 } else { 508.69 });
+                dqn_reference_evals(s, |_| 500.0);
             }
         },
     },
