@@ -1122,8 +1122,8 @@ const S13_7_2: &[Counterexample] = &[
 ];
 
 /// Sets the setting `key` of 13.7.2's `cleanrl` reference in the recorded config.
-fn dqn_reference_setting(s: &mut Section, key: &str, x: f64) {
-    s.scalars.get_mut("config").expect("the config")["cleanrl"][key] = serde_json::json!(x);
+fn dqn_reference_setting(s: &mut Section, key: &str, x: serde_json::Value) {
+    s.scalars.get_mut("config").expect("the config")["cleanrl"][key] = x;
 }
 
 /// Sets the greedy evaluation return of every seed of 13.7.2's reference to `f(i)`, the seed's
@@ -1175,19 +1175,19 @@ const S13_7_2_REFERENCE: &[Counterexample] = &[
     Counterexample {
         section: "13.7.2",
         claim: "cleanrl_settings_differ",
-        perturb: |s| dqn_reference_setting(s, "lr", 1e-3),
+        perturb: |s| dqn_reference_setting(s, "lr", serde_json::json!(1e-3)),
     },
     // "the replay's size and γ are the same in both": a reference replay of 20,000.
     Counterexample {
         section: "13.7.2",
         claim: "cleanrl_settings_shared",
-        perturb: |s| dqn_reference_setting(s, "buffer", 20_000.0),
+        perturb: |s| dqn_reference_setting(s, "buffer", serde_json::json!(20_000)),
     },
     // "the reference trains far longer": a budget of 1,000 steps.
     Counterexample {
         section: "13.7.2",
         claim: "cleanrl_trains_longer",
-        perturb: |s| dqn_reference_setting(s, "steps", 1_000.0),
+        perturb: |s| dqn_reference_setting(s, "steps", serde_json::json!(1_000)),
     },
 ];
 
