@@ -1030,7 +1030,10 @@ fn reference_claims(
     // Ten seeds with most of them at the 500-step limit admit no valid interval of the mean,
     // so CleanRL's figure is set against each seed instead.
     let above = evals.iter().filter(|&&x| x > CLEANRL_PUBLISHED.0).count();
-    c.either("cleanrl_every_seed_above_published", Check::all(above, evals.len()));
+    c.either(
+        "cleanrl_every_seed_above_published",
+        Check::all(above, evals.len()),
+    );
     let k = differ.iter().filter(|(a, b)| a != b).count();
     c.check("cleanrl_settings_differ", Check::all(k, differ.len()));
     let k = shared.iter().filter(|(a, b)| a == b).count();
