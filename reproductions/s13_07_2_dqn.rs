@@ -941,9 +941,12 @@ fn corrected_steps(s: &Seeds) -> f64 {
     }))
 }
 
+/// A setting as (the chapter's value, the reference's value).
+type SettingPair = (f64, f64);
+
 /// The settings in which the reference differs from the chapter's loop, and those it shares,
 /// each as (chapter's, reference's).
-fn setting_pairs(cfg: &Config) -> ([(f64, f64); 5], [(f64, f64); 2]) {
+fn setting_pairs(cfg: &Config) -> ([SettingPair; 5], [SettingPair; 2]) {
     let (h, r) = (&cfg.chapter, &cfg.cleanrl);
     let width = |w: &[usize], i: usize| w.get(i).map_or(f64::NAN, |&x| x as f64);
     let differ = [
