@@ -140,11 +140,14 @@ pub fn baseline_of(value: &str) -> Option<String> {
     Some(format!("baseline.best.{key}"))
 }
 
-/// A value as the table shows it: with its interval, and a count with what it counts out of.
+/// A value as the table shows it: with its interval, a count with what it counts out of, and
+/// a statistic whose interval its section declined (its values say why) with that said, so a
+/// bare mean is never read as a count or as exact.
 fn render(v: &Value) -> String {
     let shown = v.render(Part::Full, None).unwrap_or_else(|| "–".into());
     match (v.interval, v.n) {
-        (None, Some(n)) => format!("{shown} of {n}"),
+        (None, Some(n)) if v.method.starts_with("count") => format!("{shown} of {n}"),
+        (None, Some(n)) => format!("{shown} (mean of {n}, no interval)"),
         _ => shown,
     }
 }
@@ -381,6 +384,21 @@ mod tests {
         };
         let rows = section_rows(&s, &v, &[pooled], "–").unwrap();
         assert_eq!(rows[0][6], "0.25 (pooled over episodes)");
+    }
+
+    #[test]
+    fn a_count_says_what_it_counts_out_of_and_a_mean_without_interval_says_so() {
+        let count = Value::count("m.share", 7, "seeds", "count over seeds").with_n(10);
+        assert_eq!(render(&count), "7 of 10");
+        let mean = Value::number(
+            "m.share",
+            499.151,
+            "return",
+            "mean over seeds; no interval",
+            0,
+        )
+        .with_n(10);
+        assert_eq!(render(&mean), "499 (mean of 10, no interval)");
     }
 
     #[test]
