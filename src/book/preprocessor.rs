@@ -81,7 +81,7 @@ impl MdPreprocessor for Preprocessor {
         });
         let list = figures::list(&all);
         let ids: Vec<&str> = self.registry.sections.iter().map(|r| r.id).collect();
-        let data_list = data_pages::list(&src.join("results"), &ids);
+        let data_list = data_pages::list(&src, &ids);
         let mut data_page = None;
         let mut code_page = None;
         book.for_each_mut(|item| {
@@ -130,7 +130,7 @@ impl MdPreprocessor for Preprocessor {
         // The data files' pages are tables of plain cells, escaped for Markdown: they need
         // none of the passes above, and the math pass must not read a cell's `$`.
         if let Some(path) = data_page {
-            data_pages::attach(&mut book.items, &path, &src.join("results"), &ids, &stamp)
+            data_pages::attach(&mut book.items, &path, &src, &ids, &stamp)
                 .map_err(|e| anyhow!("{e}"))?;
         }
         // The source pages, likewise: the files the chapters link to, as highlighted code.

@@ -113,8 +113,8 @@ fn every_internal_link_of_the_built_book_resolves() {
     }
     assert!(checked > 500, "only {checked} links checked");
     // Every CSV of a section opens as a page of the book, and the pages link to those views
-    // rather than to the raw files (a download in most browsers); only the view itself offers
-    // the download.
+    // rather than to any raw CSV file (a download in most browsers); only the view itself
+    // offers the download.
     let mut views = 0;
     for dir in std::fs::read_dir(root.join("results")).unwrap() {
         let dir = dir.unwrap().path();
@@ -132,6 +132,14 @@ fn every_internal_link_of_the_built_book_resolves() {
         }
     }
     assert!(views > 20, "only {views} data pages");
+    // The peer tools' committed CSV files, which figures draw beside ours, open as pages too.
+    for f in std::fs::read_dir(root.join("tools/peers/results")).unwrap() {
+        let name = f.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".csv") {
+            let view = out.join("data/peers").join(format!("{name}.html"));
+            assert!(view.is_file(), "no page for tools/peers/results/{name}");
+        }
+    }
     for page in &pages {
         let rel = page.strip_prefix(&out).unwrap();
         if rel.starts_with("data") || rel == Path::new("print.html") {
@@ -140,7 +148,7 @@ fn every_internal_link_of_the_built_book_resolves() {
         let html = std::fs::read_to_string(page).unwrap();
         let raw: Vec<&str> = attr_values(&html, "href")
             .into_iter()
-            .filter(|t| t.starts_with("results/") && t.ends_with(".csv"))
+            .filter(|t| !is_external(t) && t.split('#').next().is_some_and(|p| p.ends_with(".csv")))
             .collect();
         assert!(
             raw.is_empty(),
