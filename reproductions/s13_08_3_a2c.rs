@@ -507,6 +507,12 @@ fn setting_values(cfg: &Config, out: &mut Page) {
         ("config.max_steps", f64::from(l.max_steps)),
         ("config.smooth", cfg.smooth as f64),
         ("chapter.print_every", 100.0),
+        ("config.lr", l.lr),
+        ("config.gamma", l.gamma),
+        ("config.lambda", l.lambda),
+        ("config.vf_coef", l.vf_coef),
+        ("config.ent_coef", l.ent_coef),
+        ("config.velocity_bonus", l.velocity_bonus),
     ] {
         let digits = crate::section::run_config::decimals(x);
         out.number(name, x, "", "setting", digits);
@@ -518,6 +524,19 @@ fn setting_values(cfg: &Config, out: &mut Page) {
     out.number("env.limit", limit, "steps", kept, 0);
     let full = format!("{gym}: every step of a full episode costs 1");
     out.number("env.timeout_return", -limit, "", &full, 0);
+    out.number(
+        "env.goal_position",
+        crate::env::mountain_car::GOAL_POSITION,
+        "",
+        gym,
+        1,
+    );
+    // The state normaliser's start, as the learner builds it.
+    let norm = crate::deep::running_norm::RunningNorm::new(1);
+    let start = "the state normaliser's start (the chapter's RunningMeanStd)";
+    out.number("norm.initial_mean", norm.mean()[0], "", start, 0);
+    out.number("norm.initial_var", norm.var()[0], "", start, 0);
+    out.number("norm.initial_count", norm.count(), "", start, 4);
     let bonus = "the shaping coefficient times MountainCar-v0's speed limit";
     out.number(
         "config.bonus_max",

@@ -105,9 +105,8 @@ fn no_page_types_a_result_into_its_prose() {
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
-/// Pages whose math still types settings, left to the branches that are moving their sections
-/// onto the section contract: the test fails once a listed page is clean.
-const SETTINGS_NOT_YET_TAGGED: &[&str] = &["13.8.2-ppo.md", "13.8.3.md"];
+/// Pages whose math still types settings: the test fails once a listed page is clean.
+const SETTINGS_NOT_YET_TAGGED: &[&str] = &[];
 
 /// Numbers in the reproduction pages' math that the settings check reads as settings but that
 /// are none of a run's: (page, the formula's number as the check reports it, why).

@@ -75,9 +75,9 @@ mod update;
 pub use config::{EP_INFO_WINDOW, PpoConfig};
 pub use evaluation::{EvalProtocol, evaluate, evaluate_with};
 pub use learner::Ppo;
-pub use policy::ActorCritic;
+pub use policy::{ActorCritic, HIDDEN_GAIN, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};
 pub use rollout::RolloutLog;
-pub use update::{UpdateLog, clipped_surrogate};
+pub use update::{ADVANTAGE_EPS, UpdateLog, clipped_surrogate};
 
 #[cfg(test)]
 mod tests;

@@ -5,6 +5,17 @@ use crate::nn::kernels::Accumulate;
 use crate::nn::{Activation, Mlp, Tape};
 use crate::rng::Rng;
 
+/// SB3's orthogonal-initialisation gain of every hidden layer of both networks, √2
+/// (`ActorCriticPolicy`'s `module_gains`).
+pub const HIDDEN_GAIN: f64 = std::f64::consts::SQRT_2;
+
+/// SB3's orthogonal-initialisation gain of the policy network's action head: a small one, so
+/// the initial mean is almost zero in every state.
+pub const POLICY_HEAD_GAIN: f64 = 0.01;
+
+/// SB3's orthogonal-initialisation gain of the value network's head.
+pub const VALUE_HEAD_GAIN: f64 = 1.0;
+
 /// SB3's `ActorCriticPolicy` for Box actions: policy MLP (mean), value MLP, log-std vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActorCritic {
@@ -17,7 +28,8 @@ pub struct ActorCritic {
 }
 
 impl ActorCritic {
-    /// SB3's initialisation: orthogonal weights (√2 hidden, 0.01 action head, 1 value head),
+    /// SB3's initialisation: orthogonal weights ([`HIDDEN_GAIN`] hidden, [`POLICY_HEAD_GAIN`]
+    /// action head, [`VALUE_HEAD_GAIN`] value head),
     /// zero biases, log-std `log_std_init`; the policy net is drawn before the value net.
     pub fn sb3(
         obs_dim: usize,
@@ -33,7 +45,7 @@ impl ActorCritic {
             s
         };
         let gains = |head: f64| {
-            let mut g = vec![std::f64::consts::SQRT_2; hidden.len()];
+            let mut g = vec![HIDDEN_GAIN; hidden.len()];
             g.push(head);
             g
         };
@@ -41,14 +53,14 @@ impl ActorCritic {
             &sizes(act_dim),
             Activation::Tanh,
             Activation::Identity,
-            &gains(0.01),
+            &gains(POLICY_HEAD_GAIN),
             rng,
         )?;
         let vf = Mlp::orthogonal(
             &sizes(1),
             Activation::Tanh,
             Activation::Identity,
-            &gains(1.0),
+            &gains(VALUE_HEAD_GAIN),
             rng,
         )?;
         // Fused multiply-adds in every matrix product: half the instructions of separate ones

@@ -8,6 +8,10 @@ use crate::nn::{Optimizer, SquareSum, Tape, clip_grad_norm_by};
 use crate::{Error, Result};
 use rand::seq::SliceRandom;
 
+/// What SB3 adds to a minibatch's standard deviation when it normalises the advantages,
+/// `(A − mean) / (std + ADVANTAGE_EPS)`: it keeps a minibatch of equal advantages finite.
+pub const ADVANTAGE_EPS: f64 = 1e-8;
+
 /// Means over one update's minibatches (SB3's `train/` keys).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct UpdateLog {
@@ -122,7 +126,7 @@ where
         if self.cfg.normalize_advantage && bsz > 1 {
             let mean = s.adv.iter().sum::<f64>() / bsz as f64;
             let var = s.adv.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / (bsz - 1) as f64;
-            let denom = var.sqrt() + 1e-8;
+            let denom = var.sqrt() + ADVANTAGE_EPS;
             for a in &mut s.adv {
                 *a = (*a - mean) / denom;
             }
