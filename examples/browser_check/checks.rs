@@ -30,6 +30,23 @@ pub struct PageReport {
     pub figures_without_full_size: Vec<Option<String>>,
     /// Rendered formulas on the page.
     pub formulas: u64,
+    /// Tables and display equations (the start of their text) that run past the text column,
+    /// or are wider than their box without scrolling inside it.
+    pub wide_without_scroll: Vec<String>,
+    /// Tables and display equations that scroll inside their box with no edge shadow to say so.
+    pub scroll_without_cue: Vec<String>,
+    /// `src` of every figure image wider than its figure.
+    pub figures_too_wide: Vec<Option<String>>,
+    /// Whether 13.10.1's method table scrolls sideways at a phone's width instead of showing a
+    /// card per method.
+    pub methods_scroll: bool,
+    /// Figure and table source links that open a raw `.csv` or `.rs` file instead of its page.
+    pub raw_links: Vec<String>,
+    /// Page entries the sidebar shows (the open page's headings not counted).
+    pub sidebar_links: u64,
+    /// Entries the sidebar shows of a group of pages that should be folded: one that neither
+    /// holds the page shown nor is the page shown.
+    pub sidebar_unfolded: Vec<Option<String>>,
 }
 
 impl PageReport {
@@ -70,6 +87,43 @@ impl PageReport {
                 s.as_deref().unwrap_or("None")
             )
         }));
+        out.extend(
+            self.wide_without_scroll.iter().take(3).map(|t| {
+                format!("{tag} wider than the column and not scrolling in its box: {t:?}")
+            }),
+        );
+        out.extend(
+            self.scroll_without_cue
+                .iter()
+                .take(3)
+                .map(|t| format!("{tag} scrolls with no shadow to say so: {t:?}")),
+        );
+        out.extend(self.figures_too_wide.iter().map(|s| {
+            format!(
+                "{tag} figure wider than its box: {}",
+                s.as_deref().unwrap_or("None")
+            )
+        }));
+        if self.methods_scroll {
+            out.push(format!(
+                "{tag} the method table scrolls sideways instead of showing a card per method"
+            ));
+        }
+        out.extend(
+            self.raw_links
+                .iter()
+                .take(3)
+                .map(|h| format!("{tag} a link to a raw file instead of its page: {h}")),
+        );
+        if let Some(first) = self.sidebar_unfolded.first() {
+            out.push(format!(
+                "{tag} the sidebar shows {} of its {} entries from groups that should be folded, \
+                 first {}",
+                self.sidebar_unfolded.len(),
+                self.sidebar_links,
+                first.as_deref().unwrap_or("None")
+            ));
+        }
         if self.overflow > 1.0 {
             out.push(format!(
                 "{tag} the page body overflows horizontally by {} px",

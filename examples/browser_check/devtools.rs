@@ -12,8 +12,32 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
-/// How long one command or one awaited event may take before the check gives up.
-pub const TIMEOUT: Duration = Duration::from_secs(30);
+/// How long one command or one awaited event may take by default before the check gives up on
+/// it: two minutes. An idle machine answers in well under a second; a 2-core machine shared
+/// with several compilers once kept a page's load past the 30 s this used to be.
+pub const TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Chromium sent nothing back in time: the reply to a command, or an event waited for.
+#[derive(Debug)]
+pub struct NoAnswer {
+    /// The command or event waited for (`Page.navigate`, `Page.loadEventFired`).
+    pub waited_for: String,
+    /// How long it was waited for.
+    pub after: Duration,
+}
+
+impl std::fmt::Display for NoAnswer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "no answer from chromium to {} within {} s",
+            self.waited_for,
+            self.after.as_secs_f64()
+        )
+    }
+}
+
+impl std::error::Error for NoAnswer {}
 
 /// One headless Chromium, its DevTools pipe and the events seen while waiting for replies.
 pub struct Browser {
@@ -21,14 +45,17 @@ pub struct Browser {
     to_browser: PipeWriter,
     from_browser: Receiver<Result<Value>>,
     next_id: u64,
+    /// How long [`Browser::send`] and [`Browser::wait_event`] wait.
+    timeout: Duration,
     /// Events (messages without an id) recorded since the caller last cleared them.
     pub events: Vec<Value>,
     _profile: tempfile::TempDir,
 }
 
 impl Browser {
-    /// Starts `chromium` headless with a fresh profile, on about:blank.
-    pub fn launch(chromium: &Path) -> Result<Browser> {
+    /// Starts `chromium` headless with a fresh profile, on about:blank; each command and each
+    /// awaited event may then take up to `timeout`.
+    pub fn launch(chromium: &Path, timeout: Duration) -> Result<Browser> {
         let profile = tempfile::Builder::new()
             .prefix("rlbook-browser-")
             .tempdir()?;
@@ -105,23 +132,36 @@ impl Browser {
             to_browser: to_browser_w,
             from_browser: rx,
             next_id: 0,
+            timeout,
             events: Vec::new(),
             _profile: profile,
         })
     }
 
-    fn read_message(&self, deadline: Instant) -> Result<Value> {
+    /// The next message, waiting until `deadline` at most ([`NoAnswer`] for `what` after
+    /// `waited`).
+    fn read_message(&self, deadline: Instant, what: &str, waited: Duration) -> Result<Value> {
         let left = deadline.saturating_duration_since(Instant::now());
         match self.from_browser.recv_timeout(left) {
             Ok(message) => message,
-            Err(RecvTimeoutError::Timeout) => bail!("no answer from chromium"),
+            Err(RecvTimeoutError::Timeout) => Err(NoAnswer {
+                waited_for: what.to_string(),
+                after: waited,
+            }
+            .into()),
             Err(RecvTimeoutError::Disconnected) => bail!("chromium closed the DevTools pipe"),
         }
     }
 
-    /// Sends one command (to the page of `session`, or to the browser) and returns its result;
-    /// events that arrive meanwhile are recorded in [`Browser::events`].
-    pub fn send(
+    /// Sends one command (to the page of `session`, or to the browser) and returns its result,
+    /// waiting for it as long as the browser's timeout; events that arrive meanwhile are
+    /// recorded in [`Browser::events`].
+    pub fn send(&mut self, method: &str, params: Value, session: Option<&str>) -> Result<Value> {
+        self.send_within(method, params, session, self.timeout)
+    }
+
+    /// [`Browser::send`], waiting `timeout` for the reply.
+    fn send_within(
         &mut self,
         method: &str,
         params: Value,
@@ -140,7 +180,7 @@ impl Browser {
             .context("writing to chromium's DevTools pipe (did it start?)")?;
         let deadline = Instant::now() + timeout;
         loop {
-            let mut m = self.read_message(deadline)?;
+            let mut m = self.read_message(deadline, method, timeout)?;
             if m.get("id").and_then(Value::as_u64) == Some(self.next_id) {
                 if let Some(error) = m.get("error") {
                     bail!("{method}: {error}");
@@ -161,9 +201,9 @@ impl Browser {
         if let Some(i) = self.events.iter().position(matches) {
             return Ok(self.events.remove(i));
         }
-        let deadline = Instant::now() + TIMEOUT;
+        let deadline = Instant::now() + self.timeout;
         loop {
-            let m = self.read_message(deadline)?;
+            let m = self.read_message(deadline, method, self.timeout)?;
             if matches(&m) {
                 return Ok(m);
             }
@@ -174,8 +214,12 @@ impl Browser {
 
 impl Drop for Browser {
     fn drop(&mut self) {
-        let _ = self.send("Browser.close", json!({}), None, Duration::from_secs(5));
-        let deadline = Instant::now() + Duration::from_secs(10);
+        // A browser that did not answer in time is not waited for again: killed at once.
+        let grace = self.timeout.min(Duration::from_secs(5));
+        let closed = self
+            .send_within("Browser.close", json!({}), None, grace)
+            .is_ok();
+        let deadline = Instant::now() + if closed { 2 * grace } else { Duration::ZERO };
         while Instant::now() < deadline {
             match self.child.try_wait() {
                 Ok(Some(_)) | Err(_) => return,

@@ -1,15 +1,21 @@
 //! Opens every page of a built book in headless Chromium and fails on what a reader would see
 //! broken: KaTeX errors, visible raw TeX or unexpanded tags, broken images, any request that is
 //! not file:// (the book must work offline), horizontal overflow of the page body (at a desktop
-//! and a phone width), and console errors or uncaught exceptions. Keeps a full-page screenshot
-//! of every page for review.
+//! and a phone width), tables and display equations that run past the text column or scroll
+//! with no cue that they do, figures wider than their box or without an alt text or a
+//! full-size link, 13.10.1's method table scrolling on a phone instead of showing cards, data
+//! and code links to raw files, a sidebar that lists the generated pages unfolded, and console
+//! errors or uncaught exceptions. Keeps a full-page screenshot of every page for review.
 //!
 //! ```text
-//! cargo run --example browser_check -- BOOK_HTML_DIR SCREENSHOT_DIR [--chromium PATH]
+//! cargo run --example browser_check -- BOOK_HTML_DIR SCREENSHOT_DIR [--chromium PATH] [--timeout SECONDS]
 //! ```
 //!
-//! Exit status 1 lists every problem; 0 prints one line per page. Linux only (the DevTools pipe
-//! is set up with rustix), which is where `.ci/run` runs it.
+//! Each DevTools step (a command or the page's load) may take `--timeout` seconds, 120 by
+//! default; a page Chromium does not answer for is tried once more in a fresh Chromium, and a
+//! second silence ends the check naming the page. Exit status 1 lists every problem; 0 prints
+//! one line per page; 2 is a check that could not run. Linux only (the DevTools pipe is set up
+//! with rustix), which is where `.ci/run` runs it.
 
 #[cfg(any(target_os = "linux", target_os = "android"))]
 mod checks;

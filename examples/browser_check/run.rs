@@ -1,13 +1,19 @@
 //! The check itself: every page at a phone and a desktop width, then screenshots at the
-//! desktop width.
+//! desktop width. A page Chromium does not answer for is tried once more in a fresh Chromium
+//! before the check gives up, naming the page.
 
 use crate::checks::{CHECKS_JS, PageReport, event_problems};
-use crate::devtools::{Browser, TIMEOUT};
+use crate::devtools::{Browser, NoAnswer, TIMEOUT};
 use anyhow::{Context, Result};
 use base64::Engine;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
+
+/// Tries per page: a Chromium that stops answering (a stalled renderer on a loaded machine) is
+/// replaced once; a second silence is the check's failure.
+const TRIES: usize = 2;
 
 const DESKTOP: (u32, u32) = (1280, 900);
 const PHONE: (u32, u32) = (390, 844);
@@ -19,23 +25,35 @@ struct Args {
     book: PathBuf,
     screenshots: PathBuf,
     chromium: PathBuf,
+    timeout: Duration,
 }
 
 fn parse_args() -> Result<Args> {
     let mut positional = Vec::new();
     let mut chromium = None;
+    let mut timeout = TIMEOUT;
     let mut args = std::env::args_os().skip(1);
     while let Some(a) = args.next() {
         if a == "--chromium" {
             chromium = Some(PathBuf::from(
                 args.next().context("--chromium needs a path")?,
             ));
+        } else if a == "--timeout" {
+            let secs = args.next().context("--timeout needs a number of seconds")?;
+            let secs: f64 = secs
+                .to_str()
+                .and_then(|s| s.parse().ok())
+                .filter(|s: &f64| s.is_finite() && *s > 0.0)
+                .with_context(|| format!("--timeout {secs:?}: not a positive number of seconds"))?;
+            timeout = Duration::from_secs_f64(secs);
         } else {
             positional.push(PathBuf::from(a));
         }
     }
     let [book, screenshots] = <[PathBuf; 2]>::try_from(positional).map_err(|_| {
-        anyhow::anyhow!("usage: browser_check BOOK_HTML_DIR SCREENSHOT_DIR [--chromium PATH]")
+        anyhow::anyhow!(
+            "usage: browser_check BOOK_HTML_DIR SCREENSHOT_DIR [--chromium PATH] [--timeout SECONDS]"
+        )
     })?;
     let chromium = chromium.unwrap_or_else(|| {
         std::env::var_os("PATH")
@@ -49,6 +67,7 @@ fn parse_args() -> Result<Args> {
         book,
         screenshots,
         chromium,
+        timeout,
     })
 }
 
@@ -99,14 +118,40 @@ fn file_url(path: &Path) -> Result<String> {
     Ok(url)
 }
 
-fn check_page(
-    browser: &mut Browser,
-    session: &str,
-    page: &Path,
-) -> Result<(Vec<String>, PageReport)> {
+/// One page of a headless Chromium, attached over DevTools with the domains the check reads.
+struct Tab {
+    browser: Browser,
+    session: String,
+}
+
+impl Tab {
+    /// Starts `chromium` and opens a blank page in it; every step may take `timeout`.
+    fn open(chromium: &Path, timeout: Duration) -> Result<Tab> {
+        let mut browser = Browser::launch(chromium, timeout)?;
+        let target = browser.send("Target.createTarget", json!({"url": "about:blank"}), None)?;
+        let target = target.get("targetId").cloned().context("no target id")?;
+        let attached = browser.send(
+            "Target.attachToTarget",
+            json!({"targetId": target, "flatten": true}),
+            None,
+        )?;
+        let session = attached
+            .get("sessionId")
+            .and_then(Value::as_str)
+            .context("no session id")?
+            .to_owned();
+        for domain in ["Page", "Runtime", "Log", "Network"] {
+            browser.send(&format!("{domain}.enable"), json!({}), Some(&session))?;
+        }
+        Ok(Tab { browser, session })
+    }
+}
+
+fn check_page(tab: &mut Tab, page: &Path) -> Result<(Vec<String>, PageReport)> {
     let url = file_url(page)?;
     let mut found = Vec::new();
     let mut last = None;
+    let (browser, session) = (&mut tab.browser, tab.session.as_str());
     for (width, height) in [PHONE, DESKTOP] {
         browser.events.clear();
         let s = Some(session);
@@ -114,21 +159,18 @@ fn check_page(
             "Emulation.setDeviceMetricsOverride",
             json!({"width": width, "height": height, "deviceScaleFactor": 1, "mobile": width < 600}),
             s,
-            TIMEOUT,
         )?;
-        browser.send("Page.navigate", json!({"url": url}), s, TIMEOUT)?;
+        browser.send("Page.navigate", json!({"url": url}), s)?;
         browser.wait_event("Page.loadEventFired", session)?;
         browser.send(
             "Runtime.evaluate",
             json!({"expression": "document.fonts.ready.then(() => true)", "awaitPromise": true}),
             s,
-            TIMEOUT,
         )?;
         let res = browser.send(
             "Runtime.evaluate",
             json!({"expression": CHECKS_JS, "returnByValue": true}),
             s,
-            TIMEOUT,
         )?;
         let value = res.pointer("/result/value").and_then(Value::as_str);
         let report: PageReport =
@@ -147,8 +189,9 @@ fn check_page(
 
 /// Full-page screenshots of the page last loaded (at the desktop width), in tiles of one tall
 /// screen each: easier to review than one very long image.
-fn screenshots(browser: &mut Browser, session: &str, shots: &Path, stem: &str) -> Result<()> {
-    let metrics = browser.send("Page.getLayoutMetrics", json!({}), Some(session), TIMEOUT)?;
+fn screenshots(tab: &mut Tab, shots: &Path, stem: &str) -> Result<()> {
+    let (browser, session) = (&mut tab.browser, tab.session.as_str());
+    let metrics = browser.send("Page.getLayoutMetrics", json!({}), Some(session))?;
     let size = metrics.get("cssContentSize").or(metrics.get("contentSize"));
     let height = size
         .and_then(|s| s.get("height"))
@@ -164,7 +207,6 @@ fn screenshots(browser: &mut Browser, session: &str, shots: &Path, stem: &str) -
             "Page.captureScreenshot",
             json!({"format": "png", "captureBeyondViewport": true, "clip": clip}),
             Some(session),
-            TIMEOUT,
         )?;
         let data = shot
             .get("data")
@@ -178,56 +220,68 @@ fn screenshots(browser: &mut Browser, session: &str, shots: &Path, stem: &str) -
     Ok(())
 }
 
-fn check(book: &Path, shots: &Path, chromium: &Path) -> Result<(Vec<String>, Vec<String>)> {
+/// One page checked at both widths and shot at the desktop width: its problems and the last
+/// report.
+fn check_and_shoot(
+    tab: &mut Tab,
+    book: &Path,
+    rel: &Path,
+    shots: &Path,
+) -> Result<(Vec<String>, PageReport)> {
+    let (found, report) = check_page(tab, &book.join(rel))?;
+    let stem = rel.to_string_lossy().replace('/', "_");
+    screenshots(tab, shots, stem.strip_suffix(".html").unwrap_or(&stem))?;
+    Ok((found, report))
+}
+
+fn check(
+    book: &Path,
+    shots: &Path,
+    chromium: &Path,
+    timeout: Duration,
+) -> Result<(Vec<String>, Vec<String>)> {
     let pages = pages(book)?;
     if pages.is_empty() {
         return Ok((vec![format!("no pages in {}", book.display())], Vec::new()));
     }
     std::fs::create_dir_all(shots)?;
-    let mut browser = Browser::launch(chromium)?;
-    let target = browser.send(
-        "Target.createTarget",
-        json!({"url": "about:blank"}),
-        None,
-        TIMEOUT,
-    )?;
-    let target = target.get("targetId").cloned().context("no target id")?;
-    let attached = browser.send(
-        "Target.attachToTarget",
-        json!({"targetId": target, "flatten": true}),
-        None,
-        TIMEOUT,
-    )?;
-    let session = attached
-        .get("sessionId")
-        .and_then(Value::as_str)
-        .context("no session id")?
-        .to_owned();
-    for domain in ["Page", "Runtime", "Log", "Network"] {
-        browser.send(
-            &format!("{domain}.enable"),
-            json!({}),
-            Some(&session),
-            TIMEOUT,
-        )?;
-    }
+    let mut tab: Option<Tab> = None;
     let (mut problems, mut lines) = (Vec::new(), Vec::new());
     for rel in &pages {
         let rel_str = rel.to_str().context("a page path that is not UTF-8")?;
-        let (mut found, report) = check_page(&mut browser, &session, &book.join(rel))?;
-        let stem = rel_str.replace('/', "_");
-        screenshots(
-            &mut browser,
-            &session,
-            shots,
-            stem.strip_suffix(".html").unwrap_or(&stem),
-        )?;
+        let mut tries = 0;
+        let (mut found, report) = loop {
+            tries += 1;
+            let attempt = (|| {
+                if tab.is_none() {
+                    tab = Some(Tab::open(chromium, timeout)?);
+                }
+                let t = tab.as_mut().expect("opened just above");
+                check_and_shoot(t, book, rel, shots)
+            })();
+            match attempt {
+                Ok(done) => break done,
+                Err(e) if e.downcast_ref::<NoAnswer>().is_some() && tries < TRIES => {
+                    eprintln!("browser check: {rel_str}: {e}; trying it again in a new Chromium");
+                    // Dropped before the next launch: the stalled browser is closed or killed.
+                    tab = None;
+                }
+                Err(e) if e.downcast_ref::<NoAnswer>().is_some() => {
+                    return Err(e.context(format!(
+                        "{rel_str}: chromium did not answer, {tries} times in a row (each step may \
+                         take {} s: --timeout sets it)",
+                        timeout.as_secs_f64()
+                    )));
+                }
+                Err(e) => return Err(e.context(rel_str.to_string())),
+            }
+        };
         let mut seen = std::collections::HashSet::new();
         found.retain(|p| seen.insert(p.clone()));
         let verdict = if found.is_empty() { "ok" } else { "PROBLEMS" };
         lines.push(format!(
-            "{rel_str}: {} formulas, {} figures, {verdict}",
-            report.formulas, report.figures
+            "{rel_str}: {} formulas, {} figures, {} sidebar entries, {verdict}",
+            report.formulas, report.figures, report.sidebar_links
         ));
         problems.extend(found.into_iter().map(|p| format!("{rel_str}: {p}")));
     }
@@ -237,7 +291,7 @@ fn check(book: &Path, shots: &Path, chromium: &Path) -> Result<(Vec<String>, Vec
 /// Runs the check on the command line's book and screenshot directories.
 pub fn main() -> ExitCode {
     let outcome = parse_args().and_then(|a| {
-        let (problems, lines) = check(&a.book, &a.screenshots, &a.chromium)?;
+        let (problems, lines) = check(&a.book, &a.screenshots, &a.chromium, a.timeout)?;
         Ok((a, problems, lines))
     });
     match outcome {
@@ -263,5 +317,40 @@ pub fn main() -> ExitCode {
             }
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::PermissionsExt;
+
+    #[test]
+    fn a_chromium_that_never_answers_is_tried_twice_and_the_error_names_the_page() {
+        let dir = tempfile::tempdir().unwrap();
+        let book = dir.path().join("book");
+        std::fs::create_dir(&book).unwrap();
+        std::fs::write(book.join("silent.html"), "<html></html>\n").unwrap();
+        // Starts, holds the DevTools pipe open and never reads or writes it.
+        let silent = dir.path().join("chromium");
+        std::fs::write(&silent, "#!/bin/sh\nexec sleep 60\n").unwrap();
+        std::fs::set_permissions(&silent, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let started = std::time::Instant::now();
+        let timeout = Duration::from_millis(300);
+        let e = check(&book, &dir.path().join("shots"), &silent, timeout).unwrap_err();
+        let message = format!("{e:#}");
+        assert!(message.starts_with("silent.html: "), "{message}");
+        assert!(message.contains("2 times in a row"), "{message}");
+        assert!(message.contains("--timeout"), "{message}");
+        assert!(
+            message.contains("no answer from chromium to Target.createTarget within 0.3 s"),
+            "{message}"
+        );
+        // Each silent browser is killed rather than waited for.
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{:?}",
+            started.elapsed()
+        );
     }
 }
