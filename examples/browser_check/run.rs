@@ -234,6 +234,22 @@ fn check_and_shoot(
     Ok((found, report))
 }
 
+/// [`check_and_shoot`] in `tab`, opening a Chromium first when there is none.
+fn open_and_check(
+    tab: &mut Option<Tab>,
+    chromium: &Path,
+    timeout: Duration,
+    book: &Path,
+    rel: &Path,
+    shots: &Path,
+) -> Result<(Vec<String>, PageReport)> {
+    if tab.is_none() {
+        *tab = Some(Tab::open(chromium, timeout)?);
+    }
+    let t = tab.as_mut().expect("opened just above");
+    check_and_shoot(t, book, rel, shots)
+}
+
 fn check(
     book: &Path,
     shots: &Path,
@@ -252,14 +268,7 @@ fn check(
         let mut tries = 0;
         let (mut found, report) = loop {
             tries += 1;
-            let attempt = (|| {
-                if tab.is_none() {
-                    tab = Some(Tab::open(chromium, timeout)?);
-                }
-                let t = tab.as_mut().expect("opened just above");
-                check_and_shoot(t, book, rel, shots)
-            })();
-            match attempt {
+            match open_and_check(&mut tab, chromium, timeout, book, rel, shots) {
                 Ok(done) => break done,
                 Err(e) if e.downcast_ref::<NoAnswer>().is_some() && tries < TRIES => {
                     eprintln!("browser check: {rel_str}: {e}; trying it again in a new Chromium");
