@@ -335,7 +335,7 @@ pub struct Record {
 }
 
 /// The exact optimum of Blackjack's model: the summary's `exact`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Exact {
     /// Decision states whose two actions are worth the same.
     pub decision_states_with_tied_actions: usize,
@@ -411,9 +411,6 @@ impl Experiment for BlackjackMc {
     fn config(scale: Scale) -> Config {
         scale.pick(CONFIG, SMOKE)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, McRun)> {
         let run = train(cfg, variant.indexing(), seed)?;
         let r = reference()?;
@@ -460,9 +457,6 @@ impl Experiment for BlackjackMc {
             optimal_policy_usable_ace: table(true),
             optimal_return_from_deal: r.optimal_return,
         })
-    }
-    fn reduction(_: &Config) -> Fold {
-        Fold::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
         let r = reference()?;

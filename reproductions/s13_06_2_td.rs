@@ -258,6 +258,7 @@ impl Experiment for TdMc {
     type Curves = Vec<f64>;
     type Exact = ();
     type Reduction = Folds;
+    const SEEDS: &'static str = "runs";
     const PER_SEED_TABLE: &'static str = "per_run";
     const VARIANT_COLUMN: &'static str = "method";
 
@@ -266,9 +267,6 @@ impl Experiment for TdMc {
             Scale::Full => config(),
             Scale::Smoke => smoke(),
         }
-    }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.runs
     }
     fn variants(cfg: &Config) -> Vec<Method> {
         let of = |rule, alphas: &[f64]| -> Vec<Method> {
@@ -284,12 +282,6 @@ impl Experiment for TdMc {
             rms_final: c[c.len() - 1],
         };
         Ok((record, c))
-    }
-    fn exact(_: &Config) -> Result<()> {
-        Ok(())
-    }
-    fn reduction(_: &Config) -> Folds {
-        Folds::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
         derive(d)

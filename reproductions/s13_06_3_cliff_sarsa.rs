@@ -302,7 +302,7 @@ impl Record {
 }
 
 /// The exact references from the start: the summary's `exact`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Exact {
     /// The return of the best ε-soft policy's greedy path (no exploration).
     pub best_epsilon_soft_greedy_path_return: f64,
@@ -342,9 +342,6 @@ impl Experiment for Cliff {
     fn config(scale: Scale) -> Config {
         scale.pick(CONFIG, SMOKE)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn run_seed(cfg: &Config, algo: Algo, seed: u64) -> Result<(Record, CliffRun)> {
         let run = train(cfg, algo, seed)?;
         Ok((Record::of(&run, cfg, &CliffWalking::to_mdp()?)?, run))
@@ -363,9 +360,6 @@ impl Experiment for Cliff {
             optimal_policy_epsilon_greedy_return: r.v_opt_soft[START],
             optimal_return_from_start: r.v_opt[START],
         })
-    }
-    fn reduction(_: &Config) -> Curves {
-        Curves::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
         let values = values(d);

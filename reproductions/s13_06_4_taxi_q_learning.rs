@@ -301,7 +301,7 @@ impl Record {
 }
 
 /// What the known model gives: the summary's `exact`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Exact {
     /// Value-iteration sweeps until no change above `vi_theta`.
     pub value_iteration_sweeps: usize,
@@ -364,9 +364,6 @@ impl Experiment for TaxiQ {
     fn config(scale: Scale) -> Config {
         scale.pick(CONFIG, SMOKE)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, TaxiRun)> {
         let run = train(cfg, variant, seed)?;
         // Value iteration on the 500 states takes a few sweeps, far less than the run.
@@ -375,9 +372,6 @@ impl Experiment for TaxiQ {
     }
     fn exact(cfg: &Config) -> Result<Exact> {
         Exact::of(cfg, &reference(cfg)?)
-    }
-    fn reduction(_: &Config) -> Curves {
-        Curves::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
         derive_typed(d)

@@ -43,7 +43,7 @@ use crate::report::{Report, Table};
 use crate::results::Derived;
 use crate::section::fold::ByVariant;
 use crate::section::spooled::Spooled;
-use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, Start, tables};
 use crate::{Error, Result, stats};
 use serde::{Deserialize, Serialize};
 
@@ -276,9 +276,6 @@ impl Experiment for Dqn {
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn validate(config: &Config) -> Result<()> {
         config.validate()
     }
@@ -290,10 +287,13 @@ impl Experiment for Dqn {
         };
         Ok((record, run))
     }
-    fn exact(_: &Config) -> Result<()> {
-        Ok(())
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        derive(d)
     }
-    fn reduction(cfg: &Config) -> Folds {
+}
+
+impl Start<Config> for Folds {
+    fn start(cfg: &Config) -> Folds {
         Folds {
             curves: Spooled::new(CURVES),
             first: None,
@@ -302,9 +302,6 @@ impl Experiment for Dqn {
             reference: ByVariant::default(),
             budget: cfg.cleanrl.steps,
         }
-    }
-    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
-        derive(d)
     }
 }
 

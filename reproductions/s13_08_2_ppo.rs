@@ -32,7 +32,7 @@ use crate::rng;
 use crate::section::fold::ByVariant;
 use crate::section::peer::{Ends, difference_values, ends, min_max, one_run_interval};
 use crate::section::spooled::Spooled;
-use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, Start, tables};
 use crate::stats;
 use crate::{Error, Result};
 
@@ -291,9 +291,6 @@ impl Experiment for PpoPendulum {
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn variants(config: &Config) -> Vec<Variant> {
         config.configs.iter().map(|c| c.name).collect()
     }
@@ -308,19 +305,19 @@ impl Experiment for PpoPendulum {
         };
         Ok((record, r.progress))
     }
-    fn exact(_: &Config) -> Result<()> {
-        Ok(())
+    fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
+        derive(data)
     }
-    fn reduction(_: &Config) -> Fold {
+}
+
+impl Start<Config> for Fold {
+    fn start(_: &Config) -> Fold {
         Fold {
             progress: Spooled::new("progress"),
             bands: ByVariant::default(),
             seeds: Vec::new(),
             first: None,
         }
-    }
-    fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
-        derive(data)
     }
 }
 

@@ -37,7 +37,7 @@ use crate::section::fold::ByVariant;
 use crate::section::per_seed::{PerSeed, at, by_seed, diff, tails, windows, wins};
 use crate::section::run_config::decimals;
 use crate::section::spooled::Spooled;
-use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, Start, tables};
 use crate::stats;
 use crate::stats::onesided::paired_greater;
 use crate::{Error, Result};
@@ -346,19 +346,19 @@ impl Experiment for ReinforcePendulum {
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn validate(config: &Config) -> Result<()> {
         config.validate()
     }
     fn run_seed(config: &Config, variant: Variant, seed: u64) -> Result<(Record, Self::Curves)> {
         run_one(variant, seed, config)
     }
-    fn exact(_: &Config) -> Result<()> {
-        Ok(())
+    fn derive(data: &Data<'_, Self>) -> Result<Derived> {
+        derive(data)
     }
-    fn reduction(config: &Config) -> Fold {
+}
+
+impl Start<Config> for Fold {
+    fn start(config: &Config) -> Fold {
         Fold {
             progress: Spooled::new("progress"),
             losses: Spooled::new("losses"),
@@ -367,9 +367,6 @@ impl Experiment for ReinforcePendulum {
             seeds: Vec::new(),
             first: None,
         }
-    }
-    fn derive(data: &Data<'_, Self>) -> Result<Derived> {
-        derive(data)
     }
 }
 

@@ -29,7 +29,7 @@ use crate::results::Derived;
 use crate::section::fold::ByVariant;
 use crate::section::page::Page;
 use crate::section::spooled::Spooled;
-use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, Start, tables};
 use crate::stats::{CurveBands, interval::wilson};
 use crate::{Error, Result, rng, stats};
 use serde::{Deserialize, Serialize};
@@ -223,19 +223,19 @@ impl Experiment for A2cMountainCar {
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn validate(config: &Config) -> Result<()> {
         config.validate()
     }
     fn run_seed(cfg: &Config, variant: Variant, seed: u64) -> Result<(Record, Self::Curves)> {
         run_one(variant, seed, cfg)
     }
-    fn exact(_: &Config) -> Result<()> {
-        Ok(())
+    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
+        derive(d)
     }
-    fn reduction(cfg: &Config) -> Folds {
+}
+
+impl Start<Config> for Folds {
+    fn start(cfg: &Config) -> Folds {
         let curves = Spooled::new(CURVES);
         let (first, seeds, smooth, bands) = (None, Vec::new(), cfg.smooth, ByVariant::default());
         Folds {
@@ -245,9 +245,6 @@ impl Experiment for A2cMountainCar {
             smooth,
             bands,
         }
-    }
-    fn derive(d: &Data<'_, Self>) -> Result<Derived> {
-        derive(d)
     }
 }
 

@@ -192,7 +192,7 @@ pub struct LongRecord {
 }
 
 /// What the known model gives: the summary's `exact`.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Exact {
     /// C = Σ 2/Δ over the suboptimal arms.
     pub lai_robbins_constant: f64,
@@ -224,12 +224,10 @@ impl Experiment for Bandit {
     type Curves = Vec<f64>;
     type Exact = Exact;
     type Reduction = Folds;
+    const SEEDS: &'static str = "runs";
 
     fn config(scale: Scale) -> Config {
         config(scale)
-    }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.runs
     }
     fn variants(cfg: &Config) -> Vec<Method> {
         cfg.strategies.iter().map(Method::of).collect()
@@ -249,9 +247,6 @@ impl Experiment for Bandit {
         Ok(Exact {
             lai_robbins_constant: lai_robbins_constant(&cfg.means),
         })
-    }
-    fn reduction(_: &Config) -> Folds {
-        Folds::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<crate::results::Derived> {
         derive(d)

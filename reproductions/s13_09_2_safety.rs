@@ -290,7 +290,7 @@ pub struct Record {
 }
 
 /// What the known model gives: the summary's `exact`.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Exact {
     /// V*(start), by value iteration.
     pub optimal_return_from_start: f64,
@@ -313,9 +313,6 @@ impl Experiment for Safety {
 
     fn config(scale: Scale) -> Config {
         config(scale)
-    }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
     }
     fn validate(cfg: &Config) -> Result<()> {
         validate(cfg.alpha, cfg.gamma, cfg.epsilon)
@@ -343,9 +340,6 @@ impl Experiment for Safety {
         Ok(Exact {
             optimal_return_from_start: optimal_return_from_start(cfg.gamma)?,
         })
-    }
-    fn reduction(_: &Config) -> Curves {
-        Curves::default()
     }
     fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
         derive_typed(data)

@@ -238,7 +238,7 @@ fn non_terminal() -> impl Iterator<Item = usize> {
 }
 
 /// What the known model gives: the summary's `exact`.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Exact {
     /// V*(start) of the plain reward (γ = `config.gamma`).
     pub optimal_discounted_value_from_start: f64,
@@ -382,9 +382,6 @@ impl Experiment for Shaping {
     fn config(scale: Scale) -> Config {
         config(scale)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn validate(cfg: &Config) -> Result<()> {
         validate(cfg.alpha, cfg.gamma, cfg.epsilon)
     }
@@ -409,9 +406,6 @@ impl Experiment for Shaping {
                 .all(|s| optimal_set(&q_base[s], 1e-9) == optimal_set(&q_shaped[s], 1e-9)),
             max_abs_shaped_minus_shifted,
         })
-    }
-    fn reduction(_: &Config) -> Curves {
-        Curves::default()
     }
     fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
         derive_typed(data)

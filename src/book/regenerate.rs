@@ -22,7 +22,7 @@ pub fn command(results: &Path, r: &Reproduction) -> Result<String, String> {
     }
     if let Some(counts) = r.seed_count {
         let n = (counts.recorded)(&scalars["config"]).map_err(|e| e.to_string())?;
-        if n != (counts.default)() {
+        if n != (counts.default)().map_err(|e| e.to_string())? {
             cmd += &format!(" --seeds {n}");
         }
         for (name, value) in (counts.changed)(&scalars["config"]).map_err(|e| e.to_string())? {

@@ -103,7 +103,7 @@ pub fn task_ask(registry: &'static Registry, task: &Task, results: &Path) -> Res
     let costs = sections::load(results)?;
     Ok(ask(
         costs.sections.get(r.id),
-        (counts.default)(),
+        (counts.default)()?,
         task.seeds,
         task.shards,
         settings.len(),

@@ -190,10 +190,12 @@ pub trait Experiment: Sized + 'static {
     /// resumable run) can be folded later, by another process, into the same bytes.
     type Curves: Serialize + DeserializeOwned + Send;
     /// Numbers of the known model the derivation needs (exact optima), computed once per run
-    /// and written as the summary's `exact`; `()` for none.
-    type Exact: Serialize + DeserializeOwned;
-    /// The fold over runs in seed order that writes the section's other tables and figures.
-    type Reduction: Reduction<Self> + Send;
+    /// and written as the summary's `exact`; `()` for none, which the provided
+    /// [`Experiment::exact`] gives (its `Default`).
+    type Exact: Serialize + DeserializeOwned + Default;
+    /// The fold over runs in seed order that writes the section's other tables and figures,
+    /// begun empty ([`Start`]: its `Default`, unless it needs the config).
+    type Reduction: Reduction<Self> + Start<Self::Config> + Send;
     /// The per-seed table's name: [`PER_SEED`], unless the section's committed files named it
     /// otherwise before the contract (they stay byte-identical).
     const PER_SEED_TABLE: &'static str = PER_SEED;
@@ -201,10 +203,12 @@ pub trait Experiment: Sized + 'static {
     /// section's committed files named it otherwise before the contract.
     const VARIANT_COLUMN: &'static str = "variant";
 
+    /// The config's field that holds the number of seeds per variant, which `--seeds`
+    /// replaces (an unsigned integer, by its serde name).
+    const SEEDS: &'static str = "seeds";
+
     /// The chapter's settings at `scale`.
     fn config(scale: Scale) -> Self::Config;
-    /// The config's number of seeds per variant, which `--seeds` replaces.
-    fn seeds(config: &mut Self::Config) -> &mut usize;
     /// The variants, in the order the tables list them, where the config does not choose
     /// them: what the provided [`Experiment::variants`] returns.
     const VARIANTS: &'static [Self::Variant] = &[];
@@ -224,12 +228,25 @@ pub trait Experiment: Sized + 'static {
         variant: Self::Variant,
         seed: u64,
     ) -> Result<(Self::Record, Self::Curves)>;
-    /// The known model's numbers.
-    fn exact(config: &Self::Config) -> Result<Self::Exact>;
-    /// An empty reduction.
-    fn reduction(config: &Self::Config) -> Self::Reduction;
+    /// The known model's numbers: none (`Default`, i.e. `()`), unless the section has some.
+    fn exact(_config: &Self::Config) -> Result<Self::Exact> {
+        Ok(Self::Exact::default())
+    }
     /// The page's values and checks, from typed data only.
     fn derive(data: &Data<'_, Self>) -> Result<Derived>;
+}
+
+/// How a reduction begins, before any run: empty for one that is `Default`, from the config for
+/// one that is not (a reduction that keeps a setting, such as its figures' smoothing window).
+pub trait Start<C> {
+    /// The reduction of no run yet, for `config`.
+    fn start(config: &C) -> Self;
+}
+
+impl<C, T: Default> Start<C> for T {
+    fn start(_: &C) -> T {
+        T::default()
+    }
 }
 
 /// The fold of an [`Experiment`]'s runs, handed over variant by variant, seed by seed.
@@ -378,7 +395,7 @@ use serde::Deserialize as _;
 /// reduction in seed order, the per-seed table written from the records.
 pub fn run<E: Experiment>(ctx: &Ctx) -> Result<Report> {
     let config = configured::<E>(ctx)?;
-    let n = *E::seeds(&mut config.clone());
+    let n = seed_count::<E>(&config)?;
     let variants = E::variants(&config);
     let mut folding = Folding::<E>::new(&config);
     crate::seeds::Grid::new(E::ID, ctx.seed, &variants, n).run(
@@ -394,8 +411,8 @@ pub(crate) fn configured<E: Experiment>(ctx: &Ctx) -> Result<E::Config> {
     if !ctx.sets.is_empty() {
         config = with_sets(&config, &ctx.sets)?;
     }
-    let n = ctx.seed_count(*E::seeds(&mut config))?;
-    *E::seeds(&mut config) = n;
+    let n = ctx.seed_count(seed_count::<E>(&config)?)?;
+    let config = with_seed_count::<E>(&config, n)?;
     E::validate(&config)?;
     Ok(config)
 }
@@ -476,7 +493,7 @@ impl<E: Experiment> Folding<E> {
     /// An empty fold for `config`.
     pub(crate) fn new(config: &E::Config) -> Self {
         Folding {
-            reduction: E::reduction(config),
+            reduction: E::Reduction::start(config),
             per_seed: PerSeed::default(),
         }
     }
@@ -549,16 +566,41 @@ struct VariantCell<V> {
     variant: V,
 }
 
+/// The number of seeds per variant that `config` runs: its [`Experiment::SEEDS`] field.
+pub fn seed_count<E: Experiment>(config: &E::Config) -> Result<usize> {
+    let value = serde_json::to_value(config)
+        .map_err(|e| Error::format(format!("config of {}", E::ID), e.to_string()))?;
+    value
+        .get(E::SEEDS)
+        .and_then(serde_json::Value::as_u64)
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or_else(|| {
+            Error::format(
+                format!("config of {}", E::ID),
+                format!("no seed count: `{}` is not an unsigned field", E::SEEDS),
+            )
+        })
+}
+
+/// `config` with `n` seeds per variant: itself if it has them, else its
+/// [`Experiment::SEEDS`] field replaced as `--set` replaces a field ([`with_sets`]).
+pub fn with_seed_count<E: Experiment>(config: &E::Config, n: usize) -> Result<E::Config> {
+    if seed_count::<E>(config)? == n {
+        return Ok(config.clone());
+    }
+    with_sets(config, &[(E::SEEDS.to_string(), n.to_string())])
+}
+
 /// The number of seeds per variant that `config` (a summary's recorded `config`) ran.
 pub fn recorded_seed_count<E: Experiment>(config: &serde_json::Value) -> Result<usize> {
-    let mut c: E::Config = serde_json::from_value(config.clone())
+    let c: E::Config = serde_json::from_value(config.clone())
         .map_err(|e| Error::format(format!("config of {}", E::ID), e.to_string()))?;
-    Ok(*E::seeds(&mut c))
+    seed_count::<E>(&c)
 }
 
 /// The number of seeds per variant of `E`'s chapter settings.
-pub fn default_seed_count<E: Experiment>() -> usize {
-    *E::seeds(&mut E::config(Scale::Full))
+pub fn default_seed_count<E: Experiment>() -> Result<usize> {
+    seed_count::<E>(&E::config(Scale::Full))
 }
 
 /// Derives experiment `E`'s values and claims from its results.

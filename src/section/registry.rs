@@ -43,7 +43,7 @@ pub struct SeedCounts {
     /// The count a recorded config (a summary's `config`) ran.
     pub recorded: fn(&serde_json::Value) -> Result<usize>,
     /// The count of the chapter's settings (what `run` does without `--seeds`).
-    pub default: fn() -> usize,
+    pub default: fn() -> Result<usize>,
     /// Refuses, as the run would, the config that a context asks for (its `--seeds` and its
     /// `--set` pairs), without running anything: a sweep checks every setting before its
     /// first run.

@@ -16,9 +16,9 @@ pub type Sets = Vec<(String, String)>;
 /// its scale changes, and is given back by them.
 pub fn changed<E: Experiment>(recorded: &Value) -> Result<Sets> {
     let bad = |e: serde_json::Error| Error::format(format!("config of {}", E::ID), e.to_string());
-    let mut ran: E::Config = serde_json::from_value(recorded.clone()).map_err(bad)?;
-    let mut chapter = E::config(Scale::Full);
-    *E::seeds(&mut chapter) = *E::seeds(&mut ran);
+    let ran: E::Config = serde_json::from_value(recorded.clone()).map_err(bad)?;
+    let chapter =
+        super::with_seed_count::<E>(&E::config(Scale::Full), super::seed_count::<E>(&ran)?)?;
     // Both through the typed config, so that a field the record writes in another form (a
     // float written as an integer) is compared as the value it reads back as.
     let ran = serde_json::to_value(&ran).map_err(bad)?;
@@ -89,16 +89,9 @@ mod tests {
                 mode: "a".into(),
             }
         }
-        fn seeds(c: &mut Config) -> &mut usize {
-            &mut c.seeds
-        }
         fn run_seed(_: &Config, _: u8, _: u64) -> Result<((), ())> {
             Ok(((), ()))
         }
-        fn exact(_: &Config) -> Result<()> {
-            Ok(())
-        }
-        fn reduction(_: &Config) {}
         fn derive(_: &crate::section::Data<'_, Self>) -> Result<crate::results::Derived> {
             unreachable!()
         }

@@ -370,7 +370,7 @@ pub fn execute<E: Experiment>(ctx: &Ctx, plan: &Plan) -> Result<Outcome> {
 /// A resumable run (`slice` none) or a shard: runs what the store lacks, keeping each run.
 fn keep<E: Experiment>(ctx: &Ctx, slice: Option<Slice>) -> Result<Outcome> {
     let config = super::configured::<E>(ctx)?;
-    let n = *E::seeds(&mut config.clone());
+    let n = super::seed_count::<E>(&config)?;
     let variants = E::variants(&config);
     let names = variants
         .iter()
@@ -544,7 +544,7 @@ fn merge<E: Experiment>(dirs: &[PathBuf]) -> Result<Outcome> {
     let config: E::Config = serde_json::from_value(first.config.clone())
         .map_err(|e| Error::format(first.store.join(CONFIG_FILE).display().to_string(), e))?;
     E::validate(&config)?;
-    let n = *E::seeds(&mut config.clone());
+    let n = super::seed_count::<E>(&config)?;
     let variants = E::variants(&config);
     let names = variants
         .iter()

@@ -54,7 +54,7 @@ fn each_task_asks_for_its_share_of_the_sections_recorded_cost_per_seed() {
     for r in rlbook::reproductions::REGISTRY {
         let Some(counts) = r.seed_count else { continue };
         let cost = &costs["sections"][r.id];
-        let per_seed = cost["cpu_s"].as_f64().unwrap() / (counts.default)() as f64;
+        let per_seed = cost["cpu_s"].as_f64().unwrap() / (counts.default)().unwrap() as f64;
         let task_s = per_seed * seeds.div_ceil(shards) as f64;
         let work: PathBuf = tmp.path().join(r.id);
         let out = dry_run(r.id, seeds, shards, &work, &[]);

@@ -35,15 +35,12 @@ mod coin {
         type Reduction = ();
         const VARIANTS: &'static [Coins] = &[Coins::Fair, Coins::Loaded];
         fn config(_: Scale) -> Config { Config { flips: 100, seeds: 10 } }
-        fn seeds(c: &mut Config) -> &mut usize { &mut c.seeds }
         fn run_seed(c: &Config, coin: Coins, seed: u64) -> rlbook::Result<(Record, ())> {
             let p = if coin == Coins::Fair { 0.5 } else { 0.7 };
             let mut rng = rlbook::rng::stream(seed, "flips");
             let heads = (0..c.flips).filter(|_| rng.random::<f64>() < p).count();
             Ok((Record { heads: heads as f64 / c.flips as f64 }, ()))
         }
-        fn exact(_: &Config) -> rlbook::Result<()> { Ok(()) }
-        fn reduction(_: &Config) {}
         fn derive(d: &Data<'_, Self>) -> rlbook::Result<Derived> {
             let fair = d.column(Coins::Fair, |r| r.heads);
             let loaded = d.column(Coins::Loaded, |r| r.heads);
@@ -146,19 +143,12 @@ impl rlbook::section::Experiment for AlgoCoin {
     fn config(scale: rlbook::section::Scale) -> coin::Config {
         <Coin as rlbook::section::Experiment>::config(scale)
     }
-    fn seeds(c: &mut coin::Config) -> &mut usize {
-        <Coin as rlbook::section::Experiment>::seeds(c)
-    }
     fn variants(c: &coin::Config) -> Vec<coin::Coins> {
         <Coin as rlbook::section::Experiment>::variants(c)
     }
     fn run_seed(c: &coin::Config, v: coin::Coins, seed: u64) -> rlbook::Result<(coin::Record, ())> {
         <Coin as rlbook::section::Experiment>::run_seed(c, v, seed)
     }
-    fn exact(_: &coin::Config) -> rlbook::Result<()> {
-        Ok(())
-    }
-    fn reduction(_: &coin::Config) {}
     fn derive(_: &rlbook::section::Data<'_, Self>) -> rlbook::Result<rlbook::results::Derived> {
         Ok(rlbook::results::Derived {
             values: Vec::new(),
@@ -182,4 +172,94 @@ fn the_variant_column_is_named_by_the_experiment_and_read_back_under_that_name()
         .err()
         .unwrap();
     assert!(err.to_string().contains("must be algo, seed"), "{err}");
+}
+
+/// The coin with its config's seed count named `runs`, as 13.6.2's and 13.9.1's configs name
+/// theirs: `Experiment::SEEDS` says so, and `--seeds` replaces that field.
+struct RunsCoin;
+
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+struct RunsConfig {
+    flips: usize,
+    runs: usize,
+}
+
+impl rlbook::section::Experiment for RunsCoin {
+    const ID: &'static str = "0.3";
+    const TITLE: &'static str = "Coin flips, seed count `runs`";
+    const SEEDS: &'static str = "runs";
+    type Config = RunsConfig;
+    type Variant = coin::Coins;
+    type Record = coin::Record;
+    type Curves = ();
+    type Exact = ();
+    type Reduction = ();
+    const VARIANTS: &'static [coin::Coins] = &[coin::Coins::Fair, coin::Coins::Loaded];
+    fn config(_: rlbook::section::Scale) -> RunsConfig {
+        RunsConfig { flips: 10, runs: 4 }
+    }
+    fn run_seed(_: &RunsConfig, v: coin::Coins, seed: u64) -> rlbook::Result<(coin::Record, ())> {
+        let c = <Coin as rlbook::section::Experiment>::config(rlbook::section::Scale::Full);
+        <Coin as rlbook::section::Experiment>::run_seed(&c, v, seed)
+    }
+    fn derive(_: &rlbook::section::Data<'_, Self>) -> rlbook::Result<rlbook::results::Derived> {
+        Ok(rlbook::results::Derived::default())
+    }
+}
+
+#[test]
+fn the_seed_count_is_the_field_the_experiment_names_and_seeds_replaces_it() {
+    use rlbook::section::{Ctx, recorded_seed_count, run, seed_count};
+    assert_eq!(
+        seed_count::<RunsCoin>(&RunsConfig { flips: 1, runs: 7 }).unwrap(),
+        7
+    );
+    let report = run::<RunsCoin>(&Ctx::default()).unwrap();
+    let section = rlbook::results::Section::of(&report);
+    assert_eq!(section.tables["per_seed"].rows.len(), 2 * 4);
+    let asked = Ctx {
+        seeds: Some(3),
+        ..Default::default()
+    };
+    let report = run::<RunsCoin>(&asked).unwrap();
+    let section = rlbook::results::Section::of(&report);
+    assert_eq!(section.scalars["config"]["runs"], 3);
+    assert_eq!(section.tables["per_seed"].rows.len(), 2 * 3);
+    assert_eq!(
+        recorded_seed_count::<RunsCoin>(&section.scalars["config"]).unwrap(),
+        3
+    );
+}
+
+/// The coin again, its `SEEDS` naming a field its config does not have.
+struct MisnamedCoin;
+
+impl rlbook::section::Experiment for MisnamedCoin {
+    const ID: &'static str = "0.4";
+    const TITLE: &'static str = "Coin flips, seed count misnamed";
+    const SEEDS: &'static str = "seed";
+    type Config = RunsConfig;
+    type Variant = coin::Coins;
+    type Record = coin::Record;
+    type Curves = ();
+    type Exact = ();
+    type Reduction = ();
+    fn config(scale: rlbook::section::Scale) -> RunsConfig {
+        <RunsCoin as rlbook::section::Experiment>::config(scale)
+    }
+    fn run_seed(c: &RunsConfig, v: coin::Coins, seed: u64) -> rlbook::Result<(coin::Record, ())> {
+        <RunsCoin as rlbook::section::Experiment>::run_seed(c, v, seed)
+    }
+    fn derive(_: &rlbook::section::Data<'_, Self>) -> rlbook::Result<rlbook::results::Derived> {
+        Ok(rlbook::results::Derived::default())
+    }
+}
+
+#[test]
+fn a_seed_count_field_the_config_lacks_is_refused_by_name() {
+    let e = rlbook::section::run::<MisnamedCoin>(&rlbook::section::Ctx::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("config of 0.4") && e.contains("`seed`"), "{e}");
 }
