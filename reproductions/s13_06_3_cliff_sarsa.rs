@@ -22,26 +22,14 @@ use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{
-    TdParams, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
+    TdSettings, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
 };
 use crate::{Error, Result, rng, stats};
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
 /// The chapter's settings for 13.6.3, plus the multi-seed setting: the summary's `config`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Config {
-    /// Episodes per run (500).
-    pub episodes: usize,
-    /// Step size α (0.5).
-    pub alpha: f64,
-    /// Discount γ (1).
-    pub gamma: f64,
-    /// Constant ε (0.1).
-    pub epsilon: f64,
-    /// Runs for the averaged curves and the statistics.
-    pub seeds: usize,
-}
+pub type Config = TdSettings;
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[MethodRow] = &[
@@ -77,7 +65,7 @@ const fn row(
 }
 
 /// The chapter's loop, 100 runs for the averages.
-pub const CONFIG: Config = Config {
+pub const CONFIG: Config = TdSettings {
     episodes: 500,
     alpha: 0.5,
     gamma: 1.0,
@@ -86,7 +74,7 @@ pub const CONFIG: Config = Config {
 };
 
 /// The reduced scale for tests.
-pub const SMOKE: Config = Config {
+pub const SMOKE: Config = TdSettings {
     episodes: 100,
     seeds: 4,
     ..CONFIG
@@ -113,13 +101,7 @@ pub struct CliffRun {
 
 /// Trains `algo` with the chapter's settings on seed `seed`.
 pub fn train(cfg: &Config, algo: Algo, seed: u64) -> Result<CliffRun> {
-    if cfg.episodes == 0 {
-        return Err(Error::InvalidConfig {
-            field: "episodes",
-            reason: "at least one episode".into(),
-        });
-    }
-    let p = TdParams::checked((cfg.alpha, cfg.gamma, cfg.epsilon), false, 10_000_000)?;
+    let p = cfg.params(false, 10_000_000)?;
     let mut env = CliffWalking::new();
     let mut q = QTable::new(N_STATES, 4);
     let mut env_rng = rng::stream(seed, "env");

@@ -22,8 +22,8 @@ use crate::results::Derived;
 use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
-use crate::tabular::control::{TdParams, epsilon_soft_probs, q_learning_episode};
-use crate::{Error, Result, rng, stats};
+use crate::tabular::control::{Chapter, TdSettings, epsilon_soft_probs, q_learning_run};
+use crate::{Error, Result, stats};
 use serde::{Deserialize, Serialize};
 
 /// The chapter's settings for 13.6.4, plus the multi-seed and reference settings.
@@ -31,16 +31,9 @@ use serde::{Deserialize, Serialize};
 /// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Config {
-    /// Training episodes per run (the chapter: 1000).
-    pub episodes: usize,
-    /// Step size α (0.1).
-    pub alpha: f64,
-    /// Discount γ (0.99).
-    pub gamma: f64,
-    /// Constant exploration ε (0.1).
-    pub epsilon: f64,
-    /// Runs for the multi-seed statistics.
-    pub seeds: usize,
+    /// The loop's settings: 1000 episodes, α = 0.1, γ = 0.99, ε = 0.1 (the chapter's).
+    #[serde(flatten)]
+    pub td: TdSettings,
     /// Value-iteration stopping threshold for Q*.
     #[serde(skip, default = "vi_theta")]
     pub vi_theta: f64,
@@ -81,19 +74,24 @@ pub const METHODS: &[MethodRow] = &[
 
 /// The chapter's 13.6.4 loop and our references.
 pub const CONFIG: Config = Config {
-    episodes: 1000,
-    alpha: 0.1,
-    gamma: 0.99,
-    epsilon: 0.1,
-    seeds: 100,
+    td: TdSettings {
+        episodes: 1000,
+        alpha: 0.1,
+        gamma: 0.99,
+        epsilon: 0.1,
+        seeds: 100,
+    },
     vi_theta: vi_theta(),
     tie_tolerance: tie_tolerance(),
 };
 
 /// The reduced scale for tests.
 pub const SMOKE: Config = Config {
-    episodes: 150,
-    seeds: 4,
+    td: TdSettings {
+        episodes: 150,
+        seeds: 4,
+        ..CONFIG.td
+    },
     ..CONFIG
 };
 
@@ -123,33 +121,26 @@ pub struct TaxiRun {
     pub steps: Vec<u64>,
 }
 
-/// Runs the chapter's Q-learning loop for `cfg.episodes` episodes with seed `seed`.
+/// Runs the chapter's Q-learning loop for `cfg.td.episodes` episodes with seed `seed`.
 pub fn train(cfg: &Config, variant: Variant, seed: u64) -> Result<TaxiRun> {
-    if cfg.episodes == 0 {
-        return Err(Error::InvalidConfig {
-            field: "episodes",
-            reason: "at least one episode".into(),
-        });
-    }
-    let params = TdParams::checked(
-        (cfg.alpha, cfg.gamma, cfg.epsilon),
-        variant == Variant::Corrected,
-        10_000_000,
-    )?;
+    let params = cfg.td.params(variant == Variant::Corrected, 10_000_000)?;
     let mut env = Taxi::new();
     if variant == Variant::Faithful {
         env.set_max_steps(None);
     }
-    let mut env_rng = rng::stream(seed, "env");
-    let mut policy_rng = rng::stream(seed, "policy");
-    let mut q = QTable::new(N_STATES, N_ACTIONS);
-    let mut returns = Vec::with_capacity(cfg.episodes);
-    let mut steps = Vec::with_capacity(cfg.episodes);
-    for _ in 0..cfg.episodes {
-        let st = q_learning_episode(&mut env, &mut q, &params, &mut env_rng, &mut policy_rng)?;
-        returns.push(st.ret);
-        steps.push(st.steps);
-    }
+    let n = cfg.td.episodes;
+    let (mut returns, mut steps) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let q = q_learning_run(
+        &mut env,
+        (N_STATES, N_ACTIONS),
+        (&params, n),
+        (seed, "policy"),
+        || Chapter,
+        |_, st| {
+            returns.push(st.ret);
+            steps.push(st.steps);
+        },
+    )?;
     Ok(TaxiRun {
         seed,
         q,
@@ -163,7 +154,7 @@ pub fn train(cfg: &Config, variant: Variant, seed: u64) -> Result<TaxiRun> {
 pub struct Reference {
     /// The model.
     pub mdp: TabularMdp,
-    /// V* (γ = `cfg.gamma`).
+    /// V* (γ = `cfg.td.gamma`).
     pub v: Vec<f64>,
     /// Q*(s, a), flattened `s * 6 + a`.
     pub q: Vec<f64>,
@@ -179,8 +170,8 @@ pub struct Reference {
 pub fn reference(cfg: &Config) -> Result<Reference> {
     let mdp = Taxi::to_mdp()?;
     let mut v = vec![0.0; N_STATES];
-    let conv = dp::value_iteration(&mdp, &mut v, cfg.gamma, cfg.vi_theta, 100_000, |_, _| {})?;
-    let (q, optimal) = dp::optimal_actions(&mdp, &v, cfg.gamma, cfg.tie_tolerance);
+    let conv = dp::value_iteration(&mdp, &mut v, cfg.td.gamma, cfg.vi_theta, 100_000, |_, _| {})?;
+    let (q, optimal) = dp::optimal_actions(&mdp, &v, cfg.td.gamma, cfg.tie_tolerance);
     let reachable = mdp.reachable(Taxi::start_states());
     Ok(Reference {
         mdp,
@@ -264,7 +255,7 @@ pub struct Record {
     pub total_steps: u64,
     /// Share of reachable states whose greedy action is optimal.
     pub agreement_with_optimal: f64,
-    /// Exact discounted return (γ = `config.gamma`) of the learned greedy policy from the
+    /// Exact discounted return (γ = `config.td.gamma`) of the learned greedy policy from the
     /// start distribution.
     pub greedy_return_discounted: f64,
     /// The greedy actions of the first ten states.
@@ -282,7 +273,7 @@ impl Record {
         // Iterative rather than a 500 × 500 LU per run: a greedy policy that loops needs
         // ~3000 sweeps at γ = 0.99, still far cheaper than 200 dense factorisations.
         let mut vg = vec![0.0; N_STATES];
-        dp::evaluate_policy(&r.mdp, &greedy, &mut vg, cfg.gamma, 1e-10, 1_000_000)?;
+        dp::evaluate_policy(&r.mdp, &greedy, &mut vg, cfg.td.gamma, 1e-10, 1_000_000)?;
         let mut first_ten = [0; 10];
         first_ten.copy_from_slice(&greedy[..10]);
         Ok(Record {
@@ -307,11 +298,11 @@ pub struct Exact {
     pub value_iteration_sweeps: usize,
     /// [`bellman_residual`] of the computed Q*.
     pub bellman_residual: f64,
-    /// V* averaged over the start distribution (γ = `config.gamma`).
+    /// V* averaged over the start distribution (γ = `config.td.gamma`).
     pub optimal_return_from_start_discounted: f64,
     /// The optimal greedy policy's expected undiscounted return from the start distribution.
     pub optimal_return_from_start_undiscounted: f64,
-    /// The same policy's, followed ε-greedily (ε = `config.epsilon`).
+    /// The same policy's, followed ε-greedily (ε = `config.td.epsilon`).
     pub epsilon_greedy_optimal_return_undiscounted: f64,
     /// States reachable from a start state, terminal states excluded.
     pub reachable_states: usize,
@@ -325,11 +316,11 @@ impl Exact {
     fn of(cfg: &Config, r: &Reference) -> Result<Exact> {
         let policy = r.policy();
         let v_opt = exact::evaluate_deterministic(&r.mdp, &policy, 1.0)?;
-        let eps_probs = epsilon_soft_probs(&policy, N_ACTIONS, cfg.epsilon);
+        let eps_probs = epsilon_soft_probs(&policy, N_ACTIONS, cfg.td.epsilon);
         let v_eps = exact::evaluate_stochastic(&r.mdp, &eps_probs, 1.0)?;
         Ok(Exact {
             value_iteration_sweeps: r.sweeps,
-            bellman_residual: bellman_residual(r, cfg.gamma),
+            bellman_residual: bellman_residual(r, cfg.td.gamma),
             optimal_return_from_start_discounted: mean_over_starts(&r.v),
             optimal_return_from_start_undiscounted: mean_over_starts(&v_opt),
             epsilon_greedy_optimal_return_undiscounted: mean_over_starts(&v_eps),
@@ -454,7 +445,7 @@ impl Reduction<TaxiQ> for Curves {
                 "corrected_high",
             ],
         );
-        for e in 0..cfg.episodes {
+        for e in 0..cfg.td.episodes {
             let mut row = vec![Cell::from(e), fa.1.returns[e].into()];
             row.extend(interval_cells(&fa.2[e]));
             row.extend(interval_cells(&co.2[e]));
@@ -492,7 +483,7 @@ fn figures(
             false,
         )?,
     );
-    let flat = |y: f64| vec![y; cfg.episodes];
+    let flat = |y: f64| vec![y; cfg.td.episodes];
     let mut series = vec![
         bands_series("faithful (truncation ignored)", smoothed[0], x),
         bands_series("corrected (200-step limit)", smoothed[1], x),
@@ -514,7 +505,7 @@ fn figures(
         "learning_curve_seeds",
         "Return per episode (moving average over 20 episodes), mean over seeds with 95% bands.",
         plot::line_chart(
-            &format!("Q-learning on Taxi-v3, {} seeds", cfg.seeds),
+            &format!("Q-learning on Taxi-v3, {} seeds", cfg.td.seeds),
             "episode",
             "total reward (20-episode moving average)",
             &series,

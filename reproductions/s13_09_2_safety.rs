@@ -8,6 +8,7 @@
 //! above every reachable value here, and a backup over all actions would chase them forever.
 
 use super::Scale;
+use crate::Result;
 use crate::env::cliff_walking::{self, CliffWalking, GOAL, START};
 use crate::mdp::dp::argmax;
 use crate::pages::methods::{self, MethodRow};
@@ -17,8 +18,8 @@ use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::stats;
-use crate::tabular::{QTable, validate};
-use crate::{Result, rng};
+use crate::tabular::QTable;
+use crate::tabular::control::TdSettings;
 use rand::RngExt;
 
 /// The settings (13.6.3's, plus the evaluation cap).
@@ -26,16 +27,9 @@ use rand::RngExt;
 /// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
-    /// Training episodes.
-    pub episodes: usize,
-    /// Learning rate α.
-    pub alpha: f64,
-    /// Discount γ.
-    pub gamma: f64,
-    /// Exploration ε (constant).
-    pub epsilon: f64,
-    /// Seeds.
-    pub seeds: usize,
+    /// The loop's settings (13.6.3's).
+    #[serde(flatten)]
+    pub td: TdSettings,
     /// Steps allowed to a greedy evaluation rollout (CliffWalking has no time limit, and a
     /// greedy policy can loop).
     pub eval_cap: usize,
@@ -107,11 +101,13 @@ const fn row(
 /// 500 episodes, α = 0.5, γ = 1, ε = 0.1, 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
     Config {
-        episodes: 500,
-        alpha: 0.5,
-        gamma: 1.0,
-        epsilon: 0.1,
-        seeds: scale.pick(100, 10),
+        td: TdSettings {
+            episodes: 500,
+            alpha: 0.5,
+            gamma: 1.0,
+            epsilon: 0.1,
+            seeds: scale.pick(100, 10),
+        },
         eval_cap: 200,
         max_steps: max_steps(),
     }
@@ -156,7 +152,7 @@ struct Trained {
 }
 
 fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
-    use crate::tabular::control::{QHooks, TdParams, q_learning_episode_with};
+    use crate::tabular::control::{QHooks, q_learning_run};
     /// The shield picks the action and the bootstrap; a fall costs −100.
     struct Shield {
         on: bool,
@@ -186,40 +182,29 @@ fn train(cfg: &Config, shield: bool, seed: u64) -> Result<Trained> {
             }
         }
     }
-    let p = TdParams::checked(
-        (cfg.alpha, cfg.gamma, cfg.epsilon),
-        false,
-        cfg.max_steps as u64,
-    )?;
-    let mut env = CliffWalking::new();
+    let p = cfg.td.params(false, cfg.max_steps as u64)?;
     let stream = if shield {
         "explore-shielded"
     } else {
         "explore"
     };
-    let mut explore = rng::stream(seed, stream);
-    let mut reset_rng = rng::stream(seed, "env");
-    let mut q = QTable::new(cliff_walking::N_STATES, 4);
-    let (mut returns, mut falls) = (
-        Vec::with_capacity(cfg.episodes),
-        Vec::with_capacity(cfg.episodes),
-    );
-    for _ in 0..cfg.episodes {
-        let mut hooks = Shield {
-            on: shield,
-            falls: 0.0,
-        };
-        let st = q_learning_episode_with(
-            &mut env,
-            &mut q,
-            &p,
-            &mut reset_rng,
-            &mut explore,
-            &mut hooks,
-        )?;
-        returns.push(st.ret);
-        falls.push(hooks.falls);
-    }
+    let n = cfg.td.episodes;
+    let (mut returns, mut falls) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let fresh = || Shield {
+        on: shield,
+        falls: 0.0,
+    };
+    let q = q_learning_run(
+        &mut CliffWalking::new(),
+        (cliff_walking::N_STATES, 4),
+        (&p, n),
+        (seed, stream),
+        fresh,
+        |h, st| {
+            returns.push(st.ret);
+            falls.push(h.falls);
+        },
+    )?;
     Ok(Trained { returns, falls, q })
 }
 
@@ -315,7 +300,7 @@ impl Experiment for Safety {
         config(scale)
     }
     fn validate(cfg: &Config) -> Result<()> {
-        validate(cfg.alpha, cfg.gamma, cfg.epsilon)
+        cfg.td.validate()
     }
     fn run_seed(cfg: &Config, learner: Learner, seed: u64) -> Result<(Record, Self::Curves)> {
         let shield = learner.shield();
@@ -338,7 +323,7 @@ impl Experiment for Safety {
     }
     fn exact(cfg: &Config) -> Result<Exact> {
         Ok(Exact {
-            optimal_return_from_start: optimal_return_from_start(cfg.gamma)?,
+            optimal_return_from_start: optimal_return_from_start(cfg.td.gamma)?,
         })
     }
     fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
@@ -393,7 +378,7 @@ impl Reduction<Safety> for Curves {
             let name = crate::section::variant_name(*learner)?;
             let rb = stats::curve_bands(returns);
             let fb = stats::curve_bands(falls);
-            for e in 0..cfg.episodes {
+            for e in 0..cfg.td.episodes {
                 let mut row = vec![name.as_str().into(), Cell::from(e)];
                 row.extend(super::common::interval_cells(&rb[e]));
                 row.push(fb[e].mean.into());
@@ -407,7 +392,7 @@ impl Reduction<Safety> for Curves {
             "returns",
             "Return per training episode, mean over seeds (10-episode moving average).",
             plot::line_chart(
-                &format!("Training return ({} seeds)", cfg.seeds),
+                &format!("Training return ({} seeds)", cfg.td.seeds),
                 "episode",
                 "return",
                 &ret_series,
@@ -418,7 +403,7 @@ impl Reduction<Safety> for Curves {
             "falls",
             "Cliff falls per training episode, mean over seeds (10-episode moving average).",
             plot::line_chart(
-                &format!("Cliff falls per episode ({} seeds)", cfg.seeds),
+                &format!("Cliff falls per episode ({} seeds)", cfg.td.seeds),
                 "episode",
                 "falls",
                 &fall_series,
@@ -469,7 +454,7 @@ fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
     // Each fall's penalty, spread over the episodes of its seed.
     let fall_cost: Vec<f64> = p_falls
         .iter()
-        .map(|f| f * 100.0 / cfg.episodes as f64)
+        .map(|f| f * 100.0 / cfg.td.episodes as f64)
         .collect();
     let gap = stats::mean(&s_ret) - stats::mean(&p_ret);
     values.extend([

@@ -17,24 +17,18 @@ use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::stats;
-use crate::tabular::{QTable, validate};
-use crate::{Error, Result, rng};
+use crate::tabular::QTable;
+use crate::tabular::control::TdSettings;
+use crate::{Error, Result};
 
 /// The chapter's settings.
 ///
 /// Serialized as the summary's `config`; settings marked `serde(skip)` are not part of it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Config {
-    /// Episodes per learner.
-    pub episodes: usize,
-    /// Learning rate α.
-    pub alpha: f64,
-    /// Discount γ (also used in the shaping term).
-    pub gamma: f64,
-    /// Exploration ε (constant).
-    pub epsilon: f64,
-    /// Seeds for the many-seed comparison.
-    pub seeds: usize,
+    /// The loop's settings.
+    #[serde(flatten)]
+    pub td: TdSettings,
     /// Step cap per episode; reaching it is an error (the chapter's loop has none, and with
     /// ε = 0.1 on this grid no episode comes close).
     #[serde(skip, default = "max_steps")]
@@ -67,11 +61,13 @@ const fn row(method: &'static str, value: &'static str, variant: &'static str) -
 /// 500 episodes, α = 0.1, γ = 0.99, ε = 0.1; 100 seeds (10 at smoke scale).
 pub fn config(scale: Scale) -> Config {
     Config {
-        episodes: 500,
-        alpha: 0.1,
-        gamma: 0.99,
-        epsilon: 0.1,
-        seeds: scale.pick(100, 10),
+        td: TdSettings {
+            episodes: 500,
+            alpha: 0.1,
+            gamma: 0.99,
+            epsilon: 0.1,
+            seeds: scale.pick(100, 10),
+        },
         max_steps: max_steps(),
     }
 }
@@ -109,7 +105,7 @@ pub struct Learned {
 /// Trains one Q-learner (with the shaping term if `shaped`) on seed `seed`, the chapter's loop.
 pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
     use crate::env::Step;
-    use crate::tabular::control::{QHooks, TdParams, q_learning_episode_with};
+    use crate::tabular::control::{QHooks, q_learning_run};
     /// The shaping term and the plotted total of the rewards the learner is given.
     struct Shaping {
         on: bool,
@@ -135,45 +131,36 @@ pub fn learn(cfg: &Config, shaped: bool, seed: u64) -> Result<Learned> {
             self.total += given;
         }
     }
-    let p = TdParams::checked(
-        (cfg.alpha, cfg.gamma, cfg.epsilon),
-        false,
-        cfg.max_steps as u64,
-    )?;
-    let mut env = ShapingGrid::new();
+    let p = cfg.td.params(false, cfg.max_steps as u64)?;
     let stream = if shaped {
         "explore-shaped"
     } else {
         "explore-base"
     };
-    let mut explore = rng::stream(seed, stream);
-    let mut reset_rng = rng::stream(seed, "env");
-    let mut q = QTable::new(N * N, 4);
+    let n = cfg.td.episodes;
     let mut out = Learned {
-        totals: Vec::with_capacity(cfg.episodes),
-        returns: Vec::with_capacity(cfg.episodes),
-        steps: Vec::with_capacity(cfg.episodes),
+        totals: Vec::with_capacity(n),
+        returns: Vec::with_capacity(n),
+        steps: Vec::with_capacity(n),
         q: QTable::new(0, 4),
     };
-    for _ in 0..cfg.episodes {
-        let mut hooks = Shaping {
-            on: shaped,
-            gamma: cfg.gamma,
-            total: 0.0,
-        };
-        let st = q_learning_episode_with(
-            &mut env,
-            &mut q,
-            &p,
-            &mut reset_rng,
-            &mut explore,
-            &mut hooks,
-        )?;
-        out.totals.push(hooks.total);
-        out.returns.push(st.ret);
-        out.steps.push(st.steps as f64);
-    }
-    out.q = q;
+    let fresh = || Shaping {
+        on: shaped,
+        gamma: cfg.td.gamma,
+        total: 0.0,
+    };
+    out.q = q_learning_run(
+        &mut ShapingGrid::new(),
+        (N * N, 4),
+        (&p, n),
+        (seed, stream),
+        fresh,
+        |h, st| {
+            out.totals.push(h.total);
+            out.returns.push(st.ret);
+            out.steps.push(st.steps as f64);
+        },
+    )?;
     Ok(out)
 }
 
@@ -218,11 +205,11 @@ impl Record {
         let reach = stats::moving_average(&l.steps, 10)
             .iter()
             .position(|&m| m <= 10.0)
-            .map_or(cfg.episodes as f64, |e| e as f64);
+            .map_or(cfg.td.episodes as f64, |e| e as f64);
         Record {
-            return_last_100: window(&l.returns, cfg.episodes - 100, cfg.episodes),
-            steps_last_100: window(&l.steps, cfg.episodes - 100, cfg.episodes),
-            steps_first_50: window(&l.steps, 0, 50.min(cfg.episodes)),
+            return_last_100: window(&l.returns, cfg.td.episodes - 100, cfg.td.episodes),
+            steps_last_100: window(&l.steps, cfg.td.episodes - 100, cfg.td.episodes),
+            steps_first_50: window(&l.steps, 0, 50.min(cfg.td.episodes)),
             episodes_until_steps_at_most_10: reach,
             optimal_greedy_states: non_terminal()
                 .filter(|&s| optimal_set(&q_base[s], 1e-9).contains(&l.q.greedy(s)))
@@ -240,7 +227,7 @@ fn non_terminal() -> impl Iterator<Item = usize> {
 /// What the known model gives: the summary's `exact`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, Default)]
 pub struct Exact {
-    /// V*(start) of the plain reward (γ = `config.gamma`).
+    /// V*(start) of the plain reward (γ = `config.td.gamma`).
     pub optimal_discounted_value_from_start: f64,
     /// Whether the optimal action sets of both rewards agree in every non-terminal state.
     pub optimal_action_sets_agree: bool,
@@ -383,16 +370,16 @@ impl Experiment for Shaping {
         config(scale)
     }
     fn validate(cfg: &Config) -> Result<()> {
-        validate(cfg.alpha, cfg.gamma, cfg.epsilon)
+        cfg.td.validate()
     }
     fn run_seed(cfg: &Config, learner: Learner, seed: u64) -> Result<(Record, Learned)> {
         let l = learn(cfg, learner.shaped(), seed)?;
         // Solving the 25-state model again for every run costs far less than the run itself.
-        let (q_base, _) = exact_q(cfg.gamma)?;
+        let (q_base, _) = exact_q(cfg.td.gamma)?;
         Ok((Record::of(&l, cfg, &q_base), l))
     }
     fn exact(cfg: &Config) -> Result<Exact> {
-        let (q_base, q_shaped) = exact_q(cfg.gamma)?;
+        let (q_base, q_shaped) = exact_q(cfg.td.gamma)?;
         let max_abs_shaped_minus_shifted = non_terminal()
             .flat_map(|s| (0..4).map(move |a| (s, a)))
             .map(|(s, a)| (q_shaped[s][a] - (q_base[s][a] - potential(s))).abs())
@@ -482,7 +469,7 @@ impl Reduction<Shaping> for Curves {
         for k in self.by_learner {
             let name = crate::section::variant_name(k.learner)?;
             let (rb, sb) = (k.returns.finish()?, k.steps.finish()?);
-            for e in 0..cfg.episodes {
+            for e in 0..cfg.td.episodes {
                 let mut row = vec![name.as_str().into(), Cell::from(e)];
                 row.extend(super::common::interval_cells(&rb[e]));
                 row.extend(super::common::interval_cells(&sb[e]));
@@ -497,7 +484,7 @@ impl Reduction<Shaping> for Curves {
             "returns",
             "Unshaped return per episode, mean over seeds with 95% bands.",
             plot::line_chart(
-                &format!("Unshaped return per episode ({} seeds)", cfg.seeds),
+                &format!("Unshaped return per episode ({} seeds)", cfg.td.seeds),
                 "episode",
                 "return (environment reward)",
                 &ret_series,
@@ -508,7 +495,7 @@ impl Reduction<Shaping> for Curves {
             "steps",
             "Steps to the goal per episode, mean over seeds with 95% bands (the shortest path is 8).",
             plot::line_chart(
-                &format!("Steps to the goal ({} seeds)", cfg.seeds),
+                &format!("Steps to the goal ({} seeds)", cfg.td.seeds),
                 "episode",
                 "steps",
                 &step_series,
@@ -548,7 +535,7 @@ fn chapter_run(
         &["variant", "episode", "plotted_total", "return", "steps"],
     );
     for (name, l) in [("baseline", base0), ("shaped", shaped0)] {
-        for e in 0..cfg.episodes {
+        for e in 0..cfg.td.episodes {
             chapter.push(vec![
                 name.into(),
                 Cell::from(e),
@@ -580,7 +567,7 @@ fn chapter_run(
 
 /// The exact action values of both rewards and the potential, one row per (state, action).
 fn exact_table(cfg: &Config, report: &mut Report) -> Result<()> {
-    let (q_base, q_shaped) = exact_q(cfg.gamma)?;
+    let (q_base, q_shaped) = exact_q(cfg.td.gamma)?;
     let mut table = Table::new(
         "exact_q",
         &[
@@ -664,7 +651,7 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
 
     let s = d.section;
     let mut values = s.config_values();
-    let (epsilon, gamma) = (d.config.epsilon, d.config.gamma);
+    let (epsilon, gamma) = (d.config.td.epsilon, d.config.td.gamma);
     let env = "the chapter's 5x5 gridworld";
     let shortest = -potential(0);
     values.extend([

@@ -56,6 +56,46 @@ impl TdParams {
     }
 }
 
+/// The settings a tabular TD-control experiment records, the chapter's loop over episodes
+/// and the seeds run: a section's config holds them whole (`#[serde(flatten)]` keeps them
+/// top-level fields of its summary's `config`, in this order) beside its own.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TdSettings {
+    /// Episodes per run.
+    pub episodes: usize,
+    /// Step size α, in (0, 1].
+    pub alpha: f64,
+    /// Discount γ, in [0, 1].
+    pub gamma: f64,
+    /// Constant exploration ε, in [0, 1].
+    pub epsilon: f64,
+    /// Runs (seeds) per variant.
+    pub seeds: usize,
+}
+
+impl TdSettings {
+    /// The loop's parameters ([`TdParams::checked`]), ending an episode on `truncated` only
+    /// where `honour_truncation`, with step cap `max_steps`; an error for a run of no episode.
+    pub fn params(&self, honour_truncation: bool, max_steps: u64) -> Result<TdParams> {
+        if self.episodes == 0 {
+            return Err(Error::InvalidConfig {
+                field: "episodes",
+                reason: "at least one episode".into(),
+            });
+        }
+        TdParams::checked(
+            (self.alpha, self.gamma, self.epsilon),
+            honour_truncation,
+            max_steps,
+        )
+    }
+
+    /// Checks α, γ and ε ([`super::validate`]).
+    pub fn validate(&self) -> Result<()> {
+        super::validate(self.alpha, self.gamma, self.epsilon)
+    }
+}
+
 /// What one episode did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeStats {
@@ -153,6 +193,29 @@ pub fn q_learning_episode_with<E: Env<Obs = usize, Action = usize>, H: QHooks>(
     }
 }
 
+/// A run of the chapter's Q-learning loop: `episodes` episodes of [`q_learning_episode_with`]
+/// on `env` from a zero table of `(states, actions)`, each reset drawn from the stream `"env"`
+/// of `seed` and the exploration from its stream `explore`. `hooks` makes each episode's
+/// hooks; `seen` is handed them with the episode's stats when it ends. Returns the table.
+pub fn q_learning_run<E: Env<Obs = usize, Action = usize>, H: QHooks>(
+    env: &mut E,
+    (states, actions): (usize, usize),
+    (p, episodes): (&TdParams, usize),
+    (seed, explore): (u64, &str),
+    mut hooks: impl FnMut() -> H,
+    mut seen: impl FnMut(&H, &EpisodeStats),
+) -> Result<QTable> {
+    let mut env_rng = crate::rng::stream(seed, "env");
+    let mut policy_rng = crate::rng::stream(seed, explore);
+    let mut q = QTable::new(states, actions);
+    for _ in 0..episodes {
+        let mut h = hooks();
+        let st = q_learning_episode_with(env, &mut q, p, &mut env_rng, &mut policy_rng, &mut h)?;
+        seen(&h, &st);
+    }
+    Ok(q)
+}
+
 fn nonfinite_q(what: &str, step: u64) -> Error {
     Error::NonFinite {
         what: format!("{what} Q value"),
@@ -245,6 +308,37 @@ mod tests {
         assert!(!p.honour_truncation);
         assert!(TdParams::checked((0.5, 1.0, 0.1), true, 0).is_err());
         assert!(TdParams::checked((1.5, 1.0, 0.1), true, 7).is_err());
+    }
+
+    #[test]
+    fn td_settings_give_the_loops_parameters_and_refuse_a_run_of_no_episode() {
+        let s = TdSettings {
+            episodes: 3,
+            alpha: 0.5,
+            gamma: 1.0,
+            epsilon: 0.1,
+            seeds: 2,
+        };
+        let p = s.params(true, 9).unwrap();
+        assert_eq!(p, TdParams::checked((0.5, 1.0, 0.1), true, 9).unwrap());
+        let none = TdSettings { episodes: 0, ..s };
+        let e = none.params(false, 9).unwrap_err().to_string();
+        assert!(e.contains("episodes"), "{e}");
+        assert!(TdSettings { alpha: 0.0, ..s }.validate().is_err());
+        // Flattened into a config, its fields stay top-level, in order, beside the config's own.
+        #[derive(serde::Serialize, serde::Deserialize)]
+        struct Config {
+            #[serde(flatten)]
+            td: TdSettings,
+            cap: usize,
+        }
+        let json = serde_json::to_string(&Config { td: s, cap: 4 }).unwrap();
+        assert_eq!(
+            json,
+            r#"{"episodes":3,"alpha":0.5,"gamma":1.0,"epsilon":0.1,"seeds":2,"cap":4}"#
+        );
+        let back: Config = serde_json::from_str(&json).unwrap();
+        assert_eq!((back.td, back.cap), (s, 4));
     }
     use crate::env::CliffWalking;
 

@@ -10,7 +10,7 @@ use rlbook::stats;
 fn taxi_q_star_satisfies_bellman_optimality_and_matches_simulation() {
     let cfg = taxi_q::CONFIG;
     let r = taxi_q::reference(&cfg).unwrap();
-    assert!(taxi_q::bellman_residual(&r, cfg.gamma) < 1e-9);
+    assert!(taxi_q::bellman_residual(&r, cfg.td.gamma) < 1e-9);
     // 25 taxi cells × (4 depots + in taxi) × 4 destinations, minus the 100 delivered states.
     assert_eq!(r.reachable.iter().filter(|&&x| x).count(), 400);
     assert!(!r.reachable[0] && !r.reachable[5] && (1..5).all(|s| r.reachable[s]));
@@ -40,7 +40,7 @@ fn taxi_q_star_satisfies_bellman_optimality_and_matches_simulation() {
             loop {
                 let st = env.step(policy[s]).unwrap();
                 g += disc * st.reward;
-                disc *= cfg.gamma;
+                disc *= cfg.td.gamma;
                 s = st.obs;
                 if st.done() {
                     assert!(
