@@ -734,11 +734,7 @@ fn routes(
         .enumerate()
         .map(|(t, w)| gamma.powi(t as i32) * world.reward_into(w[1]))
         .sum();
-    let check = Check::Exact {
-        value: v0,
-        reference: route_return,
-        tol: 1e-12,
-    };
+    let check = Check::exact(v0, route_return, 1e-12);
     page.check("v0_is_route_return", check);
     page.holds("route_from_1", route1 == top_then_right);
     let clear = [&route0, &route1]
@@ -878,11 +874,7 @@ fn evaluations(
     page.all("first_error_within_bound", within, n_steps);
     page.all("same_decisions", same, n_steps);
     // The tolerance is the run's own acceptance (`Config::exact_tolerance`), set before it ran.
-    let check = Check::Exact {
-        value: tight_error,
-        reference: 0.0,
-        tol: cfg.exact_tolerance,
-    };
+    let check = Check::exact(tight_error, 0.0, cfg.exact_tolerance);
     page.check("tight_agrees", check);
 }
 
@@ -924,11 +916,11 @@ fn value_iteration(
     let method = "cells where value iteration ends with policy iteration's value and action";
     page.count("vi.same_cells", same, Some(n), "cells", method);
     page.all("vi_same", same, n);
-    let check = Check::Compare {
-        left: last_change as f64,
-        rel: Rel::Equal,
-        right: longest_route(world, &last.policy) as f64,
-    };
+    let check = Check::compare(
+        last_change as f64,
+        Rel::Equal,
+        longest_route(world, &last.policy) as f64,
+    );
     page.check("vi_stops", check);
     // The longest route is the one from cell 0: every other start is closer to the goal.
     let from0 = route(world, &last.policy, 0).len();

@@ -1121,86 +1121,62 @@ impl Facts {
     ) -> Result<Vec<crate::report::claims::Claim>> {
         let opt = d.exact.optimal_return_from_deal;
         let mut c = Claims::new(values);
-        let all = |k: usize, n: usize| Check::Count {
-            k: k as u64,
-            n: n as u64,
-            at_least: n as u64,
-            at_most: n as u64,
-        };
-        let most = |k: usize, n: usize| Check::Count {
-            k: k as u64,
-            n: n as u64,
-            at_least: n as u64 / 2 + 1,
-            at_most: n as u64,
-        };
-        let cmp = |left: f64, rel: Rel, right: f64| Check::Compare { left, rel, right };
         let median = stats::median(&self.wrong_gaps);
         let fa0 = d.of(Variant::Faithful).next();
         let (aliased0, low0) = fa0.map_or((0, 0), |rec| {
             (self.aliased(rec) as usize, rec.low_sum_updates)
         });
-        c.check("aliasing", all(self.follows_alias, self.n_low));
+        c.check("aliasing", Check::all(self.follows_alias, self.n_low));
         c.check(
             "basic_strategy",
-            all(self.basic_ok, decision_states().len()),
+            Check::all(self.basic_ok, decision_states().len()),
         );
         c.check(
             "optimum_recomputed",
-            Check::Exact {
-                value: opt,
-                reference: r.optimal_return,
-                tol: OPTIMUM_TOLERANCE,
-            },
+            Check::exact(opt, r.optimal_return, OPTIMUM_TOLERANCE),
         );
-        c.check("optimum_loses", cmp(opt, Rel::Less, 0.0));
+        c.check("optimum_loses", Check::compare(opt, Rel::Less, 0.0));
         c.check(
             "corrected_near_optimal",
-            Check::Above {
-                a: self.co_ret.clone(),
-                reference: opt - NEAR_OPTIMAL_CENTS / 100.0,
-            },
+            Check::above(&self.co_ret, opt - NEAR_OPTIMAL_CENTS / 100.0),
         );
-        c.check("wrong_states_gaps", cmp(median, Rel::Less, self.all_median));
+        c.check(
+            "wrong_states_gaps",
+            Check::compare(median, Rel::Less, self.all_median),
+        );
         c.check(
             "wrong_states_not_all_close",
-            cmp(self.wrong_max(), Rel::Greater, self.all_median),
+            Check::compare(self.wrong_max(), Rel::Greater, self.all_median),
         );
         c.check(
             "wrong_states_ace",
-            most(self.wrong_ace, self.wrong_gaps.len()),
+            Check::most(self.wrong_ace, self.wrong_gaps.len()),
         );
         c.check(
             "faithful_loses",
-            Check::Below {
-                a: self.fa_ret.clone(),
-                reference: LOSS_MULTIPLE * opt,
-            },
+            Check::below(&self.fa_ret, LOSS_MULTIPLE * opt),
         );
         // At least one update: "every visit lands in other rows" says nothing of a run without.
         c.check(
             "faithful_aliased_updates",
-            Check::Count {
-                k: aliased0 as u64,
-                n: low0 as u64,
-                at_least: low0.max(1) as u64,
-                at_most: low0 as u64,
-            },
+            Check::count(aliased0, low0, low0.max(1), low0),
         );
-        c.check("faithful_sticks_low", all(self.example_sticks, 10));
-        c.check("optimum_hits_low", all(self.optimum_hits_low, self.n_low));
+        c.check("faithful_sticks_low", Check::all(self.example_sticks, 10));
+        c.check(
+            "optimum_hits_low",
+            Check::all(self.optimum_hits_low, self.n_low),
+        );
         c.check(
             "faithful_agreement",
-            Check::Greater {
-                a: self.co_agree.clone(),
-                b: self.fa_agree.clone(),
-                shift: 0.0,
-                paired: true,
-            },
+            Check::greater(&self.co_agree, &self.fa_agree, true),
         );
         // "would have looked near-optimal": most of the printed entries optimal.
-        c.check("faithful_printed", most(self.printed.1, self.printed.0));
-        c.check("chapter_rule", all(self.rule_where_strong, 10));
-        c.check("weak_dealer_sticks", all(self.weak.0, self.weak.1));
+        c.check(
+            "faithful_printed",
+            Check::most(self.printed.1, self.printed.0),
+        );
+        c.check("chapter_rule", Check::all(self.rule_where_strong, 10));
+        c.check("weak_dealer_sticks", Check::all(self.weak.0, self.weak.1));
         c.finish()
     }
 }

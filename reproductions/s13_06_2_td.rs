@@ -622,12 +622,7 @@ fn derive(d: &Data<'_, TdMc>) -> Result<Derived> {
     values.push(power("td0.1_vs_td0.05.final", &td10, &td05));
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
-    let paired = |a: &[f64], b: &[f64]| Check::Greater {
-        a: a.to_vec(),
-        b: b.to_vec(),
-        shift: 0.0,
-        paired: true,
-    };
+    let paired = |a: &[f64], b: &[f64]| Check::greater(a, b, true);
     // "Every TD(0) step size ends below every constant-α MC step size": every pair of mean
     // final errors, and, over the runs, the closest pair (the largest TD mean, the smallest MC).
     let of_rule = |rule: Rule| -> Vec<Vec<f64>> {

@@ -740,28 +740,19 @@ fn claims(d: &Data<'_, Cliff>, values: &[Value]) -> Result<Vec<crate::report::cl
     let corridors: Vec<f64> = std::iter::once(soft).chain(eps).collect();
     c.check(
         "soft_beats_edge",
-        all((
+        Check::all(
             corridors.iter().filter(|&&v| v > edge).count(),
             corridors.len(),
-        )),
+        ),
     );
-    let n = sarsa_last.len() as u64;
-    c.check(
-        "sarsa_top_row",
-        Check::Count {
-            k: steps.len() as u64,
-            n,
-            at_least: n / 2 + 1,
-            at_most: n,
-        },
-    );
+    c.check("sarsa_top_row", Check::most(steps.len(), sarsa_last.len()));
     c.check(
         "sarsa_longer_than_soft",
-        Check::Compare {
-            left: -x.best_epsilon_soft_greedy_path_return,
-            rel: Rel::Less,
-            right: steps.iter().copied().fold(f64::INFINITY, f64::min),
-        },
+        Check::compare(
+            -x.best_epsilon_soft_greedy_path_return,
+            Rel::Less,
+            steps.iter().copied().fold(f64::INFINITY, f64::min),
+        ),
     );
     // "In the other seeds … never reaches the goal, while … finite in every seed": each seed
     // is a top-row seed or one whose greedy path misses the goal, and its ε-greedy return is
@@ -778,26 +769,9 @@ fn claims(d: &Data<'_, Cliff>, values: &[Value]) -> Result<Vec<crate::report::cl
     );
     c.check(
         "q_learning_earns_less",
-        Check::Greater {
-            a: sarsa_last.clone(),
-            b: ql_last.clone(),
-            shift: 0.0,
-            paired: true,
-        },
+        Check::greater(&sarsa_last, &ql_last, true),
     );
-    c.check(
-        "q_learning_below_edge",
-        Check::Below {
-            a: ql_last,
-            reference: edge,
-        },
-    );
-    c.check(
-        "sarsa_below_soft",
-        Check::Below {
-            a: sarsa_last,
-            reference: soft,
-        },
-    );
+    c.check("q_learning_below_edge", Check::below(&ql_last, edge));
+    c.check("sarsa_below_soft", Check::below(&sarsa_last, soft));
     c.finish()
 }

@@ -844,24 +844,9 @@ fn claims(
 ) -> Result<Vec<crate::report::claims::Claim>> {
     use crate::report::claims::{Check, Claims, Rel};
     use Variant::{Corrected, Faithful};
-    let count = |k: usize, of: usize, at_least: usize, at_most: usize| Check::Count {
-        k: k as u64,
-        n: of as u64,
-        at_least: at_least as u64,
-        at_most: at_most as u64,
-    };
-    let all = |k: usize, of: usize| count(k, of, of, of);
-    let none = |k: usize, of: usize| count(k, of, 0, 0);
-    let below = |left: f64| Check::Compare {
-        left,
-        rel: Rel::Less,
-        right: CLAIMED_LOW,
-    };
-    let greater = |f: fn(&Record) -> f64| Check::Greater {
-        a: d.column(Faithful, f),
-        b: d.column(Corrected, f),
-        shift: 0.0,
-        paired: true,
+    let below = |left: f64| Check::compare(left, Rel::Less, CLAIMED_LOW);
+    let greater = |f: fn(&Record) -> f64| {
+        Check::greater(&d.column(Faithful, f), &d.column(Corrected, f), true)
     };
     let ex = &d.exact;
     let runs = sn.runs;
@@ -869,7 +854,7 @@ fn claims(
     let (negative_greedy, _) = count_runs(d, |r| r.greedy_return_discounted < 0.0);
     let (long, n) = d.count(Faithful, |r| r.episodes_over_200_steps > 0);
     let mut c = Claims::new(values);
-    c.check("last100_negative", all(negative_last, runs));
+    c.check("last100_negative", Check::all(negative_last, runs));
     // The chapter's "~8-10 per episode" is the threshold (chapter.claimed_low).
     c.check(
         "optimum_below_chapter",
@@ -885,25 +870,21 @@ fn claims(
     ] {
         c.check(
             claim,
-            Check::Below {
-                a: d.column(v, last100),
-                reference: ex.epsilon_greedy_optimal_return_undiscounted,
-            },
+            Check::below(
+                &d.column(v, last100),
+                ex.epsilon_greedy_optimal_return_undiscounted,
+            ),
         );
     }
-    c.check("greedy_negative", all(negative_greedy, runs));
-    c.check("faithful_runs_long", all(long, n));
+    c.check("greedy_negative", Check::all(negative_greedy, runs));
+    c.check("faithful_runs_long", Check::all(long, n));
     c.check("faithful_more_steps", greater(total_steps));
     c.check("faithful_more_optimal", greater(agreement_of));
     c.check("faithful_better_last100", greater(last100));
-    snippet_claims(d, sn, &mut c, all, none);
+    snippet_claims(d, sn, &mut c);
     c.check(
         "bellman",
-        Check::Exact {
-            value: ex.bellman_residual,
-            reference: 0.0,
-            tol: BELLMAN_TOLERANCE,
-        },
+        Check::exact(ex.bellman_residual, 0.0, BELLMAN_TOLERANCE),
     );
     c.check(
         "reachable",
@@ -924,13 +905,7 @@ fn count_runs(d: &Data<'_, TaxiQ>, property: impl Fn(&Record) -> bool) -> (usize
 }
 
 /// The checks of the sentences about the snippet of the first ten states.
-fn snippet_claims(
-    d: &Data<'_, TaxiQ>,
-    sn: &Snippets,
-    c: &mut crate::report::claims::Claims,
-    all: impl Fn(usize, usize) -> crate::report::claims::Check,
-    none: impl Fn(usize, usize) -> crate::report::claims::Check,
-) {
+fn snippet_claims(d: &Data<'_, TaxiQ>, sn: &Snippets, c: &mut crate::report::claims::Claims) {
     use crate::report::claims::{Check, Rel};
     // The page names the snippet's states by number; these are the ones it names.
     const TERMINAL: [usize; 2] = [0, 5];
@@ -950,33 +925,28 @@ fn snippet_claims(
             named != delivered(*st) || named != never.contains(st)
         })
         .count();
-    c.check("terminal_states", none(misnamed, SNIPPET_STATES));
+    c.check("terminal_states", Check::none(misnamed, SNIPPET_STATES));
     let chapter_zero = usize::from(TERMINAL.iter().all(|&st| chapter[st] == 0));
     c.check(
         "terminal_prints_zero",
-        all(sn.terminal_zero + chapter_zero, runs + 1),
+        Check::all(sn.terminal_zero + chapter_zero, runs + 1),
     );
     let has =
         |states: &[usize], set: &[usize]| states.iter().filter(|&&s| optimal[s] == set).count();
-    c.check("pickup_states", all(has(&PICKUP, &[pickup]), PICKUP.len()));
-    c.check("first_four_stable", all(sn.first_four, runs));
+    c.check(
+        "pickup_states",
+        Check::all(has(&PICKUP, &[pickup]), PICKUP.len()),
+    );
+    c.check("first_four_stable", Check::all(sn.first_four, runs));
     c.check(
         "tied_states",
-        all(
+        Check::all(
             has(&TIED, &[south, east]) + has(&SOUTH_ONLY, &[south]),
             TIED.len() + SOUTH_ONLY.len(),
         ),
     );
     // "usually": more than half of the runs.
-    c.check(
-        "corner_wrong",
-        Check::Count {
-            k: sn.corner_wrong as u64,
-            n: runs as u64,
-            at_least: runs as u64 / 2 + 1,
-            at_most: runs as u64,
-        },
-    );
+    c.check("corner_wrong", Check::most(sn.corner_wrong, runs));
     // The four picks the page names: (run's snippet, state, action); seed 0's is the faithful
     // loop's first run.
     let seed0 = d
@@ -991,14 +961,14 @@ fn snippet_claims(
     ];
     c.check(
         "seed0_and_chapter_picks",
-        all(
+        Check::all(
             picks.iter().filter(|(f, st, a)| f[*st] == *a).count(),
             picks.len(),
         ),
     );
     c.check(
         "seed0_and_chapter_wrong",
-        none(
+        Check::none(
             picks
                 .iter()
                 .filter(|(_, st, a)| optimal[*st].contains(a))
@@ -1008,19 +978,7 @@ fn snippet_claims(
     );
     c.check(
         "snippets_differ",
-        Check::Compare {
-            left: sn.distinct as f64,
-            rel: Rel::Greater,
-            right: 1.0,
-        },
+        Check::compare(sn.distinct as f64, Rel::Greater, 1.0),
     );
-    c.check(
-        "snippets_vary",
-        Check::Count {
-            k: sn.chapter as u64,
-            n: runs as u64,
-            at_least: 1,
-            at_most: 1,
-        },
-    );
+    c.check("snippets_vary", Check::count(sn.chapter, runs, 1, 1));
 }

@@ -1058,29 +1058,7 @@ fn estimate(values: &[Value], name: &str) -> f64 {
 
 /// Between `at_least` and all of `n`.
 fn count(k: usize, n: usize, at_least: usize) -> Check {
-    let (k, n, at_least) = (k as u64, n as u64, at_least as u64);
-    Check::Count {
-        k,
-        n,
-        at_least,
-        at_most: n,
-    }
-}
-
-/// `left rel right`.
-fn compare(left: f64, rel: Rel, right: f64) -> Check {
-    Check::Compare { left, rel, right }
-}
-
-/// `a` above `b` by an exact paired sign-flip test (the same seeds for every variant),
-/// Holm-adjusted over the page; the counts of seeds are quoted beside them.
-fn paired(a: &[f64], b: &[f64]) -> Check {
-    Check::Greater {
-        a: a.to_vec(),
-        b: b.to_vec(),
-        shift: 0.0,
-        paired: true,
-    }
+    Check::count(k, n, at_least, n)
 }
 
 /// The page's checks, in the order the page states them.
@@ -1089,12 +1067,15 @@ fn claims(x: &Numbers, values: &[Value], vs_checks: Vec<(String, Check)>) -> Res
     let mut cl = Claims::new(values);
     // Holm's first step multiplies the smallest p by the number of comparisons.
     let smallest = 0.5f64.powi(n as i32) * x.counts().len() as f64;
-    cl.check("seeds_can_decide", compare(smallest, Rel::Less, ALPHA));
+    cl.check(
+        "seeds_can_decide",
+        Check::compare(smallest, Rel::Less, ALPHA),
+    );
     // Where the observed gaps fall against what ten seeds detect depends on the draw of seeds:
     // the page writes a sentence for either side.
     let below_mdd = |pair: &str| {
         let mdd = estimate(values, &format!("power.{pair}.eval.mdd"));
-        compare(
+        Check::compare(
             estimate(values, &format!("{pair}.eval_gap")),
             Rel::Less,
             mdd,
@@ -1123,38 +1104,46 @@ fn claims(x: &Numbers, values: &[Value], vs_checks: Vec<(String, Check)>) -> Res
     let (value, reference) = (stats::mean(&x.f_tail_actor), stats::mean(&x.beta_h));
     cl.check(
         "faithful_actor_loss_is_entropy",
-        Check::Exact {
-            value,
-            reference,
-            tol: 0.01,
-        },
+        Check::exact(value, reference, 0.01),
     );
     cl.check(
         "returns_fixed_entropy_faster",
-        paired(&x.rf_ent, &x.f_ent_200),
+        Check::greater(&x.rf_ent, &x.f_ent_200, true),
     );
-    cl.check("corrected_entropy_falls", paired(&x.c_first, &x.c_last));
+    cl.check(
+        "corrected_entropy_falls",
+        Check::greater(&x.c_first, &x.c_last, true),
+    );
     // "below the lowest faithful seed" in some seeds: at least one.
     cl.check("corrected_mixed_seeds", count(x.below_faithful, n, 1));
-    cl.check("corrected_eval_better", paired(c, f));
+    cl.check("corrected_eval_better", Check::greater(c, f, true));
     // An RMS error above 100 in return units; the bound is the one this claim had before it
     // moved to the page, and no outside source for it is recorded.
     let rmse = stats::mean(&x.c_critic_1000).sqrt();
-    cl.check("corrected_critic_slow", compare(rmse, Rel::Greater, 100.0));
+    cl.check(
+        "corrected_critic_slow",
+        Check::compare(rmse, Rel::Greater, 100.0),
+    );
     let p = |a, b| paired_greater(a, b).p;
-    cl.check("bootstrapped_eval", compare(p(b, c), Rel::AtLeast, ALPHA));
+    cl.check(
+        "bootstrapped_eval",
+        Check::compare(p(b, c), Rel::AtLeast, ALPHA),
+    );
     let tail_p = p(&x.b_tail, &x.c_tail_reward);
     cl.check(
         "bootstrapped_tail_reward",
-        compare(tail_p, Rel::AtLeast, ALPHA),
+        Check::compare(tail_p, Rel::AtLeast, ALPHA),
     );
     let passed = x.b_tail.iter().filter(|&&r| r > THRESHOLD).count();
     cl.check("bootstrapped_threshold", count(passed, n, 1));
     cl.check(
         "bootstrapped_unstable",
-        compare(x.drop, Rel::Greater, 300.0),
+        Check::compare(x.drop, Rel::Greater, 300.0),
     );
-    cl.check("bootstrapped_critic_better", paired(&x.c_crit, &x.b_crit));
+    cl.check(
+        "bootstrapped_critic_better",
+        Check::greater(&x.c_crit, &x.b_crit, true),
+    );
     // Whether each variant beats the best trivial baseline: the page has a sentence for either
     // verdict.
     for (id, check) in vs_checks {

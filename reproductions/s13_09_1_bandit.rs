@@ -780,80 +780,53 @@ fn derive(d: &Data<'_, Bandit>) -> Result<crate::results::Derived> {
 fn claims(cl: &mut Claims, cfg: &Config, c: f64, runs: [&Runs; 4]) {
     let [eps, soft, ucb, ts] = runs;
     let bound = c * crate::math::ln(cfg.pulls as f64);
-    let below = |a: &[f64], reference| Check::Below {
-        a: a.to_vec(),
-        reference,
-    };
-    let above = |a: &[f64], reference| Check::Above {
-        a: a.to_vec(),
-        reference,
-    };
-    let compare = |left, rel, right| Check::Compare { left, rel, right };
-    let greater = |a: Vec<f64>, b: Vec<f64>| Check::Greater {
-        a,
-        b,
-        shift: 0.0,
-        paired: true,
-    };
+    let greater = |a: Vec<f64>, b: Vec<f64>| Check::greater(&a, &b, true);
     let scaled = |xs: &[f64]| xs.iter().map(|x| DOUBLING_FACTOR * x).collect::<Vec<f64>>();
-    let count = |k: usize, n: usize, at_least: usize, at_most: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: at_least as u64,
-        at_most: at_most as u64,
-    };
     let reference = lai_robbins_constant(&cfg.means);
-    cl.check(
-        "lai_robbins_exact",
-        Check::Exact {
-            value: c,
-            reference,
-            tol: 1e-12,
-        },
-    );
+    cl.check("lai_robbins_exact", Check::exact(c, reference, 1e-12));
     for (name, r) in [
         ("eps_below_bound", eps),
         ("ucb_below_bound", ucb),
         ("ts_below_bound", ts),
     ] {
-        cl.check(name, below(&r.regret, bound));
+        cl.check(name, Check::below(&r.regret, bound));
     }
-    cl.check("softmax_above_bound", above(&soft.regret, bound));
-    cl.check("ts_slope_below_c", below(&ts.inc_last, c));
-    cl.check("ucb_slope_above_c", above(&ucb.inc_last, c));
+    cl.check("softmax_above_bound", Check::above(&soft.regret, bound));
+    cl.check("ts_slope_below_c", Check::below(&ts.inc_last, c));
+    cl.check("ucb_slope_above_c", Check::above(&ucb.inc_last, c));
     // "most of them in the first stretch": more than half of the budget.
     let early = cfg.budget(EARLY_PULLS as f64) / cfg.budget(cfg.pulls as f64);
-    cl.check("eps_budget_early", compare(early, Rel::Greater, 0.5));
+    cl.check("eps_budget_early", Check::compare(early, Rel::Greater, 0.5));
     // "fewer than one [random pull] remains": the whole tail of the budget below one pull.
     cl.check(
         "eps_budget_left",
-        compare(cfg.eps_left_after(), Rel::Less, 1.0),
+        Check::compare(cfg.eps_left_after(), Rel::Less, 1.0),
     );
     let (median, half_mean) = (stats::median(&eps.regret), 0.5 * stats::mean(&eps.regret));
     cl.check(
         "eps_mean_above_median",
-        compare(median, Rel::Less, half_mean),
+        Check::compare(median, Rel::Less, half_mean),
     );
     // "carry most of the total regret": more than half of it.
     cl.check(
         "eps_low_runs_carry_mean",
-        compare(low_share(eps).0, Rel::Greater, 0.5),
+        Check::compare(low_share(eps).0, Rel::Greater, 0.5),
     );
     // "some of the long runs, though fewer than half": at least one, and under half of them.
     let (stuck, long_n) = (eps.stuck().count(), eps.late_share.len());
     cl.check(
         "eps_stuck_long",
-        count(stuck, long_n, 1, long_n.saturating_sub(1) / 2),
+        Check::count(stuck, long_n, 1, long_n.saturating_sub(1) / 2),
     );
     // "most of them on the second-best arm": more than half of the stuck runs.
     let on_second = stuck_on(cfg, eps, cfg.ranked()[1]);
     cl.check(
         "eps_stuck_on_second",
-        count(on_second, stuck, stuck / 2 + 1, stuck),
+        Check::count(on_second, stuck, stuck / 2 + 1, stuck),
     );
     cl.check(
         "softmax_tau_above_gap",
-        compare(cfg.tau_end(), Rel::Greater, cfg.gap()),
+        Check::compare(cfg.tau_end(), Rel::Greater, cfg.gap()),
     );
     // "falls only from r1 to r2, where logarithmic growth would bring it to r_log": the rate
     // falls (r2 < r1) and stays above the logarithmic one (r2 > r_log), so the margin is the
@@ -861,7 +834,7 @@ fn claims(cl: &mut Claims, cfg: &Config, c: f64, runs: [&Runs; 4]) {
     let [r1, r2, r_log] = softmax_rates(cfg, soft);
     cl.check(
         "softmax_nearly_linear",
-        compare((r1 - r2).min(r2 - r_log), Rel::Greater, 0.0),
+        Check::compare((r1 - r2).min(r2 - r_log), Rel::Greater, 0.0),
     );
     let others = |pick| others_max(runs, pick);
     cl.check(

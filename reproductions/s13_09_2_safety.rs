@@ -493,12 +493,6 @@ fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
         ),
     ]);
     values.extend(table_values(d));
-    let all = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64,
-        at_most: n as u64,
-    };
     values.push(super::common::detectable_difference(
         "shielded_vs_unshielded.return",
         &s_ret,
@@ -509,31 +503,22 @@ fn derive_typed(d: &Data<'_, Safety>) -> Result<crate::results::Derived> {
     ));
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
-    c.check("unshielded_falls", all(many, n));
-    c.check("shielded_never_falls", all(never, n_shielded));
+    c.check("unshielded_falls", Check::all(many, n));
+    c.check("shielded_never_falls", Check::all(never, n_shielded));
     c.check(
         "shielded_return_higher",
-        Check::Greater {
-            a: s_ret.clone(),
-            b: p_ret.clone(),
-            shift: 0.0,
-            paired: false,
-        },
+        Check::greater(&s_ret, &p_ret, false),
     );
     // "most of the gap": more than half of it and less than all of it, so the margin is the
     // nearer of the two bounds.
     let cost = stats::mean(&fall_cost);
     c.check(
         "falls_explain_gap",
-        Check::Compare {
-            left: (cost - 0.5 * gap).min(gap - cost),
-            rel: Rel::Greater,
-            right: 0.0,
-        },
+        Check::compare((cost - 0.5 * gap).min(gap - cost), Rel::Greater, 0.0),
     );
-    c.check("both_optimal", all(optimal, 2 * n));
-    c.check("vetoed_hold_max", all(zero_max, n_shielded));
-    c.check("removed_into_cliff", all(into_cliff, n_shielded));
+    c.check("both_optimal", Check::all(optimal, 2 * n));
+    c.check("vetoed_hold_max", Check::all(zero_max, n_shielded));
+    c.check("removed_into_cliff", Check::all(into_cliff, n_shielded));
     let claims = c.finish()?;
     Ok(crate::results::Derived {
         values,

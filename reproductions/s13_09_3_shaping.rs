@@ -891,31 +891,9 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
     ));
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
-    let all_of = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64,
-        at_most: n as u64,
-    };
-    c.check("shaping_inflates_total", all_of(above, gaps.len()));
-    c.check(
-        "early_steps",
-        Check::Greater {
-            a: b_first.clone(),
-            b: s_first.clone(),
-            shift: 0.0,
-            paired: false,
-        },
-    );
-    c.check(
-        "reach_sooner",
-        Check::Greater {
-            a: b_reach.clone(),
-            b: s_reach.clone(),
-            shift: 0.0,
-            paired: false,
-        },
-    );
+    c.check("shaping_inflates_total", Check::all(above, gaps.len()));
+    c.check("early_steps", Check::greater(&b_first, &s_first, false));
+    c.check("reach_sooner", Check::greater(&b_reach, &s_reach, false));
     c.check(
         "late_same",
         Check::Equivalent {
@@ -934,24 +912,20 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         .count();
     c.check(
         "late_steps_follow",
-        all_of(obeying, b_last.len() + s_last.len()),
+        Check::all(obeying, b_last.len() + s_last.len()),
     );
     c.check(
         "late_set_by_exploration",
-        Check::Compare {
-            left: (lo_mean - eps_low).min(eps_high - hi_mean),
-            rel: Rel::AtLeast,
-            right: 0.0,
-        },
+        Check::compare(
+            (lo_mean - eps_low).min(eps_high - hi_mean),
+            Rel::AtLeast,
+            0.0,
+        ),
     );
-    c.check("sets_agree", all_of(agree, non_terminal.len()));
+    c.check("sets_agree", Check::all(agree, non_terminal.len()));
     c.check(
         "shift_exact",
-        Check::Exact {
-            value: shift_error,
-            reference: 0.0,
-            tol: SHIFT_TOLERANCE,
-        },
+        Check::exact(shift_error, 0.0, SHIFT_TOLERANCE),
     );
     c.check("baseline_mostly_optimal", most(perfect(&b_opt), n));
     c.check("shaped_mostly_optimal", most(perfect(&s_opt), n_shaped));
@@ -972,12 +946,7 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
     );
     c.check(
         "shorter_episodes",
-        Check::Greater {
-            a: b_total.clone(),
-            b: s_total.clone(),
-            shift: 0.0,
-            paired: false,
-        },
+        Check::greater(&b_total, &s_total, false),
     );
     let claims = c.finish()?;
     Ok(crate::results::Derived {

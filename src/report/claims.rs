@@ -353,21 +353,68 @@ impl Check {
 
     /// "All n", "every", "each", "always": `k` of `n` have the property, and all must.
     pub fn all(k: usize, n: usize) -> Check {
-        Check::Count {
-            k: k as u64,
-            n: n as u64,
-            at_least: n as u64,
-            at_most: n as u64,
-        }
+        Check::count(k, n, n, n)
     }
 
     /// "None", "never", "no …": `k` of `n` have the property, and none may.
     pub fn none(k: usize, n: usize) -> Check {
+        Check::count(k, n, 0, 0)
+    }
+
+    /// "Most": `k` of `n` have the property, and more than half must.
+    pub fn most(k: usize, n: usize) -> Check {
+        Check::count(k, n, n / 2 + 1, n)
+    }
+
+    /// `k` of `n` have the property, and the sentence holds for `at_least..=at_most` of them
+    /// ([`Check::Count`]).
+    pub fn count(k: usize, n: usize, at_least: usize, at_most: usize) -> Check {
         Check::Count {
             k: k as u64,
             n: n as u64,
-            at_least: 0,
-            at_most: 0,
+            at_least: at_least as u64,
+            at_most: at_most as u64,
+        }
+    }
+
+    /// `left rel right`, two deterministic numbers ([`Check::Compare`]).
+    pub fn compare(left: f64, rel: Rel, right: f64) -> Check {
+        Check::Compare { left, rel, right }
+    }
+
+    /// `value` within `tol` of the exact `reference` ([`Check::Exact`]).
+    pub fn exact(value: f64, reference: f64, tol: f64) -> Check {
+        Check::Exact {
+            value,
+            reference,
+            tol,
+        }
+    }
+
+    /// mean(a) > mean(b) over seeds, `paired` when they share seeds ([`Check::Greater`]
+    /// with no shift).
+    pub fn greater(a: &[f64], b: &[f64], paired: bool) -> Check {
+        Check::Greater {
+            a: a.to_vec(),
+            b: b.to_vec(),
+            shift: 0.0,
+            paired,
+        }
+    }
+
+    /// mean(a) > `reference` over seeds ([`Check::Above`]).
+    pub fn above(a: &[f64], reference: f64) -> Check {
+        Check::Above {
+            a: a.to_vec(),
+            reference,
+        }
+    }
+
+    /// mean(a) < `reference` over seeds ([`Check::Below`]).
+    pub fn below(a: &[f64], reference: f64) -> Check {
+        Check::Below {
+            a: a.to_vec(),
+            reference,
         }
     }
 }
@@ -743,6 +790,52 @@ pub fn render_field(field: &str, values: &[Value]) -> Result<String, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_constructors_build_the_checks_they_name() {
+        let count = |k, n, at_least, at_most| Check::Count {
+            k,
+            n,
+            at_least,
+            at_most,
+        };
+        assert_eq!(Check::all(4, 5), count(4, 5, 5, 5));
+        assert_eq!(Check::none(1, 5), count(1, 5, 0, 0));
+        // "Most" is more than half: 3 of 5, 3 of 4.
+        assert_eq!(Check::most(3, 5), count(3, 5, 3, 5));
+        assert_eq!(Check::most(2, 4), count(2, 4, 3, 4));
+        assert_eq!(Check::count(1, 9, 2, 8), count(1, 9, 2, 8));
+        let (a, b) = (vec![1.0, 2.0], vec![0.5]);
+        let greater = Check::Greater {
+            a: a.clone(),
+            b: b.clone(),
+            shift: 0.0,
+            paired: true,
+        };
+        assert_eq!(Check::greater(&a, &b, true), greater);
+        let above = Check::Above {
+            a: a.clone(),
+            reference: 0.25,
+        };
+        assert_eq!(Check::above(&a, 0.25), above);
+        let below = Check::Below {
+            a: a.clone(),
+            reference: 3.0,
+        };
+        assert_eq!(Check::below(&a, 3.0), below);
+        let compare = Check::Compare {
+            left: 1.0,
+            rel: Rel::AtMost,
+            right: 2.0,
+        };
+        assert_eq!(Check::compare(1.0, Rel::AtMost, 2.0), compare);
+        let exact = Check::Exact {
+            value: 1.0,
+            reference: 1.5,
+            tol: 0.5,
+        };
+        assert_eq!(Check::exact(1.0, 1.5, 0.5), exact);
+    }
 
     fn values() -> Vec<Value> {
         vec![
