@@ -258,6 +258,7 @@ impl Experiment for TdMc {
     type Curves = Vec<f64>;
     type Exact = ();
     type Reduction = Folds;
+    const SEEDS: &'static str = "runs";
     const PER_SEED_TABLE: &'static str = "per_run";
     const VARIANT_COLUMN: &'static str = "method";
 
@@ -266,9 +267,6 @@ impl Experiment for TdMc {
             Scale::Full => config(),
             Scale::Smoke => smoke(),
         }
-    }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.runs
     }
     fn variants(cfg: &Config) -> Vec<Method> {
         let of = |rule, alphas: &[f64]| -> Vec<Method> {
@@ -284,12 +282,6 @@ impl Experiment for TdMc {
             rms_final: c[c.len() - 1],
         };
         Ok((record, c))
-    }
-    fn exact(_: &Config) -> Result<()> {
-        Ok(())
-    }
-    fn reduction(_: &Config) -> Folds {
-        Folds::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
         derive(d)
@@ -630,12 +622,7 @@ fn derive(d: &Data<'_, TdMc>) -> Result<Derived> {
     values.push(power("td0.1_vs_td0.05.final", &td10, &td05));
     values.extend(super::common::power_settings());
     let mut c = Claims::new(&values);
-    let paired = |a: &[f64], b: &[f64]| Check::Greater {
-        a: a.to_vec(),
-        b: b.to_vec(),
-        shift: 0.0,
-        paired: true,
-    };
+    let paired = |a: &[f64], b: &[f64]| Check::greater(a, b, true);
     // "Every TD(0) step size ends below every constant-α MC step size": every pair of mean
     // final errors, and, over the runs, the closest pair (the largest TD mean, the smallest MC).
     let of_rule = |rule: Rule| -> Vec<Vec<f64>> {

@@ -22,26 +22,14 @@ use crate::section::fold::{ByVariant, Kept};
 use crate::section::{Data, Experiment, Reduction, Seeded};
 use crate::tabular::QTable;
 use crate::tabular::control::{
-    TdParams, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
+    TdSettings, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
 };
 use crate::{Error, Result, rng, stats};
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
 /// The chapter's settings for 13.6.3, plus the multi-seed setting: the summary's `config`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Config {
-    /// Episodes per run (500).
-    pub episodes: usize,
-    /// Step size α (0.5).
-    pub alpha: f64,
-    /// Discount γ (1).
-    pub gamma: f64,
-    /// Constant ε (0.1).
-    pub epsilon: f64,
-    /// Runs for the averaged curves and the statistics.
-    pub seeds: usize,
-}
+pub type Config = TdSettings;
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[MethodRow] = &[
@@ -77,7 +65,7 @@ const fn row(
 }
 
 /// The chapter's loop, 100 runs for the averages.
-pub const CONFIG: Config = Config {
+pub const CONFIG: Config = TdSettings {
     episodes: 500,
     alpha: 0.5,
     gamma: 1.0,
@@ -86,7 +74,7 @@ pub const CONFIG: Config = Config {
 };
 
 /// The reduced scale for tests.
-pub const SMOKE: Config = Config {
+pub const SMOKE: Config = TdSettings {
     episodes: 100,
     seeds: 4,
     ..CONFIG
@@ -113,13 +101,7 @@ pub struct CliffRun {
 
 /// Trains `algo` with the chapter's settings on seed `seed`.
 pub fn train(cfg: &Config, algo: Algo, seed: u64) -> Result<CliffRun> {
-    if cfg.episodes == 0 {
-        return Err(Error::InvalidConfig {
-            field: "episodes",
-            reason: "at least one episode".into(),
-        });
-    }
-    let p = TdParams::checked((cfg.alpha, cfg.gamma, cfg.epsilon), false, 10_000_000)?;
+    let p = cfg.params(false, 10_000_000)?;
     let mut env = CliffWalking::new();
     let mut q = QTable::new(N_STATES, 4);
     let mut env_rng = rng::stream(seed, "env");
@@ -302,7 +284,7 @@ impl Record {
 }
 
 /// The exact references from the start: the summary's `exact`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Exact {
     /// The return of the best ε-soft policy's greedy path (no exploration).
     pub best_epsilon_soft_greedy_path_return: f64,
@@ -342,9 +324,6 @@ impl Experiment for Cliff {
     fn config(scale: Scale) -> Config {
         scale.pick(CONFIG, SMOKE)
     }
-    fn seeds(config: &mut Config) -> &mut usize {
-        &mut config.seeds
-    }
     fn run_seed(cfg: &Config, algo: Algo, seed: u64) -> Result<(Record, CliffRun)> {
         let run = train(cfg, algo, seed)?;
         Ok((Record::of(&run, cfg, &CliffWalking::to_mdp()?)?, run))
@@ -363,9 +342,6 @@ impl Experiment for Cliff {
             optimal_policy_epsilon_greedy_return: r.v_opt_soft[START],
             optimal_return_from_start: r.v_opt[START],
         })
-    }
-    fn reduction(_: &Config) -> Curves {
-        Curves::default()
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
         let values = values(d);
@@ -764,28 +740,19 @@ fn claims(d: &Data<'_, Cliff>, values: &[Value]) -> Result<Vec<crate::report::cl
     let corridors: Vec<f64> = std::iter::once(soft).chain(eps).collect();
     c.check(
         "soft_beats_edge",
-        all((
+        Check::all(
             corridors.iter().filter(|&&v| v > edge).count(),
             corridors.len(),
-        )),
+        ),
     );
-    let n = sarsa_last.len() as u64;
-    c.check(
-        "sarsa_top_row",
-        Check::Count {
-            k: steps.len() as u64,
-            n,
-            at_least: n / 2 + 1,
-            at_most: n,
-        },
-    );
+    c.check("sarsa_top_row", Check::most(steps.len(), sarsa_last.len()));
     c.check(
         "sarsa_longer_than_soft",
-        Check::Compare {
-            left: -x.best_epsilon_soft_greedy_path_return,
-            rel: Rel::Less,
-            right: steps.iter().copied().fold(f64::INFINITY, f64::min),
-        },
+        Check::compare(
+            -x.best_epsilon_soft_greedy_path_return,
+            Rel::Less,
+            steps.iter().copied().fold(f64::INFINITY, f64::min),
+        ),
     );
     // "In the other seeds … never reaches the goal, while … finite in every seed": each seed
     // is a top-row seed or one whose greedy path misses the goal, and its ε-greedy return is
@@ -802,26 +769,9 @@ fn claims(d: &Data<'_, Cliff>, values: &[Value]) -> Result<Vec<crate::report::cl
     );
     c.check(
         "q_learning_earns_less",
-        Check::Greater {
-            a: sarsa_last.clone(),
-            b: ql_last.clone(),
-            shift: 0.0,
-            paired: true,
-        },
+        Check::greater(&sarsa_last, &ql_last, true),
     );
-    c.check(
-        "q_learning_below_edge",
-        Check::Below {
-            a: ql_last,
-            reference: edge,
-        },
-    );
-    c.check(
-        "sarsa_below_soft",
-        Check::Below {
-            a: sarsa_last,
-            reference: soft,
-        },
-    );
+    c.check("q_learning_below_edge", Check::below(&ql_last, edge));
+    c.check("sarsa_below_soft", Check::below(&sarsa_last, soft));
     c.finish()
 }
