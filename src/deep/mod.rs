@@ -10,10 +10,16 @@
 //! - [`running_norm`]: the chapter's running mean/variance observation normaliser;
 //! - [`reinforce`]: REINFORCE with a learned baseline on Pendulum-v1 (13.8.2);
 //! - [`a2c`]: the chapter's one-episode advantage actor-critic on MountainCar-v0 (13.8.3).
+//! - [`a2c_vec`]: A2C with stable-baselines3's semantics over vectorised envs (n-step
+//!   rollouts, timeout bootstrap, one clipped RMSprop step per rollout), behind
+//!   [`vec_normalize`];
+//! - [`vec_normalize`]: stable-baselines3's `VecNormalize` (running observation statistics and
+//!   reward scaling by the discounted return's deviation);
 //! - [`ppo`]: PPO with stable-baselines3 2.9.2's semantics (clipped surrogate, GAE with
 //!   timeout bootstrapping, 4 envs in lockstep).
 
 pub mod a2c;
+pub mod a2c_vec;
 pub mod baselines;
 pub mod dqn;
 pub mod dqn_loop;
@@ -22,3 +28,4 @@ pub mod gae;
 pub mod ppo;
 pub mod reinforce;
 pub mod running_norm;
+pub mod vec_normalize;
