@@ -365,7 +365,12 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
             peak_rss_bytes: perf::sections::peak_rss_bytes(),
             date: date.clone(),
         });
-        perf::sections::record(&ctx.out, &done, suite, &date)?;
+        if let Some(p) = perf::sections::record(&ctx.out, &done, suite, &date)? {
+            match p.refusal() {
+                None => say!("read bandwidths measured on a quiet machine (perf/sections.json)"),
+                Some(why) => say!("read-bandwidth probe refused, recorded without figures: {why}"),
+            }
+        }
     }
     Ok(done)
 }

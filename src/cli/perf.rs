@@ -4,6 +4,7 @@
 //! rendered at build time by the pages layer ([`rlbook::pages::perf`]); nothing here writes a
 //! page.
 
+pub mod bandwidth;
 pub mod compare;
 mod criterion_files;
 pub mod history;
@@ -308,10 +309,16 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
 
 /// Data/unified cache sizes of cpu0 by level (`{"L1": .., "L2": .., "L3": ..}`), from sysfs.
 fn caches() -> BTreeMap<String, u64> {
+    caches_in(Path::new("/sys/devices/system/cpu/cpu0/cache"))
+}
+
+/// Data/unified cache sizes by level from a sysfs `cache/` directory of one CPU (its
+/// `index<i>/{level,type,size}` files).
+fn caches_in(cache: &Path) -> BTreeMap<String, u64> {
     let mut out = BTreeMap::new();
     for i in 0..8 {
-        let dir = format!("/sys/devices/system/cpu/cpu0/cache/index{i}");
-        let read = |f: &str| std::fs::read_to_string(format!("{dir}/{f}")).ok();
+        let dir = cache.join(format!("index{i}"));
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).ok();
         let (Some(level), Some(kind), Some(size)) = (read("level"), read("type"), read("size"))
         else {
             continue;

@@ -47,6 +47,7 @@
 //! the operation; bad settings (sizes, learning rates, betas, gains) are [`crate::Error`]s.
 
 pub mod aligned;
+pub mod bandwidth;
 pub mod gradcheck;
 pub mod heads;
 pub mod init;

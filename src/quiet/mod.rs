@@ -8,7 +8,12 @@
 //! Why a share of one core and not the load average: the load average counts waiting tasks
 //! over the last minute, not the CPU they took during this process, and it moves too slowly to
 //! say anything about a 5-ms process.
+//!
+//! Work timed on a thread of this process (a sitting's bandwidth probe) is judged the same way,
+//! its own thread's CPU time taking the child's place ([`inproc`]).
 
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub mod inproc;
 pub mod record;
 #[cfg(any(target_os = "linux", target_os = "android"))]
 pub mod run;

@@ -9,6 +9,7 @@
 
 use crate::cli::schedule::Finished;
 use anyhow::{Context, Result};
+use rlbook::pages::perf::bandwidth::Probe;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -68,6 +69,10 @@ pub struct Costs {
     pub suite: Option<Suite>,
     /// By reproduction id.
     pub sections: BTreeMap<String, SectionCost>,
+    /// The read-bandwidth probe of the last recording run that ran matrix products, quiet or
+    /// refused ([`super::bandwidth`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bandwidth: Option<rlbook::pages::perf::bandwidth::Probe>,
 }
 
 /// Reads `<results>/perf/sections.json` (empty if absent).
@@ -96,8 +101,26 @@ pub fn peak_rss_bytes() -> Option<u64> {
 }
 
 /// Merges `done` (and `suite`, for a whole-suite run) into `<out>/perf/sections.json`, with a
-/// fresh measurement of the FMA peak, under the directory's lock.
-pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -> Result<()> {
+/// fresh measurement of the FMA peak and, where `done` ran matrix products (the only work
+/// the roofline bound is for), of the read bandwidths ([`super::bandwidth::probe`], recorded
+/// as refused on a loaded machine), under the directory's lock. Returns that probe.
+pub fn record(
+    out: &Path,
+    done: &[Finished],
+    suite: Option<Suite>,
+    date: &str,
+) -> Result<Option<Probe>> {
+    record_with(out, done, suite, date, super::bandwidth::probe)
+}
+
+/// [`record`] with `probe` taking the bandwidth probe of the sitting dated by its argument.
+fn record_with(
+    out: &Path,
+    done: &[Finished],
+    suite: Option<Suite>,
+    date: &str,
+    probe: impl FnOnce(&str) -> Result<Probe>,
+) -> Result<Option<Probe>> {
     let lock = rlbook::fsx::DirLock::acquire(&out.join("perf"))?;
     let mut costs = load(out)?;
     // One reproduction alone in the process: the process's peak is its own.
@@ -126,9 +149,16 @@ pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -
     if let Some(p) = rlbook::nn::peak::fma_flops_per_s(50, 1_000_000) {
         costs.fma_peak_flops_per_s = Some((p / 1e6).round() * 1e6);
     }
+    let probe = if done.iter().any(|f| f.flops_fused + f.flops_separate > 0) {
+        let p = probe(date)?;
+        costs.bandwidth = Some(p.clone());
+        Some(p)
+    } else {
+        None
+    };
     let text = serde_json::to_string_pretty(&costs)? + "\n";
     lock.write_file("sections.json", text.as_bytes())?;
-    Ok(())
+    Ok(probe)
 }
 
 fn round3(x: f64) -> f64 {
@@ -155,7 +185,14 @@ mod tests {
     #[test]
     fn records_merge_and_keep_earlier_sections() {
         let dir = tempfile::tempdir().unwrap();
-        record(dir.path(), &[finished("a", 1000)], None, "2026-01-01").unwrap();
+        record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-01",
+            |d| Ok(probe(d, 0.01)),
+        )
+        .unwrap();
         let suite = Suite {
             reproductions: 2,
             threads: 2,
@@ -164,11 +201,12 @@ mod tests {
             peak_rss_bytes: Some(5),
             date: "2026-01-02".into(),
         };
-        record(
+        record_with(
             dir.path(),
             &[finished("b", 2000), finished("c", 3000)],
             Some(suite.clone()),
             "2026-01-02",
+            |d| Ok(probe(d, 0.01)),
         )
         .unwrap();
         let c = load(dir.path()).unwrap();
@@ -191,6 +229,71 @@ mod tests {
         assert_eq!(page.sections.len(), 3);
         assert_eq!(page.sections["c"].flops_separate, 20);
         assert_eq!(page.suite.unwrap().peak_rss_bytes, Some(5));
+    }
+
+    /// A probe as the sitting of `date` would take it with the others at `share` of a core.
+    fn probe(date: &str, share: f64) -> Probe {
+        rlbook::pages::perf::bandwidth::Probe::judged(
+            rlbook::pages::perf::bandwidth::Sitting {
+                date: date.into(),
+                cpu: "AMD EPYC".into(),
+                cache_bytes: [("L1".to_string(), 32768.0)].into_iter().collect(),
+                trials: 5,
+                min_trial_s: 0.05,
+            },
+            &[("L1", 16384.0, 2e11), ("memory", 268_435_456.0, 1e10)],
+            2.0,
+            share,
+        )
+    }
+
+    /// A run with matrix products records its sitting's probe, a loaded one as refused and
+    /// without rates (the page's reader then has no bandwidths); a run without products takes
+    /// no probe and keeps the last one.
+    #[test]
+    fn a_sitting_with_products_records_its_probe_and_a_loaded_one_as_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let got = record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-03",
+            |d| Ok(probe(d, 0.4)),
+        )
+        .unwrap()
+        .unwrap();
+        assert!(!got.quiet);
+        let text = std::fs::read_to_string(dir.path().join(SECTIONS_FILE)).unwrap();
+        assert!(
+            text.contains("\"quiet\": false") && !text.contains("bytes_per_s"),
+            "{text}"
+        );
+        let page = rlbook::pages::perf::data::Costs::load(dir.path())
+            .unwrap()
+            .unwrap();
+        let p = page.bandwidth.unwrap();
+        assert!(p.bandwidths().is_none() && p.date == "2026-01-03");
+        let mut tabular = finished("t", 10);
+        tabular.flops_fused = 0;
+        tabular.flops_separate = 0;
+        let none = record_with(dir.path(), &[tabular], None, "2026-01-04", |_| {
+            panic!("a run without products takes no probe")
+        })
+        .unwrap();
+        assert!(none.is_none());
+        assert_eq!(load(dir.path()).unwrap().bandwidth, Some(got));
+        record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-05",
+            |d| Ok(probe(d, 0.0)),
+        )
+        .unwrap();
+        let page = rlbook::pages::perf::data::Costs::load(dir.path())
+            .unwrap()
+            .unwrap();
+        assert_eq!(page.bandwidth.unwrap().bandwidths().unwrap()["L1"], 2e11);
     }
 
     #[test]

@@ -271,6 +271,10 @@ pub struct Costs {
     /// By reproduction id.
     #[serde(default)]
     pub sections: BTreeMap<String, SectionCost>,
+    /// The read-bandwidth probe of the last sitting that ran matrix products, quiet or
+    /// refused; absent before any.
+    #[serde(default)]
+    pub bandwidth: Option<super::bandwidth::Probe>,
 }
 
 impl Costs {

@@ -11,6 +11,7 @@
 //! what the committed measurements give.
 
 mod arith;
+pub mod bandwidth;
 pub mod data;
 pub mod derive;
 pub mod history;
@@ -448,7 +449,10 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     let (arith_md, arith_missing) = arith::section(m.costs.as_ref());
     md += arith_md.trim_start();
     missing.extend(arith_missing);
-    md += &roofline::note(&machine.cache_bytes);
+    md += &roofline::note(
+        &machine.cache_bytes,
+        m.costs.as_ref().and_then(|c| c.bandwidth.as_ref()),
+    );
 
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";

@@ -6,6 +6,7 @@
 //! on arrays sized from the machine's own caches ([`probe_bytes`]); until a quiet sitting has
 //! measured them, the page says the bound is not measured.
 
+use super::bandwidth::Probe;
 use std::collections::BTreeMap;
 
 /// An `m × k` by `k × n` product of f32 matrices.
@@ -136,18 +137,54 @@ fn fmt_bytes(b: f64) -> String {
     }
 }
 
+/// Bytes per second as GB/s, three significant digits.
+fn fmt_rate(bytes_per_s: f64) -> String {
+    format!("{} GB/s", super::sig3(bytes_per_s / 1e9))
+}
+
 /// The page's paragraph on the roofline bound: what it is, the probe sizes this processor's
-/// caches give, and that the levels' bandwidths are not measured yet, so that the sections'
+/// caches give, and the levels' bandwidths where a quiet sitting measured them (`probe`);
+/// otherwise that they are not measured (and why, for a refused probe), so that the sections'
 /// times stand against their FLOP bound only.
-pub fn note(caches: &BTreeMap<String, f64>) -> String {
+pub fn note(caches: &BTreeMap<String, f64>, probe: Option<&Probe>) -> String {
+    let caches = probe.map_or(caches, |p| &p.cache_bytes);
     let sizes: Vec<String> = probe_bytes(caches)
         .into_iter()
         .map(|(l, b)| format!("{l} {}", fmt_bytes(b)))
         .collect();
-    format!(
-        "\n**Memory traffic.** A matrix product cannot run faster than the larger of two times: its FLOPs at the fused multiply-add peak, and its operands' bytes at the read bandwidth of the cache level they fit in (the roofline bound). A forward pass of one state does two FLOPs per weight it reads, so its bytes set the bound; a batched product reuses each weight across the batch, so its FLOPs do. The bound needs the read bandwidth of each level, measured on arrays sized from the processor's caches ({}). Those bandwidths have not been measured on a quiet machine yet, so each section's time above stands against its FLOP bound only; the distance from the roofline bound is not measured.\n",
+    let mut md = format!(
+        "\n**Memory traffic.** A matrix product cannot run faster than the larger of two times: its FLOPs at the fused multiply-add peak, and its operands' bytes at the read bandwidth of the cache level they fit in (the roofline bound). A forward pass of one state does two FLOPs per weight it reads, so its bytes set the bound; a batched product reuses each weight across the batch, so its FLOPs do. The bound needs the read bandwidth of each level, measured on arrays sized from the processor's caches ({}): one core sums each array with many independent accumulators, pass after pass, best of several trials, in the same sitting as the peak, and only while the rest of the machine stays under a small share of one core.",
         sizes.join(", ")
-    )
+    );
+    match probe.map(|p| (p, p.bandwidths())) {
+        Some((p, Some(bw))) => {
+            let rates: Vec<String> = LEVELS
+                .iter()
+                .filter_map(|l| bw.get(*l).map(|r| format!("{l} {}", fmt_rate(*r))))
+                .collect();
+            md += &format!(
+                " Measured on {} ({}), best of {} trials of at least {} ms each, while other processes used {:.1}% of a core: {}.",
+                p.date,
+                p.cpu,
+                p.trials,
+                (p.min_trial_s * 1e3).round(),
+                100.0 * p.other_share,
+                rates.join(", ")
+            );
+        }
+        Some((p, None)) => {
+            md += &format!(
+                " The last sitting's probe ({}, {}) was refused: {}. So the bandwidths are not measured, each section's time above stands against its FLOP bound only, and the distance from the roofline bound is not measured.",
+                p.date,
+                p.cpu,
+                p.refusal().unwrap_or_default()
+            );
+        }
+        None => {
+            md += " Those bandwidths have not been measured on a quiet machine yet, so each section's time above stands against its FLOP bound only; the distance from the roofline bound is not measured.";
+        }
+    }
+    md + "\n"
 }
 
 #[cfg(test)]
@@ -261,11 +298,57 @@ mod tests {
             probe_bytes(&BTreeMap::new()),
             vec![("memory", 268_435_456.0)]
         );
-        let n = note(&caches());
+        let n = note(&caches(), None);
         assert!(
             n.contains("(L1 16 KiB, L2 256 KiB, L3 16 MiB, memory 256 MiB)")
                 && n.contains("not measured"),
             "{n}"
+        );
+    }
+
+    fn probe(other_share: f64) -> Probe {
+        let rates: Vec<(&str, f64, f64)> = probe_bytes(&caches())
+            .into_iter()
+            .zip([2.0e11, 1.0e11, 5.0e10, 1.25e10])
+            .map(|((l, b), r)| (l, b, r))
+            .collect();
+        Probe::judged(
+            super::super::bandwidth::Sitting {
+                date: "2026-12-24".into(),
+                cpu: "AMD EPYC".into(),
+                cache_bytes: caches(),
+                trials: 5,
+                min_trial_s: 0.05,
+            },
+            &rates,
+            2.0,
+            other_share,
+        )
+    }
+
+    /// A quiet probe's rates are on the page with where, when and how; a refused one and
+    /// none at all say the bandwidths are not measured, the refused one why, and neither
+    /// quotes a rate.
+    #[test]
+    fn the_note_quotes_only_a_quiet_probe() {
+        let q = note(&BTreeMap::new(), Some(&probe(0.01)));
+        assert!(
+            q.contains("(L1 16 KiB, L2 256 KiB, L3 16 MiB, memory 256 MiB)")
+                && q.contains("Measured on 2026-12-24 (AMD EPYC), best of 5 trials of at least 50 ms each, while other processes used 1.0% of a core: L1 200 GB/s, L2 100 GB/s, L3 50.0 GB/s, memory 12.5 GB/s.")
+                && !q.contains("not measured"),
+            "{q}"
+        );
+        let r = note(&caches(), Some(&probe(0.3)));
+        assert!(
+            r.contains("was refused: other processes used 30.0% of a core")
+                && r.contains("not measured")
+                && !r.contains("GB/s"),
+            "{r}"
+        );
+        let none = note(&caches(), None);
+        assert!(
+            none.contains("not measured") && !none.contains("GB/s"),
+            "{none}"
         );
     }
 }

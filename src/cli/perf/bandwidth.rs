@@ -1,0 +1,94 @@
+//! A sitting's read-bandwidth probe: the read rate of one core on an array sized for each
+//! cache level and one beyond them all (`rlbook::pages::perf::roofline::probe_bytes`, from
+//! cpu0's caches in sysfs), every level timed inside one window of the quiet gate
+//! (`rlbook::quiet::inproc`). A probe on a loaded machine is recorded as refused, without its
+//! rates. `rlbook run` and `rlbook regenerate` take it beside the FMA peak
+//! ([`super::sections::record`]).
+
+use anyhow::Result;
+use rlbook::nn::bandwidth::{MIN_TRIAL_S, TRIALS, read_bytes_per_s};
+use rlbook::pages::perf::bandwidth::{Probe, Sitting};
+use rlbook::pages::perf::roofline::probe_bytes;
+use std::collections::BTreeMap;
+
+/// The arrays of the probe, as f32 elements by level: [`probe_bytes`] of `caches` rounded
+/// down to whole elements.
+pub fn plan(caches: &BTreeMap<String, f64>) -> Vec<(&'static str, usize)> {
+    probe_bytes(caches)
+        .into_iter()
+        .map(|(l, b)| (l, (b / 4.0) as usize))
+        .collect()
+}
+
+/// Probes every level of [`plan`] on this thread under the quiet gate and judges the window
+/// ([`Probe::judged`]); `date` is the sitting's.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub fn probe(date: &str) -> Result<Probe> {
+    let caches: BTreeMap<String, f64> = super::caches()
+        .into_iter()
+        .map(|(l, b)| (l, b as f64))
+        .collect();
+    let arrays = plan(&caches);
+    let (rates, window) = rlbook::quiet::inproc::measure(|| {
+        arrays
+            .iter()
+            .map(|(l, n)| Ok((*l, (n * 4) as f64, read_bytes_per_s(*n)?)))
+            .collect::<rlbook::Result<Vec<_>>>()
+    })?;
+    Ok(Probe::judged(
+        Sitting {
+            date: date.to_string(),
+            cpu: rlbook::quiet::stat::this_cpu_model(),
+            cache_bytes: caches,
+            trials: TRIALS,
+            min_trial_s: MIN_TRIAL_S,
+        },
+        &rates?,
+        window.window_s,
+        window.other_share,
+    ))
+}
+
+/// Elsewhere the quiet gate cannot read the machine's busy time, so there is no probe.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+pub fn probe(_date: &str) -> Result<Probe> {
+    anyhow::bail!("the bandwidth probe needs /proc/stat (Linux)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The arrays follow cpu0's caches as sysfs describes them: a fake `cache/` directory of a
+    /// 48-KiB L1d (the instruction cache is not a data level), 1.25-MiB L2 and 30-MiB L3 gives
+    /// arrays of half each level and 256 MiB for memory, in f32 elements.
+    #[test]
+    fn the_probe_sizes_come_from_the_caches() {
+        let tmp = tempfile::tempdir().unwrap();
+        for (i, level, kind, size) in [
+            (0, "1", "Data", "48K"),
+            (1, "1", "Instruction", "32K"),
+            (2, "2", "Unified", "1280K"),
+            (3, "3", "Unified", "30M"),
+        ] {
+            let d = tmp.path().join(format!("index{i}"));
+            std::fs::create_dir_all(&d).unwrap();
+            std::fs::write(d.join("level"), format!("{level}\n")).unwrap();
+            std::fs::write(d.join("type"), format!("{kind}\n")).unwrap();
+            std::fs::write(d.join("size"), format!("{size}\n")).unwrap();
+        }
+        let caches: BTreeMap<String, f64> = super::super::caches_in(tmp.path())
+            .into_iter()
+            .map(|(l, b)| (l, b as f64))
+            .collect();
+        assert_eq!(
+            plan(&caches),
+            vec![
+                ("L1", 6144),
+                ("L2", 163_840),
+                ("L3", 3_932_160),
+                ("memory", 67_108_864)
+            ]
+        );
+    }
+}
