@@ -22,8 +22,9 @@ mod heap;
 pub use heap::Counting;
 
 use std::cell::{Cell, RefCell};
-use std::sync::Arc;
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// How a matrix product adds its terms (the two have different peak rates).
@@ -44,6 +45,7 @@ pub struct Account(Arc<Totals>);
 struct Totals {
     nanos: AtomicU64,
     flops: [AtomicU64; 2],
+    products: Mutex<BTreeMap<[u64; 3], u64>>,
     heap: heap::Heap,
 }
 
@@ -61,6 +63,16 @@ impl Account {
     /// The matrix-product FLOPs of `arith` charged so far.
     pub fn flops(&self, arith: Arith) -> u64 {
         self.0.flops[arith as usize].load(Ordering::Relaxed)
+    }
+
+    /// How many matrix products of each shape `[m, k, n]` (an `m × k` by `k × n` product) were
+    /// charged so far: what the roofline bound of the account's work is made from.
+    pub fn products(&self) -> BTreeMap<[u64; 3], u64> {
+        self.0
+            .products
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
     }
 
     /// The most heap bytes live at once under this account (0 where the [`Counting`]
@@ -96,6 +108,27 @@ pub fn add_flops(arith: Arith, n: u64) {
     });
 }
 
+thread_local! {
+    /// Matrix products done on this thread since the last settlement: shape and calls. A list,
+    /// not a map: a network runs a handful of shapes over and over, found in a few compares.
+    static PRODUCTS: RefCell<Vec<([u64; 3], u64)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Counts one `m × k` by `k × n` product of `arith` on this thread, for the open charge: its
+/// FLOPs ([`add_flops`], `2·m·k·n`) and its shape (the kernels call it once per product).
+#[inline]
+pub fn add_product(arith: Arith, m: usize, k: usize, n: usize) {
+    add_flops(arith, 2 * (m * k * n) as u64);
+    let shape = [m as u64, k as u64, n as u64];
+    PRODUCTS.with(|p| {
+        let mut p = p.borrow_mut();
+        match p.iter_mut().find(|(s, _)| *s == shape) {
+            Some((_, calls)) => *calls += 1,
+            None => p.push((shape, 1)),
+        }
+    });
+}
+
 /// One open charge on this thread: its account (none: time that belongs to nobody) and the
 /// thread's CPU clock when it last resumed.
 struct Open {
@@ -121,7 +154,10 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
         let mut o = o.borrow_mut();
         match o.last_mut() {
             Some(outer) => settle(outer, now),
-            None => FLOPS.with(|f| f.set([0; 2])),
+            None => {
+                FLOPS.with(|f| f.set([0; 2]));
+                PRODUCTS.with(|p| p.borrow_mut().clear());
+            }
         }
         o.push(Open {
             account: account.cloned(),
@@ -158,11 +194,18 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
 /// Adds the time since `open` last resumed and the FLOPs counted since to its account.
 fn settle(open: &mut Open, now: u64) {
     let flops = FLOPS.with(|f| f.replace([0; 2]));
+    let products = PRODUCTS.with(|p| std::mem::take(&mut *p.borrow_mut()));
     if let Some(a) = &open.account {
         a.0.nanos
             .fetch_add(now.saturating_sub(open.since), Ordering::Relaxed);
         for (total, n) in a.0.flops.iter().zip(flops) {
             total.fetch_add(n, Ordering::Relaxed);
+        }
+        if !products.is_empty() {
+            let mut total = a.0.products.lock().unwrap_or_else(|e| e.into_inner());
+            for (shape, calls) in products {
+                *total.entry(shape).or_insert(0) += calls;
+            }
         }
     }
     open.since = now;
@@ -224,6 +267,26 @@ mod tests {
         assert_eq!(outer.flops(Arith::Separate), 0);
         assert_eq!(inner.flops(Arith::Separate), 7);
         assert_eq!(inner.flops(Arith::Fused), 0);
+    }
+
+    /// Shapes go where their FLOPs go: to the innermost open charge, counted per shape.
+    #[test]
+    fn products_are_counted_by_shape_in_the_innermost_open_charge() {
+        let (outer, inner) = (Account::new(), Account::new());
+        add_product(Arith::Fused, 9, 9, 9);
+        charge(Some(&outer), || {
+            add_product(Arith::Fused, 1, 256, 256);
+            add_product(Arith::Fused, 1, 256, 256);
+            charge(Some(&inner), || add_product(Arith::Separate, 128, 64, 64));
+            add_product(Arith::Fused, 64, 4, 64);
+            charge(None, || add_product(Arith::Fused, 2, 2, 2));
+        });
+        add_product(Arith::Fused, 9, 9, 9);
+        let shapes = |a: &Account| a.products().into_iter().collect::<Vec<_>>();
+        assert_eq!(shapes(&outer), vec![([1, 256, 256], 2), ([64, 4, 64], 1)]);
+        assert_eq!(shapes(&inner), vec![([128, 64, 64], 1)]);
+        assert_eq!(outer.flops(Arith::Fused), 2 * 131_072 + 2 * 64 * 4 * 64);
+        assert_eq!(inner.flops(Arith::Separate), 2 * 128 * 64 * 64);
     }
 
     /// Calls the allocator directly (the library's tests do not install it globally).

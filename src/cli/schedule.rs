@@ -42,6 +42,8 @@ pub struct Finished {
     pub flops_separate: u64,
     /// The most heap bytes its own work held at once, on every thread (`rlbook::cost::heap`).
     pub peak_heap_bytes: u64,
+    /// Its matrix products by shape `[m, k, n]`, with how many times each ran.
+    pub products: BTreeMap<[u64; 3], u64>,
 }
 
 /// The order to start `list` in: highest `expected` cost first; a reproduction without an
@@ -96,6 +98,7 @@ pub fn run_scheduled(
                     flops_fused: account.flops(Arith::Fused),
                     flops_separate: account.flops(Arith::Separate),
                     peak_heap_bytes: account.heap_peak_bytes(),
+                    products: account.products(),
                 });
                 match &outcome {
                     Ok(f) => on_finish(f),

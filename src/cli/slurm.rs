@@ -123,6 +123,7 @@ mod tests {
             peak_rss_bytes: None,
             peak_heap_bytes: heap,
             date: "2026-12-21".into(),
+            products: Vec::new(),
         }
     }
 

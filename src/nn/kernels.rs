@@ -152,7 +152,7 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
         Accumulate::Separate => crate::cost::Arith::Separate,
         Accumulate::Fused => crate::cost::Arith::Fused,
     };
-    crate::cost::add_flops(arith, 2 * (p.m * p.k * p.n) as u64);
+    crate::cost::add_product(arith, p.m, p.k, p.n);
     match acc {
         Accumulate::Separate => gemm_body::<T, false, false>(p, c),
         Accumulate::Fused => {

@@ -37,6 +37,10 @@ pub struct SectionCost {
     pub peak_heap_bytes: Option<u64>,
     /// The date of the run (YYYY-MM-DD).
     pub date: String,
+    /// Its matrix products by shape, `[m, k, n, calls]`, from which the page makes its
+    /// roofline bound (absent in records made before shapes were counted).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub products: Vec<[u64; 4]>,
 }
 
 /// The last run of the whole suite.
@@ -140,6 +144,11 @@ fn record_with(
                 peak_rss_bytes: alone,
                 peak_heap_bytes: Some(f.peak_heap_bytes),
                 date: date.to_string(),
+                products: f
+                    .products
+                    .iter()
+                    .map(|([m, k, n], calls)| [*m, *k, *n, *calls])
+                    .collect(),
             },
         );
     }
@@ -179,6 +188,7 @@ mod tests {
             flops_fused: 10,
             flops_separate: 20,
             peak_heap_bytes: cpu * 7,
+            products: [([1, 2, 5], 1)].into_iter().collect(),
         }
     }
 
@@ -215,6 +225,7 @@ mod tests {
         assert_eq!(c.sections["a"].date, "2026-01-01");
         assert_eq!(c.sections["c"].flops_separate, 20);
         assert_eq!(c.sections["c"].peak_heap_bytes, Some(21000));
+        assert_eq!(c.sections["c"].products, vec![[1, 2, 5, 1]]);
         // Alone in the process: its peak; sharing it: none.
         assert_eq!(
             c.sections["a"].peak_rss_bytes.is_some(),
@@ -228,6 +239,7 @@ mod tests {
             .unwrap();
         assert_eq!(page.sections.len(), 3);
         assert_eq!(page.sections["c"].flops_separate, 20);
+        assert_eq!(page.sections["c"].products, vec![[1, 2, 5, 1]]);
         assert_eq!(page.suite.unwrap().peak_rss_bytes, Some(5));
     }
 

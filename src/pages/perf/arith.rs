@@ -2,6 +2,7 @@
 //! `results/perf/sections.json` ([`super::data::Costs`]).
 
 use super::data::Costs;
+use super::roofline;
 use super::{fmt_time, sig3};
 use std::fmt::Write as _;
 
@@ -22,7 +23,7 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         .collect();
     let _ = write!(
         md,
-        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent 256-bit fused multiply-add chains on one core (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound is the time both cores would need at the peak. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
+        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent 256-bit fused multiply-add chains on one core (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound on both cores is the time both would need at the peak. On one core, the FLOP bound is the FLOPs at the peak and the roofline bound adds, product by product, the time its operand bytes need at the read bandwidth of the cache level they fit in, whichever is longer (the paragraph below the table); the last of the three columns is the section's CPU time over the roofline bound. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
         peak.map_or("–".into(), |p| format!(
             "{} GFLOP/s per core",
             sig3(p / 1e9)
@@ -31,12 +32,17 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
     if peak.is_none() {
         missing.push("the FMA peak (`results/perf/sections.json`)".to_string());
     }
-    md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | wall, start to finish | peak memory, run alone | peak heap | run on |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | FLOP bound, one core | roofline bound, one core | CPU time over the roofline bound | wall, start to finish | peak memory, run alone | peak heap | run on |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let rows = roofline::deep_rows(costs);
     if deep.is_empty() {
         missing.push("FLOP counts of the deep reproductions (`results/perf/sections.json`)".into());
     }
-    for (id, s) in &deep {
+    for ((id, s), row) in deep.iter().zip(&rows) {
         let flops = (s.flops_fused + s.flops_separate) as f64;
+        let (roof, over) = match (row.roofline_s, row.over_roofline()) {
+            (Some(b), Some(r)) => (fmt_time(b), format!("{}×", sig3(r))),
+            _ => ("not measured".to_string(), "not measured".to_string()),
+        };
         let rate = flops / s.cpu_s;
         let (share, bound) = match peak {
             Some(p) => (
@@ -47,11 +53,12 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         };
         let _ = writeln!(
             md,
-            "| {id} | {} | {:.0}% | {} | {} | {share} | {bound} | {} | {} | {} | {} |",
+            "| {id} | {} | {:.0}% | {} | {} | {share} | {bound} | {} | {roof} | {over} | {} | {} | {} | {} |",
             sci(flops),
             100.0 * s.flops_fused as f64 / flops,
             fmt_time(s.cpu_s),
             sig3(rate / 1e9),
+            row.flop_s.map_or("–".into(), fmt_time),
             fmt_time(s.wall_s),
             s.peak_rss_bytes.map_or("–".into(), mib),
             s.peak_heap_bytes.map_or("–".into(), mib),
@@ -66,9 +73,26 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
                 .map(|s| (s.flops_fused + s.flops_separate) as f64)
                 .sum();
             let bound = total / (suite.threads as f64 * p);
+            let cores = suite.threads as f64;
+            let roof = rows
+                .iter()
+                .map(|r| r.roofline_s)
+                .sum::<Option<f64>>()
+                .filter(|_| !rows.is_empty())
+                .map_or_else(
+                    || " Its roofline bound is not measured.".to_string(),
+                    |b| {
+                        format!(
+                            " Its roofline bound on {} cores is {}: the wall time is {}× it.",
+                            suite.threads,
+                            fmt_time(b / cores),
+                            sig3(suite.wall_s / (b / cores)),
+                        )
+                    },
+                );
             let _ = writeln!(
                 md,
-                "\nThe whole suite ({} reproductions on {} threads, {}): {} FLOPs, whose bound on {} cores at the peak is {}; it took {} wall ({}× the bound) and {} CPU ({:.2} cores busy on average), with a peak memory of {}.",
+                "\nThe whole suite ({} reproductions on {} threads, {}): {} FLOPs, whose bound on {} cores at the peak is {}; it took {} wall ({}× the bound) and {} CPU ({:.2} cores busy on average), with a peak memory of {}.{roof}",
                 suite.reproductions,
                 suite.threads,
                 suite.date,
@@ -128,6 +152,7 @@ mod tests {
                 peak_rss_bytes: None,
                 peak_heap_bytes: Some(5 << 20),
                 date: "2026-01-02".into(),
+                products: Vec::new(),
             },
         );
         c.sections.insert(
@@ -140,6 +165,7 @@ mod tests {
                 peak_rss_bytes: Some(1 << 20),
                 peak_heap_bytes: None,
                 date: "2026-01-02".into(),
+                products: Vec::new(),
             },
         );
         c
@@ -165,6 +191,62 @@ mod tests {
             md.contains(
                 "bound on 2 cores at the peak is 10.0 s; it took 30.0 s wall (3.00× the bound)"
             ),
+            "{md}"
+        );
+    }
+
+    /// With a quiet probe and the shapes of its products, a section's CPU time stands against
+    /// its roofline bound: a million 1×256×256 products live in L2 (512 KiB) and at 100 GB/s
+    /// their bytes take 2.64 s, the bound; 40 CPU-s is 15.1 times that, and the suite's 30 s
+    /// wall 22.7 times the bound on two cores. Without the shapes, or with a refused probe,
+    /// the bound is not measured.
+    #[test]
+    fn the_roofline_bound_needs_a_quiet_probe_and_the_shapes() {
+        use super::super::bandwidth::{Probe, Sitting};
+        let caches: std::collections::BTreeMap<String, f64> =
+            [("L1", 32768.0), ("L2", 524_288.0), ("L3", 33_554_432.0)]
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect();
+        let probe = |share: f64| {
+            Probe::judged(
+                Sitting {
+                    date: "2026-01-02".into(),
+                    cpu: "EPYC".into(),
+                    cache_bytes: caches.clone(),
+                    trials: 5,
+                    min_trial_s: 0.05,
+                },
+                &[
+                    ("L1", 16384.0, 200e9),
+                    ("L2", 262_144.0, 100e9),
+                    ("L3", 16_777_216.0, 50e9),
+                    ("memory", 268_435_456.0, 10e9),
+                ],
+                2.0,
+                share,
+            )
+        };
+        let mut c = costs();
+        c.bandwidth = Some(probe(0.01));
+        let (md, _) = section(Some(&c));
+        assert!(
+            md.contains("| 10.0 s | 20.0 s | not measured | not measured |"),
+            "{md}"
+        );
+        assert!(md.contains("Its roofline bound is not measured."), "{md}");
+        c.sections.get_mut("13.8.3").unwrap().products = vec![[1, 256, 256, 1_000_000]];
+        let (md, missing) = section(Some(&c));
+        assert!(missing.is_empty(), "{missing:?}");
+        assert!(md.contains("| 10.0 s | 20.0 s | 2.64 s | 15.1× |"), "{md}");
+        assert!(
+            md.contains("Its roofline bound on 2 cores is 1.32 s: the wall time is 22.7× it."),
+            "{md}"
+        );
+        c.bandwidth = Some(probe(0.2));
+        let (md, _) = section(Some(&c));
+        assert!(
+            md.contains("| 20.0 s | not measured | not measured |") && !md.contains("2.64 s"),
             "{md}"
         );
     }

@@ -236,6 +236,10 @@ pub struct SectionCost {
     /// Peak heap of the reproduction itself (bytes), where recorded.
     #[serde(default)]
     pub peak_heap_bytes: Option<u64>,
+    /// Its matrix products by shape, `[m, k, n, calls]` (an `m × k` by `k × n` product run
+    /// `calls` times); empty in records made before shapes were counted.
+    #[serde(default)]
+    pub products: Vec<[u64; 4]>,
     /// The date of the run (YYYY-MM-DD).
     pub date: String,
 }

@@ -3,6 +3,7 @@
 //! tables: criterion's estimates and the peers' timings.
 
 use super::Measurements;
+use super::roofline::{self, TARGET};
 use super::side_by_side::WORK;
 use crate::Result;
 use crate::quiet::MIN_QUIET_ROUNDS;
@@ -212,6 +213,7 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
             },
         )),
     }
+    add_later.push(roofline_claim(m, &mut values));
     let mut claims = Claims::new(&values);
     for (id, template, check) in add_later {
         claims.add(id, &template, check);
@@ -222,6 +224,92 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
         claims,
         figures: Vec::new(),
     }))
+}
+
+/// The deep reproductions against their roofline bound: the values it quotes (pushed onto
+/// `values`) and its claim. With a bound for every deep reproduction the sentence says how
+/// many run within [`TARGET`] of it, and whether every one does; otherwise that the distance
+/// is not measured, with how many have a bound.
+fn roofline_claim(m: &Measurements, values: &mut Vec<Value>) -> (&'static str, String, Check) {
+    let rows = m
+        .costs
+        .as_ref()
+        .map(roofline::deep_rows)
+        .unwrap_or_default();
+    let n = rows.len();
+    let over: Vec<f64> = rows.iter().filter_map(|r| r.over_roofline()).collect();
+    let count = |name: &str, x: usize, method: &str| Value::number(name, x as f64, "", method, 0);
+    values.push(count(
+        "roofline.deep_sections",
+        n,
+        "reproductions with matrix-product FLOPs in results/perf/sections.json",
+    ));
+    values.push(count(
+        "roofline.sections_bounded",
+        over.len(),
+        "of those, the ones with a roofline bound (their products' shapes recorded, and a quiet bandwidth probe)",
+    ));
+    values.push(Value::number(
+        "roofline.target",
+        TARGET,
+        "×",
+        "CPU time over the roofline bound that counts as close to it (rlbook::pages::perf::roofline::TARGET)",
+        1,
+    ));
+    let id = "deep_within_roofline";
+    if n == 0 || over.len() < n {
+        return (
+            id,
+            "how far the deep reproductions are from their roofline bound is not measured yet: {roofline.sections_bounded} of the {roofline.deep_sections} have a bound, which needs the shapes of their products from a full-scale run and the read bandwidths of a quiet sitting".into(),
+            Check::Count {
+                k: over.len() as u64,
+                n: n as u64,
+                at_least: 0,
+                at_most: (n as u64).saturating_sub(1),
+            },
+        );
+    }
+    let within = over.iter().filter(|r| **r <= TARGET).count();
+    let lo = over.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = over.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let what = "of the deep reproductions' CPU time over their roofline bound";
+    values.push(count(
+        "roofline.within_target",
+        within,
+        "deep reproductions whose CPU time is within roofline.target of their roofline bound",
+    ));
+    values.push(Value::number(
+        "roofline.over_min",
+        lo,
+        "×",
+        &format!("smallest {what}"),
+        2,
+    ));
+    values.push(Value::number(
+        "roofline.over_max",
+        hi,
+        "×",
+        &format!("largest {what}"),
+        2,
+    ));
+    if within == n {
+        (
+            id,
+            "every one of the {roofline.deep_sections} deep reproductions runs within {roofline.target}× of its roofline bound in CPU time (from {roofline.over_min}× to {roofline.over_max}×)".into(),
+            Check::all(within, n),
+        )
+    } else {
+        (
+            id,
+            "{roofline.within_target} of the {roofline.deep_sections} deep reproductions run within {roofline.target}× of their roofline bound in CPU time (from {roofline.over_min}× to {roofline.over_max}× over the reproductions), so not every one does".into(),
+            Check::Count {
+                k: within as u64,
+                n: n as u64,
+                at_least: 0,
+                at_most: n as u64 - 1,
+            },
+        )
+    }
 }
 
 #[cfg(test)]
@@ -327,6 +415,74 @@ mod tests {
         let d = with(&mut m, &rounds_of(2));
         assert!(text(&d, "ppo_b_side_by_side").contains("it has 2 of the 3 quiet"));
         assert!(text(&d, "tabular_gain_most").contains("11 of the 12"));
+    }
+
+    /// The roofline sentence: not measured while a deep reproduction lacks a bound (the
+    /// committed state: no quiet probe yet), and re-derived from the bounds once every one has
+    /// one, saying whether every one is within 1.5× of it.
+    #[test]
+    fn the_roofline_sentence_follows_the_bounds() {
+        use crate::pages::perf::bandwidth::{Probe, Sitting};
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut m =
+            super::Measurements::load(&root.join("results"), &root.join("tools/peers/results"))
+                .unwrap();
+        let claim = |m: &super::Measurements| {
+            let d = super::derive(m).unwrap().unwrap();
+            let c = d
+                .claims
+                .into_iter()
+                .find(|c| c.id == "deep_within_roofline")
+                .unwrap();
+            assert!(c.holds, "{c:?}");
+            c.text
+        };
+        assert!(
+            claim(&m).contains("is not measured yet: 0 of the"),
+            "{}",
+            claim(&m)
+        );
+        let costs = m.costs.as_mut().unwrap();
+        let caches: std::collections::BTreeMap<String, f64> =
+            [("L1".to_string(), 32768.0)].into_iter().collect();
+        costs.bandwidth = Some(Probe::judged(
+            Sitting {
+                date: "2026-12-30".into(),
+                cpu: "EPYC".into(),
+                cache_bytes: caches,
+                trials: 5,
+                min_trial_s: 0.05,
+            },
+            &[("L1", 16384.0, 1e11), ("memory", 268_435_456.0, 1e10)],
+            2.0,
+            0.0,
+        ));
+        let peak = costs.fma_peak_flops_per_s.unwrap();
+        // Products of 1×1×1 (12 bytes, in L1, bound by their bytes at 100 GB/s): as many as
+        // puts each section's bound at a given share of its CPU time.
+        let set = |costs: &mut crate::pages::perf::data::Costs, over: &dyn Fn(&str) -> f64| {
+            for (id, s) in costs.sections.iter_mut() {
+                if s.flops_fused + s.flops_separate > 0 {
+                    let calls = (s.cpu_s / over(id) / (12.0 / 1e11)).round() as u64;
+                    s.products = vec![[1, 1, 1, calls]];
+                }
+            }
+        };
+        assert!(12.0 / 1e11 > 2.0 / peak);
+        set(costs, &|_| 1.2);
+        let t = claim(&m);
+        assert!(
+            t.starts_with("every one of the") && t.contains("(from 1.20× to 1.20×)"),
+            "{t}"
+        );
+        set(m.costs.as_mut().unwrap(), &|id| {
+            if id == "13.8.3" { 3.0 } else { 1.2 }
+        });
+        let t = claim(&m);
+        assert!(
+            t.contains("to 3.00× over the reproductions), so not every one does"),
+            "{t}"
+        );
     }
 
     #[test]

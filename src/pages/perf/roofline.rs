@@ -7,6 +7,7 @@
 //! measured them, the page says the bound is not measured.
 
 use super::bandwidth::Probe;
+use super::data::Costs;
 use std::collections::BTreeMap;
 
 /// An `m × k` by `k × n` product of f32 matrices.
@@ -118,6 +119,77 @@ pub fn section_bound(
         .sum()
 }
 
+/// The most CPU time a deep reproduction may take over its roofline bound and still count as
+/// close to what the machine allows: 1.5 times.
+pub const TARGET: f64 = 1.5;
+
+/// A section's recorded products (`[m, k, n, calls]`) as shapes with their calls.
+pub fn shapes(products: &[[u64; 4]]) -> Vec<(Shape, f64)> {
+    products
+        .iter()
+        .map(|[m, k, n, calls]| {
+            (
+                Shape {
+                    m: *m,
+                    k: *k,
+                    n: *n,
+                },
+                *calls as f64,
+            )
+        })
+        .collect()
+}
+
+/// One deep reproduction (one with matrix-product FLOPs) against its two bounds on one core.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeepRow<'a> {
+    /// The reproduction id.
+    pub id: &'a str,
+    /// Its CPU seconds, on every thread.
+    pub cpu_s: f64,
+    /// Its FLOPs at the peak, seconds; `None` without a measured peak.
+    pub flop_s: Option<f64>,
+    /// Its roofline bound ([`section_bound`]), seconds; `None` without the peak, the shapes
+    /// of its products or a quiet probe's bandwidths.
+    pub roofline_s: Option<f64>,
+}
+
+impl DeepRow<'_> {
+    /// Its CPU time over its roofline bound, where it has one.
+    pub fn over_roofline(&self) -> Option<f64> {
+        self.roofline_s.map(|b| self.cpu_s / b)
+    }
+}
+
+/// Every deep reproduction of `costs`, in id order, with its bounds from the recorded peak,
+/// its recorded products and the bandwidths of the recorded probe (placed by the probe's own
+/// caches), when that probe was quiet.
+pub fn deep_rows(costs: &Costs) -> Vec<DeepRow<'_>> {
+    let peak = costs.fma_peak_flops_per_s;
+    let probe = costs.bandwidth.as_ref();
+    let bw = probe.and_then(Probe::bandwidths);
+    costs
+        .sections
+        .iter()
+        .filter(|(_, s)| s.flops_fused + s.flops_separate > 0)
+        .map(|(id, s)| {
+            let flops = (s.flops_fused + s.flops_separate) as f64;
+            let roofline_s = match (peak, probe, bw) {
+                (Some(p), Some(probe), Some(bw)) if !s.products.is_empty() => {
+                    section_bound(&shapes(&s.products), p, &probe.cache_bytes, bw)
+                }
+                _ => None,
+            };
+            DeepRow {
+                id,
+                cpu_s: s.cpu_s,
+                flop_s: peak.map(|p| flops / p),
+                roofline_s,
+            }
+        })
+        .collect()
+}
+
 /// Bytes as the shortest readable binary unit ("16 KiB").
 fn fmt_bytes(b: f64) -> String {
     let (v, unit) = if b >= 1024.0 * 1024.0 * 1024.0 {
@@ -171,6 +243,7 @@ pub fn note(caches: &BTreeMap<String, f64>, probe: Option<&Probe>) -> String {
                 100.0 * p.other_share,
                 rates.join(", ")
             );
+            md += " The first table sets each deep reproduction's CPU time against both bounds on one core; a reproduction whose run predates the counting of its products' shapes has no roofline bound until its next full-scale run.";
         }
         Some((p, None)) => {
             md += &format!(
