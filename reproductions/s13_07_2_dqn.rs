@@ -21,6 +21,13 @@
 //!   replacement from 10,000 transitions, one update every 10 steps after the first 10,000, a
 //!   target copy every 500 steps, ε linear from 1 to 0.05 over half the steps, MSE, truncation
 //!   bootstrapped), trained by [`crate::deep::dqn_steps`].
+//! - `zoo`: a second solving reference: rl-baselines3-zoo's `hyperparams/dqn.yml` entry for
+//!   CartPole-v1 with stable-baselines3's DQN semantics (50,000 environment steps in rollouts of
+//!   256 with 128 gradient steps after each once 1,000 are done, uniform actions before that,
+//!   MLP 4-256-256-2, Adam lr 2.3e-3, batch 64 with replacement from 100,000 transitions, a
+//!   target copy every 10 steps, ε linear from 1 to 0.04 over 16% of the steps, Huber loss,
+//!   gradient norm clipped at 10), trained by [`crate::deep::dqn_steps`] and set beside
+//!   stable-baselines3's own runs of the same settings ([`zoo`]).
 //!
 //! Every run is also evaluated greedily (ε = 0) for [`Config::eval_episodes`] episodes of
 //! CartPole-v1 with its 500-step limit, from its own environment stream.
@@ -47,6 +54,8 @@ use crate::section::{Data, Experiment, Reduction, Seeded, tables};
 use crate::{Error, Result, stats};
 use serde::{Deserialize, Serialize};
 
+pub mod zoo;
+
 /// The settings of 13.7.2.
 ///
 /// Serialized whole as the summary's `config` (the learner's settings flattened into it).
@@ -68,6 +77,8 @@ pub struct Config {
     pub solved: f64,
     /// The `cleanrl` reference's settings: CleanRL's `dqn.py` defaults.
     pub cleanrl: StepSettings,
+    /// The `zoo` reference's settings: rl-baselines3-zoo's CartPole-v1 entry for DQN.
+    pub zoo: StepSettings,
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -80,6 +91,11 @@ pub const METHODS: &[MethodRow] = &[
         "DQN, CleanRL's settings (reference)",
         "cleanrl.eval",
         "cleanrl",
+    ),
+    row(
+        "DQN, rl-baselines3-zoo's settings (reference)",
+        "zoo.eval",
+        "zoo",
     ),
 ];
 
@@ -133,6 +149,24 @@ impl Config {
                 loss: TdLoss::Mse,
                 max_grad_norm: None,
             },
+            zoo: StepSettings {
+                steps: 50_000,
+                timing: Timing::Rollouts,
+                lr: 2.3e-3,
+                gamma: 0.99,
+                batch: 64,
+                buffer: 100_000,
+                learning_starts: 1_000,
+                train_freq: 256,
+                gradient_steps: 128,
+                target_every: 10,
+                eps_start: 1.0,
+                eps_end: 0.04,
+                eps_fraction: 0.16,
+                hidden: vec![256, 256],
+                loss: TdLoss::Huber,
+                max_grad_norm: Some(10.0),
+            },
         };
         let smoke = Config {
             episodes: 15,
@@ -143,6 +177,11 @@ impl Config {
                 steps: 3_000,
                 learning_starts: 1_000,
                 ..full.cleanrl.clone()
+            },
+            // Three rollouts past the uniform warm-up: every part of the loop runs.
+            zoo: StepSettings {
+                steps: 1_500,
+                ..full.zoo.clone()
             },
             ..full.clone()
         };
@@ -155,6 +194,7 @@ impl Config {
         }
         self.chapter.validate()?;
         self.cleanrl.validate()?;
+        self.zoo.validate()?;
         if self.faithful_cap == 0 || self.eval_episodes == 0 {
             return invalid(
                 "target_every",
@@ -180,6 +220,8 @@ pub enum Variant {
     Dueling,
     /// The solving reference: CleanRL's `dqn.py` defaults, counted in environment steps.
     Cleanrl,
+    /// The second reference: rl-baselines3-zoo's settings with stable-baselines3's loop.
+    Zoo,
 }
 
 /// The chapter's variants.
@@ -190,14 +232,18 @@ pub const VARIANTS: [Variant; 4] = [
     Variant::Dueling,
 ];
 
-/// Every variant the section runs: the chapter's, then the reference.
-pub const ALL: [Variant; 5] = [
+/// Every variant the section runs: the chapter's, then the references.
+pub const ALL: [Variant; 6] = [
     Variant::Faithful,
     Variant::Corrected,
     Variant::Double,
     Variant::Dueling,
     Variant::Cleanrl,
+    Variant::Zoo,
 ];
+
+/// The references, trained in environment steps by [`dqn_steps`] with their own settings.
+pub const REFERENCES: [Variant; 2] = [Variant::Cleanrl, Variant::Zoo];
 
 impl Variant {
     /// Name used in files, tables and value names (the serde name).
@@ -208,17 +254,28 @@ impl Variant {
             Variant::Double => "double",
             Variant::Dueling => "dueling",
             Variant::Cleanrl => "cleanrl",
+            Variant::Zoo => "zoo",
         }
     }
 
-    /// The chapter's settings, which its four variants train with (the reference has its own,
-    /// [`Config::cleanrl`]).
+    /// A reference's step-based settings ([`Config::cleanrl`], [`Config::zoo`]); `None` for
+    /// the chapter's variants.
+    pub fn step_settings(self, cfg: &Config) -> Option<&StepSettings> {
+        match self {
+            Variant::Cleanrl => Some(&cfg.cleanrl),
+            Variant::Zoo => Some(&cfg.zoo),
+            _ => None,
+        }
+    }
+
+    /// The chapter's settings, which its four variants train with (the references have their
+    /// own, [`Variant::step_settings`]).
     pub fn hyper(self, cfg: &Config) -> &Hyper {
         &cfg.chapter
     }
 
-    /// One run of the chapter's loop under `cfg` as this variant trains it (`Cleanrl` does not
-    /// use it: [`run_one`] trains it with [`dqn_steps::train`]).
+    /// One run of the chapter's loop under `cfg` as this variant trains it (the references do
+    /// not use it: [`run_one`] trains them with [`dqn_steps::train`]).
     pub fn spec(self, cfg: &Config) -> Spec<'_> {
         Spec {
             hyper: self.hyper(cfg),
@@ -243,9 +300,9 @@ impl Variant {
 /// Trains one run of `variant` from base seed `seed`.
 pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<Run> {
     cfg.validate()?;
-    match variant {
-        Variant::Cleanrl => Ok(dqn_steps::train(&cfg.cleanrl, seed, cfg.eval_episodes)?.run),
-        _ => train(&variant.spec(cfg), seed),
+    match variant.step_settings(cfg) {
+        Some(s) => Ok(dqn_steps::train(s, seed, cfg.eval_episodes)?.run),
+        None => train(&variant.spec(cfg), seed),
     }
 }
 
@@ -300,7 +357,7 @@ impl Experiment for Dqn {
             seeds: Vec::new(),
             bands: ByVariant::default(),
             reference: ByVariant::default(),
-            budget: cfg.cleanrl.steps,
+            budgets: REFERENCES.map(|v| (v, v.step_settings(cfg).map_or(0, |s| s.steps))),
         }
     }
     fn derive(d: &Data<'_, Self>) -> Result<Derived> {
@@ -328,7 +385,7 @@ pub struct Episode {
 const CURVES: &str = "curves";
 
 /// The fold of 13.7.2's runs: every episode into the curves table, each chapter variant's
-/// moving-average return and episode length into their bands, the reference's return by
+/// moving-average return and episode length into their bands, each reference's return by
 /// environment step into its band, and the seeds the trivial baselines are evaluated on.
 pub struct Folds {
     curves: Spooled,
@@ -336,14 +393,21 @@ pub struct Folds {
     seeds: Vec<u64>,
     bands: ByVariant<Variant, (), [stats::CurveBands; 2]>,
     reference: ByVariant<Variant, (), stats::CurveBands>,
-    /// The reference's step budget.
-    budget: usize,
+    /// Each reference's step budget.
+    budgets: [(Variant, usize); 2],
 }
 
-/// Points of the reference's return-by-step curve: at every fiftieth of its budget.
+impl Folds {
+    /// The step budget of `v` if it is a reference.
+    fn budget(&self, v: Variant) -> Option<usize> {
+        self.budgets.iter().find(|b| b.0 == v).map(|b| b.1)
+    }
+}
+
+/// Points of a reference's return-by-step curve: at every fiftieth of its budget.
 const STEP_POINTS: usize = 50;
 
-/// Episodes averaged at each point of the reference's curve.
+/// Episodes averaged at each point of a reference's curve.
 const STEP_WINDOW: usize = 10;
 
 /// The mean return of the last [`STEP_WINDOW`] episodes finished by each of [`STEP_POINTS`]
@@ -386,8 +450,7 @@ impl Reduction<Dqn> for Folds {
         if *self.first.get_or_insert(run.variant) == run.variant {
             self.seeds.push(run.seed);
         }
-        if run.variant == Variant::Cleanrl {
-            let budget = self.budget;
+        if let Some(budget) = self.budget(run.variant) {
             return self
                 .reference
                 .add(run.variant, (), stats::CurveBands::new, |band, _| {
@@ -420,9 +483,10 @@ impl Reduction<Dqn> for Folds {
             lengths.push(super::common::line_series(name, &means, x));
         }
         figures(&returns, &lengths, report)?;
-        let budget = self.budget;
         let mut reference = Vec::new();
+        let budgets = self.budgets;
         for k in self.reference.finish() {
+            let budget = budgets.iter().find(|b| b.0 == k.variant).map_or(0, |b| b.1);
             let x = |i: usize| ((i + 1) * budget / STEP_POINTS) as f64;
             let mut s = super::common::bands_series(k.variant.name(), &k.fold.finish()?, x);
             let floor = |b: Vec<_>| b.into_iter().map(|(x, lo, hi)| (x, f64::max(lo, 0.0), hi));
@@ -431,10 +495,10 @@ impl Reduction<Dqn> for Folds {
         }
         report.figure(
             "reference",
-            "The reference (CleanRL's settings): return by environment step (mean of the last 10 \
-             episodes), mean over seeds with 95% band",
+            "The references (CleanRL's and rl-baselines3-zoo's settings): return by environment \
+             step (mean of the last 10 episodes), mean over seeds with 95% band",
             plot::line_chart(
-                "DQN with CleanRL's settings on CartPole-v1",
+                "DQN with published settings on CartPole-v1",
                 "environment step",
                 "return (mean of the last 10 episodes)",
                 &reference,
@@ -665,8 +729,10 @@ fn derive(d: &Data<'_, Dqn>) -> Result<Derived> {
     comparison_values(&s, &mut out);
     table_values(&s, &mut out);
     reference_values(&s, d, &mut out);
+    zoo::values(&s, d, &mut out)?;
     let mut claims = claims(&s, &trivial, &out.0)?;
     claims.extend(reference_claims(&s, &d.config, &out.0)?);
+    claims.extend(zoo::claims(&s, d, &out.0)?);
     let evals: Vec<Vec<f64>> = VARIANTS.iter().map(|&v| s.evals(v)).collect();
     let figures = vec![super::common::profile_figure(
         "profile",

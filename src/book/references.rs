@@ -109,6 +109,12 @@ pub const REFERENCES: &[Reference] = &[
         link: "https://jmlr.org/papers/v22/20-1364.html",
     },
     Reference {
+        key: "raffin2020",
+        short: "Raffin 2020",
+        full: "A. Raffin. RL Baselines3 Zoo. GitHub repository, 2020.",
+        link: "https://github.com/DLR-RM/rl-baselines3-zoo",
+    },
+    Reference {
         key: "thompson1933",
         short: "Thompson 1933",
         full: "W. R. Thompson. On the likelihood that one unknown probability exceeds another in view of the evidence of two samples. *Biometrika* 25:285–294, 1933.",

@@ -1191,6 +1191,135 @@ const S13_7_2_REFERENCE: &[Counterexample] = &[
     },
 ];
 
+/// Sets the setting `key` of 13.7.2's `zoo` reference in the recorded config.
+fn dqn_zoo_setting(s: &mut Section, key: &str, x: serde_json::Value) {
+    s.scalars.get_mut("config").expect("the config")["zoo"][key] = x;
+}
+
+/// Sets the greedy evaluation return of every seed of 13.7.2's `zoo` reference to `f(i)`, the
+/// seed's place in order.
+fn dqn_zoo_evals(s: &mut Section, f: impl Fn(usize) -> f64) {
+    edit_rows(s, "per_seed", "variant", "zoo", |c, i, r| {
+        set(c, r, "greedy_eval_return", format!("{:?}", f(i)))
+    });
+}
+
+/// stable-baselines3's committed greedy returns of the zoo's settings, seed by seed.
+fn sb3_zoo_evals() -> Vec<f64> {
+    rlbook::reproductions::s13_07_2_dqn::zoo::Peer::read()
+        .expect("the committed SB3 runs")
+        .evals
+}
+
+/// Our zoo seeds given either SB3's own returns (a difference no test can find) where the page
+/// says the two cannot be told apart, or returns of 9 to 18, below every SB3 seed and solving
+/// none, where it says they differ.
+fn dqn_zoo_against_sb3(s: &mut Section, claim: &str) {
+    if shown(&derive(s), "13.7.2", claim) == Some(true) {
+        dqn_zoo_evals(s, |i| 9.0 + i as f64);
+    } else {
+        let sb3 = sb3_zoo_evals();
+        dqn_zoo_evals(s, |i| sb3[i % sb3.len()]);
+    }
+}
+
+/// 13.7.2's `zoo` reference claims, against stable-baselines3's committed runs (which the
+/// changes leave as they are: only our side moves).
+const S13_7_2_ZOO: &[Counterexample] = &[
+    // "our code solves CartPole-v1" (or "does not"): every seed at 100, or at 500.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_solves",
+        perturb: |s| {
+            let solves = shown(&derive(s), "13.7.2", "zoo_solves") == Some(true);
+            dqn_zoo_evals(s, |_| if solves { 100.0 } else { 500.0 });
+        },
+    },
+    // "Most seeds solve it on their own" (or "not most"): the same change.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_solves_most_seeds",
+        perturb: |s| {
+            let most = shown(&derive(s), "13.7.2", "zoo_solves_most_seeds") == Some(true);
+            dqn_zoo_evals(s, |_| if most { 100.0 } else { 500.0 });
+        },
+    },
+    // "Neither mean has an interval" (or "a mean shown without one has none"): our seeds spread
+    // evenly from 100 to 370, which have a Student-t interval; or every one at 500, which has
+    // none beside SB3's.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_means_without_interval",
+        perturb: |s| {
+            let neither = shown(&derive(s), "13.7.2", "zoo_means_without_interval") == Some(true);
+            if neither {
+                dqn_zoo_evals(s, |i| 100.0 + 30.0 * i as f64);
+            } else {
+                dqn_zoo_evals(s, |_| 500.0);
+            }
+        },
+    },
+    // "ten seeds a side cannot tell from chance" (or "finds below the 5% level"): ours far
+    // below SB3's in every seed, or ours equal to SB3's.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_sb3_returns_not_told_apart",
+        perturb: |s| dqn_zoo_against_sb3(s, "zoo_sb3_returns_not_told_apart"),
+    },
+    // "which ten seeds a side cannot tell apart either" (or "a difference the test finds"): no
+    // seed of ours solved against SB3's solved ones, or ours equal to SB3's.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_sb3_solve_rates_not_told_apart",
+        perturb: |s| dqn_zoo_against_sb3(s, "zoo_sb3_solve_rates_not_told_apart"),
+    },
+    // "Every one of our seeds scores it" (or "k of our n"): one seed at 499, or all at 500.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_every_seed_at_published",
+        perturb: |s| {
+            let each = shown(&derive(s), "13.7.2", "zoo_every_seed_at_published");
+            if each == Some(true) {
+                dqn_zoo_evals(s, |i| if i == 0 { 499.0 } else { 500.0 });
+            } else {
+                dqn_zoo_evals(s, |_| 500.0);
+            }
+        },
+    },
+    // "Both sides play the same 100 greedy episodes per seed": ours recorded with 50.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_sb3_same_evaluation",
+        perturb: |s| {
+            s.scalars.get_mut("config").expect("the config")["eval_episodes"] =
+                serde_json::json!(50)
+        },
+    },
+    // "the learning rate, the replay's size, ... differ": the zoo with the chapter's rate.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_settings_differ",
+        perturb: |s| dqn_zoo_setting(s, "lr", serde_json::json!(1e-3)),
+    },
+    // "the minibatch and γ are the same in both": a zoo minibatch of 128.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_settings_shared",
+        perturb: |s| dqn_zoo_setting(s, "batch", serde_json::json!(128)),
+    },
+    // "its steps are fewer than those of a corrected run" (or "no smaller"): a budget of
+    // 100,000 steps, or of 1,000.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_budget_below_corrected",
+        perturb: |s| {
+            let fewer = shown(&derive(s), "13.7.2", "zoo_budget_below_corrected") == Some(true);
+            let steps = if fewer { 100_000 } else { 1_000 };
+            dqn_zoo_setting(s, "steps", serde_json::json!(steps))
+        },
+    },
+];
+
 /// Sets field `key` of step `step`'s sweeps in 13.5's typed `solution`.
 fn set_step(s: &mut Section, step: usize, key: &str, x: u64) {
     s.scalars.get_mut("solution").expect("the solution")["steps"][step][key] = serde_json::json!(x);
@@ -2165,6 +2294,7 @@ const ALL: &[&[Counterexample]] = &[
     S13_8_3,
     S13_7_2,
     S13_7_2_REFERENCE,
+    S13_7_2_ZOO,
     S13_5,
     S13_6_4,
     S13_6_1,

@@ -1,0 +1,345 @@
+//! 13.7.2's second reference, `zoo` (rl-baselines3-zoo's CartPole-v1 settings for DQN with
+//! stable-baselines3's loop, [`Config::zoo`]), set beside stable-baselines3's own runs of the
+//! same settings on this machine (`tools/peers/dqn_sb3.py`, committed as
+//! `tools/peers/results/dqn_sb3_eval.csv`, its rows of setting `zoo`) and beside the zoo's
+//! published figure; and the settings in which it differs from the chapter's loop.
+//!
+//! Both sides are evaluated alike: 100 greedy episodes of the final network with the 500-step
+//! limit, each from the start state of rlbook's `eval-env` stream of the same seed (the peer
+//! script checks that before it trains). Training is independent on the two sides, so the
+//! comparison is of two samples, not of pairs.
+
+use super::{Config, Dqn, LIMIT, Out, Seeds, Variant, corrected_steps};
+use crate::deep::dqn::TdLoss;
+use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
+use crate::report::values::Value;
+use crate::section::Data;
+use crate::stats::{self, interval, twosample};
+use crate::{Error, Result};
+
+/// stable-baselines3's committed runs of 13.7.2's settings, in `tools/peers/results`.
+pub const SB3_FILE: &str = "dqn_sb3_eval.csv";
+
+/// The setting of [`SB3_FILE`] whose rows are rl-baselines3-zoo's CartPole-v1 entry.
+pub const SB3_SETTING: &str = "zoo";
+
+/// Random relabellings of the permutation tests against stable-baselines3's runs: at ten seeds
+/// a side their p-values are within ±0.003 (two standard errors at p = 0.5) of the exact ones.
+pub const PERMUTATIONS: usize = 100_000;
+
+/// The seed of the permutation tests' stream, fixed so the same runs give the same p-values.
+const PERMUTATION_SEED: u64 = 29;
+
+/// rl-baselines3-zoo's published figure for its trained DQN agent on CartPole-v1: the mean and
+/// standard deviation of the return over its evaluation episodes, one trained agent
+/// (`benchmark.md`, row `dqn | CartPole-v1`: 500.000, 0.000, 50k steps, 300 episodes).
+const ZOO_PUBLISHED: (f64, f64, usize) = (500.0, 0.0, 300);
+
+/// stable-baselines3's runs of the zoo's settings, as the peer script recorded them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Peer {
+    /// The seed of each run (SB3's `seed=`, and the `eval-env` stream its evaluation starts from).
+    pub seeds: Vec<u64>,
+    /// The mean return of each run's greedy evaluation episodes.
+    pub evals: Vec<f64>,
+    /// How many evaluation episodes each run played.
+    pub episodes: Vec<f64>,
+}
+
+impl Peer {
+    /// Reads the `zoo` rows of [`SB3_FILE`].
+    pub fn read() -> Result<Peer> {
+        use super::super::common::{peer_results_file, read_csv_table};
+        let path = peer_results_file(
+            SB3_FILE,
+            "stable-baselines3's committed runs of rl-baselines3-zoo's settings (from \
+             tools/peers/dqn_sb3.py), which 13.7.2's page sets beside its zoo reference",
+        )?;
+        let t = read_csv_table(&path)?.filter("setting", SB3_SETTING)?;
+        let seeds = t
+            .strs("seed")?
+            .into_iter()
+            .map(|s| s.parse::<u64>().map_err(|e| Error::format(SB3_FILE, e)))
+            .collect::<Result<Vec<u64>>>()?;
+        Ok(Peer {
+            seeds,
+            evals: t.f64s("mean_greedy_return")?,
+            episodes: t.f64s("eval_episodes")?,
+        })
+    }
+}
+
+/// 1 for a seed whose greedy evaluation return is at least `solved`, else 0.
+fn solved_flags(evals: &[f64], solved: f64) -> Vec<f64> {
+    evals
+        .iter()
+        .map(|&x| f64::from(u8::from(x >= solved)))
+        .collect()
+}
+
+/// The two-sided test over seeds of whether ours and stable-baselines3's runs differ: a
+/// permutation test of the difference of means ([`twosample::permutation_test`], seeded).
+///
+/// Why this test: a seed's greedy return is bounded by the time limit and lumpy, most seeds at
+/// the limit and a few far below it, so neither sample is near normal and Welch's t would lean
+/// on an approximation ten seeds cannot support. Under the null hypothesis that both sides draw
+/// their seeds from one distribution the labels are exchangeable, so the permutation p-value is
+/// valid whatever that distribution's shape, ties at the limit included. It keeps the size of a
+/// failure (a seed at 18 counts for more than one at 450), which a rank test would discard, and
+/// on success flags (1 for a solved seed) it is the permutation form of Fisher's exact test.
+fn differ_p(ours: &[f64], sb3: &[f64], salt: u64) -> f64 {
+    twosample::permutation_test(ours, sb3, PERMUTATIONS, PERMUTATION_SEED + salt)
+}
+
+/// A setting as (the chapter's value, the reference's value).
+type SettingPair = (f64, f64);
+
+/// A loss as a number, so two losses compare as settings do.
+fn loss_code(l: TdLoss) -> f64 {
+    match l {
+        TdLoss::Mse => 0.0,
+        TdLoss::Huber => 1.0,
+    }
+}
+
+/// The settings in which the zoo's differ from the chapter's loop, and those they share, each
+/// as (chapter's, zoo's). The chapter's loop fits the squared error and never clips its
+/// gradient (no clipping is an infinite bound).
+fn setting_pairs(cfg: &Config) -> ([SettingPair; 7], [SettingPair; 2]) {
+    let (h, z) = (&cfg.chapter, &cfg.zoo);
+    let width = |w: &[usize], i: usize| w.get(i).map_or(f64::NAN, |&x| x as f64);
+    let differ = [
+        (h.lr, z.lr),
+        (h.buffer as f64, z.buffer as f64),
+        (width(&h.hidden, 0), width(&z.hidden, 0)),
+        (width(&h.hidden, 1), width(&z.hidden, 1)),
+        (h.eps_end, z.eps_end),
+        (loss_code(TdLoss::Mse), loss_code(z.loss)),
+        (f64::INFINITY, z.max_grad_norm.unwrap_or(f64::INFINITY)),
+    ];
+    let shared = [(h.batch as f64, z.batch as f64), (h.gamma, z.gamma)];
+    (differ, shared)
+}
+
+/// What the derivation reads: ours and SB3's greedy evaluations per seed.
+struct Sides {
+    ours: Vec<f64>,
+    sb3: Peer,
+    /// Our zoo runs' seeds.
+    our_seeds: Vec<u64>,
+}
+
+impl Sides {
+    fn read(s: &Seeds, d: &Data<'_, Dqn>) -> Result<Sides> {
+        let our_seeds = (d.runs.iter())
+            .filter(|r| r.variant == Variant::Zoo)
+            .map(|r| r.seed)
+            .collect();
+        Ok(Sides {
+            ours: s.evals(Variant::Zoo),
+            sb3: Peer::read()?,
+            our_seeds,
+        })
+    }
+
+    /// Whether SB3's runs were evaluated as ours: the same seeds, as many episodes each.
+    fn same_evaluation(&self, cfg: &Config) -> bool {
+        let mut a = self.our_seeds.clone();
+        let mut b = self.sb3.seeds.clone();
+        a.sort_unstable();
+        b.sort_unstable();
+        a == b && (self.sb3.episodes.iter()).all(|&e| e == cfg.eval_episodes as f64)
+    }
+}
+
+/// The zoo reference's values: its settings as the run recorded them, ours and SB3's greedy
+/// evaluations (means, solve rates with Agresti–Coull intervals, seeds at the limit), the two
+/// permutation tests, the zoo's published figure, and the settings that differ from the
+/// chapter's.
+pub(super) fn values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) -> Result<()> {
+    let z = &d.config.zoo;
+    let recorded = d.section.config_values().into_iter();
+    out.0
+        .extend(recorded.filter(|v| v.name.starts_with("config.zoo.")));
+    for (i, w) in z.hidden.iter().enumerate() {
+        let name = format!("config.zoo.hidden{}", i + 1);
+        out.number(&name, *w as f64, "", "setting", 0);
+    }
+    let what = "environment steps over which ε falls (eps_fraction × steps)";
+    let decay = (z.eps_fraction * z.steps as f64).round();
+    out.number("zoo.eps_decay_steps", decay, "steps", what, 0);
+    let sides = Sides::read(s, d)?;
+    let solved = s.solved_at;
+    for (key, evals) in [("zoo", &sides.ours), ("sb3.zoo", &sides.sb3.evals)] {
+        out.mean(&format!("{key}.eval"), evals, "return");
+        let k = evals.iter().filter(|&&x| x >= solved).count();
+        out.seeds(&format!("{key}.eval_solved_seeds"), k, evals.len(), "seeds");
+        let ci = interval::agresti_coull(k, evals.len());
+        let what = "share of seeds whose greedy evaluation return is at least the threshold, \
+                    Agresti–Coull 95% interval";
+        let name = format!("{key}.eval_solved_share");
+        out.0
+            .push(Value::interval(&name, &ci, evals.len(), "share", what, 2));
+        let at = evals.iter().filter(|&&x| x >= LIMIT).count();
+        out.seeds(&format!("{key}.at_limit_seeds"), at, evals.len(), "seeds");
+    }
+    let episodes = sides.sb3.episodes.first().copied().unwrap_or(f64::NAN);
+    let what = "greedy evaluation episodes of each stable-baselines3 run";
+    out.number("sb3.zoo.eval_episodes", episodes, "episodes", what, 0);
+    let gap = stats::mean(&sides.ours) - stats::mean(&sides.sb3.evals);
+    let what = "difference of the means over seeds, ours − stable-baselines3's";
+    out.number("zoo_vs_sb3.eval_diff", gap, "return", what, 0);
+    let test = format!(
+        "two-sided permutation test over seeds of the difference of means, {PERMUTATIONS} \
+         seeded relabellings"
+    );
+    let p = differ_p(&sides.ours, &sides.sb3.evals, 0);
+    out.p(
+        "zoo_vs_sb3.eval_p",
+        p,
+        &format!("{test}, greedy returns"),
+        2,
+    );
+    let (fo, fs) = (
+        solved_flags(&sides.ours, solved),
+        solved_flags(&sides.sb3.evals, solved),
+    );
+    let p = differ_p(&fo, &fs, 1);
+    out.p(
+        "zoo_vs_sb3.solved_p",
+        p,
+        &format!("{test}, solved flags"),
+        2,
+    );
+    let (mean, sd, episodes) = ZOO_PUBLISHED;
+    let cite = "rl-baselines3-zoo's published figure for DQN on CartPole-v1 (benchmark.md)";
+    out.number("zoo.published_mean", mean, "return", cite, 0);
+    out.number("zoo.published_sd", sd, "return", cite, 0);
+    out.number(
+        "zoo.published_episodes",
+        episodes as f64,
+        "episodes",
+        cite,
+        0,
+    );
+    let (differ, shared) = setting_pairs(&d.config);
+    let k = differ.iter().filter(|(a, b)| a != b).count();
+    out.seeds("zoo.settings_differ", k, differ.len(), "settings");
+    let k = shared.iter().filter(|(a, b)| a == b).count();
+    out.seeds("zoo.settings_shared", k, shared.len(), "settings");
+    Ok(())
+}
+
+/// The zoo reference's claims: whether it solves the task and in most seeds, whether its mean
+/// and SB3's have valid intervals, whether the permutation tests tell the two sides apart,
+/// how many seeds score the zoo's published figure, whether the two sides were evaluated
+/// alike, the settings that differ and are shared, and its budget against the chapter's loop.
+///
+/// The two tests' sentences that say "cannot be told apart" hold for the p-value before any
+/// adjustment for the page's other tests, which could only raise it; a sentence that they
+/// differ quotes the unadjusted p.
+pub(super) fn claims(s: &Seeds, d: &Data<'_, Dqn>, values: &[Value]) -> Result<Vec<Claim>> {
+    let cfg = &d.config;
+    let sides = Sides::read(s, d)?;
+    let (ours, sb3) = (&sides.ours, &sides.sb3.evals);
+    let solved = ours.iter().filter(|&&x| x >= s.solved_at).count();
+    let not_shown = |p: f64| Check::Compare {
+        left: p,
+        rel: Rel::AtLeast,
+        right: ALPHA,
+    };
+    let mut c = Claims::new(values);
+    c.either(
+        "zoo_solves",
+        Check::Compare {
+            left: stats::mean(ours),
+            rel: Rel::AtLeast,
+            right: s.solved_at,
+        },
+    );
+    let most = Check::Count {
+        k: solved as u64,
+        n: ours.len() as u64,
+        at_least: (ours.len() / 2 + 1) as u64,
+        at_most: ours.len() as u64,
+    };
+    c.either("zoo_solves_most_seeds", most);
+    // "Neither mean has an interval: at least half of each side's seeds sit at one extreme":
+    // the validity table refuses both for that reason (not for too few seeds).
+    let at_one_extreme = |xs: &[f64]| {
+        interval::seed_interval(xs).is_err_and(|r| r.shape == interval::Shape::PointMass)
+    };
+    let refused = [ours, sb3].iter().filter(|xs| at_one_extreme(xs)).count();
+    c.either("zoo_means_without_interval", Check::all(refused, 2));
+    let p = differ_p(ours, sb3, 0);
+    c.either("zoo_sb3_returns_not_told_apart", not_shown(p));
+    let flags = (
+        solved_flags(ours, s.solved_at),
+        solved_flags(sb3, s.solved_at),
+    );
+    c.either(
+        "zoo_sb3_solve_rates_not_told_apart",
+        not_shown(differ_p(&flags.0, &flags.1, 1)),
+    );
+    let at = ours.iter().filter(|&&x| x >= ZOO_PUBLISHED.0).count();
+    c.either("zoo_every_seed_at_published", Check::all(at, ours.len()));
+    let same = usize::from(sides.same_evaluation(cfg));
+    c.check("zoo_sb3_same_evaluation", Check::all(same, 1));
+    let (differ, shared) = setting_pairs(cfg);
+    let k = differ.iter().filter(|(a, b)| a != b).count();
+    c.check("zoo_settings_differ", Check::all(k, differ.len()));
+    let k = shared.iter().filter(|(a, b)| a == b).count();
+    c.check("zoo_settings_shared", Check::all(k, shared.len()));
+    let fewer = Check::Compare {
+        left: cfg.zoo.steps as f64,
+        rel: Rel::Less,
+        right: corrected_steps(s),
+    };
+    c.either("zoo_budget_below_corrected", fewer);
+    c.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_permutation_test_separates_far_samples_and_not_equal_ones() {
+        let ours = [
+            500.0, 500.0, 500.0, 18.0, 500.0, 500.0, 191.0, 500.0, 302.0, 500.0,
+        ];
+        let low: Vec<f64> = (0..10).map(|i| 9.0 + f64::from(i)).collect();
+        assert!(differ_p(&ours, &low, 0) < 0.001);
+        assert!(differ_p(&ours, &ours, 0) > 0.99);
+        // Three failures among twenty: all three on one side is rare, not rare enough.
+        let all: Vec<f64> = vec![500.0; 10];
+        let p = differ_p(&all, &ours, 0);
+        assert!(p > 0.15 && p < 0.3, "{p}");
+    }
+
+    #[test]
+    fn solved_flags_mark_the_threshold_inclusive() {
+        assert_eq!(solved_flags(&[474.9, 475.0, 500.0], 475.0), [0.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn the_zoo_settings_differ_from_the_chapters_in_seven_and_share_two() {
+        let cfg = Config::for_scale(crate::reproductions::Scale::Full);
+        let (differ, shared) = setting_pairs(&cfg);
+        assert!(differ.iter().all(|(a, b)| a != b), "{differ:?}");
+        assert!(shared.iter().all(|(a, b)| a == b), "{shared:?}");
+        // The chapter's loss and bound, set on the zoo's side, make two of them equal.
+        let mut same = cfg.clone();
+        (same.zoo.loss, same.zoo.max_grad_norm) = (TdLoss::Mse, None);
+        let (differ, _) = setting_pairs(&same);
+        assert_eq!(differ.iter().filter(|(a, b)| a == b).count(), 2);
+    }
+
+    #[test]
+    fn the_committed_sb3_runs_are_ten_seeds_of_the_pages_evaluation() {
+        let p = Peer::read().unwrap();
+        assert_eq!(p.seeds, (0..10).collect::<Vec<u64>>());
+        assert!(p.episodes.iter().all(|&e| e == 100.0));
+        assert!(p.evals.iter().all(|&x| (0.0..=LIMIT).contains(&x)));
+    }
+}
