@@ -312,7 +312,7 @@ mod tests {
         assert!(differ_p(&ours, &low, 0) < 0.001);
         assert!(differ_p(&ours, &ours, 0) > 0.99);
         // Three failures among twenty: all three on one side is rare, not rare enough.
-        let all: Vec<f64> = vec![500.0; 10];
+        let all = [500.0; 10];
         let p = differ_p(&all, &ours, 0);
         assert!(p > 0.15 && p < 0.3, "{p}");
     }
