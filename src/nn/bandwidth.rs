@@ -69,11 +69,52 @@ pub fn sum(xs: &[f32]) -> f64 {
     sum_passes(xs, 1)
 }
 
-/// [`sum_body`] compiled for AVX, so that the accumulators are eight 256-bit registers.
+/// [`sum_body`] with each block of eight accumulators held in its own 256-bit register.
+/// Compiling `sum_body` for AVX is not enough: the optimiser keeps its 64-float array in
+/// memory, and every add then waits on the store of the one before it, which bounds the
+/// probe by store forwarding (about 48 GB/s at every level on the EPYC) instead of by the
+/// loads. Eight named registers leave nothing on the stack.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 unsafe fn sum_avx(xs: &[f32], passes: u64) -> f64 {
-    sum_body(xs, passes)
+    use std::arch::x86_64::{
+        __m256, _mm256_add_ps, _mm256_loadu_ps, _mm256_setzero_ps, _mm256_storeu_ps,
+    };
+    let z: __m256 = _mm256_setzero_ps();
+    let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
+    let (mut a4, mut a5, mut a6, mut a7) = (z, z, z, z);
+    let mut tail = 0.0f64;
+    for _ in 0..passes {
+        // Opaque on every pass: the compiler may not reuse one pass's loads for the next.
+        let xs = std::hint::black_box(xs);
+        let chunks = xs.chunks_exact(LANES);
+        tail += chunks
+            .remainder()
+            .iter()
+            .map(|x| f64::from(*x))
+            .sum::<f64>();
+        for c in chunks {
+            let p = c.as_ptr();
+            // SAFETY: `c` holds LANES = 64 f32, so the eight unaligned 8-float loads at
+            // offsets 0, 8, …, 56 stay inside it.
+            unsafe {
+                a0 = _mm256_add_ps(a0, _mm256_loadu_ps(p));
+                a1 = _mm256_add_ps(a1, _mm256_loadu_ps(p.add(8)));
+                a2 = _mm256_add_ps(a2, _mm256_loadu_ps(p.add(16)));
+                a3 = _mm256_add_ps(a3, _mm256_loadu_ps(p.add(24)));
+                a4 = _mm256_add_ps(a4, _mm256_loadu_ps(p.add(32)));
+                a5 = _mm256_add_ps(a5, _mm256_loadu_ps(p.add(40)));
+                a6 = _mm256_add_ps(a6, _mm256_loadu_ps(p.add(48)));
+                a7 = _mm256_add_ps(a7, _mm256_loadu_ps(p.add(56)));
+            }
+        }
+    }
+    let mut acc = [0.0f32; LANES];
+    for (k, r) in [a0, a1, a2, a3, a4, a5, a6, a7].iter().enumerate() {
+        // SAFETY: each register fills exactly its own 8 floats of `acc`.
+        unsafe { _mm256_storeu_ps(acc.as_mut_ptr().add(8 * k), *r) };
+    }
+    acc.iter().map(|a| f64::from(*a)).sum::<f64>() + tail
 }
 
 #[inline(always)]
@@ -173,6 +214,28 @@ mod tests {
         let mut xs = pattern(1000);
         xs[999] += 1.0;
         assert_eq!(sum(&xs), pattern_sum(1000) + 1.0);
+    }
+
+    /// The register path adds each element into the same lane as the generic body, so both
+    /// give the same sum, bit for bit, on arrays whose sums are not exact in f32 as well.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_path_sums_as_the_generic_body_does() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        for len in [0, 5, 64, 65, 640, 1000, 4097] {
+            let xs: Vec<f32> = (0..len).map(|i| 0.1 + (i % 7) as f32 * 1.37).collect();
+            for passes in [1, 2, 7] {
+                // SAFETY: the CPU has AVX (checked above).
+                let avx = unsafe { sum_avx(&xs, passes) };
+                assert_eq!(
+                    avx.to_bits(),
+                    sum_body(&xs, passes).to_bits(),
+                    "{len} {passes}"
+                );
+            }
+        }
     }
 
     /// 10 passes over 1 MiB in 1 ms is 10.49 GB/s.
