@@ -9,7 +9,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${CARGO_TARGET_DIR:-$root/target}/debug/rlbook"
 if [ ! -x "$bin" ]; then
     echo "rlbook preprocessor: compiling rlbook (cargo's dev profile) for the book's tags and math;" >&2
-    echo "rlbook preprocessor: the first time takes minutes (about 3 on 2 idle cores), later builds seconds" >&2
+    echo "rlbook preprocessor: the first time takes minutes (2 to 3 on 2 idle cores), later builds seconds" >&2
     start=$(date +%s)
     cargo build --manifest-path "$root/Cargo.toml" --bin rlbook >&2
     echo "rlbook preprocessor: compiled in $(( $(date +%s) - start )) s" >&2
