@@ -19,7 +19,7 @@ use crate::report::plot::{self, GridCell, Series};
 use crate::results::Derived;
 use crate::section::page::Page;
 use crate::section::solve::{Solve, Solved};
-use crate::section::tables;
+use crate::section::{header, tables};
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
 
@@ -92,10 +92,7 @@ Optimal Values: [0.7019 0.791  0.89   0.791  0.     1.     0.89   1.     0.    ]
 pub struct DynamicProgramming;
 
 impl Solve for DynamicProgramming {
-    const ID: &'static str = "13.5";
-    const TITLE: &'static str = "Dynamic programming on the 3x3 gridworld";
-    type Config = Config;
-    type Solution = Solution;
+    header! { "13.5": "Dynamic programming on the 3x3 gridworld"; Config, Solution }
 
     fn config() -> Config {
         CONFIG

@@ -19,7 +19,7 @@ use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
 use crate::section::fold::{ByVariant, Kept};
-use crate::section::{Data, Experiment, Reduction, Seeded, rows};
+use crate::section::{Data, Experiment, Reduction, Seeded, header, rows};
 use crate::tabular::control::epsilon_soft_probs;
 use crate::tabular::mc::{Indexing, McControl};
 use crate::{Error, Result, rng, stats};
@@ -396,16 +396,11 @@ struct PolicyRow {
 pub struct BlackjackMc;
 
 impl Experiment for BlackjackMc {
-    const ID: &'static str = "13.6.1";
-    const TITLE: &'static str =
-        "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum";
-    type Config = Config;
-    type Variant = Variant;
-    type Record = Record;
-    /// The whole run: the reduction folds every seed's curve and keeps seed 0's run.
-    type Curves = McRun;
-    type Exact = Exact;
-    type Reduction = Fold;
+    // Curves: the whole run; the reduction folds every seed's curve and keeps seed 0's run.
+    header! {
+        "13.6.1": "Every-visit Monte-Carlo control on Blackjack-v1, against the DP optimum";
+        Config, Variant, Record, Curves = McRun, Exact, Reduction = Fold
+    }
     const VARIANTS: &'static [Variant] = &[Variant::Faithful, Variant::Corrected];
 
     fn config(scale: Scale) -> Config {

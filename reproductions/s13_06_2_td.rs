@@ -18,7 +18,7 @@ use crate::report::plot::{self, Series};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
-use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, header, tables};
 use crate::tabular::td::{self, RandomWalk};
 use crate::{Error, Result, rng, seeds, stats};
 
@@ -248,16 +248,12 @@ pub fn lambda_run(cfg: &Config, seed: u64) -> Result<Vec<Vec<Option<f64>>>> {
 pub struct TdMc;
 
 impl Experiment for TdMc {
-    const ID: &'static str = "13.6.2";
-    const TITLE: &'static str =
-        "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random walks";
-    type Config = Config;
-    type Variant = Method;
-    type Record = Record;
-    /// The RMS error after every episode.
-    type Curves = Vec<f64>;
-    type Exact = ();
-    type Reduction = Folds;
+    // Curves: the RMS error after every episode.
+    header! {
+        "13.6.2": "TD(0) against constant-α MC, and TD(λ) with accumulating traces, on random \
+                   walks";
+        Config, Variant = Method, Record, Curves = Vec<f64>, Reduction = Folds
+    }
     const SEEDS: &'static str = "runs";
     const PER_SEED_TABLE: &'static str = "per_run";
     const VARIANT_COLUMN: &'static str = "method";

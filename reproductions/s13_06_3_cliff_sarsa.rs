@@ -19,7 +19,7 @@ use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
 use crate::section::fold::{ByVariant, Kept};
-use crate::section::{Data, Experiment, Reduction, Seeded};
+use crate::section::{Data, Experiment, Reduction, Seeded, header};
 use crate::tabular::QTable;
 use crate::tabular::control::{
     TdSettings, epsilon_soft_probs, greedy_path, q_learning_episode, sarsa_episode,
@@ -308,17 +308,13 @@ pub struct Exact {
 pub struct Cliff;
 
 impl Experiment for Cliff {
-    const ID: &'static str = "13.6.3";
-    const TITLE: &'static str =
-        "SARSA and Q-learning on CliffWalking-v1, against the exact and the best ε-soft optimum";
+    // Curves: the whole run; the reduction folds every seed's returns and keeps seed 0's run.
+    header! {
+        "13.6.3": "SARSA and Q-learning on CliffWalking-v1, against the exact and the best \
+                   ε-soft optimum";
+        Config, Variant = Algo, Record, Curves = CliffRun, Exact, Reduction = Curves
+    }
     const VARIANT_COLUMN: &'static str = "algo";
-    type Config = Config;
-    type Variant = Algo;
-    type Record = Record;
-    /// The whole run: the reduction folds every seed's returns and keeps seed 0's run.
-    type Curves = CliffRun;
-    type Exact = Exact;
-    type Reduction = Curves;
     const VARIANTS: &'static [Algo] = &[Algo::Sarsa, Algo::QLearning];
 
     fn config(scale: Scale) -> Config {

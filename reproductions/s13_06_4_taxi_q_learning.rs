@@ -20,7 +20,7 @@ use crate::report::values::Value;
 use crate::report::{Cell, Report, Table, plot};
 use crate::results::Derived;
 use crate::section::fold::{ByVariant, Kept};
-use crate::section::{Data, Experiment, Reduction, Seeded};
+use crate::section::{Data, Experiment, Reduction, Seeded, header};
 use crate::tabular::QTable;
 use crate::tabular::control::{Chapter, TdSettings, epsilon_soft_probs, q_learning_run};
 use crate::{Error, Result, stats};
@@ -341,15 +341,11 @@ impl Exact {
 pub struct TaxiQ;
 
 impl Experiment for TaxiQ {
-    const ID: &'static str = "13.6.4";
-    const TITLE: &'static str = "Q-learning on Taxi-v3, against Q* from value iteration";
-    type Config = Config;
-    type Variant = Variant;
-    type Record = Record;
-    /// The whole run: the reduction folds every seed's returns and keeps seed 0's run.
-    type Curves = TaxiRun;
-    type Exact = Exact;
-    type Reduction = Curves;
+    // Curves: the whole run; the reduction folds every seed's returns and keeps seed 0's run.
+    header! {
+        "13.6.4": "Q-learning on Taxi-v3, against Q* from value iteration";
+        Config, Variant, Record, Curves = TaxiRun, Exact, Reduction = Curves
+    }
     const VARIANTS: &'static [Variant] = &[Variant::Faithful, Variant::Corrected];
 
     fn config(scale: Scale) -> Config {
@@ -888,11 +884,11 @@ fn claims(
     );
     c.check(
         "reachable",
-        Check::Compare {
-            left: ex.reachable_states as f64,
-            rel: Rel::Equal,
-            right: (0..N_STATES).filter(|&s| !delivered(s)).count() as f64,
-        },
+        Check::compare(
+            ex.reachable_states as f64,
+            Rel::Equal,
+            (0..N_STATES).filter(|&s| !delivered(s)).count() as f64,
+        ),
     );
     c.finish()
 }

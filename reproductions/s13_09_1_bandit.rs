@@ -20,7 +20,7 @@ use crate::report::claims::{Check, Claims, Rel};
 use crate::report::plot::{self, Series};
 use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
-use crate::section::{Data, Experiment, Reduction, Seeded, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, header, tables};
 use crate::stats::{self, CurveBands, Interval};
 use crate::{Error, Result, rng, seeds};
 
@@ -212,18 +212,14 @@ pub const LONG_PER_RUN: &str = "long_per_run";
 pub struct Bandit;
 
 impl Experiment for Bandit {
-    const ID: &'static str = "13.9.1";
-    const TITLE: &'static str =
-        "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed bandit";
+    // Curves: the cumulative regret after every pull.
+    header! {
+        "13.9.1": "Exploration: ε-greedy, softmax, UCB1 and Thompson sampling on a 5-armed \
+                   bandit";
+        Config, Variant = Method, Record, Curves = Vec<f64>, Exact, Reduction = Folds
+    }
     const PER_SEED_TABLE: &'static str = "per_run";
     const VARIANT_COLUMN: &'static str = "strategy";
-    type Config = Config;
-    type Variant = Method;
-    type Record = Record;
-    /// The cumulative regret after every pull.
-    type Curves = Vec<f64>;
-    type Exact = Exact;
-    type Reduction = Folds;
     const SEEDS: &'static str = "runs";
 
     fn config(scale: Scale) -> Config {

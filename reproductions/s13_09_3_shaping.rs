@@ -15,7 +15,7 @@ use crate::pages::methods::{self, MethodRow};
 use crate::pages::threshold;
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
-use crate::section::{Data, Experiment, Reduction, Seeded};
+use crate::section::{Data, Experiment, Reduction, Seeded, header};
 use crate::stats;
 use crate::tabular::QTable;
 use crate::tabular::control::TdSettings;
@@ -353,17 +353,12 @@ fn exact_q(gamma: f64) -> Result<(ActionValues, ActionValues)> {
 pub struct Shaping;
 
 impl Experiment for Shaping {
-    const ID: &'static str = "13.9.3";
-    const TITLE: &'static str =
-        "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld";
-    type Config = Config;
-    type Variant = Learner;
-    type Record = Record;
-    /// The whole run: the reduction folds every seed's curves and keeps seed 0's run, which is
-    /// the chapter's.
-    type Curves = Learned;
-    type Exact = Exact;
-    type Reduction = Curves;
+    // Curves: the whole run; the reduction folds every seed's curves and keeps seed 0's run,
+    // which is the chapter's.
+    header! {
+        "13.9.3": "Reward shaping: Q-learning with and without a potential on a 5x5 gridworld";
+        Config, Variant = Learner, Record, Curves = Learned, Exact, Reduction = Curves
+    }
     const VARIANTS: &'static [Learner] = &[Learner::Baseline, Learner::Shaped];
 
     fn config(scale: Scale) -> Config {

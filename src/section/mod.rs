@@ -13,6 +13,7 @@
 
 pub mod compare;
 pub mod fold;
+pub mod header;
 pub mod page;
 pub mod peer;
 pub mod per_seed;
@@ -26,6 +27,7 @@ pub mod spooled;
 pub mod tables;
 pub mod values;
 
+pub use header::header;
 pub use registry::{GeneratedPage, Registry, Reproduction, SeedCounts};
 
 use crate::report::{Report, Table};

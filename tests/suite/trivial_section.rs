@@ -9,7 +9,7 @@ mod coin {
     use rand::RngExt;
     use rlbook::report::claims::{Check, Claims};
     use rlbook::results::Derived;
-    use rlbook::section::{Data, Experiment, Scale, values::seed_mean};
+    use rlbook::section::{Data, Experiment, Scale, header, values::seed_mean};
 
     /// How often a coin shows heads in `flips` flips, fair against loaded.
     pub struct Coin;
@@ -25,14 +25,7 @@ mod coin {
     pub struct Record { heads: f64 }
 
     impl Experiment for Coin {
-        const ID: &'static str = "0.1";
-        const TITLE: &'static str = "Coin flips";
-        type Config = Config;
-        type Variant = Coins;
-        type Record = Record;
-        type Curves = ();
-        type Exact = ();
-        type Reduction = ();
+        header! { "0.1": "Coin flips"; Config, Variant = Coins, Record }
         const VARIANTS: &'static [Coins] = &[Coins::Fair, Coins::Loaded];
         fn config(_: Scale) -> Config { Config { flips: 100, seeds: 10 } }
         fn run_seed(c: &Config, coin: Coins, seed: u64) -> rlbook::Result<(Record, ())> {
@@ -131,15 +124,9 @@ fn a_run_listed_twice_in_the_per_seed_table_is_refused_with_its_row() {
 struct AlgoCoin;
 
 impl rlbook::section::Experiment for AlgoCoin {
-    const ID: &'static str = "0.2";
-    const TITLE: &'static str = "Coin flips, variant column `algo`";
+    rlbook::section::header! { "0.2": "Coin flips, variant column `algo`";
+    Config = coin::Config, Variant = coin::Coins, Record = coin::Record }
     const VARIANT_COLUMN: &'static str = "algo";
-    type Config = coin::Config;
-    type Variant = coin::Coins;
-    type Record = coin::Record;
-    type Curves = ();
-    type Exact = ();
-    type Reduction = ();
     fn config(scale: rlbook::section::Scale) -> coin::Config {
         <Coin as rlbook::section::Experiment>::config(scale)
     }
@@ -185,15 +172,9 @@ struct RunsConfig {
 }
 
 impl rlbook::section::Experiment for RunsCoin {
-    const ID: &'static str = "0.3";
-    const TITLE: &'static str = "Coin flips, seed count `runs`";
+    rlbook::section::header! { "0.3": "Coin flips, seed count `runs`";
+    Config = RunsConfig, Variant = coin::Coins, Record = coin::Record }
     const SEEDS: &'static str = "runs";
-    type Config = RunsConfig;
-    type Variant = coin::Coins;
-    type Record = coin::Record;
-    type Curves = ();
-    type Exact = ();
-    type Reduction = ();
     const VARIANTS: &'static [coin::Coins] = &[coin::Coins::Fair, coin::Coins::Loaded];
     fn config(_: rlbook::section::Scale) -> RunsConfig {
         RunsConfig { flips: 10, runs: 4 }
@@ -235,15 +216,9 @@ fn the_seed_count_is_the_field_the_experiment_names_and_seeds_replaces_it() {
 struct MisnamedCoin;
 
 impl rlbook::section::Experiment for MisnamedCoin {
-    const ID: &'static str = "0.4";
-    const TITLE: &'static str = "Coin flips, seed count misnamed";
+    rlbook::section::header! { "0.4": "Coin flips, seed count misnamed";
+    Config = RunsConfig, Variant = coin::Coins, Record = coin::Record }
     const SEEDS: &'static str = "seed";
-    type Config = RunsConfig;
-    type Variant = coin::Coins;
-    type Record = coin::Record;
-    type Curves = ();
-    type Exact = ();
-    type Reduction = ();
     fn config(scale: rlbook::section::Scale) -> RunsConfig {
         <RunsCoin as rlbook::section::Experiment>::config(scale)
     }
