@@ -16,7 +16,7 @@ use crate::pages::threshold;
 use crate::report::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::rng::Rng;
-use crate::section::{Data, Experiment, Reduction, Seeded};
+use crate::section::{Data, Experiment, Reduction, Seeded, header};
 use crate::stats;
 use crate::tabular::QTable;
 use crate::tabular::control::TdSettings;
@@ -285,15 +285,11 @@ pub struct Exact {
 pub struct Safety;
 
 impl Experiment for Safety {
-    const ID: &'static str = "13.9.2";
-    const TITLE: &'static str = "Safety: a model-based shield for Q-learning on CliffWalking-v1";
-    type Config = Config;
-    type Variant = Learner;
-    type Record = Record;
-    /// Per training episode: return and cliff falls.
-    type Curves = (Vec<f64>, Vec<f64>);
-    type Exact = Exact;
-    type Reduction = Curves;
+    // Curves: per training episode, return and cliff falls.
+    header! {
+        "13.9.2": "Safety: a model-based shield for Q-learning on CliffWalking-v1";
+        Config, Variant = Learner, Record, Curves = (Vec<f64>, Vec<f64>), Exact, Reduction = Curves
+    }
     const VARIANTS: &'static [Learner] = &[Learner::Unshielded, Learner::Shielded];
 
     fn config(scale: Scale) -> Config {
@@ -546,33 +542,18 @@ fn table_values(d: &Data<'_, Safety>) -> Vec<crate::report::values::Value> {
         seed_count("unshielded.no_fall_seeds", no_fall_plain, n, "seeds"),
     ];
     for (l, name) in [(Unshielded, "unshielded"), (Shielded, "shielded")] {
-        let (goal_dep, n_l) = d.count(l, |r| r.greedy_reaches_goal_deployed);
-        let (goal_rem, _) = d.count(l, |r| r.greedy_reaches_goal_removed);
+        let mean = |what: &str, f: fn(&Record) -> f64| {
+            seed_mean(&format!("{name}.{what}"), &d.column(l, f), "return", 1)
+        };
+        let goal = |what: &str, f: fn(&Record) -> bool| {
+            let (k, n) = d.count(l, f);
+            seed_count(&format!("{name}.{what}_seeds"), k, n, "seeds")
+        };
         values.extend([
-            seed_mean(
-                &format!("{name}.greedy_deployed"),
-                &d.column(l, |r| r.greedy_return_deployed),
-                "return",
-                1,
-            ),
-            seed_count(
-                &format!("{name}.goal_deployed_seeds"),
-                goal_dep,
-                n_l,
-                "seeds",
-            ),
-            seed_mean(
-                &format!("{name}.greedy_removed"),
-                &d.column(l, |r| r.greedy_return_removed),
-                "return",
-                1,
-            ),
-            seed_count(
-                &format!("{name}.goal_removed_seeds"),
-                goal_rem,
-                n_l,
-                "seeds",
-            ),
+            mean("greedy_deployed", |r| r.greedy_return_deployed),
+            goal("goal_deployed", |r| r.greedy_reaches_goal_deployed),
+            mean("greedy_removed", |r| r.greedy_return_removed),
+            goal("goal_removed", |r| r.greedy_reaches_goal_removed),
         ]);
     }
     values
