@@ -50,10 +50,11 @@ use crate::report::{Report, Table};
 use crate::results::Derived;
 use crate::section::fold::ByVariant;
 use crate::section::spooled::Spooled;
-use crate::section::{Data, Experiment, Reduction, Seeded, Start, tables};
+use crate::section::{Data, Experiment, Reduction, Seeded, Start, header, tables};
 use crate::{Error, Result, stats};
 use serde::{Deserialize, Serialize};
 
+mod references;
 pub mod zoo;
 
 /// The settings of 13.7.2.
@@ -319,15 +320,11 @@ pub struct Record {
 pub struct Dqn;
 
 impl Experiment for Dqn {
-    const ID: &'static str = "13.7.2";
-    const TITLE: &'static str = "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)";
-    type Config = Config;
-    type Variant = Variant;
-    type Record = Record;
-    /// The whole run: the reduction writes every episode and folds the figures' bands.
-    type Curves = Run;
-    type Exact = ();
-    type Reduction = Folds;
+    // Curves: the whole run; the reduction writes every episode and folds the figures' bands.
+    header! {
+        "13.7.2": "DQN, Double DQN and Dueling DQN on CartPole-v1 (13.7.2, 13.7.3)";
+        Config, Variant, Record, Curves = Run, Reduction = Folds
+    }
     const VARIANTS: &'static [Variant] = &ALL;
 
     fn config(scale: Scale) -> Config {
@@ -725,10 +722,10 @@ fn derive(d: &Data<'_, Dqn>) -> Result<Derived> {
     trend_values(&s, &mut out);
     comparison_values(&s, &mut out);
     table_values(&s, &mut out);
-    reference_values(&s, d, &mut out);
+    references::cleanrl_values(&s, d, &mut out);
     zoo::values(&s, d, &mut out)?;
     let mut claims = claims(&s, &trivial, &out.0)?;
-    claims.extend(reference_claims(&s, &d.config, &out.0)?);
+    claims.extend(references::cleanrl_claims(&s, &d.config, &out.0)?);
     claims.extend(zoo::claims(&s, d, &out.0)?);
     let evals: Vec<Vec<f64>> = VARIANTS.iter().map(|&v| s.evals(v)).collect();
     let figures = vec![super::common::profile_figure(
@@ -986,131 +983,11 @@ fn table_values(s: &Seeds, out: &mut Out) {
     }
 }
 
-/// CleanRL's published figure for its `dqn.py` defaults on CartPole-v1: the mean and standard
-/// deviation over its seeds of the episodic return at the end of training (its benchmark page).
-const CLEANRL_PUBLISHED: (f64, f64, usize) = (488.69, 16.11, 3);
-
-/// The reference's greedy evaluation per seed, and how many seeds solve the task with it.
-fn reference_solved(s: &Seeds) -> (Vec<f64>, usize) {
-    let evals = s.evals(Variant::Cleanrl);
-    let k = evals.iter().filter(|&&x| x >= s.solved_at).count();
-    (evals, k)
-}
-
 /// The mean environment steps of a corrected run.
 fn corrected_steps(s: &Seeds) -> f64 {
     stats::mean(&s.per_seed(Variant::Corrected, |r| {
         r.lengths.iter().map(|&l| f64::from(l)).sum()
     }))
-}
-
-/// A setting as (the chapter's value, the reference's value).
-type SettingPair = (f64, f64);
-
-/// The settings in which the reference differs from the chapter's loop, and those it shares,
-/// each as (chapter's, reference's).
-fn setting_pairs(cfg: &Config) -> ([SettingPair; 5], [SettingPair; 2]) {
-    let (h, r) = (&cfg.chapter, &cfg.cleanrl);
-    let width = |w: &[usize], i: usize| w.get(i).map_or(f64::NAN, |&x| x as f64);
-    let differ = [
-        (h.lr, r.lr),
-        (h.batch as f64, r.batch as f64),
-        (width(&h.hidden, 0), width(&r.hidden, 0)),
-        (width(&h.hidden, 1), width(&r.hidden, 1)),
-        (h.eps_end, r.eps_end),
-    ];
-    let shared = [(h.buffer as f64, r.buffer as f64), (h.gamma, r.gamma)];
-    (differ, shared)
-}
-
-/// The reference's values: its settings as the run recorded them, its greedy evaluation over
-/// seeds, its solve rate, its budget against the chapter's loop, and CleanRL's published figure.
-fn reference_values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) {
-    let r = &d.config.cleanrl;
-    let recorded = d.section.config_values().into_iter();
-    out.0
-        .extend(recorded.filter(|v| v.name.starts_with("config.cleanrl.")));
-    for (i, w) in r.hidden.iter().enumerate() {
-        let name = format!("config.cleanrl.hidden{}", i + 1);
-        out.number(&name, *w as f64, "", "setting", 0);
-    }
-    let (evals, solved) = reference_solved(s);
-    out.mean("cleanrl.eval", &evals, "return");
-    out.seeds("cleanrl.eval_solved_seeds", solved, s.n, "seeds");
-    let ci = stats::interval::agresti_coull(solved, s.n);
-    let what = "share of seeds whose greedy evaluation return is at least the threshold, \
-                Agresti–Coull 95% interval";
-    let share = Value::interval("cleanrl.eval_solved_share", &ci, s.n, "share", what, 2);
-    out.0.push(share);
-    let (mean, sd, seeds) = CLEANRL_PUBLISHED;
-    let cite = "CleanRL's published figure for dqn.py on CartPole-v1";
-    out.number("cleanrl.published_mean", mean, "return", cite, 2);
-    out.number("cleanrl.published_sd", sd, "return", cite, 2);
-    out.number("cleanrl.published_seeds", seeds as f64, "seeds", cite, 0);
-    let above = evals.iter().filter(|&&x| x > mean).count();
-    out.seeds("cleanrl.above_published_seeds", above, s.n, "seeds");
-    let what = "mean over seeds of a corrected run's environment steps";
-    out.number(
-        "corrected.mean_env_steps",
-        corrected_steps(s),
-        "steps",
-        what,
-        0,
-    );
-    let ratio = r.steps as f64 / corrected_steps(s);
-    let what = "the reference's step budget over a corrected run's mean steps";
-    out.number("cleanrl.steps_ratio", ratio, "", what, 0);
-    let (differ, shared) = setting_pairs(&d.config);
-    let k = differ.iter().filter(|(a, b)| a != b).count();
-    out.seeds("cleanrl.settings_differ", k, differ.len(), "settings");
-    let k = shared.iter().filter(|(a, b)| a == b).count();
-    out.seeds("cleanrl.settings_shared", k, shared.len(), "settings");
-}
-
-/// The reference's claims: whether it solves the task, in most seeds, whether every seed of ours
-/// scores above CleanRL's published mean, and which settings set it apart. None of them is a
-/// test over seeds, so the page's Holm family stays the chapter's.
-fn reference_claims(
-    s: &Seeds,
-    cfg: &Config,
-    values: &[Value],
-) -> Result<Vec<crate::report::claims::Claim>> {
-    use crate::report::claims::{Check, Claims, Rel};
-    let (evals, solved) = reference_solved(s);
-    let mean = stats::mean(&evals);
-    let (differ, shared) = setting_pairs(cfg);
-    let mut c = Claims::new(values);
-    let solves = Check::Compare {
-        left: mean,
-        rel: Rel::AtLeast,
-        right: s.solved_at,
-    };
-    c.either("cleanrl_solves", solves);
-    let most = Check::Count {
-        k: solved as u64,
-        n: s.n as u64,
-        at_least: (s.n / 2 + 1) as u64,
-        at_most: s.n as u64,
-    };
-    c.either("cleanrl_solves_most_seeds", most);
-    // Ten seeds with most of them at the 500-step limit admit no valid interval of the mean,
-    // so CleanRL's figure is set against each seed instead.
-    let above = evals.iter().filter(|&&x| x > CLEANRL_PUBLISHED.0).count();
-    c.either(
-        "cleanrl_every_seed_above_published",
-        Check::all(above, evals.len()),
-    );
-    let k = differ.iter().filter(|(a, b)| a != b).count();
-    c.check("cleanrl_settings_differ", Check::all(k, differ.len()));
-    let k = shared.iter().filter(|(a, b)| a == b).count();
-    c.check("cleanrl_settings_shared", Check::all(k, shared.len()));
-    let longer = Check::Compare {
-        left: cfg.cleanrl.steps as f64,
-        rel: Rel::Greater,
-        right: corrected_steps(s),
-    };
-    c.check("cleanrl_trains_longer", longer);
-    c.finish()
 }
 
 /// The page's claims, decided on the per-seed numbers.
@@ -1217,10 +1094,8 @@ mod tests {
 
     #[test]
     fn zero_episodes_is_an_error() {
-        let cfg = Config {
-            episodes: 0,
-            ..Config::for_scale(Scale::Smoke)
-        };
+        let mut cfg = Config::for_scale(Scale::Smoke);
+        cfg.episodes = 0;
         assert!(run_one(Variant::Corrected, 0, &cfg).is_err());
     }
 

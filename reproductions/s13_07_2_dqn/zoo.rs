@@ -9,8 +9,8 @@
 //! script checks that before it trains). Training is independent on the two sides, so the
 //! comparison is of two samples, not of pairs.
 
-use super::{Config, Dqn, LIMIT, Out, Seeds, Variant, corrected_steps};
-use crate::deep::dqn::TdLoss;
+use super::references::{ZOO, budget_check, solve_checks, solve_values};
+use super::{Config, Dqn, LIMIT, Out, Seeds, Variant};
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::values::Value;
 use crate::section::Data;
@@ -91,36 +91,6 @@ fn differ_p(ours: &[f64], sb3: &[f64], salt: u64) -> f64 {
     twosample::permutation_test(ours, sb3, PERMUTATIONS, PERMUTATION_SEED + salt)
 }
 
-/// A setting as (the chapter's value, the reference's value).
-type SettingPair = (f64, f64);
-
-/// A loss as a number, so two losses compare as settings do.
-fn loss_code(l: TdLoss) -> f64 {
-    match l {
-        TdLoss::Mse => 0.0,
-        TdLoss::Huber => 1.0,
-    }
-}
-
-/// The settings in which the zoo's differ from the chapter's loop, and those they share, each
-/// as (chapter's, zoo's). The chapter's loop fits the squared error and never clips its
-/// gradient (no clipping is an infinite bound).
-fn setting_pairs(cfg: &Config) -> ([SettingPair; 7], [SettingPair; 2]) {
-    let (h, z) = (&cfg.chapter, &cfg.zoo);
-    let width = |w: &[usize], i: usize| w.get(i).map_or(f64::NAN, |&x| x as f64);
-    let differ = [
-        (h.lr, z.lr),
-        (h.buffer as f64, z.buffer as f64),
-        (width(&h.hidden, 0), width(&z.hidden, 0)),
-        (width(&h.hidden, 1), width(&z.hidden, 1)),
-        (h.eps_end, z.eps_end),
-        (loss_code(TdLoss::Mse), loss_code(z.loss)),
-        (f64::INFINITY, z.max_grad_norm.unwrap_or(f64::INFINITY)),
-    ];
-    let shared = [(h.batch as f64, z.batch as f64), (h.gamma, z.gamma)];
-    (differ, shared)
-}
-
 /// What the derivation reads: ours and SB3's greedy evaluations per seed.
 struct Sides {
     ours: Vec<f64>,
@@ -158,28 +128,14 @@ impl Sides {
 /// chapter's.
 pub(super) fn values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) -> Result<()> {
     let z = &d.config.zoo;
-    let recorded = d.section.config_values().into_iter();
-    out.0
-        .extend(recorded.filter(|v| v.name.starts_with("config.zoo.")));
-    for (i, w) in z.hidden.iter().enumerate() {
-        let name = format!("config.zoo.hidden{}", i + 1);
-        out.number(&name, *w as f64, "", "setting", 0);
-    }
+    ZOO.settings_values(d, z, out);
     let what = "environment steps over which ε falls (eps_fraction × steps)";
     let decay = (z.eps_fraction * z.steps as f64).round();
     out.number("zoo.eps_decay_steps", decay, "steps", what, 0);
     let sides = Sides::read(s, d)?;
     let solved = s.solved_at;
     for (key, evals) in [("zoo", &sides.ours), ("sb3.zoo", &sides.sb3.evals)] {
-        out.mean(&format!("{key}.eval"), evals, "return");
-        let k = evals.iter().filter(|&&x| x >= solved).count();
-        out.seeds(&format!("{key}.eval_solved_seeds"), k, evals.len(), "seeds");
-        let ci = interval::agresti_coull(k, evals.len());
-        let what = "share of seeds whose greedy evaluation return is at least the threshold, \
-                    Agresti–Coull 95% interval";
-        let name = format!("{key}.eval_solved_share");
-        out.0
-            .push(Value::interval(&name, &ci, evals.len(), "share", what, 2));
+        solve_values(out, key, evals, solved);
         let at = evals.iter().filter(|&&x| x >= LIMIT).count();
         out.seeds(&format!("{key}.at_limit_seeds"), at, evals.len(), "seeds");
     }
@@ -222,11 +178,7 @@ pub(super) fn values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) -> Result<()> 
         cite,
         0,
     );
-    let (differ, shared) = setting_pairs(&d.config);
-    let k = differ.iter().filter(|(a, b)| a != b).count();
-    out.seeds("zoo.settings_differ", k, differ.len(), "settings");
-    let k = shared.iter().filter(|(a, b)| a == b).count();
-    out.seeds("zoo.settings_shared", k, shared.len(), "settings");
+    ZOO.apart_values(&d.config.chapter, z, out);
     Ok(())
 }
 
@@ -242,28 +194,9 @@ pub(super) fn claims(s: &Seeds, d: &Data<'_, Dqn>, values: &[Value]) -> Result<V
     let cfg = &d.config;
     let sides = Sides::read(s, d)?;
     let (ours, sb3) = (&sides.ours, &sides.sb3.evals);
-    let solved = ours.iter().filter(|&&x| x >= s.solved_at).count();
-    let not_shown = |p: f64| Check::Compare {
-        left: p,
-        rel: Rel::AtLeast,
-        right: ALPHA,
-    };
+    let not_shown = |p: f64| Check::compare(p, Rel::AtLeast, ALPHA);
     let mut c = Claims::new(values);
-    c.either(
-        "zoo_solves",
-        Check::Compare {
-            left: stats::mean(ours),
-            rel: Rel::AtLeast,
-            right: s.solved_at,
-        },
-    );
-    let most = Check::Count {
-        k: solved as u64,
-        n: ours.len() as u64,
-        at_least: (ours.len() / 2 + 1) as u64,
-        at_most: ours.len() as u64,
-    };
-    c.either("zoo_solves_most_seeds", most);
+    solve_checks(&mut c, ZOO.key, ours, s.solved_at);
     // "Neither mean has an interval: at least half of each side's seeds sit at one extreme":
     // the validity table refuses both for that reason (not for too few seeds).
     let at_one_extreme = |xs: &[f64]| {
@@ -285,16 +218,8 @@ pub(super) fn claims(s: &Seeds, d: &Data<'_, Dqn>, values: &[Value]) -> Result<V
     c.either("zoo_every_seed_at_published", Check::all(at, ours.len()));
     let same = usize::from(sides.same_evaluation(cfg));
     c.check("zoo_sb3_same_evaluation", Check::all(same, 1));
-    let (differ, shared) = setting_pairs(cfg);
-    let k = differ.iter().filter(|(a, b)| a != b).count();
-    c.check("zoo_settings_differ", Check::all(k, differ.len()));
-    let k = shared.iter().filter(|(a, b)| a == b).count();
-    c.check("zoo_settings_shared", Check::all(k, shared.len()));
-    let fewer = Check::Compare {
-        left: cfg.zoo.steps as f64,
-        rel: Rel::Less,
-        right: corrected_steps(s),
-    };
+    ZOO.apart_checks(&cfg.chapter, &cfg.zoo, &mut c);
+    let fewer = budget_check(cfg.zoo.steps, Rel::Less, s);
     c.either("zoo_budget_below_corrected", fewer);
     c.finish()
 }
@@ -302,6 +227,7 @@ pub(super) fn claims(s: &Seeds, d: &Data<'_, Dqn>, values: &[Value]) -> Result<V
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::deep::dqn::TdLoss;
 
     #[test]
     fn the_permutation_test_separates_far_samples_and_not_equal_ones() {
@@ -325,14 +251,11 @@ mod tests {
     #[test]
     fn the_zoo_settings_differ_from_the_chapters_in_seven_and_share_two() {
         let cfg = Config::for_scale(crate::reproductions::Scale::Full);
-        let (differ, shared) = setting_pairs(&cfg);
-        assert!(differ.iter().all(|(a, b)| a != b), "{differ:?}");
-        assert!(shared.iter().all(|(a, b)| a == b), "{shared:?}");
+        assert_eq!(ZOO.apart(&cfg.chapter, &cfg.zoo), [(7, 7), (2, 2)]);
         // The chapter's loss and bound, set on the zoo's side, make two of them equal.
         let mut same = cfg.clone();
         (same.zoo.loss, same.zoo.max_grad_norm) = (TdLoss::Mse, None);
-        let (differ, _) = setting_pairs(&same);
-        assert_eq!(differ.iter().filter(|(a, b)| a == b).count(), 2);
+        assert_eq!(ZOO.apart(&same.chapter, &same.zoo), [(5, 7), (2, 2)]);
     }
 
     #[test]
