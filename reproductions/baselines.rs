@@ -18,6 +18,9 @@ pub struct Baselines {
     pub policies: Vec<(String, Vec<f64>)>,
 }
 
+/// A page value from one number per seed ([`seed_mean`], [`seed_share`]).
+type MeanOf = fn(&str, &[f64], &str, u8) -> Value;
+
 impl Baselines {
     /// Column `col` of `table` per policy; every policy must have been evaluated on `seeds`
     /// (the variants' seed column, in order), since the page's tests pair by seed.
@@ -102,30 +105,22 @@ impl Baselines {
     /// [`Baselines::each`] and `baseline.best.<key>` for the best one:
     /// means over seeds with the interval the validity table allows.
     pub fn values(&self, key: &str, unit: &str, digits: u8) -> Vec<Value> {
-        let mut out = self.each(key, unit, digits);
-        let (name, xs) = self.best();
-        let mut best = seed_mean(&format!("baseline.best.{key}"), xs, unit, digits);
-        best.method = format!(
-            "the trivial policy with the largest mean ({}): {}",
-            name.replace('_', " "),
-            best.method
-        );
-        out.push(best);
-        out
+        self.values_by(seed_mean, key, unit, digits)
     }
-}
 
-impl Baselines {
     /// [`Baselines::values`] for a share in [0, 1] (a success rate per seed): the intervals
     /// clipped to [0, 1] as [`seed_share`] does.
     pub fn share_values(&self, key: &str, unit: &str, digits: u8) -> Vec<Value> {
-        let mut out: Vec<Value> = self
-            .policies
-            .iter()
-            .map(|(name, xs)| seed_share(&format!("baseline.{name}.{key}"), xs, unit, digits))
+        self.values_by(seed_share, key, unit, digits)
+    }
+
+    /// `baseline.<policy>.<key>` for every policy and `baseline.best.<key>`, each by `mean`.
+    fn values_by(&self, mean: MeanOf, key: &str, unit: &str, digits: u8) -> Vec<Value> {
+        let mut out: Vec<Value> = (self.policies.iter())
+            .map(|(name, xs)| mean(&format!("baseline.{name}.{key}"), xs, unit, digits))
             .collect();
         let (name, xs) = self.best();
-        let mut best = seed_share(&format!("baseline.best.{key}"), xs, unit, digits);
+        let mut best = mean(&format!("baseline.best.{key}"), xs, unit, digits);
         best.method = format!(
             "the trivial policy with the largest mean ({}): {}",
             name.replace('_', " "),
@@ -164,14 +159,7 @@ pub fn beats_each(
     for ((name, _), p) in learners.iter().zip(adjusted) {
         let id = format!("{name}_vs_baseline");
         values.push(Value::number(&format!("{id}.p"), p, "", &method, 3));
-        checks.push((
-            id,
-            Check::Compare {
-                left: p,
-                rel: Rel::Less,
-                right: ALPHA,
-            },
-        ));
+        checks.push((id, Check::compare(p, Rel::Less, ALPHA)));
     }
     (values, checks)
 }
