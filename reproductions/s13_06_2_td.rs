@@ -351,10 +351,12 @@ impl Reduction<TdMc> for Folds {
                 "average RMS error over the first 10 episodes",
                 &lam_series,
                 false,
-                // The largest λ keep only their smallest step sizes, one or two points each.
+                // The largest λ keep only their smallest step sizes, one or two points each;
+                // the axis reaches the clip, so the reader sees where points are left out.
                 &plot::Look {
                     markers: true,
                     families: Vec::new(),
+                    reach: vec![FIGURE_CLIP],
                     ..Default::default()
                 },
             )?,

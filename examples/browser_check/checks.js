@@ -23,6 +23,18 @@
   out.figuresWithoutAlt = figureImages
     .filter(i => !/^Figure \S+: \S/.test(i.getAttribute('alt') || ''))
     .map(i => i.getAttribute('src'));
+  // The alt text says what the caption says: after its number, it begins with the caption's
+  // first words (up to three, before any math, code or punctuation, which the alt text spells
+  // in plain characters).
+  const plain = t => t.replace(/[\u2018\u2019]/g, "'").replace(/\s+/g, ' ').trim().toLowerCase();
+  out.altNotFromCaption = figureImages.filter(i => {
+    const alt = /^Figure (\S+): (.*)$/s.exec(i.getAttribute('alt') || '');
+    const caption = i.closest('figure').querySelector('figcaption');
+    if (!alt || !caption) return true;
+    const lead = plain(alt[2]).match(/^[\p{L}\p{N}' -]+/u);
+    const words = lead ? lead[0].trim().split(' ').slice(0, 3).join(' ') : '';
+    return words === '' || !plain(caption.innerText).startsWith(plain(`Figure ${alt[1]}. ${words}`));
+  }).map(i => i.getAttribute('src'));
   // At a phone's width a figure's text is too small to read: each must open at full size.
   out.figuresWithoutFullSize = figureImages
     .filter(i => { const a = i.closest('a'); return !a || a.getAttribute('href') !== i.getAttribute('src'); })
@@ -59,6 +71,10 @@
   out.rawLinks = Array.from(main.querySelectorAll('.rlbook-sources a[href], figure a[href]'))
     .map(a => a.getAttribute('href'))
     .filter(h => /\.(csv|rs)$/.test(h.split('#')[0]));
+  // Every link of the text that stays in the book, as the browser resolves it: the check
+  // opens each target's file (and finds its anchor) outside the page.
+  out.links = Array.from(new Set(Array.from(main.querySelectorAll('a[href]'))
+    .map(a => a.href).filter(h => h.startsWith('file:'))));
   // The sidebar folds the generated pages (data files, source files) under their group: a
   // group's entries show only on the group's own page and on its members' pages. mdBook also
   // lists the open page's headings in the sidebar; those are `#` links of this page and are

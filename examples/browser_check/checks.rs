@@ -26,6 +26,10 @@ pub struct PageReport {
     pub figures: u64,
     /// `src` of every figure image whose alt text is only its number (or missing).
     pub figures_without_alt: Vec<Option<String>>,
+    /// `src` of every figure image whose alt text does not begin with its caption's words.
+    pub alt_not_from_caption: Vec<Option<String>>,
+    /// Every `file:` link of the page's text, resolved (see [`link_problems`]).
+    pub links: Vec<String>,
     /// `src` of every figure image that is not a link to itself at full size.
     pub figures_without_full_size: Vec<Option<String>>,
     /// Rendered formulas on the page.
@@ -78,6 +82,12 @@ impl PageReport {
         out.extend(self.figures_without_alt.iter().map(|s| {
             format!(
                 "{tag} figure without an alt text from its caption: {}",
+                s.as_deref().unwrap_or("None")
+            )
+        }));
+        out.extend(self.alt_not_from_caption.iter().map(|s| {
+            format!(
+                "{tag} figure whose alt text does not begin with its caption's words: {}",
                 s.as_deref().unwrap_or("None")
             )
         }));
@@ -211,4 +221,92 @@ pub fn event_problems(events: &[Value], session: &str) -> Vec<String> {
         }
     }
     out
+}
+
+/// `%XX` escapes of a URL's path decoded (to bytes, then UTF-8, lossily).
+fn percent_decoded(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (b[i], hex) {
+            (b'%', Some(v)) => {
+                out.push(v);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Where `links` (resolved `file:` URLs) lead nowhere: a file or folder that does not exist,
+/// or an anchor (`#name`) no element of the target page has. `pages` keeps the pages read,
+/// by path, across the book's pages.
+pub fn link_problems(
+    links: &[String],
+    pages: &mut std::collections::HashMap<String, String>,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    for link in links {
+        let rest = link.strip_prefix("file://").unwrap_or(link);
+        let (path, anchor) = match rest.split_once('#') {
+            Some((p, a)) => (p, Some(percent_decoded(a))),
+            None => (rest, None),
+        };
+        let path = percent_decoded(path.split('?').next().unwrap_or(path));
+        if !std::path::Path::new(&path).exists() {
+            out.push(format!("a link to a missing file: {link}"));
+            continue;
+        }
+        let Some(anchor) = anchor.filter(|a| !a.is_empty()) else {
+            continue;
+        };
+        if !path.ends_with(".html") {
+            continue;
+        }
+        let page = pages
+            .entry(path.clone())
+            .or_insert_with(|| std::fs::read_to_string(&path).unwrap_or_default());
+        let escaped = anchor.replace('&', "&amp;").replace('"', "&quot;");
+        if !page.contains(&format!("id=\"{escaped}\"")) {
+            out.push(format!("a link to a missing anchor: {link}"));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_link_to_a_missing_file_or_anchor_is_a_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let page = dir.path().join("a b.html");
+        std::fs::write(&page, "<h2 id=\"fig-13.6.1-1\">x</h2>").unwrap();
+        let url = format!("file://{}", dir.path().display()).replace(' ', "%20");
+        let links = [
+            format!("{url}/a%20b.html#fig-13.6.1-1"),
+            format!("{url}/a%20b.html"),
+            format!("{url}/"),
+            format!("{url}/a%20b.html#nowhere"),
+            format!("{url}/gone.html"),
+        ];
+        let found = link_problems(&links, &mut Default::default());
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(
+            found[0].starts_with("a link to a missing anchor") && found[0].ends_with("#nowhere")
+        );
+        assert!(
+            found[1].starts_with("a link to a missing file") && found[1].ends_with("gone.html")
+        );
+    }
 }

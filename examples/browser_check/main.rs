@@ -1,11 +1,13 @@
 //! Opens every page of a built book in headless Chromium and fails on what a reader would see
 //! broken: KaTeX errors, visible raw TeX or unexpanded tags, broken images, any request that is
-//! not file:// (the book must work offline), horizontal overflow of the page body (at a desktop
-//! and a phone width), tables and display equations that run past the text column or scroll
-//! with no cue that they do, figures wider than their box or without an alt text or a
-//! full-size link, 13.10.1's method table scrolling on a phone instead of showing cards, data
-//! and code links to raw files, a sidebar that lists the generated pages unfolded, and console
-//! errors or uncaught exceptions. Keeps a full-page screenshot of every page for review.
+//! not file:// (the book must work offline), horizontal overflow of the page body (at 390 and
+//! 400 px, a phone's widths, and at 1280 px), tables and display equations that run past the
+//! text column or scroll with no cue that they do, figures wider than their box, without a
+//! full-size link or with an alt text that does not begin with the caption's words, 13.10.1's
+//! method table scrolling on a phone instead of showing cards, data and code links to raw
+//! files, links of the text to a missing file or anchor, a sidebar that lists the generated
+//! pages unfolded, and console errors or uncaught exceptions. Keeps a full-page screenshot of
+//! every page for review.
 //!
 //! ```text
 //! cargo run --example browser_check -- BOOK_HTML_DIR SCREENSHOT_DIR [--chromium PATH] [--timeout SECONDS]

@@ -1,8 +1,8 @@
-//! The check itself: every page at a phone and a desktop width, then screenshots at the
-//! desktop width. A page Chromium does not answer for is tried once more in a fresh Chromium
+//! The check itself: every page at two phone widths and a desktop width, and every link of
+//! its text followed to its file and anchor, then screenshots at the desktop width. A page Chromium does not answer for is tried once more in a fresh Chromium
 //! before the check gives up, naming the page.
 
-use crate::checks::{CHECKS_JS, PageReport, event_problems};
+use crate::checks::{CHECKS_JS, PageReport, event_problems, link_problems};
 use crate::devtools::{Browser, NoAnswer, TIMEOUT};
 use anyhow::{Context, Result};
 use base64::Engine;
@@ -16,7 +16,10 @@ use std::time::Duration;
 const TRIES: usize = 2;
 
 const DESKTOP: (u32, u32) = (1280, 900);
-const PHONE: (u32, u32) = (390, 844);
+/// The widths a page is checked at, the desktop last (the screenshots are taken at it): 400 px
+/// is the phone the book is read on, 390 px a slightly narrower one, which finds a table or
+/// equation that only just fits.
+const WIDTHS: [(u32, u32); 3] = [(390, 844), (400, 844), DESKTOP];
 const TILE_HEIGHT: f64 = 1800.0;
 // print.html holds every chapter: its first screens are enough to review.
 const MAX_SHOT_HEIGHT: f64 = 18000.0;
@@ -152,7 +155,7 @@ fn check_page(tab: &mut Tab, page: &Path) -> Result<(Vec<String>, PageReport)> {
     let mut found = Vec::new();
     let mut last = None;
     let (browser, session) = (&mut tab.browser, tab.session.as_str());
-    for (width, height) in [PHONE, DESKTOP] {
+    for (width, height) in WIDTHS {
         browser.events.clear();
         let s = Some(session);
         browser.send(
@@ -184,7 +187,7 @@ fn check_page(tab: &mut Tab, page: &Path) -> Result<(Vec<String>, PageReport)> {
         found.extend(report.problems(&tag));
         last = Some(report);
     }
-    Ok((found, last.expect("two widths were checked")))
+    Ok((found, last.expect("every width was checked")))
 }
 
 /// Full-page screenshots of the page last loaded (at the desktop width), in tiles of one tall
@@ -220,7 +223,7 @@ fn screenshots(tab: &mut Tab, shots: &Path, stem: &str) -> Result<()> {
     Ok(())
 }
 
-/// One page checked at both widths and shot at the desktop width: its problems and the last
+/// One page checked at every width and shot at the desktop width: its problems and the last
 /// report.
 fn check_and_shoot(
     tab: &mut Tab,
@@ -263,6 +266,8 @@ fn check(
     std::fs::create_dir_all(shots)?;
     let mut tab: Option<Tab> = None;
     let (mut problems, mut lines) = (Vec::new(), Vec::new());
+    // The pages read to find the anchors links point at.
+    let mut targets = std::collections::HashMap::new();
     for rel in &pages {
         let rel_str = rel.to_str().context("a page path that is not UTF-8")?;
         let mut tries = 0;
@@ -285,6 +290,7 @@ fn check(
                 Err(e) => return Err(e.context(rel_str.to_string())),
             }
         };
+        found.extend(link_problems(&report.links, &mut targets));
         let mut seen = std::collections::HashSet::new();
         found.retain(|p| seen.insert(p.clone()));
         let verdict = if found.is_empty() { "ok" } else { "PROBLEMS" };

@@ -1,9 +1,12 @@
 //! Numbered figures with captions and their sources, the list of figures, and the source line
 //! beside a table:
 //!
-//! - `{{#figure <id> <file.svg> data=<file>[,<file>…] code=<path>}}` … caption … `{{#endfigure}}`
-//!   draws `results/<id>/<file.svg>` as "Figure <page>-<n>" with the caption (Markdown, tags
-//!   allowed) and links to the data it was drawn from and the code that drew it;
+//! - `{{#figure <id> <file.svg> data=<file>[,<file>…] code=<path> [lines=<value>[,<value>…]]}}`
+//!   … caption … `{{#endfigure}}` draws `results/<id>/<file.svg>` as "Figure <page>-<n>" with
+//!   the caption (Markdown, tags allowed) and links to the data it was drawn from and the code
+//!   that drew it; `lines=` names the values of section `<id>` (`values.json`) behind the
+//!   reference lines, limits and thresholds the caption names, which the figure's axis must
+//!   reach (`tests/suite/figure_captions.rs` checks every committed figure);
 //! - `{{#sources <id> data=<file>[,<file>…] code=<path>}}` is that link line alone, for a table;
 //! - `{{#figures}}` is replaced by the list of every figure of the book.
 //!
@@ -22,6 +25,15 @@ pub struct Figure {
     pub page: String,
     /// The first sentence of the caption (Markdown, tags unexpanded).
     pub summary: String,
+    /// The section whose results hold the figure.
+    pub id: String,
+    /// The figure's file in `results/<id>/`.
+    pub svg: String,
+    /// The whole caption as written (Markdown, tags unexpanded).
+    pub caption: String,
+    /// The values of section `id` behind the lines, limits and thresholds the caption names
+    /// (`lines=`), in the tag's order.
+    pub lines: Vec<String>,
 }
 
 impl Figure {
@@ -38,13 +50,16 @@ pub const END: &str = "{{#endfigure}}";
 struct Sources {
     data: Vec<String>,
     code: Option<String>,
+    lines: Vec<String>,
 }
 
-/// Parses `data=a,b code=path` and checks every file exists under the book's source `src`.
-fn sources(id: &str, args: &[&str], src: &Path) -> Result<Sources, String> {
+/// Parses `data=a,b code=path` (and, for a figure, `lines=v,w`) and checks every file exists
+/// under the book's source `src`.
+fn sources(id: &str, args: &[&str], src: &Path, figure: bool) -> Result<Sources, String> {
     let mut out = Sources {
         data: Vec::new(),
         code: None,
+        lines: Vec::new(),
     };
     super::tags::inside_results(id)?;
     for arg in args {
@@ -67,8 +82,22 @@ fn sources(id: &str, args: &[&str], src: &Path) -> Result<Sources, String> {
                 return Err(format!("no source file {code} (served as code/{code})"));
             }
             out.code = Some(code.to_string());
+        } else if let Some(list) = arg.strip_prefix("lines=") {
+            if !figure {
+                return Err(
+                    "lines=… names what a figure's axis must reach: a table has none".into(),
+                );
+            }
+            for name in list.split(',') {
+                if name.is_empty() || !name.chars().all(value_name_char) {
+                    return Err(format!("lines={list}: {name:?} is not a value's name"));
+                }
+                out.lines.push(name.to_string());
+            }
         } else {
-            return Err(format!("unknown argument {arg:?} (data=… or code=…)"));
+            return Err(format!(
+                "unknown argument {arg:?} (data=…, code=… or, for a figure, lines=…)"
+            ));
         }
     }
     if out.data.is_empty() {
@@ -78,6 +107,11 @@ fn sources(id: &str, args: &[&str], src: &Path) -> Result<Sources, String> {
         return Err("name the code that made it (code=…)".into());
     }
     Ok(out)
+}
+
+/// Whether `c` may be part of a value's name (`exact.optimal_return`, `td0.15.final`).
+fn value_name_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || "._-:".contains(c)
 }
 
 /// Refuses a file argument that leaves the book's sources (`..`, an absolute path): a figure
@@ -95,12 +129,18 @@ fn within_book(path: &str) -> Result<(), String> {
 
 /// How a data link reads: the file's name for a file of the tag's own section, with the
 /// section in front for another's (`13.5/values.json`), so a line citing several sections'
-/// files of one name tells them apart.
-fn data_label<'a>(id: &str, path: &'a str) -> &'a str {
+/// files of one name tells them apart, and with `peers/` in front for a peer tool's file
+/// (`peers/ppo_sb3_progress.csv`, as its page is `data/peers/…`), not the path the book serves
+/// it under, which is too long for a phone's line.
+fn data_label(id: &str, path: &str) -> String {
     let own = format!("results/{id}/");
-    match path.strip_prefix(&own) {
-        Some(name) => name,
-        None => path.strip_prefix("results/").unwrap_or(path),
+    let peers = format!("{}/", super::data_pages::PEERS_DIR);
+    if let Some(name) = path.strip_prefix(&own) {
+        name.to_string()
+    } else if let Some(name) = path.strip_prefix(&peers) {
+        format!("peers/{name}")
+    } else {
+        path.strip_prefix("results/").unwrap_or(path).to_string()
     }
 }
 
@@ -248,8 +288,8 @@ pub fn expand_page(
         match kind {
             "sources" => {
                 let args: Vec<&str> = words.collect();
-                let s =
-                    sources(id, &args, src).map_err(|e| format!("{{{{#sources {id}}}}}: {e}"))?;
+                let s = sources(id, &args, src, false)
+                    .map_err(|e| format!("{{{{#sources {id}}}}}: {e}"))?;
                 out += &format!("<p class=\"rlbook-sources\">{}</p>", source_line(id, &s));
                 rest = after;
             }
@@ -265,7 +305,7 @@ pub fn expand_page(
                 if !svg.ends_with(".svg") || !src.join(&svg_path).is_file() {
                     return Err(format!("{what}: no figure {svg_path}"));
                 }
-                let s = sources(id, &args, src).map_err(|e| format!("{what}: {e}"))?;
+                let s = sources(id, &args, src, true).map_err(|e| format!("{what}: {e}"))?;
                 let end = after
                     .find(END)
                     .ok_or_else(|| format!("{what}: no {END} after it"))?;
@@ -277,6 +317,10 @@ pub fn expand_page(
                     number: number.clone(),
                     page: page.to_string(),
                     summary: first_sentence(caption),
+                    id: id.to_string(),
+                    svg: svg.to_string(),
+                    caption: caption.to_string(),
+                    lines: s.lines.clone(),
                 };
                 // Blank lines around the caption let Markdown (and the tags in it) render
                 // inside the HTML block.
@@ -362,6 +406,13 @@ mod tests {
         assert_eq!(
             data_label("13.10.1", "results/timings.json"),
             "timings.json"
+        );
+        assert_eq!(
+            data_label(
+                "13.8.2-ppo",
+                "code/tools/peers/results/ppo_sb3_progress.csv"
+            ),
+            "peers/ppo_sb3_progress.csv"
         );
     }
 

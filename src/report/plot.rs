@@ -252,6 +252,10 @@ pub struct Look {
     /// The series drawn as a faint trace (thin, 35% opaque) under the others: a single seed's
     /// noisy curve beside means over seeds, which at full strength would hide them.
     pub faint: Vec<usize>,
+    /// Values the vertical axis reaches whether or not a series does: a limit or threshold
+    /// the caption names (a clip above which points are left out), so the reader sees where it
+    /// lies against the curves.
+    pub reach: Vec<f64>,
 }
 
 /// The line style of series `i` under `look`: `width` px wide (at least 2), a faint series 1 px
@@ -357,6 +361,11 @@ fn chart(
         });
     if !(x0.is_finite() && y0.is_finite()) {
         return Err(err(format!("{title}: nothing to plot")));
+    }
+    for &v in &look.reach {
+        if v.is_finite() && (!log_y || v > 0.0) {
+            (y0, y1) = (y0.min(v), y1.max(v));
+        }
     }
     if y0 == y1 {
         y0 -= 1.0;
@@ -829,6 +838,27 @@ mod tests {
         assert!(faint.unwrap() < mean.unwrap(), "{svg}");
         let plain = line_chart("t", "x", "y", &series, false).unwrap();
         assert!(!plain.contains("opacity=\"0.35\" stroke=\"#D62728\""));
+    }
+
+    #[test]
+    fn the_axis_reaches_a_declared_value_beyond_the_data() {
+        let s = [banded("a", 10, 0.3, 0.2), banded("b", 10, 0.4, 0.25)];
+        let reach = Look {
+            reach: vec![1.5],
+            ..Default::default()
+        };
+        let plain = line_chart("t", "x", "y", &s, false).unwrap();
+        let reached = line_chart_with("t", "x", "y", &s, false, &reach).unwrap();
+        // The data end at 0.8 (b's band); a tick at 1.4 exists only on the axis that reaches 1.5.
+        assert!(
+            !plain.contains("\n1.4\n") && reached.contains("\n1.4\n"),
+            "{reached}"
+        );
+        assert_eq!(
+            line_chart_with("t", "x", "y", &s, false, &Look::default()).unwrap(),
+            plain,
+            "no reach, no change"
+        );
     }
 
     #[test]

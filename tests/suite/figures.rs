@@ -12,7 +12,7 @@ const MIN_PX: f64 = 11.0;
 /// figures pass; the test fails if a listed one already passes.
 const AWAITING_FULL_RERUN: &[&str] = &[];
 
-fn root() -> &'static Path {
+pub(super) fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
@@ -39,7 +39,7 @@ fn column_px() -> f64 {
 }
 
 /// The value of `attr="…"` in the first tag of `svg` that has it.
-fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+pub(super) fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     let pat = format!(" {name}=\"");
     let i = tag.find(&pat)? + pat.len();
     tag[i..].split('"').next()
@@ -175,13 +175,13 @@ fn the_checks_catch_noise_and_small_type() {
 }
 
 /// One drawing element of a figure: its tag name, its opening tag and, for `<text>`, the text.
-struct Element<'a> {
-    kind: &'a str,
-    tag: &'a str,
-    text: String,
+pub(super) struct Element<'a> {
+    pub(super) kind: &'a str,
+    pub(super) tag: &'a str,
+    pub(super) text: String,
 }
 
-fn elements(svg: &str) -> Vec<Element<'_>> {
+pub(super) fn elements(svg: &str) -> Vec<Element<'_>> {
     let mut out = Vec::new();
     let mut rest = svg;
     while let Some(i) = rest.find('<') {
@@ -201,8 +201,13 @@ fn elements(svg: &str) -> Vec<Element<'_>> {
     out
 }
 
+/// The value of a numeric attribute, rounded down to a whole pixel.
+pub(super) fn px(tag: &str, name: &str) -> Option<i64> {
+    attr(tag, name)?.parse::<f64>().ok().map(|v| v as i64)
+}
+
 /// The distinct points of a polyline.
-fn points(tag: &str) -> Vec<(i64, i64)> {
+pub(super) fn points(tag: &str) -> Vec<(i64, i64)> {
     let mut p: Vec<(i64, i64)> = attr(tag, "points")
         .unwrap_or("")
         .split_whitespace()
@@ -213,6 +218,16 @@ fn points(tag: &str) -> Vec<(i64, i64)> {
         .collect();
     p.dedup();
     p
+}
+
+/// Whether a figure is a chart (axes with numbered ticks) rather than a grid or heat map: its
+/// vertical axis has tick labels that are numbers, right-aligned against it.
+pub(super) fn is_chart(els: &[Element]) -> bool {
+    els.iter().any(|e| {
+        e.kind == "text"
+            && attr(e.tag, "text-anchor") == Some("end")
+            && e.text.replace('−', "-").parse::<f64>().is_ok()
+    })
 }
 
 /// Why a legend label reads as a program's name rather than a reader's: snake_case, or a
@@ -236,21 +251,21 @@ fn raw_identifier(label: &str) -> Option<&'static str> {
     None
 }
 
-/// Problems of one figure's legend and series: a legend entry whose colour draws nothing in
-/// the chart, a legend label that is an identifier, and a chart whose series are all single
-/// points without a marker (which draw nothing visible).
-fn series_problems(svg: &str) -> Vec<String> {
-    let els = elements(svg);
-    let mut legend: Vec<(String, String)> = Vec::new();
+/// A chart's legend: each entry's label and colour, and which elements are the entries'
+/// samples (the short strokes and marker drawn just before each label) rather than the chart.
+struct Legend {
+    entries: Vec<(String, String)>,
+    sample: Vec<bool>,
+}
+
+fn legend(els: &[Element]) -> Legend {
+    let mut entries = Vec::new();
     let mut sample = vec![false; els.len()];
     for (i, e) in els.iter().enumerate() {
         if e.kind != "text" || attr(e.tag, "text-anchor") != Some("start") {
             continue;
         }
-        let y = attr(e.tag, "y")
-            .and_then(|y| y.parse::<f64>().ok())
-            .map(|y| y as i64);
-        // The legend's sample: the horizontal strokes (and marker) just before its label.
+        let y = px(e.tag, "y");
         let mut colour = None;
         let mut j = i;
         while j > 0 {
@@ -260,12 +275,7 @@ fn series_problems(svg: &str) -> Vec<String> {
                     let pts = points(p.tag);
                     pts.len() == 2 && pts.iter().all(|q| Some(q.1) == y)
                 }
-                "circle" => {
-                    attr(p.tag, "cy")
-                        .and_then(|c| c.parse::<f64>().ok())
-                        .map(|c| c as i64)
-                        == y
-                }
+                "circle" => px(p.tag, "cy") == y,
                 _ => false,
             };
             if !on_row {
@@ -278,36 +288,36 @@ fn series_problems(svg: &str) -> Vec<String> {
             j -= 1;
         }
         if let Some(c) = colour {
-            legend.push((e.text.clone(), c));
+            entries.push((e.text.clone(), c));
         }
     }
-    let mut out = Vec::new();
-    // Colours that draw something in the chart itself, and whether anything is more than a
-    // single unmarked point.
+    Legend { entries, sample }
+}
+
+/// Problems of one figure's legend: an entry whose colour draws nothing in the chart, and a
+/// label that is an identifier.
+fn series_problems(svg: &str) -> Vec<String> {
+    let els = elements(svg);
+    let legend = legend(&els);
+    // Colours that draw something in the chart itself.
     let mut drawn = std::collections::BTreeSet::new();
-    let mut visible_series = false;
-    let mut series = false;
-    for (e, is_sample) in els.iter().zip(&sample) {
+    for (e, is_sample) in els.iter().zip(&legend.sample) {
         if *is_sample {
             continue;
         }
         match e.kind {
-            "polyline" => {
-                series = true;
-                if points(e.tag).len() > 1 {
-                    visible_series = true;
-                    drawn.extend(attr(e.tag, "stroke").map(str::to_string));
-                }
+            "polyline" if points(e.tag).len() > 1 => {
+                drawn.extend(attr(e.tag, "stroke").map(str::to_string));
             }
             "circle" | "polygon" | "path" => {
-                visible_series = true;
                 drawn.extend(attr(e.tag, "fill").map(str::to_string));
                 drawn.extend(attr(e.tag, "stroke").map(str::to_string));
             }
             _ => {}
         }
     }
-    for (label, colour) in &legend {
+    let mut out = Vec::new();
+    for (label, colour) in &legend.entries {
         if !drawn.contains(colour) {
             out.push(format!(
                 "legend entry {label:?} ({colour}) draws nothing in the chart"
@@ -317,10 +327,168 @@ fn series_problems(svg: &str) -> Vec<String> {
             out.push(format!("legend entry {label:?} is {why}, not words"));
         }
     }
-    if series && !visible_series {
-        out.push("every series is a single point without a marker".to_string());
+    out
+}
+
+/// What a chart draws in one colour outside its legend: the distinct points of its lines and
+/// the distinct centres of its markers.
+#[derive(Default)]
+struct Drawn {
+    points: std::collections::BTreeSet<(i64, i64)>,
+    markers: std::collections::BTreeSet<(i64, i64)>,
+}
+
+/// Problems of one chart's series, each series being what one colour draws (black is the
+/// axes'): a series of a single point without a marker (a line through one point draws
+/// nothing), a chart whose every series is a single point, marked or not (a figure drawn from
+/// one point shows no curve), and a chart that draws no series at all. A grid or heat map has
+/// no series and is not checked.
+fn one_point_problems(svg: &str) -> Vec<String> {
+    let els = elements(svg);
+    if !is_chart(&els) {
+        return Vec::new();
+    }
+    let legend = legend(&els);
+    let mut series: std::collections::BTreeMap<&str, Drawn> = Default::default();
+    for (e, is_sample) in els.iter().zip(&legend.sample) {
+        if *is_sample {
+            continue;
+        }
+        match e.kind {
+            "polyline" => {
+                let Some(colour) = attr(e.tag, "stroke").filter(|c| *c != "#000000") else {
+                    continue;
+                };
+                series
+                    .entry(colour)
+                    .or_default()
+                    .points
+                    .extend(points(e.tag));
+            }
+            "circle" => {
+                let (Some(colour), Some(x), Some(y)) =
+                    (attr(e.tag, "fill"), px(e.tag, "cx"), px(e.tag, "cy"))
+                else {
+                    continue;
+                };
+                series.entry(colour).or_default().markers.insert((x, y));
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    if series.is_empty() {
+        out.push("a chart that draws no series".to_string());
+    }
+    let mut longest = 0;
+    for (colour, d) in &series {
+        let n = d.points.len().max(d.markers.len());
+        longest = longest.max(n);
+        if d.points.len() < 2 && d.markers.is_empty() {
+            out.push(format!(
+                "the series drawn in {colour} is a single point without a marker"
+            ));
+        }
+    }
+    if !series.is_empty() && longest < 2 {
+        out.push(format!(
+            "every one of its {} series is a single point: a figure drawn from one point",
+            series.len()
+        ));
     }
     out
+}
+
+/// Every committed figure with its path from the repository root, sorted.
+fn committed() -> Vec<(String, String)> {
+    let mut files = Vec::new();
+    svgs(&root().join("results"), &mut files);
+    files.sort();
+    files
+        .iter()
+        .map(|f| {
+            let rel = f.strip_prefix(root()).unwrap().display().to_string();
+            (rel, std::fs::read_to_string(f).unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn no_committed_figure_is_drawn_from_one_point() {
+    let figures = committed();
+    let charts = figures
+        .iter()
+        .filter(|(_, svg)| is_chart(&elements(svg)))
+        .count();
+    assert!(
+        charts > 25,
+        "only {charts} charts in {} figures",
+        figures.len()
+    );
+    let failing: Vec<String> = figures
+        .iter()
+        .flat_map(|(rel, svg)| {
+            one_point_problems(svg)
+                .into_iter()
+                .map(move |m| format!("{rel}: {m}"))
+        })
+        .collect();
+    assert!(failing.is_empty(), "{}", failing.join("\n"));
+}
+
+/// The check fails on committed charts broken on purpose: one series cut to its first point,
+/// every series cut so, and the same with markers; 13.6.2's sweep, whose λ = 1 is one marked
+/// point beside longer curves, passes.
+#[test]
+fn the_one_point_check_catches_a_committed_chart_cut_to_single_points() {
+    let read = |rel: &str| std::fs::read_to_string(root().join(rel)).unwrap();
+    let curves = read("results/13.7.2/curves.svg");
+    assert!(one_point_problems(&curves).is_empty());
+    assert!(one_point_problems(&read("results/13.6.2/td_lambda_sweep.svg")).is_empty());
+    // Each series line (stroke width 2) keeps only its first point.
+    let cut = |svg: &str, colours: &[&str]| -> String {
+        let mut out = String::new();
+        for line in svg.lines() {
+            let series = colours
+                .iter()
+                .any(|c| line.contains(&format!("stroke=\"{c}\" stroke-width=\"2\"")));
+            match line.find("points=\"") {
+                Some(at) if series => {
+                    let first = line[at + 8..].split(' ').next().unwrap();
+                    out += &format!("{}points=\"{first} \"/>\n", &line[..at]);
+                }
+                _ => out += &format!("{line}\n"),
+            }
+        }
+        out
+    };
+    let all = ["#1F77B4", "#D62728", "#2CA02C", "#9467BD"];
+    let one = one_point_problems(&cut(&curves, &all[..1]));
+    assert_eq!(one.len(), 1, "{one:?}");
+    assert!(
+        one[0].contains("#1F77B4 is a single point without a marker"),
+        "{one:?}"
+    );
+    let every = one_point_problems(&cut(&curves, &all));
+    assert_eq!(every.len(), 5, "{every:?}");
+    assert!(
+        every[4].contains("a figure drawn from one point"),
+        "{every:?}"
+    );
+    // Markers make each point visible, but the figure still shows no curve.
+    let markers: String = all
+        .iter()
+        .map(|c| format!("<circle cx=\"90\" cy=\"90\" r=\"3\" fill=\"{c}\"/>\n"))
+        .collect();
+    let marked = cut(&curves, &all).replace("</svg>", &format!("{markers}</svg>"));
+    let marked = one_point_problems(&marked);
+    assert_eq!(marked.len(), 1, "{marked:?}");
+    assert!(
+        marked[0].contains("every one of its 4 series"),
+        "{marked:?}"
+    );
+    // A grid figure has no series and is not a chart.
+    assert!(one_point_problems(&read("results/13.5/pi_initial.svg")).is_empty());
 }
 
 #[test]
@@ -348,8 +516,8 @@ fn every_legend_entry_draws_a_series_named_in_words() {
     assert!(failing.is_empty(), "{}", failing.join("\n"));
 }
 
-/// The check fails on doctored figures: a legend entry whose series is gone, a label that is
-/// an identifier, and a chart of single unmarked points.
+/// The checks fail on doctored figures: a legend entry whose series is gone, a label that is
+/// an identifier, and a chart of single points, unmarked or marked.
 #[test]
 fn the_series_check_catches_an_empty_legend_entry_an_identifier_and_lone_points() {
     let entry = |colour: &str, label: &str| {
@@ -381,17 +549,18 @@ fn the_series_check_catches_an_empty_legend_entry_an_identifier_and_lone_points(
         let named = svg(line("#1F77B4", "10,10 20,30 ") + &entry("#1F77B4", raw));
         assert_eq!(series_problems(&named).len(), 1, "{raw}");
     }
-    let lone = svg(line("#1F77B4", "10,10 ") + &line("#FF7F0E", "40,12 "));
-    assert_eq!(
-        series_problems(&lone).len(),
-        1,
-        "{:?}",
-        series_problems(&lone)
-    );
+    // A tick label on the vertical axis makes it a chart, whose series the one-point check reads.
+    let tick = "<text x=\"72\" y=\"351\" text-anchor=\"end\">\n20\n</text>\n";
+    let lone = svg(tick.to_string() + &line("#1F77B4", "10,10 ") + &line("#FF7F0E", "40,12 "));
+    let found = one_point_problems(&lone);
+    assert_eq!(found.len(), 3, "{found:?}");
     let marked = lone.replace(
         "</svg>",
         "<circle cx=\"10\" cy=\"10\" r=\"3\" fill=\"#1F77B4\"/>\n</svg>",
     );
-    assert!(series_problems(&marked).is_empty());
+    // The orange point still has no marker, and the chart is still two single points.
+    assert_eq!(one_point_problems(&marked).len(), 2);
+    let with_curve = marked.replace("</svg>", &(line("#2CA02C", "10,10 20,30 ") + "</svg>"));
+    assert_eq!(one_point_problems(&with_curve).len(), 1);
     assert!(raw_identifier("λ=0.975").is_none() && raw_identifier("Q-learning, α=0.5").is_none());
 }

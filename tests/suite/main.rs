@@ -21,6 +21,7 @@ mod dp_13_5;
 mod env_fidelity;
 mod env_properties;
 mod exploration_13_9;
+mod figure_captions;
 mod figures;
 mod frames;
 mod nn_gradcheck;
