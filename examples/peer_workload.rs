@@ -4,16 +4,24 @@
 //!
 //!     cargo run --release --example peer_workload -- 13.6.4
 //!
-//! Names: see [`WORKLOADS`]. One thread; prints one line saying what was done (the work's
-//! result is printed so that it cannot be optimised away).
+//! Names: see [`WORKLOADS`], and the workloads counted in environment steps,
+//! `rlbook::pages::perf::side_by_side::PER_STEP` (the chapter's DQN loop, and each
+//! environment's steps against Gymnasium), whose step counts are read from there. One thread;
+//! prints one line saying what was done (the work's result is printed so that it cannot be
+//! optimised away).
 
+use rand::RngExt;
 use rlbook::deep::a2c::{A2c, A2cConfig};
+use rlbook::deep::dqn_loop;
 use rlbook::deep::reinforce::{Reinforce, ReinforceConfig};
+use rlbook::env::{Blackjack, CartPole, CliffWalking, Env, MountainCar, Pendulum, Taxi};
+use rlbook::pages::perf::side_by_side::PER_STEP;
 use rlbook::reproductions::Scale;
 use rlbook::reproductions::s13_06_1_blackjack_mc as bj;
 use rlbook::reproductions::s13_06_2_td as td;
 use rlbook::reproductions::s13_06_3_cliff_sarsa as cliff;
 use rlbook::reproductions::s13_06_4_taxi_q_learning as taxi;
+use rlbook::reproductions::s13_07_2_dqn as dqn;
 use rlbook::reproductions::s13_08_2_ppo;
 use rlbook::reproductions::s13_09_1_bandit as bandit;
 use rlbook::reproductions::s13_09_3_shaping as shaping;
@@ -55,7 +63,62 @@ const WORKLOADS: [(&str, &str); 12] = [
     ("ppo-B", "PPO config B on Pendulum, trained and evaluated"),
 ];
 
+/// Steps `env` through `actions`, drawn up front (as `tools/peers/workload.py` draws its own
+/// from NumPy), resetting at every episode's end, terminated or truncated; says the total
+/// reward and the episodes begun.
+fn env_steps<E: Env>(mut env: E, actions: &[E::Action]) -> anyhow::Result<String> {
+    let mut r = rng::stream(0, "peer-env");
+    env.reset(&mut r)?;
+    let (mut total, mut episodes) = (0.0, 1u64);
+    for &a in actions {
+        let s = env.step(a)?;
+        total += s.reward;
+        std::hint::black_box(&s.obs);
+        if s.done() {
+            env.reset(&mut r)?;
+            episodes += 1;
+        }
+    }
+    Ok(format!("reward {total}, {episodes} episodes begun"))
+}
+
+/// `steps` uniform discrete actions below `n` from the workload's own stream.
+fn discrete(n: usize, steps: u64) -> Vec<usize> {
+    let mut r = rng::stream(0, "peer-actions");
+    (0..steps).map(|_| r.random_range(0..n)).collect()
+}
+
+/// A workload counted in environment steps ([`PER_STEP`]), `None` for another name.
+fn per_step(name: &str) -> anyhow::Result<Option<String>> {
+    let Some(&(_, _, steps)) = PER_STEP.iter().find(|(n, _, _)| *n == name) else {
+        return Ok(None);
+    };
+    Ok(Some(match name {
+        // The chapter's loop (13.7.2's faithful variant, as tools/peers/dqn_torch.py runs it),
+        // stopped after exactly `steps` environment steps.
+        "13.7.2" => {
+            let cfg = dqn::Config::for_scale(Scale::Full);
+            let run = dqn_loop::train_steps(&dqn::Variant::Faithful.spec(&cfg), 0, steps)?;
+            format!("{} episodes begun", run.lengths.len())
+        }
+        "env-CartPole-v1" => env_steps(CartPole::new(), &discrete(2, steps))?,
+        "env-MountainCar-v0" => env_steps(MountainCar::new(), &discrete(3, steps))?,
+        "env-Pendulum-v1" => {
+            let mut r = rng::stream(0, "peer-torques");
+            let torques: Vec<f32> = (0..steps).map(|_| r.random_range(-2.0f32..2.0)).collect();
+            env_steps(Pendulum::new(), &torques)?
+        }
+        "env-Taxi-v3" => env_steps(Taxi::new(), &discrete(6, steps))?,
+        "env-CliffWalking-v1" => env_steps(CliffWalking::new(), &discrete(4, steps))?,
+        "env-Blackjack-v1" => env_steps(Blackjack::new(), &discrete(2, steps))?,
+        _ => anyhow::bail!("no work for the per-step workload {name}"),
+    }))
+}
+
 fn run(name: &str) -> anyhow::Result<String> {
+    if let Some(done) = per_step(name)? {
+        return Ok(done);
+    }
     Ok(match name {
         "13.6.1" => {
             let cfg = bj::Config {
@@ -149,7 +212,11 @@ fn run(name: &str) -> anyhow::Result<String> {
             format!("eval {:.2}", run.mean_reward)
         }
         _ => {
-            let names: Vec<&str> = WORKLOADS.iter().map(|(n, _)| *n).collect();
+            let names: Vec<&str> = WORKLOADS
+                .iter()
+                .map(|(n, _)| *n)
+                .chain(PER_STEP.iter().map(|(n, _, _)| *n))
+                .collect();
             anyhow::bail!("unknown workload {name}; valid: {}", names.join(", "))
         }
     })
@@ -162,6 +229,8 @@ fn main() -> anyhow::Result<()> {
     let result = run(&name)?;
     let work = WORKLOADS
         .iter()
+        .copied()
+        .chain(PER_STEP.iter().map(|(n, w, _)| (*n, *w)))
         .find(|(n, _)| *n == name)
         .map_or("", |(_, w)| w);
     // An example's output, not rlbook's CLI: stdout is its whole interface.

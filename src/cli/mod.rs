@@ -365,7 +365,14 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
             peak_rss_bytes: perf::sections::peak_rss_bytes(),
             date: date.clone(),
         });
-        if let Some(p) = perf::sections::record(&ctx.out, &done, suite, &date)? {
+        let sitting = perf::sections::record(&ctx.out, &done, suite, &date)?;
+        if let Some(p) = sitting.peak {
+            match p.sitting.refusal() {
+                None => say!("FMA peak measured on a quiet machine (perf/sections.json)"),
+                Some(why) => say!("FMA peak refused, recorded without its rate: {why}"),
+            }
+        }
+        if let Some(p) = sitting.probe {
             match p.refusal() {
                 None => say!("read bandwidths measured on a quiet machine (perf/sections.json)"),
                 Some(why) => say!("read-bandwidth probe refused, recorded without figures: {why}"),

@@ -134,12 +134,39 @@ pub const ACTIONS: usize = 2;
 /// Trains one run of `spec` from seed `seed`: its own streams for the environment,
 /// exploration, replay sampling, initial weights and the evaluation's environment.
 pub fn train(spec: &Spec<'_>, seed: u64) -> Result<Run> {
+    let (mut learner, mut run) = learn(spec, seed, None)?;
+    let mut eval_rng = rng::stream(seed, "eval-env");
+    run.eval = greedy_eval(&mut learner, spec.eval_episodes, &mut eval_rng)?;
+    Ok(run)
+}
+
+/// The same loop for exactly `steps` environment steps in all, the last episode cut where the
+/// count is reached, and no evaluation (`eval` is NaN): the chapter's work per step, for timing
+/// against a Python loop whose episodes end at other steps (`examples/peer_workload.rs`).
+/// `spec.episodes` is ignored: the steps decide.
+pub fn train_steps(spec: &Spec<'_>, seed: u64, steps: u64) -> Result<Run> {
+    // An episode takes at least one step, so `steps` episodes always suffice.
+    let episodes = usize::try_from(steps).map_err(|_| Error::InvalidConfig {
+        field: "steps",
+        reason: format!("{steps} steps do not fit in memory"),
+    })?;
+    let spec = Spec {
+        episodes,
+        ..spec.clone()
+    };
+    let (_, mut run) = learn(&spec, seed, Some(steps))?;
+    run.eval = f64::NAN;
+    Ok(run)
+}
+
+/// The training loop of [`train`], stopped after `budget` environment steps in all when one is
+/// given; returns the trained learner and the run (its `eval` not yet set).
+fn learn(spec: &Spec<'_>, seed: u64, budget: Option<u64>) -> Result<(Learner, Run)> {
     let h = spec.hyper;
     h.validate()?;
     let mut env_rng = rng::stream(seed, "env");
     let mut explore = rng::stream(seed, "explore");
     let mut replay_rng = rng::stream(seed, "replay");
-    let mut eval_rng = rng::stream(seed, "eval-env");
     let mut learner = Learner::new(
         &LearnerConfig {
             obs_dim: OBS_DIM,
@@ -169,10 +196,11 @@ pub fn train(spec: &Spec<'_>, seed: u64) -> Result<Run> {
         capped: 0,
         eval: 0.0,
     };
+    let mut taken = 0u64;
     for episode in 0..spec.episodes {
         let mut obs = env.reset(&mut env_rng)?;
         let (mut total, mut length) = (0.0, 0u32);
-        loop {
+        let out_of_steps = loop {
             let action = if explore.random::<f64>() < eps {
                 explore.random_range(0..2usize)
             } else {
@@ -187,21 +215,85 @@ pub fn train(spec: &Spec<'_>, seed: u64) -> Result<Run> {
                 replay.sample(h.batch, &mut replay_rng, &mut batch)?;
                 learner.train_step(&batch)?;
             }
+            taken += 1;
+            let out = budget.is_some_and(|b| taken >= b);
             if step.terminated || step.truncated {
-                break;
+                break out;
             }
             if cap.is_some_and(|c| length >= c) {
                 run.capped += 1;
-                break;
+                break out;
             }
-        }
+            if out {
+                break true;
+            }
+        };
         run.returns.push(total);
         run.lengths.push(length);
+        if out_of_steps {
+            break;
+        }
         eps = h.eps_end.max(eps * h.eps_decay);
         if episode % h.target_every == 0 {
             learner.sync_target();
         }
     }
-    run.eval = greedy_eval(&mut learner, spec.eval_episodes, &mut eval_rng)?;
-    Ok(run)
+    Ok((learner, run))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small net and a fast-decaying ε, so that a few dozen episodes cover both the random
+    /// and the greedy actions and training starts early.
+    fn hyper() -> Hyper {
+        Hyper {
+            hidden: vec![16],
+            lr: 1e-3,
+            gamma: 0.99,
+            buffer: 1_000,
+            batch: 8,
+            eps_start: 1.0,
+            eps_end: 0.05,
+            eps_decay: 0.8,
+            target_every: 2,
+        }
+    }
+
+    /// A step budget runs the same loop and cuts it at its step: the episodes before the cut
+    /// are the whole run's, the cut episode is as long as the steps left, a budget that ends
+    /// with an episode ends there, and one beyond the run's episodes still takes exactly its
+    /// steps. No evaluation is run.
+    #[test]
+    fn a_step_budget_cuts_the_chapters_loop_at_its_step() {
+        let h = hyper();
+        let spec = Spec {
+            hyper: &h,
+            head: Head::Plain,
+            target: TargetRule::Max,
+            episodes: 12,
+            ending: Ending::Cap(10_000),
+            eval_episodes: 1,
+        };
+        let full = train(&spec, 3).unwrap();
+        let steps = |r: &Run| r.lengths.iter().map(|&l| u64::from(l)).sum::<u64>();
+        let first5 = steps(&Run {
+            lengths: full.lengths[..5].to_vec(),
+            ..Run::default()
+        });
+        assert!(full.lengths[5] > 2, "{:?}", full.lengths);
+        let cut = train_steps(&spec, 3, first5 + 2).unwrap();
+        assert_eq!(steps(&cut), first5 + 2);
+        assert_eq!(cut.lengths.len(), 6);
+        assert_eq!(cut.returns[..5], full.returns[..5]);
+        assert_eq!(cut.lengths[5], 2);
+        assert!(cut.eval.is_nan());
+        let at_end = train_steps(&spec, 3, first5).unwrap();
+        assert_eq!(at_end.lengths, full.lengths[..5]);
+        let beyond = train_steps(&spec, 3, steps(&full) + 50).unwrap();
+        assert_eq!(steps(&beyond), steps(&full) + 50);
+        assert!(beyond.lengths.len() > full.lengths.len());
+        assert_eq!(beyond.lengths[..12], full.lengths[..]);
+    }
 }

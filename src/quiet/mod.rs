@@ -9,8 +9,9 @@
 //! over the last minute, not the CPU they took during this process, and it moves too slowly to
 //! say anything about a 5-ms process.
 //!
-//! Work timed on a thread of this process (a sitting's bandwidth probe) is judged the same way,
-//! its own thread's CPU time taking the child's place ([`inproc`]).
+//! Work timed on a thread of this process (a sitting's bandwidth probe and FMA peak) is judged
+//! the same way, its own thread's CPU time taking the child's place ([`inproc`]); both go
+//! through one window ([`window`]).
 
 #[cfg(any(target_os = "linux", target_os = "android"))]
 pub mod inproc;
@@ -18,6 +19,8 @@ pub mod record;
 #[cfg(any(target_os = "linux", target_os = "android"))]
 pub mod run;
 pub mod stat;
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub mod window;
 
 /// The largest CPU time every other process together may use during a timed process, as a
 /// share of one core (0.05: five percent). Above it the process's CPU seconds are not

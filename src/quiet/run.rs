@@ -2,10 +2,11 @@
 //! CPU seconds over all its threads at microsecond resolution, peak resident memory) and the
 //! CPU time every other process used meanwhile ([`super::other_share`]).
 
-use super::{MIN_WINDOW_S, is_quiet, other_share, stat};
+use super::is_quiet;
+use super::window::measure_window;
 use crate::{Error, Result};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// One finished timed process and how busy the rest of the machine was meanwhile.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,7 +18,7 @@ pub struct Measured {
     /// Peak resident memory of the child, KiB.
     pub max_rss_kib: i64,
     /// The seconds the other processes were measured over (the child's run, padded to
-    /// [`MIN_WINDOW_S`]).
+    /// [`super::MIN_WINDOW_S`]).
     pub window_s: f64,
     /// Every other process's CPU time over the window, as a share of one core.
     pub other_share: f64,
@@ -42,19 +43,30 @@ impl From<Measured> for super::record::Side {
     }
 }
 
-/// Clock ticks per second of `/proc/stat`'s counters.
-pub fn ticks_per_s() -> f64 {
-    // SAFETY: sysconf has no preconditions; it returns -1 for an unknown name.
-    let t = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
-    if t > 0 { t as f64 } else { 100.0 }
-}
-
 /// Runs `cmd` (stdout discarded) to its end and measures it: the child's own usage from
 /// `wait4`, and the busy time of the whole machine from `/proc/stat` before the start and
-/// after the end of a window of at least [`MIN_WINDOW_S`]. A child that fails is an error.
+/// after the end of a window of at least [`super::MIN_WINDOW_S`]
+/// ([`super::window::measure_window`]). A child that fails is an error.
 pub fn run_measured(cmd: &mut Command) -> Result<Measured> {
+    let ((wall_s, max_rss_kib), w) = measure_window(|| {
+        let (wall_s, ru) = wait_for(cmd)?;
+        let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+        let cpu_s = secs(ru.ru_utime) + secs(ru.ru_stime);
+        Ok(((wall_s, ru.ru_maxrss), cpu_s))
+    })?;
+    Ok(Measured {
+        cpu_s: w.own_cpu_s,
+        wall_s,
+        max_rss_kib,
+        window_s: w.window_s,
+        other_share: w.other_share,
+    })
+}
+
+/// Starts `cmd` and reaps it: its wall seconds from the start to the reaping and the kernel's
+/// account of its usage. A child that cannot start or fails is an error.
+fn wait_for(cmd: &mut Command) -> Result<(f64, libc::rusage)> {
     let what = format!("{cmd:?}");
-    let busy_before = stat::read_busy_ticks()?;
     let t0 = Instant::now();
     let child = cmd
         .stdout(Stdio::null())
@@ -80,36 +92,12 @@ pub fn run_measured(cmd: &mut Command) -> Result<Measured> {
             format!("failed (wait status {status})"),
         ));
     }
-    // The rest of a short window runs nothing of ours, so whatever is busy then is others'.
-    if wall_s < MIN_WINDOW_S {
-        std::thread::sleep(Duration::from_secs_f64(MIN_WINDOW_S - wall_s));
-    }
-    let window_s = t0.elapsed().as_secs_f64();
-    let busy_after = stat::read_busy_ticks()?;
-    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    let cpu_s = secs(ru.ru_utime) + secs(ru.ru_stime);
-    Ok(Measured {
-        cpu_s,
-        wall_s,
-        max_rss_kib: ru.ru_maxrss,
-        window_s,
-        other_share: other_share(busy_before, busy_after, ticks_per_s(), cpu_s, window_s),
-    })
+    Ok((wall_s, ru))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Kills and reaps the spinning child however the test ends.
-    struct Spinner(std::process::Child);
-
-    impl Drop for Spinner {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
 
     /// For real: a short timed process run while a child process spins beside it is refused,
     /// and the share measured is at least half a core (the spinner alone takes up to a whole
@@ -118,17 +106,10 @@ mod tests {
     /// that the arithmetic passes a quiet window is the unit tests' job.
     #[test]
     fn a_process_timed_beside_a_busy_loop_is_refused() {
-        let spinner = Spinner(
-            Command::new("sh")
-                .args(["-c", "while :; do :; done"])
-                .spawn()
-                .unwrap(),
-        );
-        // Give the spinner a moment to be scheduled before the window opens.
-        std::thread::sleep(Duration::from_millis(100));
+        let spinner = super::super::window::spinner::spin();
         let m = run_measured(Command::new("sh").args(["-c", "exit 0"])).unwrap();
         drop(spinner);
-        assert!(m.window_s >= MIN_WINDOW_S, "{m:?}");
+        assert!(m.window_s >= super::super::MIN_WINDOW_S, "{m:?}");
         assert!(m.other_share >= 0.5, "{m:?}");
         assert!(!m.quiet(), "{m:?}");
     }

@@ -5,7 +5,11 @@ The loop is the chapter's (it ignores `truncated`), with one addition: episodes 
 CAP steps, as in rlbook's `faithful` variant, so a run that balances the pole still ends.
 Prints wall time, environment steps, and the time per episode and per step.
 
-    OMP_NUM_THREADS=1 tools/.venv/bin/python tools/peers/dqn_torch.py [episodes] [seed]
+    OMP_NUM_THREADS=1 tools/.venv/bin/python tools/peers/dqn_torch.py [episodes] [seed] [steps]
+
+With `steps`, the run stops after that many environment steps in all (the last episode cut
+where the count is reached) and records nothing: the side-by-side DQN workload
+(tools/peers/workload.py 13.7.2), timed per step against rlbook's `dqn_loop::train_steps`.
 """
 
 import os
@@ -26,6 +30,7 @@ from record import record  # noqa: E402
 torch.set_num_threads(1)
 episodes = int(sys.argv[1]) if len(sys.argv) > 1 else 100
 seed = int(sys.argv[2]) if len(sys.argv) > 2 else 0
+budget = int(sys.argv[3]) if len(sys.argv) > 3 else None
 CAP = 10_000
 random.seed(seed)
 np.random.seed(seed)
@@ -68,9 +73,11 @@ def select_action(state, epsilon):
 steps, returns, capped = 0, [], 0
 t0 = time.perf_counter()
 for episode in range(episodes):
+    if budget is not None and steps >= budget:
+        break
     state, _ = env.reset()
     total, done, length = 0.0, False, 0
-    while not done and length < CAP:
+    while not done and length < CAP and (budget is None or steps + length < budget):
         action = select_action(state, eps)
         next_state, reward, done, _, _ = env.step(action)
         total += reward
@@ -100,11 +107,14 @@ for episode in range(episodes):
     if episode % target_update == 0:
         target.load_state_dict(policy.state_dict())
 wall = time.perf_counter() - t0
+ran = len(returns)
 print(f"torch {torch.__version__}, gymnasium {gym.__version__}, seed {seed}")
-print(f"episodes {episodes}, env steps {steps}, capped {capped}, wall {wall:.2f} s")
-print(f"per episode {wall / episodes * 1e3:.2f} ms, per step {wall / steps * 1e6:.1f} us")
+print(f"episodes {ran}, env steps {steps}, capped {capped}, wall {wall:.2f} s")
+print(f"per episode {wall / ran * 1e3:.2f} ms, per step {wall / steps * 1e6:.1f} us")
 print(f"last-10 mean return {np.mean(returns[-10:]):.1f}")
-record(
-    "13.7.2",
-    [(f"dqn_training/faithful_{episodes}_episodes", wall / steps, "one environment step of the chapter's DQN loop", True)],
-)
+# A run cut by a step budget is not the benchmark's work (a number of episodes).
+if budget is None:
+    record(
+        "13.7.2",
+        [(f"dqn_training/faithful_{episodes}_episodes", wall / steps, "one environment step of the chapter's DQN loop", True)],
+    )

@@ -32,6 +32,44 @@ EXPLORATION = {
     "13.9.3-shaped": (10, lambda x, rng: x.shaping_run(True, rng)),
 }
 PPO = {"ppo-A": "A", "ppo-B": "B"}
+# name -> (peer script, its arguments): the chapter's DQN loop for a fixed number of environment
+# steps (episodes end at different steps in the two languages, so the comparison is per step):
+# episodes enough never to end first, seed 0, and PER_STEP's steps (src/pages/perf/side_by_side.rs).
+DQN = {"13.7.2": ("dqn_torch.py", ["1000000", "0", "3_000"])}
+# name -> (Gymnasium id, steps): each environment's steps under random actions drawn up front
+# from a seeded stream, reset at every episode's end (terminated or truncated), with gym.make's
+# wrappers; the steps are PER_STEP's, counted so that this process runs for a few seconds.
+ENV_STEPS = {
+    "env-CartPole-v1": ("CartPole-v1", 100_000),
+    "env-MountainCar-v0": ("MountainCar-v0", 100_000),
+    "env-Pendulum-v1": ("Pendulum-v1", 60_000),
+    "env-Taxi-v3": ("Taxi-v3", 100_000),
+    "env-CliffWalking-v1": ("CliffWalking-v1", 150_000),
+    "env-Blackjack-v1": ("Blackjack-v1", 20_000),
+}
+
+
+def env_steps(env_id, steps):
+    """`steps` steps of gym.make(env_id), actions drawn before the loop (as tools/peer_envs.py
+    draws them), reset at every episode's end."""
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    space = env.action_space
+    if isinstance(space, gym.spaces.Discrete):
+        actions = [int(a) for a in rng.integers(space.n, size=steps)]
+    else:
+        actions = [np.array([a], dtype=np.float32) for a in rng.uniform(-2.0, 2.0, size=steps)]
+    total = 0.0
+    for a in actions:
+        _, reward, terminated, truncated, _ = env.step(a)
+        total += reward
+        if terminated or truncated:
+            env.reset()
+    return total
 
 
 def main():
@@ -48,12 +86,15 @@ def main():
         runs, one = EXPLORATION[name]
         for seed in range(runs):
             one(s13_09_exploration, np.random.default_rng(seed))
-    elif name in WORKLOADS:
-        script, args = WORKLOADS[name]
+    elif name in ENV_STEPS:
+        env_steps(*ENV_STEPS[name])
+    elif name in WORKLOADS or name in DQN:
+        script, args = WORKLOADS.get(name) or DQN[name]
         sys.argv = [script] + args
         runpy.run_path(os.path.join(HERE, script), run_name="__main__")
     else:
-        sys.exit(f"unknown workload {name!r}; valid: {', '.join([*WORKLOADS, *EXPLORATION, *PPO])}")
+        valid = [*WORKLOADS, *EXPLORATION, *PPO, *DQN, *ENV_STEPS]
+        sys.exit(f"unknown workload {name!r}; valid: {', '.join(valid)}")
 
 
 if __name__ == "__main__":

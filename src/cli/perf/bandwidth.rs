@@ -1,15 +1,48 @@
-//! A sitting's read-bandwidth probe: the read rate of one core on an array sized for each
-//! cache level and one beyond them all (`rlbook::pages::perf::roofline::probe_bytes`, from
-//! cpu0's caches in sysfs), every level timed inside one window of the quiet gate
-//! (`rlbook::quiet::inproc`). A probe on a loaded machine is recorded as refused, without its
-//! rates. `rlbook run` and `rlbook regenerate` take it beside the FMA peak
+//! A sitting's read-bandwidth probe and FMA peak, each timed on this thread inside a window of
+//! the quiet gate (`rlbook::quiet::inproc`). The probe reads one core's rate on an array sized
+//! for each cache level and one beyond them all (`rlbook::pages::perf::roofline::probe_bytes`,
+//! from cpu0's caches in sysfs); the peak is the best of [`PEAK_TRIALS`] trials of fused
+//! multiply-add chains (`rlbook::nn::peak`). Either, taken on a loaded machine, is recorded as
+//! refused without its figures. `rlbook run` and `rlbook regenerate` take both
 //! ([`super::sections::record`]).
 
 use anyhow::Result;
 use rlbook::nn::bandwidth::{MIN_TRIAL_S, TRIALS, read_bytes_per_s};
 use rlbook::pages::perf::bandwidth::{Probe, Sitting};
+use rlbook::pages::perf::peak::Peak;
 use rlbook::pages::perf::roofline::probe_bytes;
 use std::collections::BTreeMap;
+
+/// Trials of the FMA peak; the best is kept (load only ever slows a trial down).
+pub const PEAK_TRIALS: usize = 50;
+
+/// Iterations of one trial of the peak: 320 million FLOPs, a few milliseconds on one core.
+pub const PEAK_ITERATIONS: u64 = 1_000_000;
+
+/// The FMA peak of this core under the quiet gate, rounded to whole MFLOP/s ([`Peak::judged`]);
+/// `None` where the CPU lacks FMA3 and AVX. `date` is the sitting's.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub fn peak(date: &str) -> Result<Option<Peak>> {
+    let (rate, window) = rlbook::quiet::inproc::measure(|| {
+        rlbook::nn::peak::fma_flops_per_s(PEAK_TRIALS, PEAK_ITERATIONS)
+    })?;
+    let cpu = rlbook::quiet::stat::this_cpu_model();
+    Ok(rate.map(|p| {
+        Peak::judged(
+            (date, &cpu),
+            PEAK_TRIALS,
+            (p / 1e6).round() * 1e6,
+            window.window_s,
+            window.other_share,
+        )
+    }))
+}
+
+/// Elsewhere the quiet gate cannot read the machine's busy time, so there is no peak.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+pub fn peak(_date: &str) -> Result<Option<Peak>> {
+    Ok(None)
+}
 
 /// The arrays of the probe, as f32 elements by level: [`probe_bytes`] of `caches` rounded
 /// down to whole elements.

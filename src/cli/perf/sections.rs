@@ -10,6 +10,7 @@
 use crate::cli::schedule::Finished;
 use anyhow::{Context, Result};
 use rlbook::pages::perf::bandwidth::Probe;
+use rlbook::pages::perf::peak::Peak;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -65,9 +66,13 @@ pub struct Suite {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Costs {
     /// The best rate of 256-bit FMA chains on one core, FLOP/s, measured by the last recording
-    /// run (`rlbook::nn::peak`).
+    /// run (`rlbook::nn::peak`) when its window was quiet.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fma_peak_flops_per_s: Option<f64>,
+    /// The quiet gate's window around that peak; a refused peak keeps it without a rate
+    /// ([`rlbook::pages::perf::peak`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fma_peak: Option<rlbook::pages::perf::peak::PeakSitting>,
     /// The last whole suite.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub suite: Option<Suite>,
@@ -104,27 +109,44 @@ pub fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Merges `done` (and `suite`, for a whole-suite run) into `<out>/perf/sections.json`, with a
-/// fresh measurement of the FMA peak and, where `done` ran matrix products (the only work
-/// the roofline bound is for), of the read bandwidths ([`super::bandwidth::probe`], recorded
-/// as refused on a loaded machine), under the directory's lock. Returns that probe.
-pub fn record(
-    out: &Path,
-    done: &[Finished],
-    suite: Option<Suite>,
-    date: &str,
-) -> Result<Option<Probe>> {
-    record_with(out, done, suite, date, super::bandwidth::probe)
+/// What a sitting measured of the machine itself: the FMA peak (`None` where the CPU has no
+/// FMA) and the bandwidth probe (`None` where the run had no matrix products).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measured {
+    /// The peak as judged by the quiet gate.
+    pub peak: Option<Peak>,
+    /// The probe as judged by the quiet gate.
+    pub probe: Option<Probe>,
 }
 
-/// [`record`] with `probe` taking the bandwidth probe of the sitting dated by its argument.
+/// Merges `done` (and `suite`, for a whole-suite run) into `<out>/perf/sections.json`, with a
+/// fresh measurement of the FMA peak ([`super::bandwidth::peak`]) and, where `done` ran matrix
+/// products (the only work the roofline bound is for), of the read bandwidths
+/// ([`super::bandwidth::probe`]), each recorded as refused on a loaded machine, under the
+/// directory's lock. Returns both.
+pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -> Result<Measured> {
+    record_with(
+        out,
+        done,
+        suite,
+        date,
+        (super::bandwidth::peak, super::bandwidth::probe),
+    )
+}
+
+/// [`record`] with `sitting` taking the peak and the bandwidth probe of the sitting dated by
+/// their argument.
 fn record_with(
     out: &Path,
     done: &[Finished],
     suite: Option<Suite>,
     date: &str,
-    probe: impl FnOnce(&str) -> Result<Probe>,
-) -> Result<Option<Probe>> {
+    sitting: (
+        impl FnOnce(&str) -> Result<Option<Peak>>,
+        impl FnOnce(&str) -> Result<Probe>,
+    ),
+) -> Result<Measured> {
+    let (peak, probe) = sitting;
     let lock = rlbook::fsx::DirLock::acquire(&out.join("perf"))?;
     let mut costs = load(out)?;
     // One reproduction alone in the process: the process's peak is its own.
@@ -155,8 +177,12 @@ fn record_with(
     if suite.is_some() {
         costs.suite = suite;
     }
-    if let Some(p) = rlbook::nn::peak::fma_flops_per_s(50, 1_000_000) {
-        costs.fma_peak_flops_per_s = Some((p / 1e6).round() * 1e6);
+    // A refused peak replaces the last one, as a refused probe does: the file describes the
+    // sitting of its costs, not an older one.
+    let peak = peak(date)?;
+    if let Some(p) = &peak {
+        costs.fma_peak_flops_per_s = p.flops_per_s;
+        costs.fma_peak = Some(p.sitting.clone());
     }
     let probe = if done.iter().any(|f| f.flops_fused + f.flops_separate > 0) {
         let p = probe(date)?;
@@ -167,7 +193,7 @@ fn record_with(
     };
     let text = serde_json::to_string_pretty(&costs)? + "\n";
     lock.write_file("sections.json", text.as_bytes())?;
-    Ok(probe)
+    Ok(Measured { peak, probe })
 }
 
 fn round3(x: f64) -> f64 {
@@ -200,7 +226,7 @@ mod tests {
             &[finished("a", 1000)],
             None,
             "2026-01-01",
-            |d| Ok(probe(d, 0.01)),
+            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.01))),
         )
         .unwrap();
         let suite = Suite {
@@ -216,7 +242,7 @@ mod tests {
             &[finished("b", 2000), finished("c", 3000)],
             Some(suite.clone()),
             "2026-01-02",
-            |d| Ok(probe(d, 0.01)),
+            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.01))),
         )
         .unwrap();
         let c = load(dir.path()).unwrap();
@@ -241,6 +267,69 @@ mod tests {
         assert_eq!(page.sections["c"].flops_separate, 20);
         assert_eq!(page.sections["c"].products, vec![[1, 2, 5, 1]]);
         assert_eq!(page.suite.unwrap().peak_rss_bytes, Some(5));
+    }
+
+    /// The peak a sitting of the date it is given would measure with the others at `share` of
+    /// a core: 100 GFLOP/s.
+    fn peak_at(share: f64) -> impl FnOnce(&str) -> Result<Option<Peak>> {
+        move |d: &str| Ok(Some(Peak::judged((d, "AMD EPYC"), 50, 1e11, 2.0, share)))
+    }
+
+    /// A sitting's peak is recorded with its window; a refused one replaces the last rate by
+    /// nothing and keeps its window (the page's reader then has no peak), and a quiet one
+    /// after it gives a rate again. A CPU without FMA keeps what the file had.
+    #[test]
+    fn a_refused_peak_is_recorded_without_its_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        let page = |dir: &Path| {
+            rlbook::pages::perf::data::Costs::load(dir)
+                .unwrap()
+                .unwrap()
+        };
+        let sitting = |share: f64| (peak_at(share), move |d: &str| Ok(probe(d, 0.0)));
+        let m = record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-06",
+            sitting(0.0),
+        )
+        .unwrap();
+        assert_eq!(m.peak.unwrap().flops_per_s, Some(1e11));
+        assert_eq!(page(dir.path()).fma_peak(), Some(1e11));
+        let m = record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-07",
+            sitting(0.4),
+        )
+        .unwrap();
+        assert!(m.peak.as_ref().unwrap().sitting.refusal().is_some());
+        let text = std::fs::read_to_string(dir.path().join(SECTIONS_FILE)).unwrap();
+        assert!(!text.contains("fma_peak_flops_per_s"), "{text}");
+        let p = page(dir.path());
+        assert!(p.fma_peak().is_none());
+        let s = p.fma_peak.unwrap();
+        assert!(!s.quiet && s.date == "2026-01-07" && s.other_share == 0.4);
+        record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-08",
+            (|_: &str| Ok(None), move |d: &str| Ok(probe(d, 0.0))),
+        )
+        .unwrap();
+        assert_eq!(page(dir.path()).fma_peak.unwrap().date, "2026-01-07");
+        record_with(
+            dir.path(),
+            &[finished("a", 1000)],
+            None,
+            "2026-01-09",
+            sitting(0.01),
+        )
+        .unwrap();
+        assert_eq!(page(dir.path()).fma_peak(), Some(1e11));
     }
 
     /// A probe as the sitting of `date` would take it with the others at `share` of a core.
@@ -270,9 +359,10 @@ mod tests {
             &[finished("a", 1000)],
             None,
             "2026-01-03",
-            |d| Ok(probe(d, 0.4)),
+            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.4))),
         )
         .unwrap()
+        .probe
         .unwrap();
         assert!(!got.quiet);
         let text = std::fs::read_to_string(dir.path().join(SECTIONS_FILE)).unwrap();
@@ -288,18 +378,24 @@ mod tests {
         let mut tabular = finished("t", 10);
         tabular.flops_fused = 0;
         tabular.flops_separate = 0;
-        let none = record_with(dir.path(), &[tabular], None, "2026-01-04", |_| {
-            panic!("a run without products takes no probe")
-        })
+        let none = record_with(
+            dir.path(),
+            &[tabular],
+            None,
+            "2026-01-04",
+            (peak_at(0.0), |_: &str| -> Result<Probe> {
+                panic!("a run without products takes no probe")
+            }),
+        )
         .unwrap();
-        assert!(none.is_none());
+        assert!(none.probe.is_none() && none.peak.is_some());
         assert_eq!(load(dir.path()).unwrap().bandwidth, Some(got));
         record_with(
             dir.path(),
             &[finished("a", 1000)],
             None,
             "2026-01-05",
-            |d| Ok(probe(d, 0.0)),
+            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.0))),
         )
         .unwrap();
         let page = rlbook::pages::perf::data::Costs::load(dir.path())

@@ -15,7 +15,7 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         return (md, Vec::new());
     };
     let mut missing = Vec::new();
-    let peak = costs.fma_peak_flops_per_s;
+    let peak = costs.fma_peak();
     let deep: Vec<_> = costs
         .sections
         .iter()
@@ -24,12 +24,10 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
     let _ = write!(
         md,
         "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent 256-bit fused multiply-add chains on one core (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound on both cores is the time both would need at the peak. On one core, the FLOP bound is the FLOPs at the peak and the roofline bound adds, product by product, the time its operand bytes need at the read bandwidth of the cache level they fit in, whichever is longer (the paragraph below the table); the last of the three columns is the section's CPU time over the roofline bound. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
-        peak.map_or("–".into(), |p| format!(
-            "{} GFLOP/s per core",
-            sig3(p / 1e9)
-        )),
+        peak_text(costs),
     );
-    if peak.is_none() {
+    // A refused peak is a measurement recorded as refused, not a missing one.
+    if peak.is_none() && costs.fma_peak.is_none() {
         missing.push("the FMA peak (`results/perf/sections.json`)".to_string());
     }
     md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | FLOP bound, one core | roofline bound, one core | CPU time over the roofline bound | wall, start to finish | peak memory, run alone | peak heap | run on |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -106,9 +104,39 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
                 suite.peak_rss_bytes.map_or("–".into(), mib),
             );
         }
-        _ => missing.push("a whole-suite run (`rlbook regenerate`)".into()),
+        // Without a peak there is no bound; the paragraph above says why.
+        (Some(_), None) => {}
+        (None, _) => missing.push("a whole-suite run (`rlbook regenerate`)".into()),
     }
     (md, missing)
+}
+
+/// The peak as the page states it: its rate with the window it was timed in, or, for a file
+/// written before the peak was gated, with that said; a refused peak is not measured, and
+/// why; none at all is "–".
+fn peak_text(costs: &Costs) -> String {
+    let rate = |p: f64| format!("{} GFLOP/s per core", sig3(p / 1e9));
+    match (costs.fma_peak(), &costs.fma_peak) {
+        (Some(p), Some(s)) => format!(
+            "{} ({}, {}, best of {} trials while other processes used {:.1}% of a core)",
+            rate(p),
+            s.date,
+            s.cpu,
+            s.trials,
+            100.0 * s.other_share
+        ),
+        (Some(p), None) => format!(
+            "{} (timed before the peak was measured under the quiet gate, at a load that was not measured)",
+            rate(p)
+        ),
+        (None, Some(s)) => format!(
+            "not measured, because the last sitting's peak ({}, {}) was refused: {}, so the columns that need it are empty",
+            s.date,
+            s.cpu,
+            s.refusal().unwrap_or_default()
+        ),
+        (None, None) => "–".into(),
+    }
 }
 
 /// `1.23 × 10^12`, for counts too large to read digit by digit.
@@ -249,6 +277,49 @@ mod tests {
             md.contains("| 20.0 s | not measured | not measured |") && !md.contains("2.64 s"),
             "{md}"
         );
+    }
+
+    /// The peak's sentence follows its gate: a quiet window's rate with where and when; a
+    /// file from before the gate says so; a refused window gives no rate, no share column and
+    /// no bound, says why, and is not listed as missing.
+    #[test]
+    fn the_peak_is_used_only_from_a_quiet_window() {
+        use super::super::peak::Peak;
+        let mut c = costs();
+        let (md, _) = section(Some(&c));
+        assert!(
+            md.contains(
+                "100 GFLOP/s per core (timed before the peak was measured under the quiet gate"
+            ),
+            "{md}"
+        );
+        let q = Peak::judged(("2026-12-24", "AMD EPYC"), 50, 100e9, 2.0, 0.004);
+        c.fma_peak = Some(q.sitting);
+        let (md, missing) = section(Some(&c));
+        assert!(missing.is_empty(), "{missing:?}");
+        assert!(
+            md.contains("100 GFLOP/s per core (2026-12-24, AMD EPYC, best of 50 trials while other processes used 0.4% of a core)")
+                && md.contains("| 50% | 10.0 s |"),
+            "{md}"
+        );
+        let r = Peak::judged(("2026-12-25", "AMD EPYC"), 50, 100e9, 2.0, 0.3);
+        c.fma_peak_flops_per_s = r.flops_per_s;
+        c.fma_peak = Some(r.sitting);
+        let (md, missing) = section(Some(&c));
+        assert!(
+            md.contains("not measured, because the last sitting's peak (2026-12-25, AMD EPYC) was refused: other processes used 30.0% of a core")
+                && md.contains("| 50.0 | – | – |")
+                && !md.contains("100 GFLOP/s"),
+            "{md}"
+        );
+        // The suite's bound needs the peak; the refused peak itself is not missing.
+        assert!(
+            missing.is_empty() && !md.contains("The whole suite"),
+            "{missing:?}"
+        );
+        // A file that keeps a rate beside a refused window still gives none.
+        c.fma_peak_flops_per_s = Some(100e9);
+        assert_eq!(c.fma_peak(), None);
     }
 
     #[test]

@@ -266,9 +266,13 @@ pub struct Suite {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct Costs {
     /// The best rate of 256-bit FMA chains on one core, FLOP/s, measured by the last recording
-    /// run.
+    /// run; absent when that run's peak was refused. Read it through [`Costs::fma_peak`].
     #[serde(default)]
     pub fma_peak_flops_per_s: Option<f64>,
+    /// The quiet gate's window around that peak ([`super::peak`]); absent in files written
+    /// before the peak was gated.
+    #[serde(default)]
+    pub fma_peak: Option<super::peak::PeakSitting>,
     /// The last whole suite.
     #[serde(default)]
     pub suite: Option<Suite>,
@@ -285,6 +289,11 @@ impl Costs {
     /// Reads `<results>/perf/sections.json`, `None` if it does not exist.
     pub fn load(results: &Path) -> Result<Option<Costs>> {
         read_json_if_present(&results.join(SECTIONS_FILE))
+    }
+
+    /// The FMA peak the page may use ([`super::peak::usable`]): none from a refused window.
+    pub fn fma_peak(&self) -> Option<f64> {
+        super::peak::usable(self.fma_peak_flops_per_s, self.fma_peak.as_ref())
     }
 }
 

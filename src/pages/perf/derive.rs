@@ -4,7 +4,7 @@
 
 use super::Measurements;
 use super::roofline::{self, TARGET};
-use super::side_by_side::WORK;
+use super::side_by_side::{PER_STEP, WORK};
 use crate::Result;
 use crate::quiet::MIN_QUIET_ROUNDS;
 use crate::report::claims::{Check, Claims, Rel};
@@ -214,6 +214,8 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
         )),
     }
     add_later.push(roofline_claim(m, &mut values));
+    add_later.push(env_claim(m, &mut values));
+    add_later.push(dqn_claim(m, &mut values));
     let mut claims = Claims::new(&values);
     for (id, template, check) in add_later {
         claims.add(id, &template, check);
@@ -224,6 +226,158 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
         claims,
         figures: Vec::new(),
     }))
+}
+
+/// The decimals a speed-up is shown with: whole numbers from 10× up, so that a ratio near or
+/// below one (a slower side) still reads as what it is.
+fn ratio_digits(x: f64) -> u8 {
+    if x >= 10.0 {
+        0
+    } else if x >= 1.0 {
+        1
+    } else {
+        2
+    }
+}
+
+/// The environments' steps against Gymnasium's, from the quiet per-step rounds: with every
+/// environment measured, how many step faster in rlbook (by their median ratio) and the range
+/// of those ratios; otherwise that they are not measured, with how many are.
+fn env_claim(m: &Measurements, values: &mut Vec<Value>) -> (&'static str, String, Check) {
+    let envs: Vec<&str> = PER_STEP
+        .iter()
+        .map(|(n, _, _)| *n)
+        .filter(|n| n.starts_with("env-"))
+        .collect();
+    let n = envs.len();
+    let ratios: Vec<f64> = envs
+        .iter()
+        .filter_map(|w| m.pairs.get(*w).map(|p| p.ratio.0))
+        .collect();
+    let count = |name: &str, x: usize, method: &str| Value::number(name, x as f64, "", method, 0);
+    values.push(count(
+        "quiet.env_workloads",
+        n,
+        "environments timed side by side against Gymnasium",
+    ));
+    values.push(count(
+        "quiet.env_measured",
+        ratios.len(),
+        "of those, the ones with enough quiet rounds on the page's processor",
+    ));
+    let id = "env_steps_side_by_side";
+    if ratios.len() < n {
+        return (
+            id,
+            "how fast our environments step against Gymnasium 1.2.3 is not measured yet: {quiet.env_measured} of the {quiet.env_workloads} environments have the {quiet.min_rounds} quiet side-by-side rounds a ratio needs".into(),
+            Check::Count {
+                k: ratios.len() as u64,
+                n: n as u64,
+                at_least: 0,
+                at_most: n as u64 - 1,
+            },
+        );
+    }
+    let faster = ratios.iter().filter(|r| **r > 1.0).count();
+    let what = "of the environments' median speed-ups per step against Gymnasium, quiet side-by-side rounds";
+    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    values.push(count(
+        "speedup.env_faster",
+        faster,
+        "environments whose median speed-up per step is above 1",
+    ));
+    let ratio =
+        |name: &str, x: f64, method: &str| Value::number(name, x, "×", method, ratio_digits(x));
+    values.push(ratio("speedup.env_min", lo, &format!("smallest {what}")));
+    values.push(ratio("speedup.env_max", hi, &format!("largest {what}")));
+    values.push(ratio(
+        "speedup.env_median",
+        median(&ratios),
+        &format!("median {what}"),
+    ));
+    if faster == n {
+        (
+            id,
+            "timed side by side on a quiet machine, every one of the {quiet.env_workloads} environments takes its steps faster in rlbook than in Gymnasium 1.2.3, from {speedup.env_min}× to {speedup.env_max}× in CPU time per step with start-up included ({speedup.env_median}× for the median environment)".into(),
+            Check::all(faster, n),
+        )
+    } else {
+        (
+            id,
+            "timed side by side on a quiet machine, {speedup.env_faster} of the {quiet.env_workloads} environments take their steps faster in rlbook than in Gymnasium 1.2.3 and the others do not, from {speedup.env_min}× to {speedup.env_max}× in CPU time per step with start-up included".into(),
+            Check::Count {
+                k: faster as u64,
+                n: n as u64,
+                at_least: 0,
+                at_most: n as u64 - 1,
+            },
+        )
+    }
+}
+
+/// The chapter's DQN loop against the chapter's PyTorch loop per environment step, from its
+/// quiet rounds: faster in every round, slower in every round, or either depending on the
+/// round; or not measured, with its quiet rounds.
+fn dqn_claim(m: &Measurements, values: &mut Vec<Value>) -> (&'static str, String, Check) {
+    let w = "13.7.2";
+    let rounds = m.side_by_side.quiet_rounds(w);
+    values.push(Value::number(
+        "dqn.quiet_rounds",
+        rounds as f64,
+        "",
+        &format!("quiet side-by-side rounds of the DQN loop ({w}) on the page's processor"),
+        0,
+    ));
+    let id = "dqn_side_by_side";
+    let need = MIN_QUIET_ROUNDS as u64;
+    let Some(p) = m.pairs.get(w) else {
+        return (
+            id,
+            "how fast the chapter's DQN loop runs per environment step against the chapter's PyTorch loop is not measured yet: it has {dqn.quiet_rounds} of the {quiet.min_rounds} quiet side-by-side rounds a ratio needs".into(),
+            Check::Count {
+                k: rounds as u64,
+                n: need,
+                at_least: 0,
+                at_most: need - 1,
+            },
+        );
+    };
+    let (mid, lo, hi) = p.ratio;
+    let what = format!(
+        "the chapter's PyTorch loop's CPU seconds over rlbook's for the same environment steps of the DQN loop, over {} quiet rounds on {}",
+        p.rounds, p.cpu
+    );
+    let ratio =
+        |name: &str, x: f64, method: &str| Value::number(name, x, "×", method, ratio_digits(x));
+    values.push(ratio("speedup.dqn", mid, &format!("median of {what}")));
+    values.push(ratio("speedup.dqn_min", lo, &format!("smallest of {what}")));
+    values.push(ratio("speedup.dqn_max", hi, &format!("largest of {what}")));
+    let per_round: Vec<f64> = p.theirs.iter().zip(&p.ours).map(|(t, o)| t / o).collect();
+    let n = per_round.len();
+    let faster = per_round.iter().filter(|r| **r > 1.0).count();
+    let (side, check) = if faster == n {
+        ("faster in every round", Check::all(faster, n))
+    } else if faster == 0 {
+        ("slower in every round", Check::none(faster, n))
+    } else {
+        (
+            "faster or not, depending on the round",
+            Check::Count {
+                k: faster as u64,
+                n: n as u64,
+                at_least: 1,
+                at_most: n as u64 - 1,
+            },
+        )
+    };
+    (
+        id,
+        format!(
+            "timed side by side on a quiet machine, the chapter's DQN loop in PyTorch takes {{speedup.dqn}}× rlbook's CPU time for the same environment steps, start-up included (from {{speedup.dqn_min}}× to {{speedup.dqn_max}}× over the rounds), so rlbook's is {side}"
+        ),
+        check,
+    )
 }
 
 /// The deep reproductions against their roofline bound: the values it quotes (pushed onto
@@ -361,12 +515,14 @@ mod tests {
         // Config B's rounds take SB3 the given CPU seconds each (ours 10 s each).
         let rounds_of_b = |b_theirs: &[f64]| {
             let mut rounds = Vec::new();
-            for (w, _) in super::WORK {
+            for (w, _) in crate::pages::perf::side_by_side::all_work() {
                 let n = if w == "ppo-B" { b_theirs.len() } else { 3 };
                 for i in 0..n {
                     let (ours, theirs) = match w {
                         "ppo-A" => (4.0, 160.0),
                         "ppo-B" => (10.0, b_theirs[i]),
+                        "13.7.2" => (0.1, 4.0 + i as f64),
+                        w if w.starts_with("env-") => (0.01, 2.0),
                         w if super::has_network(w) => (1.0, 30.0),
                         _ => (0.01, 3.0),
                     };
@@ -400,6 +556,19 @@ mod tests {
             c.text.clone()
         };
         assert!(text(&d, "tabular_gain_most").contains("300× (from 300× to 300×), against 30×"));
+        assert!(
+            text(&d, "env_steps_side_by_side").contains(
+                "every one of the 6 environments takes its steps faster in rlbook than in Gymnasium 1.2.3, from 200× to 200×"
+            ),
+            "{}",
+            text(&d, "env_steps_side_by_side")
+        );
+        assert!(
+            text(&d, "dqn_side_by_side")
+                .contains("takes 50× rlbook's CPU time for the same environment steps, start-up included (from 40× to 60× over the rounds), so rlbook's is faster in every round"),
+            "{}",
+            text(&d, "dqn_side_by_side")
+        );
         assert!(text(&d, "ppo_b_side_by_side").contains("25× faster"));
         assert!(
             text(&d, "ppo_b_side_by_side").contains("so at least 20 times as fast in every round")
@@ -415,6 +584,41 @@ mod tests {
         let d = with(&mut m, &rounds_of(2));
         assert!(text(&d, "ppo_b_side_by_side").contains("it has 2 of the 3 quiet"));
         assert!(text(&d, "tabular_gain_most").contains("11 of the 12"));
+        // The per-step workloads have their own sentences; without their rounds, each says
+        // it is not measured and the others still hold.
+        let few: Vec<Round> = rounds_of(3)
+            .into_iter()
+            .filter(|r| r.workload != "13.7.2" && r.workload != "env-Taxi-v3")
+            .collect();
+        let d = with(&mut m, &few);
+        assert!(
+            text(&d, "env_steps_side_by_side")
+                .contains("is not measured yet: 5 of the 6 environments")
+        );
+        assert!(text(&d, "dqn_side_by_side").contains("is not measured yet: it has 0 of the 3"));
+        assert!(text(&d, "tabular_gain_most").contains("300×"));
+        // An environment slower in rlbook is named as such, and the DQN loop slower in some
+        // rounds claims neither side.
+        let mixed: Vec<Round> = rounds_of(3)
+            .into_iter()
+            .map(|mut r| {
+                if r.workload == "env-Taxi-v3" {
+                    r.rlbook.cpu_s = 4.0;
+                    r.python.as_mut().unwrap().cpu_s = 2.0;
+                }
+                if r.workload == "13.7.2" && r.date.ends_with("00:00") {
+                    r.rlbook.cpu_s = 10.0;
+                }
+                r
+            })
+            .collect();
+        let d = with(&mut m, &mixed);
+        assert!(
+            text(&d, "env_steps_side_by_side").contains("5 of the 6 environments take their steps faster in rlbook than in Gymnasium 1.2.3 and the others do not, from 0.50× to 200×"),
+            "{}",
+            text(&d, "env_steps_side_by_side")
+        );
+        assert!(text(&d, "dqn_side_by_side").contains("faster or not, depending on the round"));
     }
 
     /// The roofline sentence: not measured while a deep reproduction lacks a bound (the

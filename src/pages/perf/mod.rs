@@ -15,6 +15,7 @@ pub mod bandwidth;
 pub mod data;
 pub mod derive;
 pub mod history;
+pub mod peak;
 pub mod roofline;
 pub mod side_by_side;
 pub mod trend;
@@ -168,7 +169,7 @@ pub const SECTION_ROWS: &[SectionRow] = &[
         section: "13.7.2",
         work: "DQN on CartPole, per environment step (30 episodes)",
         bench: "dqn_training/faithful_30_episodes",
-        pair: None,
+        pair: Some("13.7.2"),
     },
     SectionRow {
         section: "13.7.2",
@@ -479,8 +480,8 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     // Environments.
     md += "\n### Environment steps against Gymnasium 1.2.3\n\n";
     md += "Random actions, resets at episode ends, `gym.make` with its wrappers on the Python side.\n\n";
-    md += "Both rates are from separate sittings (the peer script's own timer, criterion's median) at a load that was not measured, and none of these is timed side by side, so no speed-up is quoted.\n\n";
-    md += "| environment | Gymnasium steps/s (unknown load) | rlbook steps/s (unknown load) | speed-up (separate sittings) |\n|---|---|---|---|\n";
+    md += "The two rates are from separate sittings (the peer script's own timer, criterion's median) at a load that was not measured, so no speed-up is quoted from them. The last column is each environment's steps timed side by side as whole processes on a quiet machine, the same number of steps on both sides, so the ratio is per step (start-up included; the work and the times per step are in the side-by-side table below), where it has been measured.\n\n";
+    md += "| environment | Gymnasium steps/s (unknown load) | rlbook steps/s (unknown load) | speed-up (separate sittings) | side by side, quiet [range] |\n|---|---|---|---|---|\n";
     for (id, b) in benches.range("env_step/".to_string().."env_step0".to_string()) {
         let name = id.trim_start_matches("env_step/");
         let Some(p) = m.peers.get(id) else {
@@ -492,9 +493,10 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
         };
         writeln!(
             md,
-            "| {name} | {} | {} | {NOT_MEASURED_SEPARATELY} |",
+            "| {name} | {} | {} | {NOT_MEASURED_SEPARATELY} | {} |",
             sig3(n / p.seconds),
             sig3(n / b.median_s),
+            m.side_cell(Some(&side_by_side::env_workload(name))),
         )?;
     }
 
@@ -562,8 +564,8 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
 
     // Network kernels.
     md += "\n### Network kernels against PyTorch\n\n";
-    md += "The PyTorch timings are the peer script's own, the rlbook ones criterion's medians, from separate sittings at a load that was not measured; these are too short to time as whole processes side by side, so no speed-up is quoted.\n\n";
-    md += "| work | PyTorch (one thread, unknown load) | rlbook (unknown load) | speed-up (separate sittings) |\n|---|---|---|---|\n";
+    md += "The PyTorch timings are the peer script's own, the rlbook ones criterion's medians, from separate sittings at a load that was not measured; these are too short to time as whole processes side by side (a process's start-up would outweigh them), so no speed-up is quoted. The DQN step's cost inside the whole loop is in the DQN workload of the side-by-side table.\n\n";
+    md += "| work | PyTorch (one thread, unknown load) | rlbook (unknown load) | speed-up (separate sittings) | side by side |\n|---|---|---|---|---|\n";
     for (id, work) in [
         ("nn_forward_4_64_64_2/batch_1", "forward 4-64-64-2, batch 1"),
         (
@@ -581,9 +583,10 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
         });
         writeln!(
             md,
-            "| {work} | {} | {} | {NOT_MEASURED_SEPARATELY} |",
+            "| {work} | {} | {} | {NOT_MEASURED_SEPARATELY} | {} |",
             fmt_time(theirs),
             fmt_time(ours),
+            m.side_cell(None),
         )?;
     }
     let gflops = |id: &str| {
@@ -726,7 +729,7 @@ mod tests {
     /// one, and a row without a workload says so with "–" rather than borrowing its section's.
     #[test]
     fn each_row_shows_its_own_side_by_side_ratio() {
-        let known: Vec<&str> = side_by_side::WORK.iter().map(|(n, _)| *n).collect();
+        let known: Vec<&str> = side_by_side::all_work().map(|(n, _)| n).collect();
         for row in SECTION_ROWS {
             if let Some(w) = row.pair {
                 assert!(known.contains(&w), "{}: unknown workload {w}", row.bench);
@@ -745,6 +748,116 @@ mod tests {
         assert!(
             t.contains("not timed side by side") && !t.contains("quiet rounds on"),
             "{t}"
+        );
+    }
+
+    /// The committed measurements with three quiet rounds (or `n`) of `workloads` added, each
+    /// Python's 2 CPU-s against rlbook's 10 ms.
+    fn with_quiet_rounds(workloads: &[&str], n: usize) -> Measurements {
+        use crate::quiet::record::{Round, Side};
+        let mut m = committed();
+        let side = |cpu_s: f64| Side {
+            cpu_s,
+            wall_s: cpu_s,
+            max_rss_kib: 1,
+            window_s: 2.0,
+            other_share: 0.0,
+        };
+        let cpu = m.side_by_side.cpu.clone().unwrap_or_else(|| "EPYC".into());
+        let mut rounds = Vec::new();
+        for w in workloads {
+            for i in 0..n {
+                let when = format!("2026-12-31 0{i}:00");
+                rounds.push(Round::new(
+                    w,
+                    side(0.01),
+                    Some(side(2.0)),
+                    (&cpu, &when, 2),
+                    "c",
+                ));
+            }
+        }
+        let added = side_by_side::gather(&rounds);
+        for (c, ws) in added {
+            m.side_by_side.by_cpu.entry(c).or_default().extend(ws);
+        }
+        m.side_by_side.cpu = Some(cpu);
+        m.pairs = m.side_by_side.pairs();
+        m
+    }
+
+    /// The DQN loop's row and each environment's row quote their side-by-side ratio from
+    /// quiet rounds only: with three quiet rounds the ratio and its rounds, with two or none
+    /// that it is not measured; the kernels and the DQN update stay not timed side by side.
+    #[test]
+    fn the_dqn_and_environment_rows_quote_only_quiet_rounds() {
+        let env_row = |page: &str, env: &str| {
+            page.lines()
+                .find(|l| l.starts_with(&format!("| {env} |")))
+                .unwrap_or_else(|| panic!("no row for {env}"))
+                .to_string()
+        };
+        let none = committed();
+        let (page, _) = super::page(&none).unwrap();
+        for env in ["CartPole-v1", "Blackjack-v1"] {
+            let row = env_row(&page, env);
+            assert!(
+                row.ends_with("| not measured on a quiet machine |"),
+                "{row}"
+            );
+        }
+        let t = speed(&none, "13.7.2").unwrap();
+        assert!(
+            t.contains("| DQN on CartPole, per environment step (30 episodes) |")
+                && t.contains("| not measured on a quiet machine |")
+                && t.contains("| not timed side by side |")
+                && t.contains("none has been measured yet"),
+            "{t}"
+        );
+
+        let quiet = with_quiet_rounds(&["13.7.2", "env-CartPole-v1"], 3);
+        let (page, missing) = super::page(&quiet).unwrap();
+        assert!(missing.is_empty(), "{missing:?}");
+        assert!(
+            env_row(&page, "CartPole-v1").ends_with("| 200× [200 – 200] (3 quiet rounds) |"),
+            "{page}"
+        );
+        assert!(
+            env_row(&page, "Blackjack-v1").ends_with("| not measured on a quiet machine |"),
+            "{page}"
+        );
+        let t = speed(&quiet, "13.7.2").unwrap();
+        let dqn = t
+            .lines()
+            .find(|l| l.starts_with("| DQN on CartPole"))
+            .unwrap();
+        assert!(
+            dqn.ends_with("| 200× [200 – 200] (3 quiet rounds) |"),
+            "{t}"
+        );
+        let update = t
+            .lines()
+            .find(|l| l.starts_with("| one DQN update"))
+            .unwrap();
+        assert!(update.ends_with("| not timed side by side |"), "{t}");
+        assert!(t.contains("3 quiet rounds on "), "{t}");
+        // The kernels' table keeps its reason and its cell.
+        let kernels = &page[page.find("### Network kernels").unwrap()..];
+        assert!(
+            kernels.contains("too short to time as whole processes side by side")
+                && kernels
+                    .lines()
+                    .filter(|l| l.starts_with("| forward") || l.starts_with("| DQN training"))
+                    .all(|l| l.ends_with("| not timed side by side |")),
+            "{kernels}"
+        );
+
+        let two = with_quiet_rounds(&["env-CartPole-v1"], 2);
+        let (page, _) = super::page(&two).unwrap();
+        assert!(
+            env_row(&page, "CartPole-v1")
+                .ends_with("| not measured on a quiet machine (2 of the 3 quiet rounds needed) |"),
+            "{page}"
         );
     }
 

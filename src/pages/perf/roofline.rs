@@ -165,7 +165,7 @@ impl DeepRow<'_> {
 /// its recorded products and the bandwidths of the recorded probe (placed by the probe's own
 /// caches), when that probe was quiet.
 pub fn deep_rows(costs: &Costs) -> Vec<DeepRow<'_>> {
-    let peak = costs.fma_peak_flops_per_s;
+    let peak = costs.fma_peak();
     let probe = costs.bandwidth.as_ref();
     let bw = probe.and_then(Probe::bandwidths);
     costs

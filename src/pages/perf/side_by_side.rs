@@ -20,8 +20,9 @@ use std::path::Path;
 /// The file, relative to `tools/peers/results`.
 pub const FILE: &str = "side_by_side.json";
 
-/// What each workload is; `examples/peer_workload.rs` and `tools/peers/workload.py` do the
-/// same work under the same names.
+/// What each whole-run workload is (a learning loop run for a fixed number of episodes,
+/// updates or runs); `examples/peer_workload.rs` and `tools/peers/workload.py` do the same work
+/// under the same names. The workloads counted in environment steps are [`PER_STEP`].
 pub const WORK: [(&str, &str); 12] = [
     ("13.6.1", "Blackjack MC control, 10,000 episodes"),
     (
@@ -57,6 +58,72 @@ pub const WORK: [(&str, &str); 12] = [
         "PPO config B on Pendulum (500,000 steps), trained and evaluated",
     ),
 ];
+
+/// The workloads that take a fixed number of environment steps on both sides, as (name, work,
+/// steps): the chapter's DQN loop (13.7.2's `faithful`, against `tools/peers/dqn_torch.py`'s
+/// loop), whose episodes end at different steps in the two languages, and the steps of each
+/// environment of the page's table against Gymnasium 1.2.3 ([`env_workload`]), random actions
+/// from a seeded stream and a reset at every episode's end. Both sides take the same steps, so
+/// a round's ratio is also the ratio per step. The steps are counted so that the Python process
+/// runs for a few seconds; `examples/peer_workload.rs` reads them from here, and
+/// `tools/peers/workload.py` names the same numbers (a test checks it).
+pub const PER_STEP: [(&str, &str, u64); 7] = [
+    (
+        "13.7.2",
+        "the chapter's DQN loop on CartPole-v1, 3,000 environment steps",
+        3_000,
+    ),
+    (
+        "env-CartPole-v1",
+        "CartPole-v1, 100,000 random-action steps",
+        100_000,
+    ),
+    (
+        "env-MountainCar-v0",
+        "MountainCar-v0, 100,000 random-action steps",
+        100_000,
+    ),
+    (
+        "env-Pendulum-v1",
+        "Pendulum-v1, 60,000 random-torque steps",
+        60_000,
+    ),
+    (
+        "env-Taxi-v3",
+        "Taxi-v3, 100,000 random-action steps",
+        100_000,
+    ),
+    (
+        "env-CliffWalking-v1",
+        "CliffWalking-v1, 150,000 random-action steps",
+        150_000,
+    ),
+    (
+        "env-Blackjack-v1",
+        "Blackjack-v1, 20,000 random-action steps",
+        20_000,
+    ),
+];
+
+/// The side-by-side workload of environment `env_id`'s steps (its Gymnasium id).
+pub fn env_workload(env_id: &str) -> String {
+    format!("env-{env_id}")
+}
+
+/// The environment steps a [`PER_STEP`] workload takes; `None` for a whole-run one.
+pub fn steps_of(workload: &str) -> Option<u64> {
+    PER_STEP
+        .iter()
+        .find(|(n, _, _)| *n == workload)
+        .map(|(_, _, steps)| *steps)
+}
+
+/// Every workload with its work, in the page's order: [`WORK`], then [`PER_STEP`].
+pub fn all_work() -> impl Iterator<Item = (&'static str, &'static str)> {
+    WORK.iter()
+        .copied()
+        .chain(PER_STEP.iter().map(|(n, w, _)| (*n, *w)))
+}
 
 /// One workload's quiet rounds on one processor model.
 #[derive(Debug, Clone, PartialEq)]
@@ -309,13 +376,24 @@ pub fn commands() -> Vec<String> {
         .iter()
         .map(|(n, _)| *n)
         .partition(|n| n.starts_with("ppo-"));
+    let per_step: Vec<&str> = PER_STEP.iter().map(|(n, _, _)| *n).collect();
     vec![
         "python3 -m venv tools/.venv && tools/.venv/bin/pip install gymnasium==1.2.3 numpy stable-baselines3==2.9.2 torch==2.15.0".into(),
         "cargo build --release --example peer_workload --example side_by_side".into(),
         format!("{run} {}", rest.join(" ")),
+        format!("{run} {}", per_step.join(" ")),
         format!("{run} {}", ppo.join(" ")),
         "cargo run --release -- claims perf".into(),
     ]
+}
+
+/// A CPU-time cell: the process's seconds, and for a workload of `steps` environment steps
+/// the time per step beside them.
+fn cpu_cell(seconds: f64, steps: Option<u64>) -> String {
+    match steps {
+        Some(n) => format!("{} ({} per step)", secs(seconds), secs(seconds / n as f64)),
+        None => secs(seconds),
+    }
 }
 
 /// The page's section: how a round is judged quiet, the quiet ratios of each processor model
@@ -325,7 +403,8 @@ pub fn section(sbs: &SideBySide) -> std::result::Result<String, std::fmt::Error>
     writeln!(
         md,
         "Each pair is timed as whole processes: rlbook's `peer_workload NAME` (an example program) and the Python peer's `tools/peers/workload.py NAME`, both doing the work in the second column (start-up included), one thread each (`OMP_NUM_THREADS=1`), alternated (ours, theirs, ours, theirs, …). Each process's CPU seconds (user plus system) are the kernel's account of the finished process; the speed-up is the Python side's CPU seconds over ours in each round, given as the median over the rounds with the smallest and largest in brackets.\n\n\
-         A round counts only when the machine was quiet: during each of its two processes, every other process together may use at most {:.0}% of one core (the machine's busy time from `/proc/stat` over the process's run, at least {:.0} s, less the process's own CPU time). Other work on the same cores slows the timed processes through shared caches and memory, and not equally on both sides, so a loaded round moves the ratio itself. A refused round is recorded as refused and not used. A ratio is quoted from at least {MIN_QUIET_ROUNDS} quiet rounds on one processor model, and only rounds of the same model are compared.\n",
+         A round counts only when the machine was quiet: during each of its two processes, every other process together may use at most {:.0}% of one core (the machine's busy time from `/proc/stat` over the process's run, at least {:.0} s, less the process's own CPU time). Other work on the same cores slows the timed processes through shared caches and memory, and not equally on both sides, so a loaded round moves the ratio itself. A refused round is recorded as refused and not used. A ratio is quoted from at least {MIN_QUIET_ROUNDS} quiet rounds on one processor model, and only rounds of the same model are compared.\n\n\
+         The DQN loop and the environment steps are counted in environment steps, not episodes: both sides take the same number of steps (the DQN loop's episodes end at different steps in the two languages), so each round's ratio is also the ratio per step, and their CPU times give the time per step beside the whole process's.\n",
         100.0 * MAX_OTHER_SHARE,
         crate::quiet::MIN_WINDOW_S,
     )?;
@@ -341,7 +420,7 @@ pub fn section(sbs: &SideBySide) -> std::result::Result<String, std::fmt::Error>
         };
         writeln!(md, "\nOn {cpu} ({which}):\n")?;
         md += "| workload | work | quiet rounds | refused rounds | Python CPU time (median) | rlbook CPU time (median) | speed-up [range] | dates |\n|---|---|---|---|---|---|---|---|\n";
-        for (name, work) in WORK {
+        for (name, work) in all_work() {
             let Some(p) = pairs.get(name) else {
                 writeln!(
                     md,
@@ -351,7 +430,10 @@ pub fn section(sbs: &SideBySide) -> std::result::Result<String, std::fmt::Error>
                 continue;
             };
             let (theirs, ours) = if p.measured() {
-                (secs(median(&p.theirs)), secs(median(&p.ours)))
+                (
+                    cpu_cell(median(&p.theirs), steps_of(name)),
+                    cpu_cell(median(&p.ours), steps_of(name)),
+                )
             } else {
                 ("–".into(), "–".into())
             };
@@ -519,6 +601,92 @@ mod tests {
             md.contains("side_by_side --rounds 3 --python tools/.venv/bin/python ppo-A ppo-B"),
             "{md}"
         );
+    }
+
+    /// A workload counted in environment steps shows its time per step beside the process's,
+    /// from its quiet rounds only, and its ratio is the per-step one; a per-step workload
+    /// without rounds says it is not measured; the commands measure the per-step workloads in
+    /// a batch of their own.
+    #[test]
+    fn per_step_workloads_show_their_time_per_step() {
+        let mut rounds = Vec::new();
+        for i in 0..3 {
+            let when = format!("2026-12-24 1{i}:00");
+            rounds.push(round("env-CartPole-v1", "EPYC", &when, 0.01, 2.0, 0.0));
+        }
+        rounds.push(round(
+            "env-CartPole-v1",
+            "EPYC",
+            "2026-12-24 13:00",
+            0.01,
+            9.0,
+            0.4,
+        ));
+        let by_cpu = gather(&rounds);
+        let sbs = SideBySide {
+            cpu: Some("EPYC".into()),
+            by_cpu,
+            unknown_load: Vec::new(),
+        };
+        let md = section(&sbs).unwrap();
+        assert!(
+            md.contains("| env-CartPole-v1 | CartPole-v1, 100,000 random-action steps | 3 | 1 | 2.00 s (20.0 µs per step) | 10.0 ms (100 ns per step) | 200× [200 – 200] (3 quiet rounds) |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 13.7.2 | the chapter's DQN loop on CartPole-v1, 3,000 environment steps | 0 | 0 | – | – | not measured on a quiet machine | – |"),
+            "{md}"
+        );
+        let per_step: Vec<&str> = PER_STEP.iter().map(|(n, _, _)| *n).collect();
+        assert!(
+            commands().iter().any(|c| c.ends_with(&format!(
+                "--python tools/.venv/bin/python {}",
+                per_step.join(" ")
+            ))),
+            "{:?}",
+            commands()
+        );
+        assert_eq!(steps_of("env-Blackjack-v1"), Some(20_000));
+        assert_eq!(steps_of("13.6.4"), None);
+        assert_eq!(env_workload("Taxi-v3"), "env-Taxi-v3");
+    }
+
+    /// Both tools run every workload the page lists: each name is one that rlbook's example
+    /// and the Python side dispatch on, and the Python side takes the same environment steps
+    /// as [`PER_STEP`] says (the example reads them from it).
+    #[test]
+    fn both_tools_know_every_workload_and_its_steps() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let python = std::fs::read_to_string(root.join("tools/peers/workload.py")).unwrap();
+        let example = std::fs::read_to_string(root.join("examples/peer_workload.rs")).unwrap();
+        for (name, _) in WORK {
+            let quoted = format!("\"{name}\"");
+            assert!(python.contains(&quoted), "workload.py lacks {name}");
+            assert!(example.contains(&quoted), "peer_workload.rs lacks {name}");
+        }
+        assert!(
+            example.contains("PER_STEP"),
+            "peer_workload.rs does not read PER_STEP"
+        );
+        for (name, _, steps) in PER_STEP {
+            // Python's spelling of the number: 100_000.
+            let digits = steps.to_string();
+            let mut py = String::new();
+            for (i, c) in digits.chars().enumerate() {
+                if i > 0 && (digits.len() - i) % 3 == 0 {
+                    py.push('_');
+                }
+                py.push(c);
+            }
+            let line = python
+                .lines()
+                .find(|l| l.contains(&format!("\"{name}\":")))
+                .unwrap_or_else(|| panic!("workload.py lacks {name}"));
+            assert!(
+                line.contains(&py),
+                "workload.py: {name} is not {py} steps: {line}"
+            );
+        }
     }
 
     /// Rounds without a partner are refused rather than paired up wrongly.
