@@ -914,11 +914,7 @@ impl Facts {
 
     /// The page's numbers: the optimum, the loops over seeds and seed 0's policies.
     fn values(&self, d: &Data<'_, BlackjackMc>) -> Result<Vec<Value>> {
-        let (opt, fa, co) = (
-            d.exact.optimal_return_from_deal,
-            Variant::Faithful,
-            Variant::Corrected,
-        );
+        let (fa, co) = (Variant::Faithful, Variant::Corrected);
         let online: Online =
             serde_json::from_value(d.section.scalars.get(ONLINE).cloned().unwrap_or_default())
                 .map_err(|e| Error::format("summary of 13.6.1", format!("{ONLINE}: {e}")))?;
@@ -928,8 +924,22 @@ impl Facts {
                 .ok_or_else(|| Error::format("13.6.1", "no runs"))
         };
         let (fa0, co0) = (seed0(fa)?, seed0(co)?);
+        let mut values = self.headline_values(d, fa0);
+        values.extend(super::common::power_settings());
+        values.extend(self.threshold_values());
+        values.extend(self.table_values([
+            ("faithful", fa, fa0, &online.faithful),
+            ("corrected", co, co0, &online.corrected),
+        ]));
+        Ok(values)
+    }
+
+    /// The optimum's values, the means over seeds of both loops and seed 0's policies against
+    /// the optimum.
+    fn headline_values(&self, d: &Data<'_, BlackjackMc>, fa0: &Record) -> Vec<Value> {
+        let opt = d.exact.optimal_return_from_deal;
         let n_wrong = self.wrong_gaps.len();
-        let mut values = vec![
+        vec![
             exact_value("exact.optimal_return", opt, "return", 4),
             exact_value("exact.optimal_loss_cents", -100.0 * opt, "cents", 1),
             exact_value(
@@ -1030,11 +1040,24 @@ impl Facts {
                 "states",
                 1,
             ),
-        ];
-        values.extend(super::common::power_settings());
-        values.extend([
-            seed_count("faithful.seed0_follows_alias", self.follows_alias, self.n_low, "states"),
-            seed_count("exact.low_hits", self.optimum_hits_low, self.n_low, "states"),
+        ]
+    }
+
+    /// Seed 0's faithful policy around the aliased low sums, and the page's fixed thresholds.
+    fn threshold_values(&self) -> [Value; 4] {
+        [
+            seed_count(
+                "faithful.seed0_follows_alias",
+                self.follows_alias,
+                self.n_low,
+                "states",
+            ),
+            seed_count(
+                "exact.low_hits",
+                self.optimum_hits_low,
+                self.n_low,
+                "states",
+            ),
             Value::number(
                 "threshold.loss_multiple",
                 LOSS_MULTIPLE,
@@ -1049,12 +1072,15 @@ impl Facts {
                 "agreement asked between the committed optimum and a fresh solve of the model, as a power of ten",
                 0,
             ),
-        ]);
+        ]
+    }
+
+    /// The page's results table, cell by cell: each variant's seed-0 record and its online
+    /// tails over seeds.
+    fn table_values(&self, rows: [(&str, Variant, &Record, &[f64]); 2]) -> Vec<Value> {
         // The page's results table, cell by cell.
-        for (name, v, rec, tails) in [
-            ("faithful", fa, fa0, &online.faithful),
-            ("corrected", co, co0, &online.corrected),
-        ] {
+        let mut values = Vec::new();
+        for (name, v, rec, tails) in rows {
             values.extend([
                 Value::number(
                     &format!("{name}.seed0_return"),
@@ -1072,7 +1098,7 @@ impl Facts {
                 ),
                 seed_mean(&format!("{name}.online_last1000"), tails, "return", 4),
             ]);
-            if v == co {
+            if v == Variant::Corrected {
                 values.push(Value::number(
                     "corrected.seed0_aliased",
                     self.aliased_as(rec, Indexing::Corrected),
@@ -1082,7 +1108,7 @@ impl Facts {
                 ));
             }
         }
-        Ok(values)
+        values
     }
 
     /// The largest action-value gap among the states seed 0's corrected loop gets wrong.

@@ -633,22 +633,12 @@ fn epsilon_optimal_return_range(q_star: &[[f64; 4]], epsilon: f64) -> (f64, f64)
     (solve(false), solve(true))
 }
 
-/// The values and claims of the 13.9.3 page, from the typed per-seed records and the tables
-/// `exact_q.csv` and `chapter_run.csv`. The claims are checks only: their sentences are the
-/// page's (`book/src/13.9.3.md`, and three quoted on 13.10.1), each
-/// `{{#claim 13.9.3 <name>}}…{{/claim}}` naming the check it needs.
-fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
-    use super::common::{exact, seed_count, seed_mean};
-    use crate::report::claims::{Check, Claims, Rel};
+/// The page's settings and the environment's constants, with `shortest`, the return of a
+/// shortest path (minus the Manhattan distance from the start to the goal).
+fn setting_values(shortest: f64) -> Vec<crate::report::values::Value> {
     use crate::report::values::Value;
-
-    use Learner::{Baseline, Shaped};
-
-    let s = d.section;
-    let mut values = s.config_values();
-    let (epsilon, gamma) = (d.config.td.epsilon, d.config.td.gamma);
     let env = "the chapter's 5x5 gridworld";
-    let shortest = -potential(0);
+    let mut values = Vec::new();
     values.extend([
         Value::number("env.size", N as f64, "cells", env, 0),
         Value::number(
@@ -718,6 +708,32 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         ),
     ]);
 
+    values
+}
+
+/// What the exact solves (`exact_q.csv`) establish, for the values and checks of the page.
+struct ExactFacts {
+    /// Their values.
+    values: Vec<crate::report::values::Value>,
+    /// Non-terminal states whose optimal action sets agree, shaped and plain.
+    agree: usize,
+    /// Non-terminal states.
+    states: usize,
+    /// Lowest and highest exact return of an optimal policy under ε-exploration.
+    epsilon_range: (f64, f64),
+    /// Largest |Q*_shaped − (Q* − Φ)| over non-terminal states.
+    shift_error: f64,
+}
+
+/// Reads the exact action values as the run wrote them and derives what the page says of them.
+fn exact_facts(
+    s: &crate::results::Section,
+    epsilon: f64,
+    gamma: f64,
+    shortest: f64,
+) -> Result<ExactFacts> {
+    use super::common::{exact, seed_count};
+    use crate::report::values::Value;
     // The exact action values, as the run wrote them.
     let q = s.table("exact_q")?;
     let (states, actions) = (q.f64s("state")?, q.f64s("action")?);
@@ -751,7 +767,7 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         direct += gamma * potential(next) - potential(st);
         st = next;
     }
-    values.extend([
+    let values = vec![
         seed_count("exact.agreeing_states", agree, non_terminal.len(), "states"),
         Value::number(
             "exact.epsilon_return_low",
@@ -769,15 +785,32 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         ),
         exact("shaping.direct_path_total", direct, "reward", 2),
         exact("shaping.any_path_at_least", shortest, "reward", 0),
-    ]);
+    ];
+    Ok(ExactFacts {
+        values,
+        agree,
+        states: non_terminal.len(),
+        epsilon_range: (eps_low, eps_high),
+        shift_error,
+    })
+}
 
+/// The chapter's run (our seed 0, `chapter_run.csv`): the shaped learner's plotted total
+/// against its return; the values, and how many of its episodes plot at least `shortest` above
+/// their return, out of how many.
+fn chapter_run_values(
+    s: &crate::results::Section,
+    shortest: f64,
+) -> Result<(Vec<crate::report::values::Value>, usize, usize)> {
+    use super::common::seed_count;
+    use crate::report::values::Value;
     // The chapter's run (our seed 0): the shaped learner's plotted total against its return.
     let chapter = s.table("chapter_run")?.filter("variant", "shaped")?;
     let (total, ret) = (chapter.f64s("plotted_total")?, chapter.f64s("return")?);
     let gaps: Vec<f64> = total.iter().zip(&ret).map(|(t, r)| t - r).collect();
     let min_gap = gaps.iter().copied().fold(f64::INFINITY, f64::min);
     let above = gaps.iter().filter(|&&g| g >= shortest - 1e-9).count();
-    values.extend([
+    let values = vec![
         Value::number(
             "chapter_run.min_gap",
             min_gap,
@@ -786,38 +819,199 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
             2,
         ),
         seed_count("chapter_run.episodes_above", above, gaps.len(), "episodes"),
-    ]);
+    ];
+    Ok((values, above, gaps.len()))
+}
 
-    let pair = |f: fn(&Record) -> f64| (d.column(Baseline, f), d.column(Shaped, f));
-    let (b_first, s_first) = pair(|r| r.steps_first_50);
-    let (b_reach, s_reach) = pair(|r| r.episodes_until_steps_at_most_10);
-    let (b_last, s_last) = pair(|r| r.return_last_100);
-    let (b_steps, s_steps) = pair(|r| r.steps_last_100);
-    let (b_total, s_total) = pair(|r| r.total_steps);
-    let (b_opt, s_opt) = pair(|r| r.optimal_greedy_states as f64);
+/// The per-seed columns of one learner that the page's values and checks read.
+struct Columns {
+    /// Mean steps per episode over the first 50 episodes.
+    first: Vec<f64>,
+    /// Episodes until the moving average of steps to the goal is at most 10.
+    reach: Vec<f64>,
+    /// Mean return over the last 100 episodes.
+    last: Vec<f64>,
+    /// Mean steps per episode over the last 100 episodes.
+    steps: Vec<f64>,
+    /// Steps over the whole run.
+    total: Vec<f64>,
+    /// States whose greedy action is optimal at the end.
+    opt: Vec<f64>,
+}
+
+impl Columns {
+    /// `learner`'s columns, in seed order.
+    fn of(d: &Data<'_, Shaping>, learner: Learner) -> Columns {
+        Columns {
+            first: d.column(learner, |r| r.steps_first_50),
+            reach: d.column(learner, |r| r.episodes_until_steps_at_most_10),
+            last: d.column(learner, |r| r.return_last_100),
+            steps: d.column(learner, |r| r.steps_last_100),
+            total: d.column(learner, |r| r.total_steps),
+            opt: d.column(learner, |r| r.optimal_greedy_states as f64),
+        }
+    }
+}
+
+/// The page's checks (their sentences are in `book/src/13.9.3.md`), from the baseline's and the
+/// shaped learner's columns, the exact facts, and the chapter run's episodes that plot at
+/// least a shortest path above their return, out of how many.
+fn checks(
+    values: &[crate::report::values::Value],
+    [baseline, shaped]: [&Columns; 2],
+    exact: &ExactFacts,
+    (above, episodes): (usize, usize),
+) -> Result<Vec<crate::report::claims::Claim>> {
+    use crate::report::claims::{Check, Claims, Rel};
+    let Columns {
+        first: b_first,
+        reach: b_reach,
+        last: b_last,
+        steps: b_steps,
+        total: b_total,
+        opt: b_opt,
+    } = baseline;
+    let Columns {
+        first: s_first,
+        reach: s_reach,
+        last: s_last,
+        steps: s_steps,
+        total: s_total,
+        opt: s_opt,
+    } = shaped;
     let (n, n_shaped) = (b_opt.len(), s_opt.len());
-    let all = non_terminal.len() as f64;
+    let all = exact.states as f64;
+    let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
+    let most = |k: usize, n: usize| Check::Count {
+        k: k as u64,
+        n: n as u64,
+        at_least: n as u64 / 2 + 1,
+        at_most: n as u64 - 1,
+    };
+    let (lo_mean, hi_mean) = {
+        let (b, s) = (stats::mean(b_last), stats::mean(s_last));
+        (b.min(s), b.max(s))
+    };
+    let (eps_low, eps_high) = exact.epsilon_range;
+    let mut c = Claims::new(values);
+    c.check("shaping_inflates_total", Check::all(above, episodes));
+    c.check("early_steps", Check::greater(b_first, s_first, false));
+    c.check("reach_sooner", Check::greater(b_reach, s_reach, false));
+    c.check(
+        "late_same",
+        Check::Equivalent {
+            a: b_last.clone(),
+            b: s_last.clone(),
+            margin: LATE_MARGIN,
+        },
+    );
+    // "and so the same path length": every episode that reaches the goal returns the goal's
+    // reward less one per other step, 2 - steps, so each seed's late means obey it exactly.
+    let obeying = b_last
+        .iter()
+        .zip(b_steps)
+        .chain(s_last.iter().zip(s_steps))
+        .filter(|(r, k)| (*r + *k - 2.0).abs() <= 1e-9)
+        .count();
+    c.check(
+        "late_steps_follow",
+        Check::all(obeying, b_last.len() + s_last.len()),
+    );
+    c.check(
+        "late_set_by_exploration",
+        Check::compare(
+            (lo_mean - eps_low).min(eps_high - hi_mean),
+            Rel::AtLeast,
+            0.0,
+        ),
+    );
+    c.check("sets_agree", Check::all(exact.agree, exact.states));
+    c.check(
+        "shift_exact",
+        Check::exact(exact.shift_error, 0.0, SHIFT_TOLERANCE),
+    );
+    c.check("baseline_mostly_optimal", most(perfect(b_opt), n));
+    c.check("shaped_mostly_optimal", most(perfect(s_opt), n_shaped));
+    // "each of the others is wrong in a single state": every seed of either learner that is
+    // not optimal everywhere misses exactly one state.
+    let imperfect: Vec<f64> = b_opt
+        .iter()
+        .chain(s_opt)
+        .copied()
+        .filter(|&k| k != all)
+        .collect();
+    c.check(
+        "misses_one_state",
+        Check::all(
+            imperfect.iter().filter(|&&k| k == all - 1.0).count(),
+            imperfect.len(),
+        ),
+    );
+    c.check("shorter_episodes", Check::greater(b_total, s_total, false));
+    c.finish()
+}
+
+/// The values and claims of the 13.9.3 page, from the typed per-seed records and the tables
+/// `exact_q.csv` and `chapter_run.csv`. The claims are checks only: their sentences are the
+/// page's (`book/src/13.9.3.md`, and three quoted on 13.10.1), each
+/// `{{#claim 13.9.3 <name>}}…{{/claim}}` naming the check it needs.
+fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
+    use super::common::{exact, seed_count, seed_mean};
+    use crate::report::values::Value;
+
+    use Learner::{Baseline, Shaped};
+
+    let s = d.section;
+    let mut values = s.config_values();
+    let (epsilon, gamma) = (d.config.td.epsilon, d.config.td.gamma);
+    let shortest = -potential(0);
+    values.extend(setting_values(shortest));
+    let mut exact_facts = exact_facts(s, epsilon, gamma, shortest)?;
+    values.append(&mut exact_facts.values);
+    let states = exact_facts.states;
+    let (chapter_values, above, episodes) = chapter_run_values(s, shortest)?;
+    values.extend(chapter_values);
+
+    let (baseline, shaped) = (Columns::of(d, Baseline), Columns::of(d, Shaped));
+    let Columns {
+        first: b_first,
+        reach: b_reach,
+        last: b_last,
+        steps: b_steps,
+        total: b_total,
+        opt: b_opt,
+    } = &baseline;
+    let Columns {
+        first: s_first,
+        reach: s_reach,
+        last: s_last,
+        steps: s_steps,
+        total: s_total,
+        opt: s_opt,
+    } = &shaped;
+    let (n, n_shaped) = (b_opt.len(), s_opt.len());
+    let all = states as f64;
     let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
     let fewest_optimal = b_opt
         .iter()
-        .chain(&s_opt)
+        .chain(s_opt)
         .copied()
         .fold(f64::INFINITY, f64::min);
     values.extend([
-        seed_mean("baseline.first_steps", &b_first, "steps", 2),
-        seed_mean("shaped.first_steps", &s_first, "steps", 2),
-        seed_mean("baseline.reach", &b_reach, "episodes", 1),
-        seed_mean("shaped.reach", &s_reach, "episodes", 1),
-        seed_mean("baseline.last_return", &b_last, "return", 2),
-        seed_mean("shaped.last_return", &s_last, "return", 2),
-        seed_mean("baseline.last_steps", &b_steps, "steps", 2),
-        seed_mean("shaped.last_steps", &s_steps, "steps", 2),
-        seed_mean("baseline.total_steps", &b_total, "steps", 0),
-        seed_mean("shaped.total_steps", &s_total, "steps", 0),
-        seed_count("baseline.all_optimal_seeds", perfect(&b_opt), n, "seeds"),
+        seed_mean("baseline.first_steps", b_first, "steps", 2),
+        seed_mean("shaped.first_steps", s_first, "steps", 2),
+        seed_mean("baseline.reach", b_reach, "episodes", 1),
+        seed_mean("shaped.reach", s_reach, "episodes", 1),
+        seed_mean("baseline.last_return", b_last, "return", 2),
+        seed_mean("shaped.last_return", s_last, "return", 2),
+        seed_mean("baseline.last_steps", b_steps, "steps", 2),
+        seed_mean("shaped.last_steps", s_steps, "steps", 2),
+        seed_mean("baseline.total_steps", b_total, "steps", 0),
+        seed_mean("shaped.total_steps", s_total, "steps", 0),
+        seed_count("baseline.all_optimal_seeds", perfect(b_opt), n, "seeds"),
         seed_count(
             "shaped.all_optimal_seeds",
-            perfect(&s_opt),
+            perfect(s_opt),
             n_shaped,
             "seeds",
         ),
@@ -829,37 +1023,27 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
             0,
         ),
     ]);
-    let most = |k: usize, n: usize| Check::Count {
-        k: k as u64,
-        n: n as u64,
-        at_least: n as u64 / 2 + 1,
-        at_most: n as u64 - 1,
-    };
-    let (lo_mean, hi_mean) = {
-        let (b, s) = (stats::mean(&b_last), stats::mean(&s_last));
-        (b.min(s), b.max(s))
-    };
     values.extend([
         super::common::detectable_difference(
             "baseline_vs_shaped.first_steps",
-            &b_first,
-            &s_first,
+            b_first,
+            s_first,
             false,
             "steps",
             2,
         ),
         super::common::detectable_difference(
             "baseline_vs_shaped.reach",
-            &b_reach,
-            &s_reach,
+            b_reach,
+            s_reach,
             false,
             "episodes",
             1,
         ),
         super::common::detectable_difference(
             "baseline_vs_shaped.total_steps",
-            &b_total,
-            &s_total,
+            b_total,
+            s_total,
             false,
             "steps",
             0,
@@ -885,65 +1069,12 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         4,
     ));
     values.extend(super::common::power_settings());
-    let mut c = Claims::new(&values);
-    c.check("shaping_inflates_total", Check::all(above, gaps.len()));
-    c.check("early_steps", Check::greater(&b_first, &s_first, false));
-    c.check("reach_sooner", Check::greater(&b_reach, &s_reach, false));
-    c.check(
-        "late_same",
-        Check::Equivalent {
-            a: b_last.clone(),
-            b: s_last.clone(),
-            margin: LATE_MARGIN,
-        },
-    );
-    // "and so the same path length": every episode that reaches the goal returns the goal's
-    // reward less one per other step, 2 - steps, so each seed's late means obey it exactly.
-    let obeying = b_last
-        .iter()
-        .zip(&b_steps)
-        .chain(s_last.iter().zip(&s_steps))
-        .filter(|(r, k)| (*r + *k - 2.0).abs() <= 1e-9)
-        .count();
-    c.check(
-        "late_steps_follow",
-        Check::all(obeying, b_last.len() + s_last.len()),
-    );
-    c.check(
-        "late_set_by_exploration",
-        Check::compare(
-            (lo_mean - eps_low).min(eps_high - hi_mean),
-            Rel::AtLeast,
-            0.0,
-        ),
-    );
-    c.check("sets_agree", Check::all(agree, non_terminal.len()));
-    c.check(
-        "shift_exact",
-        Check::exact(shift_error, 0.0, SHIFT_TOLERANCE),
-    );
-    c.check("baseline_mostly_optimal", most(perfect(&b_opt), n));
-    c.check("shaped_mostly_optimal", most(perfect(&s_opt), n_shaped));
-    // "each of the others is wrong in a single state": every seed of either learner that is
-    // not optimal everywhere misses exactly one state.
-    let imperfect: Vec<f64> = b_opt
-        .iter()
-        .chain(&s_opt)
-        .copied()
-        .filter(|&k| k != all)
-        .collect();
-    c.check(
-        "misses_one_state",
-        Check::all(
-            imperfect.iter().filter(|&&k| k == all - 1.0).count(),
-            imperfect.len(),
-        ),
-    );
-    c.check(
-        "shorter_episodes",
-        Check::greater(&b_total, &s_total, false),
-    );
-    let claims = c.finish()?;
+    let claims = checks(
+        &values,
+        [&baseline, &shaped],
+        &exact_facts,
+        (above, episodes),
+    )?;
     Ok(crate::results::Derived {
         values,
         claims,
