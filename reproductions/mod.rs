@@ -24,6 +24,7 @@ pub mod s13_08_3_a2c;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
+pub mod sb3_peer;
 
 pub use crate::section::{
     Ctx, GeneratedPage, MAX_BASE_SEED, MAX_SEEDS, Registry, Reproduction, Scale, SeedsAsked,

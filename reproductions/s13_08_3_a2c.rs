@@ -8,17 +8,22 @@
 //! leaves the value head without gradient), `corrected` (the critic's target detached) and
 //! `shielded-trunk` (`corrected` with the critic's gradient stopped at the value head, so the
 //! trunk learns from the actor alone, as in `faithful`, while GAE gets a trained baseline).
+//! A fourth, `zoo`, is a reference: rl-baselines3-zoo's MountainCar-v0 settings for
+//! stable-baselines3's A2C (16 envs behind VecNormalize, 1M env steps) on
+//! [`crate::deep::a2c_vec`], set beside stable-baselines3's own runs ([`zoo`]).
 //! After training, every run's greedy policy (argmax of the logits, normaliser frozen) drives
 //! [`Config::eval_episodes`] episodes of MountainCar-v0 with its 200-step limit.
 //!
 //! The section is an [`Experiment`]: a run's record is its goal counts, greedy evaluation and
 //! value head's change (`per_seed.csv`); its episodes are the curves, which the reduction
-//! writes whole (`curves.csv`) and the derivation reads back typed ([`Episode`]).
+//! writes whole (`curves.csv`, and `zoo_episodes.csv` for the reference, whose episodes end in
+//! 16 envs at once) and the derivation reads back typed ([`Episode`]).
 
 use super::Scale;
 use super::baselines::{Baselines, beats_each};
 use super::common::{seed_count, seed_mean, seed_share};
 use crate::deep::a2c::{A2c, A2cConfig, EpisodeStats};
+use crate::deep::a2c_vec::{A2cVecConfig, FinishedEpisode};
 use crate::pages::methods::MethodRow;
 use crate::pages::threshold;
 use crate::report::claims::{Check, Claim, Claims};
@@ -33,6 +38,8 @@ use crate::section::{Data, Experiment, Reduction, Seeded, Start, tables};
 use crate::stats::{CurveBands, interval::wilson};
 use crate::{Error, Result, rng, stats};
 use serde::{Deserialize, Serialize};
+
+pub mod zoo;
 
 /// The chapter's printed trace: (episode, shaped return of that episode).
 #[rustfmt::skip]
@@ -49,29 +56,39 @@ pub enum Variant {
     Corrected,
     /// The target detached and the critic's gradient kept out of the trunk.
     ShieldedTrunk,
+    /// The reference: rl-baselines3-zoo's settings on stable-baselines3's A2C ([`Config::zoo`]).
+    Zoo,
 }
 
-/// All variants.
+/// The chapter's variants.
 pub const VARIANTS: [Variant; 3] = [
     Variant::Faithful,
     Variant::Corrected,
     Variant::ShieldedTrunk,
 ];
 
+/// Every variant the section runs: the chapter's, then the reference (last, so every chapter
+/// variant's rows keep their place).
+pub const ALL: [Variant; 4] = [
+    Variant::Faithful,
+    Variant::Corrected,
+    Variant::ShieldedTrunk,
+    Variant::Zoo,
+];
+
 impl Variant {
     /// Name used in files and tables (the serde name).
     pub fn name(self) -> &'static str {
-        ["faithful", "corrected", "shielded-trunk"][self as usize]
+        ["faithful", "corrected", "shielded-trunk", "zoo"][self as usize]
     }
 
     /// The variant's key in value names.
     fn key(self) -> &'static str {
-        ["faithful", "corrected", "shielded_trunk"][self as usize]
+        ["faithful", "corrected", "shielded_trunk", "zoo"][self as usize]
     }
 
-    /// The learner this variant trains: the chapter's settings with the variant's critic
-    /// graph. A variant with settings of its own (a tuned reference) takes them from a field
-    /// of its own in [`Config`] here.
+    /// The learner a chapter variant trains: the chapter's settings with the variant's critic
+    /// graph (the reference trains [`Config::zoo`] on another learner, [`zoo::run_one`]).
     pub fn learner(self, cfg: &Config) -> A2cConfig {
         A2cConfig {
             detach_target: self != Variant::Faithful,
@@ -96,13 +113,29 @@ pub struct Config {
     pub tail: usize,
     /// Moving-average window of the figures (episodes).
     pub smooth: usize,
+    /// The `zoo` reference's settings: rl-baselines3-zoo's MountainCar-v0 entry for A2C.
+    pub zoo: A2cVecConfig,
 }
 
 /// This section's rows of the 13.10.1 method table.
 pub const METHODS: &[MethodRow] = &[
     row("A2C (faithful)", "faithful.greedy_success", "faithful"),
     row("A2C (corrected)", "corrected.greedy_success", "corrected"),
+    zoo_row(),
 ];
+
+/// The reference's row: its greedy success rate, and the env steps (of all its envs together)
+/// each seed takes until its 100-episode share of finished episodes reaching the flag is one
+/// half.
+#[rustfmt::skip]
+const fn zoo_row() -> MethodRow {
+    let smoothed = ("reached_goal", "share reaching the flag, 100-episode mean");
+    let curve = threshold::Spec::per_seed(zoo::EPISODES, threshold::Steps::Column("step"),
+        smoothed, 100, threshold::Reach::AtLeast(0.5));
+    MethodRow::new("A2C, rl-baselines3-zoo's settings (reference)",
+        ["model-free", "actor-critic", "on-policy"],
+        "greedy success rate, 100 evaluation episodes", "zoo.greedy_success", curve)
+}
 
 /// A variant's row of the method table: its greedy success rate (no reference), and the steps
 /// each seed takes until its 100-episode share reaching the flag is one half.
@@ -118,7 +151,8 @@ const fn row(method: &'static str, value: &'static str, variant: &'static str) -
 impl Config {
     /// `Full`: the chapter's network and settings and its 8,000 episodes per run, 10 seeds per
     /// variant. `Smoke`: 2 seeds, 4 episodes of at most 40 steps, a 16-wide trunk, 3 evaluation
-    /// episodes.
+    /// episodes. The reference takes the zoo's settings at both scales, `Smoke` with 4,000
+    /// env steps (50 updates, the first episodes ending after 3,200).
     pub fn for_scale(scale: Scale) -> Self {
         let (learner, smoke_learner) = (A2cConfig::chapter(), A2cConfig::chapter());
         let full = Config {
@@ -128,6 +162,7 @@ impl Config {
             eval_episodes: 100,
             tail: 500,
             smooth: 100,
+            zoo: A2cVecConfig::zoo_mountain_car(),
         };
         let smoke = Config {
             learner: A2cConfig {
@@ -140,6 +175,10 @@ impl Config {
             eval_episodes: 3,
             tail: 2,
             smooth: 2,
+            zoo: A2cVecConfig {
+                total_timesteps: 4_000,
+                ..A2cVecConfig::zoo_mountain_car()
+            },
         };
         scale.pick(full, smoke)
     }
@@ -177,10 +216,24 @@ pub struct Record {
     pub value_head_max_change: f64,
 }
 
+/// Every training episode of one run: a chapter variant's, one env's episodes in order, or the
+/// reference's, finished in 16 envs at once.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Curves {
+    /// A chapter variant's episodes.
+    Chapter(Vec<EpisodeStats>),
+    /// The reference's finished episodes.
+    Zoo(Vec<FinishedEpisode>),
+}
+
 /// Trains and evaluates one run of `variant` from run seed `seed`: its record and every
 /// training episode.
-pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<(Record, Vec<EpisodeStats>)> {
+pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<(Record, Curves)> {
     cfg.validate()?;
+    if variant == Variant::Zoo {
+        let (record, episodes) = zoo::run_one(seed, cfg)?;
+        return Ok((record, Curves::Zoo(episodes)));
+    }
     let mut learner = A2c::new(&variant.learner(cfg), &mut rng::stream(seed, "init"))?;
     let v0 = learner.value.params().to_vec();
     let (mut env_rng, mut policy_rng) = (rng::stream(seed, "env"), rng::stream(seed, "policy"));
@@ -202,7 +255,7 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<(Record, Vec
         greedy_mean_steps: stats::mean(&steps),
         value_head_max_change,
     };
-    Ok((record, episodes))
+    Ok((record, Curves::Chapter(episodes)))
 }
 
 /// 13.8.3 as an experiment of the section contract.
@@ -215,10 +268,10 @@ impl Experiment for A2cMountainCar {
     type Variant = Variant;
     type Record = Record;
     /// Every training episode: the reduction writes them and folds the figures' bands.
-    type Curves = Vec<EpisodeStats>;
+    type Curves = Curves;
     type Exact = ();
     type Reduction = Folds;
-    const VARIANTS: &'static [Variant] = &VARIANTS;
+    const VARIANTS: &'static [Variant] = &ALL;
 
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
@@ -238,12 +291,19 @@ impl Start<Config> for Folds {
     fn start(cfg: &Config) -> Folds {
         let curves = Spooled::new(CURVES);
         let (first, seeds, smooth, bands) = (None, Vec::new(), cfg.smooth, ByVariant::default());
+        let zoo = ZooFold {
+            episodes: Spooled::new(zoo::EPISODES),
+            band: None,
+            budget: cfg.zoo.total_timesteps,
+            n_envs: cfg.zoo.n_envs,
+        };
         Folds {
             curves,
             first,
             seeds,
             smooth,
             bands,
+            zoo,
         }
     }
 }
@@ -280,20 +340,81 @@ fn thinned(es: &[EpisodeStats], f: fn(&EpisodeStats) -> f64, w: usize) -> (Vec<f
     (smooth.into_iter().step_by(stride).collect(), stride)
 }
 
-/// The fold of 13.8.3's runs: every episode into the curves table, each variant's smoothed
-/// shaped return and goal share into their bands (with the thinning's stride), and the seeds
-/// the trivial baselines are evaluated on.
+/// The fold of 13.8.3's runs: every chapter episode into the curves table, each chapter
+/// variant's smoothed shaped return and goal share into their bands (with the thinning's
+/// stride), the reference's runs into their own ([`ZooFold`]), and the seeds the trivial
+/// baselines are evaluated on.
 pub struct Folds {
     curves: Spooled,
     first: Option<Variant>,
     seeds: Vec<u64>,
     smooth: usize,
     bands: ByVariant<Variant, (), ([CurveBands; 2], usize)>,
+    zoo: ZooFold,
+}
+
+/// The fold of the reference's runs: every finished episode into `zoo_episodes.csv`, and each
+/// run's return by env step ([`zoo::by_step`]) into the band of its figure.
+struct ZooFold {
+    episodes: Spooled,
+    band: Option<CurveBands>,
+    /// The reference's env-step budget.
+    budget: u64,
+    /// The envs it steps together.
+    n_envs: usize,
+}
+
+impl ZooFold {
+    fn add(&mut self, seed: u64, episodes: &[FinishedEpisode]) -> Result<()> {
+        for row in zoo::ZooEpisode::rows(seed, episodes) {
+            self.episodes.push(&row)?;
+        }
+        let floor = -f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS);
+        let band = match &mut self.band {
+            Some(b) => b,
+            None => self.band.insert(CurveBands::new()?),
+        };
+        band.push(&zoo::by_step(episodes, self.budget, floor))
+    }
+
+    /// The episodes' table and the return-by-step figure, when the reference ran.
+    fn finish(self, report: &mut Report) -> Result<()> {
+        let Some(band) = self.band else {
+            return Ok(());
+        };
+        report.table(self.episodes.finish()?);
+        let budget = self.budget as f64;
+        let x = |i: usize| (i + 1) as f64 * budget / zoo::STEP_POINTS as f64;
+        let mut series = super::common::bands_series(Variant::Zoo.name(), &band.finish()?, x);
+        let limit = f64::from(crate::env::mountain_car::MAX_EPISODE_STEPS);
+        for (_, lo, hi) in series.band.iter_mut().flatten() {
+            *lo = lo.clamp(-limit, 0.0);
+            *hi = hi.clamp(-limit, 0.0);
+        }
+        let w = zoo::STEP_WINDOW;
+        let title = format!(
+            "The reference (rl-baselines3-zoo's settings): training return by environment step \
+             (mean of the last {w} finished episodes), mean over seeds with 95% band"
+        );
+        let svg = plot::line_chart(
+            "A2C with rl-baselines3-zoo's settings on MountainCar-v0",
+            &format!("environment step (all {} envs together)", self.n_envs),
+            &format!("return (mean of the last {w} episodes)"),
+            &[series],
+            false,
+        )?;
+        report.figure("reference", &title, svg);
+        Ok(())
+    }
 }
 
 impl Reduction<A2cMountainCar> for Folds {
-    fn add(&mut self, run: &Seeded<A2cMountainCar>, episodes: Vec<EpisodeStats>) -> Result<()> {
+    fn add(&mut self, run: &Seeded<A2cMountainCar>, curves: Curves) -> Result<()> {
         let (variant, seed) = (run.variant, run.seed);
+        let episodes = match curves {
+            Curves::Chapter(episodes) => episodes,
+            Curves::Zoo(episodes) => return self.zoo.add(seed, &episodes),
+        };
         for (episode, st) in episodes.iter().enumerate() {
             let (shaped_return, env_return) = (st.shaped_return, st.env_return);
             let reached_goal = st.reached_goal;
@@ -354,7 +475,7 @@ impl Reduction<A2cMountainCar> for Folds {
             false,
         )?;
         report.figure("goal_rate", &title, svg);
-        Ok(())
+        self.zoo.finish(report)
     }
 }
 
@@ -790,13 +911,29 @@ fn derive(d: &Data<'_, A2cMountainCar>) -> Result<Derived> {
     let (vs_values, vs_checks) = beats_each(&learners.collect::<Vec<_>>(), &trivial);
     out.values.extend(vs_values);
     table_values(&per, cfg, &mut out);
-    let claims = claims(&per, vs_checks, &out.values)?;
+    // The reference last, so that every value and claim of the chapter's variants keeps its
+    // place; its claims are a family of their own.
+    let sides = zoo::Sides::read(d, env_steps(d, Variant::Faithful, &episodes))?;
+    zoo::values(&sides, d, &trivial, &mut out);
+    let mut claims = claims(&per, vs_checks, &out.values)?;
+    claims.extend(zoo::claims(&sides, d, &trivial, &out.values)?);
     let (values, figures) = (out.values, vec![profile]);
     Ok(Derived {
         values,
         claims,
         figures,
     })
+}
+
+/// The env steps of each run of `v` in seed order: MountainCar's −1 per step summed over its
+/// training episodes.
+fn env_steps(d: &Data<'_, A2cMountainCar>, v: Variant, episodes: &[Episode]) -> Vec<f64> {
+    let runs = d.runs.iter().filter(|r| r.variant == v);
+    runs.map(|r| {
+        let mine = episodes.iter().filter(|e| e.variant == v && e.seed == r.seed);
+        -mine.map(|e| e.env_return).sum::<f64>()
+    })
+    .collect()
 }
 
 /// "every a in A above every b in B": the pairs (a_i, b_j) in that order, and |A|·|B|.
@@ -907,7 +1044,7 @@ mod tests {
         // The critic's graph is the variant's, not a setting every variant ran with.
         assert!(json["learner"].get("detach_target").is_none());
         assert_eq!(serde_json::from_value::<Config>(json).unwrap(), cfg);
-        for v in VARIANTS {
+        for v in ALL {
             assert_eq!(crate::section::variant_name(v).unwrap(), v.name());
         }
         let l = Variant::ShieldedTrunk.learner(&cfg);

@@ -14,8 +14,9 @@ use crate::deep::dqn::TdLoss;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::values::Value;
 use crate::section::Data;
-use crate::stats::{self, interval, twosample};
-use crate::{Error, Result};
+use crate::reproductions::sb3_peer::{PERMUTATIONS, Peer, differ_p};
+use crate::stats::{self, interval};
+use crate::Result;
 
 /// stable-baselines3's committed runs of 13.7.2's settings, in `tools/peers/results`.
 pub const SB3_FILE: &str = "dqn_sb3_eval.csv";
@@ -23,50 +24,16 @@ pub const SB3_FILE: &str = "dqn_sb3_eval.csv";
 /// The setting of [`SB3_FILE`] whose rows are rl-baselines3-zoo's CartPole-v1 entry.
 pub const SB3_SETTING: &str = "zoo";
 
-/// Random relabellings of the permutation tests against stable-baselines3's runs: at ten seeds
-/// a side their p-values are within ±0.003 (two standard errors at p = 0.5) of the exact ones.
-pub const PERMUTATIONS: usize = 100_000;
-
-/// The seed of the permutation tests' stream, fixed so the same runs give the same p-values.
-const PERMUTATION_SEED: u64 = 29;
-
 /// rl-baselines3-zoo's published figure for its trained DQN agent on CartPole-v1: the mean and
 /// standard deviation of the return over its evaluation episodes, one trained agent
 /// (`benchmark.md`, row `dqn | CartPole-v1`: 500.000, 0.000, 50k steps, 300 episodes).
 const ZOO_PUBLISHED: (f64, f64, usize) = (500.0, 0.0, 300);
 
-/// stable-baselines3's runs of the zoo's settings, as the peer script recorded them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Peer {
-    /// The seed of each run (SB3's `seed=`, and the `eval-env` stream its evaluation starts from).
-    pub seeds: Vec<u64>,
-    /// The mean return of each run's greedy evaluation episodes.
-    pub evals: Vec<f64>,
-    /// How many evaluation episodes each run played.
-    pub episodes: Vec<f64>,
-}
-
-impl Peer {
-    /// Reads the `zoo` rows of [`SB3_FILE`].
-    pub fn read() -> Result<Peer> {
-        use super::super::common::{peer_results_file, read_csv_table};
-        let path = peer_results_file(
-            SB3_FILE,
-            "stable-baselines3's committed runs of rl-baselines3-zoo's settings (from \
-             tools/peers/dqn_sb3.py), which 13.7.2's page sets beside its zoo reference",
-        )?;
-        let t = read_csv_table(&path)?.filter("setting", SB3_SETTING)?;
-        let seeds = t
-            .strs("seed")?
-            .into_iter()
-            .map(|s| s.parse::<u64>().map_err(|e| Error::format(SB3_FILE, e)))
-            .collect::<Result<Vec<u64>>>()?;
-        Ok(Peer {
-            seeds,
-            evals: t.f64s("mean_greedy_return")?,
-            episodes: t.f64s("eval_episodes")?,
-        })
-    }
+/// The `zoo` rows of [`SB3_FILE`]: stable-baselines3's runs of the zoo's settings.
+pub fn peer() -> Result<Peer> {
+    let what = "stable-baselines3's committed runs of rl-baselines3-zoo's settings (from \
+                tools/peers/dqn_sb3.py), which 13.7.2's page sets beside its zoo reference";
+    Peer::read(SB3_FILE, SB3_SETTING, what)
 }
 
 /// 1 for a seed whose greedy evaluation return is at least `solved`, else 0.
@@ -75,20 +42,6 @@ fn solved_flags(evals: &[f64], solved: f64) -> Vec<f64> {
         .iter()
         .map(|&x| f64::from(u8::from(x >= solved)))
         .collect()
-}
-
-/// The two-sided test over seeds of whether ours and stable-baselines3's runs differ: a
-/// permutation test of the difference of means ([`twosample::permutation_test`], seeded).
-///
-/// Why this test: a seed's greedy return is bounded by the time limit and lumpy, most seeds at
-/// the limit and a few far below it, so neither sample is near normal and Welch's t would lean
-/// on an approximation ten seeds cannot support. Under the null hypothesis that both sides draw
-/// their seeds from one distribution the labels are exchangeable, so the permutation p-value is
-/// valid whatever that distribution's shape, ties at the limit included. It keeps the size of a
-/// failure (a seed at 18 counts for more than one at 450), which a rank test would discard, and
-/// on success flags (1 for a solved seed) it is the permutation form of Fisher's exact test.
-fn differ_p(ours: &[f64], sb3: &[f64], salt: u64) -> f64 {
-    twosample::permutation_test(ours, sb3, PERMUTATIONS, PERMUTATION_SEED + salt)
 }
 
 /// A setting as (the chapter's value, the reference's value).
@@ -137,18 +90,14 @@ impl Sides {
             .collect();
         Ok(Sides {
             ours: s.evals(Variant::Zoo),
-            sb3: Peer::read()?,
+            sb3: peer()?,
             our_seeds,
         })
     }
 
     /// Whether SB3's runs were evaluated as ours: the same seeds, as many episodes each.
     fn same_evaluation(&self, cfg: &Config) -> bool {
-        let mut a = self.our_seeds.clone();
-        let mut b = self.sb3.seeds.clone();
-        a.sort_unstable();
-        b.sort_unstable();
-        a == b && (self.sb3.episodes.iter()).all(|&e| e == cfg.eval_episodes as f64)
+        (self.sb3).same_evaluation(&self.our_seeds, cfg.eval_episodes)
     }
 }
 
@@ -304,20 +253,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_permutation_test_separates_far_samples_and_not_equal_ones() {
-        let ours = [
-            500.0, 500.0, 500.0, 18.0, 500.0, 500.0, 191.0, 500.0, 302.0, 500.0,
-        ];
-        let low: Vec<f64> = (0..10).map(|i| 9.0 + f64::from(i)).collect();
-        assert!(differ_p(&ours, &low, 0) < 0.001);
-        assert!(differ_p(&ours, &ours, 0) > 0.99);
-        // Three failures among twenty: all three on one side is rare, not rare enough.
-        let all = [500.0; 10];
-        let p = differ_p(&all, &ours, 0);
-        assert!(p > 0.15 && p < 0.3, "{p}");
-    }
-
-    #[test]
     fn solved_flags_mark_the_threshold_inclusive() {
         assert_eq!(solved_flags(&[474.9, 475.0, 500.0], 475.0), [0.0, 1.0, 1.0]);
     }
@@ -337,7 +272,7 @@ mod tests {
 
     #[test]
     fn the_committed_sb3_runs_are_ten_seeds_of_the_pages_evaluation() {
-        let p = Peer::read().unwrap();
+        let p = peer().unwrap();
         assert_eq!(p.seeds, (0..10).collect::<Vec<u64>>());
         assert!(p.episodes.iter().all(|&e| e == 100.0));
         assert!(p.evals.iter().all(|&x| (0.0..=LIMIT).contains(&x)));

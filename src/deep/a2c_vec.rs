@@ -158,6 +158,17 @@ pub struct UpdateLog {
 
 const HEAD: Categorical = Categorical::EXACT;
 
+/// One finished training episode, in the order episodes finish (env order within a step).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FinishedEpisode {
+    /// Env steps taken by all envs together once the step that ended it is done.
+    pub step: u64,
+    /// Its length in steps.
+    pub length: u32,
+    /// Whether it terminated (reached the goal) rather than ran out of time.
+    pub terminated: bool,
+}
+
 /// One batch for [`loss_and_gradients`]: `obs` row-major (`n × obs_dim`), one action,
 /// advantage and return per row.
 #[derive(Debug, Clone, Copy)]
@@ -263,6 +274,10 @@ pub struct A2cVec<E> {
     timesteps: u64,
     episodes: u64,
     goals: u64,
+    /// Steps of each env's episode so far.
+    lengths: Vec<u32>,
+    /// Every finished training episode, in the order they finished.
+    finished: Vec<FinishedEpisode>,
     buf: Buffer,
     g_pi: Vec<f32>,
     g_vf: Vec<f32>,
@@ -335,6 +350,7 @@ where
             eps: cfg.rmsprop_eps,
             ..RmsPropConfig::rmsprop(cfg.learning_rate)
         };
+        let lengths = vec![0; cfg.n_envs];
         Ok(A2cVec {
             opt_pi: RmsProp::new(pi.n_params(), rms)?,
             opt_vf: RmsProp::new(vf.n_params(), rms)?,
@@ -352,6 +368,8 @@ where
             timesteps: 0,
             episodes: 0,
             goals: 0,
+            lengths,
+            finished: Vec::new(),
             buf: Buffer::default(),
             tapes: [Tape::new(), Tape::new()],
         })
@@ -370,6 +388,12 @@ where
     /// Training episodes finished so far, and how many of them terminated (reached the goal).
     pub fn episodes(&self) -> (u64, u64) {
         (self.episodes, self.goals)
+    }
+
+    /// Every training episode finished so far, in the order they finished (within one step,
+    /// in env order): what SB3's `Monitor` wrappers record, with the step count at the end.
+    pub fn finished_episodes(&self) -> &[FinishedEpisode] {
+        &self.finished
     }
 
     /// The normaliser (its statistics as training left them).
@@ -442,9 +466,15 @@ where
                 // SB3 reads `TimeLimit.truncated`, which Gymnasium sets to truncated and not
                 // terminated: a step that reaches the goal on the last allowed step is terminal.
                 timeouts[e] = step.truncated && !step.terminated;
+                self.lengths[e] += 1;
                 let next = if dones[e] {
                     self.episodes += 1;
                     self.goals += u64::from(step.terminated);
+                    self.finished.push(FinishedEpisode {
+                        step: self.timesteps + m as u64,
+                        length: std::mem::take(&mut self.lengths[e]),
+                        terminated: step.terminated,
+                    });
                     terminal[e * d..(e + 1) * d].copy_from_slice(step.obs.as_ref());
                     self.envs[e].reset(&mut self.env_rngs[e])?
                 } else {

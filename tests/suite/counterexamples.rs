@@ -967,6 +967,107 @@ const S13_8_3: &[Counterexample] = &[
     },
 ];
 
+/// Sets the greedy mean steps of every seed of 13.8.3's `zoo` reference to `f(i)`, the seed's
+/// place in order (its mean greedy return is minus that).
+fn a2c_zoo_steps(s: &mut Section, f: impl Fn(usize) -> f64) {
+    for i in 0..10 {
+        a2c_seed(s, "zoo", i, "greedy_mean_steps", f(i));
+    }
+}
+
+/// Sets the setting `key` of 13.8.3's `zoo` reference in the recorded config.
+fn a2c_zoo_setting(s: &mut Section, key: &str, x: serde_json::Value) {
+    s.scalars.get_mut("config").expect("the config")["zoo"][key] = x;
+}
+
+/// 13.8.3's `zoo` reference claims, against stable-baselines3's committed runs (which the
+/// changes leave as they are: only our side moves).
+const S13_8_3_ZOO: &[Counterexample] = &[
+    // "reaches the flag in most seeds" (or "only k of n"): every seed missing once, or none.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_reaches_flag_most_seeds",
+        perturb: |s| {
+            let most = shown(&derive(s), "13.8.3", "zoo_reaches_flag_most_seeds") == Some(true);
+            let k = if most { 99.0 } else { 100.0 };
+            (0..10).for_each(|i| a2c_seed(s, "zoo", i, "greedy_successes", k));
+        },
+    },
+    // "has it inside its interval" (or "does not"): our seeds near −150, or spread evenly
+    // around the published −111.263.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_published_inside",
+        perturb: |s| {
+            let inside = shown(&derive(s), "13.8.3", "zoo_published_inside") == Some(true);
+            if inside {
+                a2c_zoo_steps(s, |i| 150.0 + i as f64 * 0.5);
+            } else {
+                a2c_zoo_steps(s, |i| 111.263 + (i as f64 - 4.5));
+            }
+        },
+    },
+    // "ten seeds a side cannot tell from chance" (or "finds below the 5% level"): ours at
+    // 190 to 194.5 steps, far below every SB3 seed, or ours equal to SB3's.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_sb3_returns_not_told_apart",
+        perturb: |s| {
+            let apart = shown(&derive(s), "13.8.3", "zoo_sb3_returns_not_told_apart");
+            if apart == Some(true) {
+                a2c_zoo_steps(s, |i| 190.0 + i as f64 * 0.5);
+            } else {
+                let sb3 = rlbook::reproductions::s13_08_3_a2c::zoo::peer()
+                    .expect("the committed SB3 runs")
+                    .0
+                    .evals;
+                a2c_zoo_steps(s, |i| -sb3[i % sb3.len()]);
+            }
+        },
+    },
+    // "Both sides play the same 100 greedy episodes per seed": ours recorded with 50.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_sb3_same_evaluation",
+        perturb: |s| {
+            s.scalars.get_mut("config").expect("the config")["eval_episodes"] =
+                serde_json::json!(50)
+        },
+    },
+    // "is above the best trivial baseline's" (or "not established"): every baseline episode
+    // at the flag a million times over, or at minus a million.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_vs_baseline",
+        perturb: |s| flip_baselines(s, "zoo_vs_baseline", "greedy_success"),
+    },
+    // "its steps are fewer than those of a faithful run" (or "no smaller"): a budget of ten
+    // million steps, or of a thousand.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_budget_below_faithful",
+        perturb: |s| {
+            let fewer = shown(&derive(s), "13.8.3", "zoo_budget_below_faithful") == Some(true);
+            let steps = if fewer { 10_000_000 } else { 1_000 };
+            a2c_zoo_setting(s, "total_timesteps", serde_json::json!(steps))
+        },
+    },
+    // "the hidden width, GAE's λ, the entropy weight, ... differ": the zoo with the chapter's
+    // entropy weight.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_settings_differ",
+        perturb: |s| a2c_zoo_setting(s, "ent_coef", serde_json::json!(0.01)),
+    },
+    // "the learning rate, γ, the value weight and RMSprop's α are the same in both": a zoo
+    // learning rate of 1e-3.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_settings_shared",
+        perturb: |s| a2c_zoo_setting(s, "learning_rate", serde_json::json!(1e-3)),
+    },
+];
+
 /// Adds `by` to the return of every episode from `from` on of 13.7.2's variant `variant`, in
 /// every seed.
 fn dqn_late_returns(s: &mut Section, variant: &str, from: f64, by: f64) {
@@ -1206,7 +1307,7 @@ fn dqn_zoo_evals(s: &mut Section, f: impl Fn(usize) -> f64) {
 
 /// stable-baselines3's committed greedy returns of the zoo's settings, seed by seed.
 fn sb3_zoo_evals() -> Vec<f64> {
-    rlbook::reproductions::s13_07_2_dqn::zoo::Peer::read()
+    rlbook::reproductions::s13_07_2_dqn::zoo::peer()
         .expect("the committed SB3 runs")
         .evals
 }
@@ -2292,6 +2393,7 @@ const ALL: &[&[Counterexample]] = &[
     S13_6_2,
     S13_9_1,
     S13_8_3,
+    S13_8_3_ZOO,
     S13_7_2,
     S13_7_2_REFERENCE,
     S13_7_2_ZOO,

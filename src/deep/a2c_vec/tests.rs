@@ -130,6 +130,13 @@ fn a_rollout_takes_n_steps_per_env_and_resets_finished_envs_from_their_own_strea
     l.collect_rollout().unwrap();
     assert_eq!(l.timesteps(), 10);
     assert_eq!(l.episodes(), (2, 0));
+    // Both envs time out on their third step, the sixth of the rollout's ten.
+    let ended = FinishedEpisode {
+        step: 6,
+        length: 3,
+        terminated: false,
+    };
+    assert_eq!(l.finished_episodes(), [ended, ended]);
     let dones: Vec<bool> = l.rollout_dones().to_vec();
     assert_eq!(
         dones,

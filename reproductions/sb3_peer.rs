@@ -1,0 +1,126 @@
+//! stable-baselines3's own runs of a published setting, as a peer script in `tools/peers`
+//! recorded them (one row per seed: `setting`, `seed`, `mean_greedy_return`, `eval_episodes`,
+//! …), and the test over seeds a reference of ours is set beside them by.
+//!
+//! Both sides are evaluated by the section's own protocol (its greedy episodes from the start
+//! states of its `eval-env` stream of each seed), but their training shares no random numbers,
+//! so the comparison is of two samples, not of pairs.
+
+use crate::results::CsvTable;
+use crate::stats::twosample;
+use crate::{Error, Result};
+
+/// Random relabellings of the permutation tests against stable-baselines3's runs: at ten seeds
+/// a side their p-values are within ±0.003 (two standard errors at p = 0.5) of the exact ones.
+pub const PERMUTATIONS: usize = 100_000;
+
+/// The seed of the permutation tests' stream, fixed so the same runs give the same p-values.
+const PERMUTATION_SEED: u64 = 29;
+
+/// stable-baselines3's runs of one setting, as the peer script recorded them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Peer {
+    /// The seed of each run (SB3's `seed=`, and the `eval-env` stream its evaluation starts from).
+    pub seeds: Vec<u64>,
+    /// The mean return of each run's greedy evaluation episodes.
+    pub evals: Vec<f64>,
+    /// How many evaluation episodes each run played.
+    pub episodes: Vec<f64>,
+}
+
+impl Peer {
+    /// The rows of `setting` in the committed peer file `file` (`what` says whose runs they
+    /// are, for the error when the file is missing).
+    pub fn read(file: &str, setting: &str, what: &str) -> Result<Peer> {
+        use crate::results::{peer_results_file, read_csv_table};
+        let table = read_csv_table(&peer_results_file(file, what)?)?;
+        Peer::of_table(&table, setting, file)
+    }
+
+    /// The rows of `setting` in `table` (read from `file`, which errors name).
+    pub fn of_table(table: &CsvTable, setting: &str, file: &str) -> Result<Peer> {
+        let t = table.filter("setting", setting)?;
+        let seeds = t
+            .strs("seed")?
+            .into_iter()
+            .map(|s| s.parse::<u64>().map_err(|e| Error::format(file, e)))
+            .collect::<Result<Vec<u64>>>()?;
+        Ok(Peer {
+            seeds,
+            evals: t.f64s("mean_greedy_return")?,
+            episodes: t.f64s("eval_episodes")?,
+        })
+    }
+
+    /// Whether these runs were evaluated as ours: the same seeds (in any order), each with
+    /// `episodes` evaluation episodes.
+    pub fn same_evaluation(&self, our_seeds: &[u64], episodes: usize) -> bool {
+        let mut a = our_seeds.to_vec();
+        let mut b = self.seeds.clone();
+        a.sort_unstable();
+        b.sort_unstable();
+        a == b && self.episodes.iter().all(|&e| e == episodes as f64)
+    }
+}
+
+/// The two-sided test over seeds of whether ours and stable-baselines3's runs differ: a
+/// permutation test of the difference of means ([`twosample::permutation_test`], seeded;
+/// `salt` gives each test of a page a stream of its own).
+///
+/// Why this test: a seed's greedy return is bounded by the time limit and can be lumpy, most
+/// seeds at one end and a few far from it, so neither sample need be near normal and Welch's t
+/// would lean on an approximation ten seeds cannot support. Under the null hypothesis that both
+/// sides draw their seeds from one distribution the labels are exchangeable, so the permutation
+/// p-value is valid whatever that distribution's shape, ties included. It keeps the size of a
+/// failure, which a rank test would discard, and on success flags (1 for a solved seed) it is
+/// the permutation form of Fisher's exact test.
+pub fn differ_p(ours: &[f64], sb3: &[f64], salt: u64) -> f64 {
+    twosample::permutation_test(ours, sb3, PERMUTATIONS, PERMUTATION_SEED + salt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(rows: &[[&str; 4]]) -> CsvTable {
+        let columns = ["setting", "seed", "mean_greedy_return", "eval_episodes"];
+        CsvTable::new(
+            "peer",
+            columns.iter().map(|c| c.to_string()).collect(),
+            rows.iter()
+                .map(|r| r.iter().map(|c| c.to_string()).collect())
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn a_peer_is_the_rows_of_its_setting_and_checks_its_evaluation() {
+        let t = table(&[
+            ["zoo", "1", "-110.5", "100"],
+            ["other", "0", "-200.0", "100"],
+            ["zoo", "0", "-120.25", "100"],
+        ]);
+        let p = Peer::of_table(&t, "zoo", "peer.csv").unwrap();
+        assert_eq!(p.seeds, [1, 0]);
+        assert_eq!(p.evals, [-110.5, -120.25]);
+        assert!(p.same_evaluation(&[0, 1], 100));
+        assert!(!p.same_evaluation(&[0, 1], 50));
+        assert!(!p.same_evaluation(&[0, 1, 2], 100));
+        let bad = table(&[["zoo", "x", "-1", "100"]]);
+        assert!(Peer::of_table(&bad, "zoo", "peer.csv").is_err());
+    }
+
+    #[test]
+    fn the_permutation_test_separates_far_samples_and_not_equal_ones() {
+        let ours = [
+            500.0, 500.0, 500.0, 18.0, 500.0, 500.0, 191.0, 500.0, 302.0, 500.0,
+        ];
+        let low: Vec<f64> = (0..10).map(|i| 9.0 + f64::from(i)).collect();
+        assert!(differ_p(&ours, &low, 0) < 0.001);
+        assert!(differ_p(&ours, &ours, 0) > 0.99);
+        // Three failures among twenty: all three on one side is rare, not rare enough.
+        let all = [500.0; 10];
+        let p = differ_p(&all, &ours, 0);
+        assert!(p > 0.15 && p < 0.3, "{p}");
+    }
+}
