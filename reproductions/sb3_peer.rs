@@ -6,8 +6,9 @@
 //! states of its `eval-env` stream of each seed), but their training shares no random numbers,
 //! so the comparison is of two samples, not of pairs.
 
+use crate::report::values::Value;
 use crate::results::CsvTable;
-use crate::stats::twosample;
+use crate::stats::{self, twosample};
 use crate::{Error, Result};
 
 /// Random relabellings of the permutation tests against stable-baselines3's runs: at ten seeds
@@ -76,6 +77,32 @@ impl Peer {
 /// the permutation form of Fisher's exact test.
 pub fn differ_p(ours: &[f64], sb3: &[f64], salt: u64) -> f64 {
     twosample::permutation_test(ours, sb3, PERMUTATIONS, PERMUTATION_SEED + salt)
+}
+
+/// The method of a permutation test's p-value against stable-baselines3's runs, on `what`.
+pub fn permutation_method(what: &str) -> String {
+    format!(
+        "two-sided permutation test over seeds of the difference of means, {PERMUTATIONS} \
+         seeded relabellings, {what}"
+    )
+}
+
+/// The values that set our reference's greedy returns `ours` beside `sb3`'s: the evaluation
+/// episodes of each SB3 run (`sb3.zoo.eval_episodes`), the difference of the means, ours −
+/// SB3's (`zoo_vs_sb3.eval_diff`, shown with `diff_digits` decimals), and the permutation
+/// test's p on the returns (`zoo_vs_sb3.eval_p`, stream salt 0).
+pub fn comparison_values(ours: &[f64], sb3: &Peer, diff_digits: u8) -> Vec<Value> {
+    let episodes = sb3.episodes.first().copied().unwrap_or(f64::NAN);
+    let what = "greedy evaluation episodes of each stable-baselines3 run";
+    let gap = stats::mean(ours) - stats::mean(&sb3.evals);
+    let diff = "difference of the means over seeds, ours − stable-baselines3's";
+    let p = differ_p(ours, &sb3.evals, 0);
+    let test = permutation_method("greedy returns");
+    vec![
+        Value::number("sb3.zoo.eval_episodes", episodes, "episodes", what, 0),
+        Value::number("zoo_vs_sb3.eval_diff", gap, "return", diff, diff_digits),
+        Value::number("zoo_vs_sb3.eval_p", p, "", &test, 2),
+    ]
 }
 
 #[cfg(test)]

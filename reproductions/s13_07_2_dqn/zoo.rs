@@ -14,7 +14,7 @@ use crate::deep::dqn::TdLoss;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::values::Value;
 use crate::section::Data;
-use crate::reproductions::sb3_peer::{PERMUTATIONS, Peer, differ_p};
+use crate::reproductions::sb3_peer::{Peer, comparison_values, differ_p, permutation_method};
 use crate::stats::{self, interval};
 use crate::Result;
 
@@ -132,23 +132,8 @@ pub(super) fn values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) -> Result<()> 
         let at = evals.iter().filter(|&&x| x >= LIMIT).count();
         out.seeds(&format!("{key}.at_limit_seeds"), at, evals.len(), "seeds");
     }
-    let episodes = sides.sb3.episodes.first().copied().unwrap_or(f64::NAN);
-    let what = "greedy evaluation episodes of each stable-baselines3 run";
-    out.number("sb3.zoo.eval_episodes", episodes, "episodes", what, 0);
-    let gap = stats::mean(&sides.ours) - stats::mean(&sides.sb3.evals);
-    let what = "difference of the means over seeds, ours − stable-baselines3's";
-    out.number("zoo_vs_sb3.eval_diff", gap, "return", what, 0);
-    let test = format!(
-        "two-sided permutation test over seeds of the difference of means, {PERMUTATIONS} \
-         seeded relabellings"
-    );
-    let p = differ_p(&sides.ours, &sides.sb3.evals, 0);
-    out.p(
-        "zoo_vs_sb3.eval_p",
-        p,
-        &format!("{test}, greedy returns"),
-        2,
-    );
+    out.0
+        .extend(comparison_values(&sides.ours, &sides.sb3, 0));
     let (fo, fs) = (
         solved_flags(&sides.ours, solved),
         solved_flags(&sides.sb3.evals, solved),
@@ -157,7 +142,7 @@ pub(super) fn values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) -> Result<()> 
     out.p(
         "zoo_vs_sb3.solved_p",
         p,
-        &format!("{test}, solved flags"),
+        &permutation_method("solved flags"),
         2,
     );
     let (mean, sd, episodes) = ZOO_PUBLISHED;

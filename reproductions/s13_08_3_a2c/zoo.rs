@@ -23,7 +23,7 @@ use crate::reproductions::common::{
     peer_results_file, read_csv_table, seed_count, seed_mean, seed_share,
 };
 use crate::results::CsvTable;
-use crate::reproductions::sb3_peer::{PERMUTATIONS, Peer, differ_p};
+use crate::reproductions::sb3_peer::{Peer, comparison_values, differ_p};
 use crate::section::Data;
 use crate::section::page::Page;
 use crate::stats::{self, interval};
@@ -329,18 +329,7 @@ pub fn values(s: &Sides, d: &Data<'_, A2cMountainCar>, trivial: &Baselines, out:
             out.number(&name, *x, "return", "one seed's greedy evaluation", 2);
         }
     }
-    let episodes = s.sb3.episodes.first().copied().unwrap_or(f64::NAN);
-    let what = "greedy evaluation episodes of each stable-baselines3 run";
-    out.number("sb3.zoo.eval_episodes", episodes, "episodes", what, 0);
-    let gap = stats::mean(&s.ours) - stats::mean(&s.sb3.evals);
-    let what = "difference of the means over seeds, ours − stable-baselines3's";
-    out.number("zoo_vs_sb3.eval_diff", gap, "return", what, 2);
-    let test = format!(
-        "two-sided permutation test over seeds of the difference of means, {PERMUTATIONS} \
-         seeded relabellings, greedy returns"
-    );
-    let p = differ_p(&s.ours, &s.sb3.evals, 0);
-    out.values.push(Value::number("zoo_vs_sb3.eval_p", p, "", &test, 2));
+    (out.values).extend(comparison_values(&s.ours, &s.sb3, 2));
     let cite = "rl-baselines3-zoo's published figure for A2C on MountainCar-v0 (benchmark.md)";
     let p = &ZOO_PUBLISHED;
     out.number("zoo.published_mean", p.mean, "return", cite, 3);
