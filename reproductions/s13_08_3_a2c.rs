@@ -930,7 +930,9 @@ fn derive(d: &Data<'_, A2cMountainCar>) -> Result<Derived> {
 fn env_steps(d: &Data<'_, A2cMountainCar>, v: Variant, episodes: &[Episode]) -> Vec<f64> {
     let runs = d.runs.iter().filter(|r| r.variant == v);
     runs.map(|r| {
-        let mine = episodes.iter().filter(|e| e.variant == v && e.seed == r.seed);
+        let mine = episodes
+            .iter()
+            .filter(|e| e.variant == v && e.seed == r.seed);
         -mine.map(|e| e.env_return).sum::<f64>()
     })
     .collect()

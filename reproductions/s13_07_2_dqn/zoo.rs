@@ -88,8 +88,7 @@ pub(super) fn values(s: &Seeds, d: &Data<'_, Dqn>, out: &mut Out) -> Result<()> 
         let at = evals.iter().filter(|&&x| x >= LIMIT).count();
         out.seeds(&format!("{key}.at_limit_seeds"), at, evals.len(), "seeds");
     }
-    out.0
-        .extend(comparison_values(&sides.ours, &sides.sb3, 0));
+    out.0.extend(comparison_values(&sides.ours, &sides.sb3, 0));
     let (fo, fs) = (
         solved_flags(&sides.ours, solved),
         solved_flags(&sides.sb3.evals, solved),

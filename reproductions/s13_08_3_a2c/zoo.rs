@@ -22,8 +22,8 @@ use crate::reproductions::baselines::Baselines;
 use crate::reproductions::common::{
     peer_results_file, read_csv_table, seed_count, seed_mean, seed_share,
 };
-use crate::results::CsvTable;
 use crate::reproductions::sb3_peer::{Peer, comparison_values, differ_p};
+use crate::results::CsvTable;
 use crate::section::Data;
 use crate::section::page::Page;
 use crate::stats::{self, interval};
@@ -95,13 +95,16 @@ pub const EPISODES: &str = "zoo_episodes";
 impl ZooEpisode {
     /// Run `seed`'s finished episodes as rows.
     pub fn rows(seed: u64, episodes: &[FinishedEpisode]) -> impl Iterator<Item = ZooEpisode> {
-        episodes.iter().enumerate().map(move |(episode, e)| ZooEpisode {
-            seed,
-            episode,
-            step: e.step,
-            env_return: -f64::from(e.length),
-            reached_goal: e.terminated,
-        })
+        episodes
+            .iter()
+            .enumerate()
+            .map(move |(episode, e)| ZooEpisode {
+                seed,
+                episode,
+                step: e.step,
+                env_return: -f64::from(e.length),
+                reached_goal: e.terminated,
+            })
     }
 }
 
@@ -306,7 +309,12 @@ pub fn values(s: &Sides, d: &Data<'_, A2cMountainCar>, trivial: &Baselines, out:
         .push(seed_share("zoo.greedy_success", &s.greedy, share, 2));
     for (key, evals, flags, seeds) in [
         ("zoo", &s.ours, flag_seeds(&s.greedy), &s.seeds),
-        ("sb3.zoo", &s.sb3.evals, flag_seeds(&s.sb3_greedy), &s.sb3.seeds),
+        (
+            "sb3.zoo",
+            &s.sb3.evals,
+            flag_seeds(&s.sb3_greedy),
+            &s.sb3.seeds,
+        ),
     ] {
         out.values
             .push(seed_mean(&format!("{key}.eval"), evals, "return", 2));
@@ -346,11 +354,19 @@ pub fn values(s: &Sides, d: &Data<'_, A2cMountainCar>, trivial: &Baselines, out:
     out.number("faithful.mean_env_steps", steps, "steps", what, 0);
     let (differ, shared) = setting_pairs(&d.config);
     let k = differ.iter().filter(|(a, b)| a != b).count();
-    out.values
-        .push(seed_count("zoo.settings_differ", k, differ.len(), "settings"));
+    out.values.push(seed_count(
+        "zoo.settings_differ",
+        k,
+        differ.len(),
+        "settings",
+    ));
     let k = shared.iter().filter(|(a, b)| a == b).count();
-    out.values
-        .push(seed_count("zoo.settings_shared", k, shared.len(), "settings"));
+    out.values.push(seed_count(
+        "zoo.settings_shared",
+        k,
+        shared.len(),
+        "settings",
+    ));
     let rms = RmsPropConfig::rmsprop(d.config.learner.lr);
     let what = "the chapter's RMSprop (PyTorch's defaults)";
     out.number("chapter.rmsprop_eps", rms.eps, "", what, 8);
@@ -428,10 +444,15 @@ mod tests {
         assert_eq!(c[1], -150.0);
         assert_eq!(c[2], -(150.0 + 120.0 + 100.0) / 3.0);
         assert_eq!(c[49], c[2]);
-        // Only the last hundred count.
-        let many: Vec<_> = (1..=150).map(|i| ended(i, if i <= 50 { 200 } else { 100 })).collect();
-        assert_eq!(by_step(&many, 150 * 50, -200.0)[0], -200.0);
-        assert_eq!(by_step(&many, 150 * 50, -200.0)[1], -100.0);
+        // Only the last hundred count: fifty timed-out episodes, then a hundred of 100 steps,
+        // one ending at each step. By step 75 all 75 finished count; by step 150 the first
+        // fifty have left the window (all 150 would average −133.3).
+        let many: Vec<_> = (1..=150)
+            .map(|i| ended(i, if i <= 50 { 200 } else { 100 }))
+            .collect();
+        let early = by_step(&many, 75 * 50, -200.0)[0];
+        assert!((early + (50.0 * 200.0 + 25.0 * 100.0) / 75.0).abs() < 1e-9, "{early}");
+        assert_eq!(by_step(&many, 150 * 50, -200.0)[0], -100.0);
     }
 
     #[test]
@@ -452,7 +473,10 @@ mod tests {
     fn the_peer_scripts_rows_read_as_seeds_returns_episodes_and_shares() {
         let header = "setting,seed,greedy_success,mean_greedy_return,eval_episodes,timesteps,\
                       train_cpu_seconds";
-        let rows = ["zoo,0,1.0,-114.24,100,1000000,110.5", "zoo,1,0.98,-113.55,100,1000000,2"];
+        let rows = [
+            "zoo,0,1.0,-114.24,100,1000000,110.5",
+            "zoo,1,0.98,-113.55,100,1000000,2",
+        ];
         let lines: Vec<Vec<String>> = (rows.iter())
             .map(|r| r.split(',').map(str::to_string).collect())
             .collect();
