@@ -112,7 +112,12 @@ mod tests {
         let files: Vec<String> = std::fs::read_dir(&dir)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|f| f.starts_with('s') && f.ends_with(".rs"))
+            // A section's file is `s` and its id's digits; helpers such as `sb3_peer.rs` are not.
+            .filter(|f| {
+                f.ends_with(".rs")
+                    && f.strip_prefix('s')
+                        .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit()))
+            })
             .collect();
         for r in REGISTRY {
             let prefix = file_prefix(r.id);

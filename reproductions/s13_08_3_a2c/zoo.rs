@@ -451,7 +451,10 @@ mod tests {
             .map(|i| ended(i, if i <= 50 { 200 } else { 100 }))
             .collect();
         let early = by_step(&many, 75 * 50, -200.0)[0];
-        assert!((early + (50.0 * 200.0 + 25.0 * 100.0) / 75.0).abs() < 1e-9, "{early}");
+        assert!(
+            (early + (50.0 * 200.0 + 25.0 * 100.0) / 75.0).abs() < 1e-9,
+            "{early}"
+        );
         assert_eq!(by_step(&many, 150 * 50, -200.0)[0], -100.0);
     }
 
