@@ -95,6 +95,11 @@ pub struct Config {
     pub seeds: usize,
     /// The configurations, in the order the tables list them: A and B.
     pub configs: Vec<RunConfig>,
+    /// Episodes of the second evaluation every trained policy gets, 13.8.2-reinforce's
+    /// protocol ([`super::s13_08_2_reinforce::evaluate`]: one env reset from the seed's
+    /// `eval-env` stream), so that its page can set PPO beside REINFORCE on the same start
+    /// states; that section's `eval_episodes`.
+    pub reinforce_eval_episodes: usize,
 }
 
 impl Config {
@@ -166,6 +171,7 @@ impl Config {
                 // SB3 is only as sharp as the smaller sample allows.
                 seeds: 20,
                 configs: vec![a, b],
+                reinforce_eval_episodes: 10,
             },
             Scale::Smoke => {
                 let small = |c: RunConfig, eval| RunConfig {
@@ -184,6 +190,7 @@ impl Config {
                         small(a, EvalProtocol::Rounds { rounds: 1 }),
                         small(b, EvalProtocol::EvaluatePolicy { episodes: 2 }),
                     ],
+                    reinforce_eval_episodes: 1,
                 }
             }
         }
@@ -193,6 +200,8 @@ impl Config {
 /// One training run and its evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run {
+    /// The trained policy (for evaluations beyond the chapter's).
+    pub net: crate::deep::ppo::ActorCritic,
     /// (timesteps, ep_rew_mean) after every rollout.
     pub progress: Vec<(u64, f64)>,
     /// Evaluation mean reward.
@@ -218,6 +227,7 @@ pub fn run_one(rc: &RunConfig, seed: u64, mut on_rollout: impl FnMut(u64, f64)) 
     let (mean_reward, std_reward) =
         evaluate(&ppo.net, &mut eval_envs, &mut eval_rngs, rc.eval, 1_000_000)?;
     Ok(Run {
+        net: ppo.net,
         progress,
         mean_reward,
         std_reward,
@@ -271,6 +281,28 @@ pub struct Baseline {
     pub std_reward: f64,
 }
 
+/// One run's curves: what the reduction folds beside its `eval.csv` row.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Curves {
+    /// (timesteps, ep_rew_mean) after every rollout.
+    pub progress: Vec<(u64, f64)>,
+    /// The trained policy's mean return under 13.8.2-reinforce's evaluation.
+    pub reinforce_eval: f64,
+}
+
+/// One policy's evaluation under 13.8.2-reinforce's protocol on one seed: a row of
+/// `reinforce_protocol.csv` (a trained config's, or a trivial policy's on the same start
+/// states).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReinforceProtocol {
+    /// `A`, `B`, or a trivial policy ([`crate::deep::baselines::policies`]).
+    pub policy: String,
+    /// The run seed whose `eval-env` stream reset the env.
+    pub seed: u64,
+    /// Mean return per 200-step episode.
+    pub eval_return: f64,
+}
+
 /// 13.8.2 (PPO) as an experiment of the section contract.
 pub struct PpoPendulum;
 
@@ -281,8 +313,8 @@ impl Experiment for PpoPendulum {
     type Config = Config;
     type Variant = Variant;
     type Record = Record;
-    /// (timesteps, ep_rew_mean) after every rollout.
-    type Curves = Vec<(u64, f64)>;
+    /// Every rollout's log, and the evaluation under 13.8.2-reinforce's protocol.
+    type Curves = Curves;
     type Exact = ();
     type Reduction = Fold;
     const PER_SEED_TABLE: &'static str = "eval";
@@ -303,7 +335,16 @@ impl Experiment for PpoPendulum {
             mean_reward: r.mean_reward,
             std_reward: r.std_reward,
         };
-        Ok((record, r.progress))
+        // The clipped mean action, as the chapter's evaluation takes it.
+        let mut tape = crate::nn::Tape::new();
+        let act = |obs: &[f32; 3]| Ok(r.net.mean_action(obs, &mut tape)[0].clamp(-2.0, 2.0));
+        let reinforce_eval =
+            super::s13_08_2_reinforce::evaluate(config.reinforce_eval_episodes, seed, act)?;
+        let curves = Curves {
+            progress: r.progress,
+            reinforce_eval,
+        };
+        Ok((record, curves))
     }
     fn derive(data: &Data<'_, Self>) -> Result<crate::results::Derived> {
         derive(data)
@@ -317,6 +358,7 @@ impl Start<Config> for Fold {
             bands: ByVariant::default(),
             seeds: Vec::new(),
             first: None,
+            reinforce_protocol: Vec::new(),
         }
     }
 }
@@ -329,10 +371,18 @@ pub struct Fold {
     bands: ByVariant<Variant, Vec<(u64, f64)>, stats::CurveBands>,
     seeds: Vec<u64>,
     first: Option<Variant>,
+    /// Every run's evaluation under 13.8.2-reinforce's protocol, in run order.
+    reinforce_protocol: Vec<ReinforceProtocol>,
 }
 
 impl Reduction<PpoPendulum> for Fold {
-    fn add(&mut self, run: &Seeded<PpoPendulum>, curve: Vec<(u64, f64)>) -> Result<()> {
+    fn add(&mut self, run: &Seeded<PpoPendulum>, curves: Curves) -> Result<()> {
+        self.reinforce_protocol.push(ReinforceProtocol {
+            policy: run.variant.name().to_string(),
+            seed: run.seed,
+            eval_return: curves.reinforce_eval,
+        });
+        let curve = curves.progress;
         for &(timesteps, ep_rew_mean) in &curve {
             let logged = Logged {
                 config: run.variant,
@@ -363,6 +413,11 @@ impl Reduction<PpoPendulum> for Fold {
         // The page is about matching stable-baselines3: its committed curves go on the same axes.
         series.extend(sb3_series(&config.configs)?);
         report.table(baselines(config, &self.seeds)?);
+        report.table(reinforce_protocol(
+            config,
+            &self.seeds,
+            self.reinforce_protocol,
+        )?);
         report.figure(
             "progress",
             "ep_rew_mean (mean return of the last 100 training episodes) after every rollout, mean over seeds with 95% band",
@@ -412,6 +467,24 @@ pub fn baselines(cfg: &Config, seeds: &[u64]) -> Result<Table> {
         }
     }
     tables::write("baselines", &rows)
+}
+
+/// `reinforce_protocol.csv`: every run's evaluation under 13.8.2-reinforce's protocol, then
+/// the trivial policies' on the first config's seeds under the same protocol (the loop
+/// 13.8.2-reinforce's `baselines.csv` comes from, so on its seeds the same numbers).
+fn reinforce_protocol(
+    cfg: &Config,
+    seeds: &[u64],
+    mut rows: Vec<ReinforceProtocol>,
+) -> Result<Table> {
+    let episodes = cfg.reinforce_eval_episodes;
+    let trivial = crate::deep::baselines::evaluate_all(Pendulum::new, seeds, "eval-env", episodes)?;
+    rows.extend(trivial.iter().map(|e| ReinforceProtocol {
+        policy: e.policy.clone(),
+        seed: e.seed,
+        eval_return: e.mean_return(),
+    }));
+    tables::write("reinforce_protocol", &rows)
 }
 
 /// stable-baselines3's committed `ep_rew_mean` curves of `configs`, mean over its seeds with
@@ -546,8 +619,11 @@ fn derive(d: &Data<'_, PpoPendulum>) -> Result<crate::results::Derived> {
     let (rliable, profile) = rliable_values(&sides)?;
     values.extend(rliable);
     let baselines: Vec<Baseline> = tables::read(d.section, "baselines")?;
-    let (trivial, extra) = trivial_and_chapter_range(&baselines, &sides)?;
+    let (trivial, mut extra) = trivial_and_chapter_range(&baselines, &sides)?;
     values.extend(trivial);
+    let (protocol_values, protocol_extra) = reinforce_protocol_values(d)?;
+    values.extend(protocol_values);
+    extra.extend(protocol_extra);
     let facts = Facts {
         a,
         b,
@@ -1179,6 +1255,87 @@ fn trivial_and_chapter_range(
             either: false,
         });
     }
+    Ok((values, extra))
+}
+
+/// rl-baselines3-zoo's published mean return of its tuned PPO agent on Pendulum-v1
+/// (benchmark.md of DLR-RM/rl-baselines3-zoo, row `ppo | Pendulum-v1`: −172.225 ± 104.159 over
+/// 750 episodes, trained for 100k steps with its `hyperparams/ppo.yml` entry).
+const ZOO_PPO_PENDULUM_MEAN: f64 = -172.225;
+
+/// Config A under 13.8.2-reinforce's protocol (`reinforce_protocol.csv`), which that page sets
+/// beside its variants: each config's mean over seeds, the trivial policies' on the same start
+/// states, config A against the best of them (a paired one-sided p of its own, outside this
+/// page's Holm family, which stays as it was: the check is "p below [`ALPHA`]") and whether
+/// rl-baselines3-zoo's published PPO mean lies inside config A's interval.
+fn reinforce_protocol_values(d: &Data<'_, PpoPendulum>) -> Result<(Vec<Value>, Vec<Extra>)> {
+    let rows: Vec<ReinforceProtocol> = tables::read(d.section, "reinforce_protocol")?;
+    let of = |policy: &str| -> Vec<(u64, f64)> {
+        rows.iter()
+            .filter(|r| r.policy == policy)
+            .map(|r| (r.seed, r.eval_return))
+            .collect()
+    };
+    let a = of(Variant::A.name());
+    let seeds: Vec<u64> = a.iter().map(|r| r.0).collect();
+    let trivial_rows = rows
+        .iter()
+        .filter(|r| r.policy != Variant::A.name() && r.policy != Variant::B.name());
+    let trivial = Baselines::of_rows(
+        trivial_rows.map(|r| (r.policy.as_str(), r.seed, r.eval_return)),
+        &seeds,
+    )?;
+    let a: Vec<f64> = a.iter().map(|r| r.1).collect();
+    let b: Vec<f64> = of(Variant::B.name()).iter().map(|r| r.1).collect();
+    let unit = "return per 200-step episode";
+    let mut values = vec![
+        seed_mean("reinforce_protocol.A.eval", &a, unit, 1),
+        seed_mean("reinforce_protocol.B.eval", &b, unit, 1),
+    ];
+    values.extend(trivial.values("reinforce_protocol", unit, 0));
+    let best = trivial.best().1;
+    let p = stats::onesided::paired_greater(&a, best).p;
+    let method = "exact sign-flip test (or paired t where the arrangements are many), one-sided, paired by seed; a test of its own";
+    values.push(Value::number(
+        "reinforce_protocol.A.vs_baseline_p",
+        p,
+        "",
+        method,
+        3,
+    ));
+    values.push(seed_count(
+        "reinforce_protocol.A.above_baseline_seeds",
+        a.iter().zip(best).filter(|(x, y)| x > y).count(),
+        a.len(),
+        "seeds",
+    ));
+    let zoo = "rl-baselines3-zoo benchmark.md: mean_reward of its PPO agent on Pendulum-v1 over 750 episodes";
+    values.push(Value::number(
+        "zoo.ppo_pendulum_mean",
+        ZOO_PPO_PENDULUM_MEAN,
+        "return",
+        zoo,
+        1,
+    ));
+    let mean_a = stats::mean(&a);
+    let half = values[0]
+        .interval
+        .as_ref()
+        .map_or(0.0, |i| (i.high - i.low) / 2.0);
+    let extra = vec![
+        Extra {
+            id: "reinforce_protocol_a_vs_baseline".to_string(),
+            check: Check::compare(p, Rel::Less, ALPHA),
+            either: true,
+        },
+        // The zoo's figure inside config A's 95% interval: its distance from our mean below
+        // the interval's half-width.
+        Extra {
+            id: "reinforce_protocol_a_at_zoo".to_string(),
+            check: Check::compare((mean_a - ZOO_PPO_PENDULUM_MEAN).abs(), Rel::Less, half),
+            either: true,
+        },
+    ];
     Ok((values, extra))
 }
 

@@ -16,6 +16,10 @@
 //!   its last return bootstraps γ·V(s_300) from the critic instead of assuming nothing follows
 //!   (Pendulum never terminates, so with γ = 0.99 the last ~100 returns of every episode are
 //!   otherwise biased towards 0).
+//! - `zoo-gamma`: `bootstrapped` with one setting changed, the discount γ = 0.9 that
+//!   rl-baselines3-zoo uses for Pendulum-v1, and 1,500 updates instead of 3,000 (the
+//!   regenerate's budget). The setting was chosen on seeds 10–19
+//!   (`examples/reinforce_pendulum_sweep.rs`), not on the page's seeds.
 //!
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
@@ -23,8 +27,9 @@
 use super::Scale;
 use super::baselines::{Baselines, beats_each};
 use super::common::{Scores, bands_series, seed_count, seed_mean};
+use crate::deep::baselines::episodes_with;
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
-use crate::env::{Env, Pendulum};
+use crate::env::Pendulum;
 use crate::pages::methods::MethodRow;
 use crate::pages::threshold;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
@@ -92,17 +97,21 @@ pub enum Variant {
     Corrected,
     /// `Corrected`, and each episode's cut at 300 steps bootstrapped from the critic.
     Bootstrapped,
+    /// `Bootstrapped` with the discount rl-baselines3-zoo uses on Pendulum-v1
+    /// ([`Config::zoo_gamma`]), for [`Config::updates_zoo_gamma`] updates.
+    ZooGamma,
 }
 
 /// All variants.
 ///
-/// `Bootstrapped` comes last so that adding it left the other variants' salts, and so their
-/// results, unchanged.
-pub const VARIANTS: [Variant; 4] = [
+/// `Bootstrapped`, then `ZooGamma`, came last so that adding each left the other variants'
+/// rows, and so their results, unchanged.
+pub const VARIANTS: [Variant; 5] = [
     Variant::Faithful,
     Variant::ReturnsFixed,
     Variant::Corrected,
     Variant::Bootstrapped,
+    Variant::ZooGamma,
 ];
 
 impl Variant {
@@ -113,6 +122,7 @@ impl Variant {
             Variant::ReturnsFixed => "returns-fixed",
             Variant::Corrected => "corrected",
             Variant::Bootstrapped => "bootstrapped",
+            Variant::ZooGamma => "zoo-gamma",
         }
     }
 
@@ -120,26 +130,34 @@ impl Variant {
     fn key(self) -> &'static str {
         match self {
             Variant::ReturnsFixed => "returns_fixed",
+            Variant::ZooGamma => "zoo_gamma",
             v => v.name(),
         }
     }
 
-    /// The learner it trains: the config's, with the chapter's defects kept or fixed.
+    /// The learner it trains: the config's, with the chapter's defects kept or fixed (and,
+    /// for `ZooGamma`, its own discount).
     pub fn learner(self, cfg: &Config) -> ReinforceConfig {
+        use Variant::{Bootstrapped, Corrected, ZooGamma};
         ReinforceConfig {
             per_episode_returns: self != Variant::Faithful,
-            per_step_products: matches!(self, Variant::Corrected | Variant::Bootstrapped),
-            bootstrap_cut: self == Variant::Bootstrapped,
+            per_step_products: matches!(self, Corrected | Bootstrapped | ZooGamma),
+            bootstrap_cut: matches!(self, Bootstrapped | ZooGamma),
+            gamma: if self == ZooGamma {
+                cfg.zoo_gamma
+            } else {
+                cfg.learner.gamma
+            },
             ..cfg.learner.clone()
         }
     }
 
     /// The updates it trains for.
     pub fn updates(self, cfg: &Config) -> usize {
-        if self == Variant::ReturnsFixed {
-            cfg.updates_returns_fixed
-        } else {
-            cfg.updates
+        match self {
+            Variant::ReturnsFixed => cfg.updates_returns_fixed,
+            Variant::ZooGamma => cfg.updates_zoo_gamma,
+            _ => cfg.updates,
         }
     }
 }
@@ -161,6 +179,11 @@ pub struct Config {
     pub eval_episodes: usize,
     /// Moving-average window of the figures (updates).
     pub smooth: usize,
+    /// The discount of `zoo-gamma`: rl-baselines3-zoo's for Pendulum-v1 (`gamma: 0.9` in its
+    /// `hyperparams/a2c.yml` and `ppo.yml` entries), in place of the chapter's 0.99.
+    pub zoo_gamma: f64,
+    /// Updates of `zoo-gamma` (fewer than the chapter's, to fit the regenerate's budget).
+    pub updates_zoo_gamma: usize,
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -209,6 +232,8 @@ impl Config {
             seeds: 10,
             eval_episodes: 10,
             smooth: 20,
+            zoo_gamma: 0.9,
+            updates_zoo_gamma: 1500,
         };
         let smoke = Config {
             learner: ReinforceConfig {
@@ -221,12 +246,21 @@ impl Config {
             seeds: 2,
             eval_episodes: 1,
             smooth: 2,
+            zoo_gamma: 0.9,
+            updates_zoo_gamma: 3,
         };
         scale.pick(full, smoke)
     }
 
     fn validate(&self) -> Result<()> {
-        if self.updates == 0 || self.updates_returns_fixed == 0 || self.eval_episodes == 0 {
+        if [
+            self.updates,
+            self.updates_returns_fixed,
+            self.updates_zoo_gamma,
+            self.eval_episodes,
+        ]
+        .contains(&0)
+        {
             return Err(Error::InvalidConfig {
                 field: "updates",
                 reason: "updates and eval_episodes must be > 0".into(),
@@ -260,22 +294,23 @@ pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<(Record, Vec
         learner.collect(&mut env_rng, &mut policy_rng)?;
         updates.push(learner.update(u as u64)?);
     }
-    let mut eval_rng = rng::stream(seed, "eval-env");
-    let mut env = Pendulum::new();
-    let mut total = 0.0;
-    for _ in 0..cfg.eval_episodes {
-        let mut obs = env.reset(&mut eval_rng)?;
-        loop {
-            let step = env.step(learner.mean_action(&obs))?;
-            total += step.reward;
-            obs = step.obs;
-            if step.done() {
-                break;
-            }
-        }
-    }
-    let eval_return = total / cfg.eval_episodes as f64;
+    let eval_return = evaluate(cfg.eval_episodes, seed, |obs| Ok(learner.mean_action(obs)))?;
     Ok((Record { eval_return }, updates))
+}
+
+/// This page's deterministic evaluation of a policy `act` (its action for an observation):
+/// `episodes` episodes of Pendulum-v1 with its 200-step limit, reset from run seed `seed`'s
+/// `eval-env` stream; the mean return per episode (the sum of every reward in step order over
+/// the episode count). The trivial baselines and 13.8.2-ppo's policies under this protocol
+/// are evaluated by the same loop ([`crate::deep::baselines::episodes_with`]).
+pub fn evaluate(
+    episodes: usize,
+    seed: u64,
+    act: impl FnMut(&[f32; 3]) -> Result<f32>,
+) -> Result<f64> {
+    let mut eval_rng = rng::stream(seed, "eval-env");
+    let (_, total) = episodes_with(&mut Pendulum::new(), act, episodes, &mut eval_rng)?;
+    Ok(total / episodes as f64)
 }
 
 /// One run's record: its row of `per_seed.csv` after `variant` and `seed`.
@@ -524,6 +559,9 @@ const RETURNS_FIXED_WINDOW: (usize, usize) = (200, 300);
 const CRITIC_WINDOW: (usize, usize) = (1000, 1100);
 /// After the first few hundred updates, where the figure shows both critics settled.
 const CRITIC_AFTER: usize = 500;
+/// The seeds `zoo-gamma`'s setting was chosen on (`examples/reinforce_pendulum_sweep.rs`),
+/// none of them a seed of this page.
+const SWEEP_SEEDS: (u64, u64) = (10, 20);
 /// A round level, half way from the faithful level to a swing-up.
 const THRESHOLD: f64 = -1000.0;
 /// "never reaches a thousandth in any update": the advantages are normalised to unit spread,
@@ -562,6 +600,8 @@ struct Numbers {
     b_tail: Vec<f64>,
     drop: f64,
     trough_at: usize,
+    /// `zoo-gamma`'s evaluation.
+    zoo_gamma: Vec<f64>,
     /// The critics' error after [`CRITIC_AFTER`].
     c_crit: Vec<f64>,
     b_crit: Vec<f64>,
@@ -598,6 +638,7 @@ impl Numbers {
         Numbers {
             n: f.reward.len(),
             eval: [&f.eval, &rf.eval, &c.eval, &b.eval].map(Clone::clone),
+            zoo_gamma: runs[4].eval.clone(),
             rows,
             ent_below,
             rew_inside,
@@ -710,6 +751,10 @@ fn setting_values(cfg: &Config) -> Vec<Value> {
         ("config.lr_actor", l.lr_actor),
         ("config.lr_critic", l.lr_critic),
         ("config.entropy_beta", l.entropy_beta),
+        ("config.zoo_gamma", cfg.zoo_gamma),
+        ("config.updates_zoo_gamma", n(cfg.updates_zoo_gamma)),
+        ("sweep.first_seed", SWEEP_SEEDS.0 as f64),
+        ("sweep.last_seed", (SWEEP_SEEDS.1 - 1) as f64),
         ("window.tail", 100.0),
     ])
     .to_vec();
@@ -859,6 +904,8 @@ fn comparison_values(
     ];
     let (vs_values, vs_checks) = beats_each(&each, trivial);
     values.extend(vs_values);
+    let (zoo_values, zoo_check) = zoo_gamma_vs_baseline(&x.zoo_gamma, trivial);
+    values.extend(zoo_values);
     let pairs = [("bootstrapped", "corrected"), ("corrected", "faithful")];
     values.extend(rliable_values(&scores(x), &pairs, "return", 0));
     values.extend(power_settings());
@@ -886,7 +933,34 @@ fn comparison_values(
         ),
     ]));
     values.extend([power_at_gap(bc, &diff(b, c)), power_at_gap(cf, &diff(c, f))]);
-    vs_checks
+    let mut checks = vs_checks;
+    checks.push(zoo_check);
+    checks
+}
+
+/// `zoo-gamma` against the best trivial baseline, a test of its own: the setting was picked on
+/// other seeds before these ran, so its test is not one of the four the page made of the
+/// chapter's variants (whose Holm family stays as it was). The paired one-sided p (exact
+/// sign-flip by seed) as `zoo_gamma_vs_baseline.p`, its seeds above the baseline and the range
+/// of its seeds, and the check "p below [`ALPHA`]".
+fn zoo_gamma_vs_baseline(xs: &[f64], trivial: &Baselines) -> (Vec<Value>, (String, Check)) {
+    let best = trivial.best().1;
+    let p = paired_greater(xs, best).p;
+    let method = "exact sign-flip test, one-sided, paired by seed; a test of its own (the setting was chosen on seeds 10–19)";
+    let q = stats::quantile;
+    let mut values = vec![Value::number("zoo_gamma_vs_baseline.p", p, "", method, 3)];
+    values.extend(plain([
+        ("zoo_gamma.eval_min", q(xs, 0.0), "return", "worst seed", 0),
+        ("zoo_gamma.eval_max", q(xs, 1.0), "return", "best seed", 0),
+    ]));
+    values.push(seed_count(
+        "zoo_gamma.eval_above_baseline_seeds",
+        wins(xs, best),
+        xs.len(),
+        "seeds",
+    ));
+    let check = Check::compare(p, Rel::Less, ALPHA);
+    (values, ("zoo_gamma_vs_baseline".to_string(), check))
 }
 
 /// The deterministic evaluation of the three variants the performance profile compares.
@@ -1216,6 +1290,50 @@ mod tests {
         assert!(c.per_episode_returns && c.per_step_products && !c.bootstrap_cut);
         let b = Variant::Bootstrapped.learner(&cfg);
         assert!(b.per_episode_returns && b.per_step_products && b.bootstrap_cut);
+        // zoo-gamma is bootstrapped with its own discount, and nothing else.
+        let z = Variant::ZooGamma.learner(&cfg);
+        assert_eq!(
+            z,
+            ReinforceConfig {
+                gamma: cfg.zoo_gamma,
+                ..b.clone()
+            }
+        );
+        assert_ne!(z.gamma, b.gamma);
+        assert_eq!(Variant::ZooGamma.updates(&cfg), cfg.updates_zoo_gamma);
+    }
+
+    #[test]
+    fn zoo_gamma_was_chosen_on_seeds_the_page_does_not_run() {
+        let cfg = Config::for_scale(Scale::Full);
+        assert!(SWEEP_SEEDS.0 >= cfg.seeds as u64 && SWEEP_SEEDS.1 > SWEEP_SEEDS.0);
+    }
+
+    #[test]
+    fn ppo_is_evaluated_under_this_pages_protocol_with_its_episode_count() {
+        // 13.8.2-ppo's second evaluation is this page's (same function, same stream); its
+        // episode count is a setting of that section, which must be this page's.
+        for scale in [Scale::Full, Scale::Smoke] {
+            let ppo = super::super::s13_08_2_ppo::Config::for_scale(scale);
+            assert_eq!(
+                ppo.reinforce_eval_episodes,
+                Config::for_scale(scale).eval_episodes
+            );
+        }
+        // The protocol is the one the trivial baselines ran under: zero torque through
+        // `evaluate` gives baselines.csv's numbers.
+        let cfg = Config::for_scale(Scale::Full);
+        let all = crate::deep::baselines::evaluate_all(Pendulum::new, &[0, 3], "eval-env", 10);
+        let zero: Vec<_> = all
+            .unwrap()
+            .into_iter()
+            .filter(|e| e.policy == "zero_torque")
+            .collect();
+        assert_eq!(zero.len(), 2);
+        for e in zero {
+            let ours = evaluate(cfg.eval_episodes, e.seed, |_| Ok(0.0)).unwrap();
+            assert_eq!(ours.to_bits(), e.mean_return().to_bits());
+        }
     }
 
     #[test]

@@ -153,13 +153,25 @@ pub fn episodes<E: Env>(
 where
     E::Action: TrivialAction,
 {
+    episodes_with(env, |_| actor.act(), episodes, env_rng)
+}
+
+/// [`episodes`] with any policy: `act(observation)` is called once per step, in step order,
+/// so a trained policy's deterministic action and a trivial one are evaluated by one loop on
+/// the same start states.
+pub fn episodes_with<E: Env>(
+    env: &mut E,
+    mut act: impl FnMut(&E::Obs) -> Result<E::Action>,
+    episodes: usize,
+    env_rng: &mut Rng,
+) -> Result<(Vec<Episode>, f64)> {
     let mut out = Vec::with_capacity(episodes);
     let mut total = 0.0;
     for _ in 0..episodes {
-        env.reset(env_rng)?;
+        let mut obs = env.reset(env_rng)?;
         let (mut ret, mut steps) = (0.0, 0u32);
         loop {
-            let step = env.step(actor.act()?)?;
+            let step = env.step(act(&obs)?)?;
             total += step.reward;
             ret += step.reward;
             steps += 1;
@@ -171,6 +183,7 @@ where
                 });
                 break;
             }
+            obs = step.obs;
         }
     }
     Ok((out, total))

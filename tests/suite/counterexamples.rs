@@ -2225,6 +2225,44 @@ const BASELINES: &[Counterexample] = &[
         perturb: |s| flip_baselines(s, "bootstrapped_vs_baseline", "eval_return"),
     },
     Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_gamma_vs_baseline",
+        perturb: |s| flip_baselines(s, "zoo_gamma_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "reinforce_protocol_a_vs_baseline",
+        perturb: |s| {
+            // The trivial policies' rows of the second evaluation, past config A's either way.
+            let beats = shown(&derive(s), "13.8.2-ppo", "reinforce_protocol_a_vs_baseline")
+                .expect("a claim with two sentences");
+            let to = if beats { 1e6 } else { -1e6 };
+            for policy in ["random", "zero_torque"] {
+                edit_rows(s, "reinforce_protocol", "policy", policy, |c, _, r| {
+                    set(c, r, "eval_return", format!("{to:?}"))
+                });
+            }
+        },
+    },
+    Counterexample {
+        section: "13.8.2-ppo",
+        claim: "reinforce_protocol_a_at_zoo",
+        perturb: |s| {
+            // Config A's second evaluation moved onto the zoo's figure (every seed at it, no
+            // spread: inside) or 300 away from it (outside), whichever reverses the verdict.
+            let inside = shown(&derive(s), "13.8.2-ppo", "reinforce_protocol_a_at_zoo")
+                .expect("a claim with two sentences");
+            edit_rows(s, "reinforce_protocol", "policy", "A", |c, rank, r| {
+                let x = if inside {
+                    cell(c, r, "eval_return") - 300.0
+                } else {
+                    -172.225 + if rank % 2 == 0 { 1.0 } else { -1.0 }
+                };
+                set(c, r, "eval_return", format!("{x:?}"))
+            });
+        },
+    },
+    Counterexample {
         section: "13.8.3",
         claim: "faithful_vs_baseline",
         perturb: |s| flip_baselines(s, "faithful_vs_baseline", "greedy_success"),
