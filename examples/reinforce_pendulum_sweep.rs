@@ -65,7 +65,7 @@ fn main() -> anyhow::Result<()> {
         .collect();
     println!(
         "{variant:?} {updates} updates, {:?}",
-        serde_json::to_string(&cfg.learner)?
+        serde_json::to_string(&variant.learner(&cfg))?
     );
     let results = Mutex::new(vec![(f64::NAN, 0.0); seeds]);
     let next = AtomicUsize::new(0);

@@ -17,9 +17,8 @@
 //!   (Pendulum never terminates, so with γ = 0.99 the last ~100 returns of every episode are
 //!   otherwise biased towards 0).
 //! - `zoo-gamma`: `bootstrapped` with one setting changed, the discount γ = 0.9 that
-//!   rl-baselines3-zoo uses for Pendulum-v1, and 1,500 updates instead of 3,000 (the
-//!   regenerate's budget). The setting was chosen on seeds 10–19
-//!   (`examples/reinforce_pendulum_sweep.rs`), not on the page's seeds.
+//!   rl-baselines3-zoo uses for Pendulum-v1, taken as published (not searched for on the
+//!   page's seeds), and 1,500 updates instead of 3,000 (the regenerate's budget).
 //!
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
@@ -559,9 +558,6 @@ const RETURNS_FIXED_WINDOW: (usize, usize) = (200, 300);
 const CRITIC_WINDOW: (usize, usize) = (1000, 1100);
 /// After the first few hundred updates, where the figure shows both critics settled.
 const CRITIC_AFTER: usize = 500;
-/// The seeds `zoo-gamma`'s setting was chosen on (`examples/reinforce_pendulum_sweep.rs`),
-/// none of them a seed of this page.
-const SWEEP_SEEDS: (u64, u64) = (10, 20);
 /// A round level, half way from the faithful level to a swing-up.
 const THRESHOLD: f64 = -1000.0;
 /// "never reaches a thousandth in any update": the advantages are normalised to unit spread,
@@ -753,8 +749,6 @@ fn setting_values(cfg: &Config) -> Vec<Value> {
         ("config.entropy_beta", l.entropy_beta),
         ("config.zoo_gamma", cfg.zoo_gamma),
         ("config.updates_zoo_gamma", n(cfg.updates_zoo_gamma)),
-        ("sweep.first_seed", SWEEP_SEEDS.0 as f64),
-        ("sweep.last_seed", (SWEEP_SEEDS.1 - 1) as f64),
         ("window.tail", 100.0),
     ])
     .to_vec();
@@ -935,18 +929,23 @@ fn comparison_values(
     values.extend([power_at_gap(bc, &diff(b, c)), power_at_gap(cf, &diff(c, f))]);
     let mut checks = vs_checks;
     checks.push(zoo_check);
+    let n = SETTINGS_VS_BASELINE.len();
+    let above = n - not_above_baseline(values);
+    let method = "settings whose test against the best trivial baseline has p below the level";
+    values
+        .push(Value::count("baseline.settings_above", above as u64, "settings", method).with_n(n));
     checks
 }
 
-/// `zoo-gamma` against the best trivial baseline, a test of its own: the setting was picked on
-/// other seeds before these ran, so its test is not one of the four the page made of the
-/// chapter's variants (whose Holm family stays as it was). The paired one-sided p (exact
+/// `zoo-gamma` against the best trivial baseline, a test of its own: the variant was added after
+/// the page's four tests of the chapter's variants were made, so it joins not their Holm family
+/// (which stays as it was). The paired one-sided p (exact
 /// sign-flip by seed) as `zoo_gamma_vs_baseline.p`, its seeds above the baseline and the range
 /// of its seeds, and the check "p below [`ALPHA`]".
 fn zoo_gamma_vs_baseline(xs: &[f64], trivial: &Baselines) -> (Vec<Value>, (String, Check)) {
     let best = trivial.best().1;
     let p = paired_greater(xs, best).p;
-    let method = "exact sign-flip test, one-sided, paired by seed; a test of its own (the setting was chosen on seeds 10–19)";
+    let method = "exact sign-flip test, one-sided, paired by seed; a test of its own";
     let q = stats::quantile;
     let mut values = vec![Value::number("zoo_gamma_vs_baseline.p", p, "", method, 3)];
     values.extend(plain([
@@ -1122,6 +1121,26 @@ fn table_values(cfg: &Config, runs: &[Runs], values: &mut Vec<Value>) {
     }
 }
 
+/// Every setting the page tests against the best trivial baseline: the four of the chapter's
+/// variants (Holm-adjusted p) and `zoo-gamma` (its own p).
+const SETTINGS_VS_BASELINE: [&str; 5] = [
+    "faithful",
+    "returns_fixed",
+    "corrected",
+    "bootstrapped",
+    "zoo_gamma",
+];
+
+/// How many of [`SETTINGS_VS_BASELINE`] are not shown above the best trivial baseline: their
+/// `<setting>_vs_baseline.p` not below [`ALPHA`], the same verdict as each one's own claim (a
+/// missing p counts as not shown).
+fn not_above_baseline(values: &[Value]) -> usize {
+    (SETTINGS_VS_BASELINE.iter())
+        .map(|k| estimate(values, &format!("{k}_vs_baseline.p")))
+        .filter(|p| p.is_nan() || *p >= ALPHA)
+        .count()
+}
+
 /// The value of `name` among `values` (NaN if none).
 fn estimate(values: &[Value], name: &str) -> f64 {
     values
@@ -1223,6 +1242,11 @@ fn claims(x: &Numbers, values: &[Value], vs_checks: Vec<(String, Check)>) -> Res
     for (id, check) in vs_checks {
         cl.either(&id, check);
     }
+    let above = SETTINGS_VS_BASELINE.len() - not_above_baseline(values);
+    cl.either(
+        "no_setting_beats_baseline",
+        Check::none(above, SETTINGS_VS_BASELINE.len()),
+    );
     cl.finish()
 }
 
@@ -1301,12 +1325,6 @@ mod tests {
         );
         assert_ne!(z.gamma, b.gamma);
         assert_eq!(Variant::ZooGamma.updates(&cfg), cfg.updates_zoo_gamma);
-    }
-
-    #[test]
-    fn zoo_gamma_was_chosen_on_seeds_the_page_does_not_run() {
-        let cfg = Config::for_scale(Scale::Full);
-        assert!(SWEEP_SEEDS.0 >= cfg.seeds as u64 && SWEEP_SEEDS.1 > SWEEP_SEEDS.0);
     }
 
     #[test]

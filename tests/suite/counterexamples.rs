@@ -2230,6 +2230,26 @@ const BASELINES: &[Counterexample] = &[
         perturb: |s| flip_baselines(s, "zoo_gamma_vs_baseline", "eval_return"),
     },
     Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "no_setting_beats_baseline",
+        perturb: |s| {
+            // The trivial baselines far below every setting (all five shown above them) where
+            // the page says none is, far above (none shown) where it says some are.
+            let none = shown(&derive(s), "13.8.2-reinforce", "no_setting_beats_baseline")
+                .expect("a claim with two sentences");
+            let to = if none { -1e6 } else { 1e6 };
+            let t = s.tables.get_mut("baselines").expect("the baselines");
+            let j = t
+                .columns
+                .iter()
+                .position(|c| c == "eval_return")
+                .expect("the column");
+            for row in &mut t.rows {
+                row[j] = format!("{to:?}");
+            }
+        },
+    },
+    Counterexample {
         section: "13.8.2-ppo",
         claim: "reinforce_protocol_a_vs_baseline",
         perturb: |s| {
