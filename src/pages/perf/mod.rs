@@ -745,17 +745,38 @@ mod tests {
             );
         }
         let t = speed(&m, "13.7.2").unwrap();
-        assert!(
-            t.contains("not timed side by side") && !t.contains("quiet rounds on"),
-            "{t}"
-        );
+        let update = t
+            .lines()
+            .find(|l| l.starts_with("| one DQN update"))
+            .unwrap_or_else(|| panic!("no DQN update row in {t}"));
+        assert!(update.ends_with("| not timed side by side |"), "{t}");
     }
 
-    /// The committed measurements with three quiet rounds (or `n`) of `workloads` added, each
-    /// Python's 2 CPU-s against rlbook's 10 ms.
+    /// The workloads counted in environment steps: the DQN loop and the environments.
+    fn per_step_workloads() -> Vec<&'static str> {
+        side_by_side::PER_STEP.iter().map(|(n, _, _)| *n).collect()
+    }
+
+    /// The committed measurements with every round of `workloads` taken out, as if they had
+    /// never been timed side by side.
+    fn without_rounds(workloads: &[&str]) -> Measurements {
+        let mut m = committed();
+        for pairs in m.side_by_side.by_cpu.values_mut() {
+            for w in workloads {
+                pairs.remove(*w);
+            }
+        }
+        m.side_by_side.by_cpu.retain(|_, pairs| !pairs.is_empty());
+        m.pairs = m.side_by_side.pairs();
+        m
+    }
+
+    /// The committed measurements without any per-step workload's rounds, and with three (or
+    /// `n`) quiet rounds of `workloads` in place of theirs, each Python's 2 CPU-s against
+    /// rlbook's 10 ms.
     fn with_quiet_rounds(workloads: &[&str], n: usize) -> Measurements {
         use crate::quiet::record::{Round, Side};
-        let mut m = committed();
+        let mut m = without_rounds(&[per_step_workloads(), workloads.to_vec()].concat());
         let side = |cpu_s: f64| Side {
             cpu_s,
             wall_s: cpu_s,
@@ -797,7 +818,7 @@ mod tests {
                 .unwrap_or_else(|| panic!("no row for {env}"))
                 .to_string()
         };
-        let none = committed();
+        let none = without_rounds(&per_step_workloads());
         let (page, _) = super::page(&none).unwrap();
         for env in ["CartPole-v1", "Blackjack-v1"] {
             let row = env_row(&page, env);
