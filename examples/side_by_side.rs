@@ -142,7 +142,7 @@ fn main() -> Result<()> {
         .clone()
         .unwrap_or_else(|| root.join("tools/peers/results/side_by_side.json"));
     let (cpu, cores) = (
-        stat::this_cpu_model(),
+        stat::this_cpu(),
         std::thread::available_parallelism().map_or(0, usize::from),
     );
     let cmd = command(&args);

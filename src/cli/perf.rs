@@ -50,7 +50,8 @@ pub struct Machine {
     pub cache_bytes: BTreeMap<String, u64>,
     /// The date of the collection (UTC, YYYY-MM-DD).
     pub collected: String,
-    /// CPU model name ("unknown" when /proc/cpuinfo does not say).
+    /// The processor's identity (`rlbook::quiet::stat::cpu_identity`: model name, family,
+    /// model, stepping and cache sizes; "unknown" when /proc/cpuinfo does not say).
     pub cpu: String,
     /// Logical cores the process could use (0 when unknown).
     pub logical_cores: usize,
@@ -260,12 +261,8 @@ fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
 /// The machine the benchmarks ran on: CPU, cores, caches, SIMD flags, compiler, date.
 pub fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let cpu = cpuinfo
-        .lines()
-        .find(|l| l.starts_with("model name"))
-        .and_then(|l| l.split_once(':'))
-        .map_or("unknown", |(_, v)| v.trim())
-        .to_string();
+    let cache_bytes = caches();
+    let cpu = rlbook::quiet::stat::cpu_identity(&cpuinfo, &cache_bytes);
     let flags: Vec<&str> = cpuinfo
         .lines()
         .find(|l| l.starts_with("flags"))
@@ -277,7 +274,7 @@ pub fn machine() -> Machine {
         .map(String::from)
         .collect();
     Machine {
-        cache_bytes: caches(),
+        cache_bytes,
         collected: today(),
         cpu,
         logical_cores: std::thread::available_parallelism().map_or(0, usize::from),
@@ -309,39 +306,14 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
 
 /// Data/unified cache sizes of cpu0 by level (`{"L1": .., "L2": .., "L3": ..}`), from sysfs.
 fn caches() -> BTreeMap<String, u64> {
-    caches_in(Path::new("/sys/devices/system/cpu/cpu0/cache"))
+    rlbook::quiet::stat::this_cache_bytes()
 }
 
-/// Data/unified cache sizes by level from a sysfs `cache/` directory of one CPU (its
-/// `index<i>/{level,type,size}` files).
+#[cfg(test)]
 fn caches_in(cache: &Path) -> BTreeMap<String, u64> {
-    let mut out = BTreeMap::new();
-    for i in 0..8 {
-        let dir = cache.join(format!("index{i}"));
-        let read = |f: &str| std::fs::read_to_string(dir.join(f)).ok();
-        let (Some(level), Some(kind), Some(size)) = (read("level"), read("type"), read("size"))
-        else {
-            continue;
-        };
-        if kind.trim() == "Instruction" {
-            continue;
-        }
-        let size = size.trim();
-        let bytes = match size.strip_suffix('K') {
-            Some(k) => k.parse::<u64>().ok().map(|k| k * 1024),
-            None => size
-                .strip_suffix('M')
-                .and_then(|m| m.parse::<u64>().ok())
-                .map(|m| m << 20),
-        };
-        if let Some(b) = bytes {
-            out.insert(format!("L{}", level.trim()), b);
-        }
-    }
-    out
+    rlbook::quiet::stat::cache_bytes_in(cache)
 }
 
-/// Today's UTC date as YYYY-MM-DD.
 /// Today's date (UTC), YYYY-MM-DD.
 pub fn today() -> String {
     date_of(now_unix())

@@ -12,6 +12,7 @@
 //! against its own cost), and the rate is the best of [`TRIALS`] trials: load on a shared
 //! machine only ever slows a trial down.
 
+use super::aligned::Aligned;
 use crate::{Error, Result};
 use std::time::Instant;
 
@@ -21,20 +22,31 @@ pub const LANES: usize = 64;
 
 /// The shortest trial, in seconds: 50 ms is thousands of passes of a cache-sized array and at
 /// least one pass of a memory-sized one at any bandwidth above 5 GB/s, and short enough that
-/// [`TRIALS`] trials of every level take about a second.
+/// [`TRIALS`] trials of every level take a few seconds.
 pub const MIN_TRIAL_S: f64 = 0.05;
 
-/// Trials per array; the best is kept.
-pub const TRIALS: usize = 5;
+/// Trials per array; the best is kept. Twenty, a second per level: on the Zen 3 machines of
+/// this kind the same probe read L1 at anywhere from 93 to 198 GB/s from one run to the next,
+/// slow spells lasting a quarter of a second or more, which five trials (a quarter second) could
+/// sit wholly inside; the best over a second is far likelier to be the core's own rate.
+pub const TRIALS: usize = 20;
 
 /// Bytes read between two readings of the clock: passes are timed in batches of at least
 /// this many bytes, so that reading the clock costs nothing measurable beside them.
 const BYTES_PER_CHECK: usize = 4 << 20;
 
 /// The probe's contents: element `i` is `i mod 3`, so that a pass that skipped or repeated
-/// part of the array would sum to something else.
-pub fn pattern(len: usize) -> Vec<f32> {
-    (0..len).map(|i| (i % 3) as f32).collect()
+/// part of the array would sum to something else. The first element starts a cache line, as a
+/// network's weights do ([`Aligned`]): from the 16-byte offset a `Vec` may get, every other
+/// 32-byte load spans two lines, and on a Zen 3 core (family 25 model 1) a 16-KiB array read
+/// 96 GB/s from that offset against 130 GB/s from a 32- or 64-byte boundary, no faster than
+/// the core's L2 (89 GB/s), so the probe refused its own rates.
+pub fn pattern(len: usize) -> Aligned<f32> {
+    let mut xs = Aligned::filled(0.0f32, len);
+    for (i, x) in xs.iter_mut().enumerate() {
+        *x = (i % 3) as f32;
+    }
+    xs
 }
 
 /// The exact sum of [`pattern`]`(len)`.
@@ -235,6 +247,15 @@ mod tests {
                     "{len} {passes}"
                 );
             }
+        }
+    }
+
+    /// Every pattern starts a cache line, whatever its length, so no 32-byte load of the
+    /// register path spans two lines.
+    #[test]
+    fn the_pattern_starts_a_cache_line() {
+        for len in [1, 3, 64, 4096, 100_003] {
+            assert_eq!(pattern(len).as_ptr() as usize % 64, 0, "{len}");
         }
     }
 

@@ -1,7 +1,10 @@
 //! What the machine says about itself: the busy ticks of all CPUs together (`/proc/stat`'s
-//! first line) and the processor's model name (`/proc/cpuinfo`).
+//! first line), the processor's model name and identity (`/proc/cpuinfo`) and cpu0's cache
+//! sizes (sysfs).
 
 use crate::{Error, Result};
+use std::collections::BTreeMap;
+use std::path::Path;
 
 /// The machine's busy time over all CPUs since boot, in clock ticks, from the text of
 /// `/proc/stat`: user, nice, system, irq, softirq and steal of the `cpu` line. Idle and
@@ -43,9 +46,92 @@ pub fn cpu_model(cpuinfo: &str) -> String {
         .map_or("unknown".into(), |(_, v)| v.trim().to_string())
 }
 
-/// This machine's processor model name.
-pub fn this_cpu_model() -> String {
-    cpu_model(&std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default())
+/// The processor as every quiet measurement keys it: its model name, then cpuinfo's family,
+/// model and stepping and the data cache sizes of `caches` (bytes by level), e.g. "AMD EPYC
+/// (family 25 model 1 stepping 1; L1 32 KiB, L2 512 KiB, L3 32 MiB)". Machines of one kind
+/// can report one model name ("AMD EPYC") for processors of different generations, whose rates
+/// differ by half, so the name alone would set one processor's ratios beside another's.
+pub fn cpu_identity(cpuinfo: &str, caches: &BTreeMap<String, u64>) -> String {
+    let field = |name: &str| {
+        cpuinfo
+            .lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == name))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    };
+    let mut parts = Vec::new();
+    let numbers: Vec<String> = ["cpu family", "model", "stepping"]
+        .iter()
+        .filter_map(|k| field(k).map(|v| format!("{} {v}", k.trim_start_matches("cpu "))))
+        .collect();
+    if !numbers.is_empty() {
+        parts.push(numbers.join(" "));
+    }
+    if !caches.is_empty() {
+        let sizes: Vec<String> = caches
+            .iter()
+            .map(|(level, b)| format!("{level} {}", kib_or_mib(*b)))
+            .collect();
+        parts.push(sizes.join(", "));
+    }
+    let name = cpu_model(cpuinfo);
+    if parts.is_empty() {
+        name
+    } else {
+        format!("{name} ({})", parts.join("; "))
+    }
+}
+
+/// Bytes as whole MiB where they divide evenly, else as KiB.
+fn kib_or_mib(b: u64) -> String {
+    if b >= 1 << 20 && b.is_multiple_of(1 << 20) {
+        format!("{} MiB", b >> 20)
+    } else {
+        format!("{} KiB", b / 1024)
+    }
+}
+
+/// This machine's processor identity ([`cpu_identity`] of `/proc/cpuinfo` and cpu0's caches).
+pub fn this_cpu() -> String {
+    cpu_identity(
+        &std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default(),
+        &this_cache_bytes(),
+    )
+}
+
+/// Data and unified cache sizes of cpu0 by level ("L1", "L2", "L3"), bytes, from sysfs; empty
+/// where sysfs does not say.
+pub fn this_cache_bytes() -> BTreeMap<String, u64> {
+    cache_bytes_in(Path::new("/sys/devices/system/cpu/cpu0/cache"))
+}
+
+/// Data and unified cache sizes by level from a sysfs `cache/` directory of one CPU (its
+/// `index<i>/{level,type,size}` files); instruction caches are left out.
+pub fn cache_bytes_in(cache: &Path) -> BTreeMap<String, u64> {
+    let mut out = BTreeMap::new();
+    for i in 0..8 {
+        let dir = cache.join(format!("index{i}"));
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).ok();
+        let (Some(level), Some(kind), Some(size)) = (read("level"), read("type"), read("size"))
+        else {
+            continue;
+        };
+        if kind.trim() == "Instruction" {
+            continue;
+        }
+        let size = size.trim();
+        let bytes = match size.strip_suffix('K') {
+            Some(k) => k.parse::<u64>().ok().map(|k| k * 1024),
+            None => size
+                .strip_suffix('M')
+                .and_then(|m| m.parse::<u64>().ok())
+                .map(|m| m << 20),
+        };
+        if let Some(b) = bytes {
+            out.insert(format!("L{}", level.trim()), b);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -73,6 +159,59 @@ mod tests {
         let info = "processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC\n";
         assert_eq!(cpu_model(info), "AMD EPYC");
         assert_eq!(cpu_model(""), "unknown");
+    }
+
+    /// Two processors that report one model name get different identities from their family
+    /// numbers and caches; without either the identity is the name.
+    #[test]
+    fn the_identity_tells_apart_processors_of_one_name() {
+        let zen3 = "model name\t: AMD EPYC\ncpu family\t: 25\nmodel\t\t: 1\nstepping\t: 1\n";
+        let zen5 = "model name\t: AMD EPYC\ncpu family\t: 26\nmodel\t\t: 2\nstepping\t: 1\n";
+        let caches = |l1: u64| {
+            BTreeMap::from([
+                ("L1".to_string(), l1 << 10),
+                ("L2".to_string(), 512 << 10),
+                ("L3".to_string(), 32 << 20),
+            ])
+        };
+        assert_eq!(
+            cpu_identity(zen3, &caches(32)),
+            "AMD EPYC (family 25 model 1 stepping 1; L1 32 KiB, L2 512 KiB, L3 32 MiB)"
+        );
+        assert_ne!(
+            cpu_identity(zen3, &caches(32)),
+            cpu_identity(zen5, &caches(48))
+        );
+        assert_ne!(
+            cpu_identity(zen3, &caches(32)),
+            cpu_identity(zen3, &caches(48))
+        );
+        assert_eq!(cpu_identity("model name : X\n", &BTreeMap::new()), "X");
+    }
+
+    /// Sizes are read from sysfs's files, instruction caches left out.
+    #[test]
+    fn cache_sizes_come_from_sysfs_files() {
+        let tmp = tempfile::tempdir().unwrap();
+        for (i, (level, kind, size)) in [
+            ("1", "Data", "32K"),
+            ("1", "Instruction", "32K"),
+            ("2", "Unified", "1M"),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let d = tmp.path().join(format!("index{i}"));
+            std::fs::create_dir_all(&d).unwrap();
+            for (f, v) in [("level", level), ("type", kind), ("size", size)] {
+                std::fs::write(d.join(f), format!("{v}\n")).unwrap();
+            }
+        }
+        let got = cache_bytes_in(tmp.path());
+        assert_eq!(
+            got,
+            BTreeMap::from([("L1".into(), 32 << 10), ("L2".into(), 1 << 20)])
+        );
     }
 
     /// This machine's counters can be read and only grow.

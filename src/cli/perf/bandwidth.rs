@@ -26,7 +26,7 @@ pub fn peak(date: &str) -> Result<Option<Peak>> {
     let (rate, window) = rlbook::quiet::inproc::measure(|| {
         rlbook::nn::peak::fma_flops_per_s(PEAK_TRIALS, PEAK_ITERATIONS)
     })?;
-    let cpu = rlbook::quiet::stat::this_cpu_model();
+    let cpu = rlbook::quiet::stat::this_cpu();
     Ok(rate.map(|p| {
         Peak::judged(
             (date, &cpu),
@@ -71,7 +71,7 @@ pub fn probe(date: &str) -> Result<Probe> {
     Ok(Probe::judged(
         Sitting {
             date: date.to_string(),
-            cpu: rlbook::quiet::stat::this_cpu_model(),
+            cpu: rlbook::quiet::stat::this_cpu(),
             cache_bytes: caches,
             trials: TRIALS,
             min_trial_s: MIN_TRIAL_S,
