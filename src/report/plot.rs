@@ -131,14 +131,16 @@ pub struct Series {
     pub band: Option<Vec<(f64, f64, f64)>>,
 }
 
-/// A tick label: at most six significant digits, no trailing zeros ("1000", "0.5", "-0.15"),
-/// so that axes do not read "1000.0".
+/// A tick label with no trailing zeros ("1000", "0.5", "-0.15"), so that axes do not read
+/// "1000.0": six significant digits below a million, whole numbers from a million to 9,999,999
+/// (an axis of environment steps that ends at a million reads "1000000" like its other ticks,
+/// not "1e6"), and scientific notation outside 1e-4 to 1e7.
 pub fn tick_label(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
     let mag = v.abs().log10().floor() as i32;
-    if !(-4..6).contains(&mag) {
+    if !(-4..7).contains(&mag) {
         return format!("{v:e}");
     }
     let decimals = (5 - mag).max(0) as usize;
@@ -916,6 +918,8 @@ mod tests {
         assert_eq!(tick_label(-0.0), "0");
         assert_eq!(tick_label(20000.0), "20000");
         assert_eq!(tick_label(500000.0), "500000");
+        assert_eq!(tick_label(1e6), "1000000");
+        assert_eq!(tick_label(1.5e7), "1.5e7");
         assert_eq!(tick_label(1e-7), "1e-7");
         // Float noise at zero on an axis from -1 to 1 is zero, a small tick on a tiny axis is not.
         assert_eq!(axis_tick_label(-1.1102230246251565e-16, 2.0), "0");
