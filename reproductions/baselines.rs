@@ -6,7 +6,6 @@
 use super::common::{seed_mean, seed_share};
 use crate::report::claims::{ALPHA, Check, Rel};
 use crate::report::values::Value;
-use crate::results::CsvTable;
 use crate::stats;
 use crate::{Error, Result};
 
@@ -22,37 +21,6 @@ pub struct Baselines {
 type MeanOf = fn(&str, &[f64], &str, u8) -> Value;
 
 impl Baselines {
-    /// Column `col` of `table` per policy; every policy must have been evaluated on `seeds`
-    /// (the variants' seed column, in order), since the page's tests pair by seed.
-    pub fn read(table: &CsvTable, col: &str, seeds: &[impl AsRef<str>]) -> Result<Self> {
-        let mut names: Vec<String> = Vec::new();
-        for p in table.strs("policy")? {
-            if !names.iter().any(|n| n == p) {
-                names.push(p.to_string());
-            }
-        }
-        if names.is_empty() {
-            return Err(Error::format("baselines.csv", "no trivial policy"));
-        }
-        let mut policies = Vec::with_capacity(names.len());
-        for name in names {
-            let rows = table.filter("policy", &name)?;
-            if !rows
-                .strs("seed")?
-                .into_iter()
-                .eq(seeds.iter().map(AsRef::as_ref))
-            {
-                return Err(Error::format(
-                    "baselines.csv",
-                    format!("{name}: its seeds are not the variants' seeds"),
-                ));
-            }
-            let xs = rows.f64s(col)?;
-            policies.push((name, xs));
-        }
-        Ok(Baselines { policies })
-    }
-
     /// The baselines of typed rows `(policy, seed, number)` in table order (a section's
     /// `baselines.csv` read back through serde); every policy must have been evaluated on
     /// `seeds`, in order, since the page's tests pair by seed.
@@ -164,18 +132,6 @@ pub fn beats_each(
     (values, checks)
 }
 
-/// The distinct cells of `table`'s `seed` column in order of first appearance: the seed order
-/// of one variant's rows.
-pub fn seed_order(table: &CsvTable) -> Result<Vec<String>> {
-    let mut out: Vec<String> = Vec::new();
-    for s in table.strs("seed")? {
-        if !out.iter().any(|x| x == s) {
-            out.push(s.to_string());
-        }
-    }
-    Ok(out)
-}
-
 /// "`per_seed` beats the best trivial baseline": its mean over seeds above the best policy's,
 /// paired by seed (the baselines ran on the same evaluation streams).
 pub fn beats(per_seed: &[f64], b: &Baselines) -> Check {
@@ -191,25 +147,19 @@ pub fn beats(per_seed: &[f64], b: &Baselines) -> Check {
 mod tests {
     use super::*;
 
-    fn table(rows: &[(&str, &str, &str)]) -> CsvTable {
-        CsvTable::new(
-            "baselines",
-            vec!["policy".into(), "seed".into(), "r".into()],
-            rows.iter()
-                .map(|(p, s, r)| vec![p.to_string(), s.to_string(), r.to_string()])
-                .collect(),
-        )
+    fn of(rows: &[(&str, u64, f64)], seeds: &[u64]) -> Result<Baselines> {
+        Baselines::of_rows(rows.iter().copied(), seeds)
     }
 
     #[test]
     fn the_best_is_the_largest_mean_and_seeds_must_match() {
-        let t = table(&[
-            ("random", "0", "-3"),
-            ("random", "1", "-1"),
-            ("zero", "0", "-2"),
-            ("zero", "1", "-1"),
-        ]);
-        let b = Baselines::read(&t, "r", &["0", "1"]).unwrap();
+        let rows = [
+            ("random", 0, -3.0),
+            ("random", 1, -1.0),
+            ("zero", 0, -2.0),
+            ("zero", 1, -1.0),
+        ];
+        let b = of(&rows, &[0, 1]).unwrap();
         assert_eq!(b.best(), ("zero", &[-2.0, -1.0][..]));
         let names: Vec<String> = b
             .values("eval", "", 1)
@@ -224,8 +174,8 @@ mod tests {
                 "baseline.best.eval"
             ]
         );
-        assert!(Baselines::read(&t, "r", &["0", "2"]).is_err());
-        assert_eq!(seed_order(&t).unwrap(), ["0", "1"]);
+        assert!(of(&rows, &[0, 2]).is_err());
+        assert!(of(&[], &[0, 1]).is_err());
         assert!(matches!(
             beats(&[0.0, 0.0], &b),
             Check::Greater { paired: true, .. }
@@ -234,23 +184,11 @@ mod tests {
 
     #[test]
     fn beats_each_is_its_own_holm_family_against_the_best_policy() {
-        let rows: Vec<(String, String, String)> = (0..6)
-            .flat_map(|i| {
-                [
-                    ("random".to_string(), i.to_string(), "-10".to_string()),
-                    ("zero".to_string(), i.to_string(), format!("{}", -i)),
-                ]
-            })
+        let rows: Vec<(&str, u64, f64)> = (0..6u64)
+            .flat_map(|i| [("random", i, -10.0), ("zero", i, -(i as f64))])
             .collect();
-        let t = CsvTable::new(
-            "baselines",
-            vec!["policy".into(), "seed".into(), "r".into()],
-            rows.iter()
-                .map(|(p, s, r)| vec![p.clone(), s.clone(), r.clone()])
-                .collect(),
-        );
-        let seeds: Vec<String> = (0..6).map(|i| i.to_string()).collect();
-        let b = Baselines::read(&t, "r", &seeds).unwrap();
+        let seeds: Vec<u64> = (0..6).collect();
+        let b = of(&rows, &seeds).unwrap();
         // Above `zero` in every seed: p = 1/64 raw, 2/64 after Holm over two; below it: 1.
         let above = [1.0; 6];
         let below = [-20.0; 6];
@@ -273,15 +211,15 @@ mod tests {
 
     #[test]
     fn share_values_clip_to_the_unit_interval() {
-        let t = table(&[
-            ("random", "0", "0"),
-            ("random", "1", "0"),
-            ("random", "2", "0.9"),
-            ("left", "0", "0"),
-            ("left", "1", "0"),
-            ("left", "2", "0"),
-        ]);
-        let b = Baselines::read(&t, "r", &["0", "1", "2"]).unwrap();
+        let rows = [
+            ("random", 0, 0.0),
+            ("random", 1, 0.0),
+            ("random", 2, 0.9),
+            ("left", 0, 0.0),
+            ("left", 1, 0.0),
+            ("left", 2, 0.0),
+        ];
+        let b = of(&rows, &[0, 1, 2]).unwrap();
         let v = b.share_values("s", "", 2);
         assert_eq!(v.last().unwrap().name, "baseline.best.s");
         for x in &v {

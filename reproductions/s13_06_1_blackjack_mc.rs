@@ -19,7 +19,7 @@ use crate::report::values::Value;
 use crate::report::{Cell, Report, Table};
 use crate::results::Derived;
 use crate::section::fold::{ByVariant, Kept};
-use crate::section::{Data, Experiment, Reduction, Seeded, header, rows};
+use crate::section::{Data, Experiment, Reduction, Seeded, header, tables};
 use crate::tabular::control::epsilon_soft_probs;
 use crate::tabular::mc::{Indexing, McControl};
 use crate::{Error, Result, rng, stats};
@@ -382,6 +382,9 @@ pub struct Online {
     pub corrected: Vec<f64>,
 }
 
+/// The table of seed 0's policies and the optimum.
+const POLICY: &str = "policy";
+
 /// One row of `policy.csv`: a policy's action (1 hit, 0 stick) in a state the player acts in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct PolicyRow {
@@ -496,17 +499,8 @@ impl Reduction<BlackjackMc> for Fold {
         let ([fa, co], [fa_b, co_b], [fa_t, co_t]) = (&seed0[..], &bands[..], &tails[..]) else {
             return Err(Error::format("13.6.1", "a variant has no runs"));
         };
-        let mut policy = Table::new(
-            "policy",
-            &[
-                "variant",
-                "usable_ace",
-                "player_sum",
-                "dealer_showing",
-                "action",
-            ],
-        );
         let (pf, pc) = (model_policy(&fa.mc), model_policy(&co.mc));
+        let mut policy = Vec::new();
         for (name, pol) in [
             ("faithful", &pf),
             ("corrected", &pc),
@@ -514,18 +508,17 @@ impl Reduction<BlackjackMc> for Fold {
         ] {
             for o in acting_states() {
                 if let Some(i) = BlackjackModel::index(o, false) {
-                    let (_, cells) = rows::to_row(&PolicyRow {
+                    policy.push(PolicyRow {
                         variant: name.into(),
                         usable_ace: usize::from(o.usable_ace),
                         player_sum: usize::from(o.player_sum),
                         dealer_showing: usize::from(o.dealer_showing),
                         action: pol[i],
-                    })?;
-                    policy.push(cells);
+                    });
                 }
             }
         }
-        report.table(policy);
+        report.table(tables::write(POLICY, &policy)?);
         let mut curves = Table::new(
             "curves",
             &[
@@ -678,11 +671,8 @@ struct Policies {
 
 impl Policies {
     fn load(d: &Data<'_, BlackjackMc>) -> Result<Policies> {
-        let t = d.section.table("policy")?;
         let mut by: BTreeMap<String, PolicyMap> = BTreeMap::new();
-        for row in t.all_rows()? {
-            let cells: Vec<&str> = row.iter().map(String::as_str).collect();
-            let p: PolicyRow = rows::from_row(&t.columns, &cells)?;
+        for p in tables::read::<PolicyRow>(d.section, POLICY)? {
             let key = (
                 p.usable_ace == 1,
                 p.player_sum as u8,

@@ -15,7 +15,7 @@ use crate::pages::methods::{self, MethodRow};
 use crate::pages::threshold;
 use crate::report::plot::{self, GridCell, Series};
 use crate::report::{Cell, Report, Table};
-use crate::section::{Data, Experiment, Reduction, Seeded, header};
+use crate::section::{Data, Experiment, Reduction, Seeded, header, tables};
 use crate::stats;
 use crate::tabular::QTable;
 use crate::tabular::control::TdSettings;
@@ -525,19 +525,16 @@ fn chapter_run(
     shaped0: &Learned,
     report: &mut Report,
 ) -> Result<()> {
-    let mut chapter = Table::new(
-        "chapter_run",
-        &["variant", "episode", "plotted_total", "return", "steps"],
-    );
-    for (name, l) in [("baseline", base0), ("shaped", shaped0)] {
-        for e in 0..cfg.td.episodes {
-            chapter.push(vec![
-                name.into(),
-                Cell::from(e),
-                l.totals[e].into(),
-                l.returns[e].into(),
-                l.steps[e].into(),
-            ]);
+    let mut chapter = Vec::new();
+    for (variant, l) in [(Learner::Baseline, base0), (Learner::Shaped, shaped0)] {
+        for episode in 0..cfg.td.episodes {
+            chapter.push(ChapterEpisode {
+                variant,
+                episode,
+                plotted_total: l.totals[episode],
+                ret: l.returns[episode],
+                steps: l.steps[episode],
+            });
         }
     }
     let series = |name: &str, ys: &[f64]| Series {
@@ -556,39 +553,65 @@ fn chapter_run(
             false,
         )?,
     );
-    report.table(chapter);
+    report.table(tables::write(CHAPTER_RUN, &chapter)?);
     Ok(())
+}
+
+/// The table of the chapter's run.
+const CHAPTER_RUN: &str = "chapter_run";
+
+/// One episode of the chapter's run (our seed 0): a row of `chapter_run.csv`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct ChapterEpisode {
+    variant: Learner,
+    /// From 0.
+    episode: usize,
+    /// The sum of the rewards the learner was given (shaping terms included).
+    plotted_total: f64,
+    /// The environment's own return.
+    #[serde(rename = "return")]
+    ret: f64,
+    /// Steps to the goal.
+    steps: f64,
+}
+
+/// The table of the exact action values.
+const EXACT_Q: &str = "exact_q";
+
+/// One (state, action) of the exact solve: a row of `exact_q.csv`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct ExactQ {
+    /// The state, `x · 5 + y`.
+    state: usize,
+    x: usize,
+    y: usize,
+    action: usize,
+    /// Q*(s, a) of the plain reward.
+    q_star: f64,
+    /// Q̃*(s, a) of the shaped reward.
+    q_star_shaped: f64,
+    /// Φ(s).
+    potential: f64,
 }
 
 /// The exact action values of both rewards and the potential, one row per (state, action).
 fn exact_table(cfg: &Config, report: &mut Report) -> Result<()> {
     let (q_base, q_shaped) = exact_q(cfg.td.gamma)?;
-    let mut table = Table::new(
-        "exact_q",
-        &[
-            "state",
-            "x",
-            "y",
-            "action",
-            "q_star",
-            "q_star_shaped",
-            "potential",
-        ],
-    );
-    for s in 0..N * N {
-        for a in 0..4 {
-            table.push(vec![
-                Cell::from(s),
-                (s / N).into(),
-                (s % N).into(),
-                a.into(),
-                q_base[s][a].into(),
-                q_shaped[s][a].into(),
-                potential(s).into(),
-            ]);
+    let mut rows = Vec::with_capacity(4 * N * N);
+    for state in 0..N * N {
+        for action in 0..4 {
+            rows.push(ExactQ {
+                state,
+                x: state / N,
+                y: state % N,
+                action,
+                q_star: q_base[state][action],
+                q_star_shaped: q_shaped[state][action],
+                potential: potential(state),
+            });
         }
     }
-    report.table(table);
+    report.table(tables::write(EXACT_Q, &rows)?);
     Ok(())
 }
 
@@ -735,22 +758,14 @@ fn exact_facts(
     use super::common::{exact, seed_count};
     use crate::report::values::Value;
     // The exact action values, as the run wrote them.
-    let q = s.table("exact_q")?;
-    let (states, actions) = (q.f64s("state")?, q.f64s("action")?);
-    let (q_plain, q_shaped, phi) = (
-        q.f64s("q_star")?,
-        q.f64s("q_star_shaped")?,
-        q.f64s("potential")?,
-    );
     let mut qs = vec![[0.0; 4]; N * N];
     let mut qs_shaped = vec![[0.0; 4]; N * N];
     let mut shift_error: f64 = 0.0;
-    for i in 0..states.len() {
-        let (st, a) = (states[i] as usize, actions[i] as usize);
-        qs[st][a] = q_plain[i];
-        qs_shaped[st][a] = q_shaped[i];
-        if st != ShapingGrid::GOAL {
-            shift_error = shift_error.max((q_shaped[i] - (q_plain[i] - phi[i])).abs());
+    for r in tables::read::<ExactQ>(s, EXACT_Q)? {
+        qs[r.state][r.action] = r.q_star;
+        qs_shaped[r.state][r.action] = r.q_star_shaped;
+        if r.state != ShapingGrid::GOAL {
+            shift_error = shift_error.max((r.q_star_shaped - (r.q_star - r.potential)).abs());
         }
     }
     let non_terminal: Vec<usize> = (0..N * N).filter(|&s| s != ShapingGrid::GOAL).collect();
@@ -805,9 +820,11 @@ fn chapter_run_values(
     use super::common::seed_count;
     use crate::report::values::Value;
     // The chapter's run (our seed 0): the shaped learner's plotted total against its return.
-    let chapter = s.table("chapter_run")?.filter("variant", "shaped")?;
-    let (total, ret) = (chapter.f64s("plotted_total")?, chapter.f64s("return")?);
-    let gaps: Vec<f64> = total.iter().zip(&ret).map(|(t, r)| t - r).collect();
+    let gaps: Vec<f64> = tables::read::<ChapterEpisode>(s, CHAPTER_RUN)?
+        .iter()
+        .filter(|e| e.variant == Learner::Shaped)
+        .map(|e| e.plotted_total - e.ret)
+        .collect();
     let min_gap = gaps.iter().copied().fold(f64::INFINITY, f64::min);
     let above = gaps.iter().filter(|&&g| g >= shortest - 1e-9).count();
     let values = vec![
