@@ -202,6 +202,11 @@ pub const METHODS: &[MethodRow] = &[
         "bootstrapped.eval",
         "bootstrapped",
     ),
+    row(
+        "REINFORCE with baseline (cut bootstrapped, rl-baselines3-zoo's discount)",
+        "zoo_gamma.eval",
+        "zoo-gamma",
+    ),
 ];
 
 /// A variant's row of the method table: its deterministic return (no reference), and the steps
