@@ -452,16 +452,17 @@ fn roofline_claim(m: &Measurements, values: &mut Vec<Value>) -> (&'static str, S
             "every one of the {roofline.deep_sections} deep reproductions runs within {roofline.target}× of its roofline bound in CPU time (from {roofline.over_min}× to {roofline.over_max}×)".into(),
             Check::all(within, n),
         )
+    } else if within == 0 {
+        (
+            id,
+            "none of the {roofline.deep_sections} deep reproductions runs within {roofline.target}× of its roofline bound in CPU time (from {roofline.over_min}× to {roofline.over_max}× over the reproductions)".into(),
+            Check::none(within, n),
+        )
     } else {
         (
             id,
-            "{roofline.within_target} of the {roofline.deep_sections} deep reproductions run within {roofline.target}× of their roofline bound in CPU time (from {roofline.over_min}× to {roofline.over_max}× over the reproductions), so not every one does".into(),
-            Check::Count {
-                k: within as u64,
-                n: n as u64,
-                at_least: 0,
-                at_most: n as u64 - 1,
-            },
+            "{roofline.within_target} of the {roofline.deep_sections} deep reproductions run within {roofline.target}× of their roofline bound in CPU time, and the others do not (from {roofline.over_min}× to {roofline.over_max}× over the reproductions)".into(),
+            Check::count(within, n, 1, n - 1),
         )
     }
 }
@@ -621,9 +622,9 @@ mod tests {
         assert!(text(&d, "dqn_side_by_side").contains("faster or not, depending on the round"));
     }
 
-    /// The roofline sentence: not measured while a deep reproduction lacks a bound (the
-    /// committed state: no quiet probe yet), and re-derived from the bounds once every one has
-    /// one, saying whether every one is within 1.5× of it.
+    /// The roofline sentence: not measured while a deep reproduction lacks a bound (here: the
+    /// committed measurements without their probe), and re-derived from the bounds once every
+    /// one has one, saying whether every one is within 1.5× of it.
     #[test]
     fn the_roofline_sentence_follows_the_bounds() {
         use crate::pages::perf::bandwidth::{Probe, Sitting};
@@ -641,6 +642,7 @@ mod tests {
             assert!(c.holds, "{c:?}");
             c.text
         };
+        m.costs.as_mut().unwrap().bandwidth = None;
         assert!(
             claim(&m).contains("is not measured yet: 0 of the"),
             "{}",
@@ -684,7 +686,13 @@ mod tests {
         });
         let t = claim(&m);
         assert!(
-            t.contains("to 3.00× over the reproductions), so not every one does"),
+            t.contains("and the others do not (from 1.20× to 3.00× over the reproductions)"),
+            "{t}"
+        );
+        set(m.costs.as_mut().unwrap(), &|_| 2.0);
+        let t = claim(&m);
+        assert!(
+            t.starts_with("none of the") && t.contains("(from 2.00× to 2.00×"),
             "{t}"
         );
     }
