@@ -179,20 +179,37 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
                 "stable-baselines3's CPU seconds over rlbook's for config B, whole processes alternated, over {} quiet rounds on {}",
                 p.rounds, p.cpu
             );
-            values.push(ratio("ppo.side_by_side_B", b, &format!("median of {what}")));
-            values.push(ratio("ppo.side_by_side_B_min", lo, &format!("smallest of {what}")));
-            values.push(ratio("ppo.side_by_side_B_max", hi, &format!("largest of {what}")));
+            // One decimal, not whole numbers: the sentence sets these beside 20×, and a
+            // median of 19.8 shown as "20×" would read as reaching it.
+            let near = |name: &str, x: f64, method: &str| Value::number(name, x, "×", method, 1);
+            values.push(near("ppo.side_by_side_B", b, &format!("median of {what}")));
+            values.push(near("ppo.side_by_side_B_min", lo, &format!("smallest of {what}")));
+            values.push(near("ppo.side_by_side_B_max", hi, &format!("largest of {what}")));
             // "At least" and "less than" must hold in every quiet round, not just the median.
             let per_round: Vec<f64> = p.theirs.iter().zip(&p.ours).map(|(t, o)| t / o).collect();
             let fast = per_round.iter().filter(|r| **r >= goal).count();
             let n = per_round.len();
+            values.push(Value::number(
+                "ppo.side_by_side_B_fast",
+                fast as f64,
+                "",
+                &format!("rounds in which config B ran at least 20 times as fast, of {what}"),
+                0,
+            ));
+            values.push(Value::number(
+                "ppo.side_by_side_B_rounds",
+                n as f64,
+                "",
+                &format!("quiet rounds: {what}"),
+                0,
+            ));
             let (side, check) = if lo >= goal {
                 ("at least 20 times as fast in every round", Check::all(fast, n))
             } else if hi < goal {
                 ("less than 20 times as fast in every round", Check::none(fast, n))
             } else {
                 (
-                    "20 times as fast or not, depending on the round",
+                    "at least 20 times as fast in {ppo.side_by_side_B_fast} of the {ppo.side_by_side_B_rounds} rounds and not in the others",
                     Check::Count { k: fast as u64, n: n as u64, at_least: 1, at_most: n as u64 - 1 },
                 )
             };
@@ -570,14 +587,19 @@ mod tests {
             "{}",
             text(&d, "dqn_side_by_side")
         );
-        assert!(text(&d, "ppo_b_side_by_side").contains("25× faster"));
+        assert!(text(&d, "ppo_b_side_by_side").contains("25.0× faster"));
         assert!(
             text(&d, "ppo_b_side_by_side").contains("so at least 20 times as fast in every round")
         );
         // A median above 20× with one round below it claims neither side.
         let d = with(&mut m, &rounds_of_b(&[150.0, 250.0, 300.0]));
-        assert!(text(&d, "ppo_b_side_by_side").contains("25× faster"));
-        assert!(text(&d, "ppo_b_side_by_side").contains("depending on the round"));
+        assert!(text(&d, "ppo_b_side_by_side").contains("25.0× faster"));
+        assert!(
+            text(&d, "ppo_b_side_by_side")
+                .contains("at least 20 times as fast in 2 of the 3 rounds and not in the others"),
+            "{}",
+            text(&d, "ppo_b_side_by_side")
+        );
         assert!(
             text(&d, "ppo_b_costs_us_more_than_sb3")
                 .contains("2.50 times config A's CPU time and stable-baselines3 1.56 times")
