@@ -9,6 +9,7 @@ use super::common::{ci, fmt_ci, read_csv_table};
 use super::s13_08_2_ppo::{Config, PERMUTATIONS};
 use crate::Result;
 use crate::results::{CsvTable, Section};
+use crate::section::tables::records;
 use crate::stats::twosample;
 use std::path::Path;
 
@@ -18,27 +19,64 @@ pub const SECTION: &str = "13.8.2-ppo";
 /// SB3's progress log, in `tools/peers/results`.
 pub const SB3_PROGRESS_FILE: &str = "ppo_sb3_progress.csv";
 
-/// `(config, mean_reward)` of every run in an evaluation table (ours: `eval.csv`; SB3's:
-/// `ppo_sb3_eval.csv`), in file order.
+/// SB3's evaluation table.
+pub const SB3_EVAL_FILE: &str = crate::pages::perf::data::SB3_EVAL_FILE;
+
+/// A row of stable-baselines3's evaluation table ([`SB3_EVAL_FILE`], written by
+/// `tools/peers/ppo_sb3.py`): one run. Its other columns (spread, fps, protocol) are not read.
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct Sb3Eval {
+    /// The config, "A" or "B".
+    pub config: String,
+    /// The run's seed, as written.
+    pub seed: String,
+    /// The mean return of its evaluation episodes.
+    pub mean_reward: f64,
+    /// CPU seconds of its training; empty for the first runs, made before it was recorded.
+    pub cpu_seconds: Option<f64>,
+    /// Environment steps it trained for.
+    pub timesteps: f64,
+}
+
+/// A row of stable-baselines3's progress log ([`SB3_PROGRESS_FILE`]): a run's mean training
+/// episode return when it had taken `timesteps` steps.
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct Sb3Progress {
+    /// The config, "A" or "B".
+    pub config: String,
+    /// The run's seed, as written.
+    pub seed: String,
+    /// Environment steps taken so far.
+    pub timesteps: f64,
+    /// Mean return of the last 100 training episodes (SB3's `rollout/ep_rew_mean`).
+    pub ep_rew_mean: f64,
+}
+
+/// `(config, mean_reward)` of every run in SB3's evaluation table, in file order.
 fn evals(t: &CsvTable) -> Result<Vec<(String, f64)>> {
-    let (c, m) = (t.strs("config")?, t.f64s("mean_reward")?);
-    Ok(c.into_iter().map(String::from).zip(m).collect())
+    let rows: Vec<Sb3Eval> = records(t, SB3_EVAL_FILE)?;
+    Ok(rows
+        .into_iter()
+        .map(|r| (r.config, r.mean_reward))
+        .collect())
 }
 
 /// `(config, ep_rew_mean)` at each run's last logged timestep, one per (config, seed) in order
-/// of first appearance, from a progress table (ours and SB3's share the columns).
+/// of first appearance, from SB3's progress table.
 fn finals(t: &CsvTable) -> Result<Vec<(String, f64)>> {
-    let (c, s) = (t.strs("config")?, t.strs("seed")?);
-    let (ts, r) = (t.f64s("timesteps")?, t.f64s("ep_rew_mean")?);
+    let rows: Vec<Sb3Progress> = records(t, SB3_PROGRESS_FILE)?;
     // ((config, seed), (timesteps, ep_rew_mean)) of the latest row seen per run.
     type Run<'a> = ((&'a str, &'a str), (f64, f64));
     let mut last: Vec<Run> = Vec::new();
-    for i in 0..c.len() {
-        let key = (c[i], s[i]);
+    for r in &rows {
+        let (key, now) = (
+            (r.config.as_str(), r.seed.as_str()),
+            (r.timesteps, r.ep_rew_mean),
+        );
         match last.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, cur)) if cur.0 < ts[i] => *cur = (ts[i], r[i]),
+            Some((_, cur)) if cur.0 < now.0 => *cur = now,
             Some(_) => {}
-            None => last.push((key, (ts[i], r[i]))),
+            None => last.push((key, now)),
         }
     }
     Ok(last
@@ -130,7 +168,7 @@ pub fn compare(quantity: &str, ours: &[(String, f64)], sb3: &[(String, f64)]) ->
 /// stable-baselines3's runs under `peers` (`tools/peers/results`).
 pub fn tables(results: &Path, peers: &Path) -> Result<String> {
     let ours = Section::load(results, SECTION)?;
-    let sb3_eval = read_csv_table(&peers.join(crate::pages::perf::data::SB3_EVAL_FILE))?;
+    let sb3_eval = read_csv_table(&peers.join(SB3_EVAL_FILE))?;
     let sb3_progress = read_csv_table(&peers.join(SB3_PROGRESS_FILE))?;
     let (ours_evals, ours_finals) = ours_runs(&ours)?;
     let eval = compare("eval reward", &ours_evals, &evals(&sb3_eval)?);

@@ -19,6 +19,7 @@
 use super::Scale;
 use super::baselines::Baselines;
 use super::common::{seed_count, seed_mean};
+use super::ppo_sb3_page::{SB3_EVAL_FILE, SB3_PROGRESS_FILE, Sb3Eval, Sb3Progress};
 use crate::deep::ppo::{EvalProtocol, Ppo, PpoConfig, evaluate};
 use crate::env::Pendulum;
 use crate::pages::methods::{self, MethodRow};
@@ -524,21 +525,18 @@ impl Side {
         }
     }
 
-    /// SB3's in config `config`: its committed progress and eval tables (peer files, read by
-    /// their columns).
+    /// SB3's in config `config`: its committed progress and eval tables (peer files, read
+    /// into their records).
     fn sb3(progress: &CsvTable, eval: &CsvTable, config: &str) -> Result<Side> {
-        let t = progress.filter("config", config)?;
-        let (seeds, steps, rew) = (
-            t.strs("seed")?,
-            t.f64s("timesteps")?,
-            t.f64s("ep_rew_mean")?,
-        );
-        let rows = (0..seeds.len()).map(|i| (seeds[i].to_string(), steps[i], rew[i]));
-        let e = eval.filter("config", config)?;
-        let evals = e.strs("seed")?.into_iter().map(str::to_string);
+        let logged: Vec<Sb3Progress> = tables::records(progress, SB3_PROGRESS_FILE)?;
+        let rows = (logged.into_iter().filter(|r| r.config == config))
+            .map(|r| (r.seed, r.timesteps, r.ep_rew_mean));
+        let evals: Vec<Sb3Eval> = tables::records(eval, SB3_EVAL_FILE)?;
         Ok(Side {
             finals: ends(rows),
-            evals: evals.zip(e.f64s("mean_reward")?).collect(),
+            evals: (evals.into_iter().filter(|r| r.config == config))
+                .map(|r| (r.seed, r.mean_reward))
+                .collect(),
         })
     }
 
@@ -563,8 +561,8 @@ fn derive(d: &Data<'_, PpoPendulum>) -> Result<crate::results::Derived> {
     let mut values = setting_values(&d.config, a, b);
     values.extend(env_values(a));
     let progress: Vec<Logged> = tables::read(d.section, "progress")?;
-    let sb3_eval = sb3_table("ppo_sb3_eval.csv")?;
-    let sb3_progress = sb3_table("ppo_sb3_progress.csv")?;
+    let sb3_eval = sb3_table(SB3_EVAL_FILE)?;
+    let sb3_progress = sb3_table(SB3_PROGRESS_FILE)?;
     let mut sides = Vec::new();
     // Whole rollouts: every run of ours ends at rollouts × rollout_size steps.
     let mut rollout_gap: f64 = 0.0;
@@ -993,22 +991,24 @@ fn sb3_speed_values(
     // SB3's recorded CPU time (empty for the first runs, made before it was recorded).
     let mut values = Vec::new();
     let mut sb3_speed = Vec::new();
+    let runs: Vec<Sb3Eval> = tables::records(sb3_eval, SB3_EVAL_FILE)?;
     for rc in [a, b] {
-        let t = sb3_eval.filter("config", rc.name.name())?;
-        let (cpu, steps) = (t.strs("cpu_seconds")?, t.f64s("timesteps")?);
         let mut secs = Vec::new();
         let mut per_s = Vec::new();
-        for (c, n) in cpu.iter().zip(&steps).filter(|(c, _)| !c.is_empty()) {
-            let x: f64 =
-                (c.parse()).map_err(|e| Error::format("ppo_sb3_eval.csv cpu_seconds", e))?;
-            secs.push(x);
-            per_s.push(n / x);
+        let of_config: Vec<&Sb3Eval> = (runs.iter())
+            .filter(|r| r.config == rc.name.name())
+            .collect();
+        for r in &of_config {
+            if let Some(x) = r.cpu_seconds {
+                secs.push(x);
+                per_s.push(r.timesteps / x);
+            }
         }
         let (lo, hi) = min_max(&secs);
         let p = |f: &str| format!("sb3.{}.{f}", rc.name.name());
         let m = "one SB3 run's CPU time inside learn(): the lowest/highest over the recorded runs";
         values.extend([
-            seed_count(&p("cpu_runs"), secs.len(), t.rows.len(), "runs"),
+            seed_count(&p("cpu_runs"), secs.len(), of_config.len(), "runs"),
             Value::number(&p("cpu_s_min"), lo, "s", m, 0),
             Value::number(&p("cpu_s_max"), hi, "s", m, 0),
             Value::number(&p("cpu_min_min"), lo / 60.0, "min", m, 1),

@@ -6,10 +6,10 @@
 //! states of its `eval-env` stream of each seed), but their training shares no random numbers,
 //! so the comparison is of two samples, not of pairs.
 
+use crate::Result;
 use crate::report::values::Value;
 use crate::results::CsvTable;
 use crate::stats::{self, twosample};
-use crate::{Error, Result};
 
 /// Random relabellings of the permutation tests against stable-baselines3's runs: at ten seeds
 /// a side their p-values are within ±0.003 (two standard errors at p = 0.5) of the exact ones.
@@ -17,6 +17,20 @@ pub const PERMUTATIONS: usize = 100_000;
 
 /// The seed of the permutation tests' stream, fixed so the same runs give the same p-values.
 const PERMUTATION_SEED: u64 = 29;
+
+/// The columns of a peer file's row that [`Peer`] reads; the scripts write more (training
+/// steps and CPU time, a section's own measures), which are ignored here.
+#[derive(Debug, Clone, serde::Deserialize)]
+struct PeerRow {
+    /// The published setting the run used ("zoo", …).
+    setting: String,
+    /// The run's seed.
+    seed: u64,
+    /// The mean return of its greedy evaluation episodes.
+    mean_greedy_return: f64,
+    /// How many evaluation episodes it played.
+    eval_episodes: f64,
+}
 
 /// stable-baselines3's runs of one setting, as the peer script recorded them.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,16 +54,12 @@ impl Peer {
 
     /// The rows of `setting` in `table` (read from `file`, which errors name).
     pub fn of_table(table: &CsvTable, setting: &str, file: &str) -> Result<Peer> {
-        let t = table.filter("setting", setting)?;
-        let seeds = t
-            .strs("seed")?
-            .into_iter()
-            .map(|s| s.parse::<u64>().map_err(|e| Error::format(file, e)))
-            .collect::<Result<Vec<u64>>>()?;
+        let rows: Vec<PeerRow> = crate::section::tables::records(table, file)?;
+        let rows: Vec<PeerRow> = rows.into_iter().filter(|r| r.setting == setting).collect();
         Ok(Peer {
-            seeds,
-            evals: t.f64s("mean_greedy_return")?,
-            episodes: t.f64s("eval_episodes")?,
+            seeds: rows.iter().map(|r| r.seed).collect(),
+            evals: rows.iter().map(|r| r.mean_greedy_return).collect(),
+            episodes: rows.iter().map(|r| r.eval_episodes).collect(),
         })
     }
 

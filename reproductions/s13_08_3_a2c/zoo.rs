@@ -70,7 +70,17 @@ pub fn peer() -> Result<(Peer, Vec<f64>)> {
 /// setting, seed, greedy_success, mean_greedy_return, eval_episodes, timesteps,
 /// train_cpu_seconds).
 fn peer_of(t: &CsvTable) -> Result<(Peer, Vec<f64>)> {
-    let shares = t.filter("setting", SB3_SETTING)?.f64s("greedy_success")?;
+    /// The column of a row this page reads beyond [`Peer`]'s.
+    #[derive(serde::Deserialize)]
+    struct Success {
+        setting: String,
+        greedy_success: f64,
+    }
+    let rows: Vec<Success> = crate::section::tables::records(t, SB3_FILE)?;
+    let shares = (rows.iter())
+        .filter(|r| r.setting == SB3_SETTING)
+        .map(|r| r.greedy_success)
+        .collect();
     Ok((Peer::of_table(t, SB3_SETTING, SB3_FILE)?, shares))
 }
 

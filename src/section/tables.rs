@@ -5,7 +5,7 @@
 
 use super::rows;
 use crate::report::Table;
-use crate::results::Section;
+use crate::results::{CsvTable, Section};
 use crate::{Error, Result};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -27,18 +27,25 @@ pub fn write<T: Serialize>(name: &str, records: &[T]) -> Result<Table> {
 
 /// Every row of `section`'s table `name` as a record, in file order.
 pub fn read<T: DeserializeOwned>(section: &Section, name: &str) -> Result<Vec<T>> {
-    let t = section.table(name)?;
-    t.all_rows()?
+    records(
+        section.table(name)?,
+        &format!("{name}.csv of {}", section.id),
+    )
+}
+
+/// Every row of `table` as a record, in file order; `file` names the table in errors. This is
+/// also how a section reads a peer's committed file (stable-baselines3's runs, say): by the
+/// fields of a record, so a renamed or missing column is an error naming the file and row, and
+/// columns the record does not name are ignored.
+pub fn records<T: DeserializeOwned>(table: &CsvTable, file: &str) -> Result<Vec<T>> {
+    table
+        .all_rows()?
         .iter()
         .enumerate()
         .map(|(i, row)| {
             let cells: Vec<&str> = row.iter().map(String::as_str).collect();
-            rows::from_row(&t.columns, &cells).map_err(|e| {
-                Error::format(
-                    format!("{name}.csv of {}", section.id),
-                    format!("row {}: {e}", i + 2),
-                )
-            })
+            rows::from_row(&table.columns, &cells)
+                .map_err(|e| Error::format(file, format!("row {}: {e}", i + 2)))
         })
         .collect()
 }
@@ -94,6 +101,46 @@ mod tests {
         report.table(t);
         let back: Vec<Row> = read(&Section::of(&report), "runs").unwrap();
         assert_eq!(back, records);
+    }
+
+    /// A peer's table: columns the record does not name are ignored, a column it names and the
+    /// file lacks is an error naming the file and row.
+    #[test]
+    fn a_peer_table_reads_into_records_by_their_fields() {
+        #[derive(Debug, PartialEq, serde::Deserialize)]
+        struct Peer {
+            seed: u64,
+            cpu_seconds: Option<f64>,
+        }
+        let t = CsvTable::new(
+            "peer",
+            vec!["setting".into(), "seed".into(), "cpu_seconds".into()],
+            vec![
+                vec!["zoo".into(), "3".into(), "".into()],
+                vec!["zoo".into(), "4".into(), "1.5".into()],
+            ],
+        );
+        let got: Vec<Peer> = records(&t, "peer.csv").unwrap();
+        assert_eq!(
+            got,
+            [
+                Peer {
+                    seed: 3,
+                    cpu_seconds: None
+                },
+                Peer {
+                    seed: 4,
+                    cpu_seconds: Some(1.5)
+                }
+            ]
+        );
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Missing {
+            greedy_success: f64,
+        }
+        let e = records::<Missing>(&t, "peer.csv").unwrap_err().to_string();
+        assert!(e.contains("peer.csv") && e.contains("row 2"), "{e}");
     }
 
     #[test]
