@@ -133,14 +133,20 @@ fn peak(c: &mut Criterion) {
         });
         group.finish();
         // The 256-bit chains `rlbook regenerate` measures as the peak the deep reproductions'
-        // rates are read against (`rlbook::nn::peak`).
+        // rates are read against on a CPU without AVX-512F (`rlbook::nn::peak`; with it, the
+        // peak is of 512-bit chains, as the kernel's column tiles are).
         const ITERS_256: u64 = 10_000;
         let mut group = c.benchmark_group("f32_peak_fma256");
         group.throughput(Throughput::Elements(
             ITERS_256 * rlbook::nn::peak::FLOPS_PER_ITERATION,
         ));
         group.bench_function("fma_chains", |bench| {
-            bench.iter(|| black_box(rlbook::nn::peak::fma_flops_per_s(1, black_box(ITERS_256))))
+            bench.iter(|| {
+                black_box(rlbook::nn::peak::fma256_flops_per_s(
+                    1,
+                    black_box(ITERS_256),
+                ))
+            })
         });
         group.finish();
     }

@@ -16,8 +16,8 @@ use super::aligned::Aligned;
 use crate::{Error, Result};
 use std::time::Instant;
 
-/// Independent f32 accumulators of the sum: eight 8-lane registers, enough to cover an add's
-/// latency at two loads per cycle.
+/// Independent f32 accumulators of the sum: eight 8-lane registers (or four 16-lane ones with
+/// AVX-512F), enough to cover an add's latency at two loads per cycle.
 pub const LANES: usize = 64;
 
 /// The shortest trial, in seconds: 50 ms is thousands of passes of a cache-sized array and at
@@ -68,6 +68,11 @@ pub fn max_exact_passes(len: usize) -> u64 {
 /// much as a pass over an L1-sized array). Exact for arrays of small integers while every
 /// accumulator stays below 2^24 ([`max_exact_passes`] for a [`pattern`]).
 pub fn sum_passes(xs: &[f32], passes: u64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has the feature `sum_avx512` is compiled for.
+        return unsafe { sum_avx512(xs, passes) };
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the CPU has the feature `sum_avx` is compiled for.
@@ -125,6 +130,50 @@ unsafe fn sum_avx(xs: &[f32], passes: u64) -> f64 {
     for (k, r) in [a0, a1, a2, a3, a4, a5, a6, a7].iter().enumerate() {
         // SAFETY: each register fills exactly its own 8 floats of `acc`.
         unsafe { _mm256_storeu_ps(acc.as_mut_ptr().add(8 * k), *r) };
+    }
+    acc.iter().map(|a| f64::from(*a)).sum::<f64>() + tail
+}
+
+/// [`sum_body`] with each block of sixteen accumulators held in its own 512-bit register:
+/// the loads as wide as the matrix kernels' on a CPU with AVX-512F ([`crate::nn::kernels`]).
+/// With 256-bit loads a core that loads two 512-bit vectors per cycle reads its L1 at half its
+/// rate, no faster than its L2 can refill it (a Zen 5 core, family 26 model 2, read 198 GB/s
+/// from L1 and 190 GB/s from L2 that way), so the probe would not see the level the kernels
+/// read from.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn sum_avx512(xs: &[f32], passes: u64) -> f64 {
+    use std::arch::x86_64::{
+        __m512, _mm512_add_ps, _mm512_loadu_ps, _mm512_setzero_ps, _mm512_storeu_ps,
+    };
+    let z: __m512 = _mm512_setzero_ps();
+    let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
+    let mut tail = 0.0f64;
+    for _ in 0..passes {
+        // Opaque on every pass: the compiler may not reuse one pass's loads for the next.
+        let xs = std::hint::black_box(xs);
+        let chunks = xs.chunks_exact(LANES);
+        tail += chunks
+            .remainder()
+            .iter()
+            .map(|x| f64::from(*x))
+            .sum::<f64>();
+        for c in chunks {
+            let p = c.as_ptr();
+            // SAFETY: `c` holds LANES = 64 f32, so the four unaligned 16-float loads at
+            // offsets 0, 16, 32 and 48 stay inside it.
+            unsafe {
+                a0 = _mm512_add_ps(a0, _mm512_loadu_ps(p));
+                a1 = _mm512_add_ps(a1, _mm512_loadu_ps(p.add(16)));
+                a2 = _mm512_add_ps(a2, _mm512_loadu_ps(p.add(32)));
+                a3 = _mm512_add_ps(a3, _mm512_loadu_ps(p.add(48)));
+            }
+        }
+    }
+    let mut acc = [0.0f32; LANES];
+    for (k, r) in [a0, a1, a2, a3].iter().enumerate() {
+        // SAFETY: each register fills exactly its own 16 floats of `acc`.
+        unsafe { _mm512_storeu_ps(acc.as_mut_ptr().add(16 * k), *r) };
     }
     acc.iter().map(|a| f64::from(*a)).sum::<f64>() + tail
 }
@@ -228,8 +277,8 @@ mod tests {
         assert_eq!(sum(&xs), pattern_sum(1000) + 1.0);
     }
 
-    /// The register path adds each element into the same lane as the generic body, so both
-    /// give the same sum, bit for bit, on arrays whose sums are not exact in f32 as well.
+    /// The register paths (256- and 512-bit) add each element into the same lane as the
+    /// generic body, so all give the same sum, bit for bit, on arrays whose sums are not exact in f32 as well.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx_path_sums_as_the_generic_body_does() {
@@ -246,6 +295,11 @@ mod tests {
                     sum_body(&xs, passes).to_bits(),
                     "{len} {passes}"
                 );
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU has AVX-512F (checked here).
+                    let wide = unsafe { sum_avx512(&xs, passes) };
+                    assert_eq!(wide.to_bits(), avx.to_bits(), "{len} {passes}");
+                }
             }
         }
     }

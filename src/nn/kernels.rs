@@ -4,8 +4,8 @@
 //! which each sum is formed is part of the code. The kernels spell that order out in plain
 //! scalar arithmetic: whatever the compiler vectorises (it may process several *independent*
 //! outputs at once), each output is the same sequence of roundings on every machine, for every
-//! tile size and remainder path (the f32 register tiles of `avx2`, written with intrinsics for
-//! FMA3 + AVX2 CPUs, keep that same sequence per output). Two accumulations exist
+//! tile size and remainder path (the f32 register tiles of `avx2` and `avx512`, written with
+//! intrinsics for FMA3 + AVX2 and for AVX-512F CPUs, keep that same sequence per output). Two accumulations exist
 //! ([`Accumulate`]): separate multiply and add, and fused multiply-add, whose single rounding is
 //! defined by IEEE 754 and so is the same whether an FMA instruction (picked at run time) or
 //! the software `fma` computes it.
@@ -14,7 +14,11 @@ use super::Scalar;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 mod narrow;
+#[cfg(target_arch = "x86_64")]
+mod register_tiles;
 
 /// Columns per register tile of the products.
 const NT: usize = 16;
@@ -172,21 +176,35 @@ fn has_fma3_avx2() -> bool {
     std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
 }
 
+/// Whether the f32 column tiles run in 512-bit registers ([`avx512`]) on this CPU: it has
+/// AVX-512F besides FMA3 and AVX2. (valgrind's emulated CPU reports no AVX-512, so instruction
+/// counts are taken on the AVX2 tiles.)
+#[cfg(target_arch = "x86_64")]
+fn has_avx512f() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+}
+
 /// The code [`Accumulate::Fused`] products run on this CPU, picked at run time:
-/// `"x86-64 FMA3+AVX2"` or `"portable"` (the compiler's code for the target's baseline, with
-/// the software `fma` where the target has no fused instruction). Instruction counts and
-/// timings are comparable only between runs on the same path.
+/// `"x86-64 FMA3+AVX2"` (with its f32 column tiles in 256-bit registers), `"x86-64
+/// FMA3+AVX2, AVX-512F tiles"` (the same code with the f32 column tiles in 512-bit registers)
+/// or `"portable"` (the compiler's code for the target's baseline, with the software `fma`
+/// where the target has no fused instruction). Every path gives the same bits; instruction
+/// counts and timings are comparable only between runs on the same path.
 pub fn fused_kernel_path() -> &'static str {
     #[cfg(target_arch = "x86_64")]
     if has_fma3_avx2() {
-        return "x86-64 FMA3+AVX2";
+        return if has_avx512f() {
+            "x86-64 FMA3+AVX2, AVX-512F tiles"
+        } else {
+            "x86-64 FMA3+AVX2"
+        };
     }
     "portable"
 }
 
 /// The fused kernel compiled for FMA3 + AVX2, so that `mul_add` becomes one instruction and
-/// the column loops vectorise with it, with the f32 column tiles of [`avx2`] (the bits are
-/// those of any correctly rounded `fma`).
+/// the column loops vectorise with it, with the f32 column tiles of [`avx512`] or [`avx2`]
+/// (the bits are those of any correctly rounded `fma`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gemm_fused_x86<T: Scalar>(p: Product<'_, T>, c: &mut [T]) {
@@ -225,7 +243,8 @@ fn mac<T: Scalar, const FUSED: bool>(acc: T, x: T, y: T) -> T {
 }
 
 /// The product on the portable tiles, or with `X86` (only ever set inside
-/// [`gemm_fused_x86`], after the CPU's features were detected) on the f32 tiles of [`avx2`].
+/// [`gemm_fused_x86`], after the CPU's features were detected) on the f32 tiles of [`avx512`]
+/// or [`avx2`].
 #[inline(always)]
 fn gemm_body<T: Scalar, const FUSED: bool, const X86: bool>(p: Product<'_, T>, c: &mut [T]) {
     let Product {
@@ -345,8 +364,15 @@ fn gemm_sequential<T: Scalar, const FUSED: bool, const A_T: bool, const X86: boo
             Start::Row(row) => Start::Row(as_f32(row).expect("T is f32")),
         };
         // SAFETY: X86 is set only inside `gemm_fused_x86`, which runs after detecting AVX2
-        // and FMA; `gemm_dispatch` asserted the shapes (and `a`, `b` are cut to them).
-        j0 = unsafe { avx2::column_tiles(start32, m, k, n, a32, A_T, b32, c32) };
+        // and FMA (and AVX-512F is detected here); `gemm_dispatch` asserted the shapes (and
+        // `a`, `b` are cut to them).
+        j0 = unsafe {
+            if has_avx512f() {
+                avx512::column_tiles(start32, m, k, n, a32, A_T, b32, c32)
+            } else {
+                avx2::column_tiles(start32, m, k, n, a32, A_T, b32, c32)
+            }
+        };
     }
     if m == 1 {
         // A single row (a per-step forward pass, a matrix-vector product) has only one output
@@ -836,6 +862,33 @@ mod tests {
         assert!(fused.iter().zip(&separate).any(|(x, y)| x != y));
     }
 
+    /// The f32 operands of an `m × k × n` product for the tile tests: `a` (and its transpose),
+    /// `b`, a current `c` and a bias row, none of whose sums are exact in f32.
+    struct F32Operands {
+        a: Vec<f32>,
+        at: Vec<f32>,
+        b: Vec<f32>,
+        c0: Vec<f32>,
+        bias: Vec<f32>,
+    }
+
+    fn f32_operands(m: usize, k: usize, n: usize) -> F32Operands {
+        let a: Vec<f32> = (0..m * k)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) / 31.0)
+            .collect();
+        let mut at = vec![0.0; m * k];
+        transpose(&a, m, k, &mut at);
+        F32Operands {
+            a,
+            at,
+            b: (0..k * n)
+                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 17.0)
+                .collect(),
+            c0: (0..m * n).map(|i| (i % 7) as f32 / 9.0 - 0.3).collect(),
+            bias: (0..n).map(|j| j as f32 * 0.3 - 1.0).collect(),
+        }
+    }
+
     #[test]
     fn fused_f32_tiles_add_every_term_in_order_on_every_shape() {
         // On FMA3 + AVX2 CPUs these run the register tiles of `avx2`: the six-row tiles and
@@ -872,16 +925,7 @@ mod tests {
             (17, 3, 9),
         ];
         for (m, k, n) in shapes {
-            let a: Vec<f32> = (0..m * k)
-                .map(|i| ((i * 37 % 101) as f32 - 50.0) / 31.0)
-                .collect();
-            let b: Vec<f32> = (0..k * n)
-                .map(|i| ((i * 53 % 97) as f32 - 48.0) / 17.0)
-                .collect();
-            let c0: Vec<f32> = (0..m * n).map(|i| (i % 7) as f32 / 9.0 - 0.3).collect();
-            let bias: Vec<f32> = (0..n).map(|j| j as f32 * 0.3 - 1.0).collect();
-            let mut at = vec![0.0; m * k];
-            transpose(&a, m, k, &mut at);
+            let F32Operands { a, at, b, c0, bias } = f32_operands(m, k, n);
             let from = |start: Start<'_, f32>, r: usize, j: usize| match start {
                 Start::Current => c0[r * n + j],
                 Start::Zero => 0.0,
@@ -910,6 +954,85 @@ mod tests {
                         if transposed {
                             let got = ct[r * n + j];
                             assert_eq!(got.to_bits(), s.to_bits(), "aᵀ {m}x{k}x{n} ({r}, {j})");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn both_register_tile_widths_add_every_term_in_order() {
+        // Each width the CPU has, called directly (the dispatch picks only the widest): every
+        // column group of the 512-bit tiles (64, 32 and 16 wide, alone and after each other),
+        // the single-row tiles (128 wide in 512-bit registers) with what is left after them,
+        // leftover rows 1 to 5, passes of k and both layouts of `a`. Columns past the last
+        // multiple of 16 are the caller's and must be left as they were.
+        type Tiles = unsafe fn(
+            Start<'_, f32>,
+            usize,
+            usize,
+            usize,
+            &[f32],
+            bool,
+            &[f32],
+            &mut [f32],
+        ) -> usize;
+        let mut widths: Vec<(&str, Tiles)> = Vec::new();
+        if has_fma3_avx2() {
+            widths.push(("avx2", avx2::column_tiles));
+        }
+        if has_fma3_avx2() && has_avx512f() {
+            widths.push(("avx512", avx512::column_tiles));
+        }
+        let shapes = [
+            (1, 5, 16),
+            (1, 7, 144),
+            (1, 9, 240),
+            (1, 300, 64),
+            (4, 64, 64),
+            (6, 3, 48),
+            (7, 9, 96),
+            (11, 13, 112),
+            (12, 40, 17),
+            (13, 70, 80),
+            (64, 3, 64),
+            (9, 600, 32),
+            (128, 64, 64),
+        ];
+        for (name, tiles) in widths {
+            for (m, k, n) in shapes {
+                let F32Operands { a, at, b, c0, bias } = f32_operands(m, k, n);
+                for start in [Start::Current, Start::Zero, Start::Row(&bias)] {
+                    for a_t in [false, true] {
+                        let mut c = c0.clone();
+                        let left = if a_t { &at } else { &a };
+                        // SAFETY: the CPU has the features of `tiles` (detected above) and
+                        // the slices hold their shapes.
+                        let end = unsafe { tiles(start, m, k, n, left, a_t, &b, &mut c) };
+                        assert_eq!(end, n / 16 * 16, "{name} {m}x{k}x{n}");
+                        for r in 0..m {
+                            for j in 0..n {
+                                let want = if j < end {
+                                    let mut s = match start {
+                                        Start::Current => c0[r * n + j],
+                                        Start::Zero => 0.0,
+                                        Start::Row(row) => row[j],
+                                    };
+                                    for kk in 0..k {
+                                        s = a[r * k + kk].mul_add(b[kk * n + j], s);
+                                    }
+                                    s
+                                } else {
+                                    c0[r * n + j]
+                                };
+                                assert_eq!(
+                                    c[r * n + j].to_bits(),
+                                    want.to_bits(),
+                                    "{name} {m}x{k}x{n} aᵀ {a_t} {start:?} ({r}, {j})"
+                                );
+                            }
                         }
                     }
                 }

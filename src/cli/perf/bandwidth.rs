@@ -30,7 +30,7 @@ pub fn peak(date: &str) -> Result<Option<Peak>> {
     Ok(rate.map(|p| {
         Peak::judged(
             (date, &cpu),
-            PEAK_TRIALS,
+            (PEAK_TRIALS, rlbook::nn::peak::vector_bits()),
             (p / 1e6).round() * 1e6,
             window.window_s,
             window.other_share,

@@ -65,8 +65,8 @@ pub struct Suite {
 /// The whole file.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Costs {
-    /// The best rate of 256-bit FMA chains on one core, FLOP/s, measured by the last recording
-    /// run (`rlbook::nn::peak`) when its window was quiet.
+    /// The best rate of FMA chains (`fma_peak.vector_bits` wide) on one core, FLOP/s, measured
+    /// by the last recording run (`rlbook::nn::peak`) when its window was quiet.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fma_peak_flops_per_s: Option<f64>,
     /// The quiet gate's window around that peak; a refused peak keeps it without a rate
@@ -272,7 +272,15 @@ mod tests {
     /// The peak a sitting of the date it is given would measure with the others at `share` of
     /// a core: 100 GFLOP/s.
     fn peak_at(share: f64) -> impl FnOnce(&str) -> Result<Option<Peak>> {
-        move |d: &str| Ok(Some(Peak::judged((d, "AMD EPYC"), 50, 1e11, 2.0, share)))
+        move |d: &str| {
+            Ok(Some(Peak::judged(
+                (d, "AMD EPYC"),
+                (50, 256),
+                1e11,
+                2.0,
+                share,
+            )))
+        }
     }
 
     /// A sitting's peak is recorded with its window; a refused one replaces the last rate by

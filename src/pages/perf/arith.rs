@@ -23,7 +23,8 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         .collect();
     let _ = write!(
         md,
-        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent 256-bit fused multiply-add chains on one core (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound on both cores is the time both would need at the peak. On one core, the FLOP bound is the FLOPs at the peak and the roofline bound adds, product by product, the time its operand bytes need at the read bandwidth of the cache level they fit in, whichever is longer (the paragraph below the table); the last of the three columns is the section's CPU time over the roofline bound. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
+        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent {}-bit fused multiply-add chains on one core, the width of the kernel's column tiles on that processor (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound on both cores is the time both would need at the peak. On one core, the FLOP bound is the FLOPs at the peak and the roofline bound adds, product by product, the time its operand bytes need at the read bandwidth of the cache level they fit in, whichever is longer (the paragraph below the table); the last of the three columns is the section's CPU time over the roofline bound. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
+        costs.fma_peak.as_ref().map_or(256, |s| s.vector_bits),
         peak_text(costs),
     );
     // A refused peak is a measurement recorded as refused, not a missing one.
@@ -293,7 +294,7 @@ mod tests {
             ),
             "{md}"
         );
-        let q = Peak::judged(("2026-12-24", "AMD EPYC"), 50, 100e9, 2.0, 0.004);
+        let q = Peak::judged(("2026-12-24", "AMD EPYC"), (50, 256), 100e9, 2.0, 0.004);
         c.fma_peak = Some(q.sitting);
         let (md, missing) = section(Some(&c));
         assert!(missing.is_empty(), "{missing:?}");
@@ -302,7 +303,7 @@ mod tests {
                 && md.contains("| 50% | 10.0 s |"),
             "{md}"
         );
-        let r = Peak::judged(("2026-12-25", "AMD EPYC"), 50, 100e9, 2.0, 0.3);
+        let r = Peak::judged(("2026-12-25", "AMD EPYC"), (50, 256), 100e9, 2.0, 0.3);
         c.fma_peak_flops_per_s = r.flops_per_s;
         c.fma_peak = Some(r.sitting);
         let (md, missing) = section(Some(&c));

@@ -265,8 +265,9 @@ pub struct Suite {
 /// The whole `results/perf/sections.json`.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct Costs {
-    /// The best rate of 256-bit FMA chains on one core, FLOP/s, measured by the last recording
-    /// run; absent when that run's peak was refused. Read it through [`Costs::fma_peak`].
+    /// The best rate of FMA chains (`fma_peak.vector_bits` wide) on one core, FLOP/s, measured
+    /// by the last recording run; absent when that run's peak was refused. Read it through
+    /// [`Costs::fma_peak`].
     #[serde(default)]
     pub fma_peak_flops_per_s: Option<f64>,
     /// The quiet gate's window around that peak ([`super::peak`]); absent in files written

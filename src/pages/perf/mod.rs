@@ -600,7 +600,7 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
     ) {
         writeln!(
             md,
-            "\nArithmetic rates in the same build: the DQN step (fused multiply-adds) {step:.1} GFLOP/s, against {peak:.1} GFLOP/s for independent 256-bit fused chains (`f32_peak_fma256`, the peak the deep reproductions' rates are read against).",
+            "\nArithmetic rates in the same build: the DQN step (fused multiply-adds) {step:.1} GFLOP/s, against {peak:.1} GFLOP/s for independent 256-bit fused chains (`f32_peak_fma256`, the peak the deep reproductions' rates are read against on a processor without AVX-512F).",
         )?;
     }
     if let (Some(sep), Some(fused)) = (

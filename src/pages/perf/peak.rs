@@ -17,6 +17,10 @@ pub struct PeakSitting {
     pub cpu: String,
     /// Trials of the FMA chains; the best was kept.
     pub trials: usize,
+    /// The width of the chains, bits: 512 on a CPU with AVX-512F (the width of the kernel's
+    /// column tiles there), 256 otherwise and in files written before the field.
+    #[serde(default = "bits_256")]
+    pub vector_bits: u32,
     /// The seconds the other processes were measured over (the trials, padded).
     pub window_s: f64,
     /// Every other thread's and process's CPU time over the window, as a share of one core.
@@ -36,13 +40,19 @@ pub struct Peak {
     pub flops_per_s: Option<f64>,
 }
 
+/// The chains' width in a file written before it was recorded.
+fn bits_256() -> u32 {
+    256
+}
+
 impl Peak {
-    /// The record of a peak of `rate` FLOP/s (best of `trials`) measured on `date` on `cpu`
-    /// over a window of `window_s` seconds in which the others used `other_share` of a core:
-    /// judged against [`MAX_OTHER_SHARE`], the rate kept only when it was quiet.
+    /// The record of a peak of `rate` FLOP/s (best of `trials` of `vector_bits`-wide chains)
+    /// measured on `date` on `cpu` over a window of `window_s` seconds in which the others
+    /// used `other_share` of a core: judged against [`MAX_OTHER_SHARE`], the rate kept only
+    /// when it was quiet.
     pub fn judged(
         (date, cpu): (&str, &str),
-        trials: usize,
+        (trials, vector_bits): (usize, u32),
         rate: f64,
         window_s: f64,
         other_share: f64,
@@ -53,6 +63,7 @@ impl Peak {
                 date: date.to_string(),
                 cpu: cpu.to_string(),
                 trials,
+                vector_bits,
                 window_s,
                 other_share,
                 threshold: MAX_OTHER_SHARE,
@@ -94,11 +105,11 @@ mod tests {
     /// without a window (before the gate) keeps its rate.
     #[test]
     fn a_loaded_peak_is_recorded_as_refused_without_a_rate() {
-        let q = Peak::judged(("2026-12-24", "AMD EPYC"), 50, 1e11, 2.0, 0.01);
+        let q = Peak::judged(("2026-12-24", "AMD EPYC"), (50, 256), 1e11, 2.0, 0.01);
         assert!(q.sitting.quiet && q.sitting.refusal().is_none());
         assert_eq!(q.flops_per_s, Some(1e11));
         assert_eq!(usable(q.flops_per_s, Some(&q.sitting)), Some(1e11));
-        let r = Peak::judged(("2026-12-24", "AMD EPYC"), 50, 1e11, 2.5, 0.42);
+        let r = Peak::judged(("2026-12-24", "AMD EPYC"), (50, 512), 1e11, 2.5, 0.42);
         assert!(!r.sitting.quiet && r.flops_per_s.is_none());
         let why = r.sitting.refusal().unwrap();
         assert!(
