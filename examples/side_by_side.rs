@@ -146,6 +146,8 @@ fn main() -> Result<()> {
         std::thread::available_parallelism().map_or(0, usize::from),
     );
     let cmd = command(&args);
+    // The path `peer_workload` takes too: the same detection on the same CPU.
+    let kernels = rlbook::nn::kernels::fused_kernel_path();
     let mut gave_up = Vec::new();
     for name in &args.workloads {
         let one_round = || -> rlbook::Result<Round> {
@@ -166,7 +168,7 @@ fn main() -> Result<()> {
             } else {
                 None
             };
-            Ok(Round::new(name, a.into(), b, (&cpu, &now(), cores), &cmd))
+            Ok(Round::new(name, a.into(), b, (&cpu, &now(), cores), &cmd).on_kernels(kernels))
         };
         let keep = |r: &Round, b: &Batch| -> rlbook::Result<()> {
             append(&out, r).map_err(|e| rlbook::Error::format(out.display().to_string(), e))?;

@@ -43,7 +43,16 @@ pub struct Round {
     pub logical_cores: usize,
     /// The command that ran the batch, from the repository's root.
     pub command: String,
+    /// The code rlbook's fused matrix products ran on
+    /// ([`crate::nn::kernels::fused_kernel_path`]); absent in rounds recorded before it was
+    /// kept, all of which ran [`AVX2_KERNELS`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kernels: Option<String>,
 }
+
+/// The kernel path of every round recorded before [`Round::kernels`] was kept: each ran on a
+/// CPU with FMA3 and AVX2, before the 512-bit tiles existed.
+pub const AVX2_KERNELS: &str = "x86-64 FMA3+AVX2";
 
 impl Round {
     /// A round from its measured processes, judged against [`MAX_OTHER_SHARE`].
@@ -65,6 +74,25 @@ impl Round {
             cpu: cpu.to_string(),
             logical_cores,
             command: command.to_string(),
+            kernels: None,
+        }
+    }
+
+    /// The round with the kernel path rlbook's process ran on.
+    pub fn on_kernels(self, path: &str) -> Round {
+        Round {
+            kernels: Some(path.to_string()),
+            ..self
+        }
+    }
+
+    /// What the round's ratio belongs to: the processor, and the kernel path where it is not
+    /// [`AVX2_KERNELS`] (the path of every earlier round), since the same processor runs
+    /// rlbook's products at another speed on another path.
+    pub fn machine(&self) -> String {
+        match self.kernels.as_deref() {
+            None | Some(AVX2_KERNELS) => self.cpu.clone(),
+            Some(path) => format!("{}, {path}", self.cpu),
         }
     }
 

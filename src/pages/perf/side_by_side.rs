@@ -271,14 +271,16 @@ struct File {
     rounds: Vec<Round>,
 }
 
-/// Gathers `rounds` by processor model and workload: the quiet ones into each pair's times and
+/// Gathers `rounds` by processor model (with its kernel path, [`Round::machine`]) and
+/// workload: the quiet ones into each pair's times and
 /// ratio (recomputed from the times, so the page never quotes a summary that disagrees with
 /// them), the refused ones counted.
 pub fn gather(rounds: &[Round]) -> BTreeMap<String, BTreeMap<String, Pair>> {
     let mut out: BTreeMap<String, BTreeMap<String, Pair>> = BTreeMap::new();
     for r in rounds {
+        let machine = r.machine();
         let p = out
-            .entry(r.cpu.clone())
+            .entry(machine.clone())
             .or_default()
             .entry(r.workload.clone())
             .or_insert_with(|| Pair {
@@ -288,7 +290,7 @@ pub fn gather(rounds: &[Round]) -> BTreeMap<String, BTreeMap<String, Pair>> {
                 ratio: (f64::NAN, f64::NAN, f64::NAN),
                 refused: 0,
                 dates: (String::new(), String::new()),
-                cpu: r.cpu.clone(),
+                cpu: machine.clone(),
                 command: String::new(),
             });
         // A round marked quiet must also pass today's threshold and have both sides.
@@ -531,6 +533,33 @@ mod tests {
             b.ratio_cell(),
             "not measured on a quiet machine (1 of the 3 quiet rounds needed)"
         );
+    }
+
+    /// The same processor on another kernel path is another machine for a ratio: rounds
+    /// without a recorded path and rounds on the AVX2 path pool (every earlier round ran it),
+    /// rounds on the 512-bit tiles are kept apart, and being latest they become the page's.
+    #[test]
+    fn rounds_on_another_kernel_path_are_kept_apart() {
+        let mut rounds = Vec::new();
+        for i in 0..3 {
+            let at = |h: usize| format!("2026-12-2{h} 0{i}:00");
+            rounds.push(round("ppo-B", "EPYC", &at(1), 10.0, 190.0, 0.0));
+            rounds.push(
+                round("ppo-B", "EPYC", &at(2), 10.0, 200.0, 0.0)
+                    .on_kernels(crate::quiet::record::AVX2_KERNELS),
+            );
+            rounds.push(
+                round("ppo-B", "EPYC", &at(3), 7.0, 210.0, 0.0)
+                    .on_kernels("x86-64 FMA3+AVX2, AVX-512F tiles"),
+            );
+        }
+        let by = gather(&rounds);
+        assert_eq!(by.len(), 2, "{:?}", by.keys());
+        assert_eq!(by["EPYC"]["ppo-B"].rounds, 6);
+        let wide = "EPYC, x86-64 FMA3+AVX2, AVX-512F tiles";
+        let p = &by[wide]["ppo-B"];
+        assert_eq!((p.rounds, p.ratio.0, p.cpu.as_str()), (3, 30.0, wide));
+        assert_eq!(latest_quiet_cpu(&by).as_deref(), Some(wide));
     }
 
     /// A ratio belongs to its processor model: the page's model is the latest quiet round's,
