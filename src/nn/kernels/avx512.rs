@@ -2,7 +2,8 @@
 //! AVX-512F ([`super::register_tiles`]). With 32 registers of 16 floats a tile of several rows
 //! holds 6 × 4 accumulators (a 64-wide layer's whole row), 4 registers of `b` and a broadcast;
 //! narrower column groups take 6 × 2 and 6 × 1. On a core whose FMA pipes are 512 bits wide
-//! (AMD Zen 5, Intel server cores) that is twice the arithmetic of the AVX2 tiles per cycle.
+//! that is twice the arithmetic of the AVX2 tiles per cycle: a Zen 5 EPYC (family 26 model 2)
+//! ran 512-bit FMA chains at 231 GFLOP/s against 115 for 256-bit ones.
 
 use std::arch::x86_64::{
     __m512, _mm512_fmadd_ps, _mm512_loadu_ps, _mm512_set1_ps, _mm512_setzero_ps, _mm512_storeu_ps,
