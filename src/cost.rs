@@ -12,12 +12,16 @@
 //! The clock is the calling thread's CPU clock (`CLOCK_THREAD_CPUTIME_ID`); on systems without
 //! one every account's time stays at zero. The arithmetic is the matrix products' floating-point
 //! operations, counted exactly from each product's shape by the kernels ([`add_flops`]): a
-//! multiply and an add per term, separate or fused; the element-wise work around them
-//! (activations, losses, optimiser steps, environments) is not counted. The heap is the bytes
+//! multiply and an add per term, separate or fused. The element-wise work around them is
+//! counted by kind ([`Elementwise`], [`add_elements`]): elements through each activation and
+//! its gradient, parameters through each optimiser step and the gradient-norm clip, steps of
+//! each environment the deep reproductions train on; losses, heads and the loops' own
+//! bookkeeping are not counted. The heap is the bytes
 //! allocated and freed while a charge is open, with their peak, counted by the [`Counting`]
 //! allocator where the program installs it (see [`heap`]).
 
 mod heap;
+pub mod rates;
 
 pub use heap::Counting;
 
@@ -36,6 +40,77 @@ pub enum Arith {
     Fused,
 }
 
+/// A kind of element-wise work whose elements are counted ([`add_elements`]), so that the
+/// roofline bound can charge each at its own measured rate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Elementwise {
+    /// Elements through the tanh activation of a network's layer (forward).
+    Tanh,
+    /// Elements through the ReLU activation (forward).
+    Relu,
+    /// Elements through tanh's gradient, `dy·(1 − y²)` (backward).
+    TanhGrad,
+    /// Elements through ReLU's gradient (backward).
+    ReluGrad,
+    /// Parameters updated by one Adam step.
+    Adam,
+    /// Parameters updated by one RMSprop step.
+    RmsProp,
+    /// Gradient elements through one gradient-norm clip (the norm and the scaling), the
+    /// squares summed in one running sum.
+    GradNorm,
+    /// The same, the squares summed in eight interleaved sums (PPO's order).
+    GradNormInterleaved,
+    /// Steps of CartPole-v1.
+    CartPoleStep,
+    /// Steps of MountainCar-v0.
+    MountainCarStep,
+    /// Steps of Pendulum-v1.
+    PendulumStep,
+}
+
+impl Elementwise {
+    /// Every kind, in order.
+    pub const ALL: [Elementwise; 11] = [
+        Elementwise::Tanh,
+        Elementwise::Relu,
+        Elementwise::TanhGrad,
+        Elementwise::ReluGrad,
+        Elementwise::Adam,
+        Elementwise::RmsProp,
+        Elementwise::GradNorm,
+        Elementwise::GradNormInterleaved,
+        Elementwise::CartPoleStep,
+        Elementwise::MountainCarStep,
+        Elementwise::PendulumStep,
+    ];
+
+    /// The kind's name in `results/perf/sections.json` and on the performance page.
+    pub fn name(self) -> &'static str {
+        match self {
+            Elementwise::Tanh => "tanh",
+            Elementwise::Relu => "relu",
+            Elementwise::TanhGrad => "tanh_grad",
+            Elementwise::ReluGrad => "relu_grad",
+            Elementwise::Adam => "adam",
+            Elementwise::RmsProp => "rmsprop",
+            Elementwise::GradNorm => "grad_norm",
+            Elementwise::GradNormInterleaved => "grad_norm_interleaved",
+            Elementwise::CartPoleStep => "cartpole_step",
+            Elementwise::MountainCarStep => "mountaincar_step",
+            Elementwise::PendulumStep => "pendulum_step",
+        }
+    }
+
+    /// The kind of a [`Elementwise::name`].
+    pub fn from_name(name: &str) -> Option<Elementwise> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+/// How many kinds of [`Elementwise`] work there are.
+const KINDS: usize = Elementwise::ALL.len();
+
 /// Running totals of CPU time and matrix-product FLOPs, shared by every thread that works for
 /// them.
 #[derive(Debug, Clone, Default)]
@@ -45,6 +120,7 @@ pub struct Account(Arc<Totals>);
 struct Totals {
     nanos: AtomicU64,
     flops: [AtomicU64; 2],
+    elements: [AtomicU64; KINDS],
     products: Mutex<BTreeMap<[u64; 3], u64>>,
     heap: heap::Heap,
 }
@@ -63,6 +139,17 @@ impl Account {
     /// The matrix-product FLOPs of `arith` charged so far.
     pub fn flops(&self, arith: Arith) -> u64 {
         self.0.flops[arith as usize].load(Ordering::Relaxed)
+    }
+
+    /// The elements of each kind of element-wise work charged so far, by [`Elementwise::name`]
+    /// (kinds with none left out).
+    pub fn elements(&self) -> BTreeMap<&'static str, u64> {
+        Elementwise::ALL
+            .into_iter()
+            .zip(&self.0.elements)
+            .map(|(k, n)| (k.name(), n.load(Ordering::Relaxed)))
+            .filter(|(_, n)| *n > 0)
+            .collect()
     }
 
     /// How many matrix products of each shape `[m, k, n]` (an `m × k` by `k × n` product) were
@@ -105,6 +192,23 @@ pub fn add_flops(arith: Arith, n: u64) {
         let mut v = f.get();
         v[arith as usize] += n;
         f.set(v);
+    });
+}
+
+thread_local! {
+    /// Element-wise work done on this thread since the last settlement, by kind: a cell per
+    /// kind, so that counting one touches one word (an environment step costs a few hundred
+    /// instructions, and copying the whole array twice would add a tenth to it).
+    static ELEMENTS: [Cell<u64>; KINDS] = const { [const { Cell::new(0) }; KINDS] };
+}
+
+/// Counts `n` elements of `kind` on this thread, for the open charge (the activation,
+/// optimiser and environment code calls it once per pass or step).
+#[inline]
+pub fn add_elements(kind: Elementwise, n: u64) {
+    ELEMENTS.with(|e| {
+        let c = &e[kind as usize];
+        c.set(c.get() + n);
     });
 }
 
@@ -156,6 +260,7 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
             Some(outer) => settle(outer, now),
             None => {
                 FLOPS.with(|f| f.set([0; 2]));
+                ELEMENTS.with(|e| e.iter().for_each(|c| c.set(0)));
                 PRODUCTS.with(|p| p.borrow_mut().clear());
             }
         }
@@ -191,14 +296,19 @@ pub fn charge<T>(account: Option<&Account>, f: impl FnOnce() -> T) -> T {
     f()
 }
 
-/// Adds the time since `open` last resumed and the FLOPs counted since to its account.
+/// Adds the time since `open` last resumed and the FLOPs, elements and products counted since
+/// to its account.
 fn settle(open: &mut Open, now: u64) {
     let flops = FLOPS.with(|f| f.replace([0; 2]));
+    let elements: [u64; KINDS] = ELEMENTS.with(|e| std::array::from_fn(|i| e[i].replace(0)));
     let products = PRODUCTS.with(|p| std::mem::take(&mut *p.borrow_mut()));
     if let Some(a) = &open.account {
         a.0.nanos
             .fetch_add(now.saturating_sub(open.since), Ordering::Relaxed);
         for (total, n) in a.0.flops.iter().zip(flops) {
+            total.fetch_add(n, Ordering::Relaxed);
+        }
+        for (total, n) in a.0.elements.iter().zip(elements) {
             total.fetch_add(n, Ordering::Relaxed);
         }
         if !products.is_empty() {
@@ -267,6 +377,33 @@ mod tests {
         assert_eq!(outer.flops(Arith::Separate), 0);
         assert_eq!(inner.flops(Arith::Separate), 7);
         assert_eq!(inner.flops(Arith::Fused), 0);
+    }
+
+    /// Element-wise work goes to the innermost open charge, by kind; kinds without any are
+    /// left out, and names read back to their kinds.
+    #[test]
+    fn elements_go_to_the_innermost_open_charge_by_kind() {
+        let (outer, inner) = (Account::new(), Account::new());
+        add_elements(Elementwise::Adam, 1000);
+        charge(Some(&outer), || {
+            add_elements(Elementwise::Tanh, 64);
+            charge(Some(&inner), || add_elements(Elementwise::CartPoleStep, 1));
+            add_elements(Elementwise::Tanh, 64);
+            charge(None, || add_elements(Elementwise::Adam, 5));
+        });
+        add_elements(Elementwise::Adam, 1000);
+        assert_eq!(
+            outer.elements().into_iter().collect::<Vec<_>>(),
+            vec![("tanh", 128)]
+        );
+        assert_eq!(
+            inner.elements().into_iter().collect::<Vec<_>>(),
+            vec![("cartpole_step", 1)]
+        );
+        for k in Elementwise::ALL {
+            assert_eq!(Elementwise::from_name(k.name()), Some(k));
+        }
+        assert_eq!(Elementwise::from_name("exp"), None);
     }
 
     /// Shapes go where their FLOPs go: to the innermost open charge, counted per shape.

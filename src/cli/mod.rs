@@ -378,6 +378,12 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
                 Some(why) => say!("read-bandwidth probe refused, recorded without figures: {why}"),
             }
         }
+        if let Some(r) = sitting.rates {
+            match r.refusal() {
+                None => say!("element-wise rates measured on a quiet machine (perf/sections.json)"),
+                Some(why) => say!("element-wise rates refused, recorded without figures: {why}"),
+            }
+        }
     }
     Ok(done)
 }

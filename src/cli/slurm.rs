@@ -124,6 +124,7 @@ mod tests {
             peak_heap_bytes: heap,
             date: "2026-12-21".into(),
             products: Vec::new(),
+            elements: Default::default(),
         }
     }
 

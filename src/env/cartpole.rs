@@ -162,6 +162,7 @@ impl Env for CartPole {
     fn step(&mut self, action: usize) -> Result<Step<[f32; 4]>> {
         check_discrete(ID, action, 2)?;
         self.limit.check(ID)?;
+        crate::cost::add_elements(crate::cost::Elementwise::CartPoleStep, 1);
         self.state = Self::dynamics(self.state, action);
         let terminated = self.state.is_terminal();
         let truncated = self.limit.advance(terminated);

@@ -122,6 +122,7 @@ impl Env for MountainCar {
     fn step(&mut self, action: usize) -> Result<Step<[f32; 2]>> {
         check_discrete(ID, action, 3)?;
         self.limit.check(ID)?;
+        crate::cost::add_elements(crate::cost::Elementwise::MountainCarStep, 1);
         let (next, terminated) = Self::dynamics(self.state, action);
         self.state = next;
         let truncated = self.limit.advance(terminated);

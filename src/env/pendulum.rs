@@ -160,6 +160,7 @@ impl Env for Pendulum {
             return Err(env_error(ID, format!("non-finite torque {u}")));
         }
         self.limit.check(ID)?;
+        crate::cost::add_elements(crate::cost::Elementwise::PendulumStep, 1);
         let (next, reward) = Self::dynamics(self.state, u);
         self.state = next;
         let truncated = self.limit.advance(false);

@@ -4,6 +4,7 @@
 use super::aligned::Aligned;
 use super::kernels::{Accumulate, Start, gemm_at_acc, gemm_from, transpose};
 use super::{Scalar, init};
+use crate::cost::Elementwise;
 use crate::rng::Rng;
 use crate::{Error, Result};
 
@@ -381,12 +382,7 @@ impl<T: Scalar> Mlp<T> {
                 w,
                 out,
             );
-            // One loop per activation, so that each vectorises (tanh is branch-free).
-            match layer.activation {
-                Activation::Identity => {}
-                Activation::Relu => out.iter_mut().for_each(|v| *v = Activation::Relu.apply(*v)),
-                Activation::Tanh => T::tanh_in_place(out),
-            }
+            activate(layer.activation, out);
         }
         tape.output()
     }
@@ -424,11 +420,7 @@ impl<T: Scalar> Mlp<T> {
         for l in (0..self.layers.len()).rev() {
             let layer = self.layers[l];
             let y = &tape.acts[l + 1];
-            if layer.activation != Activation::Identity {
-                for (d, &yv) in delta.iter_mut().zip(y.iter()) {
-                    *d = layer.activation.backward(yv, *d);
-                }
-            }
+            activation_grad(layer.activation, y, &mut delta);
             let x = &tape.acts[l];
             let (gw, gb) = grads[layer.w..layer.b + layer.outputs].split_at_mut(layer.b - layer.w);
             // dW[i][o] += Σ_b x[b][i] δ[b][o]: the kernel reads x as xᵀ, so that the sum runs
@@ -494,6 +486,45 @@ impl<T: Scalar> Mlp<T> {
     /// (as `torch.argmax`). Uses `tape` as scratch.
     pub fn argmax(&self, x: &[T], tape: &mut Tape<T>) -> usize {
         argmax(self.forward(x, 1, tape))
+    }
+}
+
+/// Applies `activation` to every element of `out` in place, counting the elements for the
+/// open cost account ([`crate::cost::add_elements`]). One loop per activation, so that each
+/// vectorises (tanh is branch-free).
+pub(crate) fn activate<T: Scalar>(activation: Activation, out: &mut [T]) {
+    match activation {
+        Activation::Identity => {}
+        Activation::Relu => {
+            crate::cost::add_elements(Elementwise::Relu, out.len() as u64);
+            out.iter_mut().for_each(|v| *v = Activation::Relu.apply(*v));
+        }
+        Activation::Tanh => {
+            crate::cost::add_elements(Elementwise::Tanh, out.len() as u64);
+            T::tanh_in_place(out);
+        }
+    }
+}
+
+/// Turns `delta` = dL/d(output of `activation`) into dL/d(its input) in place, given the
+/// activation's outputs `y`, counting the elements for the open cost account.
+pub(crate) fn activation_grad<T: Scalar>(activation: Activation, y: &[T], delta: &mut [T]) {
+    let n = delta.len().min(y.len()) as u64;
+    // One loop per activation, as in the forward pass.
+    match activation {
+        Activation::Identity => {}
+        Activation::Relu => {
+            crate::cost::add_elements(Elementwise::ReluGrad, n);
+            for (d, &yv) in delta.iter_mut().zip(y) {
+                *d = Activation::Relu.backward(yv, *d);
+            }
+        }
+        Activation::Tanh => {
+            crate::cost::add_elements(Elementwise::TanhGrad, n);
+            for (d, &yv) in delta.iter_mut().zip(y) {
+                *d = Activation::Tanh.backward(yv, *d);
+            }
+        }
     }
 }
 

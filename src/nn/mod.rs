@@ -59,6 +59,7 @@ pub mod peak;
 mod scalar;
 
 pub use mlp::{Activation, Layer, Mlp, Tape, argmax};
+pub(crate) use mlp::{activate, activation_grad};
 pub use optim::{
     Adam, AdamConfig, Optimizer, RmsProp, RmsPropConfig, SquareSum, clip_grad_norm,
     clip_grad_norm_by,

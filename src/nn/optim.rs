@@ -146,6 +146,7 @@ impl Adam {
 impl Optimizer for Adam {
     fn step(&mut self, params: &mut [f32], grads: &[f32]) -> Result<()> {
         check_len("adam", self.m.len(), params, grads)?;
+        crate::cost::add_elements(crate::cost::Elementwise::Adam, params.len() as u64);
         let c = self.config;
         self.t += 1;
         let t = self.t as f64;
@@ -324,6 +325,7 @@ impl RmsProp {
 impl Optimizer for RmsProp {
     fn step(&mut self, params: &mut [f32], grads: &[f32]) -> Result<()> {
         check_len("rmsprop", self.square_avg.len(), params, grads)?;
+        crate::cost::add_elements(crate::cost::Elementwise::RmsProp, params.len() as u64);
         let c = self.config;
         self.t += 1;
         let alpha = c.alpha as f32;
@@ -394,6 +396,13 @@ pub fn clip_grad_norm_by(grads: &mut [&mut [f32]], max_norm: f64, order: SquareS
             format!("must be finite and > 0, got {max_norm}"),
         ));
     }
+    crate::cost::add_elements(
+        match order {
+            SquareSum::Sequential => crate::cost::Elementwise::GradNorm,
+            SquareSum::Interleaved => crate::cost::Elementwise::GradNormInterleaved,
+        },
+        grads.iter().map(|g| g.len() as u64).sum(),
+    );
     let norm = match order {
         SquareSum::Sequential => {
             let mut sq = 0.0f64;

@@ -273,7 +273,8 @@ fn median(sorted: &[f64]) -> f64 {
     }
 }
 
-fn thousands(v: f64) -> String {
+/// `v` rounded to a whole number, with commas between thousands ("16,384").
+pub(crate) fn thousands(v: f64) -> String {
     let s = format!("{:.0}", v);
     let mut out = String::new();
     for (i, ch) in s.chars().enumerate() {

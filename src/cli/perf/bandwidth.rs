@@ -1,14 +1,17 @@
-//! A sitting's read-bandwidth probe and FMA peak, each timed on this thread inside a window of
-//! the quiet gate (`rlbook::quiet::inproc`). The probe reads one core's rate on an array sized
-//! for each cache level and one beyond them all (`rlbook::pages::perf::roofline::probe_bytes`,
-//! from cpu0's caches in sysfs); the peak is the best of [`PEAK_TRIALS`] trials of fused
-//! multiply-add chains (`rlbook::nn::peak`). Either, taken on a loaded machine, is recorded as
-//! refused without its figures. `rlbook run` and `rlbook regenerate` take both
+//! A sitting's read-bandwidth probe, FMA peak and element-wise rates, each timed on this
+//! thread inside a window of the quiet gate (`rlbook::quiet::inproc`). The probe reads one
+//! core's rate on an array sized for each cache level and one beyond them all
+//! (`rlbook::pages::perf::roofline::probe_bytes`, from cpu0's caches in sysfs); the peak is the
+//! best of [`PEAK_TRIALS`] trials of fused multiply-add chains (`rlbook::nn::peak`); the
+//! element-wise rates are the best trials of each kind of element-wise work
+//! (`rlbook::cost::rates`). Any of them, taken on a loaded machine, is recorded as refused
+//! without its figures. `rlbook run` and `rlbook regenerate` take all three
 //! ([`super::sections::record`]).
 
 use anyhow::Result;
 use rlbook::nn::bandwidth::{MIN_TRIAL_S, TRIALS, read_bytes_per_s};
 use rlbook::pages::perf::bandwidth::{Probe, Sitting};
+use rlbook::pages::perf::elementwise::Rates;
 use rlbook::pages::perf::peak::Peak;
 use rlbook::pages::perf::roofline::probe_bytes;
 use std::collections::BTreeMap;
@@ -86,6 +89,47 @@ pub fn probe(date: &str) -> Result<Probe> {
 #[cfg(not(any(target_os = "linux", target_os = "android")))]
 pub fn probe(_date: &str) -> Result<Probe> {
     anyhow::bail!("the bandwidth probe needs /proc/stat (Linux)")
+}
+
+/// The element-wise rates of this core ([`rlbook::cost::rates`]), every kind timed on this
+/// thread inside one window of the quiet gate ([`Rates::judged`]); `date` is the sitting's.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub fn rates(date: &str) -> Result<Rates> {
+    use rlbook::cost::{Elementwise, rates};
+    let (measured, window) = rlbook::quiet::inproc::measure(|| {
+        Elementwise::ALL
+            .into_iter()
+            .map(|k| {
+                Ok((
+                    k.name().to_string(),
+                    rates::elements_per_s(k, rates::TRIALS)?,
+                ))
+            })
+            .collect::<rlbook::Result<BTreeMap<String, f64>>>()
+    })?;
+    Ok(Rates::judged(
+        (date, &rlbook::quiet::stat::this_cpu()),
+        (rates::TRIALS, rates::ELEMENTS),
+        measured?
+            .into_iter()
+            // Three significant digits: the best of a few trials says no more than that.
+            .map(|(k, r)| (k, round_sig3(r)))
+            .collect(),
+        window.window_s,
+        window.other_share,
+    ))
+}
+
+/// Elsewhere the quiet gate cannot read the machine's busy time, so there are no rates.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+pub fn rates(_date: &str) -> Result<Rates> {
+    anyhow::bail!("the element-wise rates need /proc/stat (Linux)")
+}
+
+/// `x` rounded to three significant digits.
+fn round_sig3(x: f64) -> f64 {
+    // Through the decimal text, so that the stored number is the shortest that reads back.
+    format!("{x:.2e}").parse().unwrap_or(x)
 }
 
 #[cfg(test)]

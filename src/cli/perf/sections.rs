@@ -10,6 +10,7 @@
 use crate::cli::schedule::Finished;
 use anyhow::{Context, Result};
 use rlbook::pages::perf::bandwidth::Probe;
+use rlbook::pages::perf::elementwise::Rates;
 use rlbook::pages::perf::peak::Peak;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -42,6 +43,10 @@ pub struct SectionCost {
     /// roofline bound (absent in records made before shapes were counted).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub products: Vec<[u64; 4]>,
+    /// Its element-wise work by kind (`rlbook::cost::Elementwise::name`), which the roofline
+    /// bound charges at the sitting's rates (absent in records made before it was counted).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub elements: BTreeMap<String, u64>,
 }
 
 /// The last run of the whole suite.
@@ -82,6 +87,10 @@ pub struct Costs {
     /// refused ([`super::bandwidth`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bandwidth: Option<rlbook::pages::perf::bandwidth::Probe>,
+    /// The element-wise rates of the same sitting as the probe, quiet or refused
+    /// ([`super::bandwidth::rates`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elementwise: Option<Rates>,
 }
 
 /// Reads `<results>/perf/sections.json` (empty if absent).
@@ -117,25 +126,32 @@ pub struct Measured {
     pub peak: Option<Peak>,
     /// The probe as judged by the quiet gate.
     pub probe: Option<Probe>,
+    /// The element-wise rates as judged by the quiet gate (taken with the probe).
+    pub rates: Option<Rates>,
 }
 
 /// Merges `done` (and `suite`, for a whole-suite run) into `<out>/perf/sections.json`, with a
 /// fresh measurement of the FMA peak ([`super::bandwidth::peak`]) and, where `done` ran matrix
-/// products (the only work the roofline bound is for), of the read bandwidths
-/// ([`super::bandwidth::probe`]), each recorded as refused on a loaded machine, under the
-/// directory's lock. Returns both.
+/// products (the deep reproductions, the only ones the roofline bound is for), of the read
+/// bandwidths ([`super::bandwidth::probe`]) and the element-wise rates
+/// ([`super::bandwidth::rates`]), each recorded as refused on a loaded machine, under the
+/// directory's lock. Returns all three.
 pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -> Result<Measured> {
     record_with(
         out,
         done,
         suite,
         date,
-        (super::bandwidth::peak, super::bandwidth::probe),
+        (
+            super::bandwidth::peak,
+            super::bandwidth::probe,
+            super::bandwidth::rates,
+        ),
     )
 }
 
-/// [`record`] with `sitting` taking the peak and the bandwidth probe of the sitting dated by
-/// their argument.
+/// [`record`] with `sitting` taking the peak, the bandwidth probe and the element-wise rates of
+/// the sitting dated by their argument.
 fn record_with(
     out: &Path,
     done: &[Finished],
@@ -144,9 +160,10 @@ fn record_with(
     sitting: (
         impl FnOnce(&str) -> Result<Option<Peak>>,
         impl FnOnce(&str) -> Result<Probe>,
+        impl FnOnce(&str) -> Result<Rates>,
     ),
 ) -> Result<Measured> {
-    let (peak, probe) = sitting;
+    let (peak, probe, rates) = sitting;
     let lock = rlbook::fsx::DirLock::acquire(&out.join("perf"))?;
     let mut costs = load(out)?;
     // One reproduction alone in the process: the process's peak is its own.
@@ -171,6 +188,11 @@ fn record_with(
                     .iter()
                     .map(|([m, k, n], calls)| [*m, *k, *n, *calls])
                     .collect(),
+                elements: f
+                    .elements
+                    .iter()
+                    .map(|(k, n)| (k.to_string(), *n))
+                    .collect(),
             },
         );
     }
@@ -184,16 +206,17 @@ fn record_with(
         costs.fma_peak_flops_per_s = p.flops_per_s;
         costs.fma_peak = Some(p.sitting.clone());
     }
-    let probe = if done.iter().any(|f| f.flops_fused + f.flops_separate > 0) {
-        let p = probe(date)?;
+    let (probe, rates) = if done.iter().any(|f| f.flops_fused + f.flops_separate > 0) {
+        let (p, r) = (probe(date)?, rates(date)?);
         costs.bandwidth = Some(p.clone());
-        Some(p)
+        costs.elementwise = Some(r.clone());
+        (Some(p), Some(r))
     } else {
-        None
+        (None, None)
     };
     let text = serde_json::to_string_pretty(&costs)? + "\n";
     lock.write_file("sections.json", text.as_bytes())?;
-    Ok(Measured { peak, probe })
+    Ok(Measured { peak, probe, rates })
 }
 
 fn round3(x: f64) -> f64 {
@@ -215,6 +238,7 @@ mod tests {
             flops_separate: 20,
             peak_heap_bytes: cpu * 7,
             products: [([1, 2, 5], 1)].into_iter().collect(),
+            elements: [("adam", 7)].into_iter().collect(),
         }
     }
 
@@ -226,7 +250,11 @@ mod tests {
             &[finished("a", 1000)],
             None,
             "2026-01-01",
-            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.01))),
+            (
+                peak_at(0.0),
+                move |d: &str| Ok(probe(d, 0.01)),
+                rates_at(0.01),
+            ),
         )
         .unwrap();
         let suite = Suite {
@@ -242,7 +270,11 @@ mod tests {
             &[finished("b", 2000), finished("c", 3000)],
             Some(suite.clone()),
             "2026-01-02",
-            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.01))),
+            (
+                peak_at(0.0),
+                move |d: &str| Ok(probe(d, 0.01)),
+                rates_at(0.01),
+            ),
         )
         .unwrap();
         let c = load(dir.path()).unwrap();
@@ -294,7 +326,13 @@ mod tests {
                 .unwrap()
                 .unwrap()
         };
-        let sitting = |share: f64| (peak_at(share), move |d: &str| Ok(probe(d, 0.0)));
+        let sitting = |share: f64| {
+            (
+                peak_at(share),
+                move |d: &str| Ok(probe(d, 0.0)),
+                rates_at(0.0),
+            )
+        };
         let m = record_with(
             dir.path(),
             &[finished("a", 1000)],
@@ -325,7 +363,11 @@ mod tests {
             &[finished("a", 1000)],
             None,
             "2026-01-08",
-            (|_: &str| Ok(None), move |d: &str| Ok(probe(d, 0.0))),
+            (
+                |_: &str| Ok(None),
+                move |d: &str| Ok(probe(d, 0.0)),
+                rates_at(0.0),
+            ),
         )
         .unwrap();
         assert_eq!(page(dir.path()).fma_peak.unwrap().date, "2026-01-07");
@@ -338,6 +380,20 @@ mod tests {
         )
         .unwrap();
         assert_eq!(page(dir.path()).fma_peak(), Some(1e11));
+    }
+
+    /// The element-wise rates a sitting of the date it is given would measure with the others
+    /// at `share` of a core: 2 billion Adam parameters a second.
+    fn rates_at(share: f64) -> impl FnOnce(&str) -> Result<Rates> {
+        move |d: &str| {
+            Ok(Rates::judged(
+                (d, "AMD EPYC"),
+                (10, 16384),
+                [("adam".to_string(), 2e9)].into_iter().collect(),
+                1.0,
+                share,
+            ))
+        }
     }
 
     /// A probe as the sitting of `date` would take it with the others at `share` of a core.
@@ -367,7 +423,11 @@ mod tests {
             &[finished("a", 1000)],
             None,
             "2026-01-03",
-            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.4))),
+            (
+                peak_at(0.0),
+                move |d: &str| Ok(probe(d, 0.4)),
+                rates_at(0.4),
+            ),
         )
         .unwrap()
         .probe
@@ -391,25 +451,41 @@ mod tests {
             &[tabular],
             None,
             "2026-01-04",
-            (peak_at(0.0), |_: &str| -> Result<Probe> {
-                panic!("a run without products takes no probe")
-            }),
+            (
+                peak_at(0.0),
+                |_: &str| -> Result<Probe> { panic!("a run without products takes no probe") },
+                |_: &str| -> Result<Rates> { panic!("a run without products takes no rates") },
+            ),
         )
         .unwrap();
-        assert!(none.probe.is_none() && none.peak.is_some());
+        assert!(none.probe.is_none() && none.rates.is_none() && none.peak.is_some());
         assert_eq!(load(dir.path()).unwrap().bandwidth, Some(got));
+        assert!(
+            load(dir.path())
+                .unwrap()
+                .elementwise
+                .unwrap()
+                .usable()
+                .is_none()
+        );
         record_with(
             dir.path(),
             &[finished("a", 1000)],
             None,
             "2026-01-05",
-            (peak_at(0.0), move |d: &str| Ok(probe(d, 0.0))),
+            (
+                peak_at(0.0),
+                move |d: &str| Ok(probe(d, 0.0)),
+                rates_at(0.0),
+            ),
         )
         .unwrap();
         let page = rlbook::pages::perf::data::Costs::load(dir.path())
             .unwrap()
             .unwrap();
         assert_eq!(page.bandwidth.unwrap().bandwidths().unwrap()["L1"], 2e11);
+        assert_eq!(page.elementwise.unwrap().usable().unwrap()["adam"], 2e9);
+        assert_eq!(page.sections["a"].elements["adam"], 7);
     }
 
     #[test]

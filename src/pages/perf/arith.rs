@@ -23,7 +23,7 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         .collect();
     let _ = write!(
         md,
-        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run; the element-wise work around them (activations, losses, optimiser steps, environments) is not counted. The peak is the best rate of independent {}-bit fused multiply-add chains on one core, the width of the kernel's column tiles on that processor (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound on both cores is the time both would need at the peak. On one core, the FLOP bound is the FLOPs at the peak and the roofline bound adds, product by product, the time its operand bytes need at the read bandwidth of the cache level they fit in, whichever is longer (the paragraph below the table); the last of the three columns is the section's CPU time over the roofline bound. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
+        "FLOPs are those of the matrix products, counted exactly from each product's shape as the kernels run it (a multiply and an add per term), over every variant and seed of the last full-scale run. The peak is the best rate of independent {}-bit fused multiply-add chains on one core, the width of the kernel's column tiles on that processor (`rlbook::nn::peak`), measured by the most recent full-scale `rlbook run` or `rlbook regenerate`: {}. A rate is per busy core (FLOPs over the section's CPU time, on whichever threads did its work); the bound on both cores is the time both would need at the peak. On one core, the FLOP bound is the FLOPs at the peak; the roofline bound takes, product by product, the longer of that time and the time its operand bytes need at the read bandwidth of the cache level they fit in, and adds the section's counted element-wise work at its measured rates (the element-wise column; the paragraphs below the table); the last of these columns is the section's CPU time over the roofline bound. Reproductions run at once on one thread pool, so a section's wall time runs from its start to its finish while others ran too.\n\n",
         costs.fma_peak.as_ref().map_or(256, |s| s.vector_bits),
         peak_text(costs),
     );
@@ -31,7 +31,7 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
     if peak.is_none() && costs.fma_peak.is_none() {
         missing.push("the FMA peak (`results/perf/sections.json`)".to_string());
     }
-    md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | FLOP bound, one core | roofline bound, one core | CPU time over the roofline bound | wall, start to finish | peak memory, run alone | peak heap | run on |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| section | matrix-product FLOPs | fused | CPU time | GFLOP/s per busy core | share of the peak | bound on both cores | FLOP bound, one core | element-wise at its rates, one core | roofline bound, one core | CPU time over the roofline bound | wall, start to finish | peak memory, run alone | peak heap | run on |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let rows = roofline::deep_rows(costs);
     if deep.is_empty() {
         missing.push("FLOP counts of the deep reproductions (`results/perf/sections.json`)".into());
@@ -52,12 +52,14 @@ pub fn section(costs: Option<&Costs>) -> (String, Vec<String>) {
         };
         let _ = writeln!(
             md,
-            "| {id} | {} | {:.0}% | {} | {} | {share} | {bound} | {} | {roof} | {over} | {} | {} | {} | {} |",
+            "| {id} | {} | {:.0}% | {} | {} | {share} | {bound} | {} | {} | {roof} | {over} | {} | {} | {} | {} |",
             sci(flops),
             100.0 * s.flops_fused as f64 / flops,
             fmt_time(s.cpu_s),
             sig3(rate / 1e9),
             row.flop_s.map_or("–".into(), fmt_time),
+            row.elementwise_s
+                .map_or_else(|| "not measured".to_string(), fmt_time),
             fmt_time(s.wall_s),
             s.peak_rss_bytes.map_or("–".into(), mib),
             s.peak_heap_bytes.map_or("–".into(), mib),
@@ -182,6 +184,7 @@ mod tests {
                 peak_heap_bytes: Some(5 << 20),
                 date: "2026-01-02".into(),
                 products: Vec::new(),
+                elements: Default::default(),
             },
         );
         c.sections.insert(
@@ -195,6 +198,7 @@ mod tests {
                 peak_heap_bytes: None,
                 date: "2026-01-02".into(),
                 products: Vec::new(),
+                elements: Default::default(),
             },
         );
         c
@@ -224,11 +228,12 @@ mod tests {
         );
     }
 
-    /// With a quiet probe and the shapes of its products, a section's CPU time stands against
-    /// its roofline bound: a million 1×256×256 products live in L2 (512 KiB) and at 100 GB/s
-    /// their bytes take 2.64 s, the bound; 40 CPU-s is 15.1 times that, and the suite's 30 s
-    /// wall 22.7 times the bound on two cores. Without the shapes, or with a refused probe,
-    /// the bound is not measured.
+    /// With a quiet probe, the shapes of its products, quiet element-wise rates and its counted
+    /// elements, a section's CPU time stands against its roofline bound: a million 1×256×256
+    /// products live in L2 (512 KiB) and at 100 GB/s their bytes take 2.64 s; 1.36 billion
+    /// Adam parameters at 1 per ns take 1.36 s; the bound is 4.00 s, 40 CPU-s is 10.0 times
+    /// that, and the suite's 30 s wall 15.0 times the bound on two cores. Without the shapes,
+    /// the counts or the rates, or with a refused probe, the bound is not measured.
     #[test]
     fn the_roofline_bound_needs_a_quiet_probe_and_the_shapes() {
         use super::super::bandwidth::{Probe, Sitting};
@@ -265,17 +270,50 @@ mod tests {
         );
         assert!(md.contains("Its roofline bound is not measured."), "{md}");
         c.sections.get_mut("13.8.3").unwrap().products = vec![[1, 256, 256, 1_000_000]];
-        let (md, missing) = section(Some(&c));
-        assert!(missing.is_empty(), "{missing:?}");
-        assert!(md.contains("| 10.0 s | 20.0 s | 2.64 s | 15.1× |"), "{md}");
+        let (md, _) = section(Some(&c));
         assert!(
-            md.contains("Its roofline bound on 2 cores is 1.32 s: the wall time is 22.7× it."),
+            md.contains("| 20.0 s | not measured | not measured | not measured |"),
             "{md}"
         );
+        let rates = |share: f64| {
+            super::super::elementwise::Rates::judged(
+                ("2026-01-02", "EPYC"),
+                (10, 16384),
+                [("adam".to_string(), 1e9)].into_iter().collect(),
+                1.0,
+                share,
+            )
+        };
+        c.elementwise = Some(rates(0.01));
+        let (md, _) = section(Some(&c));
+        assert!(
+            md.contains("| 20.0 s | not measured | not measured |"),
+            "{md}"
+        );
+        c.sections.get_mut("13.8.3").unwrap().elements =
+            [("adam".to_string(), 1_360_000_000)].into_iter().collect();
+        let (md, missing) = section(Some(&c));
+        assert!(missing.is_empty(), "{missing:?}");
+        assert!(
+            md.contains("| 10.0 s | 20.0 s | 1.36 s | 4.00 s | 10.00× |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("Its roofline bound on 2 cores is 2.00 s: the wall time is 15.0× it."),
+            "{md}"
+        );
+        c.elementwise = Some(rates(0.2));
+        let (md, _) = section(Some(&c));
+        assert!(
+            md.contains("| 20.0 s | not measured | not measured | not measured |"),
+            "{md}"
+        );
+        c.elementwise = Some(rates(0.01));
         c.bandwidth = Some(probe(0.2));
         let (md, _) = section(Some(&c));
         assert!(
-            md.contains("| 20.0 s | not measured | not measured |") && !md.contains("2.64 s"),
+            md.contains("| 20.0 s | 1.36 s | not measured | not measured |")
+                && !md.contains("4.00 s"),
             "{md}"
         );
     }

@@ -240,6 +240,10 @@ pub struct SectionCost {
     /// `calls` times); empty in records made before shapes were counted.
     #[serde(default)]
     pub products: Vec<[u64; 4]>,
+    /// Its element-wise work by kind (`rlbook::cost::Elementwise::name`): elements,
+    /// parameters or environment steps; empty in records made before they were counted.
+    #[serde(default)]
+    pub elements: BTreeMap<String, u64>,
     /// The date of the run (YYYY-MM-DD).
     pub date: String,
 }
@@ -284,6 +288,10 @@ pub struct Costs {
     /// refused; absent before any.
     #[serde(default)]
     pub bandwidth: Option<super::bandwidth::Probe>,
+    /// The element-wise rates of the last sitting that ran matrix products, quiet or refused
+    /// ([`super::elementwise`]); absent before any.
+    #[serde(default)]
+    pub elementwise: Option<super::elementwise::Rates>,
 }
 
 impl Costs {

@@ -418,7 +418,7 @@ fn roofline_claim(m: &Measurements, values: &mut Vec<Value>) -> (&'static str, S
     values.push(count(
         "roofline.sections_bounded",
         over.len(),
-        "of those, the ones with a roofline bound (their products' shapes recorded, and a quiet bandwidth probe)",
+        "of those, the ones with a roofline bound (their products' shapes and element-wise work recorded, and a quiet bandwidth probe and element-wise rates)",
     ));
     values.push(Value::number(
         "roofline.target",
@@ -431,7 +431,7 @@ fn roofline_claim(m: &Measurements, values: &mut Vec<Value>) -> (&'static str, S
     if n == 0 || over.len() < n {
         return (
             id,
-            "how far the deep reproductions are from their roofline bound is not measured yet: {roofline.sections_bounded} of the {roofline.deep_sections} have a bound, which needs the shapes of their products from a full-scale run and the read bandwidths of a quiet sitting".into(),
+            "how far the deep reproductions are from their roofline bound is not measured yet: {roofline.sections_bounded} of the {roofline.deep_sections} have a bound, which needs the shapes of their products and their element-wise work counted by a full-scale run, and the read bandwidths and element-wise rates of a quiet sitting".into(),
             Check::Count {
                 k: over.len() as u64,
                 n: n as u64,
@@ -685,6 +685,15 @@ mod tests {
             2.0,
             0.0,
         ));
+        // Element-wise rates of a quiet sitting, and no element-wise time in any section, so
+        // that the products alone set each bound below.
+        costs.elementwise = Some(crate::pages::perf::elementwise::Rates::judged(
+            ("2026-12-30", "EPYC"),
+            (10, 16384),
+            [("adam".to_string(), 1e9)].into_iter().collect(),
+            1.0,
+            0.0,
+        ));
         let peak = costs.fma_peak_flops_per_s.unwrap();
         // Products of 1×1×1 (12 bytes, in L1, bound by their bytes at 100 GB/s): as many as
         // puts each section's bound at a given share of its CPU time.
@@ -693,6 +702,7 @@ mod tests {
                 if s.flops_fused + s.flops_separate > 0 {
                     let calls = (s.cpu_s / over(id) / (12.0 / 1e11)).round() as u64;
                     s.products = vec![[1, 1, 1, calls]];
+                    s.elements = [("adam".to_string(), 0)].into_iter().collect();
                 }
             }
         };

@@ -14,6 +14,7 @@ mod arith;
 pub mod bandwidth;
 pub mod data;
 pub mod derive;
+pub mod elementwise;
 pub mod history;
 pub mod peak;
 pub mod roofline;
@@ -454,6 +455,7 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
         &machine.cache_bytes,
         m.costs.as_ref().and_then(|c| c.bandwidth.as_ref()),
     );
+    md += &elementwise::note(m.costs.as_ref().and_then(|c| c.elementwise.as_ref()));
 
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";

@@ -4,7 +4,9 @@
 //! weight it reads, so it is bound by the bytes; a batched product reuses each weight across
 //! the batch and is bound by the FLOPs. The levels' bandwidths are measured once per sitting
 //! on arrays sized from the machine's own caches ([`probe_bytes`]); until a quiet sitting has
-//! measured them, the page says the bound is not measured.
+//! measured them, the page says the bound is not measured. A section's bound adds to its
+//! products' bounds the time its counted element-wise work needs at the sitting's measured
+//! rate of each kind ([`super::elementwise`]).
 
 use super::bandwidth::Probe;
 use super::data::Costs;
@@ -149,8 +151,13 @@ pub struct DeepRow<'a> {
     pub cpu_s: f64,
     /// Its FLOPs at the peak, seconds; `None` without a measured peak.
     pub flop_s: Option<f64>,
-    /// Its roofline bound ([`section_bound`]), seconds; `None` without the peak, the shapes
-    /// of its products or a quiet probe's bandwidths.
+    /// Its products' roofline bound ([`section_bound`]), seconds; `None` without the peak,
+    /// the shapes of its products or a quiet probe's bandwidths.
+    pub products_s: Option<f64>,
+    /// Its counted element-wise work at the sitting's rates ([`super::elementwise::seconds`]),
+    /// seconds; `None` without counts, or without a quiet rate for every counted kind.
+    pub elementwise_s: Option<f64>,
+    /// Its roofline bound: the two above added; `None` without either.
     pub roofline_s: Option<f64>,
 }
 
@@ -163,28 +170,38 @@ impl DeepRow<'_> {
 
 /// Every deep reproduction of `costs`, in id order, with its bounds from the recorded peak,
 /// its recorded products and the bandwidths of the recorded probe (placed by the probe's own
-/// caches), when that probe was quiet.
+/// caches), when that probe was quiet, and its counted element-wise work at the recorded
+/// rates, when they were quiet.
 pub fn deep_rows(costs: &Costs) -> Vec<DeepRow<'_>> {
     let peak = costs.fma_peak();
     let probe = costs.bandwidth.as_ref();
     let bw = probe.and_then(Probe::bandwidths);
+    let rates = costs
+        .elementwise
+        .as_ref()
+        .and_then(super::elementwise::Rates::usable);
     costs
         .sections
         .iter()
         .filter(|(_, s)| s.flops_fused + s.flops_separate > 0)
         .map(|(id, s)| {
             let flops = (s.flops_fused + s.flops_separate) as f64;
-            let roofline_s = match (peak, probe, bw) {
+            let products_s = match (peak, probe, bw) {
                 (Some(p), Some(probe), Some(bw)) if !s.products.is_empty() => {
                     section_bound(&shapes(&s.products), p, &probe.cache_bytes, bw)
                 }
                 _ => None,
             };
+            let elementwise_s = rates
+                .filter(|_| !s.elements.is_empty())
+                .and_then(|r| super::elementwise::seconds(&s.elements, r));
             DeepRow {
                 id,
                 cpu_s: s.cpu_s,
                 flop_s: peak.map(|p| flops / p),
-                roofline_s,
+                products_s,
+                elementwise_s,
+                roofline_s: products_s.zip(elementwise_s).map(|(a, b)| a + b),
             }
         })
         .collect()
@@ -243,7 +260,7 @@ pub fn note(caches: &BTreeMap<String, f64>, probe: Option<&Probe>) -> String {
                 100.0 * p.other_share,
                 rates.join(", ")
             );
-            md += " The first table sets each deep reproduction's CPU time against both bounds on one core; a reproduction whose run predates the counting of its products' shapes has no roofline bound until its next full-scale run.";
+            md += " The first table sets each deep reproduction's CPU time against both bounds on one core; a reproduction whose run predates the counting of its products' shapes or of its element-wise work has no roofline bound until its next full-scale run.";
         }
         Some((p, None)) => {
             md += &format!(
