@@ -20,6 +20,7 @@
 //! allocated and freed while a charge is open, with their peak, counted by the [`Counting`]
 //! allocator where the program installs it (see [`heap`]).
 
+pub mod alone;
 mod heap;
 pub mod rates;
 
@@ -121,7 +122,9 @@ struct Totals {
     nanos: AtomicU64,
     flops: [AtomicU64; 2],
     elements: [AtomicU64; KINDS],
-    products: Mutex<BTreeMap<[u64; 3], u64>>,
+    /// Calls by `[m, k, n, transposed]`, `transposed` 1 where the left operand was given
+    /// transposed ([`add_product`]).
+    products: Mutex<BTreeMap<[u64; 4], u64>>,
     heap: heap::Heap,
 }
 
@@ -155,11 +158,31 @@ impl Account {
     /// How many matrix products of each shape `[m, k, n]` (an `m × k` by `k × n` product) were
     /// charged so far: what the roofline bound of the account's work is made from.
     pub fn products(&self) -> BTreeMap<[u64; 3], u64> {
+        let mut out = BTreeMap::new();
+        for ([m, k, n, _], calls) in self
+            .0
+            .products
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+        {
+            *out.entry([*m, *k, *n]).or_insert(0) += calls;
+        }
+        out
+    }
+
+    /// Of [`Account::products`], how many of each shape had the left operand given transposed
+    /// (a dense layer's weight gradient, `nn::kernels::gemm_at_acc`), which runs other code at
+    /// another speed; shapes with none left out.
+    pub fn transposed_products(&self) -> BTreeMap<[u64; 3], u64> {
         self.0
             .products
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .clone()
+            .iter()
+            .filter(|([.., t], _)| *t == 1)
+            .map(|([m, k, n, _], calls)| ([*m, *k, *n], *calls))
+            .collect()
     }
 
     /// The most heap bytes live at once under this account (0 where the [`Counting`]
@@ -215,15 +238,16 @@ pub fn add_elements(kind: Elementwise, n: u64) {
 thread_local! {
     /// Matrix products done on this thread since the last settlement: shape and calls. A list,
     /// not a map: a network runs a handful of shapes over and over, found in a few compares.
-    static PRODUCTS: RefCell<Vec<([u64; 3], u64)>> = const { RefCell::new(Vec::new()) };
+    static PRODUCTS: RefCell<Vec<([u64; 4], u64)>> = const { RefCell::new(Vec::new()) };
 }
 
 /// Counts one `m × k` by `k × n` product of `arith` on this thread, for the open charge: its
-/// FLOPs ([`add_flops`], `2·m·k·n`) and its shape (the kernels call it once per product).
+/// FLOPs ([`add_flops`], `2·m·k·n`) and its shape, with whether its left operand was given
+/// transposed (the kernels call it once per product).
 #[inline]
-pub fn add_product(arith: Arith, m: usize, k: usize, n: usize) {
+pub fn add_product(arith: Arith, m: usize, k: usize, n: usize, transposed: bool) {
     add_flops(arith, 2 * (m * k * n) as u64);
-    let shape = [m as u64, k as u64, n as u64];
+    let shape = [m as u64, k as u64, n as u64, transposed as u64];
     PRODUCTS.with(|p| {
         let mut p = p.borrow_mut();
         match p.iter_mut().find(|(s, _)| *s == shape) {
@@ -406,22 +430,28 @@ mod tests {
         assert_eq!(Elementwise::from_name("exp"), None);
     }
 
-    /// Shapes go where their FLOPs go: to the innermost open charge, counted per shape.
+    /// Shapes go where their FLOPs go: to the innermost open charge, counted per shape, with
+    /// the transposed ones also counted apart.
     #[test]
     fn products_are_counted_by_shape_in_the_innermost_open_charge() {
         let (outer, inner) = (Account::new(), Account::new());
-        add_product(Arith::Fused, 9, 9, 9);
+        add_product(Arith::Fused, 9, 9, 9, false);
         charge(Some(&outer), || {
-            add_product(Arith::Fused, 1, 256, 256);
-            add_product(Arith::Fused, 1, 256, 256);
-            charge(Some(&inner), || add_product(Arith::Separate, 128, 64, 64));
-            add_product(Arith::Fused, 64, 4, 64);
-            charge(None, || add_product(Arith::Fused, 2, 2, 2));
+            add_product(Arith::Fused, 1, 256, 256, false);
+            add_product(Arith::Fused, 1, 256, 256, true);
+            charge(Some(&inner), || {
+                add_product(Arith::Separate, 128, 64, 64, false)
+            });
+            add_product(Arith::Fused, 64, 4, 64, true);
+            charge(None, || add_product(Arith::Fused, 2, 2, 2, false));
         });
-        add_product(Arith::Fused, 9, 9, 9);
+        add_product(Arith::Fused, 9, 9, 9, false);
         let shapes = |a: &Account| a.products().into_iter().collect::<Vec<_>>();
         assert_eq!(shapes(&outer), vec![([1, 256, 256], 2), ([64, 4, 64], 1)]);
         assert_eq!(shapes(&inner), vec![([128, 64, 64], 1)]);
+        let transposed = outer.transposed_products().into_iter().collect::<Vec<_>>();
+        assert_eq!(transposed, vec![([1, 256, 256], 1), ([64, 4, 64], 1)]);
+        assert!(inner.transposed_products().is_empty());
         assert_eq!(outer.flops(Arith::Fused), 2 * 131_072 + 2 * 64 * 4 * 64);
         assert_eq!(inner.flops(Arith::Separate), 2 * 128 * 64 * 64);
     }

@@ -317,6 +317,14 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
     } else {
         Default::default()
     };
+    // The peak before the run as well as after it, so that the page can say whether the
+    // machine's speed held while the run's CPU time was measured (a host's other guests slow
+    // a virtual machine's cores without any process of its own showing it).
+    let peak_before = if records {
+        perf::bandwidth::peak(&perf::today())?
+    } else {
+        None
+    };
     let start = std::time::Instant::now();
     let done = schedule::run_scheduled(list, ctx, &expected, None, run_one, |f| {
         let title = list.iter().find(|r| r.id == f.id).map_or("", |r| r.title);
@@ -365,7 +373,7 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
             peak_rss_bytes: perf::sections::peak_rss_bytes(),
             date: date.clone(),
         });
-        let sitting = perf::sections::record(&ctx.out, &done, suite, &date)?;
+        let sitting = perf::sections::record(&ctx.out, &done, suite, &date, peak_before.as_ref())?;
         if let Some(p) = sitting.peak {
             match p.sitting.refusal() {
                 None => say!("FMA peak measured on a quiet machine (perf/sections.json)"),
@@ -382,6 +390,16 @@ fn run_all(list: &[&'static Reproduction], ctx: &Ctx) -> Result<Vec<schedule::Fi
             match r.refusal() {
                 None => say!("element-wise rates measured on a quiet machine (perf/sections.json)"),
                 Some(why) => say!("element-wise rates refused, recorded without figures: {why}"),
+            }
+        }
+        for (id, a) in &sitting.alone {
+            match a.refusal() {
+                None => {
+                    say!("{id}: its products timed alone on a quiet machine (perf/sections.json)")
+                }
+                Some(why) => say!(
+                    "{id}: its products timed alone were refused, recorded without a time: {why}"
+                ),
             }
         }
     }

@@ -44,6 +44,8 @@ pub struct Finished {
     pub peak_heap_bytes: u64,
     /// Its matrix products by shape `[m, k, n]`, with how many times each ran.
     pub products: BTreeMap<[u64; 3], u64>,
+    /// Of those, the calls whose left operand was given transposed (`rlbook::cost`).
+    pub transposed: BTreeMap<[u64; 3], u64>,
     /// Its element-wise work by kind (`rlbook::cost::Elementwise::name`).
     pub elements: BTreeMap<&'static str, u64>,
 }
@@ -101,6 +103,7 @@ pub fn run_scheduled(
                     flops_separate: account.flops(Arith::Separate),
                     peak_heap_bytes: account.heap_peak_bytes(),
                     products: account.products(),
+                    transposed: account.transposed_products(),
                     elements: account.elements(),
                 });
                 match &outcome {

@@ -124,6 +124,8 @@ mod tests {
             peak_heap_bytes: heap,
             date: "2026-12-21".into(),
             products: Vec::new(),
+            transposed: Vec::new(),
+            products_alone: None,
             elements: Default::default(),
         }
     }

@@ -23,6 +23,10 @@ use std::time::Instant;
 /// activations or a network's parameters may be larger and slower.
 pub const ELEMENTS: usize = 2_048;
 
+/// f32 elements between the end of one operand and the start of the next where two share an
+/// allocation: 1 KiB past a multiple of 4 KiB for the array kinds' passes of [`ELEMENTS`].
+pub const STAGGER: usize = 256;
+
 /// The shortest trial, in seconds: hundreds of passes of the array, thousands of steps.
 pub const MIN_TRIAL_S: f64 = 0.01;
 
@@ -77,9 +81,25 @@ fn work(kind: Elementwise) -> Result<Pass> {
             } else {
                 Activation::Relu
             };
-            let (y, mut delta) = (ramp(), ramp());
+            // Every pass multiplies `delta` by 1 − y² (tanh) or by 0 or 1 (ReLU), so for tanh
+            // the outputs are 0 and ±√2, where |1 − y²| = 1 and `delta` neither dies away
+            // into subnormals (slow on many cores) nor overflows over many passes.
+            let y: Vec<f32> = match activation {
+                Activation::Tanh => (0..n)
+                    .map(|i| [0.0, std::f32::consts::SQRT_2, -std::f32::consts::SQRT_2][i % 3])
+                    .collect(),
+                _ => ramp(),
+            };
+            // `y` and `delta` share one allocation with a gap between them that is not a
+            // multiple of 4 KiB, so that a store to `delta[i]` never shares the low 12 bits of
+            // its address with the load of `y[i]` (which stalls the load on many x86 cores):
+            // otherwise the rate would depend on where the allocator put two arrays.
+            let mut both = y;
+            both.resize(n + STAGGER, 0.0);
+            both.extend(ramp());
             Box::new(move || {
-                crate::nn::activation_grad(activation, &y, std::hint::black_box(&mut delta));
+                let (y, delta) = both.split_at_mut(n + STAGGER);
+                crate::nn::activation_grad(activation, &y[..n], std::hint::black_box(delta));
                 Ok(n as u64)
             })
         }

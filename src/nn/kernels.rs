@@ -156,7 +156,7 @@ fn gemm_dispatch<T: Scalar>(acc: Accumulate, p: Product<'_, T>, c: &mut [T]) {
         Accumulate::Separate => crate::cost::Arith::Separate,
         Accumulate::Fused => crate::cost::Arith::Fused,
     };
-    crate::cost::add_product(arith, p.m, p.k, p.n);
+    crate::cost::add_product(arith, p.m, p.k, p.n, p.la == Layout::Transposed);
     match acc {
         Accumulate::Separate => gemm_body::<T, false, false>(p, c),
         Accumulate::Fused => {

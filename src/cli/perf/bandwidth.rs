@@ -10,6 +10,7 @@
 
 use anyhow::Result;
 use rlbook::nn::bandwidth::{MIN_TRIAL_S, TRIALS, read_bytes_per_s};
+use rlbook::pages::perf::alone::{Alone, ShapeCalls};
 use rlbook::pages::perf::bandwidth::{Probe, Sitting};
 use rlbook::pages::perf::elementwise::Rates;
 use rlbook::pages::perf::peak::Peak;
@@ -118,6 +119,42 @@ pub fn rates(date: &str) -> Result<Rates> {
         window.window_s,
         window.other_share,
     ))
+}
+
+/// One section's products timed alone on this core ([`rlbook::cost::alone`]): every shape in
+/// the layout it ran (`([m, k, n], transposed, calls)`), each shape's best time per product
+/// times its calls, summed, inside one window of the quiet gate ([`Alone::judged`]).
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub fn products_alone(shapes: &[ShapeCalls]) -> Result<Alone> {
+    use rlbook::cost::alone::{MIN_TRIAL_S, TRIALS, seconds_per_product};
+    let (seconds, window) = rlbook::quiet::inproc::measure(|| {
+        shapes
+            .iter()
+            .map(|([m, k, n], transposed, calls)| {
+                *calls as f64
+                    * seconds_per_product(
+                        *m as usize,
+                        *k as usize,
+                        *n as usize,
+                        *transposed,
+                        TRIALS,
+                    )
+            })
+            .sum::<f64>()
+    })?;
+    Ok(Alone::judged(
+        &rlbook::quiet::stat::this_cpu(),
+        (shapes.len(), TRIALS, MIN_TRIAL_S),
+        round_sig3(seconds),
+        window.window_s,
+        window.other_share,
+    ))
+}
+
+/// Elsewhere the quiet gate cannot read the machine's busy time, so nothing is timed.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+pub fn products_alone(_shapes: &[ShapeCalls]) -> Result<Alone> {
+    anyhow::bail!("timing the products alone needs /proc/stat (Linux)")
 }
 
 /// Elsewhere the quiet gate cannot read the machine's busy time, so there are no rates.

@@ -9,6 +9,7 @@
 
 use crate::cli::schedule::Finished;
 use anyhow::{Context, Result};
+use rlbook::pages::perf::alone::{Alone, ShapeCalls};
 use rlbook::pages::perf::bandwidth::Probe;
 use rlbook::pages::perf::elementwise::Rates;
 use rlbook::pages::perf::peak::Peak;
@@ -43,6 +44,14 @@ pub struct SectionCost {
     /// roofline bound (absent in records made before shapes were counted).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub products: Vec<[u64; 4]>,
+    /// Of those, the calls whose left operand was given transposed, by the same `[m, k, n,
+    /// calls]` (absent in records made before layouts were counted).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub transposed: Vec<[u64; 4]>,
+    /// Its products timed alone after its run, as the quiet gate judged them (absent in
+    /// records made before they were timed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub products_alone: Option<Alone>,
     /// Its element-wise work by kind (`rlbook::cost::Elementwise::name`), which the roofline
     /// bound charges at the sitting's rates (absent in records made before it was counted).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -78,6 +87,11 @@ pub struct Costs {
     /// ([`rlbook::pages::perf::peak`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fma_peak: Option<rlbook::pages::perf::peak::PeakSitting>,
+    /// The same peak measured just before the run, FLOP/s, where both it and the peak after
+    /// the run were quiet: how far the two differ is how much the machine's speed moved while
+    /// the run's CPU time was measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fma_peak_before_flops_per_s: Option<f64>,
     /// The last whole suite.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub suite: Option<Suite>,
@@ -128,6 +142,9 @@ pub struct Measured {
     pub probe: Option<Probe>,
     /// The element-wise rates as judged by the quiet gate (taken with the probe).
     pub rates: Option<Rates>,
+    /// Each section's products timed alone, as judged by the quiet gate, by id (the sections
+    /// that ran matrix products).
+    pub alone: Vec<(&'static str, Alone)>,
 }
 
 /// Merges `done` (and `suite`, for a whole-suite run) into `<out>/perf/sections.json`, with a
@@ -136,34 +153,43 @@ pub struct Measured {
 /// bandwidths ([`super::bandwidth::probe`]) and the element-wise rates
 /// ([`super::bandwidth::rates`]), each recorded as refused on a loaded machine, under the
 /// directory's lock. Returns all three.
-pub fn record(out: &Path, done: &[Finished], suite: Option<Suite>, date: &str) -> Result<Measured> {
+pub fn record(
+    out: &Path,
+    done: &[Finished],
+    suite: Option<Suite>,
+    date: &str,
+    before: Option<&Peak>,
+) -> Result<Measured> {
     record_with(
         out,
-        done,
+        (done, before),
         suite,
         date,
         (
             super::bandwidth::peak,
             super::bandwidth::probe,
             super::bandwidth::rates,
+            super::bandwidth::products_alone,
         ),
     )
 }
 
 /// [`record`] with `sitting` taking the peak, the bandwidth probe and the element-wise rates of
-/// the sitting dated by their argument.
+/// the sitting dated by their argument, and timing one section's products alone (by shape,
+/// layout and calls, [`rlbook::pages::perf::alone::by_layout`]).
 fn record_with(
     out: &Path,
-    done: &[Finished],
+    (done, before): (&[Finished], Option<&Peak>),
     suite: Option<Suite>,
     date: &str,
     sitting: (
         impl FnOnce(&str) -> Result<Option<Peak>>,
         impl FnOnce(&str) -> Result<Probe>,
         impl FnOnce(&str) -> Result<Rates>,
+        impl FnMut(&[ShapeCalls]) -> Result<Alone>,
     ),
 ) -> Result<Measured> {
-    let (peak, probe, rates) = sitting;
+    let (peak, probe, rates, mut time_alone) = sitting;
     let lock = rlbook::fsx::DirLock::acquire(&out.join("perf"))?;
     let mut costs = load(out)?;
     // One reproduction alone in the process: the process's peak is its own.
@@ -183,11 +209,9 @@ fn record_with(
                 peak_rss_bytes: alone,
                 peak_heap_bytes: Some(f.peak_heap_bytes),
                 date: date.to_string(),
-                products: f
-                    .products
-                    .iter()
-                    .map(|([m, k, n], calls)| [*m, *k, *n, *calls])
-                    .collect(),
+                products: rows(&f.products),
+                transposed: rows(&f.transposed),
+                products_alone: None,
                 elements: f
                     .elements
                     .iter()
@@ -205,6 +229,8 @@ fn record_with(
     if let Some(p) = &peak {
         costs.fma_peak_flops_per_s = p.flops_per_s;
         costs.fma_peak = Some(p.sitting.clone());
+        // Only a quiet peak on both sides of the run says how the machine's speed moved.
+        costs.fma_peak_before_flops_per_s = p.flops_per_s.and(before.and_then(|b| b.flops_per_s));
     }
     let (probe, rates) = if done.iter().any(|f| f.flops_fused + f.flops_separate > 0) {
         let (p, r) = (probe(date)?, rates(date)?);
@@ -214,9 +240,36 @@ fn record_with(
     } else {
         (None, None)
     };
+    let mut timed = Vec::new();
+    // The same sections as the probe is for: those that ran matrix products.
+    for f in done
+        .iter()
+        .filter(|f| f.flops_fused + f.flops_separate > 0 && !f.products.is_empty())
+    {
+        let shapes =
+            rlbook::pages::perf::alone::by_layout(&rows(&f.products), &rows(&f.transposed));
+        let a = time_alone(&shapes)?;
+        if let Some(s) = costs.sections.get_mut(f.id) {
+            s.products_alone = Some(a.clone());
+        }
+        timed.push((f.id, a));
+    }
     let text = serde_json::to_string_pretty(&costs)? + "\n";
     lock.write_file("sections.json", text.as_bytes())?;
-    Ok(Measured { peak, probe, rates })
+    Ok(Measured {
+        peak,
+        probe,
+        rates,
+        alone: timed,
+    })
+}
+
+/// Products by shape as the file's `[m, k, n, calls]` rows.
+fn rows(products: &BTreeMap<[u64; 3], u64>) -> Vec<[u64; 4]> {
+    products
+        .iter()
+        .map(|([m, k, n], calls)| [*m, *k, *n, *calls])
+        .collect()
 }
 
 fn round3(x: f64) -> f64 {
@@ -238,6 +291,7 @@ mod tests {
             flops_separate: 20,
             peak_heap_bytes: cpu * 7,
             products: [([1, 2, 5], 1)].into_iter().collect(),
+            transposed: [([1, 2, 5], 1)].into_iter().collect(),
             elements: [("adam", 7)].into_iter().collect(),
         }
     }
@@ -247,13 +301,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-01",
             (
                 peak_at(0.0),
                 move |d: &str| Ok(probe(d, 0.01)),
                 rates_at(0.01),
+                alone_at(0.01),
             ),
         )
         .unwrap();
@@ -267,13 +322,14 @@ mod tests {
         };
         record_with(
             dir.path(),
-            &[finished("b", 2000), finished("c", 3000)],
+            (&[finished("b", 2000), finished("c", 3000)], None),
             Some(suite.clone()),
             "2026-01-02",
             (
                 peak_at(0.0),
                 move |d: &str| Ok(probe(d, 0.01)),
                 rates_at(0.01),
+                alone_at(0.01),
             ),
         )
         .unwrap();
@@ -331,11 +387,12 @@ mod tests {
                 peak_at(share),
                 move |d: &str| Ok(probe(d, 0.0)),
                 rates_at(0.0),
+                alone_at(0.0),
             )
         };
         let m = record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-06",
             sitting(0.0),
@@ -345,7 +402,7 @@ mod tests {
         assert_eq!(page(dir.path()).fma_peak(), Some(1e11));
         let m = record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-07",
             sitting(0.4),
@@ -360,20 +417,21 @@ mod tests {
         assert!(!s.quiet && s.date == "2026-01-07" && s.other_share == 0.4);
         record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-08",
             (
                 |_: &str| Ok(None),
                 move |d: &str| Ok(probe(d, 0.0)),
                 rates_at(0.0),
+                alone_at(0.0),
             ),
         )
         .unwrap();
         assert_eq!(page(dir.path()).fma_peak.unwrap().date, "2026-01-07");
         record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-09",
             sitting(0.01),
@@ -390,6 +448,23 @@ mod tests {
                 (d, "AMD EPYC"),
                 (10, 16384),
                 [("adam".to_string(), 2e9)].into_iter().collect(),
+                1.0,
+                share,
+            ))
+        }
+    }
+
+    /// A section's products as a sitting with the others at `share` of a core would time them
+    /// alone: a millisecond per call, one shape and layout each; each layout comes with its
+    /// own calls.
+    fn alone_at(share: f64) -> impl FnMut(&[ShapeCalls]) -> Result<Alone> {
+        move |shapes: &[ShapeCalls]| {
+            assert_eq!(shapes, &[([1, 2, 5], true, 1)]);
+            let calls: u64 = shapes.iter().map(|s| s.2).sum();
+            Ok(Alone::judged(
+                "AMD EPYC",
+                (shapes.len(), 3, 0.002),
+                1e-3 * calls as f64,
                 1.0,
                 share,
             ))
@@ -420,13 +495,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let got = record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-03",
             (
                 peak_at(0.0),
                 move |d: &str| Ok(probe(d, 0.4)),
                 rates_at(0.4),
+                alone_at(0.4),
             ),
         )
         .unwrap()
@@ -448,13 +524,14 @@ mod tests {
         tabular.flops_separate = 0;
         let none = record_with(
             dir.path(),
-            &[tabular],
+            (&[tabular], None),
             None,
             "2026-01-04",
             (
                 peak_at(0.0),
                 |_: &str| -> Result<Probe> { panic!("a run without products takes no probe") },
                 |_: &str| -> Result<Rates> { panic!("a run without products takes no rates") },
+                |_: &[ShapeCalls]| -> Result<Alone> { panic!("a run without products times none") },
             ),
         )
         .unwrap();
@@ -470,13 +547,14 @@ mod tests {
         );
         record_with(
             dir.path(),
-            &[finished("a", 1000)],
+            (&[finished("a", 1000)], None),
             None,
             "2026-01-05",
             (
                 peak_at(0.0),
                 move |d: &str| Ok(probe(d, 0.0)),
                 rates_at(0.0),
+                alone_at(0.0),
             ),
         )
         .unwrap();
@@ -486,6 +564,42 @@ mod tests {
         assert_eq!(page.bandwidth.unwrap().bandwidths().unwrap()["L1"], 2e11);
         assert_eq!(page.elementwise.unwrap().usable().unwrap()["adam"], 2e9);
         assert_eq!(page.sections["a"].elements["adam"], 7);
+        assert_eq!(page.sections["a"].transposed, vec![[1, 2, 5, 1]]);
+        let alone = page.sections["a"].products_alone.as_ref().unwrap();
+        assert_eq!((alone.usable(), alone.shapes), (Some(1e-3), 1));
+    }
+
+    /// The peak before the run is kept beside the one after it only when both were quiet.
+    #[test]
+    fn the_peak_before_the_run_is_kept_only_beside_a_quiet_one_after() {
+        let dir = tempfile::tempdir().unwrap();
+        let sitting = |share: f64| {
+            (
+                peak_at(share),
+                move |d: &str| Ok(probe(d, 0.0)),
+                rates_at(0.0),
+                alone_at(0.0),
+            )
+        };
+        let before = |share: f64| peak_at(share)("2026-01-10").unwrap().unwrap();
+        let recorded = |b: &Peak, after: f64| {
+            record_with(
+                dir.path(),
+                (&[finished("a", 1000)], Some(b)),
+                None,
+                "2026-01-10",
+                sitting(after),
+            )
+            .unwrap();
+            load(dir.path()).unwrap().fma_peak_before_flops_per_s
+        };
+        assert_eq!(recorded(&before(0.0), 0.0), Some(1e11));
+        assert_eq!(recorded(&before(0.0), 0.4), None);
+        assert_eq!(recorded(&before(0.4), 0.0), None);
+        let page = rlbook::pages::perf::data::Costs::load(dir.path())
+            .unwrap()
+            .unwrap();
+        assert_eq!(page.fma_peak_before_flops_per_s, None);
     }
 
     #[test]

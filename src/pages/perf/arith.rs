@@ -184,6 +184,8 @@ mod tests {
                 peak_heap_bytes: Some(5 << 20),
                 date: "2026-01-02".into(),
                 products: Vec::new(),
+                transposed: Vec::new(),
+                products_alone: None,
                 elements: Default::default(),
             },
         );
@@ -198,6 +200,8 @@ mod tests {
                 peak_heap_bytes: None,
                 date: "2026-01-02".into(),
                 products: Vec::new(),
+                transposed: Vec::new(),
+                products_alone: None,
                 elements: Default::default(),
             },
         );

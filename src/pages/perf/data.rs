@@ -240,6 +240,14 @@ pub struct SectionCost {
     /// `calls` times); empty in records made before shapes were counted.
     #[serde(default)]
     pub products: Vec<[u64; 4]>,
+    /// Of those, the calls whose left operand was given transposed (a weight gradient), by the
+    /// same `[m, k, n, calls]`; empty in records made before layouts were counted.
+    #[serde(default)]
+    pub transposed: Vec<[u64; 4]>,
+    /// Its products timed alone after its run ([`super::alone`]); absent in records made
+    /// before they were timed.
+    #[serde(default)]
+    pub products_alone: Option<super::alone::Alone>,
     /// Its element-wise work by kind (`rlbook::cost::Elementwise::name`): elements,
     /// parameters or environment steps; empty in records made before they were counted.
     #[serde(default)]
@@ -278,6 +286,10 @@ pub struct Costs {
     /// before the peak was gated.
     #[serde(default)]
     pub fma_peak: Option<super::peak::PeakSitting>,
+    /// The same peak measured just before the run, FLOP/s, where both were quiet: how much the
+    /// machine's speed moved while the run's CPU time was measured.
+    #[serde(default)]
+    pub fma_peak_before_flops_per_s: Option<f64>,
     /// The last whole suite.
     #[serde(default)]
     pub suite: Option<Suite>,

@@ -231,6 +231,12 @@ pub fn derive(m: &Measurements) -> Result<Option<Derived>> {
         )),
     }
     add_later.push(roofline_claim(m, &mut values));
+    let rows = m
+        .costs
+        .as_ref()
+        .map(roofline::deep_rows)
+        .unwrap_or_default();
+    add_later.extend(super::distance::claims(&rows, &mut values));
     add_later.push(env_claim(m, &mut values));
     add_later.push(dqn_claim(m, &mut values));
     let mut claims = Claims::new(&values);

@@ -10,10 +10,12 @@
 //! claims` from [`derive::derive`] and [`trend::charts`]; tests check the committed ones are
 //! what the committed measurements give.
 
+pub mod alone;
 mod arith;
 pub mod bandwidth;
 pub mod data;
 pub mod derive;
+pub mod distance;
 pub mod elementwise;
 pub mod history;
 pub mod peak;
@@ -456,6 +458,7 @@ fn body(m: &Measurements) -> std::result::Result<(String, Vec<String>), std::fmt
         m.costs.as_ref().and_then(|c| c.bandwidth.as_ref()),
     );
     md += &elementwise::note(m.costs.as_ref().and_then(|c| c.elementwise.as_ref()));
+    md += &distance::section(m.costs.as_ref());
 
     // Per section.
     md += "\n### The chapter's loops against ours\n\n";

@@ -159,12 +159,37 @@ pub struct DeepRow<'a> {
     pub elementwise_s: Option<f64>,
     /// Its roofline bound: the two above added; `None` without either.
     pub roofline_s: Option<f64>,
+    /// Its products timed alone after its run ([`super::alone`]), seconds of one core; `None`
+    /// where they were not timed or the timing was refused.
+    pub alone_s: Option<f64>,
 }
 
 impl DeepRow<'_> {
     /// Its CPU time over its roofline bound, where it has one.
     pub fn over_roofline(&self) -> Option<f64> {
         self.roofline_s.map(|b| self.cpu_s / b)
+    }
+
+    /// Its products timed alone over their roofline bound, where both are measured.
+    pub fn alone_over_bound(&self) -> Option<f64> {
+        self.alone_s.zip(self.products_s).map(|(a, b)| a / b)
+    }
+
+    /// Its CPU time beyond its products timed alone and its element-wise work at its rates:
+    /// the work the counts leave out and what the counted work loses inside the loop against
+    /// its time alone, where all three are measured.
+    pub fn uncounted_s(&self) -> Option<f64> {
+        self.alone_s
+            .zip(self.elementwise_s)
+            .filter(|_| self.roofline_s.is_some())
+            .map(|(a, e)| self.cpu_s - a - e)
+    }
+
+    /// Of its CPU time beyond its roofline bound, the share its products lose against their
+    /// bound even alone (the rest is [`DeepRow::uncounted_s`]), where all are measured.
+    pub fn shortfall_share(&self) -> Option<f64> {
+        let distance = self.cpu_s - self.roofline_s?;
+        Some((self.alone_s? - self.products_s?) / distance)
     }
 }
 
@@ -202,6 +227,10 @@ pub fn deep_rows(costs: &Costs) -> Vec<DeepRow<'_>> {
                 products_s,
                 elementwise_s,
                 roofline_s: products_s.zip(elementwise_s).map(|(a, b)| a + b),
+                alone_s: s
+                    .products_alone
+                    .as_ref()
+                    .and_then(super::alone::Alone::usable),
             }
         })
         .collect()
