@@ -63,11 +63,7 @@ fn work(kind: Elementwise) -> Result<Pass> {
     let ramp = move || -> Vec<f32> { (0..n).map(|i| (i % 61) as f32 / 10.0 - 3.0).collect() };
     Ok(match kind {
         Elementwise::Tanh | Elementwise::Relu => {
-            let activation = if kind == Elementwise::Tanh {
-                Activation::Tanh
-            } else {
-                Activation::Relu
-            };
+            let activation = activation_of(kind);
             // tanh is branch-free, so passes over its own outputs cost what the first did.
             let mut out = ramp();
             Box::new(move || {
@@ -76,11 +72,7 @@ fn work(kind: Elementwise) -> Result<Pass> {
             })
         }
         Elementwise::TanhGrad | Elementwise::ReluGrad => {
-            let activation = if kind == Elementwise::TanhGrad {
-                Activation::Tanh
-            } else {
-                Activation::Relu
-            };
+            let activation = activation_of(kind);
             // Every pass multiplies `delta` by 1 − y² (tanh) or by 0 or 1 (ReLU), so for tanh
             // the outputs are 0 and ±√2, where |1 − y²| = 1 and `delta` neither dies away
             // into subnormals (slow on many cores) nor overflows over many passes.
@@ -134,6 +126,15 @@ fn work(kind: Elementwise) -> Result<Pass> {
         Elementwise::MountainCarStep => episodes(MountainCar::new(), |t| (t % 3) as usize)?,
         Elementwise::PendulumStep => episodes(Pendulum::new(), |t| (t % 5) as f32 - 2.0)?,
     })
+}
+
+/// The activation whose forward pass or gradient `kind` times: tanh for [`Elementwise::Tanh`]
+/// and [`Elementwise::TanhGrad`], ReLU otherwise.
+fn activation_of(kind: Elementwise) -> Activation {
+    match kind {
+        Elementwise::Tanh | Elementwise::TanhGrad => Activation::Tanh,
+        _ => Activation::Relu,
+    }
 }
 
 /// Steps of `env` in batches of 1,000, with `action(t)` at step `t`, reset from a fixed
