@@ -112,21 +112,68 @@ pub fn beats_each(
     learners: &[(&str, &[f64])],
     b: &Baselines,
 ) -> (Vec<Value>, Vec<(String, Check)>) {
+    each_against_best(learners, b, Side::Above)
+}
+
+/// "Each of `learners` scores below the best trivial baseline": [`beats_each`] in the other
+/// direction, a Holm family of its own over the same learners, as `<name>_below_baseline.p`,
+/// the seeds where the learner scores lower (`<name>.below_baseline_seeds`) and the claim
+/// `<name>_below_baseline`. A learner can be shown above or below the baseline, not both, so
+/// the two families never both speak for one learner.
+pub fn below_each(
+    learners: &[(&str, &[f64])],
+    b: &Baselines,
+) -> (Vec<Value>, Vec<(String, Check)>) {
+    each_against_best(learners, b, Side::Below)
+}
+
+/// Which side of the best trivial baseline a family of tests asks about.
+#[derive(Clone, Copy)]
+enum Side {
+    Above,
+    Below,
+}
+
+/// The family of paired one-sided tests of every learner against the best trivial policy on
+/// `side`: values, and the checks that each Holm-adjusted p is below [`ALPHA`].
+fn each_against_best(
+    learners: &[(&str, &[f64])],
+    b: &Baselines,
+    side: Side,
+) -> (Vec<Value>, Vec<(String, Check)>) {
     let best = b.best().1;
     let raw: Vec<f64> = learners
         .iter()
-        .map(|(_, xs)| stats::onesided::paired_greater(xs, best).p)
+        .map(|(_, xs)| match side {
+            Side::Above => stats::onesided::paired_greater(xs, best).p,
+            Side::Below => stats::onesided::paired_greater(best, xs).p,
+        })
         .collect();
     let adjusted = stats::onesided::holm(&raw);
+    let (suffix, direction) = match side {
+        Side::Above => ("vs_baseline", ""),
+        Side::Below => ("below_baseline", " (below)"),
+    };
     let method = format!(
-        "exact sign-flip test, one-sided, paired by seed, Holm-adjusted over the {} comparisons with the best trivial baseline",
+        "exact sign-flip test, one-sided{direction}, paired by seed, Holm-adjusted over the {} comparisons with the best trivial baseline",
         learners.len()
     );
     let mut values = Vec::with_capacity(learners.len());
     let mut checks = Vec::with_capacity(learners.len());
-    for ((name, _), p) in learners.iter().zip(adjusted) {
-        let id = format!("{name}_vs_baseline");
+    for ((name, xs), p) in learners.iter().zip(adjusted) {
+        let id = format!("{name}_{suffix}");
         values.push(Value::number(&format!("{id}.p"), p, "", &method, 3));
+        if let Side::Below = side {
+            let lower = xs.iter().zip(best).filter(|(x, y)| x < y).count();
+            let what = "seeds whose number is below the best trivial baseline's on the same seed";
+            let count = Value::count(
+                &format!("{name}.below_baseline_seeds"),
+                lower as u64,
+                "seeds",
+                what,
+            );
+            values.push(count.with_n(xs.len()));
+        }
         checks.push((id, Check::compare(p, Rel::Less, ALPHA)));
     }
     (values, checks)
@@ -207,6 +254,24 @@ mod tests {
         let middling = [-5.0; 6];
         let (_, checks) = beats_each(&[("c", &middling)], &b);
         assert!(!verdict(&checks[0].1));
+        // The other direction: `below` is shown below, `above` not, and the seeds below count.
+        let (values, checks) = below_each(&[("a", &above), ("b", &below)], &b);
+        let names: Vec<&str> = values.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "a_below_baseline.p",
+                "a.below_baseline_seeds",
+                "b_below_baseline.p",
+                "b.below_baseline_seeds"
+            ]
+        );
+        assert_eq!(values[1].estimate, 0.0);
+        assert_eq!(values[2].estimate, 2.0 / 64.0);
+        assert_eq!(values[3].estimate, 6.0);
+        assert_eq!(checks[1].0, "b_below_baseline");
+        assert!(!verdict(&checks[0].1));
+        assert!(verdict(&checks[1].1));
     }
 
     #[test]

@@ -639,6 +639,12 @@ impl Seeds {
     fn last50(&self, v: Variant) -> Vec<f64> {
         self.per_seed(v, |r| tail(&r.returns, 50))
     }
+    /// [`Seeds::last50`] with every return cut to the limit: what the mean would be had no
+    /// episode run past it.
+    fn last50_capped(&self, v: Variant) -> Vec<f64> {
+        let cut = |r: &Run| -> Vec<f64> { r.returns.iter().map(|&x| x.min(LIMIT)).collect() };
+        self.per_seed(v, |r| tail(&cut(r), 50))
+    }
     /// The first episode at the limit per seed, the run's length for a seed that never gets
     /// there.
     fn firsts(&self, v: Variant) -> Vec<f64> {
@@ -839,6 +845,11 @@ fn long_episodes(s: &Seeds, v: Variant, out: &mut Out) {
 fn faithful_values(s: &Seeds, out: &mut Out) {
     let f = &s.runs[Variant::Faithful as usize];
     long_episodes(s, Variant::Faithful, out);
+    out.mean(
+        "faithful.last50_capped",
+        &s.last50_capped(Variant::Faithful),
+        "return",
+    );
     // A run without a solved seed (e.g. at smoke scale) quotes NaN; its claim then fails.
     let solved = (0..s.n).find(|&i| tail(&f[i].returns, 100) >= s.solved_at);
     let seed = solved.map_or(f64::NAN, |i| i as f64);
@@ -1051,6 +1062,14 @@ fn claims(
         ("dueling_first_500", not_shown(first_p)),
         ("dueling_like_corrected", not_shown(two_sided(&l_du, &l_co))),
         ("faithful_long_episodes", compare(over, Rel::Greater, 0.0)),
+        (
+            "faithful_long_episodes_inflate",
+            compare(
+                stats::mean(&s.last50_capped(Faithful)),
+                Rel::Less,
+                stats::mean(&s.last50(Faithful)),
+            ),
+        ),
         ("faithful_only_solved", Check::none(s.solved(Faithful), s.n)),
         (
             "faithful_eval_like_corrected",

@@ -24,7 +24,7 @@
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
 
 use super::Scale;
-use super::baselines::{Baselines, beats_each};
+use super::baselines::{Baselines, beats_each, below_each};
 use super::common::{Scores, bands_series, seed_count, seed_mean};
 use crate::deep::baselines::episodes_with;
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
@@ -903,6 +903,9 @@ fn comparison_values(
     ];
     let (vs_values, vs_checks) = beats_each(&each, trivial);
     values.extend(vs_values);
+    // The other direction, its own family too: a setting not shown above may be shown below.
+    let (below_values, below_checks) = below_each(&each, trivial);
+    values.extend(below_values);
     let (zoo_values, zoo_check) = zoo_gamma_vs_baseline(&x.zoo_gamma, trivial);
     values.extend(zoo_values);
     let pairs = [("bootstrapped", "corrected"), ("corrected", "faithful")];
@@ -933,6 +936,7 @@ fn comparison_values(
     ]));
     values.extend([power_at_gap(bc, &diff(b, c)), power_at_gap(cf, &diff(c, f))]);
     let mut checks = vs_checks;
+    checks.extend(below_checks);
     checks.push(zoo_check);
     let n = SETTINGS_VS_BASELINE.len();
     let above = n - not_above_baseline(values);

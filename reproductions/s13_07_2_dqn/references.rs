@@ -125,16 +125,15 @@ pub(super) fn solve_values(out: &mut Out, key: &str, evals: &[f64], solved: f64)
     out.0.push(Value::interval(&name, &ci, n, "share", what, 2));
 }
 
-/// The checks that a side solves the task on average (`<key>_solves`) and in most seeds
-/// (`<key>_solves_most_seeds`), each a pair of sentences on the page.
+/// The checks that a side solves the task on average (`<key>_solves`), in most seeds
+/// (`<key>_solves_most_seeds`) and in every seed (`<key>_solves_every_seed`), each a pair of
+/// sentences on the page: "most" alone would undersell a side that solves it in all.
 pub(super) fn solve_checks(c: &mut Claims, key: &str, evals: &[f64], solved: f64) {
     let mean = Check::compare(stats::mean(evals), Rel::AtLeast, solved);
     c.either(&format!("{key}_solves"), mean);
-    let k = evals.iter().filter(|&&x| x >= solved).count();
-    c.either(
-        &format!("{key}_solves_most_seeds"),
-        Check::most(k, evals.len()),
-    );
+    let (k, n) = (evals.iter().filter(|&&x| x >= solved).count(), evals.len());
+    c.either(&format!("{key}_solves_most_seeds"), Check::most(k, n));
+    c.either(&format!("{key}_solves_every_seed"), Check::all(k, n));
 }
 
 /// The check that a reference's budget of `steps` environment steps stands `rel` to a corrected

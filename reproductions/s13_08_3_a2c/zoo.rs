@@ -400,10 +400,9 @@ pub fn claims(
 ) -> Result<Vec<Claim>> {
     let cfg = &d.config;
     let mut c = Claims::new(values);
-    c.either(
-        "zoo_reaches_flag_most_seeds",
-        Check::most(flag_seeds(&s.greedy), s.greedy.len()),
-    );
+    let (flag, n) = (flag_seeds(&s.greedy), s.greedy.len());
+    c.either("zoo_reaches_flag_most_seeds", Check::most(flag, n));
+    c.either("zoo_reaches_flag_every_seed", Check::all(flag, n));
     let (gap, half) = gap_and_half(&s.ours, ZOO_PUBLISHED.mean);
     c.either(
         "zoo_published_inside",

@@ -993,6 +993,19 @@ const S13_8_3_ZOO: &[Counterexample] = &[
             (0..10).for_each(|i| a2c_seed(s, "zoo", i, "greedy_successes", k));
         },
     },
+    // "Ours does so in every one of its seeds" (or "not in every seed"): one seed's greedy
+    // policy short of the flag in one evaluation episode, or every seed at the flag in all.
+    Counterexample {
+        section: "13.8.3",
+        claim: "zoo_reaches_flag_every_seed",
+        perturb: |s| {
+            let every = shown(&derive(s), "13.8.3", "zoo_reaches_flag_every_seed") == Some(true);
+            (0..10).for_each(|i| {
+                let k = if every && i == 0 { 99.0 } else { 100.0 };
+                a2c_seed(s, "zoo", i, "greedy_successes", k)
+            });
+        },
+    },
     // "has it inside its interval" (or "does not"): our seeds near −150, or spread evenly
     // around the published −111.263.
     Counterexample {
@@ -1193,6 +1206,17 @@ const S13_7_2: &[Counterexample] = &[
         claim: "faithful_only_solved",
         perturb: |s| dqn_holds_from(s, "faithful", 0.0, 400.0),
     },
+    // "Such episodes inflate its last-50 mean": no faithful episode returns more than 500.
+    Counterexample {
+        section: "13.7.2",
+        claim: "faithful_long_episodes_inflate",
+        perturb: |s| {
+            edit_rows(s, "curves", "variant", "faithful", |c, _, r| {
+                let x = cell(c, r, "return").min(500.0);
+                set(c, r, "return", format!("{x:?}"))
+            })
+        },
+    },
     // "ten paired seeds do not distinguish it from the corrected loop": the faithful loop's
     // greedy evaluation 300 higher in every seed.
     Counterexample {
@@ -1255,6 +1279,16 @@ const S13_7_2_REFERENCE: &[Counterexample] = &[
         perturb: |s| {
             let most = shown(&derive(s), "13.7.2", "cleanrl_solves_most_seeds") == Some(true);
             dqn_reference_evals(s, |_| if most { 100.0 } else { 500.0 });
+        },
+    },
+    // "That is every seed" (or "not every seed does"): one seed at 100 and the rest at 500 where
+    // every seed solves it, every seed at 500 where one does not.
+    Counterexample {
+        section: "13.7.2",
+        claim: "cleanrl_solves_every_seed",
+        perturb: |s| {
+            let every = shown(&derive(s), "13.7.2", "cleanrl_solves_every_seed") == Some(true);
+            dqn_reference_evals(s, |i| if every && i == 0 { 100.0 } else { 500.0 });
         },
     },
     // "Each of our seeds scores above that mean" (or "only k of n"): one seed 10 below CleanRL's
@@ -1343,6 +1377,15 @@ const S13_7_2_ZOO: &[Counterexample] = &[
         perturb: |s| {
             let most = shown(&derive(s), "13.7.2", "zoo_solves_most_seeds") == Some(true);
             dqn_zoo_evals(s, |_| if most { 100.0 } else { 500.0 });
+        },
+    },
+    // "That is every seed" (or "not every seed does"): the same change.
+    Counterexample {
+        section: "13.7.2",
+        claim: "zoo_solves_every_seed",
+        perturb: |s| {
+            let every = shown(&derive(s), "13.7.2", "zoo_solves_every_seed") == Some(true);
+            dqn_zoo_evals(s, |i| if every && i == 0 { 100.0 } else { 500.0 });
         },
     },
     // "Neither mean has an interval" (or "a mean shown without one has none"): our seeds spread
@@ -2291,9 +2334,19 @@ const BASELINES: &[Counterexample] = &[
         perturb: |s| flip_baselines(s, "faithful_vs_baseline", "greedy_eval_return"),
     },
     Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "faithful_below_baseline",
+        perturb: |s| flip_below(s, "faithful_below_baseline", "eval_return"),
+    },
+    Counterexample {
         section: "13.7.2",
         claim: "corrected_vs_baseline",
         perturb: |s| flip_baselines(s, "corrected_vs_baseline", "greedy_eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "corrected_below_baseline",
+        perturb: |s| flip_below(s, "corrected_below_baseline", "eval_return"),
     },
     Counterexample {
         section: "13.7.2",
@@ -2317,6 +2370,11 @@ const BASELINES: &[Counterexample] = &[
     },
     Counterexample {
         section: "13.8.2-reinforce",
+        claim: "returns_fixed_below_baseline",
+        perturb: |s| flip_below(s, "returns_fixed_below_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
         claim: "corrected_vs_baseline",
         perturb: |s| flip_baselines(s, "corrected_vs_baseline", "eval_return"),
     },
@@ -2324,6 +2382,11 @@ const BASELINES: &[Counterexample] = &[
         section: "13.8.2-reinforce",
         claim: "bootstrapped_vs_baseline",
         perturb: |s| flip_baselines(s, "bootstrapped_vs_baseline", "eval_return"),
+    },
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "bootstrapped_below_baseline",
+        perturb: |s| flip_below(s, "bootstrapped_below_baseline", "eval_return"),
     },
     Counterexample {
         section: "13.8.2-reinforce",
@@ -2436,6 +2499,18 @@ const BASELINES: &[Counterexample] = &[
 fn flip_baselines(s: &mut Section, claim: &str, col: &str) {
     let beats = shown(&derive(s), &s.id.clone(), claim).expect("a claim with two sentences");
     let to = if beats { 1e6 } else { -1e6 };
+    let t = s.tables.get_mut("baselines").expect("the baselines");
+    let j = t.columns.iter().position(|c| c == col).expect("the column");
+    for row in &mut t.rows {
+        row[j] = format!("{to:?}");
+    }
+}
+
+/// Moves every trivial baseline far above the learners where the page says a learner is below
+/// the best of them, far below where it says it is not: the mirror of [`flip_baselines`].
+fn flip_below(s: &mut Section, claim: &str, col: &str) {
+    let below = shown(&derive(s), &s.id.clone(), claim).expect("a claim with two sentences");
+    let to = if below { -1e6 } else { 1e6 };
     let t = s.tables.get_mut("baselines").expect("the baselines");
     let j = t.columns.iter().position(|c| c == col).expect("the column");
     for row in &mut t.rows {
