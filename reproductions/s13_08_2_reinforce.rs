@@ -1259,6 +1259,68 @@ fn claims(x: &Numbers, values: &[Value], vs_checks: Vec<(String, Check)>) -> Res
     cl.finish()
 }
 
+/// What `tools/peers/reinforce_torch.py` (the chapter's loop in PyTorch) printed on its first
+/// update: the shapes the actor loss multiplies and the sum of the normalised advantages.
+#[derive(Debug, Clone, serde::Deserialize)]
+struct TorchFirstUpdate {
+    /// `log_probs`' shape, `[n, 1]`.
+    log_probs_shape: Vec<usize>,
+    /// The advantages' shape, `[n]`.
+    advantages_shape: Vec<usize>,
+    /// The shape of their product, which broadcasts to `[n, n]`.
+    product_shape: Vec<usize>,
+    /// The sum of the normalised advantages (float32, PyTorch's summation order).
+    advantages_sum: f64,
+}
+
+/// The peer's printout as the file holds it.
+#[derive(Debug, Clone, serde::Deserialize)]
+struct TorchPrintout {
+    first_update: TorchFirstUpdate,
+}
+
+/// The peer's printed shapes and sum as page values (`torch.*`); returns the printout.
+fn torch_values(values: &mut Vec<Value>) -> Result<TorchFirstUpdate> {
+    let p = crate::section::peer::printout::<TorchPrintout>("13.8.2-reinforce")?;
+    let (t, what) = (p.facts.first_update, format!("printed by `{}`", p.command));
+    let dim = |xs: &[usize], i: usize| xs.get(i).map_or(f64::NAN, |&x| x as f64);
+    values.extend(plain([
+        (
+            "torch.log_probs_rows",
+            dim(&t.log_probs_shape, 0),
+            "",
+            &what,
+            0,
+        ),
+        (
+            "torch.advantages_len",
+            dim(&t.advantages_shape, 0),
+            "",
+            &what,
+            0,
+        ),
+        ("torch.product_rows", dim(&t.product_shape, 0), "", &what, 0),
+        ("torch.product_cols", dim(&t.product_shape, 1), "", &what, 0),
+        ("torch.advantages_sum", t.advantages_sum, "", &what, 1),
+    ]));
+    Ok(t)
+}
+
+/// "The peer's product is the n × n matrix": its two factors are `[n, 1]` and `[n]` and their
+/// product `[n, n]`, for the n steps of one of our updates.
+fn torch_claims(cfg: &Config, t: &TorchFirstUpdate, values: &[Value]) -> Result<Vec<Claim>> {
+    let n = cfg.learner.episodes_per_update * cfg.learner.steps_per_episode;
+    let shapes = [
+        t.log_probs_shape == [n, 1],
+        t.advantages_shape == [n],
+        t.product_shape == [n, n],
+    ];
+    let k = shapes.iter().filter(|&&ok| ok).count();
+    let mut c = Claims::new(values);
+    c.check("torch_broadcast", Check::all(k, shapes.len()));
+    c.finish()
+}
+
 /// The values and claims of the 13.8.2 REINFORCE page, from every update of every run
 /// (`progress.csv`, `losses.csv`), the per-seed records, the trivial baselines
 /// (`baselines.csv`) and the chapter's printed rows.
@@ -1291,7 +1353,9 @@ fn derive(d: &Data<'_, ReinforcePendulum>) -> Result<Derived> {
         "deterministic return per 200-step episode",
         &scores(&x),
     )?;
-    let claims = claims(&x, &values, vs_checks)?;
+    let torch = torch_values(&mut values)?;
+    let mut claims = claims(&x, &values, vs_checks)?;
+    claims.extend(torch_claims(&d.config, &torch, &values)?);
     Ok(Derived {
         values,
         claims,

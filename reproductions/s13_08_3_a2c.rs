@@ -915,14 +915,34 @@ fn derive(d: &Data<'_, A2cMountainCar>) -> Result<Derived> {
     // place; its claims are a family of their own.
     let sides = zoo::Sides::read(d, env_steps(d, Variant::Faithful, &episodes))?;
     zoo::values(&sides, d, &trivial, &mut out);
+    let torch = crate::section::peer::printout::<TorchPrintout>("13.8.3")?;
+    let what = format!("printed by `{}`", torch.command);
+    let t = torch.facts;
+    out.number("torch.episodes", t.episodes, "episodes", &what, 0);
+    let change = t.critic_head_max_change;
+    out.number("torch.critic_head_max_change", change, "", &what, 3);
     let mut claims = claims(&per, vs_checks, &out.values)?;
     claims.extend(zoo::claims(&sides, d, &trivial, &out.values)?);
+    // "as in every one of our faithful runs": the peer's run and ours, one count.
+    let frozen = per[0].head.iter().filter(|&&h| h == 0.0).count() + usize::from(change == 0.0);
+    let mut c = Claims::new(&out.values);
+    c.check("torch_head_frozen", Check::all(frozen, per[0].n() + 1));
+    claims.extend(c.finish()?);
     let (values, figures) = (out.values, vec![profile]);
     Ok(Derived {
         values,
         claims,
         figures,
     })
+}
+
+/// What `tools/peers/a2c_torch.py` (the chapter's loop in PyTorch) printed after training.
+#[derive(Debug, Clone, serde::Deserialize)]
+struct TorchPrintout {
+    /// Training episodes it ran.
+    episodes: f64,
+    /// The largest absolute change of any weight of the critic's head over the run.
+    critic_head_max_change: f64,
 }
 
 /// The env steps of each run of `v` in seed order: MountainCar's −1 per step summed over its

@@ -5,6 +5,26 @@
 use crate::report::values::{Bounds, Value};
 use crate::stats::{self, Interval, twosample};
 
+/// What a peer script printed that a page quotes, as `tools/peers/record.py`'s `printout`
+/// writes it (`tools/peers/results/<name>_printout.json`): the command that printed it and
+/// the facts, typed by the section that reads them. A page quotes a printout only through
+/// this file, so what it says the peer printed is what the peer printed.
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct Printout<F> {
+    /// The command line that ran the peer (from the project's root).
+    pub command: String,
+    /// The facts the page quotes.
+    pub facts: F,
+}
+
+/// The committed printout of peer `name` (`tools/peers/results/<name>_printout.json`).
+pub fn printout<F: serde::de::DeserializeOwned>(name: &str) -> crate::Result<Printout<F>> {
+    let file = format!("{name}_printout.json");
+    let path = crate::results::peer_results_file(&file, "what the peer printed")?;
+    let text = std::fs::read_to_string(&path).map_err(|e| crate::Error::io(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| crate::Error::format(file, e.to_string()))
+}
+
 /// One run's ends as its progress log shows them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ends {

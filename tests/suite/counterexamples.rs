@@ -872,6 +872,13 @@ const S13_8_3: &[Counterexample] = &[
         claim: "faithful_head_frozen",
         perturb: |s| a2c_seed(s, "faithful", 0, "value_head_max_change", 1e-7),
     },
+    // "as in every one of our faithful runs" (beside the PyTorch peer's printout): one faithful
+    // seed whose head moved.
+    Counterexample {
+        section: "13.8.3",
+        claim: "torch_head_frozen",
+        perturb: |s| a2c_seed(s, "faithful", 0, "value_head_max_change", 0.5),
+    },
     // "the critic learns in every seed": one corrected head that did not move.
     Counterexample {
         section: "13.8.3",
@@ -2411,6 +2418,16 @@ const BASELINES: &[Counterexample] = &[
             for row in &mut t.rows {
                 row[j] = format!("{to:?}");
             }
+        },
+    },
+    // "one row and one column per step of the update's 1200": our updates of two episodes, not
+    // the peer's four.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "torch_broadcast",
+        perturb: |s| {
+            let learner = &mut s.scalars.get_mut("config").expect("the config")["learner"];
+            learner["episodes_per_update"] = serde_json::json!(2);
         },
     },
     Counterexample {

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
 import torch.optim as optim  # noqa: E402
-from record import record  # noqa: E402
+from record import printout, record  # noqa: E402
 
 torch.set_num_threads(1)
 episodes = int(sys.argv[1]) if len(sys.argv) > 1 else 50
@@ -106,4 +106,5 @@ for episode in range(episodes):
 elapsed = time.perf_counter() - start
 change = (net.critic.weight.detach() - critic_w0).abs().max().item()
 print(f"{episodes} episodes ({steps} steps) in {elapsed:.2f} s: {1000 * elapsed / episodes:.1f} ms per episode; critic head max |change| = {change:.3e}")
+printout("13.8.3", {"seed": seed, "episodes": episodes, "steps": steps, "critic_head_max_change": change})
 record("13.8.3", [("pg/a2c_episode_update", elapsed / episodes, "one MountainCar episode (up to 200 steps) and its update")])

@@ -55,20 +55,46 @@ def record(name, timings):
     one side of a side-by-side timing, whose result is its process's CPU time."""
     if os.environ.get("PEERS_NO_RECORD"):
         return None
-    os.makedirs(RESULTS, exist_ok=True)
     doc = {
         "peer": name,
-        "command": " ".join(["tools/.venv/bin/python"] + [os.path.relpath(sys.argv[0])] + sys.argv[1:]),
+        "command": _command(),
         "date": datetime.date.today().isoformat(),
         "cpu": _cpu(),
         "threads": os.environ.get("OMP_NUM_THREADS", "unset"),
         "versions": _versions(),
         "timings": [_timing(t) for t in timings],
     }
-    path = os.path.join(RESULTS, f"{name}.json")
+    return _write(f"{name}.json", doc)
+
+
+def _command():
+    return " ".join(["tools/.venv/bin/python"] + [os.path.relpath(sys.argv[0])] + sys.argv[1:])
+
+
+def _write(file, doc):
+    """Writes `doc` to tools/peers/results/`file` whole or not at all (a temporary file renamed)."""
+    os.makedirs(RESULTS, exist_ok=True)
+    path = os.path.join(RESULTS, file)
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
         json.dump(doc, f, indent=2)
         f.write("\n")
     os.replace(tmp, path)
     return path
+
+
+def printout(name, facts):
+    """Writes what a peer printed that a page quotes, tools/peers/results/<name>_printout.json:
+    {"peer", "command", "date", "cpu", "versions", "facts": {fact: number or list}}.
+
+    Written whatever PEERS_NO_RECORD says (a printout is the same on a loaded machine); a run
+    made only for its printout sets PEERS_NO_RECORD, so the quiet timing file stays as it was."""
+    doc = {
+        "peer": name,
+        "command": _command(),
+        "date": datetime.date.today().isoformat(),
+        "cpu": _cpu(),
+        "versions": _versions(),
+        "facts": facts,
+    }
+    return _write(f"{name}_printout.json", doc)

@@ -20,7 +20,7 @@ import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 import torch.optim as optim  # noqa: E402
-from record import record  # noqa: E402
+from record import printout, record  # noqa: E402
 from torch.distributions import Normal  # noqa: E402
 
 torch.set_num_threads(1)
@@ -91,6 +91,13 @@ for update in range(updates):
     lp = torch.stack(all_lp)
     if update == 0:
         print(f"log_probs {tuple(lp.shape)} x advantages {tuple(adv.shape)} -> {tuple((lp * adv).shape)}; sum(adv) = {adv.sum().item():.3e}")
+        first = {
+            "log_probs_shape": list(lp.shape),
+            "advantages_shape": list(adv.shape),
+            "product_shape": list((lp * adv).shape),
+            "advantages_sum": adv.sum().item(),
+            "advantages_abs_sum": adv.abs().sum().item(),
+        }
     actor_loss = -torch.sum(lp * adv) - beta * torch.mean(torch.stack(all_h))
     actor_optim.zero_grad()
     actor_loss.backward()
@@ -105,4 +112,5 @@ for update in range(updates):
         print(f"update {update}: avg reward {batch_rewards / num_envs:.2f}, entropy {torch.mean(torch.stack(all_h)).item():.2f}")
 elapsed = time.perf_counter() - start
 print(f"{updates} updates in {elapsed:.2f} s: {1000 * elapsed / updates:.1f} ms per update (1200 env steps each)")
+printout("13.8.2-reinforce", {"seed": seed, "updates": updates, "first_update": first})
 record("13.8.2-reinforce", [("pg/reinforce_update_faithful", elapsed / updates, "one update: 4 x 300 Pendulum steps, actor and critic steps")])
