@@ -875,28 +875,12 @@ impl Columns {
 /// least a shortest path above their return, out of how many.
 fn checks(
     values: &[crate::report::values::Value],
-    [baseline, shaped]: [&Columns; 2],
+    [bl, sh]: [&Columns; 2],
     exact: &ExactFacts,
     (above, episodes): (usize, usize),
 ) -> Result<Vec<crate::report::claims::Claim>> {
     use crate::report::claims::{Check, Claims, Rel};
-    let Columns {
-        first: b_first,
-        reach: b_reach,
-        last: b_last,
-        steps: b_steps,
-        total: b_total,
-        opt: b_opt,
-    } = baseline;
-    let Columns {
-        first: s_first,
-        reach: s_reach,
-        last: s_last,
-        steps: s_steps,
-        total: s_total,
-        opt: s_opt,
-    } = shaped;
-    let (n, n_shaped) = (b_opt.len(), s_opt.len());
+    let (n, n_shaped) = (bl.opt.len(), sh.opt.len());
     let all = exact.states as f64;
     let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
     let most = |k: usize, n: usize| Check::Count {
@@ -906,33 +890,34 @@ fn checks(
         at_most: n as u64 - 1,
     };
     let (lo_mean, hi_mean) = {
-        let (b, s) = (stats::mean(b_last), stats::mean(s_last));
+        let (b, s) = (stats::mean(&bl.last), stats::mean(&sh.last));
         (b.min(s), b.max(s))
     };
     let (eps_low, eps_high) = exact.epsilon_range;
     let mut c = Claims::new(values);
     c.check("shaping_inflates_total", Check::all(above, episodes));
-    c.check("early_steps", Check::greater(b_first, s_first, false));
-    c.check("reach_sooner", Check::greater(b_reach, s_reach, false));
+    c.check("early_steps", Check::greater(&bl.first, &sh.first, false));
+    c.check("reach_sooner", Check::greater(&bl.reach, &sh.reach, false));
     c.check(
         "late_same",
         Check::Equivalent {
-            a: b_last.clone(),
-            b: s_last.clone(),
+            a: bl.last.clone(),
+            b: sh.last.clone(),
             margin: LATE_MARGIN,
         },
     );
     // "and so the same path length": every episode that reaches the goal returns the goal's
     // reward less one per other step, 2 - steps, so each seed's late means obey it exactly.
-    let obeying = b_last
+    let obeying = bl
+        .last
         .iter()
-        .zip(b_steps)
-        .chain(s_last.iter().zip(s_steps))
+        .zip(&bl.steps)
+        .chain(sh.last.iter().zip(&sh.steps))
         .filter(|(r, k)| (*r + *k - 2.0).abs() <= 1e-9)
         .count();
     c.check(
         "late_steps_follow",
-        Check::all(obeying, b_last.len() + s_last.len()),
+        Check::all(obeying, bl.last.len() + sh.last.len()),
     );
     c.check(
         "late_set_by_exploration",
@@ -947,13 +932,14 @@ fn checks(
         "shift_exact",
         Check::exact(exact.shift_error, 0.0, SHIFT_TOLERANCE),
     );
-    c.check("baseline_mostly_optimal", most(perfect(b_opt), n));
-    c.check("shaped_mostly_optimal", most(perfect(s_opt), n_shaped));
+    c.check("baseline_mostly_optimal", most(perfect(&bl.opt), n));
+    c.check("shaped_mostly_optimal", most(perfect(&sh.opt), n_shaped));
     // "each of the others is wrong in a single state": every seed of either learner that is
     // not optimal everywhere misses exactly one state.
-    let imperfect: Vec<f64> = b_opt
+    let imperfect: Vec<f64> = bl
+        .opt
         .iter()
-        .chain(s_opt)
+        .chain(&sh.opt)
         .copied()
         .filter(|&k| k != all)
         .collect();
@@ -964,7 +950,10 @@ fn checks(
             imperfect.len(),
         ),
     );
-    c.check("shorter_episodes", Check::greater(b_total, s_total, false));
+    c.check(
+        "shorter_episodes",
+        Check::greater(&bl.total, &sh.total, false),
+    );
     c.finish()
 }
 
@@ -990,45 +979,31 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
     values.extend(chapter_values);
 
     let (baseline, shaped) = (Columns::of(d, Baseline), Columns::of(d, Shaped));
-    let Columns {
-        first: b_first,
-        reach: b_reach,
-        last: b_last,
-        steps: b_steps,
-        total: b_total,
-        opt: b_opt,
-    } = &baseline;
-    let Columns {
-        first: s_first,
-        reach: s_reach,
-        last: s_last,
-        steps: s_steps,
-        total: s_total,
-        opt: s_opt,
-    } = &shaped;
-    let (n, n_shaped) = (b_opt.len(), s_opt.len());
+    let (bl, sh) = (&baseline, &shaped);
+    let (n, n_shaped) = (bl.opt.len(), sh.opt.len());
     let all = states as f64;
     let perfect = |xs: &[f64]| xs.iter().filter(|&&k| k == all).count();
-    let fewest_optimal = b_opt
+    let fewest_optimal = bl
+        .opt
         .iter()
-        .chain(s_opt)
+        .chain(&sh.opt)
         .copied()
         .fold(f64::INFINITY, f64::min);
     values.extend([
-        seed_mean("baseline.first_steps", b_first, "steps", 2),
-        seed_mean("shaped.first_steps", s_first, "steps", 2),
-        seed_mean("baseline.reach", b_reach, "episodes", 1),
-        seed_mean("shaped.reach", s_reach, "episodes", 1),
-        seed_mean("baseline.last_return", b_last, "return", 2),
-        seed_mean("shaped.last_return", s_last, "return", 2),
-        seed_mean("baseline.last_steps", b_steps, "steps", 2),
-        seed_mean("shaped.last_steps", s_steps, "steps", 2),
-        seed_mean("baseline.total_steps", b_total, "steps", 0),
-        seed_mean("shaped.total_steps", s_total, "steps", 0),
-        seed_count("baseline.all_optimal_seeds", perfect(b_opt), n, "seeds"),
+        seed_mean("baseline.first_steps", &bl.first, "steps", 2),
+        seed_mean("shaped.first_steps", &sh.first, "steps", 2),
+        seed_mean("baseline.reach", &bl.reach, "episodes", 1),
+        seed_mean("shaped.reach", &sh.reach, "episodes", 1),
+        seed_mean("baseline.last_return", &bl.last, "return", 2),
+        seed_mean("shaped.last_return", &sh.last, "return", 2),
+        seed_mean("baseline.last_steps", &bl.steps, "steps", 2),
+        seed_mean("shaped.last_steps", &sh.steps, "steps", 2),
+        seed_mean("baseline.total_steps", &bl.total, "steps", 0),
+        seed_mean("shaped.total_steps", &sh.total, "steps", 0),
+        seed_count("baseline.all_optimal_seeds", perfect(&bl.opt), n, "seeds"),
         seed_count(
             "shaped.all_optimal_seeds",
-            perfect(s_opt),
+            perfect(&sh.opt),
             n_shaped,
             "seeds",
         ),
@@ -1043,31 +1018,34 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
     values.extend([
         super::common::detectable_difference(
             "baseline_vs_shaped.first_steps",
-            b_first,
-            s_first,
+            &bl.first,
+            &sh.first,
             false,
             "steps",
             2,
         ),
         super::common::detectable_difference(
             "baseline_vs_shaped.reach",
-            b_reach,
-            s_reach,
+            &bl.reach,
+            &sh.reach,
             false,
             "episodes",
             1,
         ),
         super::common::detectable_difference(
             "baseline_vs_shaped.total_steps",
-            b_total,
-            s_total,
+            &bl.total,
+            &sh.total,
             false,
             "steps",
             0,
         ),
     ]);
     // The rest of the page's results table (one row per learner, the other cells above).
-    for (name, reach, opt) in [("baseline", &b_reach, &b_opt), ("shaped", &s_reach, &s_opt)] {
+    for (name, reach, opt) in [
+        ("baseline", &bl.reach, &bl.opt),
+        ("shaped", &sh.reach, &sh.opt),
+    ] {
         values.extend([
             Value::number(
                 &format!("{name}.reach_median"),
