@@ -52,7 +52,7 @@ pub const METHODS: &[methods::MethodRow] = {
     &[
         row(
             "policy iteration",
-            "policy-iteration steps to the optimal policy",
+            "policy-iteration steps until the policy stops changing",
             "pi.steps",
             "exact V*(0) of that policy",
         ),

@@ -726,6 +726,12 @@ fn derive(d: &Data<'_, Bandit>) -> Result<crate::results::Derived> {
     values.extend([
         seed_count("eps.stuck_on_0.7", stuck_on(cfg, eps, second), eps_stuck, "runs"),
         seed_count("eps.stuck_on_0.5", stuck_on(cfg, eps, third), eps_stuck, "runs"),
+        seed_count(
+            "eps.stuck_on_worse",
+            eps_stuck - stuck_on(cfg, eps, second) - stuck_on(cfg, eps, third),
+            eps_stuck,
+            "runs",
+        ),
         seed_count("eps.low_share_runs", low_n, eps.share.len(), "runs"),
         num(
             "eps.low_share_regret_pct",
