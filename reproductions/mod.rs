@@ -7,7 +7,7 @@ use crate::results::{Derived, Section};
 /// The size of 13.8.3's curves.csv per seed at the chapter's scale, in KB: the committed file
 /// (12,160,500 bytes) over its 10 seeds.
 pub const CURVES_KB_PER_SEED_13_8_3: f64 = 1_216.05;
-pub mod baselines;
+pub use crate::section::baselines;
 pub mod cli;
 pub mod common;
 pub mod ppo_sb3_page;
@@ -24,7 +24,7 @@ pub mod s13_08_3_a2c;
 pub mod s13_09_1_bandit;
 pub mod s13_09_2_safety;
 pub mod s13_09_3_shaping;
-pub mod sb3_peer;
+pub use crate::section::sb3_peer;
 
 pub use crate::section::{
     Ctx, GeneratedPage, MAX_BASE_SEED, MAX_SEEDS, Registry, Reproduction, Scale, SeedsAsked,

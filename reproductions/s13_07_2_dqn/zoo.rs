@@ -14,8 +14,8 @@ use super::{Config, Dqn, LIMIT, Out, Seeds, Variant};
 use crate::Result;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::values::Value;
-use crate::reproductions::sb3_peer::{Peer, comparison_values, differ_p, permutation_method};
 use crate::section::Data;
+use crate::section::sb3_peer::{Peer, comparison_values, differ_p, permutation_method};
 use crate::stats::interval;
 
 /// stable-baselines3's committed runs of 13.7.2's settings, in `tools/peers/results`.

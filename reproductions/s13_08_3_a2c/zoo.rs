@@ -18,14 +18,14 @@ use crate::env::MountainCar;
 use crate::nn::RmsPropConfig;
 use crate::report::claims::{ALPHA, Check, Claim, Claims, Rel};
 use crate::report::values::Value;
-use crate::reproductions::baselines::Baselines;
 use crate::reproductions::common::{
     peer_results_file, read_csv_table, seed_count, seed_mean, seed_share,
 };
-use crate::reproductions::sb3_peer::{Peer, comparison_values, differ_p};
 use crate::results::CsvTable;
 use crate::section::Data;
+use crate::section::baselines::Baselines;
 use crate::section::page::Page;
+use crate::section::sb3_peer::{Peer, comparison_values, differ_p};
 use crate::stats::{self, interval};
 use crate::{Result, rng};
 use serde::{Deserialize, Serialize};

@@ -11,6 +11,7 @@
 //! by a column name. A [`Reproduction`] is one entry of a registry; nothing in `src/` names a
 //! section: the registry is handed in by the binary (`src/main.rs`) and the tests.
 
+pub mod baselines;
 pub mod compare;
 pub mod fold;
 pub mod header;
@@ -20,6 +21,7 @@ pub mod per_seed;
 pub mod registry;
 pub mod rows;
 pub mod run_config;
+pub mod sb3_peer;
 pub mod settings;
 pub mod shard;
 pub mod solve;

@@ -3,7 +3,7 @@
 //! the page values of every policy and of the best one, and the check of "this learner beats
 //! the best trivial baseline".
 
-use super::common::{seed_mean, seed_share};
+use super::values::{seed_mean, seed_share};
 use crate::report::claims::{ALPHA, Check, Rel};
 use crate::report::values::Value;
 use crate::stats;
