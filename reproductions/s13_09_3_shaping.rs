@@ -1000,6 +1000,13 @@ fn derive_typed(d: &Data<'_, Shaping>) -> Result<crate::results::Derived> {
         seed_mean("shaped.last_steps", &sh.steps, "steps", 2),
         seed_mean("baseline.total_steps", &bl.total, "steps", 0),
         seed_mean("shaped.total_steps", &sh.total, "steps", 0),
+        // A trailing window of 10 first leaves episode zero out at episode 10.
+        seed_count(
+            "shaped.reach_at_window_seeds",
+            sh.reach.iter().filter(|&&e| e == 10.0).count(),
+            n_shaped,
+            "seeds",
+        ),
         seed_count("baseline.all_optimal_seeds", perfect(&bl.opt), n, "seeds"),
         seed_count(
             "shaped.all_optimal_seeds",
