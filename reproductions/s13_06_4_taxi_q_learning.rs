@@ -943,7 +943,7 @@ fn snippet_claims(d: &Data<'_, TaxiQ>, sn: &Snippets, c: &mut crate::report::cla
     );
     // "usually": more than half of the runs.
     c.check("corner_wrong", Check::most(sn.corner_wrong, runs));
-    // The four picks the page names: (run's snippet, state, action); seed 0's is the faithful
+    // The five picks the page names: (run's snippet, state, action); seed 0's is the faithful
     // loop's first run.
     let seed0 = d
         .of(Variant::Faithful)
@@ -954,6 +954,7 @@ fn snippet_claims(d: &Data<'_, TaxiQ>, sn: &Snippets, c: &mut crate::report::cla
         (seed0, 9, west),
         (chapter, 6, north),
         (chapter, 7, north),
+        (chapter, 9, east),
     ];
     c.check(
         "seed0_and_chapter_picks",

@@ -1749,7 +1749,7 @@ const S13_6_4: &[Counterexample] = &[
         claim: "seed0_and_chapter_picks",
         perturb: |s| first_seed(s, "faithful", "first_ten", "[0 4 4 4 0 0 2 0 0 3]"),
     },
-    // "none of these four is optimal": west optimal in state 9 too.
+    // "none of these five is optimal": west optimal in state 9 too.
     Counterexample {
         section: "13.6.4",
         claim: "seed0_and_chapter_wrong",
