@@ -33,7 +33,7 @@
 //! fixed-order f32 kernels with fused multiply-adds; runs agree with SB3's in distribution,
 //! not bit for bit.
 
-use super::gae::gae;
+use super::vec_envs::{VecEnvs, advantages_by_env};
 use super::vec_normalize::{VecNormalize, VecNormalizeConfig};
 use crate::env::{Env, MountainCar, Space};
 use crate::nn::heads::Categorical;
@@ -43,6 +43,8 @@ use crate::nn::{
     clip_grad_norm_by,
 };
 use crate::rng::{self, Rng};
+
+pub use super::vec_envs::FinishedEpisode;
 use crate::{Error, Result};
 
 /// Settings of [`A2cVec`], with SB3's names; [`A2cVecConfig::sb3`] holds `A2C`'s defaults.
@@ -112,7 +114,7 @@ impl A2cVecConfig {
         }
     }
 
-    fn normalize(&self) -> VecNormalizeConfig {
+    pub(crate) fn normalize(&self) -> VecNormalizeConfig {
         VecNormalizeConfig {
             norm_obs: self.norm_obs,
             norm_reward: self.norm_reward,
@@ -121,7 +123,7 @@ impl A2cVecConfig {
         }
     }
 
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let bad = |field: &'static str, reason: String| Err(Error::InvalidConfig { field, reason });
         if self.n_envs == 0 || self.n_steps == 0 || self.hidden.is_empty() {
             return bad(
@@ -157,17 +159,6 @@ pub struct UpdateLog {
 }
 
 const HEAD: Categorical = Categorical::EXACT;
-
-/// One finished training episode, in the order episodes finish (env order within a step).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FinishedEpisode {
-    /// Env steps taken by all envs together once the step that ended it is done.
-    pub step: u64,
-    /// Its length in steps.
-    pub length: u32,
-    /// Whether it terminated (reached the goal) rather than ran out of time.
-    pub terminated: bool,
-}
 
 /// One batch for [`loss_and_gradients`]: `obs` row-major (`n × obs_dim`), one action,
 /// advantage and return per row.
@@ -264,20 +255,8 @@ pub struct A2cVec<E> {
     pub vf: Mlp<f32>,
     opt_pi: RmsProp,
     opt_vf: RmsProp,
-    envs: Vec<E>,
-    env_rngs: Vec<Rng>,
+    envs: VecEnvs<E>,
     action_rng: Rng,
-    norm: VecNormalize,
-    obs_dim: usize,
-    /// The normalised observations the policy acts on next, one row per env.
-    last_obs: Vec<f32>,
-    timesteps: u64,
-    episodes: u64,
-    goals: u64,
-    /// Steps of each env's episode so far.
-    lengths: Vec<u32>,
-    /// Every finished training episode, in the order they finished.
-    finished: Vec<FinishedEpisode>,
     buf: Buffer,
     g_pi: Vec<f32>,
     g_vf: Vec<f32>,
@@ -300,7 +279,7 @@ where
     /// A learner over `envs` (exactly `cfg.n_envs`, a discrete action space) with all
     /// randomness derived from `seed`; resets every env and the normaliser, as SB3's
     /// `_setup_learn` does (the reset observations enter the observation statistics).
-    pub fn new(cfg: A2cVecConfig, mut envs: Vec<E>, seed: u64) -> Result<Self> {
+    pub fn new(cfg: A2cVecConfig, envs: Vec<E>, seed: u64) -> Result<Self> {
         cfg.validate()?;
         if envs.len() != cfg.n_envs {
             return Err(Error::InvalidConfig {
@@ -317,17 +296,8 @@ where
                 });
             }
         };
-        let mut env_rngs: Vec<Rng> = (0..cfg.n_envs)
-            .map(|i| rng::stream(seed, &format!("env{i}")))
-            .collect();
-        let mut raw = Vec::new();
-        for (env, r) in envs.iter_mut().zip(env_rngs.iter_mut()) {
-            raw.extend_from_slice(env.reset(r)?.as_ref());
-        }
-        let obs_dim = raw.len() / cfg.n_envs;
-        let mut norm = VecNormalize::new(cfg.n_envs, obs_dim, cfg.normalize())?;
-        let mut last_obs = vec![0.0; raw.len()];
-        norm.reset(&raw, &mut last_obs);
+        let envs = VecEnvs::new(envs, seed, cfg.normalize())?;
+        let obs_dim = envs.obs_dim;
         let sizes = |out: usize| {
             let mut s = vec![obs_dim];
             s.extend_from_slice(&cfg.hidden);
@@ -350,7 +320,6 @@ where
             eps: cfg.rmsprop_eps,
             ..RmsPropConfig::rmsprop(cfg.learning_rate)
         };
-        let lengths = vec![0; cfg.n_envs];
         Ok(A2cVec {
             opt_pi: RmsProp::new(pi.n_params(), rms)?,
             opt_vf: RmsProp::new(vf.n_params(), rms)?,
@@ -361,15 +330,6 @@ where
             pi,
             vf,
             envs,
-            env_rngs,
-            norm,
-            obs_dim,
-            last_obs,
-            timesteps: 0,
-            episodes: 0,
-            goals: 0,
-            lengths,
-            finished: Vec::new(),
             buf: Buffer::default(),
             tapes: [Tape::new(), Tape::new()],
         })
@@ -382,23 +342,27 @@ where
 
     /// Env steps taken so far, summed over envs.
     pub fn timesteps(&self) -> u64 {
-        self.timesteps
+        self.envs.timesteps
     }
 
     /// Training episodes finished so far, and how many of them terminated (reached the goal).
     pub fn episodes(&self) -> (u64, u64) {
-        (self.episodes, self.goals)
+        let f = &self.envs.finished;
+        (
+            f.len() as u64,
+            f.iter().filter(|e| e.terminated).count() as u64,
+        )
     }
 
     /// Every training episode finished so far, in the order they finished (within one step,
     /// in env order): what SB3's `Monitor` wrappers record, with the step count at the end.
     pub fn finished_episodes(&self) -> &[FinishedEpisode] {
-        &self.finished
+        &self.envs.finished
     }
 
     /// The normaliser (its statistics as training left them).
     pub fn normalizer(&self) -> &VecNormalize {
-        &self.norm
+        &self.envs.norm
     }
 
     /// The last rollout's scaled rewards (with the timeout bootstraps), step-major.
@@ -421,14 +385,16 @@ where
         (&self.g_pi, &self.g_vf)
     }
 
+    /// V of one normalised observation (the timeout bootstrap's value, which the tests check).
+    #[cfg(test)]
     fn value_of(&self, obs: &[f32], tape: &mut Tape<f32>) -> f32 {
         self.vf.forward(obs, 1, tape)[0]
     }
 
     /// Collects one rollout of `n_steps` per env and computes its advantages and returns
-    /// (SB3's `collect_rollouts` through `VecNormalize` over a `DummyVecEnv`).
+    /// (SB3's `collect_rollouts` through `VecNormalize` over a `DummyVecEnv`, [`VecEnvs`]).
     pub fn collect_rollout(&mut self) -> Result<()> {
-        let (n, m, d) = (self.cfg.n_steps, self.cfg.n_envs, self.obs_dim);
+        let (n, m) = (self.cfg.n_steps, self.cfg.n_envs);
         let k = self.pi.outputs();
         let gamma = self.cfg.gamma as f32;
         for v in [
@@ -441,94 +407,40 @@ where
         self.buf.actions.clear();
         self.buf.dones.clear();
         let (mut pi_tape, mut vf_tape, mut one) = (Tape::new(), Tape::new(), Tape::new());
-        let mut raw_next = vec![0.0f32; m * d];
-        let mut terminal = vec![0.0f32; m * d];
-        let mut rewards = vec![0.0f64; m];
-        let mut dones = vec![false; m];
-        let mut timeouts = vec![false; m];
-        let mut next_obs = vec![0.0f32; m * d];
-        let mut scaled = vec![0.0f32; m];
-        let mut row = vec![0.0f32; d];
         for _ in 0..n {
-            let logits = self.pi.forward(&self.last_obs, m, &mut pi_tape);
-            let values = self.vf.forward(&self.last_obs, m, &mut vf_tape);
-            self.buf.obs.extend_from_slice(&self.last_obs);
+            let logits = self.pi.forward(&self.envs.last_obs, m, &mut pi_tape);
+            let values = self.vf.forward(&self.envs.last_obs, m, &mut vf_tape);
+            self.buf.obs.extend_from_slice(&self.envs.last_obs);
             self.buf.values.extend_from_slice(values);
             for e in 0..m {
                 let a = HEAD.sample(&logits[e * k..(e + 1) * k], &mut self.action_rng);
                 self.buf.actions.push(a);
             }
-            for e in 0..m {
-                let a = self.buf.actions[self.buf.actions.len() - m + e];
-                let step = self.envs[e].step(a)?;
-                rewards[e] = step.reward;
-                dones[e] = step.done();
-                // SB3 reads `TimeLimit.truncated`, which Gymnasium sets to truncated and not
-                // terminated: a step that reaches the goal on the last allowed step is terminal.
-                timeouts[e] = step.truncated && !step.terminated;
-                self.lengths[e] += 1;
-                let next = if dones[e] {
-                    self.episodes += 1;
-                    self.goals += u64::from(step.terminated);
-                    self.finished.push(FinishedEpisode {
-                        step: self.timesteps + m as u64,
-                        length: std::mem::take(&mut self.lengths[e]),
-                        terminated: step.terminated,
-                    });
-                    terminal[e * d..(e + 1) * d].copy_from_slice(step.obs.as_ref());
-                    self.envs[e].reset(&mut self.env_rngs[e])?
-                } else {
-                    step.obs
-                };
-                raw_next[e * d..(e + 1) * d].copy_from_slice(next.as_ref());
-            }
-            self.norm
-                .step(&raw_next, &rewards, &dones, &mut next_obs, &mut scaled);
-            for e in (0..m).filter(|&e| timeouts[e]) {
-                self.norm
-                    .normalize_obs(&terminal[e * d..(e + 1) * d], &mut row);
-                scaled[e] += gamma * self.value_of(&row, &mut one);
-            }
-            self.buf.rewards.extend_from_slice(&scaled);
-            self.buf.dones.extend_from_slice(&dones);
-            self.last_obs.copy_from_slice(&next_obs);
-            self.timesteps += m as u64;
-        }
-        let last_values = self.vf.forward(&self.last_obs, m, &mut vf_tape).to_vec();
-        self.advantages_and_returns(&last_values)
-    }
-
-    /// GAE per env over its column of the rollout, bootstrapped from `last_values`; a timeout
-    /// is a done here (its bootstrap is already in the reward).
-    fn advantages_and_returns(&mut self, last_values: &[f32]) -> Result<()> {
-        let (n, m) = (self.cfg.n_steps, self.cfg.n_envs);
-        let b = &mut self.buf;
-        b.advantages.resize(n * m, 0.0);
-        b.returns.resize(n * m, 0.0);
-        let (mut r, mut v, mut dn, mut a) =
-            (vec![0.0; n], vec![0.0; n], vec![false; n], vec![0.0; n]);
-        for e in 0..m {
-            for t in 0..n {
-                r[t] = f64::from(b.rewards[t * m + e]);
-                v[t] = f64::from(b.values[t * m + e]);
-                dn[t] = b.dones[t * m + e];
-            }
-            let last = f64::from(last_values[e]);
-            gae(
-                &r,
-                &v,
-                &dn,
-                last,
-                self.cfg.gamma,
-                self.cfg.gae_lambda,
-                &mut a,
+            let actions = &self.buf.actions[self.buf.actions.len() - m..];
+            let vf = &self.vf;
+            self.envs.step(
+                |e| actions[e],
+                gamma,
+                |row| vf.forward(row, 1, &mut one)[0],
+                &mut self.buf.rewards,
+                &mut self.buf.dones,
             )?;
-            for t in 0..n {
-                b.advantages[t * m + e] = a[t];
-                b.returns[t * m + e] = a[t] + v[t];
-            }
         }
-        Ok(())
+        let last_values = self
+            .vf
+            .forward(&self.envs.last_obs, m, &mut vf_tape)
+            .to_vec();
+        let b = &mut self.buf;
+        advantages_by_env(
+            &b.rewards,
+            &b.values,
+            &b.dones,
+            &last_values,
+            self.cfg.gamma,
+            self.cfg.gae_lambda,
+            &mut b.advantages,
+            &mut b.returns,
+        )
     }
 
     /// The gradients of A2C's loss on the last rollout, clipped to the global norm
@@ -555,7 +467,7 @@ where
         if !log.loss.is_finite() {
             return Err(Error::NonFinite {
                 what: "A2C loss".into(),
-                step: self.timesteps,
+                step: self.envs.timesteps,
             });
         }
         log.grad_norm = clip_grad_norm_by(
@@ -583,10 +495,10 @@ where
                 reason: "must be > 0".into(),
             });
         }
-        while self.timesteps < self.cfg.total_timesteps {
+        while self.envs.timesteps < self.cfg.total_timesteps {
             self.collect_rollout()?;
             let log = self.train()?;
-            on_update(self.timesteps, &log);
+            on_update(self.envs.timesteps, &log);
         }
         Ok(())
     }
@@ -606,13 +518,13 @@ where
         F: Env<Action = usize, Obs = E::Obs>,
     {
         let mut tape = Tape::new();
-        let mut x = vec![0.0f32; self.obs_dim];
+        let mut x = vec![0.0f32; self.envs.obs_dim];
         let mut out = Vec::with_capacity(episodes);
         for _ in 0..episodes {
             let mut obs = env.reset(rng)?;
             let mut steps = 0u32;
             loop {
-                self.norm.normalize_obs(obs.as_ref(), &mut x);
+                self.envs.norm.normalize_obs(obs.as_ref(), &mut x);
                 let a = argmax(self.pi.forward(&x, 1, &mut tape));
                 let step = env.step(a)?;
                 steps += 1;

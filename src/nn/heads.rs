@@ -17,6 +17,10 @@
 //!   are a separate state-independent parameter vector. [`DiagGaussian::sample`],
 //!   [`DiagGaussian::log_prob`], [`DiagGaussian::entropy`], [`DiagGaussian::backward`]
 //!   (gradients for the mean row and, accumulated, for the log-std vector).
+//! - [`StateDependentNoise`] (SB3's gSDE, which rl-baselines3-zoo's A2C on Pendulum-v1 uses):
+//!   the row is the mean, the noise is the policy's last hidden features times a sampled
+//!   exploration matrix. [`StateDependentNoise::sample_matrix`], [`StateDependentNoise::noise`],
+//!   [`StateDependentNoise::log_prob_entropy`], [`StateDependentNoise::backward`].
 //! - [`Categorical`] over logits: [`Categorical::probs`], [`Categorical::sample`],
 //!   [`Categorical::log_prob_entropy`], [`Categorical::backward`]; an optional ε inside the
 //!   entropy's logarithm reproduces the chapter's `-Σ p·log(p + 1e-10)`.
@@ -266,6 +270,121 @@ impl DiagGaussian {
     }
 }
 
+/// stable-baselines3's generalized state-dependent exploration (gSDE,
+/// `StateDependentNoiseDistribution` with `full_std=True`, `use_expln=False`,
+/// `squash_output=False`, `learn_features=False`; Raffin et al. 2022): the row is the mean μ,
+/// the noise is the policy's last hidden features z (length f) times an exploration matrix W
+/// (f × d) drawn with entries N(0, σ_jk²), σ = e^{log σ} a learned f × d parameter. The
+/// action is μ + zW, and its density is the normal N(μ_k, v_k + ε) per dimension with
+/// v_k = Σ_j z_j² σ_jk², where z enters as a constant (SB3 detaches it): gradients reach μ
+/// and log σ, never z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateDependentNoise {
+    /// SB3's `epsilon` added to the variance (1e-6).
+    pub epsilon: f64,
+}
+
+impl StateDependentNoise {
+    /// SB3's default: ε = 1e-6.
+    pub const SB3: StateDependentNoise = StateDependentNoise { epsilon: 1e-6 };
+
+    /// Draws one exploration matrix (f × d, row-major, as `log_std`): entry jk is
+    /// e^{log σ_jk}·N(0, 1), in row-major order (SB3's `rsample` of `Normal(0, σ)`).
+    pub fn sample_matrix<T: Scalar>(&self, log_std: &[T], rng: &mut Rng, out: &mut [f64]) {
+        assert_eq!(log_std.len(), out.len(), "gsde: matrix shape");
+        for (w, ls) in out.iter_mut().zip(log_std) {
+            *w = math::exp(ls.to_f64()) * standard_normal(rng);
+        }
+    }
+
+    /// The noise zW of features `z` (length f) under matrix `w` (f × d) into `noise` (length d).
+    pub fn noise<T: Scalar>(&self, z: &[T], w: &[f64], noise: &mut [f64]) {
+        let d = noise.len();
+        assert_eq!(z.len() * d, w.len(), "gsde: noise shapes");
+        noise.fill(0.0);
+        for (j, zj) in z.iter().enumerate() {
+            for k in 0..d {
+                noise[k] += zj.to_f64() * w[j * d + k];
+            }
+        }
+    }
+
+    /// The variance plus ε of each action dimension, v_k + ε, into `var` (length d).
+    fn variances<T: Scalar>(&self, z: &[T], log_std: &[T], var: &mut [f64]) {
+        let d = var.len();
+        assert_eq!(z.len() * d, log_std.len(), "gsde: variance shapes");
+        var.fill(self.epsilon);
+        for (j, zj) in z.iter().enumerate() {
+            let z2 = zj.to_f64() * zj.to_f64();
+            for k in 0..d {
+                let s = math::exp(log_std[j * d + k].to_f64());
+                var[k] += z2 * s * s;
+            }
+        }
+    }
+
+    /// log π(a|s) and the entropy, in nats, summed over dimensions, for mean `mean`
+    /// (length d), features `z` (length f) and `log_std` (f × d).
+    pub fn log_prob_entropy<T: Scalar>(
+        &self,
+        mean: &[T],
+        z: &[T],
+        log_std: &[T],
+        action: &[f64],
+    ) -> (f64, f64) {
+        let mut var = vec![0.0; mean.len()];
+        self.variances(z, log_std, &mut var);
+        let (mut lp, mut h) = (0.0, 0.0);
+        for k in 0..mean.len() {
+            let dev = action[k] - mean[k].to_f64();
+            let ln_var = math::ln(var[k]);
+            lp += -dev * dev / (2.0 * var[k]) - 0.5 * ln_var - LN_SQRT_2PI;
+            h += 0.5 + LN_SQRT_2PI + 0.5 * ln_var;
+        }
+        (lp, h)
+    }
+
+    /// Adds dL/dμ into `dmean` (length d) and dL/d(log σ) into `dlog_std` (f × d) for a loss
+    /// with dL/d log π(a|s) = `g_logp` and dL/dH = `g_ent`: with s² = v + ε,
+    /// d log π/dμ = (a − μ)/s², d log π/ds² = (a − μ)²/(2s⁴) − 1/(2s²), dH/ds² = 1/(2s²),
+    /// and ds²_k/d log σ_jk = 2 z_j² σ_jk². Call it once per row; the log-σ gradient sums over
+    /// the batch.
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward<T: Scalar>(
+        &self,
+        mean: &[T],
+        z: &[T],
+        log_std: &[T],
+        action: &[f64],
+        g_logp: f64,
+        g_ent: f64,
+        grads: (&mut [T], &mut [T]),
+    ) {
+        let (dmean, dlog_std) = grads;
+        let d = mean.len();
+        assert!(
+            dmean.len() == d && dlog_std.len() == log_std.len() && action.len() == d,
+            "gsde: gradient shapes"
+        );
+        let mut var = vec![0.0; d];
+        self.variances(z, log_std, &mut var);
+        let mut dvar = vec![0.0; d];
+        for k in 0..d {
+            let dev = action[k] - mean[k].to_f64();
+            dmean[k] += T::from_f64(g_logp * dev / var[k]);
+            dvar[k] = g_logp * (dev * dev / (2.0 * var[k] * var[k]) - 0.5 / var[k])
+                + g_ent * 0.5 / var[k];
+        }
+        for (j, zj) in z.iter().enumerate() {
+            let z2 = zj.to_f64() * zj.to_f64();
+            for k in 0..d {
+                let s = math::exp(log_std[j * d + k].to_f64());
+                dlog_std[j * d + k] += T::from_f64(dvar[k] * 2.0 * z2 * s * s);
+            }
+        }
+    }
+}
+
 /// A categorical distribution over `k` actions given by a row of `k` logits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Categorical {
@@ -459,6 +578,59 @@ mod tests {
         let var = s2 / n as f64 - mean * mean;
         assert!((mean - m[0]).abs() < 4.0 * s[0] / (n as f64).sqrt());
         assert!((var.sqrt() / s[0] - 1.0).abs() < 0.03);
+    }
+
+    #[test]
+    fn state_dependent_noise_gradients_match_finite_differences() {
+        let h = StateDependentNoise::SB3;
+        // Two action dimensions, three features; z is a constant of the density.
+        let z = [0.6, -0.9, 0.2];
+        let action = [0.4, -1.1];
+        let (gl, ge) = (-0.7, 0.25);
+        // x = [mean (2), log_std (3 × 2)].
+        let x = [0.1, -0.5, -2.0, -1.5, 0.3, -0.2, -1.0, 0.1];
+        let loss = |x: &[f64]| {
+            let (m, ls) = x.split_at(2);
+            let (lp, ent) = h.log_prob_entropy(m, &z, ls, &action);
+            gl * lp + ge * ent
+        };
+        let err = check(&x, loss, |x| {
+            let (m, ls) = x.split_at(2);
+            let (mut dm, mut dls) = (vec![0.0; 2], vec![0.0; 6]);
+            h.backward(m, &z, ls, &action, gl, ge, (&mut dm, &mut dls));
+            dm.extend(dls);
+            dm
+        });
+        assert!(err < TOL, "gsde gradient error {err}");
+    }
+
+    #[test]
+    fn state_dependent_noise_draws_have_the_density_it_scores() {
+        // One action, two features: zW is normal with variance Σ z_j² σ_j², the variance the
+        // log-density uses (less its ε).
+        let h = StateDependentNoise::SB3;
+        let (z, log_std) = ([0.8f64, -0.5], [-0.3f64, 0.4]);
+        let var: f64 = z
+            .iter()
+            .zip(&log_std)
+            .map(|(zj, ls)| zj * zj * math::exp(2.0 * ls))
+            .sum();
+        let mut r = rng::stream(5, "gsde");
+        let (n, mut s2) = (20_000, 0.0);
+        let (mut w, mut noise) = ([0.0; 2], [0.0]);
+        for _ in 0..n {
+            h.sample_matrix(&log_std, &mut r, &mut w);
+            h.noise(&z, &w, &mut noise);
+            s2 += noise[0] * noise[0];
+        }
+        assert!(
+            (s2 / n as f64 / var - 1.0).abs() < 0.03,
+            "{} vs {var}",
+            s2 / n as f64
+        );
+        let (lp, _) = h.log_prob_entropy(&[0.0], &z, &log_std, &[0.0]);
+        let s = var + h.epsilon;
+        assert!((lp - (-0.5 * math::ln(s) - LN_SQRT_2PI)).abs() < 1e-12);
     }
 
     #[test]

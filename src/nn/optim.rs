@@ -320,6 +320,12 @@ impl RmsProp {
             t: 0,
         })
     }
+
+    /// Sets the learning rate of the next steps, as a schedule does between steps (SB3's
+    /// `_update_learning_rate` writes the optimiser's `param_groups[...]["lr"]`).
+    pub fn set_lr(&mut self, lr: f64) {
+        self.config.lr = lr;
+    }
 }
 
 impl Optimizer for RmsProp {
