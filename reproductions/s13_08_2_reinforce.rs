@@ -20,12 +20,19 @@
 //!   rl-baselines3-zoo uses for Pendulum-v1, taken as published (not searched for on the
 //!   page's seeds), and 1,500 updates instead of 3,000 (the regenerate's budget).
 //!
+//! - `zoo-a2c`: not REINFORCE but the page's solving reference ([`zoo_a2c`]): A2C with
+//!   rl-baselines3-zoo's published Pendulum-v1 settings on our own learner
+//!   ([`crate::deep::a2c_sde`]), beside stable-baselines3's own runs of the same settings.
+//!
 //! Every run ends with a deterministic evaluation (μ(s) as the action) over
 //! [`Config::eval_episodes`] episodes of Pendulum-v1 with its 200-step limit.
+
+pub mod zoo_a2c;
 
 use super::Scale;
 use super::baselines::{Baselines, beats_each, below_each};
 use super::common::{Scores, bands_series, seed_count, seed_mean};
+use crate::deep::a2c_sde::{A2cSdeConfig, A2cVecConfig};
 use crate::deep::baselines::episodes_with;
 use crate::deep::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 use crate::env::Pendulum;
@@ -99,9 +106,12 @@ pub enum Variant {
     /// `Bootstrapped` with the discount rl-baselines3-zoo uses on Pendulum-v1
     /// ([`Config::zoo_gamma`]), for [`Config::updates_zoo_gamma`] updates.
     ZooGamma,
+    /// The solving reference: A2C with rl-baselines3-zoo's Pendulum-v1 settings
+    /// ([`Config::zoo_a2c`]), another learner ([`zoo_a2c::run_one`]).
+    ZooA2c,
 }
 
-/// All variants.
+/// The REINFORCE variants, whose learning curves and tests the page compares.
 ///
 /// `Bootstrapped`, then `ZooGamma`, came last so that adding each left the other variants'
 /// rows, and so their results, unchanged.
@@ -113,6 +123,17 @@ pub const VARIANTS: [Variant; 5] = [
     Variant::ZooGamma,
 ];
 
+/// Every variant that runs: the REINFORCE variants, then the reference (last, so that adding
+/// it left their rows unchanged).
+pub const RUNS: [Variant; 6] = [
+    Variant::Faithful,
+    Variant::ReturnsFixed,
+    Variant::Corrected,
+    Variant::Bootstrapped,
+    Variant::ZooGamma,
+    Variant::ZooA2c,
+];
+
 impl Variant {
     /// Name used in files and tables.
     pub fn name(self) -> &'static str {
@@ -122,6 +143,7 @@ impl Variant {
             Variant::Corrected => "corrected",
             Variant::Bootstrapped => "bootstrapped",
             Variant::ZooGamma => "zoo-gamma",
+            Variant::ZooA2c => "zoo-a2c",
         }
     }
 
@@ -130,15 +152,19 @@ impl Variant {
         match self {
             Variant::ReturnsFixed => "returns_fixed",
             Variant::ZooGamma => "zoo_gamma",
+            Variant::ZooA2c => "zoo_a2c",
             v => v.name(),
         }
     }
 
-    /// The learner it trains: the config's, with the chapter's defects kept or fixed (and,
-    /// for `ZooGamma`, its own discount).
-    pub fn learner(self, cfg: &Config) -> ReinforceConfig {
-        use Variant::{Bootstrapped, Corrected, ZooGamma};
-        ReinforceConfig {
+    /// The REINFORCE learner it trains: the config's, with the chapter's defects kept or fixed
+    /// (and, for `ZooGamma`, its own discount); none for the reference, which is not REINFORCE.
+    pub fn learner(self, cfg: &Config) -> Option<ReinforceConfig> {
+        use Variant::{Bootstrapped, Corrected, ZooA2c, ZooGamma};
+        if self == ZooA2c {
+            return None;
+        }
+        Some(ReinforceConfig {
             per_episode_returns: self != Variant::Faithful,
             per_step_products: matches!(self, Corrected | Bootstrapped | ZooGamma),
             bootstrap_cut: matches!(self, Bootstrapped | ZooGamma),
@@ -148,7 +174,7 @@ impl Variant {
                 cfg.learner.gamma
             },
             ..cfg.learner.clone()
-        }
+        })
     }
 
     /// The updates it trains for.
@@ -183,6 +209,8 @@ pub struct Config {
     pub zoo_gamma: f64,
     /// Updates of `zoo-gamma` (fewer than the chapter's, to fit the regenerate's budget).
     pub updates_zoo_gamma: usize,
+    /// The reference `zoo-a2c`: rl-baselines3-zoo's A2C settings for Pendulum-v1.
+    pub zoo_a2c: A2cSdeConfig,
 }
 
 /// This section's rows of the 13.10.1 method table.
@@ -207,7 +235,20 @@ pub const METHODS: &[MethodRow] = &[
         "zoo_gamma.eval",
         "zoo-gamma",
     ),
+    zoo_a2c_row(),
 ];
+
+/// The reference's row: its deterministic return, and the env steps (of all its envs together)
+/// each seed takes until the mean return of its last ten points (80 episodes) reaches −1000.
+#[rustfmt::skip]
+const fn zoo_a2c_row() -> MethodRow {
+    let smoothed = ("mean_return", "return per 200-step training episode, mean of 10 points");
+    let curve = threshold::Spec::per_seed(zoo_a2c::PROGRESS, threshold::Steps::Column("timesteps"),
+        smoothed, 10, threshold::Reach::AtLeast(-1000.0));
+    MethodRow::new("A2C with gSDE, rl-baselines3-zoo's settings (reference)",
+        ["model-free", "actor-critic", "on-policy"],
+        "deterministic return per 200 steps", "zoo_a2c.eval", curve)
+}
 
 /// A variant's row of the method table: its deterministic return (no reference), and the steps
 /// each seed takes until its 10-update mean reward per episode reaches −1000.
@@ -238,6 +279,7 @@ impl Config {
             smooth: 20,
             zoo_gamma: 0.9,
             updates_zoo_gamma: 1500,
+            zoo_a2c: A2cSdeConfig::zoo_pendulum(),
         };
         let smoke = Config {
             learner: ReinforceConfig {
@@ -252,6 +294,14 @@ impl Config {
             smooth: 2,
             zoo_gamma: 0.9,
             updates_zoo_gamma: 3,
+            // Fifty rollouts of the zoo's 8 × 8 steps: two whole 200-step episodes per env.
+            zoo_a2c: A2cSdeConfig {
+                a2c: A2cVecConfig {
+                    total_timesteps: 3200,
+                    ..A2cSdeConfig::zoo_pendulum().a2c
+                },
+                ..A2cSdeConfig::zoo_pendulum()
+            },
         };
         scale.pick(full, smoke)
     }
@@ -284,7 +334,10 @@ impl Config {
 /// evaluation after training) and every update's statistics.
 pub fn run_one(variant: Variant, seed: u64, cfg: &Config) -> Result<(Record, Vec<UpdateStats>)> {
     cfg.validate()?;
-    let lc = variant.learner(cfg);
+    let lc = variant.learner(cfg).ok_or_else(|| Error::InvalidConfig {
+        field: "variant",
+        reason: format!("{} is not a REINFORCE variant", variant.name()),
+    })?;
     let mut learner = Reinforce::new(
         &lc,
         &mut rng::stream(seed, "actor-init"),
@@ -367,6 +420,16 @@ pub struct Baseline {
     pub eval_return: f64,
 }
 
+/// What a run leaves besides its record.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Curves {
+    /// A REINFORCE variant's every update.
+    Updates(Vec<UpdateStats>),
+    /// The reference's every finished training episode: (env steps of all envs together when
+    /// it finished, its return).
+    Reference(Vec<(u64, f64)>),
+}
+
 /// 13.8.2 (REINFORCE) as an experiment of the section contract.
 pub struct ReinforcePendulum;
 
@@ -376,11 +439,11 @@ impl Experiment for ReinforcePendulum {
     type Config = Config;
     type Variant = Variant;
     type Record = Record;
-    /// Every update's statistics.
-    type Curves = Vec<UpdateStats>;
+    /// Every update's statistics, or the reference's training episodes.
+    type Curves = Curves;
     type Exact = ();
     type Reduction = Fold;
-    const VARIANTS: &'static [Variant] = &VARIANTS;
+    const VARIANTS: &'static [Variant] = &RUNS;
 
     fn config(scale: Scale) -> Config {
         Config::for_scale(scale)
@@ -389,7 +452,12 @@ impl Experiment for ReinforcePendulum {
         config.validate()
     }
     fn run_seed(config: &Config, variant: Variant, seed: u64) -> Result<(Record, Self::Curves)> {
-        run_one(variant, seed, config)
+        if variant == Variant::ZooA2c {
+            let (record, episodes) = zoo_a2c::run_one(seed, config)?;
+            return Ok((record, Curves::Reference(episodes)));
+        }
+        let (record, updates) = run_one(variant, seed, config)?;
+        Ok((record, Curves::Updates(updates)))
     }
     fn derive(data: &Data<'_, Self>) -> Result<Derived> {
         derive(data)
@@ -405,6 +473,7 @@ impl Start<Config> for Fold {
             smooth: config.smooth,
             seeds: Vec::new(),
             first: None,
+            reference: zoo_a2c::Fold::new(&config.zoo_a2c),
         }
     }
 }
@@ -439,11 +508,16 @@ pub struct Fold {
     smooth: usize,
     seeds: Vec<u64>,
     first: Option<Variant>,
+    reference: zoo_a2c::Fold,
 }
 
 impl Reduction<ReinforcePendulum> for Fold {
-    fn add(&mut self, run: &Seeded<ReinforcePendulum>, curves: Vec<UpdateStats>) -> Result<()> {
+    fn add(&mut self, run: &Seeded<ReinforcePendulum>, curves: Curves) -> Result<()> {
         let (variant, seed) = (run.variant, run.seed);
+        let curves = match curves {
+            Curves::Updates(updates) => updates,
+            Curves::Reference(episodes) => return self.reference.add(seed, &episodes),
+        };
         for (update, s) in curves.iter().enumerate() {
             self.progress.push(&Progress {
                 variant,
@@ -483,6 +557,7 @@ impl Reduction<ReinforcePendulum> for Fold {
         report.table(self.progress.finish()?);
         report.table(self.losses.finish()?);
         report.table(baselines(config, &self.seeds)?);
+        self.reference.finish(report)?;
         let mut series: [Vec<Series>; 4] = Default::default();
         for k in self.bands.finish() {
             for (s, b) in series.iter_mut().zip(k.fold) {
@@ -1340,7 +1415,9 @@ fn derive(d: &Data<'_, ReinforcePendulum>) -> Result<Derived> {
             .map(|r| (r.policy.as_str(), r.seed, r.eval_return)),
         &seeds,
     )?;
+    let sides = zoo_a2c::Sides::read(d)?;
     let mut values = setting_values(&d.config);
+    values.extend(zoo_a2c::values(&sides, d, &trivial));
     variant_values(&runs, &mut values);
     chapter_values(&x, &mut values);
     window_values(&x, &mut values);
@@ -1356,6 +1433,7 @@ fn derive(d: &Data<'_, ReinforcePendulum>) -> Result<Derived> {
     let torch = torch_values(&mut values)?;
     let mut claims = claims(&x, &values, vs_checks)?;
     claims.extend(torch_claims(&d.config, &torch, &values)?);
+    claims.extend(zoo_a2c::claims(&sides, d, &trivial, &values)?);
     Ok(Derived {
         values,
         claims,
@@ -1379,16 +1457,16 @@ mod tests {
     #[test]
     fn variants_differ_only_in_their_flags() {
         let cfg = Config::for_scale(Scale::Full);
-        let f = Variant::Faithful.learner(&cfg);
+        let f = Variant::Faithful.learner(&cfg).unwrap();
         assert!(!f.per_episode_returns && !f.per_step_products);
-        let r = Variant::ReturnsFixed.learner(&cfg);
+        let r = Variant::ReturnsFixed.learner(&cfg).unwrap();
         assert!(r.per_episode_returns && !r.per_step_products);
-        let c = Variant::Corrected.learner(&cfg);
+        let c = Variant::Corrected.learner(&cfg).unwrap();
         assert!(c.per_episode_returns && c.per_step_products && !c.bootstrap_cut);
-        let b = Variant::Bootstrapped.learner(&cfg);
+        let b = Variant::Bootstrapped.learner(&cfg).unwrap();
         assert!(b.per_episode_returns && b.per_step_products && b.bootstrap_cut);
         // zoo-gamma is bootstrapped with its own discount, and nothing else.
-        let z = Variant::ZooGamma.learner(&cfg);
+        let z = Variant::ZooGamma.learner(&cfg).unwrap();
         assert_eq!(
             z,
             ReinforceConfig {
@@ -1398,6 +1476,9 @@ mod tests {
         );
         assert_ne!(z.gamma, b.gamma);
         assert_eq!(Variant::ZooGamma.updates(&cfg), cfg.updates_zoo_gamma);
+        // The reference is another learner: no REINFORCE settings, and run_one refuses it.
+        assert!(Variant::ZooA2c.learner(&cfg).is_none());
+        assert!(run_one(Variant::ZooA2c, 0, &Config::for_scale(Scale::Smoke)).is_err());
     }
 
     #[test]

@@ -25,7 +25,7 @@ use crate::results::CsvTable;
 use crate::section::Data;
 use crate::section::baselines::Baselines;
 use crate::section::page::Page;
-use crate::section::sb3_peer::{Peer, comparison_values, differ_p};
+use crate::section::sb3_peer::{Peer, Published, comparison_values, differ_p, gap_and_half};
 use crate::stats::{self, interval};
 use crate::{Result, rng};
 use serde::{Deserialize, Serialize};
@@ -39,13 +39,6 @@ pub const SB3_SETTING: &str = "zoo";
 /// rl-baselines3-zoo's published figure for its trained A2C agent on MountainCar-v0
 /// (`benchmark.md`, row `a2c | MountainCar-v0`: mean −111.263, standard deviation 24.087 over
 /// the 1,348 deterministic evaluation episodes of one agent trained for 1M steps).
-struct Published {
-    mean: f64,
-    sd: f64,
-    episodes: usize,
-    steps: u64,
-}
-
 const ZOO_PUBLISHED: Published = Published {
     mean: -111.263,
     sd: 24.087,
@@ -268,22 +261,6 @@ fn flag_seeds(greedy: &[f64]) -> usize {
     greedy.iter().filter(|&&g| g == 1.0).count()
 }
 
-/// How far `published` lies from the mean of `xs`, and the half of the validity table's 95%
-/// interval over seeds on its side (NaN where the table allows no interval): it lies inside the
-/// interval when the first is at most the second.
-fn gap_and_half(xs: &[f64], published: f64) -> (f64, f64) {
-    let mean = stats::mean(xs);
-    let half = interval::seed_interval(xs).map_or(f64::NAN, |si| {
-        let i = si.interval;
-        if published < mean {
-            mean - i.low
-        } else {
-            i.high - mean
-        }
-    });
-    ((published - mean).abs(), half)
-}
-
 /// The one-sided p of the zoo's greedy success over the best trivial baseline's, paired by seed
 /// (exact sign-flip test): a family of its own, so the chapter's variants' comparisons with the
 /// baselines keep their Holm adjustment.
@@ -349,12 +326,7 @@ pub fn values(s: &Sides, d: &Data<'_, A2cMountainCar>, trivial: &Baselines, out:
     }
     (out.values).extend(comparison_values(&s.ours, &s.sb3, 2));
     let cite = "rl-baselines3-zoo's published figure for A2C on MountainCar-v0 (benchmark.md)";
-    let p = &ZOO_PUBLISHED;
-    out.number("zoo.published_mean", p.mean, "return", cite, 3);
-    out.number("zoo.published_sd", p.sd, "return", cite, 3);
-    let episodes = p.episodes as f64;
-    out.number("zoo.published_episodes", episodes, "episodes", cite, 0);
-    out.number("zoo.published_steps", p.steps as f64, "steps", cite, 0);
+    (out.values).extend(ZOO_PUBLISHED.values("zoo", cite));
     let what = "exact sign-flip test, one-sided, paired by seed, the zoo's greedy success \
                 against the best trivial baseline's, a family of its own";
     let p = vs_baseline_p(s, trivial);

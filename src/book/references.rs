@@ -115,6 +115,12 @@ pub const REFERENCES: &[Reference] = &[
         link: "https://github.com/DLR-RM/rl-baselines3-zoo",
     },
     Reference {
+        key: "raffin2022",
+        short: "Raffin et al. 2022",
+        full: "A. Raffin, J. Kober and F. Stulp. Smooth exploration for robotic reinforcement learning. *Proceedings of the 5th Conference on Robot Learning*, PMLR 164, 2022.",
+        link: "https://arxiv.org/abs/2005.05719",
+    },
+    Reference {
         key: "thompson1933",
         short: "Thompson 1933",
         full: "W. R. Thompson. On the likelihood that one unknown probability exceeds another in view of the evidence of two samples. *Biometrika* 25:285–294, 1933.",

@@ -41,7 +41,9 @@ pub use super::a2c_vec::{A2cVecConfig, UpdateLog};
 /// whether the learning rate falls linearly to zero.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct A2cSdeConfig {
-    /// The A2C settings ([`A2cVecConfig`]; `learning_rate` is the initial rate).
+    /// The A2C settings ([`A2cVecConfig`]; `learning_rate` is the initial rate), written as
+    /// fields of this record.
+    #[serde(flatten)]
     pub a2c: A2cVecConfig,
     /// Initial value of every entry of log σ (SB3's `log_std_init`).
     pub log_std_init: f64,
@@ -207,6 +209,17 @@ where
     /// finished (within one step, in env order): what SB3's `Monitor` wrappers record.
     pub fn episode_returns(&self) -> &[f64] {
         &self.envs.finished_returns
+    }
+
+    /// Every finished training episode as (env steps of all envs together once the step that
+    /// ended it is done, its raw return), in the order they finished.
+    pub fn finished(&self) -> Vec<(u64, f64)> {
+        let f = &self.envs;
+        f.finished
+            .iter()
+            .zip(&f.finished_returns)
+            .map(|(e, &r)| (e.step, r))
+            .collect()
     }
 
     /// The normaliser (its statistics as training left them).

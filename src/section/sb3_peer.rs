@@ -115,6 +115,51 @@ pub fn comparison_values(ours: &[f64], sb3: &Peer, diff_digits: u8) -> Vec<Value
     ]
 }
 
+/// An anchor's published figure for its one trained agent (rl-baselines3-zoo's
+/// `benchmark.md`): the mean and standard deviation of the return over its evaluation
+/// episodes, how many there were, and the env steps it trained for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Published {
+    /// Mean return per episode.
+    pub mean: f64,
+    /// Standard deviation of one episode's return.
+    pub sd: f64,
+    /// Evaluation episodes.
+    pub episodes: usize,
+    /// Training env steps.
+    pub steps: u64,
+}
+
+impl Published {
+    /// The figure as page values `<prefix>.published_mean`, `_sd`, `_episodes` and `_steps`,
+    /// each citing `cite`.
+    pub fn values(&self, prefix: &str, cite: &str) -> Vec<Value> {
+        let name = |what: &str| format!("{prefix}.published_{what}");
+        vec![
+            Value::number(&name("mean"), self.mean, "return", cite, 3),
+            Value::number(&name("sd"), self.sd, "return", cite, 3),
+            Value::number(&name("episodes"), self.episodes as f64, "episodes", cite, 0),
+            Value::number(&name("steps"), self.steps as f64, "steps", cite, 0),
+        ]
+    }
+}
+
+/// How far `published` lies from the mean of `xs`, and the half of the validity table's 95%
+/// interval over seeds on its side (NaN where the table allows no interval): it lies inside the
+/// interval when the first is at most the second.
+pub fn gap_and_half(xs: &[f64], published: f64) -> (f64, f64) {
+    let mean = stats::mean(xs);
+    let half = stats::interval::seed_interval(xs).map_or(f64::NAN, |si| {
+        let i = si.interval;
+        if published < mean {
+            mean - i.low
+        } else {
+            i.high - mean
+        }
+    });
+    ((published - mean).abs(), half)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

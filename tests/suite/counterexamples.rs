@@ -1284,8 +1284,8 @@ const S13_7_2_REFERENCE: &[Counterexample] = &[
         section: "13.7.2",
         claim: "cleanrl_solves_most_seeds",
         perturb: |s| {
-            let most = shown(&derive(s), "13.7.2", "cleanrl_solves_most_seeds") == Some(true);
-            dqn_reference_evals(s, |_| if most { 100.0 } else { 500.0 });
+            let set: SetScores = |s, f| dqn_reference_evals(s, f);
+            most_seeds_flip(s, "cleanrl_solves_most_seeds", set, (100.0, 500.0))
         },
     },
     // "That is every seed" (or "not every seed does"): one seed at 100 and the rest at 500 where
@@ -1294,8 +1294,8 @@ const S13_7_2_REFERENCE: &[Counterexample] = &[
         section: "13.7.2",
         claim: "cleanrl_solves_every_seed",
         perturb: |s| {
-            let every = shown(&derive(s), "13.7.2", "cleanrl_solves_every_seed") == Some(true);
-            dqn_reference_evals(s, |i| if every && i == 0 { 100.0 } else { 500.0 });
+            let set: SetScores = |s, f| dqn_reference_evals(s, f);
+            every_seed_flip(s, "cleanrl_solves_every_seed", set, (100.0, 500.0))
         },
     },
     // "Each of our seeds scores above that mean" (or "only k of n"): one seed 10 below CleanRL's
@@ -1382,8 +1382,8 @@ const S13_7_2_ZOO: &[Counterexample] = &[
         section: "13.7.2",
         claim: "zoo_solves_most_seeds",
         perturb: |s| {
-            let most = shown(&derive(s), "13.7.2", "zoo_solves_most_seeds") == Some(true);
-            dqn_zoo_evals(s, |_| if most { 100.0 } else { 500.0 });
+            let set: SetScores = |s, f| dqn_zoo_evals(s, f);
+            most_seeds_flip(s, "zoo_solves_most_seeds", set, (100.0, 500.0))
         },
     },
     // "That is every seed" (or "not every seed does"): the same change.
@@ -1391,8 +1391,8 @@ const S13_7_2_ZOO: &[Counterexample] = &[
         section: "13.7.2",
         claim: "zoo_solves_every_seed",
         perturb: |s| {
-            let every = shown(&derive(s), "13.7.2", "zoo_solves_every_seed") == Some(true);
-            dqn_zoo_evals(s, |i| if every && i == 0 { 100.0 } else { 500.0 });
+            let set: SetScores = |s, f| dqn_zoo_evals(s, f);
+            every_seed_flip(s, "zoo_solves_every_seed", set, (100.0, 500.0))
         },
     },
     // "Neither mean has an interval" (or "a mean shown without one has none"): our seeds spread
@@ -2510,6 +2510,24 @@ const BASELINES: &[Counterexample] = &[
     },
 ];
 
+/// Sets every seed's score of one reference with `set` (it gets the seed's place in order and
+/// the score to give it).
+type SetScores = fn(&mut Section, &dyn Fn(usize) -> f64);
+
+/// Flips a "most seeds" claim: every seed at `fail` where the page says most succeed, every
+/// seed at `pass` where it says they do not.
+fn most_seeds_flip(s: &mut Section, claim: &str, set: SetScores, (fail, pass): (f64, f64)) {
+    let most = shown(&derive(s), &s.id.clone(), claim) == Some(true);
+    set(s, &|_| if most { fail } else { pass });
+}
+
+/// Flips an "every seed" claim: one seed at `fail` and the rest at `pass` where the page says
+/// every seed succeeds, every seed at `pass` where it says one does not.
+fn every_seed_flip(s: &mut Section, claim: &str, set: SetScores, (fail, pass): (f64, f64)) {
+    let every = shown(&derive(s), &s.id.clone(), claim) == Some(true);
+    set(s, &|i| if every && i == 0 { fail } else { pass });
+}
+
 /// Moves every trivial baseline of `section` (column `col` of `baselines.csv`) far past the
 /// learner named by the either-claim `claim`, in the direction that reverses the verdict the
 /// committed data gives: far above it where the learner beats them, far below where it does not.
@@ -2535,6 +2553,102 @@ fn flip_below(s: &mut Section, claim: &str, col: &str) {
     }
 }
 
+/// Sets the deterministic return of every seed of 13.8.2-reinforce's reference `zoo-a2c` to
+/// `f(i)`, the seed's place in order.
+fn zoo_a2c_evals(s: &mut Section, f: impl Fn(usize) -> f64) {
+    pg_eval(s, "zoo-a2c", |i, _| f(i));
+}
+
+/// stable-baselines3's committed runs that 13.8.2-reinforce's reference is set beside.
+fn zoo_a2c_sb3() -> Vec<f64> {
+    let what = "stable-baselines3's committed A2C runs on Pendulum-v1";
+    rlbook::section::sb3_peer::Peer::read("a2c_pendulum_sb3_eval.csv", "zoo", what)
+        .expect("the committed SB3 runs")
+        .evals
+}
+
+/// 13.8.2-reinforce's `zoo-a2c` reference claims, against stable-baselines3's committed runs
+/// (which the changes leave as they are, but for `sb3_at_zoo_most_seeds`: only our side moves).
+const S13_8_2_ZOO_A2C: &[Counterexample] = &[
+    // "Most seeds reach zoo level" (or "only k of n do"): every seed at −400, or at −150.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_a2c_at_zoo_most_seeds",
+        perturb: |s| {
+            let set: SetScores = |s, f| zoo_a2c_evals(s, f);
+            most_seeds_flip(s, "zoo_a2c_at_zoo_most_seeds", set, (-400.0, -150.0))
+        },
+    },
+    // "That is every seed" (or "Not every seed is"): one seed at −400 among seeds at −150, or
+    // all at −150.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_a2c_at_zoo_every_seed",
+        perturb: |s| {
+            let set: SetScores = |s, f| zoo_a2c_evals(s, f);
+            every_seed_flip(s, "zoo_a2c_at_zoo_every_seed", set, (-400.0, -150.0))
+        },
+    },
+    // "stable-baselines3's own runs are at zoo level in k of n seeds, most of them too" (or
+    // "only"): the peer's file cannot be changed here, so the zoo level moves instead, through
+    // the evaluation episodes it is computed for; one episode makes the level −369.4, a
+    // thousand −169.5, which the committed SB3 runs fall on either side of.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "sb3_at_zoo_most_seeds",
+        perturb: |s| {
+            let most = shown(&derive(s), "13.8.2-reinforce", "sb3_at_zoo_most_seeds");
+            let episodes = if most == Some(true) { 1000 } else { 1 };
+            s.scalars.get_mut("config").expect("the config")["eval_episodes"] =
+                serde_json::json!(episodes)
+        },
+    },
+    // "has it inside its interval" (or "does not"): our seeds near −300, or spread evenly
+    // around the published −162.965.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_a2c_published_inside",
+        perturb: |s| {
+            let inside = shown(&derive(s), "13.8.2-reinforce", "zoo_a2c_published_inside");
+            if inside == Some(true) {
+                zoo_a2c_evals(s, |i| -300.0 + i as f64 * 0.5);
+            } else {
+                zoo_a2c_evals(s, |i| -162.965 + (i as f64 - 4.5));
+            }
+        },
+    },
+    // "ten seeds a side cannot tell from chance" (or "finds below the 5% level"): ours at
+    // −1,500 and below, under every SB3 seed, or ours equal to SB3's.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_a2c_sb3_not_told_apart",
+        perturb: |s| {
+            let apart = shown(&derive(s), "13.8.2-reinforce", "zoo_a2c_sb3_not_told_apart");
+            if apart == Some(true) {
+                zoo_a2c_evals(s, |i| -1500.0 - i as f64);
+            } else {
+                let sb3 = zoo_a2c_sb3();
+                zoo_a2c_evals(s, |i| sb3[i % sb3.len()]);
+            }
+        },
+    },
+    // "Both sides play the same 10 deterministic episodes per seed": ours recorded with 5.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_a2c_sb3_same_evaluation",
+        perturb: |s| {
+            s.scalars.get_mut("config").expect("the config")["eval_episodes"] = serde_json::json!(5)
+        },
+    },
+    // "above the best trivial baseline's" (or "not shown"): every baseline episode far above
+    // the reference, or far below.
+    Counterexample {
+        section: "13.8.2-reinforce",
+        claim: "zoo_a2c_vs_baseline",
+        perturb: |s| flip_baselines(s, "zoo_a2c_vs_baseline", "eval_return"),
+    },
+];
+
 /// Every counterexample, of every migrated section.
 const ALL: &[&[Counterexample]] = &[
     S13_9_2,
@@ -2551,6 +2665,7 @@ const ALL: &[&[Counterexample]] = &[
     S13_6_4,
     S13_6_1,
     S13_8_2_REINFORCE,
+    S13_8_2_ZOO_A2C,
     S13_8_2_PPO,
     BASELINES,
 ];
